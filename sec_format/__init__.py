@@ -1,0 +1,52 @@
+"""sec: Semantic Event Chains and the manipulation-action ontology of Wörgötter et al. (2013).
+
+The public API is re-exported here and imported lazily, so that ``sec --version``
+and ``import sec_format`` stay fast; ``from sec_format import SEC`` works as usual.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
+from ._version import __version__
+
+if TYPE_CHECKING:
+    from .document import dump, dumps, load, loads
+    from .errors import Diagnostic, InvalidSEC, Location, ReadError, SecError, Severity
+    from .model import SEC, Annotation, Event, Node, Pose, Row, Segment, Trajectory
+    from .relations import Relation, parse_relations
+    from .textformat import dump_text, dumps_text, load_text, loads_text
+    from .validate import is_valid, iter_errors, validate
+
+_EXPORTS: dict[str, str] = {
+    "SEC": "model", "Node": "model", "Event": "model", "Row": "model", "Pose": "model",
+    "Trajectory": "model", "Annotation": "model", "Segment": "model", "ROLES": "model", "HAND_SHAPES": "model",
+    "Relation": "relations", "parse_relations": "relations",
+    "Diagnostic": "errors", "Location": "errors", "Severity": "errors", "SecError": "errors",
+    "InvalidSEC": "errors", "ReadError": "errors",
+    "load": "document", "loads": "document", "dump": "document", "dumps": "document",
+    "load_text": "textformat", "loads_text": "textformat", "dump_text": "textformat", "dumps_text": "textformat",
+    "iter_errors": "validate", "validate": "validate", "is_valid": "validate",
+    "read": "converters.registry", "write": "converters.registry",
+}
+
+__all__ = ["__version__", *_EXPORTS]
+
+
+def __getattr__(name: str) -> Any:
+    module = _EXPORTS.get(name)
+    if module is None:  # a submodule such as sec_format.ontology
+        try:
+            return importlib.import_module(f".{name}", __name__)
+        except ModuleNotFoundError as exc:
+            if exc.name != f"{__name__}.{name}":
+                raise
+            raise AttributeError(f"module 'sec_format' has no attribute {name!r}") from None
+    value = getattr(importlib.import_module(f".{module}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(__all__)

@@ -1,0 +1,403 @@
+"""The canonical JSON document of a SEC (SPEC 8.1): reading, writing, file I/O.
+
+The writer emits one canonical form: fixed key order, relations as letter
+strings, one node/event/row/annotation per line. Reading a canonical file and
+writing it again gives the same bytes.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+from typing import IO, Any, Mapping
+
+from .errors import Diagnostic, InvalidSEC, Location, ReadError, Severity
+from .model import SEC, Annotation, Event, Node, Pose, Row, Trajectory
+from .relations import parse_relations
+
+__all__ = [
+    "FORMAT_VERSION",
+    "MAX_BYTES",
+    "to_document",
+    "from_document",
+    "loads",
+    "dumps",
+    "load",
+    "dump",
+    "read_text_file",
+    "parse_json",
+    "atomic_write",
+]
+
+FORMAT_VERSION = "1.0"
+#: Largest input read by default (bytes); larger files are refused rather than exhausting memory.
+MAX_BYTES = int(os.environ.get("SEC_MAX_BYTES", 512 * 1024 * 1024))
+
+_TOP_KEYS = ("format", "version", "id", "label", "nodes", "events", "rows", "annotations", "manipulation", "meta")
+_NODE_KEYS = frozenset(("id", "role", "label"))
+_ROW_KEYS = frozenset(("pair", "relations", "confidence"))
+_ANN_KEYS = frozenset(("event", "node", "pair", "pose", "trajectory", "hand_shape", "extra"))
+_POSE_KEYS = frozenset(("position", "orientation", "frame"))
+_TRAJ_KEYS = frozenset(("pattern", "dynamic", "velocity", "acceleration", "start", "end"))
+_PATTERNS = frozenset(("linear", "circular", "repetitive", "rotational", "free"))
+_SHAPES = frozenset(("flat", "point", "nail", "edge", "fist", "hook", "hollow", "grasp"))
+
+
+# ------------------------------------------------------------------ writing
+def to_document(sec: SEC) -> dict[str, Any]:
+    """The SEC as canonical JSON data (dict in canonical key order)."""
+    doc: dict[str, Any] = {"format": "sec", "version": FORMAT_VERSION}
+    if sec.id is not None:
+        doc["id"] = sec.id
+    if sec.label is not None:
+        doc["label"] = sec.label
+    doc["nodes"] = [n.to_dict() for n in sec.nodes]
+    if any(not e.is_empty for e in sec.events):
+        doc["events"] = [e.to_dict() for e in sec.events]
+    doc["rows"] = [r.to_dict() for r in sec.rows]
+    if sec.annotations:
+        doc["annotations"] = [a.to_dict() for a in sec.annotations]
+    if sec.manipulation is not None:
+        doc["manipulation"] = sec.manipulation
+    if sec.meta:
+        doc["meta"] = dict(sec.meta)
+    return doc
+
+
+def _line(value: Any) -> str:
+    return json.dumps(value, ensure_ascii=False, separators=(", ", ": "), sort_keys=False, allow_nan=False)
+
+
+def dumps(sec: SEC) -> str:
+    """The canonical JSON text of a SEC (ends with a newline)."""
+    doc = to_document(sec)
+    out = ["{"]
+    items = list(doc.items())
+    for i, (key, value) in enumerate(items):
+        comma = "," if i < len(items) - 1 else ""
+        if isinstance(value, list):
+            if not value:
+                out.append(f'  "{key}": []{comma}')
+                continue
+            out.append(f'  "{key}": [')
+            if key == "rows":
+                body = [
+                    f'    {{"pair": [{json.dumps(r.pair[0], ensure_ascii=False)}, {json.dumps(r.pair[1], ensure_ascii=False)}], '
+                    f'"relations": "{r.relations}"' + (f', "confidence": {_line(r.confidence)}}}' if r.confidence is not None else "}")
+                    for r in sec.rows
+                ]
+            else:
+                body = ["    " + _line(v) for v in value]
+            out.append(",\n".join(body))
+            out.append(f"  ]{comma}")
+        elif key == "meta":
+            out.append(f'  "meta": {json.dumps(value, ensure_ascii=False, sort_keys=True, allow_nan=False)}{comma}')
+        else:
+            out.append(f'  "{key}": {_line(value)}{comma}')
+    out.append("}")
+    return "\n".join(out) + "\n"
+
+
+def atomic_write(path: str | os.PathLike[str], data: str | bytes) -> None:
+    """Write ``data`` to ``path`` through a temporary file renamed into place.
+
+    A failure leaves whatever was at ``path`` before untouched.
+    """
+    import tempfile
+
+    target = Path(path)
+    directory = target.parent if str(target.parent) else Path(".")
+    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=directory)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data.encode("utf-8") if isinstance(data, str) else data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        if target.exists():
+            try:
+                os.chmod(tmp, target.stat().st_mode & 0o7777)
+            except OSError:
+                pass
+        else:
+            os.chmod(tmp, 0o644)
+        os.replace(tmp, target)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise
+
+
+def dump(sec: SEC, fp: str | os.PathLike[str] | IO[str]) -> None:
+    """Write the canonical JSON of ``sec`` to a path (atomically) or an open text file."""
+    text = dumps(sec)
+    if isinstance(fp, (str, os.PathLike)):
+        atomic_write(fp, text)
+    else:
+        fp.write(text)
+
+
+# ------------------------------------------------------------------ reading
+def read_text_file(path: str | os.PathLike[str], max_bytes: int | None = None) -> str:
+    """A file's text as UTF-8, with a clear :class:`ReadError` for missing, huge or binary files."""
+    name = str(path)
+    limit = MAX_BYTES if max_bytes is None else max_bytes
+    try:
+        with open(path, "rb") as fh:
+            data = fh.read(limit + 1)
+    except IsADirectoryError:
+        raise ReadError("is a directory, not a SEC file", Location(file=name), "unreadable") from None
+    except FileNotFoundError:
+        raise ReadError("no such file", Location(file=name), "unreadable") from None
+    except OSError as exc:
+        raise ReadError(f"cannot read: {exc.strerror or exc}", Location(file=name), "unreadable") from None
+    if len(data) > limit:
+        raise ReadError(f"file is larger than the limit of {limit} bytes (set SEC_MAX_BYTES to raise it)",
+                        Location(file=name), "too-large")
+    return decode_text(data, name)
+
+
+def decode_text(data: bytes, name: str | None = None) -> str:
+    """UTF-8 text (BOM allowed); binary data gets a ReadError naming the byte offset and line."""
+    if b"\x00" in data[:8192]:
+        raise ReadError("binary data, not a text SEC file", Location(file=name), "not-text")
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = data.count(b"\n", 0, exc.start) + 1
+        raise ReadError(f"not UTF-8 text (bad byte at offset {exc.start})", Location(file=name, line=line),
+                        "not-text") from None
+    return text[1:] if text.startswith("\ufeff") else text
+
+
+def parse_json(text: str, name: str | None = None) -> Any:
+    """JSON data with syntax errors turned into a ReadError at line and column."""
+    try:
+        return json.loads(text, parse_constant=_reject_constant)
+    except json.JSONDecodeError as exc:
+        raise ReadError(f"invalid JSON: {exc.msg}", Location(file=name, line=exc.lineno, column=exc.colno),
+                        "bad-json") from None
+    except RecursionError:
+        raise ReadError("JSON nested too deeply", Location(file=name), "bad-json") from None
+    except ValueError as exc:
+        raise ReadError(f"invalid JSON: {exc}", Location(file=name), "bad-json") from None
+
+
+def _reject_constant(name: str) -> Any:
+    raise ValueError(f"{name} is not a JSON number")
+
+
+def loads(text: str | bytes, *, file: str | None = None, validate: bool = True) -> SEC:
+    """A SEC from the text of a JSON document.
+
+    Raises :class:`ReadError` for text that is not JSON and :class:`InvalidSEC`
+    (holding every problem found) for JSON that is not a valid SEC.
+    """
+    if isinstance(text, bytes):
+        text = decode_text(text, file)
+    doc = parse_json(text, file)
+    try:
+        return from_document(doc)
+    except InvalidSEC as exc:
+        raise exc.with_file(file) from None
+
+
+def load(fp: str | os.PathLike[str] | IO[str] | IO[bytes], *, validate: bool = True) -> SEC:
+    """A SEC from a JSON file path or an open file."""
+    if isinstance(fp, (str, os.PathLike)):
+        return loads(read_text_file(fp), file=str(fp))
+    data = fp.read()
+    return loads(data, file=getattr(fp, "name", None))
+
+
+class _Bad(Exception):
+    """Raised inside the fast reader; the slow validator then explains the problem."""
+
+
+def _tuple(value: Any, n: int | None = None) -> tuple[float, ...]:
+    if not isinstance(value, list) or (n is not None and len(value) != n):
+        raise _Bad
+    for v in value:
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            raise _Bad
+    return tuple(value)
+
+
+def _vec_or_num(value: Any) -> float | tuple[float, ...] | None:
+    if value is None:
+        return None
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        return value
+    return _tuple(value, 3)
+
+
+def _str(value: Any) -> str:
+    if not isinstance(value, str) or not value:
+        raise _Bad
+    return value
+
+
+def _pair(value: Any) -> tuple[str, str]:
+    if not isinstance(value, list) or len(value) != 2:
+        raise _Bad
+    return (_str(value[0]), _str(value[1]))
+
+
+def _confidence(value: Any) -> float | None:
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 <= value <= 1:
+        raise _Bad
+    return value
+
+
+def _build(doc: Any) -> SEC:
+    """The SEC of a document, or _Bad at the first thing the schema would reject."""
+    if not isinstance(doc, dict) or doc.get("format") != "sec" or not set(doc) <= set(_TOP_KEYS):
+        raise _Bad
+    version = doc.get("version")
+    if version is not None and (not isinstance(version, str) or not version.startswith("1.") or not version[2:].isdigit()):
+        raise _Bad
+    for key in ("id", "label"):
+        if key in doc and not isinstance(doc[key], str):
+            raise _Bad
+    if "manipulation" in doc and not (isinstance(doc["manipulation"], str) and doc["manipulation"]):
+        raise _Bad
+    meta = doc.get("meta")
+    if meta is not None and not isinstance(meta, dict):
+        raise _Bad
+    raw_nodes, raw_rows = doc.get("nodes"), doc.get("rows")
+    if not isinstance(raw_nodes, list) or not isinstance(raw_rows, list):
+        raise _Bad
+    nodes = []
+    for n in raw_nodes:
+        if not isinstance(n, dict) or not n.keys() <= _NODE_KEYS:
+            raise _Bad
+        role = n.get("role", "object")
+        label = n.get("label")
+        if role not in ("hand", "object", "tool", "background") or (label is not None and not isinstance(label, str)):
+            raise _Bad
+        nodes.append(Node(_str(n.get("id")), role, label))
+    rows = []
+    for r in raw_rows:
+        if not isinstance(r, dict) or not r.keys() <= _ROW_KEYS:
+            raise _Bad
+        rel = r.get("relations")
+        if isinstance(rel, str):
+            if not set(rel) <= {"A", "N", "T"}:
+                raise _Bad
+        elif isinstance(rel, list):
+            if any(isinstance(x, bool) or x not in ("A", "N", "T", 9, 0, 2) for x in rel):
+                raise _Bad
+            rel = parse_relations(rel) if rel else ""
+        else:
+            raise _Bad
+        rows.append(Row(_pair(r.get("pair")), rel, _confidence(r.get("confidence"))))
+    events = None
+    if "events" in doc:
+        raw_events = doc["events"]
+        if not isinstance(raw_events, list):
+            raise _Bad
+        events = []
+        for e in raw_events:
+            if not isinstance(e, dict):
+                raise _Bad
+            t, f = e.get("time"), e.get("frame")
+            if t is not None and (isinstance(t, bool) or not isinstance(t, (int, float))):
+                raise _Bad
+            if f is not None and (isinstance(f, bool) or not isinstance(f, int)):
+                raise _Bad
+            if ("time" in e and t is None) or ("frame" in e and f is None) or ("confidence" in e and e["confidence"] is None):
+                raise _Bad
+            extra = {k: v for k, v in e.items() if k not in ("time", "frame", "confidence")}
+            events.append(Event(t, f, _confidence(e.get("confidence")), extra))
+    anns = [_annotation(a) for a in doc.get("annotations", _bad_list(doc))]
+    return SEC(nodes, rows, events, anns, id=doc.get("id"), label=doc.get("label"),
+               manipulation=doc.get("manipulation"), meta=meta)
+
+
+def _bad_list(doc: Mapping[str, Any]) -> list[Any]:
+    if "annotations" in doc and not isinstance(doc["annotations"], list):
+        raise _Bad
+    return []
+
+
+def _annotation(a: Any) -> Annotation:
+    if not isinstance(a, dict) or not a.keys() <= _ANN_KEYS:
+        raise _Bad
+    event = a.get("event")
+    if isinstance(event, bool) or not isinstance(event, int) or event < 0:
+        raise _Bad
+    if ("node" in a) == ("pair" in a):
+        raise _Bad
+    node = _str(a["node"]) if "node" in a else None
+    pair = _pair(a["pair"]) if "pair" in a else None
+    pose = None
+    if "pose" in a:
+        p = a["pose"]
+        if not isinstance(p, dict) or not p.keys() <= _POSE_KEYS:
+            raise _Bad
+        pose = Pose(
+            _tuple(p["position"], 3) if "position" in p else None,  # type: ignore[arg-type]
+            _tuple(p["orientation"], 4) if "orientation" in p else None,  # type: ignore[arg-type]
+            _str(p["frame"]) if "frame" in p else None,
+        )
+    traj = None
+    if "trajectory" in a:
+        t = a["trajectory"]
+        if not isinstance(t, dict) or not t.keys() <= _TRAJ_KEYS:
+            raise _Bad
+        if "pattern" in t and t["pattern"] not in _PATTERNS:
+            raise _Bad
+        if "dynamic" in t and not isinstance(t["dynamic"], bool):
+            raise _Bad
+        if any(k in t and t[k] is None for k in _TRAJ_KEYS):
+            raise _Bad
+        traj = Trajectory(
+            t.get("pattern"), t.get("dynamic"), _vec_or_num(t.get("velocity")), _vec_or_num(t.get("acceleration")),
+            _tuple(t["start"], 3) if "start" in t else None,  # type: ignore[arg-type]
+            _tuple(t["end"], 3) if "end" in t else None,  # type: ignore[arg-type]
+        )
+    shape = a.get("hand_shape")
+    if "hand_shape" in a and shape not in _SHAPES:
+        raise _Bad
+    extra = a.get("extra", {})
+    if not isinstance(extra, dict):
+        raise _Bad
+    return Annotation(event, node, pair, pose, traj, shape, extra)
+
+
+def from_document(doc: Any) -> SEC:
+    """A SEC from JSON data; raises :class:`InvalidSEC` holding every error the validator finds."""
+    try:
+        return _build(doc)
+    except (_Bad, InvalidSEC, ValueError, TypeError, KeyError, AttributeError):
+        pass
+    from .validate import iter_errors
+
+    errors = [d for d in iter_errors(doc, rules=()) if d.is_error]
+    if not errors:  # the fast reader and the schema disagree: report, never accept silently
+        errors = [Diagnostic("invalid", "the document is not a valid SEC", Severity.ERROR, Location())]
+    raise InvalidSEC(errors)
+
+
+def document_parts(doc: Mapping[str, Any]) -> SEC:
+    """The typed SEC of a document that passed the schema, without the structural checks."""
+    return _build_unchecked(doc)
+
+
+def _build_unchecked(doc: Mapping[str, Any]) -> SEC:
+    nodes = [Node(n["id"], n.get("role", "object"), n.get("label")) for n in doc["nodes"]]
+    rows = []
+    for r in doc["rows"]:
+        rel = r["relations"]
+        rows.append(Row(tuple(r["pair"]), rel if isinstance(rel, str) else parse_relations(rel), r.get("confidence")))  # type: ignore[arg-type]
+    events = None
+    if "events" in doc:
+        events = [Event(e.get("time"), e.get("frame"), e.get("confidence"),
+                        {k: v for k, v in e.items() if k not in ("time", "frame", "confidence")}) for e in doc["events"]]
+    anns = [_annotation(a) for a in doc.get("annotations", [])]
+    return SEC(nodes, rows, events, anns, id=doc.get("id"), label=doc.get("label"),
+               manipulation=doc.get("manipulation"), meta=doc.get("meta"), _check=False)

@@ -1,0 +1,794 @@
+"""The Semantic Event Chain as an immutable value.
+
+A :class:`SEC` is a set of nodes (entities with a role), a sequence of key
+events (columns) and one row of relations per unordered pair of nodes
+(SPEC sections 1 and 8.1). Pairs that are not listed are ``N`` wherever both
+nodes are present and ``A`` otherwise, so SECs may leave out always-N rows.
+
+Values never change after construction; every operation returns a new SEC
+that shares what it did not change, so copies are cheap.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING, Any, Iterable, Iterator, Mapping, Sequence, overload
+
+from .errors import Diagnostic, InvalidSEC, Location, Severity
+from .relations import Codes, parse_relations
+
+if TYPE_CHECKING:  # networkx is imported only where graphs are asked for
+    import networkx as nx
+
+__all__ = [
+    "ROLES",
+    "HAND_SHAPES",
+    "TRAJECTORY_PATTERNS",
+    "Node",
+    "Event",
+    "Row",
+    "Pose",
+    "Trajectory",
+    "Annotation",
+    "Segment",
+    "SEC",
+    "pair_key",
+]
+
+ROLES = ("hand", "object", "tool", "background")
+#: Table IV of the paper
+HAND_SHAPES = ("flat", "point", "nail", "edge", "fist", "hook", "hollow", "grasp")
+TRAJECTORY_PATTERNS = ("linear", "circular", "repetitive", "rotational", "free")
+
+_PRESENT = str.maketrans("ANT", "011")
+_TOUCH = str.maketrans("ANT", "001")
+_ABSENT = str.maketrans("ANT", "100")
+
+
+def pair_key(a: str, b: str) -> frozenset[str]:
+    """The unordered key of a row."""
+    return frozenset((a, b))
+
+
+def _mask(relations: str, table: dict[int, int]) -> int:
+    """Bit mask of the events where the translated letter is 1 (event 0 is the top bit)."""
+    return int(relations.translate(table), 2) if relations else 0
+
+
+@dataclass(frozen=True)
+class Node:
+    """An entity of the scene: a hand, an object, a tool or the background."""
+
+    id: str
+    role: str = "object"
+    label: str | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        d: dict[str, Any] = {"id": self.id, "role": self.role}
+        if self.label is not None:
+            d["label"] = self.label
+        return d
+
+
+@dataclass(frozen=True)
+class Event:
+    """Metadata of one key event (column): time in seconds, frame number, learned confidence."""
+
+    time: float | None = None
+    frame: int | None = None
+    confidence: float | None = None
+    extra: Mapping[str, Any] = field(default_factory=dict)
+
+    @property
+    def is_empty(self) -> bool:
+        return self.time is None and self.frame is None and self.confidence is None and not self.extra
+
+    def to_dict(self) -> dict[str, Any]:
+        d: dict[str, Any] = {}
+        if self.time is not None:
+            d["time"] = self.time
+        if self.frame is not None:
+            d["frame"] = self.frame
+        if self.confidence is not None:
+            d["confidence"] = self.confidence
+        for k in sorted(self.extra):
+            d[k] = self.extra[k]
+        return d
+
+
+@dataclass(frozen=True)
+class Row:
+    """The relations of one unordered pair of nodes over all key events."""
+
+    pair: tuple[str, str]
+    relations: str
+    confidence: float | None = None
+
+    @property
+    def key(self) -> frozenset[str]:
+        return frozenset(self.pair)
+
+    @property
+    def changes(self) -> bool:
+        """Whether the relation ever changes: rows that never change carry no information."""
+        return len(set(self.relations)) > 1
+
+    def to_dict(self) -> dict[str, Any]:
+        d: dict[str, Any] = {"pair": list(self.pair), "relations": self.relations}
+        if self.confidence is not None:
+            d["confidence"] = self.confidence
+        return d
+
+
+@dataclass(frozen=True)
+class Pose:
+    """Position in metres and orientation as a unit quaternion (x, y, z, w), optionally relative to a node."""
+
+    position: tuple[float, float, float] | None = None
+    orientation: tuple[float, float, float, float] | None = None
+    frame: str | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        d: dict[str, Any] = {}
+        if self.position is not None:
+            d["position"] = list(self.position)
+        if self.orientation is not None:
+            d["orientation"] = list(self.orientation)
+        if self.frame is not None:
+            d["frame"] = self.frame
+        return d
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """Trajectory descriptors at a temporal anchor (SPEC section 8.1)."""
+
+    pattern: str | None = None
+    dynamic: bool | None = None
+    velocity: float | tuple[float, ...] | None = None
+    acceleration: float | tuple[float, ...] | None = None
+    start: tuple[float, float, float] | None = None
+    end: tuple[float, float, float] | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        d: dict[str, Any] = {}
+        for name in ("pattern", "dynamic", "velocity", "acceleration", "start", "end"):
+            value = getattr(self, name)
+            if value is not None:
+                d[name] = list(value) if isinstance(value, tuple) else value
+        return d
+
+
+@dataclass(frozen=True)
+class Annotation:
+    """Pose, trajectory and hand shape attached to a node or a pair at a key event.
+
+    ``extra`` keeps descriptors the toolkit does not model (e.g. unknown GraphML keys).
+    """
+
+    event: int
+    node: str | None = None
+    pair: tuple[str, str] | None = None
+    pose: Pose | None = None
+    trajectory: Trajectory | None = None
+    hand_shape: str | None = None
+    extra: Mapping[str, Any] = field(default_factory=dict)
+
+    @property
+    def target(self) -> str | tuple[str, str] | None:
+        return self.node if self.node is not None else self.pair
+
+    def to_dict(self) -> dict[str, Any]:
+        d: dict[str, Any] = {"event": self.event}
+        if self.node is not None:
+            d["node"] = self.node
+        if self.pair is not None:
+            d["pair"] = list(self.pair)
+        if self.pose is not None:
+            d["pose"] = self.pose.to_dict()
+        if self.trajectory is not None:
+            d["trajectory"] = self.trajectory.to_dict()
+        if self.hand_shape is not None:
+            d["hand_shape"] = self.hand_shape
+        if self.extra:
+            d["extra"] = {k: self.extra[k] for k in sorted(self.extra)}
+        return d
+
+
+@dataclass(frozen=True)
+class Segment:
+    """One manipulation primitive of a recording: hand, column span [start, stop) and its SEC."""
+
+    hand: str | None
+    start: int
+    stop: int
+    sec: "SEC"
+
+
+def _structure_diagnostics(
+    nodes: Sequence[Node], rows: Sequence[Row], n_events: int | None
+) -> list[Diagnostic]:
+    """Structural problems of already-typed parts (shared by the constructor and the validator)."""
+    out: list[Diagnostic] = []
+    ids: dict[str, int] = {}
+    for i, node in enumerate(nodes):
+        if node.id in ids:
+            out.append(
+                Diagnostic("duplicate-node", f"node id {node.id!r} is declared twice", Severity.ERROR,
+                           Location(node=node.id, path=("nodes", i)))
+            )
+        ids.setdefault(node.id, i)
+        if node.role not in ROLES:
+            out.append(
+                Diagnostic("bad-role", f"node {node.id!r} has role {node.role!r}, not one of {', '.join(ROLES)}",
+                           Severity.ERROR, Location(node=node.id, path=("nodes", i, "role")))
+            )
+    if not rows:
+        out.append(Diagnostic("no-rows", "the SEC has no rows", Severity.ERROR, Location(path=("rows",))))
+        return out
+    length = n_events if n_events is not None else len(rows[0].relations)
+    seen: dict[frozenset[str], int] = {}
+    for i, row in enumerate(rows):
+        a, b = row.pair
+        loc = Location(pair=row.pair, path=("rows", i))
+        if a == b:
+            out.append(Diagnostic("self-pair", f"row {i} pairs node {a!r} with itself", Severity.ERROR, loc))
+        for n in (a, b):
+            if n not in ids:
+                out.append(Diagnostic("undeclared-node", f"row {i} names node {n!r}, which is not declared",
+                                      Severity.ERROR, Location(pair=row.pair, node=n, path=("rows", i, "pair"))))
+        key = frozenset(row.pair)
+        if key in seen:
+            out.append(Diagnostic("duplicate-pair", f"pair {a}-{b} is listed twice (rows {seen[key]} and {i})",
+                                  Severity.ERROR, loc))
+        else:
+            seen[key] = i
+        rel = row.relations
+        if not set(rel) <= {"A", "N", "T"}:
+            bad = next(k for k, c in enumerate(rel) if c not in "ANT")
+            out.append(Diagnostic("bad-relation", f"relation {rel[bad]!r} is not one of A, N, T", Severity.ERROR,
+                                  Location(pair=row.pair, event=bad, path=("rows", i, "relations"))))
+        if len(rel) != length:
+            what = "the events list" if n_events is not None else "row 0"
+            out.append(Diagnostic("row-length", f"row {a}-{b} has {len(rel)} key events, {what} has {length}",
+                                  Severity.ERROR, Location(pair=row.pair, path=("rows", i, "relations"))))
+    if length == 0:
+        out.append(Diagnostic("no-events", "the SEC has no key events", Severity.ERROR, Location(path=("rows",))))
+    if out:
+        return out
+    out.extend(_absence_diagnostics(rows, length))
+    return out
+
+
+def _presence_masks(rows: Sequence[Row]) -> dict[str, int]:
+    pres: dict[str, int] = {}
+    for row in rows:
+        m = _mask(row.relations, _PRESENT)
+        a, b = row.pair
+        pres[a] = pres.get(a, 0) | m
+        pres[b] = pres.get(b, 0) | m
+    return pres
+
+
+def _absence_diagnostics(rows: Sequence[Row], length: int) -> list[Diagnostic]:
+    """A pair is A exactly when one of its nodes is absent (SPEC 8.1)."""
+    pres = _presence_masks(rows)
+    out = []
+    for i, row in enumerate(rows):
+        if "A" not in row.relations:
+            continue
+        a, b = row.pair
+        clash = _mask(row.relations, _ABSENT) & pres[a] & pres[b]
+        if clash:
+            k = length - clash.bit_length()
+            out.append(Diagnostic(
+                "absence-inconsistent",
+                f"row {a}-{b} is A at key event {k}, but both {a} and {b} are present there in other rows",
+                Severity.ERROR, Location(pair=row.pair, event=k, path=("rows", i, "relations"))))
+    return out
+
+
+class SEC:
+    """An immutable Semantic Event Chain.
+
+    Build one with :meth:`from_rows` (or :func:`sec_format.loads` from a file);
+    the constructor checks the structure and raises :class:`InvalidSEC`
+    holding every problem it found.
+    """
+
+    __slots__ = ("_nodes", "_events", "_rows", "_annotations", "id", "label", "manipulation", "meta",
+                 "_node_index", "_row_index", "_presence")
+
+    def __init__(
+        self,
+        nodes: Iterable[Node],
+        rows: Iterable[Row],
+        events: Iterable[Event] | None = None,
+        annotations: Iterable[Annotation] = (),
+        *,
+        id: str | None = None,
+        label: str | None = None,
+        manipulation: str | None = None,
+        meta: Mapping[str, Any] | None = None,
+        _check: bool = True,
+    ) -> None:
+        nodes_t = tuple(nodes)
+        rows_t = tuple(rows)
+        events_t = tuple(events) if events is not None else None
+        if _check:
+            problems = _structure_diagnostics(nodes_t, rows_t, len(events_t) if events_t is not None else None)
+            ids = {n.id for n in nodes_t}
+            k = len(events_t) if events_t is not None else (len(rows_t[0].relations) if rows_t else 0)
+            for i, ann in enumerate(annotations := tuple(annotations)):
+                problems.extend(_annotation_diagnostics(ann, i, ids, k))
+            errors = [p for p in problems if p.is_error]
+            if errors:
+                raise InvalidSEC(errors)
+        else:
+            annotations = tuple(annotations)
+        if events_t is None:
+            n = len(rows_t[0].relations) if rows_t else 0
+            events_t = (Event(),) * n
+        self._nodes = nodes_t
+        self._rows = rows_t
+        self._events = events_t
+        self._annotations = annotations
+        self.id = id
+        self.label = label
+        self.manipulation = manipulation
+        self.meta: Mapping[str, Any] = dict(meta or {})
+        self._node_index: dict[str, Node] | None = None
+        self._row_index: dict[frozenset[str], Row] | None = None
+        self._presence: dict[str, int] | None = None
+
+    # ----------------------------------------------------------------- building
+    @classmethod
+    def from_rows(
+        cls,
+        rows: Mapping[str | tuple[str, str], str | Sequence[object]] | Iterable[Sequence[object]],
+        nodes: Iterable[Node | str] | Mapping[str, str] | None = None,
+        events: Iterable[Event | Mapping[str, Any]] | None = None,
+        annotations: Iterable[Annotation] = (),
+        *,
+        codes: Codes = "sec",
+        id: str | None = None,
+        label: str | None = None,
+        manipulation: str | None = None,
+        meta: Mapping[str, Any] | None = None,
+    ) -> "SEC":
+        """A SEC from rows given as ``{"hand,cup": "NTN"}``, ``{("hand","cup"): [0,2,0]}`` or ``[["hand","cup","NTN"], ...]``.
+
+        ``nodes`` gives roles (``{"hand": "hand"}``, Node objects, or plain ids);
+        nodes only named in rows become objects, except ids ``hand``/``H``
+        (hand) and ``G``/``background`` (background) when no roles are given.
+        """
+        parsed: list[Row] = []
+        items: Iterable[tuple[Any, Any]]
+        if isinstance(rows, Mapping):
+            items = rows.items()
+        else:
+            items = ((tuple(r[:2]), r[2] if len(r) == 3 else r[2:]) for r in rows)  # type: ignore[index]
+        for key, rel in items:
+            if isinstance(key, str):
+                parts = [p.strip() for p in (key.split(",") if "," in key else key.split("-") if "-" in key else key.split())]
+            else:
+                parts = [str(p) for p in key]
+            if len(parts) != 2:
+                raise InvalidSEC([Diagnostic("bad-pair", f"row key {key!r} does not name two nodes", Severity.ERROR,
+                                             Location())])
+            try:
+                letters = parse_relations(rel, codes)
+            except ValueError as exc:
+                raise InvalidSEC([Diagnostic("bad-relation", str(exc), Severity.ERROR,
+                                             Location(pair=(parts[0], parts[1])))]) from None
+            parsed.append(Row((parts[0], parts[1]), letters))
+        node_list: list[Node] = []
+        if isinstance(nodes, Mapping):
+            node_list = [Node(k, v) for k, v in nodes.items()]
+        elif nodes is not None:
+            node_list = [n if isinstance(n, Node) else Node(str(n), infer_role(str(n))) for n in nodes]
+        declared = {n.id for n in node_list}
+        for row in parsed:
+            for n in row.pair:
+                if n not in declared:
+                    declared.add(n)
+                    node_list.append(Node(n, infer_role(n) if nodes is None else "object"))
+        ev = None if events is None else [e if isinstance(e, Event) else _event_from_mapping(e) for e in events]
+        return cls(node_list, parsed, ev, annotations, id=id, label=label, manipulation=manipulation, meta=meta)
+
+    def replace(self, **changes: Any) -> "SEC":
+        """A copy with some parts replaced (nodes, rows, events, annotations, id, label, manipulation, meta)."""
+        parts: dict[str, Any] = dict(
+            nodes=self._nodes, rows=self._rows, events=self._events, annotations=self._annotations,
+            id=self.id, label=self.label, manipulation=self.manipulation, meta=self.meta,
+        )
+        check = changes.pop("_check", True)
+        parts.update(changes)
+        return SEC(parts.pop("nodes"), parts.pop("rows"), parts.pop("events"), parts.pop("annotations"),
+                   _check=check, **parts)
+
+    # ---------------------------------------------------------------- accessors
+    @property
+    def nodes(self) -> tuple[Node, ...]:
+        return self._nodes
+
+    @property
+    def node_ids(self) -> tuple[str, ...]:
+        return tuple(n.id for n in self._nodes)
+
+    @property
+    def rows(self) -> tuple[Row, ...]:
+        return self._rows
+
+    @property
+    def events(self) -> tuple[Event, ...]:
+        return self._events
+
+    @property
+    def annotations(self) -> tuple[Annotation, ...]:
+        return self._annotations
+
+    @property
+    def n_events(self) -> int:
+        return len(self._events)
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """(rows, key events)."""
+        return (len(self._rows), len(self._events))
+
+    def __len__(self) -> int:
+        return len(self._events)
+
+    def node(self, node_id: str) -> Node:
+        if self._node_index is None:
+            self._node_index = {n.id: n for n in self._nodes}
+        try:
+            return self._node_index[node_id]
+        except KeyError:
+            raise KeyError(f"no node {node_id!r}") from None
+
+    def nodes_with_role(self, role: str) -> tuple[Node, ...]:
+        return tuple(n for n in self._nodes if n.role == role)
+
+    @property
+    def hands(self) -> tuple[str, ...]:
+        return tuple(n.id for n in self._nodes if n.role == "hand")
+
+    def _index(self) -> dict[frozenset[str], Row]:
+        if self._row_index is None:
+            self._row_index = {frozenset(r.pair): r for r in self._rows}
+        return self._row_index
+
+    def has_row(self, a: str, b: str) -> bool:
+        return frozenset((a, b)) in self._index()
+
+    def row(self, a: str, b: str) -> str:
+        """The relations of pair a-b; a pair not listed is N where both nodes are present, else A."""
+        r = self._index().get(frozenset((a, b)))
+        if r is not None:
+            return r.relations
+        self.node(a), self.node(b)
+        both = self.presence_mask(a) & self.presence_mask(b)
+        n = self.n_events
+        return "".join("N" if both >> (n - 1 - k) & 1 else "A" for k in range(n))
+
+    def column(self, k: int) -> dict[tuple[str, str], str]:
+        """The relation of every listed row at key event ``k`` (negative indices count from the end)."""
+        k = self._event_index(k)
+        return {r.pair: r.relations[k] for r in self._rows}
+
+    def _event_index(self, k: int) -> int:
+        n = self.n_events
+        if not -n <= k < n:
+            raise IndexError(f"key event {k} out of range (the SEC has {n})")
+        return k % n
+
+    def presence_mask(self, node_id: str) -> int:
+        if self._presence is None:
+            self._presence = _presence_masks(self._rows)
+        if node_id not in self._presence:
+            self.node(node_id)
+            return (1 << self.n_events) - 1  # a node without rows is taken as always present
+        return self._presence[node_id]
+
+    def present(self, k: int) -> frozenset[str]:
+        """The nodes that exist at key event ``k``, derived from the rows."""
+        k = self._event_index(k)
+        bit = 1 << (self.n_events - 1 - k)
+        return frozenset(n.id for n in self._nodes if self.presence_mask(n.id) & bit)
+
+    def presence(self) -> dict[str, str]:
+        """Per node a string of ``1``/``0`` over the key events: present or absent."""
+        n = self.n_events
+        return {node.id: format(self.presence_mask(node.id), f"0{n}b") for node in self._nodes}
+
+    def touching(self, k: int) -> list[tuple[str, str]]:
+        """Pairs that touch at key event ``k``."""
+        k = self._event_index(k)
+        return [r.pair for r in self._rows if r.relations[k] == "T"]
+
+    def graph(self, k: int) -> "nx.Graph":
+        """The scene at key event ``k``: present nodes (with role and label), an edge per touching pair."""
+        import networkx as nx
+
+        k = self._event_index(k)
+        g = nx.Graph(event=k, **self._events[k].to_dict())
+        present = self.present(k)
+        for node in self._nodes:
+            if node.id in present:
+                attrs = {"role": node.role}
+                if node.label is not None:
+                    attrs["label"] = node.label
+                g.add_node(node.id, **attrs)
+        g.add_edges_from(self.touching(k))
+        return g
+
+    def graphs(self) -> list["nx.Graph"]:
+        """The graph at every key event, in order: the manipulation as a graph sequence."""
+        return [self.graph(k) for k in range(self.n_events)]
+
+    def annotations_at(self, k: int) -> tuple[Annotation, ...]:
+        k = self._event_index(k)
+        return tuple(a for a in self._annotations if a.event == k)
+
+    # --------------------------------------------------------------- operations
+    def compressed(self) -> "SEC":
+        """Merge every column equal to its predecessor (it is no key event); metadata of the first is kept."""
+        if self.n_events <= 1:
+            return self
+        keep = [0]
+        cols = list(zip(*(r.relations for r in self._rows)))
+        for k in range(1, len(cols)):
+            if cols[k] != cols[k - 1]:
+                keep.append(k)
+        if len(keep) == self.n_events:
+            return self
+        return self._take_columns(keep, merge=True)
+
+    def informative(self) -> "SEC":
+        """Drop rows that never change and the nodes left without rows (SPEC section 5)."""
+        rows = tuple(r for r in self._rows if r.changes)
+        if len(rows) == len(self._rows):
+            return self
+        if not rows:
+            raise InvalidSEC([Diagnostic("no-rows", "no row of the SEC ever changes: nothing informative is left",
+                                         Severity.ERROR, Location())])
+        used = {n for r in rows for n in r.pair}
+        nodes = tuple(n for n in self._nodes if n.id in used)
+        anns = tuple(a for a in self._annotations if _annotation_uses(a, used))
+        return self.replace(nodes=nodes, rows=rows, annotations=anns, _check=False)
+
+    def reversed(self) -> "SEC":
+        """Time inversion: the columns in reverse order (Construct reversed is Take-down)."""
+        n = self.n_events
+        rows = tuple(replace(r, relations=r.relations[::-1]) for r in self._rows)
+        times = [e.time for e in self._events if e.time is not None]
+        frames = [e.frame for e in self._events if e.frame is not None]
+        t0, t1 = (min(times), max(times)) if times else (0.0, 0.0)
+        f0, f1 = (min(frames), max(frames)) if frames else (0, 0)
+        events = tuple(
+            replace(e, time=None if e.time is None else t0 + t1 - e.time,
+                    frame=None if e.frame is None else f0 + f1 - e.frame)
+            for e in reversed(self._events)
+        )
+        anns = tuple(replace(a, event=n - 1 - a.event) for a in self._annotations)
+        return self.replace(rows=rows, events=events, annotations=anns, _check=False)
+
+    def relabeled(self, mapping: Mapping[str, str]) -> "SEC":
+        """Node ids renamed by ``mapping`` (ids not in it stay); the renaming must stay one-to-one."""
+        def m(x: str) -> str:
+            return mapping.get(x, x)
+
+        new_ids = [m(n.id) for n in self._nodes]
+        if len(set(new_ids)) != len(new_ids):
+            raise ValueError("relabeling maps two nodes to the same id")
+        nodes = tuple(replace(n, id=m(n.id)) for n in self._nodes)
+        rows = tuple(replace(r, pair=(m(r.pair[0]), m(r.pair[1]))) for r in self._rows)
+        def rename(a: Annotation) -> Annotation:
+            pose = a.pose
+            if pose is not None and pose.frame is not None:
+                pose = replace(pose, frame=m(pose.frame))
+            return replace(a, node=None if a.node is None else m(a.node),
+                           pair=None if a.pair is None else (m(a.pair[0]), m(a.pair[1])), pose=pose)
+
+        anns = tuple(rename(a) for a in self._annotations)
+        return self.replace(nodes=nodes, rows=rows, annotations=anns, _check=False)
+
+    def without_nodes(self, drop: Iterable[str]) -> "SEC":
+        """The SEC with some nodes and all their rows and annotations removed."""
+        gone = set(drop)
+        keep = {n.id for n in self._nodes} - gone
+        rows = tuple(r for r in self._rows if not gone.intersection(r.pair))
+        nodes = tuple(n for n in self._nodes if n.id in keep)
+        anns = tuple(a for a in self._annotations if _annotation_uses(a, keep))
+        return self.replace(nodes=nodes, rows=rows, annotations=anns)
+
+    @overload
+    def __getitem__(self, item: slice) -> "SEC": ...
+    @overload
+    def __getitem__(self, item: int) -> dict[tuple[str, str], str]: ...
+    def __getitem__(self, item: slice | int) -> "SEC | dict[tuple[str, str], str]":
+        """``sec[k]`` is column k; ``sec[a:b]`` the SEC of key events a..b-1."""
+        if isinstance(item, slice):
+            keep = list(range(self.n_events))[item]
+            if not keep:
+                raise IndexError("an empty slice of key events is no SEC")
+            return self._take_columns(keep)
+        return self.column(item)
+
+    def _take_columns(self, keep: Sequence[int], merge: bool = False) -> "SEC":
+        rows = tuple(replace(r, relations="".join(r.relations[k] for k in keep)) for r in self._rows)
+        events = tuple(self._events[k] for k in keep)
+        # an annotation on a merged column moves to the key event that absorbed it
+        target: dict[int, int] = {}
+        pos = 0
+        for k in range(self.n_events):
+            while pos + 1 < len(keep) and keep[pos + 1] <= k:
+                pos += 1
+            if k in keep or (merge and keep[pos] <= k):
+                target[k] = pos
+        anns = tuple(replace(a, event=target[a.event]) for a in self._annotations if a.event in target)
+        return self.replace(rows=rows, events=events, annotations=anns, _check=False)
+
+    # ------------------------------------------------------------- comparisons
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, SEC):
+            return NotImplemented
+        return (
+            self._nodes == other._nodes and self._rows == other._rows and self._events == other._events
+            and self._annotations == other._annotations and self.id == other.id and self.label == other.label
+            and self.manipulation == other.manipulation and dict(self.meta) == dict(other.meta)
+        )
+
+    def __hash__(self) -> int:
+        return hash((self._nodes, self._rows))
+
+    def same_chain(self, other: "SEC") -> bool:
+        """Same nodes, roles and relations (row order and unlisted always-N rows aside), ignoring metadata."""
+        if self.n_events != other.n_events or {(n.id, n.role) for n in self._nodes} != {(n.id, n.role) for n in other._nodes}:
+            return False
+        ids = self.node_ids
+        return all(self.row(a, b) == other.row(a, b) for i, a in enumerate(ids) for b in ids[i + 1:])
+
+    def equivalent(self, other: "SEC") -> bool:
+        """Equal up to renaming of nodes: the graph sequences are isomorphic with roles respected."""
+        if self.n_events != other.n_events or len(self._nodes) != len(other._nodes):
+            return False
+        if sorted(n.role for n in self._nodes) != sorted(n.role for n in other._nodes):
+            return False
+        from networkx.algorithms.isomorphism import GraphMatcher
+
+        g1, g2 = self._signature_graph(), other._signature_graph()
+        if sorted(d["sig"] for _, d in g1.nodes(data=True)) != sorted(d["sig"] for _, d in g2.nodes(data=True)):
+            return False
+        if sorted(d["rel"] for *_, d in g1.edges(data=True)) != sorted(d["rel"] for *_, d in g2.edges(data=True)):
+            return False
+        matcher = GraphMatcher(g1, g2, node_match=lambda a, b: a["sig"] == b["sig"],
+                               edge_match=lambda a, b: a["rel"] == b["rel"])
+        return bool(matcher.is_isomorphic())
+
+    def _signature_graph(self) -> "nx.Graph":
+        """Nodes labelled (role, presence); an edge for every row that differs from the implied one."""
+        import networkx as nx
+
+        g = nx.Graph()
+        pres = self.presence()
+        for n in self._nodes:
+            g.add_node(n.id, sig=(n.role, pres[n.id]))
+        full = (1 << self.n_events) - 1
+        for r in self._rows:
+            a, b = r.pair
+            both = self.presence_mask(a) & self.presence_mask(b)
+            if _mask(r.relations, _TOUCH) == 0 and _mask(r.relations, _PRESENT) == both & full:
+                continue  # the row says only what presence implies
+            g.add_edge(a, b, rel=r.relations)
+        return g
+
+    # ------------------------------------------------------------- primitives
+    def hand_free(self, hand: str) -> list[bool]:
+        """Per key event, whether ``hand`` touches nothing."""
+        touch = 0
+        for r in self._rows:
+            if hand in r.pair:
+                touch |= _mask(r.relations, _TOUCH)
+        n = self.n_events
+        return [not (touch >> (n - 1 - k) & 1) for k in range(n)]
+
+    def segments(self) -> list[Segment]:
+        """Split into manipulation primitives at the key events where a hand becomes free (SPEC 2, rule 4).
+
+        Each primitive runs from the last free key event before the hand touches
+        to the first free one after; with several hands each is split on its own
+        and the other hands' rows are left out of its primitives. A SEC without
+        hands or contact is one segment.
+        """
+        hands = self.hands
+        found: list[Segment] = []
+        for h in hands:
+            free = self.hand_free(h)
+            others = [x for x in hands if x != h]
+            k, n = 0, len(free)
+            while k < n:
+                if free[k]:
+                    k += 1
+                    continue
+                start = k - 1 if k > 0 else 0
+                stop = k
+                while stop < n and not free[stop]:
+                    stop += 1
+                end = min(stop + 1, n)
+                part = self[start:end]
+                if others:
+                    part = part.without_nodes(others)
+                found.append(Segment(h, start, end, part))
+                k = stop
+        if not found:
+            return [Segment(None, 0, self.n_events, self)]
+        found.sort(key=lambda s: (s.start, s.stop, s.hand or ""))
+        return found
+
+    # --------------------------------------------------------------- display
+    def __repr__(self) -> str:
+        name = f" {self.id!r}" if self.id else ""
+        return f"<SEC{name} {len(self._nodes)} nodes, {len(self._rows)} rows x {self.n_events} key events>"
+
+    def table(self) -> str:
+        """The SEC as a plain table, one line per row, as in the paper's figures."""
+        width = max((len(f"{a}-{b}") for a, b in (r.pair for r in self._rows)), default=0)
+        return "\n".join(f"{(r.pair[0] + '-' + r.pair[1]).ljust(width)}  {' '.join(r.relations)}" for r in self._rows)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The canonical JSON document (SPEC 8.1) as Python data."""
+        from .document import to_document
+
+        return to_document(self)
+
+    @classmethod
+    def from_dict(cls, doc: Mapping[str, Any]) -> "SEC":
+        """A SEC from a JSON document; raises :class:`InvalidSEC` with every problem found."""
+        from .document import from_document
+
+        return from_document(doc)
+
+
+def infer_role(node_id: str) -> str:
+    """The role suggested by a conventional id: ``H``/``hand*`` a hand, ``G``/``background``/``ground`` background."""
+    low = node_id.lower()
+    if low in ("h", "hand") or (low.startswith("hand") and low[4:].lstrip("_-").isdigit()) or low in ("lefthand", "righthand", "left_hand", "right_hand"):
+        return "hand"
+    if low in ("g", "background", "ground"):
+        return "background"
+    return "object"
+
+
+def _annotation_uses(a: Annotation, keep: set[str]) -> bool:
+    if a.node is not None and a.node not in keep:
+        return False
+    if a.pair is not None and not set(a.pair) <= keep:
+        return False
+    return True
+
+
+def _annotation_diagnostics(ann: Annotation, i: int, ids: set[str], n_events: int) -> list[Diagnostic]:
+    out = []
+    path: tuple[str | int, ...] = ("annotations", i)
+    if not 0 <= ann.event < n_events:
+        out.append(Diagnostic("annotation-event", f"annotation {i} refers to key event {ann.event}, the SEC has {n_events}",
+                              Severity.ERROR, Location(event=ann.event, path=path + ("event",))))
+    for n in ([ann.node] if ann.node is not None else []) + (list(ann.pair) if ann.pair else []):
+        if n not in ids:
+            out.append(Diagnostic("annotation-node", f"annotation {i} names node {n!r}, which is not declared",
+                                  Severity.ERROR, Location(node=n, event=ann.event, path=path)))
+    if ann.pose is not None and ann.pose.frame is not None and ann.pose.frame not in ids:
+        out.append(Diagnostic("annotation-node", f"annotation {i} gives a pose relative to {ann.pose.frame!r}, which is not declared",
+                              Severity.ERROR, Location(node=ann.pose.frame, event=ann.event, path=path + ("pose", "frame"))))
+    if ann.node is None and ann.pair is None:
+        out.append(Diagnostic("annotation-target", f"annotation {i} names neither a node nor a pair", Severity.ERROR,
+                              Location(event=ann.event, path=path)))
+    return out
+
+
+def _event_from_mapping(d: Mapping[str, Any]) -> Event:
+    extra = {k: v for k, v in d.items() if k not in ("time", "frame", "confidence")}
+    return Event(d.get("time"), d.get("frame"), d.get("confidence"), extra)
