@@ -23,9 +23,9 @@ COMMANDS: dict[str, str] = {
     "ontology": "sec_format.commands.ontology:ontology",
     "query": "sec_format.commands.ontology:query",
     "classify": "sec_format.commands.recognition:classify",
-    "similarity": "sec_format.commands.recognition:similarity",
-    "learn": "sec_format.commands.recognition:learn",
-    "matrix": "sec_format.commands.recognition:matrix",
+    "similarity": "sec_format.commands.compare:similarity",
+    "learn": "sec_format.commands.compare:learn",
+    "matrix": "sec_format.commands.compare:matrix",
     "render": "sec_format.commands.recognition:render",
     "extract": "sec_format.commands.mcap:extract",
 }
