@@ -9,7 +9,12 @@ from __future__ import annotations
 import importlib
 from typing import TYPE_CHECKING, Any
 
+from pathlib import Path
+
+from ._layout import install as _install_layout
 from ._version import __version__
+
+_install_layout(Path(__file__).parent)
 
 if TYPE_CHECKING:
     from .document import dump, dumps, load, loads
@@ -17,7 +22,7 @@ if TYPE_CHECKING:
     from .model import SEC, Annotation, Event, Node, Pose, Row, Segment, Trajectory
     from .relations import Relation, parse_relations
     from .textformat import dump_text, dumps_text, load_text, loads_text
-    from .validate import is_valid, iter_errors, validate
+    from .validation import is_valid, iter_errors, validate
 
 _EXPORTS: dict[str, str] = {
     "SEC": "model", "Node": "model", "Event": "model", "Row": "model", "Pose": "model",
@@ -27,7 +32,7 @@ _EXPORTS: dict[str, str] = {
     "InvalidSEC": "errors", "ReadError": "errors",
     "load": "document", "loads": "document", "dump": "document", "dumps": "document",
     "load_text": "textformat", "loads_text": "textformat", "dump_text": "textformat", "dumps_text": "textformat",
-    "iter_errors": "validate", "validate": "validate", "is_valid": "validate",
+    "iter_errors": "validation", "validate": "validation", "is_valid": "validation",
     "read": "converters.registry", "write": "converters.registry",
 }
 

@@ -189,7 +189,7 @@ def _reject_constant(name: str) -> Any:
     raise ValueError(f"{name} is not a JSON number")
 
 
-def loads(text: str | bytes, *, file: str | None = None, validate: bool = True) -> SEC:
+def loads(text: str | bytes, *, file: str | None = None) -> SEC:
     """A SEC from the text of a JSON document.
 
     Raises :class:`ReadError` for text that is not JSON and :class:`InvalidSEC`
@@ -204,7 +204,7 @@ def loads(text: str | bytes, *, file: str | None = None, validate: bool = True) 
         raise exc.with_file(file) from None
 
 
-def load(fp: str | os.PathLike[str] | IO[str] | IO[bytes], *, validate: bool = True) -> SEC:
+def load(fp: str | os.PathLike[str] | IO[str] | IO[bytes]) -> SEC:
     """A SEC from a JSON file path or an open file."""
     if isinstance(fp, (str, os.PathLike)):
         return loads(read_text_file(fp), file=str(fp))
@@ -375,7 +375,7 @@ def from_document(doc: Any) -> SEC:
         return _build(doc)
     except (_Bad, InvalidSEC, ValueError, TypeError, KeyError, AttributeError):
         pass
-    from .validate import iter_errors
+    from .validation import iter_errors
 
     errors = [d for d in iter_errors(doc, rules=()) if d.is_error]
     if not errors:  # the fast reader and the schema disagree: report, never accept silently

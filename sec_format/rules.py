@@ -1,7 +1,7 @@
 """Rule sets run by the validator after the structural checks.
 
 A rule set is a function ``(sec) -> iterable of Diagnostic`` registered under a
-name. The structural checks live in :mod:`sec_format.validate`; the rules of a
+name. The structural checks live in :mod:`sec_format.validation`; the rules of a
 manipulation primitive and of a claimed manipulation (checked against the
 ontology) register here, so ``iter_errors`` and ``sec validate`` pick them up
 without knowing where they come from.

@@ -18,7 +18,7 @@ def _diagnose(path: str, fmt: str | None, rules: tuple[str, ...] | None) -> tupl
     """Exit status and diagnostics of one input."""
     from ..converters.registry import detect, get_format
     from ..document import parse_json, read_text_file
-    from ..validate import iter_errors
+    from ..validation import iter_errors
 
     try:
         f = get_format(fmt) if fmt else detect(path)

@@ -18,7 +18,7 @@ def demo(directory: str, colour: bool | None) -> None:
     """Write the six fundamental SECs (Fig. 7a) to DIRECTORY, validate and show them."""
     from ..document import dump, load
     from ..fundamental import fundamental_secs
-    from ..validate import iter_errors
+    from ..validation import iter_errors
     from .core import render_table
 
     out = Path(directory)
