@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 from pathlib import Path
 from typing import IO, Any, Mapping
 
@@ -41,6 +42,9 @@ _ANN_KEYS = frozenset(("event", "node", "pair", "pose", "trajectory", "hand_shap
 _POSE_KEYS = frozenset(("position", "orientation", "frame"))
 _TRAJ_KEYS = frozenset(("pattern", "dynamic", "velocity", "acceleration", "start", "end"))
 _PATTERNS = frozenset(("linear", "circular", "repetitive", "rotational", "free"))
+_LETTERS = frozenset("ANT")
+_ROLES = frozenset(("hand", "object", "tool", "background"))
+_VERSION = re.compile(r"^1\.[0-9]+$")  # the schema's pattern, with its re.search semantics
 _SHAPES = frozenset(("flat", "point", "nail", "edge", "fist", "hook", "hollow", "grasp"))
 
 
@@ -175,7 +179,7 @@ def decode_text(data: bytes, name: str | None = None) -> str:
 def parse_json(text: str, name: str | None = None) -> Any:
     """JSON data with syntax errors turned into a ReadError at line and column."""
     try:
-        return json.loads(text, parse_constant=_reject_constant)
+        return _DECODER.decode(text)
     except json.JSONDecodeError as exc:
         raise ReadError(f"invalid JSON: {exc.msg}", Location(file=name, line=exc.lineno, column=exc.colno),
                         "bad-json") from None
@@ -187,6 +191,9 @@ def parse_json(text: str, name: str | None = None) -> Any:
 
 def _reject_constant(name: str) -> Any:
     raise ValueError(f"{name} is not a JSON number")
+
+
+_DECODER = json.JSONDecoder(parse_constant=_reject_constant)
 
 
 def loads(text: str | bytes, *, file: str | None = None) -> SEC:
@@ -245,9 +252,7 @@ def _pair(value: Any) -> tuple[str, str]:
     return (_str(value[0]), _str(value[1]))
 
 
-def _confidence(value: Any) -> float | None:
-    if value is None:
-        return None
+def _confidence(value: Any) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 <= value <= 1:
         raise _Bad
     return value
@@ -257,44 +262,51 @@ def _build(doc: Any) -> SEC:
     """The SEC of a document, or _Bad at the first thing the schema would reject."""
     if not isinstance(doc, dict) or doc.get("format") != "sec" or not set(doc) <= set(_TOP_KEYS):
         raise _Bad
-    version = doc.get("version")
-    if version is not None and (not isinstance(version, str) or not version.startswith("1.") or not version[2:].isdigit()):
+    if "version" in doc and not (type(doc["version"]) is str and _VERSION.search(doc["version"])):
         raise _Bad
     for key in ("id", "label"):
-        if key in doc and not isinstance(doc[key], str):
+        if key in doc and type(doc[key]) is not str:
             raise _Bad
-    if "manipulation" in doc and not (isinstance(doc["manipulation"], str) and doc["manipulation"]):
+    if "manipulation" in doc and not (type(doc["manipulation"]) is str and doc["manipulation"]):
+        raise _Bad
+    if "meta" in doc and type(doc["meta"]) is not dict:
         raise _Bad
     meta = doc.get("meta")
-    if meta is not None and not isinstance(meta, dict):
-        raise _Bad
     raw_nodes, raw_rows = doc.get("nodes"), doc.get("rows")
-    if not isinstance(raw_nodes, list) or not isinstance(raw_rows, list):
+    if type(raw_nodes) is not list or type(raw_rows) is not list:
         raise _Bad
     nodes = []
     for n in raw_nodes:
-        if not isinstance(n, dict) or not n.keys() <= _NODE_KEYS:
+        if type(n) is not dict or not n.keys() <= _NODE_KEYS:
             raise _Bad
         role = n.get("role", "object")
-        label = n.get("label")
-        if role not in ("hand", "object", "tool", "background") or (label is not None and not isinstance(label, str)):
+        if type(role) is not str or role not in _ROLES:
             raise _Bad
-        nodes.append(Node(_str(n.get("id")), role, label))
+        if "label" in n and type(n["label"]) is not str:
+            raise _Bad
+        nodes.append(Node(_str(n.get("id")), role, n.get("label")))
     rows = []
+    append = rows.append
+    letters = _LETTERS
     for r in raw_rows:
-        if not isinstance(r, dict) or not r.keys() <= _ROW_KEYS:
+        if type(r) is not dict or not r.keys() <= _ROW_KEYS:
             raise _Bad
-        rel = r.get("relations")
-        if isinstance(rel, str):
-            if not set(rel) <= {"A", "N", "T"}:
+        pair, rel = r.get("pair"), r.get("relations")
+        if type(pair) is not list or len(pair) != 2:
+            raise _Bad
+        a, b = pair
+        if type(a) is not str or type(b) is not str or not a or not b:
+            raise _Bad
+        if type(rel) is str:
+            if not letters.issuperset(rel):
                 raise _Bad
-        elif isinstance(rel, list):
+        elif type(rel) is list:
             if any(isinstance(x, bool) or x not in ("A", "N", "T", 9, 0, 2) for x in rel):
                 raise _Bad
             rel = parse_relations(rel) if rel else ""
         else:
             raise _Bad
-        rows.append(Row(_pair(r.get("pair")), rel, _confidence(r.get("confidence"))))
+        append(Row((a, b), rel, _confidence(r["confidence"]) if "confidence" in r else None))
     events = None
     if "events" in doc:
         raw_events = doc["events"]
@@ -312,7 +324,7 @@ def _build(doc: Any) -> SEC:
             if ("time" in e and t is None) or ("frame" in e and f is None) or ("confidence" in e and e["confidence"] is None):
                 raise _Bad
             extra = {k: v for k, v in e.items() if k not in ("time", "frame", "confidence")}
-            events.append(Event(t, f, _confidence(e.get("confidence")), extra))
+            events.append(Event(t, f, _confidence(e["confidence"]) if "confidence" in e else None, extra))
     anns = [_annotation(a) for a in doc.get("annotations", _bad_list(doc))]
     return SEC(nodes, rows, events, anns, id=doc.get("id"), label=doc.get("label"),
                manipulation=doc.get("manipulation"), meta=meta)
@@ -369,12 +381,26 @@ def _annotation(a: Any) -> Annotation:
     return Annotation(event, node, pair, pose, traj, shape, extra)
 
 
+def quick_build(doc: Any) -> SEC | None:
+    """The SEC of a valid document, ``None`` where the schema would reject it.
+
+    Raises :class:`InvalidSEC` for a document that passes the schema but breaks
+    the structure of a chain.
+    """
+    try:
+        return _build(doc)
+    except InvalidSEC:
+        raise
+    except (_Bad, ValueError, TypeError, KeyError, AttributeError):
+        return None
+
+
 def from_document(doc: Any) -> SEC:
     """A SEC from JSON data; raises :class:`InvalidSEC` holding every error the validator finds."""
     try:
         return _build(doc)
     except (_Bad, InvalidSEC, ValueError, TypeError, KeyError, AttributeError):
-        pass
+        pass  # the validator explains every problem, not only the first
     from .validation import iter_errors
 
     errors = [d for d in iter_errors(doc, rules=()) if d.is_error]

@@ -12,7 +12,7 @@ that shares what it did not change, so copies are cheap.
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
-from typing import TYPE_CHECKING, Any, Iterable, Iterator, Mapping, Sequence, overload
+from typing import TYPE_CHECKING, Any, Iterable, Mapping, NamedTuple, Sequence, overload
 
 from .errors import Diagnostic, InvalidSEC, Location, Severity
 from .relations import Codes, parse_relations
@@ -96,9 +96,8 @@ class Event:
         return d
 
 
-@dataclass(frozen=True)
-class Row:
-    """The relations of one unordered pair of nodes over all key events."""
+class Row(NamedTuple):
+    """The relations of one unordered pair of nodes over all key events (a light immutable tuple)."""
 
     pair: tuple[str, str]
     relations: str
@@ -228,30 +227,16 @@ def _structure_diagnostics(
         return out
     length = n_events if n_events is not None else len(rows[0].relations)
     seen: dict[frozenset[str], int] = {}
+    letters = _LETTERS
     for i, row in enumerate(rows):
-        a, b = row.pair
-        loc = Location(pair=row.pair, path=("rows", i))
-        if a == b:
-            out.append(Diagnostic("self-pair", f"row {i} pairs node {a!r} with itself", Severity.ERROR, loc))
-        for n in (a, b):
-            if n not in ids:
-                out.append(Diagnostic("undeclared-node", f"row {i} names node {n!r}, which is not declared",
-                                      Severity.ERROR, Location(pair=row.pair, node=n, path=("rows", i, "pair"))))
-        key = frozenset(row.pair)
-        if key in seen:
-            out.append(Diagnostic("duplicate-pair", f"pair {a}-{b} is listed twice (rows {seen[key]} and {i})",
-                                  Severity.ERROR, loc))
-        else:
-            seen[key] = i
+        pair = row.pair
+        a, b = pair
         rel = row.relations
-        if not set(rel) <= {"A", "N", "T"}:
-            bad = next(k for k, c in enumerate(rel) if c not in "ANT")
-            out.append(Diagnostic("bad-relation", f"relation {rel[bad]!r} is not one of A, N, T", Severity.ERROR,
-                                  Location(pair=row.pair, event=bad, path=("rows", i, "relations"))))
-        if len(rel) != length:
-            what = "the events list" if n_events is not None else "row 0"
-            out.append(Diagnostic("row-length", f"row {a}-{b} has {len(rel)} key events, {what} has {length}",
-                                  Severity.ERROR, Location(pair=row.pair, path=("rows", i, "relations"))))
+        key = frozenset(pair)
+        if a == b or a not in ids or b not in ids or key in seen or len(rel) != length or not letters.issuperset(rel):
+            out.extend(_row_diagnostics(i, row, ids, seen, length, n_events is not None))
+        if key not in seen:
+            seen[key] = i
     if length == 0:
         out.append(Diagnostic("no-events", "the SEC has no key events", Severity.ERROR, Location(path=("rows",))))
     if out:
@@ -260,25 +245,68 @@ def _structure_diagnostics(
     return out
 
 
+_LETTERS = frozenset("ANT")
+
+
+def _row_diagnostics(i: int, row: Row, ids: Mapping[str, int], seen: Mapping[frozenset[str], int], length: int,
+                     from_events: bool) -> list[Diagnostic]:
+    """The problems of one row that failed the quick checks."""
+    out = []
+    a, b = row.pair
+    rel = row.relations
+    loc = Location(pair=row.pair, path=("rows", i))
+    if a == b:
+        out.append(Diagnostic("self-pair", f"row {i} pairs node {a!r} with itself", Severity.ERROR, loc))
+    for n in dict.fromkeys((a, b)):
+        if n not in ids:
+            out.append(Diagnostic("undeclared-node", f"row {i} names node {n!r}, which is not declared",
+                                  Severity.ERROR, Location(pair=row.pair, node=n, path=("rows", i, "pair"))))
+    key = frozenset(row.pair)
+    if key in seen:
+        out.append(Diagnostic("duplicate-pair", f"pair {a}-{b} is listed twice (rows {seen[key]} and {i})",
+                              Severity.ERROR, loc))
+    if not _LETTERS.issuperset(rel):
+        bad = next(k for k, c in enumerate(rel) if c not in "ANT")
+        out.append(Diagnostic("bad-relation", f"relation {rel[bad]!r} is not one of A, N, T", Severity.ERROR,
+                              Location(pair=row.pair, event=bad, path=("rows", i, "relations"))))
+    if len(rel) != length:
+        what = "the events list" if from_events else "row 0"
+        out.append(Diagnostic("row-length", f"row {a}-{b} has {len(rel)} key events, {what} has {length}",
+                              Severity.ERROR, Location(pair=row.pair, path=("rows", i, "relations"))))
+    return out
+
+
 def _presence_masks(rows: Sequence[Row]) -> dict[str, int]:
+    return _masks(rows)[0]
+
+
+def _masks(rows: Sequence[Row]) -> tuple[dict[str, int], list[int]]:
+    """Per node the events where it is present, and per row the events where it is not A."""
     pres: dict[str, int] = {}
+    row_masks = []
+    get = pres.get
+    table = _PRESENT
+    full = (1 << len(rows[0].relations)) - 1 if rows else 0
     for row in rows:
-        m = _mask(row.relations, _PRESENT)
+        rel = row.relations
+        m = full if "A" not in rel else int(rel.translate(table), 2)
+        row_masks.append(m)
         a, b = row.pair
-        pres[a] = pres.get(a, 0) | m
-        pres[b] = pres.get(b, 0) | m
-    return pres
+        pres[a] = get(a, 0) | m
+        pres[b] = get(b, 0) | m
+    return pres, row_masks
 
 
 def _absence_diagnostics(rows: Sequence[Row], length: int) -> list[Diagnostic]:
     """A pair is A exactly when one of its nodes is absent (SPEC 8.1)."""
-    pres = _presence_masks(rows)
+    pres, row_masks = _masks(rows)
+    full = (1 << length) - 1
     out = []
-    for i, row in enumerate(rows):
-        if "A" not in row.relations:
+    for i, (row, m) in enumerate(zip(rows, row_masks)):
+        if m == full:
             continue
         a, b = row.pair
-        clash = _mask(row.relations, _ABSENT) & pres[a] & pres[b]
+        clash = (full ^ m) & pres[a] & pres[b]
         if clash:
             k = length - clash.bit_length()
             out.append(Diagnostic(
@@ -562,7 +590,7 @@ class SEC:
     def reversed(self) -> "SEC":
         """Time inversion: the columns in reverse order (Construct reversed is Take-down)."""
         n = self.n_events
-        rows = tuple(replace(r, relations=r.relations[::-1]) for r in self._rows)
+        rows = tuple(r._replace(relations=r.relations[::-1]) for r in self._rows)
         times = [e.time for e in self._events if e.time is not None]
         frames = [e.frame for e in self._events if e.frame is not None]
         t0, t1 = (min(times), max(times)) if times else (0.0, 0.0)
@@ -584,7 +612,7 @@ class SEC:
         if len(set(new_ids)) != len(new_ids):
             raise ValueError("relabeling maps two nodes to the same id")
         nodes = tuple(replace(n, id=m(n.id)) for n in self._nodes)
-        rows = tuple(replace(r, pair=(m(r.pair[0]), m(r.pair[1]))) for r in self._rows)
+        rows = tuple(r._replace(pair=(m(r.pair[0]), m(r.pair[1]))) for r in self._rows)
         def rename(a: Annotation) -> Annotation:
             pose = a.pose
             if pose is not None and pose.frame is not None:
@@ -618,7 +646,7 @@ class SEC:
         return self.column(item)
 
     def _take_columns(self, keep: Sequence[int], merge: bool = False) -> "SEC":
-        rows = tuple(replace(r, relations="".join(r.relations[k] for k in keep)) for r in self._rows)
+        rows = tuple(r._replace(relations="".join(r.relations[k] for k in keep)) for r in self._rows)
         events = tuple(self._events[k] for k in keep)
         # an annotation on a merged column moves to the key event that absorbed it
         target: dict[int, int] = {}

@@ -96,6 +96,15 @@ def _iter(doc_or_sec: Any, rules: Sequence[str] | None, warnings: bool) -> Itera
     if isinstance(doc_or_sec, SEC):
         sec = doc_or_sec
     else:
+        from .document import quick_build
+
+        try:  # the fast reader accepts exactly what the schema and the structure checks accept
+            built = quick_build(doc_or_sec)
+        except InvalidSEC:
+            built = None
+        if built is not None:
+            yield from _iter(built, rules, warnings)
+            return
         problems = _schema_diagnostics(doc_or_sec)
         if problems:
             yield from problems
