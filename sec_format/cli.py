@@ -69,6 +69,11 @@ def main(argv: list[str] | None = None) -> Any:
     debug = "--debug" in (argv if argv is not None else sys.argv[1:])
     try:
         return cli.main(args=argv, prog_name="sec", standalone_mode=True)
+    except BrokenPipeError:  # `sec show x | head`: the reader went away, nothing to report
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        sys.exit(1)
     except KeyboardInterrupt:
         click.echo("sec: interrupted", err=True)
         sys.exit(130)

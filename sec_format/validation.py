@@ -57,6 +57,12 @@ def _schema_diagnostics(doc: Any) -> list[Diagnostic]:
             except (LookupError, TypeError):
                 pass
         msg = best.message
+        instance = best.instance
+        if path and path[-1] == "relations" and isinstance(instance, str):
+            k = next((i for i, c in enumerate(instance) if c not in "ANT"), 0)
+            out.append(Diagnostic("bad-relation", f"relation {instance[k:k + 1]!r} at key event {k} is not one of A, N, T",
+                                  Severity.ERROR, Location(pair=loc.pair, event=k, path=path)))
+            continue
         if len(msg) > 200:
             msg = msg[:197] + "..."
         out.append(Diagnostic("schema", msg, Severity.ERROR, loc))

@@ -40,7 +40,7 @@ def handle_errors(fn: F) -> F:
         debug = bool(ctx and ctx.find_root().obj and ctx.find_root().obj.get("debug"))
         try:
             return fn(*args, **kwargs)
-        except (click.exceptions.Exit, click.ClickException, click.Abort, SystemExit):
+        except (click.exceptions.Exit, click.ClickException, click.Abort, SystemExit, BrokenPipeError):
             raise
         except ReadError as exc:
             if debug:
