@@ -10,12 +10,13 @@ from __future__ import annotations
 import json
 import os
 import re
+from itertools import chain
 from pathlib import Path
 from typing import IO, Any, Mapping
 
 from .errors import Diagnostic, InvalidSEC, Location, ReadError, Severity
-from .model import SEC, Annotation, Event, Node, Pose, Row, Trajectory
-from .relations import parse_relations
+from .model import _NO_EXTRA, SEC, Annotation, Event, Node, Pose, Row, Trajectory
+from .relations import only_letters, parse_relations
 
 __all__ = [
     "FORMAT_VERSION",
@@ -285,28 +286,7 @@ def _build(doc: Any) -> SEC:
         if "label" in n and type(n["label"]) is not str:
             raise _Bad
         nodes.append(Node(_str(n.get("id")), role, n.get("label")))
-    rows = []
-    append = rows.append
-    letters = _LETTERS
-    for r in raw_rows:
-        if type(r) is not dict or not r.keys() <= _ROW_KEYS:
-            raise _Bad
-        pair, rel = r.get("pair"), r.get("relations")
-        if type(pair) is not list or len(pair) != 2:
-            raise _Bad
-        a, b = pair
-        if type(a) is not str or type(b) is not str or not a or not b:
-            raise _Bad
-        if type(rel) is str:
-            if not letters.issuperset(rel):
-                raise _Bad
-        elif type(rel) is list:
-            if any(isinstance(x, bool) or x not in ("A", "N", "T", 9, 0, 2) for x in rel):
-                raise _Bad
-            rel = parse_relations(rel) if rel else ""
-        else:
-            raise _Bad
-        append(Row((a, b), rel, _confidence(r["confidence"]) if "confidence" in r else None))
+    rows = _rows_quick(raw_rows)
     events = None
     if "events" in doc:
         raw_events = doc["events"]
@@ -323,11 +303,62 @@ def _build(doc: Any) -> SEC:
                 raise _Bad
             if ("time" in e and t is None) or ("frame" in e and f is None) or ("confidence" in e and e["confidence"] is None):
                 raise _Bad
-            extra = {k: v for k, v in e.items() if k not in ("time", "frame", "confidence")}
-            events.append(Event(t, f, _confidence(e["confidence"]) if "confidence" in e else None, extra))
+            has_conf = "confidence" in e
+            if len(e) == (t is not None) + (f is not None) + has_conf:
+                extra = _NO_EXTRA
+            else:
+                extra = {k: v for k, v in e.items() if k not in ("time", "frame", "confidence")}
+            events.append(Event(t, f, _confidence(e["confidence"]) if has_conf else None, extra))
     anns = [_annotation(a) for a in doc.get("annotations", _bad_list(doc))]
     return SEC(nodes, rows, events, anns, id=doc.get("id"), label=doc.get("label"),
                manipulation=doc.get("manipulation"), meta=meta)
+
+
+def _rows_quick(raw_rows: list[Any]) -> list[Row]:
+    """Typed rows, checked in bulk (C-level passes over all rows); _Bad where the schema would object."""
+    if not raw_rows:
+        return []
+    if set(map(type, raw_rows)) != {dict}:
+        raise _Bad
+    if set(map(len, raw_rows)) != {2}:  # with a confidence, or broken: row by row
+        return [_row_slow(r) for r in raw_rows]
+    try:
+        pairs = [r["pair"] for r in raw_rows]
+        rels = [r["relations"] for r in raw_rows]
+    except KeyError:
+        raise _Bad from None
+    if set(map(type, pairs)) != {list} or set(map(len, pairs)) != {2}:
+        raise _Bad
+    flat = list(chain.from_iterable(pairs))
+    if set(map(type, flat)) != {str} or "" in flat:
+        raise _Bad
+    if set(map(type, rels)) != {str}:
+        return [_row_slow(r) for r in raw_rows]
+    if not only_letters("".join(rels)):
+        raise _Bad
+    new = tuple.__new__
+    return [new(Row, (tuple(p), rel, None)) for p, rel in zip(pairs, rels)]
+
+
+def _row_slow(r: Any) -> Row:
+    if type(r) is not dict or not r.keys() <= _ROW_KEYS:
+        raise _Bad
+    pair, rel = r.get("pair"), r.get("relations")
+    if type(pair) is not list or len(pair) != 2:
+        raise _Bad
+    a, b = pair
+    if type(a) is not str or type(b) is not str or not a or not b:
+        raise _Bad
+    if type(rel) is str:
+        if not only_letters(rel):
+            raise _Bad
+    elif type(rel) is list:
+        if any(isinstance(x, bool) or x not in ("A", "N", "T", 9, 0, 2) for x in rel):
+            raise _Bad
+        rel = parse_relations(rel) if rel else ""
+    else:
+        raise _Bad
+    return Row((a, b), rel, _confidence(r["confidence"]) if "confidence" in r else None)
 
 
 def _bad_list(doc: Mapping[str, Any]) -> list[Any]:

@@ -11,11 +11,14 @@ that shares what it did not change, so copies are cheap.
 
 from __future__ import annotations
 
+import operator
 from dataclasses import dataclass, field, replace
+from itertools import chain
+from types import MappingProxyType
 from typing import TYPE_CHECKING, Any, Iterable, Mapping, NamedTuple, Sequence, overload
 
 from .errors import Diagnostic, InvalidSEC, Location, Severity
-from .relations import Codes, parse_relations
+from .relations import Codes, only_letters, parse_relations
 
 if TYPE_CHECKING:  # networkx is imported only where graphs are asked for
     import networkx as nx
@@ -40,9 +43,12 @@ ROLES = ("hand", "object", "tool", "background")
 HAND_SHAPES = ("flat", "point", "nail", "edge", "fist", "hook", "hollow", "grasp")
 TRAJECTORY_PATTERNS = ("linear", "circular", "repetitive", "rotational", "free")
 
-_PRESENT = str.maketrans("ANT", "011")
-_TOUCH = str.maketrans("ANT", "001")
-_ABSENT = str.maketrans("ANT", "100")
+# byte tables: a relation string as the bits of an int (event 0 is the top bit)
+_PRESENT = bytes.maketrans(b"ANT", b"011")
+_TOUCH = bytes.maketrans(b"ANT", b"001")
+
+
+_NO_EXTRA: Mapping[str, Any] = MappingProxyType({})
 
 
 def pair_key(a: str, b: str) -> frozenset[str]:
@@ -50,13 +56,12 @@ def pair_key(a: str, b: str) -> frozenset[str]:
     return frozenset((a, b))
 
 
-def _mask(relations: str, table: dict[int, int]) -> int:
+def _mask(relations: str, table: bytes) -> int:
     """Bit mask of the events where the translated letter is 1 (event 0 is the top bit)."""
-    return int(relations.translate(table), 2) if relations else 0
+    return int(relations.encode("ascii").translate(table), 2) if relations else 0
 
 
-@dataclass(frozen=True)
-class Node:
+class Node(NamedTuple):
     """An entity of the scene: a hand, an object, a tool or the background."""
 
     id: str
@@ -70,14 +75,13 @@ class Node:
         return d
 
 
-@dataclass(frozen=True)
-class Event:
+class Event(NamedTuple):
     """Metadata of one key event (column): time in seconds, frame number, learned confidence."""
 
     time: float | None = None
     frame: int | None = None
     confidence: float | None = None
-    extra: Mapping[str, Any] = field(default_factory=dict)
+    extra: Mapping[str, Any] = _NO_EXTRA
 
     @property
     def is_empty(self) -> bool:
@@ -226,14 +230,15 @@ def _structure_diagnostics(
         out.append(Diagnostic("no-rows", "the SEC has no rows", Severity.ERROR, Location(path=("rows",))))
         return out
     length = n_events if n_events is not None else len(rows[0].relations)
+    if length and not out and _rows_look_fine(rows, ids, length):
+        return _absence_diagnostics(rows, length)
     seen: dict[frozenset[str], int] = {}
-    letters = _LETTERS
     for i, row in enumerate(rows):
         pair = row.pair
         a, b = pair
         rel = row.relations
         key = frozenset(pair)
-        if a == b or a not in ids or b not in ids or key in seen or len(rel) != length or not letters.issuperset(rel):
+        if a == b or a not in ids or b not in ids or key in seen or len(rel) != length or not only_letters(rel):
             out.extend(_row_diagnostics(i, row, ids, seen, length, n_events is not None))
         if key not in seen:
             seen[key] = i
@@ -245,7 +250,18 @@ def _structure_diagnostics(
     return out
 
 
-_LETTERS = frozenset("ANT")
+def _rows_look_fine(rows: Sequence[Row], ids: Mapping[str, int], length: int) -> bool:
+    """All structural row checks at once, in bulk; False sends the caller to the row-by-row diagnosis."""
+    pairs = [r[0] for r in rows]
+    rels = [r[1] for r in rows]
+    flat = set(chain.from_iterable(pairs))
+    return (
+        flat.issubset(ids)
+        and set(map(len, rels)) == {length}
+        and only_letters("".join(rels))
+        and not any(map(operator.eq, *zip(*pairs)))
+        and len(set(map(frozenset, pairs))) == len(pairs)
+    )
 
 
 def _row_diagnostics(i: int, row: Row, ids: Mapping[str, int], seen: Mapping[frozenset[str], int], length: int,
@@ -265,7 +281,7 @@ def _row_diagnostics(i: int, row: Row, ids: Mapping[str, int], seen: Mapping[fro
     if key in seen:
         out.append(Diagnostic("duplicate-pair", f"pair {a}-{b} is listed twice (rows {seen[key]} and {i})",
                               Severity.ERROR, loc))
-    if not _LETTERS.issuperset(rel):
+    if not only_letters(rel):
         bad = next(k for k, c in enumerate(rel) if c not in "ANT")
         out.append(Diagnostic("bad-relation", f"relation {rel[bad]!r} is not one of A, N, T", Severity.ERROR,
                               Location(pair=row.pair, event=bad, path=("rows", i, "relations"))))
@@ -289,7 +305,7 @@ def _masks(rows: Sequence[Row]) -> tuple[dict[str, int], list[int]]:
     full = (1 << len(rows[0].relations)) - 1 if rows else 0
     for row in rows:
         rel = row.relations
-        m = full if "A" not in rel else int(rel.translate(table), 2)
+        m = full if "A" not in rel else int(rel.encode("ascii").translate(table), 2)
         row_masks.append(m)
         a, b = row.pair
         pres[a] = get(a, 0) | m
@@ -596,8 +612,8 @@ class SEC:
         t0, t1 = (min(times), max(times)) if times else (0.0, 0.0)
         f0, f1 = (min(frames), max(frames)) if frames else (0, 0)
         events = tuple(
-            replace(e, time=None if e.time is None else t0 + t1 - e.time,
-                    frame=None if e.frame is None else f0 + f1 - e.frame)
+            e._replace(time=None if e.time is None else t0 + t1 - e.time,
+                       frame=None if e.frame is None else f0 + f1 - e.frame)
             for e in reversed(self._events)
         )
         anns = tuple(replace(a, event=n - 1 - a.event) for a in self._annotations)
@@ -611,7 +627,7 @@ class SEC:
         new_ids = [m(n.id) for n in self._nodes]
         if len(set(new_ids)) != len(new_ids):
             raise ValueError("relabeling maps two nodes to the same id")
-        nodes = tuple(replace(n, id=m(n.id)) for n in self._nodes)
+        nodes = tuple(n._replace(id=m(n.id)) for n in self._nodes)
         rows = tuple(r._replace(pair=(m(r.pair[0]), m(r.pair[1]))) for r in self._rows)
         def rename(a: Annotation) -> Annotation:
             pose = a.pose

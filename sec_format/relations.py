@@ -10,7 +10,7 @@ from __future__ import annotations
 from enum import Enum
 from typing import Iterable, Literal, Sequence
 
-__all__ = ["Relation", "Codes", "CODES", "LETTERS", "parse_relations", "encode_relations"]
+__all__ = ["Relation", "Codes", "CODES", "LETTERS", "only_letters", "parse_relations", "encode_relations"]
 
 LETTERS = frozenset("ANT")
 
@@ -61,13 +61,21 @@ def _letter(value: object, codes: Codes) -> str:
     raise ValueError(f"relation {value!r} is not one of A, N, T")
 
 
+def only_letters(text: str) -> bool:
+    """Whether ``text`` holds nothing but A, N and T (fast on long strings)."""
+    try:
+        return not text.encode("ascii").translate(None, b"ANT")
+    except UnicodeEncodeError:
+        return False
+
+
 def parse_relations(value: str | Sequence[object], codes: Codes = "sec") -> str:
     """Relations given as ``"NTN"``, ``["N","T","N"]``, ``[0,2,0]`` or ``"020"`` as a letter string.
 
     Raises ``ValueError`` naming the first bad entry (0-based index in the message).
     """
     if isinstance(value, str):
-        if value and LETTERS.issuperset(value):
+        if value and only_letters(value):
             return value
         if value.isdigit():
             items: Iterable[object] = list(value)
