@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 from functools import cache
 from importlib import resources
 from importlib.abc import Traversable
-from typing import TYPE_CHECKING, Any, Iterable, Mapping
+from typing import TYPE_CHECKING, Any, Iterable
 
 import pyoxigraph as ox
 
@@ -196,7 +196,8 @@ def label(term: str) -> str:
 
 def local_name(term: str) -> str:
     """The part of an IRI after ``#`` or the last ``/``."""
-    return re.split(r"[#/]", term)[-1] if ("#" in term or "/" in term) else term
+    trimmed = term.rstrip("/#")
+    return re.split(r"[#/]", trimmed)[-1] if ("#" in trimmed or "/" in trimmed) else trimmed
 
 
 def iri(term: str) -> str:
@@ -422,7 +423,7 @@ def _restriction_values(prop: str) -> dict[str, list[str]]:
 
 @cache
 def _requirements_by_iri() -> dict[str, Requirement]:
-    rows = _select("""SELECT ?r ?anchor ?kind ?detail ?dyn ?unc (GROUP_CONCAT(?p; separator=" ") AS ?patterns) WHERE {
+    rows = _select("""SELECT ?r ?anchor ?kind ?detail ?dyn ?unc (GROUP_CONCAT(STR(?p); separator=" ") AS ?patterns) WHERE {
                           ?r a sec:Requirement ; sec:atAnchor ?anchor ; sec:requiresAnnotation ?kind .
                           OPTIONAL { ?r sec:requirementDetail ?detail }
                           OPTIONAL { ?r sec:requiresDynamic ?dyn }

@@ -12,6 +12,7 @@ Run ``python -m sec_format.ontology_build`` after editing a ``.ttl`` file;
 from __future__ import annotations
 
 import argparse
+import hashlib
 import sys
 from importlib import resources
 from pathlib import Path
@@ -41,6 +42,56 @@ def _ontology_dir() -> Path:
     return Path(str(resources.files("sec_format.ontology_files")))
 
 
+def _relabel_tree_bnodes(g: rdflib.Graph) -> rdflib.Graph | None:
+    """``g`` with blank nodes named by a hash of where they hang and what they hold, or None.
+
+    Turtle's ``[...]`` and ``(...)`` give blank nodes that are each the object
+    of at most one triple (a tree); for those a Merkle-style hash of the
+    parent's IRI, the predicate and the node's own content is a stable name,
+    and much cheaper than full canonicalisation. Returns None (the caller then
+    canonicalises) when some blank node is shared or two names collide.
+    """
+    parents: dict[BNode, tuple[rdflib.term.Node, rdflib.term.Node]] = {}
+    for s_, p_, o_ in g:
+        if isinstance(o_, BNode):
+            if o_ in parents:
+                return None
+            parents[o_] = (s_, p_)
+    content: dict[BNode, str] = {}
+
+    def digest(b: BNode, depth: int = 0) -> str:
+        if b in content:
+            return content[b]
+        if depth > 10_000:
+            raise RecursionError
+        parts = sorted(f"{p_.n3()} {digest(o_, depth + 1) if isinstance(o_, BNode) else o_.n3()}"
+                       for p_, o_ in g.predicate_objects(b))
+        content[b] = hashlib.sha256("\n".join(parts).encode("utf-8")).hexdigest()
+        return content[b]
+
+    names: dict[BNode, str] = {}
+
+    def name(b: BNode) -> str:
+        if b not in names:
+            parent = parents.get(b)
+            where = "" if parent is None else (name(parent[0]) if isinstance(parent[0], BNode) else parent[0].n3())
+            where += "" if parent is None else parent[1].n3()
+            names[b] = hashlib.sha256((where + digest(b)).encode("utf-8")).hexdigest()
+        return names[b]
+
+    try:
+        bnodes = {t for triple in g for t in triple if isinstance(t, BNode)}
+        mapped = {b: BNode(name(b)) for b in bnodes}
+    except RecursionError:
+        return None
+    if len(set(mapped.values())) != len(mapped):
+        return None
+    out = rdflib.Graph()
+    for triple in g:
+        out.add(tuple(mapped.get(t, t) for t in triple))  # type: ignore[arg-type]
+    return out
+
+
 def rdfxml_from_turtle(turtle: str) -> str:
     """RDF/XML text with the same triples as ``turtle``, byte-stable across runs.
 
@@ -50,7 +101,7 @@ def rdfxml_from_turtle(turtle: str) -> str:
     """
     src = rdflib.Graph()
     src.parse(data=turtle, format="turtle")
-    canon = to_canonical_graph(src)
+    canon = _relabel_tree_bnodes(src) or to_canonical_graph(src)
     labels = sorted({str(t) for triple in canon for t in triple if isinstance(t, BNode)})
     bnode = {label: f"b{i}" for i, label in enumerate(labels, 1)}
     prefixes = dict(_PREFIXES)

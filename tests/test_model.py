@@ -10,7 +10,6 @@ import pytest
 
 import sec_format as sf
 from sec_format import SEC, Annotation, Event, InvalidSEC, Node, Pose, Trajectory
-from sec_format.fundamental import FUNDAMENTAL
 
 FUND = Path(__file__).parent / "data" / "fundamental"
 
@@ -201,3 +200,13 @@ def test_annotations_full_round_through_dict() -> None:
                      extra={"force": 2.5})
     s = SEC.from_rows({"hand,cup": "NTN"}, events=[Event(0.0), Event(1.25, 30), Event(4.8)], annotations=[ann])
     assert SEC.from_dict(s.to_dict()) == s
+
+
+def test_ontology_prototypes_are_the_printed_figure(six: dict[str, SEC]) -> None:
+    """The ontology's six prototypes without background are the chains of Fig. 7a, as typed in tests/data."""
+    from sec_format.fundamental import fundamental_secs
+
+    from_ontology = {sec.id: sec for sec in fundamental_secs().values()}
+    assert set(from_ontology) == set(six)
+    for name, sec in six.items():
+        assert from_ontology[name].same_chain(sec), name

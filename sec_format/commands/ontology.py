@@ -1,0 +1,233 @@
+"""``sec ontology info | check | export`` and ``sec query``.
+
+Queries run on pyoxigraph (see :mod:`sec_format.ontology` for why); only
+``export --format jsonld`` and ``--data`` files in RDF syntaxes need rdflib,
+and only ``check`` starts Java (HermiT through owlready2).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import os
+import sys
+from typing import Any
+
+import click
+
+from ._common import EXIT_INVALID, EXIT_OK, fail, handle_errors, read_sec
+
+_RDF_EXTENSIONS = {".ttl": "turtle", ".nt": "nt", ".jsonld": "json-ld", ".json-ld": "json-ld", ".rdf": "xml",
+                   ".owl": "xml", ".n3": "n3", ".trig": "trig", ".nq": "nquads"}
+
+
+@click.group()
+def ontology() -> None:
+    """The manipulation ontology: summary, reasoner check, export."""
+
+
+@ontology.command()
+@click.option("--format", "out_format", type=click.Choice(["text", "json"]), default="text", show_default=True)
+@handle_errors
+def info(out_format: str) -> None:
+    """Print the ontology's IRI, version, files and what it contains."""
+    from .. import ontology as O
+
+    counts = O.query("""SELECT
+        (COUNT(DISTINCT ?c) AS ?classes) (COUNT(DISTINCT ?p) AS ?properties) (COUNT(DISTINCT ?i) AS ?individuals) WHERE {
+          { ?c a owl:Class FILTER(isIRI(?c)) } UNION
+          { ?p a ?pt FILTER(?pt IN (owl:ObjectProperty, owl:DatatypeProperty, owl:AnnotationProperty) && STRSTARTS(STR(?p), STR(sec:))) }
+          UNION { ?i a owl:NamedIndividual } }""")[0]
+    triples = O.query("SELECT (COUNT(*) AS ?n) WHERE { ?s ?p ?o }")[0]["n"]
+    title = O.query(f"SELECT ?t WHERE {{ <{O.ONTOLOGY_IRI}> dcterms:title ?t }}")[0]["t"]
+    data: dict[str, Any] = {
+        "iri": O.ONTOLOGY_IRI,
+        "version_iri": O.VERSION_IRI,
+        "version": O.VERSION,
+        "title": title,
+        "triples": triples,
+        **counts,
+        "types": 3,
+        "goal_categories": len(O.goal_categories()),
+        "instantiations": len(O.instantiations()),
+        "prototypes": len(O.prototypes()),
+        "files": {role: str(O.path(role)) for role in O.FILES},
+        "named_queries": list(O.named_queries()),
+    }
+    if out_format == "json":
+        click.echo(json.dumps(data, indent=2, ensure_ascii=False))
+        return
+    click.echo(f"{data['title']}")
+    click.echo(f"  IRI          {data['iri']}")
+    click.echo(f"  version      {data['version']} ({data['version_iri']})")
+    click.echo(f"  contents     {data['triples']} triples; {data['classes']} classes, {data['properties']} properties, "
+               f"{data['individuals']} named individuals")
+    click.echo(f"  tree         3 types, {data['goal_categories']} goal categories, "
+               f"{data['instantiations']} instantiations, {data['prototypes']} prototype SECs")
+    for role, p in data["files"].items():
+        click.echo(f"  {role:<12} {p}")
+    click.echo(f"  queries      {', '.join(data['named_queries'])}")
+
+
+@ontology.command()
+@click.option("--alignment/--no-alignment", default=True, show_default=True,
+              help="Include the SOMA alignment module.")
+@handle_errors
+def check(alignment: bool) -> None:
+    """Run the HermiT reasoner: exit 1 naming unsatisfiable classes, or if inconsistent."""
+    from .. import ontology as O
+
+    try:
+        report = O.check_consistency(alignment=alignment)
+    except O.OntologyError as exc:
+        fail(str(exc))
+        return
+    if not report.consistent:
+        click.echo("sec: the ontology is inconsistent (HermiT)", err=True)
+        sys.exit(EXIT_INVALID)
+    if report.unsatisfiable:
+        for iri in report.unsatisfiable:
+            click.echo(f"sec: unsatisfiable class: {iri}", err=True)
+        sys.exit(EXIT_INVALID)
+    click.echo(f"consistent, no unsatisfiable classes (HermiT, {report.seconds:.1f} s)")
+    sys.exit(EXIT_OK)
+
+
+def _export_text(fmt: str, alignment: bool) -> str:
+    """The ontology serialised as ``fmt`` (turtle, xml, nt, jsonld)."""
+    from .. import ontology as O
+
+    if fmt == "turtle" and not alignment:
+        return O.text("turtle")
+    if fmt == "xml" and not alignment:
+        return O.text("owl")
+    if fmt == "nt":
+        import pyoxigraph as ox
+
+        raw = O.store(alignment).dump(format=ox.RdfFormat.N_TRIPLES, from_graph=ox.DefaultGraph())
+        return "".join(sorted(raw.decode("utf-8").splitlines(keepends=True)))
+    g = O.graph(alignment)
+    if fmt == "jsonld":
+        context = {p: ns for p, ns in O._PREFIXES.items()}
+        out = g.serialize(format="json-ld", context=context, auto_compact=True)
+    else:
+        out = g.serialize(format={"turtle": "turtle", "xml": "xml"}[fmt])
+    return out if isinstance(out, str) else out.decode("utf-8")
+
+
+@ontology.command()
+@click.option("--format", "fmt", type=click.Choice(["turtle", "xml", "nt", "jsonld"]), default="turtle",
+              show_default=True, help="Serialisation.")
+@click.option("-o", "--output", type=click.Path(dir_okay=False, writable=True), help="Write here instead of stdout.")
+@click.option("--alignment", is_flag=True, help="Merge in the SOMA alignment module.")
+@handle_errors
+def export(fmt: str, output: str | None, alignment: bool) -> None:
+    """Write the ontology as Turtle, RDF/XML, N-Triples or JSON-LD."""
+    data = _export_text(fmt, alignment)
+    if output:
+        from ..document import atomic_write
+
+        atomic_write(output, data)
+    else:
+        click.echo(data, nl=not data.endswith("\n"))
+
+
+# ---------------------------------------------------------------------------- query
+def _data_graphs(files: tuple[str, ...]) -> list[Any]:
+    """Each --data file as an rdflib graph: RDF files parsed, SEC documents converted."""
+    import rdflib
+
+    from ..converters.rdf import sec_to_graph
+    from ..errors import Location, ReadError
+
+    graphs = []
+    for path in files:
+        ext = os.path.splitext(path)[1].lower()
+        if ext in _RDF_EXTENSIONS:
+            from ..document import read_text_file
+
+            text = read_text_file(path)
+            g = rdflib.Graph()
+            try:
+                g.parse(data=text, format=_RDF_EXTENSIONS[ext])
+            except Exception as exc:  # rdflib's parsers raise assorted exception types
+                raise ReadError(f"not valid {_RDF_EXTENSIONS[ext]} RDF: {' '.join(str(exc).split())[:300]}",
+                                Location(file=path), "bad-rdf") from None
+            graphs.append(g)
+        else:
+            graphs.append(sec_to_graph(read_sec(path)))
+    return graphs
+
+
+def _cell(value: Any) -> str:
+    if value is None:
+        return ""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    return str(value)
+
+
+def _render(rows: list[dict[str, Any]], fmt: str) -> str:
+    if fmt == "json":
+        return json.dumps(rows, indent=2, ensure_ascii=False) + "\n"
+    columns = list(rows[0]) if rows else []
+    if fmt == "csv":
+        buf = io.StringIO()
+        writer = csv.writer(buf, lineterminator="\n")
+        writer.writerow(columns)
+        for r in rows:
+            writer.writerow([_cell(r[c]) for c in columns])
+        return buf.getvalue()
+    if not rows:
+        return "(no results)\n"
+    widths = {c: max(len(c), *(len(_cell(r[c])) for r in rows)) for c in columns}
+    lines = ["  ".join(c.ljust(widths[c]) for c in columns).rstrip(),
+             "  ".join("-" * widths[c] for c in columns)]
+    lines += ["  ".join(_cell(r[c]).ljust(widths[c]) for c in columns).rstrip() for r in rows]
+    return "\n".join(lines) + "\n"
+
+
+@click.command()
+@click.argument("sparql", required=False)
+@click.option("-n", "--name", help="Run a named query shipped with the ontology (see --list).")
+@click.option("--list", "list_queries", is_flag=True, help="List the named queries and exit.")
+@click.option("-d", "--data", "data", multiple=True, type=click.Path(exists=True, dir_okay=False),
+              help="Add a SEC document (any readable format) or an RDF file as instance data; repeatable.")
+@click.option("--format", "fmt", type=click.Choice(["table", "json", "csv"]), default="table", show_default=True)
+@click.option("--iris", is_flag=True, help="Print IRIs instead of labels.")
+@click.option("--alignment", is_flag=True, help="Include the SOMA alignment module.")
+@handle_errors
+def query(sparql: str | None, name: str | None, list_queries: bool, data: tuple[str, ...], fmt: str,
+          iris: bool, alignment: bool) -> None:
+    """Run SPARQL on the ontology: a query string, a .rq file, or --name NAME.
+
+    Prefixes sec, rdf, rdfs, owl, xsd, skos, dcterms, soma and dul are predeclared.
+    Values are printed as labels (use --iris for IRIs).
+    """
+    from .. import ontology as O
+
+    if list_queries:
+        for qname, body in O.named_queries().items():
+            first = next((ln[1:].strip() for ln in body.splitlines() if ln.startswith("#")), "")
+            click.echo(f"{qname:<26} {first}")
+        return
+    if (sparql is None) == (name is None):
+        fail("give either a SPARQL query (text or .rq file) or --name NAME (see --list)")
+    if name is not None:
+        text = O.named_query(name)
+    else:
+        assert sparql is not None
+        if sparql.endswith(".rq") or (os.path.isfile(sparql) and not sparql.lstrip().upper().startswith(
+                ("SELECT", "ASK", "CONSTRUCT", "DESCRIBE", "PREFIX", "BASE"))):
+            try:
+                with open(sparql, encoding="utf-8") as fh:
+                    text = fh.read()
+            except OSError as exc:
+                fail(f"{sparql}: {exc.strerror or exc}")
+                return
+        else:
+            text = sparql
+    graphs = _data_graphs(data) if data else []
+    rows = O.query(text, labels=not iris, data=graphs, alignment=alignment)
+    click.echo(_render(rows, fmt), nl=False)

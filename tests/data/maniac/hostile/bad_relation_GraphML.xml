@@ -1,0 +1,9 @@
+<?xml version='1.0' encoding='UTF-8'?>
+<GraphML>
+  <ReplaceObject><Object id="1" obj="Hand"/><Object id="2" obj="Cup"/></ReplaceObject>
+ <KeyFrame ID="1">
+  <Node pos_X="0" pos_Y="0" pos_Z="1" type="Unknown" id="1"/>
+  <Node pos_X="0" pos_Y="0" pos_Z="1" type="Unknown" id="2"/>
+  <Edge target="2" relation="Overlapping" source="1"/>
+ </KeyFrame>
+</GraphML>

@@ -1,0 +1,79 @@
+"""The ontology under owlready2 and HermiT: it loads, is consistent, and the reasoner infers the types.
+
+``sec ontology check`` (tests/test_ontology_cli.py) runs HermiT on the shipped files as they are.
+"""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import pytest
+import pyoxigraph as ox
+
+from sec_format import ontology as O
+
+owlready2 = pytest.importorskip("owlready2")
+needs_java = pytest.mark.skipif(shutil.which("java") is None, reason="HermiT needs Java")
+
+
+def _load(world: "owlready2.World", tmp: Path, roles: tuple[str, ...]) -> list["owlready2.Ontology"]:
+    out = []
+    for role in roles:
+        target = tmp / O.FILES[role]
+        target.write_text(O.text(role), encoding="utf-8")
+        out.append(world.get_ontology(target.as_uri()).load())
+    return out
+
+
+def test_owlready2_loads_the_rdfxml(tmp_path: Path) -> None:
+    world = owlready2.World()
+    (onto,) = _load(world, tmp_path, ("owl",))
+    cut = world[O.NAMESPACE + "Cut"]
+    assert cut is not None and world[O.NAMESPACE + "Destroy"] in cut.is_a
+    assert len(list(onto.classes())) >= 60
+    assert world[O.NAMESPACE + "FlatHandShape"] is not None
+
+
+def test_owlready2_round_trip_is_the_same_graph(tmp_path: Path) -> None:
+    """owlready2 re-saves plain literals as xsd:string; apart from that it keeps every triple."""
+    world = owlready2.World()
+    (onto,) = _load(world, tmp_path, ("owl",))
+    out = tmp_path / "resaved.nt"
+    onto.save(file=str(out), format="ntriples")
+    xsd_string = ox.NamedNode("http://www.w3.org/2001/XMLSchema#string")
+
+    def plain(term: object) -> object:
+        if isinstance(term, ox.Literal) and term.datatype == xsd_string and term.language is None:
+            return ox.Literal(term.value)
+        return term
+
+    resaved = ox.Dataset(ox.Quad(q.subject, q.predicate, plain(q.object))
+                         for q in ox.parse(path=str(out), format=ox.RdfFormat.N_TRIPLES))
+    source = ox.Dataset(ox.parse(O.text("turtle").encode("utf-8"), format=ox.RdfFormat.TURTLE))
+    assert len(resaved) == len(source)
+    for d in (resaved, source):  # canonical blank-node labels: equal sets <=> isomorphic graphs
+        d.canonicalize(ox.CanonicalizationAlgorithm.UNSTABLE)
+    assert set(resaved) == set(source)
+
+
+@needs_java
+def test_hermit_infers_types_and_catches_a_contradiction(tmp_path: Path) -> None:
+    world = owlready2.World()
+    onto, _ = _load(world, tmp_path, ("owl", "alignment-owl"))
+    ns = world.get_namespace(O.NAMESPACE)
+    with onto:
+        # a class that is both a separation and a release-determined action must be unsatisfiable
+        bad = owlready2.types.new_class("BadMix", (ns.PutOnTop, ns.TakeDownPickAndPlace))
+        owlready2.sync_reasoner_hermit(world, infer_property_values=False, debug=0)
+    # the ontology and alignment are consistent and the added class is the only unsatisfiable one
+    assert set(world.inconsistent_classes()) - {owlready2.Nothing} == {bad}
+    # the instantiation's type follows from its goal category
+    assert ns.ReleaseDeterminedAction in ns.PutOnTop.ancestors()
+    assert ns.SeparationAction in ns.UncoverPush.ancestors()
+
+
+def test_consistency_report_without_java(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(shutil, "which", lambda name: None)
+    with pytest.raises(O.OntologyError, match="needs Java"):
+        O.check_consistency()
