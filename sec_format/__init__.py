@@ -21,6 +21,8 @@ if TYPE_CHECKING:
     from .errors import Diagnostic, InvalidSEC, Location, ReadError, SecError, Severity
     from .model import SEC, Annotation, Event, Node, Pose, Row, Segment, Trajectory
     from .relations import Relation, parse_relations
+    from .classification import Classification, classify, classify_many
+    from .render import render
     from .textformat import dump_text, dumps_text, load_text, loads_text
     from .validation import is_valid, iter_errors, validate
 
@@ -34,6 +36,8 @@ _EXPORTS: dict[str, str] = {
     "load_text": "textformat", "loads_text": "textformat", "dump_text": "textformat", "dumps_text": "textformat",
     "iter_errors": "validation", "validate": "validation", "is_valid": "validation",
     "read": "converters.registry", "write": "converters.registry",
+    "classify": "classification", "classify_many": "classification", "Classification": "classification",
+    "render": "render",
 }
 
 __all__ = ["__version__", *_EXPORTS]

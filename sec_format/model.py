@@ -14,7 +14,6 @@ from __future__ import annotations
 import operator
 from dataclasses import dataclass, field, replace
 from itertools import chain
-from types import MappingProxyType
 from typing import TYPE_CHECKING, Any, Iterable, Mapping, NamedTuple, Sequence, overload
 
 from .errors import Diagnostic, InvalidSEC, Location, Severity
@@ -48,7 +47,8 @@ _PRESENT = bytes.maketrans(b"ANT", b"011")
 _TOUCH = bytes.maketrans(b"ANT", b"001")
 
 
-_NO_EXTRA: Mapping[str, Any] = MappingProxyType({})
+#: the shared empty ``extra`` of events without one (never mutated; a plain dict so that SECs pickle)
+_NO_EXTRA: Mapping[str, Any] = {}
 
 
 def pair_key(a: str, b: str) -> frozenset[str]:

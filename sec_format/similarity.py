@@ -6,34 +6,37 @@ The measure has two parts, both in [0, 1]:
   by a shifted sub-string match (slide the shorter row along the longer,
   count equal entries at the best shift, divide by the longer length). An
   optimal assignment (Hungarian method, :func:`scipy.optimize.linear_sum_assignment`)
-  pairs the rows; rows left without partner count 0, so the mean is taken
-  over the larger number of rows.
+  pairs the rows; rows left without partner count 0. The total is divided by
+  ``2 ra rb / (ra + rb)``: the mean of the two directional means (total / ra,
+  total / rb), symmetric and tolerant of extra rows on one side.
 * **temporal**: with the rows in that correspondence, the columns are aligned
   in order (Needleman-Wunsch): an aligned pair scores the fraction of the
   corresponding rows that agree, every inserted or deleted column costs
-  :data:`GAP_PENALTY`, and the total is divided by the longer number of columns.
+  :data:`GAP_PENALTY`, and the total is divided by ``2 la lb / (la + lb)``.
 
 The combined :attr:`Similarity.similarity` is ``weight * spatial + (1 - weight) * temporal``
 (``weight`` 0.5 by default). Both SECs are first reduced to their informative
 part (rows that never change are dropped, SPEC section 5) and compressed
 (columns equal to their predecessor merged), so listing or leaving out
 always-N rows, static background rows and repeated columns change nothing.
-Rows are put in a canonical order (by role kind and content) before the
-assignment, and the temporal score is taken as the better of the two
-directions' assignments, so the measure is exactly symmetric and invariant to
-row order and node renaming. See docs/similarity.md for the design.
+With ``mode="events"`` rows are compared by their own sequences of changes
+instead of on the shared timeline. The assignment's tie-breakers depend only
+on row content, so the measure is exactly symmetric and invariant to row
+order and node renaming. See docs/similarity.md for the design.
 """
 
 from __future__ import annotations
 
 import functools
+import itertools
 import math
+import operator
 import os
-from dataclasses import dataclass
-from typing import Iterable, Sequence
+import zlib
+from dataclasses import dataclass, field
+from typing import Callable, Iterable, Sequence
 
 import numpy as np
-from numpy.lib.stride_tricks import sliding_window_view
 from scipy.optimize import linear_sum_assignment
 
 from .model import SEC
@@ -42,9 +45,18 @@ __all__ = [
     "GAP_PENALTY",
     "ROLE_MISMATCH",
     "THRESHOLD",
+    "MAX_PAIRS",
+    "MODES",
     "Similarity",
     "Encoded",
+    "Correspondence",
     "encode",
+    "encode_codes",
+    "clear_cache",
+    "correspond",
+    "relation_codes",
+    "row_kinds",
+    "row_similarities",
     "similarity",
     "spatial_similarity",
     "temporal_similarity",
@@ -57,10 +69,13 @@ GAP_PENALTY = 0.25
 ROLE_MISMATCH = 0.5
 #: the papers' decision threshold: two manipulations are the same from 65 % on
 THRESHOLD = 0.65
-#: weight of the tie-breaker in the row assignment (far below one entry's worth, 1/longest row)
-_TIE = 1e-4
 
 _CODE = {"A": 0, "N": 1, "T": 2}
+#: how rows are compared (see :func:`similarity`)
+MODES = ("relations", "events")
+#: SECs up to this size (after reduction) take the plain-Python path: numpy's per-call cost dominates there
+_SMALL_ROWS = 3
+_SMALL_COLUMNS = 16
 _ROLE_CLASS = {"hand": 0, "background": 2}  # object and tool: 1 (a tool takes the hand's place in kind, not role)
 
 
@@ -80,10 +95,47 @@ class Encoded:
     columns: tuple[int, ...]
     kinds: np.ndarray
     has_hand: bool
+    #: per row a number in (0, 1) fixed by its content and kind (breaks ties the same way from both sides)
+    tags: np.ndarray = field(repr=False, compare=False, default=None)  # type: ignore[assignment]
+    #: how rows are compared: "relations" (on the shared key-event timeline) or "events" (each row's own changes)
+    mode: str = "relations"
+    #: plain-Python copies for the small-SEC path (codes as lists, (N, T) bit masks per row, kinds, tags)
+    py: tuple | None = field(repr=False, compare=False, default=None)  # type: ignore[type-arg]
+    #: events mode: each row's relations with repeats collapsed (N N T T N -> N T N), padded with 3, and lengths
+    ev: np.ndarray | None = field(repr=False, compare=False, default=None)
+    ev_len: np.ndarray | None = field(repr=False, compare=False, default=None)
+
+    def __post_init__(self) -> None:
+        if self.mode not in MODES:
+            raise ValueError(f"mode must be one of {', '.join(MODES)}, not {self.mode!r}")
+        r, n = self.codes.shape
+        tags = np.array([(zlib.crc32(bytes([int(k)]) + row.tobytes()) + 1) / 4294967298.0
+                         for k, row in zip(self.kinds, self.codes)])
+        tags.setflags(write=False)
+        object.__setattr__(self, "tags", tags)
+        if self.mode == "events":
+            keep = np.ones((r, n), dtype=bool)
+            keep[:, 1:] = self.codes[:, 1:] != self.codes[:, :-1]
+            lengths = keep.sum(axis=1)
+            ev = np.full((r, int(lengths.max())), 3, dtype=np.uint8)
+            for i in range(r):
+                ev[i, : lengths[i]] = self.codes[i, keep[i]]
+            for name, value in (("ev", ev), ("ev_len", lengths.astype(np.int64))):
+                value.setflags(write=False)
+                object.__setattr__(self, name, value)
+        elif r <= _SMALL_ROWS and n <= _SMALL_COLUMNS:
+            rows = self.codes.tolist()
+            masks = [(sum(1 << (n - 1 - k) for k, c in enumerate(row) if c == 1),
+                      sum(1 << (n - 1 - k) for k, c in enumerate(row) if c == 2)) for row in rows]
+            object.__setattr__(self, "py", (rows, masks, self.kinds.tolist(), tags.tolist()))
 
     @property
     def shape(self) -> tuple[int, int]:
         return self.codes.shape  # type: ignore[return-value]
+
+    @property
+    def small(self) -> bool:
+        return self.py is not None
 
 
 @dataclass(frozen=True)
@@ -123,25 +175,55 @@ def _role_class(role: str) -> int:
     return _ROLE_CLASS.get(role, 1)
 
 
-def encode(sec: SEC, informative: bool = True) -> Encoded:
+def encode(sec: SEC, informative: bool = True, mode: str = "relations") -> Encoded:
     """The comparison form of ``sec`` (cached): informative rows, compressed columns, canonical row order.
 
     With ``informative=False`` static rows are kept (model learning uses this).
     A SEC none of whose rows changes keeps all its rows, so every SEC has an encoding.
     """
-    return _encode_cached(sec, informative)
+    key = (id(sec), informative, mode)
+    hit = _CACHE.get(key)
+    if hit is not None and hit[0] is sec:
+        return hit[1]
+    enc = _encode(sec, informative, mode)
+    _CACHE[key] = (sec, enc)  # holding the SEC keeps its id from being reused while cached
+    if len(_CACHE) > _CACHE_SIZE:
+        del _CACHE[next(iter(_CACHE))]
+    return enc
 
 
-@functools.lru_cache(maxsize=4096)
-def _encode_cached(sec: SEC, informative: bool) -> Encoded:
-    return _encode(sec, informative)
+#: encodings of recently compared SECs, keyed by identity (SECs are immutable); oldest dropped first
+_CACHE: dict[tuple[int, bool, str], tuple[SEC, Encoded]] = {}
+_CACHE_SIZE = 4096
 
 
-def _encode(sec: SEC, informative: bool) -> Encoded:
+def clear_cache() -> None:
+    """Forget all cached encodings."""
+    _CACHE.clear()
+
+
+_LUT = np.zeros(256, dtype=np.uint8)
+_LUT[ord("N")], _LUT[ord("T")] = 1, 2
+
+
+def relation_codes(sec: SEC) -> np.ndarray:
+    """The SEC's relations as a (rows, key events) uint8 matrix: A=0, N=1, T=2."""
     table = np.frombuffer(b"".join(r.relations.encode("ascii") for r in sec.rows), dtype=np.uint8)
-    lut = np.zeros(256, dtype=np.uint8)
-    lut[ord("N")], lut[ord("T")] = 1, 2
-    full = lut[table].reshape(len(sec.rows), sec.n_events)
+    return _LUT[table].reshape(len(sec.rows), sec.n_events)
+
+
+def row_kinds(sec: SEC) -> np.ndarray:
+    """Per row the role kind of its pair (hand, object/tool, background: 3 x 3 sorted combinations)."""
+    roles = {n.id: _role_class(n.role) for n in sec.nodes}
+    kinds = []
+    for r in sec.rows:
+        x, y = sorted((roles[r.pair[0]], roles[r.pair[1]]))
+        kinds.append(3 * x + y)
+    return np.asarray(kinds, dtype=np.int16)
+
+
+def _encode(sec: SEC, informative: bool, mode: str = "relations") -> Encoded:
+    full = relation_codes(sec)
     keep_rows = np.arange(full.shape[0])
     if informative:
         changing = np.flatnonzero((full != full[:, :1]).any(axis=1))
@@ -153,21 +235,31 @@ def _encode(sec: SEC, informative: bool) -> Encoded:
         keep_cols = np.flatnonzero(differs)
     else:
         keep_cols = np.arange(codes.shape[1])
-    codes = codes[:, keep_cols]
-    roles = {n.id: _role_class(n.role) for n in sec.nodes}
-    kinds_all = []
-    for i in keep_rows:
-        x, y = sorted((roles[sec.rows[i].pair[0]], roles[sec.rows[i].pair[1]]))
-        kinds_all.append(3 * x + y)
-    kinds = np.asarray(kinds_all, dtype=np.int16)
+    return encode_codes(codes[:, keep_cols], row_kinds(sec)[keep_rows], any(n.role == "hand" for n in sec.nodes),
+                        keep_rows.tolist(), keep_cols.tolist(), mode=mode)
+
+
+def encode_codes(codes: np.ndarray, kinds: Sequence[int] | np.ndarray, has_hand: bool,
+                 rows: Sequence[int] | None = None, columns: Sequence[int] | None = None,
+                 mode: str = "relations") -> Encoded:
+    """An :class:`Encoded` from a code matrix as it is (no rows dropped, no columns merged), rows sorted canonically.
+
+    ``rows``/``columns`` name the original index of each row/column (default: 0, 1, ...).
+    """
+    codes = np.asarray(codes, dtype=np.uint8)
+    kinds_a = np.asarray(kinds, dtype=np.int16)
+    r, n = codes.shape
+    if r == 0 or n == 0:
+        raise ValueError("nothing to compare: a SEC needs at least one row and one key event")
+    rows_t = list(range(r)) if rows is None else list(rows)
+    cols_t = tuple(range(n)) if columns is None else tuple(int(c) for c in columns)
     # canonical order: by kind, then by content (lexicographic over the codes)
-    order = np.lexsort(tuple(codes[:, k] for k in range(codes.shape[1] - 1, -1, -1)) + (kinds,))
+    order = np.lexsort(tuple(codes[:, k] for k in range(n - 1, -1, -1)) + (kinds_a,))
     codes = np.ascontiguousarray(codes[order])
     codes.setflags(write=False)
-    kinds = kinds[order]
-    kinds.setflags(write=False)
-    return Encoded(codes, tuple(int(keep_rows[i]) for i in order), tuple(int(k) for k in keep_cols), kinds,
-                   any(n.role == "hand" for n in sec.nodes))
+    kinds_a = np.ascontiguousarray(kinds_a[order])
+    kinds_a.setflags(write=False)
+    return Encoded(codes, tuple(int(rows_t[i]) for i in order), cols_t, kinds_a, bool(has_hand), mode=mode)
 
 
 # ------------------------------------------------------------------ the measure
@@ -177,122 +269,395 @@ def row_similarities(a: Encoded, b: Encoded, roles: bool | None = None) -> np.nd
     ``roles``: weigh rows whose pairs differ in role kind by :data:`ROLE_MISMATCH`;
     ``None`` (default) does so when both SECs label a hand.
     """
-    A, B = a.codes, b.codes
-    la, lb = A.shape[1], B.shape[1]
     return _row_similarities(a, b, roles)[0]
 
 
-def _row_similarities(a: Encoded, b: Encoded, roles: bool | None) -> tuple[np.ndarray, np.ndarray]:
-    """Row similarities, and the assignment weights: the same plus a small tie-breaker.
+@functools.lru_cache(maxsize=1024)
+def _windows(short: int, long: int) -> np.ndarray:
+    """Column indices of every placement of a row of length ``short`` along one of length ``long``."""
+    return np.arange(long - short + 1)[:, None] + np.arange(short)[None, :]
 
-    The tie-breaker is the mean match over all shifts: of two rows that match
-    equally well at their best shift, the one that also agrees elsewhere (is
-    more nearly in step) is preferred, which keeps the temporal part sound.
+
+def _roles_on(a: Encoded, b: Encoded, roles: bool | None) -> bool:
+    """Whether role kinds weigh in: as asked, or by default when both SECs label a hand."""
+    return (a.has_hand and b.has_hand) if roles is None else bool(roles)
+
+
+def _row_similarities(a: Encoded, b: Encoded, roles: bool | None) -> tuple[np.ndarray, np.ndarray]:
+    """Row similarities, and the weights the assignment maximises: the same plus two tie-breakers.
+
+    Equal entries are counted by broadcasting comparisons of the uint8 codes
+    over all row pairs and shifts at once (no BLAS, whose thread pool costs
+    more than it saves at these sizes). First tie-breaker: the mean match
+    over all shifts, so that of two rows matching equally well at their best
+    shift the one more nearly in step wins (this keeps the temporal part
+    sound). Second: a tiny product of per-row content tags, which makes the
+    optimum unique up to swapping rows of identical content, so that the
+    assignment found from either side is the same (exact symmetry) and does not
+    depend on row order. Both are scaled to stay below one entry's worth.
     """
+    if a.mode != b.mode:
+        raise ValueError(f"cannot compare encodings of different modes ({a.mode}, {b.mode})")
+    if a.mode == "events":
+        return _event_row_similarities(a, b, roles)
     A, B = a.codes, b.codes
-    la, lb = A.shape[1], B.shape[1]
-    if la <= lb:
-        windows = sliding_window_view(B, la, axis=1)  # (rb, shifts, la)
-        counts = (A[:, None, None, :] == windows[None, :, :, :]).sum(axis=3)
-    else:
-        windows = sliding_window_view(A, lb, axis=1)  # (ra, shifts, lb)
-        counts = (windows[:, None, :, :] == B[None, :, None, :]).sum(axis=3)
-    longer = float(max(la, lb))
-    sims = counts.max(axis=2) / longer
-    if counts.shape[2] > 1:
-        weights = sims + _TIE * counts.mean(axis=2) / longer
-    else:
-        weights = sims
-    if roles is None:
-        roles = a.has_hand and b.has_hand
-    if roles:
+    (ra, la), (rb, lb) = A.shape, B.shape
+    longer = max(la, lb)
+    inv = 1.0 / longer
+    tie = 0.25 * inv / max(ra, rb)  # all rows' tie terms together stay below half an entry
+    best, total, shifts = _shifted_counts(A, B)
+    sims = best * inv
+    weights = sims if shifts == 1 else sims + total * (tie * inv / shifts)
+    if _roles_on(a, b, roles):
         same = a.kinds[:, None] == b.kinds[None, :]
-        sims = np.where(same, sims, sims * ROLE_MISMATCH)
-        weights = np.where(same, weights, weights * ROLE_MISMATCH)
+        if not same.all():
+            factor = np.where(same, 1.0, ROLE_MISMATCH)
+            sims = sims * factor
+            weights = sims if weights is sims else weights * factor
+    # below the granularity of the first tie-breaker, summed over all rows
+    scale = 0.25 * tie * inv / (shifts * max(ra, rb))
+    weights = weights + np.multiply.outer(a.tags, b.tags) * scale
     return sims, weights
 
 
-def _assign(sims: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Optimal row assignment (maximal total similarity), rows sorted."""
-    ri, ci = linear_sum_assignment(sims, maximize=True)
-    return ri, ci
+#: elements one broadcast comparison may hold; larger work is done in blocks of rows
+_BLOCK = 1 << 22
+#: most row pairs (or key-event pairs) a comparison takes on: beyond, the matrices alone need gigabytes
+MAX_PAIRS = 16_000_000
 
 
-def _align(cs: list[list[float]], gap: float) -> tuple[float, list[tuple[int, int]]]:
-    """Needleman-Wunsch over columns: best total of aligned column similarities minus gap costs, and the alignment."""
-    n, m = len(cs), len(cs[0])
-    prev = [-gap * j for j in range(m + 1)]
-    moves: list[bytearray] = [bytearray(m + 1)]
-    for j in range(1, m + 1):
-        moves[0][j] = 2
+def _check_size(a: Encoded, b: Encoded) -> None:
+    """Refuse comparisons whose row or key-event pair matrices would not fit in memory (hostile input)."""
+    (ra, la), (rb, lb) = a.codes.shape, b.codes.shape
+    if ra * rb > MAX_PAIRS or la * lb > MAX_PAIRS:
+        raise ValueError(f"SECs too large to compare: {ra} x {rb} informative rows, {la} x {lb} key events "
+                         f"(at most {MAX_PAIRS:,} pairs of rows and of key events)")
+
+
+def _shifted_counts(A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
+    """Per row pair the equal entries at the best placement of the shorter row in the longer, their sum
+    over all placements, and the number of placements; computed in blocks of rows to bound memory."""
+    (ra, la), (rb, lb) = A.shape, B.shape
+    short = min(la, lb)
+    shifts = abs(la - lb) + 1
+    best = np.zeros((ra, rb), dtype=np.int64)
+    total = np.zeros((ra, rb), dtype=np.int64)
+    if la == lb:
+        step = max(1, _BLOCK // max(1, rb * la))
+        for i in range(0, ra, step):
+            best[i:i + step] = np.count_nonzero(A[i:i + step, None, :] == B[None, :, :], axis=2)
+        total = best
+        return best, total, 1
+    win = _windows(short, max(la, lb))
+    step = max(1, _BLOCK // max(1, rb * shifts * short))
+    b_win = B[:, win][None, :, :, :] if la < lb else None  # (1, rb, shifts, la), shared by all blocks
+    for i in range(0, ra, step):
+        if b_win is not None:
+            counts = np.count_nonzero(A[i:i + step, None, None, :] == b_win, axis=3)
+        else:
+            counts = np.count_nonzero(A[i:i + step][:, win][:, None, :, :] == B[None, :, None, :], axis=3)
+        best[i:i + step] = counts.max(axis=2)
+        total[i:i + step] = counts.sum(axis=2)
+    return best, total, shifts
+
+
+def _event_row_similarities(a: Encoded, b: Encoded, roles: bool | None) -> tuple[np.ndarray, np.ndarray]:
+    """Events mode: rows compared by their own sequences of relations (repeats collapsed), each pair
+    normalised by its longer sequence; otherwise as :func:`_row_similarities` (same tie-breakers)."""
+    A, B = a.ev, b.ev
+    pa, pb = a.ev_len, b.ev_len
+    assert A is not None and B is not None and pa is not None and pb is not None
+    (ra, P), (rb, Q) = A.shape, B.shape
+    B4 = np.where(B == 3, 4, B).astype(np.uint8)  # a's padding (3) and b's (4) never match anything
+    # a placement (b's row shifted by ``shift`` against a's) is valid when the shorter sequence lies wholly
+    # inside the longer: lo <= shift <= hi per pair; only the shifts some pair needs are counted
+    lo = np.minimum(0, pb[None, :] - pa[:, None])
+    hi = np.maximum(0, pb[None, :] - pa[:, None])
+    shifts = np.arange(int(lo.min()), int(hi.max()) + 1)
+    best = np.zeros((ra, rb), dtype=np.int64)
+    total = np.zeros((ra, rb), dtype=np.int64)
+    step = max(1, _BLOCK // max(1, rb * max(len(shifts), P, Q)))  # counts block and one comparison stay bounded
+    for i in range(0, ra, step):
+        blk = A[i:i + step]
+        counts = np.zeros((blk.shape[0], rb, len(shifts)), dtype=np.int32)
+        for d, shift in enumerate(shifts.tolist()):
+            x0, x1 = max(0, shift), min(Q, P + shift)  # b's columns x0..x1 meet a's x0-shift..x1-shift
+            if x1 > x0:
+                counts[:, :, d] = np.count_nonzero(blk[:, None, x0 - shift:x1 - shift] == B4[None, :, x0:x1], axis=2)
+        valid = (shifts[None, None, :] >= lo[i:i + step, :, None]) & (shifts[None, None, :] <= hi[i:i + step, :, None])
+        masked = np.where(valid, counts, 0)
+        best[i:i + step] = masked.max(axis=2)
+        total[i:i + step] = masked.sum(axis=2)
+    longer = np.maximum(pa[:, None], pb[None, :]).astype(np.float64)
+    placements = (hi - lo + 1).astype(np.float64)
+    sims = best / longer
+    many = max(ra, rb)
+    top = float(longer.max())
+    tie = 0.25 / (top * top * many)  # per-pair denominators differ: stay below 1 / top**2
+    weights = sims + total / (longer * placements) * tie
+    if _roles_on(a, b, roles):
+        same = a.kinds[:, None] == b.kinds[None, :]
+        if not same.all():
+            factor = np.where(same, 1.0, ROLE_MISMATCH)
+            sims = sims * factor
+            weights = weights * factor
+    scale = 0.25 * tie / (top * float(placements.max()) * many)
+    weights = weights + np.multiply.outer(a.tags, b.tags) * scale
+    return sims, weights
+
+
+def _align_table(colsim: np.ndarray | list[list[float]], gap: float) -> list[list[float]]:
+    """Needleman-Wunsch table over columns: H[i][j] = best score aligning the first i and j columns.
+
+    An aligned pair scores its column similarity, an inserted or deleted column
+    costs ``gap``. Small tables run as plain loops; larger ones row by row with
+    numpy, using H[i][j] = max_k<=j (D[k] + gap k) - gap j (a running maximum).
+    """
+    if isinstance(colsim, list):
+        n, m = len(colsim), len(colsim[0])
+    else:
+        n, m = colsim.shape
+    if n * m <= 256:
+        cs = colsim if isinstance(colsim, list) else colsim.tolist()
+        prev = [-gap * j for j in range(m + 1)]
+        table = [prev]
+        for i in range(n):
+            row_c = cs[i]
+            left = -gap * (i + 1)
+            cur = [left]
+            for j in range(m):
+                best = prev[j] + row_c[j]
+                up = prev[j + 1] - gap
+                left -= gap
+                if up > best:
+                    best = up
+                if left > best:
+                    best = left
+                cur.append(best)
+                left = best
+            table.append(cur)
+            prev = cur
+        return table
+    ramp = gap * np.arange(m + 1)
+    prev_a = -ramp
+    rows = [prev_a]
     for i in range(1, n + 1):
-        row_c = cs[i - 1]
-        cur = [-gap * i] + [0.0] * m
-        mv = bytearray(m + 1)
-        mv[0] = 1
-        left = cur[0]
-        for j in range(1, m + 1):
-            diag = prev[j - 1] + row_c[j - 1]
-            up = prev[j] - gap
-            lf = left - gap
-            if diag >= up and diag >= lf:
-                best, move = diag, 0
-            elif up >= lf:
-                best, move = up, 1
-            else:
-                best, move = lf, 2
-            cur[j] = best
-            mv[j] = move
-            left = best
-        moves.append(mv)
-        prev = cur
-    total = prev[m]
+        d = np.empty(m + 1)
+        d[0] = -gap * i
+        np.maximum(prev_a[:-1] + colsim[i - 1], prev_a[1:] - gap, out=d[1:])
+        cur_a = np.maximum.accumulate(d + ramp) - ramp
+        rows.append(cur_a)
+        prev_a = cur_a
+    return np.vstack(rows).tolist()
+
+
+def _traceback(table: list[list[float]], colsim: np.ndarray | list[list[float]], gap: float) -> list[tuple[int, int]]:
+    """The aligned column pairs of an optimal alignment in ``table``."""
+    i, j = len(table) - 1, len(table[0]) - 1
     pairs: list[tuple[int, int]] = []
-    i, j = n, m
-    while i > 0 or j > 0:
-        move = moves[i][j]
-        if move == 0:
+    eps = 1e-9
+    while i > 0 and j > 0:
+        h = table[i][j]
+        if abs(h - (table[i - 1][j - 1] + float(colsim[i - 1][j - 1]))) <= eps:
             pairs.append((i - 1, j - 1))
             i, j = i - 1, j - 1
-        elif move == 1:
+        elif abs(h - (table[i - 1][j] - gap)) <= eps:
             i -= 1
         else:
             j -= 1
     pairs.reverse()
-    return total, pairs
+    return pairs
 
 
-def _temporal(a: Encoded, b: Encoded, ri: np.ndarray, ci: np.ndarray, gap: float) -> tuple[float, list[tuple[int, int]]]:
-    """Temporal similarity for a given row correspondence, and the column alignment."""
+def _colsim(a: Encoded, b: Encoded, ri: np.ndarray, ci: np.ndarray, roles: bool) -> np.ndarray:
+    """Column similarity: the fraction of corresponding rows whose relations agree.
+
+    With roles on, a pair of rows of different role kinds counts only
+    :data:`ROLE_MISMATCH` of an agreement, as in the spatial part.
+    """
+    k = len(ri)
     ca = a.codes[ri].T  # (la, k)
     cb = b.codes[ci].T  # (lb, k)
-    colsim = (ca[:, None, :] == cb[None, :, :]).mean(axis=2)
-    total, pairs = _align(colsim.tolist(), gap)
-    score = total / max(ca.shape[0], cb.shape[0])
+    w = None
+    if roles:
+        same = a.kinds[ri] == b.kinds[ci]
+        if not same.all():
+            w = np.where(same, 1.0, ROLE_MISMATCH)
+    out = np.empty((ca.shape[0], cb.shape[0]))
+    step = max(1, _BLOCK // max(1, cb.shape[0] * k))
+    for x in range(0, ca.shape[0], step):
+        eq = ca[x:x + step, None, :] == cb[None, :, :]
+        out[x:x + step] = (eq * w).sum(axis=2) if w is not None else np.count_nonzero(eq, axis=2)
+    return out * (1.0 / k)
+
+
+def _temporal(a: Encoded, b: Encoded, ri: np.ndarray, ci: np.ndarray, gap: float, roles: bool,
+              detail: bool) -> tuple[float, list[tuple[int, int]]]:
+    """Temporal similarity for a given row correspondence, and (with ``detail``) the column alignment."""
+    colsim = _colsim(a, b, ri, ci, roles)
+    table = _align_table(colsim, gap)
+    score = table[-1][-1] / _norm(*colsim.shape)
+    pairs = _traceback(table, colsim, gap) if detail else []
     return min(1.0, max(0.0, score)), pairs
 
 
-def _compare(a: Encoded, b: Encoded, weight: float, gap: float, roles: bool | None) -> Similarity:
-    sims, weights = _row_similarities(a, b, roles)
-    rows = max(sims.shape)
-    ri, ci = _assign(weights)
-    spatial = math.fsum(sims[ri, ci].tolist()) / rows
-    temporal, cols = _temporal(a, b, ri, ci, gap)
-    # on ties the assignment found from b's side may differ: keep the better one, so that a~b == b~a exactly
-    cj, rj = _assign(weights.T)
-    if set(zip(ri.tolist(), ci.tolist())) != set(zip(rj.tolist(), cj.tolist())):
-        spatial = max(spatial, math.fsum(sims[rj, cj].tolist()) / rows)
-        other, cols2 = _temporal(a, b, rj, cj, gap)
-        if other > temporal:
-            temporal, cols, ri, ci = other, cols2, rj, cj
-    spatial = min(1.0, spatial)
-    combined = weight * spatial + (1.0 - weight) * temporal
-    pairs = sorted(zip((a.rows[i] for i in ri.tolist()), (b.rows[j] for j in ci.tolist()), sims[ri, ci].tolist()))
+def _small(a: Encoded, b: Encoded, roles: bool | None) -> tuple[list[int], list[int], list[float], list[list[float]]]:
+    """The small-SEC path: the same numbers as the numpy path, computed with ints and bit masks.
+
+    Returns the assignment (rows of a, rows of b), the matched row
+    similarities and the column-similarity table.
+    """
+    rows_a, masks_a, kinds_a, tags_a = a.py
+    rows_b, masks_b, kinds_b, tags_b = b.py
+    ra, rb = len(rows_a), len(rows_b)
+    la, lb = len(rows_a[0]), len(rows_b[0])
+    longer = la if la > lb else lb
+    inv = 1.0 / longer
+    many = ra if ra > rb else rb
+    tie = 0.25 * inv / many
+    shifts = abs(la - lb) + 1
+    short = la if la < lb else lb
+    keep = (1 << short) - 1
+    on = _roles_on(a, b, roles)
+    scale = 0.25 * tie * inv / (shifts * many)
+    spread = tie * inv / shifts
+    sims = [[0.0] * rb for _ in range(ra)]
+    weights = [[0.0] * rb for _ in range(ra)]
+    for i in range(ra):
+        an, at = masks_a[i]
+        for j in range(rb):
+            bn, bt = masks_b[j]
+            if la == lb:
+                count = la - ((an ^ bn) | (at ^ bt)).bit_count()
+                sim = count * inv
+                w = sim
+            else:
+                best = total = 0
+                for k in range(shifts):
+                    drop = shifts - 1 - k
+                    if la < lb:
+                        c = short - ((an ^ ((bn >> drop) & keep)) | (at ^ ((bt >> drop) & keep))).bit_count()
+                    else:
+                        c = short - ((((an >> drop) & keep) ^ bn) | (((at >> drop) & keep) ^ bt)).bit_count()
+                    total += c
+                    if c > best:
+                        best = c
+                sim = best * inv
+                w = sim + total * spread
+            if on:
+                factor = 1.0 if kinds_a[i] == kinds_b[j] else ROLE_MISMATCH
+                sim = sim * factor
+                w = w * factor
+            sims[i][j] = sim
+            weights[i][j] = w + tags_a[i] * tags_b[j] * scale
+    # the optimal assignment by trying every one (at most 3! = 6)
+    best_total = -1.0
+    ri: list[int] = []
+    ci: list[int] = []
+    if ra <= rb:
+        for perm in itertools.permutations(range(rb), ra):
+            t = sum(weights[i][perm[i]] for i in range(ra))
+            if t > best_total:
+                best_total, ri, ci = t, list(range(ra)), list(perm)
+    else:
+        for perm in itertools.permutations(range(ra), rb):
+            t = sum(weights[perm[j]][j] for j in range(rb))
+            if t > best_total:
+                best_total, ri, ci = t, list(perm), list(range(rb))
+        order = sorted(range(rb), key=lambda x: ri[x])
+        ri, ci = [ri[x] for x in order], [ci[x] for x in order]
+    matched = [sims[i][j] for i, j in zip(ri, ci)]
+    k = len(ri)
+    wk = [1.0 if not on or kinds_a[i] == kinds_b[j] else ROLE_MISMATCH for i, j in zip(ri, ci)]
+    invk = 1.0 / k
+    cols_a = list(zip(*[rows_a[i] for i in ri]))  # column x of a over the corresponding rows
+    cols_b = list(zip(*[rows_b[j] for j in ci]))
+    if all(w == 1.0 for w in wk):
+        colsim = [[sum(map(operator.eq, ca, cb)) * invk for cb in cols_b] for ca in cols_a]
+    else:
+        colsim = [[sum(w for w, x, y in zip(wk, ca, cb) if x == y) * invk for cb in cols_b] for ca in cols_a]
+    return ri, ci, matched, colsim
+
+
+def _norm(x: int, y: int) -> float:
+    """What a total over matched rows (or aligned columns) is divided by: ``2xy / (x + y)``.
+
+    Dividing by it gives the mean of the two directional means (total / x and
+    total / y): the papers average over the rows of the first SEC; averaging
+    both directions keeps that tolerance to extra rows on the other side and
+    makes the measure symmetric. It is at most ``max(x, y)`` and reaches 1.0
+    only when every row (column) of both SECs is matched perfectly.
+    """
+    return 2.0 * x * y / (x + y)
+
+
+def _compare(a: Encoded, b: Encoded, weight: float, gap: float, roles: bool | None,
+             detail: bool = True) -> Similarity:
+    _check_size(a, b)
+    ra, la = a.codes.shape
+    rb, lb = b.codes.shape
+    if a.py is not None and b.py is not None:
+        ri_l, ci_l, matched, colsim = _small(a, b, roles)
+        spatial = min(1.0, math.fsum(matched) / _norm(ra, rb))
+        table = _align_table(colsim, gap)
+        temporal = min(1.0, max(0.0, table[-1][-1] / _norm(la, lb)))
+        cols = _traceback(table, colsim, gap) if detail else []
+        ri, ci = ri_l, ci_l
+    else:
+        sims, weights = _row_similarities(a, b, roles)
+        ri_a, ci_a = linear_sum_assignment(weights, maximize=True)
+        matched = sims[ri_a, ci_a].tolist()
+        spatial = min(1.0, math.fsum(matched) / _norm(*sims.shape))
+        temporal, cols = _temporal(a, b, ri_a, ci_a, gap, _roles_on(a, b, roles), detail)
+        ri, ci = ri_a.tolist(), ci_a.tolist()
+    # rounded so that tiny float differences between the two directions cannot show
+    spatial, temporal = round(spatial, 12), round(temporal, 12)
+    combined = round(weight * spatial + (1.0 - weight) * temporal, 12)
+    if not detail:
+        return Similarity(spatial, temporal, combined)
+    pairs = sorted(zip((a.rows[i] for i in ri), (b.rows[j] for j in ci), matched))
     return Similarity(
         spatial=spatial, temporal=temporal, similarity=combined,
         row_map=tuple((i, j) for i, j, _ in pairs),
         row_scores=tuple(float(s) for *_, s in pairs),
         column_map=tuple((a.columns[i], b.columns[j]) for i, j in cols),
+    )
+
+
+@dataclass(frozen=True)
+class Correspondence:
+    """Which rows and key events of two encodings correspond, with their similarities.
+
+    ``rows``: ``(i, j, row similarity)`` over original row indices;
+    ``columns``: ``(k, l, column similarity)`` over original column indices,
+    in order (columns of either side missing from the list are insertions/deletions).
+    """
+
+    rows: tuple[tuple[int, int, float], ...]
+    columns: tuple[tuple[int, int, float], ...]
+    #: per entry of ``rows``: equal entries at the best shift over the *shorter* row's length (containment)
+    containment: tuple[float, ...] = ()
+
+
+def correspond(a: Encoded, b: Encoded, *, gap: float = GAP_PENALTY, roles: bool | None = None) -> Correspondence:
+    """The optimal row assignment and column alignment behind :func:`similarity` (used by model learning)."""
+    _check_size(a, b)
+    sims, weights = _row_similarities(a, b, roles)
+    ri, ci = linear_sum_assignment(weights, maximize=True)
+    colsim = _colsim(a, b, ri, ci, _roles_on(a, b, roles))
+    table = _align_table(colsim, gap)
+    cols = _traceback(table, colsim, gap)
+    if a.mode == "events":
+        la, lb = a.ev_len[ri], b.ev_len[ci]  # type: ignore[index]
+    else:
+        la, lb = np.full(len(ri), a.codes.shape[1]), np.full(len(ri), b.codes.shape[1])
+    stretch = np.maximum(la, lb) / np.minimum(la, lb)
+    found = sorted((a.rows[i], b.rows[j], float(sims[i, j]), min(1.0, float(sims[i, j] * f)))
+                   for i, j, f in zip(ri.tolist(), ci.tolist(), stretch.tolist()))
+    return Correspondence(
+        rows=tuple((i, j, v) for i, j, v, _ in found),
+        columns=tuple((a.columns[i], b.columns[j], float(colsim[i, j])) for i, j in cols),
+        containment=tuple(c for *_, c in found),
     )
 
 
@@ -302,26 +667,31 @@ def _check_weight(weight: float) -> None:
 
 
 def similarity(a: SEC, b: SEC, *, weight: float = 0.5, gap: float = GAP_PENALTY,
-               roles: bool | None = None) -> Similarity:
+               roles: bool | None = None, mode: str = "relations") -> Similarity:
     """Compare two SECs: spatial, temporal and combined similarity in [0, 1], with the correspondences.
 
     ``weight`` is the share of the spatial part in the combined score; ``gap``
     the cost of an inserted or deleted column; ``roles`` whether rows of
     different role kinds (hand-object vs object-object) are weighed down by
-    :data:`ROLE_MISMATCH` (default: when both SECs label a hand).
+    :data:`ROLE_MISMATCH` (default: when both SECs label a hand). ``mode``:
+    ``"relations"`` compares rows entry by entry on the shared (compressed)
+    key-event timeline; ``"events"`` compares each row's own sequence of
+    relations with repeats collapsed (its changes, as the derivative rows of
+    Aksoy et al.), which tolerates the extra key events of noisy recordings.
     """
     _check_weight(weight)
-    return _compare(encode(a), encode(b), weight, gap, roles)
+    return _compare(encode(a, mode=mode), encode(b, mode=mode), weight, gap, roles)
 
 
-def spatial_similarity(a: SEC, b: SEC, *, roles: bool | None = None) -> float:
+def spatial_similarity(a: SEC, b: SEC, *, roles: bool | None = None, mode: str = "relations") -> float:
     """The spatial part alone: mean shifted-match similarity of optimally assigned rows."""
-    return similarity(a, b, roles=roles).spatial
+    return similarity(a, b, roles=roles, mode=mode).spatial
 
 
-def temporal_similarity(a: SEC, b: SEC, *, gap: float = GAP_PENALTY, roles: bool | None = None) -> float:
+def temporal_similarity(a: SEC, b: SEC, *, gap: float = GAP_PENALTY, roles: bool | None = None,
+                        mode: str = "relations") -> float:
     """The temporal part alone: aligned columns under the optimal row correspondence."""
-    return similarity(a, b, gap=gap, roles=roles).temporal
+    return similarity(a, b, gap=gap, roles=roles, mode=mode).temporal
 
 
 # ------------------------------------------------------------------ matrices
@@ -337,19 +707,19 @@ def _init_worker(encoded: list[Encoded], opts: tuple[float, float, bool | None])
 def _matrix_row(i: int) -> tuple[int, list[float]]:
     w, g, r = _WORKER_OPTS
     enc = _WORKER_ENC
-    return i, [_compare(enc[i], enc[j], w, g, r).similarity for j in range(i + 1, len(enc))]
+    return i, [_compare(enc[i], enc[j], w, g, r, False).similarity for j in range(i + 1, len(enc))]
 
 
 def similarity_matrix(secs: Sequence[SEC] | Iterable[SEC], workers: int = 1, *, weight: float = 0.5,
-                      gap: float = GAP_PENALTY, roles: bool | None = None,
-                      progress: "object | None" = None) -> np.ndarray:
+                      gap: float = GAP_PENALTY, roles: bool | None = None, mode: str = "relations",
+                      progress: Callable[[int], object] | None = None) -> np.ndarray:
     """Symmetric matrix of combined similarities (1.0 on the diagonal).
 
     ``workers > 1`` spreads the rows over processes; ``progress`` is an
     optional callable called with the number of finished matrix rows.
     """
     _check_weight(weight)
-    encoded = [encode(s) for s in secs]
+    encoded = [encode(s, mode=mode) for s in secs]
     n = len(encoded)
     out = np.eye(n, dtype=float)
     opts = (weight, gap, roles)
@@ -359,7 +729,7 @@ def similarity_matrix(secs: Sequence[SEC] | Iterable[SEC], workers: int = 1, *, 
     def put(i: int, values: list[float]) -> None:
         out[i, i + 1:] = values
         out[i + 1:, i] = values
-        if callable(progress):
+        if progress is not None:
             progress(1)
 
     if workers == 1 or n < 8:
@@ -370,7 +740,7 @@ def similarity_matrix(secs: Sequence[SEC] | Iterable[SEC], workers: int = 1, *, 
     import multiprocessing as mp
 
     ctx = mp.get_context("fork" if "fork" in mp.get_all_start_methods() else "spawn")
-    # longest rows first so the work balances
+    # matrix row i holds n - i - 1 pairs: handing them out in order, longest first, balances the work
     with ctx.Pool(workers, initializer=_init_worker, initargs=(encoded, opts)) as pool:
         for i, values in pool.imap_unordered(_matrix_row, range(n), chunksize=max(1, n // (8 * workers))):
             put(i, values)

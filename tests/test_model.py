@@ -210,3 +210,12 @@ def test_ontology_prototypes_are_the_printed_figure(six: dict[str, SEC]) -> None
     assert set(from_ontology) == set(six)
     for name, sec in six.items():
         assert from_ontology[name].same_chain(sec), name
+
+
+def test_secs_pickle_for_worker_processes(six: dict[str, SEC]) -> None:
+    import pickle
+
+    s = six["destroy"].replace(events=[Event(0.0), Event(1.0, 3), Event(2.0), Event(3.0, extra={"k": 1})],
+                               annotations=[Annotation(1, node="H", hand_shape="grasp")])
+    back = pickle.loads(pickle.dumps(s))
+    assert back == s and back.row("H", "2") == "AATN"

@@ -1,0 +1,211 @@
+"""Throughput of the GraphML key-event sheets against networkx and bare lxml, timed in the same run.
+
+Targets (issue 4): reading our sheets >= 3x networkx reading the same file and
+within 2x of a bare ``lxml.etree.parse``; writing >= 3x ``networkx.write_graphml``
+on the same graphs. Measured on a generated file of >= 50 MB and on the MANIAC
+training recordings (both legacy formats, and the sheets converted from them).
+
+    python bench/bench_graphml.py [--mb 55] [--repeat 3] [--maniac ../shared/data/maniac/training]
+"""
+
+from __future__ import annotations
+
+import argparse
+import io
+import random
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Any, Callable
+
+import networkx as nx
+from lxml import etree
+
+from sec_format.converters.graphml import _Reader, _sec_of, read_graphml, to_graphml_bytes, write_graphml
+from sec_format.converters.maniac import read_keyframe_xml, read_maniac, read_sec_dat
+from sec_format.model import SEC, Annotation, Event, Node, Pose, Row, Trajectory
+
+HERE = Path(__file__).resolve().parent
+DEFAULT_MANIAC = HERE.parent.parent / "shared" / "data" / "maniac" / "training"
+
+
+def best(fn: Callable[[], Any], repeat: int) -> float:
+    """Best wall time of ``repeat`` runs (the least disturbed one)."""
+    times = []
+    for _ in range(repeat):
+        t = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t)
+    return min(times)
+
+
+def generated_sec(n_nodes: int, n_events: int, seed: int = 1) -> SEC:
+    """A MANIAC-like recording: nodes coming and going, random contacts, a pose for every present node."""
+    rnd = random.Random(seed)
+    ids = ["hand", "left_hand"] + [f"obj{i}" for i in range(n_nodes - 2)]
+    roles = ["hand", "hand"] + ["object"] * (n_nodes - 2)
+    nodes = [Node(i, r, "Hand" if r == "hand" else rnd.choice(["Bowl", "Cup", "Knife", None])) for i, r in zip(ids, roles)]
+    present = [[rnd.random() > 0.15 or i < 2 for _ in range(n_events)] for i in range(n_nodes)]
+    rows = []
+    for i in range(n_nodes):
+        for j in range(i + 1, n_nodes):
+            rel = "".join(("T" if rnd.random() < 0.1 else "N") if present[i][k] and present[j][k] else "A"
+                          for k in range(n_events))
+            rows.append(Row((ids[i], ids[j]), rel))
+    events = [Event(time=k * 0.04, frame=k) for k in range(n_events)]
+    anns = []
+    for k in range(n_events):
+        for i in range(n_nodes):
+            if present[i][k]:
+                anns.append(Annotation(k, ids[i], pose=Pose((rnd.uniform(-1, 1), rnd.uniform(-1, 1), rnd.uniform(0, 2)),
+                                                            (0.0, 0.0, 0.0, 1.0)),
+                                       trajectory=Trajectory("linear", False) if i < 2 else None))
+    return SEC(nodes, rows, events, anns, id="generated")
+
+
+def nx_graphs(sec: SEC) -> list[nx.Graph]:
+    """The same sheets as networkx graphs with the same flattened attributes (built outside the timing)."""
+    from sec_format.converters.graphml import _ann_fields, _prepare
+
+    prep = _prepare(sec)
+    xid, present, plan = prep.xid, prep.present, prep.plan
+    out = []
+    types = {"ann_index": int, "traj_dynamic": lambda t: t == "true"}
+    for k in range(sec.n_events):
+        g = nx.Graph(event=k, time=sec.events[k].time or 0.0, frame=sec.events[k].frame or 0)
+        for node in sec.nodes:
+            if node.id in present[k]:
+                attrs: dict[str, Any] = {"role": node.role}
+                if node.label is not None:
+                    attrs["label"] = node.label
+                i = plan.on_node.get((k, node.id))
+                if i is not None:
+                    for name, text in _ann_fields(sec.annotations[i], i, xid, True):
+                        conv = types.get(name, float if name.startswith(("pose_", "traj_v", "traj_a", "traj_s", "traj_e")) and name != "pose_frame" else str)
+                        attrs[name] = conv(text)
+                g.add_node(xid[node.id], **attrs)
+        for r in sec.rows:
+            if r.relations[k] == "T":
+                g.add_edge(xid[r.pair[0]], xid[r.pair[1]])
+        out.append(g)
+    return out
+
+
+def nx_write_all(graphs: list[nx.Graph]) -> None:
+    for g in graphs:
+        nx.write_graphml(g, io.BytesIO())
+
+
+def nx_read_all(path: Path) -> int:
+    return sum(1 for _ in nx.readwrite.graphml.GraphMLReader()(path=str(path)))
+
+
+def lxml_parse_all(paths: list[Path]) -> None:
+    for p in paths:
+        etree.parse(str(p))
+
+
+def report(title: str, rows: list[tuple[str, float]], base: dict[str, float]) -> None:
+    print(f"\n== {title}")
+    for name, t in rows:
+        print(f"  {name:<44} {t * 1000:10.1f} ms")
+    for label, (num, den, target, better) in base.items():  # type: ignore[misc]
+        ratio = num / den
+        if target is None:
+            print(f"  {label:<44} {ratio:10.2f}x")
+            continue
+        ok = ratio >= target if better == "ge" else ratio <= target
+        print(f"  {label:<44} {ratio:10.2f}x   (target {'>=' if better == 'ge' else '<='} {target}x: {'ok' if ok else 'MISSED'})")
+
+
+def bench_large(mb: float, repeat: int, tmp: Path) -> None:
+    n_events = 100
+    sec = generated_sec(40, n_events)
+    size = len(to_graphml_bytes(sec))
+    n_events = max(100, int(n_events * mb * 1e6 / size) + 1)
+    sec = generated_sec(40, n_events)
+    path = tmp / "large.graphml"
+    write_graphml(sec, path)
+    mbytes = path.stat().st_size / 1e6
+    print(f"generated: {len(sec.nodes)} nodes, {len(sec.rows)} rows, {sec.n_events} key events, "
+          f"{len(sec.annotations)} annotations -> {mbytes:.1f} MB")
+    assert read_graphml(path) == sec, "round trip of the generated file failed"
+    t_ours = best(lambda: read_graphml(path), repeat)
+    t_lxml = best(lambda: etree.parse(str(path)), repeat)
+    t_nx = best(lambda: nx_read_all(path), max(1, repeat - 1))
+    t_slow = best(lambda: _sec_of([_Reader(str(path)).run(path)]), 1)
+    graphs = nx_graphs(sec)
+    t_w_ours = best(lambda: to_graphml_bytes(sec), repeat)
+    t_w_file = best(lambda: write_graphml(sec, tmp / "w.graphml"), repeat)
+    t_w_nx = best(lambda: nx_write_all(graphs), max(1, repeat - 1))
+    report(f"generated file, {mbytes:.1f} MB", [
+        ("read_graphml (ours -> SEC)", t_ours), ("  (same, general iterparse path)", t_slow),
+        ("lxml.etree.parse (bare)", t_lxml),
+        ("networkx GraphMLReader (all graphs)", t_nx), ("to_graphml_bytes (ours, SEC -> bytes)", t_w_ours),
+        ("write_graphml (ours, atomic file + fsync)", t_w_file),
+        ("networkx.write_graphml (same graphs, to memory)", t_w_nx),
+    ], {
+        "read: networkx / ours": (t_nx, t_ours, 3.0, "ge"),
+        "read: ours / bare lxml.parse": (t_ours, t_lxml, 2.0, "le"),
+        "write: networkx / ours": (t_w_nx, t_w_ours, 3.0, "ge"),
+    })
+    print(f"  throughput: read {mbytes / t_ours:.0f} MB/s, write {mbytes / t_w_ours:.0f} MB/s")
+
+
+def bench_maniac(root: Path, repeat: int, tmp: Path) -> None:
+    recs = sorted(p for p in root.glob("*/*") if p.is_dir())
+    xmls = [r / "GraphML.xml" for r in recs if (r / "GraphML.xml").is_file()]
+    dats = [r / "SEC.dat" for r in recs if (r / "SEC.dat").is_file()]
+    secs = [read_maniac(r) for r in recs]
+    sheets = []
+    for r, s in zip(recs, secs):
+        p = tmp / f"{r.name}.graphml"
+        write_graphml(s, p)
+        sheets.append(p)
+    mb = sum(p.stat().st_size for p in sheets) / 1e6
+    legacy_mb = sum(p.stat().st_size for p in xmls + dats) / 1e6
+    print(f"\nMANIAC: {len(recs)} recordings, {len(xmls)} GraphML.xml + {len(dats)} SEC.dat ({legacy_mb:.1f} MB); "
+          f"as our sheets {mb:.1f} MB")
+    t_legacy = best(lambda: [read_maniac(r) for r in recs], repeat)
+    t_kf = best(lambda: [read_keyframe_xml(p) for p in xmls], repeat)
+    t_kf_lxml = best(lambda: lxml_parse_all(xmls), repeat)
+    t_dat = best(lambda: [read_sec_dat(p) for p in dats], repeat)
+    t_ours = best(lambda: [read_graphml(p) for p in sheets], repeat)
+    t_lxml = best(lambda: lxml_parse_all(sheets), repeat)
+    t_nx = best(lambda: [nx_read_all(p) for p in sheets], repeat)
+    graphs = [nx_graphs(s) for s in secs]
+    t_w_ours = best(lambda: [to_graphml_bytes(s) for s in secs], repeat)
+    t_w_nx = best(lambda: [nx_write_all(g) for g in graphs], repeat)
+    report("MANIAC training set (80 recordings)", [
+        ("read_maniac (folders: xml + dat cross-check)", t_legacy), ("read_keyframe_xml (80 GraphML.xml)", t_kf),
+        ("lxml.etree.parse (80 GraphML.xml, bare)", t_kf_lxml), (f"read_sec_dat ({len(dats)} SEC.dat)", t_dat),
+        ("read_graphml (80 sheet files, ours)", t_ours), ("lxml.etree.parse (80 sheet files, bare)", t_lxml),
+        ("networkx GraphMLReader (80 sheet files)", t_nx), ("to_graphml_bytes (80 recordings)", t_w_ours),
+        ("networkx.write_graphml (same graphs, to memory)", t_w_nx),
+    ], {
+        "sheets read: networkx / ours": (t_nx, t_ours, 3.0, "ge"),
+        "sheets read: ours / bare lxml.parse": (t_ours, t_lxml, 2.0, "le"),
+        "write: networkx / ours": (t_w_nx, t_w_ours, 3.0, "ge"),
+        "legacy GraphML.xml: ours / bare lxml.parse": (t_kf, t_kf_lxml, None, "le"),
+    })
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--mb", type=float, default=55.0, help="size of the generated file (default 55 MB)")
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--maniac", type=Path, default=DEFAULT_MANIAC)
+    args = ap.parse_args(argv)
+    with tempfile.TemporaryDirectory() as d:
+        tmp = Path(d)
+        bench_large(args.mb, args.repeat, tmp)
+        if args.maniac.is_dir():
+            bench_maniac(args.maniac, max(args.repeat, 7), tmp)  # small files: more runs for a stable best
+        else:
+            print(f"\nMANIAC data not found at {args.maniac}: skipped")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

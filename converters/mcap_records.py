@@ -1,0 +1,399 @@
+"""The records of an MCAP log, read front to back through the ``mcap`` library, with errors that say where.
+
+:class:`RecordReader` walks a file once with
+``mcap.stream_reader.StreamReader(f, skip_magic=False, emit_chunks=True,
+validate_crcs=True)`` and breaks each chunk up with the library's
+``breakup_chunk(chunk, validate_crc=True)``: the library parses every record,
+decompresses the chunks and checks the chunk and data-section CRCs. What it
+does not do, this module adds on top of its records:
+
+* **where**: the file object handed to the library is wrapped
+  (:class:`_Tracked`), so the byte offset and record type of the record the
+  library is reading are known when it raises; every error names them
+  (``Chunk record at byte 41771``);
+* **truncation**: a record whose declared length runs past the end of the
+  file is reported as such (before the library reads it), and in
+  ``recover`` mode the walk stops there cleanly, recording the loss in
+  :attr:`RecordReader.loss`; chunks that fail their CRC are skipped in that
+  mode (one chunk is the unit the library decodes);
+* **the attachment CRC**, which ``mcap.records.Attachment.read`` skips: the
+  CRC-32 of the bytes the library read for the record is compared with the
+  stored one;
+* **limits** before memory is allocated: a record's fields may not run past
+  its declared length (the library would read into the next records), a
+  chunk may not declare more than ``SEC_MAX_BYTES`` uncompressed, and a zstd
+  frame must declare the size its chunk declares (``zstandard.decompress``
+  trusts the frame's size).
+
+Only the library's record objects are yielded (``mcap.records.Schema``,
+``Channel``, ``Message``, ``Metadata``, ``Attachment``); one chunk's records
+are in memory at a time.
+"""
+
+from __future__ import annotations
+
+import operator
+import os
+import struct
+import zlib
+from dataclasses import dataclass, field
+from typing import IO, Callable, Iterator, Union
+
+from mcap.exceptions import EndOfFile, McapError, RecordLengthLimitExceeded, UnsupportedCompressionError
+from mcap.opcode import Opcode
+from mcap.records import Attachment, Channel, Chunk, DataEnd, Footer, Message, Metadata, Schema
+from mcap.stream_reader import CRCValidationError, StreamReader, breakup_chunk
+from mcap.writer import MCAP0_MAGIC as _MAGIC
+
+from ..document import MAX_BYTES
+from ..errors import Location, ReadError
+
+__all__ = ["RecordReader", "Loss", "LogRecord", "record_name"]
+
+#: what :class:`RecordReader` yields
+LogRecord = Union[Schema, Channel, Message, Metadata, Attachment]
+
+_COMPRESSIONS = ("", "zstd", "lz4")
+_YIELDED = (Schema, Channel, Message, Metadata, Attachment)
+_KNOWN = frozenset(int(op) for op in Opcode)
+
+
+def record_name(opcode: int) -> str:
+    """The MCAP name of a record type (``Chunk``, ``MessageIndex``), or ``opcode 0x42`` for an unknown one."""
+    try:
+        return "".join(w.capitalize() for w in Opcode(opcode).name.split("_"))
+    except ValueError:
+        return f"opcode 0x{opcode:02x}"
+
+
+@dataclass
+class Loss:
+    """What a ``recover`` read had to leave out of a damaged log."""
+
+    file_size: int
+    offset: int | None = None          # byte where the incomplete tail begins (None: nothing truncated)
+    record: str | None = None          # the incomplete record, e.g. "Chunk record at byte 1234"
+    corrupt_chunks: list[str] = field(default_factory=list)
+    messages: int = 0                  # complete messages read
+
+    @property
+    def bytes_lost(self) -> int:
+        return 0 if self.offset is None else self.file_size - self.offset
+
+    @property
+    def any(self) -> bool:
+        return self.offset is not None or bool(self.corrupt_chunks)
+
+    def __str__(self) -> str:
+        parts = []
+        if self.offset is not None:
+            parts.append(f"truncated: the last {self.bytes_lost} of {self.file_size} bytes "
+                         f"({self.record}) were incomplete and dropped")
+        if self.corrupt_chunks:
+            parts.append(f"{len(self.corrupt_chunks)} corrupted chunk(s) skipped ({', '.join(self.corrupt_chunks)})")
+        parts.append(f"{self.messages} complete message(s) read")
+        return "; ".join(parts)
+
+    def to_dict(self) -> dict[str, object]:
+        d: dict[str, object] = {"file_size": self.file_size, "bytes_lost": self.bytes_lost, "messages": self.messages}
+        if self.record:
+            d["incomplete_record"] = self.record
+        if self.corrupt_chunks:
+            d["corrupt_chunks"] = list(self.corrupt_chunks)
+        return d
+
+
+class _Truncated(Exception):
+    """The file ends inside what the library is reading: (offset, record, detail)."""
+
+
+class _Corrupt(Exception):
+    """A record the library is reading is inconsistent with its declared length."""
+
+
+class _Tracked:
+    """The file as the library reads it: knows the offset, type and length of the record being read.
+
+    ``StreamReader`` reads each top-level record as ``read(1)`` (opcode),
+    ``read(8)`` (length), then its fields, and yields it; so a read at the
+    end of the previous record, once that record was delivered
+    (:attr:`delivered`, set by the consumer) or skipped as unknown, is a record
+    header, and any other read is a field of the current record, refused
+    before it is read if it would run past the record's declared length.
+    """
+
+    __slots__ = ("fh", "size", "pos", "next", "start", "opcode", "length", "in_header", "delivered", "head",
+                 "att_crc", "att_stored")
+
+    def __init__(self, fh: IO[bytes], size: int) -> None:
+        self.fh = fh
+        self.size = size
+        self.pos = 0
+        self.next = 8            # where the next record (or the closing magic) begins
+        self.start = 0           # offset of the record being read
+        self.opcode: int | None = None
+        self.length = 0
+        self.in_header = False   # the opcode was read, the length comes next
+        self.delivered = True    # the current record is complete (the next read at `next` is a header)
+        self.head = b""          # the magic bytes as read
+        self.att_crc = 0         # running CRC-32 of the Attachment record being read, and its stored CRC
+        self.att_stored: bytes | None = None
+
+    @property
+    def where(self) -> str:
+        return "file header" if self.opcode is None else f"{record_name(self.opcode)} record at byte {self.start}"
+
+    def read(self, n: int = -1) -> bytes:
+        pos = self.pos
+        if self.in_header:  # the record's length
+            data = self.fh.read(n)
+            self.pos = pos + len(data)
+            self.in_header = False
+            if len(data) < 8:
+                raise _Truncated(self.start, f"record header at byte {self.start}",
+                                 f"the file ends inside a record header at byte {self.start}")
+            self.length = length = int.from_bytes(data, "little")
+            self.next = self.pos + length
+            if self.next > self.size:
+                name = record_name(self.opcode or 0)
+                raise _Truncated(self.start, self.where, f"the file ends inside a {name} record at byte "
+                                 f"{self.start} ({self.size - self.pos} of its {length} body bytes present)")
+            if self.opcode == Opcode.ATTACHMENT:
+                self.att_crc, self.att_stored = 0, None
+            elif self.opcode not in _KNOWN:  # the library skips its body in one read and yields nothing
+                self.delivered = True
+            return data
+        if pos == 0:  # the opening magic
+            data = self.fh.read(n)
+            self.pos = len(data)
+            self.head = data
+            return data
+        if pos == self.next and self.delivered:
+            data = self.fh.read(n)
+            self.pos = pos + len(data)
+            if self.opcode == Opcode.FOOTER:  # the closing magic
+                if len(data) < n:
+                    raise _Truncated(pos, "closing magic bytes", "the file ends without the closing magic bytes")
+                return data
+            if not data:
+                raise _Truncated(pos, f"end of file at byte {pos}", f"the file ends at byte {pos} without a Footer record")
+            self.start, self.opcode, self.in_header, self.delivered = pos, data[0], True, False
+            return data
+        if n < 0 or pos + n > self.next:
+            raise _Corrupt(f"a field of {n} bytes at byte {pos} runs past the end of the record "
+                           f"({self.next - pos} bytes left)")
+        data = self.fh.read(n)
+        self.pos = pos + len(data)
+        if self.opcode == Opcode.ATTACHMENT:
+            if self.pos <= self.next - 4:
+                self.att_crc = zlib.crc32(data, self.att_crc)
+            elif pos == self.next - 4:
+                self.att_stored = data
+        return data
+
+
+class RecordReader:
+    """One pass over the records of an MCAP file, through ``mcap.stream_reader.StreamReader``.
+
+    Iterating yields the library's ``Schema``, ``Channel``, ``Message``,
+    ``Metadata`` and ``Attachment`` records in file order (schemas and channels
+    of the summary section too: a channel without messages may be recorded
+    only there; consumers keep the first record of each id). ``where`` names
+    the top-level record being read and ``offset`` its first byte, for the
+    callers' error messages.
+    """
+
+    def __init__(self, path: str | os.PathLike[str], *, recover: bool = False, validate_crcs: bool = True,
+                 progress: Callable[[int, int], None] | None = None, max_record: int | None = None) -> None:
+        self.path = str(path)
+        self.recover = recover
+        self.validate_crcs = validate_crcs
+        self.progress = progress
+        self.max_record = MAX_BYTES if max_record is None else max_record
+        self.where = "file header"
+        self.offset = 0
+        self.size = 0
+        self.loss: Loss | None = None
+        self.messages = 0
+        self.chunks = 0
+
+    # ------------------------------------------------------------- errors
+    def error(self, message: str, record: str | None = None, code: str = "bad-mcap") -> ReadError:
+        return ReadError(message, Location(file=self.path, record=record or self.where), code)
+
+    def _truncated(self, pos: int, what: str, detail: str) -> None:
+        """Raise, or in recover mode note the loss (the walk then ends)."""
+        if self.recover:
+            assert self.loss is not None
+            self.loss.offset, self.loss.record = pos, what
+            return
+        raise self.error(f"truncated MCAP file: {detail}; use --recover (recover=True) to read the complete part",
+                         what, "truncated")
+
+    def _failed(self, tracked: _Tracked, exc: Exception, in_summary: bool) -> None:
+        """Translate what the library raised while reading a top-level record (or the magic bytes)."""
+        if tracked.opcode is None and tracked.pos <= 8:  # the opening magic bytes
+            head = tracked.head
+            if not head:
+                raise self.error("empty file, not an MCAP log", "file header", "not-mcap") from None
+            if len(head) < 8 and _MAGIC.startswith(head):
+                if self.recover:
+                    self._truncated(0, "file header", "")
+                    return
+                raise self.error(f"truncated MCAP file: only {len(head)} bytes", "file header", "truncated") from None
+            raise self.error("not an MCAP file (the file does not start with the MCAP magic bytes)",
+                             "file header", "not-mcap") from None
+        where = tracked.where
+        if isinstance(exc, RecordLengthLimitExceeded):
+            raise self.error(f"{record_name(tracked.opcode or 0)} record of {tracked.length} bytes exceeds the limit "
+                             f"of {self.max_record} bytes (set SEC_MAX_BYTES to raise it)", where, "too-large") from None
+        if isinstance(exc, CRCValidationError) and isinstance(exc.record, DataEnd):
+            if self.recover:
+                assert self.loss is not None
+                if not self.loss.corrupt_chunks:  # damage outside the chunks: cannot say where
+                    self.loss.corrupt_chunks.append(f"{where}: data section CRC mismatch")
+                return
+            raise self.error(f"data section CRC mismatch (stored 0x{exc.expected:08x}, computed 0x{exc.actual:08x}): "
+                             "the file is corrupted", where, "crc") from None
+        if tracked.opcode == Opcode.FOOTER and tracked.pos >= tracked.next:  # closing magic present but wrong
+            self._truncated(tracked.next, "closing magic bytes", "the file does not end with the closing magic bytes")
+            return
+        if in_summary and self.recover:  # the data section was read whole; a damaged index loses nothing
+            return
+        raise self.error(f"corrupted {record_name(tracked.opcode or 0)} record: {_reason(exc)}", where,
+                         "corrupt-record") from None
+
+    # ------------------------------------------------------------- walking
+    def __iter__(self) -> Iterator[LogRecord]:
+        try:
+            fh = open(self.path, "rb")
+        except IsADirectoryError:
+            raise ReadError("is a directory, not an MCAP file", Location(file=self.path), "unreadable") from None
+        except FileNotFoundError:
+            raise ReadError("no such file", Location(file=self.path), "unreadable") from None
+        except OSError as exc:
+            raise ReadError(f"cannot read: {exc.strerror or exc}", Location(file=self.path), "unreadable") from None
+        with fh:
+            yield from self._walk(fh)
+
+    def _walk(self, fh: IO[bytes]) -> Iterator[LogRecord]:
+        self.size = size = os.fstat(fh.fileno()).st_size
+        self.loss = loss = Loss(size)
+        tracked = _Tracked(fh, size)
+        reader = StreamReader(tracked, skip_magic=False, emit_chunks=True,  # type: ignore[arg-type]
+                              validate_crcs=self.validate_crcs, record_size_limit=self.max_record)
+        records = reader.records
+        report = self.progress
+        in_summary = False
+        while True:
+            try:
+                record = next(records)
+            except StopIteration:
+                if report is not None:
+                    report(size, size)
+                return
+            except _Truncated as exc:
+                self._truncated(*exc.args)
+                return
+            except _Corrupt as exc:
+                if in_summary and self.recover:
+                    return
+                raise self.error(f"corrupted {record_name(tracked.opcode or 0)} record: {exc}", tracked.where,
+                                 "corrupt-record") from None
+            except Exception as exc:  # noqa: BLE001 - whatever the library raised on these bytes, said with the place
+                self._failed(tracked, exc, in_summary)
+                return
+            tracked.delivered = True
+            self.offset, self.where = tracked.start, tracked.where
+            cls = type(record)
+            if cls is Chunk:
+                if in_summary:
+                    continue
+                chunk_records = self._chunk(record)  # type: ignore[arg-type]
+                n = operator.countOf(map(type, chunk_records), Message)
+                self.messages += n
+                loss.messages = self.messages
+                self.chunks += 1
+                yield from chunk_records
+                if report is not None:
+                    report(tracked.next, size)
+            elif cls in _YIELDED:
+                if in_summary and cls is not Schema and cls is not Channel:
+                    continue
+                if cls is Message:
+                    self.messages += 1
+                    loss.messages = self.messages
+                elif cls is Attachment and self.validate_crcs:
+                    self._check_attachment(tracked)
+                yield record  # type: ignore[misc]
+            elif cls is DataEnd:
+                in_summary = True
+            elif cls is Footer:
+                in_summary = True
+
+    def _check_attachment(self, tracked: _Tracked) -> None:
+        """The Attachment CRC (of the record's preceding fields), which the library reads past unchecked."""
+        stored_bytes = tracked.att_stored
+        if stored_bytes is None or len(stored_bytes) != 4:
+            raise self.error("corrupted Attachment record: its fields do not end with a CRC", code="corrupt-record")
+        (stored,) = struct.unpack("<I", stored_bytes)
+        if stored != 0 and stored != tracked.att_crc:
+            raise self.error(f"corrupted Attachment record: CRC mismatch (stored 0x{stored:08x}, "
+                             f"computed 0x{tracked.att_crc:08x})", code="corrupt-record")
+
+    def _chunk(self, chunk: Chunk) -> list[LogRecord]:
+        """The records inside one chunk; a damaged chunk raises (or is skipped in recover mode)."""
+        try:
+            self._check_chunk(chunk)
+            records = breakup_chunk(chunk, validate_crc=self.validate_crcs)
+        except _Corrupt as exc:
+            reason = str(exc)
+        except Exception as exc:  # noqa: BLE001 - the library's decompression and record parsing, said with the place
+            reason = _reason(exc, chunk.compression)
+        else:
+            return records  # type: ignore[return-value]
+        if self.recover:
+            assert self.loss is not None
+            self.loss.corrupt_chunks.append(f"{self.where}: {reason}")
+            return []
+        raise self.error(f"corrupted chunk: {reason}", code="corrupt-chunk")
+
+    def _check_chunk(self, chunk: Chunk) -> None:
+        """Refuse what would make the library allocate unbounded memory or misread the chunk."""
+        if chunk.compression not in _COMPRESSIONS:  # the library would take an unknown one for uncompressed
+            raise _Corrupt(f"unknown compression {chunk.compression!r}")
+        if chunk.uncompressed_size > self.max_record:
+            raise _Corrupt(f"uncompressed size {chunk.uncompressed_size} exceeds the limit of {self.max_record} bytes")
+        if chunk.compression == "zstd":
+            import zstandard
+
+            try:
+                declared = zstandard.frame_content_size(chunk.data)
+            except zstandard.ZstdError as exc:
+                raise _Corrupt(f"not zstd data ({exc})") from None
+            if declared not in (-1, chunk.uncompressed_size):
+                raise _Corrupt(f"zstd frame declares {declared} bytes, the chunk {chunk.uncompressed_size}")
+        elif chunk.compression == "":
+            if len(chunk.data) != chunk.uncompressed_size:
+                raise _Corrupt(f"holds {len(chunk.data)} bytes, declares {chunk.uncompressed_size}")
+
+
+
+def _reason(exc: BaseException, compression: str = "") -> str:
+    """What went wrong, in words, for an exception raised by the mcap library or a decompressor."""
+    if isinstance(exc, CRCValidationError):
+        return f"CRC mismatch (stored 0x{exc.expected:08x}, computed 0x{exc.actual:08x})"
+    if isinstance(exc, UnsupportedCompressionError):
+        return f"{exc} (pip install lz4 or zstandard)"
+    if isinstance(exc, (EndOfFile, struct.error)):
+        return "a record runs past the end of its data"
+    if isinstance(exc, UnicodeDecodeError):
+        return "a string is not UTF-8"
+    name = type(exc).__name__
+    if name == "ZstdError":
+        return f"cannot decompress zstd data ({exc})"
+    if isinstance(exc, RuntimeError) and compression:  # lz4.frame raises RuntimeError on bad data
+        return f"cannot decompress {compression} data ({exc})"
+    if isinstance(exc, McapError):
+        return str(exc)
+    return f"{name}: {exc}"

@@ -1,0 +1,859 @@
+"""Classification of a SEC into the ontology: type, goal category, instantiations (SPEC sections 3-6).
+
+Two methods run on every manipulation primitive and both are reported:
+
+* **exact**: an explainable decision on the informative SEC (rows that never
+  change and the background do not decide it). Between the first and the last
+  key event of the primitive: a node appears and the hand touches it (the
+  touched object split: *Destroy*) or does not (a piece held away, or a hidden
+  node uncovered: *Break*); a node disappears (*Hide*); an edge between objects
+  the hand handled forms (*Construct*) or breaks (*Take-down*); none of these
+  (*Rearrange*). Nodes that appear and vanish again inside the primitive
+  (flicker of a vision system) and edges that form and break again decide
+  nothing.
+* **prototype**: similarity (:mod:`sec_format.similarity`) to the ontology's
+  prototype SECs; the best one names a goal category, accepted from the
+  papers' 65 % on.
+
+The goal category comes from the exact decision when it can be made (a hand
+touches something), otherwise from the prototypes. The candidate
+instantiations are the goal category's, narrowed by the graph where a
+background node makes air phases visible (equivalence to the ontology's
+instantiation prototypes, else the most similar ones) and by annotations:
+hand shape, trajectory pattern, dynamic.
+
+Recordings of several primitives (the hand becomes free and touches again)
+are classified per segment; the top-level result is the main segment's (the
+one with the most hand contact). Several hand nodes with the same label
+(a vision system splitting one hand into segments, as in MANIAC) are merged
+into one hand first.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+from functools import lru_cache
+from typing import TYPE_CHECKING, Any, Iterable, Mapping, Sequence
+
+from .model import SEC, Annotation, Node, Row
+
+if TYPE_CHECKING:
+    from .ontology import Prototype
+
+__all__ = [
+    "THRESHOLD",
+    "MethodResult",
+    "Match",
+    "Classification",
+    "Decision",
+    "classify",
+    "classify_many",
+    "decide",
+    "merge_hands",
+    "main_hand",
+    "primitive_spans",
+    "prepare",
+    "denoise",
+    "body_as_hand",
+    "instantiation_matrix",
+]
+
+#: the papers' decision threshold on similarity (Aksoy et al. 2011): the same manipulation from 65 % on
+THRESHOLD = 0.65
+
+
+# ----------------------------------------------------------------- results
+@dataclass(frozen=True)
+class MethodResult:
+    """What one method concluded: goal category, its score and whether it is accepted."""
+
+    method: str
+    goal_category: str | None
+    score: float
+    accepted: bool
+    detail: str = ""
+    scores: Mapping[str, float] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, Any]:
+        d: dict[str, Any] = {"goal_category": self.goal_category, "score": round(self.score, 4),
+                             "accepted": self.accepted}
+        if self.detail:
+            d["detail"] = self.detail
+        if self.scores:
+            d["scores"] = {k: round(v, 4) for k, v in self.scores.items()}
+        return d
+
+
+@dataclass(frozen=True)
+class Match:
+    """The learned model SEC that fits best: its label and similarity."""
+
+    label: str
+    score: float
+    scores: Mapping[str, float] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"label": self.label, "score": round(self.score, 4)}
+
+
+@dataclass(frozen=True)
+class Classification:
+    """Type, goal category and candidate instantiations of a SEC, with the reasons.
+
+    ``methods`` holds the ``exact`` and ``prototype`` results; ``segments`` one
+    Classification per primitive (``hand`` and ``span`` say where it is);
+    ``match`` the best learned model when models were given.
+    """
+
+    type: str | None
+    goal_category: str | None
+    instantiations: tuple[str, ...]
+    score: float
+    explanation: tuple[str, ...]
+    methods: Mapping[str, MethodResult]
+    segments: tuple["Classification", ...] = ()
+    match: Match | None = None
+    hand: str | None = None
+    span: tuple[int, int] | None = None
+
+    @property
+    def method(self) -> str:
+        """Which method decided the goal category (``exact``, ``prototype`` or ``none``)."""
+        ex = self.methods.get("exact")
+        if ex is not None and ex.goal_category is not None and ex.goal_category == self.goal_category:
+            return "exact"
+        return "prototype" if self.goal_category is not None else "none"
+
+    def to_dict(self, segments: bool = True) -> dict[str, Any]:
+        """JSON-ready form (the ``sec classify --format json`` record without ``path``)."""
+        d: dict[str, Any] = {
+            "type": self.type, "goal_category": self.goal_category,
+            "instantiations": list(self.instantiations), "score": round(self.score, 4),
+            "method": self.method,
+            "explanation": list(self.explanation),
+            "methods": {k: v.to_dict() for k, v in self.methods.items()},
+        }
+        if self.hand is not None:
+            d["hand"] = self.hand
+        if self.span is not None:
+            d["span"] = list(self.span)
+        if segments:
+            d["segments"] = [s.to_dict(segments=False) for s in self.segments]
+        if self.match is not None:
+            d["match"] = self.match.to_dict()
+        return d
+
+
+@dataclass(frozen=True)
+class Decision:
+    """The exact decision on one primitive: goal category, confidence and the evidence in words."""
+
+    goal_category: str | None
+    score: float
+    reasons: tuple[str, ...]
+    touched: str | None = None
+    evidence: Mapping[str, tuple[str, ...]] = field(default_factory=dict)
+
+
+# ----------------------------------------------------------------- preparation
+def _merge_letters(rels: Sequence[str]) -> str:
+    """Column-wise union of rows of hand segments: T if any touches, N if any is present, else A."""
+    out = []
+    for col in zip(*rels):
+        out.append("T" if "T" in col else "N" if "N" in col else "A")
+    return "".join(out)
+
+
+def merge_hands(sec: SEC) -> SEC:
+    """One hand node for every group of hand nodes sharing a label (a hand split into segments).
+
+    Hands without a label, or with distinct labels, stay apart (two real hands).
+    The merged node keeps the id of the group member with the most contact.
+    """
+    groups: dict[str, list[str]] = {}
+    for n in sec.nodes:
+        if n.role == "hand" and n.label:
+            groups.setdefault(n.label.strip().lower(), []).append(n.id)
+    groups = {k: v for k, v in groups.items() if len(v) > 1}
+    if not groups:
+        return sec
+    contact = _contact_counts(sec)
+    rename: dict[str, str] = {}
+    for members in groups.values():
+        rep = max(members, key=lambda h: (contact.get(h, 0), -members.index(h)))
+        for m in members:
+            rename[m] = rep
+    ids = sec.node_ids
+    reps = set(rename.values())
+    rows: list[Row] = []
+    done: set[frozenset[str]] = set()
+    for r in sec.rows:
+        a, b = (rename.get(r.pair[0], r.pair[0]), rename.get(r.pair[1], r.pair[1]))
+        if a == b:
+            continue  # a row between two segments of the same hand
+        key = frozenset((a, b))
+        if key in done:
+            continue
+        done.add(key)
+        if r.pair[0] in rename or r.pair[1] in rename:
+            ga = [m for m in ids if rename.get(m, m) == a]
+            gb = [m for m in ids if rename.get(m, m) == b]
+            rels = [sec.row(x, y) for x in ga for y in gb if x != y]
+            rows.append(Row((a, b), _merge_letters(rels)))
+        else:
+            rows.append(r)
+    nodes = tuple(n for n in sec.nodes if n.id not in rename or n.id in reps)
+
+    def retarget(a: Annotation) -> Annotation:
+        from dataclasses import replace
+
+        pair = None if a.pair is None else (rename.get(a.pair[0], a.pair[0]), rename.get(a.pair[1], a.pair[1]))
+        if pair is not None and pair[0] == pair[1]:
+            pair = None
+        node = None if a.node is None else rename.get(a.node, a.node)
+        return replace(a, node=node if node is not None or pair is not None else a.node, pair=pair)
+
+    anns = tuple(retarget(a) for a in sec.annotations)
+    anns = tuple(a for a in anns if a.node is not None or a.pair is not None)
+    return sec.replace(nodes=nodes, rows=tuple(rows), annotations=anns)
+
+
+def _contact_counts(sec: SEC) -> dict[str, int]:
+    """Per hand, the number of touching cells in its rows."""
+    hands = set(sec.hands)
+    out: dict[str, int] = {h: 0 for h in hands}
+    for r in sec.rows:
+        for h in r.pair:
+            if h in hands:
+                out[h] += r.relations.count("T")
+    return out
+
+
+def main_hand(sec: SEC) -> str | None:
+    """The hand with the most contact (first declared on ties); None without hands."""
+    hands = sec.hands
+    if not hands:
+        return None
+    contact = _contact_counts(sec)
+    return max(hands, key=lambda h: (contact[h], -hands.index(h)))
+
+
+#: labels of body segments a vision system reports besides the hand (cleaning merges them into it)
+BODY_LABELS = ("hand", "arm")
+
+
+def body_as_hand(sec: SEC) -> SEC:
+    """Segments labelled Hand or Arm become parts of one hand (role hand, label ``Hand``), to be merged.
+
+    Vision systems (MANIAC) split the manipulating body into segments and
+    label some only Arm; the arm moves with the hand and touches what it holds.
+    """
+    nodes = tuple(Node(n.id, "hand", "Hand") if (n.label or "").strip().lower() in BODY_LABELS else n
+                  for n in sec.nodes)
+    if nodes == sec.nodes:
+        return sec
+    return sec.replace(nodes=nodes)
+
+
+def prepare(sec: SEC, clean: bool = False) -> SEC:
+    """The SEC as the classifier sees it: hand segments merged; with ``clean``, body segments
+    merged into the hand and tracking noise removed (:func:`body_as_hand`, :func:`denoise`)."""
+    if clean:
+        return denoise(merge_hands(body_as_hand(sec)))
+    return merge_hands(sec)
+
+
+def _runs_of(s: str, ch: str) -> list[tuple[int, int]]:
+    """Maximal runs [a, b) of the character ``ch`` in ``s``."""
+    out: list[tuple[int, int]] = []
+    k, n = 0, len(s)
+    while k < n:
+        if s[k] == ch:
+            a = k
+            while k < n and s[k] == ch:
+                k += 1
+            out.append((a, k))
+        else:
+            k += 1
+    return out
+
+
+def denoise(sec: SEC, *, gap: int = 1, min_run: int = 3, flicker: int = 1, focus: bool = True) -> SEC:
+    """A vision-derived SEC (MANIAC) cleaned of tracking noise, for recognition.
+
+    1. a node lost for at most ``gap`` key events between two sightings is
+       taken as present (its rows keep the relation they had before);
+    2. a node never present for ``min_run`` key events in a row (a segment
+       that appears and vanishes) is dropped, unless it is there for two at
+       the start or the end (a piece that stays, a node about to be hidden);
+    3. a hand out of view touches nothing: its rows are N there, not A;
+    4. contact flicker: a run of at most ``flicker`` N between two T becomes T;
+    5. with ``focus``, only the main hand, what it touches, what touches that
+       (rows that change), and nodes that appear or disappear for good are kept.
+
+    Returns ``sec`` unchanged when nothing informative would be left.
+    """
+    n = sec.n_events
+    hands = set(sec.hands)
+    pres = sec.presence()
+    fixed: dict[str, str] = {}
+    for x, p in pres.items():
+        q = list(p)
+        for a, b in _runs_of(p, "0"):
+            if a > 0 and b < n and b - a <= gap:
+                q[a:b] = "1" * (b - a)
+        fixed[x] = "1" * n if x in hands else "".join(q)
+
+    def lasting(p: str) -> bool:
+        """Present ``min_run`` key events in a row, or two at the start or end (a piece that stays)."""
+        return any(b - a >= min_run or (b - a >= 2 and (a == 0 or b == n)) for a, b in _runs_of(p, "1"))
+
+    drop = {x for x, p in fixed.items() if x not in hands and not lasting(p)}
+    rows: list[Row] = []
+    for r in sec.rows:
+        a, b = r.pair
+        if a in drop or b in drop:
+            continue
+        rel = list(r.relations)
+        is_hand = a in hands or b in hands
+        for k in range(n):
+            if fixed[a][k] == "1" and fixed[b][k] == "1":
+                if rel[k] == "A":
+                    rel[k] = "N" if is_hand or k == 0 or rel[k - 1] == "A" else rel[k - 1]
+            else:
+                rel[k] = "A"
+        if flicker:
+            text = "".join(rel)
+            for s_, e_ in _runs_of(text, "N"):
+                if s_ > 0 and e_ < n and e_ - s_ <= flicker and text[s_ - 1] == "T" and text[e_] == "T":
+                    rel[s_:e_] = "T" * (e_ - s_)
+        rows.append(Row(r.pair, "".join(rel), r.confidence))
+    keep = [x.id for x in sec.nodes if x.id not in drop]
+    if focus:
+        out_rows = rows
+        h = main_hand(sec)
+        if h is not None and h in keep:
+            touched = {x for r in out_rows if h in r.pair and "T" in r.relations for x in r.pair}
+            hop = {x for r in out_rows if set(r.pair) & touched and "T" in r.relations and r.changes
+                   for x in r.pair}
+            lasting = {x for x in keep if x not in hands and fixed[x][0] != fixed[x][-1]}
+            wanted = touched | hop | lasting | {h}
+            keep = [x for x in keep if x in wanted]
+    kept = set(keep)
+    rows = [r for r in rows if set(r.pair) <= kept]
+    if not any(r.changes for r in rows):
+        return sec
+    nodes = tuple(x for x in sec.nodes if x.id in kept)
+    anns = tuple(a for a in sec.annotations
+                 if (a.node is None or a.node in kept) and (a.pair is None or set(a.pair) <= kept))
+    return sec.replace(nodes=nodes, rows=tuple(rows), annotations=anns)
+
+
+def _touch_runs(sec: SEC, hand: str) -> list[tuple[int, int]]:
+    """Maximal runs [a, b) of key events at which ``hand`` touches something."""
+    free = sec.hand_free(hand)
+    runs: list[tuple[int, int]] = []
+    k, n = 0, len(free)
+    while k < n:
+        if free[k]:
+            k += 1
+            continue
+        s = k
+        while k < n and not free[k]:
+            k += 1
+        runs.append((s, k))
+    return runs
+
+
+def primitive_spans(sec: SEC, hand: str) -> list[tuple[int, int]]:
+    """Column spans [start, stop) of the primitives of ``hand`` (SPEC section 2, rule 4).
+
+    A primitive starts at the free key event before the hand touches (the
+    first one at key event 0) and runs up to the free key event before the
+    next touch (or the end), so what happens after a release (a thrown object
+    landing) stays with it.
+    """
+    runs = _touch_runs(sec, hand)
+    spans = []
+    for i, (a, _b) in enumerate(runs):
+        start = 0 if i == 0 else a - 1
+        stop = runs[i + 1][0] if i + 1 < len(runs) else sec.n_events
+        spans.append((start, stop))
+    return spans
+
+
+# ----------------------------------------------------------------- the exact decision
+def _arrows(rel: str) -> str:
+    """A row as its sequence of distinct relations: ``NTTN`` -> ``N→T→N``."""
+    out = [rel[0]]
+    for c in rel[1:]:
+        if c != out[-1]:
+            out.append(c)
+    return "→".join(out)
+
+
+def decide(sec: SEC, hand: str | None = None) -> Decision:
+    """The exact goal-category decision on one primitive of ``hand`` (the main hand by default).
+
+    Works on whole rows; nodes of other hands, background rows and rows that
+    never change do not decide. Returns a Decision whose ``goal_category`` is
+    None when there is no hand or the hand touches nothing.
+    """
+    hand = hand or main_hand(sec)
+    if hand is None:
+        return Decision(None, 0.0, ("no node has the role hand: the rules of a primitive cannot apply",))
+    n = sec.n_events
+    hands = set(sec.hands)
+    background = {x.id for x in sec.nodes if x.role == "background"}
+    hand_rows = {(r.pair[1] if r.pair[0] == hand else r.pair[0]): r.relations
+                 for r in sec.rows if hand in r.pair and not (set(r.pair) - {hand}) & hands}
+    first = min((rel.find("T") for rel in hand_rows.values() if "T" in rel), default=-1)
+    if first < 0:
+        return Decision(None, 0.0, (f"the hand {hand} touches nothing",))
+    at_first = [x for x, rel in hand_rows.items() if rel[first] == "T"]
+    touched = max(at_first, key=lambda x: (hand_rows[x].count("T"), -at_first.index(x)))
+    handled = {x for x, rel in hand_rows.items() if "T" in rel}
+    # a primary tool in the hand takes the hand's place (SPEC 2): what it touches while held counts as touched
+    tools = {x for x in _tool_ids(sec) if x in handled}
+    reach: set[str] = set()
+    for r in sec.rows:
+        for t in tools:
+            if t in r.pair:
+                y = r.pair[1] if r.pair[0] == t else r.pair[0]
+                held = hand_rows[t]
+                if y not in hands and any(c == "T" and held[k] == "T" for k, c in enumerate(r.relations)):
+                    reach.add(y)
+    pres = sec.presence()
+    objects = [x.id for x in sec.nodes if x.id not in hands and x.id not in background]
+    appear = tuple(x for x in objects if pres[x][0] == "0" and pres[x][-1] == "1")
+    vanish = tuple(x for x in objects if pres[x][0] == "1" and pres[x][-1] == "0")
+    pieces = tuple(x for x in appear if x in handled or x in reach)
+    formed: list[str] = []
+    broken: list[str] = []
+    unrelated: list[str] = []
+    for r in sec.rows:
+        a, b = r.pair
+        if a in hands or b in hands or a in background or b in background or a in tools or b in tools:
+            continue
+        s, e = r.relations[0], r.relations[-1]
+        if s == e or "A" in (s, e):
+            continue
+        name = f"{a}-{b}"
+        if not ({a, b} & (handled | reach)):
+            unrelated.append(name)
+            continue
+        (formed if e == "T" else broken).append(name)
+    evidence = {
+        "Destroy": tuple(f"node {x} appears and the hand touches it" for x in pieces),
+        "Break": tuple(f"node {x} appears apart from the hand" for x in appear if x not in pieces),
+        "Hide": tuple(f"node {x} disappears" for x in vanish),
+        "Construct": tuple(f"edge {p} forms" for p in formed),
+        "TakeDown": tuple(f"edge {p} breaks" for p in broken),
+    }
+    if formed and broken:
+        # moved from one object onto another (push from x to y): the edge that forms decides
+        evidence["Construct"] = tuple(f"edge {p} forms" for p in formed) + tuple(f"edge {p} breaks" for p in broken)
+        evidence["TakeDown"] = ()
+    kinds = [g for g, ev in evidence.items() if ev]
+    reasons: list[str] = [f"the hand {hand} first touches {touched} at key event {first}"]
+    for r in sec.rows:
+        if r.changes:
+            reasons.append(f"row {r.pair[0]}-{r.pair[1]}: {_arrows(r.relations)}")
+    if not kinds and unrelated:
+        # edges changed only between objects the hand never touched: weak evidence, lower confidence
+        formed_u = [p for p in unrelated if sec.row(*p.split("-", 1))[-1] == "T"]
+        if formed_u:
+            evidence["Construct"] = tuple(f"edge {p} forms (objects the hand did not touch)" for p in formed_u)
+        else:
+            evidence["TakeDown"] = tuple(f"edge {p} breaks (objects the hand did not touch)" for p in unrelated)
+        kinds = [g for g, ev in evidence.items() if ev]
+        score = 0.5
+    else:
+        score = 1.0
+    if not kinds:
+        reasons.append("no node appears or disappears and no edge between objects forms or breaks: Rearrange")
+        return Decision("Rearrange", score, tuple(reasons), touched, {k: v for k, v in evidence.items() if v})
+    goal = kinds[0]
+    if len(kinds) > 1:
+        score /= len(kinds)
+        reasons.append("conflicting evidence (" + "; ".join(f"{g}: {', '.join(evidence[g])}" for g in kinds)
+                       + f"): the first in the order node change, then edge change decides: {goal}")
+    else:
+        reasons.append(f"{'; '.join(evidence[goal])}: {goal}")
+    return Decision(goal, score, tuple(reasons), touched, {k: v for k, v in evidence.items() if v})
+
+
+# ----------------------------------------------------------------- ontology and prototypes
+def _onto() -> Any:
+    from . import ontology
+
+    return ontology
+
+
+@lru_cache(maxsize=1)
+def _tool_labels() -> frozenset[str]:
+    """The primary tools of the ontology (Table III) by label, lower case."""
+    try:
+        return frozenset(t.lower() for t in _onto().tools())
+    except (ImportError, OSError, ValueError, KeyError):  # the ontology is optional for the exact decision
+        return frozenset()
+
+
+def _tool_ids(sec: SEC) -> set[str]:
+    """Nodes that are tools: role ``tool``, or an object labelled with a primary tool of the ontology."""
+    out = {x.id for x in sec.nodes if x.role == "tool"}
+    objects = [x for x in sec.nodes if x.role == "object" and x.label]
+    if objects:
+        labels = _tool_labels()
+        out.update(x.id for x in objects if x.label.strip().lower() in labels)  # type: ignore[union-attr]
+    return out
+
+
+@lru_cache(maxsize=1)
+def _prototypes() -> tuple["Prototype", ...]:
+    return tuple(_onto().prototypes())
+
+
+@lru_cache(maxsize=64)
+def _goal_type(goal: str) -> str:
+    return str(_onto().goal_category(goal).type)
+
+
+@lru_cache(maxsize=64)
+def _goal_instantiations(goal: str) -> tuple[str, ...]:
+    return tuple(_onto().goal_category(goal).instantiations)
+
+
+@lru_cache(maxsize=128)
+def _instantiation(name: str) -> Any:
+    try:
+        return _onto().instantiation(name)
+    except KeyError:
+        return None
+
+
+def _has_background(sec: SEC) -> bool:
+    return any(n.role == "background" for n in sec.nodes)
+
+
+def _similarity(a: SEC, b: SEC) -> float:
+    from .similarity import similarity
+
+    return float(similarity(a, b).similarity)
+
+
+#: prototype-method results by comparison form (the similarity depends on nothing else)
+_PROTO_MEMO: dict[tuple[Any, ...], MethodResult] = {}
+_PROTO_MEMO_MAX = 50_000
+
+
+def _comparison_key(sec: SEC) -> tuple[Any, ...] | None:
+    """The exact form the similarity measure sees (informative, compressed, canonical rows), as a hashable key."""
+    try:
+        from .similarity import encode
+
+        e = encode(sec)
+    except (ImportError, ValueError):
+        return None
+    return (e.codes.shape, e.codes.tobytes(), e.kinds.tobytes(), e.has_hand)
+
+
+def _prototype_method(seg: SEC, key: tuple[Any, ...] | None = None) -> MethodResult:
+    """Best similarity to the prototypes (those with a background node when the SEC has one), memoised."""
+    bg = _has_background(seg)
+    key = key if key is not None else _comparison_key(seg)
+    if key is not None:
+        key = key + (bg,)
+        hit = _PROTO_MEMO.get(key)
+        if hit is not None:
+            return hit
+    result = _prototype_method_uncached(seg, bg)
+    if key is not None:
+        if len(_PROTO_MEMO) >= _PROTO_MEMO_MAX:
+            _PROTO_MEMO.clear()
+        _PROTO_MEMO[key] = result
+    return result
+
+
+def _prototype_method_uncached(seg: SEC, bg: bool) -> MethodResult:
+    per_goal: dict[str, float] = {}
+    best_name, best = "", -1.0
+    for p in _prototypes():
+        if p.with_background != bg:
+            continue
+        s = _similarity(seg, p.sec)
+        if s > per_goal.get(p.goal_category, -1.0):
+            per_goal[p.goal_category] = s
+        if s > best + 1e-12:
+            best, best_name = s, p.name
+    if best < 0:
+        return MethodResult("prototype", None, 0.0, False, "no prototypes in the ontology")
+    goal = next(p.goal_category for p in _prototypes() if p.name == best_name)
+    return MethodResult("prototype", goal, best, best >= THRESHOLD, f"most similar prototype: {best_name}", per_goal)
+
+
+def _core(sec: SEC) -> SEC | None:
+    try:
+        return sec.informative().compressed()
+    except ValueError:
+        return None
+
+
+@lru_cache(maxsize=64)
+def _prototype_core(name: str) -> tuple[SEC | None, tuple[Any, ...] | None]:
+    """A prototype's informative, compressed SEC and its comparison key (computed once)."""
+    p = next(p for p in _prototypes() if p.name == name)
+    core = _core(p.sec)
+    return core, (_comparison_key(core) if core is not None else None)
+
+
+def _narrow_by_graph(seg: SEC, goal: str, cands: tuple[str, ...], key: tuple[Any, ...] | None = None
+                     ) -> tuple[tuple[str, ...], str | None]:
+    """Instantiations whose background prototype is the graph of ``seg`` (air phases), with the reason."""
+    if not _has_background(seg):
+        return cands, None
+    protos = [p for p in _prototypes() if p.goal_category == goal and p.with_background and p.instantiations]
+    if len(protos) < 2:
+        return cands, None
+    core = _core(seg)
+    if core is None:
+        return cands, None
+    same = []
+    key = key if key is not None else _comparison_key(core)  # encode() compresses the informative rows itself
+    for p in protos:
+        pc, pkey = _prototype_core(p.name)
+        # equivalent SECs have the same comparison form: a cheap necessary test before the isomorphism
+        if pc is not None and (key is None or key == pkey) and core.equivalent(pc):
+            same.append(p)
+    if same:
+        names = tuple(dict.fromkeys(i for p in same for i in p.instantiations))
+        return names, f"the graph is that of {', '.join(p.name for p in same)}"
+    scored = sorted(((_similarity(seg, p.sec), p) for p in protos), key=lambda t: -t[0])
+    top = scored[0][0]
+    if top < THRESHOLD:
+        return cands, None
+    best = [p for s, p in scored if s >= top - 1e-9]
+    names = tuple(dict.fromkeys(i for p in best for i in p.instantiations))
+    return names, f"the graph is closest to {', '.join(p.name for p in best)} ({top:.0%})"
+
+
+def _hand_annotations(seg: SEC, hand: str | None) -> list[Annotation]:
+    return [a for a in seg.annotations if hand is not None and (a.node == hand or (a.pair and hand in a.pair))] or \
+        list(seg.annotations)
+
+
+def _narrow_by_annotations(seg: SEC, hand: str | None, cands: tuple[str, ...]) -> tuple[tuple[str, ...], list[str]]:
+    """Candidates kept by the annotated hand shape, trajectory pattern and dynamic (each only if some fit)."""
+    notes: list[str] = []
+    anns = _hand_annotations(seg, hand)
+    shapes = {a.hand_shape for a in anns if a.hand_shape}
+    patterns = {a.trajectory.pattern for a in seg.annotations if a.trajectory and a.trajectory.pattern}
+    dyn = {a.trajectory.dynamic for a in seg.annotations if a.trajectory and a.trajectory.dynamic is not None}
+
+    def step(what: str, keep: tuple[str, ...]) -> None:
+        nonlocal cands
+        if keep and keep != cands:
+            notes.append(f"{what}: {', '.join(keep)}")
+            cands = keep
+        elif not keep:
+            notes.append(f"{what} fits none of {', '.join(cands)}: not used")
+
+    if shapes:
+        keep = tuple(c for c in cands if (i := _instantiation(c)) is not None and shapes & set(i.hand_shapes))
+        step(f"hand shape {', '.join(sorted(shapes))}", keep)
+    if patterns:
+        def fits(c: str) -> bool:
+            i = _instantiation(c)
+            if i is None:
+                return False
+            pats = {p for r in i.requirements for p in r.patterns}
+            return not pats or bool(pats & patterns)
+        has_pat = [c for c in cands if (i := _instantiation(c)) is not None and any(r.patterns for r in i.requirements)]
+        if has_pat:
+            step(f"trajectory {', '.join(sorted(patterns))}", tuple(c for c in cands if fits(c)))
+    if dyn == {True}:
+        step("dynamic trajectory", tuple(c for c in cands if (i := _instantiation(c)) is not None and i.dynamic))
+    elif dyn == {False}:
+        step("kinematic trajectory", tuple(c for c in cands if (i := _instantiation(c)) is None or not i.dynamic))
+    return cands, notes
+
+
+def _classify_segment(seg: SEC, hand: str | None, span: tuple[int, int] | None,
+                      prototypes: bool = True) -> Classification:
+    exact = decide(seg, hand)
+    ex = MethodResult("exact", exact.goal_category, exact.score, exact.goal_category is not None,
+                      exact.reasons[-1] if exact.reasons else "")
+    methods: dict[str, MethodResult] = {"exact": ex}
+    key = _comparison_key(seg)
+    proto = _prototype_method(seg, key) if prototypes else None
+    if proto is not None:
+        methods["prototype"] = proto
+    goal = exact.goal_category
+    if goal is None and proto is not None and proto.accepted:
+        goal = proto.goal_category
+    explanation = list(exact.reasons)
+    if proto is not None:
+        verdict = "agrees" if proto.goal_category == goal else "differs"
+        explanation.append(f"prototypes: {proto.detail} ({proto.score:.0%}, {proto.goal_category}; {verdict})")
+    if goal is None:
+        return Classification(None, None, (), proto.score if proto else 0.0, tuple(explanation), methods,
+                              hand=hand, span=span)
+    if proto is not None and proto.scores:
+        typical = proto.scores.get(goal, 0.0)
+        score = typical * (exact.score if exact.goal_category == goal else 1.0)
+    else:
+        score = exact.score
+    cands = _goal_instantiations(goal)
+    cands, why = _narrow_by_graph(seg, goal, cands, key)
+    if why:
+        explanation.append(why)
+    cands, notes = _narrow_by_annotations(seg, hand, cands)
+    explanation.extend(notes)
+    return Classification(_goal_type(goal), goal, cands, score, tuple(explanation), methods, hand=hand, span=span)
+
+
+# ----------------------------------------------------------------- public API
+def _model_label(model: SEC, fallback: str) -> str:
+    meta = model.meta or {}
+    for value in (meta.get("label") if isinstance(meta, Mapping) else None, model.label, model.manipulation, model.id):
+        if isinstance(value, str) and value:
+            return value
+    return fallback
+
+
+def _match(sec: SEC, models: Mapping[str, SEC] | Sequence[SEC]) -> Match | None:
+    items: Iterable[tuple[str, SEC]]
+    if isinstance(models, Mapping):
+        items = models.items()
+    else:
+        items = ((_model_label(m, f"model-{i}"), m) for i, m in enumerate(models))
+    scores: dict[str, float] = {}
+    for label, model in items:
+        s = _similarity(sec, prepare(model))
+        if s > scores.get(label, -1.0):
+            scores[label] = s
+    if not scores:
+        return None
+    best = max(scores, key=lambda k: scores[k])
+    return Match(best, scores[best], scores)
+
+
+def classify(sec: SEC, models: Mapping[str, SEC] | Sequence[SEC] | None = None, *,
+             prototypes: bool = True, denoise: bool = False) -> Classification:
+    """Type, goal category and instantiations of ``sec`` by the exact decision and by prototype similarity.
+
+    ``models``: learned model SECs (a sequence, labelled by their ``label`` /
+    ``meta["label"]`` / ``id``, or a mapping label -> SEC); the best one is
+    reported in ``match``. ``prototypes=False`` skips the similarity method;
+    ``denoise=True`` cleans vision-derived SECs first (:func:`denoise`).
+    """
+    work = prepare(sec, denoise)
+    hand = main_hand(work)
+    segs: list[Classification] = []
+    if hand is not None:
+        others = [h for h in work.hands if h != hand]
+        base = work.without_nodes(others) if others else work
+        for start, stop in primitive_spans(base, hand):
+            part = base[start:stop]
+            segs.append(_classify_segment(part, hand, (start, stop), prototypes))
+    if not segs:
+        top = _classify_segment(work, hand, (0, work.n_events), prototypes)
+        segs = [top]
+    if len(segs) == 1:
+        main = segs[0]
+        lead: tuple[str, ...] = ()
+    else:
+        base = work.without_nodes([h for h in work.hands if h != hand]) if hand else work
+        contact = [sum(base[s.span[0]:s.span[1]].row(hand, x).count("T")  # type: ignore[index, arg-type]
+                       for x in base.node_ids if x != hand) for s in segs]
+        i = max(range(len(segs)), key=lambda j: (contact[j], -j))
+        main = segs[i]
+        lead = (f"a sequence of {len(segs)} primitives: "
+                + ", ".join(f"#{j} key events {s.span[0]}-{s.span[1] - 1} {s.goal_category or '?'}"  # type: ignore[index]
+                            for j, s in enumerate(segs))
+                + f"; the main one (most contact) is #{i}",)
+    match = _match(work.informative() if _informative_ok(work) else work, models) if models else None
+    return Classification(main.type, main.goal_category, main.instantiations, main.score,
+                          lead + main.explanation, main.methods, tuple(segs), match, main.hand, main.span)
+
+
+def _informative_ok(sec: SEC) -> bool:
+    return any(r.changes for r in sec.rows)
+
+
+def _classify_text(args: tuple[str, Any, bool, bool]) -> Classification:
+    """Worker (spawn): classify a SEC sent as its canonical JSON text (SEC values do not pickle: Event.extra)."""
+    from .document import loads
+
+    text, models, protos, clean = args
+    if models is not None:
+        models = {k: loads(v) for k, v in models.items()} if isinstance(models, dict) else [loads(m) for m in models]
+    return classify(loads(text), models, prototypes=protos, denoise=clean)
+
+
+#: average cells (rows x key events) up to which classify_many stays in one process
+SMALL_CELLS = 64
+
+#: the batch a forked worker reads (inherited from the parent, never pickled)
+_BATCH: tuple[list[SEC], Any, bool, bool] = ([], None, True, False)
+
+
+def _classify_range(bounds: tuple[int, int]) -> list[Classification]:
+    """Worker (fork): classify items [a, b) of the inherited batch."""
+    items, models, protos, clean = _BATCH
+    return [classify(s, models, prototypes=protos, denoise=clean) for s in items[bounds[0]:bounds[1]]]
+
+
+def classify_many(secs: Sequence[SEC] | Iterable[SEC], models: Mapping[str, SEC] | Sequence[SEC] | None = None, *,
+                  workers: int = 1, prototypes: bool = True, denoise: bool = False,
+                  chunksize: int | None = None) -> list[Classification]:
+    """:func:`classify` over many SECs, in order; ``workers > 1`` uses that many processes.
+
+    Worth it for large SECs (MANIAC recordings: about 2x on 2 cores); for
+    tiny ones (on average at most :data:`SMALL_CELLS` cells) shipping the
+    results back costs more than classifying them, so they are done in this
+    process whatever ``workers`` says.
+    """
+    global _BATCH
+    items = list(secs)
+    if workers is None or workers < 1:
+        workers = os.cpu_count() or 1
+    small = sum(len(s.rows) * s.n_events for s in items) <= SMALL_CELLS * len(items)
+    if workers == 1 or len(items) < 16 or small:
+        return [classify(s, models, prototypes=prototypes, denoise=denoise) for s in items]
+    import multiprocessing as mp
+
+    _prototypes()  # load the ontology once, before the workers fork
+    chunk = chunksize or max(1, len(items) // (workers * 4))
+    if "fork" in mp.get_all_start_methods():
+        _BATCH = (items, models, prototypes, denoise)
+        try:
+            with mp.get_context("fork").Pool(workers) as pool:
+                parts = pool.map(_classify_range, [(a, min(a + chunk, len(items))) for a in range(0, len(items), chunk)])
+        finally:
+            _BATCH = ([], None, True, False)
+        return [c for part in parts for c in part]
+    from .document import dumps
+
+    sent: Any = None
+    if models is not None:
+        sent = ({k: dumps(v) for k, v in models.items()} if isinstance(models, Mapping)
+                else [dumps(m) for m in models])
+    with mp.get_context("spawn").Pool(workers) as pool:
+        return pool.map(_classify_text, [(dumps(s), sent, prototypes, denoise) for s in items], chunksize=chunk)
+
+
+def instantiation_matrix(workers: int = 1) -> tuple[list[str], list[str], Any]:
+    """Similarity matrix of the prototypes of the ontology's instantiations (the paper's Fig. 9).
+
+    Returns (instantiation names, their goal categories, matrix), ordered by
+    goal category (r, d, b, t, h, c) and then by table order.
+    """
+    from .similarity import similarity_matrix
+
+    onto = _onto()
+    order = {g.name: k for k, g in enumerate(onto.goal_categories())}
+    insts = sorted(onto.instantiations(), key=lambda i: (order.get(i.goal_category, 9), i.index))
+    secs = [onto.prototype(i.name).sec for i in insts]
+    return [i.name for i in insts], [i.goal_category for i in insts], similarity_matrix(secs, workers)

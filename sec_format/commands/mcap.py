@@ -1,0 +1,103 @@
+"""``sec extract``: a SEC from a raw MCAP log of contact frames or entity poses."""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+from pathlib import Path
+from typing import Any, Callable
+
+import click
+
+from ._common import handle_errors
+
+
+def _geometry(value: str | None) -> dict[str, Any] | None:
+    """``--geometry``: a JSON object, or the name of a JSON file holding one."""
+    if value is None:
+        return None
+    text = value
+    if not value.lstrip().startswith("{"):
+        from ..document import read_text_file
+
+        text = read_text_file(value)
+    try:
+        data = json.loads(text)
+    except ValueError as exc:
+        raise click.BadParameter(f"not JSON ({exc})", param_hint="--geometry") from None
+    if not isinstance(data, dict):
+        raise click.BadParameter("must be a JSON object: entity -> shape", param_hint="--geometry")
+    return data
+
+
+@click.command()
+@click.argument("log", type=click.Path(dir_okay=False))
+@click.option("-o", "--output", required=True, metavar="OUT",
+              help="Where to write the SEC (format from the name, e.g. OUT.json; '-' for JSON on stdout).")
+@click.option("--to", "out_format", metavar="FORMAT", help="Output format (default: from the output name).")
+@click.option("--topic", default="/contacts", show_default=True, metavar="TOPIC", help="Topic of the sec.ContactFrame stream.")
+@click.option("--hand", multiple=True, metavar="ID", help="Entity that is a hand (repeatable; overrides sec.roles).")
+@click.option("--background", multiple=True, metavar="ID", help="Entity that is background (repeatable).")
+@click.option("--min-duration", type=float, default=0.1, show_default=True, metavar="S",
+              help="A change must last this many seconds to be a key event (flicker filter).")
+@click.option("--tolerance", type=float, default=0.005, show_default=True, metavar="M",
+              help="Pose streams: surfaces closer than this many metres touch.")
+@click.option("--geometry", metavar="JSON|FILE",
+              help='Pose streams: entity shapes, e.g. \'{"hand": {"shape": "sphere", "radius": 0.04}}\' '
+                   "(overrides the sec.geometry metadata record).")
+@click.option("--max-age", type=float, metavar="S",
+              help="Pose streams: an entity whose latest pose is older than this is absent.")
+@click.option("--recover", is_flag=True, help="Read what is complete in a truncated or damaged log.")
+@click.option("-q", "--quiet", is_flag=True, help="No summary line on stderr.")
+@handle_errors
+def extract(log: str, output: str, out_format: str | None, topic: str, hand: tuple[str, ...],
+            background: tuple[str, ...], min_duration: float, tolerance: float, geometry: str | None,
+            max_age: float | None, recover: bool, quiet: bool) -> None:
+    """Extract a SEC from the contact or pose streams of an MCAP LOG.
+
+    \b
+    Examples:
+      sec extract run.mcap -o run.json
+      sec extract run.mcap -o run.json --topic /gripper/contacts --hand gripper --background table
+      sec extract tracked.mcap -o tracked.json --tolerance 0.003 --min-duration 0.2
+      sec extract crashed.mcap -o partial.json --recover
+    """
+    from ..converters.mcap_extract import extract as run
+
+    shapes = _geometry(geometry)
+    bar = None
+    progress: Callable[[int, int], None] | None = None
+    if sys.stderr.isatty() and not quiet:
+        size = os.path.getsize(log) if os.path.isfile(log) else 0
+        bar = click.progressbar(length=max(size, 1), label="reading log", file=sys.stderr)
+        bar.__enter__()
+        done = [0]
+
+        def advance(pos: int, total: int) -> None:
+            bar.update(pos - done[0])
+            done[0] = pos
+
+        progress = advance
+
+    try:
+        sec = run(log, topic=topic, hand=hand, background=background, min_duration=min_duration,
+                  tolerance=tolerance, recover=recover, progress=progress, geometry=shapes, max_age=max_age)
+    finally:
+        if bar is not None:
+            bar.__exit__(None, None, None)
+    lost = sec.meta.get("source", {}).get("lost")
+    if lost:
+        click.echo(f"sec: {log}: recovered the complete part: {lost['summary']}", err=True)
+    if output == "-":
+        from ..document import dumps
+
+        click.echo(dumps(sec), nl=False)
+    else:
+        from ..converters.registry import write
+
+        write(sec, output, out_format)
+    if not quiet:
+        frames = sec.meta.get("source", {}).get("frames")
+        click.echo(f"{log}: {frames} frames -> {sec.n_events} key events, {len(sec.nodes)} nodes, "
+                   f"{len(sec.rows)} rows" + ("" if output == "-" else f"; wrote {Path(output)}"), err=True)

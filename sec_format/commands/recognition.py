@@ -1,0 +1,152 @@
+"""``sec classify`` and ``sec render``: recognition against the ontology, and pictures like Fig. 1."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+import click
+
+from ..errors import Diagnostic, InvalidSEC, Location, ReadError, SecError, Severity
+from ._common import EXIT_INVALID, EXIT_OK, EXIT_UNREADABLE, echo_diagnostics, handle_errors, progress, read_sec
+from .core import FORMAT_HELP
+
+
+def _model_files(specs: tuple[str, ...]) -> list[str]:
+    """Model files from FILE or DIR arguments (a folder contributes its ``*.json`` files, sorted)."""
+    out: list[str] = []
+    for spec in specs:
+        p = Path(spec)
+        if p.is_dir():
+            found = sorted(str(f) for f in p.glob("*.json"))
+            if not found:
+                raise ValueError(f"{spec}: the models folder holds no .json model SECs")
+            out.extend(found)
+        else:
+            out.append(spec)
+    return out
+
+
+def _load_models(specs: tuple[str, ...]) -> list[Any]:
+    models = []
+    for path in _model_files(specs):
+        sec = read_sec(path)
+        if not (sec.label or sec.id or (sec.meta or {}).get("label") or sec.manipulation):
+            sec = sec.replace(label=Path(path).stem, _check=False)
+        models.append(sec)
+    return models
+
+
+def _record(path: str, result: Any, with_match: bool) -> dict[str, Any]:
+    seg_fields = ("type", "goal_category", "instantiations", "score", "hand", "span")
+    d = result.to_dict()
+    out: dict[str, Any] = {"path": path}
+    for key in ("type", "goal_category", "instantiations", "score", "method"):
+        out[key] = d[key]
+    out["segments"] = [{k: s[k] for k in seg_fields if k in s} for s in d["segments"]]
+    if with_match:
+        out["match"] = d.get("match")
+    out["explanation"] = d["explanation"]
+    out["methods"] = d["methods"]
+    return out
+
+
+def _line(path: str, result: Any, explain: bool) -> list[str]:
+    goal = result.goal_category or "no manipulation recognised"
+    kind = f" ({result.type})" if result.type else ""
+    insts = f"  [{', '.join(result.instantiations)}]" if result.instantiations else ""
+    proto = result.methods.get("prototype")
+    proto_s = f"  prototypes: {proto.goal_category} {proto.score:.0%}" if proto is not None else ""
+    match = f"  model: {result.match.label} {result.match.score:.0%}" if result.match is not None else ""
+    lines = [f"{path}: {goal}{kind} {result.score:.0%}{insts}{proto_s}{match}"]
+    if len(result.segments) > 1:
+        for i, s in enumerate(result.segments):
+            lines.append(f"  #{i} key events {s.span[0]}-{s.span[1] - 1}: {s.goal_category or '?'} {s.score:.0%}"
+                         + (f" [{', '.join(s.instantiations)}]" if s.instantiations else ""))
+    if explain:
+        lines.extend(f"    {e}" for e in result.explanation)
+    return lines
+
+
+@click.command()
+@click.argument("files", nargs=-1, required=True, type=click.Path(dir_okay=True))
+@click.option("--models", "models", multiple=True, metavar="FILE|DIR",
+              help="Learned model SECs (sec learn) to match against (repeatable; a folder adds its *.json).")
+@click.option("--format", "out_format", type=click.Choice(["text", "json"]), default="text", show_default=True,
+              help="One line per file, or a JSON list.")
+@click.option("--from", "in_format", metavar="FORMAT", help=f"Input format: {FORMAT_HELP}.")
+@click.option("--workers", type=click.IntRange(min=0), default=1, show_default=True,
+              help="Processes for long batches (0: one per CPU).")
+@click.option("--explain", is_flag=True, help="Print the reasons of each decision (text format).")
+@click.option("--no-prototypes", is_flag=True, help="Skip the prototype-similarity method (faster).")
+@click.option("--denoise", is_flag=True, help="Clean vision-derived SECs (MANIAC) of tracking noise first.")
+@handle_errors
+def classify(files: tuple[str, ...], models: tuple[str, ...], out_format: str, in_format: str | None,
+             workers: int, explain: bool, no_prototypes: bool, denoise: bool) -> None:
+    """Recognise the type, goal category and instantiations of each SEC FILE (SPEC sections 3-6).
+
+    Two methods are reported: the exact, explainable decision on the graph and
+    the similarity to the ontology's prototypes (accepted from 65 %). With
+    --models, the best-matching learned model is named too.
+    """
+    from ..classification import classify as classify_one, classify_many
+
+    model_secs = _load_models(models) if models else None
+    worst = EXIT_OK
+    secs: list[tuple[str, Any]] = []
+    with progress(list(files), "reading") as items:
+        for path in items:
+            try:
+                secs.append((path, read_sec(path, in_format)))
+            except ReadError as exc:
+                echo_diagnostics(exc.with_file(path).diagnostics)
+                worst = max(worst, EXIT_UNREADABLE)
+            except InvalidSEC as exc:
+                echo_diagnostics(exc.with_file(path).diagnostics)
+                worst = max(worst, EXIT_INVALID)
+            except (ValueError, OSError) as exc:
+                msg = f"{exc.strerror or exc}" if isinstance(exc, OSError) else str(exc)
+                echo_diagnostics([Diagnostic("unreadable", msg, Severity.ERROR, Location(file=path))])
+                worst = max(worst, EXIT_UNREADABLE)
+    results: list[Any]
+    if workers == 1:
+        results = []
+        with progress([s for _, s in secs], "classifying") as todo:
+            for sec in todo:
+                results.append(classify_one(sec, model_secs, prototypes=not no_prototypes, denoise=denoise))
+    else:
+        results = classify_many([s for _, s in secs], model_secs, workers=workers, prototypes=not no_prototypes,
+                                denoise=denoise)
+    if out_format == "json":
+        click.echo(json.dumps([_record(p, r, model_secs is not None) for (p, _), r in zip(secs, results)],
+                              indent=2, ensure_ascii=False))
+    else:
+        for (path, _), r in zip(secs, results):
+            for line in _line(path, r, explain):
+                click.echo(line)
+    sys.exit(worst)
+
+
+@click.command()
+@click.argument("file", type=click.Path(dir_okay=True))
+@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
+              help="The picture to write: .png, .svg or .pdf.")
+@click.option("--from", "in_format", metavar="FORMAT", help=f"Input format: {FORMAT_HELP}.")
+@click.option("--title", help="Title above the table (default: the SEC's id and label).")
+@click.option("--informative", is_flag=True, help="Draw only the rows that change (SPEC section 5).")
+@click.option("--dpi", type=click.IntRange(min=20, max=600), default=120, show_default=True, help="PNG resolution.")
+@handle_errors
+def render(file: str, output: str, in_format: str | None, title: str | None, informative: bool, dpi: int) -> None:
+    """Draw a SEC as in the paper's Fig. 1: the event-chain table and one graph per key event."""
+    from ..render import render as draw
+
+    sec = read_sec(file, in_format)
+    if informative:
+        sec = sec.informative()
+    try:
+        draw(sec, output, title=title, dpi=dpi)
+    except SecError as exc:
+        raise exc.with_file(output) from None
+    click.echo(f"{file} -> {output}", err=True)

@@ -1,0 +1,202 @@
+"""Pictures of a SEC as in the paper's Fig. 1: the event-chain table above the graph sequence.
+
+One small graph per key event: present nodes coloured by role (hand, object,
+tool, background), an edge for every touching pair. The node layout is fixed
+across key events (hands on top, objects in the middle, the background at the
+bottom), so nodes do not jump between panels. matplotlib (Agg backend) and
+networkx are imported only when a picture is drawn. Files are written
+atomically; the format follows the file name (``.png``, ``.svg``, ``.pdf``).
+"""
+
+from __future__ import annotations
+
+import io
+import os
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from .model import SEC
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+__all__ = ["FORMATS", "ROLE_COLOURS", "RELATION_COLOURS", "render", "figure", "layout", "save_figure",
+           "matrix_figure", "render_matrix"]
+
+FORMATS = ("png", "svg", "pdf")
+ROLE_COLOURS = {"hand": "#d62728", "object": "#1f77b4", "tool": "#ff7f0e", "background": "#7f7f7f"}
+RELATION_COLOURS = {"T": "#2ca02c", "N": "#e8e8e8", "A": "#ffffff"}
+#: above this many rows the table shows the informative rows only
+MAX_TABLE_ROWS = 40
+#: above this many cells the table shows colours without letters
+MAX_LETTERS = 1500
+#: matrices up to this size get their values written in the cells
+MAX_ANNOTATED = 12
+#: graph panels per line of the sequence
+PANELS_PER_LINE = 8
+
+
+def _format_of(path: str | os.PathLike[str]) -> str:
+    suffix = Path(path).suffix.lower().lstrip(".")
+    if suffix not in FORMATS:
+        raise ValueError(f"{path}: cannot tell the picture format from the name; use .png, .svg or .pdf")
+    return suffix
+
+
+def layout(sec: SEC) -> dict[str, tuple[float, float]]:
+    """Fixed node positions: hands in the top layer, objects and tools in the middle, background at the bottom."""
+    layers: dict[int, list[str]] = {0: [], 1: [], 2: []}
+    for n in sec.nodes:
+        layers[0 if n.role == "hand" else 2 if n.role == "background" else 1].append(n.id)
+    pos: dict[str, tuple[float, float]] = {}
+    for depth, ids in layers.items():
+        y = 1.0 - depth
+        for i, nid in enumerate(ids):
+            x = 0.0 if len(ids) == 1 else -1.0 + 2.0 * i / (len(ids) - 1)
+            # stagger crowded middle layers so labels do not overlap
+            dy = 0.18 * ((i % 2) * 2 - 1) if depth == 1 and len(ids) > 4 else 0.0
+            pos[nid] = (x, y + dy)
+    return pos
+
+
+def _table_sec(sec: SEC) -> tuple[SEC, str]:
+    if len(sec.rows) <= MAX_TABLE_ROWS:
+        return sec, ""
+    try:
+        inf = sec.informative()
+    except ValueError:
+        return sec, ""
+    if len(inf.rows) < len(sec.rows):
+        return inf, f" (informative rows: {len(inf.rows)} of {len(sec.rows)})"
+    return sec, ""
+
+
+def figure(sec: SEC, title: str | None = None) -> "Figure":
+    """A matplotlib Figure with the SEC table and one graph per key event."""
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import networkx as nx
+    from matplotlib.figure import Figure
+    from matplotlib.collections import PatchCollection
+    from matplotlib.patches import Rectangle
+
+    table, note = _table_sec(sec)
+    n = sec.n_events
+    rows = table.rows
+    lines = (n + PANELS_PER_LINE - 1) // PANELS_PER_LINE
+    per_line = min(n, PANELS_PER_LINE)
+    cell = 0.32
+    name_w = max((len(f"{r.pair[0]}-{r.pair[1]}") for r in rows), default=4) * 0.09 + 0.3
+    table_w = name_w + cell * n + 0.4
+    width = max(table_w, 1.7 * per_line, 4.0)
+    table_h = cell * (len(rows) + 1) + 0.6
+    graph_h = 1.8 * lines
+    fig = Figure(figsize=(min(width, 40.0), min(table_h + graph_h, 60.0)))
+    heights = [table_h] + [graph_h / lines] * lines
+    grid = fig.add_gridspec(1 + lines, per_line, height_ratios=heights, hspace=0.35)
+    ax = fig.add_subplot(grid[0, :])
+    ax.set_axis_off()
+    ax.set_xlim(-name_w, cell * n + 0.1)
+    ax.set_ylim(-cell * (len(rows) + 0.2), cell * 1.2)
+    ax.set_aspect("equal", adjustable="box")
+    for k in range(n):
+        ax.text(cell * (k + 0.5), cell * 0.5, str(k), ha="center", va="center", fontsize=7, color="#444444")
+    letters = len(rows) * n <= MAX_LETTERS  # beyond that the colours alone say it, and drawing stays fast
+    boxes, colours = [], []
+    for i, r in enumerate(rows):
+        y = -cell * (i + 1)
+        ax.text(-0.08, y + cell / 2, f"{r.pair[0]}-{r.pair[1]}", ha="right", va="center", fontsize=8,
+                family="monospace")
+        for k, c in enumerate(r.relations):
+            boxes.append(Rectangle((cell * k, y), cell, cell))
+            colours.append(RELATION_COLOURS[c])
+            if letters:
+                ax.text(cell * (k + 0.5), y + cell / 2, c, ha="center", va="center", fontsize=7,
+                        color="white" if c == "T" else "#333333")
+    ax.add_collection(PatchCollection(boxes, facecolors=colours, edgecolors="#bbbbbb", linewidths=0.5))
+    head = title or " ".join(x for x in (sec.id or "SEC", f"- {sec.label}" if sec.label else "") if x)
+    fig.suptitle(head + note, fontsize=10)
+    pos = layout(sec)
+    roles = {x.id: x.role for x in sec.nodes}
+    for k in range(n):
+        g = sec.graph(k)
+        gax = fig.add_subplot(grid[1 + k // PANELS_PER_LINE, k % PANELS_PER_LINE])
+        gax.set_axis_off()
+        gax.set_xlim(-1.4, 1.4)
+        gax.set_ylim(-1.5, 1.5)
+        gax.set_title(f"key event {k}", fontsize=7)
+        nodes = list(g.nodes)
+        if nodes:
+            nx.draw_networkx_edges(g, pos, ax=gax, width=1.5, edge_color="#2ca02c")
+            nx.draw_networkx_nodes(g, pos, ax=gax, nodelist=nodes, node_size=160,
+                                   node_color=[ROLE_COLOURS.get(roles[x], "#1f77b4") for x in nodes])
+            if len(nodes) <= 12:
+                nx.draw_networkx_labels(g, pos, ax=gax, font_size=6, font_color="white")
+    handles = [Rectangle((0, 0), 1, 1, color=c) for c in ROLE_COLOURS.values()]
+    fig.legend(handles, list(ROLE_COLOURS), loc="lower right", fontsize=7, ncol=4, frameon=False)
+    return fig
+
+
+def save_figure(fig: "Figure", path: str | os.PathLike[str], dpi: int = 120) -> None:
+    """Write a Figure atomically in the format its name says."""
+    from .document import atomic_write
+
+    fmt = _format_of(path)
+    buf = io.BytesIO()
+    fig.savefig(buf, format=fmt, dpi=dpi, bbox_inches="tight")
+    atomic_write(path, buf.getvalue())
+
+
+def render(sec: SEC, path: str | os.PathLike[str], *, title: str | None = None, dpi: int = 120) -> Path:
+    """Draw ``sec`` (table and graph sequence) to ``path`` (.png, .svg or .pdf); returns the path."""
+    _format_of(path)
+    fig = figure(sec, title)
+    save_figure(fig, path, dpi)
+    return Path(path)
+
+
+def matrix_figure(matrix: "Any", labels: "list[str]", title: str = "", groups: "list[str] | None" = None) -> "Figure":
+    """A similarity or confusion matrix as a labelled heatmap (Fig. 9 of the paper).
+
+    ``groups`` (one name per label, e.g. the goal category) draws lines between blocks.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import numpy as np
+    from matplotlib.figure import Figure
+
+    m = np.asarray(matrix, dtype=float)
+    n = len(labels)
+    size = max(4.0, 0.32 * n + 2.5)
+    fig = Figure(figsize=(size + 1.0, size))
+    ax = fig.add_subplot(1, 1, 1)
+    vmax = 1.0 if m.size and m.max() <= 1.0 else float(m.max() or 1.0)
+    im = ax.imshow(m, cmap="viridis", vmin=0.0, vmax=vmax)
+    ax.set_xticks(range(n), labels, rotation=90, fontsize=7)
+    ax.set_yticks(range(n), labels, fontsize=7)
+    if n <= MAX_ANNOTATED:
+        for i in range(m.shape[0]):
+            for j in range(m.shape[1]):
+                v = m[i, j]
+                text = f"{v:.0%}"[:-1] if vmax == 1.0 else f"{v:g}"
+                ax.text(j, i, text, ha="center", va="center", fontsize=5,
+                        color="black" if v > 0.6 * vmax else "white")
+    if groups:
+        for k in range(1, n):
+            if groups[k] != groups[k - 1]:
+                ax.axhline(k - 0.5, color="white", linewidth=1.2)
+                ax.axvline(k - 0.5, color="white", linewidth=1.2)
+    fig.colorbar(im, ax=ax, fraction=0.046, pad=0.04)
+    if title:
+        ax.set_title(title, fontsize=10)
+    return fig
+
+
+def render_matrix(matrix: "Any", labels: "list[str]", path: "str | os.PathLike[str]", *, title: str = "",
+                  groups: "list[str] | None" = None, dpi: int = 120) -> Path:
+    """Draw a labelled matrix heatmap to ``path`` (.png, .svg or .pdf), atomically."""
+    _format_of(path)
+    save_figure(matrix_figure(matrix, labels, title, groups), path, dpi)
+    return Path(path)

@@ -1,0 +1,313 @@
+"""Damaged and hostile MCAP logs: clear ReadErrors naming file and record or channel, non-zero exits, --recover."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from mcap_strategies import make_log_module
+from sec_format.cli import cli
+from sec_format.converters import mcap_messages as mm
+from sec_format.converters.mcap import RecoveryWarning, read_mcap
+from sec_format.converters.mcap_extract import extract
+from sec_format.converters.mcap_streams import LogWriter
+from sec_format.errors import InvalidSEC, ReadError
+
+ml = make_log_module()
+DATA = Path(__file__).parent / "data" / "mcap"
+
+
+@pytest.fixture(scope="module")
+def log_bytes(tmp_path_factory: pytest.TempPathFactory) -> bytes:
+    path = tmp_path_factory.mktemp("hostile") / "c.mcap"
+    ml.write_contact_log(path, frames=2000, seed=1, chunk_size=4096)
+    return path.read_bytes()
+
+
+def _summary(data: bytes):  # noqa: ANN202 - an mcap.summary.Summary
+    """The summary section of an intact log, as the mcap library's seeking reader reads it (CRCs checked)."""
+    import io
+
+    from mcap.reader import make_reader
+
+    summary = make_reader(io.BytesIO(data), validate_crcs=True).get_summary()
+    assert summary is not None
+    return summary
+
+
+def _chunk_offsets(data: bytes) -> list[int]:
+    """Byte offsets of the Chunk records, from the log's chunk index."""
+    return sorted(c.chunk_start_offset for c in _summary(data).chunk_indexes)
+
+
+def _cli(*args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([sys.executable, "-m", "sec_format.cli", *args], capture_output=True, text=True, timeout=120)
+
+
+def _error(exc: pytest.ExceptionInfo[ReadError]) -> str:
+    return str(exc.value)
+
+
+def test_empty_file(tmp_path: Path) -> None:
+    path = tmp_path / "empty.mcap"
+    path.write_bytes(b"")
+    for fn in (extract, read_mcap):
+        with pytest.raises(ReadError, match="empty file") as exc:
+            fn(path)
+        assert str(path) in _error(exc)
+    out = _cli("extract", str(path), "-o", str(tmp_path / "o.json"))
+    assert out.returncode == 2 and "empty file" in out.stderr and str(path) in out.stderr
+    assert "Traceback" not in out.stderr and not (tmp_path / "o.json").exists()
+    out = _cli("convert", str(path), str(tmp_path / "o.json"))
+    assert out.returncode == 2 and "empty file" in out.stderr and "Traceback" not in out.stderr
+
+
+def test_not_mcap(tmp_path: Path) -> None:
+    path = tmp_path / "notes.mcap"
+    path.write_text('{"format": "sec"}\n')
+    with pytest.raises(ReadError, match="not an MCAP file") as exc:
+        extract(path)
+    assert exc.value.diagnostics[0].code == "not-mcap" and exc.value.location.file == str(path)
+    out = _cli("extract", str(path), "-o", str(tmp_path / "o.json"))
+    assert out.returncode == 2 and "not an MCAP file" in out.stderr and "Traceback" not in out.stderr
+    with pytest.raises(ReadError, match="no such file"):
+        extract(tmp_path / "missing.mcap")
+
+
+def test_truncated_log_and_recover(tmp_path: Path, log_bytes: bytes) -> None:
+    chunks = _chunk_offsets(log_bytes)
+    cut_at = chunks[len(chunks) // 2] + 100  # inside a chunk in the middle of the log
+    path = tmp_path / "cut.mcap"
+    path.write_bytes(log_bytes[:cut_at])
+    with pytest.raises(ReadError, match="truncated MCAP file") as exc:
+        extract(path)
+    assert exc.value.location.record == f"Chunk record at byte {chunks[len(chunks) // 2]}"
+    assert "--recover" in _error(exc)
+    out = _cli("extract", str(path), "-o", str(tmp_path / "o.json"))
+    assert out.returncode == 2 and "truncated" in out.stderr and "Traceback" not in out.stderr
+    # --recover: the SEC of the complete part, and how much was lost
+    out = _cli("extract", str(path), "-o", str(tmp_path / "o.json"), "--recover")
+    assert out.returncode == 0, out.stderr
+    assert "recovered the complete part" in out.stderr and f"the last 100 of {cut_at} bytes" in out.stderr
+    part = json.loads((tmp_path / "o.json").read_text())
+    lost = part["meta"]["source"]["lost"]
+    assert lost["bytes_lost"] == 100 and lost["incomplete_record"].startswith("Chunk record at byte")
+    assert "lost" not in extract(DATA / "contacts.mcap").meta["source"]  # a whole log loses nothing
+    recovered = extract(path, recover=True)
+    frames = recovered.meta["source"]["frames"]
+    assert 0 < frames < 2000 and frames == lost["messages"]
+    # the recovered chain is the beginning of the whole chain
+    full_log = tmp_path / "whole.mcap"
+    full_log.write_bytes(log_bytes)
+    entire = extract(full_log)
+    for row in recovered.rows:
+        assert entire.row(*row.pair).startswith(row.relations)
+
+
+def test_truncated_in_summary_and_in_magic(tmp_path: Path, log_bytes: bytes) -> None:
+    path = tmp_path / "t.mcap"
+    path.write_bytes(log_bytes[:-4])  # the closing magic is cut
+    with pytest.raises(ReadError, match="closing magic"):
+        extract(path)
+    assert extract(path, recover=True).same_chain(ml.expected_sec())
+    path.write_bytes(log_bytes[:5])
+    with pytest.raises(ReadError, match="truncated MCAP file: only 5 bytes"):
+        extract(path)
+
+
+def test_corrupted_chunk_crc(tmp_path: Path) -> None:
+    """An uncompressed chunk with one flipped byte in a message: only the CRC can tell."""
+    path = tmp_path / "raw.mcap"
+    with LogWriter(path, compression="none", chunk_size=2048) as log:
+        ch = log.channel("/contacts", mm.CONTACT_FRAME)
+        for k in range(200):
+            log.contact(ch, k * 10_000_000, ["hand", "cup"], [["hand", "cup"]] if 50 <= k < 120 else [])
+    data = bytearray(path.read_bytes())
+    chunk = _chunk_offsets(bytes(data))[1]
+    i = data.index(b'"hand"', chunk)
+    data[i + 2] = ord("A")  # "hAnd": still valid JSON, a different entity
+    path.write_bytes(bytes(data))
+    with pytest.raises(ReadError, match="corrupted chunk: CRC mismatch") as exc:
+        extract(path)
+    assert exc.value.location.record == f"Chunk record at byte {chunk}"
+    assert exc.value.diagnostics[0].code == "corrupt-chunk"
+    out = _cli("extract", str(path), "-o", str(tmp_path / "o.json"))
+    assert out.returncode == 2 and f"Chunk record at byte {chunk}" in out.stderr and "CRC" in out.stderr
+    # recover skips the damaged chunk and says so
+    sec = extract(path, recover=True)
+    assert "corrupt_chunks" in sec.meta["source"]["lost"]
+
+
+def test_corrupted_compressed_chunk(tmp_path: Path, log_bytes: bytes) -> None:
+    data = bytearray(log_bytes)
+    chunk = _chunk_offsets(log_bytes)[2]
+    data[chunk + 120] ^= 0xFF
+    path = tmp_path / "z.mcap"
+    path.write_bytes(bytes(data))
+    with pytest.raises(ReadError, match="corrupted chunk") as exc:
+        extract(path)
+    assert exc.value.location.record == f"Chunk record at byte {chunk}"
+
+
+def test_corrupted_attachment_and_data_section(tmp_path: Path) -> None:
+    data = bytearray((DATA / "stir.mcap").read_bytes())
+    att = _summary(bytes(data)).attachment_indexes[0].offset
+    i = data.index(b'"stirring tea"', att)
+    data[i + 1] = ord("S")
+    path = tmp_path / "a.mcap"
+    path.write_bytes(bytes(data))
+    with pytest.raises(ReadError, match="corrupted Attachment record: CRC mismatch") as exc:
+        read_mcap(path)
+    assert exc.value.location.record == f"Attachment record at byte {att}"
+    # a flipped byte in a metadata record is caught by the data-section CRC
+    data = bytearray((DATA / "stir.mcap").read_bytes())
+    meta = next(m.offset for m in _summary(bytes(data)).metadata_indexes if m.name == "sec.header")
+    i = data.index(b"stirring tea", meta)
+    data[i] = ord("S")
+    path.write_bytes(bytes(data))
+    with pytest.raises(ReadError, match="data section CRC mismatch"):
+        read_mcap(path)
+
+
+def _contact_log(path: Path, bad: object, at: int = 5, schema_encoding: str = "jsonschema",
+                 message_encoding: str = "json") -> None:
+    from mcap.writer import Writer
+
+    with open(path, "wb") as f:
+        w = Writer(f)
+        w.start()
+        sid = w.register_schema(mm.CONTACT_FRAME, schema_encoding, mm.schema_bytes(mm.CONTACT_FRAME))
+        cid = w.register_channel("/contacts", message_encoding, sid)
+        for k in range(10):
+            msg = {"timestamp": {"sec": 1, "nsec": k}, "present": ["hand", "cup"], "touching": []}
+            body = bad if k == at else msg
+            raw = body if isinstance(body, bytes) else json.dumps(body).encode()
+            w.add_message(cid, 10**9 + k, raw, 10**9 + k)
+        w.finish()
+
+
+@pytest.mark.parametrize("bad, reason", [
+    ({"timestamp": {"sec": 1, "nsec": 5}, "present": "hand", "touching": []}, "present is not a list"),
+    ({"timestamp": {"sec": 1, "nsec": 5}, "present": ["hand"], "touching": [["hand", "cup"]]},
+     "touching names 'cup', which is not in present"),
+    ({"present": ["hand"], "touching": []}, "'timestamp' is missing"),
+    ({"timestamp": {"sec": 1.5, "nsec": 0}, "present": ["hand"], "touching": []}, "integer sec"),
+    ({"timestamp": {"sec": 0, "nsec": 0}, "present": ["hand"], "touching": []}, "earlier than the previous"),
+    ({"timestamp": {"sec": 1, "nsec": 5}, "present": ["hand", "cup"], "touching": [["hand", "hand"]]}, "with itself"),
+    (b'{"timestamp": {"sec": 1, "nsec": 5}, "present": [NaN]', "NaN is not a JSON number"),
+    (b'{"timestamp": {"sec": 1, "nsec": 5}, "pres', "not JSON"),
+    (b"\xff\xfe", "not UTF-8"),
+    (b"[" * 100_000 + b"]" * 100_000, "JSON nested too deeply"),
+    ([1, 2], "not a JSON object"),
+])
+def test_message_not_matching_schema(tmp_path: Path, bad: object, reason: str) -> None:
+    path = tmp_path / "bad.mcap"
+    _contact_log(path, bad)
+    with pytest.raises(ReadError) as exc:
+        extract(path)
+    text = _error(exc)
+    assert reason in text and "does not match its schema" in text
+    assert "'/contacts' (sec.ContactFrame), message 5 (log time 1.000000005 s)" in text and str(path) in text
+    res = CliRunner().invoke(cli, ["extract", str(path), "-o", str(tmp_path / "o.json")])
+    assert res.exit_code == 2 and "message 5" in res.output and "Traceback" not in res.output
+
+
+@pytest.mark.parametrize("schema_encoding, message_encoding, reason", [
+    ("protobuf", "json", "unknown schema encoding 'protobuf'"),
+    ("jsonschema", "cbor", "unsupported message encoding 'cbor'"),
+])
+def test_unknown_encodings(tmp_path: Path, schema_encoding: str, message_encoding: str, reason: str) -> None:
+    path = tmp_path / "enc.mcap"
+    _contact_log(path, {"x": 1}, schema_encoding=schema_encoding, message_encoding=message_encoding)
+    with pytest.raises(ReadError, match=reason) as exc:
+        extract(path)
+    assert "'/contacts'" in (exc.value.location.record or "")
+    res = CliRunner().invoke(cli, ["extract", str(path), "-o", str(tmp_path / "o.json")])
+    assert res.exit_code == 2 and reason in res.output and "/contacts" in res.output
+
+
+def test_invalid_channel_schema(tmp_path: Path) -> None:
+    from mcap.writer import Writer
+
+    path = tmp_path / "s.mcap"
+    with open(path, "wb") as f:
+        w = Writer(f)
+        w.start()
+        sid = w.register_schema(mm.CONTACT_FRAME, "jsonschema", b'{"type": 12}')
+        w.register_channel("/contacts", "json", sid)
+        w.finish()
+    with pytest.raises(ReadError, match="not a valid JSON Schema"):
+        extract(path)
+
+
+def test_edited_key_event_in_sec_log(tmp_path: Path) -> None:
+    from sec_format import loads
+    from sec_format.converters.mcap import write_mcap
+
+    sec = loads((DATA / "stir.json").read_text())
+    path = tmp_path / "s.mcap"
+    write_mcap(sec, path, compression="none")
+    raw = bytearray(path.read_bytes())
+    i = raw.index(b'"index":1')
+    raw[i:i + 9] = b'"index":X'
+    path.write_bytes(bytes(raw))
+    with pytest.raises(ReadError) as exc:
+        read_mcap(path)  # the chunk CRC catches the edit first
+    assert "CRC mismatch" in _error(exc)
+
+
+def test_bad_key_event_message(tmp_path: Path) -> None:
+    """A key-event message that breaks sec.KeyEvent (CRCs intact): named by channel and index."""
+    from mcap.writer import Writer
+
+    path = tmp_path / "k.mcap"
+    with open(path, "wb") as f:
+        w = Writer(f)
+        w.start()
+        sid = w.register_schema(mm.KEY_EVENT, "jsonschema", mm.schema_bytes(mm.KEY_EVENT))
+        cid = w.register_channel("/sec/key_events", "json", sid)
+        w.add_message(cid, 0, json.dumps({"timestamp": {"sec": 0, "nsec": 0}, "index": 0, "present": ["a", "b"],
+                                          "touching": [], "changed": [{"pair": ["a", "b"], "to": "Q"}]}).encode(), 0)
+        w.finish()
+    with pytest.raises(ReadError, match=r"'/sec/key_events' \(sec.KeyEvent\), message 0.*changed holds"):
+        read_mcap(path)
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(cut=st.floats(0, 1), flips=st.lists(st.tuples(st.floats(0, 1), st.integers(1, 255)), max_size=3))
+def test_fuzz_only_clean_errors(tmp_path: Path, log_bytes: bytes, cut: float, flips: list[tuple[float, int]]) -> None:
+    """Any truncation or byte flips: a SEC or a ReadError/InvalidSEC, never another exception."""
+    data = bytearray(log_bytes[: max(1, int(len(log_bytes) * cut))] if cut < 0.999 else log_bytes)
+    for where, x in flips:
+        data[int(where * (len(data) - 1))] ^= x
+    path = tmp_path / "f.mcap"
+    path.write_bytes(bytes(data))
+    for recover in (False, True):
+        try:
+            extract(path, recover=recover)
+        except (ReadError, InvalidSEC):
+            pass
+        try:
+            with _nowarn():
+                read_mcap(path, recover=recover)
+        except (ReadError, InvalidSEC):
+            pass
+
+
+class _nowarn:
+    def __enter__(self) -> None:
+        import warnings
+
+        self._cm = warnings.catch_warnings()
+        self._cm.__enter__()
+        warnings.simplefilter("ignore", RecoveryWarning)
+
+    def __exit__(self, *exc: object) -> None:
+        self._cm.__exit__(*exc)

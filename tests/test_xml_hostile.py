@@ -1,0 +1,145 @@
+"""Hostile XML: every XML reader goes through one hardened parser; each attack gets a clear error with the line."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+
+from sec_format.cli import cli
+from sec_format.converters import xmlsafe
+from sec_format.converters.graphml import from_graphml_bytes, read_graphml
+from sec_format.converters.maniac import read_keyframe_xml
+from sec_format.errors import ReadError
+
+#: file, error code, line the error must name (None: no line, e.g. an empty file)
+CASES = [
+    ("xxe.graphml", "xml-doctype", 2),
+    ("billion_laughs.graphml", "xml-doctype", 2),
+    ("doctype.graphml", "xml-doctype", 3),
+    ("doctype_utf16.graphml", "xml-doctype", 2),
+    ("undeclared_key.graphml", "undeclared-key", 6),
+    ("dangling_edge.graphml", "dangling-edge", 7),
+    ("duplicate_node.graphml", "duplicate-id", 6),
+    ("duplicate_key.graphml", "duplicate-id", 4),
+    ("not_graphml.graphml", "not-graphml", 2),
+    ("no_namespace.graphml", "not-graphml", 2),
+    ("truncated.graphml", "xml-syntax", 32),
+    ("bad_value.graphml", "bad-value", 6),
+    ("nested_graph.graphml", "graphml-nested", 6),
+    ("two_roots.graphml", "xml-syntax", 6),
+    ("empty.graphml", "xml-syntax", None),
+]
+
+
+@pytest.fixture(scope="module")
+def hostile(data_dir: Path) -> Path:
+    return data_dir / "graphml" / "hostile"
+
+
+def test_parser_options_are_the_hardened_ones() -> None:
+    assert xmlsafe.PARSER_OPTIONS == dict(resolve_entities=False, no_network=True, load_dtd=False,
+                                          dtd_validation=False, huge_tree=False)
+    p = xmlsafe.make_parser()
+    assert p.resolvers is not None  # an lxml parser, built per use
+
+
+@pytest.mark.parametrize("name, code, line", CASES)
+def test_reader_rejects_with_code_and_line(hostile: Path, name: str, code: str, line: int | None) -> None:
+    path = hostile / name
+    with pytest.raises(ReadError) as info:
+        read_graphml(path)
+    loc = info.value.location
+    assert info.value.diagnostics[0].code == code, str(info.value)
+    assert loc.file == str(path)
+    assert loc.line == line, str(info.value)
+
+
+@pytest.mark.parametrize("name, code, line", CASES)
+def test_cli_exits_non_zero_naming_file_and_line(hostile: Path, name: str, code: str, line: int | None) -> None:
+    path = str(hostile / name)
+    for args in (["show", path], ["validate", path], ["convert", path, path + ".json"]):
+        r = CliRunner().invoke(cli, args)
+        assert r.exit_code == 2, (args, r.output)
+        assert "Traceback" not in r.output
+        where = f"{path}:{line}" if line else path
+        assert where in r.output and f"[{code}]" in r.output
+    assert not Path(path + ".json").exists()
+
+
+def test_nothing_from_outside_the_file_is_read(hostile: Path) -> None:
+    secret = Path("/etc/passwd").read_text(errors="replace") if Path("/etc/passwd").exists() else "root:"
+    first = secret.splitlines()[0] if secret else "root:"
+    for name in ("xxe.graphml", "xinclude.graphml"):
+        r = CliRunner().invoke(cli, ["show", str(hostile / name)])
+        assert first not in r.output
+    # XInclude is never processed: the include elements are inert foreign markup
+    sec = read_graphml(hostile / "xinclude.graphml")
+    assert sec.n_events == 1 and sec.node("a").role == "hand"
+    assert all(first not in str(a.to_dict()) for a in sec.annotations)
+    assert sec.node("b").label is None
+
+
+def test_doctype_after_comments_and_in_memory_input() -> None:
+    data = b'<?xml version="1.0"?>\n<!-- one -->\n<!-- two\n lines -->\n<!DOCTYPE x>\n<graphml/>'
+    with pytest.raises(ReadError, match="DOCTYPE") as info:
+        from_graphml_bytes(data, "mem.graphml")
+    assert info.value.location.line == 5 and info.value.location.file == "mem.graphml"
+    with pytest.raises(ReadError, match="DOCTYPE"):
+        xmlsafe.parse(data)
+
+
+def test_every_truncation_of_a_sheet_file_is_a_clean_error(data_dir: Path) -> None:
+    data = (data_dir / "graphml" / "stir.graphml").read_bytes()
+    for cut in range(1, len(data) - 12, 97):
+        with pytest.raises(ReadError) as info:
+            from_graphml_bytes(data[:cut], "cut.graphml")
+        assert info.value.diagnostics[0].code == "xml-syntax"
+        assert cut < 40 or info.value.location.line is not None
+
+
+def test_undeclared_key_in_our_own_sheets_is_found(data_dir: Path) -> None:
+    """Our fast path for our own sheets falls back to the careful one and names the line."""
+    text = (data_dir / "graphml" / "stir.graphml").read_text()
+    lines = text.splitlines()
+    k = next(i for i, l in enumerate(lines) if "<node id=\"hand\"" in l and "pose_x" in l)
+    lines[k] = lines[k].replace('key="pose_x"', 'key="nope"')
+    with pytest.raises(ReadError) as info:
+        from_graphml_bytes("\n".join(lines).encode(), "t.graphml")
+    assert info.value.diagnostics[0].code == "undeclared-key" and info.value.location.line == k + 1
+    lines = text.splitlines()
+    lines[k] = lines[k].replace('<data key="pose_y">0</data>', '')
+    with pytest.raises(ReadError, match="pose_y missing") as info:
+        from_graphml_bytes("\n".join(lines).encode(), "t.graphml")
+    assert info.value.location.line == k + 1
+
+
+def test_maniac_xml_goes_through_the_same_parser(data_dir: Path) -> None:
+    path = data_dir / "maniac" / "hostile" / "xxe_GraphML.xml"
+    with pytest.raises(ReadError) as info:
+        read_keyframe_xml(path)
+    assert info.value.diagnostics[0].code == "xml-doctype" and info.value.location.line == 2
+
+
+def test_subprocess_cli_has_no_traceback(hostile: Path) -> None:
+    r = subprocess.run([sys.executable, "-m", "sec_format.cli", "show", str(hostile / "billion_laughs.graphml")],
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2
+    assert "Traceback" not in r.stderr and "billion_laughs.graphml:2" in r.stderr
+
+
+def test_fast_path_is_no_weaker_than_the_careful_one(data_dir: Path) -> None:
+    """Our own sheets with an undeclared key on a plain node, or a graph hidden in the header, are not accepted."""
+    text = (data_dir / "graphml" / "stir.graphml").read_text()
+    bad = text.replace('<node id="cup"><data key="role">object</data>',
+                       '<node id="cup"><data key="bogus">object</data>', 1)
+    with pytest.raises(ReadError) as info:
+        from_graphml_bytes(bad.encode(), "t.graphml")
+    assert info.value.diagnostics[0].code == "undeclared-key"
+    first = text.index("  <graph ")
+    moved = text[:first] + text[first:].replace("  <graph ", "<graph ", 1)  # first graph now "in the header"
+    sec = from_graphml_bytes(moved.encode(), "t.graphml")
+    assert sec == from_graphml_bytes(text.encode())
