@@ -44,7 +44,7 @@ from sec_format.classification import (classify, classify_many, decide, instanti
 from sec_format.converters.maniac import read_maniac_dataset
 from sec_format.learning import learn
 from sec_format.model import Node, Row
-from sec_format.render import render_matrix
+from sec_format.drawing import render_matrix
 from sec_format.similarity import similarity, similarity_matrix
 from sec_format.validation import iter_errors
 

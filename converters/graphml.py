@@ -862,6 +862,8 @@ def _fast_lines(source: "str | os.PathLike[str] | bytes") -> Iterator[str]:
         data = rest + block
         cut = data.rfind(b"\n") + 1
         rest = data[cut:]
+        if len(rest) > 4 * _FAST_BLOCK:
+            raise _Fallback  # no line layout at all (e.g. everything on one line)
         if cut:
             try:
                 text = data[:cut].decode("utf-8")
@@ -892,6 +894,8 @@ def _read_fast_or_raise(reader: "_Reader", source: "str | os.PathLike[str] | byt
             first_graph = line
             break
         header.append(line)
+        if len(header) > len(_KEYS) + 64:
+            raise _Fallback  # our header is the keys and a few data lines
     else:
         raise _Fallback
     if "\n".join(header[:_PROLOG_LINES]) + "\n" == _PROLOG:

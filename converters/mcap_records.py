@@ -122,7 +122,7 @@ class _Tracked:
     before it is read if it would run past the record's declared length.
     """
 
-    __slots__ = ("fh", "size", "pos", "next", "start", "opcode", "length", "in_header", "delivered", "head",
+    __slots__ = ("fh", "size", "pos", "next", "start", "opcode", "length", "in_header", "delivered", "plain", "head",
                  "att_crc", "att_stored")
 
     def __init__(self, fh: IO[bytes], size: int) -> None:
@@ -135,6 +135,7 @@ class _Tracked:
         self.length = 0
         self.in_header = False   # the opcode was read, the length comes next
         self.delivered = True    # the current record is complete (the next read at `next` is a header)
+        self.plain = False       # reading the fields of a record other than an Attachment (the fast path)
         self.head = b""          # the magic bytes as read
         self.att_crc = 0         # running CRC-32 of the Attachment record being read, and its stored CRC
         self.att_stored: bytes | None = None
@@ -143,8 +144,16 @@ class _Tracked:
     def where(self) -> str:
         return "file header" if self.opcode is None else f"{record_name(self.opcode)} record at byte {self.start}"
 
+    def deliver(self) -> None:
+        """The library yielded the current record: the next read at its end is a record header."""
+        self.delivered = True
+        self.plain = False
+
     def read(self, n: int = -1) -> bytes:
         pos = self.pos
+        if self.plain and 0 <= n and pos + n <= self.next:  # a field inside the record (most reads)
+            self.pos = pos + n  # cannot come short: the record ends within the file
+            return self.fh.read(n)
         if self.in_header:  # the record's length
             data = self.fh.read(n)
             self.pos = pos + len(data)
@@ -162,6 +171,8 @@ class _Tracked:
                 self.att_crc, self.att_stored = 0, None
             elif self.opcode not in _KNOWN:  # the library skips its body in one read and yields nothing
                 self.delivered = True
+            else:
+                self.plain = True
             return data
         if pos == 0:  # the opening magic
             data = self.fh.read(n)
@@ -303,7 +314,7 @@ class RecordReader:
             except Exception as exc:  # noqa: BLE001 - whatever the library raised on these bytes, said with the place
                 self._failed(tracked, exc, in_summary)
                 return
-            tracked.delivered = True
+            tracked.deliver()
             self.offset, self.where = tracked.start, tracked.where
             cls = type(record)
             if cls is Chunk:

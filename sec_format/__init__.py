@@ -22,7 +22,7 @@ if TYPE_CHECKING:
     from .model import SEC, Annotation, Event, Node, Pose, Row, Segment, Trajectory
     from .relations import Relation, parse_relations
     from .classification import Classification, classify, classify_many
-    from .render import render
+    from .drawing import render
     from .textformat import dump_text, dumps_text, load_text, loads_text
     from .validation import is_valid, iter_errors, validate
 
@@ -37,7 +37,7 @@ _EXPORTS: dict[str, str] = {
     "iter_errors": "validation", "validate": "validation", "is_valid": "validation",
     "read": "converters.registry", "write": "converters.registry",
     "classify": "classification", "classify_many": "classification", "Classification": "classification",
-    "render": "render",
+    "render": "drawing",
 }
 
 __all__ = ["__version__", *_EXPORTS]

@@ -10,7 +10,7 @@ import pytest
 
 import sec_format as sf
 from sec_format.model import Node, Row
-from sec_format.render import layout, render, render_matrix
+from sec_format.drawing import layout, render, render_matrix
 
 REC = Path(__file__).parent / "data" / "recognition"
 

@@ -189,7 +189,7 @@ def matrix(files: tuple[str, ...], png: str | None, csv_path: str | None, out_fo
     if csv_path:
         _write_csv(csv_path, labels, m)
     if png:
-        from ..render import render_matrix
+        from ..drawing import render_matrix
 
         render_matrix(m, labels, png, title=title or f"similarity of {len(secs)} SECs", groups=groups)
     if out_format == "json":

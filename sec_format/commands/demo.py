@@ -72,7 +72,7 @@ def _matrix(out: Path) -> tuple[Path, list[str]]:
 
     from .. import ontology
     from ..classification import instantiation_matrix
-    from ..render import render_matrix
+    from ..drawing import render_matrix
 
     names, goals, m = instantiation_matrix()
     letters = {g.name: g.letter for g in ontology.goal_categories()}
@@ -127,7 +127,7 @@ def demo(directory: str, colour: bool | None, no_pictures: bool) -> None:
     click.echo(f"\nwrote {len(protos)} prototype SECs of the ontology to {out}/; "
                f"{len(protos) - failures} valid and classified as claimed")
     if not no_pictures:
-        from ..render import render
+        from ..drawing import render
         from ..similarity import THRESHOLD
 
         matrix_path, summary = _matrix(out)

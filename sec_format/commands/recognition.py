@@ -140,7 +140,7 @@ def classify(files: tuple[str, ...], models: tuple[str, ...], out_format: str, i
 @handle_errors
 def render(file: str, output: str, in_format: str | None, title: str | None, informative: bool, dpi: int) -> None:
     """Draw a SEC as in the paper's Fig. 1: the event-chain table and one graph per key event."""
-    from ..render import render as draw
+    from ..drawing import render as draw
 
     sec = read_sec(file, in_format)
     if informative:
