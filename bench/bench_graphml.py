@@ -22,7 +22,8 @@ from typing import Any, Callable
 import networkx as nx
 from lxml import etree
 
-from sec_format.converters.graphml import _Reader, _sec_of, read_graphml, to_graphml_bytes, write_graphml
+from sec_format.converters.graphml import read_graphml, to_graphml_bytes, write_graphml
+from sec_format.converters.graphml_read import _Reader, _sec_of
 from sec_format.converters.maniac import read_keyframe_xml, read_maniac, read_sec_dat
 from sec_format.model import SEC, Annotation, Event, Node, Pose, Row, Trajectory
 

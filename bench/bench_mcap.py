@@ -5,7 +5,10 @@ on another, with contact flicker):
 
 * extraction: ``extract()`` on a log of N contact messages, against a bare
   ``make_reader(f).iter_messages(log_time_order=False)`` loop over the same
-  file (target: ratio >= 0.5);
+  file (target: ratio >= 0.5); for information also the walk ``extract``
+  is built on, ``mcap.stream_reader.StreamReader(f, emit_chunks=False,
+  validate_crcs=True).records`` without any decoding, and our
+  :class:`RecordReader` over it (offsets, truncation and attachment checks);
 * memory: peak RSS of a fresh process extracting a log of N/10 and of N
   messages, and the tracemalloc peak of each (target: no growth with N);
 * writing: ``LogWriter.contact()`` (encodes each frame to JSON and writes it)
@@ -45,6 +48,28 @@ def bare_read(path: Path) -> int:
         for _ in make_reader(f).iter_messages(log_time_order=False):
             n += 1
     return n
+
+
+def stream_read(path: Path) -> int:
+    """The library's front-to-back walk with CRC validation, as ``extract`` reads the file (no decoding)."""
+    from mcap.records import Message
+    from mcap.stream_reader import StreamReader
+
+    n = 0
+    with open(path, "rb") as f:
+        for record in StreamReader(f, skip_magic=False, emit_chunks=False, validate_crcs=True).records:
+            if type(record) is Message:
+                n += 1
+    return n
+
+
+def records_read(path: Path) -> int:
+    """Our checked walk (``RecordReader``, on top of ``StreamReader``), without decoding the messages."""
+    from mcap.records import Message
+
+    from sec_format.converters.mcap_records import RecordReader
+
+    return sum(1 for r in RecordReader(path) if type(r) is Message)
 
 
 def best_of(fn, repeat: int) -> tuple[float, object]:
@@ -168,9 +193,15 @@ def main(argv: list[str] | None = None) -> None:
     print(f"\n== extraction, {n} contact messages (best of {args.repeat}) ==")
     t_bare, count = best_of(lambda: bare_read(big_log), args.repeat)
     assert count == n
+    t_stream, count = best_of(lambda: stream_read(big_log), args.repeat)
+    assert count == n
+    t_records, count = best_of(lambda: records_read(big_log), args.repeat)
+    assert count == n
     t_ours, sec = best_of(lambda: extract(big_log), args.repeat)
     bare_rate, our_rate = n / t_bare, n / t_ours
     print(f"bare make_reader().iter_messages(log_time_order=False): {t_bare:6.2f} s  {bare_rate:10,.0f} msg/s")
+    print(f"StreamReader(validate_crcs=True).records (no decoding): {t_stream:6.2f} s  {n / t_stream:10,.0f} msg/s")
+    print(f"RecordReader walk (no decoding):                      {t_records:6.2f} s  {n / t_records:10,.0f} msg/s")
     print(f"sec extract():                                        {t_ours:6.2f} s  {our_rate:10,.0f} msg/s")
     print(f"ratio extract / bare: {our_rate / bare_rate:.2f}x  (target >= 0.5x); "
           f"{sec.n_events} key events, chain == put-on-top: {sec.same_chain(make_log.expected_sec())}")

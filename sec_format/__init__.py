@@ -23,6 +23,8 @@ if TYPE_CHECKING:
     from .relations import Relation, parse_relations
     from .classification import Classification, classify, classify_many
     from .drawing import render
+    from .learning import learn
+    from .similarity import Similarity, similarity_matrix, spatial_similarity, temporal_similarity
     from .textformat import dump_text, dumps_text, load_text, loads_text
     from .validation import is_valid, iter_errors, validate
 
@@ -38,6 +40,9 @@ _EXPORTS: dict[str, str] = {
     "read": "converters.registry", "write": "converters.registry",
     "classify": "classification", "classify_many": "classification", "Classification": "classification",
     "render": "drawing",
+    "learn": "learning",
+    "Similarity": "similarity", "similarity_matrix": "similarity",
+    "spatial_similarity": "similarity", "temporal_similarity": "similarity",
 }
 
 __all__ = ["__version__", *_EXPORTS]

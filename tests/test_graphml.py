@@ -241,7 +241,8 @@ def test_cli_converts_both_ways_and_shows(stir: SEC, data_dir: Path, tmp_path: P
 
 def test_reformatted_sheets_take_the_general_path_and_stay_lossless(stir: SEC, data_dir: Path) -> None:
     """A sheet file pretty-printed or re-serialised by another tool is no longer in the writer's line layout."""
-    from sec_format.converters.graphml import _Reader, _read_fast
+    from sec_format.converters.graphml_fast import _read_fast
+    from sec_format.converters.graphml_read import _Reader
 
     path = data_dir / "graphml" / "stir.graphml"
     assert _read_fast(_Reader(str(path)), path)  # the writer's own layout: fast path

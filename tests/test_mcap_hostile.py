@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import io
 import json
 import subprocess
 import sys
@@ -17,6 +18,7 @@ from sec_format.cli import cli
 from sec_format.converters import mcap_messages as mm
 from sec_format.converters.mcap import RecoveryWarning, read_mcap
 from sec_format.converters.mcap_extract import extract
+from sec_format.converters.mcap_records import RecordReader
 from sec_format.converters.mcap_streams import LogWriter
 from sec_format.errors import InvalidSEC, ReadError
 
@@ -174,6 +176,91 @@ def test_corrupted_attachment_and_data_section(tmp_path: Path) -> None:
     path.write_bytes(bytes(data))
     with pytest.raises(ReadError, match="data section CRC mismatch"):
         read_mcap(path)
+
+
+def test_field_running_past_its_record(tmp_path: Path) -> None:
+    """A Metadata record whose name claims more bytes than the record holds (the library would read on)."""
+    data = bytearray((DATA / "stir.mcap").read_bytes())
+    meta = next(m.offset for m in _summary(bytes(data)).metadata_indexes if m.name == "sec.header")
+    data[meta + 9:meta + 13] = (1000).to_bytes(4, "little")  # the name's length prefix
+    path = tmp_path / "m.mcap"
+    path.write_bytes(bytes(data))
+    for recover in (False, True):
+        with pytest.raises(ReadError, match="corrupted Metadata record: a field of 1000 bytes") as exc:
+            read_mcap(path, recover=recover)
+        assert exc.value.location.record == f"Metadata record at byte {meta}"
+        assert exc.value.diagnostics[0].code == "corrupt-record"
+
+
+def test_unknown_chunk_compression(tmp_path: Path, log_bytes: bytes) -> None:
+    """The library would take an unknown compression for none; we name it and the chunk."""
+    chunk = _chunk_offsets(log_bytes)[1]
+    data = bytearray(log_bytes)
+    i = data.index(b"zstd", chunk)
+    data[i:i + 4] = b"zstx"
+    path = tmp_path / "u.mcap"
+    path.write_bytes(bytes(data))
+    with pytest.raises(ReadError, match="corrupted chunk: unknown compression 'zstx'") as exc:
+        extract(path)
+    assert exc.value.location.record == f"Chunk record at byte {chunk}"
+    lost = extract(path, recover=True).meta["source"]["lost"]
+    assert lost["corrupt_chunks"] == [f"Chunk record at byte {chunk}: unknown compression 'zstx'"]
+
+
+def test_zstd_frame_declaring_another_size(tmp_path: Path) -> None:
+    """A chunk whose zstd frame declares a huge size is refused before zstandard allocates it."""
+    import zstandard
+    from mcap.records import Chunk
+    from mcap.stream_reader import StreamReader
+
+    src = tmp_path / "src.mcap"
+    ml.write_contact_log(src, frames=300, seed=2)
+    raw = src.read_bytes()
+    chunk_at = _chunk_offsets(raw)[0]
+    chunk = next(r for r in StreamReader(io.BytesIO(raw), emit_chunks=True).records if isinstance(r, Chunk))
+    bomb = zstandard.ZstdCompressor().compress(b"\0" * 5_000_000)  # declares 5 MB, the chunk says less
+    head = raw[chunk_at + 9:chunk_at + 9 + 32 + len(chunk.compression)]  # start, end, size, crc, compression
+    body = head + len(bomb).to_bytes(8, "little") + bomb
+    data = raw[:chunk_at] + bytes([raw[chunk_at]]) + len(body).to_bytes(8, "little") + body
+    path = tmp_path / "bomb.mcap"
+    path.write_bytes(data)  # the rest of the log is dropped: the chunk error comes first
+    with pytest.raises(ReadError, match="zstd frame declares 5000000 bytes") as exc:
+        extract(path)
+    assert exc.value.location.record == f"Chunk record at byte {chunk_at}"
+
+
+def test_record_size_limit(tmp_path: Path, log_bytes: bytes) -> None:
+    path = tmp_path / "c.mcap"
+    path.write_bytes(log_bytes)
+    first = _chunk_offsets(log_bytes)[0]
+    with pytest.raises(ReadError, match="Chunk record of .* bytes exceeds the limit of 100 bytes") as exc:
+        list(RecordReader(path, max_record=100))
+    assert exc.value.location.record == f"Chunk record at byte {first}"
+    assert exc.value.diagnostics[0].code == "too-large"
+
+
+def test_reader_yields_what_the_library_indexes(tmp_path: Path, log_bytes: bytes) -> None:
+    """The stream walk sees the same messages as the library's indexed reader, and names chunks at their offsets."""
+    from mcap.records import Channel, Message
+    from mcap.reader import make_reader
+
+    path = tmp_path / "c.mcap"
+    path.write_bytes(log_bytes)
+    reader = RecordReader(path)
+    walked, places = [], set()
+    channels = {}
+    for record in reader:
+        if isinstance(record, Message):
+            walked.append((record.channel_id, record.log_time, record.data))
+            places.add(reader.offset)
+        elif isinstance(record, Channel):
+            channels.setdefault(record.id, record.topic)
+    with open(path, "rb") as f:
+        indexed = [(m.channel_id, m.log_time, m.data) for _, _, m in make_reader(f).iter_messages(log_time_order=False)]
+    assert walked == indexed and reader.messages == len(indexed) and channels == {1: "/contacts"}
+    assert places == set(_chunk_offsets(log_bytes))
+    assert reader.where == f"Footer record at byte {len(log_bytes) - 8 - 29}"  # Footer: 9 + 20 bytes, then the magic
+    assert reader.loss is not None and not reader.loss.any
 
 
 def _contact_log(path: Path, bad: object, at: int = 5, schema_encoding: str = "jsonschema",

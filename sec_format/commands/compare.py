@@ -107,7 +107,7 @@ def learn(files: tuple[str, ...], label: str | None, output: str, threshold: flo
     Rows and key events seen in too few observations are dropped; the model
     carries a confidence per row and key event and its temporal anchors.
     """
-    from ..converters.registry import write
+    from ..converters.registry import detect, get_format, write
     from ..learning import DEFAULT_INCREMENT, DEFAULT_MATCH, DEFAULT_THRESHOLD, learn as learn_model
 
     secs = []
@@ -119,6 +119,14 @@ def learn(files: tuple[str, ...], label: str | None, output: str, threshold: flo
                         increment=DEFAULT_INCREMENT if increment is None else increment,
                         match=DEFAULT_MATCH if match is None else match, seed=seed, mode=mode)
     write(model, output, out_format)
+    fmt = get_format(out_format) if out_format else detect(output, for_writing=True)
+    if fmt.name == "text":
+        from ..textformat import text_losses
+
+        lost = text_losses(model)
+        if lost:
+            click.echo(f"{output}: warning: the text table does not keep {', '.join(lost)}; "
+                       "write .json to keep the model's confidences and anchors", err=True)
     if not quiet:
         info = model.meta.get("learning", {})
         rows, cols = model.shape

@@ -1,0 +1,720 @@
+"""Reading GraphML: the general streaming reader (lxml iterparse), our own sheets and other tools' GraphML.
+
+:class:`_Reader` streams one file through :mod:`.xmlsafe` into raw graphs;
+:func:`_sec_of` turns the raw graphs of one file (or of a folder of files)
+into a SEC, losslessly for our own sheets, by the rules in ``docs/graphml.md``
+for GraphML from other tools. Every problem is a :class:`ReadError` with the
+file and the XML line.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import re
+from dataclasses import dataclass, field, replace
+from typing import Any, Callable, Mapping, Sequence
+
+import numpy as np
+
+from ..errors import Location, ReadError
+from ..model import ROLES, SEC, Annotation, Event, Node, Pose, Row, Trajectory, infer_role
+from . import xmlsafe
+from .graphml_keys import (
+    _ANN_KEYS, _ANN_NAMES, _MAT, _QUAT, _T_DATA, _T_DEFAULT, _T_EDGE, _T_GRAPH, _T_GRAPHML, _T_HYPER, _T_KEY,
+    _T_NODE, _VEC, NS, SHEETS_FORMAT, _dbl, quaternion_from_matrix, xml_ids,
+)
+
+_TYPES = ("boolean", "int", "long", "float", "double", "string")
+_TRUE, _FALSE = frozenset(("true", "1", "yes")), frozenset(("false", "0", "no"))
+
+
+def _convert(text: str, typ: str) -> Any:
+    if typ == "string":
+        return text
+    t = text.strip()
+    if typ in ("double", "float"):
+        v = _dbl(t)
+        if not math.isfinite(v):
+            raise ValueError(f"{t!r} is not a finite number")
+        return v
+    if typ in ("int", "long"):
+        return int(t)
+    low = t.lower()
+    if low in _TRUE:
+        return True
+    if low in _FALSE:
+        return False
+    raise ValueError(f"{t!r} is not a boolean")
+
+
+@dataclass(frozen=True)
+class _Key:
+    id: str
+    for_: str
+    name: str
+    type: str
+    default: Any = None
+
+
+@dataclass
+class _RawGraph:
+    """One <graph> as read: what the SEC needs from it, nothing of the XML tree."""
+
+    id: str | None
+    line: int | None
+    data: dict[str, Any]
+    nodes: list[str]
+    node_data: dict[str, dict[str, Any]]
+    node_line: dict[str, int | None]
+    edges: list[tuple[str, str, int | None, dict[str, Any]]]
+    #: our sheets only: (annotation index, annotation) read straight from the elements
+    anns: list[tuple[int, Annotation]] = field(default_factory=list)
+
+
+_TRAJ_NAMES = frozenset(n for n, _ in _ANN_KEYS if n.startswith("traj_"))
+_POSE_NAMES = frozenset(n for n, _ in _ANN_KEYS if n.startswith("pose_"))
+
+
+def _nums(texts: Sequence[str]) -> tuple[float, ...]:
+    """Numbers written by :func:`_num`: floats always hold a ``.`` (or an exponent), integers never."""
+    vals = tuple(map(float, texts)) if "".join(texts).count(".") == len(texts) else tuple(map(_dbl, texts))
+    total = sum(vals)
+    if total - total != 0:  # some value is nan/inf (or the sum overflowed: look closer)
+        for v in vals:
+            if v - v != 0:
+                raise ValueError(f"{v!r} is not a finite number")
+    return vals
+
+
+_EXTRA_CACHE: dict[str, tuple[dict[str, Any], bool]] = {}
+
+
+def _extra(text: str) -> dict[str, Any]:
+    """``ann_extra`` JSON; recordings repeat the same few objects, so parse each once (and hand out copies)."""
+    hit = _EXTRA_CACHE.get(text)
+    if hit is None:
+        value = json.loads(text)
+        if not isinstance(value, dict):
+            raise ValueError("ann_extra is not a JSON object")
+        hit = (value, any(isinstance(v, (dict, list)) for v in value.values()))
+        if len(_EXTRA_CACHE) < 4096 and len(text) < 256:
+            _EXTRA_CACHE[text] = hit
+    return json.loads(text) if hit[1] else dict(hit[0])
+
+
+def _ann_fast(v: Mapping[str, str], event: int, node: str | None, pair: tuple[str, str] | None,
+              to_id: Mapping[str, str]) -> tuple[int, Annotation]:
+    """An annotation of our sheets from the raw data texts (raises ValueError/TypeError/KeyError when malformed)."""
+    g = v.get
+    keys = v.keys()
+    pose = traj = None
+    if not _POSE_NAMES.isdisjoint(keys):
+        x, q, f = g("pose_x"), g("pose_qx"), g("pose_frame")
+        pos = _nums((x, v["pose_y"], v["pose_z"])) if x is not None else None
+        if q is not None:
+            quat = _nums((q, v["pose_qy"], v["pose_qz"], v["pose_qw"]))
+        elif g("pose_r00") is not None:
+            quat = quaternion_from_matrix(_nums([v[f"pose_{c}"] for c in _MAT]))
+        else:
+            quat = None
+        if pos is not None or quat is not None or f is not None or "pose_empty" in v:
+            pose = Pose(pos, quat, None if f is None else to_id.get(f, f))  # type: ignore[arg-type]
+    if not _TRAJ_NAMES.isdisjoint(keys):
+        def num(name: str) -> float | tuple[float, ...] | None:
+            if name in v:
+                return _nums((v[name],))[0]
+            if f"{name}_x" in v:
+                return _nums([v[f"{name}_{c}"] for c in _VEC])
+            return None
+
+        dyn: Any = g("traj_dynamic")
+        if dyn is not None:
+            dyn = _convert(dyn, "boolean")
+        traj = Trajectory(g("traj_pattern"), dyn, num("traj_velocity"), num("traj_acceleration"),  # type: ignore[arg-type]
+                          num("traj_start"), num("traj_end"))  # type: ignore[arg-type]
+    ex = g("ann_extra")
+    return int(v["ann_index"]), Annotation(event, node, pair, pose, traj, g("hand_shape"),
+                                           {} if ex is None else _extra(ex))
+
+
+class _Reader:
+    """Streams one GraphML file into raw graphs plus graphml-level data."""
+
+    def __init__(self, file: str | None) -> None:
+        self.file = file
+        self.keys: dict[str, _Key] = {}
+        self.file_data: dict[str, Any] = {}
+        self.graphs: list[_RawGraph] = []
+        self.ours: bool | None = None  # decided at the first <graph>: our own sheets get the fast path
+        self.to_id: dict[str, str] = {}
+        self.names: dict[str, dict[str, str]] = {}
+
+    def fail(self, message: str, line: int | None, code: str = "graphml") -> ReadError:
+        return ReadError(message, Location(file=self.file, line=line), code)
+
+    # ---------------------------------------------------------------- parsing
+    def run(self, source: "str | os.PathLike[str] | bytes") -> "_Reader":
+        """Stream the file: keys and graphml data as they come, each <graph> turned raw and then dropped."""
+        root = None
+        tags = (_T_GRAPHML, _T_GRAPH, "graphml")
+        for event, elem in xmlsafe.iterparse(source, ("start", "end"), tag=tags, name=self.file):
+            if root is None:
+                if event == "start" and elem.tag == _T_GRAPHML and elem.getparent() is None:
+                    root = elem
+                    continue
+                raise self._not_graphml(elem)
+            if elem.tag == _T_GRAPH:
+                if elem.getparent() is not root:
+                    if event == "start":
+                        raise self.fail("nested <graph> (hierarchical GraphML) is not supported", elem.sourceline,
+                                        "graphml-nested")
+                    continue
+                if event == "end":
+                    self._pending(root, elem)
+                    if self.ours is None:
+                        self._decide()
+                    self.graphs.append(self._graph_ours(elem) if self.ours else self._graph(elem))
+                    elem.clear()
+                    del root[0]
+            elif elem is root and event == "end":
+                self._pending(root, None)
+        if root is None:
+            raise self._not_graphml(None, source)
+        return self
+
+    def _decide(self) -> None:
+        """Our own sheets (marker and node list in the header) are read by the fast path."""
+        self.ours = False
+        if self.file_data.get("sec_format") != SHEETS_FORMAT:
+            return
+        try:
+            ids = [str(n["id"]) for n in json.loads(self.file_data["sec_nodes"])]
+        except (KeyError, ValueError, TypeError):
+            return
+        self.to_id = dict(zip(xml_ids(ids), ids))
+        for for_ in ("node", "edge", "graph"):
+            self.names[for_] = {k.id: k.name for k in self.keys.values() if k.for_ in (for_, "all")}
+        self.ours = True
+
+    def _graph_ours(self, g: Any) -> _RawGraph:
+        """One <graph> of our sheets: presence, touching pairs and annotations, with as little Python as possible."""
+        raw = _RawGraph(g.get("id"), g.sourceline, {}, [], {}, {}, [])
+        k = len(self.graphs)
+        nodes, edges, anns, lines = raw.nodes, raw.edges, raw.anns, raw.node_line
+        nn, en = self.names["node"], self.names["edge"]
+        to_id = self.to_id
+        seen: set[str] = set()
+        for c in g:
+            tag = c.tag
+            if tag == _T_NODE:
+                x = c.get("id")
+                if x is None or x in seen:
+                    return self._graph(g)  # the careful path names the problem
+                seen.add(x)
+                nodes.append(x)
+                lines[x] = c.sourceline
+                if len(c):
+                    try:
+                        vals = {nn[d.get("key")]: d.text for d in c}
+                    except KeyError:
+                        return self._graph(g)
+                    if "ann_index" in vals:
+                        try:
+                            anns.append(_ann_fast(vals, k, to_id.get(x, x), None, to_id))
+                        except (ValueError, TypeError, KeyError) as exc:
+                            raise self.fail(f"node {x!r}: bad annotation data: {_why(exc)}", c.sourceline,
+                                            "bad-value") from None
+            elif tag == _T_EDGE:
+                s_, t_ = c.get("source"), c.get("target")
+                if s_ is None or t_ is None:
+                    return self._graph(g)
+                edges.append((s_, t_, c.sourceline, {}))
+                if len(c):
+                    try:
+                        vals = {en[d.get("key")]: d.text for d in c}
+                    except KeyError:
+                        return self._graph(g)
+                    if "ann_index" in vals:
+                        try:
+                            anns.append(_ann_fast(vals, k, None, (to_id.get(s_, s_), to_id.get(t_, t_)), to_id))
+                        except (ValueError, TypeError, KeyError) as exc:
+                            raise self.fail(f"edge {s_}-{t_}: bad annotation data: {_why(exc)}", c.sourceline,
+                                            "bad-value") from None
+            elif tag == _T_DATA:
+                key = self.keys.get(c.get("key"))  # type: ignore[arg-type]
+                if key is None:
+                    return self._graph(g)
+                raw.data[key.name] = self._value(c, key)
+            elif tag == _T_HYPER:
+                return self._graph(g)
+        for s_, t_, line, _ in edges:
+            if s_ not in seen or t_ not in seen:
+                return self._graph(g)
+        return raw
+
+    def _not_graphml(self, elem: Any, source: Any = None) -> ReadError:
+        if elem is None:
+            for _, first in xmlsafe.iterparse(source, ("start",), name=self.file):
+                elem = first
+                break
+        if elem is None:
+            return self.fail("empty document", None, "xml-syntax")
+        if elem.tag == "graphml":
+            return self.fail(f"not GraphML: <graphml> must be in the namespace {NS}", elem.sourceline, "not-graphml")
+        if elem.tag == _T_GRAPH:
+            return self.fail("not GraphML: <graph> outside a <graphml> root", elem.sourceline, "not-graphml")
+        return self.fail(f"not GraphML: the root element is <{etree_local(elem.tag)}>, not <graphml>",
+                         elem.sourceline, "not-graphml")
+
+    def _pending(self, root: Any, upto: Any) -> None:
+        """Handle the <key>/<data>/<desc> children of the root before ``upto`` (all if None), then drop them."""
+        done = 0
+        for child in root:
+            if child is upto:
+                break
+            done += 1
+            tag = child.tag
+            if tag == _T_KEY:
+                self._key(child)
+            elif tag == _T_DATA:
+                k = self._data_key(child, "graphml")
+                v = self._value(child, k)
+                if v is not None:
+                    self.file_data[k.name] = v
+        del root[:done]
+
+    def _key(self, elem: Any) -> None:
+        kid = elem.get("id")
+        line = elem.sourceline
+        if not kid:
+            raise self.fail("<key> without an id", line)
+        if kid in self.keys:
+            raise self.fail(f"key id {kid!r} is declared twice", line, "duplicate-id")
+        typ = elem.get("attr.type", "string")
+        if typ not in _TYPES:
+            raise self.fail(f"key {kid!r} has attr.type {typ!r}, not one of {', '.join(_TYPES)}", line)
+        name = elem.get("attr.name") or elem.get("yfiles.type") or kid
+        for_ = elem.get("for", "all")
+        default = None
+        d = elem.find(_T_DEFAULT)
+        if d is not None:
+            try:
+                default = _convert("".join(d.itertext()), typ)
+            except ValueError as exc:
+                raise self.fail(f"key {kid!r}: default {exc}", d.sourceline, "bad-value") from None
+        self.keys[kid] = _Key(kid, for_, name, typ, default)
+
+    def _data_key(self, d: Any, where: str) -> _Key:
+        kid = d.get("key")
+        k = self.keys.get(kid)  # type: ignore[arg-type]
+        if k is None:
+            raise self.fail(f"<data key={kid!r}> on a {where} uses a key that no <key> declares", d.sourceline,
+                            "undeclared-key")
+        return k
+
+    def _value(self, d: Any, k: _Key) -> Any:
+        if len(d):  # structured content (yEd graphics): keep the label text
+            labels = [e for e in d.iter() if isinstance(e.tag, str) and e.tag.endswith(("NodeLabel", "EdgeLabel"))]
+            text = "".join(labels[0].itertext()).strip() if labels else "".join(d.itertext()).strip()
+            return text or None  # graphics without a label carry nothing for a SEC
+        text = d.text or ""
+        try:
+            return _convert(text, k.type)
+        except ValueError as exc:
+            raise self.fail(f"<data key={k.id!r}> ({k.name}, {k.type}): {exc}", d.sourceline, "bad-value") from None
+
+    def _datas(self, elem: Any, where: str) -> dict[str, Any]:
+        out: dict[str, Any] = {}
+        keys = self.keys
+        for d in elem:
+            if d.tag != _T_DATA:
+                continue
+            k = keys.get(d.get("key"))
+            if k is None:
+                self._data_key(d, where)
+            assert k is not None
+            if len(d) == 0 and k.type == "string":
+                out[k.name] = d.text or ""
+            else:
+                v = self._value(d, k)
+                if v is not None:
+                    out[k.name] = v
+        return out
+
+    def _graph(self, g: Any) -> _RawGraph:
+        raw = _RawGraph(g.get("id"), g.sourceline, {}, [], {}, {}, [])
+        seen = raw.node_data
+        for child in g:
+            tag = child.tag
+            if tag == _T_NODE:
+                nid = child.get("id")
+                if nid is None:
+                    raise self.fail("<node> without an id", child.sourceline)
+                if nid in seen:
+                    raise self.fail(f"node id {nid!r} appears twice in graph {raw.id or len(self.graphs)}",
+                                    child.sourceline, "duplicate-id")
+                if child.find(_T_GRAPH) is not None:
+                    raise self.fail(f"node {nid!r} holds a nested graph: hierarchical GraphML is not supported",
+                                    child.sourceline, "graphml-nested")
+                seen[nid] = self._datas(child, "node") if len(child) else {}
+                raw.node_line[nid] = child.sourceline
+                raw.nodes.append(nid)
+            elif tag == _T_EDGE:
+                s, t = child.get("source"), child.get("target")
+                if s is None or t is None:
+                    raise self.fail("<edge> without source or target", child.sourceline)
+                raw.edges.append((s, t, child.sourceline, self._datas(child, "edge") if len(child) else {}))
+            elif tag == _T_DATA:
+                k = self._data_key(child, "graph")
+                v = self._value(child, k)
+                if v is not None:
+                    raw.data[k.name] = v
+            elif tag == _T_HYPER:
+                raise self.fail("hyperedges cannot be key-event relations", child.sourceline, "graphml-hyperedge")
+        for s, t, line, _ in raw.edges:
+            for end in (s, t):
+                if end not in seen:
+                    raise self.fail(f"edge {s}-{t} names node {end!r}, which graph {raw.id or len(self.graphs)} "
+                                    "does not hold (dangling edge end)", line, "dangling-edge")
+        return raw
+
+
+def _why(exc: BaseException) -> str:
+    if isinstance(exc, KeyError):
+        return f"{exc.args[0]} missing (a vector needs all its components)"
+    return str(exc)
+
+
+def etree_local(tag: Any) -> str:
+    return tag.rsplit("}", 1)[-1] if isinstance(tag, str) else str(tag)
+
+
+# ------------------------------------------------------------ our sheets -> SEC
+def _json_field(reader: _Reader, name: str, default: Any = None) -> Any:
+    text = reader.file_data.get(name)
+    if text is None:
+        return default
+    try:
+        return json.loads(text)
+    except (ValueError, TypeError) as exc:
+        raise reader.fail(f"graphml data {name} is not valid JSON: {exc}", None, "bad-value") from None
+
+
+def _vec(d: Mapping[str, Any], prefix: str, comps: Sequence[str]) -> tuple[float, ...] | None:
+    vals = [d.get(f"{prefix}{c}") for c in comps]
+    if all(v is None for v in vals):
+        return None
+    if any(v is None for v in vals):
+        missing = [f"{prefix}{c}" for c, v in zip(comps, vals) if v is None]
+        raise ValueError(f"incomplete vector: {', '.join(missing)} missing")
+    return tuple(vals)  # type: ignore[arg-type]
+
+
+def _annotation_from_data(d: Mapping[str, Any], event: int, node: str | None, pair: tuple[str, str] | None,
+                          frame_of: Callable[[str], str], extra: dict[str, Any] | None = None) -> Annotation:
+    """An annotation from flattened data (raises ValueError on inconsistent fields)."""
+    pose = None
+    pos = _vec(d, "pose_", _VEC)
+    quat = _vec(d, "pose_", _QUAT)
+    if quat is None:
+        mat = _vec(d, "pose_", _MAT)
+        if mat is not None:
+            quat = quaternion_from_matrix(mat)
+    frame = d.get("pose_frame")
+    if pos is not None or quat is not None or frame is not None or d.get("pose_empty"):
+        pose = Pose(pos, quat, frame_of(frame) if frame is not None else None)  # type: ignore[arg-type]
+    traj = None
+    names = ("traj_pattern", "traj_dynamic", "traj_velocity", "traj_acceleration")
+    vel = d.get("traj_velocity")
+    vel_v = _vec(d, "traj_velocity_", _VEC)
+    acc = d.get("traj_acceleration")
+    acc_v = _vec(d, "traj_acceleration_", _VEC)
+    start = _vec(d, "traj_start_", _VEC)
+    end = _vec(d, "traj_end_", _VEC)
+    if any(d.get(n) is not None for n in names) or any(v is not None for v in (vel_v, acc_v, start, end)) \
+            or d.get("traj_empty"):
+        traj = Trajectory(d.get("traj_pattern"), d.get("traj_dynamic"), vel if vel_v is None else vel_v,
+                          acc if acc_v is None else acc_v, start, end)  # type: ignore[arg-type]
+    ann_extra = d.get("ann_extra")
+    ex: dict[str, Any] = dict(extra or {})
+    if ann_extra is not None:
+        parsed = json.loads(ann_extra)
+        if not isinstance(parsed, dict):
+            raise ValueError("ann_extra is not a JSON object")
+        ex.update(parsed)
+    return Annotation(event, node, pair, pose, traj, d.get("hand_shape"), ex)
+
+
+def _tup(v: Any, n: int) -> tuple[float, ...]:
+    if not isinstance(v, list) or len(v) != n:
+        raise ValueError(f"expected a list of {n} numbers, got {v!r}")
+    return tuple(v)
+
+
+def _annotation_from_dict(d: Mapping[str, Any]) -> Annotation:
+    """An annotation from its JSON form (the graph-level overflow list)."""
+    pose = None
+    if "pose" in d:
+        p = d["pose"]
+        pose = Pose(_tup(p["position"], 3) if "position" in p else None,  # type: ignore[arg-type]
+                    _tup(p["orientation"], 4) if "orientation" in p else None,  # type: ignore[arg-type]
+                    p.get("frame"))
+    traj = None
+    if "trajectory" in d:
+        t = d["trajectory"]
+
+        def vn(v: Any) -> Any:
+            return tuple(v) if isinstance(v, list) else v
+
+        traj = Trajectory(t.get("pattern"), t.get("dynamic"), vn(t.get("velocity")), vn(t.get("acceleration")),
+                          vn(t.get("start")), vn(t.get("end")))
+    pair = tuple(d["pair"]) if "pair" in d else None
+    return Annotation(int(d["event"]), d.get("node"), pair, pose, traj, d.get("hand_shape"),  # type: ignore[arg-type]
+                      dict(d.get("extra", {})))
+
+
+def _relations(pres: "np.ndarray", pairs: Sequence[tuple[int, int]], touch: Sequence[Sequence[int]]) -> list[str]:
+    """Row strings from presence (nodes x events) and the touching key events of each row, all rows at once."""
+    if not pairs:
+        return []
+    ia = np.fromiter((p[0] for p in pairs), dtype=np.intp, count=len(pairs))
+    ib = np.fromiter((p[1] for p in pairs), dtype=np.intp, count=len(pairs))
+    m = np.where(pres[ia] & pres[ib], np.uint8(ord("N")), np.uint8(ord("A"))).astype(np.uint8)
+    rs = [r for r, ks in enumerate(touch) for _ in ks]
+    if rs:
+        m[rs, [k for ks in touch for k in ks]] = ord("T")
+    K = m.shape[1]
+    if K == 0:
+        return [""] * len(pairs)
+    text = m.tobytes().decode("ascii")
+    return [text[i:i + K] for i in range(0, len(text), K)]
+
+
+def _ours_to_sec(readers: Sequence[_Reader]) -> SEC:
+    """Our own sheets (one file, or a folder of split sheets) back to the SEC they were written from."""
+    first = readers[0]
+    nodes_doc = _json_field(first, "sec_nodes")
+    rows_doc = _json_field(first, "sec_rows")
+    for r in readers[1:]:
+        if r.file_data.get("sec_nodes") != first.file_data.get("sec_nodes") or \
+                r.file_data.get("sec_rows") != first.file_data.get("sec_rows"):
+            raise r.fail(f"this sheet belongs to a different SEC than {first.file}", None, "graphml-mixed")
+    if not isinstance(nodes_doc, list) or not isinstance(rows_doc, list):
+        raise first.fail("graphml data sec_nodes/sec_rows missing or not JSON lists", None, "graphml")
+    try:
+        nodes = [Node(str(n["id"]), n.get("role", "object"), n.get("label")) for n in nodes_doc]
+        rows_meta = [(str(r[0]), str(r[1]), r[2] if len(r) > 2 else None) for r in rows_doc]
+    except (KeyError, IndexError, TypeError, AttributeError) as exc:
+        raise first.fail(f"graphml data sec_nodes/sec_rows malformed: {exc!r}", None, "graphml") from None
+    ids = [n.id for n in nodes]
+    xids = xml_ids(ids)
+    to_id = dict(zip(xids, ids))
+    index = {x: i for i, x in enumerate(xids)}
+    pos = {x: i for i, x in enumerate(ids)}
+    if len(pos) != len(ids):
+        raise first.fail("the node list of the sheets names a node twice", None, "duplicate-id")
+    graphs: list[tuple[_Reader, _RawGraph]] = [(r, g) for r in readers for g in r.graphs]
+    if len(readers) > 1 and all("event" in g.data for _, g in graphs):
+        graphs.sort(key=lambda rg: rg[1].data["event"])
+    n_events = len(graphs)
+    declared = first.file_data.get("sec_n_events")
+    if declared is not None and int(declared) != n_events:
+        raise first.fail(f"the sheets declare {declared} key events but hold {n_events} graphs", None,
+                         "graphml-count")
+    n = len(ids)
+    pres = np.zeros((n, n_events), dtype=bool)
+    row_index: dict[tuple[int, int], int] = {}
+    pair_idx = []
+    for r_i, (a, b, _) in enumerate(rows_meta):
+        if a not in pos or b not in pos:
+            raise first.fail(f"row {a}-{b} names a node the node list does not hold", None, "graphml")
+        ia, ib = pos[a], pos[b]
+        pair_idx.append((ia, ib))
+        row_index[(ia, ib)] = row_index[(ib, ia)] = r_i
+    touch: list[list[int]] = [[] for _ in rows_meta]
+    events: list[Event] = []
+    anns: list[tuple[int, Annotation]] = []
+    frame_of = lambda x: to_id.get(x, x)  # noqa: E731
+    for k, (reader, g) in enumerate(graphs):
+        try:
+            pres[[index[x] for x in g.nodes], k] = True
+        except KeyError as exc:
+            x = exc.args[0]
+            raise reader.fail(f"node {x!r} is not in the node list of the sheets", g.node_line.get(x),
+                              "graphml") from None
+        for x, d in g.node_data.items():
+            if "ann_index" in d:
+                try:
+                    anns.append((d["ann_index"], _annotation_from_data(d, k, to_id[x], None, frame_of)))
+                except (ValueError, TypeError) as exc:
+                    raise reader.fail(f"node {x!r}: {exc}", g.node_line.get(x), "bad-value") from None
+        anns.extend((i, a if a.event == k else replace(a, event=k)) for i, a in g.anns)
+        for s, t, line, d in g.edges:
+            r_i = row_index.get((index[s], index[t]))
+            if r_i is None:
+                raise reader.fail(f"edge {to_id[s]}-{to_id[t]} is not a row of the SEC", line, "graphml")
+            touch[r_i].append(k)
+            if "ann_index" in d:
+                try:
+                    anns.append((d["ann_index"], _annotation_from_data(d, k, None, (ids[index[s]], ids[index[t]]),
+                                                                      frame_of)))
+                except (ValueError, TypeError) as exc:
+                    raise reader.fail(f"edge {s}-{t}: {exc}", line, "bad-value") from None
+        gd = g.data
+        try:
+            extra = json.loads(gd["event_extra"]) if "event_extra" in gd else {}
+            for a in json.loads(gd["annotations"]) if "annotations" in gd else []:
+                anns.append((a.pop("index"), _annotation_from_dict(a)))
+        except (ValueError, TypeError, KeyError, AttributeError) as exc:
+            raise reader.fail(f"graph {g.id}: bad event data: {exc!r}", g.line, "bad-value") from None
+        events.append(Event(gd.get("time"), gd.get("frame"), gd.get("confidence"), extra))
+    rels = _relations(pres, pair_idx, touch)
+    rows = [Row((a, b), rel, conf) for (a, b, conf), rel in zip(rows_meta, rels)]
+    anns.sort(key=lambda p: p[0])
+    meta = _json_field(first, "sec_meta", None)
+    fd = first.file_data
+    return SEC(nodes, rows, events, [a for _, a in anns], id=fd.get("sec_id"), label=fd.get("sec_label"),
+               manipulation=fd.get("sec_manipulation"), meta=meta)
+
+
+# --------------------------------------------------------- foreign GraphML -> SEC
+_LABEL_NAMES = ("label", "name", "obj", "object", "type", "class", "category", "kind", "nodegraphics")
+_NOT_TOUCHING = frozenset(("n", "no", "false", "0", "noconnection", "not_touching", "not-touching", "none"))
+_EDGE_RELATION_NAMES = ("relation", "touching", "contact")
+_GRAPH_EVENT_NAMES = {"time": "time", "timestamp": "time", "t": "time", "frame": "frame", "confidence": "confidence"}
+
+
+def _role_for(nid: str, data: Mapping[str, Any]) -> tuple[str, str | None]:
+    """Role and label of a foreign node: a ``role`` data if valid, else what its label or id says."""
+    label = None
+    for name in _LABEL_NAMES:
+        v = data.get(name)
+        if isinstance(v, str) and v.strip():
+            label = v.strip()
+            break
+    role = data.get("role")
+    if isinstance(role, str) and role.lower() in ROLES:
+        return role.lower(), label
+    for text in ([label] if label else []) + [nid]:
+        low = text.lower().replace(" ", "_")
+        guess = infer_role(low)
+        if guess == "object" and (low.endswith("hand") or low.startswith("hand")):
+            guess = "hand"
+        if guess == "object" and low in ("table", "floor"):
+            guess = "background"
+        if guess != "object":
+            return guess, label
+    return "object", label
+
+
+def _foreign_to_sec(readers: Sequence[_Reader]) -> SEC:
+    """GraphML from other tools: one key event per graph, nodes by first appearance, edges = touching."""
+    graphs = [(r, g) for r in readers for g in r.graphs]
+    if not graphs:
+        raise readers[0].fail("the GraphML holds no <graph>: no key events", None, "graphml-empty")
+    order: list[str] = []
+    info: dict[str, tuple[str, str | None]] = {}
+    for r, g in graphs:
+        for x in g.nodes:
+            if x not in info:
+                d = {**_defaults(r, "node"), **g.node_data[x]}
+                info[x] = _role_for(x, d)
+                order.append(x)
+    index = {x: i for i, x in enumerate(order)}
+    n, K = len(order), len(graphs)
+    pres = np.zeros((n, K), dtype=bool)
+    touch: dict[tuple[int, int], list[int]] = {}
+    events: list[Event] = []
+    anns: list[Annotation] = []
+    for k, (r, g) in enumerate(graphs):
+        ndef, edef = _defaults(r, "node"), _defaults(r, "edge")
+        for x in g.nodes:
+            pres[index[x], k] = True
+            ann = _foreign_annotation(r, g, k, x, None, {**ndef, **g.node_data[x]}, g.node_data[x])
+            if ann is not None:
+                anns.append(ann)
+        for s, t, line, d in g.edges:
+            if s == t:
+                continue  # a self-loop is no relation between two entities
+            full = {**edef, **d}
+            rel = next((full[nm] for nm in _EDGE_RELATION_NAMES if nm in full), None)
+            if rel is not None and str(rel).strip().lower() in _NOT_TOUCHING:
+                continue
+            i, j = sorted((index[s], index[t]))
+            lst = touch.setdefault((i, j), [])
+            if not lst or lst[-1] != k:
+                lst.append(k)
+            ann = _foreign_annotation(r, g, k, None, (order[i], order[j]), full, d, line)
+            if ann is not None:
+                anns.append(ann)
+        time = frame = conf = None
+        extra: dict[str, Any] = {}
+        for name, v in g.data.items():
+            field_ = _GRAPH_EVENT_NAMES.get(name.lower())
+            if field_ == "time" and isinstance(v, (int, float)) and not isinstance(v, bool):
+                time = v
+            elif field_ == "frame" and isinstance(v, int) and not isinstance(v, bool):
+                frame = v
+            elif field_ == "confidence" and isinstance(v, (int, float)) and 0 <= v <= 1:
+                conf = v
+            elif name not in ("event", "changed", "n_changed"):
+                extra[name] = v
+        if g.id is not None and len(graphs) > 1:
+            extra.setdefault("graph_id", g.id)
+        events.append(Event(time, frame, conf, extra))
+    everywhere = bool(pres.all())
+    pairs: list[tuple[int, int]]
+    if everywhere and touch:
+        pairs = sorted(touch)
+    else:  # presence varies: every pair that co-occurs carries it
+        co = pres.astype(np.int32) @ pres.T.astype(np.int32)
+        pairs = [(i, j) for i in range(n) for j in range(i + 1, n) if co[i, j] > 0]
+    if not pairs:
+        raise readers[0].fail("the GraphML has fewer than two nodes in every graph: no relation to read", None,
+                              "graphml-empty")
+    rels = _relations(pres, pairs, [touch.get(p, []) for p in pairs])
+    rows = [Row((order[i], order[j]), rel) for (i, j), rel in zip(pairs, rels)]
+    nodes = [Node(x, *info[x]) for x in order]
+    fd = readers[0].file_data
+    meta = {k: v for k, v in fd.items()} if fd else None
+    return SEC(nodes, rows, events, anns, meta={"graphml": meta} if meta else None)
+
+
+def _defaults(r: _Reader, for_: str) -> dict[str, Any]:
+    return {k.name: k.default for k in r.keys.values() if k.default is not None and k.for_ in (for_, "all")
+            and k.name in ("role",) + _LABEL_NAMES + _EDGE_RELATION_NAMES}
+
+
+def _foreign_annotation(r: _Reader, g: _RawGraph, k: int, node: str | None, pair: tuple[str, str] | None,
+                        full: Mapping[str, Any], own: Mapping[str, Any], line: int | None = None) -> Annotation | None:
+    """Known annotation fields typed, unknown keys kept in ``extra``; None when the element carries neither."""
+    known = {name: v for name, v in own.items() if name in _ANN_NAMES and name != "ann_index"}
+    skip = set(_LABEL_NAMES) | {"role", "sec_id", "ann_index"} | set(_EDGE_RELATION_NAMES)
+    extra = {name: v for name, v in own.items() if name not in _ANN_NAMES and name not in skip}
+    if not known and not extra:
+        return None
+    try:
+        return _annotation_from_data(known, k, node, pair, lambda x: x, extra)
+    except (ValueError, TypeError) as exc:
+        raise r.fail(f"{'node ' + node if node else 'edge ' + '-'.join(pair or ())}: {exc}",
+                     line if line is not None else g.node_line.get(node or ""), "bad-value") from None
+
+
+# ------------------------------------------------------------------- entry points
+def _is_ours(reader: _Reader) -> bool:
+    return reader.file_data.get("sec_format") == SHEETS_FORMAT
+
+
+def _natural(name: str) -> list[Any]:
+    return [int(p) if p.isdigit() else p.lower() for p in re.split(r"(\d+)", name)]
+
+
+def _sec_of(readers: Sequence[_Reader]) -> SEC:
+    ours = [_is_ours(r) for r in readers]
+    if all(ours):
+        return _ours_to_sec(readers)
+    return _foreign_to_sec(readers)
+
+
