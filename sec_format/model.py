@@ -739,34 +739,49 @@ class SEC:
         n = self.n_events
         return [not (touch >> (n - 1 - k) & 1) for k in range(n)]
 
-    def segments(self) -> list[Segment]:
-        """Split into manipulation primitives at the key events where a hand becomes free (SPEC 2, rule 4).
+    def contact_runs(self, hand: str) -> list[tuple[int, int]]:
+        """Maximal spans [start, stop) of key events at which ``hand`` touches something."""
+        free = self.hand_free(hand)
+        runs: list[tuple[int, int]] = []
+        k, n = 0, len(free)
+        while k < n:
+            if free[k]:
+                k += 1
+                continue
+            start = k
+            while k < n and not free[k]:
+                k += 1
+            runs.append((start, k))
+        return runs
 
-        Each primitive runs from the last free key event before the hand touches
-        to the first free one after; with several hands each is split on its own
-        and the other hands' rows are left out of its primitives. A SEC without
-        hands or contact is one segment.
+    def primitive_spans(self, hand: str) -> list[tuple[int, int]]:
+        """Column spans [start, stop) of the primitives of ``hand`` (SPEC section 2, rule 4).
+
+        A primitive starts at the free key event before the hand touches and
+        runs until the hand touches again (or the recording ends), so what a
+        release causes (an object landing) stays with it; consecutive
+        primitives share the free key event between them.
+        """
+        runs = self.contact_runs(hand)
+        return [(max(a - 1, 0), runs[i + 1][0] if i + 1 < len(runs) else self.n_events)
+                for i, (a, _b) in enumerate(runs)]
+
+    def segments(self) -> list[Segment]:
+        """Split into manipulation primitives where a hand, free again, touches anew (SPEC 2, rule 4).
+
+        Spans as in :meth:`primitive_spans`; with several hands each is split on
+        its own and the other hands' rows are left out of its primitives. A SEC
+        without hands or contact is one segment.
         """
         hands = self.hands
         found: list[Segment] = []
         for h in hands:
-            free = self.hand_free(h)
             others = [x for x in hands if x != h]
-            k, n = 0, len(free)
-            while k < n:
-                if free[k]:
-                    k += 1
-                    continue
-                start = k - 1 if k > 0 else 0
-                stop = k
-                while stop < n and not free[stop]:
-                    stop += 1
-                end = min(stop + 1, n)
-                part = self[start:end]
+            for start, stop in self.primitive_spans(h):
+                part = self[start:stop]
                 if others:
                     part = part.without_nodes(others)
-                found.append(Segment(h, start, end, part))
-                k = stop
+                found.append(Segment(h, start, stop, part))
         if not found:
             return [Segment(None, 0, self.n_events, self)]
         found.sort(key=lambda s: (s.start, s.stop, s.hand or ""))

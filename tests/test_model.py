@@ -219,3 +219,13 @@ def test_secs_pickle_for_worker_processes(six: dict[str, SEC]) -> None:
                                annotations=[Annotation(1, node="H", hand_shape="grasp")])
     back = pickle.loads(pickle.dumps(s))
     assert back == s and back.row("H", "2") == "AATN"
+
+
+def test_segments_keep_what_a_release_causes() -> None:
+    # throw on top: the hand lets go (event 2), the block lands on the other (event 3), then a new grasp
+    s = SEC.from_rows({"hand,block": "NTNNNTN", "block,base": "NNNTTTT", "hand,base": "NNNNNNN"},
+                      nodes={"hand": "hand", "block": "object", "base": "object"})
+    assert s.contact_runs("hand") == [(1, 2), (5, 6)]
+    assert s.primitive_spans("hand") == [(0, 5), (4, 7)]
+    first = s.segments()[0].sec
+    assert first.row("block", "base") == "NNNTT"  # the landing belongs to the throw

@@ -143,3 +143,35 @@ def test_fast_path_is_no_weaker_than_the_careful_one(data_dir: Path) -> None:
     moved = text[:first] + text[first:].replace("  <graph ", "<graph ", 1)  # first graph now "in the header"
     sec = from_graphml_bytes(moved.encode(), "t.graphml")
     assert sec == from_graphml_bytes(text.encode())
+
+
+@pytest.mark.parametrize("name", ["graphml/stir.graphml", "graphml/sequence.graphml",
+                                  "maniac/training/PUSHING_SECs/Pushing_01/GraphML.xml"])
+def test_mutated_files_fail_cleanly(data_dir: Path, tmp_path: Path, name: str) -> None:
+    """Random damage (bytes changed, lines dropped or repeated) gives a SEC or a located error, never a crash."""
+    import random
+
+    from sec_format.errors import InvalidSEC
+
+    original = (data_dir / name).read_bytes()
+    rnd = random.Random(4)
+    reader = read_keyframe_xml if name.endswith("GraphML.xml") else read_graphml
+    for trial in range(120):
+        data = bytearray(original)
+        kind = trial % 3
+        if kind == 0:
+            for _ in range(rnd.randint(1, 4)):
+                data[rnd.randrange(len(data))] = rnd.choice(b'<>&"/=x0 \n\x00\xff')
+        else:
+            lines = bytes(data).split(b"\n")
+            i = rnd.randrange(len(lines))
+            lines[i:i + 1] = [] if kind == 1 else [lines[i], lines[i]]
+            data = bytearray(b"\n".join(lines))
+        path = tmp_path / f"mutated-{trial}.xml"
+        path.write_bytes(bytes(data))
+        try:
+            reader(path)
+        except ReadError as exc:
+            assert exc.location.file == str(path)
+        except InvalidSEC:
+            pass
