@@ -317,6 +317,7 @@ def extract(path: str | os.PathLike[str], topic: str = "/contacts", hand: str | 
     pending_pose: list[tuple[int, int, bytes]] = []  # pose messages seen before any geometry was known
 
     decode_text = mm._decode_text
+    raw_decode = mm._raw_decode
     prev_p: Any = None
     prev_t: Any = None
     frame = -1
@@ -369,7 +370,13 @@ def extract(path: str | os.PathLike[str], topic: str = "/contacts", hand: str | 
                 frame += 1
                 data = record.data
                 try:
-                    d = decode_text(data.decode())
+                    text = data.decode()
+                    try:
+                        d, end = raw_decode(text)
+                    except ValueError:
+                        end = -1
+                    if end != len(text):  # whitespace around the document, or not JSON: the full decoder says
+                        d = decode_text(text)
                     ts = d["timestamp"]
                     s = ts["sec"]
                     ns = ts["nsec"]

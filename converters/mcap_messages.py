@@ -53,7 +53,10 @@ def _reject_constant(name: str) -> Any:
     raise BadMessage(f"{name} is not a JSON number")
 
 
-_decode_text = json.JSONDecoder(parse_constant=_reject_constant).decode
+_DECODER = json.JSONDecoder(parse_constant=_reject_constant)
+_decode_text = _DECODER.decode
+#: (value, end) of the JSON document at the start of a str; the hot loop's decoder (no whitespace scans)
+_raw_decode = _DECODER.raw_decode
 
 
 def decode(data: bytes) -> Any:

@@ -43,6 +43,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "THRESHOLD",
+    "MATCH_MODE",
     "MethodResult",
     "Match",
     "Classification",
@@ -61,6 +62,9 @@ __all__ = [
 
 #: the papers' decision threshold on similarity (Aksoy et al. 2011): the same manipulation from 65 % on
 THRESHOLD = 0.65
+#: how a SEC is compared with learned model SECs: each row by its own sequence of changes, the derivative
+#: rows of Aksoy et al. 2011 (see docs/recognition.md, "Learned models": 75 % against 61 % on MANIAC)
+MATCH_MODE = "events"
 
 
 # ----------------------------------------------------------------- results
@@ -537,10 +541,10 @@ def _has_background(sec: SEC) -> bool:
     return any(n.role == "background" for n in sec.nodes)
 
 
-def _similarity(a: SEC, b: SEC) -> float:
+def _similarity(a: SEC, b: SEC, mode: str = "relations") -> float:
     from .similarity import similarity
 
-    return float(similarity(a, b).similarity)
+    return float(similarity(a, b, mode=mode).similarity)
 
 
 #: prototype-method results by comparison form (the similarity depends on nothing else)
@@ -722,7 +726,7 @@ def _model_label(model: SEC, fallback: str) -> str:
     return fallback
 
 
-def _match(sec: SEC, models: Mapping[str, SEC] | Sequence[SEC]) -> Match | None:
+def _match(sec: SEC, models: Mapping[str, SEC] | Sequence[SEC], mode: str = MATCH_MODE) -> Match | None:
     items: Iterable[tuple[str, SEC]]
     if isinstance(models, Mapping):
         items = models.items()
@@ -730,7 +734,7 @@ def _match(sec: SEC, models: Mapping[str, SEC] | Sequence[SEC]) -> Match | None:
         items = ((_model_label(m, f"model-{i}"), m) for i, m in enumerate(models))
     scores: dict[str, float] = {}
     for label, model in items:
-        s = _similarity(sec, prepare(model))
+        s = _similarity(sec, prepare(model), mode)
         if s > scores.get(label, -1.0):
             scores[label] = s
     if not scores:
@@ -740,14 +744,21 @@ def _match(sec: SEC, models: Mapping[str, SEC] | Sequence[SEC]) -> Match | None:
 
 
 def classify(sec: SEC, models: Mapping[str, SEC] | Sequence[SEC] | None = None, *,
-             prototypes: bool = True, denoise: bool = False) -> Classification:
+             prototypes: bool = True, denoise: bool = False, match_mode: str = MATCH_MODE) -> Classification:
     """Type, goal category and instantiations of ``sec`` by the exact decision and by prototype similarity.
 
     ``models``: learned model SECs (a sequence, labelled by their ``label`` /
     ``meta["label"]`` / ``id``, or a mapping label -> SEC); the best one is
-    reported in ``match``. ``prototypes=False`` skips the similarity method;
-    ``denoise=True`` cleans vision-derived SECs first (:func:`denoise`).
+    reported in ``match``, compared in the similarity mode ``match_mode``
+    (:data:`MATCH_MODE`, ``"events"``: rows by their own changes, as the
+    papers' derivative SECs; ``"relations"`` on the shared timeline).
+    ``prototypes=False`` skips the similarity method; ``denoise=True`` cleans
+    vision-derived SECs first (:func:`denoise`).
     """
+    from .similarity import MODES
+
+    if match_mode not in MODES:
+        raise ValueError(f"match_mode must be one of {', '.join(MODES)}, not {match_mode!r}")
     work = prepare(sec, denoise)
     hand = main_hand(work)
     segs: list[Classification] = []
@@ -773,7 +784,8 @@ def classify(sec: SEC, models: Mapping[str, SEC] | Sequence[SEC] | None = None, 
                 + ", ".join(f"#{j} key events {s.span[0]}-{s.span[1] - 1} {s.goal_category or '?'}"  # type: ignore[index]
                             for j, s in enumerate(segs))
                 + f"; the main one (most contact) is #{i}",)
-    match = _match(work.informative() if _informative_ok(work) else work, models) if models else None
+    match = (_match(work.informative() if _informative_ok(work) else work, models, match_mode)
+             if models else None)
     return Classification(main.type, main.goal_category, main.instantiations, main.score,
                           lead + main.explanation, main.methods, tuple(segs), match, main.hand, main.span)
 
@@ -782,32 +794,32 @@ def _informative_ok(sec: SEC) -> bool:
     return any(r.changes for r in sec.rows)
 
 
-def _classify_text(args: tuple[str, Any, bool, bool]) -> Classification:
+def _classify_text(args: tuple[str, Any, bool, bool, str]) -> Classification:
     """Worker (spawn): classify a SEC sent as its canonical JSON text (SEC values do not pickle: Event.extra)."""
     from .document import loads
 
-    text, models, protos, clean = args
+    text, models, protos, clean, mode = args
     if models is not None:
         models = {k: loads(v) for k, v in models.items()} if isinstance(models, dict) else [loads(m) for m in models]
-    return classify(loads(text), models, prototypes=protos, denoise=clean)
+    return classify(loads(text), models, prototypes=protos, denoise=clean, match_mode=mode)
 
 
 #: average cells (rows x key events) up to which classify_many stays in one process
 SMALL_CELLS = 64
 
 #: the batch a forked worker reads (inherited from the parent, never pickled)
-_BATCH: tuple[list[SEC], Any, bool, bool] = ([], None, True, False)
+_BATCH: tuple[list[SEC], Any, bool, bool, str] = ([], None, True, False, MATCH_MODE)
 
 
 def _classify_range(bounds: tuple[int, int]) -> list[Classification]:
     """Worker (fork): classify items [a, b) of the inherited batch."""
-    items, models, protos, clean = _BATCH
-    return [classify(s, models, prototypes=protos, denoise=clean) for s in items[bounds[0]:bounds[1]]]
+    items, models, protos, clean, mode = _BATCH
+    return [classify(s, models, prototypes=protos, denoise=clean, match_mode=mode) for s in items[bounds[0]:bounds[1]]]
 
 
 def classify_many(secs: Sequence[SEC] | Iterable[SEC], models: Mapping[str, SEC] | Sequence[SEC] | None = None, *,
                   workers: int = 1, prototypes: bool = True, denoise: bool = False,
-                  chunksize: int | None = None) -> list[Classification]:
+                  chunksize: int | None = None, match_mode: str = MATCH_MODE) -> list[Classification]:
     """:func:`classify` over many SECs, in order; ``workers > 1`` uses that many processes.
 
     Worth it for large SECs (MANIAC recordings: about 2x on 2 cores); for
@@ -821,18 +833,18 @@ def classify_many(secs: Sequence[SEC] | Iterable[SEC], models: Mapping[str, SEC]
         workers = os.cpu_count() or 1
     small = sum(len(s.rows) * s.n_events for s in items) <= SMALL_CELLS * len(items)
     if workers == 1 or len(items) < 16 or small:
-        return [classify(s, models, prototypes=prototypes, denoise=denoise) for s in items]
+        return [classify(s, models, prototypes=prototypes, denoise=denoise, match_mode=match_mode) for s in items]
     import multiprocessing as mp
 
     _prototypes()  # load the ontology once, before the workers fork
     chunk = chunksize or max(1, len(items) // (workers * 4))
     if "fork" in mp.get_all_start_methods():
-        _BATCH = (items, models, prototypes, denoise)
+        _BATCH = (items, models, prototypes, denoise, match_mode)
         try:
             with mp.get_context("fork").Pool(workers) as pool:
                 parts = pool.map(_classify_range, [(a, min(a + chunk, len(items))) for a in range(0, len(items), chunk)])
         finally:
-            _BATCH = ([], None, True, False)
+            _BATCH = ([], None, True, False, MATCH_MODE)
         return [c for part in parts for c in part]
     from .document import dumps
 
@@ -841,7 +853,7 @@ def classify_many(secs: Sequence[SEC] | Iterable[SEC], models: Mapping[str, SEC]
         sent = ({k: dumps(v) for k, v in models.items()} if isinstance(models, Mapping)
                 else [dumps(m) for m in models])
     with mp.get_context("spawn").Pool(workers) as pool:
-        return pool.map(_classify_text, [(dumps(s), sent, prototypes, denoise) for s in items], chunksize=chunk)
+        return pool.map(_classify_text, [(dumps(s), sent, prototypes, denoise, match_mode) for s in items], chunksize=chunk)
 
 
 def instantiation_matrix(workers: int = 1) -> tuple[list[str], list[str], Any]:

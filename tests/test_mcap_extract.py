@@ -194,3 +194,18 @@ def test_geometry_written_after_the_poses(tmp_path: Path) -> None:
         log.roles(ml.ROLES)
     sec = extract(path)
     assert sec.same_chain(ml.expected_sec())
+
+
+def test_contact_messages_with_whitespace_around_the_json(tmp_path: Path) -> None:
+    """Valid JSON with whitespace around the document (another recorder's formatting) extracts the same."""
+    path = tmp_path / "ws.mcap"
+    with LogWriter(path) as log:
+        ch = log.channel("/contacts", mm.CONTACT_FRAME)
+        for k in range(100):
+            touching = [["hand", "cup"]] if 30 <= k < 70 else []
+            body = json.dumps({"timestamp": mm.ns_stamp(k * 10_000_000), "present": ["hand", "cup"],
+                               "touching": touching}, indent=1 if k % 2 else None)
+            log._writer.add_message(ch, k * 10_000_000, ((" \n" if k % 3 else "") + body + "\n").encode(),
+                                    k * 10_000_000)
+    sec = extract(path)
+    assert sec.row("hand", "cup") == "NTN" and sec.meta["source"]["frames"] == 100

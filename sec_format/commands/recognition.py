@@ -82,9 +82,11 @@ def _line(path: str, result: Any, explain: bool) -> list[str]:
 @click.option("--explain", is_flag=True, help="Print the reasons of each decision (text format).")
 @click.option("--no-prototypes", is_flag=True, help="Skip the prototype-similarity method (faster).")
 @click.option("--denoise", is_flag=True, help="Clean vision-derived SECs (MANIAC) of tracking noise first.")
+@click.option("--match-mode", type=click.Choice(["events", "relations"]), default="events", show_default=True,
+              help="How SECs are compared with --models: rows by their own changes, or on the shared timeline.")
 @handle_errors
 def classify(files: tuple[str, ...], models: tuple[str, ...], out_format: str, in_format: str | None,
-             workers: int, explain: bool, no_prototypes: bool, denoise: bool) -> None:
+             workers: int, explain: bool, no_prototypes: bool, denoise: bool, match_mode: str) -> None:
     """Recognise the type, goal category and instantiations of each SEC FILE (SPEC sections 3-6).
 
     Two methods are reported: the exact, explainable decision on the graph and
@@ -115,10 +117,11 @@ def classify(files: tuple[str, ...], models: tuple[str, ...], out_format: str, i
         results = []
         with progress([s for _, s in secs], "classifying") as todo:
             for sec in todo:
-                results.append(classify_one(sec, model_secs, prototypes=not no_prototypes, denoise=denoise))
+                results.append(classify_one(sec, model_secs, prototypes=not no_prototypes, denoise=denoise,
+                                            match_mode=match_mode))
     else:
         results = classify_many([s for _, s in secs], model_secs, workers=workers, prototypes=not no_prototypes,
-                                denoise=denoise)
+                                denoise=denoise, match_mode=match_mode)
     if out_format == "json":
         click.echo(json.dumps([_record(p, r, model_secs is not None) for (p, _), r in zip(secs, results)],
                               indent=2, ensure_ascii=False))
