@@ -39,7 +39,7 @@ import numpy as np
 
 import sec_format as sf
 from sec_format import ontology
-from sec_format.classification import (classify, classify_many, decide, instantiation_matrix, main_hand, prepare,
+from sec_format.classification import (MATCH_MODE, classify, classify_many, decide, instantiation_matrix, main_hand, prepare,
                                  primitive_spans)
 from sec_format.converters.maniac import read_maniac_dataset
 from sec_format.learning import learn
@@ -62,41 +62,60 @@ def timed(fn: Callable[[], Any]) -> tuple[Any, float]:
     return out, time.perf_counter() - t0
 
 
-def learn_robust(secs: Sequence[sf.SEC], label: str) -> sf.SEC:
-    """A model per class; when no row reaches the default threshold (very noisy classes), lower it."""
-    for threshold in (0.5, 0.3, 0.1, 0.0):
+def learn_robust(secs: Sequence[sf.SEC], label: str, threshold: float = 0.5, **kw: Any) -> sf.SEC:
+    """A model per class; when no row reaches the threshold (very noisy classes), lower it."""
+    for th in dict.fromkeys((threshold, 0.3, 0.1, 0.0)):
         try:
-            return learn(secs, label=label, threshold=threshold)
+            return learn(secs, label=label, threshold=th, **kw)
         except sf.InvalidSEC:
             continue
     raise RuntimeError(f"no model could be learned for {label}")
 
 
-def loo_learned(secs: list[sf.SEC], labels: list[str], m: np.ndarray | None = None
+def loo_learned(secs: list[sf.SEC], labels: list[str], m: np.ndarray | None = None, *,
+                match_mode: str = MATCH_MODE, **learn_kw: Any
                 ) -> tuple[float, Counter[tuple[str, str]], dict[str, sf.SEC]]:
     """Leave-one-out accuracy with one learned model per class (the held-out SEC left out of its own class).
 
-    Learning starts from the first observation (Fig. 8, step 5B); with a
-    similarity matrix ``m`` each class's observations are ordered by their
-    summed similarity to the others, so the most typical one seeds the model.
+    Each recording is classified by ``classify(sec, models=..., match_mode=...)`` (the issue's metric: the
+    best-matching model's label). Learning starts from the first observation (Fig. 8, step 5B); with a
+    similarity matrix ``m`` each class's observations are ordered by their summed similarity to the others,
+    so the most typical one seeds the model. ``learn_kw`` go to :func:`learn` (threshold, match, mode, seed).
     Returns the accuracy, the confusion counts and the models of all recordings.
     """
     classes = sorted(set(labels))
+    cache: dict[tuple[int, ...], sf.SEC] = {}
 
     def model(idx: list[int], label: str) -> sf.SEC:
         if m is not None:
             sub = m[np.ix_(idx, idx)]
             idx = [idx[k] for k in np.argsort(-sub.sum(axis=1), kind="stable")]
-        return learn_robust([secs[j] for j in idx], label)
+        key = tuple(idx)
+        if key not in cache:
+            cache[key] = learn_robust([secs[j] for j in idx], label, **learn_kw)
+        return cache[key]
 
     full = {c: model([j for j, l in enumerate(labels) if l == c], c) for c in classes}
     conf: Counter[tuple[str, str]] = Counter()
     for i, (sec, lab) in enumerate(zip(secs, labels)):
         models = dict(full)
         models[lab] = model([j for j, l in enumerate(labels) if l == lab and j != i], lab)
-        scores = {c: similarity(sec, mm).similarity for c, mm in models.items()}
-        conf[(lab, max(scores, key=lambda c: scores[c]))] += 1
+        found = classify(sec, models, prototypes=False, match_mode=match_mode).match
+        conf[(lab, found.label if found is not None else "?")] += 1
     return sum(v for (a, b), v in conf.items() if a == b) / len(secs), conf, full
+
+
+def loo_top_k(m: np.ndarray, labels: list[str], k: int = 3) -> float:
+    """Leave-one-out accuracy of the class whose k most similar other members have the highest mean similarity."""
+    ok = 0
+    for i in range(len(labels)):
+        best, best_c = -1.0, None
+        for c in sorted(set(labels)):
+            v = sorted((m[i, j] for j in range(len(labels)) if j != i and labels[j] == c), reverse=True)[:k]
+            if v and float(np.mean(v)) > best:
+                best, best_c = float(np.mean(v)), c
+        ok += best_c == labels[i]
+    return ok / len(labels)
 
 
 def loo_nearest(m: np.ndarray, labels: list[str]) -> float:
@@ -197,31 +216,47 @@ def main(argv: list[str] | None = None) -> int:
     m_clean, t_clean = timed(lambda: similarity_matrix(clean, workers=args.workers))
     print(f"\n80x80 similarity matrix on {args.workers} workers: raw {t_raw:.2f} s, cleaned {t_clean:.2f} s "
           f"(budget <= 15 s: ratio {t_raw / 15:.2f} / {t_clean / 15:.2f})")
-    (acc_raw, _, _), t_lr = timed(lambda: loo_learned(raw, labels))
-    (acc_clean, conf_clean, _), t_lc = timed(lambda: loo_learned(clean, labels))
-    (acc_med, conf_med, models), t_lm = timed(lambda: loo_learned(clean, labels, m_clean))
-    goal_acc = sum(v for (a, b), v in conf_med.items() if GOAL_OF_CLASS[a] == GOAL_OF_CLASS[b]) / len(ds)
+    m_events, t_events = timed(lambda: similarity_matrix(clean, workers=args.workers, mode="events"))
+    print(f"  events mode, cleaned: {t_events:.2f} s (ratio {t_events / 15:.2f})")
     print("\nleave-one-out accuracy, 80 recordings (published SEC figure 85 %, aim 95 %):")
-    print(f"  learned model per class, raw                    {acc_raw:6.1%}  ({t_lr:.1f} s)")
-    print(f"  learned model per class, cleaned                {acc_clean:6.1%}  ({t_lc:.1f} s)")
-    print(f"  learned model per class, cleaned, typical seed  {acc_med:6.1%}  ({t_lm:.1f} s; "
-          f"goal category right {goal_acc:.1%})")
-    print(f"  1-nearest neighbour, raw                        {loo_nearest(m_raw, labels):6.1%}")
-    print(f"  1-nearest neighbour, cleaned                    {loo_nearest(m_clean, labels):6.1%}")
+    print("  learned model per class, classify(sec, models=...) naming the best model:")
+    figures: dict[str, float] = {}
+    for mode, note in (("relations", "before: rows on the shared timeline"),
+                       ("events", "default: rows by their own changes")):
+        (acc_raw, _, _), t_lr = timed(lambda: loo_learned(raw, labels, match_mode=mode))
+        (acc_clean, conf_clean, models_c), t_lc = timed(lambda: loo_learned(clean, labels, match_mode=mode))
+        (acc_med, _, _), t_lm = timed(lambda: loo_learned(clean, labels, m_clean, match_mode=mode))
+        figures[mode] = acc_clean
+        if mode == MATCH_MODE:
+            conf_default, models = conf_clean, models_c
+        print(f"    matching mode {mode:9s} ({note}): raw {acc_raw:6.1%}, cleaned {acc_clean:6.1%}, "
+              f"cleaned with the most typical recording first {acc_med:6.1%}  ({t_lr + t_lc + t_lm:.1f} s)")
+    acc_default = figures[MATCH_MODE]
+    goal_acc = sum(v for (a, b), v in conf_default.items() if GOAL_OF_CLASS[a] == GOAL_OF_CLASS[b]) / len(ds)
+    print(f"    default (cleaned, events matching): {acc_default:.1%}, goal category right {goal_acc:.1%}")
+    print("  baselines without a model (same similarity matrices):")
+    print(f"    1-nearest neighbour, relations: raw {loo_nearest(m_raw, labels):6.1%}, "
+          f"cleaned {loo_nearest(m_clean, labels):6.1%}; events, cleaned {loo_nearest(m_events, labels):6.1%}")
+    print("    mean of the top-k similarities to a class's members, events, cleaned: "
+          + ", ".join(f"k={k} {loo_top_k(m_events, labels, k):6.1%}" for k in (1, 2, 3, 5)))
     print("  models learned from all 10 cleaned recordings of a class: "
           + ", ".join(f"{c} {mm.shape[0]}x{mm.n_events}" for c, mm in models.items()))
-    print("  sensitivity to the cleaning parameters (learned models, typical seed / 1-NN; defaults first):")
+    print("  sensitivity of the default method to its parameters (defaults: threshold 0.5, match 0.5, "
+          "seed first, learning correspondence relations, similarity weight 0.5):")
+    for kw in ({"threshold": 0.4}, {"threshold": 0.6}, {"match": 0.3}, {"match": 0.7},
+               {"seed": "medoid"}, {"mode": "events"}):
+        print(f"    {str(kw):24s} {loo_learned(clean, labels, **kw)[0]:6.1%}")  # type: ignore[arg-type]
+    print("  sensitivity to the cleaning parameters (learned models, events matching / 1-NN events):")
     from sec_format.classification import body_as_hand, denoise, merge_hands
 
     body = [merge_hands(body_as_hand(s)) for _, _, s in ds]
     for kw in ({}, {"min_run": 2}, {"gap": 2}, {"flicker": 0}, {"focus": False}):
         secs_kw = [denoise(s, **kw) for s in body]  # type: ignore[arg-type]
-        m_kw = similarity_matrix(secs_kw, workers=args.workers)
-        acc_kw = loo_learned(secs_kw, labels, m_kw)[0]
+        m_kw = similarity_matrix(secs_kw, workers=args.workers, mode="events")
+        acc_kw = loo_learned(secs_kw, labels)[0]
         print(f"    {str(kw or 'defaults'):18s} {acc_kw:6.1%} / {loo_nearest(m_kw, labels):6.1%}")
-    best_acc, best_conf, which = max((acc_clean, conf_clean, "cleaned"), (acc_med, conf_med, "cleaned, typical seed"),
-                                     key=lambda t: t[0])
-    print(f"confusion (rows: true class, columns: recognised), learned models, {which}:")
+    best_acc, best_conf = acc_default, conf_default
+    print("confusion (rows: true class, columns: recognised), learned models, cleaned, events matching:")
     for line in confusion_table(best_conf, classes):
         print("  " + line)
     cm = np.array([[best_conf[(a, b)] for b in classes] for a in classes], dtype=float)

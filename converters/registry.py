@@ -81,6 +81,8 @@ def get_format(name: str) -> Format:
 def detect(path: str | os.PathLike[str], *, for_writing: bool = False) -> Format:
     """The format of ``path`` from its name, or for a folder from what it holds."""
     p = Path(path)
+    if not for_writing and not p.exists():
+        raise ReadError("no such file or folder", Location(file=str(p)), "unreadable")
     if not for_writing and p.is_dir():
         names = {c.name for c in p.iterdir()}
         if "SEC.dat" in names or "GraphML.xml" in names:

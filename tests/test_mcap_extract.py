@@ -198,14 +198,19 @@ def test_geometry_written_after_the_poses(tmp_path: Path) -> None:
 
 def test_contact_messages_with_whitespace_around_the_json(tmp_path: Path) -> None:
     """Valid JSON with whitespace around the document (another recorder's formatting) extracts the same."""
+    from mcap.writer import Writer
+
     path = tmp_path / "ws.mcap"
-    with LogWriter(path) as log:
-        ch = log.channel("/contacts", mm.CONTACT_FRAME)
+    with open(path, "wb") as f:
+        w = Writer(f)
+        w.start()
+        ch = w.register_channel("/contacts", "json", w.register_schema(mm.CONTACT_FRAME, "jsonschema",
+                                                                       mm.schema_bytes(mm.CONTACT_FRAME)))
         for k in range(100):
             touching = [["hand", "cup"]] if 30 <= k < 70 else []
             body = json.dumps({"timestamp": mm.ns_stamp(k * 10_000_000), "present": ["hand", "cup"],
                                "touching": touching}, indent=1 if k % 2 else None)
-            log._writer.add_message(ch, k * 10_000_000, ((" \n" if k % 3 else "") + body + "\n").encode(),
-                                    k * 10_000_000)
+            w.add_message(ch, k * 10_000_000, ((" \n" if k % 3 else "") + body + "\n").encode(), k * 10_000_000)
+        w.finish()
     sec = extract(path)
     assert sec.row("hand", "cup") == "NTN" and sec.meta["source"]["frames"] == 100
