@@ -8,9 +8,12 @@ Prints:
   segments, contact runs) before and after ``sec_format.classification.denoise``;
 - leave-one-out accuracy over the 80 training recordings with a learned model
   SEC per class (:func:`sec_format.learning.learn`; the held-out recording is
-  left out of its class's model), raw and cleaned, and with the class's most
-  typical recording seeding the model; 1-nearest-neighbour accuracy on the
-  same similarity matrix as a reference; the confusion matrix as PNG (and CSV);
+  left out of its class's model, and is classified by ``classify(sec,
+  models=...)``), raw and cleaned, and with the class's most typical recording
+  seeding the model, with models matched in events mode (the default) and on
+  relations (before); 1-nearest-neighbour and mean-of-top-k accuracy on the
+  similarity matrices as references; the sensitivity to the learning and
+  cleaning parameters; the confusion matrix of the default as PNG (and CSV);
 - zero-shot accuracy of the goal category from the ontology alone (exact
   decision and prototype similarity), with the class -> goal category map of
   the data folder's README;
@@ -39,13 +42,13 @@ import numpy as np
 
 import sec_format as sf
 from sec_format import ontology
-from sec_format.classification import (MATCH_MODE, classify, classify_many, decide, instantiation_matrix, main_hand, prepare,
-                                 primitive_spans)
+from sec_format.classification import (MATCH_MODE, classify, classify_many, decide, instantiation_matrix, main_hand,
+                                        prepare, primitive_spans)
 from sec_format.converters.maniac import read_maniac_dataset
 from sec_format.learning import learn
 from sec_format.model import Node, Row
 from sec_format.drawing import render_matrix
-from sec_format.similarity import similarity, similarity_matrix
+from sec_format.similarity import similarity_matrix
 from sec_format.validation import iter_errors
 
 HERE = Path(__file__).resolve().parent
@@ -250,11 +253,12 @@ def main(argv: list[str] | None = None) -> int:
     from sec_format.classification import body_as_hand, denoise, merge_hands
 
     body = [merge_hands(body_as_hand(s)) for _, _, s in ds]
-    for kw in ({}, {"min_run": 2}, {"gap": 2}, {"flicker": 0}, {"focus": False}):
+    for kw in ({}, {"min_run": 2}, {"gap": 2}, {"flicker": 0}, {"appearing": True}, {"appearing": False},
+               {"focus": False}):
         secs_kw = [denoise(s, **kw) for s in body]  # type: ignore[arg-type]
         m_kw = similarity_matrix(secs_kw, workers=args.workers, mode="events")
         acc_kw = loo_learned(secs_kw, labels)[0]
-        print(f"    {str(kw or 'defaults'):18s} {acc_kw:6.1%} / {loo_nearest(m_kw, labels):6.1%}")
+        print(f"    {str(kw or 'defaults'):20s} {acc_kw:6.1%} / {loo_nearest(m_kw, labels):6.1%}")
     best_acc, best_conf = acc_default, conf_default
     print("confusion (rows: true class, columns: recognised), learned models, cleaned, events matching:")
     for line in confusion_table(best_conf, classes):

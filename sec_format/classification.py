@@ -283,7 +283,18 @@ def _runs_of(s: str, ch: str) -> list[tuple[int, int]]:
     return out
 
 
-def denoise(sec: SEC, *, gap: int = 1, min_run: int = 3, flicker: int = 1, focus: bool = True) -> SEC:
+def _changes_near(near: set[str], rows: Sequence[Row], presence: Mapping[str, str], sec: SEC) -> bool:
+    """Whether the hand's neighbourhood shows a change of its own: one of its objects appears or
+    disappears, or a row between two of its objects (not the hand, not the background) changes."""
+    skip = set(sec.hands) | {x.id for x in sec.nodes if x.role == "background"}
+    inner = near - skip
+    if any(presence[x][0] != presence[x][-1] for x in inner):
+        return True
+    return any(r.changes and set(r.pair) <= inner for r in rows)
+
+
+def denoise(sec: SEC, *, gap: int = 1, min_run: int = 3, flicker: int = 1, focus: bool = True,
+            appearing: bool | None = None) -> SEC:
     """A vision-derived SEC (MANIAC) cleaned of tracking noise, for recognition.
 
     1. a node lost for at most ``gap`` key events between two sightings is
@@ -293,8 +304,17 @@ def denoise(sec: SEC, *, gap: int = 1, min_run: int = 3, flicker: int = 1, focus
        the start or the end (a piece that stays, a node about to be hidden);
     3. a hand out of view touches nothing: its rows are N there, not A;
     4. contact flicker: a run of at most ``flicker`` N between two T becomes T;
-    5. with ``focus``, only the main hand, what it touches, what touches that
-       (rows that change), and nodes that appear or disappear for good are kept.
+    5. with ``focus``, only the main hand's neighbourhood is kept: the hand, what
+       it touches, and what touches that (in rows that change): SPEC section 2,
+       a primitive acts on the touched object and at most one other object it is
+       combined with. Nodes that appear or disappear for good outside it are
+       kept (``appearing=None``) only when the neighbourhood shows no change of
+       its own (none of its objects appears or disappears, no row between them
+       changes): then such a node is the only evidence of what the hand did (a
+       piece broken off apart from the hand, a node uncovered). Otherwise they
+       are tracking noise (a segment re-identified under a new id, a tool
+       fragment, an object entering the view) and dropped. ``appearing=True``
+       keeps them always, ``False`` never.
 
     Returns ``sec`` unchanged when nothing informative would be left.
     """
@@ -341,8 +361,11 @@ def denoise(sec: SEC, *, gap: int = 1, min_run: int = 3, flicker: int = 1, focus
             touched = {x for r in out_rows if h in r.pair and "T" in r.relations for x in r.pair}
             hop = {x for r in out_rows if set(r.pair) & touched and "T" in r.relations and r.changes
                    for x in r.pair}
-            lasting = {x for x in keep if x not in hands and fixed[x][0] != fixed[x][-1]}
-            wanted = touched | hop | lasting | {h}
+            near = touched | hop | {h}
+            lasting = {x for x in keep if x not in hands and x not in near and fixed[x][0] != fixed[x][-1]}
+            if lasting and not (appearing or (appearing is None and not _changes_near(near, rows, fixed, sec))):
+                lasting = set()
+            wanted = near | lasting
             keep = [x for x in keep if x in wanted]
     kept = set(keep)
     rows = [r for r in rows if set(r.pair) <= kept]
@@ -853,7 +876,8 @@ def classify_many(secs: Sequence[SEC] | Iterable[SEC], models: Mapping[str, SEC]
         sent = ({k: dumps(v) for k, v in models.items()} if isinstance(models, Mapping)
                 else [dumps(m) for m in models])
     with mp.get_context("spawn").Pool(workers) as pool:
-        return pool.map(_classify_text, [(dumps(s), sent, prototypes, denoise, match_mode) for s in items], chunksize=chunk)
+        return pool.map(_classify_text, [(dumps(s), sent, prototypes, denoise, match_mode) for s in items],
+                        chunksize=chunk)
 
 
 def instantiation_matrix(workers: int = 1) -> tuple[list[str], list[str], Any]:

@@ -163,6 +163,10 @@ def test_classify_many_matches_serial(monkeypatch: pytest.MonkeyPatch) -> None:
     ser = [classify(s) for s in secs]
     assert [(c.goal_category, c.instantiations, c.score) for c in par] == \
         [(c.goal_category, c.instantiations, c.score) for c in ser]
+    models = {"construct": PROTOS[0].sec, "hide": PROTOS[-1].sec}
+    for mode in ("events", "relations"):  # the matching mode reaches the workers
+        par_m = classify_many(secs, models, workers=2, match_mode=mode)
+        assert [c.match for c in par_m] == [classify(s, models, match_mode=mode).match for s in secs]
 
 
 def test_to_dict_is_json() -> None:
@@ -213,3 +217,44 @@ def test_denoise_keeps_pieces_and_clean_prototypes() -> None:
         d = denoise(p.sec)
         assert classify(d).goal_category == p.goal_category, p.name
     assert body_as_hand(PROTOS[0].sec) is PROTOS[0].sec
+
+
+SIM = Path(__file__).parent / "data" / "similarity"
+
+
+def test_models_are_matched_by_their_changes_by_default() -> None:
+    """Learned models are compared in events mode (MATCH_MODE): a spurious segment or a contact flicker in the
+    recording costs less than on the shared timeline; ``match_mode="relations"`` gives the timeline measure."""
+    from sec_format.classification import MATCH_MODE
+    from sec_format.converters.registry import read
+    from sec_format.similarity import similarity
+
+    assert MATCH_MODE == "events"
+    models = {"put-on-top": read(SIM / "put-on-top.json"), "take-down": read(SIM / "take-down.sec"),
+              "stir": read(SIM / "stir.sec")}
+    for name in ("put-noisy-1.sec", "put-noisy-3.sec"):  # a segment appears and vanishes / contact flickers
+        rec = read(SIM / name)
+        ev = classify(rec, models)
+        rel = classify(rec, models, match_mode="relations")
+        assert ev.match is not None and rel.match is not None
+        assert ev.match.label == rel.match.label == "put-on-top"
+        for label, model in models.items():
+            assert ev.match.scores[label] == pytest.approx(similarity(rec, model, mode="events").similarity)
+            assert rel.match.scores[label] == pytest.approx(similarity(rec, model).similarity)
+        assert ev.match.score > rel.match.score and ev.match.score >= THRESHOLD
+        assert [c.match for c in classify_many([rec] * 2, models, match_mode="relations")] == [rel.match] * 2
+    with pytest.raises(ValueError, match="match_mode"):
+        classify(read(SIM / "put-noisy-1.sec"), models, match_mode="derivative")
+
+
+def test_denoise_drops_segments_appearing_outside_the_hands_neighbourhood() -> None:
+    """A box segment entering the view while the hand hides a cup under a bowl is noise (the neighbourhood
+    shows its own change: the cup vanishes); a piece appearing apart from the hand with nothing else
+    changing is the only evidence (Break) and stays (test above)."""
+    sec = load("noisy-hide")
+    assert set(denoise(sec).node_ids) == {"10", "bowl", "cup"}
+    assert set(denoise(sec, appearing=True).node_ids) == {"10", "bowl", "cup", "15"}
+    assert set(denoise(sec, appearing=False).node_ids) == {"10", "bowl", "cup"}
+    brk = next(p.sec for p in PROTOS if p.name == "BreakPrototype")
+    assert len(denoise(brk, appearing=False).nodes) < len(denoise(brk).nodes) == len(brk.nodes)
+    assert classify(sec, denoise=True).goal_category == "Hide"

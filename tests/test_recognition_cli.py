@@ -11,6 +11,7 @@ from pathlib import Path
 import pytest
 from click.testing import CliRunner
 
+import sec_format as sf
 from sec_format.cli import cli
 
 DATA = Path(__file__).parent / "data"
@@ -102,3 +103,33 @@ def test_denoise_on_a_maniac_recording(runner: CliRunner, maniac_dir: Path) -> N
     folder = maniac_dir / "TAKE_DOWN_SECs" / "Take_Down_01"
     out = classify_json(runner, "--denoise", str(folder))
     assert out[0]["goal_category"] == "TakeDown" and out[0]["type"] == "SeparationAction"
+
+
+def test_match_mode_option(runner: CliRunner) -> None:
+    sim = DATA / "similarity"
+    args = ["--models", str(sim / "put-on-top.json"), "--models", str(sim / "take-down.sec"),
+            str(sim / "put-noisy-3.sec")]
+    ev = classify_json(runner, *args)[0]["match"]
+    rel = classify_json(runner, "--match-mode", "relations", *args)[0]["match"]
+    assert ev["score"] > rel["score"] and ev["score"] == pytest.approx(0.8194, abs=1e-3)
+    res = runner.invoke(cli, ["classify", "--match-mode", "timeline", *args])
+    assert res.exit_code == 2 and "Traceback" not in res.output and "--match-mode" in res.output
+
+
+def test_learn_denoise_then_classify_with_models(runner: CliRunner, tmp_path: Path) -> None:
+    """The CLI path of the MANIAC evaluation: models learned from cleaned recordings, recordings cleaned
+    and matched against them (events mode)."""
+    hiding = str(DATA / "maniac" / "training" / "HIDING_SECs" / "Hiding_01")
+    pushing = str(DATA / "maniac" / "training" / "PUSHING_SECs" / "Pushing_01")
+    noisy = str(REC / "noisy-hide.json")
+    for name, args in (("raw", [hiding, noisy, "--label", "hiding"]),
+                       ("clean", ["--denoise", hiding, noisy, "--label", "hiding"]),
+                       ("push", ["--denoise", pushing, "--label", "pushing"])):
+        res = runner.invoke(cli, ["learn", *args, "-o", str(tmp_path / f"{name}.json")])
+        assert res.exit_code == 0, res.output
+    raw, clean = sf.load(tmp_path / "raw.json"), sf.load(tmp_path / "clean.json")
+    assert len(clean.nodes) < len(raw.nodes)
+    assert sorted(r.relations for r in clean.informative().rows) == ["NNAA", "NNAA", "NTTN"]  # the Hide chain
+    out = classify_json(runner, "--denoise", "--models", str(tmp_path / "clean.json"),
+                        "--models", str(tmp_path / "push.json"), hiding, noisy, pushing)
+    assert [o["match"]["label"] for o in out] == ["hiding", "hiding", "pushing"]

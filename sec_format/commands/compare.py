@@ -95,13 +95,15 @@ def similarity(a: str, b: str, out_format: str, in_format: str | None, weight: f
 @click.option("--seed", type=click.Choice(["first", "medoid"]), default="first", show_default=True,
               help="Start the model from the first observation (as in the paper) or the one most similar to all others.")
 @_mode_option
+@click.option("--denoise", is_flag=True,
+              help="Clean vision-derived SECs (MANIAC) of tracking noise first, as sec classify --denoise.")
 @click.option("--from", "in_format", metavar="FORMAT", help=FROM_HELP)
 @click.option("--to", "out_format", metavar="FORMAT", help="Output format (default: from the output name).")
 @click.option("-q", "--quiet", is_flag=True, help="Print nothing on success.")
 @handle_errors
 def learn(files: tuple[str, ...], label: str | None, output: str, threshold: float | None,
-          increment: float | None, match: float | None, seed: str, mode: str, in_format: str | None,
-          out_format: str | None, quiet: bool) -> None:
+          increment: float | None, match: float | None, seed: str, mode: str, denoise: bool,
+          in_format: str | None, out_format: str | None, quiet: bool) -> None:
     """Learn a model SEC from several observations of one manipulation (Fig. 8, step 5B).
 
     Rows and key events seen in too few observations are dropped; the model
@@ -114,6 +116,10 @@ def learn(files: tuple[str, ...], label: str | None, output: str, threshold: flo
     with progress(list(files), "reading") as items:
         for path in items:
             secs.append(read_sec(path, in_format))
+    if denoise:
+        from ..classification import prepare
+
+        secs = [prepare(s, clean=True) for s in secs]
     model = learn_model(secs, label=label,
                         threshold=DEFAULT_THRESHOLD if threshold is None else threshold,
                         increment=DEFAULT_INCREMENT if increment is None else increment,
