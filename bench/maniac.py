@@ -43,7 +43,7 @@ import numpy as np
 import sec_format as sf
 from sec_format import ontology
 from sec_format.classification import (MATCH_MODE, classify, classify_many, decide, instantiation_matrix, main_hand,
-                                        prepare, primitive_spans)
+                                        prepare)
 from sec_format.converters.maniac import read_maniac_dataset
 from sec_format.learning import learn
 from sec_format.model import Node, Row
@@ -200,7 +200,7 @@ def main(argv: list[str] | None = None) -> int:
                 f"{np.mean([s.shape[1] for s in inf]):.1f} key events")
 
     def primitives(secs: list[sf.SEC]) -> float:
-        return float(np.mean([len(primitive_spans(s, h)) if (h := main_hand(s)) else 0 for s in secs]))
+        return float(np.mean([len(s.primitive_spans(h)) if (h := main_hand(s)) else 0 for s in secs]))
 
     print(f"MANIAC: {len(ds)} recordings, {len(classes)} classes, read in {t_read:.2f} s")
     print(f"  hand segments merged:    {shape(raw)}")

@@ -53,7 +53,6 @@ __all__ = [
     "decide",
     "merge_hands",
     "main_hand",
-    "primitive_spans",
     "prepare",
     "denoise",
     "body_as_hand",
@@ -375,39 +374,6 @@ def denoise(sec: SEC, *, gap: int = 1, min_run: int = 3, flicker: int = 1, focus
     anns = tuple(a for a in sec.annotations
                  if (a.node is None or a.node in kept) and (a.pair is None or set(a.pair) <= kept))
     return sec.replace(nodes=nodes, rows=tuple(rows), annotations=anns)
-
-
-def _touch_runs(sec: SEC, hand: str) -> list[tuple[int, int]]:
-    """Maximal runs [a, b) of key events at which ``hand`` touches something."""
-    free = sec.hand_free(hand)
-    runs: list[tuple[int, int]] = []
-    k, n = 0, len(free)
-    while k < n:
-        if free[k]:
-            k += 1
-            continue
-        s = k
-        while k < n and not free[k]:
-            k += 1
-        runs.append((s, k))
-    return runs
-
-
-def primitive_spans(sec: SEC, hand: str) -> list[tuple[int, int]]:
-    """Column spans [start, stop) of the primitives of ``hand`` (SPEC section 2, rule 4).
-
-    A primitive starts at the free key event before the hand touches (the
-    first one at key event 0) and runs up to the free key event before the
-    next touch (or the end), so what happens after a release (a thrown object
-    landing) stays with it.
-    """
-    runs = _touch_runs(sec, hand)
-    spans = []
-    for i, (a, _b) in enumerate(runs):
-        start = 0 if i == 0 else a - 1
-        stop = runs[i + 1][0] if i + 1 < len(runs) else sec.n_events
-        spans.append((start, stop))
-    return spans
 
 
 # ----------------------------------------------------------------- the exact decision
@@ -788,7 +754,7 @@ def classify(sec: SEC, models: Mapping[str, SEC] | Sequence[SEC] | None = None, 
     if hand is not None:
         others = [h for h in work.hands if h != hand]
         base = work.without_nodes(others) if others else work
-        for start, stop in primitive_spans(base, hand):
+        for start, stop in base.primitive_spans(hand):
             part = base[start:stop]
             segs.append(_classify_segment(part, hand, (start, stop), prototypes))
     if not segs:

@@ -731,10 +731,12 @@ class SEC:
 
     # ------------------------------------------------------------- primitives
     def hand_free(self, hand: str) -> list[bool]:
-        """Per key event, whether ``hand`` touches nothing."""
+        """Per key event, whether ``hand`` touches nothing (another hand does not count)."""
+        hands = set(self.hands)
         touch = 0
         for r in self._rows:
-            if hand in r.pair:
+            a, b = r.pair
+            if (a == hand and b not in hands) or (b == hand and a not in hands):
                 touch |= _mask(r.relations, _TOUCH)
         n = self.n_events
         return [not (touch >> (n - 1 - k) & 1) for k in range(n)]
@@ -757,13 +759,14 @@ class SEC:
     def primitive_spans(self, hand: str) -> list[tuple[int, int]]:
         """Column spans [start, stop) of the primitives of ``hand`` (SPEC section 2, rule 4).
 
-        A primitive starts at the free key event before the hand touches and
-        runs until the hand touches again (or the recording ends), so what a
-        release causes (an object landing) stays with it; consecutive
-        primitives share the free key event between them.
+        A primitive runs until the hand touches again (or the recording ends),
+        so what a release causes (an object landing) stays with it; the next
+        starts at the free key event before that touch, which the two share.
+        The first starts at key event 0, so that the time inverse of a
+        recording splits into the inverses of its primitives.
         """
         runs = self.contact_runs(hand)
-        return [(max(a - 1, 0), runs[i + 1][0] if i + 1 < len(runs) else self.n_events)
+        return [(a - 1 if i else 0, runs[i + 1][0] if i + 1 < len(runs) else self.n_events)
                 for i, (a, _b) in enumerate(runs)]
 
     def segments(self) -> list[Segment]:

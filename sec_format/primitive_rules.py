@@ -37,21 +37,6 @@ __all__ = ["primitive_rules", "claim_rules", "anchor_events"]
 _E, _W = Severity.ERROR, Severity.WARNING
 
 
-def _runs(free: list[bool]) -> list[tuple[int, int]]:
-    """Maximal runs [a, b) of key events at which the hand is not free."""
-    runs: list[tuple[int, int]] = []
-    k, n = 0, len(free)
-    while k < n:
-        if free[k]:
-            k += 1
-            continue
-        s = k
-        while k < n and not free[k]:
-            k += 1
-        runs.append((s, k))
-    return runs
-
-
 @register("primitive")
 def primitive_rules(sec: SEC) -> Iterator[Diagnostic]:
     """The rules of a single-hand manipulation primitive, per primitive (SPEC section 2)."""
@@ -76,12 +61,8 @@ def primitive_rules(sec: SEC) -> Iterator[Diagnostic]:
                 x = r.pair[1] if r.pair[0] == h else r.pair[0]
                 if x not in hand_set:
                     rows[x] = r.relations
-        free = [True] * n
-        for rel in rows.values():
-            for k, c in enumerate(rel):
-                if c == "T":
-                    free[k] = False
-        runs = _runs(free)
+        free = sec.hand_free(h)
+        runs = sec.contact_runs(h)
         if not runs:
             yield Diagnostic("hand-never-touches", f"the hand {h} touches nothing: no manipulation", _W,
                              Location(node=h))

@@ -11,7 +11,7 @@ import pytest
 import sec_format as sf
 from sec_format import ontology
 from sec_format.classification import (THRESHOLD, body_as_hand, classify, classify_many, decide, denoise,
-                                 instantiation_matrix, merge_hands, prepare, primitive_spans)
+                                 instantiation_matrix, merge_hands, prepare)
 from sec_format.model import Node, Row
 
 REC = Path(__file__).parent / "data" / "recognition"
@@ -117,7 +117,7 @@ def test_two_primitives_are_classified_per_segment() -> None:
 
 def test_primitive_spans_keep_what_follows_a_release() -> None:
     throw = ontology.prototype("ThrowOnTop").sec
-    assert primitive_spans(throw, "H") == [(0, throw.n_events)]
+    assert throw.primitive_spans("H") == [(0, throw.n_events)]
     assert classify(throw).goal_category == "Construct"
 
 

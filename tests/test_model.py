@@ -171,7 +171,7 @@ def test_segments_split_at_free_hand() -> None:
 def test_segments_per_hand_and_without_hands() -> None:
     s = SEC.from_rows({"left,cup": "NTN", "right,box": "NNT"}, nodes={"left": "hand", "right": "hand", "cup": "object", "box": "object"})
     segs = s.segments()
-    assert [(g.hand, g.start, g.stop) for g in segs] == [("left", 0, 3), ("right", 1, 3)]
+    assert [(g.hand, g.start, g.stop) for g in segs] == [("left", 0, 3), ("right", 0, 3)]
     assert "left" not in segs[1].sec.node_ids
     plain = SEC.from_rows({"a,b": "NTN"}, nodes={"a": "object", "b": "object"})
     assert [(g.hand, g.start, g.stop) for g in plain.segments()] == [(None, 0, 3)]
