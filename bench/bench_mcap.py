@@ -81,6 +81,19 @@ def best_of(fn, repeat: int) -> tuple[float, object]:
     return best, out
 
 
+def best_of_rounds(fns: list, repeat: int) -> list[tuple[float, object]]:
+    """Best time and result of each function, over ``repeat`` rounds that run every function once."""
+    best: list[tuple[float, object]] = [(float("inf"), None)] * len(fns)
+    for _ in range(repeat):
+        for i, fn in enumerate(fns):
+            t = time.perf_counter()
+            out = fn()
+            dt = time.perf_counter() - t
+            if dt < best[i][0]:
+                best[i] = (dt, out)
+    return best
+
+
 _CHILD = """
 import sys, tracemalloc
 def hwm():
@@ -190,14 +203,12 @@ def main(argv: list[str] | None = None) -> None:
             print(f"generated {path.name}: {count} frames, {path.stat().st_size / 2**20:.1f} MiB "
                   f"in {time.perf_counter() - t:.1f} s")
 
-    print(f"\n== extraction, {n} contact messages (best of {args.repeat}) ==")
-    t_bare, count = best_of(lambda: bare_read(big_log), args.repeat)
-    assert count == n
-    t_stream, count = best_of(lambda: stream_read(big_log), args.repeat)
-    assert count == n
-    t_records, count = best_of(lambda: records_read(big_log), args.repeat)
-    assert count == n
-    t_ours, sec = best_of(lambda: extract(big_log), args.repeat)
+    print(f"\n== extraction, {n} contact messages (best of {args.repeat} interleaved rounds) ==")
+    # rounds interleave the four readers, so that a change in the machine's load affects them alike
+    (t_bare, count), (t_stream, n_stream), (t_records, n_records), (t_ours, sec) = best_of_rounds(
+        [lambda: bare_read(big_log), lambda: stream_read(big_log), lambda: records_read(big_log),
+         lambda: extract(big_log)], args.repeat)
+    assert count == n_stream == n_records == n
     bare_rate, our_rate = n / t_bare, n / t_ours
     print(f"bare make_reader().iter_messages(log_time_order=False): {t_bare:6.2f} s  {bare_rate:10,.0f} msg/s")
     print(f"StreamReader(validate_crcs=True).records (no decoding): {t_stream:6.2f} s  {n / t_stream:10,.0f} msg/s")

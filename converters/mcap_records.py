@@ -4,8 +4,11 @@
 ``mcap.stream_reader.StreamReader(f, skip_magic=False, emit_chunks=True,
 validate_crcs=True)`` and breaks each chunk up with the library's
 ``breakup_chunk(chunk, validate_crc=True)``: the library parses every record,
-decompresses the chunks and checks the chunk and data-section CRCs. What it
-does not do, this module adds on top of its records:
+decompresses the chunks and checks the chunk and data-section CRCs. Chunks
+are emitted by the stream reader and broken up here, one at a time, so that
+a damaged chunk can be named and, in ``recover`` mode, skipped while the walk
+goes on (with ``emit_chunks=False`` the first bad chunk ends the walk). What
+the library does not do, this module adds on top of its records:
 
 * **where**: the file object handed to the library is wrapped
   (:class:`_Tracked`), so the byte offset and record type of the record the
