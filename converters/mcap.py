@@ -29,7 +29,6 @@ from __future__ import annotations
 import json
 import math
 import os
-import tempfile
 import warnings
 from pathlib import Path
 from typing import Any
@@ -37,7 +36,7 @@ from typing import Any
 from mcap.records import Attachment, Channel, Message, Metadata, Schema
 
 from .._version import __version__
-from ..document import FORMAT_VERSION, _annotation, _Bad, dumps, loads
+from ..document import FORMAT_VERSION, _annotation, _Bad, atomic_file, dumps, loads
 from ..errors import Diagnostic, InvalidSEC, Location, ReadError, SecError
 from ..model import SEC, Annotation, Event, Node, Row, infer_role
 from . import mcap_messages as mm
@@ -132,22 +131,8 @@ def write_mcap(sec: SEC, path: str | os.PathLike[str], compression: str = "zstd"
     comp = _compression(compression)
     if chunk_size <= 0:
         raise ValueError("chunk_size must be positive")
-    target = Path(path)
-    directory = target.parent if str(target.parent) else Path(".")
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=directory)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            _write(sec, fh, comp, chunk_size)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.chmod(tmp, target.stat().st_mode & 0o7777 if target.exists() else 0o644)
-        os.replace(tmp, target)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
+    with atomic_file(path) as fh:
+        _write(sec, fh, comp, chunk_size)
 
 
 def _write(sec: SEC, fh: Any, compression: Any, chunk_size: int) -> None:

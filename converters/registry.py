@@ -1,8 +1,7 @@
 """Which reader and writer handle a file: by ``--from/--to`` name, extension or folder contents.
 
-Readers are ``reader(path, **options) -> SEC``; writers ``writer(sec, path, **options)``.
-:func:`write` makes every writer atomic: it writes to a temporary name beside
-the target and renames it into place, so a failure leaves the old file whole.
+Readers are ``reader(path, **options) -> SEC``; writers ``writer(sec, path, **options)``,
+each replacing its file atomically; :func:`write` does the same for folders.
 """
 
 from __future__ import annotations
@@ -111,44 +110,32 @@ def read(path: str | os.PathLike[str], format: str | None = None, **options: Any
 
 
 def write(sec: SEC, path: str | os.PathLike[str], format: str | None = None, **options: Any) -> None:
-    """Write a SEC in any known format, atomically (temporary file or folder renamed into place)."""
+    """Write a SEC in any known format, atomically.
+
+    Every writer here replaces a file through :func:`sec_format.document.atomic_file`;
+    a folder of sheets (``split=True``) is built in a temporary folder and
+    renamed into place, so a failure leaves the old output whole.
+    """
     target = Path(path)
     fmt = get_format(format) if format else detect(target, for_writing=True)
     writer = fmt.load("writer")
     opts = {**fmt.options, **options}
+    if not options.get("split"):
+        writer(sec, target, **opts)
+        return
+    if target.exists() and not target.is_dir():
+        raise ValueError(f"{target} exists and is not a folder")
     directory = target.parent if str(target.parent) else Path(".")
-    split = bool(options.get("split"))
-    if split:
-        tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.", dir=directory))
-        tmp_target: Path = tmp
-    else:
-        fd, name = tempfile.mkstemp(prefix=f".{target.stem}.", suffix=target.suffix or ".tmp", dir=directory)
-        os.close(fd)
-        tmp_target = Path(name)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.", dir=directory))
     try:
-        writer(sec, tmp_target, **opts)
-        if split:
-            if target.exists() and not target.is_dir():
-                raise ValueError(f"{target} exists and is not a folder")
-            old = None
-            if target.exists():
-                old = Path(tempfile.mkdtemp(prefix=f".{target.name}.old.", dir=directory))
-                os.replace(target, old / "x")
-            os.replace(tmp_target, target)
-            if old is not None:
-                shutil.rmtree(old, ignore_errors=True)
-        else:
-            if target.exists():
-                try:
-                    os.chmod(tmp_target, target.stat().st_mode & 0o7777)
-                except OSError:
-                    pass
-            else:
-                os.chmod(tmp_target, 0o644)
-            os.replace(tmp_target, target)
+        writer(sec, tmp, **opts)
+        old = None
+        if target.exists():
+            old = Path(tempfile.mkdtemp(prefix=f".{target.name}.old.", dir=directory))
+            os.replace(target, old / "previous")
+        os.replace(tmp, target)
+        if old is not None:
+            shutil.rmtree(old, ignore_errors=True)
     except BaseException:
-        if tmp_target.is_dir():
-            shutil.rmtree(tmp_target, ignore_errors=True)
-        elif tmp_target.exists():
-            tmp_target.unlink()
+        shutil.rmtree(tmp, ignore_errors=True)
         raise

@@ -12,7 +12,8 @@ import os
 import re
 from itertools import chain
 from pathlib import Path
-from typing import IO, Any, Mapping
+from contextlib import contextmanager
+from typing import IO, Any, Iterator, Mapping
 
 from .errors import Diagnostic, InvalidSEC, Location, ReadError, Severity
 from .model import _NO_EXTRA, SEC, Annotation, Event, Node, Pose, Row, Trajectory
@@ -29,6 +30,7 @@ __all__ = [
     "dump",
     "read_text_file",
     "parse_json",
+    "atomic_file",
     "atomic_write",
 ]
 
@@ -104,10 +106,12 @@ def dumps(sec: SEC) -> str:
     return "\n".join(out) + "\n"
 
 
-def atomic_write(path: str | os.PathLike[str], data: str | bytes) -> None:
-    """Write ``data`` to ``path`` through a temporary file renamed into place.
+@contextmanager
+def atomic_file(path: str | os.PathLike[str]) -> Iterator[IO[bytes]]:
+    """An open binary file that replaces ``path`` only when the block succeeds.
 
-    A failure leaves whatever was at ``path`` before untouched.
+    The data goes to a temporary file beside ``path``, synced and renamed into
+    place; a failure removes it and leaves whatever was at ``path`` untouched.
     """
     import tempfile
 
@@ -116,16 +120,10 @@ def atomic_write(path: str | os.PathLike[str], data: str | bytes) -> None:
     fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=directory)
     try:
         with os.fdopen(fd, "wb") as fh:
-            fh.write(data.encode("utf-8") if isinstance(data, str) else data)
+            yield fh
             fh.flush()
             os.fsync(fh.fileno())
-        if target.exists():
-            try:
-                os.chmod(tmp, target.stat().st_mode & 0o7777)
-            except OSError:
-                pass
-        else:
-            os.chmod(tmp, 0o644)
+        os.chmod(tmp, target.stat().st_mode & 0o7777 if target.exists() else 0o644)
         os.replace(tmp, target)
     except BaseException:
         try:
@@ -133,6 +131,12 @@ def atomic_write(path: str | os.PathLike[str], data: str | bytes) -> None:
         except OSError:
             pass
         raise
+
+
+def atomic_write(path: str | os.PathLike[str], data: str | bytes) -> None:
+    """Write ``data`` to ``path`` through :func:`atomic_file`."""
+    with atomic_file(path) as fh:
+        fh.write(data.encode("utf-8") if isinstance(data, str) else data)
 
 
 def dump(sec: SEC, fp: str | os.PathLike[str] | IO[str]) -> None:
