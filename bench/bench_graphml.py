@@ -11,6 +11,7 @@ training recordings (both legacy formats, and the sheets converted from them).
 from __future__ import annotations
 
 import argparse
+import gc
 import io
 import random
 import sys
@@ -23,7 +24,8 @@ import networkx as nx
 from lxml import etree
 
 from sec_format.converters.graphml import read_graphml, to_graphml_bytes, write_graphml
-from sec_format.converters.graphml_read import _Reader, _sec_of
+from sec_format.converters import xmlsafe
+from sec_format.converters.graphml_keys import _T_GRAPH
 from sec_format.converters.maniac import read_keyframe_xml, read_maniac, read_sec_dat
 from sec_format.model import SEC, Annotation, Event, Node, Pose, Row, Trajectory
 
@@ -33,12 +35,34 @@ DEFAULT_MANIAC = HERE.parent.parent / "shared" / "data" / "maniac" / "training"
 
 def best(fn: Callable[[], Any], repeat: int) -> float:
     """Best wall time of ``repeat`` runs (the least disturbed one)."""
-    times = []
+    return race({"fn": fn}, repeat)["fn"]
+
+
+def race(fns: dict[str, Callable[[], Any]], repeat: int) -> dict[str, float]:
+    """Best wall time of each function over ``repeat`` rounds, the functions taking turns in every round.
+
+    Taking turns means a burst of load from other processes slows all of them
+    alike, and the time is the CPU time of this process (``time.process_time``:
+    everything measured is single-threaded), so time spent waiting for a core on
+    a shared machine is not counted against anyone.
+    """
+    times: dict[str, list[float]] = {k: [] for k in fns}
     for _ in range(repeat):
-        t = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t)
-    return min(times)
+        for name, fn in fns.items():
+            gc.collect()
+            t = time.process_time()
+            fn()
+            times[name].append(time.process_time() - t)
+    return {k: min(v) for k, v in times.items()}
+
+
+def iterparse_only(path: Path) -> None:
+    """The floor of any streaming lxml reader: the hardened iterparse of every <graph>, nothing extracted."""
+    for event, elem in xmlsafe.iterparse(path, ("end",), tag=_T_GRAPH, remove_comments=True, remove_pis=True):
+        elem.clear()
+        parent = elem.getparent()
+        if parent is not None:
+            del parent[0]
 
 
 def generated_sec(n_nodes: int, n_events: int, seed: int = 1) -> SEC:
@@ -132,23 +156,23 @@ def bench_large(mb: float, repeat: int, tmp: Path) -> None:
     print(f"generated: {len(sec.nodes)} nodes, {len(sec.rows)} rows, {sec.n_events} key events, "
           f"{len(sec.annotations)} annotations -> {mbytes:.1f} MB")
     assert read_graphml(path) == sec, "round trip of the generated file failed"
-    t_ours = best(lambda: read_graphml(path), repeat)
-    t_lxml = best(lambda: etree.parse(str(path)), repeat)
-    t_nx = best(lambda: nx_read_all(path), max(1, repeat - 1))
-    t_slow = best(lambda: _sec_of([_Reader(str(path)).run(path)]), 1)
+    t = race({"ours": lambda: read_graphml(path), "lxml": lambda: etree.parse(str(path)),
+              "iter": lambda: iterparse_only(path), "nx": lambda: nx_read_all(path)}, repeat)
+    t_ours, t_lxml, t_iter, t_nx = t["ours"], t["lxml"], t["iter"], t["nx"]
     graphs = nx_graphs(sec)
     t_w_ours = best(lambda: to_graphml_bytes(sec), repeat)
     t_w_file = best(lambda: write_graphml(sec, tmp / "w.graphml"), repeat)
     t_w_nx = best(lambda: nx_write_all(graphs), max(1, repeat - 1))
     report(f"generated file, {mbytes:.1f} MB", [
-        ("read_graphml (ours -> SEC)", t_ours), ("  (same, general iterparse path)", t_slow),
-        ("lxml.etree.parse (bare)", t_lxml),
+        ("read_graphml (ours -> SEC)", t_ours), ("lxml.etree.parse (bare)", t_lxml),
+        ("hardened iterparse alone (no extraction)", t_iter),
         ("networkx GraphMLReader (all graphs)", t_nx), ("to_graphml_bytes (ours, SEC -> bytes)", t_w_ours),
         ("write_graphml (ours, atomic file + fsync)", t_w_file),
         ("networkx.write_graphml (same graphs, to memory)", t_w_nx),
     ], {
         "read: networkx / ours": (t_nx, t_ours, 3.0, "ge"),
         "read: ours / bare lxml.parse": (t_ours, t_lxml, 2.0, "le"),
+        "read: ours / hardened iterparse alone": (t_ours, t_iter, None, "le"),
         "write: networkx / ours": (t_w_nx, t_w_ours, 3.0, "ge"),
     })
     print(f"  throughput: read {mbytes / t_ours:.0f} MB/s, write {mbytes / t_w_ours:.0f} MB/s")
@@ -172,9 +196,10 @@ def bench_maniac(root: Path, repeat: int, tmp: Path) -> None:
     t_kf = best(lambda: [read_keyframe_xml(p) for p in xmls], repeat)
     t_kf_lxml = best(lambda: lxml_parse_all(xmls), repeat)
     t_dat = best(lambda: [read_sec_dat(p) for p in dats], repeat)
-    t_ours = best(lambda: [read_graphml(p) for p in sheets], repeat)
-    t_lxml = best(lambda: lxml_parse_all(sheets), repeat)
-    t_nx = best(lambda: [nx_read_all(p) for p in sheets], repeat)
+    t = race({"ours": lambda: [read_graphml(p) for p in sheets], "lxml": lambda: lxml_parse_all(sheets),
+              "iter": lambda: [iterparse_only(p) for p in sheets], "nx": lambda: [nx_read_all(p) for p in sheets]},
+             repeat)
+    t_ours, t_lxml, t_iter, t_nx = t["ours"], t["lxml"], t["iter"], t["nx"]
     graphs = [nx_graphs(s) for s in secs]
     t_w_ours = best(lambda: [to_graphml_bytes(s) for s in secs], repeat)
     t_w_nx = best(lambda: [nx_write_all(g) for g in graphs], repeat)
@@ -182,11 +207,13 @@ def bench_maniac(root: Path, repeat: int, tmp: Path) -> None:
         ("read_maniac (folders: xml + dat cross-check)", t_legacy), ("read_keyframe_xml (80 GraphML.xml)", t_kf),
         ("lxml.etree.parse (80 GraphML.xml, bare)", t_kf_lxml), (f"read_sec_dat ({len(dats)} SEC.dat)", t_dat),
         ("read_graphml (80 sheet files, ours)", t_ours), ("lxml.etree.parse (80 sheet files, bare)", t_lxml),
+        ("hardened iterparse alone (80 sheet files)", t_iter),
         ("networkx GraphMLReader (80 sheet files)", t_nx), ("to_graphml_bytes (80 recordings)", t_w_ours),
         ("networkx.write_graphml (same graphs, to memory)", t_w_nx),
     ], {
         "sheets read: networkx / ours": (t_nx, t_ours, 3.0, "ge"),
         "sheets read: ours / bare lxml.parse": (t_ours, t_lxml, 2.0, "le"),
+        "sheets read: ours / hardened iterparse alone": (t_ours, t_iter, None, "le"),
         "write: networkx / ours": (t_w_nx, t_w_ours, 3.0, "ge"),
         "legacy GraphML.xml: ours / bare lxml.parse": (t_kf, t_kf_lxml, None, "le"),
     })

@@ -13,20 +13,13 @@ import statistics
 import subprocess
 import sys
 import time
-from typing import Callable
+
+
+from _common import median
 
 BUDGET_LOAD_S = 0.5
 BUDGET_QUERY_S = 0.020
 BUDGET_CLI_S = 1.0
-
-
-def _median(fn: Callable[[], object], repeat: int) -> float:
-    times = []
-    for _ in range(repeat):
-        t = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t)
-    return statistics.median(times)
 
 
 def _line(name: str, seconds: float, budget: float | None = None, ratio: str = "") -> bool:
@@ -60,8 +53,8 @@ def main() -> int:
         O.store()
         O.label("Cut")
 
-    ok &= _line("load (in process, median)", _median(warm_load, args.repeat), BUDGET_LOAD_S)
-    t_rdflib = _median(lambda: rdflib.Graph().parse(data=O.text("turtle"), format="turtle"), max(3, args.repeat // 4))
+    ok &= _line("load (in process, median)", median(warm_load, args.repeat), BUDGET_LOAD_S)
+    t_rdflib = median(lambda: rdflib.Graph().parse(data=O.text("turtle"), format="turtle"), max(3, args.repeat // 4))
     _line("rdflib parse of sec.ttl (for comparison)", t_rdflib)
     t_accessors = time.perf_counter()
     O.instantiations(), O.goal_categories(), O.prototypes()
@@ -71,9 +64,9 @@ def main() -> int:
     graph = O._graph_cached(False)
     for name, text in O.named_queries().items():
         O.run_named(name)
-        t_ox = _median(lambda: O.run_named(name), args.repeat)
+        t_ox = median(lambda: O.run_named(name), args.repeat)
         prefixed = "".join(f"PREFIX {p}: <{ns}>\n" for p, ns in O._PREFIXES.items()) + text
-        t_rl = _median(lambda: list(graph.query(prefixed)), 3)
+        t_rl = median(lambda: list(graph.query(prefixed)), 3)
         ok &= _line(name, t_ox, BUDGET_QUERY_S)
         print(f"  {'':<44} {'':>9}      rdflib {t_rl * 1000:8.1f} ms = {t_rl / t_ox:6.0f}x slower")
 
@@ -95,14 +88,14 @@ def main() -> int:
                         nodes={"hand": "hand", "cup": "object", "table": "background"}, id="stir-01",
                         manipulation="Stir")
     text = dumps_rdf(sec, "turtle")
-    _line("write Turtle", _median(lambda: dumps_rdf(sec, "turtle"), args.repeat))
-    _line("read Turtle", _median(lambda: loads_rdf(text, "turtle"), args.repeat))
+    _line("write Turtle", median(lambda: dumps_rdf(sec, "turtle"), args.repeat))
+    _line("read Turtle", median(lambda: loads_rdf(text, "turtle"), args.repeat))
     try:
         import pyshacl
 
         shapes = rdflib.Graph().parse(data=O.text("shapes"), format="turtle")
         data = rdflib.Graph().parse(data=text, format="turtle")
-        _line("SHACL validation (pyshacl)", _median(lambda: pyshacl.validate(data, shacl_graph=shapes,
+        _line("SHACL validation (pyshacl)", median(lambda: pyshacl.validate(data, shacl_graph=shapes,
                                                                                  advanced=True), 3))
     except ImportError:
         print("  SHACL validation: pyshacl not installed")

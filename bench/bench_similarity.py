@@ -17,23 +17,15 @@ import random
 import sys
 import time
 from pathlib import Path
-from typing import Any, Callable
+
 
 from sec_format.model import SEC, Node, Row
 from sec_format.similarity import clear_cache, encode, similarity, similarity_matrix, spatial_similarity
 
+from _common import best
+
 HERE = Path(__file__).resolve().parent
 DEFAULT_MANIAC = HERE.parent.parent / "shared" / "data" / "maniac" / "training"
-
-
-def best(fn: Callable[[], Any], repeat: int = 5) -> float:
-    """Best wall time of ``repeat`` runs (the least disturbed one)."""
-    times = []
-    for _ in range(repeat):
-        t = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t)
-    return min(times)
 
 
 def random_sec(n_rows: int, n_events: int, rng: random.Random, n_nodes: int | None = None) -> SEC:

@@ -18,22 +18,11 @@ import sys
 import tempfile
 import time
 from pathlib import Path
-from typing import Callable
 
 import sec_format as sf
 from sec_format.validation import iter_errors
 
-
-def best_of(fn: Callable[[], object], repeat: int = 7, number: int = 1) -> float:
-    """Best wall time of ``number`` calls, over ``repeat`` rounds (seconds per call)."""
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        for _ in range(number):
-            fn()
-        times.append((time.perf_counter() - t0) / number)
-    return min(times)
-
+from _common import best
 
 def random_sec(n_nodes: int, n_rows: int, n_events: int, seed: int) -> sf.SEC:
     """A consistent random SEC: nodes appear/disappear, A exactly where a node is absent."""
@@ -63,7 +52,6 @@ def random_sec(n_nodes: int, n_rows: int, n_events: int, seed: int) -> sf.SEC:
     events = [sf.Event(time=round(0.04 * k, 3), frame=k) for k in range(n_events)]
     return sf.SEC.from_rows(rows, nodes=nodes, events=events, id=f"random-{seed}")
 
-
 def small_manipulation(seed: int) -> sf.SEC:
     """A valid small document: a fundamental SEC renamed, with a table under the objects and event times."""
     from sec_format.fundamental import fundamental_secs
@@ -78,10 +66,8 @@ def small_manipulation(seed: int) -> sf.SEC:
     events = [sf.Event(time=round(k * rng.uniform(0.5, 1.5), 3)) for k in range(n)]
     return sec.replace(rows=rows, nodes=nodes, events=events, id=f"small-{seed}", manipulation=None)
 
-
 def report(name: str, ours: float, base: float, unit: str, target: str) -> None:
     print(f"{name:<46} ours {ours * 1e3:9.3f} ms  baseline {base * 1e3:9.3f} ms  ratio {ours / base:5.2f}x  ({target})")
-
 
 def bench_load_dump(tmp: Path) -> None:
     sec = random_sec(60, 300, 100, seed=1)
@@ -100,12 +86,11 @@ def bench_load_dump(tmp: Path) -> None:
         with open(tmp / "raw.json", "w", encoding="utf-8") as fh:
             json.dump(data, fh)
 
-    t_load, t_raw_load = best_of(lambda: sf.load(path), number=5), best_of(raw_load, number=5)
+    t_load, t_raw_load = best(lambda: sf.load(path), number=5), best(raw_load, number=5)
     report("load (parse + validate + build)", t_load, t_raw_load, "ms", "target <= 3x json.load")
-    t_dump = best_of(lambda: Path(tmp / "ours.json").write_text(sf.dumps(sec)), number=5)
-    t_raw_dump = best_of(raw_dump, number=5)
+    t_dump = best(lambda: Path(tmp / "ours.json").write_text(sf.dumps(sec)), number=5)
+    t_raw_dump = best(raw_dump, number=5)
     report("dump (canonical text, to file)", t_dump, t_raw_dump, "ms", "target <= 3x json.dump")
-
 
 def bench_validate() -> None:
     docs = [small_manipulation(s).to_dict() for s in range(200)]
@@ -129,7 +114,6 @@ def bench_validate() -> None:
     dt = time.perf_counter() - t0
     print(f"{'load 10,000 small documents (loads)':<46} {n / dt:9.0f} documents/s")
 
-
 def bench_startup() -> None:
     sec_exe = shutil.which("sec") or str(Path(sys.executable).parent / "sec")
 
@@ -145,13 +129,11 @@ def bench_startup() -> None:
     base = timed([sys.executable, "-c", "import click"])
     report("start-up: sec --version (median of 15)", ours, base, "ms", "target <= 2x python -c 'import click'")
 
-
 def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         bench_load_dump(Path(tmp))
     bench_validate()
     bench_startup()
-
 
 if __name__ == "__main__":
     main()

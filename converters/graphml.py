@@ -19,11 +19,11 @@ as one key event per graph: nodes by first appearance, an edge = touching,
 roles from a ``role`` data or inferred from the label/id (a node labelled
 "hand" is a hand), unknown keys kept in annotation ``extra``.
 
-Files are streamed with ``lxml.etree.iterparse`` through :mod:`.xmlsafe`
-(no DTD, no entities, no network; :mod:`.graphml_read`); files in our
-writer's exact line layout take a faster path (:mod:`.graphml_fast`) that
-falls back to iterparse on anything unexpected. Every problem is a
-:class:`ReadError` with the file and the XML line. The keys and encodings
+Every file is parsed by the hardened lxml parser of :mod:`.xmlsafe` (no DTD,
+no entities, no network): small files whole, large ones streamed with
+``iterparse`` one ``<graph>`` at a time (:mod:`.graphml_read`); there is no
+other XML parser. Every problem is a :class:`ReadError` with the file and
+the XML line. The keys and encodings
 shared by both directions live in :mod:`.graphml_keys`.
 """
 
@@ -38,8 +38,6 @@ import numpy as np
 
 from ..errors import Location, ReadError
 from ..model import SEC, Annotation
-from . import xmlsafe
-from .graphml_fast import _FAST_BLOCK, _read_fast
 from .graphml_keys import (
     _KID, _MAT_NAMES, _POS_NAMES, _PROLOG, _QUAT_NAMES, _VEC, NS, SHEETS_FORMAT, _json, _num, _text,
     quaternion_from_matrix, rotation_matrix, xml_ids,
@@ -304,21 +302,7 @@ def _no_gc(fn: Callable[..., Any]) -> Callable[..., Any]:
 
 
 def _read_one(source: "str | os.PathLike[str] | bytes", name: str | None) -> _Reader:
-    """One file: our own sheets by the fast line grammar when they are in the writer's layout, else by iterparse."""
-    if not isinstance(source, (bytes, bytearray, memoryview)):
-        try:
-            if os.path.getsize(source) <= _FAST_BLOCK:  # small files: read once, parse from memory
-                with open(source, "rb") as fh:
-                    source = fh.read()
-        except OSError as exc:
-            raise ReadError(f"cannot read: {exc.strerror or exc}", Location(file=name), "io") from None
-    try:
-        xmlsafe.check_no_doctype(xmlsafe._read_head(source), name)
-    except OSError as exc:
-        raise ReadError(f"cannot read: {exc.strerror or exc}", Location(file=name), "io") from None
-    fast = _Reader(name)
-    if _read_fast(fast, source):
-        return fast
+    """One file (or document in memory), streamed through the hardened lxml parser."""
     return _Reader(name).run(source)
 
 

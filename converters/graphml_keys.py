@@ -1,7 +1,7 @@
 """What GraphML key-event sheets are made of: the namespace, every declared key, escaping, numbers, rotations.
 
-Shared by the writer (:mod:`.graphml`), the readers (:mod:`.graphml_read`,
-:mod:`.graphml_fast`) and nothing else.
+Shared by the writer (:mod:`.graphml`), the reader (:mod:`.graphml_read`)
+and nothing else.
 """
 
 from __future__ import annotations

@@ -1,6 +1,7 @@
-"""Reading GraphML: the general streaming reader (lxml iterparse), our own sheets and other tools' GraphML.
+"""Reading GraphML with the hardened lxml parser: our own sheets and other tools' GraphML.
 
-:class:`_Reader` streams one file through :mod:`.xmlsafe` into raw graphs;
+:class:`_Reader` parses one file through :mod:`.xmlsafe` (whole when small,
+streamed by ``iterparse`` one ``<graph>`` at a time when large) into raw graphs;
 :func:`_sec_of` turns the raw graphs of one file (or of a folder of files)
 into a SEC, losslessly for our own sheets, by the rules in ``docs/graphml.md``
 for GraphML from other tools. Every problem is a :class:`ReadError` with the
@@ -14,6 +15,7 @@ import math
 import os
 import re
 from dataclasses import dataclass, field, replace
+from operator import itemgetter
 from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
@@ -23,7 +25,7 @@ from ..model import ROLES, SEC, Annotation, Event, Node, Pose, Row, Trajectory, 
 from . import xmlsafe
 from .graphml_keys import (
     _ANN_KEYS, _ANN_NAMES, _MAT, _QUAT, _T_DATA, _T_DEFAULT, _T_EDGE, _T_GRAPH, _T_GRAPHML, _T_HYPER, _T_KEY,
-    _T_NODE, _VEC, NS, SHEETS_FORMAT, _dbl, quaternion_from_matrix, xml_ids,
+    _T_NODE, _VEC, NS, SHEETS_FORMAT, _MAT_NAMES, _POS_NAMES, _QUAT_NAMES, _dbl, quaternion_from_matrix, xml_ids,
 )
 
 _TYPES = ("boolean", "int", "long", "float", "double", "string")
@@ -73,6 +75,10 @@ class _RawGraph:
     anns: list[tuple[int, Annotation]] = field(default_factory=list)
 
 
+#: files at least this large are streamed with iterparse (memory bounded by one <graph>); smaller ones are
+#: parsed whole, which for a few megabytes is faster than iterparse's per-file and per-event costs
+STREAM_FROM = 8 << 20
+
 _TRAJ_NAMES = frozenset(n for n, _ in _ANN_KEYS if n.startswith("traj_"))
 _POSE_NAMES = frozenset(n for n, _ in _ANN_KEYS if n.startswith("pose_"))
 
@@ -104,39 +110,79 @@ def _extra(text: str) -> dict[str, Any]:
     return json.loads(text) if hit[1] else dict(hit[0])
 
 
-def _ann_fast(v: Mapping[str, str], event: int, node: str | None, pair: tuple[str, str] | None,
-              to_id: Mapping[str, str]) -> tuple[int, Annotation]:
-    """An annotation of our sheets from the raw data texts (raises ValueError/TypeError/KeyError when malformed)."""
-    g = v.get
-    keys = v.keys()
-    pose = traj = None
-    if not _POSE_NAMES.isdisjoint(keys):
-        x, q, f = g("pose_x"), g("pose_qx"), g("pose_frame")
-        pos = _nums((x, v["pose_y"], v["pose_z"])) if x is not None else None
-        if q is not None:
-            quat = _nums((q, v["pose_qy"], v["pose_qz"], v["pose_qw"]))
-        elif g("pose_r00") is not None:
-            quat = quaternion_from_matrix(_nums([v[f"pose_{c}"] for c in _MAT]))
-        else:
-            quat = None
-        if pos is not None or quat is not None or f is not None or "pose_empty" in v:
-            pose = Pose(pos, quat, None if f is None else to_id.get(f, f))  # type: ignore[arg-type]
-    if not _TRAJ_NAMES.isdisjoint(keys):
-        def num(name: str) -> float | tuple[float, ...] | None:
-            if name in v:
-                return _nums((v[name],))[0]
-            if f"{name}_x" in v:
-                return _nums([v[f"{name}_{c}"] for c in _VEC])
-            return None
+#: builds one annotation of our sheets from the data texts of one element:
+#: (values, event, node, pair) -> (index, annotation)
+_Builder = Callable[[Mapping[str, str], int, "str | None", "tuple[str, str] | None"], "tuple[int, Annotation]"]
 
-        dyn: Any = g("traj_dynamic")
-        if dyn is not None:
-            dyn = _convert(dyn, "boolean")
-        traj = Trajectory(g("traj_pattern"), dyn, num("traj_velocity"), num("traj_acceleration"),  # type: ignore[arg-type]
-                          num("traj_start"), num("traj_end"))  # type: ignore[arg-type]
-    ex = g("ann_extra")
-    return int(v["ann_index"]), Annotation(event, node, pair, pose, traj, g("hand_shape"),
-                                           {} if ex is None else _extra(ex))
+
+def _compile_builder(names: Sequence[str], to_id: Mapping[str, str]) -> _Builder | None:
+    """The annotation builder for elements carrying exactly the data ``names`` (None: no annotation there).
+
+    Recordings repeat a handful of layouts (a pose on every node, a trajectory on
+    the hands), so which fields are present, which vectors to assemble and how is
+    decided once per layout instead of once per element. A vector with some but
+    not all of its components raises KeyError naming the missing one.
+    """
+    s = frozenset(names)
+    if "ann_index" not in s:
+        return None
+
+    def vec(comps: Sequence[str]) -> tuple[str, ...] | None:
+        return tuple(comps) if not s.isdisjoint(comps) else None
+
+    pos, quat = vec(_POS_NAMES), vec(_QUAT_NAMES)
+    mat = None if quat is not None else vec(_MAT_NAMES)
+    frame = "pose_frame" in s
+    has_pose = pos is not None or quat is not None or mat is not None or frame or "pose_empty" in s
+    has_traj = not s.isdisjoint(_TRAJ_NAMES)
+
+    def scalar_or_vec(name: str) -> str | tuple[str, ...] | None:
+        v = vec([f"{name}_{c}" for c in _VEC])
+        return v if v is not None else (name if name in s else None)
+
+    vel, acc = scalar_or_vec("traj_velocity"), scalar_or_vec("traj_acceleration")
+    start, end = vec([f"traj_start_{c}" for c in _VEC]), vec([f"traj_end_{c}" for c in _VEC])
+    pattern, dynamic = "traj_pattern" in s, "traj_dynamic" in s
+    hand, extra = "hand_shape" in s, "ann_extra" in s
+
+    # every number of the annotation is converted in one call, then cut into its vectors:
+    # an int index for a scalar, a slice for a vector, None for a field not there
+    specs = (pos, quat if quat is not None else mat, vel, acc, start, end)
+    flat: list[str] = []
+    cuts: list[int | slice | None] = []
+    for sp in specs:
+        if sp is None:
+            cuts.append(None)
+        elif type(sp) is str:
+            cuts.append(len(flat))
+            flat.append(sp)
+        else:
+            cuts.append(slice(len(flat), len(flat) + len(sp)))
+            flat.extend(sp)
+    texts: Callable[[Mapping[str, str]], Any] | None = itemgetter(*flat) if len(flat) > 1 else \
+        (lambda v, _n=flat[0]: (v[_n],)) if flat else None  # type: ignore[misc]
+    c_pos, c_rot, c_vel, c_acc, c_start, c_end = cuts
+
+    def build(v: Mapping[str, str], event: int, node: str | None,
+              pair: tuple[str, str] | None) -> tuple[int, Annotation]:
+        nums: Any = _nums(texts(v)) if texts is not None else ()
+        pose = traj = None
+        if has_pose:
+            q = None if c_rot is None else nums[c_rot]
+            if mat is not None:
+                q = quaternion_from_matrix(q)
+            f = (v["pose_frame"] or "") if frame else None
+            pose = Pose(None if c_pos is None else nums[c_pos], q, None if f is None else to_id.get(f, f))
+        if has_traj:
+            traj = Trajectory((v["traj_pattern"] or "") if pattern else None,
+                              _convert(v["traj_dynamic"], "boolean") if dynamic else None,
+                              None if c_vel is None else nums[c_vel], None if c_acc is None else nums[c_acc],
+                              None if c_start is None else nums[c_start], None if c_end is None else nums[c_end])
+        return int(v["ann_index"]), Annotation(event, node, pair, pose, traj,
+                                               (v["hand_shape"] or "") if hand else None,
+                                               _extra(v["ann_extra"] or "") if extra else {})
+
+    return build
 
 
 class _Reader:
@@ -147,19 +193,61 @@ class _Reader:
         self.keys: dict[str, _Key] = {}
         self.file_data: dict[str, Any] = {}
         self.graphs: list[_RawGraph] = []
-        self.ours: bool | None = None  # decided at the first <graph>: our own sheets get the fast path
+        self.ours: bool | None = None  # decided at the first <graph>: our own sheets are read by _graph_ours
         self.to_id: dict[str, str] = {}
         self.names: dict[str, dict[str, str]] = {}
+        #: per element kind, the builder for each tuple of data keys (None: no annotation there)
+        self.builders: dict[str, dict[tuple[str, ...], "_Builder | None"]] = {"node": {}, "edge": {}}
 
     def fail(self, message: str, line: int | None, code: str = "graphml") -> ReadError:
         return ReadError(message, Location(file=self.file, line=line), code)
 
     # ---------------------------------------------------------------- parsing
     def run(self, source: "str | os.PathLike[str] | bytes") -> "_Reader":
+        """Read one document: parsed whole when small, streamed graph by graph when large (memory stays flat)."""
+        if isinstance(source, (bytes, bytearray, memoryview)):
+            size = len(source)
+        else:
+            try:
+                size = os.path.getsize(source)
+            except OSError as exc:
+                raise self.fail(f"cannot read: {exc.strerror or exc}", None, "io") from None
+        if size == 0:
+            raise self.fail("not well-formed XML: the document is empty (no element found)", None, "xml-syntax")
+        return self._run_tree(source) if size < STREAM_FROM else self._run_stream(source)
+
+    def _run_tree(self, source: "str | os.PathLike[str] | bytes") -> "_Reader":
+        """The whole document as one tree (a small file: one parse costs less than the iterparse machinery)."""
+        if not isinstance(source, (bytes, bytearray, memoryview)):
+            try:
+                with open(source, "rb") as fh:  # read once: the DOCTYPE check and the parse share the bytes
+                    source = fh.read()
+            except OSError as exc:
+                raise self.fail(f"cannot read: {exc.strerror or exc}", None, "io") from None
+        root = xmlsafe.parse(source, self.file, remove_comments=True, remove_pis=True).getroot()
+        if root.tag != _T_GRAPHML:
+            raise self._not_graphml(root)
+        graphs = list(root.iterdescendants(_T_GRAPH))  # lxml's C iteration, filtered by tag
+        for g in graphs:
+            if g.getparent() is not root:
+                raise self.fail("nested <graph> (hierarchical GraphML) is not supported", g.sourceline,
+                                "graphml-nested")
+        for g in graphs:
+            self._pending(root, g)  # keys and data before this graph (and the graphs already read: dropped)
+            if self.ours is None:
+                self._decide()
+            self.graphs.append(self._graph_ours(g) if self.ours else self._graph(g))
+        self._pending(root, None)
+        return self
+
+    def _run_stream(self, source: "str | os.PathLike[str] | bytes") -> "_Reader":
         """Stream the file: keys and graphml data as they come, each <graph> turned raw and then dropped."""
         root = None
         tags = (_T_GRAPHML, _T_GRAPH, "graphml")
-        for event, elem in xmlsafe.iterparse(source, ("start", "end"), tag=tags, name=self.file):
+        # comments and PIs dropped while parsing: a <data> text split by one reads whole, and no
+        # element walk has to skip them
+        for event, elem in xmlsafe.iterparse(source, ("start", "end"), tag=tags, name=self.file,
+                                             remove_comments=True, remove_pis=True):
             if root is None:
                 if event == "start" and elem.tag == _T_GRAPHML and elem.getparent() is None:
                     root = elem
@@ -185,7 +273,7 @@ class _Reader:
         return self
 
     def _decide(self) -> None:
-        """Our own sheets (marker and node list in the header) are read by the fast path."""
+        """Our own sheets (marker and node list in the header) are read by :meth:`_graph_ours`."""
         self.ours = False
         if self.file_data.get("sec_format") != SHEETS_FORMAT:
             return
@@ -198,61 +286,100 @@ class _Reader:
             self.names[for_] = {k.id: k.name for k in self.keys.values() if k.for_ in (for_, "all")}
         self.ours = True
 
+    def _builder(self, kind: str, ids: tuple[str, ...]) -> "_Builder | None | bool":
+        """The cached builder for an element of ``kind`` with data keys ``ids``; False if a key is undeclared there."""
+        names = self.names[kind]
+        try:
+            named = tuple(names[i] for i in ids)
+        except KeyError:
+            return False  # the careful path names the key and the line
+        b = _compile_builder(named, self.to_id)
+        if b is not None and named != ids:  # keys renamed by another tool: map ids to attribute names first
+            inner = b
+
+            def b(v: Mapping[str, str], event: int, node: str | None, pair: tuple[str, str] | None,
+                  _inner: _Builder = inner) -> tuple[int, Annotation]:
+                return _inner({names[i]: t for i, t in v.items()}, event, node, pair)
+
+        self.builders[kind][ids] = b
+        return b
+
     def _graph_ours(self, g: Any) -> _RawGraph:
-        """One <graph> of our sheets: presence, touching pairs and annotations, with as little Python as possible."""
-        raw = _RawGraph(g.get("id"), g.sourceline, {}, [], {}, {}, [])
+        """One <graph> of our sheets: presence, touching pairs and annotations, with as little Python as possible.
+
+        Nodes, edges and data are found by tag in C (``iterchildren(tag)``); node
+        ids and edge ends make presence, duplicates and dangling ends set
+        operations. The ``<data>`` of an element go into one key/text dict and the
+        annotation is built by the builder compiled for that set of keys. Anything
+        irregular (a missing or duplicate id, an undeclared key, a dangling edge,
+        a hyperedge) hands the whole graph to :meth:`_graph`, which names it.
+        """
+        if next(g.iterchildren(_T_HYPER), None) is not None:
+            return self._graph(g)
+        # iterchildren(tag): filtered in C (find/findall would go through lxml's Python ElementPath)
+        node_elems = list(g.iterchildren(_T_NODE))
+        ids: list[str] = [c.get("id") for c in node_elems]
+        seen = set(ids)
+        if None in seen or len(seen) != len(ids):
+            return self._graph(g)  # a node without an id, or an id twice
+        edge_elems = list(g.iterchildren(_T_EDGE))
+        sources: list[str] = [c.get("source") for c in edge_elems]
+        targets: list[str] = [c.get("target") for c in edge_elems]
+        if not (seen.issuperset(sources) and seen.issuperset(targets)):
+            return self._graph(g)  # an edge without an end (None is no node id), or a dangling one
+        raw = _RawGraph(g.get("id"), g.sourceline, {}, ids, {}, {x: c.sourceline for x, c in zip(ids, node_elems)},
+                        [], [])
+        for c in g.iterchildren(_T_DATA):
+            key = self.keys.get(c.get("key"))  # type: ignore[arg-type]
+            if key is None:
+                return self._graph(g)
+            raw.data[key.name] = self._value(c, key)
         k = len(self.graphs)
-        nodes, edges, anns, lines = raw.nodes, raw.edges, raw.anns, raw.node_line
-        nn, en = self.names["node"], self.names["edge"]
+        anns = raw.anns
         to_id = self.to_id
-        seen: set[str] = set()
-        for c in g:
-            tag = c.tag
-            if tag == _T_NODE:
-                x = c.get("id")
-                if x is None or x in seen:
-                    return self._graph(g)  # the careful path names the problem
-                seen.add(x)
-                nodes.append(x)
-                lines[x] = c.sourceline
-                if len(c):
-                    try:
-                        vals = {nn[d.get("key")]: d.text for d in c}
-                    except KeyError:
-                        return self._graph(g)
-                    if "ann_index" in vals:
-                        try:
-                            anns.append(_ann_fast(vals, k, to_id.get(x, x), None, to_id))
-                        except (ValueError, TypeError, KeyError) as exc:
-                            raise self.fail(f"node {x!r}: bad annotation data: {_why(exc)}", c.sourceline,
-                                            "bad-value") from None
-            elif tag == _T_EDGE:
-                s_, t_ = c.get("source"), c.get("target")
-                if s_ is None or t_ is None:
+        node_b, edge_b, builder = self.builders["node"], self.builders["edge"], self._builder
+        for x, c in zip(ids, node_elems):
+            if not len(c):
+                continue
+            vals = {d.get("key"): d.text for d in c.iterchildren(_T_DATA)}
+            keys = tuple(vals)
+            b = node_b.get(keys, False)
+            if b is False:
+                b = builder("node", keys)
+                if b is False:
+                    return self._graph(g)  # an undeclared key: the careful path names it
+            if b is not None:
+                try:
+                    anns.append(b(vals, k, to_id.get(x, x), None))  # type: ignore[operator]
+                except (ValueError, TypeError, KeyError) as exc:
+                    raise self._bad(f"node {x!r}", b, vals, exc, c.sourceline) from None
+        edges = raw.edges
+        for s_, t_, c in zip(sources, targets, edge_elems):
+            edges.append((s_, t_, c.sourceline, {}))
+            if not len(c):
+                continue
+            vals = {d.get("key"): d.text for d in c.iterchildren(_T_DATA)}
+            keys = tuple(vals)
+            b = edge_b.get(keys, False)
+            if b is False:
+                b = builder("edge", keys)
+                if b is False:
                     return self._graph(g)
-                edges.append((s_, t_, c.sourceline, {}))
-                if len(c):
-                    try:
-                        vals = {en[d.get("key")]: d.text for d in c}
-                    except KeyError:
-                        return self._graph(g)
-                    if "ann_index" in vals:
-                        try:
-                            anns.append(_ann_fast(vals, k, None, (to_id.get(s_, s_), to_id.get(t_, t_)), to_id))
-                        except (ValueError, TypeError, KeyError) as exc:
-                            raise self.fail(f"edge {s_}-{t_}: bad annotation data: {_why(exc)}", c.sourceline,
-                                            "bad-value") from None
-            elif tag == _T_DATA:
-                key = self.keys.get(c.get("key"))  # type: ignore[arg-type]
-                if key is None:
-                    return self._graph(g)
-                raw.data[key.name] = self._value(c, key)
-            elif tag == _T_HYPER:
-                return self._graph(g)
-        for s_, t_, line, _ in edges:
-            if s_ not in seen or t_ not in seen:
-                return self._graph(g)
+            if b is not None:
+                try:
+                    anns.append(b(vals, k, None, (to_id.get(s_, s_), to_id.get(t_, t_))))  # type: ignore[operator]
+                except (ValueError, TypeError, KeyError) as exc:
+                    raise self._bad(f"edge {s_}-{t_}", b, vals, exc, c.sourceline) from None
         return raw
+
+    def _bad(self, what: str, b: "_Builder", vals: dict[str, Any], exc: Exception, line: int | None) -> ReadError:
+        """The error for malformed annotation data; an empty number reads as "" so the message says so."""
+        if None in vals.values():
+            try:
+                b({a: t or "" for a, t in vals.items()}, 0, None, None)
+            except (ValueError, TypeError, KeyError) as again:
+                exc = again
+        return self.fail(f"{what}: bad annotation data: {_why(exc)}", line, "bad-value")
 
     def _not_graphml(self, elem: Any, source: Any = None) -> ReadError:
         if elem is None:
@@ -298,7 +425,7 @@ class _Reader:
         name = elem.get("attr.name") or elem.get("yfiles.type") or kid
         for_ = elem.get("for", "all")
         default = None
-        d = elem.find(_T_DEFAULT)
+        d = next(elem.iterchildren(_T_DEFAULT), None)
         if d is not None:
             try:
                 default = _convert("".join(d.itertext()), typ)
@@ -355,7 +482,7 @@ class _Reader:
                 if nid in seen:
                     raise self.fail(f"node id {nid!r} appears twice in graph {raw.id or len(self.graphs)}",
                                     child.sourceline, "duplicate-id")
-                if child.find(_T_GRAPH) is not None:
+                if next(child.iterchildren(_T_GRAPH), None) is not None:
                     raise self.fail(f"node {nid!r} holds a nested graph: hierarchical GraphML is not supported",
                                     child.sourceline, "graphml-nested")
                 seen[nid] = self._datas(child, "node") if len(child) else {}

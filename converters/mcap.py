@@ -30,7 +30,6 @@ import json
 import math
 import os
 import warnings
-from pathlib import Path
 from typing import Any
 
 from mcap.records import Attachment, Channel, Message, Metadata, Schema

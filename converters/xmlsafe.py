@@ -31,9 +31,14 @@ _PROLOG_LIMIT = 1 << 20  # how far to look for a DOCTYPE before the root element
 _TOKEN = re.compile(rb"\s+|<\?.*?\?>|<!--.*?-->|<!DOCTYPE|<!|<", re.S)
 
 
-def make_parser() -> etree.XMLParser:
-    """A fresh hardened parser (parsers are not thread-safe, so one per use)."""
-    return etree.XMLParser(**PARSER_OPTIONS)
+def make_parser(*, remove_comments: bool = False, remove_pis: bool = False) -> etree.XMLParser:
+    """A fresh hardened parser (parsers are not thread-safe, so one per use).
+
+    ``remove_comments``/``remove_pis`` drop comments and processing instructions
+    while parsing, so the text around them is one text node; the hardened
+    options cannot be changed.
+    """
+    return etree.XMLParser(remove_comments=remove_comments, remove_pis=remove_pis, **PARSER_OPTIONS)
 
 
 def _name(source: object, name: str | None) -> str | None:
@@ -104,12 +109,13 @@ def _refuse_dtd_seen(tree: "etree._ElementTree", file: str | None, line: int | N
                         Location(file=file, line=line), "xml-doctype")
 
 
-def parse(source: "str | os.PathLike[str] | bytes", name: str | None = None) -> "etree._ElementTree":
+def parse(source: "str | os.PathLike[str] | bytes", name: str | None = None, *,
+          remove_comments: bool = False, remove_pis: bool = False) -> "etree._ElementTree":
     """The whole document as a tree, parsed safely; errors as ReadError with the line."""
     file = _name(source, name)
     try:
         check_no_doctype(_read_head(source), file)
-        parser = make_parser()
+        parser = make_parser(remove_comments=remove_comments, remove_pis=remove_pis)
         if isinstance(source, (bytes, bytearray, memoryview)):
             tree = etree.ElementTree(etree.fromstring(bytes(source), parser))
         else:
@@ -127,10 +133,12 @@ def parse_bytes(data: bytes, name: str | None = None) -> "etree._ElementTree":
 
 
 def iterparse(source: "str | os.PathLike[str] | bytes", events: Sequence[str] = ("end",), *,
-              tag: str | Sequence[str] | None = None, name: str | None = None) -> Iterator[tuple[str, "etree._Element"]]:
+              tag: str | Sequence[str] | None = None, name: str | None = None,
+              remove_comments: bool = False, remove_pis: bool = False) -> Iterator[tuple[str, "etree._Element"]]:
     """Stream ``(event, element)`` pairs with the hardened options; errors as ReadError with the line.
 
     The caller should ``clear()`` elements it is done with so memory stays flat.
+    ``remove_comments``/``remove_pis`` as for :func:`make_parser`.
     """
     file = _name(source, name)
     try:
@@ -142,7 +150,8 @@ def iterparse(source: "str | os.PathLike[str] | bytes", events: Sequence[str] = 
     want = tuple(events)
     ev = want if "start" in want else ("start",) + want
     try:
-        it = etree.iterparse(stream, events=ev, tag=tag, **PARSER_OPTIONS)
+        it = etree.iterparse(stream, events=ev, tag=tag, remove_comments=remove_comments, remove_pis=remove_pis,
+                             **PARSER_OPTIONS)
         first = True
         for event, elem in it:
             if first and event == "start":

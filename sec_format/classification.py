@@ -396,7 +396,6 @@ def decide(sec: SEC, hand: str | None = None) -> Decision:
     hand = hand or main_hand(sec)
     if hand is None:
         return Decision(None, 0.0, ("no node has the role hand: the rules of a primitive cannot apply",))
-    n = sec.n_events
     hands = set(sec.hands)
     background = {x.id for x in sec.nodes if x.role == "background"}
     hand_rows = {(r.pair[1] if r.pair[0] == hand else r.pair[0]): r.relations

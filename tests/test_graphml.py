@@ -239,15 +239,32 @@ def test_cli_converts_both_ways_and_shows(stir: SEC, data_dir: Path, tmp_path: P
     assert r.exit_code == 0, r.output
 
 
-def test_reformatted_sheets_take_the_general_path_and_stay_lossless(stir: SEC, data_dir: Path) -> None:
-    """A sheet file pretty-printed or re-serialised by another tool is no longer in the writer's line layout."""
-    from sec_format.converters.graphml_fast import _read_fast
-    from sec_format.converters.graphml_read import _Reader
-
+def test_reformatted_sheets_stay_lossless(stir: SEC, data_dir: Path) -> None:
+    """A sheet file pretty-printed or re-serialised by another tool (other layout, other encoding) reads the same."""
     path = data_dir / "graphml" / "stir.graphml"
-    assert _read_fast(_Reader(str(path)), path)  # the writer's own layout: fast path
     tree = etree.parse(str(path), etree.XMLParser(remove_blank_text=True))
     for data in (etree.tostring(tree, xml_declaration=True, encoding="UTF-8"),  # all on one line
                  etree.tostring(tree, pretty_print=True, xml_declaration=True, encoding="ISO-8859-1")):
-        assert not _read_fast(_Reader("x"), data)
         assert from_graphml_bytes(data) == stir
+
+
+def test_comments_and_cdata_inside_data_read_whole(stir: SEC, data_dir: Path) -> None:
+    """Comments, processing instructions and CDATA inside a <data> split no value (lxml drops/merges them)."""
+    text = (data_dir / "graphml" / "stir.graphml").read_text()
+    edited = text.replace('<data key="pose_x">0.02</data>', '<data key="pose_x">0.<!-- c -->0<?pi x?>2</data>', 1)
+    edited = edited.replace('<data key="label">bag &lt;green&gt;</data>',
+                            '<data key="label">bag <![CDATA[<gr]]>een&gt;</data>')
+    edited = edited.replace('<data key="pose_z">0.1</data>', '<data key="pose_z"><![CDATA[0.]]>1</data>', 1)
+    assert edited.count("CDATA") >= 2 and "<!-- c -->" in edited
+    assert from_graphml_bytes(edited.encode()) == stir
+
+
+def test_empty_string_values_survive(tmp_path: Path) -> None:
+    """``<data key="hand_shape"></data>`` (an empty string) reads back as "", not as missing."""
+    from sec_format.model import Row
+
+    sec = SEC([Node("hand", "hand"), Node("cup", "object")], [Row(("hand", "cup"), "NT")],
+              annotations=[Annotation(1, "hand", hand_shape=""), Annotation(1, None, ("hand", "cup"), hand_shape="")])
+    data = to_graphml_bytes(sec)
+    assert b'<data key="hand_shape"></data>' in data
+    assert from_graphml_bytes(data) == sec

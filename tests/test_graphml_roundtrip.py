@@ -92,6 +92,21 @@ def test_split_folder_round_trip_is_lossless(tmp_path_factory: object, sec: SEC)
     assert read_graphml(folder) == sec
 
 
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(secs())
+def test_streamed_read_is_lossless_too(sec: SEC) -> None:
+    """Large files are streamed by iterparse instead of parsed whole: the same SEC either way."""
+    from sec_format.converters import graphml_read
+
+    data = to_graphml_bytes(sec)
+    old = graphml_read.STREAM_FROM
+    graphml_read.STREAM_FROM = 0
+    try:
+        assert from_graphml_bytes(data) == sec
+    finally:
+        graphml_read.STREAM_FROM = old
+
+
 def test_json_document_round_trip_through_sheets(data_dir: Path) -> None:
     """The SPEC 8.1 example document: JSON -> sheets -> JSON gives the same text."""
     text = (data_dir / "graphml" / "stir.json").read_text()

@@ -40,6 +40,28 @@ def hostile(data_dir: Path) -> Path:
     return data_dir / "graphml" / "hostile"
 
 
+@pytest.fixture(params=["whole", "streamed"])
+def mode(request: pytest.FixtureRequest, monkeypatch: pytest.MonkeyPatch) -> str:
+    """Run a test with small files parsed whole (the default) and with every file streamed by iterparse."""
+    from sec_format.converters import graphml_read
+
+    monkeypatch.setattr(graphml_read, "STREAM_FROM", 1 << 40 if request.param == "whole" else 0)
+    return str(request.param)
+
+
+def _outcome(data: bytes) -> object:
+    """What reading ``data`` gives: the SEC, or the error's code and line."""
+    from sec_format.errors import InvalidSEC
+
+    try:
+        return from_graphml_bytes(data, "m.graphml")
+    except ReadError as exc:
+        return exc.diagnostics[0].code, exc.location.line
+    except InvalidSEC as exc:
+        return "invalid", str(exc)
+    # anything else (a crash) fails the test
+
+
 def test_parser_options_are_the_hardened_ones() -> None:
     assert xmlsafe.PARSER_OPTIONS == dict(resolve_entities=False, no_network=True, load_dtd=False,
                                           dtd_validation=False, huge_tree=False)
@@ -48,7 +70,7 @@ def test_parser_options_are_the_hardened_ones() -> None:
 
 
 @pytest.mark.parametrize("name, code, line", CASES)
-def test_reader_rejects_with_code_and_line(hostile: Path, name: str, code: str, line: int | None) -> None:
+def test_reader_rejects_with_code_and_line(hostile: Path, name: str, code: str, line: int | None, mode: str) -> None:
     path = hostile / name
     with pytest.raises(ReadError) as info:
         read_graphml(path)
@@ -92,7 +114,7 @@ def test_doctype_after_comments_and_in_memory_input() -> None:
         xmlsafe.parse(data)
 
 
-def test_every_truncation_of_a_sheet_file_is_a_clean_error(data_dir: Path) -> None:
+def test_every_truncation_of_a_sheet_file_is_a_clean_error(data_dir: Path, mode: str) -> None:
     data = (data_dir / "graphml" / "stir.graphml").read_bytes()
     for cut in range(1, len(data) - 12, 97):
         with pytest.raises(ReadError) as info:
@@ -101,8 +123,8 @@ def test_every_truncation_of_a_sheet_file_is_a_clean_error(data_dir: Path) -> No
         assert cut < 40 or info.value.location.line is not None
 
 
-def test_undeclared_key_in_our_own_sheets_is_found(data_dir: Path) -> None:
-    """Our fast path for our own sheets falls back to the careful one and names the line."""
+def test_undeclared_key_in_our_own_sheets_is_found(data_dir: Path, mode: str) -> None:
+    """The reader of our own sheets hands an irregular graph to the careful one, which names the line."""
     text = (data_dir / "graphml" / "stir.graphml").read_text()
     lines = text.splitlines()
     k = next(i for i, l in enumerate(lines) if "<node id=\"hand\"" in l and "pose_x" in l)
@@ -131,7 +153,7 @@ def test_subprocess_cli_has_no_traceback(hostile: Path) -> None:
     assert "Traceback" not in r.stderr and "billion_laughs.graphml:2" in r.stderr
 
 
-def test_fast_path_is_no_weaker_than_the_careful_one(data_dir: Path) -> None:
+def test_own_sheet_path_is_no_weaker_than_the_careful_one(data_dir: Path, mode: str) -> None:
     """Our own sheets with an undeclared key on a plain node, or a graph hidden in the header, are not accepted."""
     text = (data_dir / "graphml" / "stir.graphml").read_text()
     bad = text.replace('<node id="cup"><data key="role">object</data>',
@@ -175,3 +197,38 @@ def test_mutated_files_fail_cleanly(data_dir: Path, tmp_path: Path, name: str) -
             assert exc.location.file == str(path)
         except InvalidSEC:
             pass
+
+
+@pytest.mark.parametrize("name", ["graphml/stir.graphml", "graphml/sequence.graphml"])
+def test_whole_and_streamed_reads_agree_on_damaged_files(data_dir: Path, monkeypatch: pytest.MonkeyPatch,
+                                                         name: str) -> None:
+    """Parsing a file whole or streaming it gives the same SEC, or both an error with a line.
+
+    (With two problems in one file the two may name different ones: parsed whole,
+    a syntax error anywhere comes first; streamed, whatever comes first in the file.)
+    """
+    import random
+
+    from sec_format.converters import graphml_read
+
+    original = (data_dir / name).read_bytes()
+    rnd = random.Random(7)
+    for trial in range(150):
+        data = bytearray(original)
+        if trial % 2:
+            for _ in range(rnd.randint(1, 3)):
+                data[rnd.randrange(len(data))] = rnd.choice(b'<>&"/=x0 \n')
+        else:
+            lines = bytes(data).split(b"\n")
+            i = rnd.randrange(len(lines))
+            lines[i:i + 1] = [] if trial % 4 else [lines[i], lines[i]]
+            data = bytearray(b"\n".join(lines))
+        monkeypatch.setattr(graphml_read, "STREAM_FROM", 1 << 40)
+        whole = _outcome(bytes(data))
+        monkeypatch.setattr(graphml_read, "STREAM_FROM", 0)
+        streamed = _outcome(bytes(data))
+        if isinstance(whole, tuple) or isinstance(streamed, tuple):
+            assert isinstance(whole, tuple) and isinstance(streamed, tuple), (trial, whole, streamed)
+            assert whole[0] == "invalid" or whole[1] is not None or whole == streamed, (trial, whole)
+        else:
+            assert whole == streamed, trial
