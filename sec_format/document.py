@@ -291,28 +291,7 @@ def _build(doc: Any) -> SEC:
             raise _Bad
         nodes.append(Node(_str(n.get("id")), role, n.get("label")))
     rows = _rows_quick(raw_rows)
-    events = None
-    if "events" in doc:
-        raw_events = doc["events"]
-        if not isinstance(raw_events, list):
-            raise _Bad
-        events = []
-        for e in raw_events:
-            if not isinstance(e, dict):
-                raise _Bad
-            t, f = e.get("time"), e.get("frame")
-            if t is not None and (isinstance(t, bool) or not isinstance(t, (int, float))):
-                raise _Bad
-            if f is not None and (isinstance(f, bool) or not isinstance(f, int)):
-                raise _Bad
-            if ("time" in e and t is None) or ("frame" in e and f is None) or ("confidence" in e and e["confidence"] is None):
-                raise _Bad
-            has_conf = "confidence" in e
-            if len(e) == (t is not None) + (f is not None) + has_conf:
-                extra = _NO_EXTRA
-            else:
-                extra = {k: v for k, v in e.items() if k not in ("time", "frame", "confidence")}
-            events.append(Event(t, f, _confidence(e["confidence"]) if has_conf else None, extra))
+    events = _events_quick(doc["events"]) if "events" in doc else None
     anns = [_annotation(a) for a in doc.get("annotations", _bad_list(doc))]
     return SEC(nodes, rows, events, anns, id=doc.get("id"), label=doc.get("label"),
                manipulation=doc.get("manipulation"), meta=meta)
@@ -338,10 +317,49 @@ def _rows_quick(raw_rows: list[Any]) -> list[Row]:
         raise _Bad
     if set(map(type, rels)) != {str}:
         return [_row_slow(r) for r in raw_rows]
-    if not only_letters("".join(rels)):
-        raise _Bad
+    # the letters are checked once, by the SEC's structural checks (bad-relation)
     new = tuple.__new__
     return [new(Row, (tuple(p), rel, None)) for p, rel in zip(pairs, rels)]
+
+
+_PLAIN_EVENT_KEYS = {frozenset(), frozenset(("time",)), frozenset(("frame",)), frozenset(("time", "frame"))}
+_NUMBER_TYPES = {int, float}
+
+
+def _events_quick(raw_events: Any) -> list[Event]:
+    """Typed events; events with only a time and/or a frame are checked in bulk."""
+    if type(raw_events) is not list:
+        raise _Bad
+    if set(map(type, raw_events)) <= {dict} and set(map(frozenset, raw_events)) <= _PLAIN_EVENT_KEYS:
+        times = [e.get("time") for e in raw_events]
+        frames = [e.get("frame") for e in raw_events]
+        given = sum(map(len, raw_events))
+        set_times = [t for t in times if t is not None]
+        set_frames = [f for f in frames if f is not None]
+        if (len(set_times) + len(set_frames) == given and set(map(type, set_times)) <= _NUMBER_TYPES
+                and set(map(type, set_frames)) <= {int}):
+            new = tuple.__new__
+            return [new(Event, (t, f, None, _NO_EXTRA)) for t, f in zip(times, frames)]
+        raise _Bad
+    return [_event_slow(e) for e in raw_events]
+
+
+def _event_slow(e: Any) -> Event:
+    if not isinstance(e, dict):
+        raise _Bad
+    t, f = e.get("time"), e.get("frame")
+    if t is not None and (isinstance(t, bool) or not isinstance(t, (int, float))):
+        raise _Bad
+    if f is not None and (isinstance(f, bool) or not isinstance(f, int)):
+        raise _Bad
+    if ("time" in e and t is None) or ("frame" in e and f is None) or ("confidence" in e and e["confidence"] is None):
+        raise _Bad
+    has_conf = "confidence" in e
+    if len(e) == (t is not None) + (f is not None) + has_conf:
+        extra = _NO_EXTRA
+    else:
+        extra = {k: v for k, v in e.items() if k not in ("time", "frame", "confidence")}
+    return Event(t, f, _confidence(e["confidence"]) if has_conf else None, extra)
 
 
 def _row_slow(r: Any) -> Row:

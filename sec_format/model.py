@@ -314,15 +314,37 @@ def _masks(rows: Sequence[Row]) -> tuple[dict[str, int], list[int]]:
 
 
 def _absence_diagnostics(rows: Sequence[Row], length: int) -> list[Diagnostic]:
-    """A pair is A exactly when one of its nodes is absent (SPEC 8.1)."""
-    pres, row_masks = _masks(rows)
+    """A pair is A exactly when one of its nodes is absent (SPEC 8.1).
+
+    Only rows with an A can break the rule, and only nodes without an A-free
+    row can be absent, so the bit masks are built for those alone.
+    """
+    always: set[str] = set()
+    with_a = []
+    for i, row in enumerate(rows):
+        if "A" in row.relations:
+            with_a.append(i)
+        else:
+            always.update(row.pair)
+    if not with_a:
+        return []
     full = (1 << length) - 1
-    out = []
-    for i, (row, m) in enumerate(zip(rows, row_masks)):
-        if m == full:
-            continue
+    table = _PRESENT
+    masks = {}
+    pres: dict[str, int] = {}
+    for i in with_a:
+        row = rows[i]
+        m = masks[i] = int(row.relations.encode("ascii").translate(table), 2)
         a, b = row.pair
-        clash = (full ^ m) & pres[a] & pres[b]
+        if a not in always:
+            pres[a] = pres.get(a, 0) | m
+        if b not in always:
+            pres[b] = pres.get(b, 0) | m
+    out = []
+    for i in with_a:
+        row = rows[i]
+        a, b = row.pair
+        clash = (full ^ masks[i]) & pres.get(a, full) & pres.get(b, full)
         if clash:
             k = length - clash.bit_length()
             out.append(Diagnostic(

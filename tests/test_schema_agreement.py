@@ -38,7 +38,9 @@ BASE = {
 }
 
 ODD_VALUES = [None, True, False, 0, 1, -1, 2, 9, 1.5, float(2**70), "", "A", "NTN", "x", "hand", [], [1], ["a", "b"],
-              ["hand", "cup"], [0, 0, 0], [0, 0, 0, 1], {}, {"id": "q"}, {"time": "now"}, "circular", "grasp", "1.0\n", "NTN\n", "1.\u0663"]
+              ["hand", "cup"], [0, 0, 0], [0, 0, 0, 1], {}, {"id": "q"}, {"time": "now"}, "circular", "grasp", "1.0\n", "NTN\n", "1.\u0663",
+              [{"time": 0}, {"frame": 2}, {"time": 1.5, "frame": 3}], [{}, {}, {}], [{"time": None}, {}, {}],
+              [{"time": True}, {}, {}], [{"frame": 1.5}, {}, {}], [{"time": 0}, {"time": 1}, {"time": "2"}]]
 
 
 def _paths(doc: Any, prefix: tuple = ()) -> list[tuple]:
