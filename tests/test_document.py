@@ -7,6 +7,8 @@ import json
 from pathlib import Path
 
 import pytest
+from hypothesis import given, settings
+from strategies import documents
 
 import sec_format as sf
 from sec_format import SEC, Annotation, Event, InvalidSEC, Pose, ReadError, Trajectory
@@ -199,3 +201,13 @@ def test_full_document_with_everything_round_trips() -> None:
     text = sf.dumps(s)
     back = sf.loads(text)
     assert back == s and sf.dumps(back) == text
+
+
+@settings(max_examples=200, deadline=None)
+@given(documents(xml_safe=False))
+def test_any_document_round_trips_through_canonical_json(sec: SEC) -> None:
+    text = sf.dumps(sec)
+    back = sf.loads(text)
+    assert back == sec
+    assert sf.dumps(back) == text
+    assert not [d for d in sf.iter_errors(json.loads(text), rules=()) if d.is_error]

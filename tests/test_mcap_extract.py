@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 from click.testing import CliRunner
 
-from mcap_strategies import make_log_module
+from mcap_helpers import make_log_module
 from sec_format import load
 from sec_format.cli import cli
 from sec_format.converters import mcap_messages as mm

@@ -13,7 +13,7 @@ from click.testing import CliRunner
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from mcap_strategies import make_log_module
+from mcap_helpers import make_log_module
 from sec_format.cli import cli
 from sec_format.converters import mcap_messages as mm
 from sec_format.converters.mcap import RecoveryWarning, read_mcap

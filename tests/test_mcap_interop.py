@@ -16,7 +16,7 @@ from pathlib import Path
 
 import pytest
 
-from mcap_strategies import make_log_module
+from mcap_helpers import make_log_module
 from sec_format import loads
 from sec_format.converters.mcap import write_mcap
 

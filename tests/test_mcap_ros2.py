@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from mcap_strategies import make_log_module
+from mcap_helpers import make_log_module
 from sec_format.converters.mcap_extract import extract
 from sec_format.errors import ReadError
 

@@ -14,7 +14,7 @@ from click.testing import CliRunner
 from hypothesis import HealthCheck, given, settings
 from mcap.reader import make_reader
 
-from mcap_strategies import secs
+from strategies import documents
 from sec_format import loads
 from sec_format.cli import cli
 from sec_format.converters import registry
@@ -46,7 +46,7 @@ def test_message_schemas_are_valid_draft_2020_12() -> None:
 
 
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(secs())
+@given(documents(bound=1e6, xml_safe=False))
 def test_round_trip_is_identical(sec: SEC) -> None:
     with tempfile.TemporaryDirectory() as d:
         path = os.path.join(d, "x.mcap")
@@ -55,7 +55,7 @@ def test_round_trip_is_identical(sec: SEC) -> None:
 
 
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(secs())
+@given(documents(bound=1e6, xml_safe=False))
 def test_key_events_alone_tell_the_same_chain(sec: SEC) -> None:
     """Without the attachment (cut off a log), the key-event and annotation channels rebuild the chain."""
     with tempfile.TemporaryDirectory() as d:
@@ -182,7 +182,7 @@ def test_attachment_disagreeing_with_key_events_is_refused(tmp_path: Path) -> No
 
 
 def test_not_a_sec_log(tmp_path: Path) -> None:
-    mod = __import__("mcap_strategies").make_log_module()
+    mod = __import__("mcap_helpers").make_log_module()
     mod.write_contact_log(tmp_path / "raw.mcap", frames=50)
     from sec_format.errors import ReadError
 

@@ -27,7 +27,7 @@ from sec_format.similarity import (
 )
 from sec_format.textformat import load_text
 
-from sec_strategies import scramble, secs
+from strategies import chains as secs, scramble
 
 DATA = Path(__file__).parent / "data" / "similarity"
 FUND = fundamental_secs()
