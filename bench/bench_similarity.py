@@ -120,7 +120,7 @@ def main(argv: list[str] | None = None) -> int:
     rate_mat2 = len(small) * (len(small) - 1) / 2 / t_mat2
     report("small pairs, similarity_matrix() 2 processes", rate_mat2, "pairs/s", ">= 20,000", rate_mat2 >= 20_000)
     print(f"  baseline (plain Python, spatial only): {len(pairs) / t_base:,.0f} pairs/s; "
-          f"similarity() is {t_base / t_api:.1f}x faster while also computing the temporal part")
+          f"similarity() runs at {t_base / t_api:.2f}x its rate while also computing the temporal part")
     failures += rate_api < 20_000
 
     # --- 12 rows x 20 key events, with tied rows
