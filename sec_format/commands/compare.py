@@ -188,7 +188,7 @@ class _Bar:
 @handle_errors
 def matrix(files: tuple[str, ...], png: str | None, csv_path: str | None, out_format: str, workers: int,
            in_format: str | None, title: str | None, weight: float, roles: bool | None, mode: str) -> None:
-    """Similarity matrix of SEC files, like the paper's Fig. 9 (labels from each file's label, id or name)."""
+    """Similarity matrix of SEC files, like the paper's figure 9 (labels from each file's label, id or name)."""
     from ..similarity import similarity_matrix
 
     secs, labels = [], []

@@ -142,7 +142,7 @@ def classify(files: tuple[str, ...], models: tuple[str, ...], out_format: str, i
 @click.option("--dpi", type=click.IntRange(min=20, max=600), default=120, show_default=True, help="PNG resolution.")
 @handle_errors
 def render(file: str, output: str, in_format: str | None, title: str | None, informative: bool, dpi: int) -> None:
-    """Draw a SEC as in the paper's Fig. 1: the event-chain table and one graph per key event."""
+    """Draw a SEC as in the paper's figure 1: the event-chain table and one graph per key event."""
     from ..drawing import render as draw
 
     sec = read_sec(file, in_format)
