@@ -95,6 +95,8 @@ def _nums(texts: Sequence[str]) -> tuple[float, ...]:
 
 
 _EXTRA_CACHE: dict[str, tuple[dict[str, Any], bool]] = {}
+#: the key built from each childless <key> element's attributes (see :meth:`_Reader._key`)
+_KEY_CACHE: dict[tuple[tuple[str, str], ...], "_Key"] = {}
 
 
 def _extra(text: str) -> dict[str, Any]:
@@ -413,6 +415,13 @@ class _Reader:
         del root[:done]
 
     def _key(self, elem: Any) -> None:
+        # a <key> without children is fully described by its attributes: files repeat the same
+        # declarations (ours: 57 in every sheet), so each distinct one is checked and built once
+        sig = tuple(elem.items()) if not len(elem) else None
+        known = _KEY_CACHE.get(sig) if sig is not None else None
+        if known is not None and known.id not in self.keys:
+            self.keys[known.id] = known
+            return
         kid = elem.get("id")
         line = elem.sourceline
         if not kid:
@@ -431,7 +440,9 @@ class _Reader:
                 default = _convert("".join(d.itertext()), typ)
             except ValueError as exc:
                 raise self.fail(f"key {kid!r}: default {exc}", d.sourceline, "bad-value") from None
-        self.keys[kid] = _Key(kid, for_, name, typ, default)
+        key = self.keys[kid] = _Key(kid, for_, name, typ, default)
+        if sig is not None and len(_KEY_CACHE) < 4096:
+            _KEY_CACHE[sig] = key
 
     def _data_key(self, d: Any, where: str) -> _Key:
         kid = d.get("key")
