@@ -24,6 +24,7 @@ from sec_format.validation import iter_errors
 
 from _common import best
 
+
 def random_sec(n_nodes: int, n_rows: int, n_events: int, seed: int) -> sf.SEC:
     """A consistent random SEC: nodes appear/disappear, A exactly where a node is absent."""
     rng = random.Random(seed)
@@ -52,6 +53,7 @@ def random_sec(n_nodes: int, n_rows: int, n_events: int, seed: int) -> sf.SEC:
     events = [sf.Event(time=round(0.04 * k, 3), frame=k) for k in range(n_events)]
     return sf.SEC.from_rows(rows, nodes=nodes, events=events, id=f"random-{seed}")
 
+
 def small_manipulation(seed: int) -> sf.SEC:
     """A valid small document: a fundamental SEC renamed, with a table under the objects and event times."""
     from sec_format.fundamental import fundamental_secs
@@ -66,8 +68,10 @@ def small_manipulation(seed: int) -> sf.SEC:
     events = [sf.Event(time=round(k * rng.uniform(0.5, 1.5), 3)) for k in range(n)]
     return sec.replace(rows=rows, nodes=nodes, events=events, id=f"small-{seed}", manipulation=None)
 
+
 def report(name: str, ours: float, base: float, unit: str, target: str) -> None:
     print(f"{name:<46} ours {ours * 1e3:9.3f} ms  baseline {base * 1e3:9.3f} ms  ratio {ours / base:5.2f}x  ({target})")
+
 
 def bench_load_dump(tmp: Path) -> None:
     sec = random_sec(60, 300, 100, seed=1)
@@ -92,6 +96,7 @@ def bench_load_dump(tmp: Path) -> None:
     t_raw_dump = best(raw_dump, number=5)
     report("dump (canonical text, to file)", t_dump, t_raw_dump, "ms", "target <= 3x json.dump")
 
+
 def bench_validate() -> None:
     docs = [small_manipulation(s).to_dict() for s in range(200)]
     texts = [json.dumps(d) for d in docs]
@@ -114,6 +119,7 @@ def bench_validate() -> None:
     dt = time.perf_counter() - t0
     print(f"{'load 10,000 small documents (loads)':<46} {n / dt:9.0f} documents/s")
 
+
 def bench_startup() -> None:
     sec_exe = shutil.which("sec") or str(Path(sys.executable).parent / "sec")
 
@@ -128,6 +134,7 @@ def bench_startup() -> None:
     ours = timed([sec_exe, "--version"])
     base = timed([sys.executable, "-c", "import click"])
     report("start-up: sec --version (median of 15)", ours, base, "ms", "target <= 2x python -c 'import click'")
+
 
 def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
