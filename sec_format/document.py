@@ -139,13 +139,17 @@ def atomic_write(path: str | os.PathLike[str], data: str | bytes) -> None:
         fh.write(data.encode("utf-8") if isinstance(data, str) else data)
 
 
-def dump(sec: SEC, fp: str | os.PathLike[str] | IO[str]) -> None:
-    """Write the canonical JSON of ``sec`` to a path (atomically) or an open text file."""
-    text = dumps(sec)
+def write_text_to(fp: str | os.PathLike[str] | IO[str], text: str) -> None:
+    """Write ``text`` to a path (atomically) or to an open text file."""
     if isinstance(fp, (str, os.PathLike)):
         atomic_write(fp, text)
     else:
         fp.write(text)
+
+
+def dump(sec: SEC, fp: str | os.PathLike[str] | IO[str]) -> None:
+    """Write the canonical JSON of ``sec`` to a path (atomically) or an open text file."""
+    write_text_to(fp, dumps(sec))
 
 
 # ------------------------------------------------------------------ reading

@@ -182,10 +182,7 @@ def load_text(fp: str | os.PathLike[str] | IO[str]) -> SEC:
 
 
 def dump_text(sec: SEC, fp: str | os.PathLike[str] | IO[str]) -> None:
-    from .document import atomic_write
+    """Write the text table of ``sec`` to a path (atomically) or an open text file."""
+    from .document import write_text_to
 
-    text = dumps_text(sec)
-    if isinstance(fp, (str, os.PathLike)):
-        atomic_write(fp, text)
-    else:
-        fp.write(text)
+    write_text_to(fp, dumps_text(sec))
