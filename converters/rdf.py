@@ -413,16 +413,57 @@ def dumps_rdf(sec: SEC, format: str = "turtle") -> str:
 def loads_rdf(text: str | bytes, format: str = "turtle", *, file: str | None = None) -> SEC:
     """A SEC from RDF text; syntax errors become a one-line :class:`ReadError`."""
     fmt = _format_name(format)
-    g = rdflib.Graph()
-    try:
-        g.parse(data=text, format=FORMATS[fmt])
-    except Exception as exc:  # rdflib raises many unrelated exception types for bad syntax
-        msg = " ".join(str(exc).split())[:300] or type(exc).__name__
-        raise ReadError(f"not valid {fmt} RDF: {msg}", Location(file=file), "bad-rdf") from None
+    g = parse_rdf_text(text, FORMATS[fmt], file=file)
     try:
         return graph_to_sec(g)
     except ReadError as exc:
         raise exc.with_file(file) from None
+
+
+def parse_rdf_text(text: str | bytes, rdflib_format: str, *, file: str | None = None) -> rdflib.Graph:
+    """RDF text in an rdflib format as a graph, read without touching anything outside the text.
+
+    Syntax errors become a one-line :class:`ReadError` naming the file.
+    """
+    _refuse_outside_references(text, rdflib_format, file)
+    g = rdflib.Graph()
+    try:
+        g.parse(data=text, format=rdflib_format)
+    except Exception as exc:  # rdflib raises many unrelated exception types for bad syntax
+        msg = " ".join(str(exc).split())[:300] or type(exc).__name__
+        raise ReadError(f"not valid {rdflib_format} RDF: {msg}", Location(file=file), "bad-rdf") from None
+    return g
+
+
+def _refuse_outside_references(text: str | bytes, fmt: str, file: str | None) -> None:
+    """Nothing is read from outside the file: no remote JSON-LD contexts, no XML document types.
+
+    rdflib's JSON-LD parser would fetch a ``@context`` given as an IRI (``file:`` ones too),
+    and its RDF/XML parser accepts a DOCTYPE; both are refused before rdflib sees the text.
+    """
+    if fmt == "xml":
+        from .xmlsafe import check_no_doctype
+
+        check_no_doctype(text.encode("utf-8") if isinstance(text, str) else text, file)
+    elif fmt == "json-ld":
+        from ..document import decode_text, parse_json
+
+        data = parse_json(decode_text(text, file) if isinstance(text, bytes) else text, file)
+        stack = [data]
+        while stack:
+            node = stack.pop()
+            if isinstance(node, dict):
+                for key, value in node.items():
+                    if key == "@import" or (key == "@context" and _names_a_remote_context(value)):
+                        raise ReadError(f"JSON-LD {key} refers to a document outside the file; only inline "
+                                        "contexts are read", Location(file=file), "remote-context")
+                    stack.append(value)
+            elif isinstance(node, list):
+                stack.extend(node)
+
+
+def _names_a_remote_context(value: Any) -> bool:
+    return isinstance(value, str) or (isinstance(value, list) and any(isinstance(v, str) for v in value))
 
 
 def write_rdf(sec: SEC, path: str | os.PathLike[str] | IO[str], format: str | None = None, **_: Any) -> None:

@@ -178,3 +178,23 @@ def test_unreadable_rdf_is_a_read_error(tmp_path: Path) -> None:
     missing_id.remove((URIRef("https://w3id.org/sec/data/x/node/H"), SEC_NS.nodeId, None))
     with pytest.raises(ReadError, match="has no sec:nodeId"):
         graph_to_sec(missing_id)
+
+
+@pytest.mark.parametrize("name,fmt", [("remote-context.jsonld", "json-ld"), ("nested-remote-context.jsonld", "json-ld"),
+                                      ("doctype.rdf", "xml")])
+def test_nothing_is_read_from_outside_the_file(data_dir: Path, name: str, fmt: str,
+                                               monkeypatch: pytest.MonkeyPatch) -> None:
+    """Remote JSON-LD contexts and XML document types are refused before rdflib could fetch anything."""
+    import urllib.request
+
+    from sec_format.converters.rdf import read_rdf
+    from sec_format.errors import ReadError
+
+    def no_network(*a: object, **k: object) -> None:
+        raise AssertionError("the reader tried to open a URL")
+
+    monkeypatch.setattr(urllib.request, "urlopen", no_network)
+    with pytest.raises(ReadError) as info:
+        read_rdf(data_dir / "rdf" / name, fmt)
+    assert info.value.diagnostics[0].code in ("remote-context", "xml-doctype")
+    assert info.value.diagnostics[0].location.file.endswith(name)

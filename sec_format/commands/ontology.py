@@ -136,25 +136,14 @@ def export(fmt: str, output: str | None, alignment: bool) -> None:
 # ---------------------------------------------------------------------------- query
 def _data_graphs(files: tuple[str, ...]) -> list[Any]:
     """Each --data file as an rdflib graph: RDF files parsed, SEC documents converted."""
-    import rdflib
-
-    from ..converters.rdf import sec_to_graph
-    from ..errors import Location, ReadError
+    from ..converters.rdf import parse_rdf_text, sec_to_graph
+    from ..document import read_text_file
 
     graphs = []
     for path in files:
         ext = os.path.splitext(path)[1].lower()
         if ext in _RDF_EXTENSIONS:
-            from ..document import read_text_file
-
-            text = read_text_file(path)
-            g = rdflib.Graph()
-            try:
-                g.parse(data=text, format=_RDF_EXTENSIONS[ext])
-            except Exception as exc:  # rdflib's parsers raise assorted exception types
-                raise ReadError(f"not valid {_RDF_EXTENSIONS[ext]} RDF: {' '.join(str(exc).split())[:300]}",
-                                Location(file=path), "bad-rdf") from None
-            graphs.append(g)
+            graphs.append(parse_rdf_text(read_text_file(path), _RDF_EXTENSIONS[ext], file=path))
         else:
             graphs.append(sec_to_graph(read_sec(path)))
     return graphs
