@@ -263,6 +263,19 @@ def _one_line(exc: BaseException) -> str:
     return " ".join(str(exc).split())
 
 
+# strings, IRIs and comments of a SPARQL text: blanked out before looking for keywords
+_SPARQL_NOISE = re.compile(r'"""[\s\S]*?"""|\'\'\'[\s\S]*?\'\'\'|"(?:[^"\\\n]|\\.)*"|\'(?:[^\'\\\n]|\\.)*\''
+                           r'|<[^<>"{}|^`\\\s]*>|#[^\n]*')
+_SERVICE = re.compile(r"(?<![?$\w])SERVICE\b", re.IGNORECASE)
+
+
+def _refuse_service(sparql: str) -> None:
+    """Queries run on local data only: a federated ``SERVICE`` clause would reach the network."""
+    if _SERVICE.search(_SPARQL_NOISE.sub(" ", sparql)):
+        raise QueryError("SERVICE (a federated query) would reach the network; queries run on the ontology "
+                         "and local data only")
+
+
 def query(
     sparql: str,
     *,
@@ -277,6 +290,7 @@ def query(
     Turtle / N-Triples text) for this query only. ASK gives ``[{"result": bool}]``.
     Raises :class:`QueryError` with a one-line message for a bad query.
     """
+    _refuse_service(sparql)
     data = list(data)
     st = _data_store(data, alignment) if data else store(alignment)
     try:

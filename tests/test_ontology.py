@@ -332,3 +332,21 @@ def test_speed_budget() -> None:
         t = time.perf_counter()
         O.run_named(name)
         assert time.perf_counter() - t < 0.02, name
+
+
+@pytest.mark.parametrize("sparql", [
+    "SELECT * WHERE { SERVICE <http://127.0.0.1:9/sparql> { ?s ?p ?o } }",
+    "select * where { service silent ?endpoint { ?s ?p ?o } }",
+])
+def test_federated_queries_are_refused(sparql: str) -> None:
+    """Queries run on local data: a SERVICE clause would reach the network."""
+    from sec_format.ontology import QueryError, query
+
+    with pytest.raises(QueryError, match="SERVICE"):
+        query(sparql)
+
+
+def test_the_word_service_elsewhere_is_fine() -> None:
+    from sec_format.ontology import query
+
+    assert query('SELECT ?service WHERE { ?service rdfs:label "SERVICE" } # SERVICE <x>') == []
