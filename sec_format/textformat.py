@@ -109,9 +109,9 @@ def loads_text(text: str, *, file: str | None = None) -> SEC:
         diags = []
         for d in exc.diagnostics:
             loc = d.location
-            line = line_of.get(frozenset(loc.pair)) if loc.pair else None
+            at = line_of.get(frozenset(loc.pair)) if loc.pair else None
             diags.append(Diagnostic(d.code, d.message, d.severity,
-                                    Location(file=file, line=line, pair=loc.pair, event=loc.event, node=loc.node)))
+                                    Location(file=file, line=at, pair=loc.pair, event=loc.event, node=loc.node)))
         raise InvalidSEC(diags) from None
 
 
