@@ -16,7 +16,7 @@ import os
 import re
 from dataclasses import dataclass, field, replace
 from operator import itemgetter
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any, Callable, Literal, Mapping, Sequence
 
 import numpy as np
 
@@ -170,9 +170,8 @@ def _compile_builder(names: Sequence[str], to_id: Mapping[str, str]) -> _Builder
         nums: Any = _nums(texts(v)) if texts is not None else ()
         pose = traj = None
         if has_pose:
-            q = None if c_rot is None else nums[c_rot]
-            if mat is not None:
-                q = quaternion_from_matrix(q)
+            # a rotation matrix (mat) is cut at c_rot too and becomes a quaternion
+            q = None if c_rot is None else quaternion_from_matrix(nums[c_rot]) if mat is not None else nums[c_rot]
             f = (v["pose_frame"] or "") if frame else None
             pose = Pose(None if c_pos is None else nums[c_pos], q, None if f is None else to_id.get(f, f))
         if has_traj:
@@ -288,7 +287,7 @@ class _Reader:
             self.names[for_] = {k.id: k.name for k in self.keys.values() if k.for_ in (for_, "all")}
         self.ours = True
 
-    def _builder(self, kind: str, ids: tuple[str, ...]) -> "_Builder | None | bool":
+    def _builder(self, kind: str, ids: tuple[str, ...]) -> "_Builder | None | Literal[False]":
         """The cached builder for an element of ``kind`` with data keys ``ids``; False if a key is undeclared there."""
         names = self.names[kind]
         try:
@@ -345,14 +344,14 @@ class _Reader:
                 continue
             vals = {d.get("key"): d.text for d in c.iterchildren(_T_DATA)}
             keys = tuple(vals)
-            b = node_b.get(keys, False)
+            b: _Builder | None | Literal[False] = node_b.get(keys, False)
             if b is False:
                 b = builder("node", keys)
                 if b is False:
                     return self._graph(g)  # an undeclared key: the careful path names it
             if b is not None:
                 try:
-                    anns.append(b(vals, k, to_id.get(x, x), None))  # type: ignore[operator]
+                    anns.append(b(vals, k, to_id.get(x, x), None))
                 except (ValueError, TypeError, KeyError) as exc:
                     raise self._bad(f"node {x!r}", b, vals, exc, c.sourceline) from None
         edges = raw.edges
@@ -369,7 +368,7 @@ class _Reader:
                     return self._graph(g)
             if b is not None:
                 try:
-                    anns.append(b(vals, k, None, (to_id.get(s_, s_), to_id.get(t_, t_))))  # type: ignore[operator]
+                    anns.append(b(vals, k, None, (to_id.get(s_, s_), to_id.get(t_, t_))))
                 except (ValueError, TypeError, KeyError) as exc:
                     raise self._bad(f"edge {s_}-{t_}", b, vals, exc, c.sourceline) from None
         return raw
@@ -665,16 +664,19 @@ def _ours_to_sec(readers: Sequence[_Reader]) -> SEC:
     pres = np.zeros((n, n_events), dtype=bool)
     row_index: dict[tuple[int, int], int] = {}
     pair_idx = []
-    for r_i, (a, b, _) in enumerate(rows_meta):
+    for row_i, (a, b, _) in enumerate(rows_meta):
         if a not in pos or b not in pos:
             raise first.fail(f"row {a}-{b} names a node the node list does not hold", None, "graphml")
         ia, ib = pos[a], pos[b]
         pair_idx.append((ia, ib))
-        row_index[(ia, ib)] = row_index[(ib, ia)] = r_i
+        row_index[(ia, ib)] = row_index[(ib, ia)] = row_i
     touch: list[list[int]] = [[] for _ in rows_meta]
     events: list[Event] = []
     anns: list[tuple[int, Annotation]] = []
-    frame_of = lambda x: to_id.get(x, x)  # noqa: E731
+
+    def frame_of(x: str) -> str:
+        return to_id.get(x, x)
+
     for k, (reader, g) in enumerate(graphs):
         try:
             pres[[index[x] for x in g.nodes], k] = True

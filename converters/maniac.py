@@ -63,8 +63,8 @@ def read_sec_dat(path: str | os.PathLike[str], **_options: Any) -> SEC:
     try:
         text = data.decode("ascii")
     except UnicodeDecodeError as exc:
-        line = data.count(b"\n", 0, exc.start) + 1
-        raise ReadError("not a SEC.dat: non-ASCII bytes", Location(file=file, line=line), "maniac-dat") from None
+        bad_line = data.count(b"\n", 0, exc.start) + 1
+        raise ReadError("not a SEC.dat: non-ASCII bytes", Location(file=file, line=bad_line), "maniac-dat") from None
     order: list[str] = []
     seen_nodes: set[str] = set()
     rows: list[Row] = []

@@ -63,9 +63,8 @@ class RecoveryWarning(UserWarning):
 # ----------------------------------------------------------------- writing
 def _log_times(sec: SEC) -> list[int]:
     """Log time (ns) of each key event: its time when all times are usable, else one second per event."""
-    times = [e.time for e in sec.events]
-    usable = all(t is not None and math.isfinite(t) and 0 <= t < 9e9 for t in times) and all(
-        a <= b for a, b in zip(times, times[1:]))
+    times = [t for e in sec.events if (t := e.time) is not None and math.isfinite(t) and 0 <= t < 9e9]
+    usable = len(times) == sec.n_events and all(a <= b for a, b in zip(times, times[1:]))
     if usable:
         return [round(t * _NS) for t in times]
     return [k * _NS for k in range(sec.n_events)]
@@ -267,8 +266,7 @@ def read_mcap(path: str | os.PathLike[str], recover: bool = False) -> SEC:
     metadata: dict[str, dict[str, str]] = {}
     attachment: tuple[Attachment, int] | None = None
     for record in reader:
-        cls = type(record)
-        if cls is Message:
+        if type(record) is Message:
             cid = record.channel_id
             entry = channels.get(cid)
             if entry is None:
@@ -287,9 +285,9 @@ def read_mcap(path: str | os.PathLike[str], recover: bool = False) -> SEC:
                     _check_pose(d)
             except mm.BadMessage as exc:
                 raise mm.message_error(name, channel, schema, i, record.log_time, str(exc), reader.where) from None
-        elif cls is Schema:
+        elif type(record) is Schema:
             schemas.setdefault(record.id, record)
-        elif cls is Channel:
+        elif type(record) is Channel:
             ch = record
             if ch.id in channels:
                 continue
@@ -300,9 +298,9 @@ def read_mcap(path: str | os.PathLike[str], recover: bool = False) -> SEC:
             if kind_exp is not None:
                 mm.check_channel(name, ch, schema, kind_exp[1])
             channels[ch.id] = (ch, schema, kind_exp[0] if kind_exp else None)
-        elif cls is Metadata:
+        elif type(record) is Metadata:
             metadata[record.name] = record.metadata
-        elif cls is Attachment and record.name == ATTACHMENT_NAME:
+        elif type(record) is Attachment and record.name == ATTACHMENT_NAME:
             attachment = (record, reader.offset)
     loss = reader.loss
     if loss is not None and loss.any:

@@ -362,8 +362,7 @@ def extract(path: str | os.PathLike[str], topic: str = "/contacts", hand: str | 
             poses.update(t, parent, child, pos, q)
 
     for record in reader:
-        cls = type(record)
-        if cls is Message:
+        if type(record) is Message:
             a = record.channel_id
             if a == target:
                 # ---- the hot loop: one contact frame
@@ -417,7 +416,7 @@ def extract(path: str | os.PathLike[str], topic: str = "/contacts", hand: str | 
                 pose_message(a, record.log_time, record.data)
             elif a not in channels:
                 raise reader.error(f"message on channel {a}, which has no Channel record before it")
-        elif cls is Channel:
+        elif type(record) is Channel:
             ch = record
             sc = schemas.get(ch.schema_id) if ch.schema_id else None
             if ch.schema_id and sc is None:
@@ -437,9 +436,9 @@ def extract(path: str | os.PathLike[str], topic: str = "/contacts", hand: str | 
             elif sc is not None and sc.name in ROS2_TF_SCHEMAS:
                 ros2_decoders[ch.id] = _ros2_decoder(name, ch, sc)
                 pose_channels[ch.id] = _ROS2
-        elif cls is Schema:
+        elif type(record) is Schema:
             schemas.setdefault(record.id, record)
-        elif cls is Metadata:
+        elif type(record) is Metadata:
             if record.name == ROLES_METADATA:
                 meta_roles.update(record.metadata)
             elif record.name == GEOMETRY_METADATA:

@@ -26,11 +26,12 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-from typing import IO, Any, Iterable, Mapping
+from typing import IO, Any, Iterable, Iterator, Mapping, cast
 from urllib.parse import quote
 
 import rdflib
 from rdflib import RDF, XSD, Literal, Namespace, URIRef
+from rdflib.term import Identifier
 
 from ..errors import Location, ReadError
 from ..model import SEC
@@ -255,7 +256,7 @@ def _int(lit: Any, where: str) -> int:
     return value
 
 
-def _document(g: rdflib.Graph, chain: URIRef) -> dict[str, Any]:
+def _document(g: rdflib.Graph, chain: Identifier) -> dict[str, Any]:
     """The canonical JSON document of one event chain of ``g``."""
     where = f"event chain <{chain}>"
     doc: dict[str, Any] = {"format": "sec", "version": "1.0"}
@@ -264,7 +265,7 @@ def _document(g: rdflib.Graph, chain: URIRef) -> dict[str, Any]:
         if v is not None:
             doc[key] = str(v)
 
-    nodes = []
+    nodes: list[tuple[int, str, dict[str, Any]]] = []
     by_iri: dict[Any, str] = {}
     for n in g.objects(chain, SEC_NS.hasNode):
         w = f"node <{n}>"
@@ -303,7 +304,7 @@ def _document(g: rdflib.Graph, chain: URIRef) -> dict[str, Any]:
     if any(ev for _, ev in events):
         doc["events"] = [ev for _, ev in events]
 
-    rows = []
+    rows: list[tuple[int, dict[str, Any]]] = []
     for r in g.objects(chain, SEC_NS.hasRow):
         w = f"row <{r}>"
         a, b = _need(g, r, SEC_NS.firstNode, w), _need(g, r, SEC_NS.secondNode, w)
@@ -318,7 +319,7 @@ def _document(g: rdflib.Graph, chain: URIRef) -> dict[str, Any]:
     rows.sort(key=lambda t: t[0])
     doc["rows"] = [row for _, row in rows]
 
-    anns = []
+    anns: list[tuple[int, dict[str, Any]]] = []
     for a_iri in g.objects(chain, SEC_NS.hasAnnotation):
         w = f"annotation <{a_iri}>"
         ev_iri = _need(g, a_iri, SEC_NS.atEvent, w)
@@ -385,9 +386,11 @@ def _document(g: rdflib.Graph, chain: URIRef) -> dict[str, Any]:
     return doc
 
 
-def _chains(g: rdflib.Graph) -> list[URIRef]:
-    return sorted(c for c in g.subjects(RDF.type, SEC_NS.EventChain)
-                  if (c, RDF.type, SEC_NS.Prototype) not in g)
+def _chains(g: rdflib.Graph) -> list[Identifier]:
+    """The event chains of ``g`` (not the prototypes), in a fixed order."""
+    # rdflib types subjects as Node; in a (non-formula) Graph they are IRIs or blank nodes, which sort
+    chains = cast(Iterator[Identifier], g.subjects(RDF.type, SEC_NS.EventChain))
+    return sorted(c for c in chains if (c, RDF.type, SEC_NS.Prototype) not in g)
 
 
 def graphs_to_secs(g: rdflib.Graph) -> list[SEC]:

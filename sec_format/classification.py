@@ -323,9 +323,9 @@ def denoise(sec: SEC, *, gap: int = 1, min_run: int = 3, flicker: int = 1, focus
     fixed: dict[str, str] = {}
     for x, p in pres.items():
         q = list(p)
-        for a, b in _runs_of(p, "0"):
-            if a > 0 and b < n and b - a <= gap:
-                q[a:b] = "1" * (b - a)
+        for s_, e_ in _runs_of(p, "0"):
+            if s_ > 0 and e_ < n and e_ - s_ <= gap:
+                q[s_:e_] = "1" * (e_ - s_)
         fixed[x] = "1" * n if x in hands else "".join(q)
 
     def lasting(p: str) -> bool:
@@ -361,10 +361,10 @@ def denoise(sec: SEC, *, gap: int = 1, min_run: int = 3, flicker: int = 1, focus
             hop = {x for r in out_rows if set(r.pair) & touched and "T" in r.relations and r.changes
                    for x in r.pair}
             near = touched | hop | {h}
-            lasting = {x for x in keep if x not in hands and x not in near and fixed[x][0] != fixed[x][-1]}
-            if lasting and not (appearing or (appearing is None and not _changes_near(near, rows, fixed, sec))):
-                lasting = set()
-            wanted = near | lasting
+            stays = {x for x in keep if x not in hands and x not in near and fixed[x][0] != fixed[x][-1]}
+            if stays and not (appearing or (appearing is None and not _changes_near(near, rows, fixed, sec))):
+                stays = set()
+            wanted = near | stays
             keep = [x for x in keep if x in wanted]
     kept = set(keep)
     rows = [r for r in rows if set(r.pair) <= kept]
@@ -750,12 +750,14 @@ def classify(sec: SEC, models: Mapping[str, SEC] | Sequence[SEC] | None = None, 
     work = prepare(sec, denoise)
     hand = main_hand(work)
     segs: list[Classification] = []
+    spans: list[tuple[int, int]] = []  # the span of each of segs (when they come from the hand's primitives)
     if hand is not None:
         others = [h for h in work.hands if h != hand]
         base = work.without_nodes(others) if others else work
         for start, stop in base.primitive_spans(hand):
             part = base[start:stop]
             segs.append(_classify_segment(part, hand, (start, stop), prototypes))
+            spans.append((start, stop))
     if not segs:
         top = _classify_segment(work, hand, (0, work.n_events), prototypes)
         segs = [top]
@@ -763,14 +765,14 @@ def classify(sec: SEC, models: Mapping[str, SEC] | Sequence[SEC] | None = None, 
         main = segs[0]
         lead: tuple[str, ...] = ()
     else:
+        assert hand is not None  # several segments come only from the hand's primitive spans
         base = work.without_nodes([h for h in work.hands if h != hand]) if hand else work
-        contact = [sum(base[s.span[0]:s.span[1]].row(hand, x).count("T")  # type: ignore[index, arg-type]
-                       for x in base.node_ids if x != hand) for s in segs]
+        contact = [sum(base[a:b].row(hand, x).count("T") for x in base.node_ids if x != hand) for a, b in spans]
         i = max(range(len(segs)), key=lambda j: (contact[j], -j))
         main = segs[i]
         lead = (f"a sequence of {len(segs)} primitives: "
-                + ", ".join(f"#{j} key events {s.span[0]}-{s.span[1] - 1} {s.goal_category or '?'}"  # type: ignore[index]
-                            for j, s in enumerate(segs))
+                + ", ".join(f"#{j} key events {a}-{b - 1} {s.goal_category or '?'}"
+                            for j, (s, (a, b)) in enumerate(zip(segs, spans)))
                 + f"; the main one (most contact) is #{i}",)
     match = (_match(work.informative() if _informative_ok(work) else work, models, match_mode)
              if models else None)

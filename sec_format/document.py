@@ -344,8 +344,19 @@ def _events_quick(raw_events: Any) -> list[Event]:
                 and set(map(type, set_frames)) <= {int}):
             new = tuple.__new__
             return [new(Event, (t, f, None, _NO_EXTRA)) for t, f in zip(times, frames)]
-        raise _Bad
+        if len(set_times) + len(set_frames) != given or not set(map(type, set_times)) <= _NUMBER_TYPES:
+            raise _Bad
+        return [_event_slow(e) for e in raw_events]  # frames written as whole floats (1.0)
     return [_event_slow(e) for e in raw_events]
+
+
+def _integer(value: Any) -> int:
+    """A JSON Schema integer: an int, or a float without a fractional part (``2.0``)."""
+    if type(value) is int:
+        return value
+    if type(value) is float and value.is_integer():
+        return int(value)
+    raise _Bad
 
 
 def _event_slow(e: Any) -> Event:
@@ -354,8 +365,8 @@ def _event_slow(e: Any) -> Event:
     t, f = e.get("time"), e.get("frame")
     if t is not None and (isinstance(t, bool) or not isinstance(t, (int, float))):
         raise _Bad
-    if f is not None and (isinstance(f, bool) or not isinstance(f, int)):
-        raise _Bad
+    if f is not None:
+        f = _integer(f)
     if ("time" in e and t is None) or ("frame" in e and f is None) or ("confidence" in e and e["confidence"] is None):
         raise _Bad
     has_conf = "confidence" in e
@@ -396,8 +407,8 @@ def _bad_list(doc: Mapping[str, Any]) -> list[Any]:
 def _annotation(a: Any) -> Annotation:
     if not isinstance(a, dict) or not a.keys() <= _ANN_KEYS:
         raise _Bad
-    event = a.get("event")
-    if isinstance(event, bool) or not isinstance(event, int) or event < 0:
+    event = _integer(a.get("event"))
+    if event < 0:
         raise _Bad
     if ("node" in a) == ("pair" in a):
         raise _Bad

@@ -81,14 +81,14 @@ def _relabel_tree_bnodes(g: rdflib.Graph) -> rdflib.Graph | None:
 
     try:
         bnodes = {t for triple in g for t in triple if isinstance(t, BNode)}
-        mapped = {b: BNode(name(b)) for b in bnodes}
+        mapped: dict[rdflib.term.Node, rdflib.term.Node] = {b: BNode(name(b)) for b in bnodes}
     except RecursionError:
         return None
     if len(set(mapped.values())) != len(mapped):
         return None
     out = rdflib.Graph()
-    for triple in g:
-        out.add(tuple(mapped.get(t, t) for t in triple))  # type: ignore[arg-type]
+    for s_, p_, o_ in g:
+        out.add((mapped.get(s_, s_), mapped.get(p_, p_), mapped.get(o_, o_)))
     return out
 
 
@@ -128,7 +128,7 @@ def rdfxml_from_turtle(turtle: str) -> str:
     for subject in sorted(set(canon.subjects()), key=sort_key):
         lines.append(f"  <rdf:Description {node_attr(subject, True)}>")
         for p, o in sorted(canon.predicate_objects(subject), key=lambda po: (str(po[0]), po[1].n3())):
-            q = qname(URIRef(p))
+            q = qname(URIRef(str(p)))
             if isinstance(o, Literal):
                 attr = ""
                 if o.language:

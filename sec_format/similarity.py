@@ -76,6 +76,8 @@ MODES = ("relations", "events")
 #: SECs up to this size (after reduction) take the plain-Python path: numpy's per-call cost dominates there
 _SMALL_ROWS = 3
 _SMALL_COLUMNS = 16
+#: the small-SEC path's plain-Python copy of an Encoded: codes as lists, (N, T) bit masks per row, kinds, tags
+_PyCopy = tuple[list[list[int]], list[tuple[int, int]], list[int], list[float]]
 _ROLE_CLASS = {"hand": 0, "background": 2}  # object and tool: 1 (a tool takes the hand's place in kind, not role)
 
 
@@ -96,11 +98,11 @@ class Encoded:
     kinds: np.ndarray
     has_hand: bool
     #: per row a number in (0, 1) fixed by its content and kind (breaks ties the same way from both sides)
-    tags: np.ndarray = field(repr=False, compare=False, default=None)  # type: ignore[assignment]
+    tags: np.ndarray = field(init=False, repr=False, compare=False)  # derived in __post_init__, never passed
     #: how rows are compared: "relations" (on the shared key-event timeline) or "events" (each row's own changes)
     mode: str = "relations"
     #: plain-Python copies for the small-SEC path (codes as lists, (N, T) bit masks per row, kinds, tags)
-    py: tuple | None = field(repr=False, compare=False, default=None)  # type: ignore[type-arg]
+    py: _PyCopy | None = field(repr=False, compare=False, default=None)
     #: events mode: each row's relations with repeats collapsed (N N T T N -> N T N), padded with 3, and lengths
     ev: np.ndarray | None = field(repr=False, compare=False, default=None)
     ev_len: np.ndarray | None = field(repr=False, compare=False, default=None)
@@ -501,14 +503,16 @@ def _temporal(a: Encoded, b: Encoded, ri: np.ndarray, ci: np.ndarray, gap: float
     return min(1.0, max(0.0, score)), pairs
 
 
-def _small(a: Encoded, b: Encoded, roles: bool | None) -> tuple[list[int], list[int], list[float], list[list[float]]]:
+def _small(a: Encoded, b: Encoded, pa: _PyCopy, pb: _PyCopy,
+           roles: bool | None) -> tuple[list[int], list[int], list[float], list[list[float]]]:
     """The small-SEC path: the same numbers as the numpy path, computed with ints and bit masks.
 
+    ``pa`` and ``pb`` are ``a.py`` and ``b.py``, checked present by the caller.
     Returns the assignment (rows of a, rows of b), the matched row
     similarities and the column-similarity table.
     """
-    rows_a, masks_a, kinds_a, tags_a = a.py
-    rows_b, masks_b, kinds_b, tags_b = b.py
+    rows_a, masks_a, kinds_a, tags_a = pa
+    rows_b, masks_b, kinds_b, tags_b = pb
     ra, rb = len(rows_a), len(rows_b)
     la, lb = len(rows_a[0]), len(rows_b[0])
     longer = la if la > lb else lb
@@ -597,7 +601,7 @@ def _compare(a: Encoded, b: Encoded, weight: float, gap: float, roles: bool | No
     ra, la = a.codes.shape
     rb, lb = b.codes.shape
     if a.py is not None and b.py is not None:
-        ri_l, ci_l, matched, colsim = _small(a, b, roles)
+        ri_l, ci_l, matched, colsim = _small(a, b, a.py, b.py, roles)
         spatial = min(1.0, math.fsum(matched) / _norm(ra, rb))
         table = _align_table(colsim, gap)
         temporal = min(1.0, max(0.0, table[-1][-1] / _norm(la, lb)))

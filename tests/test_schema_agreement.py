@@ -99,3 +99,20 @@ def test_fast_reader_and_schema_agree(mutations: list) -> None:
 
 def test_base_document_is_valid() -> None:
     assert quick_build(BASE) is not None and not _schema_diagnostics(BASE)
+
+
+def test_whole_floats_are_integers_as_in_json_schema() -> None:
+    """JSON Schema's integer admits 2.0; the fast reader reads it as 2 (and a huge one as out of range)."""
+    doc = copy.deepcopy(BASE)
+    doc["annotations"][0]["event"] = 1.0
+    doc["events"][1]["frame"] = 3.0
+    sec = quick_build(doc)
+    assert sec is not None and sec.annotations[0].event == 1 and sec.events[1].frame == 3
+    doc["annotations"][0]["event"] = float(2**70)
+    assert not _schema_diagnostics(doc)
+    try:
+        quick_build(doc)
+    except InvalidSEC as exc:
+        assert [d.code for d in exc.diagnostics] == ["annotation-event"]
+    else:
+        raise AssertionError("an annotation far past the last key event was accepted")

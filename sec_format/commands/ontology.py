@@ -12,7 +12,7 @@ import io
 import json
 import os
 import sys
-from typing import Any
+from typing import Any, cast
 
 import click
 
@@ -105,7 +105,8 @@ def _export_text(fmt: str, alignment: bool) -> str:
     if fmt == "nt":
         import pyoxigraph as ox
 
-        raw = O.store(alignment).dump(format=ox.RdfFormat.N_TRIPLES, from_graph=ox.DefaultGraph())
+        # pyoxigraph's stub types dump() as bytes | None; without an output it always returns the bytes
+        raw = cast(bytes, O.store(alignment).dump(format=ox.RdfFormat.N_TRIPLES, from_graph=ox.DefaultGraph()))
         return "".join(sorted(raw.decode("utf-8").splitlines(keepends=True)))
     g = O.graph(alignment)
     if fmt == "jsonld":
