@@ -344,18 +344,14 @@ def _document(g: rdflib.Graph, chain: Identifier) -> dict[str, Any]:
                     pose[key] = _py(v, w)
             f = _one(g, p, SEC_NS.poseFrame, w)
             if f is not None:
-                if f not in by_iri:
-                    raise ReadError(f"{w}: pose frame is not a node of the chain")
-                pose["frame"] = by_iri[f]
+                pose["frame"] = _lookup(by_iri, f, f"{w}: pose frame is not a node of the chain")
             ann["pose"] = pose
         t = _one(g, a_iri, SEC_NS.hasTrajectory, w)
         if t is not None:
             traj: dict[str, Any] = {}
             pat = _one(g, t, SEC_NS.trajectoryPattern, w)
             if pat is not None:
-                if pat not in _INV_PATTERN:
-                    raise ReadError(f"{w}: unknown trajectory pattern {pat}")
-                traj["pattern"] = _INV_PATTERN[pat]
+                traj["pattern"] = _lookup(_INV_PATTERN, pat, f"{w}: unknown trajectory pattern {pat}")
             dyn = _one(g, t, SEC_NS.dynamic, w)
             if dyn is not None:
                 traj["dynamic"] = bool(_py(dyn, w))
@@ -365,9 +361,7 @@ def _document(g: rdflib.Graph, chain: Identifier) -> dict[str, Any]:
             ann["trajectory"] = traj
         shape = _one(g, a_iri, SEC_NS.handShape, w)
         if shape is not None:
-            if shape not in _INV_SHAPE:
-                raise ReadError(f"{w}: unknown hand shape {shape}")
-            ann["hand_shape"] = _INV_SHAPE[shape]
+            ann["hand_shape"] = _lookup(_INV_SHAPE, shape, f"{w}: unknown hand shape {shape}")
         extra = _one(g, a_iri, SEC_NS.extra, w)
         if extra is not None:
             ann["extra"] = _py(extra, w)
@@ -421,6 +415,14 @@ def loads_rdf(text: str | bytes, format: str = "turtle", *, file: str | None = N
         return graph_to_sec(g)
     except ReadError as exc:
         raise exc.with_file(file) from None
+
+
+def _lookup(table: Mapping[Any, str], value: Any, error: str) -> str:
+    """``table[value]``, or a ReadError with the message ``error``."""
+    try:
+        return table[value]
+    except KeyError:
+        raise ReadError(error) from None
 
 
 def parse_rdf_text(text: str | bytes, rdflib_format: str, *, file: str | None = None) -> rdflib.Graph:
