@@ -27,6 +27,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from typing import Iterable
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
@@ -157,26 +158,25 @@ def bench_write(n: int, workdir: Path) -> dict[str, float]:
             for t, p, tc in data:
                 log.contact(ch, t, p, tc)
 
-    def bare() -> None:
-        with open(workdir / "w_bare.mcap", "wb") as f:
+    def bare_writer(name: str, bodies: Iterable[tuple[int, bytes]]) -> None:
+        """The bare mcap Writer on one contact channel, fed (log time, message bytes)."""
+        with open(workdir / name, "wb") as f:
             w = Writer(f)
             w.start()
             sid = w.register_schema(mm.CONTACT_FRAME, "jsonschema", mm.schema_bytes(mm.CONTACT_FRAME))
             ch = w.register_channel("/contacts", "json", sid)
-            for (t, _, _), body in zip(data, encoded):
+            for t, body in bodies:
                 w.add_message(ch, t, body, t)
             w.finish()
 
+    def bare() -> None:
+        bare_writer("w_bare.mcap", ((t, body) for (t, _, _), body in zip(data, encoded)))
+
     def bare_json() -> None:
-        with open(workdir / "w_bare_json.mcap", "wb") as f:
-            w = Writer(f)
-            w.start()
-            sid = w.register_schema(mm.CONTACT_FRAME, "jsonschema", mm.schema_bytes(mm.CONTACT_FRAME))
-            ch = w.register_channel("/contacts", "json", sid)
-            for t, p, tc in data:
-                w.add_message(ch, t, json.dumps({"timestamp": {"sec": t // 10**9, "nsec": t % 10**9}, "present": p,
-                                                 "touching": tc}, separators=(",", ":")).encode(), t)
-            w.finish()
+        bare_writer("w_bare_json.mcap", (
+            (t, json.dumps({"timestamp": {"sec": t // 10**9, "nsec": t % 10**9}, "present": p, "touching": tc},
+                           separators=(",", ":")).encode())
+            for t, p, tc in data))
 
     t_bare, _ = best_of(bare, 2)
     t_ours, _ = best_of(ours, 2)

@@ -110,10 +110,9 @@ def sec_to_graph(sec: SEC, graph: rdflib.Graph | None = None, *, base: str | Non
     g.bind("doc", Namespace(d))
     add = g.add
     add((chain, RDF.type, SEC_NS.EventChain))
-    if "id" in doc:
-        add((chain, SEC_NS.chainId, Literal(doc["id"])))
-    if "label" in doc:
-        add((chain, SEC_NS.chainLabel, Literal(doc["label"])))
+    for key, prop in (("id", SEC_NS.chainId), ("label", SEC_NS.chainLabel)):
+        if key in doc:
+            add((chain, prop, Literal(doc[key])))
     if "manipulation" in doc:
         add((chain, SEC_NS.manipulationName, Literal(doc["manipulation"])))
         cls = _claimed_class(doc["manipulation"])
@@ -195,10 +194,9 @@ def sec_to_graph(sec: SEC, graph: rdflib.Graph | None = None, *, base: str | Non
             pose = ann["pose"]
             add((a_iri, SEC_NS.hasPose, p))
             add((p, RDF.type, SEC_NS.PoseDescriptor))
-            if "position" in pose:
-                add((p, SEC_NS.position, _jsonlit(pose["position"])))
-            if "orientation" in pose:
-                add((p, SEC_NS.orientation, _jsonlit(pose["orientation"])))
+            for key, prop in (("position", SEC_NS.position), ("orientation", SEC_NS.orientation)):
+                if key in pose:
+                    add((p, prop, _jsonlit(pose[key])))
             if "frame" in pose:
                 add((p, SEC_NS.poseFrame, node_iri[pose["frame"]]))
         if "trajectory" in ann:
