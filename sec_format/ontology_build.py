@@ -34,7 +34,13 @@ _PREFIXES = {
     "owl": "http://www.w3.org/2002/07/owl#",
     "soma": "http://www.ease-crc.org/ont/SOMA.owl#",
     "dul": "http://www.ontologydesignpatterns.org/ont/dul/DUL.owl#",
+    "vann": "http://purl.org/vocab/vann/",
+    "foaf": "http://xmlns.com/foaf/0.1/",
 }
+
+# owl:Axiom annotations point back at the restriction they annotate; that edge does not make it shared
+_BACK_EDGES = (URIRef("http://www.w3.org/2002/07/owl#annotatedTarget"),
+               URIRef("http://www.w3.org/2002/07/owl#annotatedSource"))
 
 
 def _ontology_dir() -> Path:
@@ -53,7 +59,7 @@ def _relabel_tree_bnodes(g: rdflib.Graph) -> rdflib.Graph | None:
     """
     parents: dict[BNode, tuple[rdflib.term.Node, rdflib.term.Node]] = {}
     for s_, p_, o_ in g:
-        if isinstance(o_, BNode):
+        if isinstance(o_, BNode) and p_ not in _BACK_EDGES:
             if o_ in parents:
                 return None
             parents[o_] = (s_, p_)
