@@ -1,7 +1,8 @@
 """A SEC document as RDF instance data of the SEC ontology, and back.
 
 Mapping (terms of ``https://w3id.org/sec/ontology#``; ``<d>`` is the document
-IRI ``https://w3id.org/sec/data/<id>/``, see :func:`document_iri`)::
+IRI, by default ``https://w3id.org/sec/data/sha256-<16 hex of the content>/<id>/``,
+or the ``base`` given to :func:`to_graph`; see :func:`document_iri`)::
 
     <d>                 a sec:EventChain ; sec:chainId ; sec:chainLabel ; sec:manipulationName ;
                         sec:claimedManipulation <ontology class> ; sec:eventCount ; sec:extra (meta, JSON)
@@ -17,15 +18,28 @@ IRI ``https://w3id.org/sec/data/<id>/``, see :func:`document_iri`)::
     .../trajectory      a sec:TrajectoryDescriptor ; sec:trajectoryPattern ; sec:dynamic ; sec:trajectoryDetails
 
 The mapping starts from the canonical JSON document (SPEC 8.1) and reading
-rebuilds that document, so ``read_rdf(write_rdf(sec))`` equals ``sec``.
-Data is valid under ``ontology/shapes.ttl``.
+rebuilds that document, so ``read_rdf(write_rdf(sec))`` equals ``sec``:
+JSON values the ontology does not model are ``xsd:string`` literals holding
+JSON text; whole numbers are ``xsd:integer`` and other numbers ``xsd:double``
+written with Python's shortest round-tripping ``repr``. Turtle and N-Triples
+are written and read with pyoxigraph (linear time, exact lexical forms,
+escaped control characters); RDF/XML refuses text XML cannot hold.
+Reading refuses malformed IRIs, ill-typed literals, non-finite numbers, cells
+that contradict their row's relations string and a ``claimedManipulation``
+that is no manipulation class (or disagrees with ``manipulationName``), each
+as a :class:`~sec_format.errors.ReadError` naming the file and, where it can,
+the line. Data is valid under ``ontology/shapes.ttl``.
 """
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
+import logging
+import math
 import os
+import re
 from typing import IO, Any, Iterable, Iterator, Mapping, cast
 from urllib.parse import quote
 
@@ -36,8 +50,8 @@ from rdflib.term import Identifier
 from ..errors import Location, ReadError
 from ..model import SEC
 
-__all__ = ["SEC_NS", "DATA_BASE", "FORMATS", "document_iri", "sec_to_graph", "graph_to_sec", "graphs_to_secs",
-           "write_rdf", "read_rdf", "dumps_rdf", "loads_rdf"]
+__all__ = ["SEC_NS", "DATA_BASE", "FORMATS", "document_iri", "to_graph", "sec_to_graph", "secs_to_graph",
+           "graph_to_sec", "graphs_to_secs", "write_rdf", "read_rdf", "dumps_rdf", "loads_rdf", "parse_rdf_text"]
 
 SEC_NS = Namespace("https://w3id.org/sec/ontology#")
 DATA_BASE = "https://w3id.org/sec/data/"
@@ -74,18 +88,47 @@ def _format_name(fmt: str | None, path: str | os.PathLike[str] | None = None) ->
 
 
 def _jsonlit(value: Any) -> Literal:
-    return Literal(json.dumps(value, ensure_ascii=False, sort_keys=True, separators=(",", ":"), allow_nan=False),
-                   datatype=JSON)
+    """JSON text as an ``xsd:string`` literal (OWL 2 DL has no rdf:JSON datatype)."""
+    return Literal(json.dumps(value, ensure_ascii=False, sort_keys=True, separators=(",", ":"), allow_nan=False))
 
 
-def document_iri(doc: Mapping[str, Any]) -> str:
-    """The IRI of a document's event chain: from its ``id``, or a content hash when it has none."""
+def _number(value: Any) -> Literal:
+    """A JSON number as ``xsd:integer`` (whole numbers) or ``xsd:double`` written with ``repr`` (exact)."""
+    if isinstance(value, int) and not isinstance(value, bool):
+        return Literal(str(value), datatype=XSD.integer)
+    x = float(value)
+    if not math.isfinite(x):
+        raise ValueError(f"{value!r} is not a finite number; RDF data of the SEC ontology holds finite numbers only")
+    return Literal(repr(x), datatype=XSD.double)
+
+
+# an absolute IRI without the characters RFC 3987 excludes (spaces, controls, <>"{}|\^`)
+_IRI = re.compile(r'^[A-Za-z][A-Za-z0-9+.\-]*:[^\x00-\x20<>"{}|\\^`\x7f-\x9f]*$')
+
+
+def _check_base(base: str) -> str:
+    if not _IRI.match(base):
+        raise ValueError(f"base IRI {base!r} is not an absolute IRI (no spaces, control characters or <>\"{{}}|\\^`)")
+    return base if base.endswith(("/", "#")) else base + "/"
+
+
+def document_iri(doc: Mapping[str, Any], base: str | None = None) -> str:
+    """The IRI of a document's event chain, distinct per document.
+
+    With ``base`` that IRI (a ``/`` is added unless it ends in ``/`` or ``#``).
+    By default ``https://w3id.org/sec/data/sha256-<16 hex>/<id>/``: a SHA-256
+    of the document's canonical JSON and its id (percent-encoded), so two
+    different documents with the same id get different IRIs, and the same
+    document always the same one. A document without id gets
+    ``https://w3id.org/sec/data/sha256-<16 hex>/``.
+    """
+    if base is not None:
+        return _check_base(base)
+    canonical = json.dumps(doc, sort_keys=True, ensure_ascii=False, separators=(",", ":"), allow_nan=False)
+    digest = hashlib.sha256(canonical.encode("utf-8")).hexdigest()[:16]
     if doc.get("id"):
-        slug = quote(str(doc["id"]), safe="")
-    else:
-        digest = hashlib.sha256(json.dumps(doc, sort_keys=True, ensure_ascii=False).encode("utf-8")).hexdigest()
-        slug = f"sha256-{digest[:16]}"
-    return f"{DATA_BASE}{slug}/"
+        return f"{DATA_BASE}sha256-{digest}/{quote(str(doc['id']), safe='')}/"
+    return f"{DATA_BASE}sha256-{digest}/"
 
 
 def _claimed_class(name: str) -> URIRef | None:
@@ -100,12 +143,17 @@ def _claimed_class(name: str) -> URIRef | None:
     return None
 
 
-def sec_to_graph(sec: SEC, graph: rdflib.Graph | None = None, *, base: str | None = None) -> rdflib.Graph:
-    """The SEC as RDF instance data (added to ``graph`` if given)."""
+def to_graph(sec: SEC, graph: rdflib.Graph | None = None, *, base: str | None = None) -> rdflib.Graph:
+    """The SEC as RDF instance data under its document IRI (added to ``graph`` if given).
+
+    ``base`` sets the document IRI (see :func:`document_iri`); by default it is
+    derived from the document's id and content, so many documents can share
+    one graph or store without their nodes, events and rows colliding.
+    """
     doc = sec.to_dict()
     g = graph if graph is not None else rdflib.Graph()
     g.bind("sec", SEC_NS)
-    d = base or document_iri(doc)
+    d = document_iri(doc, base)
     chain = URIRef(d)
     g.bind("doc", Namespace(d))
     add = g.add
@@ -121,7 +169,7 @@ def sec_to_graph(sec: SEC, graph: rdflib.Graph | None = None, *, base: str | Non
     if doc.get("meta"):
         add((chain, SEC_NS.extra, _jsonlit(doc["meta"])))
     n_events = sec.n_events
-    add((chain, SEC_NS.eventCount, Literal(n_events, datatype=XSD.nonNegativeInteger)))
+    add((chain, SEC_NS.eventCount, Literal(n_events, datatype=XSD.integer)))
 
     node_iri = {}
     for i, node in enumerate(doc["nodes"]):
@@ -130,7 +178,7 @@ def sec_to_graph(sec: SEC, graph: rdflib.Graph | None = None, *, base: str | Non
         add((chain, SEC_NS.hasNode, n))
         add((n, RDF.type, SEC_NS.Node))
         add((n, SEC_NS.nodeId, Literal(node["id"])))
-        add((n, SEC_NS.nodeIndex, Literal(i, datatype=XSD.nonNegativeInteger)))
+        add((n, SEC_NS.nodeIndex, Literal(i, datatype=XSD.integer)))
         add((n, SEC_NS.hasRole, SEC_NS[_ROLE[node["role"]]]))
         if "label" in node:
             add((n, SEC_NS.nodeLabel, Literal(node["label"])))
@@ -141,30 +189,41 @@ def sec_to_graph(sec: SEC, graph: rdflib.Graph | None = None, *, base: str | Non
         e = event_iri[k]
         add((chain, SEC_NS.hasKeyEvent, e))
         add((e, RDF.type, SEC_NS.KeyEvent))
-        add((e, SEC_NS.eventIndex, Literal(k, datatype=XSD.nonNegativeInteger)))
+        add((e, SEC_NS.eventIndex, Literal(k, datatype=XSD.integer)))
         if k + 1 < n_events:
             add((e, SEC_NS.nextEvent, event_iri[k + 1]))
         extra = dict(ev)
         if extra.get("time") is not None:
-            add((e, SEC_NS.time, Literal(float(extra.pop("time")), datatype=XSD.double)))
+            add((e, SEC_NS.time, _number(extra.pop("time"))))
         if extra.get("frame") is not None:
-            add((e, SEC_NS.frame, Literal(int(extra.pop("frame")), datatype=XSD.integer)))
+            add((e, SEC_NS.frame, Literal(str(int(extra.pop("frame"))), datatype=XSD.integer)))
         if extra.get("confidence") is not None:
-            add((e, SEC_NS.confidence, Literal(float(extra.pop("confidence")), datatype=XSD.double)))
+            add((e, SEC_NS.confidence, _number(extra.pop("confidence"))))
         if extra:
             add((e, SEC_NS.extra, _jsonlit(extra)))
+    return _rest_of_graph(g, sec, doc, d, chain, node_iri, event_iri)
+
+
+#: the old name of :func:`to_graph`
+sec_to_graph = to_graph
+
+
+def _rest_of_graph(g: rdflib.Graph, sec: SEC, doc: dict[str, Any], d: str, chain: URIRef,
+                   node_iri: dict[str, URIRef], event_iri: list[URIRef]) -> rdflib.Graph:
+    """Rows, cells and annotations of :func:`to_graph`."""
+    add = g.add
 
     for i, row in enumerate(doc["rows"]):
         r = URIRef(f"{d}row/{i}")
         a, b = row["pair"]
         add((chain, SEC_NS.hasRow, r))
         add((r, RDF.type, SEC_NS.Row))
-        add((r, SEC_NS.rowIndex, Literal(i, datatype=XSD.nonNegativeInteger)))
+        add((r, SEC_NS.rowIndex, Literal(i, datatype=XSD.integer)))
         add((r, SEC_NS.firstNode, node_iri[a]))
         add((r, SEC_NS.secondNode, node_iri[b]))
         add((r, SEC_NS.relations, Literal(row["relations"])))
         if row.get("confidence") is not None:
-            add((r, SEC_NS.confidence, Literal(float(row["confidence"]), datatype=XSD.double)))
+            add((r, SEC_NS.confidence, _number(row["confidence"])))
         for k, letter in enumerate(row["relations"]):
             c = URIRef(f"{d}row/{i}/{k}")
             add((r, SEC_NS.hasCell, c))
@@ -176,7 +235,7 @@ def sec_to_graph(sec: SEC, graph: rdflib.Graph | None = None, *, base: str | Non
         a_iri = URIRef(f"{d}annotation/{j}")
         add((chain, SEC_NS.hasAnnotation, a_iri))
         add((a_iri, RDF.type, SEC_NS.Annotation))
-        add((a_iri, SEC_NS.annotationIndex, Literal(j, datatype=XSD.nonNegativeInteger)))
+        add((a_iri, SEC_NS.annotationIndex, Literal(j, datatype=XSD.integer)))
         add((a_iri, SEC_NS.atEvent, event_iri[ann["event"]]))
         if "node" in ann:
             add((a_iri, SEC_NS.aboutNode, node_iri[ann["node"]]))
@@ -247,6 +306,65 @@ def _py(lit: Any, where: str) -> Any:
     return value
 
 
+def _json(lit: Any, where: str) -> Any:
+    """The value of a JSON-text literal (``xsd:string``; ``rdf:JSON`` as written by 1.0), nesting guarded."""
+    if not isinstance(lit, Literal) or (lit.datatype not in (None, XSD.string, JSON)) or lit.language:
+        raise ReadError(f"{where}: expected JSON text as an xsd:string literal, found {str(lit)[:40]!r}")
+    from ..document import parse_json
+
+    try:
+        return parse_json(str(lit))
+    except ReadError as exc:
+        raise ReadError(f"{where}: {exc.diagnostics[0].message} in the JSON literal {str(lit)[:40]!r}") from None
+
+
+_LETTER = {SEC_NS[v]: k for k, v in _REL.items()}
+
+
+def _check_cells(g: rdflib.Graph, row: Any, relations: str, event_index: dict[Any, int], where: str) -> None:
+    """A row's cells must say what its relations string says."""
+    for cell in g.objects(row, SEC_NS.hasCell):
+        ev = _one(g, cell, SEC_NS.atEvent, f"cell <{cell}>")
+        rel = _one(g, cell, SEC_NS.relation, f"cell <{cell}>")
+        if ev is None or rel is None:
+            continue
+        if ev not in event_index:
+            raise ReadError(f"{where}: cell <{cell}> is at a key event that is not one of the chain's")
+        k = event_index[ev]
+        letter = _LETTER.get(rel)
+        if letter is None:
+            raise ReadError(f"{where}: cell <{cell}> has the unknown relation {rel}")
+        if k >= len(relations) or relations[k] != letter:
+            have = relations[k] if k < len(relations) else "nothing"
+            raise ReadError(f"{where}: the cell at key event {k} says {letter} but the row's relations string "
+                            f"{relations!r} has {have} there", code="rdf-contradiction")
+
+
+def _check_claim(g: rdflib.Graph, chain: Any, name: str | None, where: str) -> None:
+    """``sec:claimedManipulation`` must be a manipulation class of the ontology and match ``manipulationName``."""
+    claimed = _one(g, chain, SEC_NS.claimedManipulation, where)
+    if claimed is None:
+        return
+    from .. import ontology
+
+    if not isinstance(claimed, URIRef) or str(claimed) not in _manipulation_classes():
+        what = ontology.label(str(claimed)) if isinstance(claimed, URIRef) else str(claimed)
+        raise ReadError(f"{where}: sec:claimedManipulation names {what!r} ({claimed}), which is no manipulation "
+                        "class of the ontology", code="rdf-contradiction")
+    if name is not None:
+        expected = _claimed_class(name)
+        if expected is not None and expected != claimed:
+            raise ReadError(f"{where}: sec:claimedManipulation is {ontology.local_name(str(claimed))} but "
+                            f"sec:manipulationName says {name!r}", code="rdf-contradiction")
+
+
+def _manipulation_classes() -> frozenset[str]:
+    from .. import ontology
+
+    rows = ontology.query("SELECT DISTINCT ?c WHERE { ?c rdfs:subClassOf* sec:Manipulation FILTER(isIRI(?c)) }")
+    return frozenset(r["c"] for r in rows)
+
+
 def _int(lit: Any, where: str) -> int:
     value = _py(lit, where)
     if isinstance(value, bool) or not isinstance(value, int):
@@ -290,7 +408,10 @@ def _document(g: rdflib.Graph, chain: Identifier) -> dict[str, Any]:
         ev: dict[str, Any] = {}
         extra = _one(g, e, SEC_NS.extra, w)
         if extra is not None:
-            ev.update(_py(extra, w))
+            value = _json(extra, w)
+            if not isinstance(value, dict):
+                raise ReadError(f"{w}: sec:extra is not a JSON object")
+            ev.update(value)
         for key, prop in (("time", SEC_NS.time), ("frame", SEC_NS.frame), ("confidence", SEC_NS.confidence)):
             v = _one(g, e, prop, w)
             if v is not None:
@@ -309,6 +430,7 @@ def _document(g: rdflib.Graph, chain: Identifier) -> dict[str, Any]:
         if a not in by_iri or b not in by_iri:
             raise ReadError(f"{w}: names a node that is not a node of the chain")
         row: dict[str, Any] = {"pair": [by_iri[a], by_iri[b]], "relations": str(_need(g, r, SEC_NS.relations, w))}
+        _check_cells(g, r, row["relations"], event_index, w)
         conf = _one(g, r, SEC_NS.confidence, w)
         if conf is not None:
             row["confidence"] = _py(conf, w)
@@ -339,7 +461,7 @@ def _document(g: rdflib.Graph, chain: Identifier) -> dict[str, Any]:
             for key, prop in (("position", SEC_NS.position), ("orientation", SEC_NS.orientation)):
                 v = _one(g, p, prop, w)
                 if v is not None:
-                    pose[key] = _py(v, w)
+                    pose[key] = _json(v, w)
             f = _one(g, p, SEC_NS.poseFrame, w)
             if f is not None:
                 pose["frame"] = _lookup(by_iri, f, f"{w}: pose frame is not a node of the chain")
@@ -355,14 +477,17 @@ def _document(g: rdflib.Graph, chain: Identifier) -> dict[str, Any]:
                 traj["dynamic"] = bool(_py(dyn, w))
             details = _one(g, t, SEC_NS.trajectoryDetails, w)
             if details is not None:
-                traj.update(_py(details, w))
+                value = _json(details, w)
+                if not isinstance(value, dict):
+                    raise ReadError(f"{w}: sec:trajectoryDetails is not a JSON object")
+                traj.update(value)
             ann["trajectory"] = traj
         shape = _one(g, a_iri, SEC_NS.handShape, w)
         if shape is not None:
             ann["hand_shape"] = _lookup(_INV_SHAPE, shape, f"{w}: unknown hand shape {shape}")
         extra = _one(g, a_iri, SEC_NS.extra, w)
         if extra is not None:
-            ann["extra"] = _py(extra, w)
+            ann["extra"] = _json(extra, w)
         idx = _one(g, a_iri, SEC_NS.annotationIndex, w)
         anns.append((_int(idx, w) if idx is not None else len(anns), ann))
     anns.sort(key=lambda t: t[0])
@@ -372,9 +497,10 @@ def _document(g: rdflib.Graph, chain: Identifier) -> dict[str, Any]:
     manip = _one(g, chain, SEC_NS.manipulationName, where)
     if manip is not None:
         doc["manipulation"] = str(manip)
+    _check_claim(g, chain, None if manip is None else str(manip), where)
     meta = _one(g, chain, SEC_NS.extra, where)
     if meta is not None:
-        doc["meta"] = _py(meta, where)
+        doc["meta"] = _json(meta, where)
     return doc
 
 
@@ -398,11 +524,50 @@ def graph_to_sec(g: rdflib.Graph) -> SEC:
     return SEC.from_dict(_document(g, chains[0]))
 
 
-def dumps_rdf(sec: SEC, format: str = "turtle") -> str:
-    """The SEC as RDF text in ``format`` (turtle, nt, json-ld, xml)."""
-    fmt = _format_name(format)
-    out = sec_to_graph(sec).serialize(format=FORMATS[fmt])
+_OX_FORMATS = {"turtle": "TURTLE", "nt": "N_TRIPLES", "xml": "RDF_XML"}
+# characters XML 1.0 cannot hold at all (RDF/XML output would be unreadable)
+_NOT_XML = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\ufffe\uffff\ud800-\udfff]")
+
+
+def _ox_term(term: Any) -> Any:
+    import pyoxigraph as ox
+
+    if isinstance(term, URIRef):
+        return ox.NamedNode(str(term))
+    if isinstance(term, rdflib.BNode):
+        return ox.BlankNode(str(term))
+    if term.language:
+        return ox.Literal(str(term), language=term.language)
+    if term.datatype is not None:
+        return ox.Literal(str(term), datatype=ox.NamedNode(str(term.datatype)))
+    return ox.Literal(str(term))
+
+
+def _serialize(g: rdflib.Graph, fmt: str) -> str:
+    """``g`` as text. Turtle and N-Triples through pyoxigraph: rdflib's Turtle writer rounds
+    doubles to 7 digits and its N-Triples writer leaves control characters unescaped."""
+    if fmt in ("turtle", "nt"):
+        import pyoxigraph as ox
+
+        triples = sorted((ox.Triple(_ox_term(s_), _ox_term(p_), _ox_term(o_)) for s_, p_, o_ in g), key=str)
+        prefixes = {p_: str(ns) for p_, ns in g.namespaces() if p_ in ("sec", "doc", "xsd")} if fmt == "turtle" else None
+        raw = ox.serialize(triples, format=getattr(ox.RdfFormat, _OX_FORMATS[fmt]), prefixes=prefixes)
+        return cast(bytes, raw).decode("utf-8")
+    if fmt == "xml":
+        for s_, p_, o_ in g:
+            for t in (s_, o_):
+                m = _NOT_XML.search(str(t))
+                if m:
+                    raise ValueError(f"{t.n3()[:60]} holds the character U+{ord(m.group()):04X}, which RDF/XML "
+                                     "cannot hold; write Turtle, N-Triples or JSON-LD instead")
+    out = g.serialize(format=FORMATS[fmt])
     return out if isinstance(out, str) else out.decode("utf-8")
+
+
+def dumps_rdf(sec: SEC, format: str = "turtle", *, base: str | None = None) -> str:
+    """The SEC as RDF text in ``format`` (turtle, nt, json-ld, xml) under ``base`` (see :func:`document_iri`)."""
+    fmt = _format_name(format)
+    return _serialize(to_graph(sec, base=base), fmt)
 
 
 def loads_rdf(text: str | bytes, format: str = "turtle", *, file: str | None = None) -> SEC:
@@ -423,18 +588,97 @@ def _lookup(table: Mapping[Any, str], value: Any, error: str) -> str:
         raise ReadError(error) from None
 
 
-def parse_rdf_text(text: str | bytes, rdflib_format: str, *, file: str | None = None) -> rdflib.Graph:
-    """RDF text in an rdflib format as a graph, read without touching anything outside the text.
+_OX_READ = {"turtle": "TURTLE", "nt": "N_TRIPLES", "xml": "RDF_XML", "n3": "N3", "trig": "TRIG", "nquads": "N_QUADS"}
+_OX_POSITION = re.compile(r"line (\d+)(?: between columns (\d+))?")
+_XSD_STRING = str(XSD.string)
 
-    Syntax errors become a one-line :class:`ReadError` naming the file.
+
+class _Quiet(logging.Filter):
+    """Drops rdflib's "Failed to convert Literal lexical form" records (a traceback per ill-typed literal)."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        return not record.getMessage().startswith("Failed to convert Literal")
+
+
+@contextlib.contextmanager
+def _quiet_rdflib() -> Iterator[None]:
+    log = logging.getLogger("rdflib.term")
+    quiet = _Quiet()
+    log.addFilter(quiet)
+    try:
+        yield
+    finally:
+        log.removeFilter(quiet)
+
+
+def _rdflib_term(term: Any) -> Any:
+    import pyoxigraph as ox
+
+    if isinstance(term, ox.NamedNode):
+        return URIRef(term.value)
+    if isinstance(term, ox.BlankNode):
+        return rdflib.BNode(term.value)
+    if isinstance(term, ox.Literal):
+        if term.language:
+            return Literal(term.value, lang=term.language)
+        dt = term.datatype.value
+        return Literal(term.value) if dt == _XSD_STRING else Literal(term.value, datatype=URIRef(dt))
+    raise ReadError(f"unsupported RDF term {term}")  # RDF-star triple terms
+
+
+def _line_of(text: str, needle: str) -> int | None:
+    i = text.find(needle)
+    return None if i < 0 else text.count("\n", 0, i) + 1
+
+
+def _check_terms(g: rdflib.Graph, text: str, file: str | None) -> None:
+    """Malformed IRIs, ill-typed literals and non-finite numbers are errors with the line."""
+    for triple in g:
+        for t in triple:
+            if isinstance(t, URIRef):
+                if not _IRI.match(str(t)):
+                    raise ReadError(f"malformed IRI <{str(t)[:80]}>", Location(file=file, line=_line_of(text, str(t))),
+                                    "bad-iri")
+            elif isinstance(t, Literal) and t.datatype is not None:
+                bad = bool(getattr(t, "ill_typed", False))
+                if not bad and t.datatype in (XSD.double, XSD.float, XSD.decimal):
+                    bad = not math.isfinite(float(t.toPython()))
+                if bad:
+                    raise ReadError(f"{str(t)[:40]!r} is not a valid (finite) {t.datatype.n3(g.namespace_manager)}",
+                                    Location(file=file, line=_line_of(text, f'"{t}"')), "bad-literal")
+
+
+def parse_rdf_text(text: str | bytes, rdflib_format: str, *, file: str | None = None) -> rdflib.Graph:
+    """RDF text as an rdflib graph, read without touching anything outside the text.
+
+    Turtle, N-Triples, RDF/XML (and N3, TriG, N-Quads) are parsed by pyoxigraph
+    in linear time; JSON-LD by rdflib. Syntax errors, malformed IRIs and
+    ill-typed literals become a one-line :class:`ReadError` naming the file and line.
     """
     _refuse_outside_references(text, rdflib_format, file)
     g = rdflib.Graph()
-    try:
-        g.parse(data=text, format=rdflib_format)
-    except Exception as exc:  # rdflib raises many unrelated exception types for bad syntax
-        msg = " ".join(str(exc).split())[:300] or type(exc).__name__
-        raise ReadError(f"not valid {rdflib_format} RDF: {msg}", Location(file=file), "bad-rdf") from None
+    raw = text.encode("utf-8") if isinstance(text, str) else text
+    with _quiet_rdflib():
+        if rdflib_format in _OX_READ:
+            import pyoxigraph as ox
+
+            try:
+                for quad in ox.parse(raw, format=getattr(ox.RdfFormat, _OX_READ[rdflib_format]),
+                                     base_iri="https://w3id.org/sec/data/"):
+                    g.add((_rdflib_term(quad.subject), _rdflib_term(quad.predicate), _rdflib_term(quad.object)))
+            except SyntaxError as exc:
+                msg = " ".join(str(exc).split())[:300]
+                m = _OX_POSITION.search(msg)
+                loc = Location(file=file, line=int(m.group(1)) if m else None,
+                               column=int(m.group(2)) + 1 if m and m.group(2) else None)
+                raise ReadError(f"not valid {rdflib_format} RDF: {msg}", loc, "bad-rdf") from None
+        else:
+            try:
+                g.parse(data=text, format=rdflib_format)
+            except Exception as exc:  # rdflib raises many unrelated exception types for bad syntax
+                msg = " ".join(str(exc).split())[:300] or type(exc).__name__
+                raise ReadError(f"not valid {rdflib_format} RDF: {msg}", Location(file=file), "bad-rdf") from None
+        _check_terms(g, text if isinstance(text, str) else raw.decode("utf-8", "replace"), file)
     return g
 
 
@@ -469,10 +713,14 @@ def _names_a_remote_context(value: Any) -> bool:
     return isinstance(value, str) or (isinstance(value, list) and any(isinstance(v, str) for v in value))
 
 
-def write_rdf(sec: SEC, path: str | os.PathLike[str] | IO[str], format: str | None = None, **_: Any) -> None:
-    """Write the SEC as RDF; the format comes from ``format`` or else the file extension (Turtle default)."""
+def write_rdf(sec: SEC, path: str | os.PathLike[str] | IO[str], format: str | None = None, *,
+              base: str | None = None, **_: Any) -> None:
+    """Write the SEC as RDF; the format comes from ``format`` or else the file extension (Turtle default).
+
+    ``base`` sets the document IRI (``sec convert -O base=IRI``); see :func:`document_iri`.
+    """
     fmt = _format_name(format, path if isinstance(path, (str, os.PathLike)) else None)
-    data = dumps_rdf(sec, fmt)
+    data = dumps_rdf(sec, fmt, base=base)
     if isinstance(path, (str, os.PathLike)):
         from ..document import atomic_write
 
@@ -490,8 +738,8 @@ def read_rdf(path: str | os.PathLike[str], format: str | None = None, **_: Any) 
 
 
 def secs_to_graph(secs: Iterable[SEC]) -> rdflib.Graph:
-    """Several SECs in one graph (each under its own document IRI)."""
+    """Several SECs in one graph, each under its own (content-derived) document IRI."""
     g = rdflib.Graph()
     for sec in secs:
-        sec_to_graph(sec, g)
+        to_graph(sec, g)
     return g

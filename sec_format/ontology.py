@@ -75,7 +75,7 @@ __all__ = [
 
 NAMESPACE = "https://w3id.org/sec/ontology#"
 ONTOLOGY_IRI = "https://w3id.org/sec/ontology"
-VERSION = "1.0.0"
+VERSION = "1.1.0"
 VERSION_IRI = f"{ONTOLOGY_IRI}/{VERSION}"
 ALIGNMENT_IRI = "https://w3id.org/sec/soma-alignment"
 
@@ -360,7 +360,16 @@ class Requirement:
 
 @dataclass(frozen=True)
 class Instantiation:
-    """One of the 26 instantiations of Table II with what the ontology says about it."""
+    """One of the 26 instantiations of Table II with what the ontology says about it.
+
+    ``index`` is the position in the toolkit's list (1-26, ``sec:listIndex``);
+    ``table_entry`` the Table II entry it belongs to (``sec:tableIndex``; the
+    type 3 instantiations share entries 23-26). ``uncertain`` is true when its
+    placement in the tree was inferred (an ``sec:uncertain`` axiom annotation);
+    ``uncertain_tools`` names the tools whose attribution was inferred.
+    ``grasp_goal`` is None for hand-only actions: grasp goal 1 belongs to their
+    hand-tool variants (``sec:HandToolAction``).
+    """
 
     name: str
     label: str
@@ -377,6 +386,9 @@ class Instantiation:
     uncertain: bool = False
     definition: str = ""
     iri: str = ""
+    table_entry: int = 0
+    requires_container: bool = False
+    uncertain_tools: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -436,20 +448,35 @@ def _restriction_values(prop: str) -> dict[str, list[str]]:
 
 
 @cache
+def _uncertain_axioms() -> tuple[tuple[str, str, str], ...]:
+    """(source class, property, target) of every subclass axiom annotated ``sec:uncertain true``.
+
+    ``target`` is the superclass IRI, or for a ``hasValue`` restriction the value's IRI.
+    """
+    rows = _select("""SELECT ?c ?p ?t WHERE {
+                          ?ax a owl:Axiom ; owl:annotatedSource ?c ; owl:annotatedProperty rdfs:subClassOf ;
+                              owl:annotatedTarget ?target ; sec:uncertain true .
+                          OPTIONAL { ?target owl:onProperty ?onp ; owl:hasValue ?v }
+                          BIND (COALESCE(?onp, rdfs:subClassOf) AS ?p)
+                          BIND (COALESCE(?v, ?target) AS ?t) }""")
+    return tuple((r["c"], r["p"], r["t"]) for r in rows)
+
+
+@cache
 def _requirements_by_iri() -> dict[str, Requirement]:
-    rows = _select("""SELECT ?r ?anchor ?kind ?detail ?dyn ?unc (GROUP_CONCAT(STR(?p); separator=" ") AS ?patterns) WHERE {
+    rows = _select("""SELECT ?r ?anchor ?kind ?detail ?dyn (GROUP_CONCAT(STR(?p); separator=" ") AS ?patterns) WHERE {
                           ?r a sec:Requirement ; sec:atAnchor ?anchor ; sec:requiresAnnotation ?kind .
                           OPTIONAL { ?r sec:requirementDetail ?detail }
                           OPTIONAL { ?r sec:requiresDynamic ?dyn }
-                          OPTIONAL { ?r sec:uncertain ?unc }
                           OPTIONAL { ?r sec:requiresPattern ?p }
-                      } GROUP BY ?r ?anchor ?kind ?detail ?dyn ?unc""")
+                      } GROUP BY ?r ?anchor ?kind ?detail ?dyn""")
+    uncertain = {t for _, p, t in _uncertain_axioms() if p == NAMESPACE + "hasRequirement"}
     notes = _notations()
     out = {}
     for r in rows:
         pats = tuple(sorted(notes[p] for p in (r["patterns"] or "").split()))
         out[r["r"]] = Requirement(notes[r["anchor"]], notes[r["kind"]], r["detail"] or "", pats,
-                                  bool(r["dyn"]), bool(r["unc"]), r["r"])
+                                  bool(r["dyn"]), r["r"] in uncertain, r["r"])
     return out
 
 
@@ -459,12 +486,13 @@ _ANCHOR_ORDER = ("before_touch", "first_touch", "continuous_contact", "just_befo
 @cache
 def _instantiations() -> tuple[Instantiation, ...]:
     base = query(named_query("instantiations"))
-    extra = {r["i"]: r for r in _select("""SELECT ?i ?index ?unc ?dyn (GROUP_CONCAT(?alt; separator="|") AS ?alts) WHERE {
-                    ?i sec:taxonomyLevel sec:InstantiationLevel ; sec:tableIndex ?index .
-                    OPTIONAL { ?i sec:uncertain ?unc }
+    extra = {r["i"]: r for r in _select("""SELECT ?i ?index ?entry ?dyn ?box (GROUP_CONCAT(?alt; separator="|") AS ?alts) WHERE {
+                    ?i sec:taxonomyLevel sec:InstantiationLevel ; sec:listIndex ?index ; sec:tableIndex ?entry .
                     OPTIONAL { ?i skos:altLabel ?alt }
                     BIND (EXISTS { ?i rdfs:subClassOf+ sec:DynamicManipulation } AS ?dyn)
-                 } GROUP BY ?i ?index ?unc ?dyn""")}
+                    BIND (EXISTS { ?i rdfs:subClassOf [ owl:onProperty sec:requiresContainer ; owl:hasValue true ] } AS ?box)
+                 } GROUP BY ?i ?index ?entry ?dyn ?box""")}
+    doubt = _uncertain_axioms()
     air = {r["manipulation"]: r["air_phases"] for r in query(named_query("air-phases"))}
     shapes = _restriction_values("sec:typicalHandShape")
     tools_ = _restriction_values("sec:typicalTool")
@@ -487,7 +515,9 @@ def _instantiations() -> tuple[Instantiation, ...]:
             dynamic=bool(x["dyn"]), requirements=tuple(rq), index=int(x["index"]),
             alt_labels=tuple(a for a in (x["alts"] or "").split("|") if a),
             air_phases=air.get(i), grasp_goal=local_name(grasp[i][0]) if i in grasp else None,
-            uncertain=bool(x["unc"]), definition=defs.get(i, ""), iri=i))
+            uncertain=any(c == i and p.endswith("#subClassOf") and t == row["goal_category"] for c, p, t in doubt),
+            definition=defs.get(i, ""), iri=i, table_entry=int(x["entry"]), requires_container=bool(x["box"]),
+            uncertain_tools=tuple(label(t) for c, p, t in doubt if c == i and p == NAMESPACE + "typicalTool")))
     return tuple(out)
 
 

@@ -184,9 +184,13 @@ def _check_requirement(sec: SEC, name: str, req: "Requirement", anchors: dict[st
     anns = [a for a in sec.annotations if a.event in events and _gives(a, req.kind)]
     where = (f"key event {events[0]}" if len(events) == 1 else f"key events {events[0]}-{events[-1]}")
     if not anns:
-        yield Diagnostic("claim-missing-annotation",
-                         f"{name} requires {_KIND_WORDS.get(req.kind, req.kind)} {_ANCHOR_WORDS.get(req.anchor, req.anchor)} "
-                         f"({where}), but no annotation there gives it", _E,
+        # a requirement the reconstruction inferred ("(?)" in Table IV) is a warning with its own code
+        code, severity, hedge = (("claim-uncertain-requirement", _W, "may require") if req.uncertain
+                                 else ("claim-missing-annotation", _E, "requires"))
+        yield Diagnostic(code,
+                         f"{name} {hedge} {_KIND_WORDS.get(req.kind, req.kind)} {_ANCHOR_WORDS.get(req.anchor, req.anchor)} "
+                         f"({where}), but no annotation there gives it"
+                         + (" (an uncertain requirement of the reconstructed Table IV)" if req.uncertain else ""), severity,
                          Location(event=events[0] if req.anchor != "before_touch" else events[-1], node=hand,
                                   path=("annotations",)))
         return

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import time
 
 import pytest
 import rdflib
@@ -319,19 +318,14 @@ def test_query_with_instance_data() -> None:
     assert O.query("SELECT ?c WHERE { ?c a sec:EventChain FILTER NOT EXISTS { ?c a sec:Prototype } }") == []
 
 
-def test_speed_budget() -> None:
+def test_store_loads_and_every_named_query_runs() -> None:
+    """Timings live in bench/bench_ontology.py (no timing assertions in tests)."""
     O.store.cache_clear()
     O._labels.cache_clear()
-    start = time.perf_counter()
     O.store()
-    O.label("Cut")
-    load = time.perf_counter() - start
-    assert load < 0.5
+    assert O.label("Cut") == "cut"
     for name in O.named_queries():
-        O.run_named(name)  # warm
-        t = time.perf_counter()
-        O.run_named(name)
-        assert time.perf_counter() - t < 0.02, name
+        assert isinstance(O.run_named(name), list)
 
 
 @pytest.mark.parametrize("sparql", [

@@ -33,7 +33,7 @@ def test_named_query_json(runner: CliRunner) -> None:
     res = runner.invoke(query, ["--name", "instantiations", "--format", "json"])
     assert res.exit_code == 0, res.output
     rows = json.loads(res.output)
-    assert len(rows) == 26 and rows[0] == {"instantiation": "hit / flick", "type": "hand-only action",
+    assert len(rows) == 26 and rows[0] == {"instantiation": "hit / flick", "entry": 1, "type": "hand-only action",
                                            "goal_category": "rearrange"}
 
 
@@ -97,7 +97,7 @@ def test_info(runner: CliRunner) -> None:
     res = runner.invoke(ontology, ["info", "--format", "json"])
     assert res.exit_code == 0, res.output
     info = json.loads(res.output)
-    assert info["iri"] == O.ONTOLOGY_IRI and info["version"] == "1.0.0"
+    assert info["iri"] == O.ONTOLOGY_IRI and info["version"] == "1.1.0"
     assert info["instantiations"] == 26 and info["goal_categories"] == 6
     assert "instantiations" in runner.invoke(ontology, ["info"]).output
 

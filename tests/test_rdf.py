@@ -11,6 +11,7 @@ from rdflib import RDF, Literal, URIRef
 from sec_format import ontology as O
 from sec_format.converters.rdf import (
     SEC_NS,
+    document_iri,
     dumps_rdf,
     graph_to_sec,
     graphs_to_secs,
@@ -61,7 +62,8 @@ def shapes() -> rdflib.Graph:
 
 
 def _conforms(data: rdflib.Graph, shapes: rdflib.Graph) -> tuple[bool, str]:
-    ok, _, text = pyshacl.validate(data, shacl_graph=shapes, advanced=True, allow_warnings=False)
+    # the ontology as extra graph, as shapes.ttl says (pyshacl -e sec.ttl)
+    ok, _, text = pyshacl.validate(data, shacl_graph=shapes, ont_graph=O.graph(), advanced=True, allow_warnings=False)
     return bool(ok), str(text)
 
 
@@ -96,12 +98,14 @@ def test_files_by_extension(stir: SEC, tmp_path: Path) -> None:
 
 def test_instance_data_is_linked_to_the_ontology(stir: SEC) -> None:
     g = sec_to_graph(stir)
-    chain = URIRef("https://w3id.org/sec/data/stir-01/")
+    chain = URIRef(document_iri(stir.to_dict()))
+    assert str(chain).startswith("https://w3id.org/sec/data/sha256-") and str(chain).endswith("/stir-01/")
     assert (chain, RDF.type, SEC_NS.EventChain) in g
     assert (chain, SEC_NS.claimedManipulation, SEC_NS.Stir) in g
-    brk = sec_to_graph(SEC.from_rows({"H,1": "NTN"}, nodes={"H": "hand", "1": "object"}, id="b", manipulation="Break"))
-    assert (URIRef("https://w3id.org/sec/data/b/"), SEC_NS.claimedManipulation, SEC_NS.Break) in brk
-    hand = URIRef("https://w3id.org/sec/data/stir-01/node/hand")
+    brk = sec_to_graph(SEC.from_rows({"H,1": "NTN"}, nodes={"H": "hand", "1": "object"}, id="b", manipulation="Break"),
+                       base="https://example.org/b/")
+    assert (URIRef("https://example.org/b/"), SEC_NS.claimedManipulation, SEC_NS.Break) in brk
+    hand = URIRef(f"{chain}node/hand")
     assert (hand, SEC_NS.hasRole, SEC_NS.HandRole) in g
     # ordered key events and one cell per row and event
     assert (URIRef(f"{chain}event/0"), SEC_NS.nextEvent, URIRef(f"{chain}event/1")) in g
@@ -130,8 +134,8 @@ def test_exported_data_passes_shacl(stir: SEC, shapes: rdflib.Graph, data_dir: P
 
 
 def test_shacl_catches_broken_data(stir: SEC, shapes: rdflib.Graph) -> None:
-    g = sec_to_graph(stir)
-    chain = "https://w3id.org/sec/data/stir-01/"
+    chain = "https://example.org/stir/"
+    g = sec_to_graph(stir, base=chain)
     g.set((URIRef(f"{chain}row/0"), SEC_NS.relations, Literal("NTXN")))  # bad letter and wrong length
     g.remove((URIRef(f"{chain}node/cup"), SEC_NS.hasRole, None))  # a node without role
     g.add((URIRef(f"{chain}annotation/0"), SEC_NS.handShape, SEC_NS.Touching))  # second, wrong hand shape
@@ -174,8 +178,9 @@ def test_unreadable_rdf_is_a_read_error(tmp_path: Path) -> None:
     empty.write_text("", encoding="utf-8")
     with pytest.raises(ReadError, match="found 0"):
         read_rdf(empty)
-    missing_id = sec_to_graph(SEC.from_rows({"H,1": "NTN"}, nodes={"H": "hand", "1": "object"}, id="x"))
-    missing_id.remove((URIRef("https://w3id.org/sec/data/x/node/H"), SEC_NS.nodeId, None))
+    missing_id = sec_to_graph(SEC.from_rows({"H,1": "NTN"}, nodes={"H": "hand", "1": "object"}, id="x"),
+                              base="https://example.org/x/")
+    missing_id.remove((URIRef("https://example.org/x/node/H"), SEC_NS.nodeId, None))
     with pytest.raises(ReadError, match="has no sec:nodeId"):
         graph_to_sec(missing_id)
 
