@@ -61,9 +61,23 @@ def shapes() -> rdflib.Graph:
     return rdflib.Graph().parse(data=O.text("shapes"), format="turtle")
 
 
-def _conforms(data: rdflib.Graph, shapes: rdflib.Graph) -> tuple[bool, str]:
-    # the ontology as extra graph, as shapes.ttl says (pyshacl -e sec.ttl)
-    ok, _, text = pyshacl.validate(data, shacl_graph=shapes, ont_graph=O.graph(), advanced=True, allow_warnings=False)
+def _manipulation_classes() -> rdflib.Graph:
+    """The part of the ontology the shapes read (the manipulation classes); the whole one also adds its
+    prototypes as event chains to validate, which makes pyshacl slow."""
+    g = rdflib.Graph()
+    level = URIRef(O.NAMESPACE + "taxonomyLevel")
+    owl_class = URIRef("http://www.w3.org/2002/07/owl#Class")
+    g.add((URIRef(O.ONTOLOGY_IRI), RDF.type, URIRef("http://www.w3.org/2002/07/owl#Ontology")))
+    for c, lvl in O.graph().subject_objects(level):
+        g.add((c, RDF.type, owl_class))
+        g.add((c, level, lvl))
+    return g
+
+
+def _conforms(data: rdflib.Graph, shapes: rdflib.Graph, ontology: bool = True) -> tuple[bool, str]:
+    if ontology:  # the manipulation classes a claim may name, in the data graph (shapes.ttl says so)
+        data = data + _manipulation_classes()
+    ok, _, text = pyshacl.validate(data, shacl_graph=shapes, advanced=True, allow_warnings=False)
     return bool(ok), str(text)
 
 
@@ -148,7 +162,7 @@ def test_shacl_catches_broken_data(stir: SEC, shapes: rdflib.Graph) -> None:
 
 
 def test_shacl_accepts_the_ontologys_prototypes(shapes: rdflib.Graph) -> None:
-    ok, report = _conforms(O.graph(), shapes)
+    ok, report = _conforms(O.graph(), shapes, ontology=False)  # the data is the ontology
     assert ok, report
 
 

@@ -16,7 +16,7 @@ from typing import Any, cast
 
 import click
 
-from ._common import EXIT_INVALID, EXIT_OK, fail, handle_errors, read_sec
+from ._common import EXIT_INVALID, EXIT_OK, EXIT_UNREADABLE, fail, handle_errors, read_sec
 
 _RDF_EXTENSIONS = {".ttl": "turtle", ".nt": "nt", ".jsonld": "json-ld", ".json-ld": "json-ld", ".rdf": "xml",
                    ".owl": "xml", ".n3": "n3", ".trig": "trig", ".nq": "nquads"}
@@ -73,25 +73,67 @@ def info(out_format: str) -> None:
 @ontology.command()
 @click.option("--alignment/--no-alignment", default=True, show_default=True,
               help="Include the SOMA alignment module.")
+@click.option("--only", "only", multiple=True, type=click.Choice(["reasoner", "profile", "report", "queries"]),
+              help="Run only these checks (repeatable); default all.")
+@click.option("--format", "out_format", type=click.Choice(["text", "json"]), default="text", show_default=True)
 @handle_errors
-def check(alignment: bool) -> None:
-    """Run the HermiT reasoner: exit 1 naming unsatisfiable classes, or if inconsistent."""
-    from .. import ontology as O
+def check(alignment: bool, only: tuple[str, ...], out_format: str) -> None:
+    """Check the ontology as a release: HermiT, OWL 2 DL profile, term report, query engines.
 
-    try:
-        report = O.check_consistency(alignment=alignment)
-    except O.OntologyError as exc:
-        fail(str(exc))
-        return
-    if not report.consistent:
-        click.echo("sec: the ontology is inconsistent (HermiT)", err=True)
-        sys.exit(EXIT_INVALID)
-    if report.unsatisfiable:
-        for iri in report.unsatisfiable:
-            click.echo(f"sec: unsatisfiable class: {iri}", err=True)
-        sys.exit(EXIT_INVALID)
-    click.echo(f"consistent, no unsatisfiable classes (HermiT, {report.seconds:.1f} s)")
-    sys.exit(EXIT_OK)
+    reasoner: HermiT through owlready2 (consistency, unsatisfiable classes; needs Java).
+    profile: the OWL API's OWL 2 DL profile checker (needs a JDK; Maven fetches
+    the OWL API once into ~/.cache/sec). report: ROBOT-style missing or duplicate
+    labels and definitions, missing rdfs:isDefinedBy. queries: every named query
+    gives the same rows in pyoxigraph and rdflib. Exits 1 when a check fails,
+    2 when a check cannot run.
+    """
+    from .. import ontology as O
+    from .. import ontology_checks as C
+
+    wanted = only or ("reasoner", "profile", "report", "queries")
+    results: dict[str, dict[str, Any]] = {}
+    failed = unavailable = False
+    for name in wanted:
+        try:
+            if name == "reasoner":
+                r = O.check_consistency(alignment=alignment)
+                results[name] = {"ok": r.ok, "consistent": r.consistent, "unsatisfiable": list(r.unsatisfiable),
+                                 "seconds": round(r.seconds, 2), "summary": f"HermiT: {r.message}"}
+            elif name == "profile":
+                p = C.profile_check(alignment=alignment)
+                results[name] = {"ok": p.ok, "violations": list(p.violations), "kinds": p.kinds, "axioms": p.axioms,
+                                 "summary": f"OWL API {C.OWLAPI_VERSION} OWL 2 DL profile: {len(p.violations)} "
+                                            f"violations in {p.axioms} axioms"}
+            elif name == "report":
+                entries = C.term_report(O.graph(alignment=False))
+                errors = [e for e in entries if e.level == "ERROR"]
+                results[name] = {"ok": not errors, "errors": len(errors), "warnings": len(entries) - len(errors),
+                                 "entries": [e.__dict__ for e in entries],
+                                 "summary": f"term report: {len(errors)} errors, {len(entries) - len(errors)} warnings"}
+            else:
+                differ = C.compare_query_engines()
+                results[name] = {"ok": not differ, "differ": {k: list(v) for k, v in differ.items()},
+                                 "queries": len(O.named_queries()),
+                                 "summary": f"named queries: {len(O.named_queries()) - len(differ)} of "
+                                            f"{len(O.named_queries())} agree in pyoxigraph and rdflib"}
+        except O.OntologyError as exc:
+            results[name] = {"ok": None, "error": str(exc), "summary": f"{name}: could not run: {exc}"}
+            unavailable = True
+            continue
+        failed |= not results[name]["ok"]
+    if out_format == "json":
+        click.echo(json.dumps({"ok": not failed and not unavailable, "checks": results}, indent=2, ensure_ascii=False))
+    else:
+        for name, res in results.items():
+            mark = "ok  " if res["ok"] else ("FAIL" if res["ok"] is False else "n/a ")
+            click.echo(f"{mark} {res['summary']}")
+            details = (res.get("unsatisfiable") or res.get("violations") or
+                       [f"{e['level']} {e['rule']} {e['subject']} {e['value']}".rstrip()
+                        for e in res.get("entries", []) if e["level"] == "ERROR"] or
+                       [f"{k}: {v[0]} rows in pyoxigraph, {v[1]} in rdflib" for k, v in res.get("differ", {}).items()])
+            for line in details[:20]:
+                click.echo(f"     {line}")
+    sys.exit(EXIT_INVALID if failed else (EXIT_UNREADABLE if unavailable else EXIT_OK))
 
 
 def _export_text(fmt: str, alignment: bool) -> str:
