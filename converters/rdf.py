@@ -622,7 +622,8 @@ def _rdflib_term(term: Any) -> Any:
         if term.language:
             return Literal(term.value, lang=term.language)
         dt = term.datatype.value
-        return Literal(term.value) if dt == _XSD_STRING else Literal(term.value, datatype=URIRef(dt))
+        # normalize=False keeps the lexical form, so that errors quote (and find) what the file says
+        return Literal(term.value) if dt == _XSD_STRING else Literal(term.value, datatype=URIRef(dt), normalize=False)
     raise ReadError(f"unsupported RDF term {term}")  # RDF-star triple terms
 
 
@@ -670,7 +671,7 @@ def parse_rdf_text(text: str | bytes, rdflib_format: str, *, file: str | None = 
                 msg = " ".join(str(exc).split())[:300]
                 m = _OX_POSITION.search(msg)
                 loc = Location(file=file, line=int(m.group(1)) if m else None,
-                               column=int(m.group(2)) + 1 if m and m.group(2) else None)
+                               column=int(m.group(2)) if m and m.group(2) else None)
                 raise ReadError(f"not valid {rdflib_format} RDF: {msg}", loc, "bad-rdf") from None
         else:
             try:
