@@ -119,18 +119,19 @@ def test_export_with_alignment_to_stdout(runner: CliRunner) -> None:
 def test_check_reports_unsatisfiable_classes(runner: CliRunner, monkeypatch: pytest.MonkeyPatch) -> None:
     bad = O.ConsistencyReport(True, (O.NAMESPACE + "BadMix",), "1 unsatisfiable classes: BadMix")
     monkeypatch.setattr(O, "check_consistency", lambda alignment=True: bad)
-    res = runner.invoke(ontology, ["check"])
+    res = runner.invoke(ontology, ["check", "--only", "reasoner"])
     assert res.exit_code == 1 and "unsatisfiable class: " + O.NAMESPACE + "BadMix" in res.output
     monkeypatch.setattr(O, "check_consistency", lambda alignment=True: O.ConsistencyReport(False, ()))
-    res = runner.invoke(ontology, ["check"])
-    assert res.exit_code == 1 and "inconsistent" in res.output
+    res = runner.invoke(ontology, ["check", "--only", "reasoner", "--format", "json"])
+    assert res.exit_code == 1 and json.loads(res.output)["checks"]["reasoner"]["consistent"] is False
 
 
 @pytest.mark.skipif(shutil.which("java") is None, reason="HermiT needs Java")
 def test_check_with_hermit(runner: CliRunner) -> None:
     res = runner.invoke(ontology, ["check"])
-    assert res.exit_code == 0, res.output
-    assert res.output.startswith("consistent")
+    assert res.exit_code in (0, 2), res.output  # 2: the profile check could not run (no JDK/Maven)
+    assert res.output.startswith("ok   HermiT: consistent")
+    assert "term report: 0 errors" in res.output and "11 of 11 agree" in res.output
 
 
 def test_convert_json_to_turtle_and_back(tmp_path: Path) -> None:

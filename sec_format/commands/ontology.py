@@ -127,7 +127,8 @@ def check(alignment: bool, only: tuple[str, ...], out_format: str) -> None:
         for name, res in results.items():
             mark = "ok  " if res["ok"] else ("FAIL" if res["ok"] is False else "n/a ")
             click.echo(f"{mark} {res['summary']}")
-            details = (res.get("unsatisfiable") or res.get("violations") or
+            details = ([f"unsatisfiable class: {iri}" for iri in res.get("unsatisfiable", [])] or
+                       res.get("violations") or
                        [f"{e['level']} {e['rule']} {e['subject']} {e['value']}".rstrip()
                         for e in res.get("entries", []) if e["level"] == "ERROR"] or
                        [f"{k}: {v[0]} rows in pyoxigraph, {v[1]} in rdflib" for k, v in res.get("differ", {}).items()])
