@@ -73,6 +73,24 @@ def test_hermit_infers_types_and_catches_a_contradiction(tmp_path: Path) -> None
     assert ns.SeparationAction in ns.UncoverPush.ancestors()
 
 
+@needs_java
+def test_hermit_keeps_sibling_instantiations_apart_and_tools_on_hand_tool_actions(tmp_path: Path) -> None:
+    """Stir and Poke are disjoint (1.1.0); a stir done with a spoon has grasp goal 1 by inference."""
+    world = owlready2.World()
+    (onto,) = _load(world, tmp_path, ("owl",))
+    ns = world.get_namespace(O.NAMESPACE)
+    with onto:
+        both = owlready2.types.new_class("StirAndPoke", (ns.Stir, ns.Poke))
+        three = owlready2.types.new_class("TwoTakeDowns", (ns.TakeDownOneAirPhase, ns.TakeDownTwoAirPhases))
+        spoon_stir = ns.Stir("spoonStir")
+        spoon_stir.usesTool = [ns.SpoonTool]
+        owlready2.sync_reasoner_hermit(world, infer_property_values=True, debug=0)
+    assert set(world.inconsistent_classes()) - {owlready2.Nothing} == {both, three}
+    assert ns.HandToolAction in spoon_stir.is_a or ns.HandToolAction in {
+        c for k in spoon_stir.is_a if isinstance(k, owlready2.ThingClass) for c in k.ancestors()}
+    assert ns.ToolUseGrasp in spoon_stir.graspGoal
+
+
 def test_consistency_report_without_java(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(shutil, "which", lambda name: None)
     with pytest.raises(O.OntologyError, match="needs Java"):
