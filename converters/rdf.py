@@ -51,7 +51,8 @@ from ..errors import Location, ReadError
 from ..model import SEC
 
 __all__ = ["SEC_NS", "DATA_BASE", "FORMATS", "document_iri", "to_graph", "sec_to_graph", "secs_to_graph",
-           "graph_to_sec", "graphs_to_secs", "write_rdf", "read_rdf", "dumps_rdf", "loads_rdf", "parse_rdf_text"]
+           "graph_to_sec", "graphs_to_secs", "write_rdf", "read_rdf", "dumps_rdf", "loads_rdf", "parse_rdf_text",
+           "rdf_text_to_ntriples"]
 
 SEC_NS = Namespace("https://w3id.org/sec/ontology#")
 DATA_BASE = "https://w3id.org/sec/data/"
@@ -573,7 +574,7 @@ def dumps_rdf(sec: SEC, format: str = "turtle", *, base: str | None = None) -> s
 def loads_rdf(text: str | bytes, format: str = "turtle", *, file: str | None = None) -> SEC:
     """A SEC from RDF text; syntax errors become a one-line :class:`ReadError`."""
     fmt = _format_name(format)
-    g = parse_rdf_text(text, FORMATS[fmt], file=file)
+    g = parse_rdf_text(text, FORMATS[fmt], file=file, sec_only=True)
     try:
         return graph_to_sec(g)
     except ReadError as exc:
@@ -632,6 +633,17 @@ def _line_of(text: str, needle: str) -> int | None:
     return None if i < 0 else text.count("\n", 0, i) + 1
 
 
+def _check_literal(t: Literal, text: str, file: str | None) -> None:
+    """An ill-typed literal or a non-finite number is an error with the line."""
+    bad = bool(getattr(t, "ill_typed", False))
+    if not bad and t.datatype in (XSD.double, XSD.float, XSD.decimal):
+        bad = not math.isfinite(float(t.toPython()))
+    if bad:
+        dt = str(t.datatype).replace(str(XSD), "xsd:")
+        raise ReadError(f"{str(t)[:40]!r} is not a valid (finite) {dt}", Location(file=file, line=_line_of(text, f'"{t}"')),
+                        "bad-literal")
+
+
 def _check_terms(g: rdflib.Graph, text: str, file: str | None) -> None:
     """Malformed IRIs, ill-typed literals and non-finite numbers are errors with the line."""
     for triple in g:
@@ -641,45 +653,95 @@ def _check_terms(g: rdflib.Graph, text: str, file: str | None) -> None:
                     raise ReadError(f"malformed IRI <{str(t)[:80]}>", Location(file=file, line=_line_of(text, str(t))),
                                     "bad-iri")
             elif isinstance(t, Literal) and t.datatype is not None:
-                bad = bool(getattr(t, "ill_typed", False))
-                if not bad and t.datatype in (XSD.double, XSD.float, XSD.decimal):
-                    bad = not math.isfinite(float(t.toPython()))
-                if bad:
-                    raise ReadError(f"{str(t)[:40]!r} is not a valid (finite) {t.datatype.n3(g.namespace_manager)}",
-                                    Location(file=file, line=_line_of(text, f'"{t}"')), "bad-literal")
+                _check_literal(t, text, file)
 
 
-def parse_rdf_text(text: str | bytes, rdflib_format: str, *, file: str | None = None) -> rdflib.Graph:
+def _sec_triple(p: str, o: Any) -> bool:
+    """What the SEC reader uses: sec: properties and rdf:type (RDF lists and foreign data are skipped)."""
+    return p.startswith(_SEC) or p == _RDF_TYPE
+
+
+_SEC = str(SEC_NS)
+_RDF_TYPE = str(RDF.type)
+
+
+def rdf_text_to_ntriples(text: str | bytes, rdflib_format: str, *, file: str | None = None) -> bytes:
+    """RDF text checked as :func:`parse_rdf_text` does, as N-Triples bytes (for a SPARQL store).
+
+    Turtle, N-Triples and RDF/XML go from pyoxigraph's parser to its writer
+    without an rdflib graph, so large inputs stay linear and small in memory.
+    """
+    if rdflib_format not in _OX_READ:
+        out = parse_rdf_text(text, rdflib_format, file=file).serialize(format="nt", encoding="utf-8")
+        return out if isinstance(out, bytes) else out.encode("utf-8")
+    import pyoxigraph as ox
+
+    _refuse_outside_references(text, rdflib_format, file)
+    raw = text.encode("utf-8") if isinstance(text, str) else text
+    decoded = text if isinstance(text, str) else raw.decode("utf-8", "replace")
+    triples = []
+    with _quiet_rdflib():
+        try:
+            for quad in ox.parse(raw, format=getattr(ox.RdfFormat, _OX_READ[rdflib_format]),
+                                 base_iri="https://w3id.org/sec/data/"):
+                o = quad.object
+                if isinstance(o, ox.Literal) and not o.language and o.datatype.value != _XSD_STRING:
+                    _check_literal(_rdflib_term(o), decoded, file)
+                triples.append(ox.Triple(quad.subject, quad.predicate, o))
+        except SyntaxError as exc:
+            raise _syntax_error(exc, rdflib_format, file) from None
+    return cast(bytes, ox.serialize(triples, format=ox.RdfFormat.N_TRIPLES))
+
+
+def _syntax_error(exc: SyntaxError, fmt: str, file: str | None) -> ReadError:
+    msg = " ".join(str(exc).split())[:300]
+    m = _OX_POSITION.search(msg)
+    loc = Location(file=file, line=int(m.group(1)) if m else None,
+                   column=int(m.group(2)) if m and m.group(2) else None)
+    return ReadError(f"not valid {fmt} RDF: {msg}", loc, "bad-rdf")
+
+
+def parse_rdf_text(text: str | bytes, rdflib_format: str, *, file: str | None = None,
+                   sec_only: bool = False) -> rdflib.Graph:
     """RDF text as an rdflib graph, read without touching anything outside the text.
 
     Turtle, N-Triples, RDF/XML (and N3, TriG, N-Quads) are parsed by pyoxigraph
     in linear time; JSON-LD by rdflib. Syntax errors, malformed IRIs and
     ill-typed literals become a one-line :class:`ReadError` naming the file and line.
+    With ``sec_only`` only the triples the SEC reader uses are kept (sec:
+    properties and rdf:type), so a large RDF list costs a parse, not a graph.
     """
     _refuse_outside_references(text, rdflib_format, file)
     g = rdflib.Graph()
     raw = text.encode("utf-8") if isinstance(text, str) else text
+    decoded = text if isinstance(text, str) else raw.decode("utf-8", "replace")
     with _quiet_rdflib():
         if rdflib_format in _OX_READ:
             import pyoxigraph as ox
 
+            add = g.add
             try:
                 for quad in ox.parse(raw, format=getattr(ox.RdfFormat, _OX_READ[rdflib_format]),
                                      base_iri="https://w3id.org/sec/data/"):
-                    g.add((_rdflib_term(quad.subject), _rdflib_term(quad.predicate), _rdflib_term(quad.object)))
+                    o = quad.object
+                    obj = None
+                    if isinstance(o, ox.Literal) and not o.language and o.datatype.value != _XSD_STRING:
+                        obj = _rdflib_term(o)
+                        _check_literal(obj, decoded, file)
+                    if sec_only and not _sec_triple(quad.predicate.value, o):
+                        continue
+                    add((_rdflib_term(quad.subject), _rdflib_term(quad.predicate),
+                         obj if obj is not None else _rdflib_term(o)))
             except SyntaxError as exc:
-                msg = " ".join(str(exc).split())[:300]
-                m = _OX_POSITION.search(msg)
-                loc = Location(file=file, line=int(m.group(1)) if m else None,
-                               column=int(m.group(2)) if m and m.group(2) else None)
-                raise ReadError(f"not valid {rdflib_format} RDF: {msg}", loc, "bad-rdf") from None
+                raise _syntax_error(exc, rdflib_format, file) from None
+            # pyoxigraph validates IRIs as it parses (RFC 3987)
         else:
             try:
                 g.parse(data=text, format=rdflib_format)
             except Exception as exc:  # rdflib raises many unrelated exception types for bad syntax
                 msg = " ".join(str(exc).split())[:300] or type(exc).__name__
                 raise ReadError(f"not valid {rdflib_format} RDF: {msg}", Location(file=file), "bad-rdf") from None
-        _check_terms(g, text if isinstance(text, str) else raw.decode("utf-8", "replace"), file)
+            _check_terms(g, decoded, file)
     return g
 
 

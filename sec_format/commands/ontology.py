@@ -179,15 +179,15 @@ def export(fmt: str, output: str | None, alignment: bool) -> None:
 
 # ---------------------------------------------------------------------------- query
 def _data_graphs(files: tuple[str, ...]) -> list[Any]:
-    """Each --data file as an rdflib graph: RDF files parsed, SEC documents converted."""
-    from ..converters.rdf import parse_rdf_text, sec_to_graph
+    """Each --data file as query data: RDF files checked and passed as N-Triples, SEC documents converted."""
+    from ..converters.rdf import rdf_text_to_ntriples, sec_to_graph
     from ..document import read_text_file
 
-    graphs = []
+    graphs: list[Any] = []
     for path in files:
         ext = os.path.splitext(path)[1].lower()
         if ext in _RDF_EXTENSIONS:
-            graphs.append(parse_rdf_text(read_text_file(path), _RDF_EXTENSIONS[ext], file=path))
+            graphs.append(rdf_text_to_ntriples(read_text_file(path), _RDF_EXTENSIONS[ext], file=path))
         else:
             graphs.append(sec_to_graph(read_sec(path)))
     return graphs
