@@ -27,6 +27,7 @@ if TYPE_CHECKING:
     from .similarity import Similarity, similarity_matrix, spatial_similarity, temporal_similarity
     from .textformat import dump_text, dumps_text, load_text, loads_text
     from .validation import is_valid, iter_errors, validate
+    from .converters.rdf import to_graph
 
 _EXPORTS: dict[str, str] = {
     "SEC": "model", "Node": "model", "Event": "model", "Row": "model", "Pose": "model",
@@ -41,6 +42,7 @@ _EXPORTS: dict[str, str] = {
     "classify": "classification", "classify_many": "classification", "Classification": "classification",
     "render": "drawing",
     "learn": "learning",
+    "to_graph": "converters.rdf",
     "Similarity": "similarity", "similarity_matrix": "similarity",
     "spatial_similarity": "similarity", "temporal_similarity": "similarity",
 }
