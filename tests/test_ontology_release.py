@@ -233,7 +233,7 @@ def test_numbers_round_trip_exactly(times: list[float], fmt: str) -> None:
 @pytest.mark.parametrize("fmt", ["turtle", "nt", "json-ld"])
 def test_writers_output_is_readable_by_their_readers(fmt: str) -> None:
     sec = SEC.from_dict({"format": "sec", "version": "1.0", "id": "c\u0007d",
-                         "nodes": [{"id": "h\u001b[31m", "role": "hand"}, {"id": "o", "role": "object", "label": "a\r\nb\t"}],
+                         "nodes": [{"id": "h\u001b[31m", "role": "hand"}, {"id": "o", "role": "object", "label": "a\x00\r\nb\t\u009b"}],
                          "rows": [{"pair": ["h\u001b[31m", "o"], "relations": "NTN"}]})
     assert loads_rdf(dumps_rdf(sec, fmt), fmt) == sec
     with pytest.raises(ValueError, match="RDF/XML cannot hold"):
