@@ -238,3 +238,22 @@ def test_writers_output_is_readable_by_their_readers(fmt: str) -> None:
     assert loads_rdf(dumps_rdf(sec, fmt), fmt) == sec
     with pytest.raises(ValueError, match="RDF/XML cannot hold"):
         dumps_rdf(sec, "xml")
+
+
+def test_data_written_by_1_0_still_reads() -> None:
+    """1.0 wrote JSON values as rdf:JSON and counts as xsd:nonNegativeInteger; both still read."""
+    from rdflib import XSD
+
+    sec = SEC.from_dict({"format": "sec", "version": "1.0", "id": "old",
+                         "nodes": [{"id": "H", "role": "hand"}, {"id": "1", "role": "object"}],
+                         "events": [{"time": 0.5, "camera": "left"}, {"time": 1.5}, {"time": 2.5}],
+                         "rows": [{"pair": ["H", "1"], "relations": "NTN"}], "meta": {"k": [1, 2]}})
+    g = to_graph(sec, base="https://example.org/old/")
+    old = rdflib.Graph()
+    for s_, p_, o_ in g:
+        if p_ in (SEC_NS.extra, SEC_NS.position, SEC_NS.orientation, SEC_NS.trajectoryDetails):
+            o_ = Literal(str(o_), datatype=RDF.JSON)
+        elif isinstance(o_, Literal) and o_.datatype == XSD.integer and p_ != SEC_NS.frame:
+            o_ = Literal(str(o_), datatype=XSD.nonNegativeInteger)
+        old.add((s_, p_, o_))
+    assert loads_rdf(old.serialize(format="nt"), "nt") == sec
