@@ -132,18 +132,32 @@ def _run(cmd: list[str], cwd: Path, timeout: float) -> subprocess.CompletedProce
 
 
 def _checker(timeout: float) -> Path:
-    """The folder holding the compiled ``ProfileCheck`` and ``lib/``; fetched and built once."""
+    """The folder holding the compiled ``ProfileCheck`` and ``lib/``; fetched and built once.
+
+    A lock file serialises concurrent first runs (parallel test workers, two shells).
+    """
+    import fcntl
+
     for tool in ("java", "javac"):
         if shutil.which(tool) is None:
             raise O.OntologyError(f"the OWL 2 DL profile check needs a JDK, and no {tool!r} was found on PATH")
     home = owlapi_home()
+    home.mkdir(parents=True, exist_ok=True)
+    with open(home / ".lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        try:
+            return _build_checker(home, timeout)
+        finally:
+            fcntl.flock(lock, fcntl.LOCK_UN)
+
+
+def _build_checker(home: Path, timeout: float) -> Path:
     src = O.files().joinpath("profile")
     java_src = src.joinpath("ProfileCheck.java").read_text(encoding="utf-8")
     lib = home / "lib"
     if not lib.is_dir() or not any(lib.glob("owlapi-distribution-*.jar")):
         if shutil.which("mvn") is None:
             raise O.OntologyError(f"the OWL API is not cached in {lib} and no 'mvn' was found to fetch it")
-        home.mkdir(parents=True, exist_ok=True)
         (home / "pom.xml").write_text(src.joinpath("pom.xml").read_text(encoding="utf-8"), encoding="utf-8")
         done = _run(["mvn", "-q", "-B", "dependency:copy-dependencies", f"-DoutputDirectory={lib}"], home, timeout)
         if done.returncode != 0:
