@@ -105,6 +105,10 @@ _PREFIXES = {
 }
 
 
+#: what queries may use: the prefixes above and the ontology's preferred prefix (vann), ``secmo``
+_QUERY_PREFIXES = {**_PREFIXES, "secmo": NAMESPACE}
+
+
 class OntologyError(Exception):
     """Base of the errors of this module; ``str()`` is a one-line message."""
 
@@ -294,7 +298,7 @@ def query(
     data = list(data)
     st = _data_store(data, alignment) if data else store(alignment)
     try:
-        result = st.query(sparql, prefixes=_PREFIXES)
+        result = st.query(sparql, prefixes=_QUERY_PREFIXES)
     except SyntaxError as exc:
         raise QueryError(f"bad SPARQL query: {_one_line(exc)}") from None
     except (OSError, ValueError, TypeError, RuntimeError) as exc:
