@@ -235,7 +235,7 @@ def query(sparql: str | None, name: str | None, list_queries: bool, data: tuple[
           iris: bool, alignment: bool) -> None:
     """Run SPARQL on the ontology: a query string, a .rq file, or --name NAME.
 
-    Prefixes sec, rdf, rdfs, owl, xsd, skos, dcterms, soma and dul are predeclared.
+    Prefixes sec (also as secmo), rdf, rdfs, owl, xsd, skos, dcterms, soma and dul are predeclared.
     Values are printed as labels (use --iris for IRIs).
     """
     from .. import ontology as O
