@@ -34,6 +34,7 @@ the line. Data is valid under ``ontology/shapes.ttl``.
 from __future__ import annotations
 
 import contextlib
+import functools
 import hashlib
 import json
 import logging
@@ -359,6 +360,7 @@ def _check_claim(g: rdflib.Graph, chain: Any, name: str | None, where: str) -> N
                             f"sec:manipulationName says {name!r}", code="rdf-contradiction")
 
 
+@functools.cache
 def _manipulation_classes() -> frozenset[str]:
     from .. import ontology
 
