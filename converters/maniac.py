@@ -47,6 +47,9 @@ SEC_DAT = "SEC.dat"
 KEYFRAME_XML = "GraphML.xml"
 _RELATIONS = {"Touching": "T", "NoConnection": "N"}
 _MAX_DAT_BYTES = 64 << 20
+#: ``meta["source"]`` of every SEC read here: derived by a vision system, so recognition cleans it by default
+#: (``sec_format.cleaning.is_vision_derived``)
+VISION: dict[str, Any] = {"vision": True, "system": "MANIAC"}
 
 
 # ---------------------------------------------------------------------- SEC.dat
@@ -106,7 +109,7 @@ def read_sec_dat(path: str | os.PathLike[str], **_options: Any) -> SEC:
         rows.append(Row((a, b), rel))
     if not rows:
         raise ReadError("SEC.dat holds no rows", Location(file=file), "maniac-dat")
-    return SEC([Node(s) for s in order], rows, meta={"maniac": {"source": SEC_DAT}})
+    return SEC([Node(s) for s in order], rows, meta={"maniac": {"source": SEC_DAT}, "source": dict(VISION)})
 
 
 # ------------------------------------------------------------------- GraphML.xml
@@ -224,8 +227,21 @@ def _node_list(kf: _KeyFrames) -> list[Node]:
         label = kf.objects.get(nid)
         labels = [label] + kf.duplicates.get(nid, [])
         hand = any(x is not None and x.lower() == "hand" for x in labels)
-        out.append(Node(nid, "hand" if hand else "object", label))
+        out.append(Node(nid, "hand" if hand else "tool" if _is_tool(label) else "object", label))
     return out
+
+
+def _is_tool(label: str | None) -> bool:
+    """Whether ``label`` names a primary tool of the ontology (its label or an alternative label: Knife,
+    Chopper, Spoon ...); without the ontology nothing is a tool."""
+    if not label:
+        return False
+    try:
+        from ..ontology import tool_names
+
+        return label.strip().lower() in tool_names()
+    except (ImportError, OSError, ValueError, KeyError):
+        return False
 
 
 def read_keyframe_xml(path: str | os.PathLike[str], *, poses: bool = True, **_options: Any) -> SEC:
@@ -254,7 +270,7 @@ def read_keyframe_xml(path: str | os.PathLike[str], *, poses: bool = True, **_op
     if kf.duplicates:
         meta["duplicate_objects"] = {o: v for o, v in kf.duplicates.items()}
     events = [Event(frame=f) for f in kf.frames]
-    return SEC(nodes, rows, events, anns, meta={"maniac": meta})
+    return SEC(nodes, rows, events, anns, meta={"maniac": meta, "source": dict(VISION)})
 
 
 def _pose_annotations(kf: _KeyFrames, units: str, columns: Any, offset: int = 0) -> list[Annotation]:
@@ -376,8 +392,8 @@ def read_maniac(path: str | os.PathLike[str], *, source: Literal["auto", "xml", 
     label = class_label(folder.parent)
     if p.is_dir() or label:
         meta["recording"] = folder.name
-        return sec.replace(id=folder.name, label=label, meta={"maniac": meta})
-    return sec.replace(meta={"maniac": meta})
+        return sec.replace(id=folder.name, label=label, meta={"maniac": meta, "source": dict(VISION)})
+    return sec.replace(meta={"maniac": meta, "source": dict(VISION)})
 
 
 def _dat_with_keyframes(dat: SEC, kf: SEC, offset: int, poses: bool) -> SEC:

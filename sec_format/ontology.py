@@ -656,6 +656,17 @@ def tools() -> list[str]:
     return sorted(lab for _, lab in _individual_labels("sec:PrimaryTool"))
 
 
+@cache
+def tool_names() -> dict[str, str]:
+    """Every name of a primary tool (label or ``skos:altLabel``, lower case) -> the tool's label.
+
+    What a vision system calls a tool (MANIAC's "Chopper" is the cleaver) is
+    looked up here, so that readers give such nodes the role ``tool``.
+    """
+    rows = _select("SELECT ?x ?n WHERE { ?x a sec:PrimaryTool . { ?x rdfs:label ?n } UNION { ?x skos:altLabel ?n } }")
+    return {str(r["n"]).strip().lower(): label(r["x"]) for r in rows}
+
+
 # --------------------------------------------------------------------- reasoning
 @dataclass(frozen=True)
 class ConsistencyReport:

@@ -1,0 +1,641 @@
+"""Recognition with learned models that holds on unseen recordings: model files, evidence, matching.
+
+A *model file* is a SEC document (the class's model SEC, learned by Fig. 8
+step 5B) whose ``meta["recognition"]`` says how it was made and holds what
+matching needs besides the chain (docs/learning.md, "Model files"):
+
+* ``format``/``version``/``method``: :data:`MODEL_FORMAT`, :data:`MODEL_VERSION`, :data:`METHOD`;
+* ``preparation``: whether the observations were cleaned (:func:`sec_format.cleaning.prepare`)
+  and with which parameters, and the similarity mode of matching. :func:`match` prepares
+  what it classifies the same way;
+* ``goal_category``: the class's goal category in the ontology;
+* ``clusters``: further model SECs when the observations disagree (robust learning:
+  a second group of at least two similar observations gets a model of its own);
+* ``outliers``: observations far from the rest, set aside from the model SECs and reported;
+* ``exemplars``: every observation as prepared (informative rows), with its object roles
+  and durations, for the nearest-neighbour evidence;
+* ``roles``: per role of the model (``tool``, ``object``: the main object,
+  ``second``: the object it is combined with) the eligible object labels
+  with the number of observations they were seen in (Fig. 8 step 5A);
+* ``durations``: per anchor interval, the log-duration mean and spread over the observations
+  and whether they are consistent enough to be evidence.
+
+Matching a SEC to a set of models combines, per class, the best model SEC's
+similarity with the mean similarity of the nearest exemplars (``structure``),
+and adds the object-label and duration evidence as log-likelihood-like terms
+in [-1, 0]. The weights are chosen by leave-one-out over the models' own
+exemplars (:func:`calibrate`: training data only) or fixed
+(:data:`DEFAULT_WEIGHTS`). Step 5B alone stays available: ``robust=False``
+learns one model from all observations, seeded by the first (the paper).
+"""
+
+from __future__ import annotations
+
+import math
+from collections import Counter
+from dataclasses import dataclass, field
+from typing import Any, Iterable, Mapping, Sequence
+
+import numpy as np
+
+from .cleaning import DENOISE_DEFAULTS, is_vision_derived, main_hand, prepare
+from .errors import Diagnostic, InvalidSEC, Location, Severity
+from .model import SEC, Node, Row
+
+__all__ = [
+    "MODEL_FORMAT", "MODEL_VERSION", "METHOD", "ROLES", "DEFAULT_WEIGHTS", "WEIGHT_GRID",
+    "Preparation", "Weights", "Evidence", "ModelMatch", "LearnedModel",
+    "learn_model", "read_model", "match", "calibrate", "choose_weights", "object_roles", "durations",
+    "strip_labels", "goal_category_of",
+]
+
+MODEL_FORMAT = "sec-model"
+#: version 1: files from before model files recorded their preparation (no ``meta["recognition"]``)
+MODEL_VERSION = 2
+METHOD = "robust-exemplars-1"
+#: the roles of a model SEC whose eligible object labels are learned
+ROLES = ("tool", "object", "second")
+
+
+# ------------------------------------------------------------------ preparation
+@dataclass(frozen=True)
+class Preparation:
+    """How observations are prepared before learning and matching (recorded in every model file)."""
+
+    clean: bool = True
+    params: Mapping[str, Any] = field(default_factory=lambda: dict(DENOISE_DEFAULTS))
+    match_mode: str = "events"
+
+    def apply(self, sec: SEC) -> SEC:
+        return prepare(sec, clean=self.clean, **dict(self.params)) if self.clean else prepare(sec)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"clean": self.clean, "denoise": dict(self.params) if self.clean else None,
+                "match_mode": self.match_mode}
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> "Preparation":
+        return cls(bool(d.get("clean")), dict(d.get("denoise") or DENOISE_DEFAULTS), str(d.get("match_mode", "events")))
+
+    @classmethod
+    def for_inputs(cls, secs: Sequence[SEC], clean: bool | None = None, match_mode: str = "events") -> "Preparation":
+        """Cleaning as asked, else on when any input is vision-derived (MANIAC)."""
+        on = any(is_vision_derived(s) for s in secs) if clean is None else clean
+        return cls(on, dict(DENOISE_DEFAULTS), match_mode)
+
+
+def strip_labels(sec: SEC) -> SEC:
+    """``sec`` without object labels (labels of the body, Hand and Arm, stay; tools become objects): for
+    figures without labels, as for users whose segments carry none."""
+    from .cleaning import BODY_LABELS
+
+    nodes = tuple(n if n.role == "hand" or (n.label or "").strip().lower() in BODY_LABELS
+                  else Node(n.id, "object" if n.role == "tool" else n.role, None) for n in sec.nodes)
+    return sec.replace(nodes=nodes)
+
+
+# ------------------------------------------------------------------ objects, roles and durations
+def _held_tool(sec: SEC, hand: str) -> str | None:
+    """The tool the hand holds longest (role ``tool``), if any."""
+    best, most = None, 0
+    for n in sec.nodes:
+        if n.role == "tool":
+            c = sec.row(n.id, hand).count("T") if sec.has_row(n.id, hand) else 0
+            if c > most:
+                best, most = n.id, c
+    return best
+
+
+def _partner(sec: SEC, x: str, skip: set[str]) -> str | None:
+    """The node (not in ``skip``) that ``x`` touches most, in rows that change."""
+    best, most = None, 0
+    for r in sec.rows:
+        if x in r.pair and r.changes:
+            y = r.pair[1] if r.pair[0] == x else r.pair[0]
+            c = r.relations.count("T")
+            if y not in skip and c > most:
+                best, most = y, c
+    return best
+
+
+def _role_nodes(sec: SEC) -> dict[str, str]:
+    """Role -> node id: the tool in the hand, the main object (what the tool or the hand acts on), the
+    second object (what the main object is combined with or separated from)."""
+    hand = main_hand(sec)
+    if hand is None:
+        return {}
+    hands = set(sec.hands)
+    bg = {n.id for n in sec.nodes if n.role == "background"}
+    out: dict[str, str] = {}
+    tool = _held_tool(sec, hand)
+    if tool is not None:
+        out["tool"] = tool
+    actor = tool or hand
+    main = _partner(sec, actor, hands | bg | {actor})
+    if main is None and tool is not None:
+        main = _partner(sec, hand, hands | bg | {tool})
+    if main is not None:
+        out["object"] = main
+        second = _partner(sec, main, hands | bg | {main, actor})
+        if second is not None:
+            out["second"] = second
+    return out
+
+
+def object_roles(sec: SEC) -> dict[str, str | None]:
+    """Role -> object label (None: the role is filled by an unlabelled node) in a prepared SEC
+    (an exemplar's stored ``meta["roles"]``)."""
+    stored = (sec.meta or {}).get("roles")
+    if isinstance(stored, Mapping):
+        return {str(k): (None if v is None else str(v)) for k, v in stored.items()}
+    return {role: sec.node(x).label for role, x in _role_nodes(sec).items()}
+
+
+def _times(sec: SEC) -> list[float] | None:
+    if sec.events and all(e.time is not None for e in sec.events):
+        return [float(e.time) for e in sec.events]  # type: ignore[arg-type]
+    if sec.events and all(e.frame is not None for e in sec.events):
+        return [float(e.frame) for e in sec.events]  # type: ignore[arg-type]
+    return None
+
+
+def _contact(rel: str, t: Sequence[float]) -> float:
+    """Total time of the T cells of a row (a cell lasts until the next key event)."""
+    n = len(rel)
+    return sum(t[min(k + 1, n - 1)] - t[k] for k in range(n) if rel[k] == "T")
+
+
+def durations(sec: SEC) -> dict[str, float]:
+    """Durations between anchors (seconds, else frames): ``hand``, how long the hand touches the main
+    actor (its tool, else the main object); ``contact``, how long the tool (or the main object) touches
+    the object it acts on. Absent when the SEC has no times or the roles are not filled (an exemplar's
+    stored ``meta["durations"]``)."""
+    stored = (sec.meta or {}).get("durations")
+    if isinstance(stored, Mapping):
+        return {str(k): float(v) for k, v in stored.items()}
+    t = _times(sec)
+    hand = main_hand(sec)
+    if t is None or hand is None:
+        return {}
+    roles = _role_nodes(sec)
+    actor = roles.get("tool") or roles.get("object")
+    out: dict[str, float] = {}
+    if actor is not None and sec.has_row(hand, actor):
+        out["hand"] = _contact(sec.row(hand, actor), t)
+    target = roles.get("object") if "tool" in roles else roles.get("second")
+    if actor is not None and target is not None and sec.has_row(actor, target):
+        out["contact"] = _contact(sec.row(actor, target), t)
+    return {k: v for k, v in out.items() if v > 0}
+
+
+# ------------------------------------------------------------------ learning
+@dataclass
+class LearnedModel:
+    """A model file in memory: the model SECs of one class and what matching needs."""
+
+    label: str
+    models: list[SEC]
+    exemplars: list[SEC]
+    preparation: Preparation
+    goal_category: str | None = None
+    roles: dict[str, dict[str, int]] = field(default_factory=dict)
+    role_counts: dict[str, int] = field(default_factory=dict)
+    durations: dict[str, dict[str, float]] = field(default_factory=dict)
+    outliers: list[dict[str, Any]] = field(default_factory=list)
+    observations: int = 0
+    version: int = MODEL_VERSION
+    learning: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def sec(self) -> SEC:
+        """The main model SEC (the file's chain)."""
+        return self.models[0]
+
+    def to_sec(self) -> SEC:
+        """The model file: the main model SEC with ``meta["recognition"]``."""
+        meta = dict(self.sec.meta or {})
+        meta["recognition"] = {
+            "format": MODEL_FORMAT, "version": MODEL_VERSION, "method": METHOD,
+            "preparation": self.preparation.to_dict(), "goal_category": self.goal_category,
+            "observations": self.observations, "learning": self.learning,
+            "clusters": [_compact(m) for m in self.models[1:]],
+            "outliers": self.outliers,
+            "roles": {r: {"observations": self.role_counts.get(r, 0), "labels": dict(v)} for r, v in self.roles.items()},
+            "durations": self.durations,
+            "exemplars": [_compact(e, with_evidence=True) for e in self.exemplars],
+        }
+        return self.sec.replace(meta=meta)
+
+
+def _compact(sec: SEC, with_evidence: bool = False) -> dict[str, Any]:
+    """A small JSON form of a SEC (nodes, rows), with its roles and durations for exemplars."""
+    d: dict[str, Any] = {"id": sec.id, "nodes": [[n.id, n.role, n.label] for n in sec.nodes],
+                         "rows": [[r.pair[0], r.pair[1], r.relations] for r in sec.rows]}
+    if with_evidence:
+        d["roles"] = object_roles(sec)
+        d["durations"] = {k: round(v, 6) for k, v in durations(sec).items()}
+    return d
+
+
+def _from_compact(d: Mapping[str, Any], where: str) -> SEC:
+    try:
+        nodes = [Node(str(i), str(r), None if lab is None else str(lab)) for i, r, lab in d["nodes"]]
+        rows = [Row((str(a), str(b)), str(rel)) for a, b, rel in d["rows"]]
+        meta = {k: d[k] for k in ("roles", "durations") if k in d}
+        return SEC(nodes, rows, id=d.get("id"), meta=meta)
+    except (KeyError, TypeError, ValueError) as exc:
+        raise InvalidSEC([Diagnostic("model-file", f"{where}: not a compact SEC ({exc})", Severity.ERROR,
+                                     Location(path=tuple(where.split("."))))]) from None
+
+
+#: similarities of pairs of SEC objects still alive (the objects are kept, so ids cannot be reused)
+_SIM_MEMO: dict[tuple[int, int, str], tuple[SEC, SEC, float]] = {}
+_SIM_MEMO_MAX = 200_000
+
+
+def _similarity(a: SEC, b: SEC, mode: str) -> float:
+    """The combined similarity in ``mode``, memoised per pair of objects (exemplars meet every test SEC of every
+    fold of an evaluation)."""
+    from .similarity import similarity
+
+    key = (id(a), id(b), mode)
+    hit = _SIM_MEMO.get(key)
+    if hit is not None and hit[0] is a and hit[1] is b:
+        return hit[2]
+    value = float(similarity(a, b, mode=mode).similarity)
+    if len(_SIM_MEMO) >= _SIM_MEMO_MAX:
+        _SIM_MEMO.clear()
+    _SIM_MEMO[key] = (a, b, value)
+    return value
+
+
+def _mad_outliers(sims: np.ndarray, floor: float = 0.5, k: float = 2.5) -> np.ndarray:
+    """Which values lie far below the rest: under ``median - k * 1.4826 * MAD`` (robust z) and under
+    ``floor + (median - floor) / 2``, so that a tight class does not lose observations over small gaps."""
+    med = float(np.median(sims))
+    mad = float(np.median(np.abs(sims - med))) * 1.4826
+    cut = min(med - k * max(mad, 0.02), floor + (med - floor) / 2 if med > floor else floor)
+    return sims < cut
+
+
+def _learn_one(secs: Sequence[SEC], label: str, mode: str, seed: str, **kw: Any) -> SEC:
+    """Step 5B with the threshold lowered until some row stays (very noisy groups)."""
+    from .learning import DEFAULT_THRESHOLD, learn
+
+    th0 = kw.pop("threshold", DEFAULT_THRESHOLD)
+    for th in dict.fromkeys((th0, 0.3, 0.1, 0.0)):
+        try:
+            return learn(secs, label=label, threshold=th, mode=mode, seed=seed, **kw)
+        except InvalidSEC:
+            continue
+    raise InvalidSEC([Diagnostic("empty-model", f"no model could be learned for {label}", Severity.ERROR,
+                                 Location())])
+
+
+def learn_model(secs: Iterable[SEC], label: str, *, goal_category: str | None = None, clean: bool | None = None,
+                robust: bool = True, match_mode: str = "events", prepared: bool = False,
+                **learn_kw: Any) -> LearnedModel:
+    """The model of one class from its observations, with what robust matching needs.
+
+    ``clean``: prepare with cleaning (default: when an input is vision-derived);
+    ``prepared=True`` says the inputs are prepared already (``clean`` is then
+    only recorded). ``robust=False`` is the paper's step 5B alone: one model
+    SEC from all observations, seeded by the first. ``robust=True``: the
+    observations least similar to the class's medoid are set aside
+    (:func:`_mad_outliers`) and reported; when at least two of them agree
+    with each other they form a second model SEC; the main model is seeded by
+    the medoid. ``goal_category`` defaults to the ontology's answer for the
+    label (:func:`goal_category_of`). ``learn_kw`` go to :func:`sec_format.learning.learn`.
+    """
+    raw = list(secs)
+    if not raw:
+        raise ValueError("learning a model needs at least one SEC")
+    prep = Preparation.for_inputs(raw, clean, match_mode)
+    obs = raw if prepared else [prep.apply(s) for s in raw]
+    n = len(obs)
+    outliers: list[dict[str, Any]] = []
+    models: list[SEC]
+    if robust and n >= 3:
+        from .similarity import similarity_matrix
+
+        m = similarity_matrix(obs, mode=match_mode)
+        medoid = int(m.sum(axis=1).argmax())
+        to_medoid = m[medoid]
+        far = _mad_outliers(np.delete(to_medoid, medoid))
+        far = np.insert(far, medoid, False)
+        inliers = [i for i in range(n) if not far[i]]
+        away = [i for i in range(n) if far[i]]
+        models = [_learn_one([obs[i] for i in [medoid] + [j for j in inliers if j != medoid]], label, match_mode,
+                             "first", **dict(learn_kw))]
+        if len(away) >= 2:
+            sub = m[np.ix_(away, away)]
+            c = away[int(sub.sum(axis=1).argmax())]
+            group = [i for i in away if i == c or m[c, i] >= float(np.median(to_medoid[inliers]))]
+            if len(group) >= 2:
+                models.append(_learn_one([obs[c]] + [obs[i] for i in group if i != c], label, match_mode, "first",
+                                         **dict(learn_kw)))
+                away = [i for i in away if i not in group]
+        outliers = [{"id": obs[i].id or f"#{i}", "similarity_to_medoid": round(float(to_medoid[i]), 4)} for i in away]
+        learning = {"robust": True, "medoid": obs[medoid].id or f"#{medoid}", "inliers": len(inliers)}
+    else:
+        models = [_learn_one(obs, label, match_mode, learn_kw.pop("seed", "first"), **dict(learn_kw))]
+        learning = {"robust": False}
+    roles: dict[str, Counter[str]] = {r: Counter() for r in ROLES}
+    role_counts: Counter[str] = Counter()
+    for s in obs:
+        for r, lab in object_roles(s).items():
+            role_counts[r] += 1
+            if lab:
+                roles[r][lab.strip().lower()] += 1
+    durs: dict[str, list[float]] = {}
+    for s in obs:
+        for k, v in durations(s).items():
+            durs.setdefault(k, []).append(math.log(v))
+    dur_stats = {}
+    for k, v in durs.items():
+        a = np.asarray(v)
+        sd = float(a.std(ddof=1)) if len(a) > 1 else 0.0
+        dur_stats[k] = {"observations": len(a), "mean_log": round(float(a.mean()), 6), "sd_log": round(sd, 6),
+                        "share": round(len(a) / n, 6), "consistent": bool(len(a) >= 3 and sd <= 0.75)}
+    goal = goal_category if goal_category is not None else goal_category_of(label)
+    exemplars = [_exemplar(s) for s in obs]
+    return LearnedModel(label, models, exemplars, prep, goal, {r: dict(c) for r, c in roles.items() if role_counts[r]},
+                        dict(role_counts), dur_stats, outliers, n, MODEL_VERSION, learning)
+
+
+def _exemplar(sec: SEC) -> SEC:
+    """What an exemplar keeps: the prepared SEC's informative rows (what the similarity compares), its object
+    roles and durations (computed on the whole prepared SEC) in ``meta``."""
+    if isinstance((sec.meta or {}).get("roles"), Mapping):
+        return sec
+    inf = sec.informative() if any(r.changes for r in sec.rows) else sec
+    used = {x for r in inf.rows for x in r.pair}
+    small = SEC([n for n in sec.nodes if n.id in used], [Row(r.pair, r.relations) for r in inf.rows],
+                id=sec.id).compressed()
+    return small.replace(meta={"roles": object_roles(sec), "durations": durations(sec)})
+
+
+def goal_category_of(label: str | None) -> str | None:
+    """The ontology's goal category for a class label: a goal category or instantiation named like it
+    (``put_on_top`` -> PutOnTop -> Construct, ``chopping`` -> Chop -> Destroy), else None."""
+    if not label:
+        return None
+    from . import ontology
+
+    def key(s: str) -> str:
+        return "".join(ch for ch in s.lower() if ch.isalnum())
+
+    want = key(label)
+    stems = {want, want[:-3] if want.endswith("ing") else want}
+    stems |= {s[:-1] for s in list(stems) if len(s) > 3 and s[-1] == s[-2]}  # chopp -> chop
+    stems |= {s + "e" for s in list(stems)}  # hid -> hide, stirr -> stir
+    try:
+        for g in ontology.goal_categories():
+            if key(g.name) in stems:
+                return str(g.name)
+        for i in ontology.instantiations():
+            names = {key(i.name), key(i.label)} | {key(x) for x in i.alt_labels}
+            if names & stems:
+                return str(i.goal_category)
+    except (ImportError, OSError, ValueError, KeyError):
+        return None
+    return None
+
+
+def read_model(sec: SEC, fallback_label: str = "model") -> LearnedModel:
+    """A model file (a SEC document) as a :class:`LearnedModel`.
+
+    Files from before model files recorded their preparation (version 1: no
+    ``meta["recognition"]``) load as one model SEC with its learning
+    parameters, cleaning on when ``meta["learning"]`` says the observations
+    were vision data is unknowable, so it is off, and no exemplars, roles or
+    durations: matching then uses the model SEC alone. A file of a newer
+    version than :data:`MODEL_VERSION` is refused, naming both versions.
+    """
+    meta = sec.meta if isinstance(sec.meta, Mapping) else {}
+    label = _label(sec, fallback_label)
+    rec = meta.get("recognition")
+    if rec is None:
+        learning = dict(meta.get("learning") or {})
+        prep = Preparation(False, {}, str(learning.get("mode") or "events"))
+        return LearnedModel(label, [sec], [], prep, goal_category_of(label), observations=int(learning.get("observations", 0)),
+                            version=1, learning={"robust": False, "from_version": 1})
+    if not isinstance(rec, Mapping) or rec.get("format") != MODEL_FORMAT:
+        raise InvalidSEC([Diagnostic("model-file", f"meta.recognition is not a {MODEL_FORMAT} record", Severity.ERROR,
+                                     Location(path=("meta", "recognition")))])
+    version = rec.get("version")
+    if not isinstance(version, int) or version > MODEL_VERSION or version < 2:
+        raise InvalidSEC([Diagnostic("model-version", f"model file version {version!r} is not supported: this sec "
+                                     f"reads versions 1-{MODEL_VERSION}; learn the model again with sec learn",
+                                     Severity.ERROR, Location(path=("meta", "recognition", "version")))])
+    prep = Preparation.from_dict(rec.get("preparation") or {})
+    clusters = [_from_compact(d, f"meta.recognition.clusters[{i}]") for i, d in enumerate(rec.get("clusters") or [])]
+    exemplars = [_from_compact(d, f"meta.recognition.exemplars[{i}]") for i, d in enumerate(rec.get("exemplars") or [])]
+    roles_in = rec.get("roles") or {}
+    roles = {r: {str(k): int(v) for k, v in (d.get("labels") or {}).items()} for r, d in roles_in.items()}
+    counts = {r: int(d.get("observations", 0)) for r, d in roles_in.items()}
+    main = sec.replace(meta={k: v for k, v in meta.items() if k != "recognition"})
+    return LearnedModel(label, [main] + clusters, exemplars, prep, rec.get("goal_category"), roles, counts,
+                        dict(rec.get("durations") or {}), list(rec.get("outliers") or []),
+                        int(rec.get("observations", 0)), int(version), dict(rec.get("learning") or {}))
+
+
+def _label(model: SEC, fallback: str) -> str:
+    meta = model.meta or {}
+    for value in (meta.get("label") if isinstance(meta, Mapping) else None, model.label, model.manipulation, model.id):
+        if isinstance(value, str) and value:
+            return value
+    return fallback
+
+
+# ------------------------------------------------------------------ evidence and matching
+@dataclass(frozen=True)
+class Weights:
+    """How the evidence is combined: ``structure = model * S_model + (1 - model) * S_nearest``, plus
+    ``objects * (E_objects - 1) + time * (E_time - 1)``; ``nearest`` exemplars are averaged."""
+
+    model: float = 0.5
+    objects: float = 0.2
+    time: float = 0.2
+    nearest: int = 1
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"model": self.model, "objects": self.objects, "time": self.time, "nearest": self.nearest}
+
+
+#: the weights when none are chosen by cross-validation (equal model and nearest-exemplar shares)
+DEFAULT_WEIGHTS = Weights()
+#: the candidates :func:`choose_weights` picks from (inside training data only)
+WEIGHT_GRID: tuple[Weights, ...] = tuple(
+    Weights(m, o, t, k) for m in (0.0, 0.25, 0.5, 0.75, 1.0) for o in (0.0, 0.1, 0.2, 0.4, 0.8)
+    for t in (0.0, 0.1, 0.2, 0.4, 0.8) for k in (1, 2))
+
+
+@dataclass(frozen=True)
+class Evidence:
+    """Per class: best model-SEC similarity, exemplar similarities (sorted), object and time evidence."""
+
+    model: float
+    exemplars: tuple[float, ...]
+    objects: float
+    time: float
+
+    def structure(self, w: Weights) -> float:
+        ex = self.exemplars[: w.nearest]
+        near = float(np.mean(ex)) if ex else self.model
+        return w.model * self.model + (1.0 - w.model) * near
+
+    def score(self, w: Weights) -> float:
+        return self.structure(w) + w.objects * (self.objects - 1.0) + w.time * (self.time - 1.0)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"model": round(self.model, 4), "nearest": round(self.exemplars[0], 4) if self.exemplars else None,
+                "objects": round(self.objects, 4), "time": round(self.time, 4)}
+
+
+def _object_evidence(roles: Mapping[str, str | None], m: LearnedModel) -> float:
+    """How well the input's labelled roles fit the model's eligible labels (1: no labels to judge by).
+
+    Per role with a label on either side: the smoothed share of the model's
+    observations with that label in that role (or without the role, when the
+    input lacks it); the geometric mean over roles, scaled to [0, 1]."""
+    if not m.observations or not m.role_counts:
+        return 1.0
+    logs = []
+    for r in ROLES:
+        lab = roles.get(r)
+        seen = m.role_counts.get(r, 0)
+        labels = m.roles.get(r, {})
+        if r in roles and lab:
+            logs.append(math.log((labels.get(lab.strip().lower(), 0) + 0.5) / (m.observations + 1.0)))
+        elif r not in roles and labels:
+            logs.append(math.log((m.observations - seen + 0.5) / (m.observations + 1.0)))
+    if not logs:
+        return 1.0
+    return float(math.exp(sum(logs) / len(logs)))
+
+
+def _time_evidence(durs: Mapping[str, float], m: LearnedModel) -> float:
+    """How well the input's anchor durations fit the model's consistent ones (1: nothing to judge by)."""
+    vals = []
+    for k, st in m.durations.items():
+        if not st.get("consistent"):
+            continue
+        if k in durs:
+            z = (math.log(durs[k]) - float(st["mean_log"])) / max(float(st["sd_log"]), 0.15)
+            vals.append(math.exp(-0.5 * z * z) * float(st.get("share", 1.0)) + 0.5 * (1 - float(st.get("share", 1.0))))
+        else:
+            vals.append(1.0 - float(st.get("share", 1.0)))
+    return float(np.mean(vals)) if vals else 1.0
+
+
+def evidence(sec: SEC, m: LearnedModel, *, prepared: bool = False, exclude: str | None = None,
+             k: int = 2) -> Evidence:
+    """The evidence that ``sec`` is of ``m``'s class (``sec`` prepared as the model says unless ``prepared``).
+
+    ``exclude`` leaves the exemplar of that id out (leave-one-out)."""
+    work = sec if prepared else m.preparation.apply(sec)
+    mode = m.preparation.match_mode
+    target = work.informative() if any(r.changes for r in work.rows) else work
+    model = max(_similarity(target, s, mode) for s in m.models)
+    ex = sorted((_similarity(target, e, mode) for e in m.exemplars if exclude is None or e.id != exclude),
+                reverse=True)[:k]
+    return Evidence(model, tuple(ex), _object_evidence(object_roles(work), m), _time_evidence(durations(work), m))
+
+
+@dataclass(frozen=True)
+class ModelMatch:
+    """The best class, its combined score, every class's score and evidence, the weights used."""
+
+    label: str
+    score: float
+    scores: Mapping[str, float]
+    evidence: Mapping[str, Evidence]
+    weights: Weights
+    goal_category: str | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        ranked = sorted(self.scores.items(), key=lambda kv: -kv[1])
+        return {"label": self.label, "score": round(self.score, 4), "goal_category": self.goal_category,
+                "scores": {k: round(v, 4) for k, v in ranked},
+                "evidence": {k: self.evidence[k].to_dict() for k, _ in ranked[:2]},
+                "weights": self.weights.to_dict()}
+
+
+def match(sec: SEC, models: Sequence[LearnedModel], weights: Weights | None = None, *,
+          prepared: bool = False) -> ModelMatch | None:
+    """The class of ``sec`` among ``models`` (each applies its own preparation to ``sec``)."""
+    if not models:
+        return None
+    w = weights or DEFAULT_WEIGHTS
+    ev: dict[str, Evidence] = {}
+    cache: dict[Preparation, SEC] = {}
+    for m in models:
+        if prepared:
+            work = sec
+        else:
+            work = cache.get(m.preparation) if _hashable(m.preparation) else None
+            if work is None:
+                work = m.preparation.apply(sec)
+                if _hashable(m.preparation):
+                    cache[m.preparation] = work
+        e = evidence(work, m, prepared=True, k=max(w.nearest, 1))
+        if m.label not in ev or e.score(w) > ev[m.label].score(w):
+            ev[m.label] = e
+    scores = {k: e.score(w) for k, e in ev.items()}
+    best = max(scores, key=lambda k: (scores[k], k))
+    goal = next((m.goal_category for m in models if m.label == best), None)
+    return ModelMatch(best, scores[best], scores, ev, w, goal)
+
+
+def _hashable(p: Preparation) -> bool:
+    try:
+        hash(p)
+        return True
+    except TypeError:
+        return False
+
+
+def choose_weights(table: Sequence[tuple[str, Mapping[str, Evidence]]],
+                   grid: Sequence[Weights] = WEIGHT_GRID) -> tuple[Weights, float]:
+    """The weights of ``grid`` that classify most of ``table`` (true label, evidence per class) right.
+
+    Ties go to the weights nearest :data:`DEFAULT_WEIGHTS` (smallest change
+    from equal shares and moderate evidence weights), so that a choice is made
+    only when the data shows it helps."""
+    def dist(w: Weights) -> float:
+        d = DEFAULT_WEIGHTS
+        return abs(w.model - d.model) + abs(w.objects - d.objects) + abs(w.time - d.time) + 0.01 * (w.nearest - 1)
+
+    best, best_acc = DEFAULT_WEIGHTS, -1.0
+    for w in sorted(grid, key=dist):
+        ok = 0
+        for truth, ev in table:
+            scores = {k: e.score(w) for k, e in ev.items()}
+            ok += max(scores, key=lambda k: (scores[k], k)) == truth
+        acc = ok / len(table) if table else 0.0
+        if acc > best_acc + 1e-12:
+            best, best_acc = w, acc
+    return best, best_acc
+
+
+def calibrate(models: Sequence[LearnedModel], grid: Sequence[Weights] = WEIGHT_GRID) -> tuple[Weights, float] | None:
+    """Weights chosen by leave-one-out over the models' own exemplars (training data only).
+
+    Each exemplar is scored against every class, its own class relearned
+    without it (the stored, prepared exemplars, the model's learning
+    settings); None when models carry too few exemplars (version-1 files)."""
+    if len(models) < 2 or any(len(m.exemplars) < 3 for m in models):
+        return None
+    table: list[tuple[str, dict[str, Evidence]]] = []
+    for m in models:
+        for i, ex in enumerate(m.exemplars):
+            rest = m.exemplars[:i] + m.exemplars[i + 1:]
+            own = learn_model(rest, m.label, goal_category=m.goal_category, clean=m.preparation.clean,
+                              robust=bool(m.learning.get("robust", True)), match_mode=m.preparation.match_mode,
+                              prepared=True)
+            own.exemplars = rest
+            row = {o.label: evidence(ex, own if o is m else o, prepared=True, exclude=ex.id if o is m else None)
+                   for o in models}
+            table.append((m.label, row))
+    return choose_weights(table, grid)
