@@ -36,7 +36,8 @@ from dataclasses import dataclass, field
 from functools import lru_cache
 from typing import TYPE_CHECKING, Any, Iterable, Mapping, Sequence
 
-from .cleaning import BODY_LABELS, body_as_hand, denoise, main_hand, merge_hands, prepare  # noqa: F401 (re-exported)
+from .cleaning import (BODY_LABELS, body_as_hand, denoise, is_vision_derived, main_hand, merge_hands,  # noqa: F401
+                       prepare)
 from .model import SEC, Annotation
 
 if TYPE_CHECKING:
@@ -96,9 +97,13 @@ class Match:
     label: str
     score: float
     scores: Mapping[str, float] = field(default_factory=dict)
+    goal_category: str | None = None
+    detail: Mapping[str, Any] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
-        return {"label": self.label, "score": round(self.score, 4)}
+        d = {"label": self.label, "score": round(self.score, 4), "goal_category": self.goal_category}
+        d.update({k: v for k, v in self.detail.items() if k not in d})
+        return d
 
 
 @dataclass(frozen=True)
@@ -500,40 +505,66 @@ def _model_label(model: SEC, fallback: str) -> str:
     return fallback
 
 
-def _match(sec: SEC, models: Mapping[str, SEC] | Sequence[SEC], mode: str = MATCH_MODE) -> Match | None:
-    items: Iterable[tuple[str, SEC]]
-    if isinstance(models, Mapping):
-        items = models.items()
-    else:
-        items = ((_model_label(m, f"model-{i}"), m) for i, m in enumerate(models))
-    scores: dict[str, float] = {}
-    for label, model in items:
-        s = _similarity(sec, prepare(model), mode)
-        if s > scores.get(label, -1.0):
-            scores[label] = s
-    if not scores:
+def _learned_models(models: Mapping[str, SEC] | Sequence[Any], denoise: bool | None) -> list[Any]:
+    """Models as :class:`~sec_format.recognition.LearnedModel` (model files read, labels given by a mapping);
+    an explicit ``denoise`` overrides each model's recorded cleaning."""
+    from dataclasses import replace
+
+    from .recognition import LearnedModel, Preparation, read_model
+
+    pairs: Iterable[tuple[str | None, Any]]
+    pairs = models.items() if isinstance(models, Mapping) else ((None, m) for m in models)
+    out = []
+    for i, (label, m) in enumerate(pairs):
+        lm = m if isinstance(m, LearnedModel) else read_model(m, label or _model_label(m, f"model-{i}"))
+        if label is not None and lm.label != label:
+            lm = replace(lm, label=label)
+        if denoise is not None and lm.preparation.clean != denoise:
+            p = lm.preparation
+            lm = replace(lm, preparation=Preparation(denoise, p.params, p.match_mode))
+        out.append(lm)
+    return out
+
+
+def _match(sec: SEC, models: Mapping[str, SEC] | Sequence[Any], denoise: bool | None = None,
+           weights: Any = None, mode: str | None = None) -> Match | None:
+    from dataclasses import replace
+
+    from .recognition import Preparation, match
+
+    learned = _learned_models(models, denoise)
+    if mode is not None:
+        learned = [replace(m, preparation=Preparation(m.preparation.clean, m.preparation.params, mode))
+                   if m.preparation.match_mode != mode else m for m in learned]
+    found = match(sec, learned, weights)
+    if found is None:
         return None
-    best = max(scores, key=lambda k: scores[k])
-    return Match(best, scores[best], scores)
+    return Match(found.label, found.score, found.scores, found.goal_category, found.to_dict())
 
 
-def classify(sec: SEC, models: Mapping[str, SEC] | Sequence[SEC] | None = None, *,
-             prototypes: bool = True, denoise: bool = False, match_mode: str = MATCH_MODE) -> Classification:
+def classify(sec: SEC, models: Mapping[str, SEC] | Sequence[Any] | None = None, *,
+             prototypes: bool = True, denoise: bool | None = None, match_mode: str | None = None,
+             weights: Any = None) -> Classification:
     """Type, goal category and instantiations of ``sec`` by the exact decision and by prototype similarity.
 
-    ``models``: learned model SECs (a sequence, labelled by their ``label`` /
-    ``meta["label"]`` / ``id``, or a mapping label -> SEC); the best one is
-    reported in ``match``, compared in the similarity mode ``match_mode``
-    (:data:`MATCH_MODE`, ``"events"``: rows by their own changes, as the
-    papers' derivative SECs; ``"relations"`` on the shared timeline).
-    ``prototypes=False`` skips the similarity method; ``denoise=True`` cleans
-    vision-derived SECs first (:func:`denoise`).
+    ``models``: model files (SECs written by ``sec learn``, a sequence labelled
+    by their ``label`` / ``meta["label"]`` / ``id``, or a mapping label -> SEC)
+    or :class:`~sec_format.recognition.LearnedModel` objects. The best one is
+    reported in ``match`` (:func:`sec_format.recognition.match`: each model
+    prepares ``sec`` as its observations were prepared, and its SECs,
+    exemplars, object roles and durations are the evidence, combined with
+    ``weights``); when it names a goal category, the top-level type, goal
+    category and instantiations are the match's, and the zero-shot methods
+    stay under ``methods``. ``match_mode`` overrides the models' similarity
+    mode. ``prototypes=False`` skips the similarity method; ``denoise``
+    cleans first (:func:`sec_format.cleaning.prepare`); None (default) cleans
+    what is vision-derived and lets each model apply its own preparation.
     """
     from .similarity import MODES
 
-    if match_mode not in MODES:
+    if match_mode is not None and match_mode not in MODES:
         raise ValueError(f"match_mode must be one of {', '.join(MODES)}, not {match_mode!r}")
-    work = prepare(sec, denoise)
+    work = prepare(sec, is_vision_derived(sec) if denoise is None else denoise)
     hand = main_hand(work)
     segs: list[Classification] = []
     spans: list[tuple[int, int]] = []  # the span of each of segs (when they come from the hand's primitives)
@@ -560,76 +591,100 @@ def classify(sec: SEC, models: Mapping[str, SEC] | Sequence[SEC] | None = None, 
                 + ", ".join(f"#{j} key events {a}-{b - 1} {s.goal_category or '?'}"
                             for j, (s, (a, b)) in enumerate(zip(segs, spans)))
                 + f"; the main one (most contact) is #{i}",)
-    match = (_match(work.informative() if _informative_ok(work) else work, models, match_mode)
-             if models else None)
+    match = _match(sec, models, denoise, weights, match_mode) if models else None
+    if match is not None and match.goal_category:
+        goal = match.goal_category
+        insts = _label_instantiations(match.label, goal)
+        why = (f"learned model {match.label} matches best ({match.score:.3f}; goal category {goal}); "
+               f"zero-shot: {main.goal_category or 'none'}",)
+        return Classification(_goal_type(goal), goal, insts, match.score, why + lead + main.explanation,
+                              main.methods, tuple(segs), match, main.hand, main.span)
     return Classification(main.type, main.goal_category, main.instantiations, main.score,
                           lead + main.explanation, main.methods, tuple(segs), match, main.hand, main.span)
+
+
+def _label_instantiations(label: str, goal: str) -> tuple[str, ...]:
+    """The instantiations a model label names (``chopping`` -> Chop), else all of the goal category's."""
+    cands = _goal_instantiations(goal)
+    key = "".join(ch for ch in label.lower() if ch.isalnum())
+    for stem in (key, key[:-3] if key.endswith("ing") else key):
+        for s_ in (stem, stem[:-1] if len(stem) > 3 and stem[-1:] == stem[-2:-1] else stem, stem + "e"):
+            hit = tuple(c for c in cands if (i := _instantiation(c)) is not None and
+                        s_ in {"".join(ch for ch in x.lower() if ch.isalnum()) for x in (i.name, i.label, *i.alt_labels)})
+            if hit:
+                return hit
+    return cands
 
 
 def _informative_ok(sec: SEC) -> bool:
     return any(r.changes for r in sec.rows)
 
 
-def _classify_text(args: tuple[str, Any, bool, bool, str]) -> Classification:
+def _classify_text(args: tuple[str, Any, bool, bool | None, str | None, Any]) -> Classification:
     """Worker (spawn): classify a SEC sent as its canonical JSON text (SEC values do not pickle: Event.extra)."""
     from .document import loads
 
-    text, models, protos, clean, mode = args
+    text, models, protos, clean, mode, weights = args
     if models is not None:
         models = {k: loads(v) for k, v in models.items()} if isinstance(models, dict) else [loads(m) for m in models]
-    return classify(loads(text), models, prototypes=protos, denoise=clean, match_mode=mode)
+    return classify(loads(text), models, prototypes=protos, denoise=clean, match_mode=mode, weights=weights)
 
 
 #: average cells (rows x key events) up to which classify_many stays in one process
 SMALL_CELLS = 64
 
 #: the batch a forked worker reads (inherited from the parent, never pickled)
-_BATCH: tuple[list[SEC], Any, bool, bool, str] = ([], None, True, False, MATCH_MODE)
+_BATCH: tuple[list[SEC], Any, bool, bool | None, str | None, Any] = ([], None, True, None, None, None)
 
 
 def _classify_range(bounds: tuple[int, int]) -> list[Classification]:
     """Worker (fork): classify items [a, b) of the inherited batch."""
-    items, models, protos, clean, mode = _BATCH
-    return [classify(s, models, prototypes=protos, denoise=clean, match_mode=mode) for s in items[bounds[0]:bounds[1]]]
+    items, models, protos, clean, mode, weights = _BATCH
+    return [classify(s, models, prototypes=protos, denoise=clean, match_mode=mode, weights=weights)
+            for s in items[bounds[0]:bounds[1]]]
 
 
-def classify_many(secs: Sequence[SEC] | Iterable[SEC], models: Mapping[str, SEC] | Sequence[SEC] | None = None, *,
-                  workers: int = 1, prototypes: bool = True, denoise: bool = False,
-                  chunksize: int | None = None, match_mode: str = MATCH_MODE) -> list[Classification]:
+def classify_many(secs: Sequence[SEC] | Iterable[SEC], models: Mapping[str, SEC] | Sequence[Any] | None = None, *,
+                  workers: int = 1, prototypes: bool = True, denoise: bool | None = None,
+                  chunksize: int | None = None, match_mode: str | None = None, weights: Any = None
+                  ) -> list[Classification]:
     """:func:`classify` over many SECs, in order; ``workers > 1`` uses that many processes.
 
     Worth it for large SECs (MANIAC recordings: about 2x on 2 cores); for
     tiny ones (on average at most :data:`SMALL_CELLS` cells) shipping the
     results back costs more than classifying them, so they are done in this
-    process whatever ``workers`` says.
+    process whatever ``workers`` says. Models are read once
+    (:func:`sec_format.recognition.read_model`), not per SEC.
     """
     global _BATCH
     items = list(secs)
+    if models is not None:
+        models = _learned_models(models, None)
     if workers is None or workers < 1:
         workers = os.cpu_count() or 1
     small = sum(len(s.rows) * s.n_events for s in items) <= SMALL_CELLS * len(items)
     if workers == 1 or len(items) < 16 or small:
-        return [classify(s, models, prototypes=prototypes, denoise=denoise, match_mode=match_mode) for s in items]
+        return [classify(s, models, prototypes=prototypes, denoise=denoise, match_mode=match_mode, weights=weights)
+                for s in items]
     import multiprocessing as mp
 
     _prototypes()  # load the ontology once, before the workers fork
     chunk = chunksize or max(1, len(items) // (workers * 4))
     if "fork" in mp.get_all_start_methods():
-        _BATCH = (items, models, prototypes, denoise, match_mode)
+        _BATCH = (items, models, prototypes, denoise, match_mode, weights)
         try:
             with mp.get_context("fork").Pool(workers) as pool:
                 parts = pool.map(_classify_range, [(a, min(a + chunk, len(items))) for a in range(0, len(items), chunk)])
         finally:
-            _BATCH = ([], None, True, False, MATCH_MODE)
+            _BATCH = ([], None, True, None, None, None)
         return [c for part in parts for c in part]
     from .document import dumps
 
     sent: Any = None
     if models is not None:
-        sent = ({k: dumps(v) for k, v in models.items()} if isinstance(models, Mapping)
-                else [dumps(m) for m in models])
+        sent = [dumps(m.to_sec()) for m in models]
     with mp.get_context("spawn").Pool(workers) as pool:
-        return pool.map(_classify_text, [(dumps(s), sent, prototypes, denoise, match_mode) for s in items],
+        return pool.map(_classify_text, [(dumps(s), sent, prototypes, denoise, match_mode, weights) for s in items],
                         chunksize=chunk)
 
 

@@ -62,20 +62,32 @@ ROLES = ("tool", "object", "second")
 class Preparation:
     """How observations are prepared before learning and matching (recorded in every model file)."""
 
-    clean: bool = True
+    #: None: clean what is vision-derived (:func:`sec_format.cleaning.is_vision_derived`)
+    clean: bool | None = True
     params: Mapping[str, Any] = field(default_factory=lambda: dict(DENOISE_DEFAULTS))
     match_mode: str = "events"
 
+    def cleans(self, sec: SEC) -> bool:
+        return is_vision_derived(sec) if self.clean is None else self.clean
+
     def apply(self, sec: SEC) -> SEC:
-        return prepare(sec, clean=self.clean, **dict(self.params)) if self.clean else prepare(sec)
+        return prepare(sec, clean=True, **dict(self.params or DENOISE_DEFAULTS)) if self.cleans(sec) else prepare(sec)
+
+    @property
+    def key(self) -> str:
+        import json
+
+        return json.dumps(self.to_dict(), sort_keys=True)
 
     def to_dict(self) -> dict[str, Any]:
-        return {"clean": self.clean, "denoise": dict(self.params) if self.clean else None,
+        return {"clean": self.clean, "denoise": dict(self.params) if self.clean is not False else None,
                 "match_mode": self.match_mode}
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any]) -> "Preparation":
-        return cls(bool(d.get("clean")), dict(d.get("denoise") or DENOISE_DEFAULTS), str(d.get("match_mode", "events")))
+        clean = d.get("clean")
+        return cls(None if clean is None else bool(clean), dict(d.get("denoise") or DENOISE_DEFAULTS),
+                   str(d.get("match_mode", "events")))
 
     @classmethod
     def for_inputs(cls, secs: Sequence[SEC], clean: bool | None = None, match_mode: str = "events") -> "Preparation":
@@ -131,12 +143,14 @@ def _role_nodes(sec: SEC) -> dict[str, str]:
     if tool is not None:
         out["tool"] = tool
     actor = tool or hand
-    main = _partner(sec, actor, hands | bg | {actor})
+    # other tool nodes (a tool split into segments by the tracker) are not what the tool acts on
+    tools = {n.id for n in sec.nodes if n.role == "tool"}
+    main = _partner(sec, actor, hands | bg | tools | {actor})
     if main is None and tool is not None:
-        main = _partner(sec, hand, hands | bg | {tool})
+        main = _partner(sec, hand, hands | bg | tools)
     if main is not None:
         out["object"] = main
-        second = _partner(sec, main, hands | bg | {main, actor})
+        second = _partner(sec, main, hands | bg | tools | {main, actor})
         if second is not None:
             out["second"] = second
     return out
@@ -406,10 +420,10 @@ def read_model(sec: SEC, fallback_label: str = "model") -> LearnedModel:
     """A model file (a SEC document) as a :class:`LearnedModel`.
 
     Files from before model files recorded their preparation (version 1: no
-    ``meta["recognition"]``) load as one model SEC with its learning
-    parameters, cleaning on when ``meta["learning"]`` says the observations
-    were vision data is unknowable, so it is off, and no exemplars, roles or
-    durations: matching then uses the model SEC alone. A file of a newer
+    ``meta["recognition"]``) load as one model SEC and no exemplars, roles or
+    durations: matching then uses the model SEC alone, in events mode, and
+    cleans what is vision-derived (how the observations were prepared was not
+    recorded). A file of a newer
     version than :data:`MODEL_VERSION` is refused, naming both versions.
     """
     meta = sec.meta if isinstance(sec.meta, Mapping) else {}
@@ -417,7 +431,7 @@ def read_model(sec: SEC, fallback_label: str = "model") -> LearnedModel:
     rec = meta.get("recognition")
     if rec is None:
         learning = dict(meta.get("learning") or {})
-        prep = Preparation(False, {}, str(learning.get("mode") or "events"))
+        prep = Preparation(None, dict(DENOISE_DEFAULTS), "events")
         return LearnedModel(label, [sec], [], prep, goal_category_of(label), observations=int(learning.get("observations", 0)),
                             version=1, learning={"robust": False, "from_version": 1})
     if not isinstance(rec, Mapping) or rec.get("format") != MODEL_FORMAT:
@@ -569,16 +583,17 @@ def match(sec: SEC, models: Sequence[LearnedModel], weights: Weights | None = No
         return None
     w = weights or DEFAULT_WEIGHTS
     ev: dict[str, Evidence] = {}
-    cache: dict[Preparation, SEC] = {}
+    cache: dict[str, SEC] = {}
     for m in models:
         if prepared:
             work = sec
         else:
-            work = cache.get(m.preparation) if _hashable(m.preparation) else None
-            if work is None:
-                work = m.preparation.apply(sec)
-                if _hashable(m.preparation):
-                    cache[m.preparation] = work
+            key = m.preparation.key
+            if key not in cache:
+                prepped = m.preparation.apply(sec)
+                cache[key] = prepped.informative() if any(r.changes for r in prepped.rows) else prepped
+                cache[key] = cache[key].replace(meta={"roles": object_roles(prepped), "durations": durations(prepped)})
+            work = cache[key]
         e = evidence(work, m, prepared=True, k=max(w.nearest, 1))
         if m.label not in ev or e.score(w) > ev[m.label].score(w):
             ev[m.label] = e
@@ -586,14 +601,6 @@ def match(sec: SEC, models: Sequence[LearnedModel], weights: Weights | None = No
     best = max(scores, key=lambda k: (scores[k], k))
     goal = next((m.goal_category for m in models if m.label == best), None)
     return ModelMatch(best, scores[best], scores, ev, w, goal)
-
-
-def _hashable(p: Preparation) -> bool:
-    try:
-        hash(p)
-        return True
-    except TypeError:
-        return False
 
 
 def choose_weights(table: Sequence[tuple[str, Mapping[str, Evidence]]],

@@ -85,45 +85,57 @@ def similarity(a: str, b: str, out_format: str, in_format: str | None, weight: f
 @click.argument("files", nargs=-1, required=True, type=click.Path(dir_okay=True))
 @click.option("--label", "label", help="Label of the model (default: the first observation's label).")
 @click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
-              help="Where to write the model SEC (format from the name; .json keeps confidences and anchors).")
+              help="Where to write the model SEC (format from the name; .json keeps confidences, anchors, exemplars).")
+@click.option("--goal-category", help="The model's goal category [default: looked up in the ontology from the label].")
 @click.option("--threshold", type=click.FloatRange(0.0, 1.0), default=None,
               help="Least confidence (share of observations) a row or key event needs to stay [default: 0.5].")
 @click.option("--increment", type=click.FloatRange(min=0.0, min_open=True), default=None,
               help="What a match adds to a weight [default: 0.1].")
 @click.option("--match", type=click.FloatRange(0.0, 1.0), default=None,
               help="Least row / key-event similarity that counts as a match [default: 0.5].")
+@click.option("--paper", is_flag=True,
+              help="The paper's step 5B alone: one model from all observations, seeded by --seed, no outliers set aside.")
 @click.option("--seed", type=click.Choice(["first", "medoid"]), default="first", show_default=True,
-              help="Start the model from the first observation (as in the paper) or the one most similar to all others.")
-@_mode_option
-@click.option("--denoise", is_flag=True,
-              help="Clean vision-derived SECs (MANIAC) of tracking noise first, as sec classify --denoise.")
+              help="With --paper: start from the first observation (as in the paper) or the most typical one.")
+@click.option("--mode", type=click.Choice(["relations", "events"]), default="events", show_default=True,
+              help="How observations are compared, in learning and later in matching (recorded in the model).")
+@click.option("--denoise/--no-denoise", "denoise", default=None,
+              help="Clean the observations of tracking noise first, or not [default: when vision-derived, e.g. MANIAC]; "
+                   "recorded in the model, so sec classify prepares its input the same way.")
 @click.option("--from", "in_format", metavar="FORMAT", help=FROM_HELP)
 @click.option("--to", "out_format", metavar="FORMAT", help="Output format (default: from the output name).")
 @click.option("-q", "--quiet", is_flag=True, help="Print nothing on success.")
 @handle_errors
-def learn(files: tuple[str, ...], label: str | None, output: str, threshold: float | None,
-          increment: float | None, match: float | None, seed: str, mode: str, denoise: bool,
+def learn(files: tuple[str, ...], label: str | None, output: str, goal_category: str | None, threshold: float | None,
+          increment: float | None, match: float | None, paper: bool, seed: str, mode: str, denoise: bool | None,
           in_format: str | None, out_format: str | None, quiet: bool) -> None:
-    """Learn a model SEC from several observations of one manipulation (Fig. 8, step 5B).
+    """Learn a model of one manipulation from several observations (Fig. 8, steps 5A and 5B).
 
-    Rows and key events seen in too few observations are dropped; the model
-    carries a confidence per row and key event and its temporal anchors.
+    The model SEC keeps the rows and key events most observations share, with
+    a confidence each; observations far from the rest are set aside (and
+    reported), a second group of similar ones gets a model of its own. The file
+    also records how observations were prepared, the objects seen in each role,
+    consistent durations and the observations as exemplars for sec classify.
     """
     from ..converters.registry import detect, get_format, write
-    from ..learning import DEFAULT_INCREMENT, DEFAULT_MATCH, DEFAULT_THRESHOLD, learn as learn_model
+    from ..recognition import learn_model
 
     secs = []
     with progress(list(files), "reading") as items:
         for path in items:
             secs.append(read_sec(path, in_format))
-    if denoise:
-        from ..classification import prepare
+    kw: dict[str, Any] = {k: v for k, v in (("threshold", threshold), ("increment", increment), ("match", match))
+                          if v is not None}
+    if paper:
+        kw["seed"] = seed
+    name = label if label is not None else next((s.label for s in secs if s.label), None) or Path(output).stem
+    if goal_category is not None:
+        from ..ontology import goal_category as lookup
 
-        secs = [prepare(s, clean=True) for s in secs]
-    model = learn_model(secs, label=label,
-                        threshold=DEFAULT_THRESHOLD if threshold is None else threshold,
-                        increment=DEFAULT_INCREMENT if increment is None else increment,
-                        match=DEFAULT_MATCH if match is None else match, seed=seed, mode=mode)
+        goal_category = str(lookup(goal_category).name)
+    learned = learn_model(secs, name, goal_category=goal_category, clean=denoise, robust=not paper, match_mode=mode,
+                          **kw)
+    model = learned.to_sec()
     write(model, output, out_format)
     fmt = get_format(out_format) if out_format else detect(output, for_writing=True)
     if fmt.name == "text":
@@ -132,13 +144,30 @@ def learn(files: tuple[str, ...], label: str | None, output: str, threshold: flo
         lost = text_losses(model)
         if lost:
             click.echo(f"{output}: warning: the text table does not keep {', '.join(lost)}; "
-                       "write .json to keep the model's confidences and anchors", err=True)
+                       "write .json to keep the model's confidences, anchors and exemplars", err=True)
     if not quiet:
-        info = model.meta.get("learning", {})
-        rows, cols = model.shape
-        click.echo(f"{output}: model {model.label or ''!s} from {len(secs)} observation{'s' if len(secs) != 1 else ''}: "
-                   f"{rows} rows x {cols} key events (dropped {info.get('dropped_rows', 0)} rows, "
-                   f"{info.get('dropped_columns', 0)} key events), {len(model.meta.get('anchors', []))} temporal anchors")
+        info = learned.sec.meta.get("learning", {})
+        rows, cols = learned.sec.shape
+        n = len(secs)
+        click.echo(f"{output}: model {name} from {n} observation{'s' if n != 1 else ''}: "
+                   f"{rows} row{'s' if rows != 1 else ''} x {cols} key event{'s' if cols != 1 else ''} "
+                   f"(dropped {info.get('dropped_rows', 0)} rows, {info.get('dropped_columns', 0)} key events), "
+                   f"{len(learned.sec.meta.get('anchors', []))} temporal anchors; goal category "
+                   f"{learned.goal_category or 'unknown'}; cleaning {'on' if learned.preparation.clean else 'off'}")
+        if len(learned.models) > 1:
+            click.echo(f"  {len(learned.models) - 1} further model SEC(s) for a group of observations that differ")
+        for o in learned.outliers:
+            click.echo(f"  set aside as an outlier: {o['id']} (similarity to the most typical {o['similarity_to_medoid']:.2f})")
+        for role in ("tool", "object", "second"):
+            if role in learned.roles:
+                seen = learned.role_counts.get(role, 0)
+                labs = ", ".join(f"{k} {v}" for k, v in sorted(learned.roles[role].items(), key=lambda kv: -kv[1]))
+                click.echo(f"  role {role}: in {seen}/{n} observations; labels: {labs or 'none'}")
+        for k, st in learned.durations.items():
+            import math
+
+            click.echo(f"  duration {k}: median {math.exp(st['mean_log']):.0f} (spread x{math.exp(st['sd_log']):.2f}, "
+                       f"{st['observations']} observations){' consistent: used as evidence' if st['consistent'] else ''}")
 
 
 def _write_csv(path: str, labels: list[str], matrix: Any) -> None:

@@ -30,12 +30,18 @@ def _model_files(specs: tuple[str, ...]) -> list[str]:
 
 
 def _load_models(specs: tuple[str, ...]) -> list[Any]:
+    """Model files as LearnedModels (version-1 files too); a bad or too-new file is an error naming it."""
+    from ..recognition import read_model
+
     models = []
     for path in _model_files(specs):
         sec = read_sec(path)
         if not (sec.label or sec.id or (sec.meta or {}).get("label") or sec.manipulation):
             sec = sec.replace(label=Path(path).stem, _check=False)
-        models.append(sec)
+        try:
+            models.append(read_model(sec, Path(path).stem))
+        except SecError as exc:
+            raise exc.with_file(path) from None
     return models
 
 
@@ -81,12 +87,18 @@ def _line(path: str, result: Any, explain: bool) -> list[str]:
               help="Processes for long batches (0: one per CPU).")
 @click.option("--explain", is_flag=True, help="Print the reasons of each decision (text format).")
 @click.option("--no-prototypes", is_flag=True, help="Skip the prototype-similarity method (faster).")
-@click.option("--denoise", is_flag=True, help="Clean vision-derived SECs (MANIAC) of tracking noise first.")
-@click.option("--match-mode", type=click.Choice(["events", "relations"]), default="events", show_default=True,
-              help="How SECs are compared with --models: rows by their own changes, or on the shared timeline.")
+@click.option("--denoise/--no-denoise", "denoise", default=None,
+              help="Clean SECs of tracking noise first, or never [default: vision-derived SECs (MANIAC) are "
+                   "cleaned, and with --models each model prepares the input as its observations were].")
+@click.option("--match-mode", type=click.Choice(["events", "relations"]), default=None,
+              help="How SECs are compared with --models [default: as each model file records, else events].")
+@click.option("--calibrate/--no-calibrate", default=True, show_default=True,
+              help="Choose the weights of the model evidence by leave-one-out over the models' stored exemplars "
+                   "(training data only), else use fixed defaults.")
 @handle_errors
 def classify(files: tuple[str, ...], models: tuple[str, ...], out_format: str, in_format: str | None,
-             workers: int, explain: bool, no_prototypes: bool, denoise: bool, match_mode: str) -> None:
+             workers: int, explain: bool, no_prototypes: bool, denoise: bool | None, match_mode: str | None,
+             calibrate: bool) -> None:
     """Recognise the type, goal category and instantiations of each SEC FILE (SPEC sections 3-6).
 
     Two methods are reported: the exact, explainable decision on the graph and
@@ -96,6 +108,12 @@ def classify(files: tuple[str, ...], models: tuple[str, ...], out_format: str, i
     from ..classification import classify as classify_one, classify_many
 
     model_secs = _load_models(models) if models else None
+    weights = None
+    if model_secs and calibrate:
+        from ..recognition import calibrate as choose
+
+        chosen = choose(model_secs)
+        weights = chosen[0] if chosen is not None else None
     worst = EXIT_OK
     secs: list[tuple[str, Any]] = []
     with progress(list(files), "reading") as items:
@@ -118,10 +136,10 @@ def classify(files: tuple[str, ...], models: tuple[str, ...], out_format: str, i
         with progress([s for _, s in secs], "classifying") as todo:
             for sec in todo:
                 results.append(classify_one(sec, model_secs, prototypes=not no_prototypes, denoise=denoise,
-                                            match_mode=match_mode))
+                                            match_mode=match_mode, weights=weights))
     else:
         results = classify_many([s for _, s in secs], model_secs, workers=workers, prototypes=not no_prototypes,
-                                denoise=denoise, match_mode=match_mode)
+                                denoise=denoise, match_mode=match_mode, weights=weights)
     if out_format == "json":
         click.echo(json.dumps([_record(p, r, model_secs is not None) for (p, _), r in zip(secs, results)],
                               indent=2, ensure_ascii=False))

@@ -1,0 +1,137 @@
+"""``sec evaluate``: cross-validated recognition of a labelled data set, every choice nested in the training folds."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+import click
+
+from ._common import EXIT_UNREADABLE, fail, handle_errors
+
+
+def _write_confusion(out: Path, name: str, rep: Any, title: str) -> list[str]:
+    """The confusion matrix of one method as CSV, JSON and PNG (atomically); the paths written."""
+    import csv
+    import io
+
+    import numpy as np
+
+    from ..document import atomic_write
+    from ..drawing import render_matrix
+
+    out.mkdir(parents=True, exist_ok=True)
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(["truth \\ predicted"] + rep.classes)
+    for c, row in zip(rep.classes, rep.confusion):
+        w.writerow([c] + row)
+    paths = [out / f"confusion-{name}.csv", out / f"confusion-{name}.json", out / f"confusion-{name}.png"]
+    atomic_write(paths[0], buf.getvalue())
+    atomic_write(paths[1], json.dumps({"classes": rep.classes, "confusion": rep.confusion}, indent=1) + "\n")
+    cm = np.asarray(rep.confusion, dtype=float)
+    sums = cm.sum(axis=1, keepdims=True)
+    render_matrix(np.divide(cm, sums, out=np.zeros_like(cm), where=sums > 0), rep.classes, paths[2], title=title)
+    return [str(p) for p in paths]
+
+
+def _text(report: Any) -> list[str]:
+    lines = [f"{report.items} items, {len(report.methods['learned'].classes)} classes, "
+             + (f"{report.repeats} x {report.folds}-fold stratified" if report.protocol == "kfold" else "leave-one-out")
+             + f", object labels {'used' if report.labels else 'stripped'} ({report.seconds:.1f} s)",
+             f"{'method':<10} {'accuracy':>8}  {'95% interval':<15} {'goal category':>13}"]
+    for name, m in report.methods.items():
+        goal = "" if m.goal_accuracy is None else f"{m.goal_accuracy:.1%}"
+        lines.append(f"{name:<10} {m.accuracy:>8.1%}  {m.interval[0]:.1%}-{m.interval[1]:.1%}   {goal:>13}")
+    learned = report.methods["learned"]
+    lines.append("per class (learned models): precision recall F1")
+    for c, v in learned.per_class.items():
+        lines.append(f"  {c:<14} {v['precision']:.2f} {v['recall']:.2f} {v['f1']:.2f}")
+    if learned.misclassified:
+        lines.append("misclassified (learned models): file, truth, times wrong, top two")
+        for w in learned.misclassified[:20]:
+            top = ", ".join(f"{k} {v:.3f}" for k, v in w["top"])
+            lines.append(f"  {w['file']} {w['truth']} x{w['times']}: {top}")
+        if len(learned.misclassified) > 20:
+            lines.append(f"  ... and {len(learned.misclassified) - 20} more (--format json lists all)")
+    if report.outliers:
+        lines.append("observations set aside as outliers (folds): "
+                     + ", ".join(f"{k} {v}" for k, v in list(report.outliers.items())[:10]))
+    top_w = next(iter(report.weights.items()), None)
+    if top_w:
+        lines.append(f"weights chosen by the inner cross-validation: most often {top_w[0]} ({top_w[1]} folds)")
+    return lines
+
+
+@click.command()
+@click.argument("data", type=click.Path(exists=False))
+@click.option("--protocol", type=click.Choice(["kfold", "loo"]), default="kfold", show_default=True,
+              help="Repeated stratified k-fold or leave-one-out.")
+@click.option("--folds", type=click.IntRange(min=2), default=5, show_default=True, help="Folds per repeat (kfold).")
+@click.option("--repeats", type=click.IntRange(min=1), default=10, show_default=True, help="Repeats (kfold).")
+@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the fold shuffles.")
+@click.option("--labels/--no-labels", default=True, show_default=True,
+              help="Use object labels as evidence, or strip them (as for unlabelled segments).")
+@click.option("--denoise/--no-denoise", "denoise", default=None,
+              help="Clean the SECs first [default: when they are vision-derived, e.g. MANIAC].")
+@click.option("--paper", is_flag=True, help="Learn with the paper's step 5B alone (no outlier handling).")
+@click.option("--workers", type=click.IntRange(min=0), default=1, show_default=True,
+              help="Processes for the folds (0: one per CPU).")
+@click.option("-o", "--out", "out_dir", type=click.Path(file_okay=False), default="sec-evaluate", show_default=True,
+              help="Folder for the confusion matrices (PNG, CSV, JSON per method).")
+@click.option("--format", "out_format", type=click.Choice(["text", "json"]), default="text", show_default=True,
+              help="Print a table or the whole report as JSON.")
+@click.option("--from", "in_format", metavar="FORMAT", help="Input format of the items (default: from each name).")
+@handle_errors
+def evaluate(data: str, protocol: str, folds: int, repeats: int, seed: int, labels: bool, denoise: bool | None,
+             paper: bool, workers: int, out_dir: str, out_format: str, in_format: str | None) -> None:
+    """Cross-validate recognition on DATA: a folder of class folders (MANIAC layout) or a CSV of path,label.
+
+    Reports learned models, nearest neighbour and zero-shot (ontology only):
+    accuracy with a 95 % Wilson interval, per-class precision, recall and F1,
+    confusion matrices, misclassified files. Matching weights are chosen by an
+    inner cross-validation of each training fold, never on its test fold.
+    """
+    from collections import Counter
+
+    from ..converters.dataset import dataset_entries, read_dataset
+    from ..evaluation import evaluate as run
+
+    if not Path(data).exists():
+        fail(f"{data}: no such file or folder", EXIT_UNREADABLE)
+    entries = dataset_entries(data)
+    counts = Counter(lab for _, lab in entries)
+    if len(counts) < 2:
+        fail(f"{data}: evaluation needs at least two classes; all {len(entries)} items are {next(iter(counts))!r}",
+             EXIT_UNREADABLE)
+    if protocol == "kfold" and min(counts.values()) < folds:
+        small = min(counts, key=lambda c: counts[c])
+        fail(f"{data}: class {small!r} has {counts[small]} item(s), fewer than --folds {folds}", EXIT_UNREADABLE)
+    items = read_dataset(data, in_format)
+    bar = None
+    n_folds = len(items) if protocol == "loo" else folds * repeats
+    if sys.stderr.isatty():
+        bar = click.progressbar(length=n_folds, label="folds", file=sys.stderr)
+        bar.__enter__()
+    try:
+        report = run([(f, lab, s) for f, lab, s in items], protocol=protocol, folds=folds, repeats=repeats, seed=seed,
+                     labels=labels, clean=denoise, robust=not paper, workers=workers,
+                     progress=bar.update if bar is not None else None)
+    finally:
+        if bar is not None:
+            bar.__exit__(None, None, None)
+    out = Path(out_dir)
+    written = []
+    suffix = "" if labels else "-no-labels"
+    for name, m in report.methods.items():
+        written += _write_confusion(out, name + suffix, m, f"{name}: {m.accuracy:.1%} ({report.protocol})")
+    if out_format == "json":
+        doc = report.to_dict()
+        doc["files_written"] = written
+        click.echo(json.dumps(doc, indent=1))
+        return
+    for line in _text(report):
+        click.echo(line)
+    click.echo(f"confusion matrices: {out}/confusion-*{suffix}.png|csv|json")
