@@ -293,14 +293,17 @@ def _mad_outliers(sims: np.ndarray, floor: float = 0.5, k: float = 2.5) -> np.nd
 
 
 def _learn_one(secs: Sequence[SEC], label: str, mode: str, seed: str, **kw: Any) -> SEC:
-    """Step 5B with the threshold lowered until some row stays (very noisy groups)."""
+    """Step 5B; without an explicit ``threshold`` it is lowered until some row stays (very noisy groups)."""
     from .learning import DEFAULT_THRESHOLD, learn
 
+    explicit = "threshold" in kw
     th0 = kw.pop("threshold", DEFAULT_THRESHOLD)
-    for th in dict.fromkeys((th0, 0.3, 0.1, 0.0)):
+    for th in ((th0,) if explicit else dict.fromkeys((th0, 0.3, 0.1, 0.0))):
         try:
             return learn(secs, label=label, threshold=th, mode=mode, seed=seed, **kw)
         except InvalidSEC:
+            if explicit:
+                raise
             continue
     raise InvalidSEC([Diagnostic("empty-model", f"no model could be learned for {label}", Severity.ERROR,
                                  Location())])
@@ -339,20 +342,22 @@ def learn_model(secs: Iterable[SEC], label: str, *, goal_category: str | None = 
         far = np.insert(far, medoid, False)
         inliers = [i for i in range(n) if not far[i]]
         away = [i for i in range(n) if far[i]]
+        kw = {k: v for k, v in learn_kw.items() if k != "seed"}
         models = [_learn_one([obs[i] for i in [medoid] + [j for j in inliers if j != medoid]], label, match_mode,
-                             "first", **dict(learn_kw))]
+                             "medoid", **kw)]
         if len(away) >= 2:
             sub = m[np.ix_(away, away)]
             c = away[int(sub.sum(axis=1).argmax())]
             group = [i for i in away if i == c or m[c, i] >= float(np.median(to_medoid[inliers]))]
             if len(group) >= 2:
-                models.append(_learn_one([obs[c]] + [obs[i] for i in group if i != c], label, match_mode, "first",
-                                         **dict(learn_kw)))
+                models.append(_learn_one([obs[c]] + [obs[i] for i in group if i != c], label, match_mode, "medoid",
+                                         **kw))
                 away = [i for i in away if i not in group]
         outliers = [{"id": obs[i].id or f"#{i}", "similarity_to_medoid": round(float(to_medoid[i]), 4)} for i in away]
         learning = {"robust": True, "medoid": obs[medoid].id or f"#{medoid}", "inliers": len(inliers)}
     else:
-        models = [_learn_one(obs, label, match_mode, learn_kw.pop("seed", "first"), **dict(learn_kw))]
+        kw = {k: v for k, v in learn_kw.items() if k != "seed"}
+        models = [_learn_one(obs, label, match_mode, learn_kw.get("seed", "first"), **kw)]
         learning = {"robust": False}
     roles: dict[str, Counter[str]] = {r: Counter() for r in ROLES}
     role_counts: Counter[str] = Counter()
@@ -598,7 +603,7 @@ def match(sec: SEC, models: Sequence[LearnedModel], weights: Weights | None = No
         if m.label not in ev or e.score(w) > ev[m.label].score(w):
             ev[m.label] = e
     scores = {k: e.score(w) for k, e in ev.items()}
-    best = max(scores, key=lambda k: (scores[k], k))
+    best = min(scores, key=lambda k: (-scores[k], k))  # ties: the first label, as in choose_weights
     goal = next((m.goal_category for m in models if m.label == best), None)
     return ModelMatch(best, scores[best], scores, ev, w, goal)
 
@@ -609,18 +614,31 @@ def choose_weights(table: Sequence[tuple[str, Mapping[str, Evidence]]],
 
     Ties go to the weights nearest :data:`DEFAULT_WEIGHTS` (smallest change
     from equal shares and moderate evidence weights), so that a choice is made
-    only when the data shows it helps."""
+    only when the data shows it helps. Returns the weights and their accuracy."""
+    if not table:
+        return DEFAULT_WEIGHTS, float("nan")
+    classes = sorted({c for _, ev in table for c in ev})
+    col = {c: j for j, c in enumerate(classes)}
+    shape = (len(table), len(classes))
+    model, ex1, ex2, obj, tim = (np.full(shape, -np.inf) for _ in range(5))
+    truth = np.array([col.get(t, -1) for t, _ in table])
+    for i, (_, ev) in enumerate(table):
+        for c, e in ev.items():
+            j = col[c]
+            model[i, j] = e.model
+            ex1[i, j] = e.exemplars[0] if e.exemplars else e.model
+            ex2[i, j] = float(np.mean(e.exemplars[:2])) if e.exemplars else e.model
+            obj[i, j], tim[i, j] = e.objects, e.time
+
     def dist(w: Weights) -> float:
         d = DEFAULT_WEIGHTS
         return abs(w.model - d.model) + abs(w.objects - d.objects) + abs(w.time - d.time) + 0.01 * (w.nearest - 1)
 
     best, best_acc = DEFAULT_WEIGHTS, -1.0
     for w in sorted(grid, key=dist):
-        ok = 0
-        for truth, ev in table:
-            scores = {k: e.score(w) for k, e in ev.items()}
-            ok += max(scores, key=lambda k: (scores[k], k)) == truth
-        acc = ok / len(table) if table else 0.0
+        near = ex1 if w.nearest <= 1 else ex2
+        score = w.model * model + (1.0 - w.model) * near + w.objects * (obj - 1.0) + w.time * (tim - 1.0)
+        acc = float(np.mean(score.argmax(axis=1) == truth))
         if acc > best_acc + 1e-12:
             best, best_acc = w, acc
     return best, best_acc

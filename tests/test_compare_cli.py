@@ -148,9 +148,12 @@ def test_matrix_csv_png_and_json(runner: CliRunner, tmp_path: Path) -> None:
     r = runner.invoke(cli, ["matrix", *files, "--csv", str(csv_path), "--png", str(png), "--workers", "2"])
     assert r.exit_code == 0, r.output
     rows = list(csv.reader(csv_path.open()))
-    labels = rows[0][1:]
+    assert rows[0] == ["file", "label", *[str(f) for f in files]]
+    labels = [row[1] for row in rows[1:]]
     assert labels == ["put-on-top", "put-on-top", "take-down", "stir", "put-on-top", "put-on-top", "put-on-top"]
-    values = [[float(v) for v in row[1:]] for row in rows[1:]]
+    # repeated labels: the file column tells the rows apart (issue 10 point 28)
+    assert [row[0] for row in rows[1:]] == [str(f) for f in files]
+    values = [[float(v) for v in row[2:]] for row in rows[1:]]
     n = len(files)
     assert all(values[i][j] == values[j][i] for i in range(n) for j in range(n))
     assert all(values[i][i] == 1.0 for i in range(n))

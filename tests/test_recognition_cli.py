@@ -122,7 +122,7 @@ def test_learn_denoise_then_classify_with_models(runner: CliRunner, tmp_path: Pa
     hiding = str(DATA / "maniac" / "training" / "HIDING_SECs" / "Hiding_01")
     pushing = str(DATA / "maniac" / "training" / "PUSHING_SECs" / "Pushing_01")
     noisy = str(REC / "noisy-hide.json")
-    for name, args in (("raw", [hiding, noisy, "--label", "hiding"]),
+    for name, args in (("raw", ["--no-denoise", hiding, noisy, "--label", "hiding"]),
                        ("clean", ["--denoise", hiding, noisy, "--label", "hiding"]),
                        ("push", ["--denoise", pushing, "--label", "pushing"])):
         res = runner.invoke(cli, ["learn", *args, "-o", str(tmp_path / f"{name}.json")])

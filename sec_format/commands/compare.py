@@ -20,6 +20,20 @@ _mode_option = click.option(
     "--mode", type=click.Choice(["relations", "events"]), default="relations", show_default=True,
     help="Compare rows on the shared key-event timeline (relations) or by each row's own changes (events: "
          "tolerates the extra key events of noisy recordings).")
+_denoise_option = click.option(
+    "--denoise/--no-denoise", "denoise", default=None,
+    help="Clean SECs of tracking noise first, or never [default: vision-derived SECs (MANIAC) are cleaned, "
+         "as sec classify and sec learn do].")
+
+
+def _prepared(sec: Any, denoise: bool | None) -> Any:
+    """``sec`` as recognition sees it: cleaned when asked, or by default when vision-derived."""
+    from ..cleaning import is_vision_derived, prepare
+
+    clean = is_vision_derived(sec) if denoise is None else denoise
+    return prepare(sec, clean=True) if clean else sec
+
+
 _weight_option = click.option(
     "--weight", type=click.FloatRange(0.0, 1.0), default=0.5, show_default=True,
     help="Share of the spatial part in the combined similarity (the rest is temporal).")
@@ -51,17 +65,18 @@ def _pair_name(sec: Any, index: int) -> str:
 @_weight_option
 @_roles_option
 @_mode_option
+@_denoise_option
 @click.option("-v", "--verbose", is_flag=True, help="Also list the corresponding rows and key events.")
 @handle_errors
 def similarity(a: str, b: str, out_format: str, in_format: str | None, weight: float, roles: bool | None,
-               mode: str, verbose: bool) -> None:
+               mode: str, denoise: bool | None, verbose: bool) -> None:
     """Similarity of two SECs: spatial, temporal and combined, each in [0, 1].
 
     The papers treat two manipulations as the same from 65 % on.
     """
     from ..similarity import THRESHOLD, similarity as measure
 
-    sa, sb = read_sec(a, in_format), read_sec(b, in_format)
+    sa, sb = _prepared(read_sec(a, in_format), denoise), _prepared(read_sec(b, in_format), denoise)
     s = measure(sa, sb, weight=weight, roles=roles, mode=mode)
     rows = [{"a": _pair_name(sa, i), "b": _pair_name(sb, j), "similarity": round(score, 6)}
             for (i, j), score in zip(s.row_map, s.row_scores)]
@@ -95,8 +110,9 @@ def similarity(a: str, b: str, out_format: str, in_format: str | None, weight: f
               help="Least row / key-event similarity that counts as a match [default: 0.5].")
 @click.option("--paper", is_flag=True,
               help="The paper's step 5B alone: one model from all observations, seeded by --seed, no outliers set aside.")
-@click.option("--seed", type=click.Choice(["first", "medoid"]), default="first", show_default=True,
-              help="With --paper: start from the first observation (as in the paper) or the most typical one.")
+@click.option("--seed", type=click.Choice(["first", "medoid"]), default=None,
+              help="With --paper: start from the first observation (the paper, default) or the most typical one "
+                   "(always the most typical without --paper).")
 @click.option("--mode", type=click.Choice(["relations", "events"]), default="events", show_default=True,
               help="How observations are compared, in learning and later in matching (recorded in the model).")
 @click.option("--denoise/--no-denoise", "denoise", default=None,
@@ -107,7 +123,7 @@ def similarity(a: str, b: str, out_format: str, in_format: str | None, weight: f
 @click.option("-q", "--quiet", is_flag=True, help="Print nothing on success.")
 @handle_errors
 def learn(files: tuple[str, ...], label: str | None, output: str, goal_category: str | None, threshold: float | None,
-          increment: float | None, match: float | None, paper: bool, seed: str, mode: str, denoise: bool | None,
+          increment: float | None, match: float | None, paper: bool, seed: str | None, mode: str, denoise: bool | None,
           in_format: str | None, out_format: str | None, quiet: bool) -> None:
     """Learn a model of one manipulation from several observations (Fig. 8, steps 5A and 5B).
 
@@ -126,8 +142,9 @@ def learn(files: tuple[str, ...], label: str | None, output: str, goal_category:
             secs.append(read_sec(path, in_format))
     kw: dict[str, Any] = {k: v for k, v in (("threshold", threshold), ("increment", increment), ("match", match))
                           if v is not None}
-    if paper:
-        kw["seed"] = seed
+    if paper or seed is not None:
+        kw["seed"] = seed or "first"
+        paper = paper or seed == "first"
     name = label if label is not None else next((s.label for s in secs if s.label), None) or Path(output).stem
     if goal_category is not None:
         from ..ontology import goal_category as lookup
@@ -170,7 +187,8 @@ def learn(files: tuple[str, ...], label: str | None, output: str, goal_category:
                        f"{st['observations']} observations){' consistent: used as evidence' if st['consistent'] else ''}")
 
 
-def _write_csv(path: str, labels: list[str], matrix: Any) -> None:
+def _write_csv(path: str, labels: list[str], matrix: Any, files: list[str]) -> None:
+    """The matrix as CSV: a ``file`` and a ``label`` column per row (labels repeat, files do not)."""
     import csv
     import io
 
@@ -178,9 +196,9 @@ def _write_csv(path: str, labels: list[str], matrix: Any) -> None:
 
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
-    w.writerow([""] + labels)
-    for lab, row in zip(labels, matrix.tolist()):
-        w.writerow([lab] + [f"{v:.6f}" for v in row])
+    w.writerow(["file", "label"] + files)
+    for f, lab, row in zip(files, labels, matrix.tolist()):
+        w.writerow([f, lab] + [f"{v:.6f}" for v in row])
     atomic_write(path, buf.getvalue())
 
 
@@ -214,9 +232,11 @@ class _Bar:
 @_weight_option
 @_roles_option
 @_mode_option
+@_denoise_option
 @handle_errors
 def matrix(files: tuple[str, ...], png: str | None, csv_path: str | None, out_format: str, workers: int,
-           in_format: str | None, title: str | None, weight: float, roles: bool | None, mode: str) -> None:
+           in_format: str | None, title: str | None, weight: float, roles: bool | None, mode: str,
+           denoise: bool | None) -> None:
     """Similarity matrix of SEC files, like the paper's figure 9 (labels from each file's label, id or name)."""
     from ..similarity import similarity_matrix
 
@@ -224,13 +244,13 @@ def matrix(files: tuple[str, ...], png: str | None, csv_path: str | None, out_fo
     with progress(list(files), "reading") as items:
         for path in items:
             sec = read_sec(path, in_format)
-            secs.append(sec)
+            secs.append(_prepared(sec, denoise))
             labels.append(_name(sec, path))
     with _Bar(len(secs), "comparing") as update:
         m = similarity_matrix(secs, workers=workers, weight=weight, roles=roles, mode=mode, progress=update)
     groups = labels if len(set(labels)) < len(labels) else None
     if csv_path:
-        _write_csv(csv_path, labels, m)
+        _write_csv(csv_path, labels, m, list(files))
     if png:
         from ..drawing import render_matrix
 
