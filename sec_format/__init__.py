@@ -24,6 +24,8 @@ if TYPE_CHECKING:
     from .classification import Classification, classify, classify_many
     from .drawing import render
     from .learning import learn
+    from .recognition import LearnedModel, learn_model, match, read_model
+    from .evaluation import evaluate
     from .similarity import Similarity, similarity_matrix, spatial_similarity, temporal_similarity
     from .textformat import dump_text, dumps_text, load_text, loads_text
     from .validation import is_valid, iter_errors, validate
@@ -41,6 +43,8 @@ _EXPORTS: dict[str, str] = {
     "classify": "classification", "classify_many": "classification", "Classification": "classification",
     "render": "drawing",
     "learn": "learning",
+    "learn_model": "recognition", "read_model": "recognition", "match": "recognition", "LearnedModel": "recognition",
+    "calibrate": "recognition", "evaluate": "evaluation", "read_dataset": "converters.dataset",
     "Similarity": "similarity", "similarity_matrix": "similarity",
     "spatial_similarity": "similarity", "temporal_similarity": "similarity",
 }

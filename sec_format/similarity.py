@@ -34,7 +34,7 @@ import operator
 import os
 import zlib
 from dataclasses import dataclass, field
-from typing import Callable, Iterable, Sequence
+from typing import Any, Callable, Iterable, Sequence
 
 import numpy as np
 from scipy.optimize import linear_sum_assignment
@@ -471,6 +471,40 @@ def _traceback(table: list[list[float]], colsim: np.ndarray | list[list[float]],
     return pairs
 
 
+def _symmetric_traceback(table: list[list[float]], colsim: np.ndarray | list[list[float]], gap: float,
+                         a: Encoded | None = None, b: Encoded | None = None) -> list[tuple[int, int]]:
+    """An optimal alignment that does not depend on the order of the two SECs (issue 10 point 29).
+
+    :func:`_traceback` prefers skipping a column of the first SEC on ties, so
+    swapping the SECs could give another optimal alignment. Both directions'
+    tracebacks are candidates (the same two for either order); the one whose
+    pairs, as (i + j, |i - j|), sort first is taken: a key that swapping leaves unchanged; two mirror-image
+    alignments are told apart by the contents of the columns they pair (as unordered pairs).
+    """
+    ab = _traceback(table, colsim, gap)
+    t_table = [list(r) for r in zip(*table)]
+    t_colsim = np.asarray(colsim).T
+    ba = [(i, j) for j, i in _traceback(t_table, t_colsim, gap)]
+    if ab == ba:
+        return ab
+
+    ca = [a.codes[:, i].tobytes() for i in range(a.codes.shape[1])] if a is not None else None
+    cb = [b.codes[:, j].tobytes() for j in range(b.codes.shape[1])] if b is not None else None
+
+    def key(pairs: list[tuple[int, int]]) -> tuple[Any, ...]:
+        shape = tuple(sorted((i + j, abs(i - j)) for i, j in pairs))
+        if ca is None or cb is None:
+            return (shape,)
+        return (shape, tuple(sorted(tuple(sorted((ca[i], cb[j]))) for i, j in pairs)))
+
+    ka, kb = key(ab), key(ba)
+    if ka != kb:
+        return ab if ka < kb else ba
+    # mirror images with the same contents: the SEC whose codes sort first keeps its own traceback
+    first = a is None or b is None or (a.codes.shape, a.codes.tobytes()) <= (b.codes.shape, b.codes.tobytes())
+    return ab if first else ba
+
+
 def _colsim(a: Encoded, b: Encoded, ri: np.ndarray, ci: np.ndarray, roles: bool) -> np.ndarray:
     """Column similarity: the fraction of corresponding rows whose relations agree.
 
@@ -499,7 +533,7 @@ def _temporal(a: Encoded, b: Encoded, ri: np.ndarray, ci: np.ndarray, gap: float
     colsim = _colsim(a, b, ri, ci, roles)
     table = _align_table(colsim, gap)
     score = table[-1][-1] / _norm(*colsim.shape)
-    pairs = _traceback(table, colsim, gap) if detail else []
+    pairs = _symmetric_traceback(table, colsim, gap, a, b) if detail else []
     return min(1.0, max(0.0, score)), pairs
 
 
@@ -605,7 +639,7 @@ def _compare(a: Encoded, b: Encoded, weight: float, gap: float, roles: bool | No
         spatial = min(1.0, math.fsum(matched) / _norm(ra, rb))
         table = _align_table(colsim, gap)
         temporal = min(1.0, max(0.0, table[-1][-1] / _norm(la, lb)))
-        cols = _traceback(table, colsim, gap) if detail else []
+        cols = _symmetric_traceback(table, colsim, gap, a, b) if detail else []
         ri, ci = ri_l, ci_l
     else:
         sims, weights = _row_similarities(a, b, roles)
