@@ -270,13 +270,13 @@ _SIM_MEMO_MAX = 200_000
 def _similarity(a: SEC, b: SEC, mode: str) -> float:
     """The combined similarity in ``mode``, memoised per pair of objects (exemplars meet every test SEC of every
     fold of an evaluation)."""
-    from .similarity import similarity
+    from .similarity import similarity_score
 
     key = (id(a), id(b), mode)
     hit = _SIM_MEMO.get(key)
     if hit is not None and hit[0] is a and hit[1] is b:
         return hit[2]
-    value = float(similarity(a, b, mode=mode).similarity)
+    value = similarity_score(a, b, mode=mode)
     if len(_SIM_MEMO) >= _SIM_MEMO_MAX:
         _SIM_MEMO.clear()
     _SIM_MEMO[key] = (a, b, value)

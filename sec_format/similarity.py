@@ -48,6 +48,7 @@ __all__ = [
     "MAX_PAIRS",
     "MODES",
     "Similarity",
+    "similarity_score",
     "Encoded",
     "Correspondence",
     "encode",
@@ -719,6 +720,13 @@ def similarity(a: SEC, b: SEC, *, weight: float = 0.5, gap: float = GAP_PENALTY,
     """
     _check_weight(weight)
     return _compare(encode(a, mode=mode), encode(b, mode=mode), weight, gap, roles)
+
+
+def similarity_score(a: SEC, b: SEC, *, weight: float = 0.5, gap: float = GAP_PENALTY, roles: bool | None = None,
+                     mode: str = "relations") -> float:
+    """The combined similarity alone (no correspondences reported: faster), as :func:`similarity` gives it."""
+    _check_weight(weight)
+    return float(_compare(encode(a, mode=mode), encode(b, mode=mode), weight, gap, roles, detail=False).similarity)
 
 
 def spatial_similarity(a: SEC, b: SEC, *, roles: bool | None = None, mode: str = "relations") -> float:

@@ -1,0 +1,83 @@
+"""Speed of recognition with learned models on MANIAC (issue 9 budgets), alternating with a baseline.
+
+    python bench/bench_recognition.py [--data ../shared/data/maniac/training] [--rounds 7] [--evaluate]
+
+* classifying one recording against the 8 class models (``sec_format.recognition.match``: the input
+  prepared once, model SECs, stored exemplars, object and duration evidence), budget 20 ms; baseline in
+  the same process, alternated round by round (A B A B ...): the previous method, the cleaned recording's
+  events-mode similarity to the 8 model SECs alone. Reports min and median of the per-round ratios.
+* with ``--evaluate``: ``sec_format.evaluate`` of the 80 recordings, 10 x 5-fold, 2 workers (budget 120 s).
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import time
+from pathlib import Path
+
+from sec_format.cleaning import prepare
+from sec_format.converters.maniac import read_maniac_dataset
+from sec_format.recognition import learn_model, match
+from sec_format.similarity import similarity
+
+HERE = Path(__file__).resolve().parent
+DEFAULT_DATA = HERE.parent.parent / "shared" / "data" / "maniac" / "training"
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--data", type=Path, default=DEFAULT_DATA)
+    ap.add_argument("--rounds", type=int, default=7)
+    ap.add_argument("--evaluate", action="store_true")
+    args = ap.parse_args(argv)
+    if not args.data.is_dir():
+        print(f"bench/bench_recognition.py: no MANIAC data at {args.data}", file=sys.stderr)
+        return 2
+    ds = read_maniac_dataset(args.data)
+    secs = [s for _, _, s in ds]
+    by: dict[str, list] = {}
+    for lab, _, s in ds:
+        by.setdefault(lab, []).append(s)
+    models = [learn_model(v, k) for k, v in sorted(by.items())]
+
+    def ours() -> None:
+        for s in secs:
+            match(s, models)
+
+    def baseline() -> None:
+        for s in secs:
+            p = prepare(s, clean=True)
+            for m in models:
+                similarity(p, m.sec, mode="events")
+
+    ours()
+    baseline()  # warm both (imports, ontology)
+    a_t, b_t = [], []
+    for _ in range(args.rounds):
+        for fn, acc in ((ours, a_t), (baseline, b_t)):
+            t0 = time.perf_counter()
+            fn()
+            acc.append((time.perf_counter() - t0) / len(secs))
+    ratios = [a / b for a, b in zip(a_t, b_t)]
+    print(f"classify one MANIAC recording against {len(models)} models ({len(secs)} recordings, {args.rounds} "
+          f"alternating rounds): min {min(a_t) * 1e3:.2f} ms, median {statistics.median(a_t) * 1e3:.2f} ms "
+          f"(budget 20 ms: {statistics.median(a_t) / 0.020:.2f} of it)")
+    print(f"  baseline (cleaned recording vs the 8 model SECs, similarity alone): median "
+          f"{statistics.median(b_t) * 1e3:.2f} ms; ratio ours/baseline min {min(ratios):.2f}, median "
+          f"{statistics.median(ratios):.2f}")
+    if args.evaluate:
+        import sec_format as sf
+
+        items = [(str(p), lab, s) for lab, p, s in ds]
+        t0 = time.perf_counter()
+        rep = sf.evaluate(items, workers=2)
+        t = time.perf_counter() - t0
+        print(f"evaluate 80 recordings, 10 x 5-fold, 2 workers: {t:.1f} s (budget 120 s: {t / 120:.2f} of it); "
+              f"learned {rep.methods['learned'].accuracy:.1%}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
