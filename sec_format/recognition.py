@@ -310,7 +310,7 @@ def _learn_one(secs: Sequence[SEC], label: str, mode: str, seed: str, **kw: Any)
 
 
 def learn_model(secs: Iterable[SEC], label: str, *, goal_category: str | None = None, clean: bool | None = None,
-                robust: bool = True, match_mode: str = "events", prepared: bool = False,
+                robust: bool = True, match_mode: str = "events", prepared: bool = False, learn_mode: str = "relations",
                 **learn_kw: Any) -> LearnedModel:
     """The model of one class from its observations, with what robust matching needs.
 
@@ -322,7 +322,10 @@ def learn_model(secs: Iterable[SEC], label: str, *, goal_category: str | None = 
     (:func:`_mad_outliers`) and reported; when at least two of them agree
     with each other they form a second model SEC; the main model is seeded by
     the medoid. ``goal_category`` defaults to the ontology's answer for the
-    label (:func:`goal_category_of`). ``learn_kw`` go to :func:`sec_format.learning.learn`.
+    label (:func:`goal_category_of`). ``match_mode`` is the similarity mode of matching (and of the
+    outlier test), ``learn_mode`` the correspondence of step 5B (``relations``: the timeline keeps an
+    observation's rows in step when its key events are merged into the model). ``learn_kw`` go to
+    :func:`sec_format.learning.learn`.
     """
     raw = list(secs)
     if not raw:
@@ -343,22 +346,23 @@ def learn_model(secs: Iterable[SEC], label: str, *, goal_category: str | None = 
         inliers = [i for i in range(n) if not far[i]]
         away = [i for i in range(n) if far[i]]
         kw = {k: v for k, v in learn_kw.items() if k != "seed"}
-        models = [_learn_one([obs[i] for i in [medoid] + [j for j in inliers if j != medoid]], label, match_mode,
+        models = [_learn_one([obs[i] for i in [medoid] + [j for j in inliers if j != medoid]], label, learn_mode,
                              "medoid", **kw)]
         if len(away) >= 2:
             sub = m[np.ix_(away, away)]
             c = away[int(sub.sum(axis=1).argmax())]
             group = [i for i in away if i == c or m[c, i] >= float(np.median(to_medoid[inliers]))]
             if len(group) >= 2:
-                models.append(_learn_one([obs[c]] + [obs[i] for i in group if i != c], label, match_mode, "medoid",
+                models.append(_learn_one([obs[c]] + [obs[i] for i in group if i != c], label, learn_mode, "medoid",
                                          **kw))
                 away = [i for i in away if i not in group]
         outliers = [{"id": obs[i].id or f"#{i}", "similarity_to_medoid": round(float(to_medoid[i]), 4)} for i in away]
-        learning = {"robust": True, "medoid": obs[medoid].id or f"#{medoid}", "inliers": len(inliers)}
+        learning = {"robust": True, "medoid": obs[medoid].id or f"#{medoid}", "inliers": len(inliers),
+                    "mode": learn_mode}
     else:
         kw = {k: v for k, v in learn_kw.items() if k != "seed"}
-        models = [_learn_one(obs, label, match_mode, learn_kw.get("seed", "first"), **kw)]
-        learning = {"robust": False}
+        models = [_learn_one(obs, label, learn_mode, learn_kw.get("seed", "first"), **kw)]
+        learning = {"robust": False, "mode": learn_mode}
     roles: dict[str, Counter[str]] = {r: Counter() for r in ROLES}
     role_counts: Counter[str] = Counter()
     for s in obs:
@@ -658,7 +662,7 @@ def calibrate(models: Sequence[LearnedModel], grid: Sequence[Weights] = WEIGHT_G
             rest = m.exemplars[:i] + m.exemplars[i + 1:]
             own = learn_model(rest, m.label, goal_category=m.goal_category, clean=m.preparation.clean,
                               robust=bool(m.learning.get("robust", True)), match_mode=m.preparation.match_mode,
-                              prepared=True)
+                              prepared=True, learn_mode=str(m.learning.get("mode", "relations")))
             own.exemplars = rest
             row = {o.label: evidence(ex, own if o is m else o, prepared=True, exclude=ex.id if o is m else None)
                    for o in models}

@@ -113,8 +113,10 @@ def similarity(a: str, b: str, out_format: str, in_format: str | None, weight: f
 @click.option("--seed", type=click.Choice(["first", "medoid"]), default=None,
               help="With --paper: start from the first observation (the paper, default) or the most typical one "
                    "(always the most typical without --paper).")
-@click.option("--mode", type=click.Choice(["relations", "events"]), default="events", show_default=True,
-              help="How observations are compared, in learning and later in matching (recorded in the model).")
+@click.option("--mode", type=click.Choice(["relations", "events"]), default="relations", show_default=True,
+              help="The correspondence of step 5B: rows on the shared key-event timeline or by their own changes.")
+@click.option("--match-mode", type=click.Choice(["relations", "events"]), default="events", show_default=True,
+              help="How sec classify compares inputs with this model (recorded in the model file).")
 @click.option("--denoise/--no-denoise", "denoise", default=None,
               help="Clean the observations of tracking noise first, or not [default: when vision-derived, e.g. MANIAC]; "
                    "recorded in the model, so sec classify prepares its input the same way.")
@@ -123,7 +125,8 @@ def similarity(a: str, b: str, out_format: str, in_format: str | None, weight: f
 @click.option("-q", "--quiet", is_flag=True, help="Print nothing on success.")
 @handle_errors
 def learn(files: tuple[str, ...], label: str | None, output: str, goal_category: str | None, threshold: float | None,
-          increment: float | None, match: float | None, paper: bool, seed: str | None, mode: str, denoise: bool | None,
+          increment: float | None, match: float | None, paper: bool, seed: str | None, mode: str, match_mode: str,
+          denoise: bool | None,
           in_format: str | None, out_format: str | None, quiet: bool) -> None:
     """Learn a model of one manipulation from several observations (Fig. 8, steps 5A and 5B).
 
@@ -150,8 +153,8 @@ def learn(files: tuple[str, ...], label: str | None, output: str, goal_category:
         from ..ontology import goal_category as lookup
 
         goal_category = str(lookup(goal_category).name)
-    learned = learn_model(secs, name, goal_category=goal_category, clean=denoise, robust=not paper, match_mode=mode,
-                          **kw)
+    learned = learn_model(secs, name, goal_category=goal_category, clean=denoise, robust=not paper,
+                          match_mode=match_mode, learn_mode=mode, **kw)
     model = learned.to_sec()
     write(model, output, out_format)
     fmt = get_format(out_format) if out_format else detect(output, for_writing=True)
