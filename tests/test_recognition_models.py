@@ -93,7 +93,7 @@ def test_robust_learning_sets_an_outlier_aside() -> None:
     learned = learn_model(secs + [stranger], "hiding")
     assert [o["id"] for o in learned.outliers] == ["stranger"]
     paper = learn_model(secs + [stranger], "hiding", robust=False)
-    assert paper.outliers == [] and paper.learning == {"robust": False}
+    assert paper.outliers == [] and paper.learning == {"robust": False, "mode": "relations"}
 
 
 def test_old_model_files_still_load_and_classify(runner: CliRunner) -> None:
