@@ -179,15 +179,17 @@ def learn(files: tuple[str, ...], label: str | None, output: str, goal_category:
         for o in learned.outliers:
             click.echo(f"  set aside as an outlier: {o['id']} (similarity to the most typical {o['similarity_to_medoid']:.2f})")
         for role in ("tool", "object", "second"):
-            if role in learned.roles:
+            if learned.roles.get(role):
                 seen = learned.role_counts.get(role, 0)
                 labs = ", ".join(f"{k} {v}" for k, v in sorted(learned.roles[role].items(), key=lambda kv: -kv[1]))
-                click.echo(f"  role {role}: in {seen}/{n} observations; labels: {labs or 'none'}")
+                click.echo(f"  role {role}: in {seen}/{n} observations; labels: {labs}")
         for k, st in learned.durations.items():
             import math
 
+            if st["observations"] < 2:
+                continue
             click.echo(f"  duration {k}: median {math.exp(st['mean_log']):.0f} (spread x{math.exp(st['sd_log']):.2f}, "
-                       f"{st['observations']} observations){' consistent: used as evidence' if st['consistent'] else ''}")
+                       f"{st['observations']} observations){'; consistent: used as evidence' if st['consistent'] else ''}")
 
 
 def _write_csv(path: str, labels: list[str], matrix: Any, files: list[str]) -> None:
