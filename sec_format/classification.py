@@ -254,6 +254,17 @@ def decide(sec: SEC, hand: str | None = None) -> Decision:
         score = 0.5
     else:
         score = 1.0
+    if not kinds and reach:
+        # no change of the graph, but the hand uses a primary tool on an object: the ontology's typical
+        # instantiations of that tool (Table III) name the goal category when they agree on one
+        for t in sorted(tools):
+            named = _tool_goal(sec.node(t).label)
+            if named is not None:
+                goal_t, insts = named
+                reasons.append(f"no node appears or disappears and no edge forms or breaks, but the hand uses {t} "
+                               f"({sec.node(t).label}), the typical tool of {', '.join(insts)}: {goal_t}")
+                evidence[goal_t] = (f"tool {t} is the typical tool of {', '.join(insts)}",)
+                return Decision(goal_t, 0.75 * score, tuple(reasons), touched, {k: v for k, v in evidence.items() if v})
     if not kinds:
         reasons.append("no node appears or disappears and no edge between objects forms or breaks: Rearrange")
         return Decision("Rearrange", score, tuple(reasons), touched, {k: v for k, v in evidence.items() if v})
@@ -278,9 +289,29 @@ def _onto() -> Any:
 def _tool_labels() -> frozenset[str]:
     """The primary tools of the ontology (Table III) by label, lower case."""
     try:
-        return frozenset(t.lower() for t in _onto().tools())
+        return frozenset(_onto().tool_names())
     except (ImportError, OSError, ValueError, KeyError):  # the ontology is optional for the exact decision
         return frozenset()
+
+
+@lru_cache(maxsize=256)
+def _tool_goal(label: str | None) -> tuple[str, tuple[str, ...]] | None:
+    """The goal category whose instantiations name ``label``'s primary tool as their typical tool, and those
+    instantiations, when they agree on one goal category (cleaver: Chop, Destroy); None otherwise."""
+    if not label:
+        return None
+    try:
+        onto = _onto()
+        tool = onto.tool_names().get(label.strip().lower())
+        if tool is None:
+            return None
+        insts = [i for i in onto.instantiations() if tool in i.tools]
+    except (ImportError, OSError, ValueError, KeyError):
+        return None
+    goals = {i.goal_category for i in insts}
+    if len(goals) != 1:
+        return None
+    return str(goals.pop()), tuple(i.name for i in insts)
 
 
 def _tool_ids(sec: SEC) -> set[str]:
