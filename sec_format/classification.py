@@ -528,26 +528,18 @@ def _classify_segment(seg: SEC, hand: str | None, span: tuple[int, int] | None,
 
 
 # ----------------------------------------------------------------- public API
-def _model_label(model: SEC, fallback: str) -> str:
-    meta = model.meta or {}
-    for value in (meta.get("label") if isinstance(meta, Mapping) else None, model.label, model.manipulation, model.id):
-        if isinstance(value, str) and value:
-            return value
-    return fallback
-
-
 def _learned_models(models: Mapping[str, SEC] | Sequence[Any], denoise: bool | None) -> list[Any]:
     """Models as :class:`~sec_format.recognition.LearnedModel` (model files read, labels given by a mapping);
     an explicit ``denoise`` overrides each model's recorded cleaning."""
     from dataclasses import replace
 
-    from .recognition import LearnedModel, Preparation, read_model
+    from .recognition import LearnedModel, Preparation, model_label, read_model
 
     pairs: Iterable[tuple[str | None, Any]]
     pairs = models.items() if isinstance(models, Mapping) else ((None, m) for m in models)
     out = []
     for i, (label, m) in enumerate(pairs):
-        lm = m if isinstance(m, LearnedModel) else read_model(m, label or _model_label(m, f"model-{i}"))
+        lm = m if isinstance(m, LearnedModel) else read_model(m, label or model_label(m, f"model-{i}"))
         if label is not None and lm.label != label:
             lm = replace(lm, label=label)
         if denoise is not None and lm.preparation.clean != denoise:
@@ -636,15 +628,13 @@ def classify(sec: SEC, models: Mapping[str, SEC] | Sequence[Any] | None = None, 
 
 def _label_instantiations(label: str, goal: str) -> tuple[str, ...]:
     """The instantiations a model label names (``chopping`` -> Chop), else all of the goal category's."""
+    from .recognition import label_stems
+
     cands = _goal_instantiations(goal)
-    key = "".join(ch for ch in label.lower() if ch.isalnum())
-    for stem in (key, key[:-3] if key.endswith("ing") else key):
-        for s_ in (stem, stem[:-1] if len(stem) > 3 and stem[-1:] == stem[-2:-1] else stem, stem + "e"):
-            hit = tuple(c for c in cands if (i := _instantiation(c)) is not None and
-                        s_ in {"".join(ch for ch in x.lower() if ch.isalnum()) for x in (i.name, i.label, *i.alt_labels)})
-            if hit:
-                return hit
-    return cands
+    stems = label_stems(label)
+    hit = tuple(c for c in cands if (i := _instantiation(c)) is not None and
+                stems & {"".join(ch for ch in x.lower() if ch.isalnum()) for x in (i.name, i.label, *i.alt_labels)})
+    return hit or cands
 
 
 def _informative_ok(sec: SEC) -> bool:

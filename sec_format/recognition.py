@@ -46,7 +46,7 @@ __all__ = [
     "MODEL_FORMAT", "MODEL_VERSION", "METHOD", "ROLES", "DEFAULT_WEIGHTS", "WEIGHT_GRID",
     "Preparation", "Weights", "Evidence", "ModelMatch", "LearnedModel",
     "learn_model", "read_model", "match", "calibrate", "choose_weights", "object_roles", "durations",
-    "strip_labels", "goal_category_of",
+    "strip_labels", "goal_category_of", "model_label", "label_stems",
 ]
 
 MODEL_FORMAT = "sec-model"
@@ -398,6 +398,19 @@ def _exemplar(sec: SEC) -> SEC:
     return small.replace(meta={"roles": object_roles(sec), "durations": durations(sec)})
 
 
+def _key(s: str) -> str:
+    return "".join(ch for ch in s.lower() if ch.isalnum())
+
+
+def label_stems(label: str) -> set[str]:
+    """Lookup keys of a class label as a verb: ``chopping`` -> chopping, chopp, chop, chope, ... (letters only)."""
+    want = _key(label)
+    stems = {want, want[:-3] if want.endswith("ing") else want}
+    stems |= {s[:-1] for s in list(stems) if len(s) > 3 and s[-1] == s[-2]}  # chopp -> chop
+    stems |= {s + "e" for s in list(stems)}  # hid -> hide
+    return stems
+
+
 def goal_category_of(label: str | None) -> str | None:
     """The ontology's goal category for a class label: a goal category or instantiation named like it
     (``put_on_top`` -> PutOnTop -> Construct, ``chopping`` -> Chop -> Destroy), else None."""
@@ -405,19 +418,13 @@ def goal_category_of(label: str | None) -> str | None:
         return None
     from . import ontology
 
-    def key(s: str) -> str:
-        return "".join(ch for ch in s.lower() if ch.isalnum())
-
-    want = key(label)
-    stems = {want, want[:-3] if want.endswith("ing") else want}
-    stems |= {s[:-1] for s in list(stems) if len(s) > 3 and s[-1] == s[-2]}  # chopp -> chop
-    stems |= {s + "e" for s in list(stems)}  # hid -> hide, stirr -> stir
+    stems = label_stems(label)
     try:
         for g in ontology.goal_categories():
-            if key(g.name) in stems:
+            if _key(g.name) in stems:
                 return str(g.name)
         for i in ontology.instantiations():
-            names = {key(i.name), key(i.label)} | {key(x) for x in i.alt_labels}
+            names = {_key(i.name), _key(i.label)} | {_key(x) for x in i.alt_labels}
             if names & stems:
                 return str(i.goal_category)
     except (ImportError, OSError, ValueError, KeyError):
@@ -436,7 +443,7 @@ def read_model(sec: SEC, fallback_label: str = "model") -> LearnedModel:
     version than :data:`MODEL_VERSION` is refused, naming both versions.
     """
     meta = sec.meta if isinstance(sec.meta, Mapping) else {}
-    label = _label(sec, fallback_label)
+    label = model_label(sec, fallback_label)
     rec = meta.get("recognition")
     if rec is None:
         learning = dict(meta.get("learning") or {})
@@ -463,7 +470,8 @@ def read_model(sec: SEC, fallback_label: str = "model") -> LearnedModel:
                         int(rec.get("observations", 0)), int(version), dict(rec.get("learning") or {}))
 
 
-def _label(model: SEC, fallback: str) -> str:
+def model_label(model: SEC, fallback: str) -> str:
+    """A model's class label: ``meta["label"]``, else its label, claimed manipulation or id, else ``fallback``."""
     meta = model.meta or {}
     for value in (meta.get("label") if isinstance(meta, Mapping) else None, model.label, model.manipulation, model.id):
         if isinstance(value, str) and value:
