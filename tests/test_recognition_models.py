@@ -291,3 +291,18 @@ def test_evaluate_real_data_meets_the_floor(maniac_dir: Path) -> None:
     report = sf.evaluate(items, repeats=2, workers=2)
     assert report.methods["learned"].accuracy >= 0.85
     assert report.methods["learned"].goal_accuracy >= 0.9
+
+
+def test_similarity_and_matrix_clean_vision_data_by_default(runner: CliRunner) -> None:
+    a, b = str(SMALL / "CHOPPING_SECs" / "Chopping_01"), str(SMALL / "CUTTING_SECs" / "Cutting_02")
+    out = {}
+    for flag in ([], ["--denoise"], ["--no-denoise"]):
+        r = runner.invoke(cli, ["similarity", a, b, "--format", "json", *flag])
+        assert r.exit_code == 0, r.output
+        out[tuple(flag)] = json.loads(r.stdout)["similarity"]
+    assert out[()] == out[("--denoise",)] != out[("--no-denoise",)]
+    r = runner.invoke(cli, ["matrix", a, b, "--format", "json", "--no-denoise"])
+    raw = json.loads(r.stdout)["matrix"][0][1]
+    r = runner.invoke(cli, ["matrix", a, b, "--format", "json"])
+    assert json.loads(r.stdout)["matrix"][0][1] == pytest.approx(out[()], abs=1e-6) and raw == pytest.approx(
+        out[("--no-denoise",)], abs=1e-6)
