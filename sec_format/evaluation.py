@@ -303,7 +303,11 @@ def evaluate(items: Sequence[Item], *, protocol: str = "kfold", folds: int = 5, 
     tasks = [(tr, te) for _, tr, te in parts]
     results: list[FoldResult] = []
     if workers == 0:
-        workers = os.cpu_count() or 1
+        try:
+            workers = len(os.sched_getaffinity(0))
+        except AttributeError:  # not on Linux
+            workers = os.cpu_count() or 1
+    workers = min(workers, len(tasks))
     if workers > 1 and run is run_fold:
         import multiprocessing as mp
 

@@ -77,8 +77,8 @@ def _text(report: Any) -> list[str]:
 @click.option("--denoise/--no-denoise", "denoise", default=None,
               help="Clean the SECs first [default: when they are vision-derived, e.g. MANIAC].")
 @click.option("--paper", is_flag=True, help="Learn with the paper's step 5B alone (no outlier handling).")
-@click.option("--workers", type=click.IntRange(min=0), default=1, show_default=True,
-              help="Processes for the folds (0: one per CPU).")
+@click.option("--workers", type=click.IntRange(min=0), default=0, show_default=True,
+              help="Processes for the folds (0: one per CPU this process may use).")
 @click.option("-o", "--out", "out_dir", type=click.Path(file_okay=False), default="sec-evaluate", show_default=True,
               help="Folder for the confusion matrices (PNG, CSV, JSON per method).")
 @click.option("--format", "out_format", type=click.Choice(["text", "json"]), default="text", show_default=True,
