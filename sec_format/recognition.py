@@ -219,6 +219,23 @@ class LearnedModel:
     observations: int = 0
     version: int = MODEL_VERSION
     learning: dict[str, Any] = field(default_factory=dict)
+    _groups: list[tuple[SEC, list[str | None]]] | None = field(default=None, repr=False, compare=False)
+    _grouped: tuple[int, ...] = field(default=(), repr=False, compare=False)
+
+    def exemplar_groups(self) -> list[tuple[SEC, list[str | None]]]:
+        """Exemplars with the same comparison form, grouped (one similarity serves the group): (one of them,
+        the ids of all); computed once."""
+        now = tuple(id(e) for e in self.exemplars)
+        if self._groups is None or self._grouped != now:
+            from .similarity import encode
+
+            groups: dict[Any, tuple[SEC, list[str | None]]] = {}
+            for e in self.exemplars:
+                enc = encode(e, mode=self.preparation.match_mode)
+                key = (enc.codes.shape, enc.codes.tobytes(), enc.kinds.tobytes(), enc.has_hand)
+                groups.setdefault(key, (e, []))[1].append(e.id)
+            self._groups, self._grouped = list(groups.values()), now
+        return self._groups
 
     @property
     def sec(self) -> SEC:
@@ -567,10 +584,16 @@ def evidence(sec: SEC, m: LearnedModel, *, prepared: bool = False, exclude: str 
     ``exclude`` leaves the exemplar of that id out (leave-one-out)."""
     work = sec if prepared else m.preparation.apply(sec)
     mode = m.preparation.match_mode
-    target = work.informative() if any(r.changes for r in work.rows) else work
+    # already informative (every row changes, or none does): the same object, so its encoding is reused
+    changing = [r.changes for r in work.rows]
+    target = work.informative() if any(changing) and not all(changing) else work
     model = max(_similarity(target, s, mode) for s in m.models)
-    ex = sorted((_similarity(target, e, mode) for e in m.exemplars if exclude is None or e.id != exclude),
-                reverse=True)[:k]
+    sims: list[float] = []
+    for rep, ids in m.exemplar_groups():
+        count = len(ids) - (ids.count(exclude) if exclude is not None else 0)
+        if count > 0:
+            sims.extend([_similarity(target, rep, mode)] * count)
+    ex = sorted(sims, reverse=True)[:k]
     return Evidence(model, tuple(ex), _object_evidence(object_roles(work), m), _time_evidence(durations(work), m))
 
 
