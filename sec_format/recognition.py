@@ -39,7 +39,7 @@ from typing import Any, Iterable, Mapping, Sequence
 import numpy as np
 
 from .cleaning import DENOISE_DEFAULTS, is_vision_derived, main_hand, prepare
-from .errors import Diagnostic, InvalidSEC, Location, Severity
+from .errors import Diagnostic, InvalidSEC, Location, SecError, Severity
 from .model import SEC, Node, Row
 
 __all__ = [
@@ -274,7 +274,7 @@ def _from_compact(d: Mapping[str, Any], where: str) -> SEC:
         rows = [Row((str(a), str(b)), str(rel)) for a, b, rel in d["rows"]]
         meta = {k: d[k] for k in ("roles", "durations") if k in d}
         return SEC(nodes, rows, id=d.get("id"), meta=meta)
-    except (KeyError, TypeError, ValueError) as exc:
+    except (KeyError, TypeError, ValueError, AttributeError, SecError) as exc:
         raise InvalidSEC([Diagnostic("model-file", f"{where}: not a compact SEC ({exc})", Severity.ERROR,
                                      Location(path=tuple(where.split("."))))]) from None
 
@@ -475,16 +475,46 @@ def read_model(sec: SEC, fallback_label: str = "model") -> LearnedModel:
         raise InvalidSEC([Diagnostic("model-version", f"model file version {version!r} is not supported: this sec "
                                      f"reads versions 1-{MODEL_VERSION}; learn the model again with sec learn",
                                      Severity.ERROR, Location(path=("meta", "recognition", "version")))])
-    prep = Preparation.from_dict(rec.get("preparation") or {})
-    clusters = [_from_compact(d, f"meta.recognition.clusters[{i}]") for i, d in enumerate(rec.get("clusters") or [])]
-    exemplars = [_from_compact(d, f"meta.recognition.exemplars[{i}]") for i, d in enumerate(rec.get("exemplars") or [])]
-    roles_in = rec.get("roles") or {}
-    roles = {r: {str(k): int(v) for k, v in (d.get("labels") or {}).items()} for r, d in roles_in.items()}
-    counts = {r: int(d.get("observations", 0)) for r, d in roles_in.items()}
+    try:
+        prep = _checked_preparation(rec.get("preparation") or {})
+        clusters = [_from_compact(d, f"meta.recognition.clusters.{i}") for i, d in enumerate(rec.get("clusters") or [])]
+        exemplars = [_from_compact(d, f"meta.recognition.exemplars.{i}")
+                     for i, d in enumerate(rec.get("exemplars") or [])]
+        roles_in = rec.get("roles") or {}
+        roles = {str(r): {str(k): int(v) for k, v in (d.get("labels") or {}).items()} for r, d in roles_in.items()}
+        counts = {str(r): int(d.get("observations", 0)) for r, d in roles_in.items()}
+        durs = {str(k): {"observations": int(st["observations"]), "mean_log": float(st["mean_log"]),
+                         "sd_log": float(st["sd_log"]), "share": float(st.get("share", 1.0)),
+                         "consistent": bool(st.get("consistent"))} for k, st in (rec.get("durations") or {}).items()}
+        goal = rec.get("goal_category")
+        if goal is not None and not isinstance(goal, str):
+            raise TypeError("goal_category must be a string")
+        outliers = [dict(o) for o in rec.get("outliers") or []]
+        observations, learning = int(rec.get("observations", 0)), dict(rec.get("learning") or {})
+    except InvalidSEC:
+        raise
+    except (TypeError, ValueError, AttributeError, KeyError) as exc:
+        raise InvalidSEC([Diagnostic("model-file", f"meta.recognition is malformed: {exc}", Severity.ERROR,
+                                     Location(path=("meta", "recognition")))]) from None
     main = sec.replace(meta={k: v for k, v in meta.items() if k != "recognition"})
-    return LearnedModel(label, [main] + clusters, exemplars, prep, rec.get("goal_category"), roles, counts,
-                        dict(rec.get("durations") or {}), list(rec.get("outliers") or []),
-                        int(rec.get("observations", 0)), int(version), dict(rec.get("learning") or {}))
+    return LearnedModel(label, [main] + clusters, exemplars, prep, goal, roles, counts, durs, outliers,
+                        observations, int(version), learning)
+
+
+def _checked_preparation(d: Mapping[str, Any]) -> Preparation:
+    """A recorded preparation, refused when it names a cleaning parameter or match mode this sec lacks."""
+    from .similarity import MODES
+
+    prep = Preparation.from_dict(d)
+    unknown = set(prep.params) - set(DENOISE_DEFAULTS)
+    if unknown:
+        raise ValueError(f"unknown cleaning parameter(s) {', '.join(sorted(map(str, unknown)))}")
+    for k in ("gap", "min_run", "flicker"):
+        if not isinstance(prep.params.get(k, 0), int) or isinstance(prep.params.get(k), bool):
+            raise ValueError(f"cleaning parameter {k} must be an integer")
+    if prep.match_mode not in MODES:
+        raise ValueError(f"match mode {prep.match_mode!r} is not one of {', '.join(MODES)}")
+    return prep
 
 
 def model_label(model: SEC, fallback: str) -> str:

@@ -306,3 +306,23 @@ def test_similarity_and_matrix_clean_vision_data_by_default(runner: CliRunner) -
     r = runner.invoke(cli, ["matrix", a, b, "--format", "json"])
     assert json.loads(r.stdout)["matrix"][0][1] == pytest.approx(out[()], abs=1e-6) and raw == pytest.approx(
         out[("--no-denoise",)], abs=1e-6)
+
+
+@pytest.mark.parametrize("bad", [
+    {"preparation": {"clean": True, "denoise": {"nope": 1}}},
+    {"preparation": {"clean": True, "match_mode": "sideways"}},
+    {"roles": {"tool": {"labels": {"knife": "many"}}}},
+    {"durations": {"contact": {"mean_log": 1.0}}},
+    {"exemplars": [{"nodes": [["a", "wizard", None]], "rows": []}]},
+    {"exemplars": ["not a dict"]},
+    {"goal_category": 7},
+])
+def test_malformed_model_records_are_clear_errors(runner: CliRunner, tmp_path: Path, bad: dict) -> None:
+    learned = learn_model([s for lab, _, s in read_maniac_dataset(SMALL) if lab == "hiding"], "hiding")
+    doc = json.loads(sf.dumps(learned.to_sec()))
+    doc["meta"]["recognition"].update(bad)
+    path = tmp_path / "bad.json"
+    path.write_text(json.dumps(doc))
+    r = runner.invoke(cli, ["classify", "--models", str(path), str(SMALL / "HIDING_SECs" / "Hiding_02")])
+    assert r.exit_code == 1, r.output
+    assert "bad.json" in r.stderr and "model-file" in r.stderr and "internal error" not in r.output
