@@ -203,7 +203,7 @@ def test_column_map_does_not_depend_on_argument_order() -> None:
 # ------------------------------------------------------------------ sec evaluate
 def test_evaluate_small_data(runner: CliRunner, tmp_path: Path) -> None:
     out = tmp_path / "out"
-    r = runner.invoke(cli, ["evaluate", str(SMALL), "--folds", "3", "--repeats", "2", "-o", str(out),
+    r = runner.invoke(cli, ["evaluate", str(SMALL), "--folds", "3", "--repeats", "2", "-o", str(out), "--workers", "1",
                             "--format", "json"])
     assert r.exit_code == 0, r.output
     doc = json.loads(r.stdout)
@@ -219,7 +219,7 @@ def test_evaluate_small_data(runner: CliRunner, tmp_path: Path) -> None:
             assert (out / f"confusion-{m}.{ext}").stat().st_size > 0
     rows = list(csv.reader((out / "confusion-learned.csv").open()))
     assert rows[0][1:] == ["chopping", "cutting", "hiding"]
-    r = runner.invoke(cli, ["evaluate", str(SMALL), "--protocol", "loo", "--no-labels", "-o", str(out)])
+    r = runner.invoke(cli, ["evaluate", str(SMALL), "--protocol", "loo", "--no-labels", "-o", str(out), "--workers", "1"])
     assert r.exit_code == 0, r.output
     assert "leave-one-out" in r.stdout and "object labels stripped" in r.stdout
     assert (out / "confusion-learned-no-labels.png").exists()
@@ -266,7 +266,7 @@ def test_evaluate_bad_inputs_exit_2(runner: CliRunner, tmp_path: Path, case: str
     else:
         target = tmp_path / "absent"
         want = "no such file"
-    r = runner.invoke(cli, ["evaluate", str(target), "-o", str(tmp_path / "out")])
+    r = runner.invoke(cli, ["evaluate", str(target), "-o", str(tmp_path / "out"), "--workers", "1"])
     assert r.exit_code == 2, r.output
     assert want in r.stderr and "Traceback" not in r.output
 
