@@ -128,7 +128,10 @@ class Classification:
 
     @property
     def method(self) -> str:
-        """Which method decided the goal category (``exact``, ``prototype`` or ``none``)."""
+        """Which method decided the goal category (``model``: the accepted learned-model match, ``exact``,
+        ``prototype`` or ``none``)."""
+        if self.match is not None and self.match.goal_category and self.match.goal_category == self.goal_category:
+            return "model"
         ex = self.methods.get("exact")
         if ex is not None and ex.goal_category is not None and ex.goal_category == self.goal_category:
             return "exact"

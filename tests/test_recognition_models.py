@@ -135,7 +135,7 @@ def test_learn_cli_prints_roles_and_classify_takes_the_models_goal(runner: CliRu
     assert rec["match"]["label"] == "hiding"
     assert (rec["type"], rec["goal_category"]) == (str(sf.ontology.goal_category("Hide").type), "Hide")
     assert rec["explanation"][0].startswith("learned model hiding matches best")  # from the model, not zero-shot
-    assert rec["match"]["goal_category"] == "Hide" and "exact" in rec["methods"]
+    assert rec["match"]["goal_category"] == "Hide" and "exact" in rec["methods"] and rec["method"] == "model"
 
 
 def test_goal_category_from_the_ontology() -> None:
