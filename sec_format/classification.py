@@ -36,7 +36,9 @@ from dataclasses import dataclass, field
 from functools import lru_cache
 from typing import TYPE_CHECKING, Any, Iterable, Mapping, Sequence
 
-from .model import SEC, Annotation, Node, Row
+from .cleaning import (BODY_LABELS, body_as_hand, denoise, is_vision_derived, main_hand, merge_hands,  # noqa: F401
+                       prepare)
+from .model import SEC, Annotation
 
 if TYPE_CHECKING:
     from .ontology import Prototype
@@ -95,9 +97,13 @@ class Match:
     label: str
     score: float
     scores: Mapping[str, float] = field(default_factory=dict)
+    goal_category: str | None = None
+    detail: Mapping[str, Any] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
-        return {"label": self.label, "score": round(self.score, 4)}
+        d = {"label": self.label, "score": round(self.score, 4), "goal_category": self.goal_category}
+        d.update({k: v for k, v in self.detail.items() if k not in d})
+        return d
 
 
 @dataclass(frozen=True)
@@ -122,7 +128,10 @@ class Classification:
 
     @property
     def method(self) -> str:
-        """Which method decided the goal category (``exact``, ``prototype`` or ``none``)."""
+        """Which method decided the goal category (``model``: the accepted learned-model match, ``exact``,
+        ``prototype`` or ``none``)."""
+        if self.match is not None and self.match.goal_category and self.match.goal_category == self.goal_category:
+            return "model"
         ex = self.methods.get("exact")
         if ex is not None and ex.goal_category is not None and ex.goal_category == self.goal_category:
             return "exact"
@@ -159,222 +168,7 @@ class Decision:
     evidence: Mapping[str, tuple[str, ...]] = field(default_factory=dict)
 
 
-# ----------------------------------------------------------------- preparation
-def _merge_letters(rels: Sequence[str]) -> str:
-    """Column-wise union of rows of hand segments: T if any touches, N if any is present, else A."""
-    out = []
-    for col in zip(*rels):
-        out.append("T" if "T" in col else "N" if "N" in col else "A")
-    return "".join(out)
-
-
-def merge_hands(sec: SEC) -> SEC:
-    """One hand node for every group of hand nodes sharing a label (a hand split into segments).
-
-    Hands without a label, or with distinct labels, stay apart (two real hands).
-    The merged node keeps the id of the group member with the most contact.
-    """
-    groups: dict[str, list[str]] = {}
-    for n in sec.nodes:
-        if n.role == "hand" and n.label:
-            groups.setdefault(n.label.strip().lower(), []).append(n.id)
-    groups = {k: v for k, v in groups.items() if len(v) > 1}
-    if not groups:
-        return sec
-    contact = _contact_counts(sec)
-    rename: dict[str, str] = {}
-    for members in groups.values():
-        rep = max(members, key=lambda h: (contact.get(h, 0), -members.index(h)))
-        for m in members:
-            rename[m] = rep
-    ids = sec.node_ids
-    reps = set(rename.values())
-    rows: list[Row] = []
-    done: set[frozenset[str]] = set()
-    for r in sec.rows:
-        a, b = (rename.get(r.pair[0], r.pair[0]), rename.get(r.pair[1], r.pair[1]))
-        if a == b:
-            continue  # a row between two segments of the same hand
-        key = frozenset((a, b))
-        if key in done:
-            continue
-        done.add(key)
-        if r.pair[0] in rename or r.pair[1] in rename:
-            ga = [m for m in ids if rename.get(m, m) == a]
-            gb = [m for m in ids if rename.get(m, m) == b]
-            rels = [sec.row(x, y) for x in ga for y in gb if x != y]
-            rows.append(Row((a, b), _merge_letters(rels)))
-        else:
-            rows.append(r)
-    nodes = tuple(n for n in sec.nodes if n.id not in rename or n.id in reps)
-
-    def retarget(a: Annotation) -> Annotation:
-        from dataclasses import replace
-
-        pair = None if a.pair is None else (rename.get(a.pair[0], a.pair[0]), rename.get(a.pair[1], a.pair[1]))
-        if pair is not None and pair[0] == pair[1]:
-            pair = None
-        node = None if a.node is None else rename.get(a.node, a.node)
-        return replace(a, node=node if node is not None or pair is not None else a.node, pair=pair)
-
-    anns = tuple(retarget(a) for a in sec.annotations)
-    anns = tuple(a for a in anns if a.node is not None or a.pair is not None)
-    return sec.replace(nodes=nodes, rows=tuple(rows), annotations=anns)
-
-
-def _contact_counts(sec: SEC) -> dict[str, int]:
-    """Per hand, the number of touching cells in its rows."""
-    hands = set(sec.hands)
-    out: dict[str, int] = {h: 0 for h in hands}
-    for r in sec.rows:
-        for h in r.pair:
-            if h in hands:
-                out[h] += r.relations.count("T")
-    return out
-
-
-def main_hand(sec: SEC) -> str | None:
-    """The hand with the most contact (first declared on ties); None without hands."""
-    hands = sec.hands
-    if not hands:
-        return None
-    contact = _contact_counts(sec)
-    return max(hands, key=lambda h: (contact[h], -hands.index(h)))
-
-
-#: labels of body segments a vision system reports besides the hand (cleaning merges them into it)
-BODY_LABELS = ("hand", "arm")
-
-
-def body_as_hand(sec: SEC) -> SEC:
-    """Segments labelled Hand or Arm become parts of one hand (role hand, label ``Hand``), to be merged.
-
-    Vision systems (MANIAC) split the manipulating body into segments and
-    label some only Arm; the arm moves with the hand and touches what it holds.
-    """
-    nodes = tuple(Node(n.id, "hand", "Hand") if (n.label or "").strip().lower() in BODY_LABELS else n
-                  for n in sec.nodes)
-    if nodes == sec.nodes:
-        return sec
-    return sec.replace(nodes=nodes)
-
-
-def prepare(sec: SEC, clean: bool = False) -> SEC:
-    """The SEC as the classifier sees it: hand segments merged; with ``clean``, body segments
-    merged into the hand and tracking noise removed (:func:`body_as_hand`, :func:`denoise`)."""
-    if clean:
-        return denoise(merge_hands(body_as_hand(sec)))
-    return merge_hands(sec)
-
-
-def _runs_of(s: str, ch: str) -> list[tuple[int, int]]:
-    """Maximal runs [a, b) of the character ``ch`` in ``s``."""
-    out: list[tuple[int, int]] = []
-    k, n = 0, len(s)
-    while k < n:
-        if s[k] == ch:
-            a = k
-            while k < n and s[k] == ch:
-                k += 1
-            out.append((a, k))
-        else:
-            k += 1
-    return out
-
-
-def _changes_near(near: set[str], rows: Sequence[Row], presence: Mapping[str, str], sec: SEC) -> bool:
-    """Whether the hand's neighbourhood shows a change of its own: one of its objects appears or
-    disappears, or a row between two of its objects (not the hand, not the background) changes."""
-    skip = set(sec.hands) | {x.id for x in sec.nodes if x.role == "background"}
-    inner = near - skip
-    if any(presence[x][0] != presence[x][-1] for x in inner):
-        return True
-    return any(r.changes and set(r.pair) <= inner for r in rows)
-
-
-def denoise(sec: SEC, *, gap: int = 1, min_run: int = 3, flicker: int = 1, focus: bool = True,
-            appearing: bool | None = None) -> SEC:
-    """A vision-derived SEC (MANIAC) cleaned of tracking noise, for recognition.
-
-    1. a node lost for at most ``gap`` key events between two sightings is
-       taken as present (its rows keep the relation they had before);
-    2. a node never present for ``min_run`` key events in a row (a segment
-       that appears and vanishes) is dropped, unless it is there for two at
-       the start or the end (a piece that stays, a node about to be hidden);
-    3. a hand out of view touches nothing: its rows are N there, not A;
-    4. contact flicker: a run of at most ``flicker`` N between two T becomes T;
-    5. with ``focus``, only the main hand's neighbourhood is kept: the hand, what
-       it touches, and what touches that (in rows that change): SPEC section 2,
-       a primitive acts on the touched object and at most one other object it is
-       combined with. Nodes that appear or disappear for good outside it are
-       kept (``appearing=None``) only when the neighbourhood shows no change of
-       its own (none of its objects appears or disappears, no row between them
-       changes): then such a node is the only evidence of what the hand did (a
-       piece broken off apart from the hand, a node uncovered). Otherwise they
-       are tracking noise (a segment re-identified under a new id, a tool
-       fragment, an object entering the view) and dropped. ``appearing=True``
-       keeps them always, ``False`` never.
-
-    Returns ``sec`` unchanged when nothing informative would be left.
-    """
-    n = sec.n_events
-    hands = set(sec.hands)
-    pres = sec.presence()
-    fixed: dict[str, str] = {}
-    for x, p in pres.items():
-        q = list(p)
-        for s_, e_ in _runs_of(p, "0"):
-            if s_ > 0 and e_ < n and e_ - s_ <= gap:
-                q[s_:e_] = "1" * (e_ - s_)
-        fixed[x] = "1" * n if x in hands else "".join(q)
-
-    def lasting(p: str) -> bool:
-        """Present ``min_run`` key events in a row, or two at the start or end (a piece that stays)."""
-        return any(b - a >= min_run or (b - a >= 2 and (a == 0 or b == n)) for a, b in _runs_of(p, "1"))
-
-    drop = {x for x, p in fixed.items() if x not in hands and not lasting(p)}
-    rows: list[Row] = []
-    for r in sec.rows:
-        a, b = r.pair
-        if a in drop or b in drop:
-            continue
-        rel = list(r.relations)
-        is_hand = a in hands or b in hands
-        for k in range(n):
-            if fixed[a][k] == "1" and fixed[b][k] == "1":
-                if rel[k] == "A":
-                    rel[k] = "N" if is_hand or k == 0 or rel[k - 1] == "A" else rel[k - 1]
-            else:
-                rel[k] = "A"
-        if flicker:
-            text = "".join(rel)
-            for s_, e_ in _runs_of(text, "N"):
-                if s_ > 0 and e_ < n and e_ - s_ <= flicker and text[s_ - 1] == "T" and text[e_] == "T":
-                    rel[s_:e_] = "T" * (e_ - s_)
-        rows.append(Row(r.pair, "".join(rel), r.confidence))
-    keep = [x.id for x in sec.nodes if x.id not in drop]
-    if focus:
-        out_rows = rows
-        h = main_hand(sec)
-        if h is not None and h in keep:
-            touched = {x for r in out_rows if h in r.pair and "T" in r.relations for x in r.pair}
-            hop = {x for r in out_rows if set(r.pair) & touched and "T" in r.relations and r.changes
-                   for x in r.pair}
-            near = touched | hop | {h}
-            stays = {x for x in keep if x not in hands and x not in near and fixed[x][0] != fixed[x][-1]}
-            if stays and not (appearing or (appearing is None and not _changes_near(near, rows, fixed, sec))):
-                stays = set()
-            wanted = near | stays
-            keep = [x for x in keep if x in wanted]
-    kept = set(keep)
-    rows = [r for r in rows if set(r.pair) <= kept]
-    if not any(r.changes for r in rows):
-        return sec
-    nodes = tuple(x for x in sec.nodes if x.id in kept)
-    anns = tuple(a for a in sec.annotations
-                 if (a.node is None or a.node in kept) and (a.pair is None or set(a.pair) <= kept))
-    return sec.replace(nodes=nodes, rows=tuple(rows), annotations=anns)
-
+# ----------------------------------------------------------------- preparation (sec_format.cleaning)
 
 # ----------------------------------------------------------------- the exact decision
 def _arrows(rel: str) -> str:
@@ -463,6 +257,17 @@ def decide(sec: SEC, hand: str | None = None) -> Decision:
         score = 0.5
     else:
         score = 1.0
+    if not kinds and reach:
+        # no change of the graph, but the hand uses a primary tool on an object: the ontology's typical
+        # instantiations of that tool (Table III) name the goal category when they agree on one
+        for t in sorted(tools):
+            named = _tool_goal(sec.node(t).label)
+            if named is not None:
+                goal_t, insts = named
+                reasons.append(f"no node appears or disappears and no edge forms or breaks, but the hand uses {t} "
+                               f"({sec.node(t).label}), the typical tool of {', '.join(insts)}: {goal_t}")
+                evidence[goal_t] = (f"tool {t} is the typical tool of {', '.join(insts)}",)
+                return Decision(goal_t, 0.75 * score, tuple(reasons), touched, {k: v for k, v in evidence.items() if v})
     if not kinds:
         reasons.append("no node appears or disappears and no edge between objects forms or breaks: Rearrange")
         return Decision("Rearrange", score, tuple(reasons), touched, {k: v for k, v in evidence.items() if v})
@@ -487,9 +292,29 @@ def _onto() -> Any:
 def _tool_labels() -> frozenset[str]:
     """The primary tools of the ontology (Table III) by label, lower case."""
     try:
-        return frozenset(t.lower() for t in _onto().tools())
+        return frozenset(_onto().tool_names())
     except (ImportError, OSError, ValueError, KeyError):  # the ontology is optional for the exact decision
         return frozenset()
+
+
+@lru_cache(maxsize=256)
+def _tool_goal(label: str | None) -> tuple[str, tuple[str, ...]] | None:
+    """The goal category whose instantiations name ``label``'s primary tool as their typical tool, and those
+    instantiations, when they agree on one goal category (cleaver: Chop, Destroy); None otherwise."""
+    if not label:
+        return None
+    try:
+        onto = _onto()
+        tool = onto.tool_names().get(label.strip().lower())
+        if tool is None:
+            return None
+        insts = [i for i in onto.instantiations() if tool in i.tools]
+    except (ImportError, OSError, ValueError, KeyError):
+        return None
+    goals = {i.goal_category for i in insts}
+    if len(goals) != 1:
+        return None
+    return str(goals.pop()), tuple(i.name for i in insts)
 
 
 def _tool_ids(sec: SEC) -> set[str]:
@@ -706,48 +531,66 @@ def _classify_segment(seg: SEC, hand: str | None, span: tuple[int, int] | None,
 
 
 # ----------------------------------------------------------------- public API
-def _model_label(model: SEC, fallback: str) -> str:
-    meta = model.meta or {}
-    for value in (meta.get("label") if isinstance(meta, Mapping) else None, model.label, model.manipulation, model.id):
-        if isinstance(value, str) and value:
-            return value
-    return fallback
+def _learned_models(models: Mapping[str, SEC] | Sequence[Any], denoise: bool | None) -> list[Any]:
+    """Models as :class:`~sec_format.recognition.LearnedModel` (model files read, labels given by a mapping);
+    an explicit ``denoise`` overrides each model's recorded cleaning."""
+    from dataclasses import replace
+
+    from .recognition import LearnedModel, Preparation, model_label, read_model
+
+    pairs: Iterable[tuple[str | None, Any]]
+    pairs = models.items() if isinstance(models, Mapping) else ((None, m) for m in models)
+    out = []
+    for i, (label, m) in enumerate(pairs):
+        lm = m if isinstance(m, LearnedModel) else read_model(m, label or model_label(m, f"model-{i}"))
+        if label is not None and lm.label != label:
+            lm = replace(lm, label=label)
+        if denoise is not None and lm.preparation.clean != denoise:
+            p = lm.preparation
+            lm = replace(lm, preparation=Preparation(denoise, p.params, p.match_mode))
+        out.append(lm)
+    return out
 
 
-def _match(sec: SEC, models: Mapping[str, SEC] | Sequence[SEC], mode: str = MATCH_MODE) -> Match | None:
-    items: Iterable[tuple[str, SEC]]
-    if isinstance(models, Mapping):
-        items = models.items()
-    else:
-        items = ((_model_label(m, f"model-{i}"), m) for i, m in enumerate(models))
-    scores: dict[str, float] = {}
-    for label, model in items:
-        s = _similarity(sec, prepare(model), mode)
-        if s > scores.get(label, -1.0):
-            scores[label] = s
-    if not scores:
+def _match(sec: SEC, models: Mapping[str, SEC] | Sequence[Any], denoise: bool | None = None,
+           weights: Any = None, mode: str | None = None) -> Match | None:
+    from dataclasses import replace
+
+    from .recognition import Preparation, match
+
+    learned = _learned_models(models, denoise)
+    if mode is not None:
+        learned = [replace(m, preparation=Preparation(m.preparation.clean, m.preparation.params, mode))
+                   if m.preparation.match_mode != mode else m for m in learned]
+    found = match(sec, learned, weights)
+    if found is None:
         return None
-    best = max(scores, key=lambda k: scores[k])
-    return Match(best, scores[best], scores)
+    return Match(found.label, found.score, found.scores, found.goal_category, found.to_dict())
 
 
-def classify(sec: SEC, models: Mapping[str, SEC] | Sequence[SEC] | None = None, *,
-             prototypes: bool = True, denoise: bool = False, match_mode: str = MATCH_MODE) -> Classification:
+def classify(sec: SEC, models: Mapping[str, SEC] | Sequence[Any] | None = None, *,
+             prototypes: bool = True, denoise: bool | None = None, match_mode: str | None = None,
+             weights: Any = None) -> Classification:
     """Type, goal category and instantiations of ``sec`` by the exact decision and by prototype similarity.
 
-    ``models``: learned model SECs (a sequence, labelled by their ``label`` /
-    ``meta["label"]`` / ``id``, or a mapping label -> SEC); the best one is
-    reported in ``match``, compared in the similarity mode ``match_mode``
-    (:data:`MATCH_MODE`, ``"events"``: rows by their own changes, as the
-    papers' derivative SECs; ``"relations"`` on the shared timeline).
-    ``prototypes=False`` skips the similarity method; ``denoise=True`` cleans
-    vision-derived SECs first (:func:`denoise`).
+    ``models``: model files (SECs written by ``sec learn``, a sequence labelled
+    by their ``label`` / ``meta["label"]`` / ``id``, or a mapping label -> SEC)
+    or :class:`~sec_format.recognition.LearnedModel` objects. The best one is
+    reported in ``match`` (:func:`sec_format.recognition.match`: each model
+    prepares ``sec`` as its observations were prepared, and its SECs,
+    exemplars, object roles and durations are the evidence, combined with
+    ``weights``); when it names a goal category, the top-level type, goal
+    category and instantiations are the match's, and the zero-shot methods
+    stay under ``methods``. ``match_mode`` overrides the models' similarity
+    mode. ``prototypes=False`` skips the similarity method; ``denoise``
+    cleans first (:func:`sec_format.cleaning.prepare`); None (default) cleans
+    what is vision-derived and lets each model apply its own preparation.
     """
     from .similarity import MODES
 
-    if match_mode not in MODES:
+    if match_mode is not None and match_mode not in MODES:
         raise ValueError(f"match_mode must be one of {', '.join(MODES)}, not {match_mode!r}")
-    work = prepare(sec, denoise)
+    work = prepare(sec, is_vision_derived(sec) if denoise is None else denoise)
     hand = main_hand(work)
     segs: list[Classification] = []
     spans: list[tuple[int, int]] = []  # the span of each of segs (when they come from the hand's primitives)
@@ -774,76 +617,98 @@ def classify(sec: SEC, models: Mapping[str, SEC] | Sequence[SEC] | None = None, 
                 + ", ".join(f"#{j} key events {a}-{b - 1} {s.goal_category or '?'}"
                             for j, (s, (a, b)) in enumerate(zip(segs, spans)))
                 + f"; the main one (most contact) is #{i}",)
-    match = (_match(work.informative() if _informative_ok(work) else work, models, match_mode)
-             if models else None)
+    match = _match(sec, models, denoise, weights, match_mode) if models else None
+    if match is not None and match.goal_category:
+        goal = match.goal_category
+        insts = _label_instantiations(match.label, goal)
+        why = (f"learned model {match.label} matches best ({match.score:.3f}; goal category {goal}); "
+               f"zero-shot: {main.goal_category or 'none'}",)
+        return Classification(_goal_type(goal), goal, insts, match.score, why + lead + main.explanation,
+                              main.methods, tuple(segs), match, main.hand, main.span)
     return Classification(main.type, main.goal_category, main.instantiations, main.score,
                           lead + main.explanation, main.methods, tuple(segs), match, main.hand, main.span)
+
+
+def _label_instantiations(label: str, goal: str) -> tuple[str, ...]:
+    """The instantiations a model label names (``chopping`` -> Chop), else all of the goal category's."""
+    from .recognition import label_stems
+
+    cands = _goal_instantiations(goal)
+    stems = label_stems(label)
+    hit = tuple(c for c in cands if (i := _instantiation(c)) is not None and
+                stems & {"".join(ch for ch in x.lower() if ch.isalnum()) for x in (i.name, i.label, *i.alt_labels)})
+    return hit or cands
 
 
 def _informative_ok(sec: SEC) -> bool:
     return any(r.changes for r in sec.rows)
 
 
-def _classify_text(args: tuple[str, Any, bool, bool, str]) -> Classification:
+def _classify_text(args: tuple[str, Any, bool, bool | None, str | None, Any]) -> Classification:
     """Worker (spawn): classify a SEC sent as its canonical JSON text (SEC values do not pickle: Event.extra)."""
     from .document import loads
 
-    text, models, protos, clean, mode = args
+    text, models, protos, clean, mode, weights = args
     if models is not None:
         models = {k: loads(v) for k, v in models.items()} if isinstance(models, dict) else [loads(m) for m in models]
-    return classify(loads(text), models, prototypes=protos, denoise=clean, match_mode=mode)
+    return classify(loads(text), models, prototypes=protos, denoise=clean, match_mode=mode, weights=weights)
 
 
 #: average cells (rows x key events) up to which classify_many stays in one process
 SMALL_CELLS = 64
 
 #: the batch a forked worker reads (inherited from the parent, never pickled)
-_BATCH: tuple[list[SEC], Any, bool, bool, str] = ([], None, True, False, MATCH_MODE)
+_BATCH: tuple[list[SEC], Any, bool, bool | None, str | None, Any] = ([], None, True, None, None, None)
 
 
 def _classify_range(bounds: tuple[int, int]) -> list[Classification]:
     """Worker (fork): classify items [a, b) of the inherited batch."""
-    items, models, protos, clean, mode = _BATCH
-    return [classify(s, models, prototypes=protos, denoise=clean, match_mode=mode) for s in items[bounds[0]:bounds[1]]]
+    items, models, protos, clean, mode, weights = _BATCH
+    return [classify(s, models, prototypes=protos, denoise=clean, match_mode=mode, weights=weights)
+            for s in items[bounds[0]:bounds[1]]]
 
 
-def classify_many(secs: Sequence[SEC] | Iterable[SEC], models: Mapping[str, SEC] | Sequence[SEC] | None = None, *,
-                  workers: int = 1, prototypes: bool = True, denoise: bool = False,
-                  chunksize: int | None = None, match_mode: str = MATCH_MODE) -> list[Classification]:
+def classify_many(secs: Sequence[SEC] | Iterable[SEC], models: Mapping[str, SEC] | Sequence[Any] | None = None, *,
+                  workers: int = 1, prototypes: bool = True, denoise: bool | None = None,
+                  chunksize: int | None = None, match_mode: str | None = None, weights: Any = None
+                  ) -> list[Classification]:
     """:func:`classify` over many SECs, in order; ``workers > 1`` uses that many processes.
 
     Worth it for large SECs (MANIAC recordings: about 2x on 2 cores); for
     tiny ones (on average at most :data:`SMALL_CELLS` cells) shipping the
     results back costs more than classifying them, so they are done in this
-    process whatever ``workers`` says.
+    process whatever ``workers`` says. Models are read once
+    (:func:`sec_format.recognition.read_model`), not per SEC.
     """
     global _BATCH
     items = list(secs)
+    if models is not None:
+        models = _learned_models(models, None)
     if workers is None or workers < 1:
         workers = os.cpu_count() or 1
     small = sum(len(s.rows) * s.n_events for s in items) <= SMALL_CELLS * len(items)
     if workers == 1 or len(items) < 16 or small:
-        return [classify(s, models, prototypes=prototypes, denoise=denoise, match_mode=match_mode) for s in items]
+        return [classify(s, models, prototypes=prototypes, denoise=denoise, match_mode=match_mode, weights=weights)
+                for s in items]
     import multiprocessing as mp
 
     _prototypes()  # load the ontology once, before the workers fork
     chunk = chunksize or max(1, len(items) // (workers * 4))
     if "fork" in mp.get_all_start_methods():
-        _BATCH = (items, models, prototypes, denoise, match_mode)
+        _BATCH = (items, models, prototypes, denoise, match_mode, weights)
         try:
             with mp.get_context("fork").Pool(workers) as pool:
                 parts = pool.map(_classify_range, [(a, min(a + chunk, len(items))) for a in range(0, len(items), chunk)])
         finally:
-            _BATCH = ([], None, True, False, MATCH_MODE)
+            _BATCH = ([], None, True, None, None, None)
         return [c for part in parts for c in part]
     from .document import dumps
 
     sent: Any = None
     if models is not None:
-        sent = ({k: dumps(v) for k, v in models.items()} if isinstance(models, Mapping)
-                else [dumps(m) for m in models])
+        sent = [dumps(m.to_sec()) for m in models]
     with mp.get_context("spawn").Pool(workers) as pool:
-        return pool.map(_classify_text, [(dumps(s), sent, prototypes, denoise, match_mode) for s in items],
+        return pool.map(_classify_text, [(dumps(s), sent, prototypes, denoise, match_mode, weights) for s in items],
                         chunksize=chunk)
 
 
