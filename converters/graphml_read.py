@@ -10,7 +10,6 @@ file and the XML line.
 
 from __future__ import annotations
 
-import json
 import math
 import os
 import re
@@ -21,6 +20,7 @@ from typing import Any, Callable, Literal, Mapping, Sequence
 import numpy as np
 
 from ..errors import Location, ReadError
+from ..jsonsafe import decode_json
 from ..model import ROLES, SEC, Annotation, Event, Node, Pose, Row, Trajectory, infer_role
 from . import xmlsafe
 from .graphml_keys import (
@@ -94,6 +94,14 @@ def _nums(texts: Sequence[str]) -> tuple[float, ...]:
     return vals
 
 
+def _loads(text: str, what: str) -> Any:
+    """Embedded JSON through the one guarded decoding; its problems as ValueError for the callers to locate."""
+    try:
+        return decode_json(text, what=what)
+    except ReadError as exc:
+        raise ValueError(exc.diagnostics[0].message) from None
+
+
 _EXTRA_CACHE: dict[str, tuple[dict[str, Any], bool]] = {}
 #: the key built from each childless <key> element's attributes (see :meth:`_Reader._key`)
 _KEY_CACHE: dict[tuple[tuple[str, str], ...], "_Key"] = {}
@@ -103,13 +111,13 @@ def _extra(text: str) -> dict[str, Any]:
     """``ann_extra`` JSON; recordings repeat the same few objects, so parse each once (and hand out copies)."""
     hit = _EXTRA_CACHE.get(text)
     if hit is None:
-        value = json.loads(text)
+        value = _loads(text, "ann_extra")
         if not isinstance(value, dict):
             raise ValueError("ann_extra is not a JSON object")
         hit = (value, any(isinstance(v, (dict, list)) for v in value.values()))
         if len(_EXTRA_CACHE) < 4096 and len(text) < 256:
             _EXTRA_CACHE[text] = hit
-    return json.loads(text) if hit[1] else dict(hit[0])
+    return _loads(text, "ann_extra") if hit[1] else dict(hit[0])
 
 
 #: builds one annotation of our sheets from the data texts of one element:
@@ -279,7 +287,7 @@ class _Reader:
         if self.file_data.get("sec_format") != SHEETS_FORMAT:
             return
         try:
-            ids = [str(n["id"]) for n in json.loads(self.file_data["sec_nodes"])]
+            ids = [str(n["id"]) for n in _loads(self.file_data["sec_nodes"], "sec_nodes")]
         except (KeyError, ValueError, TypeError):
             return
         self.to_id = dict(zip(xml_ids(ids), ids))
@@ -534,9 +542,9 @@ def _json_field(reader: _Reader, name: str, default: Any = None) -> Any:
     if text is None:
         return default
     try:
-        return json.loads(text)
+        return _loads(text, f"graphml data {name}")
     except (ValueError, TypeError) as exc:
-        raise reader.fail(f"graphml data {name} is not valid JSON: {exc}", None, "bad-value") from None
+        raise reader.fail(str(exc), None, "bad-value") from None
 
 
 def _vec(d: Mapping[str, Any], prefix: str, comps: Sequence[str]) -> tuple[float, ...] | None:
@@ -577,7 +585,7 @@ def _annotation_from_data(d: Mapping[str, Any], event: int, node: str | None, pa
     ann_extra = d.get("ann_extra")
     ex: dict[str, Any] = dict(extra or {})
     if ann_extra is not None:
-        parsed = json.loads(ann_extra)
+        parsed = _loads(ann_extra, "ann_extra")
         if not isinstance(parsed, dict):
             raise ValueError("ann_extra is not a JSON object")
         ex.update(parsed)
@@ -704,11 +712,11 @@ def _ours_to_sec(readers: Sequence[_Reader]) -> SEC:
                     raise reader.fail(f"edge {s}-{t}: {exc}", line, "bad-value") from None
         gd = g.data
         try:
-            extra = json.loads(gd["event_extra"]) if "event_extra" in gd else {}
-            for a in json.loads(gd["annotations"]) if "annotations" in gd else []:
+            extra = _loads(gd["event_extra"], "event_extra") if "event_extra" in gd else {}
+            for a in _loads(gd["annotations"], "annotations") if "annotations" in gd else []:
                 anns.append((a.pop("index"), _annotation_from_dict(a)))
         except (ValueError, TypeError, KeyError, AttributeError) as exc:
-            raise reader.fail(f"graph {g.id}: bad event data: {exc!r}", g.line, "bad-value") from None
+            raise reader.fail(f"graph {g.id}: bad event data: {exc if isinstance(exc, ValueError) else repr(exc)}", g.line, "bad-value") from None
         events.append(Event(gd.get("time"), gd.get("frame"), gd.get("confidence"), extra))
     rels = _relations(pres, pair_idx, touch)
     rows = [Row((a, b), rel, conf) for (a, b, conf), rel in zip(rows_meta, rels)]

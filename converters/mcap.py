@@ -37,6 +37,7 @@ from mcap.records import Attachment, Channel, Message, Metadata, Schema
 from .._version import __version__
 from ..document import FORMAT_VERSION, _annotation, _Bad, atomic_file, dumps, loads
 from ..errors import Diagnostic, InvalidSEC, Location, ReadError, SecError
+from ..jsonsafe import decode_json
 from ..model import SEC, Annotation, Event, Node, Row, infer_role
 from . import mcap_messages as mm
 from .mcap_records import RecordReader
@@ -362,9 +363,12 @@ def _rebuild(key_events: list[_KeyEventMsg], annotations: list[tuple[int, Annota
     nodes: list[Node] = []
     if "nodes" in header:
         try:
-            raw = json.loads(header["nodes"])
+            where = Location(file=file, record=f"Metadata record {HEADER_METADATA!r}")
+            raw = decode_json(header["nodes"], where, what="the 'nodes' entry")
             nodes = [Node(str(n["id"]), str(n.get("role", "object")), n.get("label")) for n in raw]
-        except (ValueError, TypeError, KeyError):
+        except ReadError:
+            raise
+        except (ValueError, TypeError, KeyError, AttributeError):
             raise ReadError("metadata sec.header has a malformed 'nodes' entry",
                             Location(file=file, record=f"Metadata record {HEADER_METADATA!r}"), "bad-metadata") from None
     known = {n.id for n in nodes}

@@ -13,10 +13,12 @@ boxes are classified correctly.
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass
 from typing import Any, Mapping, Union
+
+from ..errors import ReadError
+from ..jsonsafe import decode_json
 
 __all__ = ["Sphere", "Box", "Shape", "parse_shape", "parse_geometry", "rotation", "compose", "gap", "touches"]
 
@@ -52,9 +54,9 @@ def parse_shape(value: Any, entity: str) -> Shape:
     """A shape from its JSON form (a dict or the JSON text of one); ValueError says what is wrong."""
     if isinstance(value, str):
         try:
-            value = json.loads(value)
-        except ValueError:
-            raise ValueError(f"geometry of {entity!r} is not JSON: {value!r}") from None
+            value = decode_json(value, what=f"geometry of {entity!r}")
+        except ReadError as exc:
+            raise ValueError(exc.diagnostics[0].message) from None
     if not isinstance(value, Mapping):
         raise ValueError(f"geometry of {entity!r} must be an object such as "
                          '{"shape": "sphere", "radius": 0.04} or {"shape": "box", "size": [0.05, 0.05, 0.05]}')

@@ -16,6 +16,7 @@ from contextlib import contextmanager
 from typing import IO, Any, Iterator, Mapping
 
 from .errors import Diagnostic, InvalidSEC, Location, ReadError, Severity
+from .limits import DEFAULT_MAX_BYTES, max_bytes as _max_bytes
 from .model import _NO_EXTRA, SEC, Annotation, Event, Node, Pose, Row, Trajectory
 from .relations import only_letters, parse_relations
 
@@ -36,7 +37,7 @@ __all__ = [
 
 FORMAT_VERSION = "1.0"
 #: Largest input read by default (bytes); larger files are refused rather than exhausting memory.
-MAX_BYTES = int(os.environ.get("SEC_MAX_BYTES", 512 * 1024 * 1024))
+MAX_BYTES = int(os.environ.get("SEC_MAX_BYTES", DEFAULT_MAX_BYTES))
 
 _TOP_KEYS = ("format", "version", "id", "label", "nodes", "events", "rows", "annotations", "manipulation", "meta")
 _NODE_KEYS = frozenset(("id", "role", "label"))
@@ -156,7 +157,7 @@ def dump(sec: SEC, fp: str | os.PathLike[str] | IO[str]) -> None:
 def read_text_file(path: str | os.PathLike[str], max_bytes: int | None = None) -> str:
     """A file's text as UTF-8, with a clear :class:`ReadError` for missing, huge or binary files."""
     name = str(path)
-    limit = MAX_BYTES if max_bytes is None else max_bytes
+    limit = _max_bytes() if max_bytes is None else max_bytes
     try:
         with open(path, "rb") as fh:
             data = fh.read(limit + 1)
@@ -186,23 +187,13 @@ def decode_text(data: bytes, name: str | None = None) -> str:
 
 
 def parse_json(text: str, name: str | None = None) -> Any:
-    """JSON data with syntax errors turned into a ReadError at line and column."""
-    try:
-        return _DECODER.decode(text)
-    except json.JSONDecodeError as exc:
-        raise ReadError(f"invalid JSON: {exc.msg}", Location(file=name, line=exc.lineno, column=exc.colno),
-                        "bad-json") from None
-    except RecursionError:
-        raise ReadError("JSON nested too deeply", Location(file=name), "bad-json") from None
-    except ValueError as exc:
-        raise ReadError(f"invalid JSON: {exc}", Location(file=name), "bad-json") from None
+    """JSON data with syntax errors, deep nesting and non-finite numbers turned into a ReadError at line and column.
 
+    The guarded decoding of :func:`sec_format.jsonsafe.decode_json`, shared by every JSON the toolkit reads.
+    """
+    from .jsonsafe import decode_json
 
-def _reject_constant(name: str) -> Any:
-    raise ValueError(f"{name} is not a JSON number")
-
-
-_DECODER = json.JSONDecoder(parse_constant=_reject_constant)
+    return decode_json(text, Location(file=name), scan=False)  # the model checks numbers and free-form values
 
 
 def loads(text: str | bytes, *, file: str | None = None) -> SEC:

@@ -12,6 +12,7 @@ that shares what it did not change, so copies are cheap.
 from __future__ import annotations
 
 import operator
+import re
 from dataclasses import dataclass, field, replace
 from itertools import chain
 from typing import TYPE_CHECKING, Any, Iterable, Mapping, NamedTuple, Sequence, overload
@@ -214,6 +215,7 @@ def _structure_diagnostics(
     """Structural problems of already-typed parts (shared by the constructor and the validator)."""
     out: list[Diagnostic] = []
     ids: dict[str, int] = {}
+    out.extend(_id_diagnostics(nodes))
     for i, node in enumerate(nodes):
         if node.id in ids:
             out.append(
@@ -248,6 +250,119 @@ def _structure_diagnostics(
         return out
     out.extend(_absence_diagnostics(rows, length))
     return out
+
+
+#: what a node id may not hold (schemas/sec.schema.json, $defs/nodeId): control characters (C0, DEL, C1),
+#: line and paragraph separators, and unpaired surrogates; every writer can write the rest and read it back
+_BAD_ID_CHAR = re.compile("[\x00-\x1f\x7f-\x9f\u2028\u2029\ud800-\udfff]")
+#: unpaired surrogates: no UTF-8 writer can write them
+_SURROGATE = re.compile("[\ud800-\udfff]")
+
+
+def _id_diagnostics(nodes: Sequence[Node]) -> list[Diagnostic]:
+    """Node ids that are not non-empty strings free of control characters (one bulk check first)."""
+    try:
+        joined = "".join([n.id for n in nodes])
+        if _BAD_ID_CHAR.search(joined) is None and all(n.id for n in nodes):
+            return []
+    except TypeError:
+        pass
+    out = []
+    for i, node in enumerate(nodes):
+        nid = node.id
+        if not isinstance(nid, str) or not nid:
+            why = "is empty" if nid == "" else f"is {type(nid).__name__}, not a string"
+            out.append(Diagnostic("bad-id", f"node {i}: the id {why}", Severity.ERROR, Location(path=("nodes", i, "id"))))
+            continue
+        bad = _BAD_ID_CHAR.search(nid)
+        if bad is not None:
+            out.append(Diagnostic("bad-id", f"node id {nid!r} holds the character U+{ord(bad.group()):04X}: ids may "
+                                  "not hold control characters, line separators or unpaired surrogates",
+                                  Severity.ERROR, Location(path=("nodes", i, "id"))))
+    return out
+
+
+def _bad_number(v: Any) -> bool:
+    return type(v) is float and v - v != 0
+
+
+def _free_form(value: Any, path: tuple[str | int, ...], out: list[Diagnostic], what: str) -> None:
+    """Non-finite numbers, unpaired surrogates and too deep nesting in a free-form value (iteratively)."""
+    from .limits import MAX_JSON_DEPTH
+
+    stack: list[tuple[Any, tuple[str | int, ...]]] = [(value, path)]
+    base = len(path)
+    while stack and len(out) < 100:
+        v, p = stack.pop()
+        t = type(v)
+        if t is float:
+            if v - v != 0:
+                out.append(Diagnostic("non-finite", f"{what} holds the number {v!r}, which JSON cannot hold",
+                                      Severity.ERROR, Location(path=p)))
+        elif t is str:
+            if _SURROGATE.search(v):
+                out.append(Diagnostic("bad-string", f"{what} holds an unpaired surrogate, which UTF-8 cannot hold",
+                                      Severity.ERROR, Location(path=p)))
+        elif isinstance(v, (dict, list, tuple)):
+            if len(p) - base >= MAX_JSON_DEPTH:
+                out.append(Diagnostic("too-deep", f"{what} nests deeper than {MAX_JSON_DEPTH} levels",
+                                      Severity.ERROR, Location(path=p[:base + 1])))
+                continue
+            if isinstance(v, dict):
+                for k, x in v.items():
+                    if type(k) is str and _SURROGATE.search(k):
+                        out.append(Diagnostic("bad-string", f"{what} holds a key with an unpaired surrogate",
+                                              Severity.ERROR, Location(path=p)))
+                    stack.append((x, p + (str(k),)))
+            else:
+                stack.extend((x, p + (j,)) for j, x in enumerate(v))
+
+
+def _value_diagnostics(rows: Sequence[Row], events: Sequence[Event] | None, annotations: Sequence["Annotation"],
+                       meta: Mapping[str, Any] | None) -> list[Diagnostic]:
+    """Values no writer could write back: non-finite numbers (``1e999`` reads as inf), unpaired surrogates,
+    free-form values nested too deeply. Bulk checks first; the precise pass only where one fails."""
+    out: list[Diagnostic] = []
+    confs = [r[2] for r in rows if r[2] is not None]
+    if confs and _bad_total(confs):
+        for i, r in enumerate(rows):
+            if _bad_number(r[2]):
+                out.append(Diagnostic("non-finite", f"row {r.pair[0]}-{r.pair[1]} has confidence {r[2]!r}",
+                                      Severity.ERROR, Location(pair=r.pair, path=("rows", i, "confidence"))))
+    for k, e in enumerate(events or ()):
+        for name, v in (("time", e.time), ("confidence", e.confidence)):
+            if _bad_number(v):
+                out.append(Diagnostic("non-finite", f"key event {k} has {name} {v!r}, which JSON cannot hold",
+                                      Severity.ERROR, Location(event=k, path=("events", k, name))))
+        if e.extra:
+            _free_form(e.extra, ("events", k), out, f"key event {k}")
+    for i, a in enumerate(annotations):
+        p, t = a.pose, a.trajectory
+        nums: list[Any] = []
+        if p is not None:
+            nums += [("pose", "position", p.position), ("pose", "orientation", p.orientation)]
+        if t is not None:
+            nums += [("trajectory", n, getattr(t, n)) for n in ("velocity", "acceleration", "start", "end")]
+        for part, name, v in nums:
+            vals = v if isinstance(v, (tuple, list)) else (v,) if v is not None else ()
+            if any(map(_bad_number, vals)):
+                out.append(Diagnostic("non-finite", f"annotation {i} has a {part} {name} of {tuple(vals)!r}: "
+                                      "not finite", Severity.ERROR,
+                                      Location(event=a.event, path=("annotations", i, part, name))))
+        if a.extra:
+            _free_form(a.extra, ("annotations", i, "extra"), out, f"annotation {i}")
+    if meta:
+        _free_form(meta, ("meta",), out, "meta")
+    return out
+
+
+def _bad_total(values: Sequence[Any]) -> bool:
+    """Whether some value may be non-finite (a finite sum rules it out in one C-level pass)."""
+    try:
+        total = sum(values)
+    except TypeError:
+        return True
+    return total - total != 0
 
 
 def _rows_look_fine(rows: Sequence[Row], ids: Mapping[str, int], length: int) -> bool:
@@ -387,6 +502,7 @@ class SEC:
             k = len(events_t) if events_t is not None else (len(rows_t[0].relations) if rows_t else 0)
             for i, ann in enumerate(annotations := tuple(annotations)):
                 problems.extend(_annotation_diagnostics(ann, i, ids, k))
+            problems.extend(_value_diagnostics(rows_t, events_t, annotations, meta))
             errors = [p for p in problems if p.is_error]
             if errors:
                 raise InvalidSEC(errors)

@@ -14,7 +14,7 @@ from functools import cache
 from typing import TYPE_CHECKING, Any, Iterator, Sequence
 
 from .errors import Diagnostic, InvalidSEC, Location, Severity
-from .model import SEC, _annotation_diagnostics, _structure_diagnostics
+from .model import _BAD_ID_CHAR, SEC, _annotation_diagnostics, _structure_diagnostics, _value_diagnostics
 
 if TYPE_CHECKING:
     import jsonschema
@@ -63,6 +63,13 @@ def _schema_diagnostics(doc: Any) -> list[Diagnostic]:
             out.append(Diagnostic("bad-relation", f"relation {instance[k:k + 1]!r} at key event {k} is not one of A, N, T",
                                   Severity.ERROR, Location(pair=loc.pair, event=k, path=path)))
             continue
+        if best.validator == "pattern" and isinstance(instance, str) and path and path[-1] in ("id", 0, 1, "node", "frame"):
+            bad = _BAD_ID_CHAR.search(instance)
+            if bad is not None:
+                out.append(Diagnostic("bad-id", f"node id {instance!r} holds the character U+{ord(bad.group()):04X}: ids "
+                                      "may not hold control characters, line separators or unpaired surrogates",
+                                      Severity.ERROR, loc))
+                continue
         if len(msg) > 200:
             msg = msg[:197] + "..."
         out.append(Diagnostic("schema", msg, Severity.ERROR, loc))
@@ -124,6 +131,7 @@ def _iter(doc_or_sec: Any, rules: Sequence[str] | None, warnings: bool) -> Itera
         k = n_events if n_events is not None else (len(sec.rows[0].relations) if sec.rows else 0)
         for i, ann in enumerate(sec.annotations):
             problems.extend(_annotation_diagnostics(ann, i, ids, k))
+        problems.extend(_value_diagnostics(sec.rows, sec.events, sec.annotations, sec.meta))
         if problems:
             yield from problems
             if any(p.is_error for p in problems):

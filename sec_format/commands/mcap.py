@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import os
 import sys
 from pathlib import Path
@@ -17,15 +16,18 @@ def _geometry(value: str | None) -> dict[str, Any] | None:
     """``--geometry``: a JSON object, or the name of a JSON file holding one."""
     if value is None:
         return None
-    text = value
+    from ..errors import Location, ReadError
+    from ..jsonsafe import decode_json
+
     if not value.lstrip().startswith("{"):
         from ..document import read_text_file
 
-        text = read_text_file(value)
-    try:
-        data = json.loads(text)
-    except ValueError as exc:
-        raise click.BadParameter(f"not JSON ({exc})", param_hint="--geometry") from None
+        data = decode_json(read_text_file(value), Location(file=value))  # a file: errors name it and the line
+    else:
+        try:
+            data = decode_json(value, what="--geometry")
+        except ReadError as exc:
+            raise click.BadParameter(exc.diagnostics[0].message, param_hint="--geometry") from None
     if not isinstance(data, dict):
         raise click.BadParameter("must be a JSON object: entity -> shape", param_hint="--geometry")
     return data
