@@ -34,6 +34,7 @@ from pathlib import Path
 from typing import Any, Literal
 
 from ..errors import Location, ReadError
+from ..limits import check_expansion, check_size, max_bytes
 from ..model import SEC, Annotation, Event, Node, Pose, Row
 from ..relations import parse_relations
 from . import xmlsafe
@@ -46,20 +47,19 @@ __all__ = [
 SEC_DAT = "SEC.dat"
 KEYFRAME_XML = "GraphML.xml"
 _RELATIONS = {"Touching": "T", "NoConnection": "N"}
-_MAX_DAT_BYTES = 64 << 20
 
 
 # ---------------------------------------------------------------------- SEC.dat
 def read_sec_dat(path: str | os.PathLike[str], **_options: Any) -> SEC:
     """A SEC from a ``SEC.dat`` matrix (node ids are the segment numbers; no roles, labels or frames)."""
     file = os.fspath(path)
+    limit = max_bytes()
     try:
         with open(file, "rb") as fh:
-            data = fh.read(_MAX_DAT_BYTES + 1)
+            data = fh.read(limit + 1)
     except OSError as exc:
         raise ReadError(f"cannot read: {exc.strerror or exc}", Location(file=file), "io") from None
-    if len(data) > _MAX_DAT_BYTES:
-        raise ReadError(f"larger than {_MAX_DAT_BYTES >> 20} MB: not a SEC.dat", Location(file=file), "too-large")
+    check_size(len(data), file, limit)
     try:
         text = data.decode("ascii")
     except UnicodeDecodeError as exc:
@@ -235,6 +235,8 @@ def read_keyframe_xml(path: str | os.PathLike[str], *, poses: bool = True, **_op
     ids = [n.id for n in nodes]
     rows = []
     K = len(kf.frames)
+    # a row per pair of segments (as SEC.dat lists them): bounded before any row is built
+    check_expansion(len(ids) * (len(ids) - 1) // 2, K, os.fspath(path), f"{len(ids)} segments")
     present_sets = [set(p) for p in kf.present]
     for i, a in enumerate(ids):
         for b in ids[i + 1:]:

@@ -38,6 +38,7 @@ from .._version import __version__
 from ..document import FORMAT_VERSION, _annotation, _Bad, atomic_file, dumps, loads
 from ..errors import Diagnostic, InvalidSEC, Location, ReadError, SecError
 from ..jsonsafe import decode_json
+from ..limits import check_expansion
 from ..model import SEC, Annotation, Event, Node, Row, infer_role
 from . import mcap_messages as mm
 from .mcap_records import RecordReader
@@ -381,6 +382,8 @@ def _rebuild(key_events: list[_KeyEventMsg], annotations: list[tuple[int, Annota
     touching = [{frozenset(p) for p in m.touching} for m in events]
     ids = [n.id for n in nodes]
     # the listed rows are the pairs of the first key event's "changed" list; other producers: every pair
+    n_pairs = len(events[0].listed) if events and events[0].listed else len(ids) * (len(ids) - 1) // 2
+    check_expansion(n_pairs, len(events), file, f"{len(ids)} nodes", Location(record=f"channel {KEY_EVENTS_TOPIC!r}"))
     pairs = events[0].listed if events and events[0].listed else [
         (a, b) for i, a in enumerate(ids) for b in ids[i + 1:]]
     rows = []

@@ -35,6 +35,7 @@ from typing import Any, Callable, Iterable, Mapping
 from mcap.records import Channel, Message, Metadata, Schema
 
 from ..errors import Location, ReadError
+from ..limits import check_expansion
 from ..model import ROLES, SEC, Event, Node, Row, infer_role
 from . import mcap_messages as mm
 from .mcap import GEOMETRY_METADATA, ROLES_METADATA
@@ -158,16 +159,63 @@ def _roles(entities: Iterable[str], meta_roles: Mapping[str, str], hand: Iterabl
     return out
 
 
+def _row_pairs(entities: list[str], states: list[tuple[set[str], set[frozenset[str]]]], path: str,
+               topic: str) -> list[tuple[str, str]]:
+    """The pairs that get a row, bounded before any row is built.
+
+    Two entities present at every key event that never touch have the row
+    ``N...N``, which the model implies for a pair it does not list (SPEC 8.1):
+    such rows are left out, so a log naming N entities does not become
+    N(N-1)/2 rows. A pair with an entity that comes and goes, or that touches,
+    is listed. An always-present entity whose listed rows would not show it
+    present everywhere keeps one of its implied rows, so presence stays exact.
+    """
+    n_states = len(states)
+    count: dict[str, int] = dict.fromkeys(entities, 0)
+    touched: set[frozenset[str]] = set()
+    for p, t in states:
+        for x in p:
+            count[x] += 1
+        touched |= t
+    always = [x for x in entities if count[x] == n_states]
+    varying = [x for x in entities if count[x] != n_states]
+    n_always, n_var = len(always), len(varying)
+    n_pairs = n_var * (n_var - 1) // 2 + n_var * n_always + n_always
+    check_expansion(n_pairs, n_states, path, f"{len(entities)} entities ({n_var} of them coming and going)",
+                    Location(record=f"topic {topic!r}"))
+    is_always = set(always)
+    covered = set()  # always-present entities whose listed rows show them present at every key event
+    pairs = []
+    index = {x: i for i, x in enumerate(entities)}
+    for i, a in enumerate(entities):
+        for b in entities[i + 1:]:
+            if a in is_always and b in is_always:
+                if frozenset((a, b)) in touched:
+                    pairs.append((a, b))
+                    covered.update((a, b))
+                continue
+            pairs.append((a, b))
+    # rows with varying partners show an always-present entity only where one of them is present
+    if always and varying and not all(any(b in p for b in varying) for p, _ in states):
+        for a in always:
+            b = next((c for c in always if c != a), None)
+            if a not in covered and b is not None:
+                pairs.append((a, b) if index[a] < index[b] else (b, a))
+                covered.update((a, b))
+    if not pairs and len(entities) >= 2:  # nothing ever changes: one row says so
+        pairs.append((entities[0], entities[1]))
+    return pairs
+
+
 def _build(tracker: _Tracker, roles: dict[str, str], path: str, topic: str, options: dict[str, Any]) -> SEC:
     entities, stamps, states = tracker.columns()
     t0 = stamps[0][0]
     rows = []
-    for i, a in enumerate(entities):
-        for b in entities[i + 1:]:
-            key = frozenset((a, b))
-            rel = "".join("A" if a not in p or b not in p else "T" if key in t else "N" for p, t in states)
-            rows.append(Row((a, b), rel))
-    if not rows:
+    for a, b in _row_pairs(entities, states, path, topic):
+        key = frozenset((a, b))
+        rel = "".join("A" if a not in p or b not in p else "T" if key in t else "N" for p, t in states)
+        rows.append(Row((a, b), rel))
+    if len(entities) < 2:
         raise ReadError(f"the log names fewer than two entities ({', '.join(entities) or 'none'}): no SEC",
                         Location(file=path, record=f"topic {topic!r}"), "no-sec")
     events = [Event(time=(t - t0) / _NS, frame=f) for t, f in stamps]

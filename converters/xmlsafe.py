@@ -123,10 +123,25 @@ def _refuse_dtd_seen(tree: "etree._ElementTree", file: str | None, line: int | N
                         Location(file=file, line=line), "xml-doctype")
 
 
+def check_size(source: "str | os.PathLike[str] | bytes", file: str | None) -> None:
+    """Refuse a document larger than ``SEC_MAX_BYTES`` before parsing it (every XML input goes through here)."""
+    from ..limits import check_size as _check
+
+    if isinstance(source, (bytes, bytearray, memoryview)):
+        size = len(source)
+    else:
+        try:
+            size = os.path.getsize(source)
+        except OSError:
+            return  # the parse reports the unreadable file
+    _check(size, file)
+
+
 def parse(source: "str | os.PathLike[str] | bytes", name: str | None = None, *,
           remove_comments: bool = False, remove_pis: bool = False) -> "etree._ElementTree":
     """The whole document as a tree, parsed safely; errors as ReadError with the line."""
     file = _name(source, name)
+    check_size(source, file)
     try:
         check_no_doctype(_read_head(source), file)
         parser = make_parser(remove_comments=remove_comments, remove_pis=remove_pis)
@@ -155,6 +170,7 @@ def iterparse(source: "str | os.PathLike[str] | bytes", events: Sequence[str] = 
     ``remove_comments``/``remove_pis`` as for :func:`make_parser`.
     """
     file = _name(source, name)
+    check_size(source, file)
     try:
         check_no_doctype(_read_head(source), file)
     except OSError as exc:
