@@ -21,6 +21,7 @@ import numpy as np
 
 from ..errors import Location, ReadError
 from ..jsonsafe import decode_json
+from ..limits import check_expansion, max_rows
 from ..model import ROLES, SEC, Annotation, Event, Node, Pose, Row, Trajectory, infer_role
 from . import xmlsafe
 from .graphml_keys import (
@@ -772,6 +773,8 @@ def _foreign_to_sec(readers: Sequence[_Reader]) -> SEC:
                 order.append(x)
     index = {x: i for i, x in enumerate(order)}
     n, K = len(order), len(graphs)
+    file = readers[0].file
+    check_expansion(n, K, file, f"{n} nodes over {K} graphs")  # the presence table: a node per row
     pres = np.zeros((n, K), dtype=bool)
     touch: dict[tuple[int, int], list[int]] = {}
     events: list[Event] = []
@@ -817,8 +820,8 @@ def _foreign_to_sec(readers: Sequence[_Reader]) -> SEC:
     if everywhere and touch:
         pairs = sorted(touch)
     else:  # presence varies: every pair that co-occurs carries it
-        co = pres.astype(np.int32) @ pres.T.astype(np.int32)
-        pairs = [(i, j) for i in range(n) for j in range(i + 1, n) if co[i, j] > 0]
+        pairs = _co_present(pres, file)
+    check_expansion(len(pairs), K, file, f"{n} nodes over {K} graphs")
     if not pairs:
         raise readers[0].fail("the GraphML has fewer than two nodes in every graph: no relation to read", None,
                               "graphml-empty")
@@ -828,6 +831,33 @@ def _foreign_to_sec(readers: Sequence[_Reader]) -> SEC:
     fd = readers[0].file_data
     meta = {k: v for k, v in fd.items()} if fd else None
     return SEC(nodes, rows, events, anns, meta={"graphml": meta} if meta else None)
+
+
+def _co_present(pres: "np.ndarray", file: str | None) -> list[tuple[int, int]]:
+    """The pairs (i < j) of nodes present together in some graph, bounded by ``SEC_MAX_ROWS`` as they are found.
+
+    Few nodes: one boolean matrix product. Many (nodes that come and go): graph
+    by graph, stopping with ``too-large`` once the pairs exceed the limit, so a
+    small file cannot make an n x n table or millions of pairs.
+    """
+    n, K = pres.shape
+    cap = max_rows()
+    if n * (n - 1) // 2 <= min(cap, 4_000_000):
+        co = np.triu(pres.astype(np.int32) @ pres.T.astype(np.int32), 1)
+        ii, jj = np.nonzero(co)
+        return list(zip(ii.tolist(), jj.tolist()))
+    found: set[int] = set()
+    for k in range(K):
+        idx = np.flatnonzero(pres[:, k]).astype(np.int64)
+        m = len(idx)
+        if m * (m - 1) // 2 > cap:
+            check_expansion(m * (m - 1) // 2, K, file, f"{m} nodes present together in graph {k}")
+        if m > 1:
+            a, b = np.triu_indices(m, 1)
+            found.update((idx[a] * n + idx[b]).tolist())
+            if len(found) > cap:
+                check_expansion(len(found), K, file, f"{n} nodes coming and going over {K} graphs")
+    return [(int(v // n), int(v % n)) for v in sorted(found)]
 
 
 def _defaults(r: _Reader, for_: str) -> dict[str, Any]:
