@@ -126,7 +126,7 @@ class _Tracked:
     """
 
     __slots__ = ("fh", "size", "pos", "next", "start", "opcode", "length", "in_header", "delivered", "plain", "head",
-                 "att_crc", "att_stored")
+                 "att_crc", "att_crc_at", "att_words")
 
     def __init__(self, fh: IO[bytes], size: int) -> None:
         self.fh = fh
@@ -140,8 +140,9 @@ class _Tracked:
         self.delivered = True    # the current record is complete (the next read at `next` is a header)
         self.plain = False       # reading the fields of a record other than an Attachment (the fast path)
         self.head = b""          # the magic bytes as read
-        self.att_crc = 0         # running CRC-32 of the Attachment record being read, and its stored CRC
-        self.att_stored: bytes | None = None
+        self.att_crc = 0         # running CRC-32 of the Attachment record being read
+        self.att_crc_at: dict[int, int] = {}   # offset -> CRC-32 of the record's bytes before it
+        self.att_words: dict[int, bytes] = {}  # offset -> the 4-byte fields read there
 
     @property
     def where(self) -> str:
@@ -171,7 +172,7 @@ class _Tracked:
                 raise _Truncated(self.start, self.where, f"the file ends inside a {name} record at byte "
                                  f"{self.start} ({self.size - self.pos} of its {length} body bytes present)")
             if self.opcode == Opcode.ATTACHMENT:
-                self.att_crc, self.att_stored = 0, None
+                self.att_crc, self.att_crc_at, self.att_words = 0, {}, {}
             elif self.opcode not in _KNOWN:  # the library skips its body in one read and yields nothing
                 self.delivered = True
             else:
@@ -199,10 +200,13 @@ class _Tracked:
         data = self.fh.read(n)
         self.pos = pos + len(data)
         if self.opcode == Opcode.ATTACHMENT:
-            if self.pos <= self.next - 4:
-                self.att_crc = zlib.crc32(data, self.att_crc)
-            elif pos == self.next - 4:
-                self.att_stored = data
+            # the CRC sits right after the data, and trailing bytes may follow it (the MCAP spec lets records
+            # grow new fields): keep the running CRC at each read's start and the 4-byte reads, so the check
+            # can find the CRC field from the record's own field lengths
+            self.att_crc_at[pos] = self.att_crc
+            if n == 4:
+                self.att_words[pos] = data
+            self.att_crc = zlib.crc32(data, self.att_crc)
         return data
 
 
@@ -338,22 +342,29 @@ class RecordReader:
                     self.messages += 1
                     loss.messages = self.messages
                 elif cls is Attachment and self.validate_crcs:
-                    self._check_attachment(tracked)
+                    self._check_attachment(tracked, record)  # type: ignore[arg-type]
                 yield record  # type: ignore[misc]
             elif cls is DataEnd:
                 in_summary = True
             elif cls is Footer:
                 in_summary = True
 
-    def _check_attachment(self, tracked: _Tracked) -> None:
-        """The Attachment CRC (of the record's preceding fields), which the library reads past unchecked."""
-        stored_bytes = tracked.att_stored
-        if stored_bytes is None or len(stored_bytes) != 4:
+    def _check_attachment(self, tracked: _Tracked, record: Attachment) -> None:
+        """The Attachment CRC (of the fields before it), which the library reads past unchecked.
+
+        The CRC field follows the data; bytes after it are fields of a later
+        MCAP version, which readers skip (the spec's rule for every record).
+        """
+        fields = 8 + 8 + 4 + len(record.name.encode()) + 4 + len(record.media_type.encode()) + 8 + len(record.data)
+        at = tracked.start + 9 + fields
+        stored_bytes = tracked.att_words.get(at)
+        computed = tracked.att_crc_at.get(at)
+        if stored_bytes is None or computed is None:
             raise self.error("corrupted Attachment record: its fields do not end with a CRC", code="corrupt-record")
         (stored,) = struct.unpack("<I", stored_bytes)
-        if stored != 0 and stored != tracked.att_crc:
+        if stored != 0 and stored != computed:
             raise self.error(f"corrupted Attachment record: CRC mismatch (stored 0x{stored:08x}, "
-                             f"computed 0x{tracked.att_crc:08x})", code="corrupt-record")
+                             f"computed 0x{computed:08x})", code="corrupt-record")
 
     def _chunk(self, chunk: Chunk) -> list[LogRecord]:
         """The records inside one chunk; a damaged chunk raises (or is skipped in recover mode)."""
