@@ -39,7 +39,7 @@ import numpy as np
 from ..errors import Location, ReadError
 from ..model import SEC, Annotation
 from .graphml_keys import (
-    _KID, _MAT_NAMES, _POS_NAMES, _PROLOG, _QUAT_NAMES, _VEC, NS, SHEETS_FORMAT, _json, _num, _text,
+    _KID, _MAT_NAMES, _POS_NAMES, _PROLOG, _QUAT_NAMES, _VEC, NS, SHEETS_FORMAT, _json, _num, _text, edge_key,
     quaternion_from_matrix, rotation_matrix, xml_ids,
 )
 from .graphml_read import _natural, _Reader, _sec_of
@@ -227,7 +227,7 @@ def _graph(sec: SEC, k: int, prep: _Prepared, with_matrix: bool) -> list[str]:
             out.append(f'    <edge source="{xid[a]}" target="{xid[b]}"/>\n')
         else:
             out.append(f'    <edge source="{xid[a]}" target="{xid[b]}">')
-            out.extend([f'<data key="{n}">{t}</data>' for n, t in _ann_fields(anns[i], i, xid, with_matrix)])
+            out.extend([f'<data key="{edge_key(n)}">{t}</data>' for n, t in _ann_fields(anns[i], i, xid, with_matrix)])
             out.append("</edge>\n")
     out.append("  </graph>\n")
     return out

@@ -60,10 +60,18 @@ def _key_table() -> list[tuple[str, str, str, str]]:
     """(id, for, attr.name, attr.type) of every key our sheets declare."""
     out = [(f"G_{n}", "graphml", n, t) for n, t in _FILE_KEYS]
     out += [(f"g_{n}", "graph", n, t) for n, t in _GRAPH_KEYS]
-    # node and edge data use the attribute name as key id; annotation keys serve both (for="all")
-    out += [(n, "node", n, t) for n, t in _NODE_KEYS if n not in _ANN_NAMES]
-    out += [(n, "all", n, t) for n, t in _ANN_KEYS]
+    # every key is declared for its own domain, so that readers which keep node and edge attributes apart
+    # (igraph ignores for="all" keys) see them: node data use the attribute name as key id, edge data the
+    # name with an ``e_`` prefix (a key id is unique in the document; attr.name may repeat across domains).
+    # Files written before declared the annotation keys once, for="all"; the reader takes both.
+    out += [(n, "node", n, t) for n, t in _NODE_KEYS]
+    out += [(edge_key(n), "edge", n, t) for n, t in _EDGE_KEYS]
     return out
+
+
+def edge_key(name: str) -> str:
+    """The key id of an edge attribute in our sheets."""
+    return f"e_{name}"
 
 
 _KEYS = _key_table()
