@@ -593,11 +593,16 @@ def _core(sec: SEC) -> SEC | None:
 
 
 @lru_cache(maxsize=64)
-def _prototype_core(name: str) -> tuple[SEC | None, tuple[Any, ...] | None]:
-    """A prototype's informative, compressed SEC and its comparison key (computed once)."""
-    p = next(p for p in _prototypes() if p.name == name)
-    core = _core(p.sec)
-    return core, (_comparison_key(core) if core is not None else None)
+def _prototype_core(name: str) -> SEC | None:
+    """A prototype's informative, compressed SEC (computed once)."""
+    return _core(next(p for p in _prototypes() if p.name == name).sec)
+
+
+@lru_cache(maxsize=64)
+def _prototype_key(name: str) -> tuple[Any, ...] | None:
+    """The comparison key of a prototype's core (computed once, only where a key is compared)."""
+    core = _prototype_core(name)
+    return _comparison_key(core) if core is not None else None
 
 
 def _narrow_by_graph(seg: SEC, goal: str, cands: tuple[str, ...], key: tuple[Any, ...] | None = None
@@ -612,11 +617,11 @@ def _narrow_by_graph(seg: SEC, goal: str, cands: tuple[str, ...], key: tuple[Any
     if core is None:
         return cands, None
     same = []
-    key = key if key is not None else _comparison_key(core)  # encode() compresses the informative rows itself
     for p in protos:
-        pc, pkey = _prototype_core(p.name)
-        # equivalent SECs have the same comparison form: a cheap necessary test before the isomorphism
-        if pc is not None and (key is None or key == pkey) and core.equivalent(pc):
+        pc = _prototype_core(p.name)
+        # equivalent SECs have the same comparison form: a cheap necessary test before the isomorphism, where
+        # the key is at hand (without the prototype method the similarity module is not even imported)
+        if pc is not None and (key is None or key == _prototype_key(p.name)) and core.equivalent(pc):
             same.append(p)
     if same:
         names = tuple(dict.fromkeys(i for p in same for i in p.instantiations))
@@ -677,7 +682,7 @@ def _classify_segment(seg: SEC, hand: str | None, span: tuple[int, int] | None,
     ex = MethodResult("exact", exact.goal_category, exact.score, exact.goal_category is not None,
                       exact.reasons[-1] if exact.reasons else "")
     methods: dict[str, MethodResult] = {"exact": ex}
-    key = _comparison_key(seg)
+    key = _comparison_key(seg) if prototypes else None  # the exact decision alone needs no similarity module
     proto = _prototype_method(seg, key) if prototypes else None
     if proto is not None:
         methods["prototype"] = proto
@@ -743,10 +748,11 @@ def classify(sec: SEC, models: Mapping[str, SEC] | Sequence[SEC] | None = None, 
     ``prototypes=False`` skips the similarity method; ``denoise=True`` cleans
     vision-derived SECs first (:func:`denoise`).
     """
-    from .similarity import MODES
+    if models:  # the similarity module (numpy, scipy) is imported only where a similarity is computed
+        from .similarity import MODES
 
-    if match_mode not in MODES:
-        raise ValueError(f"match_mode must be one of {', '.join(MODES)}, not {match_mode!r}")
+        if match_mode not in MODES:
+            raise ValueError(f"match_mode must be one of {', '.join(MODES)}, not {match_mode!r}")
     work = prepare(sec, denoise)
     hand = main_hand(work)
     segs: list[Classification] = []

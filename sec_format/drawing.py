@@ -13,7 +13,7 @@ from __future__ import annotations
 import io
 import os
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Callable
 
 from .model import SEC
 
@@ -21,7 +21,7 @@ if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
 __all__ = ["FORMATS", "ROLE_COLOURS", "RELATION_COLOURS", "render", "figure", "layout", "save_figure",
-           "matrix_figure", "render_matrix"]
+           "matrix_figure", "render_matrix", "panel_events", "omissions", "MAX_PANELS", "MAX_TABLE_ROWS"]
 
 FORMATS = ("png", "svg", "pdf")
 ROLE_COLOURS = {"hand": "#d62728", "object": "#1f77b4", "tool": "#ff7f0e", "background": "#7f7f7f"}
@@ -34,6 +34,8 @@ MAX_LETTERS = 1500
 MAX_ANNOTATED = 12
 #: graph panels per line of the sequence
 PANELS_PER_LINE = 8
+#: at most this many graph panels; a longer SEC gets panels at evenly spaced key events, and the title says so
+MAX_PANELS = 24
 
 
 def _format_of(path: str | os.PathLike[str]) -> str:
@@ -59,20 +61,51 @@ def layout(sec: SEC) -> dict[str, tuple[float, float]]:
     return pos
 
 
-def _table_sec(sec: SEC) -> tuple[SEC, str]:
-    if len(sec.rows) <= MAX_TABLE_ROWS:
-        return sec, ""
-    try:
-        inf = sec.informative()
-    except ValueError:
-        return sec, ""
-    if len(inf.rows) < len(sec.rows):
-        return inf, f" (informative rows: {len(inf.rows)} of {len(sec.rows)})"
-    return sec, ""
+def _table_rows(sec: SEC) -> tuple[list[Any], str]:
+    """The rows the table shows: all up to MAX_TABLE_ROWS, else the informative ones, at most the
+    MAX_TABLE_ROWS that change most (in the SEC's order); the note says what was left out."""
+    rows = list(sec.rows)
+    if len(rows) <= MAX_TABLE_ROWS:
+        return rows, ""
+    changing = [r for r in rows if r.changes]
+    if not changing:
+        return rows[:MAX_TABLE_ROWS], f" (rows: the first {MAX_TABLE_ROWS} of {len(rows)}, none changes)"
+    if len(changing) <= MAX_TABLE_ROWS:
+        return changing, f" (informative rows: {len(changing)} of {len(rows)})"
+    def n_changes(r: Any) -> int:
+        rel = r.relations
+        return sum(1 for a, b in zip(rel, rel[1:]) if a != b)
+
+    keep = set(sorted(range(len(changing)), key=lambda i: -n_changes(changing[i]))[:MAX_TABLE_ROWS])
+    shown = [r for i, r in enumerate(changing) if i in keep]
+    return shown, f" (rows: the {MAX_TABLE_ROWS} of {len(rows)} that change most)"
 
 
-def figure(sec: SEC, title: str | None = None) -> "Figure":
-    """A matplotlib Figure with the SEC table and one graph per key event."""
+def omissions(sec: SEC) -> str:
+    """What a picture of ``sec`` leaves out (empty when it shows everything), as the title says it."""
+    note = _table_rows(sec)[1]
+    panels = panel_events(sec.n_events)
+    if len(panels) < sec.n_events:
+        note += f" (graphs: {len(panels)} of {sec.n_events} key events, evenly spaced)"
+    return note
+
+
+def panel_events(n_events: int) -> list[int]:
+    """The key events that get a graph panel: all, or MAX_PANELS evenly spaced ones (first and last included)."""
+    if n_events <= MAX_PANELS:
+        return list(range(n_events))
+    step = (n_events - 1) / (MAX_PANELS - 1)
+    return sorted({round(i * step) for i in range(MAX_PANELS)})
+
+
+def figure(sec: SEC, title: str | None = None, progress: Callable[[int, int], None] | None = None) -> "Figure":
+    """A matplotlib Figure with the SEC table and one graph per key event.
+
+    Large SECs are drawn in bounded time and memory: the table shows at most
+    MAX_TABLE_ROWS rows (as one image when it has too many cells for letters),
+    and at most MAX_PANELS graph panels are drawn; the title says what was left
+    out. ``progress(done, total)`` is called after the table and each panel.
+    """
     import matplotlib
 
     matplotlib.use("Agg", force=False)
@@ -81,15 +114,20 @@ def figure(sec: SEC, title: str | None = None) -> "Figure":
     from matplotlib.collections import PatchCollection
     from matplotlib.patches import Rectangle
 
-    table, note = _table_sec(sec)
+    rows, note = _table_rows(sec)
     n = sec.n_events
-    rows = table.rows
-    lines = (n + PANELS_PER_LINE - 1) // PANELS_PER_LINE
-    per_line = min(n, PANELS_PER_LINE)
+    panels = panel_events(n)
+    note = omissions(sec)
+    total = len(panels) + 1
+    lines = (len(panels) + PANELS_PER_LINE - 1) // PANELS_PER_LINE
+    per_line = min(len(panels), PANELS_PER_LINE)
     cell = 0.32
     name_w = max((len(f"{r.pair[0]}-{r.pair[1]}") for r in rows), default=4) * 0.09 + 0.3
+    letters = len(rows) * n <= MAX_LETTERS  # beyond that the colours alone say it, and drawing stays fast
     table_w = name_w + cell * n + 0.4
-    width = max(table_w, 1.7 * per_line, 4.0)
+    # a table too large for letters is one image: its cells need not be square, and a moderate width keeps
+    # the picture (and the time to write it) bounded however many key events there are
+    width = max(table_w, 1.7 * per_line, 4.0) if letters else max(1.7 * per_line, 16.0)
     table_h = cell * (len(rows) + 1) + 0.6
     graph_h = 1.8 * lines
     fig = Figure(figsize=(min(width, 40.0), min(table_h + graph_h, 60.0)))
@@ -99,29 +137,43 @@ def figure(sec: SEC, title: str | None = None) -> "Figure":
     ax.set_axis_off()
     ax.set_xlim(-name_w, cell * n + 0.1)
     ax.set_ylim(-cell * (len(rows) + 0.2), cell * 1.2)
-    ax.set_aspect("equal", adjustable="box")
-    for k in range(n):
+    ax.set_aspect("equal" if letters else "auto", adjustable="box")
+    every = 1 if n <= 60 else max(10, n // 20)  # key-event numbers: every one, or every tenth or so
+    for k in range(0, n, every):
         ax.text(cell * (k + 0.5), cell * 0.5, str(k), ha="center", va="center", fontsize=7, color="#444444")
-    letters = len(rows) * n <= MAX_LETTERS  # beyond that the colours alone say it, and drawing stays fast
-    boxes, colours = [], []
     for i, r in enumerate(rows):
         y = -cell * (i + 1)
         ax.text(-0.08, y + cell / 2, f"{r.pair[0]}-{r.pair[1]}", ha="right", va="center", fontsize=8,
                 family="monospace")
-        for k, c in enumerate(r.relations):
-            boxes.append(Rectangle((cell * k, y), cell, cell))
-            colours.append(RELATION_COLOURS[c])
-            if letters:
+    if letters:
+        boxes, colours = [], []
+        for i, r in enumerate(rows):
+            y = -cell * (i + 1)
+            for k, c in enumerate(r.relations):
+                boxes.append(Rectangle((cell * k, y), cell, cell))
+                colours.append(RELATION_COLOURS[c])
                 ax.text(cell * (k + 0.5), y + cell / 2, c, ha="center", va="center", fontsize=7,
                         color="white" if c == "T" else "#333333")
-    ax.add_collection(PatchCollection(boxes, facecolors=colours, edgecolors="#bbbbbb", linewidths=0.5))
+        ax.add_collection(PatchCollection(boxes, facecolors=colours, edgecolors="#bbbbbb", linewidths=0.5))
+    elif rows:  # one image: a pixel block per cell, memory rows x key events x 3 bytes
+        import numpy as np
+
+        rgb = {c: tuple(int(v[j:j + 2], 16) for j in (1, 3, 5)) for c, v in RELATION_COLOURS.items()}
+        lut = np.zeros((256, 3), dtype=np.uint8)
+        for c, v in rgb.items():
+            lut[ord(c)] = v
+        codes = np.frombuffer("".join(r.relations for r in rows).encode("ascii"), dtype=np.uint8)
+        ax.imshow(lut[codes].reshape(len(rows), n, 3), extent=(0, cell * n, -cell * len(rows), 0),
+                  interpolation="nearest", aspect="auto")
+    if progress is not None:
+        progress(1, total)
     head = title or " ".join(x for x in (sec.id or "SEC", f"- {sec.label}" if sec.label else "") if x)
     fig.suptitle(head + note, fontsize=10)
     pos = layout(sec)
     roles = {x.id: x.role for x in sec.nodes}
-    for k in range(n):
+    for p, k in enumerate(panels):
         g = sec.graph(k)
-        gax = fig.add_subplot(grid[1 + k // PANELS_PER_LINE, k % PANELS_PER_LINE])
+        gax = fig.add_subplot(grid[1 + p // PANELS_PER_LINE, p % PANELS_PER_LINE])
         gax.set_axis_off()
         gax.set_xlim(-1.4, 1.4)
         gax.set_ylim(-1.5, 1.5)
@@ -133,6 +185,8 @@ def figure(sec: SEC, title: str | None = None) -> "Figure":
                                    node_color=[ROLE_COLOURS.get(roles[x], "#1f77b4") for x in nodes])
             if len(nodes) <= 12:
                 nx.draw_networkx_labels(g, pos, ax=gax, font_size=6, font_color="white")
+        if progress is not None:
+            progress(p + 2, total)
     handles = [Rectangle((0, 0), 1, 1, color=c) for c in ROLE_COLOURS.values()]
     fig.legend(handles, list(ROLE_COLOURS), loc="lower right", fontsize=7, ncol=4, frameon=False)
     return fig
@@ -148,10 +202,14 @@ def save_figure(fig: "Figure", path: str | os.PathLike[str], dpi: int = 120) -> 
     atomic_write(path, buf.getvalue())
 
 
-def render(sec: SEC, path: str | os.PathLike[str], *, title: str | None = None, dpi: int = 120) -> Path:
-    """Draw ``sec`` (table and graph sequence) to ``path`` (.png, .svg or .pdf); returns the path."""
+def render(sec: SEC, path: str | os.PathLike[str], *, title: str | None = None, dpi: int = 120,
+           progress: Callable[[int, int], None] | None = None) -> Path:
+    """Draw ``sec`` (table and graph sequence) to ``path`` (.png, .svg or .pdf); returns the path.
+
+    ``progress(done, total)`` reports the table and each graph panel (see :func:`figure`).
+    """
     _format_of(path)
-    fig = figure(sec, title)
+    fig = figure(sec, title, progress)
     save_figure(fig, path, dpi)
     return Path(path)
 

@@ -148,8 +148,21 @@ def render(file: str, output: str, in_format: str | None, title: str | None, inf
     sec = read_sec(file, in_format)
     if informative:
         sec = sec.informative()
+    from ..drawing import omissions
+
+    bar = click.progressbar(length=1, label="drawing", file=sys.stderr) if sys.stderr.isatty() else None
+
+    def step(done: int, total: int) -> None:
+        if bar is not None:
+            bar.length = total
+            bar.update(done - bar.pos)
+
     try:
-        draw(sec, output, title=title, dpi=dpi)
+        draw(sec, output, title=title, dpi=dpi, progress=step)
     except SecError as exc:
         raise exc.with_file(output) from None
-    click.echo(f"{file} -> {output}", err=True)
+    finally:
+        if bar is not None:
+            bar.render_finish()
+    note = omissions(sec).strip()
+    click.echo(f"{file} -> {output}" + (f" {note}" if note else ""), err=True)
