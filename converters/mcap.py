@@ -44,11 +44,18 @@ from . import mcap_messages as mm
 from .mcap_records import RecordReader
 
 __all__ = ["write_mcap", "read_mcap", "RecoveryWarning", "KEY_EVENTS_TOPIC", "ANNOTATIONS_TOPIC", "POSES_PREFIX",
-           "ATTACHMENT_NAME", "HEADER_METADATA", "ROLES_METADATA", "GEOMETRY_METADATA"]
+           "ATTACHMENT_NAME", "HEADER_METADATA", "ROLES_METADATA", "GEOMETRY_METADATA", "TRANSFORMS_TOPIC",
+           "WORLD_FRAME", "PIXEL_FRAME"]
 
 KEY_EVENTS_TOPIC = "/sec/key_events"
 ANNOTATIONS_TOPIC = "/sec/annotations"
 POSES_PREFIX = "/sec/poses/"
+#: foxglove.FrameTransforms linking each posed node's frame (its id) to the frame its pose is given in
+TRANSFORMS_TOPIC = "/sec/tf"
+#: the root frame of poses given without a reference node
+WORLD_FRAME = "world"
+#: the frame of poses in image pixels (MANIAC's 2-D recordings): never published as metres, and not linked to world
+PIXEL_FRAME = "image_px"
 ATTACHMENT_NAME = "sec.json"
 ATTACHMENT_MEDIA_TYPE = "application/json"
 HEADER_METADATA = "sec.header"
@@ -92,14 +99,51 @@ def _key_event_messages(sec: SEC, log_times: list[int]) -> list[dict[str, Any]]:
     return out
 
 
-def _pose_message(ann: Annotation, log_time: int) -> dict[str, Any] | None:
+def _in_pixels(ann: Annotation) -> bool:
+    """A position in image pixels (MANIAC's 2-D recordings say so in the annotation's extra)."""
+    return ann.extra.get("position_units") == "px"
+
+
+def _pose_parts(ann: Annotation) -> tuple[str, dict[str, float], dict[str, float]] | None:
+    """(frame, position, orientation) of a node's pose as Foxglove wants them; None without a position."""
     pose = ann.pose
     if ann.node is None or pose is None or pose.position is None:
         return None
     x, y, z = pose.position
     qx, qy, qz, qw = pose.orientation if pose.orientation is not None else (0.0, 0.0, 0.0, 1.0)
-    return {"timestamp": mm.ns_stamp(log_time), "frame_id": pose.frame or "world",
-            "pose": {"position": {"x": x, "y": y, "z": z}, "orientation": {"x": qx, "y": qy, "z": qz, "w": qw}}}
+    if qx * qx + qy * qy + qz * qz + qw * qw < 1e-18:
+        qx, qy, qz, qw = 0.0, 0.0, 0.0, 1.0
+    frame = PIXEL_FRAME if _in_pixels(ann) else (pose.frame or WORLD_FRAME)
+    return frame, {"x": x, "y": y, "z": z}, {"x": qx, "y": qy, "z": qz, "w": qw}
+
+
+def _pose_message(ann: Annotation, log_time: int) -> dict[str, Any] | None:
+    parts = _pose_parts(ann)
+    if parts is None:
+        return None
+    frame, position, orientation = parts
+    return {"timestamp": mm.ns_stamp(log_time), "frame_id": frame,
+            "pose": {"position": position, "orientation": orientation}}
+
+
+def _transforms_message(anns: list[Annotation], log_time: int) -> dict[str, Any] | None:
+    """The foxglove.FrameTransforms of one key event: each posed node's frame in its pose's frame.
+
+    A pose relative to another node is placed once that node's frame has a
+    transform (from its own pose, at this or an earlier key event). Poses in
+    pixels get none: a pixel is no metre, and no transform can scale.
+    """
+    out = []
+    seen: set[str] = set()
+    for ann in anns:
+        parts = _pose_parts(ann)
+        if parts is None or _in_pixels(ann) or ann.node in seen or parts[0] == ann.node:
+            continue
+        seen.add(ann.node)  # type: ignore[arg-type]
+        frame, position, orientation = parts
+        out.append({"timestamp": mm.ns_stamp(log_time), "parent_frame_id": frame, "child_frame_id": ann.node,
+                    "translation": position, "rotation": orientation})
+    return {"transforms": out} if out else None
 
 
 def _header(sec: SEC) -> dict[str, str]:
@@ -164,6 +208,16 @@ def _write(sec: SEC, fh: Any, compression: Any, chunk_size: int) -> None:
             if node not in pose_ch:
                 pose_ch[node] = channel(POSES_PREFIX + node, mm.POSE_IN_FRAME)
             queue.append((t, len(queue), pose_ch[node], _dump(pose)))
+    by_event: dict[int, list[Annotation]] = {}
+    for ann in sec.annotations:
+        by_event.setdefault(ann.event, []).append(ann)
+    tf_ch = None
+    for k in sorted(by_event):
+        msg = _transforms_message(by_event[k], log_times[k])
+        if msg is not None:
+            if tf_ch is None:
+                tf_ch = channel(TRANSFORMS_TOPIC, mm.FRAME_TRANSFORMS)
+            queue.append((log_times[k], len(queue), tf_ch, _dump(msg)))
     queue.sort()
     seq: dict[int, int] = {}
     for t, _, ch, body in queue:
@@ -235,6 +289,13 @@ def _check_pose(d: Any) -> None:
     mm.pose_in_frame(d, normalize=False)
 
 
+def _check_transforms(d: Any) -> None:
+    if type(d) is not dict or type(d.get("transforms")) is not list:
+        raise mm.BadMessage("transforms is not a list")
+    for j, x in enumerate(d["transforms"]):
+        mm.frame_transform(x, f"transforms[{j}]")
+
+
 _OURS = {KEY_EVENTS_TOPIC: (mm.KEY_EVENT,), ANNOTATIONS_TOPIC: (mm.ANNOTATION,)}
 _OUR_SCHEMAS = {mm.KEY_EVENT: KEY_EVENTS_TOPIC, mm.ANNOTATION: ANNOTATIONS_TOPIC}
 
@@ -247,6 +308,8 @@ def _kind(channel: Channel, schema: Schema | None) -> tuple[str, tuple[str, ...]
         return "ann", (mm.ANNOTATION,)
     if channel.topic.startswith(POSES_PREFIX):
         return "pose", (mm.POSE_IN_FRAME,)
+    if channel.topic == TRANSFORMS_TOPIC:
+        return "tf", (mm.FRAME_TRANSFORMS,)
     return None
 
 
@@ -283,6 +346,8 @@ def read_mcap(path: str | os.PathLike[str], recover: bool = False) -> SEC:
                     key_events.append(_check_key_event(d, record.log_time))
                 elif kind == "ann":
                     annotations.append(_check_annotation(d))
+                elif kind == "tf":
+                    _check_transforms(d)
                 else:
                     _check_pose(d)
             except mm.BadMessage as exc:

@@ -60,10 +60,10 @@ def test_sec_log_reads_in_typescript(node_modules: Path, tmp_path: Path) -> None
     write_mcap(sec, path)
     got = ts_read(path, node_modules)
     chans = {c["topic"]: c for c in got["channels"]}
-    assert set(chans) == {"/sec/key_events", "/sec/annotations", "/sec/poses/hand"}
+    assert set(chans) == {"/sec/key_events", "/sec/annotations", "/sec/poses/hand", "/sec/tf"}
     assert {(c["schemaName"], c["schemaEncoding"], c["messageEncoding"]) for c in chans.values()} == {
         ("sec.KeyEvent", "jsonschema", "json"), ("sec.Annotation", "jsonschema", "json"),
-        ("foxglove.PoseInFrame", "jsonschema", "json")}
+        ("foxglove.PoseInFrame", "jsonschema", "json"), ("foxglove.FrameTransforms", "jsonschema", "json")}
     assert chans["/sec/poses/hand"]["schema"]["title"] == "foxglove.PoseInFrame"
     assert got["messages"]["/sec/key_events"]["count"] == 3
     assert got["messages"]["/sec/key_events"]["logTimes"] == ["0", "1250000000", "4800000000"]
@@ -72,7 +72,7 @@ def test_sec_log_reads_in_typescript(node_modules: Path, tmp_path: Path) -> None
     (att,) = got["attachments"]
     assert att["name"] == "sec.json" and att["mediaType"] == "application/json"
     assert loads(att["text"]) == sec  # the TypeScript reader's bytes restore the identical SEC
-    assert got["streamDone"] and got["records"]["Message"] == 5  # the CRC-checking stream pass too
+    assert got["streamDone"] and got["records"]["Message"] == 6  # the CRC-checking stream pass too
 
 
 def test_raw_logs_read_in_typescript(node_modules: Path, tmp_path: Path) -> None:

@@ -66,3 +66,78 @@ def test_attachment_crc_is_still_checked_with_trailing_bytes(tmp_path: Path, mon
         read_mcap(path)
     res = CliRunner().invoke(cli, ["validate", str(path)])
     assert res.exit_code != 0 and str(path) in res.output and "Traceback" not in res.output
+
+
+# ------------------------------------------------------------------ 20: Foxglove frame transforms, pixel poses
+def _messages(path: Path) -> list[tuple[str, str, Any]]:
+    import json
+
+    from mcap.reader import make_reader
+
+    with open(path, "rb") as fh:
+        return [(ch.topic, sc.name if sc else "", json.loads(m.data))
+                for sc, ch, m in make_reader(fh).iter_messages(log_time_order=True)]
+
+
+def test_frame_transforms_link_node_frames_to_world(tmp_path: Path) -> None:
+    from sec_format import SEC
+    from sec_format.converters.mcap import TRANSFORMS_TOPIC, WORLD_FRAME
+    from sec_format.converters.mcap_geometry import compose, rotation
+    from sec_format.model import Annotation, Pose
+
+    sec = SEC.from_rows({"hand,cup": "NTN", "cup,table": "TTT"},
+                        nodes={"hand": "hand", "cup": "object", "table": "background"})
+    cup = Pose((0.5, 0.0, 0.1), (0.0, 0.0, 0.7071067811865476, 0.7071067811865476))
+    hand = Pose((0.1, 0.0, 0.05), None, "cup")  # relative to the cup, as SPEC 8.1 allows
+    sec = sec.replace(annotations=[Annotation(0, "cup", pose=cup), Annotation(1, "hand", pose=hand),
+                                   Annotation(1, "cup", pose=cup)])
+    path = tmp_path / "tf.mcap"
+    write_mcap(sec, path)
+    msgs = _messages(path)
+    tfs = [m for topic, schema, m in msgs if topic == TRANSFORMS_TOPIC]
+    assert all(schema == "foxglove.FrameTransforms" for topic, schema, _ in msgs if topic == TRANSFORMS_TOPIC)
+    links = {(t["parent_frame_id"], t["child_frame_id"]) for m in tfs for t in m["transforms"]}
+    assert links == {(WORLD_FRAME, "cup"), ("cup", "hand")}
+    poses = {topic: m for topic, _, m in msgs if topic.startswith("/sec/poses/")}
+    assert poses["/sec/poses/hand"]["frame_id"] == "cup"
+    # what a viewer does with the tree: the hand placed in world through the cup's transform
+    by_child = {t["child_frame_id"]: t for m in tfs for t in m["transforms"]}
+
+    def pose_of(t: dict[str, Any]) -> Any:
+        tr, q = t["translation"], t["rotation"]
+        return ((tr["x"], tr["y"], tr["z"]), rotation((q["x"], q["y"], q["z"], q["w"])))
+
+    world_hand = compose(pose_of(by_child["cup"]), pose_of(by_child["hand"]))
+    assert world_hand[0] == pytest.approx((0.5, 0.1, 0.15))
+    assert read_mcap(path) == sec
+
+
+def test_pixel_positions_are_not_published_as_metres(tmp_path: Path) -> None:
+    from sec_format.converters.maniac import read_maniac
+    from sec_format.converters.mcap import PIXEL_FRAME, TRANSFORMS_TOPIC
+
+    rec = DATA / "maniac" / "training" / "HIDING_SECs" / "Hiding_01"
+    sec = read_maniac(rec)
+    assert sec.meta["maniac"]["position_units"] == "px"
+    path = tmp_path / "px.mcap"
+    res = CliRunner().invoke(cli, ["convert", str(rec), str(path), "--from", "maniac"])
+    assert res.exit_code == 0, res.output
+    msgs = _messages(path)
+    frames = {m["frame_id"] for topic, _, m in msgs if topic.startswith("/sec/poses/")}
+    assert frames == {PIXEL_FRAME}
+    assert not [m for topic, _, m in msgs if topic == TRANSFORMS_TOPIC]  # no transform scales pixels to metres
+    assert read_mcap(path) == sec
+
+
+def test_metric_maniac_positions_are_linked_to_world(tmp_path: Path) -> None:
+    from sec_format.converters.maniac import read_maniac
+    from sec_format.converters.mcap import TRANSFORMS_TOPIC, WORLD_FRAME
+
+    sec = read_maniac(DATA / "maniac" / "training" / "PUSHING_SECs" / "Pushing_01")
+    assert sec.meta["maniac"]["position_units"] == "m"
+    path = tmp_path / "m.mcap"
+    write_mcap(sec, path)
+    msgs = _messages(path)
+    assert {m["frame_id"] for topic, _, m in msgs if topic.startswith("/sec/poses/")} == {WORLD_FRAME}
+    children = {t["child_frame_id"] for topic, _, m in msgs if topic == TRANSFORMS_TOPIC for t in m["transforms"]}
+    assert children == {a.node for a in sec.annotations if a.pose is not None}

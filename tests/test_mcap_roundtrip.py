@@ -95,7 +95,7 @@ def test_log_layout_for_foxglove_and_mcap_tools(tmp_path: Path) -> None:
     path = tmp_path / "stir.mcap"
     write_mcap(sec, path)
     channels, messages, meta, atts = _mcap_contents(path)
-    assert set(channels) == {KEY_EVENTS_TOPIC, ANNOTATIONS_TOPIC, "/sec/poses/hand"}
+    assert set(channels) == {KEY_EVENTS_TOPIC, ANNOTATIONS_TOPIC, "/sec/poses/hand", "/sec/tf"}
     for topic, (ch, sc) in channels.items():
         assert ch.message_encoding == "json" and sc.encoding == "jsonschema"
     assert channels["/sec/poses/hand"][1].name == "foxglove.PoseInFrame"
