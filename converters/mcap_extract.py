@@ -40,6 +40,7 @@ from ..model import ROLES, SEC, Event, Node, Row, infer_role
 from . import mcap_messages as mm
 from .mcap import GEOMETRY_METADATA, ROLES_METADATA
 from .mcap_geometry import Shape, compose, parse_shape, rotation, touches
+from .mcap_protobuf import PROTOBUF, protobuf_decoder
 from .mcap_records import RecordReader
 
 __all__ = ["extract", "DEFAULT_MIN_DURATION", "DEFAULT_TOLERANCE", "pose_entity"]
@@ -372,6 +373,12 @@ def extract(path: str | os.PathLike[str], topic: str = "/contacts", hand: str | 
     last_t = -1
     NS = _NS
 
+    proto_contact: Callable[[bytes], Any] | None = None   # the contact channel's decoder when it is protobuf
+    proto_decoders: dict[int, Callable[[bytes], Any]] = {}  # pose channels in protobuf
+
+    def decode_of(cid: int) -> Callable[[bytes], Any]:
+        return proto_decoders.get(cid, mm.decode)
+
     def bad(cid: int, i: int, log_time: int, reason: str) -> ReadError:
         ch, sc = channels[cid]
         return mm.message_error(name, ch, sc, i, log_time, reason, reader.where)
@@ -389,12 +396,12 @@ def extract(path: str | os.PathLike[str], topic: str = "/contacts", hand: str | 
                     raise mm.BadMessage(f"not a CDR tf2_msgs/msg/TFMessage ({type(exc).__name__}: {exc})") from None
                 items = _ros2_transforms(decoded)
             elif kind == mm.POSE_IN_FRAME:
-                t, parent, pos, q = mm.pose_in_frame(mm.decode(data))
+                t, parent, pos, q = mm.pose_in_frame(decode_of(cid)(data))
                 items = [(t, parent, pose_entity(channels[cid][0].topic), pos, q)]
             elif kind == mm.FRAME_TRANSFORM:
-                items = [mm.frame_transform(mm.decode(data))]
+                items = [mm.frame_transform(decode_of(cid)(data))]
             else:
-                d = mm.decode(data)
+                d = decode_of(cid)(data)
                 if type(d) is not dict or type(d.get("transforms")) is not list:
                     raise mm.BadMessage("transforms is not a list")
                 items = [mm.frame_transform(x, f"transforms[{j}]") for j, x in enumerate(d["transforms"])]
@@ -417,13 +424,16 @@ def extract(path: str | os.PathLike[str], topic: str = "/contacts", hand: str | 
                 frame += 1
                 data = record.data
                 try:
-                    text = data.decode()
-                    try:
-                        d, end = raw_decode(text)
-                    except ValueError:
-                        end = -1
-                    if end != len(text):  # whitespace around the document, or not JSON: the full decoder says
-                        d = decode_text(text)
+                    if proto_contact is not None:
+                        d = proto_contact(data)
+                    else:
+                        text = data.decode()
+                        try:
+                            d, end = raw_decode(text)
+                        except ValueError:
+                            end = -1
+                        if end != len(text):  # whitespace around the document, or not JSON: the full decoder says
+                            d = decode_text(text)
                     ts = d["timestamp"]
                     s = ts["sec"]
                     ns = ts["nsec"]
@@ -446,7 +456,8 @@ def extract(path: str | os.PathLike[str], topic: str = "/contacts", hand: str | 
                 except mm.BadMessage as exc:
                     raise bad(a, frame, record.log_time, str(exc)) from None
                 except (KeyError, TypeError, AttributeError, ValueError, RecursionError):
-                    raise bad(a, frame, record.log_time, _contact_reason(data)) from None
+                    reason = _contact_reason(data) if proto_contact is None else "not a sec.ContactFrame"
+                    raise bad(a, frame, record.log_time, reason) from None
             elif a in pose_channels:
                 if poses is None:
                     shapes_now = _shapes(shapes, meta_geometry, name)
@@ -474,12 +485,18 @@ def extract(path: str | os.PathLike[str], topic: str = "/contacts", hand: str | 
             channels[ch.id] = (ch, sc)
             topics_seen.append(ch.topic)
             if ch.topic == topic:
-                mm.check_channel(name, ch, sc, (mm.CONTACT_FRAME,))
+                if ch.message_encoding == PROTOBUF:
+                    proto_contact = protobuf_decoder(name, ch, sc, (mm.CONTACT_FRAME,))
+                else:
+                    mm.check_channel(name, ch, sc, (mm.CONTACT_FRAME,))
                 if target is not None:
                     raise reader.error(f"two channels carry topic {topic!r}")
                 target = ch.id
             elif sc is not None and sc.name in _POSE_SCHEMAS:
-                mm.check_channel(name, ch, sc, _POSE_SCHEMAS)
+                if ch.message_encoding == PROTOBUF:
+                    proto_decoders[ch.id] = protobuf_decoder(name, ch, sc, _POSE_SCHEMAS)
+                else:
+                    mm.check_channel(name, ch, sc, _POSE_SCHEMAS)
                 pose_channels[ch.id] = sc.name
             elif sc is not None and sc.name in ROS2_TF_SCHEMAS:
                 ros2_decoders[ch.id] = _ros2_decoder(name, ch, sc)

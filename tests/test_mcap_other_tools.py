@@ -141,3 +141,101 @@ def test_metric_maniac_positions_are_linked_to_world(tmp_path: Path) -> None:
     assert {m["frame_id"] for topic, _, m in msgs if topic.startswith("/sec/poses/")} == {WORLD_FRAME}
     children = {t["child_frame_id"] for topic, _, m in msgs if topic == TRANSFORMS_TOPIC for t in m["transforms"]}
     assert children == {a.node for a in sec.annotations if a.pose is not None}
+
+
+# ------------------------------------------------------------------ 22: protobuf channels (the Foxglove SDK's default)
+def _to_protobuf(src: Path, dst: Path) -> None:
+    """The same log with every JSON pose/contact channel re-encoded as protobuf, schemas as FileDescriptorSets."""
+    import json
+
+    pb = pytest.importorskip("protobuf_helpers")
+    from mcap.reader import make_reader
+    from mcap.writer import Writer
+
+    files = {"sec.ContactFrame": [pb.contact_file()], **{n: pb.foxglove_files() for n in (
+        "foxglove.FrameTransform", "foxglove.FrameTransforms", "foxglove.PoseInFrame")}}
+    with open(src, "rb") as fh, open(dst, "wb") as out:
+        reader = make_reader(fh)
+        w = Writer(out)
+        w.start(profile="", library="test protobuf")
+        for m in reader.iter_metadata():
+            w.add_metadata(m.name, dict(m.metadata))
+        channels: dict[int, tuple[int, Any]] = {}
+        for schema, channel, msg in reader.iter_messages(log_time_order=True):
+            if channel.id not in channels:
+                sid = w.register_schema(schema.name, "protobuf", pb.schema_bytes(files[schema.name]))
+                cid = w.register_channel(channel.topic, "protobuf", sid)
+                channels[channel.id] = (cid, pb.message_class(files[schema.name], schema.name))
+            cid, cls = channels[channel.id]
+            body = pb.fill(cls(), json.loads(msg.data)).SerializeToString()
+            w.add_message(cid, log_time=msg.log_time, data=body, publish_time=msg.publish_time,
+                          sequence=msg.sequence)
+        w.finish()
+
+
+def _same_but_source(a: Any, b: Any) -> None:
+    assert a.nodes == b.nodes and a.rows == b.rows and a.events == b.events
+
+
+@pytest.mark.parametrize("kind", ["poses", "contacts"])
+def test_protobuf_logs_extract_like_json(tmp_path: Path, kind: str) -> None:
+    pytest.importorskip("google.protobuf")
+    from mcap_helpers import make_log_module
+    from sec_format.converters.mcap_extract import extract
+
+    ml = make_log_module()
+    src, dst = tmp_path / f"{kind}.mcap", tmp_path / f"{kind}-pb.mcap"
+    (ml.write_pose_log if kind == "poses" else ml.write_contact_log)(src, frames=600, seed=2)
+    _to_protobuf(src, dst)
+    with open(dst, "rb") as fh:
+        from mcap.reader import make_reader
+
+        assert {c.message_encoding for c in make_reader(fh).get_summary().channels.values()} == {"protobuf"}
+    _same_but_source(extract(dst), extract(src))
+    out = tmp_path / "out.json"
+    res = CliRunner().invoke(cli, ["extract", str(dst), "-o", str(out)])
+    assert res.exit_code == 0, res.output
+    _same_but_source(loads(out.read_text()), extract(src))
+
+
+def test_protobuf_errors_name_channel_and_message(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    pytest.importorskip("google.protobuf")
+    pb = pytest.importorskip("protobuf_helpers")
+    from mcap.writer import Writer
+
+    path = tmp_path / "bad.mcap"
+    with open(path, "wb") as out:
+        w = Writer(out)
+        w.start(profile="", library="test")
+        sid = w.register_schema("foxglove.FrameTransform", "protobuf", pb.schema_bytes(pb.foxglove_files()))
+        cid = w.register_channel("/tf", "protobuf", sid)
+        w.add_metadata("sec.geometry", {"hand": '{"shape": "sphere", "radius": 0.04}'})
+        w.add_message(cid, log_time=1, data=b"\xff\xff\xff", publish_time=1, sequence=1)
+        w.finish()
+    res = CliRunner().invoke(cli, ["extract", str(path), "-o", str(tmp_path / "o.json")])
+    assert res.exit_code != 0 and "Traceback" not in res.output
+    assert str(path) in res.output and "'/tf'" in res.output and "message 0" in res.output
+    assert "not a protobuf foxglove.FrameTransform" in res.output
+
+    bad_schema = tmp_path / "badschema.mcap"
+    with open(bad_schema, "wb") as out:
+        w = Writer(out)
+        w.start(profile="", library="test")
+        sid = w.register_schema("foxglove.FrameTransform", "protobuf", b"not a descriptor set")
+        w.register_channel("/tf", "protobuf", sid)
+        w.finish()
+    res = CliRunner().invoke(cli, ["extract", str(bad_schema), "-o", str(tmp_path / "o.json")])
+    assert res.exit_code != 0 and "[bad-schema]" in res.output and "'/tf'" in res.output
+
+    import builtins
+
+    real_import = builtins.__import__
+
+    def no_protobuf(name: str, *args: Any, **kwargs: Any) -> Any:
+        if name.startswith("google.protobuf") or name == "google":
+            raise ImportError(name)
+        return real_import(name, *args, **kwargs)
+
+    monkeypatch.setattr(builtins, "__import__", no_protobuf)
+    res = CliRunner().invoke(cli, ["extract", str(path), "-o", str(tmp_path / "o.json")])
+    assert res.exit_code != 0 and "[missing-dependency]" in res.output and "sec[protobuf]" in res.output
