@@ -14,6 +14,7 @@ from __future__ import annotations
 import operator
 import re
 from dataclasses import dataclass, field, replace
+from functools import partial
 from itertools import chain
 from typing import TYPE_CHECKING, Any, Iterable, Mapping, NamedTuple, Sequence, overload
 
@@ -323,19 +324,23 @@ def _value_diagnostics(rows: Sequence[Row], events: Sequence[Event] | None, anno
     """Values no writer could write back: non-finite numbers (``1e999`` reads as inf), unpaired surrogates,
     free-form values nested too deeply. Bulk checks first; the precise pass only where one fails."""
     out: list[Diagnostic] = []
-    confs = [r[2] for r in rows if r[2] is not None]
-    if confs and _bad_total(confs):
+    set_ = partial(operator.is_not, None)
+    if _bad_total(list(filter(set_, map(_THIRD, rows)))):
         for i, r in enumerate(rows):
             if _bad_number(r[2]):
                 out.append(Diagnostic("non-finite", f"row {r.pair[0]}-{r.pair[1]} has confidence {r[2]!r}",
                                       Severity.ERROR, Location(pair=r.pair, path=("rows", i, "confidence"))))
-    for k, e in enumerate(events or ()):
-        for name, v in (("time", e.time), ("confidence", e.confidence)):
-            if _bad_number(v):
-                out.append(Diagnostic("non-finite", f"key event {k} has {name} {v!r}, which JSON cannot hold",
-                                      Severity.ERROR, Location(event=k, path=("events", k, name))))
-        if e.extra:
-            _free_form(e.extra, ("events", k), out, f"key event {k}")
+    events = events or ()
+    if _bad_total(list(filter(set_, map(_FIRST, events)))) or _bad_total(list(filter(set_, map(_THIRD, events)))):
+        for k, e in enumerate(events):
+            for name, v in (("time", e.time), ("confidence", e.confidence)):
+                if _bad_number(v):
+                    out.append(Diagnostic("non-finite", f"key event {k} has {name} {v!r}, which JSON cannot hold",
+                                          Severity.ERROR, Location(event=k, path=("events", k, name))))
+    if any(map(_FOURTH, events)):
+        for k, e in enumerate(events):
+            if e.extra:
+                _free_form(e.extra, ("events", k), out, f"key event {k}")
     for i, a in enumerate(annotations):
         p, t = a.pose, a.trajectory
         nums: list[Any] = []
@@ -356,8 +361,13 @@ def _value_diagnostics(rows: Sequence[Row], events: Sequence[Event] | None, anno
     return out
 
 
+_FIRST, _THIRD, _FOURTH = operator.itemgetter(0), operator.itemgetter(2), operator.itemgetter(3)
+
+
 def _bad_total(values: Sequence[Any]) -> bool:
     """Whether some value may be non-finite (a finite sum rules it out in one C-level pass)."""
+    if not values:
+        return False
     try:
         total = sum(values)
     except TypeError:
