@@ -18,8 +18,7 @@ from sec_format.cli import cli
 from sec_format.converters.graphml import to_graphml_bytes
 from sec_format.converters.mcap_streams import LogWriter
 from sec_format.converters import mcap_messages as mm
-from sec_format.jsonsafe import decode_json, json_depth_exceeds
-from sec_format.limits import MAX_JSON_DEPTH
+MAX_JSON_DEPTH = 128  # sec_format.limits.MAX_JSON_DEPTH, the documented limit
 from sec_format.model import Annotation, Event, Node, Pose, Row
 
 DEEP = "[" * 3000 + "]" * 3000
@@ -40,6 +39,10 @@ def small_sec(**kw: object) -> SEC:
 
 # ------------------------------------------------------------------ 4: one guarded JSON decoding
 def test_decode_json_guards() -> None:
+    from sec_format.jsonsafe import decode_json, json_depth_exceeds
+    from sec_format.limits import MAX_JSON_DEPTH as limit
+
+    assert limit == MAX_JSON_DEPTH
     assert decode_json('{"a": [1, 2.5, "[[[["]}') == {"a": [1, 2.5, "[[[["]}
     with pytest.raises(ReadError) as exc:
         decode_json(DEEP, what="sec_nodes")

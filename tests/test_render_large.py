@@ -11,7 +11,9 @@ from click.testing import CliRunner
 
 from sec_format import SEC, dump
 from sec_format.cli import cli
-from sec_format.drawing import MAX_PANELS, MAX_TABLE_ROWS, figure, omissions, panel_events
+from sec_format.drawing import MAX_TABLE_ROWS, figure
+
+MAX_PANELS = 24  # sec_format.drawing.MAX_PANELS
 
 REC = Path(__file__).parent / "data" / "recognition"
 
@@ -26,6 +28,8 @@ def big_sec(n_nodes: int = 25, n_events: int = 2000) -> SEC:
 
 
 def test_panel_events() -> None:
+    from sec_format.drawing import panel_events
+
     assert panel_events(5) == [0, 1, 2, 3, 4]
     ev = panel_events(2000)
     assert len(ev) == MAX_PANELS and ev[0] == 0 and ev[-1] == 1999 and ev == sorted(set(ev))
@@ -57,6 +61,8 @@ def test_cli_render_of_a_large_sec_says_what_it_drew(tmp_path: Path) -> None:
 
 def test_small_sec_is_drawn_whole() -> None:
     from sec_format import load
+
+    from sec_format.drawing import omissions
 
     sec = load(REC / "put-on-top-variant.json")
     assert omissions(sec) == ""
