@@ -18,6 +18,7 @@ _install_layout(Path(__file__).parent)
 
 if TYPE_CHECKING:
     from .document import dump, dumps, load, loads
+    from .jsonsafe import decode_json
     from .errors import Diagnostic, InvalidSEC, Location, ReadError, SecError, Severity
     from .model import SEC, Annotation, Event, Node, Pose, Row, Segment, Trajectory
     from .relations import Relation, parse_relations
@@ -35,6 +36,7 @@ _EXPORTS: dict[str, str] = {
     "Diagnostic": "errors", "Location": "errors", "Severity": "errors", "SecError": "errors",
     "InvalidSEC": "errors", "ReadError": "errors",
     "load": "document", "loads": "document", "dump": "document", "dumps": "document",
+    "decode_json": "jsonsafe",
     "load_text": "textformat", "loads_text": "textformat", "dump_text": "textformat", "dumps_text": "textformat",
     "iter_errors": "validation", "validate": "validation", "is_valid": "validation",
     "read": "converters.registry", "write": "converters.registry",

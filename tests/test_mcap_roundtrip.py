@@ -103,7 +103,8 @@ def test_log_layout_for_foxglove_and_mcap_tools(tmp_path: Path) -> None:
     schemas = _schemas()
     for topic, name, log_time, msg in messages:  # every message valid under its channel's JSON Schema
         jsonschema.validate(msg, json.loads(channels[topic][1].data), cls=jsonschema.Draft202012Validator)
-        assert msg["timestamp"]["sec"] * 10**9 + msg["timestamp"]["nsec"] == log_time
+        stamps = [msg["timestamp"]] if "timestamp" in msg else [t["timestamp"] for t in msg["transforms"]]
+        assert all(st["sec"] * 10**9 + st["nsec"] == log_time for st in stamps)
         jsonschema.validate(msg, schemas[name], cls=jsonschema.Draft202012Validator)
     keys = [m for t, _, _, m in messages if t == KEY_EVENTS_TOPIC]
     assert [k["time"] for k in keys] == [0.0, 1.25, 4.8]
