@@ -213,11 +213,11 @@ def _write(sec: SEC, fh: Any, compression: Any, chunk_size: int) -> None:
         by_event.setdefault(ann.event, []).append(ann)
     tf_ch = None
     for k in sorted(by_event):
-        msg = _transforms_message(by_event[k], log_times[k])
-        if msg is not None:
+        tfs = _transforms_message(by_event[k], log_times[k])
+        if tfs is not None:
             if tf_ch is None:
                 tf_ch = channel(TRANSFORMS_TOPIC, mm.FRAME_TRANSFORMS)
-            queue.append((log_times[k], len(queue), tf_ch, _dump(msg)))
+            queue.append((log_times[k], len(queue), tf_ch, _dump(tfs)))
     queue.sort()
     seq: dict[int, int] = {}
     for t, _, ch, body in queue:

@@ -185,7 +185,7 @@ def _row_pairs(entities: list[str], states: list[tuple[set[str], set[frozenset[s
     check_expansion(n_pairs, n_states, path, f"{len(entities)} entities ({n_var} of them coming and going)",
                     Location(record=f"topic {topic!r}"))
     is_always = set(always)
-    covered = set()  # always-present entities whose listed rows show them present at every key event
+    covered: set[str] = set()  # always-present entities whose listed rows show them present at every key event
     pairs = []
     index = {x: i for i, x in enumerate(entities)}
     for i, a in enumerate(entities):
@@ -199,10 +199,10 @@ def _row_pairs(entities: list[str], states: list[tuple[set[str], set[frozenset[s
     # rows with varying partners show an always-present entity only where one of them is present
     if always and varying and not all(any(b in p for b in varying) for p, _ in states):
         for a in always:
-            b = next((c for c in always if c != a), None)
-            if a not in covered and b is not None:
-                pairs.append((a, b) if index[a] < index[b] else (b, a))
-                covered.update((a, b))
+            partner = next((c for c in always if c != a), None)
+            if a not in covered and partner is not None:
+                pairs.append((a, partner) if index[a] < index[partner] else (partner, a))
+                covered.update((a, partner))
     if not pairs and len(entities) >= 2:  # nothing ever changes: one row says so
         pairs.append((entities[0], entities[1]))
     return pairs
