@@ -35,10 +35,12 @@ from typing import Any, Callable, Iterable, Mapping
 from mcap.records import Channel, Message, Metadata, Schema
 
 from ..errors import Location, ReadError
+from ..limits import check_expansion
 from ..model import ROLES, SEC, Event, Node, Row, infer_role
 from . import mcap_messages as mm
 from .mcap import GEOMETRY_METADATA, ROLES_METADATA
 from .mcap_geometry import Shape, compose, parse_shape, rotation, touches
+from .mcap_protobuf import PROTOBUF, protobuf_decoder
 from .mcap_records import RecordReader
 
 __all__ = ["extract", "DEFAULT_MIN_DURATION", "DEFAULT_TOLERANCE", "pose_entity"]
@@ -158,16 +160,63 @@ def _roles(entities: Iterable[str], meta_roles: Mapping[str, str], hand: Iterabl
     return out
 
 
+def _row_pairs(entities: list[str], states: list[tuple[set[str], set[frozenset[str]]]], path: str,
+               topic: str) -> list[tuple[str, str]]:
+    """The pairs that get a row, bounded before any row is built.
+
+    Two entities present at every key event that never touch have the row
+    ``N...N``, which the model implies for a pair it does not list (SPEC 8.1):
+    such rows are left out, so a log naming N entities does not become
+    N(N-1)/2 rows. A pair with an entity that comes and goes, or that touches,
+    is listed. An always-present entity whose listed rows would not show it
+    present everywhere keeps one of its implied rows, so presence stays exact.
+    """
+    n_states = len(states)
+    count: dict[str, int] = dict.fromkeys(entities, 0)
+    touched: set[frozenset[str]] = set()
+    for p, t in states:
+        for x in p:
+            count[x] += 1
+        touched |= t
+    always = [x for x in entities if count[x] == n_states]
+    varying = [x for x in entities if count[x] != n_states]
+    n_always, n_var = len(always), len(varying)
+    n_pairs = n_var * (n_var - 1) // 2 + n_var * n_always + n_always
+    check_expansion(n_pairs, n_states, path, f"{len(entities)} entities ({n_var} of them coming and going)",
+                    Location(record=f"topic {topic!r}"))
+    is_always = set(always)
+    covered: set[str] = set()  # always-present entities whose listed rows show them present at every key event
+    pairs = []
+    index = {x: i for i, x in enumerate(entities)}
+    for i, a in enumerate(entities):
+        for b in entities[i + 1:]:
+            if a in is_always and b in is_always:
+                if frozenset((a, b)) in touched:
+                    pairs.append((a, b))
+                    covered.update((a, b))
+                continue
+            pairs.append((a, b))
+    # rows with varying partners show an always-present entity only where one of them is present
+    if always and varying and not all(any(b in p for b in varying) for p, _ in states):
+        for a in always:
+            partner = next((c for c in always if c != a), None)
+            if a not in covered and partner is not None:
+                pairs.append((a, partner) if index[a] < index[partner] else (partner, a))
+                covered.update((a, partner))
+    if not pairs and len(entities) >= 2:  # nothing ever changes: one row says so
+        pairs.append((entities[0], entities[1]))
+    return pairs
+
+
 def _build(tracker: _Tracker, roles: dict[str, str], path: str, topic: str, options: dict[str, Any]) -> SEC:
     entities, stamps, states = tracker.columns()
     t0 = stamps[0][0]
     rows = []
-    for i, a in enumerate(entities):
-        for b in entities[i + 1:]:
-            key = frozenset((a, b))
-            rel = "".join("A" if a not in p or b not in p else "T" if key in t else "N" for p, t in states)
-            rows.append(Row((a, b), rel))
-    if not rows:
+    for a, b in _row_pairs(entities, states, path, topic):
+        key = frozenset((a, b))
+        rel = "".join("A" if a not in p or b not in p else "T" if key in t else "N" for p, t in states)
+        rows.append(Row((a, b), rel))
+    if len(entities) < 2:
         raise ReadError(f"the log names fewer than two entities ({', '.join(entities) or 'none'}): no SEC",
                         Location(file=path, record=f"topic {topic!r}"), "no-sec")
     events = [Event(time=(t - t0) / _NS, frame=f) for t, f in stamps]
@@ -324,6 +373,12 @@ def extract(path: str | os.PathLike[str], topic: str = "/contacts", hand: str | 
     last_t = -1
     NS = _NS
 
+    proto_contact: Callable[[bytes], Any] | None = None   # the contact channel's decoder when it is protobuf
+    proto_decoders: dict[int, Callable[[bytes], Any]] = {}  # pose channels in protobuf
+
+    def decode_of(cid: int) -> Callable[[bytes], Any]:
+        return proto_decoders.get(cid, mm.decode)
+
     def bad(cid: int, i: int, log_time: int, reason: str) -> ReadError:
         ch, sc = channels[cid]
         return mm.message_error(name, ch, sc, i, log_time, reason, reader.where)
@@ -341,12 +396,12 @@ def extract(path: str | os.PathLike[str], topic: str = "/contacts", hand: str | 
                     raise mm.BadMessage(f"not a CDR tf2_msgs/msg/TFMessage ({type(exc).__name__}: {exc})") from None
                 items = _ros2_transforms(decoded)
             elif kind == mm.POSE_IN_FRAME:
-                t, parent, pos, q = mm.pose_in_frame(mm.decode(data))
+                t, parent, pos, q = mm.pose_in_frame(decode_of(cid)(data))
                 items = [(t, parent, pose_entity(channels[cid][0].topic), pos, q)]
             elif kind == mm.FRAME_TRANSFORM:
-                items = [mm.frame_transform(mm.decode(data))]
+                items = [mm.frame_transform(decode_of(cid)(data))]
             else:
-                d = mm.decode(data)
+                d = decode_of(cid)(data)
                 if type(d) is not dict or type(d.get("transforms")) is not list:
                     raise mm.BadMessage("transforms is not a list")
                 items = [mm.frame_transform(x, f"transforms[{j}]") for j, x in enumerate(d["transforms"])]
@@ -369,13 +424,16 @@ def extract(path: str | os.PathLike[str], topic: str = "/contacts", hand: str | 
                 frame += 1
                 data = record.data
                 try:
-                    text = data.decode()
-                    try:
-                        d, end = raw_decode(text)
-                    except ValueError:
-                        end = -1
-                    if end != len(text):  # whitespace around the document, or not JSON: the full decoder says
-                        d = decode_text(text)
+                    if proto_contact is not None:
+                        d = proto_contact(data)
+                    else:
+                        text = data.decode()
+                        try:
+                            d, end = raw_decode(text)
+                        except ValueError:
+                            end = -1
+                        if end != len(text):  # whitespace around the document, or not JSON: the full decoder says
+                            d = decode_text(text)
                     ts = d["timestamp"]
                     s = ts["sec"]
                     ns = ts["nsec"]
@@ -398,7 +456,8 @@ def extract(path: str | os.PathLike[str], topic: str = "/contacts", hand: str | 
                 except mm.BadMessage as exc:
                     raise bad(a, frame, record.log_time, str(exc)) from None
                 except (KeyError, TypeError, AttributeError, ValueError, RecursionError):
-                    raise bad(a, frame, record.log_time, _contact_reason(data)) from None
+                    reason = _contact_reason(data) if proto_contact is None else "not a sec.ContactFrame"
+                    raise bad(a, frame, record.log_time, reason) from None
             elif a in pose_channels:
                 if poses is None:
                     shapes_now = _shapes(shapes, meta_geometry, name)
@@ -426,12 +485,18 @@ def extract(path: str | os.PathLike[str], topic: str = "/contacts", hand: str | 
             channels[ch.id] = (ch, sc)
             topics_seen.append(ch.topic)
             if ch.topic == topic:
-                mm.check_channel(name, ch, sc, (mm.CONTACT_FRAME,))
+                if ch.message_encoding == PROTOBUF:
+                    proto_contact = protobuf_decoder(name, ch, sc, (mm.CONTACT_FRAME,))
+                else:
+                    mm.check_channel(name, ch, sc, (mm.CONTACT_FRAME,))
                 if target is not None:
                     raise reader.error(f"two channels carry topic {topic!r}")
                 target = ch.id
             elif sc is not None and sc.name in _POSE_SCHEMAS:
-                mm.check_channel(name, ch, sc, _POSE_SCHEMAS)
+                if ch.message_encoding == PROTOBUF:
+                    proto_decoders[ch.id] = protobuf_decoder(name, ch, sc, _POSE_SCHEMAS)
+                else:
+                    mm.check_channel(name, ch, sc, _POSE_SCHEMAS)
                 pose_channels[ch.id] = sc.name
             elif sc is not None and sc.name in ROS2_TF_SCHEMAS:
                 ros2_decoders[ch.id] = _ros2_decoder(name, ch, sc)

@@ -298,10 +298,7 @@ def _py(lit: Any, where: str) -> Any:
     if not isinstance(lit, Literal):
         raise ReadError(f"{where}: expected a literal, found {lit}")
     if lit.datatype == JSON:
-        try:
-            return json.loads(str(lit))
-        except ValueError:
-            raise ReadError(f"{where}: invalid JSON literal {str(lit)[:40]!r}") from None
+        return _json(lit, where)
     value = lit.toPython()
     if isinstance(value, Literal):  # ill-typed lexical form
         raise ReadError(f"{where}: {str(lit)!r} is not a valid {lit.datatype}")
@@ -312,10 +309,10 @@ def _json(lit: Any, where: str) -> Any:
     """The value of a JSON-text literal (``xsd:string``; ``rdf:JSON`` as written by 1.0), nesting guarded."""
     if not isinstance(lit, Literal) or (lit.datatype not in (None, XSD.string, JSON)) or lit.language:
         raise ReadError(f"{where}: expected JSON text as an xsd:string literal, found {str(lit)[:40]!r}")
-    from ..document import parse_json
+    from ..jsonsafe import decode_json
 
     try:
-        return parse_json(str(lit))
+        return decode_json(str(lit), what="a JSON literal")
     except ReadError as exc:
         raise ReadError(f"{where}: {exc.diagnostics[0].message} in the JSON literal {str(lit)[:40]!r}") from None
 
