@@ -855,6 +855,11 @@ def _sec_of(readers: Sequence[_Reader]) -> SEC:
     ours = [_is_ours(r) for r in readers]
     if all(ours):
         return _ours_to_sec(readers)
+    if any(ours):  # a folder mixing our sheets with others: name the first sheet without the marker
+        odd = readers[ours.index(False)]
+        raise odd.fail(f"this sheet lacks the sec_format marker ({SHEETS_FORMAT}) that "
+                       f"{readers[ours.index(True)].file} carries: the folder mixes sheets of different origin",
+                       None, "graphml-mixed")
     return _foreign_to_sec(readers)
 
 

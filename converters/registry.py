@@ -8,14 +8,13 @@ from __future__ import annotations
 
 import importlib
 import os
-import shutil
-import tempfile
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Callable
 
-from ..errors import Location, ReadError
+from ..errors import Location, ReadError, SecError, UsageError, WriteError
 from ..model import SEC
+from .options import Option, check_options
 
 __all__ = ["Format", "FORMATS", "get_format", "detect", "read", "write", "format_names"]
 
@@ -31,16 +30,19 @@ class Format:
     description: str
     options: dict[str, Any] = field(default_factory=dict)
     directory_output: bool = False
+    #: what ``read(..., **options)`` and ``write(..., **options)`` / ``-O key=value`` accept
+    reader_options: dict[str, Option] = field(default_factory=dict)
+    writer_options: dict[str, Option] = field(default_factory=dict)
 
     def load(self, which: str) -> Callable[..., Any]:
         target = self.reader if which == "reader" else self.writer
         if target is None:
-            raise ValueError(f"format {self.name!r} cannot be {'read' if which == 'reader' else 'written'}")
+            raise UsageError(f"format {self.name!r} cannot be {'read' if which == 'reader' else 'written'}")
         module, _, attr = target.partition(":")
         try:
             return getattr(importlib.import_module(module), attr)
         except (ModuleNotFoundError, AttributeError) as exc:
-            raise ValueError(f"format {self.name!r} is not available in this installation ({exc})") from None
+            raise UsageError(f"format {self.name!r} is not available in this installation ({exc})") from None
 
 
 FORMATS: tuple[Format, ...] = (
@@ -49,11 +51,21 @@ FORMATS: tuple[Format, ...] = (
     Format("text", (".sec", ".txt"), "sec_format.textformat:load_text", "sec_format.textformat:dump_text",
            "plain-text table, one line per row"),
     Format("graphml", (".graphml",), "sec_format.converters.graphml:read_graphml",
-           "sec_format.converters.graphml:write_graphml", "GraphML key-event sheets (a file, or a folder of sheets)"),
+           "sec_format.converters.graphml:write_graphml", "GraphML key-event sheets (a file, or a folder of sheets)",
+           writer_options={"split": Option("split", "bool", "one sheet file per key event in a folder (--split)"),
+                           "rotation_matrices": Option("rotation_matrices", "bool",
+                                                       "also write each orientation as a rotation matrix")}),
     Format("maniac", (".dat",), "sec_format.converters.maniac:read_maniac", None,
-           "MANIAC legacy recording (SEC.dat and/or GraphML.xml, or their folder)"),
+           "MANIAC legacy recording (SEC.dat and/or GraphML.xml, or their folder)",
+           reader_options={"source": Option("source", "choice", "where the relations come from",
+                                            ("auto", "xml", "dat")),
+                           "poses": Option("poses", "bool", "read the key frames' poses")}),
     Format("mcap", (".mcap",), "sec_format.converters.mcap:read_mcap", "sec_format.converters.mcap:write_mcap",
-           "MCAP log written by this toolkit"),
+           "MCAP log written by this toolkit",
+           reader_options={"recover": Option("recover", "bool", "read what is complete in a damaged log")},
+           writer_options={"compression": Option("compression", "choice", "chunk compression",
+                                                 ("zstd", "lz4", "none")),
+                           "chunk_size": Option("chunk_size", "int", "chunk size in bytes", minimum=1)}),
     Format("turtle", (".ttl",), "sec_format.converters.rdf:read_rdf", "sec_format.converters.rdf:write_rdf",
            "RDF instance data (Turtle)", {"format": "turtle"}),
     Format("nt", (".nt",), "sec_format.converters.rdf:read_rdf", "sec_format.converters.rdf:write_rdf",
@@ -74,11 +86,18 @@ def get_format(name: str) -> Format:
     for f in FORMATS:
         if f.name == key:
             return f
-    raise ValueError(f"unknown format {name!r}; known: {', '.join(format_names())}")
+    raise UsageError(f"unknown format {name!r}; known: {', '.join(format_names())}", code="unknown-format")
 
 
 def detect(path: str | os.PathLike[str], *, for_writing: bool = False) -> Format:
     """The format of ``path`` from its name, or for a folder from what it holds."""
+    if os.fspath(path) == "-":
+        if for_writing:
+            return get_format("json")
+        from ..document import MAX_BYTES
+        from ..stdin import read_stdin, sniff_format
+
+        return get_format(sniff_format(read_stdin(MAX_BYTES)))
     p = Path(path)
     if not for_writing and not p.exists():
         raise ReadError("no such file or folder", Location(file=str(p)), "unreadable")
@@ -96,46 +115,82 @@ def detect(path: str | os.PathLike[str], *, for_writing: bool = False) -> Format
     for f in FORMATS:
         if any(name.endswith(ext) for ext in f.extensions):
             return f
-    if for_writing and not p.suffix:
-        raise ValueError(f"cannot tell the format of {str(p)!r} from its name; give --to")
-    raise ValueError(f"cannot tell the format of {str(p)!r} from its name; give --from/--to "
-                     f"({', '.join(format_names())})")
+    if for_writing:
+        raise UsageError(f"cannot tell the format from the name; give --to ({', '.join(format_names())})",
+                         file=str(p), code="unknown-format")
+    raise UsageError(f"cannot tell the format from the name; give --from ({', '.join(format_names())})",
+                     file=str(p), code="unknown-format")
 
 
 def read(path: str | os.PathLike[str], format: str | None = None, **options: Any) -> SEC:
-    """A SEC from a file (or folder) of any known format."""
+    """A SEC from a file (or folder) of any known format; ``-`` reads standard input.
+
+    Every problem is a :class:`ReadError` (or :class:`InvalidSEC`) naming the file.
+    """
     fmt = get_format(format) if format else detect(path)
+    opts = {**fmt.options, **check_options(options, fmt.reader_options, f"{fmt.name} reader")}
     reader = fmt.load("reader")
-    return reader(path, **{**fmt.options, **options})
+    if os.fspath(path) == "-":
+        from ..document import MAX_BYTES
+        from ..stdin import as_file, read_stdin
+
+        with as_file(read_stdin(MAX_BYTES), fmt.extensions[0] if fmt.extensions else "") as tmp:
+            try:
+                return _guarded_read(reader, tmp, opts)
+            except SecError as exc:
+                raise _renamed(exc, str(tmp), "-") from None
+    return _guarded_read(reader, path, opts)
+
+
+def _guarded_read(reader: Callable[..., SEC], path: str | os.PathLike[str], opts: dict[str, Any]) -> SEC:
+    name = os.fspath(path)
+    try:
+        return reader(path, **opts)
+    except SecError as exc:
+        raise exc.with_file(name) from None
+    except RecursionError:
+        raise ReadError("nested too deeply to read", Location(file=name), "too-deep") from None
+    except MemoryError:
+        raise ReadError("too large to read into memory", Location(file=name), "too-large") from None
+    except OSError as exc:
+        raise ReadError(f"cannot read: {exc.strerror or exc}", Location(file=exc.filename or name),
+                        "unreadable") from None
+    except (ValueError, TypeError, KeyError, IndexError, AttributeError) as exc:
+        # a reader that let an input problem escape as a plain exception: still name the file
+        what = str(exc) if isinstance(exc, ValueError) else f"{type(exc).__name__}: {exc}"
+        raise ReadError(f"cannot read: {what}", Location(file=name), "unreadable") from exc
+
+
+def _renamed(exc: SecError, old: str, new: str) -> SecError:
+    """``exc`` with the temporary file name ``old`` replaced by ``new`` in every diagnostic."""
+    diags = [replace(d, location=replace(d.location, file=new)) if d.location.file in (old, None) else d
+             for d in exc.diagnostics]
+    out = exc.__class__.__new__(exc.__class__)
+    SecError.__init__(out, diags)
+    return out
 
 
 def write(sec: SEC, path: str | os.PathLike[str], format: str | None = None, **options: Any) -> None:
-    """Write a SEC in any known format, atomically.
+    """Write a SEC in any known format, atomically; ``-`` writes to standard output.
 
     Every writer here replaces a file through :func:`sec_format.document.atomic_file`;
-    a folder of sheets (``split=True``) is built in a temporary folder and
-    renamed into place, so a failure leaves the old output whole.
+    a folder of sheets (``split=True``) is built by :func:`sec_format.atomic.atomic_folder`
+    and swapped into place, so a failure leaves the old output whole. Options
+    are checked against the format's declared ``writer_options``.
     """
-    target = Path(path)
-    fmt = get_format(format) if format else detect(target, for_writing=True)
+    from ..atomic import atomic_folder
+
+    fmt = get_format(format) if format else detect(path, for_writing=True)
+    opts = {**fmt.options, **check_options(options, fmt.writer_options, f"{fmt.name} writer")}
     writer = fmt.load("writer")
-    opts = {**fmt.options, **options}
-    if not options.get("split"):
-        writer(sec, target, **opts)
-        return
-    if target.exists() and not target.is_dir():
-        raise ValueError(f"{target} exists and is not a folder")
-    directory = target.parent if str(target.parent) else Path(".")
-    tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.", dir=directory))
+    name = os.fspath(path)
     try:
-        writer(sec, tmp, **opts)
-        old = None
-        if target.exists():
-            old = Path(tempfile.mkdtemp(prefix=f".{target.name}.old.", dir=directory))
-            os.replace(target, old / "previous")
-        os.replace(tmp, target)
-        if old is not None:
-            shutil.rmtree(old, ignore_errors=True)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
+        if not opts.get("split"):
+            writer(sec, Path(path), **opts)
+            return
+        with atomic_folder(path) as tmp:
+            writer(sec, tmp, **opts)
+    except SecError as exc:
+        raise exc.with_file(name) from None
+    except (ValueError, TypeError) as exc:  # the document cannot be put in this format
+        raise WriteError(f"cannot write as {fmt.name}: {exc}", Location(file=name), "cannot-write") from None

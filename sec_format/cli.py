@@ -31,8 +31,46 @@ COMMANDS: dict[str, str] = {
 }
 
 
+def _usage_exit(exc: click.UsageError) -> click.UsageError:
+    """A usage error exits 64 (not 2, which means unreadable input) and prints its line in the one form."""
+    from .commands._common import EXIT_USAGE
+    from .terminal import escape
+
+    exc.exit_code = EXIT_USAGE
+
+    def show(file: Any = None) -> None:
+        ctx = exc.ctx
+        if ctx is not None:
+            click.echo(ctx.get_usage(), err=True)
+            click.echo(f"Try '{ctx.command_path} {ctx.help_option_names[0]}' for help.", err=True)
+        where = ctx.command_path if ctx is not None else "sec"
+        click.echo(f"{escape(where)}: error: {escape(exc.format_message())} [usage]", err=True)
+
+    exc.show = show  # type: ignore[method-assign]
+    return exc
+
+
+def _interrupted() -> None:
+    click.echo("sec: error: interrupted [interrupted]", err=True)
+    sys.exit(130)
+
+
 class LazyGroup(click.Group):
     """A click group whose commands are imported on first use."""
+
+    def make_context(self, *args: Any, **kwargs: Any) -> click.Context:
+        try:
+            return super().make_context(*args, **kwargs)
+        except click.UsageError as exc:
+            raise _usage_exit(exc) from None
+
+    def invoke(self, ctx: click.Context) -> Any:
+        try:
+            return super().invoke(ctx)
+        except click.UsageError as exc:
+            raise _usage_exit(exc) from None
+        except KeyboardInterrupt:
+            _interrupted()
 
     def list_commands(self, ctx: click.Context) -> list[str]:
         return sorted(name for name in COMMANDS if self._load(name, quiet=True) is not None)
@@ -54,7 +92,22 @@ class LazyGroup(click.Group):
         return cmd if isinstance(cmd, click.Command) else None
 
 
-@click.group(cls=LazyGroup, context_settings={"help_option_names": ["-h", "--help"]})
+_EPILOG = """\b
+Exit codes:
+  0    success; every input valid
+  1    an input is not a valid SEC (or has warnings, with --strict)
+  2    an input cannot be read (missing, not the format, damaged, too large)
+  64   usage error (unknown option or format, bad -O value, output is an input)
+  70   internal error: a bug in sec (--debug shows the traceback)
+  73   an output cannot be written (no space or permission); nothing was replaced
+  130  interrupted
+\b
+Error lines (stderr): FILE[:LINE][, place]: severity: message [code]
+'-' is standard input or output. Shell completion: eval "$(_SEC_COMPLETE=bash_source sec)"
+"""
+
+
+@click.group(cls=LazyGroup, context_settings={"help_option_names": ["-h", "--help"]}, epilog=_EPILOG)
 @click.version_option(__version__, "--version", "-V", prog_name="sec", message="%(prog)s %(version)s")
 @click.option("--debug", is_flag=True, help="Show tracebacks for unexpected errors.")
 @click.pass_context
@@ -75,13 +128,13 @@ def main(argv: list[str] | None = None) -> Any:
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         sys.exit(1)
     except KeyboardInterrupt:
-        click.echo("sec: interrupted", err=True)
-        sys.exit(130)
+        _interrupted()
     except Exception as exc:  # pragma: no cover - last line of defence
         if debug:
             raise
-        click.echo(f"sec: internal error: {type(exc).__name__}: {exc} (run with --debug for a traceback)", err=True)
-        sys.exit(2)
+        click.echo(f"sec: error: internal error: {type(exc).__name__}: {exc} (a bug: run with --debug for a "
+                   "traceback) [internal]", err=True)
+        sys.exit(70)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -12,9 +12,9 @@ import os
 import re
 from itertools import chain
 from pathlib import Path
-from contextlib import contextmanager
-from typing import IO, Any, Iterator, Mapping
+from typing import IO, Any, Mapping
 
+from .atomic import atomic_file, atomic_write  # the one mechanism every writer uses (re-exported here)
 from .errors import Diagnostic, InvalidSEC, Location, ReadError, Severity
 from .model import _NO_EXTRA, SEC, Annotation, Event, Node, Pose, Row, Trajectory
 from .relations import only_letters, parse_relations
@@ -106,39 +106,6 @@ def dumps(sec: SEC) -> str:
     return "\n".join(out) + "\n"
 
 
-@contextmanager
-def atomic_file(path: str | os.PathLike[str]) -> Iterator[IO[bytes]]:
-    """An open binary file that replaces ``path`` only when the block succeeds.
-
-    The data goes to a temporary file beside ``path``, synced and renamed into
-    place; a failure removes it and leaves whatever was at ``path`` untouched.
-    """
-    import tempfile
-
-    target = Path(path)
-    directory = target.parent if str(target.parent) else Path(".")
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=directory)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            yield fh
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.chmod(tmp, target.stat().st_mode & 0o7777 if target.exists() else 0o644)
-        os.replace(tmp, target)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
-
-
-def atomic_write(path: str | os.PathLike[str], data: str | bytes) -> None:
-    """Write ``data`` to ``path`` through :func:`atomic_file`."""
-    with atomic_file(path) as fh:
-        fh.write(data.encode("utf-8") if isinstance(data, str) else data)
-
-
 def write_text_to(fp: str | os.PathLike[str] | IO[str], text: str) -> None:
     """Write ``text`` to a path (atomically) or to an open text file."""
     if isinstance(fp, (str, os.PathLike)):
@@ -157,6 +124,10 @@ def read_text_file(path: str | os.PathLike[str], max_bytes: int | None = None) -
     """A file's text as UTF-8, with a clear :class:`ReadError` for missing, huge or binary files."""
     name = str(path)
     limit = MAX_BYTES if max_bytes is None else max_bytes
+    if name == "-":  # standard input
+        from .stdin import read_stdin
+
+        return decode_text(read_stdin(limit), name)
     try:
         with open(path, "rb") as fh:
             data = fh.read(limit + 1)

@@ -39,7 +39,10 @@ PANELS_PER_LINE = 8
 def _format_of(path: str | os.PathLike[str]) -> str:
     suffix = Path(path).suffix.lower().lstrip(".")
     if suffix not in FORMATS:
-        raise ValueError(f"{path}: cannot tell the picture format from the name; use .png, .svg or .pdf")
+        from .errors import UsageError
+
+        raise UsageError("cannot tell the picture format from the name; use .png, .svg or .pdf", file=os.fspath(path),
+                         code="unknown-format")
     return suffix
 
 

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 from enum import Enum
 from typing import Iterable, Sequence
 
-__all__ = ["Severity", "Location", "Diagnostic", "SecError", "InvalidSEC", "ReadError"]
+__all__ = ["Severity", "Location", "Diagnostic", "SecError", "InvalidSEC", "ReadError", "WriteError", "UsageError"]
 
 
 class Severity(str, Enum):
@@ -165,3 +165,35 @@ class ReadError(SecError, ValueError):
     @property
     def location(self) -> Location:
         return self.diagnostics[0].location if self.diagnostics else Location()
+
+
+class WriteError(SecError, OSError):
+    """An output that cannot be written (disk full, file too large, no permission, a folder in the way).
+
+    Whatever was at the output before is left as it was.
+    """
+
+    def __init__(self, message: str | Sequence[Diagnostic], location: Location | None = None,
+                 code: str = "cannot-write"):
+        if isinstance(message, str):
+            diags: Iterable[Diagnostic] = [Diagnostic(code, message, Severity.ERROR, location or Location())]
+        else:
+            diags = message
+        SecError.__init__(self, list(diags))
+
+
+class UsageError(SecError, ValueError):
+    """A command line or call that asks for something impossible (unknown format or option, output = input).
+
+    ``UsageError("message", file=..., option="--to")``: the location names the
+    file concerned, or the option when no file is.
+    """
+
+    def __init__(self, message: str | Sequence[Diagnostic], *, file: str | None = None, option: str | None = None,
+                 code: str = "usage"):
+        if isinstance(message, str):
+            where = Location(file=file, record=f"option {option}" if option else None)
+            diags: Iterable[Diagnostic] = [Diagnostic(code, message, Severity.ERROR, where)]
+        else:
+            diags = message
+        SecError.__init__(self, list(diags))

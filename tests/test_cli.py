@@ -102,7 +102,7 @@ def test_convert_failure_leaves_the_old_output(tmp_path: Path, runner: CliRunner
     bad_id = tmp_path / "s.json"
     sf.dump(sf.SEC.from_rows({("my hand", "cup"): "NTN"}), bad_id)
     res = runner.invoke(cli, ["convert", str(bad_id), str(tmp_path / "s.sec")])
-    assert res.exit_code == 2 and "cannot be written" in res.stderr
+    assert res.exit_code == 73 and "cannot be written" in res.stderr
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out.json", "s.json"]
 
 
@@ -115,9 +115,9 @@ def test_convert_warns_about_what_text_drops(tmp_path: Path, runner: CliRunner) 
 
 def test_convert_unknown_format(tmp_path: Path, runner: CliRunner) -> None:
     res = runner.invoke(cli, ["convert", str(FUND / "hide.json"), str(tmp_path / "x.weird")])
-    assert res.exit_code == 2 and "cannot tell the format" in res.stderr
+    assert res.exit_code == 64 and "cannot tell the format" in res.stderr
     res = runner.invoke(cli, ["convert", "--to", "nope", str(FUND / "hide.json"), str(tmp_path / "x.json")])
-    assert res.exit_code == 2 and "unknown format 'nope'" in res.stderr
+    assert res.exit_code == 64 and "unknown format 'nope'" in res.stderr
 
 
 def test_demo_writes_validates_and_shows(tmp_path: Path) -> None:

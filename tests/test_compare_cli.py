@@ -61,7 +61,7 @@ def test_similarity_options(runner: CliRunner) -> None:
     spatial_only = json.loads(runner.invoke(cli, ["similarity", PUT, TAKE, "--format", "json", "--weight", "1"]).stdout)
     assert spatial_only["similarity"] == spatial_only["spatial"]
     r = runner.invoke(cli, ["similarity", PUT, TAKE, "--weight", "2"])
-    assert r.exit_code == 2
+    assert r.exit_code == 64
 
 
 @pytest.mark.parametrize("bad, code, where", [
@@ -123,10 +123,10 @@ def test_learn_bad_input_leaves_no_file(runner: CliRunner, tmp_path: Path) -> No
     assert_clean_failure(r, 2, "bad-relation.sec:2")
     assert not out.exists()
     r = runner.invoke(cli, ["learn", PUT, "-o", str(tmp_path / "missing-dir" / "m.json")])
-    assert r.exit_code == 2 and "Traceback" not in r.output
+    assert r.exit_code == 73 and "Traceback" not in r.output
     assert list(tmp_path.iterdir()) == []
     r = runner.invoke(cli, ["learn", PUT, "-o", str(out), "--threshold", "1.5"])
-    assert r.exit_code == 2
+    assert r.exit_code == 64
     r = runner.invoke(cli, ["learn", PUT, "-o", str(tmp_path / "model.unknown")])
     assert_clean_failure(r, 2, "model.unknown")
 
@@ -178,7 +178,7 @@ def test_matrix_bad_input(runner: CliRunner, tmp_path: Path) -> None:
     assert_clean_failure(r, 2, "truncated.json")
     assert not png.exists()
     r = runner.invoke(cli, ["matrix", PUT, STIR, "--png", str(tmp_path / "m.bmp")])
-    assert r.exit_code == 2 and "Traceback" not in r.output + r.stderr
+    assert r.exit_code == 64 and "Traceback" not in r.output + r.stderr
 
 
 def test_mode_option(runner: CliRunner, tmp_path: Path) -> None:
@@ -191,7 +191,7 @@ def test_mode_option(runner: CliRunner, tmp_path: Path) -> None:
     assert r.exit_code == 0, r.output
     assert load(tmp_path / "m.json").meta["learning"]["mode"] == "events"
     r = runner.invoke(cli, ["similarity", PUT, TAKE, "--mode", "nonsense"])
-    assert r.exit_code == 2 and "Traceback" not in r.output
+    assert r.exit_code == 64 and "Traceback" not in r.output
 
 
 def test_too_large_input_is_refused_cleanly(runner: CliRunner, tmp_path: Path) -> None:

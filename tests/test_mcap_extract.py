@@ -159,7 +159,7 @@ def test_cli_extract_pose_log_with_geometry_option(pose_log: Path, tmp_path: Pat
     assert res.exit_code == 0, res.output
     assert load(out).same_chain(ml.expected_sec())
     res = CliRunner().invoke(cli, ["extract", str(pose_log), "-o", str(out), "--geometry", "{bad"])
-    assert res.exit_code == 2 and "--geometry" in res.output
+    assert res.exit_code == 64 and "--geometry" in res.output
 
 
 def test_committed_contact_fixture() -> None:

@@ -74,9 +74,10 @@ def test_data_files(runner: CliRunner, tmp_path: Path) -> None:
 
 
 def test_errors_are_one_line_exit_2(runner: CliRunner, tmp_path: Path) -> None:
-    for args in (["SELEC ?x WHERE {}"], ["--name", "nope"], [], ["SELECT * {}", "--name", "dynamic"]):
+    for args, code in ((["SELEC ?x WHERE {}"], 2), (["--name", "nope"], 2), ([], 64),
+                       (["SELECT * {}", "--name", "dynamic"], 64)):
         res = runner.invoke(query, args)
-        assert res.exit_code == 2, (args, res.output)
+        assert res.exit_code == code, (args, res.output)
         assert "Traceback" not in res.output
         assert len(res.output.strip().splitlines()) == 1, res.output
     assert "bad SPARQL query" in runner.invoke(query, ["SELEC ?x WHERE {}"]).output

@@ -88,7 +88,7 @@ def test_render_command(runner: CliRunner, tmp_path: Path) -> None:
     assert res.exit_code == 0, res.output
     assert (tmp_path / "t.png").read_bytes()[:4] == b"\x89PNG"
     res = runner.invoke(cli, ["render", str(REC / "two-primitives.json"), "-o", str(tmp_path / "t.bmp")])
-    assert res.exit_code == 2 and "t.bmp" in res.stderr and "use .png, .svg or .pdf" in res.stderr
+    assert res.exit_code == 64 and "t.bmp" in res.stderr and "use .png, .svg or .pdf" in res.stderr
     res = runner.invoke(cli, ["render", str(REC / "bad-truncated.json"), "-o", str(tmp_path / "t.svg")])
     assert res.exit_code == 2 and "bad-truncated.json" in res.stderr and not (tmp_path / "t.svg").exists()
 
@@ -113,7 +113,7 @@ def test_match_mode_option(runner: CliRunner) -> None:
     rel = classify_json(runner, "--match-mode", "relations", *args)[0]["match"]
     assert ev["score"] > rel["score"] and ev["score"] == pytest.approx(0.8194, abs=1e-3)
     res = runner.invoke(cli, ["classify", "--match-mode", "timeline", *args])
-    assert res.exit_code == 2 and "Traceback" not in res.output and "--match-mode" in res.output
+    assert res.exit_code == 64 and "Traceback" not in res.output and "--match-mode" in res.output
 
 
 def test_learn_denoise_then_classify_with_models(runner: CliRunner, tmp_path: Path) -> None:

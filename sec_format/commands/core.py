@@ -2,14 +2,15 @@
 
 from __future__ import annotations
 
-import json
 import sys
 from typing import Any
 
 import click
 
-from ..errors import Diagnostic, InvalidSEC, ReadError, SecError
-from ._common import EXIT_INVALID, EXIT_OK, EXIT_UNREADABLE, echo_diagnostics, handle_errors, read_sec
+from ..errors import Diagnostic, InvalidSEC, ReadError, SecError, UsageError
+from ..terminal import escape, json_text, use_colour
+from ._common import (EXIT_INVALID, EXIT_OK, EXIT_UNREADABLE, echo_diagnostics, force_option, handle_errors, plural,
+                      progress, read_sec, warn)
 
 FORMAT_HELP = "json, text, graphml, maniac, mcap, turtle, nt, json-ld (default: from the file name)"
 
@@ -32,6 +33,8 @@ def _diagnose(path: str, fmt: str | None, rules: tuple[str, ...] | None) -> tupl
         return EXIT_UNREADABLE, list(exc.with_file(path).diagnostics)
     except InvalidSEC as exc:
         return EXIT_INVALID, list(exc.with_file(path).diagnostics)
+    except UsageError:
+        raise
     except ValueError as exc:
         from ..errors import Location, Severity
 
@@ -57,8 +60,9 @@ def validate(files: tuple[str, ...], out_format: str, in_format: str | None, rul
     rule_names: tuple[str, ...] | None = () if structure_only else (rules or None)
     worst = EXIT_OK
     report: list[dict[str, Any]] = []
-    for path in files:
-        status, diags = _diagnose(path, in_format, rule_names)
+    with progress(list(files), "validating") as todo:
+        results = [(path, *_diagnose(path, in_format, rule_names)) for path in todo]
+    for path, status, diags in results:
         if strict and status == EXIT_OK and diags:
             status = EXIT_INVALID
         worst = max(worst, status)
@@ -73,14 +77,14 @@ def validate(files: tuple[str, ...], out_format: str, in_format: str | None, rul
         echo_diagnostics(diags)
         if status == EXIT_OK:
             if not quiet:
-                extra = f" ({len(warnings)} warning{'s' if len(warnings) != 1 else ''})" if warnings else ""
-                click.echo(f"{path}: valid{extra}")
+                extra = f" ({plural(len(warnings), 'warning')})" if warnings else ""
+                click.echo(f"{escape(path)}: valid{extra}")
         elif status == EXIT_INVALID:
-            click.echo(f"{path}: invalid ({len(errors)} error{'s' if len(errors) != 1 else ''})")
+            click.echo(f"{escape(path)}: invalid ({plural(len(errors), 'error')})")
         else:
-            click.echo(f"{path}: unreadable")
+            click.echo(f"{escape(path)}: unreadable")
     if out_format == "json":
-        click.echo(json.dumps(report, indent=2, ensure_ascii=False))
+        click.echo(json_text(report, indent=2))
     sys.exit(worst)
 
 
@@ -90,14 +94,16 @@ _COLOURS = {"T": {"fg": "green", "bold": True}, "N": {"fg": "bright_black"}, "A"
 def render_table(sec: Any, colour: bool) -> str:
     """The SEC as the paper draws it: one row per pair, one column per key event."""
     lines = []
-    title = sec.id or "SEC"
+    title = escape(sec.id or "SEC")
     if sec.label:
-        title += f" - {sec.label}"
-    lines.append(f"{title}  ({len(sec.nodes)} nodes, {len(sec.rows)} rows x {sec.n_events} key events)")
+        title += f" - {escape(sec.label)}"
+    lines.append(f"{title}  ({plural(len(sec.nodes), 'node')}, {plural(len(sec.rows), 'row')} x "
+                 f"{plural(sec.n_events, 'key event')})")
     if sec.manipulation:
-        lines.append(f"claims: {sec.manipulation}")
-    lines.append("nodes: " + ", ".join(f"{n.id} ({n.role}{', ' + n.label if n.label else ''})" for n in sec.nodes))
-    names = [f"{r.pair[0]}-{r.pair[1]}" for r in sec.rows]
+        lines.append(f"claims: {escape(sec.manipulation)}")
+    lines.append("nodes: " + ", ".join(f"{escape(n.id)} ({n.role}{', ' + escape(n.label) if n.label else ''})"
+                                       for n in sec.nodes))
+    names = [f"{escape(r.pair[0])}-{escape(r.pair[1])}" for r in sec.rows]
     width = max([len(n) for n in names] + [5])
     cell = max(2, *(len(_fmt_time(e.time)) for e in sec.events if e.time is not None), *(
         len(str(e.frame)) for e in sec.events if e.frame is not None), len(str(sec.n_events - 1)))
@@ -117,7 +123,7 @@ def render_table(sec: Any, colour: bool) -> str:
         lines.append(name.ljust(width) + "  " + " ".join(cells) + conf)
     if sec.annotations:
         lines.append(f"annotations: {len(sec.annotations)} (" + ", ".join(
-            f"{a.node or '-'.join(a.pair or ())}@{a.event}" for a in sec.annotations[:8]) +
+            f"{escape(a.node or '-'.join(a.pair or ()))}@{a.event}" for a in sec.annotations[:8]) +
             (", ..." if len(sec.annotations) > 8 else "") + ")")
     return "\n".join(lines)
 
@@ -129,7 +135,8 @@ def _fmt_time(t: float) -> str:
 @click.command()
 @click.argument("file", type=click.Path(dir_okay=True))
 @click.option("--from", "in_format", metavar="FORMAT", help=f"Input format: {FORMAT_HELP}.")
-@click.option("--color/--no-color", "colour", default=None, help="Colour the relations (default: on a terminal).")
+@click.option("--color/--no-color", "colour", default=None,
+              help="Colour the relations (default: on a terminal, unless NO_COLOR is set).")
 @click.option("--informative", is_flag=True, help="Show the informative SEC (rows that change, SPEC section 5).")
 @click.option("--compressed", is_flag=True, help="Merge columns equal to their predecessor first.")
 @handle_errors
@@ -140,21 +147,8 @@ def show(file: str, in_format: str | None, colour: bool | None, informative: boo
         sec = sec.compressed()
     if informative:
         sec = sec.informative()
-    use_colour = sys.stdout.isatty() if colour is None else colour
-    click.echo(render_table(sec, use_colour), color=use_colour)
-
-
-def _parse_options(pairs: tuple[str, ...]) -> dict[str, Any]:
-    out: dict[str, Any] = {}
-    for item in pairs:
-        key, sep, value = item.partition("=")
-        if not sep or not key:
-            raise click.BadParameter(f"{item!r} is not KEY=VALUE", param_hint="-O")
-        try:
-            out[key.replace("-", "_")] = json.loads(value)
-        except json.JSONDecodeError:
-            out[key.replace("-", "_")] = value
-    return out
+    coloured = use_colour(sys.stdout, colour)
+    click.echo(render_table(sec, coloured), color=coloured)
 
 
 @click.command()
@@ -164,25 +158,33 @@ def _parse_options(pairs: tuple[str, ...]) -> dict[str, Any]:
 @click.option("--to", "out_format", metavar="FORMAT", help="Output format (default: from the file name).")
 @click.option("--split", is_flag=True, help="GraphML: one sheet file per key event in the TARGET folder.")
 @click.option("-O", "--option", "options", multiple=True, metavar="KEY=VALUE",
-              help="A writer option (repeatable), e.g. -O compression=lz4 for MCAP.")
+              help="A writer option (repeatable): MCAP compression=zstd|lz4|none, chunk_size=BYTES; "
+                   "GraphML rotation_matrices=true|false.")
+@force_option
 @handle_errors
 def convert(source: str, target: str, in_format: str | None, out_format: str | None, split: bool,
             options: tuple[str, ...]) -> None:
-    """Convert a SEC between formats; the TARGET is replaced atomically or left untouched."""
+    """Convert a SEC between formats; the TARGET is replaced atomically or left untouched.
+
+    '-' as SOURCE reads standard input (format from --from or the first bytes),
+    as TARGET writes standard output (JSON unless --to).
+    """
+    from ..converters.options import check_options, parse_pairs
     from ..converters.registry import detect, get_format, write
     from ..textformat import text_losses
 
-    sec = read_sec(source, in_format)
     fmt = get_format(out_format) if out_format else (get_format("graphml") if split else detect(target, for_writing=True))
-    opts = _parse_options(options)
+    opts = check_options(parse_pairs(options), fmt.writer_options, f"{fmt.name} writer")  # before the reading
+    sec = read_sec(source, in_format)
     if split:
         opts["split"] = True
     if fmt.name == "text":
         lost = text_losses(sec)
         if lost:
-            click.echo(f"sec: warning: the text table leaves out {', '.join(lost)} of {source}", err=True)
+            warn(f"the text table leaves out {', '.join(lost)} of {source}", file=target, code="text-loses")
     try:
         write(sec, target, fmt.name, **opts)
     except SecError as exc:
         raise exc.with_file(target) from None
-    click.echo(f"{source} -> {target} ({fmt.name})", err=True)
+    if target != "-" or not sys.stdout.isatty():
+        click.echo(f"{escape(source)} -> {escape(target)} ({fmt.name})", err=True)

@@ -16,7 +16,7 @@ from typing import Any, cast
 
 import click
 
-from ._common import EXIT_INVALID, EXIT_OK, fail, handle_errors, read_sec
+from ._common import EXIT_INVALID, EXIT_OK, EXIT_USAGE, error_line, fail, handle_errors, note_input, read_sec
 
 _RDF_EXTENSIONS = {".ttl": "turtle", ".nt": "nt", ".jsonld": "json-ld", ".json-ld": "json-ld", ".rdf": "xml",
                    ".owl": "xml", ".n3": "n3", ".trig": "trig", ".nq": "nquads"}
@@ -84,11 +84,11 @@ def check(alignment: bool) -> None:
         fail(str(exc))
         return
     if not report.consistent:
-        click.echo("sec: the ontology is inconsistent (HermiT)", err=True)
+        error_line("the ontology is inconsistent (HermiT)", "inconsistent")
         sys.exit(EXIT_INVALID)
     if report.unsatisfiable:
         for iri in report.unsatisfiable:
-            click.echo(f"sec: unsatisfiable class: {iri}", err=True)
+            error_line(f"unsatisfiable class: {iri}", "unsatisfiable")
         sys.exit(EXIT_INVALID)
     click.echo(f"consistent, no unsatisfiable classes (HermiT, {report.seconds:.1f} s)")
     sys.exit(EXIT_OK)
@@ -203,7 +203,7 @@ def query(sparql: str | None, name: str | None, list_queries: bool, data: tuple[
             click.echo(f"{qname:<26} {first}")
         return
     if (sparql is None) == (name is None):
-        fail("give either a SPARQL query (text or .rq file) or --name NAME (see --list)")
+        fail("give either a SPARQL query (text or .rq file) or --name NAME (see --list)", EXIT_USAGE)
     if name is not None:
         text = O.named_query(name)
     else:
@@ -214,7 +214,8 @@ def query(sparql: str | None, name: str | None, list_queries: bool, data: tuple[
                 with open(sparql, encoding="utf-8") as fh:
                     text = fh.read()
             except OSError as exc:
-                fail(f"{sparql}: {exc.strerror or exc}")
+                note_input(sparql)
+                fail(f"cannot read: {exc.strerror or exc}", file=sparql, diag_code="unreadable")
                 return
         else:
             text = sparql
