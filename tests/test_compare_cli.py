@@ -128,7 +128,7 @@ def test_learn_bad_input_leaves_no_file(runner: CliRunner, tmp_path: Path) -> No
     r = runner.invoke(cli, ["learn", PUT, "-o", str(out), "--threshold", "1.5"])
     assert r.exit_code == 64
     r = runner.invoke(cli, ["learn", PUT, "-o", str(tmp_path / "model.unknown")])
-    assert_clean_failure(r, 2, "model.unknown")
+    assert_clean_failure(r, 64, "model.unknown")
 
 
 def test_learn_keeps_an_old_model_on_failure(runner: CliRunner, tmp_path: Path) -> None:
