@@ -138,7 +138,7 @@ def read(path: str | os.PathLike[str], format: str | None = None, **options: Any
             try:
                 return _guarded_read(reader, tmp, opts)
             except SecError as exc:
-                raise _renamed(exc, str(tmp), "-") from None
+                raise renamed_file(exc, str(tmp), "-") from None
     return _guarded_read(reader, path, opts)
 
 
@@ -161,7 +161,7 @@ def _guarded_read(reader: Callable[..., SEC], path: str | os.PathLike[str], opts
         raise ReadError(f"cannot read: {what}", Location(file=name), "unreadable") from exc
 
 
-def _renamed(exc: SecError, old: str, new: str) -> SecError:
+def renamed_file(exc: SecError, old: str, new: str) -> SecError:
     """``exc`` with the temporary file name ``old`` replaced by ``new`` in every diagnostic."""
     diags = [replace(d, location=replace(d.location, file=new)) if d.location.file in (old, None) else d
              for d in exc.diagnostics]

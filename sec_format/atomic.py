@@ -249,17 +249,20 @@ def _swap_in(built: Path, target: Path, tries: int = 100) -> None:
 def _locked_temp(directory: Path, name: str, folder: bool) -> tuple[int, str, int]:
     """A new temporary file (or folder) for ``name``, locked for as long as the returned lock fd is open."""
     while True:
-        if folder:
+        if folder:  # the folder's own descriptor is the lock; no file descriptor to write to (-1)
             tmp = tempfile.mkdtemp(prefix=f".{name}.", suffix=".tmp", dir=directory)
-            fd = os.open(tmp, os.O_RDONLY)
+            try:
+                fd = os.open(tmp, os.O_RDONLY)
+            except FileNotFoundError:  # a cleaner took it before we could lock it: make another
+                continue
         else:
             fd, tmp = tempfile.mkstemp(prefix=f".{name}.", suffix=".tmp", dir=directory)
-        if fcntl is None:
-            return fd, tmp, os.dup(fd)
+        if fcntl is None:  # pragma: no cover
+            return (-1, tmp, fd) if folder else (fd, tmp, os.dup(fd))
         fcntl.flock(fd, fcntl.LOCK_EX)
         try:  # a cleaner may have removed it between creation and lock: then make another
             if os.stat(tmp, follow_symlinks=False).st_ino == os.fstat(fd).st_ino:
-                return fd, tmp, os.dup(fd)
+                return (-1, tmp, fd) if folder else (fd, tmp, os.dup(fd))
         except FileNotFoundError:
             pass
         os.close(fd)

@@ -9,7 +9,7 @@ from typing import Any, Callable
 
 import click
 
-from ._common import handle_errors, progress, read_sec
+from ._common import force_option, handle_errors, progress, read_sec
 
 FROM_HELP = "Input format (default: from each file name): json, text, graphml, maniac, mcap, turtle, nt, json-ld."
 
@@ -99,7 +99,8 @@ def similarity(a: str, b: str, out_format: str, in_format: str | None, weight: f
               help="Clean vision-derived SECs (MANIAC) of tracking noise first, as sec classify --denoise.")
 @click.option("--from", "in_format", metavar="FORMAT", help=FROM_HELP)
 @click.option("--to", "out_format", metavar="FORMAT", help="Output format (default: from the output name).")
-@click.option("-q", "--quiet", is_flag=True, help="Print nothing on success.")
+@click.option("-q", "--quiet", is_flag=True, help="Print nothing on success, and no warnings.")
+@force_option
 @handle_errors
 def learn(files: tuple[str, ...], label: str | None, output: str, threshold: float | None,
           increment: float | None, match: float | None, seed: str, mode: str, denoise: bool,
@@ -185,6 +186,7 @@ class _Bar:
 @_weight_option
 @_roles_option
 @_mode_option
+@force_option
 @handle_errors
 def matrix(files: tuple[str, ...], png: str | None, csv_path: str | None, out_format: str, workers: int,
            in_format: str | None, title: str | None, weight: float, roles: bool | None, mode: str) -> None:

@@ -10,7 +10,9 @@ from typing import Any, Callable
 
 import click
 
-from ._common import handle_errors
+from ..terminal import escape
+
+from ._common import force_option, handle_errors, note_input, plural, warn
 
 
 def _geometry(value: str | None) -> dict[str, Any] | None:
@@ -49,7 +51,8 @@ def _geometry(value: str | None) -> dict[str, Any] | None:
 @click.option("--max-age", type=float, metavar="S",
               help="Pose streams: an entity whose latest pose is older than this is absent.")
 @click.option("--recover", is_flag=True, help="Read what is complete in a truncated or damaged log.")
-@click.option("-q", "--quiet", is_flag=True, help="No summary line on stderr.")
+@click.option("-q", "--quiet", is_flag=True, help="No summary line and no warnings on stderr.")
+@force_option
 @handle_errors
 def extract(log: str, output: str, out_format: str | None, topic: str, hand: tuple[str, ...],
             background: tuple[str, ...], min_duration: float, tolerance: float, geometry: str | None,
@@ -65,6 +68,7 @@ def extract(log: str, output: str, out_format: str | None, topic: str, hand: tup
     """
     from ..converters.mcap_extract import extract as run
 
+    note_input(log)
     shapes = _geometry(geometry)
     bar = None
     progress: Callable[[int, int], None] | None = None
@@ -81,23 +85,33 @@ def extract(log: str, output: str, out_format: str | None, topic: str, hand: tup
         progress = advance
 
     try:
-        sec = run(log, topic=topic, hand=hand, background=background, min_duration=min_duration,
-                  tolerance=tolerance, recover=recover, progress=progress, geometry=shapes, max_age=max_age)
+        if log == "-":  # a raw log on standard input: the reader needs a file it can seek in
+            from ..converters.registry import renamed_file
+            from ..document import MAX_BYTES
+            from ..errors import SecError
+            from ..stdin import as_file, read_stdin
+
+            with as_file(read_stdin(MAX_BYTES), ".mcap") as tmp:
+                try:
+                    sec = run(str(tmp), topic=topic, hand=hand, background=background, min_duration=min_duration,
+                              tolerance=tolerance, recover=recover, progress=progress, geometry=shapes,
+                              max_age=max_age)
+                except SecError as exc:
+                    raise renamed_file(exc, str(tmp), "-") from None
+        else:
+            sec = run(log, topic=topic, hand=hand, background=background, min_duration=min_duration,
+                      tolerance=tolerance, recover=recover, progress=progress, geometry=shapes, max_age=max_age)
     finally:
         if bar is not None:
             bar.__exit__(None, None, None)
     lost = sec.meta.get("source", {}).get("lost")
     if lost:
-        click.echo(f"sec: {log}: recovered the complete part: {lost['summary']}", err=True)
-    if output == "-":
-        from ..document import dumps
+        warn(f"recovered the complete part: {lost['summary']}", file=log, code="recovered")
+    from ..converters.registry import write
 
-        click.echo(dumps(sec), nl=False)
-    else:
-        from ..converters.registry import write
-
-        write(sec, output, out_format)
+    write(sec, output, out_format)
     if not quiet:
         frames = sec.meta.get("source", {}).get("frames")
-        click.echo(f"{log}: {frames} frames -> {sec.n_events} key events, {len(sec.nodes)} nodes, "
-                   f"{len(sec.rows)} rows" + ("" if output == "-" else f"; wrote {Path(output)}"), err=True)
+        click.echo(escape(f"{log}: {plural(frames or 0, 'frame')} -> {plural(sec.n_events, 'key event')}, "
+                          f"{plural(len(sec.nodes), 'node')}, {plural(len(sec.rows), 'row')}"
+                          + ("" if output == "-" else f"; wrote {Path(output)}")), err=True)

@@ -10,7 +10,8 @@ from typing import Any
 import click
 
 from ..errors import Diagnostic, InvalidSEC, Location, ReadError, SecError, Severity
-from ._common import EXIT_INVALID, EXIT_OK, EXIT_UNREADABLE, echo_diagnostics, handle_errors, progress, read_sec
+from ._common import (EXIT_INVALID, EXIT_OK, EXIT_UNREADABLE, echo_diagnostics, force_option, handle_errors, progress,
+                      read_sec)
 from .core import FORMAT_HELP
 
 
@@ -140,6 +141,7 @@ def classify(files: tuple[str, ...], models: tuple[str, ...], out_format: str, i
 @click.option("--title", help="Title above the table (default: the SEC's id and label).")
 @click.option("--informative", is_flag=True, help="Draw only the rows that change (SPEC section 5).")
 @click.option("--dpi", type=click.IntRange(min=20, max=600), default=120, show_default=True, help="PNG resolution.")
+@force_option
 @handle_errors
 def render(file: str, output: str, in_format: str | None, title: str | None, informative: bool, dpi: int) -> None:
     """Draw a SEC as in the paper's figure 1: the event-chain table and one graph per key event."""
