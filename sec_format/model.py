@@ -287,7 +287,8 @@ def _row_diagnostics(i: int, row: Row, ids: Mapping[str, int], seen: Mapping[fro
                               Location(pair=row.pair, event=bad, path=("rows", i, "relations"))))
     if len(rel) != length:
         what = "the events list" if from_events else "row 0"
-        out.append(Diagnostic("row-length", f"row {a}-{b} has {len(rel)} key events, {what} has {length}",
+        out.append(Diagnostic("row-length", f"row {a}-{b} has {len(rel)} key event{'s' if len(rel) != 1 else ''}, "
+                                            f"{what} has {length}",
                               Severity.ERROR, Location(pair=row.pair, path=("rows", i, "relations"))))
     return out
 
@@ -815,7 +816,10 @@ class SEC:
     # --------------------------------------------------------------- display
     def __repr__(self) -> str:
         name = f" {self.id!r}" if self.id else ""
-        return f"<SEC{name} {len(self._nodes)} nodes, {len(self._rows)} rows x {self.n_events} key events>"
+        from .terminal import plural
+
+        return (f"<SEC{name} {plural(len(self._nodes), 'node')}, {plural(len(self._rows), 'row')} x "
+                f"{plural(self.n_events, 'key event')}>")
 
     def table(self) -> str:
         """The SEC as a plain table, one line per row, as in the paper's figures."""

@@ -15,7 +15,7 @@ import os
 import re
 from typing import IO, Any
 
-__all__ = ["escape", "escape_lines", "json_text", "use_colour"]
+__all__ = ["escape", "escape_lines", "json_text", "use_colour", "plural"]
 
 # C0 (but tab and newline, handled by the callers), DEL, C1 (U+0080-U+009F, U+009B is CSI),
 # the bidirectional overrides and isolates ("Trojan source") and the line/paragraph separators
@@ -59,3 +59,8 @@ def use_colour(stream: IO[Any] | None = None, explicit: bool | None = None) -> b
         return bool(stream is not None and stream.isatty())
     except (AttributeError, ValueError):
         return False
+
+
+def plural(n: int, word: str, many: str | None = None) -> str:
+    """``1 row``, ``2 rows``, ``1 key event``, ``0 key events``."""
+    return f"{n} {word if n == 1 else (many or word + 's')}"

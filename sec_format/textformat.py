@@ -96,7 +96,7 @@ def loads_text(text: str, *, file: str | None = None) -> SEC:
         events = [Event(times[k] if times else None, frames[k] if frames else None) for k in range(n_events)]
     for lineno, row in rows:
         if len(row.relations) != n_events:
-            problems.append(Diagnostic("row-length", f"row {row.pair[0]}-{row.pair[1]} has {len(row.relations)} key events, the first row has {n_events}",
+            problems.append(Diagnostic("row-length", f"row {row.pair[0]}-{row.pair[1]} has {len(row.relations)} key event{'s' if len(row.relations) != 1 else ''}, the first row has {n_events}",
                                        Severity.ERROR, Location(file=file, line=lineno, pair=row.pair)))
     if problems:
         raise ReadError(problems)
@@ -127,7 +127,7 @@ def _numbers(headers: dict[str, tuple[int, str]], key: str, kind: type, n: int, 
                                    Severity.ERROR, Location(file=file, line=lineno)))
         return None
     if len(nums) != n:
-        problems.append(Diagnostic("text-syntax", f"{key}: {len(nums)} values for {n} key events", Severity.ERROR,
+        problems.append(Diagnostic("text-syntax", f"{key}: {len(nums)} value{'s' if len(nums) != 1 else ''} for {n} key event{'s' if n != 1 else ''}", Severity.ERROR,
                                    Location(file=file, line=lineno)))
         return None
     return nums

@@ -72,7 +72,8 @@ def test_bad_input_is_reported_and_the_rest_classified(runner: CliRunner) -> Non
     res = runner.invoke(cli, ["classify", "--format", "json", str(REC / "bad-truncated.json"), str(FUND / "hide.json")])
     assert res.exit_code == 2
     assert "bad-truncated.json:1:" in res.stderr and "invalid JSON" in res.stderr
-    assert [r["goal_category"] for r in json.loads(res.stdout)] == ["Hide"]
+    records = json.loads(res.stdout)  # the unreadable file is listed too, with its error (issue 10.28)
+    assert records[0]["error"]["code"] == "bad-json" and [r.get("goal_category") for r in records] == [None, "Hide"]
     assert "Traceback" not in res.output
 
 

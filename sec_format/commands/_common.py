@@ -21,7 +21,7 @@ from typing import Any, Callable, Iterable, TypeVar
 import click
 
 from ..errors import Diagnostic, InvalidSEC, Location, ReadError, SecError, Severity, UsageError, WriteError
-from ..terminal import escape, use_colour
+from ..terminal import escape, plural, use_colour
 
 EXIT_OK, EXIT_INVALID, EXIT_UNREADABLE = 0, 1, 2
 #: a command line that asks for something impossible (sysexits EX_USAGE)
@@ -123,11 +123,6 @@ def _flush_report() -> None:
         click.echo(f"{escape(_place())}: note: {' and '.join(parts)} more not shown "
                    f"(--max-errors {rep.max_errors}; 0 shows all) [max-errors]", err=True)
         rep.hidden_errors = rep.hidden_warnings = 0
-
-
-def plural(n: int, word: str, many: str | None = None) -> str:
-    """``1 row``, ``2 rows``, ``1 key event``, ``0 key events``."""
-    return f"{n} {word if n == 1 else (many or word + 's')}"
 
 
 def fail(message: str, code: int = EXIT_UNREADABLE, file: str | None = None, diag_code: str | None = None) -> None:
@@ -272,11 +267,38 @@ def echo(text: str, err: bool = False) -> None:
     click.echo(escape_lines(text), err=err)
 
 
+def _on_terminal() -> bool:
+    try:
+        return sys.stderr.isatty()
+    except (AttributeError, ValueError):
+        return False
+
+
 def progress(items: list[Any], label: str) -> Any:
     """A progress bar on a terminal, nothing otherwise."""
-    if sys.stderr.isatty() and len(items) > 1:
+    if _on_terminal() and len(items) > 1:
         return click.progressbar(items, label=label, file=sys.stderr)
     return _Plain(items)
+
+
+class steps:
+    """A progress bar over the ``n`` steps of one long job (read, compute, write) on a terminal.
+
+    ``with steps(2, "converting") as step: ...; step(); ...; step()``
+    """
+
+    def __init__(self, n: int, label: str) -> None:
+        self.bar = click.progressbar(length=n, label=label, file=sys.stderr) if _on_terminal() else None
+
+    def __enter__(self) -> Callable[[], None]:
+        if self.bar is None:
+            return lambda: None
+        bar = self.bar.__enter__()
+        return lambda: bar.update(1)
+
+    def __exit__(self, *exc: object) -> None:
+        if self.bar is not None:
+            self.bar.__exit__(None, None, None)
 
 
 class _Plain:

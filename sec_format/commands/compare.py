@@ -9,6 +9,7 @@ from typing import Any, Callable
 
 import click
 
+from ..terminal import escape, plural
 from ._common import force_option, handle_errors, progress, read_sec
 
 FROM_HELP = "Input format (default: from each file name): json, text, graphml, maniac, mcap, turtle, nt, json-ld."
@@ -77,7 +78,7 @@ def similarity(a: str, b: str, out_format: str, in_format: str | None, weight: f
     if verbose:
         click.echo("rows:")
         for r in rows:
-            click.echo(f"  {r['a']:>12} ~ {r['b']:<12} {r['similarity']:.3f}")
+            click.echo(f"  {escape(r['a']):>12} ~ {escape(r['b']):<12} {r['similarity']:.3f}")
         click.echo("key events: " + " ".join(f"{i}~{j}" for i, j in s.column_map))
 
 
@@ -137,9 +138,10 @@ def learn(files: tuple[str, ...], label: str | None, output: str, threshold: flo
     if not quiet:
         info = model.meta.get("learning", {})
         rows, cols = model.shape
-        click.echo(f"{output}: model {model.label or ''!s} from {len(secs)} observation{'s' if len(secs) != 1 else ''}: "
-                   f"{rows} rows x {cols} key events (dropped {info.get('dropped_rows', 0)} rows, "
-                   f"{info.get('dropped_columns', 0)} key events), {len(model.meta.get('anchors', []))} temporal anchors")
+        click.echo(f"{escape(output)}: model {escape(model.label or '')} from {plural(len(secs), 'observation')}: "
+                   f"{plural(rows, 'row')} x {plural(cols, 'key event')} (dropped "
+                   f"{plural(info.get('dropped_rows', 0), 'row')}, {plural(info.get('dropped_columns', 0), 'key event')}), "
+                   f"{plural(len(model.meta.get('anchors', [])), 'temporal anchor')}")
 
 
 def _write_csv(path: str, labels: list[str], matrix: Any) -> None:
@@ -215,9 +217,10 @@ def matrix(files: tuple[str, ...], png: str | None, csv_path: str | None, out_fo
     if png or csv_path:
         for p in (csv_path, png):
             if p:
-                click.echo(f"{p}: {len(secs)} x {len(secs)} similarity matrix")
+                click.echo(f"{escape(p)}: {len(secs)} x {len(secs)} similarity matrix")
         return
-    width = max(len(x) for x in labels)
+    shown = [escape(x) for x in labels]
+    width = max(len(x) for x in shown)
     click.echo(" " * width + " " + " ".join(f"{i:>5}" for i in range(len(labels))))
-    for i, (lab, row) in enumerate(zip(labels, m.tolist())):
+    for i, (lab, row) in enumerate(zip(shown, m.tolist())):
         click.echo(f"{lab:>{width}} " + " ".join(f"{v:5.2f}" for v in row) + f"  [{i}]")

@@ -10,7 +10,7 @@ import click
 from ..errors import Diagnostic, InvalidSEC, ReadError, SecError, UsageError
 from ..terminal import escape, json_text, use_colour
 from ._common import (EXIT_INVALID, EXIT_OK, EXIT_UNREADABLE, echo_diagnostics, force_option, handle_errors, plural,
-                      progress, read_sec, warn)
+                      progress, read_sec, steps, warn)
 
 FORMAT_HELP = "json, text, graphml, maniac, mcap, turtle, nt, json-ld (default: from the file name)"
 
@@ -175,16 +175,19 @@ def convert(source: str, target: str, in_format: str | None, out_format: str | N
 
     fmt = get_format(out_format) if out_format else (get_format("graphml") if split else detect(target, for_writing=True))
     opts = check_options(parse_pairs(options), fmt.writer_options, f"{fmt.name} writer")  # before the reading
-    sec = read_sec(source, in_format)
-    if split:
-        opts["split"] = True
-    if fmt.name == "text":
-        lost = text_losses(sec)
-        if lost:
-            warn(f"the text table leaves out {', '.join(lost)} of {source}", file=target, code="text-loses")
-    try:
-        write(sec, target, fmt.name, **opts)
-    except SecError as exc:
-        raise exc.with_file(target) from None
+    with steps(2, "converting") as step:
+        sec = read_sec(source, in_format)
+        step()
+        if split:
+            opts["split"] = True
+        if fmt.name == "text":
+            lost = text_losses(sec)
+            if lost:
+                warn(f"the text table leaves out {', '.join(lost)} of {source}", file=target, code="text-loses")
+        try:
+            write(sec, target, fmt.name, **opts)
+        except SecError as exc:
+            raise exc.with_file(target) from None
+        step()
     if target != "-" or not sys.stdout.isatty():
         click.echo(f"{escape(source)} -> {escape(target)} ({fmt.name})", err=True)

@@ -18,6 +18,7 @@ from typing import Any
 
 import click
 
+from ..terminal import plural
 from ._common import handle_errors
 
 
@@ -53,7 +54,8 @@ def _fundamental_demo(out: Path, colour: bool) -> int:
         back = load(path)
         errors = [d for d in iter_errors(back, file=str(path)) if d.is_error]
         failures += bool(errors)
-        click.echo(f"== {path}: {'valid' if not errors else f'INVALID ({len(errors)} errors)'}")
+        verdict = "valid" if not errors else f"INVALID ({plural(len(errors), 'error')})"
+        click.echo(f"== {path}: {verdict}")
         click.echo(render_table(back, colour), color=colour)
         click.echo()
     click.echo(f"wrote {len(fundamental_secs())} SEC documents to {out}/")

@@ -16,6 +16,7 @@ from typing import Any, cast
 
 import click
 
+from ..terminal import escape, json_text
 from ._common import EXIT_INVALID, EXIT_OK, EXIT_USAGE, error_line, fail, handle_errors, note_input, read_sec
 
 _RDF_EXTENSIONS = {".ttl": "turtle", ".nt": "nt", ".jsonld": "json-ld", ".json-ld": "json-ld", ".rdf": "xml",
@@ -150,24 +151,25 @@ def _data_graphs(files: tuple[str, ...]) -> list[Any]:
     return graphs
 
 
-def _cell(value: Any) -> str:
+def _cell(value: Any, terminal: bool = True) -> str:
+    """A value as text; on a terminal with its control characters escaped."""
     if value is None:
         return ""
     if isinstance(value, bool):
         return "true" if value else "false"
-    return str(value)
+    return escape(value) if terminal else str(value)
 
 
 def _render(rows: list[dict[str, Any]], fmt: str) -> str:
     if fmt == "json":
-        return json.dumps(rows, indent=2, ensure_ascii=False) + "\n"
+        return json_text(rows, indent=2) + "\n"
     columns = list(rows[0]) if rows else []
     if fmt == "csv":
         buf = io.StringIO()
         writer = csv.writer(buf, lineterminator="\n")
         writer.writerow(columns)
         for r in rows:
-            writer.writerow([_cell(r[c]) for c in columns])
+            writer.writerow([_cell(r[c], sys.stdout.isatty()) for c in columns])
         return buf.getvalue()
     if not rows:
         return "(no results)\n"

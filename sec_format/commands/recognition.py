@@ -2,16 +2,16 @@
 
 from __future__ import annotations
 
-import json
 import sys
 from pathlib import Path
 from typing import Any
 
 import click
 
-from ..errors import Diagnostic, InvalidSEC, Location, ReadError, SecError, Severity
+from ..errors import Diagnostic, InvalidSEC, Location, ReadError, SecError, Severity, UsageError
+from ..terminal import escape, json_text
 from ._common import (EXIT_INVALID, EXIT_OK, EXIT_UNREADABLE, echo_diagnostics, force_option, handle_errors, progress,
-                      read_sec)
+                      read_sec, steps)
 from .core import FORMAT_HELP
 
 
@@ -99,20 +99,25 @@ def classify(files: tuple[str, ...], models: tuple[str, ...], out_format: str, i
     model_secs = _load_models(models) if models else None
     worst = EXIT_OK
     secs: list[tuple[str, Any]] = []
+    order: list[tuple[str, Diagnostic | None]] = []  # each file in turn: None if read, else its first error
     with progress(list(files), "reading") as items:
         for path in items:
             try:
                 secs.append((path, read_sec(path, in_format)))
+                order.append((path, None))
+                continue
+            except UsageError:
+                raise
             except ReadError as exc:
-                echo_diagnostics(exc.with_file(path).diagnostics)
-                worst = max(worst, EXIT_UNREADABLE)
+                diags, status = list(exc.with_file(path).diagnostics), EXIT_UNREADABLE
             except InvalidSEC as exc:
-                echo_diagnostics(exc.with_file(path).diagnostics)
-                worst = max(worst, EXIT_INVALID)
+                diags, status = list(exc.with_file(path).diagnostics), EXIT_INVALID
             except (ValueError, OSError) as exc:
                 msg = f"{exc.strerror or exc}" if isinstance(exc, OSError) else str(exc)
-                echo_diagnostics([Diagnostic("unreadable", msg, Severity.ERROR, Location(file=path))])
-                worst = max(worst, EXIT_UNREADABLE)
+                diags, status = [Diagnostic("unreadable", msg, Severity.ERROR, Location(file=path))], EXIT_UNREADABLE
+            echo_diagnostics(diags)
+            worst = max(worst, status)
+            order.append((path, next((d for d in diags if d.is_error), diags[0])))
     results: list[Any]
     if workers == 1:
         results = []
@@ -124,12 +129,13 @@ def classify(files: tuple[str, ...], models: tuple[str, ...], out_format: str, i
         results = classify_many([s for _, s in secs], model_secs, workers=workers, prototypes=not no_prototypes,
                                 denoise=denoise, match_mode=match_mode)
     if out_format == "json":
-        click.echo(json.dumps([_record(p, r, model_secs is not None) for (p, _), r in zip(secs, results)],
-                              indent=2, ensure_ascii=False))
+        done = iter([_record(p, r, model_secs is not None) for (p, _), r in zip(secs, results)])
+        records = [next(done) if err is None else {"path": p, "error": err.to_dict()} for p, err in order]
+        click.echo(json_text(records, indent=2))
     else:
         for (path, _), r in zip(secs, results):
             for line in _line(path, r, explain):
-                click.echo(line)
+                click.echo(escape(line))
     sys.exit(worst)
 
 
@@ -147,11 +153,14 @@ def render(file: str, output: str, in_format: str | None, title: str | None, inf
     """Draw a SEC as in the paper's figure 1: the event-chain table and one graph per key event."""
     from ..drawing import render as draw
 
-    sec = read_sec(file, in_format)
-    if informative:
-        sec = sec.informative()
-    try:
-        draw(sec, output, title=title, dpi=dpi)
-    except SecError as exc:
-        raise exc.with_file(output) from None
+    with steps(2, "rendering") as step:
+        sec = read_sec(file, in_format)
+        if informative:
+            sec = sec.informative()
+        step()
+        try:
+            draw(sec, output, title=title, dpi=dpi)
+        except SecError as exc:
+            raise exc.with_file(output) from None
+        step()
     click.echo(f"{file} -> {output}", err=True)
