@@ -738,12 +738,7 @@ def _role_for(nid: str, data: Mapping[str, Any]) -> tuple[str, str | None]:
     if isinstance(role, str) and role.lower() in ROLES:
         return role.lower(), label
     for text in ([label] if label else []) + [nid]:
-        low = text.lower().replace(" ", "_")
-        guess = infer_role(low)
-        if guess == "object" and (low.endswith("hand") or low.startswith("hand")):
-            guess = "hand"
-        if guess == "object" and low in ("table", "floor"):
-            guess = "background"
+        guess = infer_role(text)  # the one inference, shared with sec extract and the text table
         if guess != "object":
             return guess, label
     return "object", label

@@ -144,9 +144,8 @@ def _roles(entities: Iterable[str], meta_roles: Mapping[str, str], hand: Iterabl
     hands, grounds = set(hand), set(background)
     if hands & grounds:
         raise ValueError(f"{', '.join(sorted(hands & grounds))} given as both hand and background")
-    given = bool(meta_roles or hands or grounds)
     out = {}
-    for n in entities:
+    for n in entities:  # each source decides only the entities it names; the rest are inferred
         if n in hands:
             out[n] = "hand"
         elif n in grounds:
@@ -154,7 +153,7 @@ def _roles(entities: Iterable[str], meta_roles: Mapping[str, str], hand: Iterabl
         elif n in meta_roles:
             out[n] = meta_roles[n]
         else:
-            out[n] = "object" if given else infer_role(n)
+            out[n] = infer_role(n)
     return out
 
 

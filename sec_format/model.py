@@ -12,6 +12,7 @@ that shares what it did not change, so copies are cheap.
 from __future__ import annotations
 
 import operator
+import re
 from dataclasses import dataclass, field, replace
 from itertools import chain
 from typing import TYPE_CHECKING, Any, Iterable, Mapping, NamedTuple, Sequence, overload
@@ -840,12 +841,29 @@ class SEC:
         return from_document(doc)
 
 
+_WORD_SPLIT = re.compile(r"[^a-z]+")
+_BACKGROUND_WORDS = frozenset(("background", "ground", "table", "floor"))
+
+
 def infer_role(node_id: str) -> str:
-    """The role suggested by a conventional id: ``H``/``hand*`` a hand, ``G``/``background``/``ground`` background."""
-    low = node_id.lower()
-    if low in ("h", "hand") or (low.startswith("hand") and low[4:].lstrip("_-").isdigit()) or low in ("lefthand", "righthand", "left_hand", "right_hand"):
+    """The role a conventional id or label suggests; the one inference every reader shares.
+
+    A hand: ``H``, or a name with the word ``hand`` (``hand``, ``hand2``, ``left_hand``,
+    ``lefthand``, ``Right Hand``; not ``handle``). The background: ``G``, or a name
+    with the word ``background``, ``ground``, ``table`` or ``floor`` (``kitchen_table``).
+    Everything else is an object. Explicit roles (a ``nodes:`` header, ``--hand``,
+    ``--background``, a ``role`` attribute) always override this guess, each only
+    for the nodes it names.
+    """
+    low = node_id.strip().lower()
+    if low == "h":
         return "hand"
-    if low in ("g", "background", "ground"):
+    if low == "g":
+        return "background"
+    words = [w for w in _WORD_SPLIT.split(low) if w]
+    if "hand" in words or "hands" in words or low.endswith("hand"):
+        return "hand"
+    if _BACKGROUND_WORDS.intersection(words):
         return "background"
     return "object"
 

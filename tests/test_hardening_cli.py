@@ -191,3 +191,37 @@ def test_shell_completion_works_as_documented() -> None:
     out = subprocess.run([sys.executable, "-c", "import sys; from sec_format.cli import main; sys.argv[0] = 'sec'; main()"],
                          env=env, capture_output=True, text=True, timeout=60)
     assert "_sec_completion" in out.stdout and "complete " in out.stdout
+
+
+# ------------------------------------------------------------------ 21. one role inference
+@pytest.mark.parametrize("name, role", [
+    ("H", "hand"), ("hand", "hand"), ("hand2", "hand"), ("left_hand", "hand"), ("RightHand", "hand"),
+    ("Right Hand", "hand"), ("handle", "object"), ("G", "background"), ("table", "background"),
+    ("kitchen_table", "background"), ("Floor", "background"), ("tablecloth", "object"), ("cup", "object"),
+])
+def test_one_role_inference(name: str, role: str) -> None:
+    from sec_format.model import infer_role
+
+    assert infer_role(name) == role
+
+
+def test_extract_options_override_only_what_they_name_and_readers_agree(tmp_path: Path) -> None:
+    from sec_format.converters.mcap_extract import _roles
+
+    ents = ["hand", "cup", "table", "handle"]
+    inferred = {"hand": "hand", "cup": "object", "table": "background", "handle": "object"}
+    assert _roles(ents, {}, [], [], "x.mcap") == inferred
+    assert _roles(ents, {}, [], ["cup"], "x.mcap") == {**inferred, "cup": "background"}
+    assert _roles(ents, {}, ["handle"], [], "x.mcap") == {**inferred, "handle": "hand"}
+    assert _roles(ents, {"cup": "tool"}, [], ["table"], "x.mcap") == {**inferred, "cup": "tool"}
+    # the text table and foreign GraphML infer the same roles from the same names
+    text = tmp_path / "t.sec"
+    text.write_text("hand cup N T\ncup table T T\nhandle table N T\n")
+    graphml = tmp_path / "g.graphml"
+    import networkx as nx
+
+    g = nx.Graph()
+    g.add_edges_from([("hand", "cup"), ("cup", "table"), ("handle", "table")])
+    nx.write_graphml(g, graphml)
+    for path in (text, graphml):
+        assert {n.id: n.role for n in sf.read(path).nodes} == {k: v for k, v in inferred.items()}, path
