@@ -20,6 +20,7 @@ import time
 from pathlib import Path
 
 import sec_format as sf
+from sec_format.document import to_document
 from sec_format.validation import iter_errors
 
 from _common import best
@@ -98,7 +99,7 @@ def bench_load_dump(tmp: Path) -> None:
 
 
 def bench_validate() -> None:
-    docs = [small_manipulation(s).to_dict() for s in range(200)]
+    docs = [to_document(small_manipulation(s)) for s in range(200)]
     texts = [json.dumps(d) for d in docs]
     n = 10_000
     t0 = time.perf_counter()

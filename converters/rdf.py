@@ -33,6 +33,7 @@ import rdflib
 from rdflib import RDF, XSD, Literal, Namespace, URIRef
 from rdflib.term import Identifier
 
+from ..document import from_document, to_document
 from ..errors import Location, ReadError
 from ..model import SEC
 
@@ -102,7 +103,7 @@ def _claimed_class(name: str) -> URIRef | None:
 
 def sec_to_graph(sec: SEC, graph: rdflib.Graph | None = None, *, base: str | None = None) -> rdflib.Graph:
     """The SEC as RDF instance data (added to ``graph`` if given)."""
-    doc = sec.to_dict()
+    doc = to_document(sec)
     g = graph if graph is not None else rdflib.Graph()
     g.bind("sec", SEC_NS)
     d = base or document_iri(doc)
@@ -387,7 +388,7 @@ def _chains(g: rdflib.Graph) -> list[Identifier]:
 
 def graphs_to_secs(g: rdflib.Graph) -> list[SEC]:
     """Every event chain (prototypes excepted) of ``g`` as a SEC, in IRI order."""
-    return [SEC.from_dict(_document(g, c)) for c in _chains(g)]
+    return [from_document(_document(g, c)) for c in _chains(g)]
 
 
 def graph_to_sec(g: rdflib.Graph) -> SEC:
@@ -395,7 +396,7 @@ def graph_to_sec(g: rdflib.Graph) -> SEC:
     chains = _chains(g)
     if len(chains) != 1:
         raise ReadError(f"expected one sec:EventChain in the RDF data, found {len(chains)}")
-    return SEC.from_dict(_document(g, chains[0]))
+    return from_document(_document(g, chains[0]))
 
 
 def dumps_rdf(sec: SEC, format: str = "turtle") -> str:

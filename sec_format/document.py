@@ -16,7 +16,7 @@ from typing import IO, Any, Mapping
 
 from .atomic import atomic_file, atomic_write  # the one mechanism every writer uses (re-exported here)
 from .errors import Diagnostic, InvalidSEC, Location, ReadError, Severity
-from .model import _NO_EXTRA, SEC, Annotation, Event, Node, Pose, Row, Trajectory
+from .model import _NO_EXTRA, SEC, Annotation, Event, Node, Pose, Row, Trajectory, _annotation_diagnostics, _structure_diagnostics
 from .relations import only_letters, parse_relations
 
 __all__ = [
@@ -439,10 +439,8 @@ def from_document(doc: Any) -> SEC:
     try:
         return _build(doc)
     except (_Bad, InvalidSEC, ValueError, TypeError, KeyError, AttributeError):
-        pass  # the validator explains every problem, not only the first
-    from .validation import iter_errors
-
-    errors = [d for d in iter_errors(doc, rules=()) if d.is_error]
+        pass  # explain every problem, not only the first
+    errors = [d for d in explain(doc)[0] if d.is_error]
     if not errors:  # the fast reader and the schema disagree: report, never accept silently
         errors = [Diagnostic("invalid", "the document is not a valid SEC", Severity.ERROR, Location())]
     raise InvalidSEC(errors)
@@ -466,3 +464,24 @@ def _build_unchecked(doc: Mapping[str, Any]) -> SEC:
     anns = [_annotation(a) for a in doc.get("annotations", [])]
     return SEC(nodes, rows, events, anns, id=doc.get("id"), label=doc.get("label"),
                manipulation=doc.get("manipulation"), meta=doc.get("meta"), _check=False)
+
+
+def explain(doc: Any) -> tuple[list[Diagnostic], SEC | None]:
+    """Every problem of JSON data as a SEC document: the schema's, else the chain's structure.
+
+    Returns the diagnostics and, when the schema accepts the document, its typed
+    (unchecked) SEC. Used by :func:`from_document` and by the validator.
+    """
+    from .schema import schema_diagnostics
+
+    problems = schema_diagnostics(doc)
+    if problems:
+        return problems, None
+    sec = document_parts(doc)
+    n_events = len(doc["events"]) if "events" in doc else None
+    problems = _structure_diagnostics(sec.nodes, sec.rows, n_events)
+    ids = {n.id for n in sec.nodes}
+    k = n_events if n_events is not None else (len(sec.rows[0].relations) if sec.rows else 0)
+    for i, ann in enumerate(sec.annotations):
+        problems.extend(_annotation_diagnostics(ann, i, ids, k))
+    return problems, sec

@@ -827,19 +827,6 @@ class SEC:
         width = max((len(f"{a}-{b}") for a, b in (r.pair for r in self._rows)), default=0)
         return "\n".join(f"{(r.pair[0] + '-' + r.pair[1]).ljust(width)}  {' '.join(r.relations)}" for r in self._rows)
 
-    def to_dict(self) -> dict[str, Any]:
-        """The canonical JSON document (SPEC 8.1) as Python data."""
-        from .document import to_document
-
-        return to_document(self)
-
-    @classmethod
-    def from_dict(cls, doc: Mapping[str, Any]) -> "SEC":
-        """A SEC from a JSON document; raises :class:`InvalidSEC` with every problem found."""
-        from .document import from_document
-
-        return from_document(doc)
-
 
 _WORD_SPLIT = re.compile(r"[^a-z]+")
 _BACKGROUND_WORDS = frozenset(("background", "ground", "table", "floor"))

@@ -9,64 +9,14 @@ of a primitive and of a claimed manipulation plug in there).
 
 from __future__ import annotations
 
-import json
-from functools import cache
-from typing import TYPE_CHECKING, Any, Iterator, Sequence
+from typing import Any, Iterator, Sequence
 
+from .document import explain, quick_build
 from .errors import Diagnostic, InvalidSEC, Location, Severity
-from .model import SEC, _annotation_diagnostics, _structure_diagnostics
-
-if TYPE_CHECKING:
-    import jsonschema
+from .model import SEC
+from .schema import schema, schema_diagnostics as _schema_diagnostics, schema_validator  # noqa: F401 (re-exported)
 
 __all__ = ["iter_errors", "validate", "is_valid", "schema", "schema_validator", "structural_warnings"]
-
-
-@cache
-def schema(name: str = "sec") -> dict[str, Any]:
-    """A JSON Schema shipped in ``schemas/`` (``sec`` is the SEC document)."""
-    from importlib import resources
-
-    text = resources.files("sec_format.schema_files").joinpath(f"{name}.schema.json").read_text(encoding="utf-8")
-    return json.loads(text)
-
-
-@cache
-def schema_validator(name: str = "sec") -> "jsonschema.protocols.Validator":
-    """A compiled Draft 2020-12 validator for a shipped schema."""
-    from jsonschema import Draft202012Validator
-
-    s = schema(name)
-    Draft202012Validator.check_schema(s)
-    return Draft202012Validator(s)
-
-
-def _schema_diagnostics(doc: Any) -> list[Diagnostic]:
-    out = []
-    from jsonschema.exceptions import best_match
-
-    for err in schema_validator().iter_errors(doc):
-        best = best_match([err]) or err  # the most specific reason inside oneOf/anyOf
-        path = tuple(best.absolute_path)
-        loc = Location(path=path)
-        if len(path) >= 2 and path[0] == "rows" and isinstance(doc, dict):
-            try:
-                pair = doc["rows"][path[1]]["pair"]
-                if isinstance(pair, list) and len(pair) == 2 and all(isinstance(p, str) for p in pair):
-                    loc = Location(pair=(pair[0], pair[1]), path=path)
-            except (LookupError, TypeError):
-                pass
-        msg = best.message
-        instance = best.instance
-        if path and path[-1] == "relations" and isinstance(instance, str):
-            k = next((i for i, c in enumerate(instance) if c not in "ANT"), 0)
-            out.append(Diagnostic("bad-relation", f"relation {instance[k:k + 1]!r} at key event {k} is not one of A, N, T",
-                                  Severity.ERROR, Location(pair=loc.pair, event=k, path=path)))
-            continue
-        if len(msg) > 200:
-            msg = msg[:197] + "..."
-        out.append(Diagnostic("schema", msg, Severity.ERROR, loc))
-    return out
 
 
 def structural_warnings(sec: SEC) -> Iterator[Diagnostic]:
@@ -102,8 +52,6 @@ def _iter(doc_or_sec: Any, rules: Sequence[str] | None, warnings: bool) -> Itera
     if isinstance(doc_or_sec, SEC):
         sec = doc_or_sec
     else:
-        from .document import quick_build
-
         try:  # the fast reader accepts exactly what the schema and the structure checks accept
             built = quick_build(doc_or_sec)
         except InvalidSEC:
@@ -111,23 +59,12 @@ def _iter(doc_or_sec: Any, rules: Sequence[str] | None, warnings: bool) -> Itera
         if built is not None:
             yield from _iter(built, rules, warnings)
             return
-        problems = _schema_diagnostics(doc_or_sec)
+        problems, sec = explain(doc_or_sec)
         if problems:
             yield from problems
-            return
-        from .document import document_parts
-
-        sec = document_parts(doc_or_sec)
-        n_events = len(doc_or_sec["events"]) if "events" in doc_or_sec else None
-        problems = _structure_diagnostics(sec.nodes, sec.rows, n_events)
-        ids = {n.id for n in sec.nodes}
-        k = n_events if n_events is not None else (len(sec.rows[0].relations) if sec.rows else 0)
-        for i, ann in enumerate(sec.annotations):
-            problems.extend(_annotation_diagnostics(ann, i, ids, k))
-        if problems:
-            yield from problems
-            if any(p.is_error for p in problems):
+            if sec is None or any(p.is_error for p in problems):
                 return
+        assert sec is not None
     if warnings:
         yield from structural_warnings(sec)
     from .rules import run_rules

@@ -10,6 +10,7 @@ import pytest
 
 import sec_format as sf
 from sec_format import SEC, Annotation, Event, InvalidSEC, Node, Pose, Trajectory
+from sec_format.document import from_document, to_document
 
 FUND = Path(__file__).parent / "data" / "fundamental"
 
@@ -199,7 +200,7 @@ def test_annotations_full_round_through_dict() -> None:
                      trajectory=Trajectory("circular", False, 0.2, None, (0, 0, 0), (1, 1, 1)), hand_shape="point",
                      extra={"force": 2.5})
     s = SEC.from_rows({"hand,cup": "NTN"}, events=[Event(0.0), Event(1.25, 30), Event(4.8)], annotations=[ann])
-    assert SEC.from_dict(s.to_dict()) == s
+    assert from_document(to_document(s)) == s
 
 
 def test_ontology_prototypes_are_the_printed_figure(six: dict[str, SEC]) -> None:

@@ -13,6 +13,7 @@ import rdflib
 from click.testing import CliRunner
 
 from sec_format import ontology as O
+from sec_format.document import from_document
 from sec_format.commands.ontology import ontology, query
 
 STIR_DOC = {
@@ -68,7 +69,7 @@ def test_data_files(runner: CliRunner, tmp_path: Path) -> None:
     from sec_format.model import SEC
 
     ttl = tmp_path / "stir.ttl"
-    write_rdf(SEC.from_dict(STIR_DOC), ttl)
+    write_rdf(from_document(STIR_DOC), ttl)
     res = runner.invoke(query, [q, "-d", str(ttl), "--format", "json"])
     assert json.loads(res.output) == [{"chain": "stir-01", "shape": "point"}]
 

@@ -20,6 +20,7 @@ from sec_format.converters.rdf import (
     secs_to_graph,
     write_rdf,
 )
+from sec_format.document import from_document, to_document
 from sec_format.errors import ReadError
 from sec_format.model import SEC
 
@@ -52,7 +53,7 @@ STIR = {
 
 @pytest.fixture(scope="module")
 def stir() -> SEC:
-    return SEC.from_dict(STIR)
+    return from_document(STIR)
 
 
 @pytest.fixture(scope="module")
@@ -69,7 +70,7 @@ def _conforms(data: rdflib.Graph, shapes: rdflib.Graph) -> tuple[bool, str]:
 def test_round_trip_is_lossless(stir: SEC, fmt: str) -> None:
     back = loads_rdf(dumps_rdf(stir, fmt), fmt)
     assert back == stir
-    assert back.to_dict() == stir.to_dict()
+    assert to_document(back) == to_document(stir)
 
 
 def test_round_trip_of_the_fundamental_secs(data_dir: Path) -> None:
