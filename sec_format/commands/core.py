@@ -189,5 +189,5 @@ def convert(source: str, target: str, in_format: str | None, out_format: str | N
         except SecError as exc:
             raise exc.with_file(target) from None
         step()
-    if target != "-" or not sys.stdout.isatty():
+    if target != "-":
         click.echo(f"{escape(source)} -> {escape(target)} ({fmt.name})", err=True)
