@@ -104,22 +104,13 @@ def atomic_file(path: str | os.PathLike[str]) -> Iterator[IO[bytes]]:
         return
     if target.is_dir():
         raise WriteError("is a folder; give a file name", Location(file=name))
-    directory = target.parent
-    clean_stale(directory, target.name)
-    try:
-        fd, tmp, lock = _locked_temp(directory, target.name, folder=False)
-    except OSError as exc:
-        raise _write_error(name, exc) from exc
+    fd, tmp, lock = _begin(name, target, folder=False)
     try:
         with os.fdopen(fd, "wb") as fh:
             yield fh
             fh.flush()
             os.fsync(fh.fileno())
-        try:
-            mode = stat.S_IMODE(os.stat(target).st_mode)
-        except FileNotFoundError:
-            mode = 0o666 & ~current_umask()
-        os.chmod(tmp, mode)
+        os.chmod(tmp, _mode(target, 0o666))
         os.replace(tmp, target)
     except BaseException as exc:
         with contextlib.suppress(OSError):
@@ -169,20 +160,11 @@ def atomic_folder(path: str | os.PathLike[str]) -> Iterator[Path]:
         raise WriteError("exists and is not a folder", Location(file=name))
     for check in list(_GUARDS):
         check(name, target, True)
-    directory = target.parent
-    clean_stale(directory, target.name)
-    try:
-        _, tmp, lock = _locked_temp(directory, target.name, folder=True)
-    except OSError as exc:
-        raise _write_error(name, exc) from exc
+    _, tmp, lock = _begin(name, target, folder=True)
     built = Path(tmp)
     try:
         yield built
-        try:
-            mode = stat.S_IMODE(os.stat(target).st_mode)
-        except FileNotFoundError:
-            mode = 0o777 & ~current_umask()
-        os.chmod(built, mode)
+        os.chmod(built, _mode(target, 0o777))
         _swap_in(built, target)
     except BaseException as exc:
         shutil.rmtree(built, ignore_errors=True)
@@ -191,6 +173,23 @@ def atomic_folder(path: str | os.PathLike[str]) -> Iterator[Path]:
         raise
     finally:
         os.close(lock)
+
+
+def _begin(name: str, target: Path, folder: bool) -> tuple[int, str, int]:
+    """Clean up after dead writers of ``target``, then a locked temporary file or folder beside it."""
+    clean_stale(target.parent, target.name)
+    try:
+        return _locked_temp(target.parent, target.name, folder)
+    except OSError as exc:
+        raise _write_error(name, exc) from exc
+
+
+def _mode(target: Path, base: int) -> int:
+    """The mode of the existing ``target``, else ``base`` less the umask."""
+    try:
+        return stat.S_IMODE(os.stat(target).st_mode)
+    except FileNotFoundError:
+        return base & ~current_umask()
 
 
 def _write_error(name: str, exc: OSError) -> WriteError:

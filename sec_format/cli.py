@@ -36,7 +36,7 @@ def _usage_exit(exc: click.UsageError) -> click.UsageError:
     from .commands._common import EXIT_USAGE
     from .terminal import escape
 
-    exc.exit_code = EXIT_USAGE
+    setattr(exc, "exit_code", EXIT_USAGE)  # this instance only: click's class default is 2
 
     def show(file: Any = None) -> None:
         ctx = exc.ctx

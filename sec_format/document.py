@@ -11,7 +11,6 @@ import json
 import os
 import re
 from itertools import chain
-from pathlib import Path
 from typing import IO, Any, Mapping
 
 from .atomic import atomic_file, atomic_write  # the one mechanism every writer uses (re-exported here)

@@ -14,7 +14,7 @@ from typing import Any, Iterator, Sequence
 from .document import explain, quick_build
 from .errors import Diagnostic, InvalidSEC, Location, Severity
 from .model import SEC
-from .schema import schema, schema_diagnostics as _schema_diagnostics, schema_validator  # noqa: F401 (re-exported)
+from .schema import schema, schema_validator
 
 __all__ = ["iter_errors", "validate", "is_valid", "schema", "schema_validator", "structural_warnings"]
 
@@ -59,12 +59,13 @@ def _iter(doc_or_sec: Any, rules: Sequence[str] | None, warnings: bool) -> Itera
         if built is not None:
             yield from _iter(built, rules, warnings)
             return
-        problems, sec = explain(doc_or_sec)
+        problems, parts = explain(doc_or_sec)
         if problems:
             yield from problems
-            if sec is None or any(p.is_error for p in problems):
+            if parts is None or any(p.is_error for p in problems):
                 return
-        assert sec is not None
+        assert parts is not None
+        sec = parts
     if warnings:
         yield from structural_warnings(sec)
     from .rules import run_rules

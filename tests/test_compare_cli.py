@@ -95,8 +95,9 @@ def test_learn_options_and_text_output(runner: CliRunner, tmp_path: Path) -> Non
     out = tmp_path / "model.sec"
     r = runner.invoke(cli, ["learn", PUT, *NOISY, "-o", str(out), "--threshold", "0", "-q"])
     assert r.exit_code == 0, r.output
-    assert r.stdout == ""
-    assert "does not keep" in r.stderr and "confidences" in r.stderr
+    assert r.stdout == "" and r.stderr == ""  # --quiet: no summary, no warnings (issue 10.13)
+    r = runner.invoke(cli, ["learn", PUT, *NOISY, "-o", str(out), "--threshold", "0", "--force"])
+    assert "does not keep" in r.stderr and "confidences" in r.stderr and "[text-loses]" in r.stderr
     from sec_format.textformat import load_text
 
     pairs = {frozenset(row.pair) for row in load_text(out).rows}

@@ -3,7 +3,6 @@ concurrent folder swaps, the umask, the option parser, the one error-line form a
 
 from __future__ import annotations
 
-import fcntl
 import json
 import os
 import re
@@ -19,7 +18,6 @@ from click.testing import CliRunner
 
 import sec_format as sf
 from sec_format.atomic import atomic_file, atomic_folder, clean_stale
-from sec_format.cli import cli
 from sec_format.commands._common import EXIT_CODES
 from sec_format.converters.registry import write
 from sec_format.errors import UsageError, WriteError

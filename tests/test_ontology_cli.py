@@ -66,7 +66,6 @@ def test_data_files(runner: CliRunner, tmp_path: Path) -> None:
     assert json.loads(res.output) == [{"chain": "stir-01", "shape": "point"}]
     # the same data given as Turtle
     from sec_format.converters.rdf import write_rdf
-    from sec_format.model import SEC
 
     ttl = tmp_path / "stir.ttl"
     write_rdf(from_document(STIR_DOC), ttl)

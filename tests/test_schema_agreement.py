@@ -18,7 +18,8 @@ from hypothesis import strategies as st
 
 from sec_format.document import quick_build
 from sec_format.errors import InvalidSEC
-from sec_format.validation import _schema_diagnostics, iter_errors
+from sec_format.schema import schema_diagnostics as _schema_diagnostics
+from sec_format.validation import iter_errors
 
 DATA = Path(__file__).parent / "data"
 

@@ -20,7 +20,7 @@ from typing import Any, Callable, Iterable, TypeVar
 
 import click
 
-from ..errors import Diagnostic, InvalidSEC, Location, ReadError, SecError, Severity, UsageError, WriteError
+from ..errors import Diagnostic, Location, ReadError, SecError, Severity, UsageError, WriteError
 from ..terminal import escape, plural, use_colour
 
 EXIT_OK, EXIT_INVALID, EXIT_UNREADABLE = 0, 1, 2
@@ -178,6 +178,14 @@ def _refuse_inputs(name: str, target: Path, folder: bool) -> None:
                              code="output-is-input")
 
 
+def exit_code(exc: SecError) -> int:
+    """The documented exit code of a toolkit exception (InvalidSEC and the rest: 1)."""
+    for cls, code in ((UsageError, EXIT_USAGE), (WriteError, EXIT_CANTWRITE), (ReadError, EXIT_UNREADABLE)):
+        if isinstance(exc, cls):
+            return code
+    return EXIT_INVALID
+
+
 def handle_errors(fn: F) -> F:
     """Turn the toolkit's exceptions into error lines and exit codes; tracebacks only with --debug.
 
@@ -200,26 +208,11 @@ def handle_errors(fn: F) -> F:
         except (click.exceptions.Exit, click.ClickException, click.Abort, SystemExit, BrokenPipeError,
                 KeyboardInterrupt):
             raise
-        except UsageError as exc:
+        except SecError as exc:
             if debug:
                 raise
             echo_diagnostics(exc.diagnostics)
-            sys.exit(EXIT_USAGE)
-        except WriteError as exc:
-            if debug:
-                raise
-            echo_diagnostics(exc.diagnostics)
-            sys.exit(EXIT_CANTWRITE)
-        except ReadError as exc:
-            if debug:
-                raise
-            echo_diagnostics(exc.diagnostics)
-            sys.exit(EXIT_UNREADABLE)
-        except SecError as exc:  # InvalidSEC and any other diagnosed problem of an input
-            if debug:
-                raise
-            echo_diagnostics(exc.diagnostics)
-            sys.exit(EXIT_INVALID)
+            sys.exit(exit_code(exc))
         except OSError as exc:
             if debug:
                 raise

@@ -10,7 +10,7 @@ from typing import Any, Callable
 import click
 
 from ..terminal import escape, plural
-from ._common import force_option, handle_errors, progress, read_sec
+from ._common import force_option, handle_errors, progress, read_sec, warn
 
 FROM_HELP = "Input format (default: from each file name): json, text, graphml, maniac, mcap, turtle, nt, json-ld."
 
@@ -133,8 +133,8 @@ def learn(files: tuple[str, ...], label: str | None, output: str, threshold: flo
 
         lost = text_losses(model)
         if lost:
-            click.echo(f"{output}: warning: the text table does not keep {', '.join(lost)}; "
-                       "write .json to keep the model's confidences and anchors", err=True)
+            warn(f"the text table does not keep {', '.join(lost)}; write .json to keep the model's "
+                 "confidences and anchors", file=output, code="text-loses")
     if not quiet:
         info = model.meta.get("learning", {})
         rows, cols = model.shape

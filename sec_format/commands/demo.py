@@ -19,7 +19,7 @@ from typing import Any
 import click
 
 from ..terminal import plural
-from ._common import handle_errors
+from ._common import echo_diagnostics, handle_errors
 
 
 def _slug(name: str) -> str:
@@ -122,8 +122,7 @@ def demo(directory: str, colour: bool | None, no_pictures: bool) -> None:
         rows.append([path.name, "yes" if not errors else f"NO ({len(errors)})", str(back.manipulation),
                      result.goal_category or "-", f"{proto.goal_category} {proto.score:.0%}" if proto else "-",
                      ", ".join(result.instantiations) or "-"])
-        for d in errors:
-            click.echo(str(d), err=True)
+        echo_diagnostics(errors)
     for line in _table(rows, ["file", "valid", "claims", "exact", "prototypes", "instantiations"]):
         click.echo(line)
     click.echo(f"\nwrote {len(protos)} prototype SECs of the ontology to {out}/; "

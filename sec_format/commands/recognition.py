@@ -163,4 +163,4 @@ def render(file: str, output: str, in_format: str | None, title: str | None, inf
         except SecError as exc:
             raise exc.with_file(output) from None
         step()
-    click.echo(f"{file} -> {output}", err=True)
+    click.echo(f"{escape(file)} -> {escape(output)}", err=True)
