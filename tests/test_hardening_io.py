@@ -78,13 +78,22 @@ def test_writing_to_a_fifo_writes_through(tmp_path: Path, hide: Path) -> None:
     assert {p.name for p in tmp_path.iterdir()} == {"hide.json", "pipe"}
 
 
-def test_a_link_to_a_device_stays_a_link_and_the_device_a_device(tmp_path: Path, hide: Path) -> None:
+def test_a_device_and_a_link_to_it_are_written_through(tmp_path: Path, hide: Path) -> None:
+    # a null device of our own in tmp_path, so that a regression replaces it and not /dev/null
+    dev = tmp_path / "null"
+    try:
+        os.mknod(dev, stat.S_IFCHR | 0o666, os.makedev(1, 3))
+        with open(dev, "wb") as fh:
+            fh.write(b"x")
+    except OSError:
+        pytest.skip("cannot make or open a device node here (not root, or a nodev mount)")
     link = tmp_path / "null.json"
-    link.symlink_to("/dev/null")
-    for args in (["convert", str(hide), str(link)], ["convert", str(hide), "/dev/null", "--to", "json"]):
-        res = sec_run(*args)
+    link.symlink_to(dev)
+    for target in (dev, link):
+        res = sec_run("convert", str(hide), str(target), "--to", "json")
         assert res.returncode == 0, res.stderr
-    assert link.is_symlink() and stat.S_ISCHR(os.stat("/dev/null").st_mode)
+    assert link.is_symlink() and stat.S_ISCHR(os.lstat(dev).st_mode)
+    assert {p.name for p in tmp_path.iterdir()} == {"hide.json", "null", "null.json"}
 
 
 def test_a_symlink_is_followed_and_kept(tmp_path: Path, hide: Path) -> None:
