@@ -52,7 +52,7 @@ def _diagnose(path: str, fmt: str | None, rules: tuple[str, ...] | None) -> tupl
               help="Rule sets to check after the structure (repeatable; default: all registered).")
 @click.option("--structure-only", is_flag=True, help="Check only the structure, no rule sets.")
 @click.option("--strict", is_flag=True, help="Treat warnings as errors.")
-@click.option("-q", "--quiet", is_flag=True, help="Print nothing for valid files.")
+@click.option("-q", "--quiet", is_flag=True, help="Print nothing for valid files, and no warnings.")
 @handle_errors
 def validate(files: tuple[str, ...], out_format: str, in_format: str | None, rules: tuple[str, ...],
              structure_only: bool, strict: bool, quiet: bool) -> None:
@@ -174,7 +174,10 @@ def convert(source: str, target: str, in_format: str | None, out_format: str | N
     from ..textformat import text_losses
 
     fmt = get_format(out_format) if out_format else (get_format("graphml") if split else detect(target, for_writing=True))
-    opts = check_options(parse_pairs(options), fmt.writer_options, f"{fmt.name} writer")  # before the reading
+    try:  # checked before the reading
+        opts = check_options(parse_pairs(options), fmt.writer_options, f"{fmt.name} writer")
+    except SecError as exc:
+        raise exc.with_file(target) from None
     with steps(2, "converting") as step:
         sec = read_sec(source, in_format)
         step()
