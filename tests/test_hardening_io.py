@@ -219,6 +219,27 @@ def test_concurrent_folder_writers_all_succeed_and_leave_a_whole_folder(tmp_path
     assert any(got == s for s in secs)
 
 
+SPLIT_WRITER = """
+import sys
+import sec_format as sf
+from pathlib import Path
+from sec_format.converters.registry import write
+secs = [sf.load(p) for p in sorted(Path(sys.argv[1]).glob("*.json"))]
+for i in range(int(sys.argv[3])):
+    write(secs[i % len(secs)], sys.argv[2], "graphml", split=True)
+"""
+
+
+def test_concurrent_folder_writer_processes(tmp_path: Path) -> None:
+    target = tmp_path / "sheets"
+    procs = [subprocess.Popen([sys.executable, "-c", SPLIT_WRITER, str(FUND), str(target), "15"],
+                              stderr=subprocess.PIPE) for _ in range(6)]
+    errors = [p.communicate(timeout=300)[1] for p in procs]
+    assert [p.returncode for p in procs] == [0] * 6, errors
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["sheets"]
+    assert any(sf.read(target) == sf.load(p) for p in FUND.glob("*.json"))
+
+
 def test_new_files_and_folders_honour_the_umask(tmp_path: Path, hide: Path) -> None:
     old = os.umask(0o027)
     try:
