@@ -86,8 +86,10 @@ def _write_through(name: str) -> bool:
         return False
     if not stat.S_ISREG(st.st_mode) and not stat.S_ISDIR(st.st_mode):
         return True
+    # /dev/stdout, /dev/fd/N and /proc/self/fd/N name an open descriptor even when it is a file
+    # (`sec convert x.json /dev/stdout >> log`): write into it, never rename over what it points at
     real = os.path.realpath(name)
-    return real.startswith(("/dev/", "/proc/")) or name.startswith(("/dev/fd/", "/proc/self/fd/"))
+    return real.startswith(("/dev/", "/proc/")) or os.path.abspath(name).startswith(("/dev/", "/proc/"))
 
 
 @contextlib.contextmanager
@@ -128,6 +130,15 @@ def atomic_write(path: str | os.PathLike[str], data: str | bytes) -> None:
         fh.write(data.encode("utf-8") if isinstance(data, str) else data)
 
 
+def _fd_of(name: str) -> int | None:
+    """The descriptor ``/dev/stdout``, ``/dev/stderr``, ``/dev/fd/N`` or ``/proc/self/fd/N`` names."""
+    fixed = {"/dev/stdin": 0, "/dev/stdout": 1, "/dev/stderr": 2}
+    if name in fixed:
+        return fixed[name]
+    m = re.fullmatch(r"/(?:dev|proc/self)/fd/(\d+)", name)
+    return int(m.group(1)) if m else None
+
+
 @contextlib.contextmanager
 def _through(name: str) -> Iterator[IO[bytes]]:
     """Gather the output, then copy it into stdout, a FIFO or a device: nothing is written if the block fails."""
@@ -140,6 +151,11 @@ def _through(name: str) -> Iterator[IO[bytes]]:
                 out = sys.stdout.buffer
                 shutil.copyfileobj(spool, out)
                 out.flush()
+            elif _fd_of(name) is not None:  # an open descriptor: write into it as it is (append mode kept)
+                sys.stdout.flush()
+                sys.stderr.flush()
+                with os.fdopen(os.dup(_fd_of(name)), "wb") as out:  # type: ignore[arg-type]
+                    shutil.copyfileobj(spool, out)
             else:
                 with open(name, "wb") as out:
                     shutil.copyfileobj(spool, out)

@@ -109,6 +109,17 @@ def test_a_symlink_is_followed_and_kept(tmp_path: Path, hide: Path) -> None:
     assert sorted(p.name for p in real.parent.iterdir()) == ["out.sec"]
 
 
+def test_dev_stdout_appends_to_a_redirected_file(tmp_path: Path, hide: Path) -> None:
+    log = tmp_path / "log.txt"
+    log.write_text("before\n")
+    with open(log, "a") as out:
+        res = subprocess.run([sys.executable, "-m", "sec_format.cli", "convert", str(hide), "/dev/stdout", "--to", "json"],
+                             stdout=out, stderr=subprocess.PIPE, timeout=120)
+    assert res.returncode == 0, res.stderr
+    text = log.read_text()
+    assert text.startswith("before\n") and sf.loads(text[len("before\n"):]) == sf.load(hide)
+
+
 def test_dash_is_stdout_and_stdin(tmp_path: Path, hide: Path) -> None:
     res = sec_run("convert", str(hide), "-")
     assert res.returncode == 0 and sf.loads(res.stdout) == sf.load(hide)
