@@ -747,12 +747,7 @@ def _role_for(nid: str, data: Mapping[str, Any]) -> tuple[str, str | None]:
     if isinstance(role, str) and role.lower() in ROLES:
         return role.lower(), label
     for text in ([label] if label else []) + [nid]:
-        low = text.lower().replace(" ", "_")
-        guess = infer_role(low)
-        if guess == "object" and (low.endswith("hand") or low.startswith("hand")):
-            guess = "hand"
-        if guess == "object" and low in ("table", "floor"):
-            guess = "background"
+        guess = infer_role(text)  # the one inference, shared with sec extract and the text table
         if guess != "object":
             return guess, label
     return "object", label
@@ -893,6 +888,11 @@ def _sec_of(readers: Sequence[_Reader]) -> SEC:
     ours = [_is_ours(r) for r in readers]
     if all(ours):
         return _ours_to_sec(readers)
+    if any(ours):  # a folder mixing our sheets with others: name the first sheet without the marker
+        odd = readers[ours.index(False)]
+        raise odd.fail(f"this sheet lacks the sec_format marker ({SHEETS_FORMAT}) that "
+                       f"{readers[ours.index(True)].file} carries: the folder mixes sheets of different origin",
+                       None, "graphml-mixed")
     return _foreign_to_sec(readers)
 
 

@@ -48,6 +48,7 @@ import rdflib
 from rdflib import RDF, XSD, Literal, Namespace, URIRef
 from rdflib.term import Identifier
 
+from ..document import from_document, to_document
 from ..errors import Location, ReadError
 from ..model import SEC
 
@@ -152,7 +153,7 @@ def to_graph(sec: SEC, graph: rdflib.Graph | None = None, *, base: str | None = 
     derived from the document's id and content, so many documents can share
     one graph or store without their nodes, events and rows colliding.
     """
-    doc = sec.to_dict()
+    doc = to_document(sec)
     g = graph if graph is not None else rdflib.Graph()
     g.bind("sec", SEC_NS)
     d = document_iri(doc, base)
@@ -513,7 +514,7 @@ def _chains(g: rdflib.Graph) -> list[Identifier]:
 
 def graphs_to_secs(g: rdflib.Graph) -> list[SEC]:
     """Every event chain (prototypes excepted) of ``g`` as a SEC, in IRI order."""
-    return [SEC.from_dict(_document(g, c)) for c in _chains(g)]
+    return [from_document(_document(g, c)) for c in _chains(g)]
 
 
 def graph_to_sec(g: rdflib.Graph) -> SEC:
@@ -521,7 +522,7 @@ def graph_to_sec(g: rdflib.Graph) -> SEC:
     chains = _chains(g)
     if len(chains) != 1:
         raise ReadError(f"expected one sec:EventChain in the RDF data, found {len(chains)}")
-    return SEC.from_dict(_document(g, chains[0]))
+    return from_document(_document(g, chains[0]))
 
 
 _OX_FORMATS = {"turtle": "TURTLE", "nt": "N_TRIPLES", "xml": "RDF_XML"}

@@ -11,13 +11,12 @@ import json
 import os
 import re
 from itertools import chain
-from pathlib import Path
-from contextlib import contextmanager
-from typing import IO, Any, Iterator, Mapping
+from typing import IO, Any, Mapping
 
+from .atomic import atomic_file, atomic_write  # the one mechanism every writer uses (re-exported here)
 from .errors import Diagnostic, InvalidSEC, Location, ReadError, Severity
 from .limits import DEFAULT_MAX_BYTES, max_bytes as _max_bytes
-from .model import _NO_EXTRA, SEC, Annotation, Event, Node, Pose, Row, Trajectory
+from .model import _NO_EXTRA, SEC, Annotation, Event, Node, Pose, Row, Trajectory, _annotation_diagnostics, _structure_diagnostics, _value_diagnostics
 from .relations import only_letters, parse_relations
 
 __all__ = [
@@ -107,39 +106,6 @@ def dumps(sec: SEC) -> str:
     return "\n".join(out) + "\n"
 
 
-@contextmanager
-def atomic_file(path: str | os.PathLike[str]) -> Iterator[IO[bytes]]:
-    """An open binary file that replaces ``path`` only when the block succeeds.
-
-    The data goes to a temporary file beside ``path``, synced and renamed into
-    place; a failure removes it and leaves whatever was at ``path`` untouched.
-    """
-    import tempfile
-
-    target = Path(path)
-    directory = target.parent if str(target.parent) else Path(".")
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=directory)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            yield fh
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.chmod(tmp, target.stat().st_mode & 0o7777 if target.exists() else 0o644)
-        os.replace(tmp, target)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
-
-
-def atomic_write(path: str | os.PathLike[str], data: str | bytes) -> None:
-    """Write ``data`` to ``path`` through :func:`atomic_file`."""
-    with atomic_file(path) as fh:
-        fh.write(data.encode("utf-8") if isinstance(data, str) else data)
-
-
 def write_text_to(fp: str | os.PathLike[str] | IO[str], text: str) -> None:
     """Write ``text`` to a path (atomically) or to an open text file."""
     if isinstance(fp, (str, os.PathLike)):
@@ -158,6 +124,10 @@ def read_text_file(path: str | os.PathLike[str], max_bytes: int | None = None) -
     """A file's text as UTF-8, with a clear :class:`ReadError` for missing, huge or binary files."""
     name = str(path)
     limit = _max_bytes() if max_bytes is None else max_bytes
+    if name == "-":  # standard input
+        from .stdin import read_stdin
+
+        return decode_text(read_stdin(limit), name)
     try:
         with open(path, "rb") as fh:
             data = fh.read(limit + 1)
@@ -459,10 +429,8 @@ def from_document(doc: Any) -> SEC:
     try:
         return _build(doc)
     except (_Bad, InvalidSEC, ValueError, TypeError, KeyError, AttributeError):
-        pass  # the validator explains every problem, not only the first
-    from .validation import iter_errors
-
-    errors = [d for d in iter_errors(doc, rules=()) if d.is_error]
+        pass  # explain every problem, not only the first
+    errors = [d for d in explain(doc)[0] if d.is_error]
     if not errors:  # the fast reader and the schema disagree: report, never accept silently
         errors = [Diagnostic("invalid", "the document is not a valid SEC", Severity.ERROR, Location())]
     raise InvalidSEC(errors)
@@ -486,3 +454,25 @@ def _build_unchecked(doc: Mapping[str, Any]) -> SEC:
     anns = [_annotation(a) for a in doc.get("annotations", [])]
     return SEC(nodes, rows, events, anns, id=doc.get("id"), label=doc.get("label"),
                manipulation=doc.get("manipulation"), meta=doc.get("meta"), _check=False)
+
+
+def explain(doc: Any) -> tuple[list[Diagnostic], SEC | None]:
+    """Every problem of JSON data as a SEC document: the schema's, else the chain's structure.
+
+    Returns the diagnostics and, when the schema accepts the document, its typed
+    (unchecked) SEC. Used by :func:`from_document` and by the validator.
+    """
+    from .schema import schema_diagnostics
+
+    problems = schema_diagnostics(doc)
+    if problems:
+        return problems, None
+    sec = document_parts(doc)
+    n_events = len(doc["events"]) if "events" in doc else None
+    problems = _structure_diagnostics(sec.nodes, sec.rows, n_events)
+    ids = {n.id for n in sec.nodes}
+    k = n_events if n_events is not None else (len(sec.rows[0].relations) if sec.rows else 0)
+    for i, ann in enumerate(sec.annotations):
+        problems.extend(_annotation_diagnostics(ann, i, ids, k))
+    problems.extend(_value_diagnostics(sec.rows, sec.events, sec.annotations, sec.meta))
+    return problems, sec

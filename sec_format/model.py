@@ -412,7 +412,8 @@ def _row_diagnostics(i: int, row: Row, ids: Mapping[str, int], seen: Mapping[fro
                               Location(pair=row.pair, event=bad, path=("rows", i, "relations"))))
     if len(rel) != length:
         what = "the events list" if from_events else "row 0"
-        out.append(Diagnostic("row-length", f"row {a}-{b} has {len(rel)} key events, {what} has {length}",
+        out.append(Diagnostic("row-length", f"row {a}-{b} has {len(rel)} key event{'s' if len(rel) != 1 else ''}, "
+                                            f"{what} has {length}",
                               Severity.ERROR, Location(pair=row.pair, path=("rows", i, "relations"))))
     return out
 
@@ -941,33 +942,40 @@ class SEC:
     # --------------------------------------------------------------- display
     def __repr__(self) -> str:
         name = f" {self.id!r}" if self.id else ""
-        return f"<SEC{name} {len(self._nodes)} nodes, {len(self._rows)} rows x {self.n_events} key events>"
+        from .terminal import plural
+
+        return (f"<SEC{name} {plural(len(self._nodes), 'node')}, {plural(len(self._rows), 'row')} x "
+                f"{plural(self.n_events, 'key event')}>")
 
     def table(self) -> str:
         """The SEC as a plain table, one line per row, as in the paper's figures."""
         width = max((len(f"{a}-{b}") for a, b in (r.pair for r in self._rows)), default=0)
         return "\n".join(f"{(r.pair[0] + '-' + r.pair[1]).ljust(width)}  {' '.join(r.relations)}" for r in self._rows)
 
-    def to_dict(self) -> dict[str, Any]:
-        """The canonical JSON document (SPEC 8.1) as Python data."""
-        from .document import to_document
 
-        return to_document(self)
-
-    @classmethod
-    def from_dict(cls, doc: Mapping[str, Any]) -> "SEC":
-        """A SEC from a JSON document; raises :class:`InvalidSEC` with every problem found."""
-        from .document import from_document
-
-        return from_document(doc)
+_WORD_SPLIT = re.compile(r"[^a-z]+")
+_BACKGROUND_WORDS = frozenset(("background", "ground", "table", "floor"))
 
 
 def infer_role(node_id: str) -> str:
-    """The role suggested by a conventional id: ``H``/``hand*`` a hand, ``G``/``background``/``ground`` background."""
-    low = node_id.lower()
-    if low in ("h", "hand") or (low.startswith("hand") and low[4:].lstrip("_-").isdigit()) or low in ("lefthand", "righthand", "left_hand", "right_hand"):
+    """The role a conventional id or label suggests; the one inference every reader shares.
+
+    A hand: ``H``, or a name with the word ``hand`` (``hand``, ``hand2``, ``left_hand``,
+    ``lefthand``, ``Right Hand``; not ``handle``). The background: ``G``, or a name
+    with the word ``background``, ``ground``, ``table`` or ``floor`` (``kitchen_table``).
+    Everything else is an object. Explicit roles (a ``nodes:`` header, ``--hand``,
+    ``--background``, a ``role`` attribute) always override this guess, each only
+    for the nodes it names.
+    """
+    low = node_id.strip().lower()
+    if low == "h":
         return "hand"
-    if low in ("g", "background", "ground"):
+    if low == "g":
+        return "background"
+    words = [w for w in _WORD_SPLIT.split(low) if w]
+    if "hand" in words or "hands" in words or low.endswith("hand"):
+        return "hand"
+    if _BACKGROUND_WORDS.intersection(words):
         return "background"
     return "object"
 

@@ -13,6 +13,7 @@ import rdflib
 from click.testing import CliRunner
 
 from sec_format import ontology as O
+from sec_format.document import from_document
 from sec_format.commands.ontology import ontology, query
 
 STIR_DOC = {
@@ -65,18 +66,18 @@ def test_data_files(runner: CliRunner, tmp_path: Path) -> None:
     assert json.loads(res.output) == [{"chain": "stir-01", "shape": "point"}]
     # the same data given as Turtle
     from sec_format.converters.rdf import write_rdf
-    from sec_format.model import SEC
 
     ttl = tmp_path / "stir.ttl"
-    write_rdf(SEC.from_dict(STIR_DOC), ttl)
+    write_rdf(from_document(STIR_DOC), ttl)
     res = runner.invoke(query, [q, "-d", str(ttl), "--format", "json"])
     assert json.loads(res.output) == [{"chain": "stir-01", "shape": "point"}]
 
 
 def test_errors_are_one_line_exit_2(runner: CliRunner, tmp_path: Path) -> None:
-    for args in (["SELEC ?x WHERE {}"], ["--name", "nope"], [], ["SELECT * {}", "--name", "dynamic"]):
+    for args, code in ((["SELEC ?x WHERE {}"], 2), (["--name", "nope"], 2), ([], 64),
+                       (["SELECT * {}", "--name", "dynamic"], 64)):
         res = runner.invoke(query, args)
-        assert res.exit_code == 2, (args, res.output)
+        assert res.exit_code == code, (args, res.output)
         assert "Traceback" not in res.output
         assert len(res.output.strip().splitlines()) == 1, res.output
     assert "bad SPARQL query" in runner.invoke(query, ["SELEC ?x WHERE {}"]).output

@@ -20,6 +20,7 @@ from sec_format import ontology as O
 from sec_format import ontology_checks as C
 from sec_format.converters.rdf import (SEC_NS, document_iri, dumps_rdf, graphs_to_secs, loads_rdf, secs_to_graph,
                                        to_graph)
+from sec_format.document import from_document, to_document
 from sec_format.errors import ReadError
 from sec_format.model import SEC
 
@@ -138,8 +139,8 @@ STIR = SEC.from_rows({"H,1": "NTN", "1,G": "TTT"}, nodes={"H": "hand", "1": "obj
 
 def test_iris_are_distinct_per_document_and_base_is_an_option() -> None:
     other = SEC.from_rows({"H,1": "NTTN"}, nodes={"H": "hand", "1": "object"}, id="stir-01")
-    assert document_iri(STIR.to_dict()) != document_iri(other.to_dict())
-    assert document_iri(STIR.to_dict()) == document_iri(STIR.to_dict())
+    assert document_iri(to_document(STIR)) != document_iri(to_document(other))
+    assert document_iri(to_document(STIR)) == document_iri(to_document(STIR))
     g = secs_to_graph([STIR, other])
     assert sorted(s.n_events for s in graphs_to_secs(g)) == [3, 4]
     g2 = to_graph(STIR, base="https://example.org/run/7")
@@ -222,10 +223,10 @@ def test_long_malformed_line_and_large_list_are_linear() -> None:
        st.sampled_from(["turtle", "nt", "json-ld", "xml"]))
 def test_numbers_round_trip_exactly(times: list[float], fmt: str) -> None:
     n = len(times)
-    sec = SEC.from_dict({"format": "sec", "version": "1.0", "id": "t",
+    sec = from_document({"format": "sec", "version": "1.0", "id": "t",
                          "nodes": [{"id": "H", "role": "hand"}, {"id": "1", "role": "object"}],
                          "events": [{"time": t} for t in times], "rows": [{"pair": ["H", "1"], "relations": "N" * n}]})
-    back = loads_rdf(dumps_rdf(sec, fmt), fmt).to_dict()["events"]
+    back = to_document(loads_rdf(dumps_rdf(sec, fmt), fmt))["events"]
     for got, want in zip(back, times):
         assert type(got["time"]) is type(want) and (got["time"] == want or (math.isnan(want)))
 
@@ -233,7 +234,7 @@ def test_numbers_round_trip_exactly(times: list[float], fmt: str) -> None:
 @pytest.mark.parametrize("fmt", ["turtle", "nt", "json-ld"])
 def test_writers_output_is_readable_by_their_readers(fmt: str) -> None:
     # node ids may not hold control characters (schema rule, bad-id); labels and the document id may
-    sec = SEC.from_dict({"format": "sec", "version": "1.0", "id": "c\u0007d",
+    sec = from_document({"format": "sec", "version": "1.0", "id": "c\u0007d",
                          "nodes": [{"id": "h<[31m> \"x\"", "role": "hand", "label": "\u001b[31mred"},
                                    {"id": "o", "role": "object", "label": "a\x00\r\nb\t\u009b"}],
                          "rows": [{"pair": ["h<[31m> \"x\"", "o"], "relations": "NTN"}]})
@@ -246,7 +247,7 @@ def test_data_written_by_1_0_still_reads() -> None:
     """1.0 wrote JSON values as rdf:JSON and counts as xsd:nonNegativeInteger; both still read."""
     from rdflib import XSD
 
-    sec = SEC.from_dict({"format": "sec", "version": "1.0", "id": "old",
+    sec = from_document({"format": "sec", "version": "1.0", "id": "old",
                          "nodes": [{"id": "H", "role": "hand"}, {"id": "1", "role": "object"}],
                          "events": [{"time": 0.5, "camera": "left"}, {"time": 1.5}, {"time": 2.5}],
                          "rows": [{"pair": ["H", "1"], "relations": "NTN"}], "meta": {"k": [1, 2]}})

@@ -21,6 +21,7 @@ from sec_format.converters.rdf import (
     secs_to_graph,
     write_rdf,
 )
+from sec_format.document import from_document, to_document
 from sec_format.errors import ReadError
 from sec_format.model import SEC
 
@@ -53,7 +54,7 @@ STIR = {
 
 @pytest.fixture(scope="module")
 def stir() -> SEC:
-    return SEC.from_dict(STIR)
+    return from_document(STIR)
 
 
 @pytest.fixture(scope="module")
@@ -85,7 +86,7 @@ def _conforms(data: rdflib.Graph, shapes: rdflib.Graph, ontology: bool = True) -
 def test_round_trip_is_lossless(stir: SEC, fmt: str) -> None:
     back = loads_rdf(dumps_rdf(stir, fmt), fmt)
     assert back == stir
-    assert back.to_dict() == stir.to_dict()
+    assert to_document(back) == to_document(stir)
 
 
 def test_round_trip_of_the_fundamental_secs(data_dir: Path) -> None:
@@ -112,7 +113,7 @@ def test_files_by_extension(stir: SEC, tmp_path: Path) -> None:
 
 def test_instance_data_is_linked_to_the_ontology(stir: SEC) -> None:
     g = sec_to_graph(stir)
-    chain = URIRef(document_iri(stir.to_dict()))
+    chain = URIRef(document_iri(to_document(stir)))
     assert str(chain).startswith("https://w3id.org/sec/data/sha256-") and str(chain).endswith("/stir-01/")
     assert (chain, RDF.type, SEC_NS.EventChain) in g
     assert (chain, SEC_NS.claimedManipulation, SEC_NS.Stir) in g

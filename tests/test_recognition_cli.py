@@ -72,7 +72,8 @@ def test_bad_input_is_reported_and_the_rest_classified(runner: CliRunner) -> Non
     res = runner.invoke(cli, ["classify", "--format", "json", str(REC / "bad-truncated.json"), str(FUND / "hide.json")])
     assert res.exit_code == 2
     assert "bad-truncated.json:1:" in res.stderr and "invalid JSON" in res.stderr
-    assert [r["goal_category"] for r in json.loads(res.stdout)] == ["Hide"]
+    records = json.loads(res.stdout)  # the unreadable file is listed too, with its error (issue 10.28)
+    assert records[0]["error"]["code"] == "bad-json" and [r.get("goal_category") for r in records] == [None, "Hide"]
     assert "Traceback" not in res.output
 
 
@@ -88,7 +89,7 @@ def test_render_command(runner: CliRunner, tmp_path: Path) -> None:
     assert res.exit_code == 0, res.output
     assert (tmp_path / "t.png").read_bytes()[:4] == b"\x89PNG"
     res = runner.invoke(cli, ["render", str(REC / "two-primitives.json"), "-o", str(tmp_path / "t.bmp")])
-    assert res.exit_code == 2 and "t.bmp" in res.stderr and "use .png, .svg or .pdf" in res.stderr
+    assert res.exit_code == 64 and "t.bmp" in res.stderr and "use .png, .svg or .pdf" in res.stderr
     res = runner.invoke(cli, ["render", str(REC / "bad-truncated.json"), "-o", str(tmp_path / "t.svg")])
     assert res.exit_code == 2 and "bad-truncated.json" in res.stderr and not (tmp_path / "t.svg").exists()
 
@@ -113,7 +114,7 @@ def test_match_mode_option(runner: CliRunner) -> None:
     rel = classify_json(runner, "--match-mode", "relations", *args)[0]["match"]
     assert ev["score"] > rel["score"] and ev["score"] == pytest.approx(0.8194, abs=1e-3)
     res = runner.invoke(cli, ["classify", "--match-mode", "timeline", *args])
-    assert res.exit_code == 2 and "Traceback" not in res.output and "--match-mode" in res.output
+    assert res.exit_code == 64 and "Traceback" not in res.output and "--match-mode" in res.output
 
 
 def test_learn_denoise_then_classify_with_models(runner: CliRunner, tmp_path: Path) -> None:

@@ -9,7 +9,8 @@ from typing import Any, Callable
 
 import click
 
-from ._common import handle_errors, progress, read_sec
+from ..terminal import escape, plural
+from ._common import force_option, handle_errors, progress, read_sec, warn
 
 FROM_HELP = "Input format (default: from each file name): json, text, graphml, maniac, mcap, turtle, nt, json-ld."
 
@@ -92,7 +93,7 @@ def similarity(a: str, b: str, out_format: str, in_format: str | None, weight: f
     if verbose:
         click.echo("rows:")
         for r in rows:
-            click.echo(f"  {r['a']:>12} ~ {r['b']:<12} {r['similarity']:.3f}")
+            click.echo(f"  {escape(r['a']):>12} ~ {escape(r['b']):<12} {r['similarity']:.3f}")
         click.echo("key events: " + " ".join(f"{i}~{j}" for i, j in s.column_map))
 
 
@@ -122,7 +123,8 @@ def similarity(a: str, b: str, out_format: str, in_format: str | None, weight: f
                    "recorded in the model, so sec classify prepares its input the same way.")
 @click.option("--from", "in_format", metavar="FORMAT", help=FROM_HELP)
 @click.option("--to", "out_format", metavar="FORMAT", help="Output format (default: from the output name).")
-@click.option("-q", "--quiet", is_flag=True, help="Print nothing on success.")
+@click.option("-q", "--quiet", is_flag=True, help="Print nothing on success, and no warnings.")
+@force_option
 @handle_errors
 def learn(files: tuple[str, ...], label: str | None, output: str, goal_category: str | None, threshold: float | None,
           increment: float | None, match: float | None, paper: bool, seed: str | None, mode: str, match_mode: str,
@@ -163,25 +165,25 @@ def learn(files: tuple[str, ...], label: str | None, output: str, goal_category:
 
         lost = text_losses(model)
         if lost:
-            click.echo(f"{output}: warning: the text table does not keep {', '.join(lost)}; "
-                       "write .json to keep the model's confidences, anchors and exemplars", err=True)
+            warn(f"the text table does not keep {', '.join(lost)}; write .json to keep the model's "
+                 "confidences, anchors and exemplars", file=output, code="text-loses")
     if not quiet:
         info = learned.sec.meta.get("learning", {})
         rows, cols = learned.sec.shape
         n = len(secs)
-        click.echo(f"{output}: model {name} from {n} observation{'s' if n != 1 else ''}: "
-                   f"{rows} row{'s' if rows != 1 else ''} x {cols} key event{'s' if cols != 1 else ''} "
-                   f"(dropped {info.get('dropped_rows', 0)} rows, {info.get('dropped_columns', 0)} key events), "
-                   f"{len(learned.sec.meta.get('anchors', []))} temporal anchors; goal category "
+        click.echo(f"{escape(output)}: model {escape(name or '')} from {plural(n, 'observation')}: "
+                   f"{plural(rows, 'row')} x {plural(cols, 'key event')} (dropped "
+                   f"{plural(info.get('dropped_rows', 0), 'row')}, {plural(info.get('dropped_columns', 0), 'key event')}), "
+                   f"{plural(len(learned.sec.meta.get('anchors', [])), 'temporal anchor')}; goal category "
                    f"{learned.goal_category or 'unknown'}; cleaning {'on' if learned.preparation.clean else 'off'}")
         if len(learned.models) > 1:
             click.echo(f"  {len(learned.models) - 1} further model SEC(s) for a group of observations that differ")
         for o in learned.outliers:
-            click.echo(f"  set aside as an outlier: {o['id']} (similarity to the most typical {o['similarity_to_medoid']:.2f})")
+            click.echo(f"  set aside as an outlier: {escape(str(o['id']))} (similarity to the most typical {o['similarity_to_medoid']:.2f})")
         for role in ("tool", "object", "second"):
             if learned.roles.get(role):
                 seen = learned.role_counts.get(role, 0)
-                labs = ", ".join(f"{k} {v}" for k, v in sorted(learned.roles[role].items(), key=lambda kv: -kv[1]))
+                labs = ", ".join(f"{escape(str(k))} {v}" for k, v in sorted(learned.roles[role].items(), key=lambda kv: -kv[1]))
                 click.echo(f"  role {role}: in {seen}/{n} observations; labels: {labs}")
         for k, st in learned.durations.items():
             import math
@@ -238,6 +240,7 @@ class _Bar:
 @_roles_option
 @_mode_option
 @_denoise_option
+@force_option
 @handle_errors
 def matrix(files: tuple[str, ...], png: str | None, csv_path: str | None, out_format: str, workers: int,
            in_format: str | None, title: str | None, weight: float, roles: bool | None, mode: str,
@@ -267,9 +270,10 @@ def matrix(files: tuple[str, ...], png: str | None, csv_path: str | None, out_fo
     if png or csv_path:
         for p in (csv_path, png):
             if p:
-                click.echo(f"{p}: {len(secs)} x {len(secs)} similarity matrix")
+                click.echo(f"{escape(p)}: {len(secs)} x {len(secs)} similarity matrix")
         return
-    width = max(len(x) for x in labels)
+    shown = [escape(x) for x in labels]
+    width = max(len(x) for x in shown)
     click.echo(" " * width + " " + " ".join(f"{i:>5}" for i in range(len(labels))))
-    for i, (lab, row) in enumerate(zip(labels, m.tolist())):
+    for i, (lab, row) in enumerate(zip(shown, m.tolist())):
         click.echo(f"{lab:>{width}} " + " ".join(f"{v:5.2f}" for v in row) + f"  [{i}]")

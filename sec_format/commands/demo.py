@@ -18,7 +18,8 @@ from typing import Any
 
 import click
 
-from ._common import handle_errors
+from ..terminal import plural
+from ._common import echo_diagnostics, handle_errors
 
 
 def _slug(name: str) -> str:
@@ -53,7 +54,8 @@ def _fundamental_demo(out: Path, colour: bool) -> int:
         back = load(path)
         errors = [d for d in iter_errors(back, file=str(path)) if d.is_error]
         failures += bool(errors)
-        click.echo(f"== {path}: {'valid' if not errors else f'INVALID ({len(errors)} errors)'}")
+        verdict = "valid" if not errors else f"INVALID ({plural(len(errors), 'error')})"
+        click.echo(f"== {path}: {verdict}")
         click.echo(render_table(back, colour), color=colour)
         click.echo()
     click.echo(f"wrote {len(fundamental_secs())} SEC documents to {out}/")
@@ -120,8 +122,7 @@ def demo(directory: str, colour: bool | None, no_pictures: bool) -> None:
         rows.append([path.name, "yes" if not errors else f"NO ({len(errors)})", str(back.manipulation),
                      result.goal_category or "-", f"{proto.goal_category} {proto.score:.0%}" if proto else "-",
                      ", ".join(result.instantiations) or "-"])
-        for d in errors:
-            click.echo(str(d), err=True)
+        echo_diagnostics(errors)
     for line in _table(rows, ["file", "valid", "claims", "exact", "prototypes", "instantiations"]):
         click.echo(line)
     click.echo(f"\nwrote {len(protos)} prototype SECs of the ontology to {out}/; "

@@ -16,7 +16,8 @@ from typing import Any, cast
 
 import click
 
-from ._common import EXIT_INVALID, EXIT_OK, EXIT_UNREADABLE, fail, handle_errors, read_sec
+from ..terminal import escape, json_text
+from ._common import EXIT_INVALID, EXIT_OK, EXIT_UNREADABLE, EXIT_USAGE, error_line, fail, handle_errors, note_input, read_sec
 
 _RDF_EXTENSIONS = {".ttl": "turtle", ".nt": "nt", ".jsonld": "json-ld", ".json-ld": "json-ld", ".rdf": "xml",
                    ".owl": "xml", ".n3": "n3", ".trig": "trig", ".nq": "nquads"}
@@ -193,24 +194,25 @@ def _data_graphs(files: tuple[str, ...]) -> list[Any]:
     return graphs
 
 
-def _cell(value: Any) -> str:
+def _cell(value: Any, terminal: bool = True) -> str:
+    """A value as text; on a terminal with its control characters escaped."""
     if value is None:
         return ""
     if isinstance(value, bool):
         return "true" if value else "false"
-    return str(value)
+    return escape(value) if terminal else str(value)
 
 
 def _render(rows: list[dict[str, Any]], fmt: str) -> str:
     if fmt == "json":
-        return json.dumps(rows, indent=2, ensure_ascii=False) + "\n"
+        return json_text(rows, indent=2) + "\n"
     columns = list(rows[0]) if rows else []
     if fmt == "csv":
         buf = io.StringIO()
         writer = csv.writer(buf, lineterminator="\n")
         writer.writerow(columns)
         for r in rows:
-            writer.writerow([_cell(r[c]) for c in columns])
+            writer.writerow([_cell(r[c], sys.stdout.isatty()) for c in columns])
         return buf.getvalue()
     if not rows:
         return "(no results)\n"
@@ -246,7 +248,7 @@ def query(sparql: str | None, name: str | None, list_queries: bool, data: tuple[
             click.echo(f"{qname:<26} {first}")
         return
     if (sparql is None) == (name is None):
-        fail("give either a SPARQL query (text or .rq file) or --name NAME (see --list)")
+        fail("give either a SPARQL query (text or .rq file) or --name NAME (see --list)", EXIT_USAGE)
     if name is not None:
         text = O.named_query(name)
     else:
@@ -257,7 +259,8 @@ def query(sparql: str | None, name: str | None, list_queries: bool, data: tuple[
                 with open(sparql, encoding="utf-8") as fh:
                     text = fh.read()
             except OSError as exc:
-                fail(f"{sparql}: {exc.strerror or exc}")
+                note_input(sparql)
+                fail(f"cannot read: {exc.strerror or exc}", file=sparql, diag_code="unreadable")
                 return
         else:
             text = sparql
