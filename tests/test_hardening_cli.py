@@ -83,11 +83,23 @@ def test_quiet_silences_warnings_not_errors(tmp_path: Path, runner: CliRunner) -
 
 # ------------------------------------------------------------------ 17. escaping, NO_COLOR
 def hostile_sec(tmp_path: Path) -> Path:
+    """Control characters where a SEC may hold them: labels and the document id (node ids may not: bad-id)."""
     p = tmp_path / "hostile.json"
-    sf.dump(sf.SEC.from_rows({("hand", HOSTILE): "NTN", (HOSTILE, "table"): "TTN"},
-                             nodes={"hand": "hand", HOSTILE: "object", "table": "background"},
-                             label="l\x1b[2J" + HOSTILE, id="x\x9b6n"), p)
+    sf.dump(sf.SEC.from_rows({("hand", "cup"): "NTN", ("cup", "table"): "TTN"},
+                             nodes=[sf.Node("hand", "hand"), sf.Node("cup", "object", HOSTILE), sf.Node("table", "background")],
+                             label="l\x1b[2J" + HOSTILE, id="x\x9b6n" + HOSTILE), p)
     return p
+
+
+def test_a_hostile_node_id_is_refused_and_shown_escaped(tmp_path: Path, runner: CliRunner) -> None:
+    p = tmp_path / "hostile-id.json"
+    p.write_text(json.dumps({"format": "sec", "version": "1.0", "id": "h",
+                             "nodes": [{"id": "hand", "role": "hand"}, {"id": HOSTILE, "role": "object"}],
+                             "rows": [{"pair": ["hand", HOSTILE], "relations": "NTN"}]}), encoding="utf-8")
+    for args in (["validate", str(p)], ["show", str(p)], ["classify", "--explain", str(p)]):
+        res = runner.invoke(cli, args, color=True)
+        assert res.exit_code in (1, 2) and "[bad-id]" in res.stderr, (args, res.output)
+        assert not RAW_CONTROL.search(res.stdout + res.stderr) and "\u202e" not in res.stdout + res.stderr, args
 
 
 def test_no_control_character_reaches_the_terminal(tmp_path: Path, runner: CliRunner) -> None:
@@ -99,11 +111,11 @@ def test_no_control_character_reaches_the_terminal(tmp_path: Path, runner: CliRu
         res = runner.invoke(cli, args, color=True)
         assert res.exit_code in (0, 1), (args, res.output)
         shown = res.stdout + res.stderr
-        assert "\\x1b" in shown or "\\x9b" in shown or args[0] in ("matrix", "learn", "validate"), args
+        assert "\\x1b" in shown or "\\x9b" in shown or args[0] in ("matrix", "learn", "validate", "classify"), args
         styled = re.sub(r"\x1b\[[0-9;]*m", "", shown)  # our own colours only
         assert not RAW_CONTROL.search(styled), (args, styled)
         assert "\u202e" not in shown
-    assert sf.load(p).node(HOSTILE)  # the data itself is kept as it was
+    assert sf.load(p).node("cup").label == HOSTILE  # the data itself is kept as it was
 
 
 def test_classify_json_is_terminal_safe_and_decodes_to_the_data(tmp_path: Path, runner: CliRunner) -> None:

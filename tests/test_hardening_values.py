@@ -14,6 +14,7 @@ import pytest
 from click.testing import CliRunner
 
 from sec_format import SEC, InvalidSEC, ReadError, dumps, loads
+from sec_format.errors import SecError
 from sec_format.cli import cli
 from sec_format.converters.graphml import to_graphml_bytes
 from sec_format.converters.mcap_streams import LogWriter
@@ -256,7 +257,7 @@ def test_every_writer_reads_back_odd_but_valid_ids(tmp_path: Path) -> None:
         path = tmp_path / f"odd.{ext}"
         try:
             write(sec, path)
-        except (ValueError, ReadError) as exc:  # a writer may refuse an id it cannot hold, clearly
+        except (ValueError, SecError) as exc:  # a writer may refuse an id it cannot hold, clearly
             assert "cannot be written" in str(exc) or "id" in str(exc), (ext, exc)
             continue
         back = read(path)

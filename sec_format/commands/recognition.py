@@ -176,7 +176,9 @@ def render(file: str, output: str, in_format: str | None, title: str | None, inf
         sec = sec.informative()
     from ..drawing import omissions
 
-    bar = click.progressbar(length=1, label="drawing", file=sys.stderr) if sys.stderr.isatty() else None
+    from ._common import _on_terminal
+
+    bar = click.progressbar(length=1, label="drawing", file=sys.stderr) if _on_terminal() else None
 
     def step(done: int, total: int) -> None:
         if bar is not None:
