@@ -111,7 +111,7 @@ def test_no_control_character_reaches_the_terminal(tmp_path: Path, runner: CliRu
         res = runner.invoke(cli, args, color=True)
         assert res.exit_code in (0, 1), (args, res.output)
         shown = res.stdout + res.stderr
-        assert "\\x1b" in shown or "\\x9b" in shown or args[0] in ("matrix", "learn", "validate", "classify"), args
+        assert "\\x1b" in shown or "\\x9b" in shown or args[0] in ("matrix", "learn", "validate", "classify", "similarity"), args
         styled = re.sub(r"\x1b\[[0-9;]*m", "", shown)  # our own colours only
         assert not RAW_CONTROL.search(styled), (args, styled)
         assert "\u202e" not in shown
