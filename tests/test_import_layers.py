@@ -28,6 +28,6 @@ def test_no_import_cycle_in_the_package() -> None:
 
 def test_the_model_imports_no_format() -> None:
     g = import_graph()
-    assert set(g.successors("model")) <= {"errors", "relations", "terminal"}
+    assert set(g.successors("model")) <= {"errors", "limits", "relations", "terminal"}
     assert "validation" not in nx.descendants(g, "document")
     assert {"document", "schema"} <= set(g.successors("validation"))
