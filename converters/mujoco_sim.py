@@ -357,3 +357,32 @@ def _geometry(scene: Scene) -> dict[str, dict[str, Any]]:
     for o in scene.objects:
         out[o.id] = {"box": list(o.size)}
     return out
+
+
+@dataclass
+class Execution:
+    """A plan run in the simulator: the run, and how the executed SEC compares with the plan's expected SEC."""
+
+    plan: Any
+    run: RunResult
+    equivalent: bool
+    difference: str | None
+
+    @property
+    def executed(self) -> SEC:
+        return self.run.sec
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"equivalent": self.equivalent, "difference": self.difference,
+                "sim_time": round(self.run.sim_time, 6), "wall_time": round(self.run.wall_time, 6),
+                "real_time_factor": round(self.run.sim_time / self.run.wall_time, 3) if self.run.wall_time else None,
+                "executed_sec": self.executed.to_dict()}
+
+
+def simulate(plan: Any, log: str | os.PathLike[str] | None = None, **options: Any) -> Execution:
+    """Run a :class:`~sec_format.planning.Plan` in MuJoCo; equivalence of the executed SEC with the expected one."""
+    from ..planning import first_difference
+
+    run = run_motions(plan.scene, plan.motions, log=log, name=f"{plan.scene.id or 'run'}-executed", **options)
+    diff = first_difference(plan.expected, run.sec)
+    return Execution(plan, run, diff is None, diff)
