@@ -24,6 +24,11 @@ if TYPE_CHECKING:
     from .classification import Classification, classify, classify_many
     from .drawing import render
     from .learning import learn
+    from .anchors import spatial_anchors
+    from .scene import Scene, load_scene
+    from .motion import Motion
+    from .planning import Plan, PlanError, plan
+    from .converters.mujoco_sim import simulate
     from .similarity import Similarity, similarity_matrix, spatial_similarity, temporal_similarity
     from .textformat import dump_text, dumps_text, load_text, loads_text
     from .validation import is_valid, iter_errors, validate
@@ -41,6 +46,8 @@ _EXPORTS: dict[str, str] = {
     "classify": "classification", "classify_many": "classification", "Classification": "classification",
     "render": "drawing",
     "learn": "learning",
+    "spatial_anchors": "anchors", "Scene": "scene", "load_scene": "scene", "Motion": "motion",
+    "plan": "planning", "Plan": "planning", "PlanError": "planning", "simulate": "converters.mujoco_sim",
     "Similarity": "similarity", "similarity_matrix": "similarity",
     "spatial_similarity": "similarity", "temporal_similarity": "similarity",
 }

@@ -209,7 +209,7 @@ def spatial_anchors(model: SEC, observations: Iterable[SEC], instantiation: str 
         rot = _frame(origin, sec_pos[0] if (defined and sec_pos is not None) else None)
         yaw0 = math.atan2(rot[1, 0], rot[0, 0])
         for k, p in enumerate(at):
-            for role in names:
+            for role in names[:3]:
                 node = o_nodes[role]
                 if node is None or node not in p:
                     continue
@@ -256,7 +256,7 @@ def spatial_anchors(model: SEC, observations: Iterable[SEC], instantiation: str 
         "segments": segments,
         "observations": {"used": used, "skipped": skipped},
     }
-    name = instantiation or model.manipulation
+    name = instantiation or model.manipulation or model.label
     if name:
         try:
             inst = ontology.instantiation(name)
@@ -269,11 +269,12 @@ def spatial_anchors(model: SEC, observations: Iterable[SEC], instantiation: str 
 
 
 def _mode(model: SEC, roles: Roles) -> str:
-    """``pick-and-place`` when the primary leaves its support while the hand holds it (an air phase), else ``push``."""
-    if roles.background is None:
-        return "push"
-    rel = model.row(roles.primary, roles.background)
-    return "pick-and-place" if "N" in rel[roles.touch:roles.release] and rel[roles.touch - 1] == "T" else "push"
+    """``pick-and-place`` when, while the hand holds it, the primary touches nothing else (an air phase), else ``push``."""
+    others = [n for n in model.node_ids if n not in (roles.primary, roles.hand)]
+    for k in range(roles.touch, roles.release):
+        if all(model.row(roles.primary, n)[k] != "T" for n in others):
+            return "pick-and-place"
+    return "push"
 
 
 def _requirements(inst: Any, roles: Roles, events: list[dict[str, Any]], segments: list[dict[str, Any]]) -> list[dict[str, Any]]:

@@ -28,6 +28,10 @@ COMMANDS: dict[str, str] = {
     "matrix": "sec_format.commands.compare:matrix",
     "render": "sec_format.commands.recognition:render",
     "extract": "sec_format.commands.mcap:extract",
+    "demonstrate": "sec_format.commands.execution:demonstrate",
+    "anchors": "sec_format.commands.execution:anchors",
+    "plan": "sec_format.commands.execution:plan",
+    "simulate": "sec_format.commands.execution:simulate",
 }
 
 

@@ -100,10 +100,12 @@ def similarity(a: str, b: str, out_format: str, in_format: str | None, weight: f
 @click.option("--from", "in_format", metavar="FORMAT", help=FROM_HELP)
 @click.option("--to", "out_format", metavar="FORMAT", help="Output format (default: from the output name).")
 @click.option("-q", "--quiet", is_flag=True, help="Print nothing on success.")
+@click.option("--anchors", "with_anchors", is_flag=True,
+              help="Also compute the spatial anchors from the observations' poses, store and print them (sec anchors).")
 @handle_errors
 def learn(files: tuple[str, ...], label: str | None, output: str, threshold: float | None,
           increment: float | None, match: float | None, seed: str, mode: str, denoise: bool,
-          in_format: str | None, out_format: str | None, quiet: bool) -> None:
+          in_format: str | None, out_format: str | None, quiet: bool, with_anchors: bool = False) -> None:
     """Learn a model SEC from several observations of one manipulation (Fig. 8, step 5B).
 
     Rows and key events seen in too few observations are dropped; the model
@@ -124,6 +126,10 @@ def learn(files: tuple[str, ...], label: str | None, output: str, threshold: flo
                         threshold=DEFAULT_THRESHOLD if threshold is None else threshold,
                         increment=DEFAULT_INCREMENT if increment is None else increment,
                         match=DEFAULT_MATCH if match is None else match, seed=seed, mode=mode)
+    if with_anchors:  # spatial anchors (step 6B), see sec_format/commands/execution.py
+        from .execution import add_anchors
+
+        model = add_anchors(model, files)
     write(model, output, out_format)
     fmt = get_format(out_format) if out_format else detect(output, for_writing=True)
     if fmt.name == "text":
@@ -139,6 +145,10 @@ def learn(files: tuple[str, ...], label: str | None, output: str, threshold: flo
         click.echo(f"{output}: model {model.label or ''!s} from {len(secs)} observation{'s' if len(secs) != 1 else ''}: "
                    f"{rows} rows x {cols} key events (dropped {info.get('dropped_rows', 0)} rows, "
                    f"{info.get('dropped_columns', 0)} key events), {len(model.meta.get('anchors', []))} temporal anchors")
+        if with_anchors:
+            from .execution import print_anchors
+
+            print_anchors(model)
 
 
 def _write_csv(path: str, labels: list[str], matrix: Any) -> None:

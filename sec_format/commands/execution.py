@@ -1,0 +1,207 @@
+"""``sec demonstrate``, ``sec anchors``, ``sec plan`` and ``sec simulate``: from a model SEC to a checked robot plan."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+import click
+
+from ._common import EXIT_INVALID, EXIT_UNREADABLE, echo_diagnostics, handle_errors, read_sec
+
+
+def read_observation(path: str) -> Any:
+    """A SEC with the poses at its key events: MCAP logs through their pose streams, other files as read."""
+    if path.lower().endswith(".mcap"):
+        from ..converters.pose_log import read_observation as from_log
+        from ..errors import SecError
+
+        try:
+            return from_log(path)
+        except SecError as exc:
+            raise exc.with_file(path) from None
+    return read_sec(path)
+
+
+def add_anchors(model: Any, files: tuple[str, ...] | list[str], instantiation: str | None = None) -> Any:
+    """The model with ``meta["spatial_anchors"]`` computed from the observation files."""
+    from ..anchors import ANCHOR_KEY, spatial_anchors
+
+    observations = [read_observation(f) for f in files]
+    anchors = spatial_anchors(model, observations, instantiation)
+    return model.replace(meta={**model.meta, ANCHOR_KEY: anchors})
+
+
+def print_anchors(model: Any) -> None:
+    from ..anchors import ANCHOR_KEY, describe
+
+    for line in describe(model.meta[ANCHOR_KEY]):
+        click.echo(line)
+
+
+@click.command()
+@click.argument("action", type=click.Choice(["push", "push-together", "put-on-top", "take-down", "put-over", "uncover"]))
+@click.option("-n", "count", type=click.IntRange(1, 1000), default=10, show_default=True, help="How many demonstrations.")
+@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the first scene (then seed+1, ...).")
+@click.option("-o", "--output", required=True, type=click.Path(file_okay=False), help="Folder for the MCAP logs.")
+@click.option("-q", "--quiet", is_flag=True, help="Print nothing on success.")
+@handle_errors
+def demonstrate(action: str, count: int, seed: int, output: str, quiet: bool) -> None:
+    """Record scripted demonstrations of ACTION in MuJoCo (random seeded scenes) as MCAP logs.
+
+    Each log has the contacts, the poses of every body per step, the scene and
+    the key events: the observations `sec learn --anchors` learns a model from.
+    """
+    from ..converters.mujoco_sim import run_motions
+    from ..demonstrations import demonstration
+
+    out = Path(output)
+    out.mkdir(parents=True, exist_ok=True)
+    for s in range(seed, seed + count):
+        scene, motions = demonstration(action, s)
+        path = out / f"{action}-{s:03d}.mcap"
+        run = run_motions(scene, motions, log=path, name=path.stem)
+        if not quiet:
+            inf = run.sec.informative()
+            click.echo(f"{path}: {inf.shape[0]} informative rows x {inf.n_events} key events, "
+                       f"{run.sim_time:.1f} s simulated in {run.wall_time:.2f} s")
+
+
+@click.command()
+@click.argument("model_file", metavar="MODEL", type=click.Path(dir_okay=False))
+@click.argument("observations", nargs=-1, type=click.Path(dir_okay=False))
+@click.option("-o", "--output", type=click.Path(dir_okay=False),
+              help="Write the model with its anchors here (with OBSERVATIONS; default: show only).")
+@click.option("--instantiation", help="Ontology instantiation whose requirements to report (default: the model's claim).")
+@click.option("--json", "as_json", is_flag=True, help="Print the anchors as JSON.")
+@handle_errors
+def anchors(model_file: str, observations: tuple[str, ...], output: str | None, instantiation: str | None,
+            as_json: bool) -> None:
+    """Show the spatial anchors of MODEL, or compute them from OBSERVATIONS (step 6B).
+
+    The anchors are poses at the model's key events in its object-centred
+    frame (O at the first touched object, x towards the second), the start and
+    end points of each motion segment, and what the ontology's requirements
+    ask for, with their spread over the observations.
+    """
+    from ..anchors import ANCHOR_KEY
+    from ..converters.registry import write
+
+    model = read_sec(model_file)
+    if observations:
+        model = add_anchors(model, observations, instantiation)
+        if output:
+            write(model, output)
+    elif ANCHOR_KEY not in model.meta:
+        click.echo(f"sec: {model_file}: the model has no spatial anchors; give the observations it was learned from",
+                   err=True)
+        sys.exit(EXIT_INVALID)
+    if as_json:
+        click.echo(json.dumps(model.meta[ANCHOR_KEY], indent=2))
+    else:
+        print_anchors(model)
+
+
+def _bindings(values: tuple[str, ...]) -> dict[str, str]:
+    out = {}
+    for v in values:
+        role, sep, obj = v.partition("=")
+        if not sep or not role or not obj:
+            raise click.BadParameter(f"{v!r} is not ROLE=OBJECT", param_hint="--bind")
+        out[role] = obj
+    return out
+
+
+@click.command()
+@click.argument("model_file", metavar="MODEL", type=click.Path(dir_okay=False))
+@click.option("--scene", "scene_file", required=True, type=click.Path(dir_okay=False), help="The scene (JSON, schemas/scene.schema.json).")
+@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
+              help="Where to write the plan: .json (schemas/plan.schema.json) or .mcap (Foxglove playback).")
+@click.option("--mcap", "mcap_file", type=click.Path(dir_okay=False), help="Also write the plan as MCAP here.")
+@click.option("--bind", "binds", multiple=True, metavar="ROLE=OBJECT", help="Bind a model node to a scene object.")
+@click.option("-q", "--quiet", is_flag=True, help="Print nothing on success.")
+@handle_errors
+def plan(model_file: str, scene_file: str, output: str, mcap_file: str | None, binds: tuple[str, ...], quiet: bool) -> None:
+    """Plan the hand motions that perform MODEL in a new scene (steps 7-10).
+
+    Roles bind by the labels learned for them (or --bind); segments follow the
+    model's transitions (approach, touch, move with the object, release,
+    retreat). Infeasible requests exit with status 2.
+    """
+    from ..converters.foxglove_scene import write_plan_mcap
+    from ..document import atomic_write
+    from ..planning import PlanError, plan as make_plan
+    from ..scene import load_scene
+
+    model = read_sec(model_file)
+    scene = load_scene(scene_file)
+    try:
+        p = make_plan(model, scene, _bindings(binds))
+    except PlanError as exc:
+        echo_diagnostics(exc.diagnostics, scene_file)
+        sys.exit(EXIT_UNREADABLE)
+    targets = [output] + ([mcap_file] if mcap_file else [])
+    for t in targets:
+        if t.lower().endswith(".mcap"):
+            write_plan_mcap(p, t)
+        else:
+            atomic_write(t, json.dumps(p.to_dict(), indent=1) + "\n")
+    if not quiet:
+        click.echo(f"{output}: {len(p.motions)} segments ({p.mode}), {p.duration:.1f} s, bindings "
+                   + ", ".join(f"{k}={v}" for k, v in p.bindings.items()) + f"; planned in {p.meta['planning_ms']:.1f} ms")
+        for i, m in enumerate(p.motions):
+            anchor = f" -> key event {m.anchor}" if m.anchor is not None else ""
+            click.echo(f"  {i:2d} {m.kind:<8} {m.object or '':<8} S ({', '.join(f'{v:+.3f}' for v in m.start)}) "
+                       f"E ({', '.join(f'{v:+.3f}' for v in m.end)}) {m.duration:.2f} s{anchor}")
+
+
+def load_plan(path: str) -> Any:
+    from ..errors import Location, ReadError
+    from ..planning import plan_from_dict
+
+    try:
+        with open(path, "rb") as fh:
+            doc = json.loads(fh.read().decode("utf-8"))
+    except UnicodeDecodeError as exc:
+        raise ReadError(f"not UTF-8 text ({exc.reason})", Location(file=path), "bad-encoding") from None
+    except json.JSONDecodeError as exc:
+        raise ReadError(f"not JSON: {exc.msg}", Location(file=path, line=exc.lineno, column=exc.colno), "bad-json") from None
+    return plan_from_dict(doc, path)
+
+
+@click.command()
+@click.argument("plan_file", metavar="PLAN", type=click.Path(dir_okay=False))
+@click.option("--log", "log_file", type=click.Path(dir_okay=False), help="Write the run as an MCAP log (opens in Foxglove).")
+@click.option("-o", "--output", type=click.Path(dir_okay=False), help="Write the executed SEC here.")
+@click.option("--min-duration", type=click.FloatRange(min=0.0), default=0.1, show_default=True,
+              help="Seconds a contact change must last to be a key event.")
+@click.option("--json", "as_json", is_flag=True, help="Print the result as JSON.")
+@handle_errors
+def simulate(plan_file: str, log_file: str | None, output: str | None, min_duration: float, as_json: bool) -> None:
+    """Run PLAN in the MuJoCo simulator and check the executed SEC against the plan's.
+
+    Needs the `sim` extra (pip install 'sec[sim]'). Exit status 0 when the
+    executed SEC is equivalent to the expected one, 1 when not.
+    """
+    from ..converters.mujoco_sim import simulate as run
+    from ..converters.registry import write
+
+    p = load_plan(plan_file)
+    ex = run(p, log=log_file, min_duration=min_duration)
+    if output:
+        write(ex.executed, output)
+    if as_json:
+        click.echo(json.dumps(ex.to_dict(), indent=2))
+    else:
+        r = ex.run
+        click.echo(f"{plan_file}: simulated {r.sim_time:.2f} s in {r.wall_time:.2f} s "
+                   f"({r.sim_time / r.wall_time:.1f}x real time)" + (f", log {log_file}" if log_file else ""))
+        click.echo(ex.executed.informative().table())
+        if ex.equivalent:
+            click.echo("executed SEC is equivalent to the model's")
+        else:
+            click.echo(f"executed SEC differs from the model's: {ex.difference}")
+    if not ex.equivalent:
+        sys.exit(EXIT_INVALID)
