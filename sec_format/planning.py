@@ -37,7 +37,7 @@ from .scene import OVERLAP_TOLERANCE, Scene, penetration, scene_from_dict
 __all__ = ["Plan", "PlanError", "plan", "plan_from_dict", "first_difference", "OVERPUSH"]
 
 #: how far (m) a push goes past the computed contact, so that the objects surely meet
-OVERPUSH = 0.015
+OVERPUSH = 0.03
 
 
 class PlanError(SecError, ValueError):
