@@ -37,7 +37,7 @@ import numpy as np
 
 from .model import SEC
 
-__all__ = ["spatial_anchors", "Roles", "action_roles", "ANCHOR_KEY"]
+__all__ = ["spatial_anchors", "Roles", "action_roles", "role_model", "ANCHOR_KEY"]
 
 #: the key of ``SEC.meta`` that holds the spatial anchors
 ANCHOR_KEY = "spatial_anchors"
@@ -64,7 +64,7 @@ def action_roles(sec: SEC) -> Roles:
     hands = sec.hands
     if not hands:
         raise ValueError(f"SEC {sec.id or ''} has no hand node: no action to anchor")
-    first: tuple[int, str, str] | None = None
+    first: tuple[float, int, str, str] | None = None
     for row in sec.rows:
         a, b = row.pair
         if (a in hands) == (b in hands):
@@ -73,11 +73,13 @@ def action_roles(sec: SEC) -> Roles:
         if sec.node(other).role == "background":
             continue
         k = next((k for k in range(1, len(row.relations)) if row.relations[k - 1] != "T" and row.relations[k] == "T"), None)
-        if k is not None and (first is None or k < first[0]):
-            first = (k, hand, other)
+        # the most confident such row (a learned model keeps rows seen in few observations), then the earliest
+        cand = (-(row.confidence if row.confidence is not None else 1.0), k, hand, other) if k is not None else None
+        if cand is not None and (first is None or cand[:2] < first[:2]):
+            first = cand
     if first is None:
         raise ValueError(f"SEC {sec.id or ''}: the hand never starts touching an object")
-    touch, hand, primary = first
+    _, touch, hand, primary = first
     rel = sec.row(hand, primary)
     release = next((k for k in range(touch + 1, len(rel)) if rel[k] != "T"), len(rel) - 1)
     grounds = [n.id for n in sec.nodes if n.role == "background"]
@@ -96,6 +98,18 @@ def action_roles(sec: SEC) -> Roles:
     return Roles(hand, primary, background, secondary, touch, release)
 
 
+def role_model(model: SEC) -> SEC:
+    """The model on its role nodes only (hand, primary, secondary, background), compressed.
+
+    A model learned from noisy recordings keeps rows of other segments; the
+    anchors and the plan are about the nodes that play the action's roles,
+    and their key events are the columns where a role row changes.
+    """
+    roles = action_roles(model)
+    keep = {x for x in roles.mapping().values() if x is not None}
+    return model.without_nodes([n for n in model.node_ids if n not in keep]).compressed()
+
+
 def _chain(sec: SEC, roles: Roles) -> tuple[list[str], list[int]]:
     """The relations of the role rows, compressed, and the first original key event of each column."""
     names = [x for x in (roles.hand, roles.primary, roles.secondary, roles.background) if x is not None]
@@ -109,6 +123,24 @@ def _chain(sec: SEC, roles: Roles) -> tuple[list[str], list[int]]:
     return out, firsts
 
 
+def _in_order(model: list[str], obs: list[str], firsts: list[int]) -> list[int] | None:
+    """The observation key event of each model key event: the first later one in the same state.
+
+    Exact chains match column for column; a noisy recording (MANIAC) has
+    extra flicker columns in between, which this skips.
+    """
+    out: list[int] = []
+    j = 0
+    for col in model:
+        while j < len(obs) and obs[j] != col:
+            j += 1
+        if j == len(obs):
+            return None
+        out.append(firsts[j])
+        j += 1
+    return out
+
+
 def _positions(sec: SEC, k: int) -> dict[str, tuple[np.ndarray, float | None]]:
     """Node -> (position, yaw) from the pose annotations at key event ``k`` (scene frame)."""
     out: dict[str, tuple[np.ndarray, float | None]] = {}
@@ -119,6 +151,27 @@ def _positions(sec: SEC, k: int) -> dict[str, tuple[np.ndarray, float | None]]:
                 x, y, z, w = a.pose.orientation
                 yaw = math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
             out[a.node] = (np.asarray(a.pose.position, dtype=float), yaw)
+    return out
+
+
+def _filled(per_event: list[dict[str, tuple[np.ndarray, float | None]]], firsts: list[int],
+            nodes: list[str]) -> list[dict[str, tuple[np.ndarray, float | None]]]:
+    """Poses at the chosen key events; a node without one there takes its latest earlier pose, else its next.
+
+    Vision trackers (MANIAC) lose a segment's pose at some key frames; an
+    object does not move while nothing touches it, so the neighbour is a fair stand-in.
+    """
+    out = []
+    for k in firsts:
+        d = dict(per_event[k])
+        for n in nodes:
+            if n in d:
+                continue
+            before = next((per_event[j][n] for j in range(k - 1, -1, -1) if n in per_event[j]), None)
+            after = next((per_event[j][n] for j in range(k + 1, len(per_event)) if n in per_event[j]), None)
+            if before is not None or after is not None:
+                d[n] = before if before is not None else after  # type: ignore[assignment]
+        out.append(d)
     return out
 
 
@@ -170,10 +223,9 @@ def spatial_anchors(model: SEC, observations: Iterable[SEC], instantiation: str 
     """
     from . import ontology
 
+    model = role_model(model)
     m_roles = action_roles(model)
-    m_chain, m_firsts = _chain(model, m_roles)
-    if m_firsts != list(range(model.n_events)):
-        raise ValueError("the model has key events where none of its role rows changes; compress it first")
+    m_chain, _ = _chain(model, m_roles)
     names = ("hand", "primary", "secondary", "background")
     m_nodes = m_roles.mapping()
     defined = direction_is_defined(model, m_roles)
@@ -185,6 +237,11 @@ def spatial_anchors(model: SEC, observations: Iterable[SEC], instantiation: str 
     skipped: list[dict[str, str]] = []
     for i, obs in enumerate(observations):
         oid = obs.id or f"observation {i}"
+        units = {a.extra.get("position_units") for a in obs.annotations if a.pose is not None and a.extra}
+        if units - {None, "m"}:
+            skipped.append({"observation": oid, "reason": f"its poses are in {', '.join(sorted(map(str, units - {None, 'm'})))}, "
+                            "not metres"})
+            continue
         try:
             o_roles = action_roles(obs)
         except ValueError as exc:
@@ -194,13 +251,15 @@ def spatial_anchors(model: SEC, observations: Iterable[SEC], instantiation: str 
                 (o_roles.background is None) != (m_roles.background is None):
             skipped.append({"observation": oid, "reason": "its nodes do not play the model's roles"})
             continue
-        o_chain, firsts = _chain(obs, o_roles)
-        if o_chain != m_chain:
-            skipped.append({"observation": oid, "reason": f"its chain on the role rows ({len(o_chain)} key events) "
-                            f"is not the model's ({len(m_chain)})"})
+        o_chain, o_firsts = _chain(obs, o_roles)
+        firsts = _in_order(m_chain, o_chain, o_firsts)
+        if firsts is None:
+            skipped.append({"observation": oid, "reason": f"the model's {len(m_chain)} key events do not occur in "
+                            f"order among its {len(o_chain)} on the role rows"})
             continue
-        at = [_positions(obs, k) for k in firsts]
         o_nodes = o_roles.mapping()
+        at = _filled([_positions(obs, k) for k in range(obs.n_events)], firsts,
+                     [n for n in o_nodes.values() if n is not None])
         if not all(o_nodes["primary"] in p and o_nodes["hand"] in p for p in at):
             skipped.append({"observation": oid, "reason": "no pose of the hand and the touched object at every key event"})
             continue

@@ -27,7 +27,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from .anchors import ANCHOR_KEY
+from .anchors import ANCHOR_KEY, role_model
 from .errors import Diagnostic, Location, SecError, Severity
 from .model import SEC
 from .motion import Motion
@@ -172,6 +172,7 @@ def plan(model: SEC, scene: Scene, bind: Mapping[str, str] | None = None, anchor
         raise _fail("plan-no-anchors", f"model {model.id or ''} has no spatial anchors: learn it with "
                     "`sec learn --anchors` or add them with `sec anchors MODEL OBSERVATIONS... -o MODEL`")
     mapping = _bind(anchors, scene, bind or {})
+    model = role_model(model)  # the key events the anchors index
     roles = anchors["roles"]
     p = scene.object(mapping[roles["primary"]])
     s = scene.object(mapping[roles["secondary"]]) if "secondary" in roles else None

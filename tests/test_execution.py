@@ -196,3 +196,36 @@ def test_a_wrong_plan_is_reported_where_it_differs(models: dict[str, sf.SEC]) ->
     ex = simulate(replace(p, motions=tuple(short)))
     assert not ex.equivalent
     assert "cube-block" in ex.difference
+
+
+def test_anchors_from_graphml_sheets_equal_those_from_the_logs(models: dict[str, sf.SEC], tmp_path: Path) -> None:
+    """Pose-annotated GraphML key-event sheets are observations as good as the MCAP logs they came from."""
+    observations, sheets = [], []
+    for seed in range(3):
+        scene, motions = demonstration("push-together", 40 + seed)
+        log = tmp_path / f"d{seed}.mcap"
+        run_motions(scene, motions, log=log, name=log.stem)
+        obs = read_observation(log)
+        observations.append(obs)
+        sf.write(obs, tmp_path / f"d{seed}.graphml")
+        sheets.append(sf.read(tmp_path / f"d{seed}.graphml"))
+    model = models["push-together"]
+    a = sf.spatial_anchors(model, observations)
+    b = sf.spatial_anchors(model, sheets)
+    assert a["observations"]["used"] and a["events"] == b["events"] and a["segments"] == b["segments"]
+
+
+def test_anchors_from_maniac_recordings_in_metres(maniac_dir: Path) -> None:
+    """Real data: MANIAC take-down recordings (3-D positions in metres); pixel-unit ones are said to be skipped."""
+    from sec_format.classification import prepare
+
+    recs = sorted((maniac_dir / "TAKE_DOWN_SECs").iterdir())
+    secs = [prepare(sf.read(r), clean=True) for r in recs]
+    model = sf.learn(secs, label="take down")
+    a = sf.spatial_anchors(model, secs)
+    assert a["mode"] == "pick-and-place" and len(a["observations"]["used"]) >= 5
+    assert a["instantiation"] == "TakeDownPickAndPlace"
+    push = sorted((maniac_dir / "PUSHING_SECs").iterdir())
+    b = sf.spatial_anchors(sf.learn([sf.read(r) for r in push[:4]]), [sf.read(r) for r in push[:4]])
+    reasons = " ".join(s["reason"] for s in b["observations"]["skipped"])
+    assert "px" in reasons or len(b["observations"]["used"]) == 4

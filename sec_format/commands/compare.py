@@ -129,7 +129,7 @@ def learn(files: tuple[str, ...], label: str | None, output: str, threshold: flo
     if with_anchors:  # spatial anchors (step 6B), see sec_format/commands/execution.py
         from .execution import add_anchors
 
-        model = add_anchors(model, files)
+        model = add_anchors(model, files, read=secs)
     write(model, output, out_format)
     fmt = get_format(out_format) if out_format else detect(output, for_writing=True)
     if fmt.name == "text":

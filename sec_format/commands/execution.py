@@ -25,11 +25,17 @@ def read_observation(path: str) -> Any:
     return read_sec(path)
 
 
-def add_anchors(model: Any, files: tuple[str, ...] | list[str], instantiation: str | None = None) -> Any:
-    """The model with ``meta["spatial_anchors"]`` computed from the observation files."""
+def add_anchors(model: Any, files: tuple[str, ...] | list[str], instantiation: str | None = None,
+                read: list[Any] | None = None) -> Any:
+    """The model with ``meta["spatial_anchors"]`` computed from the observation files.
+
+    ``read`` are the SECs already read from ``files`` (e.g. denoised); they are
+    used where they carry poses, MCAP logs are read again with their pose streams.
+    """
     from ..anchors import ANCHOR_KEY, spatial_anchors
 
-    observations = [read_observation(f) for f in files]
+    observations = [read[i] if read is not None and not f.lower().endswith(".mcap") else read_observation(f)
+                    for i, f in enumerate(files)]
     anchors = spatial_anchors(model, observations, instantiation)
     return model.replace(meta={**model.meta, ANCHOR_KEY: anchors})
 
