@@ -20,7 +20,7 @@ SEC with the scene's object ids. Infeasible requests raise :class:`PlanError`
 
 from __future__ import annotations
 
-import math
+import os
 import time
 from dataclasses import dataclass, field, replace
 from typing import Any, Mapping
@@ -34,7 +34,7 @@ from .motion import Motion
 from .motion_builders import carry_motions, push_motions
 from .scene import OVERLAP_TOLERANCE, Scene, penetration, scene_from_dict
 
-__all__ = ["Plan", "PlanError", "plan", "plan_from_dict", "first_difference", "OVERPUSH"]
+__all__ = ["Plan", "PlanError", "plan", "plan_from_dict", "load_plan", "first_difference", "OVERPUSH"]
 
 #: how far (m) a push goes past the computed contact, so that the objects surely meet
 OVERPUSH = 0.03
@@ -121,6 +121,13 @@ def plan_from_dict(doc: Any, file: str | None = None) -> Plan:
     f = doc["frame"]
     return Plan(scene, motions, dict(doc["bindings"]), expected, doc["mode"], tuple(f["origin"]), tuple(f["x_axis"]),
                 doc.get("model"), doc.get("instantiation"), doc.get("meta", {}))
+
+
+def load_plan(path: str | os.PathLike[str]) -> Plan:
+    """Read and check a plan JSON file (as written by ``sec plan``)."""
+    from .scene import read_json
+
+    return plan_from_dict(read_json(path), str(path))
 
 
 def _bind(anchors: Mapping[str, Any], scene: Scene, bind: Mapping[str, str]) -> dict[str, str]:

@@ -10,7 +10,6 @@ objects off the table), collecting every problem as a located
 
 from __future__ import annotations
 
-import json
 import math
 import os
 from dataclasses import dataclass, field, replace
@@ -20,7 +19,7 @@ import numpy as np
 
 from .errors import Diagnostic, Location, ReadError, Severity
 
-__all__ = ["SceneObject", "Hand", "Scene", "load_scene", "scene_from_dict", "iter_scene_errors",
+__all__ = ["SceneObject", "Hand", "Scene", "load_scene", "read_json", "scene_from_dict", "iter_scene_errors",
            "yaw_quaternion", "quaternion_yaw", "rotation_matrix"]
 
 Vec3 = tuple[float, float, float]
@@ -301,14 +300,13 @@ def _geometry_errors(scene: Scene) -> Iterator[Diagnostic]:
                                  f"{p * 1000:.1f} mm", Severity.ERROR, Location(node=o.id, path=("objects", i)))
 
 
+def read_json(path: str | os.PathLike[str]) -> Any:
+    """JSON data from a file, with the toolkit's located errors for missing, binary or malformed files."""
+    from .document import parse_json, read_text_file
+
+    return parse_json(read_text_file(path), str(path))
+
+
 def load_scene(path: str | os.PathLike[str]) -> Scene:
     """Read and check a scene JSON file; errors name the file and the JSON path."""
-    name = str(path)
-    try:
-        with open(path, "rb") as fh:
-            doc = json.loads(fh.read().decode("utf-8"))
-    except UnicodeDecodeError as exc:
-        raise ReadError(f"not UTF-8 text ({exc.reason} at byte {exc.start})", Location(file=name), "bad-encoding") from None
-    except json.JSONDecodeError as exc:
-        raise ReadError(f"not JSON: {exc.msg}", Location(file=name, line=exc.lineno, column=exc.colno), "bad-json") from None
-    return scene_from_dict(doc, name)
+    return scene_from_dict(read_json(path), str(path))

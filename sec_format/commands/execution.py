@@ -163,20 +163,6 @@ def plan(model_file: str, scene_file: str, output: str, mcap_file: str | None, b
                        f"E ({', '.join(f'{v:+.3f}' for v in m.end)}) {m.duration:.2f} s{anchor}")
 
 
-def load_plan(path: str) -> Any:
-    from ..errors import Location, ReadError
-    from ..planning import plan_from_dict
-
-    try:
-        with open(path, "rb") as fh:
-            doc = json.loads(fh.read().decode("utf-8"))
-    except UnicodeDecodeError as exc:
-        raise ReadError(f"not UTF-8 text ({exc.reason})", Location(file=path), "bad-encoding") from None
-    except json.JSONDecodeError as exc:
-        raise ReadError(f"not JSON: {exc.msg}", Location(file=path, line=exc.lineno, column=exc.colno), "bad-json") from None
-    return plan_from_dict(doc, path)
-
-
 @click.command()
 @click.argument("plan_file", metavar="PLAN", type=click.Path(dir_okay=False))
 @click.option("--log", "log_file", type=click.Path(dir_okay=False), help="Write the run as an MCAP log (opens in Foxglove).")
@@ -193,6 +179,7 @@ def simulate(plan_file: str, log_file: str | None, output: str | None, min_durat
     """
     from ..converters.mujoco_sim import simulate as run
     from ..converters.registry import write
+    from ..planning import load_plan
 
     p = load_plan(plan_file)
     ex = run(p, log=log_file, min_duration=min_duration)
