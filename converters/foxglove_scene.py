@@ -30,7 +30,7 @@ _IDENTITY = {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}
 _COLOURS = [(0.25, 0.55, 0.85), (0.9, 0.55, 0.2), (0.35, 0.7, 0.35), (0.7, 0.4, 0.75), (0.85, 0.3, 0.3)]
 
 
-def _v(p: Sequence[float]) -> dict[str, float]:
+def _v(p: Sequence[float] | np.ndarray) -> dict[str, float]:
     return {"x": float(p[0]), "y": float(p[1]), "z": float(p[2])}
 
 

@@ -115,7 +115,8 @@ def _chain(sec: SEC, roles: Roles) -> tuple[list[str], list[int]]:
     names = [x for x in (roles.hand, roles.primary, roles.secondary, roles.background) if x is not None]
     rows = [sec.row(a, b) for i, a in enumerate(names) for b in names[i + 1:]]
     cols = ["".join(r[k] for r in rows) for k in range(sec.n_events)]
-    out, firsts = [], []
+    out: list[str] = []
+    firsts: list[int] = []
     for k, c in enumerate(cols):
         if not out or c != out[-1]:
             out.append(c)
@@ -263,8 +264,9 @@ def spatial_anchors(model: SEC, observations: Iterable[SEC], instantiation: str 
         if not all(o_nodes["primary"] in p and o_nodes["hand"] in p for p in at):
             skipped.append({"observation": oid, "reason": "no pose of the hand and the touched object at every key event"})
             continue
-        origin = at[m_roles.touch][o_nodes["primary"]][0]
-        sec_pos = at[m_roles.touch].get(o_nodes["secondary"]) if o_nodes["secondary"] else None
+        primary, secondary = o_roles.primary, o_roles.secondary
+        origin = at[m_roles.touch][primary][0]
+        sec_pos = at[m_roles.touch].get(secondary) if secondary else None
         rot = _frame(origin, sec_pos[0] if (defined and sec_pos is not None) else None)
         yaw0 = math.atan2(rot[1, 0], rot[0, 0])
         for k, p in enumerate(at):
@@ -273,8 +275,9 @@ def spatial_anchors(model: SEC, observations: Iterable[SEC], instantiation: str 
                 if node is None or node not in p:
                     continue
                 per_event[k].setdefault(role, []).append(rot.T @ (p[node][0] - origin))
-                if p[node][1] is not None:
-                    yaws[k].setdefault(role, []).append(_wrap(p[node][1] - yaw0))
+                yaw = p[node][1]
+                if yaw is not None:
+                    yaws[k].setdefault(role, []).append(_wrap(yaw - yaw0))
             t = obs.events[firsts[k]].time if firsts[k] < obs.n_events else None
             if t is not None:
                 times[k].append(t)

@@ -229,3 +229,24 @@ def test_anchors_from_maniac_recordings_in_metres(maniac_dir: Path) -> None:
     b = sf.spatial_anchors(sf.learn([sf.read(r) for r in push[:4]]), [sf.read(r) for r in push[:4]])
     reasons = " ".join(s["reason"] for s in b["observations"]["skipped"])
     assert "px" in reasons or len(b["observations"]["used"]) == 4
+
+
+def test_cli_bad_plan_and_scene_files(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    bad = tmp_path / "plan.json"
+    bad.write_text('{"format": "sec-plan", "segments": [}')
+    assert _run(["simulate", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert "plan.json:1:" in err and "JSON" in err
+    bad.write_text(json.dumps({"format": "sec-plan", "version": "1.0"}))
+    assert _run(["simulate", str(bad)]) == 2
+    assert "'mode' is a required property" in capsys.readouterr().err
+    scene = tmp_path / "scene.json"
+    doc = random_scene("push-together", 5).to_dict()
+    doc["objects"][0]["size"] = [0.05, -1, 0.05]
+    scene.write_text(json.dumps(doc))
+    model = tmp_path / "m.json"
+    model.write_text(json.dumps(sf.SEC.from_rows({("hand", "cube"): "NTN"}).to_dict()))
+    assert _run(["plan", str(model), "--scene", str(scene), "-o", str(tmp_path / "p.json")]) == 2
+    err = capsys.readouterr().err
+    assert "scene.json" in err and "$.objects[0].size[1]" in err
+    assert not (tmp_path / "p.json").exists()
