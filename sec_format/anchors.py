@@ -15,8 +15,8 @@ Per motion segment (between consecutive key events) the hand's start and end
 points S and E are given; what the manipulation needs at each anchor comes
 from the ontology's requirement individuals (``sec:Requirement``, through
 :func:`sec_format.ontology.requirements`): a pose, the relative pose of the
-two objects at release, or the trajectory (direction, length, speed,
-pattern). The result is a JSON-ready dict, stored in the model's
+two objects at release, or the trajectory (the hand's measured direction, length and speed into
+and out of the anchor). The result is a JSON-ready dict, stored in the model's
 ``meta["spatial_anchors"]``.
 
 Observations are SECs with pose annotations (``Annotation.pose``) on their
@@ -359,9 +359,11 @@ def _requirements(inst: Any, roles: Roles, events: list[dict[str, Any]], segment
                 "offset": [round(a - b, 6) for a, b in zip(p["mean"], s["mean"])],
                 "std": [round(math.hypot(a, b), 6) for a, b in zip(p["std"], s["std"])]}
         else:  # trajectory (or a hand shape, which poses cannot give)
+            # the hand's motion into and out of the anchor: measured direction, length and speed per segment
             segs = [g for g in segments if g["to"] in ks or g["from"] in ks]
-            item["value"] = {"segments": [[g["from"], g["to"]] for g in segs], "pattern": "linear",
-                             "dynamic": False} if req.kind == "trajectory" else None
+            item["value"] = {"segments": [{"from": g["from"], "to": g["to"], "direction": g["direction"],
+                                           "length": g["length"], "speed": g["speed"]} for g in segs]
+                             } if req.kind == "trajectory" else None
         out.append(item)
     return out
 
@@ -397,7 +399,8 @@ def _value(v: Any) -> str:
     if "offset" in v:
         return f"{v['of']} at {_fmt(v['offset'])} from {v['to']} (+- {max(v['std']):.3f} m)"
     if "segments" in v:
-        return f"{v['pattern']} over segments {v['segments']}"
+        return "; ".join(f"hand {g['from']}->{g['to']} along {_fmt(g['direction']['mean']) if g['direction'] else '-'}"
+                         + (f" at {g['speed']['mean']:.3f} m/s" if g["speed"] else "") for g in v["segments"]) or "no segment"
     if "hand" in v and v["hand"] is not None:
         return f"hand at {_fmt(v['hand']['mean'])}"
     return str(v)
