@@ -173,6 +173,16 @@ def test_infeasible_plans(models: dict[str, sf.SEC]) -> None:
         plan(model, far)
     with pytest.raises(PlanError, match="no spatial anchors"):
         plan(model.replace(meta={}), scene)
+    # two cubes: the learned label no longer decides, --bind does
+    from dataclasses import replace
+
+    other = replace(scene.object("cube"), id="cube2", position=(0.05, -0.3, 0.025))
+    two = replace(scene, objects=(*scene.objects, other))
+    with pytest.raises(PlanError, match="could all play"):
+        plan(model, two)
+    p = plan(model, two, bind={"cube": "cube2"})
+    assert p.bindings["cube"] == "cube2" and p.motions[2].object == "cube2"
+    assert "cube2" in p.expected.node_ids
 
 
 def test_bad_plans_are_located(models: dict[str, sf.SEC]) -> None:
