@@ -23,7 +23,7 @@ def main(plan_path: str, out: str) -> None:
     fig, (top, side) = plt.subplots(1, 2, figsize=(9, 4))
     for i, o in enumerate(p.scene.objects):
         c = o.corners()
-        ring = c[[0, 2, 6, 4, 0]] if True else c
+        ring = c[[0, 2, 6, 4, 0]]  # the bottom face, around
         top.fill(ring[:, 0], ring[:, 1], alpha=0.4, label=f"{o.id} ({o.label})")
     pts = np.array([p.motions[0].start] + [m.end for m in p.motions])
     for ax, (a, b) in ((top, (0, 1)), (side, (0, 2))):
