@@ -27,6 +27,11 @@ if TYPE_CHECKING:
     from .learning import learn
     from .recognition import LearnedModel, learn_model, match, read_model
     from .evaluation import evaluate
+    from .anchors import spatial_anchors
+    from .scene import Scene, load_scene
+    from .motion import Motion
+    from .planning import Plan, PlanError, plan
+    from .converters.mujoco_sim import simulate
     from .similarity import Similarity, similarity_matrix, spatial_similarity, temporal_similarity
     from .textformat import dump_text, dumps_text, load_text, loads_text
     from .validation import is_valid, iter_errors, validate
@@ -49,6 +54,8 @@ _EXPORTS: dict[str, str] = {
     "to_graph": "converters.rdf",
     "learn_model": "recognition", "read_model": "recognition", "match": "recognition", "LearnedModel": "recognition",
     "calibrate": "recognition", "evaluate": "evaluation", "read_dataset": "converters.dataset",
+    "spatial_anchors": "anchors", "Scene": "scene", "load_scene": "scene", "Motion": "motion",
+    "plan": "planning", "Plan": "planning", "PlanError": "planning", "simulate": "converters.mujoco_sim",
     "Similarity": "similarity", "similarity_matrix": "similarity",
     "spatial_similarity": "similarity", "temporal_similarity": "similarity",
 }

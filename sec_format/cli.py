@@ -29,6 +29,10 @@ COMMANDS: dict[str, str] = {
     "render": "sec_format.commands.recognition:render",
     "extract": "sec_format.commands.mcap:extract",
     "evaluate": "sec_format.commands.evaluate:evaluate",
+    "demonstrate": "sec_format.commands.execution:demonstrate",
+    "anchors": "sec_format.commands.execution:anchors",
+    "plan": "sec_format.commands.execution:plan",
+    "simulate": "sec_format.commands.execution:simulate",
 }
 
 

@@ -124,12 +124,14 @@ def similarity(a: str, b: str, out_format: str, in_format: str | None, weight: f
 @click.option("--from", "in_format", metavar="FORMAT", help=FROM_HELP)
 @click.option("--to", "out_format", metavar="FORMAT", help="Output format (default: from the output name).")
 @click.option("-q", "--quiet", is_flag=True, help="Print nothing on success, and no warnings.")
+@click.option("--anchors", "with_anchors", is_flag=True,
+              help="Also compute the spatial anchors from the observations' poses, store and print them (sec anchors).")
 @force_option
 @handle_errors
 def learn(files: tuple[str, ...], label: str | None, output: str, goal_category: str | None, threshold: float | None,
           increment: float | None, match: float | None, paper: bool, seed: str | None, mode: str, match_mode: str,
           denoise: bool | None,
-          in_format: str | None, out_format: str | None, quiet: bool) -> None:
+          in_format: str | None, out_format: str | None, quiet: bool, with_anchors: bool = False) -> None:
     """Learn a model of one manipulation from several observations (Fig. 8, steps 5A and 5B).
 
     The model SEC keeps the rows and key events most observations share, with
@@ -158,6 +160,10 @@ def learn(files: tuple[str, ...], label: str | None, output: str, goal_category:
     learned = learn_model(secs, name, goal_category=goal_category, clean=denoise, robust=not paper,
                           match_mode=match_mode, learn_mode=mode, **kw)
     model = learned.to_sec()
+    if with_anchors:  # spatial anchors (step 6B) from the observations as the model saw them (commands/execution.py)
+        from .execution import add_anchors
+
+        model = add_anchors(model, files, read=[learned.preparation.apply(s) for s in secs])
     write(model, output, out_format)
     fmt = get_format(out_format) if out_format else detect(output, for_writing=True)
     if fmt.name == "text":
@@ -192,6 +198,10 @@ def learn(files: tuple[str, ...], label: str | None, output: str, goal_category:
                 continue
             click.echo(f"  duration {k}: median {math.exp(st['mean_log']):.0f} (spread x{math.exp(st['sd_log']):.2f}, "
                        f"{st['observations']} observations){'; consistent: used as evidence' if st['consistent'] else ''}")
+        if with_anchors:
+            from .execution import print_anchors
+
+            print_anchors(model)
 
 
 def _write_csv(path: str, labels: list[str], matrix: Any, files: list[str]) -> None:
