@@ -34,6 +34,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from ..document import to_document
 from ..errors import Location, ReadError
 from ..model import SEC
 from ..motion import Motion
@@ -376,7 +377,7 @@ class Execution:
         return {"equivalent": self.equivalent, "difference": self.difference,
                 "sim_time": round(self.run.sim_time, 6), "wall_time": round(self.run.wall_time, 6),
                 "real_time_factor": round(self.run.sim_time / self.run.wall_time, 3) if self.run.wall_time else None,
-                "executed_sec": self.executed.to_dict()}
+                "executed_sec": to_document(self.executed)}
 
 
 def simulate(plan: Any, log: str | os.PathLike[str] | None = None, **options: Any) -> Execution:

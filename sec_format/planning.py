@@ -28,6 +28,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from .anchors import ANCHOR_KEY, role_model
+from .document import from_document, to_document
 from .errors import Diagnostic, Location, SecError, Severity
 from .model import SEC
 from .motion import Motion
@@ -77,7 +78,7 @@ class Plan:
                  frame={"origin": [round(v, 6) for v in self.origin], "x_axis": [round(v, 6) for v in self.x_axis],
                         "z_axis": [0.0, 0.0, 1.0]},
                  duration=round(self.duration, 6), segments=[m.to_dict() for m in self.motions],
-                 expected_sec=self.expected.to_dict(), scene=self.scene.to_dict())
+                 expected_sec=to_document(self.expected), scene=self.scene.to_dict())
         if self.meta:
             d["meta"] = dict(self.meta)
         return d
@@ -103,7 +104,7 @@ def plan_from_dict(doc: Any, file: str | None = None) -> Plan:
         raise ReadError([Diagnostic(d.code, d.message, d.severity, replace(d.location, path=("scene", *d.location.path)))
                          for d in exc.diagnostics]) from None
     try:
-        expected = SEC.from_dict(doc["expected_sec"])
+        expected = from_document(doc["expected_sec"])
     except SecError as exc:
         raise ReadError([Diagnostic(d.code, d.message, d.severity,
                                     replace(d.location, file=file, path=("expected_sec", *d.location.path)))

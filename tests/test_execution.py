@@ -8,6 +8,7 @@ from pathlib import Path
 import pytest
 
 import sec_format as sf
+from sec_format.document import to_document
 from sec_format.cli import main
 from sec_format.demonstrations import INSTANTIATIONS, random_scene
 from sec_format.errors import ReadError
@@ -255,7 +256,7 @@ def test_cli_bad_plan_and_scene_files(tmp_path: Path, capsys: pytest.CaptureFixt
     doc["objects"][0]["size"] = [0.05, -1, 0.05]
     scene.write_text(json.dumps(doc))
     model = tmp_path / "m.json"
-    model.write_text(json.dumps(sf.SEC.from_rows({("hand", "cube"): "NTN"}).to_dict()))
+    model.write_text(json.dumps(to_document(sf.SEC.from_rows({("hand", "cube"): "NTN"}))))
     assert _run(["plan", str(model), "--scene", str(scene), "-o", str(tmp_path / "p.json")]) == 2
     err = capsys.readouterr().err
     assert "scene.json" in err and "$.objects[0].size[1]" in err
