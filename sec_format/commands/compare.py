@@ -9,6 +9,7 @@ from typing import Any, Callable
 
 import click
 
+from ._batch import batch_options
 from ._common import handle_errors, progress, read_sec
 
 FROM_HELP = "Input format (default: from each file name): json, text, graphml, maniac, mcap, turtle, nt, json-ld."
@@ -173,7 +174,8 @@ class _Bar:
 
 
 @click.command()
-@click.argument("files", nargs=-1, required=True, type=click.Path(dir_okay=True))
+@batch_options("matrix")
+@click.argument("files", nargs=-1, required=False, type=click.Path(dir_okay=True))
 @click.option("--png", "png", type=click.Path(dir_okay=False), help="Draw the matrix as a heatmap (.png, .svg or .pdf).")
 @click.option("--csv", "csv_path", type=click.Path(dir_okay=False), help="Write the matrix as CSV.")
 @click.option("--format", "out_format", type=click.Choice(["text", "json"]), default="text", show_default=True,

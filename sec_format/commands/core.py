@@ -9,6 +9,7 @@ from typing import Any
 import click
 
 from ..errors import Diagnostic, InvalidSEC, ReadError, SecError
+from ._batch import batch_options
 from ._common import EXIT_INVALID, EXIT_OK, EXIT_UNREADABLE, echo_diagnostics, handle_errors, read_sec
 
 FORMAT_HELP = "json, text, graphml, maniac, mcap, turtle, nt, json-ld (default: from the file name)"
@@ -40,8 +41,15 @@ def _diagnose(path: str, fmt: str | None, rules: tuple[str, ...] | None) -> tupl
     return status, diags
 
 
+def validation_record(path: str, status: int, diags: list[Diagnostic]) -> dict[str, Any]:
+    """The ``--format json`` record of one input."""
+    return {"path": path, "valid": status == EXIT_OK, "readable": status != EXIT_UNREADABLE,
+            "errors": [d.to_dict() for d in diags if d.is_error], "warnings": [d.to_dict() for d in diags if not d.is_error]}
+
+
 @click.command()
-@click.argument("files", nargs=-1, required=True, type=click.Path(dir_okay=True))
+@batch_options("validate")
+@click.argument("files", nargs=-1, required=False, type=click.Path(dir_okay=True))
 @click.option("--format", "out_format", type=click.Choice(["text", "json"]), default="text", show_default=True,
               help="Report as text lines or as JSON on stdout.")
 @click.option("--from", "in_format", metavar="FORMAT", help=f"Input format: {FORMAT_HELP}.")
@@ -65,10 +73,7 @@ def validate(files: tuple[str, ...], out_format: str, in_format: str | None, rul
         errors = [d for d in diags if d.is_error]
         warnings = [d for d in diags if not d.is_error]
         if out_format == "json":
-            report.append({
-                "path": path, "valid": status == EXIT_OK, "readable": status != EXIT_UNREADABLE,
-                "errors": [d.to_dict() for d in errors], "warnings": [d.to_dict() for d in warnings],
-            })
+            report.append(validation_record(path, status, diags))
             continue
         echo_diagnostics(diags)
         if status == EXIT_OK:
@@ -158,17 +163,23 @@ def _parse_options(pairs: tuple[str, ...]) -> dict[str, Any]:
 
 
 @click.command()
-@click.argument("source", type=click.Path(dir_okay=True))
-@click.argument("target", type=click.Path(dir_okay=True))
+@batch_options("convert", inputs=("paths",), outputs=True)
+@click.argument("paths", nargs=-1, metavar="SOURCE TARGET", type=click.Path(dir_okay=True))
 @click.option("--from", "in_format", metavar="FORMAT", help=f"Input format: {FORMAT_HELP}.")
 @click.option("--to", "out_format", metavar="FORMAT", help="Output format (default: from the file name).")
 @click.option("--split", is_flag=True, help="GraphML: one sheet file per key event in the TARGET folder.")
 @click.option("-O", "--option", "options", multiple=True, metavar="KEY=VALUE",
               help="A writer option (repeatable), e.g. -O compression=lz4 for MCAP.")
 @handle_errors
-def convert(source: str, target: str, in_format: str | None, out_format: str | None, split: bool,
+def convert(paths: tuple[str, ...], in_format: str | None, out_format: str | None, split: bool,
             options: tuple[str, ...]) -> None:
-    """Convert a SEC between formats; the TARGET is replaced atomically or left untouched."""
+    """Convert a SEC between formats; the TARGET is replaced atomically or left untouched.
+
+    Many inputs (files, globs, folders, a --manifest) with --output-dir DIR --to FORMAT.
+    """
+    if len(paths) != 2:
+        raise click.UsageError("give SOURCE and TARGET, or several inputs with --output-dir DIR")
+    source, target = paths
     from ..converters.registry import detect, get_format, write
     from ..textformat import text_losses
 

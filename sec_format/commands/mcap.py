@@ -10,6 +10,7 @@ from typing import Any, Callable
 
 import click
 
+from ._batch import batch_options
 from ._common import handle_errors
 
 
@@ -32,8 +33,9 @@ def _geometry(value: str | None) -> dict[str, Any] | None:
 
 
 @click.command()
-@click.argument("log", type=click.Path(dir_okay=False))
-@click.option("-o", "--output", required=True, metavar="OUT",
+@batch_options("extract", inputs=("logs",), outputs=True)
+@click.argument("logs", nargs=-1, metavar="LOG", type=click.Path())
+@click.option("-o", "--output", metavar="OUT",
               help="Where to write the SEC (format from the name, e.g. OUT.json; '-' for JSON on stdout).")
 @click.option("--to", "out_format", metavar="FORMAT", help="Output format (default: from the output name).")
 @click.option("--topic", default="/contacts", show_default=True, metavar="TOPIC", help="Topic of the sec.ContactFrame stream.")
@@ -51,7 +53,7 @@ def _geometry(value: str | None) -> dict[str, Any] | None:
 @click.option("--recover", is_flag=True, help="Read what is complete in a truncated or damaged log.")
 @click.option("-q", "--quiet", is_flag=True, help="No summary line on stderr.")
 @handle_errors
-def extract(log: str, output: str, out_format: str | None, topic: str, hand: tuple[str, ...],
+def extract(logs: tuple[str, ...], output: str | None, out_format: str | None, topic: str, hand: tuple[str, ...],
             background: tuple[str, ...], min_duration: float, tolerance: float, geometry: str | None,
             max_age: float | None, recover: bool, quiet: bool) -> None:
     """Extract a SEC from the contact or pose streams of an MCAP LOG.
@@ -62,7 +64,11 @@ def extract(log: str, output: str, out_format: str | None, topic: str, hand: tup
       sec extract run.mcap -o run.json --topic /gripper/contacts --hand gripper --background table
       sec extract tracked.mcap -o tracked.json --tolerance 0.003 --min-duration 0.2
       sec extract crashed.mcap -o partial.json --recover
+      sec extract 'runs/**/*.mcap' --output-dir secs/ --workers 2 --results runs.jsonl
     """
+    if len(logs) != 1 or output is None:
+        raise click.UsageError("give one LOG with -o OUT, or several (globs, folders, --manifest) with --output-dir DIR")
+    log = logs[0]
     from ..converters.mcap_extract import extract as run
 
     shapes = _geometry(geometry)

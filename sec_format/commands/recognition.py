@@ -11,6 +11,7 @@ import click
 
 from ..errors import Diagnostic, InvalidSEC, Location, ReadError, SecError, Severity
 from ._common import EXIT_INVALID, EXIT_OK, EXIT_UNREADABLE, echo_diagnostics, handle_errors, progress, read_sec
+from ._batch import batch_options
 from .core import FORMAT_HELP
 
 
@@ -71,7 +72,8 @@ def _line(path: str, result: Any, explain: bool) -> list[str]:
 
 
 @click.command()
-@click.argument("files", nargs=-1, required=True, type=click.Path(dir_okay=True))
+@batch_options("classify")
+@click.argument("files", nargs=-1, required=False, type=click.Path(dir_okay=True))
 @click.option("--models", "models", multiple=True, metavar="FILE|DIR",
               help="Learned model SECs (sec learn) to match against (repeatable; a folder adds its *.json).")
 @click.option("--format", "out_format", type=click.Choice(["text", "json"]), default="text", show_default=True,

@@ -1,0 +1,555 @@
+"""Batch work over many inputs: on this machine, or on an existing Dask cluster.
+
+One function, :func:`map`, runs ``func(item, **shared)`` for every item and
+yields an :class:`Outcome` per item **in input order**, whichever scheduler
+runs it:
+
+* ``scheduler="local"``: a process pool of ``workers`` on this machine
+  (``workers=1``: in this process, lazily, nothing pickled);
+* ``scheduler="dask"``: the workers of a running ``distributed`` scheduler at
+  ``address`` (``tcp://HOST:8786``).
+
+Items travel in chunks of ``chunk_size``; a worker reads its own inputs (only
+paths go out and only results come back). A failing item becomes an outcome
+with ``error`` set (the path and the message), and the rest go on. At most a
+window of chunks is in flight, so memory stays flat in the number of inputs.
+
+The rest of the module is what the ``sec`` batch commands share: inputs from
+arguments, globs, folder trees, manifests and fsspec URLs (:func:`collect`),
+a local copy of a remote input (:func:`local_input`), per-input output names
+(:func:`output_paths`) and a results file that survives a crash and resumes
+(:class:`Results`, JSON Lines or Parquet).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import csv
+import glob
+import io
+import json
+import os
+import re
+import tempfile
+from collections import deque
+from dataclasses import dataclass
+from typing import Any, Callable, Iterable, Iterator, Mapping, NamedTuple, Sequence
+
+__all__ = ["Item", "Outcome", "BatchError", "map", "collect", "read_manifest", "is_url", "local_input",
+           "output_paths", "Results", "describe_error", "connect", "DEFAULT_TIMEOUT"]
+
+#: seconds to wait for a Dask scheduler to answer
+DEFAULT_TIMEOUT = 10.0
+
+_URL = re.compile(r"^[A-Za-z][A-Za-z0-9+.-]*://")
+_GLOB = re.compile(r"[*?\[]")
+
+
+class BatchError(Exception):
+    """A batch that cannot start: an unreachable scheduler, a bad manifest, a missing extra."""
+
+
+class Item(NamedTuple):
+    """One input of a batch: its path or URL, the label a manifest gives it, and its output path."""
+
+    path: str
+    label: str | None = None
+    output: str | None = None
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """What became of one item: its ``value``, or ``error`` (a one-line message) if it failed."""
+
+    index: int
+    item: Any
+    value: Any = None
+    error: str | None = None
+
+    @property
+    def ok(self) -> bool:
+        return self.error is None
+
+    @property
+    def path(self) -> str:
+        return str(getattr(self.item, "path", self.item))
+
+
+def is_url(spec: str) -> bool:
+    """``scheme://...`` (an fsspec URL) rather than a local path."""
+    return bool(_URL.match(spec))
+
+
+# ------------------------------------------------------------------ errors
+def describe_error(exc: BaseException) -> str:
+    """A one-line message for a failed item: the diagnostics of a SecError, else the exception."""
+    from .errors import SecError
+
+    if isinstance(exc, SecError):
+        return "; ".join(f"{d.location}: {d.message} [{d.code}]" for d in exc.diagnostics) or str(exc)
+    if isinstance(exc, OSError) and exc.strerror:
+        return f"{exc.filename + ': ' if exc.filename else ''}{exc.strerror}"
+    text = " ".join(str(exc).split())
+    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
+
+
+def _run_chunk(func: Callable[..., Any], chunk: list[tuple[int, Any]], shared: Mapping[str, Any] | None
+               ) -> list[tuple[int, Any, str | None]]:
+    """Run ``func`` over one chunk where it lands (a pool process or a Dask worker)."""
+    kwargs = dict(shared or {})
+    out: list[tuple[int, Any, str | None]] = []
+    for index, item in chunk:
+        try:
+            out.append((index, func(item, **kwargs), None))
+        except Exception as exc:  # one bad input must not stop the others
+            out.append((index, None, describe_error(exc)))
+    return out
+
+
+_POOL_SHARED: Mapping[str, Any] | None = None
+
+
+def _pool_init(shared: Mapping[str, Any] | None) -> None:
+    global _POOL_SHARED
+    _POOL_SHARED = shared
+
+
+def _run_pool_chunk(func: Callable[..., Any], chunk: list[tuple[int, Any]]) -> list[tuple[int, Any, str | None]]:
+    return _run_chunk(func, chunk, _POOL_SHARED)
+
+
+# ------------------------------------------------------------------ map
+def _chunks(items: Iterable[Any], size: int) -> Iterator[list[tuple[int, Any]]]:
+    chunk: list[tuple[int, Any]] = []
+    for i, item in enumerate(items):
+        chunk.append((i, item))
+        if len(chunk) == size:
+            yield chunk
+            chunk = []
+    if chunk:
+        yield chunk
+
+
+def _auto_chunk(items: Iterable[Any], workers: int, scheduler: str) -> int:
+    """A chunk size: about 16 chunks per worker, at most 256 items (docs/scale.md explains the bound)."""
+    n = len(items) if isinstance(items, Sequence) else None
+    if n is None:
+        return 32 if scheduler == "dask" else 8
+    return max(1, min(256, -(-n // (max(1, workers) * 16))))
+
+
+def map(func: Callable[..., Any], items: Iterable[Any], *, scheduler: str = "local", workers: int = 1,
+        address: str | None = None, chunk_size: int | None = None, shared: Mapping[str, Any] | None = None,
+        timeout: float = DEFAULT_TIMEOUT, window: int | None = None) -> Iterator[Outcome]:
+    """``func(item, **shared)`` for every item, as :class:`Outcome` objects in input order.
+
+    ``func`` must be importable by name (a module-level function) for
+    ``workers > 1`` and for Dask; ``shared`` is sent once per worker process
+    (the pool's initializer, or one broadcast ``scatter`` on Dask), not per
+    item. ``workers=0`` means one per CPU. Raises :class:`BatchError` when the
+    Dask scheduler cannot be reached (naming it) before any work starts.
+    """
+    if scheduler not in ("local", "dask"):
+        raise BatchError(f"unknown scheduler {scheduler!r}; use 'local' or 'dask'")
+    if scheduler == "dask":
+        if not address:
+            raise BatchError("--scheduler dask needs the scheduler's --address, e.g. tcp://HOST:8786")
+        return _map_dask(func, items, address, chunk_size, shared, timeout, window)
+    if workers is None or workers < 1:
+        workers = os.cpu_count() or 1
+    size = chunk_size or _auto_chunk(items, workers, scheduler)
+    if workers == 1:
+        return _map_here(func, items, shared)
+    return _map_pool(func, items, workers, size, shared, window or 4 * workers)
+
+
+def _map_here(func: Callable[..., Any], items: Iterable[Any], shared: Mapping[str, Any] | None) -> Iterator[Outcome]:
+    for chunk in _chunks(items, 1):
+        for index, value, error in _run_chunk(func, chunk, shared):
+            yield Outcome(index, chunk[0][1], value, error)
+
+
+def _in_order(submit: Callable[[list[tuple[int, Any]]], Any], result: Callable[[Any], list[Any]],
+              chunks: Iterator[list[tuple[int, Any]]], window: int) -> Iterator[Outcome]:
+    """Keep ``window`` chunks in flight and yield their outcomes in submission order."""
+    pending: deque[tuple[Any, list[tuple[int, Any]]]] = deque()
+    for chunk in chunks:
+        pending.append((submit(chunk), chunk))
+        while len(pending) >= window:
+            yield from _collect(*pending.popleft(), result)
+    while pending:
+        yield from _collect(*pending.popleft(), result)
+
+
+def _collect(future: Any, chunk: list[tuple[int, Any]], result: Callable[[Any], list[Any]]) -> Iterator[Outcome]:
+    items = dict(chunk)
+    try:
+        done = result(future)
+    except Exception as exc:  # the task itself died (a worker lost, a value that does not pickle)
+        message = f"task failed: {describe_error(exc)}"
+        done = [(i, None, message) for i, _ in chunk]
+    for index, value, error in done:
+        yield Outcome(index, items[index], value, error)
+
+
+def _map_pool(func: Callable[..., Any], items: Iterable[Any], workers: int, size: int,
+              shared: Mapping[str, Any] | None, window: int) -> Iterator[Outcome]:
+    from concurrent.futures import ProcessPoolExecutor
+
+    with ProcessPoolExecutor(workers, initializer=_pool_init, initargs=(shared,)) as pool:
+        yield from _in_order(lambda c: pool.submit(_run_pool_chunk, func, c), lambda f: f.result(),
+                             _chunks(items, size), window)
+
+
+def connect(address: str, timeout: float = DEFAULT_TIMEOUT) -> Any:
+    """A ``distributed.Client`` of the scheduler at ``address``; :class:`BatchError` naming it otherwise."""
+    try:
+        from distributed import Client
+    except ImportError:
+        raise BatchError("--scheduler dask needs Dask: pip install 'sec[dask]'") from None
+    if not re.match(r"^(tcp|tls|inproc|ucx|ws|wss)://", address):
+        address = f"tcp://{address}"
+    try:
+        return Client(address, timeout=timeout, set_as_default=False)
+    except (OSError, TimeoutError) as exc:
+        raise BatchError(f"cannot reach the Dask scheduler at {address}: {' '.join(str(exc).split())}") from None
+
+
+def _map_dask(func: Callable[..., Any], items: Iterable[Any], address: str, chunk_size: int | None,
+              shared: Mapping[str, Any] | None, timeout: float, window: int | None) -> Iterator[Outcome]:
+    client = connect(address, timeout)  # before the generator starts: an unreachable scheduler fails at once
+
+    def run() -> Iterator[Outcome]:
+        try:
+            threads = sum(w.get("nthreads", 1) for w in client.scheduler_info().get("workers", {}).values()) or 1
+            size = chunk_size or _auto_chunk(items, threads, "dask")
+            sent = client.scatter(dict(shared), broadcast=True) if shared else None
+            yield from _in_order(lambda c: client.submit(_run_chunk, func, c, sent, pure=False),
+                                 lambda f: f.result(), _chunks(items, size), window or 4 * threads)
+        finally:
+            client.close()
+
+    return run()
+
+
+# ------------------------------------------------------------------ inputs
+def read_manifest(path: str) -> list[Item]:
+    """The items of a manifest: CSV with a ``path`` column (and optionally ``label``), or JSON Lines.
+
+    Relative paths are taken from the manifest's folder. Errors name the file and line.
+    """
+    from .document import read_text_file
+
+    text = _read_text(path) if is_url(path) else read_text_file(path)
+    base = "" if is_url(path) else os.path.dirname(path)
+    items: list[Item] = []
+
+    def add(p: Any, label: Any, where: str) -> None:
+        if not isinstance(p, str) or not p.strip():
+            raise BatchError(f"{where}: no path")
+        p = p.strip()
+        if not is_url(p) and not os.path.isabs(p):
+            p = os.path.join(base, p)
+        items.append(Item(p, None if label in (None, "") else str(label)))
+
+    if path.lower().endswith((".jsonl", ".ndjson", ".json")):
+        for n, line in enumerate(text.splitlines(), 1):
+            if not line.strip():
+                continue
+            try:
+                row = json.loads(line)
+            except ValueError as exc:
+                raise BatchError(f"{path}:{n}: not JSON ({exc.args[0] if exc.args else exc})") from None
+            if isinstance(row, str):
+                row = {"path": row}
+            if not isinstance(row, dict):
+                raise BatchError(f"{path}:{n}: expected an object with a \"path\"")
+            add(row.get("path"), row.get("label"), f"{path}:{n}")
+        return items
+    reader = csv.reader(io.StringIO(text))
+    header = next(reader, None)
+    if header is None:
+        return items
+    names = [h.strip().lower() for h in header]
+    if "path" not in names:
+        raise BatchError(f"{path}:1: the CSV header has no 'path' column (found: {', '.join(header)})")
+    pi, li = names.index("path"), (names.index("label") if "label" in names else None)
+    for n, row in enumerate(reader, 2):
+        if not row or not any(c.strip() for c in row):
+            continue
+        if len(row) != len(names):
+            raise BatchError(f"{path}:{n}: {len(row)} columns, the header has {len(names)}")
+        add(row[pi], row[li] if li is not None else None, f"{path}:{n}")
+    return items
+
+
+def _read_text(url: str) -> str:
+    fsspec = _fsspec()
+    with fsspec.open(url, "rt", encoding="utf-8") as fh:
+        return str(fh.read())
+
+
+def _fsspec() -> Any:
+    try:
+        import fsspec
+    except ImportError:
+        raise BatchError("URLs need fsspec: pip install 'sec[dask]'") from None
+    return fsspec
+
+
+def _is_input_folder(path: str) -> bool:
+    """A folder that is one SEC (a MANIAC recording, a folder of GraphML sheets) rather than a tree."""
+    names = set(os.listdir(path))
+    return "SEC.dat" in names or "GraphML.xml" in names or any(n.endswith(".graphml") for n in names)
+
+
+def _walk(root: str, suffixes: tuple[str, ...] | None) -> list[str]:
+    """Inputs under a folder tree, sorted: files with a known suffix and recording folders."""
+    out: list[str] = []
+    for here, dirs, files in os.walk(root):
+        dirs.sort()
+        keep = []
+        for d in dirs:
+            full = os.path.join(here, d)
+            if d.startswith("."):
+                continue
+            if _is_input_folder(full):
+                out.append(full)
+            else:
+                keep.append(d)
+        dirs[:] = keep
+        for f in sorted(files):
+            if not f.startswith(".") and (suffixes is None or f.lower().endswith(suffixes)):
+                out.append(os.path.join(here, f))
+    return sorted(out)
+
+
+def collect(specs: Iterable[str], manifest: str | None = None, *,
+            suffixes: Iterable[str] | None = None) -> list[Item]:
+    """The items named by ``specs`` (paths, globs, folder trees, fsspec URLs and URL globs) and a manifest.
+
+    A folder that is itself a SEC (a MANIAC recording) is one input; any other
+    folder contributes the files under it whose names end with ``suffixes``
+    (all files if None) and the recording folders in it. A glob or tree that
+    matches nothing is an error naming it.
+    """
+    ends = tuple(s.lower() for s in suffixes) if suffixes is not None else None
+    items: list[Item] = []
+    for spec in specs:
+        if is_url(spec):
+            if _GLOB.search(spec.split("://", 1)[1]):
+                fsspec = _fsspec()
+                fs, _, paths = fsspec.get_fs_token_paths(spec)
+                found = sorted(fs.unstrip_protocol(p) for p in paths)
+                if not found:
+                    raise BatchError(f"{spec}: matches nothing")
+                items.extend(Item(p) for p in found)
+            else:
+                items.append(Item(spec))
+        elif _GLOB.search(spec) and not os.path.exists(spec):
+            found = sorted(glob.glob(spec, recursive=True))
+            if not found:
+                raise BatchError(f"{spec}: matches nothing")
+            items.extend(Item(p) for p in found)
+        elif os.path.isdir(spec) and not _is_input_folder(spec):
+            found = _walk(spec, ends)
+            if not found:
+                raise BatchError(f"{spec}: the folder holds no inputs" + (f" ({', '.join(ends)})" if ends else ""))
+            items.extend(Item(p) for p in found)
+        else:
+            items.append(Item(spec))
+    if manifest:
+        items.extend(read_manifest(manifest))
+    return items
+
+
+@contextlib.contextmanager
+def local_input(path: str) -> Iterator[str]:
+    """A local file for ``path``: itself, or a temporary copy of an fsspec URL (removed afterwards).
+
+    The copy keeps the URL's file name, so formats are still told from names.
+    """
+    if not is_url(path):
+        yield path
+        return
+    if path.startswith("file://"):
+        yield path[len("file://"):]
+        return
+    fsspec = _fsspec()
+    name = os.path.basename(path.rstrip("/").split("://", 1)[1]) or "input"
+    with tempfile.TemporaryDirectory(prefix="sec-") as tmp:
+        local = os.path.join(tmp, name)
+        with fsspec.open(path, "rb") as src, open(local, "wb") as dst:
+            while True:
+                block = src.read(1 << 20)
+                if not block:
+                    break
+                dst.write(block)
+        yield local
+
+
+def output_paths(items: Sequence[Item], out_dir: str, suffix: str) -> list[Item]:
+    """The items with ``output`` set: the input's path below the inputs' common folder, under ``out_dir``.
+
+    Mirroring the tree keeps names unique (``a/x.mcap`` and ``b/x.mcap`` give
+    ``a/x.json`` and ``b/x.json``), whichever way the inputs were named.
+    """
+    plain = [p.split("://", 1)[1].lstrip("/") if is_url(p) else os.path.abspath(p).lstrip(os.sep)
+             for p in (it.path for it in items)]
+    parents = [os.path.dirname(p.rstrip("/")) for p in plain]
+    root = os.path.commonpath(parents) if parents and all(parents) else ""
+    out = []
+    for it, p in zip(items, plain):
+        rel = os.path.relpath(p.rstrip("/"), root) if root else p.rstrip("/")
+        base, ext = os.path.splitext(rel)
+        if ext.lower() not in (".mcap", ".json", ".txt", ".sec", ".graphml", ".ttl", ".nt", ".jsonld", ".xml", ".dat"):
+            base = rel
+        out.append(it._replace(output=os.path.join(out_dir, base + suffix)))
+    return out
+
+
+# ------------------------------------------------------------------ results
+class Results:
+    """Records of a batch, one per input, into ``path`` (``.jsonl`` or ``.parquet``) or onto a stream.
+
+    While the batch runs, records are appended and flushed to a journal beside
+    the file (``PATH.partial``); when it ends the file is written in one piece
+    through :func:`sec_format.document.atomic_file` and the journal removed. A
+    crash leaves the journal: ``resume=True`` reads it (and a finished file)
+    and :meth:`done` names the inputs whose records are complete (no error).
+    """
+
+    def __init__(self, path: str | None, *, resume: bool = False, stream: Any = None,
+                 order: Sequence[str] | None = None) -> None:
+        self.path = path
+        self.order = {p: i for i, p in enumerate(order)} if order is not None else None
+        self.stream = stream
+        self.previous: dict[str, dict[str, Any]] = {}
+        if path is not None and not path.lower().endswith((".jsonl", ".ndjson", ".parquet")):
+            raise BatchError(f"{path}: results are written as .jsonl or .parquet")
+        if path is not None and path.lower().endswith(".parquet"):
+            try:
+                import pyarrow  # noqa: F401
+            except ImportError:
+                raise BatchError(f"{path}: Parquet needs pyarrow: pip install 'sec[parquet]'") from None
+        self.journal = f"{path}.partial" if path else None
+        if resume and path is not None:
+            for source in (path, self.journal):
+                if source and os.path.exists(source):
+                    for record in _read_records(source):
+                        if "error" not in record and isinstance(record.get("path"), str):
+                            self.previous[record["path"]] = record
+        self._fh: Any = None
+
+    def done(self, path: str) -> dict[str, Any] | None:
+        """The complete record of ``path`` from an earlier run, if any."""
+        return self.previous.get(path)
+
+    def remember(self, record: dict[str, Any]) -> None:
+        """Count ``record`` as complete from an earlier run (an input skipped because its output exists)."""
+        self.previous[str(record["path"])] = record
+
+    def __enter__(self) -> "Results":
+        if self.journal is not None:
+            self._fh = open(self.journal, "a", encoding="utf-8")
+        return self
+
+    def write(self, record: Mapping[str, Any]) -> None:
+        line = json.dumps(record, ensure_ascii=False, separators=(",", ":"), allow_nan=False, default=str)
+        if self._fh is not None:
+            self._fh.write(line + "\n")
+            self._fh.flush()
+        elif self.stream is not None:
+            self.stream.write(line + "\n")
+            self.stream.flush()
+
+    def __exit__(self, exc_type: Any, *_: Any) -> None:
+        if self._fh is None:
+            return
+        self._fh.close()
+        if exc_type is not None:  # keep the journal for --resume
+            return
+        assert self.path is not None and self.journal is not None
+        records = _latest(_read_records(self.journal), self.previous)
+        if self.order is not None:
+            last = len(self.order)
+            records.sort(key=lambda r: self.order.get(str(r.get("path")), last))  # type: ignore[union-attr]
+        from .document import atomic_file
+
+        with atomic_file(self.path) as fh:
+            if self.path.lower().endswith(".parquet"):
+                _write_parquet(records, fh)
+            else:
+                for r in records:
+                    fh.write((json.dumps(r, ensure_ascii=False, separators=(",", ":"), default=str) + "\n")
+                             .encode("utf-8"))
+        os.unlink(self.journal)
+
+
+def _read_records(path: str) -> list[dict[str, Any]]:
+    """Complete records of a JSON Lines or Parquet results file (a torn last line is dropped)."""
+    if path.lower().endswith(".parquet"):
+        import pyarrow.parquet as pq
+
+        table = pq.read_table(path)
+        nested = set(json.loads((table.schema.metadata or {}).get(_JSON_COLUMNS, b"[]")))
+        return [{k: json.loads(v) if k in nested else v for k, v in r.items() if v is not None}
+                for r in table.to_pylist()]
+    out = []
+    with open(path, encoding="utf-8", errors="replace") as fh:
+        for line in fh:
+            if not line.endswith("\n"):
+                break
+            try:
+                rec = json.loads(line)
+            except ValueError:
+                continue
+            if isinstance(rec, dict):
+                out.append(rec)
+    return out
+
+
+def _latest(journal: list[dict[str, Any]], previous: Mapping[str, dict[str, Any]]) -> list[dict[str, Any]]:
+    """One record per path: the last one written, earlier complete records first where nothing newer came."""
+    by_path: dict[str, dict[str, Any]] = dict(previous)
+    order = list(previous)
+    for r in journal:
+        p = str(r.get("path"))
+        if p not in by_path:
+            order.append(p)
+        if "error" not in r or "error" in by_path.get(p, {"error": 1}):
+            by_path[p] = r
+    return [by_path[p] for p in order]
+
+
+#: Parquet schema metadata key: the columns that hold JSON text (nested fields)
+_JSON_COLUMNS = b"sec.json_columns"
+
+
+def _write_parquet(records: list[dict[str, Any]], fh: Any) -> None:
+    """Records as a Parquet table: scalar fields as typed columns, nested ones as JSON text.
+
+    The JSON columns are named in the schema metadata (``sec.json_columns``).
+    """
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    names: dict[str, None] = {}
+    for r in records:
+        names.update(dict.fromkeys(r))
+    columns = {}
+    nested = []
+    for name in names:
+        values = [r.get(name) for r in records]
+        if any(isinstance(v, (dict, list)) for v in values):
+            columns[name] = pa.array([None if v is None else json.dumps(v, ensure_ascii=False)
+                                      for v in values], pa.string())
+            nested.append(name)
+            continue
+        try:
+            columns[name] = pa.array(values)
+        except (pa.ArrowInvalid, pa.ArrowTypeError):
+            columns[name] = pa.array([None if v is None else str(v) for v in values], pa.string())
+    table = pa.table(columns).replace_schema_metadata({_JSON_COLUMNS: json.dumps(nested).encode("utf-8")})
+    pq.write_table(table, fh)
+
