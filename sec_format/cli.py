@@ -28,6 +28,7 @@ COMMANDS: dict[str, str] = {
     "matrix": "sec_format.commands.compare:matrix",
     "render": "sec_format.commands.recognition:render",
     "extract": "sec_format.commands.mcap:extract",
+    "store": "sec_format.commands.store:store",
 }
 
 

@@ -187,9 +187,11 @@ def _render(rows: list[dict[str, Any]], fmt: str) -> str:
 @click.option("--format", "fmt", type=click.Choice(["table", "json", "csv"]), default="table", show_default=True)
 @click.option("--iris", is_flag=True, help="Print IRIs instead of labels.")
 @click.option("--alignment", is_flag=True, help="Include the SOMA alignment module.")
+@click.option("--store", "store_path", metavar="STORE", help="Query a corpus store (sec store add) with the ontology.")
+@click.option("--endpoint", metavar="URL", help="Query a SPARQL 1.1 endpoint (JSON results) instead.")
 @handle_errors
 def query(sparql: str | None, name: str | None, list_queries: bool, data: tuple[str, ...], fmt: str,
-          iris: bool, alignment: bool) -> None:
+          iris: bool, alignment: bool, store_path: str | None, endpoint: str | None) -> None:
     """Run SPARQL on the ontology: a query string, a .rq file, or --name NAME.
 
     Prefixes sec, rdf, rdfs, owl, xsd, skos, dcterms, soma and dul are predeclared.
@@ -218,6 +220,12 @@ def query(sparql: str | None, name: str | None, list_queries: bool, data: tuple[
                 return
         else:
             text = sparql
+    if store_path or endpoint:
+        from ..store import run_query
+
+        rows = run_query(text, store=store_path, endpoint=endpoint, labels=not iris, data=data, alignment=alignment)
+        click.echo(_render(rows, fmt), nl=False)
+        return
     graphs = _data_graphs(data) if data else []
     rows = O.query(text, labels=not iris, data=graphs, alignment=alignment)
     click.echo(_render(rows, fmt), nl=False)

@@ -1,0 +1,92 @@
+"""``sec store add | info``: SEC corpora in an Oxigraph store on disk or on a SPARQL 1.1 server.
+
+Queries over a store go through ``sec query --store STORE`` / ``--endpoint URL``
+(:mod:`sec_format.commands.ontology`); all the work is in :mod:`sec_format.store`.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+
+import click
+
+from ._common import EXIT_OK, EXIT_UNREADABLE, fail, handle_errors
+from .core import FORMAT_HELP
+
+
+@click.group()
+def store() -> None:
+    """Corpora of SECs in a SPARQL store: one named graph per document, the ontology beside them."""
+
+
+@store.command("add")
+@click.argument("paths", nargs=-1, metavar="[STORE] FILES...")
+@click.option("--endpoint", metavar="URL",
+              help="Load into a server through the SPARQL 1.1 Graph Store protocol (e.g. http://HOST:3030/ds) "
+                   "instead of a STORE folder.")
+@click.option("--manifest", metavar="FILE", help="Inputs from a CSV (path,label) or JSON Lines file; labels "
+                                                "that name a manipulation become the claimed manipulation.")
+@click.option("--from", "in_format", metavar="FORMAT", help=f"Input format: {FORMAT_HELP}.")
+@click.option("--workers", type=click.IntRange(min=0), default=1, show_default=True,
+              help="Processes converting documents (0: one per CPU).")
+@click.option("--scheduler", type=click.Choice(["local", "dask"]), default="local", show_default=True,
+              help="Convert on this machine or on a Dask cluster (--address).")
+@click.option("--address", metavar="URL", help="The Dask scheduler, e.g. tcp://HOST:8786.")
+@click.option("-q", "--quiet", is_flag=True, help="No summary line.")
+@handle_errors
+def add(paths: tuple[str, ...], endpoint: str | None, manifest: str | None, in_format: str | None, workers: int,
+        scheduler: str, address: str | None, quiet: bool) -> None:
+    """Bulk-load SEC documents (files, globs, folders) and the ontology into STORE (created if new).
+
+    \b
+    Examples:
+      sec store add corpus.oxi 'runs/**/*.json'
+      sec store add corpus.oxi --manifest recordings.csv --workers 0
+      sec store add --endpoint http://127.0.0.1:3030/ds runs/
+    """
+    from ..batch import BatchError, collect
+    from .. import store as S
+
+    target, files = (endpoint, list(paths)) if endpoint else (paths[0] if paths else None, list(paths[1:]))
+    if target is None:
+        raise click.UsageError("give the STORE folder (or --endpoint URL) and the files to add")
+    try:
+        items = collect(files, manifest, suffixes=(".json", ".txt", ".sec", ".graphml", ".ttl", ".nt", ".jsonld"))
+        if not items:
+            raise click.UsageError("no files to add: give FILES, a glob, a folder or --manifest FILE")
+        load = S.add_to_endpoint if endpoint else S.add
+        report = load(target, items, in_format=in_format, workers=workers, scheduler=scheduler, address=address,
+                      on_error=lambda p, m: click.echo(f"sec: {p}: {m}", err=True))
+    except (S.StoreError, BatchError) as exc:
+        fail(str(exc))
+        return
+    if not quiet:
+        replaced = f" ({report.replaced} replaced)" if report.replaced else ""
+        failed = f"; {len(report.failed or [])} failed" if report.failed else ""
+        click.echo(f"{target}: added {report.documents} documents{replaced}, {report.triples} triples in "
+                   f"{report.seconds:.2f} s ({report.triples_per_second:,.0f} triples/s){failed}", err=True)
+    sys.exit(EXIT_UNREADABLE if report.failed else EXIT_OK)
+
+
+@store.command("info")
+@click.argument("path", required=False, metavar="STORE")
+@click.option("--endpoint", metavar="URL", help="Ask a SPARQL 1.1 endpoint instead of a STORE folder.")
+@click.option("--format", "out_format", type=click.Choice(["text", "json"]), default="text", show_default=True)
+@handle_errors
+def info(path: str | None, endpoint: str | None, out_format: str) -> None:
+    """What a store holds: documents, triples, the ontology's version, size on disk."""
+    from .. import store as S
+
+    if (path is None) == (endpoint is None):
+        raise click.UsageError("give a STORE folder or --endpoint URL")
+    try:
+        data = S.info(path, endpoint=endpoint)
+    except S.StoreError as exc:
+        fail(str(exc))
+        return
+    if out_format == "json":
+        click.echo(json.dumps(data, indent=2))
+        return
+    for key, value in data.items():
+        click.echo(f"{key.replace('_', ' '):<18} {value}")
