@@ -38,8 +38,8 @@ from typing import Any, Callable, Iterable, Iterator, Mapping, NamedTuple, Seque
 __all__ = ["Item", "Outcome", "BatchError", "map", "collect", "read_manifest", "is_url", "local_input",
            "output_paths", "Results", "describe_error", "connect", "DEFAULT_TIMEOUT"]
 
-#: seconds to wait for a Dask scheduler to answer
-DEFAULT_TIMEOUT = 10.0
+#: seconds to wait for a Dask scheduler to answer (environment: SEC_DASK_TIMEOUT)
+DEFAULT_TIMEOUT = float(os.environ.get("SEC_DASK_TIMEOUT", "10"))
 
 _URL = re.compile(r"^[A-Za-z][A-Za-z0-9+.-]*://")
 _GLOB = re.compile(r"[*?\[]")
@@ -451,6 +451,8 @@ class Results:
 
     def __enter__(self) -> "Results":
         if self.journal is not None:
+            if os.path.exists(self.journal):
+                _drop_torn_line(self.journal)
             self._fh = open(self.journal, "a", encoding="utf-8")
         return self
 
@@ -467,7 +469,9 @@ class Results:
         if self._fh is None:
             return
         self._fh.close()
-        if exc_type is not None:  # keep the journal for --resume
+        if exc_type is not None:  # keep the journal for --resume, unless nothing is in it
+            if os.path.getsize(self.journal) == 0:  # type: ignore[arg-type]
+                os.unlink(self.journal)  # type: ignore[arg-type]
             return
         assert self.path is not None and self.journal is not None
         records = _latest(_read_records(self.journal), self.previous)
@@ -484,6 +488,13 @@ class Results:
                     fh.write((json.dumps(r, ensure_ascii=False, separators=(",", ":"), default=str) + "\n")
                              .encode("utf-8"))
         os.unlink(self.journal)
+
+
+def _drop_torn_line(path: str) -> None:
+    """Cut a journal back to its last complete line (what a killed run was writing is dropped)."""
+    with open(path, "rb+") as fh:
+        data = fh.read()
+        fh.truncate(data.rfind(b"\n") + 1)
 
 
 def _read_records(path: str) -> list[dict[str, Any]]:

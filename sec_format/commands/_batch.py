@@ -33,7 +33,13 @@ F = TypeVar("F", bound=Callable[..., Any])
 
 #: what a folder tree contributes, per command (None: every file)
 _LOGS = (".mcap",)
-_SECS = (".json", ".txt", ".sec", ".graphml", ".ttl", ".nt", ".jsonld", ".json-ld")
+
+
+def sec_suffixes() -> tuple[str, ...]:
+    """Every file ending a reader of the registry knows."""
+    from ..converters.registry import FORMATS
+
+    return tuple(ext for f in FORMATS for ext in f.extensions)
 
 _BATCH_KEYS = ("manifest", "scheduler", "address", "chunk_size", "results", "resume", "output_dir")
 
@@ -191,7 +197,7 @@ def _convert_task(kw: dict[str, Any]) -> Task:
 TASKS: dict[str, Callable[[dict[str, Any]], Task]] = {
     "validate": _validate_task, "classify": _classify_task, "extract": _extract_task, "convert": _convert_task,
 }
-_SUFFIXES: dict[str, tuple[str, ...] | None] = {"extract": _LOGS}
+_SUFFIXES: dict[str, tuple[str, ...]] = {"extract": _LOGS}
 
 
 # ------------------------------------------------------------------ the decorator
@@ -259,6 +265,8 @@ def _recording(path: str) -> bool:
 @handle_errors
 def _run(name: str, kwargs: dict[str, Any], specs: list[str], opts: dict[str, Any], workers: int) -> None:
     try:
+        if opts.get("scheduler") == "dask" and not opts.get("address"):
+            raise BatchError("--scheduler dask needs the scheduler's --address, e.g. tcp://HOST:8786")
         worst = (_run_matrix if name == "matrix" else _run_records)(name, kwargs, specs, opts, workers)
     except BatchError as exc:
         fail(str(exc), EXIT_UNREADABLE)
@@ -267,7 +275,7 @@ def _run(name: str, kwargs: dict[str, Any], specs: list[str], opts: dict[str, An
 
 
 def _items(name: str, specs: list[str], opts: dict[str, Any]) -> list[Item]:
-    items = collect(specs, opts.get("manifest"), suffixes=_SUFFIXES.get(name, _SECS))
+    items = collect(specs, opts.get("manifest"), suffixes=_SUFFIXES.get(name) or sec_suffixes())
     if not items:
         raise BatchError("no inputs: give FILES, a glob, a folder or --manifest FILE")
     return items
@@ -293,15 +301,18 @@ def _run_records(name: str, kwargs: dict[str, Any], specs: list[str], opts: dict
                       order=[it.path for it in items])
     todo, skipped = [], 0
     for it in items:
-        if opts.get("resume") and (results.done(it.path) or (it.output and os.path.exists(it.output))):
+        # an output file is written atomically: there, it is the proof; else the record is
+        complete = os.path.exists(it.output) if it.output else results.done(it.path) is not None
+        if opts.get("resume") and complete:
             skipped += 1
             if results.done(it.path) is None:
                 results.remember({"path": it.path, "output": it.output, "resumed": True})
             continue
         todo.append(it)
     worst, failed = EXIT_OK, 0
+    outcomes = batch.map(task.func, todo, shared=task.shared, **_map_options(opts, workers))  # connects first
     with results:
-        for outcome in batch.map(task.func, todo, shared=task.shared, **_map_options(opts, workers)):
+        for outcome in outcomes:
             if outcome.ok:
                 record = outcome.value
                 status = task.status(record)

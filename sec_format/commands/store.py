@@ -46,13 +46,14 @@ def add(paths: tuple[str, ...], endpoint: str | None, manifest: str | None, in_f
       sec store add --endpoint http://127.0.0.1:3030/ds runs/
     """
     from ..batch import BatchError, collect
+    from ._batch import sec_suffixes
     from .. import store as S
 
     target, files = (endpoint, list(paths)) if endpoint else (paths[0] if paths else None, list(paths[1:]))
     if target is None:
         raise click.UsageError("give the STORE folder (or --endpoint URL) and the files to add")
     try:
-        items = collect(files, manifest, suffixes=(".json", ".txt", ".sec", ".graphml", ".ttl", ".nt", ".jsonld"))
+        items = collect(files, manifest, suffixes=sec_suffixes())
         if not items:
             raise click.UsageError("no files to add: give FILES, a glob, a folder or --manifest FILE")
         load = S.add_to_endpoint if endpoint else S.add
