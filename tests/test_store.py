@@ -1,0 +1,193 @@
+"""Corpora in a SPARQL store: sec store add/info, sec query --store/--endpoint, against a real Fuseki."""
+
+from __future__ import annotations
+
+import csv
+import importlib.util
+import io
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pyoxigraph as ox
+import pytest
+
+from sec_format import ontology as O
+from sec_format import store as S
+from sec_format.batch import Item
+
+ROOT = Path(__file__).resolve().parent.parent
+SEC = [sys.executable, "-m", "sec_format.cli"]
+
+
+def run(*args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([*SEC, *args], capture_output=True, text=True, stdin=subprocess.DEVNULL, timeout=600)
+
+
+def rows_of(r: subprocess.CompletedProcess[str]) -> list[dict[str, str]]:
+    assert r.returncode == 0, r.stderr
+    return list(csv.DictReader(io.StringIO(r.stdout)))
+
+
+@pytest.fixture(scope="module")
+def recordings(maniac_dir: Path) -> list[Path]:
+    """Three recordings each of put-on-top, stirring and chopping."""
+    return [maniac_dir / cat / f"{stem}_0{i}" for cat, stem in (
+        ("PUT_ON_TOP_SECs", "Put_on_Top"), ("STIRRING_SECs", "Stirring"), ("CHOPPING_SECs", "Chopping"))
+        for i in (1, 2, 3)]
+
+
+@pytest.fixture(scope="module")
+def corpus(recordings: list[Path], tmp_path_factory: pytest.TempPathFactory) -> Path:
+    path = tmp_path_factory.mktemp("store") / "corpus.oxi"
+    r = run("store", "add", str(path), *map(str, recordings), "--workers", "2")
+    assert r.returncode == 0, r.stderr
+    assert "added 9 documents" in r.stderr
+    return path
+
+
+def test_info_counts_documents_and_ontology(corpus: Path) -> None:
+    data = json.loads(run("store", "info", str(corpus), "--format", "json").stdout)
+    assert data["documents"] == 9 and data["graphs"] == 9 and data["ontology_version"] == O.VERSION
+    assert data["ontology_triples"] == len(O.store())
+    assert data["triples"] > 9 * 1000 + data["ontology_triples"]
+
+
+def test_corpus_queries_answer_from_the_data(corpus: Path, recordings: list[Path]) -> None:
+    goals = rows_of(run("query", "--store", str(corpus), "--name", "corpus-goal-categories", "--format", "csv"))
+    # put on top -> construct, stir -> rearrange, chop -> destroy: three recordings each
+    assert sorted((r["goal_category"], r["recordings"]) for r in goals) == [
+        ("construct", "3"), ("destroy", "3"), ("rearrange", "3")]
+    insts = rows_of(run("query", "--store", str(corpus), "--name", "corpus-instantiations", "--format", "csv"))
+    assert sorted(r["instantiation"] for r in insts) == ["chop", "put on top", "stir"]
+    tools = rows_of(run("query", "--store", str(corpus), "--name", "corpus-tools", "--format", "csv"))
+    stirring = [r for r in tools if r["recording"].startswith("Stirring") and r["tool"] == "spoon"]
+    assert {r["recording"] for r in stirring} == {"Stirring_01", "Stirring_02", "Stirring_03"}
+    # the spoons of Stirring_01 are its nodes 8 and 10 (GraphML labels "Spoon")
+    assert {r["node"] for r in stirring if r["recording"] == "Stirring_01"} == {"8", "10"}
+    assert any(r["touched"] == "true" for r in stirring)
+    poses = rows_of(run("query", "--store", str(corpus), "--name", "corpus-pose-at-release", "--format", "csv"))
+    assert poses and {r["recording"] for r in poses} <= {"Put_on_Top_01", "Put_on_Top_02", "Put_on_Top_03"}
+    assert all(r["manipulation"] == "put on top" for r in poses)
+
+
+def test_releases_agree_with_the_model(corpus: Path, recordings: list[Path]) -> None:
+    """corpus-pose-at-release finds exactly the hand-object T -> N changes of the SECs themselves."""
+    from sec_format.converters.registry import read
+
+    expected = set()
+    for path in recordings[:3]:
+        sec = read(path)
+        hands = {n.id for n in sec.nodes if n.role == "hand"}
+        for r in sec.rows:
+            a, b = r.pair
+            if (a in hands) != (b in hands) or (a in hands and b in hands):
+                for k in range(1, sec.n_events):
+                    if r.relations[k - 1] == "T" and r.relations[k] == "N":
+                        for obj in (x for x in (a, b) if x not in hands or (a in hands and b in hands)):
+                            expected.add((sec.id, obj, k))
+    found = {(r["recording"], r["released"], int(r["release_event"])) for r in S.query_store(
+        str(corpus), O.named_query("corpus-pose-at-release"), labels=True)}
+    assert found == expected
+
+
+def test_graphs_are_distinct_per_source_and_readding_replaces(tmp_path: Path, recordings: list[Path]) -> None:
+    doc = tmp_path / "a" / "x.json"
+    doc.parent.mkdir()
+    run("convert", str(recordings[0]), str(doc))
+    (tmp_path / "b").mkdir()
+    copy = tmp_path / "b" / "x.json"
+    copy.write_bytes(doc.read_bytes())  # the same document (same id) from another path
+    store = str(tmp_path / "s.oxi")
+    assert run("store", "add", store, str(doc), str(copy)).returncode == 0
+    st = ox.Store.read_only(store)
+    graphs = sorted(g.value for g in st.named_graphs())
+    assert graphs == sorted([S.graph_iri(str(doc)), S.graph_iri(str(copy))]) and graphs[0] != graphs[1]
+    subjects = [{q.subject for q in st.quads_for_pattern(None, None, None, ox.NamedNode(g))} for g in graphs]
+    assert not (subjects[0] & subjects[1])  # no node shared between the two documents
+    before = len(st)
+    del st
+    r = run("store", "add", store, str(doc))
+    assert r.returncode == 0 and "(1 replaced)" in r.stderr
+    assert len(ox.Store.read_only(store)) == before
+
+
+def test_failing_input_is_reported_and_the_rest_loaded(tmp_path: Path, recordings: list[Path]) -> None:
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"format": "sec", "version": "1.0", "nodes": [')
+    store = str(tmp_path / "s.oxi")
+    r = run("store", "add", store, str(recordings[0]), str(bad), str(recordings[1]))
+    assert r.returncode == 2 and "bad.json" in r.stderr and "Traceback" not in r.stderr
+    assert "added 2 documents" in r.stderr and "1 failed" in r.stderr
+    assert json.loads(run("store", "info", store, "--format", "json").stdout)["documents"] == 2
+
+
+def test_query_file_and_python_api(corpus: Path, tmp_path: Path) -> None:
+    rq = tmp_path / "chains.rq"
+    rq.write_text("SELECT (COUNT(DISTINCT ?c) AS ?n) WHERE { GRAPH ?g { ?c a sec:EventChain } }\n")
+    assert rows_of(run("query", "--store", str(corpus), str(rq), "--format", "csv")) == [{"n": "9"}]
+    # ontology and data together: the ontology's own named queries still answer from the default graph
+    assert S.query_store(str(corpus), O.named_query("instantiations")) == O.query(O.named_query("instantiations"))
+
+
+def test_bad_store_and_endpoints_exit_2(tmp_path: Path) -> None:
+    r = run("query", "--store", str(tmp_path / "none.oxi"), "--name", "corpus-tools")
+    assert r.returncode == 2 and "no such store" in r.stderr
+    r = run("query", "--endpoint", "http://127.0.0.1:9/ds", "--name", "corpus-tools")
+    assert r.returncode == 2 and "cannot reach the SPARQL endpoint http://127.0.0.1:9/ds" in r.stderr
+    assert "Traceback" not in r.stderr
+    r = run("query", "--endpoint", "file:///etc/passwd", "--name", "corpus-tools")
+    assert r.returncode == 2 and "http:// or https://" in r.stderr
+    doc = tmp_path / "keep.json"
+    doc.write_text("{}")
+    r = run("store", "add", "--endpoint", "http://127.0.0.1:9/ds", str(doc))
+    assert r.returncode == 2 and "cannot reach the SPARQL endpoint" in r.stderr and doc.read_text() == "{}"
+    r = run("query", "--store", str(tmp_path), "--name", "corpus-tools", "--data", str(doc))
+    assert r.returncode == 2
+
+
+def test_claimed_class_from_labels() -> None:
+    assert S.claimed_class("stirring") == O.NAMESPACE + "Stir"
+    assert S.claimed_class("hiding") == O.NAMESPACE + "Hide"
+    assert S.claimed_class("put_on_top") == O.NAMESPACE + "PutOnTop"
+    assert S.claimed_class("juggling") is None and S.claimed_class(None) is None
+
+
+# ------------------------------------------------------------------ a real Fuseki
+def _fuseki_module():  # type: ignore[no-untyped-def]
+    spec = importlib.util.spec_from_file_location("sec_bench_fuseki", ROOT / "bench" / "_fuseki.py")
+    assert spec and spec.loader
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+@pytest.fixture(scope="module")
+def fuseki():  # type: ignore[no-untyped-def]
+    mod = _fuseki_module()
+    try:
+        with mod.fuseki() as url:
+            yield url
+    except mod.Unavailable as exc:
+        pytest.skip(f"no Fuseki: {exc}")
+
+
+def test_fuseki_answers_like_oxigraph(fuseki: str, corpus: Path, recordings: list[Path]) -> None:
+    r = run("store", "add", "--endpoint", fuseki, *map(str, recordings))
+    assert r.returncode == 0 and "added 9 documents" in r.stderr, r.stderr
+    info = json.loads(run("store", "info", "--endpoint", fuseki, "--format", "json").stdout)
+    assert info["documents"] == 9
+    assert info["triples"] == len(ox.Store.read_only(str(corpus)))
+    for name in S.named_corpus_queries():
+        here = run("query", "--store", str(corpus), "--name", name, "--format", "json")
+        there = run("query", "--endpoint", fuseki, "--name", name, "--format", "json")
+        assert there.returncode == 0, there.stderr
+        key = lambda row: json.dumps(row, sort_keys=True)  # noqa: E731 - ties may come in either order
+        assert sorted(json.loads(there.stdout), key=key) == sorted(json.loads(here.stdout), key=key), name
+    # the ontology's named queries run there too (the ontology is the default graph)
+    assert S.query_endpoint(fuseki, O.named_query("instantiations")) == O.query(O.named_query("instantiations"))
+    # a query the server rejects: its message, exit 2
+    bad = run("query", "--endpoint", fuseki, "SELECT ?x WHERE { ?x ?y }")
+    assert bad.returncode == 2 and "HTTP 400" in bad.stderr
