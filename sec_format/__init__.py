@@ -43,6 +43,7 @@ _EXPORTS: dict[str, str] = {
     "learn": "learning",
     "Similarity": "similarity", "similarity_matrix": "similarity",
     "spatial_similarity": "similarity", "temporal_similarity": "similarity",
+    "BatchError": "batch", "StoreError": "store",
 }
 
 __all__ = ["__version__", *_EXPORTS]
