@@ -61,18 +61,21 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--frames", type=int, default=300)
     ap.add_argument("--chunk-size", type=int, default=None)
     ap.add_argument("--noop-tasks", type=int, default=2000)
+    ap.add_argument("--dir", help="folder for the logs (kept; logs already there are reused)")
+    ap.add_argument("--memory-inputs", type=int, default=None, help="inputs of the memory run (default 3 rounds' worth)")
     args = ap.parse_args(argv)
 
     import make_log
     from distributed import Client, LocalCluster
 
-    tmp = Path(tempfile.mkdtemp(prefix="sec-bench-batch-"))
+    tmp = Path(args.dir) if args.dir else Path(tempfile.mkdtemp(prefix="sec-bench-batch-"))
     t0 = time.perf_counter()
     paths = []
     for i in range(args.logs):
         p = tmp / f"{i // 1000:02d}" / f"run{i:05d}.mcap"
-        p.parent.mkdir(exist_ok=True)
-        make_log.write_contact_log(p, frames=args.frames, seed=i, flicker=0.01 + 0.02 * (i % 3))
+        p.parent.mkdir(parents=True, exist_ok=True)
+        if not p.exists():
+            make_log.write_contact_log(p, frames=args.frames, seed=i, flicker=0.01 + 0.02 * (i % 3))
         paths.append(p)
     print(f"generated {args.logs} contact logs ({args.frames} frames each) in {time.perf_counter() - t0:.1f} s")
     items = [Item(str(p)) for p in paths]
@@ -106,7 +109,7 @@ def main(argv: list[str] | None = None) -> None:
               f"  (target >= 1.7x)")
 
         # flat memory: worker RSS after the first tenth of a long run against its end
-        n = min(len(items), args.per_round * 3)
+        n = min(len(items), args.memory_inputs or args.per_round * 3)
         for name, kw in (("local", {"workers": 2}), ("dask", {"scheduler": "dask", "address": address})):
             outs = [o.value for o in batch.map(extract_and_classify, items[:n], chunk_size=args.chunk_size, **kw)]
             early = {}

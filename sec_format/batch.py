@@ -223,7 +223,8 @@ def _map_dask(func: Callable[..., Any], items: Iterable[Any], address: str, chun
         try:
             threads = sum(w.get("nthreads", 1) for w in client.scheduler_info().get("workers", {}).values()) or 1
             size = chunk_size or _auto_chunk(items, threads, "dask")
-            sent = client.scatter(dict(shared), broadcast=True) if shared else None
+            # one future for the whole mapping (a scattered dict would use its keys as cluster-wide names)
+            sent = client.scatter([dict(shared)], broadcast=True, hash=False)[0] if shared else None
             yield from _in_order(lambda c: client.submit(_run_chunk, func, c, sent, pure=False),
                                  lambda f: f.result(), _chunks(items, size), window or 4 * threads)
         finally:
@@ -428,10 +429,10 @@ class Results:
         if path is not None and not path.lower().endswith((".jsonl", ".ndjson", ".parquet")):
             raise BatchError(f"{path}: results are written as .jsonl or .parquet")
         if path is not None and path.lower().endswith(".parquet"):
-            try:
-                import pyarrow  # noqa: F401
-            except ImportError:
-                raise BatchError(f"{path}: Parquet needs pyarrow: pip install 'sec[parquet]'") from None
+            import importlib.util
+
+            if importlib.util.find_spec("pyarrow") is None:
+                raise BatchError(f"{path}: Parquet needs pyarrow: pip install 'sec[parquet]'")
         self.journal = f"{path}.partial" if path else None
         if resume and path is not None:
             for source in (path, self.journal):

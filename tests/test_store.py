@@ -6,7 +6,6 @@ import csv
 import importlib.util
 import io
 import json
-import os
 import subprocess
 import sys
 from pathlib import Path
@@ -16,7 +15,6 @@ import pytest
 
 from sec_format import ontology as O
 from sec_format import store as S
-from sec_format.batch import Item
 
 ROOT = Path(__file__).resolve().parent.parent
 SEC = [sys.executable, "-m", "sec_format.cli"]

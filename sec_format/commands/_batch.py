@@ -201,8 +201,15 @@ _SUFFIXES: dict[str, tuple[str, ...]] = {"extract": _LOGS}
 
 
 # ------------------------------------------------------------------ the decorator
-def batch_options(name: str, *, inputs: tuple[str, ...] = ("files",), outputs: bool = False) -> Callable[[F], F]:
-    """Add the batch options to command ``name``; ``inputs`` are its positional input parameters."""
+def batch_options(name: str, *, inputs: tuple[str, ...] = ("files",), outputs: bool = False,
+                  task: Callable[[dict[str, Any]], Task] | None = None) -> Callable[[F], F]:
+    """Add the batch options to command ``name``; ``inputs`` are its positional input parameters.
+
+    ``task`` builds the command's :class:`Task` from its keyword arguments
+    (registered in :data:`TASKS`; the built-in commands have theirs here).
+    """
+    if task is not None:
+        TASKS[name] = task
 
     def decorate(fn: F) -> F:
         has_workers = any(getattr(p, "name", None) == "workers" for p in getattr(fn, "__click_params__", []))
