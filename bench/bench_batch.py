@@ -11,7 +11,10 @@ A/C (min and median), the per-task scheduler overhead (no-op tasks through
 each scheduler) and the peak RSS of each worker after the first tenth and at
 the end of the largest run (flat memory: the two agree).
 
-Targets (issue 13): Dask >= 1.7x, local >= 1.8x one process.
+Targets (issue 13): Dask >= 1.7x, local >= 1.8x one process. On a machine shared with other work
+the wall-clock ratios depend on the CPU left over; the bench also prints the CPU seconds each side
+spends (all processes: client, pool children, Dask workers) and ``2 x CPU(one) / CPU(two)``: the
+ratio two free cores would give.
 """
 
 from __future__ import annotations
@@ -90,23 +93,43 @@ def main(argv: list[str] | None = None) -> None:
         address = cluster.scheduler_address
         with Client(address) as c:
             c.run(lambda: classify(extract(str(paths[0]))))  # warm the workers likewise
-        ratios_local, ratios_dask = [], []
+        ratios_local, ratios_dask, cpu_local, cpu_dask = [], [], [], []
+        client = Client(address)
+
+        def children_cpu() -> float:
+            ru = resource.getrusage(resource.RUSAGE_CHILDREN)
+            return ru.ru_utime + ru.ru_stime
+
+        def workers_cpu() -> float:
+            return sum(client.run(time.process_time).values())
+
         for r in range(args.rounds):
             sub = items[(r * args.per_round) % len(items):][: args.per_round]
+            c0 = time.process_time()
             a, ra = _timed(lambda: list(batch.map(extract_and_classify, sub)))
+            ca = time.process_time() - c0
+            c0, k0 = time.process_time(), children_cpu()
             b, rb = _timed(lambda: list(batch.map(extract_and_classify, sub, workers=2, chunk_size=args.chunk_size)))
+            cb = time.process_time() - c0 + children_cpu() - k0
+            c0, w0 = time.process_time(), workers_cpu()
             d, rd = _timed(lambda: list(batch.map(extract_and_classify, sub, scheduler="dask", address=address,
                                                   chunk_size=args.chunk_size)))
+            cd = time.process_time() - c0 + workers_cpu() - w0
             same = ([o.value["goal_category"] for o in ra] == [o.value["goal_category"] for o in rb]
                     == [o.value["goal_category"] for o in rd])
             ratios_local.append(a / b)
             ratios_dask.append(a / d)
+            cpu_local.append(2 * ca / cb)
+            cpu_dask.append(2 * ca / cd)
             print(f"round {r}: one process {len(sub) / a:6.1f} logs/s, local x2 {len(sub) / b:6.1f} logs/s "
-                  f"({a / b:.2f}x), dask x2 {len(sub) / d:6.1f} logs/s ({a / d:.2f}x), same results: {same}")
+                  f"({a / b:.2f}x), dask x2 {len(sub) / d:6.1f} logs/s ({a / d:.2f}x); CPU s per 1000 logs: "
+                  f"{ca / len(sub) * 1e3:.2f} / {cb / len(sub) * 1e3:.2f} / {cd / len(sub) * 1e3:.2f}; same results: {same}")
+        client.close()
         print(f"local scheduler / one process: min {min(ratios_local):.2f}x median {statistics.median(ratios_local):.2f}x"
-              f"  (target >= 1.8x)")
+              f"  (target >= 1.8x); CPU bound on 2 free cores: median {statistics.median(cpu_local):.2f}x")
         print(f"dask LocalCluster / one process: min {min(ratios_dask):.2f}x median {statistics.median(ratios_dask):.2f}x"
-              f"  (target >= 1.7x)")
+              f"  (target >= 1.7x); CPU bound on 2 free cores: median {statistics.median(cpu_dask):.2f}x")
+        print(f"machine load average while measuring: {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs")
 
         # flat memory: worker RSS after the first tenth of a long run against its end
         n = min(len(items), args.memory_inputs or args.per_round * 3)
