@@ -52,7 +52,7 @@ def corpus(folder: Path, n: int, window: int) -> list[Item]:
         start = (i // len(secs) * 3) % max(1, sec.n_events - window)
         part = sec[start:start + window].replace(id=f"{sec.id}-{i:05d}", _check=False)
         path = folder / f"{i // 1000:02d}" / f"{part.id}.json"
-        path.parent.mkdir(exist_ok=True)
+        path.parent.mkdir(parents=True, exist_ok=True)
         dump(part, path)
         items.append(Item(str(path), sec.label))
     return items

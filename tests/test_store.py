@@ -189,3 +189,19 @@ def test_fuseki_answers_like_oxigraph(fuseki: str, corpus: Path, recordings: lis
     # a query the server rejects: its message, exit 2
     bad = run("query", "--endpoint", fuseki, "SELECT ?x WHERE { ?x ?y }")
     assert bad.returncode == 2 and "HTTP 400" in bad.stderr
+
+
+def test_manifest_labels_claim_the_manipulation(tmp_path: Path) -> None:
+    import sec_format as sf
+
+    sec = sf.SEC.from_rows({"H,1": "NTTN", "H,2": "NNNN", "1,2": "NNTT"},
+                           nodes={"H": "hand", "1": "object", "2": "object"})
+    sf.dump(sec, tmp_path / "a.json")
+    sf.dump(sec, tmp_path / "b.json")
+    (tmp_path / "m.csv").write_text("path,label\na.json,put on top\nb.json,juggling\n")
+    store = str(tmp_path / "s.oxi")
+    r = run("store", "add", store, "--manifest", str(tmp_path / "m.csv"))
+    assert r.returncode == 0, r.stderr
+    claimed = S.query_store(store, "SELECT ?source ?m WHERE { GRAPH ?g { ?c dcterms:source ?source . "
+                                   "OPTIONAL { ?c sec:claimedManipulation ?m } } } ORDER BY ?source", labels=True)
+    assert [(Path(r["source"]).name, r["m"]) for r in claimed] == [("a.json", "put on top"), ("b.json", None)]
