@@ -58,6 +58,7 @@ _EXPORTS: dict[str, str] = {
     "plan": "planning", "Plan": "planning", "PlanError": "planning", "simulate": "converters.mujoco_sim",
     "Similarity": "similarity", "similarity_matrix": "similarity",
     "spatial_similarity": "similarity", "temporal_similarity": "similarity",
+    "BatchError": "batch", "StoreError": "store",
 }
 
 __all__ = ["__version__", *_EXPORTS]

@@ -33,6 +33,7 @@ COMMANDS: dict[str, str] = {
     "anchors": "sec_format.commands.execution:anchors",
     "plan": "sec_format.commands.execution:plan",
     "simulate": "sec_format.commands.execution:simulate",
+    "store": "sec_format.commands.store:store",
 }
 
 

@@ -11,6 +11,7 @@ import click
 
 from ..terminal import escape, plural
 from ._common import force_option, handle_errors, progress, read_sec, warn
+from ._batch import batch_options
 
 FROM_HELP = "Input format (default: from each file name): json, text, graphml, maniac, mcap, turtle, nt, json-ld."
 
@@ -237,7 +238,8 @@ class _Bar:
 
 
 @click.command()
-@click.argument("files", nargs=-1, required=True, type=click.Path(dir_okay=True))
+@batch_options("matrix")
+@click.argument("files", nargs=-1, required=False, type=click.Path(dir_okay=True))
 @click.option("--png", "png", type=click.Path(dir_okay=False), help="Draw the matrix as a heatmap (.png, .svg or .pdf).")
 @click.option("--csv", "csv_path", type=click.Path(dir_okay=False), help="Write the matrix as CSV.")
 @click.option("--format", "out_format", type=click.Choice(["text", "json"]), default="text", show_default=True,

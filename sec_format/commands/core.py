@@ -9,6 +9,7 @@ import click
 
 from ..errors import Diagnostic, InvalidSEC, ReadError, SecError, UsageError
 from ..terminal import escape, json_text, use_colour
+from ._batch import batch_options
 from ._common import (EXIT_INVALID, EXIT_OK, EXIT_UNREADABLE, echo_diagnostics, force_option, handle_errors, plural,
                       progress, read_sec, steps, warn)
 
@@ -43,8 +44,15 @@ def _diagnose(path: str, fmt: str | None, rules: tuple[str, ...] | None) -> tupl
     return status, diags
 
 
+def validation_record(path: str, status: int, diags: list[Diagnostic]) -> dict[str, Any]:
+    """The ``--format json`` record of one input."""
+    return {"path": path, "valid": status == EXIT_OK, "readable": status != EXIT_UNREADABLE,
+            "errors": [d.to_dict() for d in diags if d.is_error], "warnings": [d.to_dict() for d in diags if not d.is_error]}
+
+
 @click.command()
-@click.argument("files", nargs=-1, required=True, type=click.Path(dir_okay=True))
+@batch_options("validate")
+@click.argument("files", nargs=-1, required=False, type=click.Path(dir_okay=True))
 @click.option("--format", "out_format", type=click.Choice(["text", "json"]), default="text", show_default=True,
               help="Report as text lines or as JSON on stdout.")
 @click.option("--from", "in_format", metavar="FORMAT", help=f"Input format: {FORMAT_HELP}.")
@@ -69,10 +77,7 @@ def validate(files: tuple[str, ...], out_format: str, in_format: str | None, rul
         errors = [d for d in diags if d.is_error]
         warnings = [d for d in diags if not d.is_error]
         if out_format == "json":
-            report.append({
-                "path": path, "valid": status == EXIT_OK, "readable": status != EXIT_UNREADABLE,
-                "errors": [d.to_dict() for d in errors], "warnings": [d.to_dict() for d in warnings],
-            })
+            report.append(validation_record(path, status, diags))
             continue
         echo_diagnostics(diags)
         if status == EXIT_OK:
@@ -152,8 +157,8 @@ def show(file: str, in_format: str | None, colour: bool | None, informative: boo
 
 
 @click.command()
-@click.argument("source", type=click.Path(dir_okay=True))
-@click.argument("target", type=click.Path(dir_okay=True))
+@batch_options("convert", inputs=("paths",), outputs=True)
+@click.argument("paths", nargs=-1, metavar="SOURCE TARGET", type=click.Path(dir_okay=True))
 @click.option("--from", "in_format", metavar="FORMAT", help=f"Input format: {FORMAT_HELP}.")
 @click.option("--to", "out_format", metavar="FORMAT", help="Output format (default: from the file name).")
 @click.option("--split", is_flag=True, help="GraphML: one sheet file per key event in the TARGET folder.")
@@ -162,13 +167,17 @@ def show(file: str, in_format: str | None, colour: bool | None, informative: boo
                    "GraphML rotation_matrices=true|false.")
 @force_option
 @handle_errors
-def convert(source: str, target: str, in_format: str | None, out_format: str | None, split: bool,
+def convert(paths: tuple[str, ...], in_format: str | None, out_format: str | None, split: bool,
             options: tuple[str, ...]) -> None:
     """Convert a SEC between formats; the TARGET is replaced atomically or left untouched.
 
     '-' as SOURCE reads standard input (format from --from or the first bytes),
-    as TARGET writes standard output (JSON unless --to).
+    as TARGET writes standard output (JSON unless --to). Many inputs (files,
+    globs, folders, a --manifest) with --output-dir DIR --to FORMAT.
     """
+    if len(paths) != 2:
+        raise click.UsageError("give SOURCE and TARGET, or several inputs with --output-dir DIR")
+    source, target = paths
     from ..converters.options import check_options, parse_pairs
     from ..converters.registry import detect, get_format, write
     from ..textformat import text_losses
