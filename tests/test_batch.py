@@ -186,7 +186,7 @@ def test_convert_batch_and_parquet(logs: Path, tmp_path: Path) -> None:
     assert sorted(p.name for p in (tmp_path / "ttl").iterdir()) == [f"run{i}.ttl" for i in range(4)]
     table = pq.read_table(tmp_path / "c.parquet").to_pylist()
     assert [Path(t["output"]).name for t in table] == [f"run{i}.ttl" for i in range(4)]
-    assert run("convert", str(secs / "run0.json"), str(secs / "run1.json"), str(secs / "x.json")).returncode == 2
+    assert run("convert", str(secs / "run0.json"), str(secs / "run1.json"), str(secs / "x.json")).returncode == 64
     # nested fields survive Parquet: the same records as JSON Lines
     run("validate", str(secs), "--results", str(tmp_path / "v.parquet"))
     run("validate", str(secs), "--results", str(tmp_path / "v.jsonl"))
@@ -246,6 +246,6 @@ def test_single_input_commands_still_work(logs: Path, tmp_path: Path) -> None:
     r = run("extract", str(logs / "a" / "run0.mcap"), "-o", str(tmp_path / "one.json"))
     assert r.returncode == 0 and (tmp_path / "one.json").exists()
     r = run("extract", str(logs / "a" / "run0.mcap"), str(logs / "a" / "run1.mcap"), "-o", str(tmp_path / "x.json"))
-    assert r.returncode == 2 and "--output-dir" in r.stderr
+    assert r.returncode == 64 and "--output-dir" in r.stderr
     r = run("validate")
-    assert r.returncode == 2 and "no inputs" in r.stderr
+    assert r.returncode == 64 and "no inputs" in r.stderr

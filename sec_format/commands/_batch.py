@@ -184,14 +184,15 @@ def _extract_task(kw: dict[str, Any]) -> Task:
 
 
 def _convert_task(kw: dict[str, Any]) -> Task:
+    from ..converters.options import check_options, parse_pairs
     from ..converters.registry import get_format
-    from .core import _parse_options
 
     if kw.get("split"):
         raise click.UsageError("--split writes a folder per SEC; it does not combine with --output-dir")
     fmt = get_format(kw.get("out_format") or "json")
     return Task(convert_one, {"in_format": kw.get("in_format"), "out_format": fmt.name,
-                              "options": _parse_options(kw.get("options") or ())}, suffix=fmt.extensions[0])
+                              "options": check_options(parse_pairs(kw.get("options") or ()), fmt.writer_options,
+                                                       f"{fmt.name} writer")}, suffix=fmt.extensions[0])
 
 
 TASKS: dict[str, Callable[[dict[str, Any]], Task]] = {
