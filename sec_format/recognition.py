@@ -46,13 +46,14 @@ __all__ = [
     "MODEL_FORMAT", "MODEL_VERSION", "METHOD", "ROLES", "DEFAULT_WEIGHTS", "WEIGHT_GRID",
     "Preparation", "Weights", "Evidence", "ModelMatch", "LearnedModel",
     "learn_model", "read_model", "match", "calibrate", "choose_weights", "object_roles", "durations",
-    "strip_labels", "goal_category_of", "model_label", "label_stems",
+    "strip_labels", "goal_category_of", "model_label", "label_stems", "spatial_of", "SPATIAL_GRID",
 ]
 
 MODEL_FORMAT = "sec-model"
 #: version 1: files from before model files recorded their preparation (no ``meta["recognition"]``)
-MODEL_VERSION = 2
-METHOD = "robust-exemplars-1"
+#: version 2: no enriched spatial relations in the exemplars (they load; the spatial evidence is then neutral)
+MODEL_VERSION = 3
+METHOD = "robust-exemplars-2"
 #: the roles of a model SEC whose eligible object labels are learned
 ROLES = ("tool", "object", "second")
 
@@ -199,7 +200,22 @@ def durations(sec: SEC) -> dict[str, float]:
     target = roles.get("object") if "tool" in roles else roles.get("second")
     if actor is not None and target is not None and sec.has_row(actor, target):
         out["contact"] = _contact(sec.row(actor, target), t)
+    if out.get("hand", 0) > 0 and out.get("contact", 0) > 0:
+        # unit-free: the share of the holding time in which the tool touches what it acts on (chopping: short
+        # strokes, cutting: a long stroke); the same in seconds or frames, whatever the frame rate
+        out["share"] = out["contact"] / out["hand"]
     return {k: v for k, v in out.items() if v > 0}
+
+
+def spatial_of(sec: SEC) -> dict[str, str]:
+    """The enriched spatial relations of a prepared SEC between its role nodes
+    (:func:`sec_format.enriched.enriched_relations`; an exemplar's stored ``meta["spatial"]``)."""
+    stored = (sec.meta or {}).get("spatial")
+    if isinstance(stored, Mapping):
+        return {str(k): str(v) for k, v in stored.items()}
+    from .enriched import enriched_relations
+
+    return enriched_relations(sec, _role_nodes(sec))
 
 
 # ------------------------------------------------------------------ learning
@@ -265,6 +281,7 @@ def _compact(sec: SEC, with_evidence: bool = False) -> dict[str, Any]:
     if with_evidence:
         d["roles"] = object_roles(sec)
         d["durations"] = {k: round(v, 6) for k, v in durations(sec).items()}
+        d["spatial"] = spatial_of(sec)
     return d
 
 
@@ -272,7 +289,10 @@ def _from_compact(d: Mapping[str, Any], where: str) -> SEC:
     try:
         nodes = [Node(str(i), str(r), None if lab is None else str(lab)) for i, r, lab in d["nodes"]]
         rows = [Row((str(a), str(b)), str(rel)) for a, b, rel in d["rows"]]
-        meta = {k: d[k] for k in ("roles", "durations") if k in d}
+        meta = {k: d[k] for k in ("roles", "durations", "spatial") if k in d}
+        if "spatial" in meta and not (isinstance(meta["spatial"], Mapping)
+                                      and all(isinstance(v, str) for v in meta["spatial"].values())):
+            raise TypeError("spatial must map relation names to strings")
         return SEC(nodes, rows, id=d.get("id"), meta=meta)
     except (KeyError, TypeError, ValueError, AttributeError, SecError) as exc:
         raise InvalidSEC([Diagnostic("model-file", f"{where}: not a compact SEC ({exc})", Severity.ERROR,
@@ -394,9 +414,13 @@ def learn_model(secs: Iterable[SEC], label: str, *, goal_category: str | None = 
     dur_stats = {}
     for k, v in durs.items():
         a = np.asarray(v)
-        sd = float(a.std(ddof=1)) if len(a) > 1 else 0.0
-        dur_stats[k] = {"observations": len(a), "mean_log": round(float(a.mean()), 6), "sd_log": round(sd, 6),
-                        "share": round(len(a) / n, 6), "consistent": bool(len(a) >= 3 and sd <= 0.75)}
+        # robust: the median and the scaled median absolute deviation, so that one odd recording (a 15-frame
+        # cut among 340-560) neither shifts the centre nor makes a consistent class look inconsistent
+        centre = float(np.median(a))
+        sd = 1.4826 * float(np.median(np.abs(a - centre))) if len(a) > 1 else 0.0
+        dur_stats[k] = {"observations": len(a), "mean_log": round(centre, 6), "sd_log": round(sd, 6),
+                        "share": round(len(a) / n, 6), "consistent": bool(len(a) >= 3 and sd <= 0.75),
+                        "robust": True}
     goal = goal_category if goal_category is not None else goal_category_of(label)
     exemplars = [_exemplar(s) for s in obs]
     return LearnedModel(label, models, exemplars, prep, goal, {r: dict(c) for r, c in roles.items() if role_counts[r]},
@@ -412,7 +436,7 @@ def _exemplar(sec: SEC) -> SEC:
     used = {x for r in inf.rows for x in r.pair}
     small = SEC([n for n in sec.nodes if n.id in used], [Row(r.pair, r.relations) for r in inf.rows],
                 id=sec.id).compressed()
-    return small.replace(meta={"roles": object_roles(sec), "durations": durations(sec)})
+    return small.replace(meta={"roles": object_roles(sec), "durations": durations(sec), "spatial": spatial_of(sec)})
 
 
 def _key(s: str) -> str:
@@ -471,7 +495,7 @@ def read_model(sec: SEC, fallback_label: str = "model") -> LearnedModel:
         raise InvalidSEC([Diagnostic("model-file", f"meta.recognition is not a {MODEL_FORMAT} record", Severity.ERROR,
                                      Location(path=("meta", "recognition")))])
     version = rec.get("version")
-    if not isinstance(version, int) or version > MODEL_VERSION or version < 2:
+    if not isinstance(version, int) or isinstance(version, bool) or version > MODEL_VERSION or version < 2:
         raise InvalidSEC([Diagnostic("model-version", f"model file version {version!r} is not supported: this sec "
                                      f"reads versions 1-{MODEL_VERSION}; learn the model again with sec learn",
                                      Severity.ERROR, Location(path=("meta", "recognition", "version")))])
@@ -485,7 +509,7 @@ def read_model(sec: SEC, fallback_label: str = "model") -> LearnedModel:
         counts = {str(r): int(d.get("observations", 0)) for r, d in roles_in.items()}
         durs = {str(k): {"observations": int(st["observations"]), "mean_log": float(st["mean_log"]),
                          "sd_log": float(st["sd_log"]), "share": float(st.get("share", 1.0)),
-                         "consistent": bool(st.get("consistent"))} for k, st in (rec.get("durations") or {}).items()}
+                         "consistent": bool(st.get("consistent")), "robust": bool(st.get("robust", False))} for k, st in (rec.get("durations") or {}).items()}
         goal = rec.get("goal_category")
         if goal is not None and not isinstance(goal, str):
             raise TypeError("goal_category must be a string")
@@ -536,17 +560,22 @@ class Weights:
     objects: float = 0.2
     time: float = 0.2
     nearest: int = 1
+    #: the weight of the enriched spatial relations (``spatial * (E_spatial - 1)``; 0: not used)
+    spatial: float = 0.0
 
     def to_dict(self) -> dict[str, Any]:
-        return {"model": self.model, "objects": self.objects, "time": self.time, "nearest": self.nearest}
+        return {"model": self.model, "objects": self.objects, "time": self.time, "nearest": self.nearest,
+                "spatial": self.spatial}
 
 
 #: the weights when none are chosen by cross-validation (equal model and nearest-exemplar shares)
 DEFAULT_WEIGHTS = Weights()
+#: the spatial weights tried (0 = the relations are not used)
+SPATIAL_GRID = (0.0, 0.1, 0.2, 0.4, 0.8)
 #: the candidates :func:`choose_weights` picks from (inside training data only)
 WEIGHT_GRID: tuple[Weights, ...] = tuple(
-    Weights(m, o, t, k) for m in (0.0, 0.25, 0.5, 0.75, 1.0) for o in (0.0, 0.1, 0.2, 0.4, 0.8)
-    for t in (0.0, 0.1, 0.2, 0.4, 0.8) for k in (1, 2))
+    Weights(m, o, t, k, sp) for m in (0.0, 0.25, 0.5, 0.75, 1.0) for o in (0.0, 0.1, 0.2, 0.4, 0.8)
+    for t in (0.0, 0.1, 0.2, 0.4, 0.8) for k in (1, 2) for sp in SPATIAL_GRID)
 
 
 @dataclass(frozen=True)
@@ -557,6 +586,12 @@ class Evidence:
     exemplars: tuple[float, ...]
     objects: float
     time: float
+    #: spatial-relation similarities of the class's most similar exemplars (sorted; empty: nothing to judge by)
+    spatial: tuple[float, ...] = ()
+
+    def spatial_score(self, k: int) -> float:
+        """The mean spatial similarity of the ``k`` nearest exemplars in spatial relations (1: nothing known)."""
+        return float(np.mean(self.spatial[:max(k, 1)])) if self.spatial else 1.0
 
     def structure(self, w: Weights) -> float:
         ex = self.exemplars[: w.nearest]
@@ -564,11 +599,13 @@ class Evidence:
         return w.model * self.model + (1.0 - w.model) * near
 
     def score(self, w: Weights) -> float:
-        return self.structure(w) + w.objects * (self.objects - 1.0) + w.time * (self.time - 1.0)
+        return (self.structure(w) + w.objects * (self.objects - 1.0) + w.time * (self.time - 1.0)
+                + w.spatial * (self.spatial_score(w.nearest) - 1.0))
 
     def to_dict(self) -> dict[str, Any]:
         return {"model": round(self.model, 4), "nearest": round(self.exemplars[0], 4) if self.exemplars else None,
-                "objects": round(self.objects, 4), "time": round(self.time, 4)}
+                "objects": round(self.objects, 4), "time": round(self.time, 4),
+                "spatial": round(self.spatial_score(1), 4)}
 
 
 def _object_evidence(roles: Mapping[str, str | None], m: LearnedModel) -> float:
@@ -624,7 +661,25 @@ def evidence(sec: SEC, m: LearnedModel, *, prepared: bool = False, exclude: str 
         if count > 0:
             sims.extend([_similarity(target, rep, mode)] * count)
     ex = sorted(sims, reverse=True)[:k]
-    return Evidence(model, tuple(ex), _object_evidence(object_roles(work), m), _time_evidence(durations(work), m))
+    return Evidence(model, tuple(ex), _object_evidence(object_roles(work), m), _time_evidence(durations(work), m),
+                    _spatial_evidence(spatial_of(work), m, exclude, k))
+
+
+def _spatial_evidence(rel: Mapping[str, str], m: LearnedModel, exclude: str | None, k: int) -> tuple[float, ...]:
+    """The ``k`` best spatial-relation similarities of the input to the model's exemplars (empty when either
+    side has no positions: the evidence is then neutral)."""
+    if not rel:
+        return ()
+    from .enriched import enriched_similarity
+
+    sims = []
+    for e in m.exemplars:
+        if exclude is not None and e.id == exclude:
+            continue
+        v = enriched_similarity(rel, spatial_of(e))
+        if v is not None:
+            sims.append(v)
+    return tuple(sorted(sims, reverse=True)[:k])
 
 
 @dataclass(frozen=True)
@@ -662,7 +717,8 @@ def match(sec: SEC, models: Sequence[LearnedModel], weights: Weights | None = No
             if key not in cache:
                 prepped = m.preparation.apply(sec)
                 cache[key] = prepped.informative() if any(r.changes for r in prepped.rows) else prepped
-                cache[key] = cache[key].replace(meta={"roles": object_roles(prepped), "durations": durations(prepped)})
+                cache[key] = cache[key].replace(meta={"roles": object_roles(prepped), "durations": durations(prepped),
+                                                      "spatial": spatial_of(prepped)})
             work = cache[key]
         e = evidence(work, m, prepared=True, k=max(w.nearest, 1))
         if m.label not in ev or e.score(w) > ev[m.label].score(w):
@@ -685,7 +741,7 @@ def choose_weights(table: Sequence[tuple[str, Mapping[str, Evidence]]],
     classes = sorted({c for _, ev in table for c in ev})
     col = {c: j for j, c in enumerate(classes)}
     shape = (len(table), len(classes))
-    model, ex1, ex2, obj, tim = (np.full(shape, -np.inf) for _ in range(5))
+    model, ex1, ex2, obj, tim, sp1, sp2 = (np.full(shape, -np.inf) for _ in range(7))
     truth = np.array([col.get(t, -1) for t, _ in table])
     for i, (_, ev) in enumerate(table):
         for c, e in ev.items():
@@ -694,15 +750,18 @@ def choose_weights(table: Sequence[tuple[str, Mapping[str, Evidence]]],
             ex1[i, j] = e.exemplars[0] if e.exemplars else e.model
             ex2[i, j] = float(np.mean(e.exemplars[:2])) if e.exemplars else e.model
             obj[i, j], tim[i, j] = e.objects, e.time
+            sp1[i, j], sp2[i, j] = e.spatial_score(1), e.spatial_score(2)
 
     def dist(w: Weights) -> float:
         d = DEFAULT_WEIGHTS
-        return abs(w.model - d.model) + abs(w.objects - d.objects) + abs(w.time - d.time) + 0.01 * (w.nearest - 1)
+        return (abs(w.model - d.model) + abs(w.objects - d.objects) + abs(w.time - d.time) + 0.01 * (w.nearest - 1)
+                + abs(w.spatial - d.spatial))
 
     best, best_acc = DEFAULT_WEIGHTS, -1.0
     for w in sorted(grid, key=dist):
-        near = ex1 if w.nearest <= 1 else ex2
-        score = w.model * model + (1.0 - w.model) * near + w.objects * (obj - 1.0) + w.time * (tim - 1.0)
+        near, sp = (ex1, sp1) if w.nearest <= 1 else (ex2, sp2)
+        score = (w.model * model + (1.0 - w.model) * near + w.objects * (obj - 1.0) + w.time * (tim - 1.0)
+                 + w.spatial * (sp - 1.0))
         acc = float(np.mean(score.argmax(axis=1) == truth))
         if acc > best_acc + 1e-12:
             best, best_acc = w, acc
