@@ -212,9 +212,18 @@ def decide(sec: SEC, hand: str | None = None) -> Decision:
                     reach.add(y)
     pres = sec.presence()
     objects = [x.id for x in sec.nodes if x.id not in hands and x.id not in background]
-    appear = tuple(x for x in objects if pres[x][0] == "0" and pres[x][-1] == "1")
-    vanish = tuple(x for x in objects if pres[x][0] == "1" and pres[x][-1] == "0")
-    pieces = tuple(x for x in appear if x in handled or x in reach)
+    # the scene starts when the hand is in view; the manipulation runs from the hand's first touch to its
+    # release: a node first seen before (detected late) or after (seen again once the hand is away) was not
+    # made or uncovered by it
+    start = max(pres[hand].find("1"), 0) if hand in pres else 0
+    last = max((rel.rfind("T") for rel in hand_rows.values()), default=first)
+    appear = tuple(x for x in objects if pres[x][start] == "0" and pres[x][-1] == "1"
+                   and first <= pres[x].find("1", start) <= last + 1)
+    # hidden: a node the hand never touches disappears once the manipulation has begun (under or into what
+    # the hand moves); a segment the hand held, or one lost before the hand touched anything, hides nothing
+    vanish = tuple(x for x in objects if pres[x][start] == "1" and pres[x][-1] == "0" and x not in handled
+                   and first <= pres[x].rfind("1") <= last)
+    pieces = tuple(x for x in appear if (x in handled or x in reach))
     formed: list[str] = []
     broken: list[str] = []
     unrelated: list[str] = []
