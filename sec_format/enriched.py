@@ -51,7 +51,7 @@ def positions(sec: SEC) -> tuple[list[dict[str, tuple[float, float, float]]], st
     acc: list[dict[str, list[tuple[float, ...]]]] = [{} for _ in sec.events]
     units = None
     for a in sec.annotations:
-        if a.pose is None or a.node is None or not (0 <= a.event < len(acc)):
+        if a.pose is None or a.pose.position is None or a.node is None or not (0 <= a.event < len(acc)):
             continue
         p = tuple(float(x) for x in a.pose.position)
         if len(p) != 3 or not all(math.isfinite(x) for x in p):

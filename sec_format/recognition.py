@@ -300,7 +300,7 @@ def _from_compact(d: Mapping[str, Any], where: str) -> SEC:
 
 
 #: similarities of pairs of SEC objects still alive (the objects are kept, so ids cannot be reused)
-_SIM_MEMO: dict[tuple[int, int, str], tuple[SEC, SEC, float]] = {}
+_SIM_MEMO: dict[tuple[int, int, str], tuple[SEC, SEC, float | None]] = {}
 _SIM_MEMO_MAX = 200_000
 
 
@@ -662,12 +662,13 @@ def evidence(sec: SEC, m: LearnedModel, *, prepared: bool = False, exclude: str 
             sims.extend([_similarity(target, rep, mode)] * count)
     ex = sorted(sims, reverse=True)[:k]
     return Evidence(model, tuple(ex), _object_evidence(object_roles(work), m), _time_evidence(durations(work), m),
-                    _spatial_evidence(spatial_of(work), m, exclude, k))
+                    _spatial_evidence(work, m, exclude, k))
 
 
-def _spatial_evidence(rel: Mapping[str, str], m: LearnedModel, exclude: str | None, k: int) -> tuple[float, ...]:
+def _spatial_evidence(work: SEC, m: LearnedModel, exclude: str | None, k: int) -> tuple[float, ...]:
     """The ``k`` best spatial-relation similarities of the input to the model's exemplars (empty when either
     side has no positions: the evidence is then neutral)."""
+    rel = spatial_of(work)
     if not rel:
         return ()
     from .enriched import enriched_similarity
@@ -676,7 +677,15 @@ def _spatial_evidence(rel: Mapping[str, str], m: LearnedModel, exclude: str | No
     for e in m.exemplars:
         if exclude is not None and e.id == exclude:
             continue
-        v = enriched_similarity(rel, spatial_of(e))
+        key = (id(work), id(e), "enriched")
+        hit = _SIM_MEMO.get(key)
+        if hit is not None and hit[0] is work and hit[1] is e:
+            v = hit[2]
+        else:
+            v = enriched_similarity(rel, spatial_of(e))
+            if len(_SIM_MEMO) >= _SIM_MEMO_MAX:
+                _SIM_MEMO.clear()
+            _SIM_MEMO[key] = (work, e, v)  # type: ignore[assignment]
         if v is not None:
             sims.append(v)
     return tuple(sorted(sims, reverse=True)[:k])
