@@ -26,6 +26,7 @@ if TYPE_CHECKING:
     from .learning import learn
     from .recognition import LearnedModel, learn_model, match, read_model
     from .evaluation import evaluate
+    from .enriched import enriched_relations, enriched_similarity
     from .similarity import Similarity, similarity_matrix, spatial_similarity, temporal_similarity
     from .textformat import dump_text, dumps_text, load_text, loads_text
     from .validation import is_valid, iter_errors, validate
@@ -49,6 +50,7 @@ _EXPORTS: dict[str, str] = {
     "calibrate": "recognition", "evaluate": "evaluation", "read_dataset": "converters.dataset",
     "Similarity": "similarity", "similarity_matrix": "similarity",
     "spatial_similarity": "similarity", "temporal_similarity": "similarity",
+    "enriched_relations": "enriched", "enriched_similarity": "enriched",
 }
 
 __all__ = ["__version__", *_EXPORTS]

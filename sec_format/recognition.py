@@ -12,8 +12,9 @@ matching needs besides the chain (docs/learning.md, "Model files"):
 * ``clusters``: further model SECs when the observations disagree (robust learning:
   a second group of at least two similar observations gets a model of its own);
 * ``outliers``: observations far from the rest, set aside from the model SECs and reported;
-* ``exemplars``: every observation as prepared (informative rows), with its object roles
-  and durations, for the nearest-neighbour evidence;
+* ``exemplars``: every observation as prepared (informative rows), with its object roles,
+  durations and enriched spatial relations (:mod:`sec_format.enriched`; from version 3), for the
+  nearest-neighbour and spatial evidence;
 * ``roles``: per role of the model (``tool``, ``object``: the main object,
   ``second``: the object it is combined with) the eligible object labels
   with the number of observations they were seen in (Fig. 8 step 5A);
@@ -22,8 +23,8 @@ matching needs besides the chain (docs/learning.md, "Model files"):
 
 Matching a SEC to a set of models combines, per class, the best model SEC's
 similarity with the mean similarity of the nearest exemplars (``structure``),
-and adds the object-label and duration evidence as log-likelihood-like terms
-in [-1, 0]. The weights are chosen by leave-one-out over the models' own
+and adds the object-label, duration and spatial-relation evidence as
+log-likelihood-like terms in [-1, 0]. The weights are chosen by leave-one-out over the models' own
 exemplars (:func:`calibrate`: training data only) or fixed
 (:data:`DEFAULT_WEIGHTS`). Step 5B alone stays available: ``robust=False``
 learns one model from all observations, seeded by the first (the paper).
@@ -309,11 +310,16 @@ def _similarity(a: SEC, b: SEC, mode: str) -> float:
     fold of an evaluation)."""
     from .similarity import similarity_score
 
-    key = (id(a), id(b), mode)
+    return _memo(a, b, mode, lambda: similarity_score(a, b, mode=mode))  # type: ignore[return-value]
+
+
+def _memo(a: SEC, b: SEC, tag: str, compute: Any) -> float | None:
+    """``compute()`` for the pair of live objects ``a``, ``b`` under ``tag``, remembered."""
+    key = (id(a), id(b), tag)
     hit = _SIM_MEMO.get(key)
     if hit is not None and hit[0] is a and hit[1] is b:
         return hit[2]
-    value = similarity_score(a, b, mode=mode)
+    value = compute()
     if len(_SIM_MEMO) >= _SIM_MEMO_MAX:
         _SIM_MEMO.clear()
     _SIM_MEMO[key] = (a, b, value)
@@ -580,7 +586,7 @@ WEIGHT_GRID: tuple[Weights, ...] = tuple(
 
 @dataclass(frozen=True)
 class Evidence:
-    """Per class: best model-SEC similarity, exemplar similarities (sorted), object and time evidence."""
+    """Per class: best model-SEC similarity, exemplar similarities (sorted), object, time and spatial evidence."""
 
     model: float
     exemplars: tuple[float, ...]
@@ -677,15 +683,7 @@ def _spatial_evidence(work: SEC, m: LearnedModel, exclude: str | None, k: int) -
     for e in m.exemplars:
         if exclude is not None and e.id == exclude:
             continue
-        key = (id(work), id(e), "enriched")
-        hit = _SIM_MEMO.get(key)
-        if hit is not None and hit[0] is work and hit[1] is e:
-            v = hit[2]
-        else:
-            v = enriched_similarity(rel, spatial_of(e))
-            if len(_SIM_MEMO) >= _SIM_MEMO_MAX:
-                _SIM_MEMO.clear()
-            _SIM_MEMO[key] = (work, e, v)  # type: ignore[assignment]
+        v = _memo(work, e, "enriched", lambda: enriched_similarity(rel, spatial_of(e)))  # noqa: B023 (called now)
         if v is not None:
             sims.append(v)
     return tuple(sorted(sims, reverse=True)[:k])
