@@ -188,7 +188,7 @@ def learn(files: tuple[str, ...], label: str | None, output: str, goal_category:
 
             if st["observations"] < 2:
                 continue
-            click.echo(f"  duration {k}: median {math.exp(st['mean_log']):.0f} (spread x{math.exp(st['sd_log']):.2f}, "
+            click.echo(f"  duration {k}: median {_num(math.exp(st['mean_log']))} (spread x{math.exp(st['sd_log']):.2f}, "
                        f"{st['observations']} observations){'; consistent: used as evidence' if st['consistent'] else ''}")
 
 
@@ -273,3 +273,8 @@ def matrix(files: tuple[str, ...], png: str | None, csv_path: str | None, out_fo
     click.echo(" " * width + " " + " ".join(f"{i:>5}" for i in range(len(labels))))
     for i, (lab, row) in enumerate(zip(labels, m.tolist())):
         click.echo(f"{lab:>{width}} " + " ".join(f"{v:5.2f}" for v in row) + f"  [{i}]")
+
+
+def _num(v: float) -> str:
+    """A duration as printed: whole frames or seconds from 10 on, three significant digits below (a share)."""
+    return f"{v:.0f}" if v >= 10 else f"{v:.3g}"
