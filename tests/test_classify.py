@@ -258,3 +258,43 @@ def test_denoise_drops_segments_appearing_outside_the_hands_neighbourhood() -> N
     brk = next(p.sec for p in PROTOS if p.name == "BreakPrototype")
     assert len(denoise(brk, appearing=False).nodes) < len(denoise(brk).nodes) == len(brk.nodes)
     assert classify(sec, denoise=True).goal_category == "Hide"
+
+
+# ------------------------------------------------------------------ appearing and vanishing inside the manipulation
+def test_nodes_seen_before_the_first_touch_or_after_the_release_do_not_decide() -> None:
+    nodes = [Node("H", "hand"), Node("1", "object"), Node("2", "object")]
+    # 2 is first seen before the hand touches anything (detected late): a push, not a Break
+    late = sf.SEC(nodes, [Row(("H", "1"), "NNTTN"), Row(("H", "2"), "ANNNN"), Row(("1", "2"), "ANNNN")])
+    assert decide(late).goal_category == "Rearrange"
+    # 2 is first seen two key events after the release: not uncovered by the hand
+    after = sf.SEC(nodes, [Row(("H", "1"), "NTTNNN"), Row(("H", "2"), "AAAAAN"), Row(("1", "2"), "AAAAAN")])
+    assert decide(after).goal_category == "Rearrange"
+    # the hand out of view at the first key event: what is there when it comes into view was there
+    start = sf.SEC(nodes, [Row(("H", "1"), "ANTTN"), Row(("H", "2"), "ANNNN"), Row(("1", "2"), "ANNNN")])
+    assert decide(start).goal_category == "Rearrange"
+    # the same node appearing while the hand holds 1 is Break, as in the prototype
+    during = sf.SEC(nodes, [Row(("H", "1"), "NTTN"), Row(("H", "2"), "AANN"), Row(("1", "2"), "AANN")])
+    assert decide(during).goal_category == "Break"
+
+
+def test_a_segment_the_hand_held_that_is_lost_hides_nothing() -> None:
+    # the tracker splits the spoon in two (s, s2); s2, which the hand held, is lost: stirring, not Hide
+    nodes = [Node("H", "hand"), Node("s", "tool", "Spoon"), Node("s2", "tool", "Spoon"), Node("l", "object", "Liquid")]
+    rows = [Row(("H", "s"), "NTTTTN"), Row(("H", "s2"), "NTTAAA"), Row(("s", "l"), "NNTTNN"),
+            Row(("s2", "l"), "NNNAAA"), Row(("s", "s2"), "TTTAAA")]
+    assert decide(sf.SEC(nodes, rows)).goal_category == "Rearrange"
+    # an object the hand never touched that vanishes while it acts is hidden
+    nodes = [Node("H", "hand"), Node("1", "object"), Node("2", "object")]
+    assert decide(sf.SEC(nodes, [Row(("H", "1"), "NTTN"), Row(("H", "2"), "NNAA"),
+                                 Row(("1", "2"), "NNAA")])).goal_category == "Hide"
+
+
+def test_zero_shot_on_real_recordings(maniac_dir: Path) -> None:
+    """The exact decision on cleaned MANIAC recordings, no training: 85 % of the 80 goal categories with labels."""
+    from sec_format.converters.maniac import read_maniac_dataset
+    from sec_format.recognition import goal_category_of
+
+    items = read_maniac_dataset(maniac_dir)
+    right = sum(classify(s, prototypes=False).methods["exact"].goal_category == goal_category_of(lab)
+                for lab, _, s in items)
+    assert right / len(items) >= 0.8
