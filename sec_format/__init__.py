@@ -32,6 +32,7 @@ if TYPE_CHECKING:
     from .motion import Motion
     from .planning import Plan, PlanError, plan
     from .converters.mujoco_sim import simulate
+    from .enriched import enriched_relations, enriched_similarity
     from .similarity import Similarity, similarity_matrix, spatial_similarity, temporal_similarity
     from .textformat import dump_text, dumps_text, load_text, loads_text
     from .validation import is_valid, iter_errors, validate
@@ -59,6 +60,7 @@ _EXPORTS: dict[str, str] = {
     "Similarity": "similarity", "similarity_matrix": "similarity",
     "spatial_similarity": "similarity", "temporal_similarity": "similarity",
     "BatchError": "batch", "StoreError": "store",
+    "enriched_relations": "enriched", "enriched_similarity": "enriched",
 }
 
 __all__ = ["__version__", *_EXPORTS]
