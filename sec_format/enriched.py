@@ -107,16 +107,16 @@ def _pair_rows(pos: Sequence[Mapping[str, tuple[float, float, float]]], a: str, 
 def enriched_relations(sec: SEC, roles: Mapping[str, str] | None = None) -> dict[str, str]:
     """The enriched relations of a prepared SEC: ``{"ha:d": "GTM", "at:v": "OL", ...}`` for the role pairs
     hand-actor, actor-target and hand-target (empty without positions or roles). ``roles`` maps
-    ``tool``/``object``/``second`` to node ids (default: the recognition module's role nodes)."""
+    ``tool``/``object``/``second`` to node ids (default: :func:`sec_format.roles.role_nodes`)."""
     from .cleaning import main_hand
 
     pos, units = positions(sec)
     if not any(pos):
         return {}
     if roles is None:
-        from .recognition import _role_nodes
+        from .roles import role_nodes
 
-        roles = _role_nodes(sec)
+        roles = role_nodes(sec)
     hand = main_hand(sec)
     actor = roles.get("tool") or roles.get("object")
     target = roles.get("object") if roles.get("tool") else roles.get("second")

@@ -20,6 +20,8 @@ The reasoner check itself (HermiT through owlready2) is
 
 from __future__ import annotations
 
+import warnings
+
 import os
 import shutil
 import subprocess
@@ -252,8 +254,12 @@ def compare_query_engines(data: Iterable[Any] = ()) -> dict[str, tuple[int, int]
     Returns ``{query name: (rows in pyoxigraph, rows in rdflib)}`` for the queries
     whose result multisets differ (empty when the engines agree).
     """
+    import rdflib
+
     data = list(data)
-    g = O.graph()
+    g = rdflib.Dataset()  # the corpus queries name graphs (GRAPH ?doc): rdflib answers those only on a dataset
+    for t in O.graph():
+        g.add(t)
     for item in data:
         if isinstance(item, (str, bytes)):
             g.parse(data=item, format="turtle")
@@ -262,7 +268,10 @@ def compare_query_engines(data: Iterable[Any] = ()) -> dict[str, tuple[int, int]
                 g.add(t)
     differ = {}
     for name, sparql in O.named_queries().items():
-        a, b = _rows_oxigraph(sparql, data), _rows_rdflib(g, sparql)
+        with warnings.catch_warnings():  # rdflib's own engine calls its deprecated Dataset accessors
+            warnings.simplefilter("ignore", DeprecationWarning)
+            b = _rows_rdflib(g, sparql)
+        a = _rows_oxigraph(sparql, data)
         if a != b:
             differ[name] = (sum(a.values()), sum(b.values()))
     return differ

@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import io
 import json
+import re
 import shutil
 from pathlib import Path
 
@@ -132,7 +133,7 @@ def test_check_with_hermit(runner: CliRunner) -> None:
     res = runner.invoke(ontology, ["check"])
     assert res.exit_code in (0, 2), res.output  # 2: the profile check could not run (no JDK/Maven)
     assert res.output.startswith("ok   HermiT: consistent")
-    assert "term report: 0 errors" in res.output and "11 of 11 agree" in res.output
+    assert "term report: 0 errors" in res.output and re.search(r"named queries: (\d+) of \1 agree", res.output)
 
 
 def test_convert_json_to_turtle_and_back(tmp_path: Path) -> None:
