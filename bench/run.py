@@ -9,20 +9,20 @@
 
 from __future__ import annotations
 
+import argparse
 import json
 import random
 import shutil
-import statistics
 import subprocess
 import sys
+import statistics
 import tempfile
-import time
 from pathlib import Path
 
 import sec_format as sf
 from sec_format.validation import iter_errors
 
-from _common import best
+from _common import ratio, ratios, report
 
 
 def random_sec(n_nodes: int, n_rows: int, n_events: int, seed: int) -> sf.SEC:
@@ -69,11 +69,7 @@ def small_manipulation(seed: int) -> sf.SEC:
     return sec.replace(rows=rows, nodes=nodes, events=events, id=f"small-{seed}", manipulation=None)
 
 
-def report(name: str, ours: float, base: float, unit: str, target: str) -> None:
-    print(f"{name:<46} ours {ours * 1e3:9.3f} ms  baseline {base * 1e3:9.3f} ms  ratio {ours / base:5.2f}x  ({target})")
-
-
-def bench_load_dump(tmp: Path) -> None:
+def bench_load_dump(tmp: Path, rounds: int = 9) -> None:
     sec = random_sec(60, 300, 100, seed=1)
     path = tmp / "big.json"
     sf.dump(sec, path)
@@ -90,57 +86,58 @@ def bench_load_dump(tmp: Path) -> None:
         with open(tmp / "raw.json", "w", encoding="utf-8") as fh:
             json.dump(data, fh)
 
-    t_load, t_raw_load = best(lambda: sf.load(path), number=5), best(raw_load, number=5)
-    report("load (parse + validate + build)", t_load, t_raw_load, "ms", "target <= 3x json.load")
-    t_dump = best(lambda: Path(tmp / "ours.json").write_text(sf.dumps(sec)), number=5)
-    t_raw_dump = best(raw_dump, number=5)
-    report("dump (canonical text, to file)", t_dump, t_raw_dump, "ms", "target <= 3x json.dump")
+    report(ratio(lambda: sf.load(path), raw_load, rounds=rounds), "load (parse + validate + build) / json.load", 3.0)
+    report(ratio(lambda: Path(tmp / "ours.json").write_text(sf.dumps(sec)), raw_dump, rounds=rounds),
+           "dump (canonical text, to file) / json.dump", 3.0)
 
 
-def bench_validate() -> None:
+def bench_validate(rounds: int = 5) -> None:
     docs = [small_manipulation(s).to_dict() for s in range(200)]
     texts = [json.dumps(d) for d in docs]
     n = 10_000
-    t0 = time.perf_counter()
-    for i in range(n):
-        doc = json.loads(texts[i % len(texts)])
-        errors = [d for d in iter_errors(doc) if d.is_error]
-        assert not errors, errors
-    dt = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    for i in range(n):
-        json.loads(texts[i % len(texts)])
-    base = time.perf_counter() - t0
-    print(f"{'validate 10,000 small documents (iter_errors)':<46} {n / dt:9.0f} documents/s "
-          f"({dt:.2f} s; json.loads alone {base:.3f} s)  (target >= 2,000/s)")
-    t0 = time.perf_counter()
-    for i in range(n):
-        sf.loads(texts[i % len(texts)])
-    dt = time.perf_counter() - t0
-    print(f"{'load 10,000 small documents (loads)':<46} {n / dt:9.0f} documents/s")
+
+    def validate_all() -> None:
+        for i in range(n):
+            doc = json.loads(texts[i % len(texts)])
+            errors = [d for d in iter_errors(doc) if d.is_error]
+            assert not errors, errors
+
+    def parse_all() -> None:
+        for i in range(n):
+            json.loads(texts[i % len(texts)])
+
+    def load_all() -> None:
+        for i in range(n):
+            sf.loads(texts[i % len(texts)])
+
+    r = ratios({"validate": validate_all, "load": load_all, "json": parse_all}, "json", rounds=rounds, number=1)
+    for name, label in (("validate", "validate 10,000 small documents (iter_errors)"),
+                        ("load", "load 10,000 small documents (loads)")):
+        rate = n / statistics.median(r[name].ours)
+        print(f"{label:<52} {rate:9.0f} documents/s (median round; target >= 2,000/s: "
+              f"{'ok' if rate >= 2000 else 'MISSED'})")
+        report(r[name], f"  {name} / json.loads of the same texts")
 
 
-def bench_startup() -> None:
+def bench_startup(rounds: int = 15) -> None:
     sec_exe = shutil.which("sec") or str(Path(sys.executable).parent / "sec")
-
-    def timed(cmd: list[str]) -> float:
-        runs = []
-        for _ in range(15):
-            t0 = time.perf_counter()
-            subprocess.run(cmd, check=True, capture_output=True)
-            runs.append(time.perf_counter() - t0)
-        return statistics.median(runs)
-
-    ours = timed([sec_exe, "--version"])
-    base = timed([sys.executable, "-c", "import click"])
-    report("start-up: sec --version (median of 15)", ours, base, "ms", "target <= 2x python -c 'import click'")
+    ours = [sec_exe, "--version"]
+    base = [sys.executable, "-c", "import click"]
+    report(ratio(lambda: subprocess.run(ours, check=True, capture_output=True),
+                 lambda: subprocess.run(base, check=True, capture_output=True), rounds=rounds, number=1),
+           "start-up: sec --version / python -c 'import click'", 2.0)
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--rounds", type=int, default=9, help="alternating rounds per ratio (min and median reported)")
+    args = ap.parse_args(argv)
+    print(f"each ratio: ours and the baseline timed alternately over {args.rounds} rounds; min and median of the "
+          "per-round ratios")
     with tempfile.TemporaryDirectory() as tmp:
-        bench_load_dump(Path(tmp))
-    bench_validate()
-    bench_startup()
+        bench_load_dump(Path(tmp), args.rounds)
+    bench_validate(max(3, args.rounds // 2))
+    bench_startup(max(args.rounds, 15))
 
 if __name__ == "__main__":
     main()

@@ -76,9 +76,62 @@ MODES = ("relations", "events")
 #: SECs up to this size (after reduction) take the plain-Python path: numpy's per-call cost dominates there
 _SMALL_ROWS = 3
 _SMALL_COLUMNS = 16
-#: the small-SEC path's plain-Python copy of an Encoded: codes as lists, (N, T) bit masks per row, kinds, tags
-_PyCopy = tuple[list[list[int]], list[tuple[int, int]], list[int], list[float]]
 _ROLE_CLASS = {"hand": 0, "background": 2}  # object and tool: 1 (a tool takes the hand's place in kind, not role)
+
+
+class _PyCopy:
+    """The small-SEC path's plain-Python copy of an :class:`Encoded`, made once per encoding.
+
+    ``masks`` holds per row the (N, T) bit masks of its codes (first column in
+    the highest bit), ``kinds`` and ``tags`` as lists; :meth:`columns` gives,
+    for a sequence of rows, each column's (N, T) bit masks over those rows
+    (the first row in the lowest bit), cached since a small SEC has few such
+    sequences. Comparing two columns is then two XORs and a popcount.
+    """
+
+    __slots__ = ("rows", "masks", "kinds", "tags", "n", "_columns")
+
+    def __init__(self, rows: list[list[int]], kinds: list[int], tags: list[float]) -> None:
+        n = len(rows[0])
+        self.rows, self.kinds, self.tags, self.n = rows, kinds, tags, n
+        self.masks = [(sum(1 << (n - 1 - k) for k, c in enumerate(row) if c == 1),
+                       sum(1 << (n - 1 - k) for k, c in enumerate(row) if c == 2)) for row in rows]
+        self._columns: dict[tuple[int, ...], list[int]] = {}
+
+    def columns(self, ri: tuple[int, ...]) -> list[int]:
+        """Per column, the codes of rows ``ri`` as one base-3 number (digit p for row ``ri[p]``)."""
+        hit = self._columns.get(ri)
+        if hit is None:
+            picked = [self.rows[i] for i in ri]
+            hit = [sum(row[x] * 3 ** p for p, row in enumerate(picked)) for x in range(self.n)]
+            self._columns[ri] = hit
+        return hit
+
+
+def _column_table(k: int, same: int) -> list[list[float]]:
+    """Column similarities of every pair of base-3 column codes over ``k`` rows, as the general path computes
+    them: the agreeing rows counted (weight 1, or :data:`ROLE_MISMATCH` for rows whose bit is not in
+    ``same``), summed in row order, times ``1 / k``."""
+    key = (k, same, ROLE_MISMATCH)
+    table = _COLUMN_TABLES.get(key)
+    if table is None:
+        digits = [[code // 3 ** p % 3 for p in range(k)] for code in range(3 ** k)]
+        invk = 1.0 / k
+        full = (1 << k) - 1
+        if same == full:
+            table = [[sum(map(operator.eq, x, y)) * invk for y in digits] for x in digits]
+        else:
+            w = [1.0 if same >> p & 1 else ROLE_MISMATCH for p in range(k)]
+            table = [[sum(wp for wp, xp, yp in zip(w, x, y) if xp == yp) * invk for y in digits] for x in digits]
+        _COLUMN_TABLES[key] = table
+    return table
+
+
+_COLUMN_TABLES: dict[tuple[int, int, float], list[list[float]]] = {}
+
+
+#: for each (rows of one side, rows of the other) of a small pair, the assignments in itertools order
+_PERMS = {(x, y): list(itertools.permutations(range(y), x)) for x in range(1, 4) for y in range(1, 4) if x <= y}
 
 
 @dataclass(frozen=True)
@@ -101,7 +154,7 @@ class Encoded:
     tags: np.ndarray = field(init=False, repr=False, compare=False)  # derived in __post_init__, never passed
     #: how rows are compared: "relations" (on the shared key-event timeline) or "events" (each row's own changes)
     mode: str = "relations"
-    #: plain-Python copies for the small-SEC path (codes as lists, (N, T) bit masks per row, kinds, tags)
+    #: plain-Python copy for the small-SEC path (codes as lists, bit masks per row and per column, kinds, tags)
     py: _PyCopy | None = field(repr=False, compare=False, default=None)
     #: events mode: each row's relations with repeats collapsed (N N T T N -> N T N), padded with 3, and lengths
     ev: np.ndarray | None = field(repr=False, compare=False, default=None)
@@ -126,10 +179,7 @@ class Encoded:
                 value.setflags(write=False)
                 object.__setattr__(self, name, value)
         elif r <= _SMALL_ROWS and n <= _SMALL_COLUMNS:
-            rows = self.codes.tolist()
-            masks = [(sum(1 << (n - 1 - k) for k, c in enumerate(row) if c == 1),
-                      sum(1 << (n - 1 - k) for k, c in enumerate(row) if c == 2)) for row in rows]
-            object.__setattr__(self, "py", (rows, masks, self.kinds.tolist(), tags.tolist()))
+            object.__setattr__(self, "py", _PyCopy(self.codes.tolist(), self.kinds.tolist(), tags.tolist()))
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -504,17 +554,20 @@ def _temporal(a: Encoded, b: Encoded, ri: np.ndarray, ci: np.ndarray, gap: float
 
 
 def _small(a: Encoded, b: Encoded, pa: _PyCopy, pb: _PyCopy,
-           roles: bool | None) -> tuple[list[int], list[int], list[float], list[list[float]]]:
+           roles: bool | None) -> tuple[tuple[int, ...], tuple[int, ...], list[float], list[Sequence[float]]]:
     """The small-SEC path: the same numbers as the numpy path, computed with ints and bit masks.
 
     ``pa`` and ``pb`` are ``a.py`` and ``b.py``, checked present by the caller.
     Returns the assignment (rows of a, rows of b), the matched row
-    similarities and the column-similarity table.
+    similarities and the column-similarity table. Every float is computed by
+    the same operations in the same order as the general path, so the results
+    are bit-identical; only the bookkeeping differs (bit masks, popcounts, the
+    at most 3! = 6 assignments tried in itertools order with the first best kept).
     """
-    rows_a, masks_a, kinds_a, tags_a = pa
-    rows_b, masks_b, kinds_b, tags_b = pb
-    ra, rb = len(rows_a), len(rows_b)
-    la, lb = len(rows_a[0]), len(rows_b[0])
+    masks_a, kinds_a, tags_a = pa.masks, pa.kinds, pa.tags
+    masks_b, kinds_b, tags_b = pb.masks, pb.kinds, pb.tags
+    ra, rb = len(masks_a), len(masks_b)
+    la, lb = pa.n, pb.n
     longer = la if la > lb else lb
     inv = 1.0 / longer
     many = ra if ra > rb else rb
@@ -522,23 +575,24 @@ def _small(a: Encoded, b: Encoded, pa: _PyCopy, pb: _PyCopy,
     shifts = abs(la - lb) + 1
     short = la if la < lb else lb
     keep = (1 << short) - 1
-    on = _roles_on(a, b, roles)
+    on = (a.has_hand and b.has_hand) if roles is None else bool(roles)
     scale = 0.25 * tie * inv / (shifts * many)
     spread = tie * inv / shifts
-    sims = [[0.0] * rb for _ in range(ra)]
-    weights = [[0.0] * rb for _ in range(ra)]
+    sims: list[list[float]] = []
+    weights: list[list[float]] = []
     for i in range(ra):
         an, at = masks_a[i]
+        ka, ta = kinds_a[i], tags_a[i]
+        srow: list[float] = []
+        wrow: list[float] = []
         for j in range(rb):
             bn, bt = masks_b[j]
             if la == lb:
-                count = la - ((an ^ bn) | (at ^ bt)).bit_count()
-                sim = count * inv
+                sim = (la - ((an ^ bn) | (at ^ bt)).bit_count()) * inv
                 w = sim
             else:
                 best = total = 0
-                for k in range(shifts):
-                    drop = shifts - 1 - k
+                for drop in range(shifts - 1, -1, -1):
                     if la < lb:
                         c = short - ((an ^ ((bn >> drop) & keep)) | (at ^ ((bt >> drop) & keep))).bit_count()
                     else:
@@ -549,37 +603,64 @@ def _small(a: Encoded, b: Encoded, pa: _PyCopy, pb: _PyCopy,
                 sim = best * inv
                 w = sim + total * spread
             if on:
-                factor = 1.0 if kinds_a[i] == kinds_b[j] else ROLE_MISMATCH
+                factor = 1.0 if ka == kinds_b[j] else ROLE_MISMATCH
                 sim = sim * factor
                 w = w * factor
-            sims[i][j] = sim
-            weights[i][j] = w + tags_a[i] * tags_b[j] * scale
-    # the optimal assignment by trying every one (at most 3! = 6)
+            srow.append(sim)
+            wrow.append(w + ta * tags_b[j] * scale)
+        sims.append(srow)
+        weights.append(wrow)
+    # the optimal assignment by trying every one (at most 3! = 6), summed in the same order as sum() would
     best_total = -1.0
-    ri: list[int] = []
-    ci: list[int] = []
+    ri: tuple[int, ...]
+    ci: tuple[int, ...]
     if ra <= rb:
-        for perm in itertools.permutations(range(rb), ra):
-            t = sum(weights[i][perm[i]] for i in range(ra))
-            if t > best_total:
-                best_total, ri, ci = t, list(range(ra)), list(perm)
+        perm_best: tuple[int, ...] = ()
+        if ra == 1:
+            w0 = weights[0]
+            for perm in _PERMS[(1, rb)]:
+                t = w0[perm[0]]
+                if t > best_total:
+                    best_total, perm_best = t, perm
+        elif ra == 2:
+            w0, w1 = weights
+            for perm in _PERMS[(2, rb)]:
+                t = w0[perm[0]] + w1[perm[1]]
+                if t > best_total:
+                    best_total, perm_best = t, perm
+        else:
+            w0, w1, w2 = weights
+            for perm in _PERMS[(3, rb)]:
+                t = w0[perm[0]] + w1[perm[1]] + w2[perm[2]]
+                if t > best_total:
+                    best_total, perm_best = t, perm
+        ri, ci = tuple(range(ra)), perm_best
     else:
-        for perm in itertools.permutations(range(ra), rb):
-            t = sum(weights[perm[j]][j] for j in range(rb))
+        perm_best = ()
+        for perm in _PERMS[(rb, ra)]:
+            t = weights[perm[0]][0]
+            for j in range(1, rb):
+                t = t + weights[perm[j]][j]
             if t > best_total:
-                best_total, ri, ci = t, list(perm), list(range(rb))
-        order = sorted(range(rb), key=lambda x: ri[x])
-        ri, ci = [ri[x] for x in order], [ci[x] for x in order]
+                best_total, perm_best = t, perm
+        order = sorted(range(rb), key=perm_best.__getitem__)
+        ri, ci = tuple(perm_best[x] for x in order), tuple(order)
     matched = [sims[i][j] for i, j in zip(ri, ci)]
     k = len(ri)
-    wk = [1.0 if not on or kinds_a[i] == kinds_b[j] else ROLE_MISMATCH for i, j in zip(ri, ci)]
-    invk = 1.0 / k
-    cols_a = list(zip(*[rows_a[i] for i in ri]))  # column x of a over the corresponding rows
-    cols_b = list(zip(*[rows_b[j] for j in ci]))
-    if all(w == 1.0 for w in wk):
-        colsim = [[sum(map(operator.eq, ca, cb)) * invk for cb in cols_b] for ca in cols_a]
+    cols_a = pa.columns(ri)
+    cols_b = pb.columns(ci)
+    same = (1 << k) - 1
+    if on:
+        for p in range(k):
+            if kinds_a[ri[p]] != kinds_b[ci[p]]:
+                same ^= 1 << p
+    table = _column_table(k, same)
+    if lb == 1:
+        (y,) = cols_b
+        colsim = [[table[x][y]] for x in cols_a]
     else:
-        colsim = [[sum(w for w, x, y in zip(wk, ca, cb) if x == y) * invk for cb in cols_b] for ca in cols_a]
+        pick = operator.itemgetter(*cols_b)
+        colsim = [pick(table[x]) for x in cols_a]
     return ri, ci, matched, colsim
 
 
@@ -595,19 +676,94 @@ def _norm(x: int, y: int) -> float:
     return 2.0 * x * y / (x + y)
 
 
+def _compare_small(a: Encoded, b: Encoded, pa: _PyCopy, pb: _PyCopy, weight: float, gap: float,
+                   roles: bool | None, detail: bool) -> Similarity:
+    """:func:`_compare` for two small encodings: the same floating-point operations in the same order
+    as the general path (so bit-identical results), with the alignment and its traceback inlined."""
+    ri, ci, matched, colsim = _small(a, b, pa, pb, roles)
+    ra, rb, la, lb = len(pa.masks), len(pb.masks), pa.n, pb.n
+    spatial = min(1.0, math.fsum(matched) / (2.0 * ra * rb / (ra + rb)))  # _norm inlined, same operations
+    # _align_table's plain-loop branch (la * lb <= 16 * 16)
+    prev = [-gap * j for j in range(lb + 1)]
+    table = [prev]
+    for i, row_c in enumerate(colsim, 1):
+        left = -gap * i
+        cur = [left]
+        for j in range(lb):
+            best = prev[j] + row_c[j]
+            up = prev[j + 1] - gap
+            left -= gap
+            if up > best:
+                best = up
+            if left > best:
+                best = left
+            cur.append(best)
+            left = best
+        table.append(cur)
+        prev = cur
+    temporal = max(0.0, min(1.0, prev[-1] / (2.0 * la * lb / (la + lb))))
+    spatial, temporal = _round12(spatial), _round12(temporal)
+    combined = _round12(weight * spatial + (1.0 - weight) * temporal)
+    if not detail:
+        return _similarity(spatial, temporal, combined, (), (), ())
+    rows_a, rows_b = a.rows, b.rows
+    if len(ri) == 1:
+        row_map: tuple[tuple[int, int], ...] = ((rows_a[ri[0]], rows_b[ci[0]]),)
+        row_scores: tuple[float, ...] = (matched[0],)
+    else:
+        pairs = sorted([(rows_a[i], rows_b[j], m) for i, j, m in zip(ri, ci, matched)])
+        row_map = tuple([(i, j) for i, j, _ in pairs])
+        row_scores = tuple([m for *_, m in pairs])
+    # _traceback inlined
+    cols_a, cols_b = a.columns, b.columns
+    cols: list[tuple[int, int]] = []
+    i, j = la, lb
+    while i > 0 and j > 0:
+        h = table[i][j]
+        if abs(h - (table[i - 1][j - 1] + colsim[i - 1][j - 1])) <= 1e-9:
+            i -= 1
+            j -= 1
+            cols.append((cols_a[i], cols_b[j]))
+        elif abs(h - (table[i - 1][j] - gap)) <= 1e-9:
+            i -= 1
+        else:
+            j -= 1
+    cols.reverse()
+    return _similarity(spatial, temporal, combined, row_map, row_scores, tuple(cols))
+
+
+#: round(x, 12) of recently seen values: the scores of small SECs are few distinct rationals
+_ROUNDED: dict[float, float] = {}
+
+
+def _round12(x: float) -> float:
+    """``round(x, 12)``, memoised (zero is never stored, so -0.0 keeps its sign as round would)."""
+    r = _ROUNDED.get(x)
+    if r is None:
+        r = round(x, 12)
+        if x and len(_ROUNDED) < 65536:
+            _ROUNDED[x] = r
+    return r
+
+
+def _similarity(spatial: float, temporal: float, combined: float, row_map: tuple[tuple[int, int], ...],
+                row_scores: tuple[float, ...], column_map: tuple[tuple[int, int], ...]) -> Similarity:
+    """A :class:`Similarity` without the frozen dataclass's per-field ``object.__setattr__`` (a hot path)."""
+    out = object.__new__(Similarity)
+    out.__dict__.update(spatial=spatial, temporal=temporal, similarity=combined, row_map=row_map,
+                        row_scores=row_scores, column_map=column_map)
+    return out
+
+
 def _compare(a: Encoded, b: Encoded, weight: float, gap: float, roles: bool | None,
              detail: bool = True) -> Similarity:
+    pa, pb = a.py, b.py
+    if pa is not None and pb is not None:
+        return _compare_small(a, b, pa, pb, weight, gap, roles, detail)
     _check_size(a, b)
-    ra, la = a.codes.shape
-    rb, lb = b.codes.shape
-    if a.py is not None and b.py is not None:
-        ri_l, ci_l, matched, colsim = _small(a, b, a.py, b.py, roles)
-        spatial = min(1.0, math.fsum(matched) / _norm(ra, rb))
-        table = _align_table(colsim, gap)
-        temporal = min(1.0, max(0.0, table[-1][-1] / _norm(la, lb)))
-        cols = _traceback(table, colsim, gap) if detail else []
-        ri, ci = ri_l, ci_l
-    else:
+    ri: Sequence[int]
+    ci: Sequence[int]
+    if True:
         sims, weights = _row_similarities(a, b, roles)
         ri_a, ci_a = linear_sum_assignment(weights, maximize=True)
         matched = sims[ri_a, ci_a].tolist()
