@@ -45,8 +45,14 @@ def calibrate(fn: Callable[[], Any], min_time: float = 0.05) -> int:
     return max(1, int(min_time / one) + 1) if one < min_time else 1
 
 
+#: the default clock: CPU time of this process, so that waiting for a core on a shared machine is not
+#: counted against either side (what is timed in process is single-threaded); pass ``time.perf_counter``
+#: for work done in child processes
+CLOCK: Callable[[], float] = time.process_time
+
+
 def alternate(sides: Mapping[str, Callable[[], Any]], rounds: int = 7, number: int | None = None,
-              min_time: float = 0.05) -> dict[str, list[float]]:
+              min_time: float = 0.05, clock: Callable[[], float] = CLOCK) -> dict[str, list[float]]:
     """Time per call of each side in each round, the sides taking turns within every round.
 
     ``number`` calls per timing (default: calibrated on the slowest side so a
@@ -65,10 +71,10 @@ def alternate(sides: Mapping[str, Callable[[], Any]], rounds: int = 7, number: i
                 fn = sides[name]
                 gc.collect()
                 gc.disable()
-                t0 = time.perf_counter()
+                t0 = clock()
                 for _ in range(number):
                     fn()
-                out[name].append((time.perf_counter() - t0) / number)
+                out[name].append((clock() - t0) / number)
                 if enabled:
                     gc.enable()
     finally:
@@ -115,16 +121,16 @@ class Ratio:
 
 
 def ratio(ours: Callable[[], Any], base: Callable[[], Any], rounds: int = 7, number: int | None = None,
-          min_time: float = 0.05) -> Ratio:
+          min_time: float = 0.05, clock: Callable[[], float] = CLOCK) -> Ratio:
     """Time ``ours`` and ``base`` alternately over ``rounds`` rounds: the per-round ratios ``ours / base``."""
-    t = alternate({"ours": ours, "base": base}, rounds, number, min_time)
+    t = alternate({"ours": ours, "base": base}, rounds, number, min_time, clock)
     return Ratio(tuple(t["ours"]), tuple(t["base"]))
 
 
 def ratios(sides: Mapping[str, Callable[[], Any]], base: str, rounds: int = 7, number: int | None = None,
-           min_time: float = 0.05) -> dict[str, Ratio]:
+           min_time: float = 0.05, clock: Callable[[], float] = CLOCK) -> dict[str, Ratio]:
     """Several sides and one baseline, all taking turns: per side its per-round ratios against ``base``."""
-    t = alternate(sides, rounds, number, min_time)
+    t = alternate(sides, rounds, number, min_time, clock)
     return {k: Ratio(tuple(v), tuple(t[base])) for k, v in t.items() if k != base}
 
 

@@ -17,6 +17,7 @@ import subprocess
 import sys
 import statistics
 import tempfile
+import time
 from pathlib import Path
 
 import sec_format as sf
@@ -124,7 +125,8 @@ def bench_startup(rounds: int = 15) -> None:
     ours = [sec_exe, "--version"]
     base = [sys.executable, "-c", "import click"]
     report(ratio(lambda: subprocess.run(ours, check=True, capture_output=True),
-                 lambda: subprocess.run(base, check=True, capture_output=True), rounds=rounds, number=1),
+                 lambda: subprocess.run(base, check=True, capture_output=True), rounds=rounds, number=1,
+                 clock=time.perf_counter),
            "start-up: sec --version / python -c 'import click'", 2.0)
 
 

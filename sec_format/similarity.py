@@ -89,13 +89,16 @@ class _PyCopy:
     sequences. Comparing two columns is then two XORs and a popcount.
     """
 
-    __slots__ = ("rows", "masks", "kinds", "tags", "n", "_columns")
+    __slots__ = ("rows", "masks", "kinds", "tags", "n", "_columns", "items")
 
     def __init__(self, rows: list[list[int]], kinds: list[int], tags: list[float]) -> None:
         n = len(rows[0])
         self.rows, self.kinds, self.tags, self.n = rows, kinds, tags, n
         self.masks = [(sum(1 << (n - 1 - k) for k, c in enumerate(row) if c == 1),
                        sum(1 << (n - 1 - k) for k, c in enumerate(row) if c == 2)) for row in rows]
+        #: rows of at most _TABLE_COLUMNS key events: (base-3 code of the row, kind, tag), for _row_table
+        self.items = ([(sum(c * 3 ** x for x, c in enumerate(row)), kind, tag)
+                       for row, kind, tag in zip(rows, kinds, tags)] if n <= _TABLE_COLUMNS else None)
         self._columns: dict[tuple[int, ...], list[int]] = {}
 
     def columns(self, ri: tuple[int, ...]) -> list[int]:
@@ -106,6 +109,24 @@ class _PyCopy:
             hit = [sum(row[x] * 3 ** p for p, row in enumerate(picked)) for x in range(self.n)]
             self._columns[ri] = hit
         return hit
+
+
+#: rows up to this many key events are compared with an equally long row by one look-up (3**4 x 3**4 table)
+_TABLE_COLUMNS = 4
+
+
+def _row_table(n: int) -> list[list[float]]:
+    """Similarity of every pair of equally long rows of ``n`` codes (base-3 numbers, digit x for column x),
+    as the general path computes it: the equal entries counted, times ``1 / n``."""
+    table = _ROW_TABLES.get(n)
+    if table is None:
+        digits = [[code // 3 ** x % 3 for x in range(n)] for code in range(3 ** n)]
+        inv = 1.0 / n
+        table = _ROW_TABLES[n] = [[sum(map(operator.eq, x, y)) * inv for y in digits] for x in digits]
+    return table
+
+
+_ROW_TABLES: dict[int, list[list[float]]] = {}
 
 
 def _column_table(k: int, same: int) -> list[list[float]]:
@@ -132,6 +153,7 @@ _COLUMN_TABLES: dict[tuple[int, int, float], list[list[float]]] = {}
 
 #: for each (rows of one side, rows of the other) of a small pair, the assignments in itertools order
 _PERMS = {(x, y): list(itertools.permutations(range(y), x)) for x in range(1, 4) for y in range(1, 4) if x <= y}
+_RANGES = {x: tuple(range(x)) for x in range(1, 4)}
 
 
 @dataclass(frozen=True)
@@ -555,14 +577,16 @@ def _temporal(a: Encoded, b: Encoded, ri: np.ndarray, ci: np.ndarray, gap: float
 
 def _small(a: Encoded, b: Encoded, pa: _PyCopy, pb: _PyCopy,
            roles: bool | None) -> tuple[tuple[int, ...], tuple[int, ...], list[float], list[Sequence[float]]]:
-    """The small-SEC path: the same numbers as the numpy path, computed with ints and bit masks.
+    """The small-SEC path: the same numbers as the numpy path, computed with ints, bit masks and tables.
 
     ``pa`` and ``pb`` are ``a.py`` and ``b.py``, checked present by the caller.
     Returns the assignment (rows of a, rows of b), the matched row
     similarities and the column-similarity table. Every float is computed by
     the same operations in the same order as the general path, so the results
-    are bit-identical; only the bookkeeping differs (bit masks, popcounts, the
-    at most 3! = 6 assignments tried in itertools order with the first best kept).
+    are bit-identical; only the bookkeeping differs (look-up tables, bit masks,
+    the at most 3! = 6 assignments tried in itertools order with the first best
+    kept). Written as plain loops: at these sizes a comprehension's own cost is
+    more than its body's.
     """
     masks_a, kinds_a, tags_a = pa.masks, pa.kinds, pa.tags
     masks_b, kinds_b, tags_b = pb.masks, pb.kinds, pb.tags
@@ -573,70 +597,80 @@ def _small(a: Encoded, b: Encoded, pa: _PyCopy, pb: _PyCopy,
     many = ra if ra > rb else rb
     tie = 0.25 * inv / many
     shifts = abs(la - lb) + 1
-    short = la if la < lb else lb
-    keep = (1 << short) - 1
     on = (a.has_hand and b.has_hand) if roles is None else bool(roles)
     scale = 0.25 * tie * inv / (shifts * many)
-    spread = tie * inv / shifts
+    items_a, items_b = pa.items, pb.items
     sims: list[list[float]] = []
     weights: list[list[float]] = []
-    for i in range(ra):
-        an, at = masks_a[i]
-        ka, ta = kinds_a[i], tags_a[i]
-        srow: list[float] = []
-        wrow: list[float] = []
-        for j in range(rb):
-            bn, bt = masks_b[j]
-            if la == lb:
-                sim = (la - ((an ^ bn) | (at ^ bt)).bit_count()) * inv
-                w = sim
-            else:
-                best = total = 0
-                for drop in range(shifts - 1, -1, -1):
-                    if la < lb:
-                        c = short - ((an ^ ((bn >> drop) & keep)) | (at ^ ((bt >> drop) & keep))).bit_count()
-                    else:
-                        c = short - ((((an >> drop) & keep) ^ bn) | (((at >> drop) & keep) ^ bt)).bit_count()
-                    total += c
-                    if c > best:
-                        best = c
-                sim = best * inv
-                w = sim + total * spread
-            if on:
-                factor = 1.0 if ka == kinds_b[j] else ROLE_MISMATCH
-                sim = sim * factor
-                w = w * factor
-            srow.append(sim)
-            wrow.append(w + ta * tags_b[j] * scale)
-        sims.append(srow)
-        weights.append(wrow)
-    # the optimal assignment by trying every one (at most 3! = 6), summed in the same order as sum() would
-    best_total = -1.0
+    if la == lb and items_a is not None and items_b is not None:
+        # equally long short rows: a similarity is one look-up; sim (* role factor) + tag term, as below
+        rt = _ROW_TABLES.get(la) or _row_table(la)
+        for ca, ka, ta in items_a:
+            rta = rt[ca]
+            srow: list[float] = []
+            wrow: list[float] = []
+            for cb, kb, tb in items_b:
+                sim = rta[cb]
+                if on:
+                    sim = sim * (1.0 if ka == kb else ROLE_MISMATCH)
+                srow.append(sim)
+                wrow.append(sim + ta * tb * scale)
+            sims.append(srow)
+            weights.append(wrow)
+    else:
+        short = la if la < lb else lb
+        keep = (1 << short) - 1
+        spread = tie * inv / shifts
+        for i in range(ra):
+            an, at = masks_a[i]
+            ka, ta = kinds_a[i], tags_a[i]
+            srow = []
+            wrow = []
+            for j in range(rb):
+                bn, bt = masks_b[j]
+                if la == lb:
+                    sim = (la - ((an ^ bn) | (at ^ bt)).bit_count()) * inv
+                    w = sim
+                else:
+                    best = total = 0
+                    for drop in range(shifts - 1, -1, -1):
+                        if la < lb:
+                            c = short - ((an ^ ((bn >> drop) & keep)) | (at ^ ((bt >> drop) & keep))).bit_count()
+                        else:
+                            c = short - ((((an >> drop) & keep) ^ bn) | (((at >> drop) & keep) ^ bt)).bit_count()
+                        total += c
+                        if c > best:
+                            best = c
+                    sim = best * inv
+                    w = sim + total * spread
+                if on:
+                    factor = 1.0 if ka == kinds_b[j] else ROLE_MISMATCH
+                    sim = sim * factor
+                    w = w * factor
+                srow.append(sim)
+                wrow.append(w + ta * tags_b[j] * scale)
+            sims.append(srow)
+            weights.append(wrow)
+    # the optimal assignment by trying every one (at most 3! = 6), each total summed in the order sum()
+    # would; the first best in itertools order wins (max() keeps the first of equal totals)
     ri: tuple[int, ...]
     ci: tuple[int, ...]
     if ra <= rb:
-        perm_best: tuple[int, ...] = ()
+        perms = _PERMS[(ra, rb)]
         if ra == 1:
             w0 = weights[0]
-            for perm in _PERMS[(1, rb)]:
-                t = w0[perm[0]]
-                if t > best_total:
-                    best_total, perm_best = t, perm
+            totals = w0
         elif ra == 2:
             w0, w1 = weights
-            for perm in _PERMS[(2, rb)]:
-                t = w0[perm[0]] + w1[perm[1]]
-                if t > best_total:
-                    best_total, perm_best = t, perm
-        else:
-            w0, w1, w2 = weights
-            for perm in _PERMS[(3, rb)]:
-                t = w0[perm[0]] + w1[perm[1]] + w2[perm[2]]
-                if t > best_total:
-                    best_total, perm_best = t, perm
-        ri, ci = tuple(range(ra)), perm_best
+            totals = [w0[x] + w1[y] for x, y in perms]
+        elif rb == 3:
+            (w00, w01, w02), (w10, w11, w12), (w20, w21, w22) = weights
+            totals = [w00 + w11 + w22, w00 + w12 + w21, w01 + w10 + w22,
+                      w01 + w12 + w20, w02 + w10 + w21, w02 + w11 + w20]  # itertools order
+        ri, ci = _RANGES[ra], perms[max(range(len(perms)), key=totals.__getitem__)]
     else:
-        perm_best = ()
+        best_total = -1.0
+        perm_best: tuple[int, ...] = ()
         for perm in _PERMS[(rb, ra)]:
             t = weights[perm[0]][0]
             for j in range(1, rb):
@@ -645,22 +679,21 @@ def _small(a: Encoded, b: Encoded, pa: _PyCopy, pb: _PyCopy,
                 best_total, perm_best = t, perm
         order = sorted(range(rb), key=perm_best.__getitem__)
         ri, ci = tuple(perm_best[x] for x in order), tuple(order)
-    matched = [sims[i][j] for i, j in zip(ri, ci)]
+    matched = list(map(list.__getitem__, map(sims.__getitem__, ri), ci))
     k = len(ri)
-    cols_a = pa.columns(ri)
-    cols_b = pb.columns(ci)
+    cols_a = pa._columns.get(ri) or pa.columns(ri)
+    cols_b = pb._columns.get(ci) or pb.columns(ci)
     same = (1 << k) - 1
     if on:
         for p in range(k):
             if kinds_a[ri[p]] != kinds_b[ci[p]]:
                 same ^= 1 << p
-    table = _column_table(k, same)
+    table = _COLUMN_TABLES.get((k, same, ROLE_MISMATCH)) or _column_table(k, same)
     if lb == 1:
-        (y,) = cols_b
-        colsim = [[table[x][y]] for x in cols_a]
+        y = cols_b[0]
+        colsim: list[Sequence[float]] = [(table[x][y],) for x in cols_a]
     else:
-        pick = operator.itemgetter(*cols_b)
-        colsim = [pick(table[x]) for x in cols_a]
+        colsim = list(map(operator.itemgetter(*cols_b), map(table.__getitem__, cols_a)))
     return ri, ci, matched, colsim
 
 
@@ -684,14 +717,17 @@ def _compare_small(a: Encoded, b: Encoded, pa: _PyCopy, pb: _PyCopy, weight: flo
     ra, rb, la, lb = len(pa.masks), len(pb.masks), pa.n, pb.n
     spatial = min(1.0, math.fsum(matched) / (2.0 * ra * rb / (ra + rb)))  # _norm inlined, same operations
     # _align_table's plain-loop branch (la * lb <= 16 * 16)
-    prev = [-gap * j for j in range(lb + 1)]
+    prev = _FIRST_ROWS.get((gap, lb))
+    if prev is None:
+        prev = _FIRST_ROWS[(gap, lb)] = [-gap * j for j in range(lb + 1)]
     table = [prev]
     for i, row_c in enumerate(colsim, 1):
         left = -gap * i
         cur = [left]
-        for j in range(lb):
-            best = prev[j] + row_c[j]
-            up = prev[j + 1] - gap
+        diag = prev[0]
+        for above, c in zip(prev[1:], row_c):
+            best = diag + c
+            up = above - gap
             left -= gap
             if up > best:
                 best = up
@@ -699,6 +735,7 @@ def _compare_small(a: Encoded, b: Encoded, pa: _PyCopy, pb: _PyCopy, weight: flo
                 best = left
             cur.append(best)
             left = best
+            diag = above
         table.append(cur)
         prev = cur
     temporal = max(0.0, min(1.0, prev[-1] / (2.0 * la * lb / (la + lb))))
@@ -711,27 +748,32 @@ def _compare_small(a: Encoded, b: Encoded, pa: _PyCopy, pb: _PyCopy, weight: flo
         row_map: tuple[tuple[int, int], ...] = ((rows_a[ri[0]], rows_b[ci[0]]),)
         row_scores: tuple[float, ...] = (matched[0],)
     else:
-        pairs = sorted([(rows_a[i], rows_b[j], m) for i, j, m in zip(ri, ci, matched)])
-        row_map = tuple([(i, j) for i, j, _ in pairs])
-        row_scores = tuple([m for *_, m in pairs])
+        xs, ys, row_scores = zip(*sorted(zip(map(rows_a.__getitem__, ri), map(rows_b.__getitem__, ci), matched)))
+        row_map = tuple(zip(xs, ys))
     # _traceback inlined
     cols_a, cols_b = a.columns, b.columns
     cols: list[tuple[int, int]] = []
     i, j = la, lb
-    while i > 0 and j > 0:
-        h = table[i][j]
-        if abs(h - (table[i - 1][j - 1] + colsim[i - 1][j - 1])) <= 1e-9:
+    row = table[i]
+    while i and j:
+        above = table[i - 1]
+        h = row[j]
+        if -1e-9 <= h - (above[j - 1] + colsim[i - 1][j - 1]) <= 1e-9:
             i -= 1
             j -= 1
             cols.append((cols_a[i], cols_b[j]))
-        elif abs(h - (table[i - 1][j] - gap)) <= 1e-9:
+            row = above
+        elif -1e-9 <= h - (above[j] - gap) <= 1e-9:
             i -= 1
+            row = above
         else:
             j -= 1
     cols.reverse()
     return _similarity(spatial, temporal, combined, row_map, row_scores, tuple(cols))
 
 
+#: first rows of the alignment table per (gap, columns): only ever read
+_FIRST_ROWS: dict[tuple[float, int], list[float]] = {}
 #: round(x, 12) of recently seen values: the scores of small SECs are few distinct rationals
 _ROUNDED: dict[float, float] = {}
 
@@ -839,8 +881,17 @@ def similarity(a: SEC, b: SEC, *, weight: float = 0.5, gap: float = GAP_PENALTY,
     relations with repeats collapsed (its changes, as the derivative rows of
     Aksoy et al.), which tolerates the extra key events of noisy recordings.
     """
-    _check_weight(weight)
-    return _compare(encode(a, mode=mode), encode(b, mode=mode), weight, gap, roles)
+    if not 0.0 <= weight <= 1.0:
+        _check_weight(weight)
+    # encode()'s cache look-up inlined: this is the per-pair hot path
+    hit = _CACHE.get((id(a), True, mode))
+    ea = hit[1] if hit is not None and hit[0] is a else encode(a, True, mode)
+    hit = _CACHE.get((id(b), True, mode))
+    eb = hit[1] if hit is not None and hit[0] is b else encode(b, True, mode)
+    pa, pb = ea.py, eb.py
+    if pa is not None and pb is not None:
+        return _compare_small(ea, eb, pa, pb, weight, gap, roles, True)
+    return _compare(ea, eb, weight, gap, roles)
 
 
 def spatial_similarity(a: SEC, b: SEC, *, roles: bool | None = None, mode: str = "relations") -> float:
