@@ -10,7 +10,8 @@ from __future__ import annotations
 import json
 import os
 import re
-from itertools import chain
+import operator
+from itertools import chain, repeat
 from pathlib import Path
 from contextlib import contextmanager
 from typing import IO, Any, Iterator, Mapping
@@ -310,8 +311,8 @@ def _rows_quick(raw_rows: list[Any]) -> list[Row]:
     if set(map(len, raw_rows)) != {2}:  # with a confidence, or broken: row by row
         return [_row_slow(r) for r in raw_rows]
     try:
-        pairs = [r["pair"] for r in raw_rows]
-        rels = [r["relations"] for r in raw_rows]
+        pairs = list(map(_GET_PAIR, raw_rows))
+        rels = list(map(_GET_RELATIONS, raw_rows))
     except KeyError:
         raise _Bad from None
     if set(map(type, pairs)) != {list} or set(map(len, pairs)) != {2}:
@@ -321,9 +322,11 @@ def _rows_quick(raw_rows: list[Any]) -> list[Row]:
         raise _Bad
     if set(map(type, rels)) != {str}:
         return [_row_slow(r) for r in raw_rows]
-    # the letters are checked once, by the SEC's structural checks (bad-relation)
-    new = tuple.__new__
-    return [new(Row, (tuple(p), rel, None)) for p, rel in zip(pairs, rels)]
+    # the letters are checked once, by the SEC's structural checks (bad-relation); rows built by C-level passes
+    return list(map(tuple.__new__, repeat(Row), zip(map(tuple, pairs), rels, repeat(None))))
+
+
+_GET_PAIR, _GET_RELATIONS = operator.itemgetter("pair"), operator.itemgetter("relations")
 
 
 _PLAIN_EVENT_KEYS = {frozenset(), frozenset(("time",)), frozenset(("frame",)), frozenset(("time", "frame"))}

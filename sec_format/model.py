@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import operator
 from dataclasses import dataclass, field, replace
-from itertools import chain
+from itertools import chain, repeat
 from typing import TYPE_CHECKING, Any, Iterable, Mapping, NamedTuple, Sequence, overload
 
 from .errors import Diagnostic, InvalidSEC, Location, Severity
@@ -44,6 +44,9 @@ TRAJECTORY_PATTERNS = ("linear", "circular", "repetitive", "rotational", "free")
 
 # byte tables: a relation string as the bits of an int (event 0 is the top bit)
 _PRESENT = bytes.maketrans(b"ANT", b"011")
+#: the same as one byte per key event (0 or 1), for int.from_bytes
+_PRESENT_BYTES = bytes.maketrans(b"ANT", b"\x00\x01\x01")
+_PAIR, _RELATIONS = operator.itemgetter(0), operator.itemgetter(1)
 _TOUCH = bytes.maketrans(b"ANT", b"001")
 
 
@@ -251,16 +254,19 @@ def _structure_diagnostics(
 
 
 def _rows_look_fine(rows: Sequence[Row], ids: Mapping[str, int], length: int) -> bool:
-    """All structural row checks at once, in bulk; False sends the caller to the row-by-row diagnosis."""
-    pairs = [r[0] for r in rows]
-    rels = [r[1] for r in rows]
-    flat = set(chain.from_iterable(pairs))
+    """All structural row checks at once, in bulk; False sends the caller to the row-by-row diagnosis.
+
+    Every pass is a C-level one (zip, map, set): no self-pair, then no pair listed twice in either order.
+    """
+    pairs, rels, _ = zip(*rows)
+    firsts, seconds = zip(*pairs)
+    distinct = set(pairs)
     return (
-        flat.issubset(ids)
+        ids.keys() >= set(firsts) and ids.keys() >= set(seconds)
         and set(map(len, rels)) == {length}
         and only_letters("".join(rels))
-        and not any(map(operator.eq, *zip(*pairs)))
-        and len(set(map(frozenset, pairs))) == len(pairs)
+        and not any(map(operator.eq, firsts, seconds))
+        and len(distinct) == len(pairs) and distinct.isdisjoint(zip(seconds, firsts))
     )
 
 
@@ -317,36 +323,30 @@ def _absence_diagnostics(rows: Sequence[Row], length: int) -> list[Diagnostic]:
     """A pair is A exactly when one of its nodes is absent (SPEC 8.1).
 
     Only rows with an A can break the rule, and only nodes without an A-free
-    row can be absent, so the bit masks are built for those alone.
+    row can be absent, so the masks are built for those alone: one byte per
+    key event (event 0 first), made by C-level passes over all those rows.
     """
-    always: set[str] = set()
-    with_a = []
-    for i, row in enumerate(rows):
-        if "A" in row.relations:
-            with_a.append(i)
-        else:
-            always.update(row.pair)
+    with_a = [i for i, rel in enumerate(map(_RELATIONS, rows)) if "A" in rel]
     if not with_a:
         return []
-    full = (1 << length) - 1
-    table = _PRESENT
-    masks = {}
+    always = set(chain.from_iterable(r[0] for r in rows if "A" not in r[1]))
+    picked = [rows[i] for i in with_a]
+    masks = list(map(int.from_bytes, map(bytes.translate, map(str.encode, map(_RELATIONS, picked)),
+                                         repeat(_PRESENT_BYTES))))
     pres: dict[str, int] = {}
-    for i in with_a:
-        row = rows[i]
-        m = masks[i] = int(row.relations.encode("ascii").translate(table), 2)
-        a, b = row.pair
+    get = pres.get
+    for (a, b), m in zip(map(_PAIR, picked), masks):
         if a not in always:
-            pres[a] = pres.get(a, 0) | m
+            pres[a] = get(a, 0) | m
         if b not in always:
-            pres[b] = pres.get(b, 0) | m
+            pres[b] = get(b, 0) | m
+    full = int.from_bytes(b"\x01" * length)
     out = []
-    for i in with_a:
-        row = rows[i]
+    for i, row, m in zip(with_a, picked, masks):
         a, b = row.pair
-        clash = (full ^ masks[i]) & pres.get(a, full) & pres.get(b, full)
+        clash = (full ^ m) & get(a, full) & get(b, full)
         if clash:
-            k = length - clash.bit_length()
+            k = length - 1 - (clash.bit_length() - 1) // 8
             out.append(Diagnostic(
                 "absence-inconsistent",
                 f"row {a}-{b} is A at key event {k}, but both {a} and {b} are present there in other rows",
