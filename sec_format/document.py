@@ -329,7 +329,7 @@ def _rows_quick(raw_rows: list[Any]) -> list[Row]:
 _GET_PAIR, _GET_RELATIONS = operator.itemgetter("pair"), operator.itemgetter("relations")
 
 
-_PLAIN_EVENT_KEYS = {frozenset(), frozenset(("time",)), frozenset(("frame",)), frozenset(("time", "frame"))}
+_PLAIN_EVENT_KEY_SET = {"time", "frame"}
 _NUMBER_TYPES = {int, float}
 
 
@@ -337,7 +337,7 @@ def _events_quick(raw_events: Any) -> list[Event]:
     """Typed events; events with only a time and/or a frame are checked in bulk."""
     if type(raw_events) is not list:
         raise _Bad
-    if set(map(type, raw_events)) <= {dict} and set(map(frozenset, raw_events)) <= _PLAIN_EVENT_KEYS:
+    if set(map(type, raw_events)) <= {dict} and set(chain.from_iterable(raw_events)) <= _PLAIN_EVENT_KEY_SET:
         times = [e.get("time") for e in raw_events]
         frames = [e.get("frame") for e in raw_events]
         given = sum(map(len, raw_events))

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import operator
 from dataclasses import dataclass, field, replace
-from itertools import chain, repeat
+from itertools import chain, compress, repeat
 from typing import TYPE_CHECKING, Any, Iterable, Mapping, NamedTuple, Sequence, overload
 
 from .errors import Diagnostic, InvalidSEC, Location, Severity
@@ -326,13 +326,15 @@ def _absence_diagnostics(rows: Sequence[Row], length: int) -> list[Diagnostic]:
     row can be absent, so the masks are built for those alone: one byte per
     key event (event 0 first), made by C-level passes over all those rows.
     """
-    with_a = [i for i, rel in enumerate(map(_RELATIONS, rows)) if "A" in rel]
+    has_a = ["A" in rel for rel in map(_RELATIONS, rows)]
+    with_a = list(compress(range(len(rows)), has_a))
     if not with_a:
         return []
-    always = set(chain.from_iterable(r[0] for r in rows if "A" not in r[1]))
-    picked = [rows[i] for i in with_a]
-    masks = list(map(int.from_bytes, map(bytes.translate, map(str.encode, map(_RELATIONS, picked)),
-                                         repeat(_PRESENT_BYTES))))
+    always = set(chain.from_iterable(map(_PAIR, compress(rows, map(operator.not_, has_a)))))
+    picked = list(compress(rows, has_a))
+    flat = "".join(map(_RELATIONS, picked)).encode("ascii").translate(_PRESENT_BYTES)
+    masks = list(map(int.from_bytes, map(flat.__getitem__, map(slice, range(0, len(flat), length),
+                                                               range(length, len(flat) + 1, length)))))
     pres: dict[str, int] = {}
     get = pres.get
     for (a, b), m in zip(map(_PAIR, picked), masks):
