@@ -11,12 +11,11 @@ training recordings (both legacy formats, and the sheets converted from them).
 from __future__ import annotations
 
 import argparse
-import gc
 import io
+import statistics
 import random
 import sys
 import tempfile
-import time
 from pathlib import Path
 from typing import Any, Callable
 
@@ -30,30 +29,21 @@ from sec_format.converters.maniac import read_keyframe_xml, read_maniac, read_se
 from sec_format.model import SEC, Annotation, Event, Node, Pose, Row, Trajectory
 
 HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+
+from _common import Ratio, alternate, report  # noqa: E402
+
 DEFAULT_MANIAC = HERE.parent.parent / "shared" / "data" / "maniac" / "training"
 
 
-def best(fn: Callable[[], Any], repeat: int) -> float:
-    """Best wall time of ``repeat`` runs (the least disturbed one)."""
-    return race({"fn": fn}, repeat)["fn"]
+def race(fns: dict[str, Callable[[], Any]], repeat: int) -> dict[str, list[float]]:
+    """CPU time of each function in each of ``repeat`` rounds, the functions taking turns (``_common.alternate``)."""
+    return alternate(fns, rounds=repeat, number=1)
 
 
-def race(fns: dict[str, Callable[[], Any]], repeat: int) -> dict[str, float]:
-    """Best wall time of each function over ``repeat`` rounds, the functions taking turns in every round.
-
-    Taking turns means a burst of load from other processes slows all of them
-    alike, and the time is the CPU time of this process (``time.process_time``:
-    everything measured is single-threaded), so time spent waiting for a core on
-    a shared machine is not counted against anyone.
-    """
-    times: dict[str, list[float]] = {k: [] for k in fns}
-    for _ in range(repeat):
-        for name, fn in fns.items():
-            gc.collect()
-            t = time.process_time()
-            fn()
-            times[name].append(time.process_time() - t)
-    return {k: min(v) for k, v in times.items()}
+def ratio_of(t: dict[str, list[float]], ours: str, base: str) -> Ratio:
+    """The per-round ratios ``ours / base`` of two sides timed in the same rounds."""
+    return Ratio(tuple(t[ours]), tuple(t[base]))
 
 
 def iterparse_only(path: Path) -> None:
@@ -63,6 +53,11 @@ def iterparse_only(path: Path) -> None:
         parent = elem.getparent()
         if parent is not None:
             del parent[0]
+
+
+def hardened_parse_only(path: Path) -> None:
+    """The floor of the whole-tree path: the file read and parsed by the hardened parser, nothing extracted."""
+    xmlsafe.parse(path.read_bytes(), str(path), remove_comments=True, remove_pis=True)
 
 
 def generated_sec(n_nodes: int, n_events: int, seed: int = 1) -> SEC:
@@ -131,17 +126,10 @@ def lxml_parse_all(paths: list[Path]) -> None:
         etree.parse(str(p))
 
 
-def report(title: str, rows: list[tuple[str, float]], base: dict[str, float]) -> None:
-    print(f"\n== {title}")
-    for name, t in rows:
-        print(f"  {name:<44} {t * 1000:10.1f} ms")
-    for label, (num, den, target, better) in base.items():  # type: ignore[misc]
-        ratio = num / den
-        if target is None:
-            print(f"  {label:<44} {ratio:10.2f}x")
-            continue
-        ok = ratio >= target if better == "ge" else ratio <= target
-        print(f"  {label:<44} {ratio:10.2f}x   (target {'>=' if better == 'ge' else '<='} {target}x: {'ok' if ok else 'MISSED'})")
+def show(title: str, t: dict[str, list[float]], labels: dict[str, str]) -> None:
+    print(f"\n== {title} (CPU time, sides alternating, {len(next(iter(t.values())))} rounds)")
+    for name, label in labels.items():
+        print(f"  {label:<50} median {statistics.median(t[name]) * 1000:10.1f} ms  min {min(t[name]) * 1000:10.1f} ms")
 
 
 def bench_large(mb: float, repeat: int, tmp: Path) -> None:
@@ -158,23 +146,20 @@ def bench_large(mb: float, repeat: int, tmp: Path) -> None:
     assert read_graphml(path) == sec, "round trip of the generated file failed"
     t = race({"ours": lambda: read_graphml(path), "lxml": lambda: etree.parse(str(path)),
               "iter": lambda: iterparse_only(path), "nx": lambda: nx_read_all(path)}, repeat)
-    t_ours, t_lxml, t_iter, t_nx = t["ours"], t["lxml"], t["iter"], t["nx"]
     graphs = nx_graphs(sec)
-    t_w_ours = best(lambda: to_graphml_bytes(sec), repeat)
-    t_w_file = best(lambda: write_graphml(sec, tmp / "w.graphml"), repeat)
-    t_w_nx = best(lambda: nx_write_all(graphs), max(1, repeat - 1))
-    report(f"generated file, {mbytes:.1f} MB", [
-        ("read_graphml (ours -> SEC)", t_ours), ("lxml.etree.parse (bare)", t_lxml),
-        ("hardened iterparse alone (no extraction)", t_iter),
-        ("networkx GraphMLReader (all graphs)", t_nx), ("to_graphml_bytes (ours, SEC -> bytes)", t_w_ours),
-        ("write_graphml (ours, atomic file + fsync)", t_w_file),
-        ("networkx.write_graphml (same graphs, to memory)", t_w_nx),
-    ], {
-        "read: networkx / ours": (t_nx, t_ours, 3.0, "ge"),
-        "read: ours / bare lxml.parse": (t_ours, t_lxml, 2.0, "le"),
-        "read: ours / hardened iterparse alone": (t_ours, t_iter, None, "le"),
-        "write: networkx / ours": (t_w_nx, t_w_ours, 3.0, "ge"),
-    })
+    w = race({"ours": lambda: to_graphml_bytes(sec), "file": lambda: write_graphml(sec, tmp / "w.graphml"),
+              "nx": lambda: nx_write_all(graphs)}, max(1, repeat - 1))
+    show(f"generated file, {mbytes:.1f} MB", t | {f"w_{k}": v for k, v in w.items()}, {
+        "ours": "read_graphml (ours -> SEC)", "lxml": "lxml.etree.parse (bare)",
+        "iter": "hardened iterparse alone (no extraction)", "nx": "networkx GraphMLReader (all graphs)",
+        "w_ours": "to_graphml_bytes (ours, SEC -> bytes)", "w_file": "write_graphml (ours, atomic file + fsync)",
+        "w_nx": "networkx.write_graphml (same graphs, to memory)"})
+    report(ratio_of(t, "ours", "nx"), "  read: networkx / ours", 3.0, higher_is_better=True)
+    report(ratio_of(t, "ours", "iter"), "  read: ours / hardened iterparse alone", 1.5)
+    report(ratio_of(t, "ours", "lxml"), "  read: ours / bare lxml.parse", 2.0)
+    report(ratio_of(w, "ours", "nx"), "  write: networkx / ours", 3.0, higher_is_better=True)
+    t_ours = statistics.median(t["ours"])
+    t_w_ours = statistics.median(w["ours"])
     print(f"  throughput: read {mbytes / t_ours:.0f} MB/s, write {mbytes / t_w_ours:.0f} MB/s")
 
 
@@ -192,31 +177,27 @@ def bench_maniac(root: Path, repeat: int, tmp: Path) -> None:
     legacy_mb = sum(p.stat().st_size for p in xmls + dats) / 1e6
     print(f"\nMANIAC: {len(recs)} recordings, {len(xmls)} GraphML.xml + {len(dats)} SEC.dat ({legacy_mb:.1f} MB); "
           f"as our sheets {mb:.1f} MB")
-    t_legacy = best(lambda: [read_maniac(r) for r in recs], repeat)
-    t_kf = best(lambda: [read_keyframe_xml(p) for p in xmls], repeat)
-    t_kf_lxml = best(lambda: lxml_parse_all(xmls), repeat)
-    t_dat = best(lambda: [read_sec_dat(p) for p in dats], repeat)
+    legacy = race({"maniac": lambda: [read_maniac(r) for r in recs], "kf": lambda: [read_keyframe_xml(p) for p in xmls],
+                   "kf_lxml": lambda: lxml_parse_all(xmls), "dat": lambda: [read_sec_dat(p) for p in dats]}, repeat)
     t = race({"ours": lambda: [read_graphml(p) for p in sheets], "lxml": lambda: lxml_parse_all(sheets),
-              "iter": lambda: [iterparse_only(p) for p in sheets], "nx": lambda: [nx_read_all(p) for p in sheets]},
-             repeat)
-    t_ours, t_lxml, t_iter, t_nx = t["ours"], t["lxml"], t["iter"], t["nx"]
+              "iter": lambda: [iterparse_only(p) for p in sheets], "nx": lambda: [nx_read_all(p) for p in sheets],
+              "hparse": lambda: [hardened_parse_only(p) for p in sheets]}, repeat)
     graphs = [nx_graphs(s) for s in secs]
-    t_w_ours = best(lambda: [to_graphml_bytes(s) for s in secs], repeat)
-    t_w_nx = best(lambda: [nx_write_all(g) for g in graphs], repeat)
-    report("MANIAC training set (80 recordings)", [
-        ("read_maniac (folders: xml + dat cross-check)", t_legacy), ("read_keyframe_xml (80 GraphML.xml)", t_kf),
-        ("lxml.etree.parse (80 GraphML.xml, bare)", t_kf_lxml), (f"read_sec_dat ({len(dats)} SEC.dat)", t_dat),
-        ("read_graphml (80 sheet files, ours)", t_ours), ("lxml.etree.parse (80 sheet files, bare)", t_lxml),
-        ("hardened iterparse alone (80 sheet files)", t_iter),
-        ("networkx GraphMLReader (80 sheet files)", t_nx), ("to_graphml_bytes (80 recordings)", t_w_ours),
-        ("networkx.write_graphml (same graphs, to memory)", t_w_nx),
-    ], {
-        "sheets read: networkx / ours": (t_nx, t_ours, 3.0, "ge"),
-        "sheets read: ours / bare lxml.parse": (t_ours, t_lxml, 2.0, "le"),
-        "sheets read: ours / hardened iterparse alone": (t_ours, t_iter, None, "le"),
-        "write: networkx / ours": (t_w_nx, t_w_ours, 3.0, "ge"),
-        "legacy GraphML.xml: ours / bare lxml.parse": (t_kf, t_kf_lxml, None, "le"),
-    })
+    w = race({"ours": lambda: [to_graphml_bytes(s) for s in secs], "nx": lambda: [nx_write_all(g) for g in graphs]},
+             repeat)
+    show("MANIAC training set (80 recordings)", legacy | t | {f"w_{k}": v for k, v in w.items()}, {
+        "maniac": "read_maniac (folders: xml + dat cross-check)", "kf": "read_keyframe_xml (80 GraphML.xml)",
+        "kf_lxml": "lxml.etree.parse (80 GraphML.xml, bare)", "dat": f"read_sec_dat ({len(dats)} SEC.dat)",
+        "ours": "read_graphml (80 sheet files, ours)", "lxml": "lxml.etree.parse (80 sheet files, bare)",
+        "iter": "hardened iterparse alone (80 sheet files)",
+        "hparse": "hardened whole-tree parse alone (as read_graphml does for small files)", "nx": "networkx GraphMLReader (80 sheet files)",
+        "w_ours": "to_graphml_bytes (80 recordings)", "w_nx": "networkx.write_graphml (same graphs, to memory)"})
+    report(ratio_of(t, "ours", "nx"), "  sheets read: networkx / ours", 3.0, higher_is_better=True)
+    report(ratio_of(t, "ours", "iter"), "  sheets read: ours / hardened iterparse alone", 1.5)
+    report(ratio_of(t, "ours", "hparse"), "  sheets read: ours / hardened whole-tree parse alone", 1.5)
+    report(ratio_of(t, "ours", "lxml"), "  sheets read: ours / bare lxml.parse", 2.0)
+    report(ratio_of(w, "ours", "nx"), "  write: networkx / ours", 3.0, higher_is_better=True)
+    report(ratio_of(legacy, "kf", "kf_lxml"), "  legacy GraphML.xml: ours / bare lxml.parse")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -86,7 +86,10 @@ _POSE_NAMES = frozenset(n for n, _ in _ANN_KEYS if n.startswith("pose_"))
 def _nums(texts: Sequence[str]) -> tuple[float, ...]:
     """Numbers written by :func:`_num`: floats always hold a ``.`` (or an exponent), integers never."""
     vals = tuple(map(float, texts)) if "".join(texts).count(".") == len(texts) else tuple(map(_dbl, texts))
-    total = sum(vals)
+    try:
+        total = sum(vals)
+    except OverflowError:  # an integer beyond the range of a double, summed with floats
+        raise ValueError(f"{max(vals, key=abs)!r} is out of the range of a double") from None
     if total - total != 0:  # some value is nan/inf (or the sum overflowed: look closer)
         for v in vals:
             if v - v != 0:
@@ -455,8 +458,12 @@ class _Reader:
         if len(d):  # structured content (yEd graphics): keep the label text
             labels = [e for e in d.iter() if isinstance(e.tag, str) and e.tag.endswith(("NodeLabel", "EdgeLabel"))]
             text = "".join(labels[0].itertext()).strip() if labels else "".join(d.itertext()).strip()
-            return text or None  # graphics without a label carry nothing for a SEC
-        text = d.text or ""
+            if not text:
+                return None  # graphics without a label carry nothing for a SEC
+            if k.type == "string":
+                return text
+        else:
+            text = d.text or ""
         try:
             return _convert(text, k.type)
         except ValueError as exc:

@@ -1,0 +1,172 @@
+"""The fuzz campaign of issue 10 in the test suite: a short run always, a long one with --runslow.
+
+The campaign itself is :mod:`fuzz_campaign`; ``bench/fuzz.py`` runs it at any
+length and prints counts per format and outcome. The known failures (open
+points of issue 10, fixed elsewhere) are data: ``tests/fuzz_known.json``.
+"""
+
+from __future__ import annotations
+
+import json
+import random
+from pathlib import Path
+
+import pytest
+
+import fuzz_campaign as fc
+
+HERE = Path(__file__).parent
+
+
+def _explain(report: fc.Report) -> str:
+    lines = report.lines(fc.load_known())
+    for m, result in report.failures[:10]:
+        f = result["findings"][0]
+        lines.append(f"{m.fmt} from {m.seed} by {m.ops}: {f['kind']} in {f['command']}: {f['detail']}")
+    return "\n".join(lines)
+
+
+def test_short_campaign(tmp_path: Path) -> None:
+    """A few hundred mutants of every format through the CLI: nothing outside the known failures."""
+    report = fc.campaign(200, seed=20261215, save=tmp_path)
+    assert report.mutants == 200
+    assert {f for f, _ in report.counts} == set(fc.FORMATS)
+    assert not report.failures, _explain(report)
+
+
+@pytest.mark.slow
+def test_long_campaign(tmp_path: Path) -> None:
+    report = fc.campaign(3000, seed=7, save=tmp_path)
+    assert not report.failures, _explain(report)
+
+
+def test_mutants_are_reproducible() -> None:
+    """The same seed makes the same mutants (a failure can be rerun from its seed)."""
+    seeds = fc.seed_corpus(random.Random(1))
+
+    def some(seed: int) -> list[bytes]:
+        rng = random.Random(seed)
+        return [b"".join(fc.mutate(s, rng, seeds).files.values()) for s in seeds[:40]]
+
+    assert some(5) == some(5)
+    assert some(5) != some(6)
+
+
+def test_every_format_has_valid_seeds_that_round_trip(tmp_path: Path) -> None:
+    """The seeds include valid documents in every format, and the round-trip oracle holds for them."""
+    seeds = fc.seed_corpus(random.Random(3))
+    by_fmt: dict[str, fc.Mutant] = {}
+    for s in seeds:
+        if s.seed.startswith("generated-1.") or "Hiding_01" in s.seed:
+            by_fmt.setdefault(s.fmt, s)
+    assert set(by_fmt) == set(fc.FORMATS)
+    for fmt, s in by_fmt.items():
+        result = fc.run_mutant(s, tmp_path)
+        assert result["outcome"] == "valid", (fmt, result)
+        assert result["findings"] == [], (fmt, result)
+
+
+@pytest.mark.parametrize("argv, code, out, err, kinds", [
+    (["validate", "x.json"], 0, "x.json: valid\n", "", []),
+    (["validate", "x.json"], 2, "", "Traceback (most recent call last):\n  File ...\nKeyError: 'H'\n", ["traceback"]),
+    (["validate", "x.json"], 2, "", "sec: internal error: KeyError: 'H'\n", ["internal-error"]),
+    (["validate", "x.json"], 3, "", "x.json: error: no such file [unreadable]\n", ["exit-code"]),
+])
+def test_the_oracle_catches_what_it_must(argv: list[str], code: int, out: str, err: str, kinds: list[str]) -> None:
+    allowed = {0, 1, 2}
+    assert [f.kind for f in fc._judge(argv, code, out, err, allowed)] == kinds
+
+
+def test_exit_codes_come_from_the_cli_plumbing() -> None:
+    from sec_format.commands import _common
+
+    codes = fc.allowed_exit_codes()
+    assert {0, _common.EXIT_INVALID, _common.EXIT_UNREADABLE} <= codes
+
+
+def test_half_written_output_is_caught(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """A writer that leaves a partial file behind on failure is reported (the oracle can fail)."""
+    import sec_format.document as document
+
+    def leaky_dump(sec: object, fp: object) -> None:
+        Path(str(fp)).write_text("{\"format\": \"sec\", ")
+        raise ValueError("disk full")
+
+    monkeypatch.setattr(document, "dump", leaky_dump)
+    seed = next(s for s in fc.seed_corpus(random.Random(0)) if s.fmt == "json" and "fundamental" in s.seed)
+    result = fc.run_mutant(seed, tmp_path, roundtrip=False)
+    assert "half-written" in [f["kind"] for f in result["findings"]], result
+
+
+def _known_ids() -> list[str]:
+    return [k["id"] for k in fc.load_known()]
+
+
+@pytest.fixture(scope="module")
+def worker() -> object:
+    """One campaign worker process (memory cap, its own stderr) for the reproducers."""
+    w = fc.Worker()
+    yield w
+    w.stop()
+
+
+@pytest.mark.parametrize("kid", _known_ids())
+def test_known_failure_still_reproduces(kid: str, worker: fc.Worker) -> None:
+    """Each known failure's reproducer still fails as described; once its point is fixed this test says
+    so, and the entry is to be deleted from tests/fuzz_known.json."""
+    entry = next(k for k in fc.load_known() if k["id"] == kid)
+    repro = HERE / entry["repro"]["file"]
+    fmt = entry["repro"]["format"]
+    m = fc.Mutant(fmt, {fc.FORMATS[fmt]: repro.read_bytes()}, str(repro))
+    result = worker.run(m, timeout=10 * fc.TIME_CAP)
+    matched = [f for f in result["findings"] if fc.classify(fmt, f, [entry]) == kid]
+    if not result["findings"]:
+        pytest.fail(f"point {entry['point']} looks fixed: {repro.name} no longer fails; delete the entry "
+                    f"{kid!r} from tests/fuzz_known.json (and {repro.parent.name}/)")
+    assert matched, f"{kid}: the reproducer fails otherwise than described: {json.dumps(result['findings'])[:500]}"
+
+
+def test_known_failures_name_their_points() -> None:
+    for k in fc.load_known():
+        assert {"id", "point", "match", "repro"} <= set(k), k
+        assert (HERE / k["repro"]["file"]).is_file(), k
+
+
+# --------------------------------------------------------------- found by the campaign, fixed here
+def test_graphml_number_beyond_a_double_is_a_clear_error(tmp_path: Path) -> None:
+    """A 400-digit integer in a pose is a bad-value error at its line, not an OverflowError."""
+    from sec_format.converters.graphml import read_graphml
+    from sec_format.errors import ReadError
+
+    text = (HERE / "data" / "graphml" / "stir.graphml").read_text()
+    key = '<data key="pose_x">'
+    assert key in text
+    start = text.index(key) + len(key)
+    end = text.index("<", start)
+    bad = tmp_path / "huge.graphml"
+    bad.write_text(text[:start] + "1" + "0" * 400 + text[end:])
+    with pytest.raises(ReadError) as err:
+        read_graphml(bad)
+    assert "out of the range of a double" in str(err.value) and err.value.location.line
+
+
+def test_graphml_structured_data_keeps_its_declared_type(tmp_path: Path) -> None:
+    """A <data> with element content (as yEd writes) is converted by its key's attr.type like plain text:
+    an event time read from it is a number, so the document it gives can be written and read back."""
+    from sec_format.converters.graphml import read_graphml
+    from sec_format.errors import ReadError
+
+    text = (HERE / "data" / "graphml" / "stir.graphml").read_text()
+    key = '<data key="g_time">'
+    assert key in text
+    start = text.index(key) + len(key)
+    end = text.index("</data>", start)
+    value = text[start:end]
+    wrapped = tmp_path / "wrapped.graphml"
+    wrapped.write_text(text[:start] + f"<y:Label xmlns:y='http://x'>{value}</y:Label>" + text[end:])
+    sec = read_graphml(wrapped)
+    assert isinstance(sec.events[0].time, float)
+    bad = tmp_path / "wrapped-bad.graphml"
+    bad.write_text(text[:start] + "<y:Label xmlns:y='http://x'>soon</y:Label>" + text[end:])
+    with pytest.raises(ReadError, match="soon"):
+        read_graphml(bad)
