@@ -35,6 +35,7 @@ sys.path.insert(0, str(HERE.parent))
 sys.path.insert(0, str(HERE))
 
 import make_log  # noqa: E402
+from _common import Ratio, alternate, report  # noqa: E402
 
 from sec_format.converters import mcap_messages as mm  # noqa: E402
 from sec_format.converters.mcap_extract import extract  # noqa: E402
@@ -82,17 +83,17 @@ def best_of(fn, repeat: int) -> tuple[float, object]:
     return best, out
 
 
-def best_of_rounds(fns: list, repeat: int) -> list[tuple[float, object]]:
-    """Best time and result of each function, over ``repeat`` rounds that run every function once."""
-    best: list[tuple[float, object]] = [(float("inf"), None)] * len(fns)
-    for _ in range(repeat):
-        for i, fn in enumerate(fns):
-            t = time.perf_counter()
-            out = fn()
-            dt = time.perf_counter() - t
-            if dt < best[i][0]:
-                best[i] = (dt, out)
-    return best
+def best_of_rounds(fns: list, repeat: int) -> tuple[list[tuple[float, object]], dict[str, list[float]]]:
+    """Best time and result of each function over ``repeat`` alternating rounds (``_common.alternate``),
+    and every round's times (for the per-round ratios)."""
+    outs: dict[str, object] = {}
+
+    def keep(i: int, fn: object) -> object:
+        return lambda: outs.__setitem__(str(i), fn())  # type: ignore[operator]
+
+    times = alternate({str(i): keep(i, fn) for i, fn in enumerate(fns)}, rounds=repeat, number=1,
+                      clock=time.perf_counter)
+    return [(min(times[str(i)]), outs[str(i)]) for i in range(len(fns))], times
 
 
 _CHILD = """
@@ -178,9 +179,9 @@ def bench_write(n: int, workdir: Path) -> dict[str, float]:
                            separators=(",", ":")).encode())
             for t, p, tc in data))
 
-    t_bare, _ = best_of(bare, 2)
-    t_ours, _ = best_of(ours, 2)
-    t_json, _ = best_of(bare_json, 1)
+    times = alternate({"bare": bare, "ours": ours, "json": bare_json}, rounds=2, number=1, clock=time.perf_counter)
+    t_bare, t_ours, t_json = min(times["bare"]), min(times["ours"]), min(times["json"])
+    report(Ratio(tuple(times["ours"]), tuple(times["bare"])), "time: LogWriter.contact / bare add_message", 2.0)
     mine, theirs = extract(workdir / "w_ours.mcap", min_duration=0), extract(workdir / "w_bare.mcap", min_duration=0)
     assert mine.meta["source"]["frames"] == n and mine.same_chain(theirs) and mine.events == theirs.events
     return {"bare": n / t_bare, "ours": n / t_ours, "bare_json": n / t_json}
@@ -205,9 +206,10 @@ def main(argv: list[str] | None = None) -> None:
 
     print(f"\n== extraction, {n} contact messages (best of {args.repeat} interleaved rounds) ==")
     # rounds interleave the four readers, so that a change in the machine's load affects them alike
-    (t_bare, count), (t_stream, n_stream), (t_records, n_records), (t_ours, sec) = best_of_rounds(
+    best, rounds = best_of_rounds(
         [lambda: bare_read(big_log), lambda: stream_read(big_log), lambda: records_read(big_log),
          lambda: extract(big_log)], args.repeat)
+    (t_bare, count), (t_stream, n_stream), (t_records, n_records), (t_ours, sec) = best
     assert count == n_stream == n_records == n
     bare_rate, our_rate = n / t_bare, n / t_ours
     print(f"bare make_reader().iter_messages(log_time_order=False): {t_bare:6.2f} s  {bare_rate:10,.0f} msg/s")
@@ -216,6 +218,7 @@ def main(argv: list[str] | None = None) -> None:
     print(f"sec extract():                                        {t_ours:6.2f} s  {our_rate:10,.0f} msg/s")
     print(f"ratio extract / bare: {our_rate / bare_rate:.2f}x  (target >= 0.5x); "
           f"{sec.n_events} key events, chain == put-on-top: {sec.same_chain(make_log.expected_sec())}")
+    report(Ratio(tuple(rounds["3"]), tuple(rounds["0"])), "time: extract() / bare iter_messages", 2.0)
 
     print("\n== memory (fresh process per log; peak RSS = VmHWM, 'imports' = RSS before reading) ==")
     for what in ("extract", "bare"):

@@ -15,7 +15,7 @@ import sys
 import time
 
 
-from _common import median
+from _common import median, ratio
 
 BUDGET_LOAD_S = 0.5
 BUDGET_QUERY_S = 0.020
@@ -53,9 +53,11 @@ def main() -> int:
         O.store()
         O.label("Cut")
 
-    ok &= _line("load (in process, median)", median(warm_load, args.repeat), BUDGET_LOAD_S)
-    t_rdflib = median(lambda: rdflib.Graph().parse(data=O.text("turtle"), format="turtle"), max(3, args.repeat // 4))
-    _line("rdflib parse of sec.ttl (for comparison)", t_rdflib)
+    load = ratio(warm_load, lambda: rdflib.Graph().parse(data=O.text("turtle"), format="turtle"),
+                 rounds=max(3, args.repeat // 4), number=1)
+    ok &= _line("load (in process, median)", statistics.median(load.ours), BUDGET_LOAD_S)
+    _line("rdflib parse of sec.ttl (for comparison)", statistics.median(load.base))
+    print(f"  {'':<44} load / rdflib parse: min {load.min:.2f}x median {load.median:.2f}x (alternating rounds)")
     t_accessors = time.perf_counter()
     O.instantiations(), O.goal_categories(), O.prototypes()
     _line("typed accessors, first call (26 + 6 + 20 objects)", time.perf_counter() - t_accessors)
@@ -64,11 +66,13 @@ def main() -> int:
     graph = O._graph_cached(False)
     for name, text in O.named_queries().items():
         O.run_named(name)
-        t_ox = median(lambda: O.run_named(name), args.repeat)
         prefixed = "".join(f"PREFIX {p}: <{ns}>\n" for p, ns in O._PREFIXES.items()) + text
-        t_rl = median(lambda: list(graph.query(prefixed)), 3)
+        # the two engines take turns (A B A B ...); min and median of the per-round ratios
+        r = ratio(lambda: O.run_named(name), lambda: list(graph.query(prefixed)), rounds=5, number=1)
+        t_ox = statistics.median(r.ours)
         ok &= _line(name, t_ox, BUDGET_QUERY_S)
-        print(f"  {'':<44} {'':>9}      rdflib {t_rl * 1000:8.1f} ms = {t_rl / t_ox:6.0f}x slower")
+        print(f"  {'':<44} {'':>9}      rdflib {statistics.median(r.base) * 1000:8.1f} ms: rdflib / ours min "
+              f"{1 / r.max:.0f}x median {statistics.median(b / a for a, b in zip(r.ours, r.base)):.0f}x slower")
 
     print("\ncommand line, end to end (fresh process)")
     exe = shutil.which("sec")

@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import itertools
 import random
+import statistics
 import sys
 import time
 from pathlib import Path
@@ -22,7 +23,7 @@ from pathlib import Path
 from sec_format.model import SEC, Node, Row
 from sec_format.similarity import clear_cache, encode, similarity, similarity_matrix, spatial_similarity
 
-from _common import best
+from _common import best, ratio, report as report_ratio
 
 HERE = Path(__file__).resolve().parent
 DEFAULT_MANIAC = HERE.parent.parent / "shared" / "data" / "maniac" / "training"
@@ -106,12 +107,14 @@ def main(argv: list[str] | None = None) -> int:
     pairs = [(small[rng.randrange(400)], small[rng.randrange(400)]) for _ in range(args.pairs)]
     for s in small:
         encode(s)
-    chunk = pairs[:4000]
-    t_api = best(lambda: [similarity(a, b) for a, b in chunk], 9) * len(pairs) / len(chunk)
+    chunk = pairs[:2000]
+    vs_base = ratio(lambda: [similarity(a, b) for a, b in chunk], lambda: [baseline_spatial(a, b) for a, b in chunk],
+                    rounds=7, number=1)
+    t_api = statistics.median(vs_base.ours) * len(pairs) / len(chunk)
+    t_base = statistics.median(vs_base.base) * len(pairs) / len(chunk)
     n_mat = 150
     t_mat = best(lambda: similarity_matrix(small[:n_mat]), 7)
     mat_pairs = n_mat * (n_mat - 1) / 2
-    t_base = best(lambda: [baseline_spatial(a, b) for a, b in pairs[:2000]], 3) * len(pairs) / 2000
     rate_api = len(pairs) / t_api
     rate_mat = mat_pairs / t_mat
     report("small pairs, similarity() (3 rows x 4 events)", rate_api, "pairs/s", ">= 20,000", rate_api >= 20_000)
@@ -121,6 +124,21 @@ def main(argv: list[str] | None = None) -> int:
     report("small pairs, similarity_matrix() 2 processes", rate_mat2, "pairs/s", ">= 20,000", rate_mat2 >= 20_000)
     print(f"  baseline (plain Python, spatial only): {len(pairs) / t_base:,.0f} pairs/s; "
           f"similarity() runs at {t_base / t_api:.2f}x its rate while also computing the temporal part")
+    report_ratio(vs_base, "  similarity() / plain-Python spatial baseline, small pairs")
+
+    # --- issue 10 point 23: per pair on the six fundamental SECs (SPEC 5), all 36 ordered pairs
+    from sec_format.fundamental import fundamental_secs
+
+    six = list(fundamental_secs().values())
+    six_pairs = [(a, b) for a in six for b in six]
+    for s_ in six:
+        encode(s_)
+    fund = ratio(lambda: [similarity(a, b) for a, b in six_pairs],
+                 lambda: [baseline_spatial(a, b) for a, b in six_pairs], rounds=15)
+    per_pair = statistics.median(fund.ours) / len(six_pairs) * 1e6
+    print(f"six fundamental SECs, 36 ordered pairs: similarity() {per_pair:.1f} us per pair (median round, CPU time; "
+          f"min {min(fund.ours) / len(six_pairs) * 1e6:.1f} us); the C++ port of Aksoy et al. is measured outside")
+    report_ratio(fund, "  fundamental pairs: similarity() / plain-Python spatial baseline")
     failures += rate_api < 20_000
 
     # --- 12 rows x 20 key events, with tied rows
