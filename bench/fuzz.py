@@ -37,7 +37,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--format", action="append", dest="formats", help="only this format (repeatable)")
     ap.add_argument("--log", type=Path, help="write every mutant's result here (JSON lines)")
     ap.add_argument("--no-roundtrip", action="store_true", help="skip the round trip of valid mutants")
+    ap.add_argument("--replay", type=int, metavar="I", help="only write mutant I of this seed (0-based) into --save")
     args = ap.parse_args(argv)
+    if args.replay is not None:
+        for i, m in enumerate(fc.mutants(args.replay + 1, args.seed, tuple(args.formats) if args.formats else None)):
+            if i == args.replay:
+                print(fc.save_reproducer(args.save, f"replay-{args.seed}-{i}", m, []))
+        return 0
     known = fc.load_known()
     t0 = time.monotonic()
 

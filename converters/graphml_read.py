@@ -38,7 +38,11 @@ def _convert(text: str, typ: str) -> Any:
     t = text.strip()
     if typ in ("double", "float"):
         v = _dbl(t)
-        if not math.isfinite(v):
+        try:
+            finite = math.isfinite(v)
+        except OverflowError:  # an integer beyond the range of a double
+            raise ValueError(f"{t[:40]!r}{'...' if len(t) > 40 else ''} is out of the range of a double") from None
+        if not finite:
             raise ValueError(f"{t!r} is not a finite number")
         return v
     if typ in ("int", "long"):

@@ -27,6 +27,7 @@ are counted as ``known:<id>``; anything else is a failure. Used by
 
 from __future__ import annotations
 
+import copy
 import io
 import json
 import os
@@ -355,7 +356,7 @@ def mutate_xml(data: bytes, rng: Rng) -> tuple[bytes, str]:
             elems = [x for x in root.iter() if isinstance(x.tag, str)]
         elif what == "duplicate" and parent is not None:
             for _ in range(rng.choice((1, 1, 2, 500))):
-                parent.insert(parent.index(e), etree.fromstring(etree.tostring(e)))
+                parent.insert(parent.index(e), copy.deepcopy(e))
         elif what == "attr" and e.attrib:
             k = rng.choice(list(e.attrib))
             e.set(k, rng.choice((_pick_string(rng).replace("\x00", ""), e.get(k) + "x", "", "-1", "1e999", "nan",
@@ -471,8 +472,9 @@ def mutate(m: Mutant, rng: Rng, pool: list[Mutant]) -> Mutant:
             continue
         try:
             data, op = _format_mutation(m, rel, files[rel], rng, pool)
-        except (RecursionError, ValueError, TypeError, OverflowError):  # the mutator itself choked: bytes then
+        except Exception:  # the mutator itself choked on what earlier mutations made: bytes then
             data, op = mutate_bytes(files[rel], rng)
+            op += "(fallback)"
         files[rel] = data
         ops.append(op)
     return Mutant(m.fmt, files, m.seed, m.ops + ops, m.raw_log)
@@ -554,8 +556,25 @@ def seed_corpus(rng: Rng | None = None) -> list[Mutant]:
                     registry.write(sec, path, fmt)
                 except ValueError:
                     continue  # the text table cannot hold every id
-                seeds.append(Mutant(fmt, {FORMATS[fmt]: path.read_bytes()}, f"generated-{i}.{fmt}"))
+                seeds.append(Mutant(fmt, {FORMATS[fmt]: _canonical(fmt, path.read_bytes())}, f"generated-{i}.{fmt}"))
     return seeds
+
+
+def _canonical(fmt: str, data: bytes) -> bytes:
+    """The same RDF in a fixed order (rdflib's order follows string hashing, which differs per process),
+    so that a seed number makes the same mutants in any process."""
+    if fmt == "nt":
+        return b"\n".join(sorted(ln for ln in data.split(b"\n") if ln.strip())) + b"\n"
+    if fmt == "json-ld":
+        def order(v: Any, key: str = "") -> Any:
+            if isinstance(v, dict):
+                return {k: order(v[k], k) for k in sorted(v)}
+            if isinstance(v, list):
+                items = [order(x) for x in v]
+                return items if key == "@list" else sorted(items, key=lambda x: json.dumps(x, sort_keys=True))
+            return v
+        return json.dumps(order(json.loads(data)), indent=1).encode()
+    return data
 
 
 # ------------------------------------------------------------------ running (in the worker process)
@@ -826,6 +845,11 @@ def load_known(path: Path = KNOWN_FILE) -> list[dict[str, Any]]:
     return json.loads(path.read_text(encoding="utf-8"))["known"]
 
 
+def load_accepted(path: Path = KNOWN_FILE) -> list[dict[str, Any]]:
+    """Refusals that are documented limits of a format (counted as ``accepted:<id>``, never failures)."""
+    return json.loads(path.read_text(encoding="utf-8")).get("accepted", [])
+
+
 def classify(fmt: str, finding: dict[str, Any], known: list[dict[str, Any]]) -> str | None:
     """The id of the known failure that explains ``finding``, or None."""
     for k in known:
@@ -864,18 +888,42 @@ class Report:
 
 def judge(m: Mutant, result: dict[str, Any], known: list[dict[str, Any]]) -> tuple[str, list[dict[str, Any]]]:
     """The mutant's outcome label (valid, rejected, known:<id>, FAIL:<kind>) and its unexplained findings."""
-    bad, known_ids = [], []
+    bad, known_ids, accepted_ids = [], [], []
     for f in result["findings"]:
         k = classify(m.fmt, f, known)
-        if k is None:
-            bad.append(f)
-        else:
+        a = classify(m.fmt, f, _ACCEPTED) if k is None else None
+        if k is not None:
             known_ids.append(k)
+        elif a is not None:
+            accepted_ids.append(a)
+        else:
+            bad.append(f)
     if bad:
         return f"FAIL:{bad[0]['kind']}", bad
     if known_ids:
         return f"known:{known_ids[0]}", []
+    if accepted_ids:
+        return f"{result['outcome']}, accepted:{accepted_ids[0]}", []
     return result["outcome"], []
+
+
+_ACCEPTED = load_accepted()
+
+
+def mutants(n: int, seed: int, formats: tuple[str, ...] | None = None) -> Iterator[Mutant]:
+    """The campaign's ``n`` mutants for ``seed``, in order (formats take turns); the same every time."""
+    rng = random.Random(seed)
+    seeds = [s for s in seed_corpus(random.Random(seed)) if formats is None or s.fmt in formats]
+    by_fmt: dict[str, list[Mutant]] = {}
+    for s in seeds:
+        by_fmt.setdefault(s.fmt, []).append(s)
+    fmts = sorted(by_fmt)
+    for i in range(n):
+        parent = rng.choice(by_fmt[fmts[i % len(fmts)]])
+        m = mutate(parent, rng, seeds)
+        if rng.random() < 0.3:
+            m = mutate(m, rng, seeds)  # stacked mutations reach deeper
+        yield m
 
 
 def campaign(n: int, seed: int, *, timeout: float = TIME_CAP, memory_cap: int = MEMORY_CAP,
@@ -883,24 +931,14 @@ def campaign(n: int, seed: int, *, timeout: float = TIME_CAP, memory_cap: int = 
              progress: Callable[[int, Report], None] | None = None, roundtrip: bool = True,
              formats: tuple[str, ...] | None = None, log: Path | None = None) -> Report:
     """Run ``n`` mutants (seeded by ``seed``) through the CLI; reproducers of unexplained failures go to ``save``."""
-    rng = random.Random(seed)
     known = load_known() if known is None else known
-    seeds = [s for s in seed_corpus(random.Random(seed)) if formats is None or s.fmt in formats]
-    by_fmt: dict[str, list[Mutant]] = {}
-    for s in seeds:
-        by_fmt.setdefault(s.fmt, []).append(s)
-    fmts = sorted(by_fmt)
     report = Report()
     worker = Worker(memory_cap)
     t0 = time.monotonic()
     log_fh = open(log, "w", encoding="utf-8") if log is not None else None
     try:
-        for i in range(n):
-            fmt = fmts[i % len(fmts)]  # every format gets its share
-            parent = rng.choice(by_fmt[fmt])
-            m = mutate(parent, rng, seeds)
-            if rng.random() < 0.3:
-                m = mutate(m, rng, seeds)  # stacked mutations reach deeper
+        for i, m in enumerate(mutants(n, seed, formats)):
+            fmt = m.fmt
             result = worker.run(m, timeout * (2 + len(WRITERS)), roundtrip)
             label, bad = judge(m, result, known)
             if log_fh is not None:  # every result, so that a changed known list can be applied afterwards

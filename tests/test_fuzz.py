@@ -150,6 +150,32 @@ def test_graphml_number_beyond_a_double_is_a_clear_error(tmp_path: Path) -> None
     assert "out of the range of a double" in str(err.value) and err.value.location.line
 
 
+def test_graphml_time_beyond_a_double_is_a_clear_error(tmp_path: Path) -> None:
+    """A 400-digit event time (typed double) is a bad-value error at its line, not an OverflowError."""
+    from sec_format.converters.graphml import read_graphml
+    from sec_format.errors import ReadError
+
+    text = (HERE / "data" / "graphml" / "stir.graphml").read_text()
+    key = '<data key="g_time">'
+    start = text.index(key) + len(key)
+    bad = tmp_path / "huge-time.graphml"
+    bad.write_text(text[:start] + "1" + "0" * 400 + text[text.index("<", start):])
+    with pytest.raises(ReadError, match="out of the range of a double") as err:
+        read_graphml(bad)
+    assert err.value.location.line
+
+
+def test_accepted_limits_are_not_failures() -> None:
+    m = fc.Mutant("json", {"doc.json": b"{}"}, "x")
+    finding = {"kind": "writer-refused", "command": "convert to text",
+               "detail": "sec: node id 'tea bag' cannot be written in the text table (spaces, '#' or '=')"}
+    label, bad = fc.judge(m, {"outcome": "valid", "findings": [finding]}, [])
+    assert bad == [] and label == "valid, accepted:text-table-ids"
+    other = dict(finding, command="convert to turtle", detail="sec: cannot write")
+    label, bad = fc.judge(m, {"outcome": "valid", "findings": [other]}, [])
+    assert label == "FAIL:writer-refused" and bad == [other]
+
+
 def test_graphml_structured_data_keeps_its_declared_type(tmp_path: Path) -> None:
     """A <data> with element content (as yEd writes) is converted by its key's attr.type like plain text:
     an event time read from it is a number, so the document it gives can be written and read back."""
