@@ -35,6 +35,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--save", type=Path, default=HERE.parent / "bench-out" / "fuzz",
                     help="folder for reproducers of failures (and one example per known failure)")
     ap.add_argument("--format", action="append", dest="formats", help="only this format (repeatable)")
+    ap.add_argument("--jobs", type=int, default=1, help="worker processes side by side (same mutants, same counts)")
     ap.add_argument("--log", type=Path, help="write every mutant's result here (JSON lines)")
     ap.add_argument("--no-roundtrip", action="store_true", help="skip the round trip of valid mutants")
     ap.add_argument("--replay", type=int, metavar="I", help="only write mutant I of this seed (0-based) into --save")
@@ -54,8 +55,9 @@ def main(argv: list[str] | None = None) -> int:
 
     report = fc.campaign(args.mutants, args.seed, timeout=args.timeout, memory_cap=int(args.memory_gb * 2 ** 30),
                          save=args.save, known=known, progress=progress, roundtrip=not args.no_roundtrip,
-                         formats=tuple(args.formats) if args.formats else None, log=args.log)
-    print(f"fuzz campaign, seed {args.seed}, time cap {args.timeout:.0f} s per run, memory cap {args.memory_gb:.1f} GB")
+                         formats=tuple(args.formats) if args.formats else None, log=args.log,
+                         jobs=args.jobs)
+    print(f"fuzz campaign, seed {args.seed}, {args.jobs} worker(s), time cap {args.timeout:.0f} s per run, memory cap {args.memory_gb:.1f} GB")
     print("\n".join(report.lines(known)))
     for n, (m, result) in enumerate(report.failures[:50], 1):
         f = result["findings"][0]

@@ -929,35 +929,67 @@ def mutants(n: int, seed: int, formats: tuple[str, ...] | None = None) -> Iterat
 def campaign(n: int, seed: int, *, timeout: float = TIME_CAP, memory_cap: int = MEMORY_CAP,
              save: Path | None = None, known: list[dict[str, Any]] | None = None,
              progress: Callable[[int, Report], None] | None = None, roundtrip: bool = True,
-             formats: tuple[str, ...] | None = None, log: Path | None = None) -> Report:
-    """Run ``n`` mutants (seeded by ``seed``) through the CLI; reproducers of unexplained failures go to ``save``."""
+             formats: tuple[str, ...] | None = None, log: Path | None = None, jobs: int = 1) -> Report:
+    """Run ``n`` mutants (seeded by ``seed``) through the CLI; reproducers of unexplained failures go to ``save``.
+
+    ``jobs`` workers run mutants side by side; the mutants and every count are the same for any ``jobs``
+    (mutants are made in order by this thread; only the order in which results arrive differs).
+    """
+    from concurrent.futures import FIRST_COMPLETED, Future, ThreadPoolExecutor, wait
+    import threading
+
     known = load_known() if known is None else known
     report = Report()
-    worker = Worker(memory_cap)
+    idle = [Worker(memory_cap) for _ in range(max(1, jobs))]
+    lock = threading.Lock()
     t0 = time.monotonic()
     log_fh = open(log, "w", encoding="utf-8") if log is not None else None
+    done = 0
+
+    def run(m: Mutant) -> dict[str, Any]:
+        with lock:
+            w = idle.pop()
+        try:
+            return w.run(m, timeout * (2 + len(WRITERS)), roundtrip)
+        finally:
+            with lock:
+                idle.append(w)
+
+    def record(i: int, m: Mutant, result: dict[str, Any]) -> None:
+        nonlocal done
+        label, bad = judge(m, result, known)
+        if log_fh is not None:  # every result, so that a changed known list can be applied afterwards
+            log_fh.write(json.dumps({"i": i, "format": m.fmt, "seed": m.seed, "ops": m.ops, "size": m.size,
+                                     "outcome": result["outcome"], "label": label,
+                                     "findings": result["findings"]}) + "\n")
+        report.counts[(m.fmt, label)] += 1
+        report.mutants += 1
+        if label.startswith("known:"):
+            report.known_seen[label[6:]] += 1
+            report.examples.setdefault(label[6:], m)
+        if bad:
+            report.failures.append((m, {"findings": bad}))
+            if save is not None:
+                save_reproducer(save, f"{i:05d}", m, bad)
+        done += 1
+        if progress is not None:
+            progress(done, report)
+
+    workers = [w for w in idle]
     try:
-        for i, m in enumerate(mutants(n, seed, formats)):
-            fmt = m.fmt
-            result = worker.run(m, timeout * (2 + len(WRITERS)), roundtrip)
-            label, bad = judge(m, result, known)
-            if log_fh is not None:  # every result, so that a changed known list can be applied afterwards
-                log_fh.write(json.dumps({"i": i, "format": fmt, "seed": m.seed, "ops": m.ops, "size": m.size,
-                                         "outcome": result["outcome"], "label": label,
-                                         "findings": result["findings"]}) + "\n")
-            report.counts[(fmt, label)] += 1
-            report.mutants += 1
-            if label.startswith("known:"):
-                report.known_seen[label[6:]] += 1
-                report.examples.setdefault(label[6:], m)
-            if bad:
-                report.failures.append((m, {"findings": bad}))
-                if save is not None:
-                    save_reproducer(save, len(report.failures), m, bad)
-            if progress is not None:
-                progress(i + 1, report)
+        with ThreadPoolExecutor(max_workers=len(idle)) as pool:
+            pending: dict[Future[dict[str, Any]], tuple[int, Mutant]] = {}
+            for i, m in enumerate(mutants(n, seed, formats)):
+                pending[pool.submit(run, m)] = (i, m)
+                while len(pending) >= len(workers):
+                    finished, _ = wait(pending, return_when=FIRST_COMPLETED)
+                    for f in finished:
+                        record(*pending.pop(f), f.result())
+            for f in list(pending):
+                record(*pending.pop(f), f.result())
     finally:
-        worker.stop()
+        for w in workers:
+            w.stop()
         if log_fh is not None:
             log_fh.close()
     report.seconds = time.monotonic() - t0
