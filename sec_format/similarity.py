@@ -492,26 +492,8 @@ def _align_table(colsim: np.ndarray | list[list[float]], gap: float) -> list[lis
     else:
         n, m = colsim.shape
     if n * m <= 256:
-        cs = colsim if isinstance(colsim, list) else colsim.tolist()
-        prev = [-gap * j for j in range(m + 1)]
-        table = [prev]
-        for i in range(n):
-            row_c = cs[i]
-            left = -gap * (i + 1)
-            cur = [left]
-            for j in range(m):
-                best = prev[j] + row_c[j]
-                up = prev[j + 1] - gap
-                left -= gap
-                if up > best:
-                    best = up
-                if left > best:
-                    best = left
-                cur.append(best)
-                left = best
-            table.append(cur)
-            prev = cur
-        return table
+        return _align_rows(colsim if isinstance(colsim, list) else colsim.tolist(), gap,
+                           [-gap * j for j in range(m + 1)])
     ramp = gap * np.arange(m + 1)
     prev_a = -ramp
     rows = [prev_a]
@@ -523,6 +505,33 @@ def _align_table(colsim: np.ndarray | list[list[float]], gap: float) -> list[lis
         rows.append(cur_a)
         prev_a = cur_a
     return np.vstack(rows).tolist()
+
+
+def _align_rows(colsim: Sequence[Sequence[float]], gap: float, first: list[float]) -> list[list[float]]:
+    """The plain-loop Needleman-Wunsch table (``first``: its row 0, ``-gap * j``; only read, so it may be shared).
+
+    Per cell the best of the diagonal (aligned pair), up and left (a gap), in that order of preference.
+    """
+    prev = first
+    table = [prev]
+    for i, row_c in enumerate(colsim, 1):
+        left = -gap * i
+        cur = [left]
+        diag = prev[0]
+        for above, c in zip(prev[1:], row_c):
+            best = diag + c
+            up = above - gap
+            left -= gap
+            if up > best:
+                best = up
+            if left > best:
+                best = left
+            cur.append(best)
+            left = best
+            diag = above
+        table.append(cur)
+        prev = cur
+    return table
 
 
 def _traceback(table: list[list[float]], colsim: np.ndarray | list[list[float]], gap: float) -> list[tuple[int, int]]:
@@ -716,29 +725,12 @@ def _compare_small(a: Encoded, b: Encoded, pa: _PyCopy, pb: _PyCopy, weight: flo
     ri, ci, matched, colsim = _small(a, b, pa, pb, roles)
     ra, rb, la, lb = len(pa.masks), len(pb.masks), pa.n, pb.n
     spatial = min(1.0, math.fsum(matched) / (2.0 * ra * rb / (ra + rb)))  # _norm inlined, same operations
-    # _align_table's plain-loop branch (la * lb <= 16 * 16)
+    # _align_table's plain-loop branch (la * lb <= 16 * 16), its first row cached
     prev = _FIRST_ROWS.get((gap, lb))
     if prev is None:
         prev = _FIRST_ROWS[(gap, lb)] = [-gap * j for j in range(lb + 1)]
-    table = [prev]
-    for i, row_c in enumerate(colsim, 1):
-        left = -gap * i
-        cur = [left]
-        diag = prev[0]
-        for above, c in zip(prev[1:], row_c):
-            best = diag + c
-            up = above - gap
-            left -= gap
-            if up > best:
-                best = up
-            if left > best:
-                best = left
-            cur.append(best)
-            left = best
-            diag = above
-        table.append(cur)
-        prev = cur
-    temporal = max(0.0, min(1.0, prev[-1] / (2.0 * la * lb / (la + lb))))
+    table = _align_rows(colsim, gap, prev)
+    temporal = max(0.0, min(1.0, table[-1][-1] / (2.0 * la * lb / (la + lb))))
     spatial, temporal = _round12(spatial), _round12(temporal)
     combined = _round12(weight * spatial + (1.0 - weight) * temporal)
     if not detail:
