@@ -17,6 +17,12 @@ from strategies import chains
 HERE = Path(__file__).parent
 
 
+def _rows(sec):  # type: ignore[no-untyped-def]
+    """Per original row index, what the comparison sees of it: its kind-free relations on the compressed columns."""
+    enc = encode(sec)
+    return {orig: bytes(enc.codes[k]) for k, orig in enumerate(enc.rows)}
+
+
 def _general(a, b, **kw):  # type: ignore[no-untyped-def]
     """The same comparison through the numpy/scipy path: the encodings without their plain-Python copy."""
     ea = dataclasses.replace(encode(a, mode="relations"))
@@ -34,9 +40,15 @@ def test_small_path_is_bit_identical_to_the_general_path(a, b, kw) -> None:  # t
     fast = similarity(a, b, **kw)
     if ea.small and eb.small:
         slow = _general(a, b, **kw)
-        assert fast == slow
         assert [np.float64(x).tobytes() for x in (fast.spatial, fast.temporal, fast.similarity)] == \
             [np.float64(x).tobytes() for x in (slow.spatial, slow.temporal, slow.similarity)]
+        assert sorted(fast.row_scores) == sorted(slow.row_scores)
+        # rows of identical content may be paired either way (equal weights, both optimal); anything else is equal
+        content = [_rows(a), _rows(b)]
+        assert sorted((content[0][i], content[1][j]) for i, j in fast.row_map) == \
+            sorted((content[0][i], content[1][j]) for i, j in slow.row_map)
+        if fast.row_map == slow.row_map:
+            assert fast == slow
 
 
 def test_fundamental_pairs_take_the_small_path_and_agree() -> None:
