@@ -557,7 +557,14 @@ def _vec(d: Mapping[str, Any], prefix: str, comps: Sequence[str]) -> tuple[float
     if any(v is None for v in vals):
         missing = [f"{prefix}{c}" for c, v in zip(comps, vals) if v is None]
         raise ValueError(f"incomplete vector: {', '.join(missing)} missing")
-    return tuple(vals)  # type: ignore[arg-type]
+    return tuple(map(_number, vals))
+
+
+def _number(v: Any) -> float:
+    """A pose or trajectory number; one declared with another attr.type (string, boolean) is read as a double."""
+    if type(v) is float or type(v) is int:
+        return v
+    return _convert(v if isinstance(v, str) else str(v), "double")  # type: ignore[no-any-return]
 
 
 def _annotation_from_data(d: Mapping[str, Any], event: int, node: str | None, pair: tuple[str, str] | None,
@@ -583,8 +590,10 @@ def _annotation_from_data(d: Mapping[str, Any], event: int, node: str | None, pa
     end = _vec(d, "traj_end_", _VEC)
     if any(d.get(n) is not None for n in names) or any(v is not None for v in (vel_v, acc_v, start, end)) \
             or d.get("traj_empty"):
-        traj = Trajectory(d.get("traj_pattern"), d.get("traj_dynamic"), vel if vel_v is None else vel_v,
-                          acc if acc_v is None else acc_v, start, end)  # type: ignore[arg-type]
+        dyn = d.get("traj_dynamic")
+        traj = Trajectory(d.get("traj_pattern"), dyn if dyn is None or type(dyn) is bool else _convert(str(dyn), "boolean"),
+                          (None if vel is None else _number(vel)) if vel_v is None else vel_v,
+                          (None if acc is None else _number(acc)) if acc_v is None else acc_v, start, end)
     ann_extra = d.get("ann_extra")
     ex: dict[str, Any] = dict(extra or {})
     if ann_extra is not None:

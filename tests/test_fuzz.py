@@ -7,6 +7,7 @@ points of issue 10, fixed elsewhere) are data: ``tests/fuzz_known.json``.
 
 from __future__ import annotations
 
+import gzip
 import json
 import random
 from pathlib import Path
@@ -98,10 +99,6 @@ def test_half_written_output_is_caught(tmp_path: Path, monkeypatch: pytest.Monke
     assert "half-written" in [f["kind"] for f in result["findings"]], result
 
 
-def _known_ids() -> list[str]:
-    return [k["id"] for k in fc.load_known()]
-
-
 @pytest.fixture(scope="module")
 def worker() -> object:
     """One campaign worker process (memory cap, its own stderr) for the reproducers."""
@@ -110,14 +107,16 @@ def worker() -> object:
     w.stop()
 
 
-@pytest.mark.parametrize("kid", _known_ids())
+@pytest.mark.parametrize("kid", [pytest.param(k["id"], marks=[pytest.mark.slow] if k.get("slow") else [])
+                                 for k in fc.load_known()])
 def test_known_failure_still_reproduces(kid: str, worker: fc.Worker) -> None:
     """Each known failure's reproducer still fails as described; once its point is fixed this test says
-    so, and the entry is to be deleted from tests/fuzz_known.json."""
+    so, and the entry is to be deleted from tests/fuzz_known.json. (Slow ones, time-outs, need --runslow.)"""
     entry = next(k for k in fc.load_known() if k["id"] == kid)
     repro = HERE / entry["repro"]["file"]
     fmt = entry["repro"]["format"]
-    m = fc.Mutant(fmt, {fc.FORMATS[fmt]: repro.read_bytes()}, str(repro))
+    data = gzip.decompress(repro.read_bytes()) if repro.suffix == ".gz" else repro.read_bytes()
+    m = fc.Mutant(fmt, {fc.FORMATS[fmt]: data}, str(repro))
     result = worker.run(m, timeout=10 * fc.TIME_CAP)
     matched = [f for f in result["findings"] if fc.classify(fmt, f, [entry]) == kid]
     if not result["findings"]:
@@ -174,6 +173,19 @@ def test_accepted_limits_are_not_failures() -> None:
     other = dict(finding, command="convert to turtle", detail="sec: cannot write")
     label, bad = fc.judge(m, {"outcome": "valid", "findings": [other]}, [])
     assert label == "FAIL:writer-refused" and bad == [other]
+
+
+def test_graphml_pose_numbers_declared_as_strings_are_numbers() -> None:
+    """Found by the campaign: a pose component whose <key> lacks attr.type (so string), in a file read by the
+    careful path (another key declared for="long"), gave a pose holding the text "0.0"; no writer's output
+    could be read back. It is read as a number."""
+    from sec_format.converters.graphml import read_graphml
+    from sec_format.document import dumps, loads
+
+    sec = read_graphml(HERE / "data" / "fuzz" / "fixed" / "untyped-pose-key.graphml")
+    values = [v for a in sec.annotations if a.pose and a.pose.orientation for v in a.pose.orientation]
+    assert values and all(type(v) in (int, float) for v in values)
+    assert loads(dumps(sec)) == sec
 
 
 def test_graphml_structured_data_keeps_its_declared_type(tmp_path: Path) -> None:
