@@ -872,6 +872,16 @@ def _annotation_diagnostics(ann: Annotation, i: int, ids: set[str], n_events: in
     if ann.node is None and ann.pair is None:
         out.append(Diagnostic("annotation-target", f"annotation {i} names neither a node nor a pair", Severity.ERROR,
                               Location(event=ann.event, path=path)))
+    # what the JSON Schema enumerates, for SECs read from other formats (GraphML, MCAP, RDF) or built in Python
+    if ann.hand_shape is not None and ann.hand_shape not in HAND_SHAPES:
+        out.append(Diagnostic("annotation-value", f"annotation {i} has hand shape {ann.hand_shape!r}, not one of "
+                              f"{', '.join(HAND_SHAPES)}", Severity.ERROR,
+                              Location(event=ann.event, path=path + ("hand_shape",))))
+    pattern = ann.trajectory.pattern if ann.trajectory is not None else None
+    if pattern is not None and pattern not in TRAJECTORY_PATTERNS:
+        out.append(Diagnostic("annotation-value", f"annotation {i} has trajectory pattern {pattern!r}, not one of "
+                              f"{', '.join(TRAJECTORY_PATTERNS)}", Severity.ERROR,
+                              Location(event=ann.event, path=path + ("trajectory", "pattern"))))
     return out
 
 

@@ -208,3 +208,19 @@ def test_graphml_structured_data_keeps_its_declared_type(tmp_path: Path) -> None
     bad.write_text(text[:start] + "<y:Label xmlns:y='http://x'>soon</y:Label>" + text[end:])
     with pytest.raises(ReadError, match="soon"):
         read_graphml(bad)
+
+
+def test_annotation_values_outside_the_enumerations_are_errors() -> None:
+    """Found by the campaign: a GraphML sheet with hand shape '0x10' was valid, and no writer could write it
+    readably. The SEC's own checks (for every reader, not only the JSON Schema's) reject it."""
+    import sec_format as sf
+    from sec_format.errors import InvalidSEC
+    from sec_format.converters.graphml import read_graphml
+
+    with pytest.raises(InvalidSEC, match="hand shape '0x10'"):
+        read_graphml(HERE / "data" / "fuzz" / "fixed" / "bad-hand-shape.graphml")
+    base = sf.SEC.from_rows({"hand,cup": "NTN"}, nodes={"hand": "hand", "cup": "object"})
+    with pytest.raises(InvalidSEC, match="trajectory pattern 'wobbly'"):
+        base.replace(annotations=[sf.Annotation(1, "hand", trajectory=sf.Trajectory("wobbly", False))])
+    with pytest.raises(InvalidSEC, match="annotation-value|hand shape"):
+        base.replace(annotations=[sf.Annotation(1, "hand", hand_shape="claw")])

@@ -260,11 +260,14 @@ def test_comments_and_cdata_inside_data_read_whole(stir: SEC, data_dir: Path) ->
 
 
 def test_empty_string_values_survive(tmp_path: Path) -> None:
-    """``<data key="hand_shape"></data>`` (an empty string) reads back as "", not as missing."""
+    """``<data key="label"></data>`` (an empty string) reads back as "", not as missing.
+
+    (An empty hand shape is no hand shape of the enumeration, so a SEC cannot hold one.)
+    """
     from sec_format.model import Row
 
-    sec = SEC([Node("hand", "hand"), Node("cup", "object")], [Row(("hand", "cup"), "NT")],
-              annotations=[Annotation(1, "hand", hand_shape=""), Annotation(1, None, ("hand", "cup"), hand_shape="")])
+    sec = SEC([Node("hand", "hand"), Node("cup", "object", "")], [Row(("hand", "cup"), "NT")],
+              annotations=[Annotation(1, "hand", hand_shape="grasp"), Annotation(1, None, ("hand", "cup"))])
     data = to_graphml_bytes(sec)
-    assert b'<data key="hand_shape"></data>' in data
+    assert b'<data key="label"></data>' in data
     assert from_graphml_bytes(data) == sec
