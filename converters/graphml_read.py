@@ -14,6 +14,7 @@ import json
 import math
 import os
 import re
+import reprlib
 from dataclasses import dataclass, field, replace
 from operator import itemgetter
 from typing import Any, Callable, Literal, Mapping, Sequence
@@ -649,6 +650,13 @@ def _relations(pres: "np.ndarray", pairs: Sequence[tuple[int, int]], touch: Sequ
     return [text[i:i + K] for i in range(0, len(text), K)]
 
 
+def _typed(value: Any, types: type | tuple[type, ...], what: str) -> Any:
+    """``value`` if None or of ``types`` (never a bool for numbers); TypeError naming the field otherwise."""
+    if value is None or (isinstance(value, types) and not isinstance(value, bool)):
+        return value
+    raise TypeError(f"{what} {reprlib.repr(value)} is not a {'string' if types is str else 'number'}")
+
+
 def _ours_to_sec(readers: Sequence[_Reader]) -> SEC:
     """Our own sheets (one file, or a folder of split sheets) back to the SEC they were written from."""
     first = readers[0]
@@ -661,8 +669,10 @@ def _ours_to_sec(readers: Sequence[_Reader]) -> SEC:
     if not isinstance(nodes_doc, list) or not isinstance(rows_doc, list):
         raise first.fail("graphml data sec_nodes/sec_rows missing or not JSON lists", None, "graphml")
     try:
-        nodes = [Node(str(n["id"]), n.get("role", "object"), n.get("label")) for n in nodes_doc]
-        rows_meta = [(str(r[0]), str(r[1]), r[2] if len(r) > 2 else None) for r in rows_doc]
+        nodes = [Node(str(n["id"]), _typed(n.get("role", "object"), str, "role"), _typed(n.get("label"), str, "label"))
+                 for n in nodes_doc]
+        rows_meta = [(str(r[0]), str(r[1]), _typed(r[2], (int, float), "confidence") if len(r) > 2 else None)
+                     for r in rows_doc]
     except (KeyError, IndexError, TypeError, AttributeError) as exc:
         raise first.fail(f"graphml data sec_nodes/sec_rows malformed: {exc!r}", None, "graphml") from None
     ids = [n.id for n in nodes]

@@ -224,3 +224,13 @@ def test_annotation_values_outside_the_enumerations_are_errors() -> None:
         base.replace(annotations=[sf.Annotation(1, "hand", trajectory=sf.Trajectory("wobbly", False))])
     with pytest.raises(InvalidSEC, match="annotation-value|hand shape"):
         base.replace(annotations=[sf.Annotation(1, "hand", hand_shape="claw")])
+
+
+def test_graphml_node_list_fields_are_typed() -> None:
+    """Found by the campaign: a node label that is a JSON number in sec_nodes made a SEC no writer could write
+    readably (and an internal error in the GraphML writer). It is a clear error naming the field."""
+    from sec_format.converters.graphml import read_graphml
+    from sec_format.errors import ReadError
+
+    with pytest.raises(ReadError, match="sec_nodes/sec_rows malformed.*label"):
+        read_graphml(HERE / "data" / "fuzz" / "fixed" / "node-label-number.graphml")
