@@ -94,7 +94,7 @@ def _nums(texts: Sequence[str]) -> tuple[float, ...]:
     try:
         total = sum(vals)
     except OverflowError:  # an integer beyond the range of a double, summed with floats
-        raise ValueError(f"{max(vals, key=abs)!r} is out of the range of a double") from None
+        raise ValueError(f"{reprlib.repr(max(vals, key=abs))} is out of the range of a double") from None
     if total - total != 0:  # some value is nan/inf (or the sum overflowed: look closer)
         for v in vals:
             if v - v != 0:
