@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 import os
 import re
+import reprlib
 from dataclasses import dataclass, field, replace
 from operator import itemgetter
 from typing import Any, Callable, Literal, Mapping, Sequence
@@ -39,7 +40,11 @@ def _convert(text: str, typ: str) -> Any:
     t = text.strip()
     if typ in ("double", "float"):
         v = _dbl(t)
-        if not math.isfinite(v):
+        try:
+            finite = math.isfinite(v)
+        except OverflowError:  # an integer beyond the range of a double
+            raise ValueError(f"{t[:40]!r}{'...' if len(t) > 40 else ''} is out of the range of a double") from None
+        if not finite:
             raise ValueError(f"{t!r} is not a finite number")
         return v
     if typ in ("int", "long"):
@@ -87,7 +92,10 @@ _POSE_NAMES = frozenset(n for n, _ in _ANN_KEYS if n.startswith("pose_"))
 def _nums(texts: Sequence[str]) -> tuple[float, ...]:
     """Numbers written by :func:`_num`: floats always hold a ``.`` (or an exponent), integers never."""
     vals = tuple(map(float, texts)) if "".join(texts).count(".") == len(texts) else tuple(map(_dbl, texts))
-    total = sum(vals)
+    try:
+        total = sum(vals)
+    except OverflowError:  # an integer beyond the range of a double, summed with floats
+        raise ValueError(f"{reprlib.repr(max(vals, key=abs))} is out of the range of a double") from None
     if total - total != 0:  # some value is nan/inf (or the sum overflowed: look closer)
         for v in vals:
             if v - v != 0:
@@ -464,8 +472,12 @@ class _Reader:
         if len(d):  # structured content (yEd graphics): keep the label text
             labels = [e for e in d.iter() if isinstance(e.tag, str) and e.tag.endswith(("NodeLabel", "EdgeLabel"))]
             text = "".join(labels[0].itertext()).strip() if labels else "".join(d.itertext()).strip()
-            return text or None  # graphics without a label carry nothing for a SEC
-        text = d.text or ""
+            if not text:
+                return None  # graphics without a label carry nothing for a SEC
+            if k.type == "string":
+                return text
+        else:
+            text = d.text or ""
         try:
             return _convert(text, k.type)
         except ValueError as exc:
@@ -555,7 +567,14 @@ def _vec(d: Mapping[str, Any], prefix: str, comps: Sequence[str]) -> tuple[float
     if any(v is None for v in vals):
         missing = [f"{prefix}{c}" for c, v in zip(comps, vals) if v is None]
         raise ValueError(f"incomplete vector: {', '.join(missing)} missing")
-    return tuple(vals)  # type: ignore[arg-type]
+    return tuple(map(_number, vals))
+
+
+def _number(v: Any) -> float:
+    """A pose or trajectory number; one declared with another attr.type (string, boolean) is read as a double."""
+    if type(v) is float or type(v) is int:
+        return v
+    return _convert(v if isinstance(v, str) else str(v), "double")  # type: ignore[no-any-return]
 
 
 def _annotation_from_data(d: Mapping[str, Any], event: int, node: str | None, pair: tuple[str, str] | None,
@@ -581,8 +600,10 @@ def _annotation_from_data(d: Mapping[str, Any], event: int, node: str | None, pa
     end = _vec(d, "traj_end_", _VEC)
     if any(d.get(n) is not None for n in names) or any(v is not None for v in (vel_v, acc_v, start, end)) \
             or d.get("traj_empty"):
-        traj = Trajectory(d.get("traj_pattern"), d.get("traj_dynamic"), vel if vel_v is None else vel_v,
-                          acc if acc_v is None else acc_v, start, end)  # type: ignore[arg-type]
+        dyn = d.get("traj_dynamic")
+        traj = Trajectory(d.get("traj_pattern"), dyn if dyn is None or type(dyn) is bool else _convert(str(dyn), "boolean"),
+                          (None if vel is None else _number(vel)) if vel_v is None else vel_v,
+                          (None if acc is None else _number(acc)) if acc_v is None else acc_v, start, end)
     ann_extra = d.get("ann_extra")
     ex: dict[str, Any] = dict(extra or {})
     if ann_extra is not None:
@@ -638,6 +659,13 @@ def _relations(pres: "np.ndarray", pairs: Sequence[tuple[int, int]], touch: Sequ
     return [text[i:i + K] for i in range(0, len(text), K)]
 
 
+def _typed(value: Any, types: type | tuple[type, ...], what: str) -> Any:
+    """``value`` if None or of ``types`` (never a bool for numbers); TypeError naming the field otherwise."""
+    if value is None or (isinstance(value, types) and not isinstance(value, bool)):
+        return value
+    raise TypeError(f"{what} {reprlib.repr(value)} is not a {'string' if types is str else 'number'}")
+
+
 def _ours_to_sec(readers: Sequence[_Reader]) -> SEC:
     """Our own sheets (one file, or a folder of split sheets) back to the SEC they were written from."""
     first = readers[0]
@@ -650,8 +678,10 @@ def _ours_to_sec(readers: Sequence[_Reader]) -> SEC:
     if not isinstance(nodes_doc, list) or not isinstance(rows_doc, list):
         raise first.fail("graphml data sec_nodes/sec_rows missing or not JSON lists", None, "graphml")
     try:
-        nodes = [Node(str(n["id"]), n.get("role", "object"), n.get("label")) for n in nodes_doc]
-        rows_meta = [(str(r[0]), str(r[1]), r[2] if len(r) > 2 else None) for r in rows_doc]
+        nodes = [Node(str(n["id"]), _typed(n.get("role", "object"), str, "role"), _typed(n.get("label"), str, "label"))
+                 for n in nodes_doc]
+        rows_meta = [(str(r[0]), str(r[1]), _typed(r[2], (int, float), "confidence") if len(r) > 2 else None)
+                     for r in rows_doc]
     except (KeyError, IndexError, TypeError, AttributeError) as exc:
         raise first.fail(f"graphml data sec_nodes/sec_rows malformed: {exc!r}", None, "graphml") from None
     ids = [n.id for n in nodes]

@@ -77,9 +77,84 @@ MODES = ("relations", "events")
 #: SECs up to this size (after reduction) take the plain-Python path: numpy's per-call cost dominates there
 _SMALL_ROWS = 3
 _SMALL_COLUMNS = 16
-#: the small-SEC path's plain-Python copy of an Encoded: codes as lists, (N, T) bit masks per row, kinds, tags
-_PyCopy = tuple[list[list[int]], list[tuple[int, int]], list[int], list[float]]
 _ROLE_CLASS = {"hand": 0, "background": 2}  # object and tool: 1 (a tool takes the hand's place in kind, not role)
+
+
+class _PyCopy:
+    """The small-SEC path's plain-Python copy of an :class:`Encoded`, made once per encoding.
+
+    ``masks`` holds per row the (N, T) bit masks of its codes (first column in
+    the highest bit), ``kinds`` and ``tags`` as lists; :meth:`columns` gives,
+    for a sequence of rows, each column's (N, T) bit masks over those rows
+    (the first row in the lowest bit), cached since a small SEC has few such
+    sequences. Comparing two columns is then two XORs and a popcount.
+    """
+
+    __slots__ = ("rows", "masks", "kinds", "tags", "n", "_columns", "items")
+
+    def __init__(self, rows: list[list[int]], kinds: list[int], tags: list[float]) -> None:
+        n = len(rows[0])
+        self.rows, self.kinds, self.tags, self.n = rows, kinds, tags, n
+        self.masks = [(sum(1 << (n - 1 - k) for k, c in enumerate(row) if c == 1),
+                       sum(1 << (n - 1 - k) for k, c in enumerate(row) if c == 2)) for row in rows]
+        #: rows of at most _TABLE_COLUMNS key events: (base-3 code of the row, kind, tag), for _row_table
+        self.items = ([(sum(c * 3 ** x for x, c in enumerate(row)), kind, tag)
+                       for row, kind, tag in zip(rows, kinds, tags)] if n <= _TABLE_COLUMNS else None)
+        self._columns: dict[tuple[int, ...], list[int]] = {}
+
+    def columns(self, ri: tuple[int, ...]) -> list[int]:
+        """Per column, the codes of rows ``ri`` as one base-3 number (digit p for row ``ri[p]``)."""
+        hit = self._columns.get(ri)
+        if hit is None:
+            picked = [self.rows[i] for i in ri]
+            hit = [sum(row[x] * 3 ** p for p, row in enumerate(picked)) for x in range(self.n)]
+            self._columns[ri] = hit
+        return hit
+
+
+#: rows up to this many key events are compared with an equally long row by one look-up (3**4 x 3**4 table)
+_TABLE_COLUMNS = 4
+
+
+def _row_table(n: int) -> list[list[float]]:
+    """Similarity of every pair of equally long rows of ``n`` codes (base-3 numbers, digit x for column x),
+    as the general path computes it: the equal entries counted, times ``1 / n``."""
+    table = _ROW_TABLES.get(n)
+    if table is None:
+        digits = [[code // 3 ** x % 3 for x in range(n)] for code in range(3 ** n)]
+        inv = 1.0 / n
+        table = _ROW_TABLES[n] = [[sum(map(operator.eq, x, y)) * inv for y in digits] for x in digits]
+    return table
+
+
+_ROW_TABLES: dict[int, list[list[float]]] = {}
+
+
+def _column_table(k: int, same: int) -> list[list[float]]:
+    """Column similarities of every pair of base-3 column codes over ``k`` rows, as the general path computes
+    them: the agreeing rows counted (weight 1, or :data:`ROLE_MISMATCH` for rows whose bit is not in
+    ``same``), summed in row order, times ``1 / k``."""
+    key = (k, same, ROLE_MISMATCH)
+    table = _COLUMN_TABLES.get(key)
+    if table is None:
+        digits = [[code // 3 ** p % 3 for p in range(k)] for code in range(3 ** k)]
+        invk = 1.0 / k
+        full = (1 << k) - 1
+        if same == full:
+            table = [[sum(map(operator.eq, x, y)) * invk for y in digits] for x in digits]
+        else:
+            w = [1.0 if same >> p & 1 else ROLE_MISMATCH for p in range(k)]
+            table = [[sum(wp for wp, xp, yp in zip(w, x, y) if xp == yp) * invk for y in digits] for x in digits]
+        _COLUMN_TABLES[key] = table
+    return table
+
+
+_COLUMN_TABLES: dict[tuple[int, int, float], list[list[float]]] = {}
+
+
+#: for each (rows of one side, rows of the other) of a small pair, the assignments in itertools order
+_PERMS = {(x, y): list(itertools.permutations(range(y), x)) for x in range(1, 4) for y in range(1, 4) if x <= y}
+_RANGES = {x: tuple(range(x)) for x in range(1, 4)}
 
 
 @dataclass(frozen=True)
@@ -102,7 +177,7 @@ class Encoded:
     tags: np.ndarray = field(init=False, repr=False, compare=False)  # derived in __post_init__, never passed
     #: how rows are compared: "relations" (on the shared key-event timeline) or "events" (each row's own changes)
     mode: str = "relations"
-    #: plain-Python copies for the small-SEC path (codes as lists, (N, T) bit masks per row, kinds, tags)
+    #: plain-Python copy for the small-SEC path (codes as lists, bit masks per row and per column, kinds, tags)
     py: _PyCopy | None = field(repr=False, compare=False, default=None)
     #: events mode: each row's relations with repeats collapsed (N N T T N -> N T N), padded with 3, and lengths
     ev: np.ndarray | None = field(repr=False, compare=False, default=None)
@@ -127,10 +202,7 @@ class Encoded:
                 value.setflags(write=False)
                 object.__setattr__(self, name, value)
         elif r <= _SMALL_ROWS and n <= _SMALL_COLUMNS:
-            rows = self.codes.tolist()
-            masks = [(sum(1 << (n - 1 - k) for k, c in enumerate(row) if c == 1),
-                      sum(1 << (n - 1 - k) for k, c in enumerate(row) if c == 2)) for row in rows]
-            object.__setattr__(self, "py", (rows, masks, self.kinds.tolist(), tags.tolist()))
+            object.__setattr__(self, "py", _PyCopy(self.codes.tolist(), self.kinds.tolist(), tags.tolist()))
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -421,26 +493,8 @@ def _align_table(colsim: np.ndarray | list[list[float]], gap: float) -> list[lis
     else:
         n, m = colsim.shape
     if n * m <= 256:
-        cs = colsim if isinstance(colsim, list) else colsim.tolist()
-        prev = [-gap * j for j in range(m + 1)]
-        table = [prev]
-        for i in range(n):
-            row_c = cs[i]
-            left = -gap * (i + 1)
-            cur = [left]
-            for j in range(m):
-                best = prev[j] + row_c[j]
-                up = prev[j + 1] - gap
-                left -= gap
-                if up > best:
-                    best = up
-                if left > best:
-                    best = left
-                cur.append(best)
-                left = best
-            table.append(cur)
-            prev = cur
-        return table
+        return _align_rows(colsim if isinstance(colsim, list) else colsim.tolist(), gap,
+                           [-gap * j for j in range(m + 1)])
     ramp = gap * np.arange(m + 1)
     prev_a = -ramp
     rows = [prev_a]
@@ -452,6 +506,33 @@ def _align_table(colsim: np.ndarray | list[list[float]], gap: float) -> list[lis
         rows.append(cur_a)
         prev_a = cur_a
     return np.vstack(rows).tolist()
+
+
+def _align_rows(colsim: Sequence[Sequence[float]], gap: float, first: list[float]) -> list[list[float]]:
+    """The plain-loop Needleman-Wunsch table (``first``: its row 0, ``-gap * j``; only read, so it may be shared).
+
+    Per cell the best of the diagonal (aligned pair), up and left (a gap), in that order of preference.
+    """
+    prev = first
+    table = [prev]
+    for i, row_c in enumerate(colsim, 1):
+        left = -gap * i
+        cur = [left]
+        diag = prev[0]
+        for above, c in zip(prev[1:], row_c):
+            best = diag + c
+            up = above - gap
+            left -= gap
+            if up > best:
+                best = up
+            if left > best:
+                best = left
+            cur.append(best)
+            left = best
+            diag = above
+        table.append(cur)
+        prev = cur
+    return table
 
 
 def _traceback(table: list[list[float]], colsim: np.ndarray | list[list[float]], gap: float) -> list[tuple[int, int]]:
@@ -484,7 +565,7 @@ def _symmetric_traceback(table: list[list[float]], colsim: np.ndarray | list[lis
     """
     ab = _traceback(table, colsim, gap)
     t_table = [list(r) for r in zip(*table)]
-    t_colsim = np.asarray(colsim).T
+    t_colsim = np.asarray(colsim).T if isinstance(colsim, np.ndarray) else [list(r) for r in zip(*colsim)]
     ba = [(i, j) for j, i in _traceback(t_table, t_colsim, gap)]
     if ab == ba:
         return ab
@@ -539,82 +620,124 @@ def _temporal(a: Encoded, b: Encoded, ri: np.ndarray, ci: np.ndarray, gap: float
 
 
 def _small(a: Encoded, b: Encoded, pa: _PyCopy, pb: _PyCopy,
-           roles: bool | None) -> tuple[list[int], list[int], list[float], list[list[float]]]:
-    """The small-SEC path: the same numbers as the numpy path, computed with ints and bit masks.
+           roles: bool | None) -> tuple[tuple[int, ...], tuple[int, ...], list[float], list[Sequence[float]]]:
+    """The small-SEC path: the same numbers as the numpy path, computed with ints, bit masks and tables.
 
     ``pa`` and ``pb`` are ``a.py`` and ``b.py``, checked present by the caller.
     Returns the assignment (rows of a, rows of b), the matched row
-    similarities and the column-similarity table.
+    similarities and the column-similarity table. Every float is computed by
+    the same operations in the same order as the general path, so the results
+    are bit-identical; only the bookkeeping differs (look-up tables, bit masks,
+    the at most 3! = 6 assignments tried in itertools order with the first best
+    kept). Written as plain loops: at these sizes a comprehension's own cost is
+    more than its body's.
     """
-    rows_a, masks_a, kinds_a, tags_a = pa
-    rows_b, masks_b, kinds_b, tags_b = pb
-    ra, rb = len(rows_a), len(rows_b)
-    la, lb = len(rows_a[0]), len(rows_b[0])
+    masks_a, kinds_a, tags_a = pa.masks, pa.kinds, pa.tags
+    masks_b, kinds_b, tags_b = pb.masks, pb.kinds, pb.tags
+    ra, rb = len(masks_a), len(masks_b)
+    la, lb = pa.n, pb.n
     longer = la if la > lb else lb
     inv = 1.0 / longer
     many = ra if ra > rb else rb
     tie = 0.25 * inv / many
     shifts = abs(la - lb) + 1
-    short = la if la < lb else lb
-    keep = (1 << short) - 1
-    on = _roles_on(a, b, roles)
+    on = (a.has_hand and b.has_hand) if roles is None else bool(roles)
     scale = 0.25 * tie * inv / (shifts * many)
-    spread = tie * inv / shifts
-    sims = [[0.0] * rb for _ in range(ra)]
-    weights = [[0.0] * rb for _ in range(ra)]
-    for i in range(ra):
-        an, at = masks_a[i]
-        for j in range(rb):
-            bn, bt = masks_b[j]
-            if la == lb:
-                count = la - ((an ^ bn) | (at ^ bt)).bit_count()
-                sim = count * inv
-                w = sim
-            else:
-                best = total = 0
-                for k in range(shifts):
-                    drop = shifts - 1 - k
-                    if la < lb:
-                        c = short - ((an ^ ((bn >> drop) & keep)) | (at ^ ((bt >> drop) & keep))).bit_count()
-                    else:
-                        c = short - ((((an >> drop) & keep) ^ bn) | (((at >> drop) & keep) ^ bt)).bit_count()
-                    total += c
-                    if c > best:
-                        best = c
-                sim = best * inv
-                w = sim + total * spread
-            if on:
-                factor = 1.0 if kinds_a[i] == kinds_b[j] else ROLE_MISMATCH
-                sim = sim * factor
-                w = w * factor
-            sims[i][j] = sim
-            weights[i][j] = w + tags_a[i] * tags_b[j] * scale
-    # the optimal assignment by trying every one (at most 3! = 6)
-    best_total = -1.0
-    ri: list[int] = []
-    ci: list[int] = []
+    items_a, items_b = pa.items, pb.items
+    sims: list[list[float]] = []
+    weights: list[list[float]] = []
+    if la == lb and items_a is not None and items_b is not None:
+        # equally long short rows: a similarity is one look-up; sim (* role factor) + tag term, as below
+        rt = _ROW_TABLES.get(la) or _row_table(la)
+        for ca, ka, ta in items_a:
+            rta = rt[ca]
+            srow: list[float] = []
+            wrow: list[float] = []
+            for cb, kb, tb in items_b:
+                sim = rta[cb]
+                if on:
+                    sim = sim * (1.0 if ka == kb else ROLE_MISMATCH)
+                srow.append(sim)
+                wrow.append(sim + ta * tb * scale)
+            sims.append(srow)
+            weights.append(wrow)
+    else:
+        short = la if la < lb else lb
+        keep = (1 << short) - 1
+        spread = tie * inv / shifts
+        for i in range(ra):
+            an, at = masks_a[i]
+            ka, ta = kinds_a[i], tags_a[i]
+            srow = []
+            wrow = []
+            for j in range(rb):
+                bn, bt = masks_b[j]
+                if la == lb:
+                    sim = (la - ((an ^ bn) | (at ^ bt)).bit_count()) * inv
+                    w = sim
+                else:
+                    best = total = 0
+                    for drop in range(shifts - 1, -1, -1):
+                        if la < lb:
+                            c = short - ((an ^ ((bn >> drop) & keep)) | (at ^ ((bt >> drop) & keep))).bit_count()
+                        else:
+                            c = short - ((((an >> drop) & keep) ^ bn) | (((at >> drop) & keep) ^ bt)).bit_count()
+                        total += c
+                        if c > best:
+                            best = c
+                    sim = best * inv
+                    w = sim + total * spread
+                if on:
+                    factor = 1.0 if ka == kinds_b[j] else ROLE_MISMATCH
+                    sim = sim * factor
+                    w = w * factor
+                srow.append(sim)
+                wrow.append(w + ta * tags_b[j] * scale)
+            sims.append(srow)
+            weights.append(wrow)
+    # the optimal assignment by trying every one (at most 3! = 6), each total summed in the order sum()
+    # would; the first best in itertools order wins (max() keeps the first of equal totals)
+    ri: tuple[int, ...]
+    ci: tuple[int, ...]
     if ra <= rb:
-        for perm in itertools.permutations(range(rb), ra):
-            t = sum(weights[i][perm[i]] for i in range(ra))
-            if t > best_total:
-                best_total, ri, ci = t, list(range(ra)), list(perm)
+        perms = _PERMS[(ra, rb)]
+        if ra == 1:
+            w0 = weights[0]
+            totals = w0
+        elif ra == 2:
+            w0, w1 = weights
+            totals = [w0[x] + w1[y] for x, y in perms]
+        elif rb == 3:
+            (w00, w01, w02), (w10, w11, w12), (w20, w21, w22) = weights
+            totals = [w00 + w11 + w22, w00 + w12 + w21, w01 + w10 + w22,
+                      w01 + w12 + w20, w02 + w10 + w21, w02 + w11 + w20]  # itertools order
+        ri, ci = _RANGES[ra], perms[max(range(len(perms)), key=totals.__getitem__)]
     else:
-        for perm in itertools.permutations(range(ra), rb):
-            t = sum(weights[perm[j]][j] for j in range(rb))
+        best_total = -1.0
+        perm_best: tuple[int, ...] = ()
+        for perm in _PERMS[(rb, ra)]:
+            t = weights[perm[0]][0]
+            for j in range(1, rb):
+                t = t + weights[perm[j]][j]
             if t > best_total:
-                best_total, ri, ci = t, list(perm), list(range(rb))
-        order = sorted(range(rb), key=lambda x: ri[x])
-        ri, ci = [ri[x] for x in order], [ci[x] for x in order]
-    matched = [sims[i][j] for i, j in zip(ri, ci)]
+                best_total, perm_best = t, perm
+        order = sorted(range(rb), key=perm_best.__getitem__)
+        ri, ci = tuple(perm_best[x] for x in order), tuple(order)
+    matched = list(map(list.__getitem__, map(sims.__getitem__, ri), ci))
     k = len(ri)
-    wk = [1.0 if not on or kinds_a[i] == kinds_b[j] else ROLE_MISMATCH for i, j in zip(ri, ci)]
-    invk = 1.0 / k
-    cols_a = list(zip(*[rows_a[i] for i in ri]))  # column x of a over the corresponding rows
-    cols_b = list(zip(*[rows_b[j] for j in ci]))
-    if all(w == 1.0 for w in wk):
-        colsim = [[sum(map(operator.eq, ca, cb)) * invk for cb in cols_b] for ca in cols_a]
+    cols_a = pa._columns.get(ri) or pa.columns(ri)
+    cols_b = pb._columns.get(ci) or pb.columns(ci)
+    same = (1 << k) - 1
+    if on:
+        for p in range(k):
+            if kinds_a[ri[p]] != kinds_b[ci[p]]:
+                same ^= 1 << p
+    table = _COLUMN_TABLES.get((k, same, ROLE_MISMATCH)) or _column_table(k, same)
+    if lb == 1:
+        y = cols_b[0]
+        colsim: list[Sequence[float]] = [(table[x][y],) for x in cols_a]
     else:
-        colsim = [[sum(w for w, x, y in zip(wk, ca, cb) if x == y) * invk for cb in cols_b] for ca in cols_a]
+        colsim = list(map(operator.itemgetter(*cols_b), map(table.__getitem__, cols_a)))
     return ri, ci, matched, colsim
 
 
@@ -630,25 +753,73 @@ def _norm(x: int, y: int) -> float:
     return 2.0 * x * y / (x + y)
 
 
+def _compare_small(a: Encoded, b: Encoded, pa: _PyCopy, pb: _PyCopy, weight: float, gap: float,
+                   roles: bool | None, detail: bool) -> Similarity:
+    """:func:`_compare` for two small encodings: the same floating-point operations in the same order
+    as the general path (so bit-identical results), with the alignment and its traceback inlined."""
+    ri, ci, matched, colsim = _small(a, b, pa, pb, roles)
+    ra, rb, la, lb = len(pa.masks), len(pb.masks), pa.n, pb.n
+    spatial = min(1.0, math.fsum(matched) / (2.0 * ra * rb / (ra + rb)))  # _norm inlined, same operations
+    # _align_table's plain-loop branch (la * lb <= 16 * 16), its first row cached
+    prev = _FIRST_ROWS.get((gap, lb))
+    if prev is None:
+        prev = _FIRST_ROWS[(gap, lb)] = [-gap * j for j in range(lb + 1)]
+    table = _align_rows(colsim, gap, prev)
+    temporal = max(0.0, min(1.0, table[-1][-1] / (2.0 * la * lb / (la + lb))))
+    spatial, temporal = _round12(spatial), _round12(temporal)
+    combined = _round12(weight * spatial + (1.0 - weight) * temporal)
+    if not detail:
+        return _similarity(spatial, temporal, combined, (), (), ())
+    rows_a, rows_b = a.rows, b.rows
+    if len(ri) == 1:
+        row_map: tuple[tuple[int, int], ...] = ((rows_a[ri[0]], rows_b[ci[0]]),)
+        row_scores: tuple[float, ...] = (matched[0],)
+    else:
+        xs, ys, row_scores = zip(*sorted(zip(map(rows_a.__getitem__, ri), map(rows_b.__getitem__, ci), matched)))
+        row_map = tuple(zip(xs, ys))
+    cols_a, cols_b = a.columns, b.columns
+    cols = [(cols_a[i], cols_b[j]) for i, j in _symmetric_traceback(table, colsim, gap, a, b)]
+    return _similarity(spatial, temporal, combined, row_map, row_scores, tuple(cols))
+
+
+#: first rows of the alignment table per (gap, columns): only ever read
+_FIRST_ROWS: dict[tuple[float, int], list[float]] = {}
+#: round(x, 12) of recently seen values: the scores of small SECs are few distinct rationals
+_ROUNDED: dict[float, float] = {}
+
+
+def _round12(x: float) -> float:
+    """``round(x, 12)``, memoised (zero is never stored, so -0.0 keeps its sign as round would)."""
+    r = _ROUNDED.get(x)
+    if r is None:
+        r = round(x, 12)
+        if x and len(_ROUNDED) < 65536:
+            _ROUNDED[x] = r
+    return r
+
+
+def _similarity(spatial: float, temporal: float, combined: float, row_map: tuple[tuple[int, int], ...],
+                row_scores: tuple[float, ...], column_map: tuple[tuple[int, int], ...]) -> Similarity:
+    """A :class:`Similarity` without the frozen dataclass's per-field ``object.__setattr__`` (a hot path)."""
+    out = object.__new__(Similarity)
+    out.__dict__.update(spatial=spatial, temporal=temporal, similarity=combined, row_map=row_map,
+                        row_scores=row_scores, column_map=column_map)
+    return out
+
+
 def _compare(a: Encoded, b: Encoded, weight: float, gap: float, roles: bool | None,
              detail: bool = True) -> Similarity:
+    pa, pb = a.py, b.py
+    if pa is not None and pb is not None:
+        return _compare_small(a, b, pa, pb, weight, gap, roles, detail)
     _check_size(a, b)
-    ra, la = a.codes.shape
-    rb, lb = b.codes.shape
-    if a.py is not None and b.py is not None:
-        ri_l, ci_l, matched, colsim = _small(a, b, a.py, b.py, roles)
-        spatial = min(1.0, math.fsum(matched) / _norm(ra, rb))
-        table = _align_table(colsim, gap)
-        temporal = min(1.0, max(0.0, table[-1][-1] / _norm(la, lb)))
-        cols = _symmetric_traceback(table, colsim, gap, a, b) if detail else []
-        ri, ci = ri_l, ci_l
-    else:
-        sims, weights = _row_similarities(a, b, roles)
-        ri_a, ci_a = linear_sum_assignment(weights, maximize=True)
-        matched = sims[ri_a, ci_a].tolist()
-        spatial = min(1.0, math.fsum(matched) / _norm(*sims.shape))
-        temporal, cols = _temporal(a, b, ri_a, ci_a, gap, _roles_on(a, b, roles), detail)
-        ri, ci = ri_a.tolist(), ci_a.tolist()
+    sims, weights = _row_similarities(a, b, roles)
+    ri_a, ci_a = linear_sum_assignment(weights, maximize=True)
+    matched = sims[ri_a, ci_a].tolist()
+    spatial = min(1.0, math.fsum(matched) / _norm(*sims.shape))
+    temporal, cols = _temporal(a, b, ri_a, ci_a, gap, _roles_on(a, b, roles), detail)
+    ri: Sequence[int] = ri_a.tolist()
+    ci: Sequence[int] = ci_a.tolist()
     # rounded so that tiny float differences between the two directions cannot show
     spatial, temporal = round(spatial, 12), round(temporal, 12)
     combined = round(weight * spatial + (1.0 - weight) * temporal, 12)
@@ -718,8 +889,17 @@ def similarity(a: SEC, b: SEC, *, weight: float = 0.5, gap: float = GAP_PENALTY,
     relations with repeats collapsed (its changes, as the derivative rows of
     Aksoy et al.), which tolerates the extra key events of noisy recordings.
     """
-    _check_weight(weight)
-    return _compare(encode(a, mode=mode), encode(b, mode=mode), weight, gap, roles)
+    if not 0.0 <= weight <= 1.0:
+        _check_weight(weight)
+    # encode()'s cache look-up inlined: this is the per-pair hot path
+    hit = _CACHE.get((id(a), True, mode))
+    ea = hit[1] if hit is not None and hit[0] is a else encode(a, True, mode)
+    hit = _CACHE.get((id(b), True, mode))
+    eb = hit[1] if hit is not None and hit[0] is b else encode(b, True, mode)
+    pa, pb = ea.py, eb.py
+    if pa is not None and pb is not None:
+        return _compare_small(ea, eb, pa, pb, weight, gap, roles, True)
+    return _compare(ea, eb, weight, gap, roles)
 
 
 def similarity_score(a: SEC, b: SEC, *, weight: float = 0.5, gap: float = GAP_PENALTY, roles: bool | None = None,
