@@ -637,7 +637,10 @@ def _check_literal(t: Literal, text: str, file: str | None) -> None:
     """An ill-typed literal or a non-finite number is an error with the line."""
     bad = bool(getattr(t, "ill_typed", False))
     if not bad and t.datatype in (XSD.double, XSD.float, XSD.decimal):
-        bad = not math.isfinite(float(t.toPython()))
+        try:
+            bad = not math.isfinite(float(t.toPython()))
+        except (OverflowError, TypeError, ValueError):  # an integer beyond a double's range, say
+            bad = True
     if bad:
         dt = str(t.datatype).replace(str(XSD), "xsd:")
         raise ReadError(f"{str(t)[:40]!r} is not a valid (finite) {dt}", Location(file=file, line=_line_of(text, f'"{t}"')),

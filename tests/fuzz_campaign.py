@@ -526,6 +526,7 @@ def seed_corpus(rng: Rng | None = None) -> list[Mutant]:
     """The seeds: test data in every format plus generated documents written by every writer."""
     import sec_format as sf
     from sec_format.converters import registry
+    from sec_format.errors import WriteError
 
     rng = rng or random.Random(0)
     seeds: list[Mutant] = []
@@ -554,7 +555,7 @@ def seed_corpus(rng: Rng | None = None) -> list[Mutant]:
                 path = Path(d) / FORMATS[fmt]
                 try:
                     registry.write(sec, path, fmt)
-                except ValueError:
+                except (ValueError, WriteError):
                     continue  # the text table cannot hold every id
                 seeds.append(Mutant(fmt, {FORMATS[fmt]: _canonical(fmt, path.read_bytes())}, f"generated-{i}.{fmt}"))
     return seeds
