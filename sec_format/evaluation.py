@@ -139,7 +139,9 @@ def run_fold(train: Sequence[Item], test: Sequence[Item], params: EvalParams = E
     k_in = min(params.inner_folds, min(Counter(labels).values()))
     table: list[tuple[str, dict[str, Evidence]]] = []
     if k_in >= 2:
-        rng = random.Random(f"inner-{params.seed}-{len(train)}-{train[0][0] if train else ''}")
+        # seeded by the fold's content, not by how its paths are spelled (../data and /abs/data split alike)
+        first = os.path.basename(os.path.normpath(train[0][0])) if train else ""
+        rng = random.Random(f"inner-{params.seed}-{len(train)}-{first}")
         for part in _stratified(labels, k_in, rng):
             inside = set(part)
             inner_train = [it for j, it in enumerate(train) if j not in inside]

@@ -326,3 +326,13 @@ def test_malformed_model_records_are_clear_errors(runner: CliRunner, tmp_path: P
     r = runner.invoke(cli, ["classify", "--models", str(path), str(SMALL / "HIDING_SECs" / "Hiding_02")])
     assert r.exit_code == 1, r.output
     assert "bad.json" in r.stderr and "model-file" in r.stderr and "internal error" not in r.output
+
+
+def test_evaluation_does_not_depend_on_how_the_paths_are_spelled(maniac_dir: Path) -> None:
+    """The inner cross-validation is seeded by the data, not by its path prefix (../x and /abs/x alike):
+    on the real recordings the two spellings used to choose other weights and differ by a point."""
+    items = [(str(p), lab, s) for lab, p, s in read_maniac_dataset(maniac_dir)]
+    other = [(str(Path(p).resolve().parent / ".." / Path(p).parent.name / Path(p).name), lab, s) for p, lab, s in items]
+    runs = [sf.evaluate(x, folds=5, repeats=2, workers=2).to_dict() for x in (items, other)]
+    acc = [{k: v["accuracy"] for k, v in r["methods"].items()} for r in runs]
+    assert acc[0] == acc[1] and runs[0]["weights_chosen"] == runs[1]["weights_chosen"]
