@@ -144,7 +144,8 @@ def ns_stamp(ns: int) -> dict[str, int]:
 
 
 def _number(v: Any) -> bool:
-    return (type(v) is float and math.isfinite(v)) or type(v) is int
+    """A finite JSON number a double can hold (JSON allows integers of any length; 10**400 is not one)."""
+    return (type(v) is float and math.isfinite(v)) or (type(v) is int and -2 ** 1023 < v < 2 ** 1023)
 
 
 def vector3(v: Any, what: str) -> tuple[float, float, float]:

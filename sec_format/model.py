@@ -286,8 +286,18 @@ def _id_diagnostics(nodes: Sequence[Node]) -> list[Diagnostic]:
     return out
 
 
+#: integers a double cannot hold (JSON allows 10**400; no float-based writer or reader does)
+_DOUBLE_LIMIT = 2 ** 1024
+
+
+def _shown(v: Any) -> str:
+    """A number for a message: an integer beyond a double by its length, not its 400 digits."""
+    return f"an integer of {len(str(abs(v)))} digits" if type(v) is int else repr(v)
+
+
 def _bad_number(v: Any) -> bool:
-    return type(v) is float and v - v != 0
+    t = type(v)
+    return (t is float and v - v != 0) or (t is int and not -_DOUBLE_LIMIT < v < _DOUBLE_LIMIT)
 
 
 def _free_form(value: Any, path: tuple[str | int, ...], out: list[Diagnostic], what: str) -> None:
@@ -299,9 +309,9 @@ def _free_form(value: Any, path: tuple[str | int, ...], out: list[Diagnostic], w
     while stack and len(out) < 100:
         v, p = stack.pop()
         t = type(v)
-        if t is float:
-            if v - v != 0:
-                out.append(Diagnostic("non-finite", f"{what} holds the number {v!r}, which JSON cannot hold",
+        if t is float or t is int:
+            if _bad_number(v):
+                out.append(Diagnostic("non-finite", f"{what} holds the number {_shown(v)}, which a double cannot hold",
                                       Severity.ERROR, Location(path=p)))
         elif t is str:
             if _SURROGATE.search(v):
@@ -331,14 +341,14 @@ def _value_diagnostics(rows: Sequence[Row], events: Sequence[Event] | None, anno
     if _bad_total(list(filter(set_, map(_THIRD, rows)))):
         for i, r in enumerate(rows):
             if _bad_number(r[2]):
-                out.append(Diagnostic("non-finite", f"row {r.pair[0]}-{r.pair[1]} has confidence {r[2]!r}",
+                out.append(Diagnostic("non-finite", f"row {r.pair[0]}-{r.pair[1]} has confidence {_shown(r[2])}",
                                       Severity.ERROR, Location(pair=r.pair, path=("rows", i, "confidence"))))
     events = events or ()
     if _bad_total(list(filter(set_, map(_FIRST, events)))) or _bad_total(list(filter(set_, map(_THIRD, events)))):
         for k, e in enumerate(events):
             for name, v in (("time", e.time), ("confidence", e.confidence)):
                 if _bad_number(v):
-                    out.append(Diagnostic("non-finite", f"key event {k} has {name} {v!r}, which JSON cannot hold",
+                    out.append(Diagnostic("non-finite", f"key event {k} has {name} {_shown(v)}, which a double cannot hold",
                                           Severity.ERROR, Location(event=k, path=("events", k, name))))
     if any(map(_FOURTH, events)):
         for k, e in enumerate(events):
@@ -375,6 +385,8 @@ def _bad_total(values: Sequence[Any]) -> bool:
         total = sum(values)
     except TypeError:
         return True
+    if type(total) is int:
+        return not -_DOUBLE_LIMIT < total < _DOUBLE_LIMIT
     return total - total != 0
 
 

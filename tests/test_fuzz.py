@@ -10,6 +10,8 @@ from __future__ import annotations
 import gzip
 import json
 import random
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -132,6 +134,21 @@ def test_known_failures_name_their_points() -> None:
 
 
 # --------------------------------------------------------------- found by the campaign, fixed here
+def test_numbers_beyond_a_double_are_refused_where_they_are(tmp_path: Path) -> None:
+    """A 400-digit integer: in a document a non-finite error with its path (no writer could write it back),
+    in an MCAP transform a bad message naming the record, never an OverflowError."""
+    doc = {"format": "sec", "version": "1.0", "id": "x", "nodes": [{"id": "H", "role": "hand"},
+           {"id": "o", "role": "object"}], "events": [{"time": 10 ** 400}, {"time": 2}, {"time": 3}],
+           "rows": [{"pair": ["H", "o"], "relations": "NTN"}], "meta": {"k": -(10 ** 400)}}
+    bad = tmp_path / "big.json"
+    bad.write_text(json.dumps(doc))
+    for path, code, words in ((bad, 1, "which a double cannot hold [non-finite]"),
+                              (HERE / "data" / "fuzz" / "fixed" / "huge-int-quaternion.mcap", 2, "[bad-message]")):
+        proc = subprocess.run([sys.executable, "-m", "sec_format.cli", "validate", str(path)], capture_output=True,
+                              text=True, cwd=HERE.parent)
+        assert proc.returncode == code and words in proc.stderr and "internal" not in proc.stderr, proc.stderr
+
+
 def test_graphml_number_beyond_a_double_is_a_clear_error(tmp_path: Path) -> None:
     """A 400-digit integer in a pose is a bad-value error at its line, not an OverflowError."""
     from sec_format.converters.graphml import read_graphml
