@@ -257,21 +257,20 @@ def compare_query_engines(data: Iterable[Any] = ()) -> dict[str, tuple[int, int]
     import rdflib
 
     data = list(data)
-    g = rdflib.Dataset()  # the corpus queries name graphs (GRAPH ?doc): rdflib answers those only on a dataset
-    for t in O.graph():
-        g.add(t)
-    for item in data:
-        if isinstance(item, (str, bytes)):
-            g.parse(data=item, format="turtle")
-        else:
-            for t in item:
-                g.add(t)
     differ = {}
-    for name, sparql in O.named_queries().items():
-        with warnings.catch_warnings():  # rdflib's own engine calls its deprecated Dataset accessors
-            warnings.simplefilter("ignore", DeprecationWarning)
-            b = _rows_rdflib(g, sparql)
-        a = _rows_oxigraph(sparql, data)
-        if a != b:
-            differ[name] = (sum(a.values()), sum(b.values()))
+    with warnings.catch_warnings():  # rdflib's Dataset calls its own deprecated accessors
+        warnings.simplefilter("ignore", DeprecationWarning)
+        g = rdflib.Dataset()  # the corpus queries name graphs (GRAPH ?doc): rdflib answers those only on a dataset
+        for t in O.graph():
+            g.add(t)
+        for item in data:
+            if isinstance(item, (str, bytes)):
+                g.parse(data=item, format="turtle")
+            else:
+                for t in item:
+                    g.add(t)
+        for name, sparql in O.named_queries().items():
+            a, b = _rows_oxigraph(sparql, data), _rows_rdflib(g, sparql)
+            if a != b:
+                differ[name] = (sum(a.values()), sum(b.values()))
     return differ
