@@ -94,10 +94,9 @@ def detect(path: str | os.PathLike[str], *, for_writing: bool = False) -> Format
     if os.fspath(path) == "-":
         if for_writing:
             return get_format("json")
-        from ..document import MAX_BYTES
         from ..stdin import read_stdin, sniff_format
 
-        return get_format(sniff_format(read_stdin(MAX_BYTES)))
+        return get_format(sniff_format(read_stdin()))
     p = Path(path)
     if not for_writing and not p.exists():
         raise ReadError("no such file or folder", Location(file=str(p)), "unreadable")
@@ -131,10 +130,9 @@ def read(path: str | os.PathLike[str], format: str | None = None, **options: Any
     opts = {**fmt.options, **check_options(options, fmt.reader_options, f"{fmt.name} reader")}
     reader = fmt.load("reader")
     if os.fspath(path) == "-":
-        from ..document import MAX_BYTES
         from ..stdin import as_file, read_stdin
 
-        with as_file(read_stdin(MAX_BYTES), fmt.extensions[0] if fmt.extensions else "") as tmp:
+        with as_file(read_stdin(), fmt.extensions[0] if fmt.extensions else "") as tmp:
             try:
                 return _guarded_read(reader, tmp, opts)
             except SecError as exc:

@@ -16,7 +16,7 @@ from typing import IO, Any, Mapping
 
 from .atomic import atomic_file, atomic_write  # the one mechanism every writer uses (re-exported here)
 from .errors import Diagnostic, InvalidSEC, Location, ReadError, Severity
-from .limits import DEFAULT_MAX_BYTES, max_bytes as _max_bytes
+from .limits import DEFAULT_MAX_BYTES, check_size, max_bytes as _max_bytes
 from .model import _NO_EXTRA, SEC, Annotation, Event, Node, Pose, Row, Trajectory, _annotation_diagnostics, _structure_diagnostics, _value_diagnostics
 from .relations import only_letters, parse_relations
 
@@ -36,7 +36,8 @@ __all__ = [
 ]
 
 FORMAT_VERSION = "1.0"
-#: Largest input read by default (bytes); larger files are refused rather than exhausting memory.
+#: Largest input read by default (bytes), as set when this module was imported; the readers themselves
+#: ask :func:`sec_format.limits.max_bytes` at call time.
 MAX_BYTES = int(os.environ.get("SEC_MAX_BYTES", DEFAULT_MAX_BYTES))
 
 _TOP_KEYS = ("format", "version", "id", "label", "nodes", "events", "rows", "annotations", "manipulation", "meta")
@@ -138,9 +139,7 @@ def read_text_file(path: str | os.PathLike[str], max_bytes: int | None = None) -
         raise ReadError("no such file", Location(file=name), "unreadable") from None
     except OSError as exc:
         raise ReadError(f"cannot read: {exc.strerror or exc}", Location(file=name), "unreadable") from None
-    if len(data) > limit:
-        raise ReadError(f"file is larger than the limit of {limit} bytes (set SEC_MAX_BYTES to raise it)",
-                        Location(file=name), "too-large")
+    check_size(len(data), name, limit)
     return decode_text(data, name)
 
 

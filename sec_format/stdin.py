@@ -26,8 +26,13 @@ def is_stdin(path: str | os.PathLike[str]) -> bool:
     return os.fspath(path) == STDIN
 
 
-def read_stdin(limit: int) -> bytes:
-    """All of standard input (read once, then remembered), refusing more than ``limit`` bytes."""
+def read_stdin(limit: int | None = None) -> bytes:
+    """All of standard input (read once, then remembered), refusing more than ``limit`` bytes
+    (default: ``SEC_MAX_BYTES`` as set now, :func:`sec_format.limits.max_bytes`)."""
+    if limit is None:
+        from .limits import max_bytes
+
+        limit = max_bytes()
     if not _cache:
         stream = getattr(sys.stdin, "buffer", None)
         if stream is None:  # pragma: no cover - stdin closed or replaced by text

@@ -85,7 +85,7 @@ def claimed_class(name: str | None) -> str | None:
 
 
 class _Triples(list):  # type: ignore[type-arg]
-    """What :func:`sec_to_graph` needs of a graph (``add``, ``bind``), collecting the triples in a list.
+    """What :func:`~sec_format.converters.rdf.to_graph` needs of a graph (``add``, ``bind``), collecting the triples in a list.
 
     Building an ``rdflib.Graph`` (indexes, events) and serialising it costs
     about three times more than the mapping itself; the mapping stays the converter's.
@@ -116,10 +116,10 @@ def _nt(term: Any) -> str:
 
 def document_nquads(sec: Any, source: str, label: str | None = None) -> tuple[str, bytes, int]:
     """The document as N-Quads in its own named graph: (graph IRI, data, number of quads)."""
-    from .converters.rdf import sec_to_graph
+    from .converters.rdf import to_graph
 
     graph = graph_iri(source)
-    triples = cast(list, sec_to_graph(sec, cast(Any, _Triples()), base=graph))
+    triples = cast(list, to_graph(sec, cast(Any, _Triples()), base=graph))
     tail = f" <{graph}> .\n"
     lines = [f"{_nt(s)} {_nt(p)} {_nt(o)}{tail}" for s, p, o in triples]
     chain = f"<{graph}>"

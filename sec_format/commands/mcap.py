@@ -95,11 +95,10 @@ def extract(logs: tuple[str, ...], output: str | None, out_format: str | None, t
     try:
         if log == "-":  # a raw log on standard input: the reader needs a file it can seek in
             from ..converters.registry import renamed_file
-            from ..document import MAX_BYTES
             from ..errors import SecError
             from ..stdin import as_file, read_stdin
 
-            with as_file(read_stdin(MAX_BYTES), ".mcap") as tmp:
+            with as_file(read_stdin(), ".mcap") as tmp:
                 try:
                     sec = run(str(tmp), topic=topic, hand=hand, background=background, min_duration=min_duration,
                               tolerance=tolerance, recover=recover, progress=progress, geometry=shapes,
