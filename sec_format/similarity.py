@@ -535,7 +535,7 @@ def _align_rows(colsim: Sequence[Sequence[float]], gap: float, first: list[float
     return table
 
 
-def _traceback(table: list[list[float]], colsim: np.ndarray | list[list[float]], gap: float) -> list[tuple[int, int]]:
+def _traceback(table: list[list[float]], colsim: np.ndarray | Sequence[Sequence[float]], gap: float) -> list[tuple[int, int]]:
     """The aligned column pairs of an optimal alignment in ``table``."""
     i, j = len(table) - 1, len(table[0]) - 1
     pairs: list[tuple[int, int]] = []
@@ -553,7 +553,7 @@ def _traceback(table: list[list[float]], colsim: np.ndarray | list[list[float]],
     return pairs
 
 
-def _symmetric_traceback(table: list[list[float]], colsim: np.ndarray | list[list[float]], gap: float,
+def _symmetric_traceback(table: list[list[float]], colsim: np.ndarray | Sequence[Sequence[float]], gap: float,
                          a: Encoded | None = None, b: Encoded | None = None) -> list[tuple[int, int]]:
     """An optimal alignment that does not depend on the order of the two SECs (issue 10 point 29).
 
