@@ -39,6 +39,7 @@ from typing import TYPE_CHECKING, Any, Iterable, Mapping, Sequence
 from .cleaning import (BODY_LABELS, body_as_hand, denoise, is_vision_derived, main_hand, merge_hands,  # noqa: F401
                        prepare)
 from .model import SEC, Annotation
+from .roles import ToolUse, tool_uses
 
 if TYPE_CHECKING:
     from .ontology import Prototype
@@ -180,12 +181,40 @@ def _arrows(rel: str) -> str:
     return "→".join(out)
 
 
+def _stays_on(x: str, sec: SEC, pres: Mapping[str, str], start: int, candidates: Iterable[str]) -> str | None:
+    """The object among ``candidates``, there before ``x`` appears, that ``x`` touches at every key event at
+    which both are present from its appearance to the end; None if there is none.
+
+    Such a new node is either a line drawn on that object (the ontology's Draw: the new node stays on the
+    surface, unlike the pieces of a destroy, which come apart: row ``1-2: A A N N`` of the fundamental
+    Destroy and Break graphs) or the same object seen as two segments (the binding problem, paper section
+    II-A: whether two touching entities are one node or two rests on the observer).
+    """
+    p = pres[x]
+    at = p.find("1", start)
+    for y in candidates:
+        if y == x or "1" not in pres[y][start:at] or not sec.has_row(x, y):
+            continue
+        rel = sec.row(x, y)
+        both = [rel[k] for k in range(at, len(p)) if rel[k] != "A"]
+        if both and all(c == "T" for c in both):
+            return y
+    return None
+
+
 def decide(sec: SEC, hand: str | None = None) -> Decision:
     """The exact goal-category decision on one primitive of ``hand`` (the main hand by default).
 
     Works on whole rows; nodes of other hands, background rows and rows that
     never change do not decide. Returns a Decision whose ``goal_category`` is
     None when there is no hand or the hand touches nothing.
+
+    The graph decides first (what changes, Table I): a node appears (Destroy or
+    Break), disappears (Hide), an edge between objects forms (Construct) or
+    breaks (Take-down). A new node that stays on an object the hand acts on
+    (:func:`_stays_on`: a drawn line, or that object seen as two segments)
+    decides Destroy only when nothing else changes. When nothing changes, the
+    hand's use of a tool decides (:func:`_tool_decision`).
     """
     hand = hand or main_hand(sec)
     if hand is None:
@@ -200,8 +229,13 @@ def decide(sec: SEC, hand: str | None = None) -> Decision:
     at_first = [x for x, rel in hand_rows.items() if rel[first] == "T"]
     touched = max(at_first, key=lambda x: (hand_rows[x].count("T"), -at_first.index(x)))
     handled = {x for x, rel in hand_rows.items() if "T" in rel}
-    # a primary tool in the hand takes the hand's place (SPEC 2): what it touches while held counts as touched
-    tools = {x for x in _tool_ids(sec) if x in handled}
+    uses = tool_uses(sec, hand)
+    # a primary tool in the hand takes the hand's place (SPEC 2): what it touches while held counts as touched.
+    # A tool by its label that the hand never uses as one (grasp goal 1) but puts somewhere or lifts off
+    # something is the object moved (grasp goals 3 and 2): its edges decide like any object's
+    used = {u.tool for u in uses}
+    tools = {x for x in _tool_ids(sec) if x in handled
+             and (x in used or not any(r.changes for r in sec.rows if x in r.pair and not set(r.pair) & hands))}
     reach: set[str] = set()
     for r in sec.rows:
         for t in tools:
@@ -210,6 +244,19 @@ def decide(sec: SEC, hand: str | None = None) -> Decision:
                 held = hand_rows[t]
                 if y not in hands and any(c == "T" and held[k] == "T" for k, c in enumerate(r.relations)):
                     reach.add(y)
+    # a tool found by its use (no label) reaches what it touches while held from its first use on: a node that
+    # appears then, touching it, is a piece of what it works on (in the fundamental Destroy graph the pieces
+    # appear after the touch; a node uncovered before the held object touches anything is not one)
+    since = {}
+    for u in uses:
+        since[u.tool] = min(since.get(u.tool, u.start), u.start)
+    for r in sec.rows:
+        for t, k0 in since.items():
+            if t in r.pair and t not in tools:
+                y = r.pair[1] if r.pair[0] == t else r.pair[0]
+                if y not in hands and any(c == "T" and hand_rows[t][k] == "T" for k, c in enumerate(r.relations)
+                                          if k >= k0):
+                    reach.add(y)
     pres = sec.presence()
     objects = [x.id for x in sec.nodes if x.id not in hands and x.id not in background]
     # the scene starts when the hand is in view; the manipulation runs from the hand's first touch to its
@@ -217,12 +264,17 @@ def decide(sec: SEC, hand: str | None = None) -> Decision:
     # made or uncovered by it
     start = max(pres[hand].find("1"), 0) if hand in pres else 0
     last = max((rel.rfind("T") for rel in hand_rows.values()), default=first)
+    acted_on = [x for x in objects if x in handled or x in reach]
     appear = tuple(x for x in objects if pres[x][start] == "0" and pres[x][-1] == "1"
                    and first <= pres[x].find("1", start) <= last + 1)
     # hidden: a node the hand never touches disappears once the manipulation has begun (under or into what
     # the hand moves); a segment the hand held, or one lost before the hand touched anything, hides nothing
     vanish = tuple(x for x in objects if pres[x][start] == "1" and pres[x][-1] == "0" and x not in handled
                    and first <= pres[x].rfind("1") <= last)
+    # a new node that stays on an object the hand acts on is ambiguous (a drawn line, or that object in two
+    # segments): it decides Destroy only when nothing else changes
+    lines = {x: y for x in appear if (y := _stays_on(x, sec, pres, start, acted_on)) is not None}
+    appear = tuple(x for x in appear if x not in lines)
     pieces = tuple(x for x in appear if (x in handled or x in reach))
     formed: list[str] = []
     broken: list[str] = []
@@ -255,6 +307,15 @@ def decide(sec: SEC, hand: str | None = None) -> Decision:
     for r in sec.rows:
         if r.changes:
             reasons.append(f"row {r.pair[0]}-{r.pair[1]}: {_arrows(r.relations)}")
+    if lines:
+        on = "; ".join(f"{x} on {y}" for x, y in sorted(lines.items()))
+        if kinds:
+            reasons.append(f"new nodes that stay on what the hand acts on ({on}) may be segments of it: "
+                           "they yield to the other evidence")
+        else:
+            evidence["Destroy"] = tuple(f"node {x} appears on {y} and stays on it (a drawn line, Draw; or {y} seen "
+                                        f"as two segments)" for x, y in sorted(lines.items()))
+            kinds = ["Destroy"]
     if not kinds and unrelated:
         # edges changed only between objects the hand never touched: weak evidence, lower confidence
         formed_u = [p for p in unrelated if sec.row(*p.split("-", 1))[-1] == "T"]
@@ -266,18 +327,13 @@ def decide(sec: SEC, hand: str | None = None) -> Decision:
         score = 0.5
     else:
         score = 1.0
-    if not kinds and reach:
-        # no change of the graph, but the hand uses a primary tool on an object: the ontology's typical
-        # instantiations of that tool (Table III) name the goal category when they agree on one
-        for t in sorted(tools):
-            named = _tool_goal(sec.node(t).label)
-            if named is not None:
-                goal_t, insts = named
-                reasons.append(f"no node appears or disappears and no edge forms or breaks, but the hand uses {t} "
-                               f"({sec.node(t).label}), the typical tool of {', '.join(insts)}: {goal_t}")
-                evidence[goal_t] = (f"tool {t} is the typical tool of {', '.join(insts)}",)
-                return Decision(goal_t, 0.75 * score, tuple(reasons), touched, {k: v for k, v in evidence.items() if v})
     if not kinds:
+        found = _tool_decision(sec, uses, tools if reach else set())
+        if found is not None:
+            goal_t, factor, why, ev = found
+            reasons.append(why)
+            evidence[goal_t] = ev
+            return Decision(goal_t, factor * score, tuple(reasons), touched, {k: v for k, v in evidence.items() if v})
         reasons.append("no node appears or disappears and no edge between objects forms or breaks: Rearrange")
         return Decision("Rearrange", score, tuple(reasons), touched, {k: v for k, v in evidence.items() if v})
     goal = kinds[0]
@@ -288,6 +344,67 @@ def decide(sec: SEC, hand: str | None = None) -> Decision:
     else:
         reasons.append(f"{'; '.join(evidence[goal])}: {goal}")
     return Decision(goal, score, tuple(reasons), touched, {k: v for k, v in evidence.items() if v})
+
+
+def _tool_decision(sec: SEC, uses: Sequence[ToolUse], tools: set[str]
+                   ) -> tuple[str, float, str, tuple[str, ...]] | None:
+    """The goal category of a primitive whose graph shows no change, from how the hand uses a tool:
+    (goal, confidence factor, reason, evidence), or None (Rearrange: the hand only touched and withdrew).
+
+    In the order of the evidence's strength:
+
+    1. the tool works on something in a container (:attr:`ToolUse.container`: the target touches a third
+       object throughout and the tool touches that one too): the ontology's instantiations that require a
+       container (stir, scoop: ``sec:requiresContainer``) name the goal category, whatever the tool's label
+       (a knife stirring is stirring);
+    2. a primary tool named by its label (Table III): the goal category its typical instantiations agree on
+       (cleaver: Chop, Destroy; spoon: Stir, Scoop, Rearrange);
+    3. the hand holds the object the tool works on (:attr:`ToolUse.held`: one hand holds it in place, the
+       other brings the tool to it and takes it away): Destroy. Rearranging changes the touched object's
+       place (the ontology's definition of goal category r; push, pull, lever, hit move what they touch) or
+       stirs a substance in a container (1.); an object held in place that a tool is brought to and taken
+       away from, with no container, is worked on: the destroying tools of Table III (knife, saw, axe,
+       cleaver, scraper, press) are used so. The pieces would decide (a node appears), but vision systems
+       rarely segment them; this reading is weaker than a graph change and scored lower. Hit on a held
+       object (a hammer on a held nail) would read as Destroy here: a known limit.
+    """
+    for u in uses:
+        if u.container is not None:
+            named = _container_goal()
+            if named is not None:
+                goal, insts = named
+                return (goal, 0.75, f"no node appears or disappears and no edge forms or breaks, but the hand uses "
+                        f"{u.tool} on {u.target} inside {u.container} (a substance in a container, as "
+                        f"{', '.join(insts)} need): {goal}",
+                        (f"tool {u.tool} works on {u.target} in the container {u.container}",))
+    for t in sorted(tools):
+        named = _tool_goal(sec.node(t).label)
+        if named is not None:
+            goal, insts = named
+            return (goal, 0.75, f"no node appears or disappears and no edge forms or breaks, but the hand uses {t} "
+                    f"({sec.node(t).label}), the typical tool of {', '.join(insts)}: {goal}",
+                    (f"tool {t} is the typical tool of {', '.join(insts)}",))
+    for u in uses:
+        if u.held:
+            return ("Destroy", 0.5, f"no node appears or disappears and no edge forms or breaks, but the hand holds "
+                    f"{u.target} while it brings {u.tool} to it and takes it away (key events {u.start}-{u.stop}), "
+                    f"in no container: a tool working on a held object: Destroy",
+                    (f"{u.tool} is used on {u.target}, which the hand holds",))
+    return None
+
+
+@lru_cache(maxsize=1)
+def _container_goal() -> tuple[str, tuple[str, ...]] | None:
+    """The goal category of the ontology's instantiations that require a container (Stir, Scoop: Rearrange),
+    and their names, when they agree on one; None without the ontology."""
+    try:
+        insts = [i for i in _onto().instantiations() if i.requires_container]
+    except (ImportError, OSError, ValueError, KeyError):
+        return None
+    goals = {i.goal_category for i in insts}
+    if len(goals) != 1:
+        return None
+    return str(goals.pop()), tuple(i.name for i in insts)
 
 
 # ----------------------------------------------------------------- ontology and prototypes
@@ -512,6 +629,12 @@ def _narrow_by_annotations(seg: SEC, hand: str | None, cands: tuple[str, ...]) -
 
 def _classify_segment(seg: SEC, hand: str | None, span: tuple[int, int] | None,
                       prototypes: bool = True) -> Classification:
+    return _classify_segment_decided(seg, hand, span, prototypes)[0]
+
+
+def _classify_segment_decided(seg: SEC, hand: str | None, span: tuple[int, int] | None,
+                              prototypes: bool = True) -> tuple[Classification, Decision]:
+    """The classification of one primitive and the exact decision it rests on."""
     exact = decide(seg, hand)
     ex = MethodResult("exact", exact.goal_category, exact.score, exact.goal_category is not None,
                       exact.reasons[-1] if exact.reasons else "")
@@ -529,7 +652,7 @@ def _classify_segment(seg: SEC, hand: str | None, span: tuple[int, int] | None,
         explanation.append(f"prototypes: {proto.detail} ({proto.score:.0%}, {proto.goal_category}; {verdict})")
     if goal is None:
         return Classification(None, None, (), proto.score if proto else 0.0, tuple(explanation), methods,
-                              hand=hand, span=span)
+                              hand=hand, span=span), exact
     if proto is not None and proto.scores:
         typical = proto.scores.get(goal, 0.0)
         score = typical * (exact.score if exact.goal_category == goal else 1.0)
@@ -541,7 +664,8 @@ def _classify_segment(seg: SEC, hand: str | None, span: tuple[int, int] | None,
         explanation.append(why)
     cands, notes = _narrow_by_annotations(seg, hand, cands)
     explanation.extend(notes)
-    return Classification(_goal_type(goal), goal, cands, score, tuple(explanation), methods, hand=hand, span=span)
+    return (Classification(_goal_type(goal), goal, cands, score, tuple(explanation), methods, hand=hand, span=span),
+            exact)
 
 
 # ----------------------------------------------------------------- public API
@@ -608,13 +732,16 @@ def classify(sec: SEC, models: Mapping[str, SEC] | Sequence[Any] | None = None, 
     work = prepare(sec, is_vision_derived(sec) if denoise is None else denoise)
     hand = main_hand(work)
     segs: list[Classification] = []
+    found: list[bool] = []  # per segment: whether its exact decision rests on evidence (a change, a tool's use)
     spans: list[tuple[int, int]] = []  # the span of each of segs (when they come from the hand's primitives)
     if hand is not None:
         others = [h for h in work.hands if h != hand]
         base = work.without_nodes(others) if others else work
         for start, stop in base.primitive_spans(hand):
             part = base[start:stop]
-            segs.append(_classify_segment(part, hand, (start, stop), prototypes))
+            seg, exact = _classify_segment_decided(part, hand, (start, stop), prototypes)
+            segs.append(seg)
+            found.append(bool(exact.evidence))
             spans.append((start, stop))
     if not segs:
         top = _classify_segment(work, hand, (0, work.n_events), prototypes)
@@ -626,12 +753,15 @@ def classify(sec: SEC, models: Mapping[str, SEC] | Sequence[Any] | None = None, 
         assert hand is not None  # several segments come only from the hand's primitive spans
         base = work.without_nodes([h for h in work.hands if h != hand]) if hand else work
         contact = [sum(base[a:b].row(hand, x).count("T") for x in base.node_ids if x != hand) for a, b in spans]
-        i = max(range(len(segs)), key=lambda j: (contact[j], -j))
+        # the recording's goal is what it achieves: a primitive in which the hand only touches and withdraws
+        # (nothing changes, no tool is used) is the main one only when every primitive is such
+        i = max(range(len(segs)), key=lambda j: (found[j], contact[j], -j))
         main = segs[i]
+        why = "most contact among those with evidence" if found[i] and not all(found) else "most contact"
         lead = (f"a sequence of {len(segs)} primitives: "
                 + ", ".join(f"#{j} key events {a}-{b - 1} {s.goal_category or '?'}"
                             for j, (s, (a, b)) in enumerate(zip(segs, spans)))
-                + f"; the main one (most contact) is #{i}",)
+                + f"; the main one ({why}) is #{i}",)
     match = _match(sec, models, denoise, weights, match_mode) if models else None
     if match is not None and match.goal_category:
         goal = match.goal_category

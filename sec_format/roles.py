@@ -4,14 +4,21 @@ The tool in the main hand, the main object (what the tool or the hand acts on) a
 the second object (what the main object is combined with or separated from):
 used by model learning (:mod:`sec_format.recognition`) and by the enriched
 spatial relations (:mod:`sec_format.enriched`).
+
+:func:`tool_uses` finds the tool from the structure alone (no role, no label):
+the paper's grasp goal 1 (section IV-D), an object the hand holds while it
+touches another one, read off the event chain; the zero-shot decision
+(:mod:`sec_format.classification`) uses it when the graph shows no change.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 from .cleaning import main_hand
 from .model import SEC
 
-__all__ = ["role_nodes"]
+__all__ = ["role_nodes", "ToolUse", "tool_uses"]
 
 
 def _held_tool(sec: SEC, hand: str) -> str | None:
@@ -61,3 +68,78 @@ def role_nodes(sec: SEC) -> dict[str, str]:
         if second is not None:
             out["second"] = second
     return out
+
+
+@dataclass(frozen=True)
+class ToolUse:
+    """A held object used on another: ``tool`` touches ``target`` from key event ``start`` to ``stop``.
+
+    ``container``: a third object that ``target`` touches throughout the contact and
+    that the tool touches too while held (a substance in a container, as stirring
+    and scooping need); ``held``: the hand also touches ``target`` during the
+    contact (it holds the object the tool works on).
+    """
+
+    tool: str
+    target: str
+    start: int
+    stop: int
+    container: str | None = None
+    held: bool = False
+
+
+def tool_uses(sec: SEC, hand: str | None = None) -> list[ToolUse]:
+    """The objects ``hand`` (the main hand by default) uses as tools, read from the graph alone.
+
+    The paper's grasp goal 1 (section IV-D): a grasp binds hand and object into a
+    hand-tool complex that takes the hand's place, and the tool's contacts are then
+    the manipulation's. Unlike grasp goal 3 (grasp to release: the new contact stays
+    after the release, constructing) and grasp goal 2 (grasp to separate: a contact
+    from before the grasp breaks), a tool is brought to its target and taken away
+    again while held. So a use is a pair of objects (not hands, not background)
+    whose contact is apart before it begins and apart after it ends (both present),
+    with the hand touching the tool at every key event of the contact. When both
+    objects of a pair are held around their contact (one hand holds the object,
+    the other the tool), the one grasped later is the tool.
+    """
+    hand = hand or main_hand(sec)
+    if hand is None:
+        return []
+    hands = set(sec.hands)
+    bg = {n.id for n in sec.nodes if n.role == "background"}
+    objects = [n.id for n in sec.nodes if n.id not in hands and n.id not in bg]
+    grip = {x: sec.row(hand, x) for x in objects if sec.has_row(hand, x) and "T" in sec.row(hand, x)}
+    n = sec.n_events
+    found: dict[frozenset[str], ToolUse] = {}
+    for t, held_t in grip.items():
+        for y in objects:
+            if y == t or not sec.has_row(t, y):
+                continue
+            rel = sec.row(t, y)
+            contact = [k for k, c in enumerate(rel) if c == "T"]
+            if not contact:
+                continue
+            a, b = contact[0], contact[-1]
+            if a == 0 or rel[a - 1] != "N" or b + 1 >= n or rel[b + 1] != "N":
+                continue
+            if any(held_t[k] != "T" for k in contact):
+                continue
+            holds = grip.get(y)
+            held = holds is not None and any(holds[k] == "T" for k in contact)
+            container = next((z for z in objects if z not in (t, y) and sec.has_row(y, z)
+                              and all(c == "T" for c in sec.row(y, z)[a:b + 1]) and sec.has_row(t, z)
+                              and any(c == "T" and held_t[k] == "T" for k, c in enumerate(sec.row(t, z)))), None)
+            use = ToolUse(t, y, a, b, container, held)
+            key = frozenset((t, y))
+            other = found.get(key)
+            if other is None or _grasped_later(sec, hand, grip, use, other):
+                found[key] = use
+    return sorted(found.values(), key=lambda u: (u.start, u.tool, u.target))
+
+
+def _grasped_later(sec: SEC, hand: str, grip: dict[str, str], a: ToolUse, b: ToolUse) -> bool:
+    """Whether ``a``'s tool is the tool rather than ``b``'s (the same pair read the other way): the hand grasps
+    it later (the object held first is what the tool is brought to), else holds it for less time."""
+    ka = (grip[a.tool].find("T"), -grip[a.tool].count("T"))
+    kb = (grip[b.tool].find("T"), -grip[b.tool].count("T"))
+    return ka > kb
