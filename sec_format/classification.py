@@ -167,6 +167,9 @@ class Decision:
     reasons: tuple[str, ...]
     touched: str | None = None
     evidence: Mapping[str, tuple[str, ...]] = field(default_factory=dict)
+    #: the instantiations the evidence names (a tool's typical ones, those that need a container); empty: any of
+    #: the goal category's
+    instantiations: tuple[str, ...] = ()
 
 
 # ----------------------------------------------------------------- preparation (sec_format.cleaning)
@@ -233,7 +236,8 @@ def decide(sec: SEC, hand: str | None = None) -> Decision:
     # a primary tool in the hand takes the hand's place (SPEC 2): what it touches while held counts as touched.
     # A tool by its label that the hand never uses as one (grasp goal 1) but puts somewhere or lifts off
     # something is the object moved (grasp goals 3 and 2): its edges decide like any object's
-    used = {u.tool for u in uses}
+    # (when the hand holds both objects of a use, either may be the tool: the label says which)
+    used = {u.tool for u in uses} | {u.target for u in uses if u.held}
     tools = {x for x in _tool_ids(sec) if x in handled
              and (x in used or not any(r.changes for r in sec.rows if x in r.pair and not set(r.pair) & hands))}
     reach: set[str] = set()
@@ -330,10 +334,11 @@ def decide(sec: SEC, hand: str | None = None) -> Decision:
     if not kinds:
         found = _tool_decision(sec, uses, tools if reach else set())
         if found is not None:
-            goal_t, factor, why, ev = found
+            goal_t, factor, why, ev, insts = found
             reasons.append(why)
             evidence[goal_t] = ev
-            return Decision(goal_t, factor * score, tuple(reasons), touched, {k: v for k, v in evidence.items() if v})
+            return Decision(goal_t, factor * score, tuple(reasons), touched, {k: v for k, v in evidence.items() if v},
+                            insts)
         reasons.append("no node appears or disappears and no edge between objects forms or breaks: Rearrange")
         return Decision("Rearrange", score, tuple(reasons), touched, {k: v for k, v in evidence.items() if v})
     goal = kinds[0]
@@ -347,9 +352,10 @@ def decide(sec: SEC, hand: str | None = None) -> Decision:
 
 
 def _tool_decision(sec: SEC, uses: Sequence[ToolUse], tools: set[str]
-                   ) -> tuple[str, float, str, tuple[str, ...]] | None:
+                   ) -> tuple[str, float, str, tuple[str, ...], tuple[str, ...]] | None:
     """The goal category of a primitive whose graph shows no change, from how the hand uses a tool:
-    (goal, confidence factor, reason, evidence), or None (Rearrange: the hand only touched and withdrew).
+    (goal, confidence factor, reason, evidence, instantiations named), or None (Rearrange: the hand only
+    touched and withdrew).
 
     In the order of the evidence's strength:
 
@@ -376,20 +382,20 @@ def _tool_decision(sec: SEC, uses: Sequence[ToolUse], tools: set[str]
                 return (goal, 0.75, f"no node appears or disappears and no edge forms or breaks, but the hand uses "
                         f"{u.tool} on {u.target} inside {u.container} (a substance in a container, as "
                         f"{', '.join(insts)} need): {goal}",
-                        (f"tool {u.tool} works on {u.target} in the container {u.container}",))
+                        (f"tool {u.tool} works on {u.target} in the container {u.container}",), insts)
     for t in sorted(tools):
         named = _tool_goal(sec.node(t).label)
         if named is not None:
             goal, insts = named
             return (goal, 0.75, f"no node appears or disappears and no edge forms or breaks, but the hand uses {t} "
                     f"({sec.node(t).label}), the typical tool of {', '.join(insts)}: {goal}",
-                    (f"tool {t} is the typical tool of {', '.join(insts)}",))
+                    (f"tool {t} is the typical tool of {', '.join(insts)}",), insts)
     for u in uses:
         if u.held:
             return ("Destroy", 0.5, f"no node appears or disappears and no edge forms or breaks, but the hand holds "
                     f"{u.target} while it brings {u.tool} to it and takes it away (key events {u.start}-{u.stop}), "
                     f"in no container: a tool working on a held object: Destroy",
-                    (f"{u.tool} is used on {u.target}, which the hand holds",))
+                    (f"{u.tool} is used on {u.target}, which the hand holds",), ())
     return None
 
 
@@ -659,6 +665,11 @@ def _classify_segment_decided(seg: SEC, hand: str | None, span: tuple[int, int] 
     else:
         score = exact.score
     cands = _goal_instantiations(goal)
+    if exact.goal_category == goal and exact.instantiations:
+        named = tuple(c for c in cands if c in exact.instantiations)
+        if named and named != cands:
+            explanation.append(f"the evidence names {', '.join(named)}")
+            cands = named
     cands, why = _narrow_by_graph(seg, goal, cands, key)
     if why:
         explanation.append(why)
