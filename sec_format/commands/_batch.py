@@ -96,12 +96,16 @@ def validate_one(item: Item, in_format: str | None = None, rules: tuple[str, ...
 
 
 def classify_one(item: Item, in_format: str | None = None, models: Any = None, prototypes: bool = True,
-                 denoise: bool = False, match_mode: str = "events") -> dict[str, Any]:
-    """``sec classify --format json``'s record of one input (plus the manifest's ``label``)."""
+                 denoise: bool = False, match_mode: str = "events", labels: bool = True) -> dict[str, Any]:
+    """``sec classify --format json``'s record of one input (plus the manifest's ``label``); ``labels=False``
+    strips the object labels first (``--no-labels``)."""
     from ..classification import classify
+    from ..recognition import strip_labels
     from .recognition import _record
 
-    result = classify(_read(item, in_format), models, prototypes=prototypes, denoise=denoise, match_mode=match_mode)
+    sec = _read(item, in_format)
+    result = classify(sec if labels else strip_labels(sec), models, prototypes=prototypes, denoise=denoise,
+                      match_mode=match_mode)
     record = _record(item.path, result, models is not None)
     if item.label is not None:
         record["label"] = item.label
@@ -170,7 +174,7 @@ def _classify_task(kw: dict[str, Any]) -> Task:
     models = _load_models(kw["models"]) if kw.get("models") else None
     return Task(classify_one, {"in_format": kw.get("in_format"), "models": models,
                                "prototypes": not kw.get("no_prototypes"), "denoise": kw.get("denoise", False),
-                               "match_mode": kw.get("match_mode", "events")})
+                               "match_mode": kw.get("match_mode", "events"), "labels": kw.get("labels", True)})
 
 
 def _extract_task(kw: dict[str, Any]) -> Task:

@@ -98,10 +98,13 @@ def _line(path: str, result: Any, explain: bool) -> list[str]:
 @click.option("--calibrate/--no-calibrate", default=True, show_default=True,
               help="Choose the weights of the model evidence by leave-one-out over the models' stored exemplars "
                    "(training data only), else use fixed defaults.")
+@click.option("--labels/--no-labels", default=True, show_default=True,
+              help="Use the object labels, or strip them first (tools then come from structure alone, as for "
+                   "unlabelled segments; sec evaluate --no-labels does the same).")
 @handle_errors
 def classify(files: tuple[str, ...], models: tuple[str, ...], out_format: str, in_format: str | None,
              workers: int, explain: bool, no_prototypes: bool, denoise: bool | None, match_mode: str | None,
-             calibrate: bool) -> None:
+             calibrate: bool, labels: bool) -> None:
     """Recognise the type, goal category and instantiations of each SEC FILE (SPEC sections 3-6).
 
     Two methods are reported: the exact, explainable decision on the graph and
@@ -109,6 +112,7 @@ def classify(files: tuple[str, ...], models: tuple[str, ...], out_format: str, i
     --models, the best-matching learned model is named too.
     """
     from ..classification import classify as classify_one, classify_many
+    from ..recognition import strip_labels
 
     model_secs = _load_models(models) if models else None
     weights = None
@@ -123,7 +127,8 @@ def classify(files: tuple[str, ...], models: tuple[str, ...], out_format: str, i
     with progress(list(files), "reading") as items:
         for path in items:
             try:
-                secs.append((path, read_sec(path, in_format)))
+                sec = read_sec(path, in_format)
+                secs.append((path, sec if labels else strip_labels(sec)))
                 order.append((path, None))
                 continue
             except UsageError:
