@@ -10,7 +10,13 @@ Two methods run on every manipulation primitive and both are reported:
   the hand handled forms (*Construct*) or breaks (*Take-down*); none of these
   (*Rearrange*). Nodes that appear and vanish again inside the primitive
   (flicker of a vision system) and edges that form and break again decide
-  nothing.
+  nothing; a new node that stays on what the hand acts on (a drawn line, or
+  one object seen as two segments) decides only when nothing else changes.
+  When the graph shows no change, the hand's use of a tool decides: a tool
+  found by its use (:func:`sec_format.roles.tool_uses`, the paper's grasp
+  goal 1; no label needed) working in a container (the ontology's stir and
+  scoop), a primary tool named by its label (Table III), or a tool brought to
+  an object the hand holds (Destroy).
 * **prototype**: similarity (:mod:`sec_format.similarity`) to the ontology's
   prototype SECs; the best one names a goal category, accepted from the
   papers' 65 % on.
@@ -24,7 +30,7 @@ hand shape, trajectory pattern, dynamic.
 
 Recordings of several primitives (the hand becomes free and touches again)
 are classified per segment; the top-level result is the main segment's (the
-one with the most hand contact). Several hand nodes with the same label
+one with the most hand contact among those whose decision rests on evidence). Several hand nodes with the same label
 (a vision system splitting one hand into segments, as in MANIAC) are merged
 into one hand first.
 """
@@ -251,7 +257,7 @@ def decide(sec: SEC, hand: str | None = None) -> Decision:
     # a tool found by its use (no label) reaches what it touches while held from its first use on: a node that
     # appears then, touching it, is a piece of what it works on (in the fundamental Destroy graph the pieces
     # appear after the touch; a node uncovered before the held object touches anything is not one)
-    since = {}
+    since: dict[str, int] = {}
     for u in uses:
         since[u.tool] = min(since.get(u.tool, u.start), u.start)
     for r in sec.rows:
