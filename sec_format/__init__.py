@@ -33,6 +33,7 @@ if TYPE_CHECKING:
     from .planning import Plan, PlanError, plan
     from .converters.mujoco_sim import simulate
     from .enriched import enriched_relations, enriched_similarity
+    from .roles import ToolUse, tool_uses
     from .similarity import Similarity, similarity_matrix, spatial_similarity, temporal_similarity
     from .textformat import dump_text, dumps_text, load_text, loads_text
     from .validation import is_valid, iter_errors, validate
@@ -61,6 +62,7 @@ _EXPORTS: dict[str, str] = {
     "spatial_similarity": "similarity", "temporal_similarity": "similarity",
     "BatchError": "batch", "StoreError": "store",
     "enriched_relations": "enriched", "enriched_similarity": "enriched",
+    "tool_uses": "roles", "ToolUse": "roles",
 }
 
 __all__ = ["__version__", *_EXPORTS]
