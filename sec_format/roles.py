@@ -111,11 +111,15 @@ def tool_uses(sec: SEC, hand: str | None = None) -> list[ToolUse]:
     grip = {x: sec.row(hand, x) for x in objects if sec.has_row(hand, x) and "T" in sec.row(hand, x)}
     n = sec.n_events
     found: dict[frozenset[str], ToolUse] = {}
-    for t, held_t in grip.items():
-        for y in objects:
-            if y == t or not sec.has_row(t, y):
+    kept = set(objects)
+    for r in sec.rows:  # the rows, not every pair of objects: linear in the size of the SEC
+        if "T" not in r.relations or not set(r.pair) <= kept or r.pair[0] == r.pair[1]:
+            continue
+        for t, y in (r.pair, r.pair[::-1]):
+            held_t = grip.get(t)
+            if held_t is None:
                 continue
-            rel = sec.row(t, y)
+            rel = r.relations
             contact = [k for k, c in enumerate(rel) if c == "T"]
             if not contact:
                 continue
@@ -132,14 +136,17 @@ def tool_uses(sec: SEC, hand: str | None = None) -> list[ToolUse]:
             use = ToolUse(t, y, a, b, container, held)
             key = frozenset((t, y))
             other = found.get(key)
-            if other is None or _grasped_later(sec, hand, grip, use, other):
-                found[key] = use
+            found[key] = use if other is None else _the_tool(grip, use, other)
     return sorted(found.values(), key=lambda u: (u.start, u.tool, u.target))
 
 
-def _grasped_later(sec: SEC, hand: str, grip: dict[str, str], a: ToolUse, b: ToolUse) -> bool:
-    """Whether ``a``'s tool is the tool rather than ``b``'s (the same pair read the other way): the hand grasps
-    it later (the object held first is what the tool is brought to), else holds it for less time."""
+def _the_tool(grip: dict[str, str], a: ToolUse, b: ToolUse) -> ToolUse:
+    """Of one pair read both ways, the reading whose tool the hand grasps later (the object held first is what
+    the tool is brought to), else holds for less time; when the two cannot be told apart, one reading (by id)
+    with either's container and holding, so that the answer does not depend on how the nodes are named."""
     ka = (grip[a.tool].find("T"), -grip[a.tool].count("T"))
     kb = (grip[b.tool].find("T"), -grip[b.tool].count("T"))
-    return ka > kb
+    if ka != kb:
+        return a if ka > kb else b
+    first = a if a.tool < b.tool else b
+    return ToolUse(first.tool, first.target, first.start, first.stop, a.container or b.container, a.held or b.held)

@@ -52,6 +52,22 @@ def test_a_tool_worked_on_a_held_object_is_destroy_without_labels(name: str) -> 
     assert c.methods["exact"].score < 1.0  # weaker than a change of the graph
 
 
+@pytest.mark.parametrize("seed", range(3))
+def test_the_structural_decision_does_not_depend_on_node_names(seed: int) -> None:
+    import random
+
+    rng = random.Random(seed)
+    for rec in sorted(p for p in SMALL.glob("*/*") if p.is_dir()):
+        sec = prepare(strip_labels(_read(rec)), True)
+        ids = list(sec.node_ids)
+        renamed = sec.relabeled(dict(zip(ids, rng.sample([f"n{i}" for i in range(len(ids))], len(ids)))))
+        rows = list(renamed.rows)
+        rng.shuffle(rows)
+        renamed = renamed.replace(rows=tuple(rows))
+        assert decide(renamed).goal_category == decide(sec).goal_category, rec.name
+        assert len(tool_uses(renamed)) == len(tool_uses(sec))
+
+
 def test_the_held_object_rule_keeps_pushing_and_hiding() -> None:
     # the hand pushes one object (no tool), or moves a cover over another (the graph decides): unchanged
     for name in ("HIDING_SECs/Hiding_02", "HIDING_SECs/Hiding_03", "HIDING_SECs/Hiding_04"):
