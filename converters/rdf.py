@@ -36,6 +36,7 @@ from __future__ import annotations
 import contextlib
 import functools
 import hashlib
+import itertools
 import json
 import logging
 import math
@@ -54,7 +55,7 @@ from ..model import SEC
 
 __all__ = ["SEC_NS", "DATA_BASE", "FORMATS", "document_iri", "to_graph", "sec_to_graph", "secs_to_graph",
            "graph_to_sec", "graphs_to_secs", "write_rdf", "read_rdf", "dumps_rdf", "loads_rdf", "parse_rdf_text",
-           "rdf_text_to_ntriples"]
+           "rdf_text_to_ntriples", "triples", "to_ntriples", "nt_literal", "summary_triples", "node_iri"]
 
 SEC_NS = Namespace("https://w3id.org/sec/ontology#")
 DATA_BASE = "https://w3id.org/sec/data/"
@@ -88,21 +89,6 @@ def _format_name(fmt: str | None, path: str | os.PathLike[str] | None = None) ->
         if ext in _EXTENSIONS:
             return _EXTENSIONS[ext]
     return "turtle"
-
-
-def _jsonlit(value: Any) -> Literal:
-    """JSON text as an ``xsd:string`` literal (OWL 2 DL has no rdf:JSON datatype)."""
-    return Literal(json.dumps(value, ensure_ascii=False, sort_keys=True, separators=(",", ":"), allow_nan=False))
-
-
-def _number(value: Any) -> Literal:
-    """A JSON number as ``xsd:integer`` (whole numbers) or ``xsd:double`` written with ``repr`` (exact)."""
-    if isinstance(value, int) and not isinstance(value, bool):
-        return Literal(str(value), datatype=XSD.integer)
-    x = float(value)
-    if not math.isfinite(x):
-        raise ValueError(f"{value!r} is not a finite number; RDF data of the SEC ontology holds finite numbers only")
-    return Literal(repr(x), datatype=XSD.double)
 
 
 # an absolute IRI without the characters RFC 3987 excludes (spaces, controls, <>"{}|\^`)
@@ -146,6 +132,146 @@ def _claimed_class(name: str) -> URIRef | None:
     return None
 
 
+_S = "https://w3id.org/sec/ontology#"
+_RDF_TYPE = "http://www.w3.org/1999/02/22-rdf-syntax-ns#type"
+_XSD = "http://www.w3.org/2001/XMLSchema#"
+_INTEGER, _DOUBLE, _BOOLEAN = _XSD + "integer", _XSD + "double", _XSD + "boolean"
+
+
+def _json_text(value: Any) -> str:
+    return json.dumps(value, ensure_ascii=False, sort_keys=True, separators=(",", ":"), allow_nan=False)
+
+
+def _num(value: Any) -> tuple[str, str]:
+    """A JSON number as the lexical form and datatype of :func:`_number`."""
+    if isinstance(value, int) and not isinstance(value, bool):
+        return (str(value), _INTEGER)
+    x = float(value)
+    if not math.isfinite(x):
+        raise ValueError(f"{value!r} is not a finite number; RDF data of the SEC ontology holds finite numbers only")
+    return (repr(x), _DOUBLE)
+
+
+
+def triples(sec: SEC, *, base: str | None = None) -> Iterator[tuple[str, str, Any]]:
+    """The mapping itself: the SEC's triples as plain terms (IRIs as ``str``, literals as ``(lexical, datatype)``).
+
+    :func:`to_graph` (rdflib) and :func:`to_ntriples` (bytes for bulk loaders) are
+    two writers of these triples, so the mapping is written once.
+    """
+    doc = to_document(sec)
+    d = document_iri(doc, base)
+    chain = d
+    yield (chain, _RDF_TYPE, _S + "EventChain")
+    for key, prop in (("id", "chainId"), ("label", "chainLabel")):
+        if key in doc:
+            yield (chain, _S + prop, (str(doc[key]), None))
+    if "manipulation" in doc:
+        yield (chain, _S + "manipulationName", (str(doc["manipulation"]), None))
+        cls = _claimed_class(doc["manipulation"])
+        if cls is not None:
+            yield (chain, _S + "claimedManipulation", str(cls))
+    if doc.get("meta"):
+        yield (chain, _S + "extra", (_json_text(doc["meta"]), None))
+    n_events = sec.n_events
+    yield (chain, _S + "eventCount", (str(n_events), _INTEGER))
+
+    node_iri = {}
+    for i, node in enumerate(doc["nodes"]):
+        n = f"{d}node/{quote(node['id'], safe='')}"
+        node_iri[node["id"]] = n
+        yield (chain, _S + "hasNode", n)
+        yield (n, _RDF_TYPE, _S + "Node")
+        yield (n, _S + "nodeId", (node["id"], None))
+        yield (n, _S + "nodeIndex", (str(i), _INTEGER))
+        yield (n, _S + "hasRole", _S + _ROLE[node["role"]])
+        if "label" in node:
+            yield (n, _S + "nodeLabel", (node["label"], None))
+
+    events = doc.get("events") or [{} for _ in range(n_events)]
+    event_iri = [f"{d}event/{k}" for k in range(n_events)]
+    for k, ev in enumerate(events):
+        e = event_iri[k]
+        yield (chain, _S + "hasKeyEvent", e)
+        yield (e, _RDF_TYPE, _S + "KeyEvent")
+        yield (e, _S + "eventIndex", (str(k), _INTEGER))
+        if k + 1 < n_events:
+            yield (e, _S + "nextEvent", event_iri[k + 1])
+        extra = dict(ev)
+        if extra.get("time") is not None:
+            yield (e, _S + "time", _num(extra.pop("time")))
+        if extra.get("frame") is not None:
+            yield (e, _S + "frame", (str(int(extra.pop("frame"))), _INTEGER))
+        if extra.get("confidence") is not None:
+            yield (e, _S + "confidence", _num(extra.pop("confidence")))
+        if extra:
+            yield (e, _S + "extra", (_json_text(extra), None))
+
+    has_cell, a_cell, at_event, relation = _S + "hasCell", _S + "Cell", _S + "atEvent", _S + "relation"
+    rel_iri = {k: _S + v for k, v in _REL.items()}
+    for i, row in enumerate(doc["rows"]):
+        r = f"{d}row/{i}"
+        a, b = row["pair"]
+        yield (chain, _S + "hasRow", r)
+        yield (r, _RDF_TYPE, _S + "Row")
+        yield (r, _S + "rowIndex", (str(i), _INTEGER))
+        yield (r, _S + "firstNode", node_iri[a])
+        yield (r, _S + "secondNode", node_iri[b])
+        yield (r, _S + "relations", (row["relations"], None))
+        if row.get("confidence") is not None:
+            yield (r, _S + "confidence", _num(row["confidence"]))
+        for k, letter in enumerate(row["relations"]):
+            c = f"{r}/{k}"
+            yield (r, has_cell, c)
+            yield (c, _RDF_TYPE, a_cell)
+            yield (c, at_event, event_iri[k])
+            yield (c, relation, rel_iri[letter])
+
+    for j, ann in enumerate(doc.get("annotations", [])):
+        a_iri = f"{d}annotation/{j}"
+        yield (chain, _S + "hasAnnotation", a_iri)
+        yield (a_iri, _RDF_TYPE, _S + "Annotation")
+        yield (a_iri, _S + "annotationIndex", (str(j), _INTEGER))
+        yield (a_iri, at_event, event_iri[ann["event"]])
+        if "node" in ann:
+            yield (a_iri, _S + "aboutNode", node_iri[ann["node"]])
+        if "pair" in ann:
+            for x in ann["pair"]:
+                yield (a_iri, _S + "aboutNode", node_iri[x])
+            yield (a_iri, _S + "annotatedPair", (",".join(ann["pair"]), None))
+        if "hand_shape" in ann:
+            shape = ann["hand_shape"]
+            if shape not in _SHAPES:
+                raise ValueError(f"annotation {j}: hand shape {shape!r} is not one of {', '.join(_SHAPES)}")
+            yield (a_iri, _S + "handShape", f"{_S}{shape.capitalize()}HandShape")
+        if "pose" in ann:
+            p = f"{a_iri}/pose"
+            pose = ann["pose"]
+            yield (a_iri, _S + "hasPose", p)
+            yield (p, _RDF_TYPE, _S + "PoseDescriptor")
+            for key in ("position", "orientation"):
+                if key in pose:
+                    yield (p, _S + key, (_json_text(pose[key]), None))
+            if "frame" in pose:
+                yield (p, _S + "poseFrame", node_iri[pose["frame"]])
+        if "trajectory" in ann:
+            t = f"{a_iri}/trajectory"
+            traj = dict(ann["trajectory"])
+            yield (a_iri, _S + "hasTrajectory", t)
+            yield (t, _RDF_TYPE, _S + "TrajectoryDescriptor")
+            if "pattern" in traj:
+                pattern = traj.pop("pattern")
+                if pattern not in _PATTERNS:
+                    raise ValueError(f"annotation {j}: trajectory pattern {pattern!r} is not one of {', '.join(_PATTERNS)}")
+                yield (t, _S + "trajectoryPattern", f"{_S}{pattern.capitalize()}Pattern")
+            if "dynamic" in traj:
+                yield (t, _S + "dynamic", ("true" if traj.pop("dynamic") else "false", _BOOLEAN))
+            if traj:
+                yield (t, _S + "trajectoryDetails", (_json_text(traj), None))
+        if ann.get("extra"):
+            yield (a_iri, _S + "extra", (_json_text(ann["extra"]), None))
+
+
 def to_graph(sec: SEC, graph: rdflib.Graph | None = None, *, base: str | None = None) -> rdflib.Graph:
     """The SEC as RDF instance data under its document IRI (added to ``graph`` if given).
 
@@ -153,131 +279,141 @@ def to_graph(sec: SEC, graph: rdflib.Graph | None = None, *, base: str | None = 
     derived from the document's id and content, so many documents can share
     one graph or store without their nodes, events and rows colliding.
     """
-    doc = to_document(sec)
     g = graph if graph is not None else rdflib.Graph()
     g.bind("sec", SEC_NS)
-    d = document_iri(doc, base)
-    chain = URIRef(d)
-    g.bind("doc", Namespace(d))
+    g.bind("doc", Namespace(document_iri(to_document(sec), base)))
+    iris: dict[str, URIRef] = {}
     add = g.add
-    add((chain, RDF.type, SEC_NS.EventChain))
-    for key, prop in (("id", SEC_NS.chainId), ("label", SEC_NS.chainLabel)):
-        if key in doc:
-            add((chain, prop, Literal(doc[key])))
-    if "manipulation" in doc:
-        add((chain, SEC_NS.manipulationName, Literal(doc["manipulation"])))
-        cls = _claimed_class(doc["manipulation"])
-        if cls is not None:
-            add((chain, SEC_NS.claimedManipulation, cls))
-    if doc.get("meta"):
-        add((chain, SEC_NS.extra, _jsonlit(doc["meta"])))
-    n_events = sec.n_events
-    add((chain, SEC_NS.eventCount, Literal(n_events, datatype=XSD.integer)))
+    for s, p, o in triples(sec, base=base):
+        subject = iris.get(s) or iris.setdefault(s, URIRef(s))
+        prop = iris.get(p) or iris.setdefault(p, URIRef(p))
+        if isinstance(o, str):
+            obj: Any = iris.get(o) or iris.setdefault(o, URIRef(o))
+        else:
+            obj = Literal(o[0], datatype=URIRef(o[1])) if o[1] else Literal(o[0])
+        add((subject, prop, obj))
+    return g
 
-    node_iri = {}
-    for i, node in enumerate(doc["nodes"]):
-        n = URIRef(f"{d}node/{quote(node['id'], safe='')}")
-        node_iri[node["id"]] = n
-        add((chain, SEC_NS.hasNode, n))
-        add((n, RDF.type, SEC_NS.Node))
-        add((n, SEC_NS.nodeId, Literal(node["id"])))
-        add((n, SEC_NS.nodeIndex, Literal(i, datatype=XSD.integer)))
-        add((n, SEC_NS.hasRole, SEC_NS[_ROLE[node["role"]]]))
-        if "label" in node:
-            add((n, SEC_NS.nodeLabel, Literal(node["label"])))
 
-    events = doc.get("events") or [{} for _ in range(n_events)]
-    event_iri = [URIRef(f"{d}event/{k}") for k in range(n_events)]
-    for k, ev in enumerate(events):
-        e = event_iri[k]
-        add((chain, SEC_NS.hasKeyEvent, e))
-        add((e, RDF.type, SEC_NS.KeyEvent))
-        add((e, SEC_NS.eventIndex, Literal(k, datatype=XSD.integer)))
-        if k + 1 < n_events:
-            add((e, SEC_NS.nextEvent, event_iri[k + 1]))
-        extra = dict(ev)
-        if extra.get("time") is not None:
-            add((e, SEC_NS.time, _number(extra.pop("time"))))
-        if extra.get("frame") is not None:
-            add((e, SEC_NS.frame, Literal(str(int(extra.pop("frame"))), datatype=XSD.integer)))
-        if extra.get("confidence") is not None:
-            add((e, SEC_NS.confidence, _number(extra.pop("confidence"))))
-        if extra:
-            add((e, SEC_NS.extra, _jsonlit(extra)))
-    return _rest_of_graph(g, sec, doc, d, chain, node_iri, event_iri)
+def node_iri(base: str, node_id: str) -> str:
+    """The IRI :func:`triples` gives the node ``node_id`` of the document at ``base``."""
+    return f"{_check_base(base)}node/{quote(node_id, safe='')}"
+
+
+@functools.cache
+def _goal_categories(cls: str) -> tuple[str, ...]:
+    """The goal categories (Table I) a manipulation class falls under (itself included)."""
+    from .. import ontology
+
+    rows = ontology.query(f"SELECT DISTINCT ?g WHERE {{ <{cls}> rdfs:subClassOf* ?g . ?g sec:taxonomyLevel sec:GoalCategoryLevel }}")
+    return tuple(sorted(r["g"] for r in rows))
+
+
+@functools.cache
+def _typical_tools(cls: str) -> tuple[tuple[str, frozenset[str]], ...]:
+    """The typical tools (Table III) of a manipulation class or its superclasses, with their labels in lower case."""
+    from .. import ontology
+
+    rows = ontology.query(f"""SELECT DISTINCT ?tool ?label WHERE {{
+        <{cls}> rdfs:subClassOf* [ rdfs:subClassOf [ owl:onProperty sec:typicalTool ; owl:hasValue ?tool ] ] .
+        ?tool rdfs:label ?label }}""")
+    names: dict[str, set[str]] = {}
+    for r in rows:
+        names.setdefault(r["tool"], set()).add(str(r["label"]).lower())
+    return tuple((tool, frozenset(n)) for tool, n in sorted(names.items()))
+
+
+def summary_triples(sec: SEC, *, base: str, claimed: str | None = None) -> Iterator[tuple[str, str, Any]]:
+    """Corpus summaries of a document (terms as :func:`triples`): what the corpus queries look up.
+
+    * ``sec:claimedGoalCategory`` of the chain: the goal categories of ``claimed``
+      (the IRI of the claimed manipulation class, if any);
+    * a ``sec:Release`` per hand letting go of a node: a row of a hand and
+      another node with ``T`` at key event k-1 and ``N`` at k (each of two hands
+      is released by the other), with ``sec:releasedNode``, ``sec:releasingHand``,
+      ``sec:atEvent`` and, per pose annotated on the released node at k, ``sec:releasePose``;
+    * a ``sec:ToolOccurrence`` per typical tool (Table III) of ``claimed`` and node
+      whose label is the tool's (case aside), or one without ``sec:toolNode`` when
+      no node shows it, with ``sec:touchedByHand`` (a row of that node and a hand
+      has a ``T``).
+
+    The same answers as joining rows, cells and annotations (the tests compare
+    them on the MANIAC recordings), for a few triples per document.
+    """
+    d = _check_base(base)
+    doc = to_document(sec)
+    hands = {n["id"] for n in doc["nodes"] if n["role"] == "hand"}
+    node = {n["id"]: f"{d}node/{quote(n['id'], safe='')}" for n in doc["nodes"]}
+    if claimed is not None:
+        for goal in _goal_categories(claimed):
+            yield (d, _S + "claimedGoalCategory", goal)
+    poses: dict[tuple[int, str], list[str]] = {}
+    for j, ann in enumerate(doc.get("annotations", [])):
+        if "pose" in ann:
+            about = ([ann["node"]] if "node" in ann else []) + list(ann.get("pair", []))
+            for x in dict.fromkeys(about):
+                poses.setdefault((ann["event"], x), []).append(f"{d}annotation/{j}/pose")
+    for i, row in enumerate(doc["rows"]):
+        a, b = row["pair"]
+        rel = row["relations"]
+        sides = [(h, o) for h, o in ((a, b), (b, a)) if h in hands and o != h]
+        if not sides:
+            continue
+        for k in range(1, len(rel)):
+            if rel[k - 1] == "T" and rel[k] == "N":
+                for hand, obj in sides:
+                    r = f"{d}release/{i}/{k}/{quote(obj, safe='')}"
+                    yield (d, _S + "hasRelease", r)
+                    yield (r, _RDF_TYPE, _S + "Release")
+                    yield (r, _S + "releasedNode", node[obj])
+                    yield (r, _S + "releasingHand", node[hand])
+                    yield (r, _S + "atEvent", f"{d}event/{k}")
+                    for pose in poses.get((k, obj), ()):
+                        yield (r, _S + "releasePose", pose)
+    if claimed is None:
+        return
+    touched = set()
+    for row in doc["rows"]:
+        a, b = row["pair"]
+        if "T" in row["relations"] and a != b:
+            touched.update(x for x, y in ((a, b), (b, a)) if y in hands)
+    labels = [(n["id"], n["label"].lower()) for n in doc["nodes"] if "label" in n]
+    for t, (tool, names) in enumerate(_typical_tools(claimed)):
+        shown = [nid for nid, lab in labels if lab in names]
+        for nid in shown or [None]:
+            o = f"{d}tool/{t}" + (f"/{quote(nid, safe='')}" if nid is not None else "")
+            yield (d, _S + "hasToolOccurrence", o)
+            yield (o, _RDF_TYPE, _S + "ToolOccurrence")
+            yield (o, _S + "occurringTool", tool)
+            if nid is not None:
+                yield (o, _S + "toolNode", node[nid])
+            yield (o, _S + "touchedByHand", ("true" if nid in touched else "false", _BOOLEAN))
 
 
 #: the old name of :func:`to_graph`
 sec_to_graph = to_graph
 
+_ECHAR = str.maketrans({"\\": "\\\\", '"': '\\"', "\n": "\\n", "\r": "\\r"})
 
-def _rest_of_graph(g: rdflib.Graph, sec: SEC, doc: dict[str, Any], d: str, chain: URIRef,
-                   node_iri: dict[str, URIRef], event_iri: list[URIRef]) -> rdflib.Graph:
-    """Rows, cells and annotations of :func:`to_graph`."""
-    add = g.add
 
-    for i, row in enumerate(doc["rows"]):
-        r = URIRef(f"{d}row/{i}")
-        a, b = row["pair"]
-        add((chain, SEC_NS.hasRow, r))
-        add((r, RDF.type, SEC_NS.Row))
-        add((r, SEC_NS.rowIndex, Literal(i, datatype=XSD.integer)))
-        add((r, SEC_NS.firstNode, node_iri[a]))
-        add((r, SEC_NS.secondNode, node_iri[b]))
-        add((r, SEC_NS.relations, Literal(row["relations"])))
-        if row.get("confidence") is not None:
-            add((r, SEC_NS.confidence, _number(row["confidence"])))
-        for k, letter in enumerate(row["relations"]):
-            c = URIRef(f"{d}row/{i}/{k}")
-            add((r, SEC_NS.hasCell, c))
-            add((c, RDF.type, SEC_NS.Cell))
-            add((c, SEC_NS.atEvent, event_iri[k]))
-            add((c, SEC_NS.relation, SEC_NS[_REL[letter]]))
+def nt_literal(lexical: str, datatype: str | None = None) -> str:
+    """A literal in N-Triples syntax (xsd:string when ``datatype`` is ``None``)."""
+    text = '"' + lexical.translate(_ECHAR) + '"'
+    return f"{text}^^<{datatype}>" if datatype else text
 
-    for j, ann in enumerate(doc.get("annotations", [])):
-        a_iri = URIRef(f"{d}annotation/{j}")
-        add((chain, SEC_NS.hasAnnotation, a_iri))
-        add((a_iri, RDF.type, SEC_NS.Annotation))
-        add((a_iri, SEC_NS.annotationIndex, Literal(j, datatype=XSD.integer)))
-        add((a_iri, SEC_NS.atEvent, event_iri[ann["event"]]))
-        if "node" in ann:
-            add((a_iri, SEC_NS.aboutNode, node_iri[ann["node"]]))
-        if "pair" in ann:
-            for x in ann["pair"]:
-                add((a_iri, SEC_NS.aboutNode, node_iri[x]))
-            add((a_iri, SEC_NS.annotatedPair, Literal(",".join(ann["pair"]))))
-        if "hand_shape" in ann:
-            shape = ann["hand_shape"]
-            if shape not in _SHAPES:
-                raise ValueError(f"annotation {j}: hand shape {shape!r} is not one of {', '.join(_SHAPES)}")
-            add((a_iri, SEC_NS.handShape, SEC_NS[f"{shape.capitalize()}HandShape"]))
-        if "pose" in ann:
-            p = URIRef(f"{d}annotation/{j}/pose")
-            pose = ann["pose"]
-            add((a_iri, SEC_NS.hasPose, p))
-            add((p, RDF.type, SEC_NS.PoseDescriptor))
-            for key, prop in (("position", SEC_NS.position), ("orientation", SEC_NS.orientation)):
-                if key in pose:
-                    add((p, prop, _jsonlit(pose[key])))
-            if "frame" in pose:
-                add((p, SEC_NS.poseFrame, node_iri[pose["frame"]]))
-        if "trajectory" in ann:
-            t = URIRef(f"{d}annotation/{j}/trajectory")
-            traj = dict(ann["trajectory"])
-            add((a_iri, SEC_NS.hasTrajectory, t))
-            add((t, RDF.type, SEC_NS.TrajectoryDescriptor))
-            if "pattern" in traj:
-                pattern = traj.pop("pattern")
-                if pattern not in _PATTERNS:
-                    raise ValueError(f"annotation {j}: trajectory pattern {pattern!r} is not one of {', '.join(_PATTERNS)}")
-                add((t, SEC_NS.trajectoryPattern, SEC_NS[f"{pattern.capitalize()}Pattern"]))
-            if "dynamic" in traj:
-                add((t, SEC_NS.dynamic, Literal(bool(traj.pop("dynamic")))))
-            if traj:
-                add((t, SEC_NS.trajectoryDetails, _jsonlit(traj)))
-        if ann.get("extra"):
-            add((a_iri, SEC_NS.extra, _jsonlit(ann["extra"])))
-    return g
+
+def to_ntriples(sec: SEC, *, base: str | None = None, graph: str | None = None,
+                extra: Iterable[tuple[str, str, Any]] = ()) -> tuple[bytes, int]:
+    """The triples of :func:`to_graph` (then ``extra``) as N-Triples (or N-Quads in ``graph``) bytes, and their number.
+
+    Written directly, without rdflib: for bulk loaders. IRIs are those of the
+    mapping (the base is checked, node ids percent-encoded), literals escaped
+    as N-Triples requires.
+    """
+    tail = f" <{graph}> .\n" if graph else " .\n"
+    lines = [f"<{s}> <{p}> <{o}>{tail}" if isinstance(o, str) else f"<{s}> <{p}> {nt_literal(*o)}{tail}"
+             for s, p, o in itertools.chain(triples(sec, base=base), extra)]
+    return "".join(lines).encode("utf-8"), len(lines)
 
 
 # ------------------------------------------------------------------ reading

@@ -28,7 +28,7 @@ import urllib.error
 import urllib.parse
 import urllib.request
 from dataclasses import dataclass
-from typing import Any, Callable, Iterable, Iterator, Sequence, cast
+from typing import Any, Callable, Iterable, Iterator, Sequence
 
 import pyoxigraph as ox
 
@@ -84,51 +84,28 @@ def claimed_class(name: str | None) -> str | None:
     return None
 
 
-class _Triples(list):  # type: ignore[type-arg]
-    """What :func:`~sec_format.converters.rdf.to_graph` needs of a graph (``add``, ``bind``), collecting the triples in a list.
-
-    Building an ``rdflib.Graph`` (indexes, events) and serialising it costs
-    about three times more than the mapping itself; the mapping stays the converter's.
-    """
-
-    add = list.append
-
-    def bind(self, *args: Any, **kwargs: Any) -> None:
-        return None
-
-
-_ECHAR = str.maketrans({"\\": "\\\\", '"': '\\"', "\n": "\\n", "\r": "\\r"})
-
-
-def _nt(term: Any) -> str:
-    """One rdflib term in N-Triples syntax."""
-    from rdflib import BNode, Literal
-
-    if isinstance(term, Literal):
-        text = '"' + str(term).translate(_ECHAR) + '"'
-        if term.language:
-            return f"{text}@{term.language}"
-        return f"{text}^^<{term.datatype}>" if term.datatype else text
-    if isinstance(term, BNode):
-        return f"_:b{term}"
-    return f"<{term}>"
-
-
 def document_nquads(sec: Any, source: str, label: str | None = None) -> tuple[str, bytes, int]:
-    """The document as N-Quads in its own named graph: (graph IRI, data, number of quads)."""
-    from .converters.rdf import to_graph
+    """The document as N-Quads in its own named graph, with its corpus summaries: (graph IRI, data, number of quads).
+
+    Written directly from the converter's mapping (:func:`~sec_format.converters.rdf.triples`),
+    without rdflib; then ``dcterms:source``, the claim a label makes and the
+    summaries of :func:`~sec_format.converters.rdf.summary_triples`.
+    """
+    from .converters import rdf
 
     graph = graph_iri(source)
-    triples = cast(list, to_graph(sec, cast(Any, _Triples()), base=graph))
-    tail = f" <{graph}> .\n"
-    lines = [f"{_nt(s)} {_nt(p)} {_nt(o)}{tail}" for s, p, o in triples]
-    chain = f"<{graph}>"
-    lines.append(f'{chain} <{_DCT_SOURCE}> "{source.translate(_ECHAR)}"{tail}')
-    if not sec.manipulation:
-        cls = claimed_class(label or sec.label)
-        if cls is not None:
-            lines.append(f"{chain} <{_CLAIMED}> <{cls}>{tail}")
-    return graph, "".join(lines).encode("utf-8"), len(lines)
+    claimed: str | None = None
+    extra: list[tuple[str, str, Any]] = [(graph, _DCT_SOURCE, (source, None))]
+    if sec.manipulation:
+        cls = rdf._claimed_class(sec.manipulation)
+        claimed = str(cls) if cls is not None else None
+    else:
+        claimed = claimed_class(label or sec.label)
+        if claimed is not None:
+            extra.append((graph, _CLAIMED, claimed))
+    extra.extend(rdf.summary_triples(sec, base=graph, claimed=claimed))
+    data, n = rdf.to_ntriples(sec, base=graph, graph=graph, extra=extra)
+    return graph, data, n
 
 
 def _convert(item: Item, in_format: str | None = None) -> tuple[str, bytes, int]:

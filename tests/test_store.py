@@ -205,3 +205,96 @@ def test_manifest_labels_claim_the_manipulation(tmp_path: Path) -> None:
     claimed = S.query_store(store, "SELECT ?source ?m WHERE { GRAPH ?g { ?c dcterms:source ?source . "
                                    "OPTIONAL { ?c sec:claimedManipulation ?m } } } ORDER BY ?source", labels=True)
     assert [(Path(r["source"]).name, r["m"]) for r in claimed] == [("a.json", "put on top"), ("b.json", None)]
+
+
+# ------------------------------------------------------------------ summaries: look-ups that answer like the cell-level joins
+CELL_LEVEL = ROOT / "tests" / "data" / "corpus-cell-level"
+
+
+def _canon(rows: list[dict]) -> list[str]:
+    return sorted(json.dumps(r, sort_keys=True) for r in rows)
+
+
+@pytest.fixture(scope="module")
+def maniac_store(maniac_dir: Path, tmp_path_factory: pytest.TempPathFactory) -> str:
+    """All 80 MANIAC training recordings, loaded through the Python API."""
+    path = str(tmp_path_factory.mktemp("maniac") / "maniac.oxi")
+    report = S.add(path, S.items_of(sorted(str(p) for p in maniac_dir.glob("*/*") if p.is_dir())), workers=2)
+    assert report.documents == 80 and not report.failed
+    return path
+
+
+@pytest.mark.parametrize("name", ["corpus-goal-categories", "corpus-instantiations", "corpus-pose-at-release",
+                                  "corpus-tools"])
+def test_summaries_answer_like_the_cell_level_queries(maniac_store: str, name: str) -> None:
+    """Each named corpus query (a look-up of summaries) gives the answer of the join over rows, cells and annotations."""
+    fast = S.query_store(maniac_store, O.named_query(name), labels=True)
+    slow = S.query_store(maniac_store, (CELL_LEVEL / f"{name}.rq").read_text(), labels=True)
+    assert fast and _canon(fast) == _canon(slow)
+    assert "claimedGoalCategory" in O.named_query(name) or "sec:has" in O.named_query(name)
+
+
+def test_maniac_answers_are_the_documented_ones(maniac_store: str) -> None:
+    """The figures docs/scale.md gives for the 80 MANIAC recordings."""
+    goals = S.query_store(maniac_store, O.named_query("corpus-goal-categories"), labels=True)
+    assert [(r["goal_category"], r["recordings"]) for r in goals] == [
+        ("destroy", 20), ("rearrange", 20), ("break", 10), ("construct", 10), ("hide", 10), ("take down", 10)]
+    insts = S.query_store(maniac_store, O.named_query("corpus-instantiations"), labels=True)
+    assert sorted((r["instantiation"], r["goal_category"], r["recordings"]) for r in insts) == [
+        ("chop", "destroy", 10), ("cut", "destroy", 10), ("push / pull", "rearrange", 10),
+        ("put on top", "construct", 10), ("stir", "rearrange", 10), ("uncover (pick and place)", "break", 10)]
+    poses = S.query_store(maniac_store, O.named_query("corpus-pose-at-release"), labels=True)
+    assert len(poses) == 28 and {r["manipulation"] for r in poses} == {"put on top"}
+    assert all(r["position"] and r["orientation"] is None for r in poses)
+    assert (poses[0]["recording"], poses[0]["released"], poses[0]["release_event"]) == ("Put_on_Top_01", "5", 5)
+    tools = S.query_store(maniac_store, O.named_query("corpus-tools"), labels=True)
+    assert len(tools) == 136
+    stir = [r for r in tools if r["manipulation"] == "stir"]
+    shown = {r["recording"] for r in stir if r["node"] is not None}
+    touched = {r["recording"] for r in stir if r["touched"]}
+    assert len({r["recording"] for r in stir}) == 10 and len(shown) == 7 and len(touched) == 6
+    assert shown - touched == {"Stirring_10"}
+
+
+def test_summaries_of_a_small_chain() -> None:
+    """Releases (both hands of a hand-hand row), their poses, tools shown or not, touched or not."""
+    import sec_format as sf
+    from sec_format.converters import rdf
+
+    sec = sf.from_document({
+        "format": "sec", "version": "1.0", "id": "small", "manipulation": "stir",
+        "nodes": [{"id": "H", "role": "hand"}, {"id": "G", "role": "hand"}, {"id": "1", "role": "object"},
+                  {"id": "K", "role": "object", "label": "Spoon"}],
+        "rows": [{"pair": ["H", "1"], "relations": "TTN"}, {"pair": ["H", "K"], "relations": "NNN"},
+                 {"pair": ["H", "G"], "relations": "TNT"}],
+        "annotations": [{"event": 2, "node": "1", "pose": {"position": [1, 2, 3]}}]})
+    base = "https://example.org/d/"
+    out = list(rdf.summary_triples(sec, base=base, claimed=O.NAMESPACE + "Stir"))
+    released = sorted((o.rsplit("/", 1)[1], s.split("/")[-2]) for s, p, o in out if p.endswith("#releasedNode"))
+    assert released == [("1", "2"), ("G", "1"), ("H", "1")]  # (node, event): 1 at 2, each hand at 1
+    assert [o for s, p, o in out if p.endswith("#releasePose")] == [base + "annotation/0/pose"]
+    assert (base, O.NAMESPACE + "claimedGoalCategory", O.NAMESPACE + "Rearrange") in out
+    spoon = [s for s, p, o in out if o == O.NAMESPACE + "SpoonTool"]
+    assert len(spoon) == 1 and (spoon[0], O.NAMESPACE + "toolNode", base + "node/K") in out
+    assert (spoon[0], O.NAMESPACE + "touchedByHand", ("false", "http://www.w3.org/2001/XMLSchema#boolean")) in out
+
+
+def test_ntriples_writer_equals_the_rdflib_mapping(maniac_dir: Path, data_dir: Path) -> None:
+    """to_ntriples (for bulk loading) writes exactly the triples of to_graph, on real files and annotated ones."""
+    from sec_format.converters import rdf
+    from sec_format.converters.registry import read
+
+    paths = sorted(p for p in maniac_dir.glob("*/*") if p.is_dir())[::8] + sorted((data_dir / "fundamental").glob("*.json"))
+    annotated = [p for p in sorted(data_dir.rglob("*.json")) if '"annotations"' in p.read_text(errors="replace")][:10]
+    checked = 0
+    for path in paths + annotated:
+        try:
+            sec = read(path)
+        except Exception:  # noqa: BLE001 - files of tests/data that are bad input on purpose
+            continue
+        data, n = rdf.to_ntriples(sec)
+        mine = set(ox.parse(data, format=ox.RdfFormat.N_TRIPLES))
+        theirs = set(ox.parse(rdf.to_graph(sec).serialize(format="nt").encode(), format=ox.RdfFormat.N_TRIPLES))
+        assert mine == theirs and n == len(mine), path
+        checked += 1
+    assert checked >= len(paths)
