@@ -153,13 +153,14 @@ def _num(value: Any) -> tuple[str, str]:
 
 
 
-def triples(sec: SEC, *, base: str | None = None) -> Iterator[tuple[str, str, Any]]:
+def triples(sec: SEC, *, base: str | None = None, doc: dict[str, Any] | None = None) -> Iterator[tuple[str, str, Any]]:
     """The mapping itself: the SEC's triples as plain terms (IRIs as ``str``, literals as ``(lexical, datatype)``).
 
     :func:`to_graph` (rdflib) and :func:`to_ntriples` (bytes for bulk loaders) are
-    two writers of these triples, so the mapping is written once.
+    two writers of these triples, so the mapping is written once. ``doc`` is
+    ``to_document(sec)`` when the caller has it already.
     """
-    doc = to_document(sec)
+    doc = doc if doc is not None else to_document(sec)
     d = document_iri(doc, base)
     chain = d
     yield (chain, _RDF_TYPE, _S + "EventChain")
@@ -323,7 +324,8 @@ def _typical_tools(cls: str) -> tuple[tuple[str, frozenset[str]], ...]:
     return tuple((tool, frozenset(n)) for tool, n in sorted(names.items()))
 
 
-def summary_triples(sec: SEC, *, base: str, claimed: str | None = None) -> Iterator[tuple[str, str, Any]]:
+def summary_triples(sec: SEC, *, base: str, claimed: str | None = None,
+                    doc: dict[str, Any] | None = None) -> Iterator[tuple[str, str, Any]]:
     """Corpus summaries of a document (terms as :func:`triples`): what the corpus queries look up.
 
     * ``sec:claimedGoalCategory`` of the chain: the goal categories of ``claimed``
@@ -341,7 +343,7 @@ def summary_triples(sec: SEC, *, base: str, claimed: str | None = None) -> Itera
     them on the MANIAC recordings), for a few triples per document.
     """
     d = _check_base(base)
-    doc = to_document(sec)
+    doc = doc if doc is not None else to_document(sec)
     hands = {n["id"] for n in doc["nodes"] if n["role"] == "hand"}
     node = {n["id"]: f"{d}node/{quote(n['id'], safe='')}" for n in doc["nodes"]}
     if claimed is not None:
@@ -403,7 +405,7 @@ def nt_literal(lexical: str, datatype: str | None = None) -> str:
 
 
 def to_ntriples(sec: SEC, *, base: str | None = None, graph: str | None = None,
-                extra: Iterable[tuple[str, str, Any]] = ()) -> tuple[bytes, int]:
+                extra: Iterable[tuple[str, str, Any]] = (), doc: dict[str, Any] | None = None) -> tuple[bytes, int]:
     """The triples of :func:`to_graph` (then ``extra``) as N-Triples (or N-Quads in ``graph``) bytes, and their number.
 
     Written directly, without rdflib: for bulk loaders. IRIs are those of the
@@ -412,7 +414,7 @@ def to_ntriples(sec: SEC, *, base: str | None = None, graph: str | None = None,
     """
     tail = f" <{graph}> .\n" if graph else " .\n"
     lines = [f"<{s}> <{p}> <{o}>{tail}" if isinstance(o, str) else f"<{s}> <{p}> {nt_literal(*o)}{tail}"
-             for s, p, o in itertools.chain(triples(sec, base=base), extra)]
+             for s, p, o in itertools.chain(triples(sec, base=base, doc=doc), extra)]
     return "".join(lines).encode("utf-8"), len(lines)
 
 

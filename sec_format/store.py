@@ -92,8 +92,10 @@ def document_nquads(sec: Any, source: str, label: str | None = None) -> tuple[st
     summaries of :func:`~sec_format.converters.rdf.summary_triples`.
     """
     from .converters import rdf
+    from .document import to_document
 
     graph = graph_iri(source)
+    doc = to_document(sec)
     claimed: str | None = None
     extra: list[tuple[str, str, Any]] = [(graph, _DCT_SOURCE, (source, None))]
     if sec.manipulation:
@@ -103,8 +105,8 @@ def document_nquads(sec: Any, source: str, label: str | None = None) -> tuple[st
         claimed = claimed_class(label or sec.label)
         if claimed is not None:
             extra.append((graph, _CLAIMED, claimed))
-    extra.extend(rdf.summary_triples(sec, base=graph, claimed=claimed))
-    data, n = rdf.to_ntriples(sec, base=graph, graph=graph, extra=extra)
+    extra.extend(rdf.summary_triples(sec, base=graph, claimed=claimed, doc=doc))
+    data, n = rdf.to_ntriples(sec, base=graph, graph=graph, extra=extra, doc=doc)
     return graph, data, n
 
 

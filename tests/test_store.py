@@ -258,10 +258,10 @@ def test_maniac_answers_are_the_documented_ones(maniac_store: str) -> None:
 
 def test_summaries_of_a_small_chain() -> None:
     """Releases (both hands of a hand-hand row), their poses, tools shown or not, touched or not."""
-    import sec_format as sf
     from sec_format.converters import rdf
+    from sec_format.document import from_document
 
-    sec = sf.from_document({
+    sec = from_document({
         "format": "sec", "version": "1.0", "id": "small", "manipulation": "stir",
         "nodes": [{"id": "H", "role": "hand"}, {"id": "G", "role": "hand"}, {"id": "1", "role": "object"},
                   {"id": "K", "role": "object", "label": "Spoon"}],
@@ -279,12 +279,15 @@ def test_summaries_of_a_small_chain() -> None:
     assert (spoon[0], O.NAMESPACE + "touchedByHand", ("false", "http://www.w3.org/2001/XMLSchema#boolean")) in out
 
 
-def test_ntriples_writer_equals_the_rdflib_mapping(maniac_dir: Path, data_dir: Path) -> None:
+def test_ntriples_writer_equals_the_rdflib_mapping(data_dir: Path) -> None:
     """to_ntriples (for bulk loading) writes exactly the triples of to_graph, on real files and annotated ones."""
     from sec_format.converters import rdf
     from sec_format.converters.registry import read
 
-    paths = sorted(p for p in maniac_dir.glob("*/*") if p.is_dir())[::8] + sorted((data_dir / "fundamental").glob("*.json"))
+    from conftest import SHARED
+
+    maniac = SHARED / "data" / "maniac" / "training"  # real recordings when ../shared is there
+    paths = sorted(p for p in maniac.glob("*/*") if p.is_dir())[::8] + sorted((data_dir / "fundamental").glob("*.json"))
     annotated = [p for p in sorted(data_dir.rglob("*.json")) if '"annotations"' in p.read_text(errors="replace")][:10]
     checked = 0
     for path in paths + annotated:
