@@ -17,6 +17,11 @@ or the ``base`` given to :func:`to_graph`; see :func:`document_iri`)::
     .../pose            a sec:PoseDescriptor ; sec:position / sec:orientation (JSON arrays) ; sec:poseFrame
     .../trajectory      a sec:TrajectoryDescriptor ; sec:trajectoryPattern ; sec:dynamic ; sec:trajectoryDetails
 
+The mapping is written once, as :func:`triples` (plain terms); :func:`to_graph`
+builds an rdflib graph of it and :func:`to_ntriples` writes N-Triples / N-Quads
+bytes directly (for bulk loaders). :func:`summary_triples` derives the corpus
+summaries ``sec store add`` adds (``ontology/README.md``).
+
 The mapping starts from the canonical JSON document (SPEC 8.1) and reading
 rebuilds that document, so ``read_rdf(write_rdf(sec))`` equals ``sec``:
 JSON values the ontology does not model are ``xsd:string`` literals holding

@@ -7,7 +7,10 @@ The same IRI is the base of the document's terms, so two documents never
 share a node, whatever their ids; adding a source again replaces its graph.
 Each chain also carries ``dcterms:source`` (the path as given) and, when the
 document has no ``manipulation`` but its label (or the manifest's label)
-names a class of the ontology ("stirring" -> sec:Stir), ``sec:claimedManipulation``.
+names a class of the ontology ("stirring" -> sec:Stir), ``sec:claimedManipulation``,
+and the graph holds the document's corpus summaries (goal categories of the claim,
+releases, tool occurrences: :func:`~sec_format.converters.rdf.summary_triples`), which
+the named corpus queries look up instead of joining every row and cell.
 
 Loading is bulk: documents are converted on the batch workers
 (:func:`sec_format.batch.map`) into N-Quads and handed to Oxigraph's bulk
