@@ -25,8 +25,9 @@ from dataclasses import dataclass, field
 from typing import Any, Callable, Iterable, Mapping, Sequence
 
 from .model import SEC
-from .recognition import (DEFAULT_WEIGHTS, WEIGHT_GRID, Evidence, LearnedModel, Preparation, Weights, _exemplar,
-                          choose_weights, evidence, goal_category_of, learn_model, strip_labels)
+from .recognition import (DEFAULT_WEIGHTS, FEATURES, WEIGHT_GRID, Combination, Combiner, Evidence, LearnedModel,
+                          Preparation, Weights, _exemplar, choose_weights, evidence, fit_combination, goal_category_of,
+                          learn_model, strip_labels)
 
 __all__ = ["Item", "EvalParams", "Prediction", "FoldResult", "MethodReport", "Report", "run_fold", "evaluate",
            "splits", "wilson", "prepare_items"]
@@ -37,7 +38,9 @@ Item = tuple[str, str, SEC]
 
 @dataclass(frozen=True)
 class EvalParams:
-    """What a fold needs besides its data: the preparation, robust learning, inner folds, the weight grid."""
+    """What a fold needs besides its data: the preparation, robust learning, inner folds, how the evidence is
+    combined (``logit``: :func:`~sec_format.recognition.fit_combination`; ``grid``: the first method, the
+    weights of ``grid`` with the best inner accuracy)."""
 
     preparation: Preparation = field(default_factory=Preparation)
     robust: bool = True
@@ -45,6 +48,7 @@ class EvalParams:
     seed: int = 0
     grid: tuple[Weights, ...] = WEIGHT_GRID
     prepared: bool = True
+    combiner: str = "logit"
 
 
 @dataclass(frozen=True)
@@ -67,7 +71,7 @@ class FoldResult:
 
     learned: tuple[Prediction, ...]
     nearest: tuple[Prediction, ...]
-    weights: Weights
+    weights: Combiner
     inner_accuracy: float
     goal_of: Mapping[str, str | None]
     outliers: tuple[str, ...] = ()
@@ -146,12 +150,18 @@ def run_fold(train: Sequence[Item], test: Sequence[Item], params: EvalParams = E
             inside = set(part)
             inner_train = [it for j, it in enumerate(train) if j not in inside]
             table.extend(_table(_learn_all(inner_train, params), [train[j] for j in part]))
-    weights, inner_acc = choose_weights(table, params.grid) if table else (DEFAULT_WEIGHTS, float("nan"))
+    weights: Combiner
+    if not table:
+        weights, inner_acc = DEFAULT_WEIGHTS, float("nan")
+    elif params.combiner == "grid":
+        weights, inner_acc = choose_weights(table, params.grid)
+    else:
+        weights, inner_acc = fit_combination(table)
     models = _learn_all(train, params)
     learned, nearest = [], []
     for name, lab, sec in test:
-        ev = {m.label: evidence(sec, m, prepared=True, k=max(weights.nearest, 1)) for m in models}
-        scores = {c: e.score(weights) for c, e in ev.items()}
+        ev = {m.label: evidence(sec, m, prepared=True, k=max(weights.nearest, 2)) for m in models}
+        scores = weights.scores(ev)
         top = _top(scores)
         learned.append(Prediction(name, lab, top[0][0], top))
         nn = {c: (e.exemplars[0] if e.exemplars else e.model) for c, e in ev.items()}
@@ -249,12 +259,15 @@ class Report:
     weights: dict[str, int]
     outliers: dict[str, int]
     seconds: float = 0.0
+    #: for the fitted combination: per feature the mean and standard deviation of its coefficient over the folds
+    coefficients: dict[str, dict[str, float]] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
         return {"protocol": self.protocol, "folds": self.folds, "repeats": self.repeats, "items": self.items,
                 "object_labels": self.labels, "seconds": round(self.seconds, 2),
                 "methods": {k: v.to_dict() for k, v in self.methods.items()},
-                "weights_chosen": self.weights, "outliers_set_aside": self.outliers}
+                "weights_chosen": self.weights, "coefficients": self.coefficients,
+                "outliers_set_aside": self.outliers}
 
 
 # ------------------------------------------------------------------ the driver
@@ -282,13 +295,15 @@ def _zero_shot(items: Sequence[Item], clean: bool) -> list[Prediction]:
 def evaluate(items: Sequence[Item], *, protocol: str = "kfold", folds: int = 5, repeats: int = 10, seed: int = 0,
              labels: bool = True, clean: bool | None = None, robust: bool = True, workers: int = 1,
              zero_shot: bool = True, progress: Callable[[int], object] | None = None,
-             run: Callable[[Sequence[Item], Sequence[Item], EvalParams], FoldResult] = run_fold) -> Report:
+             run: Callable[[Sequence[Item], Sequence[Item], EvalParams], FoldResult] = run_fold,
+             combiner: str = "logit") -> Report:
     """Cross-validated recognition of labelled SECs ``(name, label, SEC)`` (see the module docstring).
 
     ``labels=False`` strips object labels first; ``clean`` (default: when the
     SECs are vision-derived) prepares them with cleaning; ``workers`` processes
     run the folds; ``progress`` is called with the number of folds done;
-    ``run`` replaces :func:`run_fold` (a batch layer)."""
+    ``run`` replaces :func:`run_fold` (a batch layer); ``combiner`` is how each fold combines the evidence
+    (:class:`EvalParams`)."""
     import time
 
     t0 = time.perf_counter()
@@ -299,7 +314,9 @@ def evaluate(items: Sequence[Item], *, protocol: str = "kfold", folds: int = 5, 
     if len(classes) < 2:
         raise ValueError(f"evaluation needs at least two classes; all {len(items)} items are {classes[0]!r}")
     prep = Preparation.for_inputs([s for _, _, s in items], clean)
-    params = EvalParams(prep, robust, seed=seed)
+    if combiner not in ("logit", "grid"):
+        raise ValueError(f"combiner must be 'logit' or 'grid', not {combiner!r}")
+    params = EvalParams(prep, robust, seed=seed, combiner=combiner)
     data = prepare_items(items, prep, labels=labels)
     parts = splits([lab for _, lab, _ in data], protocol, folds=folds, repeats=repeats, seed=seed)
     tasks = [(tr, te) for _, tr, te in parts]
@@ -346,8 +363,16 @@ def evaluate(items: Sequence[Item], *, protocol: str = "kfold", folds: int = 5, 
         zr = _report("zero-shot", z, goals, len(items), None)
         zr.goal_accuracy = zr.accuracy
         methods["zero-shot"] = zr
-    weights = Counter(str(r.weights.to_dict()) for r in results)
+    weights = Counter(r.weights.summary() for r in results)
     outliers = Counter(o for r in results for o in r.outliers)
+    fitted = [r.weights.coefficients for r in results if isinstance(r.weights, Combination)]
+    coefs = {}
+    if fitted:
+        import numpy as np
+
+        a = np.asarray(fitted)
+        coefs = {f: {"mean": round(float(a[:, j].mean()), 4), "sd": round(float(a[:, j].std()), 4)}
+                 for j, f in enumerate(FEATURES)}
     return Report(protocol, folds if protocol == "kfold" else len(items), repeats if protocol == "kfold" else 1,
                   len(items), labels, methods, dict(weights.most_common()), dict(outliers.most_common()),
-                  time.perf_counter() - t0)
+                  time.perf_counter() - t0, coefs)

@@ -49,6 +49,7 @@ __all__ = [
     "Preparation", "Weights", "Evidence", "ModelMatch", "LearnedModel",
     "learn_model", "read_model", "match", "calibrate", "choose_weights", "object_roles", "durations",
     "strip_labels", "goal_category_of", "model_label", "label_stems", "spatial_of", "SPATIAL_GRID",
+    "FEATURES", "REGULARISATION_GRID", "Combination", "Combiner", "features", "fit_combination",
 ]
 
 MODEL_FORMAT = "sec-model"
@@ -525,6 +526,18 @@ class Weights:
         return {"model": self.model, "objects": self.objects, "time": self.time, "nearest": self.nearest,
                 "spatial": self.spatial}
 
+    def utility(self, e: "Evidence") -> float:
+        """The class's combined score (:meth:`Evidence.score`)."""
+        return e.score(self)
+
+    def scores(self, ev: Mapping[str, "Evidence"]) -> dict[str, float]:
+        """Per class the combined score (linear: not a probability)."""
+        return {c: e.score(self) for c, e in ev.items()}
+
+    def summary(self) -> str:
+        """A short name of this choice, for counting the choices of many folds."""
+        return str(self.to_dict())
+
 
 #: the weights when none are chosen by cross-validation (equal model and nearest-exemplar shares)
 DEFAULT_WEIGHTS = Weights()
@@ -546,6 +559,12 @@ class Evidence:
     time: float
     #: spatial-relation similarities of the class's most similar exemplars (sorted; empty: nothing to judge by)
     spatial: tuple[float, ...] = ()
+    #: the object evidence per role (``tool``, ``object``, ``second``) and the time evidence per anchor interval
+    #: (``hand``, ``contact``, ``share``) that ``objects`` and ``time`` aggregate; absent: nothing to judge by
+    object_parts: tuple[tuple[str, float], ...] = ()
+    time_parts: tuple[tuple[str, float], ...] = ()
+    #: the log predictive probability of the input's durations under the class (:func:`_time_loglik`)
+    time_loglik: float = 0.0
 
     def spatial_score(self, k: int) -> float:
         """The mean spatial similarity of the ``k`` nearest exemplars in spatial relations (1: nothing known)."""
@@ -566,40 +585,80 @@ class Evidence:
                 "spatial": round(self.spatial_score(1), 4)}
 
 
-def _object_evidence(roles: Mapping[str, str | None], m: LearnedModel) -> float:
-    """How well the input's labelled roles fit the model's eligible labels (1: no labels to judge by).
-
-    Per role with a label on either side: the smoothed share of the model's
-    observations with that label in that role (or without the role, when the
-    input lacks it); the geometric mean over roles, scaled to [0, 1]."""
+def _object_parts(roles: Mapping[str, str | None], m: LearnedModel) -> dict[str, float]:
+    """Per role with a label on either side, the smoothed share of the model's observations with that label
+    in that role (or without the role, when the input lacks it): Fig. 8 step 5A's eligible labels as evidence.
+    Roles with nothing to judge by are absent."""
+    out: dict[str, float] = {}
     if not m.observations or not m.role_counts:
-        return 1.0
-    logs = []
+        return out
     for r in ROLES:
         lab = roles.get(r)
         seen = m.role_counts.get(r, 0)
         labels = m.roles.get(r, {})
         if r in roles and lab:
-            logs.append(math.log((labels.get(lab.strip().lower(), 0) + 0.5) / (m.observations + 1.0)))
+            out[r] = (labels.get(lab.strip().lower(), 0) + 0.5) / (m.observations + 1.0)
         elif r not in roles and labels:
-            logs.append(math.log((m.observations - seen + 0.5) / (m.observations + 1.0)))
-    if not logs:
+            out[r] = (m.observations - seen + 0.5) / (m.observations + 1.0)
+    return out
+
+
+def _object_evidence(roles: Mapping[str, str | None], m: LearnedModel) -> float:
+    """How well the input's labelled roles fit the model's eligible labels (1: no labels to judge by): the
+    geometric mean over roles of :func:`_object_parts`, in [0, 1]."""
+    parts = _object_parts(roles, m)
+    if not parts:
         return 1.0
-    return float(math.exp(sum(logs) / len(logs)))
+    return float(math.exp(sum(math.log(v) for v in parts.values()) / len(parts)))
 
 
-def _time_evidence(durs: Mapping[str, float], m: LearnedModel) -> float:
-    """How well the input's anchor durations fit the model's consistent ones (1: nothing to judge by)."""
-    vals = []
+def _time_parts(durs: Mapping[str, float], m: LearnedModel) -> dict[str, float]:
+    """Per anchor interval the model learned as consistent, how well the input's duration fits it: a Gaussian
+    kernel on the log duration (robust centre and spread) for the share of observations that had the
+    interval, 0.5 for the rest; the share that lacked it when the input lacks it too."""
+    out: dict[str, float] = {}
     for k, st in m.durations.items():
         if not st.get("consistent"):
             continue
+        share = float(st.get("share", 1.0))
         if k in durs:
             z = (math.log(durs[k]) - float(st["mean_log"])) / max(float(st["sd_log"]), 0.15)
-            vals.append(math.exp(-0.5 * z * z) * float(st.get("share", 1.0)) + 0.5 * (1 - float(st.get("share", 1.0))))
+            out[k] = math.exp(-0.5 * z * z) * share + 0.5 * (1 - share)
         else:
-            vals.append(1.0 - float(st.get("share", 1.0)))
-    return float(np.mean(vals)) if vals else 1.0
+            out[k] = 1.0 - share
+    return out
+
+
+def _time_loglik(durs: Mapping[str, float], m: LearnedModel) -> float:
+    """The log predictive probability of the input's anchor durations under the model (a likelihood, so that
+    classes compare on one scale): per interval seen in at least 3 observations, the smoothed probability
+    that the interval is there (or not) and, when it is, the Student-t predictive density of its log
+    duration (the posterior predictive of a normal sample of n observations with unknown mean and spread:
+    n - 1 degrees of freedom, scale ``sd * sqrt(1 + 1/n)``; robust centre and spread, floored at 0.15).
+    Heavy tails: one odd duration costs a bounded, slowly growing amount. 0 when nothing is learned."""
+    total = 0.0
+    n_obs = max(m.observations, 1)
+    for k, st in m.durations.items():
+        n = int(st.get("observations", 0))
+        if n < 3:
+            continue
+        present = (n + 0.5) / (n_obs + 1.0)
+        if k not in durs:
+            total += math.log(max(1.0 - present, 0.5 / (n_obs + 1.0)))
+            continue
+        nu = n - 1.0
+        scale = max(float(st["sd_log"]), 0.15) * math.sqrt(1.0 + 1.0 / n)
+        z = (math.log(durs[k]) - float(st["mean_log"])) / scale
+        total += (math.log(present) + math.lgamma((nu + 1) / 2) - math.lgamma(nu / 2) - 0.5 * math.log(nu * math.pi)
+                  - math.log(scale) - (nu + 1) / 2 * math.log1p(z * z / nu))
+    return total
+
+
+def _time_evidence(durs: Mapping[str, float], m: LearnedModel) -> float:
+    """How well the input's anchor durations fit the model's consistent ones (1: nothing to judge by): the mean
+    of :func:`_time_parts`."""
+    parts = _time_parts(durs, m)
+    return float(np.mean(list(parts.values()))) if parts else 1.0
 
 
 def evidence(sec: SEC, m: LearnedModel, *, prepared: bool = False, exclude: str | None = None,
@@ -619,8 +678,13 @@ def evidence(sec: SEC, m: LearnedModel, *, prepared: bool = False, exclude: str 
         if count > 0:
             sims.extend([_similarity(target, rep, mode)] * count)
     ex = sorted(sims, reverse=True)[:k]
-    return Evidence(model, tuple(ex), _object_evidence(object_roles(work), m), _time_evidence(durations(work), m),
-                    _spatial_evidence(work, m, exclude, k))
+    objects = _object_parts(object_roles(work), m)
+    times = _time_parts(durations(work), m)
+    return Evidence(model, tuple(ex),
+                    float(math.exp(sum(math.log(v) for v in objects.values()) / len(objects))) if objects else 1.0,
+                    float(np.mean(list(times.values()))) if times else 1.0,
+                    _spatial_evidence(work, m, exclude, k), tuple(sorted(objects.items())), tuple(sorted(times.items())),
+                    _time_loglik(durations(work), m))
 
 
 def _spatial_evidence(work: SEC, m: LearnedModel, exclude: str | None, k: int) -> tuple[float, ...]:
@@ -649,7 +713,7 @@ class ModelMatch:
     score: float
     scores: Mapping[str, float]
     evidence: Mapping[str, Evidence]
-    weights: Weights
+    weights: "Combiner"
     goal_category: str | None = None
 
     def to_dict(self) -> dict[str, Any]:
@@ -660,12 +724,14 @@ class ModelMatch:
                 "weights": self.weights.to_dict()}
 
 
-def match(sec: SEC, models: Sequence[LearnedModel], weights: Weights | None = None, *,
+def match(sec: SEC, models: Sequence[LearnedModel], weights: "Combiner | None" = None, *,
           prepared: bool = False) -> ModelMatch | None:
-    """The class of ``sec`` among ``models`` (each applies its own preparation to ``sec``)."""
+    """The class of ``sec`` among ``models`` (each applies its own preparation to ``sec``), its evidence combined
+    by ``weights``: a :class:`Combination` (from :func:`calibrate`; the scores are then class probabilities)
+    or grid :class:`Weights` (default :data:`DEFAULT_WEIGHTS`)."""
     if not models:
         return None
-    w = weights or DEFAULT_WEIGHTS
+    w: Combiner = weights or DEFAULT_WEIGHTS
     ev: dict[str, Evidence] = {}
     cache: dict[str, SEC] = {}
     for m in models:
@@ -680,9 +746,9 @@ def match(sec: SEC, models: Sequence[LearnedModel], weights: Weights | None = No
                                                       "spatial": spatial_of(prepped)})
             work = cache[key]
         e = evidence(work, m, prepared=True, k=max(w.nearest, 1))
-        if m.label not in ev or e.score(w) > ev[m.label].score(w):
+        if m.label not in ev or w.utility(e) > w.utility(ev[m.label]):
             ev[m.label] = e
-    scores = {k: e.score(w) for k, e in ev.items()}
+    scores = w.scores(ev)
     best = min(scores, key=lambda k: (-scores[k], k))  # ties: the first label, as in choose_weights
     goal = next((m.goal_category for m in models if m.label == best), None)
     return ModelMatch(best, scores[best], scores, ev, w, goal)
@@ -727,12 +793,171 @@ def choose_weights(table: Sequence[tuple[str, Mapping[str, Evidence]]],
     return best, best_acc
 
 
-def calibrate(models: Sequence[LearnedModel], grid: Sequence[Weights] = WEIGHT_GRID) -> tuple[Weights, float] | None:
-    """Weights chosen by leave-one-out over the models' own exemplars (training data only).
+# ------------------------------------------------------------------ the fitted combination (conditional logit)
+#: the per-class features :class:`Combination` weighs, each computed from one class's :class:`Evidence`:
+#: ``model`` the best model SEC's similarity, ``nearest`` the nearest exemplar's, ``nearest2`` the mean of the
+#: two nearest, ``objects`` the log-probability of the input's role labels (:func:`_object_parts`, summed over
+#: roles), ``time`` the log predictive probability of its durations (:func:`_time_loglik`), ``spatial`` the mean
+#: enriched-relation similarity of the two nearest exemplars in those relations
+FEATURES = ("model", "nearest", "nearest2", "objects", "time", "spatial")
+#: the L2 strengths (on standardised features) the inner cross-validation of :func:`fit_combination` chooses from
+REGULARISATION_GRID = (0.3, 1.0, 3.0, 10.0, 30.0)
+
+
+def features(e: Evidence) -> np.ndarray:
+    """The :data:`FEATURES` of one class's evidence."""
+    ex = e.exemplars or (e.model,)
+    objects = sum(math.log(v) for _, v in e.object_parts) if e.object_parts else (
+        math.log(max(e.objects, 1e-12)) if e.objects < 1.0 else 0.0)
+    return np.array([e.model, ex[0], float(np.mean(ex[:2])), objects, e.time_loglik, e.spatial_score(2)])
+
+
+@dataclass(frozen=True)
+class Combination:
+    """The evidence combined by a conditional logit: class ``c`` has the utility ``sum_f coef_f * x_cf`` over
+    :data:`FEATURES` and the probability ``softmax_c(utility)``; the coefficients are shared by all classes and
+    fitted by :func:`fit_combination` (maximum likelihood, L2-regularised). Deterministic and smooth: one
+    unusual training observation moves the coefficients a little, it cannot switch a rule on or off."""
+
+    coefficients: tuple[float, ...]
+    regularisation: float
+    features: tuple[str, ...] = FEATURES
+    #: the exemplars per class the features read (``nearest2``)
+    nearest: int = 2
+
+    def utility(self, e: Evidence) -> float:
+        return float(features(e) @ np.asarray(self.coefficients))
+
+    def scores(self, ev: Mapping[str, Evidence]) -> dict[str, float]:
+        """Per class the probability that the input is of it (softmax of the utilities)."""
+        keys = list(ev)
+        u = np.array([self.utility(ev[c]) for c in keys])
+        p = np.exp(u - u.max())
+        p /= p.sum()
+        return {c: float(v) for c, v in zip(keys, p)}
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"method": "logit", "coefficients": {f: round(c, 4) for f, c in zip(self.features, self.coefficients)},
+                "regularisation": self.regularisation}
+
+    def summary(self) -> str:
+        return f"logit, regularisation {self.regularisation:g}"
+
+
+#: what :func:`match` combines evidence with
+Combiner = Weights | Combination
+
+
+def _design(table: Sequence[tuple[str, Mapping[str, Evidence]]]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Features (rows x classes x features), which classes each row has evidence for, the true class index."""
+    classes = sorted({c for _, ev in table for c in ev})
+    col = {c: j for j, c in enumerate(classes)}
+    rows = [(t, ev) for t, ev in table if t in col and t in ev]
+    x = np.zeros((len(rows), len(classes), len(FEATURES)))
+    mask = np.zeros((len(rows), len(classes)), dtype=bool)
+    y = np.zeros(len(rows), dtype=int)
+    for i, (t, ev) in enumerate(rows):
+        y[i] = col[t]
+        for c, e in ev.items():
+            x[i, col[c]] = features(e)
+            mask[i, col[c]] = True
+    return x, mask, y
+
+
+def _logit_fit(z: np.ndarray, mask: np.ndarray, y: np.ndarray, lam: float) -> np.ndarray:
+    """Coefficients maximising the conditional-logit log-likelihood minus ``lam / 2 * |b|^2`` (Newton's method
+    with backtracking; the objective is strictly convex, so the optimum is unique and the fit deterministic)."""
+    n, _, d = z.shape
+    b = np.zeros(d)
+    rows = np.arange(n)
+    off = np.where(mask, 0.0, -np.inf)
+
+    def parts(b: np.ndarray) -> tuple[float, np.ndarray]:
+        u = z @ b + off
+        u = u - u.max(axis=1, keepdims=True)
+        e = np.exp(u)
+        tot = e.sum(axis=1)
+        return float(-(u[rows, y] - np.log(tot)).sum() + 0.5 * lam * b @ b), e / tot[:, None]
+
+    f, p = parts(b)
+    for _ in range(100):
+        zbar = np.einsum("nc,ncd->nd", p, z)
+        g = -(z[rows, y] - zbar).sum(axis=0) + lam * b
+        h = np.einsum("nc,ncd,nce->de", p, z, z) - zbar.T @ zbar + lam * np.eye(d)
+        step = np.linalg.solve(h, g)
+        t = 1.0
+        while True:
+            nb = b - t * step
+            nf, np_ = parts(nb)
+            if nf <= f - 1e-4 * t * float(g @ step) or t < 1e-10:
+                break
+            t /= 2
+        converged = f - nf <= 1e-10 * max(1.0, abs(f))
+        b, f, p = nb, nf, np_
+        if converged:
+            break
+    return b
+
+
+def _loglik(z: np.ndarray, mask: np.ndarray, y: np.ndarray, b: np.ndarray) -> float:
+    u = z @ b + np.where(mask, 0.0, -np.inf)
+    u = u - u.max(axis=1, keepdims=True)
+    return float((u[np.arange(len(y)), y] - np.log(np.exp(u).sum(axis=1))).sum())
+
+
+def fit_combination(table: Sequence[tuple[str, Mapping[str, Evidence]]], regularisation: float | None = None, *,
+                    grid: Sequence[float] = REGULARISATION_GRID, folds: int = 5) -> tuple[Combination, float]:
+    """The :class:`Combination` fitted to ``table`` (true label, evidence per class: held-out training items).
+
+    Features are standardised (centred per row, which the softmax ignores, and scaled by their spread over
+    the table), so that one regularisation strength fits all; ``regularisation`` None chooses it from
+    ``grid`` by the held-out log-likelihood of a class-stratified ``folds``-fold split of the table (a proper
+    score, smoother than accuracy; ties go to the stronger regularisation). Returns the combination and its
+    accuracy on the table."""
+    x, mask, y = _design(table)
+    if not len(y):
+        return Combination(tuple(0.0 for _ in FEATURES), float("nan")), float("nan")
+    centre = np.where(mask[..., None], x, 0.0).sum(axis=1, keepdims=True) / np.maximum(mask.sum(axis=1), 1)[:, None, None]
+    xc = np.where(mask[..., None], x - centre, 0.0)
+    scale = np.sqrt((xc ** 2).sum(axis=(0, 1)) / max(int(mask.sum()), 1))
+    used = scale > 1e-9
+    z = xc[..., used] / scale[used]
+    if regularisation is None:
+        order = sorted(range(len(y)), key=lambda i: (y[i], i))
+        part = np.zeros(len(y), dtype=int)
+        for r, i in enumerate(order):
+            part[i] = r % folds
+        best = (-math.inf, max(grid))
+        for lam in sorted(grid, reverse=True):
+            ll = 0.0
+            for f in range(folds):
+                tr, te = part != f, part == f
+                if te.any() and tr.any():
+                    ll += _loglik(z[te], mask[te], y[te], _logit_fit(z[tr], mask[tr], y[tr], lam))
+            if ll > best[0] + 1e-9:
+                best = (ll, lam)
+        regularisation = best[1]
+    b = np.zeros(len(FEATURES))
+    if used.any():
+        b[used] = _logit_fit(z, mask, y, regularisation) / scale[used]
+    comb = Combination(tuple(float(v) for v in b), float(regularisation))
+    u = x @ b + np.where(mask, 0.0, -np.inf)
+    return comb, float(np.mean(u.argmax(axis=1) == y))
+
+
+def calibrate(models: Sequence[LearnedModel], grid: Sequence[Weights] = WEIGHT_GRID, *,
+              method: str = "logit") -> tuple[Combiner, float] | None:
+    """How to combine the evidence, learned by leave-one-out over the models' own exemplars (training data only).
 
     Each exemplar is scored against every class, its own class relearned
     without it (the stored, prepared exemplars, the model's learning
-    settings); None when models carry too few exemplars (version-1 files)."""
+    settings); on that table ``method="logit"`` (default) fits a
+    :class:`Combination` (:func:`fit_combination`), ``method="grid"`` picks the
+    :class:`Weights` of ``grid`` with the best accuracy (:func:`choose_weights`,
+    the first method). Returns the combiner and its accuracy on the table;
+    None when models carry too few exemplars (version-1 files)."""
+    if method not in ("logit", "grid"):
+        raise ValueError(f"method must be 'logit' or 'grid', not {method!r}")
     if len(models) < 2 or any(len(m.exemplars) < 3 for m in models):
         return None
     table: list[tuple[str, dict[str, Evidence]]] = []
@@ -746,4 +971,4 @@ def calibrate(models: Sequence[LearnedModel], grid: Sequence[Weights] = WEIGHT_G
             row = {o.label: evidence(ex, own if o is m else o, prepared=True, exclude=ex.id if o is m else None)
                    for o in models}
             table.append((m.label, row))
-    return choose_weights(table, grid)
+    return fit_combination(table) if method == "logit" else choose_weights(table, grid)

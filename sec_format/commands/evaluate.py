@@ -62,6 +62,9 @@ def _text(report: Any) -> list[str]:
     top_w = next(iter(report.weights.items()), None)
     if top_w:
         lines.append(f"weights chosen by the inner cross-validation: most often {top_w[0]} ({top_w[1]} folds)")
+    if report.coefficients:
+        lines.append("coefficients fitted per fold (mean, sd): " + ", ".join(
+            f"{k} {v['mean']:.2f} ({v['sd']:.2f})" for k, v in report.coefficients.items()))
     return lines
 
 
