@@ -864,11 +864,12 @@ def _design(table: Sequence[tuple[str, Mapping[str, Evidence]]]) -> tuple[np.nda
     return x, mask, y
 
 
-def _logit_fit(z: np.ndarray, mask: np.ndarray, y: np.ndarray, lam: float) -> np.ndarray:
-    """Coefficients maximising the conditional-logit log-likelihood minus ``lam / 2 * |b|^2`` (Newton's method
-    with backtracking; the objective is strictly convex, so the optimum is unique and the fit deterministic)."""
+def _newton(z: np.ndarray, mask: np.ndarray, y: np.ndarray, lam: float, w: np.ndarray,
+            b0: np.ndarray | None = None) -> np.ndarray:
+    """Coefficients maximising the ``w``-weighted conditional-logit log-likelihood minus ``lam / 2 * |b|^2``
+    (Newton's method with backtracking; strictly convex, so the optimum is unique and the fit deterministic)."""
     n, _, d = z.shape
-    b = np.zeros(d)
+    b = np.zeros(d) if b0 is None else b0.copy()
     rows = np.arange(n)
     off = np.where(mask, 0.0, -np.inf)
 
@@ -877,13 +878,13 @@ def _logit_fit(z: np.ndarray, mask: np.ndarray, y: np.ndarray, lam: float) -> np
         u = u - u.max(axis=1, keepdims=True)
         e = np.exp(u)
         tot = e.sum(axis=1)
-        return float(-(u[rows, y] - np.log(tot)).sum() + 0.5 * lam * b @ b), e / tot[:, None]
+        return float(-(w * (u[rows, y] - np.log(tot))).sum() + 0.5 * lam * b @ b), e / tot[:, None]
 
     f, p = parts(b)
     for _ in range(100):
         zbar = np.einsum("nc,ncd->nd", p, z)
-        g = -(z[rows, y] - zbar).sum(axis=0) + lam * b
-        h = np.einsum("nc,ncd,nce->de", p, z, z) - zbar.T @ zbar + lam * np.eye(d)
+        g = -(w[:, None] * (z[rows, y] - zbar)).sum(axis=0) + lam * b
+        h = (np.einsum("n,nc,ncd,nce->de", w, p, z, z) - (w[:, None] * zbar).T @ zbar + lam * np.eye(d))
         step = np.linalg.solve(h, g)
         t = 1.0
         while True:
@@ -899,14 +900,50 @@ def _logit_fit(z: np.ndarray, mask: np.ndarray, y: np.ndarray, lam: float) -> np
     return b
 
 
-def _loglik(z: np.ndarray, mask: np.ndarray, y: np.ndarray, b: np.ndarray) -> float:
+#: the share of training rows the fit assumes may be mislabelled or odd (:func:`_logit_fit`)
+CONTAMINATION = 0.05
+
+
+def _logit_fit(z: np.ndarray, mask: np.ndarray, y: np.ndarray, lam: float,
+               contamination: float = CONTAMINATION) -> np.ndarray:
+    """The regularised maximum-likelihood coefficients of a conditional logit whose rows are, with probability
+    ``contamination``, of a uniformly random class instead (a robust logit for label noise: one row's loss is
+    bounded by ``-log(contamination / classes)``, so one odd training row cannot pull the fit far). Fitted by
+    EM: each row's weight is the posterior that it follows the logit, then a weighted Newton fit; from zero,
+    deterministic, each step raising the penalised likelihood."""
+    n, c, _ = z.shape
+    w = np.ones(n)
+    b = _newton(z, mask, y, lam, w)
+    if contamination <= 0 or n == 0:
+        return b
+    uniform = contamination / np.maximum(mask.sum(axis=1), 1)
+    for _ in range(50):
+        py = np.exp(_row_loglik(z, mask, y, b))
+        w = (1 - contamination) * py / ((1 - contamination) * py + uniform)
+        nb = _newton(z, mask, y, lam, w, b)
+        done = float(np.abs(nb - b).max()) < 1e-8
+        b = nb
+        if done:
+            break
+    return b
+
+
+def _row_loglik(z: np.ndarray, mask: np.ndarray, y: np.ndarray, b: np.ndarray) -> np.ndarray:
     u = z @ b + np.where(mask, 0.0, -np.inf)
     u = u - u.max(axis=1, keepdims=True)
-    return float((u[np.arange(len(y)), y] - np.log(np.exp(u).sum(axis=1))).sum())
+    return u[np.arange(len(y)), y] - np.log(np.exp(u).sum(axis=1))
+
+
+def _loglik(z: np.ndarray, mask: np.ndarray, y: np.ndarray, b: np.ndarray, contamination: float) -> float:
+    """The held-out log-likelihood under the fitted model (the same contaminated logit)."""
+    py = np.exp(_row_loglik(z, mask, y, b))
+    uniform = contamination / np.maximum(mask.sum(axis=1), 1)
+    return float(np.log((1 - contamination) * py + uniform).sum())
 
 
 def fit_combination(table: Sequence[tuple[str, Mapping[str, Evidence]]], regularisation: float | None = None, *,
-                    grid: Sequence[float] = REGULARISATION_GRID, folds: int = 5) -> tuple[Combination, float]:
+                    grid: Sequence[float] = REGULARISATION_GRID, folds: int = 5,
+                    contamination: float = CONTAMINATION) -> tuple[Combination, float]:
     """The :class:`Combination` fitted to ``table`` (true label, evidence per class: held-out training items).
 
     Features are standardised (centred per row, which the softmax ignores, and scaled by their spread over
@@ -933,13 +970,14 @@ def fit_combination(table: Sequence[tuple[str, Mapping[str, Evidence]]], regular
             for f in range(folds):
                 tr, te = part != f, part == f
                 if te.any() and tr.any():
-                    ll += _loglik(z[te], mask[te], y[te], _logit_fit(z[tr], mask[tr], y[tr], lam))
+                    b = _logit_fit(z[tr], mask[tr], y[tr], lam, contamination)
+                    ll += _loglik(z[te], mask[te], y[te], b, contamination)
             if ll > best[0] + 1e-9:
                 best = (ll, lam)
         regularisation = best[1]
     b = np.zeros(len(FEATURES))
     if used.any():
-        b[used] = _logit_fit(z, mask, y, regularisation) / scale[used]
+        b[used] = _logit_fit(z, mask, y, regularisation, contamination) / scale[used]
     comb = Combination(tuple(float(v) for v in b), float(regularisation))
     u = x @ b + np.where(mask, 0.0, -np.inf)
     return comb, float(np.mean(u.argmax(axis=1) == y))
