@@ -3,9 +3,11 @@
     python bench/bench_recognition.py [--data ../shared/data/maniac/training] [--rounds 7] [--evaluate]
 
 * classifying one recording against the 8 class models (``sec_format.recognition.match``: the input
-  prepared once, model SECs, stored exemplars, object and duration evidence), budget 20 ms; baseline in
+  prepared once, model SECs, stored exemplars, object, duration and spatial evidence, combined by the
+  combination ``calibrate`` fitted, as ``sec classify --models`` does), budget 20 ms; baseline in
   the same process, alternated round by round (A B A B ...): the previous method, the cleaned recording's
   events-mode similarity to the 8 model SECs alone. Reports min and median of the per-round ratios.
+* ``calibrate`` of the 8 models (once per ``sec classify --models`` run), timed ``--rounds`` times;
 * with ``--evaluate``: ``sec_format.evaluate`` of the 80 recordings, 10 x 5-fold, 2 workers (budget 120 s).
 """
 
@@ -19,7 +21,7 @@ from pathlib import Path
 
 from sec_format.cleaning import prepare
 from sec_format.converters.maniac import read_maniac_dataset
-from sec_format.recognition import learn_model, match
+from sec_format.recognition import calibrate, learn_model, match
 from sec_format.similarity import similarity
 
 HERE = Path(__file__).resolve().parent
@@ -41,10 +43,19 @@ def main(argv: list[str] | None = None) -> int:
     for lab, _, s in ds:
         by.setdefault(lab, []).append(s)
     models = [learn_model(v, k) for k, v in sorted(by.items())]
+    cal = []
+    for _ in range(max(1, min(args.rounds, 3))):
+        t0 = time.perf_counter()
+        chosen = calibrate(models)
+        cal.append(time.perf_counter() - t0)
+    assert chosen is not None
+    comb = chosen[0]
+    print(f"calibrate {len(models)} models ({sum(len(m.exemplars) for m in models)} exemplars): first {cal[0]:.2f} s "
+          f"(what one sec classify run pays), then min {min(cal):.2f} s (similarities memoised)")
 
     def ours() -> None:
         for s in secs:
-            match(s, models)
+            match(s, models, comb)
 
     def baseline() -> None:
         for s in secs:

@@ -25,7 +25,7 @@ if TYPE_CHECKING:
     from .classification import Classification, classify, classify_many
     from .drawing import render
     from .learning import learn
-    from .recognition import LearnedModel, learn_model, match, read_model
+    from .recognition import Combination, LearnedModel, calibrate, fit_combination, learn_model, match, read_model
     from .evaluation import evaluate
     from .anchors import spatial_anchors
     from .scene import Scene, load_scene
@@ -54,7 +54,8 @@ _EXPORTS: dict[str, str] = {
     "learn": "learning",
     "to_graph": "converters.rdf",
     "learn_model": "recognition", "read_model": "recognition", "match": "recognition", "LearnedModel": "recognition",
-    "calibrate": "recognition", "evaluate": "evaluation", "read_dataset": "converters.dataset",
+    "calibrate": "recognition", "fit_combination": "recognition", "Combination": "recognition",
+    "evaluate": "evaluation", "read_dataset": "converters.dataset",
     "spatial_anchors": "anchors", "Scene": "scene", "load_scene": "scene", "Motion": "motion",
     "plan": "planning", "Plan": "planning", "PlanError": "planning", "simulate": "converters.mujoco_sim",
     "Similarity": "similarity", "similarity_matrix": "similarity",

@@ -21,12 +21,16 @@ matching needs besides the chain (docs/learning.md, "Model files"):
 * ``durations``: per anchor interval, the log-duration mean and spread over the observations
   and whether they are consistent enough to be evidence.
 
-Matching a SEC to a set of models combines, per class, the best model SEC's
-similarity with the mean similarity of the nearest exemplars (``structure``),
-and adds the object-label, duration and spatial-relation evidence as
-log-likelihood-like terms in [-1, 0]. The weights are chosen by leave-one-out over the models' own
-exemplars (:func:`calibrate`: training data only) or fixed
-(:data:`DEFAULT_WEIGHTS`). Step 5B alone stays available: ``robust=False``
+Matching a SEC to a set of models computes, per class, the evidence (:class:`Evidence`): the best
+model SEC's similarity, the similarities of the nearest exemplars, the log-probability of the input's
+object labels per role, the log predictive probability of its durations (Student-t) and the
+enriched-relation similarity. :func:`calibrate` learns how to combine them from the models' own
+exemplars (leave-one-out: training data only): a conditional logit (:class:`Combination`, one
+coefficient per feature shared by all classes, L2-regularised, its strength chosen by an inner
+cross-validation of the held-out log-likelihood, robust to a few odd rows) whose scores are class
+probabilities. The first method, a grid of linear weights picked by accuracy (:class:`Weights`,
+:func:`choose_weights`, ``calibrate(..., method="grid")``), stays available; without calibration
+:data:`DEFAULT_WEIGHTS` are used. Step 5B alone stays available: ``robust=False``
 learns one model from all observations, seeded by the first (the paper).
 """
 
