@@ -119,23 +119,32 @@ def _run_pool_chunk(func: Callable[..., Any], chunk: list[tuple[int, Any]]) -> l
 
 
 # ------------------------------------------------------------------ map
-def _chunks(items: Iterable[Any], size: int) -> Iterator[list[tuple[int, Any]]]:
+def _chunks(items: Iterable[Any], size: int, taper: int = 0) -> Iterator[list[tuple[int, Any]]]:
+    """Chunks of ``size`` items; with ``taper`` (the number of workers, items a sized sequence) the last
+    ones shrink so that the workers finish together: each chunk at most ``1 / (2 x taper)`` of what is
+    left, and at least ``size / 16`` (guided self-scheduling, Polychronopoulos and Kuck 1987)."""
+    n = len(items) if taper and isinstance(items, Sequence) else None
+    floor = max(1, size // 16)
     chunk: list[tuple[int, Any]] = []
+    want = size if n is None else max(1, min(size, max(floor, -(-n // (2 * taper)))))
     for i, item in enumerate(items):
         chunk.append((i, item))
-        if len(chunk) == size:
+        if len(chunk) == want:
             yield chunk
             chunk = []
+            if n is not None:
+                left = n - i - 1
+                want = max(1, min(size, max(floor, -(-left // (2 * taper)))))
     if chunk:
         yield chunk
 
 
 def _auto_chunk(items: Iterable[Any], workers: int, scheduler: str) -> int:
-    """A chunk size: about 16 chunks per worker, at most 256 items (docs/scale.md explains the bound)."""
+    """A chunk size: about 8 chunks per worker before the taper, at most 256 items (docs/scale.md)."""
     n = len(items) if isinstance(items, Sequence) else None
     if n is None:
         return 32 if scheduler == "dask" else 8
-    return max(1, min(256, -(-n // (max(1, workers) * 16))))
+    return max(1, min(256, -(-n // (max(1, workers) * 8))))
 
 
 def map(func: Callable[..., Any], items: Iterable[Any], *, scheduler: str = "local", workers: int = 1,
@@ -157,10 +166,10 @@ def map(func: Callable[..., Any], items: Iterable[Any], *, scheduler: str = "loc
         return _map_dask(func, items, address, chunk_size, shared, timeout, window)
     if workers is None or workers < 1:
         workers = os.cpu_count() or 1
-    size = chunk_size or _auto_chunk(items, workers, scheduler)
     if workers == 1:
         return _map_here(func, items, shared)
-    return _map_pool(func, items, workers, size, shared, window or 4 * workers)
+    size = chunk_size or _auto_chunk(items, workers, scheduler)
+    return _map_pool(func, items, workers, size, 0 if chunk_size else workers, shared, window or 4 * workers)
 
 
 def _map_here(func: Callable[..., Any], items: Iterable[Any], shared: Mapping[str, Any] | None) -> Iterator[Outcome]:
@@ -192,13 +201,13 @@ def _collect(future: Any, chunk: list[tuple[int, Any]], result: Callable[[Any], 
         yield Outcome(index, items[index], value, error)
 
 
-def _map_pool(func: Callable[..., Any], items: Iterable[Any], workers: int, size: int,
+def _map_pool(func: Callable[..., Any], items: Iterable[Any], workers: int, size: int, taper: int,
               shared: Mapping[str, Any] | None, window: int) -> Iterator[Outcome]:
     from concurrent.futures import ProcessPoolExecutor
 
     with ProcessPoolExecutor(workers, initializer=_pool_init, initargs=(shared,)) as pool:
         yield from _in_order(lambda c: pool.submit(_run_pool_chunk, func, c), lambda f: f.result(),
-                             _chunks(items, size), window)
+                             _chunks(items, size, taper), window)
 
 
 def connect(address: str, timeout: float = DEFAULT_TIMEOUT) -> Any:
@@ -226,7 +235,8 @@ def _map_dask(func: Callable[..., Any], items: Iterable[Any], address: str, chun
             # one future for the whole mapping (a scattered dict would use its keys as cluster-wide names)
             sent = client.scatter([dict(shared)], broadcast=True, hash=False)[0] if shared else None
             yield from _in_order(lambda c: client.submit(_run_chunk, func, c, sent, pure=False),
-                                 lambda f: f.result(), _chunks(items, size), window or 4 * threads)
+                                 lambda f: f.result(), _chunks(items, size, 0 if chunk_size else threads),
+                                 window or 4 * threads)
         finally:
             client.close()
 

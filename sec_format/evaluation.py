@@ -267,6 +267,12 @@ def _fold_worker(task: tuple[list[int], list[int]]) -> FoldResult:
     return run_fold([items[i] for i in tr], [items[i] for i in te], params)
 
 
+def _fold_task(task: tuple[list[int], list[int]], data: Sequence[Item], params: EvalParams) -> FoldResult:
+    """One fold where a batch scheduler runs it (``data`` and ``params`` sent once per worker)."""
+    tr, te = task
+    return run_fold([data[i] for i in tr], [data[i] for i in te], params)
+
+
 def _zero_shot(items: Sequence[Item], clean: bool) -> list[Prediction]:
     from .classification import classify
 
@@ -282,13 +288,17 @@ def _zero_shot(items: Sequence[Item], clean: bool) -> list[Prediction]:
 def evaluate(items: Sequence[Item], *, protocol: str = "kfold", folds: int = 5, repeats: int = 10, seed: int = 0,
              labels: bool = True, clean: bool | None = None, robust: bool = True, workers: int = 1,
              zero_shot: bool = True, progress: Callable[[int], object] | None = None,
-             run: Callable[[Sequence[Item], Sequence[Item], EvalParams], FoldResult] = run_fold) -> Report:
+             run: Callable[[Sequence[Item], Sequence[Item], EvalParams], FoldResult] = run_fold,
+             scheduler: str = "local", address: str | None = None) -> Report:
     """Cross-validated recognition of labelled SECs ``(name, label, SEC)`` (see the module docstring).
 
     ``labels=False`` strips object labels first; ``clean`` (default: when the
     SECs are vision-derived) prepares them with cleaning; ``workers`` processes
     run the folds; ``progress`` is called with the number of folds done;
-    ``run`` replaces :func:`run_fold` (a batch layer)."""
+    ``run`` replaces :func:`run_fold` (a batch layer). ``scheduler="dask"``
+    runs the folds on the Dask scheduler at ``address`` instead
+    (:func:`sec_format.batch.map`, one fold per task, the prepared SECs sent
+    once per worker); the report is the same as on this machine."""
     import time
 
     t0 = time.perf_counter()
@@ -310,7 +320,17 @@ def evaluate(items: Sequence[Item], *, protocol: str = "kfold", folds: int = 5, 
         except AttributeError:  # not on Linux
             workers = os.cpu_count() or 1
     workers = min(workers, len(tasks))
-    if workers > 1 and run is run_fold:
+    if scheduler != "local" and run is run_fold:
+        from . import batch
+
+        for outcome in batch.map(_fold_task, tasks, scheduler=scheduler, address=address, chunk_size=1,
+                                 shared={"data": data, "params": params}):
+            if not outcome.ok:
+                raise RuntimeError(f"fold {outcome.index + 1} of {len(tasks)} failed: {outcome.error}")
+            results.append(outcome.value)
+            if progress:
+                progress(1)
+    elif workers > 1 and run is run_fold:
         import multiprocessing as mp
 
         global _POOL_STATE

@@ -249,3 +249,51 @@ def test_single_input_commands_still_work(logs: Path, tmp_path: Path) -> None:
     assert r.returncode == 64 and "--output-dir" in r.stderr
     r = run("validate")
     assert r.returncode == 64 and "no inputs" in r.stderr
+
+
+# ------------------------------------------------------------------ sec evaluate on a scheduler
+def test_evaluate_folds_on_dask_equal_local(data_dir: Path, tmp_path: Path, cluster: str) -> None:
+    """The folds of ``sec evaluate`` on a Dask cluster give the report of this machine's pool, field by field."""
+    import sec_format as sf
+    from sec_format.converters.maniac import read_maniac_dataset
+
+    small = data_dir / "maniac" / "small"
+    items = [(str(p), lab, s) for lab, p, s in read_maniac_dataset(small)]
+    reports = [sf.evaluate(items, folds=3, repeats=2, **kw).to_dict()
+               for kw in ({"workers": 1}, {"workers": 2}, {"scheduler": "dask", "address": cluster})]
+    for r in reports:
+        r.pop("seconds")
+    assert reports[0] == reports[1] == reports[2]
+    assert sum(map(sum, reports[2]["methods"]["learned"]["confusion"])) == 18  # 9 items, every one twice
+
+    docs = []
+    for name, extra in (("local", ["--workers", "2"]), ("dask", ["--scheduler", "dask", "--address", cluster])):
+        r = run("evaluate", str(small), "--folds", "3", "--repeats", "2", "-o", str(tmp_path / name),
+                "--format", "json", *extra)
+        assert r.returncode == 0, r.stderr
+        doc = json.loads(r.stdout)
+        doc.pop("seconds")
+        doc["files_written"] = [Path(f).name for f in doc["files_written"]]
+        docs.append(doc)
+    assert docs[0] == docs[1]
+    assert {k: v for k, v in docs[0].items() if k != "files_written"} == reports[0]
+
+    r = run("evaluate", str(small), "--folds", "3", "-o", str(tmp_path / "x"), "--scheduler", "dask", "--address",
+            "tcp://127.0.0.1:9",
+            env={"SEC_DASK_TIMEOUT": "2"})
+    assert r.returncode == 2 and "cannot reach the Dask scheduler at tcp://127.0.0.1:9" in r.stderr
+    assert "Traceback" not in r.stderr and not (tmp_path / "x").exists()
+    r = run("evaluate", str(small), "--folds", "3", "-o", str(tmp_path / "x"), "--scheduler", "dask")
+    assert r.returncode == 2 and "needs the scheduler's --address" in r.stderr
+
+
+def test_tapered_chunks_cover_every_item_once_in_order() -> None:
+    """Automatic chunks shrink towards the end (the workers finish together); a given size is kept."""
+    items = list(range(2000))
+    chunks = list(batch._chunks(items, batch._auto_chunk(items, 2, "local"), 2))
+    assert [i for c in chunks for i, _ in c] == items and [x for c in chunks for _, x in c] == items
+    sizes = [len(c) for c in chunks]
+    assert sizes[0] == 125 and sizes == sorted(sizes, reverse=True) and sizes[-1] < 10
+    assert all(len(c) == 7 for c in list(batch._chunks(items, 7))[:-1])
+    streamed = list(batch._chunks(iter(items), 125, 2))  # not a sequence: no length, no taper
+    assert {len(c) for c in streamed} == {125}

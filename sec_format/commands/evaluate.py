@@ -79,6 +79,9 @@ def _text(report: Any) -> list[str]:
 @click.option("--paper", is_flag=True, help="Learn with the paper's step 5B alone (no outlier handling).")
 @click.option("--workers", type=click.IntRange(min=0), default=0, show_default=True,
               help="Processes for the folds (0: one per CPU this process may use).")
+@click.option("--scheduler", type=click.Choice(["local", "dask"]), default="local", show_default=True,
+              help="Run the folds on this machine (--workers processes) or on a Dask cluster.")
+@click.option("--address", metavar="URL", help="The Dask scheduler, e.g. tcp://HOST:8786.")
 @click.option("-o", "--out", "out_dir", type=click.Path(file_okay=False), default="sec-evaluate", show_default=True,
               help="Folder for the confusion matrices (PNG, CSV, JSON per method).")
 @click.option("--format", "out_format", type=click.Choice(["text", "json"]), default="text", show_default=True,
@@ -86,15 +89,20 @@ def _text(report: Any) -> list[str]:
 @click.option("--from", "in_format", metavar="FORMAT", help="Input format of the items (default: from each name).")
 @handle_errors
 def evaluate(data: str, protocol: str, folds: int, repeats: int, seed: int, labels: bool, denoise: bool | None,
-             paper: bool, workers: int, out_dir: str, out_format: str, in_format: str | None) -> None:
+             paper: bool, workers: int, scheduler: str, address: str | None, out_dir: str, out_format: str,
+             in_format: str | None) -> None:
     """Cross-validate recognition on DATA: a folder of class folders (MANIAC layout) or a CSV of path,label.
 
     Reports learned models, nearest neighbour and zero-shot (ontology only):
     accuracy with a 95 % Wilson interval, per-class precision, recall and F1,
     confusion matrices, misclassified files. Matching weights are chosen by an
     inner cross-validation of each training fold, never on its test fold.
+    With --scheduler dask the folds run on the cluster at --address (the same
+    report).
     """
     from collections import Counter
+
+    from ..batch import BatchError, connect
 
     from ..converters.dataset import dataset_entries, read_dataset
     from ..evaluation import evaluate as run
@@ -109,6 +117,13 @@ def evaluate(data: str, protocol: str, folds: int, repeats: int, seed: int, labe
     if protocol == "kfold" and min(counts.values()) < folds:
         small = min(counts, key=lambda c: counts[c])
         fail(f"{data}: class {small!r} has {counts[small]} item(s), fewer than --folds {folds}", EXIT_UNREADABLE)
+    if scheduler == "dask":
+        if not address:
+            fail("--scheduler dask needs the scheduler's --address, e.g. tcp://HOST:8786", EXIT_UNREADABLE)
+        try:  # before reading the data: an unreachable scheduler fails at once
+            connect(address).close()
+        except BatchError as exc:
+            fail(str(exc), EXIT_UNREADABLE)
     items = read_dataset(data, in_format)
     bar = None
     n_folds = len(items) if protocol == "loo" else folds * repeats
@@ -118,7 +133,9 @@ def evaluate(data: str, protocol: str, folds: int, repeats: int, seed: int, labe
     try:
         report = run([(f, lab, s) for f, lab, s in items], protocol=protocol, folds=folds, repeats=repeats, seed=seed,
                      labels=labels, clean=denoise, robust=not paper, workers=workers,
-                     progress=bar.update if bar is not None else None)
+                     progress=bar.update if bar is not None else None, scheduler=scheduler, address=address)
+    except BatchError as exc:
+        fail(str(exc), EXIT_UNREADABLE)
     finally:
         if bar is not None:
             bar.__exit__(None, None, None)
