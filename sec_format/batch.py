@@ -30,6 +30,7 @@ import io
 import json
 import os
 import re
+import shutil
 import tempfile
 from collections import deque
 from dataclasses import dataclass
@@ -451,6 +452,8 @@ class Results:
                         if "error" not in record and isinstance(record.get("path"), str):
                             self.previous[record["path"]] = record
         self._fh: Any = None
+        self._last = -1  # input position of the last record written: the journal is the file while it grows
+        self._as_is = self.order is not None
 
     def done(self, path: str) -> dict[str, Any] | None:
         """The complete record of ``path`` from an earlier run, if any."""
@@ -464,11 +467,16 @@ class Results:
         if self.journal is not None:
             if os.path.exists(self.journal):
                 _drop_torn_line(self.journal)
+                self._as_is = self._as_is and os.path.getsize(self.journal) == 0
             self._fh = open(self.journal, "a", encoding="utf-8")
         return self
 
     def write(self, record: Mapping[str, Any]) -> None:
         line = json.dumps(record, ensure_ascii=False, separators=(",", ":"), allow_nan=False, default=str)
+        if self._as_is:
+            k = self.order.get(str(record.get("path")), -1)  # type: ignore[union-attr]
+            self._as_is = k > self._last
+            self._last = k
         if self._fh is not None:
             self._fh.write(line + "\n")
             self._fh.flush()
@@ -485,11 +493,19 @@ class Results:
                 os.unlink(self.journal)  # type: ignore[arg-type]
             return
         assert self.path is not None and self.journal is not None
+        from .document import atomic_file
+
+        if self._as_is and not self.previous and not self.path.lower().endswith(".parquet"):
+            # one record per input, in input order, nothing from an earlier run: the journal is the file
+            # (copied as bytes: decoding and re-encoding every record would cost the client a second pass)
+            with open(self.journal, "rb") as src, atomic_file(self.path) as fh:
+                shutil.copyfileobj(src, fh, 1 << 20)
+            os.unlink(self.journal)
+            return
         records = _latest(_read_records(self.journal), self.previous)
         if self.order is not None:
             last = len(self.order)
             records.sort(key=lambda r: self.order.get(str(r.get("path")), last))  # type: ignore[union-attr]
-        from .document import atomic_file
 
         with atomic_file(self.path) as fh:
             if self.path.lower().endswith(".parquet"):
