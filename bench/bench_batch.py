@@ -94,6 +94,33 @@ def _warm(item: Item) -> float:
     return time.process_time() - t
 
 
+def _spin(n: int = 3_000_000) -> int:
+    x = 0
+    for i in range(n):
+        x += i
+    return x
+
+
+def _probe() -> float:
+    """The parallelism the machine gives this session now: the same pure-CPU work (no batch layer, no
+    I/O) in one process twice in a row against two processes at once. 2.0 on two free cores; on a
+    shared machine with ``sched_autogroup`` on, a session gets one fair share whatever its process
+    count, so with other sessions busy this falls to about 1 or below."""
+    import multiprocessing as mp
+
+    t = time.perf_counter()
+    _spin()
+    _spin()
+    one = time.perf_counter() - t
+    t = time.perf_counter()
+    procs = [mp.Process(target=_spin) for _ in range(2)]
+    for pr in procs:
+        pr.start()
+    for pr in procs:
+        pr.join()
+    return one / (time.perf_counter() - t)
+
+
 def _rss(outs: list, first: int) -> str:
     early: dict[int, int] = {}
     late: dict[int, int] = {}
@@ -158,20 +185,29 @@ def main(argv: list[str] | None = None) -> None:
         finally:
             cl.close()
 
+    try:
+        with open("/proc/sys/kernel/sched_autogroup_enabled") as fh:
+            print(f"sched_autogroup_enabled: {fh.read().strip()} (1: CPU is shared fairly between sessions first)")
+    except OSError:
+        pass
     sides = {"one": one, "local": local, "dask": dask}
+    probes: list[float] = []
     wall: dict[str, list[float]] = {k: [] for k in sides}
     cpu: dict[str, list[float]] = {k: [] for k in sides}
     for r in range(args.rounds):
         sub = items[(r * args.per_round) % len(items):][: args.per_round]
         got = {}
         load = os.getloadavg()[0]
+        probe = [_probe()]
         for name in (list(sides) if r % 2 == 0 else list(sides)[::-1]):
             w, c, out = sides[name](sub)
+            probe.append(_probe())
             wall[name].append(w)
             cpu[name].append(c)
             got[name] = [(o.value["goal_category"], o.value["events"]) if o.ok else o.error for o in out]
         same = got["one"] == got["local"] == got["dask"]
-        print(f"round {r} (load {load:.1f}-{os.getloadavg()[0]:.1f}): logs/s one {len(sub) / wall['one'][-1]:6.1f}, "
+        probes.append(statistics.median(probe))
+        print(f"round {r} (load {load:.1f}-{os.getloadavg()[0]:.1f}, machine probe {probes[-1]:.2f}x): logs/s one {len(sub) / wall['one'][-1]:6.1f}, "
               f"local x2 {len(sub) / wall['local'][-1]:6.1f} ({wall['one'][-1] / wall['local'][-1]:.2f}x), "
               f"dask x2 {len(sub) / wall['dask'][-1]:6.1f} ({wall['one'][-1] / wall['dask'][-1]:.2f}x); "
               f"CPU s per 1000 logs {cpu['one'][-1] / len(sub) * 1e3:.2f} / {cpu['local'][-1] / len(sub) * 1e3:.2f}"
@@ -186,6 +222,8 @@ def main(argv: list[str] | None = None) -> None:
 
     summary("local", 1.8)
     summary("dask", 1.7)
+    print(f"machine probe (pure CPU work, two processes against one, no batch layer): min {min(probes):.2f}x "
+          f"median {statistics.median(probes):.2f}x; the ratios above cannot exceed what it allows")
     print(f"dask start-up (outside the timing): cluster {statistics.median(s[0] for s in starts):.2f} s, "
           f"first extract + classify per worker {statistics.median(s[1] for s in starts):.2f} s wall, "
           f"{statistics.median(x for s in starts for x in s[2]):.2f} s CPU (imports, ontology), median of {len(starts)}")

@@ -57,14 +57,21 @@ def measure(tasks: int = 2000) -> tuple[float, float]:
     return best, latency
 
 
+def chunk_sizes(episodes: int, chunk: int, taper: int = 0) -> list[int]:
+    """The task sizes ``sec_format.batch.map`` uses: ``chunk`` each, or tapered at the end over ``taper`` workers."""
+    from sec_format import batch
+
+    return [len(c) for c in batch._chunks(range(episodes), chunk, taper)]
+
+
 def simulate(episodes: int, workers: int, chunk: int, task_cost: float, worker_cost: float, item: float,
-             read: float, seed: int = 0) -> tuple[float, float, float]:
-    """(makespan, ideal, scheduler busy share) of one simulated run."""
+             read: float, seed: int = 0, taper: bool = False) -> tuple[float, float, float]:
+    """(makespan, ideal, scheduler busy share) of one simulated run (``taper``: batch.map's tapered chunks)."""
     rng = random.Random(seed)
     sigma = 0.5
     mu = math.log(item) - sigma * sigma / 2  # mean of the log-normal = item
-    n_tasks = -(-episodes // chunk)
-    sizes = [chunk] * (episodes // chunk) + ([episodes % chunk] if episodes % chunk else [])
+    sizes = chunk_sizes(episodes, chunk, workers if taper else 0)
+    n_tasks = len(sizes)
     free = [(0.0, w) for w in range(workers)]  # (time the worker is free, worker)
     heapq.heapify(free)
     scheduler_free = 0.0
@@ -95,6 +102,7 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--item", type=float, default=0.0056, help="mean compute seconds per episode (extract + classify)")
     ap.add_argument("--read", type=float, default=0.0, help="seconds to fetch one episode from storage")
     ap.add_argument("--measure", action="store_true")
+    ap.add_argument("--taper", action="store_true", help="also the tapered chunks of batch.map's automatic sizes")
     args = ap.parse_args(argv)
     task_cost = args.task_cost
     if args.measure or task_cost is None:
@@ -105,13 +113,19 @@ def main(argv: list[str] | None = None) -> None:
     print(f"{'chunk':>6} {'tasks':>9} {'makespan':>10} {'ideal':>9} {'overhead':>9} {'scheduler busy':>15}")
     best = None
     for chunk in (1, 2, 4, 8, 16, 32, 64, 128, 256, 512, 1024, 4096, 10000):
-        end, ideal, util = simulate(args.episodes, args.workers, chunk, task_cost, args.worker_cost, args.item,
-                                    args.read)
-        over = 1 - ideal / end
-        if best is None and over < 0.05:
-            best = chunk
-        print(f"{chunk:>6} {-(-args.episodes // chunk):>9,} {end:>9.1f}s {ideal:>8.1f}s {over:>8.1%} {util:>14.0%}")
-    print(f"smallest chunk with overhead < 5 %: {best}")
+        for taper in ((False, True) if args.taper else (False,)):
+            if taper and chunk < 32:
+                continue
+            end, ideal, util = simulate(args.episodes, args.workers, chunk, task_cost, args.worker_cost, args.item,
+                                        args.read, taper=taper)
+            over = 1 - ideal / end
+            if best is None and over < 0.05 and not taper:
+                best = chunk
+            tasks = len(chunk_sizes(args.episodes, chunk, args.workers if taper else 0))
+            label = f"{chunk}{'t' if taper else ''}"
+            print(f"{label:>6} {tasks:>9,} {end:>9.1f}s {ideal:>8.1f}s {over:>8.1%} {util:>14.0%}")
+    print(f"smallest chunk with overhead < 5 %: {best}" + ("  (t: tapered at the end, as batch.map's automatic "
+                                                          "sizes)" if args.taper else ""))
 
 
 if __name__ == "__main__":
