@@ -141,7 +141,9 @@ def _chunks(items: Iterable[Any], size: int, taper: int = 0) -> Iterator[list[tu
 
 
 def _auto_chunk(items: Iterable[Any], workers: int, scheduler: str) -> int:
-    """A chunk size: about 8 chunks per worker before the taper, at most 256 items (docs/scale.md)."""
+    """A chunk size: about 8 chunks per worker, at most 256 items (docs/scale.md). The local pool tapers
+    the last ones (a task costs it 0.3 ms); Dask does not: at 5-15 ms of scheduler time per task, the
+    small chunks of a taper over 100 workers would keep its scheduler busy (bench/simulate_scale.py)."""
     n = len(items) if isinstance(items, Sequence) else None
     if n is None:
         return 32 if scheduler == "dask" else 8
@@ -236,8 +238,7 @@ def _map_dask(func: Callable[..., Any], items: Iterable[Any], address: str, chun
             # one future for the whole mapping (a scattered dict would use its keys as cluster-wide names)
             sent = client.scatter([dict(shared)], broadcast=True, hash=False)[0] if shared else None
             yield from _in_order(lambda c: client.submit(_run_chunk, func, c, sent, pure=False),
-                                 lambda f: f.result(), _chunks(items, size, 0 if chunk_size else threads),
-                                 window or 4 * threads)
+                                 lambda f: f.result(), _chunks(items, size), window or 4 * threads)
         finally:
             client.close()
 
