@@ -223,7 +223,8 @@ def main(argv: list[str] | None = None) -> None:
     summary("local", 1.8)
     summary("dask", 1.7)
     print(f"machine probe (pure CPU work, two processes against one, no batch layer): min {min(probes):.2f}x "
-          f"median {statistics.median(probes):.2f}x; the ratios above cannot exceed what it allows")
+          f"median {statistics.median(probes):.2f}x (taken between the sides: what the machine gave this session "
+          "then; the load changes within a side)")
     print(f"dask start-up (outside the timing): cluster {statistics.median(s[0] for s in starts):.2f} s, "
           f"first extract + classify per worker {statistics.median(s[1] for s in starts):.2f} s wall, "
           f"{statistics.median(x for s in starts for x in s[2]):.2f} s CPU (imports, ontology), median of {len(starts)}")
