@@ -30,6 +30,7 @@ import io
 import json
 import os
 import re
+import shutil
 import tempfile
 from collections import deque
 from dataclasses import dataclass
@@ -119,23 +120,34 @@ def _run_pool_chunk(func: Callable[..., Any], chunk: list[tuple[int, Any]]) -> l
 
 
 # ------------------------------------------------------------------ map
-def _chunks(items: Iterable[Any], size: int) -> Iterator[list[tuple[int, Any]]]:
+def _chunks(items: Iterable[Any], size: int, taper: int = 0) -> Iterator[list[tuple[int, Any]]]:
+    """Chunks of ``size`` items; with ``taper`` (the number of workers, items a sized sequence) the last
+    ones shrink so that the workers finish together: each chunk at most ``1 / (2 x taper)`` of what is
+    left, and at least ``size / 16`` (guided self-scheduling, Polychronopoulos and Kuck 1987)."""
+    n = len(items) if taper and isinstance(items, Sequence) else None
+    floor = max(1, size // 16)
     chunk: list[tuple[int, Any]] = []
+    want = size if n is None else max(1, min(size, max(floor, -(-n // (2 * taper)))))
     for i, item in enumerate(items):
         chunk.append((i, item))
-        if len(chunk) == size:
+        if len(chunk) == want:
             yield chunk
             chunk = []
+            if n is not None:
+                left = n - i - 1
+                want = max(1, min(size, max(floor, -(-left // (2 * taper)))))
     if chunk:
         yield chunk
 
 
 def _auto_chunk(items: Iterable[Any], workers: int, scheduler: str) -> int:
-    """A chunk size: about 16 chunks per worker, at most 256 items (docs/scale.md explains the bound)."""
+    """A chunk size: about 8 chunks per worker, at most 256 items (docs/scale.md). The local pool tapers
+    the last ones (a task costs it 0.3 ms); Dask does not: at 5-15 ms of scheduler time per task, the
+    small chunks of a taper over 100 workers would keep its scheduler busy (bench/simulate_scale.py)."""
     n = len(items) if isinstance(items, Sequence) else None
     if n is None:
         return 32 if scheduler == "dask" else 8
-    return max(1, min(256, -(-n // (max(1, workers) * 16))))
+    return max(1, min(256, -(-n // (max(1, workers) * 8))))
 
 
 def map(func: Callable[..., Any], items: Iterable[Any], *, scheduler: str = "local", workers: int = 1,
@@ -157,10 +169,10 @@ def map(func: Callable[..., Any], items: Iterable[Any], *, scheduler: str = "loc
         return _map_dask(func, items, address, chunk_size, shared, timeout, window)
     if workers is None or workers < 1:
         workers = os.cpu_count() or 1
-    size = chunk_size or _auto_chunk(items, workers, scheduler)
     if workers == 1:
         return _map_here(func, items, shared)
-    return _map_pool(func, items, workers, size, shared, window or 4 * workers)
+    size = chunk_size or _auto_chunk(items, workers, scheduler)
+    return _map_pool(func, items, workers, size, 0 if chunk_size else workers, shared, window or 4 * workers)
 
 
 def _map_here(func: Callable[..., Any], items: Iterable[Any], shared: Mapping[str, Any] | None) -> Iterator[Outcome]:
@@ -192,13 +204,13 @@ def _collect(future: Any, chunk: list[tuple[int, Any]], result: Callable[[Any], 
         yield Outcome(index, items[index], value, error)
 
 
-def _map_pool(func: Callable[..., Any], items: Iterable[Any], workers: int, size: int,
+def _map_pool(func: Callable[..., Any], items: Iterable[Any], workers: int, size: int, taper: int,
               shared: Mapping[str, Any] | None, window: int) -> Iterator[Outcome]:
     from concurrent.futures import ProcessPoolExecutor
 
     with ProcessPoolExecutor(workers, initializer=_pool_init, initargs=(shared,)) as pool:
         yield from _in_order(lambda c: pool.submit(_run_pool_chunk, func, c), lambda f: f.result(),
-                             _chunks(items, size), window)
+                             _chunks(items, size, taper), window)
 
 
 def connect(address: str, timeout: float = DEFAULT_TIMEOUT) -> Any:
@@ -441,6 +453,8 @@ class Results:
                         if "error" not in record and isinstance(record.get("path"), str):
                             self.previous[record["path"]] = record
         self._fh: Any = None
+        self._last = -1  # input position of the last record written: the journal is the file while it grows
+        self._as_is = self.order is not None
 
     def done(self, path: str) -> dict[str, Any] | None:
         """The complete record of ``path`` from an earlier run, if any."""
@@ -454,11 +468,16 @@ class Results:
         if self.journal is not None:
             if os.path.exists(self.journal):
                 _drop_torn_line(self.journal)
+                self._as_is = self._as_is and os.path.getsize(self.journal) == 0
             self._fh = open(self.journal, "a", encoding="utf-8")
         return self
 
     def write(self, record: Mapping[str, Any]) -> None:
         line = json.dumps(record, ensure_ascii=False, separators=(",", ":"), allow_nan=False, default=str)
+        if self._as_is:
+            k = self.order.get(str(record.get("path")), -1)  # type: ignore[union-attr]
+            self._as_is = k > self._last
+            self._last = k
         if self._fh is not None:
             self._fh.write(line + "\n")
             self._fh.flush()
@@ -475,11 +494,19 @@ class Results:
                 os.unlink(self.journal)  # type: ignore[arg-type]
             return
         assert self.path is not None and self.journal is not None
+        from .document import atomic_file
+
+        if self._as_is and not self.previous and not self.path.lower().endswith(".parquet"):
+            # one record per input, in input order, nothing from an earlier run: the journal is the file
+            # (copied as bytes: decoding and re-encoding every record would cost the client a second pass)
+            with open(self.journal, "rb") as src, atomic_file(self.path) as fh:
+                shutil.copyfileobj(src, fh, 1 << 20)
+            os.unlink(self.journal)
+            return
         records = _latest(_read_records(self.journal), self.previous)
         if self.order is not None:
             last = len(self.order)
             records.sort(key=lambda r: self.order.get(str(r.get("path")), last))  # type: ignore[union-attr]
-        from .document import atomic_file
 
         with atomic_file(self.path) as fh:
             if self.path.lower().endswith(".parquet"):
