@@ -176,6 +176,14 @@ def test_matrix_batch_equals_matrix(data_dir: Path) -> None:
     assert [r["similarities"] for r in batched] == plain["matrix"]
 
 
+def test_matrix_batch_csv_equals_matrix_csv(data_dir: Path, tmp_path: Path) -> None:
+    files = sorted(str(p) for p in (data_dir / "recognition").glob("*.json") if not p.name.startswith("bad"))[:4]
+    run("matrix", *files, "--csv", str(tmp_path / "plain.csv"))
+    r = run("matrix", *files, "--csv", str(tmp_path / "batch.csv"), "--scheduler", "local", "--workers", "2")
+    assert r.returncode == 0, r.stderr
+    assert (tmp_path / "batch.csv").read_text() == (tmp_path / "plain.csv").read_text()
+
+
 def test_convert_batch_and_parquet(logs: Path, tmp_path: Path) -> None:
     pq = pytest.importorskip("pyarrow.parquet")
     secs = tmp_path / "secs"

@@ -378,7 +378,7 @@ def _run_matrix(name: str, kwargs: dict[str, Any], specs: list[str], opts: dict[
         m[i + 1:, i] = values
     labels = [_name(s, it.path) for s, it in zip(secs, kept)]
     if kwargs.get("csv_path"):
-        _write_csv(kwargs["csv_path"], labels, m)
+        _write_csv(kwargs["csv_path"], labels, m, [it.path for it in kept])
     if kwargs.get("png"):
         from ..drawing import render_matrix
 
