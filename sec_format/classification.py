@@ -283,7 +283,11 @@ def decide(sec: SEC, hand: str | None = None) -> Decision:
                    and first <= pres[x].rfind("1") <= last)
     # a new node that stays on an object the hand acts on is ambiguous (a drawn line, or that object in two
     # segments): it decides Destroy only when nothing else changes
-    lines = {x: y for x in appear if (y := _stays_on(x, sec, pres, start, acted_on)) is not None}
+    lines: dict[str, str] = {}
+    for x in appear:
+        on = _stays_on(x, sec, pres, start, acted_on)
+        if on is not None:
+            lines[x] = on
     appear = tuple(x for x in appear if x not in lines)
     pieces = tuple(x for x in appear if (x in handled or x in reach))
     formed: list[str] = []
@@ -774,11 +778,11 @@ def classify(sec: SEC, models: Mapping[str, SEC] | Sequence[Any] | None = None, 
         # (nothing changes, no tool is used) is the main one only when every primitive is such
         i = max(range(len(segs)), key=lambda j: (found[j], contact[j], -j))
         main = segs[i]
-        why = "most contact among those with evidence" if found[i] and not all(found) else "most contact"
+        chosen = "most contact among those with evidence" if found[i] and not all(found) else "most contact"
         lead = (f"a sequence of {len(segs)} primitives: "
                 + ", ".join(f"#{j} key events {a}-{b - 1} {s.goal_category or '?'}"
                             for j, (s, (a, b)) in enumerate(zip(segs, spans)))
-                + f"; the main one ({why}) is #{i}",)
+                + f"; the main one ({chosen}) is #{i}",)
     match = _match(sec, models, denoise, weights, match_mode) if models else None
     if match is not None and match.goal_category:
         goal = match.goal_category

@@ -286,7 +286,7 @@ def _fold_task(task: tuple[list[int], list[int]], data: Sequence[Item], params: 
     return run_fold([data[i] for i in tr], [data[i] for i in te], params)
 
 
-def _zero_shot(items: Sequence[Item], clean: bool) -> list[Prediction]:
+def _zero_shot(items: Sequence[Item], clean: bool | None) -> list[Prediction]:
     from .classification import classify
 
     out = []

@@ -375,8 +375,8 @@ def learn_model(secs: Iterable[SEC], label: str, *, goal_category: str | None = 
         for k, v in durations(s).items():
             durs.setdefault(k, []).append(math.log(v))
     dur_stats = {}
-    for k, v in durs.items():
-        a = np.asarray(v)
+    for k, logs in durs.items():
+        a = np.asarray(logs)
         # robust: the median and the scaled median absolute deviation, so that one odd recording (a 15-frame
         # cut among 340-560) neither shifts the centre nor makes a consistent class look inconsistent
         centre = float(np.median(a))

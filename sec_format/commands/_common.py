@@ -16,7 +16,7 @@ import inspect
 import os
 import sys
 from pathlib import Path
-from typing import Any, Callable, Iterable, TypeVar
+from typing import Any, Callable, Iterable, NoReturn, TypeVar
 
 import click
 
@@ -125,7 +125,7 @@ def _flush_report() -> None:
         rep.hidden_errors = rep.hidden_warnings = 0
 
 
-def fail(message: str, code: int = EXIT_UNREADABLE, file: str | None = None, diag_code: str | None = None) -> None:
+def fail(message: str, code: int = EXIT_UNREADABLE, file: str | None = None, diag_code: str | None = None) -> NoReturn:
     """Print one error line (naming ``file``, or the command) and exit with ``code``."""
     default = {EXIT_USAGE: "usage", EXIT_INTERNAL: "internal", EXIT_CANTWRITE: "cannot-write"}.get(code, "error")
     echo_diagnostics([Diagnostic(diag_code or default, message, Severity.ERROR, Location(file=file))])
