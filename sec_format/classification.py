@@ -413,8 +413,14 @@ def _tool_decision(sec: SEC, uses: Sequence[ToolUse], tools: set[str]
 def _container_goal() -> tuple[str, tuple[str, ...]] | None:
     """The goal category of the ontology's instantiations that require a container (Stir, Scoop: Rearrange),
     and their names, when they agree on one; None without the ontology."""
+    return _agreed_goal(lambda i: bool(i.requires_container))
+
+
+def _agreed_goal(select: Any) -> tuple[str, tuple[str, ...]] | None:
+    """The goal category the ontology's instantiations for which ``select`` holds agree on, and their names;
+    None when they do not agree or there is no ontology."""
     try:
-        insts = [i for i in _onto().instantiations() if i.requires_container]
+        insts = [i for i in _onto().instantiations() if select(i)]
     except (ImportError, OSError, ValueError, KeyError):
         return None
     goals = {i.goal_category for i in insts}
@@ -446,17 +452,10 @@ def _tool_goal(label: str | None) -> tuple[str, tuple[str, ...]] | None:
     if not label:
         return None
     try:
-        onto = _onto()
-        tool = onto.tool_names().get(label.strip().lower())
-        if tool is None:
-            return None
-        insts = [i for i in onto.instantiations() if tool in i.tools]
+        tool = _onto().tool_names().get(label.strip().lower())
     except (ImportError, OSError, ValueError, KeyError):
         return None
-    goals = {i.goal_category for i in insts}
-    if len(goals) != 1:
-        return None
-    return str(goals.pop()), tuple(i.name for i in insts)
+    return None if tool is None else _agreed_goal(lambda i: tool in i.tools)
 
 
 def _tool_ids(sec: SEC) -> set[str]:
