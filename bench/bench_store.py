@@ -2,6 +2,8 @@
 
     python bench/bench_store.py                       # 10,000 SECs (about 10^7 triples), 300 of them on Fuseki
     python bench/bench_store.py --secs 2000 --fuseki 200 --rounds 5
+    python bench/bench_store.py --keep /tmp/corpus.oxi     # keep the store, then time the queries again:
+    python bench/bench_store.py --queries-only /tmp/corpus.oxi --rounds 3
 
 The corpus: windows of ``--window`` key events of the 80 MANIAC training
 recordings (``../shared``), each with its own id and file, so that documents
@@ -68,6 +70,19 @@ def _canon(rows: list[dict]) -> list[str]:
     return sorted(json.dumps(r, sort_keys=True, default=str) for r in rows)
 
 
+def time_queries(store: str, rounds: int) -> dict[str, str]:
+    """Time each named corpus query on ``store``: min and median over ``rounds``."""
+    queries = S.named_corpus_queries()
+    for name, text in queries.items():
+        times = []
+        for _ in range(rounds):
+            dt, rows = _time(lambda: S.query_store(store, text))
+            times.append(dt)
+        print(f"  {name:<24} {len(rows):>7} rows  min {min(times):.3f} s  median {statistics.median(times):.3f} s"
+              f"  (target < 1 s)", flush=True)
+    return queries
+
+
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--secs", type=int, default=10_000)
@@ -75,26 +90,28 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--fuseki", type=int, default=300, help="SECs loaded into Fuseki for the comparison")
     ap.add_argument("--rounds", type=int, default=5)
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--keep", metavar="DIR", help="build the Oxigraph store in DIR (new) and keep it, to time queries on it later")
+    ap.add_argument("--queries-only", metavar="STORE", help="only time the named corpus queries on an existing STORE")
     args = ap.parse_args(argv)
+    if args.queries_only:
+        time_queries(args.queries_only, args.rounds)
+        return
 
     tmp = Path(tempfile.mkdtemp(prefix="sec-bench-store-"))
+    store = str(Path(args.keep) if args.keep else tmp / "corpus.oxi")
+    if args.keep and Path(args.keep).exists():
+        sys.exit(f"{args.keep}: exists; --keep builds a new store")
     try:
         t, items = _time(lambda: corpus(tmp / "secs", args.secs, args.window))
         print(f"wrote {len(items)} SEC files ({args.window} key events of a MANIAC recording each) in {t:.1f} s")
-        report = S.add(str(tmp / "corpus.oxi"), items, workers=args.workers)
+        report = S.add(store, items, workers=args.workers)
         print(f"oxigraph: {report.documents} documents, {report.triples:,} triples; end to end {report.seconds:.1f} s "
               f"= {report.triples / report.seconds:,.0f} triples/s; bulk loader alone {report.load_seconds:.1f} s = "
               f"{report.triples / report.load_seconds:,.0f} triples/s  (target >= 100,000)")
-        info = S.info(str(tmp / "corpus.oxi"))
+        info = S.info(store)
         print(f"store: {info['triples']:,} triples, {info['bytes_on_disk'] / 2**20:.0f} MiB on disk")
-        queries = S.named_corpus_queries()
-        for name, text in queries.items():
-            times = []
-            for _ in range(args.rounds):
-                dt, rows = _time(lambda: S.query_store(str(tmp / "corpus.oxi"), text))
-                times.append(dt)
-            print(f"  {name:<24} {len(rows):>7} rows  min {min(times):.3f} s  median {statistics.median(times):.3f} s"
-                  f"  (target < 1 s)")
+        print(f"load average {os.getloadavg()[0]:.1f} after the load")
+        queries = time_queries(store, args.rounds)
 
         try:
             import _fuseki

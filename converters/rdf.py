@@ -329,8 +329,19 @@ def _typical_tools(cls: str) -> tuple[tuple[str, frozenset[str]], ...]:
     return tuple((tool, frozenset(n)) for tool, n in sorted(names.items()))
 
 
-def summary_triples(sec: SEC, *, base: str, claimed: str | None = None,
-                    doc: dict[str, Any] | None = None) -> Iterator[tuple[str, str, Any]]:
+@functools.cache
+def _needs_pose_at_release(cls: str) -> bool:
+    """Whether a manipulation class (or a superclass) requires a pose or relative pose at release (Table IV)."""
+    from .. import ontology
+
+    return bool(ontology.query(f"""ASK {{
+        <{cls}> rdfs:subClassOf* [ rdfs:subClassOf [ owl:onProperty sec:hasRequirement ; owl:hasValue ?r ] ] .
+        ?r sec:atAnchor sec:AtRelease ; sec:requiresAnnotation ?kind .
+        FILTER (?kind IN (sec:PoseKind, sec:RelativePoseKind)) }}""")[0]["result"])
+
+
+def summary_triples(sec: SEC, *, base: str, claimed: str | None = None, doc: dict[str, Any] | None = None,
+                    recording: str | None = None) -> Iterator[tuple[str, str, Any]]:
     """Corpus summaries of a document (terms as :func:`triples`): what the corpus queries look up.
 
     * ``sec:claimedGoalCategory`` of the chain: the goal categories of ``claimed``
@@ -344,6 +355,16 @@ def summary_triples(sec: SEC, *, base: str, claimed: str | None = None,
       no node shows it, with ``sec:touchedByHand`` (a row of that node and a hand
       has a ``T``).
 
+    Each release and tool occurrence also carries, as literals, what a corpus
+    query reports about it (``sec:recordingName``: the chain's id, else
+    ``recording``, the document's source; ``sec:releasedNodeId``,
+    ``sec:releaseEventIndex``, ``sec:toolNodeId``) and ``sec:summaryOfClaim``
+    (the claimed manipulation); a release in a chain whose claimed manipulation
+    requires a pose or relative pose at release (Table IV, read from the
+    ontology here, at load time) is also a ``sec:PoseCriticalRelease``. So a
+    corpus query reads a few triples of one subject per answer row, joins
+    nothing and needs no ontology at query time.
+
     The same answers as joining rows, cells and annotations (the tests compare
     them on the MANIAC recordings), for a few triples per document.
     """
@@ -351,6 +372,8 @@ def summary_triples(sec: SEC, *, base: str, claimed: str | None = None,
     doc = doc if doc is not None else to_document(sec)
     hands = {n["id"] for n in doc["nodes"] if n["role"] == "hand"}
     node = {n["id"]: f"{d}node/{quote(n['id'], safe='')}" for n in doc["nodes"]}
+    name = doc["id"] if "id" in doc else recording
+    critical = claimed is not None and _needs_pose_at_release(claimed)
     if claimed is not None:
         for goal in _goal_categories(claimed):
             yield (d, _S + "claimedGoalCategory", goal)
@@ -375,6 +398,14 @@ def summary_triples(sec: SEC, *, base: str, claimed: str | None = None,
                     yield (r, _S + "releasedNode", node[obj])
                     yield (r, _S + "releasingHand", node[hand])
                     yield (r, _S + "atEvent", f"{d}event/{k}")
+                    yield (r, _S + "releasedNodeId", (obj, None))
+                    yield (r, _S + "releaseEventIndex", (str(k), _INTEGER))
+                    if name is not None:
+                        yield (r, _S + "recordingName", (name, None))
+                    if claimed is not None:
+                        yield (r, _S + "summaryOfClaim", claimed)
+                    if critical:
+                        yield (r, _RDF_TYPE, _S + "PoseCriticalRelease")
                     for pose in poses.get((k, obj), ()):
                         yield (r, _S + "releasePose", pose)
     if claimed is None:
@@ -392,8 +423,12 @@ def summary_triples(sec: SEC, *, base: str, claimed: str | None = None,
             yield (d, _S + "hasToolOccurrence", o)
             yield (o, _RDF_TYPE, _S + "ToolOccurrence")
             yield (o, _S + "occurringTool", tool)
+            yield (o, _S + "summaryOfClaim", claimed)
+            if name is not None:
+                yield (o, _S + "recordingName", (name, None))
             if nid is not None:
                 yield (o, _S + "toolNode", node[nid])
+                yield (o, _S + "toolNodeId", (nid, None))
             yield (o, _S + "touchedByHand", ("true" if nid in touched else "false", _BOOLEAN))
 
 

@@ -75,7 +75,7 @@ __all__ = [
 
 NAMESPACE = "https://w3id.org/sec/ontology#"
 ONTOLOGY_IRI = "https://w3id.org/sec/ontology"
-VERSION = "1.1.0"
+VERSION = "1.2.0"
 VERSION_IRI = f"{ONTOLOGY_IRI}/{VERSION}"
 ALIGNMENT_IRI = "https://w3id.org/sec/soma-alignment"
 

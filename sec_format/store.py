@@ -108,7 +108,7 @@ def document_nquads(sec: Any, source: str, label: str | None = None) -> tuple[st
         claimed = claimed_class(label or sec.label)
         if claimed is not None:
             extra.append((graph, _CLAIMED, claimed))
-    extra.extend(rdf.summary_triples(sec, base=graph, claimed=claimed, doc=doc))
+    extra.extend(rdf.summary_triples(sec, base=graph, claimed=claimed, doc=doc, recording=source))
     data, n = rdf.to_ntriples(sec, base=graph, graph=graph, extra=extra, doc=doc)
     return graph, data, n
 

@@ -231,7 +231,9 @@ def test_summaries_answer_like_the_cell_level_queries(maniac_store: str, name: s
     fast = S.query_store(maniac_store, O.named_query(name), labels=True)
     slow = S.query_store(maniac_store, (CELL_LEVEL / f"{name}.rq").read_text(), labels=True)
     assert fast and _canon(fast) == _canon(slow)
-    assert "claimedGoalCategory" in O.named_query(name) or "sec:has" in O.named_query(name)
+    text = O.named_query(name)
+    assert not any(t in text for t in ("sec:firstNode", "sec:secondNode", "sec:relation", "sec:hasRequirement")), \
+        "a named corpus query looks summaries up: no rows, cells or requirements"
 
 
 def test_maniac_answers_are_the_documented_ones(maniac_store: str) -> None:
