@@ -10,7 +10,11 @@ document has no ``manipulation`` but its label (or the manifest's label)
 names a class of the ontology ("stirring" -> sec:Stir), ``sec:claimedManipulation``,
 and the graph holds the document's corpus summaries (goal categories of the claim,
 releases, tool occurrences: :func:`~sec_format.converters.rdf.summary_triples`), which
-the named corpus queries look up instead of joining every row and cell.
+the named corpus queries look up instead of joining every row and cell. Summaries
+follow the ontology version they were loaded with (the default graph's
+``owl:versionInfo``): a store or server whose documents were loaded with another
+version is refused (by ``add`` and by queries) with a message saying to add them
+again, rather than answering without them.
 
 Loading is bulk: documents are converted on the batch workers
 (:func:`sec_format.batch.map`) into N-Quads and handed to Oxigraph's bulk
@@ -152,6 +156,46 @@ def _has_ontology(st: ox.Store) -> bool:
     return bool(st.query(f"ASK {{ <{O.ONTOLOGY_IRI}> <http://www.w3.org/2002/07/owl#versionIRI> <{O.VERSION_IRI}> }}"))
 
 
+#: the ontology version a store or dataset was loaded with (its default graph), if any
+_VERSION_QUERY = f"SELECT ?v WHERE {{ <{O.ONTOLOGY_IRI}> <http://www.w3.org/2002/07/owl#versionInfo> ?v }}"
+_HAS_DOCUMENTS = "ASK { GRAPH ?g { ?s ?p ?o } }"
+
+
+def _stale(where: str, version: str | None, has_documents: bool) -> str | None:
+    """Why a store's documents cannot be used with this version, or None.
+
+    The corpus summaries of a document are derived when it is loaded, by the
+    rules of the ontology version loaded with it; the named corpus queries of
+    another version read other summary terms, so their answers would silently
+    leave those documents out. The documents have to be added again.
+    """
+    if version is None or version == O.VERSION or not has_documents:
+        return None
+    return (f"{where}: its documents were loaded with ontology {version}, whose corpus summaries this sec "
+            f"(ontology {O.VERSION}) no longer reads; add them again into a new store "
+            f"(or remove this one and add them again)")
+
+
+def _check_store(path: str, st: ox.Store) -> None:
+    """Refuse a store whose documents carry another version's summaries (:func:`_stale`)."""
+    if _has_ontology(st):
+        return
+    versions = [sol["v"].value for sol in st.query(_VERSION_QUERY)]
+    why = _stale(path, versions[0] if versions else None, bool(st.query(_HAS_DOCUMENTS)))
+    if why:
+        raise StoreError(why)
+
+
+def _check_endpoint(url: str) -> None:
+    """As :func:`_check_store`, for a server's dataset (two small queries)."""
+    versions = [r["v"] for r in query_endpoint(url, _VERSION_QUERY)]
+    if not versions or versions[0] == O.VERSION:
+        return
+    why = _stale(url, str(versions[0]), bool(query_endpoint(url, _HAS_DOCUMENTS)[0]["result"]))
+    if why:
+        raise StoreError(why)
+
+
 def _converted(items: Sequence[Item], in_format: str | None, map_options: dict[str, Any],
                failed: list[tuple[str, str]], on_error: Callable[[str, str], None] | None) -> Iterator[tuple[str, bytes, int]]:
     from . import batch
@@ -178,6 +222,7 @@ def add(path: str, items: Sequence[Item], *, in_format: str | None = None, worke
     report = LoadReport(failed=[])
     t0 = time.perf_counter()
     st = _open(path)
+    _check_store(path, st)
     if not _has_ontology(st):
         st.clear_graph(ox.DefaultGraph())  # another version, or none
         st.bulk_load(input=O.text("turtle").encode("utf-8"), format=ox.RdfFormat.TURTLE,
@@ -226,7 +271,9 @@ def info(path: str | None = None, *, endpoint: str | None = None) -> dict[str, A
     ontology_triples = len(list(st.quads_for_pattern(None, None, None, ox.DefaultGraph())))
     disk = sum(os.path.getsize(os.path.join(d, f)) for d, _, fs in os.walk(path) for f in fs)
     return {"store": os.path.abspath(path), "documents": docs, "triples": len(st),
-            "ontology_triples": ontology_triples, "ontology_version": O.VERSION if _has_ontology(st) else None,
+            "ontology_triples": ontology_triples,
+            "ontology_version": next((sol["v"].value for sol in st.query(_VERSION_QUERY)), None),
+            "summaries_current": _has_ontology(st) or not bool(st.query(_HAS_DOCUMENTS)),
             "graphs": sum(1 for _ in st.named_graphs()), "bytes_on_disk": disk}
 
 
@@ -245,6 +292,7 @@ def query_store(path: str, sparql: str, *, labels: bool = False) -> list[dict[st
     """Run SPARQL over the ontology and every document of the store at ``path`` (as :func:`ontology.query`)."""
     O._refuse_service(sparql)
     st = _open(path, read_only=True)
+    _check_store(path, st)
     try:
         return _rows(st.query(sparql, prefixes=O._PREFIXES), labels)
     except SyntaxError as exc:
@@ -349,6 +397,7 @@ def add_to_endpoint(url: str, items: Sequence[Item], *, in_format: str | None = 
     """
     report = LoadReport(failed=[])
     t0 = time.perf_counter()
+    _check_endpoint(url)
     _request(_gsp_url(url, None), data=O.text("turtle").encode("utf-8"), method="PUT", timeout=timeout,
              headers={"Content-Type": "text/turtle; charset=utf-8"})
     options = {"workers": workers, "scheduler": scheduler, "address": address, "chunk_size": chunk_size}
@@ -371,7 +420,10 @@ def run_query(sparql: str, *, store: str | None = None, endpoint: str | None = N
     if data or alignment:
         raise O.QueryError("--data and --alignment query the shipped ontology; add documents with sec store add")
     try:
-        return query_store(store, sparql, labels=labels) if store else query_endpoint(endpoint or "", sparql, labels=labels)
+        if store:
+            return query_store(store, sparql, labels=labels)
+        _check_endpoint(endpoint or "")
+        return query_endpoint(endpoint or "", sparql, labels=labels)
     except StoreError as exc:
         raise O.QueryError(str(exc)) from None
 

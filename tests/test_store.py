@@ -146,6 +146,41 @@ def test_bad_store_and_endpoints_exit_2(tmp_path: Path) -> None:
     assert r.returncode == 2
 
 
+def _as_if_loaded_with(store: str, version: str) -> None:
+    """Make ``store`` look like one loaded by an earlier sec: its ontology header says ``version``."""
+    st = ox.Store(store)
+    owl = "http://www.w3.org/2002/07/owl#"
+    st.update(f"""DELETE {{ <{O.ONTOLOGY_IRI}> <{owl}versionIRI> ?i ; <{owl}versionInfo> ?v }}
+                  INSERT {{ <{O.ONTOLOGY_IRI}> <{owl}versionIRI> <{O.ONTOLOGY_IRI}/{version}> ; <{owl}versionInfo> "{version}" }}
+                  WHERE {{ <{O.ONTOLOGY_IRI}> <{owl}versionIRI> ?i ; <{owl}versionInfo> ?v }}""")
+    del st
+
+
+def test_store_with_older_summaries_is_told_to_be_added_again(tmp_path: Path, recordings: list[Path]) -> None:
+    """Summaries follow the ontology version: documents loaded with 1.1.0 lack the 1.2.0 terms the queries read."""
+    store = str(tmp_path / "old.oxi")
+    assert run("store", "add", store, str(recordings[0])).returncode == 0
+    _as_if_loaded_with(store, "1.1.0")
+    info = json.loads(run("store", "info", store, "--format", "json").stdout)
+    assert info["ontology_version"] == "1.1.0" and info["summaries_current"] is False
+    for r in (run("query", "--store", store, "--name", "corpus-tools"), run("store", "add", store, str(recordings[1]))):
+        assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
+        assert f"{store}: its documents were loaded with ontology 1.1.0" in r.stderr and "add them again" in r.stderr
+    assert json.loads(run("store", "info", store, "--format", "json").stdout)["documents"] == 1  # nothing loaded
+    # a store that holds an older ontology but no documents just gets the current one
+    empty = str(tmp_path / "empty.oxi")
+    st = ox.Store(empty)
+    st.bulk_load(input=O.text("turtle").encode("utf-8"), format=ox.RdfFormat.TURTLE, base_iri=O.ONTOLOGY_IRI,
+                 to_graph=ox.DefaultGraph())
+    del st
+    _as_if_loaded_with(empty, "1.1.0")
+    assert run("store", "add", empty, str(recordings[1])).returncode == 0
+    info = json.loads(run("store", "info", empty, "--format", "json").stdout)
+    assert info["ontology_version"] == O.VERSION and info["summaries_current"] and info["documents"] == 1
+    rows = rows_of(run("query", "--store", empty, "--name", "corpus-pose-at-release", "--format", "csv"))
+    assert rows and {r["manipulation"] for r in rows} == {"put on top"}
+
+
 def test_claimed_class_from_labels() -> None:
     assert S.claimed_class("stirring") == O.NAMESPACE + "Stir"
     assert S.claimed_class("hiding") == O.NAMESPACE + "Hide"
