@@ -216,6 +216,13 @@ def iri(term: str) -> str:
 
 
 # --------------------------------------------------------------------- SPARQL
+_XSD = "http://www.w3.org/2001/XMLSchema#"
+_XSD_STRING, _XSD_BOOLEAN = _XSD + "string", _XSD + "boolean"
+_XSD_INTEGERS = frozenset(_XSD + t for t in ("integer", "int", "long", "short", "nonNegativeInteger", "positiveInteger",
+                                             "nonPositiveInteger", "negativeInteger", "unsignedInt", "unsignedLong"))
+_XSD_REALS = frozenset(_XSD + t for t in ("double", "float", "decimal"))
+
+
 def _python(term: Any, labels: bool) -> Any:
     """A SPARQL result term as plain Python: IRIs as strings (or labels), literals as values."""
     if term is None:
@@ -227,16 +234,16 @@ def _python(term: Any, labels: bool) -> Any:
     if isinstance(term, ox.Literal):
         dt = term.datatype.value if term.datatype is not None else ""
         v = term.value
-        xsd = _PREFIXES["xsd"]
-        if dt == xsd + "boolean":
+        if dt == _XSD_STRING:
+            return v
+        if dt == _XSD_BOOLEAN:
             return v in ("true", "1")
-        if dt in {xsd + t for t in ("integer", "int", "long", "short", "nonNegativeInteger", "positiveInteger",
-                                    "nonPositiveInteger", "negativeInteger", "unsignedInt", "unsignedLong")}:
+        if dt in _XSD_INTEGERS:
             try:
                 return int(v)
             except ValueError:
                 return v
-        if dt in (xsd + "double", xsd + "float", xsd + "decimal"):
+        if dt in _XSD_REALS:
             try:
                 return float(v)
             except ValueError:

@@ -283,7 +283,8 @@ def _rows(result: Any, labels: bool) -> list[dict[str, Any]]:
         return [{"result": bool(result)}]
     if isinstance(result, ox.QuerySolutions):
         names = [v.value for v in result.variables]
-        return [{n: O._python(sol[n], labels) for n in names} for sol in result]
+        convert = O._python
+        return [dict(zip(names, [convert(t, labels) for t in sol])) for sol in result]  # by position: cheaper per value
     return [{"subject": O._python(t.subject, labels), "predicate": O._python(t.predicate, labels),
              "object": O._python(t.object, labels)} for t in result]
 
