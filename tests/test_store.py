@@ -314,6 +314,21 @@ def test_summaries_of_a_small_chain() -> None:
     spoon = [s for s, p, o in out if o == O.NAMESPACE + "SpoonTool"]
     assert len(spoon) == 1 and (spoon[0], O.NAMESPACE + "toolNode", base + "node/K") in out
     assert (spoon[0], O.NAMESPACE + "touchedByHand", ("false", "http://www.w3.org/2001/XMLSchema#boolean")) in out
+    # 1.2.0: what a query reports is on the summary itself, and the literals agree with the links
+    S_, XSD = O.NAMESPACE, "http://www.w3.org/2001/XMLSchema#"
+    for r in {s for s, p, o in out if p == S_ + "releasedNode"}:
+        props = {p: o for s, p, o in out if s == r}
+        assert props[S_ + "releasedNodeId"] == (props[S_ + "releasedNode"].rsplit("/", 1)[1], None)
+        assert props[S_ + "releaseEventIndex"] == (props[S_ + "atEvent"].rsplit("/", 1)[1], XSD + "integer")
+        assert props[S_ + "recordingName"] == ("small", None) and props[S_ + "summaryOfClaim"] == S_ + "Stir"
+    assert (spoon[0], S_ + "toolNodeId", ("K", None)) in out and (spoon[0], S_ + "recordingName", ("small", None)) in out
+    assert not any(o == S_ + "PoseCriticalRelease" for s, p, o in out)  # stir asks no pose at release
+    doc = {"format": "sec", "version": "1.0", "nodes": [{"id": "H", "role": "hand"}, {"id": "1", "role": "object"}],
+           "rows": [{"pair": ["H", "1"], "relations": "TN"}]}
+    put = list(rdf.summary_triples(from_document(doc), base=base, claimed=S_ + "PutOnTop", recording="a/b.json"))
+    assert {(p, o) for s, p, o in put if p in (S_ + "recordingName", "http://www.w3.org/1999/02/22-rdf-syntax-ns#type")} == {
+        (S_ + "recordingName", ("a/b.json", None)), ("http://www.w3.org/1999/02/22-rdf-syntax-ns#type", S_ + "Release"),
+        ("http://www.w3.org/1999/02/22-rdf-syntax-ns#type", S_ + "PoseCriticalRelease")}  # no id: the source names it
 
 
 def test_ntriples_writer_equals_the_rdflib_mapping(data_dir: Path) -> None:
