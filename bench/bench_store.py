@@ -90,6 +90,7 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--fuseki", type=int, default=300, help="SECs loaded into Fuseki for the comparison")
     ap.add_argument("--rounds", type=int, default=5)
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--optimize", action="store_true", help="compact the store after loading (sec store add --optimize)")
     ap.add_argument("--keep", metavar="DIR", help="build the Oxigraph store in DIR (new) and keep it, to time queries on it later")
     ap.add_argument("--queries-only", metavar="STORE", help="only time the named corpus queries on an existing STORE")
     args = ap.parse_args(argv)
@@ -104,7 +105,9 @@ def main(argv: list[str] | None = None) -> None:
     try:
         t, items = _time(lambda: corpus(tmp / "secs", args.secs, args.window))
         print(f"wrote {len(items)} SEC files ({args.window} key events of a MANIAC recording each) in {t:.1f} s")
-        report = S.add(store, items, workers=args.workers)
+        report = S.add(store, items, workers=args.workers, optimize=args.optimize)
+        if args.optimize:
+            print(f"optimize: {report.optimize_seconds:.1f} s (included in end to end)")
         print(f"oxigraph: {report.documents} documents, {report.triples:,} triples; end to end {report.seconds:.1f} s "
               f"= {report.triples / report.seconds:,.0f} triples/s; bulk loader alone {report.load_seconds:.1f} s = "
               f"{report.triples / report.load_seconds:,.0f} triples/s  (target >= 100,000)")

@@ -134,6 +134,7 @@ class LoadReport:
     failed: list[tuple[str, str]] | None = None
     seconds: float = 0.0
     load_seconds: float = 0.0
+    optimize_seconds: float = 0.0
 
     @property
     def triples_per_second(self) -> float:
@@ -213,11 +214,15 @@ def _converted(items: Sequence[Item], in_format: str | None, map_options: dict[s
 
 def add(path: str, items: Sequence[Item], *, in_format: str | None = None, workers: int = 1,
         scheduler: str = "local", address: str | None = None, chunk_size: int | None = None,
-        on_error: Callable[[str, str], None] | None = None) -> LoadReport:
+        on_error: Callable[[str, str], None] | None = None, optimize: bool = False) -> LoadReport:
     """Bulk-load SEC documents into the Oxigraph store at ``path`` (created if new), with the ontology.
 
     A failing input is reported (``on_error(path, message)`` and the report)
     and loads nothing; the others go on. A source added again replaces its graph.
+    ``optimize``: compact the store afterwards (``Store.optimize``, which Oxigraph
+    advises after a bulk load): on 10,000 SECs 90 s more, a third smaller and the
+    largest corpus query more than twice as fast (docs/scale.md); its time is in
+    ``optimize_seconds`` (and in ``seconds``).
     """
     report = LoadReport(failed=[])
     t0 = time.perf_counter()
@@ -252,6 +257,10 @@ def add(path: str, items: Sequence[Item], *, in_format: str | None = None, worke
             flush()
     flush()
     st.flush()
+    if optimize:
+        t = time.perf_counter()
+        st.optimize()
+        report.optimize_seconds = time.perf_counter() - t
     report.seconds = time.perf_counter() - t0
     return report
 

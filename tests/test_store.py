@@ -112,6 +112,16 @@ def test_graphs_are_distinct_per_source_and_readding_replaces(tmp_path: Path, re
     assert len(ox.Store.read_only(store)) == before
 
 
+def test_optimize_keeps_the_answers(tmp_path: Path, recordings: list[Path], corpus: Path) -> None:
+    store = str(tmp_path / "opt.oxi")
+    r = run("store", "add", store, *map(str, recordings), "--optimize")
+    assert r.returncode == 0 and "added 9 documents" in r.stderr, r.stderr
+    for name in S.named_corpus_queries():
+        assert S.query_store(store, O.named_query(name)) == S.query_store(str(corpus), O.named_query(name)), name
+    r = run("store", "add", "--endpoint", "http://127.0.0.1:9/ds", str(recordings[0]), "--optimize")
+    assert r.returncode == 64
+
+
 def test_failing_input_is_reported_and_the_rest_loaded(tmp_path: Path, recordings: list[Path]) -> None:
     bad = tmp_path / "bad.json"
     bad.write_text('{"format": "sec", "version": "1.0", "nodes": [')

@@ -33,16 +33,18 @@ def store() -> None:
 @click.option("--scheduler", type=click.Choice(["local", "dask"]), default="local", show_default=True,
               help="Convert on this machine or on a Dask cluster (--address).")
 @click.option("--address", metavar="URL", help="The Dask scheduler, e.g. tcp://HOST:8786.")
+@click.option("--optimize", is_flag=True, help="Compact the store after loading (Oxigraph's optimize): slower "
+                                              "to load, faster and smaller to query (docs/scale.md).")
 @click.option("-q", "--quiet", is_flag=True, help="No summary line.")
 @handle_errors
 def add(paths: tuple[str, ...], endpoint: str | None, manifest: str | None, in_format: str | None, workers: int,
-        scheduler: str, address: str | None, quiet: bool) -> None:
+        scheduler: str, address: str | None, optimize: bool, quiet: bool) -> None:
     """Bulk-load SEC documents (files, globs, folders) and the ontology into STORE (created if new).
 
     \b
     Examples:
       sec store add corpus.oxi 'runs/**/*.json'
-      sec store add corpus.oxi --manifest recordings.csv --workers 0
+      sec store add corpus.oxi --manifest recordings.csv --workers 0 --optimize
       sec store add --endpoint http://127.0.0.1:3030/ds runs/
     """
     from ..batch import BatchError, collect
@@ -56,9 +58,12 @@ def add(paths: tuple[str, ...], endpoint: str | None, manifest: str | None, in_f
         items = collect(files, manifest, suffixes=sec_suffixes())
         if not items:
             raise click.UsageError("no files to add: give FILES, a glob, a folder or --manifest FILE")
+        if endpoint and optimize:
+            raise click.UsageError("--optimize compacts a STORE folder; a server manages its own storage")
+        extra = {} if endpoint else {"optimize": optimize}
         load = S.add_to_endpoint if endpoint else S.add
         report = load(target, items, in_format=in_format, workers=workers, scheduler=scheduler, address=address,
-                      on_error=lambda p, m: click.echo(f"sec: {p}: {m}", err=True))
+                      on_error=lambda p, m: click.echo(f"sec: {p}: {m}", err=True), **extra)
     except (S.StoreError, BatchError) as exc:
         fail(str(exc))
         return
