@@ -112,6 +112,16 @@ def test_graphs_are_distinct_per_source_and_readding_replaces(tmp_path: Path, re
     assert len(ox.Store.read_only(store)) == before
 
 
+def test_optimize_keeps_the_answers(tmp_path: Path, recordings: list[Path], corpus: Path) -> None:
+    store = str(tmp_path / "opt.oxi")
+    r = run("store", "add", store, *map(str, recordings), "--optimize")
+    assert r.returncode == 0 and "added 9 documents" in r.stderr, r.stderr
+    for name in S.named_corpus_queries():
+        assert S.query_store(store, O.named_query(name)) == S.query_store(str(corpus), O.named_query(name)), name
+    r = run("store", "add", "--endpoint", "http://127.0.0.1:9/ds", str(recordings[0]), "--optimize")
+    assert r.returncode == 64
+
+
 def test_failing_input_is_reported_and_the_rest_loaded(tmp_path: Path, recordings: list[Path]) -> None:
     bad = tmp_path / "bad.json"
     bad.write_text('{"format": "sec", "version": "1.0", "nodes": [')
@@ -144,6 +154,41 @@ def test_bad_store_and_endpoints_exit_2(tmp_path: Path) -> None:
     assert r.returncode == 2 and "cannot reach the SPARQL endpoint" in r.stderr and doc.read_text() == "{}"
     r = run("query", "--store", str(tmp_path), "--name", "corpus-tools", "--data", str(doc))
     assert r.returncode == 2
+
+
+def _as_if_loaded_with(store: str, version: str) -> None:
+    """Make ``store`` look like one loaded by an earlier sec: its ontology header says ``version``."""
+    st = ox.Store(store)
+    owl = "http://www.w3.org/2002/07/owl#"
+    st.update(f"""DELETE {{ <{O.ONTOLOGY_IRI}> <{owl}versionIRI> ?i ; <{owl}versionInfo> ?v }}
+                  INSERT {{ <{O.ONTOLOGY_IRI}> <{owl}versionIRI> <{O.ONTOLOGY_IRI}/{version}> ; <{owl}versionInfo> "{version}" }}
+                  WHERE {{ <{O.ONTOLOGY_IRI}> <{owl}versionIRI> ?i ; <{owl}versionInfo> ?v }}""")
+    del st
+
+
+def test_store_with_older_summaries_is_told_to_be_added_again(tmp_path: Path, recordings: list[Path]) -> None:
+    """Summaries follow the ontology version: documents loaded with 1.1.0 lack the 1.2.0 terms the queries read."""
+    store = str(tmp_path / "old.oxi")
+    assert run("store", "add", store, str(recordings[0])).returncode == 0
+    _as_if_loaded_with(store, "1.1.0")
+    info = json.loads(run("store", "info", store, "--format", "json").stdout)
+    assert info["ontology_version"] == "1.1.0" and info["summaries_current"] is False
+    for r in (run("query", "--store", store, "--name", "corpus-tools"), run("store", "add", store, str(recordings[1]))):
+        assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
+        assert f"{store}: its documents were loaded with ontology 1.1.0" in r.stderr and "add them again" in r.stderr
+    assert json.loads(run("store", "info", store, "--format", "json").stdout)["documents"] == 1  # nothing loaded
+    # a store that holds an older ontology but no documents just gets the current one
+    empty = str(tmp_path / "empty.oxi")
+    st = ox.Store(empty)
+    st.bulk_load(input=O.text("turtle").encode("utf-8"), format=ox.RdfFormat.TURTLE, base_iri=O.ONTOLOGY_IRI,
+                 to_graph=ox.DefaultGraph())
+    del st
+    _as_if_loaded_with(empty, "1.1.0")
+    assert run("store", "add", empty, str(recordings[1])).returncode == 0
+    info = json.loads(run("store", "info", empty, "--format", "json").stdout)
+    assert info["ontology_version"] == O.VERSION and info["summaries_current"] and info["documents"] == 1
+    rows = rows_of(run("query", "--store", empty, "--name", "corpus-pose-at-release", "--format", "csv"))
+    assert rows and {r["manipulation"] for r in rows} == {"put on top"}
 
 
 def test_claimed_class_from_labels() -> None:
@@ -231,7 +276,9 @@ def test_summaries_answer_like_the_cell_level_queries(maniac_store: str, name: s
     fast = S.query_store(maniac_store, O.named_query(name), labels=True)
     slow = S.query_store(maniac_store, (CELL_LEVEL / f"{name}.rq").read_text(), labels=True)
     assert fast and _canon(fast) == _canon(slow)
-    assert "claimedGoalCategory" in O.named_query(name) or "sec:has" in O.named_query(name)
+    text = O.named_query(name)
+    assert not any(t in text for t in ("sec:firstNode", "sec:secondNode", "sec:relation", "sec:hasRequirement")), \
+        "a named corpus query looks summaries up: no rows, cells or requirements"
 
 
 def test_maniac_answers_are_the_documented_ones(maniac_store: str) -> None:
@@ -277,6 +324,21 @@ def test_summaries_of_a_small_chain() -> None:
     spoon = [s for s, p, o in out if o == O.NAMESPACE + "SpoonTool"]
     assert len(spoon) == 1 and (spoon[0], O.NAMESPACE + "toolNode", base + "node/K") in out
     assert (spoon[0], O.NAMESPACE + "touchedByHand", ("false", "http://www.w3.org/2001/XMLSchema#boolean")) in out
+    # 1.2.0: what a query reports is on the summary itself, and the literals agree with the links
+    S_, XSD = O.NAMESPACE, "http://www.w3.org/2001/XMLSchema#"
+    for r in {s for s, p, o in out if p == S_ + "releasedNode"}:
+        props = {p: o for s, p, o in out if s == r}
+        assert props[S_ + "releasedNodeId"] == (props[S_ + "releasedNode"].rsplit("/", 1)[1], None)
+        assert props[S_ + "releaseEventIndex"] == (props[S_ + "atEvent"].rsplit("/", 1)[1], XSD + "integer")
+        assert props[S_ + "recordingName"] == ("small", None) and props[S_ + "summaryOfClaim"] == S_ + "Stir"
+    assert (spoon[0], S_ + "toolNodeId", ("K", None)) in out and (spoon[0], S_ + "recordingName", ("small", None)) in out
+    assert not any(o == S_ + "PoseCriticalRelease" for s, p, o in out)  # stir asks no pose at release
+    doc = {"format": "sec", "version": "1.0", "nodes": [{"id": "H", "role": "hand"}, {"id": "1", "role": "object"}],
+           "rows": [{"pair": ["H", "1"], "relations": "TN"}]}
+    put = list(rdf.summary_triples(from_document(doc), base=base, claimed=S_ + "PutOnTop", recording="a/b.json"))
+    assert {(p, o) for s, p, o in put if p in (S_ + "recordingName", "http://www.w3.org/1999/02/22-rdf-syntax-ns#type")} == {
+        (S_ + "recordingName", ("a/b.json", None)), ("http://www.w3.org/1999/02/22-rdf-syntax-ns#type", S_ + "Release"),
+        ("http://www.w3.org/1999/02/22-rdf-syntax-ns#type", S_ + "PoseCriticalRelease")}  # no id: the source names it
 
 
 def test_ntriples_writer_equals_the_rdflib_mapping(data_dir: Path) -> None:
