@@ -177,11 +177,19 @@ def _stale(where: str, version: str | None, has_documents: bool) -> str | None:
             f"(or remove this one and add them again)")
 
 
+def _solutions(st: ox.Store, query: str) -> ox.QuerySolutions:
+    """The solutions of a SELECT query (typed: ``Store.query`` also returns booleans and triples)."""
+    res = st.query(query)
+    if not isinstance(res, ox.QuerySolutions):
+        raise TypeError(f"not a SELECT query: {query[:60]!r}")
+    return res
+
+
 def _check_store(path: str, st: ox.Store) -> None:
     """Refuse a store whose documents carry another version's summaries (:func:`_stale`)."""
     if _has_ontology(st):
         return
-    versions = [sol["v"].value for sol in st.query(_VERSION_QUERY)]
+    versions = [sol["v"].value for sol in _solutions(st, _VERSION_QUERY)]
     why = _stale(path, versions[0] if versions else None, bool(st.query(_HAS_DOCUMENTS)))
     if why:
         raise StoreError(why)
@@ -281,7 +289,7 @@ def info(path: str | None = None, *, endpoint: str | None = None) -> dict[str, A
     disk = sum(os.path.getsize(os.path.join(d, f)) for d, _, fs in os.walk(path) for f in fs)
     return {"store": os.path.abspath(path), "documents": docs, "triples": len(st),
             "ontology_triples": ontology_triples,
-            "ontology_version": next((sol["v"].value for sol in st.query(_VERSION_QUERY)), None),
+            "ontology_version": next((sol["v"].value for sol in _solutions(st, _VERSION_QUERY)), None),
             "summaries_current": _has_ontology(st) or not bool(st.query(_HAS_DOCUMENTS)),
             "graphs": sum(1 for _ in st.named_graphs()), "bytes_on_disk": disk}
 
