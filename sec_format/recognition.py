@@ -607,13 +607,9 @@ def _object_parts(roles: Mapping[str, str | None], m: LearnedModel) -> dict[str,
     return out
 
 
-def _object_evidence(roles: Mapping[str, str | None], m: LearnedModel) -> float:
-    """How well the input's labelled roles fit the model's eligible labels (1: no labels to judge by): the
-    geometric mean over roles of :func:`_object_parts`, in [0, 1]."""
-    parts = _object_parts(roles, m)
-    if not parts:
-        return 1.0
-    return float(math.exp(sum(math.log(v) for v in parts.values()) / len(parts)))
+def _geometric_mean(parts: Mapping[str, float]) -> float:
+    """The geometric mean of per-role fits (1: no labels to judge by), in [0, 1]."""
+    return float(math.exp(sum(math.log(v) for v in parts.values()) / len(parts))) if parts else 1.0
 
 
 def _time_parts(durs: Mapping[str, float], m: LearnedModel) -> dict[str, float]:
@@ -658,13 +654,6 @@ def _time_loglik(durs: Mapping[str, float], m: LearnedModel) -> float:
     return total
 
 
-def _time_evidence(durs: Mapping[str, float], m: LearnedModel) -> float:
-    """How well the input's anchor durations fit the model's consistent ones (1: nothing to judge by): the mean
-    of :func:`_time_parts`."""
-    parts = _time_parts(durs, m)
-    return float(np.mean(list(parts.values()))) if parts else 1.0
-
-
 def evidence(sec: SEC, m: LearnedModel, *, prepared: bool = False, exclude: str | None = None,
              k: int = 2) -> Evidence:
     """The evidence that ``sec`` is of ``m``'s class (``sec`` prepared as the model says unless ``prepared``).
@@ -683,12 +672,12 @@ def evidence(sec: SEC, m: LearnedModel, *, prepared: bool = False, exclude: str 
             sims.extend([_similarity(target, rep, mode)] * count)
     ex = sorted(sims, reverse=True)[:k]
     objects = _object_parts(object_roles(work), m)
-    times = _time_parts(durations(work), m)
-    return Evidence(model, tuple(ex),
-                    float(math.exp(sum(math.log(v) for v in objects.values()) / len(objects))) if objects else 1.0,
+    durs = durations(work)
+    times = _time_parts(durs, m)
+    return Evidence(model, tuple(ex), _geometric_mean(objects),
                     float(np.mean(list(times.values()))) if times else 1.0,
                     _spatial_evidence(work, m, exclude, k), tuple(sorted(objects.items())), tuple(sorted(times.items())),
-                    _time_loglik(durations(work), m))
+                    _time_loglik(durs, m))
 
 
 def _spatial_evidence(work: SEC, m: LearnedModel, exclude: str | None, k: int) -> tuple[float, ...]:
