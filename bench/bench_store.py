@@ -10,7 +10,7 @@ recordings (``../shared``), each with its own id and file, so that documents
 are real recordings of about a thousand triples each. Prints
 
 * the load into a new on-disk Oxigraph store: end to end (reading, converting
-  on 2 workers, loading) and the bulk loader alone, in triples/s (target >= 100,000);
+  on 2 workers, loading) and the time the bulk loader was busy, in triples/s (target >= 100,000);
 * each named corpus query on that store: min and median over ``--rounds`` (target < 1 s);
 * Fuseki (in memory, loopback) against Oxigraph on the same ``--fuseki`` documents,
   alternating the two per round: the per-round ratios, min and median, and whether
@@ -90,6 +90,7 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--fuseki", type=int, default=300, help="SECs loaded into Fuseki for the comparison")
     ap.add_argument("--rounds", type=int, default=5)
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--load-threads", type=int, default=S.LOAD_THREADS, help="bulk loads at once (sec store add --load-threads)")
     ap.add_argument("--optimize", action="store_true", help="compact the store after loading (sec store add --optimize)")
     ap.add_argument("--keep", metavar="DIR", help="build the Oxigraph store in DIR (new) and keep it, to time queries on it later")
     ap.add_argument("--queries-only", metavar="STORE", help="only time the named corpus queries on an existing STORE")
@@ -105,17 +106,19 @@ def main(argv: list[str] | None = None) -> None:
     try:
         t, items = _time(lambda: corpus(tmp / "secs", args.secs, args.window))
         print(f"wrote {len(items)} SEC files ({args.window} key events of a MANIAC recording each) in {t:.1f} s")
-        report = S.add(store, items, workers=args.workers, optimize=args.optimize)
+        report = S.add(store, items, workers=args.workers, optimize=args.optimize, load_threads=args.load_threads)
         if args.optimize:
             print(f"optimize: {report.optimize_seconds:.1f} s (included in end to end)")
         print(f"oxigraph: {report.documents} documents, {report.triples:,} triples; end to end {report.seconds:.1f} s "
-              f"= {report.triples / report.seconds:,.0f} triples/s; bulk loader alone {report.load_seconds:.1f} s = "
+              f"= {report.triples / report.seconds:,.0f} triples/s; bulk loader busy {report.load_seconds:.1f} s = "
               f"{report.triples / report.load_seconds:,.0f} triples/s  (target >= 100,000)")
         info = S.info(store)
         print(f"store: {info['triples']:,} triples, {info['bytes_on_disk'] / 2**20:.0f} MiB on disk")
         print(f"load average {os.getloadavg()[0]:.1f} after the load")
         queries = time_queries(store, args.rounds)
 
+        if not args.fuseki:
+            return
         try:
             import _fuseki
         except ImportError:
@@ -129,14 +132,17 @@ def main(argv: list[str] | None = None) -> None:
                 print(f"fuseki: {rep.documents} documents, {rep.triples:,} triples through the Graph Store protocol "
                       f"in {rep.seconds:.1f} s = {rep.triples / rep.seconds:,.0f} triples/s")
                 for name, text in queries.items():
-                    ratios, agree = [], True
+                    ratios, agree, ta, tb = [], True, [], []
                     for _ in range(args.rounds):
                         a, ra = _time(lambda: S.query_store(small, text))
                         b, rb = _time(lambda: S.query_endpoint(url, text))
                         ratios.append(b / a)
+                        ta.append(a)
+                        tb.append(b)
                         agree = agree and _canon(ra) == _canon(rb)
                     print(f"  {name:<24} fuseki / oxigraph on {len(sub)} SECs: min {min(ratios):.2f}x "
-                          f"median {statistics.median(ratios):.2f}x; same answers: {agree}")
+                          f"median {statistics.median(ratios):.2f}x (median fuseki {statistics.median(tb):.3f} s, "
+                          f"oxigraph {statistics.median(ta):.3f} s); same answers: {agree}")
         except _fuseki.Unavailable as exc:
             print(f"fuseki: skipped ({exc})")
     finally:

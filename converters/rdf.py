@@ -129,12 +129,8 @@ def _claimed_class(name: str) -> URIRef | None:
     """The ontology class a ``manipulation`` claim names, if it names one."""
     from .. import ontology
 
-    for lookup in (ontology.goal_category, ontology.instantiation):  # "Break" is the category
-        try:
-            return URIRef(lookup(name).iri)
-        except ontology.UnknownTermError:
-            continue
-    return None
+    iri = ontology.manipulation_class(name)
+    return URIRef(iri) if iri is not None else None
 
 
 _S = "https://w3id.org/sec/ontology#"

@@ -63,6 +63,7 @@ __all__ = [
     "instantiation",
     "goal_categories",
     "goal_category",
+    "manipulation_class",
     "requirements",
     "time_inverse",
     "topological_equivalent",
@@ -601,6 +602,18 @@ def goal_category(name: str) -> GoalCategory:
         if k in (_key(g.name), _key(g.label), g.letter):
             return g
     raise UnknownTermError(f"no goal category {name!r} in the ontology")
+
+
+def manipulation_class(name: str) -> str | None:
+    """The IRI of the goal category or instantiation a manipulation name names, or None.
+
+    The goal category first: "Break" names the category, not its instantiation."""
+    for lookup in (goal_category, instantiation):
+        try:
+            return lookup(name).iri
+        except UnknownTermError:
+            continue
+    return None
 
 
 def requirements(name: str) -> list[Requirement]:

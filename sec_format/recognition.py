@@ -583,7 +583,12 @@ class Evidence:
         return (self.structure(w) + w.objects * (self.objects - 1.0) + w.time * (self.time - 1.0)
                 + w.spatial * (self.spatial_score(w.nearest) - 1.0))
 
-    def to_dict(self) -> dict[str, Any]:
+    def to_dict(self, combiner: "Combiner | None" = None) -> dict[str, Any]:
+        """The values ``combiner`` scored: a :class:`Combination`'s :data:`FEATURES` and the class's utility
+        (``sum coef_f * x_f``, the log-odds the probabilities come from), else the grid weights' inputs."""
+        if isinstance(combiner, Combination):
+            return {**{f: round(float(v), 4) for f, v in zip(combiner.features, features(self))},
+                    "utility": round(combiner.utility(self), 4)}
         return {"model": round(self.model, 4), "nearest": round(self.exemplars[0], 4) if self.exemplars else None,
                 "objects": round(self.objects, 4), "time": round(self.time, 4),
                 "spatial": round(self.spatial_score(1), 4)}
@@ -713,7 +718,7 @@ class ModelMatch:
         ranked = sorted(self.scores.items(), key=lambda kv: -kv[1])
         return {"label": self.label, "score": round(self.score, 4), "goal_category": self.goal_category,
                 "scores": {k: round(v, 4) for k, v in ranked},
-                "evidence": {k: self.evidence[k].to_dict() for k, _ in ranked[:2]},
+                "evidence": {k: self.evidence[k].to_dict(self.weights) for k, _ in ranked[:2]},
                 "weights": self.weights.to_dict()}
 
 

@@ -30,6 +30,7 @@ import hashlib
 import json
 import os
 import re
+import threading
 import time
 import urllib.error
 import urllib.parse
@@ -55,6 +56,8 @@ MAX_RESPONSE_BYTES = 256 * 1024 * 1024
 HTTP_TIMEOUT = 60.0
 #: triples handed to Oxigraph's bulk loader at once
 BLOCK_TRIPLES = 500_000
+#: bulk loads run at once (:class:`_Loader`)
+LOAD_THREADS = 2
 
 
 class StoreError(Exception):
@@ -82,13 +85,7 @@ def claimed_class(name: str | None) -> str | None:
     """The IRI of the ontology class (goal category or instantiation) a name or label says, if any."""
     if not name:
         return None
-    for candidate in _stems(name):
-        for lookup in (O.goal_category, O.instantiation):
-            try:
-                return lookup(candidate).iri
-            except O.OntologyError:
-                continue
-    return None
+    return next((iri for iri in map(O.manipulation_class, _stems(name)) if iri is not None), None)
 
 
 def document_nquads(sec: Any, source: str, label: str | None = None) -> tuple[str, bytes, int]:
@@ -106,8 +103,7 @@ def document_nquads(sec: Any, source: str, label: str | None = None) -> tuple[st
     claimed: str | None = None
     extra: list[tuple[str, str, Any]] = [(graph, _DCT_SOURCE, (source, None))]
     if sec.manipulation:
-        cls = rdf._claimed_class(sec.manipulation)
-        claimed = str(cls) if cls is not None else None
+        claimed = O.manipulation_class(sec.manipulation)
     else:
         claimed = claimed_class(label or sec.label)
         if claimed is not None:
@@ -220,13 +216,65 @@ def _converted(items: Sequence[Item], in_format: str | None, map_options: dict[s
                 on_error(outcome.path, str(outcome.error))
 
 
+class _Loader:
+    """Oxigraph's bulk loader on ``threads`` blocks at once, one more waiting (memory stays bounded).
+
+    One ``Store.bulk_load`` call parses its block and then writes it (sorting
+    the quads into six indexes, one SST file each): about one core. Two calls
+    at once on the same store (thread-safe; the GIL is released while they
+    run) keep both cores busy, which doubles the load rate on a 2-core
+    machine (docs/scale.md). Each document is in one block, so no two loads
+    touch the same graph. ``busy`` is the wall time during which a load ran.
+    """
+
+    def __init__(self, st: ox.Store, threads: int) -> None:
+        from concurrent.futures import ThreadPoolExecutor
+
+        self.st, self.threads = st, max(1, threads)
+        self.pool = ThreadPoolExecutor(self.threads, thread_name_prefix="sec-bulk-load")
+        self.pending: list[Any] = []
+        self.lock = threading.Lock()
+        self.active = 0
+        self.since = 0.0
+        self.busy = 0.0
+
+    def _load(self, data: bytes) -> None:
+        with self.lock:
+            if not self.active:
+                self.since = time.perf_counter()
+            self.active += 1
+        try:
+            self.st.bulk_load(input=data, format=ox.RdfFormat.N_QUADS)
+        finally:
+            with self.lock:
+                self.active -= 1
+                if not self.active:
+                    self.busy += time.perf_counter() - self.since
+
+    def submit(self, data: bytes) -> None:
+        """Queue a block; waits (and raises what a load raised) while ``threads + 1`` are in flight."""
+        while self.pending and (self.pending[0].done() or len(self.pending) > self.threads):
+            self.pending.pop(0).result()
+        self.pending.append(self.pool.submit(self._load, data))
+
+    def close(self) -> None:
+        """Wait for every block (raising what a load raised), then stop the threads."""
+        try:
+            for f in self.pending:
+                f.result()
+        finally:
+            self.pool.shutdown(wait=True)
+
+
 def add(path: str, items: Sequence[Item], *, in_format: str | None = None, workers: int = 1,
         scheduler: str = "local", address: str | None = None, chunk_size: int | None = None,
-        on_error: Callable[[str, str], None] | None = None, optimize: bool = False) -> LoadReport:
+        on_error: Callable[[str, str], None] | None = None, optimize: bool = False,
+        load_threads: int = LOAD_THREADS) -> LoadReport:
     """Bulk-load SEC documents into the Oxigraph store at ``path`` (created if new), with the ontology.
 
     A failing input is reported (``on_error(path, message)`` and the report)
     and loads nothing; the others go on. A source added again replaces its graph.
+    ``load_threads``: blocks handed to Oxigraph's bulk loader at once (:class:`_Loader`).
     ``optimize``: compact the store afterwards (``Store.optimize``, which Oxigraph
     advises after a bulk load): on 10,000 SECs 90 s more, a third smaller and the
     largest corpus query more than twice as fast (docs/scale.md); its time is in
@@ -240,30 +288,28 @@ def add(path: str, items: Sequence[Item], *, in_format: str | None = None, worke
         st.clear_graph(ox.DefaultGraph())  # another version, or none
         st.bulk_load(input=O.text("turtle").encode("utf-8"), format=ox.RdfFormat.TURTLE,
                      base_iri=O.ONTOLOGY_IRI, to_graph=ox.DefaultGraph())
+    loader = _Loader(st, load_threads)
     block: list[bytes] = []
     size = 0
-
-    def flush() -> None:
-        nonlocal block, size
-        if block:
-            t = time.perf_counter()
-            st.bulk_load(input=b"".join(block), format=ox.RdfFormat.N_QUADS)
-            report.load_seconds += time.perf_counter() - t
-        block, size = [], 0
-
     options = {"workers": workers, "scheduler": scheduler, "address": address, "chunk_size": chunk_size}
-    for graph, data, n in _converted(items, in_format, options, report.failed, on_error):  # type: ignore[arg-type]
-        node = ox.NamedNode(graph)
-        if st.contains_named_graph(node):
-            st.remove_graph(node)
-            report.replaced += 1
-        block.append(data)
-        size += n
-        report.documents += 1
-        report.triples += n
-        if size >= BLOCK_TRIPLES:
-            flush()
-    flush()
+    try:
+        for graph, data, n in _converted(items, in_format, options, report.failed, on_error):  # type: ignore[arg-type]
+            node = ox.NamedNode(graph)
+            if st.contains_named_graph(node):
+                st.remove_graph(node)
+                report.replaced += 1
+            block.append(data)
+            size += n
+            report.documents += 1
+            report.triples += n
+            if size >= BLOCK_TRIPLES:
+                loader.submit(b"".join(block))
+                block, size = [], 0
+        if block:
+            loader.submit(b"".join(block))
+    finally:
+        loader.close()
+    report.load_seconds = loader.busy
     st.flush()
     if optimize:
         t = time.perf_counter()

@@ -104,6 +104,11 @@ def test_calibrate_fits_a_combination_that_model_files_reproduce(tmp_path: Path)
     assert a is not None and b is not None and a.label == b.label
     assert math.isclose(sum(a.scores.values()), 1.0) and a.score == pytest.approx(b.score, abs=1e-6)
     assert a.to_dict()["weights"]["method"] == "logit"
+    shown = a.to_dict()["evidence"]  # what the fit scored: its features and each class's utility
+    assert len(shown) == 2 and all(set(v) == {*FEATURES, "utility"} for v in shown.values())
+    (c1, e1), (c2, e2) = shown.items()
+    assert e1["utility"] - e2["utility"] == pytest.approx(math.log(a.scores[c1] / a.scores[c2]), abs=1e-3)
+    assert e1["utility"] == pytest.approx(sum(k * e1[f] for k, f in zip(comb.coefficients, FEATURES)), abs=1e-2)
     grid = calibrate(models, method="grid")
     assert grid is not None and isinstance(grid[0], Weights)  # the first method stays reachable
     with pytest.raises(ValueError, match="logit"):

@@ -122,6 +122,31 @@ def test_optimize_keeps_the_answers(tmp_path: Path, recordings: list[Path], corp
     assert r.returncode == 64
 
 
+def test_concurrent_bulk_loads_give_the_same_store(tmp_path: Path, recordings: list[Path],
+                                                   monkeypatch: pytest.MonkeyPatch) -> None:
+    items = [S.Item(str(p)) for p in recordings]
+    monkeypatch.setattr(S, "BLOCK_TRIPLES", 3000)  # a block per document or two: many loads at once
+    stores = {}
+    for threads in (1, 3):
+        path = str(tmp_path / f"t{threads}.oxi")
+        report = S.add(path, items, load_threads=threads)
+        assert report.documents == 9 and not report.failed and 0 < report.load_seconds <= report.seconds
+        st = ox.Store.read_only(path)
+        stores[threads] = {str(q) for q in st if not isinstance(q.graph_name, ox.DefaultGraph)}  # the documents
+        assert len(stores[threads]) == report.triples
+    assert stores[1] == stores[3]
+
+
+def test_a_failing_bulk_load_is_raised(tmp_path: Path) -> None:
+    st = ox.Store(str(tmp_path / "s.oxi"))
+    loader = S._Loader(st, 2)
+    loader.submit(b'<http://a/s> <http://a/p> "o" <http://a/g> .\n')
+    loader.submit(b"<http://a/s> <http://a/p> not n-quads .\n")
+    with pytest.raises(SyntaxError):
+        loader.close()
+    assert loader.pool._shutdown  # the threads are stopped even so
+
+
 def test_failing_input_is_reported_and_the_rest_loaded(tmp_path: Path, recordings: list[Path]) -> None:
     bad = tmp_path / "bad.json"
     bad.write_text('{"format": "sec", "version": "1.0", "nodes": [')

@@ -33,12 +33,14 @@ def store() -> None:
 @click.option("--scheduler", type=click.Choice(["local", "dask"]), default="local", show_default=True,
               help="Convert on this machine or on a Dask cluster (--address).")
 @click.option("--address", metavar="URL", help="The Dask scheduler, e.g. tcp://HOST:8786.")
+@click.option("--load-threads", type=click.IntRange(min=1), default=2, show_default=True,
+              help="Blocks Oxigraph's bulk loader writes at once (each about one core).")
 @click.option("--optimize", is_flag=True, help="Compact the store after loading (Oxigraph's optimize): slower "
                                               "to load, faster and smaller to query (docs/scale.md).")
 @click.option("-q", "--quiet", is_flag=True, help="No summary line.")
 @handle_errors
 def add(paths: tuple[str, ...], endpoint: str | None, manifest: str | None, in_format: str | None, workers: int,
-        scheduler: str, address: str | None, optimize: bool, quiet: bool) -> None:
+        scheduler: str, address: str | None, load_threads: int, optimize: bool, quiet: bool) -> None:
     """Bulk-load SEC documents (files, globs, folders) and the ontology into STORE (created if new).
 
     \b
@@ -60,7 +62,7 @@ def add(paths: tuple[str, ...], endpoint: str | None, manifest: str | None, in_f
             raise click.UsageError("no files to add: give FILES, a glob, a folder or --manifest FILE")
         if endpoint and optimize:
             raise click.UsageError("--optimize compacts a STORE folder; a server manages its own storage")
-        extra = {} if endpoint else {"optimize": optimize}
+        extra = {} if endpoint else {"optimize": optimize, "load_threads": load_threads}
         load = S.add_to_endpoint if endpoint else S.add
         report = load(target, items, in_format=in_format, workers=workers, scheduler=scheduler, address=address,
                       on_error=lambda p, m: click.echo(f"sec: {p}: {m}", err=True), **extra)
