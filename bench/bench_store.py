@@ -1,13 +1,13 @@
 """Corpus store: bulk-load SECs into Oxigraph, run the named corpus queries, and the same on Fuseki.
 
-    python bench/bench_store.py                       # 10,000 SECs (about 10^7 triples), 300 of them on Fuseki
+    python bench/bench_store.py                       # 10,000 SECs (2.2 x 10^7 triples), 300 of them on Fuseki
     python bench/bench_store.py --secs 2000 --fuseki 200 --rounds 5
     python bench/bench_store.py --keep /tmp/corpus.oxi     # keep the store, then time the queries again:
     python bench/bench_store.py --queries-only /tmp/corpus.oxi --rounds 3
 
 The corpus: windows of ``--window`` key events of the 80 MANIAC training
 recordings (``../shared``), each with its own id and file, so that documents
-are real recordings of about a thousand triples each. Prints
+are real recordings of about 2,200 triples each (three quarters of them cells). Prints
 
 * the load into a new on-disk Oxigraph store: end to end (reading, converting
   on 2 workers, loading) and the time the bulk loader was busy, in triples/s (target >= 100,000);
@@ -89,9 +89,10 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--window", type=int, default=8, help="key events per SEC (default 8)")
     ap.add_argument("--fuseki", type=int, default=300, help="SECs loaded into Fuseki for the comparison")
     ap.add_argument("--rounds", type=int, default=5)
-    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--workers", type=int, default=2, help="processes converting the documents")
     ap.add_argument("--load-threads", type=int, default=S.LOAD_THREADS, help="bulk loads at once (sec store add --load-threads)")
-    ap.add_argument("--optimize", action="store_true", help="compact the store after loading (sec store add --optimize)")
+    ap.add_argument("--optimize", action="store_true",
+                    help="then compact the store (sec store add --optimize) and time the queries again")
     ap.add_argument("--keep", metavar="DIR", help="build the Oxigraph store in DIR (new) and keep it, to time queries on it later")
     ap.add_argument("--queries-only", metavar="STORE", help="only time the named corpus queries on an existing STORE")
     args = ap.parse_args(argv)
@@ -106,16 +107,23 @@ def main(argv: list[str] | None = None) -> None:
     try:
         t, items = _time(lambda: corpus(tmp / "secs", args.secs, args.window))
         print(f"wrote {len(items)} SEC files ({args.window} key events of a MANIAC recording each) in {t:.1f} s")
-        report = S.add(store, items, workers=args.workers, optimize=args.optimize, load_threads=args.load_threads)
-        if args.optimize:
-            print(f"optimize: {report.optimize_seconds:.1f} s (included in end to end)")
+        report = S.add(store, items, workers=args.workers, load_threads=args.load_threads)
         print(f"oxigraph: {report.documents} documents, {report.triples:,} triples; end to end {report.seconds:.1f} s "
               f"= {report.triples / report.seconds:,.0f} triples/s; bulk loader busy {report.load_seconds:.1f} s = "
               f"{report.triples / report.load_seconds:,.0f} triples/s  (target >= 100,000)")
         info = S.info(store)
         print(f"store: {info['triples']:,} triples, {info['bytes_on_disk'] / 2**20:.0f} MiB on disk")
         print(f"load average {os.getloadavg()[0]:.1f} after the load")
+        print("right after the load:")
         queries = time_queries(store, args.rounds)
+        if args.optimize:  # what sec store add --optimize does after the load
+            import pyoxigraph as ox
+
+            t, _ = _time(lambda: ox.Store(store).optimize())
+            print(f"optimize: {t:.1f} s; load and optimize {report.seconds + t:.1f} s = "
+                  f"{report.triples / (report.seconds + t):,.0f} triples/s; "
+                  f"{S.info(store)['bytes_on_disk'] / 2**20:.0f} MiB on disk; after it:")
+            time_queries(store, args.rounds)
 
         if not args.fuseki:
             return
