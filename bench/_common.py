@@ -145,3 +145,31 @@ def report(r: Ratio, label: str, target: float | None = None, *, higher_is_bette
         ok = None if target is None else r.median <= target
         print(r.line(label, f"target <= {target}x" if target else "", ok=ok))
     return bool(ok) if ok is not None else True
+
+
+def _spin(n: int = 3_000_000) -> int:
+    x = 0
+    for i in range(n):
+        x += i
+    return x
+
+
+def machine_probe() -> float:
+    """The parallelism the machine gives this session now: the same pure-CPU work (no batch layer, no
+    I/O) in one process twice in a row against two processes at once. 2.0 on two free cores; on a
+    shared machine with ``sched_autogroup`` on, a session gets one fair share whatever its process
+    count, so with other sessions busy this falls to about 1 or below."""
+    import multiprocessing as mp
+
+    _spin()  # warm
+    t = time.perf_counter()
+    _spin()
+    _spin()
+    one = time.perf_counter() - t
+    t = time.perf_counter()
+    procs = [mp.Process(target=_spin) for _ in range(2)]
+    for pr in procs:
+        pr.start()
+    for pr in procs:
+        pr.join()
+    return one / (time.perf_counter() - t)

@@ -33,6 +33,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+from _common import machine_probe  # noqa: E402
 from sec_format import batch  # noqa: E402
 from sec_format.batch import Item  # noqa: E402
 
@@ -92,33 +93,6 @@ def _warm(item: Item) -> float:
     t = time.process_time()
     extract_and_classify(item)
     return time.process_time() - t
-
-
-def _spin(n: int = 3_000_000) -> int:
-    x = 0
-    for i in range(n):
-        x += i
-    return x
-
-
-def _probe() -> float:
-    """The parallelism the machine gives this session now: the same pure-CPU work (no batch layer, no
-    I/O) in one process twice in a row against two processes at once. 2.0 on two free cores; on a
-    shared machine with ``sched_autogroup`` on, a session gets one fair share whatever its process
-    count, so with other sessions busy this falls to about 1 or below."""
-    import multiprocessing as mp
-
-    t = time.perf_counter()
-    _spin()
-    _spin()
-    one = time.perf_counter() - t
-    t = time.perf_counter()
-    procs = [mp.Process(target=_spin) for _ in range(2)]
-    for pr in procs:
-        pr.start()
-    for pr in procs:
-        pr.join()
-    return one / (time.perf_counter() - t)
 
 
 def _rss(outs: list, first: int) -> str:
@@ -198,10 +172,10 @@ def main(argv: list[str] | None = None) -> None:
         sub = items[(r * args.per_round) % len(items):][: args.per_round]
         got = {}
         load = os.getloadavg()[0]
-        probe = [_probe()]
+        probe = [machine_probe()]
         for name in (list(sides) if r % 2 == 0 else list(sides)[::-1]):
             w, c, out = sides[name](sub)
-            probe.append(_probe())
+            probe.append(machine_probe())
             wall[name].append(w)
             cpu[name].append(c)
             got[name] = [(o.value["goal_category"], o.value["events"]) if o.ok else o.error for o in out]

@@ -32,6 +32,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+from _common import machine_probe  # noqa: E402
 from sec_format import store as S  # noqa: E402
 from sec_format.batch import Item  # noqa: E402
 
@@ -107,7 +108,11 @@ def main(argv: list[str] | None = None) -> None:
     try:
         t, items = _time(lambda: corpus(tmp / "secs", args.secs, args.window))
         print(f"wrote {len(items)} SEC files ({args.window} key events of a MANIAC recording each) in {t:.1f} s")
+        before = machine_probe()
         report = S.add(store, items, workers=args.workers, load_threads=args.load_threads)
+        after = machine_probe()
+        print(f"machine probe (pure CPU work, two processes against one; 2.0 on two free cores): "
+              f"{before:.2f}x before the load, {after:.2f}x after it")
         print(f"oxigraph: {report.documents} documents, {report.triples:,} triples; end to end {report.seconds:.1f} s "
               f"= {report.triples / report.seconds:,.0f} triples/s; bulk loader busy {report.load_seconds:.1f} s = "
               f"{report.triples / report.load_seconds:,.0f} triples/s  (target >= 100,000)")

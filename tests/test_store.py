@@ -137,6 +137,15 @@ def test_concurrent_bulk_loads_give_the_same_store(tmp_path: Path, recordings: l
     assert stores[1] == stores[3]
 
 
+def test_load_threads_from_the_cli(tmp_path: Path, recordings: list[Path]) -> None:
+    store = tmp_path / "t.oxi"
+    r = run("store", "add", str(store), *map(str, recordings[:3]), "--load-threads", "3")
+    assert r.returncode == 0 and "added 3 documents" in r.stderr, r.stderr
+    bad = run("store", "add", str(tmp_path / "n.oxi"), str(recordings[0]), "--load-threads", "0")
+    assert bad.returncode == 64 and "--load-threads" in bad.stderr and "Traceback" not in bad.stderr
+    assert not (tmp_path / "n.oxi").exists()  # refused before anything is created
+
+
 def test_a_failing_bulk_load_is_raised(tmp_path: Path) -> None:
     st = ox.Store(str(tmp_path / "s.oxi"))
     loader = S._Loader(st, 2)
