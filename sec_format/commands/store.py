@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import sys
+from typing import Any
 
 import click
 
@@ -62,10 +63,10 @@ def add(paths: tuple[str, ...], endpoint: str | None, manifest: str | None, in_f
             raise click.UsageError("no files to add: give FILES, a glob, a folder or --manifest FILE")
         if endpoint and optimize:
             raise click.UsageError("--optimize compacts a STORE folder; a server manages its own storage")
-        extra = {} if endpoint else {"optimize": optimize, "load_threads": load_threads}
-        load = S.add_to_endpoint if endpoint else S.add
-        report = load(target, items, in_format=in_format, workers=workers, scheduler=scheduler, address=address,
-                      on_error=lambda p, m: click.echo(f"sec: {p}: {m}", err=True), **extra)
+        common: dict[str, Any] = {"in_format": in_format, "workers": workers, "scheduler": scheduler,
+                                  "address": address, "on_error": lambda p, m: click.echo(f"sec: {p}: {m}", err=True)}
+        report = (S.add_to_endpoint(target, items, **common) if endpoint
+                  else S.add(target, items, optimize=optimize, load_threads=load_threads, **common))
     except (S.StoreError, BatchError) as exc:
         fail(str(exc))
         return
