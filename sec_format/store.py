@@ -35,6 +35,7 @@ import time
 import urllib.error
 import urllib.parse
 import urllib.request
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass
 from typing import Any, Callable, Iterable, Iterator, Sequence
 
@@ -129,6 +130,7 @@ class LoadReport:
     replaced: int = 0
     failed: list[tuple[str, str]] | None = None
     seconds: float = 0.0
+    #: wall time during which at least one bulk load ran
     load_seconds: float = 0.0
     optimize_seconds: float = 0.0
 
@@ -222,17 +224,15 @@ class _Loader:
     One ``Store.bulk_load`` call parses its block and then writes it (sorting
     the quads into six indexes, one SST file each): about one core. Two calls
     at once on the same store (thread-safe; the GIL is released while they
-    run) keep both cores busy, which doubles the load rate on a 2-core
-    machine (docs/scale.md). Each document is in one block, so no two loads
+    run) keep both cores busy: 1.6-1.9 times the rate of one on 2 cores
+    (docs/scale.md). Each document is in one block, so no two loads
     touch the same graph. ``busy`` is the wall time during which a load ran.
     """
 
     def __init__(self, st: ox.Store, threads: int) -> None:
-        from concurrent.futures import ThreadPoolExecutor
-
         self.st, self.threads = st, max(1, threads)
         self.pool = ThreadPoolExecutor(self.threads, thread_name_prefix="sec-bulk-load")
-        self.pending: list[Any] = []
+        self.pending: list[Future[None]] = []
         self.lock = threading.Lock()
         self.active = 0
         self.since = 0.0
