@@ -274,16 +274,15 @@ class Report:
 _POOL_STATE: tuple[list[Item], EvalParams] = ([], EvalParams())
 
 
-def _fold_worker(task: tuple[list[int], list[int]]) -> FoldResult:
-    items, params = _POOL_STATE
-    tr, te = task
-    return run_fold([items[i] for i in tr], [items[i] for i in te], params)
-
-
 def _fold_task(task: tuple[list[int], list[int]], data: Sequence[Item], params: EvalParams) -> FoldResult:
     """One fold where a batch scheduler runs it (``data`` and ``params`` sent once per worker)."""
     tr, te = task
     return run_fold([data[i] for i in tr], [data[i] for i in te], params)
+
+
+def _fold_worker(task: tuple[list[int], list[int]]) -> FoldResult:
+    """One fold in a forked pool worker, which inherits ``data`` and ``params`` (:data:`_POOL_STATE`)."""
+    return _fold_task(task, *_POOL_STATE)
 
 
 def _zero_shot(items: Sequence[Item], clean: bool | None) -> list[Prediction]:
