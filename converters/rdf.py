@@ -153,6 +153,10 @@ def _num(value: Any) -> tuple[str, str]:
     return (repr(x), _DOUBLE)
 
 
+def _node(d: str, node_id: str) -> str:
+    """The IRI of node ``node_id`` in the document whose (checked) IRI is ``d``."""
+    return f"{d}node/{quote(node_id, safe='')}"
+
 
 def triples(sec: SEC, *, base: str | None = None, doc: dict[str, Any] | None = None) -> Iterator[tuple[str, str, Any]]:
     """The mapping itself: the SEC's triples as plain terms (IRIs as ``str``, literals as ``(lexical, datatype)``).
@@ -180,7 +184,7 @@ def triples(sec: SEC, *, base: str | None = None, doc: dict[str, Any] | None = N
 
     node_iri = {}
     for i, node in enumerate(doc["nodes"]):
-        n = f"{d}node/{quote(node['id'], safe='')}"
+        n = _node(d, node["id"])
         node_iri[node["id"]] = n
         yield (chain, _S + "hasNode", n)
         yield (n, _RDF_TYPE, _S + "Node")
@@ -282,11 +286,12 @@ def to_graph(sec: SEC, graph: rdflib.Graph | None = None, *, base: str | None = 
     one graph or store without their nodes, events and rows colliding.
     """
     g = graph if graph is not None else rdflib.Graph()
+    doc = to_document(sec)
     g.bind("sec", SEC_NS)
-    g.bind("doc", Namespace(document_iri(to_document(sec), base)))
+    g.bind("doc", Namespace(document_iri(doc, base)))
     iris: dict[str, URIRef] = {}
     add = g.add
-    for s, p, o in triples(sec, base=base):
+    for s, p, o in triples(sec, base=base, doc=doc):
         subject = iris.get(s) or iris.setdefault(s, URIRef(s))
         prop = iris.get(p) or iris.setdefault(p, URIRef(p))
         if isinstance(o, str):
@@ -299,7 +304,7 @@ def to_graph(sec: SEC, graph: rdflib.Graph | None = None, *, base: str | None = 
 
 def node_iri(base: str, node_id: str) -> str:
     """The IRI :func:`triples` gives the node ``node_id`` of the document at ``base``."""
-    return f"{_check_base(base)}node/{quote(node_id, safe='')}"
+    return _node(_check_base(base), node_id)
 
 
 @functools.cache
@@ -367,7 +372,7 @@ def summary_triples(sec: SEC, *, base: str, claimed: str | None = None, doc: dic
     d = _check_base(base)
     doc = doc if doc is not None else to_document(sec)
     hands = {n["id"] for n in doc["nodes"] if n["role"] == "hand"}
-    node = {n["id"]: f"{d}node/{quote(n['id'], safe='')}" for n in doc["nodes"]}
+    node = {n["id"]: _node(d, n["id"]) for n in doc["nodes"]}
     name = doc["id"] if "id" in doc else recording
     critical = claimed is not None and _needs_pose_at_release(claimed)
     if claimed is not None:

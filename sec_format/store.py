@@ -101,7 +101,7 @@ def document_nquads(sec: Any, source: str, label: str | None = None) -> tuple[st
 
     graph = graph_iri(source)
     doc = to_document(sec)
-    claimed: str | None = None
+    claimed: str | None
     extra: list[tuple[str, str, Any]] = [(graph, _DCT_SOURCE, (source, None))]
     if sec.manipulation:
         claimed = O.manipulation_class(sec.manipulation)
