@@ -37,7 +37,7 @@ from dataclasses import dataclass
 from typing import Any, Callable, Iterable, Iterator, Mapping, NamedTuple, Sequence
 
 __all__ = ["Item", "Outcome", "BatchError", "map", "collect", "read_manifest", "is_url", "local_input",
-           "output_paths", "Results", "describe_error", "connect", "DEFAULT_TIMEOUT"]
+           "output_paths", "Results", "describe_error", "connect", "check_scheduler", "DEFAULT_TIMEOUT"]
 
 #: seconds to wait for a Dask scheduler to answer (environment: SEC_DASK_TIMEOUT)
 DEFAULT_TIMEOUT = float(os.environ.get("SEC_DASK_TIMEOUT", "10"))
@@ -150,6 +150,14 @@ def _auto_chunk(items: Iterable[Any], workers: int, scheduler: str) -> int:
     return max(1, min(256, -(-n // (max(1, workers) * 8))))
 
 
+def check_scheduler(scheduler: str, address: str | None) -> None:
+    """:class:`BatchError` for an unknown scheduler, or Dask without the scheduler's address."""
+    if scheduler not in ("local", "dask"):
+        raise BatchError(f"unknown scheduler {scheduler!r}; use 'local' or 'dask'")
+    if scheduler == "dask" and not address:
+        raise BatchError("--scheduler dask needs the scheduler's --address, e.g. tcp://HOST:8786")
+
+
 def map(func: Callable[..., Any], items: Iterable[Any], *, scheduler: str = "local", workers: int = 1,
         address: str | None = None, chunk_size: int | None = None, shared: Mapping[str, Any] | None = None,
         timeout: float = DEFAULT_TIMEOUT, window: int | None = None) -> Iterator[Outcome]:
@@ -161,11 +169,9 @@ def map(func: Callable[..., Any], items: Iterable[Any], *, scheduler: str = "loc
     item. ``workers=0`` means one per CPU. Raises :class:`BatchError` when the
     Dask scheduler cannot be reached (naming it) before any work starts.
     """
-    if scheduler not in ("local", "dask"):
-        raise BatchError(f"unknown scheduler {scheduler!r}; use 'local' or 'dask'")
+    check_scheduler(scheduler, address)
     if scheduler == "dask":
-        if not address:
-            raise BatchError("--scheduler dask needs the scheduler's --address, e.g. tcp://HOST:8786")
+        assert address is not None
         return _map_dask(func, items, address, chunk_size, shared, timeout, window)
     if workers is None or workers < 1:
         workers = os.cpu_count() or 1

@@ -26,7 +26,7 @@ from typing import Any, Callable, Iterable, TypeVar
 
 import click
 
-from ..batch import BatchError, Item, collect, is_url, local_input
+from ..batch import BatchError, Item, check_scheduler, collect, is_url, local_input
 from ._common import EXIT_INVALID, EXIT_OK, EXIT_UNREADABLE, fail, handle_errors
 
 F = TypeVar("F", bound=Callable[..., Any])
@@ -277,8 +277,7 @@ def _recording(path: str) -> bool:
 @handle_errors
 def _run(name: str, kwargs: dict[str, Any], specs: list[str], opts: dict[str, Any], workers: int) -> None:
     try:
-        if opts.get("scheduler") == "dask" and not opts.get("address"):
-            raise BatchError("--scheduler dask needs the scheduler's --address, e.g. tcp://HOST:8786")
+        check_scheduler(opts.get("scheduler") or "local", opts.get("address"))
         worst = (_run_matrix if name == "matrix" else _run_records)(name, kwargs, specs, opts, workers)
     except BatchError as exc:
         fail(str(exc), EXIT_UNREADABLE)

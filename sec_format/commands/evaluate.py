@@ -105,7 +105,7 @@ def evaluate(data: str, protocol: str, folds: int, repeats: int, seed: int, labe
     """
     from collections import Counter
 
-    from ..batch import BatchError, connect
+    from ..batch import BatchError, check_scheduler, connect
 
     from ..converters.dataset import dataset_entries, read_dataset
     from ..evaluation import evaluate as run
@@ -121,10 +121,9 @@ def evaluate(data: str, protocol: str, folds: int, repeats: int, seed: int, labe
         small = min(counts, key=lambda c: counts[c])
         fail(f"{data}: class {small!r} has {counts[small]} item(s), fewer than --folds {folds}", EXIT_UNREADABLE)
     if scheduler == "dask":
-        if not address:
-            fail("--scheduler dask needs the scheduler's --address, e.g. tcp://HOST:8786", EXIT_UNREADABLE)
-        try:  # before reading the data: an unreachable scheduler fails at once
-            connect(address).close()
+        try:  # before reading the data: a missing or unreachable scheduler fails at once
+            check_scheduler(scheduler, address)
+            connect(address or "").close()
         except BatchError as exc:
             fail(str(exc), EXIT_UNREADABLE)
     items = read_dataset(data, in_format)
