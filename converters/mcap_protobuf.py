@@ -52,7 +52,7 @@ def protobuf_decoder(path: str, channel: Channel, schema: Schema | None,
         from google.protobuf import descriptor_pb2, descriptor_pool, message_factory
         from google.protobuf.message import DecodeError
     except ImportError:
-        raise ReadError("protobuf channels need the protobuf package (pip install 'sec[protobuf]')", loc,
+        raise ReadError("protobuf channels need the protobuf package (pip install 'sec-format[protobuf]')", loc,
                         "missing-dependency") from None
     try:
         fds = descriptor_pb2.FileDescriptorSet.FromString(schema.data)

@@ -58,7 +58,7 @@ def require_mujoco() -> Any:
     try:
         import mujoco
     except ImportError:
-        raise ReadError("simulation needs MuJoCo: pip install 'sec[sim]'", Location(), "missing-dependency") from None
+        raise ReadError("simulation needs MuJoCo: pip install 'sec-format[sim]'", Location(), "missing-dependency") from None
     return mujoco
 
 

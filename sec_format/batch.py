@@ -224,7 +224,7 @@ def connect(address: str, timeout: float = DEFAULT_TIMEOUT) -> Any:
     try:
         from distributed import Client
     except ImportError:
-        raise BatchError("--scheduler dask needs Dask: pip install 'sec[dask]'") from None
+        raise BatchError("--scheduler dask needs Dask: pip install 'sec-format[dask]'") from None
     if not re.match(r"^(tcp|tls|inproc|ucx|ws|wss)://", address):
         address = f"tcp://{address}"
     try:
@@ -312,7 +312,7 @@ def _fsspec() -> Any:
     try:
         import fsspec
     except ImportError:
-        raise BatchError("URLs need fsspec: pip install 'sec[dask]'") from None
+        raise BatchError("URLs need fsspec: pip install 'sec-format[dask]'") from None
     return fsspec
 
 
@@ -450,7 +450,7 @@ class Results:
             import importlib.util
 
             if importlib.util.find_spec("pyarrow") is None:
-                raise BatchError(f"{path}: Parquet needs pyarrow: pip install 'sec[parquet]'")
+                raise BatchError(f"{path}: Parquet needs pyarrow: pip install 'sec-format[parquet]'")
         self.journal = f"{path}.partial" if path else None
         if resume and path is not None:
             for source in (path, self.journal):

@@ -390,6 +390,12 @@ def _bad_total(values: Sequence[Any]) -> bool:
     return total - total != 0
 
 
+def _row_relations(row: Sequence[object]) -> str | Sequence[object]:
+    """The relations of a ``[a, b, relations]`` or ``[a, b, r1, r2, ...]`` row given as a sequence."""
+    rel = row[2] if len(row) == 3 else row[2:]
+    return rel if isinstance(rel, (str, Sequence)) else [rel]
+
+
 def _rows_look_fine(rows: Sequence[Row], ids: Mapping[str, int], length: int) -> bool:
     """All structural row checks at once, in bulk; False sends the caller to the row-by-row diagnosis.
 
@@ -570,11 +576,11 @@ class SEC:
         (hand) and ``G``/``background`` (background) when no roles are given.
         """
         parsed: list[Row] = []
-        items: Iterable[tuple[Any, Any]]
+        items: Iterable[tuple[Any, str | Sequence[object]]]
         if isinstance(rows, Mapping):
             items = rows.items()
         else:
-            items = ((tuple(r[:2]), r[2] if len(r) == 3 else r[2:]) for r in rows)  # type: ignore[index]
+            items = ((tuple(r[:2]), _row_relations(r)) for r in rows)
         for key, rel in items:
             if isinstance(key, str):
                 parts = [p.strip() for p in (key.split(",") if "," in key else key.split("-") if "-" in key else key.split())]

@@ -238,4 +238,4 @@ def test_protobuf_errors_name_channel_and_message(tmp_path: Path, monkeypatch: p
 
     monkeypatch.setattr(builtins, "__import__", no_protobuf)
     res = CliRunner().invoke(cli, ["extract", str(path), "-o", str(tmp_path / "o.json")])
-    assert res.exit_code != 0 and "[missing-dependency]" in res.output and "sec[protobuf]" in res.output
+    assert res.exit_code != 0 and "[missing-dependency]" in res.output and "sec-format[protobuf]" in res.output

@@ -174,7 +174,7 @@ def plan(model_file: str, scene_file: str, output: str, mcap_file: str | None, b
 def simulate(plan_file: str, log_file: str | None, output: str | None, min_duration: float, as_json: bool) -> None:
     """Run PLAN in the MuJoCo simulator and check the executed SEC against the plan's.
 
-    Needs the `sim` extra (pip install 'sec[sim]'). Exit status 0 when the
+    Needs the `sim` extra (pip install 'sec-format[sim]'). Exit status 0 when the
     executed SEC is equivalent to the expected one, 1 when not.
     """
     from ..converters.mujoco_sim import simulate as run
