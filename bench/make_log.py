@@ -43,6 +43,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from sec_format.converters.mcap_streams import LogWriter  # noqa: E402
 from sec_format.converters import mcap_messages as mm  # noqa: E402
 from sec_format.model import SEC  # noqa: E402
+from sec_format.commands._common import EXIT_UNREADABLE, error_line  # noqa: E402
 
 ENTITIES = ("hand", "block1", "block2", "table")
 ROLES = {"hand": "hand", "block1": "object", "block2": "object", "table": "background"}
@@ -229,6 +230,15 @@ def write_ros2_log(path: str | Path, frames: int = 1000, seed: int = 0, rate: fl
         w.finish()
 
 
+def _have_ros2() -> bool:
+    """Whether mcap-ros2-support (an optional package) can be imported."""
+    try:
+        import mcap_ros2.writer  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("variant", choices=["contacts", "poses", "ros2"])
@@ -239,6 +249,11 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--flicker", type=float, default=0.01, help="contacts: chance per frame of a flicker")
     ap.add_argument("--noise", type=float, default=0.0005, help="poses: position noise (m, std dev)")
     args = ap.parse_args(argv)
+    if args.variant == "ros2" and not _have_ros2():
+        # the one error-line form, no traceback; the same code as sec extract's for the missing decoder
+        error_line("the ros2 variant needs the mcap-ros2-support package (pip install mcap-ros2-support)",
+                   "missing-dependency", file=args.output)
+        raise SystemExit(EXIT_UNREADABLE)
     if args.variant == "contacts":
         write_contact_log(args.output, args.frames, args.seed, args.rate, args.flicker)
     elif args.variant == "poses":

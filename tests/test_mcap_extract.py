@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import sys
 from pathlib import Path
 
 import pytest
@@ -214,3 +215,19 @@ def test_contact_messages_with_whitespace_around_the_json(tmp_path: Path) -> Non
         w.finish()
     sec = extract(path)
     assert sec.row("hand", "cup") == "NTN" and sec.meta["source"]["frames"] == 100
+
+
+def test_make_log_ros2_without_mcap_ros2_is_one_error_line(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                                         capsys: pytest.CaptureFixture[str]) -> None:
+    """docs/mcap.md's ROS 2 generator, where mcap-ros2-support is not installed: a located error line
+    and exit 2, not an ImportError traceback, and no output file."""
+    monkeypatch.setitem(sys.modules, "mcap_ros2", None)
+    monkeypatch.setitem(sys.modules, "mcap_ros2.writer", None)
+    out = tmp_path / "tf.mcap"
+    with pytest.raises(SystemExit) as exc:
+        ml.main(["ros2", str(out), "--frames", "10"])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert err == (f"{out}: error: the ros2 variant needs the mcap-ros2-support package "
+                   "(pip install mcap-ros2-support) [missing-dependency]\n")
+    assert not out.exists()
