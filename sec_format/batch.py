@@ -140,14 +140,18 @@ def _chunks(items: Iterable[Any], size: int, taper: int = 0) -> Iterator[list[tu
         yield chunk
 
 
+#: chunks per worker and the largest chunk when --chunk-size is not given (quoted by the help and docs/scale.md)
+TASKS_PER_WORKER, MAX_AUTO_CHUNK = 8, 256
+
+
 def _auto_chunk(items: Iterable[Any], workers: int, scheduler: str) -> int:
-    """A chunk size: about 8 chunks per worker, at most 256 items (docs/scale.md). The local pool tapers
+    """A chunk size: about TASKS_PER_WORKER chunks per worker, at most MAX_AUTO_CHUNK items (docs/scale.md). The local pool tapers
     the last ones (a task costs it 0.3 ms); Dask does not: at 5-15 ms of scheduler time per task, the
     small chunks of a taper over 100 workers would keep its scheduler busy (bench/simulate_scale.py)."""
     n = len(items) if isinstance(items, Sequence) else None
     if n is None:
         return 32 if scheduler == "dask" else 8
-    return max(1, min(256, -(-n // (max(1, workers) * 8))))
+    return max(1, min(MAX_AUTO_CHUNK, -(-n // (max(1, workers) * TASKS_PER_WORKER))))
 
 
 def check_scheduler(scheduler: str, address: str | None) -> None:

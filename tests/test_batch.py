@@ -305,3 +305,19 @@ def test_tapered_chunks_cover_every_item_once_in_order() -> None:
     assert all(len(c) == 7 for c in list(batch._chunks(items, 7))[:-1])
     streamed = list(batch._chunks(iter(items), 125, 2))  # not a sequence: no length, no taper
     assert {len(c) for c in streamed} == {125}
+
+
+def test_the_chunk_size_default_is_the_one_the_help_and_the_docs_give() -> None:
+    """--chunk-size's help said about 16 tasks per worker while the code made 8 (docs/scale.md's figure)."""
+    from click.testing import CliRunner
+
+    from sec_format.cli import cli
+
+    items = list(range(1600))
+    assert batch._auto_chunk(items, 2, "local") == 1600 // (2 * batch.TASKS_PER_WORKER)
+    assert batch._auto_chunk(list(range(10**6)), 2, "local") == batch.MAX_AUTO_CHUNK
+    said = f"about {batch.TASKS_PER_WORKER} tasks per worker, at most {batch.MAX_AUTO_CHUNK}"
+    helps = CliRunner().invoke(cli, ["validate", "--help"], terminal_width=200).output
+    assert said in " ".join(helps.split())
+    scale = (Path(__file__).parent.parent / "docs" / "scale.md").read_text(encoding="utf-8")
+    assert said in " ".join(scale.split())

@@ -26,6 +26,7 @@ from typing import Any, Callable, Iterable, TypeVar
 
 import click
 
+from .. import batch
 from ..batch import BatchError, Item, check_scheduler, collect, is_url, local_input
 from ._common import EXIT_INVALID, EXIT_OK, EXIT_UNREADABLE, fail, handle_errors
 
@@ -237,7 +238,8 @@ def batch_options(name: str, *, inputs: tuple[str, ...] = ("files",), outputs: b
                          help="Run as a batch on this machine (local, a pool of --workers) or on a Dask cluster."),
             click.option("--address", metavar="URL", help="The Dask scheduler, e.g. tcp://HOST:8786."),
             click.option("--chunk-size", type=click.IntRange(min=1), metavar="N",
-                         help="Inputs per task (default: about 16 tasks per worker, at most 256)."),
+                         help=f"Inputs per task (default: about {batch.TASKS_PER_WORKER} tasks per worker, "
+                              f"at most {batch.MAX_AUTO_CHUNK})."),
             click.option("--results", metavar="FILE", help="Write the records to FILE.jsonl or FILE.parquet "
                                                            "instead of JSON Lines on stdout."),
             click.option("--resume", is_flag=True, help="Skip inputs whose outputs (or records) are complete."),
@@ -299,7 +301,6 @@ def _map_options(opts: dict[str, Any], workers: int) -> dict[str, Any]:
 
 
 def _run_records(name: str, kwargs: dict[str, Any], specs: list[str], opts: dict[str, Any], workers: int) -> int:
-    from .. import batch
     from ..batch import Results, output_paths
 
     task = TASKS[name](kwargs)
