@@ -71,3 +71,49 @@ def test_matrix_heatmap(tmp_path: Path) -> None:
     m = np.array([[1.0, 0.5], [0.5, 1.0]])
     out = render_matrix(m, ["a", "b"], tmp_path / "m.png", title="t", groups=["x", "y"])
     assert out.read_bytes()[:4] == b"\x89PNG"
+
+
+MANIAC_SMALL = Path(__file__).parent / "data" / "maniac" / "small"
+
+
+def test_render_names_maniac_nodes_by_their_labels(tmp_path: Path) -> None:
+    """A MANIAC recording's nodes are segment numbers; the picture names them by label (Hand, Carrot),
+    with the number only where labels repeat (three hands), in the table and in the graph panels."""
+    from sec_format.drawing import node_names
+
+    chop = sf.read(MANIAC_SMALL / "CHOPPING_SECs" / "Chopping_01", format="maniac")
+    names = node_names(chop)
+    assert names["9"] == "Carrot" and names["8"] == "Chopper" and names["13"] == "Hand 13" and names["3"] == "3"
+    text = render(chop, tmp_path / "chop.svg").read_text()
+    assert "Chopper-Carrot" in text  # a table row
+    panels = text.split("key event 0", 1)[1]
+    assert all(f"<!-- {n} -->" in panels for n in ("Hand 13", "Hand 16", "Carrot", "Chopper", "Cucumber"))
+    assert "<!-- 13 -->" not in panels
+    fundamental = Path(__file__).parent / "data" / "fundamental" / "construct.json"
+    plain = render(sf.load(fundamental), tmp_path / "construct.svg").read_text()
+    assert "<!-- H -->" in plain and "<!-- 1 -->" in plain  # short ids stay in the nodes
+
+
+def test_matrix_of_labelled_recordings_names_them_by_id_and_the_class_once(tmp_path: Path) -> None:
+    from click.testing import CliRunner
+
+    from sec_format.cli import cli
+
+    folders = sorted(str(p) for p in MANIAC_SMALL.glob("*/*"))
+    out = tmp_path / "m.svg"
+    r = CliRunner().invoke(cli, ["matrix", *folders, "--png", str(out)])
+    assert r.exit_code == 0, r.output
+    text = out.read_text()
+    assert "<!-- Chopping_01 -->" in text and "<!-- Hiding_04 -->" in text
+    # the class in one band per axis (above and right), not once per recording on each axis (3 x 2)
+    assert text.count("<!-- chopping -->") == 2 and text.count("<!-- hiding -->") == 2
+
+
+def test_matrix_cell_numbers_fit_the_cell_or_the_picture_says_they_are_left_out() -> None:
+    from sec_format.drawing import MAX_ANNOTATED, matrix_figure
+
+    small = matrix_figure(np.eye(8), [f"c{i}" for i in range(8)], "t")
+    sizes = [t.get_fontsize() for t in small.axes[0].texts]
+    assert len(sizes) == 64 and min(sizes) >= 8  # 5 pt before: unreadable at 120 dpi
+    big = matrix_figure(np.eye(MAX_ANNOTATED + 1), [f"r{i}" for i in range(MAX_ANNOTATED + 1)], "t")
+    assert not big.axes[0].texts and "values by colour" in big.axes[0].get_xlabel()

@@ -354,7 +354,7 @@ def _run_matrix(name: str, kwargs: dict[str, Any], specs: list[str], opts: dict[
     from .. import batch
     from ..batch import Results
     from ..similarity import GAP_PENALTY, _check_weight, encode
-    from .compare import _name, _write_csv
+    from .compare import _name, _write_csv, matrix_axes
 
     items = _items(name, specs, opts)
     mapping = _map_options(opts, workers)
@@ -382,8 +382,9 @@ def _run_matrix(name: str, kwargs: dict[str, Any], specs: list[str], opts: dict[
     if kwargs.get("png"):
         from ..drawing import render_matrix
 
-        render_matrix(m, labels, kwargs["png"], title=kwargs.get("title") or f"similarity of {len(secs)} SECs",
-                      groups=labels if len(set(labels)) < len(labels) else None)
+        ticks, groups = matrix_axes(secs, [it.path for it in kept], labels)
+        render_matrix(m, ticks, kwargs["png"], title=kwargs.get("title") or f"similarity of {len(secs)} SECs",
+                      groups=groups)
     with Results(opts.get("results"), stream=sys.stdout) as results:
         for it, lab, row in zip(kept, labels, m.tolist()):
             results.write({"path": it.path, "label": lab, "similarities": [round(v, 6) for v in row]})

@@ -47,10 +47,29 @@ def _name(sec: Any, path: str) -> str:
         return str(sec.label)
     if getattr(sec, "id", None):
         return str(sec.id)
+    return _file_name(path)
+
+
+def _file_name(path: str) -> str:
+    """A recording's name from its path: the file's stem, the folder's name (MANIAC's SEC.dat and
+    GraphML.xml stand for their folder)."""
     p = Path(path)
     if p.name in ("SEC.dat", "GraphML.xml"):
         return p.parent.name
     return p.name if p.is_dir() else p.stem
+
+
+def matrix_axes(secs: list[Any], paths: list[str], labels: list[str]) -> tuple[list[str], list[str] | None]:
+    """The row and column names of a matrix picture and its groups. Labels that repeat (a class per
+    recording) become the groups, named once per block, and each recording is named by its id, or its
+    file when the ids repeat too (or, failing both, its position); distinct labels name the rows alone."""
+    if len(set(labels)) == len(labels):
+        return labels, None
+    for names in ([str(getattr(s, "id", None) or _file_name(p)) for s, p in zip(secs, paths)],
+                  [_file_name(p) for p in paths], list(paths)):
+        if len(set(names)) == len(names):
+            return names, labels
+    return [str(i) for i in range(len(labels))], labels
 
 
 def _pair_name(sec: Any, index: int) -> str:
@@ -268,13 +287,13 @@ def matrix(files: tuple[str, ...], png: str | None, csv_path: str | None, out_fo
             labels.append(_name(sec, path))
     with _Bar(len(secs), "comparing") as update:
         m = similarity_matrix(secs, workers=workers, weight=weight, roles=roles, mode=mode, progress=update)
-    groups = labels if len(set(labels)) < len(labels) else None
     if csv_path:
         _write_csv(csv_path, labels, m, list(files))
     if png:
         from ..drawing import render_matrix
 
-        render_matrix(m, labels, png, title=title or f"similarity of {len(secs)} SECs", groups=groups)
+        ticks, groups = matrix_axes(secs, list(files), labels)
+        render_matrix(m, ticks, png, title=title or f"similarity of {len(secs)} SECs", groups=groups)
     if out_format == "json":
         click.echo(json.dumps({"labels": labels, "files": list(files),
                                "matrix": [[round(v, 6) for v in row] for row in m.tolist()]}, indent=2))
