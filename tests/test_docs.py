@@ -54,7 +54,7 @@ FENCE_OPEN = re.compile(r"^( *)(`{3,}|~{3,})\s*([\w-]*)[^`]*$")
 LIST_ITEM = re.compile(r"^( *)([-*+]|\d+[.)])( +)\S")
 #: what a command or a Python program looks like, to catch one in a block that is only shown
 LOOKS_RUNNABLE = re.compile(r"^(\$ |(sec|python3?|pip|cp|mkdir|cat|for|cd) |import sec_format|from sec_format)", re.M)
-#: the longest a document's examples may take (seconds); a slow example is marked skip instead
+#: the longest one command or Python block may take (seconds); a slower example is marked skip instead
 TIMEOUT = 300
 
 
@@ -312,7 +312,7 @@ def test_every_example_of_the_document_runs(doc: Path, tmp_path: Path) -> None:
     assert not left, (f"{doc.name}: its examples leave {len(left)} untracked file(s) in the clone "
                       f"(write them under sec-demo/): {left[:10]}")
     if not ran:
-        pytest.skip("every block needs what is missing here")
+        pytest.skip("every block is illustrative (skip) or needs what is missing here")
 
 
 def test_every_block_runs_or_says_why_not() -> None:
