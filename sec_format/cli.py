@@ -13,6 +13,7 @@ from typing import Any
 import click
 
 from ._version import __version__
+from .commands._group import HelpfulGroup
 
 #: command name -> "module:attribute"
 COMMANDS: dict[str, str] = {
@@ -61,7 +62,7 @@ def _interrupted() -> None:
     sys.exit(130)
 
 
-class LazyGroup(click.Group):
+class LazyGroup(HelpfulGroup):
     """A click group whose commands are imported on first use."""
 
     def make_context(self, *args: Any, **kwargs: Any) -> click.Context:
@@ -77,6 +78,9 @@ class LazyGroup(click.Group):
             raise _usage_exit(exc) from None
         except KeyboardInterrupt:
             _interrupted()
+
+    def command_names(self, ctx: click.Context) -> list[str]:
+        return sorted(COMMANDS)
 
     def list_commands(self, ctx: click.Context) -> list[str]:
         return sorted(name for name in COMMANDS if self._load(name, quiet=True) is not None)

@@ -17,13 +17,14 @@ from typing import Any, cast
 import click
 
 from ..terminal import escape, json_text
+from ._group import group
 from ._common import EXIT_INVALID, EXIT_OK, EXIT_UNREADABLE, EXIT_USAGE, error_line, fail, handle_errors, note_input, read_sec
 
 _RDF_EXTENSIONS = {".ttl": "turtle", ".nt": "nt", ".jsonld": "json-ld", ".json-ld": "json-ld", ".rdf": "xml",
                    ".owl": "xml", ".n3": "n3", ".trig": "trig", ".nq": "nquads"}
 
 
-@click.group()
+@group()
 def ontology() -> None:
     """The manipulation ontology: summary, reasoner check, export."""
 

@@ -12,11 +12,12 @@ from typing import Any
 
 import click
 
+from ._group import group
 from ._common import EXIT_OK, EXIT_UNREADABLE, fail, handle_errors
 from .core import FORMAT_HELP
 
 
-@click.group()
+@group()
 def store() -> None:
     """Corpora of SECs in a SPARQL store: one named graph per document, the ontology beside them."""
 
