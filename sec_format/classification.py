@@ -106,6 +106,8 @@ class Match:
     scores: Mapping[str, float] = field(default_factory=dict)
     goal_category: str | None = None
     detail: Mapping[str, Any] = field(default_factory=dict)
+    #: the model file (and cluster) that matched best, when known (``sec classify --models`` knows it)
+    matched: str | None = None
 
     def to_dict(self) -> dict[str, Any]:
         d = {"label": self.label, "score": round(self.score, 4), "goal_category": self.goal_category}
@@ -723,7 +725,7 @@ def _match(sec: SEC, models: Mapping[str, SEC] | Sequence[Any], denoise: bool | 
     found = match(sec, learned, weights)
     if found is None:
         return None
-    return Match(found.label, found.score, found.scores, found.goal_category, found.to_dict())
+    return Match(found.label, found.score, found.scores, found.goal_category, found.to_dict(), found.matched)
 
 
 def classify(sec: SEC, models: Mapping[str, SEC] | Sequence[Any] | None = None, *,
@@ -786,7 +788,8 @@ def classify(sec: SEC, models: Mapping[str, SEC] | Sequence[Any] | None = None, 
     if match is not None and match.goal_category:
         goal = match.goal_category
         insts = _label_instantiations(match.label, goal)
-        why = (f"learned model {match.label} matches best ({match.score:.3f}; goal category {goal}); "
+        via = f"; model file {match.matched}" if match.matched else ""
+        why = (f"learned model {match.label} matches best ({match.score:.3f}; goal category {goal}{via}); "
                f"zero-shot: {main.goal_category or 'none'}",)
         return Classification(_goal_type(goal), goal, insts, match.score, why + lead + main.explanation,
                               main.methods, tuple(segs), match, main.hand, main.span)

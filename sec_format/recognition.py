@@ -54,6 +54,7 @@ __all__ = [
     "learn_model", "read_model", "match", "calibrate", "choose_weights", "object_roles", "durations",
     "strip_labels", "goal_category_of", "model_label", "label_stems", "spatial_of", "SPATIAL_GRID",
     "FEATURES", "REGULARISATION_GRID", "Combination", "Combiner", "features", "fit_combination",
+    "merge_models", "by_class",
 ]
 
 MODEL_FORMAT = "sec-model"
@@ -193,6 +194,10 @@ class LearnedModel:
     observations: int = 0
     version: int = MODEL_VERSION
     learning: dict[str, Any] = field(default_factory=dict)
+    #: where the model was read from (``sec classify --models`` sets the file), named by ``--explain``
+    source: str | None = None
+    #: the model files of one class pooled into this one (:func:`merge_models`); empty for a single file
+    parts: tuple["LearnedModel", ...] = ()
     _groups: list[tuple[SEC, list[str | None]]] | None = field(default=None, repr=False, compare=False)
     _grouped: tuple[int, ...] = field(default=(), repr=False, compare=False)
 
@@ -215,6 +220,15 @@ class LearnedModel:
     def sec(self) -> SEC:
         """The main model SEC (the file's chain)."""
         return self.models[0]
+
+    def model_names(self) -> list[str | None]:
+        """Per model SEC (:attr:`models`) the file it comes from, ``FILE (cluster K)`` for a file's further
+        clusters; None where no file is known."""
+        out: list[str | None] = []
+        for p in self.parts or (self,):
+            out.extend(None if p.source is None else p.source + (f" (cluster {j + 1})" if j else "")
+                       for j in range(len(p.models)))
+        return out
 
     def to_sec(self) -> SEC:
         """The model file: the main model SEC with ``meta["recognition"]``."""
@@ -363,6 +377,18 @@ def learn_model(secs: Iterable[SEC], label: str, *, goal_category: str | None = 
         kw = {k: v for k, v in learn_kw.items() if k != "seed"}
         models = [_learn_one(obs, label, learn_mode, learn_kw.get("seed", "first"), **kw)]
         learning = {"robust": False, "mode": learn_mode}
+    roles, role_counts, dur_stats = _class_statistics(obs)
+    goal = goal_category if goal_category is not None else goal_category_of(label)
+    exemplars = [_exemplar(s) for s in obs]
+    return LearnedModel(label, models, exemplars, prep, goal, roles, role_counts, dur_stats, outliers, n,
+                        MODEL_VERSION, learning)
+
+
+def _class_statistics(obs: Sequence[SEC]) -> tuple[dict[str, dict[str, int]], dict[str, int],
+                                                     dict[str, dict[str, Any]]]:
+    """What a class's observations (prepared SECs or exemplars) say about objects and durations: per role the
+    eligible labels with counts, per role the number of observations with it, per anchor interval the robust
+    log-duration statistics (docs/learning.md, "Model files")."""
     roles: dict[str, Counter[str]] = {r: Counter() for r in ROLES}
     role_counts: Counter[str] = Counter()
     for s in obs:
@@ -382,12 +408,9 @@ def learn_model(secs: Iterable[SEC], label: str, *, goal_category: str | None = 
         centre = float(np.median(a))
         sd = 1.4826 * float(np.median(np.abs(a - centre))) if len(a) > 1 else 0.0
         dur_stats[k] = {"observations": len(a), "mean_log": round(centre, 6), "sd_log": round(sd, 6),
-                        "share": round(len(a) / n, 6), "consistent": bool(len(a) >= 3 and sd <= 0.75),
+                        "share": round(len(a) / len(obs), 6), "consistent": bool(len(a) >= 3 and sd <= 0.75),
                         "robust": True}
-    goal = goal_category if goal_category is not None else goal_category_of(label)
-    exemplars = [_exemplar(s) for s in obs]
-    return LearnedModel(label, models, exemplars, prep, goal, {r: dict(c) for r, c in roles.items() if role_counts[r]},
-                        dict(role_counts), dur_stats, outliers, n, MODEL_VERSION, learning)
+    return {r: dict(c) for r, c in roles.items() if role_counts[r]}, dict(role_counts), dur_stats
 
 
 def _exemplar(sec: SEC) -> SEC:
@@ -513,6 +536,127 @@ def model_label(model: SEC, fallback: str) -> str:
     return fallback
 
 
+# ------------------------------------------------------------------ several model files of one class
+def _part_name(p: LearnedModel, i: int) -> str:
+    return p.source or f"model {i + 1} of class {p.label}"
+
+
+def _exemplar_key(e: SEC) -> tuple[Any, ...]:
+    """What makes two exemplars the same observation: its id, its prepared chain and what it records."""
+    return (e.id, tuple((n.id, n.role, n.label) for n in e.nodes), tuple((r.pair, r.relations) for r in e.rows),
+            tuple(sorted(object_roles(e).items())), tuple(sorted(durations(e).items())),
+            tuple(sorted(spatial_of(e).items())))
+
+
+def _refuse(code: str, later: LearnedModel, j: int, message: str) -> InvalidSEC:
+    """The refusal to merge ``later`` (part ``j``) into its class: the error line names its file."""
+    text = message if later.source else f"{_part_name(later, j)}: {message}"
+    return InvalidSEC([Diagnostic(code, text, Severity.ERROR, Location(file=later.source))])
+
+
+def _preparation_text(p: Preparation) -> str:
+    clean = {True: "cleaning on", False: "cleaning off", None: "cleaning what is vision-derived"}[p.clean]
+    params = ", ".join(f"{k} {v}" for k, v in sorted(p.params.items())) if p.clean is not False else ""
+    return f"{clean}{f' ({params})' if params else ''}, match mode {p.match_mode}"
+
+
+def merge_models(parts: Sequence[LearnedModel]) -> LearnedModel:
+    """Several models of one class (e.g. two model files with the same label) as one class: its clusters.
+
+    The model SECs of all parts are the class's model SECs (the ``model`` evidence is the best of them, as
+    for the clusters of one file); the exemplars are pooled, an observation that several parts hold counted
+    once, and the object and duration statistics are recomputed from the pooled exemplars, so the class is
+    one entry of the combination and of the probabilities (nothing counted twice). Refused (``InvalidSEC``
+    naming both parts): two parts that are the same model file (a copy: ``model-duplicate``; two files learned
+    otherwise that happen to hold the same chain are merged, which adds nothing), or preparing their inputs
+    differently (``model-preparation``: their exemplars could not be pooled), or naming different goal
+    categories (``model-goal-category``)."""
+    if len(parts) == 1:
+        return parts[0]
+    _check_parts(parts)
+    return _pool(parts)
+
+
+def _check_parts(parts: Sequence[LearnedModel]) -> None:
+    """The refusals of :func:`merge_models`."""
+    label = parts[0].label
+    seen: dict[Any, int] = {}
+    for j, p in enumerate(parts):
+        first = _part_name(parts[0], 0)
+        if p.preparation.key != parts[0].preparation.key:
+            raise _refuse("model-preparation", p, j,
+                          f"model of class {label} prepares its inputs otherwise than {first} "
+                          f"({_preparation_text(p.preparation)}; {_preparation_text(parts[0].preparation)}): "
+                          "learn both with the same options, or give them different labels")
+        goal = parts[0].goal_category
+        if p.goal_category and goal and p.goal_category != goal:
+            raise _refuse("model-goal-category", p, j,
+                          f"model of class {label} has the goal category {p.goal_category}, {first} has {goal}: "
+                          "learn them with the same --goal-category, or give them different labels")
+        key = _file_text(p)
+        if key in seen:
+            raise _refuse("model-duplicate", p, j,
+                          f"holds the same model of class {label} as {_part_name(parts[seen[key]], seen[key])}: "
+                          "remove one of the two")
+        seen[key] = j
+
+
+def _file_text(m: LearnedModel) -> str:
+    """The model file ``m`` would be written as (two parts with the same text are one file twice)."""
+    from .document import dumps
+
+    return dumps(m.to_sec())
+
+
+def _pool(parts: Sequence[LearnedModel]) -> LearnedModel:
+    """The class whose clusters are ``parts`` (:func:`merge_models`, unchecked)."""
+    if len(parts) == 1:
+        return parts[0]
+    label = parts[0].label
+    pooled: dict[Any, SEC] = {}
+    for p in parts:
+        for e in p.exemplars:
+            pooled.setdefault(_exemplar_key(e), e)
+    exemplars = list(pooled.values())
+    if exemplars:
+        roles, role_counts, dur_stats = _class_statistics(exemplars)
+        observations = len(exemplars)
+    else:  # version-1 files: model SECs alone
+        roles, role_counts, dur_stats, observations = {}, {}, {}, sum(p.observations for p in parts)
+    goal = next((p.goal_category for p in parts if p.goal_category), None)
+    learning = {"robust": all(bool(p.learning.get("robust", True)) for p in parts),
+                "mode": parts[0].learning.get("mode", "relations"),
+                "parts": [_part_name(p, i) for i, p in enumerate(parts)]}
+    return LearnedModel(label, [m for p in parts for m in p.models], exemplars, parts[0].preparation, goal, roles,
+                        role_counts, dur_stats, [o for p in parts for o in p.outliers], observations,
+                        min(p.version for p in parts), learning, parts=tuple(parts))
+
+
+#: merged classes of live model objects (the parts are kept, so their ids cannot be reused)
+_MERGED: dict[tuple[int, ...], tuple[tuple[LearnedModel, ...], LearnedModel]] = {}
+
+
+def by_class(models: Sequence[LearnedModel]) -> list[LearnedModel]:
+    """One model per class: the models of one label merged (:func:`merge_models`), in the order of their first
+    appearance; a class of one model is that model. Computed once per set of model objects."""
+    groups: dict[str, list[LearnedModel]] = {}
+    for m in models:
+        groups.setdefault(m.label, []).append(m)
+    out = []
+    for parts in groups.values():
+        if len(parts) == 1:
+            out.append(parts[0])
+            continue
+        key = tuple(id(p) for p in parts)
+        hit = _MERGED.get(key)
+        if hit is None or any(a is not b for a, b in zip(hit[0], parts)):
+            if len(_MERGED) >= 256:
+                _MERGED.clear()
+            hit = _MERGED[key] = (tuple(parts), merge_models(parts))
+        out.append(hit[1])
+    return out
+
+
 # ------------------------------------------------------------------ evidence and matching
 @dataclass(frozen=True)
 class Weights:
@@ -569,6 +713,8 @@ class Evidence:
     time_parts: tuple[tuple[str, float], ...] = ()
     #: the log predictive probability of the input's durations under the class (:func:`_time_loglik`)
     time_loglik: float = 0.0
+    #: the model file whose model SEC matched best (:meth:`LearnedModel.model_names`; None: not known)
+    matched: str | None = None
 
     def spatial_score(self, k: int) -> float:
         """The mean spatial similarity of the ``k`` nearest exemplars in spatial relations (1: nothing known)."""
@@ -586,12 +732,13 @@ class Evidence:
     def to_dict(self, combiner: "Combiner | None" = None) -> dict[str, Any]:
         """The values ``combiner`` scored: a :class:`Combination`'s :data:`FEATURES` and the class's utility
         (``sum coef_f * x_f``, the log-odds the probabilities come from), else the grid weights' inputs."""
+        src = {} if self.matched is None else {"matched": self.matched}
         if isinstance(combiner, Combination):
             return {**{f: round(float(v), 4) for f, v in zip(combiner.features, features(self))},
-                    "utility": round(combiner.utility(self), 4)}
+                    "utility": round(combiner.utility(self), 4), **src}
         return {"model": round(self.model, 4), "nearest": round(self.exemplars[0], 4) if self.exemplars else None,
                 "objects": round(self.objects, 4), "time": round(self.time, 4),
-                "spatial": round(self.spatial_score(1), 4)}
+                "spatial": round(self.spatial_score(1), 4), **src}
 
 
 def _object_parts(roles: Mapping[str, str | None], m: LearnedModel) -> dict[str, float]:
@@ -669,7 +816,8 @@ def evidence(sec: SEC, m: LearnedModel, *, prepared: bool = False, exclude: str 
     # already informative (every row changes, or none does): the same object, so its encoding is reused
     changing = [r.changes for r in work.rows]
     target = work.informative() if any(changing) and not all(changing) else work
-    model = max(_similarity(target, s, mode) for s in m.models)
+    to_models = [_similarity(target, s, mode) for s in m.models]
+    best = int(np.argmax(to_models))
     sims: list[float] = []
     for rep, ids in m.exemplar_groups():
         count = len(ids) - (ids.count(exclude) if exclude is not None else 0)
@@ -679,10 +827,10 @@ def evidence(sec: SEC, m: LearnedModel, *, prepared: bool = False, exclude: str 
     objects = _object_parts(object_roles(work), m)
     durs = durations(work)
     times = _time_parts(durs, m)
-    return Evidence(model, tuple(ex), _geometric_mean(objects),
+    return Evidence(to_models[best], tuple(ex), _geometric_mean(objects),
                     float(np.mean(list(times.values()))) if times else 1.0,
                     _spatial_evidence(work, m, exclude, k), tuple(sorted(objects.items())), tuple(sorted(times.items())),
-                    _time_loglik(durs, m))
+                    _time_loglik(durs, m), m.model_names()[best])
 
 
 def _spatial_evidence(work: SEC, m: LearnedModel, exclude: str | None, k: int) -> tuple[float, ...]:
@@ -714,9 +862,16 @@ class ModelMatch:
     weights: "Combiner"
     goal_category: str | None = None
 
+    @property
+    def matched(self) -> str | None:
+        """The model file of the best class whose model SEC matched best (None: not known)."""
+        e = self.evidence.get(self.label)
+        return e.matched if e is not None else None
+
     def to_dict(self) -> dict[str, Any]:
         ranked = sorted(self.scores.items(), key=lambda kv: -kv[1])
-        return {"label": self.label, "score": round(self.score, 4), "goal_category": self.goal_category,
+        src = {} if self.matched is None else {"matched": self.matched}
+        return {"label": self.label, "score": round(self.score, 4), "goal_category": self.goal_category, **src,
                 "scores": {k: round(v, 4) for k, v in ranked},
                 "evidence": {k: self.evidence[k].to_dict(self.weights) for k, _ in ranked[:2]},
                 "weights": self.weights.to_dict()}
@@ -726,9 +881,11 @@ def match(sec: SEC, models: Sequence[LearnedModel], weights: "Combiner | None" =
           prepared: bool = False) -> ModelMatch | None:
     """The class of ``sec`` among ``models`` (each applies its own preparation to ``sec``), its evidence combined
     by ``weights``: a :class:`Combination` (from :func:`calibrate`; the scores are then class probabilities)
-    or grid :class:`Weights` (default :data:`DEFAULT_WEIGHTS`)."""
+    or grid :class:`Weights` (default :data:`DEFAULT_WEIGHTS`). Several models of one label are one class
+    (:func:`by_class`)."""
     if not models:
         return None
+    models = by_class(models)
     w: Combiner = weights or DEFAULT_WEIGHTS
     ev: dict[str, Evidence] = {}
     cache: dict[str, SEC] = {}
@@ -743,9 +900,7 @@ def match(sec: SEC, models: Sequence[LearnedModel], weights: "Combiner | None" =
                 cache[key] = cache[key].replace(meta={"roles": object_roles(prepped), "durations": durations(prepped),
                                                       "spatial": spatial_of(prepped)})
             work = cache[key]
-        e = evidence(work, m, prepared=True, k=max(w.nearest, 1))
-        if m.label not in ev or w.utility(e) > w.utility(ev[m.label]):
-            ev[m.label] = e
+        ev[m.label] = evidence(work, m, prepared=True, k=max(w.nearest, 1))
     scores = w.scores(ev)
     best = min(scores, key=lambda k: (-scores[k], k))  # ties: the first label, as in choose_weights
     goal = next((m.goal_category for m in models if m.label == best), None)
@@ -957,6 +1112,8 @@ def fit_combination(table: Sequence[tuple[str, Mapping[str, Evidence]]], regular
     scale = np.sqrt((xc ** 2).sum(axis=(0, 1)) / max(int(mask.sum()), 1))
     used = scale > 1e-9
     z = xc[..., used] / scale[used]
+    if regularisation is None and not used.any():  # nothing varies between classes (e.g. a single class)
+        regularisation = max(grid)
     if regularisation is None:
         order = sorted(range(len(y)), key=lambda i: (y[i], i))
         part = np.zeros(len(y), dtype=int)
@@ -990,21 +1147,39 @@ def calibrate(models: Sequence[LearnedModel], grid: Sequence[Weights] = WEIGHT_G
     settings); on that table ``method="logit"`` (default) fits a
     :class:`Combination` (:func:`fit_combination`), ``method="grid"`` picks the
     :class:`Weights` of ``grid`` with the best accuracy (:func:`choose_weights`,
-    the first method). Returns the combiner and its accuracy on the table;
-    None when models carry too few exemplars (version-1 files)."""
+    the first method). Several models of one label are one class (:func:`by_class`): each pooled exemplar
+    is one row, its class relearned without it in every part that holds it. Returns the combiner and its
+    accuracy on the table; None when there are fewer than two classes or a class carries too few
+    exemplars (version-1 files)."""
     if method not in ("logit", "grid"):
         raise ValueError(f"method must be 'logit' or 'grid', not {method!r}")
+    models = by_class(models)
     if len(models) < 2 or any(len(m.exemplars) < 3 for m in models):
         return None
     table: list[tuple[str, dict[str, Evidence]]] = []
     for m in models:
-        for i, ex in enumerate(m.exemplars):
-            rest = m.exemplars[:i] + m.exemplars[i + 1:]
-            own = learn_model(rest, m.label, goal_category=m.goal_category, clean=m.preparation.clean,
-                              robust=bool(m.learning.get("robust", True)), match_mode=m.preparation.match_mode,
-                              prepared=True, learn_mode=str(m.learning.get("mode", "relations")))
-            own.exemplars = rest
+        for ex in m.exemplars:
+            own = _left_out(m, ex)
             row = {o.label: evidence(ex, own if o is m else o, prepared=True, exclude=ex.id if o is m else None)
                    for o in models}
             table.append((m.label, row))
     return fit_combination(table) if method == "logit" else choose_weights(table, grid)
+
+
+def _left_out(m: LearnedModel, ex: SEC) -> LearnedModel:
+    """``m`` relearned from its exemplars without ``ex`` (its learning settings), for leave-one-out; a merged
+    class relearns the parts that hold ``ex`` and keeps the others (a part left empty is dropped)."""
+    key = _exemplar_key(ex)
+    if m.parts:
+        # not checked again: two parts may become the same model once the observation is left out
+        return _pool([_left_out(p, ex) if any(_exemplar_key(e) == key for e in p.exemplars) else p
+                      for p in m.parts if not p.exemplars or any(_exemplar_key(e) != key for e in p.exemplars)])
+    i = next((i for i, e in enumerate(m.exemplars) if e is ex),
+             next(i for i, e in enumerate(m.exemplars) if _exemplar_key(e) == key))
+    rest = m.exemplars[:i] + m.exemplars[i + 1:]
+    own = learn_model(rest, m.label, goal_category=m.goal_category, clean=m.preparation.clean,
+                      robust=bool(m.learning.get("robust", True)), match_mode=m.preparation.match_mode,
+                      prepared=True, learn_mode=str(m.learning.get("mode", "relations")))
+    own.exemplars = rest
+    own.source = m.source
+    return own

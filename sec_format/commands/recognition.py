@@ -17,7 +17,8 @@ from .core import FORMAT_HELP
 
 
 def _model_files(specs: tuple[str, ...]) -> list[str]:
-    """Model files from FILE or DIR arguments (a folder contributes its ``*.json`` files, sorted)."""
+    """Model files from FILE or DIR arguments (a folder contributes its ``*.json`` files, sorted; a file named
+    twice, e.g. by itself and by its folder, counts once)."""
     out: list[str] = []
     for spec in specs:
         p = Path(spec)
@@ -28,12 +29,17 @@ def _model_files(specs: tuple[str, ...]) -> list[str]:
             out.extend(found)
         else:
             out.append(spec)
-    return out
+    unique: dict[Path, str] = {}
+    for f in out:
+        unique.setdefault(Path(f).resolve(), f)
+    return list(unique.values())
 
 
 def _load_models(specs: tuple[str, ...]) -> list[Any]:
-    """Model files as LearnedModels (version-1 files too); a bad or too-new file is an error naming it."""
-    from ..recognition import read_model
+    """Model files as LearnedModels (version-1 files too); a bad or too-new file is an error naming it. Several
+    files of one label are that class's clusters; two that cannot be one class (the same model twice, another
+    preparation or goal category) are an error naming both (:func:`sec_format.recognition.merge_models`)."""
+    from ..recognition import by_class, read_model
 
     models = []
     for path in _model_files(specs):
@@ -41,9 +47,12 @@ def _load_models(specs: tuple[str, ...]) -> list[Any]:
         if not (sec.label or sec.id or (sec.meta or {}).get("label") or sec.manipulation):
             sec = sec.replace(label=Path(path).stem, _check=False)
         try:
-            models.append(read_model(sec, Path(path).stem))
+            model = read_model(sec, Path(path).stem)
         except SecError as exc:
             raise exc.with_file(path) from None
+        model.source = path
+        models.append(model)
+    by_class(models)  # the refusals now, before any input is read
     return models
 
 
