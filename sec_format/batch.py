@@ -34,10 +34,10 @@ import shutil
 import tempfile
 from collections import deque
 from dataclasses import dataclass
-from typing import Any, Callable, Iterable, Iterator, Mapping, NamedTuple, Sequence
+from typing import Any, Callable, Iterable, Iterator, Mapping, NamedTuple, Optional, Sequence
 
 __all__ = ["Item", "Outcome", "BatchError", "map", "collect", "read_manifest", "is_url", "local_input",
-           "output_paths", "Results", "describe_error", "connect", "check_scheduler", "DEFAULT_TIMEOUT"]
+           "output_paths", "Results", "describe_error", "error_diagnostics", "connect", "check_scheduler", "DEFAULT_TIMEOUT"]
 
 #: seconds to wait for a Dask scheduler to answer (environment: SEC_DASK_TIMEOUT)
 DEFAULT_TIMEOUT = float(os.environ.get("SEC_DASK_TIMEOUT", "10"))
@@ -47,7 +47,14 @@ _GLOB = re.compile(r"[*?\[]")
 
 
 class BatchError(Exception):
-    """A batch that cannot start: an unreachable scheduler, a bad manifest, a missing extra."""
+    """A batch that cannot start: an unreachable scheduler, a bad manifest, a missing extra.
+
+    ``file`` is the input it concerns, if one (a glob that matches nothing), ``message`` the rest.
+    """
+
+    def __init__(self, message: str, file: str | None = None) -> None:
+        super().__init__(f"{file}: {message}" if file else message)
+        self.message, self.file = message, file
 
 
 class Item(NamedTuple):
@@ -66,6 +73,8 @@ class Outcome:
     item: Any
     value: Any = None
     error: str | None = None
+    #: the failure as :class:`~sec_format.errors.Diagnostic` objects (what the CLI prints as error lines)
+    diagnostics: tuple[Any, ...] = ()
 
     @property
     def ok(self) -> bool:
@@ -94,16 +103,31 @@ def describe_error(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
 
 
+def error_diagnostics(exc: BaseException, path: str | None = None) -> tuple[Any, ...]:
+    """A failed item's exception as diagnostics naming ``path``: a SecError's own, else one ``failed`` error."""
+    from .errors import Diagnostic, Location, SecError, Severity
+
+    if isinstance(exc, SecError) and exc.diagnostics:
+        return tuple(d.with_file(path) for d in exc.diagnostics)
+    if isinstance(exc, OSError) and exc.strerror:
+        return (Diagnostic("io", exc.strerror, Severity.ERROR, Location(file=exc.filename or path)),)
+    return (Diagnostic("failed", describe_error(exc), Severity.ERROR, Location(file=path)),)
+
+
+_Done = tuple[int, Any, Optional[str], tuple[Any, ...]]
+
+
 def _run_chunk(func: Callable[..., Any], chunk: list[tuple[int, Any]], shared: Mapping[str, Any] | None
-               ) -> list[tuple[int, Any, str | None]]:
+               ) -> list[_Done]:
     """Run ``func`` over one chunk where it lands (a pool process or a Dask worker)."""
     kwargs = dict(shared or {})
-    out: list[tuple[int, Any, str | None]] = []
+    out: list[_Done] = []
     for index, item in chunk:
         try:
-            out.append((index, func(item, **kwargs), None))
+            out.append((index, func(item, **kwargs), None, ()))
         except Exception as exc:  # one bad input must not stop the others
-            out.append((index, None, describe_error(exc)))
+            path = getattr(item, "path", None)
+            out.append((index, None, describe_error(exc), error_diagnostics(exc, path if isinstance(path, str) else None)))
     return out
 
 
@@ -115,7 +139,7 @@ def _pool_init(shared: Mapping[str, Any] | None) -> None:
     _POOL_SHARED = shared
 
 
-def _run_pool_chunk(func: Callable[..., Any], chunk: list[tuple[int, Any]]) -> list[tuple[int, Any, str | None]]:
+def _run_pool_chunk(func: Callable[..., Any], chunk: list[tuple[int, Any]]) -> list[_Done]:
     return _run_chunk(func, chunk, _POOL_SHARED)
 
 
@@ -183,8 +207,8 @@ def map(func: Callable[..., Any], items: Iterable[Any], *, scheduler: str = "loc
 
 def _map_here(func: Callable[..., Any], items: Iterable[Any], shared: Mapping[str, Any] | None) -> Iterator[Outcome]:
     for chunk in _chunks(items, 1):
-        for index, value, error in _run_chunk(func, chunk, shared):
-            yield Outcome(index, chunk[0][1], value, error)
+        for index, value, error, diags in _run_chunk(func, chunk, shared):
+            yield Outcome(index, chunk[0][1], value, error, diags)
 
 
 def _in_order(submit: Callable[[list[tuple[int, Any]]], Any], result: Callable[[Any], list[Any]],
@@ -205,9 +229,14 @@ def _collect(future: Any, chunk: list[tuple[int, Any]], result: Callable[[Any], 
         done = result(future)
     except Exception as exc:  # the task itself died (a worker lost, a value that does not pickle)
         message = f"task failed: {describe_error(exc)}"
-        done = [(i, None, message) for i, _ in chunk]
-    for index, value, error in done:
-        yield Outcome(index, items[index], value, error)
+        done = [(i, None, message, ()) for i, _ in chunk]
+    for index, value, error, diags in done:
+        if error is not None and not diags:
+            from .errors import Diagnostic, Location, Severity
+
+            path = getattr(items[index], "path", None)
+            diags = (Diagnostic("failed", error, Severity.ERROR, Location(file=path if isinstance(path, str) else None)),)
+        yield Outcome(index, items[index], value, error, tuple(diags))
 
 
 def _map_pool(func: Callable[..., Any], items: Iterable[Any], workers: int, size: int, taper: int,
@@ -265,7 +294,7 @@ def read_manifest(path: str) -> list[Item]:
 
     def add(p: Any, label: Any, where: str) -> None:
         if not isinstance(p, str) or not p.strip():
-            raise BatchError(f"{where}: no path")
+            raise BatchError("no path", where)
         p = p.strip()
         if not is_url(p) and not os.path.isabs(p):
             p = os.path.join(base, p)
@@ -278,11 +307,11 @@ def read_manifest(path: str) -> list[Item]:
             try:
                 row = json.loads(line)
             except ValueError as exc:
-                raise BatchError(f"{path}:{n}: not JSON ({exc.args[0] if exc.args else exc})") from None
+                raise BatchError(f"not JSON ({exc.args[0] if exc.args else exc})", f"{path}:{n}") from None
             if isinstance(row, str):
                 row = {"path": row}
             if not isinstance(row, dict):
-                raise BatchError(f"{path}:{n}: expected an object with a \"path\"")
+                raise BatchError("expected an object with a \"path\"", f"{path}:{n}")
             add(row.get("path"), row.get("label"), f"{path}:{n}")
         return items
     reader = csv.reader(io.StringIO(text))
@@ -291,13 +320,13 @@ def read_manifest(path: str) -> list[Item]:
         return items
     names = [h.strip().lower() for h in header]
     if "path" not in names:
-        raise BatchError(f"{path}:1: the CSV header has no 'path' column (found: {', '.join(header)})")
+        raise BatchError(f"the CSV header has no 'path' column (found: {', '.join(header)})", f"{path}:1")
     pi, li = names.index("path"), (names.index("label") if "label" in names else None)
     for n, row in enumerate(reader, 2):
         if not row or not any(c.strip() for c in row):
             continue
         if len(row) != len(names):
-            raise BatchError(f"{path}:{n}: {len(row)} columns, the header has {len(names)}")
+            raise BatchError(f"{len(row)} columns, the header has {len(names)}", f"{path}:{n}")
         add(row[pi], row[li] if li is not None else None, f"{path}:{n}")
     return items
 
@@ -322,8 +351,30 @@ def _is_input_folder(path: str) -> bool:
     return "SEC.dat" in names or "GraphML.xml" in names or any(n.endswith(".graphml") for n in names)
 
 
-def _walk(root: str, suffixes: tuple[str, ...] | None) -> list[str]:
-    """Inputs under a folder tree, sorted: files with a known suffix and recording folders."""
+_DECLARED = re.compile(rb'^\s*\{\s*"format"\s*:\s*"([^"\\]{1,64})"')
+
+
+def other_json_format(path: str) -> str | None:
+    """The ``format`` a ``.json`` file declares first when it is not ``sec`` (a ``sec-scene``, a ``sec-plan``).
+
+    Only the first bytes are read; a file that declares nothing (or is broken) is a SEC input, so its
+    problems are reported rather than skipped.
+    """
+    if not path.lower().endswith(".json"):
+        return None
+    try:
+        with open(path, "rb") as fh:
+            head = fh.read(256)
+    except OSError:
+        return None
+    m = _DECLARED.match(head)
+    found = m.group(1).decode("utf-8", "replace") if m else None
+    return found if found not in (None, "sec") else None
+
+
+def _walk(root: str, suffixes: tuple[str, ...] | None, skipped: list[str] | None = None) -> list[str]:
+    """Inputs under a folder tree, sorted: files with a known suffix and recording folders (the other
+    files, but hidden ones, go into ``skipped``)."""
     out: list[str] = []
     for here, dirs, files in os.walk(root):
         dirs.sort()
@@ -338,19 +389,25 @@ def _walk(root: str, suffixes: tuple[str, ...] | None) -> list[str]:
                 keep.append(d)
         dirs[:] = keep
         for f in sorted(files):
-            if not f.startswith(".") and (suffixes is None or f.lower().endswith(suffixes)):
-                out.append(os.path.join(here, f))
+            if f.startswith("."):
+                continue
+            full = os.path.join(here, f)
+            if (suffixes is None or f.lower().endswith(suffixes)) and not other_json_format(full):
+                out.append(full)
+            elif skipped is not None:
+                skipped.append(os.path.join(here, f))
     return sorted(out)
 
 
 def collect(specs: Iterable[str], manifest: str | None = None, *,
-            suffixes: Iterable[str] | None = None) -> list[Item]:
+            suffixes: Iterable[str] | None = None, skipped: dict[str, list[str]] | None = None) -> list[Item]:
     """The items named by ``specs`` (paths, globs, folder trees, fsspec URLs and URL globs) and a manifest.
 
     A folder that is itself a SEC (a MANIAC recording) is one input; any other
     folder contributes the files under it whose names end with ``suffixes``
-    (all files if None) and the recording folders in it. A glob or tree that
-    matches nothing is an error naming it.
+    (all files if None) and the recording folders in it; ``skipped`` gets, per
+    folder, the files it left out. A glob or tree that matches nothing is an
+    error naming it.
     """
     ends = tuple(s.lower() for s in suffixes) if suffixes is not None else None
     items: list[Item] = []
@@ -361,19 +418,22 @@ def collect(specs: Iterable[str], manifest: str | None = None, *,
                 fs, _, paths = fsspec.get_fs_token_paths(spec)
                 found = sorted(fs.unstrip_protocol(p) for p in paths)
                 if not found:
-                    raise BatchError(f"{spec}: matches nothing")
+                    raise BatchError("matches nothing", spec)
                 items.extend(Item(p) for p in found)
             else:
                 items.append(Item(spec))
         elif _GLOB.search(spec) and not os.path.exists(spec):
             found = sorted(glob.glob(spec, recursive=True))
             if not found:
-                raise BatchError(f"{spec}: matches nothing")
+                raise BatchError("matches nothing", spec)
             items.extend(Item(p) for p in found)
         elif os.path.isdir(spec) and not _is_input_folder(spec):
-            found = _walk(spec, ends)
+            left: list[str] = []
+            found = _walk(spec, ends, left)
+            if left and skipped is not None:
+                skipped.setdefault(spec, []).extend(left)
             if not found:
-                raise BatchError(f"{spec}: the folder holds no inputs" + (f" ({', '.join(ends)})" if ends else ""))
+                raise BatchError("the folder holds no inputs" + (f" ({', '.join(ends)})" if ends else ""), spec)
             items.extend(Item(p) for p in found)
         else:
             items.append(Item(spec))
@@ -445,12 +505,12 @@ class Results:
         self.stream = stream
         self.previous: dict[str, dict[str, Any]] = {}
         if path is not None and not path.lower().endswith((".jsonl", ".ndjson", ".parquet")):
-            raise BatchError(f"{path}: results are written as .jsonl or .parquet")
+            raise BatchError("results are written as .jsonl or .parquet", path)
         if path is not None and path.lower().endswith(".parquet"):
             import importlib.util
 
             if importlib.util.find_spec("pyarrow") is None:
-                raise BatchError(f"{path}: Parquet needs pyarrow: pip install 'sec-format[parquet]'")
+                raise BatchError("Parquet needs pyarrow: pip install 'sec-format[parquet]'", path)
         self.journal = f"{path}.partial" if path else None
         if resume and path is not None:
             for source in (path, self.journal):

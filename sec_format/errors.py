@@ -8,11 +8,15 @@ which also carries diagnostics so the CLI reports both the same way.
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
 from enum import Enum
-from typing import Iterable, Sequence
+from typing import Any, Iterable, Mapping, Sequence
 
 __all__ = ["Severity", "Location", "Diagnostic", "SecError", "InvalidSEC", "ReadError", "WriteError", "UsageError"]
+
+#: one step of a JSON path as :attr:`Location.json_path` writes it: ``.key`` or ``[index]``
+_JSON_PATH_PART = re.compile(r"\.([^.\[\]]+)|\[(\d+)\]")
 
 
 class Severity(str, Enum):
@@ -93,6 +97,14 @@ class Location:
             d["path"] = self.json_path
         return d
 
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> "Location":
+        """The location :meth:`to_dict` wrote (a batch record's diagnostics, printed again as error lines)."""
+        path = tuple(int(i) if i else k for k, i in _JSON_PATH_PART.findall(str(d.get("path") or "")))
+        pair = d.get("pair")
+        return cls(d.get("file"), d.get("line"), d.get("column"), (str(pair[0]), str(pair[1])) if pair else None,
+                   d.get("event"), d.get("node"), path, d.get("record"))
+
 
 @dataclass(frozen=True)
 class Diagnostic:
@@ -120,6 +132,12 @@ class Diagnostic:
             "message": self.message,
             "location": self.location.to_dict(),
         }
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> "Diagnostic":
+        """The diagnostic :meth:`to_dict` wrote."""
+        return cls(str(d["code"]), str(d["message"]), Severity(d.get("severity", "error")),
+                   Location.from_dict(d.get("location") or {}))
 
 
 class SecError(Exception):
