@@ -13,6 +13,7 @@ from typing import Any
 import click
 
 from ._version import __version__
+from .commands._help import epilog
 
 #: command name -> "module:attribute"
 COMMANDS: dict[str, str] = {
@@ -98,19 +99,11 @@ class LazyGroup(click.Group):
         return cmd if isinstance(cmd, click.Command) else None
 
 
-_EPILOG = """\b
-Exit codes:
-  0    success; every input valid
-  1    an input is not a valid SEC (or has warnings, with --strict)
-  2    an input cannot be read (missing, not the format, damaged, too large)
-  64   usage error (unknown option or format, bad -O value, output is an input)
-  70   internal error: a bug in sec (--debug shows the traceback)
-  73   an output cannot be written (no space or permission); nothing was replaced
-  130  interrupted
-\b
-Error lines (stderr): FILE[:LINE][, place]: severity: message [code]
-'-' is standard input or output. Shell completion: eval "$(_SEC_COMPLETE=bash_source sec)"
-"""
+_EPILOG = epilog(
+    "sec validate tests/data/fundamental", "sec show tests/data/fundamental/hide.json",
+    "sec convert x.json x.ttl", "sec COMMAND --help",
+    notes="\b\nError lines (stderr): FILE[:LINE][, place]: severity: message [code]\n"
+          "'-' is standard input or output. Shell completion: eval \"$(_SEC_COMPLETE=bash_source sec)\"")
 
 
 @click.group(cls=LazyGroup, context_settings={"help_option_names": ["-h", "--help"]}, epilog=_EPILOG)

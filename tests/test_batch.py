@@ -138,12 +138,12 @@ def test_extract_classify_validate_dask_equals_local(logs: Path, tmp_path: Path,
     outs = {}
     for name, extra in (("local", ["--workers", "2"]), ("dask", ["--scheduler", "dask", "--address", cluster])):
         out = tmp_path / name
-        r = run("extract", str(logs), "--output-dir", str(out), "--chunk-size", "2", *extra)
+        r = run("extract", str(logs), "--output-dir", str(out), "--chunk-size", "2", "--format", "jsonl", *extra)
         assert r.returncode == 2, r.stderr  # the broken log
         assert "broken.mcap" in r.stderr and "truncated" in r.stderr and "8 inputs, 7 done, 1 failed" in r.stderr
         recs = records(r.stdout)
         assert len(recs) == 8 and "error" in recs[4] and recs[4]["path"].endswith("broken.mcap")
-        c = run("classify", str(out), "--no-prototypes", *extra)
+        c = run("classify", str(out), "--no-prototypes", "--format", "jsonl", *extra)
         v = run("validate", str(out), "--results", str(tmp_path / f"{name}.jsonl"), *extra)
         assert c.returncode == 0 and v.returncode == 0, c.stderr + v.stderr
         outs[name] = (_strip(recs, out), _strip(records(c.stdout), out),

@@ -40,12 +40,12 @@ def test_named_query_json(runner: CliRunner) -> None:
 
 
 def test_table_and_csv(runner: CliRunner) -> None:
-    res = runner.invoke(query, ["-n", "time-inverses"])
+    res = runner.invoke(query, ["--name", "time-inverses"])
     assert res.exit_code == 0
     lines = res.output.splitlines()
     assert lines[0].split() == ["a", "b"] and set(lines[1]) <= {"-", " "}
     assert {tuple(ln.split(None, 1)) for ln in lines[2:]} == {("construct", "take down"), ("hide", "break")}
-    res = runner.invoke(query, ["-n", "dynamic", "--format", "csv"])
+    res = runner.invoke(query, ["--name", "dynamic", "--format", "csv"])
     assert list(csv.reader(io.StringIO(res.output))) == [["instantiation"], ["hit / flick"], ["chop"]]
 
 

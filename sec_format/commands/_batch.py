@@ -27,7 +27,7 @@ from typing import Any, Callable, Iterable, TypeVar
 import click
 
 from ..batch import BatchError, Item, check_scheduler, collect, is_url, local_input
-from ._common import EXIT_INVALID, EXIT_OK, EXIT_UNREADABLE, fail, handle_errors
+from ._common import EXIT_INVALID, EXIT_OK, EXIT_UNREADABLE, _report, echo_diagnostics, fail, handle_errors, warn
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -52,6 +52,8 @@ class Task:
     shared: dict[str, Any] = field(default_factory=dict)
     suffix: str | None = None          # file ending of the per-input outputs (None: records only)
     status: Callable[[dict[str, Any]], int] = lambda record: EXIT_OK
+    #: prints one record as the command's ``--format text`` does (with the command's keyword arguments)
+    text: Callable[[dict[str, Any], dict[str, Any]], None] | None = None
 
 
 # ------------------------------------------------------------------ worker functions
@@ -116,18 +118,14 @@ def extract_one(item: Item, out_format: str | None = None, **options: Any) -> di
     """Extract the SEC of one log into ``item.output``; its summary as a record."""
     from ..converters.mcap_extract import extract
     from ..converters.registry import write
+    from .mcap import extraction_record
 
     assert item.output is not None
     with local_input(item.path) as local:
         sec = extract(local, **options)
     os.makedirs(os.path.dirname(item.output) or ".", exist_ok=True)
     write(sec, item.output, out_format)
-    source = sec.meta.get("source", {})
-    record = {"path": item.path, "output": item.output, "frames": source.get("frames"),
-              "key_events": sec.n_events, "nodes": len(sec.nodes), "rows": len(sec.rows)}
-    if source.get("lost"):
-        record["lost"] = source["lost"].get("summary")
-    return record
+    return extraction_record(item.path, item.output, sec)
 
 
 def convert_one(item: Item, in_format: str | None = None, out_format: str = "json",
@@ -163,28 +161,35 @@ def matrix_row(i: int, encoded: Any, opts: Any) -> tuple[int, list[float]]:
 
 # ------------------------------------------------------------------ tasks per command
 def _validate_task(kw: dict[str, Any]) -> Task:
+    from .core import print_validation_record
+
     rules = () if kw.get("structure_only") else (kw.get("rules") or None)
     return Task(validate_one, {"in_format": kw.get("in_format"), "rules": rules, "strict": kw.get("strict", False)},
-                status=lambda r: EXIT_OK if r.get("valid") else (EXIT_INVALID if r.get("readable") else EXIT_UNREADABLE))
+                status=lambda r: EXIT_OK if r.get("valid") else (EXIT_INVALID if r.get("readable") else EXIT_UNREADABLE),
+                text=lambda r, kw: print_validation_record(r, bool(kw.get("quiet"))))
 
 
 def _classify_task(kw: dict[str, Any]) -> Task:
-    from .recognition import _load_models
+    from .recognition import _load_models, print_classification
 
     models = _load_models(kw["models"]) if kw.get("models") else None
     return Task(classify_one, {"in_format": kw.get("in_format"), "models": models,
                                "prototypes": not kw.get("no_prototypes"), "denoise": kw.get("denoise", False),
-                               "match_mode": kw.get("match_mode", "events"), "labels": kw.get("labels", True)})
+                               "match_mode": kw.get("match_mode", "events"), "labels": kw.get("labels", True)},
+                text=lambda r, kw: print_classification(r, bool(kw.get("explain"))))
 
 
 def _extract_task(kw: dict[str, Any]) -> Task:
     from ..converters.registry import get_format
     from .mcap import _geometry
 
-    fmt = get_format(kw.get("out_format") or "json")
+    from .mcap import print_extraction
+
+    fmt = get_format(kw.get("to_format") or "json")
     opts = {k: kw[k] for k in ("topic", "hand", "background", "min_duration", "tolerance", "max_age", "recover")}
     opts["geometry"] = _geometry(kw.get("geometry"))
-    return Task(extract_one, {"out_format": fmt.name, **opts}, suffix=fmt.extensions[0])
+    return Task(extract_one, {"out_format": fmt.name, **opts}, suffix=fmt.extensions[0],
+                text=lambda r, kw: None if kw.get("quiet") else print_extraction(r))
 
 
 def _convert_task(kw: dict[str, Any]) -> Task:
@@ -193,10 +198,13 @@ def _convert_task(kw: dict[str, Any]) -> Task:
 
     if kw.get("split"):
         raise click.UsageError("--split writes a folder per SEC; it does not combine with --output-dir")
-    fmt = get_format(kw.get("out_format") or "json")
+    from .core import print_conversion
+
+    fmt = get_format(kw.get("to_format") or "json")
     return Task(convert_one, {"in_format": kw.get("in_format"), "out_format": fmt.name,
                               "options": check_options(parse_pairs(kw.get("options") or ()), fmt.writer_options,
-                                                       f"{fmt.name} writer")}, suffix=fmt.extensions[0])
+                                                       f"{fmt.name} writer")}, suffix=fmt.extensions[0],
+                text=lambda r, kw: print_conversion(r))
 
 
 TASKS: dict[str, Callable[[dict[str, Any]], Task]] = {
@@ -207,11 +215,14 @@ _SUFFIXES: dict[str, tuple[str, ...]] = {"extract": _LOGS}
 
 # ------------------------------------------------------------------ the decorator
 def batch_options(name: str, *, inputs: tuple[str, ...] = ("files",), outputs: bool = False,
-                  task: Callable[[dict[str, Any]], Task] | None = None) -> Callable[[F], F]:
+                  target_last: bool = False, task: Callable[[dict[str, Any]], Task] | None = None) -> Callable[[F], F]:
     """Add the batch options to command ``name``; ``inputs`` are its positional input parameters.
 
     ``task`` builds the command's :class:`Task` from its keyword arguments
-    (registered in :data:`TASKS`; the built-in commands have theirs here).
+    (registered in :data:`TASKS`; the built-in commands have theirs here);
+    ``target_last``: the last positional is the output, not an input
+    (``sec convert SOURCE TARGET``). The command reports with ``--format``
+    (parameter ``out_format``; :func:`output_format` decides its value).
     """
     if task is not None:
         TASKS[name] = task
@@ -221,15 +232,18 @@ def batch_options(name: str, *, inputs: tuple[str, ...] = ("files",), outputs: b
 
         @functools.wraps(fn)
         def wrapper(**kwargs: Any) -> Any:
+            if kwargs.get("quiet"):  # before anything is reported (the skipped files)
+                _report().quiet = True
             opts = {k: kwargs.pop(k) for k in _BATCH_KEYS if k in kwargs}
             workers = kwargs.get("workers") if has_workers else kwargs.pop("workers")
+            kwargs["out_format"] = fmt = output_format(opts)
             specs = [v for key in inputs for v in _flat(kwargs.get(key))]
-            tree = any(is_url(s) or _pattern(s) or (os.path.isdir(s) and not _recording(s)) for s in specs)
-            if not (tree or any(v for k, v in opts.items() if k != "scheduler") or opts.get("scheduler")):
-                if not specs:
-                    raise click.UsageError("no inputs: give FILES, or --manifest FILE")
-                return fn(**kwargs)
-            return _run(name, kwargs, specs, opts, workers or 1)
+            if ((fmt == "jsonl" and not outputs) or any(opts.values()) or any(is_url(s) for s in specs)
+                    or (not has_workers and workers != 1)):
+                return _run(name, kwargs, specs, opts, 1 if workers is None else workers)
+            if not specs:
+                raise click.UsageError("no inputs: give FILES, or --manifest FILE")
+            return _expanded(fn, name, kwargs, inputs, target_last)
 
         options = [
             click.option("--manifest", metavar="FILE", help="Inputs from a CSV (path,label columns) or JSON Lines file."),
@@ -239,7 +253,7 @@ def batch_options(name: str, *, inputs: tuple[str, ...] = ("files",), outputs: b
             click.option("--chunk-size", type=click.IntRange(min=1), metavar="N",
                          help="Inputs per task (default: about 16 tasks per worker, at most 256)."),
             click.option("--results", metavar="FILE", help="Write the records to FILE.jsonl or FILE.parquet "
-                                                           "instead of JSON Lines on stdout."),
+                                                           "(then --format defaults to jsonl: nothing on stdout)."),
             click.option("--resume", is_flag=True, help="Skip inputs whose outputs (or records) are complete."),
         ]
         if outputs:
@@ -258,20 +272,67 @@ def batch_options(name: str, *, inputs: tuple[str, ...] = ("files",), outputs: b
     return decorate
 
 
+def output_format(opts: dict[str, Any]) -> str:
+    """The one rule for what a batch command prints: ``--format`` as given; not given, ``jsonl`` when
+    ``--results`` or ``--scheduler`` asks for a batch, else ``text``. How the inputs are named (files,
+    a folder, a glob) never changes it."""
+    from click.core import ParameterSource
+
+    ctx = click.get_current_context()
+    given = ctx.params.get("out_format")
+    if ctx.get_parameter_source("out_format") not in (None, ParameterSource.DEFAULT, ParameterSource.DEFAULT_MAP):
+        return str(given)
+    return "jsonl" if opts.get("results") or opts.get("scheduler") else str(given or "text")
+
+
 def _flat(value: Any) -> Iterable[str]:
     if value is None:
         return ()
     return (value,) if isinstance(value, str) else tuple(value)
 
 
-def _pattern(spec: str) -> bool:
-    return any(c in spec for c in "*?[") and not os.path.exists(spec)
-
-
-def _recording(path: str) -> bool:
+def _tree(spec: str) -> bool:
+    """A glob or a folder tree (not a folder that is one SEC): what :func:`collect` expands."""
     from ..batch import _is_input_folder
 
-    return _is_input_folder(path)
+    return (any(c in spec for c in "*?[") and not os.path.exists(spec)) or (
+        os.path.isdir(spec) and not _is_input_folder(spec))
+
+
+def _expanded(fn: Callable[..., Any], name: str, kwargs: dict[str, Any], inputs: tuple[str, ...],
+              target_last: bool) -> Any:
+    """Run the command itself on the files its globs and folders hold, as if they had been listed."""
+    skipped: dict[str, list[str]] = {}
+    for key in inputs:
+        values = list(_flat(kwargs.get(key)))
+        tail = values[-1:] if target_last and len(values) > 1 else []
+        head = values[:len(values) - len(tail)]
+        if any(_tree(v) for v in head):
+            try:
+                head = [it.path for it in collect(head, suffixes=_SUFFIXES.get(name) or sec_suffixes(),
+                                                  skipped=skipped)]
+            except BatchError as exc:
+                fail(exc.message, EXIT_UNREADABLE, file=exc.file, diag_code="unreadable")
+            kwargs[key] = tuple(head + tail)
+    note_skipped(skipped)
+    return fn(**kwargs)
+
+
+def note_skipped(skipped: dict[str, list[str]]) -> None:
+    """One warning line per folder naming the files it held that are not inputs (and why)."""
+    from ..batch import other_json_format
+    from ..terminal import plural
+
+    for folder, files in skipped.items():
+        other = [f for f in files if other_json_format(f)]
+        exts = sorted({os.path.splitext(f)[1].lower() or os.path.basename(f) for f in files if f not in other})
+        why = [f"by name: {', '.join(exts)}"] if len(files) > len(other) else []
+        if other:
+            why.append("JSON of format " + ", ".join(sorted({str(other_json_format(f)) for f in other})))
+        names = [os.path.relpath(f, folder) for f in files]
+        shown = ", ".join(names[:5]) + (f" and {len(names) - 5} more" if len(names) > 5 else "")
+        warn(f"skipped {plural(len(files), 'file')} that are not SEC inputs ({'; '.join(why)}): {shown}",
+             file=folder, code="skipped-files")
 
 
 @handle_errors
@@ -280,13 +341,16 @@ def _run(name: str, kwargs: dict[str, Any], specs: list[str], opts: dict[str, An
         check_scheduler(opts.get("scheduler") or "local", opts.get("address"))
         worst = (_run_matrix if name == "matrix" else _run_records)(name, kwargs, specs, opts, workers)
     except BatchError as exc:
-        fail(str(exc), EXIT_UNREADABLE)
+        fail(exc.message, EXIT_UNREADABLE, file=exc.file)
         return
     sys.exit(worst)
 
 
 def _items(name: str, specs: list[str], opts: dict[str, Any]) -> list[Item]:
-    items = collect(specs, opts.get("manifest"), suffixes=_SUFFIXES.get(name) or sec_suffixes())
+    skipped: dict[str, list[str]] = {}
+    suffixes = _SUFFIXES.get(name) or sec_suffixes()
+    items = collect(specs, opts.get("manifest"), suffixes=suffixes, skipped=skipped)
+    note_skipped(skipped)
     if not items:
         raise BatchError("no inputs: give FILES, a glob, a folder or --manifest FILE")
     return items
@@ -299,17 +363,21 @@ def _map_options(opts: dict[str, Any], workers: int) -> dict[str, Any]:
 
 
 def _run_records(name: str, kwargs: dict[str, Any], specs: list[str], opts: dict[str, Any], workers: int) -> int:
+    """The batch of a command with one record per input, reported as ``--format`` says: the command's
+    text lines (its own printer, record by record), one JSON array at the end, or JSON Lines as they come."""
     from .. import batch
     from ..batch import Results, output_paths
+    from ..terminal import json_text
 
+    fmt = kwargs["out_format"]
     task = TASKS[name](kwargs)
     items = _items(name, specs, opts)
     if task.suffix is not None:
         if not opts.get("output_dir"):
             raise click.UsageError(f"several inputs need --output-dir DIR (one {task.suffix} per input)")
         items = output_paths(items, opts["output_dir"], task.suffix)
-    results = Results(opts.get("results"), resume=bool(opts.get("resume")), stream=sys.stdout,
-                      order=[it.path for it in items])
+    results = Results(opts.get("results"), resume=bool(opts.get("resume")),
+                      stream=sys.stdout if fmt == "jsonl" else None, order=[it.path for it in items])
     todo, skipped = [], 0
     for it in items:
         # an output file is written atomically: there, it is the proof; else the record is
@@ -321,29 +389,41 @@ def _run_records(name: str, kwargs: dict[str, Any], specs: list[str], opts: dict
             continue
         todo.append(it)
     worst, failed = EXIT_OK, 0
+    shown: list[dict[str, Any]] = []
     outcomes = batch.map(task.func, todo, shared=task.shared, **_map_options(opts, workers))  # connects first
     with results:
         for outcome in outcomes:
             if outcome.ok:
                 record = outcome.value
                 status = task.status(record)
+                if fmt == "text" and task.text is not None:
+                    task.text(record, kwargs)
             else:
                 record, status = {"path": outcome.path, "error": outcome.error}, EXIT_UNREADABLE
                 failed += 1
-                click.echo(f"sec: {outcome.path}: {outcome.error}", err=True)
+                echo_diagnostics(outcome.diagnostics)
             results.write(record)
+            if fmt == "json":
+                shown.append(record)
             worst = max(worst, status)
+    if fmt == "json":
+        click.echo(json_text(shown, indent=2))
     _summary(len(items), failed, skipped, opts.get("results"))
     return worst
 
 
 def _summary(n: int, failed: int, skipped: int, results: str | None) -> None:
+    """The batch's last stderr line, a note in the one form: how many inputs, done, failed, skipped."""
+    from ..terminal import escape
+
     parts = [f"{n} input{'s' if n != 1 else ''}", f"{n - failed - skipped} done"]
     if failed:
         parts.append(f"{failed} failed")
     if skipped:
         parts.append(f"{skipped} skipped (complete)")
-    click.echo("sec: " + ", ".join(parts) + (f"; records in {results}" if results else ""), err=True)
+    ctx = click.get_current_context(silent=True)
+    click.echo(f"{escape(ctx.command_path if ctx else 'sec')}: note: " + ", ".join(parts)
+               + (f"; records in {escape(results)}" if results else "") + " [batch]", err=True)
 
 
 def _run_matrix(name: str, kwargs: dict[str, Any], specs: list[str], opts: dict[str, Any], workers: int) -> int:
@@ -353,7 +433,7 @@ def _run_matrix(name: str, kwargs: dict[str, Any], specs: list[str], opts: dict[
     from .. import batch
     from ..batch import Results
     from ..similarity import GAP_PENALTY, _check_weight, encode
-    from .compare import _name, _write_csv
+    from .compare import _name, _prepared, report_matrix
 
     items = _items(name, specs, opts)
     mapping = _map_options(opts, workers)
@@ -364,8 +444,10 @@ def _run_matrix(name: str, kwargs: dict[str, Any], specs: list[str], opts: dict[
             kept.append(outcome.item)
         else:
             worst = EXIT_UNREADABLE
-            click.echo(f"sec: {outcome.path}: {outcome.error}", err=True)
+            echo_diagnostics(outcome.diagnostics)
     _check_weight(kwargs["weight"])
+    labels = [_name(s, it.path) for s, it in zip(secs, kept)]  # from the SECs as read, as sec matrix does
+    secs = [_prepared(s, kwargs.get("denoise")) for s in secs]
     encoded = [encode(s, mode=kwargs["mode"]) for s in secs]
     m = np.eye(len(secs))
     shared = {"encoded": encoded, "opts": (kwargs["weight"], GAP_PENALTY, kwargs["roles"])}
@@ -375,16 +457,12 @@ def _run_matrix(name: str, kwargs: dict[str, Any], specs: list[str], opts: dict[
         i, values = outcome.value
         m[i, i + 1:] = values
         m[i + 1:, i] = values
-    labels = [_name(s, it.path) for s, it in zip(secs, kept)]
-    if kwargs.get("csv_path"):
-        _write_csv(kwargs["csv_path"], labels, m, [it.path for it in kept])
-    if kwargs.get("png"):
-        from ..drawing import render_matrix
-
-        render_matrix(m, labels, kwargs["png"], title=kwargs.get("title") or f"similarity of {len(secs)} SECs",
-                      groups=labels if len(set(labels)) < len(labels) else None)
-    with Results(opts.get("results"), stream=sys.stdout) as results:
-        for it, lab, row in zip(kept, labels, m.tolist()):
-            results.write({"path": it.path, "label": lab, "similarities": [round(v, 6) for v in row]})
+    files = [it.path for it in kept]
+    fmt = kwargs["out_format"]
+    report_matrix(m, labels, files, {**kwargs, "out_format": fmt if fmt != "jsonl" else None})
+    if fmt == "jsonl" or opts.get("results"):
+        with Results(opts.get("results"), stream=sys.stdout if fmt == "jsonl" else None) as results:
+            for path, lab, row in zip(files, labels, m.tolist()):
+                results.write({"path": path, "label": lab, "similarities": [round(v, 6) for v in row]})
     _summary(len(items), len(items) - len(kept), 0, opts.get("results"))
     return worst

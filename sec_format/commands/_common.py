@@ -22,26 +22,8 @@ import click
 
 from ..errors import Diagnostic, Location, ReadError, SecError, Severity, UsageError, WriteError
 from ..terminal import escape, plural, use_colour
-
-EXIT_OK, EXIT_INVALID, EXIT_UNREADABLE = 0, 1, 2
-#: a command line that asks for something impossible (sysexits EX_USAGE)
-EXIT_USAGE = 64
-#: a bug in the toolkit, never an input problem (EX_SOFTWARE)
-EXIT_INTERNAL = 70
-#: an output that cannot be written; what was there is kept (EX_CANTCREAT)
-EXIT_CANTWRITE = 73
-EXIT_INTERRUPTED = 130
-
-#: The documented exit codes (README "Exit codes", ``sec --help``); nothing else is ever returned.
-EXIT_CODES: dict[int, str] = {
-    EXIT_OK: "success; every input valid",
-    EXIT_INVALID: "an input was read but is not a valid SEC (or --strict and it has warnings)",
-    EXIT_UNREADABLE: "an input cannot be read: missing, not the format, damaged, too large",
-    EXIT_USAGE: "usage error: unknown option or format, bad option value, output is an input (see --force)",
-    EXIT_INTERNAL: "internal error: a bug in sec, please report it (--debug shows the traceback)",
-    EXIT_CANTWRITE: "an output cannot be written (no space, no permission, too large); nothing was replaced",
-    EXIT_INTERRUPTED: "interrupted (Ctrl-C)",
-}
+from ._help import (EXIT_CANTWRITE, EXIT_CODES, EXIT_INTERNAL, EXIT_INTERRUPTED, EXIT_INVALID, EXIT_OK,  # noqa: F401
+                    EXIT_UNREADABLE, EXIT_USAGE, epilog)
 
 #: Lines printed by default before the rest are only counted.
 DEFAULT_MAX_ERRORS = 200
@@ -303,3 +285,84 @@ class _Plain:
 
     def __exit__(self, *exc: object) -> None:
         return None
+
+
+# ------------------------------------------------------------------ one vocabulary of options
+#: ``--format`` choices of the commands that report one record per input (their batch mode streams ``jsonl``)
+RECORD_FORMATS = ("text", "json", "jsonl")
+
+
+def format_option(*choices: str, dest: str = "out_format", help: str | None = None,
+                  deprecated: dict[str, str] | None = None) -> Callable[[F], F]:
+    """``--format`` with ``choices`` (the first is the default): how the command reports on stdout.
+
+    Every command spells the choice of its report this way (never ``--json``);
+    ``deprecated`` maps old values to new ones, accepted with a warning line.
+    """
+    if help is None:
+        help = "Report as text lines, or as one JSON document"
+        if "jsonl" in choices:
+            help = ("Report as text lines, one JSON array (json), or JSON Lines, one record per input as it is "
+                    "done (jsonl) [default: text; jsonl with --results or --scheduler]")
+        help += "."
+    kind: click.Choice = AliasedChoice(choices, deprecated) if deprecated else click.Choice(choices)
+    return click.option("--format", dest, type=kind, default=choices[0], show_default="jsonl" not in choices,
+                        help=help)
+
+
+def deprecation(old: str, new: str) -> None:
+    """The one warning line of an old spelling that still works for a release."""
+    warn(f"{old} is deprecated and will be removed in the next release; use {new}", code="deprecated-option")
+
+
+class AliasedChoice(click.Choice):
+    """A choice that also accepts old values (not listed, not completed), each with a deprecation line."""
+
+    def __init__(self, choices: Iterable[str], deprecated: dict[str, str]) -> None:
+        super().__init__(list(choices))
+        self.deprecated = dict(deprecated)
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
+        if isinstance(value, str) and value in self.deprecated:
+            name = param.opts[0] if param is not None and param.opts else "the option"
+            deprecation(f"{name} {value}", f"{name} {self.deprecated[value]}")
+            return self.deprecated[value]
+        return super().convert(value, param, ctx)
+
+
+def deprecated_option(old: str, new: str, dest: str, value: Any = None) -> Callable[[F], F]:
+    """A hidden old spelling ``old`` of option ``new`` (parameter ``dest``), kept one release.
+
+    With ``value``, ``old`` is a flag meaning ``dest=value`` (``--json`` for
+    ``--format json``); else it takes the value ``new`` takes. Either way a
+    warning line ``COMMAND: warning: OLD is deprecated ... [deprecated-option]``.
+    """
+    key = "_deprecated_" + old.lstrip("-").replace("-", "_")
+
+    def decorate(fn: F) -> F:
+        @functools.wraps(fn)
+        def wrapper(*args: Any, **kwargs: Any) -> Any:
+            given = kwargs.pop(key, None)
+            if given not in (None, False):
+                deprecation(old, f"{new} {value}" if value is not None else new)
+                kwargs[dest] = value if value is not None else given
+            return fn(*args, **kwargs)
+
+        flag = {"is_flag": True, "default": False} if value is not None else {"default": None}
+        return click.option(old, key, hidden=True, expose_value=True, **flag)(wrapper)  # type: ignore[return-value]
+
+    return decorate
+
+
+def complete_formats(which: str) -> Callable[[click.Context, click.Parameter, str], list[Any]]:
+    """Shell completion of ``--to`` (``which="writer"``) or ``--from`` (``"reader"``): the registry's formats."""
+
+    def complete(ctx: click.Context, param: click.Parameter, incomplete: str) -> list[Any]:
+        from click.shell_completion import CompletionItem
+
+        from ..converters.registry import FORMATS
+
+        return [CompletionItem(f.name, help=f.description) for f in FORMATS
+                if getattr(f, which) is not None and f.name.startswith(incomplete)]
+
+    return complete

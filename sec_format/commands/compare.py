@@ -9,8 +9,9 @@ from typing import Any, Callable
 
 import click
 
-from ..terminal import escape, plural
-from ._common import force_option, handle_errors, progress, read_sec, warn
+from ..terminal import escape, json_text, plural
+from ._common import (RECORD_FORMATS, complete_formats, epilog, force_option, format_option, handle_errors, progress,
+                      read_sec, warn)
 from ._batch import batch_options
 
 FROM_HELP = "Input format (default: from each file name): json, text, graphml, maniac, mcap, turtle, nt, json-ld."
@@ -58,12 +59,13 @@ def _pair_name(sec: Any, index: int) -> str:
     return f"{a}-{b}"
 
 
-@click.command()
+@click.command(epilog=epilog("sec similarity tests/data/fundamental/hide.json tests/data/text/hide.sec",
+                             "sec similarity tests/data/fundamental/construct.json tests/data/fundamental/destroy.json -v",
+                             "sec similarity tests/data/fundamental/hide.json tests/data/fundamental/break.json --format json"))
 @click.argument("a", type=click.Path(dir_okay=True))
 @click.argument("b", type=click.Path(dir_okay=True))
-@click.option("--format", "out_format", type=click.Choice(["text", "json"]), default="text", show_default=True,
-              help="Print as text or as JSON.")
-@click.option("--from", "in_format", metavar="FORMAT", help=FROM_HELP)
+@format_option("text", "json")
+@click.option("--from", "in_format", metavar="FORMAT", shell_complete=complete_formats("reader"), help=FROM_HELP)
 @_weight_option
 @_roles_option
 @_mode_option
@@ -98,7 +100,9 @@ def similarity(a: str, b: str, out_format: str, in_format: str | None, weight: f
         click.echo("key events: " + " ".join(f"{i}~{j}" for i, j in s.column_map))
 
 
-@click.command()
+@click.command(epilog=epilog("sec learn tests/data/similarity/put-noisy-*.sec --label put-on-top -o put-on-top.json",
+                             "sec learn demos/*.mcap --anchors --label 'push together' -o model.json",
+                             "sec learn tests/data/similarity/put-noisy-*.sec -o m.json -q --format json"))
 @click.argument("files", nargs=-1, required=True, type=click.Path(dir_okay=True))
 @click.option("--label", "label", help="Label of the model (default: the first observation's label).")
 @click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
@@ -122,8 +126,10 @@ def similarity(a: str, b: str, out_format: str, in_format: str | None, weight: f
 @click.option("--denoise/--no-denoise", "denoise", default=None,
               help="Clean the observations of tracking noise first, or not [default: when vision-derived, e.g. MANIAC]; "
                    "recorded in the model, so sec classify prepares its input the same way.")
-@click.option("--from", "in_format", metavar="FORMAT", help=FROM_HELP)
-@click.option("--to", "out_format", metavar="FORMAT", help="Output format (default: from the output name).")
+@click.option("--from", "in_format", metavar="FORMAT", shell_complete=complete_formats("reader"), help=FROM_HELP)
+@click.option("--to", "to_format", metavar="FORMAT", shell_complete=complete_formats("writer"),
+              help="Output format (default: from the output name).")
+@format_option("text", "json", help="Report the model as text lines, or as one JSON object (printed even with -q).")
 @click.option("-q", "--quiet", is_flag=True, help="Print nothing on success, and no warnings.")
 @click.option("--anchors", "with_anchors", is_flag=True,
               help="Also compute the spatial anchors from the observations' poses, store and print them (sec anchors).")
@@ -132,7 +138,7 @@ def similarity(a: str, b: str, out_format: str, in_format: str | None, weight: f
 def learn(files: tuple[str, ...], label: str | None, output: str, goal_category: str | None, threshold: float | None,
           increment: float | None, match: float | None, paper: bool, seed: str | None, mode: str, match_mode: str,
           denoise: bool | None,
-          in_format: str | None, out_format: str | None, quiet: bool, with_anchors: bool = False) -> None:
+          in_format: str | None, to_format: str | None, out_format: str, quiet: bool, with_anchors: bool = False) -> None:
     """Learn a model of one manipulation from several observations (Fig. 8, steps 5A and 5B).
 
     The model SEC keeps the rows and key events most observations share, with
@@ -165,8 +171,8 @@ def learn(files: tuple[str, ...], label: str | None, output: str, goal_category:
         from .execution import add_anchors
 
         model = add_anchors(model, files, read=[learned.preparation.apply(s) for s in secs])
-    write(model, output, out_format)
-    fmt = get_format(out_format) if out_format else detect(output, for_writing=True)
+    write(model, output, to_format)
+    fmt = get_format(to_format) if to_format else detect(output, for_writing=True)
     if fmt.name == "text":
         from ..textformat import text_losses
 
@@ -174,6 +180,10 @@ def learn(files: tuple[str, ...], label: str | None, output: str, goal_category:
         if lost:
             warn(f"the text table does not keep {', '.join(lost)}; write .json to keep the model's "
                  "confidences, anchors and exemplars", file=output, code="text-loses")
+    if out_format == "json":
+        click.echo(json_text(_learn_report(output, name, len(secs), learned, model, with_anchors), indent=2,
+                             default=str))
+        return
     if not quiet:
         info = learned.sec.meta.get("learning", {})
         rows, cols = learned.sec.shape
@@ -203,6 +213,27 @@ def learn(files: tuple[str, ...], label: str | None, output: str, goal_category:
             from .execution import print_anchors
 
             print_anchors(model)
+
+
+def _learn_report(output: str, name: str | None, n: int, learned: Any, model: Any, with_anchors: bool) -> dict[str, Any]:
+    """``sec learn --format json``: what the text lines say, as one object."""
+    info = learned.sec.meta.get("learning", {})
+    rows, cols = learned.sec.shape
+    doc: dict[str, Any] = {
+        "output": output, "label": name, "observations": n, "rows": rows, "key_events": cols,
+        "dropped_rows": info.get("dropped_rows", 0), "dropped_key_events": info.get("dropped_columns", 0),
+        "temporal_anchors": len(learned.sec.meta.get("anchors", [])), "goal_category": learned.goal_category,
+        "cleaning": bool(learned.preparation.clean), "further_models": len(learned.models) - 1,
+        "outliers": list(learned.outliers),
+        "roles": {role: {"observations": learned.role_counts.get(role, 0), "labels": dict(learned.roles[role])}
+                  for role in ("tool", "object", "second") if learned.roles.get(role)},
+        "durations": dict(learned.durations),
+    }
+    if with_anchors:
+        from ..anchors import ANCHOR_KEY
+
+        doc["spatial_anchors"] = model.meta[ANCHOR_KEY]
+    return doc
 
 
 def _write_csv(path: str, labels: list[str], matrix: Any, files: list[str]) -> None:
@@ -237,16 +268,17 @@ class _Bar:
             self.bar.__exit__(*exc)  # type: ignore[arg-type]
 
 
-@click.command()
+@click.command(epilog=epilog("sec matrix tests/data/fundamental",
+                             "sec matrix tests/data/recognition --png matrix.png --csv matrix.csv",
+                             "sec matrix secs/ --scheduler dask --address tcp://HOST:8786 --results rows.jsonl"))
 @batch_options("matrix")
 @click.argument("files", nargs=-1, required=False, type=click.Path(dir_okay=True))
 @click.option("--png", "png", type=click.Path(dir_okay=False), help="Draw the matrix as a heatmap (.png, .svg or .pdf).")
 @click.option("--csv", "csv_path", type=click.Path(dir_okay=False), help="Write the matrix as CSV.")
-@click.option("--format", "out_format", type=click.Choice(["text", "json"]), default="text", show_default=True,
-              help="Print the matrix as a text table or as JSON.")
+@format_option(*RECORD_FORMATS)
 @click.option("--workers", type=click.IntRange(0), default=1, show_default=True,
               help="Processes to compute with (0: one per CPU).")
-@click.option("--from", "in_format", metavar="FORMAT", help=FROM_HELP)
+@click.option("--from", "in_format", metavar="FORMAT", shell_complete=complete_formats("reader"), help=FROM_HELP)
 @click.option("--title", help="Title of the heatmap.")
 @_weight_option
 @_roles_option
@@ -268,24 +300,33 @@ def matrix(files: tuple[str, ...], png: str | None, csv_path: str | None, out_fo
             labels.append(_name(sec, path))
     with _Bar(len(secs), "comparing") as update:
         m = similarity_matrix(secs, workers=workers, weight=weight, roles=roles, mode=mode, progress=update)
-    groups = labels if len(set(labels)) < len(labels) else None
+    report_matrix(m, labels, list(files), {"csv_path": csv_path, "png": png, "title": title, "out_format": out_format})
+
+
+def report_matrix(m: Any, labels: list[str], files: list[str], kw: dict[str, Any]) -> None:
+    """What ``sec matrix`` writes (``--csv``, ``--png``) and prints (``--format`` text or json; None: nothing),
+    in one place for the command and its batch mode."""
+    csv_path, png, out_format = kw.get("csv_path"), kw.get("png"), kw.get("out_format")
     if csv_path:
-        _write_csv(csv_path, labels, m, list(files))
+        _write_csv(csv_path, labels, m, files)
     if png:
         from ..drawing import render_matrix
 
-        render_matrix(m, labels, png, title=title or f"similarity of {len(secs)} SECs", groups=groups)
+        render_matrix(m, labels, png, title=kw.get("title") or f"similarity of {len(labels)} SECs",
+                      groups=labels if len(set(labels)) < len(labels) else None)
     if out_format == "json":
-        click.echo(json.dumps({"labels": labels, "files": list(files),
+        click.echo(json.dumps({"labels": labels, "files": files,
                                "matrix": [[round(v, 6) for v in row] for row in m.tolist()]}, indent=2))
+        return
+    if out_format is None:
         return
     if png or csv_path:
         for p in (csv_path, png):
             if p:
-                click.echo(f"{escape(p)}: {len(secs)} x {len(secs)} similarity matrix")
+                click.echo(f"{escape(p)}: {len(labels)} x {len(labels)} similarity matrix")
         return
     shown = [escape(x) for x in labels]
-    width = max(len(x) for x in shown)
+    width = max([len(x) for x in shown] + [0])
     click.echo(" " * width + " " + " ".join(f"{i:>5}" for i in range(len(labels))))
     for i, (lab, row) in enumerate(zip(shown, m.tolist())):
         click.echo(f"{lab:>{width}} " + " ".join(f"{v:5.2f}" for v in row) + f"  [{i}]")

@@ -10,8 +10,8 @@ import click
 from ..errors import Diagnostic, InvalidSEC, ReadError, SecError, UsageError
 from ..terminal import escape, json_text, use_colour
 from ._batch import batch_options
-from ._common import (EXIT_INVALID, EXIT_OK, EXIT_UNREADABLE, echo_diagnostics, force_option, handle_errors, plural,
-                      progress, read_sec, steps, warn)
+from ._common import (EXIT_INVALID, EXIT_OK, EXIT_UNREADABLE, RECORD_FORMATS, complete_formats, echo_diagnostics,
+                      epilog, force_option, format_option, handle_errors, plural, progress, read_sec, steps, warn)
 
 FORMAT_HELP = "json, text, graphml, maniac, mcap, turtle, nt, json-ld (default: from the file name)"
 
@@ -50,12 +50,14 @@ def validation_record(path: str, status: int, diags: list[Diagnostic]) -> dict[s
             "errors": [d.to_dict() for d in diags if d.is_error], "warnings": [d.to_dict() for d in diags if not d.is_error]}
 
 
-@click.command()
+@click.command(epilog=epilog("sec validate tests/data/fundamental/construct.json",
+                             "sec validate tests/data --format json > report.json",
+                             "sec validate 'runs/**/*.json' --workers 0 --results checks.jsonl"))
 @batch_options("validate")
 @click.argument("files", nargs=-1, required=False, type=click.Path(dir_okay=True))
-@click.option("--format", "out_format", type=click.Choice(["text", "json"]), default="text", show_default=True,
-              help="Report as text lines or as JSON on stdout.")
-@click.option("--from", "in_format", metavar="FORMAT", help=f"Input format: {FORMAT_HELP}.")
+@format_option(*RECORD_FORMATS)
+@click.option("--from", "in_format", metavar="FORMAT", shell_complete=complete_formats("reader"),
+              help=f"Input format: {FORMAT_HELP}.")
 @click.option("--rules", "rules", multiple=True, metavar="NAME",
               help="Rule sets to check after the structure (repeatable; default: all registered).")
 @click.option("--structure-only", is_flag=True, help="Check only the structure, no rule sets.")
@@ -64,7 +66,11 @@ def validation_record(path: str, status: int, diags: list[Diagnostic]) -> dict[s
 @handle_errors
 def validate(files: tuple[str, ...], out_format: str, in_format: str | None, rules: tuple[str, ...],
              structure_only: bool, strict: bool, quiet: bool) -> None:
-    """Check SEC files; exit 0 if all are valid, 1 if any is invalid, 2 if any cannot be read."""
+    """Check SEC files; exit 0 if all are valid, 1 if any is invalid, 2 if any cannot be read.
+
+    A folder stands for the SEC files under it (by their names; the others are
+    named in one warning line), a quoted glob for the files it matches.
+    """
     rule_names: tuple[str, ...] | None = () if structure_only else (rules or None)
     worst = EXIT_OK
     report: list[dict[str, Any]] = []
@@ -74,23 +80,34 @@ def validate(files: tuple[str, ...], out_format: str, in_format: str | None, rul
         if strict and status == EXIT_OK and diags:
             status = EXIT_INVALID
         worst = max(worst, status)
-        errors = [d for d in diags if d.is_error]
-        warnings = [d for d in diags if not d.is_error]
         if out_format == "json":
             report.append(validation_record(path, status, diags))
-            continue
-        echo_diagnostics(diags)
-        if status == EXIT_OK:
-            if not quiet:
-                extra = f" ({plural(len(warnings), 'warning')})" if warnings else ""
-                click.echo(f"{escape(path)}: valid{extra}")
-        elif status == EXIT_INVALID:
-            click.echo(f"{escape(path)}: invalid ({plural(len(errors), 'error')})")
         else:
-            click.echo(f"{escape(path)}: unreadable")
+            _print_validation(path, status, diags, quiet)
     if out_format == "json":
         click.echo(json_text(report, indent=2))
     sys.exit(worst)
+
+
+def _print_validation(path: str, status: int, diags: list[Diagnostic], quiet: bool) -> None:
+    """``sec validate``'s text for one input: its error lines on stderr, its verdict on stdout."""
+    echo_diagnostics(diags)
+    errors = [d for d in diags if d.is_error]
+    if status == EXIT_OK:
+        if not quiet:
+            extra = f" ({plural(len(diags) - len(errors), 'warning')})" if len(diags) > len(errors) else ""
+            click.echo(f"{escape(path)}: valid{extra}")
+    elif status == EXIT_INVALID:
+        click.echo(f"{escape(path)}: invalid ({plural(len(errors), 'error')})")
+    else:
+        click.echo(f"{escape(path)}: unreadable")
+
+
+def print_validation_record(record: dict[str, Any], quiet: bool) -> None:
+    """The text of one batch record of ``sec validate``: the lines the command prints for that input."""
+    diags = [Diagnostic.from_dict(d) for d in [*record.get("errors", []), *record.get("warnings", [])]]
+    status = EXIT_OK if record.get("valid") else (EXIT_INVALID if record.get("readable") else EXIT_UNREADABLE)
+    _print_validation(str(record["path"]), status, diags, quiet)
 
 
 _COLOURS = {"T": {"fg": "green", "bold": True}, "N": {"fg": "bright_black"}, "A": {"fg": "red", "dim": True}}
@@ -137,37 +154,77 @@ def _fmt_time(t: float) -> str:
     return f"{t:g}"
 
 
-@click.command()
+@click.command(epilog=epilog("sec show tests/data/fundamental/construct.json",
+                             "sec show tests/data/text/hide.sec --informative --no-color",
+                             "sec show tests/data/fundamental/hide.json --format json"))
 @click.argument("file", type=click.Path(dir_okay=True))
-@click.option("--from", "in_format", metavar="FORMAT", help=f"Input format: {FORMAT_HELP}.")
+@click.option("--from", "in_format", metavar="FORMAT", shell_complete=complete_formats("reader"),
+              help=f"Input format: {FORMAT_HELP}.")
+@format_option("text", "json", help="Print the table, or the SEC as its JSON document.")
 @click.option("--color/--no-color", "colour", default=None,
               help="Colour the relations (default: on a terminal, unless NO_COLOR is set).")
 @click.option("--informative", is_flag=True, help="Show the informative SEC (rows that change, SPEC section 5).")
 @click.option("--compressed", is_flag=True, help="Merge columns equal to their predecessor first.")
 @handle_errors
-def show(file: str, in_format: str | None, colour: bool | None, informative: bool, compressed: bool) -> None:
+def show(file: str, in_format: str | None, out_format: str, colour: bool | None, informative: bool,
+         compressed: bool) -> None:
     """Print a SEC as a table like the paper's figures."""
     sec = read_sec(file, in_format)
     if compressed:
         sec = sec.compressed()
     if informative:
         sec = sec.informative()
+    if out_format == "json":
+        from ..document import to_document
+
+        click.echo(json_text(to_document(sec), indent=2))
+        return
     coloured = use_colour(sys.stdout, colour)
     click.echo(render_table(sec, coloured), color=coloured)
 
 
-@click.command()
-@batch_options("convert", inputs=("paths",), outputs=True)
+def print_conversion(record: dict[str, Any]) -> None:
+    """The text of one conversion: ``SOURCE -> TARGET (FORMAT)`` on stderr (nothing when TARGET is stdout)."""
+    if record["output"] != "-":
+        click.echo(f"{escape(record['path'])} -> {escape(record['output'])} ({record['format']})", err=True)
+
+
+def report_outputs(records: list[dict[str, Any]], out_format: str, text: Any) -> None:
+    """How ``sec convert`` and ``sec extract`` report what they wrote without a batch: ``text(record)`` lines,
+    one JSON array, or JSON Lines; the records are those of their batch mode."""
+    if out_format == "text":
+        for r in records:
+            text(r)
+    elif out_format == "json":
+        click.echo(json_text(records, indent=2))
+    else:
+        for r in records:
+            click.echo(json_text(r, separators=(",", ":")))
+
+
+def refuse_stdout_report(target: str, out_format: str) -> None:
+    """A JSON report and a SEC written to standard output cannot share it."""
+    if target == "-" and out_format != "text":
+        raise click.UsageError(f"--format {out_format} prints a report on standard output, where '-' writes the SEC")
+
+
+@click.command(epilog=epilog("sec convert tests/data/fundamental/hide.json hide.ttl",
+                             "sec convert tests/data/maniac/small/HIDING_SECs/Hiding_02 - --to json",
+                             "sec convert tests/data/fundamental --output-dir ttl/ --to turtle"))
+@batch_options("convert", inputs=("paths",), outputs=True, target_last=True)
 @click.argument("paths", nargs=-1, metavar="SOURCE TARGET", type=click.Path(dir_okay=True))
-@click.option("--from", "in_format", metavar="FORMAT", help=f"Input format: {FORMAT_HELP}.")
-@click.option("--to", "out_format", metavar="FORMAT", help="Output format (default: from the file name).")
+@click.option("--from", "in_format", metavar="FORMAT", shell_complete=complete_formats("reader"),
+              help=f"Input format: {FORMAT_HELP}.")
+@click.option("--to", "to_format", metavar="FORMAT", shell_complete=complete_formats("writer"),
+              help="Output format (default: from the file name).")
+@format_option(*RECORD_FORMATS)
 @click.option("--split", is_flag=True, help="GraphML: one sheet file per key event in the TARGET folder.")
 @click.option("-O", "--option", "options", multiple=True, metavar="KEY=VALUE",
               help="A writer option (repeatable): MCAP compression=zstd|lz4|none, chunk_size=BYTES; "
                    "GraphML rotation_matrices=true|false.")
 @force_option
 @handle_errors
-def convert(paths: tuple[str, ...], in_format: str | None, out_format: str | None, split: bool,
+def convert(paths: tuple[str, ...], in_format: str | None, to_format: str | None, out_format: str, split: bool,
             options: tuple[str, ...]) -> None:
     """Convert a SEC between formats; the TARGET is replaced atomically or left untouched.
 
@@ -178,11 +235,12 @@ def convert(paths: tuple[str, ...], in_format: str | None, out_format: str | Non
     if len(paths) != 2:
         raise click.UsageError("give SOURCE and TARGET, or several inputs with --output-dir DIR")
     source, target = paths
+    refuse_stdout_report(target, out_format)
     from ..converters.options import check_options, parse_pairs
     from ..converters.registry import detect, get_format, write
     from ..textformat import text_losses
 
-    fmt = get_format(out_format) if out_format else (get_format("graphml") if split else detect(target, for_writing=True))
+    fmt = get_format(to_format) if to_format else (get_format("graphml") if split else detect(target, for_writing=True))
     try:  # checked before the reading
         opts = check_options(parse_pairs(options), fmt.writer_options, f"{fmt.name} writer")
     except SecError as exc:
@@ -201,5 +259,4 @@ def convert(paths: tuple[str, ...], in_format: str | None, out_format: str | Non
         except SecError as exc:
             raise exc.with_file(target) from None
         step()
-    if target != "-":
-        click.echo(f"{escape(source)} -> {escape(target)} ({fmt.name})", err=True)
+    report_outputs([{"path": source, "output": target, "format": fmt.name}], out_format, print_conversion)

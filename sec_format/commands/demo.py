@@ -19,7 +19,7 @@ from typing import Any
 import click
 
 from ..terminal import plural
-from ._common import echo_diagnostics, handle_errors
+from ._common import echo_diagnostics, epilog, handle_errors
 
 
 def _slug(name: str) -> str:
@@ -91,7 +91,7 @@ def _matrix(out: Path) -> tuple[Path, list[str]]:
     return path, lines
 
 
-@click.command()
+@click.command(epilog=epilog("sec demo", "sec demo /tmp/sec-demo --no-pictures"))
 @click.argument("directory", default="sec-demo", type=click.Path(file_okay=False))
 @click.option("--color/--no-color", "colour", default=None, help="Colour the tables (default: on a terminal).")
 @click.option("--no-pictures", is_flag=True, help="Skip the similarity matrix and the rendered SEC.")

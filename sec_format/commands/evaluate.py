@@ -9,7 +9,7 @@ from typing import Any
 
 import click
 
-from ._common import EXIT_UNREADABLE, fail, handle_errors
+from ._common import EXIT_UNREADABLE, complete_formats, deprecated_option, epilog, fail, format_option, handle_errors
 
 
 def _write_confusion(out: Path, name: str, rep: Any, title: str) -> list[str]:
@@ -68,7 +68,9 @@ def _text(report: Any) -> list[str]:
     return lines
 
 
-@click.command()
+@click.command(epilog=epilog("sec evaluate tests/data/maniac/small --folds 3 --repeats 1 -o small-eval",
+                             "sec evaluate list.csv --protocol loo --no-labels --format json -o small-loo > small-loo.json",
+                             "sec evaluate data/ --scheduler dask --address tcp://HOST:8786"))
 @click.argument("data", type=click.Path(exists=False))
 @click.option("--protocol", type=click.Choice(["kfold", "loo"]), default="kfold", show_default=True,
               help="Repeated stratified k-fold or leave-one-out.")
@@ -85,11 +87,12 @@ def _text(report: Any) -> list[str]:
 @click.option("--scheduler", type=click.Choice(["local", "dask"]), default="local", show_default=True,
               help="Run the folds on this machine (--workers processes) or on a Dask cluster.")
 @click.option("--address", metavar="URL", help="The Dask scheduler, e.g. tcp://HOST:8786.")
-@click.option("-o", "--out", "out_dir", type=click.Path(file_okay=False), default="sec-evaluate", show_default=True,
+@click.option("-o", "--output", "out_dir", type=click.Path(file_okay=False), default="sec-evaluate", show_default=True,
               help="Folder for the confusion matrices (PNG, CSV, JSON per method).")
-@click.option("--format", "out_format", type=click.Choice(["text", "json"]), default="text", show_default=True,
-              help="Print a table or the whole report as JSON.")
-@click.option("--from", "in_format", metavar="FORMAT", help="Input format of the items (default: from each name).")
+@deprecated_option("--out", "--output", "out_dir")
+@format_option("text", "json", help="Print a table or the whole report as JSON.")
+@click.option("--from", "in_format", metavar="FORMAT", shell_complete=complete_formats("reader"),
+              help="Input format of the items (default: from each name).")
 @handle_errors
 def evaluate(data: str, protocol: str, folds: int, repeats: int, seed: int, labels: bool, denoise: bool | None,
              paper: bool, workers: int, scheduler: str, address: str | None, out_dir: str, out_format: str,

@@ -9,7 +9,8 @@ from typing import Any
 
 import click
 
-from ._common import EXIT_INVALID, EXIT_UNREADABLE, echo_diagnostics, handle_errors, read_sec
+from ._common import (EXIT_INVALID, EXIT_UNREADABLE, deprecated_option, echo_diagnostics, epilog, fail, format_option,
+                      handle_errors, read_sec)
 
 
 def read_observation(path: str) -> Any:
@@ -47,9 +48,11 @@ def print_anchors(model: Any) -> None:
         click.echo(line)
 
 
-@click.command()
+@click.command(epilog=epilog("sec demonstrate push-together -n 10 --seed 0 -o demos",
+                             "sec demonstrate take-down --count 3 -o demos -q"))
 @click.argument("action", type=click.Choice(["push", "push-together", "put-on-top", "take-down", "put-over", "uncover"]))
-@click.option("-n", "count", type=click.IntRange(1, 1000), default=10, show_default=True, help="How many demonstrations.")
+@click.option("-n", "--count", "count", type=click.IntRange(1, 1000), default=10, show_default=True,
+              help="How many demonstrations.")
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of the first scene (then seed+1, ...).")
 @click.option("-o", "--output", required=True, type=click.Path(file_okay=False), help="Folder for the MCAP logs.")
 @click.option("-q", "--quiet", is_flag=True, help="Print nothing on success.")
@@ -75,16 +78,19 @@ def demonstrate(action: str, count: int, seed: int, output: str, quiet: bool) ->
                        f"{run.sim_time:.1f} s simulated in {run.wall_time:.2f} s")
 
 
-@click.command()
+@click.command(epilog=epilog("sec anchors model.json",
+                             "sec anchors model.json demos/*.mcap -o model-anchors.json",
+                             "sec anchors model.json --format json"))
 @click.argument("model_file", metavar="MODEL", type=click.Path(dir_okay=False))
 @click.argument("observations", nargs=-1, type=click.Path(dir_okay=False))
 @click.option("-o", "--output", type=click.Path(dir_okay=False),
               help="Write the model with its anchors here (with OBSERVATIONS; default: show only).")
 @click.option("--instantiation", help="Ontology instantiation whose requirements to report (default: the model's claim).")
-@click.option("--json", "as_json", is_flag=True, help="Print the anchors as JSON.")
+@format_option("text", "json", help="Print the anchors as text lines or as JSON.")
+@deprecated_option("--json", "--format", "out_format", "json")
 @handle_errors
 def anchors(model_file: str, observations: tuple[str, ...], output: str | None, instantiation: str | None,
-            as_json: bool) -> None:
+            out_format: str) -> None:
     """Show the spatial anchors of MODEL, or compute them from OBSERVATIONS (step 6B).
 
     The anchors are poses at the model's key events in its object-centred
@@ -101,10 +107,9 @@ def anchors(model_file: str, observations: tuple[str, ...], output: str | None, 
         if output:
             write(model, output)
     elif ANCHOR_KEY not in model.meta:
-        click.echo(f"sec: {model_file}: the model has no spatial anchors; give the observations it was learned from",
-                   err=True)
-        sys.exit(EXIT_INVALID)
-    if as_json:
+        fail("the model has no spatial anchors; give the observations it was learned from", EXIT_INVALID,
+             file=model_file, diag_code="no-anchors")
+    if out_format == "json":
         click.echo(json.dumps(model.meta[ANCHOR_KEY], indent=2))
     else:
         print_anchors(model)
@@ -120,7 +125,8 @@ def _bindings(values: tuple[str, ...]) -> dict[str, str]:
     return out
 
 
-@click.command()
+@click.command(epilog=epilog("sec plan model.json --scene tests/data/execution/scene-put-on-top.json -o plan.json",
+                             "sec plan model.json --scene scene.json -o plan.json --mcap plan.mcap --bind tool=spoon"))
 @click.argument("model_file", metavar="MODEL", type=click.Path(dir_okay=False))
 @click.option("--scene", "scene_file", required=True, type=click.Path(dir_okay=False), help="The scene (JSON, schemas/scene.schema.json).")
 @click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
@@ -163,15 +169,17 @@ def plan(model_file: str, scene_file: str, output: str, mcap_file: str | None, b
                        f"E ({', '.join(f'{v:+.3f}' for v in m.end)}) {m.duration:.2f} s{anchor}")
 
 
-@click.command()
+@click.command(epilog=epilog("sec simulate plan.json --log run.mcap -o executed.json",
+                             "sec simulate plan.json --format json > run.json"))
 @click.argument("plan_file", metavar="PLAN", type=click.Path(dir_okay=False))
 @click.option("--log", "log_file", type=click.Path(dir_okay=False), help="Write the run as an MCAP log (opens in Foxglove).")
 @click.option("-o", "--output", type=click.Path(dir_okay=False), help="Write the executed SEC here.")
 @click.option("--min-duration", type=click.FloatRange(min=0.0), default=0.1, show_default=True,
               help="Seconds a contact change must last to be a key event.")
-@click.option("--json", "as_json", is_flag=True, help="Print the result as JSON.")
+@format_option("text", "json", help="Print the result as text or as JSON.")
+@deprecated_option("--json", "--format", "out_format", "json")
 @handle_errors
-def simulate(plan_file: str, log_file: str | None, output: str | None, min_duration: float, as_json: bool) -> None:
+def simulate(plan_file: str, log_file: str | None, output: str | None, min_duration: float, out_format: str) -> None:
     """Run PLAN in the MuJoCo simulator and check the executed SEC against the plan's.
 
     Needs the `sim` extra (pip install 'sec-format[sim]'). Exit status 0 when the
@@ -185,7 +193,7 @@ def simulate(plan_file: str, log_file: str | None, output: str | None, min_durat
     ex = run(p, log=log_file, min_duration=min_duration)
     if output:
         write(ex.executed, output)
-    if as_json:
+    if out_format == "json":
         click.echo(json.dumps(ex.to_dict(), indent=2))
     else:
         r = ex.run

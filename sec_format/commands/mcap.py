@@ -12,7 +12,9 @@ import click
 from ..terminal import escape
 
 from ._batch import batch_options
-from ._common import force_option, handle_errors, note_input, plural, warn
+from ._common import (RECORD_FORMATS, complete_formats, epilog, force_option, format_option, handle_errors, note_input,
+                      plural, warn)
+from .core import refuse_stdout_report, report_outputs
 
 
 def _geometry(value: str | None) -> dict[str, Any] | None:
@@ -36,12 +38,19 @@ def _geometry(value: str | None) -> dict[str, Any] | None:
     return data
 
 
-@click.command()
+@click.command(epilog=epilog(
+    "sec extract run.mcap -o run.json",
+    "sec extract run.mcap -o run.json --topic /gripper/contacts --hand gripper --background table",
+    "sec extract tracked.mcap -o tracked.json --tolerance 0.003 --min-duration 0.2",
+    "sec extract crashed.mcap -o partial.json --recover --format json",
+    "sec extract 'runs/**/*.mcap' --output-dir secs/ --workers 2 --results runs.jsonl"))
 @batch_options("extract", inputs=("logs",), outputs=True)
 @click.argument("logs", nargs=-1, metavar="LOG", type=click.Path())
 @click.option("-o", "--output", metavar="OUT",
               help="Where to write the SEC (format from the name, e.g. OUT.json; '-' for JSON on stdout).")
-@click.option("--to", "out_format", metavar="FORMAT", help="Output format (default: from the output name).")
+@click.option("--to", "to_format", metavar="FORMAT", shell_complete=complete_formats("writer"),
+              help="Output format (default: from the output name).")
+@format_option(*RECORD_FORMATS)
 @click.option("--topic", default="/contacts", show_default=True, metavar="TOPIC", help="Topic of the sec.ContactFrame stream.")
 @click.option("--hand", multiple=True, metavar="ID", help="Entity that is a hand (repeatable; overrides sec.roles).")
 @click.option("--background", multiple=True, metavar="ID", help="Entity that is background (repeatable).")
@@ -58,22 +67,14 @@ def _geometry(value: str | None) -> dict[str, Any] | None:
 @click.option("-q", "--quiet", is_flag=True, help="No summary line and no warnings on stderr.")
 @force_option
 @handle_errors
-def extract(logs: tuple[str, ...], output: str | None, out_format: str | None, topic: str, hand: tuple[str, ...],
-            background: tuple[str, ...], min_duration: float, tolerance: float, geometry: str | None,
-            max_age: float | None, recover: bool, quiet: bool) -> None:
-    """Extract a SEC from the contact or pose streams of an MCAP LOG.
-
-    \b
-    Examples:
-      sec extract run.mcap -o run.json
-      sec extract run.mcap -o run.json --topic /gripper/contacts --hand gripper --background table
-      sec extract tracked.mcap -o tracked.json --tolerance 0.003 --min-duration 0.2
-      sec extract crashed.mcap -o partial.json --recover
-      sec extract 'runs/**/*.mcap' --output-dir secs/ --workers 2 --results runs.jsonl
-    """
+def extract(logs: tuple[str, ...], output: str | None, to_format: str | None, out_format: str, topic: str,
+            hand: tuple[str, ...], background: tuple[str, ...], min_duration: float, tolerance: float,
+            geometry: str | None, max_age: float | None, recover: bool, quiet: bool) -> None:
+    """Extract a SEC from the contact or pose streams of an MCAP LOG."""
     if len(logs) != 1 or output is None:
         raise click.UsageError("give one LOG with -o OUT, or several (globs, folders, --manifest) with --output-dir DIR")
     log = logs[0]
+    refuse_stdout_report(output, out_format)
     from ..converters.mcap_extract import extract as run
 
     note_input(log)
@@ -116,9 +117,24 @@ def extract(logs: tuple[str, ...], output: str | None, out_format: str | None, t
         warn(f"recovered the complete part: {lost['summary']}", file=log, code="recovered")
     from ..converters.registry import write
 
-    write(sec, output, out_format)
-    if not quiet:
-        frames = sec.meta.get("source", {}).get("frames")
-        click.echo(escape(f"{log}: {plural(frames or 0, 'frame')} -> {plural(sec.n_events, 'key event')}, "
-                          f"{plural(len(sec.nodes), 'node')}, {plural(len(sec.rows), 'row')}"
-                          + ("" if output == "-" else f"; wrote {Path(output)}")), err=True)
+    write(sec, output, to_format)
+    report_outputs([extraction_record(log, output, sec)], out_format, (lambda r: None) if quiet else print_extraction)
+
+
+def extraction_record(path: str, output: str, sec: Any) -> dict[str, Any]:
+    """What one extraction reports (``--format json``, the batch records): the log, the output, the sizes."""
+    source = sec.meta.get("source", {})
+    record = {"path": path, "output": output, "frames": source.get("frames"), "key_events": sec.n_events,
+              "nodes": len(sec.nodes), "rows": len(sec.rows)}
+    if source.get("lost"):
+        record["lost"] = source["lost"].get("summary")
+    return record
+
+
+def print_extraction(record: dict[str, Any]) -> None:
+    """The summary line of one extraction on stderr (from its record, as the batch mode has it)."""
+    out = record.get("output")
+    click.echo(escape(f"{record['path']}: {plural(record.get('frames') or 0, 'frame')} -> "
+                      f"{plural(record['key_events'], 'key event')}, {plural(record['nodes'], 'node')}, "
+                      f"{plural(record['rows'], 'row')}" + ("" if out in (None, "-") else f"; wrote {Path(out)}")),
+               err=True)

@@ -17,19 +17,20 @@ from typing import Any, cast
 import click
 
 from ..terminal import escape, json_text
-from ._common import EXIT_INVALID, EXIT_OK, EXIT_UNREADABLE, EXIT_USAGE, error_line, fail, handle_errors, note_input, read_sec
+from ._common import (EXIT_INVALID, EXIT_OK, EXIT_UNREADABLE, EXIT_USAGE, deprecated_option, epilog, error_line, fail,
+                      format_option, handle_errors, note_input, read_sec)
 
 _RDF_EXTENSIONS = {".ttl": "turtle", ".nt": "nt", ".jsonld": "json-ld", ".json-ld": "json-ld", ".rdf": "xml",
                    ".owl": "xml", ".n3": "n3", ".trig": "trig", ".nq": "nquads"}
 
 
-@click.group()
+@click.group(epilog=epilog("sec ontology info", "sec ontology check --only report", "sec ontology export --format nt -o sec.nt"))
 def ontology() -> None:
     """The manipulation ontology: summary, reasoner check, export."""
 
 
-@ontology.command()
-@click.option("--format", "out_format", type=click.Choice(["text", "json"]), default="text", show_default=True)
+@ontology.command(epilog=epilog("sec ontology info", "sec ontology info --format json"))
+@format_option("text", "json")
 @handle_errors
 def info(out_format: str) -> None:
     """Print the ontology's IRI, version, files and what it contains."""
@@ -71,12 +72,12 @@ def info(out_format: str) -> None:
     click.echo(f"  queries      {', '.join(data['named_queries'])}")
 
 
-@ontology.command()
+@ontology.command(epilog=epilog("sec ontology check", "sec ontology check --only report --only queries --format json"))
 @click.option("--alignment/--no-alignment", default=True, show_default=True,
               help="Include the SOMA alignment module.")
 @click.option("--only", "only", multiple=True, type=click.Choice(["reasoner", "profile", "report", "queries"]),
               help="Run only these checks (repeatable); default all.")
-@click.option("--format", "out_format", type=click.Choice(["text", "json"]), default="text", show_default=True)
+@format_option("text", "json")
 @handle_errors
 def check(alignment: bool, only: tuple[str, ...], out_format: str) -> None:
     """Check the ontology as a release: HermiT, OWL 2 DL profile, term report, query engines.
@@ -161,7 +162,7 @@ def _export_text(fmt: str, alignment: bool) -> str:
     return out if isinstance(out, str) else out.decode("utf-8")
 
 
-@ontology.command()
+@ontology.command(epilog=epilog("sec ontology export -o sec.ttl", "sec ontology export --format jsonld --alignment > sec.jsonld"))
 @click.option("--format", "fmt", type=click.Choice(["turtle", "xml", "nt", "jsonld"]), default="turtle",
               show_default=True, help="Serialisation.")
 @click.option("-o", "--output", type=click.Path(dir_okay=False, writable=True), help="Write here instead of stdout.")
@@ -223,13 +224,33 @@ def _render(rows: list[dict[str, Any]], fmt: str) -> str:
     return "\n".join(lines) + "\n"
 
 
-@click.command()
+def _complete_query_names(ctx: click.Context, param: click.Parameter, incomplete: str) -> list[Any]:
+    """Shell completion of ``--name``: the named queries shipped with the ontology, with their first comment."""
+    from click.shell_completion import CompletionItem
+
+    from .. import ontology as O
+
+    return [CompletionItem(n, help=_first_comment(body)) for n, body in sorted(O.named_queries().items())
+            if n.startswith(incomplete)]
+
+
+def _first_comment(sparql: str) -> str:
+    """What a named query says it does: its first ``#`` line."""
+    return next((ln[1:].strip() for ln in sparql.splitlines() if ln.startswith("#")), "")
+
+
+@click.command(epilog=epilog("sec query --list", "sec query --name time-inverses",
+                             "sec query 'SELECT ?c WHERE { ?c rdfs:subClassOf sec:Manipulation }' --format csv",
+                             "sec query --store corpus.oxi --name corpus-goal-categories"))
 @click.argument("sparql", required=False)
-@click.option("-n", "--name", help="Run a named query shipped with the ontology (see --list).")
+@click.option("--name", help="Run a named query shipped with the ontology (see --list).",
+              shell_complete=_complete_query_names)
+@deprecated_option("-n", "--name", "name")
 @click.option("--list", "list_queries", is_flag=True, help="List the named queries and exit.")
 @click.option("-d", "--data", "data", multiple=True, type=click.Path(exists=True, dir_okay=False),
               help="Add a SEC document (any readable format) or an RDF file as instance data; repeatable.")
-@click.option("--format", "fmt", type=click.Choice(["table", "json", "csv"]), default="table", show_default=True)
+@format_option("text", "json", "csv", dest="fmt", deprecated={"table": "text"},
+               help="Print a text table, JSON (a list of rows) or CSV.")
 @click.option("--iris", is_flag=True, help="Print IRIs instead of labels.")
 @click.option("--alignment", is_flag=True, help="Include the SOMA alignment module.")
 @click.option("--store", "store_path", metavar="STORE", help="Query a corpus store (sec store add) with the ontology.")
@@ -246,8 +267,7 @@ def query(sparql: str | None, name: str | None, list_queries: bool, data: tuple[
 
     if list_queries:
         for qname, body in O.named_queries().items():
-            first = next((ln[1:].strip() for ln in body.splitlines() if ln.startswith("#")), "")
-            click.echo(f"{qname:<26} {first}")
+            click.echo(f"{qname:<26} {_first_comment(body)}")
         return
     if (sparql is None) == (name is None):
         fail("give either a SPARQL query (text or .rq file) or --name NAME (see --list)", EXIT_USAGE)

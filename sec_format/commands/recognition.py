@@ -10,8 +10,8 @@ import click
 
 from ..errors import Diagnostic, InvalidSEC, Location, ReadError, SecError, Severity, UsageError
 from ..terminal import escape, json_text
-from ._common import (EXIT_INVALID, EXIT_OK, EXIT_UNREADABLE, echo_diagnostics, force_option, handle_errors, progress,
-                      read_sec, steps)
+from ._common import (EXIT_INVALID, EXIT_OK, EXIT_UNREADABLE, RECORD_FORMATS, complete_formats, echo_diagnostics,
+                      epilog, force_option, format_option, handle_errors, progress, read_sec, steps)
 from ._batch import batch_options
 from .core import FORMAT_HELP
 
@@ -61,31 +61,43 @@ def _record(path: str, result: Any, with_match: bool) -> dict[str, Any]:
     return out
 
 
-def _line(path: str, result: Any, explain: bool) -> list[str]:
-    goal = result.goal_category or "no manipulation recognised"
-    kind = f" ({result.type})" if result.type else ""
-    insts = f"  [{', '.join(result.instantiations)}]" if result.instantiations else ""
-    proto = result.methods.get("prototype")
-    proto_s = f"  prototypes: {proto.goal_category} {proto.score:.0%}" if proto is not None else ""
-    match = f"  model: {result.match.label} {result.match.score:.0%}" if result.match is not None else ""
-    lines = [f"{path}: {goal}{kind} {result.score:.0%}{insts}{proto_s}{match}"]
-    if len(result.segments) > 1:
-        for i, s in enumerate(result.segments):
-            lines.append(f"  #{i} key events {s.span[0]}-{s.span[1] - 1}: {s.goal_category or '?'} {s.score:.0%}"
-                         + (f" [{', '.join(s.instantiations)}]" if s.instantiations else ""))
+def _lines(record: dict[str, Any], explain: bool) -> list[str]:
+    """The text of one classification from its record (the ``--format json`` fields), so that the command
+    and its batch mode print the same lines."""
+    goal = record.get("goal_category") or "no manipulation recognised"
+    kind = f" ({record['type']})" if record.get("type") else ""
+    insts = f"  [{', '.join(record['instantiations'])}]" if record.get("instantiations") else ""
+    proto = record.get("methods", {}).get("prototype")
+    proto_s = f"  prototypes: {proto['goal_category']} {proto['score']:.0%}" if proto is not None else ""
+    m = record.get("match")
+    match = f"  model: {m['label']} {m['score']:.0%}" if m else ""
+    lines = [f"{record['path']}: {goal}{kind} {record['score']:.0%}{insts}{proto_s}{match}"]
+    segments = record.get("segments", [])
+    if len(segments) > 1:
+        for i, s in enumerate(segments):
+            lines.append(f"  #{i} key events {s['span'][0]}-{s['span'][1] - 1}: {s.get('goal_category') or '?'} "
+                         f"{s['score']:.0%}" + (f" [{', '.join(s['instantiations'])}]" if s.get("instantiations") else ""))
     if explain:
-        lines.extend(f"    {e}" for e in result.explanation)
+        lines.extend(f"    {e}" for e in record.get("explanation", []))
     return lines
 
 
-@click.command()
+def print_classification(record: dict[str, Any], explain: bool) -> None:
+    """``sec classify``'s text lines for one input."""
+    for line in _lines(record, explain):
+        click.echo(escape(line))
+
+
+@click.command(epilog=epilog("sec classify tests/data/fundamental/construct.json --explain",
+                             "sec classify tests/data/recognition --format json > classes.json",
+                             "sec classify secs/ --models models/ --scheduler local --workers 0 --results classes.jsonl"))
 @batch_options("classify")
 @click.argument("files", nargs=-1, required=False, type=click.Path(dir_okay=True))
 @click.option("--models", "models", multiple=True, metavar="FILE|DIR",
               help="Learned model SECs (sec learn) to match against (repeatable; a folder adds its *.json).")
-@click.option("--format", "out_format", type=click.Choice(["text", "json"]), default="text", show_default=True,
-              help="One line per file, or a JSON list.")
-@click.option("--from", "in_format", metavar="FORMAT", help=f"Input format: {FORMAT_HELP}.")
+@format_option(*RECORD_FORMATS)
+@click.option("--from", "in_format", metavar="FORMAT", shell_complete=complete_formats("reader"),
+              help=f"Input format: {FORMAT_HELP}.")
 @click.option("--workers", type=click.IntRange(min=0), default=1, show_default=True,
               help="Processes for long batches (0: one per CPU).")
 @click.option("--explain", is_flag=True, help="Print the reasons of each decision (text format).")
@@ -153,22 +165,24 @@ def classify(files: tuple[str, ...], models: tuple[str, ...], out_format: str, i
     else:
         results = classify_many([s for _, s in secs], model_secs, workers=workers, prototypes=not no_prototypes,
                                 denoise=denoise, match_mode=match_mode, weights=weights)
+    done = [_record(p, r, model_secs is not None) for (p, _), r in zip(secs, results)]
     if out_format == "json":
-        done = iter([_record(p, r, model_secs is not None) for (p, _), r in zip(secs, results)])
-        records = [next(done) if err is None else {"path": p, "error": err.to_dict()} for p, err in order]
+        found = iter(done)
+        records = [next(found) if err is None else {"path": p, "error": err.to_dict()} for p, err in order]
         click.echo(json_text(records, indent=2))
     else:
-        for (path, _), r in zip(secs, results):
-            for line in _line(path, r, explain):
-                click.echo(escape(line))
+        for record in done:
+            print_classification(record, explain)
     sys.exit(worst)
 
 
-@click.command()
+@click.command(epilog=epilog("sec render tests/data/fundamental/construct.json -o construct.png",
+                             "sec render tests/data/fundamental/hide.json -o hide.svg --informative"))
 @click.argument("file", type=click.Path(dir_okay=True))
 @click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
               help="The picture to write: .png, .svg or .pdf.")
-@click.option("--from", "in_format", metavar="FORMAT", help=f"Input format: {FORMAT_HELP}.")
+@click.option("--from", "in_format", metavar="FORMAT", shell_complete=complete_formats("reader"),
+              help=f"Input format: {FORMAT_HELP}.")
 @click.option("--title", help="Title above the table (default: the SEC's id and label).")
 @click.option("--informative", is_flag=True, help="Draw only the rows that change (SPEC section 5).")
 @click.option("--dpi", type=click.IntRange(min=20, max=600), default=120, show_default=True, help="PNG resolution.")

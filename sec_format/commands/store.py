@@ -12,23 +12,26 @@ from typing import Any
 
 import click
 
-from ._common import EXIT_OK, EXIT_UNREADABLE, fail, handle_errors
+from ._common import EXIT_OK, EXIT_UNREADABLE, complete_formats, epilog, fail, format_option, handle_errors
 from .core import FORMAT_HELP
 
 
-@click.group()
+@click.group(epilog=epilog("sec store add corpus.oxi tests/data/fundamental", "sec store info corpus.oxi"))
 def store() -> None:
     """Corpora of SECs in a SPARQL store: one named graph per document, the ontology beside them."""
 
 
-@store.command("add")
+@store.command("add", epilog=epilog("sec store add corpus.oxi 'runs/**/*.json'",
+                                    "sec store add corpus.oxi --manifest recordings.csv --workers 0 --optimize",
+                                    "sec store add --endpoint http://127.0.0.1:3030/ds runs/"))
 @click.argument("paths", nargs=-1, metavar="[STORE] FILES...")
 @click.option("--endpoint", metavar="URL",
               help="Load into a server through the SPARQL 1.1 Graph Store protocol (e.g. http://HOST:3030/ds) "
                    "instead of a STORE folder.")
 @click.option("--manifest", metavar="FILE", help="Inputs from a CSV (path,label) or JSON Lines file; labels "
                                                 "that name a manipulation become the claimed manipulation.")
-@click.option("--from", "in_format", metavar="FORMAT", help=f"Input format: {FORMAT_HELP}.")
+@click.option("--from", "in_format", metavar="FORMAT", shell_complete=complete_formats("reader"),
+              help=f"Input format: {FORMAT_HELP}.")
 @click.option("--workers", type=click.IntRange(min=0), default=1, show_default=True,
               help="Processes converting documents (0: one per CPU).")
 @click.option("--scheduler", type=click.Choice(["local", "dask"]), default="local", show_default=True,
@@ -42,14 +45,7 @@ def store() -> None:
 @handle_errors
 def add(paths: tuple[str, ...], endpoint: str | None, manifest: str | None, in_format: str | None, workers: int,
         scheduler: str, address: str | None, load_threads: int, optimize: bool, quiet: bool) -> None:
-    """Bulk-load SEC documents (files, globs, folders) and the ontology into STORE (created if new).
-
-    \b
-    Examples:
-      sec store add corpus.oxi 'runs/**/*.json'
-      sec store add corpus.oxi --manifest recordings.csv --workers 0 --optimize
-      sec store add --endpoint http://127.0.0.1:3030/ds runs/
-    """
+    """Bulk-load SEC documents (files, globs, folders) and the ontology into STORE (created if new)."""
     from ..batch import BatchError, collect
     from ._batch import sec_suffixes
     from .. import store as S
@@ -78,10 +74,10 @@ def add(paths: tuple[str, ...], endpoint: str | None, manifest: str | None, in_f
     sys.exit(EXIT_UNREADABLE if report.failed else EXIT_OK)
 
 
-@store.command("info")
+@store.command("info", epilog=epilog("sec store info corpus.oxi", "sec store info --endpoint http://127.0.0.1:3030/ds --format json"))
 @click.argument("path", required=False, metavar="STORE")
 @click.option("--endpoint", metavar="URL", help="Ask a SPARQL 1.1 endpoint instead of a STORE folder.")
-@click.option("--format", "out_format", type=click.Choice(["text", "json"]), default="text", show_default=True)
+@format_option("text", "json")
 @handle_errors
 def info(path: str | None, endpoint: str | None, out_format: str) -> None:
     """What a store holds: documents, triples, the ontology's version, size on disk."""
