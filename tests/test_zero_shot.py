@@ -95,7 +95,8 @@ def test_classify_no_labels_option(tmp_path: Path) -> None:
     assert "a tool working on a held object" in b["methods"]["exact"]["detail"]
     manifest = tmp_path / "m.csv"
     manifest.write_text(f"path,label\n{rec},chopping\n")
-    batch = runner.invoke(cli, ["classify", "--no-prototypes", "--no-labels", "--manifest", str(manifest)])
+    batch = runner.invoke(cli, ["classify", "--no-prototypes", "--no-labels", "--manifest", str(manifest),
+                               "--format", "jsonl"])
     assert batch.exit_code == 0, batch.output
     rows = [json.loads(line) for line in batch.stdout.splitlines() if line.strip()]
     assert rows[0]["methods"]["exact"]["detail"] == b["methods"]["exact"]["detail"]
