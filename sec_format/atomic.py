@@ -43,7 +43,8 @@ try:  # POSIX; elsewhere temporary files are not locked and not cleaned up
 except ImportError:  # pragma: no cover
     fcntl = None  # type: ignore[assignment]
 
-__all__ = ["STDIO", "atomic_file", "atomic_write", "atomic_folder", "output_guard", "clean_stale", "current_umask"]
+__all__ = ["STDIO", "atomic_file", "atomic_write", "atomic_folder", "output_folder", "output_guard", "clean_stale",
+           "current_umask"]
 
 #: The name that means standard output (when written) and standard input (when read).
 STDIO = "-"
@@ -191,6 +192,23 @@ def atomic_folder(path: str | os.PathLike[str]) -> Iterator[Path]:
         os.close(lock)
 
 
+def output_folder(path: str | os.PathLike[str]) -> Path:
+    """The folder ``path`` that outputs are written into, made (with its parents) if missing.
+
+    A folder that cannot be made (a file in the way, no permission, no space)
+    is a :class:`~sec_format.errors.WriteError` naming it, like any output that
+    cannot be written (the CLI's exit 73), not an unreadable input.
+    """
+    folder = Path(path)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        if not os.access(folder, os.W_OK | os.X_OK):
+            raise PermissionError(errno.EACCES, os.strerror(errno.EACCES), os.fspath(folder))
+    except OSError as exc:
+        raise _write_error(os.fspath(path), exc) from exc
+    return folder
+
+
 def _begin(name: str, target: Path, folder: bool) -> tuple[int, str, int]:
     """Clean up after dead writers of ``target``, then a locked temporary file or folder beside it."""
     clean_stale(target.parent, target.name)
@@ -244,7 +262,8 @@ def _swap_in(built: Path, target: Path, tries: int = 100) -> None:
             return
         if swapped is None and target.exists():
             # no atomic exchange: move the old folder aside under a cleanable temporary name
-            aside = Path(tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent))
+            aside = Path(tempfile.mkdtemp(prefix=f".{_temp_stem(target.parent, target.name)}.", suffix=".tmp",
+                                          dir=target.parent))
             try:
                 os.rename(target, aside / "previous")
             except FileNotFoundError:
@@ -261,17 +280,47 @@ def _swap_in(built: Path, target: Path, tries: int = 100) -> None:
 
 
 # ------------------------------------------------------------ temporary files and their clean-up
+#: what a temporary name adds to its stem: the dot before it, ``.`` + 8 random characters and ``.tmp``
+_TEMP_EXTRA = len(".") + len(".xxxxxxxx.tmp")
+
+
+def _name_max(directory: str | os.PathLike[str]) -> int:
+    """The longest file name (in bytes) ``directory`` takes (``NAME_MAX``, 255 where it cannot be asked)."""
+    try:
+        return os.pathconf(directory, "PC_NAME_MAX")
+    except (OSError, ValueError, AttributeError):
+        return 255
+
+
+def _temp_stem(directory: str | os.PathLike[str], name: str) -> str:
+    """The stem of the temporary names for ``name``: ``name`` itself, or cut to fit ``NAME_MAX``.
+
+    A temporary name is ``.STEM.XXXXXXXX.tmp``; for a long (legal) output name
+    that would be too long, so the stem is the name's first bytes and a hash of
+    the whole name (``.aaaa…~1f2e3d4c.XXXXXXXX.tmp``), the same for every write to it.
+    """
+    raw = os.fsencode(name)
+    room = _name_max(directory) - _TEMP_EXTRA
+    if len(raw) <= room:
+        return name
+    import hashlib
+
+    tag = "~" + hashlib.sha256(raw).hexdigest()[:8]
+    return os.fsdecode(raw[:max(room - len(tag), 1)]) + tag
+
+
 def _locked_temp(directory: Path, name: str, folder: bool) -> tuple[int, str, int]:
     """A new temporary file (or folder) for ``name``, locked for as long as the returned lock fd is open."""
+    prefix = f".{_temp_stem(directory, name)}."
     while True:
         if folder:  # the folder's own descriptor is the lock; no file descriptor to write to (-1)
-            tmp = tempfile.mkdtemp(prefix=f".{name}.", suffix=".tmp", dir=directory)
+            tmp = tempfile.mkdtemp(prefix=prefix, suffix=".tmp", dir=directory)
             try:
                 fd = os.open(tmp, os.O_RDONLY)
             except FileNotFoundError:  # a cleaner took it before we could lock it: make another
                 continue
         else:
-            fd, tmp = tempfile.mkstemp(prefix=f".{name}.", suffix=".tmp", dir=directory)
+            fd, tmp = tempfile.mkstemp(prefix=prefix, suffix=".tmp", dir=directory)
         if fcntl is None:  # pragma: no cover
             return (-1, tmp, fd) if folder else (fd, tmp, os.dup(fd))
         fcntl.flock(fd, fcntl.LOCK_EX)
@@ -296,7 +345,7 @@ def clean_stale(directory: str | os.PathLike[str], name: str) -> list[str]:
     """
     if fcntl is None:  # pragma: no cover
         return []
-    pattern = _stale_pattern(name)
+    pattern = _stale_pattern(_temp_stem(directory, name))
     removed: list[str] = []
     try:
         entries = os.listdir(directory)

@@ -36,6 +36,8 @@ from collections import deque
 from dataclasses import dataclass
 from typing import Any, Callable, Iterable, Iterator, Mapping, NamedTuple, Sequence
 
+from .terminal import json_text
+
 __all__ = ["Item", "Outcome", "BatchError", "map", "collect", "read_manifest", "is_url", "local_input",
            "output_paths", "Results", "describe_error", "connect", "check_scheduler", "DEFAULT_TIMEOUT"]
 
@@ -212,9 +214,9 @@ def _collect(future: Any, chunk: list[tuple[int, Any]], result: Callable[[Any], 
 
 def _map_pool(func: Callable[..., Any], items: Iterable[Any], workers: int, size: int, taper: int,
               shared: Mapping[str, Any] | None, window: int) -> Iterator[Outcome]:
-    from concurrent.futures import ProcessPoolExecutor
+    from .pools import process_pool
 
-    with ProcessPoolExecutor(workers, initializer=_pool_init, initargs=(shared,)) as pool:
+    with process_pool(workers, initializer=_pool_init, initargs=(shared,)) as pool:
         yield from _in_order(lambda c: pool.submit(_run_pool_chunk, func, c), lambda f: f.result(),
                              _chunks(items, size, taper), window)
 
@@ -479,7 +481,7 @@ class Results:
         return self
 
     def write(self, record: Mapping[str, Any]) -> None:
-        line = json.dumps(record, ensure_ascii=False, separators=(",", ":"), allow_nan=False, default=str)
+        line = json_text(record, separators=(",", ":"), allow_nan=False, default=str)
         if self._as_is:
             k = self.order.get(str(record.get("path")), -1)  # type: ignore[union-attr]
             self._as_is = k > self._last
@@ -519,8 +521,7 @@ class Results:
                 _write_parquet(records, fh)
             else:
                 for r in records:
-                    fh.write((json.dumps(r, ensure_ascii=False, separators=(",", ":"), default=str) + "\n")
-                             .encode("utf-8"))
+                    fh.write((json_text(r, separators=(",", ":"), default=str) + "\n").encode("utf-8"))
         os.unlink(self.journal)
 
 
@@ -538,7 +539,7 @@ def _read_records(path: str) -> list[dict[str, Any]]:
 
         table = pq.read_table(path)
         nested = set(json.loads((table.schema.metadata or {}).get(_JSON_COLUMNS, b"[]")))
-        return [{k: json.loads(v) if k in nested else v for k, v in r.items() if v is not None}
+        return [{k: json.loads(v) if k in nested else _unescaped(v) for k, v in r.items() if v is not None}
                 for r in table.to_pylist()]
     out = []
     with open(path, encoding="utf-8", errors="replace") as fh:
@@ -569,6 +570,18 @@ def _latest(journal: list[dict[str, Any]], previous: Mapping[str, dict[str, Any]
 
 #: Parquet schema metadata key: the columns that hold JSON text (nested fields)
 _JSON_COLUMNS = b"sec.json_columns"
+_SURROGATE = re.compile("[\ud800-\udfff]")
+_SURROGATE_ESCAPE = re.compile(r"\\u(d[89a-f][0-9a-f]{2})")
+
+
+def _escaped(value: Any) -> Any:
+    """A string Parquet (UTF-8 only) can hold: the lone surrogates of a non-UTF-8 file name as ``\\udcNN``."""
+    return _SURROGATE.sub(lambda m: f"\\u{ord(m.group()):04x}", value) if isinstance(value, str) else value
+
+
+def _unescaped(value: Any) -> Any:
+    """:func:`_escaped` undone: the path read back is the one the run was given (``--resume`` matches it)."""
+    return _SURROGATE_ESCAPE.sub(lambda m: chr(int(m.group(1), 16)), value) if isinstance(value, str) else value
 
 
 def _write_parquet(records: list[dict[str, Any]], fh: Any) -> None:
@@ -585,9 +598,9 @@ def _write_parquet(records: list[dict[str, Any]], fh: Any) -> None:
     columns = {}
     nested = []
     for name in names:
-        values = [r.get(name) for r in records]
+        values = [_escaped(r.get(name)) for r in records]
         if any(isinstance(v, (dict, list)) for v in values):
-            columns[name] = pa.array([None if v is None else json.dumps(v, ensure_ascii=False)
+            columns[name] = pa.array([None if v is None else json_text(v)
                                       for v in values], pa.string())
             nested.append(name)
             continue

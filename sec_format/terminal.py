@@ -6,6 +6,11 @@ starts a CSI sequence on many terminals, ``CR`` and ``BS`` overwrite what was
 printed before. :func:`escape` turns every such character into a visible
 ``\\xNN``/``\\uNNNN`` escape (as Python's ``repr`` would), so the line shows
 what the file holds and the terminal runs nothing.
+
+File names follow one rule: a name is ``os.fsdecode``-d (bytes that are not
+UTF-8 become lone surrogates, ``0xE9`` is ``U+DCE9``) and each lone surrogate
+is shown as ``\\udcNN``, in messages, tables, CSV and JSON alike (in JSON it is
+the ``\\udcNN`` escape, which a reader decodes back to the same name).
 """
 
 from __future__ import annotations
@@ -18,10 +23,11 @@ from typing import IO, Any
 __all__ = ["escape", "escape_lines", "json_text", "use_colour", "plural"]
 
 # C0 (but tab and newline, handled by the callers), DEL, C1 (U+0080-U+009F, U+009B is CSI),
-# the bidirectional overrides and isolates ("Trojan source") and the line/paragraph separators
-_CONTROL = re.compile("[\x00-\x08\x0b-\x1f\x7f-\x9f\u2028\u2029\u202a-\u202e\u2066-\u2069\ufeff]")
-_CONTROL_TAB = re.compile("[\x00-\x1f\x7f-\x9f\u2028\u2029\u202a-\u202e\u2066-\u2069\ufeff]")
-_JSON_UNSAFE = re.compile("[\x7f-\x9f\u2028\u2029\u202a-\u202e\u2066-\u2069]")
+# the bidirectional overrides and isolates ("Trojan source"), the line/paragraph separators and
+# the lone surrogates of file names that are not UTF-8 (no encoder can write them)
+_CONTROL = re.compile("[\x00-\x08\x0b-\x1f\x7f-\x9f\u2028\u2029\u202a-\u202e\u2066-\u2069\ufeff\ud800-\udfff]")
+_CONTROL_TAB = re.compile("[\x00-\x1f\x7f-\x9f\u2028\u2029\u202a-\u202e\u2066-\u2069\ufeff\ud800-\udfff]")
+_JSON_UNSAFE = re.compile("[\x7f-\x9f\u2028\u2029\u202a-\u202e\u2066-\u2069\ud800-\udfff]")
 
 
 def _sub(m: re.Match[str]) -> str:
@@ -30,7 +36,12 @@ def _sub(m: re.Match[str]) -> str:
 
 
 def escape(text: object) -> str:
-    """``text`` on one line with every control character (newline and tab included) escaped."""
+    """``text`` on one line with every control character (newline and tab included) escaped.
+
+    A path (``str``, ``bytes`` or ``os.PathLike``) is ``os.fsdecode``-d first: the one rule for file names.
+    """
+    if isinstance(text, (bytes, os.PathLike)):
+        text = os.fsdecode(text)
     return _CONTROL_TAB.sub(_sub, str(text))
 
 
@@ -44,6 +55,8 @@ def json_text(data: Any, **kwargs: Any) -> str:
 
     JSON already escapes C0 controls inside strings; the rest are legal raw, so
     they are written as escapes, which every JSON reader decodes to the same value.
+    The lone surrogates of a non-UTF-8 file name become ``\\udcNN`` as in :func:`escape`
+    (raw, they could not be encoded at all).
     """
     kwargs.setdefault("ensure_ascii", False)
     return _JSON_UNSAFE.sub(lambda m: f"\\u{ord(m.group()):04x}", json.dumps(data, **kwargs))

@@ -214,9 +214,10 @@ def _write_csv(path: str, labels: list[str], matrix: Any, files: list[str]) -> N
 
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
-    w.writerow(["file", "label"] + files)
-    for f, lab, row in zip(files, labels, matrix.tolist()):
-        w.writerow([f, lab] + [f"{v:.6f}" for v in row])
+    names = [escape(f) for f in files]  # a file name that is not UTF-8 as \udcNN, as everywhere
+    w.writerow(["file", "label"] + names)
+    for f, lab, row in zip(names, labels, matrix.tolist()):
+        w.writerow([f, escape(lab)] + [f"{v:.6f}" for v in row])
     atomic_write(path, buf.getvalue())
 
 

@@ -18,6 +18,7 @@ from typing import Any
 
 import click
 
+from ..atomic import output_folder
 from ..terminal import plural
 from ._common import echo_diagnostics, handle_errors
 
@@ -102,8 +103,7 @@ def demo(directory: str, colour: bool | None, no_pictures: bool) -> None:
     from ..document import dump, load
     from ..validation import iter_errors
 
-    out = Path(directory)
-    out.mkdir(parents=True, exist_ok=True)
+    out = output_folder(directory)
     use_colour = sys.stdout.isatty() if colour is None else colour
     protos = _prototype_secs()
     if protos is None:

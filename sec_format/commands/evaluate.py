@@ -19,10 +19,11 @@ def _write_confusion(out: Path, name: str, rep: Any, title: str) -> list[str]:
 
     import numpy as np
 
+    from ..atomic import output_folder
     from ..document import atomic_write
     from ..drawing import render_matrix
 
-    out.mkdir(parents=True, exist_ok=True)
+    output_folder(out)
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(["truth \\ predicted"] + rep.classes)
@@ -107,6 +108,7 @@ def evaluate(data: str, protocol: str, folds: int, repeats: int, seed: int, labe
 
     from ..batch import BatchError, check_scheduler, connect
 
+    from ..atomic import output_folder
     from ..converters.dataset import dataset_entries, read_dataset
     from ..evaluation import evaluate as run
 
@@ -127,6 +129,7 @@ def evaluate(data: str, protocol: str, folds: int, repeats: int, seed: int, labe
         except BatchError as exc:
             fail(str(exc), EXIT_UNREADABLE)
     items = read_dataset(data, in_format)
+    output_folder(out_dir)  # before the folds: an output folder that cannot be made fails at once (exit 73)
     bar = None
     n_folds = len(items) if protocol == "loo" else folds * repeats
     if sys.stderr.isatty():

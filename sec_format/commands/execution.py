@@ -60,11 +60,11 @@ def demonstrate(action: str, count: int, seed: int, output: str, quiet: bool) ->
     Each log has the contacts, the poses of every body per step, the scene and
     the key events: the observations `sec learn --anchors` learns a model from.
     """
+    from ..atomic import output_folder
     from ..converters.mujoco_sim import run_motions
     from ..demonstrations import demonstration
 
-    out = Path(output)
-    out.mkdir(parents=True, exist_ok=True)
+    out = output_folder(output)
     for s in range(seed, seed + count):
         scene, motions = demonstration(action, s)
         path = out / f"{action}-{s:03d}.mcap"
