@@ -857,12 +857,14 @@ def classify_many(secs: Sequence[SEC] | Iterable[SEC], models: Mapping[str, SEC]
                 for s in items]
     import multiprocessing as mp
 
+    from .pools import pool as make_pool
+
     _prototypes()  # load the ontology once, before the workers fork
     chunk = chunksize or max(1, len(items) // (workers * 4))
     if "fork" in mp.get_all_start_methods():
         _BATCH = (items, models, prototypes, denoise, match_mode, weights)
         try:
-            with mp.get_context("fork").Pool(workers) as pool:
+            with make_pool(mp.get_context("fork"), workers) as pool:
                 parts = pool.map(_classify_range, [(a, min(a + chunk, len(items))) for a in range(0, len(items), chunk)])
         finally:
             _BATCH = ([], None, True, None, None, None)
@@ -872,7 +874,7 @@ def classify_many(secs: Sequence[SEC] | Iterable[SEC], models: Mapping[str, SEC]
     sent: Any = None
     if models is not None:
         sent = [dumps(m.to_sec()) for m in models]
-    with mp.get_context("spawn").Pool(workers) as pool:
+    with make_pool(mp.get_context("spawn"), workers) as pool:
         return pool.map(_classify_text, [(dumps(s), sent, prototypes, denoise, match_mode, weights) for s in items],
                         chunksize=chunk)
 

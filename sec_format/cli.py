@@ -107,6 +107,7 @@ Exit codes:
   70   internal error: a bug in sec (--debug shows the traceback)
   73   an output cannot be written (no space or permission); nothing was replaced
   130  interrupted
+  141  the reader of standard output went away (sec ... | head)
 \b
 Error lines (stderr): FILE[:LINE][, place]: severity: message [code]
 '-' is standard input or output. Shell completion: eval "$(_SEC_COMPLETE=bash_source sec)"
@@ -129,10 +130,9 @@ def main(argv: list[str] | None = None) -> Any:
     try:
         return cli.main(args=argv, prog_name="sec", standalone_mode=True)
     except BrokenPipeError:  # `sec show x | head`: the reader went away, nothing to report
-        import os
+        from .commands._common import broken_pipe
 
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-        sys.exit(1)
+        broken_pipe()
     except KeyboardInterrupt:
         _interrupted()
     except Exception as exc:  # pragma: no cover - last line of defence

@@ -354,7 +354,9 @@ def evaluate(items: Sequence[Item], *, protocol: str = "kfold", folds: int = 5, 
             ctx = mp.get_context("fork") if "fork" in mp.get_all_start_methods() else None
             if ctx is None:
                 raise OSError("no fork")
-            with ctx.Pool(workers) as pool:
+            from .pools import pool as make_pool
+
+            with make_pool(ctx, workers) as pool:
                 for r in pool.imap(_fold_worker, tasks, chunksize=max(1, len(tasks) // (workers * 8))):
                     results.append(r)
                     if progress:

@@ -965,9 +965,11 @@ def similarity_matrix(secs: Sequence[SEC] | Iterable[SEC], workers: int = 1, *, 
         return out
     import multiprocessing as mp
 
+    from .pools import pool as make_pool
+
     ctx = mp.get_context("fork" if "fork" in mp.get_all_start_methods() else "spawn")
     # matrix row i holds n - i - 1 pairs: handing them out in order, longest first, balances the work
-    with ctx.Pool(workers, initializer=_init_worker, initargs=(encoded, opts)) as pool:
+    with make_pool(ctx, workers, initializer=_init_worker, initargs=(encoded, opts)) as pool:
         for i, values in pool.imap_unordered(_matrix_row, range(n), chunksize=max(1, n // (8 * workers))):
             put(i, values)
     return out

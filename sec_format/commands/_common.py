@@ -31,6 +31,8 @@ EXIT_INTERNAL = 70
 #: an output that cannot be written; what was there is kept (EX_CANTCREAT)
 EXIT_CANTWRITE = 73
 EXIT_INTERRUPTED = 130
+#: the reader of standard output went away (``sec ... | head``): 128 + SIGPIPE, as coreutils end
+EXIT_BROKEN_PIPE = 141
 
 #: The documented exit codes (README "Exit codes", ``sec --help``); nothing else is ever returned.
 EXIT_CODES: dict[int, str] = {
@@ -41,6 +43,7 @@ EXIT_CODES: dict[int, str] = {
     EXIT_INTERNAL: "internal error: a bug in sec, please report it (--debug shows the traceback)",
     EXIT_CANTWRITE: "an output cannot be written (no space, no permission, too large); nothing was replaced",
     EXIT_INTERRUPTED: "interrupted (Ctrl-C)",
+    EXIT_BROKEN_PIPE: "the reader of standard output went away (`sec ... | head`); nothing more is printed",
 }
 
 #: Lines printed by default before the rest are only counted.
@@ -133,6 +136,22 @@ def fail(message: str, code: int = EXIT_UNREADABLE, file: str | None = None, dia
     sys.exit(code)
 
 
+def broken_pipe() -> NoReturn:
+    """End silently with 141 because the reader of standard output went away, as ``cat big | head`` does.
+
+    Whatever is still buffered for stdout goes to ``/dev/null``, so the exit
+    prints no ``BrokenPipeError`` either. (Output that fitted in the pipe before
+    the reader left ends with 0, as with coreutils.)
+    """
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+    except (OSError, ValueError, AttributeError):  # no descriptor behind sys.stdout (tests)
+        pass
+    sys.exit(EXIT_BROKEN_PIPE)
+
+
 def _set_max_errors(ctx: click.Context, _param: click.Parameter, value: int | None) -> None:
     if value is not None:
         _report().max_errors = value
@@ -205,8 +224,9 @@ def handle_errors(fn: F) -> F:
         try:
             with output_guard(_refuse_inputs):
                 return fn(*args, **kwargs)
-        except (click.exceptions.Exit, click.ClickException, click.Abort, SystemExit, BrokenPipeError,
-                KeyboardInterrupt):
+        except BrokenPipeError:
+            broken_pipe()
+        except (click.exceptions.Exit, click.ClickException, click.Abort, SystemExit, KeyboardInterrupt):
             raise
         except SecError as exc:
             if debug:
