@@ -270,7 +270,7 @@ def write_graphml(sec: SEC, path: str | os.PathLike[str], split: bool = False, *
         atomic_write(target, to_graphml_bytes(sec, rotation_matrices=rotation_matrices))
         return
     if target.exists() and not target.is_dir():
-        raise ValueError(f"{target} exists and is not a folder (--split writes a folder of sheets)")
+        raise ValueError(f"{target} exists and is not a folder (split=True writes a folder of sheets)")
     target.mkdir(parents=True, exist_ok=True)
     names = set()
     for k, data in enumerate(sheet_bytes(sec, rotation_matrices=rotation_matrices)):

@@ -57,6 +57,7 @@ from rdflib.term import Identifier
 from ..document import from_document, to_document
 from ..errors import Location, ReadError
 from ..model import SEC
+from ..inputs import SecSource, as_sec
 
 __all__ = ["SEC_NS", "DATA_BASE", "FORMATS", "document_iri", "to_graph", "sec_to_graph", "secs_to_graph",
            "graph_to_sec", "graphs_to_secs", "write_rdf", "read_rdf", "dumps_rdf", "loads_rdf", "parse_rdf_text",
@@ -278,13 +279,14 @@ def triples(sec: SEC, *, base: str | None = None, doc: dict[str, Any] | None = N
             yield (a_iri, _S + "extra", (_json_text(ann["extra"]), None))
 
 
-def to_graph(sec: SEC, graph: rdflib.Graph | None = None, *, base: str | None = None) -> rdflib.Graph:
+def to_graph(sec: SecSource, graph: rdflib.Graph | None = None, *, base: str | None = None) -> rdflib.Graph:
     """The SEC as RDF instance data under its document IRI (added to ``graph`` if given).
 
     ``base`` sets the document IRI (see :func:`document_iri`); by default it is
     derived from the document's id and content, so many documents can share
     one graph or store without their nodes, events and rows colliding.
     """
+    sec = as_sec(sec, "to_graph", "sec")
     g = graph if graph is not None else rdflib.Graph()
     doc = to_document(sec)
     g.bind("sec", SEC_NS)

@@ -15,6 +15,7 @@ from typing import Any, Callable
 from ..errors import Location, ReadError, SecError, UsageError, WriteError
 from ..model import SEC
 from .options import Option, check_options
+from ..inputs import SecSource, as_sec
 
 __all__ = ["Format", "FORMATS", "get_format", "detect", "read", "write", "format_names"]
 
@@ -89,8 +90,12 @@ def get_format(name: str) -> Format:
     raise UsageError(f"unknown format {name!r}; known: {', '.join(format_names())}", code="unknown-format")
 
 
-def detect(path: str | os.PathLike[str], *, for_writing: bool = False) -> Format:
-    """The format of ``path`` from its name, or for a folder from what it holds."""
+def detect(path: str | os.PathLike[str], *, for_writing: bool = False, hint: str | None = None) -> Format:
+    """The format of ``path`` from its name, or for a folder from what it holds.
+
+    A name that tells nothing is a :class:`UsageError` saying how to name the
+    format: ``hint`` (the CLI says ``give --to``), by default ``pass format=``.
+    """
     if os.fspath(path) == "-":
         if for_writing:
             return get_format("json")
@@ -114,10 +119,7 @@ def detect(path: str | os.PathLike[str], *, for_writing: bool = False) -> Format
     for f in FORMATS:
         if any(name.endswith(ext) for ext in f.extensions):
             return f
-    if for_writing:
-        raise UsageError(f"cannot tell the format from the name; give --to ({', '.join(format_names())})",
-                         file=str(p), code="unknown-format")
-    raise UsageError(f"cannot tell the format from the name; give --from ({', '.join(format_names())})",
+    raise UsageError(f"cannot tell the format from the name; {hint or 'pass format='} ({', '.join(format_names())})",
                      file=str(p), code="unknown-format")
 
 
@@ -168,7 +170,7 @@ def renamed_file(exc: SecError, old: str, new: str) -> SecError:
     return out
 
 
-def write(sec: SEC, path: str | os.PathLike[str], format: str | None = None, **options: Any) -> None:
+def write(sec: SecSource, path: str | os.PathLike[str], format: str | None = None, **options: Any) -> None:
     """Write a SEC in any known format, atomically; ``-`` writes to standard output.
 
     Every writer here replaces a file through :func:`sec_format.document.atomic_file`;
@@ -176,6 +178,7 @@ def write(sec: SEC, path: str | os.PathLike[str], format: str | None = None, **o
     and swapped into place, so a failure leaves the old output whole. Options
     are checked against the format's declared ``writer_options``.
     """
+    sec = as_sec(sec, "write", "sec")
     from ..atomic import atomic_folder
 
     fmt = get_format(format) if format else detect(path, for_writing=True)

@@ -36,6 +36,7 @@ from typing import Any, Iterable, Mapping, Sequence
 import numpy as np
 
 from .model import SEC
+from .inputs import SecSource, as_sec, as_secs
 
 __all__ = ["spatial_anchors", "Roles", "action_roles", "role_model", "ANCHOR_KEY"]
 
@@ -216,12 +217,14 @@ def _anchor_events(roles: Roles) -> dict[str, list[int]]:
             "just_before_release": [roles.release - 1], "at_release": [roles.release]}
 
 
-def spatial_anchors(model: SEC, observations: Iterable[SEC], instantiation: str | None = None) -> dict[str, Any]:
+def spatial_anchors(model: SecSource, observations: Iterable[SecSource], instantiation: str | None = None) -> dict[str, Any]:
     """The spatial anchors of ``model`` from pose-annotated ``observations`` (JSON-ready, see the module doc).
 
     ``instantiation`` names the ontology instantiation whose requirements are
     reported (default: the model's ``manipulation`` claim).
     """
+    model = as_sec(model, "spatial_anchors", "model")
+    observations = as_secs(observations, "spatial_anchors", "observations")
     from . import ontology
 
     model = role_model(model)

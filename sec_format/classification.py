@@ -46,6 +46,7 @@ from .cleaning import (BODY_LABELS, body_as_hand, denoise, is_vision_derived, ma
                        prepare)
 from .model import SEC, Annotation
 from .roles import ToolUse, tool_uses
+from .inputs import SecSource, as_sec, as_secs
 
 if TYPE_CHECKING:
     from .ontology import Prototype
@@ -726,7 +727,7 @@ def _match(sec: SEC, models: Mapping[str, SEC] | Sequence[Any], denoise: bool | 
     return Match(found.label, found.score, found.scores, found.goal_category, found.to_dict())
 
 
-def classify(sec: SEC, models: Mapping[str, SEC] | Sequence[Any] | None = None, *,
+def classify(sec: SecSource, models: Mapping[str, SEC] | Sequence[Any] | None = None, *,
              prototypes: bool = True, denoise: bool | None = None, match_mode: str | None = None,
              weights: Any = None) -> Classification:
     """Type, goal category and instantiations of ``sec`` by the exact decision and by prototype similarity.
@@ -744,6 +745,7 @@ def classify(sec: SEC, models: Mapping[str, SEC] | Sequence[Any] | None = None, 
     cleans first (:func:`sec_format.cleaning.prepare`); None (default) cleans
     what is vision-derived and lets each model apply its own preparation.
     """
+    sec = as_sec(sec, "classify", "sec")
     if models:  # the similarity module (numpy, scipy) is imported only where a similarity is computed
         from .similarity import MODES
 
@@ -833,7 +835,7 @@ def _classify_range(bounds: tuple[int, int]) -> list[Classification]:
             for s in items[bounds[0]:bounds[1]]]
 
 
-def classify_many(secs: Sequence[SEC] | Iterable[SEC], models: Mapping[str, SEC] | Sequence[Any] | None = None, *,
+def classify_many(secs: Iterable[SecSource], models: Mapping[str, SEC] | Sequence[Any] | None = None, *,
                   workers: int = 1, prototypes: bool = True, denoise: bool | None = None,
                   chunksize: int | None = None, match_mode: str | None = None, weights: Any = None
                   ) -> list[Classification]:
@@ -845,6 +847,7 @@ def classify_many(secs: Sequence[SEC] | Iterable[SEC], models: Mapping[str, SEC]
     process whatever ``workers`` says. Models are read once
     (:func:`sec_format.recognition.read_model`), not per SEC.
     """
+    secs = as_secs(secs, "classify_many", "secs")
     global _BATCH
     items = list(secs)
     if models is not None:

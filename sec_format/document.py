@@ -19,6 +19,7 @@ from .errors import Diagnostic, InvalidSEC, Location, ReadError, Severity
 from .limits import DEFAULT_MAX_BYTES, check_size, max_bytes as _max_bytes
 from .model import _NO_EXTRA, SEC, Annotation, Event, Node, Pose, Row, Trajectory, _annotation_diagnostics, _structure_diagnostics, _value_diagnostics
 from .relations import only_letters, parse_relations
+from .inputs import SecSource, as_sec
 
 __all__ = [
     "FORMAT_VERSION",
@@ -78,8 +79,9 @@ def _line(value: Any) -> str:
     return json.dumps(value, ensure_ascii=False, separators=(", ", ": "), sort_keys=False, allow_nan=False)
 
 
-def dumps(sec: SEC) -> str:
+def dumps(sec: SecSource) -> str:
     """The canonical JSON text of a SEC (ends with a newline)."""
+    sec = as_sec(sec, "dumps", "sec")
     doc = to_document(sec)
     out = ["{"]
     items = list(doc.items())
@@ -116,8 +118,9 @@ def write_text_to(fp: str | os.PathLike[str] | IO[str], text: str) -> None:
         fp.write(text)
 
 
-def dump(sec: SEC, fp: str | os.PathLike[str] | IO[str]) -> None:
+def dump(sec: SecSource, fp: str | os.PathLike[str] | IO[str]) -> None:
     """Write the canonical JSON of ``sec`` to a path (atomically) or an open text file."""
+    sec = as_sec(sec, "dump", "sec")
     write_text_to(fp, dumps(sec))
 
 

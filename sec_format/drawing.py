@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, Callable
 
 from .model import SEC
+from .inputs import SecSource, as_sec
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -205,12 +206,13 @@ def save_figure(fig: "Figure", path: str | os.PathLike[str], dpi: int = 120) -> 
     atomic_write(path, buf.getvalue())
 
 
-def render(sec: SEC, path: str | os.PathLike[str], *, title: str | None = None, dpi: int = 120,
+def render(sec: SecSource, path: str | os.PathLike[str], *, title: str | None = None, dpi: int = 120,
            progress: Callable[[int, int], None] | None = None) -> Path:
     """Draw ``sec`` (table and graph sequence) to ``path`` (.png, .svg or .pdf); returns the path.
 
     ``progress(done, total)`` reports the table and each graph panel (see :func:`figure`).
     """
+    sec = as_sec(sec, "render", "sec")
     _format_of(path)
     fig = figure(sec, title, progress)
     save_figure(fig, path, dpi)

@@ -34,6 +34,7 @@ from functools import lru_cache
 from typing import Mapping, Sequence
 
 from .model import SEC
+from .inputs import SecSource, as_sec
 
 __all__ = ["VERTICAL", "CHANGE", "UP", "positions", "enriched_relations", "enriched_similarity"]
 
@@ -104,10 +105,11 @@ def _pair_rows(pos: Sequence[Mapping[str, tuple[float, float, float]]], a: str, 
     return out
 
 
-def enriched_relations(sec: SEC, roles: Mapping[str, str] | None = None) -> dict[str, str]:
+def enriched_relations(sec: SecSource, roles: Mapping[str, str] | None = None) -> dict[str, str]:
     """The enriched relations of a prepared SEC: ``{"ha:d": "GTM", "at:v": "OL", ...}`` for the role pairs
     hand-actor, actor-target and hand-target (empty without positions or roles). ``roles`` maps
     ``tool``/``object``/``second`` to node ids (default: :func:`sec_format.roles.role_nodes`)."""
+    sec = as_sec(sec, "enriched_relations", "sec")
     from .cleaning import main_hand
 
     pos, units = positions(sec)

@@ -25,6 +25,7 @@ from scipy.optimize import linear_sum_assignment
 from .errors import Diagnostic, InvalidSEC, Location, Severity
 from .model import SEC, Event, Node, Row
 from .similarity import GAP_PENALTY, correspond, encode_codes, relation_codes, row_kinds
+from .inputs import SecSource, as_sec, as_secs
 
 __all__ = ["learn", "anchors", "DEFAULT_THRESHOLD", "DEFAULT_INCREMENT", "DEFAULT_MATCH"]
 
@@ -230,7 +231,7 @@ def _consistent(rows: list[list[int]], pairs: list[tuple[str, str]]) -> list[lis
     return out
 
 
-def learn(secs: Iterable[SEC], label: str | None = None, threshold: float = DEFAULT_THRESHOLD,
+def learn(secs: Iterable[SecSource], label: str | None = None, threshold: float = DEFAULT_THRESHOLD,
           increment: float = DEFAULT_INCREMENT, *, match: float = DEFAULT_MATCH, gap: float = GAP_PENALTY,
           roles: bool | None = None, id: str | None = None, seed: str = "first",
           mode: str = "relations", column_threshold: float | None = None) -> SEC:
@@ -253,6 +254,7 @@ def learn(secs: Iterable[SEC], label: str | None = None, threshold: float = DEFA
     used to match observations to the model. ``column_threshold`` (default:
     ``threshold``) applies to key events instead.
     """
+    secs = as_secs(secs, "learn", "secs")
     observations = [s for s in secs]
     if not observations:
         raise ValueError("learning a model needs at least one SEC")
@@ -289,7 +291,7 @@ def learn(secs: Iterable[SEC], label: str | None = None, threshold: float = DEFA
     if not keep_r or not keep_c:
         what = "row" if not keep_r else "key event"
         raise InvalidSEC([Diagnostic("empty-model", f"no {what} of the model reaches the threshold {threshold} "
-                                     f"over {n} observations; lower --threshold", Severity.ERROR, Location())])
+                                     f"over {n} observations; lower the threshold", Severity.ERROR, Location())])
     final = model.codes()
     codes = [[int(final[i, k]) for k in keep_c] for i in keep_r]
     pairs = [model.pairs[i] for i in keep_r]

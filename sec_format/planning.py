@@ -34,6 +34,7 @@ from .model import SEC
 from .motion import Motion
 from .motion_builders import carry_motions, push_motions
 from .scene import OVERLAP_TOLERANCE, Scene, penetration, scene_from_dict
+from .inputs import SecSource, as_sec
 
 __all__ = ["Plan", "PlanError", "plan", "plan_from_dict", "load_plan", "first_difference", "OVERPUSH"]
 
@@ -172,8 +173,9 @@ def _mean(anchors: Mapping[str, Any], k: int, role: str) -> np.ndarray | None:
     return None if p is None else np.asarray(p["mean"], dtype=float)
 
 
-def plan(model: SEC, scene: Scene, bind: Mapping[str, str] | None = None, anchors: Mapping[str, Any] | None = None) -> Plan:
+def plan(model: SecSource, scene: Scene, bind: Mapping[str, str] | None = None, anchors: Mapping[str, Any] | None = None) -> Plan:
     """The plan that performs ``model`` in ``scene`` (see the module doc); :class:`PlanError` if infeasible."""
+    model = as_sec(model, "plan", "model")
     started = time.perf_counter()
     anchors = anchors if anchors is not None else model.meta.get(ANCHOR_KEY)
     if not anchors:

@@ -47,6 +47,7 @@ from .cleaning import DENOISE_DEFAULTS, is_vision_derived, main_hand, prepare
 from .errors import Diagnostic, InvalidSEC, Location, SecError, Severity
 from .model import SEC, Node, Row
 from .roles import role_nodes as _role_nodes
+from .inputs import SecSource, as_sec, as_secs
 
 __all__ = [
     "MODEL_FORMAT", "MODEL_VERSION", "METHOD", "ROLES", "DEFAULT_WEIGHTS", "WEIGHT_GRID",
@@ -309,7 +310,7 @@ def _learn_one(secs: Sequence[SEC], label: str, mode: str, seed: str, **kw: Any)
                                  Location())])
 
 
-def learn_model(secs: Iterable[SEC], label: str, *, goal_category: str | None = None, clean: bool | None = None,
+def learn_model(secs: Iterable[SecSource], label: str, *, goal_category: str | None = None, clean: bool | None = None,
                 robust: bool = True, match_mode: str = "events", prepared: bool = False, learn_mode: str = "relations",
                 **learn_kw: Any) -> LearnedModel:
     """The model of one class from its observations, with what robust matching needs.
@@ -327,6 +328,7 @@ def learn_model(secs: Iterable[SEC], label: str, *, goal_category: str | None = 
     observation's rows in step when its key events are merged into the model). ``learn_kw`` go to
     :func:`sec_format.learning.learn`.
     """
+    secs = as_secs(secs, "learn_model", "secs")
     raw = list(secs)
     if not raw:
         raise ValueError("learning a model needs at least one SEC")
@@ -436,7 +438,7 @@ def goal_category_of(label: str | None) -> str | None:
     return None
 
 
-def read_model(sec: SEC, fallback_label: str = "model") -> LearnedModel:
+def read_model(sec: SecSource, fallback_label: str = "model") -> LearnedModel:
     """A model file (a SEC document) as a :class:`LearnedModel`.
 
     Files from before model files recorded their preparation (version 1: no
@@ -446,6 +448,7 @@ def read_model(sec: SEC, fallback_label: str = "model") -> LearnedModel:
     recorded). A file of a newer
     version than :data:`MODEL_VERSION` is refused, naming both versions.
     """
+    sec = as_sec(sec, "read_model", "sec")
     meta = sec.meta if isinstance(sec.meta, Mapping) else {}
     label = model_label(sec, fallback_label)
     rec = meta.get("recognition")
@@ -722,11 +725,12 @@ class ModelMatch:
                 "weights": self.weights.to_dict()}
 
 
-def match(sec: SEC, models: Sequence[LearnedModel], weights: "Combiner | None" = None, *,
+def match(sec: SecSource, models: Sequence[LearnedModel], weights: "Combiner | None" = None, *,
           prepared: bool = False) -> ModelMatch | None:
     """The class of ``sec`` among ``models`` (each applies its own preparation to ``sec``), its evidence combined
     by ``weights``: a :class:`Combination` (from :func:`calibrate`; the scores are then class probabilities)
     or grid :class:`Weights` (default :data:`DEFAULT_WEIGHTS`)."""
+    sec = as_sec(sec, "match", "sec")
     if not models:
         return None
     w: Combiner = weights or DEFAULT_WEIGHTS

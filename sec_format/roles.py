@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 from .cleaning import main_hand
 from .model import SEC
+from .inputs import SecSource, as_sec
 
 __all__ = ["role_nodes", "ToolUse", "tool_uses"]
 
@@ -88,7 +89,7 @@ class ToolUse:
     held: bool = False
 
 
-def tool_uses(sec: SEC, hand: str | None = None) -> list[ToolUse]:
+def tool_uses(sec: SecSource, hand: str | None = None) -> list[ToolUse]:
     """The objects ``hand`` (the main hand by default) uses as tools, read from the graph alone.
 
     The paper's grasp goal 1 (section IV-D): a grasp binds hand and object into a
@@ -102,6 +103,7 @@ def tool_uses(sec: SEC, hand: str | None = None) -> list[ToolUse]:
     objects of a pair are held around their contact (one hand holds the object,
     the other the tool), the one grasped later is the tool.
     """
+    sec = as_sec(sec, "tool_uses", "sec")
     hand = hand or main_hand(sec)
     if hand is None:
         return []

@@ -40,6 +40,7 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment
 
 from .model import SEC
+from .inputs import SecSource, as_sec, as_secs
 
 __all__ = [
     "GAP_PENALTY",
@@ -876,7 +877,7 @@ def _check_weight(weight: float) -> None:
         raise ValueError(f"weight must be in [0, 1], not {weight}")
 
 
-def similarity(a: SEC, b: SEC, *, weight: float = 0.5, gap: float = GAP_PENALTY,
+def similarity(a: SecSource, b: SecSource, *, weight: float = 0.5, gap: float = GAP_PENALTY,
                roles: bool | None = None, mode: str = "relations") -> Similarity:
     """Compare two SECs: spatial, temporal and combined similarity in [0, 1], with the correspondences.
 
@@ -889,6 +890,8 @@ def similarity(a: SEC, b: SEC, *, weight: float = 0.5, gap: float = GAP_PENALTY,
     relations with repeats collapsed (its changes, as the derivative rows of
     Aksoy et al.), which tolerates the extra key events of noisy recordings.
     """
+    a = as_sec(a, "similarity", "a")
+    b = as_sec(b, "similarity", "b")
     if not 0.0 <= weight <= 1.0:
         _check_weight(weight)
     # encode()'s cache look-up inlined: this is the per-pair hot path
@@ -909,14 +912,18 @@ def similarity_score(a: SEC, b: SEC, *, weight: float = 0.5, gap: float = GAP_PE
     return float(_compare(encode(a, mode=mode), encode(b, mode=mode), weight, gap, roles, detail=False).similarity)
 
 
-def spatial_similarity(a: SEC, b: SEC, *, roles: bool | None = None, mode: str = "relations") -> float:
+def spatial_similarity(a: SecSource, b: SecSource, *, roles: bool | None = None, mode: str = "relations") -> float:
     """The spatial part alone: mean shifted-match similarity of optimally assigned rows."""
+    a = as_sec(a, "spatial_similarity", "a")
+    b = as_sec(b, "spatial_similarity", "b")
     return similarity(a, b, roles=roles, mode=mode).spatial
 
 
-def temporal_similarity(a: SEC, b: SEC, *, gap: float = GAP_PENALTY, roles: bool | None = None,
+def temporal_similarity(a: SecSource, b: SecSource, *, gap: float = GAP_PENALTY, roles: bool | None = None,
                         mode: str = "relations") -> float:
     """The temporal part alone: aligned columns under the optimal row correspondence."""
+    a = as_sec(a, "temporal_similarity", "a")
+    b = as_sec(b, "temporal_similarity", "b")
     return similarity(a, b, gap=gap, roles=roles, mode=mode).temporal
 
 
@@ -936,7 +943,7 @@ def _matrix_row(i: int) -> tuple[int, list[float]]:
     return i, [_compare(enc[i], enc[j], w, g, r, False).similarity for j in range(i + 1, len(enc))]
 
 
-def similarity_matrix(secs: Sequence[SEC] | Iterable[SEC], workers: int = 1, *, weight: float = 0.5,
+def similarity_matrix(secs: Iterable[SecSource], workers: int = 1, *, weight: float = 0.5,
                       gap: float = GAP_PENALTY, roles: bool | None = None, mode: str = "relations",
                       progress: Callable[[int], object] | None = None) -> np.ndarray:
     """Symmetric matrix of combined similarities (1.0 on the diagonal).
@@ -944,6 +951,7 @@ def similarity_matrix(secs: Sequence[SEC] | Iterable[SEC], workers: int = 1, *, 
     ``workers > 1`` spreads the rows over processes; ``progress`` is an
     optional callable called with the number of finished matrix rows.
     """
+    secs = as_secs(secs, "similarity_matrix", "secs")
     _check_weight(weight)
     encoded = [encode(s, mode=mode) for s in secs]
     n = len(encoded)

@@ -26,6 +26,7 @@ from typing import IO
 from .errors import Diagnostic, InvalidSEC, Location, ReadError, Severity
 from .model import ROLES, SEC, Event, Node, Row, infer_role
 from .relations import parse_relations
+from .inputs import SecSource, as_sec
 
 __all__ = ["loads_text", "dumps_text", "load_text", "dump_text", "text_losses"]
 
@@ -151,8 +152,9 @@ def text_losses(sec: SEC) -> list[str]:
     return lost
 
 
-def dumps_text(sec: SEC) -> str:
+def dumps_text(sec: SecSource) -> str:
     """The SEC as a text table (see :func:`text_losses` for what it leaves out)."""
+    sec = as_sec(sec, "dumps_text", "sec")
     for n in sec.nodes:
         if not _TOKEN.match(n.id):
             raise ValueError(f"node id {n.id!r} cannot be written in the text table (spaces, '#' or '=')")
@@ -181,8 +183,9 @@ def load_text(fp: str | os.PathLike[str] | IO[str]) -> SEC:
     return loads_text(fp.read(), file=getattr(fp, "name", None))
 
 
-def dump_text(sec: SEC, fp: str | os.PathLike[str] | IO[str]) -> None:
+def dump_text(sec: SecSource, fp: str | os.PathLike[str] | IO[str]) -> None:
     """Write the text table of ``sec`` to a path (atomically) or an open text file."""
+    sec = as_sec(sec, "dump_text", "sec")
     from .document import write_text_to
 
     write_text_to(fp, dumps_text(sec))

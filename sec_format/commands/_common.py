@@ -262,12 +262,22 @@ def handle_errors(fn: F) -> F:
     return wrapper  # type: ignore[return-value]
 
 
+def detect_format(path: str, for_writing: bool = False) -> Any:
+    """The format of ``path`` from its name (:func:`~sec_format.converters.registry.detect`), in the CLI's words:
+    a name that tells nothing says ``give --from`` (or ``--to``), not the library's ``pass format=``."""
+    from ..converters.registry import detect
+
+    return detect(path, for_writing=for_writing, hint="give --to" if for_writing else "give --from")
+
+
 def read_sec(path: str, fmt: str | None = None, **options: Any) -> Any:
     """A SEC from any supported file (``-``: standard input), errors naming the file."""
     from ..converters.registry import read
 
     note_input(path)
     try:
+        if fmt is None and path != "-":
+            fmt = detect_format(path).name
         return read(path, fmt, **options)
     except SecError as exc:
         raise exc.with_file(path) from None

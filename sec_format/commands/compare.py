@@ -10,7 +10,7 @@ from typing import Any, Callable
 import click
 
 from ..terminal import escape, plural
-from ._common import force_option, handle_errors, progress, read_sec, warn
+from ._common import detect_format, force_option, handle_errors, progress, read_sec, warn
 from ._batch import batch_options
 
 FROM_HELP = "Input format (default: from each file name): json, text, graphml, maniac, mcap, turtle, nt, json-ld."
@@ -141,7 +141,7 @@ def learn(files: tuple[str, ...], label: str | None, output: str, goal_category:
     also records how observations were prepared, the objects seen in each role,
     consistent durations and the observations as exemplars for sec classify.
     """
-    from ..converters.registry import detect, get_format, write
+    from ..converters.registry import get_format, write
     from ..recognition import learn_model
 
     secs = []
@@ -165,8 +165,8 @@ def learn(files: tuple[str, ...], label: str | None, output: str, goal_category:
         from .execution import add_anchors
 
         model = add_anchors(model, files, read=[learned.preparation.apply(s) for s in secs])
-    write(model, output, out_format)
-    fmt = get_format(out_format) if out_format else detect(output, for_writing=True)
+    fmt = get_format(out_format) if out_format else detect_format(output, True)
+    write(model, output, fmt.name)
     if fmt.name == "text":
         from ..textformat import text_losses
 

@@ -10,20 +10,20 @@ import click
 from ..errors import Diagnostic, InvalidSEC, ReadError, SecError, UsageError
 from ..terminal import escape, json_text, use_colour
 from ._batch import batch_options
-from ._common import (EXIT_INVALID, EXIT_OK, EXIT_UNREADABLE, echo_diagnostics, force_option, handle_errors, plural,
-                      progress, read_sec, steps, warn)
+from ._common import (EXIT_INVALID, EXIT_OK, EXIT_UNREADABLE, detect_format, echo_diagnostics, force_option,
+                      handle_errors, plural, progress, read_sec, steps, warn)
 
 FORMAT_HELP = "json, text, graphml, maniac, mcap, turtle, nt, json-ld (default: from the file name)"
 
 
 def _diagnose(path: str, fmt: str | None, rules: tuple[str, ...] | None) -> tuple[int, list[Diagnostic]]:
     """Exit status and diagnostics of one input."""
-    from ..converters.registry import detect, get_format
+    from ..converters.registry import get_format
     from ..document import parse_json, read_text_file
     from ..validation import iter_errors
 
     try:
-        f = get_format(fmt) if fmt else detect(path)
+        f = get_format(fmt) if fmt else detect_format(path)
         if f.name == "json":
             doc = parse_json(read_text_file(path), path)
             diags = list(iter_errors(doc, file=path, rules=rules))
@@ -179,10 +179,10 @@ def convert(paths: tuple[str, ...], in_format: str | None, out_format: str | Non
         raise click.UsageError("give SOURCE and TARGET, or several inputs with --output-dir DIR")
     source, target = paths
     from ..converters.options import check_options, parse_pairs
-    from ..converters.registry import detect, get_format, write
+    from ..converters.registry import get_format, write
     from ..textformat import text_losses
 
-    fmt = get_format(out_format) if out_format else (get_format("graphml") if split else detect(target, for_writing=True))
+    fmt = get_format(out_format) if out_format else (get_format("graphml") if split else detect_format(target, True))
     try:  # checked before the reading
         opts = check_options(parse_pairs(options), fmt.writer_options, f"{fmt.name} writer")
     except SecError as exc:
