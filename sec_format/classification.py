@@ -46,6 +46,7 @@ from .cleaning import (BODY_LABELS, body_as_hand, denoise, is_vision_derived, ma
                        prepare)
 from .model import SEC, Annotation
 from .roles import ToolUse, tool_uses
+from .inputs import SecSource, as_sec, as_secs
 
 if TYPE_CHECKING:
     from .ontology import Prototype
@@ -728,7 +729,7 @@ def _match(sec: SEC, models: Mapping[str, SEC] | Sequence[Any], denoise: bool | 
     return Match(found.label, found.score, found.scores, found.goal_category, found.to_dict(), found.matched)
 
 
-def classify(sec: SEC, models: Mapping[str, SEC] | Sequence[Any] | None = None, *,
+def classify(sec: SecSource, models: Mapping[str, SEC] | Sequence[Any] | None = None, *,
              prototypes: bool = True, denoise: bool | None = None, match_mode: str | None = None,
              weights: Any = None) -> Classification:
     """Type, goal category and instantiations of ``sec`` by the exact decision and by prototype similarity.
@@ -746,6 +747,7 @@ def classify(sec: SEC, models: Mapping[str, SEC] | Sequence[Any] | None = None, 
     cleans first (:func:`sec_format.cleaning.prepare`); None (default) cleans
     what is vision-derived and lets each model apply its own preparation.
     """
+    sec = as_sec(sec, "classify", "sec")
     if models:  # the similarity module (numpy, scipy) is imported only where a similarity is computed
         from .similarity import MODES
 
@@ -836,7 +838,7 @@ def _classify_range(bounds: tuple[int, int]) -> list[Classification]:
             for s in items[bounds[0]:bounds[1]]]
 
 
-def classify_many(secs: Sequence[SEC] | Iterable[SEC], models: Mapping[str, SEC] | Sequence[Any] | None = None, *,
+def classify_many(secs: Iterable[SecSource], models: Mapping[str, SEC] | Sequence[Any] | None = None, *,
                   workers: int = 1, prototypes: bool = True, denoise: bool | None = None,
                   chunksize: int | None = None, match_mode: str | None = None, weights: Any = None
                   ) -> list[Classification]:
@@ -848,6 +850,7 @@ def classify_many(secs: Sequence[SEC] | Iterable[SEC], models: Mapping[str, SEC]
     process whatever ``workers`` says. Models are read once
     (:func:`sec_format.recognition.read_model`), not per SEC.
     """
+    secs = as_secs(secs, "classify_many", "secs")
     global _BATCH
     items = list(secs)
     if models is not None:
@@ -860,12 +863,14 @@ def classify_many(secs: Sequence[SEC] | Iterable[SEC], models: Mapping[str, SEC]
                 for s in items]
     import multiprocessing as mp
 
+    from .pools import pool as make_pool
+
     _prototypes()  # load the ontology once, before the workers fork
     chunk = chunksize or max(1, len(items) // (workers * 4))
     if "fork" in mp.get_all_start_methods():
         _BATCH = (items, models, prototypes, denoise, match_mode, weights)
         try:
-            with mp.get_context("fork").Pool(workers) as pool:
+            with make_pool(mp.get_context("fork"), workers) as pool:
                 parts = pool.map(_classify_range, [(a, min(a + chunk, len(items))) for a in range(0, len(items), chunk)])
         finally:
             _BATCH = ([], None, True, None, None, None)
@@ -875,7 +880,7 @@ def classify_many(secs: Sequence[SEC] | Iterable[SEC], models: Mapping[str, SEC]
     sent: Any = None
     if models is not None:
         sent = [dumps(m.to_sec()) for m in models]
-    with mp.get_context("spawn").Pool(workers) as pool:
+    with make_pool(mp.get_context("spawn"), workers) as pool:
         return pool.map(_classify_text, [(dumps(s), sent, prototypes, denoise, match_mode, weights) for s in items],
                         chunksize=chunk)
 

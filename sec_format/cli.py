@@ -126,10 +126,9 @@ def main(argv: list[str] | None = None) -> Any:
     try:
         return cli.main(args=argv, prog_name="sec", standalone_mode=True)
     except BrokenPipeError:  # `sec show x | head`: the reader went away, nothing to report
-        import os
+        from .commands._common import broken_pipe
 
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-        sys.exit(1)
+        broken_pipe()
     except KeyboardInterrupt:
         _interrupted()
     except Exception as exc:  # pragma: no cover - last line of defence

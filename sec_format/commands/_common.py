@@ -22,7 +22,7 @@ import click
 
 from ..errors import Diagnostic, Location, ReadError, SecError, Severity, UsageError, WriteError
 from ..terminal import escape, plural, use_colour
-from ._help import (EXIT_CANTWRITE, EXIT_CODES, EXIT_INTERNAL, EXIT_INTERRUPTED, EXIT_INVALID, EXIT_OK,  # noqa: F401
+from ._help import (EXIT_BROKEN_PIPE, EXIT_CANTWRITE, EXIT_CODES, EXIT_INTERNAL, EXIT_INTERRUPTED, EXIT_INVALID, EXIT_OK,  # noqa: F401
                     EXIT_UNREADABLE, EXIT_USAGE, epilog)
 
 #: Lines printed by default before the rest are only counted.
@@ -115,6 +115,22 @@ def fail(message: str, code: int = EXIT_UNREADABLE, file: str | None = None, dia
     sys.exit(code)
 
 
+def broken_pipe() -> NoReturn:
+    """End silently with 141 because the reader of standard output went away, as ``cat big | head`` does.
+
+    Whatever is still buffered for stdout goes to ``/dev/null``, so the exit
+    prints no ``BrokenPipeError`` either. (Output that fitted in the pipe before
+    the reader left ends with 0, as with coreutils.)
+    """
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+    except (OSError, ValueError, AttributeError):  # no descriptor behind sys.stdout (tests)
+        pass
+    sys.exit(EXIT_BROKEN_PIPE)
+
+
 def _set_max_errors(ctx: click.Context, _param: click.Parameter, value: int | None) -> None:
     if value is not None:
         _report().max_errors = value
@@ -187,8 +203,9 @@ def handle_errors(fn: F) -> F:
         try:
             with output_guard(_refuse_inputs):
                 return fn(*args, **kwargs)
-        except (click.exceptions.Exit, click.ClickException, click.Abort, SystemExit, BrokenPipeError,
-                KeyboardInterrupt):
+        except BrokenPipeError:
+            broken_pipe()
+        except (click.exceptions.Exit, click.ClickException, click.Abort, SystemExit, KeyboardInterrupt):
             raise
         except SecError as exc:
             if debug:
@@ -224,12 +241,22 @@ def handle_errors(fn: F) -> F:
     return wrapper  # type: ignore[return-value]
 
 
+def detect_format(path: str, for_writing: bool = False) -> Any:
+    """The format of ``path`` from its name (:func:`~sec_format.converters.registry.detect`), in the CLI's words:
+    a name that tells nothing says ``give --from`` (or ``--to``), not the library's ``pass format=``."""
+    from ..converters.registry import detect
+
+    return detect(path, for_writing=for_writing, hint="give --to" if for_writing else "give --from")
+
+
 def read_sec(path: str, fmt: str | None = None, **options: Any) -> Any:
     """A SEC from any supported file (``-``: standard input), errors naming the file."""
     from ..converters.registry import read
 
     note_input(path)
     try:
+        if fmt is None and path != "-":
+            fmt = detect_format(path).name
         return read(path, fmt, **options)
     except SecError as exc:
         raise exc.with_file(path) from None

@@ -13,6 +13,8 @@ EXIT_INTERNAL = 70
 #: an output that cannot be written; what was there is kept (EX_CANTCREAT)
 EXIT_CANTWRITE = 73
 EXIT_INTERRUPTED = 130
+#: the reader of standard output went away (``sec ... | head``): 128 + SIGPIPE, as coreutils end
+EXIT_BROKEN_PIPE = 141
 
 #: The documented exit codes (README "Exit codes", ``sec --help``); nothing else is ever returned.
 EXIT_CODES: dict[int, str] = {
@@ -23,6 +25,7 @@ EXIT_CODES: dict[int, str] = {
     EXIT_INTERNAL: "internal error: a bug in sec, please report it (--debug shows the traceback)",
     EXIT_CANTWRITE: "an output cannot be written (no space, no permission, too large); nothing was replaced",
     EXIT_INTERRUPTED: "interrupted (Ctrl-C)",
+    EXIT_BROKEN_PIPE: "the reader of standard output went away (`sec ... | head`); nothing more is printed",
 }
 
 

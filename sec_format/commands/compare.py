@@ -10,7 +10,7 @@ from typing import Any, Callable
 import click
 
 from ..terminal import escape, json_text, plural
-from ._common import (RECORD_FORMATS, complete_formats, epilog, force_option, format_option, handle_errors, progress,
+from ._common import (RECORD_FORMATS, complete_formats, detect_format, epilog, force_option, format_option, handle_errors, progress,
                       read_sec, warn)
 from ._batch import batch_options
 
@@ -147,7 +147,7 @@ def learn(files: tuple[str, ...], label: str | None, output: str, goal_category:
     also records how observations were prepared, the objects seen in each role,
     consistent durations and the observations as exemplars for sec classify.
     """
-    from ..converters.registry import detect, get_format, write
+    from ..converters.registry import get_format, write
     from ..recognition import learn_model
 
     secs = []
@@ -171,8 +171,8 @@ def learn(files: tuple[str, ...], label: str | None, output: str, goal_category:
         from .execution import add_anchors
 
         model = add_anchors(model, files, read=[learned.preparation.apply(s) for s in secs])
-    write(model, output, to_format)
-    fmt = get_format(to_format) if to_format else detect(output, for_writing=True)
+    fmt = get_format(to_format) if to_format else detect_format(output, True)
+    write(model, output, fmt.name)
     if fmt.name == "text":
         from ..textformat import text_losses
 
@@ -245,9 +245,10 @@ def _write_csv(path: str, labels: list[str], matrix: Any, files: list[str]) -> N
 
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
-    w.writerow(["file", "label"] + files)
-    for f, lab, row in zip(files, labels, matrix.tolist()):
-        w.writerow([f, lab] + [f"{v:.6f}" for v in row])
+    names = [escape(f) for f in files]  # a file name that is not UTF-8 as \udcNN, as everywhere
+    w.writerow(["file", "label"] + names)
+    for f, lab, row in zip(names, labels, matrix.tolist()):
+        w.writerow([f, escape(lab)] + [f"{v:.6f}" for v in row])
     atomic_write(path, buf.getvalue())
 
 

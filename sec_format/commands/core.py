@@ -10,7 +10,8 @@ import click
 from ..errors import Diagnostic, InvalidSEC, ReadError, SecError, UsageError
 from ..terminal import escape, json_text, use_colour
 from ._batch import batch_options
-from ._common import (EXIT_INVALID, EXIT_OK, EXIT_UNREADABLE, RECORD_FORMATS, complete_formats, echo_diagnostics,
+from ._common import (EXIT_INVALID, EXIT_OK, EXIT_UNREADABLE, RECORD_FORMATS, complete_formats, detect_format,
+                      echo_diagnostics,
                       epilog, force_option, format_option, handle_errors, plural, progress, read_sec, steps, warn)
 
 FORMAT_HELP = "json, text, graphml, maniac, mcap, turtle, nt, json-ld (default: from the file name)"
@@ -18,12 +19,12 @@ FORMAT_HELP = "json, text, graphml, maniac, mcap, turtle, nt, json-ld (default: 
 
 def _diagnose(path: str, fmt: str | None, rules: tuple[str, ...] | None) -> tuple[int, list[Diagnostic]]:
     """Exit status and diagnostics of one input."""
-    from ..converters.registry import detect, get_format
+    from ..converters.registry import get_format
     from ..document import parse_json, read_text_file
     from ..validation import iter_errors
 
     try:
-        f = get_format(fmt) if fmt else detect(path)
+        f = get_format(fmt) if fmt else detect_format(path)
         if f.name == "json":
             doc = parse_json(read_text_file(path), path)
             diags = list(iter_errors(doc, file=path, rules=rules))
@@ -237,10 +238,10 @@ def convert(paths: tuple[str, ...], in_format: str | None, to_format: str | None
     source, target = paths
     refuse_stdout_report(target, out_format)
     from ..converters.options import check_options, parse_pairs
-    from ..converters.registry import detect, get_format, write
+    from ..converters.registry import get_format, write
     from ..textformat import text_losses
 
-    fmt = get_format(to_format) if to_format else (get_format("graphml") if split else detect(target, for_writing=True))
+    fmt = get_format(to_format) if to_format else (get_format("graphml") if split else detect_format(target, True))
     try:  # checked before the reading
         opts = check_options(parse_pairs(options), fmt.writer_options, f"{fmt.name} writer")
     except SecError as exc:
