@@ -13,6 +13,8 @@ from typing import Any
 import click
 
 from ._version import __version__
+from .commands._group import HelpfulGroup
+from .commands._help import epilog
 
 #: command name -> "module:attribute"
 COMMANDS: dict[str, str] = {
@@ -61,7 +63,7 @@ def _interrupted() -> None:
     sys.exit(130)
 
 
-class LazyGroup(click.Group):
+class LazyGroup(HelpfulGroup):
     """A click group whose commands are imported on first use."""
 
     def make_context(self, *args: Any, **kwargs: Any) -> click.Context:
@@ -77,6 +79,9 @@ class LazyGroup(click.Group):
             raise _usage_exit(exc) from None
         except KeyboardInterrupt:
             _interrupted()
+
+    def command_names(self, ctx: click.Context) -> list[str]:
+        return sorted(COMMANDS)
 
     def list_commands(self, ctx: click.Context) -> list[str]:
         return sorted(name for name in COMMANDS if self._load(name, quiet=True) is not None)
@@ -98,19 +103,11 @@ class LazyGroup(click.Group):
         return cmd if isinstance(cmd, click.Command) else None
 
 
-_EPILOG = """\b
-Exit codes:
-  0    success; every input valid
-  1    an input is not a valid SEC (or has warnings, with --strict)
-  2    an input cannot be read (missing, not the format, damaged, too large)
-  64   usage error (unknown option or format, bad -O value, output is an input)
-  70   internal error: a bug in sec (--debug shows the traceback)
-  73   an output cannot be written (no space or permission); nothing was replaced
-  130  interrupted
-\b
-Error lines (stderr): FILE[:LINE][, place]: severity: message [code]
-'-' is standard input or output. Shell completion: eval "$(_SEC_COMPLETE=bash_source sec)"
-"""
+_EPILOG = epilog(
+    "sec validate tests/data/fundamental", "sec show tests/data/fundamental/hide.json",
+    "sec convert x.json x.ttl", "sec COMMAND --help",
+    notes="\b\nError lines (stderr): FILE[:LINE][, place]: severity: message [code]\n"
+          "'-' is standard input or output. Shell completion: eval \"$(_SEC_COMPLETE=bash_source sec)\"")
 
 
 @click.group(cls=LazyGroup, context_settings={"help_option_names": ["-h", "--help"]}, epilog=_EPILOG)
@@ -129,10 +126,9 @@ def main(argv: list[str] | None = None) -> Any:
     try:
         return cli.main(args=argv, prog_name="sec", standalone_mode=True)
     except BrokenPipeError:  # `sec show x | head`: the reader went away, nothing to report
-        import os
+        from .commands._common import broken_pipe
 
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-        sys.exit(1)
+        broken_pipe()
     except KeyboardInterrupt:
         _interrupted()
     except Exception as exc:  # pragma: no cover - last line of defence
