@@ -26,6 +26,7 @@ from typing import Any, Callable, Iterable, TypeVar
 
 import click
 
+from .. import batch
 from ..batch import BatchError, Item, check_scheduler, collect, is_url, local_input
 from ._common import EXIT_INVALID, EXIT_OK, EXIT_UNREADABLE, _report, echo_diagnostics, fail, handle_errors, warn
 
@@ -251,7 +252,8 @@ def batch_options(name: str, *, inputs: tuple[str, ...] = ("files",), outputs: b
                          help="Run as a batch on this machine (local, a pool of --workers) or on a Dask cluster."),
             click.option("--address", metavar="URL", help="The Dask scheduler, e.g. tcp://HOST:8786."),
             click.option("--chunk-size", type=click.IntRange(min=1), metavar="N",
-                         help="Inputs per task (default: about 16 tasks per worker, at most 256)."),
+                         help=f"Inputs per task (default: about {batch.TASKS_PER_WORKER} tasks per worker, "
+                              f"at most {batch.MAX_AUTO_CHUNK})."),
             click.option("--results", metavar="FILE", help="Write the records to FILE.jsonl or FILE.parquet "
                                                            "(then --format defaults to jsonl: nothing on stdout)."),
             click.option("--resume", is_flag=True, help="Skip inputs whose outputs (or records) are complete."),
@@ -365,7 +367,6 @@ def _map_options(opts: dict[str, Any], workers: int) -> dict[str, Any]:
 def _run_records(name: str, kwargs: dict[str, Any], specs: list[str], opts: dict[str, Any], workers: int) -> int:
     """The batch of a command with one record per input, reported as ``--format`` says: the command's
     text lines (its own printer, record by record), one JSON array at the end, or JSON Lines as they come."""
-    from .. import batch
     from ..batch import Results, output_paths
     from ..terminal import json_text
 
@@ -459,7 +460,8 @@ def _run_matrix(name: str, kwargs: dict[str, Any], specs: list[str], opts: dict[
         m[i + 1:, i] = values
     files = [it.path for it in kept]
     fmt = kwargs["out_format"]
-    report_matrix(m, labels, files, {**kwargs, "out_format": fmt if fmt != "jsonl" else None})
+    report_matrix(m, labels, files, {**kwargs, "out_format": fmt if fmt != "jsonl" else None,
+                                     "ids": [s.id for s in secs]})
     if fmt == "jsonl" or opts.get("results"):
         with Results(opts.get("results"), stream=sys.stdout if fmt == "jsonl" else None) as results:
             for path, lab, row in zip(files, labels, m.tolist()):
