@@ -3,8 +3,9 @@
 :class:`RecordReader` walks a file once with
 ``mcap.stream_reader.StreamReader(f, skip_magic=False, emit_chunks=True,
 validate_crcs=True)`` and breaks each chunk up with the library's
-``breakup_chunk(chunk, validate_crc=True)``: the library parses every record,
-decompresses the chunks and checks the chunk and data-section CRCs. Chunks
+``breakup_chunk``: the library parses every record and checks the
+data-section CRC; the chunks are decompressed (bounded, below) and their CRCs
+checked here, then handed to ``breakup_chunk`` as plain bytes. Chunks
 are emitted by the stream reader and broken up here, one at a time, so that
 a damaged chunk can be named and, in ``recover`` mode, skipped while the walk
 goes on (with ``emit_chunks=False`` the first bad chunk ends the walk). What
@@ -24,9 +25,17 @@ the library does not do, this module adds on top of its records:
   stored one;
 * **limits** before memory is allocated: a record's fields may not run past
   its declared length (the library would read into the next records), a
-  chunk may not declare more than ``SEC_MAX_BYTES`` uncompressed, and a zstd
-  frame must declare the size its chunk declares (``zstandard.decompress``
-  trusts the frame's size).
+  chunk may not declare more than ``SEC_MAX_BYTES`` uncompressed, a zstd or
+  lz4 frame must declare the size its chunk declares (``zstandard.decompress``
+  trusts the frame's size), and no codec is let to inflate past the chunk's
+  size (``lz4.frame.decompress`` inflates whatever the data says);
+* **bounds on the whole log**: its compressed chunks may not decompress to
+  more than ``SEC_MAX_BYTES`` in all, and one chunk may not hold more than
+  ``SEC_MAX_ROWS`` records; the record headers of a chunk are checked in one
+  pass before the library parses them (opcode 0x00 is reserved: a chunk of
+  zeros is refused at its first byte, not parsed as millions of empty
+  records). Time and memory so grow with the file, plus at most
+  ``SEC_MAX_BYTES`` of decompressed data.
 
 Only the library's record objects are yielded (``mcap.records.Schema``,
 ``Channel``, ``Message``, ``Metadata``, ``Attachment``); one chunk's records
@@ -49,6 +58,7 @@ from mcap.stream_reader import CRCValidationError, StreamReader, breakup_chunk
 from mcap.writer import MCAP0_MAGIC as _MAGIC
 
 from ..document import MAX_BYTES
+from ..limits import max_bytes, max_rows
 from ..errors import Location, ReadError
 
 __all__ = ["RecordReader", "Loss", "LogRecord", "record_name"]
@@ -112,6 +122,10 @@ class _Truncated(Exception):
 
 class _Corrupt(Exception):
     """A record the library is reading is inconsistent with its declared length."""
+
+
+class _TooLarge(Exception):
+    """A chunk beyond a limit: (what, the environment variable that raises it)."""
 
 
 class _Tracked:
@@ -234,6 +248,7 @@ class RecordReader:
         self.loss: Loss | None = None
         self.messages = 0
         self.chunks = 0
+        self.inflated = 0  # bytes the compressed chunks declared so far (capped by SEC_MAX_BYTES)
 
     # ------------------------------------------------------------- errors
     def error(self, message: str, record: str | None = None, code: str = "bad-mcap") -> ReadError:
@@ -367,13 +382,24 @@ class RecordReader:
                              f"computed 0x{computed:08x})", code="corrupt-record")
 
     def _chunk(self, chunk: Chunk) -> list[LogRecord]:
-        """The records inside one chunk; a damaged chunk raises (or is skipped in recover mode)."""
+        """The records inside one chunk; a damaged chunk raises (or is skipped in recover mode).
+
+        The chunk is decompressed here, never past the size it declares, and its
+        records are counted before the library parses them (:func:`_scan_records`);
+        the library then breaks up the plain bytes.
+        """
         try:
             self._check_chunk(chunk)
-            records = breakup_chunk(chunk, validate_crc=self.validate_crcs)
+            data = self._inflate(chunk)
+            _scan_records(data, max_rows())
+            plain = Chunk(compression="", data=data, message_start_time=chunk.message_start_time,
+                          message_end_time=chunk.message_end_time, uncompressed_crc=0, uncompressed_size=len(data))
+            records = breakup_chunk(plain, validate_crc=False)
         except _Corrupt as exc:
             reason = str(exc)
-        except Exception as exc:  # noqa: BLE001 - the library's decompression and record parsing, said with the place
+        except _TooLarge as exc:
+            raise self.error(f"chunk {exc.args[0]} (set {exc.args[1]} to raise it)", code="too-large") from None
+        except Exception as exc:  # noqa: BLE001 - the decompressors and the library's record parsing, said with the place
             reason = _reason(exc, chunk.compression)
         else:
             return records  # type: ignore[return-value]
@@ -389,19 +415,97 @@ class RecordReader:
             raise _Corrupt(f"unknown compression {chunk.compression!r}")
         if chunk.uncompressed_size > self.max_record:
             raise _Corrupt(f"uncompressed size {chunk.uncompressed_size} exceeds the limit of {self.max_record} bytes")
-        if chunk.compression == "zstd":
-            import zstandard
-
-            try:
-                declared = zstandard.frame_content_size(chunk.data)
-            except zstandard.ZstdError as exc:
-                raise _Corrupt(f"not zstd data ({exc})") from None
-            if declared not in (-1, chunk.uncompressed_size):
-                raise _Corrupt(f"zstd frame declares {declared} bytes, the chunk {chunk.uncompressed_size}")
-        elif chunk.compression == "":
+        if chunk.compression == "":
             if len(chunk.data) != chunk.uncompressed_size:
                 raise _Corrupt(f"holds {len(chunk.data)} bytes, declares {chunk.uncompressed_size}")
+            return
+        cap = max_bytes()
+        if self.inflated + chunk.uncompressed_size > cap:  # time, not only memory: a log of small bombs
+            raise _TooLarge(f"would bring the compressed chunks of the log to more than {cap} bytes decompressed "
+                            f"({self.inflated} before it, {chunk.uncompressed_size} declared here)", "SEC_MAX_BYTES")
+        self.inflated += chunk.uncompressed_size
 
+    def _inflate(self, chunk: Chunk) -> bytes:
+        """The chunk's records as bytes, decompressed no further than the size the chunk declares.
+
+        Each codec's own declared size (the zstd frame's, the lz4 frame's) must
+        agree with the chunk's before decompressing, and the decompressor is
+        stopped one byte past the chunk's size: a frame that inflates further is
+        refused, whatever its header says (``lz4.frame.decompress`` trusts the data).
+        """
+        size, data, compression = chunk.uncompressed_size, chunk.data, chunk.compression
+        if compression == "zstd":
+            try:
+                import zstandard
+            except ImportError:
+                raise UnsupportedCompressionError("zstandard") from None
+            try:
+                declared = zstandard.frame_content_size(data)
+            except zstandard.ZstdError as exc:
+                raise _Corrupt(f"not zstd data ({exc})") from None
+            if declared not in (-1, size):
+                raise _Corrupt(f"zstd frame declares {declared} bytes, the chunk {size}")
+            try:  # the frame's size (checked above) or at most `size` bytes; more is an error
+                out = zstandard.ZstdDecompressor().decompress(data, max_output_size=max(size, 1))
+            except zstandard.ZstdError as exc:
+                if declared == -1:
+                    raise _Corrupt(f"the zstd data does not decompress to the {size} bytes the chunk declares "
+                                   f"({exc})") from None
+                raise
+        elif compression == "lz4":
+            try:
+                import lz4.frame
+            except ImportError:
+                raise UnsupportedCompressionError("lz4") from None
+            try:
+                declared = lz4.frame.get_frame_info(data)["content_size"]
+            except RuntimeError as exc:
+                raise _Corrupt(f"not lz4 frame data ({exc})") from None
+            if declared not in (0, size):  # 0: the frame does not say
+                raise _Corrupt(f"lz4 frame declares {declared} bytes, the chunk {size}")
+            decompressor = lz4.frame.LZ4FrameDecompressor()
+            out = decompressor.decompress(data, max_length=size + 1)
+            if len(out) > size:
+                raise _Corrupt(f"the lz4 data inflates past the {size} bytes the chunk declares")
+            if not decompressor.eof:
+                raise _Corrupt(f"the lz4 frame ends early ({len(out)} of {size} bytes)")
+        else:
+            out = data
+        if len(out) != size:
+            raise _Corrupt(f"decompresses to {len(out)} bytes, declares {size}")
+        if self.validate_crcs and chunk.uncompressed_crc != 0:
+            crc = zlib.crc32(out)
+            if crc != chunk.uncompressed_crc:
+                raise CRCValidationError(expected=chunk.uncompressed_crc, actual=crc, record=chunk)
+        return out
+
+
+_HEADER = struct.Struct("<BQ")
+
+
+def _scan_records(data: bytes, cap: int) -> int:
+    """The number of records in a chunk's bytes, their framing checked before the library parses them.
+
+    One header read per record: a record may not run past the chunk, opcode
+    0x00 is reserved (a chunk of zeros would otherwise be hundreds of millions
+    of empty records), and more than ``cap`` records (``SEC_MAX_ROWS``) is a
+    ``too-large`` chunk, since the library holds one chunk's records at a time.
+    """
+    pos, n, end = 0, 0, len(data)
+    unpack = _HEADER.unpack_from
+    while pos < end:
+        if end - pos < 9:
+            raise _Corrupt(f"the record header at byte {pos} of its records runs past their end")
+        opcode, length = unpack(data, pos)
+        if opcode == 0:
+            raise _Corrupt(f"the record at byte {pos} of its records has the reserved opcode 0x00")
+        if length > end - pos - 9:
+            raise _Corrupt(f"the {record_name(opcode)} record at byte {pos} of its records runs past their end")
+        pos += 9 + length
+        n += 1
+        if n > cap:
+            raise _TooLarge(f"holds more than {cap} records", "SEC_MAX_ROWS")
+    return n
 
 
 def _reason(exc: BaseException, compression: str = "") -> str:

@@ -13,6 +13,7 @@ from click.testing import CliRunner
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+import mcap_helpers as ml_helpers
 from mcap_helpers import make_log_module
 from sec_format.cli import cli
 from sec_format.converters import mcap_messages as mm
@@ -398,3 +399,103 @@ class _nowarn:
 
     def __exit__(self, *exc: object) -> None:
         self._cm.__exit__(*exc)
+
+
+# ----------------------------------------------------------------- decompression bombs (issue 22, item 4)
+_GIB = 1 << 30
+
+
+def _cli_bounded(*args: str, env: dict[str, str] | None = None, memory: int = _GIB) -> subprocess.CompletedProcess[str]:
+    """The CLI in a process whose address space is capped at ``memory`` bytes: a bomb cannot pass by swapping."""
+    import os
+    import resource
+
+    def cap() -> None:
+        resource.setrlimit(resource.RLIMIT_AS, (memory, memory))
+
+    return subprocess.run([sys.executable, "-m", "sec_format.cli", *args], capture_output=True, text=True,
+                          timeout=120, preexec_fn=cap, env={**os.environ, **(env or {})})
+
+
+@pytest.mark.parametrize("store_size, reason", [
+    (True, "lz4 frame declares 1073741824 bytes, the chunk 1000"),          # refused before decompressing
+    (False, "the lz4 data inflates past the 1000 bytes the chunk declares"),  # stopped while decompressing
+])
+def test_lz4_chunk_inflating_past_its_declared_size(tmp_path: Path, store_size: bool, reason: str) -> None:
+    """A 4 MB lz4 chunk declaring 1,000 bytes holds 1 GiB of zeros: refused by the size check within 1 GiB of memory.
+
+    ``lz4.frame.decompress`` inflates what the data says, whatever the chunk
+    declares (before: 1 GiB decompressed, 2.1 GB resident, minutes of parsing zeros).
+    """
+    path = tmp_path / "lz4-bomb.mcap"
+    path.write_bytes(ml_helpers.one_chunk_log(ml_helpers.zeros_compressed("lz4", _GIB, store_size), "lz4", 1000))
+    assert path.stat().st_size < 5_000_000
+    res = _cli_bounded("validate", str(path))
+    assert res.returncode == 2, res.stderr
+    assert f"{path}, Chunk record at byte {ml_helpers.ONE_CHUNK_AT}: error: corrupted chunk: {reason} [corrupt-chunk]" in res.stderr
+    assert "Traceback" not in res.stderr and "MemoryError" not in res.stderr
+
+
+def test_zstd_chunk_of_zeros(tmp_path: Path) -> None:
+    """A few-KB zstd chunk honestly declaring 32 MiB of zeros: refused at its first record header.
+
+    Zeros parse as records of opcode 0x00 and length 0, 9 bytes each: the
+    library's loop took > 120 s over 256 MiB of them (3.7 million here); the
+    opcode is reserved, so the first header ends the walk.
+    """
+    n = 32 << 20
+    path = tmp_path / "zstd-zeros.mcap"
+    path.write_bytes(ml_helpers.one_chunk_log(ml_helpers.zeros_compressed("zstd", n), "zstd", n))
+    assert path.stat().st_size < 10_000
+    res = _cli_bounded("validate", str(path))
+    assert res.returncode == 2, res.stderr
+    assert (f"{path}, Chunk record at byte {ml_helpers.ONE_CHUNK_AT}: error: corrupted chunk: the record at byte 0 of its records has the "
+            "reserved opcode 0x00 [corrupt-chunk]") in res.stderr
+    with pytest.raises(ReadError, match="reserved opcode 0x00"):
+        read_mcap(path)
+    # recover mode skips the chunk like any corrupted one
+    lost = RecordReader(path, recover=True)
+    assert list(lost) == [] and lost.loss is not None and len(lost.loss.corrupt_chunks) == 1
+
+
+def test_zstd_frame_without_size_inflating_past_the_chunk(tmp_path: Path) -> None:
+    """A zstd frame that does not declare its size is stopped at the size its chunk declares."""
+    path = tmp_path / "zstd-nosize.mcap"
+    path.write_bytes(ml_helpers.one_chunk_log(ml_helpers.zeros_compressed("zstd", 64 << 20, store_size=False),
+                                              "zstd", 1000))
+    with pytest.raises(ReadError, match="the zstd data does not decompress to the 1000 bytes the chunk declares") \
+            as exc:
+        read_mcap(path)
+    assert exc.value.location.record == f"Chunk record at byte {ml_helpers.ONE_CHUNK_AT}"
+
+
+def test_decompressed_total_is_capped(tmp_path: Path) -> None:
+    """The compressed chunks of one log decompress to at most SEC_MAX_BYTES in all (each chunk below it)."""
+    path = tmp_path / "c.mcap"
+    ml.write_contact_log(path, frames=3000, seed=3, chunk_size=8192)
+    chunks = _summary(path.read_bytes()).chunk_indexes
+    total = sum(c.uncompressed_size for c in chunks)
+    limit = max(path.stat().st_size, max(c.uncompressed_size for c in chunks)) + 1
+    assert total > limit  # the file and every chunk are within the limit, their sum is not
+    res = _cli_bounded("extract", str(path), "-o", str(tmp_path / "out.json"), env={"SEC_MAX_BYTES": str(limit)})
+    assert res.returncode == 2, res.stderr
+    assert f"{path}, Chunk record at byte " in res.stderr
+    assert (f"error: chunk would bring the compressed chunks of the log to more than {limit} bytes decompressed"
+            in res.stderr)
+    assert "(set SEC_MAX_BYTES to raise it) [too-large]" in res.stderr
+    assert not (tmp_path / "out.json").exists()
+    assert _cli("extract", str(path), "-o", str(tmp_path / "out.json")).returncode == 0  # within the default
+
+
+def test_records_per_chunk_are_bounded(monkeypatch: pytest.MonkeyPatch) -> None:
+    """One chunk may hold at most SEC_MAX_ROWS records: the library keeps a chunk's records in memory."""
+    path = DATA / "contacts.mcap"  # one chunk of 1,200 messages and their schema and channel
+    chunk_at = _chunk_offsets(path.read_bytes())[0]
+    assert extract(path).n_events > 0
+    monkeypatch.setenv("SEC_MAX_ROWS", "1000")
+    for recover in (False, True):  # a limit, not damage: --recover does not skip it
+        with pytest.raises(ReadError, match=r"chunk holds more than 1000 records \(set SEC_MAX_ROWS to raise it\)") \
+                as exc:
+            extract(path, recover=recover)
+        assert exc.value.location.record == f"Chunk record at byte {chunk_at}"
+        assert exc.value.diagnostics[0].code == "too-large"
