@@ -426,13 +426,17 @@ def quick_build(doc: Any) -> SEC | None:
         return None
 
 
+#: schema errors of an invalid document that loading explains one by one (the rest are counted)
+EXPLAINED = 1000
+
+
 def from_document(doc: Any) -> SEC:
     """A SEC from JSON data; raises :class:`InvalidSEC` holding every error the validator finds."""
     try:
         return _build(doc)
     except (_Bad, InvalidSEC, ValueError, TypeError, KeyError, AttributeError):
         pass  # explain every problem, not only the first
-    errors = [d for d in explain(doc)[0] if d.is_error]
+    errors = [d for d in explain(doc, limit=EXPLAINED)[0] if d.is_error]
     if not errors:  # the fast reader and the schema disagree: report, never accept silently
         errors = [Diagnostic("invalid", "the document is not a valid SEC", Severity.ERROR, Location())]
     raise InvalidSEC(errors)
@@ -458,15 +462,16 @@ def _build_unchecked(doc: Mapping[str, Any]) -> SEC:
                manipulation=doc.get("manipulation"), meta=doc.get("meta"), _check=False)
 
 
-def explain(doc: Any) -> tuple[list[Diagnostic], SEC | None]:
+def explain(doc: Any, limit: int | None = None) -> tuple[list[Diagnostic], SEC | None]:
     """Every problem of JSON data as a SEC document: the schema's, else the chain's structure.
 
     Returns the diagnostics and, when the schema accepts the document, its typed
-    (unchecked) SEC. Used by :func:`from_document` and by the validator.
+    (unchecked) SEC. Used by :func:`from_document` and by the validator. Past
+    ``limit`` schema errors the rest are counted in one diagnostic.
     """
     from .schema import schema_diagnostics
 
-    problems = schema_diagnostics(doc)
+    problems = schema_diagnostics(doc, limit)
     if problems:
         return problems, None
     sec = document_parts(doc)

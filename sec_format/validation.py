@@ -38,17 +38,21 @@ def iter_errors(
     file: str | None = None,
     rules: Sequence[str] | None = None,
     warnings: bool = True,
+    max_errors: int | None = None,
 ) -> Iterator[Diagnostic]:
     """Every problem of a document (JSON data) or a :class:`SEC`, errors and warnings.
 
     ``rules`` names the rule sets of :mod:`sec_format.rules` to run after the
-    structural checks; ``None`` runs the default ones, ``()`` none.
+    structural checks; ``None`` runs the default ones, ``()`` none. Past
+    ``max_errors`` schema errors the rest are counted in one diagnostic, not
+    explained one by one (the command line's ``--max-errors``).
     """
-    for d in _iter(doc_or_sec, rules, warnings):
+    for d in _iter(doc_or_sec, rules, warnings, max_errors):
         yield d.with_file(file) if file else d
 
 
-def _iter(doc_or_sec: Any, rules: Sequence[str] | None, warnings: bool) -> Iterator[Diagnostic]:
+def _iter(doc_or_sec: Any, rules: Sequence[str] | None, warnings: bool,
+          max_errors: int | None = None) -> Iterator[Diagnostic]:
     if isinstance(doc_or_sec, SEC):
         sec = doc_or_sec
     else:
@@ -59,7 +63,7 @@ def _iter(doc_or_sec: Any, rules: Sequence[str] | None, warnings: bool) -> Itera
         if built is not None:
             yield from _iter(built, rules, warnings)
             return
-        problems, parts = explain(doc_or_sec)
+        problems, parts = explain(doc_or_sec, max_errors)
         if problems:
             yield from problems
             if parts is None or any(p.is_error for p in problems):

@@ -117,3 +117,19 @@ def test_whole_floats_are_integers_as_in_json_schema() -> None:
         assert [d.code for d in exc.diagnostics] == ["annotation-event"]
     else:
         raise AssertionError("an annotation far past the last key event was accepted")
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(st.tuples(st.sampled_from(PATHS), st.sampled_from(["set", "delete", "add"]),
+                          st.sampled_from(ODD_VALUES)), min_size=1, max_size=3))
+def test_element_by_element_schema_check_agrees_with_the_whole_schema(mutations: list) -> None:
+    """schema_diagnostics checks the arrays element by element (linear time): it finds an error iff jsonschema does."""
+    from sec_format.schema import schema_validator
+
+    doc: Any = BASE
+    for path, op, value in mutations:
+        try:
+            doc = _mutate(doc, path, op, value)
+        except (KeyError, IndexError, TypeError):
+            continue
+    assert bool(_schema_diagnostics(doc)) == (not schema_validator().is_valid(doc)), json.dumps(doc)

@@ -112,6 +112,11 @@ def error_line(message: str, code: str = "error", file: str | None = None, **whe
     echo_diagnostics([Diagnostic(code, message, Severity.ERROR, Location(file=file, **where))])
 
 
+def max_errors() -> int | None:
+    """The command's ``--max-errors`` (None: no limit), for checks that can stop early."""
+    return _report().max_errors or None
+
+
 def _flush_report() -> None:
     rep = _report()
     if rep.hidden_errors or rep.hidden_warnings:

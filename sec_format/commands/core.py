@@ -10,8 +10,8 @@ import click
 from ..errors import Diagnostic, InvalidSEC, ReadError, SecError, UsageError
 from ..terminal import escape, json_text, use_colour
 from ._batch import batch_options
-from ._common import (EXIT_INVALID, EXIT_OK, EXIT_UNREADABLE, echo_diagnostics, force_option, handle_errors, plural,
-                      progress, read_sec, steps, warn)
+from ._common import (EXIT_INVALID, EXIT_OK, EXIT_UNREADABLE, echo_diagnostics, force_option, handle_errors,
+                      max_errors, plural, progress, read_sec, steps, warn)
 
 FORMAT_HELP = "json, text, graphml, maniac, mcap, turtle, nt, json-ld (default: from the file name)"
 
@@ -26,7 +26,8 @@ def _diagnose(path: str, fmt: str | None, rules: tuple[str, ...] | None) -> tupl
         f = get_format(fmt) if fmt else detect(path)
         if f.name == "json":
             doc = parse_json(read_text_file(path), path)
-            diags = list(iter_errors(doc, file=path, rules=rules))
+            cap = max_errors()  # the schema's closing count is one line of them
+            diags = list(iter_errors(doc, file=path, rules=rules, max_errors=None if cap is None else max(cap - 1, 1)))
         else:
             sec = read_sec(path, f.name)
             diags = list(iter_errors(sec, file=path, rules=rules))

@@ -1,0 +1,94 @@
+"""Issue 22 (second round of hardening), items 5, 6 and 12: inputs whose checks grew faster than the input.
+
+Each hostile input is built here from a real file of ``tests/data``; the
+commands run in a process whose address space is capped (``RLIMIT_AS``), so
+a check that grows with the input's square runs out there instead of passing
+slowly; the asserted error lines come from the bounded checks.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import resource
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from sec_format.document import load
+from sec_format.errors import InvalidSEC
+from sec_format.validation import iter_errors
+
+DATA = Path(__file__).parent / "data"
+_GIB = 1 << 30
+
+
+def _cli_bounded(*args: str, memory: int = _GIB, timeout: float = 120) -> subprocess.CompletedProcess[str]:
+    """``sec ARGS`` in a process of at most ``memory`` bytes of address space."""
+
+    def cap() -> None:
+        resource.setrlimit(resource.RLIMIT_AS, (memory, memory))
+
+    return subprocess.run([sys.executable, "-m", "sec_format.cli", *args], capture_output=True, text=True,
+                          timeout=timeout, preexec_fn=cap, env=dict(os.environ))
+
+
+def _bad_relation_doc() -> dict:
+    return json.loads((DATA / "bad" / "bad-relation__letter-x.json").read_text())
+
+
+# ------------------------------------------------------------------ 5. long invalid arrays
+def test_long_list_of_bad_relations_is_one_located_error(tmp_path: Path) -> None:
+    """800 KB of relation strings (a list of 160,000 'X'): one error at the first, found by the type check.
+
+    Before: jsonschema's oneOf over the list built an error per letter and
+    best_match ranked them all (72 s, 917 MB).
+    """
+    doc = _bad_relation_doc()
+    doc["rows"][0]["relations"] = ["N"] + ["X"] * 160_000
+    path = tmp_path / "long-relations.json"
+    path.write_text(json.dumps(doc))
+    assert path.stat().st_size > 800_000
+    res = _cli_bounded("validate", str(path))
+    assert res.returncode == 1, res.stderr
+    assert (f"{path}, row H-1, key event 1, $.rows[0].relations: error: relation 'X' at key event 1 is not one of "
+            "A, N, T (or 9, 0, 2) [bad-relation]") in res.stderr
+    assert res.stderr.count(": error: ") == 1 and "MemoryError" not in res.stderr
+
+
+def test_many_empty_rows_stop_at_max_errors(tmp_path: Path) -> None:
+    """1.2 MB of ``{}`` rows: the first ones explained, the rest counted in one line (before: 33 s, 2.7 GB)."""
+    doc = _bad_relation_doc()
+    doc["rows"] = [{}] * 300_000
+    path = tmp_path / "empty-rows.json"
+    path.write_text(json.dumps(doc))
+    assert path.stat().st_size > 1_200_000
+    res = _cli_bounded("validate", str(path), "--max-errors", "10")
+    assert res.returncode == 1, res.stderr
+    lines = res.stderr.splitlines()
+    assert lines[0] == f"{path}, $.rows[0]: error: 'pair' is a required property [schema]"
+    assert lines[-1] == (f"{path}, $.rows[4]: error: 299996 more rows not matching the schema, not explained one by "
+                         "one past 9 errors (--max-errors 0 explains all) [schema]")
+    assert len(lines) == 9  # 4 rows x 2 errors, then the count: within --max-errors 10
+    assert "invalid (9 errors)" in res.stdout
+    with pytest.raises(InvalidSEC) as exc:  # loading explains the first 1000
+        load(path)
+    assert len(exc.value.diagnostics) == 1001
+    assert exc.value.diagnostics[-1].message.startswith("299500 more rows not matching the schema")
+
+
+def test_explained_errors_are_those_of_the_whole_schema(tmp_path: Path) -> None:
+    """Element by element, the schema's errors are the ones a walk of the whole document gives."""
+    from sec_format.schema import schema_validator
+
+    doc = _bad_relation_doc()
+    doc["rows"] = [{}, {"pair": ["H"], "relations": "N"}, {"pair": ["H", "1"], "relations": [9, 1], "x": 1}, 7]
+    doc["nodes"].append({"id": "q", "role": "cook"})
+    whole = sorted((tuple(map(str, e.absolute_path)), e.message) for e in schema_validator().iter_errors(doc)
+                   if e.validator != "oneOf")
+    ours = [d for d in iter_errors(doc, rules=()) if d.code == "schema"]
+    assert sorted((tuple(map(str, d.location.path)), d.message) for d in ours) == whole
+    bad = [d for d in iter_errors(doc, rules=()) if d.code == "bad-relation"]
+    assert [(d.location.path, d.location.event) for d in bad] == [(("rows", 2, "relations"), 1)]
