@@ -941,17 +941,25 @@ def _refuse_outside_references(text: str | bytes, fmt: str, file: str | None) ->
         from ..document import decode_text, parse_json
 
         data = parse_json(decode_text(text, file) if isinstance(text, bytes) else text, file)
-        stack = [data]
+        stack: list[tuple[Any, tuple[str | int, ...]]] = [(data, ())]
         while stack:
-            node = stack.pop()
+            node, path = stack.pop()
             if isinstance(node, dict):
                 for key, value in node.items():
                     if key == "@import" or (key == "@context" and _names_a_remote_context(value)):
                         raise ReadError(f"JSON-LD {key} refers to a document outside the file; only inline "
-                                        "contexts are read", Location(file=file), "remote-context")
-                    stack.append(value)
+                                        "contexts are read", Location(file=file, path=path + (key,)), "remote-context")
+                    if key == "@type" and isinstance(value, list) and len(value) > MAX_TYPES:
+                        raise ReadError(f"JSON-LD node with {len(value)} @type values, more than the {MAX_TYPES} one "
+                                        "resource may have here (a SEC resource has one or two)",
+                                        Location(file=file, path=path + (key,)), "too-large")
+                    stack.append((value, path + (key,)))
             elif isinstance(node, list):
-                stack.extend(node)
+                stack.extend((v, path + (i,)) for i, v in enumerate(node))
+
+
+#: the most ``@type`` values one JSON-LD node may list (each is a triple rdflib parses at ~0.1 ms; SEC needs two)
+MAX_TYPES = 100
 
 
 def _names_a_remote_context(value: Any) -> bool:
