@@ -79,6 +79,8 @@ class _RawGraph:
     edges: list[tuple[str, str, int | None, dict[str, Any]]]
     #: our sheets only: (annotation index, annotation) read straight from the elements
     anns: list[tuple[int, Annotation]] = field(default_factory=list)
+    #: our sheets only, on the fast path: node -> the text of its ``role`` data (the careful path keeps node_data)
+    roles: dict[str, str] = field(default_factory=dict)
 
 
 #: files at least this large are streamed with iterparse (memory bounded by one <graph>); smaller ones are
@@ -356,10 +358,15 @@ class _Reader:
         anns = raw.anns
         to_id = self.to_id
         node_b, edge_b, builder = self.builders["node"], self.builders["edge"], self._builder
+        role_keys = [i for i, name in self.names["node"].items() if name == "role"]
+        roles = raw.roles
         for x, c in zip(ids, node_elems):
             if not len(c):
                 continue
             vals = {d.get("key"): d.text for d in c.iterchildren(_T_DATA)}
+            for rk in role_keys:
+                if rk in vals:
+                    roles[x] = vals[rk] or ""
             keys = tuple(vals)
             b: _Builder | None | Literal[False] = node_b.get(keys, False)
             if b is False:
@@ -716,7 +723,9 @@ def _ours_to_sec(readers: Sequence[_Reader]) -> SEC:
     def frame_of(x: str) -> str:
         return to_id.get(x, x)
 
+    _check_event_indices(graphs)
     for k, (reader, g) in enumerate(graphs):
+        _check_roles(reader, g, k, nodes, index)
         try:
             pres[[index[x] for x in g.nodes], k] = True
         except KeyError as exc:
@@ -750,12 +759,73 @@ def _ours_to_sec(readers: Sequence[_Reader]) -> SEC:
             raise reader.fail(f"graph {g.id}: bad event data: {exc if isinstance(exc, ValueError) else repr(exc)}", g.line, "bad-value") from None
         events.append(Event(gd.get("time"), gd.get("frame"), gd.get("confidence"), extra))
     rels = _relations(pres, pair_idx, touch)
+    _check_changed(graphs, rels, [(a, b) for a, b, _ in rows_meta])
     rows = [Row((a, b), rel, conf) for (a, b, conf), rel in zip(rows_meta, rels)]
     anns.sort(key=lambda p: p[0])
     meta = _json_field(first, "sec_meta", None)
     fd = first.file_data
     return SEC(nodes, rows, events, [a for _, a in anns], id=fd.get("sec_id"), label=fd.get("sec_label"),
                manipulation=fd.get("sec_manipulation"), meta=meta)
+
+
+def _check_event_indices(graphs: Sequence[tuple[_Reader, _RawGraph]]) -> None:
+    """Each graph's ``g_event`` is its place among the sheets' graphs: none twice, none out of place."""
+    first: dict[Any, tuple[_Reader, _RawGraph]] = {}
+    for k, (reader, g) in enumerate(graphs):
+        ev = g.data.get("event")
+        if ev is None:
+            continue
+        if ev in first:
+            other_reader, other = first[ev]
+            where = f"line {other.line}" + ("" if other_reader is reader else f" of {other_reader.file}")
+            raise reader.fail(f"graph {g.id or k} has g_event {ev}, as graph {other.id} ({where}) has: each key "
+                              "event is one graph", g.line, "graphml-event")
+        first[ev] = (reader, g)
+        if ev != k:
+            raise reader.fail(f"graph {g.id or k} has g_event {ev} but is key event {k} by its place among the "
+                              "sheets' graphs: the g_event indices are swapped or missing", g.line, "graphml-event")
+
+
+def _check_roles(reader: _Reader, g: _RawGraph, k: int, nodes: Sequence[Node], index: Mapping[str, int]) -> None:
+    """A node's ``role`` data in a graph must be its role in the sheets' node list (``sec_nodes``)."""
+    roles = g.roles or {x: d["role"] for x, d in g.node_data.items() if "role" in d}
+    for x, role in roles.items():
+        i = index.get(x)
+        if i is not None and role != nodes[i].role:
+            raise reader.fail(f"node {nodes[i].id!r} has the role {role!r} in graph {g.id or k}, but "
+                              f"{nodes[i].role!r} in the node list of the sheets (sec_nodes)", g.node_line.get(x),
+                              "graphml-contradiction")
+
+
+def _check_changed(graphs: Sequence[tuple[_Reader, _RawGraph]], rels: Sequence[str],
+                   pairs: Sequence[tuple[str, str]]) -> None:
+    """Each graph's ``g_changed`` (the rows whose relation changed since the previous key event) holds.
+
+    The graphs' presence and edges make the relations; a sheet placed at the
+    wrong key event (swapped ``g_event``, a renamed file) lists other changes
+    than its place gives. One vectorised comparison of neighbouring columns.
+    """
+    n_events = len(graphs)
+    if n_events < 2 or not rels:
+        return
+    m = np.frombuffer("".join(rels).encode("ascii"), dtype=np.uint8).reshape(len(rels), n_events)
+    diff = m[:, 1:] != m[:, :-1]
+    for k in range(1, n_events):
+        reader, g = graphs[k]
+        text = g.data.get("changed")
+        if text is None:
+            continue
+        try:
+            listed = {frozenset(map(str, p)) for p in _loads(text, "changed")}
+        except (ValueError, TypeError) as exc:
+            raise reader.fail(f"graph {g.id or k}: bad g_changed: {exc}", g.line, "bad-value") from None
+        found = {frozenset(pairs[r]) for r in np.flatnonzero(diff[:, k - 1]).tolist()}
+        if listed != found:
+            def show(ps: set[frozenset[str]]) -> str:
+                return reprlib.repr(sorted("-".join(sorted(p)) for p in ps))
+            raise reader.fail(f"graph {g.id or k} lists the changed rows {show(listed)} (g_changed), but its nodes "
+                              f"and edges change {show(found)} from key event {k - 1}: the sheets are out of order "
+                              "or were edited", g.line, "graphml-contradiction")
 
 
 # --------------------------------------------------------- foreign GraphML -> SEC

@@ -92,3 +92,93 @@ def test_explained_errors_are_those_of_the_whole_schema(tmp_path: Path) -> None:
     assert sorted((tuple(map(str, d.location.path)), d.message) for d in ours) == whole
     bad = [d for d in iter_errors(doc, rules=()) if d.code == "bad-relation"]
     assert [(d.location.path, d.location.event) for d in bad] == [(("rows", 2, "relations"), 1)]
+
+
+# ------------------------------------------------------------------ 6. JSON-LD with very many @type values
+def test_jsonld_with_300000_types_is_refused_before_rdflib(tmp_path: Path) -> None:
+    """300,000 @type values on the event chain: refused at their JSON path (before: 40 s, then accepted silently)."""
+    from sec_format.converters.rdf import MAX_TYPES, dumps_rdf
+
+    sec = load(DATA / "mcap" / "stir.json")
+    graph = json.loads(dumps_rdf(sec, "json-ld"))
+    at = next(i for i, n in enumerate(graph) if "https://w3id.org/sec/ontology#EventChain" in n["@type"])
+    graph[at]["@type"] += [f"https://example.org/type/{i}" for i in range(300_000)]
+    path = tmp_path / "many-types.jsonld"
+    path.write_text(json.dumps(graph))
+    res = _cli_bounded("validate", str(path))
+    assert res.returncode == 2, res.stderr
+    assert (f"{path}, $[{at}].@type: error: JSON-LD node with 300001 @type values, more than the {MAX_TYPES} one "
+            "resource may have here (a SEC resource has one or two) [too-large]") in res.stderr
+    # within the limit, foreign types are read as before
+    graph[at]["@type"] = graph[at]["@type"][:MAX_TYPES]
+    path.write_text(json.dumps(graph))
+    assert _cli_bounded("validate", str(path)).returncode == 0
+
+
+# ------------------------------------------------------------------ 12. GraphML sheets that contradict themselves
+SHEETS = DATA / "graphml" / "stir_sheets"
+
+
+def _sheets(tmp_path: Path) -> Path:
+    out = tmp_path / "sheets"
+    out.mkdir()
+    for f in SHEETS.iterdir():
+        (out / f.name).write_bytes(f.read_bytes())
+    return out
+
+
+def _edit(path: Path, old: str, new: str, count: int = 1) -> None:
+    text = path.read_text(encoding="utf-8")
+    assert text.count(old) >= count, old
+    path.write_text(text.replace(old, new, count), encoding="utf-8")
+
+
+def _line(path: Path, needle: str) -> int:
+    return next(i for i, ln in enumerate(path.read_text(encoding="utf-8").splitlines(), 1) if needle in ln)
+
+
+def test_graphml_sheets_with_a_duplicate_g_event(tmp_path: Path) -> None:
+    folder = _sheets(tmp_path)
+    _edit(folder / "event-002.graphml", '<data key="g_event">2</data>', '<data key="g_event">1</data>')
+    res = _cli_bounded("validate", str(folder))
+    assert res.returncode == 2, res.stderr
+    line = _line(folder / "event-002.graphml", '<graph id="e002"')
+    first = _line(folder / "event-001.graphml", '<graph id="e001"')
+    assert (f"{folder / 'event-002.graphml'}:{line}: error: graph e002 has g_event 1, as graph e001 (line {first} of "
+            f"{folder / 'event-001.graphml'}) has: each key event is one graph [graphml-event]") in res.stderr
+
+
+def test_graphml_sheets_with_swapped_g_event(tmp_path: Path) -> None:
+    """Swapped in one file: the place contradicts g_event; in a folder: the g_changed lists contradict the graphs."""
+    one = tmp_path / "stir.graphml"
+    one.write_bytes((DATA / "graphml" / "stir.graphml").read_bytes())
+    _edit(one, '<data key="g_event">1</data>', '<data key="g_event">@</data>')
+    _edit(one, '<data key="g_event">2</data>', '<data key="g_event">1</data>')
+    _edit(one, '<data key="g_event">@</data>', '<data key="g_event">2</data>')
+    res = _cli_bounded("validate", str(one))
+    assert res.returncode == 2, res.stderr
+    line = _line(one, '<graph id="e001"')
+    assert (f"{one}:{line}: error: graph e001 has g_event 2 but is key event 1 by its "
+            "place among the sheets' graphs: the g_event indices are swapped or missing [graphml-event]") in res.stderr
+
+    folder = _sheets(tmp_path)
+    _edit(folder / "event-001.graphml", '<data key="g_event">1</data>', '<data key="g_event">2</data>')
+    _edit(folder / "event-002.graphml", '<data key="g_event">2</data>', '<data key="g_event">1</data>')
+    res = _cli_bounded("validate", str(folder))
+    assert res.returncode == 2, res.stderr
+    sheet = folder / "event-002.graphml"  # now key event 1
+    line = _line(sheet, '<graph id="e002"')
+    assert f"{sheet}:{line}: error: graph e002 lists the changed rows " in res.stderr
+    assert "the sheets are out of order or were edited [graphml-contradiction]" in res.stderr
+
+
+def test_graphml_sheet_contradicting_a_node_role(tmp_path: Path) -> None:
+    folder = _sheets(tmp_path)
+    sheet = folder / "event-001.graphml"
+    _edit(sheet, '<node id="spoon"><data key="role">tool</data>', '<node id="spoon"><data key="role">object</data>')
+    res = _cli_bounded("validate", str(folder))
+    assert res.returncode == 2, res.stderr
+    line = _line(sheet, '<node id="spoon"')
+    assert (f"{sheet}:{line}: error: node 'spoon' has the role 'object' in graph e001, "
+            "but 'tool' in the node list of the sheets (sec_nodes) [graphml-contradiction]") in res.stderr
+    assert _cli_bounded("validate", "--structure-only", str(SHEETS)).returncode == 0  # as written, they agree
