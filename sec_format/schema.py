@@ -121,7 +121,7 @@ def _schema_errors(doc: Any, limit: int | None) -> Iterator[tuple[tuple[Any, ...
         for err in schema_validator().iter_errors(doc):
             yield (), err
         return
-    skeleton = {k: ([] if k in _ARRAYS and type(v) is list else v) for k, v in doc.items()}
+    skeleton: dict[str, Any] = {k: ([] if k in _ARRAYS and type(v) is list else v) for k, v in doc.items()}
     n = 0
     for err in schema_validator().iter_errors(skeleton):
         n += 1
