@@ -197,7 +197,15 @@ def mutate_json_value(doc: Any, rng: Rng) -> tuple[Any, str]:
     spots = list(_walk(doc))
     path, value = rng.choice(spots)
     op = rng.choice(("type", "delete", "add", "string", "number", "relations", "duplicate", "swap", "deep",
-                     "empty", "nonfinite", "id"))
+                     "empty", "nonfinite", "id", "long"))
+    if op == "long":  # a long array of bad elements: rows of {}, relation lists of "X", @type lists
+        lists = [(p, v) for p, v in spots if isinstance(v, list)]
+        if lists:
+            path, value = rng.choice(lists)
+            bad = rng.choice(({}, "X", 7, f"https://example.org/type/{rng.randrange(10 ** 6)}"))
+            value.extend([bad] * rng.choice((300, 20_000, 100_000)))
+            return doc, "json:long"
+        op = "type"
     if op == "relations":
         rels = [(p, v) for p, v in spots if p and p[-1] == "relations" and isinstance(v, str)]
         if rels:
@@ -346,6 +354,18 @@ def mutate_xml(data: bytes, rng: Rng) -> tuple[bytes, str]:
         e = rng.choice(embedded)
         e.text = mutate_json(e.text.encode("utf-8"), rng)[0].decode("utf-8", "replace")
         return etree.tostring(root, xml_declaration=True, encoding="UTF-8")[:MAX_SIZE], "xml:embedded-json"
+    events = [e for e in elems if e.get("key") == "g_event"]
+    roles = [e for e in elems if e.get("key") == "role"]
+    if (events or roles) and rng.random() < 0.15:  # our sheets contradicting themselves
+        if events and (not roles or rng.random() < 0.6):
+            a, b = rng.choice(events), rng.choice(events)
+            a.text, b.text = (b.text, a.text) if rng.random() < 0.5 else (b.text, b.text)
+            what = "g_event"
+        else:
+            e = rng.choice(roles)
+            e.text = rng.choice(("hand", "object", "tool", "background", "Hand", ""))
+            what = "role"
+        return etree.tostring(root, xml_declaration=True, encoding="UTF-8")[:MAX_SIZE], f"xml:{what}"
     what = "none"
     for _ in range(rng.randint(1, 3)):
         e = rng.choice(elems)
@@ -384,8 +404,20 @@ def mutate_xml(data: bytes, rng: Rng) -> tuple[bytes, str]:
     return etree.tostring(root, xml_declaration=rng.random() < 0.7, encoding="UTF-8")[:MAX_SIZE], f"xml:{what}"
 
 
+def mcap_bomb(rng: Rng) -> bytes:
+    """A log of one hostile chunk: zstd or lz4 zeros declaring their size or less, or a frame without a size."""
+    from mcap_helpers import one_chunk_log, zeros_compressed
+
+    compression = rng.choice(("zstd", "lz4"))
+    n = rng.choice((1 << 20, 16 << 20, 64 << 20))
+    data = zeros_compressed(compression, n, store_size=rng.random() < 0.5)
+    return one_chunk_log(data, compression, rng.choice((n, 1000, 0, n + 1)))[:MAX_SIZE]
+
+
 def mutate_mcap(data: bytes, rng: Rng) -> tuple[bytes, str]:
-    """Rewrite an MCAP file with mutated records (via the ``mcap`` library), or mutate its bytes."""
+    """Rewrite an MCAP file with mutated records (via the ``mcap`` library), or mutate its bytes, or a chunk bomb."""
+    if rng.random() < 0.05:
+        return mcap_bomb(rng), "mcap:bomb"
     if rng.random() < 0.35:
         return mutate_bytes(data, rng)
     try:

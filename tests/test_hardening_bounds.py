@@ -137,15 +137,22 @@ def _line(path: Path, needle: str) -> int:
     return next(i for i, ln in enumerate(path.read_text(encoding="utf-8").splitlines(), 1) if needle in ln)
 
 
+def _unreadable(target: Path, sheet: Path, needle: str) -> str:
+    """stderr of ``sec validate TARGET`` (exit 2), its error line at the line of ``needle`` in ``sheet`` checked."""
+    res = _cli_bounded("validate", str(target))
+    assert res.returncode == 2, res.stderr
+    assert f"{sheet}:{_line(sheet, needle)}: error: " in res.stderr
+    return res.stderr
+
+
 def test_graphml_sheets_with_a_duplicate_g_event(tmp_path: Path) -> None:
     folder = _sheets(tmp_path)
     _edit(folder / "event-002.graphml", '<data key="g_event">2</data>', '<data key="g_event">1</data>')
-    res = _cli_bounded("validate", str(folder))
-    assert res.returncode == 2, res.stderr
-    line = _line(folder / "event-002.graphml", '<graph id="e002"')
+    sheet = folder / "event-002.graphml"
     first = _line(folder / "event-001.graphml", '<graph id="e001"')
-    assert (f"{folder / 'event-002.graphml'}:{line}: error: graph e002 has g_event 1, as graph e001 (line {first} of "
-            f"{folder / 'event-001.graphml'}) has: each key event is one graph [graphml-event]") in res.stderr
+    assert (f"{sheet}:{_line(sheet, '<graph id=')}: error: graph e002 has g_event 1, as graph e001 (line {first} of "
+            f"{folder / 'event-001.graphml'}) has: each key event is one graph [graphml-event]") \
+        in _unreadable(folder, sheet, '<graph id="e002"')
 
 
 def test_graphml_sheets_with_swapped_g_event(tmp_path: Path) -> None:
@@ -155,30 +162,24 @@ def test_graphml_sheets_with_swapped_g_event(tmp_path: Path) -> None:
     _edit(one, '<data key="g_event">1</data>', '<data key="g_event">@</data>')
     _edit(one, '<data key="g_event">2</data>', '<data key="g_event">1</data>')
     _edit(one, '<data key="g_event">@</data>', '<data key="g_event">2</data>')
-    res = _cli_bounded("validate", str(one))
-    assert res.returncode == 2, res.stderr
     line = _line(one, '<graph id="e001"')
-    assert (f"{one}:{line}: error: graph e001 has g_event 2 but is key event 1 by its "
-            "place among the sheets' graphs: the g_event indices are swapped or missing [graphml-event]") in res.stderr
+    assert (f"{one}:{line}: error: graph e001 has g_event 2 but is key event 1 by its place among the sheets' graphs: "
+            "the g_event indices are swapped or missing [graphml-event]") in _unreadable(one, one, '<graph id="e001"')
 
     folder = _sheets(tmp_path)
     _edit(folder / "event-001.graphml", '<data key="g_event">1</data>', '<data key="g_event">2</data>')
     _edit(folder / "event-002.graphml", '<data key="g_event">2</data>', '<data key="g_event">1</data>')
-    res = _cli_bounded("validate", str(folder))
-    assert res.returncode == 2, res.stderr
     sheet = folder / "event-002.graphml"  # now key event 1
-    line = _line(sheet, '<graph id="e002"')
-    assert f"{sheet}:{line}: error: graph e002 lists the changed rows " in res.stderr
-    assert "the sheets are out of order or were edited [graphml-contradiction]" in res.stderr
+    err = _unreadable(folder, sheet, '<graph id="e002"')
+    assert f"{sheet}:{_line(sheet, '<graph id=')}: error: graph e002 lists the changed rows " in err
+    assert "the sheets are out of order or were edited [graphml-contradiction]" in err
 
 
 def test_graphml_sheet_contradicting_a_node_role(tmp_path: Path) -> None:
     folder = _sheets(tmp_path)
     sheet = folder / "event-001.graphml"
     _edit(sheet, '<node id="spoon"><data key="role">tool</data>', '<node id="spoon"><data key="role">object</data>')
-    res = _cli_bounded("validate", str(folder))
-    assert res.returncode == 2, res.stderr
     line = _line(sheet, '<node id="spoon"')
-    assert (f"{sheet}:{line}: error: node 'spoon' has the role 'object' in graph e001, "
-            "but 'tool' in the node list of the sheets (sec_nodes) [graphml-contradiction]") in res.stderr
+    assert (f"{sheet}:{line}: error: node 'spoon' has the role 'object' in graph e001, but 'tool' in the node list "
+            "of the sheets (sec_nodes) [graphml-contradiction]") in _unreadable(folder, sheet, '<node id="spoon"')
     assert _cli_bounded("validate", "--structure-only", str(SHEETS)).returncode == 0  # as written, they agree

@@ -77,16 +77,22 @@ def _mutate(doc: Any, path: tuple, op: str, value: Any) -> Any:
 PATHS = _paths(BASE)
 
 
-@settings(max_examples=400, deadline=None)
-@given(st.lists(st.tuples(st.sampled_from(PATHS), st.sampled_from(["set", "delete", "add"]),
-                          st.sampled_from(ODD_VALUES)), min_size=1, max_size=3))
-def test_fast_reader_and_schema_agree(mutations: list) -> None:
+def _mutated(mutations: list) -> Any:
+    """BASE with the mutations applied (those that do not apply are skipped)."""
     doc: Any = BASE
     for path, op, value in mutations:
         try:
             doc = _mutate(doc, path, op, value)
         except (KeyError, IndexError, TypeError):
             continue
+    return doc
+
+
+@settings(max_examples=400, deadline=None)
+@given(st.lists(st.tuples(st.sampled_from(PATHS), st.sampled_from(["set", "delete", "add"]),
+                          st.sampled_from(ODD_VALUES)), min_size=1, max_size=3))
+def test_fast_reader_and_schema_agree(mutations: list) -> None:
+    doc = _mutated(mutations)
     valid = not [d for d in iter_errors(doc, rules=()) if d.is_error]
     try:
         fast = quick_build(doc)
@@ -126,10 +132,5 @@ def test_element_by_element_schema_check_agrees_with_the_whole_schema(mutations:
     """schema_diagnostics checks the arrays element by element (linear time): it finds an error iff jsonschema does."""
     from sec_format.schema import schema_validator
 
-    doc: Any = BASE
-    for path, op, value in mutations:
-        try:
-            doc = _mutate(doc, path, op, value)
-        except (KeyError, IndexError, TypeError):
-            continue
+    doc = _mutated(mutations)
     assert bool(_schema_diagnostics(doc)) == (not schema_validator().is_valid(doc)), json.dumps(doc)
