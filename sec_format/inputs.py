@@ -10,7 +10,7 @@ not one path on its own (a string is iterable too: its characters are no SECs).
 from __future__ import annotations
 
 import os
-from typing import Iterable, Union
+from typing import Callable, Iterable, Union
 
 from .model import SEC
 
@@ -18,6 +18,9 @@ __all__ = ["SecSource", "as_sec", "as_secs"]
 
 #: what a public function takes where it needs a SEC
 SecSource = Union[SEC, str, bytes, "os.PathLike[str]"]
+
+#: the module that reads every format (a higher layer; see :func:`_read`)
+_FORMATS = "sec_format.converters.registry"
 
 _ACCEPTED = "a SEC or a path to a SEC file (str, bytes or os.PathLike)"
 
@@ -27,10 +30,18 @@ def as_sec(value: object, function: str, what: str = "sec") -> SEC:
     if isinstance(value, SEC):
         return value
     if isinstance(value, (str, bytes, os.PathLike)):
-        from .converters.registry import read
-
-        return read(os.fsdecode(value))
+        return _read(os.fsdecode(value))
     raise TypeError(f"{function}() takes {_ACCEPTED} as {what}, not {type(value).__name__}")
+
+
+def _read(path: str) -> SEC:
+    """``path`` read by the format registry, which sits above the core: named here by module, the one way the
+    core reaches up (as :mod:`.rules` names the rule sets of higher layers), so that the model does not depend
+    on the formats and ``sf.classify("x.json")`` still reads any format ``sf.read`` reads."""
+    import importlib
+
+    read: Callable[[str], SEC] = importlib.import_module(_FORMATS).read
+    return read(path)
 
 
 def as_secs(values: object, function: str, what: str = "secs") -> list[SEC]:
