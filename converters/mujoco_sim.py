@@ -250,8 +250,8 @@ def run_motions(scene: Scene, motions: Sequence[Motion], *, tolerance: float = D
     for k, (p, y, mi) in enumerate(schedule, start=1):
         if mi != current:
             current = mi
-            m = motions[mi] if mi >= 0 else None
-            want = m.object if m is not None and m.grasp and m.kind == "move" else None
+            step = motions[mi] if mi >= 0 else None
+            want = step.object if step is not None and step.grasp and step.kind == "move" else None
             if held is not None and want != held:
                 data.eq_active[weld[held]] = 0
                 grasps.append((data.time, "release", held))
