@@ -3,7 +3,7 @@
     python bench/bench_batch.py                      # 10,000 logs, 5 rounds of 2,000, memory over all 10,000
     python bench/bench_batch.py --logs 2000 --per-round 400 --rounds 3
 
-Each round runs the same inputs three ways: A one process (``sec_format.batch.map``,
+Each round runs the same inputs three ways: A one process (``sec_format.scale.batch.map``,
 workers=1), B the local scheduler (a pool of 2 processes, started by ``batch.map``
 inside the timing), C a Dask ``LocalCluster`` of 2 worker processes (started for
 this side of this round, its workers warmed, outside the timing: its start-up is
@@ -34,13 +34,13 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from _common import machine_probe  # noqa: E402
-from sec_format import batch  # noqa: E402
-from sec_format.batch import Item  # noqa: E402
+from sec_format.scale import batch  # noqa: E402
+from sec_format.scale.batch import Item  # noqa: E402
 
 
 def extract_and_classify(item: Item) -> dict:
     """What a lab runs per episode: the SEC of the log, then its classification."""
-    from sec_format.classification import classify
+    from sec_format.recognition.classification import classify
     from sec_format.converters.mcap_extract import extract
 
     sec = extract(item.path)

@@ -19,12 +19,12 @@ import tempfile
 import time
 from pathlib import Path
 
-from sec_format.anchors import spatial_anchors
-from sec_format.converters.mujoco_sim import run_motions, simulate
+from sec_format.execution.anchors import spatial_anchors
+from sec_format.execution.mujoco_sim import run_motions, simulate
 from sec_format.converters.pose_log import read_observation
-from sec_format.demonstrations import ACTIONS, INSTANTIATIONS, demonstration, random_scene
-from sec_format.learning import learn
-from sec_format.planning import PlanError, plan
+from sec_format.execution.demonstrations import ACTIONS, INSTANTIATIONS, demonstration, random_scene
+from sec_format.recognition.learning import learn
+from sec_format.execution.planning import PlanError, plan
 
 
 def main(actions: list[str]) -> None:

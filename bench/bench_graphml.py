@@ -26,7 +26,7 @@ from sec_format.converters.graphml import read_graphml, to_graphml_bytes, write_
 from sec_format.converters import xmlsafe
 from sec_format.converters.graphml_keys import _T_GRAPH
 from sec_format.converters.maniac import read_keyframe_xml, read_maniac, read_sec_dat
-from sec_format.model import SEC, Annotation, Event, Node, Pose, Row, Trajectory
+from sec_format.core.model import SEC, Annotation, Event, Node, Pose, Row, Trajectory
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))

@@ -36,8 +36,8 @@ def main() -> int:
     args = parser.parse_args()
     ok = True
 
-    print("loading (fresh interpreter: import sec_format.ontology, build the store, index labels)")
-    code = ("import time; t=time.perf_counter(); import sec_format.ontology as O; O.store(); O.label('Cut'); "
+    print("loading (fresh interpreter: import sec_format.ontology.access, build the store, index labels)")
+    code = ("import time; t=time.perf_counter(); import sec_format.ontology.access as O; O.store(); O.label('Cut'); "
             "print(time.perf_counter()-t)")
     cold = statistics.median(float(subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                                                   check=True).stdout) for _ in range(5))
@@ -45,7 +45,7 @@ def main() -> int:
 
     import rdflib
 
-    import sec_format.ontology as O
+    import sec_format.ontology.access as O
 
     def warm_load() -> None:
         O.store.cache_clear()
@@ -86,7 +86,7 @@ def main() -> int:
 
     print("\nSEC documents as RDF (stir example, 4 nodes, 3 events)")
     from sec_format.converters.rdf import dumps_rdf, loads_rdf
-    from sec_format.model import SEC
+    from sec_format.core.model import SEC
 
     sec = SEC.from_rows({"hand,cup": "NTN", "cup,table": "TTT"},
                         nodes={"hand": "hand", "cup": "object", "table": "background"}, id="stir-01",

@@ -16,7 +16,7 @@ from typing import Any, Callable
 import rdflib
 
 from sec_format.converters.rdf import parse_rdf_text
-from sec_format.errors import ReadError
+from sec_format.core.errors import ReadError
 
 
 def long_line(n: int) -> str:

@@ -2,7 +2,7 @@
 
     python bench/bench_recognition.py [--data ../shared/data/maniac/training] [--rounds 7] [--evaluate]
 
-* classifying one recording against the 8 class models (``sec_format.recognition.match``: the input
+* classifying one recording against the 8 class models (``sec_format.recognition.models.match``: the input
   prepared once, model SECs, stored exemplars, object, duration and spatial evidence, combined by the
   combination ``calibrate`` fitted, as ``sec classify --models`` does), budget 20 ms; baseline in
   the same process, alternated round by round (A B A B ...): the previous method, the cleaned recording's
@@ -19,10 +19,10 @@ import sys
 import time
 from pathlib import Path
 
-from sec_format.cleaning import prepare
+from sec_format.recognition.cleaning import prepare
 from sec_format.converters.maniac import read_maniac_dataset
-from sec_format.recognition import calibrate, learn_model, match
-from sec_format.similarity import similarity
+from sec_format.recognition.models import calibrate, learn_model, match
+from sec_format.recognition.similarity import similarity
 
 HERE = Path(__file__).resolve().parent
 DEFAULT_DATA = HERE.parent.parent / "shared" / "data" / "maniac" / "training"

@@ -20,8 +20,8 @@ import time
 from pathlib import Path
 
 
-from sec_format.model import SEC, Node, Row
-from sec_format.similarity import clear_cache, encode, similarity, similarity_matrix, spatial_similarity
+from sec_format.core.model import SEC, Node, Row
+from sec_format.recognition.similarity import clear_cache, encode, similarity, similarity_matrix, spatial_similarity
 
 from _common import best, ratio, report as report_ratio
 
@@ -127,7 +127,7 @@ def main(argv: list[str] | None = None) -> int:
     report_ratio(vs_base, "  similarity() / plain-Python spatial baseline, small pairs")
 
     # --- issue 10 point 23: per pair on the six fundamental SECs (SPEC 5), all 36 ordered pairs
-    from sec_format.fundamental import fundamental_secs
+    from sec_format.ontology.fundamental import fundamental_secs
 
     six = list(fundamental_secs().values())
     six_pairs = [(a, b) for a in six for b in six]

@@ -33,8 +33,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from _common import machine_probe  # noqa: E402
-from sec_format import store as S  # noqa: E402
-from sec_format.batch import Item  # noqa: E402
+from sec_format.scale import store as S  # noqa: E402
+from sec_format.scale.batch import Item  # noqa: E402
 
 SHARED = Path(os.environ.get("SEC_SHARED", Path(__file__).resolve().parent.parent.parent / "shared"))
 
@@ -42,7 +42,7 @@ SHARED = Path(os.environ.get("SEC_SHARED", Path(__file__).resolve().parent.paren
 def corpus(folder: Path, n: int, window: int) -> list[Item]:
     """``n`` SEC files cut from the MANIAC recordings, labelled with their recording's manipulation."""
     from sec_format.converters.registry import read
-    from sec_format.document import dump
+    from sec_format.core.document import dump
 
     training = SHARED / "data" / "maniac" / "training"
     recordings = sorted(p for p in training.glob("*/*") if p.is_dir())

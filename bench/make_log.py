@@ -42,7 +42,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from sec_format.converters.mcap_streams import LogWriter  # noqa: E402
 from sec_format.converters import mcap_messages as mm  # noqa: E402
-from sec_format.model import SEC  # noqa: E402
+from sec_format.core.model import SEC  # noqa: E402
 from sec_format.commands._common import EXIT_UNREADABLE, error_line  # noqa: E402
 
 ENTITIES = ("hand", "block1", "block2", "table")

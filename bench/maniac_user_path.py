@@ -19,8 +19,8 @@ from pathlib import Path
 
 import sec_format as sf
 from sec_format.converters.maniac import read_maniac_dataset
-from sec_format.evaluation import splits
-from sec_format.recognition import calibrate, goal_category_of, learn_model, read_model, strip_labels
+from sec_format.recognition.evaluation import splits
+from sec_format.recognition.models import calibrate, goal_category_of, learn_model, read_model, strip_labels
 
 HERE = Path(__file__).resolve().parent
 DEFAULT_DATA = HERE.parent.parent / "shared" / "data" / "maniac" / "training"

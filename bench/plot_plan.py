@@ -14,7 +14,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from sec_format.planning import plan_from_dict  # noqa: E402
+from sec_format.execution.planning import plan_from_dict  # noqa: E402
 
 
 def main(plan_path: str, out: str) -> None:

@@ -21,8 +21,8 @@ import time
 from pathlib import Path
 
 import sec_format as sf
-from sec_format.document import to_document
-from sec_format.validation import iter_errors
+from sec_format.core.document import to_document
+from sec_format.core.validation import iter_errors
 
 from _common import ratio, ratios, report
 
@@ -58,7 +58,7 @@ def random_sec(n_nodes: int, n_rows: int, n_events: int, seed: int) -> sf.SEC:
 
 def small_manipulation(seed: int) -> sf.SEC:
     """A valid small document: a fundamental SEC renamed, with a table under the objects and event times."""
-    from sec_format.fundamental import fundamental_secs
+    from sec_format.ontology.fundamental import fundamental_secs
 
     rng = random.Random(seed)
     base = list(fundamental_secs().values())[seed % 6]

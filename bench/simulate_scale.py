@@ -31,7 +31,7 @@ def measure(tasks: int = 2000) -> tuple[float, float]:
     """(scheduler-bound cost per task with many in flight, round-trip latency of one task) on a LocalCluster."""
     from distributed import Client, LocalCluster
 
-    from sec_format import batch
+    from sec_format.scale import batch
 
     def noop(x: int) -> int:
         return x
@@ -48,7 +48,7 @@ def measure(tasks: int = 2000) -> tuple[float, float]:
         for i in range(100):
             client.submit(noop, i, pure=False).result()
         latency = (time.perf_counter() - t) / 100
-        # and through sec_format.batch.map (its window of in-flight chunks, chunk size 1)
+        # and through sec_format.scale.batch.map (its window of in-flight chunks, chunk size 1)
         t = time.perf_counter()
         list(batch.map(noop, range(tasks // 4), scheduler="dask", address=cluster.scheduler_address, chunk_size=1))
         ours = (time.perf_counter() - t) / (tasks // 4)
@@ -58,8 +58,8 @@ def measure(tasks: int = 2000) -> tuple[float, float]:
 
 
 def chunk_sizes(episodes: int, chunk: int, taper: int = 0) -> list[int]:
-    """The task sizes ``sec_format.batch.map`` uses: ``chunk`` each, or tapered at the end over ``taper`` workers."""
-    from sec_format import batch
+    """The task sizes ``sec_format.scale.batch.map`` uses: ``chunk`` each, or tapered at the end over ``taper`` workers."""
+    from sec_format.scale import batch
 
     return [len(c) for c in batch._chunks(range(episodes), chunk, taper)]
 

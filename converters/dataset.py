@@ -17,8 +17,8 @@ import os
 from pathlib import Path
 from typing import Any
 
-from ..errors import Diagnostic, Location, ReadError, SecError, Severity
-from ..model import SEC
+from ..core.errors import Diagnostic, Location, ReadError, SecError, Severity
+from ..core.model import SEC
 
 __all__ = ["read_dataset", "dataset_entries"]
 

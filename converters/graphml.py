@@ -36,8 +36,8 @@ from typing import Any, Callable, Mapping
 
 import numpy as np
 
-from ..errors import Location, ReadError
-from ..model import SEC, Annotation
+from ..core.errors import Location, ReadError
+from ..core.model import SEC, Annotation
 from .graphml_keys import (
     _KID, _MAT_NAMES, _POS_NAMES, _PROLOG, _QUAT_NAMES, _VEC, NS, SHEETS_FORMAT, _json, _num, _text, edge_key,
     quaternion_from_matrix, rotation_matrix, xml_ids,
@@ -263,7 +263,7 @@ def write_graphml(sec: SEC, path: str | os.PathLike[str], split: bool = False, *
     Each file is written atomically; in a folder, stale ``event-*.graphml``
     sheets from an earlier, longer SEC are removed.
     """
-    from ..document import atomic_write
+    from ..core.document import atomic_write
 
     target = Path(path)
     if not split:

@@ -20,10 +20,10 @@ from typing import Any, Callable, Literal, Mapping, Sequence
 
 import numpy as np
 
-from ..errors import Location, ReadError
-from ..jsonsafe import decode_json
-from ..limits import check_expansion, max_rows
-from ..model import ROLES, SEC, Annotation, Event, Node, Pose, Row, Trajectory, infer_role
+from ..core.errors import Location, ReadError
+from ..core.jsonsafe import decode_json
+from ..core.limits import check_expansion, max_rows
+from ..core.model import ROLES, SEC, Annotation, Event, Node, Pose, Row, Trajectory, infer_role
 from . import xmlsafe
 from .graphml_keys import (
     _ANN_KEYS, _ANN_NAMES, _MAT, _QUAT, _T_DATA, _T_DEFAULT, _T_EDGE, _T_GRAPH, _T_GRAPHML, _T_HYPER, _T_KEY,

@@ -33,10 +33,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
-from ..errors import Location, ReadError
-from ..limits import check_expansion, check_size, max_bytes
-from ..model import SEC, Annotation, Event, Node, Pose, Row
-from ..relations import parse_relations
+from ..core.errors import Location, ReadError
+from ..core.limits import check_expansion, check_size, max_bytes
+from ..core.model import SEC, Annotation, Event, Node, Pose, Row
+from ..core.relations import parse_relations
 from . import xmlsafe
 
 __all__ = [
@@ -48,7 +48,7 @@ SEC_DAT = "SEC.dat"
 KEYFRAME_XML = "GraphML.xml"
 _RELATIONS = {"Touching": "T", "NoConnection": "N"}
 #: ``meta["source"]`` of every SEC read here: derived by a vision system, so recognition cleans it by default
-#: (``sec_format.cleaning.is_vision_derived``)
+#: (``sec_format.recognition.cleaning.is_vision_derived``)
 VISION: dict[str, Any] = {"vision": True, "system": "MANIAC"}
 
 
@@ -237,7 +237,7 @@ def _is_tool(label: str | None) -> bool:
     if not label:
         return False
     try:
-        from ..ontology import tool_names
+        from ..ontology.access import tool_names
 
         return label.strip().lower() in tool_names()
     except (ImportError, OSError, ValueError, KeyError):

@@ -35,11 +35,11 @@ from typing import Any
 from mcap.records import Attachment, Channel, Message, Metadata, Schema
 
 from .._version import __version__
-from ..document import FORMAT_VERSION, _annotation, _Bad, atomic_file, dumps, loads
-from ..errors import Diagnostic, InvalidSEC, Location, ReadError, SecError
-from ..jsonsafe import decode_json
-from ..limits import check_expansion
-from ..model import SEC, Annotation, Event, Node, Row, infer_role
+from ..core.document import FORMAT_VERSION, _annotation, _Bad, atomic_file, dumps, loads
+from ..core.errors import Diagnostic, InvalidSEC, Location, ReadError, SecError
+from ..core.jsonsafe import decode_json
+from ..core.limits import check_expansion
+from ..core.model import SEC, Annotation, Event, Node, Row, infer_role
 from . import mcap_messages as mm
 from .mcap_records import RecordReader
 

@@ -34,9 +34,9 @@ from typing import Any, Callable, Iterable, Mapping
 
 from mcap.records import Channel, Message, Metadata, Schema
 
-from ..errors import Location, ReadError
-from ..limits import check_expansion
-from ..model import ROLES, SEC, Event, Node, Row, infer_role
+from ..core.errors import Location, ReadError
+from ..core.limits import check_expansion
+from ..core.model import ROLES, SEC, Event, Node, Row, infer_role
 from . import mcap_messages as mm
 from .mcap import GEOMETRY_METADATA, ROLES_METADATA
 from .mcap_geometry import Shape, compose, parse_shape, rotation, touches

@@ -17,8 +17,8 @@ import math
 from dataclasses import dataclass
 from typing import Any, Mapping, Union
 
-from ..errors import ReadError
-from ..jsonsafe import decode_json
+from ..core.errors import ReadError
+from ..core.jsonsafe import decode_json
 
 __all__ = ["Sphere", "Box", "Shape", "parse_shape", "parse_geometry", "rotation", "compose", "gap", "touches"]
 

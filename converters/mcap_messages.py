@@ -7,7 +7,7 @@ messages are checked by hand, because running a full JSON-Schema validator on
 each of 10^6 sensor messages would dominate the read time. The hand checks
 accept exactly what the schemas accept for the fields we use, and raise
 :class:`BadMessage` with a reason that the caller turns into a
-:class:`~sec_format.errors.ReadError` naming file, channel and message.
+:class:`~sec_format.core.errors.ReadError` naming file, channel and message.
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ from typing import Any
 
 from mcap.records import Channel, Schema
 
-from ..errors import Location, ReadError
+from ..core.errors import Location, ReadError
 
 __all__ = [
     "CONTACT_FRAME", "KEY_EVENT", "ANNOTATION", "POSE_IN_FRAME", "FRAME_TRANSFORM", "FRAME_TRANSFORMS",

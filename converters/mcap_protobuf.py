@@ -25,7 +25,7 @@ from typing import Any, Callable
 
 from mcap.records import Channel, Schema
 
-from ..errors import Location, ReadError
+from ..core.errors import Location, ReadError
 from . import mcap_messages as mm
 
 __all__ = ["PROTOBUF", "protobuf_decoder"]

@@ -57,9 +57,9 @@ from mcap.records import Attachment, Channel, Chunk, DataEnd, Footer, Message, M
 from mcap.stream_reader import CRCValidationError, StreamReader, breakup_chunk
 from mcap.writer import MCAP0_MAGIC as _MAGIC
 
-from ..document import MAX_BYTES
-from ..limits import max_bytes, max_rows
-from ..errors import Location, ReadError
+from ..core.document import MAX_BYTES
+from ..core.limits import max_bytes, max_rows
+from ..core.errors import Location, ReadError
 
 __all__ = ["RecordReader", "Loss", "LogRecord", "record_name"]
 

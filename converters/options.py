@@ -2,7 +2,7 @@
 
 ``sec convert -O key=value`` and ``sec_format.write(sec, path, key=value)`` both
 go through :func:`check_options`: an unknown name or a value of the wrong kind
-is a :class:`~sec_format.errors.UsageError` that names the option and says
+is a :class:`~sec_format.core.errors.UsageError` that names the option and says
 what it accepts, for every format alike.
 """
 
@@ -11,7 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, Mapping
 
-from ..errors import UsageError
+from ..core.errors import UsageError
 
 __all__ = ["Option", "check_options", "parse_pairs", "describe"]
 

@@ -14,8 +14,8 @@ import json
 import os
 from typing import Any
 
-from ..errors import Location, ReadError
-from ..model import SEC, Annotation, Pose
+from ..core.errors import Location, ReadError
+from ..core.model import SEC, Annotation, Pose
 from . import mcap_messages as mm
 
 __all__ = ["read_observation", "with_poses"]

@@ -32,7 +32,7 @@ escaped control characters); RDF/XML refuses text XML cannot hold.
 Reading refuses malformed IRIs, ill-typed literals, non-finite numbers, cells
 that contradict their row's relations string and a ``claimedManipulation``
 that is no manipulation class (or disagrees with ``manipulationName``), each
-as a :class:`~sec_format.errors.ReadError` naming the file and, where it can,
+as a :class:`~sec_format.core.errors.ReadError` naming the file and, where it can,
 the line. Data is valid under ``ontology/shapes.ttl``.
 """
 
@@ -54,10 +54,10 @@ import rdflib
 from rdflib import RDF, XSD, Literal, Namespace, URIRef
 from rdflib.term import Identifier
 
-from ..document import from_document, to_document
-from ..errors import Location, ReadError
-from ..model import SEC
-from ..inputs import SecSource, as_sec
+from ..core.document import from_document, to_document
+from ..core.errors import Location, ReadError
+from ..core.model import SEC
+from ..core.inputs import SecSource, as_sec
 
 __all__ = ["SEC_NS", "DATA_BASE", "FORMATS", "document_iri", "to_graph", "sec_to_graph", "secs_to_graph",
            "graph_to_sec", "graphs_to_secs", "write_rdf", "read_rdf", "dumps_rdf", "loads_rdf", "parse_rdf_text",
@@ -128,7 +128,7 @@ def document_iri(doc: Mapping[str, Any], base: str | None = None) -> str:
 
 def _claimed_class(name: str) -> URIRef | None:
     """The ontology class a ``manipulation`` claim names, if it names one."""
-    from .. import ontology
+    from ..ontology import access as ontology
 
     iri = ontology.manipulation_class(name)
     return URIRef(iri) if iri is not None else None
@@ -312,7 +312,7 @@ def node_iri(base: str, node_id: str) -> str:
 @functools.cache
 def _goal_categories(cls: str) -> tuple[str, ...]:
     """The goal categories (Table I) a manipulation class falls under (itself included)."""
-    from .. import ontology
+    from ..ontology import access as ontology
 
     rows = ontology.query(f"SELECT DISTINCT ?g WHERE {{ <{cls}> rdfs:subClassOf* ?g . ?g sec:taxonomyLevel sec:GoalCategoryLevel }}")
     return tuple(sorted(r["g"] for r in rows))
@@ -321,7 +321,7 @@ def _goal_categories(cls: str) -> tuple[str, ...]:
 @functools.cache
 def _typical_tools(cls: str) -> tuple[tuple[str, frozenset[str]], ...]:
     """The typical tools (Table III) of a manipulation class or its superclasses, with their labels in lower case."""
-    from .. import ontology
+    from ..ontology import access as ontology
 
     rows = ontology.query(f"""SELECT DISTINCT ?tool ?label WHERE {{
         <{cls}> rdfs:subClassOf* [ rdfs:subClassOf [ owl:onProperty sec:typicalTool ; owl:hasValue ?tool ] ] .
@@ -335,7 +335,7 @@ def _typical_tools(cls: str) -> tuple[tuple[str, frozenset[str]], ...]:
 @functools.cache
 def _needs_pose_at_release(cls: str) -> bool:
     """Whether a manipulation class (or a superclass) requires a pose or relative pose at release (Table IV)."""
-    from .. import ontology
+    from ..ontology import access as ontology
 
     return bool(ontology.query(f"""ASK {{
         <{cls}> rdfs:subClassOf* [ rdfs:subClassOf [ owl:onProperty sec:hasRequirement ; owl:hasValue ?r ] ] .
@@ -491,7 +491,7 @@ def _json(lit: Any, where: str) -> Any:
     """The value of a JSON-text literal (``xsd:string``; ``rdf:JSON`` as written by 1.0), nesting guarded."""
     if not isinstance(lit, Literal) or (lit.datatype not in (None, XSD.string, JSON)) or lit.language:
         raise ReadError(f"{where}: expected JSON text as an xsd:string literal, found {str(lit)[:40]!r}")
-    from ..jsonsafe import decode_json
+    from ..core.jsonsafe import decode_json
 
     try:
         return decode_json(str(lit), what="a JSON literal")
@@ -526,7 +526,7 @@ def _check_claim(g: rdflib.Graph, chain: Any, name: str | None, where: str) -> N
     claimed = _one(g, chain, SEC_NS.claimedManipulation, where)
     if claimed is None:
         return
-    from .. import ontology
+    from ..ontology import access as ontology
 
     if not isinstance(claimed, URIRef) or str(claimed) not in _manipulation_classes():
         what = ontology.label(str(claimed)) if isinstance(claimed, URIRef) else str(claimed)
@@ -541,7 +541,7 @@ def _check_claim(g: rdflib.Graph, chain: Any, name: str | None, where: str) -> N
 
 @functools.cache
 def _manipulation_classes() -> frozenset[str]:
-    from .. import ontology
+    from ..ontology import access as ontology
 
     rows = ontology.query("SELECT DISTINCT ?c WHERE { ?c rdfs:subClassOf* sec:Manipulation FILTER(isIRI(?c)) }")
     return frozenset(r["c"] for r in rows)
@@ -940,7 +940,7 @@ def _refuse_outside_references(text: str | bytes, fmt: str, file: str | None) ->
 
         check_no_doctype(text.encode("utf-8") if isinstance(text, str) else text, file)
     elif fmt == "json-ld":
-        from ..document import decode_text, parse_json
+        from ..core.document import decode_text, parse_json
 
         data = parse_json(decode_text(text, file) if isinstance(text, bytes) else text, file)
         stack: list[tuple[Any, tuple[str | int, ...]]] = [(data, ())]
@@ -977,7 +977,7 @@ def write_rdf(sec: SEC, path: str | os.PathLike[str] | IO[str], format: str | No
     fmt = _format_name(format, path if isinstance(path, (str, os.PathLike)) else None)
     data = dumps_rdf(sec, fmt, base=base)
     if isinstance(path, (str, os.PathLike)):
-        from ..document import atomic_write
+        from ..core.document import atomic_write
 
         atomic_write(path, data)
     else:
@@ -986,7 +986,7 @@ def write_rdf(sec: SEC, path: str | os.PathLike[str] | IO[str], format: str | No
 
 def read_rdf(path: str | os.PathLike[str], format: str | None = None, **_: Any) -> SEC:
     """Read a SEC written by :func:`write_rdf` (or any RDF holding one sec:EventChain)."""
-    from ..document import read_text_file
+    from ..core.document import read_text_file
 
     fmt = _format_name(format, path)
     return loads_rdf(read_text_file(path), fmt, file=str(path))

@@ -12,10 +12,10 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Callable
 
-from ..errors import Location, ReadError, SecError, UsageError, WriteError
-from ..model import SEC
+from ..core.errors import Location, ReadError, SecError, UsageError, WriteError
+from ..core.model import SEC
 from .options import Option, check_options
-from ..inputs import SecSource, as_sec
+from ..core.inputs import SecSource, as_sec
 
 __all__ = ["Format", "FORMATS", "get_format", "detect", "read", "write", "format_names"]
 
@@ -47,9 +47,9 @@ class Format:
 
 
 FORMATS: tuple[Format, ...] = (
-    Format("json", (".json",), "sec_format.document:load", "sec_format.document:dump",
+    Format("json", (".json",), "sec_format.core.document:load", "sec_format.core.document:dump",
            "canonical SEC document (JSON)"),
-    Format("text", (".sec", ".txt"), "sec_format.textformat:load_text", "sec_format.textformat:dump_text",
+    Format("text", (".sec", ".txt"), "sec_format.core.textformat:load_text", "sec_format.core.textformat:dump_text",
            "plain-text table, one line per row"),
     Format("graphml", (".graphml",), "sec_format.converters.graphml:read_graphml",
            "sec_format.converters.graphml:write_graphml", "GraphML key-event sheets (a file, or a folder of sheets)",
@@ -99,7 +99,7 @@ def detect(path: str | os.PathLike[str], *, for_writing: bool = False, hint: str
     if os.fspath(path) == "-":
         if for_writing:
             return get_format("json")
-        from ..stdin import read_stdin, sniff_format
+        from ..core.stdin import read_stdin, sniff_format
 
         return get_format(sniff_format(read_stdin()))
     p = Path(path)
@@ -132,7 +132,7 @@ def read(path: str | os.PathLike[str], format: str | None = None, **options: Any
     opts = {**fmt.options, **check_options(options, fmt.reader_options, f"{fmt.name} reader")}
     reader = fmt.load("reader")
     if os.fspath(path) == "-":
-        from ..stdin import as_file, read_stdin
+        from ..core.stdin import as_file, read_stdin
 
         with as_file(read_stdin(), fmt.extensions[0] if fmt.extensions else "") as tmp:
             try:
@@ -173,13 +173,13 @@ def renamed_file(exc: SecError, old: str, new: str) -> SecError:
 def write(sec: SecSource, path: str | os.PathLike[str], format: str | None = None, **options: Any) -> None:
     """Write a SEC in any known format, atomically; ``-`` writes to standard output.
 
-    Every writer here replaces a file through :func:`sec_format.document.atomic_file`;
-    a folder of sheets (``split=True``) is built by :func:`sec_format.atomic.atomic_folder`
+    Every writer here replaces a file through :func:`sec_format.core.document.atomic_file`;
+    a folder of sheets (``split=True``) is built by :func:`sec_format.core.atomic.atomic_folder`
     and swapped into place, so a failure leaves the old output whole. Options
     are checked against the format's declared ``writer_options``.
     """
     sec = as_sec(sec, "write", "sec")
-    from ..atomic import atomic_folder
+    from ..core.atomic import atomic_folder
 
     fmt = get_format(format) if format else detect(path, for_writing=True)
     opts = {**fmt.options, **check_options(options, fmt.writer_options, f"{fmt.name} writer")}

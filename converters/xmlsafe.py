@@ -17,7 +17,7 @@ from typing import IO, Iterator, Sequence
 
 from lxml import etree
 
-from ..errors import Location, ReadError
+from ..core.errors import Location, ReadError
 
 __all__ = ["PARSER_OPTIONS", "make_parser", "parse", "parse_bytes", "iterparse", "check_no_doctype", "xml_error"]
 
@@ -125,7 +125,7 @@ def _refuse_dtd_seen(tree: "etree._ElementTree", file: str | None, line: int | N
 
 def check_size(source: "str | os.PathLike[str] | bytes", file: str | None) -> None:
     """Refuse a document larger than ``SEC_MAX_BYTES`` before parsing it (every XML input goes through here)."""
-    from ..limits import check_size as _check
+    from ..core.limits import check_size as _check
 
     if isinstance(source, (bytes, bytearray, memoryview)):
         size = len(source)

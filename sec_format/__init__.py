@@ -17,53 +17,92 @@ from ._version import __version__
 _install_layout(Path(__file__).parent)
 
 if TYPE_CHECKING:
-    from .document import dump, dumps, load, loads
-    from .jsonsafe import decode_json
-    from .errors import Diagnostic, InvalidSEC, Location, ReadError, SecError, Severity
-    from .model import SEC, Annotation, Event, Node, Pose, Row, Segment, Trajectory
-    from .relations import Relation, parse_relations
-    from .classification import Classification, classify, classify_many
-    from .drawing import render
-    from .learning import learn
-    from .recognition import Combination, LearnedModel, calibrate, fit_combination, learn_model, match, read_model
-    from .evaluation import evaluate
-    from .anchors import spatial_anchors
-    from .scene import Scene, load_scene
-    from .motion import Motion
-    from .planning import Plan, PlanError, plan
-    from .converters.mujoco_sim import simulate
-    from .enriched import enriched_relations, enriched_similarity
-    from .roles import ToolUse, tool_uses
-    from .similarity import Similarity, similarity_matrix, spatial_similarity, temporal_similarity
-    from .textformat import dump_text, dumps_text, load_text, loads_text
-    from .validation import is_valid, iter_errors, validate
+    from .core.document import dump, dumps, load, loads
+    from .core.jsonsafe import decode_json
+    from .core.errors import Diagnostic, InvalidSEC, Location, ReadError, SecError, Severity
+    from .core.model import SEC, Annotation, Event, Node, Pose, Row, Segment, Trajectory
+    from .core.relations import Relation, parse_relations
+    from .recognition.classification import Classification, classify, classify_many
+    from .core.drawing import render
+    from .recognition.learning import learn
+    from .recognition.models import Combination, LearnedModel, calibrate, fit_combination, learn_model, match, read_model
+    from .recognition.evaluation import evaluate
+    from .execution.anchors import spatial_anchors
+    from .execution.scene import Scene, load_scene
+    from .execution.motion import Motion
+    from .execution.planning import Plan, PlanError, plan
+    from .execution.mujoco_sim import simulate
+    from .recognition.enriched import enriched_relations, enriched_similarity
+    from .recognition.roles import ToolUse, tool_uses
+    from .recognition.similarity import Similarity, similarity_matrix, spatial_similarity, temporal_similarity
+    from .core.textformat import dump_text, dumps_text, load_text, loads_text
+    from .core.validation import is_valid, iter_errors, validate
     from .converters.rdf import to_graph
 
 _EXPORTS: dict[str, str] = {
-    "SEC": "model", "Node": "model", "Event": "model", "Row": "model", "Pose": "model",
-    "Trajectory": "model", "Annotation": "model", "Segment": "model", "ROLES": "model", "HAND_SHAPES": "model",
-    "Relation": "relations", "parse_relations": "relations",
-    "Diagnostic": "errors", "Location": "errors", "Severity": "errors", "SecError": "errors",
-    "InvalidSEC": "errors", "ReadError": "errors",
-    "load": "document", "loads": "document", "dump": "document", "dumps": "document",
-    "decode_json": "jsonsafe",
-    "load_text": "textformat", "loads_text": "textformat", "dump_text": "textformat", "dumps_text": "textformat",
-    "iter_errors": "validation", "validate": "validation", "is_valid": "validation",
+    "SEC": "core.model", "Node": "core.model", "Event": "core.model", "Row": "core.model", "Pose": "core.model",
+    "Trajectory": "core.model", "Annotation": "core.model", "Segment": "core.model", "ROLES": "core.model", "HAND_SHAPES": "core.model",
+    "Relation": "core.relations", "parse_relations": "core.relations",
+    "Diagnostic": "core.errors", "Location": "core.errors", "Severity": "core.errors", "SecError": "core.errors",
+    "InvalidSEC": "core.errors", "ReadError": "core.errors",
+    "load": "core.document", "loads": "core.document", "dump": "core.document", "dumps": "core.document",
+    "decode_json": "core.jsonsafe",
+    "load_text": "core.textformat", "loads_text": "core.textformat", "dump_text": "core.textformat", "dumps_text": "core.textformat",
+    "iter_errors": "core.validation", "validate": "core.validation", "is_valid": "core.validation",
     "read": "converters.registry", "write": "converters.registry",
-    "classify": "classification", "classify_many": "classification", "Classification": "classification",
-    "render": "drawing",
-    "learn": "learning",
+    "classify": "recognition.classification", "classify_many": "recognition.classification", "Classification": "recognition.classification",
+    "render": "core.drawing",
+    "learn": "recognition.learning",
     "to_graph": "converters.rdf",
-    "learn_model": "recognition", "read_model": "recognition", "match": "recognition", "LearnedModel": "recognition",
-    "calibrate": "recognition", "fit_combination": "recognition", "Combination": "recognition",
-    "evaluate": "evaluation", "read_dataset": "converters.dataset",
-    "spatial_anchors": "anchors", "Scene": "scene", "load_scene": "scene", "Motion": "motion",
-    "plan": "planning", "Plan": "planning", "PlanError": "planning", "simulate": "converters.mujoco_sim",
-    "Similarity": "similarity", "similarity_matrix": "similarity",
-    "spatial_similarity": "similarity", "temporal_similarity": "similarity",
-    "BatchError": "batch", "StoreError": "store",
-    "enriched_relations": "enriched", "enriched_similarity": "enriched",
-    "tool_uses": "roles", "ToolUse": "roles",
+    "learn_model": "recognition.models", "read_model": "recognition.models", "match": "recognition.models", "LearnedModel": "recognition.models",
+    "calibrate": "recognition.models", "fit_combination": "recognition.models", "Combination": "recognition.models",
+    "evaluate": "recognition.evaluation", "read_dataset": "converters.dataset",
+    "spatial_anchors": "execution.anchors", "Scene": "execution.scene", "load_scene": "execution.scene", "Motion": "execution.motion",
+    "plan": "execution.planning", "Plan": "execution.planning", "PlanError": "execution.planning", "simulate": "execution.mujoco_sim",
+    "Similarity": "recognition.similarity", "similarity_matrix": "recognition.similarity",
+    "spatial_similarity": "recognition.similarity", "temporal_similarity": "recognition.similarity",
+    "BatchError": "scale.batch", "StoreError": "scale.store",
+    "enriched_relations": "recognition.enriched", "enriched_similarity": "recognition.enriched",
+    "tool_uses": "recognition.roles", "ToolUse": "recognition.roles",
+}
+
+#: where the modules of 0.1 went (``sec_format.similarity`` still resolves as an attribute)
+_MOVED: dict[str, str] = {
+    "anchors": "execution.anchors",
+    "atomic": "core.atomic",
+    "batch": "scale.batch",
+    "classification": "recognition.classification",
+    "cleaning": "recognition.cleaning",
+    "demonstrations": "execution.demonstrations",
+    "document": "core.document",
+    "drawing": "core.drawing",
+    "enriched": "recognition.enriched",
+    "errors": "core.errors",
+    "evaluation": "recognition.evaluation",
+    "fundamental": "ontology.fundamental",
+    "inputs": "core.inputs",
+    "jsonsafe": "core.jsonsafe",
+    "learning": "recognition.learning",
+    "limits": "core.limits",
+    "model": "core.model",
+    "motion": "execution.motion",
+    "motion_builders": "execution.motion_builders",
+    "ontology_build": "ontology.build",
+    "ontology_checks": "ontology.checks",
+    "planning": "execution.planning",
+    "pools": "core.pools",
+    "primitive_rules": "recognition.primitive_rules",
+    "relations": "core.relations",
+    "roles": "recognition.roles",
+    "rules": "core.rules",
+    "scene": "execution.scene",
+    "schema": "core.schema",
+    "similarity": "recognition.similarity",
+    "stdin": "core.stdin",
+    "store": "scale.store",
+    "terminal": "core.terminal",
+    "textformat": "core.textformat",
+    "validation": "core.validation",
 }
 
 __all__ = ["__version__", *_EXPORTS]
@@ -71,9 +110,9 @@ __all__ = ["__version__", *_EXPORTS]
 
 def __getattr__(name: str) -> Any:
     module = _EXPORTS.get(name)
-    if module is None:  # a submodule such as sec_format.ontology
+    if module is None:  # a submodule such as sec_format.ontology.access
         try:
-            return importlib.import_module(f".{name}", __name__)
+            return importlib.import_module(f".{_MOVED.get(name, name)}", __name__)
         except ModuleNotFoundError as exc:
             if exc.name != f"{__name__}.{name}":
                 raise

@@ -42,7 +42,7 @@ COMMANDS: dict[str, str] = {
 def _usage_exit(exc: click.UsageError) -> click.UsageError:
     """A usage error exits 64 (not 2, which means unreadable input) and prints its line in the one form."""
     from .commands._common import EXIT_USAGE
-    from .terminal import escape
+    from .core.terminal import escape
 
     setattr(exc, "exit_code", EXIT_USAGE)  # this instance only: click's class default is 2
 

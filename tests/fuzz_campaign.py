@@ -16,7 +16,7 @@ killed at a time cap, and judged by these oracles:
 * every mutant that ``sec validate`` accepts round-trips through every
   writer: ``sec convert`` to each format succeeds (or refuses with a clean
   error) and the file reads back equal (the text table: where
-  :func:`~sec_format.textformat.text_losses` says it is lossless).
+  :func:`~sec_format.core.textformat.text_losses` says it is lossless).
 
 Failures that belong to an open point of issue 10 are listed, as data, in
 ``tests/fuzz_known.json`` (one entry per point: delete it once fixed); they
@@ -536,7 +536,7 @@ def _format_mutation(m: Mutant, rel: str, data: bytes, rng: Rng, pool: list[Muta
 def generated_secs(rng: Rng) -> list[Any]:
     """Valid documents made by the toolkit: the six fundamental SECs, renamed with a background, annotated."""
     import sec_format as sf
-    from sec_format.fundamental import fundamental_secs
+    from sec_format.ontology.fundamental import fundamental_secs
 
     out = []
     for k, base in enumerate(fundamental_secs().values()):
@@ -558,7 +558,7 @@ def seed_corpus(rng: Rng | None = None) -> list[Mutant]:
     """The seeds: test data in every format plus generated documents written by every writer."""
     import sec_format as sf
     from sec_format.converters import registry
-    from sec_format.errors import WriteError
+    from sec_format.core.errors import WriteError
 
     rng = rng or random.Random(0)
     seeds: list[Mutant] = []
@@ -677,7 +677,7 @@ def _outputs(folder: Path) -> list[str]:
 
 def _same_sec(fmt: str, original: Any, back: Any) -> bool:
     if fmt == "text":
-        from sec_format.textformat import text_losses
+        from sec_format.core.textformat import text_losses
 
         if text_losses(original):
             return True  # lossy by design (documented): only readability is checked

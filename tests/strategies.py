@@ -15,7 +15,7 @@ import random
 
 from hypothesis import strategies as st
 
-from sec_format.model import HAND_SHAPES, ROLES, SEC, TRAJECTORY_PATTERNS, Annotation, Event, Node, Pose, Row, Trajectory
+from sec_format.core.model import HAND_SHAPES, ROLES, SEC, TRAJECTORY_PATTERNS, Annotation, Event, Node, Pose, Row, Trajectory
 
 # XML 1.0 cannot hold control characters, and nothing holds lone surrogates
 XML_TEXT = st.text(st.characters(blacklist_categories=("Cs", "Cc")) | st.sampled_from("\t\n\r <>&\"'"), max_size=8)

@@ -14,7 +14,7 @@ from click.testing import CliRunner
 
 import sec_format as sf
 from sec_format.cli import cli
-from sec_format.errors import UsageError
+from sec_format.core.errors import UsageError
 
 DATA = Path(__file__).parent / "data"
 HIDE = DATA / "fundamental" / "hide.json"

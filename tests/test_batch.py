@@ -11,8 +11,8 @@ from pathlib import Path
 
 import pytest
 
-from sec_format import batch
-from sec_format.batch import BatchError, Item
+from sec_format.scale import batch
+from sec_format.scale.batch import BatchError, Item
 
 from mcap_helpers import make_log_module
 

@@ -9,10 +9,10 @@ from pathlib import Path
 import pytest
 
 import sec_format as sf
-from sec_format import ontology
-from sec_format.classification import (THRESHOLD, body_as_hand, classify, classify_many, decide, denoise,
+from sec_format.ontology import access as ontology
+from sec_format.recognition.classification import (THRESHOLD, body_as_hand, classify, classify_many, decide, denoise,
                                  instantiation_matrix, merge_hands, prepare)
-from sec_format.model import Node, Row
+from sec_format.core.model import Node, Row
 
 REC = Path(__file__).parent / "data" / "recognition"
 
@@ -155,7 +155,7 @@ def test_models_give_a_match() -> None:
 
 
 def test_classify_many_matches_serial(monkeypatch: pytest.MonkeyPatch) -> None:
-    import sec_format.classification as cl
+    import sec_format.recognition.classification as cl
 
     monkeypatch.setattr(cl, "SMALL_CELLS", 0)  # force the worker processes even for these small SECs
     secs = [p.sec for p in PROTOS] * 2
@@ -225,9 +225,9 @@ SIM = Path(__file__).parent / "data" / "similarity"
 def test_models_are_matched_by_their_changes_by_default() -> None:
     """Learned models are compared in events mode (MATCH_MODE): a spurious segment or a contact flicker in the
     recording costs less than on the shared timeline; ``match_mode="relations"`` gives the timeline measure."""
-    from sec_format.classification import MATCH_MODE
+    from sec_format.recognition.classification import MATCH_MODE
     from sec_format.converters.registry import read
-    from sec_format.similarity import similarity
+    from sec_format.recognition.similarity import similarity
 
     assert MATCH_MODE == "events"
     models = {"put-on-top": read(SIM / "put-on-top.json"), "take-down": read(SIM / "take-down.sec"),
@@ -292,7 +292,7 @@ def test_a_segment_the_hand_held_that_is_lost_hides_nothing() -> None:
 def test_zero_shot_on_real_recordings(maniac_dir: Path) -> None:
     """The exact decision on cleaned MANIAC recordings, no training: 85 % of the 80 goal categories with labels."""
     from sec_format.converters.maniac import read_maniac_dataset
-    from sec_format.recognition import goal_category_of
+    from sec_format.recognition.models import goal_category_of
 
     items = read_maniac_dataset(maniac_dir)
     right = sum(classify(s, prototypes=False).methods["exact"].goal_category == goal_category_of(lab)

@@ -12,7 +12,7 @@ import pytest
 
 import sec_format as sf
 from sec_format.converters.maniac import read_maniac_dataset
-from sec_format.recognition import (FEATURES, Combination, Evidence, Weights, _time_loglik, calibrate,
+from sec_format.recognition.models import (FEATURES, Combination, Evidence, Weights, _time_loglik, calibrate,
                                     fit_combination, learn_model, match, read_model)
 
 SMALL = Path(__file__).parent / "data" / "maniac" / "small"

@@ -11,7 +11,7 @@ import pytest
 from click.testing import CliRunner
 
 from sec_format.cli import cli
-from sec_format.document import load
+from sec_format.core.document import load
 
 DATA = Path(__file__).parent / "data" / "similarity"
 PUT = str(DATA / "put-on-top.json")
@@ -98,7 +98,7 @@ def test_learn_options_and_text_output(runner: CliRunner, tmp_path: Path) -> Non
     assert r.stdout == "" and r.stderr == ""  # --quiet: no summary, no warnings (issue 10.13)
     r = runner.invoke(cli, ["learn", PUT, *NOISY, "-o", str(out), "--threshold", "0", "--force"])
     assert "does not keep" in r.stderr and "confidences" in r.stderr and "[text-loses]" in r.stderr
-    from sec_format.textformat import load_text
+    from sec_format.core.textformat import load_text
 
     pairs = {frozenset(row.pair) for row in load_text(out).rows}
     # with threshold 0 the noise stays: the hand brushing the saucer, the spurious segment x

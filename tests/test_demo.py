@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 
 import sec_format as sf
-from sec_format import ontology
+from sec_format.ontology import access as ontology
 
 
 def test_demo_in_a_fresh_directory(tmp_path: Path) -> None:

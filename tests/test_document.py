@@ -100,7 +100,7 @@ def test_unreadable_text(text: str, code: str) -> None:
 
 
 def test_binary_and_huge_files(tmp_path: Path) -> None:
-    from sec_format.document import read_text_file
+    from sec_format.core.document import read_text_file
 
     garbage = tmp_path / "g.json"
     garbage.write_bytes(bytes(range(256)) * 10)
@@ -180,7 +180,7 @@ def test_text_table_bad_chain_names_the_line() -> None:
 
 
 def test_text_losses_reported() -> None:
-    from sec_format.textformat import text_losses
+    from sec_format.core.textformat import text_losses
 
     s = SEC.from_rows({"hand,cup": "NTN"}, annotations=[Annotation(1, node="hand", hand_shape="flat")])
     assert text_losses(s) == ["1 annotations"]

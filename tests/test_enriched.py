@@ -8,11 +8,11 @@ from pathlib import Path
 import pytest
 
 import sec_format as sf
-from sec_format.cleaning import prepare
+from sec_format.recognition.cleaning import prepare
 from sec_format.converters.maniac import read_maniac, read_maniac_dataset
-from sec_format.enriched import enriched_relations, enriched_similarity, positions
-from sec_format.model import SEC, Annotation, Event, Node, Pose, Row
-from sec_format.recognition import (MODEL_VERSION, Evidence, Weights, choose_weights, evidence, learn_model, match,
+from sec_format.recognition.enriched import enriched_relations, enriched_similarity, positions
+from sec_format.core.model import SEC, Annotation, Event, Node, Pose, Row
+from sec_format.recognition.models import (MODEL_VERSION, Evidence, Weights, choose_weights, evidence, learn_model, match,
                                     read_model, spatial_of, strip_labels)
 
 SMALL = Path(__file__).parent / "data" / "maniac" / "small"

@@ -8,19 +8,19 @@ from pathlib import Path
 import pytest
 
 import sec_format as sf
-from sec_format.document import to_document
+from sec_format.core.document import to_document
 from sec_format.cli import main
-from sec_format.demonstrations import INSTANTIATIONS, random_scene
-from sec_format.errors import ReadError
-from sec_format.planning import PlanError, plan, plan_from_dict
-from sec_format.scene import scene_from_dict
-from sec_format.validation import schema_validator
+from sec_format.execution.demonstrations import INSTANTIATIONS, random_scene
+from sec_format.core.errors import ReadError
+from sec_format.execution.planning import PlanError, plan, plan_from_dict
+from sec_format.execution.scene import scene_from_dict
+from sec_format.core.validation import schema_validator
 
 mujoco = pytest.importorskip("mujoco", reason="the sim extra (MuJoCo) is not installed")
 
-from sec_format.converters.mujoco_sim import run_motions, simulate  # noqa: E402
+from sec_format.execution.mujoco_sim import run_motions, simulate  # noqa: E402
 from sec_format.converters.pose_log import read_observation  # noqa: E402
-from sec_format.demonstrations import demonstration  # noqa: E402
+from sec_format.execution.demonstrations import demonstration  # noqa: E402
 
 N_DEMOS = 5
 
@@ -69,7 +69,7 @@ def test_anchors_follow_the_paper_frame_and_the_ontology(models: dict[str, sf.SE
     sec_x, sec_y, _ = a["events"][touch]["positions"]["secondary"]["mean"]
     assert sec_x > 0.1 and abs(sec_y) < 1e-6
     kinds = {(r["anchor"], r["kind"]) for r in a["requirements"]}
-    from sec_format import ontology
+    from sec_format.ontology import access as ontology
 
     assert kinds == {(r.anchor, r.kind) for r in ontology.requirements("PushTogether")}
     top = models["put-on-top"].meta["spatial_anchors"]
@@ -92,7 +92,7 @@ def test_plan_json_validates_and_round_trips(models: dict[str, sf.SEC], tmp_path
 def test_plan_and_run_logs_read_in_the_mcap_library(models: dict[str, sf.SEC], tmp_path: Path) -> None:
     from mcap.reader import make_reader
 
-    from sec_format.converters.foxglove_scene import write_plan_mcap
+    from sec_format.execution.foxglove_scene import write_plan_mcap
     from sec_format.converters.mcap_extract import extract
 
     p = plan(models["put-on-top"], random_scene("put-on-top", 311))
@@ -228,7 +228,7 @@ def test_anchors_from_graphml_sheets_equal_those_from_the_logs(models: dict[str,
 
 def test_anchors_from_maniac_recordings_in_metres(maniac_dir: Path) -> None:
     """Real data: MANIAC take-down recordings (3-D positions in metres); pixel-unit ones are said to be skipped."""
-    from sec_format.classification import prepare
+    from sec_format.recognition.classification import prepare
 
     recs = sorted((maniac_dir / "TAKE_DOWN_SECs").iterdir())
     secs = [prepare(sf.read(r), clean=True) for r in recs]

@@ -89,7 +89,7 @@ def test_exit_codes_come_from_the_cli_plumbing() -> None:
 
 def test_half_written_output_is_caught(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     """A writer that leaves a partial file behind on failure is reported (the oracle can fail)."""
-    import sec_format.document as document
+    import sec_format.core.document as document
 
     def leaky_dump(sec: object, fp: object) -> None:
         Path(str(fp)).write_text("{\"format\": \"sec\", ")
@@ -152,7 +152,7 @@ def test_numbers_beyond_a_double_are_refused_where_they_are(tmp_path: Path) -> N
 def test_graphml_number_beyond_a_double_is_a_clear_error(tmp_path: Path) -> None:
     """A 400-digit integer in a pose is a bad-value error at its line, not an OverflowError."""
     from sec_format.converters.graphml import read_graphml
-    from sec_format.errors import ReadError
+    from sec_format.core.errors import ReadError
 
     text = (HERE / "data" / "graphml" / "stir.graphml").read_text()
     key = '<data key="pose_x">'
@@ -169,7 +169,7 @@ def test_graphml_number_beyond_a_double_is_a_clear_error(tmp_path: Path) -> None
 def test_graphml_time_beyond_a_double_is_a_clear_error(tmp_path: Path) -> None:
     """A 400-digit event time (typed double) is a bad-value error at its line, not an OverflowError."""
     from sec_format.converters.graphml import read_graphml
-    from sec_format.errors import ReadError
+    from sec_format.core.errors import ReadError
 
     text = (HERE / "data" / "graphml" / "stir.graphml").read_text()
     key = '<data key="g_time">'
@@ -197,7 +197,7 @@ def test_graphml_pose_numbers_declared_as_strings_are_numbers() -> None:
     careful path (another key declared for="long"), gave a pose holding the text "0.0"; no writer's output
     could be read back. It is read as a number."""
     from sec_format.converters.graphml import read_graphml
-    from sec_format.document import dumps, loads
+    from sec_format.core.document import dumps, loads
 
     sec = read_graphml(HERE / "data" / "fuzz" / "fixed" / "untyped-pose-key.graphml")
     values = [v for a in sec.annotations if a.pose and a.pose.orientation for v in a.pose.orientation]
@@ -209,7 +209,7 @@ def test_graphml_structured_data_keeps_its_declared_type(tmp_path: Path) -> None
     """A <data> with element content (as yEd writes) is converted by its key's attr.type like plain text:
     an event time read from it is a number, so the document it gives can be written and read back."""
     from sec_format.converters.graphml import read_graphml
-    from sec_format.errors import ReadError
+    from sec_format.core.errors import ReadError
 
     text = (HERE / "data" / "graphml" / "stir.graphml").read_text()
     key = '<data key="g_time">'
@@ -231,7 +231,7 @@ def test_annotation_values_outside_the_enumerations_are_errors() -> None:
     """Found by the campaign: a GraphML sheet with hand shape '0x10' was valid, and no writer could write it
     readably. The SEC's own checks (for every reader, not only the JSON Schema's) reject it."""
     import sec_format as sf
-    from sec_format.errors import InvalidSEC
+    from sec_format.core.errors import InvalidSEC
     from sec_format.converters.graphml import read_graphml
 
     with pytest.raises(InvalidSEC, match="hand shape '0x10'"):
@@ -247,7 +247,7 @@ def test_graphml_node_list_fields_are_typed() -> None:
     """Found by the campaign: a node label that is a JSON number in sec_nodes made a SEC no writer could write
     readably (and an internal error in the GraphML writer). It is a clear error naming the field."""
     from sec_format.converters.graphml import read_graphml
-    from sec_format.errors import ReadError
+    from sec_format.core.errors import ReadError
 
     with pytest.raises(ReadError, match="sec_nodes/sec_rows malformed.*label"):
         read_graphml(HERE / "data" / "fuzz" / "fixed" / "node-label-number.graphml")

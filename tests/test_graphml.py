@@ -17,8 +17,8 @@ from sec_format.converters.graphml import (
     to_graphml_bytes, write_graphml, xml_ids,
 )
 from sec_format.converters.registry import read, write
-from sec_format.document import load
-from sec_format.model import SEC, Annotation, Node, Pose
+from sec_format.core.document import load
+from sec_format.core.model import SEC, Annotation, Node, Pose
 
 G = f"{{{NS}}}"
 NMTOKEN = re.compile(r"^[A-Za-z0-9._:-]+$")
@@ -264,7 +264,7 @@ def test_empty_string_values_survive(tmp_path: Path) -> None:
 
     (An empty hand shape is no hand shape of the enumeration, so a SEC cannot hold one.)
     """
-    from sec_format.model import Row
+    from sec_format.core.model import Row
 
     sec = SEC([Node("hand", "hand"), Node("cup", "object", "")], [Row(("hand", "cup"), "NT")],
               annotations=[Annotation(1, "hand", hand_shape="grasp"), Annotation(1, None, ("hand", "cup"))])

@@ -11,7 +11,7 @@ from lxml import etree
 
 from sec_format import SEC, loads
 from sec_format.converters.graphml import NS, read_graphml, sheet_bytes, to_graphml_bytes
-from sec_format.model import Annotation, Pose, Trajectory
+from sec_format.core.model import Annotation, Pose, Trajectory
 
 G = f"{{{NS}}}"
 

@@ -9,8 +9,8 @@ from hypothesis import HealthCheck, given, settings
 from strategies import documents
 
 from sec_format.converters.graphml import from_graphml_bytes, read_graphml, to_graphml_bytes, write_graphml
-from sec_format.document import dumps, loads
-from sec_format.model import SEC
+from sec_format.core.document import dumps, loads
+from sec_format.core.model import SEC
 
 
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])

@@ -17,9 +17,9 @@ from pathlib import Path
 
 import pytest
 
-from sec_format.document import load
-from sec_format.errors import InvalidSEC
-from sec_format.validation import iter_errors
+from sec_format.core.document import load
+from sec_format.core.errors import InvalidSEC
+from sec_format.core.validation import iter_errors
 
 DATA = Path(__file__).parent / "data"
 _GIB = 1 << 30
@@ -81,7 +81,7 @@ def test_many_empty_rows_stop_at_max_errors(tmp_path: Path) -> None:
 
 def test_explained_errors_are_those_of_the_whole_schema(tmp_path: Path) -> None:
     """Element by element, the schema's errors are the ones a walk of the whole document gives."""
-    from sec_format.schema import schema_validator
+    from sec_format.core.schema import schema_validator
 
     doc = _bad_relation_doc()
     doc["rows"] = [{}, {"pair": ["H"], "relations": "N"}, {"pair": ["H", "1"], "relations": [9, 1], "x": 1}, 7]

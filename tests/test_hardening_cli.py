@@ -13,7 +13,7 @@ from click.testing import CliRunner
 import sec_format as sf
 from sec_format.cli import cli
 from sec_format.commands._common import DEFAULT_MAX_ERRORS
-from sec_format.terminal import escape, json_text
+from sec_format.core.terminal import escape, json_text
 
 DATA = Path(__file__).parent / "data"
 FUND = DATA / "fundamental"
@@ -128,7 +128,7 @@ def test_classify_json_is_terminal_safe_and_decodes_to_the_data(tmp_path: Path, 
 
 
 def test_no_color_is_honoured(tmp_path: Path, runner: CliRunner, monkeypatch: pytest.MonkeyPatch) -> None:
-    from sec_format.terminal import use_colour
+    from sec_format.core.terminal import use_colour
 
     class Tty:
         def isatty(self) -> bool:
@@ -212,7 +212,7 @@ def test_shell_completion_works_as_documented() -> None:
     ("kitchen_table", "background"), ("Floor", "background"), ("tablecloth", "object"), ("cup", "object"),
 ])
 def test_one_role_inference(name: str, role: str) -> None:
-    from sec_format.model import infer_role
+    from sec_format.core.model import infer_role
 
     assert infer_role(name) == role
 

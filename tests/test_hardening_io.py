@@ -17,10 +17,10 @@ import pytest
 from click.testing import CliRunner
 
 import sec_format as sf
-from sec_format.atomic import atomic_file, atomic_folder, clean_stale
+from sec_format.core.atomic import atomic_file, atomic_folder, clean_stale
 from sec_format.commands._common import EXIT_CODES
 from sec_format.converters.registry import write
-from sec_format.errors import UsageError, WriteError
+from sec_format.core.errors import UsageError, WriteError
 
 from mcap_helpers import make_log_module
 
@@ -189,7 +189,7 @@ def test_extract_refuses_to_overwrite_its_raw_log(tmp_path: Path) -> None:
 # ------------------------------------------------------------------ 3. stale temporaries, concurrency, umask
 KILLED_WRITER = """
 import sys, time
-from sec_format.atomic import atomic_file, atomic_folder
+from sec_format.core.atomic import atomic_file, atomic_folder
 kind, target = sys.argv[1], sys.argv[2]
 if kind == "file":
     with atomic_file(target) as fh:

@@ -14,8 +14,8 @@ from pathlib import Path
 
 import pytest
 
-from sec_format.atomic import _locked_temp, clean_stale
-from sec_format.terminal import escape, json_text
+from sec_format.core.atomic import _locked_temp, clean_stale
+from sec_format.core.terminal import escape, json_text
 
 from test_hardening_io import KILLED_WRITER, assert_form, sec_run
 

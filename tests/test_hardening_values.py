@@ -14,13 +14,13 @@ import pytest
 from click.testing import CliRunner
 
 from sec_format import SEC, InvalidSEC, ReadError, dumps, loads
-from sec_format.errors import SecError
+from sec_format.core.errors import SecError
 from sec_format.cli import cli
 from sec_format.converters.graphml import to_graphml_bytes
 from sec_format.converters.mcap_streams import LogWriter
 from sec_format.converters import mcap_messages as mm
-MAX_JSON_DEPTH = 128  # sec_format.limits.MAX_JSON_DEPTH, the documented limit
-from sec_format.model import Annotation, Event, Node, Pose, Row
+MAX_JSON_DEPTH = 128  # sec_format.core.limits.MAX_JSON_DEPTH, the documented limit
+from sec_format.core.model import Annotation, Event, Node, Pose, Row
 
 DEEP = "[" * 3000 + "]" * 3000
 
@@ -40,8 +40,8 @@ def small_sec(**kw: object) -> SEC:
 
 # ------------------------------------------------------------------ 4: one guarded JSON decoding
 def test_decode_json_guards() -> None:
-    from sec_format.jsonsafe import decode_json, json_depth_exceeds
-    from sec_format.limits import MAX_JSON_DEPTH as limit
+    from sec_format.core.jsonsafe import decode_json, json_depth_exceeds
+    from sec_format.core.limits import MAX_JSON_DEPTH as limit
 
     assert limit == MAX_JSON_DEPTH
     assert decode_json('{"a": [1, 2.5, "[[[["]}') == {"a": [1, 2.5, "[[[["]}
@@ -237,7 +237,7 @@ def test_node_id_with_control_character_is_invalid(tmp_path: Path, char: str) ->
 
 
 def test_schema_states_the_id_rule() -> None:
-    from sec_format.validation import schema, schema_validator
+    from sec_format.core.validation import schema, schema_validator
 
     node_id = schema()["$defs"]["nodeId"]
     assert "control characters" in node_id["description"]

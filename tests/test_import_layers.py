@@ -7,7 +7,7 @@ from pathlib import Path
 
 import networkx as nx
 
-PKG = Path(__file__).parent.parent / "sec_format"
+PKG = Path(__file__).parent.parent / "sec_format" / "core"
 
 
 def import_graph() -> "nx.DiGraph[str]":

@@ -10,13 +10,13 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from sec_format.document import dumps, load, loads
-from sec_format.errors import InvalidSEC
-from sec_format.fundamental import fundamental_secs
-from sec_format.learning import anchors, learn
-from sec_format.model import SEC, Row
-from sec_format.similarity import THRESHOLD, similarity
-from sec_format.textformat import load_text
+from sec_format.core.document import dumps, load, loads
+from sec_format.core.errors import InvalidSEC
+from sec_format.ontology.fundamental import fundamental_secs
+from sec_format.recognition.learning import anchors, learn
+from sec_format.core.model import SEC, Row
+from sec_format.recognition.similarity import THRESHOLD, similarity
+from sec_format.core.textformat import load_text
 
 from strategies import chains as secs, scramble
 

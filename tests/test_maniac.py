@@ -12,8 +12,8 @@ from sec_format.converters.maniac import (
     compare_legacy, read_keyframe_xml, read_maniac, read_maniac_dataset, read_sec_dat,
 )
 from sec_format.converters.registry import detect, read
-from sec_format.document import load
-from sec_format.errors import ReadError
+from sec_format.core.document import load
+from sec_format.core.errors import ReadError
 
 
 @pytest.fixture(scope="module")

@@ -17,7 +17,7 @@ from sec_format.converters import mcap_messages as mm
 from sec_format.converters.mcap_extract import extract, pose_entity
 from sec_format.converters.mcap_geometry import Box, Sphere, gap, parse_shape, rotation
 from sec_format.converters.mcap_streams import LogWriter
-from sec_format.errors import ReadError
+from sec_format.core.errors import ReadError
 
 ml = make_log_module()
 DATA = Path(__file__).parent / "data" / "mcap"

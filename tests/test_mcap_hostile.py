@@ -21,7 +21,7 @@ from sec_format.converters.mcap import RecoveryWarning, read_mcap
 from sec_format.converters.mcap_extract import extract
 from sec_format.converters.mcap_records import RecordReader
 from sec_format.converters.mcap_streams import LogWriter
-from sec_format.errors import InvalidSEC, ReadError
+from sec_format.core.errors import InvalidSEC, ReadError
 
 ml = make_log_module()
 DATA = Path(__file__).parent / "data" / "mcap"

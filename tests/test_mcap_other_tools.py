@@ -13,7 +13,7 @@ from click.testing import CliRunner
 from sec_format import loads
 from sec_format.cli import cli
 from sec_format.converters.mcap import read_mcap, write_mcap
-from sec_format.errors import ReadError
+from sec_format.core.errors import ReadError
 
 DATA = Path(__file__).parent / "data"
 
@@ -83,7 +83,7 @@ def test_frame_transforms_link_node_frames_to_world(tmp_path: Path) -> None:
     from sec_format import SEC
     from sec_format.converters.mcap import TRANSFORMS_TOPIC, WORLD_FRAME
     from sec_format.converters.mcap_geometry import compose, rotation
-    from sec_format.model import Annotation, Pose
+    from sec_format.core.model import Annotation, Pose
 
     sec = SEC.from_rows({"hand,cup": "NTN", "cup,table": "TTT"},
                         nodes={"hand": "hand", "cup": "object", "table": "background"})

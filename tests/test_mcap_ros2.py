@@ -8,7 +8,7 @@ import pytest
 
 from mcap_helpers import make_log_module
 from sec_format.converters.mcap_extract import extract
-from sec_format.errors import ReadError
+from sec_format.core.errors import ReadError
 
 pytest.importorskip("mcap_ros2")
 ml = make_log_module()

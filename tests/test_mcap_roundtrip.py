@@ -20,7 +20,7 @@ from sec_format.cli import cli
 from sec_format.converters import registry
 from sec_format.converters.mcap import (ANNOTATIONS_TOPIC, ATTACHMENT_NAME, KEY_EVENTS_TOPIC, RecoveryWarning,
                                         read_mcap, write_mcap)
-from sec_format.model import SEC
+from sec_format.core.model import SEC
 
 DATA = Path(__file__).parent / "data" / "mcap"
 STIR = DATA / "stir.json"
@@ -161,7 +161,7 @@ def test_attachment_disagreeing_with_key_events_is_refused(tmp_path: Path) -> No
     from mcap.writer import Writer
 
     from sec_format.converters import mcap_messages as mm
-    from sec_format.document import dumps
+    from sec_format.core.document import dumps
 
     sec = SEC.from_rows({"hand,cup": "NTN"})
     path = tmp_path / "x.mcap"
@@ -176,7 +176,7 @@ def test_attachment_disagreeing_with_key_events_is_refused(tmp_path: Path) -> No
             w.add_message(cid, k * 10**9, json.dumps(msg).encode(), k * 10**9)
         w.add_attachment(0, 0, ATTACHMENT_NAME, "application/json", dumps(sec).encode())
         w.finish()
-    from sec_format.errors import ReadError
+    from sec_format.core.errors import ReadError
 
     with pytest.raises(ReadError, match="key event 1 on /sec/key_events disagrees"):
         read_mcap(path)
@@ -185,7 +185,7 @@ def test_attachment_disagreeing_with_key_events_is_refused(tmp_path: Path) -> No
 def test_not_a_sec_log(tmp_path: Path) -> None:
     mod = __import__("mcap_helpers").make_log_module()
     mod.write_contact_log(tmp_path / "raw.mcap", frames=50)
-    from sec_format.errors import ReadError
+    from sec_format.core.errors import ReadError
 
     with pytest.raises(ReadError, match="not a SEC log .*sec extract"):
         read_mcap(tmp_path / "raw.mcap")

@@ -10,7 +10,7 @@ import pytest
 
 import sec_format as sf
 from sec_format import SEC, Annotation, Event, InvalidSEC, Node, Pose, Trajectory
-from sec_format.document import from_document, to_document
+from sec_format.core.document import from_document, to_document
 
 FUND = Path(__file__).parent / "data" / "fundamental"
 
@@ -205,7 +205,7 @@ def test_annotations_full_round_through_dict() -> None:
 
 def test_ontology_prototypes_are_the_printed_figure(six: dict[str, SEC]) -> None:
     """The ontology's six prototypes without background are the chains of Fig. 7a, as typed in tests/data."""
-    from sec_format.fundamental import fundamental_secs
+    from sec_format.ontology.fundamental import fundamental_secs
 
     from_ontology = {sec.id: sec for sec in fundamental_secs().values()}
     assert set(from_ontology) == set(six)

@@ -8,8 +8,8 @@ import rdflib
 from rdflib import OWL, RDF, RDFS, URIRef
 from rdflib.compare import isomorphic
 
-from sec_format import ontology as O
-from sec_format.model import SEC
+from sec_format.ontology import access as O
+from sec_format.core.model import SEC
 
 SEC_NS = rdflib.Namespace(O.NAMESPACE)
 SKOS = rdflib.Namespace("http://www.w3.org/2004/02/skos/core#")
@@ -76,7 +76,7 @@ def test_turtle_and_rdfxml_are_the_same_graph() -> None:
         assert len(ttl) == len(xml)
         for d in (ttl, xml):  # canonical blank-node labels: equal sets <=> isomorphic graphs
             d.canonicalize(ox.CanonicalizationAlgorithm.UNSTABLE)
-        assert set(ttl) == set(xml), f"{dst} differs from {src}: run python -m sec_format.ontology_build"
+        assert set(ttl) == set(xml), f"{dst} differs from {src}: run python -m sec_format.ontology.build"
         # rdflib reads the RDF/XML to the same number of triples
         assert len(rdflib.Graph().parse(data=O.text(dst), format="xml")) == len(ttl)
 
@@ -88,7 +88,7 @@ def test_rdflib_isomorphism_of_the_alignment() -> None:
 
 
 def test_generated_files_are_up_to_date() -> None:
-    from sec_format.ontology_build import out_of_date
+    from sec_format.ontology.build import out_of_date
 
     assert out_of_date() == []
 
@@ -334,13 +334,13 @@ def test_store_loads_and_every_named_query_runs() -> None:
 ])
 def test_federated_queries_are_refused(sparql: str) -> None:
     """Queries run on local data: a SERVICE clause would reach the network."""
-    from sec_format.ontology import QueryError, query
+    from sec_format.ontology.access import QueryError, query
 
     with pytest.raises(QueryError, match="SERVICE"):
         query(sparql)
 
 
 def test_the_word_service_elsewhere_is_fine() -> None:
-    from sec_format.ontology import query
+    from sec_format.ontology.access import query
 
     assert query('SELECT ?service WHERE { ?service rdfs:label "SERVICE" } # SERVICE <x>') == []

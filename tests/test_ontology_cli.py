@@ -13,8 +13,8 @@ import pytest
 import rdflib
 from click.testing import CliRunner
 
-from sec_format import ontology as O
-from sec_format.document import from_document
+from sec_format.ontology import access as O
+from sec_format.core.document import from_document
 from sec_format.commands.ontology import ontology, query
 
 STIR_DOC = {

@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 import pyoxigraph as ox
 
-from sec_format import ontology as O
+from sec_format.ontology import access as O
 
 owlready2 = pytest.importorskip("owlready2")
 needs_java = pytest.mark.skipif(shutil.which("java") is None, reason="HermiT needs Java")

@@ -16,13 +16,13 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from rdflib import RDF, Literal, URIRef
 
-from sec_format import ontology as O
-from sec_format import ontology_checks as C
+from sec_format.ontology import access as O
+from sec_format.ontology import checks as C
 from sec_format.converters.rdf import (SEC_NS, document_iri, dumps_rdf, graphs_to_secs, loads_rdf, secs_to_graph,
                                        to_graph)
-from sec_format.document import from_document, to_document
-from sec_format.errors import ReadError
-from sec_format.model import SEC
+from sec_format.core.document import from_document, to_document
+from sec_format.core.errors import ReadError
+from sec_format.core.model import SEC
 
 JAVA = shutil.which("java") is not None and shutil.which("javac") is not None
 MAVEN_OR_CACHE = shutil.which("mvn") is not None or any((C.owlapi_home() / "lib").glob("owlapi-distribution-*.jar"))

@@ -9,11 +9,11 @@ from pathlib import Path
 import pytest
 
 import sec_format as sf
-from sec_format import ontology
-from sec_format.errors import Severity
-from sec_format.primitive_rules import anchor_events
-from sec_format.rules import DEFAULT_RULES, registered
-from sec_format.validation import iter_errors
+from sec_format.ontology import access as ontology
+from sec_format.core.errors import Severity
+from sec_format.recognition.primitive_rules import anchor_events
+from sec_format.core.rules import DEFAULT_RULES, registered
+from sec_format.core.validation import iter_errors
 
 REC = Path(__file__).parent / "data" / "recognition"
 
@@ -127,8 +127,8 @@ def test_anchor_events_of_put_on_top() -> None:
 
 
 def test_default_rules_do_not_load_the_ontology() -> None:
-    code = ("import sys, sec_format as sf; from sec_format.validation import iter_errors; "
-            "sec = sf.load(sys.argv[1]); list(iter_errors(sec)); print('sec_format.ontology' in sys.modules)")
+    code = ("import sys, sec_format as sf; from sec_format.core.validation import iter_errors; "
+            "sec = sf.load(sys.argv[1]); list(iter_errors(sec)); print('sec_format.ontology.access' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code, str(REC / "two-primitives.json")], capture_output=True,
                          text=True, timeout=60)
     assert out.returncode == 0, out.stderr

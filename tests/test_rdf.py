@@ -8,7 +8,7 @@ import pytest
 import rdflib
 from rdflib import RDF, Literal, URIRef
 
-from sec_format import ontology as O
+from sec_format.ontology import access as O
 from sec_format.converters.rdf import (
     SEC_NS,
     document_iri,
@@ -21,9 +21,9 @@ from sec_format.converters.rdf import (
     secs_to_graph,
     write_rdf,
 )
-from sec_format.document import from_document, to_document
-from sec_format.errors import ReadError
-from sec_format.model import SEC
+from sec_format.core.document import from_document, to_document
+from sec_format.core.errors import ReadError
+from sec_format.core.model import SEC
 
 pyshacl = pytest.importorskip("pyshacl")
 
@@ -90,7 +90,7 @@ def test_round_trip_is_lossless(stir: SEC, fmt: str) -> None:
 
 
 def test_round_trip_of_the_fundamental_secs(data_dir: Path) -> None:
-    from sec_format.document import load
+    from sec_format.core.document import load
 
     files = sorted((data_dir / "fundamental").glob("*.json"))
     assert files
@@ -141,7 +141,7 @@ def test_query_sees_the_data(stir: SEC) -> None:
 
 
 def test_exported_data_passes_shacl(stir: SEC, shapes: rdflib.Graph, data_dir: Path) -> None:
-    from sec_format.document import load
+    from sec_format.core.document import load
 
     graph = secs_to_graph([stir] + [load(f) for f in sorted((data_dir / "fundamental").glob("*.json"))])
     ok, report = _conforms(graph, shapes)
@@ -208,7 +208,7 @@ def test_nothing_is_read_from_outside_the_file(data_dir: Path, name: str, fmt: s
     import urllib.request
 
     from sec_format.converters.rdf import read_rdf
-    from sec_format.errors import ReadError
+    from sec_format.core.errors import ReadError
 
     def no_network(*a: object, **k: object) -> None:
         raise AssertionError("the reader tried to open a URL")

@@ -11,10 +11,10 @@ import pytest
 from click.testing import CliRunner
 
 import sec_format as sf
-from sec_format.cleaning import DENOISE_DEFAULTS, is_vision_derived, prepare
+from sec_format.recognition.cleaning import DENOISE_DEFAULTS, is_vision_derived, prepare
 from sec_format.cli import cli
 from sec_format.converters.maniac import read_maniac, read_maniac_dataset
-from sec_format.recognition import (MODEL_VERSION, Preparation, Weights, calibrate, choose_weights, durations,
+from sec_format.recognition.models import (MODEL_VERSION, Preparation, Weights, calibrate, choose_weights, durations,
                                     evidence, goal_category_of, learn_model, match, object_roles, read_model,
                                     strip_labels)
 
@@ -47,7 +47,7 @@ def test_maniac_is_vision_derived_and_tools_come_from_the_ontology() -> None:
 
 
 def test_cleaning_module_keeps_the_old_names() -> None:
-    from sec_format import classification, cleaning
+    from sec_format.recognition import classification, cleaning
 
     for name in ("denoise", "merge_hands", "body_as_hand", "prepare", "main_hand", "BODY_LABELS"):
         assert getattr(classification, name) is getattr(cleaning, name)
@@ -155,7 +155,7 @@ def test_roles_and_durations_and_stripping() -> None:
 
 
 def test_choose_weights_picks_what_the_table_supports() -> None:
-    from sec_format.recognition import Evidence
+    from sec_format.recognition.models import Evidence
 
     # structure says b, the object labels say a (the truth): only weights using objects get it right
     table = [("a", {"a": Evidence(0.6, (0.6,), 1.0, 1.0), "b": Evidence(0.7, (0.7,), 0.2, 1.0)})] * 3
@@ -184,7 +184,7 @@ def test_evidence_leave_one_out_excludes_the_exemplar() -> None:
 
 # ------------------------------------------------------------------ column_map symmetry (issue 10 point 29)
 def test_column_map_does_not_depend_on_argument_order() -> None:
-    from sec_format.similarity import similarity
+    from sec_format.recognition.similarity import similarity
 
     rng = random.Random(5)
     secs = []
@@ -226,7 +226,7 @@ def test_evaluate_small_data(runner: CliRunner, tmp_path: Path) -> None:
 
 
 def test_evaluate_python_api_and_pure_fold() -> None:
-    from sec_format.evaluation import EvalParams, prepare_items, run_fold, splits, wilson
+    from sec_format.recognition.evaluation import EvalParams, prepare_items, run_fold, splits, wilson
 
     items = small_items()
     report = sf.evaluate(items, folds=3, repeats=1, zero_shot=False)

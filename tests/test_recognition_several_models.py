@@ -13,8 +13,8 @@ from click.testing import CliRunner
 import sec_format as sf
 from sec_format.cli import cli
 from sec_format.converters.maniac import read_maniac_dataset
-from sec_format.errors import InvalidSEC
-from sec_format.recognition import (by_class, calibrate, evidence, fit_combination, learn_model, match, merge_models,
+from sec_format.core.errors import InvalidSEC
+from sec_format.recognition.models import (by_class, calibrate, evidence, fit_combination, learn_model, match, merge_models,
                                     read_model)
 
 DATA = Path(__file__).parent / "data"

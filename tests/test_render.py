@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 import sec_format as sf
-from sec_format.model import Node, Row
-from sec_format.drawing import layout, render, render_matrix
+from sec_format.core.model import Node, Row
+from sec_format.core.drawing import layout, render, render_matrix
 
 REC = Path(__file__).parent / "data" / "recognition"
 
@@ -79,7 +79,7 @@ MANIAC_SMALL = Path(__file__).parent / "data" / "maniac" / "small"
 def test_render_names_maniac_nodes_by_their_labels(tmp_path: Path) -> None:
     """A MANIAC recording's nodes are segment numbers; the picture names them by label (Hand, Carrot),
     with the number only where labels repeat (three hands), in the table and in the graph panels."""
-    from sec_format.drawing import node_names
+    from sec_format.core.drawing import node_names
 
     chop = sf.read(MANIAC_SMALL / "CHOPPING_SECs" / "Chopping_01", format="maniac")
     names = node_names(chop)
@@ -110,7 +110,7 @@ def test_matrix_of_labelled_recordings_names_them_by_id_and_the_class_once(tmp_p
 
 
 def test_matrix_cell_numbers_fit_the_cell_or_the_picture_says_they_are_left_out() -> None:
-    from sec_format.drawing import MAX_ANNOTATED, matrix_figure
+    from sec_format.core.drawing import MAX_ANNOTATED, matrix_figure
 
     small = matrix_figure(np.eye(8), [f"c{i}" for i in range(8)], "t")
     sizes = [t.get_fontsize() for t in small.axes[0].texts]

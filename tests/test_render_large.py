@@ -11,9 +11,9 @@ from click.testing import CliRunner
 
 from sec_format import SEC, dump
 from sec_format.cli import cli
-from sec_format.drawing import MAX_TABLE_ROWS, figure
+from sec_format.core.drawing import MAX_TABLE_ROWS, figure
 
-MAX_PANELS = 24  # sec_format.drawing.MAX_PANELS
+MAX_PANELS = 24  # sec_format.core.drawing.MAX_PANELS
 
 REC = Path(__file__).parent / "data" / "recognition"
 
@@ -28,7 +28,7 @@ def big_sec(n_nodes: int = 25, n_events: int = 2000) -> SEC:
 
 
 def test_panel_events() -> None:
-    from sec_format.drawing import panel_events
+    from sec_format.core.drawing import panel_events
 
     assert panel_events(5) == [0, 1, 2, 3, 4]
     ev = panel_events(2000)
@@ -62,7 +62,7 @@ def test_cli_render_of_a_large_sec_says_what_it_drew(tmp_path: Path) -> None:
 def test_small_sec_is_drawn_whole() -> None:
     from sec_format import load
 
-    from sec_format.drawing import omissions
+    from sec_format.core.drawing import omissions
 
     sec = load(REC / "put-on-top-variant.json")
     assert omissions(sec) == ""
@@ -81,6 +81,6 @@ def test_validate_of_a_claimed_manipulation_imports_no_scipy() -> None:
         path = REC / name
         assert '"manipulation"' in path.read_text()
         mods = _modules_after_validate(path)
-        assert "sec_format.primitive_rules" in mods  # the claim was checked
+        assert "sec_format.recognition.primitive_rules" in mods  # the claim was checked
         assert not {m for m in mods if m == "scipy" or m.startswith("scipy.")}, name
-        assert "sec_format.similarity" not in mods, name
+        assert "sec_format.recognition.similarity" not in mods, name

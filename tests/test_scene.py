@@ -7,10 +7,10 @@ from pathlib import Path
 
 import pytest
 
-from sec_format.demonstrations import ACTIONS, random_scene
-from sec_format.errors import ReadError
-from sec_format.scene import load_scene, penetration, scene_from_dict
-from sec_format.validation import schema_validator
+from sec_format.execution.demonstrations import ACTIONS, random_scene
+from sec_format.core.errors import ReadError
+from sec_format.execution.scene import load_scene, penetration, scene_from_dict
+from sec_format.core.validation import schema_validator
 
 
 @pytest.mark.parametrize("action", ACTIONS)

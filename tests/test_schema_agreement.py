@@ -16,10 +16,10 @@ from typing import Any
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from sec_format.document import quick_build
-from sec_format.errors import InvalidSEC
-from sec_format.schema import schema_diagnostics as _schema_diagnostics
-from sec_format.validation import iter_errors
+from sec_format.core.document import quick_build
+from sec_format.core.errors import InvalidSEC
+from sec_format.core.schema import schema_diagnostics as _schema_diagnostics
+from sec_format.core.validation import iter_errors
 
 DATA = Path(__file__).parent / "data"
 
@@ -130,7 +130,7 @@ def test_whole_floats_are_integers_as_in_json_schema() -> None:
                           st.sampled_from(ODD_VALUES)), min_size=1, max_size=3))
 def test_element_by_element_schema_check_agrees_with_the_whole_schema(mutations: list) -> None:
     """schema_diagnostics checks the arrays element by element (linear time): it finds an error iff jsonschema does."""
-    from sec_format.schema import schema_validator
+    from sec_format.core.schema import schema_validator
 
     doc = _mutated(mutations)
     assert bool(_schema_diagnostics(doc)) == (not schema_validator().is_valid(doc)), json.dumps(doc)

@@ -10,9 +10,9 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from sec_format.fundamental import fundamental_secs
-from sec_format.model import SEC, Event, Node, Row
-from sec_format.similarity import (
+from sec_format.ontology.fundamental import fundamental_secs
+from sec_format.core.model import SEC, Event, Node, Row
+from sec_format.recognition.similarity import (
     GAP_PENALTY,
     THRESHOLD,
     Encoded,
@@ -25,7 +25,7 @@ from sec_format.similarity import (
     spatial_similarity,
     temporal_similarity,
 )
-from sec_format.textformat import load_text
+from sec_format.core.textformat import load_text
 
 from strategies import chains as secs, scramble
 
@@ -294,7 +294,7 @@ def test_events_mode_row_similarity_is_per_pair() -> None:
 
 
 def test_too_large_is_a_clear_error(monkeypatch: pytest.MonkeyPatch) -> None:
-    import sec_format.similarity as sim_module
+    import sec_format.recognition.similarity as sim_module
 
     monkeypatch.setattr(sim_module, "MAX_PAIRS", 100)
     wide = SEC.from_rows({f"H,o{i}": "NTN" if i % 2 else "NNT" for i in range(11)},
@@ -306,7 +306,7 @@ def test_too_large_is_a_clear_error(monkeypatch: pytest.MonkeyPatch) -> None:
 
 def test_blocks_give_the_same_numbers(monkeypatch: pytest.MonkeyPatch) -> None:
     """Large comparisons run in blocks of rows; tiny blocks must not change a number."""
-    import sec_format.similarity as sim_module
+    import sec_format.recognition.similarity as sim_module
 
     nodes = [Node("H", "hand")] + [Node(f"o{i}") for i in range(9)]
     rows_a = {f"H,o{i}": ["NTNTNN", "NNTTNN", "NTTTNN"][i % 3] for i in range(9)}

@@ -10,8 +10,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from sec_format.fundamental import fundamental_secs
-from sec_format.similarity import GAP_PENALTY, _compare, encode, similarity, similarity_matrix
+from sec_format.ontology.fundamental import fundamental_secs
+from sec_format.recognition.similarity import GAP_PENALTY, _compare, encode, similarity, similarity_matrix
 from strategies import chains
 
 HERE = Path(__file__).parent

@@ -13,8 +13,8 @@ from pathlib import Path
 import pyoxigraph as ox
 import pytest
 
-from sec_format import ontology as O
-from sec_format import store as S
+from sec_format.ontology import access as O
+from sec_format.scale import store as S
 
 ROOT = Path(__file__).resolve().parent.parent
 SEC = [sys.executable, "-m", "sec_format.cli"]
@@ -340,7 +340,7 @@ def test_maniac_answers_are_the_documented_ones(maniac_store: str) -> None:
 def test_summaries_of_a_small_chain() -> None:
     """Releases (both hands of a hand-hand row), their poses, tools shown or not, touched or not."""
     from sec_format.converters import rdf
-    from sec_format.document import from_document
+    from sec_format.core.document import from_document
 
     sec = from_document({
         "format": "sec", "version": "1.0", "id": "small", "manipulation": "stir",

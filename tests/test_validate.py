@@ -62,7 +62,7 @@ def test_warnings_repeated_column_and_static_row() -> None:
 
 
 def test_rule_sets_plug_into_the_validator() -> None:
-    from sec_format import rules
+    from sec_format.core import rules
 
     @rules.register("test-no-tools", default=False)
     def no_tools(sec: SEC):  # type: ignore[no-untyped-def]

@@ -13,7 +13,7 @@ from sec_format.cli import cli
 from sec_format.converters import xmlsafe
 from sec_format.converters.graphml import from_graphml_bytes, read_graphml
 from sec_format.converters.maniac import read_keyframe_xml
-from sec_format.errors import ReadError
+from sec_format.core.errors import ReadError
 
 #: file, error code, line the error must name (None: no line, e.g. an empty file)
 CASES = [
@@ -51,7 +51,7 @@ def mode(request: pytest.FixtureRequest, monkeypatch: pytest.MonkeyPatch) -> str
 
 def _outcome(data: bytes) -> object:
     """What reading ``data`` gives: the SEC, or the error's code and line."""
-    from sec_format.errors import InvalidSEC
+    from sec_format.core.errors import InvalidSEC
 
     try:
         return from_graphml_bytes(data, "m.graphml")
@@ -173,7 +173,7 @@ def test_mutated_files_fail_cleanly(data_dir: Path, tmp_path: Path, name: str) -
     """Random damage (bytes changed, lines dropped or repeated) gives a SEC or a located error, never a crash."""
     import random
 
-    from sec_format.errors import InvalidSEC
+    from sec_format.core.errors import InvalidSEC
 
     original = (data_dir / name).read_bytes()
     rnd = random.Random(4)

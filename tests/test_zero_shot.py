@@ -13,10 +13,10 @@ from pathlib import Path
 import pytest
 
 import sec_format as sf
-from sec_format.classification import classify, decide, prepare
-from sec_format.model import Node, Row
-from sec_format.recognition import goal_category_of, strip_labels
-from sec_format.roles import ToolUse, tool_uses
+from sec_format.recognition.classification import classify, decide, prepare
+from sec_format.core.model import Node, Row
+from sec_format.recognition.models import goal_category_of, strip_labels
+from sec_format.recognition.roles import ToolUse, tool_uses
 
 SMALL = Path(__file__).parent / "data" / "maniac" / "small"
 

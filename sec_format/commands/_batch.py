@@ -5,7 +5,7 @@
 ``--results``, ``--resume`` (``--output-dir`` for commands that write a file
 per input, ``--workers`` where the command has none). Without any of them, or
 a glob, folder tree or URL among the inputs, the command runs exactly as
-before. With them, the inputs go through :func:`sec_format.batch.map`: one
+before. With them, the inputs go through :func:`sec_format.scale.batch.map`: one
 JSON record per input (the fields of ``--format json``) streams to stdout in
 input order or into ``--results FILE.jsonl|.parquet``; a failing input is a
 stderr line and an ``{"path", "error"}`` record; the exit status is the worst
@@ -26,8 +26,8 @@ from typing import Any, Callable, Iterable, TypeVar
 
 import click
 
-from .. import batch
-from ..batch import BatchError, Item, check_scheduler, collect, is_url, local_input
+from ..scale import batch
+from ..scale.batch import BatchError, Item, check_scheduler, collect, is_url, local_input
 from ._common import EXIT_INVALID, EXIT_OK, EXIT_UNREADABLE, _report, echo_diagnostics, fail, handle_errors, warn
 
 F = TypeVar("F", bound=Callable[..., Any])
@@ -60,7 +60,7 @@ class Task:
 # ------------------------------------------------------------------ worker functions
 def _read(item: Item, fmt: str | None) -> Any:
     """The SEC of one input, local or remote; errors name the input as given."""
-    from ..errors import SecError
+    from ..core.errors import SecError
     from ._common import read_sec
 
     with local_input(item.path) as local:
@@ -74,7 +74,7 @@ def _renamed(exc: Any, local: str, original: str) -> Any:
     """``exc`` with the temporary copy's name replaced by the URL it came from."""
     if local == original:
         return exc
-    from ..errors import Diagnostic, SecError
+    from ..core.errors import Diagnostic, SecError
 
     new = exc.__class__.__new__(exc.__class__)
     SecError.__init__(new, [Diagnostic(d.code, d.message, d.severity, dataclasses.replace(
@@ -85,8 +85,8 @@ def _renamed(exc: Any, local: str, original: str) -> Any:
 def validate_one(item: Item, in_format: str | None = None, rules: tuple[str, ...] | None = None,
                  strict: bool = False) -> dict[str, Any]:
     """``sec validate --format json``'s record of one input."""
-    from ..errors import Diagnostic
-    from .core import _diagnose, validation_record
+    from ..core.errors import Diagnostic
+    from ._shared import _diagnose, validation_record
 
     with local_input(item.path) as local:
         status, diags = _diagnose(local, in_format, rules)
@@ -102,9 +102,9 @@ def classify_one(item: Item, in_format: str | None = None, models: Any = None, p
                  denoise: bool = False, match_mode: str = "events", labels: bool = True) -> dict[str, Any]:
     """``sec classify --format json``'s record of one input (plus the manifest's ``label``); ``labels=False``
     strips the object labels first (``--no-labels``)."""
-    from ..classification import classify
-    from ..recognition import strip_labels
-    from .recognition import _record
+    from ..recognition.classification import classify
+    from ..recognition.models import strip_labels
+    from ._shared import _record
 
     sec = _read(item, in_format)
     result = classify(sec if labels else strip_labels(sec), models, prototypes=prototypes, denoise=denoise,
@@ -152,7 +152,7 @@ _MATRIX: tuple[int, Any] = (0, None)
 def matrix_row(i: int, encoded: Any, opts: Any) -> tuple[int, list[float]]:
     """Row ``i`` of the similarity matrix (the pairs right of the diagonal)."""
     global _MATRIX
-    from .. import similarity
+    from ..recognition import similarity
 
     if _MATRIX[0] != id(encoded):  # once per worker process and batch
         similarity._init_worker(encoded, opts)
@@ -171,7 +171,8 @@ def _validate_task(kw: dict[str, Any]) -> Task:
 
 
 def _classify_task(kw: dict[str, Any]) -> Task:
-    from .recognition import _load_models, print_classification
+    from ._shared import _load_models
+    from .recognition import print_classification
 
     models = _load_models(kw["models"]) if kw.get("models") else None
     return Task(classify_one, {"in_format": kw.get("in_format"), "models": models,
@@ -182,7 +183,7 @@ def _classify_task(kw: dict[str, Any]) -> Task:
 
 def _extract_task(kw: dict[str, Any]) -> Task:
     from ..converters.registry import get_format
-    from .mcap import _geometry
+    from ._shared import _geometry
 
     from .mcap import print_extraction
 
@@ -295,7 +296,7 @@ def _flat(value: Any) -> Iterable[str]:
 
 def _tree(spec: str) -> bool:
     """A glob or a folder tree (not a folder that is one SEC): what :func:`collect` expands."""
-    from ..batch import _is_input_folder
+    from ..scale.batch import _is_input_folder
 
     return (any(c in spec for c in "*?[") and not os.path.exists(spec)) or (
         os.path.isdir(spec) and not _is_input_folder(spec))
@@ -322,8 +323,8 @@ def _expanded(fn: Callable[..., Any], name: str, kwargs: dict[str, Any], inputs:
 
 def note_skipped(skipped: dict[str, list[str]]) -> None:
     """One warning line per folder naming the files it held that are not inputs (and why)."""
-    from ..batch import other_json_format
-    from ..terminal import plural
+    from ..scale.batch import other_json_format
+    from ..core.terminal import plural
 
     for folder, files in skipped.items():
         other = [f for f in files if other_json_format(f)]
@@ -367,8 +368,8 @@ def _map_options(opts: dict[str, Any], workers: int) -> dict[str, Any]:
 def _run_records(name: str, kwargs: dict[str, Any], specs: list[str], opts: dict[str, Any], workers: int) -> int:
     """The batch of a command with one record per input, reported as ``--format`` says: the command's
     text lines (its own printer, record by record), one JSON array at the end, or JSON Lines as they come."""
-    from ..batch import Results, output_paths
-    from ..terminal import json_text
+    from ..scale.batch import Results, output_paths
+    from ..core.terminal import json_text
 
     fmt = kwargs["out_format"]
     task = TASKS[name](kwargs)
@@ -415,7 +416,7 @@ def _run_records(name: str, kwargs: dict[str, Any], specs: list[str], opts: dict
 
 def _summary(n: int, failed: int, skipped: int, results: str | None) -> None:
     """The batch's last stderr line, a note in the one form: how many inputs, done, failed, skipped."""
-    from ..terminal import escape
+    from ..core.terminal import escape
 
     parts = [f"{n} input{'s' if n != 1 else ''}", f"{n - failed - skipped} done"]
     if failed:
@@ -431,10 +432,11 @@ def _run_matrix(name: str, kwargs: dict[str, Any], specs: list[str], opts: dict[
     """``sec matrix`` as a batch: the inputs are read on the workers, then the rows computed there."""
     import numpy as np
 
-    from .. import batch
-    from ..batch import Results
-    from ..similarity import GAP_PENALTY, _check_weight, encode
-    from .compare import _name, _prepared, report_matrix
+    from ..scale import batch
+    from ..scale.batch import Results
+    from ..recognition.similarity import GAP_PENALTY, _check_weight, encode
+    from ._shared import _name
+    from .compare import _prepared, report_matrix
 
     items = _items(name, specs, opts)
     mapping = _map_options(opts, workers)

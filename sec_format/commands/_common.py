@@ -20,8 +20,8 @@ from typing import Any, Callable, Iterable, NoReturn, TypeVar
 
 import click
 
-from ..errors import Diagnostic, Location, ReadError, SecError, Severity, UsageError, WriteError
-from ..terminal import escape, plural, use_colour
+from ..core.errors import Diagnostic, Location, ReadError, SecError, Severity, UsageError, WriteError
+from ..core.terminal import escape, plural, use_colour
 from ._help import (EXIT_BROKEN_PIPE, EXIT_CANTWRITE, EXIT_CODES, EXIT_INTERNAL, EXIT_INTERRUPTED, EXIT_INVALID, EXIT_OK,  # noqa: F401
                     EXIT_UNREADABLE, EXIT_USAGE, epilog)
 
@@ -199,7 +199,7 @@ def handle_errors(fn: F) -> F:
 
     @functools.wraps(fn)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
-        from ..atomic import output_guard
+        from ..core.atomic import output_guard
 
         ctx = click.get_current_context(silent=True)
         debug = bool(ctx and ctx.find_root().obj and ctx.find_root().obj.get("debug"))
@@ -269,7 +269,7 @@ def read_sec(path: str, fmt: str | None = None, **options: Any) -> Any:
 
 def echo(text: str, err: bool = False) -> None:
     """Print text composed by the CLI, with every control character that came from the data escaped."""
-    from ..terminal import escape_lines
+    from ..core.terminal import escape_lines
 
     click.echo(escape_lines(text), err=err)
 

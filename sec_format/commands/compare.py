@@ -9,10 +9,11 @@ from typing import Any, Callable
 
 import click
 
-from ..terminal import escape, json_text, plural
+from ..core.terminal import escape, json_text, plural
 from ._common import (RECORD_FORMATS, complete_formats, detect_format, epilog, force_option, format_option, handle_errors, progress,
                       read_sec, warn)
 from ._batch import batch_options
+from ._shared import _name, _file_name, _write_csv
 
 FROM_HELP = "Input format (default: from each file name): json, text, graphml, maniac, mcap, turtle, nt, json-ld."
 
@@ -31,7 +32,7 @@ _denoise_option = click.option(
 
 def _prepared(sec: Any, denoise: bool | None) -> Any:
     """``sec`` as recognition sees it: cleaned when asked, or by default when vision-derived."""
-    from ..cleaning import is_vision_derived, prepare
+    from ..recognition.cleaning import is_vision_derived, prepare
 
     clean = is_vision_derived(sec) if denoise is None else denoise
     return prepare(sec, clean=True) if clean else sec
@@ -40,24 +41,6 @@ def _prepared(sec: Any, denoise: bool | None) -> Any:
 _weight_option = click.option(
     "--weight", type=click.FloatRange(0.0, 1.0), default=0.5, show_default=True,
     help="Share of the spatial part in the combined similarity (the rest is temporal).")
-
-
-def _name(sec: Any, path: str) -> str:
-    """A short label for a SEC: its ``label``, else its ``id``, else the file (or folder) name."""
-    if getattr(sec, "label", None):
-        return str(sec.label)
-    if getattr(sec, "id", None):
-        return str(sec.id)
-    return _file_name(path)
-
-
-def _file_name(path: str) -> str:
-    """A recording's name from its path: the file's stem, the folder's name (MANIAC's SEC.dat and
-    GraphML.xml stand for their folder)."""
-    p = Path(path)
-    if p.name in ("SEC.dat", "GraphML.xml"):
-        return p.parent.name
-    return p.name if p.is_dir() else p.stem
 
 
 def matrix_axes(ids: list[str | None], paths: list[str], labels: list[str]) -> tuple[list[str], list[str] | None]:
@@ -97,7 +80,7 @@ def similarity(a: str, b: str, out_format: str, in_format: str | None, weight: f
 
     The papers treat two manipulations as the same from 65 % on.
     """
-    from ..similarity import THRESHOLD, similarity as measure
+    from ..recognition.similarity import THRESHOLD, similarity as measure
 
     sa, sb = _prepared(read_sec(a, in_format), denoise), _prepared(read_sec(b, in_format), denoise)
     s = measure(sa, sb, weight=weight, roles=roles, mode=mode)
@@ -167,7 +150,7 @@ def learn(files: tuple[str, ...], label: str | None, output: str, goal_category:
     consistent durations and the observations as exemplars for sec classify.
     """
     from ..converters.registry import get_format, write
-    from ..recognition import learn_model
+    from ..recognition.models import learn_model
 
     secs = []
     with progress(list(files), "reading") as items:
@@ -180,7 +163,7 @@ def learn(files: tuple[str, ...], label: str | None, output: str, goal_category:
         paper = paper or seed == "first"
     name = label if label is not None else next((s.label for s in secs if s.label), None) or Path(output).stem
     if goal_category is not None:
-        from ..ontology import goal_category as lookup
+        from ..ontology.access import goal_category as lookup
 
         goal_category = str(lookup(goal_category).name)
     learned = learn_model(secs, name, goal_category=goal_category, clean=denoise, robust=not paper,
@@ -193,7 +176,7 @@ def learn(files: tuple[str, ...], label: str | None, output: str, goal_category:
     fmt = get_format(to_format) if to_format else detect_format(output, True)
     write(model, output, fmt.name)
     if fmt.name == "text":
-        from ..textformat import text_losses
+        from ..core.textformat import text_losses
 
         lost = text_losses(model)
         if lost:
@@ -249,26 +232,10 @@ def _learn_report(output: str, name: str | None, n: int, learned: Any, model: An
         "durations": dict(learned.durations),
     }
     if with_anchors:
-        from ..anchors import ANCHOR_KEY
+        from ..execution.anchors import ANCHOR_KEY
 
         doc["spatial_anchors"] = model.meta[ANCHOR_KEY]
     return doc
-
-
-def _write_csv(path: str, labels: list[str], matrix: Any, files: list[str]) -> None:
-    """The matrix as CSV: a ``file`` and a ``label`` column per row (labels repeat, files do not)."""
-    import csv
-    import io
-
-    from ..document import atomic_write
-
-    buf = io.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
-    names = [escape(f) for f in files]  # a file name that is not UTF-8 as \udcNN, as everywhere
-    w.writerow(["file", "label"] + names)
-    for f, lab, row in zip(names, labels, matrix.tolist()):
-        w.writerow([f, escape(lab)] + [f"{v:.6f}" for v in row])
-    atomic_write(path, buf.getvalue())
 
 
 class _Bar:
@@ -310,7 +277,7 @@ def matrix(files: tuple[str, ...], png: str | None, csv_path: str | None, out_fo
            in_format: str | None, title: str | None, weight: float, roles: bool | None, mode: str,
            denoise: bool | None) -> None:
     """Similarity matrix of SEC files, like the paper's figure 9 (labels from each file's label, id or name)."""
-    from ..similarity import similarity_matrix
+    from ..recognition.similarity import similarity_matrix
 
     secs, labels = [], []
     with progress(list(files), "reading") as items:
@@ -332,7 +299,7 @@ def report_matrix(m: Any, labels: list[str], files: list[str], kw: dict[str, Any
     if csv_path:
         _write_csv(csv_path, labels, m, files)
     if png:
-        from ..drawing import render_matrix
+        from ..core.drawing import render_matrix
 
         ticks, groups = matrix_axes(kw.get("ids") or [None] * len(labels), files, labels)
         render_matrix(m, ticks, png, title=kw.get("title") or f"similarity of {len(labels)} SECs", groups=groups)

@@ -7,49 +7,15 @@ from typing import Any
 
 import click
 
-from ..errors import Diagnostic, InvalidSEC, ReadError, SecError, UsageError
-from ..terminal import escape, json_text, use_colour
+from ..core.errors import Diagnostic, InvalidSEC, ReadError, SecError, UsageError
+from ..core.terminal import escape, json_text, use_colour
 from ._batch import batch_options
 from ._common import (EXIT_INVALID, EXIT_OK, EXIT_UNREADABLE, RECORD_FORMATS, complete_formats, detect_format,
                       echo_diagnostics, epilog, force_option, format_option, handle_errors, max_errors, plural, progress,
                       read_sec, steps, warn)
+from ._shared import _diagnose, validation_record
 
 FORMAT_HELP = "json, text, graphml, maniac, mcap, turtle, nt, json-ld (default: from the file name)"
-
-
-def _diagnose(path: str, fmt: str | None, rules: tuple[str, ...] | None) -> tuple[int, list[Diagnostic]]:
-    """Exit status and diagnostics of one input."""
-    from ..converters.registry import get_format
-    from ..document import parse_json, read_text_file
-    from ..validation import iter_errors
-
-    try:
-        f = get_format(fmt) if fmt else detect_format(path)
-        if f.name == "json":
-            doc = parse_json(read_text_file(path), path)
-            cap = max_errors()  # the schema's closing count is one line of them
-            diags = list(iter_errors(doc, file=path, rules=rules, max_errors=None if cap is None else max(cap - 1, 1)))
-        else:
-            sec = read_sec(path, f.name)
-            diags = list(iter_errors(sec, file=path, rules=rules))
-    except ReadError as exc:
-        return EXIT_UNREADABLE, list(exc.with_file(path).diagnostics)
-    except InvalidSEC as exc:
-        return EXIT_INVALID, list(exc.with_file(path).diagnostics)
-    except UsageError:
-        raise
-    except ValueError as exc:
-        from ..errors import Location, Severity
-
-        return EXIT_UNREADABLE, [Diagnostic("unreadable", str(exc), Severity.ERROR, Location(file=path))]
-    status = EXIT_INVALID if any(d.is_error for d in diags) else EXIT_OK
-    return status, diags
-
-
-def validation_record(path: str, status: int, diags: list[Diagnostic]) -> dict[str, Any]:
-    """The ``--format json`` record of one input."""
-    return {"path": path, "valid": status == EXIT_OK, "readable": status != EXIT_UNREADABLE,
-            "errors": [d.to_dict() for d in diags if d.is_error], "warnings": [d.to_dict() for d in diags if not d.is_error]}
 
 
 @click.command(epilog=epilog("sec validate tests/data/fundamental/construct.json",
@@ -177,7 +143,7 @@ def show(file: str, in_format: str | None, out_format: str, colour: bool | None,
     if informative:
         sec = sec.informative()
     if out_format == "json":
-        from ..document import to_document
+        from ..core.document import to_document
 
         click.echo(json_text(to_document(sec), indent=2))
         return
@@ -240,7 +206,7 @@ def convert(paths: tuple[str, ...], in_format: str | None, to_format: str | None
     refuse_stdout_report(target, out_format)
     from ..converters.options import check_options, parse_pairs
     from ..converters.registry import get_format, write
-    from ..textformat import text_losses
+    from ..core.textformat import text_losses
 
     fmt = get_format(to_format) if to_format else (get_format("graphml") if split else detect_format(target, True))
     try:  # checked before the reading

@@ -18,8 +18,8 @@ from typing import Any
 
 import click
 
-from ..atomic import output_folder
-from ..terminal import plural
+from ..core.atomic import output_folder
+from ..core.terminal import plural
 from ._common import echo_diagnostics, epilog, handle_errors
 
 
@@ -33,7 +33,7 @@ def _slug(name: str) -> str:
 def _prototype_secs() -> list[tuple[str, Any]] | None:
     """(file stem, SEC) of every prototype of the ontology, or None when the ontology is unavailable."""
     try:
-        from .. import ontology
+        from ..ontology import access as ontology
 
         protos = ontology.prototypes()
     except (ImportError, OSError, ValueError, KeyError):
@@ -43,9 +43,9 @@ def _prototype_secs() -> list[tuple[str, Any]] | None:
 
 def _fundamental_demo(out: Path, colour: bool) -> int:
     """The six fundamental SECs of Fig. 7a: written, read back, validated, shown."""
-    from ..document import dump, load
-    from ..fundamental import fundamental_secs
-    from ..validation import iter_errors
+    from ..core.document import dump, load
+    from ..ontology.fundamental import fundamental_secs
+    from ..core.validation import iter_errors
     from .core import render_table
 
     failures = 0
@@ -73,9 +73,9 @@ def _matrix(out: Path) -> tuple[Path, list[str]]:
     """Similarity matrix of the prototypes of the 26 instantiations, drawn as a heatmap; summary lines."""
     import numpy as np
 
-    from .. import ontology
-    from ..classification import instantiation_matrix
-    from ..drawing import render_matrix
+    from ..ontology import access as ontology
+    from ..recognition.classification import instantiation_matrix
+    from ..core.drawing import render_matrix
 
     names, goals, m = instantiation_matrix()
     letters = {g.name: g.letter for g in ontology.goal_categories()}
@@ -99,9 +99,9 @@ def _matrix(out: Path) -> tuple[Path, list[str]]:
 @handle_errors
 def demo(directory: str, colour: bool | None, no_pictures: bool) -> None:
     """Write the ontology's prototype SECs to DIRECTORY, validate and classify them, draw the matrix."""
-    from ..classification import classify
-    from ..document import dump, load
-    from ..validation import iter_errors
+    from ..recognition.classification import classify
+    from ..core.document import dump, load
+    from ..core.validation import iter_errors
 
     out = output_folder(directory)
     use_colour = sys.stdout.isatty() if colour is None else colour
@@ -128,8 +128,8 @@ def demo(directory: str, colour: bool | None, no_pictures: bool) -> None:
     click.echo(f"\nwrote {len(protos)} prototype SECs of the ontology to {out}/; "
                f"{len(protos) - failures} valid and classified as claimed")
     if not no_pictures:
-        from ..drawing import render
-        from ..similarity import THRESHOLD
+        from ..core.drawing import render
+        from ..recognition.similarity import THRESHOLD
 
         matrix_path, summary = _matrix(out)
         click.echo(f"similarity matrix of the 26 instantiations -> {matrix_path} "

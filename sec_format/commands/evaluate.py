@@ -19,9 +19,9 @@ def _write_confusion(out: Path, name: str, rep: Any, title: str) -> list[str]:
 
     import numpy as np
 
-    from ..atomic import output_folder
-    from ..document import atomic_write
-    from ..drawing import render_matrix
+    from ..core.atomic import output_folder
+    from ..core.document import atomic_write
+    from ..core.drawing import render_matrix
 
     output_folder(out)
     buf = io.StringIO()
@@ -109,11 +109,11 @@ def evaluate(data: str, protocol: str, folds: int, repeats: int, seed: int, labe
     """
     from collections import Counter
 
-    from ..batch import BatchError, check_scheduler, connect
+    from ..scale.batch import BatchError, check_scheduler, connect
 
-    from ..atomic import output_folder
+    from ..core.atomic import output_folder
     from ..converters.dataset import dataset_entries, read_dataset
-    from ..evaluation import evaluate as run
+    from ..recognition.evaluation import evaluate as run
 
     if not Path(data).exists():
         fail(f"{data}: no such file or folder", EXIT_UNREADABLE)

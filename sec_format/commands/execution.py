@@ -17,7 +17,7 @@ def read_observation(path: str) -> Any:
     """A SEC with the poses at its key events: MCAP logs through their pose streams, other files as read."""
     if path.lower().endswith(".mcap"):
         from ..converters.pose_log import read_observation as from_log
-        from ..errors import SecError
+        from ..core.errors import SecError
 
         try:
             return from_log(path)
@@ -33,7 +33,7 @@ def add_anchors(model: Any, files: tuple[str, ...] | list[str], instantiation: s
     ``read`` are the SECs already read from ``files`` (e.g. denoised); they are
     used where they carry poses, MCAP logs are read again with their pose streams.
     """
-    from ..anchors import ANCHOR_KEY, spatial_anchors
+    from ..execution.anchors import ANCHOR_KEY, spatial_anchors
 
     observations = [read[i] if read is not None and not f.lower().endswith(".mcap") else read_observation(f)
                     for i, f in enumerate(files)]
@@ -42,7 +42,7 @@ def add_anchors(model: Any, files: tuple[str, ...] | list[str], instantiation: s
 
 
 def print_anchors(model: Any) -> None:
-    from ..anchors import ANCHOR_KEY, describe
+    from ..execution.anchors import ANCHOR_KEY, describe
 
     for line in describe(model.meta[ANCHOR_KEY]):
         click.echo(line)
@@ -63,9 +63,9 @@ def demonstrate(action: str, count: int, seed: int, output: str, quiet: bool) ->
     Each log has the contacts, the poses of every body per step, the scene and
     the key events: the observations `sec learn --anchors` learns a model from.
     """
-    from ..atomic import output_folder
-    from ..converters.mujoco_sim import run_motions
-    from ..demonstrations import demonstration
+    from ..core.atomic import output_folder
+    from ..execution.mujoco_sim import run_motions
+    from ..execution.demonstrations import demonstration
 
     out = output_folder(output)
     for s in range(seed, seed + count):
@@ -98,7 +98,7 @@ def anchors(model_file: str, observations: tuple[str, ...], output: str | None, 
     end points of each motion segment, and what the ontology's requirements
     ask for, with their spread over the observations.
     """
-    from ..anchors import ANCHOR_KEY
+    from ..execution.anchors import ANCHOR_KEY
     from ..converters.registry import write
 
     model = read_sec(model_file)
@@ -142,10 +142,10 @@ def plan(model_file: str, scene_file: str, output: str, mcap_file: str | None, b
     model's transitions (approach, touch, move with the object, release,
     retreat). Infeasible requests exit with status 2.
     """
-    from ..converters.foxglove_scene import write_plan_mcap
-    from ..document import atomic_write
-    from ..planning import PlanError, plan as make_plan
-    from ..scene import load_scene
+    from ..execution.foxglove_scene import write_plan_mcap
+    from ..core.document import atomic_write
+    from ..execution.planning import PlanError, plan as make_plan
+    from ..execution.scene import load_scene
 
     model = read_sec(model_file)
     scene = load_scene(scene_file)
@@ -185,9 +185,9 @@ def simulate(plan_file: str, log_file: str | None, output: str | None, min_durat
     Needs the `sim` extra (pip install 'sec-format[sim]'). Exit status 0 when the
     executed SEC is equivalent to the expected one, 1 when not.
     """
-    from ..converters.mujoco_sim import simulate as run
+    from ..execution.mujoco_sim import simulate as run
     from ..converters.registry import write
-    from ..planning import load_plan
+    from ..execution.planning import load_plan
 
     p = load_plan(plan_file)
     ex = run(p, log=log_file, min_duration=min_duration)

@@ -9,33 +9,13 @@ from typing import Any, Callable
 
 import click
 
-from ..terminal import escape
+from ..core.terminal import escape
 
 from ._batch import batch_options
 from ._common import (RECORD_FORMATS, complete_formats, epilog, force_option, format_option, handle_errors, note_input,
                       plural, warn)
 from .core import refuse_stdout_report, report_outputs
-
-
-def _geometry(value: str | None) -> dict[str, Any] | None:
-    """``--geometry``: a JSON object, or the name of a JSON file holding one."""
-    if value is None:
-        return None
-    from ..errors import Location, ReadError
-    from ..jsonsafe import decode_json
-
-    if not value.lstrip().startswith("{"):
-        from ..document import read_text_file
-
-        data = decode_json(read_text_file(value), Location(file=value))  # a file: errors name it and the line
-    else:
-        try:
-            data = decode_json(value, what="--geometry")
-        except ReadError as exc:
-            raise click.BadParameter(exc.diagnostics[0].message, param_hint="--geometry") from None
-    if not isinstance(data, dict):
-        raise click.BadParameter("must be a JSON object: entity -> shape", param_hint="--geometry")
-    return data
+from ._shared import _geometry
 
 
 @click.command(epilog=epilog(
@@ -96,8 +76,8 @@ def extract(logs: tuple[str, ...], output: str | None, to_format: str | None, ou
     try:
         if log == "-":  # a raw log on standard input: the reader needs a file it can seek in
             from ..converters.registry import renamed_file
-            from ..errors import SecError
-            from ..stdin import as_file, read_stdin
+            from ..core.errors import SecError
+            from ..core.stdin import as_file, read_stdin
 
             with as_file(read_stdin(), ".mcap") as tmp:
                 try:

@@ -1,6 +1,6 @@
 """``sec ontology info | check | export`` and ``sec query``.
 
-Queries run on pyoxigraph (see :mod:`sec_format.ontology` for why); only
+Queries run on pyoxigraph (see :mod:`sec_format.ontology.access` for why); only
 ``export --format jsonld`` and ``--data`` files in RDF syntaxes need rdflib,
 and only ``check`` starts Java (HermiT through owlready2).
 """
@@ -16,7 +16,7 @@ from typing import Any, cast
 
 import click
 
-from ..terminal import escape, json_text
+from ..core.terminal import escape, json_text
 from ._group import group
 from ._common import (EXIT_INVALID, EXIT_OK, EXIT_UNREADABLE, EXIT_USAGE, deprecated_option, epilog, error_line, fail,
                       format_option, handle_errors, note_input, read_sec)
@@ -35,7 +35,7 @@ def ontology() -> None:
 @handle_errors
 def info(out_format: str) -> None:
     """Print the ontology's IRI, version, files and what it contains."""
-    from .. import ontology as O
+    from ..ontology import access as O
 
     counts = O.query("""SELECT
         (COUNT(DISTINCT ?c) AS ?classes) (COUNT(DISTINCT ?p) AS ?properties) (COUNT(DISTINCT ?i) AS ?individuals) WHERE {
@@ -90,8 +90,8 @@ def check(alignment: bool, only: tuple[str, ...], out_format: str) -> None:
     gives the same rows in pyoxigraph and rdflib. Exits 1 when a check fails,
     2 when a check cannot run.
     """
-    from .. import ontology as O
-    from .. import ontology_checks as C
+    from ..ontology import access as O
+    from ..ontology import checks as C
 
     wanted = only or ("reasoner", "profile", "report", "queries")
     results: dict[str, dict[str, Any]] = {}
@@ -142,7 +142,7 @@ def check(alignment: bool, only: tuple[str, ...], out_format: str) -> None:
 
 def _export_text(fmt: str, alignment: bool) -> str:
     """The ontology serialised as ``fmt`` (turtle, xml, nt, jsonld)."""
-    from .. import ontology as O
+    from ..ontology import access as O
 
     if fmt == "turtle" and not alignment:
         return O.text("turtle")
@@ -173,7 +173,7 @@ def export(fmt: str, output: str | None, alignment: bool) -> None:
     """Write the ontology as Turtle, RDF/XML, N-Triples or JSON-LD."""
     data = _export_text(fmt, alignment)
     if output:
-        from ..document import atomic_write
+        from ..core.document import atomic_write
 
         atomic_write(output, data)
     else:
@@ -184,7 +184,7 @@ def export(fmt: str, output: str | None, alignment: bool) -> None:
 def _data_graphs(files: tuple[str, ...]) -> list[Any]:
     """Each --data file as query data: RDF files checked and passed as N-Triples, SEC documents converted."""
     from ..converters.rdf import rdf_text_to_ntriples, sec_to_graph
-    from ..document import read_text_file
+    from ..core.document import read_text_file
 
     graphs: list[Any] = []
     for path in files:
@@ -229,7 +229,7 @@ def _complete_query_names(ctx: click.Context, param: click.Parameter, incomplete
     """Shell completion of ``--name``: the named queries shipped with the ontology, with their first comment."""
     from click.shell_completion import CompletionItem
 
-    from .. import ontology as O
+    from ..ontology import access as O
 
     return [CompletionItem(n, help=_first_comment(body)) for n, body in sorted(O.named_queries().items())
             if n.startswith(incomplete)]
@@ -264,7 +264,7 @@ def query(sparql: str | None, name: str | None, list_queries: bool, data: tuple[
     Prefixes sec (also as secmo), rdf, rdfs, owl, xsd, skos, dcterms, soma and dul are predeclared.
     Values are printed as labels (use --iris for IRIs).
     """
-    from .. import ontology as O
+    from ..ontology import access as O
 
     if list_queries:
         for qname, body in O.named_queries().items():
@@ -288,7 +288,7 @@ def query(sparql: str | None, name: str | None, list_queries: bool, data: tuple[
         else:
             text = sparql
     if store_path or endpoint:
-        from ..store import run_query
+        from ..scale.store import run_query
 
         rows = run_query(text, store=store_path, endpoint=endpoint, labels=not iris, data=data, alignment=alignment)
         click.echo(_render(rows, fmt), nl=False)

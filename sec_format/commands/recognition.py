@@ -8,66 +8,13 @@ from typing import Any
 
 import click
 
-from ..errors import Diagnostic, InvalidSEC, Location, ReadError, SecError, Severity, UsageError
-from ..terminal import escape, json_text
+from ..core.errors import Diagnostic, InvalidSEC, Location, ReadError, SecError, Severity, UsageError
+from ..core.terminal import escape, json_text
 from ._common import (EXIT_INVALID, EXIT_OK, EXIT_UNREADABLE, RECORD_FORMATS, complete_formats, echo_diagnostics,
                       epilog, force_option, format_option, handle_errors, progress, read_sec, steps)
 from ._batch import batch_options
 from .core import FORMAT_HELP
-
-
-def _model_files(specs: tuple[str, ...]) -> list[str]:
-    """Model files from FILE or DIR arguments (a folder contributes its ``*.json`` files, sorted; a file named
-    twice, e.g. by itself and by its folder, counts once)."""
-    out: list[str] = []
-    for spec in specs:
-        p = Path(spec)
-        if p.is_dir():
-            found = sorted(str(f) for f in p.glob("*.json"))
-            if not found:
-                raise ValueError(f"{spec}: the models folder holds no .json model SECs")
-            out.extend(found)
-        else:
-            out.append(spec)
-    unique: dict[Path, str] = {}
-    for f in out:
-        unique.setdefault(Path(f).resolve(), f)
-    return list(unique.values())
-
-
-def _load_models(specs: tuple[str, ...]) -> list[Any]:
-    """Model files as LearnedModels (version-1 files too); a bad or too-new file is an error naming it. Several
-    files of one label are that class's clusters; two that cannot be one class (the same model twice, another
-    preparation or goal category) are an error naming both (:func:`sec_format.recognition.merge_models`)."""
-    from ..recognition import by_class, read_model
-
-    models = []
-    for path in _model_files(specs):
-        sec = read_sec(path)
-        if not (sec.label or sec.id or (sec.meta or {}).get("label") or sec.manipulation):
-            sec = sec.replace(label=Path(path).stem, _check=False)
-        try:
-            model = read_model(sec, Path(path).stem)
-        except SecError as exc:
-            raise exc.with_file(path) from None
-        model.source = path
-        models.append(model)
-    by_class(models)  # the refusals now, before any input is read
-    return models
-
-
-def _record(path: str, result: Any, with_match: bool) -> dict[str, Any]:
-    seg_fields = ("type", "goal_category", "instantiations", "score", "hand", "span")
-    d = result.to_dict()
-    out: dict[str, Any] = {"path": path}
-    for key in ("type", "goal_category", "instantiations", "score", "method"):
-        out[key] = d[key]
-    out["segments"] = [{k: s[k] for k in seg_fields if k in s} for s in d["segments"]]
-    if with_match:
-        out["match"] = d.get("match")
-    out["explanation"] = d["explanation"]
-    out["methods"] = d["methods"]
-    return out
+from ._shared import _load_models, _record
 
 
 def _lines(record: dict[str, Any], explain: bool) -> list[str]:
@@ -132,13 +79,13 @@ def classify(files: tuple[str, ...], models: tuple[str, ...], out_format: str, i
     the similarity to the ontology's prototypes (accepted from 65 %). With
     --models, the best-matching learned model is named too.
     """
-    from ..classification import classify as classify_one, classify_many
-    from ..recognition import strip_labels
+    from ..recognition.classification import classify as classify_one, classify_many
+    from ..recognition.models import strip_labels
 
     model_secs = _load_models(models) if models else None
     weights = None
     if model_secs and calibrate:
-        from ..recognition import calibrate as choose
+        from ..recognition.models import calibrate as choose
 
         chosen = choose(model_secs)
         weights = chosen[0] if chosen is not None else None
@@ -199,12 +146,12 @@ def classify(files: tuple[str, ...], models: tuple[str, ...], out_format: str, i
 @handle_errors
 def render(file: str, output: str, in_format: str | None, title: str | None, informative: bool, dpi: int) -> None:
     """Draw a SEC as in the paper's figure 1: the event-chain table and one graph per key event."""
-    from ..drawing import render as draw
+    from ..core.drawing import render as draw
 
     sec = read_sec(file, in_format)
     if informative:
         sec = sec.informative()
-    from ..drawing import omissions
+    from ..core.drawing import omissions
 
     from ._common import _on_terminal
 

@@ -1,7 +1,7 @@
 """``sec store add | info``: SEC corpora in an Oxigraph store on disk or on a SPARQL 1.1 server.
 
 Queries over a store go through ``sec query --store STORE`` / ``--endpoint URL``
-(:mod:`sec_format.commands.ontology`); all the work is in :mod:`sec_format.store`.
+(:mod:`sec_format.commands.ontology`); all the work is in :mod:`sec_format.scale.store`.
 """
 
 from __future__ import annotations
@@ -47,9 +47,9 @@ def store() -> None:
 def add(paths: tuple[str, ...], endpoint: str | None, manifest: str | None, in_format: str | None, workers: int,
         scheduler: str, address: str | None, load_threads: int, optimize: bool, quiet: bool) -> None:
     """Bulk-load SEC documents (files, globs, folders) and the ontology into STORE (created if new)."""
-    from ..batch import BatchError, collect
+    from ..scale.batch import BatchError, collect
     from ._batch import sec_suffixes
-    from .. import store as S
+    from ..scale import store as S
 
     target, files = (endpoint, list(paths)) if endpoint else (paths[0] if paths else None, list(paths[1:]))
     if target is None:
@@ -82,7 +82,7 @@ def add(paths: tuple[str, ...], endpoint: str | None, manifest: str | None, in_f
 @handle_errors
 def info(path: str | None, endpoint: str | None, out_format: str) -> None:
     """What a store holds: documents, triples, the ontology's version, size on disk."""
-    from .. import store as S
+    from ..scale import store as S
 
     if (path is None) == (endpoint is None):
         raise click.UsageError("give a STORE folder or --endpoint URL")

@@ -1,0 +1,232 @@
+"""The JSON Schemas shipped in ``schemas/`` and the schema's explanation of a rejected document.
+
+Kept apart from :mod:`sec_format.core.validation` so that reading a document
+(:mod:`sec_format.core.document`) can explain what it rejects without importing the
+validator that itself reads documents: model <- document <- validation, and
+both use this module.
+"""
+
+from __future__ import annotations
+
+import json
+from functools import cache
+from typing import TYPE_CHECKING, Any, Iterator
+
+from .errors import Diagnostic, Location, Severity
+from .terminal import plural
+
+if TYPE_CHECKING:
+    import re
+
+    import jsonschema
+
+__all__ = ["schema", "schema_validator", "schema_diagnostics"]
+
+
+@cache
+def schema(name: str = "sec") -> dict[str, Any]:
+    """A JSON Schema shipped in ``schemas/`` (``sec`` is the SEC document)."""
+    from importlib import resources
+
+    text = resources.files("sec_format.schema_files").joinpath(f"{name}.schema.json").read_text(encoding="utf-8")
+    return json.loads(text)
+
+
+@cache
+def schema_validator(name: str = "sec") -> "jsonschema.protocols.Validator":
+    """A compiled Draft 2020-12 validator for a shipped schema."""
+    from jsonschema import Draft202012Validator
+
+    s = schema(name)
+    Draft202012Validator.check_schema(s)
+    return Draft202012Validator(s)
+
+
+#: the document's arrays, checked element by element against their definition (name in ``$defs``)
+_ARRAYS = {"nodes": "node", "events": "event", "rows": "row", "annotations": "annotation"}
+_LETTERS = frozenset("ANT")
+_CODES = frozenset((9, 0, 2))
+_ROLES = frozenset(("hand", "object", "tool", "background"))
+
+
+@cache
+def _element_validator(definition: str) -> "jsonschema.protocols.Validator":
+    """A validator for one ``$defs`` entry of the SEC schema (its references resolve in the same ``$defs``)."""
+    from jsonschema import Draft202012Validator
+
+    defs = schema()["$defs"]
+    return Draft202012Validator({**defs[definition], "$defs": defs})
+
+
+@cache
+def _id_pattern() -> "re.Pattern[str]":
+    import re
+
+    return re.compile(schema()["$defs"]["nodeId"]["pattern"])
+
+
+def _is_id(value: Any) -> bool:
+    return type(value) is str and _id_pattern().search(value) is not None
+
+
+def _is_number(value: Any) -> bool:
+    return type(value) is int or type(value) is float
+
+
+def _bad_relation(rel: Any) -> int | None:
+    """Index of the first letter or code of a relations string or list that is not one; None if all are."""
+    if type(rel) is str:
+        return next((i for i, c in enumerate(rel) if c not in _LETTERS), None)
+    return next((i for i, x in enumerate(rel) if not ((type(x) is str and x in _LETTERS) or
+                                                       (type(x) is int and x in _CODES))), None)
+
+
+def _plain(definition: str, item: Any) -> bool:
+    """True when ``item`` surely matches its definition: a check of types, one pass, no schema walk.
+
+    Only the common shapes are recognised (a row of a pair and relations, a
+    node, an event with a time and a frame); anything else goes to the schema.
+    """
+    if type(item) is not dict:
+        return False
+    if definition == "row":
+        if not item.keys() <= {"pair", "relations", "confidence"} or "pair" not in item or "relations" not in item:
+            return False
+        pair, rel = item["pair"], item["relations"]
+        conf = item.get("confidence", 0)
+        return (type(pair) is list and len(pair) == 2 and _is_id(pair[0]) and _is_id(pair[1])
+                and type(rel) in (str, list) and _bad_relation(rel) is None and _is_number(conf) and 0 <= conf <= 1)
+    if definition == "node":
+        return (item.keys() <= {"id", "role", "label"} and _is_id(item.get("id"))
+                and type(item.get("role", "")) is str and item.get("role", "object") in _ROLES
+                and type(item.get("label", "")) is str)
+    if definition == "event":
+        return (item.keys() <= {"time", "frame"} and _is_number(item.get("time", 0))
+                and type(item.get("frame", 0)) is int)
+    return False
+
+
+def _schema_errors(doc: Any, limit: int | None) -> Iterator[tuple[tuple[Any, ...], Any]]:
+    """The schema's errors of ``doc`` as (path prefix, error), in linear time.
+
+    The document without its arrays is checked whole; then each element of
+    the arrays on its own, after a check of its types (:func:`_plain`) that
+    lets the common valid elements through without the schema. A row whose
+    only problem is a relation letter is reported from that check, and the
+    schema sees it without its relations (jsonschema explains a long list of
+    bad letters at a cost that grows faster than the list). Past ``limit``
+    errors the remaining elements are only counted, in one diagnostic.
+    """
+    if type(doc) is not dict:
+        for err in schema_validator().iter_errors(doc):
+            yield (), err
+        return
+    skeleton: dict[str, Any] = {k: ([] if k in _ARRAYS and type(v) is list else v) for k, v in doc.items()}
+    n = 0
+    for err in schema_validator().iter_errors(skeleton):
+        n += 1
+        yield (), err
+    for key, definition in _ARRAYS.items():
+        items = doc.get(key)
+        if type(items) is not list:
+            continue
+        validator = _element_validator(definition)
+        for i, item in enumerate(items):
+            if _plain(definition, item):
+                continue
+            bad = _relation_only(definition, item)
+            if bad is not None:  # found by the type check: cheap, never counted against the limit
+                yield (key, i), bad
+                item = {**item, "relations": ""}
+                if _plain(definition, item):
+                    continue
+            errors = list(validator.iter_errors(item))
+            if limit is not None and n + len(errors) > limit:
+                rest = sum(1 for x in items[i:] if not _plain(definition, x) and _relation_only(definition, x) is None)
+                yield (key,), Diagnostic("schema", f"{plural(rest, 'more ' + definition)} not matching the schema, "
+                                         f"not explained one by one past {limit} errors (--max-errors 0 explains all)",
+                                         Severity.ERROR, Location(path=(key, i)))
+                return
+            n += len(errors)
+            for err in errors:
+                yield (key, i), err
+
+
+def _relation_only(definition: str, item: Any) -> _RelationError | None:
+    """The first bad letter or code of a row's relations (a string or list), or None."""
+    if definition != "row" or type(item) is not dict:
+        return None
+    rel = item.get("relations")
+    if type(rel) is not str and type(rel) is not list:
+        return None
+    k = _bad_relation(rel)
+    return None if k is None else _RelationError(item, k)
+
+
+class _RelationError:
+    """A bad relation letter or code found by the type check (:func:`_bad_relation`), not by jsonschema."""
+
+    def __init__(self, row: dict[str, Any], k: int) -> None:
+        self.row, self.k = row, k
+
+
+def schema_diagnostics(doc: Any, limit: int | None = None) -> list[Diagnostic]:
+    """What the JSON Schema objects to in ``doc``, the most specific reason of each error.
+
+    Linear in the document: its arrays are checked element by element
+    (:func:`_schema_errors`), and past ``limit`` errors (``--max-errors``) the
+    rest are counted, not explained.
+    """
+    out = []
+    from jsonschema.exceptions import best_match
+
+    for prefix, err in _schema_errors(doc, limit):
+        if isinstance(err, Diagnostic):
+            out.append(err)
+            continue
+        if isinstance(err, _RelationError):
+            rel, k = err.row["relations"], err.k
+            path = prefix + ("relations",)
+            letter = rel[k:k + 1] if type(rel) is str else rel[k]
+            out.append(Diagnostic("bad-relation", f"relation {letter!r} at key event {k} is not one of A, N, T"
+                                  + ("" if type(rel) is str else " (or 9, 0, 2)"),
+                                  Severity.ERROR, Location(pair=_row_pair(err.row), event=k, path=path)))
+            continue
+        best = best_match([err]) or err  # the most specific reason inside oneOf/anyOf
+        path = prefix + tuple(best.absolute_path)
+        loc = Location(path=path)
+        if len(path) >= 2 and path[0] == "rows" and isinstance(doc, dict):
+            try:
+                pair = _row_pair(doc["rows"][path[1]])
+                if pair is not None:
+                    loc = Location(pair=pair, path=path)
+            except (LookupError, TypeError):
+                pass
+        msg = best.message
+        instance = best.instance
+        if path and path[-1] == "relations" and isinstance(instance, str):
+            k = next((i for i, c in enumerate(instance) if c not in "ANT"), 0)
+            out.append(Diagnostic("bad-relation", f"relation {instance[k:k + 1]!r} at key event {k} is not one of A, N, T",
+                                  Severity.ERROR, Location(pair=loc.pair, event=k, path=path)))
+            continue
+        if best.validator == "pattern" and isinstance(instance, str) and path and path[-1] in ("id", 0, 1, "node", "frame"):
+            from .model import _BAD_ID_CHAR
+
+            bad = _BAD_ID_CHAR.search(instance)
+            if bad is not None:
+                out.append(Diagnostic("bad-id", f"node id {instance!r} holds the character U+{ord(bad.group()):04X}: ids "
+                                      "may not hold control characters, line separators or unpaired surrogates",
+                                      Severity.ERROR, loc))
+                continue
+        if len(msg) > 200:
+            msg = msg[:197] + "..."
+        out.append(Diagnostic("schema", msg, Severity.ERROR, loc))
+    return out
+
+
+def _row_pair(row: Any) -> tuple[str, str] | None:
+    """The pair a row names, when it names one (for the location of its errors)."""
+    pair = row.get("pair") if isinstance(row, dict) else None
+    if isinstance(pair, list) and len(pair) == 2 and all(isinstance(p, str) for p in pair):
+        return pair[0], pair[1]
+    return None

@@ -1,0 +1,148 @@
+"""Foxglove 3-D scene messages for scenes, plans and simulated runs.
+
+``foxglove.SceneUpdate`` entities draw every body as cubes / cylinders in its
+own frame (``frame_id`` = the body id), so the ``foxglove.FrameTransforms`` on
+``/tf`` move them; the plan adds spheres at the segments' start and end points
+S and E and a line strip of the hand's path. :func:`write_plan_mcap` writes a
+plan as such a log, to play back in Foxglove before it is run.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from typing import TYPE_CHECKING, Any, Sequence
+
+import numpy as np
+
+from .scene import Scene, SceneObject, yaw_quaternion
+from ..converters import mcap_messages as mm
+
+if TYPE_CHECKING:
+    from .planning import Plan
+
+__all__ = ["scene_entities", "write_plan_mcap", "MOTION_SCHEMA", "SCENE_UPDATE"]
+
+MOTION_SCHEMA = "sec.Motion"
+SCENE_UPDATE = "foxglove.SceneUpdate"
+_NS = 1_000_000_000
+_IDENTITY = {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}
+_COLOURS = [(0.25, 0.55, 0.85), (0.9, 0.55, 0.2), (0.35, 0.7, 0.35), (0.7, 0.4, 0.75), (0.85, 0.3, 0.3)]
+
+
+def _v(p: Sequence[float] | np.ndarray) -> dict[str, float]:
+    return {"x": float(p[0]), "y": float(p[1]), "z": float(p[2])}
+
+
+def _colour(i: int, a: float = 1.0) -> dict[str, float]:
+    r, g, b = _COLOURS[i % len(_COLOURS)]
+    return {"r": r, "g": g, "b": b, "a": a}
+
+
+def _pose(p: Sequence[float], q: dict[str, float] = _IDENTITY) -> dict[str, Any]:
+    return {"position": _v(p), "orientation": q}
+
+
+def _object_primitives(o: SceneObject, colour: dict[str, float]) -> dict[str, list[dict[str, Any]]]:
+    hx, hy, hz = (s / 2 for s in o.size)
+    if o.shape == "box":
+        return {"cubes": [{"pose": _pose((0, 0, 0)), "size": _v(o.size), "color": colour}]}
+    if o.shape == "cylinder":
+        return {"cylinders": [{"pose": _pose((0, 0, 0)), "size": _v(o.size), "bottom_scale": 1.0, "top_scale": 1.0,
+                               "color": colour}]}
+    w = o.wall
+    plates = [((0, 0, hz - w / 2), (2 * hx, 2 * hy, w)),
+              ((hx - w / 2, 0, -w / 2), (w, 2 * hy, 2 * hz - w)), ((-hx + w / 2, 0, -w / 2), (w, 2 * hy, 2 * hz - w)),
+              ((0, hy - w / 2, -w / 2), (2 * hx - 2 * w, w, 2 * hz - w)),
+              ((0, -hy + w / 2, -w / 2), (2 * hx - 2 * w, w, 2 * hz - w))]
+    return {"cubes": [{"pose": _pose(p), "size": _v(s), "color": colour} for p, s in plates]}
+
+
+def _entity(t_ns: int, frame: str, eid: str, label: str, **primitives: Any) -> dict[str, Any]:
+    return {"timestamp": mm.ns_stamp(t_ns), "frame_id": frame, "id": eid, "lifetime": {"sec": 0, "nsec": 0},
+            "frame_locked": True, "metadata": [{"key": "label", "value": label}], **primitives}
+
+
+def scene_entities(scene: Scene, t_ns: int) -> list[dict[str, Any]]:
+    """The table, hand and objects as SceneUpdate entities, each in its body's frame."""
+    tx, ty = scene.table_size
+    out = [_entity(t_ns, scene.table_id, scene.table_id, scene.table_label or "table",
+                   cubes=[{"pose": _pose((0, 0, 0)), "size": _v((tx, ty, 0.04)),
+                           "color": {"r": 0.75, "g": 0.7, "b": 0.6, "a": 1.0}}]),
+           _entity(t_ns, scene.hand.id, scene.hand.id, "hand",
+                   cubes=[{"pose": _pose((0, 0, 0)), "size": _v(scene.hand.size),
+                           "color": {"r": 0.9, "g": 0.6, "b": 0.5, "a": 1.0}}])]
+    for i, o in enumerate(scene.objects):
+        out.append(_entity(t_ns, o.id, o.id, o.label or o.id, **_object_primitives(o, _colour(i))))
+    return out
+
+
+def _quat_dict(q: Sequence[float]) -> dict[str, float]:
+    return {"x": float(q[0]), "y": float(q[1]), "z": float(q[2]), "w": float(q[3])}
+
+
+def plan_samples(plan: "Plan", rate: float = 50.0) -> list[tuple[float, dict[str, tuple[np.ndarray, Sequence[float]]]]]:
+    """Poses of the hand and objects along a plan (objects follow the hand while it moves them)."""
+    scene = plan.scene
+    poses: dict[str, tuple[np.ndarray, Sequence[float]]] = {
+        o.id: (np.asarray(o.position, dtype=float), o.orientation) for o in scene.objects}
+    out = []
+    t = 0.0
+    hand = np.asarray(scene.hand.position, dtype=float)
+    for m in plan.motions:
+        n = max(1, int(math.ceil(m.duration * rate)))
+        s0, s1 = np.asarray(m.start, dtype=float), np.asarray(m.end, dtype=float)
+        offset = poses[m.object][0] - s0 if m.kind == "move" and m.object is not None else None
+        for k in range(n):
+            s = k / n
+            hand = s0 + (s1 - s0) * s
+            if offset is not None and m.object is not None:
+                poses[m.object] = (hand + offset, poses[m.object][1])
+            out.append((t + m.duration * s, {scene.hand.id: (hand.copy(), yaw_quaternion(m.yaw)), **dict(poses)}))
+        if offset is not None and m.object is not None:
+            poses[m.object] = (s1 + offset, poses[m.object][1])
+        t += m.duration
+    out.append((t, {scene.hand.id: (np.asarray(plan.motions[-1].end), yaw_quaternion(plan.motions[-1].yaw)), **poses}))
+    return out
+
+
+def write_plan_mcap(plan: "Plan", path: str | os.PathLike[str]) -> None:
+    """The plan as an MCAP log: /tf (hand and objects along the plan), /scene, /plan (S, E, path), /motions."""
+    import json
+
+    from ..core.document import atomic_file
+    from ..converters.mcap_streams import LogWriter
+
+    scene = plan.scene
+    with atomic_file(path) as fh, LogWriter(fh) as w:
+        tf = w.channel("/tf", mm.FRAME_TRANSFORMS)
+        scene_ch = w.channel("/scene", SCENE_UPDATE)
+        plan_ch = w.channel("/plan", SCENE_UPDATE)
+        motion_ch = w.channel("/motions", MOTION_SCHEMA)
+        w.metadata("sec.plan", {"plan": json.dumps(plan.to_dict())})
+        w.write(scene_ch, 0, {"deletions": [], "entities": scene_entities(scene, 0)})
+        points = [plan.motions[0].start] + [m.end for m in plan.motions]
+        spheres = []
+        for i, m in enumerate(plan.motions):
+            for p, a in ((m.start, 0.5), (m.end, 1.0)):
+                spheres.append({"pose": _pose(p), "size": _v((0.012, 0.012, 0.012)), "color": _colour(i, a)})
+        texts = [{"pose": _pose(np.asarray(m.end) + np.array([0, 0, 0.02])), "billboard": True, "font_size": 12.0,
+                  "scale_invariant": True, "color": {"r": 1, "g": 1, "b": 1, "a": 1}, "text": f"{i} {m.kind}"}
+                 for i, m in enumerate(plan.motions)]
+        w.write(plan_ch, 0, {"deletions": [], "entities": [_entity(
+            0, "world", "plan", "plan", spheres=spheres, texts=texts,
+            lines=[{"type": 0, "pose": _pose((0, 0, 0)), "thickness": 0.004, "scale_invariant": False,
+                    "points": [_v(p) for p in points], "color": {"r": 1.0, "g": 0.85, "b": 0.2, "a": 1.0}}])]})
+        t = 0.0
+        for i, m in enumerate(plan.motions):
+            t_ns = round(t * _NS)
+            w.write(motion_ch, t_ns, {"timestamp": mm.ns_stamp(t_ns), "index": i, **m.to_dict()})
+            t += m.duration
+        for t, poses in plan_samples(plan):
+            t_ns = round(t * _NS)
+            stamp = mm.ns_stamp(t_ns)
+            transforms = [{"timestamp": stamp, "parent_frame_id": "world", "child_frame_id": body,
+                           "translation": _v(p), "rotation": _quat_dict(q)} for body, (p, q) in poses.items()]
+            transforms.append({"timestamp": stamp, "parent_frame_id": "world", "child_frame_id": scene.table_id,
+                               "translation": _v((0, 0, -0.02)), "rotation": dict(_IDENTITY)})
+            w.write(tf, t_ns, {"transforms": transforms})

@@ -1,0 +1,389 @@
+"""Running hand motions on a table-top scene in MuJoCo and reading the SEC that results.
+
+:func:`build_mjcf` turns a :class:`~sec_format.execution.scene.Scene` into an MJCF model:
+the table is a static box (its top at z = 0, the background node), every
+object a free body (boxes, upright cylinders, covers as an open box of five
+plates) with its mass and friction, and the hand a mocap body (a flat palm)
+that MuJoCo moves kinematically, so it pushes what it meets. For pick and
+place, each object has a weld equality constraint to the hand, inactive until
+the hand has touched the object; it is switched on with the relative pose of
+that moment and off at release.
+
+:func:`run_motions` executes :class:`~sec_format.execution.motion.Motion` segments at
+MuJoCo's default 2 ms step and reads MuJoCo's contact list at every step: two
+entities touch when a contact between their geoms is closer than
+``tolerance``. An object is *present* unless it is hidden: enclosed in the
+cavity of a cover that rests on the table, as a camera would lose it. The
+per-step (present, touching) frames go through the same debounced
+contact-to-SEC path as ``sec extract`` (:mod:`.mcap_extract`, minimum duration
+filter), and the run is written as an MCAP log: ``/contacts``
+(``sec.ContactFrame`` per step, so ``sec extract`` on the log gives the same
+SEC), ``/tf`` (``foxglove.FrameTransforms``: every body per step), ``/scene``
+(``foxglove.SceneUpdate``: the shapes, attached to the body frames),
+``/key_events`` (``sec.KeyEvent``) and ``/motions`` (the segment starts).
+MuJoCo runs headless: nothing here opens a window or needs OpenGL.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+from dataclasses import dataclass, field, replace
+from typing import Any, Sequence
+
+import numpy as np
+
+from ..core.document import to_document
+from ..core.errors import Location, ReadError
+from ..core.model import SEC
+from .motion import Motion
+from .scene import Scene, SceneObject, _inside_cavity, yaw_quaternion
+from ..converters import mcap_messages as mm
+from .foxglove_scene import MOTION_SCHEMA, scene_entities
+from ..converters.mcap_extract import DEFAULT_MIN_DURATION, _build, _Tracker
+
+__all__ = ["build_mjcf", "run_motions", "RunResult", "DEFAULT_TOLERANCE", "TIMESTEP", "require_mujoco"]
+
+#: contacts closer than this (m) count as touching
+DEFAULT_TOLERANCE = 0.003
+#: MuJoCo's default time step (s)
+TIMESTEP = 0.002
+_NS = 1_000_000_000
+_TABLE_THICKNESS = 0.04
+
+
+def require_mujoco() -> Any:
+    """The ``mujoco`` module, or a clear error naming the extra to install."""
+    try:
+        import mujoco
+    except ImportError:
+        raise ReadError("simulation needs MuJoCo: pip install 'sec-format[sim]'", Location(), "missing-dependency") from None
+    return mujoco
+
+
+def _f(v: Sequence[float]) -> str:
+    return " ".join(f"{x:.6g}" for x in v)
+
+
+def _quat_wxyz(q: Sequence[float]) -> tuple[float, float, float, float]:
+    return (q[3], q[0], q[1], q[2])
+
+
+def _object_geoms(o: SceneObject) -> list[str]:
+    hx, hy, hz = (s / 2 for s in o.size)
+    common = f'friction="{o.friction:.6g} 0.005 0.0001"'
+    if o.shape == "box":
+        return [f'<geom name="{o.id}" type="box" size="{_f((hx, hy, hz))}" mass="{o.mass:.6g}" {common}/>']
+    if o.shape == "cylinder":
+        return [f'<geom name="{o.id}" type="cylinder" size="{_f((hx, hz))}" mass="{o.mass:.6g}" {common}/>']
+    w = o.wall
+    plates = [((0, 0, hz - w / 2), (hx, hy, w / 2)),
+              ((hx - w / 2, 0, -w / 2), (w / 2, hy, hz - w / 2)), ((-hx + w / 2, 0, -w / 2), (w / 2, hy, hz - w / 2)),
+              ((0, hy - w / 2, -w / 2), (hx - w, w / 2, hz - w / 2)), ((0, -hy + w / 2, -w / 2), (hx - w, w / 2, hz - w / 2))]
+    vols = [8 * s[0] * s[1] * s[2] for _, s in plates]
+    return [f'<geom name="{o.id}/{i}" type="box" pos="{_f(p)}" size="{_f(s)}" mass="{o.mass * v / sum(vols):.6g}" {common}/>'
+            for i, ((p, s), v) in enumerate(zip(plates, vols))]
+
+
+def build_mjcf(scene: Scene) -> str:
+    """The MJCF text of a scene: table, free objects, a mocap hand and one (inactive) weld per object."""
+    tx, ty = scene.table_size[0] / 2, scene.table_size[1] / 2
+    h = scene.hand
+    hx, hy, hz = (s / 2 for s in h.size)
+    lines = [f'<mujoco model="{scene.id or "scene"}">',
+             f'  <option timestep="{TIMESTEP}" gravity="0 0 -9.81"/>',
+             '  <worldbody>',
+             f'    <geom name="{scene.table_id}" type="box" pos="0 0 {-_TABLE_THICKNESS / 2}" '
+             f'size="{tx:.6g} {ty:.6g} {_TABLE_THICKNESS / 2}" friction="{scene.table_friction:.6g} 0.005 0.0001"/>',
+             f'    <body name="{h.id}" mocap="true" pos="{_f(h.position)}">',
+             f'      <geom name="{h.id}" type="box" size="{_f((hx, hy, hz))}" friction="1 0.005 0.0001" rgba="0.9 0.6 0.5 1"/>',
+             '    </body>']
+    for o in scene.objects:
+        lines.append(f'    <body name="{o.id}" pos="{_f(o.position)}" quat="{_f(_quat_wxyz(o.orientation))}">')
+        lines.append('      <freejoint/>')
+        lines += ["      " + g for g in _object_geoms(o)]
+        lines.append('    </body>')
+    lines.append('  </worldbody>')
+    lines.append('  <equality>')
+    for o in scene.objects:
+        lines.append(f'    <weld name="grip/{o.id}" body1="{h.id}" body2="{o.id}" active="false" solref="0.004 1"/>')
+    lines.append('  </equality>')
+    lines.append('</mujoco>')
+    return "\n".join(lines)
+
+
+@dataclass
+class RunResult:
+    """What a run produced: the executed SEC, the per-step record and timings."""
+
+    sec: SEC
+    times: np.ndarray                       # (steps,) s
+    poses: np.ndarray                       # (steps, bodies, 7): x y z qx qy qz qw
+    bodies: list[str]
+    frames: list[tuple[list[str], list[tuple[str, str]]]]
+    motion_starts: list[float]
+    grasp_events: list[tuple[float, str, str]] = field(default_factory=list)   # (time, "grasp"/"release", object)
+    wall_time: float = 0.0
+
+    @property
+    def sim_time(self) -> float:
+        return float(self.times[-1]) if len(self.times) else 0.0
+
+    def pose(self, body: str, t: float) -> np.ndarray:
+        """The pose (x y z qx qy qz qw) of ``body`` at the step nearest to time ``t``."""
+        k = int(np.clip(np.searchsorted(self.times, t), 0, len(self.times) - 1))
+        return self.poses[k, self.bodies.index(body)]
+
+
+def _smooth(s: float) -> float:
+    """Minimum-jerk time scaling of a segment (0..1 -> 0..1)."""
+    return s * s * s * (10 - 15 * s + 6 * s * s)
+
+
+def _angle_lerp(a: float, b: float, s: float) -> float:
+    d = (b - a + math.pi) % (2 * math.pi) - math.pi
+    return a + d * s
+
+
+def run_motions(scene: Scene, motions: Sequence[Motion], *, tolerance: float = DEFAULT_TOLERANCE,
+                min_duration: float = DEFAULT_MIN_DURATION, settle: float = 0.3, hold: float = 0.5,
+                log: str | os.PathLike[str] | None = None, name: str = "run") -> RunResult:
+    """Execute ``motions`` on ``scene`` in MuJoCo; the executed SEC, and the MCAP log at ``log`` if given.
+
+    ``settle`` seconds let the objects come to rest before the record starts;
+    ``hold`` seconds are recorded after the last motion so that the final
+    contacts outlast the minimum-duration filter.
+    """
+    mujoco = require_mujoco()
+    started = time.perf_counter()
+    model = mujoco.MjModel.from_xml_string(build_mjcf(scene))
+    data = mujoco.MjData(model)
+    hand = scene.hand.id
+    entities = [hand, *scene.object_ids, scene.table_id]
+    body_entity = {0: scene.table_id}
+    for b in range(1, model.nbody):
+        body_entity[b] = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, b)
+    geom_entity = [body_entity[int(model.geom_bodyid[g])] for g in range(model.ngeom)]
+    body_ids = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, n) for n in [hand, *scene.object_ids]]
+    weld = {o: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_EQUALITY, f"grip/{o}") for o in scene.object_ids}
+    pairs = [(i, j) for i in range(model.ngeom) for j in range(i + 1, model.ngeom) if geom_entity[i] != geom_entity[j]]
+    gi = np.array([p[0] for p in pairs], dtype=int)
+    gj = np.array([p[1] for p in pairs], dtype=int)
+    rsum = model.geom_rbound[gi] + model.geom_rbound[gj]
+    pair_keys = [frozenset((geom_entity[i], geom_entity[j])) for i, j in pairs]
+    covers = [o for o in scene.objects if o.shape == "cover"]
+    index = {o.id: i for i, o in enumerate(scene.objects)}
+    yaw = motions[0].yaw if motions else 0.0
+    data.mocap_pos[0] = scene.hand.position
+    data.mocap_quat[0] = _quat_wxyz(yaw_quaternion(yaw))
+    for _ in range(int(round(settle / TIMESTEP))):
+        mujoco.mj_step(model, data)
+    data.time = 0.0
+
+    # the step schedule: (hand position, yaw, motion index) per step
+    schedule: list[tuple[np.ndarray, float, int]] = []
+    starts: list[float] = []
+    pos = np.asarray(scene.hand.position, dtype=float)
+    for mi, m in enumerate(motions):
+        n = max(1, int(round(m.duration / TIMESTEP)))
+        starts.append(len(schedule) * TIMESTEP)
+        s0, s1, y0 = np.asarray(m.start, dtype=float), np.asarray(m.end, dtype=float), yaw
+        for k in range(1, n + 1):
+            s = _smooth(k / n)
+            schedule.append((s0 + (s1 - s0) * s, _angle_lerp(y0, m.yaw, s), mi))
+        pos, yaw = s1, m.yaw
+    for _ in range(int(round(hold / TIMESTEP))):
+        schedule.append((pos, yaw, -1))
+
+    steps = len(schedule) + 1
+    poses = np.zeros((steps, len(body_ids), 7))
+    times = np.zeros(steps)
+    frames: list[tuple[list[str], list[tuple[str, str]]]] = []
+    grasps: list[tuple[float, str, str]] = []
+    tracker = _Tracker(round(min_duration * _NS))
+    held: str | None = None
+    current = -2
+
+    def record(k: int) -> None:
+        t = data.time
+        times[k] = t
+        for j, b in enumerate(body_ids):
+            poses[k, j, :3] = data.xpos[b]
+            w, x, y, z = data.xquat[b]
+            poses[k, j, 3:] = (x, y, z, w)
+        touch: set[frozenset[str]] = set()
+        for c in range(data.ncon):
+            con = data.contact[c]
+            if con.dist < tolerance:
+                a, b = geom_entity[con.geom1], geom_entity[con.geom2]
+                if a != b:
+                    touch.add(frozenset((a, b)))
+        # MuJoCo lists only (nearly) penetrating pairs; resting and just-released contacts are measured
+        gx = data.geom_xpos
+        near = np.linalg.norm(gx[gi] - gx[gj], axis=1) - rsum < tolerance
+        for i, j, key in zip(gi[near].tolist(), gj[near].tolist(), [pair_keys[q] for q in np.nonzero(near)[0]]):
+            if key not in touch and mujoco.mj_geomDistance(model, data, i, j, tolerance, None) < tolerance:
+                touch.add(key)
+        hidden = set()
+        for cover in covers:
+            if frozenset((cover.id, scene.table_id)) not in touch:
+                continue
+            cpose = poses[k, 1 + index[cover.id]]
+            placed = replace(cover, position=tuple(cpose[:3]), orientation=tuple(cpose[3:]))
+            for o in scene.objects:
+                if o.id != cover.id:
+                    opose = poses[k, 1 + index[o.id]]
+                    if _inside_cavity(placed, replace(o, position=tuple(opose[:3]), orientation=tuple(opose[3:]))):
+                        hidden.add(o.id)
+        present = [e for e in entities if e not in hidden]
+        touching = sorted(tuple(sorted(p)) for p in touch if not (p & hidden))  # type: ignore[misc]
+        frames.append((present, touching))  # type: ignore[arg-type]
+        t_ns = round(t * _NS)
+        pset, tset = set(present), {frozenset(p) for p in touching}
+        if tracker.first is None or pset != tracker.raw_present or tset != tracker.raw_touch:
+            tracker.observe(t_ns, k, pset, tset, present)
+        elif tracker.pending:
+            tracker.tick(t_ns)
+
+    record(0)
+    for k, (p, y, mi) in enumerate(schedule, start=1):
+        if mi != current:
+            current = mi
+            step = motions[mi] if mi >= 0 else None
+            want = step.object if step is not None and step.grasp and step.kind == "move" else None
+            if held is not None and want != held:
+                data.eq_active[weld[held]] = 0
+                grasps.append((data.time, "release", held))
+                held = None
+            if want is not None and held is None:
+                _set_weld(mujoco, model, data, weld[want], body_ids[0], body_ids[1 + index[want]])
+                data.eq_active[weld[want]] = 1
+                grasps.append((data.time, "grasp", want))
+                held = want
+        data.mocap_pos[0] = p
+        data.mocap_quat[0] = _quat_wxyz(yaw_quaternion(y))
+        mujoco.mj_step(model, data)
+        record(k)
+    tracker.frames = steps
+    sec = _build(tracker, {e: ("hand" if e == hand else "background" if e == scene.table_id else "object")
+                           for e in tracker.order}, name, "/contacts", {"min_duration": min_duration})
+    sec = sec.replace(nodes=[n._replace(label=_label(scene, n.id)) for n in sec.nodes],
+                      meta={**sec.meta, "source": {**sec.meta["source"], "simulator": f"MuJoCo {mujoco.__version__}"}})
+    result = RunResult(sec, times, poses, [hand, *scene.object_ids], frames, starts, grasps)
+    result.wall_time = time.perf_counter() - started
+    if log is not None:
+        write_run_log(log, scene, motions, result, tolerance=tolerance)
+    return result
+
+
+def _label(scene: Scene, node: str) -> str | None:
+    if node == scene.table_id:
+        return scene.table_label or "table"
+    if node == scene.hand.id:
+        return "hand"
+    return scene.object(node).label
+
+
+def _set_weld(mujoco: Any, model: Any, data: Any, eq: int, hand_body: int, obj_body: int) -> None:
+    """Set a weld's relative pose to the bodies' current one, so that switching it on does not jerk."""
+    hp, hq = data.xpos[hand_body], data.xquat[hand_body]
+    op, oq = data.xpos[obj_body], data.xquat[obj_body]
+    inv = np.zeros(4)
+    mujoco.mju_negQuat(inv, hq)
+    rel = np.zeros(3)
+    mujoco.mju_rotVecQuat(rel, op - hp, inv)
+    rq = np.zeros(4)
+    mujoco.mju_mulQuat(rq, inv, oq)
+    model.eq_data[eq, 0:3] = 0.0
+    model.eq_data[eq, 3:6] = rel
+    model.eq_data[eq, 6:10] = rq
+    model.eq_data[eq, 10] = 1.0
+
+
+def write_run_log(path: str | os.PathLike[str], scene: Scene, motions: Sequence[Motion], result: RunResult,
+                  *, tolerance: float = DEFAULT_TOLERANCE) -> None:
+    """The MCAP log of a run (atomically: a failed write leaves what was at ``path``)."""
+    import json
+
+    from ..core.document import atomic_file
+    from ..converters.mcap import _key_event_messages
+    from ..converters.mcap_streams import LogWriter
+
+    with atomic_file(path) as fh, LogWriter(fh) as w:
+        contacts = w.channel("/contacts", mm.CONTACT_FRAME)
+        tf = w.channel("/tf", mm.FRAME_TRANSFORMS)
+        scene_ch = w.channel("/scene", "foxglove.SceneUpdate")
+        events = w.channel("/key_events", mm.KEY_EVENT)
+        motion_ch = w.channel("/motions", MOTION_SCHEMA)
+        w.roles({scene.hand.id: "hand", scene.table_id: "background", **{o: "object" for o in scene.object_ids}})
+        w.geometry(_geometry(scene))
+        w.metadata("sec.scene", {"scene": json.dumps(scene.to_dict())})
+        w.write(scene_ch, 0, {"deletions": [], "entities": scene_entities(scene, 0)})
+        sec = result.sec
+        ev_times = [round((e.time or 0.0) * _NS) for e in sec.events]
+        ev_msgs = _key_event_messages(sec, ev_times)
+        motion_ns = [round(t * _NS) for t in result.motion_starts]
+        ei = mi = 0
+        for k, t in enumerate(result.times):
+            t_ns = round(float(t) * _NS)
+            while mi < len(motions) and motion_ns[mi] <= t_ns:
+                w.write(motion_ch, t_ns, {"timestamp": mm.ns_stamp(t_ns), "index": mi, **motions[mi].to_dict()})
+                mi += 1
+            present, touching = result.frames[k]
+            w.contact(contacts, t_ns, present, touching)
+            stamp = mm.ns_stamp(t_ns)
+            transforms = []
+            for j, body in enumerate(result.bodies):
+                p = result.poses[k, j]
+                transforms.append({"timestamp": stamp, "parent_frame_id": "world", "child_frame_id": body,
+                                   "translation": {"x": float(p[0]), "y": float(p[1]), "z": float(p[2])},
+                                   "rotation": {"x": float(p[3]), "y": float(p[4]), "z": float(p[5]), "w": float(p[6])}})
+            transforms.append({"timestamp": stamp, "parent_frame_id": "world", "child_frame_id": scene.table_id,
+                               "translation": {"x": 0.0, "y": 0.0, "z": -_TABLE_THICKNESS / 2},
+                               "rotation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}})
+            w.write(tf, t_ns, {"transforms": transforms})
+            while ei < len(ev_msgs) and ev_times[ei] <= t_ns:
+                w.write(events, ev_times[ei], ev_msgs[ei])
+                ei += 1
+        while ei < len(ev_msgs):
+            w.write(events, ev_times[ei], ev_msgs[ei])
+            ei += 1
+
+
+def _geometry(scene: Scene) -> dict[str, dict[str, Any]]:
+    """The ``sec.geometry`` record: bounding boxes, so ``sec extract`` can also work from the poses alone."""
+    out: dict[str, dict[str, Any]] = {scene.hand.id: {"box": list(scene.hand.size)},
+                                      scene.table_id: {"box": [*scene.table_size, _TABLE_THICKNESS]}}
+    for o in scene.objects:
+        out[o.id] = {"box": list(o.size)}
+    return out
+
+
+@dataclass
+class Execution:
+    """A plan run in the simulator: the run, and how the executed SEC compares with the plan's expected SEC."""
+
+    plan: Any
+    run: RunResult
+    equivalent: bool
+    difference: str | None
+
+    @property
+    def executed(self) -> SEC:
+        return self.run.sec
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"equivalent": self.equivalent, "difference": self.difference,
+                "sim_time": round(self.run.sim_time, 6), "wall_time": round(self.run.wall_time, 6),
+                "real_time_factor": round(self.run.sim_time / self.run.wall_time, 3) if self.run.wall_time else None,
+                "executed_sec": to_document(self.executed)}
+
+
+def simulate(plan: Any, log: str | os.PathLike[str] | None = None, **options: Any) -> Execution:
+    """Run a :class:`~sec_format.execution.planning.Plan` in MuJoCo; equivalence of the executed SEC with the expected one."""
+    from .planning import first_difference
+
+    run = run_motions(plan.scene, plan.motions, log=log, name=f"{plan.scene.id or 'run'}-executed", **options)
+    diff = first_difference(plan.expected, run.sec)
+    return Execution(plan, run, diff is None, diff)

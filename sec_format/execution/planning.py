@@ -1,0 +1,295 @@
+"""Plans (Fig. 8 steps 7-10): from a model SEC with spatial anchors and a new scene to hand motions.
+
+:func:`plan` binds the model's roles to the scene's objects (by the labels
+learned for each role, or as given), puts the model's object-centred frame on
+the scene (O at the primary object's centre, x towards the secondary object
+or the scene's x axis, z up) and sequences the motion segments from the
+model's transitions: approach, touch (the hand's N->T), move with the object
+(pushed along the table, or held through an air phase when the model's
+primary leaves its support), release (T->N) and retreat. Where the object
+goes comes from the anchors, transformed from the model frame into the
+scene: pushed until it touches the secondary object (push together), placed
+at the learned relative pose to the secondary (put on top, put over) or
+displaced as learned (take down, uncover, push). Heights follow from the
+scene's geometry, so that a placed object rests on its support.
+
+The plan also holds the SEC it is meant to produce: the model's informative
+SEC with the scene's object ids. Infeasible requests raise :class:`PlanError`
+(the CLI exits with status 2).
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from dataclasses import dataclass, field, replace
+from typing import Any, Mapping
+
+import numpy as np
+
+from .anchors import ANCHOR_KEY, role_model
+from ..core.document import from_document, to_document
+from ..core.errors import Diagnostic, Location, SecError, Severity
+from ..core.model import SEC
+from .motion import Motion
+from .motion_builders import carry_motions, push_motions
+from .scene import OVERLAP_TOLERANCE, Scene, penetration, scene_from_dict
+from ..core.inputs import SecSource, as_sec
+
+__all__ = ["Plan", "PlanError", "plan", "plan_from_dict", "load_plan", "first_difference", "OVERPUSH"]
+
+#: how far (m) a push goes past the computed contact, so that the objects surely meet
+OVERPUSH = 0.03
+
+
+class PlanError(SecError, ValueError):
+    """A request the planner cannot meet: a role with no object, a target off the table or out of reach."""
+
+
+def _fail(code: str, message: str, **where: Any) -> PlanError:
+    return PlanError([Diagnostic(code, message, Severity.ERROR, Location(**where))])
+
+
+@dataclass(frozen=True)
+class Plan:
+    """Motion segments for a scene, the bindings they rest on and the SEC they should produce."""
+
+    scene: Scene
+    motions: tuple[Motion, ...]
+    bindings: Mapping[str, str]
+    expected: SEC
+    mode: str
+    origin: tuple[float, float, float]
+    x_axis: tuple[float, float, float]
+    model: str | None = None
+    instantiation: str | None = None
+    meta: Mapping[str, Any] = field(default_factory=dict)
+
+    @property
+    def duration(self) -> float:
+        return sum(m.duration for m in self.motions)
+
+    def to_dict(self) -> dict[str, Any]:
+        d: dict[str, Any] = {"format": "sec-plan", "version": "1.0"}
+        if self.model is not None:
+            d["model"] = self.model
+        if self.instantiation is not None:
+            d["instantiation"] = self.instantiation
+        d.update(mode=self.mode, bindings=dict(self.bindings),
+                 frame={"origin": [round(v, 6) for v in self.origin], "x_axis": [round(v, 6) for v in self.x_axis],
+                        "z_axis": [0.0, 0.0, 1.0]},
+                 duration=round(self.duration, 6), segments=[m.to_dict() for m in self.motions],
+                 expected_sec=to_document(self.expected), scene=self.scene.to_dict())
+        if self.meta:
+            d["meta"] = dict(self.meta)
+        return d
+
+
+def plan_from_dict(doc: Any, file: str | None = None) -> Plan:
+    """A checked :class:`Plan` from its JSON form (``schemas/plan.schema.json``); errors name the JSON path."""
+    from jsonschema.exceptions import best_match
+
+    from ..core.errors import ReadError
+    from ..core.validation import schema_validator
+
+    diags = []
+    for err in schema_validator("plan").iter_errors(doc):
+        best = best_match([err]) or err
+        diags.append(Diagnostic("plan-schema", best.message[:200], Severity.ERROR,
+                                Location(file=file, path=tuple(best.absolute_path))))
+    if diags:
+        raise ReadError(diags)
+    try:
+        scene = scene_from_dict(doc["scene"], file)
+    except ReadError as exc:
+        raise ReadError([Diagnostic(d.code, d.message, d.severity, replace(d.location, path=("scene", *d.location.path)))
+                         for d in exc.diagnostics]) from None
+    try:
+        expected = from_document(doc["expected_sec"])
+    except SecError as exc:
+        raise ReadError([Diagnostic(d.code, d.message, d.severity,
+                                    replace(d.location, file=file, path=("expected_sec", *d.location.path)))
+                         for d in exc.diagnostics]) from None
+    motions = tuple(Motion.from_dict(m) for m in doc["segments"])
+    known = {scene.hand.id, scene.table_id, *scene.object_ids}
+    for i, m in enumerate(motions):
+        if m.object is not None and m.object not in scene.object_ids:
+            raise ReadError(f"segment {i} moves {m.object!r}, which is not an object of the scene",
+                            Location(file=file, path=("segments", i, "object")), "plan-unknown-object")
+    for n in expected.node_ids:
+        if n not in known:
+            raise ReadError(f"the expected SEC names {n!r}, which is not in the scene",
+                            Location(file=file, path=("expected_sec", "nodes")), "plan-unknown-object")
+    f = doc["frame"]
+    return Plan(scene, motions, dict(doc["bindings"]), expected, doc["mode"], tuple(f["origin"]), tuple(f["x_axis"]),
+                doc.get("model"), doc.get("instantiation"), doc.get("meta", {}))
+
+
+def load_plan(path: str | os.PathLike[str]) -> Plan:
+    """Read and check a plan JSON file (as written by ``sec plan``)."""
+    from .scene import read_json
+
+    return plan_from_dict(read_json(path), str(path))
+
+
+def _bind(anchors: Mapping[str, Any], scene: Scene, bind: Mapping[str, str]) -> dict[str, str]:
+    """Model node -> scene node: hand and table by role, objects by learned label unless bound by hand."""
+    roles = anchors["roles"]
+    out = {roles["hand"]: scene.hand.id}
+    if "background" in roles:
+        out[roles["background"]] = scene.table_id
+    for name in bind:
+        if name not in roles.values():
+            raise _fail("plan-bind", f"--bind {name}=...: the model has no role node {name!r} "
+                        f"(its roles: {', '.join(f'{r}={n}' for r, n in roles.items())})")
+    taken = set()
+    for role in ("primary", "secondary"):
+        node = roles.get(role)
+        if node is None:
+            continue
+        if node in bind:
+            target = bind[node]
+            if target not in scene.object_ids:
+                raise _fail("plan-bind", f"--bind {node}={target}: the scene has no object {target!r} "
+                            f"(objects: {', '.join(scene.object_ids)})")
+            out[node] = target
+            taken.add(target)
+            continue
+        labels = set(anchors.get("labels", {}).get(node, [])) or {node}
+        cands = [o.id for o in scene.objects if o.id not in taken and (o.label in labels or (o.label is None and o.id in labels))]
+        if not cands:
+            raise _fail("plan-no-object", f"no object of the scene plays the model's {role} object {node!r} "
+                        f"(learned labels: {', '.join(sorted(labels))}); name one with --bind {node}=OBJECT")
+        if len(cands) > 1:
+            raise _fail("plan-ambiguous", f"objects {', '.join(cands)} could all play the model's {role} object "
+                        f"{node!r}; choose with --bind {node}=OBJECT")
+        out[node] = cands[0]
+        taken.add(cands[0])
+    return out
+
+
+def _mean(anchors: Mapping[str, Any], k: int, role: str) -> np.ndarray | None:
+    p = anchors["events"][k]["positions"].get(role)
+    return None if p is None else np.asarray(p["mean"], dtype=float)
+
+
+def plan(model: SecSource, scene: Scene, bind: Mapping[str, str] | None = None, anchors: Mapping[str, Any] | None = None) -> Plan:
+    """The plan that performs ``model`` in ``scene`` (see the module doc); :class:`PlanError` if infeasible."""
+    model = as_sec(model, "plan", "model")
+    started = time.perf_counter()
+    anchors = anchors if anchors is not None else model.meta.get(ANCHOR_KEY)
+    if not anchors:
+        raise _fail("plan-no-anchors", f"model {model.id or ''} has no spatial anchors: learn it with "
+                    "`sec learn --anchors` or add them with `sec anchors MODEL OBSERVATIONS... -o MODEL`")
+    mapping = _bind(anchors, scene, bind or {})
+    model = role_model(model)  # the key events the anchors index
+    roles = anchors["roles"]
+    p = scene.object(mapping[roles["primary"]])
+    s = scene.object(mapping[roles["secondary"]]) if "secondary" in roles else None
+    origin = np.asarray(p.position, dtype=float)
+    x = np.array([1.0, 0.0, 0.0])
+    if anchors.get("direction_defined") and s is not None:
+        d = np.array([s.position[0] - origin[0], s.position[1] - origin[1], 0.0])
+        if np.linalg.norm(d) < 1e-6:
+            raise _fail("plan-coincident", f"{p.id} and {s.id} have the same centre: no main direction")
+        x = d / np.linalg.norm(d)
+    rot = np.column_stack([x, np.cross([0.0, 0.0, 1.0], x), [0.0, 0.0, 1.0]])
+    touch, release = anchors["phases"]["touch"], anchors["phases"]["release"]
+    m_p, m_s, m_g = roles["primary"], roles.get("secondary"), roles.get("background")
+    if anchors["mode"] == "push":
+        if m_s is not None and "T" in model.row(m_p, m_s)[touch:release + 1] and model.row(m_p, m_s)[touch] == "N":
+            gap = float(np.linalg.norm((np.asarray(s.position) - origin)[:2])) - p.extent_along(x) - s.extent_along(x)  # type: ignore[union-attr]
+            if gap <= 0:
+                raise _fail("plan-touching", f"{p.id} already touches {s.id}: nothing to push together")  # type: ignore[union-attr]
+            direction, distance = x, gap + OVERPUSH
+        else:
+            a, b = _mean(anchors, touch, "primary"), _mean(anchors, release, "primary")
+            if a is None or b is None:
+                raise _fail("plan-no-anchors", "the anchors give no position of the pushed object at touch and release")
+            disp = rot @ (b - a)
+            disp[2] = 0.0
+            distance = float(np.linalg.norm(disp))
+            if distance < 1e-3:
+                raise _fail("plan-no-motion", "the learned push moves the object by less than 1 mm")
+            direction = disp / distance
+        motions = push_motions(scene, p, direction, distance, (touch, release - 1, release))
+        target = origin + direction * distance
+        moved = replace(p, position=(float(target[0]), float(target[1]), p.position[2]))
+    else:
+        g_row = model.row(m_p, m_g) if m_g else ""
+        lift = next((k for k in range(touch, release) if g_row and g_row[k] == "N"), touch + 1)
+        s_row = model.row(m_p, m_s) if m_s else ""
+        place = next((k for k in range(lift + 1, release + 1)
+                      if (g_row and g_row[k] == "T") or (s_row and s_row[k] == "T")), release - 1)
+        on_secondary = bool(s_row) and s_row[place] == "T" and not (g_row and g_row[place] == "T")
+        end = _mean(anchors, place, "primary")
+        if end is None:
+            raise _fail("plan-no-anchors", f"the anchors give no position of {m_p} at key event {place}")
+        relative = m_s is not None and (anchors.get("direction_defined") or (s_row and s_row[place] == "A"))
+        if relative:
+            ref = _mean(anchors, touch, "secondary")
+            if ref is None or s is None:
+                raise _fail("plan-no-anchors", f"the anchors give no position of {m_s} at the first touch")
+            xy = np.asarray(s.position) + rot @ (end - ref)
+        else:
+            start = _mean(anchors, touch, "primary")
+            xy = origin + rot @ (end - start)  # type: ignore[operator]
+        z = (s.top if on_secondary and s is not None else 0.0) + p.size[2] / 2
+        target = np.array([xy[0], xy[1], z])
+        motions = carry_motions(scene, p, target, p.yaw, (touch, lift, place, release))
+        moved = replace(p, position=(float(target[0]), float(target[1]), float(z)))
+    _check_feasible(scene, motions, moved, s)
+    expected = model.informative().relabeled(mapping)
+    unbound = [n for n in expected.node_ids if n not in {scene.hand.id, scene.table_id, *scene.object_ids}]
+    if unbound:
+        raise _fail("plan-unbound", f"the model's informative SEC has nodes no scene object plays: {', '.join(unbound)}")
+    meta = {"planning_ms": round((time.perf_counter() - started) * 1000, 3)}
+    return Plan(scene, tuple(motions), mapping, expected.replace(id=f"{scene.id or 'scene'}-expected", meta={}),
+                anchors["mode"], tuple(float(v) for v in origin), tuple(float(v) for v in x),  # type: ignore[arg-type]
+                model.id, anchors.get("instantiation"), meta)
+
+
+def _check_feasible(scene: Scene, motions: list[Motion], moved: Any, secondary: Any) -> None:
+    for i, m in enumerate(motions):
+        for name, point in (("start", m.start), ("end", m.end)):
+            if not scene.reachable(point):
+                raise _fail("plan-unreachable", f"segment {i} ({m.kind}) {name}s at {[round(v, 3) for v in point]}, "
+                            "out of the hand's reach or off the table", path=("segments", i, name))
+    hx, hy = scene.table_size[0] / 2, scene.table_size[1] / 2
+    if abs(moved.position[0]) > hx or abs(moved.position[1]) > hy:
+        raise _fail("plan-off-table", f"{moved.id} would end at {[round(v, 3) for v in moved.position]}, off the table")
+    for o in scene.objects:
+        if o.id == moved.id or (secondary is not None and o.id == secondary.id):
+            continue
+        if penetration(moved, o) > OVERLAP_TOLERANCE:
+            raise _fail("plan-collision", f"{moved.id} would end where {o.id} is", node=o.id)
+
+
+def first_difference(expected: SEC, executed: SEC) -> str | None:
+    """Where an executed SEC first departs from the expected one (``None`` when they are equivalent).
+
+    Both use the scene's ids, so rows are compared by pair: the first key event
+    and row where the relations differ, or a row that changes in one only.
+    """
+    exp = expected.informative()
+    try:
+        run = executed.informative()
+    except SecError:
+        return "nothing changed in the run (no informative row)"
+    if exp.equivalent(run):
+        return None
+    pairs = [r.pair for r in exp.rows]
+    extra = [r.pair for r in run.rows if not exp.has_row(*r.pair)]
+    n = max(exp.n_events, run.n_events)
+    for k in range(n):
+        for a, b in pairs:
+            e = exp.row(a, b)[k] if k < exp.n_events else None
+            x = run.row(a, b)[k] if run.has_row(a, b) and k < run.n_events else (
+                "-" if not run.has_row(a, b) else None)
+            if e != x:
+                return (f"key event {k}, row {a}-{b}: expected {e or 'nothing (the model ends)'}, "
+                        f"the run has {x or 'nothing (the run ends)'}" if x != "-" else
+                        f"row {a}-{b} never changes in the run (expected {exp.row(a, b)})")
+    if extra:
+        return f"the run changes rows the model does not: {', '.join(f'{a}-{b}' for a, b in extra)}"
+    return "the chains differ in their nodes"

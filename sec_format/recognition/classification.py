@@ -1,0 +1,900 @@
+"""Classification of a SEC into the ontology: type, goal category, instantiations (SPEC sections 3-6).
+
+Two methods run on every manipulation primitive and both are reported:
+
+* **exact**: an explainable decision on the informative SEC (rows that never
+  change and the background do not decide it). Between the first and the last
+  key event of the primitive: a node appears and the hand touches it (the
+  touched object split: *Destroy*) or does not (a piece held away, or a hidden
+  node uncovered: *Break*); a node disappears (*Hide*); an edge between objects
+  the hand handled forms (*Construct*) or breaks (*Take-down*); none of these
+  (*Rearrange*). Nodes that appear and vanish again inside the primitive
+  (flicker of a vision system) and edges that form and break again decide
+  nothing; a new node that stays on what the hand acts on (a drawn line, or
+  one object seen as two segments) decides only when nothing else changes.
+  When the graph shows no change, the hand's use of a tool decides: a tool
+  found by its use (:func:`sec_format.recognition.roles.tool_uses`, the paper's grasp
+  goal 1; no label needed) working in a container (the ontology's stir and
+  scoop), a primary tool named by its label (Table III), or a tool brought to
+  an object the hand holds (Destroy).
+* **prototype**: similarity (:mod:`sec_format.recognition.similarity`) to the ontology's
+  prototype SECs; the best one names a goal category, accepted from the
+  papers' 65 % on.
+
+The goal category comes from the exact decision when it can be made (a hand
+touches something), otherwise from the prototypes. The candidate
+instantiations are the goal category's, narrowed by the graph where a
+background node makes air phases visible (equivalence to the ontology's
+instantiation prototypes, else the most similar ones) and by annotations:
+hand shape, trajectory pattern, dynamic.
+
+Recordings of several primitives (the hand becomes free and touches again)
+are classified per segment; the top-level result is the main segment's (the
+one with the most hand contact among those whose decision rests on evidence). Several hand nodes with the same label
+(a vision system splitting one hand into segments, as in MANIAC) are merged
+into one hand first.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+from functools import lru_cache
+from typing import TYPE_CHECKING, Any, Iterable, Mapping, Sequence
+
+from .cleaning import (BODY_LABELS, body_as_hand, denoise, is_vision_derived, main_hand, merge_hands,  # noqa: F401
+                       prepare)
+from ..core.model import SEC, Annotation
+from .roles import ToolUse, tool_uses
+from ..core.inputs import SecSource, as_sec, as_secs
+
+if TYPE_CHECKING:
+    from ..ontology.access import Prototype
+
+__all__ = [
+    "THRESHOLD",
+    "MATCH_MODE",
+    "MethodResult",
+    "Match",
+    "Classification",
+    "Decision",
+    "classify",
+    "classify_many",
+    "decide",
+    "merge_hands",
+    "main_hand",
+    "prepare",
+    "denoise",
+    "body_as_hand",
+    "instantiation_matrix",
+]
+
+#: the papers' decision threshold on similarity (Aksoy et al. 2011): the same manipulation from 65 % on
+THRESHOLD = 0.65
+#: how a SEC is compared with learned model SECs: each row by its own sequence of changes, the derivative
+#: rows of Aksoy et al. 2011 (see docs/recognition.md, "Learned models": 75 % against 61 % on MANIAC)
+MATCH_MODE = "events"
+
+
+# ----------------------------------------------------------------- results
+@dataclass(frozen=True)
+class MethodResult:
+    """What one method concluded: goal category, its score and whether it is accepted."""
+
+    method: str
+    goal_category: str | None
+    score: float
+    accepted: bool
+    detail: str = ""
+    scores: Mapping[str, float] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, Any]:
+        d: dict[str, Any] = {"goal_category": self.goal_category, "score": round(self.score, 4),
+                             "accepted": self.accepted}
+        if self.detail:
+            d["detail"] = self.detail
+        if self.scores:
+            d["scores"] = {k: round(v, 4) for k, v in self.scores.items()}
+        return d
+
+
+@dataclass(frozen=True)
+class Match:
+    """The learned model SEC that fits best: its label and similarity."""
+
+    label: str
+    score: float
+    scores: Mapping[str, float] = field(default_factory=dict)
+    goal_category: str | None = None
+    detail: Mapping[str, Any] = field(default_factory=dict)
+    #: the model file (and cluster) that matched best, when known (``sec classify --models`` knows it)
+    matched: str | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        d = {"label": self.label, "score": round(self.score, 4), "goal_category": self.goal_category}
+        d.update({k: v for k, v in self.detail.items() if k not in d})
+        return d
+
+
+@dataclass(frozen=True)
+class Classification:
+    """Type, goal category and candidate instantiations of a SEC, with the reasons.
+
+    ``methods`` holds the ``exact`` and ``prototype`` results; ``segments`` one
+    Classification per primitive (``hand`` and ``span`` say where it is);
+    ``match`` the best learned model when models were given.
+    """
+
+    type: str | None
+    goal_category: str | None
+    instantiations: tuple[str, ...]
+    score: float
+    explanation: tuple[str, ...]
+    methods: Mapping[str, MethodResult]
+    segments: tuple["Classification", ...] = ()
+    match: Match | None = None
+    hand: str | None = None
+    span: tuple[int, int] | None = None
+
+    @property
+    def method(self) -> str:
+        """Which method decided the goal category (``model``: the accepted learned-model match, ``exact``,
+        ``prototype`` or ``none``)."""
+        if self.match is not None and self.match.goal_category and self.match.goal_category == self.goal_category:
+            return "model"
+        ex = self.methods.get("exact")
+        if ex is not None and ex.goal_category is not None and ex.goal_category == self.goal_category:
+            return "exact"
+        return "prototype" if self.goal_category is not None else "none"
+
+    def to_dict(self, segments: bool = True) -> dict[str, Any]:
+        """JSON-ready form (the ``sec classify --format json`` record without ``path``)."""
+        d: dict[str, Any] = {
+            "type": self.type, "goal_category": self.goal_category,
+            "instantiations": list(self.instantiations), "score": round(self.score, 4),
+            "method": self.method,
+            "explanation": list(self.explanation),
+            "methods": {k: v.to_dict() for k, v in self.methods.items()},
+        }
+        if self.hand is not None:
+            d["hand"] = self.hand
+        if self.span is not None:
+            d["span"] = list(self.span)
+        if segments:
+            d["segments"] = [s.to_dict(segments=False) for s in self.segments]
+        if self.match is not None:
+            d["match"] = self.match.to_dict()
+        return d
+
+
+@dataclass(frozen=True)
+class Decision:
+    """The exact decision on one primitive: goal category, confidence and the evidence in words."""
+
+    goal_category: str | None
+    score: float
+    reasons: tuple[str, ...]
+    touched: str | None = None
+    evidence: Mapping[str, tuple[str, ...]] = field(default_factory=dict)
+    #: the instantiations the evidence names (a tool's typical ones, those that need a container); empty: any of
+    #: the goal category's
+    instantiations: tuple[str, ...] = ()
+
+
+# ----------------------------------------------------------------- preparation (sec_format.recognition.cleaning)
+
+# ----------------------------------------------------------------- the exact decision
+def _arrows(rel: str) -> str:
+    """A row as its sequence of distinct relations: ``NTTN`` -> ``N→T→N``."""
+    out = [rel[0]]
+    for c in rel[1:]:
+        if c != out[-1]:
+            out.append(c)
+    return "→".join(out)
+
+
+def _stays_on(x: str, sec: SEC, pres: Mapping[str, str], start: int, candidates: Iterable[str]) -> str | None:
+    """The object among ``candidates``, there before ``x`` appears, that ``x`` touches at every key event at
+    which both are present from its appearance to the end; None if there is none.
+
+    Such a new node is either a line drawn on that object (the ontology's Draw: the new node stays on the
+    surface, unlike the pieces of a destroy, which come apart: row ``1-2: A A N N`` of the fundamental
+    Destroy and Break graphs) or the same object seen as two segments (the binding problem, paper section
+    II-A: whether two touching entities are one node or two rests on the observer).
+    """
+    p = pres[x]
+    at = p.find("1", start)
+    for y in candidates:
+        if y == x or "1" not in pres[y][start:at] or not sec.has_row(x, y):
+            continue
+        rel = sec.row(x, y)
+        both = [rel[k] for k in range(at, len(p)) if rel[k] != "A"]
+        if both and all(c == "T" for c in both):
+            return y
+    return None
+
+
+def decide(sec: SEC, hand: str | None = None) -> Decision:
+    """The exact goal-category decision on one primitive of ``hand`` (the main hand by default).
+
+    Works on whole rows; nodes of other hands, background rows and rows that
+    never change do not decide. Returns a Decision whose ``goal_category`` is
+    None when there is no hand or the hand touches nothing.
+
+    The graph decides first (what changes, Table I): a node appears (Destroy or
+    Break), disappears (Hide), an edge between objects forms (Construct) or
+    breaks (Take-down). A new node that stays on an object the hand acts on
+    (:func:`_stays_on`: a drawn line, or that object seen as two segments)
+    decides Destroy only when nothing else changes. When nothing changes, the
+    hand's use of a tool decides (:func:`_tool_decision`).
+    """
+    hand = hand or main_hand(sec)
+    if hand is None:
+        return Decision(None, 0.0, ("no node has the role hand: the rules of a primitive cannot apply",))
+    hands = set(sec.hands)
+    background = {x.id for x in sec.nodes if x.role == "background"}
+    hand_rows = {(r.pair[1] if r.pair[0] == hand else r.pair[0]): r.relations
+                 for r in sec.rows if hand in r.pair and not (set(r.pair) - {hand}) & hands}
+    first = min((rel.find("T") for rel in hand_rows.values() if "T" in rel), default=-1)
+    if first < 0:
+        return Decision(None, 0.0, (f"the hand {hand} touches nothing",))
+    at_first = [x for x, rel in hand_rows.items() if rel[first] == "T"]
+    touched = max(at_first, key=lambda x: (hand_rows[x].count("T"), -at_first.index(x)))
+    handled = {x for x, rel in hand_rows.items() if "T" in rel}
+    uses = tool_uses(sec, hand)
+    # a primary tool in the hand takes the hand's place (SPEC 2): what it touches while held counts as touched.
+    # A tool by its label that the hand never uses as one (grasp goal 1) but puts somewhere or lifts off
+    # something is the object moved (grasp goals 3 and 2): its edges decide like any object's
+    # (when the hand holds both objects of a use, either may be the tool: the label says which)
+    used = {u.tool for u in uses} | {u.target for u in uses if u.held}
+    tools = {x for x in _tool_ids(sec) if x in handled
+             and (x in used or not any(r.changes for r in sec.rows if x in r.pair and not set(r.pair) & hands))}
+    reach: set[str] = set()
+    for r in sec.rows:
+        for t in tools:
+            if t in r.pair:
+                y = r.pair[1] if r.pair[0] == t else r.pair[0]
+                held = hand_rows[t]
+                if y not in hands and any(c == "T" and held[k] == "T" for k, c in enumerate(r.relations)):
+                    reach.add(y)
+    # a tool found by its use (no label) reaches what it touches while held from its first use on: a node that
+    # appears then, touching it, is a piece of what it works on (in the fundamental Destroy graph the pieces
+    # appear after the touch; a node uncovered before the held object touches anything is not one)
+    since: dict[str, int] = {}
+    for u in uses:
+        since[u.tool] = min(since.get(u.tool, u.start), u.start)
+    for r in sec.rows:
+        for t, k0 in since.items():
+            if t in r.pair and t not in tools:
+                y = r.pair[1] if r.pair[0] == t else r.pair[0]
+                if y not in hands and any(c == "T" and hand_rows[t][k] == "T" for k, c in enumerate(r.relations)
+                                          if k >= k0):
+                    reach.add(y)
+    pres = sec.presence()
+    objects = [x.id for x in sec.nodes if x.id not in hands and x.id not in background]
+    # the scene starts when the hand is in view; the manipulation runs from the hand's first touch to its
+    # release: a node first seen before (detected late) or after (seen again once the hand is away) was not
+    # made or uncovered by it
+    start = max(pres[hand].find("1"), 0) if hand in pres else 0
+    last = max((rel.rfind("T") for rel in hand_rows.values()), default=first)
+    acted_on = [x for x in objects if x in handled or x in reach]
+    appear = tuple(x for x in objects if pres[x][start] == "0" and pres[x][-1] == "1"
+                   and first <= pres[x].find("1", start) <= last + 1)
+    # hidden: a node the hand never touches disappears once the manipulation has begun (under or into what
+    # the hand moves); a segment the hand held, or one lost before the hand touched anything, hides nothing
+    vanish = tuple(x for x in objects if pres[x][start] == "1" and pres[x][-1] == "0" and x not in handled
+                   and first <= pres[x].rfind("1") <= last)
+    # a new node that stays on an object the hand acts on is ambiguous (a drawn line, or that object in two
+    # segments): it decides Destroy only when nothing else changes
+    lines: dict[str, str] = {}
+    for x in appear:
+        on = _stays_on(x, sec, pres, start, acted_on)
+        if on is not None:
+            lines[x] = on
+    appear = tuple(x for x in appear if x not in lines)
+    pieces = tuple(x for x in appear if (x in handled or x in reach))
+    formed: list[str] = []
+    broken: list[str] = []
+    unrelated: list[str] = []
+    for r in sec.rows:
+        a, b = r.pair
+        if a in hands or b in hands or a in background or b in background or a in tools or b in tools:
+            continue
+        s, e = r.relations[0], r.relations[-1]
+        if s == e or "A" in (s, e):
+            continue
+        name = f"{a}-{b}"
+        if not ({a, b} & (handled | reach)):
+            unrelated.append(name)
+            continue
+        (formed if e == "T" else broken).append(name)
+    evidence = {
+        "Destroy": tuple(f"node {x} appears and the hand touches it" for x in pieces),
+        "Break": tuple(f"node {x} appears apart from the hand" for x in appear if x not in pieces),
+        "Hide": tuple(f"node {x} disappears" for x in vanish),
+        "Construct": tuple(f"edge {p} forms" for p in formed),
+        "TakeDown": tuple(f"edge {p} breaks" for p in broken),
+    }
+    if formed and broken:
+        # moved from one object onto another (push from x to y): the edge that forms decides
+        evidence["Construct"] = tuple(f"edge {p} forms" for p in formed) + tuple(f"edge {p} breaks" for p in broken)
+        evidence["TakeDown"] = ()
+    kinds = [g for g, ev in evidence.items() if ev]
+    reasons: list[str] = [f"the hand {hand} first touches {touched} at key event {first}"]
+    for r in sec.rows:
+        if r.changes:
+            reasons.append(f"row {r.pair[0]}-{r.pair[1]}: {_arrows(r.relations)}")
+    if lines:
+        on = "; ".join(f"{x} on {y}" for x, y in sorted(lines.items()))
+        if kinds:
+            reasons.append(f"new nodes that stay on what the hand acts on ({on}) may be segments of it: "
+                           "they yield to the other evidence")
+        else:
+            evidence["Destroy"] = tuple(f"node {x} appears on {y} and stays on it (a drawn line, Draw; or {y} seen "
+                                        f"as two segments)" for x, y in sorted(lines.items()))
+            kinds = ["Destroy"]
+    if not kinds and unrelated:
+        # edges changed only between objects the hand never touched: weak evidence, lower confidence
+        formed_u = [p for p in unrelated if sec.row(*p.split("-", 1))[-1] == "T"]
+        if formed_u:
+            evidence["Construct"] = tuple(f"edge {p} forms (objects the hand did not touch)" for p in formed_u)
+        else:
+            evidence["TakeDown"] = tuple(f"edge {p} breaks (objects the hand did not touch)" for p in unrelated)
+        kinds = [g for g, ev in evidence.items() if ev]
+        score = 0.5
+    else:
+        score = 1.0
+    if not kinds:
+        found = _tool_decision(sec, uses, tools if reach else set())
+        if found is not None:
+            goal_t, factor, why, ev, insts = found
+            reasons.append(why)
+            evidence[goal_t] = ev
+            return Decision(goal_t, factor * score, tuple(reasons), touched, {k: v for k, v in evidence.items() if v},
+                            insts)
+        reasons.append("no node appears or disappears and no edge between objects forms or breaks: Rearrange")
+        return Decision("Rearrange", score, tuple(reasons), touched, {k: v for k, v in evidence.items() if v})
+    goal = kinds[0]
+    if len(kinds) > 1:
+        score /= len(kinds)
+        reasons.append("conflicting evidence (" + "; ".join(f"{g}: {', '.join(evidence[g])}" for g in kinds)
+                       + f"): the first in the order node change, then edge change decides: {goal}")
+    else:
+        reasons.append(f"{'; '.join(evidence[goal])}: {goal}")
+    return Decision(goal, score, tuple(reasons), touched, {k: v for k, v in evidence.items() if v})
+
+
+def _tool_decision(sec: SEC, uses: Sequence[ToolUse], tools: set[str]
+                   ) -> tuple[str, float, str, tuple[str, ...], tuple[str, ...]] | None:
+    """The goal category of a primitive whose graph shows no change, from how the hand uses a tool:
+    (goal, confidence factor, reason, evidence, instantiations named), or None (Rearrange: the hand only
+    touched and withdrew).
+
+    In the order of the evidence's strength:
+
+    1. the tool works on something in a container (:attr:`ToolUse.container`: the target touches a third
+       object throughout and the tool touches that one too): the ontology's instantiations that require a
+       container (stir, scoop: ``sec:requiresContainer``) name the goal category, whatever the tool's label
+       (a knife stirring is stirring);
+    2. a primary tool named by its label (Table III): the goal category its typical instantiations agree on
+       (cleaver: Chop, Destroy; spoon: Stir, Scoop, Rearrange);
+    3. the hand holds the object the tool works on (:attr:`ToolUse.held`: one hand holds it in place, the
+       other brings the tool to it and takes it away): Destroy. Rearranging changes the touched object's
+       place (the ontology's definition of goal category r; push, pull, lever, hit move what they touch) or
+       stirs a substance in a container (1.); an object held in place that a tool is brought to and taken
+       away from, with no container, is worked on: the destroying tools of Table III (knife, saw, axe,
+       cleaver, scraper, press) are used so. The pieces would decide (a node appears), but vision systems
+       rarely segment them; this reading is weaker than a graph change and scored lower. Hit on a held
+       object (a hammer on a held nail) would read as Destroy here: a known limit.
+    """
+    for u in uses:
+        if u.container is not None:
+            named = _container_goal()
+            if named is not None:
+                goal, insts = named
+                return (goal, 0.75, f"no node appears or disappears and no edge forms or breaks, but the hand uses "
+                        f"{u.tool} on {u.target} inside {u.container} (a substance in a container, as "
+                        f"{', '.join(insts)} need): {goal}",
+                        (f"tool {u.tool} works on {u.target} in the container {u.container}",), insts)
+    for t in sorted(tools):
+        named = _tool_goal(sec.node(t).label)
+        if named is not None:
+            goal, insts = named
+            return (goal, 0.75, f"no node appears or disappears and no edge forms or breaks, but the hand uses {t} "
+                    f"({sec.node(t).label}), the typical tool of {', '.join(insts)}: {goal}",
+                    (f"tool {t} is the typical tool of {', '.join(insts)}",), insts)
+    for u in uses:
+        if u.held:
+            return ("Destroy", 0.5, f"no node appears or disappears and no edge forms or breaks, but the hand holds "
+                    f"{u.target} while it brings {u.tool} to it and takes it away (key events {u.start}-{u.stop}), "
+                    f"in no container: a tool working on a held object: Destroy",
+                    (f"{u.tool} is used on {u.target}, which the hand holds",), ())
+    return None
+
+
+@lru_cache(maxsize=1)
+def _container_goal() -> tuple[str, tuple[str, ...]] | None:
+    """The goal category of the ontology's instantiations that require a container (Stir, Scoop: Rearrange),
+    and their names, when they agree on one; None without the ontology."""
+    return _agreed_goal(lambda i: bool(i.requires_container))
+
+
+def _agreed_goal(select: Any) -> tuple[str, tuple[str, ...]] | None:
+    """The goal category the ontology's instantiations for which ``select`` holds agree on, and their names;
+    None when they do not agree or there is no ontology."""
+    try:
+        insts = [i for i in _onto().instantiations() if select(i)]
+    except (ImportError, OSError, ValueError, KeyError):
+        return None
+    goals = {i.goal_category for i in insts}
+    if len(goals) != 1:
+        return None
+    return str(goals.pop()), tuple(i.name for i in insts)
+
+
+# ----------------------------------------------------------------- ontology and prototypes
+def _onto() -> Any:
+    from ..ontology import access as ontology
+
+    return ontology
+
+
+@lru_cache(maxsize=1)
+def _tool_labels() -> frozenset[str]:
+    """The primary tools of the ontology (Table III) by label, lower case."""
+    try:
+        return frozenset(_onto().tool_names())
+    except (ImportError, OSError, ValueError, KeyError):  # the ontology is optional for the exact decision
+        return frozenset()
+
+
+@lru_cache(maxsize=256)
+def _tool_goal(label: str | None) -> tuple[str, tuple[str, ...]] | None:
+    """The goal category whose instantiations name ``label``'s primary tool as their typical tool, and those
+    instantiations, when they agree on one goal category (cleaver: Chop, Destroy); None otherwise."""
+    if not label:
+        return None
+    try:
+        tool = _onto().tool_names().get(label.strip().lower())
+    except (ImportError, OSError, ValueError, KeyError):
+        return None
+    return None if tool is None else _agreed_goal(lambda i: tool in i.tools)
+
+
+def _tool_ids(sec: SEC) -> set[str]:
+    """Nodes that are tools: role ``tool``, or an object labelled with a primary tool of the ontology."""
+    out = {x.id for x in sec.nodes if x.role == "tool"}
+    objects = [x for x in sec.nodes if x.role == "object" and x.label]
+    if objects:
+        labels = _tool_labels()
+        out.update(x.id for x in objects if x.label.strip().lower() in labels)  # type: ignore[union-attr]
+    return out
+
+
+@lru_cache(maxsize=1)
+def _prototypes() -> tuple["Prototype", ...]:
+    return tuple(_onto().prototypes())
+
+
+@lru_cache(maxsize=64)
+def _goal_type(goal: str) -> str:
+    return str(_onto().goal_category(goal).type)
+
+
+@lru_cache(maxsize=64)
+def _goal_instantiations(goal: str) -> tuple[str, ...]:
+    return tuple(_onto().goal_category(goal).instantiations)
+
+
+@lru_cache(maxsize=128)
+def _instantiation(name: str) -> Any:
+    try:
+        return _onto().instantiation(name)
+    except KeyError:
+        return None
+
+
+def _has_background(sec: SEC) -> bool:
+    return any(n.role == "background" for n in sec.nodes)
+
+
+def _similarity(a: SEC, b: SEC, mode: str = "relations") -> float:
+    from .similarity import similarity
+
+    return float(similarity(a, b, mode=mode).similarity)
+
+
+#: prototype-method results by comparison form (the similarity depends on nothing else)
+_PROTO_MEMO: dict[tuple[Any, ...], MethodResult] = {}
+_PROTO_MEMO_MAX = 50_000
+
+
+def _comparison_key(sec: SEC) -> tuple[Any, ...] | None:
+    """The exact form the similarity measure sees (informative, compressed, canonical rows), as a hashable key."""
+    try:
+        from .similarity import encode
+
+        e = encode(sec)
+    except (ImportError, ValueError):
+        return None
+    return (e.codes.shape, e.codes.tobytes(), e.kinds.tobytes(), e.has_hand)
+
+
+def _prototype_method(seg: SEC, key: tuple[Any, ...] | None = None) -> MethodResult:
+    """Best similarity to the prototypes (those with a background node when the SEC has one), memoised."""
+    bg = _has_background(seg)
+    key = key if key is not None else _comparison_key(seg)
+    if key is not None:
+        key = key + (bg,)
+        hit = _PROTO_MEMO.get(key)
+        if hit is not None:
+            return hit
+    result = _prototype_method_uncached(seg, bg)
+    if key is not None:
+        if len(_PROTO_MEMO) >= _PROTO_MEMO_MAX:
+            _PROTO_MEMO.clear()
+        _PROTO_MEMO[key] = result
+    return result
+
+
+def _prototype_method_uncached(seg: SEC, bg: bool) -> MethodResult:
+    per_goal: dict[str, float] = {}
+    best_name, best = "", -1.0
+    for p in _prototypes():
+        if p.with_background != bg:
+            continue
+        s = _similarity(seg, p.sec)
+        if s > per_goal.get(p.goal_category, -1.0):
+            per_goal[p.goal_category] = s
+        if s > best + 1e-12:
+            best, best_name = s, p.name
+    if best < 0:
+        return MethodResult("prototype", None, 0.0, False, "no prototypes in the ontology")
+    goal = next(p.goal_category for p in _prototypes() if p.name == best_name)
+    return MethodResult("prototype", goal, best, best >= THRESHOLD, f"most similar prototype: {best_name}", per_goal)
+
+
+def _core(sec: SEC) -> SEC | None:
+    try:
+        return sec.informative().compressed()
+    except ValueError:
+        return None
+
+
+@lru_cache(maxsize=64)
+def _prototype_core(name: str) -> SEC | None:
+    """A prototype's informative, compressed SEC (computed once)."""
+    return _core(next(p for p in _prototypes() if p.name == name).sec)
+
+
+@lru_cache(maxsize=64)
+def _prototype_key(name: str) -> tuple[Any, ...] | None:
+    """The comparison key of a prototype's core (computed once, only where a key is compared)."""
+    core = _prototype_core(name)
+    return _comparison_key(core) if core is not None else None
+
+
+def _narrow_by_graph(seg: SEC, goal: str, cands: tuple[str, ...], key: tuple[Any, ...] | None = None
+                     ) -> tuple[tuple[str, ...], str | None]:
+    """Instantiations whose background prototype is the graph of ``seg`` (air phases), with the reason."""
+    if not _has_background(seg):
+        return cands, None
+    protos = [p for p in _prototypes() if p.goal_category == goal and p.with_background and p.instantiations]
+    if len(protos) < 2:
+        return cands, None
+    core = _core(seg)
+    if core is None:
+        return cands, None
+    same = []
+    for p in protos:
+        pc = _prototype_core(p.name)
+        # equivalent SECs have the same comparison form: a cheap necessary test before the isomorphism, where
+        # the key is at hand (without the prototype method the similarity module is not even imported)
+        if pc is not None and (key is None or key == _prototype_key(p.name)) and core.equivalent(pc):
+            same.append(p)
+    if same:
+        names = tuple(dict.fromkeys(i for p in same for i in p.instantiations))
+        return names, f"the graph is that of {', '.join(p.name for p in same)}"
+    scored = sorted(((_similarity(seg, p.sec), p) for p in protos), key=lambda t: -t[0])
+    top = scored[0][0]
+    if top < THRESHOLD:
+        return cands, None
+    best = [p for s, p in scored if s >= top - 1e-9]
+    names = tuple(dict.fromkeys(i for p in best for i in p.instantiations))
+    return names, f"the graph is closest to {', '.join(p.name for p in best)} ({top:.0%})"
+
+
+def _hand_annotations(seg: SEC, hand: str | None) -> list[Annotation]:
+    return [a for a in seg.annotations if hand is not None and (a.node == hand or (a.pair and hand in a.pair))] or \
+        list(seg.annotations)
+
+
+def _narrow_by_annotations(seg: SEC, hand: str | None, cands: tuple[str, ...]) -> tuple[tuple[str, ...], list[str]]:
+    """Candidates kept by the annotated hand shape, trajectory pattern and dynamic (each only if some fit)."""
+    notes: list[str] = []
+    anns = _hand_annotations(seg, hand)
+    shapes = {a.hand_shape for a in anns if a.hand_shape}
+    patterns = {a.trajectory.pattern for a in seg.annotations if a.trajectory and a.trajectory.pattern}
+    dyn = {a.trajectory.dynamic for a in seg.annotations if a.trajectory and a.trajectory.dynamic is not None}
+
+    def step(what: str, keep: tuple[str, ...]) -> None:
+        nonlocal cands
+        if keep and keep != cands:
+            notes.append(f"{what}: {', '.join(keep)}")
+            cands = keep
+        elif not keep:
+            notes.append(f"{what} fits none of {', '.join(cands)}: not used")
+
+    if shapes:
+        keep = tuple(c for c in cands if (i := _instantiation(c)) is not None and shapes & set(i.hand_shapes))
+        step(f"hand shape {', '.join(sorted(shapes))}", keep)
+    if patterns:
+        def fits(c: str) -> bool:
+            i = _instantiation(c)
+            if i is None:
+                return False
+            pats = {p for r in i.requirements for p in r.patterns}
+            return not pats or bool(pats & patterns)
+        has_pat = [c for c in cands if (i := _instantiation(c)) is not None and any(r.patterns for r in i.requirements)]
+        if has_pat:
+            step(f"trajectory {', '.join(sorted(patterns))}", tuple(c for c in cands if fits(c)))
+    if dyn == {True}:
+        step("dynamic trajectory", tuple(c for c in cands if (i := _instantiation(c)) is not None and i.dynamic))
+    elif dyn == {False}:
+        step("kinematic trajectory", tuple(c for c in cands if (i := _instantiation(c)) is None or not i.dynamic))
+    return cands, notes
+
+
+def _classify_segment(seg: SEC, hand: str | None, span: tuple[int, int] | None,
+                      prototypes: bool = True) -> Classification:
+    return _classify_segment_decided(seg, hand, span, prototypes)[0]
+
+
+def _classify_segment_decided(seg: SEC, hand: str | None, span: tuple[int, int] | None,
+                              prototypes: bool = True) -> tuple[Classification, Decision]:
+    """The classification of one primitive and the exact decision it rests on."""
+    exact = decide(seg, hand)
+    ex = MethodResult("exact", exact.goal_category, exact.score, exact.goal_category is not None,
+                      exact.reasons[-1] if exact.reasons else "")
+    methods: dict[str, MethodResult] = {"exact": ex}
+    key = _comparison_key(seg) if prototypes else None  # the exact decision alone needs no similarity module
+    proto = _prototype_method(seg, key) if prototypes else None
+    if proto is not None:
+        methods["prototype"] = proto
+    goal = exact.goal_category
+    if goal is None and proto is not None and proto.accepted:
+        goal = proto.goal_category
+    explanation = list(exact.reasons)
+    if proto is not None:
+        verdict = "agrees" if proto.goal_category == goal else "differs"
+        explanation.append(f"prototypes: {proto.detail} ({proto.score:.0%}, {proto.goal_category}; {verdict})")
+    if goal is None:
+        return Classification(None, None, (), proto.score if proto else 0.0, tuple(explanation), methods,
+                              hand=hand, span=span), exact
+    if proto is not None and proto.scores:
+        typical = proto.scores.get(goal, 0.0)
+        score = typical * (exact.score if exact.goal_category == goal else 1.0)
+    else:
+        score = exact.score
+    cands = _goal_instantiations(goal)
+    if exact.goal_category == goal and exact.instantiations:
+        named = tuple(c for c in cands if c in exact.instantiations)
+        if named and named != cands:
+            explanation.append(f"the evidence names {', '.join(named)}")
+            cands = named
+    cands, why = _narrow_by_graph(seg, goal, cands, key)
+    if why:
+        explanation.append(why)
+    cands, notes = _narrow_by_annotations(seg, hand, cands)
+    explanation.extend(notes)
+    return (Classification(_goal_type(goal), goal, cands, score, tuple(explanation), methods, hand=hand, span=span),
+            exact)
+
+
+# ----------------------------------------------------------------- public API
+def _learned_models(models: Mapping[str, SEC] | Sequence[Any], denoise: bool | None) -> list[Any]:
+    """Models as :class:`~sec_format.recognition.models.LearnedModel` (model files read, labels given by a mapping);
+    an explicit ``denoise`` overrides each model's recorded cleaning."""
+    from dataclasses import replace
+
+    from .models import LearnedModel, Preparation, model_label, read_model
+
+    pairs: Iterable[tuple[str | None, Any]]
+    pairs = models.items() if isinstance(models, Mapping) else ((None, m) for m in models)
+    out = []
+    for i, (label, m) in enumerate(pairs):
+        lm = m if isinstance(m, LearnedModel) else read_model(m, label or model_label(m, f"model-{i}"))
+        if label is not None and lm.label != label:
+            lm = replace(lm, label=label)
+        if denoise is not None and lm.preparation.clean != denoise:
+            p = lm.preparation
+            lm = replace(lm, preparation=Preparation(denoise, p.params, p.match_mode))
+        out.append(lm)
+    return out
+
+
+def _match(sec: SEC, models: Mapping[str, SEC] | Sequence[Any], denoise: bool | None = None,
+           weights: Any = None, mode: str | None = None) -> Match | None:
+    from dataclasses import replace
+
+    from .models import Preparation, match
+
+    learned = _learned_models(models, denoise)
+    if mode is not None:
+        learned = [replace(m, preparation=Preparation(m.preparation.clean, m.preparation.params, mode))
+                   if m.preparation.match_mode != mode else m for m in learned]
+    found = match(sec, learned, weights)
+    if found is None:
+        return None
+    return Match(found.label, found.score, found.scores, found.goal_category, found.to_dict(), found.matched)
+
+
+def classify(sec: SecSource, models: Mapping[str, SEC] | Sequence[Any] | None = None, *,
+             prototypes: bool = True, denoise: bool | None = None, match_mode: str | None = None,
+             weights: Any = None) -> Classification:
+    """Type, goal category and instantiations of ``sec`` by the exact decision and by prototype similarity.
+
+    ``models``: model files (SECs written by ``sec learn``, a sequence labelled
+    by their ``label`` / ``meta["label"]`` / ``id``, or a mapping label -> SEC)
+    or :class:`~sec_format.recognition.models.LearnedModel` objects. The best one is
+    reported in ``match`` (:func:`sec_format.recognition.models.match`: each model
+    prepares ``sec`` as its observations were prepared, and its SECs,
+    exemplars, object roles and durations are the evidence, combined with
+    ``weights``); when it names a goal category, the top-level type, goal
+    category and instantiations are the match's, and the zero-shot methods
+    stay under ``methods``. ``match_mode`` overrides the models' similarity
+    mode. ``prototypes=False`` skips the similarity method; ``denoise``
+    cleans first (:func:`sec_format.recognition.cleaning.prepare`); None (default) cleans
+    what is vision-derived and lets each model apply its own preparation.
+    """
+    sec = as_sec(sec, "classify", "sec")
+    if models:  # the similarity module (numpy, scipy) is imported only where a similarity is computed
+        from .similarity import MODES
+
+        if match_mode is not None and match_mode not in MODES:
+            raise ValueError(f"match_mode must be one of {', '.join(MODES)}, not {match_mode!r}")
+    work = prepare(sec, is_vision_derived(sec) if denoise is None else denoise)
+    hand = main_hand(work)
+    segs: list[Classification] = []
+    found: list[bool] = []  # per segment: whether its exact decision rests on evidence (a change, a tool's use)
+    spans: list[tuple[int, int]] = []  # the span of each of segs (when they come from the hand's primitives)
+    if hand is not None:
+        others = [h for h in work.hands if h != hand]
+        base = work.without_nodes(others) if others else work
+        for start, stop in base.primitive_spans(hand):
+            part = base[start:stop]
+            seg, exact = _classify_segment_decided(part, hand, (start, stop), prototypes)
+            segs.append(seg)
+            found.append(bool(exact.evidence))
+            spans.append((start, stop))
+    if not segs:
+        top = _classify_segment(work, hand, (0, work.n_events), prototypes)
+        segs = [top]
+    if len(segs) == 1:
+        main = segs[0]
+        lead: tuple[str, ...] = ()
+    else:
+        assert hand is not None  # several segments come only from the hand's primitive spans
+        base = work.without_nodes([h for h in work.hands if h != hand]) if hand else work
+        contact = [sum(base[a:b].row(hand, x).count("T") for x in base.node_ids if x != hand) for a, b in spans]
+        # the recording's goal is what it achieves: a primitive in which the hand only touches and withdraws
+        # (nothing changes, no tool is used) is the main one only when every primitive is such
+        i = max(range(len(segs)), key=lambda j: (found[j], contact[j], -j))
+        main = segs[i]
+        chosen = "most contact among those with evidence" if found[i] and not all(found) else "most contact"
+        lead = (f"a sequence of {len(segs)} primitives: "
+                + ", ".join(f"#{j} key events {a}-{b - 1} {s.goal_category or '?'}"
+                            for j, (s, (a, b)) in enumerate(zip(segs, spans)))
+                + f"; the main one ({chosen}) is #{i}",)
+    match = _match(sec, models, denoise, weights, match_mode) if models else None
+    if match is not None and match.goal_category:
+        goal = match.goal_category
+        insts = _label_instantiations(match.label, goal)
+        via = f"; model file {match.matched}" if match.matched else ""
+        why = (f"learned model {match.label} matches best ({match.score:.3f}; goal category {goal}{via}); "
+               f"zero-shot: {main.goal_category or 'none'}",)
+        return Classification(_goal_type(goal), goal, insts, match.score, why + lead + main.explanation,
+                              main.methods, tuple(segs), match, main.hand, main.span)
+    return Classification(main.type, main.goal_category, main.instantiations, main.score,
+                          lead + main.explanation, main.methods, tuple(segs), match, main.hand, main.span)
+
+
+def _label_instantiations(label: str, goal: str) -> tuple[str, ...]:
+    """The instantiations a model label names (``chopping`` -> Chop), else all of the goal category's."""
+    from .models import label_stems
+
+    cands = _goal_instantiations(goal)
+    stems = label_stems(label)
+    hit = tuple(c for c in cands if (i := _instantiation(c)) is not None and
+                stems & {"".join(ch for ch in x.lower() if ch.isalnum()) for x in (i.name, i.label, *i.alt_labels)})
+    return hit or cands
+
+
+def _informative_ok(sec: SEC) -> bool:
+    return any(r.changes for r in sec.rows)
+
+
+def _classify_text(args: tuple[str, Any, bool, bool | None, str | None, Any]) -> Classification:
+    """Worker (spawn): classify a SEC sent as its canonical JSON text (SEC values do not pickle: Event.extra)."""
+    from ..core.document import loads
+
+    text, models, protos, clean, mode, weights = args
+    if models is not None:
+        models = {k: loads(v) for k, v in models.items()} if isinstance(models, dict) else [loads(m) for m in models]
+    return classify(loads(text), models, prototypes=protos, denoise=clean, match_mode=mode, weights=weights)
+
+
+#: average cells (rows x key events) up to which classify_many stays in one process
+SMALL_CELLS = 64
+
+#: the batch a forked worker reads (inherited from the parent, never pickled)
+_BATCH: tuple[list[SEC], Any, bool, bool | None, str | None, Any] = ([], None, True, None, None, None)
+
+
+def _classify_range(bounds: tuple[int, int]) -> list[Classification]:
+    """Worker (fork): classify items [a, b) of the inherited batch."""
+    items, models, protos, clean, mode, weights = _BATCH
+    return [classify(s, models, prototypes=protos, denoise=clean, match_mode=mode, weights=weights)
+            for s in items[bounds[0]:bounds[1]]]
+
+
+def classify_many(secs: Iterable[SecSource], models: Mapping[str, SEC] | Sequence[Any] | None = None, *,
+                  workers: int = 1, prototypes: bool = True, denoise: bool | None = None,
+                  chunksize: int | None = None, match_mode: str | None = None, weights: Any = None
+                  ) -> list[Classification]:
+    """:func:`classify` over many SECs, in order; ``workers > 1`` uses that many processes.
+
+    Worth it for large SECs (MANIAC recordings: about 2x on 2 cores); for
+    tiny ones (on average at most :data:`SMALL_CELLS` cells) shipping the
+    results back costs more than classifying them, so they are done in this
+    process whatever ``workers`` says. Models are read once
+    (:func:`sec_format.recognition.models.read_model`), not per SEC.
+    """
+    secs = as_secs(secs, "classify_many", "secs")
+    global _BATCH
+    items = list(secs)
+    if models is not None:
+        models = _learned_models(models, None)
+    if workers is None or workers < 1:
+        workers = os.cpu_count() or 1
+    small = sum(len(s.rows) * s.n_events for s in items) <= SMALL_CELLS * len(items)
+    if workers == 1 or len(items) < 16 or small:
+        return [classify(s, models, prototypes=prototypes, denoise=denoise, match_mode=match_mode, weights=weights)
+                for s in items]
+    import multiprocessing as mp
+
+    from ..core.pools import pool as make_pool
+
+    _prototypes()  # load the ontology once, before the workers fork
+    chunk = chunksize or max(1, len(items) // (workers * 4))
+    if "fork" in mp.get_all_start_methods():
+        _BATCH = (items, models, prototypes, denoise, match_mode, weights)
+        try:
+            with make_pool(mp.get_context("fork"), workers) as pool:
+                parts = pool.map(_classify_range, [(a, min(a + chunk, len(items))) for a in range(0, len(items), chunk)])
+        finally:
+            _BATCH = ([], None, True, None, None, None)
+        return [c for part in parts for c in part]
+    from ..core.document import dumps
+
+    sent: Any = None
+    if models is not None:
+        sent = [dumps(m.to_sec()) for m in models]
+    with make_pool(mp.get_context("spawn"), workers) as pool:
+        return pool.map(_classify_text, [(dumps(s), sent, prototypes, denoise, match_mode, weights) for s in items],
+                        chunksize=chunk)
+
+
+def instantiation_matrix(workers: int = 1) -> tuple[list[str], list[str], Any]:
+    """Similarity matrix of the prototypes of the ontology's instantiations (the paper's Fig. 9).
+
+    Returns (instantiation names, their goal categories, matrix), ordered by
+    goal category (r, d, b, t, h, c) and then by table order.
+    """
+    from .similarity import similarity_matrix
+
+    onto = _onto()
+    order = {g.name: k for k, g in enumerate(onto.goal_categories())}
+    insts = sorted(onto.instantiations(), key=lambda i: (order.get(i.goal_category, 9), i.index))
+    secs = [onto.prototype(i.name).sec for i in insts]
+    return [i.name for i in insts], [i.goal_category for i in insts], similarity_matrix(secs, workers)

@@ -1,0 +1,983 @@
+"""Similarity of two Semantic Event Chains (SPEC section 6; Aksoy et al. 2011).
+
+The measure has two parts, both in [0, 1]:
+
+* **spatial**: every row of one SEC is compared with every row of the other
+  by a shifted sub-string match (slide the shorter row along the longer,
+  count equal entries at the best shift, divide by the longer length). An
+  optimal assignment (Hungarian method, :func:`scipy.optimize.linear_sum_assignment`)
+  pairs the rows; rows left without partner count 0. The total is divided by
+  ``2 ra rb / (ra + rb)``: the mean of the two directional means (total / ra,
+  total / rb), symmetric and tolerant of extra rows on one side.
+* **temporal**: with the rows in that correspondence, the columns are aligned
+  in order (Needleman-Wunsch): an aligned pair scores the fraction of the
+  corresponding rows that agree, every inserted or deleted column costs
+  :data:`GAP_PENALTY`, and the total is divided by ``2 la lb / (la + lb)``.
+
+The combined :attr:`Similarity.similarity` is ``weight * spatial + (1 - weight) * temporal``
+(``weight`` 0.5 by default). Both SECs are first reduced to their informative
+part (rows that never change are dropped, SPEC section 5) and compressed
+(columns equal to their predecessor merged), so listing or leaving out
+always-N rows, static background rows and repeated columns change nothing.
+With ``mode="events"`` rows are compared by their own sequences of changes
+instead of on the shared timeline. The assignment's tie-breakers depend only
+on row content, so the measure is exactly symmetric and invariant to row
+order and node renaming. See docs/similarity.md for the design.
+"""
+
+from __future__ import annotations
+
+import functools
+import itertools
+import math
+import operator
+import os
+import zlib
+from dataclasses import dataclass, field
+from typing import Any, Callable, Iterable, Sequence
+
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+
+from ..core.model import SEC
+from ..core.inputs import SecSource, as_sec, as_secs
+
+__all__ = [
+    "GAP_PENALTY",
+    "ROLE_MISMATCH",
+    "THRESHOLD",
+    "MAX_PAIRS",
+    "MODES",
+    "Similarity",
+    "similarity_score",
+    "Encoded",
+    "Correspondence",
+    "encode",
+    "encode_codes",
+    "clear_cache",
+    "correspond",
+    "relation_codes",
+    "row_kinds",
+    "row_similarities",
+    "similarity",
+    "spatial_similarity",
+    "temporal_similarity",
+    "similarity_matrix",
+]
+
+#: cost of one inserted or deleted column in the temporal alignment (in units of one column)
+GAP_PENALTY = 0.25
+#: factor on the similarity of two rows whose pairs have different roles (hand-object vs object-object)
+ROLE_MISMATCH = 0.5
+#: the papers' decision threshold: two manipulations are the same from 65 % on
+THRESHOLD = 0.65
+
+_CODE = {"A": 0, "N": 1, "T": 2}
+#: how rows are compared (see :func:`similarity`)
+MODES = ("relations", "events")
+#: SECs up to this size (after reduction) take the plain-Python path: numpy's per-call cost dominates there
+_SMALL_ROWS = 3
+_SMALL_COLUMNS = 16
+_ROLE_CLASS = {"hand": 0, "background": 2}  # object and tool: 1 (a tool takes the hand's place in kind, not role)
+
+
+class _PyCopy:
+    """The small-SEC path's plain-Python copy of an :class:`Encoded`, made once per encoding.
+
+    ``masks`` holds per row the (N, T) bit masks of its codes (first column in
+    the highest bit), ``kinds`` and ``tags`` as lists; :meth:`columns` gives,
+    for a sequence of rows, each column's (N, T) bit masks over those rows
+    (the first row in the lowest bit), cached since a small SEC has few such
+    sequences. Comparing two columns is then two XORs and a popcount.
+    """
+
+    __slots__ = ("rows", "masks", "kinds", "tags", "n", "_columns", "items")
+
+    def __init__(self, rows: list[list[int]], kinds: list[int], tags: list[float]) -> None:
+        n = len(rows[0])
+        self.rows, self.kinds, self.tags, self.n = rows, kinds, tags, n
+        self.masks = [(sum(1 << (n - 1 - k) for k, c in enumerate(row) if c == 1),
+                       sum(1 << (n - 1 - k) for k, c in enumerate(row) if c == 2)) for row in rows]
+        #: rows of at most _TABLE_COLUMNS key events: (base-3 code of the row, kind, tag), for _row_table
+        self.items = ([(sum(c * 3 ** x for x, c in enumerate(row)), kind, tag)
+                       for row, kind, tag in zip(rows, kinds, tags)] if n <= _TABLE_COLUMNS else None)
+        self._columns: dict[tuple[int, ...], list[int]] = {}
+
+    def columns(self, ri: tuple[int, ...]) -> list[int]:
+        """Per column, the codes of rows ``ri`` as one base-3 number (digit p for row ``ri[p]``)."""
+        hit = self._columns.get(ri)
+        if hit is None:
+            picked = [self.rows[i] for i in ri]
+            hit = [sum(row[x] * 3 ** p for p, row in enumerate(picked)) for x in range(self.n)]
+            self._columns[ri] = hit
+        return hit
+
+
+#: rows up to this many key events are compared with an equally long row by one look-up (3**4 x 3**4 table)
+_TABLE_COLUMNS = 4
+
+
+def _row_table(n: int) -> list[list[float]]:
+    """Similarity of every pair of equally long rows of ``n`` codes (base-3 numbers, digit x for column x),
+    as the general path computes it: the equal entries counted, times ``1 / n``."""
+    table = _ROW_TABLES.get(n)
+    if table is None:
+        digits = [[code // 3 ** x % 3 for x in range(n)] for code in range(3 ** n)]
+        inv = 1.0 / n
+        table = _ROW_TABLES[n] = [[sum(map(operator.eq, x, y)) * inv for y in digits] for x in digits]
+    return table
+
+
+_ROW_TABLES: dict[int, list[list[float]]] = {}
+
+
+def _column_table(k: int, same: int) -> list[list[float]]:
+    """Column similarities of every pair of base-3 column codes over ``k`` rows, as the general path computes
+    them: the agreeing rows counted (weight 1, or :data:`ROLE_MISMATCH` for rows whose bit is not in
+    ``same``), summed in row order, times ``1 / k``."""
+    key = (k, same, ROLE_MISMATCH)
+    table = _COLUMN_TABLES.get(key)
+    if table is None:
+        digits = [[code // 3 ** p % 3 for p in range(k)] for code in range(3 ** k)]
+        invk = 1.0 / k
+        full = (1 << k) - 1
+        if same == full:
+            table = [[sum(map(operator.eq, x, y)) * invk for y in digits] for x in digits]
+        else:
+            w = [1.0 if same >> p & 1 else ROLE_MISMATCH for p in range(k)]
+            table = [[sum(wp for wp, xp, yp in zip(w, x, y) if xp == yp) * invk for y in digits] for x in digits]
+        _COLUMN_TABLES[key] = table
+    return table
+
+
+_COLUMN_TABLES: dict[tuple[int, int, float], list[list[float]]] = {}
+
+
+#: for each (rows of one side, rows of the other) of a small pair, the assignments in itertools order
+_PERMS = {(x, y): list(itertools.permutations(range(y), x)) for x in range(1, 4) for y in range(1, 4) if x <= y}
+_RANGES = {x: tuple(range(x)) for x in range(1, 4)}
+
+
+@dataclass(frozen=True)
+class Encoded:
+    """A SEC prepared for comparison: informative rows, compressed columns, as a uint8 matrix.
+
+    ``codes[i, k]`` is the relation (A=0, N=1, T=2) of row ``rows[i]`` (an index
+    into the original ``SEC.rows``) at key event ``columns[k]`` (the first
+    original column of each merged run). ``kinds`` holds the role kind of each
+    row's pair; ``has_hand`` says whether any node is labelled a hand.
+    Rows are sorted canonically (kind, then content), independent of node ids.
+    """
+
+    codes: np.ndarray
+    rows: tuple[int, ...]
+    columns: tuple[int, ...]
+    kinds: np.ndarray
+    has_hand: bool
+    #: per row a number in (0, 1) fixed by its content and kind (breaks ties the same way from both sides)
+    tags: np.ndarray = field(init=False, repr=False, compare=False)  # derived in __post_init__, never passed
+    #: how rows are compared: "relations" (on the shared key-event timeline) or "events" (each row's own changes)
+    mode: str = "relations"
+    #: plain-Python copy for the small-SEC path (codes as lists, bit masks per row and per column, kinds, tags)
+    py: _PyCopy | None = field(repr=False, compare=False, default=None)
+    #: events mode: each row's relations with repeats collapsed (N N T T N -> N T N), padded with 3, and lengths
+    ev: np.ndarray | None = field(repr=False, compare=False, default=None)
+    ev_len: np.ndarray | None = field(repr=False, compare=False, default=None)
+
+    def __post_init__(self) -> None:
+        if self.mode not in MODES:
+            raise ValueError(f"mode must be one of {', '.join(MODES)}, not {self.mode!r}")
+        r, n = self.codes.shape
+        tags = np.array([(zlib.crc32(bytes([int(k)]) + row.tobytes()) + 1) / 4294967298.0
+                         for k, row in zip(self.kinds, self.codes)])
+        tags.setflags(write=False)
+        object.__setattr__(self, "tags", tags)
+        if self.mode == "events":
+            keep = np.ones((r, n), dtype=bool)
+            keep[:, 1:] = self.codes[:, 1:] != self.codes[:, :-1]
+            lengths = keep.sum(axis=1)
+            ev = np.full((r, int(lengths.max())), 3, dtype=np.uint8)
+            for i in range(r):
+                ev[i, : lengths[i]] = self.codes[i, keep[i]]
+            for name, value in (("ev", ev), ("ev_len", lengths.astype(np.int64))):
+                value.setflags(write=False)
+                object.__setattr__(self, name, value)
+        elif r <= _SMALL_ROWS and n <= _SMALL_COLUMNS:
+            object.__setattr__(self, "py", _PyCopy(self.codes.tolist(), self.kinds.tolist(), tags.tolist()))
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return self.codes.shape  # type: ignore[return-value]
+
+    @property
+    def small(self) -> bool:
+        return self.py is not None
+
+
+@dataclass(frozen=True)
+class Similarity:
+    """The result of comparing two SECs.
+
+    ``row_map`` pairs original row indices ``(i, j)`` (``a.rows[i]`` with
+    ``b.rows[j]``), ``row_scores`` gives each pair's row similarity, and
+    ``column_map`` pairs original column indices of the aligned key events
+    (for merged columns, the first of the run). Rows dropped as static and
+    rows without partner do not appear.
+    """
+
+    spatial: float
+    temporal: float
+    similarity: float
+    row_map: tuple[tuple[int, int], ...] = ()
+    row_scores: tuple[float, ...] = ()
+    column_map: tuple[tuple[int, int], ...] = ()
+
+    def __float__(self) -> float:
+        return self.similarity
+
+    @property
+    def same(self) -> bool:
+        """Whether the papers would call the two the same manipulation (similarity >= 65 %)."""
+        return self.similarity >= THRESHOLD
+
+    def to_dict(self) -> dict[str, object]:
+        return {"spatial": self.spatial, "temporal": self.temporal, "similarity": self.similarity,
+                "row_map": [list(p) for p in self.row_map], "row_scores": list(self.row_scores),
+                "column_map": [list(p) for p in self.column_map]}
+
+
+# ------------------------------------------------------------------ encoding
+def _role_class(role: str) -> int:
+    return _ROLE_CLASS.get(role, 1)
+
+
+def encode(sec: SEC, informative: bool = True, mode: str = "relations") -> Encoded:
+    """The comparison form of ``sec`` (cached): informative rows, compressed columns, canonical row order.
+
+    With ``informative=False`` static rows are kept (model learning uses this).
+    A SEC none of whose rows changes keeps all its rows, so every SEC has an encoding.
+    """
+    key = (id(sec), informative, mode)
+    hit = _CACHE.get(key)
+    if hit is not None and hit[0] is sec:
+        return hit[1]
+    enc = _encode(sec, informative, mode)
+    _CACHE[key] = (sec, enc)  # holding the SEC keeps its id from being reused while cached
+    if len(_CACHE) > _CACHE_SIZE:
+        del _CACHE[next(iter(_CACHE))]
+    return enc
+
+
+#: encodings of recently compared SECs, keyed by identity (SECs are immutable); oldest dropped first
+_CACHE: dict[tuple[int, bool, str], tuple[SEC, Encoded]] = {}
+_CACHE_SIZE = 4096
+
+
+def clear_cache() -> None:
+    """Forget all cached encodings."""
+    _CACHE.clear()
+
+
+_LUT = np.zeros(256, dtype=np.uint8)
+_LUT[ord("N")], _LUT[ord("T")] = 1, 2
+
+
+def relation_codes(sec: SEC) -> np.ndarray:
+    """The SEC's relations as a (rows, key events) uint8 matrix: A=0, N=1, T=2."""
+    table = np.frombuffer(b"".join(r.relations.encode("ascii") for r in sec.rows), dtype=np.uint8)
+    return _LUT[table].reshape(len(sec.rows), sec.n_events)
+
+
+def row_kinds(sec: SEC) -> np.ndarray:
+    """Per row the role kind of its pair (hand, object/tool, background: 3 x 3 sorted combinations)."""
+    roles = {n.id: _role_class(n.role) for n in sec.nodes}
+    kinds = []
+    for r in sec.rows:
+        x, y = sorted((roles[r.pair[0]], roles[r.pair[1]]))
+        kinds.append(3 * x + y)
+    return np.asarray(kinds, dtype=np.int16)
+
+
+def _encode(sec: SEC, informative: bool, mode: str = "relations") -> Encoded:
+    full = relation_codes(sec)
+    keep_rows = np.arange(full.shape[0])
+    if informative:
+        changing = np.flatnonzero((full != full[:, :1]).any(axis=1))
+        if changing.size:
+            keep_rows = changing
+    codes = full[keep_rows]
+    if codes.shape[1] > 1:
+        differs = np.concatenate(([True], (codes[:, 1:] != codes[:, :-1]).any(axis=0)))
+        keep_cols = np.flatnonzero(differs)
+    else:
+        keep_cols = np.arange(codes.shape[1])
+    return encode_codes(codes[:, keep_cols], row_kinds(sec)[keep_rows], any(n.role == "hand" for n in sec.nodes),
+                        keep_rows.tolist(), keep_cols.tolist(), mode=mode)
+
+
+def encode_codes(codes: np.ndarray, kinds: Sequence[int] | np.ndarray, has_hand: bool,
+                 rows: Sequence[int] | None = None, columns: Sequence[int] | None = None,
+                 mode: str = "relations") -> Encoded:
+    """An :class:`Encoded` from a code matrix as it is (no rows dropped, no columns merged), rows sorted canonically.
+
+    ``rows``/``columns`` name the original index of each row/column (default: 0, 1, ...).
+    """
+    codes = np.asarray(codes, dtype=np.uint8)
+    kinds_a = np.asarray(kinds, dtype=np.int16)
+    r, n = codes.shape
+    if r == 0 or n == 0:
+        raise ValueError("nothing to compare: a SEC needs at least one row and one key event")
+    rows_t = list(range(r)) if rows is None else list(rows)
+    cols_t = tuple(range(n)) if columns is None else tuple(int(c) for c in columns)
+    # canonical order: by kind, then by content (lexicographic over the codes)
+    order = np.lexsort(tuple(codes[:, k] for k in range(n - 1, -1, -1)) + (kinds_a,))
+    codes = np.ascontiguousarray(codes[order])
+    codes.setflags(write=False)
+    kinds_a = np.ascontiguousarray(kinds_a[order])
+    kinds_a.setflags(write=False)
+    return Encoded(codes, tuple(int(rows_t[i]) for i in order), cols_t, kinds_a, bool(has_hand), mode=mode)
+
+
+# ------------------------------------------------------------------ the measure
+def row_similarities(a: Encoded, b: Encoded, roles: bool | None = None) -> np.ndarray:
+    """Matrix of shifted sub-string similarities of every row of ``a`` with every row of ``b``.
+
+    ``roles``: weigh rows whose pairs differ in role kind by :data:`ROLE_MISMATCH`;
+    ``None`` (default) does so when both SECs label a hand.
+    """
+    return _row_similarities(a, b, roles)[0]
+
+
+@functools.lru_cache(maxsize=1024)
+def _windows(short: int, long: int) -> np.ndarray:
+    """Column indices of every placement of a row of length ``short`` along one of length ``long``."""
+    return np.arange(long - short + 1)[:, None] + np.arange(short)[None, :]
+
+
+def _roles_on(a: Encoded, b: Encoded, roles: bool | None) -> bool:
+    """Whether role kinds weigh in: as asked, or by default when both SECs label a hand."""
+    return (a.has_hand and b.has_hand) if roles is None else bool(roles)
+
+
+def _row_similarities(a: Encoded, b: Encoded, roles: bool | None) -> tuple[np.ndarray, np.ndarray]:
+    """Row similarities, and the weights the assignment maximises: the same plus two tie-breakers.
+
+    Equal entries are counted by broadcasting comparisons of the uint8 codes
+    over all row pairs and shifts at once (no BLAS, whose thread pool costs
+    more than it saves at these sizes). First tie-breaker: the mean match
+    over all shifts, so that of two rows matching equally well at their best
+    shift the one more nearly in step wins (this keeps the temporal part
+    sound). Second: a tiny product of per-row content tags, which makes the
+    optimum unique up to swapping rows of identical content, so that the
+    assignment found from either side is the same (exact symmetry) and does not
+    depend on row order. Both are scaled to stay below one entry's worth.
+    """
+    if a.mode != b.mode:
+        raise ValueError(f"cannot compare encodings of different modes ({a.mode}, {b.mode})")
+    if a.mode == "events":
+        return _event_row_similarities(a, b, roles)
+    A, B = a.codes, b.codes
+    (ra, la), (rb, lb) = A.shape, B.shape
+    longer = max(la, lb)
+    inv = 1.0 / longer
+    tie = 0.25 * inv / max(ra, rb)  # all rows' tie terms together stay below half an entry
+    best, total, shifts = _shifted_counts(A, B)
+    sims = best * inv
+    weights = sims if shifts == 1 else sims + total * (tie * inv / shifts)
+    if _roles_on(a, b, roles):
+        same = a.kinds[:, None] == b.kinds[None, :]
+        if not same.all():
+            factor = np.where(same, 1.0, ROLE_MISMATCH)
+            sims = sims * factor
+            weights = sims if weights is sims else weights * factor
+    # below the granularity of the first tie-breaker, summed over all rows
+    scale = 0.25 * tie * inv / (shifts * max(ra, rb))
+    weights = weights + np.multiply.outer(a.tags, b.tags) * scale
+    return sims, weights
+
+
+#: elements one broadcast comparison may hold; larger work is done in blocks of rows
+_BLOCK = 1 << 22
+#: most row pairs (or key-event pairs) a comparison takes on: beyond, the matrices alone need gigabytes
+MAX_PAIRS = 16_000_000
+
+
+def _check_size(a: Encoded, b: Encoded) -> None:
+    """Refuse comparisons whose row or key-event pair matrices would not fit in memory (hostile input)."""
+    (ra, la), (rb, lb) = a.codes.shape, b.codes.shape
+    if ra * rb > MAX_PAIRS or la * lb > MAX_PAIRS:
+        raise ValueError(f"SECs too large to compare: {ra} x {rb} informative rows, {la} x {lb} key events "
+                         f"(at most {MAX_PAIRS:,} pairs of rows and of key events)")
+
+
+def _shifted_counts(A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
+    """Per row pair the equal entries at the best placement of the shorter row in the longer, their sum
+    over all placements, and the number of placements; computed in blocks of rows to bound memory."""
+    (ra, la), (rb, lb) = A.shape, B.shape
+    short = min(la, lb)
+    shifts = abs(la - lb) + 1
+    best = np.zeros((ra, rb), dtype=np.int64)
+    total = np.zeros((ra, rb), dtype=np.int64)
+    if la == lb:
+        step = max(1, _BLOCK // max(1, rb * la))
+        for i in range(0, ra, step):
+            best[i:i + step] = np.count_nonzero(A[i:i + step, None, :] == B[None, :, :], axis=2)
+        total = best
+        return best, total, 1
+    win = _windows(short, max(la, lb))
+    step = max(1, _BLOCK // max(1, rb * shifts * short))
+    b_win = B[:, win][None, :, :, :] if la < lb else None  # (1, rb, shifts, la), shared by all blocks
+    for i in range(0, ra, step):
+        if b_win is not None:
+            counts = np.count_nonzero(A[i:i + step, None, None, :] == b_win, axis=3)
+        else:
+            counts = np.count_nonzero(A[i:i + step][:, win][:, None, :, :] == B[None, :, None, :], axis=3)
+        best[i:i + step] = counts.max(axis=2)
+        total[i:i + step] = counts.sum(axis=2)
+    return best, total, shifts
+
+
+def _event_row_similarities(a: Encoded, b: Encoded, roles: bool | None) -> tuple[np.ndarray, np.ndarray]:
+    """Events mode: rows compared by their own sequences of relations (repeats collapsed), each pair
+    normalised by its longer sequence; otherwise as :func:`_row_similarities` (same tie-breakers)."""
+    A, B = a.ev, b.ev
+    pa, pb = a.ev_len, b.ev_len
+    assert A is not None and B is not None and pa is not None and pb is not None
+    (ra, P), (rb, Q) = A.shape, B.shape
+    B4 = np.where(B == 3, 4, B).astype(np.uint8)  # a's padding (3) and b's (4) never match anything
+    # a placement (b's row shifted by ``shift`` against a's) is valid when the shorter sequence lies wholly
+    # inside the longer: lo <= shift <= hi per pair; only the shifts some pair needs are counted
+    lo = np.minimum(0, pb[None, :] - pa[:, None])
+    hi = np.maximum(0, pb[None, :] - pa[:, None])
+    shifts = np.arange(int(lo.min()), int(hi.max()) + 1)
+    best = np.zeros((ra, rb), dtype=np.int64)
+    total = np.zeros((ra, rb), dtype=np.int64)
+    step = max(1, _BLOCK // max(1, rb * max(len(shifts), P, Q)))  # counts block and one comparison stay bounded
+    for i in range(0, ra, step):
+        blk = A[i:i + step]
+        counts = np.zeros((blk.shape[0], rb, len(shifts)), dtype=np.int32)
+        for d, shift in enumerate(shifts.tolist()):
+            x0, x1 = max(0, shift), min(Q, P + shift)  # b's columns x0..x1 meet a's x0-shift..x1-shift
+            if x1 > x0:
+                counts[:, :, d] = np.count_nonzero(blk[:, None, x0 - shift:x1 - shift] == B4[None, :, x0:x1], axis=2)
+        valid = (shifts[None, None, :] >= lo[i:i + step, :, None]) & (shifts[None, None, :] <= hi[i:i + step, :, None])
+        masked = np.where(valid, counts, 0)
+        best[i:i + step] = masked.max(axis=2)
+        total[i:i + step] = masked.sum(axis=2)
+    longer = np.maximum(pa[:, None], pb[None, :]).astype(np.float64)
+    placements = (hi - lo + 1).astype(np.float64)
+    sims = best / longer
+    many = max(ra, rb)
+    top = float(longer.max())
+    tie = 0.25 / (top * top * many)  # per-pair denominators differ: stay below 1 / top**2
+    weights = sims + total / (longer * placements) * tie
+    if _roles_on(a, b, roles):
+        same = a.kinds[:, None] == b.kinds[None, :]
+        if not same.all():
+            factor = np.where(same, 1.0, ROLE_MISMATCH)
+            sims = sims * factor
+            weights = weights * factor
+    scale = 0.25 * tie / (top * float(placements.max()) * many)
+    weights = weights + np.multiply.outer(a.tags, b.tags) * scale
+    return sims, weights
+
+
+def _align_table(colsim: np.ndarray | list[list[float]], gap: float) -> list[list[float]]:
+    """Needleman-Wunsch table over columns: H[i][j] = best score aligning the first i and j columns.
+
+    An aligned pair scores its column similarity, an inserted or deleted column
+    costs ``gap``. Small tables run as plain loops; larger ones row by row with
+    numpy, using H[i][j] = max_k<=j (D[k] + gap k) - gap j (a running maximum).
+    """
+    if isinstance(colsim, list):
+        n, m = len(colsim), len(colsim[0])
+    else:
+        n, m = colsim.shape
+    if n * m <= 256:
+        return _align_rows(colsim if isinstance(colsim, list) else colsim.tolist(), gap,
+                           [-gap * j for j in range(m + 1)])
+    ramp = gap * np.arange(m + 1)
+    prev_a = -ramp
+    rows = [prev_a]
+    for i in range(1, n + 1):
+        d = np.empty(m + 1)
+        d[0] = -gap * i
+        np.maximum(prev_a[:-1] + colsim[i - 1], prev_a[1:] - gap, out=d[1:])
+        cur_a = np.maximum.accumulate(d + ramp) - ramp
+        rows.append(cur_a)
+        prev_a = cur_a
+    return np.vstack(rows).tolist()
+
+
+def _align_rows(colsim: Sequence[Sequence[float]], gap: float, first: list[float]) -> list[list[float]]:
+    """The plain-loop Needleman-Wunsch table (``first``: its row 0, ``-gap * j``; only read, so it may be shared).
+
+    Per cell the best of the diagonal (aligned pair), up and left (a gap), in that order of preference.
+    """
+    prev = first
+    table = [prev]
+    for i, row_c in enumerate(colsim, 1):
+        left = -gap * i
+        cur = [left]
+        diag = prev[0]
+        for above, c in zip(prev[1:], row_c):
+            best = diag + c
+            up = above - gap
+            left -= gap
+            if up > best:
+                best = up
+            if left > best:
+                best = left
+            cur.append(best)
+            left = best
+            diag = above
+        table.append(cur)
+        prev = cur
+    return table
+
+
+def _traceback(table: list[list[float]], colsim: np.ndarray | Sequence[Sequence[float]], gap: float) -> list[tuple[int, int]]:
+    """The aligned column pairs of an optimal alignment in ``table``."""
+    i, j = len(table) - 1, len(table[0]) - 1
+    pairs: list[tuple[int, int]] = []
+    eps = 1e-9
+    while i > 0 and j > 0:
+        h = table[i][j]
+        if abs(h - (table[i - 1][j - 1] + float(colsim[i - 1][j - 1]))) <= eps:
+            pairs.append((i - 1, j - 1))
+            i, j = i - 1, j - 1
+        elif abs(h - (table[i - 1][j] - gap)) <= eps:
+            i -= 1
+        else:
+            j -= 1
+    pairs.reverse()
+    return pairs
+
+
+def _symmetric_traceback(table: list[list[float]], colsim: np.ndarray | Sequence[Sequence[float]], gap: float,
+                         a: Encoded | None = None, b: Encoded | None = None) -> list[tuple[int, int]]:
+    """An optimal alignment that does not depend on the order of the two SECs (issue 10 point 29).
+
+    :func:`_traceback` prefers skipping a column of the first SEC on ties, so
+    swapping the SECs could give another optimal alignment. Both directions'
+    tracebacks are candidates (the same two for either order); the one whose
+    pairs, as (i + j, |i - j|), sort first is taken: a key that swapping leaves unchanged; two mirror-image
+    alignments are told apart by the contents of the columns they pair (as unordered pairs).
+    """
+    ab = _traceback(table, colsim, gap)
+    t_table = [list(r) for r in zip(*table)]
+    t_colsim = np.asarray(colsim).T if isinstance(colsim, np.ndarray) else [list(r) for r in zip(*colsim)]
+    ba = [(i, j) for j, i in _traceback(t_table, t_colsim, gap)]
+    if ab == ba:
+        return ab
+
+    ca = [a.codes[:, i].tobytes() for i in range(a.codes.shape[1])] if a is not None else None
+    cb = [b.codes[:, j].tobytes() for j in range(b.codes.shape[1])] if b is not None else None
+
+    def key(pairs: list[tuple[int, int]]) -> tuple[Any, ...]:
+        shape = tuple(sorted((i + j, abs(i - j)) for i, j in pairs))
+        if ca is None or cb is None:
+            return (shape,)
+        return (shape, tuple(sorted(tuple(sorted((ca[i], cb[j]))) for i, j in pairs)))
+
+    ka, kb = key(ab), key(ba)
+    if ka != kb:
+        return ab if ka < kb else ba
+    # mirror images with the same contents: the SEC whose codes sort first keeps its own traceback
+    first = a is None or b is None or (a.codes.shape, a.codes.tobytes()) <= (b.codes.shape, b.codes.tobytes())
+    return ab if first else ba
+
+
+def _colsim(a: Encoded, b: Encoded, ri: np.ndarray, ci: np.ndarray, roles: bool) -> np.ndarray:
+    """Column similarity: the fraction of corresponding rows whose relations agree.
+
+    With roles on, a pair of rows of different role kinds counts only
+    :data:`ROLE_MISMATCH` of an agreement, as in the spatial part.
+    """
+    k = len(ri)
+    ca = a.codes[ri].T  # (la, k)
+    cb = b.codes[ci].T  # (lb, k)
+    w = None
+    if roles:
+        same = a.kinds[ri] == b.kinds[ci]
+        if not same.all():
+            w = np.where(same, 1.0, ROLE_MISMATCH)
+    out = np.empty((ca.shape[0], cb.shape[0]))
+    step = max(1, _BLOCK // max(1, cb.shape[0] * k))
+    for x in range(0, ca.shape[0], step):
+        eq = ca[x:x + step, None, :] == cb[None, :, :]
+        out[x:x + step] = (eq * w).sum(axis=2) if w is not None else np.count_nonzero(eq, axis=2)
+    return out * (1.0 / k)
+
+
+def _temporal(a: Encoded, b: Encoded, ri: np.ndarray, ci: np.ndarray, gap: float, roles: bool,
+              detail: bool) -> tuple[float, list[tuple[int, int]]]:
+    """Temporal similarity for a given row correspondence, and (with ``detail``) the column alignment."""
+    colsim = _colsim(a, b, ri, ci, roles)
+    table = _align_table(colsim, gap)
+    score = table[-1][-1] / _norm(*colsim.shape)
+    pairs = _symmetric_traceback(table, colsim, gap, a, b) if detail else []
+    return min(1.0, max(0.0, score)), pairs
+
+
+def _small(a: Encoded, b: Encoded, pa: _PyCopy, pb: _PyCopy,
+           roles: bool | None) -> tuple[tuple[int, ...], tuple[int, ...], list[float], list[Sequence[float]]]:
+    """The small-SEC path: the same numbers as the numpy path, computed with ints, bit masks and tables.
+
+    ``pa`` and ``pb`` are ``a.py`` and ``b.py``, checked present by the caller.
+    Returns the assignment (rows of a, rows of b), the matched row
+    similarities and the column-similarity table. Every float is computed by
+    the same operations in the same order as the general path, so the results
+    are bit-identical; only the bookkeeping differs (look-up tables, bit masks,
+    the at most 3! = 6 assignments tried in itertools order with the first best
+    kept). Written as plain loops: at these sizes a comprehension's own cost is
+    more than its body's.
+    """
+    masks_a, kinds_a, tags_a = pa.masks, pa.kinds, pa.tags
+    masks_b, kinds_b, tags_b = pb.masks, pb.kinds, pb.tags
+    ra, rb = len(masks_a), len(masks_b)
+    la, lb = pa.n, pb.n
+    longer = la if la > lb else lb
+    inv = 1.0 / longer
+    many = ra if ra > rb else rb
+    tie = 0.25 * inv / many
+    shifts = abs(la - lb) + 1
+    on = (a.has_hand and b.has_hand) if roles is None else bool(roles)
+    scale = 0.25 * tie * inv / (shifts * many)
+    items_a, items_b = pa.items, pb.items
+    sims: list[list[float]] = []
+    weights: list[list[float]] = []
+    if la == lb and items_a is not None and items_b is not None:
+        # equally long short rows: a similarity is one look-up; sim (* role factor) + tag term, as below
+        rt = _ROW_TABLES.get(la) or _row_table(la)
+        for ca, ka, ta in items_a:
+            rta = rt[ca]
+            srow: list[float] = []
+            wrow: list[float] = []
+            for cb, kb, tb in items_b:
+                sim = rta[cb]
+                if on:
+                    sim = sim * (1.0 if ka == kb else ROLE_MISMATCH)
+                srow.append(sim)
+                wrow.append(sim + ta * tb * scale)
+            sims.append(srow)
+            weights.append(wrow)
+    else:
+        short = la if la < lb else lb
+        keep = (1 << short) - 1
+        spread = tie * inv / shifts
+        for i in range(ra):
+            an, at = masks_a[i]
+            ka, ta = kinds_a[i], tags_a[i]
+            srow = []
+            wrow = []
+            for j in range(rb):
+                bn, bt = masks_b[j]
+                if la == lb:
+                    sim = (la - ((an ^ bn) | (at ^ bt)).bit_count()) * inv
+                    w = sim
+                else:
+                    best = total = 0
+                    for drop in range(shifts - 1, -1, -1):
+                        if la < lb:
+                            c = short - ((an ^ ((bn >> drop) & keep)) | (at ^ ((bt >> drop) & keep))).bit_count()
+                        else:
+                            c = short - ((((an >> drop) & keep) ^ bn) | (((at >> drop) & keep) ^ bt)).bit_count()
+                        total += c
+                        if c > best:
+                            best = c
+                    sim = best * inv
+                    w = sim + total * spread
+                if on:
+                    factor = 1.0 if ka == kinds_b[j] else ROLE_MISMATCH
+                    sim = sim * factor
+                    w = w * factor
+                srow.append(sim)
+                wrow.append(w + ta * tags_b[j] * scale)
+            sims.append(srow)
+            weights.append(wrow)
+    # the optimal assignment by trying every one (at most 3! = 6), each total summed in the order sum()
+    # would; the first best in itertools order wins (max() keeps the first of equal totals)
+    ri: tuple[int, ...]
+    ci: tuple[int, ...]
+    if ra <= rb:
+        perms = _PERMS[(ra, rb)]
+        if ra == 1:
+            w0 = weights[0]
+            totals = w0
+        elif ra == 2:
+            w0, w1 = weights
+            totals = [w0[x] + w1[y] for x, y in perms]
+        elif rb == 3:
+            (w00, w01, w02), (w10, w11, w12), (w20, w21, w22) = weights
+            totals = [w00 + w11 + w22, w00 + w12 + w21, w01 + w10 + w22,
+                      w01 + w12 + w20, w02 + w10 + w21, w02 + w11 + w20]  # itertools order
+        ri, ci = _RANGES[ra], perms[max(range(len(perms)), key=totals.__getitem__)]
+    else:
+        best_total = -1.0
+        perm_best: tuple[int, ...] = ()
+        for perm in _PERMS[(rb, ra)]:
+            t = weights[perm[0]][0]
+            for j in range(1, rb):
+                t = t + weights[perm[j]][j]
+            if t > best_total:
+                best_total, perm_best = t, perm
+        order = sorted(range(rb), key=perm_best.__getitem__)
+        ri, ci = tuple(perm_best[x] for x in order), tuple(order)
+    matched = list(map(list.__getitem__, map(sims.__getitem__, ri), ci))
+    k = len(ri)
+    cols_a = pa._columns.get(ri) or pa.columns(ri)
+    cols_b = pb._columns.get(ci) or pb.columns(ci)
+    same = (1 << k) - 1
+    if on:
+        for p in range(k):
+            if kinds_a[ri[p]] != kinds_b[ci[p]]:
+                same ^= 1 << p
+    table = _COLUMN_TABLES.get((k, same, ROLE_MISMATCH)) or _column_table(k, same)
+    if lb == 1:
+        y = cols_b[0]
+        colsim: list[Sequence[float]] = [(table[x][y],) for x in cols_a]
+    else:
+        colsim = list(map(operator.itemgetter(*cols_b), map(table.__getitem__, cols_a)))
+    return ri, ci, matched, colsim
+
+
+def _norm(x: int, y: int) -> float:
+    """What a total over matched rows (or aligned columns) is divided by: ``2xy / (x + y)``.
+
+    Dividing by it gives the mean of the two directional means (total / x and
+    total / y): the papers average over the rows of the first SEC; averaging
+    both directions keeps that tolerance to extra rows on the other side and
+    makes the measure symmetric. It is at most ``max(x, y)`` and reaches 1.0
+    only when every row (column) of both SECs is matched perfectly.
+    """
+    return 2.0 * x * y / (x + y)
+
+
+def _compare_small(a: Encoded, b: Encoded, pa: _PyCopy, pb: _PyCopy, weight: float, gap: float,
+                   roles: bool | None, detail: bool) -> Similarity:
+    """:func:`_compare` for two small encodings: the same floating-point operations in the same order
+    as the general path (so bit-identical results), with the alignment and its traceback inlined."""
+    ri, ci, matched, colsim = _small(a, b, pa, pb, roles)
+    ra, rb, la, lb = len(pa.masks), len(pb.masks), pa.n, pb.n
+    spatial = min(1.0, math.fsum(matched) / (2.0 * ra * rb / (ra + rb)))  # _norm inlined, same operations
+    # _align_table's plain-loop branch (la * lb <= 16 * 16), its first row cached
+    prev = _FIRST_ROWS.get((gap, lb))
+    if prev is None:
+        prev = _FIRST_ROWS[(gap, lb)] = [-gap * j for j in range(lb + 1)]
+    table = _align_rows(colsim, gap, prev)
+    temporal = max(0.0, min(1.0, table[-1][-1] / (2.0 * la * lb / (la + lb))))
+    spatial, temporal = _round12(spatial), _round12(temporal)
+    combined = _round12(weight * spatial + (1.0 - weight) * temporal)
+    if not detail:
+        return _similarity(spatial, temporal, combined, (), (), ())
+    rows_a, rows_b = a.rows, b.rows
+    if len(ri) == 1:
+        row_map: tuple[tuple[int, int], ...] = ((rows_a[ri[0]], rows_b[ci[0]]),)
+        row_scores: tuple[float, ...] = (matched[0],)
+    else:
+        xs, ys, row_scores = zip(*sorted(zip(map(rows_a.__getitem__, ri), map(rows_b.__getitem__, ci), matched)))
+        row_map = tuple(zip(xs, ys))
+    cols_a, cols_b = a.columns, b.columns
+    cols = [(cols_a[i], cols_b[j]) for i, j in _symmetric_traceback(table, colsim, gap, a, b)]
+    return _similarity(spatial, temporal, combined, row_map, row_scores, tuple(cols))
+
+
+#: first rows of the alignment table per (gap, columns): only ever read
+_FIRST_ROWS: dict[tuple[float, int], list[float]] = {}
+#: round(x, 12) of recently seen values: the scores of small SECs are few distinct rationals
+_ROUNDED: dict[float, float] = {}
+
+
+def _round12(x: float) -> float:
+    """``round(x, 12)``, memoised (zero is never stored, so -0.0 keeps its sign as round would)."""
+    r = _ROUNDED.get(x)
+    if r is None:
+        r = round(x, 12)
+        if x and len(_ROUNDED) < 65536:
+            _ROUNDED[x] = r
+    return r
+
+
+def _similarity(spatial: float, temporal: float, combined: float, row_map: tuple[tuple[int, int], ...],
+                row_scores: tuple[float, ...], column_map: tuple[tuple[int, int], ...]) -> Similarity:
+    """A :class:`Similarity` without the frozen dataclass's per-field ``object.__setattr__`` (a hot path)."""
+    out = object.__new__(Similarity)
+    out.__dict__.update(spatial=spatial, temporal=temporal, similarity=combined, row_map=row_map,
+                        row_scores=row_scores, column_map=column_map)
+    return out
+
+
+def _compare(a: Encoded, b: Encoded, weight: float, gap: float, roles: bool | None,
+             detail: bool = True) -> Similarity:
+    pa, pb = a.py, b.py
+    if pa is not None and pb is not None:
+        return _compare_small(a, b, pa, pb, weight, gap, roles, detail)
+    _check_size(a, b)
+    sims, weights = _row_similarities(a, b, roles)
+    ri_a, ci_a = linear_sum_assignment(weights, maximize=True)
+    matched = sims[ri_a, ci_a].tolist()
+    spatial = min(1.0, math.fsum(matched) / _norm(*sims.shape))
+    temporal, cols = _temporal(a, b, ri_a, ci_a, gap, _roles_on(a, b, roles), detail)
+    ri: Sequence[int] = ri_a.tolist()
+    ci: Sequence[int] = ci_a.tolist()
+    # rounded so that tiny float differences between the two directions cannot show
+    spatial, temporal = round(spatial, 12), round(temporal, 12)
+    combined = round(weight * spatial + (1.0 - weight) * temporal, 12)
+    if not detail:
+        return Similarity(spatial, temporal, combined)
+    pairs = sorted(zip((a.rows[i] for i in ri), (b.rows[j] for j in ci), matched))
+    return Similarity(
+        spatial=spatial, temporal=temporal, similarity=combined,
+        row_map=tuple((i, j) for i, j, _ in pairs),
+        row_scores=tuple(float(s) for *_, s in pairs),
+        column_map=tuple((a.columns[i], b.columns[j]) for i, j in cols),
+    )
+
+
+@dataclass(frozen=True)
+class Correspondence:
+    """Which rows and key events of two encodings correspond, with their similarities.
+
+    ``rows``: ``(i, j, row similarity)`` over original row indices;
+    ``columns``: ``(k, l, column similarity)`` over original column indices,
+    in order (columns of either side missing from the list are insertions/deletions).
+    """
+
+    rows: tuple[tuple[int, int, float], ...]
+    columns: tuple[tuple[int, int, float], ...]
+    #: per entry of ``rows``: equal entries at the best shift over the *shorter* row's length (containment)
+    containment: tuple[float, ...] = ()
+
+
+def correspond(a: Encoded, b: Encoded, *, gap: float = GAP_PENALTY, roles: bool | None = None) -> Correspondence:
+    """The optimal row assignment and column alignment behind :func:`similarity` (used by model learning)."""
+    _check_size(a, b)
+    sims, weights = _row_similarities(a, b, roles)
+    ri, ci = linear_sum_assignment(weights, maximize=True)
+    colsim = _colsim(a, b, ri, ci, _roles_on(a, b, roles))
+    table = _align_table(colsim, gap)
+    cols = _traceback(table, colsim, gap)
+    if a.mode == "events":
+        la, lb = a.ev_len[ri], b.ev_len[ci]  # type: ignore[index]
+    else:
+        la, lb = np.full(len(ri), a.codes.shape[1]), np.full(len(ri), b.codes.shape[1])
+    stretch = np.maximum(la, lb) / np.minimum(la, lb)
+    found = sorted((a.rows[i], b.rows[j], float(sims[i, j]), min(1.0, float(sims[i, j] * f)))
+                   for i, j, f in zip(ri.tolist(), ci.tolist(), stretch.tolist()))
+    return Correspondence(
+        rows=tuple((i, j, v) for i, j, v, _ in found),
+        columns=tuple((a.columns[i], b.columns[j], float(colsim[i, j])) for i, j in cols),
+        containment=tuple(c for *_, c in found),
+    )
+
+
+def _check_weight(weight: float) -> None:
+    if not 0.0 <= weight <= 1.0:
+        raise ValueError(f"weight must be in [0, 1], not {weight}")
+
+
+def similarity(a: SecSource, b: SecSource, *, weight: float = 0.5, gap: float = GAP_PENALTY,
+               roles: bool | None = None, mode: str = "relations") -> Similarity:
+    """Compare two SECs: spatial, temporal and combined similarity in [0, 1], with the correspondences.
+
+    ``weight`` is the share of the spatial part in the combined score; ``gap``
+    the cost of an inserted or deleted column; ``roles`` whether rows of
+    different role kinds (hand-object vs object-object) are weighed down by
+    :data:`ROLE_MISMATCH` (default: when both SECs label a hand). ``mode``:
+    ``"relations"`` compares rows entry by entry on the shared (compressed)
+    key-event timeline; ``"events"`` compares each row's own sequence of
+    relations with repeats collapsed (its changes, as the derivative rows of
+    Aksoy et al.), which tolerates the extra key events of noisy recordings.
+    """
+    a = as_sec(a, "similarity", "a")
+    b = as_sec(b, "similarity", "b")
+    if not 0.0 <= weight <= 1.0:
+        _check_weight(weight)
+    # encode()'s cache look-up inlined: this is the per-pair hot path
+    hit = _CACHE.get((id(a), True, mode))
+    ea = hit[1] if hit is not None and hit[0] is a else encode(a, True, mode)
+    hit = _CACHE.get((id(b), True, mode))
+    eb = hit[1] if hit is not None and hit[0] is b else encode(b, True, mode)
+    pa, pb = ea.py, eb.py
+    if pa is not None and pb is not None:
+        return _compare_small(ea, eb, pa, pb, weight, gap, roles, True)
+    return _compare(ea, eb, weight, gap, roles)
+
+
+def similarity_score(a: SEC, b: SEC, *, weight: float = 0.5, gap: float = GAP_PENALTY, roles: bool | None = None,
+                     mode: str = "relations") -> float:
+    """The combined similarity alone (no correspondences reported: faster), as :func:`similarity` gives it."""
+    _check_weight(weight)
+    return float(_compare(encode(a, mode=mode), encode(b, mode=mode), weight, gap, roles, detail=False).similarity)
+
+
+def spatial_similarity(a: SecSource, b: SecSource, *, roles: bool | None = None, mode: str = "relations") -> float:
+    """The spatial part alone: mean shifted-match similarity of optimally assigned rows."""
+    a = as_sec(a, "spatial_similarity", "a")
+    b = as_sec(b, "spatial_similarity", "b")
+    return similarity(a, b, roles=roles, mode=mode).spatial
+
+
+def temporal_similarity(a: SecSource, b: SecSource, *, gap: float = GAP_PENALTY, roles: bool | None = None,
+                        mode: str = "relations") -> float:
+    """The temporal part alone: aligned columns under the optimal row correspondence."""
+    a = as_sec(a, "temporal_similarity", "a")
+    b = as_sec(b, "temporal_similarity", "b")
+    return similarity(a, b, gap=gap, roles=roles, mode=mode).temporal
+
+
+# ------------------------------------------------------------------ matrices
+_WORKER_ENC: list[Encoded] = []
+_WORKER_OPTS: tuple[float, float, bool | None] = (0.5, GAP_PENALTY, None)
+
+
+def _init_worker(encoded: list[Encoded], opts: tuple[float, float, bool | None]) -> None:
+    global _WORKER_ENC, _WORKER_OPTS
+    _WORKER_ENC, _WORKER_OPTS = encoded, opts
+
+
+def _matrix_row(i: int) -> tuple[int, list[float]]:
+    w, g, r = _WORKER_OPTS
+    enc = _WORKER_ENC
+    return i, [_compare(enc[i], enc[j], w, g, r, False).similarity for j in range(i + 1, len(enc))]
+
+
+def similarity_matrix(secs: Iterable[SecSource], workers: int = 1, *, weight: float = 0.5,
+                      gap: float = GAP_PENALTY, roles: bool | None = None, mode: str = "relations",
+                      progress: Callable[[int], object] | None = None) -> np.ndarray:
+    """Symmetric matrix of combined similarities (1.0 on the diagonal).
+
+    ``workers > 1`` spreads the rows over processes; ``progress`` is an
+    optional callable called with the number of finished matrix rows.
+    """
+    secs = as_secs(secs, "similarity_matrix", "secs")
+    _check_weight(weight)
+    encoded = [encode(s, mode=mode) for s in secs]
+    n = len(encoded)
+    out = np.eye(n, dtype=float)
+    opts = (weight, gap, roles)
+    if workers is None or workers < 1:
+        workers = os.cpu_count() or 1
+
+    def put(i: int, values: list[float]) -> None:
+        out[i, i + 1:] = values
+        out[i + 1:, i] = values
+        if progress is not None:
+            progress(1)
+
+    if workers == 1 or n < 8:
+        _init_worker(encoded, opts)
+        for i in range(n):
+            put(*_matrix_row(i))
+        return out
+    import multiprocessing as mp
+
+    from ..core.pools import pool as make_pool
+
+    ctx = mp.get_context("fork" if "fork" in mp.get_all_start_methods() else "spawn")
+    # matrix row i holds n - i - 1 pairs: handing them out in order, longest first, balances the work
+    with make_pool(ctx, workers, initializer=_init_worker, initargs=(encoded, opts)) as pool:
+        for i, values in pool.imap_unordered(_matrix_row, range(n), chunksize=max(1, n // (8 * workers))):
+            put(i, values)
+    return out

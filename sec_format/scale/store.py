@@ -1,0 +1,505 @@
+"""SEC corpora in a SPARQL store: a persistent Oxigraph store on disk, or any SPARQL 1.1 server.
+
+Layout, the same in both: the ontology in the default graph, each document in
+a named graph of its own, ``https://w3id.org/sec/corpus/<digest>/`` where the
+digest is the SHA-256 of the document's source (its absolute path or URL).
+The same IRI is the base of the document's terms, so two documents never
+share a node, whatever their ids; adding a source again replaces its graph.
+Each chain also carries ``dcterms:source`` (the path as given) and, when the
+document has no ``manipulation`` but its label (or the manifest's label)
+names a class of the ontology ("stirring" -> sec:Stir), ``sec:claimedManipulation``,
+and the graph holds the document's corpus summaries (goal categories of the claim,
+releases, tool occurrences: :func:`~sec_format.converters.rdf.summary_triples`), which
+the named corpus queries look up instead of joining every row and cell. Summaries
+follow the ontology version they were loaded with (the default graph's
+``owl:versionInfo``): a store or server whose documents were loaded with another
+version is refused (by ``add`` and by queries) with a message saying to add them
+again, rather than answering without them.
+
+Loading is bulk: documents are converted on the batch workers
+(:func:`sec_format.scale.batch.map`) into N-Quads and handed to Oxigraph's bulk
+loader in large blocks. Servers are reached over HTTP with :mod:`urllib`:
+SPARQL 1.1 Protocol for queries (JSON results), SPARQL 1.1 Graph Store
+Protocol (``PUT ?graph=``) for loading. Requests are bounded (timeout,
+response size) and only ``http``/``https`` URLs are accepted, without redirects.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import re
+import threading
+import time
+import urllib.error
+import urllib.parse
+import urllib.request
+from concurrent.futures import Future, ThreadPoolExecutor
+from dataclasses import dataclass
+from typing import Any, Callable, Iterable, Iterator, Sequence
+
+import pyoxigraph as ox
+
+from ..ontology import access as O
+from .batch import BatchError, Item, is_url
+
+__all__ = ["CORPUS_BASE", "StoreError", "graph_iri", "claimed_class", "document_nquads", "add", "add_to_endpoint",
+           "info", "query_store", "query_endpoint", "run_query", "LoadReport", "MAX_RESPONSE_BYTES"]
+
+CORPUS_BASE = "https://w3id.org/sec/corpus/"
+_DCT_SOURCE = "http://purl.org/dc/terms/source"
+_CLAIMED = O.NAMESPACE + "claimedManipulation"
+
+#: the most a SPARQL server may send back for one request
+MAX_RESPONSE_BYTES = 256 * 1024 * 1024
+#: seconds one HTTP request may take
+HTTP_TIMEOUT = 60.0
+#: triples handed to Oxigraph's bulk loader at once
+BLOCK_TRIPLES = 500_000
+#: bulk loads run at once (:class:`_Loader`)
+LOAD_THREADS = 2
+
+
+class StoreError(Exception):
+    """A store that cannot be opened or a server that cannot be reached; the message names it."""
+
+
+def graph_iri(source: str) -> str:
+    """The named graph (and base IRI) of the document read from ``source``: distinct per source."""
+    ident = source if is_url(source) else os.path.abspath(source)
+    return f"{CORPUS_BASE}{hashlib.sha256(ident.encode('utf-8')).hexdigest()[:32]}/"
+
+
+def _stems(name: str) -> list[str]:
+    """``name`` and its plain verb for an ``-ing`` form: stirring -> stir, hiding -> hide."""
+    n = name.strip().replace("_", " ").lower()
+    out = [n]
+    if n.endswith("ing") and len(n) > 5:
+        stem = n[:-3]
+        out += [stem[:-1]] if len(stem) > 2 and stem[-1] == stem[-2] else []
+        out += [stem, stem + "e"]
+    return out
+
+
+def claimed_class(name: str | None) -> str | None:
+    """The IRI of the ontology class (goal category or instantiation) a name or label says, if any."""
+    if not name:
+        return None
+    return next((iri for iri in map(O.manipulation_class, _stems(name)) if iri is not None), None)
+
+
+def document_nquads(sec: Any, source: str, label: str | None = None) -> tuple[str, bytes, int]:
+    """The document as N-Quads in its own named graph, with its corpus summaries: (graph IRI, data, number of quads).
+
+    Written directly from the converter's mapping (:func:`~sec_format.converters.rdf.triples`),
+    without rdflib; then ``dcterms:source``, the claim a label makes and the
+    summaries of :func:`~sec_format.converters.rdf.summary_triples`.
+    """
+    from ..converters import rdf
+    from ..core.document import to_document
+
+    graph = graph_iri(source)
+    doc = to_document(sec)
+    claimed: str | None
+    extra: list[tuple[str, str, Any]] = [(graph, _DCT_SOURCE, (source, None))]
+    if sec.manipulation:
+        claimed = O.manipulation_class(sec.manipulation)
+    else:
+        claimed = claimed_class(label or sec.label)
+        if claimed is not None:
+            extra.append((graph, _CLAIMED, claimed))
+    extra.extend(rdf.summary_triples(sec, base=graph, claimed=claimed, doc=doc, recording=source))
+    data, n = rdf.to_ntriples(sec, base=graph, graph=graph, extra=extra, doc=doc)
+    return graph, data, n
+
+
+def _convert(item: Item, in_format: str | None = None) -> tuple[str, bytes, int]:
+    """Batch worker: one input file -> its N-Quads (read where it lands)."""
+    from ..commands._batch import _read
+
+    return document_nquads(_read(item, in_format), item.path, item.label)
+
+
+@dataclass
+class LoadReport:
+    """What ``add`` did: documents and triples loaded, inputs that failed, seconds."""
+
+    documents: int = 0
+    triples: int = 0
+    replaced: int = 0
+    failed: list[tuple[str, str]] | None = None
+    seconds: float = 0.0
+    #: wall time during which at least one bulk load ran
+    load_seconds: float = 0.0
+    optimize_seconds: float = 0.0
+
+    @property
+    def triples_per_second(self) -> float:
+        return self.triples / self.seconds if self.seconds else 0.0
+
+
+def _open(path: str, read_only: bool = False) -> ox.Store:
+    try:
+        if read_only:
+            if not os.path.isdir(path):
+                raise StoreError(f"{path}: no such store (create it with sec store add)")
+            return ox.Store.read_only(path)
+        return ox.Store(path)
+    except OSError as exc:
+        raise StoreError(f"{path}: cannot open the store: {' '.join(str(exc).split())}") from None
+
+
+def _has_ontology(st: ox.Store) -> bool:
+    """Whether the default graph holds this version of the ontology."""
+    return bool(st.query(f"ASK {{ <{O.ONTOLOGY_IRI}> <http://www.w3.org/2002/07/owl#versionIRI> <{O.VERSION_IRI}> }}"))
+
+
+#: the ontology version a store or dataset was loaded with (its default graph), if any
+_VERSION_QUERY = f"SELECT ?v WHERE {{ <{O.ONTOLOGY_IRI}> <http://www.w3.org/2002/07/owl#versionInfo> ?v }}"
+_HAS_DOCUMENTS = "ASK { GRAPH ?g { ?s ?p ?o } }"
+
+
+def _stale(where: str, version: str | None, has_documents: bool) -> str | None:
+    """Why a store's documents cannot be used with this version, or None.
+
+    The corpus summaries of a document are derived when it is loaded, by the
+    rules of the ontology version loaded with it; the named corpus queries of
+    another version read other summary terms, so their answers would silently
+    leave those documents out. The documents have to be added again.
+    """
+    if version is None or version == O.VERSION or not has_documents:
+        return None
+    return (f"{where}: its documents were loaded with ontology {version}, whose corpus summaries this sec "
+            f"(ontology {O.VERSION}) no longer reads; add them again into a new store "
+            f"(or remove this one and add them again)")
+
+
+def _solutions(st: ox.Store, query: str) -> ox.QuerySolutions:
+    """The solutions of a SELECT query (typed: ``Store.query`` also returns booleans and triples)."""
+    res = st.query(query)
+    if not isinstance(res, ox.QuerySolutions):
+        raise TypeError(f"not a SELECT query: {query[:60]!r}")
+    return res
+
+
+def _check_store(path: str, st: ox.Store) -> None:
+    """Refuse a store whose documents carry another version's summaries (:func:`_stale`)."""
+    if _has_ontology(st):
+        return
+    versions = [sol["v"].value for sol in _solutions(st, _VERSION_QUERY)]
+    why = _stale(path, versions[0] if versions else None, bool(st.query(_HAS_DOCUMENTS)))
+    if why:
+        raise StoreError(why)
+
+
+def _check_endpoint(url: str) -> None:
+    """As :func:`_check_store`, for a server's dataset (two small queries)."""
+    versions = [r["v"] for r in query_endpoint(url, _VERSION_QUERY)]
+    if not versions or versions[0] == O.VERSION:
+        return
+    why = _stale(url, str(versions[0]), bool(query_endpoint(url, _HAS_DOCUMENTS)[0]["result"]))
+    if why:
+        raise StoreError(why)
+
+
+def _converted(items: Sequence[Item], in_format: str | None, map_options: dict[str, Any],
+               failed: list[tuple[str, str]], on_error: Callable[[str, str], None] | None) -> Iterator[tuple[str, bytes, int]]:
+    from . import batch
+
+    seen: set[str] = set()
+    unique = [it for it in items if not (it.path in seen or seen.add(it.path))]  # type: ignore[func-returns-value]
+    for outcome in batch.map(_convert, unique, shared={"in_format": in_format}, **map_options):
+        if outcome.ok:
+            yield outcome.value
+        else:
+            failed.append((outcome.path, str(outcome.error)))
+            if on_error is not None:
+                on_error(outcome.path, str(outcome.error))
+
+
+class _Loader:
+    """Oxigraph's bulk loader on ``threads`` blocks at once, one more waiting (memory stays bounded).
+
+    One ``Store.bulk_load`` call parses its block and then writes it (sorting
+    the quads into six indexes, one SST file each): about one core. Two calls
+    at once on the same store (thread-safe; the GIL is released while they
+    run) keep both cores busy: 1.6-1.9 times the rate of one on 2 cores
+    (docs/scale.md). Each document is in one block, so no two loads
+    touch the same graph. ``busy`` is the wall time during which a load ran.
+    """
+
+    def __init__(self, st: ox.Store, threads: int) -> None:
+        self.st, self.threads = st, max(1, threads)
+        self.pool = ThreadPoolExecutor(self.threads, thread_name_prefix="sec-bulk-load")
+        self.pending: list[Future[None]] = []
+        self.lock = threading.Lock()
+        self.active = 0
+        self.since = 0.0
+        self.busy = 0.0
+
+    def _load(self, data: bytes) -> None:
+        with self.lock:
+            if not self.active:
+                self.since = time.perf_counter()
+            self.active += 1
+        try:
+            self.st.bulk_load(input=data, format=ox.RdfFormat.N_QUADS)
+        finally:
+            with self.lock:
+                self.active -= 1
+                if not self.active:
+                    self.busy += time.perf_counter() - self.since
+
+    def submit(self, data: bytes) -> None:
+        """Queue a block; waits (and raises what a load raised) while ``threads + 1`` are in flight."""
+        while self.pending and (self.pending[0].done() or len(self.pending) > self.threads):
+            self.pending.pop(0).result()
+        self.pending.append(self.pool.submit(self._load, data))
+
+    def close(self) -> None:
+        """Wait for every block (raising what a load raised), then stop the threads."""
+        try:
+            for f in self.pending:
+                f.result()
+        finally:
+            self.pool.shutdown(wait=True)
+
+
+def add(path: str, items: Sequence[Item], *, in_format: str | None = None, workers: int = 1,
+        scheduler: str = "local", address: str | None = None, chunk_size: int | None = None,
+        on_error: Callable[[str, str], None] | None = None, optimize: bool = False,
+        load_threads: int = LOAD_THREADS) -> LoadReport:
+    """Bulk-load SEC documents into the Oxigraph store at ``path`` (created if new), with the ontology.
+
+    A failing input is reported (``on_error(path, message)`` and the report)
+    and loads nothing; the others go on. A source added again replaces its graph.
+    ``load_threads``: blocks handed to Oxigraph's bulk loader at once (:class:`_Loader`).
+    ``optimize``: compact the store afterwards (``Store.optimize``, which Oxigraph
+    advises after a bulk load): on 10,000 SECs 90 s more, a third smaller and the
+    largest corpus query more than twice as fast (docs/scale.md); its time is in
+    ``optimize_seconds`` (and in ``seconds``).
+    """
+    report = LoadReport(failed=[])
+    t0 = time.perf_counter()
+    st = _open(path)
+    _check_store(path, st)
+    if not _has_ontology(st):
+        st.clear_graph(ox.DefaultGraph())  # another version, or none
+        st.bulk_load(input=O.text("turtle").encode("utf-8"), format=ox.RdfFormat.TURTLE,
+                     base_iri=O.ONTOLOGY_IRI, to_graph=ox.DefaultGraph())
+    loader = _Loader(st, load_threads)
+    block: list[bytes] = []
+    size = 0
+    options = {"workers": workers, "scheduler": scheduler, "address": address, "chunk_size": chunk_size}
+    try:
+        for graph, data, n in _converted(items, in_format, options, report.failed, on_error):  # type: ignore[arg-type]
+            node = ox.NamedNode(graph)
+            if st.contains_named_graph(node):
+                st.remove_graph(node)
+                report.replaced += 1
+            block.append(data)
+            size += n
+            report.documents += 1
+            report.triples += n
+            if size >= BLOCK_TRIPLES:
+                loader.submit(b"".join(block))
+                block, size = [], 0
+        if block:
+            loader.submit(b"".join(block))
+    finally:
+        loader.close()
+    report.load_seconds = loader.busy
+    st.flush()
+    if optimize:
+        t = time.perf_counter()
+        st.optimize()
+        report.optimize_seconds = time.perf_counter() - t
+    report.seconds = time.perf_counter() - t0
+    return report
+
+
+_INFO_QUERY = """SELECT (COUNT(DISTINCT ?g) AS ?documents) WHERE { GRAPH ?g { ?c a <%sEventChain> } }""" % O.NAMESPACE
+
+
+def info(path: str | None = None, *, endpoint: str | None = None) -> dict[str, Any]:
+    """What a store (or a server's dataset) holds: documents, triples, ontology, size on disk."""
+    if endpoint is not None:
+        docs = query_endpoint(endpoint, _INFO_QUERY)[0]["documents"]
+        triples = query_endpoint(endpoint, "SELECT (COUNT(*) AS ?n) WHERE { { ?s ?p ?o } UNION { GRAPH ?g { ?s ?p ?o } } }")
+        return {"endpoint": endpoint, "documents": docs, "triples": triples[0]["n"]}
+    assert path is not None
+    st = _open(path, read_only=True)
+    docs = _rows(st.query(_INFO_QUERY), False)[0]["documents"]
+    ontology_triples = len(list(st.quads_for_pattern(None, None, None, ox.DefaultGraph())))
+    disk = sum(os.path.getsize(os.path.join(d, f)) for d, _, fs in os.walk(path) for f in fs)
+    return {"store": os.path.abspath(path), "documents": docs, "triples": len(st),
+            "ontology_triples": ontology_triples,
+            "ontology_version": next((sol["v"].value for sol in _solutions(st, _VERSION_QUERY)), None),
+            "summaries_current": _has_ontology(st) or not bool(st.query(_HAS_DOCUMENTS)),
+            "graphs": sum(1 for _ in st.named_graphs()), "bytes_on_disk": disk}
+
+
+# ------------------------------------------------------------------ queries
+def _rows(result: Any, labels: bool) -> list[dict[str, Any]]:
+    if isinstance(result, ox.QueryBoolean):
+        return [{"result": bool(result)}]
+    if isinstance(result, ox.QuerySolutions):
+        names = [v.value for v in result.variables]
+        convert = O._python
+        return [dict(zip(names, [convert(t, labels) for t in sol])) for sol in result]  # by position: cheaper per value
+    return [{"subject": O._python(t.subject, labels), "predicate": O._python(t.predicate, labels),
+             "object": O._python(t.object, labels)} for t in result]
+
+
+def query_store(path: str, sparql: str, *, labels: bool = False) -> list[dict[str, Any]]:
+    """Run SPARQL over the ontology and every document of the store at ``path`` (as :func:`ontology.query`)."""
+    O._refuse_service(sparql)
+    st = _open(path, read_only=True)
+    _check_store(path, st)
+    try:
+        return _rows(st.query(sparql, prefixes=O._PREFIXES), labels)
+    except SyntaxError as exc:
+        raise O.QueryError(f"bad SPARQL query: {O._one_line(exc)}") from None
+    except (OSError, ValueError, TypeError, RuntimeError) as exc:
+        raise O.QueryError(f"SPARQL query failed: {O._one_line(exc)}") from None
+
+
+# ------------------------------------------------------------------ HTTP (SPARQL 1.1 Protocol, Graph Store)
+class _NoRedirect(urllib.request.HTTPRedirectHandler):
+    def redirect_request(self, req: Any, fp: Any, code: int, msg: str, headers: Any, newurl: str) -> None:
+        raise urllib.error.HTTPError(req.full_url, code, f"redirect to {newurl} not followed", headers, fp)
+
+
+def _check_url(url: str) -> urllib.parse.SplitResult:
+    parts = urllib.parse.urlsplit(url)
+    if parts.scheme not in ("http", "https") or not parts.hostname:
+        raise StoreError(f"{url}: a SPARQL endpoint is an http:// or https:// URL")
+    return parts
+
+
+def _request(url: str, *, data: bytes | None = None, method: str = "GET", headers: dict[str, str] | None = None,
+             timeout: float = HTTP_TIMEOUT) -> bytes:
+    """One bounded HTTP request; :class:`StoreError` naming the URL for anything but success."""
+    parts = _check_url(url)
+    handlers: list[Any] = [_NoRedirect()]
+    if parts.hostname in ("localhost", "127.0.0.1", "::1"):
+        handlers.append(urllib.request.ProxyHandler({}))  # loopback never goes through a proxy
+    opener = urllib.request.build_opener(*handlers)
+    req = urllib.request.Request(url, data=data, method=method, headers=headers or {})
+    try:
+        with opener.open(req, timeout=timeout) as resp:
+            body = resp.read(MAX_RESPONSE_BYTES + 1)
+    except urllib.error.HTTPError as exc:
+        detail = " ".join(exc.read(500).decode("utf-8", "replace").split()) if exc.fp else ""
+        raise StoreError(f"{url}: HTTP {exc.code} {exc.reason}" + (f": {detail[:300]}" if detail else "")) from None
+    except (urllib.error.URLError, OSError) as exc:
+        reason = getattr(exc, "reason", exc)
+        raise StoreError(f"cannot reach the SPARQL endpoint {url}: {reason}") from None
+    if len(body) > MAX_RESPONSE_BYTES:
+        raise StoreError(f"{url}: the response is larger than {MAX_RESPONSE_BYTES} bytes")
+    return body
+
+
+_DECLARED = re.compile(r"^\s*PREFIX\s+([A-Za-z][\w.-]*)?:", re.IGNORECASE | re.MULTILINE)
+
+
+def _with_prefixes(sparql: str) -> str:
+    """The query with the predeclared prefixes it does not declare itself (servers know none)."""
+    have = {m.group(1) or "" for m in _DECLARED.finditer(sparql)}
+    lines = [f"PREFIX {p}: <{ns}>" for p, ns in O._PREFIXES.items() if p not in have]
+    return "\n".join(lines + [sparql])
+
+
+def _term(binding: dict[str, Any]) -> Any:
+    """A SPARQL JSON results term as the pyoxigraph term :func:`ontology._python` converts."""
+    kind, value = binding.get("type"), binding.get("value", "")
+    if kind == "uri":
+        return ox.NamedNode(value)
+    if kind == "bnode":
+        return ox.BlankNode(value)
+    if "xml:lang" in binding:
+        return ox.Literal(value, language=binding["xml:lang"])
+    if "datatype" in binding:
+        return ox.Literal(value, datatype=ox.NamedNode(binding["datatype"]))
+    return ox.Literal(value)
+
+
+def query_endpoint(url: str, sparql: str, *, labels: bool = False, timeout: float = HTTP_TIMEOUT) -> list[dict[str, Any]]:
+    """Run SPARQL on a SPARQL 1.1 endpoint (POST, JSON results); rows as :func:`ontology.query` gives them."""
+    O._refuse_service(sparql)
+    body = urllib.parse.urlencode({"query": _with_prefixes(sparql)}).encode("utf-8")
+    raw = _request(url, data=body, method="POST", timeout=timeout, headers={
+        "Content-Type": "application/x-www-form-urlencoded", "Accept": "application/sparql-results+json"})
+    try:
+        doc = json.loads(raw)
+    except ValueError:
+        raise StoreError(f"{url}: the answer is not SPARQL JSON results") from None
+    if not isinstance(doc, dict):
+        raise StoreError(f"{url}: the answer is not SPARQL JSON results")
+    if "boolean" in doc:
+        return [{"result": bool(doc["boolean"])}]
+    try:
+        names = list(doc["head"]["vars"])
+        bindings = doc["results"]["bindings"]
+        return [{n: O._python(_term(b[n]), labels) if n in b else None for n in names} for b in bindings]
+    except (KeyError, TypeError, ValueError) as exc:
+        raise StoreError(f"{url}: malformed SPARQL JSON results ({exc})") from None
+
+
+def _gsp_url(url: str, graph: str | None) -> str:
+    sep = "&" if "?" in url else "?"
+    return f"{url}{sep}default" if graph is None else f"{url}{sep}{urllib.parse.urlencode({'graph': graph})}"
+
+
+def add_to_endpoint(url: str, items: Sequence[Item], *, in_format: str | None = None, workers: int = 1,
+                    scheduler: str = "local", address: str | None = None, chunk_size: int | None = None,
+                    on_error: Callable[[str, str], None] | None = None, timeout: float = HTTP_TIMEOUT) -> LoadReport:
+    """Load documents into a server through the SPARQL 1.1 Graph Store Protocol (one ``PUT`` per graph).
+
+    The ontology goes to the default graph (replacing it), each document to its named graph.
+    """
+    report = LoadReport(failed=[])
+    t0 = time.perf_counter()
+    _check_endpoint(url)
+    _request(_gsp_url(url, None), data=O.text("turtle").encode("utf-8"), method="PUT", timeout=timeout,
+             headers={"Content-Type": "text/turtle; charset=utf-8"})
+    options = {"workers": workers, "scheduler": scheduler, "address": address, "chunk_size": chunk_size}
+    for graph, data, n in _converted(items, in_format, options, report.failed, on_error):  # type: ignore[arg-type]
+        triples = data.replace(f" <{graph}> .\n".encode("utf-8"), b" .\n")
+        _request(_gsp_url(url, graph), data=triples, method="PUT", timeout=timeout,
+                 headers={"Content-Type": "application/n-triples"})
+        report.documents += 1
+        report.triples += n
+    report.seconds = time.perf_counter() - t0
+    report.load_seconds = report.seconds
+    return report
+
+
+def run_query(sparql: str, *, store: str | None = None, endpoint: str | None = None, labels: bool = True,
+              data: Sequence[str] = (), alignment: bool = False) -> list[dict[str, Any]]:
+    """``sec query --store`` / ``--endpoint``: the query on one of them; errors as :class:`QueryError`."""
+    if (store is None) == (endpoint is None):
+        raise O.QueryError("give either --store STORE or --endpoint URL")
+    if data or alignment:
+        raise O.QueryError("--data and --alignment query the shipped ontology; add documents with sec store add")
+    try:
+        if store:
+            return query_store(store, sparql, labels=labels)
+        _check_endpoint(endpoint or "")
+        return query_endpoint(endpoint or "", sparql, labels=labels)
+    except StoreError as exc:
+        raise O.QueryError(str(exc)) from None
+
+
+def named_corpus_queries() -> dict[str, str]:
+    """The named queries that ask about a corpus (``corpus-*.rq``)."""
+    return {k: v for k, v in O.named_queries().items() if k.startswith("corpus-")}
+
+
+def items_of(paths: Iterable[str]) -> list[Item]:
+    """Items from plain paths (Python callers that have no manifest)."""
+    return [Item(p) for p in paths]
+
+
+__all__ += ["named_corpus_queries", "items_of", "BatchError"]
