@@ -60,26 +60,10 @@ class Task:
 # ------------------------------------------------------------------ worker functions
 def _read(item: Item, fmt: str | None) -> Any:
     """The SEC of one input, local or remote; errors name the input as given."""
-    from ..core.errors import SecError
+    from ..scale.batch import read_item
     from ._common import read_sec
 
-    with local_input(item.path) as local:
-        try:
-            return read_sec(local, fmt)
-        except SecError as exc:
-            raise _renamed(exc, local, item.path) from None
-
-
-def _renamed(exc: Any, local: str, original: str) -> Any:
-    """``exc`` with the temporary copy's name replaced by the URL it came from."""
-    if local == original:
-        return exc
-    from ..core.errors import Diagnostic, SecError
-
-    new = exc.__class__.__new__(exc.__class__)
-    SecError.__init__(new, [Diagnostic(d.code, d.message, d.severity, dataclasses.replace(
-        d.location, file=original if d.location.file in (None, local) else d.location.file)) for d in exc.diagnostics])
-    return new
+    return read_item(item, fmt, read_sec)
 
 
 def validate_one(item: Item, in_format: str | None = None, rules: tuple[str, ...] | None = None,

@@ -473,6 +473,41 @@ def local_input(path: str) -> Iterator[str]:
         yield local
 
 
+
+def read_item(item: Item, fmt: str | None = None, read: Callable[[str, str | None], Any] | None = None) -> Any:
+    """The SEC of one input, local or remote (``read``: the reader, by default the converters'), errors naming
+    the input as given: a URL, not the temporary copy it was read from."""
+    from ..core.errors import SecError
+
+    if read is None:
+        from ..converters.registry import read as read_any
+
+        def read(path: str, f: str | None) -> Any:
+            try:
+                return read_any(path, f)
+            except SecError as exc:
+                raise exc.with_file(path) from None
+
+    with local_input(item.path) as local:
+        try:
+            return read(local, fmt)
+        except SecError as exc:
+            raise _renamed(exc, local, item.path) from None
+
+
+def _renamed(exc: Any, local: str, original: str) -> Any:
+    """``exc`` with the temporary copy's name replaced by the URL it came from."""
+    if local == original:
+        return exc
+    import dataclasses
+
+    from ..core.errors import Diagnostic, SecError
+
+    new = exc.__class__.__new__(exc.__class__)
+    SecError.__init__(new, [Diagnostic(d.code, d.message, d.severity, dataclasses.replace(
+        d.location, file=original if d.location.file in (None, local) else d.location.file)) for d in exc.diagnostics])
+    return new
+
 def output_paths(items: Sequence[Item], out_dir: str, suffix: str) -> list[Item]:
     """The items with ``output`` set: the input's path below the inputs' common folder, under ``out_dir``.
 

@@ -116,9 +116,9 @@ def document_nquads(sec: Any, source: str, label: str | None = None) -> tuple[st
 
 def _convert(item: Item, in_format: str | None = None) -> tuple[str, bytes, int]:
     """Batch worker: one input file -> its N-Quads (read where it lands)."""
-    from ..commands._batch import _read
+    from .batch import read_item
 
-    return document_nquads(_read(item, in_format), item.path, item.label)
+    return document_nquads(read_item(item, in_format), item.path, item.label)
 
 
 @dataclass
