@@ -115,7 +115,9 @@ def draw(g: "nx.DiGraph[str]", out: Path) -> None:
                            arrowsize=6, alpha=0.7)
     nx.draw_networkx_edges(g, pos, edgelist=solid, ax=ax, edge_color="#7f7f7f", width=0.8, arrowsize=8, alpha=0.8)
     for m, (x, y) in pos.items():
-        short = m if m == PKG else m.split(".", 1)[1].replace(f"{layer(m)}.", "", 1) if "." in m else m
+        short = m.split(".", 1)[1].replace(f"{layer(m)}.", "", 1) if "." in m else m
+        if m.count(".") == 1 and m.endswith(f".{layer(m)}") and (ROOT / PKG / layer(m)).is_dir() or m.endswith(".converters"):
+            short = "__init__"
         ax.text(x, y, short if m != PKG else "sec_format", ha="center", va="center", fontsize=7.5,
                 bbox={"boxstyle": "round,pad=0.25", "fc": COLOURS.get(layer(m), "white"), "ec": "none", "alpha": 0.9})
     for y, row in enumerate(ROWS):
