@@ -103,7 +103,7 @@ def extract_one(item: Item, out_format: str | None = None, **options: Any) -> di
     """Extract the SEC of one log into ``item.output``; its summary as a record."""
     from ..converters.mcap_extract import extract
     from ..converters.registry import write
-    from .mcap import extraction_record
+    from ._shared import extraction_record
 
     assert item.output is not None
     with local_input(item.path) as local:
@@ -145,57 +145,10 @@ def matrix_row(i: int, encoded: Any, opts: Any) -> tuple[int, list[float]]:
 
 
 # ------------------------------------------------------------------ tasks per command
-def _validate_task(kw: dict[str, Any]) -> Task:
-    from .core import print_validation_record
-
-    rules = () if kw.get("structure_only") else (kw.get("rules") or None)
-    return Task(validate_one, {"in_format": kw.get("in_format"), "rules": rules, "strict": kw.get("strict", False)},
-                status=lambda r: EXIT_OK if r.get("valid") else (EXIT_INVALID if r.get("readable") else EXIT_UNREADABLE),
-                text=lambda r, kw: print_validation_record(r, bool(kw.get("quiet"))))
 
 
-def _classify_task(kw: dict[str, Any]) -> Task:
-    from ._shared import _load_models
-    from .recognition import print_classification
-
-    models = _load_models(kw["models"]) if kw.get("models") else None
-    return Task(classify_one, {"in_format": kw.get("in_format"), "models": models,
-                               "prototypes": not kw.get("no_prototypes"), "denoise": kw.get("denoise", False),
-                               "match_mode": kw.get("match_mode", "events"), "labels": kw.get("labels", True)},
-                text=lambda r, kw: print_classification(r, bool(kw.get("explain"))))
-
-
-def _extract_task(kw: dict[str, Any]) -> Task:
-    from ..converters.registry import get_format
-    from ._shared import _geometry
-
-    from .mcap import print_extraction
-
-    fmt = get_format(kw.get("to_format") or "json")
-    opts = {k: kw[k] for k in ("topic", "hand", "background", "min_duration", "tolerance", "max_age", "recover")}
-    opts["geometry"] = _geometry(kw.get("geometry"))
-    return Task(extract_one, {"out_format": fmt.name, **opts}, suffix=fmt.extensions[0],
-                text=lambda r, kw: None if kw.get("quiet") else print_extraction(r))
-
-
-def _convert_task(kw: dict[str, Any]) -> Task:
-    from ..converters.options import check_options, parse_pairs
-    from ..converters.registry import get_format
-
-    if kw.get("split"):
-        raise click.UsageError("--split writes a folder per SEC; it does not combine with --output-dir")
-    from .core import print_conversion
-
-    fmt = get_format(kw.get("to_format") or "json")
-    return Task(convert_one, {"in_format": kw.get("in_format"), "out_format": fmt.name,
-                              "options": check_options(parse_pairs(kw.get("options") or ()), fmt.writer_options,
-                                                       f"{fmt.name} writer")}, suffix=fmt.extensions[0],
-                text=lambda r, kw: print_conversion(r))
-
-
-TASKS: dict[str, Callable[[dict[str, Any]], Task]] = {
-    "validate": _validate_task, "classify": _classify_task, "extract": _extract_task, "convert": _convert_task,
-}
+#: command name -> builder of its :class:`Task` (each command module registers its own, ``batch_options(task=)``)
+TASKS: dict[str, Callable[[dict[str, Any]], Task]] = {}
 _SUFFIXES: dict[str, tuple[str, ...]] = {"extract": _LOGS}
 
 
@@ -205,7 +158,7 @@ def batch_options(name: str, *, inputs: tuple[str, ...] = ("files",), outputs: b
     """Add the batch options to command ``name``; ``inputs`` are its positional input parameters.
 
     ``task`` builds the command's :class:`Task` from its keyword arguments
-    (registered in :data:`TASKS`; the built-in commands have theirs here);
+    (registered in :data:`TASKS`; each command module passes its own);
     ``target_last``: the last positional is the output, not an input
     (``sec convert SOURCE TARGET``). The command reports with ``--format``
     (parameter ``out_format``; :func:`output_format` decides its value).
@@ -419,8 +372,7 @@ def _run_matrix(name: str, kwargs: dict[str, Any], specs: list[str], opts: dict[
     from ..scale import batch
     from ..scale.batch import Results
     from ..recognition.similarity import GAP_PENALTY, _check_weight, encode
-    from ._shared import _name
-    from .compare import _prepared, report_matrix
+    from ._shared import _name, _prepared, report_matrix
 
     items = _items(name, specs, opts)
     mapping = _map_options(opts, workers)

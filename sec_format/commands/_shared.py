@@ -7,6 +7,7 @@ Kept apart from the command modules so that :mod:`._batch` imports none of them
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 from typing import Any
 
@@ -159,3 +160,64 @@ def _write_csv(path: str, labels: list[str], matrix: Any, files: list[str]) -> N
     for f, lab, row in zip(names, labels, matrix.tolist()):
         w.writerow([f, escape(lab)] + [f"{v:.6f}" for v in row])
     atomic_write(path, buf.getvalue())
+
+
+def extraction_record(path: str, output: str, sec: Any) -> dict[str, Any]:
+    """What one extraction reports (``--format json``, the batch records): the log, the output, the sizes."""
+    source = sec.meta.get("source", {})
+    record = {"path": path, "output": output, "frames": source.get("frames"), "key_events": sec.n_events,
+              "nodes": len(sec.nodes), "rows": len(sec.rows)}
+    if source.get("lost"):
+        record["lost"] = source["lost"].get("summary")
+    return record
+
+
+def _prepared(sec: Any, denoise: bool | None) -> Any:
+    """``sec`` as recognition sees it: cleaned when asked, or by default when vision-derived."""
+    from ..recognition.cleaning import is_vision_derived, prepare
+
+    clean = is_vision_derived(sec) if denoise is None else denoise
+    return prepare(sec, clean=True) if clean else sec
+
+
+def matrix_axes(ids: list[str | None], paths: list[str], labels: list[str]) -> tuple[list[str], list[str] | None]:
+    """The row and column names of a matrix picture and its groups. Labels that repeat (a class per
+    recording) become the groups, named once per block, and each recording is named by its id, or its
+    file when the ids repeat too (or, failing both, its position); distinct labels name the rows alone."""
+    if len(set(labels)) == len(labels):
+        return labels, None
+    for names in ([str(i or _file_name(p)) for i, p in zip(ids, paths)],
+                  [_file_name(p) for p in paths], list(paths)):
+        if len(set(names)) == len(names):
+            return names, labels
+    return [str(i) for i in range(len(labels))], labels
+
+
+def report_matrix(m: Any, labels: list[str], files: list[str], kw: dict[str, Any]) -> None:
+    """What ``sec matrix`` writes (``--csv``, ``--png``) and prints (``--format`` text or json; None: nothing),
+    in one place for the command and its batch mode. ``kw["ids"]``: the SECs' ids, which name the
+    recordings in the picture when their labels repeat."""
+    csv_path, png, out_format = kw.get("csv_path"), kw.get("png"), kw.get("out_format")
+    if csv_path:
+        _write_csv(csv_path, labels, m, files)
+    if png:
+        from ..core.drawing import render_matrix
+
+        ticks, groups = matrix_axes(kw.get("ids") or [None] * len(labels), files, labels)
+        render_matrix(m, ticks, png, title=kw.get("title") or f"similarity of {len(labels)} SECs", groups=groups)
+    if out_format == "json":
+        click.echo(json.dumps({"labels": labels, "files": files,
+                               "matrix": [[round(v, 6) for v in row] for row in m.tolist()]}, indent=2))
+        return
+    if out_format is None:
+        return
+    if png or csv_path:
+        for p in (csv_path, png):
+            if p:
+                click.echo(f"{escape(p)}: {len(labels)} x {len(labels)} similarity matrix")
+        return
+    shown = [escape(x) for x in labels]
+    width = max([len(x) for x in shown] + [0])
+    click.echo(" " * width + " " + " ".join(f"{i:>5}" for i in range(len(labels))))
+    for i, (lab, row) in enumerate(zip(shown, m.tolist())):
+        click.echo(f"{lab:>{width}} " + " ".join(f"{v:5.2f}" for v in row) + f"  [{i}]")

@@ -13,7 +13,7 @@ from ..core.terminal import escape, json_text, plural
 from ._common import (RECORD_FORMATS, complete_formats, detect_format, epilog, force_option, format_option, handle_errors, progress,
                       read_sec, warn)
 from ._batch import batch_options
-from ._shared import _name, _file_name, _write_csv
+from ._shared import _name, _prepared, report_matrix
 
 FROM_HELP = "Input format (default: from each file name): json, text, graphml, maniac, mcap, turtle, nt, json-ld."
 
@@ -30,30 +30,9 @@ _denoise_option = click.option(
          "as sec classify and sec learn do].")
 
 
-def _prepared(sec: Any, denoise: bool | None) -> Any:
-    """``sec`` as recognition sees it: cleaned when asked, or by default when vision-derived."""
-    from ..recognition.cleaning import is_vision_derived, prepare
-
-    clean = is_vision_derived(sec) if denoise is None else denoise
-    return prepare(sec, clean=True) if clean else sec
-
-
 _weight_option = click.option(
     "--weight", type=click.FloatRange(0.0, 1.0), default=0.5, show_default=True,
     help="Share of the spatial part in the combined similarity (the rest is temporal).")
-
-
-def matrix_axes(ids: list[str | None], paths: list[str], labels: list[str]) -> tuple[list[str], list[str] | None]:
-    """The row and column names of a matrix picture and its groups. Labels that repeat (a class per
-    recording) become the groups, named once per block, and each recording is named by its id, or its
-    file when the ids repeat too (or, failing both, its position); distinct labels name the rows alone."""
-    if len(set(labels)) == len(labels):
-        return labels, None
-    for names in ([str(i or _file_name(p)) for i, p in zip(ids, paths)],
-                  [_file_name(p) for p in paths], list(paths)):
-        if len(set(names)) == len(names):
-            return names, labels
-    return [str(i) for i in range(len(labels))], labels
 
 
 def _pair_name(sec: Any, index: int) -> str:
@@ -289,36 +268,6 @@ def matrix(files: tuple[str, ...], png: str | None, csv_path: str | None, out_fo
         m = similarity_matrix(secs, workers=workers, weight=weight, roles=roles, mode=mode, progress=update)
     report_matrix(m, labels, list(files), {"csv_path": csv_path, "png": png, "title": title, "out_format": out_format,
                                            "ids": [s.id for s in secs]})
-
-
-def report_matrix(m: Any, labels: list[str], files: list[str], kw: dict[str, Any]) -> None:
-    """What ``sec matrix`` writes (``--csv``, ``--png``) and prints (``--format`` text or json; None: nothing),
-    in one place for the command and its batch mode. ``kw["ids"]``: the SECs' ids, which name the
-    recordings in the picture when their labels repeat."""
-    csv_path, png, out_format = kw.get("csv_path"), kw.get("png"), kw.get("out_format")
-    if csv_path:
-        _write_csv(csv_path, labels, m, files)
-    if png:
-        from ..core.drawing import render_matrix
-
-        ticks, groups = matrix_axes(kw.get("ids") or [None] * len(labels), files, labels)
-        render_matrix(m, ticks, png, title=kw.get("title") or f"similarity of {len(labels)} SECs", groups=groups)
-    if out_format == "json":
-        click.echo(json.dumps({"labels": labels, "files": files,
-                               "matrix": [[round(v, 6) for v in row] for row in m.tolist()]}, indent=2))
-        return
-    if out_format is None:
-        return
-    if png or csv_path:
-        for p in (csv_path, png):
-            if p:
-                click.echo(f"{escape(p)}: {len(labels)} x {len(labels)} similarity matrix")
-        return
-    shown = [escape(x) for x in labels]
-    width = max([len(x) for x in shown] + [0])
-    click.echo(" " * width + " " + " ".join(f"{i:>5}" for i in range(len(labels))))
-    for i, (lab, row) in enumerate(zip(shown, m.tolist())):
-        click.echo(f"{lab:>{width}} " + " ".join(f"{v:5.2f}" for v in row) + f"  [{i}]")
 
 
 def _num(v: float) -> str:

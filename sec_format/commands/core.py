@@ -7,21 +7,29 @@ from typing import Any
 
 import click
 
-from ..core.errors import Diagnostic, InvalidSEC, ReadError, SecError, UsageError
+from ..core.errors import Diagnostic, SecError
 from ..core.terminal import escape, json_text, use_colour
-from ._batch import batch_options
+from ._batch import Task, batch_options, convert_one, validate_one
 from ._common import (EXIT_INVALID, EXIT_OK, EXIT_UNREADABLE, RECORD_FORMATS, complete_formats, detect_format,
-                      echo_diagnostics, epilog, force_option, format_option, handle_errors, max_errors, plural, progress,
+                      echo_diagnostics, epilog, force_option, format_option, handle_errors, plural, progress,
                       read_sec, steps, warn)
 from ._shared import _diagnose, validation_record
 
 FORMAT_HELP = "json, text, graphml, maniac, mcap, turtle, nt, json-ld (default: from the file name)"
 
 
+def _validate_task(kw: dict[str, Any]) -> Task:
+    """The batch task of ``sec validate`` (registered through ``batch_options``)."""
+    rules = () if kw.get("structure_only") else (kw.get("rules") or None)
+    return Task(validate_one, {"in_format": kw.get("in_format"), "rules": rules, "strict": kw.get("strict", False)},
+                status=lambda r: EXIT_OK if r.get("valid") else (EXIT_INVALID if r.get("readable") else EXIT_UNREADABLE),
+                text=lambda r, kw: print_validation_record(r, bool(kw.get("quiet"))))
+
+
 @click.command(epilog=epilog("sec validate tests/data/fundamental/construct.json",
                              "sec validate tests/data --format json > report.json",
                              "sec validate 'runs/**/*.json' --workers 0 --results checks.jsonl"))
-@batch_options("validate")
+@batch_options("validate", task=_validate_task)
 @click.argument("files", nargs=-1, required=False, type=click.Path(dir_okay=True))
 @format_option(*RECORD_FORMATS)
 @click.option("--from", "in_format", metavar="FORMAT", shell_complete=complete_formats("reader"),
@@ -176,10 +184,25 @@ def refuse_stdout_report(target: str, out_format: str) -> None:
         raise click.UsageError(f"--format {out_format} prints a report on standard output, where '-' writes the SEC")
 
 
+def _convert_task(kw: dict[str, Any]) -> Task:
+    """The batch task of ``sec convert`` (registered through ``batch_options``)."""
+    from ..converters.options import check_options, parse_pairs
+    from ..converters.registry import get_format
+
+    if kw.get("split"):
+        raise click.UsageError("--split writes a folder per SEC; it does not combine with --output-dir")
+
+    fmt = get_format(kw.get("to_format") or "json")
+    return Task(convert_one, {"in_format": kw.get("in_format"), "out_format": fmt.name,
+                              "options": check_options(parse_pairs(kw.get("options") or ()), fmt.writer_options,
+                                                       f"{fmt.name} writer")}, suffix=fmt.extensions[0],
+                text=lambda r, kw: print_conversion(r))
+
+
 @click.command(epilog=epilog("sec convert tests/data/fundamental/hide.json hide.ttl",
                              "sec convert tests/data/maniac/small/HIDING_SECs/Hiding_02 - --to json",
                              "sec convert tests/data/fundamental --output-dir ttl/ --to turtle"))
-@batch_options("convert", inputs=("paths",), outputs=True, target_last=True)
+@batch_options("convert", task=_convert_task, inputs=("paths",), outputs=True, target_last=True)
 @click.argument("paths", nargs=-1, metavar="SOURCE TARGET", type=click.Path(dir_okay=True))
 @click.option("--from", "in_format", metavar="FORMAT", shell_complete=complete_formats("reader"),
               help=f"Input format: {FORMAT_HELP}.")

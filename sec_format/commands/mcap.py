@@ -11,11 +11,22 @@ import click
 
 from ..core.terminal import escape
 
-from ._batch import batch_options
+from ._batch import Task, batch_options, extract_one
 from ._common import (RECORD_FORMATS, complete_formats, epilog, force_option, format_option, handle_errors, note_input,
                       plural, warn)
 from .core import refuse_stdout_report, report_outputs
-from ._shared import _geometry
+from ._shared import _geometry, extraction_record
+
+
+def _extract_task(kw: dict[str, Any]) -> Task:
+    """The batch task of ``sec extract`` (registered through ``batch_options``)."""
+    from ..converters.registry import get_format
+
+    fmt = get_format(kw.get("to_format") or "json")
+    opts = {k: kw[k] for k in ("topic", "hand", "background", "min_duration", "tolerance", "max_age", "recover")}
+    opts["geometry"] = _geometry(kw.get("geometry"))
+    return Task(extract_one, {"out_format": fmt.name, **opts}, suffix=fmt.extensions[0],
+                text=lambda r, kw: None if kw.get("quiet") else print_extraction(r))
 
 
 @click.command(epilog=epilog(
@@ -24,7 +35,7 @@ from ._shared import _geometry
     "sec extract tracked.mcap -o tracked.json --tolerance 0.003 --min-duration 0.2",
     "sec extract crashed.mcap -o partial.json --recover --format json",
     "sec extract 'runs/**/*.mcap' --output-dir secs/ --workers 2 --results runs.jsonl"))
-@batch_options("extract", inputs=("logs",), outputs=True)
+@batch_options("extract", task=_extract_task, inputs=("logs",), outputs=True)
 @click.argument("logs", nargs=-1, metavar="LOG", type=click.Path())
 @click.option("-o", "--output", metavar="OUT",
               help="Where to write the SEC (format from the name, e.g. OUT.json; '-' for JSON on stdout).")
@@ -99,16 +110,6 @@ def extract(logs: tuple[str, ...], output: str | None, to_format: str | None, ou
 
     write(sec, output, to_format)
     report_outputs([extraction_record(log, output, sec)], out_format, (lambda r: None) if quiet else print_extraction)
-
-
-def extraction_record(path: str, output: str, sec: Any) -> dict[str, Any]:
-    """What one extraction reports (``--format json``, the batch records): the log, the output, the sizes."""
-    source = sec.meta.get("source", {})
-    record = {"path": path, "output": output, "frames": source.get("frames"), "key_events": sec.n_events,
-              "nodes": len(sec.nodes), "rows": len(sec.rows)}
-    if source.get("lost"):
-        record["lost"] = source["lost"].get("summary")
-    return record
 
 
 def print_extraction(record: dict[str, Any]) -> None:

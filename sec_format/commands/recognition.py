@@ -12,7 +12,7 @@ from ..core.errors import Diagnostic, InvalidSEC, Location, ReadError, SecError,
 from ..core.terminal import escape, json_text
 from ._common import (EXIT_INVALID, EXIT_OK, EXIT_UNREADABLE, RECORD_FORMATS, complete_formats, echo_diagnostics,
                       epilog, force_option, format_option, handle_errors, progress, read_sec, steps)
-from ._batch import batch_options
+from ._batch import Task, batch_options, classify_one
 from .core import FORMAT_HELP
 from ._shared import _load_models, _record
 
@@ -44,10 +44,19 @@ def print_classification(record: dict[str, Any], explain: bool) -> None:
         click.echo(escape(line))
 
 
+def _classify_task(kw: dict[str, Any]) -> Task:
+    """The batch task of ``sec classify`` (registered through ``batch_options``)."""
+    models = _load_models(kw["models"]) if kw.get("models") else None
+    return Task(classify_one, {"in_format": kw.get("in_format"), "models": models,
+                               "prototypes": not kw.get("no_prototypes"), "denoise": kw.get("denoise", False),
+                               "match_mode": kw.get("match_mode", "events"), "labels": kw.get("labels", True)},
+                text=lambda r, kw: print_classification(r, bool(kw.get("explain"))))
+
+
 @click.command(epilog=epilog("sec classify tests/data/fundamental/construct.json --explain",
                              "sec classify tests/data/recognition --format json > classes.json",
                              "sec classify secs/ --models models/ --scheduler local --workers 0 --results classes.jsonl"))
-@batch_options("classify")
+@batch_options("classify", task=_classify_task)
 @click.argument("files", nargs=-1, required=False, type=click.Path(dir_okay=True))
 @click.option("--models", "models", multiple=True, metavar="FILE|DIR",
               help="Learned model SECs (sec learn) to match against (repeatable; a folder adds its *.json).")
