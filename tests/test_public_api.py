@@ -58,3 +58,15 @@ def test_the_modules_of_0_1_still_resolve_as_attributes() -> None:
     from sec_format import ontology
 
     assert ontology.instantiation("put on top") == sec_format.ontology.access.instantiation("put on top")
+
+
+def test_the_recognition_module_of_0_1_is_the_recognition_package() -> None:
+    """``sec_format.recognition`` was the models module up to 0.1; its names still import from there."""
+    from sec_format.recognition import LearnedModel, learn_model, merge_models, read_model
+    from sec_format.recognition import models
+
+    assert (LearnedModel, learn_model, merge_models, read_model) == (
+        models.LearnedModel, models.learn_model, models.merge_models, models.read_model)
+    assert sec_format.recognition.similarity is importlib.import_module("sec_format.recognition.similarity")
+    with pytest.raises(AttributeError, match="has no attribute 'nothing_of_that_name'"):
+        sec_format.recognition.nothing_of_that_name  # noqa: B018
