@@ -9,33 +9,24 @@ from typing import Any, Callable
 
 import click
 
-from ..terminal import escape
+from ..core.terminal import escape
 
-from ._batch import batch_options
+from ._batch import Task, batch_options, extract_one
 from ._common import (RECORD_FORMATS, complete_formats, epilog, force_option, format_option, handle_errors, note_input,
                       plural, warn)
 from .core import refuse_stdout_report, report_outputs
+from ._shared import _geometry, extraction_record
 
 
-def _geometry(value: str | None) -> dict[str, Any] | None:
-    """``--geometry``: a JSON object, or the name of a JSON file holding one."""
-    if value is None:
-        return None
-    from ..errors import Location, ReadError
-    from ..jsonsafe import decode_json
+def _extract_task(kw: dict[str, Any]) -> Task:
+    """The batch task of ``sec extract`` (registered through ``batch_options``)."""
+    from ..converters.registry import get_format
 
-    if not value.lstrip().startswith("{"):
-        from ..document import read_text_file
-
-        data = decode_json(read_text_file(value), Location(file=value))  # a file: errors name it and the line
-    else:
-        try:
-            data = decode_json(value, what="--geometry")
-        except ReadError as exc:
-            raise click.BadParameter(exc.diagnostics[0].message, param_hint="--geometry") from None
-    if not isinstance(data, dict):
-        raise click.BadParameter("must be a JSON object: entity -> shape", param_hint="--geometry")
-    return data
+    fmt = get_format(kw.get("to_format") or "json")
+    opts = {k: kw[k] for k in ("topic", "hand", "background", "min_duration", "tolerance", "max_age", "recover")}
+    opts["geometry"] = _geometry(kw.get("geometry"))
+    return Task(extract_one, {"out_format": fmt.name, **opts}, suffix=fmt.extensions[0],
+                text=lambda r, kw: None if kw.get("quiet") else print_extraction(r))
 
 
 @click.command(epilog=epilog(
@@ -44,7 +35,7 @@ def _geometry(value: str | None) -> dict[str, Any] | None:
     "sec extract tracked.mcap -o tracked.json --tolerance 0.003 --min-duration 0.2",
     "sec extract crashed.mcap -o partial.json --recover --format json",
     "sec extract 'runs/**/*.mcap' --output-dir secs/ --workers 2 --results runs.jsonl"))
-@batch_options("extract", inputs=("logs",), outputs=True)
+@batch_options("extract", task=_extract_task, inputs=("logs",), outputs=True)
 @click.argument("logs", nargs=-1, metavar="LOG", type=click.Path())
 @click.option("-o", "--output", metavar="OUT",
               help="Where to write the SEC (format from the name, e.g. OUT.json; '-' for JSON on stdout).")
@@ -96,8 +87,8 @@ def extract(logs: tuple[str, ...], output: str | None, to_format: str | None, ou
     try:
         if log == "-":  # a raw log on standard input: the reader needs a file it can seek in
             from ..converters.registry import renamed_file
-            from ..errors import SecError
-            from ..stdin import as_file, read_stdin
+            from ..core.errors import SecError
+            from ..core.stdin import as_file, read_stdin
 
             with as_file(read_stdin(), ".mcap") as tmp:
                 try:
@@ -119,16 +110,6 @@ def extract(logs: tuple[str, ...], output: str | None, to_format: str | None, ou
 
     write(sec, output, to_format)
     report_outputs([extraction_record(log, output, sec)], out_format, (lambda r: None) if quiet else print_extraction)
-
-
-def extraction_record(path: str, output: str, sec: Any) -> dict[str, Any]:
-    """What one extraction reports (``--format json``, the batch records): the log, the output, the sizes."""
-    source = sec.meta.get("source", {})
-    record = {"path": path, "output": output, "frames": source.get("frames"), "key_events": sec.n_events,
-              "nodes": len(sec.nodes), "rows": len(sec.rows)}
-    if source.get("lost"):
-        record["lost"] = source["lost"].get("summary")
-    return record
 
 
 def print_extraction(record: dict[str, Any]) -> None:
