@@ -573,10 +573,9 @@ class Results:
 
     def __enter__(self) -> "Results":
         if self.journal is not None:
-            if os.path.exists(self.journal):
-                _drop_torn_line(self.journal)
-                self._as_is = self._as_is and os.path.getsize(self.journal) == 0
-            self._fh = open(self.journal, "a", encoding="utf-8")
+            self._fh = _locked_journal(self.journal, self.path or "")
+            _drop_torn_line(self.journal)
+            self._as_is = self._as_is and os.path.getsize(self.journal) == 0
         return self
 
     def write(self, record: Mapping[str, Any]) -> None:
@@ -595,7 +594,13 @@ class Results:
     def __exit__(self, exc_type: Any, *_: Any) -> None:
         if self._fh is None:
             return
-        self._fh.close()
+        self._fh.flush()
+        try:  # the journal stays locked until the file is written and the journal removed
+            self._finish(exc_type)
+        finally:
+            self._fh.close()
+
+    def _finish(self, exc_type: Any) -> None:
         if exc_type is not None:  # keep the journal for --resume, unless nothing is in it
             if os.path.getsize(self.journal) == 0:  # type: ignore[arg-type]
                 os.unlink(self.journal)  # type: ignore[arg-type]
@@ -624,6 +629,36 @@ class Results:
         os.unlink(self.journal)
 
 
+def _locked_journal(journal: str, path: str) -> Any:
+    """The journal opened for appending under an exclusive lock; a :class:`BatchError` while another run holds it.
+
+    Two batches writing the same ``--results`` file would interleave their
+    records and remove each other's journal. The lock (``flock``, released when
+    the file is closed, also by a crash) is taken on the journal itself; a lock
+    won on a journal that the other run has just finished and removed is
+    dropped and taken again on the new file.
+    """
+    try:
+        import fcntl
+    except ImportError:  # Windows: no advisory locks here
+        return open(journal, "a", encoding="utf-8")
+    while True:
+        fh = open(journal, "a", encoding="utf-8")
+        try:
+            fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            fh.close()
+            raise BatchError(f"another run is writing these results (its journal {journal} is locked); "
+                             "wait for it to end, or give another --results file", path) from None
+        try:
+            same = os.path.samestat(os.fstat(fh.fileno()), os.stat(journal))
+        except FileNotFoundError:
+            same = False
+        if same:
+            return fh
+        fh.close()
+
+
 def _drop_torn_line(path: str) -> None:
     """Cut a journal back to its last complete line (what a killed run was writing is dropped)."""
     with open(path, "rb+") as fh:
@@ -633,25 +668,52 @@ def _drop_torn_line(path: str) -> None:
 
 def _read_records(path: str) -> list[dict[str, Any]]:
     """Complete records of a JSON Lines or Parquet results file (a torn last line is dropped)."""
-    if path.lower().endswith(".parquet"):
-        import pyarrow.parquet as pq
+    from ..core.jsonsafe import decode_json
 
-        table = pq.read_table(path)
-        nested = set(json.loads((table.schema.metadata or {}).get(_JSON_COLUMNS, b"[]")))
-        return [{k: json.loads(v) if k in nested else _unescaped(v) for k, v in r.items() if v is not None}
-                for r in table.to_pylist()]
+    if path.lower().endswith(".parquet"):
+        return _read_parquet(path)
     out = []
     with open(path, encoding="utf-8", errors="replace") as fh:
         for line in fh:
             if not line.endswith("\n"):
                 break
-            try:
-                rec = json.loads(line)
+            try:  # guarded: a line nested 100,000 deep is a bad line, not a RecursionError
+                rec = decode_json(line)
             except ValueError:
                 continue
             if isinstance(rec, dict):
                 out.append(rec)
     return out
+
+
+def _read_parquet(path: str) -> list[dict[str, Any]]:
+    """The records of a Parquet results file; a damaged or oversized one is a :class:`BatchError` naming it.
+
+    The row groups' declared (uncompressed) size is checked against ``SEC_MAX_BYTES``
+    before anything is decoded, so a damaged length field cannot make the reader
+    claim the memory the batch's inputs need.
+    """
+    import pyarrow.parquet as pq
+
+    from ..core.jsonsafe import decode_json
+    from ..core.limits import max_bytes
+
+    try:
+        pf = pq.ParquetFile(path)
+        meta = pf.metadata
+        size = sum(meta.row_group(i).total_byte_size for i in range(meta.num_row_groups))
+        if size > max_bytes():
+            raise BatchError(f"the results file declares {size} bytes of records, more than the limit of "
+                             f"{max_bytes()} (set SEC_MAX_BYTES to raise it); damaged?", path)
+        table = pf.read()
+        nested = set(decode_json((table.schema.metadata or {}).get(_JSON_COLUMNS, b"[]")))
+        return [{k: decode_json(v) if k in nested else _unescaped(v) for k, v in r.items() if v is not None}
+                for r in table.to_pylist()]
+    except BatchError:
+        raise
+    except Exception as exc:  # MemoryError too; pyarrow raises OSError, ArrowInvalid, UnicodeDecodeError, ...
+        raise BatchError(f"not a readable Parquet results file ({' '.join(str(exc).split())[:200]}); "
+                         "remove it or give another --results file", path) from None
 
 
 def _latest(journal: list[dict[str, Any]], previous: Mapping[str, dict[str, Any]]) -> list[dict[str, Any]]:

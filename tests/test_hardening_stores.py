@@ -1,0 +1,88 @@
+"""Issue 22, second round: results journals (nesting, damaged Parquet, two runs at once), model files'
+``meta``, and SEC stores (damage, kill -9 during a re-add, folders that are not stores)."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from sec_format.scale.batch import BatchError, Results
+
+SEC = [sys.executable, "-m", "sec_format.cli"]
+DATA = Path(__file__).parent / "data"
+FUNDAMENTAL = DATA / "fundamental"
+
+
+def run(*args: str, env: dict[str, str] | None = None, timeout: float = 300) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([*SEC, *args], capture_output=True, text=True, env={**os.environ, **(env or {})},
+                          stdin=subprocess.DEVNULL, timeout=timeout)
+
+
+# ------------------------------------------------------------------ item 11: journals and Parquet results
+def test_resume_skips_a_journal_line_nested_100000_deep(tmp_path: Path) -> None:
+    results = tmp_path / "r.jsonl"
+    (tmp_path / "r.jsonl.partial").write_text("[" * 100_000 + "\n")
+    p = run("validate", str(FUNDAMENTAL), "--results", str(results), "--resume")
+    assert p.returncode == 0, p.stderr
+    assert "RecursionError" not in p.stderr and "internal" not in p.stderr
+    lines = results.read_text().splitlines()
+    assert len(lines) == len(list(FUNDAMENTAL.glob("*.json")))
+
+
+def test_a_damaged_parquet_results_file_is_refused_naming_it(tmp_path: Path) -> None:
+    pytest.importorskip("pyarrow")
+    results = tmp_path / "r.parquet"
+    assert run("validate", str(FUNDAMENTAL), "--results", str(results)).returncode == 0
+    data = bytearray(results.read_bytes())
+    data[4:12] = b"\xff" * 8  # the first page header
+    results.write_bytes(bytes(data))
+    p = run("validate", str(FUNDAMENTAL), "--results", str(results), "--resume")
+    assert p.returncode == 2, p.stderr
+    assert p.stderr.startswith(f"{results}: error: not a readable Parquet results file"), p.stderr
+    assert results.read_bytes() == bytes(data)  # left as it was
+
+
+def test_a_parquet_results_file_declaring_more_than_the_limit_is_refused_before_reading(tmp_path: Path) -> None:
+    pytest.importorskip("pyarrow")
+    results = tmp_path / "r.parquet"
+    assert run("validate", str(FUNDAMENTAL), "--results", str(results)).returncode == 0
+    p = run("validate", str(FUNDAMENTAL), "--results", str(results), "--resume", env={"SEC_MAX_BYTES": "500"})
+    assert p.returncode == 2, p.stderr
+    assert f"{results}: error: the results file declares" in p.stderr and "SEC_MAX_BYTES" in p.stderr
+
+
+# ------------------------------------------------------------------ item 16: two runs, one --results
+def test_a_second_run_on_the_same_results_is_refused_while_the_first_writes(tmp_path: Path) -> None:
+    results = tmp_path / "r.jsonl"
+    with Results(str(results)) as first:  # the first run, still writing
+        first.write({"path": "x", "valid": True})
+        p = run("validate", str(FUNDAMENTAL), "--results", str(results))
+        assert p.returncode == 2, p.stderr
+        assert f"{results}: error: another run is writing these results" in p.stderr
+        with pytest.raises(BatchError, match="locked"):
+            Results(str(results)).__enter__()
+    assert results.read_text() == '{"path":"x","valid":true}\n'
+    assert not (tmp_path / "r.jsonl.partial").exists()
+
+
+def test_two_batches_at_once_on_one_results_file(tmp_path: Path) -> None:
+    inputs = tmp_path / "in"
+    inputs.mkdir()
+    files = sorted(FUNDAMENTAL.glob("*.json"))
+    for i in range(120):
+        (inputs / f"{i:03d}-{files[i % len(files)].name}").write_bytes(files[i % len(files)].read_bytes())
+    results = tmp_path / "r.jsonl"
+    procs = [subprocess.Popen([*SEC, "validate", str(inputs), "--results", str(results)], stdout=subprocess.DEVNULL,
+                              stderr=subprocess.PIPE, text=True) for _ in range(2)]
+    outs = [(p.wait(timeout=300), p.stderr.read()) for p in procs]  # type: ignore[union-attr]
+    ok = [o for o in outs if o[0] == 0]
+    assert ok, outs
+    for code, err in outs:
+        assert code == 0 or (code == 2 and "another run is writing these results" in err), err
+    assert len(results.read_text().splitlines()) == 120
+    assert not (tmp_path / "r.jsonl.partial").exists()
