@@ -86,3 +86,74 @@ def test_two_batches_at_once_on_one_results_file(tmp_path: Path) -> None:
         assert code == 0 or (code == 2 and "another run is writing these results" in err), err
     assert len(results.read_text().splitlines()) == 120
     assert not (tmp_path / "r.jsonl.partial").exists()
+
+
+# ------------------------------------------------------------------ stores
+def _documents(tmp_path: Path, n: int) -> Path:
+    """``n`` small SEC files (the fundamental chains, each under its own name: one graph each)."""
+    folder = tmp_path / "docs"
+    folder.mkdir()
+    files = sorted(FUNDAMENTAL.glob("*.json"))
+    for i in range(n):
+        (folder / f"d{i:03d}.json").write_bytes(files[i % len(files)].read_bytes())
+    return folder
+
+
+_PER_GRAPH = "SELECT ?g (COUNT(*) AS ?n) WHERE { GRAPH ?g { ?s ?p ?o } } GROUP BY ?g"
+
+
+def _per_graph(store: Path) -> dict[str, int]:
+    import pyoxigraph as ox
+
+    st = ox.Store.read_only(str(store))
+    return {sol["g"].value: int(sol["n"].value) for sol in st.query(_PER_GRAPH)}  # type: ignore[union-attr]
+
+
+def test_kill_9_during_a_readd_leaves_every_document(tmp_path: Path) -> None:
+    import signal
+    import time
+
+    docs = _documents(tmp_path, 200)
+    store = tmp_path / "s.oxi"
+    assert run("store", "add", str(store), str(docs)).returncode == 0
+    before = _per_graph(store)
+    assert len(before) == 200
+    killed = 0
+    for delay in (0.8, 1.2, 1.6, 2.0, 2.6):
+        p = subprocess.Popen([*SEC, "store", "add", str(store), str(docs)], stdout=subprocess.DEVNULL,
+                             stderr=subprocess.DEVNULL)
+        time.sleep(delay)
+        if p.poll() is None:
+            os.kill(p.pid, signal.SIGKILL)
+            killed += 1
+        p.wait()
+        assert _per_graph(store) == before, f"killed after {delay} s"  # every document, each whole
+    assert killed >= 2  # the kills did land mid-run
+    check = run("store", "check", str(store), "--format", "json")
+    assert check.returncode == 0, check.stderr
+    assert json.loads(check.stdout)["graphs"] == 200
+
+
+def test_store_add_refuses_a_folder_of_other_files(tmp_path: Path) -> None:
+    folder = tmp_path / "mine"
+    folder.mkdir()
+    (folder / "notes.txt").write_text("my own notes\n")
+    p = run("store", "add", str(folder), str(FUNDAMENTAL / "break.json"))
+    assert p.returncode == 2, p.stderr
+    assert f"{folder}: not a SEC store: the folder holds other files (notes.txt)" in p.stderr
+    assert sorted(os.listdir(folder)) == ["notes.txt"]  # nothing written among them
+
+
+def test_store_add_creates_an_empty_folder_and_recognises_it(tmp_path: Path) -> None:
+    from sec_format.scale.store import MARKER
+
+    folder = tmp_path / "empty"
+    folder.mkdir()
+    assert run("store", "add", str(folder), str(FUNDAMENTAL / "break.json")).returncode == 0
+    assert (folder / MARKER).is_file()
+    p = run("store", "add", str(folder), str(FUNDAMENTAL / "break.json"))
+    assert p.returncode == 0 and "1 replaced" in p.stderr
+    # a store made before stores had a marker is recognised by its RocksDB files, and marked
+    (folder / MARKER).unlink()
+    assert run("store", "add", str(folder), str(FUNDAMENTAL / "hide.json")).returncode == 0
+    assert (folder / MARKER).is_file()

@@ -1,4 +1,4 @@
-"""``sec store add | info``: SEC corpora in an Oxigraph store on disk or on a SPARQL 1.1 server.
+"""``sec store add | info | check``: SEC corpora in an Oxigraph store on disk or on a SPARQL 1.1 server.
 
 Queries over a store go through ``sec query --store STORE`` / ``--endpoint URL``
 (:mod:`sec_format.commands.ontology`); all the work is in :mod:`sec_format.scale.store`.
@@ -17,7 +17,8 @@ from ._common import EXIT_OK, EXIT_UNREADABLE, complete_formats, epilog, fail, f
 from .core import FORMAT_HELP
 
 
-@group(epilog=epilog("sec store add corpus.oxi tests/data/fundamental", "sec store info corpus.oxi"))
+@group(epilog=epilog("sec store add corpus.oxi tests/data/fundamental", "sec store info corpus.oxi",
+                    "sec store check corpus.oxi"))
 def store() -> None:
     """Corpora of SECs in a SPARQL store: one named graph per document, the ontology beside them."""
 
@@ -88,6 +89,29 @@ def info(path: str | None, endpoint: str | None, out_format: str) -> None:
         raise click.UsageError("give a STORE folder or --endpoint URL")
     try:
         data = S.info(path, endpoint=endpoint)
+    except S.StoreError as exc:
+        fail(str(exc))
+        return
+    if out_format == "json":
+        click.echo(json.dumps(data, indent=2))
+        return
+    for key, value in data.items():
+        click.echo(f"{key.replace('_', ' '):<18} {value}")
+
+
+@store.command("check", epilog=epilog("sec store check corpus.oxi", "sec store check corpus.oxi --format json"))
+@click.argument("path", metavar="STORE")
+@click.option("--timeout", type=click.FloatRange(min=1.0), default=600.0, show_default=True,
+              help="Seconds the verification may take.")
+@format_option("text", "json")
+@handle_errors
+def check(path: str, timeout: float, out_format: str) -> None:
+    """Verify a store: read every quad through two of its indexes, in a child process with a memory limit
+    (SEC_STORE_MEMORY bytes); a damaged store exits with status 2, naming it."""
+    from ..scale import store as S
+
+    try:
+        data = S.check(path, timeout=timeout)
     except S.StoreError as exc:
         fail(str(exc))
         return

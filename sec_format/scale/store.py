@@ -29,7 +29,10 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import pickle
 import re
+import select
+import signal
 import threading
 import time
 import urllib.error
@@ -37,7 +40,7 @@ import urllib.parse
 import urllib.request
 from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass
-from typing import Any, Callable, Iterable, Iterator, Sequence
+from typing import Any, Callable, Iterable, Iterator, Sequence, TypeVar
 
 import pyoxigraph as ox
 
@@ -45,7 +48,8 @@ from ..ontology import access as O
 from .batch import BatchError, Item, is_url
 
 __all__ = ["CORPUS_BASE", "StoreError", "graph_iri", "claimed_class", "document_nquads", "add", "add_to_endpoint",
-           "info", "query_store", "query_endpoint", "run_query", "LoadReport", "MAX_RESPONSE_BYTES"]
+           "info", "check", "query_store", "query_endpoint", "run_query", "LoadReport", "MAX_RESPONSE_BYTES",
+           "MARKER"]
 
 CORPUS_BASE = "https://w3id.org/sec/corpus/"
 _DCT_SOURCE = "http://purl.org/dc/terms/source"
@@ -63,6 +67,159 @@ LOAD_THREADS = 2
 
 class StoreError(Exception):
     """A store that cannot be opened or a server that cannot be reached; the message names it."""
+
+
+# ------------------------------------------------------------------ store folders
+#: the file that marks a folder as a SEC store (written into a new or empty folder by ``add``)
+MARKER = "sec-store.json"
+#: named graphs a re-added document is loaded into before it replaces its graph, when :func:`_replace` needs one
+_LOADING = "https://w3id.org/sec/corpus-loading/"
+#: the address space a store's reader (a child process) may take, unless SEC_STORE_MEMORY says otherwise
+DEFAULT_STORE_MEMORY = 8 * 1024 ** 3
+#: seconds ``check`` may take, unless told otherwise
+CHECK_TIMEOUT = 600.0
+_T = TypeVar("_T")
+
+
+def _is_rocksdb(names: Iterable[str]) -> bool:
+    """Whether folder entries are an Oxigraph (RocksDB) store's: a store made before stores had a marker."""
+    names = set(names)
+    return "CURRENT" in names and any(n.startswith("MANIFEST-") for n in names)
+
+
+def _store_folder(path: str, create: bool) -> bool:
+    """Check that ``path`` is a store folder: a marked or RocksDB one; True when it already held a store.
+
+    With ``create`` a missing or empty folder becomes a new store (its marker
+    written); a folder of other files (the user's own) is refused, so no RocksDB
+    file is ever written among them. Without ``create`` the store must exist.
+    """
+    if os.path.lexists(path) and not os.path.isdir(path):
+        raise StoreError(f"{path}: not a store: a file, not a folder")
+    if not os.path.isdir(path):
+        if not create:
+            raise StoreError(f"{path}: no such store (create it with sec store add)")
+        names: list[str] = []
+    else:
+        try:
+            names = os.listdir(path)
+        except OSError as exc:
+            raise StoreError(f"{path}: cannot read the store folder: {exc.strerror or exc}") from None
+    if MARKER in names or _is_rocksdb(names):
+        if create and MARKER not in names:
+            _write_marker(path)
+        return True
+    if names:
+        shown = ", ".join(sorted(names)[:3]) + (f" and {len(names) - 3} more" if len(names) > 3 else "")
+        raise StoreError(f"{path}: not a SEC store: the folder holds other files ({shown}); give a new or empty "
+                         "folder, or a store made by sec store add")
+    if not create:
+        raise StoreError(f"{path}: no such store (an empty folder; create it with sec store add)")
+    try:
+        os.makedirs(path, exist_ok=True)
+    except OSError as exc:
+        raise StoreError(f"{path}: cannot create the store: {exc.strerror or exc}") from None
+    _write_marker(path)
+    return False
+
+
+def _write_marker(path: str) -> None:
+    from ..core.atomic import atomic_write
+
+    atomic_write(os.path.join(path, MARKER), json.dumps({"format": "sec-store", "version": 1}) + "\n")
+
+
+def _damaged(path: str, why: str) -> StoreError:
+    return StoreError(f"{path}: the store is damaged or unreadable ({why}); check it with: sec store check {path}")
+
+
+def _store_memory() -> int:
+    from ..core.limits import _env_int
+
+    return _env_int("SEC_STORE_MEMORY", DEFAULT_STORE_MEMORY)
+
+
+def _one_line(exc: BaseException) -> str:
+    return f"{type(exc).__name__}: {' '.join(str(exc).split())[:300]}"
+
+
+def _guarded(path: str, fn: Callable[..., _T], *args: Any, timeout: float | None = None) -> _T:
+    """``fn(*args)`` (reading the store at ``path``) in a child process, in bounded memory and time.
+
+    A damaged RocksDB store can abort its reader (SIGABRT), or make it allocate
+    gigabytes, inside the native library, where Python cannot catch it. The
+    child's address space is limited to ``SEC_STORE_MEMORY`` bytes (default 8 GiB);
+    however it ends, a failure is a :class:`StoreError` naming the store. The
+    value comes back pickled. Without ``os.fork`` (Windows) it runs here.
+    """
+    if not hasattr(os, "fork"):
+        return fn(*args)
+    limit = _store_memory()
+    r, w = os.pipe()
+    pid = os.fork()
+    if pid == 0:  # the child: no return from here
+        code = 0
+        try:
+            os.close(r)
+            import resource
+
+            resource.setrlimit(resource.RLIMIT_AS, (limit, resource.getrlimit(resource.RLIMIT_AS)[1]))
+            try:
+                payload: tuple[str, Any] = ("ok", fn(*args))
+            except (StoreError, O.OntologyError) as exc:
+                payload = ("raise", exc)
+            except MemoryError:
+                payload = ("memory", "")
+            except KeyboardInterrupt:
+                os._exit(130)
+            except BaseException as exc:  # the native library's errors: RuntimeError, OSError (Corruption)
+                payload = ("damaged", _one_line(exc))
+            data = pickle.dumps(payload, protocol=pickle.HIGHEST_PROTOCOL)
+            with os.fdopen(w, "wb") as fh:
+                fh.write(data)
+        except BaseException:
+            code = 70
+        finally:
+            os._exit(code)
+    os.close(w)
+    chunks: list[bytes] = []
+    deadline = None if timeout is None else time.monotonic() + timeout
+    reaped = False
+    try:
+        while True:
+            wait = None if deadline is None else max(0.0, deadline - time.monotonic())
+            ready, _, _ = select.select([r], [], [], wait)
+            if not ready:
+                raise StoreError(f"{path}: reading the store took longer than {timeout:g} s")
+            block = os.read(r, 1 << 20)
+            if not block:
+                break
+            chunks.append(block)
+        _, status = os.waitpid(pid, 0)
+        reaped = True
+    finally:
+        os.close(r)
+        if not reaped:
+            os.kill(pid, signal.SIGKILL)
+            os.waitpid(pid, 0)
+    mib = limit // 2 ** 20
+    if os.WIFSIGNALED(status):
+        name = signal.Signals(os.WTERMSIG(status)).name
+        raise _damaged(path, f"its reader ended by {name}; or it needs more memory than SEC_STORE_MEMORY allows, "
+                             f"{mib} MiB")
+    if os.WEXITSTATUS(status) == 130:
+        raise KeyboardInterrupt
+    try:
+        kind, value = pickle.loads(b"".join(chunks))
+    except Exception:
+        raise _damaged(path, f"its reader ended with exit status {os.WEXITSTATUS(status)}") from None
+    if kind == "ok":
+        return value  # type: ignore[no-any-return]
+    if kind == "raise":
+        raise value
+    if kind == "memory":
+        raise _damaged(path, f"reading it needed more memory than SEC_STORE_MEMORY allows, {mib} MiB")
+    raise _damaged(path, str(value))
 
 
 def graph_iri(source: str) -> str:
@@ -140,6 +297,7 @@ class LoadReport:
 
 
 def _open(path: str, read_only: bool = False) -> ox.Store:
+    """The store at ``path`` (a folder :func:`_store_folder` accepted); damage is a :class:`StoreError`."""
     try:
         if read_only:
             if not os.path.isdir(path):
@@ -148,6 +306,8 @@ def _open(path: str, read_only: bool = False) -> ox.Store:
         return ox.Store(path)
     except OSError as exc:
         raise StoreError(f"{path}: cannot open the store: {' '.join(str(exc).split())}") from None
+    except RuntimeError as exc:  # RocksDB's "Corruption: ..."
+        raise _damaged(path, _one_line(exc)) from None
 
 
 def _has_ontology(st: ox.Store) -> bool:
@@ -282,8 +442,30 @@ def add(path: str, items: Sequence[Item], *, in_format: str | None = None, worke
     """
     report = LoadReport(failed=[])
     t0 = time.perf_counter()
+    if _store_folder(path, create=True):
+        _guarded(path, _check_readable, path)  # a damaged store is refused before it is written to
+    try:
+        return _add(path, items, report, t0, in_format=in_format, optimize=optimize, load_threads=load_threads,
+                    on_error=on_error, options={"workers": workers, "scheduler": scheduler, "address": address,
+                                                "chunk_size": chunk_size})
+    except RuntimeError as exc:  # RocksDB's "Corruption: ..." met while writing
+        raise _damaged(path, _one_line(exc)) from None
+
+
+def _check_readable(path: str) -> None:
+    """In a child (:func:`_guarded`): the store opens, and its documents' summaries are this version's."""
+    _check_store(path, _open(path, read_only=True))
+
+
+def _add(path: str, items: Sequence[Item], report: LoadReport, t0: float, *, in_format: str | None,
+         optimize: bool, load_threads: int, on_error: Callable[[str, str], None] | None,
+         options: dict[str, Any]) -> LoadReport:
+    """:func:`add` on a folder checked to be a store; a re-added document replaces its graph in one
+    transaction (:func:`_replace`)."""
     st = _open(path)
     _check_store(path, st)
+    for g in [g for g in st.named_graphs() if isinstance(g, ox.NamedNode) and g.value.startswith(_LOADING)]:
+        st.remove_graph(g)  # left by an interrupted re-add: its document still has its old graph
     if not _has_ontology(st):
         st.clear_graph(ox.DefaultGraph())  # another version, or none
         st.bulk_load(input=O.text("turtle").encode("utf-8"), format=ox.RdfFormat.TURTLE,
@@ -291,17 +473,16 @@ def add(path: str, items: Sequence[Item], *, in_format: str | None = None, worke
     loader = _Loader(st, load_threads)
     block: list[bytes] = []
     size = 0
-    options = {"workers": workers, "scheduler": scheduler, "address": address, "chunk_size": chunk_size}
     try:
         for graph, data, n in _converted(items, in_format, options, report.failed, on_error):  # type: ignore[arg-type]
-            node = ox.NamedNode(graph)
-            if st.contains_named_graph(node):
-                st.remove_graph(node)
-                report.replaced += 1
-            block.append(data)
-            size += n
             report.documents += 1
             report.triples += n
+            if st.contains_named_graph(ox.NamedNode(graph)):
+                _replace(st, graph, data)
+                report.replaced += 1
+                continue
+            block.append(data)
+            size += n
             if size >= BLOCK_TRIPLES:
                 loader.submit(b"".join(block))
                 block, size = [], 0
@@ -319,6 +500,28 @@ def add(path: str, items: Sequence[Item], *, in_format: str | None = None, worke
     return report
 
 
+def _replace(st: ox.Store, graph: str, data: bytes) -> None:
+    """Replace a document's graph by its new quads in one transaction: a kill leaves it old or new, never gone.
+
+    One SPARQL update, ``DROP GRAPH`` and ``INSERT DATA`` (its N-Triples are
+    SPARQL triples): about as fast as removing the graph and bulk-loading it
+    again. Should the update not parse the data, the new graph is bulk-loaded
+    under a loading name first and moved over the old one (``MOVE``, also one
+    transaction; slower).
+    """
+    suffix = f" <{graph}> .\n".encode("utf-8")
+    triples = data.replace(suffix, b" .\n").decode("utf-8")
+    try:
+        st.update(f"DROP SILENT GRAPH <{graph}> ;\nINSERT DATA {{ GRAPH <{graph}> {{\n{triples}}} }}")
+        return
+    except SyntaxError:
+        pass
+    loading = _LOADING + graph[len(CORPUS_BASE):]
+    st.remove_graph(ox.NamedNode(loading))
+    st.bulk_load(input=data.replace(suffix, f" <{loading}> .\n".encode("utf-8")), format=ox.RdfFormat.N_QUADS)
+    st.update(f"MOVE GRAPH <{loading}> TO <{graph}>")
+
+
 _INFO_QUERY = """SELECT (COUNT(DISTINCT ?g) AS ?documents) WHERE { GRAPH ?g { ?c a <%sEventChain> } }""" % O.NAMESPACE
 
 
@@ -329,6 +532,12 @@ def info(path: str | None = None, *, endpoint: str | None = None) -> dict[str, A
         triples = query_endpoint(endpoint, "SELECT (COUNT(*) AS ?n) WHERE { { ?s ?p ?o } UNION { GRAPH ?g { ?s ?p ?o } } }")
         return {"endpoint": endpoint, "documents": docs, "triples": triples[0]["n"]}
     assert path is not None
+    _store_folder(path, create=False)
+    return _guarded(path, _info, path)
+
+
+def _info(path: str) -> dict[str, Any]:
+    """:func:`info` of a store, in the child :func:`_guarded` runs it in."""
     st = _open(path, read_only=True)
     docs = _rows(st.query(_INFO_QUERY), False)[0]["documents"]
     ontology_triples = len(list(st.quads_for_pattern(None, None, None, ox.DefaultGraph())))
@@ -355,6 +564,12 @@ def _rows(result: Any, labels: bool) -> list[dict[str, Any]]:
 def query_store(path: str, sparql: str, *, labels: bool = False) -> list[dict[str, Any]]:
     """Run SPARQL over the ontology and every document of the store at ``path`` (as :func:`ontology.query`)."""
     O._refuse_service(sparql)
+    _store_folder(path, create=False)
+    return _guarded(path, _query, path, sparql, labels)
+
+
+def _query(path: str, sparql: str, labels: bool) -> list[dict[str, Any]]:
+    """:func:`query_store` in the child :func:`_guarded` runs it in."""
     st = _open(path, read_only=True)
     _check_store(path, st)
     try:
@@ -362,7 +577,52 @@ def query_store(path: str, sparql: str, *, labels: bool = False) -> list[dict[st
     except SyntaxError as exc:
         raise O.QueryError(f"bad SPARQL query: {O._one_line(exc)}") from None
     except (OSError, ValueError, TypeError, RuntimeError) as exc:
+        if "Corruption" in str(exc):  # RocksDB found a damaged block while the query read it
+            raise _damaged(path, _one_line(exc)) from None
         raise O.QueryError(f"SPARQL query failed: {O._one_line(exc)}") from None
+
+
+_CHECK_PREDICATES = "SELECT DISTINCT ?p WHERE { { ?s ?p ?o } UNION { GRAPH ?g { ?s ?p ?o } } }"
+
+
+def check(path: str, *, timeout: float = CHECK_TIMEOUT) -> dict[str, Any]:
+    """Verify the store at ``path``: every quad read through two of its indexes, every graph listed.
+
+    Runs in a child process in bounded memory and time (:func:`_guarded`); any
+    damage, however the native library reacts to it, is a :class:`StoreError`
+    naming the store. Returns what was read: quads, documents' graphs, graphs
+    left by an interrupted re-add (the next ``add`` removes them), the ontology.
+    """
+    _store_folder(path, create=False)
+    return _guarded(path, _check, path, timeout=timeout)
+
+
+def _check(path: str) -> dict[str, Any]:
+    st = _open(path, read_only=True)
+    try:
+        per_graph: dict[str, int] = {}
+        for q in st.quads_for_pattern(None, None, None, None):  # the graph-subject-predicate-object order
+            g = q.graph_name
+            key = g.value if isinstance(g, ox.NamedNode) else ""
+            per_graph[key] = per_graph.get(key, 0) + 1
+        quads = sum(per_graph.values())
+        by_predicate = 0
+        for sol in _solutions(st, _CHECK_PREDICATES):  # the predicate-object-subject order
+            by_predicate += sum(1 for _ in st.quads_for_pattern(None, sol["p"], None, None))
+        graphs = {g.value for g in st.named_graphs() if isinstance(g, ox.NamedNode)}
+    except (OSError, RuntimeError, ValueError) as exc:
+        raise _damaged(path, _one_line(exc)) from None
+    if by_predicate != quads:
+        raise _damaged(path, f"its indexes disagree: {quads} quads in one order, {by_predicate} in another")
+    named = {g for g in per_graph if g}
+    if named - graphs:
+        raise _damaged(path, f"{len(named - graphs)} graphs hold quads but are not listed")
+    loading = sorted(g for g in graphs if g.startswith(_LOADING))
+    versions = [sol["v"].value for sol in _solutions(st, _VERSION_QUERY)]
+    return {"store": os.path.abspath(path), "ok": True, "quads": quads, "ontology_triples": per_graph.get("", 0),
+            "graphs": len(graphs - set(loading)), "interrupted_loads": len(loading),
+            "ontology_version": versions[0] if versions else None,
+            "summaries_current": _has_ontology(st) or not named - set(loading)}
 
 
 # ------------------------------------------------------------------ HTTP (SPARQL 1.1 Protocol, Graph Store)
