@@ -157,3 +157,58 @@ def test_store_add_creates_an_empty_folder_and_recognises_it(tmp_path: Path) -> 
     (folder / MARKER).unlink()
     assert run("store", "add", str(folder), str(FUNDAMENTAL / "hide.json")).returncode == 0
     assert (folder / MARKER).is_file()
+
+
+@pytest.fixture(scope="module")
+def small_store(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A compacted store of 40 documents (its SST files hold data blocks, no write-ahead log left)."""
+    import pyoxigraph as ox
+
+    root = tmp_path_factory.mktemp("small")
+    store = root / "s.oxi"
+    assert run("store", "add", str(store), str(_documents(root, 40)), "--optimize").returncode == 0
+    st = ox.Store(str(store))
+    st.flush()
+    del st
+    return store
+
+
+def _damaged_copy(store: Path, tmp_path: Path) -> Path:
+    import shutil
+
+    copy = tmp_path / "damaged.oxi"
+    shutil.copytree(store, copy)
+    return copy
+
+
+def test_a_current_file_without_its_newline_is_a_damaged_store(small_store: Path, tmp_path: Path) -> None:
+    copy = _damaged_copy(small_store, tmp_path)
+    current = copy / "CURRENT"
+    current.write_bytes(current.read_bytes().rstrip(b"\n"))
+    for args in (["query", "--store", str(copy), "--name", "corpus-tools"], ["store", "info", str(copy)],
+                 ["store", "add", str(copy), str(FUNDAMENTAL / "break.json")], ["store", "check", str(copy)]):
+        p = run(*args)
+        assert p.returncode == 2, (args, p.stderr)
+        assert f"{copy}: the store is damaged or unreadable" in p.stderr and "internal" not in p.stderr, p.stderr
+
+
+def test_store_check_finds_zeroed_bytes_in_the_data(small_store: Path, tmp_path: Path) -> None:
+    assert run("store", "check", str(small_store)).returncode == 0
+    copy = _damaged_copy(small_store, tmp_path)
+    for sst in copy.glob("*.sst"):
+        data = bytearray(sst.read_bytes())
+        for k in range(1, 10):
+            at = len(data) * k // 10
+            data[at:at + 46] = bytes(46)
+        sst.write_bytes(bytes(data))
+    p = run("store", "check", str(copy))
+    assert p.returncode == 2, p.stderr
+    assert f"{copy}: the store is damaged or unreadable" in p.stderr and "Corruption" in p.stderr
+
+
+def test_a_store_reader_runs_in_bounded_memory(small_store: Path) -> None:
+    # the reader (a child process) may take SEC_STORE_MEMORY bytes; past that, exit 2 naming the store
+    p = run("query", "--store", str(small_store), "--name", "corpus-tools", env={"SEC_STORE_MEMORY": "20000000"})
+    assert p.returncode == 2, p.stderr
+    assert f"{small_store}: the store is damaged or unreadable" in p.stderr and "SEC_STORE_MEMORY" in p.stderr
+    assert run("query", "--store", str(small_store), "--name", "corpus-tools").returncode == 0
