@@ -582,11 +582,15 @@ def _query(path: str, sparql: str, labels: bool) -> list[dict[str, Any]]:
         raise O.QueryError(f"SPARQL query failed: {O._one_line(exc)}") from None
 
 
-_CHECK_PREDICATES = "SELECT DISTINCT ?p WHERE { { ?s ?p ?o } UNION { GRAPH ?g { ?s ?p ?o } } }"
+#: the check's scans, counted inside Oxigraph (iterating 2 million quads in Python takes minutes)
+_CHECK_GRAPHS = "SELECT ?g (COUNT(*) AS ?n) WHERE { GRAPH ?g { ?s ?p ?o } } GROUP BY ?g"
+_CHECK_PREDICATES = "SELECT ?p (COUNT(*) AS ?n) WHERE { GRAPH ?g { ?s ?p ?o } } GROUP BY ?p"
+_CHECK_BY_PREDICATE = "SELECT (COUNT(*) AS ?n) WHERE { VALUES ?p { %s } GRAPH ?g { ?s ?p ?o } }"
+_CHECK_DEFAULT = "SELECT (COUNT(*) AS ?n) WHERE { ?s ?p ?o }"
 
 
 def check(path: str, *, timeout: float = CHECK_TIMEOUT) -> dict[str, Any]:
-    """Verify the store at ``path``: every quad read through two of its indexes, every graph listed.
+    """Verify the store at ``path``: every document quad read through two of its indexes, every graph listed.
 
     Runs in a child process in bounded memory and time (:func:`_guarded`); any
     damage, however the native library reacts to it, is a :class:`StoreError`
@@ -598,28 +602,30 @@ def check(path: str, *, timeout: float = CHECK_TIMEOUT) -> dict[str, Any]:
 
 
 def _check(path: str) -> dict[str, Any]:
+    """:func:`check` in the child :func:`_guarded` runs it in."""
     st = _open(path, read_only=True)
+
+    def count(sol: Any) -> int:
+        return int(sol["n"].value)
+
     try:
-        per_graph: dict[str, int] = {}
-        for q in st.quads_for_pattern(None, None, None, None):  # the graph-subject-predicate-object order
-            g = q.graph_name
-            key = g.value if isinstance(g, ox.NamedNode) else ""
-            per_graph[key] = per_graph.get(key, 0) + 1
-        quads = sum(per_graph.values())
-        by_predicate = 0
-        for sol in _solutions(st, _CHECK_PREDICATES):  # the predicate-object-subject order
-            by_predicate += sum(1 for _ in st.quads_for_pattern(None, sol["p"], None, None))
+        per_graph = {sol["g"].value: count(sol) for sol in _solutions(st, _CHECK_GRAPHS)}  # graph order
+        predicates = [(sol["p"], count(sol)) for sol in _solutions(st, _CHECK_PREDICATES)]
+        terms = " ".join(str(p) for p, _ in predicates)
+        by_predicate = sum(map(count, _solutions(st, _CHECK_BY_PREDICATE % terms))) if predicates else 0
+        ontology = sum(map(count, _solutions(st, _CHECK_DEFAULT)))
         graphs = {g.value for g in st.named_graphs() if isinstance(g, ox.NamedNode)}
     except (OSError, RuntimeError, ValueError) as exc:
         raise _damaged(path, _one_line(exc)) from None
-    if by_predicate != quads:
+    quads = sum(per_graph.values())
+    if by_predicate != quads:  # looked up by predicate: another index
         raise _damaged(path, f"its indexes disagree: {quads} quads in one order, {by_predicate} in another")
-    named = {g for g in per_graph if g}
+    named = set(per_graph)
     if named - graphs:
         raise _damaged(path, f"{len(named - graphs)} graphs hold quads but are not listed")
     loading = sorted(g for g in graphs if g.startswith(_LOADING))
     versions = [sol["v"].value for sol in _solutions(st, _VERSION_QUERY)]
-    return {"store": os.path.abspath(path), "ok": True, "quads": quads, "ontology_triples": per_graph.get("", 0),
+    return {"store": os.path.abspath(path), "ok": True, "quads": quads + ontology, "ontology_triples": ontology,
             "graphs": len(graphs - set(loading)), "interrupted_loads": len(loading),
             "ontology_version": versions[0] if versions else None,
             "summaries_current": _has_ontology(st) or not named - set(loading)}
