@@ -212,3 +212,55 @@ def test_a_store_reader_runs_in_bounded_memory(small_store: Path) -> None:
     assert p.returncode == 2, p.stderr
     assert f"{small_store}: the store is damaged or unreadable" in p.stderr and "SEC_STORE_MEMORY" in p.stderr
     assert run("query", "--store", str(small_store), "--name", "corpus-tools").returncode == 0
+
+
+# ------------------------------------------------------------------ item 9: model files' meta
+MODEL = DATA / "models" / "put-on-top-anchors.json"  # sec learn --anchors on 3 MuJoCo demonstrations
+SCENE = DATA / "execution" / "scene-put-on-top.json"
+
+
+def _model_with(tmp_path: Path, change: object) -> Path:
+    doc = json.loads(MODEL.read_text())
+    change(doc["meta"])  # type: ignore[operator]
+    out = tmp_path / "model.json"
+    out.write_text(json.dumps(doc))
+    return out
+
+
+def test_the_shipped_model_file_is_valid() -> None:
+    p = run("validate", str(MODEL))
+    assert p.returncode == 0, p.stderr
+
+
+def test_a_null_anchor_mean_is_a_located_error(tmp_path: Path) -> None:
+    model = _model_with(tmp_path, lambda m: m["spatial_anchors"]["events"][0]["positions"]["hand"].update(mean=None))
+    where = f"{model}, $.meta.spatial_anchors.events[0].positions.hand.mean: error:"
+    for args in (["anchors", str(model)], ["validate", str(model)]):
+        p = run(*args)
+        assert p.returncode == 1, p.stderr
+        assert where in p.stderr and "[model-file]" in p.stderr and "internal" not in p.stderr, p.stderr
+
+
+def test_a_background_role_naming_no_node_is_a_located_error(tmp_path: Path) -> None:
+    model = _model_with(tmp_path, lambda m: m["spatial_anchors"]["roles"].update(background="nosuchnode"))
+    p = run("plan", str(model), "--scene", str(SCENE), "-o", str(tmp_path / "plan.json"))
+    assert p.returncode == 1, p.stderr
+    assert (f"{model}, $.meta.spatial_anchors.roles.background: error: the background role names 'nosuchnode', "
+            "which is no node of the model [model-file]") in p.stderr
+    assert not (tmp_path / "plan.json").exists()
+
+
+def test_a_learning_record_that_is_no_object_is_a_located_error(tmp_path: Path) -> None:
+    doc = json.loads((DATA / "models" / "v0-put_on_top.json").read_text())  # a version-1 model file
+    doc["meta"]["learning"] = [0]
+    model = tmp_path / "v1.json"
+    model.write_text(json.dumps(doc))
+    p = run("classify", "--models", str(model), str(FUNDAMENTAL / "construct.json"))
+    assert p.returncode == 1, p.stderr
+    assert f"{model}, $.meta.learning: error: [0] is not of type 'object' [model-file]" in p.stderr
+
+
+def test_the_model_schema_ships_with_the_package() -> None:
+    from sec_format.core.schema import schema
+
+    assert schema("model")["title"] == "The meta object of a learned model file"

@@ -100,8 +100,9 @@ def anchors(model_file: str, observations: tuple[str, ...], output: str | None, 
     """
     from ..execution.anchors import ANCHOR_KEY
     from ..converters.registry import write
+    from ..recognition.model_file import check_model_file
 
-    model = read_sec(model_file)
+    model = check_model_file(read_sec(model_file), model_file)
     if observations:
         model = add_anchors(model, observations, instantiation)
         if output:
@@ -146,8 +147,9 @@ def plan(model_file: str, scene_file: str, output: str, mcap_file: str | None, b
     from ..core.document import atomic_write
     from ..execution.planning import PlanError, plan as make_plan
     from ..execution.scene import load_scene
+    from ..recognition.model_file import check_model_file
 
-    model = read_sec(model_file)
+    model = check_model_file(read_sec(model_file), model_file)
     scene = load_scene(scene_file)
     try:
         p = make_plan(model, scene, _bindings(binds))

@@ -22,7 +22,7 @@ _RULES: dict[str, Rule] = {}
 #: rule sets run when the caller names none
 DEFAULT_RULES: list[str] = []
 #: modules that register rule sets when imported (loaded on first use)
-_PROVIDERS: tuple[str, ...] = ("sec_format.recognition.primitive_rules",)
+_PROVIDERS: tuple[str, ...] = ("sec_format.recognition.primitive_rules", "sec_format.recognition.model_file")
 _loaded = False
 
 

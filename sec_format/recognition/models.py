@@ -471,7 +471,9 @@ def read_model(sec: SecSource, fallback_label: str = "model") -> LearnedModel:
     recorded). A file of a newer
     version than :data:`MODEL_VERSION` is refused, naming both versions.
     """
-    sec = as_sec(sec, "read_model", "sec")
+    from .model_file import check_model_file
+
+    sec = check_model_file(as_sec(sec, "read_model", "sec"))  # the meta against schemas/model.schema.json
     meta = sec.meta if isinstance(sec.meta, Mapping) else {}
     label = model_label(sec, fallback_label)
     rec = meta.get("recognition")
