@@ -13,7 +13,7 @@ that reads a model (:func:`check_model_file`).
 
 from __future__ import annotations
 
-from typing import Any, Mapping
+from typing import Mapping
 
 from ..core.errors import Diagnostic, InvalidSEC, Location, Severity
 from ..core.model import SEC
@@ -57,9 +57,9 @@ def model_meta_diagnostics(sec: SEC) -> list[Diagnostic]:
     return out
 
 
-def check_model_file(sec: SEC, file: str | None = None) -> Any:
+def check_model_file(sec: SEC, file: str | None = None) -> SEC:
     """``sec`` itself when its ``meta`` is a sound model file's; else :class:`InvalidSEC` naming ``file`` and the places."""
-    errors = model_meta_diagnostics(sec)
+    errors = list(model_meta_diagnostics(sec))
     if errors:
         raise InvalidSEC(errors).with_file(file)
     return sec
