@@ -87,8 +87,15 @@ def info(path: str | None, endpoint: str | None, out_format: str) -> None:
 
     if (path is None) == (endpoint is None):
         raise click.UsageError("give a STORE folder or --endpoint URL")
+    _report(lambda: S.info(path, endpoint=endpoint), out_format)
+
+
+def _report(ask: Any, out_format: str) -> None:
+    """What ``ask()`` returns, as JSON or one ``key value`` line each; a :class:`StoreError` is exit 2."""
+    from ..scale import store as S
+
     try:
-        data = S.info(path, endpoint=endpoint)
+        data = ask()
     except S.StoreError as exc:
         fail(str(exc))
         return
@@ -110,13 +117,4 @@ def check(path: str, timeout: float, out_format: str) -> None:
     (SEC_STORE_MEMORY bytes); a damaged store exits with status 2, naming it."""
     from ..scale import store as S
 
-    try:
-        data = S.check(path, timeout=timeout)
-    except S.StoreError as exc:
-        fail(str(exc))
-        return
-    if out_format == "json":
-        click.echo(json.dumps(data, indent=2))
-        return
-    for key, value in data.items():
-        click.echo(f"{key.replace('_', ' '):<18} {value}")
+    _report(lambda: S.check(path, timeout=timeout), out_format)
