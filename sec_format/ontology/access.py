@@ -275,15 +275,51 @@ def _one_line(exc: BaseException) -> str:
     return " ".join(str(exc).split())
 
 
-# strings, IRIs and comments of a SPARQL text: blanked out before looking for keywords
-_SPARQL_NOISE = re.compile(r'"""[\s\S]*?"""|\'\'\'[\s\S]*?\'\'\'|"(?:[^"\\\n]|\\.)*"|\'(?:[^\'\\\n]|\\.)*\''
-                           r'|<[^<>"{}|^`\\\s]*>|#[^\n]*')
-_SERVICE = re.compile(r"(?<![?$\w])SERVICE\b", re.IGNORECASE)
+# a string escape as the SPARQL grammar reads it: ``\\\\`` (kept), ``\\uXXXX`` / ``\\UXXXXXXXX`` (neutralised)
+_ESCAPES = re.compile(r"\\(\\|u[0-9A-Fa-f]{4}|U[0-9A-Fa-f]{8})")
+
+
+def _federates(node: Any, depth: int = 0) -> bool:
+    """Whether a node of rdflib's parse tree of a query holds a ``SERVICE`` pattern (at any depth)."""
+    from pyparsing import ParseResults
+    from rdflib.plugins.sparql.parserutils import CompValue
+
+    if depth > 400:  # deeper than any query the guard can vouch for
+        raise RecursionError("query too deeply nested")
+    if isinstance(node, CompValue):
+        return node.name == "ServiceGraphPattern" or any(_federates(v, depth + 1) for v in node.values())
+    if isinstance(node, dict):
+        return any(_federates(v, depth + 1) for v in node.values())
+    if isinstance(node, (list, tuple, ParseResults)):
+        return any(_federates(v, depth + 1) for v in node)
+    return False
 
 
 def _refuse_service(sparql: str) -> None:
-    """Queries run on local data only: a federated ``SERVICE`` clause would reach the network."""
-    if _SERVICE.search(_SPARQL_NOISE.sub(" ", sparql)):
+    """Queries run on local data only: a federated ``SERVICE`` clause would reach the network.
+
+    Oxigraph runs a ``SERVICE`` clause by sending the query to its URL and offers
+    no switch to turn federation off, so the query is parsed and its patterns
+    searched. The keyword cannot occur without the letters ``service`` (Oxigraph
+    reads no ``\\u`` escape outside strings and IRIs), so a text without them
+    needs no parse. Otherwise rdflib's SPARQL parser reads the query; its
+    ``\\u`` escapes (which rdflib expands before parsing, Oxigraph only inside
+    strings) are neutralised first, so both see the same tokens. A query rdflib
+    cannot parse (Oxigraph's extensions) is refused: the guard cannot vouch for it.
+    """
+    if "service" not in sparql.lower():
+        return
+    from rdflib.plugins.sparql.parser import parseQuery
+
+    tokens = _ESCAPES.sub(lambda m: "\\t" if m.group(1) == "\\" else "_" + m.group(1), sparql)
+    try:
+        federated = _federates(parseQuery(tokens))
+    except RecursionError:
+        federated = True
+    except Exception as exc:  # pyparsing's ParseException, or whatever else the parser raises
+        raise QueryError(f"bad SPARQL query (or one whose SERVICE clauses cannot be checked): {_one_line(exc)}"
+                         ) from None
+    if federated:
         raise QueryError("SERVICE (a federated query) would reach the network; queries run on the ontology "
                          "and local data only")
 
