@@ -29,6 +29,7 @@ import glob
 import io
 import json
 import os
+import posixpath
 import re
 import shutil
 import tempfile
@@ -508,14 +509,36 @@ def _renamed(exc: Any, local: str, original: str) -> Any:
         d.location, file=original if d.location.file in (None, local) else d.location.file)) for d in exc.diagnostics])
     return new
 
+def _mirrored(spec: str) -> str:
+    """The part of an input's name mirrored under the output folder: no scheme, no root, no ``..``.
+
+    ``file:///a/../src/x.json`` is ``src/x.json`` (the ``..`` resolved as the
+    reader does, none left above the root), ``/data/x.json`` is ``data/x.json``.
+    """
+    if is_url(spec):
+        return posixpath.normpath("/" + spec.split("://", 1)[1]).lstrip("/")
+    return os.path.abspath(spec).lstrip(os.sep)
+
+
+def _confined(out_dir: str, output: str, source: str) -> str:
+    """``output`` if it resolves (symbolic links followed) inside ``out_dir``; else a :class:`BatchError`."""
+    root = os.path.realpath(out_dir)
+    real = os.path.realpath(output)
+    if os.path.commonpath([root, real]) != root:
+        raise BatchError(f"its output {output} resolves to {real}, outside the output folder {out_dir}", file=source)
+    return output
+
+
 def output_paths(items: Sequence[Item], out_dir: str, suffix: str) -> list[Item]:
     """The items with ``output`` set: the input's path below the inputs' common folder, under ``out_dir``.
 
     Mirroring the tree keeps names unique (``a/x.mcap`` and ``b/x.mcap`` give
-    ``a/x.json`` and ``b/x.json``), whichever way the inputs were named.
+    ``a/x.json`` and ``b/x.json``), whichever way the inputs were named. Every
+    output stays inside ``out_dir`` whatever the input's spelling (a URL, ``..``,
+    an absolute path): one that would resolve outside it (through a symbolic
+    link in ``out_dir``) is a :class:`BatchError` naming the input.
     """
-    plain = [p.split("://", 1)[1].lstrip("/") if is_url(p) else os.path.abspath(p).lstrip(os.sep)
-             for p in (it.path for it in items)]
+    plain = [_mirrored(it.path) for it in items]
     parents = [os.path.dirname(p.rstrip("/")) for p in plain]
     root = os.path.commonpath(parents) if parents and all(parents) else ""
     out = []
@@ -524,7 +547,7 @@ def output_paths(items: Sequence[Item], out_dir: str, suffix: str) -> list[Item]
         base, ext = os.path.splitext(rel)
         if ext.lower() not in (".mcap", ".json", ".txt", ".sec", ".graphml", ".ttl", ".nt", ".jsonld", ".xml", ".dat"):
             base = rel
-        out.append(it._replace(output=os.path.join(out_dir, base + suffix)))
+        out.append(it._replace(output=_confined(out_dir, os.path.join(out_dir, base + suffix), it.path)))
     return out
 
 
