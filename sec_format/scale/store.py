@@ -26,10 +26,12 @@ response size) and only ``http``/``https`` URLs are accepted, without redirects.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
-import json
+import http.client
 import os
 import re
+import socket
 import threading
 import time
 import urllib.error
@@ -53,7 +55,7 @@ _CLAIMED = O.NAMESPACE + "claimedManipulation"
 
 #: the most a SPARQL server may send back for one request
 MAX_RESPONSE_BYTES = 256 * 1024 * 1024
-#: seconds one HTTP request may take
+#: seconds one HTTP request may take in all, connecting to the last byte (environment: SEC_HTTP_TIMEOUT)
 HTTP_TIMEOUT = 60.0
 #: triples handed to Oxigraph's bulk loader at once
 BLOCK_TRIPLES = 500_000
@@ -195,10 +197,10 @@ def _check_store(path: str, st: ox.Store) -> None:
 
 def _check_endpoint(url: str) -> None:
     """As :func:`_check_store`, for a server's dataset (two small queries)."""
-    versions = [r["v"] for r in query_endpoint(url, _VERSION_QUERY)]
+    versions = [r["v"] for r in query_endpoint(url, _VERSION_QUERY) if r.get("v") is not None]
     if not versions or versions[0] == O.VERSION:
         return
-    why = _stale(url, str(versions[0]), bool(query_endpoint(url, _HAS_DOCUMENTS)[0]["result"]))
+    why = _stale(url, str(versions[0]), bool(_one(url, query_endpoint(url, _HAS_DOCUMENTS), "result")))
     if why:
         raise StoreError(why)
 
@@ -325,9 +327,9 @@ _INFO_QUERY = """SELECT (COUNT(DISTINCT ?g) AS ?documents) WHERE { GRAPH ?g { ?c
 def info(path: str | None = None, *, endpoint: str | None = None) -> dict[str, Any]:
     """What a store (or a server's dataset) holds: documents, triples, ontology, size on disk."""
     if endpoint is not None:
-        docs = query_endpoint(endpoint, _INFO_QUERY)[0]["documents"]
+        docs = _one(endpoint, query_endpoint(endpoint, _INFO_QUERY), "documents")
         triples = query_endpoint(endpoint, "SELECT (COUNT(*) AS ?n) WHERE { { ?s ?p ?o } UNION { GRAPH ?g { ?s ?p ?o } } }")
-        return {"endpoint": endpoint, "documents": docs, "triples": triples[0]["n"]}
+        return {"endpoint": endpoint, "documents": docs, "triples": _one(endpoint, triples, "n")}
     assert path is not None
     st = _open(path, read_only=True)
     docs = _rows(st.query(_INFO_QUERY), False)[0]["documents"]
@@ -378,27 +380,157 @@ def _check_url(url: str) -> urllib.parse.SplitResult:
     return parts
 
 
-def _request(url: str, *, data: bytes | None = None, method: str = "GET", headers: dict[str, str] | None = None,
-             timeout: float = HTTP_TIMEOUT) -> bytes:
-    """One bounded HTTP request; :class:`StoreError` naming the URL for anything but success."""
-    parts = _check_url(url)
-    handlers: list[Any] = [_NoRedirect()]
-    if parts.hostname in ("localhost", "127.0.0.1", "::1"):
-        handlers.append(urllib.request.ProxyHandler({}))  # loopback never goes through a proxy
-    opener = urllib.request.build_opener(*handlers)
-    req = urllib.request.Request(url, data=data, method=method, headers=headers or {})
+def http_timeout() -> float:
+    """Seconds one HTTP request may take in all: ``SEC_HTTP_TIMEOUT`` (default :data:`HTTP_TIMEOUT`)."""
+    raw = os.environ.get("SEC_HTTP_TIMEOUT", "").strip()
+    if not raw:
+        return HTTP_TIMEOUT
     try:
-        with opener.open(req, timeout=timeout) as resp:
-            body = resp.read(MAX_RESPONSE_BYTES + 1)
-    except urllib.error.HTTPError as exc:
-        detail = " ".join(exc.read(500).decode("utf-8", "replace").split()) if exc.fp else ""
-        raise StoreError(f"{url}: HTTP {exc.code} {exc.reason}" + (f": {detail[:300]}" if detail else "")) from None
-    except (urllib.error.URLError, OSError) as exc:
-        reason = getattr(exc, "reason", exc)
-        raise StoreError(f"cannot reach the SPARQL endpoint {url}: {reason}") from None
-    if len(body) > MAX_RESPONSE_BYTES:
-        raise StoreError(f"{url}: the response is larger than {MAX_RESPONSE_BYTES} bytes")
-    return body
+        seconds = float(raw)
+    except ValueError:
+        seconds = -1.0
+    if not (0 < seconds < float("inf")):
+        raise StoreError(f"SEC_HTTP_TIMEOUT={raw}: not a positive number of seconds")
+    return seconds
+
+
+class _Deadline:
+    """A total time limit on one HTTP exchange: when it passes, the exchange's sockets are shut.
+
+    A socket timeout bounds each read alone, so a server sending a byte every
+    few seconds never trips it; this timer ends whatever is blocked on the
+    socket (connecting, the status line, the headers, the body).
+    """
+
+    def __init__(self, seconds: float) -> None:
+        self.seconds = seconds
+        self.expired = False
+        self._socks: list[socket.socket] = []
+        self._lock = threading.Lock()
+        self._timer = threading.Timer(seconds, self._expire)
+        self._timer.daemon = True
+
+    def __enter__(self) -> "_Deadline":
+        self._timer.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._timer.cancel()
+
+    def watch(self, sock: socket.socket) -> None:
+        """Shut ``sock`` at the deadline (at once if it has passed)."""
+        with self._lock:
+            self._socks.append(sock)
+            if self.expired:
+                self._shut(sock)
+
+    @staticmethod
+    def _shut(sock: socket.socket) -> None:
+        try:
+            sock.shutdown(socket.SHUT_RDWR)
+        except OSError:
+            pass
+
+    def _expire(self) -> None:
+        with self._lock:
+            self.expired = True
+            for sock in self._socks:
+                self._shut(sock)
+
+
+class _Watched:
+    """A mixin of urllib's HTTP(S) handlers: each connection's socket is handed to the deadline."""
+
+    deadline: _Deadline
+
+    def do_open(self, http_class: Any, req: Any, **kwargs: Any) -> Any:
+        deadline = self.deadline
+
+        class Connection(http_class):  # type: ignore[misc, valid-type]
+            def connect(self) -> None:
+                super().connect()
+                deadline.watch(self.sock)
+
+        return super().do_open(Connection, req, **kwargs)  # type: ignore[misc]
+
+
+class _HTTP(_Watched, urllib.request.HTTPHandler):
+    pass
+
+
+class _HTTPS(_Watched, urllib.request.HTTPSHandler):
+    pass
+
+
+class _Body:
+    """The body of an answer, read through its cap (:data:`MAX_RESPONSE_BYTES`); a file for pyoxigraph's parser.
+
+    A read past the cap raises :class:`StoreError`; the error is also kept in
+    ``failure``, so that a parser which reports it in its own words is overruled.
+    """
+
+    def __init__(self, resp: Any, url: str) -> None:
+        self.resp, self.url, self.total = resp, url, 0
+        self.failure: StoreError | None = None
+
+    def read(self, size: int = -1) -> bytes:
+        want = MAX_RESPONSE_BYTES + 1 - self.total if size is None or size < 0 else min(size, MAX_RESPONSE_BYTES + 1)
+        data = self.resp.read(max(want, 1))
+        self.total += len(data)
+        if self.total > MAX_RESPONSE_BYTES:
+            self.failure = StoreError(f"{self.url}: the response is larger than {MAX_RESPONSE_BYTES} bytes")
+            raise self.failure
+        return bytes(data)
+
+
+@contextlib.contextmanager
+def _exchange(url: str, *, data: bytes | None = None, method: str = "GET", headers: dict[str, str] | None = None,
+              timeout: float | None = None) -> Iterator[_Body]:
+    """One bounded HTTP request, its answer's body to read inside the block.
+
+    Bounded: ``timeout`` seconds in all (default :func:`http_timeout`), the
+    body's size, no redirects. Anything but a complete success, a broken answer
+    included (a bad status line, too many or too long headers, a bad chunked
+    body), is a :class:`StoreError` naming the URL.
+    """
+    parts = _check_url(url)
+    seconds = http_timeout() if timeout is None else timeout
+    with _Deadline(seconds) as deadline:
+        handlers: list[Any] = [_NoRedirect(), _HTTP(), _HTTPS()]
+        handlers[1].deadline = handlers[2].deadline = deadline
+        if parts.hostname in ("localhost", "127.0.0.1", "::1"):
+            handlers.append(urllib.request.ProxyHandler({}))  # loopback never goes through a proxy
+        opener = urllib.request.build_opener(*handlers)
+        req = urllib.request.Request(url, data=data, method=method, headers=headers or {})
+        try:
+            with opener.open(req, timeout=seconds) as resp:
+                yield _Body(resp, url)
+        except StoreError:
+            raise
+        except urllib.error.HTTPError as exc:
+            try:
+                detail = " ".join(exc.read(500).decode("utf-8", "replace").split()) if exc.fp else ""
+            except (OSError, http.client.HTTPException):
+                detail = ""
+            if deadline.expired:
+                raise StoreError(f"{url}: no complete answer within {seconds:g} s (SEC_HTTP_TIMEOUT)") from None
+            raise StoreError(f"{url}: HTTP {exc.code} {exc.reason}" + (f": {detail[:300]}" if detail else "")) from None
+        except (urllib.error.URLError, OSError, http.client.HTTPException) as exc:
+            if deadline.expired:
+                raise StoreError(f"{url}: no complete answer within {seconds:g} s (SEC_HTTP_TIMEOUT)") from None
+            if isinstance(exc, http.client.HTTPException):
+                text = " ".join(str(exc).split())[:200]
+                raise StoreError(f"{url}: a broken HTTP answer ({type(exc).__name__}"
+                                 + (f": {text})" if text else ")")) from None
+            reason = getattr(exc, "reason", exc)
+            raise StoreError(f"cannot reach the SPARQL endpoint {url}: {reason}") from None
+
+
+def _request(url: str, *, data: bytes | None = None, method: str = "GET", headers: dict[str, str] | None = None,
+             timeout: float | None = None) -> bytes:
+    """One bounded HTTP request (:func:`_exchange`): the whole body."""
+    with _exchange(url, data=data, method=method, headers=headers, timeout=timeout) as body:
+        return body.read()
 
 
 _DECLARED = re.compile(r"^\s*PREFIX\s+([A-Za-z][\w.-]*)?:", re.IGNORECASE | re.MULTILINE)
@@ -411,40 +543,36 @@ def _with_prefixes(sparql: str) -> str:
     return "\n".join(lines + [sparql])
 
 
-def _term(binding: dict[str, Any]) -> Any:
-    """A SPARQL JSON results term as the pyoxigraph term :func:`ontology._python` converts."""
-    kind, value = binding.get("type"), binding.get("value", "")
-    if kind == "uri":
-        return ox.NamedNode(value)
-    if kind == "bnode":
-        return ox.BlankNode(value)
-    if "xml:lang" in binding:
-        return ox.Literal(value, language=binding["xml:lang"])
-    if "datatype" in binding:
-        return ox.Literal(value, datatype=ox.NamedNode(binding["datatype"]))
-    return ox.Literal(value)
+def query_endpoint(url: str, sparql: str, *, labels: bool = False, timeout: float | None = None) -> list[dict[str, Any]]:
+    """Run SPARQL on a SPARQL 1.1 endpoint (POST, JSON results); rows as :func:`ontology.query` gives them.
 
-
-def query_endpoint(url: str, sparql: str, *, labels: bool = False, timeout: float = HTTP_TIMEOUT) -> list[dict[str, Any]]:
-    """Run SPARQL on a SPARQL 1.1 endpoint (POST, JSON results); rows as :func:`ontology.query` gives them."""
+    The answer is parsed as it arrives by pyoxigraph's SPARQL JSON results
+    parser, which checks the format (``"boolean"`` a boolean, ``"vars"`` a list
+    of names, each term well-formed) and keeps only the rows, not the text.
+    """
     O._refuse_service(sparql)
-    body = urllib.parse.urlencode({"query": _with_prefixes(sparql)}).encode("utf-8")
-    raw = _request(url, data=body, method="POST", timeout=timeout, headers={
-        "Content-Type": "application/x-www-form-urlencoded", "Accept": "application/sparql-results+json"})
-    try:
-        doc = json.loads(raw)
-    except ValueError:
-        raise StoreError(f"{url}: the answer is not SPARQL JSON results") from None
-    if not isinstance(doc, dict):
-        raise StoreError(f"{url}: the answer is not SPARQL JSON results")
-    if "boolean" in doc:
-        return [{"result": bool(doc["boolean"])}]
-    try:
-        names = list(doc["head"]["vars"])
-        bindings = doc["results"]["bindings"]
-        return [{n: O._python(_term(b[n]), labels) if n in b else None for n in names} for b in bindings]
-    except (KeyError, TypeError, ValueError) as exc:
-        raise StoreError(f"{url}: malformed SPARQL JSON results ({exc})") from None
+    form = urllib.parse.urlencode({"query": _with_prefixes(sparql)}).encode("utf-8")
+    with _exchange(url, data=form, method="POST", timeout=timeout, headers={
+            "Content-Type": "application/x-www-form-urlencoded", "Accept": "application/sparql-results+json"}) as body:
+        try:
+            parsed = ox.parse_query_results(body, ox.QueryResultsFormat.JSON)  # type: ignore[arg-type]  # a file
+            if isinstance(parsed, ox.QueryBoolean):
+                return [{"result": bool(parsed)}]
+            names = [v.value for v in parsed.variables]
+            return [dict(zip(names, [None if t is None else O._python(t, labels) for t in sol])) for sol in parsed]
+        except (SyntaxError, ValueError, OSError) as exc:
+            if body.failure is not None:
+                raise body.failure from None
+            if isinstance(exc, SyntaxError):
+                raise StoreError(f"{url}: malformed SPARQL JSON results: {O._one_line(exc)}") from None
+            raise
+
+
+def _one(url: str, rows: list[dict[str, Any]], key: str) -> Any:
+    """The ``key`` of the only row a count or ASK query answers; :class:`StoreError` for any other answer."""
+    if len(rows) != 1 or key not in rows[0]:
+        raise StoreError(f"{url}: the answer has {len(rows)} rows without {key!r}, not the one row asked for")
+    return rows[0][key]
 
 
 def _gsp_url(url: str, graph: str | None) -> str:
@@ -454,7 +582,7 @@ def _gsp_url(url: str, graph: str | None) -> str:
 
 def add_to_endpoint(url: str, items: Sequence[Item], *, in_format: str | None = None, workers: int = 1,
                     scheduler: str = "local", address: str | None = None, chunk_size: int | None = None,
-                    on_error: Callable[[str, str], None] | None = None, timeout: float = HTTP_TIMEOUT) -> LoadReport:
+                    on_error: Callable[[str, str], None] | None = None, timeout: float | None = None) -> LoadReport:
     """Load documents into a server through the SPARQL 1.1 Graph Store Protocol (one ``PUT`` per graph).
 
     The ontology goes to the default graph (replacing it), each document to its named graph.
