@@ -28,6 +28,7 @@ import click
 
 from ..scale import batch
 from ..scale.batch import BatchError, Item, check_scheduler, collect, is_url, local_input
+from ..core.terminal import escape
 from ._common import EXIT_INVALID, EXIT_OK, EXIT_UNREADABLE, _report, echo_diagnostics, fail, handle_errors, warn
 
 F = TypeVar("F", bound=Callable[..., Any])
@@ -179,6 +180,9 @@ def batch_options(name: str, *, inputs: tuple[str, ...] = ("files",), outputs: b
             specs = [v for key in inputs for v in _flat(kwargs.get(key))]
             if ((fmt == "jsonl" and not outputs) or any(opts.values()) or any(is_url(s) for s in specs)
                     or (not has_workers and workers != 1)):
+                ctx = click.get_current_context(silent=True)
+                if ctx is not None:
+                    ctx.meta["sec.batch"] = _why_batch(fmt, opts, specs, workers if not has_workers else 1)
                 return _run(name, kwargs, specs, opts, 1 if workers is None else workers)
             if not specs:
                 raise click.UsageError("no inputs: give FILES, or --manifest FILE")
@@ -210,6 +214,20 @@ def batch_options(name: str, *, inputs: tuple[str, ...] = ("files",), outputs: b
         return wrapper  # type: ignore[return-value]
 
     return decorate
+
+
+def _why_batch(fmt: str, opts: dict[str, Any], specs: list[str], workers: int | None) -> str:
+    """What made a command run as a batch, as the user gave it: ``--results``, a URL, ``--format jsonl``."""
+    given = [f"--{k.replace('_', '-')}" for k in _BATCH_KEYS if opts.get(k)]
+    given += [f"the URL {escape(s)}" for s in specs if is_url(s)][:1]
+    given += ["--workers"] if workers not in (None, 1) else []
+    return ", ".join(given) or f"--format {fmt}"
+
+
+def batch_reason() -> str:
+    """What made the current command a batch (:func:`_why_batch`), for a message refusing an option there."""
+    ctx = click.get_current_context(silent=True)
+    return str(ctx.meta.get("sec.batch", "the batch options")) if ctx is not None else "the batch options"
 
 
 def output_format(opts: dict[str, Any]) -> str:

@@ -11,12 +11,14 @@ warnings, ``--max-errors N`` stops after N lines and counts the rest.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import inspect
 import os
 import sys
+import warnings
 from pathlib import Path
-from typing import Any, Callable, Iterable, NoReturn, TypeVar
+from typing import Any, Callable, Iterable, Iterator, NoReturn, TypeVar
 
 import click
 
@@ -87,6 +89,24 @@ def echo_diagnostics(diags: Iterable[Diagnostic], file: str | None = None) -> No
 def warn(message: str, file: str | None = None, code: str = "warning", **where: Any) -> None:
     """A warning line in the one form (silenced by ``--quiet``)."""
     echo_diagnostics([Diagnostic(code, message, Severity.WARNING, Location(file=file, **where))])
+
+
+@contextlib.contextmanager
+def warnings_as_lines(file: str | None = None, code: str = "warning") -> Iterator[None]:
+    """Python warnings raised inside (matplotlib's missing glyphs, ...) as warning lines of the one form, each once.
+
+    Left alone, the ``warnings`` module prints ``FILE:LINE: UserWarning: ...`` and
+    the source line of the toolkit that raised it, raw.
+    """
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        yield
+    seen: set[str] = set()
+    for w in caught:
+        text = " ".join(str(w.message).split())
+        if text not in seen:
+            seen.add(text)
+            warn(text, file=file, code=code)
 
 
 def error_line(message: str, code: str = "error", file: str | None = None, **where: Any) -> None:

@@ -9,7 +9,7 @@ import click
 
 from ..core.errors import Diagnostic, SecError
 from ..core.terminal import escape, json_text, use_colour
-from ._batch import Task, batch_options, convert_one, validate_one
+from ._batch import Task, batch_options, batch_reason, convert_one, validate_one
 from ._common import (EXIT_INVALID, EXIT_OK, EXIT_UNREADABLE, RECORD_FORMATS, complete_formats, detect_format,
                       echo_diagnostics, epilog, force_option, format_option, handle_errors, plural, progress,
                       read_sec, steps, warn)
@@ -190,7 +190,8 @@ def _convert_task(kw: dict[str, Any]) -> Task:
     from ..converters.registry import get_format
 
     if kw.get("split"):
-        raise click.UsageError("--split writes a folder per SEC; it does not combine with --output-dir")
+        raise click.UsageError(f"--split writes the sheets of one SEC into the TARGET folder: it does not run as a "
+                               f"batch, which {batch_reason()} asks for")
 
     fmt = get_format(kw.get("to_format") or "json")
     return Task(convert_one, {"in_format": kw.get("in_format"), "out_format": fmt.name,

@@ -9,7 +9,9 @@ from typing import Any
 
 import click
 
-from ._common import EXIT_UNREADABLE, complete_formats, deprecated_option, epilog, fail, format_option, handle_errors
+from ..core.terminal import escape
+from ._common import (EXIT_UNREADABLE, complete_formats, deprecated_option, epilog, fail, format_option, handle_errors,
+                      warnings_as_lines)
 
 
 def _write_confusion(out: Path, name: str, rep: Any, title: str) -> list[str]:
@@ -34,7 +36,9 @@ def _write_confusion(out: Path, name: str, rep: Any, title: str) -> list[str]:
     atomic_write(paths[1], json.dumps({"classes": rep.classes, "confusion": rep.confusion}, indent=1) + "\n")
     cm = np.asarray(rep.confusion, dtype=float)
     sums = cm.sum(axis=1, keepdims=True)
-    render_matrix(np.divide(cm, sums, out=np.zeros_like(cm), where=sums > 0), rep.classes, paths[2], title=title)
+    with warnings_as_lines(str(paths[2]), code="drawing"):  # class names drawn as printed: escaped
+        render_matrix(np.divide(cm, sums, out=np.zeros_like(cm), where=sums > 0), [escape(c) for c in rep.classes],
+                      paths[2], title=escape(title))
     return [str(p) for p in paths]
 
 
@@ -157,6 +161,6 @@ def evaluate(data: str, protocol: str, folds: int, repeats: int, seed: int, labe
         doc["files_written"] = written
         click.echo(json.dumps(doc, indent=1))
         return
-    for line in _text(report):
-        click.echo(line)
-    click.echo(f"confusion matrices: {out}/confusion-*{suffix}.png|csv|json")
+    for line in _text(report):  # class names and files come from the data set
+        click.echo(escape(line))
+    click.echo(f"confusion matrices: {escape(out)}/confusion-*{suffix}.png|csv|json")

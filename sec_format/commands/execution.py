@@ -10,7 +10,7 @@ from typing import Any
 import click
 
 from ._common import (EXIT_INVALID, EXIT_UNREADABLE, deprecated_option, echo_diagnostics, epilog, fail, format_option,
-                      handle_errors, read_sec)
+                      handle_errors, read_sec, warn)
 
 
 def read_observation(path: str) -> Any:
@@ -38,14 +38,20 @@ def add_anchors(model: Any, files: tuple[str, ...] | list[str], instantiation: s
     observations = [read[i] if read is not None and not f.lower().endswith(".mcap") else read_observation(f)
                     for i, f in enumerate(files)]
     anchors = spatial_anchors(model, observations, instantiation)
+    ids = [o.id or f"observation {i}" for i, o in enumerate(observations)]  # as spatial_anchors names them
+    for s in anchors["observations"]["skipped"]:
+        file = files[ids.index(s["observation"])] if s["observation"] in ids else None
+        warn(f"observation {s['observation']} not used for the anchors: {s['reason']}", file=file,
+             code="anchors-skipped")
     return model.replace(meta={**model.meta, ANCHOR_KEY: anchors})
 
 
 def print_anchors(model: Any) -> None:
+    from ..core.terminal import escape
     from ..execution.anchors import ANCHOR_KEY, describe
 
-    for line in describe(model.meta[ANCHOR_KEY]):
-        click.echo(line)
+    for line in describe(model.meta[ANCHOR_KEY]):  # ids and labels come from the files
+        click.echo(escape(line))
 
 
 @click.command(epilog=epilog("sec demonstrate push-together -n 10 --seed 0 -o demos",

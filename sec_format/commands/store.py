@@ -6,14 +6,15 @@ Queries over a store go through ``sec query --store STORE`` / ``--endpoint URL``
 
 from __future__ import annotations
 
-import json
 import sys
 from typing import Any
 
 import click
 
+from ..core.terminal import escape, json_text
 from ._group import group
-from ._common import EXIT_OK, EXIT_UNREADABLE, complete_formats, epilog, fail, format_option, handle_errors
+from ._common import (EXIT_OK, EXIT_UNREADABLE, complete_formats, echo_diagnostics, epilog, fail, format_option,
+                      handle_errors)
 from .core import FORMAT_HELP
 
 
@@ -61,7 +62,7 @@ def add(paths: tuple[str, ...], endpoint: str | None, manifest: str | None, in_f
         if endpoint and optimize:
             raise click.UsageError("--optimize compacts a STORE folder; a server manages its own storage")
         common: dict[str, Any] = {"in_format": in_format, "workers": workers, "scheduler": scheduler,
-                                  "address": address, "on_error": lambda p, m: click.echo(f"sec: {p}: {m}", err=True)}
+                                  "address": address, "on_diagnostics": echo_diagnostics}
         report = (S.add_to_endpoint(target, items, **common) if endpoint
                   else S.add(target, items, optimize=optimize, load_threads=load_threads, **common))
     except (S.StoreError, BatchError) as exc:
@@ -70,7 +71,7 @@ def add(paths: tuple[str, ...], endpoint: str | None, manifest: str | None, in_f
     if not quiet:
         replaced = f" ({report.replaced} replaced)" if report.replaced else ""
         failed = f"; {len(report.failed or [])} failed" if report.failed else ""
-        click.echo(f"{target}: added {report.documents} documents{replaced}, {report.triples} triples in "
+        click.echo(f"{escape(target)}: added {report.documents} documents{replaced}, {report.triples} triples in "
                    f"{report.seconds:.2f} s ({report.triples_per_second:,.0f} triples/s){failed}", err=True)
     sys.exit(EXIT_UNREADABLE if report.failed else EXIT_OK)
 
@@ -92,7 +93,7 @@ def info(path: str | None, endpoint: str | None, out_format: str) -> None:
         fail(str(exc))
         return
     if out_format == "json":
-        click.echo(json.dumps(data, indent=2))
+        click.echo(json_text(data, indent=2))
         return
     for key, value in data.items():
-        click.echo(f"{key.replace('_', ' '):<18} {value}")
+        click.echo(f"{key.replace('_', ' '):<18} {escape(value)}")

@@ -206,7 +206,8 @@ def _check_endpoint(url: str) -> None:
 
 
 def _converted(items: Sequence[Item], in_format: str | None, map_options: dict[str, Any],
-               failed: list[tuple[str, str]], on_error: Callable[[str, str], None] | None) -> Iterator[tuple[str, bytes, int]]:
+               failed: list[tuple[str, str]], on_error: Callable[[str, str], None] | None,
+               on_diagnostics: Callable[[Sequence[Any]], None] | None = None) -> Iterator[tuple[str, bytes, int]]:
     from . import batch
 
     seen: set[str] = set()
@@ -218,6 +219,8 @@ def _converted(items: Sequence[Item], in_format: str | None, map_options: dict[s
             failed.append((outcome.path, str(outcome.error)))
             if on_error is not None:
                 on_error(outcome.path, str(outcome.error))
+            if on_diagnostics is not None:
+                on_diagnostics(outcome.diagnostics)
 
 
 class _Loader:
@@ -271,10 +274,11 @@ class _Loader:
 def add(path: str, items: Sequence[Item], *, in_format: str | None = None, workers: int = 1,
         scheduler: str = "local", address: str | None = None, chunk_size: int | None = None,
         on_error: Callable[[str, str], None] | None = None, optimize: bool = False,
+        on_diagnostics: Callable[[Sequence[Any]], None] | None = None,
         load_threads: int = LOAD_THREADS) -> LoadReport:
     """Bulk-load SEC documents into the Oxigraph store at ``path`` (created if new), with the ontology.
 
-    A failing input is reported (``on_error(path, message)`` and the report)
+    A failing input is reported (``on_error(path, message)``, ``on_diagnostics(its diagnostics)`` and the report)
     and loads nothing; the others go on. A source added again replaces its graph.
     ``load_threads``: blocks handed to Oxigraph's bulk loader at once (:class:`_Loader`).
     ``optimize``: compact the store afterwards (``Store.optimize``, which Oxigraph
@@ -295,7 +299,8 @@ def add(path: str, items: Sequence[Item], *, in_format: str | None = None, worke
     size = 0
     options = {"workers": workers, "scheduler": scheduler, "address": address, "chunk_size": chunk_size}
     try:
-        for graph, data, n in _converted(items, in_format, options, report.failed, on_error):  # type: ignore[arg-type]
+        for graph, data, n in _converted(items, in_format, options, report.failed, on_error,  # type: ignore[arg-type]
+                                         on_diagnostics):
             node = ox.NamedNode(graph)
             if st.contains_named_graph(node):
                 st.remove_graph(node)
@@ -582,7 +587,8 @@ def _gsp_url(url: str, graph: str | None) -> str:
 
 def add_to_endpoint(url: str, items: Sequence[Item], *, in_format: str | None = None, workers: int = 1,
                     scheduler: str = "local", address: str | None = None, chunk_size: int | None = None,
-                    on_error: Callable[[str, str], None] | None = None, timeout: float | None = None) -> LoadReport:
+                    on_error: Callable[[str, str], None] | None = None, timeout: float | None = None,
+                    on_diagnostics: Callable[[Sequence[Any]], None] | None = None) -> LoadReport:
     """Load documents into a server through the SPARQL 1.1 Graph Store Protocol (one ``PUT`` per graph).
 
     The ontology goes to the default graph (replacing it), each document to its named graph.
@@ -593,7 +599,8 @@ def add_to_endpoint(url: str, items: Sequence[Item], *, in_format: str | None = 
     _request(_gsp_url(url, None), data=O.text("turtle").encode("utf-8"), method="PUT", timeout=timeout,
              headers={"Content-Type": "text/turtle; charset=utf-8"})
     options = {"workers": workers, "scheduler": scheduler, "address": address, "chunk_size": chunk_size}
-    for graph, data, n in _converted(items, in_format, options, report.failed, on_error):  # type: ignore[arg-type]
+    for graph, data, n in _converted(items, in_format, options, report.failed, on_error,  # type: ignore[arg-type]
+                                     on_diagnostics):
         triples = data.replace(f" <{graph}> .\n".encode("utf-8"), b" .\n")
         _request(_gsp_url(url, graph), data=triples, method="PUT", timeout=timeout,
                  headers={"Content-Type": "application/n-triples"})
