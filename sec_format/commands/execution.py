@@ -9,6 +9,7 @@ from typing import Any
 
 import click
 
+from ..core.terminal import escape
 from ._common import (EXIT_INVALID, EXIT_UNREADABLE, deprecated_option, echo_diagnostics, epilog, fail, format_option,
                       handle_errors, read_sec, warn)
 
@@ -47,7 +48,6 @@ def add_anchors(model: Any, files: tuple[str, ...] | list[str], instantiation: s
 
 
 def print_anchors(model: Any) -> None:
-    from ..core.terminal import escape
     from ..execution.anchors import ANCHOR_KEY, describe
 
     for line in describe(model.meta[ANCHOR_KEY]):  # ids and labels come from the files
@@ -80,7 +80,7 @@ def demonstrate(action: str, count: int, seed: int, output: str, quiet: bool) ->
         run = run_motions(scene, motions, log=path, name=path.stem)
         if not quiet:
             inf = run.sec.informative()
-            click.echo(f"{path}: {inf.shape[0]} informative rows x {inf.n_events} key events, "
+            click.echo(f"{escape(path)}: {inf.shape[0]} informative rows x {inf.n_events} key events, "
                        f"{run.sim_time:.1f} s simulated in {run.wall_time:.2f} s")
 
 
@@ -167,8 +167,9 @@ def plan(model_file: str, scene_file: str, output: str, mcap_file: str | None, b
         else:
             atomic_write(t, json.dumps(p.to_dict(), indent=1) + "\n")
     if not quiet:
-        click.echo(f"{output}: {len(p.motions)} segments ({p.mode}), {p.duration:.1f} s, bindings "
-                   + ", ".join(f"{k}={v}" for k, v in p.bindings.items()) + f"; planned in {p.meta['planning_ms']:.1f} ms")
+        click.echo(escape(f"{output}: {len(p.motions)} segments ({p.mode}), {p.duration:.1f} s, bindings "
+                          + ", ".join(f"{k}={v}" for k, v in p.bindings.items())
+                          + f"; planned in {p.meta['planning_ms']:.1f} ms"))
         for i, m in enumerate(p.motions):
             anchor = f" -> key event {m.anchor}" if m.anchor is not None else ""
             click.echo(f"  {i:2d} {m.kind:<8} {m.object or '':<8} S ({', '.join(f'{v:+.3f}' for v in m.start)}) "
@@ -203,8 +204,8 @@ def simulate(plan_file: str, log_file: str | None, output: str | None, min_durat
         click.echo(json.dumps(ex.to_dict(), indent=2))
     else:
         r = ex.run
-        click.echo(f"{plan_file}: simulated {r.sim_time:.2f} s in {r.wall_time:.2f} s "
-                   f"({r.sim_time / r.wall_time:.1f}x real time)" + (f", log {log_file}" if log_file else ""))
+        click.echo(escape(f"{plan_file}: simulated {r.sim_time:.2f} s in {r.wall_time:.2f} s "
+                          f"({r.sim_time / r.wall_time:.1f}x real time)" + (f", log {log_file}" if log_file else "")))
         click.echo(ex.executed.informative().table())
         if ex.equivalent:
             click.echo("executed SEC is equivalent to the model's")
