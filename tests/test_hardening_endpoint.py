@@ -91,6 +91,14 @@ def drip(conn: socket.socket) -> None:
         time.sleep(0.5)
 
 
+def drip_body(conn: socket.socket) -> None:
+    """Headers at once, then a body of spaces one byte every half second (bounded: 10 s in all)."""
+    conn.sendall(b"HTTP/1.1 200 OK\r\nContent-Type: application/sparql-results+json\r\nContent-Length: 30\r\n\r\n{")
+    for _ in range(20):
+        conn.sendall(b" ")
+        time.sleep(0.5)
+
+
 HOSTILE: dict[str, tuple[Answer, str]] = {
     "deep JSON": (results(b'{"head":{"vars":["x"]},"results":{"bindings":' + b"[" * 200_000 + b"]" * 200_000
                           + b"}}"), "malformed SPARQL JSON results"),
@@ -123,8 +131,9 @@ def test_a_hostile_answer_is_a_clean_error(serve: Callable[[Answer], str], case:
     assert r.stdout == ""  # neither "true" nor columns a b c
 
 
-def test_a_server_dripping_bytes_meets_the_total_deadline(serve: Callable[[Answer], str]) -> None:
-    url = serve(drip)
+@pytest.mark.parametrize("answer", [drip, drip_body])
+def test_a_server_dripping_bytes_meets_the_total_deadline(serve: Callable[[Answer], str], answer: Answer) -> None:
+    url = serve(answer)
     t0 = time.monotonic()
     r = query(url, timeout="2")
     took = time.monotonic() - t0

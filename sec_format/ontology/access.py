@@ -315,7 +315,7 @@ def _refuse_service(sparql: str) -> None:
     try:
         federated = _federates(parseQuery(tokens))
     except RecursionError:
-        federated = True
+        raise QueryError("the query is nested too deeply to check it for SERVICE clauses") from None
     except Exception as exc:  # pyparsing's ParseException, or whatever else the parser raises
         raise QueryError(f"bad SPARQL query (or one whose SERVICE clauses cannot be checked): {_one_line(exc)}"
                          ) from None

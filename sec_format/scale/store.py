@@ -474,18 +474,25 @@ class _Body:
     ``failure``, so that a parser which reports it in its own words is overruled.
     """
 
-    def __init__(self, resp: Any, url: str) -> None:
-        self.resp, self.url, self.total = resp, url, 0
+    def __init__(self, resp: Any, url: str, deadline: _Deadline) -> None:
+        self.resp, self.url, self.deadline, self.total = resp, url, deadline, 0
         self.failure: StoreError | None = None
 
     def read(self, size: int = -1) -> bytes:
         want = MAX_RESPONSE_BYTES + 1 - self.total if size is None or size < 0 else min(size, MAX_RESPONSE_BYTES + 1)
         data = self.resp.read(max(want, 1))
         self.total += len(data)
-        if self.total > MAX_RESPONSE_BYTES:
+        if self.deadline.expired:  # a shut socket reads as the end of the body
+            self.failure = _late(self.url, self.deadline.seconds)
+        elif self.total > MAX_RESPONSE_BYTES:
             self.failure = StoreError(f"{self.url}: the response is larger than {MAX_RESPONSE_BYTES} bytes")
+        if self.failure is not None:
             raise self.failure
         return bytes(data)
+
+
+def _late(url: str, seconds: float) -> StoreError:
+    return StoreError(f"{url}: no complete answer within {seconds:g} s (SEC_HTTP_TIMEOUT)")
 
 
 @contextlib.contextmanager
@@ -509,7 +516,7 @@ def _exchange(url: str, *, data: bytes | None = None, method: str = "GET", heade
         req = urllib.request.Request(url, data=data, method=method, headers=headers or {})
         try:
             with opener.open(req, timeout=seconds) as resp:
-                yield _Body(resp, url)
+                yield _Body(resp, url, deadline)
         except StoreError:
             raise
         except urllib.error.HTTPError as exc:
@@ -518,11 +525,11 @@ def _exchange(url: str, *, data: bytes | None = None, method: str = "GET", heade
             except (OSError, http.client.HTTPException):
                 detail = ""
             if deadline.expired:
-                raise StoreError(f"{url}: no complete answer within {seconds:g} s (SEC_HTTP_TIMEOUT)") from None
+                raise _late(url, seconds) from None
             raise StoreError(f"{url}: HTTP {exc.code} {exc.reason}" + (f": {detail[:300]}" if detail else "")) from None
         except (urllib.error.URLError, OSError, http.client.HTTPException) as exc:
             if deadline.expired:
-                raise StoreError(f"{url}: no complete answer within {seconds:g} s (SEC_HTTP_TIMEOUT)") from None
+                raise _late(url, seconds) from None
             if isinstance(exc, http.client.HTTPException):
                 text = " ".join(str(exc).split())[:200]
                 raise StoreError(f"{url}: a broken HTTP answer ({type(exc).__name__}"
