@@ -32,6 +32,7 @@ if TYPE_CHECKING:
     from .execution.motion import Motion
     from .execution.planning import Plan, PlanError, plan
     from .execution.mujoco_sim import simulate
+    from .execution.demonstrations import make_scene
     from .recognition.enriched import enriched_relations, enriched_similarity
     from .recognition.roles import ToolUse, tool_uses
     from .recognition.similarity import Similarity, similarity_matrix, spatial_similarity, temporal_similarity
@@ -59,6 +60,7 @@ _EXPORTS: dict[str, str] = {
     "evaluate": "recognition.evaluation", "read_dataset": "converters.dataset",
     "spatial_anchors": "execution.anchors", "Scene": "execution.scene", "load_scene": "execution.scene", "Motion": "execution.motion",
     "plan": "execution.planning", "Plan": "execution.planning", "PlanError": "execution.planning", "simulate": "execution.mujoco_sim",
+    "make_scene": "execution.demonstrations",
     "Similarity": "recognition.similarity", "similarity_matrix": "recognition.similarity",
     "spatial_similarity": "recognition.similarity", "temporal_similarity": "recognition.similarity",
     "BatchError": "scale.batch", "StoreError": "scale.store",

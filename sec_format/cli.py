@@ -35,6 +35,7 @@ COMMANDS: dict[str, str] = {
     "anchors": "sec_format.commands.execution:anchors",
     "plan": "sec_format.commands.execution:plan",
     "simulate": "sec_format.commands.execution:simulate",
+    "scene": "sec_format.commands.execution:scene",
     "store": "sec_format.commands.store:store",
 }
 

@@ -30,9 +30,9 @@ def models(tmp_path_factory: pytest.TempPathFactory) -> dict[str, sf.SEC]:
     """Models learned from scripted MuJoCo demonstrations written as MCAP logs, with their spatial anchors."""
     out = {}
     root = tmp_path_factory.mktemp("demos")
-    for action in ("push-together", "put-on-top"):
+    for action, n in (("push-together", N_DEMOS), ("put-on-top", N_DEMOS), ("put-over", 3), ("take-down", 3)):
         observations = []
-        for seed in range(N_DEMOS):
+        for seed in range(n):
             scene, motions = demonstration(action, seed)
             log = root / f"{action}-{seed}.mcap"
             run_motions(scene, motions, log=log, name=log.stem)
@@ -123,7 +123,7 @@ def test_cli_end_to_end(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> N
     plan_file = tmp_path / "plan.json"
     assert _run(["plan", str(model), "--scene", str(scene), "-o", str(plan_file), "--mcap", str(tmp_path / "p.mcap")]) == 0
     assert _run(["simulate", str(plan_file), "--log", str(tmp_path / "run.mcap")]) == 0
-    assert "equivalent to the model's" in capsys.readouterr().out
+    assert "matches the model's under the bindings hand=hand, table=table, cube=cube, block=block" in capsys.readouterr().out
     # an infeasible request: a role with no object -> exit 2, the plan on disk untouched
     before = plan_file.read_bytes()
     doc = json.loads(scene.read_text())
@@ -157,7 +157,7 @@ def test_bad_scenes_are_located() -> None:
         scene_from_dict(bad, "s.json")
     assert "$.objects[0].shape" in str(e.value)
     bad = json.loads(json.dumps(good))
-    bad["objects"][1]["orientation"] = [0, 0, 0, 2]
+    bad["objects"][1]["orientation"] = [0, 0, 0.5, 0.5]
     with pytest.raises(ReadError, match="unit quaternion"):
         scene_from_dict(bad)
 
@@ -203,10 +203,14 @@ def test_a_wrong_plan_is_reported_where_it_differs(models: dict[str, sf.SEC]) ->
 
     p = plan(models["push-together"], random_scene("push-together", 332))
     short = list(p.motions)
+    delta = [a - b for a, b in zip(short[3].start, short[3].end)]
     short[3] = replace(short[3], end=short[3].start)   # push nowhere: the objects never meet
+    for i in (4, 5):   # the release and the retreat from where the hand now is
+        short[i] = replace(short[i], start=tuple(v + d for v, d in zip(short[i].start, delta)),
+                           end=tuple(v + d for v, d in zip(short[i].end, delta)))
     ex = simulate(replace(p, motions=tuple(short)))
     assert not ex.equivalent
-    assert "cube-block" in ex.difference
+    assert ex.difference == "key event 2, row hand-cube: expected T, the run has N"   # the hand lets go too early
 
 
 def test_anchors_from_graphml_sheets_equal_those_from_the_logs(models: dict[str, sf.SEC], tmp_path: Path) -> None:
@@ -261,3 +265,162 @@ def test_cli_bad_plan_and_scene_files(tmp_path: Path, capsys: pytest.CaptureFixt
     err = capsys.readouterr().err
     assert "scene.json" in err and "$.objects[0].size[1]" in err
     assert not (tmp_path / "p.json").exists()
+
+
+# ---------------------------------------------------------------- issue 20: an honest check, preconditions, bounds
+
+def _look_alike_push(model: sf.SEC) -> tuple["sf.Plan", "sf.Plan"]:
+    """A push-together scene with a box shaped like the cube: the plan for the cube, and one that pushes the box."""
+    from dataclasses import replace
+
+    import numpy as np
+
+    for seed in range(332, 400):   # the first scene with room for the box beyond the block, on the table
+        scene = random_scene("push-together", seed)
+        cube, block = scene.object("cube"), scene.object("block")
+        d = np.subtract(block.position, cube.position)[:2]
+        far = np.asarray(block.position[:2]) + d / np.linalg.norm(d) * 0.16   # pushed back towards the block
+        if abs(far[0]) < 0.35 and abs(far[1]) < 0.2:
+            break
+    box = replace(cube, id="box", label="box", position=(float(far[0]), float(far[1]), cube.position[2]))
+    scene = replace(scene, objects=(*scene.objects, box))
+    return plan(model, scene), plan(model, scene, bind={"cube": "box"})
+
+
+def test_a_plan_that_moves_a_look_alike_fails_the_check(models: dict[str, sf.SEC]) -> None:
+    """Old code: 'equal up to renaming' took hand-box-block for hand-cube-block and said equivalent."""
+    from dataclasses import replace
+
+    right, wrong = _look_alike_push(models["push-together"])
+    ex = simulate(replace(right, motions=wrong.motions))   # the cube's bindings and expected SEC, the box's motions
+    assert not ex.equivalent and not ex.success
+    assert "cube" in ex.difference
+    assert any("box" in e for e in ex.side_effects)
+    # the box's own plan does what it promises, the box being what it binds
+    assert simulate(wrong).success
+
+
+def test_bystanders_are_side_effects_not_failures(models: dict[str, sf.SEC]) -> None:
+    """Old code: the hidden token's rows with a bystander (N->A) made a correct put-over fail."""
+    p = plan(models["put-over"], sf.make_scene("put-over", 1000, 2))
+    ex = simulate(p)
+    assert ex.success, ex.difference
+    assert ex.side_effects and all("token-" in e and "N->A" in e for e in ex.side_effects)
+    assert {r["kind"] for r in ex.requirements} == {"trajectory", "relative-pose"}
+    assert all(r["ok"] for r in ex.requirements)
+
+
+def test_a_release_pose_off_the_learned_one_is_reported(models: dict[str, sf.SEC]) -> None:
+    """The cube lands on the base (the SEC is right) but 4 cm off the learned place: the requirement fails."""
+    from dataclasses import replace
+
+    import numpy as np
+
+    from sec_format.execution.motion_builders import carry_motions
+
+    p = plan(models["put-on-top"], random_scene("put-on-top", 333))
+    cube, base = p.scene.object("cube"), p.scene.object("base")
+    side = np.cross([0.0, 0.0, 1.0], p.x_axis)   # the model frame's y: the learned offset varies least along it
+    target = np.array([base.position[0], base.position[1], base.top + cube.size[2] / 2]) + 0.035 * side
+    anchors = tuple(p.motions[i].anchor for i in (1, 2, 5, 6))
+    moved = carry_motions(p.scene, cube, target, cube.yaw, anchors)  # type: ignore[arg-type]
+    ex = simulate(replace(p, motions=tuple(moved)))
+    assert ex.equivalent, ex.difference
+    rel = next(r for r in ex.requirements if r["kind"] == "relative-pose")
+    assert rel["ok"] is False and not ex.success
+    assert max(abs(a - b) for a, b in zip(rel["measured"], rel["expected"])) > 0.02
+
+
+def test_preconditions_are_checked_at_plan_time(models: dict[str, sf.SEC], tmp_path: Path,
+                                                capsys: pytest.CaptureFixture[str]) -> None:
+    """Old code planned a take-down of a cube already on the table, and a token too big for the cup (exit 0)."""
+    from dataclasses import replace
+
+    scene = random_scene("take-down", 334)
+    base = scene.object("base")
+    on_table = scene.with_object(replace(scene.object("cube"), position=(base.position[0] - 0.15, base.position[1], 0.02)))
+    with pytest.raises(PlanError, match=r"precondition: the model starts with cube and table apart \(N\), but in "
+                                        r"the scene they are touching"):
+        plan(models["take-down"], on_table)
+    f = tmp_path / "scene.json"
+    f.write_text(json.dumps(on_table.to_dict()))
+    model = tmp_path / "take-down.json"
+    sf.write(models["take-down"], model)
+    assert _run(["plan", str(model), "--scene", str(f), "-o", str(tmp_path / "p.json")]) == 2
+    err = capsys.readouterr().err
+    assert "scene.json" in err and "precondition" in err and "[plan-precondition]" in err
+    assert not (tmp_path / "p.json").exists()
+    over = random_scene("put-over", 335)
+    big = over.with_object(replace(over.object("token"), size=(0.085, 0.085, 0.03)))
+    with pytest.raises(PlanError, match="token .* does not fit in the cavity of cup"):
+        plan(models["put-over"], big)
+    plan(models["put-over"], over)   # the token of the scene fits
+
+
+def _plan_doc(models: dict[str, sf.SEC], seed: int = 336) -> dict:
+    return json.loads(json.dumps(plan(models["push-together"], random_scene("push-together", seed)).to_dict()))
+
+
+@pytest.mark.parametrize("edit, where", [
+    (lambda d: d["segments"][3].update(end=[5, 5, 0.3]), r"segments\[3\]\.end.*out of the hand's reach"),
+    (lambda d: d["segments"][3].update(duration=1e7), r"segments\[3\]\.duration.*maximum of 60"),
+    (lambda d: d["segments"][3].update(duration=1e5), r"segments\[3\]\.duration.*maximum of 60"),
+    (lambda d: d["segments"][1].update(duration=1e-4), r"segments\[1\]\.duration.*faster than 5 m/s"),
+    (lambda d: [d["segments"][i].update(duration=59) for i in range(4)], r"\$\.segments.*more than 120 s"),
+    (lambda d: d["segments"][0].update(start=[0.3, 0.3, 0.3]), r"segments\[0\]\.start.*the scene's hand is at"),
+    (lambda d: d["scene"]["objects"][0].update(position=[0.3, 0.1, 0.025]), r"\$\.scene: .*not the one this plan"),
+    (lambda d: d["scene"]["objects"][0]["orientation"].__setitem__(0, 10 ** 400),
+     r"\$\.scene\.objects\[0\]\.orientation\[0\].*integer of 401 digits"),
+])
+def test_simulate_refuses_a_plan_out_of_bounds_before_running(models: dict[str, sf.SEC], tmp_path: Path,
+                                                              capsys: pytest.CaptureFixture[str], edit, where) -> None:
+    """Old code simulated these (a segment to (5, 5, 0.3) m was 'equivalent'; 1e7 s ran out of memory)."""
+    import re
+
+    doc = _plan_doc(models)
+    edit(doc)
+    f = tmp_path / "plan.json"
+    f.write_text(json.dumps(doc))
+    log, out = tmp_path / "run.mcap", tmp_path / "executed.json"
+    assert _run(["simulate", str(f), "--log", str(log), "-o", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert re.search(r"plan\.json.*" + where, err), err
+    assert not log.exists() and not out.exists()
+
+
+def test_a_swapped_scene_is_detected_even_with_its_digest(models: dict[str, sf.SEC]) -> None:
+    """A scene swapped in with a recomputed digest: the hand's start and the model's first key event tell."""
+    from dataclasses import replace
+
+    import numpy as np
+
+    from sec_format.execution.planning import scene_digest
+
+    doc = _plan_doc(models)
+    other = random_scene("push-together", 3)
+    block = other.object("block")
+    touching = other.with_object(replace(other.object("cube"), position=(
+        block.position[0] - block.extent_along(np.array([1.0, 0, 0])) - other.object("cube").extent_along(np.array([1.0, 0, 0])),
+        block.position[1], 0.025)))
+    doc["scene"] = touching.to_dict()
+    doc["scene_digest"] = scene_digest(doc["scene"])
+    with pytest.raises(ReadError) as e:
+        plan_from_dict(doc, "p.json")
+    text = str(e.value)
+    assert "p.json" in text and "the scene's hand is at" in text
+    assert "precondition: the model starts with cube and block apart (N), but in the scene they are touching" in text
+
+
+def test_planning_bounds_a_slow_hand(models: dict[str, sf.SEC]) -> None:
+    """Old code planned a hand of 1e-6 m/s as a 314,468 s plan; the simulator ran on past 60 s at 1.7 GB."""
+    from dataclasses import replace
+
+    scene = random_scene("push-together", 337)
+    slow = replace(scene, hand=replace(scene.hand, speed=1e-6))
+    with pytest.raises(PlanError, match=r"the plan lasts .* s, more than 120 s \(hand speed 1e-06 m/s\)"):
+        plan(models["push-together"], slow)
+    with pytest.raises(ReadError, match=r"hand\.speed.*less than the minimum of 0\.01"):
+        scene_from_dict(slow.to_dict(), "s.json")
+    p = plan(models["push-together"], scene)
+    with pytest.raises(PlanError, match="more than"):   # the Python API checks the bounds too
+        simulate(replace(p, motions=tuple(replace(m, duration=m.duration * 30) for m in p.motions)))

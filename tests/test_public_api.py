@@ -35,6 +35,7 @@ PUBLIC: dict[str, str] = {
     **dict.fromkeys(["Scene", "load_scene"], "execution.scene"),
     **dict.fromkeys(["plan", "Plan", "PlanError"], "execution.planning"),
     "simulate": "execution.mujoco_sim",
+    "make_scene": "execution.demonstrations",
     "BatchError": "scale.batch", "StoreError": "scale.store",
 }
 

@@ -10,7 +10,7 @@ from typing import Any
 import click
 
 from ._common import (EXIT_INVALID, EXIT_UNREADABLE, deprecated_option, echo_diagnostics, epilog, fail, format_option,
-                      handle_errors, read_sec)
+                      handle_errors, read_sec, warn)
 
 
 def read_observation(path: str) -> Any:
@@ -48,9 +48,38 @@ def print_anchors(model: Any) -> None:
         click.echo(line)
 
 
+_ACTIONS = ["push", "push-together", "put-on-top", "take-down", "put-over", "uncover"]
+
+
+@click.command(epilog=epilog("sec scene put-over --seed 7 -o scene.json",
+                             "sec scene push-together --seed 3 --distractors 2 -o scene.json"))
+@click.argument("action", type=click.Choice(_ACTIONS))
+@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the random positions and orientations.")
+@click.option("--distractors", type=click.IntRange(0, 8), default=0, show_default=True,
+              help="Bystander objects placed clear of the action's path.")
+@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False), help="Where to write the scene (JSON).")
+@click.option("-q", "--quiet", is_flag=True, help="Print nothing on success.")
+@handle_errors
+def scene(action: str, seed: int, distractors: int, output: str, quiet: bool) -> None:
+    """Write a valid random scene for ACTION (schemas/scene.schema.json), for `sec plan --scene`.
+
+    The objects the action needs stand as its model's first key event says
+    (the cube on the base for take-down, the token under the cup for uncover);
+    distractors are boxes and cylinders away from where the action moves things.
+    """
+    from ..core.document import atomic_write
+    from ..execution.demonstrations import make_scene
+
+    s = make_scene(action, seed, distractors)
+    atomic_write(output, json.dumps(s.to_dict(), indent=1) + "\n")
+    if not quiet:
+        click.echo(f"{output}: {action} scene {s.id}, objects " + ", ".join(
+            f"{o.id} ({o.label}, {o.shape})" for o in s.objects))
+
+
 @click.command(epilog=epilog("sec demonstrate push-together -n 10 --seed 0 -o demos",
                              "sec demonstrate take-down --count 3 -o demos -q"))
-@click.argument("action", type=click.Choice(["push", "push-together", "put-on-top", "take-down", "put-over", "uncover"]))
+@click.argument("action", type=click.Choice(_ACTIONS))
 @click.option("-n", "--count", "count", type=click.IntRange(1, 1000), default=10, show_default=True,
               help="How many demonstrations.")
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of the first scene (then seed+1, ...).")
@@ -182,15 +211,28 @@ def plan(model_file: str, scene_file: str, output: str, mcap_file: str | None, b
 def simulate(plan_file: str, log_file: str | None, output: str | None, min_duration: float, out_format: str) -> None:
     """Run PLAN in the MuJoCo simulator and check the executed SEC against the plan's.
 
-    Needs the `sim` extra (pip install 'sec-format[sim]'). Exit status 0 when the
-    executed SEC is equivalent to the expected one, 1 when not.
+    The executed SEC must be the model's under the plan's bindings (the same
+    rows of the same objects, not of look-alikes); rows of objects the model
+    does not mention are warned about as side effects; the ontology's
+    requirements the plan carries (relative pose at release, the hand's
+    direction) are measured with tolerances. A plan outside the bounds of
+    schemas/plan.schema.json, or whose embedded scene was swapped, is refused
+    before anything runs (exit 2, nothing written). Needs the `sim` extra
+    (pip install 'sec-format[sim]'). Exit status 0 when the run succeeds, 1 when not.
     """
     from ..execution.mujoco_sim import simulate as run
     from ..converters.registry import write
-    from ..execution.planning import load_plan
+    from ..execution.planning import PlanError, load_plan
+    from ..execution.success import describe_requirement
 
     p = load_plan(plan_file)
-    ex = run(p, log=log_file, min_duration=min_duration)
+    try:
+        ex = run(p, log=log_file, min_duration=min_duration)
+    except PlanError as exc:
+        echo_diagnostics(exc.diagnostics, plan_file)
+        sys.exit(EXIT_UNREADABLE)
+    for effect in ex.side_effects:
+        warn(f"side effect: {effect}", plan_file, "side-effect")
     if output:
         write(ex.executed, output)
     if out_format == "json":
@@ -200,9 +242,12 @@ def simulate(plan_file: str, log_file: str | None, output: str | None, min_durat
         click.echo(f"{plan_file}: simulated {r.sim_time:.2f} s in {r.wall_time:.2f} s "
                    f"({r.sim_time / r.wall_time:.1f}x real time)" + (f", log {log_file}" if log_file else ""))
         click.echo(ex.executed.informative().table())
+        bound = ", ".join(f"{k}={v}" for k, v in p.bindings.items())
         if ex.equivalent:
-            click.echo("executed SEC is equivalent to the model's")
+            click.echo(f"executed SEC matches the model's under the bindings {bound}")
         else:
-            click.echo(f"executed SEC differs from the model's: {ex.difference}")
-    if not ex.equivalent:
+            click.echo(f"executed SEC differs from the model's under the bindings {bound}: {ex.difference}")
+        for req in ex.requirements:
+            click.echo(describe_requirement(req))
+    if not ex.success:
         sys.exit(EXIT_INVALID)

@@ -31,7 +31,11 @@ from .motion import Motion
 from .motion_builders import carry_motions, push_motions
 from .scene import Hand, Scene, SceneObject, yaw_quaternion
 
-__all__ = ["ACTIONS", "INSTANTIATIONS", "random_scene", "demonstration"]
+__all__ = ["ACTIONS", "INSTANTIATIONS", "random_scene", "make_scene", "demonstration", "MAX_DISTRACTORS"]
+
+#: the most distractors a scene gets (there is room for them clear of every action's path)
+MAX_DISTRACTORS = 8
+_KEEP_OUT = 0.14    # m between a distractor's edge and the path the action moves things along
 
 #: action name -> the ontology instantiation it demonstrates
 INSTANTIATIONS: dict[str, str] = {
@@ -63,8 +67,72 @@ def _unit(a: float) -> np.ndarray:
     return np.array([math.cos(a), math.sin(a)])
 
 
-def random_scene(action: str, seed: int, distractor: bool = False) -> Scene:
-    """A scene for ``action`` with seeded random positions and orientations (yaw) of its objects."""
+def _segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
+    ab = b - a
+    t = float(np.clip((p - a) @ ab / max(float(ab @ ab), 1e-12), 0.0, 1.0))
+    return float(np.linalg.norm(p - (a + t * ab)))
+
+
+def _path(action: str, objects: list[SceneObject]) -> tuple[np.ndarray, np.ndarray]:
+    """Where the action moves the hand and the objects near the table, as a segment in the table plane.
+
+    Pushes come from behind the pushed object; take-down, uncover and push put
+    or push the object about 15-20 cm along the scene's +x (what the
+    demonstrations teach); the others move between their two objects.
+    """
+    first = np.asarray(objects[0].position[:2])
+    if action in ("push", "take-down", "uncover"):
+        return first - np.array([0.12, 0.0]), first + np.array([0.26, 0.0])
+    second = np.asarray(objects[1].position[:2])
+    d = (second - first) / max(float(np.linalg.norm(second - first)), 1e-9)
+    return first - d * 0.12, second + d * 0.05
+
+
+def _distractors(action: str, objects: list[SceneObject], count: int, rng: np.random.Generator) -> list[SceneObject]:
+    """``count`` bystanders (boxes and upright cylinders) clear of the action's path and of each other."""
+    a, b = _path(action, objects)
+    out: list[SceneObject] = []
+    for i in range(count):
+        for _ in range(200):
+            if rng.uniform() < 0.5:
+                size = (float(rng.uniform(0.03, 0.05)), float(rng.uniform(0.03, 0.05)), float(rng.uniform(0.05, 0.09)))
+                kind, shape = "box", "box"
+            else:
+                d = float(rng.uniform(0.04, 0.06))
+                size, kind, shape = (d, d, float(rng.uniform(0.05, 0.1))), "cylinder", "cylinder"
+            xy = np.array([rng.uniform(-0.4, 0.4), rng.uniform(-0.3, 0.3)])
+            radius = math.hypot(size[0], size[1]) / 2
+            if _segment_distance(xy, a, b) < _KEEP_OUT + radius:
+                continue
+            if any(np.linalg.norm(xy - np.asarray(o.position[:2])) < 0.1 + radius for o in [*objects, *out]):
+                continue
+            out.append(_obj(f"{kind}{i + 1}", kind, shape, size, xy, size[2] / 2, _angle(rng)))  # type: ignore[arg-type]
+            break
+        else:
+            raise ValueError(f"no room for distractor {i + 1} of {count} in the {action} scene")
+    return out
+
+
+def make_scene(action: str, seed: int = 0, distractors: int = 0) -> Scene:
+    """A valid random scene for ``action`` (seeded) with ``distractors`` bystanders: ``sec scene``.
+
+    The action's objects are those of :func:`random_scene` for the same seed;
+    the distractors stand clear of where the action moves things. The scene
+    passes :func:`~sec_format.execution.scene.scene_from_dict`'s checks.
+    """
+    from .scene import scene_from_dict
+
+    if not 0 <= distractors <= MAX_DISTRACTORS:
+        raise ValueError(f"distractors must be 0 to {MAX_DISTRACTORS}, not {distractors}")
+    scene = random_scene(action, seed, distractors=distractors)
+    return scene_from_dict(scene.to_dict(), f"<{action} scene, seed {seed}>")
+
+
+def random_scene(action: str, seed: int, distractor: bool = False, distractors: int = 0) -> Scene:
+    """A scene for ``action`` with seeded random positions and orientations (yaw) of its objects.
+
+    ``distractors`` bystanders (``distractor=True``: one) stand clear of the action's path.
+    """
     if action not in INSTANTIATIONS:
         raise ValueError(f"unknown action {action!r}; one of {', '.join(ACTIONS)}")
     rng = np.random.default_rng([seed, ACTIONS.index(action)])
@@ -98,12 +166,9 @@ def random_scene(action: str, seed: int, distractor: bool = False) -> Scene:
         objects = [_obj("cup", "cup", "cover", (0.09, 0.09, 0.07), c, 0.035, yaw, mass=0.15, wall=0.006),
                    _obj("token", "token", "box", (0.03, 0.03, 0.03), c + rng.uniform(-0.01, 0.01, 2), 0.015,
                         yaw + float(rng.uniform(-0.3, 0.3)))]
-    if distractor:
-        for _ in range(50):
-            o = _obj("box", "box", "box", (0.04, 0.04, 0.08), rng.uniform(-0.35, 0.35, 2), 0.04, _angle(rng))
-            if all(np.linalg.norm(np.subtract(o.position[:2], p.position[:2])) > 0.16 for p in objects):
-                objects.append(o)
-                break
+    count = max(distractors, 1 if distractor else 0)
+    if count:
+        objects += _distractors(action, objects, count, np.random.default_rng([seed, ACTIONS.index(action), 2]))
     return Scene(tuple(objects), hand, id=f"{action}-{seed:03d}")
 
 

@@ -368,22 +368,48 @@ class Execution:
     run: RunResult
     equivalent: bool
     difference: str | None
+    side_effects: list[str] = field(default_factory=list)
+    requirements: list[dict[str, Any]] = field(default_factory=list)
 
     @property
     def executed(self) -> SEC:
         return self.run.sec
 
+    @property
+    def requirements_met(self) -> bool:
+        """No checked requirement failed (one that could not be measured does not count against the run)."""
+        return all(r["ok"] is not False for r in self.requirements)
+
+    @property
+    def success(self) -> bool:
+        """The executed SEC is the model's under the plan's bindings and every measured requirement is met."""
+        return self.equivalent and self.requirements_met
+
     def to_dict(self) -> dict[str, Any]:
-        return {"equivalent": self.equivalent, "difference": self.difference,
+        return {"success": self.success, "equivalent": self.equivalent, "difference": self.difference,
+                "bindings": dict(self.plan.bindings), "side_effects": self.side_effects,
+                "requirements": self.requirements,
                 "sim_time": round(self.run.sim_time, 6), "wall_time": round(self.run.wall_time, 6),
                 "real_time_factor": round(self.run.sim_time / self.run.wall_time, 3) if self.run.wall_time else None,
                 "executed_sec": to_document(self.executed)}
 
 
 def simulate(plan: Any, log: str | os.PathLike[str] | None = None, **options: Any) -> Execution:
-    """Run a :class:`~sec_format.execution.planning.Plan` in MuJoCo; equivalence of the executed SEC with the expected one."""
-    from .planning import first_difference
+    """Run a :class:`~sec_format.execution.planning.Plan` in MuJoCo and check it (:mod:`.success`).
 
+    The executed SEC is compared with the expected one under the plan's
+    bindings (``equivalent``: the same rows of the same objects); rows of
+    objects the model does not mention are ``side_effects``; the ontology's
+    requirements the plan carries are measured (``requirements``). A plan
+    outside :data:`~sec_format.execution.planning.BOUNDS` raises
+    :class:`~sec_format.execution.planning.PlanError` before anything runs.
+    """
+    from .planning import PlanError, plan_errors
+    from .success import check_requirements, first_difference, side_effects
+
+    bad = plan_errors(plan)
+    if bad:
+        raise PlanError(bad)
     run = run_motions(plan.scene, plan.motions, log=log, name=f"{plan.scene.id or 'run'}-executed", **options)
     diff = first_difference(plan.expected, run.sec)
-    return Execution(plan, run, diff is None, diff)
+    return Execution(plan, run, diff is None, diff, side_effects(plan.expected, run.sec), check_requirements(plan, run))

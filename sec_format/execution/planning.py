@@ -14,12 +14,22 @@ displaced as learned (take down, uncover, push). Heights follow from the
 scene's geometry, so that a placed object rests on its support.
 
 The plan also holds the SEC it is meant to produce: the model's informative
-SEC with the scene's object ids. Infeasible requests raise :class:`PlanError`
-(the CLI exits with status 2).
+SEC with the scene's object ids, the roles' objects, the ontology requirements
+the anchors recorded (checked after a run, :mod:`.success`) and a digest of
+its scene. Before planning, the scene must meet the model's preconditions:
+the relations of the model's first key event (what touches what, what lies
+on what, what is hidden) between the bound objects, and an object a cover
+is put over must fit in its cavity. A plan (made here or read from a file)
+must stay within :data:`BOUNDS` (reach, durations, speeds, the size of the
+simulator's record). Infeasible requests raise :class:`PlanError` (the CLI
+exits with status 2).
 """
 
 from __future__ import annotations
 
+import hashlib
+import json
+import math
 import os
 import time
 from dataclasses import dataclass, field, replace
@@ -33,13 +43,29 @@ from ..core.errors import Diagnostic, Location, SecError, Severity
 from ..core.model import SEC
 from .motion import Motion
 from .motion_builders import carry_motions, push_motions
-from .scene import OVERLAP_TOLERANCE, Scene, penetration, scene_from_dict
+from .scene import (OVERLAP_TOLERANCE, Scene, _inside_cavity, hidden_objects, initial_relation, penetration,
+                    scene_from_dict)
+from .success import first_difference
 from ..core.inputs import SecSource, as_sec
 
-__all__ = ["Plan", "PlanError", "plan", "plan_from_dict", "load_plan", "first_difference", "OVERPUSH"]
+__all__ = ["Plan", "PlanError", "plan", "plan_from_dict", "load_plan", "first_difference", "OVERPUSH", "BOUNDS",
+           "plan_errors", "precondition_errors", "scene_digest"]
 
 #: how far (m) a push goes past the computed contact, so that the objects surely meet
 OVERPUSH = 0.03
+
+#: what a plan may ask of the simulator (also stated in schemas/plan.schema.json); checked before anything runs
+BOUNDS: Mapping[str, float] = {
+    "segments": 200,            # segments in a plan
+    "segment_seconds": 60.0,    # one segment's duration
+    "plan_seconds": 120.0,      # all segments (60,000 steps of 2 ms)
+    "body_seconds": 2000.0,     # duration x bodies (hand and objects): the per-step record and log grow with it
+    "hand_speed": 5.0,          # m/s along any segment
+    "height": 2.0,              # m above the table a segment may reach
+    "gap": 0.001,               # m between one segment's end and the next one's start
+}
+
+_RELATION = {"T": "touching", "N": "apart", "A": "one of them hidden"}
 
 
 class PlanError(SecError, ValueError):
@@ -64,6 +90,8 @@ class Plan:
     model: str | None = None
     instantiation: str | None = None
     meta: Mapping[str, Any] = field(default_factory=dict)
+    roles: Mapping[str, str] = field(default_factory=dict)
+    requirements: tuple[Mapping[str, Any], ...] = ()
 
     @property
     def duration(self) -> float:
@@ -75,11 +103,18 @@ class Plan:
             d["model"] = self.model
         if self.instantiation is not None:
             d["instantiation"] = self.instantiation
+        d["version"] = "1.1"
         d.update(mode=self.mode, bindings=dict(self.bindings),
                  frame={"origin": [round(v, 6) for v in self.origin], "x_axis": [round(v, 6) for v in self.x_axis],
                         "z_axis": [0.0, 0.0, 1.0]},
                  duration=round(self.duration, 6), segments=[m.to_dict() for m in self.motions],
-                 expected_sec=to_document(self.expected), scene=self.scene.to_dict())
+                 expected_sec=to_document(self.expected))
+        if self.roles:
+            d["roles"] = dict(self.roles)
+        if self.requirements:
+            d["requirements"] = [dict(r) for r in self.requirements]
+        scene = self.scene.to_dict()
+        d.update(scene=scene, scene_digest=scene_digest(scene))
         if self.meta:
             d["meta"] = dict(self.meta)
         return d
@@ -92,13 +127,22 @@ def plan_from_dict(doc: Any, file: str | None = None) -> Plan:
     from ..core.errors import ReadError
     from ..core.validation import schema_validator
 
-    diags = []
+    from .scene import iter_number_errors
+
+    diags = [d.with_file(file) for d in iter_number_errors(doc)]
+    if diags:
+        raise ReadError(diags)
     for err in schema_validator("plan").iter_errors(doc):
         best = best_match([err]) or err
         diags.append(Diagnostic("plan-schema", best.message[:200], Severity.ERROR,
                                 Location(file=file, path=tuple(best.absolute_path))))
     if diags:
         raise ReadError(diags)
+    digest = scene_digest(doc["scene"])
+    if doc["scene_digest"] != digest:
+        raise ReadError("the embedded scene is not the one this plan was made for (its digest is "
+                        f"{digest[:19]}..., the plan was made for {str(doc['scene_digest'])[:19]}...): plan again "
+                        "with `sec plan MODEL --scene SCENE`", Location(file=file, path=("scene",)), "plan-scene-digest")
     try:
         scene = scene_from_dict(doc["scene"], file)
     except ReadError as exc:
@@ -121,8 +165,13 @@ def plan_from_dict(doc: Any, file: str | None = None) -> Plan:
             raise ReadError(f"the expected SEC names {n!r}, which is not in the scene",
                             Location(file=file, path=("expected_sec", "nodes")), "plan-unknown-object")
     f = doc["frame"]
-    return Plan(scene, motions, dict(doc["bindings"]), expected, doc["mode"], tuple(f["origin"]), tuple(f["x_axis"]),
-                doc.get("model"), doc.get("instantiation"), doc.get("meta", {}))
+    p = Plan(scene, motions, dict(doc["bindings"]), expected, doc["mode"], tuple(f["origin"]), tuple(f["x_axis"]),
+             doc.get("model"), doc.get("instantiation"), doc.get("meta", {}), dict(doc.get("roles", {})),
+             tuple(doc.get("requirements", [])))
+    problems = plan_errors(p) + precondition_errors(scene, expected, ("expected_sec",))
+    if problems:
+        raise ReadError([d.with_file(file) for d in problems])
+    return p
 
 
 def load_plan(path: str | os.PathLike[str]) -> Plan:
@@ -183,6 +232,9 @@ def plan(model: SecSource, scene: Scene, bind: Mapping[str, str] | None = None, 
                     "`sec learn --anchors` or add them with `sec anchors MODEL OBSERVATIONS... -o MODEL`")
     mapping = _bind(anchors, scene, bind or {})
     model = role_model(model)  # the key events the anchors index
+    unmet = precondition_errors(scene, model.relabeled(mapping))
+    if unmet:
+        raise PlanError(unmet)
     roles = anchors["roles"]
     p = scene.object(mapping[roles["primary"]])
     s = scene.object(mapping[roles["secondary"]]) if "secondary" in roles else None
@@ -239,14 +291,100 @@ def plan(model: SecSource, scene: Scene, bind: Mapping[str, str] | None = None, 
         motions = carry_motions(scene, p, target, p.yaw, (touch, lift, place, release))
         moved = replace(p, position=(float(target[0]), float(target[1]), float(z)))
     _check_feasible(scene, motions, moved, s)
+    if s is not None and moved.shape == "cover" and m_s is not None and model.row(m_p, m_s)[-1] == "A":
+        if not _inside_cavity(moved, s):  # what must fit: the hidden object in the cover's cavity
+            inner = [round(v - 2 * moved.wall, 3) for v in moved.size[:2]] + [round(moved.size[2] - moved.wall, 3)]
+            raise _fail("plan-precondition", f"precondition: {s.id} ({' x '.join(f'{v:g}' for v in s.size)} m) does "
+                        f"not fit in the cavity of {moved.id} ({' x '.join(f'{v:g}' for v in inner)} m) placed over it",
+                        node=s.id)
     expected = model.informative().relabeled(mapping)
     unbound = [n for n in expected.node_ids if n not in {scene.hand.id, scene.table_id, *scene.object_ids}]
     if unbound:
         raise _fail("plan-unbound", f"the model's informative SEC has nodes no scene object plays: {', '.join(unbound)}")
     meta = {"planning_ms": round((time.perf_counter() - started) * 1000, 3)}
-    return Plan(scene, tuple(motions), mapping, expected.replace(id=f"{scene.id or 'scene'}-expected", meta={}),
-                anchors["mode"], tuple(float(v) for v in origin), tuple(float(v) for v in x),  # type: ignore[arg-type]
-                model.id, anchors.get("instantiation"), meta)
+    role_objects = {r: mapping[n] for r, n in roles.items() if n in mapping}
+    out = Plan(scene, tuple(motions), mapping, expected.replace(id=f"{scene.id or 'scene'}-expected", meta={}),
+               anchors["mode"], tuple(float(v) for v in origin), tuple(float(v) for v in x),  # type: ignore[arg-type]
+               model.id, anchors.get("instantiation"), meta, role_objects,
+               tuple(_plain(r) for r in anchors.get("requirements", [])))
+    bad = plan_errors(out)
+    if bad:
+        raise PlanError(bad)
+    return out
+
+
+def _plain(req: Mapping[str, Any]) -> dict[str, Any]:
+    """A requirement of the anchors as the plan keeps it (kind, anchor, key events, the learned value)."""
+    return {k: req[k] for k in ("kind", "anchor", "detail", "events", "value") if k in req}
+
+
+def scene_digest(scene_doc: Any) -> str:
+    """The SHA-256 of a scene's JSON form (keys sorted, no spaces): a plan records the scene it was made for."""
+    text = json.dumps(scene_doc, sort_keys=True, separators=(",", ":"), ensure_ascii=True)
+    return "sha256:" + hashlib.sha256(text.encode()).hexdigest()
+
+
+def precondition_errors(scene: Scene, model: SEC, path: tuple[str | int, ...] = ()) -> list[Diagnostic]:
+    """Where the scene does not stand as the model's first key event says (rows of objects and the table).
+
+    ``model`` uses the scene's ids (the bindings applied); rows with the hand
+    are left out (the hand starts wherever it is), and so are nodes the scene
+    does not have (they are reported by the binding).
+    """
+    known = {scene.table_id, *scene.object_ids}
+    hidden = hidden_objects(scene)
+    out = []
+    for r in model.rows:
+        a, b = r.pair
+        if a not in known or b not in known or r.relations[0] not in _RELATION:
+            continue
+        want, have = r.relations[0], initial_relation(scene, a, b, hidden)
+        if want != have:
+            out.append(Diagnostic("plan-precondition", f"precondition: the model starts with {a} and {b} "
+                                  f"{_RELATION[want]} ({want}), but in the scene they are {_RELATION[have]} ({have})",
+                                  Severity.ERROR, Location(node=b if b != scene.table_id else a, path=path)))
+    return out
+
+
+def plan_errors(p: Plan) -> list[Diagnostic]:
+    """Every way a plan leaves :data:`BOUNDS` or its scene: reach, continuity, durations, speeds, record size."""
+    out: list[Diagnostic] = []
+
+    def bad(code: str, message: str, *path: str | int) -> None:
+        out.append(Diagnostic(code, message, Severity.ERROR, Location(path=path)))
+
+    scene, b = p.scene, BOUNDS
+    if len(p.motions) > b["segments"]:
+        bad("plan-bounds", f"{len(p.motions)} segments, more than {b['segments']:g}", "segments")
+        return out
+    prev = scene.hand.position
+    for i, m in enumerate(p.motions):
+        if not math.isfinite(m.duration) or m.duration > b["segment_seconds"]:
+            bad("plan-bounds", f"segment {i} lasts {m.duration:g} s, more than {b['segment_seconds']:g} s",
+                "segments", i, "duration")
+        for name, point in (("start", m.start), ("end", m.end)):
+            if not all(math.isfinite(v) for v in point) or not scene.reachable(point) \
+                    or not 0.0 <= point[2] <= b["height"]:
+                bad("plan-unreachable", f"segment {i} ({m.kind}) {name}s at {[round(v, 3) for v in point]}, out of the "
+                    f"hand's reach, off the table or outside 0..{b['height']:g} m above it", "segments", i, name)
+        gap = float(np.linalg.norm(np.subtract(m.start, prev)))
+        if not gap <= b["gap"]:
+            where = "the scene's hand is" if i == 0 else f"segment {i - 1} ends"
+            bad("plan-discontinuous", f"segment {i} starts at {[round(v, 3) for v in m.start]}, but {where} at "
+                f"{[round(v, 3) for v in prev]} ({gap:.3f} m away)", "segments", i, "start")
+        length = float(np.linalg.norm(np.subtract(m.end, m.start)))
+        if m.duration > 0 and length / m.duration > b["hand_speed"]:
+            bad("plan-bounds", f"segment {i} moves the hand at {length / m.duration:.3g} m/s, faster than "
+                f"{b['hand_speed']:g} m/s", "segments", i, "duration")
+        prev = m.end
+    total = p.duration
+    if not total <= b["plan_seconds"]:
+        bad("plan-bounds", f"the plan lasts {total:.6g} s, more than {b['plan_seconds']:g} s (hand speed "
+            f"{scene.hand.speed:g} m/s)", "segments")
+    elif total * (1 + len(scene.objects)) > b["body_seconds"]:
+        bad("plan-bounds", f"the plan's record ({total:.1f} s x {1 + len(scene.objects)} bodies) exceeds "
+            f"{b['body_seconds']:g} body-seconds", "segments")
+    return out
 
 
 def _check_feasible(scene: Scene, motions: list[Motion], moved: Any, secondary: Any) -> None:
@@ -263,33 +401,3 @@ def _check_feasible(scene: Scene, motions: list[Motion], moved: Any, secondary: 
             continue
         if penetration(moved, o) > OVERLAP_TOLERANCE:
             raise _fail("plan-collision", f"{moved.id} would end where {o.id} is", node=o.id)
-
-
-def first_difference(expected: SEC, executed: SEC) -> str | None:
-    """Where an executed SEC first departs from the expected one (``None`` when they are equivalent).
-
-    Both use the scene's ids, so rows are compared by pair: the first key event
-    and row where the relations differ, or a row that changes in one only.
-    """
-    exp = expected.informative()
-    try:
-        run = executed.informative()
-    except SecError:
-        return "nothing changed in the run (no informative row)"
-    if exp.equivalent(run):
-        return None
-    pairs = [r.pair for r in exp.rows]
-    extra = [r.pair for r in run.rows if not exp.has_row(*r.pair)]
-    n = max(exp.n_events, run.n_events)
-    for k in range(n):
-        for a, b in pairs:
-            e = exp.row(a, b)[k] if k < exp.n_events else None
-            x = run.row(a, b)[k] if run.has_row(a, b) and k < run.n_events else (
-                "-" if not run.has_row(a, b) else None)
-            if e != x:
-                return (f"key event {k}, row {a}-{b}: expected {e or 'nothing (the model ends)'}, "
-                        f"the run has {x or 'nothing (the run ends)'}" if x != "-" else
-                        f"row {a}-{b} never changes in the run (expected {exp.row(a, b)})")
-    if extra:
-        return f"the run changes rows the model does not: {', '.join(f'{a}-{b}' for a, b in extra)}"
-    return "the chains differ in their nodes"

@@ -20,6 +20,7 @@ import numpy as np
 from ..core.errors import Diagnostic, Location, ReadError, Severity
 
 __all__ = ["SceneObject", "Hand", "Scene", "load_scene", "read_json", "scene_from_dict", "iter_scene_errors",
+           "iter_number_errors", "initial_relation", "hidden_objects", "CONTACT_TOLERANCE",
            "yaw_quaternion", "quaternion_yaw", "rotation_matrix"]
 
 Vec3 = tuple[float, float, float]
@@ -218,12 +219,67 @@ def _inside_cavity(cover: SceneObject, obj: SceneObject) -> bool:
                 and np.all(local[:, 2] <= top_inner + 1e-9))
 
 
+#: magnitude past which a number of a scene cannot be a float (and no bound of the schema allows it)
+_HUGE = 1e300
+
+
+def iter_number_errors(doc: Any, path: tuple[str | int, ...] = ()) -> Iterator[Diagnostic]:
+    """Every number of a JSON document that is not finite or would overflow a float (``10**400``), located.
+
+    JSON Schema's bounds say nothing of NaN, and Python reads an integer of
+    400 digits exactly, so both are found here before the schema is applied.
+    """
+    if isinstance(doc, bool):
+        return
+    if isinstance(doc, (int, float)):
+        if (isinstance(doc, float) and not math.isfinite(doc)) or abs(doc) > _HUGE:
+            shown = repr(doc) if isinstance(doc, float) else f"an integer of {len(str(abs(doc)))} digits"
+            yield Diagnostic("scene-number", f"{shown} is not a finite number of this range", Severity.ERROR,
+                             Location(path=path))
+    elif isinstance(doc, dict):
+        for k, v in doc.items():
+            yield from iter_number_errors(v, (*path, str(k)))
+    elif isinstance(doc, list):
+        for i, v in enumerate(doc):
+            yield from iter_number_errors(v, (*path, i))
+
+
+#: a gap (m) below which two objects of a scene touch, as the simulator counts contacts
+CONTACT_TOLERANCE = 0.003
+
+
+def hidden_objects(scene: Scene) -> set[str]:
+    """The objects enclosed in the cavity of a cover that rests on the table (a camera would not see them)."""
+    out: set[str] = set()
+    for c in scene.objects:
+        if c.shape == "cover" and c.bottom < CONTACT_TOLERANCE:
+            out.update(o.id for o in scene.objects if o.id != c.id and _inside_cavity(c, o))
+    return out
+
+
+def initial_relation(scene: Scene, a: str, b: str, hidden: set[str] | None = None) -> str:
+    """The SEC relation of two of the scene's nodes (objects or the table) as the scene stands: T, N or A."""
+    hidden = hidden_objects(scene) if hidden is None else hidden
+    if a in hidden or b in hidden:
+        return "A"
+    if scene.table_id in (a, b):
+        other = scene.object(b if a == scene.table_id else a)
+        return "T" if other.bottom < CONTACT_TOLERANCE else "N"
+    oa, ob = scene.object(a), scene.object(b)
+    grown = replace(ob, size=tuple(v + 2 * CONTACT_TOLERANCE for v in ob.size))  # type: ignore[arg-type]
+    return "T" if penetration(oa, grown) > 0 else "N"
+
+
 def iter_scene_errors(doc: Any) -> Iterator[Diagnostic]:
-    """Every problem of a scene document: schema violations first, then geometry."""
+    """Every problem of a scene document: bad numbers, then schema violations, then geometry."""
     from jsonschema.exceptions import best_match
 
     from ..core.validation import schema_validator
 
+    numbers = list(iter_number_errors(doc))
+    if numbers:
+        yield from numbers
+        return
     found = False
     for err in schema_validator("scene").iter_errors(doc):
         best = best_match([err]) or err
