@@ -9,6 +9,18 @@ min and median over the scenes), and the simulation's real-time factor
 alternating the two sides over the rounds.
 
     python bench/bench_execution.py [ACTION ...]
+
+``--scenes N`` (issue 20) instead runs N new random scenes per action (seeds
+2000.., made by ``make_scene`` with 0-3 distractors in turn) through plan and
+simulate and prints the success table per action under the check before and
+after issue 20: *before*, the executed SEC "equivalent up to renaming" to the
+model's (the old check); *after*, the same rows of the same objects under the
+plan's bindings, bystanders' rows as side effects, and the ontology's
+requirements met. For every scene with a distractor it also runs a wrong plan
+(the bound objects' expected SEC, the hand moving a distractor instead:
+``bind`` primary=distractor) and counts how many each check detects.
+
+    python bench/bench_execution.py --scenes 30 [ACTION ...]
 """
 
 from __future__ import annotations
@@ -17,7 +29,9 @@ import statistics
 import sys
 import tempfile
 import time
+from dataclasses import replace
 from pathlib import Path
+from typing import Any
 
 from sec_format.execution.anchors import spatial_anchors
 from sec_format.execution.mujoco_sim import run_motions, simulate
@@ -25,20 +39,80 @@ from sec_format.converters.pose_log import read_observation
 from sec_format.execution.demonstrations import ACTIONS, INSTANTIATIONS, demonstration, random_scene
 from sec_format.recognition.learning import learn
 from sec_format.execution.planning import PlanError, plan
+from sec_format.execution.demonstrations import make_scene
+from sec_format.execution.success import describe_requirement
+from sec_format.core.errors import SecError
+
+
+def learned_model(action: str, tmp: Path, n: int = 10) -> tuple[Any, dict[str, Any]]:
+    """The model of ``action`` learned from ``n`` scripted demonstrations (seeds 0..n-1), with its anchors."""
+    obs = []
+    for seed in range(n):
+        scene, motions = demonstration(action, seed)
+        log = tmp / f"{action}-{seed}.mcap"
+        run_motions(scene, motions, log=log, name=log.stem)
+        obs.append(read_observation(log))
+    model = learn(obs, label=action)
+    anchors = spatial_anchors(model, obs, INSTANTIATIONS[action])
+    return model.replace(meta={**model.meta, "spatial_anchors": anchors}), anchors
+
+
+def renaming_check(p: Any, executed: Any) -> bool:
+    """The check before issue 20: the executed SEC equivalent to the expected one up to renaming of nodes."""
+    try:
+        return bool(p.expected.informative().equivalent(executed.informative()))
+    except SecError:
+        return False
+
+
+def scenes_table(actions: list[str], n: int) -> None:
+    """Success per action on ``n`` new random scenes with 0-3 distractors, before and after issue 20's check."""
+    tmp = Path(tempfile.mkdtemp())
+    rows = []
+    for action in actions:
+        model, anchors = learned_model(action, tmp)
+        primary = anchors["roles"]["primary"]
+        before = after = planned = effects = unmet = wrong = caught_before = caught_after = 0
+        notes = []
+        for seed in range(2000, 2000 + n):
+            scene = make_scene(action, seed, seed % 4)
+            try:
+                p = plan(model, scene)
+            except PlanError as exc:
+                notes.append(f"seed {seed} ({seed % 4} distractors): no plan: {exc}")
+                continue
+            planned += 1
+            ex = simulate(p)
+            before += renaming_check(p, ex.executed)
+            after += ex.success
+            effects += bool(ex.side_effects)
+            unmet += not ex.requirements_met
+            if not ex.success:
+                notes.append(f"seed {seed} ({seed % 4} distractors): {ex.difference or 'requirements not met: '}"
+                             + "; ".join(describe_requirement(r) for r in ex.requirements if r["ok"] is False))
+            others = [o.id for o in scene.objects if o.label not in {x.label for x in scene.objects[:2]}]
+            if others:
+                try:
+                    bad = plan(model, scene, bind={primary: others[0]})
+                except PlanError:
+                    continue
+                wrong += 1
+                wx = simulate(replace(p, motions=bad.motions))
+                caught_before += not renaming_check(p, wx.executed)
+                caught_after += not wx.success
+        rows.append((action, n, planned, before, after, effects, unmet, wrong, caught_before, caught_after))
+        for line in notes:
+            print(f"    {action}: {line}")
+    print(f"{'action':<14} {'scenes':>6} {'planned':>7} {'before':>7} {'after':>6} {'side-effect runs':>16} "
+          f"{'reqs unmet':>10} {'wrong plans':>11} {'caught before':>13} {'caught after':>12}")
+    for r in rows:
+        print(f"{r[0]:<14} {r[1]:>6} {r[2]:>7} {r[3]:>7} {r[4]:>6} {r[5]:>16} {r[6]:>10} {r[7]:>11} {r[8]:>13} {r[9]:>12}")
 
 
 def main(actions: list[str]) -> None:
     tmp = Path(tempfile.mkdtemp())
     for action in actions:
-        obs = []
-        for seed in range(10):
-            scene, motions = demonstration(action, seed)
-            log = tmp / f"{action}-{seed}.mcap"
-            run_motions(scene, motions, log=log, name=log.stem)
-            obs.append(read_observation(log))
-        model = learn(obs, label=action)
-        anchors = spatial_anchors(model, obs, INSTANTIATIONS[action])
-        model = model.replace(meta={**model.meta, "spatial_anchors": anchors})
+        model, anchors = learned_model(action, tmp)
         ok, plan_ms, rtf, rtf_log, failures = 0, [], [], [], []
         for seed in range(1000, 1010):
             scene = random_scene(action, seed)
@@ -54,7 +128,7 @@ def main(actions: list[str]) -> None:
             t1 = time.perf_counter()
             simulate(p, log=tmp / "run.mcap")                 # B: with the MCAP log
             rtf_log.append(ex.run.sim_time / (time.perf_counter() - t1))
-            if ex.equivalent:
+            if ex.success:
                 ok += 1
             else:
                 failures.append(f"seed {seed}: {ex.difference}")
@@ -68,4 +142,8 @@ def main(actions: list[str]) -> None:
 
 
 if __name__ == "__main__":
-    main(sys.argv[1:] or list(ACTIONS))
+    args = sys.argv[1:]
+    if args[:1] == ["--scenes"]:
+        scenes_table(args[2:] or list(ACTIONS), int(args[1]))
+    else:
+        main(args or list(ACTIONS))

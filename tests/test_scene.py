@@ -52,3 +52,110 @@ def test_scene_errors_name_file_and_place(tmp_path: Path) -> None:
     with pytest.raises(ReadError) as e:
         scene_from_dict(doc, "s.json")
     assert "not over the table" in str(e.value) and "$.objects[0].position" in str(e.value)
+
+
+# ------------------------------------------------------------------ issue 20: random scenes, bounds, bad numbers
+
+_FIRST_COLUMN = {  # how the demonstrations' scenes stand, as each action's model starts (object pairs and the table)
+    "push": {("cube", "table"): "T"},
+    "push-together": {("cube", "table"): "T", ("block", "table"): "T", ("cube", "block"): "N"},
+    "put-on-top": {("cube", "table"): "T", ("base", "table"): "T", ("cube", "base"): "N"},
+    "take-down": {("cube", "table"): "N", ("base", "table"): "T", ("cube", "base"): "T"},
+    "put-over": {("cup", "table"): "T", ("token", "table"): "T", ("cup", "token"): "N"},
+    "uncover": {("cup", "table"): "T", ("token", "table"): "A", ("cup", "token"): "A"},
+}
+
+
+@pytest.mark.parametrize("action", ACTIONS)
+def test_made_scenes_are_valid_with_distractors_clear_of_the_action(action: str) -> None:
+    from sec_format.execution.demonstrations import make_scene
+    from sec_format.execution.scene import hidden_objects, initial_relation
+
+    for seed in range(500, 520):   # new seeds, not the demonstrations' nor the tests' of execution
+        k = seed % 4
+        sc = make_scene(action, seed, k)
+        doc = sc.to_dict()
+        assert not list(schema_validator("scene").iter_errors(doc))
+        scene_from_dict(json.loads(json.dumps(doc)))
+        main = [o.id for o in sc.objects if not o.id.startswith(("box", "cylinder"))]
+        assert len(sc.objects) == len(main) + k
+        for (a, b), want in _FIRST_COLUMN[action].items():
+            assert initial_relation(sc, a, b) == want, (seed, a, b)
+        for o in sc.objects[len(main):]:
+            assert initial_relation(sc, o.id, "table") == "T"
+            assert all(initial_relation(sc, o.id, m) == ("A" if m in hidden_objects(sc) else "N") for m in main)
+    assert make_scene(action, 7, 2) == make_scene(action, 7, 2)
+    assert [o.position for o in make_scene(action, 7, 2).objects[:len(main)]] == \
+        [o.position for o in random_scene(action, 7).objects]
+
+
+@pytest.mark.parametrize("value, message", [
+    ("1" + "0" * 400, "an integer of 401 digits is not a finite number"),
+    ("1e400", "inf is not a finite number"),
+])
+def test_non_finite_and_overflowing_numbers_are_located(tmp_path: Path, value: str, message: str) -> None:
+    """Old code: 10**400 in a quaternion raised OverflowError (exit 70)."""
+    from sec_format.cli import main
+
+    doc = json.dumps(random_scene("push-together", 4).to_dict())
+    doc = doc.replace('"orientation": [', f'"orientation": [{value}, ', 1).replace(f"{value}, 0.0, ", f"{value}, ", 1)
+    f = tmp_path / "scene.json"
+    f.write_text(doc)
+    with pytest.raises(ReadError, match=r"scene\.json, \$\.objects\[0\]\.orientation\[0\]: error: " + message):
+        load_scene(f)
+    model = tmp_path / "m.json"
+    model.write_text(json.dumps({"format": "sec", "version": "1.0", "id": "m", "nodes": [
+        {"id": "hand", "role": "hand"}, {"id": "cube"}], "rows": [{"pair": ["hand", "cube"], "relations": "NTN"}]}))
+    out = tmp_path / "p.json"
+    with pytest.raises(SystemExit) as e:
+        main(["plan", str(model), "--scene", str(f), "-o", str(out)])
+    assert e.value.code == 2 and not out.exists()
+
+
+def test_scene_bounds_are_in_the_schema() -> None:
+    doc = random_scene("put-over", 4).to_dict()
+    for path, value, message in ((("hand", "speed"), 1e-6, "less than the minimum of 0.01"),
+                                 (("objects", 0, "position", 0), 50.0, "greater than the maximum of 10"),
+                                 (("objects", 1, "mass"), 1e9, "greater than the maximum of 1000")):
+        bad = json.loads(json.dumps(doc))
+        node = bad
+        for key in path[:-1]:
+            node = node[key]
+        node[path[-1]] = value
+        with pytest.raises(ReadError, match=message):
+            scene_from_dict(bad, "s.json")
+    bad = json.loads(json.dumps(doc))
+    bad["objects"][0]["size"][2] = float("nan")   # JSON Schema's bounds let NaN through (from Python)
+    with pytest.raises(ReadError, match=r"\$\.objects\[0\]\.size\[2\]: error: nan is not a finite number"):
+        scene_from_dict(bad, "s.json")
+
+
+def test_sec_scene_writes_a_valid_scene(tmp_path: Path) -> None:
+    from sec_format.cli import main
+    from sec_format.execution.demonstrations import make_scene
+
+    def run(*args: str) -> int:
+        try:
+            main(list(args))
+        except SystemExit as exc:
+            return int(exc.code or 0)
+        return 0
+
+    out = tmp_path / "scene.json"
+    assert run("scene", "take-down", "--seed", "12", "--distractors", "3", "-o", str(out), "-q") == 0
+    assert load_scene(out) == make_scene("take-down", 12, 3)
+    assert run("scene", "take-down", "--distractors", "9", "-o", str(tmp_path / "x.json")) == 64
+    assert run("scene", "stack", "-o", str(tmp_path / "x.json")) == 64
+    assert not (tmp_path / "x.json").exists()
+
+
+def test_example_scenes_are_made_scenes() -> None:
+    """examples/scenes/ (used by docs/execution.md) are what `sec scene` writes for their action, seed, distractors."""
+    from sec_format.execution.demonstrations import make_scene
+
+    files = sorted((Path(__file__).parent.parent / "examples" / "scenes").glob("*.json"))
+    assert {f.stem.split("-seed")[0] for f in files} == set(ACTIONS)
+    for f in files:
+        sc = load_scene(f)
+        action, seed = sc.id.rsplit("-", 1)
+        assert load_scene(f) == make_scene(action, int(seed), len(sc.objects) - len(random_scene(action, 0).objects))
