@@ -2,7 +2,8 @@
 
 Spatial anchors (:mod:`.anchors`), table-top scenes (:mod:`.scene`), hand
 motions (:mod:`.motion`, :mod:`.motion_builders`), plans (:mod:`.planning`),
-scripted demonstrations (:mod:`.demonstrations`), the MuJoCo simulation
+scripted demonstrations and random scenes (:mod:`.demonstrations`), the check
+of a run against its plan (:mod:`.success`), the MuJoCo simulation
 (:mod:`.mujoco_sim`) and the Foxglove scene messages of scenes, plans and runs
 (:mod:`.foxglove_scene`).
 
