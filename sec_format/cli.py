@@ -39,6 +39,30 @@ COMMANDS: dict[str, str] = {
 }
 
 
+#: command name -> the first paragraph of its help, what ``sec --help`` lists (so listing imports no command;
+#: tests/test_startup.py checks each against the command's own help)
+SUMMARIES: dict[str, str] = {
+    "anchors": "Show the spatial anchors of MODEL, or compute them from OBSERVATIONS (step 6B).",
+    "classify": "Recognise the type, goal category and instantiations of each SEC FILE (SPEC sections 3-6).",
+    "convert": "Convert a SEC between formats; the TARGET is replaced atomically or left untouched.",
+    "demo": "Write the ontology's prototype SECs to DIRECTORY, validate and classify them, draw the matrix.",
+    "demonstrate": "Record scripted demonstrations of ACTION in MuJoCo (random seeded scenes) as MCAP logs.",
+    "evaluate": "Cross-validate recognition on DATA: a folder of class folders (MANIAC layout) or a CSV of path,label.",
+    "extract": "Extract a SEC from the contact or pose streams of an MCAP LOG.",
+    "learn": "Learn a model of one manipulation from several observations (Fig. 8, steps 5A and 5B).",
+    "matrix": "Similarity matrix of SEC files, like the paper's figure 9 (labels from each file's label, id or name).",
+    "ontology": "The manipulation ontology: summary, reasoner check, export.",
+    "plan": "Plan the hand motions that perform MODEL in a new scene (steps 7-10).",
+    "query": "Run SPARQL on the ontology: a query string, a .rq file, or --name NAME.",
+    "render": "Draw a SEC as in the paper's figure 1: the event-chain table and one graph per key event.",
+    "show": "Print a SEC as a table like the paper's figures.",
+    "similarity": "Similarity of two SECs: spatial, temporal and combined, each in [0, 1].",
+    "simulate": "Run PLAN in the MuJoCo simulator and check the executed SEC against the plan's.",
+    "store": "Corpora of SECs in a SPARQL store: one named graph per document, the ontology beside them.",
+    "validate": "Check SEC files; exit 0 if all are valid, 1 if any is invalid, 2 if any cannot be read.",
+}
+
+
 def _usage_exit(exc: click.UsageError) -> click.UsageError:
     """A usage error exits 64 (not 2, which means unreadable input) and prints its line in the one form."""
     from .commands._common import EXIT_USAGE
@@ -82,6 +106,17 @@ class LazyGroup(HelpfulGroup):
 
     def command_names(self, ctx: click.Context) -> list[str]:
         return sorted(COMMANDS)
+
+    def format_commands(self, ctx: click.Context, formatter: click.HelpFormatter) -> None:
+        """The command list of ``sec --help`` from :data:`SUMMARIES`, shortened by click's own rule, so that
+        the help imports no command module (it used to import all of them, doubling the start time)."""
+        names = [n for n in sorted(COMMANDS) if n in SUMMARIES]
+        if not names:
+            return
+        limit = formatter.width - 6 - max(map(len, names))
+        rows = [(n, click.Command(n, help=SUMMARIES[n]).get_short_help_str(limit)) for n in names]
+        with formatter.section("Commands"):
+            formatter.write_dl(rows)
 
     def list_commands(self, ctx: click.Context) -> list[str]:
         return sorted(name for name in COMMANDS if self._load(name, quiet=True) is not None)
