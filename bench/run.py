@@ -5,12 +5,20 @@
 - load/dump of a 300-row x 100-event SEC document vs json.load/json.dump of the same file (target <= 3x)
 - validating 10,000 small documents in one process (target >= 2,000 documents/s)
 - start time of ``sec --version`` vs ``python -c "import click"`` (target <= 2x)
+
+The rows of issue 24 ("speed where users feel it"):
+
+- reading an 8 MB GraphML sheet file vs ``networkx`` reading it (target >= 3x faster) and vs a bare
+  ``lxml.etree.parse`` of it (target <= 2x)
+- ``sf.load`` of 1.8 MB and 9.7 MB SEC JSON documents (MANIAC-like, with poses) vs ``json.load`` (target <= 1.5x)
+- start time of ``sec --help`` vs ``--help`` of a minimal click program (target <= 1.2x)
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import random
 import shutil
 import subprocess
@@ -19,12 +27,14 @@ import statistics
 import tempfile
 import time
 from pathlib import Path
+from typing import Callable
 
 import sec_format as sf
+from sec_format.converters.graphml import read_graphml, write_graphml
 from sec_format.core.document import to_document
 from sec_format.core.validation import iter_errors
 
-from _common import ratio, ratios, report
+from _common import Ratio, ratio, ratios, report
 
 
 def random_sec(n_nodes: int, n_rows: int, n_events: int, seed: int) -> sf.SEC:
@@ -131,16 +141,116 @@ def bench_startup(rounds: int = 15) -> None:
            "start-up: sec --version / python -c 'import click'", 2.0)
 
 
+def _generated(mb: float, size: Callable[[sf.SEC], int]) -> sf.SEC:
+    """A MANIAC-like recording (``bench_graphml.generated_sec``: 40 nodes, poses) of about ``mb`` MB by ``size``."""
+    from bench_graphml import generated_sec
+
+    small, large = size(generated_sec(40, 20)), size(generated_sec(40, 60))
+    return generated_sec(40, max(20, 20 + round((mb * 1e6 - small) * 40 / (large - small))))
+
+
+def bench_graphml_read(tmp: Path, rounds: int) -> None:
+    """Issue 24: the hardened GraphML read of an 8 MB sheet file vs networkx and a bare lxml parse."""
+    from lxml import etree
+
+    from bench_graphml import nx_read_all
+    from sec_format.converters.graphml import to_graphml_bytes
+
+    sec = _generated(8.0, lambda s: len(to_graphml_bytes(s)))
+    path = tmp / "sheet.graphml"
+    write_graphml(sec, path)
+    print(f"GraphML sheet file: {sec.n_events} key events, {len(sec.annotations)} annotations, "
+          f"{path.stat().st_size / 1e6:.1f} MB")
+    assert read_graphml(path) == sec, "the sheet file does not read back"
+    r = ratios({"ours": lambda: read_graphml(path), "nx": lambda: nx_read_all(path),
+                "lxml": lambda: etree.parse(str(path))}, "lxml", rounds=rounds, number=1)
+    ours, nx_t = r["ours"].ours, r["nx"].ours
+    report(Ratio(ours, nx_t), "GraphML read: networkx.read_graphml / read_graphml", 3.0, higher_is_better=True)
+    report(r["ours"], "GraphML read: read_graphml / bare lxml.etree.parse", 2.0)
+
+
+def bench_json_load(tmp: Path, rounds: int) -> None:
+    """Issue 24: ``sf.load`` of large SEC documents with poses vs ``json.load`` of the same files."""
+    from sec_format.core import jsonsafe
+
+    for mb in (1.8, 9.7):
+        sec = _generated(mb, lambda s: len(sf.dumps(s)))
+        path = tmp / f"doc-{mb}.json"
+        sf.dump(sec, path)
+        assert sf.load(path) == sec, "the document does not read back"
+
+        def raw_load(path: Path = path) -> object:
+            with open(path, encoding="utf-8") as fh:
+                return json.load(fh)
+
+        def load_by_json(path: Path = path) -> sf.SEC:
+            """``sf.load`` decoding with ``json`` (as without orjson): what the orjson dependency earns."""
+            saved, jsonsafe._orjson = jsonsafe._orjson, None
+            try:
+                return sf.load(path)
+            finally:
+                jsonsafe._orjson = saved
+
+        r = ratios({"ours": lambda path=path: sf.load(path), "by_json": load_by_json, "json": raw_load}, "json",
+                   rounds=rounds, number=1)
+        report(r["ours"], f"sf.load / json.load, {path.stat().st_size / 1e6:.1f} MB document", 1.5)
+        report(r["by_json"], "  the same, decoding with json instead of orjson")
+
+
+#: the baseline of the ``sec --help`` row: a click group with one command
+MINIMAL_CLICK = '''import click
+
+
+@click.group()
+def cli() -> None:
+    """A minimal click program."""
+
+
+@cli.command()
+def hello() -> None:
+    """Say hello."""
+
+
+cli()
+'''
+
+
+def bench_help(tmp: Path, rounds: int) -> None:
+    """Issue 24: the start time of ``sec --help`` vs ``--help`` of a minimal click program."""
+    sec_exe = shutil.which("sec") or str(Path(sys.executable).parent / "sec")
+    prog = tmp / "minimal_click.py"
+    prog.write_text(MINIMAL_CLICK)
+    report(ratio(lambda: subprocess.run([sec_exe, "--help"], check=True, capture_output=True),
+                 lambda: subprocess.run([sys.executable, str(prog), "--help"], check=True, capture_output=True),
+                 rounds=rounds, number=1, clock=time.perf_counter),
+           "start-up: sec --help / a minimal click program's --help", 1.2)
+
+
+#: the groups of rows, in the order they run
+ROWS = ("foundation", "graphml", "json", "help")
+
+
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--rounds", type=int, default=9, help="alternating rounds per ratio (min and median reported)")
+    ap.add_argument("--only", action="append", choices=ROWS, help="run only these rows (repeatable; default all)")
     args = ap.parse_args(argv)
-    print(f"each ratio: ours and the baseline timed alternately over {args.rounds} rounds; min and median of the "
-          "per-round ratios")
+    print(f"load average {' '.join(f'{x:.2f}' for x in os.getloadavg())}; each ratio: ours and the baseline timed "
+          f"alternately over {args.rounds} rounds; min and median of the per-round ratios")
+    only = set(args.only or ROWS)
     with tempfile.TemporaryDirectory() as tmp:
-        bench_load_dump(Path(tmp), args.rounds)
-    bench_validate(max(3, args.rounds // 2))
-    bench_startup(max(args.rounds, 15))
+        if "foundation" in only:
+            bench_load_dump(Path(tmp), args.rounds)
+            bench_validate(max(3, args.rounds // 2))
+            bench_startup(max(args.rounds, 15))
+        if "graphml" in only:
+            bench_graphml_read(Path(tmp), args.rounds)
+        if "json" in only:
+            bench_json_load(Path(tmp), args.rounds)
+        if "help" in only:
+            bench_help(Path(tmp), max(args.rounds, 15))
+    print(f"load average {' '.join(f'{x:.2f}' for x in os.getloadavg())} at the end")
+
 
 if __name__ == "__main__":
     main()

@@ -11,13 +11,13 @@ import json
 import os
 import re
 import operator
-from itertools import chain, repeat
+from itertools import chain, compress, repeat
 from typing import IO, Any, Mapping
 
 from .atomic import atomic_file, atomic_write  # the one mechanism every writer uses (re-exported here)
 from .errors import Diagnostic, InvalidSEC, Location, ReadError, Severity
 from .limits import DEFAULT_MAX_BYTES, check_size, max_bytes as _max_bytes
-from .model import _NO_EXTRA, SEC, Annotation, Event, Node, Pose, Row, Trajectory, _annotation_diagnostics, _structure_diagnostics, _value_diagnostics
+from .model import _NO_EXTRA, SEC, Annotation, Event, Node, Pose, Row, Trajectory, _annotation_diagnostics, _node_pose_annotation, _structure_diagnostics, _value_diagnostics
 from .relations import only_letters, parse_relations
 from .inputs import SecSource, as_sec
 
@@ -260,7 +260,7 @@ def _build(doc: Any) -> SEC:
         nodes.append(Node(_str(n.get("id")), role, n.get("label")))
     rows = _rows_quick(raw_rows)
     events = _events_quick(doc["events"]) if "events" in doc else None
-    anns = [_annotation(a) for a in doc.get("annotations", _bad_list(doc))]
+    anns = _annotations_quick(doc["annotations"]) if "annotations" in doc else []
     return SEC(nodes, rows, events, anns, id=doc.get("id"), label=doc.get("label"),
                manipulation=doc.get("manipulation"), meta=meta)
 
@@ -364,10 +364,47 @@ def _row_slow(r: Any) -> Row:
     return Row((a, b), rel, _confidence(r["confidence"]) if "confidence" in r else None)
 
 
-def _bad_list(doc: Mapping[str, Any]) -> list[Any]:
-    if "annotations" in doc and not isinstance(doc["annotations"], list):
+_PLAIN_ANN_KEYS = frozenset(("event", "node", "pose"))
+_PLAIN_POSE_KEYS = frozenset(("position", "orientation"))
+_GET_EVENT, _GET_NODE, _GET_POSE = map(operator.itemgetter, ("event", "node", "pose"))
+_GET_POSITION, _GET_ORIENTATION = map(operator.itemgetter, ("position", "orientation"))
+
+
+def _annotations_quick(raw: Any) -> list[Annotation]:
+    """Typed annotations, as :func:`_annotation` gives them one by one; the bulk of a recording (an event,
+    a node and a pose of position and orientation) checked and built by C-level passes over all of them."""
+    if type(raw) is not list:
         raise _Bad
-    return []
+    if not raw or set(map(type, raw)) != {dict}:
+        return [_annotation(a) for a in raw]
+    plain_flags = list(map(operator.eq, map(dict.keys, raw), repeat(_PLAIN_ANN_KEYS)))
+    plain = list(compress(raw, plain_flags))
+    built = _plain_annotations(plain) if plain else []
+    if built is None:
+        return [_annotation(a) for a in raw]
+    if len(plain) == len(raw):
+        return built
+    it = iter(built)
+    return [next(it) if flag else _annotation(a) for a, flag in zip(raw, plain_flags)]
+
+
+def _plain_annotations(raw: list[dict[str, Any]]) -> list[Annotation] | None:
+    """Annotations of exactly an event, a node and a pose of position and orientation, or None where one of
+    them needs :func:`_annotation`'s look (which then raises _Bad or accepts what these passes could not)."""
+    events, nodes, poses = list(map(_GET_EVENT, raw)), list(map(_GET_NODE, raw)), list(map(_GET_POSE, raw))
+    if set(map(type, events)) != {int} or min(events) < 0 or set(map(type, nodes)) != {str} or "" in nodes:
+        return None
+    if set(map(type, poses)) != {dict} or set(map(operator.eq, map(dict.keys, poses), repeat(_PLAIN_POSE_KEYS))) != {True}:
+        return None
+    positions, orientations = list(map(_GET_POSITION, poses)), list(map(_GET_ORIENTATION, poses))
+    if set(map(type, positions)) != {list} or set(map(len, positions)) != {3}:
+        return None
+    if set(map(type, orientations)) != {list} or set(map(len, orientations)) != {4}:
+        return None
+    numbers = set(map(type, chain.from_iterable(positions))) | set(map(type, chain.from_iterable(orientations)))
+    if not numbers <= {int, float}:
+        return None
+    return list(map(_node_pose_annotation, events, nodes, map(tuple, positions), map(tuple, orientations)))
 
 
 def _annotation(a: Any) -> Annotation:

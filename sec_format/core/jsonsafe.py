@@ -13,6 +13,14 @@ exception from deep inside the decoder:
   can write back; both are refused at their line and column;
 * **size**: text longer than ``SEC_MAX_BYTES`` is refused.
 
+The decoding itself is ``orjson``'s where that wheel is installed (about twice
+``json``'s speed) and the text holds no integer literal of 19 or more digits (orjson turns
+an integer beyond 64 bits into a float; ``json`` keeps it an integer): every
+text orjson refuses (bad syntax, ``NaN``, ``1e999``, a lone surrogate, deeper
+than its limit) is decoded again by ``json``, so the errors and their
+locations are ``json``'s. :func:`reference_decode` is the ``json``-only path
+that tests compare the fast one with.
+
 Used for SEC documents (:func:`sec_format.core.document.parse_json`), GraphML
 ``<data>`` fields holding JSON, MCAP metadata and ``--geometry`` files, and
 ``rdf:JSON`` literals. ``location`` says where the JSON sits (file, XML line,
@@ -52,6 +60,26 @@ def _finite_float(text: str) -> float:
     if v - v != 0:
         raise _NonFinite(text)
     return v
+
+
+try:  # the fast decoder where the wheel is installed; ``json`` otherwise, and for everything it refuses
+    import orjson as _orjson
+except ImportError:  # pragma: no cover - orjson is a dependency; kept optional for odd platforms
+    _orjson = None  # type: ignore[assignment]
+
+#: for :func:`_may_hold_long_integer`: digits -> "0", "." kept, every other byte -> " "
+_DIGIT_CLASSES = bytes(ord("0") if chr(c).isdigit() and c < 128 else c if c == ord(".") else ord(" ")
+                       for c in range(256))
+_LONG_RUN = b" " + b"0" * 19
+
+
+def _may_hold_long_integer(text: str) -> bool:
+    """Whether ``text`` may hold an integer literal of 19 digits or more (orjson would turn one beyond 64 bits
+    into a float). C-level passes: the bytes mapped to digit / dot / other, then a search for 19 digits after
+    an "other"; digits after a dot (a fraction such as ``0.0018599955915474808``) do not count, those in a
+    string or an exponent do (they only send the text to ``json``)."""
+    classes = text.encode("utf-8", "surrogatepass").translate(_DIGIT_CLASSES)
+    return _LONG_RUN in classes or classes.startswith(_LONG_RUN[1:])
 
 
 _DECODER = json.JSONDecoder(parse_constant=_reject_constant)
@@ -124,8 +152,14 @@ def _non_finite_position(text: str) -> tuple[int, str]:
     return 0, ""
 
 
+def reference_decode(text: str | bytes, location: Location | None = None, *, what: str | None = None,
+                     max_depth: int = MAX_JSON_DEPTH, scan: bool = True) -> Any:
+    """:func:`decode_json` by ``json`` alone (the reference the fast path is tested against)."""
+    return decode_json(text, location, what=what, max_depth=max_depth, scan=scan, fast=False)
+
+
 def decode_json(text: str | bytes, location: Location | None = None, *, what: str | None = None,
-                max_depth: int = MAX_JSON_DEPTH, scan: bool = True) -> Any:
+                max_depth: int = MAX_JSON_DEPTH, scan: bool = True, fast: bool = True) -> Any:
     """The value of a JSON text, or a :class:`ReadError` (code ``bad-json``, ``too-large``) saying where.
 
     With ``what`` unset the text is a file of its own and positions are the
@@ -158,6 +192,11 @@ def decode_json(text: str | bytes, location: Location | None = None, *, what: st
             raise _error(f"JSON nested deeper than {max_depth} levels", loc, what, line, col)
         risky = ("e" in outside or "E" in outside or len(outside) > 308) and \
             _RISKY_NUMBER.search(outside) is not None
+    if fast and not risky and _orjson is not None and not _may_hold_long_integer(text):
+        try:
+            return _orjson.loads(text)
+        except _orjson.JSONDecodeError:
+            pass  # json decodes it again: its value (a lone surrogate) or its error and position
     try:
         return (_CHECKING_DECODER if risky else _DECODER).decode(text)
     except _NonFinite:

@@ -203,6 +203,20 @@ class Annotation:
         return d
 
 
+_NEW = object.__new__
+
+
+def _node_pose_annotation(event: int, node: str, position: tuple[float, ...], orientation: tuple[float, ...]) -> Annotation:
+    """``Annotation(event, node, pose=Pose(position, orientation))``, as its constructors build it, at half their
+    cost (a frozen dataclass sets each field through ``object.__setattr__``): for readers building tens of
+    thousands of them from checked values."""
+    pose = _NEW(Pose)
+    pose.__dict__.update(position=position, orientation=orientation, frame=None)
+    ann = _NEW(Annotation)
+    ann.__dict__.update(event=event, node=node, pair=None, pose=pose, trajectory=None, hand_shape=None, extra={})
+    return ann
+
+
 @dataclass(frozen=True)
 class Segment:
     """One manipulation primitive of a recording: hand, column span [start, stop) and its SEC."""
@@ -413,6 +427,45 @@ def _rows_look_fine(rows: Sequence[Row], ids: Mapping[str, int], length: int) ->
     )
 
 
+_A_EVENT, _A_NODE, _A_PAIR, _A_POSE, _A_TRAJ, _A_SHAPE, _A_EXTRA = map(operator.attrgetter, (
+    "event", "node", "pair", "pose", "trajectory", "hand_shape", "extra"))
+_P_POSITION, _P_ORIENTATION, _P_FRAME = map(operator.attrgetter, ("position", "orientation", "frame"))
+_T_NUMBERS = operator.attrgetter("velocity", "acceleration", "start", "end")
+_T_PATTERN = operator.attrgetter("pattern")
+_SHAPE_SET, _PATTERN_SET = frozenset(HAND_SHAPES) | {None}, frozenset(TRAJECTORY_PATTERNS) | {None}
+
+
+def _annotations_look_fine(anns: Sequence["Annotation"], ids: set[str], n_events: int) -> bool:
+    """Whether neither :func:`_annotation_diagnostics` nor the annotation part of :func:`_value_diagnostics`
+    would find anything, by C-level passes over all annotations; False sends the caller to those passes.
+
+    Covers annotations of a node (a pair, a free-form ``extra`` or a vector velocity go the slow way):
+    events in range, nodes and pose frames declared, hand shapes and patterns known, every number finite.
+    """
+    if not anns:
+        return True
+    events = list(map(_A_EVENT, anns))
+    if set(map(type, events)) != {int} or min(events) < 0 or max(events) >= n_events:
+        return False
+    if not ids.issuperset(map(_A_NODE, anns)) or any(map(_A_PAIR, anns)) or any(map(_A_EXTRA, anns)):
+        return False
+    if not _SHAPE_SET.issuperset(map(_A_SHAPE, anns)):
+        return False
+    poses = list(filter(None, map(_A_POSE, anns)))
+    if not ids.union((None,)).issuperset(map(_P_FRAME, poses)):
+        return False
+    nums: list[Any] = list(chain.from_iterable(filter(None, chain(map(_P_POSITION, poses), map(_P_ORIENTATION, poses)))))
+    trajs = list(filter(None, map(_A_TRAJ, anns)))
+    if trajs:
+        if not _PATTERN_SET.issuperset(map(_T_PATTERN, trajs)):
+            return False
+        vectors = list(filter(None, chain.from_iterable(map(_T_NUMBERS, trajs))))
+        if set(map(type, vectors)) - {tuple}:  # a scalar velocity or acceleration: the slow way
+            return False
+        nums.extend(chain.from_iterable(vectors))
+    return set(map(type, nums)) <= {int, float} and not _bad_total(nums)
+
+
 def _row_diagnostics(i: int, row: Row, ids: Mapping[str, int], seen: Mapping[frozenset[str], int], length: int,
                      from_events: bool) -> list[Diagnostic]:
     """The problems of one row that failed the quick checks."""
@@ -531,9 +584,12 @@ class SEC:
             problems = _structure_diagnostics(nodes_t, rows_t, len(events_t) if events_t is not None else None)
             ids = {n.id for n in nodes_t}
             k = len(events_t) if events_t is not None else (len(rows_t[0].relations) if rows_t else 0)
-            for i, ann in enumerate(annotations := tuple(annotations)):
-                problems.extend(_annotation_diagnostics(ann, i, ids, k))
-            problems.extend(_value_diagnostics(rows_t, events_t, annotations, meta))
+            annotations = tuple(annotations)
+            fine = _annotations_look_fine(annotations, ids, k)  # then neither per-annotation pass finds anything
+            if not fine:
+                for i, ann in enumerate(annotations):
+                    problems.extend(_annotation_diagnostics(ann, i, ids, k))
+            problems.extend(_value_diagnostics(rows_t, events_t, () if fine else annotations, meta))
             errors = [p for p in problems if p.is_error]
             if errors:
                 raise InvalidSEC(errors)

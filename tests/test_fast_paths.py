@@ -1,0 +1,184 @@
+"""The fast paths give what the reference paths give (issue 24): on every file in tests/data and on random SECs.
+
+- JSON decoding: ``orjson`` where it accepts the text (:func:`jsonsafe.decode_json`) against ``json`` alone
+  (:func:`jsonsafe.reference_decode`): the same value, down to the types, or the same error at the same place;
+- SEC documents: :func:`sec_format.loads` (bulk-checked annotations, :func:`model._annotations_look_fine`)
+  against the schema and the one-by-one checks (:func:`document.explain`): the same SEC or the same errors.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import sec_format as sf
+from sec_format.core import jsonsafe
+from sec_format.core.document import _annotation, _annotations_quick, _Bad, explain, to_document
+from sec_format.core.errors import InvalidSEC, ReadError
+from sec_format.core.model import _annotation_diagnostics, _annotations_look_fine, _value_diagnostics
+
+from strategies import documents
+
+DATA = Path(__file__).parent / "data"
+JSON_FILES = sorted(p for p in DATA.rglob("*.json") if p.is_file())
+
+
+def same_value(a: Any, b: Any) -> bool:
+    """Equal and of the same types all the way down (1 is not 1.0, key order counts), NaN-free."""
+    if type(a) is not type(b):
+        return False
+    if isinstance(a, dict):
+        return list(a) == list(b) and all(same_value(a[k], b[k]) for k in a)
+    if isinstance(a, list):
+        return len(a) == len(b) and all(map(same_value, a, b))
+    if isinstance(a, float):
+        return a == b and math.copysign(1, a) == math.copysign(1, b)
+    return bool(a == b)
+
+
+def outcome(decode: Any, text: str, **kw: Any) -> tuple[str, Any]:
+    try:
+        return "value", decode(text, **kw)
+    except ReadError as exc:
+        return "error", [(d.code, d.message, d.location) for d in exc.diagnostics]
+
+
+def assert_same_decoding(text: str) -> None:
+    for kw in ({"scan": False}, {"scan": True}):
+        fast, ref = outcome(jsonsafe.decode_json, text, **kw), outcome(jsonsafe.reference_decode, text, **kw)
+        assert fast[0] == ref[0], (text[:200], fast, ref)
+        assert same_value(fast[1], ref[1]) if fast[0] == "value" else fast[1] == ref[1], (text[:200], fast, ref)
+
+
+def reference_load(text: str) -> Any:
+    """A document read by the reference path: json, the JSON Schema, the one-by-one checks."""
+    doc = jsonsafe.reference_decode(text, scan=False)
+    problems, sec = explain(doc)
+    errors = [(d.code, d.message, d.location) for d in problems if d.is_error]
+    return ("invalid", errors) if errors else ("sec", sec)
+
+
+def fast_load(text: str) -> Any:
+    try:
+        return "sec", sf.loads(text)
+    except InvalidSEC as exc:
+        return "invalid", [(d.code, d.message, d.location) for d in exc.diagnostics if d.is_error]
+
+
+def assert_same_load(text: str) -> None:
+    try:
+        ref = reference_load(text)
+    except ReadError as exc:
+        with pytest.raises(ReadError) as got:
+            sf.loads(text)
+        assert str(got.value) == str(exc)
+        return
+    fast = fast_load(text)
+    assert fast[0] == ref[0], (fast, ref)
+    if fast[0] == "sec":
+        assert fast[1] == ref[1]
+        assert to_document(fast[1]) == to_document(ref[1])
+
+
+@pytest.mark.parametrize("path", JSON_FILES, ids=lambda p: str(p.relative_to(DATA)))
+def test_every_data_file_decodes_and_loads_as_the_reference_path_does(path: Path) -> None:
+    text = path.read_bytes().decode("utf-8", "replace")
+    assert_same_decoding(text)
+    assert_same_load(text)
+
+
+def test_the_data_files_cover_the_bulk_paths() -> None:
+    """Some data files take the bulk paths, so the comparison above exercises them (not only the fallbacks)."""
+    bulk = 0
+    for path in JSON_FILES:
+        try:
+            doc = json.loads(path.read_text())
+        except (ValueError, UnicodeDecodeError, RecursionError):
+            continue
+        if isinstance(doc, dict) and any(isinstance(a, dict) and set(a) == {"event", "node", "pose"}
+                                         for a in doc.get("annotations", []) if isinstance(doc.get("annotations"), list)):
+            bulk += 1
+    assert bulk >= 1
+
+
+EDGE_TEXTS = [
+    "18446744073709551615", "18446744073709551616", "-9223372036854775808", "-9223372036854775809",
+    "[123456789012345678901234567890]", '{"a": 0.0018599955915474808}', "1e999", "[1E400]", "-1e309",
+    "NaN", "[Infinity]", '"\\ud800"', '"\\udc00\\ud800"', '{"a": 1, "a": 2}', "-0", "-0.0", "1E2",
+    "[" * 200 + "]" * 200, "[" * 2000 + "]" * 2000, '{"a": [1, 2,]}', "", " ", "\ufeff{}", '"\x01"',
+    '["\\u0000"]', '{"x": "1234567890123456789012"}', "1e1234567890123456789", "[1, 2", "{\"a\" 1}",
+]
+
+
+@pytest.mark.parametrize("text", EDGE_TEXTS, ids=range(len(EDGE_TEXTS)))
+def test_edge_texts_decode_as_json_does(text: str) -> None:
+    assert_same_decoding(text)
+
+
+_SCALARS = (st.none() | st.booleans() | st.integers() | st.integers(-2**70, 2**70)
+            | st.floats(allow_nan=False, allow_infinity=False) | st.text(max_size=6))
+JSON_VALUES = st.recursive(_SCALARS, lambda inner: st.lists(inner, max_size=4)
+                           | st.dictionaries(st.text(max_size=4), inner, max_size=4), max_leaves=20)
+
+
+@settings(max_examples=300, deadline=None)
+@given(JSON_VALUES, st.booleans(), st.data())
+def test_random_json_decodes_as_json_does(value: Any, ascii_only: bool, data: st.DataObject) -> None:
+    text = json.dumps(value, ensure_ascii=ascii_only)
+    assert_same_decoding(text)
+    if text:  # and a damaged copy: the same error at the same place, or the same value
+        i = data.draw(st.integers(0, len(text)))
+        junk = data.draw(st.sampled_from(["", ",", "]", "{", '"', "\\", "1e999", "NaN", "\\ud800", "x"]))
+        assert_same_decoding(text[:i] + junk + text[i + 1:])
+
+
+@settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+@given(documents(xml_safe=False), st.data())
+def test_random_documents_load_as_the_reference_path_does(sec: sf.SEC, data: st.DataObject) -> None:
+    doc = to_document(sec)
+    assert_same_load(json.dumps(doc))
+    # the same document with its annotations made plain (event, node, pose of position and orientation), then
+    # damaged in one of the ways the bulk checks must catch
+    anns = [{"event": i % sec.n_events, "node": sec.nodes[i % len(sec.nodes)].id,
+             "pose": {"position": [0.5, i, -1.0], "orientation": [0, 0, 0, 1]}} for i in range(data.draw(st.integers(1, 5)))]
+    damage = data.draw(st.sampled_from([None, ("event", True), ("event", -1), ("event", sec.n_events), ("event", 1.0),
+                                        ("event", 2.5), ("node", "ghost"), ("node", ""), ("node", 3),
+                                        ("position", [1, 2]), ("position", [1, "2", 3]), ("position", [1, True, 3]),
+                                        ("orientation", [0, 0, 1e308, 1e308 * 10]), ("orientation", [0, 0, 0, 2 ** 1100]),
+                                        ("frame", sec.nodes[0].id), ("frame", "ghost"), ("hand_shape", "fist")]))
+    if damage is not None:
+        at = data.draw(st.integers(0, len(anns) - 1))
+        key, value = damage
+        if key in ("position", "orientation", "frame"):
+            anns[at]["pose"][key] = value  # type: ignore[index]
+        else:
+            anns[at][key] = value
+    doc["annotations"] = list(doc.get("annotations", [])) + anns
+    text = json.dumps(doc, allow_nan=True)
+    assert_same_load(text)
+
+
+@settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(documents(xml_safe=False))
+def test_bulk_annotation_checks_pass_only_where_the_one_by_one_checks_find_nothing(sec: sf.SEC) -> None:
+    ids = {n.id for n in sec.nodes}
+    anns = sec.annotations
+    for k in (sec.n_events, max(0, sec.n_events - 1)):
+        slow = [d for i, a in enumerate(anns) for d in _annotation_diagnostics(a, i, ids, k)]
+        slow += [d for d in _value_diagnostics((), None, anns, None)]
+        if _annotations_look_fine(anns, ids, k):
+            assert not slow
+        raw = to_document(sec).get("annotations", [])
+        try:
+            reference = [_annotation(a) for a in raw]
+        except _Bad:
+            with pytest.raises(_Bad):
+                _annotations_quick(raw)
+        else:
+            assert _annotations_quick(raw) == reference
