@@ -810,16 +810,21 @@ def _check_changed(graphs: Sequence[tuple[_Reader, _RawGraph]], rels: Sequence[s
         return
     m = np.frombuffer("".join(rels).encode("ascii"), dtype=np.uint8).reshape(len(rels), n_events)
     diff = m[:, 1:] != m[:, :-1]
+    as_written = [list(p) for p in pairs]  # our writer lists the changed rows in row order, each as its pair
     for k in range(1, n_events):
         reader, g = graphs[k]
         text = g.data.get("changed")
         if text is None:
             continue
+        changed = np.flatnonzero(diff[:, k - 1]).tolist()
         try:
-            listed = {frozenset(map(str, p)) for p in _loads(text, "changed")}
+            value = _loads(text, "changed")
+            if value == [as_written[r] for r in changed]:
+                continue  # as written: the comparison of sets below (any order, either orientation) would agree
+            listed = {frozenset(map(str, p)) for p in value}
         except (ValueError, TypeError) as exc:
             raise reader.fail(f"graph {g.id or k}: bad g_changed: {exc}", g.line, "bad-value") from None
-        found = {frozenset(pairs[r]) for r in np.flatnonzero(diff[:, k - 1]).tolist()}
+        found = {frozenset(pairs[r]) for r in changed}
         if listed != found:
             def show(ps: set[frozenset[str]]) -> str:
                 return reprlib.repr(sorted("-".join(sorted(p)) for p in ps))

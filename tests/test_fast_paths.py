@@ -182,3 +182,39 @@ def test_bulk_annotation_checks_pass_only_where_the_one_by_one_checks_find_nothi
                 _annotations_quick(raw)
         else:
             assert _annotations_quick(raw) == reference
+
+
+# ------------------------------------------------------------------ GraphML: the g_changed check
+GRAPHML_SOURCES = sorted({p.parent if p.parent.name.endswith("_sheets") else p
+                          for p in (DATA / "graphml").rglob("*.graphml") if "hostile" not in p.parts})
+
+
+def _flip_change_lists(text: str) -> str:
+    """Each g_changed list reversed and each of its pairs flipped (the same set of changed rows)."""
+    import re
+
+    def flip(m: re.Match[str]) -> str:
+        pairs = json.loads(m.group(2).replace("&quot;", '"'))
+        return m.group(1) + json.dumps([p[::-1] for p in reversed(pairs)]).replace('"', "&quot;") + m.group(3)
+
+    return re.sub(r'(<data key="g_changed">)(.*?)(</data>)', flip, text)
+
+
+@pytest.mark.parametrize("source", GRAPHML_SOURCES, ids=lambda p: str(p.relative_to(DATA)))
+def test_graphml_data_reads_the_same_with_its_change_lists_reordered_and_flipped(source: Path, tmp_path: Path) -> None:
+    """The fast g_changed check (the list as our writer writes it) accepts what the comparison of sets accepts:
+    the same sheets with each list reversed and each pair flipped read to the same SEC."""
+    from sec_format.converters.graphml import read_graphml
+
+    files = sorted(source.glob("*.graphml")) if source.is_dir() else [source]
+    texts = [f.read_text(encoding="utf-8") for f in files]
+    if not any('<data key="g_changed">[[' in t for t in texts):
+        pytest.skip("no non-empty change list here")
+    target = tmp_path / source.name
+    if source.is_dir():
+        target.mkdir()
+        for f, t in zip(files, texts):
+            (target / f.name).write_text(_flip_change_lists(t), encoding="utf-8")
+    else:
+        target.write_text(_flip_change_lists(texts[0]), encoding="utf-8")
+    assert read_graphml(target) == read_graphml(source)

@@ -184,19 +184,19 @@ def decode_json(text: str | bytes, location: Location | None = None, *, what: st
     if len(text) > cap:
         raise ReadError(f"{what + ': ' if what else ''}JSON text is longer than the limit of {cap} bytes "
                         "(set SEC_MAX_BYTES to raise it)", loc, "too-large")
-    risky = False
-    if scan:
-        outside = _outside_strings(text)
-        if json_depth_exceeds(text, max_depth, _outside=outside):
-            line, col = _line_col(text, _depth_position(text, max_depth))
-            raise _error(f"JSON nested deeper than {max_depth} levels", loc, what, line, col)
-        risky = ("e" in outside or "E" in outside or len(outside) > 308) and \
-            _RISKY_NUMBER.search(outside) is not None
-    if fast and not risky and _orjson is not None and not _may_hold_long_integer(text):
-        try:
+    if scan and json_depth_exceeds(text, max_depth):
+        line, col = _line_col(text, _depth_position(text, max_depth))
+        raise _error(f"JSON nested deeper than {max_depth} levels", loc, what, line, col)
+    if fast and _orjson is not None and not _may_hold_long_integer(text):
+        try:  # orjson refuses a number that overflows a double: no need to look for risky ones first
             return _orjson.loads(text)
         except _orjson.JSONDecodeError:
             pass  # json decodes it again: its value (a lone surrogate) or its error and position
+    risky = False
+    if scan:
+        outside = _outside_strings(text)
+        risky = ("e" in outside or "E" in outside or len(outside) > 308) and \
+            _RISKY_NUMBER.search(outside) is not None
     try:
         return (_CHECKING_DECODER if risky else _DECODER).decode(text)
     except _NonFinite:
