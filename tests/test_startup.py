@@ -10,6 +10,7 @@ import json
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 import click
 import pytest
@@ -75,16 +76,14 @@ def test_import_sec_format_recognition_is_light() -> None:
 @pytest.mark.parametrize("width", [40, 80, 132])
 def test_sec_help_lists_each_command_as_its_own_help_says(width: int) -> None:
     """The listing from SUMMARIES is what click printed when it imported every command to list it."""
-
-    class Importing(LazyGroup):
-        format_commands = click.Group.format_commands  # the reference: imports each command
-
-    reference = Importing(name=cli.name, commands={}, params=cli.params, help=cli.help, epilog=cli.epilog,
-                          context_settings=cli.context_settings)
     ctx = click.Context(cli, info_name="sec", terminal_width=width, max_content_width=width)
-    fast = cli.get_help(ctx)
-    ref_ctx = click.Context(reference, info_name="sec", terminal_width=width, max_content_width=width)
-    assert fast == reference.get_help(ref_ctx)
+
+    def listing(format_commands: Any) -> str:
+        formatter = ctx.make_formatter()
+        format_commands(cli, ctx, formatter)
+        return formatter.getvalue()
+
+    assert listing(LazyGroup.format_commands) == listing(click.Group.format_commands)  # the reference imports each
     for name in COMMANDS:
         cmd = cli.get_command(ctx, name)
         assert cmd is not None and not cmd.hidden and not cmd.deprecated
