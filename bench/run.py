@@ -185,7 +185,7 @@ def bench_json_load(tmp: Path, rounds: int) -> None:
 
         def load_by_json(path: Path = path) -> sf.SEC:
             """``sf.load`` decoding with ``json`` (as without orjson): what the orjson dependency earns."""
-            saved, jsonsafe._orjson = jsonsafe._orjson, None
+            saved, jsonsafe._orjson = getattr(jsonsafe, "_orjson", None), None  # type: ignore[attr-defined]
             try:
                 return sf.load(path)
             finally:
