@@ -55,6 +55,7 @@ SUMMARIES: dict[str, str] = {
     "ontology": "The manipulation ontology: summary, reasoner check, export.",
     "plan": "Plan the hand motions that perform MODEL in a new scene (steps 7-10).",
     "query": "Run SPARQL on the ontology: a query string, a .rq file, or --name NAME.",
+    "scene": "Write a valid random scene for ACTION (schemas/scene.schema.json), for `sec plan --scene`.",
     "render": "Draw a SEC as in the paper's figure 1: the event-chain table and one graph per key event.",
     "show": "Print a SEC as a table like the paper's figures.",
     "similarity": "Similarity of two SECs: spatial, temporal and combined, each in [0, 1].",
@@ -111,11 +112,13 @@ class LazyGroup(HelpfulGroup):
     def format_commands(self, ctx: click.Context, formatter: click.HelpFormatter) -> None:
         """The command list of ``sec --help`` from :data:`SUMMARIES`, shortened by click's own rule, so that
         the help imports no command module (it used to import all of them, doubling the start time)."""
-        names = [n for n in sorted(COMMANDS) if n in SUMMARIES]
-        if not names:
-            return
+        names = sorted(COMMANDS)
         limit = formatter.width - 6 - max(map(len, names))
-        rows = [(n, click.Command(n, help=SUMMARIES[n]).get_short_help_str(limit)) for n in names]
+        rows = []
+        for n in names:  # a command without a summary here is loaded for its own (slower, never left out)
+            cmd = click.Command(n, help=SUMMARIES[n]) if n in SUMMARIES else self._load(n, quiet=True)
+            if cmd is not None:
+                rows.append((n, cmd.get_short_help_str(limit)))
         with formatter.section("Commands"):
             formatter.write_dl(rows)
 

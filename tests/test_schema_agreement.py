@@ -134,3 +134,16 @@ def test_element_by_element_schema_check_agrees_with_the_whole_schema(mutations:
 
     doc = _mutated(mutations)
     assert bool(_schema_diagnostics(doc)) == (not schema_validator().is_valid(doc)), json.dumps(doc)
+
+
+def test_a_final_newline_does_not_pass_a_pattern_anchored_with_dollar() -> None:
+    """JSON Schema's ``pattern`` is ECMA-262, whose ``$`` is the end of the string: Python's also matched before a
+    final newline, so ``"NTN\\n"`` was schema-valid while the element checks refused it (found by hypothesis)."""
+    from sec_format.core.schema import schema_validator
+
+    doc = copy.deepcopy(BASE)
+    doc["rows"][0]["relations"] = doc["rows"][0]["relations"] + "\n"
+    assert not schema_validator().is_valid(doc)
+    assert _schema_diagnostics(doc)
+    doc["nodes"][0]["id"] += "\n"
+    assert not schema_validator().is_valid(doc)

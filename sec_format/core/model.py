@@ -397,7 +397,7 @@ def _bad_total(values: Sequence[Any]) -> bool:
         return False
     try:
         total = sum(values)
-    except TypeError:
+    except (TypeError, OverflowError):  # an int beyond a double among floats: the one-by-one checks say which
         return True
     if type(total) is int:
         return not -_DOUBLE_LIMIT < total < _DOUBLE_LIMIT

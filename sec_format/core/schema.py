@@ -33,13 +33,37 @@ def schema(name: str = "sec") -> dict[str, Any]:
 
 
 @cache
-def schema_validator(name: str = "sec") -> "jsonschema.protocols.Validator":
-    """A compiled Draft 2020-12 validator for a shipped schema."""
-    from jsonschema import Draft202012Validator
+def _validator_class() -> Any:
+    """Draft 2020-12 with ECMA-262 anchors, as JSON Schema defines ``pattern``: Python's ``$`` also matches
+    before a final newline, so ``"NTN\\n"`` passed ``^[ANT]*$`` in jsonschema while every ECMA engine (and
+    our element checks) refuse it. A final ``$`` is read as Python's ``\\Z``."""
+    import re
 
+    from jsonschema import Draft202012Validator, validators
+    from jsonschema.exceptions import ValidationError
+
+    compiled: dict[str, re.Pattern[str]] = {}
+
+    def pattern(validator: Any, patrn: str, instance: Any, schema: Any) -> Iterator[ValidationError]:
+        if not validator.is_type(instance, "string"):
+            return
+        rx = compiled.get(patrn)
+        if rx is None:
+            ecma = patrn[:-1] + r"\Z" if patrn.endswith("$") and not patrn.endswith("\\$") else patrn
+            rx = compiled[patrn] = re.compile(ecma)
+        if not rx.search(instance):
+            yield ValidationError(f"{instance!r} does not match {patrn!r}")
+
+    return validators.extend(Draft202012Validator, {"pattern": pattern})
+
+
+@cache
+def schema_validator(name: str = "sec") -> "jsonschema.protocols.Validator":
+    """A compiled Draft 2020-12 validator for a shipped schema (patterns anchored as in ECMA-262)."""
+    cls = _validator_class()
     s = schema(name)
-    Draft202012Validator.check_schema(s)
-    return Draft202012Validator(s)
+    cls.check_schema(s)
+    return cls(s)  # type: ignore[no-any-return]
 
 
 #: the document's arrays, checked element by element against their definition (name in ``$defs``)
@@ -52,10 +76,8 @@ _ROLES = frozenset(("hand", "object", "tool", "background"))
 @cache
 def _element_validator(definition: str) -> "jsonschema.protocols.Validator":
     """A validator for one ``$defs`` entry of the SEC schema (its references resolve in the same ``$defs``)."""
-    from jsonschema import Draft202012Validator
-
     defs = schema()["$defs"]
-    return Draft202012Validator({**defs[definition], "$defs": defs})
+    return _validator_class()({**defs[definition], "$defs": defs})  # type: ignore[no-any-return]
 
 
 @cache
