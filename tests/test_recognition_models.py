@@ -66,7 +66,8 @@ def test_model_file_records_preparation_roles_durations_and_exemplars(tmp_path: 
     doc = json.loads(path.read_text())
     rec = doc["meta"]["recognition"]
     assert rec["format"] == "sec-model" and rec["version"] == MODEL_VERSION
-    assert rec["preparation"] == {"clean": True, "denoise": DENOISE_DEFAULTS, "match_mode": "events"}
+    assert rec["preparation"] == {"clean": True, "denoise": DENOISE_DEFAULTS, "match_mode": "events",
+                                 "labels": True}
     assert len(rec["exemplars"]) == 3 and rec["exemplars"][0]["roles"]["tool"] == "Chopper"
     back = read_model(sf.load(path))
     assert back.roles == learned.roles and len(back.exemplars) == 3 and back.version == MODEL_VERSION

@@ -93,6 +93,29 @@ def _load_models(specs: tuple[str, ...]) -> list[Any]:
     return models
 
 
+def label_treatment(models: list[Any] | None, labels: bool | None) -> bool:
+    """Whether ``sec classify`` keeps the input's object labels: as asked (``--labels``/``--no-labels``), else
+    as the models were learned (each model file records its treatment; mixed or no models: kept). Asked
+    otherwise than a model was learned, a warning line names that model file (training and test would not
+    match; a model learned with ``--no-labels`` strips its input's labels whatever is asked)."""
+    kept = {bool(m.preparation.labels) for m in models or ()}
+    if labels is not None:
+        for m in models or ():
+            if m.preparation.labels == labels:
+                continue
+            if labels:
+                msg = (f"model {m.label} was learned without object labels (sec learn --no-labels): it strips "
+                       "them from the input, whatever --labels asks")
+            else:
+                msg = (f"model {m.label} was learned with object labels; --no-labels strips them from the input, "
+                       "so training and test do not match (learn it with sec learn --no-labels for unlabelled input)")
+            from ._common import warn
+
+            warn(msg, file=m.source, code="labels-mismatch")
+        return labels
+    return kept.pop() if len(kept) == 1 else True
+
+
 def _record(path: str, result: Any, with_match: bool) -> dict[str, Any]:
     seg_fields = ("type", "goal_category", "instantiations", "score", "hand", "span")
     d = result.to_dict()

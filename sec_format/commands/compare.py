@@ -107,6 +107,9 @@ def similarity(a: str, b: str, out_format: str, in_format: str | None, weight: f
 @click.option("--denoise/--no-denoise", "denoise", default=None,
               help="Clean the observations of tracking noise first, or not [default: when vision-derived, e.g. MANIAC]; "
                    "recorded in the model, so sec classify prepares its input the same way.")
+@click.option("--labels/--no-labels", default=True, show_default=True,
+              help="Learn from the object labels, or strip them first (a model for unlabelled input); recorded in "
+                   "the model, so sec classify strips its input's labels too.")
 @click.option("--from", "in_format", metavar="FORMAT", shell_complete=complete_formats("reader"), help=FROM_HELP)
 @click.option("--to", "to_format", metavar="FORMAT", shell_complete=complete_formats("writer"),
               help="Output format (default: from the output name).")
@@ -118,7 +121,7 @@ def similarity(a: str, b: str, out_format: str, in_format: str | None, weight: f
 @handle_errors
 def learn(files: tuple[str, ...], label: str | None, output: str, goal_category: str | None, threshold: float | None,
           increment: float | None, match: float | None, paper: bool, seed: str | None, mode: str, match_mode: str,
-          denoise: bool | None,
+          denoise: bool | None, labels: bool,
           in_format: str | None, to_format: str | None, out_format: str, quiet: bool, with_anchors: bool = False) -> None:
     """Learn a model of one manipulation from several observations (Fig. 8, steps 5A and 5B).
 
@@ -146,7 +149,7 @@ def learn(files: tuple[str, ...], label: str | None, output: str, goal_category:
 
         goal_category = str(lookup(goal_category).name)
     learned = learn_model(secs, name, goal_category=goal_category, clean=denoise, robust=not paper,
-                          match_mode=match_mode, learn_mode=mode, **kw)
+                          match_mode=match_mode, learn_mode=mode, labels=labels, **kw)
     model = learned.to_sec()
     if with_anchors:  # spatial anchors (step 6B) from the observations as the model saw them (commands/execution.py)
         from .execution import add_anchors
@@ -173,7 +176,8 @@ def learn(files: tuple[str, ...], label: str | None, output: str, goal_category:
                    f"{plural(rows, 'row')} x {plural(cols, 'key event')} (dropped "
                    f"{plural(info.get('dropped_rows', 0), 'row')}, {plural(info.get('dropped_columns', 0), 'key event')}), "
                    f"{plural(len(learned.sec.meta.get('anchors', [])), 'temporal anchor')}; goal category "
-                   f"{learned.goal_category or 'unknown'}; cleaning {'on' if learned.preparation.clean else 'off'}")
+                   f"{learned.goal_category or 'unknown'}; cleaning {'on' if learned.preparation.clean else 'off'}"
+                   + ("" if labels else "; object labels stripped"))
         if len(learned.models) > 1:
             click.echo(f"  {len(learned.models) - 1} further model SEC(s) for a group of observations that differ")
         for o in learned.outliers:
@@ -204,7 +208,7 @@ def _learn_report(output: str, name: str | None, n: int, learned: Any, model: An
         "output": output, "label": name, "observations": n, "rows": rows, "key_events": cols,
         "dropped_rows": info.get("dropped_rows", 0), "dropped_key_events": info.get("dropped_columns", 0),
         "temporal_anchors": len(learned.sec.meta.get("anchors", [])), "goal_category": learned.goal_category,
-        "cleaning": bool(learned.preparation.clean), "further_models": len(learned.models) - 1,
+        "cleaning": bool(learned.preparation.clean), "labels": bool(learned.preparation.labels), "further_models": len(learned.models) - 1,
         "outliers": list(learned.outliers),
         "roles": {role: {"observations": learned.role_counts.get(role, 0), "labels": dict(learned.roles[role])}
                   for role in ("tool", "object", "second") if learned.roles.get(role)},

@@ -14,7 +14,7 @@ from ._common import (EXIT_INVALID, EXIT_OK, EXIT_UNREADABLE, RECORD_FORMATS, co
                       epilog, force_option, format_option, handle_errors, progress, read_sec, steps)
 from ._batch import Task, batch_options, classify_one
 from .core import FORMAT_HELP
-from ._shared import _load_models, _record
+from ._shared import _load_models, _record, label_treatment
 
 
 def _lines(record: dict[str, Any], explain: bool) -> list[str]:
@@ -49,7 +49,8 @@ def _classify_task(kw: dict[str, Any]) -> Task:
     models = _load_models(kw["models"]) if kw.get("models") else None
     return Task(classify_one, {"in_format": kw.get("in_format"), "models": models,
                                "prototypes": not kw.get("no_prototypes"), "denoise": kw.get("denoise", False),
-                               "match_mode": kw.get("match_mode", "events"), "labels": kw.get("labels", True)},
+                               "match_mode": kw.get("match_mode", "events"),
+                               "labels": label_treatment(models, kw.get("labels"))},
                 text=lambda r, kw: print_classification(r, bool(kw.get("explain"))))
 
 
@@ -75,13 +76,14 @@ def _classify_task(kw: dict[str, Any]) -> Task:
 @click.option("--calibrate/--no-calibrate", default=True, show_default=True,
               help="Choose the weights of the model evidence by leave-one-out over the models' stored exemplars "
                    "(training data only), else use fixed defaults.")
-@click.option("--labels/--no-labels", default=True, show_default=True,
+@click.option("--labels/--no-labels", default=None,
               help="Use the object labels, or strip them first (tools then come from structure alone, as for "
-                   "unlabelled segments; sec evaluate --no-labels does the same).")
+                   "unlabelled segments; sec evaluate --no-labels does the same) [default: as the --models were "
+                   "learned (sec learn --no-labels), else use them; asked otherwise, a warning names the model].")
 @handle_errors
 def classify(files: tuple[str, ...], models: tuple[str, ...], out_format: str, in_format: str | None,
              workers: int, explain: bool, no_prototypes: bool, denoise: bool | None, match_mode: str | None,
-             calibrate: bool, labels: bool) -> None:
+             calibrate: bool, labels: bool | None) -> None:
     """Recognise the type, goal category and instantiations of each SEC FILE (SPEC sections 3-6).
 
     Two methods are reported: the exact, explainable decision on the graph and
@@ -92,6 +94,7 @@ def classify(files: tuple[str, ...], models: tuple[str, ...], out_format: str, i
     from ..recognition.models import strip_labels
 
     model_secs = _load_models(models) if models else None
+    labels = label_treatment(model_secs, labels)
     weights = None
     if model_secs and calibrate:
         from ..recognition.models import calibrate as choose

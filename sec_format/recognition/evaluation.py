@@ -119,7 +119,8 @@ def _learn_all(train: Sequence[Item], params: EvalParams) -> list[LearnedModel]:
     for _, lab, sec in train:
         by[lab].append(sec)
     return [learn_model(secs, lab, clean=params.preparation.clean, robust=params.robust,
-                        match_mode=params.preparation.match_mode, prepared=True) for lab, secs in sorted(by.items())]
+                        match_mode=params.preparation.match_mode, prepared=True, labels=params.preparation.labels)
+            for lab, secs in sorted(by.items())]
 
 
 def _table(models: Sequence[LearnedModel], items: Sequence[Item], k: int = 2) -> list[tuple[str, dict[str, Evidence]]]:
@@ -321,7 +322,7 @@ def evaluate(items: Sequence[Item], *, protocol: str = "kfold", folds: int = 5, 
     classes = sorted({lab for _, lab, _ in items})
     if len(classes) < 2:
         raise ValueError(f"evaluation needs at least two classes; all {len(items)} items are {classes[0]!r}")
-    prep = Preparation.for_inputs([s for _, _, s in items], clean)
+    prep = Preparation.for_inputs([s for _, _, s in items], clean, labels=labels)
     if combiner not in ("logit", "grid"):
         raise ValueError(f"combiner must be 'logit' or 'grid', not {combiner!r}")
     params = EvalParams(prep, robust, seed=seed, combiner=combiner)

@@ -6,7 +6,8 @@ matching needs besides the chain (docs/learning.md, "Model files"):
 
 * ``format``/``version``/``method``: :data:`MODEL_FORMAT`, :data:`MODEL_VERSION`, :data:`METHOD`;
 * ``preparation``: whether the observations were cleaned (:func:`sec_format.recognition.cleaning.prepare`)
-  and with which parameters, and the similarity mode of matching. :func:`match` prepares
+  and with which parameters, the similarity mode of matching, and the label treatment (``labels``: false
+  when the object labels were stripped, ``sec learn --no-labels``). :func:`match` prepares
   what it classifies the same way;
 * ``goal_category``: the class's goal category in the ontology;
 * ``clusters``: further model SECs when the observations disagree (robust learning:
@@ -76,11 +77,16 @@ class Preparation:
     clean: bool | None = True
     params: Mapping[str, Any] = field(default_factory=lambda: dict(DENOISE_DEFAULTS))
     match_mode: str = "events"
+    #: the label treatment: False strips the object labels first (:func:`strip_labels`; ``sec learn
+    #: --no-labels``), so the model learns and matches on structure alone, its input stripped alike
+    labels: bool = True
 
     def cleans(self, sec: SEC) -> bool:
         return is_vision_derived(sec) if self.clean is None else self.clean
 
     def apply(self, sec: SEC) -> SEC:
+        if not self.labels:
+            sec = strip_labels(sec)
         return prepare(sec, clean=True, **dict(self.params or DENOISE_DEFAULTS)) if self.cleans(sec) else prepare(sec)
 
     @property
@@ -91,19 +97,24 @@ class Preparation:
 
     def to_dict(self) -> dict[str, Any]:
         return {"clean": self.clean, "denoise": dict(self.params) if self.clean is not False else None,
-                "match_mode": self.match_mode}
+                "match_mode": self.match_mode, "labels": self.labels}
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any]) -> "Preparation":
+        """A recorded preparation; files from before the label treatment was recorded used the labels."""
         clean = d.get("clean")
+        labels = d.get("labels", True)
+        if not isinstance(labels, bool):
+            raise ValueError(f"labels must be true or false, not {labels!r}")
         return cls(None if clean is None else bool(clean), dict(d.get("denoise") or DENOISE_DEFAULTS),
-                   str(d.get("match_mode", "events")))
+                   str(d.get("match_mode", "events")), labels)
 
     @classmethod
-    def for_inputs(cls, secs: Sequence[SEC], clean: bool | None = None, match_mode: str = "events") -> "Preparation":
-        """Cleaning as asked, else on when any input is vision-derived (MANIAC)."""
+    def for_inputs(cls, secs: Sequence[SEC], clean: bool | None = None, match_mode: str = "events",
+                   labels: bool = True) -> "Preparation":
+        """Cleaning as asked, else on when any input is vision-derived (MANIAC); the label treatment as asked."""
         on = any(is_vision_derived(s) for s in secs) if clean is None else clean
-        return cls(on, dict(DENOISE_DEFAULTS), match_mode)
+        return cls(on, dict(DENOISE_DEFAULTS), match_mode, labels)
 
 
 def strip_labels(sec: SEC) -> SEC:
@@ -326,7 +337,7 @@ def _learn_one(secs: Sequence[SEC], label: str, mode: str, seed: str, **kw: Any)
 
 def learn_model(secs: Iterable[SecSource], label: str, *, goal_category: str | None = None, clean: bool | None = None,
                 robust: bool = True, match_mode: str = "events", prepared: bool = False, learn_mode: str = "relations",
-                **learn_kw: Any) -> LearnedModel:
+                labels: bool = True, **learn_kw: Any) -> LearnedModel:
     """The model of one class from its observations, with what robust matching needs.
 
     ``clean``: prepare with cleaning (default: when an input is vision-derived);
@@ -337,7 +348,9 @@ def learn_model(secs: Iterable[SecSource], label: str, *, goal_category: str | N
     (:func:`_mad_outliers`) and reported; when at least two of them agree
     with each other they form a second model SEC; the main model is seeded by
     the medoid. ``goal_category`` defaults to the ontology's answer for the
-    label (:func:`goal_category_of`). ``match_mode`` is the similarity mode of matching (and of the
+    label (:func:`goal_category_of`). ``labels=False`` strips the object labels of the observations (and,
+    recorded in the model file, of every input :func:`match` prepares for it): a model for unlabelled
+    input. ``match_mode`` is the similarity mode of matching (and of the
     outlier test), ``learn_mode`` the correspondence of step 5B (``relations``: the timeline keeps an
     observation's rows in step when its key events are merged into the model). ``learn_kw`` go to
     :func:`sec_format.recognition.learning.learn`.
@@ -346,7 +359,7 @@ def learn_model(secs: Iterable[SecSource], label: str, *, goal_category: str | N
     raw = list(secs)
     if not raw:
         raise ValueError("learning a model needs at least one SEC")
-    prep = Preparation.for_inputs(raw, clean, match_mode)
+    prep = Preparation.for_inputs(raw, clean, match_mode, labels)
     obs = raw if prepared else [prep.apply(s) for s in raw]
     n = len(obs)
     outliers: list[dict[str, Any]] = []
@@ -560,7 +573,8 @@ def _refuse(code: str, later: LearnedModel, j: int, message: str) -> InvalidSEC:
 def _preparation_text(p: Preparation) -> str:
     clean = {True: "cleaning on", False: "cleaning off", None: "cleaning what is vision-derived"}[p.clean]
     params = ", ".join(f"{k} {v}" for k, v in sorted(p.params.items())) if p.clean is not False else ""
-    return f"{clean}{f' ({params})' if params else ''}, match mode {p.match_mode}"
+    return (f"{clean}{f' ({params})' if params else ''}, match mode {p.match_mode}"
+            + ("" if p.labels else ", object labels stripped"))
 
 
 def merge_models(parts: Sequence[LearnedModel]) -> LearnedModel:
@@ -1183,7 +1197,8 @@ def _left_out(m: LearnedModel, ex: SEC) -> LearnedModel:
     rest = m.exemplars[:i] + m.exemplars[i + 1:]
     own = learn_model(rest, m.label, goal_category=m.goal_category, clean=m.preparation.clean,
                       robust=bool(m.learning.get("robust", True)), match_mode=m.preparation.match_mode,
-                      prepared=True, learn_mode=str(m.learning.get("mode", "relations")))
+                      prepared=True, learn_mode=str(m.learning.get("mode", "relations")),
+                      labels=m.preparation.labels)
     own.exemplars = rest
     own.source = m.source
     return own
