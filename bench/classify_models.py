@@ -6,13 +6,15 @@ Each run is a new ``python -m sec_format.cli classify`` process, so the figure i
 the model files and the calibration (computed, or read from the model set's calibration file). With
 ``--baseline`` the runs alternate A (``PYTHONPATH=BASELINE``, e.g. an export of the main branch) and B (this
 tree): A B A B ..., so that a burst of load on the shared machine slows both alike. Prints the min and the
-median of each side, and each side's exit status.
+median of each side's wall and CPU time (user + system of the process: less disturbed by the other users of a
+shared machine), and each side's exit status.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -22,14 +24,20 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 
 
-def run_once(models: str, one: str, pythonpath: str | None, extra: list[str]) -> tuple[float, int]:
-    """One ``sec classify --models`` process: its wall time and exit status."""
+def run_once(models: str, one: str, pythonpath: str | None, extra: list[str]) -> tuple[float, float, int]:
+    """One ``sec classify --models`` process: its wall time, its CPU time (user + system) and exit status."""
     env = dict(os.environ)
     env["PYTHONPATH"] = pythonpath or str(HERE.parent)
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
-    done = subprocess.run([sys.executable, "-m", "sec_format.cli", "classify", "--models", models, one,
-                           "--no-prototypes", *extra], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-    return time.perf_counter() - t0, done.returncode
+    # run from the root folder: ``python -m`` puts the working folder first on the path, before PYTHONPATH
+    done = subprocess.run([sys.executable, "-m", "sec_format.cli", "classify", "--models", os.path.abspath(models),
+                           os.path.abspath(one), "--no-prototypes", *extra], env=env, cwd="/",
+                          stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return wall, cpu, done.returncode
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -44,16 +52,18 @@ def main(argv: list[str] | None = None) -> int:
     if args.baseline:
         sides.insert(0, ("A (baseline)", args.baseline, args.baseline_models or args.models))
     times: dict[str, list[float]] = {name: [] for name, _, _ in sides}
+    cpus: dict[str, list[float]] = {name: [] for name, _, _ in sides}
     codes: dict[str, set[int]] = {name: set() for name, _, _ in sides}
     for _ in range(args.runs):
         for name, path, models in sides:
-            t, rc = run_once(models, args.input, path, extra)
+            t, cpu, rc = run_once(models, args.input, path, extra)
             times[name].append(t)
+            cpus[name].append(cpu)
             codes[name].add(rc)
     for name, _, _ in sides:
-        ts = times[name]
-        print(f"{name}: min {min(ts):.3f} s, median {statistics.median(ts):.3f} s over {len(ts)} runs "
-              f"(exit {', '.join(map(str, sorted(codes[name])))})")
+        ts, cs = times[name], cpus[name]
+        print(f"{name}: wall min {min(ts):.3f} s, median {statistics.median(ts):.3f} s; CPU min {min(cs):.3f} s, "
+              f"median {statistics.median(cs):.3f} s over {len(ts)} runs (exit {', '.join(map(str, sorted(codes[name])))})")
     return 0
 
 

@@ -27,6 +27,7 @@ if TYPE_CHECKING:
     from .recognition.learning import learn
     from .recognition.models import Combination, LearnedModel, calibrate, fit_combination, learn_model, match, read_model
     from .recognition.evaluation import evaluate
+    from .recognition.modelsets import calibrated, learn_set, model_set_key
     from .execution.anchors import spatial_anchors
     from .execution.scene import Scene, load_scene
     from .execution.motion import Motion
@@ -57,6 +58,7 @@ _EXPORTS: dict[str, str] = {
     "learn_model": "recognition.models", "read_model": "recognition.models", "match": "recognition.models", "LearnedModel": "recognition.models",
     "calibrate": "recognition.models", "fit_combination": "recognition.models", "Combination": "recognition.models",
     "evaluate": "recognition.evaluation", "read_dataset": "converters.dataset",
+    "calibrated": "recognition.modelsets", "learn_set": "recognition.modelsets", "model_set_key": "recognition.modelsets",
     "spatial_anchors": "execution.anchors", "Scene": "execution.scene", "load_scene": "execution.scene", "Motion": "execution.motion",
     "plan": "execution.planning", "Plan": "execution.planning", "PlanError": "execution.planning", "simulate": "execution.mujoco_sim",
     "Similarity": "recognition.similarity", "similarity_matrix": "recognition.similarity",

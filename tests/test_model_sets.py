@@ -98,3 +98,88 @@ def test_a_model_file_without_a_label_treatment_uses_the_labels(tmp_path: Path) 
     bad = doc.replace(meta={**doc.meta, "recognition": {**rec, "preparation": {**prep, "labels": "no"}}})
     with pytest.raises(Exception, match="labels must be true or false"):
         read_model(bad)
+
+
+# ------------------------------------------------------------------ issue 24.1: calibration belongs to learning
+def _count_calibrations(monkeypatch: pytest.MonkeyPatch) -> list[int]:
+    """Counts the calls of the (expensive) calibration behind :func:`modelsets.calibrated`."""
+    from sec_format.recognition import modelsets
+
+    calls: list[int] = []
+    real = modelsets.calibrate
+
+    def counted(*a: object, **kw: object) -> object:
+        calls.append(1)
+        return real(*a, **kw)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(modelsets, "calibrate", counted)
+    return calls
+
+
+def test_learn_a_data_set_writes_a_model_set_whose_calibration_classify_reads(runner: CliRunner, tmp_path: Path,
+                                                                             monkeypatch: pytest.MonkeyPatch) -> None:
+    from sec_format.commands._shared import _load_models
+    from sec_format.recognition.models import calibrate, match
+    from sec_format.recognition.modelsets import CALIBRATION_FILE, model_set_key
+
+    out = tmp_path / "set"
+    r = runner.invoke(cli, ["learn", str(SMALL), "-o", str(out)])
+    assert r.exit_code == 0, r.output + r.stderr
+    assert sorted(p.name for p in out.iterdir()) == [CALIBRATION_FILE, "chopping.json", "cutting.json", "hiding.json"]
+    assert f"{out / CALIBRATION_FILE}: calibration of the 3 models (logit" in r.stdout
+    models = _load_models((str(out),))  # the calibration file is not read as a model
+    stored = json.loads((out / CALIBRATION_FILE).read_text())
+    assert stored["format"] == "sec-calibration" and [e["key"] for e in stored["sets"]] == [model_set_key(models)]
+
+    calls = _count_calibrations(monkeypatch)
+    r = runner.invoke(cli, ["classify", "--models", str(out), str(CUT), "--no-prototypes", "--format", "json"])
+    assert r.exit_code == 0, r.output + r.stderr
+    assert calls == []  # read, not fitted again
+    fresh = calibrate(models)
+    assert fresh is not None
+    want = match(read_maniac(CUT), models, fresh[0])
+    assert want is not None
+    assert json.loads(r.stdout)[0]["match"]["scores"] == {k: round(v, 4) for k, v in
+                                                          sorted(want.scores.items(), key=lambda kv: -kv[1])}
+
+
+def test_a_changed_model_set_is_recalibrated_never_reused_stale(runner: CliRunner, tmp_path: Path,
+                                                               monkeypatch: pytest.MonkeyPatch) -> None:
+    from sec_format.commands._shared import _load_models
+    from sec_format.recognition.models import calibrate
+    from sec_format.recognition.modelsets import CALIBRATION_FILE, calibrated, model_set_key
+
+    out = tmp_path / "set"
+    assert runner.invoke(cli, ["learn", str(SMALL), "-o", str(out), "-q"]).exit_code == 0
+    old_key = json.loads((out / CALIBRATION_FILE).read_text())["sets"][0]["key"]
+    # the cutting model relearned by the paper's step 5B alone: same files, other content
+    three = sorted((SMALL / "CUTTING_SECs").iterdir())
+    r = runner.invoke(cli, ["learn", *map(str, three), "--label", "cutting", "--paper", "-o", str(out / "cutting.json"),
+                            "-q"])
+    assert r.exit_code == 0, r.output + r.stderr
+    models = _load_models((str(out),))
+    assert model_set_key(models) != old_key
+    calls = _count_calibrations(monkeypatch)
+    r = runner.invoke(cli, ["classify", "--models", str(out), str(CUT), "--no-prototypes", "--format", "json"])
+    assert r.exit_code == 0, r.output + r.stderr
+    assert calls == [1]  # the stale entry was not used
+    keys = [e["key"] for e in json.loads((out / CALIBRATION_FILE).read_text())["sets"]]
+    assert keys == [model_set_key(models), old_key]  # both sets keep their calibration
+    again = calibrated(models)
+    fresh = calibrate(models)
+    assert again.origin == "stored", again.note
+    assert calls == [1] and fresh is not None
+    assert again.combiner == fresh[0]  # stored at full precision: the same combination
+
+
+def test_learn_takes_a_folder_of_one_classes_recordings(runner: CliRunner, tmp_path: Path) -> None:
+    f = tmp_path / "hiding.json"
+    r = runner.invoke(cli, ["learn", str(SMALL / "HIDING_SECs"), "--label", "hiding", "-o", str(f), "--format", "json"])
+    assert r.exit_code == 0, r.output + r.stderr
+    assert json.loads(r.stdout)["observations"] == 3
+    r = runner.invoke(cli, ["learn", str(SMALL), "--label", "x", "-o", str(tmp_path / "set")])
+    assert r.exit_code == 64 and "--label does not apply to a model set" in r.stderr
+    (tmp_path / "busy").mkdir()
+    (tmp_path / "busy" / "other.json").write_text("{}")
+    r = runner.invoke(cli, ["learn", str(SMALL), "-o", str(tmp_path / "busy")])
+    assert r.exit_code == 64 and "holds other model files (other.json)" in r.stderr

@@ -27,6 +27,7 @@ PUBLIC: dict[str, str] = {
     **dict.fromkeys(["learn_model", "read_model", "match", "LearnedModel", "calibrate", "fit_combination",
                      "Combination"], "recognition.models"),
     "evaluate": "recognition.evaluation",
+    **dict.fromkeys(["calibrated", "learn_set", "model_set_key"], "recognition.modelsets"),
     **dict.fromkeys(["Similarity", "similarity_matrix", "spatial_similarity", "temporal_similarity"],
                     "recognition.similarity"),
     **dict.fromkeys(["enriched_relations", "enriched_similarity"], "recognition.enriched"),

@@ -57,6 +57,8 @@ def _small_models(runner: CliRunner, tmp_path: Path) -> Path:
 def _read(folder: Path) -> list:
     out = []
     for p in sorted(folder.glob("*.json")):
+        if p.name == "calibration.json":  # sec classify --models stored the set's calibration there
+            continue
         m = read_model(sf.load(p))
         m.source = str(p)
         out.append(m)

@@ -54,13 +54,16 @@ def validation_record(path: str, status: int, diags: list[Diagnostic]) -> dict[s
 
 
 def _model_files(specs: tuple[str, ...]) -> list[str]:
-    """Model files from FILE or DIR arguments (a folder contributes its ``*.json`` files, sorted; a file named
+    """Model files from FILE or DIR arguments (a folder contributes its ``*.json`` files but its calibration
+    file, :data:`sec_format.recognition.modelsets.CALIBRATION_FILE`, sorted; a file named
     twice, e.g. by itself and by its folder, counts once)."""
     out: list[str] = []
     for spec in specs:
         p = Path(spec)
         if p.is_dir():
-            found = sorted(str(f) for f in p.glob("*.json"))
+            from ..recognition.modelsets import CALIBRATION_FILE
+
+            found = sorted(str(f) for f in p.glob("*.json") if f.name != CALIBRATION_FILE)
             if not found:
                 raise ValueError(f"{spec}: the models folder holds no .json model SECs")
             out.extend(found)

@@ -10,8 +10,8 @@ from typing import Any, Callable
 import click
 
 from ..core.terminal import escape, json_text, plural
-from ._common import (RECORD_FORMATS, complete_formats, detect_format, epilog, force_option, format_option, handle_errors, progress,
-                      read_sec, warn)
+from ._common import (EXIT_USAGE, RECORD_FORMATS, complete_formats, detect_format, epilog, fail, force_option, format_option,
+                      handle_errors, progress, read_sec, warn)
 from ._batch import batch_options
 from ._shared import _name, _prepared, report_matrix
 
@@ -83,11 +83,13 @@ def similarity(a: str, b: str, out_format: str, in_format: str | None, weight: f
 
 @click.command(epilog=epilog("sec learn tests/data/similarity/put-noisy-*.sec --label put-on-top -o put-on-top.json",
                              "sec learn demos/*.mcap --anchors --label 'push together' -o model.json",
-                             "sec learn tests/data/similarity/put-noisy-*.sec -o m.json -q --format json"))
+                             "sec learn tests/data/similarity/put-noisy-*.sec -o m.json -q --format json",
+                             "sec learn tests/data/maniac/small -o models/"))
 @click.argument("files", nargs=-1, required=True, type=click.Path(dir_okay=True))
 @click.option("--label", "label", help="Label of the model (default: the first observation's label).")
-@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
-              help="Where to write the model SEC (format from the name; .json keeps confidences, anchors, exemplars).")
+@click.option("-o", "--output", required=True, type=click.Path(),
+              help="Where to write the model SEC (format from the name; .json keeps confidences, anchors, exemplars); "
+                   "for a labelled data set, the folder of the model set.")
 @click.option("--goal-category", help="The model's goal category [default: looked up in the ontology from the label].")
 @click.option("--threshold", type=click.FloatRange(0.0, 1.0), default=None,
               help="Least confidence (share of observations) a row or key event needs to stay [default: 0.5].")
@@ -125,6 +127,10 @@ def learn(files: tuple[str, ...], label: str | None, output: str, goal_category:
           in_format: str | None, to_format: str | None, out_format: str, quiet: bool, with_anchors: bool = False) -> None:
     """Learn a model of one manipulation from several observations (Fig. 8, steps 5A and 5B).
 
+    FILES are recordings, or folders of one class's recordings; a single labelled data set (a folder of class
+    folders, MANIAC layout, or a CSV of path,label) learns a model set instead: one model file per class in the
+    folder -o and their calibration (calibration.json), which sec classify --models reads.
+
     The model SEC keeps the rows and key events most observations share, with
     a confidence each; observations far from the rest are set aside (and
     reported), a second group of similar ones gets a model of its own. The file
@@ -134,15 +140,27 @@ def learn(files: tuple[str, ...], label: str | None, output: str, goal_category:
     from ..converters.registry import get_format, write
     from ..recognition.models import learn_model
 
-    secs = []
-    with progress(list(files), "reading") as items:
-        for path in items:
-            secs.append(read_sec(path, in_format))
     kw: dict[str, Any] = {k: v for k, v in (("threshold", threshold), ("increment", increment), ("match", match))
                           if v is not None}
     if paper or seed is not None:
         kw["seed"] = seed or "first"
         paper = paper or seed == "first"
+    data = _data_set(files)
+    if data is not None:
+        from ..core.errors import UsageError
+
+        for given, opt in ((label, "--label"), (goal_category, "--goal-category"), (with_anchors or None, "--anchors"),
+                           (to_format if to_format not in (None, "json") else None, "--to")):
+            if given is not None:
+                raise UsageError(f"{opt} does not apply to a model set (one model per class, labelled by the data)",
+                                 file=data, code="usage")
+        _learn_set(data, output, dict(kw, clean=denoise, robust=not paper, match_mode=match_mode, learn_mode=mode,
+                                      labels=labels), in_format, out_format, quiet)
+        return
+    secs = []
+    with progress(_recordings(files), "reading") as items:
+        for path in items:
+            secs.append(read_sec(path, in_format))
     name = label if label is not None else next((s.label for s in secs if s.label), None) or Path(output).stem
     if goal_category is not None:
         from ..ontology.access import goal_category as lookup
@@ -169,35 +187,122 @@ def learn(files: tuple[str, ...], label: str | None, output: str, goal_category:
                              default=str))
         return
     if not quiet:
-        info = learned.sec.meta.get("learning", {})
-        rows, cols = learned.sec.shape
-        n = len(secs)
-        click.echo(f"{escape(output)}: model {escape(name or '')} from {plural(n, 'observation')}: "
-                   f"{plural(rows, 'row')} x {plural(cols, 'key event')} (dropped "
-                   f"{plural(info.get('dropped_rows', 0), 'row')}, {plural(info.get('dropped_columns', 0), 'key event')}), "
-                   f"{plural(len(learned.sec.meta.get('anchors', [])), 'temporal anchor')}; goal category "
-                   f"{learned.goal_category or 'unknown'}; cleaning {'on' if learned.preparation.clean else 'off'}"
-                   + ("" if labels else "; object labels stripped"))
-        if len(learned.models) > 1:
-            click.echo(f"  {len(learned.models) - 1} further model SEC(s) for a group of observations that differ")
-        for o in learned.outliers:
-            click.echo(f"  set aside as an outlier: {escape(str(o['id']))} (similarity to the most typical {o['similarity_to_medoid']:.2f})")
-        for role in ("tool", "object", "second"):
-            if learned.roles.get(role):
-                seen = learned.role_counts.get(role, 0)
-                labs = ", ".join(f"{escape(str(k))} {v}" for k, v in sorted(learned.roles[role].items(), key=lambda kv: -kv[1]))
-                click.echo(f"  role {role}: in {seen}/{n} observations; labels: {labs}")
-        for k, st in learned.durations.items():
-            import math
-
-            if st["observations"] < 2:
-                continue
-            click.echo(f"  duration {k}: median {_num(math.exp(st['mean_log']))} (spread x{math.exp(st['sd_log']):.2f}, "
-                       f"{st['observations']} observations){'; consistent: used as evidence' if st['consistent'] else ''}")
+        _print_learned(output, name, len(secs), learned)
         if with_anchors:
             from .execution import print_anchors
 
             print_anchors(model)
+
+
+def _print_learned(output: str, name: str | None, n: int, learned: Any) -> None:
+    """``sec learn``'s text lines about one learned model."""
+    import math
+
+    info = learned.sec.meta.get("learning", {})
+    rows, cols = learned.sec.shape
+    click.echo(f"{escape(output)}: model {escape(name or '')} from {plural(n, 'observation')}: "
+               f"{plural(rows, 'row')} x {plural(cols, 'key event')} (dropped "
+               f"{plural(info.get('dropped_rows', 0), 'row')}, {plural(info.get('dropped_columns', 0), 'key event')}), "
+               f"{plural(len(learned.sec.meta.get('anchors', [])), 'temporal anchor')}; goal category "
+               f"{learned.goal_category or 'unknown'}; cleaning {'on' if learned.preparation.clean else 'off'}"
+               + ("" if learned.preparation.labels else "; object labels stripped"))
+    if len(learned.models) > 1:
+        click.echo(f"  {len(learned.models) - 1} further model SEC(s) for a group of observations that differ")
+    for o in learned.outliers:
+        click.echo(f"  set aside as an outlier: {escape(str(o['id']))} (similarity to the most typical {o['similarity_to_medoid']:.2f})")
+    for role in ("tool", "object", "second"):
+        if learned.roles.get(role):
+            seen = learned.role_counts.get(role, 0)
+            labs = ", ".join(f"{escape(str(k))} {v}" for k, v in sorted(learned.roles[role].items(), key=lambda kv: -kv[1]))
+            click.echo(f"  role {role}: in {seen}/{n} observations; labels: {labs}")
+    for k, st in learned.durations.items():
+        if st["observations"] < 2:
+            continue
+        click.echo(f"  duration {k}: median {_num(math.exp(st['mean_log']))} (spread x{math.exp(st['sd_log']):.2f}, "
+                   f"{st['observations']} observations){'; consistent: used as evidence' if st['consistent'] else ''}")
+
+
+def _data_set(files: tuple[str, ...]) -> str | None:
+    """The one argument of ``sec learn`` when it is a labelled data set (a .csv of path,label, or a folder of
+    class folders: a folder that is no recording and holds a folder that is no recording either), else None."""
+    if len(files) != 1:
+        return None
+    p = Path(files[0])
+    if p.is_file() and p.suffix.lower() == ".csv":
+        return files[0]
+    if not p.is_dir() or _is_recording(p):
+        return None
+    return files[0] if any(c.is_dir() and not c.name.startswith(".") and not _is_recording(c)
+                           for c in p.iterdir()) else None
+
+
+def _is_recording(p: Path) -> bool:
+    """Whether a folder is one recording (MANIAC files, .graphml sheets), as the readers tell."""
+    from ..core.errors import SecError
+
+    try:
+        detect_format(str(p))
+        return True
+    except SecError:
+        return False
+
+
+def _recordings(files: tuple[str, ...]) -> list[str]:
+    """The arguments with every folder that is no recording replaced by its items (a folder of one class's
+    recordings, e.g. ``HIDING_SECs/``), sorted."""
+    out: list[str] = []
+    for f in files:
+        p = Path(f)
+        if p.is_dir() and not _is_recording(p):
+            items = sorted(str(c) for c in p.iterdir() if not c.name.startswith("."))
+            out.extend(items or [f])  # an empty folder: read_sec names it
+        else:
+            out.append(f)
+    return out
+
+
+def _learn_set(data: str, output: str, learn_kw: dict[str, Any], in_format: str | None, out_format: str,
+               quiet: bool) -> None:
+    """``sec learn DATA -o DIR``: one model file per class of a labelled data set and the set's calibration
+    (:mod:`sec_format.recognition.modelsets`), so that ``sec classify --models DIR`` reads it."""
+    from ..converters.dataset import read_dataset
+    from ..converters.registry import write
+    from ..core.atomic import output_folder
+    from ..recognition.modelsets import CALIBRATION_FILE, calibrated, learn_set, model_file_name
+    from ._shared import _load_models
+
+    items = read_dataset(data, in_format)
+    learned = learn_set(items, **learn_kw)
+    folder = output_folder(output)
+    names = [model_file_name(m.label) for m in learned]
+    if len(set(names)) < len(names):
+        fail(f"two class labels give the same model file name ({', '.join(sorted(names))})", EXIT_USAGE, file=data)
+    others = sorted(f.name for f in folder.glob("*.json") if f.name not in names and f.name != CALIBRATION_FILE)
+    if others:
+        fail(f"the folder holds other model files ({', '.join(others[:3])}{', ...' if len(others) > 3 else ''}), "
+             "which sec classify --models would read as part of the set: write the set into a folder of its own",
+             EXIT_USAGE, file=output)
+    counts = {m.label: sum(1 for _, lab, _ in items if lab == m.label) for m in learned}
+    paths = [str(folder / n) for n in names]
+    for m, path in zip(learned, paths):
+        write(m.to_sec(), path, "json")
+    cal = calibrated(_load_models(tuple(paths)))  # on the files as sec classify reads them: the same key
+    if cal.note:
+        warn(cal.note, file=cal.path, code="calibration-not-stored")
+    comb = cal.combiner.summary() if cal.combiner is not None else "none (fewer than two classes)"
+    if out_format == "json":
+        click.echo(json_text({"output": output, "models": [_learn_report(p, m.label, counts[m.label], m, None, False)
+                                                           for m, p in zip(learned, paths)],
+                              "calibration": {"file": cal.path, "key": cal.key, "combination": comb,
+                                              "accuracy": None if cal.accuracy != cal.accuracy else cal.accuracy}},
+                             indent=2, default=str))
+        return
+    if not quiet:
+        for m, p in zip(learned, paths):
+            _print_learned(p, m.label, counts[m.label], m)
+        acc = "" if cal.accuracy != cal.accuracy else f", leave-one-out accuracy {cal.accuracy:.1%}"
+        click.echo(f"{escape(cal.path or output)}: calibration of the {plural(len(learned), 'model')} ({comb}{acc}), "
+                   f"key {cal.key[:12]}")
 
 
 def _learn_report(output: str, name: str | None, n: int, learned: Any, model: Any, with_anchors: bool) -> dict[str, Any]:

@@ -11,7 +11,7 @@ import click
 from ..core.errors import Diagnostic, InvalidSEC, Location, ReadError, SecError, Severity, UsageError
 from ..core.terminal import escape, json_text
 from ._common import (EXIT_INVALID, EXIT_OK, EXIT_UNREADABLE, RECORD_FORMATS, complete_formats, echo_diagnostics,
-                      epilog, force_option, format_option, handle_errors, progress, read_sec, steps)
+                      epilog, force_option, format_option, handle_errors, progress, read_sec, steps, warn)
 from ._batch import Task, batch_options, classify_one
 from .core import FORMAT_HELP
 from ._shared import _load_models, _record, label_treatment
@@ -75,7 +75,8 @@ def _classify_task(kw: dict[str, Any]) -> Task:
               help="How SECs are compared with --models [default: as each model file records, else events].")
 @click.option("--calibrate/--no-calibrate", default=True, show_default=True,
               help="Choose the weights of the model evidence by leave-one-out over the models' stored exemplars "
-                   "(training data only), else use fixed defaults.")
+                   "(training data only; stored in the models folder's calibration.json, keyed by the models' "
+                   "content, so computed once per model set), else use fixed defaults.")
 @click.option("--labels/--no-labels", default=None,
               help="Use the object labels, or strip them first (tools then come from structure alone, as for "
                    "unlabelled segments; sec evaluate --no-labels does the same) [default: as the --models were "
@@ -97,10 +98,12 @@ def classify(files: tuple[str, ...], models: tuple[str, ...], out_format: str, i
     labels = label_treatment(model_secs, labels)
     weights = None
     if model_secs and calibrate:
-        from ..recognition.models import calibrate as choose
+        from ..recognition.modelsets import calibrated
 
-        chosen = choose(model_secs)
-        weights = chosen[0] if chosen is not None else None
+        cal = calibrated(model_secs)  # stored next to the models, keyed by their content; computed once
+        if cal.note:
+            warn(cal.note, file=cal.path, code="calibration-not-stored")
+        weights = cal.combiner
     worst = EXIT_OK
     secs: list[tuple[str, Any]] = []
     order: list[tuple[str, Diagnostic | None]] = []  # each file in turn: None if read, else its first error

@@ -3,7 +3,8 @@
 Similarity of two SECs (:mod:`.similarity`), cleaning of vision-derived SECs
 (:mod:`.cleaning`), roles (:mod:`.roles`), enriched spatial relations
 (:mod:`.enriched`), learning a model SEC (:mod:`.learning`), learned models,
-matching and calibration (:mod:`.models`), cross-validated evaluation
+matching and calibration (:mod:`.models`), model sets with their stored calibration
+(:mod:`.modelsets`), cross-validated evaluation
 (:mod:`.evaluation`), zero-shot classification into the ontology and the
 primitive segmentation (:mod:`.classification`, :mod:`.primitive_rules`).
 
