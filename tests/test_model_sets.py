@@ -183,3 +183,55 @@ def test_learn_takes_a_folder_of_one_classes_recordings(runner: CliRunner, tmp_p
     (tmp_path / "busy" / "other.json").write_text("{}")
     r = runner.invoke(cli, ["learn", str(SMALL), "-o", str(tmp_path / "busy")])
     assert r.exit_code == 64 and "holds other model files (other.json)" in r.stderr
+
+
+# ------------------------------------------------------------------ issue 21.5: calibrated confidence
+def test_reliability_bins_and_expected_calibration_error() -> None:
+    from sec_format.recognition.evaluation import Prediction, reliability
+
+    def p(conf: float, ok: bool) -> Prediction:
+        return Prediction("x", "a", "a" if ok else "b", (("a" if ok else "b", conf), ("c", 1 - conf)))
+
+    preds = [p(0.95, i < 9) for i in range(10)] + [p(0.55, i < 2) for i in range(4)]
+    r = reliability(preds)
+    assert r["predictions"] == 14 and len(r["bins"]) == 10
+    b9, b5 = r["bins"][9], r["bins"][5]
+    assert (b9["count"], b9["confidence"], b9["accuracy"]) == (10, 0.95, 0.9)
+    assert (b5["count"], b5["confidence"], b5["accuracy"]) == (4, 0.55, 0.5)
+    assert r["expected_calibration_error"] == pytest.approx(10 / 14 * 0.05 + 4 / 14 * 0.05, abs=1e-4)
+    assert reliability([p(1.0, True)])["bins"][9]["count"] == 1  # a top probability of 1 is in the last bin
+
+
+def test_evaluate_reports_the_reliability_diagram(runner: CliRunner, tmp_path: Path) -> None:
+    out = tmp_path / "ev"
+    r = runner.invoke(cli, ["evaluate", str(SMALL), "--folds", "3", "--repeats", "1", "-o", str(out), "--workers", "1",
+                            "--format", "json"])
+    assert r.exit_code == 0, r.output + r.stderr
+    cal = json.loads(r.stdout)["calibration"]
+    assert cal["predictions"] == 9 and sum(b["count"] for b in cal["bins"]) == 9
+    ece = sum(b["count"] / 9 * abs(b["accuracy"] - b["confidence"]) for b in cal["bins"] if b["count"])
+    assert cal["expected_calibration_error"] == pytest.approx(ece, abs=1e-3)
+    png = out / "reliability-learned.png"
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and str(png) in json.loads(r.stdout)["files_written"]
+    r = runner.invoke(cli, ["evaluate", str(SMALL), "--folds", "3", "--repeats", "1", "-o", str(out), "--workers", "1"])
+    assert "calibration (learned models): expected calibration error " in r.stdout
+    assert f"reliability diagram: {out}/reliability-learned.png" in r.stdout
+
+
+def test_classify_says_unsure_below_the_threshold(runner: CliRunner, tmp_path: Path) -> None:
+    out = tmp_path / "set"
+    assert runner.invoke(cli, ["learn", str(SMALL), "-o", str(out), "-q"]).exit_code == 0
+    inputs = [str(p) for p in sorted((SMALL / "CUTTING_SECs").iterdir())]
+    base = ["classify", "--models", str(out), *inputs, "--no-prototypes"]
+    r = runner.invoke(cli, base + ["--format", "json"])
+    scores = [rec["match"]["score"] for rec in json.loads(r.stdout)]
+    cut = sorted(scores)[1]  # one input below, the others at or above
+    r = runner.invoke(cli, base + ["--format", "json", "--unsure-below", str(cut)])
+    assert r.exit_code == 0, r.output + r.stderr
+    assert [rec["match"]["unsure"] for rec in json.loads(r.stdout)] == [s < cut for s in scores]
+    r = runner.invoke(cli, base + ["--unsure-below", "1"])
+    assert r.stdout.count("  model: unsure (") == 3
+    r = runner.invoke(cli, base + ["--unsure-below", "0"])
+    assert "unsure" not in r.stdout and r.stdout.count("  model: ") == 3
+    r = runner.invoke(cli, base + ["--unsure-below", "1", "--no-calibrate"])
+    assert r.exit_code == 0 and "unsure" not in r.stdout and "[unsure-uncalibrated]" in r.stderr

@@ -38,6 +38,46 @@ def _write_confusion(out: Path, name: str, rep: Any, title: str) -> list[str]:
     return [str(p) for p in paths]
 
 
+def _write_reliability(out: Path, name: str, calibration: dict[str, Any], title: str) -> str:
+    """The reliability diagram of the learned models (accuracy against mean top probability per bin, the
+    number of predictions per bin below) as PNG, atomically; its path."""
+    import io
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from ..core.document import atomic_write
+
+    bins = calibration["bins"]
+    fig, (top, low) = plt.subplots(2, 1, figsize=(5, 6), gridspec_kw={"height_ratios": [3, 1]}, sharex=True)
+    width = bins[0]["upper"] - bins[0]["lower"] if bins else 0.1
+    used = [b for b in bins if b["count"]]
+    top.plot([0, 1], [0, 1], "--", color="grey", lw=1, label="perfectly calibrated")
+    top.bar([b["lower"] for b in used], [b["accuracy"] for b in used], width=width, align="edge",
+            edgecolor="black", color="#6a9fd4", label="accuracy")
+    top.plot([b["confidence"] for b in used], [b["accuracy"] for b in used], "o-", color="#c0392b", ms=4,
+             label="accuracy at the mean top probability")
+    top.set_xlim(0, 1)
+    top.set_ylim(0, 1)
+    top.set_ylabel("accuracy")
+    ece = calibration.get("expected_calibration_error")
+    top.set_title(f"{title}\nexpected calibration error {ece:.1%}" if ece is not None else title)
+    top.legend(loc="upper left", fontsize=8)
+    low.bar([b["lower"] for b in bins], [b["count"] for b in bins], width=width, align="edge", edgecolor="black",
+            color="#bbbbbb")
+    low.set_xlabel("top probability (confidence)")
+    low.set_ylabel("predictions")
+    fig.tight_layout()
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=100)
+    plt.close(fig)
+    path = out / f"reliability-{name}.png"
+    atomic_write(path, buf.getvalue())
+    return str(path)
+
+
 def _text(report: Any) -> list[str]:
     lines = [f"{report.items} items, {len(report.methods['learned'].classes)} classes, "
              + (f"{report.repeats} x {report.folds}-fold stratified" if report.protocol == "kfold" else "leave-one-out")
@@ -63,6 +103,10 @@ def _text(report: Any) -> list[str]:
     top_w = next(iter(report.weights.items()), None)
     if top_w:
         lines.append(f"weights chosen by the inner cross-validation: most often {top_w[0]} ({top_w[1]} folds)")
+    cal = report.calibration
+    if cal.get("expected_calibration_error") is not None:
+        lines.append(f"calibration (learned models): expected calibration error {cal['expected_calibration_error']:.1%} "
+                     f"over {cal['predictions']} test predictions ({len(cal['bins'])} bins of the top probability)")
     if report.coefficients:
         lines.append("coefficients fitted per fold (mean, sd): " + ", ".join(
             f"{k} {v['mean']:.2f} ({v['sd']:.2f})" for k, v in report.coefficients.items()))
@@ -152,6 +196,9 @@ def evaluate(data: str, protocol: str, folds: int, repeats: int, seed: int, labe
     suffix = "" if labels else "-no-labels"
     for name, m in report.methods.items():
         written += _write_confusion(out, name + suffix, m, f"{name}: {m.accuracy:.1%} ({report.protocol})")
+    if report.calibration.get("predictions"):
+        written.append(_write_reliability(out, "learned" + suffix, report.calibration,
+                                          f"learned models ({report.protocol}{', no labels' if not labels else ''})"))
     if out_format == "json":
         doc = report.to_dict()
         doc["files_written"] = written
@@ -160,3 +207,5 @@ def evaluate(data: str, protocol: str, folds: int, repeats: int, seed: int, labe
     for line in _text(report):
         click.echo(line)
     click.echo(f"confusion matrices: {out}/confusion-*{suffix}.png|csv|json")
+    if report.calibration.get("predictions"):
+        click.echo(f"reliability diagram: {out}/reliability-learned{suffix}.png")

@@ -26,7 +26,8 @@ def _lines(record: dict[str, Any], explain: bool) -> list[str]:
     proto = record.get("methods", {}).get("prototype")
     proto_s = f"  prototypes: {proto['goal_category']} {proto['score']:.0%}" if proto is not None else ""
     m = record.get("match")
-    match = f"  model: {m['label']} {m['score']:.0%}" if m else ""
+    match = ((f"  model: unsure ({m['label']} {m['score']:.0%})" if m.get("unsure") else
+              f"  model: {m['label']} {m['score']:.0%}") if m else "")
     lines = [f"{record['path']}: {goal}{kind} {record['score']:.0%}{insts}{proto_s}{match}"]
     segments = record.get("segments", [])
     if len(segments) > 1:
@@ -81,10 +82,14 @@ def _classify_task(kw: dict[str, Any]) -> Task:
               help="Use the object labels, or strip them first (tools then come from structure alone, as for "
                    "unlabelled segments; sec evaluate --no-labels does the same) [default: as the --models were "
                    "learned (sec learn --no-labels), else use them; asked otherwise, a warning names the model].")
+@click.option("--unsure-below", "unsure_below", type=click.FloatRange(0.0, 1.0), default=None, metavar="P",
+              help="With --models: call a match whose top probability is below P unsure (text: 'model: unsure "
+                   "(LABEL N%)'; JSON: match.unsure); the calibrated probabilities of sec evaluate's reliability "
+                   "diagram say which P fits.")
 @handle_errors
 def classify(files: tuple[str, ...], models: tuple[str, ...], out_format: str, in_format: str | None,
              workers: int, explain: bool, no_prototypes: bool, denoise: bool | None, match_mode: str | None,
-             calibrate: bool, labels: bool | None) -> None:
+             calibrate: bool, labels: bool | None, unsure_below: float | None = None) -> None:
     """Recognise the type, goal category and instantiations of each SEC FILE (SPEC sections 3-6).
 
     Two methods are reported: the exact, explainable decision on the graph and
@@ -137,6 +142,8 @@ def classify(files: tuple[str, ...], models: tuple[str, ...], out_format: str, i
         results = classify_many([s for _, s in secs], model_secs, workers=workers, prototypes=not no_prototypes,
                                 denoise=denoise, match_mode=match_mode, weights=weights)
     done = [_record(p, r, model_secs is not None) for (p, _), r in zip(secs, results)]
+    if unsure_below is not None and model_secs:
+        _mark_unsure(done, unsure_below, weights)
     if out_format == "json":
         found = iter(done)
         records = [next(found) if err is None else {"path": p, "error": err.to_dict()} for p, err in order]
@@ -145,6 +152,21 @@ def classify(files: tuple[str, ...], models: tuple[str, ...], out_format: str, i
         for record in done:
             print_classification(record, explain)
     sys.exit(worst)
+
+
+def _mark_unsure(records: list[dict[str, Any]], threshold: float, weights: Any) -> None:
+    """``--unsure-below``: each match whose top probability is below ``threshold`` gets ``"unsure": true`` (the
+    others false). Only calibrated scores are probabilities: otherwise a warning, and nothing is marked."""
+    from ..recognition.models import Combination
+
+    if not isinstance(weights, Combination):
+        warn("--unsure-below needs calibrated probabilities (not with --no-calibrate, nor with fewer than two "
+             "classes or too few exemplars to calibrate): no match is marked unsure", code="unsure-uncalibrated")
+        return
+    for rec in records:
+        m = rec.get("match")
+        if m:
+            m["unsure"] = bool(m["score"] < threshold)
 
 
 @click.command(epilog=epilog("sec render tests/data/fundamental/construct.json -o construct.png",

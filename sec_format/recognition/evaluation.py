@@ -30,7 +30,7 @@ from .models import (DEFAULT_WEIGHTS, FEATURES, WEIGHT_GRID, Combination, Combin
                           learn_model, strip_labels)
 
 __all__ = ["Item", "EvalParams", "Prediction", "FoldResult", "MethodReport", "Report", "run_fold", "evaluate",
-           "splits", "wilson", "prepare_items"]
+           "splits", "wilson", "prepare_items", "reliability", "RELIABILITY_BINS"]
 
 #: one labelled SEC: (name, label, SEC)
 Item = tuple[str, str, SEC]
@@ -247,6 +247,33 @@ def _report(method: str, preds: Sequence[Prediction], classes: list[str], n_item
     return MethodReport(method, classes, acc, wilson(acc * n_items, n_items), goal, per, matrix, mis, len(preds))
 
 
+#: the equal-width confidence bins of the reliability diagram
+RELIABILITY_BINS = 10
+
+
+def reliability(preds: Sequence[Prediction], bins: int = RELIABILITY_BINS) -> dict[str, Any]:
+    """How well the top scores of ``preds`` are calibrated: per equal-width bin of the top score (the
+    confidence) the number of predictions, their mean confidence and their accuracy, and the expected
+    calibration error ``sum_b n_b / n * |accuracy_b - confidence_b|`` (0: a top probability of 0.8 is right
+    8 times in 10)."""
+    rows: list[list[tuple[float, bool]]] = [[] for _ in range(bins)]
+    for p in preds:
+        conf = min(max(float(p.top[0][1]), 0.0), 1.0) if p.top else 0.0
+        rows[min(int(conf * bins), bins - 1)].append((conf, p.correct))
+    n = sum(len(r) for r in rows)
+    out: list[dict[str, Any]] = []
+    ece = 0.0
+    for b, r in enumerate(rows):
+        mean_conf = acc = None
+        if r:
+            mean_conf, acc = sum(c for c, _ in r) / len(r), sum(ok for _, ok in r) / len(r)
+            ece += len(r) / n * abs(acc - mean_conf)
+        out.append({"lower": round(b / bins, 4), "upper": round((b + 1) / bins, 4), "count": len(r),
+                    "confidence": None if mean_conf is None else round(mean_conf, 4),
+                    "accuracy": None if acc is None else round(acc, 4)})
+    return {"expected_calibration_error": round(ece, 4) if n else None, "predictions": n, "bins": out}
+
+
 @dataclass
 class Report:
     """The whole evaluation: protocol, per-method reports, the weights chosen per fold, the outliers set aside."""
@@ -262,12 +289,14 @@ class Report:
     seconds: float = 0.0
     #: for the fitted combination: per feature the mean and standard deviation of its coefficient over the folds
     coefficients: dict[str, dict[str, float]] = field(default_factory=dict)
+    #: the reliability of the learned models' top probabilities on the test folds (:func:`reliability`)
+    calibration: dict[str, Any] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
         return {"protocol": self.protocol, "folds": self.folds, "repeats": self.repeats, "items": self.items,
                 "object_labels": self.labels, "seconds": round(self.seconds, 2),
                 "methods": {k: v.to_dict() for k, v in self.methods.items()},
-                "weights_chosen": self.weights, "coefficients": self.coefficients,
+                "weights_chosen": self.weights, "coefficients": self.coefficients, "calibration": self.calibration,
                 "outliers_set_aside": self.outliers}
 
 
@@ -396,4 +425,4 @@ def evaluate(items: Sequence[Item], *, protocol: str = "kfold", folds: int = 5, 
                  for j, f in enumerate(FEATURES)}
     return Report(protocol, folds if protocol == "kfold" else len(items), repeats if protocol == "kfold" else 1,
                   len(items), labels, methods, dict(weights.most_common()), dict(outliers.most_common()),
-                  time.perf_counter() - t0, coefs)
+                  time.perf_counter() - t0, coefs, reliability(learned))
