@@ -54,13 +54,16 @@ def validation_record(path: str, status: int, diags: list[Diagnostic]) -> dict[s
 
 
 def _model_files(specs: tuple[str, ...]) -> list[str]:
-    """Model files from FILE or DIR arguments (a folder contributes its ``*.json`` files, sorted; a file named
+    """Model files from FILE or DIR arguments (a folder contributes its ``*.json`` files but its calibration
+    file, :data:`sec_format.recognition.modelsets.CALIBRATION_FILE`, sorted; a file named
     twice, e.g. by itself and by its folder, counts once)."""
     out: list[str] = []
     for spec in specs:
         p = Path(spec)
         if p.is_dir():
-            found = sorted(str(f) for f in p.glob("*.json"))
+            from ..recognition.modelsets import CALIBRATION_FILE
+
+            found = sorted(str(f) for f in p.glob("*.json") if f.name != CALIBRATION_FILE)
             if not found:
                 raise ValueError(f"{spec}: the models folder holds no .json model SECs")
             out.extend(found)
@@ -91,6 +94,29 @@ def _load_models(specs: tuple[str, ...]) -> list[Any]:
         models.append(model)
     by_class(models)  # the refusals now, before any input is read
     return models
+
+
+def label_treatment(models: list[Any] | None, labels: bool | None) -> bool:
+    """Whether ``sec classify`` keeps the input's object labels: as asked (``--labels``/``--no-labels``), else
+    as the models were learned (each model file records its treatment; mixed or no models: kept). Asked
+    otherwise than a model was learned, a warning line names that model file (training and test would not
+    match; a model learned with ``--no-labels`` strips its input's labels whatever is asked)."""
+    kept = {bool(m.preparation.labels) for m in models or ()}
+    if labels is not None:
+        for m in models or ():
+            if m.preparation.labels == labels:
+                continue
+            if labels:
+                msg = (f"model {m.label} was learned without object labels (sec learn --no-labels): it strips "
+                       "them from the input, whatever --labels asks")
+            else:
+                msg = (f"model {m.label} was learned with object labels; --no-labels strips them from the input, "
+                       "so training and test do not match (learn it with sec learn --no-labels for unlabelled input)")
+            from ._common import warn
+
+            warn(msg, file=m.source, code="labels-mismatch")
+        return labels
+    return kept.pop() if len(kept) == 1 else True
 
 
 def _record(path: str, result: Any, with_match: bool) -> dict[str, Any]:

@@ -11,10 +11,10 @@ import click
 from ..core.errors import Diagnostic, InvalidSEC, Location, ReadError, SecError, Severity, UsageError
 from ..core.terminal import escape, json_text
 from ._common import (EXIT_INVALID, EXIT_OK, EXIT_UNREADABLE, RECORD_FORMATS, complete_formats, echo_diagnostics,
-                      epilog, force_option, format_option, handle_errors, progress, read_sec, steps)
+                      epilog, force_option, format_option, handle_errors, progress, read_sec, steps, warn)
 from ._batch import Task, batch_options, classify_one
 from .core import FORMAT_HELP
-from ._shared import _load_models, _record
+from ._shared import _load_models, _record, label_treatment
 
 
 def _lines(record: dict[str, Any], explain: bool) -> list[str]:
@@ -26,7 +26,8 @@ def _lines(record: dict[str, Any], explain: bool) -> list[str]:
     proto = record.get("methods", {}).get("prototype")
     proto_s = f"  prototypes: {proto['goal_category']} {proto['score']:.0%}" if proto is not None else ""
     m = record.get("match")
-    match = f"  model: {m['label']} {m['score']:.0%}" if m else ""
+    match = ((f"  model: unsure ({m['label']} {m['score']:.0%})" if m.get("unsure") else
+              f"  model: {m['label']} {m['score']:.0%}") if m else "")
     lines = [f"{record['path']}: {goal}{kind} {record['score']:.0%}{insts}{proto_s}{match}"]
     segments = record.get("segments", [])
     if len(segments) > 1:
@@ -49,7 +50,8 @@ def _classify_task(kw: dict[str, Any]) -> Task:
     models = _load_models(kw["models"]) if kw.get("models") else None
     return Task(classify_one, {"in_format": kw.get("in_format"), "models": models,
                                "prototypes": not kw.get("no_prototypes"), "denoise": kw.get("denoise", False),
-                               "match_mode": kw.get("match_mode", "events"), "labels": kw.get("labels", True)},
+                               "match_mode": kw.get("match_mode", "events"),
+                               "labels": label_treatment(models, kw.get("labels"))},
                 text=lambda r, kw: print_classification(r, bool(kw.get("explain"))))
 
 
@@ -74,14 +76,20 @@ def _classify_task(kw: dict[str, Any]) -> Task:
               help="How SECs are compared with --models [default: as each model file records, else events].")
 @click.option("--calibrate/--no-calibrate", default=True, show_default=True,
               help="Choose the weights of the model evidence by leave-one-out over the models' stored exemplars "
-                   "(training data only), else use fixed defaults.")
-@click.option("--labels/--no-labels", default=True, show_default=True,
+                   "(training data only; stored in the models folder's calibration.json, keyed by the models' "
+                   "content, so computed once per model set), else use fixed defaults.")
+@click.option("--labels/--no-labels", default=None,
               help="Use the object labels, or strip them first (tools then come from structure alone, as for "
-                   "unlabelled segments; sec evaluate --no-labels does the same).")
+                   "unlabelled segments; sec evaluate --no-labels does the same) [default: as the --models were "
+                   "learned (sec learn --no-labels), else use them; asked otherwise, a warning names the model].")
+@click.option("--unsure-below", "unsure_below", type=click.FloatRange(0.0, 1.0), default=None, metavar="P",
+              help="With --models: call a match whose top probability is below P unsure (text: 'model: unsure "
+                   "(LABEL N%)'; JSON: match.unsure); the calibrated probabilities of sec evaluate's reliability "
+                   "diagram say which P fits.")
 @handle_errors
 def classify(files: tuple[str, ...], models: tuple[str, ...], out_format: str, in_format: str | None,
              workers: int, explain: bool, no_prototypes: bool, denoise: bool | None, match_mode: str | None,
-             calibrate: bool, labels: bool) -> None:
+             calibrate: bool, labels: bool | None, unsure_below: float | None = None) -> None:
     """Recognise the type, goal category and instantiations of each SEC FILE (SPEC sections 3-6).
 
     Two methods are reported: the exact, explainable decision on the graph and
@@ -92,12 +100,15 @@ def classify(files: tuple[str, ...], models: tuple[str, ...], out_format: str, i
     from ..recognition.models import strip_labels
 
     model_secs = _load_models(models) if models else None
+    labels = label_treatment(model_secs, labels)
     weights = None
     if model_secs and calibrate:
-        from ..recognition.models import calibrate as choose
+        from ..recognition.modelsets import calibrated
 
-        chosen = choose(model_secs)
-        weights = chosen[0] if chosen is not None else None
+        cal = calibrated(model_secs)  # stored next to the models, keyed by their content; computed once
+        if cal.note:
+            warn(cal.note, file=cal.path, code="calibration-not-stored")
+        weights = cal.combiner
     worst = EXIT_OK
     secs: list[tuple[str, Any]] = []
     order: list[tuple[str, Diagnostic | None]] = []  # each file in turn: None if read, else its first error
@@ -131,6 +142,8 @@ def classify(files: tuple[str, ...], models: tuple[str, ...], out_format: str, i
         results = classify_many([s for _, s in secs], model_secs, workers=workers, prototypes=not no_prototypes,
                                 denoise=denoise, match_mode=match_mode, weights=weights)
     done = [_record(p, r, model_secs is not None) for (p, _), r in zip(secs, results)]
+    if unsure_below is not None and model_secs:
+        _mark_unsure(done, unsure_below, weights)
     if out_format == "json":
         found = iter(done)
         records = [next(found) if err is None else {"path": p, "error": err.to_dict()} for p, err in order]
@@ -139,6 +152,21 @@ def classify(files: tuple[str, ...], models: tuple[str, ...], out_format: str, i
         for record in done:
             print_classification(record, explain)
     sys.exit(worst)
+
+
+def _mark_unsure(records: list[dict[str, Any]], threshold: float, weights: Any) -> None:
+    """``--unsure-below``: each match whose top probability is below ``threshold`` gets ``"unsure": true`` (the
+    others false). Only calibrated scores are probabilities: otherwise a warning, and nothing is marked."""
+    from ..recognition.models import Combination
+
+    if not isinstance(weights, Combination):
+        warn("--unsure-below needs calibrated probabilities (not with --no-calibrate, nor with fewer than two "
+             "classes or too few exemplars to calibrate): no match is marked unsure", code="unsure-uncalibrated")
+        return
+    for rec in records:
+        m = rec.get("match")
+        if m:
+            m["unsure"] = bool(m["score"] < threshold)
 
 
 @click.command(epilog=epilog("sec render tests/data/fundamental/construct.json -o construct.png",
