@@ -263,4 +263,4 @@ def test_a_learning_record_that_is_no_object_is_a_located_error(tmp_path: Path) 
 def test_the_model_schema_ships_with_the_package() -> None:
     from sec_format.core.schema import schema
 
-    assert schema("model")["title"] == "The meta object of a learned model file"
+    assert schema("model")["title"] == "model" and schema("model")["description"].startswith("The meta object of a learned model file")
