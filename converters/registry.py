@@ -73,9 +73,12 @@ FORMATS: tuple[Format, ...] = (
            "RDF instance data (N-Triples)", {"format": "nt"}),
     Format("json-ld", (".jsonld",), "sec_format.converters.rdf:read_rdf", "sec_format.converters.rdf:write_rdf",
            "RDF instance data (JSON-LD)", {"format": "json-ld"}),
+    Format("rdfxml", (".rdf", ".owl"), "sec_format.converters.rdf:read_rdf", "sec_format.converters.rdf:write_rdf",
+           "RDF instance data (RDF/XML; any DOCTYPE refused)", {"format": "xml"}),
 )
 
-_ALIASES = {"sec": "json", "txt": "text", "table": "text", "ttl": "turtle", "jsonld": "json-ld", "ntriples": "nt"}
+_ALIASES = {"sec": "json", "txt": "text", "table": "text", "ttl": "turtle", "jsonld": "json-ld", "ntriples": "nt",
+            "rdf": "rdfxml", "rdf/xml": "rdfxml", "rdf-xml": "rdfxml"}
 
 
 def format_names() -> list[str]:

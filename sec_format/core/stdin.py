@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import re
 import sys
 import tempfile
 from pathlib import Path
@@ -59,7 +60,10 @@ def sniff_format(data: bytes) -> str:
     head = data[:4096].lstrip(b"\xef\xbb\xbf \t\r\n")
     if head.startswith(b"{") or head.startswith(b"["):
         return "json-ld" if b'"@context"' in head or b'"@graph"' in head else "json"
-    if head.startswith(b"<?xml") or head.startswith(b"<graphml") or head.startswith(b"<!--"):
+    if head.startswith(b"<?xml") or head.startswith(b"<graphml") or head.startswith(b"<!--") or head.startswith(b"<rdf:RDF"):
+        # RDF/XML: an rdf:RDF root (or the RDF namespace on the root) before any GraphML element
+        if re.search(rb"<rdf:RDF[\s>]", head) and b"<graphml" not in head:
+            return "rdfxml"
         return "graphml"
     if head.startswith((b"@prefix", b"@base", b"PREFIX", b"BASE", b"prefix")):
         return "turtle"

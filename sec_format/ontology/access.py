@@ -76,7 +76,7 @@ __all__ = [
 
 NAMESPACE = "https://w3id.org/sec/ontology#"
 ONTOLOGY_IRI = "https://w3id.org/sec/ontology"
-VERSION = "1.2.0"
+VERSION = "1.3.0"
 VERSION_IRI = f"{ONTOLOGY_IRI}/{VERSION}"
 ALIGNMENT_IRI = "https://w3id.org/sec/soma-alignment"
 
@@ -401,6 +401,9 @@ class Instantiation:
     table_entry: int = 0
     requires_container: bool = False
     uncertain_tools: tuple[str, ...] = ()
+    #: goal categories whose graph the instantiation also shows when it only deforms its object, so that
+    #: one graph node remains (``sec:deformationGoalCategory``; Table II caption: scratch, squash / squeeze)
+    deformation_goal_categories: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -505,6 +508,9 @@ def _instantiations() -> tuple[Instantiation, ...]:
                     BIND (EXISTS { ?i rdfs:subClassOf [ owl:onProperty sec:requiresContainer ; owl:hasValue true ] } AS ?box)
                  } GROUP BY ?i ?index ?entry ?dyn ?box""")}
     doubt = _uncertain_axioms()
+    deform: dict[str, list[str]] = {}
+    for r in _select("SELECT ?i ?g WHERE { ?i sec:deformationGoalCategory ?g } ORDER BY ?i ?g"):
+        deform.setdefault(r["i"], []).append(local_name(r["g"]))
     air = {r["manipulation"]: r["air_phases"] for r in query(named_query("air-phases"))}
     shapes = _restriction_values("sec:typicalHandShape")
     tools_ = _restriction_values("sec:typicalTool")
@@ -529,7 +535,8 @@ def _instantiations() -> tuple[Instantiation, ...]:
             air_phases=air.get(i), grasp_goal=local_name(grasp[i][0]) if i in grasp else None,
             uncertain=any(c == i and p.endswith("#subClassOf") and t == row["goal_category"] for c, p, t in doubt),
             definition=defs.get(i, ""), iri=i, table_entry=int(x["entry"]), requires_container=bool(x["box"]),
-            uncertain_tools=tuple(label(t) for c, p, t in doubt if c == i and p == NAMESPACE + "typicalTool")))
+            uncertain_tools=tuple(label(t) for c, p, t in doubt if c == i and p == NAMESPACE + "typicalTool"),
+            deformation_goal_categories=tuple(deform.get(i, ()))))
     return tuple(out)
 
 

@@ -28,7 +28,7 @@ __all__ = ["SOURCES", "rdfxml_from_turtle", "build", "out_of_date", "main"]
 SOURCES: dict[str, str] = {"sec.ttl": "sec.owl", "soma-alignment.ttl": "soma-alignment.owl"}
 
 _PREFIXES = {
-    "sec": "https://w3id.org/sec/ontology#",
+    "secmo": "https://w3id.org/sec/ontology#",
     "skos": "http://www.w3.org/2004/02/skos/core#",
     "dcterms": "http://purl.org/dc/terms/",
     "owl": "http://www.w3.org/2002/07/owl#",
@@ -36,6 +36,7 @@ _PREFIXES = {
     "dul": "http://www.ontologydesignpatterns.org/ont/dul/DUL.owl#",
     "vann": "http://purl.org/vocab/vann/",
     "foaf": "http://xmlns.com/foaf/0.1/",
+    "obo": "http://purl.obolibrary.org/obo/",
 }
 
 # owl:Axiom annotations point back at the restriction they annotate; that edge does not make it shared

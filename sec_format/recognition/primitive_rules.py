@@ -15,7 +15,9 @@ warning listing them. A SEC without a hand node gets one ``no-hand`` warning.
 
 ``claim`` checks ``manipulation`` against the ontology: an unknown name is a
 ``claim-unknown`` error; the exact decision of :mod:`sec_format.recognition.classification` must
-give the claimed goal category (``claim-mismatch``); the annotations the
+give the claimed goal category (``claim-mismatch``), or for a scratch or squash
+that only deforms its object the goal category of the graph it then shows
+(``sec:deformationGoalCategory``: rearrange, Table II caption); the annotations the
 ontology requires at the instantiation's temporal anchors must be there
 (``claim-missing-annotation``, naming the key event). The ontology is loaded
 only when a document claims something.
@@ -236,13 +238,18 @@ def claim_rules(sec: SEC) -> Iterator[Diagnostic]:
         return
     segments = result.segments or (result,)
     fitting = [s for s in segments if s.goal_category == goal]
+    # a scratch or squash that only deforms its object keeps one graph node: the rearrange graph (Table II caption)
+    deforms = inst.deformation_goal_categories if inst is not None else ()
+    deformed = not fitting and bool(deforms)
+    if deformed:
+        fitting = [s for s in segments if s.goal_category in deforms]
     if not fitting:
         got = result.goal_category or "no manipulation"
         why = result.methods["exact"].detail if "exact" in result.methods else ""
         yield Diagnostic("claim-mismatch", f"the document claims {name} ({goal}), but its graph is {got}: {why}", _E, loc)
         return
     seg = fitting[0]
-    if inst is not None and seg.instantiations and inst.name not in seg.instantiations:
+    if inst is not None and not deformed and seg.instantiations and inst.name not in seg.instantiations:
         yield Diagnostic("claim-instantiation", f"the graph fits {goal} but points to {', '.join(seg.instantiations)}, "
                          f"not {inst.name}", _W, loc)
     if inst is None or seg.hand is None:
