@@ -33,13 +33,15 @@ from typing import Any, Iterable
 
 from . import access as O
 
-__all__ = ["OWLAPI_VERSION", "ReportEntry", "ProfileReport", "term_report", "profile_check",
+__all__ = ["OWLAPI_VERSION", "IAO_DEFINITION", "ReportEntry", "ProfileReport", "term_report", "profile_check",
            "compare_query_engines", "owlapi_home"]
 
 OWLAPI_VERSION = "5.5.1"
 _RDFS = "http://www.w3.org/2000/01/rdf-schema#"
 _OWL = "http://www.w3.org/2002/07/owl#"
 _SKOS_DEF = "http://www.w3.org/2004/02/skos/core#definition"
+#: the definition property ROBOT ``report`` and the OBO tools read (IAO "definition")
+IAO_DEFINITION = "http://purl.obolibrary.org/obo/IAO_0000115"
 
 
 @dataclass(frozen=True)
@@ -82,15 +84,20 @@ def term_report(graph: Any | None = None) -> list[ReportEntry]:
     """ROBOT-``report``-style findings over the terms of the sec namespace (errors first).
 
     Errors: a term without an English ``rdfs:label``, two English labels on one
-    term, one label shared by several terms, a term without ``rdfs:isDefinedBy``.
-    Warnings: a term without ``skos:definition``, one definition shared by several terms.
+    term, one label shared by several terms, a term without ``rdfs:isDefinedBy``,
+    a deprecated term whose label does not start with "obsolete" (ROBOT's
+    ``missing_obsolete_label``). Warnings: a term without an ``IAO:0000115``
+    definition (ROBOT's ``missing_definition``), a term without ``skos:definition``
+    or whose two definitions differ (``missing_skos_definition``,
+    ``definition_mismatch``), one definition shared by several terms.
     Deprecated terms are checked too (they must stay resolvable and described).
     """
     from rdflib import URIRef
 
     g = graph if graph is not None else O.graph()
     defined_by = URIRef(_RDFS + "isDefinedBy")
-    label_p, def_p = URIRef(_RDFS + "label"), URIRef(_SKOS_DEF)
+    label_p, def_p, iao_p = URIRef(_RDFS + "label"), URIRef(_SKOS_DEF), URIRef(IAO_DEFINITION)
+    deprecated = URIRef(_OWL + "deprecated")
     out: list[ReportEntry] = []
     labels: dict[str, list[str]] = {}
     defs: dict[str, list[str]] = {}
@@ -103,9 +110,17 @@ def term_report(graph: Any | None = None) -> list[ReportEntry]:
             out.append(ReportEntry("ERROR", "multiple_labels", term, " | ".join(sorted(en))))
         for v in en:
             labels.setdefault(v.casefold(), []).append(term)
-        ds = [str(v) for v in g.objects(s, def_p)]
+        if any(v.toPython() is True for v in g.objects(s, deprecated)) and \
+                not any(v.casefold().startswith("obsolete ") for v in en):
+            out.append(ReportEntry("ERROR", "missing_obsolete_label", term, " | ".join(sorted(en))))
+        ds = sorted(str(v) for v in g.objects(s, iao_p))
+        skos = sorted(str(v) for v in g.objects(s, def_p))
         if not ds:
             out.append(ReportEntry("WARN", "missing_definition", term))
+        if not skos:
+            out.append(ReportEntry("WARN", "missing_skos_definition", term))
+        elif ds and ds != skos:
+            out.append(ReportEntry("WARN", "definition_mismatch", term))
         for d in ds:
             defs.setdefault(d, []).append(term)
         if (s, defined_by, None) not in g:
