@@ -289,7 +289,7 @@ def to_graph(sec: SecSource, graph: rdflib.Graph | None = None, *, base: str | N
     sec = as_sec(sec, "to_graph", "sec")
     g = graph if graph is not None else rdflib.Graph()
     doc = to_document(sec)
-    g.bind("sec", SEC_NS)
+    g.bind("secmo", SEC_NS)  # the preferred prefix (vann:preferredNamespacePrefix)
     g.bind("doc", Namespace(document_iri(doc, base)))
     iris: dict[str, URIRef] = {}
     add = g.add
@@ -732,7 +732,7 @@ def _serialize(g: rdflib.Graph, fmt: str) -> str:
         import pyoxigraph as ox
 
         triples = sorted((ox.Triple(_ox_term(s_), _ox_term(p_), _ox_term(o_)) for s_, p_, o_ in g), key=str)
-        prefixes = {p_: str(ns) for p_, ns in g.namespaces() if p_ in ("sec", "doc", "xsd")} if fmt == "turtle" else None
+        prefixes = {p_: str(ns) for p_, ns in g.namespaces() if p_ in ("secmo", "doc", "xsd")} if fmt == "turtle" else None
         raw = ox.serialize(triples, format=getattr(ox.RdfFormat, _OX_FORMATS[fmt]), prefixes=prefixes)
         return cast(bytes, raw).decode("utf-8")
     if fmt == "xml":

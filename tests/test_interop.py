@@ -308,11 +308,11 @@ def test_one_prefix_everywhere(tmp_path: Path) -> None:
     for f in files:
         text = f.read_text(encoding="utf-8")
         assert re.search(r"(?im)^\s*@?prefix\s+secmo:\s*<https://w3id\.org/sec/ontology#>", text), f
-        assert not re.search(r"(?im)^\s*@?prefix\s+sec:", text), f
+        assert not re.search(r"(?<![\w.#:-])sec:\w", text), f
     for f in ONTOLOGY.glob("*.owl"):
         text = f.read_text(encoding="utf-8")
         assert 'xmlns:secmo="https://w3id.org/sec/ontology#"' in text and "xmlns:sec=" not in text, f
     sec = load(DATA / "recognition" / "stir-claim-ok.json")
     for fmt in ("turtle", "xml"):
         text = dumps_rdf(sec, fmt)
-        assert "secmo:" in text and not re.search(r"(?<![\w/])sec:", text), fmt
+        assert "secmo:" in text and not re.search(r"(?<![\w.#:-])sec:\w", text), fmt

@@ -196,7 +196,7 @@ def test_unreadable_rdf_is_a_read_error(tmp_path: Path) -> None:
     missing_id = sec_to_graph(SEC.from_rows({"H,1": "NTN"}, nodes={"H": "hand", "1": "object"}, id="x"),
                               base="https://example.org/x/")
     missing_id.remove((URIRef("https://example.org/x/node/H"), SEC_NS.nodeId, None))
-    with pytest.raises(ReadError, match="has no sec:nodeId"):
+    with pytest.raises(ReadError, match="has no secmo:nodeId"):
         graph_to_sec(missing_id)
 
 

@@ -6,6 +6,7 @@ import csv
 import importlib.util
 import io
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -311,7 +312,7 @@ def test_summaries_answer_like_the_cell_level_queries(maniac_store: str, name: s
     slow = S.query_store(maniac_store, (CELL_LEVEL / f"{name}.rq").read_text(), labels=True)
     assert fast and _canon(fast) == _canon(slow)
     text = O.named_query(name)
-    assert not any(t in text for t in ("sec:firstNode", "sec:secondNode", "sec:relation", "sec:hasRequirement")), \
+    assert not re.search(r":(firstNode|secondNode|relation|hasRequirement)\b", text), \
         "a named corpus query looks summaries up: no rows, cells or requirements"
 
 
