@@ -210,7 +210,7 @@ def _complete(*words: str) -> list[str]:
 
 def test_completion_of_formats_and_query_names() -> None:
     assert _complete("convert", "a.json", "b", "--to", "") == ["json", "text", "graphml", "mcap", "turtle", "nt",
-                                                              "json-ld"]
+                                                              "json-ld", "rdfxml"]
     assert _complete("convert", "a.json", "b", "--from", "m") == ["maniac", "mcap"]
     assert _complete("extract", "x.mcap", "--to", "t") == ["text", "turtle"]
     names = _complete("query", "--name", "corpus-")

@@ -92,7 +92,7 @@ def term_report(graph: Any | None = None) -> list[ReportEntry]:
     ``definition_mismatch``), one definition shared by several terms.
     Deprecated terms are checked too (they must stay resolvable and described).
     """
-    from rdflib import URIRef
+    from rdflib import Literal, URIRef
 
     g = graph if graph is not None else O.graph()
     defined_by = URIRef(_RDFS + "isDefinedBy")
@@ -110,7 +110,7 @@ def term_report(graph: Any | None = None) -> list[ReportEntry]:
             out.append(ReportEntry("ERROR", "multiple_labels", term, " | ".join(sorted(en))))
         for v in en:
             labels.setdefault(v.casefold(), []).append(term)
-        if any(v.toPython() is True for v in g.objects(s, deprecated)) and \
+        if any(isinstance(v, Literal) and v.toPython() is True for v in g.objects(s, deprecated)) and \
                 not any(v.casefold().startswith("obsolete ") for v in en):
             out.append(ReportEntry("ERROR", "missing_obsolete_label", term, " | ".join(sorted(en))))
         ds = sorted(str(v) for v in g.objects(s, iao_p))
