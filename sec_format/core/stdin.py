@@ -61,7 +61,7 @@ def sniff_format(data: bytes) -> str:
     if head.startswith(b"{") or head.startswith(b"["):
         return "json-ld" if b'"@context"' in head or b'"@graph"' in head else "json"
     if head.startswith(b"<?xml") or head.startswith(b"<graphml") or head.startswith(b"<!--") or head.startswith(b"<rdf:RDF"):
-        # RDF/XML: an rdf:RDF root (or the RDF namespace on the root) before any GraphML element
+        # RDF/XML: an rdf:RDF root element and no GraphML one
         if re.search(rb"<rdf:RDF[\s>]", head) and b"<graphml" not in head:
             return "rdfxml"
         return "graphml"
