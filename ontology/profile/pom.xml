@@ -1,6 +1,6 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!-- Fetches the OWL API for the OWL 2 DL profile check of `sec ontology check`
-     (sec_format.ontology_checks): mvn -q dependency:copy-dependencies -->
+     (sec_format.ontology.checks): mvn -q dependency:copy-dependencies -->
 <project xmlns="http://maven.apache.org/POM/4.0.0"
          xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance"
          xsi:schemaLocation="http://maven.apache.org/POM/4.0.0 http://maven.apache.org/xsd/maven-4.0.0.xsd">
