@@ -86,8 +86,11 @@ def _object_geoms(o: SceneObject) -> list[str]:
             for i, ((p, s), v) in enumerate(zip(plates, vols))]
 
 
-def build_mjcf(scene: Scene) -> str:
-    """The MJCF text of a scene: table, free objects, a mocap hand and one (inactive) weld per object."""
+def build_mjcf(scene: Scene, floating_hand: bool = True) -> str:
+    """The MJCF text of a scene: table, free objects, a mocap hand and one (inactive) weld per object.
+
+    ``floating_hand=False`` leaves out the palm and the welds (:mod:`.robot` puts an arm there).
+    """
     tx, ty = scene.table_size[0] / 2, scene.table_size[1] / 2
     h = scene.hand
     hx, hy, hz = (s / 2 for s in h.size)
@@ -95,20 +98,22 @@ def build_mjcf(scene: Scene) -> str:
              f'  <option timestep="{TIMESTEP}" gravity="0 0 -9.81"/>',
              '  <worldbody>',
              f'    <geom name="{scene.table_id}" type="box" pos="0 0 {-_TABLE_THICKNESS / 2}" '
-             f'size="{tx:.6g} {ty:.6g} {_TABLE_THICKNESS / 2}" friction="{scene.table_friction:.6g} 0.005 0.0001"/>',
-             f'    <body name="{h.id}" mocap="true" pos="{_f(h.position)}">',
-             f'      <geom name="{h.id}" type="box" size="{_f((hx, hy, hz))}" friction="1 0.005 0.0001" rgba="0.9 0.6 0.5 1"/>',
-             '    </body>']
+             f'size="{tx:.6g} {ty:.6g} {_TABLE_THICKNESS / 2}" friction="{scene.table_friction:.6g} 0.005 0.0001"/>']
+    if floating_hand:
+        lines += [f'    <body name="{h.id}" mocap="true" pos="{_f(h.position)}">',
+                  f'      <geom name="{h.id}" type="box" size="{_f((hx, hy, hz))}" friction="1 0.005 0.0001" '
+                  'rgba="0.9 0.6 0.5 1"/>', '    </body>']
     for o in scene.objects:
         lines.append(f'    <body name="{o.id}" pos="{_f(o.position)}" quat="{_f(_quat_wxyz(o.orientation))}">')
         lines.append('      <freejoint/>')
         lines += ["      " + g for g in _object_geoms(o)]
         lines.append('    </body>')
     lines.append('  </worldbody>')
-    lines.append('  <equality>')
-    for o in scene.objects:
-        lines.append(f'    <weld name="grip/{o.id}" body1="{h.id}" body2="{o.id}" active="false" solref="0.004 1"/>')
-    lines.append('  </equality>')
+    if floating_hand:
+        lines.append('  <equality>')
+        for o in scene.objects:
+            lines.append(f'    <weld name="grip/{o.id}" body1="{h.id}" body2="{o.id}" active="false" solref="0.004 1"/>')
+        lines.append('  </equality>')
     lines.append('</mujoco>')
     return "\n".join(lines)
 
@@ -148,8 +153,12 @@ def _angle_lerp(a: float, b: float, s: float) -> float:
 
 def run_motions(scene: Scene, motions: Sequence[Motion], *, tolerance: float = DEFAULT_TOLERANCE,
                 min_duration: float = DEFAULT_MIN_DURATION, settle: float = 0.3, hold: float = 0.5,
-                log: str | os.PathLike[str] | None = None, name: str = "run") -> RunResult:
+                log: str | os.PathLike[str] | None = None, name: str = "run", arm: Any = None) -> RunResult:
     """Execute ``motions`` on ``scene`` in MuJoCo; the executed SEC, and the MCAP log at ``log`` if given.
+
+    ``arm`` (an :class:`~sec_format.execution.arm_plan.ArmDriver`) runs the
+    robot instead of the floating palm: its joint trajectory through the
+    actuators is the only motion source, and every robot geom is the hand.
 
     ``settle`` seconds let the objects come to rest before the record starts;
     ``hold`` seconds are recorded after the last motion so that the final
@@ -157,16 +166,19 @@ def run_motions(scene: Scene, motions: Sequence[Motion], *, tolerance: float = D
     """
     mujoco = require_mujoco()
     started = time.perf_counter()
-    model = mujoco.MjModel.from_xml_string(build_mjcf(scene))
+    model = mujoco.MjModel.from_xml_string(arm.mjcf if arm is not None else build_mjcf(scene))
     data = mujoco.MjData(model)
     hand = scene.hand.id
     entities = [hand, *scene.object_ids, scene.table_id]
     body_entity = {0: scene.table_id}
     for b in range(1, model.nbody):
         body_entity[b] = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, b)
+        if arm is not None and body_entity[b] in arm.bodies:
+            body_entity[b] = hand
     geom_entity = [body_entity[int(model.geom_bodyid[g])] for g in range(model.ngeom)]
     body_ids = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, n) for n in [hand, *scene.object_ids]]
-    weld = {o: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_EQUALITY, f"grip/{o}") for o in scene.object_ids}
+    weld = {} if arm is not None else \
+        {o: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_EQUALITY, f"grip/{o}") for o in scene.object_ids}
     pairs = [(i, j) for i in range(model.ngeom) for j in range(i + 1, model.ngeom) if geom_entity[i] != geom_entity[j]]
     gi = np.array([p[0] for p in pairs], dtype=int)
     gj = np.array([p[1] for p in pairs], dtype=int)
@@ -175,8 +187,11 @@ def run_motions(scene: Scene, motions: Sequence[Motion], *, tolerance: float = D
     covers = [o for o in scene.objects if o.shape == "cover"]
     index = {o.id: i for i, o in enumerate(scene.objects)}
     yaw = motions[0].yaw if motions else 0.0
-    data.mocap_pos[0] = scene.hand.position
-    data.mocap_quat[0] = _quat_wxyz(yaw_quaternion(yaw))
+    if arm is not None:
+        arm.start(mujoco, model, data)
+    else:
+        data.mocap_pos[0] = scene.hand.position
+        data.mocap_quat[0] = _quat_wxyz(yaw_quaternion(yaw))
     for _ in range(int(round(settle / TIMESTEP))):
         mujoco.mj_step(model, data)
     data.time = 0.0
@@ -252,17 +267,22 @@ def run_motions(scene: Scene, motions: Sequence[Motion], *, tolerance: float = D
             current = mi
             step = motions[mi] if mi >= 0 else None
             want = step.object if step is not None and step.grasp and step.kind == "move" else None
-            if held is not None and want != held:
+            if arm is not None:
+                pass   # the gripper holds by friction: no weld
+            elif held is not None and want != held:
                 data.eq_active[weld[held]] = 0
                 grasps.append((data.time, "release", held))
                 held = None
-            if want is not None and held is None:
+            if arm is None and want is not None and held is None:
                 _set_weld(mujoco, model, data, weld[want], body_ids[0], body_ids[1 + index[want]])
                 data.eq_active[weld[want]] = 1
                 grasps.append((data.time, "grasp", want))
                 held = want
-        data.mocap_pos[0] = p
-        data.mocap_quat[0] = _quat_wxyz(yaw_quaternion(y))
+        if arm is not None:
+            arm.control(data, k * TIMESTEP)
+        else:
+            data.mocap_pos[0] = p
+            data.mocap_quat[0] = _quat_wxyz(yaw_quaternion(y))
         mujoco.mj_step(model, data)
         record(k)
     tracker.frames = steps
@@ -410,6 +430,12 @@ def simulate(plan: Any, log: str | os.PathLike[str] | None = None, **options: An
     bad = plan_errors(plan)
     if bad:
         raise PlanError(bad)
-    run = run_motions(plan.scene, plan.motions, log=log, name=f"{plan.scene.id or 'run'}-executed", **options)
+    driver = None
+    if plan.arm is not None:
+        from .arm_plan import ArmDriver
+
+        driver = ArmDriver(plan.scene, plan.arm)
+    run = run_motions(plan.scene, plan.motions, log=log, name=f"{plan.scene.id or 'run'}-executed", arm=driver,
+                      **options)
     diff = first_difference(plan.expected, run.sec)
     return Execution(plan, run, diff is None, diff, side_effects(plan.expected, run.sec), check_requirements(plan, run))

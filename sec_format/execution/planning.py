@@ -92,6 +92,12 @@ class Plan:
     meta: Mapping[str, Any] = field(default_factory=dict)
     roles: Mapping[str, str] = field(default_factory=dict)
     requirements: tuple[Mapping[str, Any], ...] = ()
+    arm: Any = None   # an arm_plan.ArmTrajectory for the arm; None for the floating palm
+
+    @property
+    def hand(self) -> str:
+        """``arm`` (a joint trajectory for the robot) or ``floating`` (the mocap palm, for quick checks)."""
+        return "floating" if self.arm is None else "arm"
 
     @property
     def duration(self) -> float:
@@ -103,8 +109,8 @@ class Plan:
             d["model"] = self.model
         if self.instantiation is not None:
             d["instantiation"] = self.instantiation
-        d["version"] = "1.1"
-        d.update(mode=self.mode, bindings=dict(self.bindings),
+        d["version"] = "1.2"
+        d.update(hand=self.hand, mode=self.mode, bindings=dict(self.bindings),
                  frame={"origin": [round(v, 6) for v in self.origin], "x_axis": [round(v, 6) for v in self.x_axis],
                         "z_axis": [0.0, 0.0, 1.0]},
                  duration=round(self.duration, 6), segments=[m.to_dict() for m in self.motions],
@@ -113,6 +119,8 @@ class Plan:
             d["roles"] = dict(self.roles)
         if self.requirements:
             d["requirements"] = [dict(r) for r in self.requirements]
+        if self.arm is not None:
+            d["arm"] = self.arm.to_dict()
         scene = self.scene.to_dict()
         d.update(scene=scene, scene_digest=scene_digest(scene))
         if self.meta:
@@ -168,6 +176,13 @@ def plan_from_dict(doc: Any, file: str | None = None) -> Plan:
     p = Plan(scene, motions, dict(doc["bindings"]), expected, doc["mode"], tuple(f["origin"]), tuple(f["x_axis"]),
              doc.get("model"), doc.get("instantiation"), doc.get("meta", {}), dict(doc.get("roles", {})),
              tuple(doc.get("requirements", [])))
+    if doc.get("arm") is not None:
+        from .arm_plan import ArmTrajectory
+
+        p = replace(p, arm=ArmTrajectory.from_dict(doc["arm"]))
+    elif doc.get("hand") == "arm":
+        raise ReadError("the plan is for the arm but has no arm section", Location(file=file, path=("arm",)),
+                        "plan-schema")
     problems = plan_errors(p) + precondition_errors(scene, expected, ("expected_sec",))
     if problems:
         raise ReadError([d.with_file(file) for d in problems])
@@ -222,8 +237,16 @@ def _mean(anchors: Mapping[str, Any], k: int, role: str) -> np.ndarray | None:
     return None if p is None else np.asarray(p["mean"], dtype=float)
 
 
-def plan(model: SecSource, scene: Scene, bind: Mapping[str, str] | None = None, anchors: Mapping[str, Any] | None = None) -> Plan:
-    """The plan that performs ``model`` in ``scene`` (see the module doc); :class:`PlanError` if infeasible."""
+def plan(model: SecSource, scene: Scene, bind: Mapping[str, str] | None = None, anchors: Mapping[str, Any] | None = None,
+         hand: str = "floating") -> Plan:
+    """The plan that performs ``model`` in ``scene`` (see the module doc); :class:`PlanError` if infeasible.
+
+    ``hand="arm"`` plans for the robot arm (:mod:`.arm_plan`: the gripper's
+    segments, a joint trajectory and gripper commands); ``"floating"`` for the
+    mocap palm.
+    """
+    if hand not in ("arm", "floating"):
+        raise ValueError(f"hand must be 'arm' or 'floating', not {hand!r}")
     model = as_sec(model, "plan", "model")
     started = time.perf_counter()
     anchors = anchors if anchors is not None else model.meta.get(ANCHOR_KEY)
@@ -264,7 +287,13 @@ def plan(model: SecSource, scene: Scene, bind: Mapping[str, str] | None = None, 
             if distance < 1e-3:
                 raise _fail("plan-no-motion", "the learned push moves the object by less than 1 mm")
             direction = disp / distance
-        motions = push_motions(scene, p, direction, distance, (touch, release - 1, release))
+        if hand == "arm":
+            from .arm_plan import arm_motions, hand_shape
+
+            motions = arm_motions(scene, p, "push", hand_shape(anchors.get("instantiation"), "push"),
+                                  direction=direction, distance=distance, anchors=(touch, release - 1, release))
+        else:
+            motions = push_motions(scene, p, direction, distance, (touch, release - 1, release))
         target = origin + direction * distance
         moved = replace(p, position=(float(target[0]), float(target[1]), p.position[2]))
     else:
@@ -288,7 +317,16 @@ def plan(model: SecSource, scene: Scene, bind: Mapping[str, str] | None = None, 
             xy = origin + rot @ (end - start)  # type: ignore[operator]
         z = (s.top if on_secondary and s is not None else 0.0) + p.size[2] / 2
         target = np.array([xy[0], xy[1], z])
-        motions = carry_motions(scene, p, target, p.yaw, (touch, lift, place, release))
+        if hand == "arm":
+            from .arm_plan import arm_motions, hand_shape
+
+            motions = arm_motions(scene, p, "carry", hand_shape(anchors.get("instantiation"), "carry"), target=target,
+                                  anchors=(touch, lift, place, release))
+            if any(math.isnan(m.yaw) for m in motions):
+                raise _fail("plan-ungraspable", f"{p.id} ({' x '.join(f'{v:g}' for v in p.size)} m) is too wide for the "
+                            "gripper's opening along both of its horizontal axes", node=p.id)
+        else:
+            motions = carry_motions(scene, p, target, p.yaw, (touch, lift, place, release))
         moved = replace(p, position=(float(target[0]), float(target[1]), float(z)))
     _check_feasible(scene, motions, moved, s)
     if s is not None and moved.shape == "cover" and m_s is not None and model.row(m_p, m_s)[-1] == "A":
@@ -301,12 +339,17 @@ def plan(model: SecSource, scene: Scene, bind: Mapping[str, str] | None = None, 
     unbound = [n for n in expected.node_ids if n not in {scene.hand.id, scene.table_id, *scene.object_ids}]
     if unbound:
         raise _fail("plan-unbound", f"the model's informative SEC has nodes no scene object plays: {', '.join(unbound)}")
+    arm = None
+    if hand == "arm":
+        from .arm_plan import arm_trajectory, hand_shape as shape_of
+
+        arm, motions = arm_trajectory(scene, motions, shape_of(anchors.get("instantiation"), anchors["mode"]))
     meta = {"planning_ms": round((time.perf_counter() - started) * 1000, 3)}
     role_objects = {r: mapping[n] for r, n in roles.items() if n in mapping}
     out = Plan(scene, tuple(motions), mapping, expected.replace(id=f"{scene.id or 'scene'}-expected", meta={}),
                anchors["mode"], tuple(float(v) for v in origin), tuple(float(v) for v in x),  # type: ignore[arg-type]
                model.id, anchors.get("instantiation"), meta, role_objects,
-               tuple(_plain(r) for r in anchors.get("requirements", [])))
+               tuple(_plain(r) for r in anchors.get("requirements", [])), arm)
     bad = plan_errors(out)
     if bad:
         raise PlanError(bad)
@@ -384,6 +427,13 @@ def plan_errors(p: Plan) -> list[Diagnostic]:
     elif total * (1 + len(scene.objects)) > b["body_seconds"]:
         bad("plan-bounds", f"the plan's record ({total:.1f} s x {1 + len(scene.objects)} bodies) exceeds "
             f"{b['body_seconds']:g} body-seconds", "segments")
+    if p.arm is not None:
+        from .arm_plan import trajectory_errors
+
+        out += trajectory_errors(p.arm, p.motions, b["plan_seconds"])
+        if not out and abs(p.arm.duration - total) > 0.01:
+            bad("plan-trajectory", f"the arm's trajectory lasts {p.arm.duration:.3f} s, its segments "
+                f"{total:.3f} s", "arm", "points")
     return out
 
 

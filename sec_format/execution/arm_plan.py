@@ -1,0 +1,365 @@
+"""Plans for the arm: the planner's Cartesian segments as a joint trajectory with gripper commands.
+
+:func:`arm_motions` builds the segments for the arm's gripper from the same
+targets the floating palm gets (:mod:`.planning`): a push (hand shape
+``flat`` in the ontology) with the closed fingers' outer face (the hand's x
+along the push), a pick and place (hand shape ``grasp``) from the sides: the
+open fingers come down around the object, close with the gripper's force
+(:data:`~sec_format.execution.robot.PANDA` ``grasp_force``), carry it by
+friction, put it down and open. :func:`arm_trajectory` samples every segment
+along its straight line with a minimum-jerk profile, solves the IK at each
+sample (:mod:`.ik`, warm-started along the path) and times the joint path
+within the joint limits (:mod:`.timing`). The result, an
+:class:`ArmTrajectory`, is what ``plan.json``'s ``arm`` section holds and
+what the simulator executes through the actuators (:class:`ArmDriver`): no
+other motion source. :func:`trajectory_errors` says where a trajectory
+breaks the robot's limits or the plan's bounds.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+from ..core.errors import Diagnostic, Location, Severity
+from .motion import Motion
+from .motion_builders import LIFT_CLEARANCE, PUSH_SPEED, TOUCH_SPEED, _duration, _t, push_motions
+from .robot import PANDA, Robot, arm_mjcf, base_pose, body_names
+from .scene import Scene, SceneObject
+
+__all__ = ["ArmTrajectory", "arm_motions", "arm_trajectory", "trajectory_errors", "ArmDriver", "hand_shape",
+           "HANDS", "GRIP_SECONDS", "CARTESIAN_STEP"]
+
+#: the hands a plan can be made for
+HANDS = ("arm", "floating")
+#: s the gripper is given to close or open (a dwell segment)
+GRIP_SECONDS = 0.6
+#: s between IK samples along a segment
+CARTESIAN_STEP = 0.1
+_TIP_CLEARANCE = 0.008     # m between the finger tips and the table while pushing
+_GRASP_MARGIN = 0.015      # m the open fingers leave on each side of a grasped object
+
+
+def hand_shape(instantiation: str | None, mode: str) -> str:
+    """The ontology's hand shape for the instantiation (``flat`` pushes, ``grasp`` picks), else from the mode."""
+    if instantiation:
+        from ..ontology.access import instantiation as lookup
+
+        try:
+            shapes = lookup(instantiation).hand_shapes
+        except (KeyError, ValueError):
+            shapes = ()
+        for s in ("grasp", "flat"):
+            if s in shapes:
+                return s
+    return "flat" if mode == "push" else "grasp"
+
+
+def _arm_hand(scene: Scene, robot: Robot) -> Scene:
+    """The scene with the hand's box as the closed fingers (the planner's palm geometry for a push)."""
+    bx, by, _ = robot.finger_block
+    z = robot.tip_below_tcp + _TIP_CLEARANCE - 0.004   # push_motions puts the palm centre at size/2 + 4 mm
+    return replace(scene, hand=replace(scene.hand, size=(bx, by, 2 * z)))
+
+
+def _grasp_yaw(obj: SceneObject, robot: Robot, natural: float) -> float:
+    """The hand's yaw for a side grasp of ``obj``: fingers across a pair of faces narrow enough, nearest ``natural``."""
+    options = []
+    for k in range(4):
+        yaw = obj.yaw + k * math.pi / 2
+        across = obj.size[1] if k % 2 == 0 else obj.size[0]   # the fingers close along the hand's y
+        if across + 2 * _GRASP_MARGIN <= robot.max_width:
+            options.append(yaw)
+    if not options:
+        return math.nan
+    return min(options, key=lambda y: abs((y - natural + math.pi) % (2 * math.pi) - math.pi))
+
+
+def _natural_yaw(scene: Scene, point: Sequence[float], robot: Robot) -> float:
+    """The hand's yaw the arm reaches ``point`` with, joints near home: the azimuth from the base."""
+    (bx, by, _), _ = base_pose(scene, robot)
+    return math.atan2(point[1] - by, point[0] - bx)
+
+
+def _fit_yaw(yaw: float, natural: float) -> float:
+    """``yaw`` or ``yaw + pi`` (the hand is symmetric), whichever is nearer ``natural``."""
+    return min((yaw, yaw + math.pi), key=lambda y: abs((y - natural + math.pi) % (2 * math.pi) - math.pi))
+
+
+def arm_motions(scene: Scene, obj: SceneObject, mode: str, shape: str, robot: Robot = PANDA, *,
+                direction: np.ndarray | None = None, distance: float = 0.0, target: np.ndarray | None = None,
+                anchors: tuple[int | None, ...] = ()) -> list[Motion]:
+    """The gripper's segments for a push (``direction``, ``distance``) or a pick and place (``target``)."""
+    if mode == "push":
+        assert direction is not None
+        motions = push_motions(_arm_hand(scene, robot), obj, direction, distance, anchors[:3])  # type: ignore[arg-type]
+        natural = _natural_yaw(scene, obj.position, robot)
+        return [replace(m, yaw=_fit_yaw(m.yaw, natural)) for m in motions]
+    assert target is not None
+    return _grasp_motions(scene, obj, np.asarray(target, dtype=float), robot, anchors)
+
+
+def _grasp_motions(scene: Scene, obj: SceneObject, target: np.ndarray, robot: Robot,
+                   anchors: tuple[int | None, ...]) -> list[Motion]:
+    """Pick ``obj`` from the sides and put it down with its centre at ``target`` (fingers open, close, open)."""
+    a = tuple(anchors) + (None,) * (4 - len(anchors))
+    yaw = _grasp_yaw(obj, robot, _natural_yaw(scene, obj.position, robot))
+    centre = np.asarray(obj.position, dtype=float)
+    support = obj.bottom
+    grip_z = max(centre[2], support + robot.tip_below_tcp + 0.004) - centre[2]   # TCP height over the centre
+    grip = np.array([0.0, 0.0, grip_z])
+    tallest = max([o.top for o in scene.objects] + [0.0])
+    # carried: the object's bottom clears the tallest thing; free: the open finger tips clear it
+    high = max(tallest + LIFT_CLEARANCE + obj.size[2] / 2 + grip_z, tallest + LIFT_CLEARANCE + robot.tip_below_tcp + 0.03)
+    start = np.asarray(scene.hand.position, dtype=float)
+    above = centre + grip
+    above[2] = max(high, start[2] if start[2] < 0.6 else high)
+    touch = centre + grip
+    lift = touch + np.array([0.0, 0.0, LIFT_CLEARANCE / 2])
+    lift_hi = touch.copy()
+    lift_hi[2] = high
+    carry_hi = target + grip
+    carry_hi[2] = high
+    place = target + grip + np.array([0.0, 0.0, 0.001])
+    up = place + np.array([0.0, 0.0, 0.04])
+    top = up.copy()
+    top[2] = high
+    speed = scene.hand.speed
+    return [
+        Motion("approach", _t(start), _t(above), _duration(start, above, speed), yaw, note="to above the object, fingers open"),
+        Motion("approach", _t(above), _t(touch), _duration(above, touch, TOUCH_SPEED * 2), yaw,
+               note="down around the object"),
+        Motion("touch", _t(touch), _t(touch), GRIP_SECONDS, yaw, obj.id, anchor=a[0], note="close the fingers"),
+        Motion("move", _t(touch), _t(lift), _duration(touch, lift, TOUCH_SPEED), yaw, obj.id, True, a[1], "lift"),
+        Motion("move", _t(lift), _t(lift_hi), _duration(lift, lift_hi, PUSH_SPEED * 2), yaw, obj.id, True,
+               note="lift to clearance height"),
+        Motion("move", _t(lift_hi), _t(carry_hi), _duration(lift_hi, carry_hi, PUSH_SPEED * 2), yaw, obj.id, True,
+               note="carry"),
+        Motion("move", _t(carry_hi), _t(place), _duration(carry_hi, place, TOUCH_SPEED * 2), yaw, obj.id, True,
+               a[2], "put down"),
+        Motion("release", _t(place), _t(place), GRIP_SECONDS, yaw, obj.id, anchor=a[3], note="open the fingers"),
+        Motion("retreat", _t(place), _t(up), _duration(place, up, TOUCH_SPEED), yaw, note="up out of the grasp"),
+        Motion("retreat", _t(up), _t(top), _duration(up, top, speed), yaw),
+    ]
+
+
+@dataclass(frozen=True)
+class ArmTrajectory:
+    """A joint trajectory with gripper commands: what ``plan.json``'s ``arm`` section holds."""
+
+    robot: str
+    joint_names: tuple[str, ...]
+    times: np.ndarray
+    positions: np.ndarray
+    velocities: np.ndarray
+    accelerations: np.ndarray
+    gripper: tuple[Mapping[str, float], ...]       # {time, width, max_force}
+    parts: tuple[Mapping[str, Any], ...]           # {segment, kind, anchor, start, end}
+    base: tuple[tuple[float, float, float], float]
+    hand_shape: str = "flat"
+
+    @property
+    def duration(self) -> float:
+        return float(self.times[-1]) if len(self.times) else 0.0
+
+    def to_dict(self) -> dict[str, Any]:
+        def r(a: np.ndarray) -> list[float]:
+            return [round(float(v), 6) for v in a]
+
+        return {"robot": self.robot, "joint_names": list(self.joint_names), "hand_shape": self.hand_shape,
+                "base": {"position": r(np.asarray(self.base[0])), "yaw": round(self.base[1], 6)},
+                "points": [{"time_from_start": round(float(t), 6), "positions": r(p), "velocities": r(v),
+                            "accelerations": r(a)}
+                           for t, p, v, a in zip(self.times, self.positions, self.velocities, self.accelerations)],
+                "gripper": [dict(g) for g in self.gripper], "parts": [dict(p) for p in self.parts]}
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> "ArmTrajectory":
+        pts = d["points"]
+        return cls(d["robot"], tuple(d["joint_names"]), np.array([p["time_from_start"] for p in pts], dtype=float),
+                   np.array([p["positions"] for p in pts], dtype=float),
+                   np.array([p["velocities"] for p in pts], dtype=float),
+                   np.array([p["accelerations"] for p in pts], dtype=float),
+                   tuple(d["gripper"]), tuple(d["parts"]),
+                   (tuple(float(v) for v in d["base"]["position"]), float(d["base"]["yaw"])),  # type: ignore[arg-type]
+                   d.get("hand_shape", "flat"))
+
+
+def _min_jerk(s: float) -> float:
+    return s * s * s * (10 - 15 * s + 6 * s * s)
+
+
+def arm_trajectory(scene: Scene, motions: Sequence[Motion], shape: str, robot: Robot = PANDA
+                   ) -> tuple[ArmTrajectory, list[Motion]]:
+    """The joint trajectory that performs ``motions`` and the motions with the durations it takes.
+
+    Raises :class:`~sec_format.execution.planning.PlanError` naming the
+    segment whose target the IK cannot reach.
+    """
+    from .ik import ArmIK, IKFailure
+    from .planning import PlanError
+    from .timing import time_path
+
+    ik = ArmIK(scene, robot)
+    q = np.asarray(robot.home, dtype=float)
+    points: list[np.ndarray] = []
+    wanted: list[float] = []
+    index: list[int] = []     # the waypoint index each segment ends at
+    t = 0.0
+    yaw_prev = motions[0].yaw if motions else 0.0
+    for i, m in enumerate(motions):
+        n = max(1, int(math.ceil(m.duration / CARTESIAN_STEP)))
+        s0, s1 = np.asarray(m.start, dtype=float), np.asarray(m.end, dtype=float)
+        first = 0 if i == 0 else 1
+        for k in range(first, n + 1):
+            s = _min_jerk(k / n)
+            yaw = yaw_prev + ((m.yaw - yaw_prev + math.pi) % (2 * math.pi) - math.pi) * s
+            try:
+                q = ik.solve(s0 + (s1 - s0) * s, yaw, q, iterations=200 if not points else 60)
+            except IKFailure as exc:
+                raise PlanError([Diagnostic("plan-unreachable", f"segment {i} ({m.kind}): {exc}", Severity.ERROR,
+                                            Location(path=("segments", i, "end" if k else "start")))]) from None
+            points.append(q)
+            wanted.append(t + m.duration * k / n)
+        yaw_prev = m.yaw
+        t += m.duration
+        index.append(len(points) - 1)
+    timed = time_path(np.array(points), wanted, robot)
+    ends = [float(timed.waypoint_times[j]) for j in index]
+    begins = [0.0] + ends[:-1]
+    parts = tuple({"segment": i, "kind": m.kind, "anchor": m.anchor, "start": round(b, 6), "end": round(e, 6)}
+                  for i, (m, b, e) in enumerate(zip(motions, begins, ends)))
+    retimed = [replace(m, duration=max(e - b, 1e-6)) for m, b, e in zip(motions, begins, ends)]
+    gripper = _gripper_commands(retimed, begins, shape, robot)
+    traj = ArmTrajectory(robot.name, robot.joint_names, timed.times, timed.positions, timed.velocities,
+                         timed.accelerations, tuple(gripper), parts, base_pose(scene, robot), shape)
+    return traj, retimed
+
+
+def _gripper_commands(motions: Sequence[Motion], begins: Sequence[float], shape: str, robot: Robot) -> list[dict[str, float]]:
+    """Flat: closed all along. Grasp: open, close at the touch before a held move, open at the release."""
+    force = robot.grasp_force
+    if shape != "grasp":
+        return [{"time": 0.0, "width": 0.0, "max_force": force}]
+    out = [{"time": 0.0, "width": robot.max_width, "max_force": force}]
+    for i, m in enumerate(motions):
+        nxt = motions[i + 1] if i + 1 < len(motions) else None
+        if m.kind == "touch" and nxt is not None and nxt.grasp:
+            out.append({"time": round(begins[i], 6), "width": 0.0, "max_force": force})
+        elif m.kind == "release" and any(x.grasp for x in motions[:i]):
+            out.append({"time": round(begins[i], 6), "width": robot.max_width, "max_force": force})
+    return out
+
+
+def trajectory_errors(arm: ArmTrajectory, motions: Sequence[Motion], max_seconds: float,
+                      robot: Robot = PANDA) -> list[Diagnostic]:
+    """Where a trajectory breaks the robot's joint, velocity or acceleration limits, or the plan's bounds."""
+    out: list[Diagnostic] = []
+
+    def bad(message: str, *path: str | int) -> None:
+        out.append(Diagnostic("plan-trajectory", message, Severity.ERROR, Location(path=("arm", *path))))
+
+    if arm.robot != robot.name or tuple(arm.joint_names) != robot.joint_names:
+        bad(f"the trajectory is for {arm.robot} with joints {', '.join(arm.joint_names)}; the simulator has "
+            f"{robot.name} ({', '.join(robot.joint_names)})", "robot")
+        return out
+    t = arm.times
+    n = len(t)
+    shapes = {arm.positions.shape, arm.velocities.shape, arm.accelerations.shape}
+    if n < 1 or shapes != {(n, robot.dof)}:
+        bad(f"every point needs {robot.dof} positions, velocities and accelerations", "points")
+        return out
+    for name, a in (("time_from_start", t), ("positions", arm.positions), ("velocities", arm.velocities),
+                    ("accelerations", arm.accelerations)):
+        if not np.all(np.isfinite(a)):
+            k = int(np.argwhere(~np.isfinite(a))[0][0])
+            bad(f"point {k}: {name} is not finite", "points", k, name)
+    if out:
+        return out
+    if abs(t[0]) > 1e-9:
+        bad(f"the trajectory starts at {t[0]:g} s, not 0", "points", 0, "time_from_start")
+    steps = np.diff(t)
+    if np.any(steps <= 0):
+        k = int(np.argmax(steps <= 0)) + 1
+        bad(f"point {k}: time_from_start {t[k]:g} s does not follow {t[k - 1]:g} s", "points", k, "time_from_start")
+    if t[-1] > max_seconds:
+        bad(f"the trajectory lasts {t[-1]:g} s, more than {max_seconds:g} s", "points", n - 1, "time_from_start")
+    checks = (("positions", arm.positions, None), ("velocities", arm.velocities, np.asarray(robot.max_velocity)),
+              ("accelerations", arm.accelerations, np.asarray(robot.max_acceleration)))
+    lo, hi = np.asarray(robot.lower), np.asarray(robot.upper)
+    for name, a, limit in checks:
+        over = (a < lo - 1e-6) | (a > hi + 1e-6) if limit is None else np.abs(a) > limit * (1 + 1e-6)
+        if np.any(over):
+            k, j = (int(v) for v in np.argwhere(over)[0])
+            what = (f"outside {robot.joint_names[j]}'s range {lo[j]:g}..{hi[j]:g} rad" if limit is None
+                    else f"beyond {robot.joint_names[j]}'s limit {limit[j]:g}")
+            bad(f"point {k} ({t[k]:.3f} s): {name} {a[k, j]:.4g} {what}", "points", k, name, j)
+    # the positions must follow from the velocities (no jump a limit check between points would miss)
+    if n > 1:
+        mid = (arm.velocities[1:] + arm.velocities[:-1]) / 2 * steps[:, None]
+        jump = np.abs(np.diff(arm.positions, axis=0) - mid)
+        allowed = np.asarray(robot.max_acceleration) * steps[:, None] ** 2 + 1e-4
+        if np.any(jump > allowed):
+            k, j = (int(v) for v in np.argwhere(jump > allowed)[0])
+            bad(f"point {k + 1} ({t[k + 1]:.3f} s): {robot.joint_names[j]} jumps {jump[k, j]:.4g} rad from the "
+                f"previous point, more than its velocities allow", "points", k + 1, "positions", j)
+    for i, g in enumerate(arm.gripper):
+        if not (0.0 <= g["width"] <= robot.max_width + 1e-9) or not (0.0 < g["max_force"] <= robot.grasp_force + 1e-9):
+            bad(f"gripper command {i}: width {g['width']:g} m, force {g['max_force']:g} N outside 0..{robot.max_width:g} "
+                f"m, 0..{robot.grasp_force:g} N", "gripper", i)
+        if not 0.0 <= g["time"] <= t[-1] + 1e-9:
+            bad(f"gripper command {i} at {g['time']:g} s, outside the trajectory", "gripper", i, "time")
+    if len(arm.parts) != len(motions):
+        bad(f"{len(arm.parts)} trajectory parts for {len(motions)} segments", "parts")
+    return out
+
+
+@dataclass
+class ArmDriver:
+    """What the simulator needs to run an :class:`ArmTrajectory`: the model and the actuator commands per time."""
+
+    scene: Scene
+    arm: ArmTrajectory
+    robot: Robot = PANDA
+    mjcf: str = ""
+    bodies: set[str] = field(default_factory=set)
+
+    def __post_init__(self) -> None:
+        self.mjcf = self.mjcf or arm_mjcf(self.scene, self.robot)
+        self.bodies = body_names(self.robot, self.scene)
+        self._ratio: np.ndarray | None = None
+
+    @property
+    def duration(self) -> float:
+        return self.arm.duration
+
+    def start(self, mujoco: Any, model: Any, data: Any) -> None:
+        """The arm at the trajectory's first point, the gripper at its first command's width."""
+        self._qadr = np.array([model.jnt_qposadr[model.joint(n).id] for n in self.robot.joint_names])
+        self._act = np.array([model.actuator(n).id for n in self.robot.joint_names])
+        self._grip = model.actuator(self.robot.gripper_actuator).id
+        kp = model.actuator_gainprm[self._act, 0]
+        kv = -model.actuator_biasprm[self._act, 2]
+        self._ratio = kv / kp
+        data.qpos[self._qadr] = self.arm.positions[0]
+        width = self.arm.gripper[0]["width"] if self.arm.gripper else 0.0
+        for j in ("finger_joint1", "finger_joint2"):
+            data.qpos[model.jnt_qposadr[model.joint(j).id]] = width / 2
+        mujoco.mj_forward(model, data)
+        self.control(data, 0.0)
+
+    def control(self, data: Any, t: float) -> None:
+        """The actuator commands at trajectory time ``t``: the servos' reference and the gripper's width."""
+        from .timing import hermite
+
+        a = self.arm
+        q, v = hermite(a.times, a.positions, a.velocities, a.accelerations, t)
+        data.ctrl[self._act] = q + self._ratio * v
+        width = 0.0
+        for g in a.gripper:
+            if g["time"] <= t + 1e-9:
+                width = g["width"]
+        data.ctrl[self._grip] = width

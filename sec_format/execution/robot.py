@@ -1,0 +1,143 @@
+"""The robot arm: the Franka Emika Panda with its hand, as package data, and the scene model it runs in.
+
+``robots/panda.xml`` (package data, read with :mod:`importlib.resources`) is
+the Panda written as MJCF from Franka's published kinematics and limits (its
+header comment names the sources). :func:`arm_mjcf` puts it into a scene's
+MJCF (:func:`~sec_format.execution.mujoco_sim.build_mjcf` without the floating
+palm): the base stands beside the table's near long side (:func:`base_pose`),
+clear of the table, so the arm touches the table only with what it puts on it.
+:data:`PANDA` holds the limits the planner and the plan checks use.
+"""
+
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+from functools import cache
+from importlib import resources
+from typing import Any
+
+from .scene import Scene
+
+__all__ = ["Robot", "PANDA", "robot_xml", "arm_mjcf", "base_pose", "body_names", "model_for", "BASE_CLEARANCE"]
+
+#: m between the base's footprint and the table's edge
+BASE_CLEARANCE = 0.01
+
+
+@dataclass(frozen=True)
+class Robot:
+    """A serial arm with a parallel-jaw gripper: joint names and limits, the gripper's range and force."""
+
+    name: str
+    file: str
+    joint_names: tuple[str, ...]
+    lower: tuple[float, ...]
+    upper: tuple[float, ...]
+    max_velocity: tuple[float, ...]
+    max_acceleration: tuple[float, ...]
+    max_jerk: tuple[float, ...]
+    max_torque: tuple[float, ...]
+    home: tuple[float, ...]
+    max_width: float
+    grasp_force: float
+    base_radius: float
+    tcp: str = "tcp"
+    # the closed fingers as a block around the TCP (m): along the hand's x (the push face), y, and from the tips up
+    finger_block: tuple[float, float, float] = (0.018, 0.024, 0.018)
+    tip_below_tcp: float = 0.009
+    # bodies of the robot (their geoms are all the SEC's hand node)
+    bodies: tuple[str, ...] = ()
+    gripper_actuator: str = "gripper"
+
+    @property
+    def dof(self) -> int:
+        return len(self.joint_names)
+
+
+PANDA = Robot(
+    name="franka_panda", file="panda.xml",
+    joint_names=tuple(f"joint{i}" for i in range(1, 8)),
+    lower=(-2.8973, -1.7628, -2.8973, -3.0718, -2.8973, -0.0175, -2.8973),
+    upper=(2.8973, 1.7628, 2.8973, -0.0698, 2.8973, 3.7525, 2.8973),
+    max_velocity=(2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61),
+    max_acceleration=(15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0),
+    max_jerk=(7500.0, 3750.0, 5000.0, 6250.0, 7500.0, 10000.0, 10000.0),
+    max_torque=(87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0),
+    home=(0.0, -math.pi / 4, 0.0, -3 * math.pi / 4, 0.0, math.pi / 2, math.pi / 4),
+    max_width=0.08, grasp_force=70.0, base_radius=0.06,
+    bodies=("link0", "link1", "link2", "link3", "link4", "link5", "link6", "link7", "hand", "left_finger",
+            "right_finger"))
+
+
+@cache
+def robot_xml(robot: Robot = PANDA) -> str:
+    """The robot's MJCF text, from the package data."""
+    return (resources.files("sec_format.execution") / "robots" / robot.file).read_text(encoding="utf-8")
+
+
+def base_pose(scene: Scene, robot: Robot = PANDA) -> tuple[tuple[float, float, float], float]:
+    """Where the arm's base stands: beside the table's -y edge (x of the scene's ``hand.base``, or 0), facing +y."""
+    x = scene.hand.base[0] if scene.hand.base is not None else 0.0
+    y = -scene.table_size[1] / 2 - robot.base_radius - BASE_CLEARANCE
+    return (float(x), float(y), 0.0), math.pi / 2
+
+
+def _quat_z(yaw: float) -> str:
+    return f"{math.cos(yaw / 2):.9g} 0 0 {math.sin(yaw / 2):.9g}"
+
+
+def arm_mjcf(scene: Scene, robot: Robot = PANDA, *, with_objects: bool = True) -> str:
+    """The MJCF of ``scene`` with the arm in place of the floating palm (the arm's hand body named as the scene's hand).
+
+    ``with_objects=False`` gives the table and the arm only (the model the IK works on).
+    """
+    from dataclasses import replace
+
+    from .mujoco_sim import build_mjcf
+
+    base = build_mjcf(scene if with_objects else replace(scene, objects=()), floating_hand=False)
+    root = ET.fromstring(base)
+    arm = ET.fromstring(robot_xml(robot))
+    option = root.find("option")
+    if option is not None:   # the solver options a friction grasp wants (elliptic cones, a stiff friction)
+        option.set("integrator", "implicitfast")
+        option.set("cone", "elliptic")
+        option.set("impratio", "10")
+    root.insert(0, arm.find("default"))  # type: ignore[arg-type]
+    root.insert(0, arm.find("compiler"))  # type: ignore[arg-type]   # joint ranges in radians
+    world = root.find("worldbody")
+    pos, yaw = base_pose(scene, robot)
+    link0 = arm.find("worldbody/body")
+    assert link0 is not None and world is not None
+    link0.set("pos", " ".join(f"{v:.9g}" for v in pos))
+    link0.set("quat", _quat_z(yaw))
+    hand = link0.find(".//body[@name='hand']")
+    assert hand is not None
+    hand.set("name", scene.hand.id)
+    hand.find("geom").set("name", scene.hand.id)  # type: ignore[union-attr]
+    world.append(link0)
+    for tag in ("tendon", "equality", "actuator"):
+        el = arm.find(tag)
+        if el is not None:
+            existing = root.find(tag)
+            if existing is None:
+                root.append(el)
+            else:
+                existing.extend(list(el))
+    root.set("model", f"{scene.id or 'scene'}+{robot.name}")
+    ET.indent(root)
+    return ET.tostring(root, encoding="unicode")
+
+
+def body_names(robot: Robot, scene: Scene) -> set[str]:
+    """The robot's body names in the scene model (its hand body carries the scene's hand id)."""
+    return {scene.hand.id if b == "hand" else b for b in robot.bodies}
+
+
+def model_for(scene: Scene, robot: Robot = PANDA, *, with_objects: bool = True) -> Any:
+    """A compiled ``mujoco.MjModel`` of :func:`arm_mjcf`."""
+    from .mujoco_sim import require_mujoco
+
+    return require_mujoco().MjModel.from_xml_string(arm_mjcf(scene, robot, with_objects=with_objects))

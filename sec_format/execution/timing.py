@@ -1,0 +1,141 @@
+"""Time parametrisation of a joint path with `ruckig` (jerk-limited, a maintained library).
+
+The community version of ruckig moves from one state to another (no
+intermediate waypoints), so a path is timed piece by piece:
+:func:`time_path` takes the joint positions at the path's points with the
+times the Cartesian plan wants there (a minimum-jerk profile per segment),
+sets each point's velocity and acceleration from its neighbours (finite
+differences, clipped to the limits), and lets ruckig compute every piece
+between two neighbouring points as a time-synchronised, jerk-limited motion
+within the velocity, acceleration and jerk limits, lasting at least the
+wanted time (``minimum_duration``): where the limits need longer, ruckig
+takes longer, so the result never breaks them. The pieces are sampled at
+:data:`SAMPLE` seconds into trajectory points (position, velocity,
+acceleration), as a ROS ``JointTrajectory`` carries them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Sequence
+
+import numpy as np
+
+from .robot import PANDA, Robot
+
+__all__ = ["time_path", "TimedPath", "SAMPLE", "hermite"]
+
+#: s between trajectory points
+SAMPLE = 0.04
+
+
+@dataclass
+class TimedPath:
+    """Trajectory points and the time each input point is reached at."""
+
+    times: np.ndarray          # (n,)
+    positions: np.ndarray      # (n, dof)
+    velocities: np.ndarray
+    accelerations: np.ndarray
+    waypoint_times: np.ndarray  # (m,): when each input point is reached
+
+
+def _require_ruckig() -> Any:
+    from ..core.errors import Location, ReadError
+
+    try:
+        import ruckig
+    except ImportError:
+        raise ReadError("the arm needs mink and ruckig: pip install 'sec-format[sim]'", Location(),
+                        "missing-dependency") from None
+    return ruckig
+
+
+def time_path(points: np.ndarray, wanted: Sequence[float], robot: Robot = PANDA, sample: float = SAMPLE,
+              margin: float = 0.9) -> TimedPath:
+    """Time the joint path ``points`` (m x dof), reached no sooner than the ``wanted`` times, within the limits.
+
+    ``margin`` scales the robot's limits (a controller keeps a reserve).
+    """
+    ruckig = _require_ruckig()
+    points = np.asarray(points, dtype=float)
+    wanted = np.asarray(wanted, dtype=float)
+    m, dof = points.shape
+    vmax = np.asarray(robot.max_velocity) * margin
+    amax = np.asarray(robot.max_acceleration) * margin
+    jmax = np.asarray(robot.max_jerk) * margin
+    vel = np.zeros_like(points)
+    acc = np.zeros_like(points)
+    for k in range(1, m - 1):
+        h0, h1 = wanted[k] - wanted[k - 1], wanted[k + 1] - wanted[k]
+        if h0 <= 1e-9 or h1 <= 1e-9:
+            continue
+        d0, d1 = (points[k] - points[k - 1]) / h0, (points[k + 1] - points[k]) / h1
+        if np.allclose(d0, 0.0) or np.allclose(d1, 0.0):   # a stop (a dwell, a segment's end at rest)
+            continue
+        vel[k] = (d0 * h1 + d1 * h0) / (h0 + h1)
+        acc[k] = 2 * (d1 - d0) / (h0 + h1)
+    vel = np.clip(vel, -0.95 * vmax, 0.95 * vmax)
+    acc = np.clip(acc, -0.95 * amax, 0.95 * amax)
+    otg = ruckig.Ruckig(dof)
+    pieces = []
+    for k in range(m - 1):
+        inp = ruckig.InputParameter(dof)
+        inp.current_position, inp.current_velocity, inp.current_acceleration = points[k], vel[k], acc[k]
+        inp.target_position, inp.target_velocity, inp.target_acceleration = points[k + 1], vel[k + 1], acc[k + 1]
+        inp.max_velocity, inp.max_acceleration, inp.max_jerk = vmax, amax, jmax
+        inp.minimum_duration = float(max(wanted[k + 1] - wanted[k], 0.0))
+        traj = ruckig.Trajectory(dof)
+        result = otg.calculate(inp, traj)
+        if result not in (ruckig.Result.Working, ruckig.Result.Finished):
+            # the estimated passing state is infeasible: stop at the point instead
+            vel[k + 1] = 0.0
+            acc[k + 1] = 0.0
+            inp.target_velocity, inp.target_acceleration = vel[k + 1], acc[k + 1]
+            result = otg.calculate(inp, traj)
+            if result not in (ruckig.Result.Working, ruckig.Result.Finished):
+                raise ValueError(f"ruckig cannot time the path between points {k} and {k + 1}: {result}")
+        pieces.append(traj)
+    starts = np.concatenate([[0.0], np.cumsum([p.duration for p in pieces])])
+    total = float(starts[-1])
+    n = int(np.ceil(total / sample - 1e-9)) + 1
+    times = np.minimum(np.arange(n) * sample, total)
+    times[-1] = total
+    pos, vl, ac = np.zeros((n, dof)), np.zeros((n, dof)), np.zeros((n, dof))
+    j = 0
+    for i, t in enumerate(times):
+        while j < len(pieces) - 1 and t > starts[j + 1]:
+            j += 1
+        if not pieces:
+            pos[i] = points[0]
+            continue
+        p, v, a = pieces[j].at_time(float(t - starts[j]))
+        pos[i], vl[i], ac[i] = p, v, a
+    return TimedPath(times, pos, vl, ac, starts)
+
+
+def hermite(times: np.ndarray, pos: np.ndarray, vel: np.ndarray, acc: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray]:
+    """Position and velocity at ``t`` by quintic Hermite interpolation of trajectory points (as ROS controllers do)."""
+    if t <= times[0]:
+        return pos[0].copy(), vel[0].copy()
+    if t >= times[-1]:
+        return pos[-1].copy(), vel[-1].copy()
+    k = int(np.searchsorted(times, t, side="right")) - 1
+    h = float(times[k + 1] - times[k])
+    s = (t - times[k]) / h
+    p0, p1, v0, v1, a0, a1 = pos[k], pos[k + 1], vel[k] * h, vel[k + 1] * h, acc[k] * h * h, acc[k + 1] * h * h
+    s2, s3, s4, s5 = s * s, s ** 3, s ** 4, s ** 5
+    h00 = 1 - 10 * s3 + 15 * s4 - 6 * s5
+    h10 = s - 6 * s3 + 8 * s4 - 3 * s5
+    h20 = 0.5 * s2 - 1.5 * s3 + 1.5 * s4 - 0.5 * s5
+    h01 = 10 * s3 - 15 * s4 + 6 * s5
+    h11 = -4 * s3 + 7 * s4 - 3 * s5
+    h21 = 0.5 * s3 - s4 + 0.5 * s5
+    p = h00 * p0 + h10 * v0 + h20 * a0 + h01 * p1 + h11 * v1 + h21 * a1
+    d00 = -30 * s2 + 60 * s3 - 30 * s4
+    d10 = 1 - 18 * s2 + 32 * s3 - 15 * s4
+    d20 = s - 4.5 * s2 + 6 * s3 - 2.5 * s4
+    d11 = -12 * s2 + 28 * s3 - 15 * s4
+    d21 = 1.5 * s2 - 4 * s3 + 2.5 * s4
+    v = (d00 * p0 + d10 * v0 + d20 * a0 - d00 * p1 + d11 * v1 + d21 * a1) / h
+    return p, v
