@@ -169,9 +169,12 @@ def _bindings(values: tuple[str, ...]) -> dict[str, str]:
               help="Where to write the plan: .json (schemas/plan.schema.json) or .mcap (Foxglove playback).")
 @click.option("--mcap", "mcap_file", type=click.Path(dir_okay=False), help="Also write the plan as MCAP here.")
 @click.option("--bind", "binds", multiple=True, metavar="ROLE=OBJECT", help="Bind a model node to a scene object.")
+@click.option("--hand", type=click.Choice(["floating", "arm"]), default="floating", show_default=True,
+              help="Plan for the Franka Panda arm (a joint trajectory and gripper commands) or the floating palm.")
 @click.option("-q", "--quiet", is_flag=True, help="Print nothing on success.")
 @handle_errors
-def plan(model_file: str, scene_file: str, output: str, mcap_file: str | None, binds: tuple[str, ...], quiet: bool) -> None:
+def plan(model_file: str, scene_file: str, output: str, mcap_file: str | None, binds: tuple[str, ...], hand: str,
+         quiet: bool) -> None:
     """Plan the hand motions that perform MODEL in a new scene (steps 7-10).
 
     Roles bind by the labels learned for them (or --bind); segments follow the
@@ -187,7 +190,7 @@ def plan(model_file: str, scene_file: str, output: str, mcap_file: str | None, b
     model = check_model_file(read_sec(model_file), model_file)
     scene = load_scene(scene_file)
     try:
-        p = make_plan(model, scene, _bindings(binds))
+        p = make_plan(model, scene, _bindings(binds), hand=hand)
     except PlanError as exc:
         echo_diagnostics(exc.diagnostics, scene_file)
         sys.exit(EXIT_UNREADABLE)
@@ -198,7 +201,9 @@ def plan(model_file: str, scene_file: str, output: str, mcap_file: str | None, b
         else:
             atomic_write(t, json.dumps(p.to_dict(), indent=1) + "\n")
     if not quiet:
-        click.echo(escape(f"{output}: {len(p.motions)} segments ({p.mode}), {p.duration:.1f} s, bindings "
+        arm = (f", {p.arm.robot}: {len(p.arm.times)} trajectory points, {len(p.arm.gripper)} gripper commands "
+               f"({p.arm.hand_shape} hand)") if p.arm is not None else ""
+        click.echo(escape(f"{output}: {p.hand} hand{arm}; {len(p.motions)} segments ({p.mode}), {p.duration:.1f} s, bindings "
                           + ", ".join(f"{k}={v}" for k, v in p.bindings.items())
                           + f"; planned in {p.meta['planning_ms']:.1f} ms"))
         for i, m in enumerate(p.motions):
@@ -214,10 +219,12 @@ def plan(model_file: str, scene_file: str, output: str, mcap_file: str | None, b
 @click.option("-o", "--output", type=click.Path(dir_okay=False), help="Write the executed SEC here.")
 @click.option("--min-duration", type=click.FloatRange(min=0.0), default=0.1, show_default=True,
               help="Seconds a contact change must last to be a key event.")
+@click.option("--mjcf", "mjcf_file", type=click.Path(dir_okay=False), help="Also write the MuJoCo model (MJCF) it ran here.")
 @format_option("text", "json", help="Print the result as text or as JSON.")
 @deprecated_option("--json", "--format", "out_format", "json")
 @handle_errors
-def simulate(plan_file: str, log_file: str | None, output: str | None, min_duration: float, out_format: str) -> None:
+def simulate(plan_file: str, log_file: str | None, output: str | None, min_duration: float, mjcf_file: str | None,
+             out_format: str) -> None:
     """Run PLAN in the MuJoCo simulator and check the executed SEC against the plan's.
 
     The executed SEC must be the model's under the plan's bindings (the same
@@ -244,11 +251,17 @@ def simulate(plan_file: str, log_file: str | None, output: str | None, min_durat
         warn(f"side effect: {effect}", plan_file, "side-effect")
     if output:
         write(ex.executed, output)
+    if mjcf_file:
+        from ..core.document import atomic_write
+        from ..execution.mujoco_sim import build_mjcf
+        from ..execution.robot import arm_mjcf
+
+        atomic_write(mjcf_file, (arm_mjcf(p.scene) if p.arm is not None else build_mjcf(p.scene)) + "\n")
     if out_format == "json":
         click.echo(json.dumps(ex.to_dict(), indent=2))
     else:
         r = ex.run
-        click.echo(escape(f"{plan_file}: simulated {r.sim_time:.2f} s in {r.wall_time:.2f} s "
+        click.echo(escape(f"{plan_file}: {p.hand} hand, simulated {r.sim_time:.2f} s in {r.wall_time:.2f} s "
                           f"({r.sim_time / r.wall_time:.1f}x real time)" + (f", log {log_file}" if log_file else "")))
         click.echo(ex.executed.informative().table())
         bound = ", ".join(f"{k}={v}" for k, v in p.bindings.items())

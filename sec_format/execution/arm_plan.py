@@ -41,6 +41,7 @@ GRIP_SECONDS = 0.6
 CARTESIAN_STEP = 0.1
 _TIP_CLEARANCE = 0.008     # m between the finger tips and the table while pushing
 _GRASP_MARGIN = 0.015      # m the open fingers leave on each side of a grasped object
+_RELEASE_LIFT = 0.012      # m the hand rises while the fingers open (it leaves the object upwards, as a palm does)
 
 
 def hand_shape(instantiation: str | None, mode: str) -> str:
@@ -123,7 +124,10 @@ def _grasp_motions(scene: Scene, obj: SceneObject, target: np.ndarray, robot: Ro
     lift_hi[2] = high
     carry_hi = target + grip
     carry_hi[2] = high
-    place = target + grip + np.array([0.0, 0.0, 0.001])
+    # put down to 2.5 mm above the support (touching within the contact tolerance): the object settles when
+    # the fingers open, and the hand never goes down after the object has touched
+    place = target + grip + np.array([0.0, 0.0, 0.0025])
+    loose = place + np.array([0.0, 0.0, _RELEASE_LIFT])   # the fingers open while the hand rises a little
     up = place + np.array([0.0, 0.0, 0.04])
     top = up.copy()
     top[2] = high
@@ -140,8 +144,9 @@ def _grasp_motions(scene: Scene, obj: SceneObject, target: np.ndarray, robot: Ro
                note="carry"),
         Motion("move", _t(carry_hi), _t(place), _duration(carry_hi, place, TOUCH_SPEED * 2), yaw, obj.id, True,
                a[2], "put down"),
-        Motion("release", _t(place), _t(place), GRIP_SECONDS, yaw, obj.id, anchor=a[3], note="open the fingers"),
-        Motion("retreat", _t(place), _t(up), _duration(place, up, TOUCH_SPEED), yaw, note="up out of the grasp"),
+        Motion("release", _t(place), _t(loose), GRIP_SECONDS, yaw, obj.id, anchor=a[3],
+               note="open the fingers, rising"),
+        Motion("retreat", _t(loose), _t(up), _duration(loose, up, TOUCH_SPEED), yaw, note="up out of the grasp"),
         Motion("retreat", _t(up), _t(top), _duration(up, top, speed), yaw),
     ]
 
@@ -196,9 +201,31 @@ def arm_trajectory(scene: Scene, motions: Sequence[Motion], shape: str, robot: R
                    ) -> tuple[ArmTrajectory, list[Motion]]:
     """The joint trajectory that performs ``motions`` and the motions with the durations it takes.
 
-    Raises :class:`~sec_format.execution.planning.PlanError` naming the
-    segment whose target the IK cannot reach.
+    The gripper is symmetric under a half turn about its axis: when the hand's
+    yaws cannot be reached within the joint limits, the half-turned yaws are
+    tried. Raises :class:`~sec_format.execution.planning.PlanError` naming the
+    segment whose target the IK cannot reach, or the trajectory point that
+    leaves a joint's range.
     """
+    from .planning import PlanError
+
+    first: PlanError | None = None
+    for turn in (0.0, math.pi):
+        try:
+            traj, retimed = _trajectory([replace(m, yaw=m.yaw + turn) for m in motions], scene, shape, robot)
+        except PlanError as exc:
+            first = first or exc
+            continue
+        bad = trajectory_errors(traj, retimed, math.inf, robot)
+        if not bad:
+            return traj, retimed
+        first = first or PlanError(bad)
+    assert first is not None
+    raise first
+
+
+def _trajectory(motions: Sequence[Motion], scene: Scene, shape: str, robot: Robot
+                ) -> tuple[ArmTrajectory, list[Motion]]:
     from .ik import ArmIK, IKFailure
     from .planning import PlanError
     from .timing import time_path

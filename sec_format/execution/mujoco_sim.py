@@ -406,7 +406,7 @@ class Execution:
         return self.equivalent and self.requirements_met
 
     def to_dict(self) -> dict[str, Any]:
-        return {"success": self.success, "equivalent": self.equivalent, "difference": self.difference,
+        return {"hand": self.plan.hand, "success": self.success, "equivalent": self.equivalent, "difference": self.difference,
                 "bindings": dict(self.plan.bindings), "side_effects": self.side_effects,
                 "requirements": self.requirements,
                 "sim_time": round(self.run.sim_time, 6), "wall_time": round(self.run.wall_time, 6),

@@ -24,7 +24,7 @@
   kv qdot, limited to the joint torque; the executor sends ctrl = q_ref + (kv / kp) qdot_ref, so that the
   servo tracks the reference velocity (kp (q_ref - q) + kv (qdot_ref - qdot)). The two finger slides are
   coupled by an equality and driven together by one actuator on the tendon of their sum (the opening width),
-  limited to 70 N. Nothing here is a mocap body or a weld: an object is held by finger friction only.
+  limited to 70 N (their armature, the drive's reflected inertia, keeps that 70 N servo stable at the 2 ms step). Nothing here is a mocap body or a weld: an object is held by finger friction only.
 -->
 <mujoco model="panda">
   <compiler angle="radian"/>
@@ -33,7 +33,7 @@
       <joint armature="0.1" damping="1" limited="true" actuatorgravcomp="true"/>
       <geom contype="2" conaffinity="1" rgba="0.92 0.92 0.95 1" friction="1 0.005 0.0001"/>
       <default class="finger">
-        <joint type="slide" range="0 0.04" armature="0.1" damping="5"/>
+        <joint type="slide" range="0 0.04" armature="0.5" damping="5"/>
         <geom type="box" condim="4" friction="1 0.005 0.0001" solref="0.004 1" rgba="0.25 0.25 0.28 1"/>
       </default>
     </default>
@@ -103,6 +103,6 @@
     <position name="joint6" joint="joint6" kp="500" kv="25" forcelimited="true" forcerange="-12 12"/>
     <position name="joint7" joint="joint7" kp="500" kv="25" forcelimited="true" forcerange="-12 12"/>
     <general name="gripper" tendon="width" ctrllimited="true" ctrlrange="0 0.08" forcelimited="true"
-             forcerange="-70 70" gainprm="5000" biasprm="0 -5000 -100"/>
+             forcerange="-70 70" gainprm="5000" biastype="affine" biasprm="0 -5000 -100"/>
   </actuator>
 </mujoco>
