@@ -1,0 +1,195 @@
+"""Execution by the robot arm (issue 20 items 1-3): the Panda model, IK, time parametrisation, friction grasps."""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import sec_format as sf
+from sec_format.cli import main
+from sec_format.converters.registry import write
+from sec_format.execution.demonstrations import INSTANTIATIONS, make_scene
+from sec_format.execution.planning import PlanError, plan, plan_from_dict
+from sec_format.execution.scene import load_scene
+
+mujoco = pytest.importorskip("mujoco", reason="the sim extra (MuJoCo) is not installed")
+pytest.importorskip("mink", reason="the sim extra (mink) is not installed")
+pytest.importorskip("ruckig", reason="the sim extra (ruckig) is not installed")
+
+from sec_format.converters.pose_log import read_observation  # noqa: E402
+from sec_format.execution.demonstrations import demonstration  # noqa: E402
+from sec_format.execution.mujoco_sim import build_mjcf, run_motions, simulate  # noqa: E402
+from sec_format.execution.robot import PANDA, arm_mjcf, robot_xml  # noqa: E402
+
+EXAMPLES = Path(__file__).resolve().parent.parent / "examples" / "scenes"
+
+
+@pytest.fixture(scope="module")
+def models(tmp_path_factory: pytest.TempPathFactory) -> dict[str, sf.SEC]:
+    """Models learned from 4 scripted demonstrations each (MCAP logs), with their spatial anchors."""
+    out = {}
+    root = tmp_path_factory.mktemp("arm-demos")
+    for action in ("push-together", "put-on-top", "take-down"):
+        observations = []
+        for seed in range(4):
+            scene, motions = demonstration(action, seed)
+            log = root / f"{action}-{seed}.mcap"
+            run_motions(scene, motions, log=log, name=log.stem)
+            observations.append(read_observation(log))
+        model = sf.learn(observations, label=action)
+        anchors = sf.spatial_anchors(model, observations, INSTANTIATIONS[action])
+        out[action] = model.replace(meta={**model.meta, "spatial_anchors": anchors})
+    return out
+
+
+def _run(args: list[str]) -> int:
+    try:
+        main(args)
+    except SystemExit as exc:
+        return int(exc.code or 0)
+    return 0
+
+
+def test_the_panda_follows_its_published_kinematics_and_limits() -> None:
+    m = mujoco.MjModel.from_xml_string(robot_xml())
+    d = mujoco.MjData(m)
+    qadr = [m.jnt_qposadr[m.joint(n).id] for n in PANDA.joint_names]
+    d.qpos[qadr] = PANDA.home
+    mujoco.mj_forward(m, d)
+    # Franka's "ready" pose puts the hand's TCP at (0.3069, 0, 0.4869) m, pointing down
+    assert np.allclose(d.site_xpos[m.site("tcp").id], [0.3069, 0.0, 0.4869], atol=5e-4)
+    assert np.allclose(d.site_xmat[m.site("tcp").id].reshape(3, 3)[:, 2], [0, 0, -1], atol=1e-6)
+    for j, name in enumerate(PANDA.joint_names):
+        assert tuple(m.jnt_range[m.joint(name).id]) == pytest.approx((PANDA.lower[j], PANDA.upper[j]))
+        act = m.actuator(name).id
+        assert tuple(m.actuator_forcerange[act]) == pytest.approx((-PANDA.max_torque[j], PANDA.max_torque[j]))
+    grip = m.actuator("gripper").id
+    assert tuple(m.actuator_forcerange[grip]) == (-70.0, 70.0)
+    assert m.nmocap == 0 and all(m.eq_type[i] != mujoco.mjtEq.mjEQ_WELD for i in range(m.neq))
+    assert all(m.body_gravcomp[m.body(b).id] == 1 for b in PANDA.bodies)
+
+
+def test_the_arm_scene_has_no_mocap_and_no_weld_and_its_base_clears_the_table() -> None:
+    scene = load_scene(EXAMPLES / "put-on-top-seed1.json")
+    m = mujoco.MjModel.from_xml_string(arm_mjcf(scene))
+    assert m.nmocap == 0 and m.neq == 1 and m.eq_type[0] == mujoco.mjtEq.mjEQ_JOINT
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)
+    table, base = m.geom(scene.table_id).id, m.geom("link0").id
+    assert mujoco.mj_geomDistance(m, d, table, base, 0.05, None) > 0.005
+    assert "mocap" in build_mjcf(scene) and "mocap" not in arm_mjcf(scene)
+
+
+@pytest.mark.parametrize("action", ["push-together", "put-on-top", "take-down"])
+def test_arm_runs_reproduce_the_model(models: dict[str, sf.SEC], action: str) -> None:
+    done = 0
+    for seed in (2000, 2001, 2002):
+        p = plan(models[action], make_scene(action, seed, seed % 4), hand="arm")
+        assert p.hand == "arm" and p.arm is not None
+        ex = simulate(p)
+        assert set(ex.executed.node_ids) <= {"hand", "table", *p.scene.object_ids}   # robot links are the hand
+        done += ex.equivalent
+    assert done == 3, action
+
+
+def test_arm_trajectory_stays_within_the_limits_and_serves_the_segments(models: dict[str, sf.SEC]) -> None:
+    p = plan(models["put-on-top"], make_scene("put-on-top", 2003, 1), hand="arm")
+    a = p.arm
+    assert np.all(np.abs(a.velocities) <= np.asarray(PANDA.max_velocity) + 1e-9)
+    assert np.all(np.abs(a.accelerations) <= np.asarray(PANDA.max_acceleration) + 1e-9)
+    assert np.all(a.positions >= np.asarray(PANDA.lower) - 1e-9) and np.all(a.positions <= np.asarray(PANDA.upper) + 1e-9)
+    assert [x["segment"] for x in a.parts] == list(range(len(p.motions)))
+    assert a.hand_shape == "grasp"          # PutOnTop's hand shape in the ontology
+    assert [g["width"] for g in a.gripper] == [0.08, 0.0, 0.08]   # open, close (70 N), open
+    assert all(g["max_force"] == 70.0 for g in a.gripper)
+    push = plan(models["push-together"], make_scene("push-together", 2003, 1), hand="arm")
+    assert push.arm.hand_shape == "flat" and [g["width"] for g in push.arm.gripper] == [0.0]
+
+
+def test_a_grasp_that_slips_fails_honestly(models: dict[str, sf.SEC]) -> None:
+    """Held by finger friction only: a 20 kg cube (196 N) outweighs 2 x 70 N x friction 1 and stays down."""
+    scene = make_scene("put-on-top", 2000, 0)
+    heavy = scene.with_object(replace(scene.object("cube"), mass=20.0))
+    light = simulate(plan(models["put-on-top"], scene, hand="arm"))
+    slipped = simulate(plan(models["put-on-top"], heavy, hand="arm"))
+    assert light.equivalent
+    assert not slipped.equivalent and slipped.difference
+    # the floating palm's weld carries it (the defect of issue 20): only the arm is honest here
+    assert simulate(plan(models["put-on-top"], heavy)).equivalent
+
+
+def test_plan_json_arm_section_round_trips_and_validates(models: dict[str, sf.SEC], tmp_path: Path) -> None:
+    p = plan(models["push-together"], load_scene(EXAMPLES / "push-together-seed1.json"), hand="arm")
+    doc = json.loads(json.dumps(p.to_dict()))
+    assert doc["version"] == "1.2" and doc["hand"] == "arm"
+    assert doc["arm"]["joint_names"] == list(PANDA.joint_names)
+    assert set(doc["arm"]["points"][0]) == {"time_from_start", "positions", "velocities", "accelerations"}
+    back = plan_from_dict(doc)
+    assert back.hand == "arm" and np.allclose(back.arm.positions, p.arm.positions, atol=1e-6)
+    floating = plan(models["push-together"], load_scene(EXAMPLES / "push-together-seed1.json"))
+    assert floating.to_dict()["hand"] == "floating" and "arm" not in floating.to_dict()
+
+
+def _arm_plan_file(models: dict[str, sf.SEC], tmp_path: Path) -> tuple[Path, dict]:
+    p = plan(models["push-together"], load_scene(EXAMPLES / "push-together-seed1.json"), hand="arm")
+    doc = p.to_dict()
+    path = tmp_path / "plan.json"
+    path.write_text(json.dumps(doc))
+    return path, doc
+
+
+@pytest.mark.parametrize("edit, where", [
+    (lambda d: d["arm"]["points"][40]["velocities"].__setitem__(0, 3.0), "$.arm.points[40].velocities[0]"),
+    (lambda d: d["arm"]["points"][40]["positions"].__setitem__(3, 0.2), "$.arm.points[40].positions[3]"),
+    (lambda d: d["arm"]["points"][41].__setitem__("time_from_start", d["arm"]["points"][40]["time_from_start"]),
+     "$.arm.points[41].time_from_start"),
+    (lambda d: d["arm"]["gripper"][0].__setitem__("max_force", 500.0), "$.arm.gripper[0]"),
+])
+def test_simulate_refuses_a_trajectory_beyond_the_limits(models: dict[str, sf.SEC], tmp_path: Path,
+                                                         capsys: pytest.CaptureFixture[str], edit, where) -> None:
+    path, doc = _arm_plan_file(models, tmp_path)
+    edit(doc)
+    path.write_text(json.dumps(doc))
+    log = tmp_path / "run.mcap"
+    assert _run(["simulate", str(path), "--log", str(log)]) == 2
+    err = capsys.readouterr().err
+    assert f"{path}:{where}" in err.replace(" ", "") or where in err, err
+    assert "error:" in err and "[plan-trajectory]" in err
+    assert not log.exists()
+
+
+def test_an_unreachable_target_is_refused_at_plan_time(models: dict[str, sf.SEC]) -> None:
+    scene = load_scene(EXAMPLES / "push-together-seed1.json")
+    far = scene.with_object(replace(scene.object("cube"), position=(0.47, 0.26, 0.025)))
+    far = far.with_object(replace(far.object("block"), position=(0.36, 0.28, 0.03)))
+    far = replace(far, objects=tuple(o for o in far.objects if o.id in ("cube", "block")),
+                  hand=replace(far.hand, reach=1.3))
+    plan(models["push-together"], far)          # the floating palm reaches it (the scene's reach sphere)
+    with pytest.raises(PlanError) as info:
+        plan(models["push-together"], far, hand="arm")
+    d = info.value.diagnostics[0]
+    assert d.code == "plan-unreachable" and "segment" in d.message and d.location.path[0] == "segments"
+
+
+def test_cli_plan_arm_and_simulate_with_mjcf(models: dict[str, sf.SEC], tmp_path: Path,
+                                             capsys: pytest.CaptureFixture[str]) -> None:
+    model = tmp_path / "model.json"
+    write(models["put-on-top"], model)
+    plan_file, xml = tmp_path / "plan.json", tmp_path / "run.xml"
+    assert _run(["plan", str(model), "--scene", str(EXAMPLES / "put-on-top-seed1.json"), "--hand", "arm",
+                 "-o", str(plan_file)]) == 0
+    out = capsys.readouterr().out
+    assert "arm hand, franka_panda" in out
+    code = _run(["simulate", str(plan_file), "--mjcf", str(xml), "--format", "json"])
+    res = json.loads(capsys.readouterr().out)
+    assert res["hand"] == "arm" and res["equivalent"] and code in (0, 1)
+    m = mujoco.MjModel.from_xml_path(str(xml))
+    assert m.nmocap == 0 and m.nu == 8 and m.joint("joint7").id >= 0
+    with pytest.raises(SystemExit):
+        main(["plan", str(model), "--scene", str(EXAMPLES / "put-on-top-seed1.json"), "--hand", "robot", "-o",
+              str(tmp_path / "x.json")])
