@@ -21,6 +21,11 @@ requirements met. For every scene with a distractor it also runs a wrong plan
 ``bind`` primary=distractor) and counts how many each check detects.
 
     python bench/bench_execution.py --scenes 30 [ACTION ...]
+
+``--hand arm`` (issue 20 items 1-3) plans and runs with the Panda arm
+instead (:func:`arm_table`; 20 scenes per action unless ``--scenes N``):
+
+    python bench/bench_execution.py --hand arm --scenes 20 [ACTION ...]
 """
 
 from __future__ import annotations
@@ -109,6 +114,52 @@ def scenes_table(actions: list[str], n: int) -> None:
         print(f"{r[0]:<14} {r[1]:>6} {r[2]:>7} {r[3]:>7} {r[4]:>6} {r[5]:>16} {r[6]:>10} {r[7]:>11} {r[8]:>13} {r[9]:>12}")
 
 
+def arm_table(actions: list[str], n: int) -> None:
+    """Issue 20 items 1-3: success per action with the Panda arm on ``n`` new scenes (seeds 2000.., 0-3 distractors).
+
+    Per action: scenes planned (the rest refused at plan time, with the reason),
+    runs whose executed SEC is the model's (``equivalent``), runs that also meet
+    every measured requirement (``success``), runs with side effects, planning
+    time per scene (IK and time parametrisation included; median / max) and the
+    real-time factor of the runs (median / min).
+    """
+    tmp = Path(tempfile.mkdtemp())
+    rows = []
+    for action in actions:
+        model, _ = learned_model(action, tmp)
+        planned = equivalent = success = effects = 0
+        plan_s: list[float] = []
+        rtf: list[float] = []
+        notes = []
+        for seed in range(2000, 2000 + n):
+            scene = make_scene(action, seed, seed % 4)
+            t0 = time.perf_counter()
+            try:
+                p = plan(model, scene, hand="arm")
+            except PlanError as exc:
+                notes.append(f"seed {seed}: no plan: {str(exc).splitlines()[0]}")
+                continue
+            plan_s.append(time.perf_counter() - t0)
+            planned += 1
+            ex = simulate(p)
+            rtf.append(ex.run.sim_time / ex.run.wall_time)
+            equivalent += ex.equivalent
+            success += ex.success
+            effects += bool(ex.side_effects)
+            if not ex.success:
+                notes.append(f"seed {seed}: {ex.difference or 'requirements: '}"
+                             + "; ".join(describe_requirement(r) for r in ex.requirements if r["ok"] is False))
+        rows.append((action, n, planned, equivalent, success, effects,
+                     f"{statistics.median(plan_s):.2f} / {max(plan_s):.2f}" if plan_s else "-",
+                     f"{statistics.median(rtf):.1f} / {min(rtf):.1f}" if rtf else "-"))
+        for line in notes:
+            print(f"    {action}: {line}")
+    print(f"{'action':<14} {'scenes':>6} {'planned':>7} {'equivalent':>10} {'success':>7} {'side-effect runs':>16} "
+          f"{'plan s (med / max)':>18} {'real-time x (med / min)':>23}")
+    for r in rows:
+        print(f"{r[0]:<14} {r[1]:>6} {r[2]:>7} {r[3]:>10} {r[4]:>7} {r[5]:>16} {r[6]:>18} {r[7]:>23}")
+
+
 def main(actions: list[str]) -> None:
     tmp = Path(tempfile.mkdtemp())
     for action in actions:
@@ -143,7 +194,11 @@ def main(actions: list[str]) -> None:
 
 if __name__ == "__main__":
     args = sys.argv[1:]
-    if args[:1] == ["--scenes"]:
+    if args[:2] == ["--hand", "arm"]:
+        rest = args[2:]
+        count = int(rest[1]) if rest[:1] == ["--scenes"] else 20
+        arm_table((rest[2:] if rest[:1] == ["--scenes"] else rest) or list(ACTIONS), count)
+    elif args[:1] == ["--scenes"]:
         scenes_table(args[2:] or list(ACTIONS), int(args[1]))
     else:
         main(args or list(ACTIONS))

@@ -50,6 +50,16 @@ class LogWriter:
             self._schemas[schema] = self._writer.register_schema(schema, mm.SCHEMA_ENCODING, mm.schema_bytes(schema))
         return self._writer.register_channel(topic, mm.MESSAGE_ENCODING, self._schemas[schema])
 
+    def ros2_channel(self, topic: str, schema_name: str, msgdef: str) -> int:
+        """Register a ROS 2 channel (``cdr`` messages, a ``ros2msg`` schema with its full definition text)."""
+        sid = self._writer.register_schema(schema_name, "ros2msg", msgdef.encode("utf-8"))
+        return self._writer.register_channel(topic, "cdr", sid)
+
+    def write_bytes(self, channel: int, t_ns: int, data: bytes) -> None:
+        """An encoded message (e.g. CDR), logged at ``t_ns``."""
+        seq = self._seq[channel] = self._seq.get(channel, 0) + 1
+        self._writer.add_message(channel, t_ns, data, t_ns, seq)
+
     def write(self, channel: int, t_ns: int, message: Mapping[str, Any]) -> None:
         """Any message, logged at ``t_ns``."""
         seq = self._seq[channel] = self._seq.get(channel, 0) + 1

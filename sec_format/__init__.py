@@ -34,6 +34,8 @@ if TYPE_CHECKING:
     from .execution.planning import Plan, PlanError, plan
     from .execution.mujoco_sim import simulate
     from .execution.demonstrations import make_scene
+    from .execution.arm_plan import ArmTrajectory
+    from .execution.robot import PANDA, Robot, arm_mjcf
     from .recognition.enriched import enriched_relations, enriched_similarity
     from .recognition.roles import ToolUse, tool_uses
     from .recognition.similarity import Similarity, similarity_matrix, spatial_similarity, temporal_similarity
@@ -63,6 +65,8 @@ _EXPORTS: dict[str, str] = {
     "spatial_anchors": "execution.anchors", "Scene": "execution.scene", "load_scene": "execution.scene", "Motion": "execution.motion",
     "plan": "execution.planning", "Plan": "execution.planning", "PlanError": "execution.planning", "simulate": "execution.mujoco_sim",
     "make_scene": "execution.demonstrations",
+    "PANDA": "execution.robot", "Robot": "execution.robot", "arm_mjcf": "execution.robot",
+    "ArmTrajectory": "execution.arm_plan",
     "Similarity": "recognition.similarity", "similarity_matrix": "recognition.similarity",
     "spatial_similarity": "recognition.similarity", "temporal_similarity": "recognition.similarity",
     "BatchError": "scale.batch", "StoreError": "scale.store",

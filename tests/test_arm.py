@@ -23,8 +23,8 @@ pytest.importorskip("ruckig", reason="the sim extra (ruckig) is not installed")
 
 from sec_format.converters.pose_log import read_observation  # noqa: E402
 from sec_format.execution.demonstrations import demonstration  # noqa: E402
-from sec_format.execution.mujoco_sim import build_mjcf, run_motions, simulate  # noqa: E402
-from sec_format.execution.robot import PANDA, arm_mjcf, robot_xml  # noqa: E402
+from sec_format.execution.mujoco_sim import build_mjcf, run_motions, scene_mjcf, simulate  # noqa: E402
+from sec_format.execution.robot import PANDA, robot_xml  # noqa: E402
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples" / "scenes"
 
@@ -76,13 +76,13 @@ def test_the_panda_follows_its_published_kinematics_and_limits() -> None:
 
 def test_the_arm_scene_has_no_mocap_and_no_weld_and_its_base_clears_the_table() -> None:
     scene = load_scene(EXAMPLES / "put-on-top-seed1.json")
-    m = mujoco.MjModel.from_xml_string(arm_mjcf(scene))
+    m = mujoco.MjModel.from_xml_string(scene_mjcf(scene, arm=True))
     assert m.nmocap == 0 and m.neq == 1 and m.eq_type[0] == mujoco.mjtEq.mjEQ_JOINT
     d = mujoco.MjData(m)
     mujoco.mj_forward(m, d)
     table, base = m.geom(scene.table_id).id, m.geom("link0").id
     assert mujoco.mj_geomDistance(m, d, table, base, 0.05, None) > 0.005
-    assert "mocap" in build_mjcf(scene) and "mocap" not in arm_mjcf(scene)
+    assert "mocap" in build_mjcf(scene) and "mocap" not in scene_mjcf(scene, arm=True)
 
 
 @pytest.mark.parametrize("action", ["push-together", "put-on-top", "take-down"])
@@ -193,3 +193,42 @@ def test_cli_plan_arm_and_simulate_with_mjcf(models: dict[str, sf.SEC], tmp_path
     with pytest.raises(SystemExit):
         main(["plan", str(model), "--scene", str(EXAMPLES / "put-on-top-seed1.json"), "--hand", "robot", "-o",
               str(tmp_path / "x.json")])
+
+
+def test_plan_mcap_has_the_ros2_joint_trajectory(models: dict[str, sf.SEC], tmp_path: Path) -> None:
+    """mcap-ros2-support decodes it; rosbags parses our message definition and, with ROS 2 Humble's own types,
+    decodes the same bytes (the wire format is the real one)."""
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+
+    from sec_format.execution.foxglove_scene import write_plan_mcap
+
+    p = plan(models["put-on-top"], load_scene(EXAMPLES / "put-on-top-seed1.json"), hand="arm")
+    path = tmp_path / "plan.mcap"
+    write_plan_mcap(p, path)
+    with open(path, "rb") as f:
+        got = list(make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages(topics=["/joint_trajectory"]))
+    assert len(got) == 1
+    schema, channel, message, decoded = got[0]
+    assert (schema.name, schema.encoding, channel.message_encoding) == ("trajectory_msgs/msg/JointTrajectory", "ros2msg", "cdr")
+    assert list(decoded.joint_names) == list(PANDA.joint_names) and len(decoded.points) == len(p.arm.times)
+    last = decoded.points[-1]
+    assert last.time_from_start.sec + last.time_from_start.nanosec * 1e-9 == pytest.approx(p.arm.duration, abs=1e-6)
+    assert np.allclose(decoded.points[7].positions, p.arm.positions[7])
+    text = schema.data.decode()
+    for name in ("MSG: std_msgs/Header", "MSG: builtin_interfaces/Time", "MSG: trajectory_msgs/JointTrajectoryPoint",
+                 "MSG: builtin_interfaces/Duration"):
+        assert name in text
+    parts = text.split("=" * 80 + "\n")
+    types = get_types_from_msg(parts[0], schema.name)
+    for part in parts[1:]:
+        head, _, body = part.partition("\n")
+        pkg, typ = head.removeprefix("MSG: ").strip().split("/")
+        types.update(get_types_from_msg(body, f"{pkg}/msg/{typ}"))
+    ours = get_typestore(Stores.EMPTY)
+    ours.register(types)
+    for store in (ours, get_typestore(Stores.ROS2_HUMBLE)):
+        msg = store.deserialize_cdr(message.data, schema.name)
+        assert list(msg.joint_names) == list(PANDA.joint_names)
+        assert np.allclose(msg.points[7].velocities, p.arm.velocities[7])

@@ -37,6 +37,8 @@ PUBLIC: dict[str, str] = {
     **dict.fromkeys(["plan", "Plan", "PlanError"], "execution.planning"),
     "simulate": "execution.mujoco_sim",
     "make_scene": "execution.demonstrations",
+    "PANDA": "execution.robot", "Robot": "execution.robot", "arm_mjcf": "execution.robot",
+    "ArmTrajectory": "execution.arm_plan",
     "BatchError": "scale.batch", "StoreError": "scale.store",
 }
 

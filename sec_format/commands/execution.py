@@ -253,10 +253,9 @@ def simulate(plan_file: str, log_file: str | None, output: str | None, min_durat
         write(ex.executed, output)
     if mjcf_file:
         from ..core.document import atomic_write
-        from ..execution.mujoco_sim import build_mjcf
-        from ..execution.robot import arm_mjcf
+        from ..execution.mujoco_sim import scene_mjcf
 
-        atomic_write(mjcf_file, (arm_mjcf(p.scene) if p.arm is not None else build_mjcf(p.scene)) + "\n")
+        atomic_write(mjcf_file, scene_mjcf(p.scene, p.arm is not None) + "\n")
     if out_format == "json":
         click.echo(json.dumps(ex.to_dict(), indent=2))
     else:

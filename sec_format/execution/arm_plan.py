@@ -24,13 +24,13 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from ..core.errors import Diagnostic, Location, Severity
+from ..core.errors import Diagnostic, Location, SecError, Severity
 from .motion import Motion
 from .motion_builders import LIFT_CLEARANCE, PUSH_SPEED, TOUCH_SPEED, _duration, _t, push_motions
-from .robot import PANDA, Robot, arm_mjcf, base_pose, body_names
+from .robot import PANDA, Robot, base_pose, body_names
 from .scene import Scene, SceneObject
 
-__all__ = ["ArmTrajectory", "arm_motions", "arm_trajectory", "trajectory_errors", "ArmDriver", "hand_shape",
+__all__ = ["ArmPlanError", "ArmTrajectory", "arm_motions", "arm_trajectory", "trajectory_errors", "ArmDriver", "hand_shape",
            "HANDS", "GRIP_SECONDS", "CARTESIAN_STEP"]
 
 #: the hands a plan can be made for
@@ -42,6 +42,10 @@ CARTESIAN_STEP = 0.1
 _TIP_CLEARANCE = 0.008     # m between the finger tips and the table while pushing
 _GRASP_MARGIN = 0.015      # m the open fingers leave on each side of a grasped object
 _RELEASE_LIFT = 0.012      # m the hand rises while the fingers open (it leaves the object upwards, as a palm does)
+
+
+class ArmPlanError(SecError, ValueError):
+    """A segment the arm cannot perform: a target out of its reach, a trajectory out of its joint limits."""
 
 
 def hand_shape(instantiation: str | None, mode: str) -> str:
@@ -170,6 +174,10 @@ class ArmTrajectory:
     def duration(self) -> float:
         return float(self.times[-1]) if len(self.times) else 0.0
 
+    def driver(self, scene: Scene) -> "ArmDriver":
+        """What the simulator runs this trajectory with (:class:`ArmDriver`)."""
+        return ArmDriver(scene, self)
+
     def to_dict(self) -> dict[str, Any]:
         def r(a: np.ndarray) -> list[float]:
             return [round(float(v), 6) for v in a]
@@ -203,23 +211,20 @@ def arm_trajectory(scene: Scene, motions: Sequence[Motion], shape: str, robot: R
 
     The gripper is symmetric under a half turn about its axis: when the hand's
     yaws cannot be reached within the joint limits, the half-turned yaws are
-    tried. Raises :class:`~sec_format.execution.planning.PlanError` naming the
-    segment whose target the IK cannot reach, or the trajectory point that
-    leaves a joint's range.
+    tried. Raises :class:`ArmPlanError` naming the segment whose target the
+    IK cannot reach, or the trajectory point that leaves a joint's range.
     """
-    from .planning import PlanError
-
-    first: PlanError | None = None
+    first: ArmPlanError | None = None
     for turn in (0.0, math.pi):
         try:
             traj, retimed = _trajectory([replace(m, yaw=m.yaw + turn) for m in motions], scene, shape, robot)
-        except PlanError as exc:
+        except ArmPlanError as exc:
             first = first or exc
             continue
         bad = trajectory_errors(traj, retimed, math.inf, robot)
         if not bad:
             return traj, retimed
-        first = first or PlanError(bad)
+        first = first or ArmPlanError(bad)
     assert first is not None
     raise first
 
@@ -227,7 +232,6 @@ def arm_trajectory(scene: Scene, motions: Sequence[Motion], shape: str, robot: R
 def _trajectory(motions: Sequence[Motion], scene: Scene, shape: str, robot: Robot
                 ) -> tuple[ArmTrajectory, list[Motion]]:
     from .ik import ArmIK, IKFailure
-    from .planning import PlanError
     from .timing import time_path
 
     ik = ArmIK(scene, robot)
@@ -247,7 +251,7 @@ def _trajectory(motions: Sequence[Motion], scene: Scene, shape: str, robot: Robo
             try:
                 q = ik.solve(s0 + (s1 - s0) * s, yaw, q, iterations=200 if not points else 60)
             except IKFailure as exc:
-                raise PlanError([Diagnostic("plan-unreachable", f"segment {i} ({m.kind}): {exc}", Severity.ERROR,
+                raise ArmPlanError([Diagnostic("plan-unreachable", f"segment {i} ({m.kind}): {exc}", Severity.ERROR,
                                             Location(path=("segments", i, "end" if k else "start")))]) from None
             points.append(q)
             wanted.append(t + m.duration * k / n)
@@ -351,11 +355,9 @@ class ArmDriver:
     scene: Scene
     arm: ArmTrajectory
     robot: Robot = PANDA
-    mjcf: str = ""
     bodies: set[str] = field(default_factory=set)
 
     def __post_init__(self) -> None:
-        self.mjcf = self.mjcf or arm_mjcf(self.scene, self.robot)
         self.bodies = body_names(self.robot, self.scene)
         self._ratio: np.ndarray | None = None
 

@@ -107,7 +107,10 @@ def plan_samples(plan: "Plan", rate: float = 50.0) -> list[tuple[float, dict[str
 
 
 def write_plan_mcap(plan: "Plan", path: str | os.PathLike[str]) -> None:
-    """The plan as an MCAP log: /tf (hand and objects along the plan), /scene, /plan (S, E, path), /motions."""
+    """The plan as an MCAP log: /tf (hand and objects along the plan), /scene, /plan (S, E, path), /motions.
+
+    An arm plan also has ``/joint_trajectory`` (ROS 2 ``trajectory_msgs/msg/JointTrajectory``, :mod:`.ros2_trajectory`).
+    """
     import json
 
     from ..core.document import atomic_file
@@ -120,6 +123,10 @@ def write_plan_mcap(plan: "Plan", path: str | os.PathLike[str]) -> None:
         plan_ch = w.channel("/plan", SCENE_UPDATE)
         motion_ch = w.channel("/motions", MOTION_SCHEMA)
         w.metadata("sec.plan", {"plan": json.dumps(plan.to_dict())})
+        if plan.arm is not None:   # what a ROS 2 controller gets: trajectory_msgs/msg/JointTrajectory
+            from .ros2_trajectory import write_joint_trajectory
+
+            write_joint_trajectory(w, plan.arm)
         w.write(scene_ch, 0, {"deletions": [], "entities": scene_entities(scene, 0)})
         points = [plan.motions[0].start] + [m.end for m in plan.motions]
         spheres = []

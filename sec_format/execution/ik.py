@@ -32,7 +32,7 @@ ORIENTATION_TOLERANCE = 0.03
 class IKFailure(ValueError):
     """A TCP target the IK could not reach within the tolerances (and the joint limits)."""
 
-    def __init__(self, target: Sequence[float], error: float, angle: float) -> None:
+    def __init__(self, target: Sequence[float] | np.ndarray, error: float, angle: float) -> None:
         super().__init__(f"the arm cannot reach {[round(float(v), 3) for v in target]} with the fingers down "
                          f"(closest: {error * 1000:.1f} mm, {math.degrees(angle):.1f} deg off)")
         self.target, self.error, self.angle = tuple(target), error, angle
@@ -61,7 +61,7 @@ class ArmIK:
     def __init__(self, scene: Scene, robot: Robot = PANDA) -> None:
         mink = _require_mink()
         self.mink, self.robot = mink, robot
-        self.model = model_for(scene, robot, with_objects=False)
+        self.model = model_for(scene, robot)
         self.configuration = mink.Configuration(self.model)
         self.qadr = np.array([self.model.jnt_qposadr[self.model.joint(n).id] for n in robot.joint_names])
         self.task = mink.FrameTask(robot.tcp, "site", position_cost=1.0, orientation_cost=0.5, lm_damping=1e-3)
@@ -76,7 +76,7 @@ class ArmIK:
                                                     minimum_distance_from_collisions=0.01,
                                                     collision_detection_distance=0.05)]
 
-    def full(self, q: Sequence[float]) -> np.ndarray:
+    def full(self, q: Sequence[float] | np.ndarray) -> np.ndarray:
         """The IK model's configuration for the arm's joint positions ``q`` (fingers at 0)."""
         out = np.zeros(self.model.nq)
         out[self.qadr] = q
@@ -89,7 +89,8 @@ class ArmIK:
         data = self.configuration.data
         return data.site_xpos[site].copy(), data.site_xmat[site].reshape(3, 3).copy()
 
-    def solve(self, position: Sequence[float], yaw: float, q: Sequence[float], iterations: int = 60) -> np.ndarray:
+    def solve(self, position: Sequence[float] | np.ndarray, yaw: float, q: Sequence[float] | np.ndarray,
+              iterations: int = 60) -> np.ndarray:
         """The joint positions that put the TCP at ``position``, fingers down, hand at ``yaw`` (:class:`IKFailure`)."""
         mink = self.mink
         target = np.asarray(position, dtype=float)

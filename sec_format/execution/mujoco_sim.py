@@ -43,7 +43,7 @@ from ..converters import mcap_messages as mm
 from .foxglove_scene import MOTION_SCHEMA, scene_entities
 from ..converters.mcap_extract import DEFAULT_MIN_DURATION, _build, _Tracker
 
-__all__ = ["build_mjcf", "run_motions", "RunResult", "DEFAULT_TOLERANCE", "TIMESTEP", "require_mujoco"]
+__all__ = ["build_mjcf", "scene_mjcf", "run_motions", "RunResult", "DEFAULT_TOLERANCE", "TIMESTEP", "require_mujoco"]
 
 #: contacts closer than this (m) count as touching
 DEFAULT_TOLERANCE = 0.003
@@ -118,6 +118,15 @@ def build_mjcf(scene: Scene, floating_hand: bool = True) -> str:
     return "\n".join(lines)
 
 
+def scene_mjcf(scene: Scene, arm: bool = False) -> str:
+    """The MJCF a run simulates: the scene with the floating palm, or with the arm (:mod:`.robot`)."""
+    if not arm:
+        return build_mjcf(scene)
+    from .robot import arm_mjcf
+
+    return arm_mjcf(scene, scene_xml=build_mjcf(scene, floating_hand=False))
+
+
 @dataclass
 class RunResult:
     """What a run produced: the executed SEC, the per-step record and timings."""
@@ -166,7 +175,7 @@ def run_motions(scene: Scene, motions: Sequence[Motion], *, tolerance: float = D
     """
     mujoco = require_mujoco()
     started = time.perf_counter()
-    model = mujoco.MjModel.from_xml_string(arm.mjcf if arm is not None else build_mjcf(scene))
+    model = mujoco.MjModel.from_xml_string(scene_mjcf(scene, arm is not None))
     data = mujoco.MjData(model)
     hand = scene.hand.id
     entities = [hand, *scene.object_ids, scene.table_id]
@@ -430,11 +439,7 @@ def simulate(plan: Any, log: str | os.PathLike[str] | None = None, **options: An
     bad = plan_errors(plan)
     if bad:
         raise PlanError(bad)
-    driver = None
-    if plan.arm is not None:
-        from .arm_plan import ArmDriver
-
-        driver = ArmDriver(plan.scene, plan.arm)
+    driver = plan.arm.driver(plan.scene) if plan.arm is not None else None
     run = run_motions(plan.scene, plan.motions, log=log, name=f"{plan.scene.id or 'run'}-executed", arm=driver,
                       **options)
     diff = first_difference(plan.expected, run.sec)

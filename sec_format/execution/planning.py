@@ -343,7 +343,12 @@ def plan(model: SecSource, scene: Scene, bind: Mapping[str, str] | None = None, 
     if hand == "arm":
         from .arm_plan import arm_trajectory, hand_shape as shape_of
 
-        arm, motions = arm_trajectory(scene, motions, shape_of(anchors.get("instantiation"), anchors["mode"]))
+        from .arm_plan import ArmPlanError
+
+        try:
+            arm, motions = arm_trajectory(scene, motions, shape_of(anchors.get("instantiation"), anchors["mode"]))
+        except ArmPlanError as exc:
+            raise PlanError(exc.diagnostics) from None
     meta = {"planning_ms": round((time.perf_counter() - started) * 1000, 3)}
     role_objects = {r: mapping[n] for r, n in roles.items() if n in mapping}
     out = Plan(scene, tuple(motions), mapping, expected.replace(id=f"{scene.id or 'scene'}-expected", meta={}),

@@ -88,17 +88,19 @@ def _quat_z(yaw: float) -> str:
     return f"{math.cos(yaw / 2):.9g} 0 0 {math.sin(yaw / 2):.9g}"
 
 
-def arm_mjcf(scene: Scene, robot: Robot = PANDA, *, with_objects: bool = True) -> str:
-    """The MJCF of ``scene`` with the arm in place of the floating palm (the arm's hand body named as the scene's hand).
+def arm_mjcf(scene: Scene, robot: Robot = PANDA, scene_xml: str | None = None) -> str:
+    """The MJCF of a scene with the arm in place of the floating palm (its hand body named as the scene's hand).
 
-    ``with_objects=False`` gives the table and the arm only (the model the IK works on).
+    ``scene_xml`` is the scene's MJCF without the palm
+    (``mujoco_sim.build_mjcf(scene, floating_hand=False)``); without it, the
+    table alone (the model the IK works on: objects are not obstacles there).
     """
-    from dataclasses import replace
-
-    from .mujoco_sim import build_mjcf
-
-    base = build_mjcf(scene if with_objects else replace(scene, objects=()), floating_hand=False)
-    root = ET.fromstring(base)
+    if scene_xml is None:
+        tx, ty = scene.table_size[0] / 2, scene.table_size[1] / 2
+        scene_xml = (f'<mujoco model="{scene.id or "scene"}"><option timestep="0.002" gravity="0 0 -9.81"/><worldbody>'
+                     f'<geom name="{scene.table_id}" type="box" pos="0 0 -0.02" size="{tx:.6g} {ty:.6g} 0.02"/>'
+                     '</worldbody></mujoco>')
+    root = ET.fromstring(scene_xml)
     arm = ET.fromstring(robot_xml(robot))
     option = root.find("option")
     if option is not None:   # the solver options a friction grasp wants (elliptic cones, a stiff friction)
@@ -136,8 +138,8 @@ def body_names(robot: Robot, scene: Scene) -> set[str]:
     return {scene.hand.id if b == "hand" else b for b in robot.bodies}
 
 
-def model_for(scene: Scene, robot: Robot = PANDA, *, with_objects: bool = True) -> Any:
+def model_for(scene: Scene, robot: Robot = PANDA, scene_xml: str | None = None) -> Any:
     """A compiled ``mujoco.MjModel`` of :func:`arm_mjcf`."""
-    from .mujoco_sim import require_mujoco
+    import mujoco
 
-    return require_mujoco().MjModel.from_xml_string(arm_mjcf(scene, robot, with_objects=with_objects))
+    return mujoco.MjModel.from_xml_string(arm_mjcf(scene, robot, scene_xml))

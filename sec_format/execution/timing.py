@@ -59,7 +59,7 @@ def time_path(points: np.ndarray, wanted: Sequence[float], robot: Robot = PANDA,
     """
     ruckig = _require_ruckig()
     points = np.asarray(points, dtype=float)
-    wanted = np.asarray(wanted, dtype=float)
+    want = np.asarray(wanted, dtype=float)
     m, dof = points.shape
     vmax = np.asarray(robot.max_velocity) * margin
     amax = np.asarray(robot.max_acceleration) * margin
@@ -67,7 +67,7 @@ def time_path(points: np.ndarray, wanted: Sequence[float], robot: Robot = PANDA,
     vel = np.zeros_like(points)
     acc = np.zeros_like(points)
     for k in range(1, m - 1):
-        h0, h1 = wanted[k] - wanted[k - 1], wanted[k + 1] - wanted[k]
+        h0, h1 = want[k] - want[k - 1], want[k + 1] - want[k]
         if h0 <= 1e-9 or h1 <= 1e-9:
             continue
         d0, d1 = (points[k] - points[k - 1]) / h0, (points[k + 1] - points[k]) / h1
@@ -84,7 +84,7 @@ def time_path(points: np.ndarray, wanted: Sequence[float], robot: Robot = PANDA,
         inp.current_position, inp.current_velocity, inp.current_acceleration = points[k], vel[k], acc[k]
         inp.target_position, inp.target_velocity, inp.target_acceleration = points[k + 1], vel[k + 1], acc[k + 1]
         inp.max_velocity, inp.max_acceleration, inp.max_jerk = vmax, amax, jmax
-        inp.minimum_duration = float(max(wanted[k + 1] - wanted[k], 0.0))
+        inp.minimum_duration = float(max(want[k + 1] - want[k], 0.0))
         traj = ruckig.Trajectory(dof)
         result = otg.calculate(inp, traj)
         if result not in (ruckig.Result.Working, ruckig.Result.Finished):
