@@ -29,6 +29,13 @@ from sec_format.execution.robot import PANDA, robot_xml  # noqa: E402
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples" / "scenes"
 
 
+def _run(args: list[str]) -> int:
+    """The exit status of ``sec ARGS`` (click ends every run with SystemExit)."""
+    with pytest.raises(SystemExit) as end:
+        main(args)
+    return int(end.value.code or 0)
+
+
 @pytest.fixture(scope="module")
 def models(tmp_path_factory: pytest.TempPathFactory) -> dict[str, sf.SEC]:
     """Models learned from 4 scripted demonstrations each (MCAP logs), with their spatial anchors."""
@@ -45,14 +52,6 @@ def models(tmp_path_factory: pytest.TempPathFactory) -> dict[str, sf.SEC]:
         anchors = sf.spatial_anchors(model, observations, INSTANTIATIONS[action])
         out[action] = model.replace(meta={**model.meta, "spatial_anchors": anchors})
     return out
-
-
-def _run(args: list[str]) -> int:
-    try:
-        main(args)
-    except SystemExit as exc:
-        return int(exc.code or 0)
-    return 0
 
 
 def test_the_panda_follows_its_published_kinematics_and_limits() -> None:
@@ -121,6 +120,17 @@ def test_a_grasp_that_slips_fails_honestly(models: dict[str, sf.SEC]) -> None:
     assert not slipped.equivalent and slipped.difference
     # the floating palm's weld carries it (the defect of issue 20): only the arm is honest here
     assert simulate(plan(models["put-on-top"], heavy)).equivalent
+
+
+
+def test_the_gripper_force_of_the_plan_is_the_force_applied(models: dict[str, sf.SEC]) -> None:
+    """A 3 kg cube (29 N) is held with 70 N per finger, and slips with the plan's force cut to 10 N (2 x 10 N x 1)."""
+    scene = make_scene("put-on-top", 2001, 0)
+    scene = scene.with_object(replace(scene.object("cube"), mass=3.0))
+    p = plan(models["put-on-top"], scene, hand="arm")
+    assert simulate(p).equivalent
+    weak = replace(p, arm=replace(p.arm, gripper=tuple({**g, "max_force": 10.0} for g in p.arm.gripper)))
+    assert not simulate(weak).equivalent
 
 
 def test_plan_json_arm_section_round_trips_and_validates(models: dict[str, sf.SEC], tmp_path: Path) -> None:

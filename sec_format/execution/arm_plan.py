@@ -373,6 +373,7 @@ class ArmDriver:
         kp = model.actuator_gainprm[self._act, 0]
         kv = -model.actuator_biasprm[self._act, 2]
         self._ratio = kv / kp
+        self._model = model
         data.qpos[self._qadr] = self.arm.positions[0]
         width = self.arm.gripper[0]["width"] if self.arm.gripper else 0.0
         for j in ("finger_joint1", "finger_joint2"):
@@ -381,14 +382,15 @@ class ArmDriver:
         self.control(data, 0.0)
 
     def control(self, data: Any, t: float) -> None:
-        """The actuator commands at trajectory time ``t``: the servos' reference and the gripper's width."""
+        """The actuator commands at trajectory time ``t``: the servos' reference, the gripper's width and force."""
         from .timing import hermite
 
         a = self.arm
         q, v = hermite(a.times, a.positions, a.velocities, a.accelerations, t)
         data.ctrl[self._act] = q + self._ratio * v
-        width = 0.0
+        width, force = 0.0, self.robot.grasp_force
         for g in a.gripper:
             if g["time"] <= t + 1e-9:
-                width = g["width"]
+                width, force = g["width"], g["max_force"]
         data.ctrl[self._grip] = width
+        self._model.actuator_forcerange[self._grip] = (-force, force)

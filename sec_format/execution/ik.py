@@ -18,7 +18,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from .robot import PANDA, Robot, model_for
+from .robot import PANDA, Robot, model_for, require
 from .scene import Scene
 
 __all__ = ["ArmIK", "IKFailure", "down_rotation", "POSITION_TOLERANCE", "ORIENTATION_TOLERANCE"]
@@ -44,22 +44,11 @@ def down_rotation(yaw: float) -> np.ndarray:
     return np.array([[c, s, 0.0], [s, -c, 0.0], [0.0, 0.0, -1.0]])
 
 
-def _require_mink() -> Any:
-    from ..core.errors import Location, ReadError
-
-    try:
-        import mink
-    except ImportError:
-        raise ReadError("the arm needs mink and ruckig: pip install 'sec-format[sim]'", Location(),
-                        "missing-dependency") from None
-    return mink
-
-
 class ArmIK:
     """IK for one scene's arm (table and arm model); :meth:`solve` one target, warm-started from ``q``."""
 
     def __init__(self, scene: Scene, robot: Robot = PANDA) -> None:
-        mink = _require_mink()
+        mink = require("mink")
         self.mink, self.robot = mink, robot
         self.model = model_for(scene, robot)
         self.configuration = mink.Configuration(self.model)

@@ -20,7 +20,8 @@ from typing import Any
 
 from .scene import Scene
 
-__all__ = ["Robot", "PANDA", "robot_xml", "arm_mjcf", "base_pose", "body_names", "model_for", "BASE_CLEARANCE"]
+__all__ = ["Robot", "PANDA", "robot_xml", "arm_mjcf", "base_pose", "body_names", "model_for", "require",
+           "BASE_CLEARANCE"]
 
 #: m between the base's footprint and the table's edge
 BASE_CLEARANCE = 0.01
@@ -75,6 +76,19 @@ PANDA = Robot(
 def robot_xml(robot: Robot = PANDA) -> str:
     """The robot's MJCF text, from the package data."""
     return (resources.files("sec_format.execution") / "robots" / robot.file).read_text(encoding="utf-8")
+
+
+def require(module: str) -> Any:
+    """One of the arm's libraries (``mink``, ``ruckig``), or a clear error naming the extra to install."""
+    import importlib
+
+    from ..core.errors import Location, ReadError
+
+    try:
+        return importlib.import_module(module)
+    except ImportError:
+        raise ReadError(f"the arm needs {module} (with mink and ruckig): pip install 'sec-format[sim]'", Location(),
+                        "missing-dependency") from None
 
 
 def base_pose(scene: Scene, robot: Robot = PANDA) -> tuple[tuple[float, float, float], float]:

@@ -21,7 +21,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from .robot import PANDA, Robot
+from .robot import PANDA, Robot, require
 
 __all__ = ["time_path", "TimedPath", "SAMPLE", "hermite"]
 
@@ -40,24 +40,13 @@ class TimedPath:
     waypoint_times: np.ndarray  # (m,): when each input point is reached
 
 
-def _require_ruckig() -> Any:
-    from ..core.errors import Location, ReadError
-
-    try:
-        import ruckig
-    except ImportError:
-        raise ReadError("the arm needs mink and ruckig: pip install 'sec-format[sim]'", Location(),
-                        "missing-dependency") from None
-    return ruckig
-
-
 def time_path(points: np.ndarray, wanted: Sequence[float], robot: Robot = PANDA, sample: float = SAMPLE,
               margin: float = 0.9) -> TimedPath:
     """Time the joint path ``points`` (m x dof), reached no sooner than the ``wanted`` times, within the limits.
 
     ``margin`` scales the robot's limits (a controller keeps a reserve).
     """
-    ruckig = _require_ruckig()
+    ruckig = require("ruckig")
     points = np.asarray(points, dtype=float)
     want = np.asarray(wanted, dtype=float)
     m, dof = points.shape
