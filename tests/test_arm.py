@@ -242,3 +242,13 @@ def test_plan_mcap_has_the_ros2_joint_trajectory(models: dict[str, sf.SEC], tmp_
         msg = store.deserialize_cdr(message.data, schema.name)
         assert list(msg.joint_names) == list(PANDA.joint_names)
         assert np.allclose(msg.points[7].velocities, p.arm.velocities[7])
+
+
+def test_an_object_wider_than_the_gripper_is_refused_at_plan_time(models: dict[str, sf.SEC]) -> None:
+    scene = make_scene("put-on-top", 2000, 0)
+    wide = scene.with_object(replace(scene.object("cube"), size=(0.09, 0.09, 0.04)))
+    plan(models["put-on-top"], wide)              # the floating palm takes it by its top
+    with pytest.raises(PlanError) as info:
+        plan(models["put-on-top"], wide, hand="arm")
+    d = info.value.diagnostics[0]
+    assert d.code == "plan-ungraspable" and d.location.node == "cube" and "0.09 x 0.09" in d.message
