@@ -173,6 +173,19 @@ def test_simulate_refuses_a_trajectory_beyond_the_limits(models: dict[str, sf.SE
     assert not log.exists()
 
 
+def test_simulate_refuses_segments_the_trajectory_does_not_perform(models: dict[str, sf.SEC], tmp_path: Path,
+                                                                  capsys: pytest.CaptureFixture[str]) -> None:
+    path, doc = _arm_plan_file(models, tmp_path)
+    for seg in doc["segments"][3:]:          # the push moved 5 cm sideways, the joint trajectory left as it was
+        seg["start"][1] += 0.05
+        seg["end"][1] += 0.05
+    doc["segments"][2]["end"][1] += 0.05
+    path.write_text(json.dumps(doc))
+    assert _run(["simulate", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert "$.arm.parts[2]" in err and "the trajectory does not perform the plan's segments" in err, err
+
+
 def test_an_unreachable_target_is_refused_at_plan_time(models: dict[str, sf.SEC]) -> None:
     scene = load_scene(EXAMPLES / "push-together-seed1.json")
     far = scene.with_object(replace(scene.object("cube"), position=(0.47, 0.26, 0.025)))

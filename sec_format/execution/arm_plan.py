@@ -221,7 +221,7 @@ def arm_trajectory(scene: Scene, motions: Sequence[Motion], shape: str, robot: R
         except ArmPlanError as exc:
             first = first or exc
             continue
-        bad = trajectory_errors(traj, retimed, math.inf, robot)
+        bad = trajectory_errors(traj, retimed, math.inf, robot, scene)
         if not bad:
             return traj, retimed
         first = first or ArmPlanError(bad)
@@ -286,8 +286,13 @@ def _gripper_commands(motions: Sequence[Motion], begins: Sequence[float], shape:
 
 
 def trajectory_errors(arm: ArmTrajectory, motions: Sequence[Motion], max_seconds: float,
-                      robot: Robot = PANDA) -> list[Diagnostic]:
-    """Where a trajectory breaks the robot's joint, velocity or acceleration limits, or the plan's bounds."""
+                      robot: Robot = PANDA, scene: Scene | None = None) -> list[Diagnostic]:
+    """Where a trajectory breaks the robot's joint, velocity or acceleration limits, or the plan's bounds.
+
+    With ``scene``, also where the TCP (forward kinematics at the end of each
+    part) is not where its segment ends: a trajectory that does not perform
+    the plan's segments in that scene.
+    """
     out: list[Diagnostic] = []
 
     def bad(message: str, *path: str | int) -> None:
@@ -345,7 +350,40 @@ def trajectory_errors(arm: ArmTrajectory, motions: Sequence[Motion], max_seconds
             bad(f"gripper command {i} at {g['time']:g} s, outside the trajectory", "gripper", i, "time")
     if len(arm.parts) != len(motions):
         bad(f"{len(arm.parts)} trajectory parts for {len(motions)} segments", "parts")
+    elif scene is not None and not out:
+        out += _tcp_errors(arm, motions, scene, robot)
     return out
+
+
+#: m between the TCP and a segment's end beyond which the trajectory does not perform the segment
+TCP_TOLERANCE = 0.005
+
+
+def _tcp_errors(arm: ArmTrajectory, motions: Sequence[Motion], scene: Scene, robot: Robot) -> list[Diagnostic]:
+    """The parts whose end puts the TCP away from their segment's end (forward kinematics in the scene's arm)."""
+    import mujoco
+
+    from .robot import model_for
+    from .timing import hermite
+
+    base = base_pose(scene, robot)
+    if np.linalg.norm(np.subtract(arm.base[0], base[0])) > 1e-6 or abs(arm.base[1] - base[1]) > 1e-6:
+        return [Diagnostic("plan-trajectory", f"the trajectory is for a base at {list(arm.base[0])}, the scene's arm "
+                           f"stands at {list(base[0])}", Severity.ERROR, Location(path=("arm", "base")))]
+    model = model_for(scene, robot)
+    data = mujoco.MjData(model)
+    qadr = [model.jnt_qposadr[model.joint(n).id] for n in robot.joint_names]
+    site = model.site(robot.tcp).id
+    for i, (part, m) in enumerate(zip(arm.parts, motions)):
+        q, _ = hermite(arm.times, arm.positions, arm.velocities, arm.accelerations, float(part["end"]))
+        data.qpos[qadr] = q
+        mujoco.mj_kinematics(model, data)
+        off = float(np.linalg.norm(data.site_xpos[site] - np.asarray(m.end)))
+        if off > TCP_TOLERANCE:
+            return [Diagnostic("plan-trajectory", f"at the end of part {i} ({part['end']:.3f} s) the TCP is "
+                               f"{off * 1000:.0f} mm from where segment {i} ({m.kind}) ends: the trajectory does not "
+                               "perform the plan's segments", Severity.ERROR, Location(path=("arm", "parts", i)))]
+    return []
 
 
 @dataclass

@@ -435,7 +435,7 @@ def plan_errors(p: Plan) -> list[Diagnostic]:
     if p.arm is not None:
         from .arm_plan import trajectory_errors
 
-        out += trajectory_errors(p.arm, p.motions, b["plan_seconds"])
+        out += trajectory_errors(p.arm, p.motions, b["plan_seconds"], scene=scene)
         if not out and abs(p.arm.duration - total) > 0.01:
             bad("plan-trajectory", f"the arm's trajectory lasts {p.arm.duration:.3f} s, its segments "
                 f"{total:.3f} s", "arm", "points")
