@@ -76,8 +76,11 @@ _CODE = {"A": 0, "N": 1, "T": 2}
 #: how rows are compared (see :func:`similarity`)
 MODES = ("relations", "events")
 #: SECs up to this size (after reduction) take the plain-Python path: numpy's per-call cost dominates there
-_SMALL_ROWS = 3
+#: (up to 3 rows the assignments are tried unrolled, beyond by a dynamic programme over subsets of rows)
+_SMALL_ROWS = 6
 _SMALL_COLUMNS = 16
+#: up to this many corresponding rows, column similarities are looked up in a table (3**k x 3**k entries)
+_TABLE_ROWS = 3
 _ROLE_CLASS = {"hand": 0, "background": 2}  # object and tool: 1 (a tool takes the hand's place in kind, not role)
 
 
@@ -91,7 +94,7 @@ class _PyCopy:
     sequences. Comparing two columns is then two XORs and a popcount.
     """
 
-    __slots__ = ("rows", "masks", "kinds", "tags", "n", "_columns", "items")
+    __slots__ = ("rows", "masks", "kinds", "tags", "n", "_columns", "_column_masks", "items")
 
     def __init__(self, rows: list[list[int]], kinds: list[int], tags: list[float]) -> None:
         n = len(rows[0])
@@ -102,6 +105,18 @@ class _PyCopy:
         self.items = ([(sum(c * 3 ** x for x, c in enumerate(row)), kind, tag)
                        for row, kind, tag in zip(rows, kinds, tags)] if n <= _TABLE_COLUMNS else None)
         self._columns: dict[tuple[int, ...], list[int]] = {}
+        self._column_masks: dict[tuple[int, ...], list[tuple[int, int]]] = {}
+
+    def column_masks(self, ri: tuple[int, ...]) -> list[tuple[int, int]]:
+        """Per column, the (N, T) bit masks of rows ``ri`` (bit p for row ``ri[p]``): for more corresponding
+        rows than a column table holds."""
+        hit = self._column_masks.get(ri)
+        if hit is None:
+            picked = [self.rows[i] for i in ri]
+            hit = [(sum(1 << p for p, row in enumerate(picked) if row[x] == 1),
+                    sum(1 << p for p, row in enumerate(picked) if row[x] == 2)) for x in range(self.n)]
+            self._column_masks[ri] = hit
+        return hit
 
     def columns(self, ri: tuple[int, ...]) -> list[int]:
         """Per column, the codes of rows ``ri`` as one base-3 number (digit p for row ``ri[p]``)."""
@@ -298,7 +313,61 @@ def row_kinds(sec: SEC) -> np.ndarray:
     return np.asarray(kinds, dtype=np.int16)
 
 
+#: relation letters as code digits, for str.translate
+_DIGITS = str.maketrans("ANT", "\x00\x01\x02")
+
+
+def _encode_small(sec: SEC, informative: bool) -> Encoded | None:
+    """:func:`_encode` in plain Python for a SEC that reduces to the small-SEC path's size (relations mode),
+    else None: on a handful of short rows numpy's per-call cost is most of an encoding's (a cold comparison
+    pays two). The same reduction, canonical order (a stable sort by kind, then content, as ``np.lexsort``),
+    tags and plain-Python copy as the general encoding; tests compare the two on every SEC they read."""
+    rels = [r.relations for r in sec.rows]
+    n = sec.n_events
+    if not rels or not n:
+        return None
+    keep = [i for i, r in enumerate(rels) if r.count(r[0]) != n] if informative else []
+    if not keep:
+        keep = list(range(len(rels)))
+    if len(keep) > _SMALL_ROWS:
+        return None
+    picked = [rels[i].translate(_DIGITS) for i in keep]
+    columns = list(zip(*picked))
+    keep_cols = [0] + [k for k in range(1, n) if columns[k] != columns[k - 1]]
+    if len(keep_cols) > _SMALL_COLUMNS:
+        return None
+    roles = {x.id: _ROLE_CLASS.get(x.role, 1) for x in sec.nodes}
+    kinds_all = []
+    for i in keep:
+        x, y = (roles[v] for v in sec.rows[i].pair)
+        kinds_all.append(3 * x + y if x <= y else 3 * y + x)
+    codes_all = [bytes(ord(row[k]) for k in keep_cols) for row in picked]
+    order = sorted(range(len(keep)), key=lambda i: (kinds_all[i], codes_all[i]))
+    kinds = [kinds_all[i] for i in order]
+    codes = [codes_all[i] for i in order]
+    tag_list = [(zlib.crc32(bytes((k,)) + c) + 1) / 4294967298.0 for k, c in zip(kinds, codes)]
+    codes_a = np.frombuffer(b"".join(codes), dtype=np.uint8).reshape(len(codes), len(keep_cols))
+    kinds_a = np.array(kinds, dtype=np.int16)
+    tags = np.array(tag_list)
+    for arr in (kinds_a, tags):
+        arr.setflags(write=False)
+    out = object.__new__(Encoded)  # the fields __init__ and __post_init__ would set, without recomputing them
+    out.__dict__.update(codes=codes_a, rows=tuple(keep[i] for i in order), columns=tuple(keep_cols), kinds=kinds_a,
+                        has_hand=any(x.role == "hand" for x in sec.nodes), tags=tags, mode="relations",
+                        py=_PyCopy([list(c) for c in codes], kinds, tag_list), ev=None, ev_len=None)
+    return out
+
+
 def _encode(sec: SEC, informative: bool, mode: str = "relations") -> Encoded:
+    if mode == "relations" and len(sec.rows) <= 4 * _SMALL_ROWS:
+        small = _encode_small(sec, informative)
+        if small is not None:
+            return small
+    return _encode_arrays(sec, informative, mode)
+
+
+def _encode_arrays(sec: SEC, informative: bool, mode: str = "relations") -> Encoded:
+    """The general encoding, with numpy (the reference :func:`_encode_small` is checked against)."""
     full = relation_codes(sec)
     keep_rows = np.arange(full.shape[0])
     if informative:
@@ -700,7 +769,9 @@ def _small(a: Encoded, b: Encoded, pa: _PyCopy, pb: _PyCopy,
     # would; the first best in itertools order wins (max() keeps the first of equal totals)
     ri: tuple[int, ...]
     ci: tuple[int, ...]
-    if ra <= rb:
+    if many > 3:
+        ri, ci = _assign(weights, ra, rb)
+    elif ra <= rb:
         perms = _PERMS[(ra, rb)]
         if ra == 1:
             w0 = weights[0]
@@ -726,6 +797,8 @@ def _small(a: Encoded, b: Encoded, pa: _PyCopy, pb: _PyCopy,
         ri, ci = tuple(perm_best[x] for x in order), tuple(order)
     matched = list(map(list.__getitem__, map(sims.__getitem__, ri), ci))
     k = len(ri)
+    if k > _TABLE_ROWS:
+        return ri, ci, matched, _mask_colsim(pa, pb, ri, ci, on)
     cols_a = pa._columns.get(ri) or pa.columns(ri)
     cols_b = pb._columns.get(ci) or pb.columns(ci)
     same = (1 << k) - 1
@@ -740,6 +813,71 @@ def _small(a: Encoded, b: Encoded, pa: _PyCopy, pb: _PyCopy,
     else:
         colsim = list(map(operator.itemgetter(*cols_b), map(table.__getitem__, cols_a)))
     return ri, ci, matched, colsim
+
+
+def _assign(weights: list[list[float]], ra: int, rb: int) -> tuple[tuple[int, ...], tuple[int, ...]]:
+    """The assignment of the smaller side's rows to distinct rows of the other maximising the total weight,
+    by a dynamic programme over the subsets of the larger side's rows (``ra * 2**rb`` steps at most, for the
+    few rows of a small SEC; what :func:`scipy.optimize.linear_sum_assignment` finds on the general path).
+
+    The tie-breakers in ``weights`` make the optimum unique up to rows of identical content, so the
+    assignment is the general path's one up to swapping such rows (which changes no score). Returns the
+    row indices of ``a`` in increasing order and their partners in ``b``, as scipy does.
+    """
+    if ra > rb:
+        cols = [[weights[i][j] for i in range(ra)] for j in range(rb)]
+        picked = _assign_rows(cols, ra)
+        order = sorted(range(rb), key=picked.__getitem__)
+        return tuple(picked[j] for j in order), tuple(order)
+    return tuple(range(ra)), _assign_rows(weights, rb)
+
+
+def _assign_rows(weights: list[list[float]], n: int) -> tuple[int, ...]:
+    """Per row of ``weights`` (at most ``n`` rows) a distinct column in ``range(n)`` maximising the total:
+    per subset of used columns, the best total and choice so far (the first found kept on equal totals)."""
+    best: dict[int, tuple[float, tuple[int, ...]]] = {0: (0.0, ())}
+    for row in weights:
+        nxt: dict[int, tuple[float, tuple[int, ...]]] = {}
+        for used, (total, chosen) in best.items():
+            for j in range(n):
+                bit = 1 << j
+                if used & bit:
+                    continue
+                value = total + row[j]
+                key = used | bit
+                hit = nxt.get(key)
+                if hit is None or value > hit[0]:
+                    nxt[key] = (value, chosen + (j,))
+        best = nxt
+    top = None
+    for total, chosen in best.values():
+        if top is None or total > top[0]:
+            top = (total, chosen)
+    assert top is not None
+    return top[1]
+
+
+def _mask_colsim(pa: _PyCopy, pb: _PyCopy, ri: tuple[int, ...], ci: tuple[int, ...],
+                 on: bool) -> list[Sequence[float]]:
+    """Column similarities over more corresponding rows than a table holds, from per-column bit masks: the
+    agreeing rows counted (weight 1, or :data:`ROLE_MISMATCH` for pairs of rows of different kinds, summed in
+    row order as :func:`_column_table` does), times ``1 / k``; the general path's numbers exactly."""
+    k = len(ri)
+    invk = 1.0 / k
+    full = (1 << k) - 1
+    cols_a, cols_b = pa.column_masks(ri), pb.column_masks(ci)
+    mixed = [p for p in range(k) if pa.kinds[ri[p]] != pb.kinds[ci[p]]] if on else []
+    if not mixed:
+        return [[(k - ((an ^ bn) | (at ^ bt)).bit_count()) * invk for bn, bt in cols_b] for an, at in cols_a]
+    w = [ROLE_MISMATCH if p in mixed else 1.0 for p in range(k)]
+    out: list[Sequence[float]] = []
+    for an, at in cols_a:
+        row = []
+        for bn, bt in cols_b:
+            agree = full & ~((an ^ bn) | (at ^ bt))
+            row.append(sum(wp for p, wp in enumerate(w) if agree >> p & 1) * invk)
+        out.append(row)
+    return out
 
 
 def _norm(x: int, y: int) -> float:

@@ -1,0 +1,160 @@
+"""The fast similarity kernel (issue 24 item 3) gives what the reference paths give.
+
+- encoding: :func:`similarity._encode_small` (plain Python, for SECs that reduce to the small path's size)
+  against :func:`similarity._encode_arrays` (numpy), field by field, on every SEC in tests/data and on
+  random SECs;
+- comparison: the plain-Python path, now up to six informative rows (assignments by a dynamic programme
+  over subsets, column similarities from bit masks beyond three corresponding rows), against the
+  numpy/scipy path: bit-identical scores, the same row scores, the same row pairs up to rows of identical
+  content (equally good either way), on pairs of tests/data SECs and on random SECs.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+import random
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import sec_format as sf
+from sec_format.core.model import SEC
+from sec_format.recognition import similarity as simmod
+from sec_format.recognition.similarity import GAP_PENALTY, _compare, encode, similarity
+from strategies import chains
+
+DATA = Path(__file__).parent / "data"
+
+
+def _data_secs() -> list[tuple[str, SEC]]:
+    """Every SEC a file in tests/data reads as (invalid and hostile files skipped), the ontology's prototypes."""
+    out = []
+    for path in sorted(DATA.rglob("*")):
+        if not path.is_file() or path.suffix not in {".json", ".sec", ".graphml", ".txt"} or "bad" in path.parts:
+            continue
+        try:
+            sec = sf.read(path)
+        except Exception:  # not a SEC (models, manifests, broken on purpose): nothing to compare
+            continue
+        if isinstance(sec, SEC) and sec.rows and sec.n_events:
+            out.append((str(path.relative_to(DATA)), sec))
+    return out
+
+
+@pytest.fixture(scope="module")
+def data_secs() -> list[tuple[str, SEC]]:
+    found = _data_secs()
+    assert len(found) >= 40, "tests/data should hold many SECs"
+    return found
+
+
+def _fields(e: simmod.Encoded) -> tuple[object, ...]:
+    py = e.py
+    return (e.codes.dtype, e.codes.shape, e.codes.tobytes(), e.rows, e.columns, e.kinds.dtype, e.kinds.tobytes(),
+            e.has_hand, e.tags.dtype, e.tags.tobytes(), e.mode, e.ev, e.ev_len,
+            [x.flags.writeable for x in (e.codes, e.kinds, e.tags)],
+            None if py is None else (py.rows, py.masks, py.kinds, py.tags, py.n, py.items))
+
+
+def _assert_same_encoding(sec: SEC) -> None:
+    for informative in (True, False):
+        fast = simmod._encode_small(sec, informative)
+        ref = simmod._encode_arrays(sec, informative)
+        if fast is not None:
+            assert ref.small, "the plain-Python encoder took a SEC too large for the small path"
+            assert _fields(fast) == _fields(ref)
+        else:
+            assert not ref.small, "a SEC of the small path's size was left to the numpy encoder"
+
+
+def test_plain_encoding_equals_the_numpy_encoding_on_tests_data(data_secs: list[tuple[str, SEC]]) -> None:
+    small = 0
+    for _, sec in data_secs:
+        _assert_same_encoding(sec)
+        small += simmod._encode_small(sec, True) is not None
+    assert small >= 20, "the fast encoder should have taken many of the tests/data SECs"
+
+
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(chains(max_nodes=5, max_events=9))
+def test_plain_encoding_equals_the_numpy_encoding_on_random_secs(a: SEC) -> None:
+    _assert_same_encoding(a)
+
+
+def _general(ea: simmod.Encoded, eb: simmod.Encoded, **kw: object) -> sf.Similarity:
+    """The numpy/scipy path on the same encodings (their plain-Python copies hidden)."""
+    ga, gb = dataclasses.replace(ea), dataclasses.replace(eb)
+    object.__setattr__(ga, "py", None)
+    object.__setattr__(gb, "py", None)
+    weight, gap = kw.get("weight", 0.5), kw.get("gap", GAP_PENALTY)
+    return _compare(ga, gb, weight, gap, kw.get("roles"))  # type: ignore[arg-type]
+
+
+def _contents(e: simmod.Encoded) -> dict[int, bytes]:
+    return {orig: bytes([int(e.kinds[k])]) + e.codes[k].tobytes() for k, orig in enumerate(e.rows)}
+
+
+def _assert_same_comparison(a: SEC, b: SEC, **kw: object) -> None:
+    ea, eb = encode(a), encode(b)
+    fast = similarity(a, b, **kw)  # type: ignore[arg-type]
+    slow = _general(ea, eb, **kw)
+    as_bytes = [np.float64(x).tobytes() for x in (fast.spatial, fast.temporal, fast.similarity)]
+    assert as_bytes == [np.float64(x).tobytes() for x in (slow.spatial, slow.temporal, slow.similarity)]
+    assert sorted(fast.row_scores) == sorted(slow.row_scores)
+    ca, cb = _contents(ea), _contents(eb)
+    assert sorted((ca[i], cb[j]) for i, j in fast.row_map) == sorted((ca[i], cb[j]) for i, j in slow.row_map)
+    if fast.row_map == slow.row_map:
+        assert fast == slow
+
+
+def test_prototypes_take_the_plain_path() -> None:
+    """The 20 prototype SECs of the ontology (up to five informative rows) are all on the fast path."""
+    from sec_format.recognition.classification import _prototypes
+
+    protos = [p.sec for p in _prototypes()]
+    assert len(protos) == 20
+    assert all(encode(s).small for s in protos)
+    assert max(encode(s).shape[0] for s in protos) >= 5
+    for a, b in itertools.product(protos, repeat=2):
+        _assert_same_comparison(a, b)
+        _assert_same_comparison(a, b, roles=False)
+
+
+def test_plain_path_equals_the_general_path_on_tests_data(data_secs: list[tuple[str, SEC]]) -> None:
+    small = [s for _, s in data_secs if encode(s).small]
+    rng = random.Random(24)
+    pairs = list(itertools.combinations(small, 2))
+    for a, b in rng.sample(pairs, min(len(pairs), 1500)):
+        _assert_same_comparison(a, b)
+        _assert_same_comparison(b, a)
+    for a, b in rng.sample(pairs, min(len(pairs), 200)):
+        _assert_same_comparison(a, b, roles=True, weight=0.3, gap=0.5)
+
+
+@settings(max_examples=400, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(chains(max_nodes=4, max_events=8), chains(max_nodes=4, max_events=8),
+       st.sampled_from([{}, {"roles": False}, {"roles": True}, {"weight": 0.3, "gap": 0.5}, {"gap": 0.0}]))
+def test_plain_path_equals_the_general_path_on_random_secs(a: SEC, b: SEC, kw: dict[str, object]) -> None:
+    if encode(a).small and encode(b).small:
+        _assert_same_comparison(a, b, **kw)
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.integers(1, 6), st.integers(1, 6), st.integers(0, 2**32 - 1))
+def test_subset_assignment_is_optimal(ra: int, rb: int, seed: int) -> None:
+    """:func:`similarity._assign` finds an assignment of the best total (what enumerating every one finds)."""
+    rng = random.Random(seed)
+    # few distinct values, so that ties between different assignments are common
+    w = [[rng.choice((0.0, 0.25, 0.5, 1.0)) + rng.random() * 1e-6 for _ in range(rb)] for _ in range(ra)]
+    ri, ci = simmod._assign(w, ra, rb)
+    assert list(ri) == sorted(ri) and len(set(ri)) == len(ri) == len(set(ci)) == min(ra, rb)
+    total = sum(w[i][j] for i, j in zip(ri, ci))
+    if ra <= rb:
+        best = max(sum(w[i][p[i]] for i in range(ra)) for p in itertools.permutations(range(rb), ra))
+    else:
+        best = max(sum(w[p[j]][j] for j in range(rb)) for p in itertools.permutations(range(ra), rb))
+    assert total == pytest.approx(best, abs=1e-12)
