@@ -158,3 +158,28 @@ def test_subset_assignment_is_optimal(ra: int, rb: int, seed: int) -> None:
     else:
         best = max(sum(w[p[j]][j] for j in range(rb)) for p in itertools.permutations(range(ra), rb))
     assert total == pytest.approx(best, abs=1e-12)
+
+
+def _assert_same_event_counts(a: SEC, b: SEC) -> None:
+    ea, eb = encode(a, mode="events"), encode(b, mode="events")
+    assert ea.ev is not None and eb.ev is not None and ea.ev_len is not None and eb.ev_len is not None
+    A, B4 = ea.ev, np.where(eb.ev == 3, 4, eb.ev).astype(np.uint8)
+    P, Q = A.shape[1], B4.shape[1]
+    for shifts in (np.arange(-P, Q + 1), np.arange(min(0, int(eb.ev_len.min() - ea.ev_len.max())), 1),
+                   np.arange(0, int(eb.ev_len.max()) + 1)):
+        fast = simmod._event_counts(A, simmod._event_windows(B4, shifts, P))
+        assert np.array_equal(fast, simmod._event_counts_reference(A, B4, shifts))
+
+
+def test_event_counts_equal_the_reference_on_tests_data(data_secs: list[tuple[str, SEC]]) -> None:
+    """Events mode: the shifted matches counted for all shifts at once equal the one-shift-at-a-time counts."""
+    secs = [s for _, s in data_secs if s.shape[0] <= 400]
+    rng = random.Random(3)
+    for a in secs:
+        _assert_same_event_counts(a, rng.choice(secs))
+
+
+@settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(chains(max_nodes=5, max_events=9), chains(max_nodes=5, max_events=9))
+def test_event_counts_equal_the_reference_on_random_secs(a: SEC, b: SEC) -> None:
+    _assert_same_event_counts(a, b)

@@ -506,6 +506,35 @@ def _shifted_counts(A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, np.ndarra
     return best, total, shifts
 
 
+def _event_windows(B4: np.ndarray, shifts: np.ndarray, P: int) -> np.ndarray:
+    """Per row of ``B4`` (b's sequences, padded with 4) and per shift, the ``P`` entries a's positions
+    0..P-1 meet (b's position x + shift for a's x; 4, which matches nothing, outside b): shape (rb, shifts, P)."""
+    rb, Q = B4.shape
+    lo = int(shifts[0])
+    left, right = max(0, -lo), max(0, int(shifts[-1]) + P - Q)
+    padded = np.full((rb, left + Q + right), 4, dtype=np.uint8)
+    padded[:, left:left + Q] = B4
+    return padded[:, (shifts + left)[:, None] + np.arange(P)]
+
+
+def _event_counts(A: np.ndarray, windows: np.ndarray) -> np.ndarray:
+    """The entries of each row pair that agree at each shift: rows of ``A`` (a's sequences, padded with 3)
+    against :func:`_event_windows`, all pairs and shifts in one broadcast comparison: (ra, rb, shifts)."""
+    return np.count_nonzero(A[:, None, None, :] == windows[None], axis=3)
+
+
+def _event_counts_reference(A: np.ndarray, B4: np.ndarray, shifts: np.ndarray) -> np.ndarray:
+    """The entries of each row pair that agree at each shift, one shift at a time (the reference the
+    vectorised counts of :func:`_event_row_similarities` are tested against)."""
+    (ra, P), (rb, Q) = A.shape, B4.shape
+    counts = np.zeros((ra, rb, len(shifts)), dtype=np.int64)
+    for d, shift in enumerate(shifts.tolist()):
+        x0, x1 = max(0, shift), min(Q, P + shift)  # b's columns x0..x1 meet a's x0-shift..x1-shift
+        if x1 > x0:
+            counts[:, :, d] = np.count_nonzero(A[:, None, x0 - shift:x1 - shift] == B4[None, :, x0:x1], axis=2)
+    return counts
+
+
 def _event_row_similarities(a: Encoded, b: Encoded, roles: bool | None) -> tuple[np.ndarray, np.ndarray]:
     """Events mode: rows compared by their own sequences of relations (repeats collapsed), each pair
     normalised by its longer sequence; otherwise as :func:`_row_similarities` (same tie-breakers)."""
@@ -521,14 +550,11 @@ def _event_row_similarities(a: Encoded, b: Encoded, roles: bool | None) -> tuple
     shifts = np.arange(int(lo.min()), int(hi.max()) + 1)
     best = np.zeros((ra, rb), dtype=np.int64)
     total = np.zeros((ra, rb), dtype=np.int64)
-    step = max(1, _BLOCK // max(1, rb * max(len(shifts), P, Q)))  # counts block and one comparison stay bounded
+    step = max(1, _BLOCK // max(1, rb * len(shifts) * P))  # (block, rb, shifts, P) comparisons at once
+    windows = _event_windows(B4, shifts, P)
     for i in range(0, ra, step):
         blk = A[i:i + step]
-        counts = np.zeros((blk.shape[0], rb, len(shifts)), dtype=np.int32)
-        for d, shift in enumerate(shifts.tolist()):
-            x0, x1 = max(0, shift), min(Q, P + shift)  # b's columns x0..x1 meet a's x0-shift..x1-shift
-            if x1 > x0:
-                counts[:, :, d] = np.count_nonzero(blk[:, None, x0 - shift:x1 - shift] == B4[None, :, x0:x1], axis=2)
+        counts = _event_counts(blk, windows)
         valid = (shifts[None, None, :] >= lo[i:i + step, :, None]) & (shifts[None, None, :] <= hi[i:i + step, :, None])
         masked = np.where(valid, counts, 0)
         best[i:i + step] = masked.max(axis=2)
