@@ -55,7 +55,7 @@ def data_secs() -> list[tuple[str, SEC]]:
 def _fields(e: simmod.Encoded) -> tuple[object, ...]:
     py = e.py
     return (e.codes.dtype, e.codes.shape, e.codes.tobytes(), e.rows, e.columns, e.kinds.dtype, e.kinds.tobytes(),
-            e.has_hand, e.tags.dtype, e.tags.tobytes(), e.mode, e.ev, e.ev_len,
+            e.has_hand, e.distinct, e.tags.dtype, e.tags.tobytes(), e.mode, e.ev, e.ev_len,
             [x.flags.writeable for x in (e.codes, e.kinds, e.tags)],
             None if py is None else (py.rows, py.masks, py.kinds, py.tags, py.n, py.items))
 
@@ -183,3 +183,55 @@ def test_event_counts_equal_the_reference_on_tests_data(data_secs: list[tuple[st
 @given(chains(max_nodes=5, max_events=9), chains(max_nodes=5, max_events=9))
 def test_event_counts_equal_the_reference_on_random_secs(a: SEC, b: SEC) -> None:
     _assert_same_event_counts(a, b)
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.integers(1, 16), st.integers(1, 16), st.integers(0, 2**32 - 1))
+def test_plain_hungarian_equals_scipy(ra: int, rb: int, seed: int) -> None:
+    """:func:`similarity._hungarian` finds the assignment scipy finds (a unique optimum: random weights)."""
+    from scipy.optimize import linear_sum_assignment
+
+    w = np.random.default_rng(seed).random((ra, rb))
+    ours, ref = simmod._hungarian(w), linear_sum_assignment(w, maximize=True)
+    assert ours[0].tolist() == ref[0].tolist() and ours[1].tolist() == ref[1].tolist()
+
+
+@pytest.mark.parametrize("mode", ["relations", "events"])
+def test_assignment_without_scipy_is_scipys_on_tests_data(data_secs: list[tuple[str, SEC]], mode: str) -> None:
+    """Where no side has rows of identical content, the dynamic programme and the plain Hungarian method
+    give the assignment scipy gives, on pairs of tests/data SECs of every size up to 40 rows."""
+    from scipy.optimize import linear_sum_assignment
+
+    secs = [s for _, s in data_secs if encode(s, mode=mode).shape[0] <= 40]
+    rng = random.Random(5)
+    checked = 0
+    for a in secs:
+        b = rng.choice(secs)
+        ea, eb = encode(a, mode=mode), encode(b, mode=mode)
+        if not (ea.distinct and eb.distinct):
+            continue
+        _, weights = simmod._row_similarities(ea, eb, None)
+        ref = [x.tolist() for x in linear_sum_assignment(weights, maximize=True)]
+        ra, rb = weights.shape
+        if max(ra, rb) <= simmod._DP_ROWS:
+            assert [list(x) for x in simmod._assign(weights.tolist(), ra, rb)] == ref
+        assert [x.tolist() for x in simmod._hungarian(weights)] == ref
+        checked += 1
+    assert checked >= 20
+
+
+def test_classify_with_models_does_not_import_scipy(tmp_path: Path) -> None:
+    """``sec classify --models`` on MANIAC recordings imports no scipy (half a second of its start-up before)."""
+    import subprocess
+    import sys
+
+    small = DATA / "maniac" / "small"
+    models = tmp_path / "set"
+    subprocess.run([sys.executable, "-m", "sec_format.cli", "learn", str(small), "-o", str(models), "-q"], check=True)
+    for folder in sorted(small.iterdir()):
+        one = sorted(p for p in folder.iterdir())[0]
+        done = subprocess.run([sys.executable, "-X", "importtime", "-m", "sec_format.cli", "classify", "--models",
+                               str(models), str(one), "--no-prototypes"], capture_output=True, text=True)
+        assert done.returncode == 0, done.stderr[-2000:]
+        imported = {line.split("|")[-1].strip() for line in done.stderr.splitlines() if line.startswith("import time")}
+        assert not {m for m in imported if m.split(".")[0] == "scipy"}, one

@@ -5,7 +5,8 @@ The measure has two parts, both in [0, 1]:
 * **spatial**: every row of one SEC is compared with every row of the other
   by a shifted sub-string match (slide the shorter row along the longer,
   count equal entries at the best shift, divide by the longer length). An
-  optimal assignment (Hungarian method, :func:`scipy.optimize.linear_sum_assignment`)
+  optimal assignment (Hungarian method, :func:`scipy.optimize.linear_sum_assignment`; for a few rows of
+  distinct contents, the same assignment by a dynamic programme over subsets of rows)
   pairs the rows; rows left without partner count 0. The total is divided by
   ``2 ra rb / (ra + rb)``: the mean of the two directional means (total / ra,
   total / rb), symmetric and tolerant of extra rows on one side.
@@ -32,12 +33,12 @@ import itertools
 import math
 import operator
 import os
+import sys
 import zlib
 from dataclasses import dataclass, field
 from typing import Any, Callable, Iterable, Sequence
 
 import numpy as np
-from scipy.optimize import linear_sum_assignment
 
 from ..core.model import SEC
 from ..core.inputs import SecSource, as_sec, as_secs
@@ -198,6 +199,8 @@ class Encoded:
     #: events mode: each row's relations with repeats collapsed (N N T T N -> N T N), padded with 3, and lengths
     ev: np.ndarray | None = field(repr=False, compare=False, default=None)
     ev_len: np.ndarray | None = field(repr=False, compare=False, default=None)
+    #: whether no two rows have the same kind and codes (then the optimal row assignment is unique)
+    distinct: bool = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if self.mode not in MODES:
@@ -207,6 +210,7 @@ class Encoded:
                          for k, row in zip(self.kinds, self.codes)])
         tags.setflags(write=False)
         object.__setattr__(self, "tags", tags)
+        object.__setattr__(self, "distinct", _distinct_rows(self.codes, self.kinds))
         if self.mode == "events":
             keep = np.ones((r, n), dtype=bool)
             keep[:, 1:] = self.codes[:, 1:] != self.codes[:, :-1]
@@ -227,6 +231,13 @@ class Encoded:
     @property
     def small(self) -> bool:
         return self.py is not None
+
+
+def _distinct_rows(codes: np.ndarray, kinds: np.ndarray) -> bool:
+    """Whether no two rows share kind and codes (rows sorted by kind, then content: such rows are adjacent)."""
+    if codes.shape[0] < 2:
+        return True
+    return not bool(((codes[1:] == codes[:-1]).all(axis=1) & (kinds[1:] == kinds[:-1])).any())
 
 
 @dataclass(frozen=True)
@@ -354,6 +365,7 @@ def _encode_small(sec: SEC, informative: bool) -> Encoded | None:
     out = object.__new__(Encoded)  # the fields __init__ and __post_init__ would set, without recomputing them
     out.__dict__.update(codes=codes_a, rows=tuple(keep[i] for i in order), columns=tuple(keep_cols), kinds=kinds_a,
                         has_hand=any(x.role == "hand" for x in sec.nodes), tags=tags, mode="relations",
+                        distinct=all(map(operator.ne, zip(kinds[1:], codes[1:]), zip(kinds, codes))),
                         py=_PyCopy([list(c) for c in codes], kinds, tag_list), ev=None, ev_len=None)
     return out
 
@@ -841,6 +853,83 @@ def _small(a: Encoded, b: Encoded, pa: _PyCopy, pb: _PyCopy,
     return ri, ci, matched, colsim
 
 
+#: up to this many rows on the larger side, the general path finds the assignment by :func:`_assign`
+#: (at most 8 * 2**8 steps) instead of importing scipy (half a second) for it
+_DP_ROWS = 8
+
+
+def _optimal_assignment(weights: np.ndarray, a: Encoded, b: Encoded,
+                        pairs: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    """The row assignment maximising ``weights`` (row indices of ``a`` increasing, as scipy gives them).
+
+    The tie-breakers in ``weights`` differ for every two assignments except those that swap rows of
+    identical content, so where no side has such rows (:attr:`Encoded.distinct`) the optimum is unique and
+    every exact method finds the assignment :func:`scipy.optimize.linear_sum_assignment` finds: the dynamic
+    programme :func:`_assign` for a few rows, else scipy once imported, else :func:`_hungarian` (no half a
+    second of import for one comparison). With rows of identical content the scores are the same whichever
+    of them is paired with which; where the pairs themselves are reported (``pairs``), scipy decides, as before.
+    """
+    ra, rb = weights.shape
+    if not pairs or (a.distinct and b.distinct):
+        if (ra if ra > rb else rb) <= _DP_ROWS:
+            ri, ci = _assign(weights.tolist(), ra, rb)
+            return np.array(ri, dtype=np.intp), np.array(ci, dtype=np.intp)
+        if "scipy.optimize" not in sys.modules:
+            return _hungarian(weights)
+    from scipy.optimize import linear_sum_assignment
+
+    return linear_sum_assignment(weights, maximize=True)  # type: ignore[no-any-return]
+
+
+def _hungarian(weights: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A maximum-weight assignment of the smaller side's rows by the Hungarian method with potentials
+    (shortest augmenting paths, O(n^2 m)), in plain Python: what scipy's solver computes, without its import."""
+    ra, rb = weights.shape
+    flip = ra > rb
+    cost = (-weights.T if flip else -weights).tolist()  # n rows <= m columns, minimised
+    n, m = len(cost), len(cost[0])
+    inf = math.inf
+    u = [0.0] * (n + 1)
+    v = [0.0] * (m + 1)
+    owner = [0] * (m + 1)  # owner[j]: the row (1-based) assigned to column j, 0 for none
+    way = [0] * (m + 1)
+    for i in range(1, n + 1):
+        owner[0] = i
+        j0 = 0
+        minv = [inf] * (m + 1)
+        used = [False] * (m + 1)
+        while True:
+            used[j0] = True
+            i0 = owner[j0]
+            row = cost[i0 - 1]
+            ui = u[i0]
+            delta, j1 = inf, 0
+            for j in range(1, m + 1):
+                if not used[j]:
+                    cur = row[j - 1] - ui - v[j]
+                    if cur < minv[j]:
+                        minv[j], way[j] = cur, j0
+                    if minv[j] < delta:
+                        delta, j1 = minv[j], j
+            for j in range(m + 1):
+                if used[j]:
+                    u[owner[j]] += delta
+                    v[j] -= delta
+                else:
+                    minv[j] -= delta
+            j0 = j1
+            if owner[j0] == 0:
+                break
+        while j0:
+            j1 = way[j0]
+            owner[j0] = owner[j1]
+            j0 = j1
+    pairs = sorted((owner[j] - 1, j - 1) for j in range(1, m + 1) if owner[j])
+    if flip:
+        pairs = sorted((j, i) for i, j in pairs)
+    return np.array([p[0] for p in pairs], dtype=np.intp), np.array([p[1] for p in pairs], dtype=np.intp)
+
+
 def _assign(weights: list[list[float]], ra: int, rb: int) -> tuple[tuple[int, ...], tuple[int, ...]]:
     """The assignment of the smaller side's rows to distinct rows of the other maximising the total weight,
     by a dynamic programme over the subsets of the larger side's rows (``ra * 2**rb`` steps at most, for the
@@ -979,7 +1068,7 @@ def _compare(a: Encoded, b: Encoded, weight: float, gap: float, roles: bool | No
         return _compare_small(a, b, pa, pb, weight, gap, roles, detail)
     _check_size(a, b)
     sims, weights = _row_similarities(a, b, roles)
-    ri_a, ci_a = linear_sum_assignment(weights, maximize=True)
+    ri_a, ci_a = _optimal_assignment(weights, a, b, detail)
     matched = sims[ri_a, ci_a].tolist()
     spatial = min(1.0, math.fsum(matched) / _norm(*sims.shape))
     temporal, cols = _temporal(a, b, ri_a, ci_a, gap, _roles_on(a, b, roles), detail)
@@ -1018,7 +1107,7 @@ def correspond(a: Encoded, b: Encoded, *, gap: float = GAP_PENALTY, roles: bool 
     """The optimal row assignment and column alignment behind :func:`similarity` (used by model learning)."""
     _check_size(a, b)
     sims, weights = _row_similarities(a, b, roles)
-    ri, ci = linear_sum_assignment(weights, maximize=True)
+    ri, ci = _optimal_assignment(weights, a, b)
     colsim = _colsim(a, b, ri, ci, _roles_on(a, b, roles))
     table = _align_table(colsim, gap)
     cols = _traceback(table, colsim, gap)
