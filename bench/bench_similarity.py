@@ -82,6 +82,117 @@ def baseline_spatial(a: SEC, b: SEC) -> float:
     return best_total * (x + y) / (2 * x * y)  # the mean of the two directional means, as ours
 
 
+# ------------------------------------------------------------------ the C++ peer
+#: relation letters as the peer's SEC files write them (Aksoy et al.: N 0, T 2, A 9)
+PEER_TOKENS = {"N": "0", "T": "2", "A": "9"}
+
+
+class Peer:
+    """The C++ similarity of zengzhen/ros_sec (Aksoy's measure), built outside the repository by the driver
+    docs/similarity.md describes: it reads the SECs once, then per command (``warm``: its prepared chains;
+    ``cold``: each pair's chains prepared again, derivative and compression) times one round over all ordered
+    pairs i != j and answers with its CPU seconds and the number of pairs."""
+
+    def __init__(self, exe: Path, secs: list[SEC], folder: Path) -> None:
+        import subprocess
+
+        path = folder / "peer-secs.txt"
+        lines = [str(len(secs))]
+        for s in secs:
+            lines.append(f"{len(s.rows)} {s.n_events}")
+            lines.extend(" ".join(PEER_TOKENS[c] for c in r.relations) for r in s.rows)
+        path.write_text("\n".join(lines) + "\n")
+        self.proc = subprocess.Popen([str(exe), str(path)], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+
+    def round(self, command: str) -> tuple[float, int]:
+        assert self.proc.stdin is not None and self.proc.stdout is not None
+        self.proc.stdin.write(command + "\n")
+        self.proc.stdin.flush()
+        seconds, pairs = self.proc.stdout.readline().split()
+        return float(seconds), int(pairs)
+
+    def close(self) -> None:
+        assert self.proc.stdin is not None
+        self.proc.stdin.write("quit\n")
+        self.proc.stdin.close()
+        self.proc.wait(timeout=10)
+
+
+def peer_rows(exe: Path | None, rounds: int = 9) -> list[bool]:
+    """Issue 24: the similarity of the 20 prototype SECs (380 ordered pairs) against the C++ peer, per pair
+    warm (encodings cached) and cold (both encodings made again per pair), and as one block (the matrix):
+    ours and the peer's in alternating rounds (the order flipping), CPU time of each side's own process;
+    min and median of the per-round ratios. Returns per row whether the median meets its target."""
+    import gc
+    import tempfile
+
+    from _common import Ratio
+
+    from sec_format.recognition.classification import _prototypes
+
+    if exe is None or not Path(exe).is_file():
+        print(f"similarity vs the C++ peer: skipped (no peer built{'' if exe is None else ' at ' + str(exe)}; "
+              "--peer PATH, see docs/similarity.md)")
+        return []
+    secs = [p_.sec for p_ in _prototypes()]
+    pairs = [(a, b) for a in secs for b in secs if a is not b]
+
+    def ours_warm() -> float:
+        t = time.process_time()
+        for a, b in pairs:
+            similarity(a, b)
+        return time.process_time() - t
+
+    def ours_cold() -> float:
+        t = time.process_time()
+        for a, b in pairs:
+            clear_cache()
+            similarity(a, b)
+        return time.process_time() - t
+
+    def ours_block() -> float:
+        clear_cache()
+        for s in secs:
+            encode(s)
+        t = time.process_time()
+        similarity_matrix(secs)
+        return time.process_time() - t
+
+    with tempfile.TemporaryDirectory() as tmp:
+        peer = Peer(Path(exe), secs, Path(tmp))
+        try:
+            for _ in range(2):  # warm both: lazily built tables, caches, the peer's allocator
+                ours_warm(), ours_cold(), peer.round("warm"), peer.round("cold")
+            ours: dict[str, list[float]] = {"warm": [], "cold": [], "block": []}
+            base: dict[str, list[float]] = {"warm": [], "cold": [], "block": []}
+            for r in range(rounds):
+                for kind, fn, command in (("warm", ours_warm, "warm"), ("cold", ours_cold, "cold"),
+                                          ("block", ours_block, "warm")):
+                    sides = [("ours", fn), ("peer", lambda c=command: peer.round(c)[0])]
+                    for name, side in (sides if r % 2 == 0 else sides[::-1]):
+                        gc.collect()
+                        gc.disable()
+                        try:
+                            value = side()
+                        finally:
+                            gc.enable()
+                        if name == "ours":
+                            ours[kind].append(value / (len(pairs) if kind != "block" else 1.0))
+                        else:
+                            base[kind].append(value / (len(pairs) if kind != "block" else 1.0))
+        finally:
+            peer.close()
+    n = len(secs)
+    warm, cold, block = (Ratio(tuple(ours[k]), tuple(base[k])) for k in ("warm", "cold", "block"))
+    print(f"similarity of the {n} prototype SECs ({len(pairs)} ordered pairs) vs the C++ peer (ros_sec, g++ -O2):")
+    oks = [report_ratio(warm, "  per pair, warm (similarity(), encodings cached)", 1.0),
+           report_ratio(cold, "  per pair, cold (both encodings made per pair)", 2.0),
+           report_ratio(block, f"  as one block: similarity_matrix / the peer's {n}x{n}", 0.5)]
+    per_pair = Ratio(tuple(x / (n * (n - 1) / 2) for x in block.ours), tuple(x / len(pairs) for x in block.base))
+    report_ratio(per_pair, "    the block per pair computed (ours symmetric: half the pairs)")
+    return oks
+
+
 # ------------------------------------------------------------------ figures
 def report(name: str, value: float, unit: str, target: str, ok: bool) -> None:
     print(f"{name:<52} {value:>12,.3f} {unit:<9} target {target:<14} {'OK' if ok else 'MISSED'}")
@@ -91,9 +202,11 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--pairs", type=int, default=20_000, help="small pairs to time")
     ap.add_argument("--maniac", type=Path, default=DEFAULT_MANIAC, help="MANIAC training folder (skipped if absent)")
+    ap.add_argument("--peer", type=Path, help="the built C++ peer (docs/similarity.md); its rows are skipped without")
     args = ap.parse_args(argv)
     rng = random.Random(7)
     failures = 0
+    failures += not all(peer_rows(args.peer))
 
     # --- correctness cross-check against the baseline (spatial part: the optimum is unique in value)
     sample = [(random_sec(rng.randint(1, 5), rng.randint(2, 6), rng), random_sec(rng.randint(1, 5), rng.randint(2, 6), rng))

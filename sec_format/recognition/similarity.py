@@ -85,6 +85,12 @@ _TABLE_ROWS = 3
 _ROLE_CLASS = {"hand": 0, "background": 2}  # object and tool: 1 (a tool takes the hand's place in kind, not role)
 
 
+#: codes (bytes 0, 1, 2) as the ASCII digits of the N mask, the T mask and a base-3 number
+_AS_N = bytes.maketrans(b"\x00\x01\x02", b"010")
+_AS_T = bytes.maketrans(b"\x00\x01\x02", b"001")
+_AS_DIGIT = bytes.maketrans(b"\x00\x01\x02", b"012")
+
+
 class _PyCopy:
     """The small-SEC path's plain-Python copy of an :class:`Encoded`, made once per encoding.
 
@@ -100,11 +106,12 @@ class _PyCopy:
     def __init__(self, rows: list[list[int]], kinds: list[int], tags: list[float]) -> None:
         n = len(rows[0])
         self.rows, self.kinds, self.tags, self.n = rows, kinds, tags, n
-        self.masks = [(sum(1 << (n - 1 - k) for k, c in enumerate(row) if c == 1),
-                       sum(1 << (n - 1 - k) for k, c in enumerate(row) if c == 2)) for row in rows]
+        # the codes as bytes read as binary (N, T: first column in the highest bit) and base-3 numbers
+        raw = [bytes(row) for row in rows]
+        self.masks = [(int(b.translate(_AS_N), 2), int(b.translate(_AS_T), 2)) for b in raw]
         #: rows of at most _TABLE_COLUMNS key events: (base-3 code of the row, kind, tag), for _row_table
-        self.items = ([(sum(c * 3 ** x for x, c in enumerate(row)), kind, tag)
-                       for row, kind, tag in zip(rows, kinds, tags)] if n <= _TABLE_COLUMNS else None)
+        self.items = ([(int(b[::-1].translate(_AS_DIGIT), 3), kind, tag)
+                       for b, kind, tag in zip(raw, kinds, tags)] if n <= _TABLE_COLUMNS else None)
         self._columns: dict[tuple[int, ...], list[int]] = {}
         self._column_masks: dict[tuple[int, ...], list[tuple[int, int]]] = {}
 
@@ -342,17 +349,23 @@ def _encode_small(sec: SEC, informative: bool) -> Encoded | None:
         keep = list(range(len(rels)))
     if len(keep) > _SMALL_ROWS:
         return None
-    picked = [rels[i].translate(_DIGITS) for i in keep]
+    picked = [rels[i].translate(_DIGITS).encode("latin-1") for i in keep]
     columns = list(zip(*picked))
     keep_cols = [0] + [k for k in range(1, n) if columns[k] != columns[k - 1]]
     if len(keep_cols) > _SMALL_COLUMNS:
         return None
+    if len(keep_cols) == n:
+        codes_all = picked
+    elif len(keep_cols) == 1:
+        codes_all = [row[:1] for row in picked]
+    else:
+        get = operator.itemgetter(*keep_cols)
+        codes_all = [bytes(get(row)) for row in picked]
     roles = {x.id: _ROLE_CLASS.get(x.role, 1) for x in sec.nodes}
     kinds_all = []
     for i in keep:
         x, y = (roles[v] for v in sec.rows[i].pair)
         kinds_all.append(3 * x + y if x <= y else 3 * y + x)
-    codes_all = [bytes(ord(row[k]) for k in keep_cols) for row in picked]
     order = sorted(range(len(keep)), key=lambda i: (kinds_all[i], codes_all[i]))
     kinds = [kinds_all[i] for i in order]
     codes = [codes_all[i] for i in order]
