@@ -28,6 +28,40 @@ HERE = Path(__file__).resolve().parent
 DEFAULT_DATA = HERE.parent.parent / "shared" / "data" / "maniac" / "training"
 
 
+def classify_row(data: Path, rounds: int = 7) -> bool:
+    """Issue 24: classifying one MANIAC recording against the 8 learned models after start-up, CPU time per
+    recording, alternating with the baseline; returns whether the median meets the 20 ms budget."""
+    from _common import ratio, report
+
+    ds = read_maniac_dataset(data)
+    secs = [s for _, _, s in ds]
+    by: dict[str, list] = {}
+    for lab, _, s in ds:
+        by.setdefault(lab, []).append(s)
+    models = [learn_model(v, k) for k, v in sorted(by.items())]
+    comb = calibrate(models)[0]
+
+    def ours() -> None:
+        for s in secs:
+            match(s, models, comb)
+
+    def baseline() -> None:
+        for s in secs:
+            p = prepare(s, clean=True)
+            for m in models:
+                similarity(p, m.sec, mode="events")
+
+    ours()
+    baseline()  # warm both (imports, ontology, memoised similarities)
+    r = ratio(ours, baseline, rounds=rounds, number=1)
+    per = statistics.median(r.ours) / len(secs)
+    print(f"classify one MANIAC recording after start-up (match against {len(models)} models, {len(secs)} recordings): "
+          f"CPU min {min(r.ours) / len(secs) * 1e3:.2f} ms, median {per * 1e3:.2f} ms per recording "
+          f"(target <= 20 ms: {'ok' if per <= 0.020 else 'MISSED'})")
+    report(r, "  ours / the similarity to the 8 model SECs alone")
+    return per <= 0.020
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--data", type=Path, default=DEFAULT_DATA)
@@ -66,14 +100,15 @@ def main(argv: list[str] | None = None) -> int:
     ours()
     baseline()  # warm both (imports, ontology)
     a_t, b_t = [], []
-    for _ in range(args.rounds):
-        for fn, acc in ((ours, a_t), (baseline, b_t)):
-            t0 = time.perf_counter()
+    for r in range(args.rounds):
+        sides = ((ours, a_t), (baseline, b_t))
+        for fn, acc in (sides if r % 2 == 0 else sides[::-1]):
+            t0 = time.process_time()
             fn()
-            acc.append((time.perf_counter() - t0) / len(secs))
+            acc.append((time.process_time() - t0) / len(secs))
     ratios = [a / b for a, b in zip(a_t, b_t)]
     print(f"classify one MANIAC recording against {len(models)} models ({len(secs)} recordings, {args.rounds} "
-          f"alternating rounds): min {min(a_t) * 1e3:.2f} ms, median {statistics.median(a_t) * 1e3:.2f} ms "
+          f"alternating rounds, CPU time): min {min(a_t) * 1e3:.2f} ms, median {statistics.median(a_t) * 1e3:.2f} ms "
           f"(budget 20 ms: {statistics.median(a_t) / 0.020:.2f} of it)")
     print(f"  baseline (cleaned recording vs the 8 model SECs, similarity alone): median "
           f"{statistics.median(b_t) * 1e3:.2f} ms; ratio ours/baseline min {min(ratios):.2f}, median "

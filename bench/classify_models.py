@@ -3,7 +3,9 @@
     python bench/classify_models.py --models DIR --input one.json [--runs 5] [--baseline PYTHONPATH]
 
 Each run is a new ``python -m sec_format.cli classify`` process, so the figure includes the start-up, reading
-the model files and the calibration (computed, or read from the model set's calibration file). With
+the model files and the calibration (computed, or read from the model set's calibration file). The runs keep
+their byte code (as an installed package does; ``PYTHONDONTWRITEBYTECODE`` is dropped for them) in a folder
+outside the tree, and one run per side before the timed ones fills it. With
 ``--baseline`` the runs alternate A (``PYTHONPATH=BASELINE``, e.g. an export of the main branch) and B (this
 tree): A B A B ..., so that a burst of load on the shared machine slows both alike. Prints the min and the
 median of each side's wall and CPU time (user + system of the process: less disturbed by the other users of a
@@ -18,16 +20,23 @@ import resource
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
+#: where the runs keep their byte code (a user's install has it; PYTHONDONTWRITEBYTECODE would recompile
+#: every module on every run)
+PYCACHE = os.path.join(tempfile.gettempdir(), "sec-bench-pycache")
 
 
 def run_once(models: str, one: str, pythonpath: str | None, extra: list[str]) -> tuple[float, float, int]:
     """One ``sec classify --models`` process: its wall time, its CPU time (user + system) and exit status."""
     env = dict(os.environ)
     env["PYTHONPATH"] = pythonpath or str(HERE.parent)
+    # as an installed package runs: byte code cached (pip compiles it), here in a folder outside the tree
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
+    env.setdefault("PYTHONPYCACHEPREFIX", PYCACHE)
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     # run from the root folder: ``python -m`` puts the working folder first on the path, before PYTHONPATH
@@ -54,6 +63,8 @@ def main(argv: list[str] | None = None) -> int:
     times: dict[str, list[float]] = {name: [] for name, _, _ in sides}
     cpus: dict[str, list[float]] = {name: [] for name, _, _ in sides}
     codes: dict[str, set[int]] = {name: set() for name, _, _ in sides}
+    for name, path, models in sides:  # one run each first: the byte code cached, the files in the page cache
+        run_once(models, args.input, path, extra)
     for _ in range(args.runs):
         for name, path, models in sides:
             t, cpu, rc = run_once(models, args.input, path, extra)

@@ -12,6 +12,10 @@ The rows of issue 24 ("speed where users feel it"):
   ``lxml.etree.parse`` of it (target <= 2x)
 - ``sf.load`` of 1.8 MB and 9.7 MB SEC JSON documents (MANIAC-like, with poses) vs ``json.load`` (target <= 1.5x)
 - start time of ``sec --help`` vs ``--help`` of a minimal click program (target <= 1.2x)
+- the similarity of the 20 prototype SECs (380 pairs) vs the C++ peer (``--peer``, docs/similarity.md): per pair
+  warm (target <= 1.0x) and cold (<= 2x), as one block (``similarity_matrix``, <= 0.5x)
+- classifying one MANIAC recording against the 8 learned models after start-up (<= 20 ms CPU), and
+  ``sec classify --models DIR one`` as a fresh process (< 0.5 s wall); skipped without the MANIAC data
 """
 
 from __future__ import annotations
@@ -226,14 +230,63 @@ def bench_help(tmp: Path, rounds: int) -> None:
            "start-up: sec --help / a minimal click program's --help", 1.2)
 
 
+def bench_similarity_peer(peer: Path | None, rounds: int) -> None:
+    """Issue 24: the prototypes' similarity against the C++ peer (bench_similarity.peer_rows)."""
+    from bench_similarity import peer_rows
+
+    peer_rows(peer, rounds)
+
+
+#: the MANIAC training recordings (the classification rows are skipped without them)
+MANIAC = Path(__file__).resolve().parent.parent.parent / "shared" / "data" / "maniac" / "training"
+
+
+def bench_classify(tmp: Path, rounds: int, data: Path) -> None:
+    """Issue 24: classification after start-up (bench_recognition.classify_row) and ``sec classify --models``
+    as a user runs it (bench/classify_models.py's runs), alternating with ``python -c 'import click'``."""
+    if not data.is_dir():
+        print(f"classification rows: skipped (no MANIAC data at {data})")
+        return
+    from bench_recognition import classify_row
+    from classify_models import run_once
+
+    classify_row(data, rounds)
+    sec_exe = shutil.which("sec") or str(Path(sys.executable).parent / "sec")
+    models = tmp / "maniac-set"
+    subprocess.run([sec_exe, "learn", str(data), "-o", str(models), "-q"], check=True)
+    one = str(sorted(p for p in sorted(data.iterdir())[0].iterdir())[0])
+    base = [sys.executable, "-c", "import click"]
+    run_once(str(models), one, None, [])  # byte code cached, files in the page cache
+    walls, cpus, base_walls, codes = [], [], [], set()
+    for r in range(rounds):
+        for side in (("ours", "base") if r % 2 == 0 else ("base", "ours")):
+            if side == "ours":
+                wall, cpu, rc = run_once(str(models), one, None, [])
+                walls.append(wall)
+                cpus.append(cpu)
+                codes.add(rc)
+            else:
+                t0 = time.perf_counter()
+                subprocess.run(base, check=True, capture_output=True)
+                base_walls.append(time.perf_counter() - t0)
+    med = statistics.median(walls)
+    print(f"sec classify --models DIR one (8 models, {Path(one).name}; fresh process, {rounds} rounds alternating with "
+          f"python -c 'import click'): wall min {min(walls):.3f} s, median {med:.3f} s; CPU min {min(cpus):.3f} s, "
+          f"median {statistics.median(cpus):.3f} s (exit {', '.join(map(str, sorted(codes)))}; target < 0.5 s wall: "
+          f"{'ok' if med < 0.5 else 'MISSED'})")
+    report(Ratio(tuple(walls), tuple(base_walls)), "  its wall time / python -c 'import click'")
+
+
 #: the groups of rows, in the order they run
-ROWS = ("foundation", "graphml", "json", "help")
+ROWS = ("foundation", "graphml", "json", "help", "similarity", "classify")
 
 
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--rounds", type=int, default=9, help="alternating rounds per ratio (min and median reported)")
     ap.add_argument("--only", action="append", choices=ROWS, help="run only these rows (repeatable; default all)")
+    ap.add_argument("--peer", type=Path, help="the built C++ peer (docs/similarity.md); its rows are skipped without")
+    ap.add_argument("--maniac", type=Path, default=MANIAC, help="the MANIAC training folder (classification rows)")
     args = ap.parse_args(argv)
     print(f"load average {' '.join(f'{x:.2f}' for x in os.getloadavg())}; each ratio: ours and the baseline timed "
           f"alternately over {args.rounds} rounds; min and median of the per-round ratios")
@@ -249,6 +302,10 @@ def main(argv: list[str] | None = None) -> None:
             bench_json_load(Path(tmp), args.rounds)
         if "help" in only:
             bench_help(Path(tmp), max(args.rounds, 15))
+        if "similarity" in only:
+            bench_similarity_peer(args.peer, args.rounds)
+        if "classify" in only:
+            bench_classify(Path(tmp), args.rounds, args.maniac)
     print(f"load average {' '.join(f'{x:.2f}' for x in os.getloadavg())} at the end")
 
 

@@ -235,3 +235,31 @@ def test_classify_with_models_does_not_import_scipy(tmp_path: Path) -> None:
         assert done.returncode == 0, done.stderr[-2000:]
         imported = {line.split("|")[-1].strip() for line in done.stderr.splitlines() if line.startswith("import time")}
         assert not {m for m in imported if m.split(".")[0] == "scipy"}, one
+
+
+def _assert_same_event_similarities(a: SEC, b: SEC, roles: bool | None) -> None:
+    ea, eb = encode(a, mode="events"), encode(b, mode="events")
+    plain = simmod._event_row_similarities_plain(ea, eb, roles)
+    saved, simmod._EVENT_PLAIN_WORK = simmod._EVENT_PLAIN_WORK, -1  # the numpy path for every size
+    try:
+        ref = simmod._event_row_similarities(ea, eb, roles)
+    finally:
+        simmod._EVENT_PLAIN_WORK = saved
+    for x, y in zip(plain, ref):
+        assert x.dtype == y.dtype and x.shape == y.shape and x.tobytes() == y.tobytes()
+
+
+def test_plain_event_similarities_are_bit_identical_on_tests_data(data_secs: list[tuple[str, SEC]]) -> None:
+    """Events mode: the plain-Python row similarities and weights equal numpy's bit for bit."""
+    secs = [s for _, s in data_secs if s.shape[0] <= 60]
+    rng = random.Random(8)
+    for a in secs:
+        b = rng.choice(secs)
+        for roles in (None, False, True):
+            _assert_same_event_similarities(a, b, roles)
+
+
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(chains(max_nodes=5, max_events=9), chains(max_nodes=5, max_events=9), st.sampled_from([None, False, True]))
+def test_plain_event_similarities_are_bit_identical_on_random_secs(a: SEC, b: SEC, roles: bool | None) -> None:
+    _assert_same_event_similarities(a, b, roles)

@@ -531,6 +531,68 @@ def _shifted_counts(A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, np.ndarra
     return best, total, shifts
 
 
+#: events mode: up to this many (row pair x sequence length), the row similarities are counted in plain
+#: Python (numpy's per-call cost is most of the work there; MANIAC's cleaned recordings are mostly so small)
+_EVENT_PLAIN_WORK = 2048
+
+
+def _event_row_similarities_plain(a: Encoded, b: Encoded, roles: bool | None) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`_event_row_similarities` for small encodings, by plain loops: the same counts, and every float
+    by the same operations in the same order (so bit-identical arrays; tests compare the two)."""
+    assert a.ev is not None and b.ev is not None and a.ev_len is not None and b.ev_len is not None
+    seq_a = [row[:n] for row, n in zip(a.ev.tolist(), a.ev_len.tolist())]
+    seq_b = [row[:n] for row, n in zip(b.ev.tolist(), b.ev_len.tolist())]
+    ra, rb = len(seq_a), len(seq_b)
+    counts: list[list[tuple[int, int, int, int]]] = []  # per pair: best, total, longer, placements
+    top = top_places = 0
+    for x in seq_a:
+        p = len(x)
+        row = []
+        for y in seq_b:
+            q = len(y)
+            if p <= q:
+                short, long_, span = x, y, q - p
+            else:
+                short, long_, span = y, x, p - q
+            best = total = 0
+            for shift in range(span + 1):
+                c = sum(map(operator.eq, short, long_[shift:]))
+                total += c
+                if c > best:
+                    best = c
+            longer = q if q > p else p
+            row.append((best, total, longer, span + 1))
+            if longer > top:
+                top = longer
+            if span + 1 > top_places:
+                top_places = span + 1
+        counts.append(row)
+    many = ra if ra > rb else rb
+    topf = float(top)
+    tie = 0.25 / (topf * topf * many)
+    scale = 0.25 * tie / (topf * float(top_places) * many)
+    on = _roles_on(a, b, roles)
+    kinds_a, kinds_b = a.kinds.tolist(), b.kinds.tolist()
+    mixed = on and any(ka != kb for ka in kinds_a for kb in kinds_b)
+    tags_a, tags_b = a.tags.tolist(), b.tags.tolist()
+    sims, weights = [], []
+    for i, row in enumerate(counts):
+        srow, wrow = [], []
+        for j, (best, total, longer, places) in enumerate(row):
+            lf = float(longer)
+            sim = best / lf
+            w = sim + total / (lf * float(places)) * tie
+            if mixed:
+                factor = 1.0 if kinds_a[i] == kinds_b[j] else ROLE_MISMATCH
+                sim = sim * factor
+                w = w * factor
+            srow.append(sim)
+            wrow.append(w + tags_a[i] * tags_b[j] * scale)
+        sims.append(srow)
+        weights.append(wrow)
+    return np.array(sims), np.array(weights)
+
+
 def _event_windows(B4: np.ndarray, shifts: np.ndarray, P: int) -> np.ndarray:
     """Per row of ``B4`` (b's sequences, padded with 4) and per shift, the ``P`` entries a's positions
     0..P-1 meet (b's position x + shift for a's x; 4, which matches nothing, outside b): shape (rb, shifts, P)."""
@@ -567,6 +629,8 @@ def _event_row_similarities(a: Encoded, b: Encoded, roles: bool | None) -> tuple
     pa, pb = a.ev_len, b.ev_len
     assert A is not None and B is not None and pa is not None and pb is not None
     (ra, P), (rb, Q) = A.shape, B.shape
+    if ra * rb * (P if P > Q else Q) <= _EVENT_PLAIN_WORK:
+        return _event_row_similarities_plain(a, b, roles)
     B4 = np.where(B == 3, 4, B).astype(np.uint8)  # a's padding (3) and b's (4) never match anything
     # a placement (b's row shifted by ``shift`` against a's) is valid when the shorter sequence lies wholly
     # inside the longer: lo <= shift <= hi per pair; only the shifts some pair needs are counted
