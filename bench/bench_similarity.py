@@ -190,6 +190,32 @@ def peer_rows(exe: Path | None, rounds: int = 9) -> list[bool]:
            report_ratio(block, f"  as one block: similarity_matrix / the peer's {n}x{n}", 0.5)]
     per_pair = Ratio(tuple(x / (n * (n - 1) / 2) for x in block.ours), tuple(x / len(pairs) for x in block.base))
     report_ratio(per_pair, "    the block per pair computed (ours symmetric: half the pairs)")
+    # the six fundamental SECs (SPEC 5), all 30 ordered pairs i != j, warm: the figure docs/similarity.md quoted
+    from sec_format.ontology.fundamental import fundamental_secs
+
+    six = list(fundamental_secs().values())
+    six_pairs = [(a, b) for a in six for b in six if a is not b]
+    with tempfile.TemporaryDirectory() as tmp:
+        peer = Peer(Path(exe), six, Path(tmp))
+        try:
+            t_ours: list[float] = []
+            t_peer: list[float] = []
+            for r in range(rounds + 2):
+                order = ("ours", "peer") if r % 2 == 0 else ("peer", "ours")
+                for name in order:
+                    if name == "ours":
+                        t = time.process_time()
+                        for _ in range(10):
+                            for a, b in six_pairs:
+                                similarity(a, b)
+                        value = (time.process_time() - t) / (10 * len(six_pairs))
+                    else:
+                        value = sum(peer.round("warm")[0] for _ in range(10)) / (10 * len(six_pairs))
+                    if r >= 2:  # two rounds of warming up
+                        (t_ours if name == "ours" else t_peer).append(value)
+        finally:
+            peer.close()
+    report_ratio(Ratio(tuple(t_ours), tuple(t_peer)), "  the six fundamental SECs (30 pairs), per pair, warm")
     return oks
 
 

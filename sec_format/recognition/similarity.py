@@ -103,11 +103,14 @@ class _PyCopy:
 
     __slots__ = ("rows", "masks", "kinds", "tags", "n", "_columns", "_column_masks", "items")
 
-    def __init__(self, rows: list[list[int]], kinds: list[int], tags: list[float]) -> None:
+    def __init__(self, rows: list[list[int]], kinds: list[int], tags: list[float],
+                 raw: list[bytes] | None = None) -> None:
         n = len(rows[0])
         self.rows, self.kinds, self.tags, self.n = rows, kinds, tags, n
-        # the codes as bytes read as binary (N, T: first column in the highest bit) and base-3 numbers
-        raw = [bytes(row) for row in rows]
+        # the codes as bytes (``raw``, when the caller has them) read as binary (N, T: first column in the
+        # highest bit) and as base-3 numbers
+        if raw is None:
+            raw = [bytes(row) for row in rows]
         self.masks = [(int(b.translate(_AS_N), 2), int(b.translate(_AS_T), 2)) for b in raw]
         #: rows of at most _TABLE_COLUMNS key events: (base-3 code of the row, kind, tag), for _row_table
         self.items = ([(int(b[::-1].translate(_AS_DIGIT), 3), kind, tag)
@@ -361,7 +364,12 @@ def _encode_small(sec: SEC, informative: bool) -> Encoded | None:
     else:
         get = operator.itemgetter(*keep_cols)
         codes_all = [bytes(get(row)) for row in picked]
-    roles = {x.id: _ROLE_CLASS.get(x.role, 1) for x in sec.nodes}
+    roles: dict[str, int] = {}
+    has_hand = False
+    for node in sec.nodes:
+        role = node.role
+        roles[node.id] = _ROLE_CLASS.get(role, 1)
+        has_hand = has_hand or role == "hand"
     kinds_all = []
     for i in keep:
         x, y = (roles[v] for v in sec.rows[i].pair)
@@ -377,9 +385,9 @@ def _encode_small(sec: SEC, informative: bool) -> Encoded | None:
         arr.setflags(write=False)
     out = object.__new__(Encoded)  # the fields __init__ and __post_init__ would set, without recomputing them
     out.__dict__.update(codes=codes_a, rows=tuple(keep[i] for i in order), columns=tuple(keep_cols), kinds=kinds_a,
-                        has_hand=any(x.role == "hand" for x in sec.nodes), tags=tags, mode="relations",
+                        has_hand=has_hand, tags=tags, mode="relations",
                         distinct=all(map(operator.ne, zip(kinds[1:], codes[1:]), zip(kinds, codes))),
-                        py=_PyCopy([list(c) for c in codes], kinds, tag_list), ev=None, ev_len=None)
+                        py=_PyCopy([list(c) for c in codes], kinds, tag_list, codes), ev=None, ev_len=None)
     return out
 
 
