@@ -4,9 +4,10 @@
 
 * classifying one recording against the 8 class models (``sec_format.recognition.models.match``: the input
   prepared once, model SECs, stored exemplars, object, duration and spatial evidence, combined by the
-  combination ``calibrate`` fitted, as ``sec classify --models`` does), budget 20 ms; baseline in
-  the same process, alternated round by round (A B A B ...): the previous method, the cleaned recording's
-  events-mode similarity to the 8 model SECs alone. Reports min and median of the per-round ratios.
+  combination ``calibrate`` fitted, as ``sec classify --models`` does), budget 20 ms of CPU time; baseline
+  in the same process, alternated round by round (A B A B ..., the order flipping): the previous method, the
+  cleaned recording's events-mode similarity to the 8 model SECs alone. Reports min and median of the
+  per-round ratios.
 * ``calibrate`` of the 8 models (once per ``sec classify --models`` run), timed ``--rounds`` times;
 * with ``--evaluate``: ``sec_format.evaluate`` of the 80 recordings, 10 x 5-fold, 2 workers (budget 120 s).
 """
@@ -28,18 +29,19 @@ HERE = Path(__file__).resolve().parent
 DEFAULT_DATA = HERE.parent.parent / "shared" / "data" / "maniac" / "training"
 
 
-def classify_row(data: Path, rounds: int = 7) -> bool:
-    """Issue 24: classifying one MANIAC recording against the 8 learned models after start-up, CPU time per
-    recording, alternating with the baseline; returns whether the median meets the 20 ms budget."""
-    from _common import ratio, report
-
-    ds = read_maniac_dataset(data)
+def learned(ds: list) -> tuple[list, list]:
+    """The recordings of a MANIAC data set and one learned model per class (sorted by label)."""
     secs = [s for _, _, s in ds]
     by: dict[str, list] = {}
     for lab, _, s in ds:
         by.setdefault(lab, []).append(s)
-    models = [learn_model(v, k) for k, v in sorted(by.items())]
-    comb = calibrate(models)[0]
+    return secs, [learn_model(v, k) for k, v in sorted(by.items())]
+
+
+def time_classify(secs: list, models: list, comb: object, rounds: int) -> bool:
+    """Classifying each recording against the models after start-up, CPU time per recording, alternating
+    with the baseline; prints min and median and the ratio; returns whether the median meets 20 ms."""
+    from _common import ratio, report
 
     def ours() -> None:
         for s in secs:
@@ -58,8 +60,14 @@ def classify_row(data: Path, rounds: int = 7) -> bool:
     print(f"classify one MANIAC recording after start-up (match against {len(models)} models, {len(secs)} recordings): "
           f"CPU min {min(r.ours) / len(secs) * 1e3:.2f} ms, median {per * 1e3:.2f} ms per recording "
           f"(target <= 20 ms: {'ok' if per <= 0.020 else 'MISSED'})")
-    report(r, "  ours / the similarity to the 8 model SECs alone")
+    report(r, f"  ours / the similarity to the {len(models)} model SECs alone")
     return per <= 0.020
+
+
+def classify_row(data: Path, rounds: int = 7) -> bool:
+    """Issue 24: classifying one MANIAC recording against the 8 learned models after start-up (bench/run.py)."""
+    secs, models = learned(read_maniac_dataset(data))
+    return time_classify(secs, models, calibrate(models)[0], rounds)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -72,47 +80,16 @@ def main(argv: list[str] | None = None) -> int:
         print(f"bench/bench_recognition.py: no MANIAC data at {args.data}", file=sys.stderr)
         return 2
     ds = read_maniac_dataset(args.data)
-    secs = [s for _, _, s in ds]
-    by: dict[str, list] = {}
-    for lab, _, s in ds:
-        by.setdefault(lab, []).append(s)
-    models = [learn_model(v, k) for k, v in sorted(by.items())]
+    secs, models = learned(ds)
     cal = []
     for _ in range(max(1, min(args.rounds, 3))):
         t0 = time.perf_counter()
         chosen = calibrate(models)
         cal.append(time.perf_counter() - t0)
     assert chosen is not None
-    comb = chosen[0]
     print(f"calibrate {len(models)} models ({sum(len(m.exemplars) for m in models)} exemplars): first {cal[0]:.2f} s "
           f"(what one sec classify run pays), then min {min(cal):.2f} s (similarities memoised)")
-
-    def ours() -> None:
-        for s in secs:
-            match(s, models, comb)
-
-    def baseline() -> None:
-        for s in secs:
-            p = prepare(s, clean=True)
-            for m in models:
-                similarity(p, m.sec, mode="events")
-
-    ours()
-    baseline()  # warm both (imports, ontology)
-    a_t, b_t = [], []
-    for r in range(args.rounds):
-        sides = ((ours, a_t), (baseline, b_t))
-        for fn, acc in (sides if r % 2 == 0 else sides[::-1]):
-            t0 = time.process_time()
-            fn()
-            acc.append((time.process_time() - t0) / len(secs))
-    ratios = [a / b for a, b in zip(a_t, b_t)]
-    print(f"classify one MANIAC recording against {len(models)} models ({len(secs)} recordings, {args.rounds} "
-          f"alternating rounds, CPU time): min {min(a_t) * 1e3:.2f} ms, median {statistics.median(a_t) * 1e3:.2f} ms "
-          f"(budget 20 ms: {statistics.median(a_t) / 0.020:.2f} of it)")
-    print(f"  baseline (cleaned recording vs the 8 model SECs, similarity alone): median "
-          f"{statistics.median(b_t) * 1e3:.2f} ms; ratio ours/baseline min {min(ratios):.2f}, median "
-          f"{statistics.median(ratios):.2f}")
+    time_classify(secs, models, chosen[0], args.rounds)
     if args.evaluate:
         import sec_format as sf
 
