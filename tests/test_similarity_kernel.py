@@ -263,3 +263,48 @@ def test_plain_event_similarities_are_bit_identical_on_tests_data(data_secs: lis
 @given(chains(max_nodes=5, max_events=9), chains(max_nodes=5, max_events=9), st.sampled_from([None, False, True]))
 def test_plain_event_similarities_are_bit_identical_on_random_secs(a: SEC, b: SEC, roles: bool | None) -> None:
     _assert_same_event_similarities(a, b, roles)
+
+
+def _scores_by_scipy(ea: simmod.Encoded, eb: simmod.Encoded, monkeypatch: pytest.MonkeyPatch) -> tuple[float, ...]:
+    import scipy.optimize  # noqa: F401  (imported: _optimal_assignment then hands larger problems to it)
+
+    with monkeypatch.context() as m:
+        m.setattr(simmod, "_DP_ROWS", 0)
+        m.setattr(simmod, "_EVENT_PLAIN_WORK", -1)
+        ga, gb = dataclasses.replace(ea), dataclasses.replace(eb)
+        object.__setattr__(ga, "py", None)
+        object.__setattr__(gb, "py", None)
+        r = _compare(ga, gb, 0.5, GAP_PENALTY, None, detail=False)
+    return r.spatial, r.temporal, r.similarity
+
+
+@pytest.mark.parametrize("mode", ["relations", "events"])
+def test_scores_without_scipy_equal_scipys_with_repeated_rows(data_secs: list[tuple[str, SEC]], mode: str,
+                                                              monkeypatch: pytest.MonkeyPatch) -> None:
+    """Scores alone (``similarity_score``, classification) take the assignment without scipy even where rows of
+    identical content repeat: the scores are scipy's to the bit (which of the identical rows pairs with which
+    changes none)."""
+    secs = [s for _, s in data_secs if encode(s, mode=mode).shape[0] <= 30]
+    repeated = [s for s in secs if not encode(s, mode=mode).distinct]
+    assert len(repeated) >= 2, "tests/data should hold SECs with repeated rows"
+    rng = random.Random(11)
+    for a in repeated:
+        for b in rng.sample(secs, 6):
+            ea, eb = encode(a, mode=mode), encode(b, mode=mode)
+            fast = _compare(ea, eb, 0.5, GAP_PENALTY, None, detail=False)
+            ref = _scores_by_scipy(ea, eb, monkeypatch)
+            assert [np.float64(x).tobytes() for x in (fast.spatial, fast.temporal, fast.similarity)] == \
+                [np.float64(x).tobytes() for x in ref]
+
+
+@settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much,
+                                                                  HealthCheck.function_scoped_fixture])
+@given(a=chains(max_nodes=6, max_events=6), b=chains(max_nodes=6, max_events=6),
+       mode=st.sampled_from(["relations", "events"]))
+def test_scores_without_scipy_equal_scipys_on_random_secs(a: SEC, b: SEC, mode: str,
+                                                          monkeypatch: pytest.MonkeyPatch) -> None:
+    ea, eb = encode(a, mode=mode), encode(b, mode=mode)
+    fast = _compare(ea, eb, 0.5, GAP_PENALTY, None, detail=False)
+    ref = _scores_by_scipy(ea, eb, monkeypatch)
+    assert [np.float64(x).tobytes() for x in (fast.spatial, fast.temporal, fast.similarity)] == \
+        [np.float64(x).tobytes() for x in ref]
