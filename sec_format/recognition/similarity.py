@@ -5,7 +5,8 @@ The measure has two parts, both in [0, 1]:
 * **spatial**: every row of one SEC is compared with every row of the other
   by a shifted sub-string match (slide the shorter row along the longer,
   count equal entries at the best shift, divide by the longer length). An
-  optimal assignment (Hungarian method, :func:`scipy.optimize.linear_sum_assignment`)
+  optimal assignment (Hungarian method, :func:`scipy.optimize.linear_sum_assignment`; for a few rows of
+  distinct contents, the same assignment by a dynamic programme over subsets of rows)
   pairs the rows; rows left without partner count 0. The total is divided by
   ``2 ra rb / (ra + rb)``: the mean of the two directional means (total / ra,
   total / rb), symmetric and tolerant of extra rows on one side.
@@ -32,12 +33,12 @@ import itertools
 import math
 import operator
 import os
+import sys
 import zlib
 from dataclasses import dataclass, field
 from typing import Any, Callable, Iterable, Sequence
 
 import numpy as np
-from scipy.optimize import linear_sum_assignment
 
 from ..core.model import SEC
 from ..core.inputs import SecSource, as_sec, as_secs
@@ -76,9 +77,18 @@ _CODE = {"A": 0, "N": 1, "T": 2}
 #: how rows are compared (see :func:`similarity`)
 MODES = ("relations", "events")
 #: SECs up to this size (after reduction) take the plain-Python path: numpy's per-call cost dominates there
-_SMALL_ROWS = 3
+#: (up to 3 rows the assignments are tried unrolled, beyond by a dynamic programme over subsets of rows)
+_SMALL_ROWS = 6
 _SMALL_COLUMNS = 16
+#: up to this many corresponding rows, column similarities are looked up in a table (3**k x 3**k entries)
+_TABLE_ROWS = 3
 _ROLE_CLASS = {"hand": 0, "background": 2}  # object and tool: 1 (a tool takes the hand's place in kind, not role)
+
+
+#: codes (bytes 0, 1, 2) as the ASCII digits of the N mask, the T mask and a base-3 number
+_AS_N = bytes.maketrans(b"\x00\x01\x02", b"010")
+_AS_T = bytes.maketrans(b"\x00\x01\x02", b"001")
+_AS_DIGIT = bytes.maketrans(b"\x00\x01\x02", b"012")
 
 
 class _PyCopy:
@@ -91,17 +101,33 @@ class _PyCopy:
     sequences. Comparing two columns is then two XORs and a popcount.
     """
 
-    __slots__ = ("rows", "masks", "kinds", "tags", "n", "_columns", "items")
+    __slots__ = ("rows", "masks", "kinds", "tags", "n", "_columns", "_column_masks", "items")
 
-    def __init__(self, rows: list[list[int]], kinds: list[int], tags: list[float]) -> None:
+    def __init__(self, rows: list[list[int]], kinds: list[int], tags: list[float],
+                 raw: list[bytes] | None = None) -> None:
         n = len(rows[0])
         self.rows, self.kinds, self.tags, self.n = rows, kinds, tags, n
-        self.masks = [(sum(1 << (n - 1 - k) for k, c in enumerate(row) if c == 1),
-                       sum(1 << (n - 1 - k) for k, c in enumerate(row) if c == 2)) for row in rows]
+        # the codes as bytes (``raw``, when the caller has them) read as binary (N, T: first column in the
+        # highest bit) and as base-3 numbers
+        if raw is None:
+            raw = [bytes(row) for row in rows]
+        self.masks = [(int(b.translate(_AS_N), 2), int(b.translate(_AS_T), 2)) for b in raw]
         #: rows of at most _TABLE_COLUMNS key events: (base-3 code of the row, kind, tag), for _row_table
-        self.items = ([(sum(c * 3 ** x for x, c in enumerate(row)), kind, tag)
-                       for row, kind, tag in zip(rows, kinds, tags)] if n <= _TABLE_COLUMNS else None)
+        self.items = ([(int(b[::-1].translate(_AS_DIGIT), 3), kind, tag)
+                       for b, kind, tag in zip(raw, kinds, tags)] if n <= _TABLE_COLUMNS else None)
         self._columns: dict[tuple[int, ...], list[int]] = {}
+        self._column_masks: dict[tuple[int, ...], list[tuple[int, int]]] = {}
+
+    def column_masks(self, ri: tuple[int, ...]) -> list[tuple[int, int]]:
+        """Per column, the (N, T) bit masks of rows ``ri`` (bit p for row ``ri[p]``): for more corresponding
+        rows than a column table holds."""
+        hit = self._column_masks.get(ri)
+        if hit is None:
+            picked = [self.rows[i] for i in ri]
+            hit = [(sum(1 << p for p, row in enumerate(picked) if row[x] == 1),
+                    sum(1 << p for p, row in enumerate(picked) if row[x] == 2)) for x in range(self.n)]
+            self._column_masks[ri] = hit
+        return hit
 
     def columns(self, ri: tuple[int, ...]) -> list[int]:
         """Per column, the codes of rows ``ri`` as one base-3 number (digit p for row ``ri[p]``)."""
@@ -183,6 +209,8 @@ class Encoded:
     #: events mode: each row's relations with repeats collapsed (N N T T N -> N T N), padded with 3, and lengths
     ev: np.ndarray | None = field(repr=False, compare=False, default=None)
     ev_len: np.ndarray | None = field(repr=False, compare=False, default=None)
+    #: whether no two rows have the same kind and codes (then the optimal row assignment is unique)
+    distinct: bool = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if self.mode not in MODES:
@@ -192,6 +220,7 @@ class Encoded:
                          for k, row in zip(self.kinds, self.codes)])
         tags.setflags(write=False)
         object.__setattr__(self, "tags", tags)
+        object.__setattr__(self, "distinct", _distinct_rows(self.codes, self.kinds))
         if self.mode == "events":
             keep = np.ones((r, n), dtype=bool)
             keep[:, 1:] = self.codes[:, 1:] != self.codes[:, :-1]
@@ -212,6 +241,13 @@ class Encoded:
     @property
     def small(self) -> bool:
         return self.py is not None
+
+
+def _distinct_rows(codes: np.ndarray, kinds: np.ndarray) -> bool:
+    """Whether no two rows share kind and codes (rows sorted by kind, then content: such rows are adjacent)."""
+    if codes.shape[0] < 2:
+        return True
+    return not bool(((codes[1:] == codes[:-1]).all(axis=1) & (kinds[1:] == kinds[:-1])).any())
 
 
 @dataclass(frozen=True)
@@ -298,7 +334,73 @@ def row_kinds(sec: SEC) -> np.ndarray:
     return np.asarray(kinds, dtype=np.int16)
 
 
+#: relation letters as code digits, for str.translate
+_DIGITS = str.maketrans("ANT", "\x00\x01\x02")
+
+
+def _encode_small(sec: SEC, informative: bool) -> Encoded | None:
+    """:func:`_encode` in plain Python for a SEC that reduces to the small-SEC path's size (relations mode),
+    else None: on a handful of short rows numpy's per-call cost is most of an encoding's (a cold comparison
+    pays two). The same reduction, canonical order (a stable sort by kind, then content, as ``np.lexsort``),
+    tags and plain-Python copy as the general encoding; tests compare the two on every SEC they read."""
+    rels = [r.relations for r in sec.rows]
+    n = sec.n_events
+    if not rels or not n:
+        return None
+    keep = [i for i, r in enumerate(rels) if r.count(r[0]) != n] if informative else []
+    if not keep:
+        keep = list(range(len(rels)))
+    if len(keep) > _SMALL_ROWS:
+        return None
+    picked = [rels[i].translate(_DIGITS).encode("latin-1") for i in keep]
+    columns = list(zip(*picked))
+    keep_cols = [0] + [k for k in range(1, n) if columns[k] != columns[k - 1]]
+    if len(keep_cols) > _SMALL_COLUMNS:
+        return None
+    if len(keep_cols) == n:
+        codes_all = picked
+    elif len(keep_cols) == 1:
+        codes_all = [row[:1] for row in picked]
+    else:
+        get = operator.itemgetter(*keep_cols)
+        codes_all = [bytes(get(row)) for row in picked]
+    roles: dict[str, int] = {}
+    has_hand = False
+    for node in sec.nodes:
+        role = node.role
+        roles[node.id] = _ROLE_CLASS.get(role, 1)
+        has_hand = has_hand or role == "hand"
+    kinds_all = []
+    for i in keep:
+        x, y = (roles[v] for v in sec.rows[i].pair)
+        kinds_all.append(3 * x + y if x <= y else 3 * y + x)
+    order = sorted(range(len(keep)), key=lambda i: (kinds_all[i], codes_all[i]))
+    kinds = [kinds_all[i] for i in order]
+    codes = [codes_all[i] for i in order]
+    tag_list = [(zlib.crc32(bytes((k,)) + c) + 1) / 4294967298.0 for k, c in zip(kinds, codes)]
+    codes_a = np.frombuffer(b"".join(codes), dtype=np.uint8).reshape(len(codes), len(keep_cols))
+    kinds_a = np.array(kinds, dtype=np.int16)
+    tags = np.array(tag_list)
+    for arr in (kinds_a, tags):
+        arr.setflags(write=False)
+    out = object.__new__(Encoded)  # the fields __init__ and __post_init__ would set, without recomputing them
+    out.__dict__.update(codes=codes_a, rows=tuple(keep[i] for i in order), columns=tuple(keep_cols), kinds=kinds_a,
+                        has_hand=has_hand, tags=tags, mode="relations",
+                        distinct=all(map(operator.ne, zip(kinds[1:], codes[1:]), zip(kinds, codes))),
+                        py=_PyCopy([list(c) for c in codes], kinds, tag_list, codes), ev=None, ev_len=None)
+    return out
+
+
 def _encode(sec: SEC, informative: bool, mode: str = "relations") -> Encoded:
+    if mode == "relations" and len(sec.rows) <= 4 * _SMALL_ROWS:
+        small = _encode_small(sec, informative)
+        if small is not None:
+            return small
+    return _encode_arrays(sec, informative, mode)
+
+
+def _encode_arrays(sec: SEC, informative: bool, mode: str = "relations") -> Encoded:
+    """The general encoding, with numpy (the reference :func:`_encode_small` is checked against)."""
     full = relation_codes(sec)
     keep_rows = np.arange(full.shape[0])
     if informative:
@@ -437,6 +539,97 @@ def _shifted_counts(A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, np.ndarra
     return best, total, shifts
 
 
+#: events mode: up to this many (row pair x sequence length), the row similarities are counted in plain
+#: Python (numpy's per-call cost is most of the work there; MANIAC's cleaned recordings are mostly so small)
+_EVENT_PLAIN_WORK = 2048
+
+
+def _event_row_similarities_plain(a: Encoded, b: Encoded, roles: bool | None) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`_event_row_similarities` for small encodings, by plain loops: the same counts, and every float
+    by the same operations in the same order (so bit-identical arrays; tests compare the two)."""
+    assert a.ev is not None and b.ev is not None and a.ev_len is not None and b.ev_len is not None
+    seq_a = [row[:n] for row, n in zip(a.ev.tolist(), a.ev_len.tolist())]
+    seq_b = [row[:n] for row, n in zip(b.ev.tolist(), b.ev_len.tolist())]
+    ra, rb = len(seq_a), len(seq_b)
+    counts: list[list[tuple[int, int, int, int]]] = []  # per pair: best, total, longer, placements
+    top = top_places = 0
+    for x in seq_a:
+        p = len(x)
+        row = []
+        for y in seq_b:
+            q = len(y)
+            if p <= q:
+                short, long_, span = x, y, q - p
+            else:
+                short, long_, span = y, x, p - q
+            best = total = 0
+            for shift in range(span + 1):
+                c = sum(map(operator.eq, short, long_[shift:]))
+                total += c
+                if c > best:
+                    best = c
+            longer = q if q > p else p
+            row.append((best, total, longer, span + 1))
+            if longer > top:
+                top = longer
+            if span + 1 > top_places:
+                top_places = span + 1
+        counts.append(row)
+    many = ra if ra > rb else rb
+    topf = float(top)
+    tie = 0.25 / (topf * topf * many)
+    scale = 0.25 * tie / (topf * float(top_places) * many)
+    on = _roles_on(a, b, roles)
+    kinds_a, kinds_b = a.kinds.tolist(), b.kinds.tolist()
+    mixed = on and any(ka != kb for ka in kinds_a for kb in kinds_b)
+    tags_a, tags_b = a.tags.tolist(), b.tags.tolist()
+    sims, weights = [], []
+    for i, row in enumerate(counts):
+        srow, wrow = [], []
+        for j, (best, total, longer, places) in enumerate(row):
+            lf = float(longer)
+            sim = best / lf
+            w = sim + total / (lf * float(places)) * tie
+            if mixed:
+                factor = 1.0 if kinds_a[i] == kinds_b[j] else ROLE_MISMATCH
+                sim = sim * factor
+                w = w * factor
+            srow.append(sim)
+            wrow.append(w + tags_a[i] * tags_b[j] * scale)
+        sims.append(srow)
+        weights.append(wrow)
+    return np.array(sims), np.array(weights)
+
+
+def _event_windows(B4: np.ndarray, shifts: np.ndarray, P: int) -> np.ndarray:
+    """Per row of ``B4`` (b's sequences, padded with 4) and per shift, the ``P`` entries a's positions
+    0..P-1 meet (b's position x + shift for a's x; 4, which matches nothing, outside b): shape (rb, shifts, P)."""
+    rb, Q = B4.shape
+    lo = int(shifts[0])
+    left, right = max(0, -lo), max(0, int(shifts[-1]) + P - Q)
+    padded = np.full((rb, left + Q + right), 4, dtype=np.uint8)
+    padded[:, left:left + Q] = B4
+    return padded[:, (shifts + left)[:, None] + np.arange(P)]
+
+
+def _event_counts(A: np.ndarray, windows: np.ndarray) -> np.ndarray:
+    """The entries of each row pair that agree at each shift: rows of ``A`` (a's sequences, padded with 3)
+    against :func:`_event_windows`, all pairs and shifts in one broadcast comparison: (ra, rb, shifts)."""
+    return np.count_nonzero(A[:, None, None, :] == windows[None], axis=3)
+
+
+def _event_counts_reference(A: np.ndarray, B4: np.ndarray, shifts: np.ndarray) -> np.ndarray:
+    """The entries of each row pair that agree at each shift, one shift at a time (the reference the
+    vectorised counts of :func:`_event_row_similarities` are tested against)."""
+    (ra, P), (rb, Q) = A.shape, B4.shape
+    counts = np.zeros((ra, rb, len(shifts)), dtype=np.int64)
+    for d, shift in enumerate(shifts.tolist()):
+        x0, x1 = max(0, shift), min(Q, P + shift)  # b's columns x0..x1 meet a's x0-shift..x1-shift
+        if x1 > x0:
+            counts[:, :, d] = np.count_nonzero(A[:, None, x0 - shift:x1 - shift] == B4[None, :, x0:x1], axis=2)
+    return counts
+
+
 def _event_row_similarities(a: Encoded, b: Encoded, roles: bool | None) -> tuple[np.ndarray, np.ndarray]:
     """Events mode: rows compared by their own sequences of relations (repeats collapsed), each pair
     normalised by its longer sequence; otherwise as :func:`_row_similarities` (same tie-breakers)."""
@@ -444,6 +637,8 @@ def _event_row_similarities(a: Encoded, b: Encoded, roles: bool | None) -> tuple
     pa, pb = a.ev_len, b.ev_len
     assert A is not None and B is not None and pa is not None and pb is not None
     (ra, P), (rb, Q) = A.shape, B.shape
+    if ra * rb * (P if P > Q else Q) <= _EVENT_PLAIN_WORK:
+        return _event_row_similarities_plain(a, b, roles)
     B4 = np.where(B == 3, 4, B).astype(np.uint8)  # a's padding (3) and b's (4) never match anything
     # a placement (b's row shifted by ``shift`` against a's) is valid when the shorter sequence lies wholly
     # inside the longer: lo <= shift <= hi per pair; only the shifts some pair needs are counted
@@ -452,14 +647,11 @@ def _event_row_similarities(a: Encoded, b: Encoded, roles: bool | None) -> tuple
     shifts = np.arange(int(lo.min()), int(hi.max()) + 1)
     best = np.zeros((ra, rb), dtype=np.int64)
     total = np.zeros((ra, rb), dtype=np.int64)
-    step = max(1, _BLOCK // max(1, rb * max(len(shifts), P, Q)))  # counts block and one comparison stay bounded
+    step = max(1, _BLOCK // max(1, rb * len(shifts) * P))  # (block, rb, shifts, P) comparisons at once
+    windows = _event_windows(B4, shifts, P)
     for i in range(0, ra, step):
         blk = A[i:i + step]
-        counts = np.zeros((blk.shape[0], rb, len(shifts)), dtype=np.int32)
-        for d, shift in enumerate(shifts.tolist()):
-            x0, x1 = max(0, shift), min(Q, P + shift)  # b's columns x0..x1 meet a's x0-shift..x1-shift
-            if x1 > x0:
-                counts[:, :, d] = np.count_nonzero(blk[:, None, x0 - shift:x1 - shift] == B4[None, :, x0:x1], axis=2)
+        counts = _event_counts(blk, windows)
         valid = (shifts[None, None, :] >= lo[i:i + step, :, None]) & (shifts[None, None, :] <= hi[i:i + step, :, None])
         masked = np.where(valid, counts, 0)
         best[i:i + step] = masked.max(axis=2)
@@ -700,7 +892,9 @@ def _small(a: Encoded, b: Encoded, pa: _PyCopy, pb: _PyCopy,
     # would; the first best in itertools order wins (max() keeps the first of equal totals)
     ri: tuple[int, ...]
     ci: tuple[int, ...]
-    if ra <= rb:
+    if many > 3:
+        ri, ci = _assign(weights, ra, rb)
+    elif ra <= rb:
         perms = _PERMS[(ra, rb)]
         if ra == 1:
             w0 = weights[0]
@@ -726,6 +920,8 @@ def _small(a: Encoded, b: Encoded, pa: _PyCopy, pb: _PyCopy,
         ri, ci = tuple(perm_best[x] for x in order), tuple(order)
     matched = list(map(list.__getitem__, map(sims.__getitem__, ri), ci))
     k = len(ri)
+    if k > _TABLE_ROWS:
+        return ri, ci, matched, _mask_colsim(pa, pb, ri, ci, on)
     cols_a = pa._columns.get(ri) or pa.columns(ri)
     cols_b = pb._columns.get(ci) or pb.columns(ci)
     same = (1 << k) - 1
@@ -740,6 +936,148 @@ def _small(a: Encoded, b: Encoded, pa: _PyCopy, pb: _PyCopy,
     else:
         colsim = list(map(operator.itemgetter(*cols_b), map(table.__getitem__, cols_a)))
     return ri, ci, matched, colsim
+
+
+#: up to this many rows on the larger side, the general path finds the assignment by :func:`_assign`
+#: (at most 8 * 2**8 steps) instead of importing scipy (half a second) for it
+_DP_ROWS = 8
+
+
+def _optimal_assignment(weights: np.ndarray, a: Encoded, b: Encoded,
+                        pairs: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    """The row assignment maximising ``weights`` (row indices of ``a`` increasing, as scipy gives them).
+
+    The tie-breakers in ``weights`` differ for every two assignments except those that swap rows of
+    identical content, so where no side has such rows (:attr:`Encoded.distinct`) the optimum is unique and
+    every exact method finds the assignment :func:`scipy.optimize.linear_sum_assignment` finds: the dynamic
+    programme :func:`_assign` for a few rows, else scipy once imported, else :func:`_hungarian` (no half a
+    second of import for one comparison). With rows of identical content the scores are the same whichever
+    of them is paired with which; where the pairs themselves are reported (``pairs``), scipy decides, as before.
+    """
+    ra, rb = weights.shape
+    if not pairs or (a.distinct and b.distinct):
+        if (ra if ra > rb else rb) <= _DP_ROWS:
+            ri, ci = _assign(weights.tolist(), ra, rb)
+            return np.array(ri, dtype=np.intp), np.array(ci, dtype=np.intp)
+        if "scipy.optimize" not in sys.modules:
+            return _hungarian(weights)
+    from scipy.optimize import linear_sum_assignment
+
+    return linear_sum_assignment(weights, maximize=True)  # type: ignore[no-any-return]
+
+
+def _hungarian(weights: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A maximum-weight assignment of the smaller side's rows by the Hungarian method with potentials
+    (shortest augmenting paths, O(n^2 m)), in plain Python: what scipy's solver computes, without its import."""
+    ra, rb = weights.shape
+    flip = ra > rb
+    cost = (-weights.T if flip else -weights).tolist()  # n rows <= m columns, minimised
+    n, m = len(cost), len(cost[0])
+    inf = math.inf
+    u = [0.0] * (n + 1)
+    v = [0.0] * (m + 1)
+    owner = [0] * (m + 1)  # owner[j]: the row (1-based) assigned to column j, 0 for none
+    way = [0] * (m + 1)
+    for i in range(1, n + 1):
+        owner[0] = i
+        j0 = 0
+        minv = [inf] * (m + 1)
+        used = [False] * (m + 1)
+        while True:
+            used[j0] = True
+            i0 = owner[j0]
+            row = cost[i0 - 1]
+            ui = u[i0]
+            delta, j1 = inf, 0
+            for j in range(1, m + 1):
+                if not used[j]:
+                    cur = row[j - 1] - ui - v[j]
+                    if cur < minv[j]:
+                        minv[j], way[j] = cur, j0
+                    if minv[j] < delta:
+                        delta, j1 = minv[j], j
+            for j in range(m + 1):
+                if used[j]:
+                    u[owner[j]] += delta
+                    v[j] -= delta
+                else:
+                    minv[j] -= delta
+            j0 = j1
+            if owner[j0] == 0:
+                break
+        while j0:
+            j1 = way[j0]
+            owner[j0] = owner[j1]
+            j0 = j1
+    pairs = sorted((owner[j] - 1, j - 1) for j in range(1, m + 1) if owner[j])
+    if flip:
+        pairs = sorted((j, i) for i, j in pairs)
+    return np.array([p[0] for p in pairs], dtype=np.intp), np.array([p[1] for p in pairs], dtype=np.intp)
+
+
+def _assign(weights: list[list[float]], ra: int, rb: int) -> tuple[tuple[int, ...], tuple[int, ...]]:
+    """The assignment of the smaller side's rows to distinct rows of the other maximising the total weight,
+    by a dynamic programme over the subsets of the larger side's rows (``ra * 2**rb`` steps at most, for the
+    few rows of a small SEC; what :func:`scipy.optimize.linear_sum_assignment` finds on the general path).
+
+    The tie-breakers in ``weights`` make the optimum unique up to rows of identical content, so the
+    assignment is the general path's one up to swapping such rows (which changes no score). Returns the
+    row indices of ``a`` in increasing order and their partners in ``b``, as scipy does.
+    """
+    if ra > rb:
+        cols = [[weights[i][j] for i in range(ra)] for j in range(rb)]
+        picked = _assign_rows(cols, ra)
+        order = sorted(range(rb), key=picked.__getitem__)
+        return tuple(picked[j] for j in order), tuple(order)
+    return tuple(range(ra)), _assign_rows(weights, rb)
+
+
+def _assign_rows(weights: list[list[float]], n: int) -> tuple[int, ...]:
+    """Per row of ``weights`` (at most ``n`` rows) a distinct column in ``range(n)`` maximising the total:
+    per subset of used columns, the best total and choice so far (the first found kept on equal totals)."""
+    best: dict[int, tuple[float, tuple[int, ...]]] = {0: (0.0, ())}
+    for row in weights:
+        nxt: dict[int, tuple[float, tuple[int, ...]]] = {}
+        for used, (total, chosen) in best.items():
+            for j in range(n):
+                bit = 1 << j
+                if used & bit:
+                    continue
+                value = total + row[j]
+                key = used | bit
+                hit = nxt.get(key)
+                if hit is None or value > hit[0]:
+                    nxt[key] = (value, chosen + (j,))
+        best = nxt
+    top = None
+    for total, chosen in best.values():
+        if top is None or total > top[0]:
+            top = (total, chosen)
+    assert top is not None
+    return top[1]
+
+
+def _mask_colsim(pa: _PyCopy, pb: _PyCopy, ri: tuple[int, ...], ci: tuple[int, ...],
+                 on: bool) -> list[Sequence[float]]:
+    """Column similarities over more corresponding rows than a table holds, from per-column bit masks: the
+    agreeing rows counted (weight 1, or :data:`ROLE_MISMATCH` for pairs of rows of different kinds, summed in
+    row order as :func:`_column_table` does), times ``1 / k``; the general path's numbers exactly."""
+    k = len(ri)
+    invk = 1.0 / k
+    full = (1 << k) - 1
+    cols_a, cols_b = pa.column_masks(ri), pb.column_masks(ci)
+    mixed = [p for p in range(k) if pa.kinds[ri[p]] != pb.kinds[ci[p]]] if on else []
+    if not mixed:
+        return [[(k - ((an ^ bn) | (at ^ bt)).bit_count()) * invk for bn, bt in cols_b] for an, at in cols_a]
+    w = [ROLE_MISMATCH if p in mixed else 1.0 for p in range(k)]
+    out: list[Sequence[float]] = []
+    for an, at in cols_a:
+        row = []
+        for bn, bt in cols_b:
+            agree = full & ~((an ^ bn) | (at ^ bt))
+            row.append(sum(wp for p, wp in enumerate(w) if agree >> p & 1) * invk)
+        out.append(row)
+    return out
 
 
 def _norm(x: int, y: int) -> float:
@@ -815,7 +1153,7 @@ def _compare(a: Encoded, b: Encoded, weight: float, gap: float, roles: bool | No
         return _compare_small(a, b, pa, pb, weight, gap, roles, detail)
     _check_size(a, b)
     sims, weights = _row_similarities(a, b, roles)
-    ri_a, ci_a = linear_sum_assignment(weights, maximize=True)
+    ri_a, ci_a = _optimal_assignment(weights, a, b, detail)
     matched = sims[ri_a, ci_a].tolist()
     spatial = min(1.0, math.fsum(matched) / _norm(*sims.shape))
     temporal, cols = _temporal(a, b, ri_a, ci_a, gap, _roles_on(a, b, roles), detail)
@@ -854,7 +1192,7 @@ def correspond(a: Encoded, b: Encoded, *, gap: float = GAP_PENALTY, roles: bool 
     """The optimal row assignment and column alignment behind :func:`similarity` (used by model learning)."""
     _check_size(a, b)
     sims, weights = _row_similarities(a, b, roles)
-    ri, ci = linear_sum_assignment(weights, maximize=True)
+    ri, ci = _optimal_assignment(weights, a, b)
     colsim = _colsim(a, b, ri, ci, _roles_on(a, b, roles))
     table = _align_table(colsim, gap)
     cols = _traceback(table, colsim, gap)
