@@ -147,3 +147,14 @@ def test_a_final_newline_does_not_pass_a_pattern_anchored_with_dollar() -> None:
     assert _schema_diagnostics(doc)
     doc["nodes"][0]["id"] += "\n"
     assert not schema_validator().is_valid(doc)
+
+
+def test_a_node_id_with_a_final_newline_is_refused_by_the_element_checks_too() -> None:
+    """The type check of node ids (the fast element path) reads ``$`` as ECMA-262 does, like the schema: an id
+    ``"1.0\\n"`` passed it while the whole schema refused it (found by hypothesis)."""
+    from sec_format.core.schema import schema_validator
+
+    doc = copy.deepcopy(BASE)
+    doc["nodes"][0]["id"] = "1.0\n"
+    assert not schema_validator().is_valid(doc)
+    assert _schema_diagnostics(doc)

@@ -32,6 +32,11 @@ def schema(name: str = "sec") -> dict[str, Any]:
     return json.loads(text)
 
 
+def _ecma(pattern: str) -> str:
+    """``pattern`` with a final ``$`` read as ECMA-262 reads it: the end of the string (Python's ``\\Z``)."""
+    return pattern[:-1] + r"\Z" if pattern.endswith("$") and not pattern.endswith("\\$") else pattern
+
+
 @cache
 def _validator_class() -> Any:
     """Draft 2020-12 with ECMA-262 anchors, as JSON Schema defines ``pattern``: Python's ``$`` also matches
@@ -49,8 +54,7 @@ def _validator_class() -> Any:
             return
         rx = compiled.get(patrn)
         if rx is None:
-            ecma = patrn[:-1] + r"\Z" if patrn.endswith("$") and not patrn.endswith("\\$") else patrn
-            rx = compiled[patrn] = re.compile(ecma)
+            rx = compiled[patrn] = re.compile(_ecma(patrn))
         if not rx.search(instance):
             yield ValidationError(f"{instance!r} does not match {patrn!r}")
 
@@ -84,7 +88,7 @@ def _element_validator(definition: str) -> "jsonschema.protocols.Validator":
 def _id_pattern() -> "re.Pattern[str]":
     import re
 
-    return re.compile(schema()["$defs"]["nodeId"]["pattern"])
+    return re.compile(_ecma(schema()["$defs"]["nodeId"]["pattern"]))
 
 
 def _is_id(value: Any) -> bool:
