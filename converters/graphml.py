@@ -39,7 +39,7 @@ import numpy as np
 from ..core.errors import Location, ReadError
 from ..core.model import SEC, Annotation
 from .graphml_keys import (
-    _KID, _MAT_NAMES, _POS_NAMES, _PROLOG, _QUAT_NAMES, _VEC, NS, SHEETS_FORMAT, _json, _num, _text, edge_key,
+    _EVERY_GRAPH, _KID, _MAT_NAMES, _POS_NAMES, _PROLOG, _QUAT_NAMES, _VEC, NS, SHEETS_FORMAT, _json, _num, _text, edge_key,
     quaternion_from_matrix, rotation_matrix, xml_ids,
 )
 from .graphml_read import _natural, _Reader, _sec_of
@@ -125,9 +125,8 @@ def _plan(sec: SEC, present: list[frozenset[str]]) -> _Plan:
     return plan
 
 
-def _header(sec: SEC) -> list[str]:
-    """The XML declaration, <graphml>, every <key> and the graphml-level data."""
-    out = [_PROLOG]
+def _document_data(sec: SEC) -> tuple[str, str]:
+    """The document-level ``<data>`` lines: all of them (for the first graph) and those every graph repeats."""
     nodes = [n.to_dict() for n in sec.nodes]
     rows = [[r.pair[0], r.pair[1]] + ([r.confidence] if r.confidence is not None else []) for r in sec.rows]
     file_data = [("sec_format", SHEETS_FORMAT)]
@@ -140,9 +139,8 @@ def _header(sec: SEC) -> list[str]:
     if sec.meta:
         file_data.append(("sec_meta", _json(dict(sec.meta))))
     file_data += [("sec_nodes", _json(nodes)), ("sec_rows", _json(rows)), ("sec_n_events", str(sec.n_events))]
-    for name, text in file_data:
-        out.append(f'  <data key="{_KID["graphml", name]}">{text}</data>\n')
-    return out
+    lines = [(name, f'    <data key="{_KID["graph", name]}">{text}</data>\n') for name, text in file_data]
+    return "".join(line for _, line in lines), "".join(line for name, line in lines if name in _EVERY_GRAPH)
 
 
 @dataclass
@@ -152,10 +150,14 @@ class _Prepared:
     xid: dict[str, str]
     present: list[frozenset[str]]
     plan: _Plan
+    #: each node's data after its id: ``sec_id``, role and label
     node_head: dict[str, str]
     touching: list[list[int]]
     changed: list[list[list[str]]]
     digits: int
+    #: the document-level <data> lines of the first graph (all) and of the others (the short ones)
+    doc_first: str
+    doc_every: str
 
 
 def _prepare(sec: SEC) -> _Prepared:
@@ -164,11 +166,10 @@ def _prepare(sec: SEC) -> _Prepared:
     present = [sec.present(k) for k in range(sec.n_events)]
     head = {}
     for node in sec.nodes:
-        x = xid[node.id]
-        parts = [f'    <node id="{x}">']
-        if x != node.id:
-            parts.append(f'<data key="sec_id">{_text(node.id, "node id")}</data>')
-        parts.append(f'<data key="role">{_text(node.role, "role")}</data>')
+        # every node says which SEC node it is: its GraphML id is unique in the file (``e001:hand``), so that
+        # readers merging all graphs into one (JGraphT, TinkerPop) keep the key events apart
+        parts = [f'<data key="sec_id">{_text(node.id, "node id")}</data>',
+                 f'<data key="role">{_text(node.role, "role")}</data>']
         if node.label is not None:
             parts.append(f'<data key="label">{_text(node.label, "node label")}</data>')
         head[node.id] = "".join(parts)
@@ -185,13 +186,15 @@ def _prepare(sec: SEC) -> _Prepared:
             pairs = [list(r.pair) for r in sec.rows]
             for k, r in zip(ck.tolist(), cr.tolist()):
                 changed[k + 1].append(pairs[r])
-    return _Prepared(xid, present, _plan(sec, present), head, touching, changed, max(3, len(str(K - 1))))
+    return _Prepared(xid, present, _plan(sec, present), head, touching, changed, max(3, len(str(K - 1))),
+                     *_document_data(sec))
 
 
-def _graph(sec: SEC, k: int, prep: _Prepared, with_matrix: bool) -> list[str]:
-    """The <graph> of key event ``k``."""
+def _graph(sec: SEC, k: int, prep: _Prepared, with_matrix: bool, first: bool) -> list[str]:
+    """The <graph> of key event ``k``; ``first``: the first graph of its file, which carries all document data."""
     xid, present, plan = prep.xid, prep.present[k], prep.plan
-    out = [f'  <graph id="e{k:0{prep.digits}d}" edgedefault="undirected">\n',
+    gid = f"e{k:0{prep.digits}d}"
+    out = [f'  <graph id="{gid}" edgedefault="undirected">\n', prep.doc_first if first else prep.doc_every,
            f'    <data key="g_event">{k}</data>\n']
     ev = sec.events[k]
     if ev.time is not None:
@@ -214,6 +217,7 @@ def _graph(sec: SEC, k: int, prep: _Prepared, with_matrix: bool) -> list[str]:
         nid = node.id
         if nid not in present:
             continue
+        out.append(f'    <node id="{gid}:{xid[nid]}">')
         out.append(head[nid])
         i = on_node.get((k, nid))
         if i is not None:
@@ -224,9 +228,9 @@ def _graph(sec: SEC, k: int, prep: _Prepared, with_matrix: bool) -> list[str]:
         a, b = rows[r_i].pair
         i = on_edge.get((k, r_i))
         if i is None:
-            out.append(f'    <edge source="{xid[a]}" target="{xid[b]}"/>\n')
+            out.append(f'    <edge source="{gid}:{xid[a]}" target="{gid}:{xid[b]}"/>\n')
         else:
-            out.append(f'    <edge source="{xid[a]}" target="{xid[b]}">')
+            out.append(f'    <edge source="{gid}:{xid[a]}" target="{gid}:{xid[b]}">')
             out.extend([f'<data key="{edge_key(n)}">{t}</data>' for n, t in _ann_fields(anns[i], i, xid, with_matrix)])
             out.append("</edge>\n")
     out.append("  </graph>\n")
@@ -236,9 +240,9 @@ def _graph(sec: SEC, k: int, prep: _Prepared, with_matrix: bool) -> list[str]:
 def to_graphml_bytes(sec: SEC, *, rotation_matrices: bool = True) -> bytes:
     """All key events of ``sec`` as one GraphML document (one ``<graph>`` per key event)."""
     prep = _prepare(sec)
-    parts = _header(sec)
+    parts = [_PROLOG]
     for k in range(sec.n_events):
-        parts += _graph(sec, k, prep, rotation_matrices)
+        parts += _graph(sec, k, prep, rotation_matrices, k == 0)
     parts.append("</graphml>\n")
     return "".join(parts).encode("utf-8")
 
@@ -246,8 +250,7 @@ def to_graphml_bytes(sec: SEC, *, rotation_matrices: bool = True) -> bytes:
 def sheet_bytes(sec: SEC, *, rotation_matrices: bool = True) -> list[bytes]:
     """One GraphML document per key event (each repeats the node and row lists, so any one is self-describing)."""
     prep = _prepare(sec)
-    head = "".join(_header(sec))
-    return [(head + "".join(_graph(sec, k, prep, rotation_matrices)) + "</graphml>\n").encode("utf-8")
+    return [(_PROLOG + "".join(_graph(sec, k, prep, rotation_matrices, True)) + "</graphml>\n").encode("utf-8")
             for k in range(sec.n_events)]
 
 

@@ -11,24 +11,31 @@ import math
 import re
 from typing import Any, Sequence
 
-__all__ = ["NS", "SHEETS_FORMAT", "xml_ids", "rotation_matrix", "quaternion_from_matrix"]
+__all__ = ["NS", "SHEETS_FORMAT", "SHEETS_FORMATS", "xml_ids", "rotation_matrix", "quaternion_from_matrix"]
 
 NS = "http://graphml.graphdrawing.org/xmlns"
 XSI = "http://www.w3.org/2001/XMLSchema-instance"
 SCHEMA_LOCATION = "http://graphml.graphdrawing.org/xmlns http://graphml.graphdrawing.org/xmlns/1.0/graphml.xsd"
-#: value of the ``sec_format`` graphml data that marks sheets written by this module
-SHEETS_FORMAT = "sec-graphml-sheets/1.0"
+#: value of the ``sec_format`` data that marks sheets written by this module. 1.1: the document-level data sit on
+#: the graphs (``for="graph"``) and node ids are unique across the file (``e001:hand``, the SEC's id in ``sec_id``)
+SHEETS_FORMAT = "sec-graphml-sheets/1.1"
+#: every marker the reader takes: 1.0 kept the document-level data on ``<graphml>`` and repeated node ids per graph
+SHEETS_FORMATS = frozenset(("sec-graphml-sheets/1.0", SHEETS_FORMAT))
 
 _T_GRAPHML, _T_KEY, _T_GRAPH = f"{{{NS}}}graphml", f"{{{NS}}}key", f"{{{NS}}}graph"
 _T_NODE, _T_EDGE, _T_DATA = f"{{{NS}}}node", f"{{{NS}}}edge", f"{{{NS}}}data"
 _T_DEFAULT, _T_HYPER = f"{{{NS}}}default", f"{{{NS}}}hyperedge"
 
 # ----------------------------------------------------------------------------- keys
-#: graphml-level keys: (attr.name, attr.type)
+#: document-level keys: (attr.name, attr.type). Declared ``for="graph"``, where networkx, igraph and JGraphT keep
+#: graph attributes (igraph ignores ``for="graphml"``, networkx and JGraphT do not return it), on graph elements:
 _FILE_KEYS = (
     ("sec_format", "string"), ("sec_id", "string"), ("sec_label", "string"), ("sec_manipulation", "string"),
     ("sec_meta", "string"), ("sec_nodes", "string"), ("sec_rows", "string"), ("sec_n_events", "int"),
 )
+#: ... these short ones on every graph (each key event loaded alone still says what it belongs to); the node and
+#: row lists and the metadata on the first graph only (and on every split sheet, each a file of one graph)
+_EVERY_GRAPH = ("sec_format", "sec_id", "sec_label", "sec_manipulation", "sec_n_events")
 #: graph-level keys (one graph = one key event)
 _GRAPH_KEYS = (
     ("event", "int"), ("time", "double"), ("frame", "long"), ("confidence", "double"),
@@ -58,12 +65,12 @@ _ANN_NAMES = frozenset(n for n, _ in _ANN_KEYS)
 
 def _key_table() -> list[tuple[str, str, str, str]]:
     """(id, for, attr.name, attr.type) of every key our sheets declare."""
-    out = [(f"G_{n}", "graphml", n, t) for n, t in _FILE_KEYS]
-    out += [(f"g_{n}", "graph", n, t) for n, t in _GRAPH_KEYS]
+    out = [(f"g_{n}", "graph", n, t) for n, t in _FILE_KEYS + _GRAPH_KEYS]
     # every key is declared for its own domain, so that readers which keep node and edge attributes apart
     # (igraph ignores for="all" keys) see them: node data use the attribute name as key id, edge data the
     # name with an ``e_`` prefix (a key id is unique in the document; attr.name may repeat across domains).
-    # Files written before declared the annotation keys once, for="all"; the reader takes both.
+    # Files written before declared the annotation keys once, for="all", and the document-level keys
+    # for="graphml" (as G_sec_nodes ...); the reader takes all of these.
     out += [(n, "node", n, t) for n, t in _NODE_KEYS]
     out += [(edge_key(n), "edge", n, t) for n, t in _EDGE_KEYS]
     return out

@@ -27,10 +27,11 @@ from ..core.model import ROLES, SEC, Annotation, Event, Node, Pose, Row, Traject
 from . import xmlsafe
 from .graphml_keys import (
     _ANN_KEYS, _ANN_NAMES, _MAT, _QUAT, _T_DATA, _T_DEFAULT, _T_EDGE, _T_GRAPH, _T_GRAPHML, _T_HYPER, _T_KEY,
-    _T_NODE, _VEC, NS, SHEETS_FORMAT, _MAT_NAMES, _POS_NAMES, _QUAT_NAMES, _dbl, quaternion_from_matrix, xml_ids,
+    _T_NODE, _VEC, _EVERY_GRAPH, _FILE_KEYS, NS, SHEETS_FORMAT, SHEETS_FORMATS, _MAT_NAMES, _POS_NAMES, _QUAT_NAMES, _dbl, quaternion_from_matrix, xml_ids,
 )
 
 _TYPES = ("boolean", "int", "long", "float", "double", "string")
+_DOCUMENT_NAMES = frozenset(n for n, _ in _FILE_KEYS)
 _TRUE, _FALSE = frozenset(("true", "1", "yes")), frozenset(("false", "0", "no"))
 
 
@@ -214,7 +215,9 @@ class _Reader:
         self.file_data: dict[str, Any] = {}
         self.graphs: list[_RawGraph] = []
         self.ours: bool | None = None  # decided at the first <graph>: our own sheets are read by _graph_ours
+        #: our sheets: GraphML id (without a graph's prefix) -> SEC node id, and back
         self.to_id: dict[str, str] = {}
+        self.from_id: dict[str, str] = {}
         self.names: dict[str, dict[str, str]] = {}
         #: per element kind, the builder for each tuple of data keys (None: no annotation there)
         self.builders: dict[str, dict[tuple[str, ...], "_Builder | None"]] = {"node": {}, "edge": {}}
@@ -255,7 +258,7 @@ class _Reader:
         for g in graphs:
             self._pending(root, g)  # keys and data before this graph (and the graphs already read: dropped)
             if self.ours is None:
-                self._decide()
+                self._decide(g)
             self.graphs.append(self._graph_ours(g) if self.ours else self._graph(g))
         self._pending(root, None)
         return self
@@ -282,7 +285,7 @@ class _Reader:
                 if event == "end":
                     self._pending(root, elem)
                     if self.ours is None:
-                        self._decide()
+                        self._decide(elem)
                     self.graphs.append(self._graph_ours(elem) if self.ours else self._graph(elem))
                     elem.clear()
                     del root[0]
@@ -292,19 +295,39 @@ class _Reader:
             raise self._not_graphml(None, source)
         return self
 
-    def _decide(self) -> None:
-        """Our own sheets (marker and node list in the header) are read by :meth:`_graph_ours`."""
+    def _decide(self, first: Any) -> None:
+        """Our own sheets (marker and node list in the header) are read by :meth:`_graph_ours`.
+
+        Sheets since 1.1 keep the document-level data on the ``first`` graph (1.0: on ``<graphml>``):
+        they are taken from there into ``file_data`` before anything else of the graph is read.
+        """
         self.ours = False
-        if self.file_data.get("sec_format") != SHEETS_FORMAT:
+        if "sec_format" not in self.file_data:
+            self._document_data(first)
+        if self.file_data.get("sec_format") not in SHEETS_FORMATS:
             return
         try:
             ids = [str(n["id"]) for n in _loads(self.file_data["sec_nodes"], "sec_nodes")]
         except (KeyError, ValueError, TypeError):
             return
-        self.to_id = dict(zip(xml_ids(ids), ids))
+        xids = xml_ids(ids)
+        self.to_id = dict(zip(xids, ids))
+        self.from_id = dict(zip(ids, xids))
         for for_ in ("node", "edge", "graph"):
             self.names[for_] = {k.id: k.name for k in self.keys.values() if k.for_ in (for_, "all")}
         self.ours = True
+
+    def _document_data(self, g: Any) -> None:
+        """The document-level data (``sec_nodes`` ...) of a graph that carries our marker, into ``file_data``."""
+        found: dict[str, Any] = {}
+        for c in g.iterchildren(_T_DATA):
+            key = self.keys.get(c.get("key"))  # type: ignore[arg-type]
+            if key is not None and key.name in _DOCUMENT_NAMES and key.for_ in ("graph", "all"):
+                v = self._value(c, key)
+                if v is not None:
+                    found[key.name] = v
+        if found.get("sec_format") in SHEETS_FORMATS:
+            self.file_data.update(found)
 
     def _builder(self, kind: str, ids: tuple[str, ...]) -> "_Builder | None | Literal[False]":
         """The cached builder for an element of ``kind`` with data keys ``ids``; False if a key is undeclared there."""
@@ -356,14 +379,25 @@ class _Reader:
             raw.data[key.name] = self._value(c, key)
         k = len(self.graphs)
         anns = raw.anns
-        to_id = self.to_id
+        to_id, from_id = self.to_id, self.from_id
         node_b, edge_b, builder = self.builders["node"], self.builders["edge"], self._builder
         role_keys = [i for i, name in self.names["node"].items() if name == "role"]
+        sid_keys = [i for i, name in self.names["node"].items() if name == "sec_id"]
         roles = raw.roles
+        #: GraphML id -> the node's id in the sheets (``xml_ids``) where they differ: sheets since 1.1 give every
+        #: node an id unique in the file (``e001:hand``) and its SEC node id as ``sec_id`` data
+        rename: dict[str, str] = {}
         for x, c in zip(ids, node_elems):
             if not len(c):
                 continue
             vals = {d.get("key"): d.text for d in c.iterchildren(_T_DATA)}
+            for sk in sid_keys:
+                if sk in vals:
+                    x2 = from_id.get(vals[sk] or "")
+                    if x2 is None:
+                        return self._graph(g)  # a node the node list does not hold: the careful path names it
+                    if x2 != x:
+                        rename[x] = x = x2
             for rk in role_keys:
                 if rk in vals:
                     roles[x] = vals[rk] or ""
@@ -378,6 +412,13 @@ class _Reader:
                     anns.append(b(vals, k, to_id.get(x, x), None))
                 except (ValueError, TypeError, KeyError) as exc:
                     raise self._bad(f"node {x!r}", b, vals, exc, c.sourceline) from None
+        if rename:
+            raw.nodes = ids = [rename.get(x, x) for x in ids]
+            if len(set(ids)) != len(ids):
+                return self._graph(g)  # two nodes standing for one SEC node
+            raw.node_line = {x: c.sourceline for x, c in zip(ids, node_elems)}
+            sources = [rename.get(x, x) for x in sources]
+            targets = [rename.get(x, x) for x in targets]
         edges = raw.edges
         for s_, t_, c in zip(sources, targets, edge_elems):
             edges.append((s_, t_, c.sourceline, {}))
@@ -543,7 +584,36 @@ class _Reader:
                 if end not in seen:
                     raise self.fail(f"edge {s}-{t} names node {end!r}, which graph {raw.id or len(self.graphs)} "
                                     "does not hold (dangling edge end)", line, "dangling-edge")
+        if self.ours:
+            self._rename(raw)
         return raw
+
+    def _rename(self, raw: _RawGraph) -> None:
+        """Our sheets: each node under its id in the node list, found by its ``sec_id`` data (ids since 1.1 are
+        unique in the file, ``e001:hand``); a node the list does not hold, or two nodes standing for one, fail."""
+        rename: dict[str, str] = {}
+        by: dict[str, str] = {}
+        for nid in raw.nodes:
+            ent = raw.node_data[nid].get("sec_id")
+            x = nid
+            if ent is not None:
+                found = self.from_id.get(str(ent))
+                if found is None:
+                    raise self.fail(f"node {nid!r} stands for the node {ent!r} (sec_id), which the node list of the "
+                                    "sheets (sec_nodes) does not hold", raw.node_line[nid], "graphml")
+                x = found
+            if x in by:
+                raise self.fail(f"nodes {by[x]!r} and {nid!r} of graph {raw.id or len(self.graphs)} both stand for the "
+                                f"node {self.to_id.get(x, x)!r}", raw.node_line[nid], "duplicate-id")
+            by[x] = nid
+            if x != nid:
+                rename[nid] = x
+        if not rename:
+            return
+        raw.nodes = [rename.get(x, x) for x in raw.nodes]
+        raw.node_data = {rename.get(x, x): d for x, d in raw.node_data.items()}
+        raw.node_line = {rename.get(x, x): line for x, line in raw.node_line.items()}
+        raw.edges = [(rename.get(s, s), rename.get(t, t), line, d) for s, t, line, d in raw.edges]
 
 
 def _why(exc: BaseException) -> str:
@@ -724,8 +794,13 @@ def _ours_to_sec(readers: Sequence[_Reader]) -> SEC:
         return to_id.get(x, x)
 
     _check_event_indices(graphs)
+    fd = first.file_data
     for k, (reader, g) in enumerate(graphs):
         _check_roles(reader, g, k, nodes, index)
+        for name in _EVERY_GRAPH:  # what every graph repeats of the document (since 1.1) is the same everywhere
+            if name in g.data and g.data[name] != fd.get(name):
+                raise reader.fail(f"graph {g.id or k} has {name} {reprlib.repr(g.data[name])}, but the sheets' "
+                                  f"first graph {reprlib.repr(fd.get(name))}", g.line, "graphml-contradiction")
         try:
             pres[[index[x] for x in g.nodes], k] = True
         except KeyError as exc:
@@ -763,7 +838,6 @@ def _ours_to_sec(readers: Sequence[_Reader]) -> SEC:
     rows = [Row((a, b), rel, conf) for (a, b, conf), rel in zip(rows_meta, rels)]
     anns.sort(key=lambda p: p[0])
     meta = _json_field(first, "sec_meta", None)
-    fd = first.file_data
     return SEC(nodes, rows, events, [a for _, a in anns], id=fd.get("sec_id"), label=fd.get("sec_label"),
                manipulation=fd.get("sec_manipulation"), meta=meta)
 
@@ -982,7 +1056,7 @@ def _foreign_annotation(r: _Reader, g: _RawGraph, k: int, node: str | None, pair
 
 # ------------------------------------------------------------------- entry points
 def _is_ours(reader: _Reader) -> bool:
-    return reader.file_data.get("sec_format") == SHEETS_FORMAT
+    return reader.file_data.get("sec_format") in SHEETS_FORMATS
 
 
 def _natural(name: str) -> list[Any]:

@@ -42,6 +42,15 @@ def test_fixture_sheets_are_what_the_writer_writes(stir: SEC, data_dir: Path) ->
     assert read_graphml(data_dir / "graphml" / "stir_sheets") == stir
 
 
+def test_sheets_of_format_1_0_still_read(stir: SEC, data_dir: Path) -> None:
+    """Sheets written before 1.1 (document data on <graphml>, node ids repeated in every graph) read as before."""
+    old = data_dir / "graphml" / "v1.0"
+    text = (old / "stir.graphml").read_text()
+    assert "sec-graphml-sheets/1.0" in text and 'for="graphml"' in text and '<node id="hand">' in text
+    assert read_graphml(old / "stir.graphml") == stir
+    assert read_graphml(old / "stir_sheets") == stir
+
+
 def test_one_graph_per_key_event_with_present_nodes_and_touching_edges(stir: SEC) -> None:
     root = etree.fromstring(to_graphml_bytes(stir))
     graphs = root.findall(G + "graph")
@@ -49,14 +58,18 @@ def test_one_graph_per_key_event_with_present_nodes_and_touching_edges(stir: SEC
     ids = dict(zip(stir.node_ids, xml_ids(list(stir.node_ids))))
     for k, g in enumerate(graphs):
         assert g.get("edgedefault") == "undirected"
+        gid = g.get("id")
         present = {n.get("id") for n in g.findall(G + "node")}
-        assert present == {ids[n] for n in stir.present(k)}
+        assert present == {f"{gid}:{ids[n]}" for n in stir.present(k)}  # unique in the file: graph id, node id
+        assert {n.find(f"{G}data[@key='sec_id']").text for n in g.findall(G + "node")} == set(stir.present(k))
         edges = {frozenset((e.get("source"), e.get("target"))) for e in g.findall(G + "edge")}
-        assert edges == {frozenset((ids[a], ids[b])) for a, b in stir.touching(k)}
+        assert edges == {frozenset((f"{gid}:{ids[a]}", f"{gid}:{ids[b]}")) for a, b in stir.touching(k)}
         data = {d.get("key"): d.text for d in g.findall(G + "data")}
         assert data["g_event"] == str(k)
     # "tea bag" is absent at key events 2 and 3: left out of those graphs
-    assert "n4" not in {n.get("id") for n in graphs[2].findall(G + "node")}
+    assert "e002:n4" not in {n.get("id") for n in graphs[2].findall(G + "node")}
+    node_ids = [n.get("id") for n in root.iter(G + "node")]
+    assert len(node_ids) == len(set(node_ids)) == sum(len(stir.present(k)) for k in range(stir.n_events))
 
 
 def test_graph_data_say_which_rows_changed(stir: SEC) -> None:
@@ -78,12 +91,15 @@ def test_every_key_declared_with_a_graphml_type_and_nmtoken_names(stir: SEC) -> 
     assert keys["pose_x"].get("attr.type") == "double"
     assert keys["g_frame"].get("attr.type") == "long"
     assert keys["traj_dynamic"].get("attr.type") == "boolean"
-    assert root.find(f"{G}data[@key='G_sec_format']").text == SHEETS_FORMAT
+    first, *others = root.findall(G + "graph")
+    assert first.find(f"{G}data[@key='g_sec_format']").text == SHEETS_FORMAT
+    assert all(g.find(f"{G}data[@key='g_sec_format']").text == SHEETS_FORMAT for g in others)
+    assert root.find(G + "data") is None and not [k for k in keys.values() if k.get("for") == "graphml"]
 
 
 def test_pose_is_flattened_into_doubles_with_a_rotation_matrix(stir: SEC) -> None:
     root = etree.fromstring(to_graphml_bytes(stir))
-    hand = root.findall(G + "graph")[1].find(f"{G}node[@id='hand']")
+    hand = root.findall(G + "graph")[1].find(f"{G}node[@id='e001:hand']")
     d = {x.get("key"): x.text for x in hand.findall(G + "data")}
     assert (d["pose_x"], d["pose_y"], d["pose_z"]) == ("0", "0", "0.1")
     assert d["pose_qz"] == "0.7071067811865476" and d["pose_frame"] == "cup"
@@ -111,7 +127,7 @@ def test_ids_that_are_no_nmtoken_are_escaped_and_kept() -> None:
     assert xids[2] == "n0" and len(set(xids)) == 3 and all(NMTOKEN.match(x) for x in xids)
     data = to_graphml_bytes(sec)
     root = etree.fromstring(data)
-    node = root.findall(G + "graph")[1].find(f"{G}node[@id='{xids[0]}']")
+    node = root.findall(G + "graph")[1].find(f"{G}node[@id='e001:{xids[0]}']")
     assert node.find(f"{G}data[@key='sec_id']").text == "left hand"
     assert node.find(f"{G}data[@key='pose_frame']").text == xids[1]
     assert from_graphml_bytes(data) == sec
@@ -162,16 +178,15 @@ def test_networkx_reads_every_sheet(stir: SEC, tmp_path: Path) -> None:
     write_graphml(stir, path)
     graphs = list(nx.readwrite.graphml.GraphMLReader()(path=str(path)))
     assert len(graphs) == stir.n_events
-    ids = dict(zip(stir.node_ids, xml_ids(list(stir.node_ids))))
     for k, g in enumerate(graphs):
-        assert set(g.nodes) == {ids[n] for n in stir.present(k)}
-        assert {frozenset(e) for e in g.edges} == {frozenset((ids[a], ids[b])) for a, b in stir.touching(k)}
+        assert {d["sec_id"] for _, d in g.nodes(data=True)} == set(stir.present(k))
+        assert {frozenset(g.nodes[x]["sec_id"] for x in e) for e in g.edges} == set(map(frozenset, stir.touching(k)))
         assert g.graph["event"] == k
-    assert graphs[1].nodes["hand"]["role"] == "hand"
-    assert graphs[1].nodes["hand"]["pose_z"] == 0.1
+    assert graphs[1].nodes["e001:hand"]["role"] == "hand"
+    assert graphs[1].nodes["e001:hand"]["pose_z"] == 0.1
     assert graphs[1].graph["time"] == 1.25 and graphs[1].graph["frame"] == 31
     first = nx.read_graphml(path)
-    assert set(first.nodes) == {ids[n] for n in stir.present(0)}
+    assert {d["sec_id"] for _, d in first.nodes(data=True)} == set(stir.present(0))
 
 
 # ------------------------------------------------------------- foreign GraphML

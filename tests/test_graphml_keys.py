@@ -31,7 +31,7 @@ def _with_edge_annotation(stir: SEC) -> SEC:
 def test_no_key_is_declared_for_all(stir: SEC) -> None:
     root = etree.fromstring(to_graphml_bytes(_with_edge_annotation(stir)))
     keys = root.findall(G + "key")
-    assert keys and {k.get("for") for k in keys} == {"graphml", "graph", "node", "edge"}
+    assert keys and {k.get("for") for k in keys} == {"graph", "node", "edge"}
     ids = [k.get("id") for k in keys]
     assert len(ids) == len(set(ids))
     declared = {k.get("id"): k.get("for") for k in keys}
@@ -47,10 +47,10 @@ def test_igraph_keeps_pose_trajectory_and_hand_shape(stir: SEC, tmp_path: Path) 
     for k in (1, 2):
         (tmp_path / f"e{k}.graphml").write_bytes(sheets[k])
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # igraph warns that it ignores graphml-level keys
+        warnings.simplefilter("error")  # no key igraph ignores (sheets before 1.1 declared some for="graphml")
         g1 = igraph.Graph.Read_GraphML(str(tmp_path / "e1.graphml"))  # the hand's pose relative to the cup
         g2 = igraph.Graph.Read_GraphML(str(tmp_path / "e2.graphml"))  # the spoon-cup trajectory on the edge
-    hand = g1.vs.find(id="hand")
+    hand = g1.vs.find(sec_id="hand")
     assert hand["pose_z"] == pytest.approx(0.1) and hand["pose_qw"] == pytest.approx(0.7071067811865476)
     assert hand["pose_frame"] == "cup" and hand["traj_pattern"] == "circular" and hand["hand_shape"] == "grasp"
     assert "traj_velocity_x" in g2.es.attributes()
@@ -61,7 +61,7 @@ def test_networkx_still_loads_every_attribute(stir: SEC, tmp_path: Path) -> None
     path = tmp_path / "stir.graphml"
     path.write_bytes(to_graphml_bytes(stir))
     g = nx.read_graphml(path)  # networkx reads the first graph: key event 0
-    assert g.nodes["n4"]["pose_x"] == pytest.approx(0.02) and g.nodes["n4"]["sec_id"] == "tea bag"
+    assert g.nodes["e000:n4"]["pose_x"] == pytest.approx(0.02) and g.nodes["e000:n4"]["sec_id"] == "tea bag"
     assert read_graphml(path) == stir
 
 

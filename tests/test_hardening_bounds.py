@@ -178,8 +178,9 @@ def test_graphml_sheets_with_swapped_g_event(tmp_path: Path) -> None:
 def test_graphml_sheet_contradicting_a_node_role(tmp_path: Path) -> None:
     folder = _sheets(tmp_path)
     sheet = folder / "event-001.graphml"
-    _edit(sheet, '<node id="spoon"><data key="role">tool</data>', '<node id="spoon"><data key="role">object</data>')
-    line = _line(sheet, '<node id="spoon"')
+    _edit(sheet, '<data key="sec_id">spoon</data><data key="role">tool</data>',
+          '<data key="sec_id">spoon</data><data key="role">object</data>')
+    line = _line(sheet, '<node id="e001:spoon"')
     assert (f"{sheet}:{line}: error: node 'spoon' has the role 'object' in graph e001, but 'tool' in the node list "
-            "of the sheets (sec_nodes) [graphml-contradiction]") in _unreadable(folder, sheet, '<node id="spoon"')
+            "of the sheets (sec_nodes) [graphml-contradiction]") in _unreadable(folder, sheet, '<node id="e001:spoon"')
     assert _cli_bounded("validate", "--structure-only", str(SHEETS)).returncode == 0  # as written, they agree

@@ -327,7 +327,7 @@ def test_a_sheet_folder_mixing_marked_and_unmarked_sheets(tmp_path: Path, hide: 
     sheets = tmp_path / "sheets"
     assert sec_run("convert", "--split", str(hide), str(sheets)).returncode == 0
     second = sorted(sheets.iterdir())[1]
-    second.write_text("\n".join(ln for ln in second.read_text().splitlines() if "G_sec_format" not in ln))
+    second.write_text("\n".join(ln for ln in second.read_text().splitlines() if "g_sec_format" not in ln))
     for cmd in ("validate", "show"):
         res = sec_run(cmd, str(sheets))
         assert res.returncode == 2

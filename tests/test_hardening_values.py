@@ -63,7 +63,7 @@ def _sheet_with(tmp_path: Path, field: str, value: str) -> Path:
     sec = small_sec(meta={"source": "test"})
     sec = sec.replace(events=[Event(extra={"note": 1}) for _ in range(3)])
     text = to_graphml_bytes(sec).decode()
-    kid = {"sec_nodes": "G_sec_nodes", "sec_rows": "G_sec_rows", "sec_meta": "G_sec_meta",
+    kid = {"sec_nodes": "g_sec_nodes", "sec_rows": "g_sec_rows", "sec_meta": "g_sec_meta",
            "event_extra": "g_event_extra"}[field]
     pattern = re.compile(rf'(<data key="{kid}">)([^<]*)(</data>)')
     assert pattern.search(text), field

@@ -127,7 +127,7 @@ def test_undeclared_key_in_our_own_sheets_is_found(data_dir: Path, mode: str) ->
     """The reader of our own sheets hands an irregular graph to the careful one, which names the line."""
     text = (data_dir / "graphml" / "stir.graphml").read_text()
     lines = text.splitlines()
-    k = next(i for i, l in enumerate(lines) if "<node id=\"hand\"" in l and "pose_x" in l)
+    k = next(i for i, l in enumerate(lines) if "<node id=\"e001:hand\"" in l and "pose_x" in l)
     lines[k] = lines[k].replace('key="pose_x"', 'key="nope"')
     with pytest.raises(ReadError) as info:
         from_graphml_bytes("\n".join(lines).encode(), "t.graphml")
@@ -156,8 +156,9 @@ def test_subprocess_cli_has_no_traceback(hostile: Path) -> None:
 def test_own_sheet_path_is_no_weaker_than_the_careful_one(data_dir: Path, mode: str) -> None:
     """Our own sheets with an undeclared key on a plain node, or a graph hidden in the header, are not accepted."""
     text = (data_dir / "graphml" / "stir.graphml").read_text()
-    bad = text.replace('<node id="cup"><data key="role">object</data>',
-                       '<node id="cup"><data key="bogus">object</data>', 1)
+    plain = '<node id="e000:cup"><data key="sec_id">cup</data><data key="role">object</data>'
+    assert plain in text
+    bad = text.replace(plain, plain.replace('key="role"', 'key="bogus"'), 1)
     with pytest.raises(ReadError) as info:
         from_graphml_bytes(bad.encode(), "t.graphml")
     assert info.value.diagnostics[0].code == "undeclared-key"
