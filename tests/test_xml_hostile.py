@@ -168,6 +168,43 @@ def test_own_sheet_path_is_no_weaker_than_the_careful_one(data_dir: Path, mode: 
     assert sec == from_graphml_bytes(text.encode())
 
 
+def _located(text: str, needle: str, graph: str) -> tuple[ReadError, int]:
+    """The ReadError of our sheets edited to ``text``, and the line of ``needle`` in graph ``graph``."""
+    lines = text.splitlines()
+    start = next(i for i, ln in enumerate(lines) if f'<graph id="{graph}"' in ln)
+    line = next(i for i, ln in enumerate(lines[start:], start) if needle in ln) + 1
+    with pytest.raises(ReadError) as info:
+        from_graphml_bytes(text.encode(), "t.graphml")
+    return info.value, line
+
+
+def test_sheets_1_1_whose_graphs_contradict_the_first_are_refused(data_dir: Path, mode: str) -> None:
+    """What every graph repeats of the document (sec_manipulation ...) must be what the first graph says."""
+    text = (data_dir / "graphml" / "stir.graphml").read_text()
+    second = text.index('<graph id="e002"')
+    bad = text[:second] + text[second:].replace('<data key="g_sec_manipulation">Stir</data>',
+                                                '<data key="g_sec_manipulation">Cut</data>', 1)
+    err, line = _located(bad, '<graph id="e002"', "e002")
+    assert err.diagnostics[0].code == "graphml-contradiction" and err.location.line == line
+    assert "graph e002 has sec_manipulation 'Cut', but the sheets' first graph 'Stir'" in str(err)
+
+
+@pytest.mark.parametrize("edit, code, says", [  # edit: old text, new text, the node whose line is named
+    (("<data key=\"sec_id\">spoon</data>", "<data key=\"sec_id\">ghost</data>", "e001:spoon"), "graphml",
+     "node 'e001:spoon' stands for the node 'ghost' (sec_id), which the node list of the sheets (sec_nodes) does not hold"),
+    (("<data key=\"sec_id\">cup</data>", "<data key=\"sec_id\">spoon</data>", "e001:cup"), "duplicate-id",
+     "nodes 'e001:spoon' and 'e001:cup' of graph e001 both stand for the node 'spoon'"),
+])
+def test_sheets_1_1_nodes_are_found_by_sec_id(data_dir: Path, mode: str, edit: tuple[str, str, str], code: str,
+                                               says: str) -> None:
+    """A node's SEC id is its sec_id data: one the node list lacks, or two nodes for one, is a located error."""
+    text = (data_dir / "graphml" / "stir.graphml").read_text()
+    at = text.index('<graph id="e001"')
+    bad = text[:at] + text[at:].replace(edit[0], edit[1], 1)
+    err, line = _located(bad, f'<node id="{edit[2]}"', "e001")
+    assert err.diagnostics[0].code == code and err.location.line == line and says in str(err), str(err)
+
+
 @pytest.mark.parametrize("name", ["graphml/stir.graphml", "graphml/sequence.graphml",
                                   "maniac/training/PUSHING_SECs/Pushing_01/GraphML.xml"])
 def test_mutated_files_fail_cleanly(data_dir: Path, tmp_path: Path, name: str) -> None:
