@@ -255,12 +255,15 @@ class _Reader:
             if g.getparent() is not root:
                 raise self.fail("nested <graph> (hierarchical GraphML) is not supported", g.sourceline,
                                 "graphml-nested")
-        for g in graphs:
-            self._pending(root, g)  # keys and data before this graph (and the graphs already read: dropped)
-            if self.ours is None:
-                self._decide(g)
-            self.graphs.append(self._graph_ours(g) if self.ours else self._graph(g))
-        self._pending(root, None)
+        # the root's children once, in document order: a key or data applies from where it stands. (Nothing is
+        # deleted from the tree: lxml walks a whole subtree to delete it, a quarter of the reading time here.)
+        for child in root:
+            if child.tag == _T_GRAPH:
+                if self.ours is None:
+                    self._decide(child)
+                self.graphs.append(self._graph_ours(child) if self.ours else self._graph(child))
+            else:
+                self._header(child)
         return self
 
     def _run_stream(self, source: "str | os.PathLike[str] | bytes") -> "_Reader":
@@ -468,15 +471,19 @@ class _Reader:
             if child is upto:
                 break
             done += 1
-            tag = child.tag
-            if tag == _T_KEY:
-                self._key(child)
-            elif tag == _T_DATA:
-                k = self._data_key(child, "graphml")
-                v = self._value(child, k)
-                if v is not None:
-                    self.file_data[k.name] = v
+            self._header(child)
         del root[:done]
+
+    def _header(self, child: Any) -> None:
+        """A child of the root other than a graph: a <key>, or a <data> of the document (format 1.0)."""
+        tag = child.tag
+        if tag == _T_KEY:
+            self._key(child)
+        elif tag == _T_DATA:
+            k = self._data_key(child, "graphml")
+            v = self._value(child, k)
+            if v is not None:
+                self.file_data[k.name] = v
 
     def _key(self, elem: Any) -> None:
         # a <key> without children is fully described by its attributes: files repeat the same
