@@ -7,11 +7,16 @@ orientation as a quaternion and as a flattened rotation matrix, trajectory
 descriptors, hand shape) are ``<data>`` on nodes and edges; each graph
 carries its event index, time, frame, confidence and the rows that changed.
 Everything GraphML cannot type (the node list, the row list, free-form
-metadata) is stored as JSON strings on the ``<graphml>`` element, so the sheet
-set alone gives back the identical SEC. Every ``<key>`` is declared with its
-``attr.type``; ids are NMTOKENs (node ids that are not get a stand-in id and
-keep the original in a ``sec_id`` data). The output validates against the
-GraphML 1.0 XML Schema and loads in networkx.
+metadata) is stored as JSON strings in the data of the first graph (declared
+``for="graph"``, where networkx, igraph and JGraphT keep graph attributes; the
+SEC's id, label and manipulation on every graph), so the sheet set alone gives
+back the identical SEC. Every ``<key>`` is declared with its ``attr.type``; node
+ids are NMTOKENs unique in the file (``e001:hand``: graph id and node id, or a
+stand-in for one that is no NMTOKEN), the SEC node id in a ``sec_id`` data, so
+that readers merging all graphs into one (JGraphT, TinkerPop) keep the key
+events apart. The output validates against the GraphML 1.0 XML Schema and
+loads in networkx, igraph, JGraphT and TinkerPop (docs/graphml.md says what
+each sees).
 
 Reading: our own sheets come back lossless. GraphML from other tools
 (networkx, yEd, a sequence of graphs, a folder of one-graph files) is read
