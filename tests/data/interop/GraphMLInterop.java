@@ -11,7 +11,8 @@ import org.apache.tinkerpop.gremlin.tinkergraph.structure.TinkerGraph;
 import org.jgrapht.Graph;
 import org.jgrapht.graph.DefaultEdge;
 import org.jgrapht.graph.builder.GraphTypeBuilder;
-import org.jgrapht.nio.Attribute;
+import org.jgrapht.nio.BaseEventDrivenImporter;
+import org.jgrapht.nio.GraphImporter;
 import org.jgrapht.nio.graphml.GraphMLImporter;
 import org.jgrapht.nio.graphml.SimpleGraphMLImporter;
 
@@ -82,6 +83,18 @@ public class GraphMLInterop {
                 .vertexClass(String.class).edgeClass(DefaultEdge.class).buildGraph();
     }
 
+    /** Every attribute the importer reports, kept by its consumers. */
+    static <I extends BaseEventDrivenImporter<String, DefaultEdge> & GraphImporter<String, DefaultEdge>> I keepAttributes(
+            I imp, Map<String, Map<String, String>> vattrs, Map<DefaultEdge, Map<String, String>> eattrs,
+            List<String[]> graph) {
+        imp.addVertexAttributeConsumer((p, a) -> vattrs.computeIfAbsent(p.getFirst(), k -> new LinkedHashMap<>())
+                .put(p.getSecond(), a.getValue()));
+        imp.addEdgeAttributeConsumer((p, a) -> eattrs.computeIfAbsent(p.getFirst(), k -> new LinkedHashMap<>())
+                .put(p.getSecond(), a.getValue()));
+        imp.addGraphAttributeConsumer((n, a) -> graph.add(new String[]{n, a.getValue()}));
+        return imp;
+    }
+
     /** JGraphT's importers: vertices made from their GraphML ids, every attribute kept by its consumers. */
     static void jgrapht(String reader, File file) {
         Graph<String, DefaultEdge> g = pseudograph();
@@ -92,21 +105,11 @@ public class GraphMLInterop {
             if (reader.equals("jgrapht")) {
                 GraphMLImporter<String, DefaultEdge> imp = new GraphMLImporter<>();
                 imp.setVertexFactory(id -> id);
-                imp.addVertexAttributeConsumer((p, a) -> vattrs.computeIfAbsent(p.getFirst(), k -> new LinkedHashMap<>())
-                        .put(p.getSecond(), a.getValue()));
-                imp.addEdgeAttributeConsumer((p, a) -> eattrs.computeIfAbsent(p.getFirst(), k -> new LinkedHashMap<>())
-                        .put(p.getSecond(), a.getValue()));
-                imp.addGraphAttributeConsumer((n, a) -> graph.add(new String[]{n, a.getValue()}));
-                imp.importGraph(g, file);
+                keepAttributes(imp, vattrs, eattrs, graph).importGraph(g, file);
             } else {
                 SimpleGraphMLImporter<String, DefaultEdge> imp = new SimpleGraphMLImporter<>();
                 imp.setVertexFactory(id -> id);
-                imp.addVertexAttributeConsumer((p, a) -> vattrs.computeIfAbsent(p.getFirst(), k -> new LinkedHashMap<>())
-                        .put(p.getSecond(), a.getValue()));
-                imp.addEdgeAttributeConsumer((p, a) -> eattrs.computeIfAbsent(p.getFirst(), k -> new LinkedHashMap<>())
-                        .put(p.getSecond(), a.getValue()));
-                imp.addGraphAttributeConsumer((n, a) -> graph.add(new String[]{n, a.getValue()}));
-                imp.importGraph(g, file);
+                keepAttributes(imp, vattrs, eattrs, graph).importGraph(g, file);
             }
         } catch (Exception e) {
             error(reader, e);
