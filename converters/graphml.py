@@ -44,7 +44,8 @@ import numpy as np
 from ..core.errors import Location, ReadError
 from ..core.model import SEC, Annotation
 from .graphml_keys import (
-    _EVERY_GRAPH, _KID, _MAT_NAMES, _POS_NAMES, _PROLOG, _QUAT_NAMES, _VEC, NS, SHEETS_FORMAT, _json, _num, _text, edge_key,
+    _EVERY_GRAPH, _KID, _MAT_NAMES, _POS_NAMES, _PROLOG, _QUAT_NAMES, _VEC, NS, SHEETS_FORMAT, _json, _num, _text,
+    edge_key,
     quaternion_from_matrix, rotation_matrix, xml_ids,
 )
 from .graphml_read import _natural, _Reader, _sec_of

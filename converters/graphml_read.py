@@ -27,7 +27,8 @@ from ..core.model import ROLES, SEC, Annotation, Event, Node, Pose, Row, Traject
 from . import xmlsafe
 from .graphml_keys import (
     _ANN_KEYS, _ANN_NAMES, _MAT, _QUAT, _T_DATA, _T_DEFAULT, _T_EDGE, _T_GRAPH, _T_GRAPHML, _T_HYPER, _T_KEY,
-    _T_NODE, _VEC, _EVERY_GRAPH, _FILE_KEYS, NS, SHEETS_FORMAT, SHEETS_FORMATS, _MAT_NAMES, _POS_NAMES, _QUAT_NAMES, _dbl, quaternion_from_matrix, xml_ids,
+    _T_NODE, _VEC, _EVERY_GRAPH, _FILE_KEYS, NS, SHEETS_FORMAT, SHEETS_FORMATS, _MAT_NAMES, _POS_NAMES, _QUAT_NAMES,
+    _dbl, quaternion_from_matrix, xml_ids,
 )
 
 _TYPES = ("boolean", "int", "long", "float", "double", "string")

@@ -191,7 +191,8 @@ def test_sheets_1_1_whose_graphs_contradict_the_first_are_refused(data_dir: Path
 
 @pytest.mark.parametrize("edit, code, says", [  # edit: old text, new text, the node whose line is named
     (("<data key=\"sec_id\">spoon</data>", "<data key=\"sec_id\">ghost</data>", "e001:spoon"), "graphml",
-     "node 'e001:spoon' stands for the node 'ghost' (sec_id), which the node list of the sheets (sec_nodes) does not hold"),
+     "node 'e001:spoon' stands for the node 'ghost' (sec_id), which the node list of the sheets (sec_nodes) does "
+     "not hold"),
     (("<data key=\"sec_id\">cup</data>", "<data key=\"sec_id\">spoon</data>", "e001:cup"), "duplicate-id",
      "nodes 'e001:spoon' and 'e001:cup' of graph e001 both stand for the node 'spoon'"),
 ])
