@@ -759,8 +759,9 @@ def classify(sec: SecSource, models: Mapping[str, SEC] | Sequence[Any] | None = 
     found: list[bool] = []  # per segment: whether its exact decision rests on evidence (a change, a tool's use)
     spans: list[tuple[int, int]] = []  # the span of each of segs (when they come from the hand's primitives)
     if hand is not None:
-        others = [h for h in work.hands if h != hand]
-        base = work.without_nodes(others) if others else work
+        # the other hands stay: their rows decide nothing, but what one holds while the main hand's tool works
+        # on it is held (:func:`~sec_format.recognition.roles.tool_uses`)
+        base = work
         for start, stop in base.primitive_spans(hand):
             part = base[start:stop]
             seg, exact = _classify_segment_decided(part, hand, (start, stop), prototypes)
@@ -775,8 +776,8 @@ def classify(sec: SecSource, models: Mapping[str, SEC] | Sequence[Any] | None = 
         lead: tuple[str, ...] = ()
     else:
         assert hand is not None  # several segments come only from the hand's primitive spans
-        base = work.without_nodes([h for h in work.hands if h != hand]) if hand else work
-        contact = [sum(base[a:b].row(hand, x).count("T") for x in base.node_ids if x != hand) for a, b in spans]
+        contact = [sum(work[a:b].row(hand, x).count("T") for x in work.node_ids if x not in work.hands)
+                   for a, b in spans]
         # the recording's goal is what it achieves: a primitive in which the hand only touches and withdraws
         # (nothing changes, no tool is used) is the main one only when every primitive is such
         i = max(range(len(segs)), key=lambda j: (found[j], contact[j], -j))

@@ -36,7 +36,7 @@ from typing import Mapping, Sequence
 from ..core.model import SEC
 from ..core.inputs import SecSource, as_sec
 
-__all__ = ["VERTICAL", "CHANGE", "UP", "positions", "enriched_relations", "enriched_similarity"]
+__all__ = ["VERTICAL", "CHANGE", "UP", "positions", "pair_steps", "enriched_relations", "enriched_similarity"]
 
 #: the vertical share of a pair's offset above which one node is *above* the other (sin 30 degrees)
 VERTICAL = 0.5
@@ -69,23 +69,20 @@ def _squeeze(s: str) -> str:
     return "".join(ch for i, ch in enumerate(s) if i == 0 or s[i - 1] != ch)
 
 
-def _pair_rows(pos: Sequence[Mapping[str, tuple[float, float, float]]], a: str, b: str,
-               up: tuple[float, float, float] | None) -> dict[str, str]:
-    static, dynamic = [], []
-    prev = None
+def pair_steps(pos: Sequence[Mapping[str, tuple[float, float, float]]], a: str, b: str) -> str:
+    """The dynamic relation of ``a`` and ``b`` per step between consecutive key events (not squeezed):
+    ``G`` getting close, ``M`` moving apart, ``T`` moving together, ``S`` stable, ``-`` when one of them
+    has no position at either key event. ``pos`` is :func:`positions`' first part."""
+    dynamic: list[str] = []
+    prev: tuple[float, tuple[float, ...]] | None = None
     for frame in pos:
         pa, pb = frame.get(a), frame.get(b)
         if pa is None or pb is None:
-            static.append("-")
             if prev is not None:
                 dynamic.append("-")
             prev = None
             continue
-        off = [x - y for x, y in zip(pa, pb)]
-        d = math.sqrt(sum(x * x for x in off))
-        if up is not None:
-            v = sum(x * u for x, u in zip(off, up)) / d if d > 0 else 0.0
-            static.append("O" if v > VERTICAL else "U" if v < -VERTICAL else "L")
+        d = math.sqrt(sum((x - y) * (x - y) for x, y in zip(pa, pb)))
         mid = tuple((x + y) / 2 for x, y in zip(pa, pb))
         if prev is not None:
             d0, mid0 = prev
@@ -99,7 +96,24 @@ def _pair_rows(pos: Sequence[Mapping[str, tuple[float, float, float]]], a: str, 
             else:
                 dynamic.append("S")
         prev = (d, mid)
-    out = {"d": _squeeze("".join(dynamic))} if any(c != "-" for c in dynamic) else {}
+    return "".join(dynamic)
+
+
+def _pair_rows(pos: Sequence[Mapping[str, tuple[float, float, float]]], a: str, b: str,
+               up: tuple[float, float, float] | None) -> dict[str, str]:
+    static = []
+    for frame in pos:
+        pa, pb = frame.get(a), frame.get(b)
+        if pa is None or pb is None:
+            static.append("-")
+            continue
+        if up is not None:
+            off = [x - y for x, y in zip(pa, pb)]
+            d = math.sqrt(sum(x * x for x in off))
+            v = sum(x * u for x, u in zip(off, up)) / d if d > 0 else 0.0
+            static.append("O" if v > VERTICAL else "U" if v < -VERTICAL else "L")
+    dynamic = pair_steps(pos, a, b)
+    out = {"d": _squeeze(dynamic)} if any(c != "-" for c in dynamic) else {}
     if up is not None and any(c != "-" for c in static):
         out["v"] = _squeeze("".join(static))
     return out

@@ -540,6 +540,12 @@ def _checked_preparation(d: Mapping[str, Any]) -> Preparation:
     for k in ("gap", "min_run", "flicker"):
         if not isinstance(prep.params.get(k, 0), int) or isinstance(prep.params.get(k), bool):
             raise ValueError(f"cleaning parameter {k} must be an integer")
+    for k in ("gap_seconds", "fps"):
+        if not isinstance(prep.params.get(k, 0.0), (int, float)) or isinstance(prep.params.get(k), bool):
+            raise ValueError(f"cleaning parameter {k} must be a number")
+    for k in ("segments", "two_hands"):
+        if not isinstance(prep.params.get(k, False), bool):
+            raise ValueError(f"cleaning parameter {k} must be true or false")
     if prep.match_mode not in MODES:
         raise ValueError(f"match mode {prep.match_mode!r} is not one of {', '.join(MODES)}")
     return prep

@@ -111,6 +111,8 @@ def tool_uses(sec: SecSource, hand: str | None = None) -> list[ToolUse]:
     bg = {n.id for n in sec.nodes if n.role == "background"}
     objects = [n.id for n in sec.nodes if n.id not in hands and n.id not in bg]
     grip = {x: sec.row(hand, x) for x in objects if sec.has_row(hand, x) and "T" in sec.row(hand, x)}
+    # what another hand holds is held too (one hand steadies the object, the other brings the tool)
+    steady = {x: [sec.row(o, x) for o in hands - {hand} if sec.has_row(o, x)] for x in objects}
     n = sec.n_events
     found: dict[frozenset[str], ToolUse] = {}
     kept = set(objects)
@@ -130,8 +132,8 @@ def tool_uses(sec: SecSource, hand: str | None = None) -> list[ToolUse]:
                 continue
             if any(held_t[k] != "T" for k in contact):
                 continue
-            holds = grip.get(y)
-            held = holds is not None and any(holds[k] == "T" for k in contact)
+            holds = [g for g in (grip.get(y),) if g is not None] + steady[y]
+            held = any(g[k] == "T" for g in holds for k in contact)
             container = next((z for z in objects if z not in (t, y) and sec.has_row(y, z)
                               and all(c == "T" for c in sec.row(y, z)[a:b + 1]) and sec.has_row(t, z)
                               and any(c == "T" and held_t[k] == "T" for k, c in enumerate(sec.row(t, z)))), None)
