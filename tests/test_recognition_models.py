@@ -11,7 +11,7 @@ import pytest
 from click.testing import CliRunner
 
 import sec_format as sf
-from sec_format.recognition.cleaning import DENOISE_DEFAULTS, is_vision_derived, prepare
+from sec_format.recognition.cleaning import LEARNING_DENOISE, is_vision_derived, prepare
 from sec_format.cli import cli
 from sec_format.converters.maniac import read_maniac, read_maniac_dataset
 from sec_format.recognition.models import (MODEL_VERSION, Preparation, Weights, calibrate, choose_weights, durations,
@@ -66,7 +66,7 @@ def test_model_file_records_preparation_roles_durations_and_exemplars(tmp_path: 
     doc = json.loads(path.read_text())
     rec = doc["meta"]["recognition"]
     assert rec["format"] == "sec-model" and rec["version"] == MODEL_VERSION
-    assert rec["preparation"] == {"clean": True, "denoise": DENOISE_DEFAULTS, "match_mode": "events",
+    assert rec["preparation"] == {"clean": True, "denoise": LEARNING_DENOISE, "match_mode": "events",
                                  "labels": True}
     assert len(rec["exemplars"]) == 3 and rec["exemplars"][0]["roles"]["tool"] == "Chopper"
     back = read_model(sf.load(path))

@@ -5,7 +5,9 @@ labelled Arm), loses segments for a key event, lets segments flicker into
 view and re-identifies objects under new ids. These functions turn such a SEC
 into the chain a careful annotator would have written, so that the exact
 decision, the similarity measure and learning see the manipulation and not
-the tracker. :func:`prepare` is the one entry point recognition uses;
+the tracker: identity-level errors too (which entity is which: :func:`merge_segments`,
+:func:`hand_by_behaviour`, a loss tolerated up to a duration, two hands kept apart with
+``two_hands``; docs/recognition.md, "Identity-level cleaning"). :func:`prepare` is the one entry point recognition uses;
 :data:`DENOISE_DEFAULTS` are the parameters it applies, recorded in model
 files (:mod:`sec_format.recognition.models`) so that classification prepares its
 input exactly as the model's observations were prepared.
@@ -18,7 +20,7 @@ from typing import Any, Mapping, Sequence
 
 from ..core.model import SEC, Annotation, Node, Row
 
-__all__ = ["BODY_LABELS", "DENOISE_DEFAULTS", "merge_hands", "main_hand", "body_as_hand", "prepare", "denoise",
+__all__ = ["BODY_LABELS", "DENOISE_DEFAULTS", "LEARNING_DENOISE", "merge_hands", "main_hand", "body_as_hand", "prepare", "denoise",
            "is_vision_derived", "hand_by_behaviour", "merge_segments"]
 
 
@@ -214,26 +216,27 @@ def _moves_together(pos: Sequence[Mapping[str, tuple[float, float, float]]], a: 
     return "T" in steps and not any(c in "GM" for c in steps)
 
 
-_RULES = {"within", "together", "named"}
-
-
-def merge_segments(sec: SEC, min_run: int = 3) -> SEC:
+def merge_segments(sec: SEC, min_run: int = 3, same_label: bool = True) -> SEC:
     """Segments of one object (a tracker's binding error) merged into one node.
 
-    Two objects (not hands, not background; labels equal or missing, so an annotator's distinction
-    stands) are taken as segments of one when they touch at every key event at which both are seen and
+    Two objects (not hands, not background; labels equal or missing, so the recogniser's distinction
+    stands) that touch at every key event at which both are seen are one when
 
-    * they move together where positions exist (the Gestalt principle of common fate: parts of one rigid
-      object keep their distance while it moves; Wertheimer 1923; Ziaeetabar et al. 2017's *moving
-      together*): at least once, and never getting close or moving apart; or
-    * one is seen only within the other's presence span, not over all of it (a fragment that the
-      tracker splits off an object and loses again: object permanence, the same object persists through
-      a change of its appearance; the binding problem, paper section II-A).
+    * they move together where positions exist (common fate, Wertheimer 1923: parts of one rigid object
+      keep their distance while it moves; Ziaeetabar et al. 2017's *moving together*, its 10 % threshold):
+      at least once, and never getting close or moving apart; or
+    * with ``same_label``, both carry the same label (the recogniser's own identity: two instances of one
+      class never seen apart are one object split by the segmentation or re-identified under a new id); or
+    * one, seen for ``min_run`` key events in a row, is seen only within the other's presence span and
+      is lost while the other is still seen (a fragment split off and lost again: object permanence,
+      Baillargeon 1987; the binding problem, paper section II-A), and it is such a fragment of one
+      object only. A segment that appears and stays on an object is left to the decision (a drawn
+      line, the ontology's Draw, or a piece: :func:`sec_format.recognition.classification.decide`).
 
-    Objects resting on a support or a substance in a container touch throughout too, but they are
-    present for the whole span of each other and, where positions exist, do not move together unless
-    carried together (then they are one rigid whole for the manipulation). The representative of a group
-    is the member seen at the most key events.
+    Objects resting on a support or a substance in its container touch throughout too, but without a
+    shared label they are not merged unless carried together. A group never joins two labels; its
+    representative is the member seen at the most key events (taking a member's label and role when it
+    has none).
     """
     from .enriched import positions
 
@@ -266,8 +269,8 @@ def merge_segments(sec: SEC, min_run: int = 3) -> SEC:
             continue
         together = len(both) >= 2 and bool(pos) and _moves_together(pos, a, b) is True
         # the recogniser names both the same and they are never seen apart: one object in two segments
-        named = bool(label[a]) and label[a] == label[b]
-        if (together and "together" in _RULES) or (named and "named" in _RULES):
+        named = same_label and bool(label[a]) and label[a] == label[b]
+        if together or named:
             ra, rb = root(a), root(b)
             if ra != rb and not (kind[ra] and kind[rb] and kind[ra] != kind[rb]):
                 parent[ra] = rb
@@ -280,16 +283,15 @@ def merge_segments(sec: SEC, min_run: int = 3) -> SEC:
         for x, y in ((a, b), (b, a)):
             if spans[x][0] >= spans[y][0] and spans[x][1] < spans[y][1] and "1" * min_run in pres[x]:
                 hosts.setdefault(x, set()).add(y)
-    if "within" in _RULES:
-        for x, ys in hosts.items():
-            # only a fragment of one object: one touching two such objects throughout may join them
-            tops = {root(y) for y in ys}
-            rx = root(x)
-            if len(tops) == 1 and rx not in tops:
-                (ry,) = tops
-                if not (kind[rx] and kind[ry] and kind[rx] != kind[ry]):
-                    parent[rx] = ry
-                    kind[ry] = kind[ry] or kind[rx]
+    for x, ys in hosts.items():
+        # only a fragment of one object: one touching two such objects throughout may join them
+        tops = {root(y) for y in ys}
+        rx = root(x)
+        if len(tops) == 1 and rx not in tops:
+            (ry,) = tops
+            if not (kind[rx] and kind[ry] and kind[rx] != kind[ry]):
+                parent[rx] = ry
+                kind[ry] = kind[ry] or kind[rx]
     groups: dict[str, list[str]] = {}
     for n in objects:
         groups.setdefault(root(n.id), []).append(n.id)
@@ -371,17 +373,23 @@ def _changes_near(near: set[str], rows: Sequence[Row], presence: Mapping[str, st
 
 #: the parameters :func:`prepare` gives :func:`denoise` (recorded in model files)
 DENOISE_DEFAULTS: dict[str, Any] = {"gap": 1, "min_run": 3, "flicker": 1, "focus": True, "appearing": None,
-                                     "gap_seconds": 1.0, "fps": 30.0, "segments": True, "two_hands": False}
+                                     "gap_seconds": 1.0, "fps": 30.0, "segments": True, "same_label": True,
+                                     "two_hands": False}
+#: the parameters learned models record (``sec learn``, ``sec evaluate``): the same but for the same-label
+#: rule of :func:`merge_segments`, which helps the zero-shot decision and costs the learned models about a
+#: point (docs/recognition.md, "Identity-level cleaning"); a model file applies what it records
+LEARNING_DENOISE: dict[str, Any] = {**DENOISE_DEFAULTS, "same_label": False}
 
 
 def denoise(sec: SEC, *, gap: int = 1, min_run: int = 3, flicker: int = 1, focus: bool = True,
             appearing: bool | None = None, gap_seconds: float = 1.0, fps: float = 30.0,
-            segments: bool = True, two_hands: bool = False) -> SEC:
+            segments: bool = True, same_label: bool = True, two_hands: bool = False) -> SEC:
     """A vision-derived SEC (MANIAC) cleaned of tracking noise, for recognition.
 
     0. hand segments are merged (:func:`merge_hands`; with ``two_hands``, two seen apart at once stay
        two hands); with no hand, the node that acts as one is the hand (:func:`hand_by_behaviour`); with
-       ``segments``, segments of one object are merged (:func:`merge_segments`);
+       ``segments``, segments of one object are merged (:func:`merge_segments`, its same-label rule
+       with ``same_label``);
     1. a node lost between two sightings is taken as present (its rows keep the
        relation they had before) when the loss is short: at most ``gap`` key
        events, or, where the key events have times (``time``, else ``frame`` /
@@ -412,7 +420,7 @@ def denoise(sec: SEC, *, gap: int = 1, min_run: int = 3, flicker: int = 1, focus
     """
     sec = hand_by_behaviour(merge_hands(sec, apart=two_hands))
     if segments:
-        sec = merge_segments(sec, min_run)
+        sec = merge_segments(sec, min_run, same_label)
     n = sec.n_events
     hands = set(sec.hands)
     pres = sec.presence()

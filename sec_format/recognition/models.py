@@ -44,7 +44,7 @@ from typing import Any, Iterable, Mapping, Sequence
 
 import numpy as np
 
-from .cleaning import DENOISE_DEFAULTS, is_vision_derived, main_hand, prepare
+from .cleaning import DENOISE_DEFAULTS, LEARNING_DENOISE, is_vision_derived, main_hand, prepare
 from ..core.errors import Diagnostic, InvalidSEC, Location, SecError, Severity
 from ..core.model import SEC, Node, Row
 from .roles import role_nodes as _role_nodes
@@ -75,7 +75,7 @@ class Preparation:
 
     #: None: clean what is vision-derived (:func:`sec_format.recognition.cleaning.is_vision_derived`)
     clean: bool | None = True
-    params: Mapping[str, Any] = field(default_factory=lambda: dict(DENOISE_DEFAULTS))
+    params: Mapping[str, Any] = field(default_factory=lambda: dict(LEARNING_DENOISE))
     match_mode: str = "events"
     #: the label treatment: False strips the object labels first (:func:`strip_labels`; ``sec learn
     #: --no-labels``), so the model learns and matches on structure alone, its input stripped alike
@@ -114,7 +114,7 @@ class Preparation:
                    labels: bool = True) -> "Preparation":
         """Cleaning as asked, else on when any input is vision-derived (MANIAC); the label treatment as asked."""
         on = any(is_vision_derived(s) for s in secs) if clean is None else clean
-        return cls(on, dict(DENOISE_DEFAULTS), match_mode, labels)
+        return cls(on, dict(LEARNING_DENOISE), match_mode, labels)
 
 
 def strip_labels(sec: SEC) -> SEC:
@@ -543,7 +543,7 @@ def _checked_preparation(d: Mapping[str, Any]) -> Preparation:
     for k in ("gap_seconds", "fps"):
         if not isinstance(prep.params.get(k, 0.0), (int, float)) or isinstance(prep.params.get(k), bool):
             raise ValueError(f"cleaning parameter {k} must be a number")
-    for k in ("segments", "two_hands"):
+    for k in ("segments", "same_label", "two_hands"):
         if not isinstance(prep.params.get(k, False), bool):
             raise ValueError(f"cleaning parameter {k} must be true or false")
     if prep.match_mode not in MODES:
