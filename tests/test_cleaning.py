@@ -99,3 +99,15 @@ def test_two_hands_seen_apart_at_once_are_kept_apart_on_request() -> None:
     one = sec.replace(rows=tuple(r._replace(relations="TTTTTTT") if set(r.pair) == {"L", "R"} else r
                                  for r in sec.rows))
     assert merge_hands(one, apart=True).hands == ("L",)
+
+
+def test_maniac_recordings_re_identified_box_and_learned_preparation(maniac_dir: Path) -> None:
+    """On the real recordings: the pushed box seen again under new ids with its label is one box (zero-shot
+    Rearrange, before Destroy); without labels the graph cannot tell it from a drawn line; learned models
+    record the preparation without the same-label rule."""
+    for name in ("Pushing_02", "Pushing_10"):
+        sec = sf.read(maniac_dir / "PUSHING_SECs" / name, format="maniac")
+        assert goal(sec) == "Rearrange", name
+        assert len(prepare(sec, True).nodes) < len(prepare(sec, True, same_label=False).nodes)
+    assert sf.learn_model([sf.read(maniac_dir / "PUSHING_SECs" / "Pushing_02", format="maniac")],
+                          "pushing").preparation.params["same_label"] is False

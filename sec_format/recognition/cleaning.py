@@ -301,8 +301,8 @@ def merge_segments(sec: SEC, min_run: int = 3, same_label: bool = True) -> SEC:
         if len(members) < 2:
             continue
         rep = max(members, key=lambda x: (pres[x].count("1"), -members.index(x)))
-        named = next((sec.node(x) for x in [rep, *members] if sec.node(x).label), sec.node(rep))
-        inherit[rep] = Node(rep, named.role, named.label)
+        source = next((sec.node(x) for x in [rep, *members] if sec.node(x).label), sec.node(rep))
+        inherit[rep] = Node(rep, source.role, source.label)
         for m in members:
             rename[m] = rep
     if not rename:
