@@ -83,7 +83,7 @@ def _merge_nodes(sec: SEC, rename: Mapping[str, str]) -> SEC:
 
     A merged row is the column-wise union of the members' rows (T if any touches, N if any is present,
     else A); rows inside a group go; annotations move to the representative (positions then average,
-    :func:`sec_format.recognition.enriched.positions`).
+    :func:`sec_format.recognition.motion.positions`).
     """
     rename = {m: r for m, r in rename.items() if m != r}
     if not rename:
@@ -205,10 +205,10 @@ def hand_by_behaviour(sec: SEC) -> SEC:
 
 def _moves_together(pos: Sequence[Mapping[str, tuple[float, float, float]]], a: str, b: str) -> bool | None:
     """Whether ``a`` and ``b`` move together (common fate): their distance never changes by more than
-    :data:`~sec_format.recognition.enriched.CHANGE` between key events at which both have a position while
+    :data:`~sec_format.recognition.motion.CHANGE` between key events at which both have a position while
     their midpoint moves (the enriched relation ``T``) at least once; None when they never have positions
     at two consecutive key events."""
-    from .enriched import pair_steps
+    from .motion import pair_steps
 
     steps = [c for c in pair_steps(pos, a, b) if c != "-"]
     if not steps:
@@ -238,7 +238,7 @@ def merge_segments(sec: SEC, min_run: int = 3, same_label: bool = True) -> SEC:
     representative is the member seen at the most key events (taking a member's label and role when it
     has none).
     """
-    from .enriched import positions
+    from .motion import positions
 
     hands = set(sec.hands)
     objects = [n for n in sec.nodes if n.id not in hands and n.role != "background"]

@@ -35,68 +35,18 @@ from typing import Mapping, Sequence
 
 from ..core.model import SEC
 from ..core.inputs import SecSource, as_sec
+from .motion import CHANGE, pair_steps, positions
 
 __all__ = ["VERTICAL", "CHANGE", "UP", "positions", "pair_steps", "enriched_relations", "enriched_similarity"]
 
 #: the vertical share of a pair's offset above which one node is *above* the other (sin 30 degrees)
 VERTICAL = 0.5
-#: the relative change of distance (or of the midpoint, for moving together) that counts as motion
-CHANGE = 0.10
 #: the *up* direction per position unit (``meta["maniac"]["position_units"]`` / annotation ``extra``)
 UP: Mapping[str, tuple[float, float, float]] = {"px": (0.0, -1.0, 0.0), "m": (0.0, 0.0, -1.0)}
 
 
-def positions(sec: SEC) -> tuple[list[dict[str, tuple[float, float, float]]], str | None]:
-    """Per key event, node -> position (the mean of its pose annotations, e.g. merged hand segments),
-    and the position units (None when unknown)."""
-    acc: list[dict[str, list[tuple[float, ...]]]] = [{} for _ in sec.events]
-    units = None
-    for a in sec.annotations:
-        if a.pose is None or a.pose.position is None or a.node is None or not (0 <= a.event < len(acc)):
-            continue
-        p = tuple(float(x) for x in a.pose.position)
-        if len(p) != 3 or not all(math.isfinite(x) for x in p):
-            continue
-        acc[a.event].setdefault(a.node, []).append(p)
-        u = (a.extra or {}).get("position_units")
-        if isinstance(u, str):
-            units = u
-    out = [{n: tuple(sum(c) / len(ps) for c in zip(*ps)) for n, ps in ev.items()} for ev in acc]
-    return out, units  # type: ignore[return-value]
-
-
 def _squeeze(s: str) -> str:
     return "".join(ch for i, ch in enumerate(s) if i == 0 or s[i - 1] != ch)
-
-
-def pair_steps(pos: Sequence[Mapping[str, tuple[float, float, float]]], a: str, b: str) -> str:
-    """The dynamic relation of ``a`` and ``b`` per step between consecutive key events (not squeezed):
-    ``G`` getting close, ``M`` moving apart, ``T`` moving together, ``S`` stable, ``-`` when one of them
-    has no position at either key event. ``pos`` is :func:`positions`' first part."""
-    dynamic: list[str] = []
-    prev: tuple[float, tuple[float, ...]] | None = None
-    for frame in pos:
-        pa, pb = frame.get(a), frame.get(b)
-        if pa is None or pb is None:
-            if prev is not None:
-                dynamic.append("-")
-            prev = None
-            continue
-        d = math.sqrt(sum((x - y) * (x - y) for x, y in zip(pa, pb)))
-        mid = tuple((x + y) / 2 for x, y in zip(pa, pb))
-        if prev is not None:
-            d0, mid0 = prev
-            scale = max(d0, d, 1e-12)
-            if d < d0 * (1 - CHANGE):
-                dynamic.append("G")
-            elif d > d0 * (1 + CHANGE):
-                dynamic.append("M")
-            elif math.dist(mid, mid0) > CHANGE * scale:
-                dynamic.append("T")
-            else:
-                dynamic.append("S")
-        prev = (d, mid)
-    return "".join(dynamic)
 
 
 def _pair_rows(pos: Sequence[Mapping[str, tuple[float, float, float]]], a: str, b: str,

@@ -1,0 +1,67 @@
+"""Positions of a SEC's nodes per key event and the dynamic relation of a pair between key events.
+
+The part of the enriched relations (:mod:`sec_format.recognition.enriched`, after Ziaeetabar et al. 2017)
+that cleaning needs too (:func:`sec_format.recognition.cleaning.merge_segments`: segments that move
+together): kept apart so that cleaning does not import the enriched relations, which read roles.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Mapping, Sequence
+
+from ..core.model import SEC
+
+__all__ = ["CHANGE", "positions", "pair_steps"]
+
+#: the relative change of distance (or of the midpoint, for moving together) that counts as motion
+CHANGE = 0.10
+
+
+def positions(sec: SEC) -> tuple[list[dict[str, tuple[float, float, float]]], str | None]:
+    """Per key event, node -> position (the mean of its pose annotations, e.g. merged hand segments),
+    and the position units (None when unknown)."""
+    acc: list[dict[str, list[tuple[float, ...]]]] = [{} for _ in sec.events]
+    units = None
+    for a in sec.annotations:
+        if a.pose is None or a.pose.position is None or a.node is None or not (0 <= a.event < len(acc)):
+            continue
+        p = tuple(float(x) for x in a.pose.position)
+        if len(p) != 3 or not all(math.isfinite(x) for x in p):
+            continue
+        acc[a.event].setdefault(a.node, []).append(p)
+        u = (a.extra or {}).get("position_units")
+        if isinstance(u, str):
+            units = u
+    out = [{n: tuple(sum(c) / len(ps) for c in zip(*ps)) for n, ps in ev.items()} for ev in acc]
+    return out, units  # type: ignore[return-value]
+
+
+def pair_steps(pos: Sequence[Mapping[str, tuple[float, float, float]]], a: str, b: str) -> str:
+    """The dynamic relation of ``a`` and ``b`` per step between consecutive key events (not squeezed):
+    ``G`` getting close, ``M`` moving apart, ``T`` moving together, ``S`` stable, ``-`` when one of them
+    has no position at either key event. ``pos`` is :func:`positions`' first part."""
+    dynamic: list[str] = []
+    prev: tuple[float, tuple[float, ...]] | None = None
+    for frame in pos:
+        pa, pb = frame.get(a), frame.get(b)
+        if pa is None or pb is None:
+            if prev is not None:
+                dynamic.append("-")
+            prev = None
+            continue
+        d = math.sqrt(sum((x - y) * (x - y) for x, y in zip(pa, pb)))
+        mid = tuple((x + y) / 2 for x, y in zip(pa, pb))
+        if prev is not None:
+            d0, mid0 = prev
+            scale = max(d0, d, 1e-12)
+            if d < d0 * (1 - CHANGE):
+                dynamic.append("G")
+            elif d > d0 * (1 + CHANGE):
+                dynamic.append("M")
+            elif math.dist(mid, mid0) > CHANGE * scale:
+                dynamic.append("T")
+            else:
+                dynamic.append("S")
+        prev = (d, mid)
+    return "".join(dynamic)
