@@ -54,7 +54,8 @@ def print_anchors(model: Any) -> None:
         click.echo(escape(line))
 
 
-_ACTIONS = ["push", "push-together", "put-on-top", "take-down", "put-over", "uncover"]
+_ACTIONS = ["push", "push-together", "put-on-top", "take-down", "put-over", "uncover", "push-down", "put-inside",
+            "cut", "chop", "stir"]
 
 
 @click.command(epilog=epilog("sec scene put-over --seed 7 -o scene.json",

@@ -55,6 +55,8 @@ class Roles:
     secondary: str | None
     touch: int       # key event of the hand's first N->T with the primary
     release: int     # key event of the hand's following T->N
+    #: when the primary is a tool: the nodes that appear touching it (the pieces a cut makes)
+    pieces: tuple[str, ...] = ()
 
     def mapping(self) -> dict[str, str | None]:
         return {"hand": self.hand, "primary": self.primary, "secondary": self.secondary, "background": self.background}
@@ -88,6 +90,15 @@ def action_roles(sec: SEC) -> Roles:
                       grounds[0] if grounds else None)
     secondary = None
     best = -1
+    if sec.node(primary).role == "tool":   # the hand-tool complex acts on what the tool works on (grasp goal 1)
+        from .tools import tool_target
+
+        target = tool_target(sec, primary)
+        pres = sec.presence()
+        pieces = tuple(n.id for n in sec.nodes if n.id not in (hand, primary, target) and n.role == "object"
+                       and pres[n.id][0] == "0" and "1" in pres[n.id] and sec.has_row(primary, n.id)
+                       and "T" in sec.row(primary, n.id))
+        return Roles(hand, primary, background, target, touch, release, pieces)
     for n in sec.nodes:
         if n.id in (hand, primary) or n.role in ("hand", "background"):
             continue
@@ -107,13 +118,14 @@ def role_model(model: SEC) -> SEC:
     and their key events are the columns where a role row changes.
     """
     roles = action_roles(model)
-    keep = {x for x in roles.mapping().values() if x is not None}
+    keep = {x for x in roles.mapping().values() if x is not None} | set(roles.pieces)
     return model.without_nodes([n for n in model.node_ids if n not in keep]).compressed()
 
 
 def _chain(sec: SEC, roles: Roles) -> tuple[list[str], list[int]]:
     """The relations of the role rows, compressed, and the first original key event of each column."""
     names = [x for x in (roles.hand, roles.primary, roles.secondary, roles.background) if x is not None]
+    names += list(roles.pieces)
     rows = [sec.row(a, b) for i, a in enumerate(names) for b in names[i + 1:]]
     cols = ["".join(r[k] for r in rows) for k in range(sec.n_events)]
     out: list[str] = []
@@ -239,6 +251,7 @@ def spatial_anchors(model: SecSource, observations: Iterable[SecSource], instant
     labels: dict[str, set[str]] = {}
     used: list[str] = []
     skipped: list[dict[str, str]] = []
+    tool_path = _tool_events(model, m_roles)
     for i, obs in enumerate(observations):
         oid = obs.id or f"observation {i}"
         units = {a.extra.get("position_units") for a in obs.annotations if a.pose is not None and a.extra}
@@ -268,6 +281,17 @@ def spatial_anchors(model: SecSource, observations: Iterable[SecSource], instant
             skipped.append({"observation": oid, "reason": "no pose of the hand and the touched object at every key event"})
             continue
         primary, secondary = o_roles.primary, o_roles.secondary
+        if m_roles.pieces:
+            if len(o_roles.pieces) != len(m_roles.pieces):
+                skipped.append({"observation": oid, "reason": f"the tool makes {len(o_roles.pieces)} new pieces, "
+                                f"the model {len(m_roles.pieces)}"})
+                continue
+            at = _filled([_positions(obs, k) for k in range(obs.n_events)], firsts,
+                         [n for n in [*o_nodes.values(), *o_roles.pieces] if n is not None])
+        if tool_path is not None:
+            if not _tool_use(at, o_roles, tool_path, times_of=[obs.events[f].time for f in firsts]):
+                skipped.append({"observation": oid, "reason": "no pose of the tool's target at the tool's touch"})
+                continue
         origin = at[m_roles.touch][primary][0]
         sec_pos = at[m_roles.touch].get(secondary) if secondary else None
         rot = _frame(origin, sec_pos[0] if (defined and sec_pos is not None) else None)
@@ -317,6 +341,7 @@ def spatial_anchors(model: SecSource, observations: Iterable[SecSource], instant
         "direction_defined": defined,
         "phases": {"touch": m_roles.touch, "release": m_roles.release},
         "mode": _mode(model, m_roles),
+        **({"tool": _tool_summary(tool_path, m_roles)} if tool_path is not None else {}),
         "events": events,
         "segments": segments,
         "observations": {"used": used, "skipped": skipped},
@@ -333,8 +358,64 @@ def spatial_anchors(model: SecSource, observations: Iterable[SecSource], instant
     return out
 
 
+def _tool_events(model: SEC, roles: Roles) -> dict[str, Any] | None:
+    """When the primary is a tool: the model key events of its use (its touch of the target, each piece
+    appearing, its leaving the target), and lists to collect the observations' values in; else None."""
+    if model.node(roles.primary).role != "tool" or roles.secondary is None:
+        return None
+    row = model.row(roles.primary, roles.secondary)
+    t0 = next(k for k in range(1, len(row)) if row[k - 1] == "N" and row[k] == "T")
+    t1 = next((k for k in range(t0 + 1, len(row)) if row[k] != "T"), len(row) - 1)
+    pres = model.presence()
+    appear = [pres[p].find("1") for p in roles.pieces]
+    leave = [next((k for k in range(a, model.n_events) if model.row(roles.primary, p)[k] == "N"), a)
+             for a, p in zip(appear, roles.pieces)]
+    events = sorted({t0, *appear, t1, *leave})
+    return {"events": events, "appear": appear, "hand": {k: [] for k in events}, "yaw": [], "speed": []}
+
+
+def _tool_use(at: list[dict[str, tuple[np.ndarray, float | None]]], roles: Roles, path: dict[str, Any],
+              times_of: Sequence[float | None]) -> bool:
+    """Collect one observation's use path: the hand in the target's yaw frame at the use's key events, the tool's
+    yaw relative to the target's (mod pi), and the hand's mean speed into the deepest point; False if unposed."""
+    from .tools import use_path_in_frame
+
+    t0 = path["events"][0]
+    ref = at[t0].get(roles.secondary or "")
+    tool = at[t0].get(roles.primary)
+    if ref is None or ref[1] is None or tool is None or tool[1] is None:
+        return False
+    points = {}
+    for k in path["events"]:
+        h = at[k].get(roles.hand)
+        if h is None:
+            return False
+        points[k] = use_path_in_frame((ref[0], ref[1]), h[0])
+    for k, v in points.items():
+        path["hand"][k].append(v)
+    path["yaw"].append((tool[1] - ref[1] + math.pi / 2) % math.pi - math.pi / 2)
+    deep = min(points, key=lambda k: points[k][2])
+    ta, tb = times_of[t0], times_of[deep]
+    if deep != t0 and ta is not None and tb is not None and tb > ta:
+        path["speed"].append(float(np.linalg.norm(points[deep] - points[t0])) / (tb - ta))
+    return True
+
+
+def _tool_summary(path: dict[str, Any], roles: Roles) -> dict[str, Any]:
+    """The learned use path of a tool (JSON-ready): ``meta["spatial_anchors"]["tool"]``, planned by
+    :func:`sec_format.execution.tools.plan_tool`."""
+    return {"target": roles.secondary, "pieces": list(roles.pieces), "appear": path["appear"],
+            "frame": f"centre of {roles.secondary} at key event {path['events'][0]}, x along its own x axis, z up",
+            "path": [{"event": k, "hand": _stats(path["hand"][k])} for k in path["events"] if path["hand"][k]],
+            "yaw": _scalar(path["yaw"]) if path["yaw"] else {"mean": 0.0, "std": 0.0, "n": 0},
+            "speed": float(np.median(path["speed"])) if path["speed"] else None}
+
+
 def _mode(model: SEC, roles: Roles) -> str:
-    """``pick-and-place`` when, while the hand holds it, the primary touches nothing else (an air phase), else ``push``."""
+    """``tool`` when the primary is a tool the hand uses; ``pick-and-place`` when, while the hand holds it, the
+    primary touches nothing else (an air phase), else ``push``."""
+    if model.node(roles.primary).role == "tool":
+        return "tool"
     others = [n for n in model.node_ids if n not in (roles.primary, roles.hand)]
     for k in range(roles.touch, roles.release):
         if all(model.row(roles.primary, n)[k] != "T" for n in others):

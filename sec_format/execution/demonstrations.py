@@ -17,7 +17,16 @@ action             instantiation (ontology)    scene
 ``take-down``      TakeDownPickAndPlace        a cube on a base, put on the table beside it
 ``put-over``       PutOver (Hide)              a cup (cover) put over a small token
 ``uncover``        UncoverPickAndPlace (Break) a cup over a token, lifted off and put aside
+``push-down``      PushDown (TakeDown)         a cube on a base, pushed off it onto the table
+``put-inside``     PutInside (Construct)       a cube put into an open-topped container
+``cut``            Cut (Destroy)               a knife, grasped, cuts a loaf in two and is put back
+``chop``           Chop (Destroy)              a cleaver, grasped, chops a loaf in two in one fast stroke
+``stir``           Stir (Rearrange)            a spoon, grasped, stirred twice round the bottom of a bowl
 =================  ==========================  =================================================
+
+The tools stand on the table (a blade on its edge, a spoon upright) where the
+hand can grasp them from above; they are marked ``"tool": true`` and the
+loaf ``"piece": "bread-2"`` (:mod:`.tools`, :func:`~sec_format.execution.mujoco_sim.build_mjcf`).
 """
 
 from __future__ import annotations
@@ -30,6 +39,7 @@ import numpy as np
 from .motion import Motion
 from .motion_builders import carry_motions, push_motions
 from .scene import Hand, Scene, SceneObject, yaw_quaternion
+from .tools import stir_circle, tool_motions, use_yaw
 
 __all__ = ["ACTIONS", "INSTANTIATIONS", "random_scene", "make_scene", "demonstration", "MAX_DISTRACTORS"]
 
@@ -41,6 +51,7 @@ _KEEP_OUT = 0.14    # m between a distractor's edge and the path the action move
 INSTANTIATIONS: dict[str, str] = {
     "push": "PushPull", "push-together": "PushTogether", "put-on-top": "PutOnTop",
     "take-down": "TakeDownPickAndPlace", "put-over": "PutOver", "uncover": "UncoverPickAndPlace",
+    "push-down": "PushDown", "put-inside": "PutInside", "cut": "Cut", "chop": "Chop", "stir": "Stir",
 }
 ACTIONS = tuple(INSTANTIATIONS)
 
@@ -53,6 +64,10 @@ def _obj(oid: str, label: str, shape: str, size: tuple[float, float, float], xy:
 def _hand(rng: np.random.Generator) -> Hand:
     p = (float(rng.uniform(-0.1, 0.1)), float(rng.uniform(-0.25, -0.15)), float(rng.uniform(0.25, 0.3)))
     return Hand(p, base=(0.0, -0.45, 0.0), reach=0.85)
+
+
+def _xyz(xy: np.ndarray, z: float) -> tuple[float, float, float]:
+    return (float(xy[0]), float(xy[1]), z)
 
 
 def _xy(rng: np.random.Generator, r: float = 0.12) -> np.ndarray:
@@ -81,7 +96,7 @@ def _path(action: str, objects: list[SceneObject]) -> tuple[np.ndarray, np.ndarr
     demonstrations teach); the others move between their two objects.
     """
     first = np.asarray(objects[0].position[:2])
-    if action in ("push", "take-down", "uncover"):
+    if action in ("push", "take-down", "uncover", "push-down"):
         return first - np.array([0.12, 0.0]), first + np.array([0.26, 0.0])
     second = np.asarray(objects[1].position[:2])
     d = (second - first) / max(float(np.linalg.norm(second - first)), 1e-9)
@@ -161,6 +176,32 @@ def random_scene(action: str, seed: int, distractor: bool = False, distractors: 
         objects = [_obj("cup", "cup", "cover", (0.09, 0.09, 0.07), c - _unit(a) * dist / 2, 0.035, _angle(rng),
                         mass=0.15, wall=0.006),
                    _obj("token", "token", "box", (0.03, 0.03, 0.03), c + _unit(a) * dist / 2, 0.015, _angle(rng))]
+    elif action == "push-down":
+        # a low base (2 cm): the palm still touches the cube when it lands on the table beside it
+        objects = [_obj("cube", "cube", "box", (0.04, 0.04, 0.04), c + rng.uniform(-0.01, 0.01, 2), 0.04, _angle(rng)),
+                   _obj("base", "base", "box", (0.1, 0.1, 0.02), c, 0.01, _angle(rng), mass=0.5)]
+    elif action == "put-inside":
+        a = _angle(rng)
+        dist = float(rng.uniform(0.18, 0.24))
+        objects = [_obj("cube", "cube", "box", (0.04, 0.04, 0.04), c - _unit(a) * dist / 2, 0.02, _angle(rng)),
+                   _obj("bin", "bin", "container", (0.11, 0.11, 0.04), c + _unit(a) * dist / 2, 0.02, _angle(rng),
+                        mass=0.4, wall=0.01)]
+    elif action in ("cut", "chop"):
+        a = _angle(rng)
+        dist = float(rng.uniform(0.17, 0.23))
+        blade = (0.14, 0.004, 0.07) if action == "cut" else (0.12, 0.004, 0.08)
+        objects = [SceneObject(action == "cut" and "knife" or "cleaver", "box", blade,
+                               _xyz(c - _unit(a) * dist / 2, blade[2] / 2), yaw_quaternion(_angle(rng)),
+                               action == "cut" and "knife" or "cleaver", mass=0.1, friction=1.0, tool=True),
+                   SceneObject("bread", "box", (0.1, 0.07, 0.045), _xyz(c + _unit(a) * dist / 2, 0.0225),
+                               yaw_quaternion(_angle(rng)), "bread", mass=0.2, friction=0.8, piece="bread-2")]
+    elif action == "stir":
+        a = _angle(rng)
+        dist = float(rng.uniform(0.17, 0.23))
+        objects = [SceneObject("spoon", "box", (0.012, 0.012, 0.12), _xyz(c - _unit(a) * dist / 2, 0.06),
+                               yaw_quaternion(_angle(rng)), "spoon", mass=0.05, friction=0.3, tool=True),
+                   _obj("bowl", "bowl", "container", (0.12, 0.12, 0.05), c + _unit(a) * dist / 2, 0.025, _angle(rng),
+                        mass=0.5, wall=0.006, friction=1.0)]
     else:  # uncover
         yaw = _angle(rng)
         objects = [_obj("cup", "cup", "cover", (0.09, 0.09, 0.07), c, 0.035, yaw, mass=0.15, wall=0.006),
@@ -208,10 +249,56 @@ def _put_over(scene: Scene, rng: np.random.Generator) -> list[Motion]:
     return carry_motions(scene, cup, target)
 
 
+def _push_down(scene: Scene, rng: np.random.Generator) -> list[Motion]:
+    a = float(rng.uniform(-math.radians(20), math.radians(20)))
+    return push_motions(scene, scene.object("cube"), np.array([math.cos(a), math.sin(a), 0.0]),
+                        float(rng.uniform(0.15, 0.18)))
+
+
+def _put_inside(scene: Scene, rng: np.random.Generator) -> list[Motion]:
+    cube, box = scene.object("cube"), scene.object("bin")
+    target = np.array([box.position[0], box.position[1], box.bottom + box.wall + cube.size[2] / 2]) \
+        + np.append(rng.uniform(-0.01, 0.01, 2), 0.0)
+    return carry_motions(scene, cube, target)
+
+
+def _grip_height(scene: Scene, tool: SceneObject, bottom: float) -> float:
+    """The hand's height when the bottom of the held ``tool`` is at ``bottom`` (as :func:`tool_motions` grasps)."""
+    return bottom + tool.size[2] + scene.hand.size[2] / 2 - 0.004
+
+
+def _cut(scene: Scene, rng: np.random.Generator, fast: bool = False) -> list[Motion]:
+    """Cut (or chop, ``fast``) the loaf across its x = 0 plane: the blade from above it down to 7 mm over the table."""
+    tool = next(o for o in scene.objects if o.tool)
+    bread = scene.object("bread")
+    along = float(rng.uniform(-0.008, 0.008))
+    xy = np.asarray(bread.position[:2]) + along * np.array([-math.sin(bread.yaw), math.cos(bread.yaw)])
+    top = _grip_height(scene, tool, bread.top + (0.05 if fast else 0.01))
+    low = _grip_height(scene, tool, 0.007)
+    # through, then 1.8 mm against the new piece (the blade leaves the rest of the loaf first), then out
+    shift = np.append(0.0018 * np.array([math.cos(bread.yaw), math.sin(bread.yaw)]), 0.0)
+    path = [np.array([xy[0], xy[1], top]), np.array([xy[0], xy[1], low]), np.array([xy[0], xy[1], low]) + shift,
+            np.array([xy[0], xy[1], top]) + shift]
+    yaw = use_yaw(tool, bread.yaw + math.pi / 2 + float(rng.uniform(-0.05, 0.05)))
+    return tool_motions(scene, tool, path, yaw, float(rng.uniform(0.5, 0.7)) if fast else float(rng.uniform(0.02, 0.04)),
+                        target=bread.id)
+
+
+def _stir(scene: Scene, rng: np.random.Generator) -> list[Motion]:
+    """Stir twice round the bottom of the bowl, the spoon pressed 2 mm on it."""
+    spoon, bowl = scene.object("spoon"), scene.object("bowl")
+    depth = _grip_height(scene, spoon, bowl.bottom + bowl.wall - 0.002)
+    circle = stir_circle(bowl, depth, phase=float(rng.uniform(-math.pi, math.pi)))
+    above = circle[0] + np.array([0.0, 0.0, 0.03])
+    return tool_motions(scene, spoon, [above, *circle, above], use_yaw(spoon, bowl.yaw), 0.06, target=bowl.id)
+
+
 _SCRIPTS: dict[str, Callable[[Scene, np.random.Generator], list[Motion]]] = {
     "push": _push, "push-together": _push_together, "put-on-top": _place_on,
     "take-down": lambda s, r: _beside(s, "cube", r), "put-over": _put_over,
     "uncover": lambda s, r: _beside(s, "cup", r),
+    "push-down": _push_down, "put-inside": _put_inside, "cut": _cut, "chop": lambda s, r: _cut(s, r, fast=True),
+    "stir": _stir,
 }
 
 

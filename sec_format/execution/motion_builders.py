@@ -51,7 +51,8 @@ def push_motions(scene: Scene, obj: SceneObject, direction: np.ndarray, distance
     d /= np.linalg.norm(d)
     yaw = math.atan2(d[1], d[0])
     hand = scene.hand
-    z = hand.size[2] / 2 + 0.004
+    # at palm height over what the object stands on (the table, or a base it is pushed off)
+    z = hand.size[2] / 2 + 0.004 + (obj.bottom + 0.002 if obj.bottom > 0.003 else 0.0)
     centre = np.asarray(obj.position, dtype=float)
     contact = centre - d * (obj.extent_along(d) + hand.size[0] / 2)
     contact[2] = z

@@ -38,7 +38,7 @@ from ..core.document import to_document
 from ..core.errors import Location, ReadError
 from ..core.model import SEC
 from .motion import Motion
-from .scene import Scene, SceneObject, _inside_cavity, yaw_quaternion
+from .scene import SPLIT_DEPTH, SPLIT_GAP, Scene, SceneObject, _inside_cavity, split_halves, yaw_quaternion
 from ..converters import mcap_messages as mm
 from .foxglove_scene import MOTION_SCHEMA, scene_entities
 from ..converters.mcap_extract import DEFAULT_MIN_DURATION, _build, _Tracker
@@ -78,12 +78,33 @@ def _object_geoms(o: SceneObject) -> list[str]:
     if o.shape == "cylinder":
         return [f'<geom name="{o.id}" type="cylinder" size="{_f((hx, hz))}" mass="{o.mass:.6g}" {common}/>']
     w = o.wall
-    plates = [((0, 0, hz - w / 2), (hx, hy, w / 2)),
-              ((hx - w / 2, 0, -w / 2), (w / 2, hy, hz - w / 2)), ((-hx + w / 2, 0, -w / 2), (w / 2, hy, hz - w / 2)),
-              ((0, hy - w / 2, -w / 2), (hx - w, w / 2, hz - w / 2)), ((0, -hy + w / 2, -w / 2), (hx - w, w / 2, hz - w / 2))]
+    top = hz - w / 2 if o.shape == "cover" else -hz + w / 2   # a cover's plate on top, a container's at the bottom
+    side_z = -w / 2 if o.shape == "cover" else w / 2
+    plates = [((0, 0, top), (hx, hy, w / 2)),
+              ((hx - w / 2, 0, side_z), (w / 2, hy, hz - w / 2)), ((-hx + w / 2, 0, side_z), (w / 2, hy, hz - w / 2)),
+              ((0, hy - w / 2, side_z), (hx - w, w / 2, hz - w / 2)), ((0, -hy + w / 2, side_z), (hx - w, w / 2, hz - w / 2))]
     vols = [8 * s[0] * s[1] * s[2] for _, s in plates]
     return [f'<geom name="{o.id}/{i}" type="box" pos="{_f(p)}" size="{_f(s)}" mass="{o.mass * v / sum(vols):.6g}" {common}/>'
             for i, ((p, s), v) in enumerate(zip(plates, vols))]
+
+
+def _split_bodies(o: SceneObject) -> list[str]:
+    """An object that can be cut: two free box bodies, its halves along its x axis, :data:`SPLIT_GAP` apart.
+
+    The first half keeps the object's id, the second is ``o.piece``; a weld
+    equality (``split/ID``) holds them together until the simulator switches
+    it off when a held tool has passed through the gap (:func:`run_motions`).
+    """
+    hx, hy, hz = (s / 2 for s in o.size)
+    out = []
+    for name, (centre, half) in zip((o.id, o.piece), split_halves(o)):
+        m = o.mass * half / (2 * hx)
+        out += [f'    <body name="{name}" pos="{_f(centre.tolist())}" quat="{_f(_quat_wxyz(o.orientation))}">',
+                '      <freejoint/>',
+                f'      <geom name="{name}" type="box" size="{_f((half, hy, hz))}" mass="{m:.6g}" '
+                f'friction="{o.friction:.6g} 0.005 0.0001"/>',
+                '    </body>']
+    return out
 
 
 def build_mjcf(scene: Scene) -> str:
@@ -100,6 +121,9 @@ def build_mjcf(scene: Scene) -> str:
              f'      <geom name="{h.id}" type="box" size="{_f((hx, hy, hz))}" friction="1 0.005 0.0001" rgba="0.9 0.6 0.5 1"/>',
              '    </body>']
     for o in scene.objects:
+        if o.piece is not None:
+            lines += _split_bodies(o)
+            continue
         lines.append(f'    <body name="{o.id}" pos="{_f(o.position)}" quat="{_f(_quat_wxyz(o.orientation))}">')
         lines.append('      <freejoint/>')
         lines += ["      " + g for g in _object_geoms(o)]
@@ -108,6 +132,8 @@ def build_mjcf(scene: Scene) -> str:
     lines.append('  <equality>')
     for o in scene.objects:
         lines.append(f'    <weld name="grip/{o.id}" body1="{h.id}" body2="{o.id}" active="false" solref="0.004 1"/>')
+        if o.piece is not None:   # the two halves are one rigid object until the cut (relpose: as placed)
+            lines.append(f'    <weld name="split/{o.id}" body1="{o.id}" body2="{o.piece}" active="true" solref="0.004 1"/>')
     lines.append('  </equality>')
     lines.append('</mujoco>')
     return "\n".join(lines)
@@ -160,18 +186,23 @@ def run_motions(scene: Scene, motions: Sequence[Motion], *, tolerance: float = D
     model = mujoco.MjModel.from_xml_string(build_mjcf(scene))
     data = mujoco.MjData(model)
     hand = scene.hand.id
-    entities = [hand, *scene.object_ids, scene.table_id]
+    cuttable = {o.piece: o for o in scene.objects if o.piece is not None}   # piece id -> the object it is cut from
+    entities = [hand, *scene.object_ids, *cuttable, scene.table_id]
     body_entity = {0: scene.table_id}
     for b in range(1, model.nbody):
-        body_entity[b] = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, b)
+        name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, b)
+        body_entity[b] = cuttable[name].id if name in cuttable else name   # a half is its object until the cut
     geom_entity = [body_entity[int(model.geom_bodyid[g])] for g in range(model.ngeom)]
-    body_ids = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, n) for n in [hand, *scene.object_ids]]
+    body_ids = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, n) for n in [hand, *scene.object_ids, *cuttable]]
     weld = {o: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_EQUALITY, f"grip/{o}") for o in scene.object_ids}
-    pairs = [(i, j) for i in range(model.ngeom) for j in range(i + 1, model.ngeom) if geom_entity[i] != geom_entity[j]]
+    split_eq = {p: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_EQUALITY, f"split/{o.id}") for p, o in cuttable.items()}
+    pairs = [(i, j) for i in range(model.ngeom) for j in range(i + 1, model.ngeom)
+             if model.geom_bodyid[i] != model.geom_bodyid[j]]
     gi = np.array([p[0] for p in pairs], dtype=int)
     gj = np.array([p[1] for p in pairs], dtype=int)
     rsum = model.geom_rbound[gi] + model.geom_rbound[gj]
     pair_keys = [frozenset((geom_entity[i], geom_entity[j])) for i, j in pairs]
+    uncut = set(cuttable)     # pieces not yet cut off: absent, their geoms count as their object's
     covers = [o for o in scene.objects if o.shape == "cover"]
     index = {o.id: i for i, o in enumerate(scene.objects)}
     yaw = motions[0].yaw if motions else 0.0
@@ -219,11 +250,12 @@ def run_motions(scene: Scene, motions: Sequence[Motion], *, tolerance: float = D
                 a, b = geom_entity[con.geom1], geom_entity[con.geom2]
                 if a != b:
                     touch.add(frozenset((a, b)))
+        touch.discard(frozenset())
         # MuJoCo lists only (nearly) penetrating pairs; resting and just-released contacts are measured
         gx = data.geom_xpos
         near = np.linalg.norm(gx[gi] - gx[gj], axis=1) - rsum < tolerance
         for i, j, key in zip(gi[near].tolist(), gj[near].tolist(), [pair_keys[q] for q in np.nonzero(near)[0]]):
-            if key not in touch and mujoco.mj_geomDistance(model, data, i, j, tolerance, None) < tolerance:
+            if len(key) == 2 and key not in touch and mujoco.mj_geomDistance(model, data, i, j, tolerance, None) < tolerance:
                 touch.add(key)
         hidden = set()
         for cover in covers:
@@ -236,7 +268,7 @@ def run_motions(scene: Scene, motions: Sequence[Motion], *, tolerance: float = D
                     opose = poses[k, 1 + index[o.id]]
                     if _inside_cavity(placed, replace(o, position=tuple(opose[:3]), orientation=tuple(opose[3:]))):
                         hidden.add(o.id)
-        present = [e for e in entities if e not in hidden]
+        present = [e for e in entities if e not in hidden and e not in uncut]
         touching = sorted(tuple(sorted(p)) for p in touch if not (p & hidden))  # type: ignore[misc]
         frames.append((present, touching))  # type: ignore[arg-type]
         t_ns = round(t * _NS)
@@ -264,17 +296,37 @@ def run_motions(scene: Scene, motions: Sequence[Motion], *, tolerance: float = D
         data.mocap_pos[0] = p
         data.mocap_quat[0] = _quat_wxyz(yaw_quaternion(y))
         mujoco.mj_step(model, data)
+        held_tool = scene.object(held) if held is not None and scene.object(held).tool else None
+        for piece in ([q for q in uncut] if held_tool is not None else []):
+            assert held_tool is not None
+            if _cut_through(data, held_tool, body_ids[1 + index[held_tool.id]], cuttable[piece],
+                            body_ids[1 + index[cuttable[piece].id]], body_ids[1 + len(index) + list(cuttable).index(piece)]):
+                data.eq_active[split_eq[piece]] = 0        # the blade has passed through: two bodies, two nodes
+                uncut.discard(piece)
+                for g in range(model.ngeom):
+                    if int(model.geom_bodyid[g]) == body_ids[1 + len(index) + list(cuttable).index(piece)]:
+                        geom_entity[g] = piece
+                pair_keys = [frozenset((geom_entity[i], geom_entity[j])) for i, j in pairs]
+                grasps.append((data.time, "split", cuttable[piece].id))
         record(k)
     tracker.frames = steps
-    sec = _build(tracker, {e: ("hand" if e == hand else "background" if e == scene.table_id else "object")
-                           for e in tracker.order}, name, "/contacts", {"min_duration": min_duration})
+    sec = _build(tracker, {e: _role(scene, e) for e in tracker.order}, name, "/contacts", {"min_duration": min_duration})
     sec = sec.replace(nodes=[n._replace(label=_label(scene, n.id)) for n in sec.nodes],
                       meta={**sec.meta, "source": {**sec.meta["source"], "simulator": f"MuJoCo {mujoco.__version__}"}})
-    result = RunResult(sec, times, poses, [hand, *scene.object_ids], frames, starts, grasps)
+    result = RunResult(sec, times, poses, [hand, *scene.object_ids, *cuttable], frames, starts, grasps)
     result.wall_time = time.perf_counter() - started
     if log is not None:
         write_run_log(log, scene, motions, result, tolerance=tolerance)
     return result
+
+
+def _role(scene: Scene, node: str) -> str:
+    """The SEC role of a node of the scene: hand, background, tool (a grasped tool) or object (also a cut piece)."""
+    if node == scene.hand.id:
+        return "hand"
+    if node == scene.table_id:
+        return "background"
+    return "tool" if node in scene.object_ids and scene.object(node).tool else "object"
 
 
 def _label(scene: Scene, node: str) -> str | None:
@@ -282,7 +334,23 @@ def _label(scene: Scene, node: str) -> str | None:
         return scene.table_label or "table"
     if node == scene.hand.id:
         return "hand"
-    return scene.object(node).label
+    cut = next((o for o in scene.objects if o.piece == node), None)
+    return cut.label if cut is not None else scene.object(node).label
+
+
+def _cut_through(data: Any, tool: SceneObject, tool_body: int, obj: SceneObject, first: int, second: int) -> bool:
+    """Whether the held ``tool`` has passed through ``obj``'s cut: its lowest point within :data:`SPLIT_DEPTH` of
+    the object's bottom, its centre in the gap between the halves (within the tool's half thickness and 4 mm)."""
+    q = data.xquat[tool_body]
+    placed = replace(tool, position=tuple(data.xpos[tool_body]), orientation=(q[1], q[2], q[3], q[0]))
+    mid = (data.xpos[first] + data.xpos[second]) / 2
+    axis = data.xpos[second] - data.xpos[first]
+    axis[2] = 0.0
+    if float(np.linalg.norm(axis)) < 1e-9:
+        return False
+    across = abs(float((np.asarray(placed.position) - mid) @ (axis / np.linalg.norm(axis))))
+    bottom = float(min(data.xpos[first][2], data.xpos[second][2])) - obj.size[2] / 2
+    return across <= SPLIT_GAP / 2 + 0.004 and placed.bottom <= bottom + SPLIT_DEPTH
 
 
 def _set_weld(mujoco: Any, model: Any, data: Any, eq: int, hand_body: int, obj_body: int) -> None:
@@ -316,7 +384,7 @@ def write_run_log(path: str | os.PathLike[str], scene: Scene, motions: Sequence[
         scene_ch = w.channel("/scene", "foxglove.SceneUpdate")
         events = w.channel("/key_events", mm.KEY_EVENT)
         motion_ch = w.channel("/motions", MOTION_SCHEMA)
-        w.roles({scene.hand.id: "hand", scene.table_id: "background", **{o: "object" for o in scene.object_ids}})
+        w.roles({e: _role(scene, e) for e in result.bodies + [scene.table_id]})
         w.geometry(_geometry(scene))
         w.metadata("sec.scene", {"scene": json.dumps(scene.to_dict())})
         w.write(scene_ch, 0, {"deletions": [], "entities": scene_entities(scene, 0)})
@@ -357,6 +425,8 @@ def _geometry(scene: Scene) -> dict[str, dict[str, Any]]:
                                       scene.table_id: {"box": [*scene.table_size, _TABLE_THICKNESS]}}
     for o in scene.objects:
         out[o.id] = {"box": list(o.size)}
+        if o.piece is not None:
+            out[o.piece] = {"box": [(o.size[0] - SPLIT_GAP) / 2, o.size[1], o.size[2]]}
     return out
 
 

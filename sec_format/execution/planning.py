@@ -155,7 +155,7 @@ def plan_from_dict(doc: Any, file: str | None = None) -> Plan:
                                     replace(d.location, file=file, path=("expected_sec", *d.location.path)))
                          for d in exc.diagnostics]) from None
     motions = tuple(Motion.from_dict(m) for m in doc["segments"])
-    known = {scene.hand.id, scene.table_id, *scene.object_ids}
+    known = {scene.hand.id, scene.table_id, *scene.object_ids, *(o.piece for o in scene.objects if o.piece)}
     for i, m in enumerate(motions):
         if m.object is not None and m.object not in scene.object_ids:
             raise ReadError(f"segment {i} moves {m.object!r}, which is not an object of the scene",
@@ -232,6 +232,12 @@ def plan(model: SecSource, scene: Scene, bind: Mapping[str, str] | None = None, 
                     "`sec learn --anchors` or add them with `sec anchors MODEL OBSERVATIONS... -o MODEL`")
     mapping = _bind(anchors, scene, bind or {})
     model = role_model(model)  # the key events the anchors index
+    tool_plan = None
+    if anchors["mode"] == "tool":   # grasp goal 1: the hand-tool complex works on the target (:mod:`.tools`)
+        from .tools import plan_tool
+
+        tool_plan = plan_tool(model, scene, anchors, mapping, _fail)
+        mapping = tool_plan[1]
     unmet = precondition_errors(scene, model.relabeled(mapping))
     if unmet:
         raise PlanError(unmet)
@@ -248,7 +254,9 @@ def plan(model: SecSource, scene: Scene, bind: Mapping[str, str] | None = None, 
     rot = np.column_stack([x, np.cross([0.0, 0.0, 1.0], x), [0.0, 0.0, 1.0]])
     touch, release = anchors["phases"]["touch"], anchors["phases"]["release"]
     m_p, m_s, m_g = roles["primary"], roles.get("secondary"), roles.get("background")
-    if anchors["mode"] == "push":
+    if tool_plan is not None:
+        motions, moved = tool_plan[0], tool_plan[2]
+    elif anchors["mode"] == "push":
         if m_s is not None and "T" in model.row(m_p, m_s)[touch:release + 1] and model.row(m_p, m_s)[touch] == "N":
             gap = float(np.linalg.norm((np.asarray(s.position) - origin)[:2])) - p.extent_along(x) - s.extent_along(x)  # type: ignore[union-attr]
             if gap <= 0:
@@ -287,6 +295,8 @@ def plan(model: SecSource, scene: Scene, bind: Mapping[str, str] | None = None, 
             start = _mean(anchors, touch, "primary")
             xy = origin + rot @ (end - start)  # type: ignore[operator]
         z = (s.top if on_secondary and s is not None else 0.0) + p.size[2] / 2
+        if on_secondary and s is not None and s.shape == "container":   # put inside: on the container's bottom
+            z = s.bottom + s.wall + p.size[2] / 2
         target = np.array([xy[0], xy[1], z])
         motions = carry_motions(scene, p, target, p.yaw, (touch, lift, place, release))
         moved = replace(p, position=(float(target[0]), float(target[1]), float(z)))
@@ -298,7 +308,8 @@ def plan(model: SecSource, scene: Scene, bind: Mapping[str, str] | None = None, 
                         f"not fit in the cavity of {moved.id} ({' x '.join(f'{v:g}' for v in inner)} m) placed over it",
                         node=s.id)
     expected = model.informative().relabeled(mapping)
-    unbound = [n for n in expected.node_ids if n not in {scene.hand.id, scene.table_id, *scene.object_ids}]
+    unbound = [n for n in expected.node_ids if n not in {scene.hand.id, scene.table_id, *scene.object_ids,
+                                                         *(o.piece for o in scene.objects if o.piece)}]
     if unbound:
         raise _fail("plan-unbound", f"the model's informative SEC has nodes no scene object plays: {', '.join(unbound)}")
     meta = {"planning_ms": round((time.perf_counter() - started) * 1000, 3)}

@@ -20,7 +20,7 @@ import numpy as np
 from ..core.errors import Diagnostic, Location, ReadError, Severity
 
 __all__ = ["SceneObject", "Hand", "Scene", "load_scene", "read_json", "scene_from_dict", "iter_scene_errors",
-           "iter_number_errors", "initial_relation", "hidden_objects", "CONTACT_TOLERANCE",
+           "iter_number_errors", "initial_relation", "hidden_objects", "CONTACT_TOLERANCE", "SPLIT_GAP", "SPLIT_DEPTH", "split_halves",
            "yaw_quaternion", "quaternion_yaw", "rotation_matrix"]
 
 Vec3 = tuple[float, float, float]
@@ -62,6 +62,10 @@ class SceneObject:
     mass: float = 0.1
     friction: float = 0.6
     wall: float = 0.005
+    #: a tool the hand grasps to use on another object (its SEC node has the role ``tool``)
+    tool: bool = False
+    #: the id of the second half when the object can be cut (see :data:`SPLIT_GAP`)
+    piece: str | None = None
 
     @property
     def half(self) -> np.ndarray:
@@ -95,8 +99,12 @@ class SceneObject:
             d["label"] = self.label
         d.update(shape=self.shape, size=list(self.size), position=list(self.position),
                  orientation=list(self.orientation), mass=self.mass, friction=self.friction)
-        if self.shape == "cover":
+        if self.shape in ("cover", "container"):
             d["wall"] = self.wall
+        if self.tool:
+            d["tool"] = True
+        if self.piece is not None:
+            d["piece"] = self.piece
         return d
 
 
@@ -204,19 +212,24 @@ def penetration(a: SceneObject, b: SceneObject) -> float:
             return 0.0
         best = min(best, overlap)
     for outer, inner in ((a, b), (b, a)):
-        if outer.shape == "cover" and _inside_cavity(outer, inner):
+        if outer.shape in ("cover", "container") and _inside_cavity(outer, inner):
             return 0.0
     return best
 
 
 def _inside_cavity(cover: SceneObject, obj: SceneObject) -> bool:
-    """Whether ``obj`` fits inside the cavity of an upright ``cover`` (all its corners within the inner box)."""
+    """Whether ``obj`` fits inside the cavity of an upright ``cover`` (all its corners within the inner box).
+
+    A container's cavity is open at the top: above its bottom plate, within its walls.
+    """
     r = rotation_matrix(cover.orientation)
     local = (obj.corners() - np.asarray(cover.position)) @ r
     inner = cover.half - np.array([cover.wall, cover.wall, 0.0])
     top_inner = cover.half[2] - cover.wall
-    return bool(np.all(np.abs(local[:, 0]) <= inner[0] + 1e-9) and np.all(np.abs(local[:, 1]) <= inner[1] + 1e-9)
-                and np.all(local[:, 2] <= top_inner + 1e-9))
+    within = bool(np.all(np.abs(local[:, 0]) <= inner[0] + 1e-9) and np.all(np.abs(local[:, 1]) <= inner[1] + 1e-9))
+    if cover.shape == "container":
+        return within and bool(np.all(local[:, 2] >= -top_inner - 1e-9))
+    return within and bool(np.all(local[:, 2] <= top_inner + 1e-9))
 
 
 #: magnitude past which a number of a scene cannot be a float (and no bound of the schema allows it)
@@ -246,6 +259,10 @@ def iter_number_errors(doc: Any, path: tuple[str | int, ...] = ()) -> Iterator[D
 
 #: a gap (m) below which two objects of a scene touch, as the simulator counts contacts
 CONTACT_TOLERANCE = 0.003
+#: the gap (m) between the two halves of an object that can be cut (a blade of up to 4 mm passes between them)
+SPLIT_GAP = 0.008
+#: how near (m) a held tool's lowest point must come to the bottom of such an object for the cut to be through
+SPLIT_DEPTH = 0.01
 
 
 def hidden_objects(scene: Scene) -> set[str]:
@@ -268,6 +285,16 @@ def initial_relation(scene: Scene, a: str, b: str, hidden: set[str] | None = Non
     oa, ob = scene.object(a), scene.object(b)
     grown = replace(ob, size=tuple(v + 2 * CONTACT_TOLERANCE for v in ob.size))  # type: ignore[arg-type]
     return "T" if penetration(oa, grown) > 0 else "N"
+
+
+def split_halves(o: SceneObject) -> tuple[tuple[np.ndarray, float], tuple[np.ndarray, float]]:
+    """The centres and half lengths (along x) of the two halves of an object that can be cut: the first keeps
+    the object's id (its pose is what a run records for it), the second is ``o.piece``."""
+    half = (o.size[0] / 2 - SPLIT_GAP / 2) / 2
+    r = rotation_matrix(o.orientation)
+    centres = [np.asarray(o.position, dtype=float) + r @ np.array([sign * (SPLIT_GAP / 2 + half), 0.0, 0.0])
+               for sign in (-1.0, 1.0)]
+    return (centres[0], half), (centres[1], half)
 
 
 def iter_scene_errors(doc: Any) -> Iterator[Diagnostic]:
@@ -305,11 +332,23 @@ def iter_scene_errors(doc: Any) -> Iterator[Diagnostic]:
         if o["shape"] == "cylinder" and abs(o["size"][0] - o["size"][1]) > 1e-9:
             yield Diagnostic("scene-cylinder", "a cylinder's size is [diameter, diameter, height]: x and y must be equal",
                              Severity.ERROR, Location(node=o["id"], path=("objects", i, "size")))
-        if o["shape"] == "cover":
+        if o["shape"] in ("cover", "container"):
             wall = o.get("wall", 0.005)
             if 2 * wall >= min(o["size"][0], o["size"][1]) or wall >= o["size"][2]:
-                yield Diagnostic("scene-cover", f"the cover's wall {wall} m leaves no cavity in {o['size']}",
+                yield Diagnostic("scene-cover", f"the {o['shape']}'s wall {wall} m leaves no cavity in {o['size']}",
                                  Severity.ERROR, Location(node=o["id"], path=("objects", i, "wall")))
+        if "piece" in o:
+            if o["shape"] != "box" or o.get("tool"):
+                yield Diagnostic("scene-piece", "only a box that is not a tool can be cut into pieces", Severity.ERROR,
+                                 Location(node=o["id"], path=("objects", i, "piece")))
+            elif o["size"][0] <= 2 * SPLIT_GAP:
+                yield Diagnostic("scene-piece", f"a box {o['size'][0]} m long along x cannot be cut into two halves "
+                                 f"{SPLIT_GAP} m apart", Severity.ERROR, Location(node=o["id"], path=("objects", i, "size")))
+    pieces = [(i, o["piece"]) for i, o in enumerate(doc["objects"]) if "piece" in o]
+    for n, (i, piece) in enumerate(pieces):
+        if piece in ids or piece in (table_id, hand_id) or piece in [q for _, q in pieces[:n]]:
+            yield Diagnostic("scene-duplicate-id", f"piece id {piece!r} is already used", Severity.ERROR,
+                             Location(node=doc["objects"][i]["id"], path=("objects", i, "piece")))
 
 
 def scene_from_dict(doc: Mapping[str, Any], file: str | None = None) -> Scene:
@@ -329,7 +368,8 @@ def scene_from_dict(doc: Mapping[str, Any], file: str | None = None) -> Scene:
         objects.append(SceneObject(
             id=o["id"], shape=o["shape"], size=_floats(o["size"]), position=_floats(o["position"]),  # type: ignore[arg-type]
             orientation=tuple((q / np.linalg.norm(q)).tolist()), label=o.get("label"),  # type: ignore[arg-type]
-            mass=float(o.get("mass", 0.1)), friction=float(o.get("friction", 0.6)), wall=float(o.get("wall", 0.005))))
+            mass=float(o.get("mass", 0.1)), friction=float(o.get("friction", 0.6)), wall=float(o.get("wall", 0.005)),
+            tool=bool(o.get("tool", False)), piece=o.get("piece")))
     scene = Scene(tuple(objects), hand, table_size=_floats(table.get("size", (1.2, 0.8))),  # type: ignore[arg-type]
                   table_id=table.get("id", "table"), table_label=table.get("label"),
                   table_friction=float(table.get("friction", 0.6)), id=doc.get("id"))

@@ -1,0 +1,208 @@
+"""Tool use (the paper's grasp goal 1): the hand grasps a tool and the hand-tool complex acts on an object.
+
+A *tool* is a scene object marked ``"tool": true`` (its SEC node has the role
+``tool``): a knife or cleaver (a blade standing on its edge, grasped by its
+top) or a spoon (a stick standing upright). :func:`tool_motions` builds the
+segments: approach the tool, touch its top, lift it (held), carry it above the
+target turned as the use needs, move it through the *use path* (hand
+positions; the blade down through an object that can be cut, the spoon round
+the bottom of a container), lift it out, carry it back, put it down where it
+stood, release and retreat, so that the hand is free again (SPEC 2, rule 4).
+
+:func:`plan_tool` plans a model whose primary object is a tool (anchor mode
+``tool``): the tool and its target bind by their learned labels, a node the
+model makes appear binds to the target's ``piece`` (the half a cut makes a
+node), and the use path is the learned one (``meta["spatial_anchors"]["tool"]``:
+the hand's position at each key event of the tool's contact with the target,
+in the target's frame, and the tool's yaw relative to the target), put on the
+new target. Two things are not learned from poses at key events and come from
+the scene: the blade goes :data:`OVERCUT` past the learned anchor of the cut
+(so that it surely passes through), and the stirring circle's radius is a
+third of the container's cavity.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+from .motion import Motion
+from .motion_builders import LIFT_CLEARANCE, TOUCH_SPEED, PUSH_SPEED, _duration, _safe_height, _t
+from .scene import Scene, SceneObject, rotation_matrix, split_halves
+
+__all__ = ["tool_motions", "tool_target", "plan_tool", "use_yaw", "OVERCUT", "stir_circle"]
+
+#: how far (m) the cut goes below the learned anchor of the split, so that the blade surely passes through
+OVERCUT = 0.005
+_PRESS = 0.004
+_STANDOFF = 0.04
+
+
+def _wrap_pi(a: float) -> float:
+    """An angle modulo pi, in [-pi/2, pi/2) (a blade or a stick looks the same turned by half a turn)."""
+    return (a + math.pi / 2) % math.pi - math.pi / 2
+
+
+def use_yaw(tool: SceneObject, wanted: float) -> float:
+    """The hand's yaw that turns ``tool`` to ``wanted`` (mod pi) by the smaller rotation from how it was grasped.
+
+    The hand grasps a tool with its palm across the blade (hand yaw = tool yaw + pi/2).
+    """
+    return tool.yaw + math.pi / 2 + _wrap_pi(wanted - tool.yaw)
+
+
+def tool_motions(scene: Scene, tool: SceneObject, path: Sequence[np.ndarray], yaw: float, speed: float = PUSH_SPEED,
+                 anchors: Sequence[int | None] = (), target: str | None = None) -> list[Motion]:
+    """Grasp ``tool``, move the hand through ``path`` turned to ``yaw``, and put the tool back (see the module doc).
+
+    ``speed`` is the hand's speed along the path (a chop is fast); ``anchors``
+    the model key events the path points end at (one per point, or empty).
+    """
+    hand = scene.hand
+    hz = hand.size[2] / 2
+    centre = np.asarray(tool.position, dtype=float)
+    grip = np.array([0.0, 0.0, tool.top - centre[2] + hz - _PRESS])
+    grasp_yaw = tool.yaw + math.pi / 2
+    start = np.asarray(hand.position, dtype=float)
+    high = _safe_height(scene) + tool.size[2]
+    touch = centre + grip
+    above = touch.copy()
+    above[2] = max(high, touch[2] + _STANDOFF)
+    lift = touch.copy()
+    lift[2] = high
+    first = np.asarray(path[0], dtype=float)
+    over = first.copy()
+    over[2] = max(high, first[2] + LIFT_CLEARANCE)
+    last = np.asarray(path[-1], dtype=float)
+    out_top = last.copy()
+    out_top[2] = over[2]
+    place = touch - np.array([0.0, 0.0, 0.002])
+    back = place + np.array([0.0, 0.0, _STANDOFF])
+    up = back.copy()
+    up[2] = high
+    marks = list(anchors) + [None] * (len(path) - len(anchors))
+    out = [
+        Motion("approach", _t(start), _t(above), _duration(start, above, hand.speed), grasp_yaw, note="to above the tool"),
+        Motion("touch", _t(above), _t(touch), _duration(above, touch, TOUCH_SPEED * 2), grasp_yaw, tool.id),
+        Motion("move", _t(touch), _t(lift), _duration(touch, lift, PUSH_SPEED * 2), grasp_yaw, tool.id, True,
+               note="lift the tool"),
+        Motion("move", _t(lift), _t(over), max(1.0, _duration(lift, over, PUSH_SPEED * 2)), yaw, tool.id, True,
+               note=f"carry the tool above {target or 'the target'}"),
+        Motion("move", _t(over), _t(first), _duration(over, first, TOUCH_SPEED * 2), yaw, tool.id, True, marks[0],
+               note="bring the tool to the target"),
+    ]
+    prev = first
+    for p, k in zip(path[1:], marks[1:]):
+        p = np.asarray(p, dtype=float)
+        length = float(np.linalg.norm(p - prev))
+        out.append(Motion("move", _t(prev), _t(p), _duration(prev, p, speed, 0.05) if length > 1e-6 else 0.3, yaw,
+                          tool.id, True, k, note="use" if length > 1e-6 else "hold"))
+        prev = p
+    out += [
+        Motion("move", _t(prev), _t(out_top), _duration(prev, out_top, PUSH_SPEED * 2), yaw, tool.id, True,
+               note="take the tool away"),
+        Motion("move", _t(out_top), _t(up), max(1.0, _duration(out_top, up, PUSH_SPEED * 2)), grasp_yaw, tool.id, True,
+               note="carry the tool back"),
+        Motion("move", _t(up), _t(place), _duration(up, place, TOUCH_SPEED * 2), grasp_yaw, tool.id, True,
+               note="put the tool down"),
+        Motion("release", _t(place), _t(back), _duration(place, back, TOUCH_SPEED), grasp_yaw, tool.id),
+        Motion("retreat", _t(back), _t(back + np.array([0.0, 0.0, 0.05])), 0.4, grasp_yaw),
+    ]
+    return out
+
+
+def stir_circle(container: SceneObject, depth: float, turns: int = 2, points: int = 8,
+                phase: float = 0.0) -> list[np.ndarray]:
+    """Hand positions round a circle in ``container`` (a third of its cavity's half width), at height ``depth``."""
+    r = (min(container.size[:2]) / 2 - container.wall) / 3
+    c = np.asarray(container.position, dtype=float)
+    return [np.array([c[0] + r * math.cos(phase + 2 * math.pi * i / points),
+                      c[1] + r * math.sin(phase + 2 * math.pi * i / points), depth])
+            for i in range(turns * points + 1)]
+
+
+def tool_target(sec: Any, tool: str) -> str | None:
+    """The object a tool works on in a SEC: the first node (not a hand or the background) its row turns N->T with."""
+    best: tuple[int, str] | None = None
+    skip = {n.id for n in sec.nodes if n.role in ("hand", "background")} | {tool}
+    for r in sec.rows:
+        if tool not in r.pair:
+            continue
+        other = r.pair[1] if r.pair[0] == tool else r.pair[0]
+        if other in skip:
+            continue
+        k = next((k for k in range(1, len(r.relations)) if r.relations[k - 1] == "N" and r.relations[k] == "T"), None)
+        if k is not None and (best is None or (k, other) < best):
+            best = (k, other)
+    return None if best is None else best[1]
+
+
+def _in_frame(obj: SceneObject, local: Sequence[float]) -> np.ndarray:
+    """A point given in ``obj``'s yaw frame, in the scene frame: the origin is where a run records ``obj``, its
+    centre (for an object that can be cut, the centre of its first half, :func:`~.scene.split_halves`)."""
+    yaw = obj.yaw
+    c, s = math.cos(yaw), math.sin(yaw)
+    x, y, z = local
+    origin = split_halves(obj)[0][0] if obj.piece is not None else np.asarray(obj.position, dtype=float)
+    return origin + np.array([c * x - s * y, s * x + c * y, z])
+
+
+def plan_tool(model: Any, scene: Scene, anchors: Mapping[str, Any], mapping: dict[str, str],
+              fail: Any) -> tuple[list[Motion], dict[str, str], SceneObject, SceneObject]:
+    """The segments of a tool model in ``scene``: (motions, bindings, tool, target); ``fail(code, message)`` raises.
+
+    ``mapping`` binds the hand, the table and the tool (primary); the target
+    binds by its learned labels, and the nodes the model makes appear to the
+    target's ``piece``.
+    """
+    info = anchors.get("tool")
+    if not info or not info.get("path"):
+        raise fail("plan-no-anchors", "the anchors give no use path of the tool (learn with `sec learn --anchors` "
+                   "from demonstrations that use it)")
+    roles = anchors["roles"]
+    tool = scene.object(mapping[roles["primary"]])
+    if not tool.tool:
+        raise fail("plan-precondition", f"precondition: {tool.id} plays the model's tool {roles['primary']}, but the "
+                   "scene does not mark it as a tool (\"tool\": true)")
+    node = info["target"]
+    labels = set(anchors.get("labels", {}).get(node, info.get("labels", []))) or {node}
+    if node in mapping:
+        target = scene.object(mapping[node])
+    else:
+        cands = [o for o in scene.objects if o.id != tool.id and (o.label in labels or o.id in labels)]
+        if not cands:
+            raise fail("plan-no-object", f"no object of the scene plays the model's target {node!r} (learned labels: "
+                       f"{', '.join(sorted(labels))}); name one with --bind {node}=OBJECT")
+        if len(cands) > 1:
+            raise fail("plan-ambiguous", f"objects {', '.join(o.id for o in cands)} could all play the model's target "
+                       f"{node!r}; choose with --bind {node}=OBJECT")
+        target = cands[0]
+    out = {**mapping, node: target.id}
+    for piece in info.get("pieces", []):
+        if target.piece is None:
+            raise fail("plan-precondition", f"precondition: the model cuts {node} into a new piece {piece!r}, but "
+                       f"{target.id} cannot be cut (the scene gives it no \"piece\")")
+        out[piece] = target.piece
+    path = [_in_frame(target, p["hand"]["mean"]) for p in info["path"]]
+    events = [p["event"] for p in info["path"]]
+    if info.get("pieces"):   # the cut: past the learned anchor of the split, the blade clear of the table
+        deepest = next((i for i, k in enumerate(events) if k in info.get("appear", [])), int(np.argmin([p[2] for p in path])))
+        lowest = min(float(p[2]) for p in path[deepest:]) - OVERCUT
+        floor = tool.size[2] + scene.hand.size[2] / 2 - 0.004 + 0.006   # the blade 6 mm over the table
+        path[deepest] = np.array([path[deepest][0], path[deepest][1], max(lowest, floor)])
+    if target.shape == "container" and len(path) >= 2:   # stirring: round the learned depth, in and out as learned
+        depth = float(path[0][2]) - OVERCUT    # pressed on the bottom the touch anchor found
+        path = [path[0], *stir_circle(target, depth, phase=math.atan2(*(path[0] - np.asarray(target.position))[1::-1])), path[-1]]
+    yaw = use_yaw(tool, target.yaw + float(info["yaw"]["mean"]))
+    speed = float(np.clip(info.get("speed") or PUSH_SPEED, 0.02, 1.0))
+    marks: list[int | None] = list(events) if len(path) == len(events) else [events[0]] + [None] * (len(path) - 2) + [events[-1]]
+    return tool_motions(scene, tool, path, yaw, speed, marks, target.id), out, tool, target
+
+
+def use_path_in_frame(target_pose: tuple[np.ndarray, float], hand: np.ndarray) -> np.ndarray:
+    """A hand position in a target's yaw frame (the inverse of placing a learned point on a new target)."""
+    (centre, yaw) = target_pose
+    r = rotation_matrix((0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2)))
+    return r.T @ (np.asarray(hand, dtype=float) - np.asarray(centre, dtype=float))
