@@ -222,11 +222,13 @@ def _wrap(a: float) -> float:
     return (a + math.pi) % (2 * math.pi) - math.pi
 
 
-def _anchor_events(roles: Roles) -> dict[str, list[int]]:
-    """The model key events each ontology anchor name refers to."""
-    return {"before_touch": [roles.touch - 1], "first_touch": [roles.touch],
-            "continuous_contact": list(range(roles.touch, roles.release)),
-            "just_before_release": [roles.release - 1], "at_release": [roles.release]}
+def _anchor_events(roles: Roles, window: tuple[int, int] | None = None) -> dict[str, list[int]]:
+    """The model key events each ontology anchor name refers to: of the hand's contact with the primary, or of
+    ``window`` (touch, release: a tool's contact with its target)."""
+    touch, release = window if window is not None else (roles.touch, roles.release)
+    return {"before_touch": [touch - 1], "first_touch": [touch],
+            "continuous_contact": list(range(touch, release)),
+            "just_before_release": [release - 1], "at_release": [release]}
 
 
 def spatial_anchors(model: SecSource, observations: Iterable[SecSource], instantiation: str | None = None) -> dict[str, Any]:
@@ -354,7 +356,9 @@ def spatial_anchors(model: SecSource, observations: Iterable[SecSource], instant
             inst = None
         if inst is not None:
             out["instantiation"] = inst.name
-            out["requirements"] = _requirements(inst, m_roles, events, segments)
+            # with a tool, the hand-tool complex takes the hand's place: the anchors are its contact with the target
+            window = (tool_path["events"][0], tool_path["events"][-1]) if tool_path is not None else None
+            out["requirements"] = _requirements(inst, m_roles, events, segments, window)
     return out
 
 
@@ -371,7 +375,7 @@ def _tool_events(model: SEC, roles: Roles) -> dict[str, Any] | None:
     leave = [next((k for k in range(a, model.n_events) if model.row(roles.primary, p)[k] == "N"), a)
              for a, p in zip(appear, roles.pieces)]
     events = sorted({t0, *appear, t1, *leave})
-    return {"events": events, "appear": appear, "hand": {k: [] for k in events}, "yaw": [], "speed": []}
+    return {"events": events, "appear": appear, "hand": {k: [] for k in events}, "yaw": [], "speed": [], "radius": []}
 
 
 def _tool_use(at: list[dict[str, tuple[np.ndarray, float | None]]], roles: Roles, path: dict[str, Any],
@@ -394,11 +398,22 @@ def _tool_use(at: list[dict[str, tuple[np.ndarray, float | None]]], roles: Roles
     for k, v in points.items():
         path["hand"][k].append(v)
     path["yaw"].append((tool[1] - ref[1] + math.pi / 2) % math.pi - math.pi / 2)
+    path["radius"].append(float(np.linalg.norm(points[t0][:2])))
     deep = min(points, key=lambda k: points[k][2])
     ta, tb = times_of[t0], times_of[deep]
     if deep != t0 and ta is not None and tb is not None and tb > ta:
         path["speed"].append(float(np.linalg.norm(points[deep] - points[t0])) / (tb - ta))
     return True
+
+
+def _half_turn_mean(angles: Sequence[float]) -> dict[str, Any]:
+    """Mean and spread of angles that mean the same turned by half a turn (a blade's yaw): on the doubled circle."""
+    if not angles:
+        return {"mean": 0.0, "std": 0.0, "n": 0}
+    a = 2 * np.asarray(angles, dtype=float)
+    mean = math.atan2(float(np.sin(a).mean()), float(np.cos(a).mean())) / 2
+    dev = [(x - mean + math.pi / 2) % math.pi - math.pi / 2 for x in angles]
+    return {"mean": round(mean, 6), "std": round(float(np.sqrt(np.mean(np.square(dev)))), 6), "n": len(angles)}
 
 
 def _tool_summary(path: dict[str, Any], roles: Roles) -> dict[str, Any]:
@@ -407,8 +422,10 @@ def _tool_summary(path: dict[str, Any], roles: Roles) -> dict[str, Any]:
     return {"target": roles.secondary, "pieces": list(roles.pieces), "appear": path["appear"],
             "frame": f"centre of {roles.secondary} at key event {path['events'][0]}, x along its own x axis, z up",
             "path": [{"event": k, "hand": _stats(path["hand"][k])} for k in path["events"] if path["hand"][k]],
-            "yaw": _scalar(path["yaw"]) if path["yaw"] else {"mean": 0.0, "std": 0.0, "n": 0},
-            "speed": float(np.median(path["speed"])) if path["speed"] else None}
+            "yaw": _half_turn_mean(path["yaw"]),
+            "speed": float(np.median(path["speed"])) if path["speed"] else None,
+            # the touch's distance from the target's centre in the table plane (where a stirring tool circles)
+            "radius": round(float(np.mean(path["radius"])), 6) if path["radius"] else None}
 
 
 def _mode(model: SEC, roles: Roles) -> str:
@@ -423,9 +440,10 @@ def _mode(model: SEC, roles: Roles) -> str:
     return "push"
 
 
-def _requirements(inst: Any, roles: Roles, events: list[dict[str, Any]], segments: list[dict[str, Any]]) -> list[dict[str, Any]]:
+def _requirements(inst: Any, roles: Roles, events: list[dict[str, Any]], segments: list[dict[str, Any]],
+                  window: tuple[int, int] | None = None) -> list[dict[str, Any]]:
     """Each ontology requirement of the instantiation with the anchored value it asks for."""
-    where = _anchor_events(roles)
+    where = _anchor_events(roles, window)
     out = []
     for req in inst.requirements:
         ks = [k for k in where.get(req.anchor, []) if 0 <= k < len(events)]

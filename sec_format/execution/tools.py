@@ -15,10 +15,11 @@ model makes appear binds to the target's ``piece`` (the half a cut makes a
 node), and the use path is the learned one (``meta["spatial_anchors"]["tool"]``:
 the hand's position at each key event of the tool's contact with the target,
 in the target's frame, and the tool's yaw relative to the target), put on the
-new target. Two things are not learned from poses at key events and come from
-the scene: the blade goes :data:`OVERCUT` past the learned anchor of the cut
-(so that it surely passes through), and the stirring circle's radius is a
-third of the container's cavity.
+new target. The blade goes :data:`OVERCUT` past the learned anchor of the cut
+(so that it surely passes through); a stirring tool circles the container's
+centre at the learned distance of its touch from the centre, pressed
+:data:`STIR_PRESS` below the learned touch (the circle is the continuous phase:
+no key event records it, so its number of turns is the demonstrations' two).
 """
 
 from __future__ import annotations
@@ -32,10 +33,12 @@ from .motion import Motion
 from .motion_builders import LIFT_CLEARANCE, TOUCH_SPEED, PUSH_SPEED, _duration, _safe_height, _t
 from .scene import Scene, SceneObject, rotation_matrix, split_halves
 
-__all__ = ["tool_motions", "tool_target", "plan_tool", "use_yaw", "OVERCUT", "stir_circle"]
+__all__ = ["tool_motions", "tool_target", "plan_tool", "use_yaw", "OVERCUT", "STIR_PRESS", "stir_circle"]
 
 #: how far (m) the cut goes below the learned anchor of the split, so that the blade surely passes through
 OVERCUT = 0.005
+#: how far (m) a stirring tool presses below the learned touch of the container's bottom (it stays in contact)
+STIR_PRESS = 0.004
 _PRESS = 0.004
 _STANDOFF = 0.04
 
@@ -114,9 +117,12 @@ def tool_motions(scene: Scene, tool: SceneObject, path: Sequence[np.ndarray], ya
 
 
 def stir_circle(container: SceneObject, depth: float, turns: int = 2, points: int = 8,
-                phase: float = 0.0) -> list[np.ndarray]:
-    """Hand positions round a circle in ``container`` (a third of its cavity's half width), at height ``depth``."""
-    r = (min(container.size[:2]) / 2 - container.wall) / 3
+                phase: float = 0.0, radius: float | None = None) -> list[np.ndarray]:
+    """Hand positions round a circle about ``container``'s centre at height ``depth``, starting at angle ``phase``.
+
+    ``radius`` defaults to a third of the cavity's half width (the demonstrations); the planner gives the learned one.
+    """
+    r = (min(container.size[:2]) / 2 - container.wall) / 3 if radius is None else radius
     c = np.asarray(container.position, dtype=float)
     return [np.array([c[0] + r * math.cos(phase + 2 * math.pi * i / points),
                       c[1] + r * math.sin(phase + 2 * math.pi * i / points), depth])
@@ -192,9 +198,15 @@ def plan_tool(model: Any, scene: Scene, anchors: Mapping[str, Any], mapping: dic
         lowest = min(float(p[2]) for p in path[deepest:]) - OVERCUT
         floor = tool.size[2] + scene.hand.size[2] / 2 - 0.004 + 0.006   # the blade 6 mm over the table
         path[deepest] = np.array([path[deepest][0], path[deepest][1], max(lowest, floor)])
-    if target.shape == "container" and len(path) >= 2:   # stirring: round the learned depth, in and out as learned
-        depth = float(path[0][2]) - OVERCUT    # pressed on the bottom the touch anchor found
-        path = [path[0], *stir_circle(target, depth, phase=math.atan2(*(path[0] - np.asarray(target.position))[1::-1])), path[-1]]
+    if target.shape == "container" and len(path) >= 2 and info.get("radius"):
+        # stirring: round the container's centre at the learned radius from where the tool touched (the circle
+        # itself is no key event: it is the continuous phase), pressed STIR_PRESS below the learned touch
+        depth = float(path[0][2]) - STIR_PRESS
+        d = path[0][:2] - np.asarray(target.position[:2])
+        phase = math.atan2(float(d[1]), float(d[0]))
+        circle = stir_circle(target, depth, phase=phase, radius=float(info["radius"]))
+        path = [np.array([circle[0][0], circle[0][1], path[0][2]]), *circle,
+                np.array([circle[-1][0], circle[-1][1], path[-1][2]])]
     yaw = use_yaw(tool, target.yaw + float(info["yaw"]["mean"]))
     speed = float(np.clip(info.get("speed") or PUSH_SPEED, 0.02, 1.0))
     marks: list[int | None] = list(events) if len(path) == len(events) else [events[0]] + [None] * (len(path) - 2) + [events[-1]]
