@@ -64,6 +64,7 @@ _FIRST_COLUMN = {  # how the demonstrations' scenes stand, as each action's mode
     "put-over": {("cup", "table"): "T", ("token", "table"): "T", ("cup", "token"): "N"},
     "uncover": {("cup", "table"): "T", ("token", "table"): "A", ("cup", "token"): "A"},
     "push-down": {("cube", "table"): "N", ("base", "table"): "T", ("cube", "base"): "T"},
+    "push-from-x-to-y": {("cube", "x"): "T", ("cube", "y"): "N", ("cube", "table"): "N", ("x", "y"): "T"},
     "put-inside": {("cube", "table"): "T", ("bin", "table"): "T", ("cube", "bin"): "N"},
     "cut": {("knife", "table"): "T", ("bread", "table"): "T", ("knife", "bread"): "N"},
     "chop": {("cleaver", "table"): "T", ("bread", "table"): "T", ("cleaver", "bread"): "N"},

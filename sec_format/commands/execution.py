@@ -54,7 +54,7 @@ def print_anchors(model: Any) -> None:
         click.echo(escape(line))
 
 
-_ACTIONS = ["push", "push-together", "put-on-top", "take-down", "put-over", "uncover", "push-down", "put-inside",
+_ACTIONS = ["push", "push-together", "put-on-top", "take-down", "put-over", "uncover", "push-down", "push-from-x-to-y", "put-inside",
             "cut", "chop", "stir"]
 
 

@@ -57,9 +57,14 @@ class Roles:
     release: int     # key event of the hand's following T->N
     #: when the primary is a tool: the nodes that appear touching it (the pieces a cut makes)
     pieces: tuple[str, ...] = ()
+    #: the object the primary is moved off while it is moved onto the secondary (push from x to y)
+    source: str | None = None
 
     def mapping(self) -> dict[str, str | None]:
-        return {"hand": self.hand, "primary": self.primary, "secondary": self.secondary, "background": self.background}
+        out = {"hand": self.hand, "primary": self.primary, "secondary": self.secondary, "background": self.background}
+        if self.source is not None:
+            out["source"] = self.source
+        return out
 
 
 def action_roles(sec: SEC) -> Roles:
@@ -107,6 +112,16 @@ def action_roles(sec: SEC) -> Roles:
         score = 2 * changes + appears
         if score > best and score > 0:
             best, secondary = score, n.id
+    # moved from one object onto another (push from x to y): the edge that forms names the secondary (as the
+    # classification's evidence), the object left is the source
+    if secondary is not None and not sec.presence()[secondary].count("0"):
+        moved = sec.row(primary, secondary)
+        if moved[0] == "T" and moved[-1] == "N":
+            onto = [n.id for n in sec.nodes if n.id not in (hand, primary, secondary) and n.role == "object"
+                    and sec.row(primary, n.id)[0] == "N" and sec.row(primary, n.id)[-1] == "T"
+                    and "A" not in sec.row(primary, n.id)]
+            if len(onto) == 1:
+                return Roles(hand, primary, background, onto[0], touch, release, (), secondary)
     return Roles(hand, primary, background, secondary, touch, release)
 
 
@@ -124,7 +139,7 @@ def role_model(model: SEC) -> SEC:
 
 def _chain(sec: SEC, roles: Roles) -> tuple[list[str], list[int]]:
     """The relations of the role rows, compressed, and the first original key event of each column."""
-    names = [x for x in (roles.hand, roles.primary, roles.secondary, roles.background) if x is not None]
+    names = [x for x in (roles.hand, roles.primary, roles.secondary, roles.background, roles.source) if x is not None]
     names += list(roles.pieces)
     rows = [sec.row(a, b) for i, a in enumerate(names) for b in names[i + 1:]]
     cols = ["".join(r[k] for r in rows) for k in range(sec.n_events)]
@@ -244,7 +259,7 @@ def spatial_anchors(model: SecSource, observations: Iterable[SecSource], instant
     model = role_model(model)
     m_roles = action_roles(model)
     m_chain, _ = _chain(model, m_roles)
-    names = ("hand", "primary", "secondary", "background")
+    names = ("hand", "primary", "secondary", "background", "source")
     m_nodes = m_roles.mapping()
     defined = direction_is_defined(model, m_roles)
     per_event: list[dict[str, list[np.ndarray]]] = [{} for _ in m_chain]
@@ -267,7 +282,8 @@ def spatial_anchors(model: SecSource, observations: Iterable[SecSource], instant
             skipped.append({"observation": oid, "reason": str(exc)})
             continue
         if (o_roles.secondary is None) != (m_roles.secondary is None) or \
-                (o_roles.background is None) != (m_roles.background is None):
+                (o_roles.background is None) != (m_roles.background is None) or \
+                (o_roles.source is None) != (m_roles.source is None):
             skipped.append({"observation": oid, "reason": "its nodes do not play the model's roles"})
             continue
         o_chain, o_firsts = _chain(obs, o_roles)
@@ -300,7 +316,7 @@ def spatial_anchors(model: SecSource, observations: Iterable[SecSource], instant
         yaw0 = math.atan2(rot[1, 0], rot[0, 0])
         for k, p in enumerate(at):
             for role in names[:3]:
-                node = o_nodes[role]
+                node = o_nodes.get(role)
                 if node is None or node not in p:
                     continue
                 per_event[k].setdefault(role, []).append(rot.T @ (p[node][0] - origin))
@@ -311,7 +327,7 @@ def spatial_anchors(model: SecSource, observations: Iterable[SecSource], instant
             if t is not None:
                 times[k].append(t)
         for role in names:
-            node = o_nodes[role]
+            node = o_nodes.get(role)
             if node is not None:
                 n = obs.node(node)
                 labels.setdefault(role, set()).add(n.label or n.id)
@@ -334,8 +350,8 @@ def spatial_anchors(model: SecSource, observations: Iterable[SecSource], instant
                          "direction": _stats(dirs) if dirs else None,
                          "speed": _scalar([n / dt for n, dt in zip(lengths, dts) if dt > 0]) if dts else None})
     out: dict[str, Any] = {
-        "roles": {r: m_nodes[r] for r in names if m_nodes[r] is not None},
-        "labels": {m_nodes[r]: sorted(v) for r, v in labels.items() if m_nodes[r] is not None},
+        "roles": {r: m_nodes.get(r) for r in names if m_nodes.get(r) is not None},
+        "labels": {m_nodes.get(r): sorted(v) for r, v in labels.items() if m_nodes.get(r) is not None},
         "frame": {"origin": f"centre of {m_roles.primary} at key event {m_roles.touch} (first touch)",
                   "x_axis": (f"towards the centre of {m_roles.secondary}, in the table plane" if defined
                              else "the scene's x axis (no second object apart from the first at the first touch)"),

@@ -18,6 +18,7 @@ action             instantiation (ontology)    scene
 ``put-over``       PutOver (Hide)              a cup (cover) put over a small token
 ``uncover``        UncoverPickAndPlace (Break) a cup over a token, lifted off and put aside
 ``push-down``      PushDown (TakeDown)         a cube on a base, pushed off it onto the table
+``push-from-x-to-y`` PushFromXToY (Construct)  a cube pushed from one slab (x) onto the next (y, along +x)
 ``put-inside``     PutInside (Construct)       a cube put into an open-topped container
 ``cut``            Cut (Destroy)               a knife, grasped, cuts a loaf in two and is put back
 ``chop``           Chop (Destroy)              a cleaver, grasped, chops a loaf in two in one fast stroke
@@ -51,7 +52,7 @@ _KEEP_OUT = 0.14    # m between a distractor's edge and the path the action move
 INSTANTIATIONS: dict[str, str] = {
     "push": "PushPull", "push-together": "PushTogether", "put-on-top": "PutOnTop",
     "take-down": "TakeDownPickAndPlace", "put-over": "PutOver", "uncover": "UncoverPickAndPlace",
-    "push-down": "PushDown", "put-inside": "PutInside", "cut": "Cut", "chop": "Chop", "stir": "Stir",
+    "push-down": "PushDown", "push-from-x-to-y": "PushFromXToY", "put-inside": "PutInside", "cut": "Cut", "chop": "Chop", "stir": "Stir",
 }
 ACTIONS = tuple(INSTANTIATIONS)
 
@@ -96,7 +97,7 @@ def _path(action: str, objects: list[SceneObject]) -> tuple[np.ndarray, np.ndarr
     demonstrations teach); the others move between their two objects.
     """
     first = np.asarray(objects[0].position[:2])
-    if action in ("push", "take-down", "uncover", "push-down"):
+    if action in ("push", "take-down", "uncover", "push-down", "push-from-x-to-y"):
         return first - np.array([0.12, 0.0]), first + np.array([0.26, 0.0])
     second = np.asarray(objects[1].position[:2])
     d = (second - first) / max(float(np.linalg.norm(second - first)), 1e-9)
@@ -180,6 +181,14 @@ def random_scene(action: str, seed: int, distractor: bool = False, distractors: 
         # a low base (2 cm): the palm still touches the cube when it lands on the table beside it
         objects = [_obj("cube", "cube", "box", (0.04, 0.04, 0.04), c + rng.uniform(-0.01, 0.01, 2), 0.04, _angle(rng)),
                    _obj("base", "base", "box", (0.1, 0.1, 0.02), c, 0.01, _angle(rng), mass=0.5)]
+    elif action == "push-from-x-to-y":
+        # two slabs 2 cm high side by side along the scene's x (1 mm apart), the cube on the first
+        yaw = float(rng.uniform(-0.25, 0.25))
+        step = _unit(yaw) * 0.101
+        objects = [_obj("cube", "cube", "box", (0.04, 0.04, 0.04), c - step / 2 + rng.uniform(-0.01, 0.01, 2), 0.04,
+                        _angle(rng)),
+                   _obj("x", "slab x", "box", (0.1, 0.1, 0.02), c - step / 2, 0.01, yaw, mass=0.5),
+                   _obj("y", "slab y", "box", (0.1, 0.1, 0.02), c + step / 2, 0.01, yaw, mass=0.5)]
     elif action == "put-inside":
         a = _angle(rng)
         dist = float(rng.uniform(0.18, 0.24))
@@ -255,6 +264,15 @@ def _push_down(scene: Scene, rng: np.random.Generator) -> list[Motion]:
                         float(rng.uniform(0.15, 0.18)))
 
 
+def _push_x_to_y(scene: Scene, rng: np.random.Generator) -> list[Motion]:
+    """Push the cube from slab x across the seam until its centre is over slab y (up to 2 cm short of its centre)."""
+    cube, y = scene.object("cube"), scene.object("y")
+    d = np.subtract(y.position, cube.position)
+    d[2] = 0.0
+    dist = float(np.linalg.norm(d))
+    return push_motions(scene, cube, d / dist, dist + float(rng.uniform(-0.02, 0.0)))
+
+
 def _put_inside(scene: Scene, rng: np.random.Generator) -> list[Motion]:
     cube, box = scene.object("cube"), scene.object("bin")
     target = np.array([box.position[0], box.position[1], box.bottom + box.wall + cube.size[2] / 2]) \
@@ -297,7 +315,7 @@ _SCRIPTS: dict[str, Callable[[Scene, np.random.Generator], list[Motion]]] = {
     "push": _push, "push-together": _push_together, "put-on-top": _place_on,
     "take-down": lambda s, r: _beside(s, "cube", r), "put-over": _put_over,
     "uncover": lambda s, r: _beside(s, "cup", r),
-    "push-down": _push_down, "put-inside": _put_inside, "cut": _cut, "chop": lambda s, r: _cut(s, r, fast=True),
+    "push-down": _push_down, "push-from-x-to-y": _push_x_to_y, "put-inside": _put_inside, "cut": _cut, "chop": lambda s, r: _cut(s, r, fast=True),
     "stir": _stir,
 }
 

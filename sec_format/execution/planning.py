@@ -192,7 +192,7 @@ def _bind(anchors: Mapping[str, Any], scene: Scene, bind: Mapping[str, str]) -> 
             raise _fail("plan-bind", f"--bind {name}=...: the model has no role node {name!r} "
                         f"(its roles: {', '.join(f'{r}={n}' for r, n in roles.items())})")
     taken = set()
-    for role in ("primary", "secondary"):
+    for role in ("primary", "secondary", "source"):
         node = roles.get(role)
         if node is None:
             continue
@@ -257,7 +257,8 @@ def plan(model: SecSource, scene: Scene, bind: Mapping[str, str] | None = None, 
     if tool_plan is not None:
         motions, moved = tool_plan[0], tool_plan[2]
     elif anchors["mode"] == "push":
-        if m_s is not None and "T" in model.row(m_p, m_s)[touch:release + 1] and model.row(m_p, m_s)[touch] == "N":
+        if m_s is not None and "source" not in roles and "T" in model.row(m_p, m_s)[touch:release + 1] \
+                and model.row(m_p, m_s)[touch] == "N":
             gap = float(np.linalg.norm((np.asarray(s.position) - origin)[:2])) - p.extent_along(x) - s.extent_along(x)  # type: ignore[union-attr]
             if gap <= 0:
                 raise _fail("plan-touching", f"{p.id} already touches {s.id}: nothing to push together")  # type: ignore[union-attr]
@@ -300,7 +301,7 @@ def plan(model: SecSource, scene: Scene, bind: Mapping[str, str] | None = None, 
         target = np.array([xy[0], xy[1], z])
         motions = carry_motions(scene, p, target, p.yaw, (touch, lift, place, release))
         moved = replace(p, position=(float(target[0]), float(target[1]), float(z)))
-    _check_feasible(scene, motions, moved, s)
+    _check_feasible(scene, motions, moved, s, (mapping[roles["source"]],) if "source" in roles else ())
     if s is not None and moved.shape == "cover" and m_s is not None and model.row(m_p, m_s)[-1] == "A":
         if not _inside_cavity(moved, s):  # what must fit: the hidden object in the cover's cavity
             inner = [round(v - 2 * moved.wall, 3) for v in moved.size[:2]] + [round(moved.size[2] - moved.wall, 3)]
@@ -398,7 +399,7 @@ def plan_errors(p: Plan) -> list[Diagnostic]:
     return out
 
 
-def _check_feasible(scene: Scene, motions: list[Motion], moved: Any, secondary: Any) -> None:
+def _check_feasible(scene: Scene, motions: list[Motion], moved: Any, secondary: Any, also: tuple[str, ...] = ()) -> None:
     for i, m in enumerate(motions):
         for name, point in (("start", m.start), ("end", m.end)):
             if not scene.reachable(point):
@@ -408,7 +409,7 @@ def _check_feasible(scene: Scene, motions: list[Motion], moved: Any, secondary: 
     if abs(moved.position[0]) > hx or abs(moved.position[1]) > hy:
         raise _fail("plan-off-table", f"{moved.id} would end at {[round(v, 3) for v in moved.position]}, off the table")
     for o in scene.objects:
-        if o.id == moved.id or (secondary is not None and o.id == secondary.id):
+        if o.id == moved.id or (secondary is not None and o.id == secondary.id) or o.id in also:
             continue
         if penetration(moved, o) > OVERLAP_TOLERANCE:
             raise _fail("plan-collision", f"{moved.id} would end where {o.id} is", node=o.id)
