@@ -1,6 +1,6 @@
 """Execution figures (issue 12): Fig. 11 reproduced per goal category, plan time and simulation speed.
 
-For each action: 10 scripted MuJoCo demonstrations (seeds 0-9) -> learned model
+For each action (the 12 of ``ACTIONS``): 10 scripted MuJoCo demonstrations (seeds 0-9) -> learned model
 with spatial anchors -> plans for 10 new seeded scenes (seeds 1000-1009, random
 positions and orientations) -> MuJoCo runs; prints successes and every failure
 with where the executed SEC first differs. Timings: planning per scene (ms;
@@ -71,7 +71,9 @@ def scenes_table(actions: list[str], n: int) -> None:
     rows = []
     for action in actions:
         model, anchors = learned_model(action, tmp)
-        primary = anchors["roles"]["primary"]
+        # the role a wrong plan gives a distractor: the moved object, or the target a tool works on
+        primary = anchors["tool"]["target"] if anchors.get("tool") else anchors["roles"]["primary"]
+        n_main = len(random_scene(action, 0).objects)
         before = after = planned = effects = unmet = wrong = caught_before = caught_after = 0
         notes = []
         for seed in range(2000, 2000 + n):
@@ -90,7 +92,7 @@ def scenes_table(actions: list[str], n: int) -> None:
             if not ex.success:
                 notes.append(f"seed {seed} ({seed % 4} distractors): {ex.difference or 'requirements not met: '}"
                              + "; ".join(describe_requirement(r) for r in ex.requirements if r["ok"] is False))
-            others = [o.id for o in scene.objects if o.label not in {x.label for x in scene.objects[:2]}]
+            others = [o.id for o in scene.objects[n_main:] if o.label not in {x.label for x in scene.objects[:n_main]}]
             if others:
                 try:
                     bad = plan(model, scene, bind={primary: others[0]})

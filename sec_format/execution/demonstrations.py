@@ -232,10 +232,11 @@ def _push_together(scene: Scene, rng: np.random.Generator) -> list[Motion]:
     return push_motions(scene, cube, d, distance)
 
 
-def _push(scene: Scene, rng: np.random.Generator) -> list[Motion]:
+def _push(scene: Scene, rng: np.random.Generator, shortest: float = 0.12, longest: float = 0.18) -> list[Motion]:
+    """Push the cube along +x (+-20 degrees) by ``shortest`` to ``longest`` metres (push; push-down: off its base)."""
     a = float(rng.uniform(-math.radians(20), math.radians(20)))
     return push_motions(scene, scene.object("cube"), np.array([math.cos(a), math.sin(a), 0.0]),
-                        float(rng.uniform(0.12, 0.18)))
+                        float(rng.uniform(shortest, longest)))
 
 
 def _place_on(scene: Scene, rng: np.random.Generator) -> list[Motion]:
@@ -256,12 +257,6 @@ def _put_over(scene: Scene, rng: np.random.Generator) -> list[Motion]:
     cup, token = scene.object("cup"), scene.object("token")
     target = np.array([token.position[0], token.position[1], cup.size[2] / 2]) + np.append(rng.uniform(-0.005, 0.005, 2), 0)
     return carry_motions(scene, cup, target)
-
-
-def _push_down(scene: Scene, rng: np.random.Generator) -> list[Motion]:
-    a = float(rng.uniform(-math.radians(20), math.radians(20)))
-    return push_motions(scene, scene.object("cube"), np.array([math.cos(a), math.sin(a), 0.0]),
-                        float(rng.uniform(0.15, 0.18)))
 
 
 def _push_x_to_y(scene: Scene, rng: np.random.Generator) -> list[Motion]:
@@ -293,8 +288,8 @@ def _cut(scene: Scene, rng: np.random.Generator, fast: bool = False) -> list[Mot
     xy = np.asarray(bread.position[:2]) + along * np.array([-math.sin(bread.yaw), math.cos(bread.yaw)])
     top = _grip_height(scene, tool, bread.top + (0.05 if fast else 0.01))
     low = _grip_height(scene, tool, 0.007)
-    # through, then 1.8 mm against the new piece (the blade leaves the rest of the loaf first), then out
-    shift = np.append(0.0018 * np.array([math.cos(bread.yaw), math.sin(bread.yaw)]), 0.0)
+    # through, then 2.5 mm against the new piece (the blade leaves the rest of the loaf first), then out
+    shift = np.append(0.0025 * np.array([math.cos(bread.yaw), math.sin(bread.yaw)]), 0.0)
     path = [np.array([xy[0], xy[1], top]), np.array([xy[0], xy[1], low]), np.array([xy[0], xy[1], low]) + shift,
             np.array([xy[0], xy[1], top]) + shift]
     yaw = use_yaw(tool, bread.yaw + math.pi / 2 + float(rng.uniform(-0.05, 0.05)))
@@ -315,7 +310,7 @@ _SCRIPTS: dict[str, Callable[[Scene, np.random.Generator], list[Motion]]] = {
     "push": _push, "push-together": _push_together, "put-on-top": _place_on,
     "take-down": lambda s, r: _beside(s, "cube", r), "put-over": _put_over,
     "uncover": lambda s, r: _beside(s, "cup", r),
-    "push-down": _push_down, "push-from-x-to-y": _push_x_to_y, "put-inside": _put_inside, "cut": _cut, "chop": lambda s, r: _cut(s, r, fast=True),
+    "push-down": lambda s, r: _push(s, r, 0.15, 0.18), "push-from-x-to-y": _push_x_to_y, "put-inside": _put_inside, "cut": _cut, "chop": lambda s, r: _cut(s, r, fast=True),
     "stir": _stir,
 }
 

@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, Any, Sequence
 
 import numpy as np
 
-from .scene import Scene, SceneObject, yaw_quaternion
+from .scene import Scene, SceneObject, split_halves, yaw_quaternion
 from ..converters import mcap_messages as mm
 
 if TYPE_CHECKING:
@@ -51,10 +51,11 @@ def _object_primitives(o: SceneObject, colour: dict[str, float]) -> dict[str, li
         return {"cylinders": [{"pose": _pose((0, 0, 0)), "size": _v(o.size), "bottom_scale": 1.0, "top_scale": 1.0,
                                "color": colour}]}
     w = o.wall
-    plates = [((0, 0, hz - w / 2), (2 * hx, 2 * hy, w)),
-              ((hx - w / 2, 0, -w / 2), (w, 2 * hy, 2 * hz - w)), ((-hx + w / 2, 0, -w / 2), (w, 2 * hy, 2 * hz - w)),
-              ((0, hy - w / 2, -w / 2), (2 * hx - 2 * w, w, 2 * hz - w)),
-              ((0, -hy + w / 2, -w / 2), (2 * hx - 2 * w, w, 2 * hz - w))]
+    top, side = (hz - w / 2, -w / 2) if o.shape == "cover" else (-hz + w / 2, w / 2)   # a container: open on top
+    plates = [((0, 0, top), (2 * hx, 2 * hy, w)),
+              ((hx - w / 2, 0, side), (w, 2 * hy, 2 * hz - w)), ((-hx + w / 2, 0, side), (w, 2 * hy, 2 * hz - w)),
+              ((0, hy - w / 2, side), (2 * hx - 2 * w, w, 2 * hz - w)),
+              ((0, -hy + w / 2, side), (2 * hx - 2 * w, w, 2 * hz - w))]
     return {"cubes": [{"pose": _pose(p), "size": _v(s), "color": colour} for p, s in plates]}
 
 
@@ -73,6 +74,13 @@ def scene_entities(scene: Scene, t_ns: int) -> list[dict[str, Any]]:
                    cubes=[{"pose": _pose((0, 0, 0)), "size": _v(scene.hand.size),
                            "color": {"r": 0.9, "g": 0.6, "b": 0.5, "a": 1.0}}])]
     for i, o in enumerate(scene.objects):
+        if o.piece is not None:   # an object that can be cut: its two halves, each in its body's frame
+            (_, half), _ = split_halves(o)
+            size = (2 * half, o.size[1], o.size[2])
+            for eid in (o.id, o.piece):
+                out.append(_entity(t_ns, eid, eid, o.label or o.id,
+                                   cubes=[{"pose": _pose((0, 0, 0)), "size": _v(size), "color": _colour(i)}]))
+            continue
         out.append(_entity(t_ns, o.id, o.id, o.label or o.id, **_object_primitives(o, _colour(i))))
     return out
 
@@ -86,6 +94,10 @@ def plan_samples(plan: "Plan", rate: float = 50.0) -> list[tuple[float, dict[str
     scene = plan.scene
     poses: dict[str, tuple[np.ndarray, Sequence[float]]] = {
         o.id: (np.asarray(o.position, dtype=float), o.orientation) for o in scene.objects}
+    for o in scene.objects:   # the halves of an object that can be cut, where a run records them
+        if o.piece is not None:
+            (first, _), (second, _) = split_halves(o)
+            poses[o.id], poses[o.piece] = (first, o.orientation), (second, o.orientation)
     out = []
     t = 0.0
     hand = np.asarray(scene.hand.position, dtype=float)

@@ -15,7 +15,8 @@ them: the relative pose of the two objects at release, and the hand's
 direction of motion into and out of an anchor. Each is reported with the
 measured value, the learned one and the tolerance (three standard deviations
 over the demonstrations, at least :data:`OFFSET_TOLERANCE` per axis, or
-:data:`ANGLE_TOLERANCE` and at most 90 degrees for a direction).
+:data:`ANGLE_TOLERANCE` and at most 90 degrees for a direction, on segments the demonstrations
+moved the hand at least :data:`MIN_SEGMENT` along).
 """
 
 from __future__ import annotations
@@ -29,12 +30,15 @@ from ..core.errors import SecError
 from ..core.model import SEC
 
 __all__ = ["first_difference", "side_effects", "model_view", "check_requirements", "describe_requirement", "OFFSET_TOLERANCE",
-           "ANGLE_TOLERANCE"]
+           "ANGLE_TOLERANCE", "MIN_SEGMENT"]
 
 #: the least tolerance (m, per axis) on a relative pose at release
 OFFSET_TOLERANCE = 0.02
 #: the least tolerance (degrees) on the hand's direction of motion along a segment
 ANGLE_TOLERANCE = 30.0
+#: a learned segment shorter than this (m) has no direction to check: over a few millimetres between two key
+#: events (a blade's last millimetres through a cut) the direction is the timing noise of the contacts
+MIN_SEGMENT = 0.005
 
 
 _UNTOUCHED = ("no row of the model's objects ({}) ever changes in the run: the hand did not act on them "
@@ -185,7 +189,8 @@ def _trajectory(value: Mapping[str, Any], times: Sequence[float | None], run: An
             continue
         moved = rot.T @ (_at(run, hand, times[b]) - _at(run, hand, times[a]))
         learned = np.asarray(d["mean"], dtype=float)
-        if float(np.linalg.norm(moved)) < 1e-4 or float(np.linalg.norm(learned)) < 1e-6:
+        if float(np.linalg.norm(moved)) < 1e-4 or float(np.linalg.norm(learned)) < 1e-6 \
+                or (g.get("length") or {}).get("mean", 1.0) < MIN_SEGMENT:
             continue
         spread = math.degrees(math.asin(min(1.0, float(np.linalg.norm(d.get("std", [0, 0, 0]))))))
         tol = min(90.0, max(ANGLE_TOLERANCE, 3 * spread))

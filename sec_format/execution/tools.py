@@ -159,9 +159,8 @@ def plan_tool(model: Any, scene: Scene, anchors: Mapping[str, Any], mapping: dic
               fail: Any) -> tuple[list[Motion], dict[str, str], SceneObject, SceneObject]:
     """The segments of a tool model in ``scene``: (motions, bindings, tool, target); ``fail(code, message)`` raises.
 
-    ``mapping`` binds the hand, the table and the tool (primary); the target
-    binds by its learned labels, and the nodes the model makes appear to the
-    target's ``piece``.
+    ``mapping`` binds the hand, the table, the tool (primary) and its target
+    (secondary); the nodes the model makes appear bind to the target's ``piece``.
     """
     info = anchors.get("tool")
     if not info or not info.get("path"):
@@ -173,18 +172,9 @@ def plan_tool(model: Any, scene: Scene, anchors: Mapping[str, Any], mapping: dic
         raise fail("plan-precondition", f"precondition: {tool.id} plays the model's tool {roles['primary']}, but the "
                    "scene does not mark it as a tool (\"tool\": true)")
     node = info["target"]
-    labels = set(anchors.get("labels", {}).get(node, info.get("labels", []))) or {node}
-    if node in mapping:
-        target = scene.object(mapping[node])
-    else:
-        cands = [o for o in scene.objects if o.id != tool.id and (o.label in labels or o.id in labels)]
-        if not cands:
-            raise fail("plan-no-object", f"no object of the scene plays the model's target {node!r} (learned labels: "
-                       f"{', '.join(sorted(labels))}); name one with --bind {node}=OBJECT")
-        if len(cands) > 1:
-            raise fail("plan-ambiguous", f"objects {', '.join(o.id for o in cands)} could all play the model's target "
-                       f"{node!r}; choose with --bind {node}=OBJECT")
-        target = cands[0]
+    if node not in mapping:   # the target is the anchors' secondary role, bound by its learned labels
+        raise fail("plan-no-object", f"the model's target {node!r} is bound to no object of the scene")
+    target = scene.object(mapping[node])
     out = {**mapping, node: target.id}
     for piece in info.get("pieces", []):
         if target.piece is None:
