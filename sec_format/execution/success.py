@@ -15,8 +15,8 @@ them: the relative pose of the two objects at release, and the hand's
 direction of motion into and out of an anchor. Each is reported with the
 measured value, the learned one and the tolerance (three standard deviations
 over the demonstrations, at least :data:`OFFSET_TOLERANCE` per axis, or
-:data:`ANGLE_TOLERANCE` and at most 90 degrees for a direction, on segments the demonstrations
-moved the hand at least :data:`MIN_SEGMENT` along).
+:data:`ANGLE_TOLERANCE` and at most 90 degrees for a direction, on the segments the demonstrations
+moved the hand at least :data:`MIN_SEGMENT` along, when there are such).
 """
 
 from __future__ import annotations
@@ -36,8 +36,8 @@ __all__ = ["first_difference", "side_effects", "model_view", "check_requirements
 OFFSET_TOLERANCE = 0.02
 #: the least tolerance (degrees) on the hand's direction of motion along a segment
 ANGLE_TOLERANCE = 30.0
-#: a learned segment shorter than this (m) has no direction to check: over a few millimetres between two key
-#: events (a blade's last millimetres through a cut) the direction is the timing noise of the contacts
+#: a learned segment shorter than this (m) has no direction to check beside longer ones: over a few millimetres
+#: between two key events (a blade's last millimetres through a cut) the direction is the contacts' timing noise
 MIN_SEGMENT = 0.005
 
 
@@ -182,15 +182,16 @@ def _trajectory(value: Mapping[str, Any], times: Sequence[float | None], run: An
                 rot: np.ndarray) -> dict[str, Any]:
     hand = roles.get("hand")
     parts, ok = [], True
-    for g in value.get("segments", []):
+    segments = list(value.get("segments", []))
+    long_enough = [g for g in segments if (g.get("length") or {}).get("mean", 1.0) >= MIN_SEGMENT]
+    for g in long_enough or segments:   # when every learned segment is short, they are all there is to check
         d = g.get("direction")
         a, b = g["from"], g["to"]
         if d is None or hand is None or b >= len(times):
             continue
         moved = rot.T @ (_at(run, hand, times[b]) - _at(run, hand, times[a]))
         learned = np.asarray(d["mean"], dtype=float)
-        if float(np.linalg.norm(moved)) < 1e-4 or float(np.linalg.norm(learned)) < 1e-6 \
-                or (g.get("length") or {}).get("mean", 1.0) < MIN_SEGMENT:
+        if float(np.linalg.norm(moved)) < 1e-4 or float(np.linalg.norm(learned)) < 1e-6:
             continue
         spread = math.degrees(math.asin(min(1.0, float(np.linalg.norm(d.get("std", [0, 0, 0]))))))
         tol = min(90.0, max(ANGLE_TOLERANCE, 3 * spread))
