@@ -55,9 +55,16 @@ class Roles:
     secondary: str | None
     touch: int       # key event of the hand's first N->T with the primary
     release: int     # key event of the hand's following T->N
+    #: when the primary is a tool: the nodes that appear touching it (the pieces a cut makes)
+    pieces: tuple[str, ...] = ()
+    #: the object the primary is moved off while it is moved onto the secondary (push from x to y)
+    source: str | None = None
 
     def mapping(self) -> dict[str, str | None]:
-        return {"hand": self.hand, "primary": self.primary, "secondary": self.secondary, "background": self.background}
+        out = {"hand": self.hand, "primary": self.primary, "secondary": self.secondary, "background": self.background}
+        if self.source is not None:
+            out["source"] = self.source
+        return out
 
 
 def action_roles(sec: SEC) -> Roles:
@@ -88,6 +95,15 @@ def action_roles(sec: SEC) -> Roles:
                       grounds[0] if grounds else None)
     secondary = None
     best = -1
+    if sec.node(primary).role == "tool":   # the hand-tool complex acts on what the tool works on (grasp goal 1)
+        from .tools import tool_target
+
+        target = tool_target(sec, primary)
+        pres = sec.presence()
+        pieces = tuple(n.id for n in sec.nodes if n.id not in (hand, primary, target) and n.role == "object"
+                       and pres[n.id][0] == "0" and "1" in pres[n.id] and sec.has_row(primary, n.id)
+                       and "T" in sec.row(primary, n.id))
+        return Roles(hand, primary, background, target, touch, release, pieces)
     for n in sec.nodes:
         if n.id in (hand, primary) or n.role in ("hand", "background"):
             continue
@@ -96,6 +112,16 @@ def action_roles(sec: SEC) -> Roles:
         score = 2 * changes + appears
         if score > best and score > 0:
             best, secondary = score, n.id
+    # moved from one object onto another (push from x to y): the edge that forms names the secondary (as the
+    # classification's evidence), the object left is the source
+    if secondary is not None and not sec.presence()[secondary].count("0"):
+        moved = sec.row(primary, secondary)
+        if moved[0] == "T" and moved[-1] == "N":
+            onto = [n.id for n in sec.nodes if n.id not in (hand, primary, secondary) and n.role == "object"
+                    and sec.row(primary, n.id)[0] == "N" and sec.row(primary, n.id)[-1] == "T"
+                    and "A" not in sec.row(primary, n.id)]
+            if len(onto) == 1:
+                return Roles(hand, primary, background, onto[0], touch, release, (), secondary)
     return Roles(hand, primary, background, secondary, touch, release)
 
 
@@ -107,13 +133,14 @@ def role_model(model: SEC) -> SEC:
     and their key events are the columns where a role row changes.
     """
     roles = action_roles(model)
-    keep = {x for x in roles.mapping().values() if x is not None}
+    keep = {x for x in roles.mapping().values() if x is not None} | set(roles.pieces)
     return model.without_nodes([n for n in model.node_ids if n not in keep]).compressed()
 
 
 def _chain(sec: SEC, roles: Roles) -> tuple[list[str], list[int]]:
     """The relations of the role rows, compressed, and the first original key event of each column."""
-    names = [x for x in (roles.hand, roles.primary, roles.secondary, roles.background) if x is not None]
+    names = [x for x in (roles.hand, roles.primary, roles.secondary, roles.background, roles.source) if x is not None]
+    names += list(roles.pieces)
     rows = [sec.row(a, b) for i, a in enumerate(names) for b in names[i + 1:]]
     cols = ["".join(r[k] for r in rows) for k in range(sec.n_events)]
     out: list[str] = []
@@ -210,11 +237,13 @@ def _wrap(a: float) -> float:
     return (a + math.pi) % (2 * math.pi) - math.pi
 
 
-def _anchor_events(roles: Roles) -> dict[str, list[int]]:
-    """The model key events each ontology anchor name refers to."""
-    return {"before_touch": [roles.touch - 1], "first_touch": [roles.touch],
-            "continuous_contact": list(range(roles.touch, roles.release)),
-            "just_before_release": [roles.release - 1], "at_release": [roles.release]}
+def _anchor_events(roles: Roles, window: tuple[int, int] | None = None) -> dict[str, list[int]]:
+    """The model key events each ontology anchor name refers to: of the hand's contact with the primary, or of
+    ``window`` (touch, release: a tool's contact with its target)."""
+    touch, release = window if window is not None else (roles.touch, roles.release)
+    return {"before_touch": [touch - 1], "first_touch": [touch],
+            "continuous_contact": list(range(touch, release)),
+            "just_before_release": [release - 1], "at_release": [release]}
 
 
 def spatial_anchors(model: SecSource, observations: Iterable[SecSource], instantiation: str | None = None) -> dict[str, Any]:
@@ -230,7 +259,7 @@ def spatial_anchors(model: SecSource, observations: Iterable[SecSource], instant
     model = role_model(model)
     m_roles = action_roles(model)
     m_chain, _ = _chain(model, m_roles)
-    names = ("hand", "primary", "secondary", "background")
+    names = ("hand", "primary", "secondary", "background", "source")
     m_nodes = m_roles.mapping()
     defined = direction_is_defined(model, m_roles)
     per_event: list[dict[str, list[np.ndarray]]] = [{} for _ in m_chain]
@@ -239,6 +268,7 @@ def spatial_anchors(model: SecSource, observations: Iterable[SecSource], instant
     labels: dict[str, set[str]] = {}
     used: list[str] = []
     skipped: list[dict[str, str]] = []
+    tool_path = _tool_events(model, m_roles)
     for i, obs in enumerate(observations):
         oid = obs.id or f"observation {i}"
         units = {a.extra.get("position_units") for a in obs.annotations if a.pose is not None and a.extra}
@@ -252,7 +282,8 @@ def spatial_anchors(model: SecSource, observations: Iterable[SecSource], instant
             skipped.append({"observation": oid, "reason": str(exc)})
             continue
         if (o_roles.secondary is None) != (m_roles.secondary is None) or \
-                (o_roles.background is None) != (m_roles.background is None):
+                (o_roles.background is None) != (m_roles.background is None) or \
+                (o_roles.source is None) != (m_roles.source is None):
             skipped.append({"observation": oid, "reason": "its nodes do not play the model's roles"})
             continue
         o_chain, o_firsts = _chain(obs, o_roles)
@@ -268,13 +299,24 @@ def spatial_anchors(model: SecSource, observations: Iterable[SecSource], instant
             skipped.append({"observation": oid, "reason": "no pose of the hand and the touched object at every key event"})
             continue
         primary, secondary = o_roles.primary, o_roles.secondary
+        if m_roles.pieces:
+            if len(o_roles.pieces) != len(m_roles.pieces):
+                skipped.append({"observation": oid, "reason": f"the tool makes {len(o_roles.pieces)} new pieces, "
+                                f"the model {len(m_roles.pieces)}"})
+                continue
+            at = _filled([_positions(obs, k) for k in range(obs.n_events)], firsts,
+                         [n for n in [*o_nodes.values(), *o_roles.pieces] if n is not None])
+        if tool_path is not None:
+            if not _tool_use(at, o_roles, tool_path, times_of=[obs.events[f].time for f in firsts]):
+                skipped.append({"observation": oid, "reason": "no pose of the tool's target at the tool's touch"})
+                continue
         origin = at[m_roles.touch][primary][0]
         sec_pos = at[m_roles.touch].get(secondary) if secondary else None
         rot = _frame(origin, sec_pos[0] if (defined and sec_pos is not None) else None)
         yaw0 = math.atan2(rot[1, 0], rot[0, 0])
         for k, p in enumerate(at):
             for role in names[:3]:
-                node = o_nodes[role]
+                node = o_nodes.get(role)
                 if node is None or node not in p:
                     continue
                 per_event[k].setdefault(role, []).append(rot.T @ (p[node][0] - origin))
@@ -285,7 +327,7 @@ def spatial_anchors(model: SecSource, observations: Iterable[SecSource], instant
             if t is not None:
                 times[k].append(t)
         for role in names:
-            node = o_nodes[role]
+            node = o_nodes.get(role)
             if node is not None:
                 n = obs.node(node)
                 labels.setdefault(role, set()).add(n.label or n.id)
@@ -308,8 +350,8 @@ def spatial_anchors(model: SecSource, observations: Iterable[SecSource], instant
                          "direction": _stats(dirs) if dirs else None,
                          "speed": _scalar([n / dt for n, dt in zip(lengths, dts) if dt > 0]) if dts else None})
     out: dict[str, Any] = {
-        "roles": {r: m_nodes[r] for r in names if m_nodes[r] is not None},
-        "labels": {m_nodes[r]: sorted(v) for r, v in labels.items() if m_nodes[r] is not None},
+        "roles": {r: m_nodes.get(r) for r in names if m_nodes.get(r) is not None},
+        "labels": {m_nodes.get(r): sorted(v) for r, v in labels.items() if m_nodes.get(r) is not None},
         "frame": {"origin": f"centre of {m_roles.primary} at key event {m_roles.touch} (first touch)",
                   "x_axis": (f"towards the centre of {m_roles.secondary}, in the table plane" if defined
                              else "the scene's x axis (no second object apart from the first at the first touch)"),
@@ -317,6 +359,7 @@ def spatial_anchors(model: SecSource, observations: Iterable[SecSource], instant
         "direction_defined": defined,
         "phases": {"touch": m_roles.touch, "release": m_roles.release},
         "mode": _mode(model, m_roles),
+        **({"tool": _tool_summary(tool_path, m_roles)} if tool_path is not None else {}),
         "events": events,
         "segments": segments,
         "observations": {"used": used, "skipped": skipped},
@@ -329,12 +372,83 @@ def spatial_anchors(model: SecSource, observations: Iterable[SecSource], instant
             inst = None
         if inst is not None:
             out["instantiation"] = inst.name
-            out["requirements"] = _requirements(inst, m_roles, events, segments)
+            # with a tool, the hand-tool complex takes the hand's place: the anchors are its contact with the target
+            window = (tool_path["events"][0], tool_path["events"][-1]) if tool_path is not None else None
+            out["requirements"] = _requirements(inst, m_roles, events, segments, window)
     return out
 
 
+def _tool_events(model: SEC, roles: Roles) -> dict[str, Any] | None:
+    """When the primary is a tool: the model key events of its use (its touch of the target, each piece
+    appearing, its leaving the target), and lists to collect the observations' values in; else None."""
+    if model.node(roles.primary).role != "tool" or roles.secondary is None:
+        return None
+    row = model.row(roles.primary, roles.secondary)
+    t0 = next(k for k in range(1, len(row)) if row[k - 1] == "N" and row[k] == "T")
+    t1 = next((k for k in range(t0 + 1, len(row)) if row[k] != "T"), len(row) - 1)
+    pres = model.presence()
+    appear = [pres[p].find("1") for p in roles.pieces]
+    leave = [next((k for k in range(a, model.n_events) if model.row(roles.primary, p)[k] == "N"), a)
+             for a, p in zip(appear, roles.pieces)]
+    events = sorted({t0, *appear, t1, *leave})
+    return {"events": events, "appear": appear, "hand": {k: [] for k in events}, "yaw": [], "speed": [], "radius": []}
+
+
+def _tool_use(at: list[dict[str, tuple[np.ndarray, float | None]]], roles: Roles, path: dict[str, Any],
+              times_of: Sequence[float | None]) -> bool:
+    """Collect one observation's use path: the hand in the target's yaw frame at the use's key events, the tool's
+    yaw relative to the target's (mod pi), and the hand's mean speed into the deepest point; False if unposed."""
+    from .tools import use_path_in_frame
+
+    t0 = path["events"][0]
+    ref = at[t0].get(roles.secondary or "")
+    tool = at[t0].get(roles.primary)
+    if ref is None or ref[1] is None or tool is None or tool[1] is None:
+        return False
+    points = {}
+    for k in path["events"]:
+        h = at[k].get(roles.hand)
+        if h is None:
+            return False
+        points[k] = use_path_in_frame((ref[0], ref[1]), h[0])
+    for k, v in points.items():
+        path["hand"][k].append(v)
+    path["yaw"].append((tool[1] - ref[1] + math.pi / 2) % math.pi - math.pi / 2)
+    path["radius"].append(float(np.linalg.norm(points[t0][:2])))
+    deep = min(points, key=lambda k: points[k][2])
+    ta, tb = times_of[t0], times_of[deep]
+    if deep != t0 and ta is not None and tb is not None and tb > ta:
+        path["speed"].append(float(np.linalg.norm(points[deep] - points[t0])) / (tb - ta))
+    return True
+
+
+def _half_turn_mean(angles: Sequence[float]) -> dict[str, Any]:
+    """Mean and spread of angles that mean the same turned by half a turn (a blade's yaw): on the doubled circle."""
+    if not angles:
+        return {"mean": 0.0, "std": 0.0, "n": 0}
+    a = 2 * np.asarray(angles, dtype=float)
+    mean = math.atan2(float(np.sin(a).mean()), float(np.cos(a).mean())) / 2
+    dev = [(x - mean + math.pi / 2) % math.pi - math.pi / 2 for x in angles]
+    return {"mean": round(mean, 6), "std": round(float(np.sqrt(np.mean(np.square(dev)))), 6), "n": len(angles)}
+
+
+def _tool_summary(path: dict[str, Any], roles: Roles) -> dict[str, Any]:
+    """The learned use path of a tool (JSON-ready): ``meta["spatial_anchors"]["tool"]``, planned by
+    :func:`sec_format.execution.tools.plan_tool`."""
+    return {"target": roles.secondary, "pieces": list(roles.pieces), "appear": path["appear"],
+            "frame": f"centre of {roles.secondary} at key event {path['events'][0]}, x along its own x axis, z up",
+            "path": [{"event": k, "hand": _stats(path["hand"][k])} for k in path["events"] if path["hand"][k]],
+            "yaw": _half_turn_mean(path["yaw"]),
+            "speed": float(np.median(path["speed"])) if path["speed"] else None,
+            # the touch's distance from the target's centre in the table plane (where a stirring tool circles)
+            "radius": round(float(np.mean(path["radius"])), 6) if path["radius"] else None}
+
+
 def _mode(model: SEC, roles: Roles) -> str:
-    """``pick-and-place`` when, while the hand holds it, the primary touches nothing else (an air phase), else ``push``."""
+    """``tool`` when the primary is a tool the hand uses; ``pick-and-place`` when, while the hand holds it, the
+    primary touches nothing else (an air phase), else ``push``."""
+    if model.node(roles.primary).role == "tool":
+        return "tool"
     others = [n for n in model.node_ids if n not in (roles.primary, roles.hand)]
     for k in range(roles.touch, roles.release):
         if all(model.row(roles.primary, n)[k] != "T" for n in others):
@@ -342,9 +456,10 @@ def _mode(model: SEC, roles: Roles) -> str:
     return "push"
 
 
-def _requirements(inst: Any, roles: Roles, events: list[dict[str, Any]], segments: list[dict[str, Any]]) -> list[dict[str, Any]]:
+def _requirements(inst: Any, roles: Roles, events: list[dict[str, Any]], segments: list[dict[str, Any]],
+                  window: tuple[int, int] | None = None) -> list[dict[str, Any]]:
     """Each ontology requirement of the instantiation with the anchored value it asks for."""
-    where = _anchor_events(roles)
+    where = _anchor_events(roles, window)
     out = []
     for req in inst.requirements:
         ks = [k for k in where.get(req.anchor, []) if 0 <= k < len(events)]
