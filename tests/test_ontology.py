@@ -59,12 +59,17 @@ def test_every_term_has_label_and_definition(g: rdflib.Graph) -> None:
     assert missing == []
 
 
-def test_alignment_terms_have_label_and_definition() -> None:
+def test_alignment_imports_soma_and_sec_and_only_declares_their_terms() -> None:
+    """2.0.0: SOMA's tree comes from SOMA (owl:imports), not from local stubs that flattened it."""
     a = rdflib.Graph().parse(data=O.text("alignment"), format="turtle")
+    header = URIRef(O.ALIGNMENT_IRI)
+    assert set(a.objects(header, OWL.imports)) == {URIRef("http://www.ease-crc.org/ont/SOMA.owl"),
+                                                    URIRef(O.ONTOLOGY_IRI)}
     terms = _terms(a, "http://www.ease-crc.org/ont/SOMA.owl#") | _terms(a, "http://www.ontologydesignpatterns.org/")
     assert {t.split("#")[-1] for t in terms} >= {"Cutting", "Stirring", "ContactState", "Action", "executesTask"}
-    assert all(a.value(t, RDFS.label) is not None and a.value(t, SKOS.definition) is not None for t in terms)
-    assert not list(a.objects(None, OWL.imports)), "the alignment must load offline"
+    # every triple about a SOMA or DUL term is its declaration: no superclass, label or definition of our own
+    about = {(p, o) for t in terms for p, o in a.predicate_objects(URIRef(t))}
+    assert {p for p, _ in about} == {RDF.type}, sorted({str(p) for p, _ in about})
 
 
 def test_turtle_and_rdfxml_are_the_same_graph() -> None:

@@ -76,29 +76,56 @@ def info(out_format: str) -> None:
 @ontology.command(epilog=epilog("sec ontology check", "sec ontology check --only report --only queries --format json"))
 @click.option("--alignment/--no-alignment", default=True, show_default=True,
               help="Include the SOMA alignment module.")
-@click.option("--only", "only", multiple=True, type=click.Choice(["reasoner", "profile", "report", "queries"]),
+@click.option("--only", "only", multiple=True, type=click.Choice(["reasoner", "profile", "report", "queries", "soma"]),
               help="Run only these checks (repeatable); default all.")
+@click.option("--soma", "soma_dir", metavar="DIR", type=click.Path(file_okay=False),
+              help="Folder with SOMA.owl and DUL.owl (RDF/XML) for the soma check; default: the catalog's local "
+                   "copy, or $SEC_SOMA_DIR.")
+@click.option("--soma-reasoner", type=click.Choice(["elk", "hermit"]), default="elk", show_default=True,
+              help="Reasoner of the soma check (HermiT takes minutes on SOMA).")
+@click.option("--soma-rounds", type=click.IntRange(1, 50), default=1, show_default=True,
+              help="Alternating runs (SOMA alone, SOMA with sec) of the soma check.")
 @format_option("text", "json")
 @handle_errors
-def check(alignment: bool, only: tuple[str, ...], out_format: str) -> None:
-    """Check the ontology as a release: HermiT, OWL 2 DL profile, term report, query engines.
+def check(alignment: bool, only: tuple[str, ...], soma_dir: str | None, soma_reasoner: str, soma_rounds: int,
+          out_format: str) -> None:
+    """Check the ontology as a release: HermiT, OWL 2 DL profile, term report, query engines, SOMA.
 
     reasoner: HermiT through owlready2 (consistency, unsatisfiable classes; needs Java).
     profile: the OWL API's OWL 2 DL profile checker (needs a JDK; Maven fetches
     the OWL API once into ~/.cache/sec). report: ROBOT-style missing or duplicate
     labels and definitions, missing rdfs:isDefinedBy. queries: every named query
-    gives the same rows in pyoxigraph and rdflib. Exits 1 when a check fails,
-    2 when a check cannot run.
+    gives the same rows in pyoxigraph and rdflib. soma: classification time of
+    SOMA + DUL + sec + the alignment over SOMA + DUL alone (at most 1.5), with ELK
+    or HermiT through the OWL API; skipped when SOMA is absent and not asked for.
+    Exits 1 when a check fails, 2 when a check cannot run.
     """
     from ..ontology import access as O
     from ..ontology import checks as C
 
-    wanted = only or ("reasoner", "profile", "report", "queries")
+    wanted = only or ("reasoner", "profile", "report", "queries", "soma")
     results: dict[str, dict[str, Any]] = {}
     failed = unavailable = False
     for name in wanted:
         try:
-            if name == "reasoner":
+            if name == "soma" and soma_dir is None and "soma" not in only and C.find_soma() is None:
+                results[name] = {"ok": None, "skipped": True,
+                                 "summary": "SOMA classification: skipped, SOMA is not present (no local copy for "
+                                            "the catalog; --soma DIR or SEC_SOMA_DIR)"}
+                continue
+            if name == "soma":
+                t = C.soma_classification(soma_dir, reasoner=soma_reasoner, rounds=soma_rounds)
+                unsat = (f"; {t.unsatisfiable_with_sec - t.unsatisfiable_soma} more unsatisfiable classes"
+                         if t.unsatisfiable_with_sec != t.unsatisfiable_soma else "")
+                results[name] = {"ok": t.ok, "reasoner": t.reasoner, "soma_seconds": [round(x, 3) for x in t.soma],
+                                 "with_sec_seconds": [round(x, 3) for x in t.with_sec], "consistent": t.consistent,
+                                 "ratio_median": round(t.ratio_median, 3), "ratio_min": round(t.ratio_min, 3),
+                                 "limit": C.SOMA_RATIO_LIMIT, "directory": t.directory,
+                                 "summary": f"SOMA classification ({t.reasoner}): with sec {t.ratio_median:.2f}x SOMA "
+                                            f"alone (limit {C.SOMA_RATIO_LIMIT}x; median of {len(t.soma)}: "
+                                            f"{t.median_with_sec:.2f} s vs {t.median_soma:.2f} s)"
+                                            f"{'' if t.consistent else '; INCONSISTENT'}{unsat}"}
+            elif name == "reasoner":
                 r = O.check_consistency(alignment=alignment)
                 results[name] = {"ok": r.ok, "consistent": r.consistent, "unsatisfiable": list(r.unsatisfiable),
                                  "seconds": round(r.seconds, 2), "summary": f"HermiT: {r.message}"}
@@ -128,7 +155,7 @@ def check(alignment: bool, only: tuple[str, ...], out_format: str) -> None:
         click.echo(json.dumps({"ok": not failed and not unavailable, "checks": results}, indent=2, ensure_ascii=False))
     else:
         for name, res in results.items():
-            mark = "ok  " if res["ok"] else ("FAIL" if res["ok"] is False else "n/a ")
+            mark = "ok  " if res["ok"] else ("FAIL" if res["ok"] is False else ("skip" if res.get("skipped") else "n/a "))
             click.echo(f"{mark} {res['summary']}")
             details = ([f"unsatisfiable class: {iri}" for iri in res.get("unsatisfiable", [])] or
                        res.get("violations") or

@@ -38,6 +38,8 @@ __all__ = [
     "VERSION_IRI",
     "VERSION",
     "ALIGNMENT_IRI",
+    "without_imports",
+    "load_with_soma",
     "FILES",
     "OntologyError",
     "UnknownTermError",
@@ -779,6 +781,34 @@ class ConsistencyReport:
         return self.consistent and not self.unsatisfiable
 
 
+_IMPORTS_RE = re.compile(r"[ \t]*<owl:imports rdf:resource=\"[^\"]*\"/>\n?")
+
+
+def without_imports(rdfxml: str) -> str:
+    """RDF/XML (as ``build`` writes it) without its ``owl:imports``: owlready2 follows imports by download."""
+    return _IMPORTS_RE.sub("", rdfxml)
+
+
+def load_with_soma(world: Any, soma_dir: Any, alignment: bool = True) -> list[Any]:
+    """Load DUL, SOMA (RDF/XML files in ``soma_dir``), sec and the alignment into an owlready2 ``world``.
+
+    Each is loaded under its own IRI first, so the imports the alignment and SOMA
+    declare resolve to what is already there and nothing is downloaded.
+    Returns the ontologies in that order.
+    """
+    import io
+    from pathlib import Path
+
+    d = Path(soma_dir)
+    out = []
+    for iri, data in (("http://www.ease-crc.org/ont/DUL.owl", (d / "DUL.owl").read_bytes()),
+                      ("http://www.ease-crc.org/ont/SOMA.owl", (d / "SOMA.owl").read_bytes()),
+                      (ONTOLOGY_IRI, text("owl").encode("utf-8")),
+                      *([(ALIGNMENT_IRI, text("alignment-owl").encode("utf-8"))] if alignment else [])):
+        out.append(world.get_ontology(iri).load(fileobj=io.BytesIO(data)))
+    return out
+
+
 def check_consistency(alignment: bool = True) -> ConsistencyReport:
     """Load the RDF/XML files into owlready2 and run HermiT (needs Java); a fresh World each call.
 
@@ -801,7 +831,9 @@ def check_consistency(alignment: bool = True) -> ConsistencyReport:
         names = ["owl"] + (["alignment-owl"] if alignment else [])
         for role in names:
             target = Path(tmp) / FILES[role]
-            target.write_text(text(role), encoding="utf-8")
+            # the alignment imports SOMA (2.0.0), which owlready2 would try to download: this check is
+            # sec + the alignment's own axioms; SOMA is checked by sec_format.ontology.checks.soma_classification
+            target.write_text(without_imports(text(role)), encoding="utf-8")
             world.get_ontology(target.as_uri()).load()
         try:
             owlready2.sync_reasoner_hermit(world, infer_property_values=False, debug=0)

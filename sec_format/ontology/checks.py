@@ -14,6 +14,13 @@ from the project (``sec ontology check``, ``tests/test_ontology_release.py``):
 * :func:`compare_query_engines` runs every named query in pyoxigraph and in
   rdflib's SPARQL engine on the same data and lists the queries whose rows differ.
 
+* :func:`soma_classification` times the classification of SOMA + DUL alone and
+  of SOMA + DUL + the SEC ontology + the alignment (HermiT or ELK through the
+  OWL API, ``ontology/profile/Classify.java``; Maven fetches the reasoners once
+  into ``~/.cache/sec/reasoners-<version>``), alternating the two, and reports
+  the ratio. SOMA is found through ``catalog-v001.xml`` (the local copy in
+  ``ontology/imports/soma/``), ``SEC_SOMA_DIR`` or an explicit folder.
+
 The reasoner check itself (HermiT through owlready2) is
 :func:`sec_format.ontology.access.check_consistency`.
 """
@@ -34,7 +41,8 @@ from typing import Any, Iterable
 from . import access as O
 
 __all__ = ["OWLAPI_VERSION", "IAO_DEFINITION", "ReportEntry", "ProfileReport", "term_report", "profile_check",
-           "compare_query_engines", "owlapi_home"]
+           "compare_query_engines", "owlapi_home", "SOMA_IRI", "DUL_IRI", "SOMA_RATIO_LIMIT", "SomaTiming",
+           "catalog_targets", "find_soma", "soma_classification", "reasoners_home"]
 
 OWLAPI_VERSION = "5.5.1"
 _RDFS = "http://www.w3.org/2000/01/rdf-schema#"
@@ -148,8 +156,14 @@ def _run(cmd: list[str], cwd: Path, timeout: float) -> subprocess.CompletedProce
         raise O.OntologyError(f"{cmd[0]} could not run: {exc}") from None
 
 
-def _checker(timeout: float) -> Path:
-    """The folder holding the compiled ``ProfileCheck`` and ``lib/``; fetched and built once.
+def reasoners_home() -> Path:
+    """Where the OWL API with HermiT and ELK (``profile/reasoners-pom.xml``) and ``Classify`` are cached."""
+    return owlapi_home().with_name(f"reasoners-owlapi-{OWLAPI_VERSION}")
+
+
+def _checker(timeout: float, *, program: str = "ProfileCheck", pom: str = "pom.xml", home: Path | None = None,
+             what: str = "the OWL 2 DL profile check", marker: str = "owlapi-distribution-*.jar") -> Path:
+    """The folder holding the compiled ``program`` and ``lib/`` (from ``pom``); fetched and built once.
 
     A lock file serialises concurrent first runs (parallel test workers, two shells).
     """
@@ -157,31 +171,32 @@ def _checker(timeout: float) -> Path:
 
     for tool in ("java", "javac"):
         if shutil.which(tool) is None:
-            raise O.OntologyError(f"the OWL 2 DL profile check needs a JDK, and no {tool!r} was found on PATH")
-    home = owlapi_home()
+            raise O.OntologyError(f"{what} needs a JDK, and no {tool!r} was found on PATH")
+    home = home or owlapi_home()
     home.mkdir(parents=True, exist_ok=True)
     with open(home / ".lock", "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
         try:
-            return _build_checker(home, timeout)
+            return _build_checker(home, timeout, program, pom, marker)
         finally:
             fcntl.flock(lock, fcntl.LOCK_UN)
 
 
-def _build_checker(home: Path, timeout: float) -> Path:
+def _build_checker(home: Path, timeout: float, program: str = "ProfileCheck", pom: str = "pom.xml",
+                   marker: str = "owlapi-distribution-*.jar") -> Path:
     src = O.files().joinpath("profile")
-    java_src = src.joinpath("ProfileCheck.java").read_text(encoding="utf-8")
+    java_src = src.joinpath(f"{program}.java").read_text(encoding="utf-8")
     lib = home / "lib"
-    if not lib.is_dir() or not any(lib.glob("owlapi-distribution-*.jar")):
+    if not lib.is_dir() or not any(lib.glob(marker)):
         if shutil.which("mvn") is None:
             raise O.OntologyError(f"the OWL API is not cached in {lib} and no 'mvn' was found to fetch it")
-        (home / "pom.xml").write_text(src.joinpath("pom.xml").read_text(encoding="utf-8"), encoding="utf-8")
+        (home / "pom.xml").write_text(src.joinpath(pom).read_text(encoding="utf-8"), encoding="utf-8")
         done = _run(["mvn", "-q", "-B", "dependency:copy-dependencies", f"-DoutputDirectory={lib}"], home, timeout)
         if done.returncode != 0:
             tail = " ".join((done.stdout + done.stderr).split())[-300:]
             raise O.OntologyError(f"Maven could not fetch the OWL API: {tail}")
-    cls = home / "ProfileCheck.class"
-    java = home / "ProfileCheck.java"
+    cls = home / f"{program}.class"
+    java = home / f"{program}.java"
     if not cls.exists() or not java.exists() or java.read_text(encoding="utf-8") != java_src:
         java.write_text(java_src, encoding="utf-8")
         done = _run(["javac", "-cp", str(lib / "*"), "-d", str(home), str(java)], home, timeout)
@@ -208,7 +223,8 @@ def profile_check(alignment: bool = True, *, timeout: float = 600.0) -> ProfileR
             target.write_text(O.text(role), encoding="utf-8")
             paths.append(str(target))
         cp = os.pathsep.join([str(home / "lib" / "*"), str(home)])
-        done = _run(["java", "-cp", cp, "ProfileCheck", *paths], home, timeout)
+        ignore = [f"--ignore-import={iri}" for iri in (SOMA_IRI, DUL_IRI)]  # SOMA: the soma check's business
+        done = _run(["java", "-cp", cp, "ProfileCheck", *ignore, *paths], home, timeout)
     if done.returncode not in (0, 1):
         raise O.OntologyError(f"the OWL API could not load the ontology: {' '.join(done.stdout.split())[:300]}")
     violations, axioms, kinds = [], 0, Counter[str]()
@@ -220,6 +236,160 @@ def profile_check(alignment: bool = True, *, timeout: float = 600.0) -> ProfileR
         elif parts[0] == "AXIOMS" and len(parts) == 3:
             axioms += int(parts[2])
     return ProfileReport(tuple(violations), axioms, time.perf_counter() - start, dict(kinds))
+
+
+# --------------------------------------------------------------------- SOMA classification
+SOMA_IRI = "http://www.ease-crc.org/ont/SOMA.owl"
+DUL_IRI = "http://www.ease-crc.org/ont/DUL.owl"
+#: at most this many times SOMA's own classification time with the SEC ontology and the alignment added
+SOMA_RATIO_LIMIT = 1.5
+CLASSIFY_REASONERS = ("hermit", "elk")
+
+
+@dataclass(frozen=True)
+class SomaTiming:
+    """Classification times (seconds, loading excluded) of SOMA + DUL alone and with sec + the alignment."""
+
+    reasoner: str
+    soma: tuple[float, ...]
+    with_sec: tuple[float, ...]
+    consistent: bool
+    unsatisfiable_soma: int
+    unsatisfiable_with_sec: int
+    directory: str = ""
+
+    @property
+    def ratio_min(self) -> float:
+        """Fastest run with sec over fastest run without."""
+        return min(self.with_sec) / max(min(self.soma), 1e-9)
+
+    @property
+    def median_soma(self) -> float:
+        """Median seconds of SOMA + DUL alone."""
+        import statistics
+
+        return statistics.median(self.soma)
+
+    @property
+    def median_with_sec(self) -> float:
+        """Median seconds of SOMA + DUL + sec + the alignment."""
+        import statistics
+
+        return statistics.median(self.with_sec)
+
+    @property
+    def ratio_median(self) -> float:
+        """Median run with sec over median run without."""
+        return self.median_with_sec / max(self.median_soma, 1e-9)
+
+    @property
+    def ok(self) -> bool:
+        """Consistent, no class made unsatisfiable by sec, and within :data:`SOMA_RATIO_LIMIT`."""
+        return (self.consistent and self.unsatisfiable_with_sec == self.unsatisfiable_soma
+                and self.ratio_median <= SOMA_RATIO_LIMIT)
+
+
+def catalog_targets(catalog: Path | None = None) -> dict[str, Path]:
+    """IRI -> local file of an OASIS XML catalog (``catalog-v001.xml``; by default the shipped one).
+
+    Relative ``uri`` attributes are resolved against the catalog's folder, as
+    Protégé and ROBOT do; entries whose file is absent are kept (callers check).
+    """
+    import xml.etree.ElementTree as ET
+
+    path = catalog if catalog is not None else Path(str(O.files().joinpath("catalog-v001.xml")))
+    try:
+        root = ET.fromstring(path.read_text(encoding="utf-8"))
+    except (OSError, ET.ParseError) as exc:
+        raise O.OntologyError(f"{path}: cannot read the catalog: {exc}") from None
+    out: dict[str, Path] = {}
+    for el in root.iter():
+        if el.tag.rsplit("}", 1)[-1] == "uri" and el.get("name") and el.get("uri"):
+            out[str(el.get("name"))] = (path.parent / str(el.get("uri"))).resolve()
+    return out
+
+
+def find_soma(directory: str | os.PathLike[str] | None = None) -> Path | None:
+    """The folder holding ``SOMA.owl`` and ``DUL.owl`` (RDF/XML), or None when SOMA is absent.
+
+    Looked for in ``directory``, else ``$SEC_SOMA_DIR``, else where the shipped
+    catalog resolves SOMA's IRI (``ontology/imports/soma/`` in a checkout; not in the wheel).
+    An explicit folder without the two files raises :class:`OntologyError`.
+    """
+    explicit = directory if directory is not None else (os.environ.get("SEC_SOMA_DIR") or None)
+    if explicit is not None:
+        d = Path(explicit)
+        missing = [n for n in ("SOMA.owl", "DUL.owl") if not (d / n).is_file()]
+        if missing:
+            raise O.OntologyError(f"{d}: no {' and no '.join(missing)} there (SOMA's published files, RDF/XML)")
+        return d
+    targets = catalog_targets()
+    soma, dul = targets.get(SOMA_IRI), targets.get(DUL_IRI)
+    if soma is None or dul is None or not soma.is_file() or not dul.is_file() or soma.parent != dul.parent:
+        return None
+    return soma.parent
+
+
+def _soma_catalog(tmp: Path, soma_dir: Path) -> Path:
+    """A catalog in ``tmp`` resolving SOMA and DUL to ``soma_dir`` and the SEC ontology to ``tmp/sec.owl``."""
+    from xml.sax.saxutils import quoteattr
+
+    entries = {SOMA_IRI: (soma_dir / "SOMA.owl").resolve().as_uri(), DUL_IRI: (soma_dir / "DUL.owl").resolve().as_uri(),
+               O.ONTOLOGY_IRI: "sec.owl", O.VERSION_IRI: "sec.owl"}
+    lines = ['<catalog prefer="public" xmlns="urn:oasis:names:tc:entity:xmlns:xml:catalog">']
+    lines += [f"  <uri name={quoteattr(k)} uri={quoteattr(v)}/>" for k, v in entries.items()]
+    path = tmp / "catalog-v001.xml"
+    path.write_text("\n".join(lines + ["</catalog>", ""]), encoding="utf-8")
+    return path
+
+
+def _classify_once(home: Path, reasoner: str, catalog: Path, target: Path, timeout: float,
+                   without: Iterable[str] = ()) -> tuple[float, bool, int]:
+    """One JVM classifying ``target``'s import closure: (seconds, consistent, unsatisfiable classes)."""
+    cp = os.pathsep.join([str(home / "lib" / "*"), str(home)])
+    extra = [a for kind in without for a in ("--without", kind)]
+    done = _run(["java", "-Xss16m", "-cp", cp, "Classify", reasoner, str(catalog), *extra, str(target)], home, timeout)
+    for line in done.stdout.splitlines():
+        parts = line.split("\t")
+        if parts[0] == "CLASSIFIED" and len(parts) == 4:
+            return float(parts[1]), parts[2] == "true", int(parts[3])
+    tail = " ".join((done.stdout + done.stderr).split())[-300:]
+    raise O.OntologyError(f"{reasoner} could not classify {target.name}: {tail}")
+
+
+def soma_classification(directory: str | os.PathLike[str] | None = None, *, reasoner: str = "elk", rounds: int = 1,
+                        timeout: float = 1800.0, without: Iterable[str] = ()) -> SomaTiming:
+    """Classify SOMA + DUL alone and with sec + the alignment, alternating (A B A B...) ``rounds`` times.
+
+    ``reasoner`` is ``hermit`` or ``elk`` (through the OWL API; one JVM per run,
+    loading excluded from the time). Raises :class:`OntologyError` when SOMA is
+    absent (see :func:`find_soma`), Java or Maven is missing, or a run fails.
+    """
+    if reasoner not in CLASSIFY_REASONERS:
+        raise O.OntologyError(f"unknown reasoner {reasoner!r} (one of {', '.join(CLASSIFY_REASONERS)})")
+    soma_dir = find_soma(directory)
+    if soma_dir is None:
+        raise O.OntologyError("SOMA is not present: the catalog's local copy (ontology/imports/soma/) is missing; "
+                              "pass a folder with SOMA.owl and DUL.owl (--soma DIR or SEC_SOMA_DIR)")
+    home = _checker(timeout, program="Classify", pom="reasoners-pom.xml", home=reasoners_home(),
+                    what="the SOMA classification", marker="org.semanticweb.hermit-*.jar")
+    alone: list[float] = []
+    added: list[float] = []
+    consistent, unsat_alone, unsat_added = True, 0, 0
+    with tempfile.TemporaryDirectory() as tmp:
+        t = Path(tmp)
+        for role in ("owl", "alignment-owl"):
+            (t / O.FILES[role]).write_text(O.text(role), encoding="utf-8")
+        catalog = _soma_catalog(t, soma_dir)
+        for _ in range(max(1, rounds)):
+            secs, ok, unsat_alone = _classify_once(home, reasoner, catalog, (soma_dir / "SOMA.owl").resolve(), timeout)
+            alone.append(secs)
+            consistent &= ok
+            secs, ok, unsat_added = _classify_once(home, reasoner, catalog, t / O.FILES["alignment-owl"], timeout,
+                                                   without)
+            added.append(secs)
+            consistent &= ok
+    return SomaTiming(reasoner, tuple(alone), tuple(added), consistent, unsat_alone, unsat_added, str(soma_dir))
 
 
 # --------------------------------------------------------------------- query engines
