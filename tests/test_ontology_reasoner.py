@@ -21,7 +21,8 @@ def _load(world: "owlready2.World", tmp: Path, roles: tuple[str, ...]) -> list["
     out = []
     for role in roles:
         target = tmp / O.FILES[role]
-        target.write_text(O.text(role), encoding="utf-8")
+        # the alignment imports SOMA (2.0.0), which owlready2 would download: load its own axioms
+        target.write_text(O.without_imports(O.text(role)), encoding="utf-8")
         out.append(world.get_ontology(target.as_uri()).load())
     return out
 

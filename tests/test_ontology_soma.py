@@ -110,17 +110,10 @@ def test_check_consistency_does_not_follow_the_alignments_imports() -> None:
 
 @needs_soma
 @needs_reasoners
-def test_elk_classifies_soma_with_sec_within_the_ratio() -> None:
-    t = C.soma_classification(reasoner="elk", rounds=2)
-    assert t.consistent and t.unsatisfiable_with_sec == t.unsatisfiable_soma
-    assert t.ratio_median <= C.SOMA_RATIO_LIMIT, (t.soma, t.with_sec)
-
-
-@pytest.mark.slow
-@needs_soma
-@needs_reasoners
-def test_hermit_classifies_soma_with_sec_within_the_ratio() -> None:
-    t = C.soma_classification(reasoner="hermit", rounds=2)
+@pytest.mark.parametrize("reasoner", ["elk", pytest.param("hermit", marks=pytest.mark.slow)])
+def test_classifying_soma_with_sec_stays_within_the_ratio(reasoner: str) -> None:
+    """ELK: seconds, in the default suite. HermiT: minutes per run on SOMA (--runslow)."""
+    t = C.soma_classification(reasoner=reasoner, rounds=2)
     assert t.consistent and t.unsatisfiable_with_sec == t.unsatisfiable_soma
     assert t.ratio_median <= C.SOMA_RATIO_LIMIT, (t.soma, t.with_sec)
 

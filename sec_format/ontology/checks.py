@@ -259,9 +259,14 @@ class SomaTiming:
     directory: str = ""
 
     @property
+    def ratios(self) -> list[float]:
+        """Per round: the run with sec over the run without it just before (the sides alternate)."""
+        return [b / max(a, 1e-9) for a, b in zip(self.soma, self.with_sec)]
+
+    @property
     def ratio_min(self) -> float:
-        """Fastest run with sec over fastest run without."""
-        return min(self.with_sec) / max(min(self.soma), 1e-9)
+        """The smallest per-round ratio."""
+        return min(self.ratios)
 
     @property
     def median_soma(self) -> float:
@@ -279,8 +284,10 @@ class SomaTiming:
 
     @property
     def ratio_median(self) -> float:
-        """Median run with sec over median run without."""
-        return self.median_with_sec / max(self.median_soma, 1e-9)
+        """The median per-round ratio (what :data:`SOMA_RATIO_LIMIT` bounds)."""
+        import statistics
+
+        return statistics.median(self.ratios)
 
     @property
     def ok(self) -> bool:
