@@ -1,7 +1,7 @@
 """Classification of SOMA + DUL alone against SOMA + DUL + sec + the alignment (issue 23 item 5).
 
 The two sides alternate (A B A B ...), one JVM per run, loading excluded; printed: every
-run, the min and median of the per-round ratios, the load average before and after.
+run (JVM CPU seconds, which the ratios use, and wall seconds), the min and median of the per-round ratios, the load average before and after.
 ``--without KIND`` (repeatable) drops sec's axioms of that kind from side B (an OWL API
 AxiomType name such as ``DisjointClasses``, or ``ABox``, ``HasValue``, ``OneOf``,
 ``Nominals``): how the profile in ontology/README.md ("Classification time") was made.
@@ -35,8 +35,9 @@ def main() -> int:
     after = os.getloadavg()
     print(f"{t.reasoner}, SOMA from {t.directory}, {len(t.soma)} rounds"
           + (f", side B without {', '.join(args.without)}" if args.without else ""))
-    for i, (a, b) in enumerate(zip(t.soma, t.with_sec), 1):
-        print(f"  round {i}: SOMA + DUL {a:8.2f} s   + sec + alignment {b:8.2f} s   ratio {b / a:5.2f}")
+    for i, (a, b, wa, wb) in enumerate(zip(t.soma, t.with_sec, t.soma_wall, t.with_sec_wall), 1):
+        print(f"  round {i}: SOMA + DUL {a:8.2f} s CPU ({wa:.2f} s wall)   + sec + alignment {b:8.2f} s CPU "
+              f"({wb:.2f} s wall)   ratio {b / max(a, 1e-9):5.2f}")
     print(f"  ratio min {t.ratio_min:.2f}x median {t.ratio_median:.2f}x (limit {C.SOMA_RATIO_LIMIT}x); consistent "
           f"{t.consistent}; unsatisfiable classes {t.unsatisfiable_soma} -> {t.unsatisfiable_with_sec}")
     print(f"  load average before {before[0]:.2f} {before[1]:.2f} {before[2]:.2f}, "

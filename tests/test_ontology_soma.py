@@ -113,7 +113,7 @@ def test_check_consistency_does_not_follow_the_alignments_imports() -> None:
 @pytest.mark.parametrize("reasoner", ["elk", pytest.param("hermit", marks=pytest.mark.slow)])
 def test_classifying_soma_with_sec_stays_within_the_ratio(reasoner: str) -> None:
     """ELK: seconds, in the default suite. HermiT: minutes per run on SOMA (--runslow)."""
-    t = C.soma_classification(reasoner=reasoner, rounds=2)
+    t = C.soma_classification(reasoner=reasoner, rounds=3 if reasoner == "elk" else 2)
     assert t.consistent and t.unsatisfiable_with_sec == t.unsatisfiable_soma
     assert t.ratio_median <= C.SOMA_RATIO_LIMIT, (t.soma, t.with_sec)
 

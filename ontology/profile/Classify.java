@@ -5,8 +5,10 @@
 //   --without drops the axioms that mention a term of the sec namespace and are of that OWL API AxiomType
 //   (e.g. DisjointClasses), or ABox (assertions), OneOf (holding ObjectOneOf), HasValue (ObjectHasValue), Nominals (both):
 //   for finding which axiom pattern costs time.
-// Prints "LOADED\t<axioms>\t<logical axioms>", "CLASSIFIED\t<seconds>\t<consistent>\t<unsatisfiable>"
-// (seconds of precomputeInferences(CLASS_HIERARCHY) alone, loading excluded). Exit 2 when a file does not load.
+// Prints "LOADED\t<axioms>\t<logical axioms>" and
+// "CLASSIFIED\t<seconds>\t<consistent>\t<unsatisfiable>\t<cpu seconds>": wall and JVM CPU seconds of creating the
+// reasoner and precomputeInferences(CLASS_HIERARCHY), loading excluded (CPU time is what a loaded shared
+// machine does not inflate). Exit 2 when a file does not load.
 import java.io.File;
 import java.util.ArrayList;
 import java.util.List;
@@ -67,6 +69,9 @@ public class Classify {
         OWLReasonerFactory factory = which.equals("elk")
                 ? new org.semanticweb.elk.owlapi.ElkReasonerFactory()
                 : new org.semanticweb.HermiT.ReasonerFactory();
+        com.sun.management.OperatingSystemMXBean os =
+                (com.sun.management.OperatingSystemMXBean) java.lang.management.ManagementFactory.getOperatingSystemMXBean();
+        long cpu0 = os.getProcessCpuTime();
         long start = System.nanoTime();
         OWLReasoner r = factory.createReasoner(merged);
         boolean consistent = r.isConsistent();
@@ -74,8 +79,9 @@ public class Classify {
             r.precomputeInferences(InferenceType.CLASS_HIERARCHY);
         }
         double seconds = (System.nanoTime() - start) / 1e9;
+        double cpu = (os.getProcessCpuTime() - cpu0) / 1e9;
         long unsat = consistent ? r.getUnsatisfiableClasses().entities().filter(c -> !c.isOWLNothing()).count() : -1;
-        System.out.println("CLASSIFIED\t" + seconds + "\t" + consistent + "\t" + unsat);
+        System.out.println("CLASSIFIED\t" + seconds + "\t" + consistent + "\t" + unsat + "\t" + cpu);
         r.dispose();
         System.exit(0);
     }

@@ -117,13 +117,16 @@ def check(alignment: bool, only: tuple[str, ...], soma_dir: str | None, soma_rea
                 t = C.soma_classification(soma_dir, reasoner=soma_reasoner, rounds=soma_rounds)
                 unsat = (f"; {t.unsatisfiable_with_sec - t.unsatisfiable_soma} more unsatisfiable classes"
                          if t.unsatisfiable_with_sec != t.unsatisfiable_soma else "")
-                results[name] = {"ok": t.ok, "reasoner": t.reasoner, "soma_seconds": [round(x, 3) for x in t.soma],
-                                 "with_sec_seconds": [round(x, 3) for x in t.with_sec], "consistent": t.consistent,
+                results[name] = {"ok": t.ok, "reasoner": t.reasoner, "soma_cpu_seconds": [round(x, 3) for x in t.soma],
+                                 "with_sec_cpu_seconds": [round(x, 3) for x in t.with_sec],
+                                 "soma_wall_seconds": [round(x, 3) for x in t.soma_wall],
+                                 "with_sec_wall_seconds": [round(x, 3) for x in t.with_sec_wall],
+                                 "consistent": t.consistent,
                                  "ratio_median": round(t.ratio_median, 3), "ratio_min": round(t.ratio_min, 3),
                                  "limit": C.SOMA_RATIO_LIMIT, "directory": t.directory,
                                  "summary": f"SOMA classification ({t.reasoner}): with sec {t.ratio_median:.2f}x SOMA "
                                             f"alone (limit {C.SOMA_RATIO_LIMIT}x; median of {len(t.soma)}: "
-                                            f"{t.median_with_sec:.2f} s vs {t.median_soma:.2f} s)"
+                                            f"{t.median_with_sec:.2f} s vs {t.median_soma:.2f} s CPU)"
                                             f"{'' if t.consistent else '; INCONSISTENT'}{unsat}"}
             elif name == "reasoner":
                 r = O.check_consistency(alignment=alignment)

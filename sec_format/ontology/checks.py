@@ -14,7 +14,7 @@ from the project (``sec ontology check``, ``tests/test_ontology_release.py``):
 * :func:`compare_query_engines` runs every named query in pyoxigraph and in
   rdflib's SPARQL engine on the same data and lists the queries whose rows differ.
 
-* :func:`soma_classification` times the classification of SOMA + DUL alone and
+* :func:`soma_classification` times (JVM CPU seconds) the classification of SOMA + DUL alone and
   of SOMA + DUL + the SEC ontology + the alignment (HermiT or ELK through the
   OWL API, ``ontology/profile/Classify.java``; Maven fetches the reasoners once
   into ``~/.cache/sec/reasoners-<version>``), alternating the two, and reports
@@ -248,7 +248,12 @@ CLASSIFY_REASONERS = ("hermit", "elk")
 
 @dataclass(frozen=True)
 class SomaTiming:
-    """Classification times (seconds, loading excluded) of SOMA + DUL alone and with sec + the alignment."""
+    """Classification times of SOMA + DUL alone and with sec + the alignment, one entry per round.
+
+    ``soma`` and ``with_sec`` are the JVM's CPU seconds (what the ratios use: load
+    from other processes on a shared machine stretches wall time, not CPU time);
+    ``soma_wall`` and ``with_sec_wall`` the wall seconds. Loading is excluded.
+    """
 
     reasoner: str
     soma: tuple[float, ...]
@@ -257,6 +262,8 @@ class SomaTiming:
     unsatisfiable_soma: int
     unsatisfiable_with_sec: int
     directory: str = ""
+    soma_wall: tuple[float, ...] = ()
+    with_sec_wall: tuple[float, ...] = ()
 
     @property
     def ratios(self) -> list[float]:
@@ -351,15 +358,15 @@ def _soma_catalog(tmp: Path, soma_dir: Path) -> Path:
 
 
 def _classify_once(home: Path, reasoner: str, catalog: Path, target: Path, timeout: float,
-                   without: Iterable[str] = ()) -> tuple[float, bool, int]:
-    """One JVM classifying ``target``'s import closure: (seconds, consistent, unsatisfiable classes)."""
+                   without: Iterable[str] = ()) -> tuple[float, float, bool, int]:
+    """One JVM classifying ``target``'s import closure: (CPU s, wall s, consistent, unsatisfiable classes)."""
     cp = os.pathsep.join([str(home / "lib" / "*"), str(home)])
     extra = [a for kind in without for a in ("--without", kind)]
     done = _run(["java", "-Xss16m", "-cp", cp, "Classify", reasoner, str(catalog), *extra, str(target)], home, timeout)
     for line in done.stdout.splitlines():
         parts = line.split("\t")
-        if parts[0] == "CLASSIFIED" and len(parts) == 4:
-            return float(parts[1]), parts[2] == "true", int(parts[3])
+        if parts[0] == "CLASSIFIED" and len(parts) == 5:
+            return float(parts[4]), float(parts[1]), parts[2] == "true", int(parts[3])
     tail = " ".join((done.stdout + done.stderr).split())[-300:]
     raise O.OntologyError(f"{reasoner} could not classify {target.name}: {tail}")
 
@@ -382,6 +389,7 @@ def soma_classification(directory: str | os.PathLike[str] | None = None, *, reas
                     what="the SOMA classification", marker="org.semanticweb.hermit-*.jar")
     alone: list[float] = []
     added: list[float] = []
+    walls: tuple[list[float], list[float]] = ([], [])
     consistent, unsat_alone, unsat_added = True, 0, 0
     with tempfile.TemporaryDirectory() as tmp:
         t = Path(tmp)
@@ -389,14 +397,18 @@ def soma_classification(directory: str | os.PathLike[str] | None = None, *, reas
             (t / O.FILES[role]).write_text(O.text(role), encoding="utf-8")
         catalog = _soma_catalog(t, soma_dir)
         for _ in range(max(1, rounds)):
-            secs, ok, unsat_alone = _classify_once(home, reasoner, catalog, (soma_dir / "SOMA.owl").resolve(), timeout)
-            alone.append(secs)
+            cpu, wall, ok, unsat_alone = _classify_once(home, reasoner, catalog, (soma_dir / "SOMA.owl").resolve(),
+                                                        timeout)
+            alone.append(cpu)
+            walls[0].append(wall)
             consistent &= ok
-            secs, ok, unsat_added = _classify_once(home, reasoner, catalog, t / O.FILES["alignment-owl"], timeout,
-                                                   without)
-            added.append(secs)
+            cpu, wall, ok, unsat_added = _classify_once(home, reasoner, catalog, t / O.FILES["alignment-owl"],
+                                                        timeout, without)
+            added.append(cpu)
+            walls[1].append(wall)
             consistent &= ok
-    return SomaTiming(reasoner, tuple(alone), tuple(added), consistent, unsat_alone, unsat_added, str(soma_dir))
+    return SomaTiming(reasoner, tuple(alone), tuple(added), consistent, unsat_alone, unsat_added, str(soma_dir),
+                      tuple(walls[0]), tuple(walls[1]))
 
 
 # --------------------------------------------------------------------- query engines
