@@ -251,3 +251,30 @@ def test_graphml_node_list_fields_are_typed() -> None:
 
     with pytest.raises(ReadError, match="sec_nodes/sec_rows malformed.*label"):
         read_graphml(HERE / "data" / "fuzz" / "fixed" / "node-label-number.graphml")
+
+
+# --------------------------------------------------------------- found by the command campaign (issue 22)
+def _under_hard_memory_limit(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess[str]:
+    """``sec ARGS`` with RLIMIT_AS at 2 GiB, soft and hard (as ``ulimit -v`` sets it, and the campaign)."""
+    import resource
+
+    def limit() -> None:
+        resource.setrlimit(resource.RLIMIT_AS, (fc.MEMORY_CAP, fc.MEMORY_CAP))
+
+    return subprocess.run([sys.executable, "-m", "sec_format.cli", *args], capture_output=True, text=True,
+                          preexec_fn=limit, cwd=cwd or HERE.parent, stdin=subprocess.DEVNULL, timeout=300)
+
+
+def test_a_store_is_read_under_a_hard_memory_limit_below_sec_store_memory(tmp_path: Path) -> None:
+    """Found by the command campaign: under a hard RLIMIT_AS below SEC_STORE_MEMORY (8 GiB by default), the
+    store reader's setrlimit was refused, so every store read, of a sound store too, was 'damaged or
+    unreadable (its reader ended with exit status 70)'. The reader now takes at most the hard limit."""
+    store = tmp_path / "s.oxi"
+    docs = [str(HERE / "data" / "fundamental" / n) for n in ("hide.json", "break.json")]
+    assert subprocess.run([sys.executable, "-m", "sec_format.cli", "store", "add", str(store), *docs, "-q"],
+                          capture_output=True, text=True, cwd=HERE.parent).returncode == 0
+    for args in (["store", "check", str(store)], ["store", "info", str(store)],
+                 ["query", "--store", str(store), "--name", "corpus-tools"]):
+        p = _under_hard_memory_limit(*args)
+        assert p.returncode == 0, (args, p.stderr)
+        assert "damaged" not in p.stderr, p.stderr

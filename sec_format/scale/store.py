@@ -157,16 +157,19 @@ def _guarded(path: str, fn: Callable[..., _T], *args: Any, timeout: float | None
     """
     if not hasattr(os, "fork"):
         return fn(*args)
+    import resource
+
     limit = _store_memory()
+    hard = resource.getrlimit(resource.RLIMIT_AS)[1]
+    if hard != resource.RLIM_INFINITY:  # under a hard limit (ulimit -Hv) the child may take no more than it
+        limit = min(limit, hard)
     r, w = os.pipe()
     pid = os.fork()
     if pid == 0:  # the child: no return from here
         code = 0
         try:
             os.close(r)
-            import resource
-
-            resource.setrlimit(resource.RLIMIT_AS, (limit, resource.getrlimit(resource.RLIMIT_AS)[1]))
+            resource.setrlimit(resource.RLIMIT_AS, (limit, hard))
             try:
                 payload: tuple[str, Any] = ("ok", fn(*args))
             except (StoreError, O.OntologyError) as exc:
