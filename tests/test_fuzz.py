@@ -278,3 +278,24 @@ def test_a_store_is_read_under_a_hard_memory_limit_below_sec_store_memory(tmp_pa
         p = _under_hard_memory_limit(*args)
         assert p.returncode == 0, (args, p.stderr)
         assert "damaged" not in p.stderr, p.stderr
+
+
+@pytest.mark.parametrize("mutant, command, words", [
+    ("manifest-long-field.csv.gz", "classify", ":1: error: not a readable CSV manifest (field larger than field limit"),
+    ("manifest-deep-line.jsonl.gz", "convert", ":5: error: not JSON (JSON nested deeper than"),
+])
+def test_a_damaged_manifest_is_a_located_error(tmp_path: Path, mutant: str, command: str, words: str) -> None:
+    """Found by the command campaign: a CSV manifest with a field over the csv module's limit (131,072
+    characters) and a JSON Lines manifest with a line nested 50,000 deep were internal errors (csv.Error,
+    RecursionError), exit 70. Each is an error naming the manifest and its line, exit 2."""
+    manifest = tmp_path / mutant[:-3]
+    manifest.write_bytes(gzip.decompress((HERE / "data" / "fuzz" / "fixed" / mutant).read_bytes()))
+    (tmp_path / "docs").mkdir()
+    for name in ("break.json", "construct.json", "destroy.json"):
+        (tmp_path / "docs" / name).write_bytes((HERE / "data" / "fundamental" / name).read_bytes())
+    argv = [command, "--manifest", str(manifest)] + (["--output-dir", str(tmp_path / "out")] if command == "convert" else [])
+    p = subprocess.run([sys.executable, "-m", "sec_format.cli", *argv], capture_output=True, text=True,
+                       cwd=HERE.parent, stdin=subprocess.DEVNULL)
+    assert p.returncode == 2, p.stderr
+    assert p.stderr.startswith(f"{manifest}{words}"), p.stderr
+    assert "internal" not in p.stderr

@@ -294,6 +294,8 @@ def read_manifest(path: str) -> list[Item]:
     Relative paths are taken from the manifest's folder. Errors name the file and line.
     """
     from ..core.document import read_text_file
+    from ..core.errors import ReadError
+    from ..core.jsonsafe import decode_json
 
     text = _read_text(path) if is_url(path) else read_text_file(path)
     base = "" if is_url(path) else os.path.dirname(path)
@@ -311,10 +313,10 @@ def read_manifest(path: str) -> list[Item]:
         for n, line in enumerate(text.splitlines(), 1):
             if not line.strip():
                 continue
-            try:
-                row = json.loads(line)
-            except ValueError as exc:
-                raise BatchError(f"not JSON ({exc.args[0] if exc.args else exc})", f"{path}:{n}") from None
+            try:  # guarded: a line nested 100,000 deep is a bad line, not a RecursionError
+                row = decode_json(line)
+            except ReadError as exc:
+                raise BatchError(f"not JSON ({exc.diagnostics[0].message})", f"{path}:{n}") from None
             if isinstance(row, str):
                 row = {"path": row}
             if not isinstance(row, dict):
@@ -322,19 +324,22 @@ def read_manifest(path: str) -> list[Item]:
             add(row.get("path"), row.get("label"), f"{path}:{n}")
         return items
     reader = csv.reader(io.StringIO(text))
-    header = next(reader, None)
-    if header is None:
-        return items
-    names = [h.strip().lower() for h in header]
-    if "path" not in names:
-        raise BatchError(f"the CSV header has no 'path' column (found: {', '.join(header)})", f"{path}:1")
-    pi, li = names.index("path"), (names.index("label") if "label" in names else None)
-    for n, row in enumerate(reader, 2):
-        if not row or not any(c.strip() for c in row):
-            continue
-        if len(row) != len(names):
-            raise BatchError(f"{len(row)} columns, the header has {len(names)}", f"{path}:{n}")
-        add(row[pi], row[li] if li is not None else None, f"{path}:{n}")
+    try:  # the csv module's own errors (a field over its size limit, a NUL) are a bad line too
+        header = next(reader, None)
+        if header is None:
+            return items
+        names = [h.strip().lower() for h in header]
+        if "path" not in names:
+            raise BatchError(f"the CSV header has no 'path' column (found: {', '.join(header)})", f"{path}:1")
+        pi, li = names.index("path"), (names.index("label") if "label" in names else None)
+        for n, row in enumerate(reader, 2):
+            if not row or not any(c.strip() for c in row):
+                continue
+            if len(row) != len(names):
+                raise BatchError(f"{len(row)} columns, the header has {len(names)}", f"{path}:{n}")
+            add(row[pi], row[li] if li is not None else None, f"{path}:{n}")
+    except csv.Error as exc:
+        raise BatchError(f"not a readable CSV manifest ({exc})", f"{path}:{reader.line_num}") from None
     return items
 
 
