@@ -350,8 +350,17 @@ MANIFEST_TOKENS = ["..", "../..", "/", "/etc/passwd", "file:///tmp", "file://../
                    "docs", "*.json", "docs/*.json", "**/*", "x" * 5000, "-", "--help", "\r"]
 
 
+#: lines a manifest mutant keeps: each is a whole run of the command (2,000 conversions take their time)
+MANIFEST_LINES = 200
+
+
 def mutate_manifest(data: bytes, rng: fc.Rng) -> tuple[bytes, str]:
     """Line and field mutations of a CSV or JSON Lines manifest, aimed at paths that leave the output folder."""
+    new, op = _mutate_manifest(data, rng)
+    return b"\n".join(new.split(b"\n")[:MANIFEST_LINES]), op
+
+
+def _mutate_manifest(data: bytes, rng: fc.Rng) -> tuple[bytes, str]:
     if data.lstrip()[:1] == b"{" and rng.random() < 0.5:
         lines = data.split(b"\n")
         i = rng.randrange(len(lines))

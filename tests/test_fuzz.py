@@ -299,3 +299,74 @@ def test_a_damaged_manifest_is_a_located_error(tmp_path: Path, mutant: str, comm
     assert p.returncode == 2, p.stderr
     assert p.stderr.startswith(f"{manifest}{words}"), p.stderr
     assert "internal" not in p.stderr
+
+
+def _fixed_mutant(tmp_path: Path, name: str) -> Path:
+    """A mutant the command campaign found, kept gzipped under data/fuzz/fixed/, as a file again."""
+    path = tmp_path / name[:-3]
+    path.write_bytes(gzip.decompress((HERE / "data" / "fuzz" / "fixed" / name).read_bytes()))
+    return path
+
+
+def _read_model_meta(path: Path) -> object:
+    import sec_format as sf
+    from sec_format.recognition.model_file import model_meta_diagnostics
+
+    return model_meta_diagnostics(sf.load(path))
+
+
+def _read_plan(path: Path) -> object:
+    from sec_format.execution.planning import load_plan
+
+    return load_plan(path)
+
+
+def _read_sec(path: Path) -> object:
+    import sec_format as sf
+
+    return sf.load(path)
+
+
+@pytest.mark.parametrize("mutant, read, words", [
+    ("long-pair-list.json.gz", _read_sec, "not matching the schema, not explained one by one"),
+    ("model-meta-long-lists.json.gz", _read_model_meta, "is not of type 'string'"),
+    ("plan-long-segment-end.json.gz", _read_plan, "is not of type"),
+])
+def test_a_list_of_100000_bad_values_is_refused_without_making_100000_errors(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch, mutant: str, read: object, words: str) -> None:
+    """Found by the command campaign: one list of 100,000 bad values (a row's pair, a model's anchor row and
+    column weights, a plan segment's end) made jsonschema build an error object per value: sec render,
+    classify --models, plan and simulate ran past 20 s (4 to 5 s of CPU each). Readers stop at the first
+    errors (one element's errors count against the document's limit)."""
+    from jsonschema import exceptions
+
+    made = [0]
+    init = exceptions._Error.__init__
+
+    def counting(self: object, *args: object, **kw: object) -> None:
+        made[0] += 1
+        init(self, *args, **kw)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(exceptions._Error, "__init__", counting)
+    path = _fixed_mutant(tmp_path, mutant)
+    try:
+        result = read(path)  # type: ignore[operator]
+        text = " ".join(d.message for d in result)  # type: ignore[attr-defined]
+    except ValueError as exc:
+        text = str(exc)
+    assert words in text, text[:500]
+    assert made[0] < 5000, f"{made[0]} schema errors made"
+
+
+def test_a_plan_requirement_is_checked_before_the_simulation(tmp_path: Path) -> None:
+    """Found by the command campaign: a plan whose trajectory requirement lacks a segment's 'to' was accepted,
+    and sec simulate ended in KeyError: 'to' (exit 70) after the run. The plan schema states the requirements'
+    values, so it is a plan-schema error at its JSON path, before anything runs."""
+    from sec_format.core.errors import ReadError
+
+    path = _fixed_mutant(tmp_path, "plan-requirement-without-to.json.gz")
+    with pytest.raises(ReadError) as err:
+        _read_plan(path)
+    d = err.value.diagnostics[0]
+    assert d.code == "plan-schema" and "'to' is a required property" in d.message, d
+    assert d.location.path == ("requirements", 0, "value", "segments", 1)

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 from functools import cache
+from itertools import islice
 from typing import TYPE_CHECKING, Any, Iterator
 
 from .errors import Diagnostic, Location, Severity
@@ -64,6 +65,19 @@ def schema_validator(name: str = "sec") -> "jsonschema.protocols.Validator":
     s = schema(name)
     cls.check_schema(s)
     return cls(s)  # type: ignore[no-any-return]
+
+
+#: schema errors of one instance that a reader collects, at most (the rest cost time and say nothing new)
+FIRST_ERRORS = 100
+
+
+def first_schema_errors(name: str, instance: Any, limit: int = FIRST_ERRORS) -> list[Any]:
+    """The first ``limit`` errors of ``instance`` against the shipped schema ``name``.
+
+    jsonschema makes an error object per bad element: a list of 100,000 bad
+    values in one file would take its reader minutes, so readers stop early.
+    """
+    return list(islice(schema_validator(name).iter_errors(instance), limit))
 
 
 #: the document's arrays, checked element by element against their definition (name in ``$defs``)
@@ -162,7 +176,9 @@ def _schema_errors(doc: Any, limit: int | None) -> Iterator[tuple[tuple[Any, ...
                 item = {**item, "relations": ""}
                 if _plain(definition, item):
                     continue
-            errors = list(validator.iter_errors(item))
+            # bounded: one element holding a list of 100,000 bad values is not 100,000 errors to make
+            errors = list(validator.iter_errors(item) if limit is None else islice(validator.iter_errors(item),
+                                                                                   max(0, limit - n) + 1))
             if limit is not None and n + len(errors) > limit:
                 rest = sum(1 for x in items[i:] if not _plain(definition, x) and _relation_only(definition, x) is None)
                 yield (key,), Diagnostic("schema", f"{plural(rest, 'more ' + definition)} not matching the schema, "

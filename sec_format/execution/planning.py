@@ -125,14 +125,14 @@ def plan_from_dict(doc: Any, file: str | None = None) -> Plan:
     from jsonschema.exceptions import best_match
 
     from ..core.errors import ReadError
-    from ..core.validation import schema_validator
+    from ..core.schema import first_schema_errors
 
     from .scene import iter_number_errors
 
     diags = [d.with_file(file) for d in iter_number_errors(doc)]
     if diags:
         raise ReadError(diags)
-    for err in schema_validator("plan").iter_errors(doc):
+    for err in first_schema_errors("plan", doc):
         best = best_match([err]) or err
         diags.append(Diagnostic("plan-schema", best.message[:200], Severity.ERROR,
                                 Location(file=file, path=tuple(best.absolute_path))))

@@ -274,14 +274,14 @@ def iter_scene_errors(doc: Any) -> Iterator[Diagnostic]:
     """Every problem of a scene document: bad numbers, then schema violations, then geometry."""
     from jsonschema.exceptions import best_match
 
-    from ..core.validation import schema_validator
+    from ..core.schema import first_schema_errors
 
     numbers = list(iter_number_errors(doc))
     if numbers:
         yield from numbers
         return
     found = False
-    for err in schema_validator("scene").iter_errors(doc):
+    for err in first_schema_errors("scene", doc):
         best = best_match([err]) or err
         found = True
         yield Diagnostic("scene-schema", best.message[:200], Severity.ERROR, Location(path=tuple(best.absolute_path)))

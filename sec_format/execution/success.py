@@ -181,7 +181,7 @@ def _trajectory(value: Mapping[str, Any], times: Sequence[float | None], run: An
     for g in value.get("segments", []):
         d = g.get("direction")
         a, b = g["from"], g["to"]
-        if d is None or hand is None or b >= len(times):
+        if d is None or hand is None or max(a, b) >= len(times):
             continue
         moved = rot.T @ (_at(run, hand, times[b]) - _at(run, hand, times[a]))
         learned = np.asarray(d["mean"], dtype=float)

@@ -36,9 +36,9 @@ def model_meta_diagnostics(sec: SEC) -> list[Diagnostic]:
     meta = sec.meta
     if not isinstance(meta, Mapping) or not any(k in meta for k in MODEL_META_KEYS):
         return []
-    from ..core.schema import schema_validator
+    from ..core.schema import first_schema_errors
 
-    errors = sorted(schema_validator("model").iter_errors(dict(meta)), key=lambda e: [str(p) for p in e.absolute_path])
+    errors = sorted(first_schema_errors("model", dict(meta)), key=lambda e: [str(p) for p in e.absolute_path])
     if errors:
         return [_error(" ".join(e.message.split())[:200], *e.absolute_path) for e in errors[:_MAX_REPORTED]]
     anchors = meta.get("spatial_anchors")
