@@ -570,6 +570,7 @@ class Run:
     code: int
     signal: str | None
     seconds: float
+    cpu_seconds: float
     max_rss: int
     out: str
     err: str
@@ -609,7 +610,8 @@ def run_one(case: Path, inp: Input, argv: list[str], memory_cap: int = MEMORY_CA
         except OSError:
             return ""
 
-    return Run(os.WEXITSTATUS(status) if os.WIFEXITED(status) else -1, sig, seconds, usage.ru_maxrss * 1024,
+    return Run(os.WEXITSTATUS(status) if os.WIFEXITED(status) else -1, sig, seconds,
+               usage.ru_utime + usage.ru_stime, usage.ru_maxrss * 1024,
                text(".stdout"), text(".stderr"), timed_out)
 
 
@@ -618,7 +620,7 @@ def judge(case: Path, inp: Input, argv: list[str], run: Run, before: set[str], a
     cmd = " ".join(argv[:2])
     found = fc._judge(argv, run.code, run.out, run.err, allowed) if run.signal is None and not run.timed_out else []
     if run.timed_out:
-        found.append(fc.Finding("timeout", cmd, f"no exit in {run.seconds:.0f} s"))
+        found.append(fc.Finding("timeout", cmd, f"no exit in {run.seconds:.0f} s ({run.cpu_seconds:.1f} s of CPU)"))
     elif run.signal is not None:
         kind = "memory" if run.signal in ("SIGKILL", "SIGABRT", "SIGSEGV", "SIGBUS") else "signal"
         found.append(fc.Finding(kind, cmd, f"ended by {run.signal} (peak RSS {run.max_rss >> 20} MiB)"))
@@ -656,6 +658,7 @@ class Cell:
     mutants: int = 0
     codes: Counter[str] = field(default_factory=Counter)
     max_seconds: float = 0.0
+    max_cpu: float = 0.0
     max_rss: int = 0
     failures: int = 0
     known: int = 0
@@ -676,6 +679,7 @@ class Report:
         self.mutants += 1
         cell.codes[rec["exit"]] += 1
         cell.max_seconds = max(cell.max_seconds, rec["seconds"])
+        cell.max_cpu = max(cell.max_cpu, rec.get("cpu_seconds", 0.0))
         cell.max_rss = max(cell.max_rss, rec["max_rss"])
         for f in rec["findings"]:
             self.findings[f["kind"]] += 1
@@ -689,11 +693,12 @@ class Report:
     def table(self) -> list[str]:
         """The table per command and input kind: mutants, exit codes, max time, max RSS, failures."""
         out = [f"{self.mutants} mutants in {self.seconds:.0f} s ({self.mutants / max(self.seconds, 1e-9):.1f}/s)",
-               f"{'command':<26}{'input kind':<11}{'mutants':>8}  {'exit codes':<34}{'max s':>7}{'max MiB':>9}"
+               f"{'command':<26}{'input kind':<11}{'mutants':>8}  {'exit codes':<34}{'max s':>7}{'CPU s':>7}{'max MiB':>9}"
                f"{'FAIL':>6}{'known':>6}"]
         for (cmd, kind), c in sorted(self.cells.items()):
             codes = " ".join(f"{k}:{n}" for k, n in sorted(c.codes.items(), key=lambda kv: _code_key(kv[0])))
-            out.append(f"{cmd:<26}{kind:<11}{c.mutants:>8}  {codes:<34}{c.max_seconds:>7.1f}{c.max_rss / 2 ** 20:>9.0f}"
+            out.append(f"{cmd:<26}{kind:<11}{c.mutants:>8}  {codes:<34}{c.max_seconds:>7.1f}{c.max_cpu:>7.1f}"
+                       f"{c.max_rss / 2 ** 20:>9.0f}"
                        f"{c.failures:>6}{c.known:>6}")
         total: Counter[str] = Counter()
         for c in self.cells.values():
@@ -711,7 +716,8 @@ class Report:
         return {"mutants": self.mutants, "seconds": self.seconds, "findings": dict(self.findings),
                 "known": dict(self.known_seen), "failures": len(self.failures),
                 "cells": [{"command": cmd, "kind": kind, "mutants": c.mutants, "exit_codes": dict(c.codes),
-                           "max_seconds": round(c.max_seconds, 2), "max_rss_mib": round(c.max_rss / 2 ** 20),
+                           "max_seconds": round(c.max_seconds, 2), "max_cpu_seconds": round(c.max_cpu, 2),
+                           "max_rss_mib": round(c.max_rss / 2 ** 20),
                            "failures": c.failures, "known": c.known} for (cmd, kind), c in sorted(self.cells.items())]}
 
 
@@ -747,7 +753,7 @@ def run_mutant(i: int, inp: Input, command: str, work: Path, known: list[dict[st
         findings = judge(run_dir, inp, argv, run, before, allowed)
         record = {"i": i, "kind": inp.kind, "command": command, "seed": inp.seed, "ops": inp.ops,
                   "exit": run.signal or ("timeout" if run.timed_out else str(run.code)),
-                  "seconds": round(run.seconds, 3), "max_rss": run.max_rss,
+                  "seconds": round(run.seconds, 3), "cpu_seconds": round(run.cpu_seconds, 3), "max_rss": run.max_rss,
                   "findings": [f.__dict__ for f in findings], "stderr": run.err[-400:]}
         bad, known_ids = [], []
         for f in record["findings"]:
