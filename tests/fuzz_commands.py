@@ -533,6 +533,12 @@ def _child(case: Path, inp: Input, argv: list[str], memory_cap: int, time_cap: f
             f = os.open(case / name, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
             os.dup2(f, fd)
             os.close(f)
+        # the streams of a fresh interpreter on fds 1 and 2 (under pytest sys.stderr is its capture, elsewhere)
+        import io
+
+        sys.stdout = sys.__stdout__ = io.TextIOWrapper(os.fdopen(1, "wb", closefd=False), encoding="utf-8")
+        sys.stderr = sys.__stderr__ = io.TextIOWrapper(os.fdopen(2, "wb", closefd=False), encoding="utf-8",
+                                                       errors="backslashreplace", line_buffering=True)
         os.chdir(case)
         os.environ.update(RUN_ENV)
         canary_url, canary = _hostile_server(b"HTTP/1.1 200 OK\r\nContent-Length: 0\r\n\r\n", False)
@@ -615,8 +621,10 @@ def run_one(case: Path, inp: Input, argv: list[str], memory_cap: int = MEMORY_CA
                text(".stdout"), text(".stderr"), timed_out)
 
 
-def judge(case: Path, inp: Input, argv: list[str], run: Run, before: set[str], allowed: set[int]) -> list[fc.Finding]:
-    """The oracles of one run (see the module's docstring)."""
+def judge(case: Path, inp: Input, argv: list[str], run: Run, before: set[str], allowed: set[int],
+          root: Path | None = None) -> list[fc.Finding]:
+    """The oracles of one run (see the module's docstring); ``case`` is its folder, ``root`` the folder it may
+    write nothing else in (default: the case's parent), ``before`` what ``root`` held before."""
     cmd = " ".join(argv[:2])
     found = fc._judge(argv, run.code, run.out, run.err, allowed) if run.signal is None and not run.timed_out else []
     if run.timed_out:
@@ -636,7 +644,7 @@ def judge(case: Path, inp: Input, argv: list[str], run: Run, before: set[str], a
         found.append(fc.Finding("raw-control", cmd, repr(both[max(0, bad.start() - 80):bad.start() + 40])))
     if (case / ".canary").exists():
         found.append(fc.Finding("federation", cmd, "a SERVICE/LOAD URL of the query received a request"))
-    escaped = sorted(_files_under(case.parent) - before - {str(p) for p in _files_under_set(case)})
+    escaped = sorted(_files_under(root or case.parent) - before - _files_under(case) - {str(case)})
     if escaped:
         found.append(fc.Finding("escaped-output", cmd, f"wrote outside the run's folder: {escaped[:3]}"))
     return found
@@ -644,10 +652,6 @@ def judge(case: Path, inp: Input, argv: list[str], run: Run, before: set[str], a
 
 def _files_under(folder: Path) -> set[str]:
     return {str(p) for p in folder.rglob("*")}
-
-
-def _files_under_set(folder: Path) -> set[Path]:
-    return set(folder.rglob("*"))
 
 
 # ------------------------------------------------------------------ the campaign
@@ -730,8 +734,8 @@ def run_mutant(i: int, inp: Input, command: str, work: Path, known: list[dict[st
     """Materialise mutant ``i``, run its command in a forked child, judge it: one record."""
     case = Path(tempfile.mkdtemp(dir=work, prefix=f"{i}-"))
     try:
-        run_dir = case / "run"
-        run_dir.mkdir()
+        run_dir = case / "a" / "b" / "run"  # three levels of ".." from the run stay in the case
+        run_dir.mkdir(parents=True)
         src = inp.write(run_dir)
         argv = list(commands_of(inp.kind)[command])
         goods = run_dir / "goods"
@@ -750,7 +754,7 @@ def run_mutant(i: int, inp: Input, command: str, work: Path, known: list[dict[st
         argv = [given.get(a, a) for a in argv]
         before = _files_under(case)
         run = run_one(run_dir, inp, argv, memory_cap, time_cap)
-        findings = judge(run_dir, inp, argv, run, before, allowed)
+        findings = judge(run_dir, inp, argv, run, before, allowed, case)
         record = {"i": i, "kind": inp.kind, "command": command, "seed": inp.seed, "ops": inp.ops,
                   "exit": run.signal or ("timeout" if run.timed_out else str(run.code)),
                   "seconds": round(run.seconds, 3), "cpu_seconds": round(run.cpu_seconds, 3), "max_rss": run.max_rss,

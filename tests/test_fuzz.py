@@ -17,6 +17,7 @@ from pathlib import Path
 import pytest
 
 import fuzz_campaign as fc
+import fuzz_commands as fcmd
 
 HERE = Path(__file__).parent
 
@@ -41,6 +42,64 @@ def test_short_campaign(tmp_path: Path) -> None:
 def test_long_campaign(tmp_path: Path) -> None:
     report = fc.campaign(3000, seed=7, save=tmp_path)
     assert not report.failures, _explain(report)
+
+
+def _explain_commands(report: fcmd.Report) -> str:
+    lines = report.table()
+    for rec in report.failures[:10]:
+        f = rec["findings"][0]
+        lines.append(f"mutant {rec['i']}: {rec['kind']} from {rec['seed']} by {rec['ops']}: {f['kind']} in "
+                     f"{rec['command']}: {f['detail'][:300]}")
+    return "\n".join(lines)
+
+
+#: the input kinds of the command campaign: the SEC formats and the inputs that are no SEC document
+COMMAND_KINDS = set(fc.FORMATS) | set(fcmd.KIND_COMMANDS)
+
+
+def test_short_command_campaign(tmp_path: Path) -> None:
+    """A mutant of every input kind through the other commands (forked runs): no failure."""
+    report = fcmd.campaign(len(COMMAND_KINDS), seed=20261222, save=tmp_path)
+    assert report.mutants == len(COMMAND_KINDS)
+    assert {kind for _, kind in report.cells} == COMMAND_KINDS
+    assert not report.failures, _explain_commands(report)
+
+
+@pytest.mark.slow
+def test_long_command_campaign(tmp_path: Path) -> None:
+    report = fcmd.campaign(2000, seed=11, jobs=2, save=tmp_path)
+    assert not report.failures, _explain_commands(report)
+
+
+@pytest.mark.parametrize("out, err, code, canary, kinds", [
+    ("", "x.json: error: bad [bad-json]\n", 2, False, []),
+    ("", "", 2, False, ["silent-failure"]),
+    ("\x1b]0;pwned\x07", "", 0, False, ["raw-control"]),
+    ("", "sec query: error: internal error: KeyError: 'x' [internal]\n", 70, False, ["internal-error"]),
+    ("[]", "", 0, True, ["federation"]),
+])
+def test_the_command_oracles_catch_what_they_must(tmp_path: Path, out: str, err: str, code: int, canary: bool,
+                                                  kinds: list[str]) -> None:
+    case = tmp_path / "case" / "run"
+    case.mkdir(parents=True)
+    if canary:
+        (case / ".canary").write_text("hit")
+    run = fcmd.Run(code, None, 0.1, 0.1, 1 << 20, out, err, False)
+    before = fcmd._files_under(case.parent)
+    found = fcmd.judge(case, fcmd.Input("sparql", {}, "q.rq", "x"), ["query", "ASK {}"], run, before,
+                       fc.allowed_exit_codes())
+    assert [f.kind for f in found] == kinds
+
+
+def test_the_command_oracle_catches_a_file_written_outside_the_run(tmp_path: Path) -> None:
+    case = tmp_path / "case" / "run"
+    case.mkdir(parents=True)
+    before = fcmd._files_under(case.parent)
+    (case.parent / "PWNED.ttl").write_text("x")
+    run = fcmd.Run(0, None, 0.1, 0.1, 1 << 20, "", "", False)
+    found = fcmd.judge(case, fcmd.Input("manifest", {}, "m.csv", "x"), ["convert", "--manifest", "m.csv"], run,
+                       before, fc.allowed_exit_codes())
+    assert [f.kind for f in found] == ["escaped-output"]
 
 
 def test_mutants_are_reproducible() -> None:
