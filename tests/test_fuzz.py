@@ -429,3 +429,23 @@ def test_a_plan_requirement_is_checked_before_the_simulation(tmp_path: Path) -> 
     d = err.value.diagnostics[0]
     assert d.code == "plan-schema" and "'to' is a required property" in d.message, d
     assert d.location.path == ("requirements", 0, "value", "segments", 1)
+
+
+def test_a_pair_of_100000_valid_ids_is_not_walked_id_by_id(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Found by the command campaign: a row whose pair holds 100,002 ids (each valid) made jsonschema resolve
+    the id definition 100,000 times (about 4 s of CPU; classify and similarity ran past 20 s on a loaded
+    machine). A list the schema caps (maxItems) is checked cut one past its cap: the same error."""
+    from referencing import _core
+
+    lookups = [0]
+    lookup = _core.Resolver.lookup
+
+    def counting(self: object, ref: str) -> object:
+        lookups[0] += 1
+        return lookup(self, ref)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(_core.Resolver, "lookup", counting)
+    path = _fixed_mutant(tmp_path, "long-pair-of-ids.json.gz")
+    with pytest.raises(ValueError, match=r"\$\.rows\[2\]\.pair: error: .* is too long"):
+        _read_sec(path)
+    assert lookups[0] < 5000, f"{lookups[0]} references resolved"

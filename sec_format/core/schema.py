@@ -94,6 +94,25 @@ def _element_validator(definition: str) -> "jsonschema.protocols.Validator":
     return _validator_class()({**defs[definition], "$defs": defs})  # type: ignore[no-any-return]
 
 
+def _clipped(sub: Any, value: Any, defs: dict[str, Any]) -> Any:
+    """``value`` with every list the schema ``sub`` caps (``maxItems``) cut to one element past the cap.
+
+    The cap is still broken (the error is the same), but a row whose pair holds 100,000 valid ids is not
+    walked id by id (about 40 µs each in jsonschema)."""
+    if not isinstance(sub, dict):
+        return value
+    ref = sub.get("$ref")
+    if isinstance(ref, str) and ref.startswith("#/$defs/"):
+        sub = defs.get(ref[len("#/$defs/"):], {})
+    if type(value) is list:
+        cap = sub.get("maxItems")
+        return value[: cap + 1] if isinstance(cap, int) and len(value) > cap + 1 else value
+    if type(value) is dict and isinstance(sub.get("properties"), dict):
+        props = sub["properties"]
+        return {k: _clipped(props.get(k), v, defs) if k in props else v for k, v in value.items()}
+    return value
+
+
 @cache
 def _id_pattern() -> "re.Pattern[str]":
     import re
@@ -176,6 +195,7 @@ def _schema_errors(doc: Any, limit: int | None) -> Iterator[tuple[tuple[Any, ...
                 item = {**item, "relations": ""}
                 if _plain(definition, item):
                     continue
+            item = _clipped(schema()["$defs"][definition], item, schema()["$defs"])
             # bounded: one element holding a list of 100,000 bad values is not 100,000 errors to make
             errors = list(validator.iter_errors(item) if limit is None else islice(validator.iter_errors(item),
                                                                                    max(0, limit - n) + 1))
