@@ -27,6 +27,7 @@ import json
 import sys
 import time
 from pathlib import Path
+from typing import Any, Callable
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent / "tests"))
@@ -62,13 +63,7 @@ def main(argv: list[str] | None = None) -> int:
                 print(fc.save_reproducer(args.save, f"replay-{args.seed}-{i}", m, []))
         return 0
     known = fc.load_known()
-    t0 = time.monotonic()
-
-    def progress(i: int, report: fc.Report) -> None:
-        if i % 500 == 0:
-            print(f"  {i} mutants, {len(report.failures)} unexplained failures, {time.monotonic() - t0:.0f} s",
-                  file=sys.stderr, flush=True)
-
+    progress = _progress()
     report = fc.campaign(args.mutants, args.seed, timeout=args.timeout, memory_cap=int(args.memory_gb * 2 ** 30),
                          save=args.save, known=known, progress=progress, roundtrip=not args.no_roundtrip,
                          formats=tuple(args.formats) if args.formats else None, log=args.log,
@@ -88,6 +83,18 @@ def main(argv: list[str] | None = None) -> int:
     return 1 if report.failures else 0
 
 
+def _progress() -> Callable[[int, Any], None]:
+    """A progress line on stderr every 500 mutants (either campaign's report has ``failures``)."""
+    t0 = time.monotonic()
+
+    def progress(i: int, report: Any) -> None:
+        if i % 500 == 0:
+            print(f"  {i} mutants, {len(report.failures)} unexplained failures, {time.monotonic() - t0:.0f} s",
+                  file=sys.stderr, flush=True)
+
+    return progress
+
+
 def _commands(args: argparse.Namespace) -> int:
     """``--commands``: the command campaign, its table, its unexplained failures."""
     import fuzz_commands as fcmd
@@ -97,13 +104,7 @@ def _commands(args: argparse.Namespace) -> int:
                                     args.kinds)
         print(f"{path} ({command})")
         return 0
-    t0 = time.monotonic()
-
-    def progress(i: int, report: fcmd.Report) -> None:
-        if i % 500 == 0:
-            print(f"  {i} mutants, {len(report.failures)} unexplained failures, {time.monotonic() - t0:.0f} s",
-                  file=sys.stderr, flush=True)
-
+    progress = _progress()
     report = fcmd.campaign(args.mutants, args.seed, jobs=args.jobs, memory_cap=int(args.memory_gb * 2 ** 30),
                            time_cap=args.timeout, kinds=args.kinds, commands=args.command_names,
                            save=args.save / "commands" if args.save else None, log=args.log, progress=progress)

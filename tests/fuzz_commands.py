@@ -40,6 +40,7 @@ from pathlib import Path
 from typing import Any, Callable, Iterator
 
 import fuzz_campaign as fc
+from http_helpers import start_server
 
 HERE = fc.HERE
 DATA = fc.DATA
@@ -463,56 +464,20 @@ def mutant(i: int, seed: int, seeds: dict[str, list[Input]], kinds: list[str]) -
 
 # ------------------------------------------------------------------ one run (a forked child)
 def _hostile_server(answer: bytes, drip: bool) -> tuple[str, threading.Event]:
-    """A server thread on 127.0.0.1 answering every request with ``answer`` (or dripping it); its URL."""
-    srv = socket.socket()
-    srv.bind(("127.0.0.1", 0))
-    srv.listen(8)
+    """A server thread on 127.0.0.1 answering every request with ``answer`` (or dripping it); its URL, and
+    an event set once a request came."""
     hit = threading.Event()
 
-    def one(conn: socket.socket) -> None:
-        try:
-            conn.settimeout(30)
-            fc_read_request(conn)
-            hit.set()
-            if drip:
-                for k in range(0, min(len(answer), 40)):
-                    conn.sendall(answer[k:k + 1])
-                    time.sleep(0.5)
-            else:
-                conn.sendall(answer)
-        except OSError:
-            pass
-        finally:
-            conn.close()
+    def send(conn: socket.socket) -> None:
+        hit.set()
+        if drip:
+            for k in range(min(len(answer), 40)):
+                conn.sendall(answer[k:k + 1])
+                time.sleep(0.5)
+        else:
+            conn.sendall(answer)
 
-    def loop() -> None:
-        while True:
-            try:
-                conn, _ = srv.accept()
-            except OSError:
-                return
-            threading.Thread(target=one, args=(conn,), daemon=True).start()
-
-    threading.Thread(target=loop, daemon=True).start()
-    return f"http://127.0.0.1:{srv.getsockname()[1]}/sparql", hit
-
-
-def fc_read_request(conn: socket.socket) -> None:
-    """Read one HTTP request, head and body (closing with it unread would reset the connection)."""
-    data = b""
-    while b"\r\n\r\n" not in data and len(data) < 1 << 20:
-        chunk = conn.recv(65536)
-        if not chunk:
-            return
-        data += chunk
-    head, _, rest = data.partition(b"\r\n\r\n")
-    m = re.search(rb"(?i)content-length: *(\d+)", head)
-    need = int(m.group(1)) if m else 0
-    while len(rest) < need:
-        chunk = conn.recv(65536)
-        if not chunk:
-            return
-        rest += chunk
+    return start_server(send, 30)[1], hit
 
 
 def _child(case: Path, inp: Input, argv: list[str], memory_cap: int, time_cap: float) -> None:

@@ -8,37 +8,17 @@ error line naming the URL (exit 2, never 70 with a traceback), in bounded time.
 from __future__ import annotations
 
 import os
-import re
 import socket
 import subprocess
 import sys
-import threading
 import time
 from typing import Callable, Iterator
 
 import pytest
 
+from http_helpers import Answer, start_server
+
 SEC = [sys.executable, "-m", "sec_format.cli"]
-
-Answer = Callable[[socket.socket], None]
-
-
-def _read_request(conn: socket.socket) -> None:
-    data = b""
-    while b"\r\n\r\n" not in data and len(data) < 1 << 20:
-        chunk = conn.recv(65536)
-        if not chunk:
-            return
-        data += chunk
-    head, _, rest = data.partition(b"\r\n\r\n")
-    m = re.search(rb"(?i)content-length: *(\d+)", head)
-    need = int(m.group(1)) if m else 0
-    while len(rest) < need:  # the whole body: closing with it unread would reset the connection
-        chunk = conn.recv(65536)
-        if not chunk:
-            return
-        rest += chunk
-
 
 @pytest.fixture()
 def serve() -> Iterator[Callable[[Answer], str]]:
@@ -46,31 +26,9 @@ def serve() -> Iterator[Callable[[Answer], str]]:
     sockets: list[socket.socket] = []
 
     def start(answer: Answer) -> str:
-        srv = socket.socket()
-        srv.bind(("127.0.0.1", 0))
-        srv.listen(8)
+        srv, url = start_server(answer)
         sockets.append(srv)
-
-        def one(conn: socket.socket) -> None:
-            try:
-                conn.settimeout(60)
-                _read_request(conn)
-                answer(conn)
-            except OSError:
-                pass
-            finally:
-                conn.close()
-
-        def loop() -> None:
-            while True:
-                try:
-                    conn, _ = srv.accept()
-                except OSError:
-                    return
-                threading.Thread(target=one, args=(conn,), daemon=True).start()
-
-        threading.Thread(target=loop, daemon=True).start()
-        return f"http://127.0.0.1:{srv.getsockname()[1]}/sparql"
+        return url
 
     yield start
     for srv in sockets:
