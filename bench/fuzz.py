@@ -54,6 +54,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--command", action="append", dest="command_names",
                     help="with --commands: only this command, as the table names it (repeatable)")
     ap.add_argument("--json", type=Path, help="with --commands: also write the table here as JSON")
+    ap.add_argument("--from-log", type=Path, metavar="LOG",
+                    help="with --commands: no run, the table of the --log of an earlier (or stopped) one")
     args = ap.parse_args(argv)
     if args.commands:
         return _commands(args)
@@ -104,12 +106,20 @@ def _commands(args: argparse.Namespace) -> int:
                                     args.kinds)
         print(f"{path} ({command})")
         return 0
+    if args.from_log is not None:
+        report = fcmd.report_from_log(args.from_log)
+        return _print_commands(args, report, f"command fuzz campaign, from {args.from_log}")
     progress = _progress()
     report = fcmd.campaign(args.mutants, args.seed, jobs=args.jobs, memory_cap=int(args.memory_gb * 2 ** 30),
                            time_cap=args.timeout, kinds=args.kinds, commands=args.command_names,
                            save=args.save / "commands" if args.save else None, log=args.log, progress=progress)
-    print(f"command fuzz campaign, seed {args.seed}, {args.jobs} worker(s), time cap {args.timeout:.0f} s per run, "
-          f"memory cap {args.memory_gb:.1f} GB (RLIMIT_AS)")
+    return _print_commands(args, report, f"command fuzz campaign, seed {args.seed}, {args.jobs} worker(s), time cap "
+                                         f"{args.timeout:.0f} s per run, memory cap {args.memory_gb:.1f} GB (RLIMIT_AS)")
+
+
+def _print_commands(args: argparse.Namespace, report: Any, title: str) -> int:
+    """The table, the first 50 unexplained failures, the JSON (``--json``); exit status 1 on a failure."""
+    print(title)
     print("\n".join(report.table()))
     for n, rec in enumerate(report.failures[:50], 1):
         f = rec["findings"][0]

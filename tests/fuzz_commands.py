@@ -721,7 +721,7 @@ def run_mutant(i: int, inp: Input, command: str, work: Path, known: list[dict[st
         run = run_one(run_dir, inp, argv, memory_cap, time_cap)
         findings = judge(run_dir, inp, argv, run, before, allowed, case)
         record = {"i": i, "kind": inp.kind, "command": command, "seed": inp.seed, "ops": inp.ops,
-                  "exit": run.signal or ("timeout" if run.timed_out else str(run.code)),
+                  "exit": "timeout" if run.timed_out else run.signal or str(run.code),
                   "seconds": round(run.seconds, 3), "cpu_seconds": round(run.cpu_seconds, 3), "max_rss": run.max_rss,
                   "findings": [f.__dict__ for f in findings], "stderr": run.err[-400:]}
         bad, known_ids = [], []
@@ -886,8 +886,24 @@ def replay(i: int, seed: int, folder: Path, kinds: list[str] | None = None) -> t
 
 
 def iter_records(path: Path) -> Iterator[dict[str, Any]]:
+    """The records of a ``--log`` file, one per mutant (a line cut short by a stopped run is skipped)."""
     with open(path, encoding="utf-8") as fh:
         for line in fh:
-            yield json.loads(line)
+            if line.endswith("\n"):
+                yield json.loads(line)
+
+
+def report_from_log(path: Path, known: list[dict[str, Any]] | None = None) -> Report:
+    """The table of a campaign from its ``--log`` (also of a run stopped early), judged by today's known list."""
+    known = fc.load_known() if known is None else known
+    report = Report()
+    for rec in iter_records(path):
+        if any(f["kind"] == "timeout" for f in rec["findings"]):
+            rec["exit"] = "timeout"  # killed at the time cap (older logs said SIGKILL)
+        bad = [f for f in rec["findings"] if not fc.classify(rec["kind"], f, known)]
+        kids = [k for k in (fc.classify(rec["kind"], f, known) for f in rec["findings"]) if k]
+        rec["label"] = f"FAIL:{bad[0]['kind']}" if bad else f"known:{kids[0]}" if kids else "ok"
+        report.add(rec)
+    return report
 
 
