@@ -885,6 +885,35 @@ def replay(i: int, seed: int, folder: Path, kinds: list[str] | None = None) -> t
         shutil.rmtree(work, ignore_errors=True)
 
 
+#: the path given to the CLI, per input kind that is no SEC format (a reproducer folder holds its files)
+MAIN = {"model": "model.json", "scene": "scene.json", "plan": "plan.json", "journal": "r.jsonl",
+        "parquet": "r.parquet", "store": "s.oxi", "sparql": "q.rq", "endpoint": "answer.http"}
+
+
+def rerun(folders: list[Path], time_cap: float = TIME_CAP, memory_cap: int = MEMORY_CAP) -> list[dict[str, Any]]:
+    """Run saved reproducers (``--save``'s ``I-KIND/`` folders) again with today's code: their new records."""
+    for k in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MPLBACKEND"):
+        os.environ.setdefault(k, RUN_ENV[k])
+    preimport()
+    work = Path(tempfile.mkdtemp(prefix="sec-fuzz-rerun-"))
+    try:
+        seeds = make_seeds(work)
+        out = []
+        for folder in folders:
+            finding = json.loads((folder / "finding.json").read_text(encoding="utf-8"))
+            kind = finding["kind"]
+            files = {str(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob("*"))
+                     if p.is_file() and p.name != "finding.json"}
+            main = (fc.FORMATS.get(kind) or MAIN.get(kind)
+                    or next(k for k in files if k.startswith("m.") and "/" not in k))
+            inp = Input(kind, files, main, finding["seed"], finding["ops"], "http:drip" in finding["ops"])
+            out.append(run_mutant(finding["i"], inp, finding["command"], work, fc.load_known(),
+                                  fc.allowed_exit_codes(), memory_cap, time_cap, (seeds.get("store") or [None])[0]))
+        return out
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+
+
 def iter_records(path: Path) -> Iterator[dict[str, Any]]:
     """The records of a ``--log`` file, one per mutant (a line cut short by a stopped run is skipped)."""
     with open(path, encoding="utf-8") as fh:

@@ -169,7 +169,7 @@ def worker() -> object:
 
 
 @pytest.mark.parametrize("kid", [pytest.param(k["id"], marks=[pytest.mark.slow] if k.get("slow") else [])
-                                 for k in fc.load_known()])
+                                 for k in fc.load_known() if k.get("campaign") != "commands"])
 def test_known_failure_still_reproduces(kid: str, worker: fc.Worker) -> None:
     """Each known failure's reproducer still fails as described; once its point is fixed this test says
     so, and the entry is to be deleted from tests/fuzz_known.json. (Slow ones, time-outs, need --runslow.)"""
@@ -189,7 +189,21 @@ def test_known_failure_still_reproduces(kid: str, worker: fc.Worker) -> None:
 def test_known_failures_name_their_points() -> None:
     for k in fc.load_known():
         assert {"id", "point", "match", "repro"} <= set(k), k
-        assert (HERE / k["repro"]["file"]).is_file(), k
+        if k.get("campaign") == "commands":
+            assert (HERE / k["repro"]["folder"] / "finding.json").is_file(), k
+        else:
+            assert (HERE / k["repro"]["file"]).is_file(), k
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("kid", [k["id"] for k in fc.load_known() if k.get("campaign") == "commands"])
+def test_known_command_failure_still_reproduces(kid: str) -> None:
+    """Each known failure of the command campaign still fails as described (they are time-outs: --runslow)."""
+    entry = next(k for k in fc.load_known() if k["id"] == kid)
+    (rec,) = fcmd.rerun([HERE / entry["repro"]["folder"]])
+    if not rec["findings"]:
+        pytest.fail(f"{kid} looks fixed: delete its entry from tests/fuzz_known.json (and its folder)")
+    assert rec["label"] == f"known:{kid}", rec
 
 
 # --------------------------------------------------------------- found by the campaign, fixed here
