@@ -54,6 +54,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--command", action="append", dest="command_names",
                     help="with --commands: only this command, as the table names it (repeatable)")
     ap.add_argument("--json", type=Path, help="with --commands: also write the table here as JSON")
+    ap.add_argument("--rerun", type=Path, metavar="DIR",
+                    help="with --commands: run the reproducers saved under DIR (I-KIND/ folders) again")
     ap.add_argument("--from-log", type=Path, metavar="LOG",
                     help="with --commands: no run, the table of the --log of an earlier (or stopped) one")
     args = ap.parse_args(argv)
@@ -106,6 +108,14 @@ def _commands(args: argparse.Namespace) -> int:
                                     args.kinds)
         print(f"{path} ({command})")
         return 0
+    if args.rerun is not None:
+        folders = sorted(p.parent for p in args.rerun.glob("*/finding.json"))
+        records = fcmd.rerun(folders, args.timeout, int(args.memory_gb * 2 ** 30))
+        for rec in records:
+            f = rec["findings"][0]["kind"] if rec["findings"] else ""
+            print(f"mutant {rec['i']:>5} {rec['kind']:<9} {rec['command']:<24} exit {rec['exit']:<8} "
+                  f"{rec['seconds']:6.1f} s {rec['cpu_seconds']:5.1f} s CPU  {rec['label']} {f}")
+        return 1 if any(r["label"].startswith("FAIL") for r in records) else 0
     if args.from_log is not None:
         report = fcmd.report_from_log(args.from_log)
         return _print_commands(args, report, f"command fuzz campaign, from {args.from_log}")
