@@ -463,3 +463,26 @@ def test_a_pair_of_100000_valid_ids_is_not_walked_id_by_id(tmp_path: Path, monke
     with pytest.raises(ValueError, match=r"\$\.rows\[2\]\.pair: error: .* is too long"):
         _read_sec(path)
     assert lookups[0] < 5000, f"{lookups[0]} references resolved"
+
+
+def test_a_scene_list_of_487000_numbers_is_not_walked_number_by_number(tmp_path: Path,
+                                                                       monkeypatch: pytest.MonkeyPatch) -> None:
+    """Found by the command campaign: a scene whose hand base holds 487,213 numbers (the schema caps it at 3)
+    made jsonschema check every number (4.6 s of CPU for sec plan). Capped lists are checked cut one past
+    their cap, in scenes, plans and model files too: the same error, at the same path."""
+    from sec_format.core.schema import schema_validator
+    from sec_format.execution.scene import load_scene
+
+    checks = [0]
+    cls = type(schema_validator("scene"))
+    is_type = cls.is_type
+
+    def counting(self: object, instance: object, type_: str) -> bool:
+        checks[0] += 1
+        return is_type(self, instance, type_)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(cls, "is_type", counting)
+    path = _fixed_mutant(tmp_path, "scene-long-hand-base.json.gz")
+    with pytest.raises(ValueError, match=r"\$\.hand\.base: error: .* is too long"):
+        load_scene(path)
+    assert checks[0] < 50_000, f"{checks[0]} type checks"

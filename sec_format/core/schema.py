@@ -77,7 +77,8 @@ def first_schema_errors(name: str, instance: Any, limit: int = FIRST_ERRORS) -> 
     jsonschema makes an error object per bad element: a list of 100,000 bad
     values in one file would take its reader minutes, so readers stop early.
     """
-    return list(islice(schema_validator(name).iter_errors(instance), limit))
+    s = schema(name)
+    return list(islice(schema_validator(name).iter_errors(_clipped(s, instance, s.get("$defs", {}))), limit))
 
 
 #: the document's arrays, checked element by element against their definition (name in ``$defs``)
@@ -106,7 +107,10 @@ def _clipped(sub: Any, value: Any, defs: dict[str, Any]) -> Any:
         sub = defs.get(ref[len("#/$defs/"):], {})
     if type(value) is list:
         cap = sub.get("maxItems")
-        return value[: cap + 1] if isinstance(cap, int) and len(value) > cap + 1 else value
+        if isinstance(cap, int) and len(value) > cap + 1:
+            value = value[: cap + 1]
+        items = sub.get("items")
+        return [_clipped(items, v, defs) for v in value] if isinstance(items, dict) else value
     if type(value) is dict and isinstance(sub.get("properties"), dict):
         props = sub["properties"]
         return {k: _clipped(props.get(k), v, defs) if k in props else v for k, v in value.items()}
