@@ -17,6 +17,7 @@ from pathlib import Path
 import pytest
 
 import fuzz_campaign as fc
+import fuzz_commands as fcmd
 
 HERE = Path(__file__).parent
 
@@ -41,6 +42,64 @@ def test_short_campaign(tmp_path: Path) -> None:
 def test_long_campaign(tmp_path: Path) -> None:
     report = fc.campaign(3000, seed=7, save=tmp_path)
     assert not report.failures, _explain(report)
+
+
+def _explain_commands(report: fcmd.Report) -> str:
+    lines = report.table()
+    for rec in report.failures[:10]:
+        f = rec["findings"][0]
+        lines.append(f"mutant {rec['i']}: {rec['kind']} from {rec['seed']} by {rec['ops']}: {f['kind']} in "
+                     f"{rec['command']}: {f['detail'][:300]}")
+    return "\n".join(lines)
+
+
+#: the input kinds of the command campaign: the SEC formats and the inputs that are no SEC document
+COMMAND_KINDS = set(fc.FORMATS) | set(fcmd.KIND_COMMANDS)
+
+
+def test_short_command_campaign(tmp_path: Path) -> None:
+    """A mutant of every input kind through the other commands (forked runs): no failure."""
+    report = fcmd.campaign(len(COMMAND_KINDS), seed=20261222, save=tmp_path)
+    assert report.mutants == len(COMMAND_KINDS)
+    assert {kind for _, kind in report.cells} == COMMAND_KINDS
+    assert not report.failures, _explain_commands(report)
+
+
+@pytest.mark.slow
+def test_long_command_campaign(tmp_path: Path) -> None:
+    report = fcmd.campaign(2000, seed=11, jobs=2, save=tmp_path)
+    assert not report.failures, _explain_commands(report)
+
+
+@pytest.mark.parametrize("out, err, code, canary, kinds", [
+    ("", "x.json: error: bad [bad-json]\n", 2, False, []),
+    ("", "", 2, False, ["silent-failure"]),
+    ("\x1b]0;pwned\x07", "", 0, False, ["raw-control"]),
+    ("", "sec query: error: internal error: KeyError: 'x' [internal]\n", 70, False, ["internal-error"]),
+    ("[]", "", 0, True, ["federation"]),
+])
+def test_the_command_oracles_catch_what_they_must(tmp_path: Path, out: str, err: str, code: int, canary: bool,
+                                                  kinds: list[str]) -> None:
+    case = tmp_path / "case" / "run"
+    case.mkdir(parents=True)
+    if canary:
+        (case / ".canary").write_text("hit")
+    run = fcmd.Run(code, None, 0.1, 0.1, 1 << 20, out, err, False)
+    before = fcmd._files_under(case.parent)
+    found = fcmd.judge(case, fcmd.Input("sparql", {}, "q.rq", "x"), ["query", "ASK {}"], run, before,
+                       fc.allowed_exit_codes())
+    assert [f.kind for f in found] == kinds
+
+
+def test_the_command_oracle_catches_a_file_written_outside_the_run(tmp_path: Path) -> None:
+    case = tmp_path / "case" / "run"
+    case.mkdir(parents=True)
+    before = fcmd._files_under(case.parent)
+    (case.parent / "PWNED.ttl").write_text("x")
+    run = fcmd.Run(0, None, 0.1, 0.1, 1 << 20, "", "", False)
+    found = fcmd.judge(case, fcmd.Input("manifest", {}, "m.csv", "x"), ["convert", "--manifest", "m.csv"], run,
+                       before, fc.allowed_exit_codes())
+    assert [f.kind for f in found] == ["escaped-output"]
 
 
 def test_mutants_are_reproducible() -> None:
@@ -110,7 +169,7 @@ def worker() -> object:
 
 
 @pytest.mark.parametrize("kid", [pytest.param(k["id"], marks=[pytest.mark.slow] if k.get("slow") else [])
-                                 for k in fc.load_known()])
+                                 for k in fc.load_known() if k.get("campaign") != "commands"])
 def test_known_failure_still_reproduces(kid: str, worker: fc.Worker) -> None:
     """Each known failure's reproducer still fails as described; once its point is fixed this test says
     so, and the entry is to be deleted from tests/fuzz_known.json. (Slow ones, time-outs, need --runslow.)"""
@@ -130,7 +189,21 @@ def test_known_failure_still_reproduces(kid: str, worker: fc.Worker) -> None:
 def test_known_failures_name_their_points() -> None:
     for k in fc.load_known():
         assert {"id", "point", "match", "repro"} <= set(k), k
-        assert (HERE / k["repro"]["file"]).is_file(), k
+        if k.get("campaign") == "commands":
+            assert (HERE / k["repro"]["folder"] / "finding.json").is_file(), k
+        else:
+            assert (HERE / k["repro"]["file"]).is_file(), k
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("kid", [k["id"] for k in fc.load_known() if k.get("campaign") == "commands"])
+def test_known_command_failure_still_reproduces(kid: str) -> None:
+    """Each known failure of the command campaign still fails as described (they are time-outs: --runslow)."""
+    entry = next(k for k in fc.load_known() if k["id"] == kid)
+    (rec,) = fcmd.rerun([HERE / entry["repro"]["folder"]])
+    if not rec["findings"]:
+        pytest.fail(f"{kid} looks fixed: delete its entry from tests/fuzz_known.json (and its folder)")
+    assert rec["label"] == f"known:{kid}", rec
 
 
 # --------------------------------------------------------------- found by the campaign, fixed here
@@ -251,3 +324,165 @@ def test_graphml_node_list_fields_are_typed() -> None:
 
     with pytest.raises(ReadError, match="sec_nodes/sec_rows malformed.*label"):
         read_graphml(HERE / "data" / "fuzz" / "fixed" / "node-label-number.graphml")
+
+
+# --------------------------------------------------------------- found by the command campaign (issue 22)
+def _under_hard_memory_limit(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess[str]:
+    """``sec ARGS`` with RLIMIT_AS at 2 GiB, soft and hard (as ``ulimit -v`` sets it, and the campaign)."""
+    import resource
+
+    def limit() -> None:
+        resource.setrlimit(resource.RLIMIT_AS, (fc.MEMORY_CAP, fc.MEMORY_CAP))
+
+    return subprocess.run([sys.executable, "-m", "sec_format.cli", *args], capture_output=True, text=True,
+                          preexec_fn=limit, cwd=cwd or HERE.parent, stdin=subprocess.DEVNULL, timeout=300)
+
+
+def test_a_store_is_read_under_a_hard_memory_limit_below_sec_store_memory(tmp_path: Path) -> None:
+    """Found by the command campaign: under a hard RLIMIT_AS below SEC_STORE_MEMORY (8 GiB by default), the
+    store reader's setrlimit was refused, so every store read, of a sound store too, was 'damaged or
+    unreadable (its reader ended with exit status 70)'. The reader now takes at most the hard limit."""
+    store = tmp_path / "s.oxi"
+    docs = [str(HERE / "data" / "fundamental" / n) for n in ("hide.json", "break.json")]
+    assert subprocess.run([sys.executable, "-m", "sec_format.cli", "store", "add", str(store), *docs, "-q"],
+                          capture_output=True, text=True, cwd=HERE.parent).returncode == 0
+    for args in (["store", "check", str(store)], ["store", "info", str(store)],
+                 ["query", "--store", str(store), "--name", "corpus-tools"]):
+        p = _under_hard_memory_limit(*args)
+        assert p.returncode == 0, (args, p.stderr)
+        assert "damaged" not in p.stderr, p.stderr
+
+
+@pytest.mark.parametrize("mutant, command, words", [
+    ("manifest-long-field.csv.gz", "classify", ":1: error: not a readable CSV manifest (field larger than field limit"),
+    ("manifest-deep-line.jsonl.gz", "convert", ":5: error: not JSON (JSON nested deeper than"),
+])
+def test_a_damaged_manifest_is_a_located_error(tmp_path: Path, mutant: str, command: str, words: str) -> None:
+    """Found by the command campaign: a CSV manifest with a field over the csv module's limit (131,072
+    characters) and a JSON Lines manifest with a line nested 50,000 deep were internal errors (csv.Error,
+    RecursionError), exit 70. Each is an error naming the manifest and its line, exit 2."""
+    manifest = tmp_path / mutant[:-3]
+    manifest.write_bytes(gzip.decompress((HERE / "data" / "fuzz" / "fixed" / mutant).read_bytes()))
+    (tmp_path / "docs").mkdir()
+    for name in ("break.json", "construct.json", "destroy.json"):
+        (tmp_path / "docs" / name).write_bytes((HERE / "data" / "fundamental" / name).read_bytes())
+    argv = [command, "--manifest", str(manifest)] + (["--output-dir", str(tmp_path / "out")] if command == "convert" else [])
+    p = subprocess.run([sys.executable, "-m", "sec_format.cli", *argv], capture_output=True, text=True,
+                       cwd=HERE.parent, stdin=subprocess.DEVNULL)
+    assert p.returncode == 2, p.stderr
+    assert p.stderr.startswith(f"{manifest}{words}"), p.stderr
+    assert "internal" not in p.stderr
+
+
+def _fixed_mutant(tmp_path: Path, name: str) -> Path:
+    """A mutant the command campaign found, kept gzipped under data/fuzz/fixed/, as a file again."""
+    path = tmp_path / name[:-3]
+    path.write_bytes(gzip.decompress((HERE / "data" / "fuzz" / "fixed" / name).read_bytes()))
+    return path
+
+
+def _read_model_meta(path: Path) -> object:
+    import sec_format as sf
+    from sec_format.recognition.model_file import model_meta_diagnostics
+
+    return model_meta_diagnostics(sf.load(path))
+
+
+def _read_plan(path: Path) -> object:
+    from sec_format.execution.planning import load_plan
+
+    return load_plan(path)
+
+
+def _read_sec(path: Path) -> object:
+    import sec_format as sf
+
+    return sf.load(path)
+
+
+@pytest.mark.parametrize("mutant, read, words", [
+    ("long-pair-list.json.gz", _read_sec, "not matching the schema, not explained one by one"),
+    ("model-meta-long-lists.json.gz", _read_model_meta, "is not of type 'string'"),
+    ("plan-long-segment-end.json.gz", _read_plan, "is not of type"),
+])
+def test_a_list_of_100000_bad_values_is_refused_without_making_100000_errors(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch, mutant: str, read: object, words: str) -> None:
+    """Found by the command campaign: one list of 100,000 bad values (a row's pair, a model's anchor row and
+    column weights, a plan segment's end) made jsonschema build an error object per value: sec render,
+    classify --models, plan and simulate ran past 20 s (4 to 5 s of CPU each). Readers stop at the first
+    errors (one element's errors count against the document's limit)."""
+    from jsonschema import exceptions
+
+    made = [0]
+    init = exceptions._Error.__init__
+
+    def counting(self: object, *args: object, **kw: object) -> None:
+        made[0] += 1
+        init(self, *args, **kw)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(exceptions._Error, "__init__", counting)
+    path = _fixed_mutant(tmp_path, mutant)
+    try:
+        result = read(path)  # type: ignore[operator]
+        text = " ".join(d.message for d in result)  # type: ignore[attr-defined]
+    except ValueError as exc:
+        text = str(exc)
+    assert words in text, text[:500]
+    assert made[0] < 5000, f"{made[0]} schema errors made"
+
+
+def test_a_plan_requirement_is_checked_before_the_simulation(tmp_path: Path) -> None:
+    """Found by the command campaign: a plan whose trajectory requirement lacks a segment's 'to' was accepted,
+    and sec simulate ended in KeyError: 'to' (exit 70) after the run. The plan schema states the requirements'
+    values, so it is a plan-schema error at its JSON path, before anything runs."""
+    from sec_format.core.errors import ReadError
+
+    path = _fixed_mutant(tmp_path, "plan-requirement-without-to.json.gz")
+    with pytest.raises(ReadError) as err:
+        _read_plan(path)
+    d = err.value.diagnostics[0]
+    assert d.code == "plan-schema" and "'to' is a required property" in d.message, d
+    assert d.location.path == ("requirements", 0, "value", "segments", 1)
+
+
+def test_a_pair_of_100000_valid_ids_is_not_walked_id_by_id(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Found by the command campaign: a row whose pair holds 100,002 ids (each valid) made jsonschema resolve
+    the id definition 100,000 times (about 4 s of CPU; classify and similarity ran past 20 s on a loaded
+    machine). A list the schema caps (maxItems) is checked cut one past its cap: the same error."""
+    from referencing import _core
+
+    lookups = [0]
+    lookup = _core.Resolver.lookup
+
+    def counting(self: object, ref: str) -> object:
+        lookups[0] += 1
+        return lookup(self, ref)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(_core.Resolver, "lookup", counting)
+    path = _fixed_mutant(tmp_path, "long-pair-of-ids.json.gz")
+    with pytest.raises(ValueError, match=r"\$\.rows\[2\]\.pair: error: .* is too long"):
+        _read_sec(path)
+    assert lookups[0] < 5000, f"{lookups[0]} references resolved"
+
+
+def test_a_scene_list_of_487000_numbers_is_not_walked_number_by_number(tmp_path: Path,
+                                                                       monkeypatch: pytest.MonkeyPatch) -> None:
+    """Found by the command campaign: a scene whose hand base holds 487,213 numbers (the schema caps it at 3)
+    made jsonschema check every number (4.6 s of CPU for sec plan). Capped lists are checked cut one past
+    their cap, in scenes, plans and model files too: the same error, at the same path."""
+    from sec_format.core.schema import schema_validator
+    from sec_format.execution.scene import load_scene
+
+    checks = [0]
+    cls = type(schema_validator("scene"))
+    is_type = cls.is_type
+
+    def counting(self: object, instance: object, type_: str) -> bool:
+        checks[0] += 1
+        return is_type(self, instance, type_)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(cls, "is_type", counting)
+    path = _fixed_mutant(tmp_path, "scene-long-hand-base.json.gz")
+    with pytest.raises(ValueError, match=r"\$\.hand\.base: error: .* is too long"):
+        load_scene(path)
+    assert checks[0] < 50_000, f"{checks[0]} type checks"

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 from functools import cache
+from itertools import islice
 from typing import TYPE_CHECKING, Any, Iterator
 
 from .errors import Diagnostic, Location, Severity
@@ -70,6 +71,20 @@ def schema_validator(name: str = "sec") -> "jsonschema.protocols.Validator":
     return cls(s)  # type: ignore[no-any-return]
 
 
+#: schema errors of one instance that a reader collects, at most (the rest cost time and say nothing new)
+FIRST_ERRORS = 100
+
+
+def first_schema_errors(name: str, instance: Any, limit: int = FIRST_ERRORS) -> list[Any]:
+    """The first ``limit`` errors of ``instance`` against the shipped schema ``name``.
+
+    jsonschema makes an error object per bad element: a list of 100,000 bad
+    values in one file would take its reader minutes, so readers stop early.
+    """
+    s = schema(name)
+    return list(islice(schema_validator(name).iter_errors(_clipped(s, instance, s.get("$defs", {}))), limit))
+
+
 #: the document's arrays, checked element by element against their definition (name in ``$defs``)
 _ARRAYS = {"nodes": "node", "events": "event", "rows": "row", "annotations": "annotation"}
 _LETTERS = frozenset("ANT")
@@ -82,6 +97,28 @@ def _element_validator(definition: str) -> "jsonschema.protocols.Validator":
     """A validator for one ``$defs`` entry of the SEC schema (its references resolve in the same ``$defs``)."""
     defs = schema()["$defs"]
     return _validator_class()({**defs[definition], "$defs": defs})  # type: ignore[no-any-return]
+
+
+def _clipped(sub: Any, value: Any, defs: dict[str, Any]) -> Any:
+    """``value`` with every list the schema ``sub`` caps (``maxItems``) cut to one element past the cap.
+
+    The cap is still broken (the error is the same), but a row whose pair holds 100,000 valid ids is not
+    walked id by id (about 40 µs each in jsonschema)."""
+    if not isinstance(sub, dict):
+        return value
+    ref = sub.get("$ref")
+    if isinstance(ref, str) and ref.startswith("#/$defs/"):
+        sub = defs.get(ref[len("#/$defs/"):], {})
+    if type(value) is list:
+        cap = sub.get("maxItems")
+        if isinstance(cap, int) and len(value) > cap + 1:
+            value = value[: cap + 1]
+        items = sub.get("items")
+        return [_clipped(items, v, defs) for v in value] if isinstance(items, dict) else value
+    if type(value) is dict and isinstance(sub.get("properties"), dict):
+        props = sub["properties"]
+        return {k: _clipped(props.get(k), v, defs) if k in props else v for k, v in value.items()}
+    return value
 
 
 @cache
@@ -166,7 +203,10 @@ def _schema_errors(doc: Any, limit: int | None) -> Iterator[tuple[tuple[Any, ...
                 item = {**item, "relations": ""}
                 if _plain(definition, item):
                     continue
-            errors = list(validator.iter_errors(item))
+            item = _clipped(schema()["$defs"][definition], item, schema()["$defs"])
+            # bounded: one element holding a list of 100,000 bad values is not 100,000 errors to make
+            errors = list(validator.iter_errors(item) if limit is None else islice(validator.iter_errors(item),
+                                                                                   max(0, limit - n) + 1))
             if limit is not None and n + len(errors) > limit:
                 rest = sum(1 for x in items[i:] if not _plain(definition, x) and _relation_only(definition, x) is None)
                 yield (key,), Diagnostic("schema", f"{plural(rest, 'more ' + definition)} not matching the schema, "
