@@ -486,3 +486,19 @@ def test_a_scene_list_of_487000_numbers_is_not_walked_number_by_number(tmp_path:
     with pytest.raises(ValueError, match=r"\$\.hand\.base: error: .* is too long"):
         load_scene(path)
     assert checks[0] < 50_000, f"{checks[0]} type checks"
+
+
+def test_resuming_from_a_parquet_results_file_leaves_memory_for_the_inputs(tmp_path: Path) -> None:
+    """Found by the command campaign (mutant 8935 of seed 22; issue 22 item 11): after ``--resume`` read a
+    Parquet results file, Arrow's default allocator (mimalloc) held about 1 GiB of address space, so under a
+    2 GiB ``ulimit -v`` every input then failed with ``MemoryError [failed]``. Results files are read and
+    written with the system allocator: the three inputs are validated."""
+    pytest.importorskip("pyarrow")
+    (tmp_path / "goods").mkdir()
+    for name in ("break.json", "construct.json", "destroy.json"):
+        (tmp_path / "goods" / name).write_bytes((HERE / "data" / "fundamental" / name).read_bytes())
+    results = tmp_path / "r.parquet"
+    results.write_bytes((HERE / "data" / "fuzz" / "fixed" / "resume-damaged-records.parquet").read_bytes())
+    p = _under_hard_memory_limit("validate", "goods", "--results", "r.parquet", "--resume", cwd=tmp_path)
+    assert p.returncode == 0, p.stderr
+    assert "MemoryError" not in p.stderr and "3 inputs, 3 done" in p.stderr, p.stderr

@@ -32,6 +32,7 @@ import os
 import posixpath
 import re
 import shutil
+import sys
 import tempfile
 from collections import deque
 from dataclasses import dataclass
@@ -714,6 +715,21 @@ def _read_records(path: str) -> list[dict[str, Any]]:
     return out
 
 
+def _parquet() -> Any:
+    """``pyarrow.parquet``, with Arrow's allocator set to the system's unless the user chose one.
+
+    Arrow's default (mimalloc) reserves about 1 GiB of address space on first use: under a memory
+    limit (``ulimit -v``, a batch worker's cap) that left too little for the inputs read after a
+    ``--resume`` read the results file, and every input failed with MemoryError. Results files are
+    small, so the system allocator costs nothing here.
+    """
+    if "pyarrow" not in sys.modules:
+        os.environ.setdefault("ARROW_DEFAULT_MEMORY_POOL", "system")
+    import pyarrow.parquet as pq
+
+    return pq
+
+
 def _read_parquet(path: str) -> list[dict[str, Any]]:
     """The records of a Parquet results file; a damaged or oversized one is a :class:`BatchError` naming it.
 
@@ -721,13 +737,11 @@ def _read_parquet(path: str) -> list[dict[str, Any]]:
     before anything is decoded, so a damaged length field cannot make the reader
     claim the memory the batch's inputs need.
     """
-    import pyarrow.parquet as pq
-
     from ..core.jsonsafe import decode_json
     from ..core.limits import max_bytes
 
     try:
-        pf = pq.ParquetFile(path)
+        pf = _parquet().ParquetFile(path)
         meta = pf.metadata
         size = sum(meta.row_group(i).total_byte_size for i in range(meta.num_row_groups))
         if size > max_bytes():
@@ -778,8 +792,8 @@ def _write_parquet(records: list[dict[str, Any]], fh: Any) -> None:
 
     The JSON columns are named in the schema metadata (``sec.json_columns``).
     """
+    pq = _parquet()
     import pyarrow as pa
-    import pyarrow.parquet as pq
 
     names: dict[str, None] = {}
     for r in records:
