@@ -57,9 +57,24 @@ def _explain_commands(report: fcmd.Report) -> str:
 COMMAND_KINDS = set(fc.FORMATS) | set(fcmd.KIND_COMMANDS)
 
 
+def _fresh_campaign(n: int, seed: int, save: Path, jobs: int = 1) -> "fcmd.Report":
+    """``fcmd.campaign`` in a fresh interpreter: its runs are forks, and a fork of this test process (whose
+    earlier tests may have left threads behind, holding locks) can hang before it starts (seen under xdist:
+    every run past 20 s with no CPU time)."""
+    import pickle
+
+    out = save / "report.pickle"
+    code = (f"import pickle, sys; from pathlib import Path; sys.path.insert(0, {str(HERE)!r}); "
+            f"import fuzz_commands as f; r = f.campaign({n}, seed={seed}, jobs={jobs}, save=Path({str(save)!r})); "
+            f"open({str(out)!r}, 'wb').write(pickle.dumps(r))")
+    subprocess.run([sys.executable, "-c", code], check=True, cwd=HERE.parent, stdin=subprocess.DEVNULL)
+    report: fcmd.Report = pickle.loads(out.read_bytes())
+    return report
+
+
 def test_short_command_campaign(tmp_path: Path) -> None:
     """A mutant of every input kind through the other commands (forked runs): no failure."""
-    report = fcmd.campaign(len(COMMAND_KINDS), seed=20261222, save=tmp_path)
+    report = _fresh_campaign(len(COMMAND_KINDS), 20261222, tmp_path)
     assert report.mutants == len(COMMAND_KINDS)
     assert {kind for _, kind in report.cells} == COMMAND_KINDS
     assert not report.failures, _explain_commands(report)
@@ -67,7 +82,7 @@ def test_short_command_campaign(tmp_path: Path) -> None:
 
 @pytest.mark.slow
 def test_long_command_campaign(tmp_path: Path) -> None:
-    report = fcmd.campaign(2000, seed=11, jobs=2, save=tmp_path)
+    report = _fresh_campaign(2000, 11, tmp_path, jobs=2)
     assert not report.failures, _explain_commands(report)
 
 
