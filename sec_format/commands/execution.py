@@ -55,7 +55,7 @@ def print_anchors(model: Any) -> None:
 
 
 _ACTIONS = ["push", "push-together", "put-on-top", "take-down", "put-over", "uncover", "push-down", "push-from-x-to-y", "put-inside",
-            "cut", "chop", "stir"]
+            "cut", "chop", "stir", "hold-and-cut"]
 
 
 @click.command(epilog=epilog("sec scene put-over --seed 7 -o scene.json",

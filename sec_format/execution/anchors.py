@@ -59,11 +59,15 @@ class Roles:
     pieces: tuple[str, ...] = ()
     #: the object the primary is moved off while it is moved onto the secondary (push from x to y)
     source: str | None = None
+    #: a second hand that holds an object while the hand acts (bimanual: hold and cut), :mod:`.bimanual`
+    support: str | None = None
 
     def mapping(self) -> dict[str, str | None]:
         out = {"hand": self.hand, "primary": self.primary, "secondary": self.secondary, "background": self.background}
         if self.source is not None:
             out["source"] = self.source
+        if self.support is not None:
+            out["support_hand"] = self.support
         return out
 
 
@@ -103,7 +107,9 @@ def action_roles(sec: SEC) -> Roles:
         pieces = tuple(n.id for n in sec.nodes if n.id not in (hand, primary, target) and n.role == "object"
                        and pres[n.id][0] == "0" and "1" in pres[n.id] and sec.has_row(primary, n.id)
                        and "T" in sec.row(primary, n.id))
-        return Roles(hand, primary, background, target, touch, release, pieces)
+        from .bimanual import support_hand
+
+        return Roles(hand, primary, background, target, touch, release, pieces, support=support_hand(sec, hand, target))
     for n in sec.nodes:
         if n.id in (hand, primary) or n.role in ("hand", "background"):
             continue
@@ -139,7 +145,8 @@ def role_model(model: SEC) -> SEC:
 
 def _chain(sec: SEC, roles: Roles) -> tuple[list[str], list[int]]:
     """The relations of the role rows, compressed, and the first original key event of each column."""
-    names = [x for x in (roles.hand, roles.primary, roles.secondary, roles.background, roles.source) if x is not None]
+    names = [x for x in (roles.hand, roles.primary, roles.secondary, roles.background, roles.source, roles.support)
+             if x is not None]
     names += list(roles.pieces)
     rows = [sec.row(a, b) for i, a in enumerate(names) for b in names[i + 1:]]
     cols = ["".join(r[k] for r in rows) for k in range(sec.n_events)]
@@ -255,11 +262,12 @@ def spatial_anchors(model: SecSource, observations: Iterable[SecSource], instant
     model = as_sec(model, "spatial_anchors", "model")
     observations = as_secs(observations, "spatial_anchors", "observations")
     from ..ontology import access as ontology
+    from .bimanual import support_events, support_summary, support_use
 
     model = role_model(model)
     m_roles = action_roles(model)
     m_chain, _ = _chain(model, m_roles)
-    names = ("hand", "primary", "secondary", "background", "source")
+    names = ("hand", "primary", "secondary", "background", "source", "support_hand")
     m_nodes = m_roles.mapping()
     defined = direction_is_defined(model, m_roles)
     per_event: list[dict[str, list[np.ndarray]]] = [{} for _ in m_chain]
@@ -269,6 +277,7 @@ def spatial_anchors(model: SecSource, observations: Iterable[SecSource], instant
     used: list[str] = []
     skipped: list[dict[str, str]] = []
     tool_path = _tool_events(model, m_roles)
+    support = support_events(model, m_roles) if m_roles.support is not None else None
     for i, obs in enumerate(observations):
         oid = obs.id or f"observation {i}"
         units = {a.extra.get("position_units") for a in obs.annotations if a.pose is not None and a.extra}
@@ -283,7 +292,8 @@ def spatial_anchors(model: SecSource, observations: Iterable[SecSource], instant
             continue
         if (o_roles.secondary is None) != (m_roles.secondary is None) or \
                 (o_roles.background is None) != (m_roles.background is None) or \
-                (o_roles.source is None) != (m_roles.source is None):
+                (o_roles.source is None) != (m_roles.source is None) or \
+                (o_roles.support is None) != (m_roles.support is None):
             skipped.append({"observation": oid, "reason": "its nodes do not play the model's roles"})
             continue
         o_chain, o_firsts = _chain(obs, o_roles)
@@ -310,6 +320,9 @@ def spatial_anchors(model: SecSource, observations: Iterable[SecSource], instant
             if not _tool_use(at, o_roles, tool_path, times_of=[obs.events[f].time for f in firsts]):
                 skipped.append({"observation": oid, "reason": "no pose of the tool's target at the tool's touch"})
                 continue
+        if support is not None and not support_use(at, o_roles, support):
+            skipped.append({"observation": oid, "reason": "no pose of the holding hand and what it holds at its touch"})
+            continue
         origin = at[m_roles.touch][primary][0]
         sec_pos = at[m_roles.touch].get(secondary) if secondary else None
         rot = _frame(origin, sec_pos[0] if (defined and sec_pos is not None) else None)
@@ -360,6 +373,7 @@ def spatial_anchors(model: SecSource, observations: Iterable[SecSource], instant
         "phases": {"touch": m_roles.touch, "release": m_roles.release},
         "mode": _mode(model, m_roles),
         **({"tool": _tool_summary(tool_path, m_roles)} if tool_path is not None else {}),
+        **({"support": support_summary(support)} if support is not None else {}),
         "events": events,
         "segments": segments,
         "observations": {"used": used, "skipped": skipped},

@@ -23,6 +23,7 @@ action             instantiation (ontology)    scene
 ``cut``            Cut (Destroy)               a knife, grasped, cuts a loaf in two and is put back
 ``chop``           Chop (Destroy)              a cleaver, grasped, chops a loaf in two in one fast stroke
 ``stir``           Stir (Rearrange)            a spoon, grasped, stirred twice round the bottom of a bowl
+``hold-and-cut``   Cut (Destroy), bimanual     cut, while a second hand holds the loaf down (:mod:`.bimanual`)
 =================  ==========================  =================================================
 
 The tools stand on the table (a blade on its edge, a spoon upright) where the
@@ -53,6 +54,7 @@ INSTANTIATIONS: dict[str, str] = {
     "push": "PushPull", "push-together": "PushTogether", "put-on-top": "PutOnTop",
     "take-down": "TakeDownPickAndPlace", "put-over": "PutOver", "uncover": "UncoverPickAndPlace",
     "push-down": "PushDown", "push-from-x-to-y": "PushFromXToY", "put-inside": "PutInside", "cut": "Cut", "chop": "Chop", "stir": "Stir",
+    "hold-and-cut": "Cut",
 }
 ACTIONS = tuple(INSTANTIATIONS)
 
@@ -101,7 +103,7 @@ def _path(action: str, objects: list[SceneObject]) -> tuple[np.ndarray, np.ndarr
         return first - np.array([0.12, 0.0]), first + np.array([0.26, 0.0])
     second = np.asarray(objects[1].position[:2])
     d = (second - first) / max(float(np.linalg.norm(second - first)), 1e-9)
-    return first - d * 0.12, second + d * 0.05
+    return first - d * 0.12, second + d * (0.12 if action == "hold-and-cut" else 0.05)
 
 
 def _distractors(action: str, objects: list[SceneObject], count: int, rng: np.random.Generator) -> list[SceneObject]:
@@ -195,13 +197,14 @@ def random_scene(action: str, seed: int, distractor: bool = False, distractors: 
         objects = [_obj("cube", "cube", "box", (0.04, 0.04, 0.04), c - _unit(a) * dist / 2, 0.02, _angle(rng)),
                    _obj("bin", "bin", "container", (0.11, 0.11, 0.04), c + _unit(a) * dist / 2, 0.02, _angle(rng),
                         mass=0.4, wall=0.01)]
-    elif action in ("cut", "chop"):
+    elif action in ("cut", "chop", "hold-and-cut"):
         a = _angle(rng)
         dist = float(rng.uniform(0.17, 0.23))
-        blade = (0.14, 0.004, 0.07) if action == "cut" else (0.12, 0.004, 0.08)
-        objects = [SceneObject(action == "cut" and "knife" or "cleaver", "box", blade,
+        knife = action != "chop"
+        blade = (0.14, 0.004, 0.07) if knife else (0.12, 0.004, 0.08)
+        objects = [SceneObject(knife and "knife" or "cleaver", "box", blade,
                                _xyz(c - _unit(a) * dist / 2, blade[2] / 2), yaw_quaternion(_angle(rng)),
-                               action == "cut" and "knife" or "cleaver", mass=0.1, friction=1.0, tool=True),
+                               knife and "knife" or "cleaver", mass=0.1, friction=1.0, tool=True),
                    SceneObject("bread", "box", (0.1, 0.07, 0.045), _xyz(c + _unit(a) * dist / 2, 0.0225),
                                yaw_quaternion(_angle(rng)), "bread", mass=0.2, friction=0.8, piece="bread-2")]
     elif action == "stir":
@@ -216,10 +219,15 @@ def random_scene(action: str, seed: int, distractor: bool = False, distractors: 
         objects = [_obj("cup", "cup", "cover", (0.09, 0.09, 0.07), c, 0.035, yaw, mass=0.15, wall=0.006),
                    _obj("token", "token", "box", (0.03, 0.03, 0.03), c + rng.uniform(-0.01, 0.01, 2), 0.015,
                         yaw + float(rng.uniform(-0.3, 0.3)))]
+    second = None
+    if action == "hold-and-cut":   # the holding hand starts above, beyond the loaf seen from the knife
+        beyond = np.asarray(objects[1].position[:2]) + _unit(a) * 0.12
+        second = Hand((float(beyond[0]), float(beyond[1]), float(rng.uniform(0.36, 0.4))), id="hand2",
+                      base=(0.0, 0.45, 0.0), reach=0.85)
     count = max(distractors, 1 if distractor else 0)
     if count:
         objects += _distractors(action, objects, count, np.random.default_rng([seed, ACTIONS.index(action), 2]))
-    return Scene(tuple(objects), hand, id=f"{action}-{seed:03d}")
+    return Scene(tuple(objects), hand, id=f"{action}-{seed:03d}", second_hand=second)
 
 
 def _push_together(scene: Scene, rng: np.random.Generator) -> list[Motion]:
@@ -306,12 +314,21 @@ def _stir(scene: Scene, rng: np.random.Generator) -> list[Motion]:
     return tool_motions(scene, spoon, [above, *circle, above], use_yaw(spoon, bowl.yaw), 0.06, target=bowl.id)
 
 
+def _hold_and_cut(scene: Scene, rng: np.random.Generator) -> list[Motion]:
+    """Cut the loaf while the second hand holds its first half down (random spot, turn within 0.1 rad)."""
+    from .bimanual import hold_and_cut_point, with_support
+
+    bread = scene.object("bread")
+    point = hold_and_cut_point(scene, bread, float(rng.uniform(-0.003, 0.003)), float(rng.uniform(-0.005, 0.005)))
+    return with_support(scene, _cut(scene, rng), bread, point, bread.yaw + float(rng.uniform(-0.1, 0.1)))
+
+
 _SCRIPTS: dict[str, Callable[[Scene, np.random.Generator], list[Motion]]] = {
     "push": _push, "push-together": _push_together, "put-on-top": _place_on,
     "take-down": lambda s, r: _beside(s, "cube", r), "put-over": _put_over,
     "uncover": lambda s, r: _beside(s, "cup", r),
     "push-down": lambda s, r: _push(s, r, 0.15, 0.18), "push-from-x-to-y": _push_x_to_y, "put-inside": _put_inside, "cut": _cut, "chop": lambda s, r: _cut(s, r, fast=True),
-    "stir": _stir,
+    "stir": _stir, "hold-and-cut": _hold_and_cut,
 }
 
 

@@ -101,7 +101,8 @@ def plan_samples(plan: "Plan", rate: float = 50.0) -> list[tuple[float, dict[str
     out = []
     t = 0.0
     hand = np.asarray(scene.hand.position, dtype=float)
-    for m in plan.motions:
+    main = [m for m in plan.motions if m.hand is None]   # the second hand of a bimanual plan is not drawn
+    for m in main:
         n = max(1, int(math.ceil(m.duration * rate)))
         s0, s1 = np.asarray(m.start, dtype=float), np.asarray(m.end, dtype=float)
         offset = poses[m.object][0] - s0 if m.kind == "move" and m.object is not None else None
@@ -114,7 +115,7 @@ def plan_samples(plan: "Plan", rate: float = 50.0) -> list[tuple[float, dict[str
         if offset is not None and m.object is not None:
             poses[m.object] = (s1 + offset, poses[m.object][1])
         t += m.duration
-    out.append((t, {scene.hand.id: (np.asarray(plan.motions[-1].end), yaw_quaternion(plan.motions[-1].yaw)), **poses}))
+    out.append((t, {scene.hand.id: (np.asarray(main[-1].end), yaw_quaternion(main[-1].yaw)), **poses}))
     return out
 
 

@@ -6,7 +6,9 @@ an end point E (scene frame, metres) in a given time, with the palm turned to
 transitions (Section VI-B of the paper): ``approach`` (free motion to just
 before the touch), ``touch`` (slowly into contact: the hand's N->T), ``move``
 (with the touched object: pushed, or held when ``grasp``), ``release`` (the
-hand lets go: T->N) and ``retreat`` (free motion away).
+hand lets go: T->N) and ``retreat`` (free motion away). ``hand`` names the
+hand that moves (None: the scene's hand; a bimanual plan also moves the
+scene's ``second_hand``, whose segments run at the same time, :mod:`.bimanual`).
 """
 
 from __future__ import annotations
@@ -34,6 +36,7 @@ class Motion:
     grasp: bool = False
     anchor: int | None = None
     note: str = ""
+    hand: str | None = None
 
     def to_dict(self) -> dict[str, Any]:
         d: dict[str, Any] = {"kind": self.kind, "start": [round(v, 6) for v in self.start],
@@ -45,6 +48,8 @@ class Motion:
             d["anchor"] = self.anchor
         if self.note:
             d["note"] = self.note
+        if self.hand is not None:
+            d["hand"] = self.hand
         return d
 
     @classmethod
@@ -52,4 +57,4 @@ class Motion:
         return cls(kind=d["kind"], start=tuple(float(x) for x in d["start"]),  # type: ignore[arg-type]
                    end=tuple(float(x) for x in d["end"]), duration=float(d["duration"]),  # type: ignore[arg-type]
                    yaw=float(d.get("yaw", 0.0)), object=d.get("object"), grasp=bool(d.get("grasp", False)),
-                   anchor=d.get("anchor"), note=d.get("note", ""))
+                   anchor=d.get("anchor"), note=d.get("note", ""), hand=d.get("hand"))

@@ -115,16 +115,17 @@ def build_mjcf(scene: Scene, floating_hand: bool = True) -> str:
     """
     tx, ty = scene.table_size[0] / 2, scene.table_size[1] / 2
     h = scene.hand
-    hx, hy, hz = (s / 2 for s in h.size)
     lines = [f'<mujoco model="{scene.id or "scene"}">',
              f'  <option timestep="{TIMESTEP}" gravity="0 0 -9.81"/>',
              '  <worldbody>',
              f'    <geom name="{scene.table_id}" type="box" pos="0 0 {-_TABLE_THICKNESS / 2}" '
              f'size="{tx:.6g} {ty:.6g} {_TABLE_THICKNESS / 2}" friction="{scene.table_friction:.6g} 0.005 0.0001"/>']
-    if floating_hand:
-        lines += [f'    <body name="{h.id}" mocap="true" pos="{_f(h.position)}">',
-                  f'      <geom name="{h.id}" type="box" size="{_f((hx, hy, hz))}" friction="1 0.005 0.0001" '
-                  'rgba="0.9 0.6 0.5 1"/>', '    </body>']
+    if floating_hand:   # the hand, then the second hand of a bimanual scene (mocap bodies 0 and 1)
+        for palm in scene.hands:
+            hx, hy, hz = (v / 2 for v in palm.size)
+            lines += [f'    <body name="{palm.id}" mocap="true" pos="{_f(palm.position)}">',
+                      f'      <geom name="{palm.id}" type="box" size="{_f((hx, hy, hz))}" friction="1 0.005 0.0001" '
+                      'rgba="0.9 0.6 0.5 1"/>', '    </body>']
     for o in scene.objects:
         if o.piece is not None:
             lines += _split_bodies(o)
@@ -205,8 +206,9 @@ def run_motions(scene: Scene, motions: Sequence[Motion], *, tolerance: float = D
     model = mujoco.MjModel.from_xml_string(scene_mjcf(scene, arm is not None))
     data = mujoco.MjData(model)
     hand = scene.hand.id
+    second = scene.second_hand.id if scene.second_hand is not None and arm is None else None
     cuttable = {o.piece: o for o in scene.objects if o.piece is not None}   # piece id -> the object it is cut from
-    entities = [hand, *scene.object_ids, *cuttable, scene.table_id]
+    entities = [hand, *scene.object_ids, *cuttable, *([second] if second else []), scene.table_id]
     body_entity = {0: scene.table_id}
     for b in range(1, model.nbody):
         name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, b)
@@ -214,7 +216,8 @@ def run_motions(scene: Scene, motions: Sequence[Motion], *, tolerance: float = D
         if arm is not None and name in arm.bodies:
             body_entity[b] = hand
     geom_entity = [body_entity[int(model.geom_bodyid[g])] for g in range(model.ngeom)]
-    body_ids = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, n) for n in [hand, *scene.object_ids, *cuttable]]
+    recorded = [hand, *scene.object_ids, *cuttable, *([second] if second else [])]   # the second hand last
+    body_ids = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, n) for n in recorded]
     weld = {} if arm is not None else \
         {o: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_EQUALITY, f"grip/{o}") for o in scene.object_ids}
     split_eq = {p: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_EQUALITY, f"split/{o.id}") for p, o in cuttable.items()}
@@ -227,7 +230,11 @@ def run_motions(scene: Scene, motions: Sequence[Motion], *, tolerance: float = D
     uncut = set(cuttable)     # pieces not yet cut off: absent, their geoms count as their object's
     covers = [o for o in scene.objects if o.shape == "cover"]
     index = {o.id: i for i, o in enumerate(scene.objects)}
-    yaw = motions[0].yaw if motions else 0.0
+    support = [m for m in motions if m.hand is not None] if second else []
+    if support:
+        data.mocap_pos[1] = scene.second_hand.position  # type: ignore[union-attr]
+        data.mocap_quat[1] = _quat_wxyz(yaw_quaternion(support[0].yaw))
+    yaw = next((m.yaw for m in motions if m.hand is None), 0.0)
     if arm is not None:
         arm.start(mujoco, model, data)
     else:
@@ -238,19 +245,15 @@ def run_motions(scene: Scene, motions: Sequence[Motion], *, tolerance: float = D
     data.time = 0.0
 
     # the step schedule: (hand position, yaw, motion index) per step
-    schedule: list[tuple[np.ndarray, float, int]] = []
-    starts: list[float] = []
-    pos = np.asarray(scene.hand.position, dtype=float)
-    for mi, m in enumerate(motions):
-        n = max(1, int(round(m.duration / TIMESTEP)))
-        starts.append(len(schedule) * TIMESTEP)
-        s0, s1, y0 = np.asarray(m.start, dtype=float), np.asarray(m.end, dtype=float), yaw
-        for k in range(1, n + 1):
-            s = _smooth(k / n)
-            schedule.append((s0 + (s1 - s0) * s, _angle_lerp(y0, m.yaw, s), mi))
-        pos, yaw = s1, m.yaw
-    for _ in range(int(round(hold / TIMESTEP))):
-        schedule.append((pos, yaw, -1))
+    starts = [0.0] * len(motions)
+    schedule = _schedule(motions, None, yaw, starts)
+    second_schedule = _schedule(motions, second, support[0].yaw, starts) if support else []
+    for plan_ in (schedule, second_schedule):   # both hands stay where they ended until the longer plan is done
+        pad = max(len(schedule), len(second_schedule)) - len(plan_) + int(round(hold / TIMESTEP))
+        if plan_:
+            plan_ += [(plan_[-1][0], plan_[-1][1], -1)] * pad
+    if not schedule:
+        schedule = [(np.asarray(scene.hand.position, dtype=float), yaw, -1)] * int(round(hold / TIMESTEP))
 
     steps = len(schedule) + 1
     poses = np.zeros((steps, len(body_ids), 7))
@@ -325,6 +328,9 @@ def run_motions(scene: Scene, motions: Sequence[Motion], *, tolerance: float = D
         else:
             data.mocap_pos[0] = p
             data.mocap_quat[0] = _quat_wxyz(yaw_quaternion(y))
+            if second_schedule:
+                data.mocap_pos[1] = second_schedule[k - 1][0]
+                data.mocap_quat[1] = _quat_wxyz(yaw_quaternion(second_schedule[k - 1][1]))
         mujoco.mj_step(model, data)
         held_tool = scene.object(held) if held is not None and scene.object(held).tool else None
         for piece in ([q for q in uncut] if held_tool is not None else []):
@@ -343,16 +349,33 @@ def run_motions(scene: Scene, motions: Sequence[Motion], *, tolerance: float = D
     sec = _build(tracker, {e: _role(scene, e) for e in tracker.order}, name, "/contacts", {"min_duration": min_duration})
     sec = sec.replace(nodes=[n._replace(label=_label(scene, n.id)) for n in sec.nodes],
                       meta={**sec.meta, "source": {**sec.meta["source"], "simulator": f"MuJoCo {mujoco.__version__}"}})
-    result = RunResult(sec, times, poses, [hand, *scene.object_ids, *cuttable], frames, starts, grasps)
+    result = RunResult(sec, times, poses, recorded, frames, starts, grasps)
     result.wall_time = time.perf_counter() - started
     if log is not None:
         write_run_log(log, scene, motions, result, tolerance=tolerance)
     return result
 
 
+def _schedule(motions: Sequence[Motion], hand: str | None, yaw: float, starts: list[float]) -> list[tuple[np.ndarray, float, int]]:
+    """One hand's step schedule (position, yaw, index of the motion in ``motions``) from its segments
+    (``hand``: the second hand's id; None: the scene's hand), minimum-jerk along each; ``starts`` gets their start times."""
+    out: list[tuple[np.ndarray, float, int]] = []
+    for mi, m in enumerate(motions):
+        if m.hand != hand:
+            continue
+        n = max(1, int(round(m.duration / TIMESTEP)))
+        starts[mi] = len(out) * TIMESTEP
+        s0, s1, y0 = np.asarray(m.start, dtype=float), np.asarray(m.end, dtype=float), yaw
+        for k in range(1, n + 1):
+            s = _smooth(k / n)
+            out.append((s0 + (s1 - s0) * s, _angle_lerp(y0, m.yaw, s), mi))
+        yaw = m.yaw
+    return out
+
+
 def _role(scene: Scene, node: str) -> str:
     """The SEC role of a node of the scene: hand, background, tool (a grasped tool) or object (also a cut piece)."""
-    if node == scene.hand.id:
+    if node in {h.id for h in scene.hands}:
         return "hand"
     if node == scene.table_id:
         return "background"
@@ -362,7 +385,7 @@ def _role(scene: Scene, node: str) -> str:
 def _label(scene: Scene, node: str) -> str | None:
     if node == scene.table_id:
         return scene.table_label or "table"
-    if node == scene.hand.id:
+    if node in {h.id for h in scene.hands}:
         return "hand"
     cut = next((o for o in scene.objects if o.piece == node), None)
     return cut.label if cut is not None else scene.object(node).label
@@ -422,12 +445,14 @@ def write_run_log(path: str | os.PathLike[str], scene: Scene, motions: Sequence[
         ev_times = [round((e.time or 0.0) * _NS) for e in sec.events]
         ev_msgs = _key_event_messages(sec, ev_times)
         motion_ns = [round(t * _NS) for t in result.motion_starts]
-        ei = mi = 0
+        order = sorted(range(len(motions)), key=lambda i: (motion_ns[i], i))   # two hands' segments interleave
+        ei = oi = 0
         for k, t in enumerate(result.times):
             t_ns = round(float(t) * _NS)
-            while mi < len(motions) and motion_ns[mi] <= t_ns:
+            while oi < len(order) and motion_ns[order[oi]] <= t_ns:
+                mi = order[oi]
                 w.write(motion_ch, t_ns, {"timestamp": mm.ns_stamp(t_ns), "index": mi, **motions[mi].to_dict()})
-                mi += 1
+                oi += 1
             present, touching = result.frames[k]
             w.contact(contacts, t_ns, present, touching)
             stamp = mm.ns_stamp(t_ns)
@@ -451,7 +476,7 @@ def write_run_log(path: str | os.PathLike[str], scene: Scene, motions: Sequence[
 
 def _geometry(scene: Scene) -> dict[str, dict[str, Any]]:
     """The ``sec.geometry`` record: bounding boxes, so ``sec extract`` can also work from the poses alone."""
-    out: dict[str, dict[str, Any]] = {scene.hand.id: {"box": list(scene.hand.size)},
+    out: dict[str, dict[str, Any]] = {**{h.id: {"box": list(h.size)} for h in scene.hands},
                                       scene.table_id: {"box": [*scene.table_size, _TABLE_THICKNESS]}}
     for o in scene.objects:
         out[o.id] = {"box": list(o.size)}

@@ -101,7 +101,8 @@ class Plan:
 
     @property
     def duration(self) -> float:
-        return sum(m.duration for m in self.motions)
+        """How long the plan runs: the longest hand's segments (a bimanual plan's hands move at the same time)."""
+        return max(sum(m.duration for m in self.motions if m.hand == h) for h in {None, *(m.hand for m in self.motions)})
 
     def to_dict(self) -> dict[str, Any]:
         d: dict[str, Any] = {"format": "sec-plan", "version": "1.0"}
@@ -163,7 +164,7 @@ def plan_from_dict(doc: Any, file: str | None = None) -> Plan:
                                     replace(d.location, file=file, path=("expected_sec", *d.location.path)))
                          for d in exc.diagnostics]) from None
     motions = tuple(Motion.from_dict(m) for m in doc["segments"])
-    known = {scene.hand.id, scene.table_id, *scene.object_ids, *(o.piece for o in scene.objects if o.piece)}
+    known = {*(h.id for h in scene.hands), scene.table_id, *scene.object_ids, *(o.piece for o in scene.objects if o.piece)}
     for i, m in enumerate(motions):
         if m.object is not None and m.object not in scene.object_ids:
             raise ReadError(f"segment {i} moves {m.object!r}, which is not an object of the scene",
@@ -261,6 +262,14 @@ def plan(model: SecSource, scene: Scene, bind: Mapping[str, str] | None = None, 
 
         tool_plan = plan_tool(model, scene, anchors, mapping, _fail)
         mapping = tool_plan[1]
+        if "support_hand" in anchors["roles"]:   # bimanual: the second hand holds the target (:mod:`.bimanual`)
+            if hand == "arm":
+                raise _fail("plan-bimanual", f"the model is bimanual (its {anchors['roles']['support_hand']} holds "
+                            "what the tool works on), but the arm is one arm: plan it with --hand floating")
+            from .bimanual import plan_support
+
+            both, mapping = plan_support(scene, anchors, mapping, tool_plan[0], _fail)
+            tool_plan = (both, mapping, tool_plan[2], tool_plan[3])
     unmet = precondition_errors(scene, model.relabeled(mapping))
     if unmet:
         raise PlanError(unmet)
@@ -347,7 +356,7 @@ def plan(model: SecSource, scene: Scene, bind: Mapping[str, str] | None = None, 
                         f"not fit in the cavity of {moved.id} ({' x '.join(f'{v:g}' for v in inner)} m) placed over it",
                         node=s.id)
     expected = model.informative().relabeled(mapping)
-    unbound = [n for n in expected.node_ids if n not in {scene.hand.id, scene.table_id, *scene.object_ids,
+    unbound = [n for n in expected.node_ids if n not in {*(h.id for h in scene.hands), scene.table_id, *scene.object_ids,
                                                          *(o.piece for o in scene.objects if o.piece)}]
     if unbound:
         raise _fail("plan-unbound", f"the model's informative SEC has nodes no scene object plays: {', '.join(unbound)}")
@@ -417,26 +426,32 @@ def plan_errors(p: Plan) -> list[Diagnostic]:
     if len(p.motions) > b["segments"]:
         bad("plan-bounds", f"{len(p.motions)} segments, more than {b['segments']:g}", "segments")
         return out
-    prev = scene.hand.position
+    last = {h.id: h.position for h in scene.hands}
     for i, m in enumerate(p.motions):
+        if m.hand is not None and (m.hand not in last or m.hand == scene.hand.id):
+            bad("plan-unknown-hand", f"segment {i} moves the hand {m.hand!r}, which is not the scene's second hand",
+                "segments", i, "hand")
+            continue
+        prev = last[m.hand or scene.hand.id]
         if not math.isfinite(m.duration) or m.duration > b["segment_seconds"]:
             bad("plan-bounds", f"segment {i} lasts {m.duration:g} s, more than {b['segment_seconds']:g} s",
                 "segments", i, "duration")
         for name, point in (("start", m.start), ("end", m.end)):
-            if not all(math.isfinite(v) for v in point) or not scene.reachable(point) \
+            if not all(math.isfinite(v) for v in point) or not scene.reachable(point, m.hand) \
                     or not 0.0 <= point[2] <= b["height"]:
                 bad("plan-unreachable", f"segment {i} ({m.kind}) {name}s at {[round(v, 3) for v in point]}, out of the "
                     f"hand's reach, off the table or outside 0..{b['height']:g} m above it", "segments", i, name)
         gap = float(np.linalg.norm(np.subtract(m.start, prev)))
         if not gap <= b["gap"]:
-            where = "the scene's hand is" if i == 0 else f"segment {i - 1} ends"
+            before = [j for j in range(i) if p.motions[j].hand == m.hand]
+            where = f"the scene's {m.hand or 'hand'} is" if not before else f"segment {before[-1]} ends"
             bad("plan-discontinuous", f"segment {i} starts at {[round(v, 3) for v in m.start]}, but {where} at "
                 f"{[round(v, 3) for v in prev]} ({gap:.3f} m away)", "segments", i, "start")
         length = float(np.linalg.norm(np.subtract(m.end, m.start)))
         if m.duration > 0 and length / m.duration > b["hand_speed"]:
             bad("plan-bounds", f"segment {i} moves the hand at {length / m.duration:.3g} m/s, faster than "
                 f"{b['hand_speed']:g} m/s", "segments", i, "duration")
-        prev = m.end
+        last[m.hand or scene.hand.id] = m.end
     total = p.duration
     if not total <= b["plan_seconds"]:
         bad("plan-bounds", f"the plan lasts {total:.6g} s, more than {b['plan_seconds']:g} s (hand speed "
@@ -444,7 +459,9 @@ def plan_errors(p: Plan) -> list[Diagnostic]:
     elif total * (1 + len(scene.objects)) > b["body_seconds"]:
         bad("plan-bounds", f"the plan's record ({total:.1f} s x {1 + len(scene.objects)} bodies) exceeds "
             f"{b['body_seconds']:g} body-seconds", "segments")
-    if p.arm is not None:
+    if p.arm is not None and any(m.hand is not None for m in p.motions):
+        bad("plan-bimanual", "the plan moves a second hand, but the arm is one arm", "segments")
+    elif p.arm is not None:
         from .arm_plan import trajectory_errors
 
         out += trajectory_errors(p.arm, p.motions, b["plan_seconds"], scene=scene)
@@ -457,7 +474,7 @@ def plan_errors(p: Plan) -> list[Diagnostic]:
 def _check_feasible(scene: Scene, motions: list[Motion], moved: Any, secondary: Any, also: tuple[str, ...] = ()) -> None:
     for i, m in enumerate(motions):
         for name, point in (("start", m.start), ("end", m.end)):
-            if not scene.reachable(point):
+            if not scene.reachable(point, m.hand):
                 raise _fail("plan-unreachable", f"segment {i} ({m.kind}) {name}s at {[round(v, 3) for v in point]}, "
                             "out of the hand's reach or off the table", path=("segments", i, name))
     hx, hy = scene.table_size[0] / 2, scene.table_size[1] / 2

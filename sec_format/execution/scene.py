@@ -140,6 +140,20 @@ class Scene:
     table_friction: float = 0.6
     id: str | None = None
     meta: Mapping[str, Any] = field(default_factory=dict)
+    #: a second floating hand (bimanual actions: one hand holds, the other uses a tool), or None
+    second_hand: Hand | None = None
+
+    @property
+    def hands(self) -> tuple[Hand, ...]:
+        """The scene's hands: the hand, then the second hand if there is one."""
+        return (self.hand,) if self.second_hand is None else (self.hand, self.second_hand)
+
+    def hand_of(self, hand_id: str | None) -> Hand:
+        """The hand called ``hand_id`` (None: the scene's hand); KeyError if the scene has none of that name."""
+        for h in self.hands:
+            if hand_id is None or h.id == hand_id:
+                return h
+        raise KeyError(f"the scene has no hand {hand_id!r} (hands: {', '.join(h.id for h in self.hands)})")
 
     def object(self, object_id: str) -> SceneObject:
         for o in self.objects:
@@ -154,13 +168,14 @@ class Scene:
     def with_object(self, obj: SceneObject) -> "Scene":
         return replace(self, objects=tuple(obj if o.id == obj.id else o for o in self.objects))
 
-    def reachable(self, point: Sequence[float]) -> bool:
-        """Whether the hand can reach ``point`` (inside the reach sphere, over the table)."""
+    def reachable(self, point: Sequence[float], hand: str | None = None) -> bool:
+        """Whether the hand (or the hand called ``hand``) can reach ``point`` (inside its reach sphere, over the table)."""
         hx, hy = self.table_size[0] / 2, self.table_size[1] / 2
         if abs(point[0]) > hx or abs(point[1]) > hy:
             return False
-        if self.hand.base is not None and self.hand.reach is not None:
-            return float(np.linalg.norm(np.asarray(point) - np.asarray(self.hand.base))) <= self.hand.reach
+        h = self.hand_of(hand)
+        if h.base is not None and h.reach is not None:
+            return float(np.linalg.norm(np.asarray(point) - np.asarray(h.base))) <= h.reach
         return True
 
     def to_dict(self) -> dict[str, Any]:
@@ -172,6 +187,8 @@ class Scene:
             table["label"] = self.table_label
         d["table"] = table
         d["hand"] = self.hand.to_dict()
+        if self.second_hand is not None:
+            d["second_hand"] = self.second_hand.to_dict()
         d["objects"] = [o.to_dict() for o in self.objects]
         return d
 
@@ -320,8 +337,16 @@ def iter_scene_errors(doc: Any) -> Iterator[Diagnostic]:
     if table_id == hand_id:
         yield Diagnostic("scene-duplicate-id", f"the hand and the table are both called {hand_id!r}", Severity.ERROR,
                          Location(path=("hand", "id")))
+    hand_ids: tuple[str, ...] = (hand_id,)
+    if "second_hand" in doc:
+        second_id = doc["second_hand"].get("id", "hand2")
+        if second_id in (table_id, hand_id):
+            yield Diagnostic("scene-duplicate-id", f"the second hand is called {second_id!r}, as the "
+                             f"{'table' if second_id == table_id else 'hand'} is", Severity.ERROR,
+                             Location(path=("second_hand", "id")))
+        hand_ids = (hand_id, second_id)
     for i, o in enumerate(doc["objects"]):
-        if o["id"] in ids or o["id"] in (table_id, hand_id):
+        if o["id"] in ids or o["id"] in (table_id, *hand_ids):
             yield Diagnostic("scene-duplicate-id", f"object id {o['id']!r} is used twice", Severity.ERROR,
                              Location(node=o["id"], path=("objects", i, "id")))
         ids.setdefault(o["id"], i)
@@ -346,7 +371,7 @@ def iter_scene_errors(doc: Any) -> Iterator[Diagnostic]:
                                  f"{SPLIT_GAP} m apart", Severity.ERROR, Location(node=o["id"], path=("objects", i, "size")))
     pieces = [(i, o["piece"]) for i, o in enumerate(doc["objects"]) if "piece" in o]
     for n, (i, piece) in enumerate(pieces):
-        if piece in ids or piece in (table_id, hand_id) or piece in [q for _, q in pieces[:n]]:
+        if piece in ids or piece in (table_id, *hand_ids) or piece in [q for _, q in pieces[:n]]:
             yield Diagnostic("scene-duplicate-id", f"piece id {piece!r} is already used", Severity.ERROR,
                              Location(node=doc["objects"][i]["id"], path=("objects", i, "piece")))
 
@@ -357,11 +382,8 @@ def scene_from_dict(doc: Mapping[str, Any], file: str | None = None) -> Scene:
     if diags:
         raise ReadError(diags)
     table = doc.get("table", {})
-    h = doc["hand"]
-    hand = Hand(position=_floats(h["position"]), id=h.get("id", "hand"),  # type: ignore[arg-type]
-                size=_floats(h.get("size", (0.02, 0.06, 0.04))),  # type: ignore[arg-type]
-                base=_floats(h["base"]) if "base" in h else None, reach=h.get("reach"),  # type: ignore[arg-type]
-                speed=float(h.get("speed", 0.25)))
+    hand = _hand_from_dict(doc["hand"], "hand")
+    second = _hand_from_dict(doc["second_hand"], "hand2") if "second_hand" in doc else None
     objects = []
     for o in doc["objects"]:
         q = np.asarray(o.get("orientation", (0, 0, 0, 1)), dtype=float)
@@ -372,11 +394,19 @@ def scene_from_dict(doc: Mapping[str, Any], file: str | None = None) -> Scene:
             tool=bool(o.get("tool", False)), piece=o.get("piece")))
     scene = Scene(tuple(objects), hand, table_size=_floats(table.get("size", (1.2, 0.8))),  # type: ignore[arg-type]
                   table_id=table.get("id", "table"), table_label=table.get("label"),
-                  table_friction=float(table.get("friction", 0.6)), id=doc.get("id"))
+                  table_friction=float(table.get("friction", 0.6)), id=doc.get("id"), second_hand=second)
     geometry = list(_geometry_errors(scene))
     if geometry:
         raise ReadError([d.with_file(file) for d in geometry])
     return scene
+
+
+def _hand_from_dict(h: Mapping[str, Any], default_id: str) -> Hand:
+    """A :class:`Hand` from its (checked) JSON form; ``default_id`` when it names none."""
+    return Hand(position=_floats(h["position"]), id=h.get("id", default_id),  # type: ignore[arg-type]
+                size=_floats(h.get("size", (0.02, 0.06, 0.04))),  # type: ignore[arg-type]
+                base=_floats(h["base"]) if "base" in h else None, reach=h.get("reach"),  # type: ignore[arg-type]
+                speed=float(h.get("speed", 0.25)))
 
 
 def _geometry_errors(scene: Scene) -> Iterator[Diagnostic]:
