@@ -1,0 +1,80 @@
+"""Bimanual hold and cut on the floating hands (issue 20 item 6): two hand nodes, learned, planned, simulated."""
+
+from __future__ import annotations
+
+import copy
+import json
+from pathlib import Path
+
+import pytest
+
+import sec_format as sf
+from sec_format.core.errors import ReadError
+from sec_format.execution.planning import PlanError, plan
+from sec_format.execution.scene import load_scene, scene_from_dict
+
+mujoco = pytest.importorskip("mujoco", reason="the sim extra (MuJoCo) is not installed")
+
+from sec_format.converters.pose_log import read_observation  # noqa: E402
+from sec_format.execution.demonstrations import demonstration  # noqa: E402
+from sec_format.execution.mujoco_sim import run_motions, simulate  # noqa: E402
+
+SCENE = Path(__file__).parent.parent / "examples" / "scenes" / "hold-and-cut-seed1.json"
+
+
+@pytest.fixture(scope="module")
+def model(tmp_path_factory: pytest.TempPathFactory) -> sf.SEC:
+    """A hold-and-cut model from three demonstrations (MCAP logs), with its spatial anchors."""
+    root = tmp_path_factory.mktemp("bimanual")
+    observations = []
+    for seed in range(3):
+        scene, motions = demonstration("hold-and-cut", seed)
+        log = root / f"hold-and-cut-{seed}.mcap"
+        run_motions(scene, motions, log=log, name=log.stem)
+        observations.append(read_observation(log))
+    learned = sf.learn(observations, label="cut")
+    anchors = sf.spatial_anchors(learned, observations, "Cut")
+    assert not anchors["observations"]["skipped"], anchors["observations"]["skipped"]
+    return learned.replace(meta={**learned.meta, "spatial_anchors": anchors})
+
+
+def test_the_second_hand_of_a_scene_is_checked_and_located() -> None:
+    doc = json.loads(SCENE.read_text())
+    assert scene_from_dict(doc).second_hand is not None
+    bad = copy.deepcopy(doc)
+    bad["second_hand"]["id"] = bad["hand"]["id"]
+    with pytest.raises(ReadError) as exc:
+        scene_from_dict(bad, "s.json")
+    d = exc.value.diagnostics[0]
+    assert d.code == "scene-duplicate-id" and d.location.path == ("second_hand", "id")
+
+
+def test_learning_finds_both_hands_roles(model: sf.SEC) -> None:
+    anchors = model.meta["spatial_anchors"]
+    assert anchors["roles"]["hand"] == "hand" and anchors["roles"]["primary"] == "knife"
+    assert anchors["roles"]["support_hand"] == "hand2"
+    assert anchors["support"]["object"] == "bread" and anchors["support"]["position"]["n"] == 3
+    assert len([n for n in model.nodes if n.role == "hand"]) == 2
+
+
+def test_hold_and_cut_plans_both_hands_and_runs_as_the_model(model: sf.SEC) -> None:
+    scene = load_scene(SCENE)
+    p = plan(model, scene)
+    assert p.bindings["hand2"] == "hand2" and {m.hand for m in p.motions} == {None, "hand2"}
+    run = simulate(p)
+    assert run.equivalent, run.difference
+    assert "T" in run.executed.row("bread", "hand2")          # the holding hand's rows are the model's
+    assert "T" in run.executed.row("knife", "bread-2")         # the loaf was cut while held
+    assert all("hand2" not in s for s in run.side_effects)
+
+
+def test_the_arm_refuses_a_bimanual_plan_and_a_one_hand_scene_is_refused(model: sf.SEC) -> None:
+    scene = load_scene(SCENE)
+    with pytest.raises(PlanError) as exc:
+        plan(model, scene, hand="arm")
+    assert exc.value.diagnostics[0].code == "plan-bimanual"
+    doc = scene.to_dict()
+    del doc["second_hand"]
+    with pytest.raises(PlanError) as exc:
+        plan(model, scene_from_dict(doc))
+    assert exc.value.diagnostics[0].code == "plan-no-hand"
