@@ -9,8 +9,10 @@ from pathlib import Path
 import pytest
 
 import sec_format as sf
+from sec_format.cli import main
+from sec_format.converters.registry import write
 from sec_format.core.errors import ReadError
-from sec_format.execution.planning import PlanError, plan
+from sec_format.execution.planning import PlanError, plan, plan_from_dict
 from sec_format.execution.scene import load_scene, scene_from_dict
 
 mujoco = pytest.importorskip("mujoco", reason="the sim extra (MuJoCo) is not installed")
@@ -78,3 +80,47 @@ def test_the_arm_refuses_a_bimanual_plan_and_a_one_hand_scene_is_refused(model: 
     with pytest.raises(PlanError) as exc:
         plan(model, scene_from_dict(doc))
     assert exc.value.diagnostics[0].code == "plan-no-hand"
+
+
+def _run(args: list[str]) -> int:
+    """The exit status of ``sec ARGS`` (click ends every run with SystemExit)."""
+    with pytest.raises(SystemExit) as end:
+        main(args)
+    return int(end.value.code or 0)
+
+
+def test_the_cli_plans_and_simulates_both_hands_and_the_arm_exits_2(model: sf.SEC, tmp_path: Path,
+                                                                    capsys: pytest.CaptureFixture[str]) -> None:
+    path = tmp_path / "model.json"
+    write(model, path)
+    arm = tmp_path / "plan-arm.json"
+    assert _run(["plan", str(path), "--scene", str(SCENE), "--hand", "arm", "-o", str(arm)]) == 2
+    err = capsys.readouterr().err
+    assert f"{SCENE}: error: the model is bimanual" in err and "[plan-bimanual]" in err and not arm.exists()
+    out = tmp_path / "plan.json"
+    assert _run(["plan", str(path), "--scene", str(SCENE), "-o", str(out), "-q"]) == 0
+    doc = json.loads(out.read_text())
+    assert {s.get("hand") for s in doc["segments"]} == {None, "hand2"}
+    executed = tmp_path / "executed.json"
+    assert _run(["simulate", str(out), "-o", str(executed), "--format", "json"]) in (0, 1)
+    result = json.loads(capsys.readouterr().out)
+    assert result["equivalent"] and result["bindings"]["hand2"] == "hand2"
+    assert {n["id"] for n in json.loads(executed.read_text())["nodes"] if n["role"] == "hand"} == {"hand", "hand2"}
+
+
+def test_a_plan_file_moving_an_unknown_hand_or_jumping_is_refused_located(model: sf.SEC) -> None:
+    doc = plan(model, load_scene(SCENE)).to_dict()
+    first = next(i for i, s in enumerate(doc["segments"]) if s.get("hand") == "hand2")
+    bad = copy.deepcopy(doc)
+    bad["segments"][first]["hand"] = "hand3"
+    with pytest.raises(ReadError) as exc:
+        plan_from_dict(bad, "p.json")
+    d = exc.value.diagnostics[0]
+    assert d.code == "plan-unknown-hand" and d.location.path == ("segments", first, "hand")
+    jump = copy.deepcopy(doc)
+    jump["segments"][first + 1]["start"][0] += 0.05   # the second hand's segments must join up too
+    jump["segments"][first + 1]["end"][0] += 0.05
+    with pytest.raises(ReadError) as exc:
+        plan_from_dict(jump, "p.json")
+    assert any(d.code == "plan-discontinuous" and d.location.path == ("segments", first + 1, "start")
+               and "segment " + str(first) + " ends" in d.message for d in exc.value.diagnostics)

@@ -69,6 +69,7 @@ _FIRST_COLUMN = {  # how the demonstrations' scenes stand, as each action's mode
     "cut": {("knife", "table"): "T", ("bread", "table"): "T", ("knife", "bread"): "N"},
     "chop": {("cleaver", "table"): "T", ("bread", "table"): "T", ("cleaver", "bread"): "N"},
     "stir": {("spoon", "table"): "T", ("bowl", "table"): "T", ("spoon", "bowl"): "N"},
+    "hold-and-cut": {("knife", "table"): "T", ("bread", "table"): "T", ("knife", "bread"): "N"},
 }
 
 

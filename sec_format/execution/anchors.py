@@ -262,7 +262,6 @@ def spatial_anchors(model: SecSource, observations: Iterable[SecSource], instant
     model = as_sec(model, "spatial_anchors", "model")
     observations = as_secs(observations, "spatial_anchors", "observations")
     from ..ontology import access as ontology
-    from .bimanual import support_events, support_summary, support_use
 
     model = role_model(model)
     m_roles = action_roles(model)
@@ -277,7 +276,7 @@ def spatial_anchors(model: SecSource, observations: Iterable[SecSource], instant
     used: list[str] = []
     skipped: list[dict[str, str]] = []
     tool_path = _tool_events(model, m_roles)
-    support = support_events(model, m_roles) if m_roles.support is not None else None
+    support = _support_events(model, m_roles) if m_roles.support is not None else None
     for i, obs in enumerate(observations):
         oid = obs.id or f"observation {i}"
         units = {a.extra.get("position_units") for a in obs.annotations if a.pose is not None and a.extra}
@@ -320,7 +319,7 @@ def spatial_anchors(model: SecSource, observations: Iterable[SecSource], instant
             if not _tool_use(at, o_roles, tool_path, times_of=[obs.events[f].time for f in firsts]):
                 skipped.append({"observation": oid, "reason": "no pose of the tool's target at the tool's touch"})
                 continue
-        if support is not None and not support_use(at, o_roles, support):
+        if support is not None and not _support_use(at, o_roles, support):
             skipped.append({"observation": oid, "reason": "no pose of the holding hand and what it holds at its touch"})
             continue
         origin = at[m_roles.touch][primary][0]
@@ -373,7 +372,7 @@ def spatial_anchors(model: SecSource, observations: Iterable[SecSource], instant
         "phases": {"touch": m_roles.touch, "release": m_roles.release},
         "mode": _mode(model, m_roles),
         **({"tool": _tool_summary(tool_path, m_roles)} if tool_path is not None else {}),
-        **({"support": support_summary(support)} if support is not None else {}),
+        **({"support": _support_summary(support)} if support is not None else {}),
         "events": events,
         "segments": segments,
         "observations": {"used": used, "skipped": skipped},
@@ -456,6 +455,36 @@ def _tool_summary(path: dict[str, Any], roles: Roles) -> dict[str, Any]:
             "speed": float(np.median(path["speed"])) if path["speed"] else None,
             # the touch's distance from the target's centre in the table plane (where a stirring tool circles)
             "radius": round(float(np.mean(path["radius"])), 6) if path["radius"] else None}
+
+
+def _support_events(model: SEC, roles: Roles) -> dict[str, Any]:
+    """Where the model's support hand touches and lets go of the held object (key events), and what it holds."""
+    row = model.row(roles.support, roles.secondary)
+    touch = next(k for k in range(len(row)) if row[k] == "T")
+    release = next((k for k in range(touch, len(row)) if row[k] != "T"), len(row) - 1)
+    return {"hand": roles.support, "object": roles.secondary, "touch": touch, "release": release,
+            "positions": [], "yaws": []}
+
+
+def _support_use(at: list[dict[str, tuple[np.ndarray, float | None]]], roles: Roles, info: dict[str, Any]) -> bool:
+    """Collect one observation's holding pose (the hand in the held object's yaw frame at its touch); False if unposed."""
+    from .tools import use_path_in_frame
+
+    pose = at[info["touch"]]
+    h, o = pose.get(roles.support), pose.get(roles.secondary)
+    if h is None or o is None or o[1] is None:
+        return False
+    info["positions"].append(use_path_in_frame((o[0], float(o[1])), h[0]))
+    if h[1] is not None:
+        info["yaws"].append(float(h[1]) - float(o[1]))
+    return True
+
+
+def _support_summary(info: dict[str, Any]) -> dict[str, Any]:
+    """The JSON-ready support anchors (the mean holding position and yaw over the observations)."""
+    return {"hand": info["hand"], "object": info["object"], "touch": info["touch"], "release": info["release"],
+            "position": _stats(info["positions"]) if info["positions"] else None,
+            "yaw": _half_turn_mean(info["yaws"]) if info["yaws"] else None}
 
 
 def _mode(model: SEC, roles: Roles) -> str:

@@ -56,38 +56,6 @@ def hand_motions(motions: Sequence[Motion], hand: str | None) -> list[Motion]:
     return [m for m in motions if m.hand == hand]
 
 
-def support_events(model: Any, roles: Any) -> dict[str, Any]:
-    """Where the model's support hand touches and lets go of the held object (key events), and what it holds."""
-    row = model.row(roles.support, roles.secondary)
-    touch = next(k for k in range(len(row)) if row[k] == "T")
-    release = next((k for k in range(touch, len(row)) if row[k] != "T"), len(row) - 1)
-    return {"hand": roles.support, "object": roles.secondary, "touch": touch, "release": release,
-            "positions": [], "yaws": []}
-
-
-def support_use(at: list[dict[str, tuple[np.ndarray, float | None]]], roles: Any, info: dict[str, Any]) -> bool:
-    """Collect one observation's holding pose (the hand in the held object's yaw frame at its touch); False if unposed."""
-    from .tools import use_path_in_frame
-
-    pose = at[info["touch"]]
-    h, o = pose.get(roles.support), pose.get(roles.secondary)
-    if h is None or o is None or o[1] is None:
-        return False
-    info["positions"].append(use_path_in_frame((o[0], float(o[1])), h[0]))
-    if h[1] is not None:
-        info["yaws"].append(float(h[1]) - float(o[1]))
-    return True
-
-
-def support_summary(info: dict[str, Any]) -> dict[str, Any]:
-    """The JSON-ready support anchors (the mean holding position and yaw over the observations)."""
-    from .anchors import _half_turn_mean, _stats
-
-    return {"hand": info["hand"], "object": info["object"], "touch": info["touch"], "release": info["release"],
-            "position": _stats(info["positions"]) if info["positions"] else None,
-            "yaw": _half_turn_mean(info["yaws"]) if info["yaws"] else None}
-
-
 def support_motions(scene: Scene, held: SceneObject, point: np.ndarray, yaw: float, ready: float,
                     done: float) -> tuple[list[Motion], float]:
     """The second hand's segments that hold ``held`` down at ``point`` from time ``ready`` to ``done``.

@@ -223,7 +223,7 @@ def random_scene(action: str, seed: int, distractor: bool = False, distractors: 
     if action == "hold-and-cut":   # the holding hand starts above, beyond the loaf seen from the knife
         beyond = np.asarray(objects[1].position[:2]) + _unit(a) * 0.12
         second = Hand((float(beyond[0]), float(beyond[1]), float(rng.uniform(0.36, 0.4))), id="hand2",
-                      base=(0.0, 0.45, 0.0), reach=0.85)
+                      base=(0.0, 0.45 if beyond[1] >= 0 else -0.45, 0.0), reach=0.85)   # mounted on its side
     count = max(distractors, 1 if distractor else 0)
     if count:
         objects += _distractors(action, objects, count, np.random.default_rng([seed, ACTIONS.index(action), 2]))
