@@ -459,6 +459,7 @@ def _tool_summary(path: dict[str, Any], roles: Roles) -> dict[str, Any]:
 
 def _support_events(model: SEC, roles: Roles) -> dict[str, Any]:
     """Where the model's support hand touches and lets go of the held object (key events), and what it holds."""
+    assert roles.support is not None and roles.secondary is not None
     row = model.row(roles.support, roles.secondary)
     touch = next(k for k in range(len(row)) if row[k] == "T")
     release = next((k for k in range(touch, len(row)) if row[k] != "T"), len(row) - 1)
