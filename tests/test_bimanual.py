@@ -57,6 +57,9 @@ def test_learning_finds_both_hands_roles(model: sf.SEC) -> None:
     assert anchors["roles"]["support_hand"] == "hand2"
     assert anchors["support"]["object"] == "bread" and anchors["support"]["position"]["n"] == 3
     assert len([n for n in model.nodes if n.role == "hand"]) == 2
+    from sec_format.execution.anchors import describe
+
+    assert any(line.startswith("support: hand2 holds bread from key event") for line in describe(anchors))
 
 
 def test_hold_and_cut_plans_both_hands_and_runs_as_the_model(model: sf.SEC) -> None:

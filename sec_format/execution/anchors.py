@@ -545,6 +545,10 @@ def describe(anchors: Mapping[str, Any]) -> list[str]:
     for s in anchors["segments"]:
         lines.append(f"segment {s['from']}->{s['to']}: hand S {_fmt(s['S']['mean'])} E {_fmt(s['E']['mean'])} "
                      f"(length {s['length']['mean']:.3f} +- {s['length']['std']:.3f} m)")
+    sup = anchors.get("support")
+    if sup and sup.get("position"):
+        lines.append(f"support: {sup['hand']} holds {sup['object']} from key event {sup['touch']} to {sup['release']}, "
+                     f"touching at {_fmt(sup['position']['mean'])} +- {max(sup['position']['std']):.3f} in its frame")
     for r in anchors.get("requirements", []):
         lines.append(f"requires {r['kind']} {r['anchor'].replace('_', ' ')} (key events {r['events']}): "
                      f"{_value(r.get('value'))}")
