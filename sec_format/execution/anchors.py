@@ -59,11 +59,15 @@ class Roles:
     pieces: tuple[str, ...] = ()
     #: the object the primary is moved off while it is moved onto the secondary (push from x to y)
     source: str | None = None
+    #: a second hand that holds an object while the hand acts (bimanual: hold and cut), :mod:`.bimanual`
+    support: str | None = None
 
     def mapping(self) -> dict[str, str | None]:
         out = {"hand": self.hand, "primary": self.primary, "secondary": self.secondary, "background": self.background}
         if self.source is not None:
             out["source"] = self.source
+        if self.support is not None:
+            out["support_hand"] = self.support
         return out
 
 
@@ -103,7 +107,9 @@ def action_roles(sec: SEC) -> Roles:
         pieces = tuple(n.id for n in sec.nodes if n.id not in (hand, primary, target) and n.role == "object"
                        and pres[n.id][0] == "0" and "1" in pres[n.id] and sec.has_row(primary, n.id)
                        and "T" in sec.row(primary, n.id))
-        return Roles(hand, primary, background, target, touch, release, pieces)
+        from .bimanual import support_hand
+
+        return Roles(hand, primary, background, target, touch, release, pieces, support=support_hand(sec, hand, target))
     for n in sec.nodes:
         if n.id in (hand, primary) or n.role in ("hand", "background"):
             continue
@@ -139,7 +145,8 @@ def role_model(model: SEC) -> SEC:
 
 def _chain(sec: SEC, roles: Roles) -> tuple[list[str], list[int]]:
     """The relations of the role rows, compressed, and the first original key event of each column."""
-    names = [x for x in (roles.hand, roles.primary, roles.secondary, roles.background, roles.source) if x is not None]
+    names = [x for x in (roles.hand, roles.primary, roles.secondary, roles.background, roles.source, roles.support)
+             if x is not None]
     names += list(roles.pieces)
     rows = [sec.row(a, b) for i, a in enumerate(names) for b in names[i + 1:]]
     cols = ["".join(r[k] for r in rows) for k in range(sec.n_events)]
@@ -259,7 +266,7 @@ def spatial_anchors(model: SecSource, observations: Iterable[SecSource], instant
     model = role_model(model)
     m_roles = action_roles(model)
     m_chain, _ = _chain(model, m_roles)
-    names = ("hand", "primary", "secondary", "background", "source")
+    names = ("hand", "primary", "secondary", "background", "source", "support_hand")
     m_nodes = m_roles.mapping()
     defined = direction_is_defined(model, m_roles)
     per_event: list[dict[str, list[np.ndarray]]] = [{} for _ in m_chain]
@@ -269,6 +276,7 @@ def spatial_anchors(model: SecSource, observations: Iterable[SecSource], instant
     used: list[str] = []
     skipped: list[dict[str, str]] = []
     tool_path = _tool_events(model, m_roles)
+    support = _support_events(model, m_roles) if m_roles.support is not None else None
     for i, obs in enumerate(observations):
         oid = obs.id or f"observation {i}"
         units = {a.extra.get("position_units") for a in obs.annotations if a.pose is not None and a.extra}
@@ -283,7 +291,8 @@ def spatial_anchors(model: SecSource, observations: Iterable[SecSource], instant
             continue
         if (o_roles.secondary is None) != (m_roles.secondary is None) or \
                 (o_roles.background is None) != (m_roles.background is None) or \
-                (o_roles.source is None) != (m_roles.source is None):
+                (o_roles.source is None) != (m_roles.source is None) or \
+                (o_roles.support is None) != (m_roles.support is None):
             skipped.append({"observation": oid, "reason": "its nodes do not play the model's roles"})
             continue
         o_chain, o_firsts = _chain(obs, o_roles)
@@ -310,6 +319,9 @@ def spatial_anchors(model: SecSource, observations: Iterable[SecSource], instant
             if not _tool_use(at, o_roles, tool_path, times_of=[obs.events[f].time for f in firsts]):
                 skipped.append({"observation": oid, "reason": "no pose of the tool's target at the tool's touch"})
                 continue
+        if support is not None and not _support_use(at, o_roles, support):
+            skipped.append({"observation": oid, "reason": "no pose of the holding hand and what it holds at its touch"})
+            continue
         origin = at[m_roles.touch][primary][0]
         sec_pos = at[m_roles.touch].get(secondary) if secondary else None
         rot = _frame(origin, sec_pos[0] if (defined and sec_pos is not None) else None)
@@ -360,6 +372,7 @@ def spatial_anchors(model: SecSource, observations: Iterable[SecSource], instant
         "phases": {"touch": m_roles.touch, "release": m_roles.release},
         "mode": _mode(model, m_roles),
         **({"tool": _tool_summary(tool_path, m_roles)} if tool_path is not None else {}),
+        **({"support": _support_summary(support)} if support is not None else {}),
         "events": events,
         "segments": segments,
         "observations": {"used": used, "skipped": skipped},
@@ -444,6 +457,37 @@ def _tool_summary(path: dict[str, Any], roles: Roles) -> dict[str, Any]:
             "radius": round(float(np.mean(path["radius"])), 6) if path["radius"] else None}
 
 
+def _support_events(model: SEC, roles: Roles) -> dict[str, Any]:
+    """Where the model's support hand touches and lets go of the held object (key events), and what it holds."""
+    assert roles.support is not None and roles.secondary is not None
+    row = model.row(roles.support, roles.secondary)
+    touch = next(k for k in range(len(row)) if row[k] == "T")
+    release = next((k for k in range(touch, len(row)) if row[k] != "T"), len(row) - 1)
+    return {"hand": roles.support, "object": roles.secondary, "touch": touch, "release": release,
+            "positions": [], "yaws": []}
+
+
+def _support_use(at: list[dict[str, tuple[np.ndarray, float | None]]], roles: Roles, info: dict[str, Any]) -> bool:
+    """Collect one observation's holding pose (the hand in the held object's yaw frame at its touch); False if unposed."""
+    from .tools import use_path_in_frame
+
+    pose = at[info["touch"]]
+    h, o = pose.get(roles.support), pose.get(roles.secondary)
+    if h is None or o is None or o[1] is None:
+        return False
+    info["positions"].append(use_path_in_frame((o[0], float(o[1])), h[0]))
+    if h[1] is not None:
+        info["yaws"].append(float(h[1]) - float(o[1]))
+    return True
+
+
+def _support_summary(info: dict[str, Any]) -> dict[str, Any]:
+    """The JSON-ready support anchors (the mean holding position and yaw over the observations)."""
+    return {"hand": info["hand"], "object": info["object"], "touch": info["touch"], "release": info["release"],
+            "position": _stats(info["positions"]) if info["positions"] else None,
+            "yaw": _half_turn_mean(info["yaws"]) if info["yaws"] else None}
+
+
 def _mode(model: SEC, roles: Roles) -> str:
     """``tool`` when the primary is a tool the hand uses; ``pick-and-place`` when, while the hand holds it, the
     primary touches nothing else (an air phase), else ``push``."""
@@ -501,6 +545,10 @@ def describe(anchors: Mapping[str, Any]) -> list[str]:
     for s in anchors["segments"]:
         lines.append(f"segment {s['from']}->{s['to']}: hand S {_fmt(s['S']['mean'])} E {_fmt(s['E']['mean'])} "
                      f"(length {s['length']['mean']:.3f} +- {s['length']['std']:.3f} m)")
+    sup = anchors.get("support")
+    if sup and sup.get("position"):
+        lines.append(f"support: {sup['hand']} holds {sup['object']} from key event {sup['touch']} to {sup['release']}, "
+                     f"touching at {_fmt(sup['position']['mean'])} +- {max(sup['position']['std']):.3f} in its frame")
     for r in anchors.get("requirements", []):
         lines.append(f"requires {r['kind']} {r['anchor'].replace('_', ' ')} (key events {r['events']}): "
                      f"{_value(r.get('value'))}")
