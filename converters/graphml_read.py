@@ -16,9 +16,10 @@ import re
 import reprlib
 from dataclasses import dataclass, field, replace
 from operator import itemgetter
-from typing import Any, Callable, Literal, Mapping, Sequence
+from typing import Any, Callable, Iterator, Literal, Mapping, Sequence
 
 import numpy as np
+from lxml import etree
 
 from ..core.errors import Location, ReadError
 from ..core.jsonsafe import decode_json
@@ -77,17 +78,74 @@ class _RawGraph:
     data: dict[str, Any]
     nodes: list[str]
     node_data: dict[str, dict[str, Any]]
-    node_line: dict[str, int | None]
+    node_line: Mapping[str, int | None]
+    #: (source, target, line, data); the line is None on the fast path, where :meth:`edge_line` finds it
     edges: list[tuple[str, str, int | None, dict[str, Any]]]
     #: our sheets only: (annotation index, annotation) read straight from the elements
     anns: list[tuple[int, Annotation]] = field(default_factory=list)
     #: our sheets only, on the fast path: node -> the text of its ``role`` data (the careful path keeps node_data)
     roles: dict[str, str] = field(default_factory=dict)
+    #: the fast path's lines, looked up only when an error names a node or an edge (None: all lines given)
+    lines: "_Lines | None" = None
+
+    def edge_line(self, i: int) -> int | None:
+        """The XML line of the ``i``-th edge (for an error message)."""
+        line = self.edges[i][2]
+        return line if line is not None or self.lines is None else self.lines.edge(i)
+
+
+class _Lines(Mapping[str, "int | None"]):
+    """Node id -> XML line of one graph read by the fast path, found in the tree only when an error asks.
+
+    Every element's ``sourceline`` costs a Python proxy per node and edge; the
+    lines are needed only to name a place in an error, so the graph element is
+    kept and walked then. The streamed path calls :meth:`fix` before it clears
+    the element.
+    """
+
+    def __init__(self, graph: Any, ids: Sequence[str]) -> None:
+        self._graph: Any = graph
+        self._ids = ids
+        self._nodes: dict[str, int | None] | None = None
+        self._edges: list[int | None] | None = None
+
+    def _node_lines(self) -> dict[str, int | None]:
+        if self._nodes is None:
+            self._nodes = {x: c.sourceline for x, c in zip(self._ids, self._graph.iterchildren(_T_NODE))}
+        return self._nodes
+
+    def edge(self, i: int) -> int | None:
+        if self._edges is None:
+            self._edges = [c.sourceline for c in self._graph.iterchildren(_T_EDGE)]
+        return self._edges[i] if 0 <= i < len(self._edges) else None
+
+    def fix(self) -> None:
+        """Look every line up now (the element is about to be cleared) and drop the element."""
+        self._node_lines()
+        self.edge(0)
+        self._graph = None
+
+    def __getitem__(self, x: str) -> int | None:
+        return self._node_lines()[x]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._node_lines())
+
+    def __len__(self) -> int:
+        return len(self._ids)
 
 
 #: files at least this large are streamed with iterparse (memory bounded by one <graph>); smaller ones are
 #: parsed whole, which for a few megabytes is faster than iterparse's per-file and per-event costs
 STREAM_FROM = 8 << 20
+
+#: the edges of a graph by lxml's compiled XPath, strings straight from libxml2 (no Python proxy per edge):
+#: their ends, how many there are, and whether any carries data (then the edges are walked one by one)
+_XNS = {"g": NS}
+_EDGE_SOURCES = etree.XPath("g:edge/@source", namespaces=_XNS, smart_strings=False)
+_EDGE_TARGETS = etree.XPath("g:edge/@target", namespaces=_XNS, smart_strings=False)
+_EDGE_COUNT = etree.XPath("count(g:edge)", namespaces=_XNS)
+_EDGE_DATA = etree.XPath("boolean(g:edge/g:data)", namespaces=_XNS)
 
 _TRAJ_NAMES = frozenset(n for n, _ in _ANN_KEYS if n.startswith("traj_"))
 _POSE_NAMES = frozenset(n for n, _ in _ANN_KEYS if n.startswith("pose_"))
@@ -290,7 +348,10 @@ class _Reader:
                     self._pending(root, elem)
                     if self.ours is None:
                         self._decide(elem)
-                    self.graphs.append(self._graph_ours(elem) if self.ours else self._graph(elem))
+                    raw = self._graph_ours(elem) if self.ours else self._graph(elem)
+                    if raw.lines is not None:
+                        raw.lines.fix()  # the lines of its nodes and edges, before the element is cleared
+                    self.graphs.append(raw)
                     elem.clear()
                     del root[0]
             elif elem is root and event == "end":
@@ -369,13 +430,14 @@ class _Reader:
         seen = set(ids)
         if None in seen or len(seen) != len(ids):
             return self._graph(g)  # a node without an id, or an id twice
-        edge_elems = list(g.iterchildren(_T_EDGE))
-        sources: list[str] = [c.get("source") for c in edge_elems]
-        targets: list[str] = [c.get("target") for c in edge_elems]
+        sources: list[str] = _EDGE_SOURCES(g)
+        targets: list[str] = _EDGE_TARGETS(g)
+        if not (len(sources) == len(targets) == int(_EDGE_COUNT(g))):
+            return self._graph(g)  # an edge without an end: the careful path names it
         if not (seen.issuperset(sources) and seen.issuperset(targets)):
-            return self._graph(g)  # an edge without an end (None is no node id), or a dangling one
-        raw = _RawGraph(g.get("id"), g.sourceline, {}, ids, {}, {x: c.sourceline for x, c in zip(ids, node_elems)},
-                        [], [])
+            return self._graph(g)  # a dangling edge end
+        lines = _Lines(g, ids)
+        raw = _RawGraph(g.get("id"), g.sourceline, {}, ids, {}, lines, [], [], lines=lines)
         for c in g.iterchildren(_T_DATA):
             key = self.keys.get(c.get("key"))  # type: ignore[arg-type]
             if key is None:
@@ -420,12 +482,15 @@ class _Reader:
             raw.nodes = ids = [rename.get(x, x) for x in ids]
             if len(set(ids)) != len(ids):
                 return self._graph(g)  # two nodes standing for one SEC node
-            raw.node_line = {x: c.sourceline for x, c in zip(ids, node_elems)}
+            raw.node_line = raw.lines = _Lines(g, ids)
             sources = [rename.get(x, x) for x in sources]
             targets = [rename.get(x, x) for x in targets]
         edges = raw.edges
-        for s_, t_, c in zip(sources, targets, edge_elems):
-            edges.append((s_, t_, c.sourceline, {}))
+        if not _EDGE_DATA(g):  # the common case: bare edges, their ends are all there is to read
+            edges.extend([(s_, t_, None, {}) for s_, t_ in zip(sources, targets)])
+            return raw
+        for s_, t_, c in zip(sources, targets, g.iterchildren(_T_EDGE)):
+            edges.append((s_, t_, None, {}))
             if not len(c):
                 continue
             vals = {d.get("key"): d.text for d in c.iterchildren(_T_DATA)}
@@ -822,17 +887,17 @@ def _ours_to_sec(readers: Sequence[_Reader]) -> SEC:
                 except (ValueError, TypeError) as exc:
                     raise reader.fail(f"node {x!r}: {exc}", g.node_line.get(x), "bad-value") from None
         anns.extend((i, a if a.event == k else replace(a, event=k)) for i, a in g.anns)
-        for s, t, line, d in g.edges:
+        for e_i, (s, t, line, d) in enumerate(g.edges):
             r_i = row_index.get((index[s], index[t]))
             if r_i is None:
-                raise reader.fail(f"edge {to_id[s]}-{to_id[t]} is not a row of the SEC", line, "graphml")
+                raise reader.fail(f"edge {to_id[s]}-{to_id[t]} is not a row of the SEC", g.edge_line(e_i), "graphml")
             touch[r_i].append(k)
             if "ann_index" in d:
                 try:
                     anns.append((d["ann_index"], _annotation_from_data(d, k, None, (ids[index[s]], ids[index[t]]),
                                                                       frame_of)))
                 except (ValueError, TypeError) as exc:
-                    raise reader.fail(f"edge {s}-{t}: {exc}", line, "bad-value") from None
+                    raise reader.fail(f"edge {s}-{t}: {exc}", g.edge_line(e_i), "bad-value") from None
         gd = g.data
         try:
             extra = _loads(gd["event_extra"], "event_extra") if "event_extra" in gd else {}
