@@ -100,7 +100,12 @@ def _text(value: str, what: str) -> str:
 
 def _json(value: Any) -> str:
     """Compact JSON, ASCII only, so any string survives the XML layer."""
-    return json.dumps(value, ensure_ascii=True, separators=(",", ":"), allow_nan=False).translate(_TEXT_ESC)
+    return _json_text(value).translate(_TEXT_ESC)
+
+
+def _json_text(value: Any) -> str:
+    """The JSON text :func:`_json` writes, before XML escaping: what the reader finds in the data element."""
+    return json.dumps(value, ensure_ascii=True, separators=(",", ":"), allow_nan=False)
 
 
 def xml_ids(node_ids: Sequence[str]) -> list[str]:

@@ -31,6 +31,7 @@ from .graphml_keys import (
     _T_NODE, _VEC, _EVERY_GRAPH, _FILE_KEYS, NS, SHEETS_FORMAT, SHEETS_FORMATS, _MAT_NAMES, _POS_NAMES, _QUAT_NAMES,
     _dbl, quaternion_from_matrix, xml_ids,
 )
+from .graphml_keys import _EDGE_KEYS, _NODE_KEYS, _json_text
 
 _TYPES = ("boolean", "int", "long", "float", "double", "string")
 _DOCUMENT_NAMES = frozenset(n for n, _ in _FILE_KEYS)
@@ -147,6 +148,8 @@ _EDGE_TARGETS = etree.XPath("g:edge/@target", namespaces=_XNS, smart_strings=Fal
 _EDGE_COUNT = etree.XPath("count(g:edge)", namespaces=_XNS)
 _EDGE_DATA = etree.XPath("boolean(g:edge/g:data)", namespaces=_XNS)
 
+#: the attr.type of each name our sheets declare (nodes and edges agree on the names they share)
+_STANDARD_TYPE: dict[str, str] = dict(_NODE_KEYS + _EDGE_KEYS)
 _TRAJ_NAMES = frozenset(n for n, _ in _ANN_KEYS if n.startswith("traj_"))
 _POSE_NAMES = frozenset(n for n, _ in _ANN_KEYS if n.startswith("pose_"))
 
@@ -240,6 +243,9 @@ def _compile_builder(names: Sequence[str], to_id: Mapping[str, str]) -> _Builder
         else:
             cuts.append(slice(len(flat), len(flat) + len(sp)))
             flat.extend(sp)
+    # the numbers the annotation does not use (a rotation matrix beside the quaternion, a scalar velocity beside
+    # its vector) are converted too: the careful path refuses a bad one, so the fast path must as well
+    flat.extend(n for n in names if _STANDARD_TYPE.get(n) == "double" and n not in flat)
     texts: Callable[[Mapping[str, str]], Any] | None = itemgetter(*flat) if len(flat) > 1 else \
         (lambda v, _n=flat[0]: (v[_n],)) if flat else None  # type: ignore[misc]
     c_pos, c_rot, c_vel, c_acc, c_start, c_end = cuts
@@ -268,8 +274,11 @@ def _compile_builder(names: Sequence[str], to_id: Mapping[str, str]) -> _Builder
 class _Reader:
     """Streams one GraphML file into raw graphs plus graphml-level data."""
 
-    def __init__(self, file: str | None) -> None:
+    def __init__(self, file: str | None, *, fast: bool = True) -> None:
         self.file = file
+        #: our sheets by the fast path (:meth:`_graph_ours`); False: every graph by the careful one, the reference
+        #: the fast path is compared with (tests/test_fast_paths.py)
+        self.fast = fast
         self.keys: dict[str, _Key] = {}
         self.file_data: dict[str, Any] = {}
         self.graphs: list[_RawGraph] = []
@@ -320,7 +329,7 @@ class _Reader:
             if child.tag == _T_GRAPH:
                 if self.ours is None:
                     self._decide(child)
-                self.graphs.append(self._graph_ours(child) if self.ours else self._graph(child))
+                self.graphs.append(self._graph_ours(child) if self.ours and self.fast else self._graph(child))
             else:
                 self._header(child)
         return self
@@ -348,7 +357,7 @@ class _Reader:
                     self._pending(root, elem)
                     if self.ours is None:
                         self._decide(elem)
-                    raw = self._graph_ours(elem) if self.ours else self._graph(elem)
+                    raw = self._graph_ours(elem) if self.ours and self.fast else self._graph(elem)
                     if raw.lines is not None:
                         raw.lines.fix()  # the lines of its nodes and edges, before the element is cleared
                     self.graphs.append(raw)
@@ -401,6 +410,13 @@ class _Reader:
             named = tuple(names[i] for i in ids)
         except KeyError:
             return False  # the careful path names the key and the line
+        types = [self.keys[i].type for i in ids]
+        if any(t != _STANDARD_TYPE.get(n, "string") for n, t in zip(named, types)):
+            return False  # a key declared with another type than our sheets give it: converted as declared there
+        if "ann_index" not in named and any(t != "string" for t in types):
+            return False  # values no annotation uses, which the careful path still converts (and may refuse)
+        if "pose_empty" in named or "traj_empty" in named:
+            return False  # flags the careful path reads by their value
         b = _compile_builder(named, self.to_id)
         if b is not None and named != ids:  # keys renamed by another tool: map ids to attribute names first
             inner = b
@@ -623,7 +639,8 @@ class _Reader:
         return out
 
     def _graph(self, g: Any) -> _RawGraph:
-        raw = _RawGraph(g.get("id"), g.sourceline, {}, [], {}, {}, [])
+        node_line: dict[str, int | None] = {}
+        raw = _RawGraph(g.get("id"), g.sourceline, {}, [], {}, node_line, [])
         seen = raw.node_data
         for child in g:
             tag = child.tag
@@ -638,7 +655,7 @@ class _Reader:
                     raise self.fail(f"node {nid!r} holds a nested graph: hierarchical GraphML is not supported",
                                     child.sourceline, "graphml-nested")
                 seen[nid] = self._datas(child, "node") if len(child) else {}
-                raw.node_line[nid] = child.sourceline
+                node_line[nid] = child.sourceline
                 raw.nodes.append(nid)
             elif tag == _T_EDGE:
                 s, t = child.get("source"), child.get("target")
@@ -901,6 +918,8 @@ def _ours_to_sec(readers: Sequence[_Reader]) -> SEC:
         gd = g.data
         try:
             extra = _loads(gd["event_extra"], "event_extra") if "event_extra" in gd else {}
+            if not isinstance(extra, dict):
+                raise ValueError("event_extra is not a JSON object")
             for a in _loads(gd["annotations"], "annotations") if "annotations" in gd else []:
                 anns.append((a.pop("index"), _annotation_from_dict(a)))
         except (ValueError, TypeError, KeyError, AttributeError) as exc:
@@ -911,6 +930,8 @@ def _ours_to_sec(readers: Sequence[_Reader]) -> SEC:
     rows = [Row((a, b), rel, conf) for (a, b, conf), rel in zip(rows_meta, rels)]
     anns.sort(key=lambda p: p[0])
     meta = _json_field(first, "sec_meta", None)
+    if meta is not None and not isinstance(meta, dict):
+        raise first.fail("graphml data sec_meta is not a JSON object", None, "bad-value")
     return SEC(nodes, rows, events, [a for _, a in anns], id=fd.get("sec_id"), label=fd.get("sec_label"),
                manipulation=fd.get("sec_manipulation"), meta=meta)
 
@@ -958,12 +979,17 @@ def _check_changed(graphs: Sequence[tuple[_Reader, _RawGraph]], rels: Sequence[s
     m = np.frombuffer("".join(rels).encode("ascii"), dtype=np.uint8).reshape(len(rels), n_events)
     diff = m[:, 1:] != m[:, :-1]
     as_written = [list(p) for p in pairs]  # our writer lists the changed rows in row order, each as its pair
+    written: list[str] = []  # ... each pair's JSON text, so a list as written is recognised without decoding it
     for k in range(1, n_events):
         reader, g = graphs[k]
         text = g.data.get("changed")
         if text is None:
             continue
         changed = np.flatnonzero(diff[:, k - 1]).tolist()
+        if not written:
+            written = [_json_text(p) for p in as_written]
+        if text == f"[{','.join([written[r] for r in changed])}]":
+            continue  # the very text our writer writes for these rows
         try:
             value = _loads(text, "changed")
             if value == [as_written[r] for r in changed]:

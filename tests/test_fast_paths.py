@@ -218,3 +218,127 @@ def test_graphml_data_reads_the_same_with_its_change_lists_reordered_and_flipped
     else:
         target.write_text(_flip_change_lists(texts[0]), encoding="utf-8")
     assert read_graphml(target) == read_graphml(source)
+
+
+# ------------------------------------------------------------------ GraphML: the fast path of our sheets
+#: every GraphML source in tests/data (files, and folders of split sheets), the hostile ones too
+GRAPHML_ALL = sorted({p.parent if p.parent.name.endswith(("_sheets", "_folder")) else p
+                      for p in (DATA / "graphml").rglob("*.graphml")})
+
+
+def _graphml_outcome(read: Any) -> object:
+    """A GraphML read: the SEC, or the error's code and line (the two paths word some messages differently)."""
+    try:
+        return read()
+    except ReadError as exc:
+        return exc.diagnostics[0].code, exc.location.file, exc.location.line
+    except InvalidSEC as exc:
+        return "invalid", str(exc)
+
+
+def _fast_and_careful(monkeypatch: pytest.MonkeyPatch, read: Any) -> tuple[object, object]:
+    """``read()`` with our sheets on the fast path (:meth:`_Reader._graph_ours`) and on the careful one."""
+    from sec_format.converters import graphml
+    from sec_format.converters.graphml_read import _Reader
+
+    fast = _graphml_outcome(read)
+    with monkeypatch.context() as m:
+        m.setattr(graphml, "_read_one", lambda source, name: _Reader(name, fast=False).run(source))
+        careful = _graphml_outcome(read)
+    return fast, careful
+
+
+@pytest.fixture(params=["whole", "streamed"])
+def graphml_mode(request: pytest.FixtureRequest, monkeypatch: pytest.MonkeyPatch) -> str:
+    """Small files parsed whole (the default), and every file streamed graph by graph."""
+    from sec_format.converters import graphml_read
+
+    monkeypatch.setattr(graphml_read, "STREAM_FROM", 1 << 40 if request.param == "whole" else 0)
+    return str(request.param)
+
+
+@pytest.mark.parametrize("source", GRAPHML_ALL, ids=lambda p: str(p.relative_to(DATA)))
+def test_every_graphml_source_reads_the_same_on_the_fast_and_the_careful_path(
+        source: Path, graphml_mode: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    from sec_format.converters.graphml import read_graphml
+
+    fast, careful = _fast_and_careful(monkeypatch, lambda: read_graphml(source))
+    assert fast == careful
+
+
+#: single edits of stir.graphml (our sheets 1.1) that each check of the fast path must catch as the careful
+#: path does: (old text, new text), the first occurrence after the second graph starts
+STIR_EDITS = [
+    ('<edge source="e001:hand" target="e001:spoon"/>', '<edge target="e001:spoon"/>'),
+    ('<edge source="e001:hand" target="e001:spoon"/>', '<edge source="e001:hand"/>'),
+    ('<edge source="e001:hand" target="e001:spoon"/>', '<edge source="e001:hand" target="e001:ghost"/>'),
+    ('<edge source="e001:hand" target="e001:spoon"/>', '<edge source="e001:hand" target="e001:spoon">'
+                                                       '<data key="e_ann_index">7</data></edge>'),
+    ('<edge source="e001:hand" target="e001:spoon"/>', '<edge source="e001:hand" target="e001:spoon">'
+                                                       '<data key="e_pose_x">x</data></edge>'),
+    ('<edge source="e001:hand" target="e001:spoon"/>', '<edge source="e001:hand" target="e001:spoon">'
+                                                       '<desc>a note</desc></edge>'),
+    ('<edge source="e001:hand" target="e001:spoon"/>', '<hyperedge><endpoint node="e001:hand"/></hyperedge>'),
+    ('<edge source="e001:hand" target="e001:spoon"/>', '<edge source="e001:spoon" target="e001:hand"/>'
+                                                       '<edge source="e001:hand" target="e001:spoon"/>'),
+    ('<edge source="e001:hand" target="e001:spoon"/>', ''),
+    ('<data key="e_traj_velocity_x">0.1</data>', '<data key="e_traj_velocity_x">nan</data>'),
+    ('<data key="e_traj_velocity_x">0.1</data>', ''),
+    ('<data key="e_traj_velocity_x">0.1</data>', '<data key="e_traj_velocity_x"></data>'),
+    ('<data key="e_ann_index">1</data>', '<data key="e_ann_index">1.5</data>'),
+    ('<data key="e_ann_extra">{"critical":"during contact"}</data>', '<data key="e_ann_extra">[1]</data>'),
+    ('<data key="pose_x">', '<data key="pose_x">1e999'),
+    ('<data key="pose_x">', '<data key="pose_x"><!-- a comment -->'),
+    ('<data key="pose_x">', '<data key="nope">'),
+    ('<data key="sec_id">spoon</data>', '<data key="sec_id">ghost</data>'),
+    ('<data key="sec_id">cup</data>', '<data key="sec_id">spoon</data>'),
+    ('<data key="role">object</data>', '<data key="role">hand</data>'),
+    ('<node id="e001:cup">', '<node>'),
+    ('<node id="e001:cup">', '<node id="e001:hand">'),
+    ('<data key="pose_r00">', '<data key="pose_r00">x'),  # a rotation matrix beside the quaternion, damaged
+    ('<data key="ann_index">', '<data key="pose_empty">false</data><data key="ann_index">'),
+    ('<data key="ann_index">', '<data key="pose_empty">maybe</data><data key="ann_index">'),
+    ('<data key="role">object</data>', '<data key="role">object</data><data key="e_pose_x">1</data>'),
+    ('attr.name="pose_x" attr.type="double"', 'attr.name="pose_x" attr.type="int"'),
+    ('attr.name="role" attr.type="string"', 'attr.name="role" attr.type="boolean"'),
+]
+
+
+@pytest.mark.parametrize("edit", STIR_EDITS, ids=range(len(STIR_EDITS)))
+def test_edited_sheets_read_the_same_on_the_fast_and_the_careful_path(
+        edit: tuple[str, str], data_dir: Path, graphml_mode: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Each irregularity the fast path hands over, or finds itself, gives the careful path's result: the same
+    SEC, or an error of the same code at the same line."""
+    from sec_format.converters.graphml import from_graphml_bytes
+
+    text = (data_dir / "graphml" / "stir.graphml").read_text(encoding="utf-8")
+    at = text.index('<graph id="e001"')
+    old, new = edit
+    if old not in text[at:]:
+        at = 0
+    assert old in text[at:], old
+    data = (text[:at] + text[at:].replace(old, new, 1)).encode()
+    fast, careful = _fast_and_careful(monkeypatch, lambda: from_graphml_bytes(data, "t.graphml"))
+    assert fast == careful
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+@given(documents(), st.data())
+def test_random_secs_read_from_graphml_the_same_on_the_fast_and_the_careful_path(sec: sf.SEC,
+                                                                                 data: st.DataObject) -> None:
+    """Random SECs written as sheets, and the same sheets with one data text damaged: the same outcome."""
+    import re
+
+    from sec_format.converters.graphml import from_graphml_bytes, to_graphml_bytes
+
+    with pytest.MonkeyPatch.context() as mp:
+        text = to_graphml_bytes(sec).decode("utf-8")
+        fast, careful = _fast_and_careful(mp, lambda: from_graphml_bytes(text.encode(), "r.graphml"))
+        assert fast == careful == sec
+        spots = [m.span(1) for m in re.finditer(r'<data key="[^"]*">([^<]*)</data>', text)]
+        if spots:
+            a, b = data.draw(st.sampled_from(spots))
+            junk = data.draw(st.sampled_from(["", "x", "nan", "1e999", "1.5", "true", "[1]", "{}", " 2 "]))
+            damaged = (text[:a] + junk + text[b:]).encode()
+            fast, careful = _fast_and_careful(mp, lambda: from_graphml_bytes(damaged, "r.graphml"))
+            assert fast == careful

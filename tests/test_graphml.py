@@ -286,3 +286,26 @@ def test_empty_string_values_survive(tmp_path: Path) -> None:
     data = to_graphml_bytes(sec)
     assert b'<data key="label"></data>' in data
     assert from_graphml_bytes(data) == sec
+
+
+@pytest.mark.parametrize("key, value, says", [
+    ("g_sec_meta", "1.5", "sec_meta is not a JSON object"),
+    ("g_sec_meta", "[1]", "sec_meta is not a JSON object"),
+    ("g_event_extra", "1.5", "event_extra is not a JSON object"),
+    ("g_event_extra", '"note"', "event_extra is not a JSON object"),
+])
+def test_document_and_event_data_that_are_no_json_object_are_located_errors(data_dir: Path, key: str, value: str,
+                                                                           says: str) -> None:
+    """``sec_meta`` or ``event_extra`` holding JSON other than an object: a bad-value error, never a crash
+    (it was a TypeError from the SEC constructor)."""
+    import re
+
+    from sec_format.core.errors import ReadError
+
+    text = (data_dir / "graphml" / "stir.graphml").read_text()
+    if f'<data key="{key}">' not in text:  # stir has no metadata: give its first graph some
+        text = text.replace('<data key="g_sec_format">', f'<data key="{key}">{{}}</data><data key="g_sec_format">', 1)
+    bad = re.sub(f'<data key="{key}">[^<]*</data>', f'<data key="{key}">{value}</data>', text, count=1)
+    with pytest.raises(ReadError, match=says) as info:
+        from_graphml_bytes(bad.encode(), "t.graphml")
+    assert info.value.diagnostics[0].code == "bad-value" and info.value.location.file == "t.graphml"
