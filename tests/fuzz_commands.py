@@ -49,6 +49,8 @@ TIME_CAP = fc.TIME_CAP
 MEMORY_CAP = fc.MEMORY_CAP
 #: the environment of every run: a short HTTP deadline (the drip-feeding endpoint), no colours
 RUN_ENV = {"SEC_HTTP_TIMEOUT": "3", "NO_COLOR": "1", "MPLBACKEND": "Agg", "OPENBLAS_NUM_THREADS": "1",
+           # the allocator sec_format.scale.batch gives Arrow in a fresh process (the campaign pre-imports pyarrow)
+           "ARROW_DEFAULT_MEMORY_POOL": "system",
            "OMP_NUM_THREADS": "1", "COLUMNS": "100"}
 MODEL = DATA / "models" / "put-on-top-anchors.json"
 SCENE = DATA / "execution" / "scene-put-on-top.json"
@@ -790,7 +792,7 @@ def campaign(n: int, seed: int, *, jobs: int = 1, memory_cap: int = MEMORY_CAP, 
              log: Path | None = None, progress: Callable[[int, Report], None] | None = None,
              known: list[dict[str, Any]] | None = None, warm: bool = True) -> Report:
     """Run ``n`` mutants (seeded by ``seed``) on ``jobs`` lanes; each lane forks one child per mutant."""
-    for k in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MPLBACKEND"):
+    for k in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MPLBACKEND", "ARROW_DEFAULT_MEMORY_POOL"):
         os.environ.setdefault(k, RUN_ENV[k])
     preimport()
     known = fc.load_known() if known is None else known
@@ -892,7 +894,7 @@ MAIN = {"model": "model.json", "scene": "scene.json", "plan": "plan.json", "jour
 
 def rerun(folders: list[Path], time_cap: float = TIME_CAP, memory_cap: int = MEMORY_CAP) -> list[dict[str, Any]]:
     """Run saved reproducers (``--save``'s ``I-KIND/`` folders) again with today's code: their new records."""
-    for k in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MPLBACKEND"):
+    for k in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MPLBACKEND", "ARROW_DEFAULT_MEMORY_POOL"):
         os.environ.setdefault(k, RUN_ENV[k])
     preimport()
     work = Path(tempfile.mkdtemp(prefix="sec-fuzz-rerun-"))

@@ -517,3 +517,23 @@ def test_resuming_from_a_parquet_results_file_leaves_memory_for_the_inputs(tmp_p
     p = _under_hard_memory_limit("validate", "goods", "--results", "r.parquet", "--resume", cwd=tmp_path)
     assert p.returncode == 0, p.stderr
     assert "MemoryError" not in p.stderr and "3 inputs, 3 done" in p.stderr, p.stderr
+
+
+@pytest.mark.parametrize("mutant, command, code, words", [
+    ("model-segments-not-objects.json.gz", "anchors", 1, "requirements[0].value.segments[25]: error: 'X' is not of type 'object'"),
+    ("model-std-not-numbers.json.gz", "anchors", 1, "requirements[1].value.std[25]: error: {} is not of type 'number'"),
+    ("plan-whole-float-event.json.gz", "simulate", 0, ""),
+])
+def test_requirement_values_are_checked_before_they_are_used(tmp_path: Path, mutant: str, command: str, code: int,
+                                                             words: str) -> None:
+    """Found by the command campaign (seed 23): a model whose requirement values were not what the anchors
+    write (segments that are no objects, a spread that is no number) was an internal error in `sec anchors`
+    (TypeError), and a plan whose trajectory segment named its key event as 2.0 (a JSON Schema integer)
+    one in `sec simulate`. The model file's schema checks requirement values as the plan's does, and the
+    success check reads whole floats as key-event indexes."""
+    name = tmp_path / mutant[:-3]
+    name.write_bytes(gzip.decompress((HERE / "data" / "fuzz" / "fixed" / mutant).read_bytes()))
+    p = subprocess.run([sys.executable, "-m", "sec_format.cli", command, name.name, "-q"], capture_output=True,
+                       text=True, cwd=tmp_path, stdin=subprocess.DEVNULL, timeout=600)
+    assert p.returncode == code, p.stderr
+    assert words in p.stderr and "internal" not in p.stderr, p.stderr

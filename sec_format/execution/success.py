@@ -186,7 +186,7 @@ def _trajectory(value: Mapping[str, Any], times: Sequence[float | None], run: An
     long_enough = [g for g in segments if (g.get("length") or {}).get("mean", 1.0) >= MIN_SEGMENT]
     for g in long_enough or segments:   # when every learned segment is short, they are all there is to check
         d = g.get("direction")
-        a, b = g["from"], g["to"]
+        a, b = int(g["from"]), int(g["to"])   # JSON Schema's integers include whole floats (2.0)
         if d is None or hand is None or max(a, b) >= len(times):
             continue
         moved = rot.T @ (_at(run, hand, times[b]) - _at(run, hand, times[a]))
