@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import sec_format as sf
@@ -424,3 +425,34 @@ def test_planning_bounds_a_slow_hand(models: dict[str, sf.SEC]) -> None:
     p = plan(models["push-together"], scene)
     with pytest.raises(PlanError, match="more than"):   # the Python API checks the bounds too
         simulate(replace(p, motions=tuple(replace(m, duration=m.duration * 30) for m in p.motions)))
+
+
+def _shifted(model: sf.SEC, event: int, delta: tuple[float, float, float]) -> sf.SEC:
+    """``model`` with the primary's learned mean pose at key event ``event`` moved by ``delta`` (model frame)."""
+    anchors = json.loads(json.dumps(model.meta["spatial_anchors"]))
+    mean = anchors["events"][event]["positions"]["primary"]["mean"]
+    anchors["events"][event]["positions"]["primary"]["mean"] = [m + d for m, d in zip(mean, delta)]
+    return model.replace(meta={**model.meta, "spatial_anchors": anchors})
+
+
+def test_the_plan_moves_with_the_learned_release_pose(models: dict[str, sf.SEC]) -> None:
+    """Issue 20 item 5: demonstrations that push 5 cm further after the contact (push together's overpush) or put
+    the cube 2 cm off-centre on the base give a plan that moves by as much; scene geometry alone would not."""
+    model = models["push-together"]
+    release = model.meta["spatial_anchors"]["phases"]["release"]
+    scene = random_scene("push-together", 310)
+
+    def pushed(m: sf.SEC) -> np.ndarray:
+        push = next(s for s in plan(m, scene).motions if s.kind == "move")
+        return np.subtract(push.end, push.start)
+
+    before, after = pushed(model), pushed(_shifted(model, release, (0.05, 0.0, 0.0)))
+    assert np.linalg.norm(after) - np.linalg.norm(before) == pytest.approx(0.05, abs=1e-6)
+    put = models["put-on-top"]
+    scene = random_scene("put-on-top", 310)
+    base = plan(put, scene)
+    down = next(m for m in base.motions if m.note == "put down")
+    assert down.anchor is not None
+    moved = plan(_shifted(put, down.anchor, (0.0, 0.02, 0.0)), scene)
+    shift = np.subtract(next(m for m in moved.motions if m.note == "put down").end, down.end)
+    assert np.linalg.norm(shift[:2]) == pytest.approx(0.02, abs=1e-6) and abs(shift[2]) < 1e-9

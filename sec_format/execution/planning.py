@@ -8,7 +8,9 @@ model's transitions: approach, touch (the hand's N->T), move with the object
 (pushed along the table, or held through an air phase when the model's
 primary leaves its support), release (T->N) and retreat. Where the object
 goes comes from the anchors, transformed from the model frame into the
-scene: pushed until it touches the secondary object (push together), placed
+scene: pushed until it touches the secondary object and on by the learned
+overpush (push together: the primary's displacement from that contact to the
+release in the demonstrations, :func:`learned_overpush`), placed
 at the learned relative pose to the secondary (put on top, put over) or
 displaced as learned (take down, uncover, push). Heights follow from the
 scene's geometry, so that a placed object rests on its support.
@@ -49,9 +51,10 @@ from .success import first_difference
 from ..core.inputs import SecSource, as_sec
 
 __all__ = ["Plan", "PlanError", "plan", "plan_from_dict", "load_plan", "first_difference", "OVERPUSH", "BOUNDS",
+           "learned_overpush",
            "plan_errors", "precondition_errors", "scene_digest"]
 
-#: how far (m) a push goes past the computed contact, so that the objects surely meet
+#: how far (m) a push goes past the computed contact when the anchors do not say (no key event of the contact)
 OVERPUSH = 0.03
 
 #: what a plan may ask of the simulator (also stated in schemas/plan.schema.json); checked before anything runs
@@ -237,6 +240,21 @@ def _mean(anchors: Mapping[str, Any], k: int, role: str) -> np.ndarray | None:
     return None if p is None else np.asarray(p["mean"], dtype=float)
 
 
+def learned_overpush(anchors: Mapping[str, Any], row: str, touch: int, release: int) -> float:
+    """How far (m) the demonstrations pushed the primary on after it touched the secondary: push together's overpush.
+
+    The primary's displacement along the model frame's x (towards the
+    secondary) from the key event the two objects first touch at to the
+    release; :data:`OVERPUSH` when the anchors give no such event.
+    """
+    contact = next((k for k in range(touch, release + 1) if row[k] == "T"), None)
+    a = _mean(anchors, contact, "primary") if contact is not None else None
+    b = _mean(anchors, release, "primary")
+    if a is None or b is None:
+        return OVERPUSH
+    return max(float(b[0] - a[0]), 0.0)
+
+
 def plan(model: SecSource, scene: Scene, bind: Mapping[str, str] | None = None, anchors: Mapping[str, Any] | None = None,
          hand: str = "floating") -> Plan:
     """The plan that performs ``model`` in ``scene`` (see the module doc); :class:`PlanError` if infeasible.
@@ -285,7 +303,7 @@ def plan(model: SecSource, scene: Scene, bind: Mapping[str, str] | None = None, 
             gap = float(np.linalg.norm((np.asarray(s.position) - origin)[:2])) - p.extent_along(x) - s.extent_along(x)  # type: ignore[union-attr]
             if gap <= 0:
                 raise _fail("plan-touching", f"{p.id} already touches {s.id}: nothing to push together")  # type: ignore[union-attr]
-            direction, distance = x, gap + OVERPUSH
+            direction, distance = x, gap + learned_overpush(anchors, model.row(m_p, m_s), touch, release)
         else:
             a, b = _mean(anchors, touch, "primary"), _mean(anchors, release, "primary")
             if a is None or b is None:
