@@ -26,6 +26,13 @@ requirements met. For every scene with a distractor it also runs a wrong plan
 instead (:func:`arm_table`; 20 scenes per action unless ``--scenes N``):
 
     python bench/bench_execution.py --hand arm --scenes 20 [ACTION ...]
+
+``--demos arm`` (issue 20 item 5) learns the models from demonstrations
+recorded with the arm under its own via-point motion generator
+(:mod:`sec_format.execution.arm_demonstrations`) instead of the scripted
+floating-palm ones:
+
+    python bench/bench_execution.py --hand arm --scenes 20 --demos arm [ACTION ...]
 """
 
 from __future__ import annotations
@@ -39,6 +46,7 @@ from pathlib import Path
 from typing import Any
 
 from sec_format.execution.anchors import spatial_anchors
+from sec_format.execution.arm_demonstrations import arm_demonstration
 from sec_format.execution.mujoco_sim import run_motions, simulate
 from sec_format.converters.pose_log import read_observation
 from sec_format.execution.demonstrations import ACTIONS, INSTANTIATIONS, demonstration, random_scene
@@ -49,13 +57,21 @@ from sec_format.execution.success import describe_requirement
 from sec_format.core.errors import SecError
 
 
-def learned_model(action: str, tmp: Path, n: int = 10) -> tuple[Any, dict[str, Any]]:
-    """The model of ``action`` learned from ``n`` scripted demonstrations (seeds 0..n-1), with its anchors."""
+def learned_model(action: str, tmp: Path, n: int = 10, demos: str = "floating") -> tuple[Any, dict[str, Any]]:
+    """The model of ``action`` learned from ``n`` demonstrations (seeds 0..n-1), with its anchors.
+
+    ``demos="floating"``: the scripted ones with the floating palm; ``"arm"``:
+    recorded with the arm under its own via-point generator (``sec demonstrate --hand arm``).
+    """
     obs = []
     for seed in range(n):
-        scene, motions = demonstration(action, seed)
-        log = tmp / f"{action}-{seed}.mcap"
-        run_motions(scene, motions, log=log, name=log.stem)
+        log = tmp / f"{action}-{seed}-{demos}.mcap"
+        if demos == "arm":
+            scene, motions, traj = arm_demonstration(action, seed)
+            run_motions(scene, motions, log=log, name=log.stem, arm=traj.driver(scene))
+        else:
+            scene, motions = demonstration(action, seed)
+            run_motions(scene, motions, log=log, name=log.stem)
         obs.append(read_observation(log))
     model = learn(obs, label=action)
     anchors = spatial_anchors(model, obs, INSTANTIATIONS[action])
@@ -116,19 +132,20 @@ def scenes_table(actions: list[str], n: int) -> None:
         print(f"{r[0]:<14} {r[1]:>6} {r[2]:>7} {r[3]:>7} {r[4]:>6} {r[5]:>16} {r[6]:>10} {r[7]:>11} {r[8]:>13} {r[9]:>12}")
 
 
-def arm_table(actions: list[str], n: int) -> None:
+def arm_table(actions: list[str], n: int, demos: str = "floating") -> None:
     """Issue 20 items 1-3: success per action with the Panda arm on ``n`` new scenes (seeds 2000.., 0-3 distractors).
 
     Per action: scenes planned (the rest refused at plan time, with the reason),
     runs whose executed SEC is the model's (``equivalent``), runs that also meet
     every measured requirement (``success``), runs with side effects, planning
     time per scene (IK and time parametrisation included; median / max) and the
-    real-time factor of the runs (median / min).
+    real-time factor of the runs (median / min). ``demos="arm"``: the models
+    are learned from demonstrations recorded with the arm (``--demos arm``).
     """
     tmp = Path(tempfile.mkdtemp())
     rows = []
     for action in actions:
-        model, _ = learned_model(action, tmp)
+        model, _ = learned_model(action, tmp, demos=demos)
         planned = equivalent = success = effects = 0
         plan_s: list[float] = []
         rtf: list[float] = []
@@ -196,10 +213,15 @@ def main(actions: list[str]) -> None:
 
 if __name__ == "__main__":
     args = sys.argv[1:]
+    demos = "floating"
+    if "--demos" in args:
+        i = args.index("--demos")
+        demos = args[i + 1]
+        del args[i:i + 2]
     if args[:2] == ["--hand", "arm"]:
         rest = args[2:]
         count = int(rest[1]) if rest[:1] == ["--scenes"] else 20
-        arm_table((rest[2:] if rest[:1] == ["--scenes"] else rest) or list(ACTIONS), count)
+        arm_table((rest[2:] if rest[:1] == ["--scenes"] else rest) or list(ACTIONS), count, demos)
     elif args[:1] == ["--scenes"]:
         scenes_table(args[2:] or list(ACTIONS), int(args[1]))
     else:

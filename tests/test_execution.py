@@ -448,6 +448,15 @@ def test_the_plan_moves_with_the_learned_release_pose(models: dict[str, sf.SEC])
 
     before, after = pushed(model), pushed(_shifted(model, release, (0.05, 0.0, 0.0)))
     assert np.linalg.norm(after) - np.linalg.norm(before) == pytest.approx(0.05, abs=1e-6)
+    from sec_format.execution.mujoco_sim import DEFAULT_TOLERANCE
+    from sec_format.execution.planning import CONTACT_SLACK, learned_overpush
+
+    assert CONTACT_SLACK == pytest.approx(2 * DEFAULT_TOLERANCE + 0.004)   # the simulator's contact tolerance
+    anchors = model.meta["spatial_anchors"]
+    from sec_format.execution.anchors import role_model
+
+    over = learned_overpush(anchors, role_model(model).row("cube", "block"), anchors["phases"]["touch"], release)
+    assert 0.005 < over - CONTACT_SLACK < 0.02      # the demonstrations push 12-20 mm past the contact
     put = models["put-on-top"]
     scene = random_scene("put-on-top", 310)
     base = plan(put, scene)

@@ -44,18 +44,23 @@ from ..core.document import from_document, to_document
 from ..core.errors import Diagnostic, Location, SecError, Severity
 from ..core.model import SEC
 from .motion import Motion
-from .motion_builders import carry_motions, push_motions
+from .motion_builders import _PRESS, carry_motions, push_motions
 from .scene import (OVERLAP_TOLERANCE, Scene, _inside_cavity, hidden_objects, initial_relation, penetration,
                     scene_from_dict)
 from .success import first_difference
 from ..core.inputs import SecSource, as_sec
 
 __all__ = ["Plan", "PlanError", "plan", "plan_from_dict", "load_plan", "first_difference", "OVERPUSH", "BOUNDS",
-           "learned_overpush",
+           "learned_overpush", "CONTACT_SLACK",
            "plan_errors", "precondition_errors", "scene_digest"]
 
 #: how far (m) a push goes past the computed contact when the anchors do not say (no key event of the contact)
 OVERPUSH = 0.03
+#: m a push's command goes beyond the learned contact-to-release displacement: a contact's key event is recorded
+#: when the surfaces come within the simulator's contact tolerance (3 mm), the release when they are that far
+#: apart again, and the touch presses :data:`~.motion_builders._PRESS` (4 mm) into the pushed object
+#: (the tolerance is :data:`~.mujoco_sim.DEFAULT_TOLERANCE`, not imported: the simulator imports this module)
+CONTACT_SLACK = 2 * 0.003 + _PRESS
 
 #: what a plan may ask of the simulator (also stated in schemas/plan.schema.json); checked before anything runs
 BOUNDS: Mapping[str, float] = {
@@ -245,14 +250,15 @@ def learned_overpush(anchors: Mapping[str, Any], row: str, touch: int, release: 
 
     The primary's displacement along the model frame's x (towards the
     secondary) from the key event the two objects first touch at to the
-    release; :data:`OVERPUSH` when the anchors give no such event.
+    release, plus :data:`CONTACT_SLACK` (what the command needs beyond the
+    measured displacement); :data:`OVERPUSH` when the anchors give no such event.
     """
     contact = next((k for k in range(touch, release + 1) if row[k] == "T"), None)
     a = _mean(anchors, contact, "primary") if contact is not None else None
     b = _mean(anchors, release, "primary")
     if a is None or b is None:
         return OVERPUSH
-    return max(float(b[0] - a[0]), 0.0)
+    return max(float(b[0] - a[0]), 0.0) + CONTACT_SLACK
 
 
 def plan(model: SecSource, scene: Scene, bind: Mapping[str, str] | None = None, anchors: Mapping[str, Any] | None = None,

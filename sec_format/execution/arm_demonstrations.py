@@ -1,0 +1,166 @@
+"""Demonstrations recorded with the arm under a motion generator of their own (``sec demonstrate --hand arm``).
+
+What the teacher wants done comes from the scripted demonstrations
+(:func:`~sec_format.execution.demonstrations.demonstration`: where the object
+is pushed to, where it is put down); how the gripper gets there does not come
+from the planner's motion builders (:mod:`.motion_builders`,
+:func:`~sec_format.execution.arm_plan.arm_motions`). :func:`arm_demonstration`
+draws a via-point path instead: the free motions pass through a random via
+point, the carry through a raised and sideways-shifted one, the standoff before
+a push, the back-off after it, the grasp height, the lift, the rise while the
+fingers open and every segment's speed are drawn with seeded noise. The path is
+then run as the robot runs a plan (IK, time parametrisation, actuators and a
+friction grasp: :func:`~sec_format.execution.arm_plan.arm_trajectory`), so a
+model learned from these logs learns what the arm did, not what the planner
+would have done.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+
+from .arm_plan import (GRIP_SECONDS, ArmTrajectory, _arm_hand, _fit_yaw, _grasp_yaw, _natural_yaw, arm_trajectory,
+                       hand_shape)
+from .demonstrations import INSTANTIATIONS, demonstration
+from .motion import Motion
+from .motion_builders import LIFT_CLEARANCE, _t
+from .robot import PANDA, Robot
+from .scene import Scene, SceneObject
+
+__all__ = ["ARM_ACTIONS", "arm_demonstration"]
+
+#: the actions the arm demonstrates: pushes with the closed fingers, picks and places with a side grasp
+ARM_ACTIONS = ("push", "push-together", "put-on-top", "take-down", "put-over", "uncover", "push-down",
+               "push-from-x-to-y", "put-inside")
+
+_FREE_SPEED = (0.15, 0.3)    # m/s of the free motions (uniform)
+_WORK_SPEED = (0.05, 0.1)    # m/s with the object
+_SLOW_SPEED = (0.03, 0.06)   # m/s into contact
+
+
+_Step = tuple[str, np.ndarray, float, str | None, bool, str]   # kind, end, speed, object, grasp, note
+
+
+def _chain(start: np.ndarray, steps: list[_Step], yaw: float) -> list[Motion]:
+    """Straight segments from ``start`` through the ends of ``steps``, each at its speed (at least 0.2 s)."""
+    out, a = [], np.asarray(start, dtype=float)
+    for kind, b, speed, obj, grasp, note in steps:
+        out.append(Motion(kind, _t(a), _t(b), max(0.2, float(np.linalg.norm(b - a)) / speed), yaw, obj, grasp, None, note))
+        a = b
+    return out
+
+
+def _via(a: np.ndarray, b: np.ndarray, rng: np.random.Generator, rise: float, side: float) -> np.ndarray:
+    """A random via point between ``a`` and ``b``: above the higher, by up to ``rise``; sideways by up to ``side``."""
+    d = b - a
+    n = np.array([-d[1], d[0], 0.0])
+    n = n / np.linalg.norm(n) if np.linalg.norm(n) > 1e-9 else np.array([1.0, 0.0, 0.0])
+    p = a + d * float(rng.uniform(0.3, 0.7)) + n * float(rng.uniform(-side, side))
+    p[2] = max(a[2], b[2]) + float(rng.uniform(0.0, rise))
+    return p
+
+
+def _u(rng: np.random.Generator, band: tuple[float, float]) -> float:
+    return float(rng.uniform(*band))
+
+
+def _push(scene: Scene, obj: SceneObject, d: np.ndarray, distance: float, rng: np.random.Generator,
+          robot: Robot) -> list[Motion]:
+    """Behind the object through a via point, a random standoff, push, back off rising, away to a random point."""
+    hand = _arm_hand(scene, robot).hand
+    yaw = _fit_yaw(math.atan2(d[1], d[0]), _natural_yaw(scene, obj.position, robot))
+    side = np.array([-d[1], d[0], 0.0])
+    z = hand.size[2] / 2 + 0.004 + (obj.bottom + 0.002 if obj.bottom > 0.003 else 0.0) + _u(rng, (0.0, 0.003))
+    contact = np.asarray(obj.position, dtype=float) - d * (obj.extent_along(d) + hand.size[0] / 2)
+    contact[2] = z
+    pre = contact - d * _u(rng, (0.03, 0.06)) + side * _u(rng, (-0.003, 0.003))
+    start = np.asarray(scene.hand.position, dtype=float)
+    over = pre.copy()
+    over[2] = max([o.top for o in scene.objects] + [0.0]) + robot.tip_below_tcp + _u(rng, (0.05, 0.09))
+    touch = contact + d * _u(rng, (0.003, 0.006))
+    end = touch + d * distance
+    back = end - d * _u(rng, (0.03, 0.05)) + np.array([0.0, 0.0, _u(rng, (0.0, 0.01))])
+    away = _via(back, start, rng, 0.08, 0.05)
+    away[2] = max(away[2], over[2])
+    return _chain(start, [
+        ("approach", _via(start, over, rng, 0.05, 0.05), _u(rng, _FREE_SPEED), None, False, "via point"),
+        ("approach", over, _u(rng, _FREE_SPEED), None, False, "over the start of the push"),
+        ("approach", pre, _u(rng, _FREE_SPEED), None, False, "down behind the object"),
+        ("touch", touch, _u(rng, _SLOW_SPEED), obj.id, False, ""),
+        ("move", end, _u(rng, _WORK_SPEED), obj.id, False, "push"),
+        ("release", back, _u(rng, _SLOW_SPEED), obj.id, False, "back off"),
+        ("retreat", away, _u(rng, _FREE_SPEED), None, False, "away"),
+    ], yaw)
+
+
+def _carry(scene: Scene, obj: SceneObject, target: np.ndarray, rng: np.random.Generator, robot: Robot) -> list[Motion]:
+    """Side grasp at a random height, lift, carry through a raised via point, put down, open rising, away."""
+    yaw = _grasp_yaw(obj, robot, _natural_yaw(scene, obj.position, robot))
+    if math.isnan(yaw):
+        raise ValueError(f"{obj.id} ({' x '.join(f'{v:g}' for v in obj.size)} m) is too wide for the gripper")
+    centre = np.asarray(obj.position, dtype=float)
+    low = obj.bottom + robot.tip_below_tcp + 0.004 - centre[2]   # the finger tips just over the support
+    grip = np.array([0.0, 0.0, max(0.0, low) + _u(rng, (0.0, 0.006))])
+    tallest = max([o.top for o in scene.objects] + [0.0])
+    high = tallest + LIFT_CLEARANCE + obj.size[2] / 2 + grip[2] + _u(rng, (0.0, 0.03))
+    start = np.asarray(scene.hand.position, dtype=float)
+    above = centre + grip
+    above[2] = max(high, tallest + robot.tip_below_tcp + 0.06)
+    touch = centre + grip
+    lift = touch + np.array([0.0, 0.0, _u(rng, (0.015, 0.03))])
+    place = target + grip + np.array([0.0, 0.0, 0.0025])
+    over = place.copy()
+    over[2] = high
+    carry = _via(lift, over, rng, 0.03, 0.03)
+    carry[2] = max(carry[2], high)
+    loose = place + np.array([0.0, 0.0, _u(rng, (0.008, 0.016))])
+    up = loose + np.array([0.0, 0.0, _u(rng, (0.03, 0.05))])
+    away = _via(up, start, rng, 0.05, 0.05)
+    away[2] = max(away[2], high)
+    hold = GRIP_SECONDS * _u(rng, (1.0, 1.3))
+    steps: list[_Step] = [
+        ("approach", _via(start, above, rng, 0.04, 0.05), _u(rng, _FREE_SPEED), None, False, "via point"),
+        ("approach", above, _u(rng, _FREE_SPEED), None, False, "over the object, fingers open"),
+        ("approach", touch, _u(rng, _SLOW_SPEED) * 2, None, False, "down around the object"),
+    ]
+    out = _chain(start, steps, yaw)
+    out.append(Motion("touch", _t(touch), _t(touch), hold, yaw, obj.id, note="close the fingers"))
+    out += _chain(touch, [
+        ("move", lift, _u(rng, _SLOW_SPEED), obj.id, True, "lift"),
+        ("move", carry, _u(rng, _WORK_SPEED) * 2, obj.id, True, "carry via point"),
+        ("move", over, _u(rng, _WORK_SPEED) * 2, obj.id, True, "carry"),
+        ("move", place, _u(rng, _SLOW_SPEED) * 2, obj.id, True, "put down"),
+    ], yaw)
+    out.append(Motion("release", _t(place), _t(loose), hold, yaw, obj.id, note="open the fingers, rising"))
+    return out + _chain(loose, [("retreat", up, _u(rng, _SLOW_SPEED), None, False, "up out of the grasp"),
+                                ("retreat", away, _u(rng, _FREE_SPEED), None, False, "away")], yaw)
+
+
+def arm_demonstration(action: str, seed: int, robot: Robot = PANDA) -> tuple[Scene, list[Motion], ArmTrajectory]:
+    """The seeded scene of ``action``, the arm's via-point segments that do it and the joint trajectory that runs them.
+
+    The goal (push direction and distance, where the object is put down) is
+    the scripted demonstration's; the path to it is drawn here (module doc).
+    """
+    if action not in ARM_ACTIONS:
+        raise ValueError(f"the arm demonstrates {', '.join(ARM_ACTIONS)}; not {action!r}")
+    scene, script = demonstration(action, seed)
+    rng = np.random.default_rng([seed, list(INSTANTIATIONS).index(action), 3])
+    touch = next(m for m in script if m.kind == "touch")
+    obj = scene.object(touch.object or "")
+    pushed = [m for m in script if m.kind == "move" and not m.grasp]
+    if pushed:
+        d = np.subtract(pushed[0].end, pushed[0].start)
+        d[2] = 0.0
+        motions = _push(scene, obj, d / np.linalg.norm(d), float(np.linalg.norm(d)), rng, robot)
+        mode = "push"
+    else:
+        down = next(m for m in script if m.note == "put down")
+        target = np.asarray(down.end) - (np.asarray(touch.end) - np.asarray(obj.position)) + np.array([0.0, 0.0, 0.003])
+        motions = _carry(scene, obj, target, rng, robot)
+        mode = "carry"
+    traj, timed = arm_trajectory(scene, motions, hand_shape(INSTANTIATIONS[action], mode), robot)
+    return scene, timed, traj
