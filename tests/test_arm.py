@@ -265,3 +265,34 @@ def test_an_object_wider_than_the_gripper_is_refused_at_plan_time(models: dict[s
         plan(models["put-on-top"], wide, hand="arm")
     d = info.value.diagnostics[0]
     assert d.code == "plan-ungraspable" and d.location.node == "cube" and "0.09 x 0.09" in d.message
+
+
+def test_a_model_learned_from_arm_demonstrations_plans_put_on_top_that_meets_its_requirements(
+        tmp_path: Path, models: dict[str, sf.SEC]) -> None:
+    """Issue 20 item 5: `sec demonstrate --hand arm` records with the arm along its own via points (not the
+    planner's segments); the model learned from those logs plans put on top on the arm and meets every requirement,
+    where the model learned from the floating palm misses the learned release trajectory."""
+    from sec_format.execution.arm_demonstrations import arm_demonstration
+    from sec_format.execution.arm_plan import arm_motions
+
+    demos = tmp_path / "demos"
+    assert _run(["demonstrate", "put-on-top", "-n", "3", "--hand", "arm", "-o", str(demos), "-q"]) == 0
+    logs = sorted(demos.glob("*.mcap"))
+    assert len(logs) == 3
+    scene, motions, _ = arm_demonstration("put-on-top", 0)
+    cube = scene.object("cube")
+    down = next(m for m in motions if m.note == "put down")
+    touch = next(m for m in motions if m.kind == "touch")
+    target = np.asarray(down.end) - (np.asarray(touch.end) - np.asarray(cube.position)) - [0.0, 0.0, 0.0025]
+    planner = arm_motions(scene, cube, "carry", "grasp", target=target)
+    assert len(motions) != len(planner) or any(np.linalg.norm(np.subtract(a.end, b.end)) > 0.005
+                                               for a, b in zip(motions, planner))
+    model_file = tmp_path / "model.json"
+    assert _run(["learn", *map(str, logs), "--anchors", "--label", "put on top", "-o", str(model_file), "-q"]) == 0
+    scene_file = EXAMPLES / "put-on-top-seed1.json"
+    assert _run(["plan", str(model_file), "--scene", str(scene_file), "--hand", "arm", "-o", str(tmp_path / "p.json"),
+                 "-q"]) == 0
+    ex = simulate(plan_from_dict(json.loads((tmp_path / "p.json").read_text())))
+    assert ex.success and ex.requirements and all(r["ok"] is not False for r in ex.requirements)
+    old = simulate(plan(models["put-on-top"], load_scene(scene_file), hand="arm"))
+    assert old.equivalent and not old.requirements_met      # the palm's release is not the gripper's

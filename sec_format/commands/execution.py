@@ -85,32 +85,49 @@ def scene(action: str, seed: int, distractors: int, output: str, quiet: bool) ->
 
 
 @click.command(epilog=epilog("sec demonstrate push-together -n 10 --seed 0 -o demos",
+                             "sec demonstrate put-on-top -n 10 --hand arm -o demos",
                              "sec demonstrate take-down --count 3 -o demos -q"))
 @click.argument("action", type=click.Choice(_ACTIONS))
 @click.option("-n", "--count", "count", type=click.IntRange(1, 1000), default=10, show_default=True,
               help="How many demonstrations.")
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of the first scene (then seed+1, ...).")
+@click.option("--hand", type=click.Choice(["floating", "arm"]), default="floating", show_default=True,
+              help="Record with the Franka Panda arm under its own via-point motion generator, or the floating palm.")
 @click.option("-o", "--output", required=True, type=click.Path(file_okay=False), help="Folder for the MCAP logs.")
 @click.option("-q", "--quiet", is_flag=True, help="Print nothing on success.")
 @handle_errors
-def demonstrate(action: str, count: int, seed: int, output: str, quiet: bool) -> None:
+def demonstrate(action: str, count: int, seed: int, hand: str, output: str, quiet: bool) -> None:
     """Record scripted demonstrations of ACTION in MuJoCo (random seeded scenes) as MCAP logs.
 
     Each log has the contacts, the poses of every body per step, the scene and
     the key events: the observations `sec learn --anchors` learns a model from.
+    With --hand arm the arm does them (pushes and picks and places) along
+    random via points, speeds and grasp heights: not the planner's motions.
     """
     from ..core.atomic import output_folder
     from ..execution.mujoco_sim import run_motions
     from ..execution.demonstrations import demonstration
 
+    if hand == "arm":
+        from ..execution.arm_demonstrations import ARM_ACTIONS
+
+        if action not in ARM_ACTIONS:
+            raise click.BadParameter(f"the arm demonstrates {', '.join(ARM_ACTIONS)}, not {action}",
+                                     param_hint="ACTION")
     out = output_folder(output)
     for s in range(seed, seed + count):
-        scene, motions = demonstration(action, s)
         path = out / f"{action}-{s:03d}.mcap"
-        run = run_motions(scene, motions, log=path, name=path.stem)
+        if hand == "arm":
+            from ..execution.arm_demonstrations import arm_demonstration
+
+            scene, motions, traj = arm_demonstration(action, s)
+            run = run_motions(scene, motions, log=path, name=path.stem, arm=traj.driver(scene))
+        else:
+            scene, motions = demonstration(action, s)
+            run = run_motions(scene, motions, log=path, name=path.stem)
         if not quiet:
             inf = run.sec.informative()
-            click.echo(f"{escape(path)}: {inf.shape[0]} informative rows x {inf.n_events} key events, "
+            click.echo(f"{escape(path)}: {hand} hand, {inf.shape[0]} informative rows x {inf.n_events} key events, "
                        f"{run.sim_time:.1f} s simulated in {run.wall_time:.2f} s")
 
 
