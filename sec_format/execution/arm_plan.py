@@ -40,7 +40,7 @@ GRIP_SECONDS = 0.6
 #: s between IK samples along a segment
 CARTESIAN_STEP = 0.1
 _TIP_CLEARANCE = 0.008     # m between the finger tips and the table while pushing
-_GRASP_MARGIN = 0.015      # m the open fingers leave on each side of a grasped object
+_GRASP_MARGIN = 0.01       # m the open fingers leave on each side of a grasped object (the 6 cm cup: 8 cm open)
 _RELEASE_LIFT = 0.012      # m the hand rises while the fingers open (it leaves the object upwards, as a palm does)
 
 

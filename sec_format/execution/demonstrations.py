@@ -47,6 +47,10 @@ __all__ = ["ACTIONS", "INSTANTIATIONS", "random_scene", "make_scene", "demonstra
 #: the most distractors a scene gets (there is room for them clear of every action's path)
 MAX_DISTRACTORS = 8
 _KEEP_OUT = 0.14    # m between a distractor's edge and the path the action moves things along
+#: the cup (put over, uncover): 6 cm across, so the arm's gripper (8 cm open) grasps it by its walls; its
+#: cavity (4.8 cm, 6 mm walls) holds the 2.5 cm token turned any way and 4 mm off its centre (uncover)
+_CUP = (0.06, 0.06, 0.07)
+_TOKEN = (0.025, 0.025, 0.025)
 
 #: action name -> the ontology instantiation it demonstrates
 INSTANTIATIONS: dict[str, str] = {
@@ -174,9 +178,9 @@ def random_scene(action: str, seed: int, distractor: bool = False, distractors: 
     elif action == "put-over":
         a = _angle(rng)
         dist = float(rng.uniform(0.18, 0.26))
-        objects = [_obj("cup", "cup", "cover", (0.09, 0.09, 0.07), c - _unit(a) * dist / 2, 0.035, _angle(rng),
+        objects = [_obj("cup", "cup", "cover", _CUP, c - _unit(a) * dist / 2, _CUP[2] / 2, _angle(rng),
                         mass=0.15, wall=0.006),
-                   _obj("token", "token", "box", (0.03, 0.03, 0.03), c + _unit(a) * dist / 2, 0.015, _angle(rng))]
+                   _obj("token", "token", "box", _TOKEN, c + _unit(a) * dist / 2, _TOKEN[2] / 2, _angle(rng))]
     elif action == "push-down":
         # a low base (2 cm): the palm still touches the cube when it lands on the table beside it
         objects = [_obj("cube", "cube", "box", (0.04, 0.04, 0.04), c + rng.uniform(-0.01, 0.01, 2), 0.04, _angle(rng)),
@@ -213,8 +217,8 @@ def random_scene(action: str, seed: int, distractor: bool = False, distractors: 
                         mass=0.5, wall=0.006, friction=1.0)]
     else:  # uncover
         yaw = _angle(rng)
-        objects = [_obj("cup", "cup", "cover", (0.09, 0.09, 0.07), c, 0.035, yaw, mass=0.15, wall=0.006),
-                   _obj("token", "token", "box", (0.03, 0.03, 0.03), c + rng.uniform(-0.01, 0.01, 2), 0.015,
+        objects = [_obj("cup", "cup", "cover", _CUP, c, _CUP[2] / 2, yaw, mass=0.15, wall=0.006),
+                   _obj("token", "token", "box", _TOKEN, c + rng.uniform(-0.004, 0.004, 2), _TOKEN[2] / 2,
                         yaw + float(rng.uniform(-0.3, 0.3)))]
     count = max(distractors, 1 if distractor else 0)
     if count:
@@ -255,7 +259,7 @@ def _beside(scene: Scene, oid: str, rng: np.random.Generator) -> list[Motion]:
 
 def _put_over(scene: Scene, rng: np.random.Generator) -> list[Motion]:
     cup, token = scene.object("cup"), scene.object("token")
-    target = np.array([token.position[0], token.position[1], cup.size[2] / 2]) + np.append(rng.uniform(-0.005, 0.005, 2), 0)
+    target = np.array([token.position[0], token.position[1], cup.size[2] / 2]) + np.append(rng.uniform(-0.003, 0.003, 2), 0)
     return carry_motions(scene, cup, target)
 
 
