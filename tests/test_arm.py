@@ -41,7 +41,7 @@ def models(tmp_path_factory: pytest.TempPathFactory) -> dict[str, sf.SEC]:
     """Models learned from 4 scripted demonstrations each (MCAP logs), with their spatial anchors."""
     out = {}
     root = tmp_path_factory.mktemp("arm-demos")
-    for action in ("push-together", "put-on-top", "take-down"):
+    for action in ("push-together", "put-on-top", "take-down", "put-over", "uncover"):
         observations = []
         for seed in range(4):
             scene, motions = demonstration(action, seed)
@@ -265,6 +265,19 @@ def test_an_object_wider_than_the_gripper_is_refused_at_plan_time(models: dict[s
         plan(models["put-on-top"], wide, hand="arm")
     d = info.value.diagnostics[0]
     assert d.code == "plan-ungraspable" and d.location.node == "cube" and "0.09 x 0.09" in d.message
+
+
+@pytest.mark.parametrize("action", ["put-over", "uncover"])
+def test_the_arm_grasps_the_cup_by_its_walls(models: dict[str, sf.SEC], action: str) -> None:
+    """Issue 20: the cup (6 cm) fits the gripper's 8 cm opening, so put over and uncover plan and run on the arm:
+    the executed SEC is the model's (the token hidden, revealed); the token still fits in the cavity."""
+    scene = load_scene(EXAMPLES / f"{action}-seed1.json")
+    cup, token = scene.object("cup"), scene.object("token")
+    assert cup.size[0] + 0.02 <= PANDA.max_width and token.size[0] < cup.size[0] - 2 * cup.wall
+    p = plan(models[action], scene, hand="arm")
+    assert p.arm.hand_shape == "grasp" and [g["width"] for g in p.arm.gripper] == [PANDA.max_width, 0.0, PANDA.max_width]
+    ex = simulate(p)
+    assert ex.equivalent, ex.difference
 
 
 def test_a_model_learned_from_arm_demonstrations_plans_put_on_top_that_meets_its_requirements(
