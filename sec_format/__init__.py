@@ -34,6 +34,7 @@ if TYPE_CHECKING:
     from .execution.planning import Plan, PlanError, plan
     from .execution.mujoco_sim import simulate
     from .execution.demonstrations import make_scene
+    from .execution.arm_demonstrations import arm_demonstration
     from .execution.arm_plan import ArmTrajectory
     from .execution.robot import PANDA, Robot, arm_mjcf
     from .recognition.enriched import enriched_relations, enriched_similarity
@@ -64,7 +65,7 @@ _EXPORTS: dict[str, str] = {
     "calibrated": "recognition.modelsets", "learn_set": "recognition.modelsets", "model_set_key": "recognition.modelsets",
     "spatial_anchors": "execution.anchors", "Scene": "execution.scene", "load_scene": "execution.scene", "Motion": "execution.motion",
     "plan": "execution.planning", "Plan": "execution.planning", "PlanError": "execution.planning", "simulate": "execution.mujoco_sim",
-    "make_scene": "execution.demonstrations",
+    "make_scene": "execution.demonstrations", "arm_demonstration": "execution.arm_demonstrations",
     "PANDA": "execution.robot", "Robot": "execution.robot", "arm_mjcf": "execution.robot",
     "ArmTrajectory": "execution.arm_plan",
     "Similarity": "recognition.similarity", "similarity_matrix": "recognition.similarity",
