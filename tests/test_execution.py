@@ -451,7 +451,7 @@ def test_the_plan_moves_with_the_learned_release_pose(models: dict[str, sf.SEC])
     from sec_format.execution.mujoco_sim import DEFAULT_TOLERANCE
     from sec_format.execution.planning import CONTACT_SLACK, learned_overpush
 
-    assert CONTACT_SLACK == pytest.approx(2 * DEFAULT_TOLERANCE + 0.004)   # the simulator's contact tolerance
+    assert CONTACT_SLACK == pytest.approx(2 * (2 * DEFAULT_TOLERANCE + 0.004))   # the simulator's contact tolerance
     anchors = model.meta["spatial_anchors"]
     from sec_format.execution.anchors import role_model
 

@@ -58,9 +58,9 @@ __all__ = ["Plan", "PlanError", "plan", "plan_from_dict", "load_plan", "first_di
 OVERPUSH = 0.03
 #: m a push's command goes beyond the learned contact-to-release displacement: a contact's key event is recorded
 #: when the surfaces come within the simulator's contact tolerance (3 mm), the release when they are that far
-#: apart again, and the touch presses :data:`~.motion_builders._PRESS` (4 mm) into the pushed object
-#: (the tolerance is :data:`~.mujoco_sim.DEFAULT_TOLERANCE`, not imported: the simulator imports this module)
-CONTACT_SLACK = 2 * 0.003 + _PRESS
+#: apart again, and the touch presses :data:`~.motion_builders._PRESS` (4 mm) into the pushed object: 10 mm,
+#: and as much again for the open-loop push (with 10 mm, 1 of 9 palm plans backed off before the release)
+CONTACT_SLACK = 2 * (2 * 0.003 + _PRESS)
 
 #: what a plan may ask of the simulator (also stated in schemas/plan.schema.json); checked before anything runs
 BOUNDS: Mapping[str, float] = {
