@@ -8,7 +8,9 @@ model's transitions: approach, touch (the hand's N->T), move with the object
 (pushed along the table, or held through an air phase when the model's
 primary leaves its support), release (T->N) and retreat. Where the object
 goes comes from the anchors, transformed from the model frame into the
-scene: pushed until it touches the secondary object (push together), placed
+scene: pushed until it touches the secondary object and on by the learned
+overpush (push together: the primary's displacement from that contact to the
+release in the demonstrations, :func:`learned_overpush`), placed
 at the learned relative pose to the secondary (put on top, put over) or
 displaced as learned (take down, uncover, push). Heights follow from the
 scene's geometry, so that a placed object rests on its support.
@@ -42,17 +44,23 @@ from ..core.document import from_document, to_document
 from ..core.errors import Diagnostic, Location, SecError, Severity
 from ..core.model import SEC
 from .motion import Motion
-from .motion_builders import carry_motions, push_motions
+from .motion_builders import _PRESS, carry_motions, push_motions
 from .scene import (OVERLAP_TOLERANCE, Scene, _inside_cavity, hidden_objects, initial_relation, penetration,
                     scene_from_dict)
 from .success import first_difference
 from ..core.inputs import SecSource, as_sec
 
 __all__ = ["Plan", "PlanError", "plan", "plan_from_dict", "load_plan", "first_difference", "OVERPUSH", "BOUNDS",
+           "learned_overpush", "CONTACT_SLACK",
            "plan_errors", "precondition_errors", "scene_digest"]
 
-#: how far (m) a push goes past the computed contact, so that the objects surely meet
+#: how far (m) a push goes past the computed contact when the anchors do not say (no key event of the contact)
 OVERPUSH = 0.03
+#: m a push's command goes beyond the learned contact-to-release displacement: a contact's key event is recorded
+#: when the surfaces come within the simulator's contact tolerance (3 mm), the release when they are that far
+#: apart again, and the touch presses :data:`~.motion_builders._PRESS` (4 mm) into the pushed object: 10 mm,
+#: and as much again for the open-loop push (with 10 mm, 1 of 9 palm plans backed off before the release)
+CONTACT_SLACK = 2 * (2 * 0.003 + _PRESS)
 
 #: what a plan may ask of the simulator (also stated in schemas/plan.schema.json); checked before anything runs
 BOUNDS: Mapping[str, float] = {
@@ -238,6 +246,22 @@ def _mean(anchors: Mapping[str, Any], k: int, role: str) -> np.ndarray | None:
     return None if p is None else np.asarray(p["mean"], dtype=float)
 
 
+def learned_overpush(anchors: Mapping[str, Any], row: str, touch: int, release: int) -> float:
+    """How far (m) the demonstrations pushed the primary on after it touched the secondary: push together's overpush.
+
+    The primary's displacement along the model frame's x (towards the
+    secondary) from the key event the two objects first touch at to the
+    release, plus :data:`CONTACT_SLACK` (what the command needs beyond the
+    measured displacement); :data:`OVERPUSH` when the anchors give no such event.
+    """
+    contact = next((k for k in range(touch, release + 1) if row[k] == "T"), None)
+    a = _mean(anchors, contact, "primary") if contact is not None else None
+    b = _mean(anchors, release, "primary")
+    if a is None or b is None:
+        return OVERPUSH
+    return max(float(b[0] - a[0]), 0.0) + CONTACT_SLACK
+
+
 def plan(model: SecSource, scene: Scene, bind: Mapping[str, str] | None = None, anchors: Mapping[str, Any] | None = None,
          hand: str = "floating") -> Plan:
     """The plan that performs ``model`` in ``scene`` (see the module doc); :class:`PlanError` if infeasible.
@@ -294,7 +318,7 @@ def plan(model: SecSource, scene: Scene, bind: Mapping[str, str] | None = None, 
             gap = float(np.linalg.norm((np.asarray(s.position) - origin)[:2])) - p.extent_along(x) - s.extent_along(x)  # type: ignore[union-attr]
             if gap <= 0:
                 raise _fail("plan-touching", f"{p.id} already touches {s.id}: nothing to push together")  # type: ignore[union-attr]
-            direction, distance = x, gap + OVERPUSH
+            direction, distance = x, gap + learned_overpush(anchors, model.row(m_p, m_s), touch, release)
         else:
             a, b = _mean(anchors, touch, "primary"), _mean(anchors, release, "primary")
             if a is None or b is None:
