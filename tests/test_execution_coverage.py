@@ -141,3 +141,17 @@ def test_scene_pieces_and_containers_are_checked() -> None:
     bowl["objects"][1]["wall"] = 0.07
     with pytest.raises(ReadError, match="container's wall"):
         scene_from_dict(bowl, "scene.json")
+
+
+def test_the_learned_models_of_the_new_actions_are_valid_model_files(models: dict[str, sf.SEC], tmp_path: Path) -> None:
+    """`sec validate` checks a model file's anchors against schemas/model.schema.json: the roles the new
+    actions learn (push-from-x-to-y's `source`) were refused as additional properties."""
+    from click.testing import CliRunner
+
+    from sec_format.cli import cli
+
+    for action, model in models.items():
+        path = tmp_path / f"{action}.json"
+        sf.dump(model, path)
+        res = CliRunner().invoke(cli, ["validate", str(path)])
+        assert res.exit_code == 0, (action, res.output)
