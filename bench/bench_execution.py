@@ -45,12 +45,9 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-from sec_format.execution.anchors import spatial_anchors
-from sec_format.execution.arm_demonstrations import arm_demonstration
-from sec_format.execution.mujoco_sim import run_motions, simulate
-from sec_format.converters.pose_log import read_observation
-from sec_format.execution.demonstrations import ACTIONS, INSTANTIATIONS, demonstration, random_scene
-from sec_format.recognition.learning import learn
+from sec_format.execution.teaching import demonstrated_model
+from sec_format.execution.mujoco_sim import simulate
+from sec_format.execution.demonstrations import ACTIONS, INSTANTIATIONS, random_scene
 from sec_format.execution.planning import PlanError, plan
 from sec_format.execution.demonstrations import make_scene
 from sec_format.execution.success import describe_requirement
@@ -58,24 +55,9 @@ from sec_format.core.errors import SecError
 
 
 def learned_model(action: str, tmp: Path, n: int = 10, demos: str = "floating") -> tuple[Any, dict[str, Any]]:
-    """The model of ``action`` learned from ``n`` demonstrations (seeds 0..n-1), with its anchors.
-
-    ``demos="floating"``: the scripted ones with the floating palm; ``"arm"``:
-    recorded with the arm under its own via-point generator (``sec demonstrate --hand arm``).
-    """
-    obs = []
-    for seed in range(n):
-        log = tmp / f"{action}-{seed}-{demos}.mcap"
-        if demos == "arm":
-            scene, motions, traj = arm_demonstration(action, seed)
-            run_motions(scene, motions, log=log, name=log.stem, arm=traj.driver(scene))
-        else:
-            scene, motions = demonstration(action, seed)
-            run_motions(scene, motions, log=log, name=log.stem)
-        obs.append(read_observation(log))
-    model = learn(obs, label=action)
-    anchors = spatial_anchors(model, obs, INSTANTIATIONS[action])
-    return model.replace(meta={**model.meta, "spatial_anchors": anchors}), anchors
+    """The model of ``action`` learned from ``n`` demonstrations (``demos``: floating or arm), and its anchors."""
+    model = demonstrated_model(action, tmp, n, hand=demos)
+    return model, model.meta["spatial_anchors"]
 
 
 def renaming_check(p: Any, executed: Any) -> bool:

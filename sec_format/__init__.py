@@ -65,7 +65,7 @@ _EXPORTS: dict[str, str] = {
     "calibrated": "recognition.modelsets", "learn_set": "recognition.modelsets", "model_set_key": "recognition.modelsets",
     "spatial_anchors": "execution.anchors", "Scene": "execution.scene", "load_scene": "execution.scene", "Motion": "execution.motion",
     "plan": "execution.planning", "Plan": "execution.planning", "PlanError": "execution.planning", "simulate": "execution.mujoco_sim",
-    "make_scene": "execution.demonstrations", "arm_demonstration": "execution.arm_demonstrations",
+    "make_scene": "execution.demonstrations", "arm_demonstration": "execution.arm_demonstrations", "demonstrated_model": "execution.teaching",
     "PANDA": "execution.robot", "Robot": "execution.robot", "arm_mjcf": "execution.robot",
     "ArmTrajectory": "execution.arm_plan",
     "Similarity": "recognition.similarity", "similarity_matrix": "recognition.similarity",

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import math
 from dataclasses import replace
 from pathlib import Path
 
@@ -11,9 +10,10 @@ import numpy as np
 import pytest
 
 import sec_format as sf
+from sec_format.execution.teaching import demonstrated_model
 from sec_format.cli import main
 from sec_format.converters.registry import write
-from sec_format.execution.demonstrations import INSTANTIATIONS, make_scene
+from sec_format.execution.demonstrations import make_scene
 from sec_format.execution.planning import PlanError, plan, plan_from_dict
 from sec_format.execution.scene import load_scene
 
@@ -21,9 +21,7 @@ mujoco = pytest.importorskip("mujoco", reason="the sim extra (MuJoCo) is not ins
 pytest.importorskip("mink", reason="the sim extra (mink) is not installed")
 pytest.importorskip("ruckig", reason="the sim extra (ruckig) is not installed")
 
-from sec_format.converters.pose_log import read_observation  # noqa: E402
-from sec_format.execution.demonstrations import demonstration  # noqa: E402
-from sec_format.execution.mujoco_sim import build_mjcf, run_motions, scene_mjcf, simulate  # noqa: E402
+from sec_format.execution.mujoco_sim import build_mjcf, scene_mjcf, simulate  # noqa: E402
 from sec_format.execution.robot import PANDA, robot_xml  # noqa: E402
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples" / "scenes"
@@ -42,15 +40,7 @@ def models(tmp_path_factory: pytest.TempPathFactory) -> dict[str, sf.SEC]:
     out = {}
     root = tmp_path_factory.mktemp("arm-demos")
     for action in ("push-together", "put-on-top", "take-down", "put-over", "uncover"):
-        observations = []
-        for seed in range(4):
-            scene, motions = demonstration(action, seed)
-            log = root / f"{action}-{seed}.mcap"
-            run_motions(scene, motions, log=log, name=log.stem)
-            observations.append(read_observation(log))
-        model = sf.learn(observations, label=action)
-        anchors = sf.spatial_anchors(model, observations, INSTANTIATIONS[action])
-        out[action] = model.replace(meta={**model.meta, "spatial_anchors": anchors})
+        out[action] = demonstrated_model(action, root, 4)
     return out
 
 

@@ -9,9 +9,10 @@ import numpy as np
 import pytest
 
 import sec_format as sf
+from sec_format.execution.teaching import demonstrated_model
 from sec_format.core.document import to_document
 from sec_format.cli import main
-from sec_format.execution.demonstrations import INSTANTIATIONS, random_scene
+from sec_format.execution.demonstrations import random_scene
 from sec_format.core.errors import ReadError
 from sec_format.execution.planning import PlanError, plan, plan_from_dict
 from sec_format.execution.scene import scene_from_dict
@@ -32,15 +33,7 @@ def models(tmp_path_factory: pytest.TempPathFactory) -> dict[str, sf.SEC]:
     out = {}
     root = tmp_path_factory.mktemp("demos")
     for action, n in (("push-together", N_DEMOS), ("put-on-top", N_DEMOS), ("put-over", 3), ("take-down", 3)):
-        observations = []
-        for seed in range(n):
-            scene, motions = demonstration(action, seed)
-            log = root / f"{action}-{seed}.mcap"
-            run_motions(scene, motions, log=log, name=log.stem)
-            observations.append(read_observation(log))
-        model = sf.learn(observations, label=action)
-        anchors = sf.spatial_anchors(model, observations, INSTANTIATIONS[action])
-        out[action] = model.replace(meta={**model.meta, "spatial_anchors": anchors})
+        out[action] = demonstrated_model(action, root, n)
     return out
 
 

@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 import sec_format as sf
+from sec_format.execution.teaching import demonstrated_model
 from sec_format.core.errors import ReadError
 from sec_format.execution.demonstrations import INSTANTIATIONS, make_scene
 from sec_format.execution.planning import PlanError, plan
@@ -24,7 +25,6 @@ from sec_format.ontology import access as ontology
 
 mujoco = pytest.importorskip("mujoco", reason="the sim extra (MuJoCo) is not installed")
 
-from sec_format.converters.pose_log import read_observation  # noqa: E402
 from sec_format.execution.demonstrations import demonstration  # noqa: E402
 from sec_format.execution.mujoco_sim import run_motions, simulate  # noqa: E402
 
@@ -37,16 +37,9 @@ def models(tmp_path_factory: pytest.TempPathFactory) -> dict[str, sf.SEC]:
     root = tmp_path_factory.mktemp("coverage")
     out = {}
     for action in ("cut", "stir", "push-down", "put-inside", "push-from-x-to-y"):
-        observations = []
-        for seed in range(2):
-            scene, motions = demonstration(action, seed)
-            log = root / f"{action}-{seed}.mcap"
-            run_motions(scene, motions, log=log, name=log.stem)
-            observations.append(read_observation(log))
-        model = sf.learn(observations, label=action)
-        anchors = sf.spatial_anchors(model, observations, INSTANTIATIONS[action])
-        assert not anchors["observations"]["skipped"], (action, anchors["observations"]["skipped"])
-        out[action] = model.replace(meta={**model.meta, "spatial_anchors": anchors})
+        out[action] = demonstrated_model(action, root, 2)
+        skipped = out[action].meta["spatial_anchors"]["observations"]["skipped"]
+        assert not skipped, (action, skipped)
     return out
 
 

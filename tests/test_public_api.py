@@ -36,7 +36,7 @@ PUBLIC: dict[str, str] = {
     **dict.fromkeys(["Scene", "load_scene"], "execution.scene"),
     **dict.fromkeys(["plan", "Plan", "PlanError"], "execution.planning"),
     "simulate": "execution.mujoco_sim",
-    "make_scene": "execution.demonstrations", "arm_demonstration": "execution.arm_demonstrations",
+    "make_scene": "execution.demonstrations", "arm_demonstration": "execution.arm_demonstrations", "demonstrated_model": "execution.teaching",
     "PANDA": "execution.robot", "Robot": "execution.robot", "arm_mjcf": "execution.robot",
     "ArmTrajectory": "execution.arm_plan",
     "BatchError": "scale.batch", "StoreError": "scale.store",

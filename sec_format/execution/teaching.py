@@ -1,0 +1,45 @@
+"""A model taught by demonstrations: run them in the simulator, read the logs back, learn, add the anchors.
+
+What ``sec demonstrate`` then ``sec learn --anchors`` do, in one call, for the
+benches and the tests that need a model of an action (and for a user who wants
+one without the files in between): the demonstrations are written as MCAP logs
+into ``folder`` and read back as observations, so the model is learned from the
+same files a user would learn it from.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..converters.pose_log import read_observation
+from ..core.model import SEC
+from ..recognition.learning import learn
+from .anchors import spatial_anchors
+from .arm_demonstrations import arm_demonstration
+from .demonstrations import INSTANTIATIONS, demonstration
+from .mujoco_sim import run_motions
+
+__all__ = ["demonstrated_model"]
+
+
+def demonstrated_model(action: str, folder: str | Path, count: int = 10, hand: str = "floating",
+                       seeds: range | None = None) -> SEC:
+    """The model of ``action`` learned from ``count`` demonstrations (seeds 0..count-1), anchors in its meta.
+
+    ``hand="floating"``: the scripted demonstrations with the floating palm; ``"arm"``: recorded with the
+    arm under its own via-point generator (``sec demonstrate --hand arm``).
+    """
+    folder = Path(folder)
+    observations = []
+    for seed in seeds if seeds is not None else range(count):
+        log = folder / f"{action}-{seed}-{hand}.mcap"
+        if hand == "arm":
+            scene, motions, trajectory = arm_demonstration(action, seed)
+            run_motions(scene, motions, log=log, name=log.stem, arm=trajectory.driver(scene))
+        else:
+            scene, motions = demonstration(action, seed)
+            run_motions(scene, motions, log=log, name=log.stem)
+        observations.append(read_observation(log))
+    model = learn(observations, label=action)
+    anchors = spatial_anchors(model, observations, INSTANTIATIONS[action])
+    return model.replace(meta={**model.meta, "spatial_anchors": anchors})
