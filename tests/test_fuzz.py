@@ -522,12 +522,13 @@ def test_resuming_from_a_parquet_results_file_leaves_memory_for_the_inputs(tmp_p
 @pytest.mark.parametrize("mutant, command, code, words", [
     ("model-segments-not-objects.json.gz", "anchors", 1, "requirements[0].value.segments[25]: error: 'X' is not of type 'object'"),
     ("model-std-not-numbers.json.gz", "anchors", 1, "requirements[1].value.std[25]: error: {} is not of type 'number'"),
+    ("model-relative-pose-without-std.json.gz", "anchors", 1, "requirements[1].value: error: 'std' is a required property"),
     ("plan-whole-float-event.json.gz", "simulate", 0, ""),
 ])
 def test_requirement_values_are_checked_before_they_are_used(tmp_path: Path, mutant: str, command: str, code: int,
                                                              words: str) -> None:
     """Found by the command campaign (seed 23): a model whose requirement values were not what the anchors
-    write (segments that are no objects, a spread that is no number) was an internal error in `sec anchors`
+    write (segments that are no objects, a spread that is no number or none, seed 24) was an internal error in `sec anchors`
     (TypeError), and a plan whose trajectory segment named its key event as 2.0 (a JSON Schema integer)
     one in `sec simulate`. The model file's schema checks requirement values as the plan's does, and the
     success check reads whole floats as key-event indexes."""
