@@ -9,6 +9,7 @@ from pathlib import Path
 import pytest
 
 import sec_format as sf
+from sec_format.execution.teaching import demonstrated_model
 from sec_format.cli import main
 from sec_format.converters.registry import write
 from sec_format.core.errors import ReadError
@@ -17,9 +18,7 @@ from sec_format.execution.scene import load_scene, scene_from_dict
 
 mujoco = pytest.importorskip("mujoco", reason="the sim extra (MuJoCo) is not installed")
 
-from sec_format.converters.pose_log import read_observation  # noqa: E402
-from sec_format.execution.demonstrations import demonstration  # noqa: E402
-from sec_format.execution.mujoco_sim import run_motions, simulate  # noqa: E402
+from sec_format.execution.mujoco_sim import simulate  # noqa: E402
 
 SCENE = Path(__file__).parent.parent / "examples" / "scenes" / "hold-and-cut-seed1.json"
 
@@ -27,17 +26,10 @@ SCENE = Path(__file__).parent.parent / "examples" / "scenes" / "hold-and-cut-see
 @pytest.fixture(scope="module")
 def model(tmp_path_factory: pytest.TempPathFactory) -> sf.SEC:
     """A hold-and-cut model from three demonstrations (MCAP logs), with its spatial anchors."""
-    root = tmp_path_factory.mktemp("bimanual")
-    observations = []
-    for seed in range(3):
-        scene, motions = demonstration("hold-and-cut", seed)
-        log = root / f"hold-and-cut-{seed}.mcap"
-        run_motions(scene, motions, log=log, name=log.stem)
-        observations.append(read_observation(log))
-    learned = sf.learn(observations, label="cut")
-    anchors = sf.spatial_anchors(learned, observations, "Cut")
-    assert not anchors["observations"]["skipped"], anchors["observations"]["skipped"]
-    return learned.replace(meta={**learned.meta, "spatial_anchors": anchors})
+    learned = demonstrated_model("hold-and-cut", tmp_path_factory.mktemp("bimanual"), 3, label="cut")
+    skipped = learned.meta["spatial_anchors"]["observations"]["skipped"]
+    assert not skipped, skipped
+    return learned
 
 
 def test_the_second_hand_of_a_scene_is_checked_and_located() -> None:

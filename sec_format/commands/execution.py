@@ -105,8 +105,7 @@ def demonstrate(action: str, count: int, seed: int, hand: str, output: str, quie
     random via points, speeds and grasp heights: not the planner's motions.
     """
     from ..core.atomic import output_folder
-    from ..execution.mujoco_sim import run_motions
-    from ..execution.demonstrations import demonstration
+    from ..execution.teaching import record_demonstration
 
     if hand == "arm":
         from ..execution.arm_demonstrations import ARM_ACTIONS
@@ -117,14 +116,7 @@ def demonstrate(action: str, count: int, seed: int, hand: str, output: str, quie
     out = output_folder(output)
     for s in range(seed, seed + count):
         path = out / f"{action}-{s:03d}.mcap"
-        if hand == "arm":
-            from ..execution.arm_demonstrations import arm_demonstration
-
-            scene, motions, traj = arm_demonstration(action, s)
-            run = run_motions(scene, motions, log=path, name=path.stem, arm=traj.driver(scene))
-        else:
-            scene, motions = demonstration(action, s)
-            run = run_motions(scene, motions, log=path, name=path.stem)
+        run = record_demonstration(action, s, path, hand)
         if not quiet:
             inf = run.sec.informative()
             click.echo(f"{escape(path)}: {hand} hand, {inf.shape[0]} informative rows x {inf.n_events} key events, "

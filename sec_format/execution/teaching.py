@@ -17,29 +17,37 @@ from ..recognition.learning import learn
 from .anchors import spatial_anchors
 from .arm_demonstrations import arm_demonstration
 from .demonstrations import INSTANTIATIONS, demonstration
-from .mujoco_sim import run_motions
+from .mujoco_sim import RunResult, run_motions
 
-__all__ = ["demonstrated_model"]
+__all__ = ["demonstrated_model", "record_demonstration"]
+
+
+def record_demonstration(action: str, seed: int, log: str | Path, hand: str = "floating") -> RunResult:
+    """Run the demonstration of ``action`` (seeded) and write it as an MCAP log: ``sec demonstrate``.
+
+    ``hand="floating"``: the scripted demonstration with the floating palm; ``"arm"``: recorded with the
+    arm under its own via-point generator (``--hand arm``).
+    """
+    log = Path(log)
+    if hand == "arm":
+        scene, motions, trajectory = arm_demonstration(action, seed)
+        return run_motions(scene, motions, log=log, name=log.stem, arm=trajectory.driver(scene))
+    scene, motions = demonstration(action, seed)
+    return run_motions(scene, motions, log=log, name=log.stem)
 
 
 def demonstrated_model(action: str, folder: str | Path, count: int = 10, hand: str = "floating",
-                       seeds: range | None = None) -> SEC:
+                       seeds: range | None = None, label: str | None = None) -> SEC:
     """The model of ``action`` learned from ``count`` demonstrations (seeds 0..count-1), anchors in its meta.
 
-    ``hand="floating"``: the scripted demonstrations with the floating palm; ``"arm"``: recorded with the
-    arm under its own via-point generator (``sec demonstrate --hand arm``).
+    ``hand`` as for :func:`record_demonstration`; ``label`` is the model's (default: the action's name).
     """
     folder = Path(folder)
     observations = []
     for seed in seeds if seeds is not None else range(count):
         log = folder / f"{action}-{seed}-{hand}.mcap"
-        if hand == "arm":
-            scene, motions, trajectory = arm_demonstration(action, seed)
-            run_motions(scene, motions, log=log, name=log.stem, arm=trajectory.driver(scene))
-        else:
-            scene, motions = demonstration(action, seed)
-            run_motions(scene, motions, log=log, name=log.stem)
+        record_demonstration(action, seed, log, hand)
         observations.append(read_observation(log))
-    model = learn(observations, label=action)
+    model = learn(observations, label=label or action)
     anchors = spatial_anchors(model, observations, INSTANTIATIONS[action])
     return model.replace(meta={**model.meta, "spatial_anchors": anchors})
