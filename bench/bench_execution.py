@@ -60,6 +60,19 @@ def learned_model(action: str, tmp: Path, n: int = 10, demos: str = "floating") 
     return model, model.meta["spatial_anchors"]
 
 
+def print_table(header: tuple[str, ...], rows: list[tuple[Any, ...]], widths: dict[str, int] | None = None) -> None:
+    """The rows under the header: the action left-aligned in 14 columns, each other column as wide as its name
+    (or as ``widths`` says)."""
+    sizes = [(widths or {}).get(h, len(h)) for h in header[1:]]
+
+    def line(values: tuple[Any, ...]) -> str:
+        return " ".join([f"{values[0]:<14}"] + [f"{v:>{w}}" for v, w in zip(values[1:], sizes)])
+
+    print(line(header))
+    for r in rows:
+        print(line(r))
+
+
 def renaming_check(p: Any, executed: Any) -> bool:
     """The check before issue 20: the executed SEC equivalent to the expected one up to renaming of nodes."""
     try:
@@ -108,10 +121,8 @@ def scenes_table(actions: list[str], n: int) -> None:
         rows.append((action, n, planned, before, after, effects, unmet, wrong, caught_before, caught_after))
         for line in notes:
             print(f"    {action}: {line}")
-    print(f"{'action':<14} {'scenes':>6} {'planned':>7} {'before':>7} {'after':>6} {'side-effect runs':>16} "
-          f"{'reqs unmet':>10} {'wrong plans':>11} {'caught before':>13} {'caught after':>12}")
-    for r in rows:
-        print(f"{r[0]:<14} {r[1]:>6} {r[2]:>7} {r[3]:>7} {r[4]:>6} {r[5]:>16} {r[6]:>10} {r[7]:>11} {r[8]:>13} {r[9]:>12}")
+    print_table(("action", "scenes", "planned", "before", "after", "side-effect runs", "reqs unmet", "wrong plans",
+                 "caught before", "caught after"), rows, {"before": 7, "after": 6})
 
 
 def arm_table(actions: list[str], n: int, demos: str = "floating") -> None:
@@ -155,10 +166,8 @@ def arm_table(actions: list[str], n: int, demos: str = "floating") -> None:
                      f"{statistics.median(rtf):.1f} / {min(rtf):.1f}" if rtf else "-"))
         for line in notes:
             print(f"    {action}: {line}")
-    print(f"{'action':<14} {'scenes':>6} {'planned':>7} {'equivalent':>10} {'success':>7} {'side-effect runs':>16} "
-          f"{'plan s (med / max)':>18} {'real-time x (med / min)':>23}")
-    for r in rows:
-        print(f"{r[0]:<14} {r[1]:>6} {r[2]:>7} {r[3]:>10} {r[4]:>7} {r[5]:>16} {r[6]:>18} {r[7]:>23}")
+    print_table(("action", "scenes", "planned", "equivalent", "success", "side-effect runs", "plan s (med / max)",
+                 "real-time x (med / min)"), rows)
 
 
 def main(actions: list[str]) -> None:
