@@ -14,7 +14,8 @@ One *mutant* is one mutated input run through one command. Each run is a
 milliseconds of start-up), with ``RLIMIT_AS`` and a time cap in the child; the
 parent takes its exit status, time and peak RSS (``wait4``). The oracles: no
 traceback and no ``internal error``, a documented exit code and never 70, no
-time-out, no death by a signal or ``MemoryError``, nothing written outside the
+time-out (a run past the cap is run once more on a fresh copy of its case: a hang
+hangs again, a run slowed by a loaded machine does not), no death by a signal or ``MemoryError``, nothing written outside the
 run's folder by a manifest's paths, no raw terminal control characters in the
 output, no request reaching a ``SERVICE`` URL of a query, and an error line on
 stderr whenever the exit code is not 0. ``bench/fuzz.py --commands`` runs it
@@ -643,6 +644,7 @@ class Report:
     failures: list[dict[str, Any]] = field(default_factory=list)
     known_seen: Counter[str] = field(default_factory=Counter)
     findings: Counter[str] = field(default_factory=Counter)
+    retried: int = 0  # runs past the time cap once that exited in time when run again (load, not a hang)
 
     def add(self, rec: dict[str, Any]) -> None:
         cell = self.cells.setdefault((rec["command"], rec["kind"]), Cell())
@@ -654,6 +656,8 @@ class Report:
         cell.max_rss = max(cell.max_rss, rec["max_rss"])
         for f in rec["findings"]:
             self.findings[f["kind"]] += 1
+        if "first_timeout" in rec and rec["exit"] != "timeout":
+            self.retried += 1
         if rec["label"].startswith("known:"):
             cell.known += 1
             self.known_seen[rec["label"][6:]] += 1
@@ -678,14 +682,15 @@ class Report:
             total.items(), key=lambda kv: _code_key(kv[0]))))
         out.append(f"tracebacks {self.findings['traceback']}, internal errors {self.findings['internal-error']}, "
                    f"exit 70 {total.get('70', 0)}, time-outs {self.findings['timeout']}, "
-                   f"memory {self.findings['memory']}, unexplained failures {len(self.failures)}")
+                   f"memory {self.findings['memory']}, unexplained failures {len(self.failures)}, "
+                   f"past the time cap once but in time when run again {self.retried}")
         for k, n in sorted(self.known_seen.items()):
             out.append(f"known {k}: {n} mutants")
         return out
 
     def as_json(self) -> dict[str, Any]:
         return {"mutants": self.mutants, "seconds": self.seconds, "findings": dict(self.findings),
-                "known": dict(self.known_seen), "failures": len(self.failures),
+                "known": dict(self.known_seen), "failures": len(self.failures), "retried": self.retried,
                 "cells": [{"command": cmd, "kind": kind, "mutants": c.mutants, "exit_codes": dict(c.codes),
                            "max_seconds": round(c.max_seconds, 2), "max_cpu_seconds": round(c.max_cpu, 2),
                            "max_rss_mib": round(c.max_rss / 2 ** 20),
@@ -696,36 +701,49 @@ def _code_key(code: str) -> tuple[int, str]:
     return (int(code), "") if code.lstrip("-").isdigit() else (1000, code)
 
 
+def _stage(run_dir: Path, inp: Input, argv: list[str], store_seed: Input | None) -> list[str]:
+    """Write the mutant and what its command needs beside it under ``run_dir``: the argv with its placeholders
+    filled in."""
+    run_dir.mkdir(parents=True)
+    src = inp.write(run_dir)
+    if GOODS in argv:
+        (run_dir / "goods").mkdir()
+        for g in sorted((DATA / "fundamental").glob("*.json"))[:3]:
+            shutil.copy(g, run_dir / "goods")
+    if MODELS in argv:
+        (run_dir / "models").mkdir()
+        shutil.copy(DATA / "models" / "v0-put_on_top.json", run_dir / "models")
+    if "@@STORE@@" in argv and store_seed is not None:
+        store_seed.write(run_dir)
+    text = src.read_bytes().decode("utf-8", "replace").replace("\x00", "") if inp.kind == "sparql" else None
+    given = {INPUT: text if text is not None else str(src), GOODS: "goods", MODELS: "models/v0-put_on_top.json",
+             "@@STORE@@": str(run_dir / store_seed.main) if store_seed is not None else ""}
+    return [given.get(a, a) for a in argv]
+
+
 def run_mutant(i: int, inp: Input, command: str, work: Path, known: list[dict[str, Any]], allowed: set[int],
                memory_cap: int, time_cap: float, store_seed: Input | None) -> dict[str, Any]:
     """Materialise mutant ``i``, run its command in a forked child, judge it: one record."""
     case = Path(tempfile.mkdtemp(dir=work, prefix=f"{i}-"))
     try:
         run_dir = case / "a" / "b" / "run"  # three levels of ".." from the run stay in the case
-        run_dir.mkdir(parents=True)
-        src = inp.write(run_dir)
-        argv = list(commands_of(inp.kind)[command])
-        goods = run_dir / "goods"
-        if GOODS in argv:
-            goods.mkdir()
-            for g in sorted((DATA / "fundamental").glob("*.json"))[:3]:
-                shutil.copy(g, goods)
-        if MODELS in argv:
-            (run_dir / "models").mkdir()
-            shutil.copy(DATA / "models" / "v0-put_on_top.json", run_dir / "models")
-        if "@@STORE@@" in argv and store_seed is not None:
-            store_seed.write(run_dir)
-        text = src.read_bytes().decode("utf-8", "replace").replace("\x00", "") if inp.kind == "sparql" else None
-        given = {INPUT: text if text is not None else str(src), GOODS: "goods", MODELS: "models/v0-put_on_top.json",
-                 "@@STORE@@": str(run_dir / store_seed.main) if store_seed is not None else ""}
-        argv = [given.get(a, a) for a in argv]
+        argv = _stage(run_dir, inp, list(commands_of(inp.kind)[command]), store_seed)
         before = _files_under(case)
         run = run_one(run_dir, inp, argv, memory_cap, time_cap)
+        first_timeout = None
+        if run.timed_out:  # a loaded machine or a hang: a hang hangs again, run on a fresh copy of the case
+            first_timeout = {"seconds": round(run.seconds, 3), "cpu_seconds": round(run.cpu_seconds, 3)}
+            shutil.rmtree(case / "a", ignore_errors=True)
+            _stage(run_dir, inp, list(commands_of(inp.kind)[command]), store_seed)
+            before = _files_under(case)
+            run = run_one(run_dir, inp, argv, memory_cap, time_cap)
         findings = judge(run_dir, inp, argv, run, before, allowed, case)
         record = {"i": i, "kind": inp.kind, "command": command, "seed": inp.seed, "ops": inp.ops,
                   "exit": "timeout" if run.timed_out else run.signal or str(run.code),
                   "seconds": round(run.seconds, 3), "cpu_seconds": round(run.cpu_seconds, 3), "max_rss": run.max_rss,
                   "findings": [f.__dict__ for f in findings], "stderr": run.err[-400:]}
+        if first_timeout is not None:
+            record["first_timeout"] = first_timeout
         bad, known_ids = [], []
         for f in record["findings"]:
             k = fc.classify(inp.kind, f, known)
