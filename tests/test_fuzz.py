@@ -551,14 +551,19 @@ def test_resuming_from_a_parquet_results_file_leaves_memory_for_the_inputs(tmp_p
     ("model-std-not-numbers.json.gz", "anchors", 1, "requirements[1].value.std[25]: error: {} is not of type 'number'"),
     ("model-relative-pose-without-std.json.gz", "anchors", 1, "requirements[1].value: error: 'std' is a required property"),
     ("plan-whole-float-event.json.gz", "simulate", 0, ""),
+    ("plan-segment-length-not-number.json.gz", "simulate", 2,
+     "requirements[0].value.segments[0].length.mean: error: 'long' is not of type 'number'"),
+    ("model-segment-speed-not-number.json.gz", "anchors", 1,
+     "requirements[0].value.segments[0].speed.mean: error: [1] is not of type 'number'"),
 ])
 def test_requirement_values_are_checked_before_they_are_used(tmp_path: Path, mutant: str, command: str, code: int,
                                                              words: str) -> None:
     """Found by the command campaign (seed 23): a model whose requirement values were not what the anchors
     write (segments that are no objects, a spread that is no number or none, seed 24) was an internal error in `sec anchors`
     (TypeError), and a plan whose trajectory segment named its key event as 2.0 (a JSON Schema integer)
-    one in `sec simulate`. The model file's schema checks requirement values as the plan's does, and the
-    success check reads whole floats as key-event indexes."""
+    one in `sec simulate`; so was a segment's learned length or speed that is no number (seed 25, mutant
+    7593). The model file's schema checks requirement values as the plan's does, and the success check reads
+    whole floats as key-event indexes."""
     name = tmp_path / mutant[:-3]
     name.write_bytes(gzip.decompress((HERE / "data" / "fuzz" / "fixed" / mutant).read_bytes()))
     p = subprocess.run([sys.executable, "-m", "sec_format.cli", command, name.name, "-q"], capture_output=True,
