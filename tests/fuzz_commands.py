@@ -49,7 +49,7 @@ DATA = fc.DATA
 TIME_CAP = fc.TIME_CAP
 MEMORY_CAP = fc.MEMORY_CAP
 #: the environment of every run: a short HTTP deadline (the drip-feeding endpoint), no colours
-RUN_ENV = {"SEC_HTTP_TIMEOUT": "3", "NO_COLOR": "1", "MPLBACKEND": "Agg", "OPENBLAS_NUM_THREADS": "1",
+RUN_ENV = {"SEC_HTTP_TIMEOUT": "3", "SEC_QUERY_TIMEOUT": "10", "NO_COLOR": "1", "MPLBACKEND": "Agg", "OPENBLAS_NUM_THREADS": "1",
            # the allocator sec_format.scale.batch gives Arrow in a fresh process (the campaign pre-imports pyarrow)
            "ARROW_DEFAULT_MEMORY_POOL": "system",
            "OMP_NUM_THREADS": "1", "COLUMNS": "100"}

@@ -18,7 +18,7 @@ import click
 
 from ..core.terminal import escape, json_text
 from ._group import group
-from ._common import (EXIT_INVALID, EXIT_OK, EXIT_UNREADABLE, EXIT_USAGE, deprecated_option, epilog, error_line, fail,
+from ._common import (EXIT_INVALID, EXIT_OK, EXIT_UNREADABLE, EXIT_USAGE, deprecated_option, epilog, fail,
                       format_option, handle_errors, note_input, read_sec)
 
 _RDF_EXTENSIONS = {".ttl": "turtle", ".nt": "nt", ".jsonld": "json-ld", ".json-ld": "json-ld", ".rdf": "xml",
@@ -286,9 +286,11 @@ def _first_comment(sparql: str) -> str:
 @click.option("--alignment", is_flag=True, help="Include the SOMA alignment module.")
 @click.option("--store", "store_path", metavar="STORE", help="Query a corpus store (sec store add) with the ontology.")
 @click.option("--endpoint", metavar="URL", help="Query a SPARQL 1.1 endpoint (JSON results) instead.")
+@click.option("--timeout", type=click.FloatRange(min=0.0), default=None, metavar="SECONDS",
+              help="Stop a query still running after SECONDS (default: SEC_QUERY_TIMEOUT, 60; 0: no limit).")
 @handle_errors
 def query(sparql: str | None, name: str | None, list_queries: bool, data: tuple[str, ...], fmt: str,
-          iris: bool, alignment: bool, store_path: str | None, endpoint: str | None) -> None:
+          iris: bool, alignment: bool, store_path: str | None, endpoint: str | None, timeout: float | None) -> None:
     """Run SPARQL on the ontology: a query string, a .rq file, or --name NAME.
 
     Prefixes sec (also as secmo), rdf, rdfs, owl, xsd, skos, dcterms, soma and dul are predeclared.
@@ -317,12 +319,17 @@ def query(sparql: str | None, name: str | None, list_queries: bool, data: tuple[
                 return
         else:
             text = sparql
+    if timeout is None:
+        from ..core.limits import query_timeout
+
+        timeout = float(query_timeout())
     if store_path or endpoint:
         from ..scale.store import run_query
 
-        rows = run_query(text, store=store_path, endpoint=endpoint, labels=not iris, data=data, alignment=alignment)
+        rows = run_query(text, store=store_path, endpoint=endpoint, labels=not iris, data=data, alignment=alignment,
+                         timeout=timeout)
         click.echo(_render(rows, fmt), nl=False)
         return
     graphs = _data_graphs(data) if data else []
-    rows = O.query(text, labels=not iris, data=graphs, alignment=alignment)
+    rows = O.query(text, labels=not iris, data=graphs, alignment=alignment, timeout=timeout)
     click.echo(_render(rows, fmt), nl=False)

@@ -19,11 +19,14 @@ from .errors import Location, ReadError
 __all__ = [
     "DEFAULT_MAX_BYTES", "DEFAULT_MAX_ROWS", "DEFAULT_MAX_CELLS", "MAX_JSON_DEPTH",
     "max_bytes", "max_rows", "max_cells", "check_size", "check_expansion",
+    "DEFAULT_QUERY_TIMEOUT", "query_timeout",
 ]
 
 DEFAULT_MAX_BYTES = 512 * 1024 * 1024
 DEFAULT_MAX_ROWS = 1_000_000
 DEFAULT_MAX_CELLS = 100_000_000
+#: seconds one SPARQL query of the command line may run (a query's evaluation can grow exponentially)
+DEFAULT_QUERY_TIMEOUT = 60
 #: deepest nesting of JSON arrays/objects accepted anywhere (documents and embedded JSON alike)
 MAX_JSON_DEPTH = 128
 
@@ -53,6 +56,11 @@ def max_rows() -> int:
 def max_cells() -> int:
     """The most relations (rows x key events) a reader may expand an input into (``SEC_MAX_CELLS``)."""
     return _env_int("SEC_MAX_CELLS", DEFAULT_MAX_CELLS)
+
+
+def query_timeout() -> int:
+    """Seconds a SPARQL query given to ``sec query`` may run (``SEC_QUERY_TIMEOUT``, default 60; 0: no limit)."""
+    return _env_int("SEC_QUERY_TIMEOUT", DEFAULT_QUERY_TIMEOUT)
 
 
 def check_size(size: int, file: str | None, limit: int | None = None) -> None:

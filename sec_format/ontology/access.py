@@ -332,17 +332,44 @@ def query(
     labels: bool = False,
     data: Iterable["rdflib.Graph | str | bytes"] = (),
     alignment: bool = False,
+    timeout: float | None = None,
 ) -> list[dict[str, Any]]:
     """Run a SPARQL SELECT (or ASK) on the ontology; one dict per solution, variables in query order.
 
     IRIs come back as strings, or as their labels with ``labels=True``;
     literals as Python values. ``data`` adds instance data (rdflib graphs or
     Turtle / N-Triples text) for this query only. ASK gives ``[{"result": bool}]``.
-    Raises :class:`QueryError` with a one-line message for a bad query.
+    Raises :class:`QueryError` with a one-line message for a bad query, and for
+    one still running after ``timeout`` seconds (evaluated in a child process
+    then, since Oxigraph cannot be interrupted).
     """
     _refuse_service(sparql)
     data = list(data)
     st = _data_store(data, alignment) if data else store(alignment)
+    from ..core.child import can_fork, run_in_child
+
+    if not timeout or not can_fork():
+        return _evaluate(st, sparql, labels)
+    out = run_in_child(_evaluate, st, sparql, labels, expected=(QueryError,), timeout=timeout)
+    if out.kind == "ok":
+        return out.value  # type: ignore[no-any-return]
+    if out.kind == "raise":
+        raise out.value
+    if out.kind == "timeout":
+        raise QueryError(late_query(timeout))
+    if out.kind == "memory":
+        raise MemoryError
+    raise QueryError(f"SPARQL query failed: {out.value}")
+
+
+def late_query(timeout: float) -> str:
+    """The message for a query stopped at its time limit."""
+    return (f"the query ran longer than {timeout:g} s and was stopped (set SEC_QUERY_TIMEOUT or --timeout to "
+            "allow more)")
+
+
+def _evaluate(st: ox.Store, sparql: str, labels: bool) -> list[dict[str, Any]]:
+    """:func:`query`'s evaluation: the rows of ``sparql`` on ``st``."""
     try:
         result = st.query(sparql, prefixes=_QUERY_PREFIXES)
     except SyntaxError as exc:

@@ -31,10 +31,7 @@ import hashlib
 import http.client
 import json
 import os
-import pickle
 import re
-import select
-import signal
 import socket
 import threading
 import time
@@ -146,86 +143,37 @@ def _one_line(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {' '.join(str(exc).split())[:300]}"
 
 
-def _guarded(path: str, fn: Callable[..., _T], *args: Any, timeout: float | None = None) -> _T:
+def _guarded(path: str, fn: Callable[..., _T], *args: Any, timeout: float | None = None,
+             late: Exception | None = None) -> _T:
     """``fn(*args)`` (reading the store at ``path``) in a child process, in bounded memory and time.
 
     A damaged RocksDB store can abort its reader (SIGABRT), or make it allocate
     gigabytes, inside the native library, where Python cannot catch it. The
     child's address space is limited to ``SEC_STORE_MEMORY`` bytes (default 8 GiB);
-    however it ends, a failure is a :class:`StoreError` naming the store. The
-    value comes back pickled. Without ``os.fork`` (Windows) it runs here.
+    however it ends, a failure is a :class:`StoreError` naming the store (or ``late``
+    after ``timeout`` seconds, when given). Without ``os.fork`` (Windows) it runs here.
     """
-    if not hasattr(os, "fork"):
-        return fn(*args)
-    import resource
+    from ..core.child import can_fork, run_in_child
 
+    if not can_fork():
+        return fn(*args)
     limit = _store_memory()
-    hard = resource.getrlimit(resource.RLIMIT_AS)[1]
-    if hard != resource.RLIM_INFINITY:  # under a hard limit (ulimit -Hv) the child may take no more than it
-        limit = min(limit, hard)
-    r, w = os.pipe()
-    pid = os.fork()
-    if pid == 0:  # the child: no return from here
-        code = 0
-        try:
-            os.close(r)
-            resource.setrlimit(resource.RLIMIT_AS, (limit, hard))
-            try:
-                payload: tuple[str, Any] = ("ok", fn(*args))
-            except (StoreError, O.OntologyError) as exc:
-                payload = ("raise", exc)
-            except MemoryError:
-                payload = ("memory", "")
-            except KeyboardInterrupt:
-                os._exit(130)
-            except BaseException as exc:  # the native library's errors: RuntimeError, OSError (Corruption)
-                payload = ("damaged", _one_line(exc))
-            data = pickle.dumps(payload, protocol=pickle.HIGHEST_PROTOCOL)
-            with os.fdopen(w, "wb") as fh:
-                fh.write(data)
-        except BaseException:
-            code = 70
-        finally:
-            os._exit(code)
-    os.close(w)
-    chunks: list[bytes] = []
-    deadline = None if timeout is None else time.monotonic() + timeout
-    reaped = False
-    try:
-        while True:
-            wait = None if deadline is None else max(0.0, deadline - time.monotonic())
-            ready, _, _ = select.select([r], [], [], wait)
-            if not ready:
-                raise StoreError(f"{path}: reading the store took longer than {timeout:g} s")
-            block = os.read(r, 1 << 20)
-            if not block:
-                break
-            chunks.append(block)
-        _, status = os.waitpid(pid, 0)
-        reaped = True
-    finally:
-        os.close(r)
-        if not reaped:
-            os.kill(pid, signal.SIGKILL)
-            os.waitpid(pid, 0)
+    out = run_in_child(fn, *args, expected=(StoreError, O.OntologyError), memory=limit, timeout=timeout)
     mib = limit // 2 ** 20
-    if os.WIFSIGNALED(status):
-        name = signal.Signals(os.WTERMSIG(status)).name
-        raise _damaged(path, f"its reader ended by {name}; or it needs more memory than SEC_STORE_MEMORY allows, "
-                             f"{mib} MiB")
-    if os.WEXITSTATUS(status) == 130:
-        raise KeyboardInterrupt
-    try:
-        kind, value = pickle.loads(b"".join(chunks))
-    except Exception:
-        raise _damaged(path, f"its reader ended with exit status {os.WEXITSTATUS(status)}") from None
-    if kind == "ok":
-        return value  # type: ignore[no-any-return]
-    if kind == "raise":
-        raise value
-    if kind == "memory":
+    if out.kind == "ok":
+        return out.value  # type: ignore[no-any-return]
+    if out.kind == "raise":
+        raise out.value
+    if out.kind == "timeout":
+        raise late or StoreError(f"{path}: reading the store took longer than {timeout:g} s")
+    if out.kind == "signal":
+        raise _damaged(path, f"its reader ended by {out.value}; or it needs more memory than SEC_STORE_MEMORY "
+                             f"allows, {mib} MiB")
+    if out.kind == "exit":
+        raise _damaged(path, f"its reader ended with exit status {out.value}")
+    if out.kind == "memory":
         raise _damaged(path, f"reading it needed more memory than SEC_STORE_MEMORY allows, {mib} MiB")
-    raise _damaged(path, str(value))
+    raise _damaged(path, str(out.value))
 
 
 def graph_iri(source: str) -> str:
@@ -572,11 +520,13 @@ def _rows(result: Any, labels: bool) -> list[dict[str, Any]]:
              "object": O._python(t.object, labels)} for t in result]
 
 
-def query_store(path: str, sparql: str, *, labels: bool = False) -> list[dict[str, Any]]:
-    """Run SPARQL over the ontology and every document of the store at ``path`` (as :func:`ontology.query`)."""
+def query_store(path: str, sparql: str, *, labels: bool = False, timeout: float | None = None) -> list[dict[str, Any]]:
+    """Run SPARQL over the ontology and every document of the store at ``path`` (as :func:`ontology.query`),
+    stopped with a :class:`QueryError` after ``timeout`` seconds when given."""
     O._refuse_service(sparql)
     _store_folder(path, create=False)
-    return _guarded(path, _query, path, sparql, labels)
+    late = O.QueryError(O.late_query(timeout)) if timeout else None
+    return _guarded(path, _query, path, sparql, labels, timeout=timeout or None, late=late)
 
 
 def _query(path: str, sparql: str, labels: bool) -> list[dict[str, Any]]:
@@ -889,15 +839,16 @@ def add_to_endpoint(url: str, items: Sequence[Item], *, in_format: str | None = 
 
 
 def run_query(sparql: str, *, store: str | None = None, endpoint: str | None = None, labels: bool = True,
-              data: Sequence[str] = (), alignment: bool = False) -> list[dict[str, Any]]:
-    """``sec query --store`` / ``--endpoint``: the query on one of them; errors as :class:`QueryError`."""
+              data: Sequence[str] = (), alignment: bool = False, timeout: float | None = None) -> list[dict[str, Any]]:
+    """``sec query --store`` / ``--endpoint``: the query on one of them; errors as :class:`QueryError`.
+    ``timeout`` bounds a store's query (an endpoint's requests have their own, ``SEC_HTTP_TIMEOUT``)."""
     if (store is None) == (endpoint is None):
         raise O.QueryError("give either --store STORE or --endpoint URL")
     if data or alignment:
         raise O.QueryError("--data and --alignment query the shipped ontology; add documents with sec store add")
     try:
         if store:
-            return query_store(store, sparql, labels=labels)
+            return query_store(store, sparql, labels=labels, timeout=timeout)
         _check_endpoint(endpoint or "")
         return query_endpoint(endpoint or "", sparql, labels=labels)
     except StoreError as exc:

@@ -1,0 +1,75 @@
+"""A SPARQL query's evaluation is bounded in time (``SEC_QUERY_TIMEOUT``, ``sec query --timeout``).
+
+Found by the command campaign (seed 26, mutant 2104): the named query ``prototypes``
+with one triple pattern repeated 2,000 times (97 KB). Oxigraph's evaluation grows
+exponentially with the repeats (100: 0.8 s, 200: 13 s of CPU), and a native query
+cannot be interrupted from Python, so ``sec query`` and ``sec query --store`` ran on
+for minutes. The query now runs in a child process stopped at the limit.
+"""
+
+from __future__ import annotations
+
+import gzip
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from sec_format.ontology import access as O
+
+HERE = Path(__file__).parent
+SEC = [sys.executable, "-m", "sec_format.cli"]
+
+
+def _query() -> str:
+    return gzip.decompress((HERE / "data" / "fuzz" / "query-repeated-patterns" / "q.rq.gz").read_bytes()).decode()
+
+
+@pytest.fixture(scope="module")
+def corpus(tmp_path_factory: pytest.TempPathFactory) -> str:
+    from sec_format.scale import store as S
+
+    path = str(tmp_path_factory.mktemp("store") / "corpus.oxi")
+    S.add(path, S.items_of([str(HERE / "data" / "fundamental" / "construct.json")]))
+    return path
+
+
+@pytest.mark.parametrize("where", ["ontology", "store"])
+def test_a_runaway_query_is_stopped_at_the_limit(tmp_path: Path, corpus: str, where: str) -> None:
+    rq = tmp_path / "q.rq"
+    rq.write_text(_query(), encoding="utf-8")
+    store = ["--store", corpus] if where == "store" else []
+    t0 = time.monotonic()
+    r = subprocess.run([*SEC, "query", *store, "--timeout", "2", str(rq)], capture_output=True, text=True,
+                       stdin=subprocess.DEVNULL, timeout=300)
+    assert time.monotonic() - t0 < 120  # stopped, not run to its end (minutes); no timing beyond that
+    assert r.returncode == 2, r.stderr
+    assert "ran longer than 2 s and was stopped" in r.stderr and "Traceback" not in r.stderr, r.stderr
+    env = {**os.environ, "SEC_QUERY_TIMEOUT": "1"}
+    r = subprocess.run([*SEC, "query", *store, str(rq)], capture_output=True, text=True, env=env,
+                       stdin=subprocess.DEVNULL, timeout=300)
+    assert r.returncode == 2 and "ran longer than 1 s" in r.stderr, r.stderr
+
+
+def test_the_python_api_takes_a_timeout(corpus: str) -> None:
+    from sec_format.scale import store as S
+
+    with pytest.raises(O.QueryError, match="ran longer than 1 s"):
+        O.query(_query(), timeout=1)
+    with pytest.raises(O.QueryError, match="ran longer than 1 s"):
+        S.query_store(corpus, _query(), timeout=1)
+
+
+def test_queries_within_the_limit_answer_as_before(corpus: str) -> None:
+    """The child process changes nothing in the answers, errors included."""
+    from sec_format.scale import store as S
+
+    sparql = O.named_query("prototypes")
+    assert O.query(sparql, timeout=30) == O.query(sparql)
+    assert S.query_store(corpus, sparql, timeout=30) == S.query_store(corpus, sparql)
+    with pytest.raises(O.QueryError, match="bad SPARQL query"):
+        O.query("SELECT ?x WHERE {", timeout=30)
+    assert O.query("ASK { ?s ?p ?o }", timeout=30) == [{"result": True}]
