@@ -68,6 +68,21 @@ def test_sec_validate_of_a_document_without_a_claim_imports_no_numeric_or_ontolo
     assert not set(HEAVY) & mods, set(HEAVY) & mods
 
 
+def test_sec_classify_with_models_imports_no_jsonschema_for_sound_model_files(tmp_path: Path) -> None:
+    """The model files' meta passes the compiled schema check (core.schema.surely_valid): jsonschema (0.1-0.2 s
+    to import and build) is left for a file that fails it; nor do scipy, matplotlib or dask load."""
+    from click.testing import CliRunner
+
+    small = DATA / "maniac" / "small"
+    models = tmp_path / "models"
+    r = CliRunner().invoke(cli, ["learn", str(small), "-o", str(models), "-q"])
+    assert r.exit_code == 0, r.output
+    one = sorted((small / "CUTTING_SECs").iterdir())[0]
+    mods = _cli_modules("classify", "--models", str(models), str(one), "--no-prototypes")
+    assert "sec_format.recognition.models" in mods  # it did classify
+    assert not {"jsonschema", "scipy", "matplotlib", "dask", "networkx", "rdflib"} & mods
+
+
 def test_import_sec_format_recognition_is_light() -> None:
     mods = _modules("import sec_format.recognition")
     assert not set(HEAVY) & mods, set(HEAVY) & mods

@@ -9,16 +9,16 @@ both use this module.
 from __future__ import annotations
 
 import json
-from functools import cache
+import operator
+import re
+from functools import cache, partial
 from itertools import islice
-from typing import TYPE_CHECKING, Any, Iterator
+from typing import TYPE_CHECKING, Any, Callable, Iterator
 
 from .errors import Diagnostic, Location, Severity
 from .terminal import plural
 
 if TYPE_CHECKING:
-    import re
-
     import jsonschema
 
 __all__ = ["schema", "schema_validator", "schema_diagnostics"]
@@ -80,9 +80,208 @@ def first_schema_errors(name: str, instance: Any, limit: int = FIRST_ERRORS) -> 
 
     jsonschema makes an error object per bad element: a list of 100,000 bad
     values in one file would take its reader minutes, so readers stop early.
+    An instance the compiled check (:func:`surely_valid`) accepts has none, and
+    jsonschema is not imported for it; every other one is explained by jsonschema.
     """
+    if surely_valid(name, instance):
+        return []
     s = schema(name)
     return list(islice(schema_validator(name).iter_errors(_clipped(s, instance, s.get("$defs", {}))), limit))
+
+
+#: keywords that assert nothing (jsonschema ignores them when validating)
+_ANNOTATIONS = frozenset(("$schema", "$id", "$comment", "title", "description", "default", "examples"))
+#: the Python types of a JSON Schema type name, as jsonschema's Draft 2020-12 type checker reads them (an
+#: "integer" is also a float without a fractional part, checked apart); bool is no number
+_TYPES: dict[str, tuple[type, ...]] = {"object": (dict,), "array": (list,), "string": (str,), "boolean": (bool,),
+                                       "null": (type(None),), "number": (int, float), "integer": (int,)}
+_Check = Callable[[Any], bool]
+
+
+class _Unsupported(Exception):
+    """A schema keyword (or form of one) the compiled check does not know: the schema goes to jsonschema."""
+
+
+def _is_type(value: Any, name: str) -> bool:
+    if name in ("number", "integer") and type(value) is bool:
+        return False
+    if name == "integer" and type(value) is float:
+        return value.is_integer()
+    return isinstance(value, _TYPES[name])
+
+
+def _same_scalar(value: Any, const: Any) -> bool:
+    """``value`` equals the scalar ``const`` with the same type (stricter than jsonschema's equality: 1.0 is not
+    1 here, so such a value goes to jsonschema, which decides)."""
+    return type(value) is type(const) and type(const) in (str, int, float, bool, type(None)) and value == const
+
+
+def _has_type(names: tuple[str, ...], v: Any) -> bool:
+    return any(_is_type(v, n) for n in names)
+
+
+def _properties(props: dict[str, _Check], v: Any) -> bool:
+    return type(v) is not dict or all(c(v[k]) for k, c in props.items() if k in v)
+
+
+def _additional(known: frozenset[str], extra: _Check, v: Any) -> bool:
+    return type(v) is not dict or all(extra(x) for k, x in v.items() if k not in known)
+
+
+def _required(need: tuple[str, ...], v: Any) -> bool:
+    return type(v) is not dict or all(k in v for k in need)
+
+
+def _items(each: _Check, v: Any) -> bool:
+    return type(v) is not list or all(map(each, v))
+
+
+def _length(kind: type, test: Callable[[int, int], bool], n: int, v: Any) -> bool:
+    return type(v) is not kind or test(len(v), n)  # type: ignore[arg-type]
+
+
+def _bound(test: Callable[[Any, Any], bool], b: float, v: Any) -> bool:
+    return type(v) not in (int, float) or test(v, b)
+
+
+def _one_of_scalars(options: tuple[Any, ...], v: Any) -> bool:
+    return any(_same_scalar(v, o) for o in options)
+
+
+def _matches(rx: "re.Pattern[str]", v: Any) -> bool:
+    return type(v) is not str or rx.search(v) is not None
+
+
+def _referenced(refs: dict[str, _Check], ref: str, v: Any) -> bool:
+    return refs[ref](v)
+
+
+def _if_then(cond: _Check, then: _Check, other: _Check, v: Any) -> bool:
+    return then(v) if cond(v) else other(v)
+
+
+def _all(checks: tuple[_Check, ...], v: Any) -> bool:
+    return all(c(v) for c in checks)
+
+
+def _always(v: Any) -> bool:
+    return True
+
+
+def _never(v: Any) -> bool:
+    return False
+
+
+_BOUNDS: dict[str, Callable[[Any, Any], bool]] = {"minimum": operator.ge, "maximum": operator.le,
+                                                  "exclusiveMinimum": operator.gt, "exclusiveMaximum": operator.lt,
+                                                  "minItems": operator.ge, "maxItems": operator.le,
+                                                  "minLength": operator.ge}
+
+
+def _compile(sub: Any, root: dict[str, Any], refs: dict[str, _Check]) -> _Check:
+    """A predicate that is True only when ``sub`` (a part of the schema ``root``) accepts the value; raises
+    :class:`_Unsupported` for a keyword it does not know. Never True where jsonschema finds an error."""
+    if sub is True:
+        return _always
+    if sub is False:
+        return _never
+    if not isinstance(sub, dict) or (sub is not root and "$id" in sub):
+        raise _Unsupported(repr(sub))
+    checks: list[_Check] = []
+    for key, arg in sub.items():
+        if key in _ANNOTATIONS or key in ("then", "else", "$defs"):  # then/else: with their if; $defs: by $ref
+            continue
+        if key == "type":
+            names = (arg,) if isinstance(arg, str) else tuple(arg)
+            if not names or not all(isinstance(n, str) and n in _TYPES for n in names):
+                raise _Unsupported(f"type {arg!r}")
+            checks.append(partial(_has_type, names))
+        elif key == "properties":
+            checks.append(partial(_properties, {k: _compile(v, root, refs) for k, v in arg.items()}))
+        elif key == "additionalProperties":
+            checks.append(partial(_additional, frozenset(sub.get("properties", ())), _compile(arg, root, refs)))
+        elif key == "required":
+            checks.append(partial(_required, tuple(arg)))
+        elif key == "items":
+            checks.append(partial(_items, _compile(arg, root, refs)))
+        elif key in ("minItems", "maxItems", "minLength"):
+            checks.append(partial(_length, str if key == "minLength" else list, _BOUNDS[key], int(arg)))
+        elif key in ("minimum", "maximum", "exclusiveMinimum", "exclusiveMaximum"):
+            if type(arg) not in (int, float):
+                raise _Unsupported(f"{key} {arg!r}")
+            checks.append(partial(_bound, _BOUNDS[key], arg))
+        elif key in ("const", "enum"):
+            checks.append(partial(_one_of_scalars, (arg,) if key == "const" else tuple(arg)))
+        elif key == "pattern":
+            checks.append(partial(_matches, re.compile(_ecma(arg))))
+        elif key == "$ref":
+            if arg not in refs:
+                refs[arg] = _never  # a cycle resolves at call time, through the table
+                refs[arg] = _compile(_pointed(root, arg), root, refs)
+            checks.append(partial(_referenced, refs, arg))
+        elif key == "allOf":
+            checks.extend(_compile(s, root, refs) for s in arg)
+        elif key == "if":
+            checks.append(partial(_if_then, _compile(arg, root, refs), _compile(sub.get("then", True), root, refs),
+                                  _compile(sub.get("else", True), root, refs)))
+        else:
+            raise _Unsupported(key)
+    return partial(_all, tuple(checks))
+
+
+def _pointed(root: dict[str, Any], ref: Any) -> Any:
+    """The part of ``root`` a local reference (``#/$defs/x``, ``#/properties/hand``) names."""
+    if not isinstance(ref, str) or not ref.startswith("#/"):
+        raise _Unsupported(f"$ref {ref!r}")
+    sub: Any = root
+    for part in ref[2:].split("/"):
+        part = part.replace("~1", "/").replace("~0", "~")
+        if not isinstance(sub, dict) or part not in sub or "%" in part:
+            raise _Unsupported(f"$ref {ref!r}")
+        sub = sub[part]
+    return sub
+
+
+@cache
+def _compiled(name: str) -> _Check | None:
+    """The compiled check of the shipped schema ``name``, None when it uses a keyword the check does not know."""
+    s = schema(name)
+    try:
+        return _compile(s, s, {})
+    except _Unsupported:
+        return None
+
+
+def surely_valid(name: str, instance: Any) -> bool:
+    """True when the shipped schema ``name`` surely accepts ``instance`` (plain Python, no jsonschema import);
+    False means "ask jsonschema", which finds the errors (or, for a value this check reads more strictly, such
+    as ``1.0`` for a ``const`` of ``1``, none)."""
+    check = _compiled(name)
+    try:
+        return check is not None and _plain_json(instance) and check(instance)
+    except RecursionError:
+        return False
+
+
+_JSON_SCALARS = frozenset((str, int, float, bool, type(None)))
+
+
+def _plain_json(value: Any) -> bool:
+    """``value`` is made of exactly what a JSON parser gives (dict with str keys, list, str, int, float, bool,
+    None): the compiled check tests exact types, which for these values are the types jsonschema tests."""
+    stack = [value]
+    while stack:
+        v = stack.pop()
+        t = type(v)
+        if t is dict:
+            if not all(type(k) is str for k in v):
+                return False
+            stack.extend(v.values())
+        elif t is list:
+            stack.extend(v)
+        elif t not in _JSON_SCALARS:
+            return False
+    return True
 
 
 #: the document's arrays, checked element by element against their definition (name in ``$defs``)
