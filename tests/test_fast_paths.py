@@ -181,7 +181,50 @@ def test_bulk_annotation_checks_pass_only_where_the_one_by_one_checks_find_nothi
             with pytest.raises(_Bad):
                 _annotations_quick(raw)
         else:
-            assert _annotations_quick(raw) == reference
+            assert list(_annotations_quick(raw)) == reference
+
+
+def _bulk_document(extra: list[dict[str, Any]]) -> str:
+    """A document of 40 plain annotations (event, node, pose of position and orientation) and ``extra`` after."""
+    anns: list[dict[str, Any]] = [{"event": i % 3, "node": "hand" if i % 2 else "cup",
+                                   "pose": {"position": [0.1 * i, -i, 2], "orientation": [0, 0, 0.5, 0.75]}}
+                                  for i in range(40)]
+    return json.dumps({"format": "sec", "nodes": [{"id": "hand", "role": "hand"}, {"id": "cup"}],
+                       "rows": [{"pair": ["hand", "cup"], "relations": "NTN"}], "annotations": anns + extra})
+
+
+@pytest.mark.parametrize("extra", [
+    [],
+    [{"event": 1, "node": "cup", "pose": {"position": [1, 2, 3], "orientation": [0, 0, 0, 1]},
+      "trajectory": {"pattern": "linear"}}],
+    [{"event": 1, "pair": ["hand", "cup"], "pose": {"position": [1, 2, 3], "orientation": [0, 0, 0, 1]}}],
+    [{"event": 1, "node": "cup", "pose": {"position": [1, 2, 3], "frame": "hand"}}],
+    [{"event": 1, "node": "cup", "pose": {"position": [1, 2, 3], "frame": "ghost"}}],
+    [{"event": 1, "node": "cup", "extra": {"a": 1}, "pose": {"position": [1, 2, 3], "orientation": [0, 0, 0, 1]}}],
+    [{"event": 3, "node": "cup", "pose": {"position": [1, 2, 3], "orientation": [0, 0, 0, 1]}}],
+    [{"event": 1, "node": "cup", "pose": {"position": [1, 2, 2 ** 1100], "orientation": [0, 0, 0, 1]}}],
+], ids=range(8))
+def test_annotations_built_on_first_use_are_those_the_reference_path_builds(extra: list[dict[str, Any]]) -> None:
+    """A three-key annotation that is no node's pose, a two-key pose without an orientation, an annotation
+    with more: the bulk columns or the one-by-one path, the same SEC (or the same errors) either way."""
+    text = _bulk_document(extra)
+    assert_same_load(text)
+    try:
+        sec = sf.loads(text)
+    except InvalidSEC:
+        return
+    from sec_format.core.model import _PlainAnnotations
+
+    lazy = type(sec._annotations) is _PlainAnnotations
+    assert lazy == (len(extra) == 0 or "trajectory" in extra[0])  # the others go the one-by-one way
+    reference = [_annotation(a) for a in json.loads(text)["annotations"]]
+    copy = sec.replace(id="x")  # a copy made before the first use keeps the columns and builds the same
+    import pickle
+
+    again = pickle.loads(pickle.dumps(sec))
+    assert list(sec.annotations) == reference and type(sec._annotations) is tuple
+    assert list(copy.annotations) == reference and again == sec and list(again.annotations) == reference
+    assert to_document(sec)["annotations"] == json.loads(text)["annotations"]
 
 
 # ------------------------------------------------------------------ GraphML: the g_changed check

@@ -17,7 +17,7 @@ from typing import IO, Any, Mapping
 from .atomic import atomic_file, atomic_write  # the one mechanism every writer uses (re-exported here)
 from .errors import Diagnostic, InvalidSEC, Location, ReadError, Severity
 from .limits import DEFAULT_MAX_BYTES, check_size, max_bytes as _max_bytes
-from .model import _NO_EXTRA, SEC, Annotation, Event, Node, Pose, Row, Trajectory, _annotation_diagnostics, _node_pose_annotation, _structure_diagnostics, _value_diagnostics
+from .model import _NO_EXTRA, SEC, Annotation, Event, Node, Pose, Row, Trajectory, _annotation_diagnostics, _bad_total, _PlainAnnotations, _structure_diagnostics, _value_diagnostics
 from .relations import only_letters, parse_relations
 from .inputs import SecSource, as_sec
 
@@ -364,47 +364,57 @@ def _row_slow(r: Any) -> Row:
     return Row((a, b), rel, _confidence(r["confidence"]) if "confidence" in r else None)
 
 
-_PLAIN_ANN_KEYS = frozenset(("event", "node", "pose"))
-_PLAIN_POSE_KEYS = frozenset(("position", "orientation"))
 _GET_EVENT, _GET_NODE, _GET_POSE = map(operator.itemgetter, ("event", "node", "pose"))
 _GET_POSITION, _GET_ORIENTATION = map(operator.itemgetter, ("position", "orientation"))
 
 
-def _annotations_quick(raw: Any) -> list[Annotation]:
+def _annotations_quick(raw: Any) -> "list[Annotation] | _PlainAnnotations":
     """Typed annotations, as :func:`_annotation` gives them one by one; the bulk of a recording (an event,
-    a node and a pose of position and orientation) checked and built by C-level passes over all of them."""
+    a node and a pose of position and orientation) checked by C-level passes over all of them and kept as
+    checked columns that the SEC builds on first use (:class:`_PlainAnnotations`), the others built here."""
     if type(raw) is not list:
         raise _Bad
     if not raw or set(map(type, raw)) != {dict}:
         return [_annotation(a) for a in raw]
-    plain_flags = list(map(operator.eq, map(dict.keys, raw), repeat(_PLAIN_ANN_KEYS)))
+    plain_flags = list(map(_THREE, map(len, raw)))  # the plain ones have three keys (which: _plain_annotations)
     plain = list(compress(raw, plain_flags))
-    built = _plain_annotations(plain) if plain else []
-    if built is None:
+    columns = _plain_annotations(plain) if plain else None
+    if columns is None:
         return [_annotation(a) for a in raw]
-    if len(plain) == len(raw):
-        return built
-    it = iter(built)
-    return [next(it) if flag else _annotation(a) for a, flag in zip(raw, plain_flags)]
+    if len(plain) < len(raw):
+        columns.others = tuple(_annotation(a) for a, flag in zip(raw, plain_flags) if not flag)
+        columns.plain = plain_flags
+    return columns
 
 
-def _plain_annotations(raw: list[dict[str, Any]]) -> list[Annotation] | None:
-    """Annotations of exactly an event, a node and a pose of position and orientation, or None where one of
-    them needs :func:`_annotation`'s look (which then raises _Bad or accepts what these passes could not)."""
-    events, nodes, poses = list(map(_GET_EVENT, raw)), list(map(_GET_NODE, raw)), list(map(_GET_POSE, raw))
+def _plain_annotations(raw: list[dict[str, Any]]) -> _PlainAnnotations | None:
+    """Annotations of exactly an event, a node and a pose of position and orientation (``raw``: dicts of three
+    keys), as checked columns, or None where one of them needs :func:`_annotation`'s look (which then raises
+    _Bad or accepts what these passes could not). Three keys that all look up are exactly those three."""
+    try:
+        events, nodes, poses = list(map(_GET_EVENT, raw)), list(map(_GET_NODE, raw)), list(map(_GET_POSE, raw))
+    except KeyError:
+        return None
     if set(map(type, events)) != {int} or min(events) < 0 or set(map(type, nodes)) != {str} or "" in nodes:
         return None
-    if set(map(type, poses)) != {dict} or set(map(operator.eq, map(dict.keys, poses), repeat(_PLAIN_POSE_KEYS))) != {True}:
+    if set(map(type, poses)) != {dict} or set(map(len, poses)) != {2}:
         return None
-    positions, orientations = list(map(_GET_POSITION, poses)), list(map(_GET_ORIENTATION, poses))
+    try:
+        positions, orientations = list(map(_GET_POSITION, poses)), list(map(_GET_ORIENTATION, poses))
+    except KeyError:
+        return None
     if set(map(type, positions)) != {list} or set(map(len, positions)) != {3}:
         return None
     if set(map(type, orientations)) != {list} or set(map(len, orientations)) != {4}:
         return None
-    numbers = set(map(type, chain.from_iterable(positions))) | set(map(type, chain.from_iterable(orientations)))
-    if not numbers <= {int, float}:
+    numbers = list(chain(chain.from_iterable(positions), chain.from_iterable(orientations)))
+    if not set(map(type, numbers)) <= _NUMBER_TYPES:
         return None
-    return list(map(_node_pose_annotation, events, nodes, map(tuple, positions), map(tuple, orientations)))
+    return _PlainAnnotations(events, nodes, list(map(tuple, positions)), list(map(tuple, orientations)),
+                             not _bad_total(numbers))
+
+
+_THREE = (3).__eq__
 
 
 def _annotation(a: Any) -> Annotation:

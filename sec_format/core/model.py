@@ -16,7 +16,7 @@ import re
 from dataclasses import dataclass, field, replace
 from functools import partial
 from itertools import chain, compress
-from typing import TYPE_CHECKING, Any, Iterable, Mapping, NamedTuple, Sequence, overload
+from typing import TYPE_CHECKING, Any, Iterable, Iterator, Mapping, NamedTuple, Sequence, overload
 
 from .errors import Diagnostic, InvalidSEC, Location, Severity
 from .relations import Codes, only_letters, parse_relations
@@ -215,6 +215,45 @@ def _node_pose_annotation(event: int, node: str, position: tuple[float, ...], or
     ann = _NEW(Annotation)
     ann.__dict__.update(event=event, node=node, pair=None, pose=pose, trajectory=None, hand_shape=None, extra={})
     return ann
+
+
+class _PlainAnnotations:
+    """Annotations whose bulk (a node with a pose of position and orientation) is kept as checked columns until
+    :attr:`SEC.annotations` is first read: a reader of a large recording builds its tens of thousands of
+    :class:`Annotation` objects only when they are used (``sf.load`` of a 10 MB recording then costs about what
+    parsing it does). The columns are the reader's own lists of immutable values; ``others`` are the remaining
+    annotations, built, at the places where ``plain`` (one flag per annotation; None: all plain) is False."""
+
+    __slots__ = ("events", "nodes", "positions", "orientations", "finite", "others", "plain")
+
+    def __init__(self, events: list[int], nodes: list[str], positions: list[tuple[float, ...]],
+                 orientations: list[tuple[float, ...]], finite: bool, others: Sequence[Annotation] = (),
+                 plain: list[bool] | None = None) -> None:
+        self.events, self.nodes, self.positions, self.orientations = events, nodes, positions, orientations
+        self.finite = finite  # every number of the positions and orientations is an int or float and finite
+        self.others, self.plain = tuple(others), plain
+
+    def build(self) -> tuple[Annotation, ...]:
+        """The annotations, the plain ones as ``Annotation(event, node, pose=Pose(position, orientation))``."""
+        built = map(_node_pose_annotation, self.events, self.nodes, self.positions, self.orientations)
+        if self.plain is None:
+            return tuple(built)
+        others = iter(self.others)
+        return tuple(next(built) if flag else next(others) for flag in self.plain)
+
+    def __iter__(self) -> Iterator[Annotation]:
+        return iter(self.build())
+
+    def __len__(self) -> int:
+        return len(self.events) + len(self.others)
+
+    def look_fine(self, ids: set[str], n_events: int) -> bool:
+        """What :func:`_annotations_look_fine` says of the built annotations, from the columns."""
+        if self.others and not _annotations_look_fine(self.others, ids, n_events):
+            return False
+        if not self.events:
+            return True
+        return self.finite and min(self.events) >= 0 and max(self.events) < n_events and ids.issuperset(self.nodes)
 
 
 @dataclass(frozen=True)
@@ -580,20 +619,27 @@ class SEC:
         nodes_t = tuple(nodes)
         rows_t = tuple(rows)
         events_t = tuple(events) if events is not None else None
+        pending = annotations if type(annotations) is _PlainAnnotations else None
         if _check:
             problems = _structure_diagnostics(nodes_t, rows_t, len(events_t) if events_t is not None else None)
             ids = {n.id for n in nodes_t}
             k = len(events_t) if events_t is not None else (len(rows_t[0].relations) if rows_t else 0)
-            annotations = tuple(annotations)
-            fine = _annotations_look_fine(annotations, ids, k)  # then neither per-annotation pass finds anything
+            if pending is not None and not pending.look_fine(ids, k):
+                pending = None  # explained annotation by annotation
+            anns_t: tuple[Annotation, ...] = ()
+            if pending is None:
+                anns_t = annotations = tuple(annotations)
+                fine = _annotations_look_fine(anns_t, ids, k)  # then neither per-annotation pass finds anything
+            else:
+                fine = True
             if not fine:
-                for i, ann in enumerate(annotations):
+                for i, ann in enumerate(anns_t):
                     problems.extend(_annotation_diagnostics(ann, i, ids, k))
-            problems.extend(_value_diagnostics(rows_t, events_t, () if fine else annotations, meta))
+            problems.extend(_value_diagnostics(rows_t, events_t, () if fine else anns_t, meta))
             errors = [p for p in problems if p.is_error]
             if errors:
                 raise InvalidSEC(errors)
-        else:
+        if pending is None:
             annotations = tuple(annotations)
         if events_t is None:
             n = len(rows_t[0].relations) if rows_t else 0
@@ -601,7 +647,7 @@ class SEC:
         self._nodes = nodes_t
         self._rows = rows_t
         self._events = events_t
-        self._annotations = annotations
+        self._annotations: tuple[Annotation, ...] | _PlainAnnotations = pending if pending is not None else annotations  # type: ignore[assignment]
         self.id = id
         self.label = label
         self.manipulation = manipulation
@@ -695,7 +741,10 @@ class SEC:
 
     @property
     def annotations(self) -> tuple[Annotation, ...]:
-        return self._annotations
+        anns = self._annotations
+        if type(anns) is _PlainAnnotations:
+            anns = self._annotations = anns.build()  # built on first use (see _PlainAnnotations)
+        return anns  # type: ignore[return-value]
 
     @property
     def n_events(self) -> int:
@@ -799,7 +848,7 @@ class SEC:
 
     def annotations_at(self, k: int) -> tuple[Annotation, ...]:
         k = self._event_index(k)
-        return tuple(a for a in self._annotations if a.event == k)
+        return tuple(a for a in self.annotations if a.event == k)
 
     # --------------------------------------------------------------- operations
     def compressed(self) -> "SEC":
@@ -825,7 +874,7 @@ class SEC:
                                          Severity.ERROR, Location())])
         used = {n for r in rows for n in r.pair}
         nodes = tuple(n for n in self._nodes if n.id in used)
-        anns = tuple(a for a in self._annotations if _annotation_uses(a, used))
+        anns = tuple(a for a in self.annotations if _annotation_uses(a, used))
         return self.replace(nodes=nodes, rows=rows, annotations=anns, _check=False)
 
     def reversed(self) -> "SEC":
@@ -841,7 +890,7 @@ class SEC:
                        frame=None if e.frame is None else f0 + f1 - e.frame)
             for e in reversed(self._events)
         )
-        anns = tuple(replace(a, event=n - 1 - a.event) for a in self._annotations)
+        anns = tuple(replace(a, event=n - 1 - a.event) for a in self.annotations)
         return self.replace(rows=rows, events=events, annotations=anns, _check=False)
 
     def relabeled(self, mapping: Mapping[str, str]) -> "SEC":
@@ -861,7 +910,7 @@ class SEC:
             return replace(a, node=None if a.node is None else m(a.node),
                            pair=None if a.pair is None else (m(a.pair[0]), m(a.pair[1])), pose=pose)
 
-        anns = tuple(rename(a) for a in self._annotations)
+        anns = tuple(rename(a) for a in self.annotations)
         return self.replace(nodes=nodes, rows=rows, annotations=anns, _check=False)
 
     def without_nodes(self, drop: Iterable[str]) -> "SEC":
@@ -870,7 +919,7 @@ class SEC:
         keep = {n.id for n in self._nodes} - gone
         rows = tuple(r for r in self._rows if not gone.intersection(r.pair))
         nodes = tuple(n for n in self._nodes if n.id in keep)
-        anns = tuple(a for a in self._annotations if _annotation_uses(a, keep))
+        anns = tuple(a for a in self.annotations if _annotation_uses(a, keep))
         return self.replace(nodes=nodes, rows=rows, annotations=anns)
 
     @overload
@@ -897,7 +946,7 @@ class SEC:
                 pos += 1
             if k in keep or (merge and keep[pos] <= k):
                 target[k] = pos
-        anns = tuple(replace(a, event=target[a.event]) for a in self._annotations if a.event in target)
+        anns = tuple(replace(a, event=target[a.event]) for a in self.annotations if a.event in target)
         return self.replace(rows=rows, events=events, annotations=anns, _check=False)
 
     # ------------------------------------------------------------- comparisons
@@ -906,7 +955,7 @@ class SEC:
             return NotImplemented
         return (
             self._nodes == other._nodes and self._rows == other._rows and self._events == other._events
-            and self._annotations == other._annotations and self.id == other.id and self.label == other.label
+            and self.annotations == other.annotations and self.id == other.id and self.label == other.label
             and self.manipulation == other.manipulation and dict(self.meta) == dict(other.meta)
         )
 
