@@ -42,6 +42,7 @@ from typing import Any, Callable, Mapping
 import numpy as np
 
 from ..core.errors import Location, ReadError
+from ..core.limits import no_gc
 from ..core.model import SEC, Annotation
 from .graphml_keys import (
     _EVERY_GRAPH, _KID, _MAT_NAMES, _POS_NAMES, _PROLOG, _QUAT_NAMES, _VEC, NS, SHEETS_FORMAT, _json, _num, _text,
@@ -291,37 +292,18 @@ def write_graphml(sec: SEC, path: str | os.PathLike[str], split: bool = False, *
             old.unlink()
 
 
-def _no_gc(fn: Callable[..., Any]) -> Callable[..., Any]:
-    """Run without the cyclic garbage collector: reading builds many small acyclic objects, and
-    collections triggered by their allocation cost a fifth of the reading time."""
-    import functools
-    import gc
-
-    @functools.wraps(fn)
-    def wrapper(*args: Any, **kwargs: Any) -> Any:
-        was = gc.isenabled()
-        gc.disable()
-        try:
-            return fn(*args, **kwargs)
-        finally:
-            if was:
-                gc.enable()
-
-    return wrapper
-
-
 def _read_one(source: "str | os.PathLike[str] | bytes", name: str | None) -> _Reader:
     """One file (or document in memory), streamed through the hardened lxml parser."""
     return _Reader(name).run(source)
 
 
-@_no_gc
+@no_gc
 def from_graphml_bytes(data: bytes, name: str | None = None) -> SEC:
     """A SEC from GraphML held in memory (our sheets or another tool's graphs)."""
     return _sec_of([_read_one(data, name)])
 
 
-@_no_gc
+@no_gc
 def read_graphml(path: str | os.PathLike[str], **_options: Any) -> SEC:
     """A SEC from a ``.graphml`` file (one graph per key event) or a folder of sheets read in name order."""
     p = Path(path)

@@ -16,7 +16,7 @@ from typing import IO, Any, Mapping
 
 from .atomic import atomic_file, atomic_write  # the one mechanism every writer uses (re-exported here)
 from .errors import Diagnostic, InvalidSEC, Location, ReadError, Severity
-from .limits import DEFAULT_MAX_BYTES, check_size, max_bytes as _max_bytes
+from .limits import DEFAULT_MAX_BYTES, check_size, max_bytes as _max_bytes, no_gc
 from .model import _NO_EXTRA, SEC, Annotation, Event, Node, Pose, Row, Trajectory, _annotation_diagnostics, _bad_total, _PlainAnnotations, _structure_diagnostics, _value_diagnostics
 from .relations import only_letters, parse_relations
 from .inputs import SecSource, as_sec
@@ -169,17 +169,19 @@ def parse_json(text: str, name: str | None = None) -> Any:
     return decode_json(text, Location(file=name), scan=False)  # the model checks numbers and free-form values
 
 
+@no_gc
 def loads(text: str | bytes, *, file: str | None = None) -> SEC:
     """A SEC from the text of a JSON document.
 
     Raises :class:`ReadError` for text that is not JSON and :class:`InvalidSEC`
-    (holding every problem found) for JSON that is not a valid SEC.
+    (holding every problem found) for JSON that is not a valid SEC. Runs without
+    the cyclic garbage collector (:func:`~sec_format.core.limits.no_gc`).
     """
     if isinstance(text, bytes):
         text = decode_text(text, file)
     doc = parse_json(text, file)
     try:
-        return from_document(doc)
+        return from_document(doc, _owned=True)  # parsed here: its lists are the SEC's to keep
     except InvalidSEC as exc:
         raise exc.with_file(file) from None
 
@@ -231,8 +233,9 @@ def _confidence(value: Any) -> float:
     return value
 
 
-def _build(doc: Any) -> SEC:
-    """The SEC of a document, or _Bad at the first thing the schema would reject."""
+def _build(doc: Any, owned: bool = False) -> SEC:
+    """The SEC of a document, or _Bad at the first thing the schema would reject. ``owned``: nobody else holds
+    ``doc`` (the reader parsed it), so the SEC may keep its lists of pose numbers as they are."""
     if not isinstance(doc, dict) or doc.get("format") != "sec" or not set(doc) <= set(_TOP_KEYS):
         raise _Bad
     if "version" in doc and not (type(doc["version"]) is str and _VERSION.search(doc["version"])):
@@ -260,7 +263,7 @@ def _build(doc: Any) -> SEC:
         nodes.append(Node(_str(n.get("id")), role, n.get("label")))
     rows = _rows_quick(raw_rows)
     events = _events_quick(doc["events"]) if "events" in doc else None
-    anns = _annotations_quick(doc["annotations"]) if "annotations" in doc else []
+    anns = _annotations_quick(doc["annotations"], owned) if "annotations" in doc else []
     return SEC(nodes, rows, events, anns, id=doc.get("id"), label=doc.get("label"),
                manipulation=doc.get("manipulation"), meta=meta)
 
@@ -368,7 +371,7 @@ _GET_EVENT, _GET_NODE, _GET_POSE = map(operator.itemgetter, ("event", "node", "p
 _GET_POSITION, _GET_ORIENTATION = map(operator.itemgetter, ("position", "orientation"))
 
 
-def _annotations_quick(raw: Any) -> "list[Annotation] | _PlainAnnotations":
+def _annotations_quick(raw: Any, owned: bool = False) -> "list[Annotation] | _PlainAnnotations":
     """Typed annotations, as :func:`_annotation` gives them one by one; the bulk of a recording (an event,
     a node and a pose of position and orientation) checked by C-level passes over all of them and kept as
     checked columns that the SEC builds on first use (:class:`_PlainAnnotations`), the others built here."""
@@ -378,7 +381,7 @@ def _annotations_quick(raw: Any) -> "list[Annotation] | _PlainAnnotations":
         return [_annotation(a) for a in raw]
     plain_flags = list(map(_THREE, map(len, raw)))  # the plain ones have three keys (which: _plain_annotations)
     plain = list(compress(raw, plain_flags))
-    columns = _plain_annotations(plain) if plain else None
+    columns = _plain_annotations(plain, owned) if plain else None
     if columns is None:
         return [_annotation(a) for a in raw]
     if len(plain) < len(raw):
@@ -387,10 +390,11 @@ def _annotations_quick(raw: Any) -> "list[Annotation] | _PlainAnnotations":
     return columns
 
 
-def _plain_annotations(raw: list[dict[str, Any]]) -> _PlainAnnotations | None:
+def _plain_annotations(raw: list[dict[str, Any]], owned: bool = False) -> _PlainAnnotations | None:
     """Annotations of exactly an event, a node and a pose of position and orientation (``raw``: dicts of three
     keys), as checked columns, or None where one of them needs :func:`_annotation`'s look (which then raises
-    _Bad or accepts what these passes could not). Three keys that all look up are exactly those three."""
+    _Bad or accepts what these passes could not). Three keys that all look up are exactly those three. The
+    positions and orientations are made tuples now, or (``owned``: lists nobody else holds) when built."""
     try:
         events, nodes, poses = list(map(_GET_EVENT, raw)), list(map(_GET_NODE, raw)), list(map(_GET_POSE, raw))
     except KeyError:
@@ -410,8 +414,9 @@ def _plain_annotations(raw: list[dict[str, Any]]) -> _PlainAnnotations | None:
     numbers = list(chain(chain.from_iterable(positions), chain.from_iterable(orientations)))
     if not set(map(type, numbers)) <= _NUMBER_TYPES:
         return None
-    return _PlainAnnotations(events, nodes, list(map(tuple, positions)), list(map(tuple, orientations)),
-                             not _bad_total(numbers))
+    if not owned:
+        positions, orientations = list(map(tuple, positions)), list(map(tuple, orientations))
+    return _PlainAnnotations(events, nodes, positions, orientations, not _bad_total(numbers))
 
 
 _THREE = (3).__eq__
@@ -480,10 +485,10 @@ def quick_build(doc: Any) -> SEC | None:
 EXPLAINED = 1000
 
 
-def from_document(doc: Any) -> SEC:
+def from_document(doc: Any, *, _owned: bool = False) -> SEC:
     """A SEC from JSON data; raises :class:`InvalidSEC` holding every error the validator finds."""
     try:
-        return _build(doc)
+        return _build(doc, _owned)
     except (_Bad, InvalidSEC, ValueError, TypeError, KeyError, AttributeError):
         pass  # explain every problem, not only the first
     errors = [d for d in explain(doc, limit=EXPLAINED)[0] if d.is_error]

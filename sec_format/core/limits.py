@@ -12,13 +12,18 @@ caller can raise a limit for one run.
 
 from __future__ import annotations
 
+import functools
+import gc
 import os
+from typing import Any, Callable, TypeVar
 
 from .errors import Location, ReadError
 
+_F = TypeVar("_F", bound=Callable[..., Any])
+
 __all__ = [
     "DEFAULT_MAX_BYTES", "DEFAULT_MAX_ROWS", "DEFAULT_MAX_CELLS", "MAX_JSON_DEPTH",
-    "max_bytes", "max_rows", "max_cells", "check_size", "check_expansion",
+    "max_bytes", "max_rows", "max_cells", "check_size", "check_expansion", "no_gc",
 ]
 
 DEFAULT_MAX_BYTES = 512 * 1024 * 1024
@@ -77,3 +82,21 @@ def check_expansion(rows: int, events: int, file: str | None, what: str, locatio
     if rows * events > c_cap:
         raise ReadError(f"{what} expand to {rows} rows x {events} key events = {rows * events} relations, more "
                         f"than the limit of {c_cap} (set SEC_MAX_CELLS to raise it)", loc, "too-large")
+
+
+def no_gc(fn: _F) -> _F:
+    """``fn`` run without the cyclic garbage collector (restored after, if it was on): a reader builds many
+    small acyclic objects (a parsed JSON document, GraphML elements), and the collections their allocation
+    triggers walk the whole growing heap again and again, a fifth to a third of the reading time."""
+
+    @functools.wraps(fn)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        was = gc.isenabled()
+        gc.disable()
+        try:
+            return fn(*args, **kwargs)
+        finally:
+            if was:
+                gc.enable()
+
+    return wrapper  # type: ignore[return-value]

@@ -221,13 +221,13 @@ class _PlainAnnotations:
     """Annotations whose bulk (a node with a pose of position and orientation) is kept as checked columns until
     :attr:`SEC.annotations` is first read: a reader of a large recording builds its tens of thousands of
     :class:`Annotation` objects only when they are used (``sf.load`` of a 10 MB recording then costs about what
-    parsing it does). The columns are the reader's own lists of immutable values; ``others`` are the remaining
+    parsing it does). The columns are the reader's own lists, held by nobody else; ``others`` are the remaining
     annotations, built, at the places where ``plain`` (one flag per annotation; None: all plain) is False."""
 
     __slots__ = ("events", "nodes", "positions", "orientations", "finite", "others", "plain")
 
-    def __init__(self, events: list[int], nodes: list[str], positions: list[tuple[float, ...]],
-                 orientations: list[tuple[float, ...]], finite: bool, others: Sequence[Annotation] = (),
+    def __init__(self, events: list[int], nodes: list[str], positions: Sequence[Sequence[float]],
+                 orientations: Sequence[Sequence[float]], finite: bool, others: Sequence[Annotation] = (),
                  plain: list[bool] | None = None) -> None:
         self.events, self.nodes, self.positions, self.orientations = events, nodes, positions, orientations
         self.finite = finite  # every number of the positions and orientations is an int or float and finite
@@ -235,7 +235,8 @@ class _PlainAnnotations:
 
     def build(self) -> tuple[Annotation, ...]:
         """The annotations, the plain ones as ``Annotation(event, node, pose=Pose(position, orientation))``."""
-        built = map(_node_pose_annotation, self.events, self.nodes, self.positions, self.orientations)
+        built = map(_node_pose_annotation, self.events, self.nodes, map(tuple, self.positions),
+                    map(tuple, self.orientations))
         if self.plain is None:
             return tuple(built)
         others = iter(self.others)
