@@ -38,8 +38,8 @@ def learned(tmp_path_factory: pytest.TempPathFactory) -> Path:
 def _instances(learned: Path) -> list[tuple[str, Any]]:
     """(schema name, instance) of every model file and scene at hand: the shipped ones and the learned set."""
     out = []
-    for f in sorted((DATA / "models").glob("*.json")) + sorted(p for p in learned.glob("*.json")
-                                                               if p.name != "calibration.json"):
+    for f in sorted(p for p in [*(DATA / "models").glob("*.json"), *learned.glob("*.json")]
+                    if p.name != "calibration.json"):  # the calibration cache `classify --models` writes beside
         out.append(("model", json.loads(f.read_text())["meta"]))
     for f in sorted((DATA / "execution").glob("scene-*.json")):
         out.append(("scene", json.loads(f.read_text())))
