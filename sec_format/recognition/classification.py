@@ -45,6 +45,7 @@ from typing import TYPE_CHECKING, Any, Iterable, Mapping, Sequence
 from .cleaning import (BODY_LABELS, body_as_hand, denoise, is_vision_derived, main_hand, merge_hands,  # noqa: F401
                        prepare)
 from ..core.model import SEC, Annotation
+from .motion import displaced, positions
 from .roles import ToolUse, tool_uses
 from ..core.inputs import SecSource, as_sec, as_secs
 
@@ -287,11 +288,20 @@ def decide(sec: SEC, hand: str | None = None) -> Decision:
     # a new node that stays on an object the hand acts on is ambiguous (a drawn line, or that object in two
     # segments): it decides Destroy only when nothing else changes
     lines: dict[str, str] = {}
+    parts: dict[str, str] = {}
+    pos = positions(sec)[0] if sec.annotations else []
     for x in appear:
         on = _stays_on(x, sec, pres, start, acted_on)
-        if on is not None:
+        if on is None:
+            continue
+        # Draw moves the hand (or a pen) *on* a surface (the ontology's definition): the surface stays in
+        # place. A new node that stays on an object the hand carries or pushes moves with it (common fate,
+        # the moving-together reading of the enriched relations): a segment of that object, not a line
+        if pos and displaced(pos, on, hand, first, pres[x].find("1", start)):
+            parts[x] = on
+        else:
             lines[x] = on
-    appear = tuple(x for x in appear if x not in lines)
+    appear = tuple(x for x in appear if x not in lines and x not in parts)
     pieces = tuple(x for x in appear if (x in handled or x in reach))
     formed: list[str] = []
     broken: list[str] = []
@@ -324,6 +334,10 @@ def decide(sec: SEC, hand: str | None = None) -> Decision:
     for r in sec.rows:
         if r.changes:
             reasons.append(f"row {r.pair[0]}-{r.pair[1]}: {_arrows(r.relations)}")
+    if parts:
+        reasons.append("new nodes that stay on an object the hand moves (" + "; ".join(
+            f"{x} on {y}" for x, y in sorted(parts.items())) + ") move with it: segments of it, no drawn line "
+            "(Draw's surface stays in place)")
     if lines:
         on = "; ".join(f"{x} on {y}" for x, y in sorted(lines.items()))
         if kinds:
