@@ -125,3 +125,48 @@ def test_spatial_relations_on_real_recordings(maniac_dir: Path) -> None:
         assert rel, path
         units.add(positions(sec)[1])
     assert units == {"m", "px"}
+
+
+# ----------------------------------------------------------------- issue 21, item 3: the eSEC as rows of the chain
+def test_enriched_rows_are_the_chain_rows_aligned_with_its_key_events() -> None:
+    from sec_format.recognition.enriched import enriched_rows
+
+    m = [{"H": (0, 0, 0.5), "t": (0, 0, 0.6), "o": (0, 0, 0.9)},
+         {"H": (0, 0, 0.6), "t": (0, 0, 0.7), "o": (0, 0, 0.9)},
+         {"H": (0, 0, 0.75), "t": (0.1, 0, 0.88), "o": (0.1, 0, 0.9)},
+         {"H": (0, 0, 0.6), "t": (0, 0, 0.7), "o": (0, 0, 0.9)},
+         {"H": (0, 0, 0.5), "t": (0, 0, 0.6), "o": (0, 0, 0.9)}]
+    sec = _scene(m, "m")
+    rows = enriched_rows(sec)
+    assert set(rows) == {r.pair for r in sec.rows}             # one enriched row pair per row of the chain
+    assert all(len(v) == sec.n_events for r in rows.values() for v in r.values())
+    assert rows[("t", "o")] == {"v": "OOOOO", "d": "-GGMM"}     # above throughout; getting close, moving apart
+    # squeezed, the tool-object rows are the role relations the learned models compare
+    squeeze = "".join(c for i, c in enumerate(rows[("t", "o")]["d"][1:]) if i == 0 or rows[("t", "o")]["d"][i] != c)
+    assert squeeze == enriched_relations(sec)["at:d"] == "GM"
+    # a node out of view: '-' in its rows at that key event and at the step after it
+    gone = _scene(m[:2] + [{"H": (0, 0, 0.75), "o": (0.1, 0, 0.9)}] + m[3:], "m")
+    assert enriched_rows(gone)[("t", "o")]["d"] == "-G--M" and enriched_rows(gone)[("t", "o")]["v"][2] == "-"
+    # unknown units: no up, so only the dynamic row; no positions at all: no enriched rows (the plain SEC)
+    assert set(enriched_rows(_scene(m, "furlongs"))[("t", "o")]) == {"d"}
+    assert enriched_rows(sf.load(Path(__file__).parent / "data" / "fundamental" / "hide.json")) == {}
+
+
+def test_sec_show_enriched_prints_the_rows_under_the_chain() -> None:
+    from click.testing import CliRunner
+
+    from sec_format.cli import cli
+
+    res = CliRunner().invoke(cli, ["show", "--enriched", "--no-color", str(SMALL / "CHOPPING_SECs" / "Chopping_01")])
+    assert res.exit_code == 0, res.output
+    lines = res.output.splitlines()
+    i = next(k for k, line in enumerate(lines) if line.startswith("8-9 "))
+    assert lines[i + 1].split() == ["v", *"LLLLLLLLLLLLL"[:len(lines[i + 1].split()) - 1]]
+    assert lines[i + 2].split()[0] == "d" and lines[i + 2].split()[1] == "-"
+    res = CliRunner().invoke(cli, ["show", "--enriched", "--format", "json",
+                                    str(SMALL / "CHOPPING_SECs" / "Chopping_01")])
+    rows = json.loads(res.output)
+    assert {"pair", "touching", "v", "d"} <= set(rows[0]) and len(rows[0]["d"]) == len(rows[0]["touching"])
+    res = CliRunner().invoke(cli, ["show", "--enriched", "--no-color",
+                                    str(Path(__file__).parent / "data" / "fundamental" / "hide.json")])
+    assert res.exit_code == 0 and "enriched relations: none (no node has a position)" in res.output

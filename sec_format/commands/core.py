@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import sys
-from typing import Any
+from typing import Any, Mapping
 
 import click
 
@@ -89,8 +89,9 @@ def print_validation_record(record: dict[str, Any], quiet: bool) -> None:
 _COLOURS = {"T": {"fg": "green", "bold": True}, "N": {"fg": "bright_black"}, "A": {"fg": "red", "dim": True}}
 
 
-def render_table(sec: Any, colour: bool) -> str:
-    """The SEC as the paper draws it: one row per pair, one column per key event."""
+def render_table(sec: Any, colour: bool, enriched: Mapping[tuple[str, str], Mapping[str, str]] | None = None) -> str:
+    """The SEC as the paper draws it: one row per pair, one column per key event; with ``enriched``
+    (:func:`sec_format.recognition.enriched.enriched_rows`) each pair's static and dynamic rows under it."""
     lines = []
     title = escape(sec.id or "SEC")
     if sec.label:
@@ -119,6 +120,10 @@ def render_table(sec: Any, colour: bool) -> str:
             cells.append(click.style(text, **_COLOURS[c]) if colour else text)  # type: ignore[arg-type]
         conf = f"  ({r.confidence:.2f})" if r.confidence is not None else ""
         lines.append(name.ljust(width) + "  " + " ".join(cells) + conf)
+        for kind, rel in (enriched or {}).get(r.pair, {}).items():
+            lines.append(f"  {kind}".ljust(width) + "  " + " ".join(c.rjust(cell) for c in rel))
+    if enriched is not None and not enriched:
+        lines.append("enriched relations: none (no node has a position)")
     if sec.annotations:
         lines.append(f"annotations: {len(sec.annotations)} (" + ", ".join(
             f"{escape(a.node or '-'.join(a.pair or ()))}@{a.event}" for a in sec.annotations[:8]) +
@@ -141,22 +146,35 @@ def _fmt_time(t: float) -> str:
               help="Colour the relations (default: on a terminal, unless NO_COLOR is set).")
 @click.option("--informative", is_flag=True, help="Show the informative SEC (rows that change, SPEC section 5).")
 @click.option("--compressed", is_flag=True, help="Merge columns equal to their predecessor first.")
+@click.option("--enriched", is_flag=True,
+              help="Add the enriched relations (eSEC) from the nodes' positions under each row: v static "
+                   "(O above, U under, L level), d dynamic (G getting close, M moving apart, T moving together, "
+                   "S stable); JSON: the rows as a list.")
 @handle_errors
 def show(file: str, in_format: str | None, out_format: str, colour: bool | None, informative: bool,
-         compressed: bool) -> None:
+         compressed: bool, enriched: bool) -> None:
     """Print a SEC as a table like the paper's figures."""
     sec = read_sec(file, in_format)
     if compressed:
         sec = sec.compressed()
     if informative:
         sec = sec.informative()
+    rows = None
+    if enriched:
+        from ..recognition.enriched import enriched_rows
+
+        rows = enriched_rows(sec)
+        if out_format == "json":
+            click.echo(json_text([{"pair": list(r.pair), "touching": r.relations, **rows.get(r.pair, {})}
+                                  for r in sec.rows], indent=2))
+            return
     if out_format == "json":
         from ..core.document import to_document
 
         click.echo(json_text(to_document(sec), indent=2))
         return
     coloured = use_colour(sys.stdout, colour)
-    click.echo(render_table(sec, coloured), color=coloured)
+    click.echo(render_table(sec, coloured, rows), color=coloured)
 
 
 def print_conversion(record: dict[str, Any]) -> None:

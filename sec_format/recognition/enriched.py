@@ -37,7 +37,8 @@ from ..core.model import SEC
 from ..core.inputs import SecSource, as_sec
 from .motion import CHANGE, pair_steps, positions
 
-__all__ = ["VERTICAL", "CHANGE", "UP", "positions", "pair_steps", "enriched_relations", "enriched_similarity"]
+__all__ = ["VERTICAL", "CHANGE", "UP", "positions", "pair_steps", "enriched_rows", "enriched_relations",
+           "enriched_similarity"]
 
 #: the vertical share of a pair's offset above which one node is *above* the other (sin 30 degrees)
 VERTICAL = 0.5
@@ -49,23 +50,54 @@ def _squeeze(s: str) -> str:
     return "".join(ch for i, ch in enumerate(s) if i == 0 or s[i - 1] != ch)
 
 
-def _pair_rows(pos: Sequence[Mapping[str, tuple[float, float, float]]], a: str, b: str,
-               up: tuple[float, float, float] | None) -> dict[str, str]:
+def _static_row(pos: Sequence[Mapping[str, tuple[float, float, float]]], a: str, b: str,
+                up: tuple[float, float, float]) -> str:
+    """The static relation of ``a`` to ``b`` per key event: ``O`` above, ``U`` under, ``L`` level, ``-``."""
     static = []
     for frame in pos:
         pa, pb = frame.get(a), frame.get(b)
         if pa is None or pb is None:
             static.append("-")
             continue
-        if up is not None:
-            off = [x - y for x, y in zip(pa, pb)]
-            d = math.sqrt(sum(x * x for x in off))
-            v = sum(x * u for x, u in zip(off, up)) / d if d > 0 else 0.0
-            static.append("O" if v > VERTICAL else "U" if v < -VERTICAL else "L")
+        off = [x - y for x, y in zip(pa, pb)]
+        d = math.sqrt(sum(x * x for x in off))
+        v = sum(x * u for x, u in zip(off, up)) / d if d > 0 else 0.0
+        static.append("O" if v > VERTICAL else "U" if v < -VERTICAL else "L")
+    return "".join(static)
+
+
+def _pair_rows(pos: Sequence[Mapping[str, tuple[float, float, float]]], a: str, b: str,
+               up: tuple[float, float, float] | None) -> dict[str, str]:
     dynamic = pair_steps(pos, a, b)
     out = {"d": _squeeze(dynamic)} if any(c != "-" for c in dynamic) else {}
-    if up is not None and any(c != "-" for c in static):
-        out["v"] = _squeeze("".join(static))
+    static = _static_row(pos, a, b, up) if up is not None else ""
+    if any(c != "-" for c in static):
+        out["v"] = _squeeze(static)
+    return out
+
+
+def enriched_rows(sec: SecSource, pairs: Sequence[tuple[str, str]] | None = None
+                  ) -> dict[tuple[str, str], dict[str, str]]:
+    """The enriched SEC (eSEC) as rows of the chain: per pair (default: every row of ``sec``), aligned with
+    its key events, ``"v"`` the static relation of the first node to the second (``O`` above, ``U`` under,
+    ``L`` level; only when *up* is known from the position units) and ``"d"`` the dynamic one (``G``, ``M``,
+    ``T``, ``S``; the step that arrives at each key event, ``-`` at the first), ``-`` where either node has
+    no position. Pairs whose nodes never have positions together are left out, so a SEC without positions
+    gives ``{}`` (the touching rows alone: the plain SEC). Relations that need an object's extent (inside,
+    around, surround in Ziaeetabar et al. 2017) are not read: the inputs carry positions only (MANIAC: a
+    segment's centroid; a pose: position and orientation)."""
+    sec = as_sec(sec, "enriched_rows", "sec")
+    pos, units = positions(sec)
+    if not any(pos):
+        return {}
+    up = UP.get(units or "")
+    out: dict[tuple[str, str], dict[str, str]] = {}
+    for a, b in (pairs if pairs is not None else [r.pair for r in sec.rows]):
+        dynamic = pair_steps(pos, a, b, aligned=True)
+        static = _static_row(pos, a, b, up) if up is not None else ""
+        if not any(c != "-" for c in static) and not any(c != "-" for c in dynamic):
+            continue
+        out[(a, b)] = {"v": static, "d": dynamic} if static else {"d": dynamic}
     return out
 
 
