@@ -47,3 +47,49 @@ def test_maniac_pushed_box_without_labels_is_rearranged(maniac_dir: Path) -> Non
     # on the held cucumber still decides Destroy
     cut = strip_labels(sf.read(maniac_dir / "CUTTING_SECs" / "Cutting_03", format="maniac"))
     assert classify(cut, prototypes=False).goal_category == "Destroy"
+
+
+def _regrasp(hand_x: list[float]) -> SEC:
+    """Hand H holds knife k (key events 1-2), loses contact at 3-4 and touches it again at 5-6, then lets go;
+    ``hand_x`` is the hand's x per key event, the knife stays at x = 0 in a bowl b it touches from 2 on."""
+    nodes = [Node("H", "hand", "Hand"), Node("k", "object"), Node("b", "object")]
+    rows = [Row(("H", "k"), "NTTNNTTN"), Row(("k", "b"), "NNTTTTNN"), Row(("H", "b"), "NNNNNNNN")]
+    anns = [Annotation(k, n, pose=Pose(p), extra={"position_units": "m"}) for k, x in enumerate(hand_x)
+            for n, p in (("H", (x, 0.0, 0.8)), ("k", (0.0, 0.0, 0.9)), ("b", (0.3, 0.0, 0.9)))]
+    meta = {"source": {"vision": True}}
+    return SEC(nodes, rows, events=[Event(frame=30 * k) for k in range(8)], annotations=anns, meta=meta)
+
+
+def test_a_contact_lost_while_the_hand_keeps_its_distance_is_held_through() -> None:
+    from sec_format.recognition.cleaning import prepare
+
+    kept = _regrasp([0.5, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.5])  # the hand never leaves the knife
+    assert prepare(kept, True).row("H", "k") == "NTTTTTTN"
+    assert prepare(kept, True, hold=False).row("H", "k") == "NTTNNTTN"  # the rule can be switched off
+    one = classify(kept, prototypes=False)
+    assert one.goal_category == "Rearrange" and len(one.segments) <= 1  # before: two primitives (SPEC 2, rule 4)
+    # a hand that goes away and comes back (moving apart, then getting close) released and grasped again
+    back = _regrasp([0.5, 0.1, 0.1, 0.4, 0.4, 0.1, 0.1, 0.5])
+    assert prepare(back, True).row("H", "k") == "NTTNNTTN"
+    two = classify(back, prototypes=False)
+    assert [x.goal_category for x in two.segments] == ["Construct", "TakeDown"]
+    # no positions during the loss: nothing is judged, the loss stays
+    blind = kept.replace(annotations=tuple(a for a in kept.annotations if a.event not in (3, 4)))
+    assert prepare(blind, True).row("H", "k") == "NTTNNTTN"
+
+
+def test_model_files_from_before_the_rule_do_not_bridge(tmp_path: Path) -> None:
+    from sec_format.recognition.models import Preparation
+
+    old = Preparation.from_dict({"clean": None, "denoise": {"gap": 1, "min_run": 3, "flicker": 1, "focus": True},
+                                 "match_mode": "events"})
+    assert old.params["hold"] is False
+    assert Preparation().params["hold"] is True  # learned now with it (LEARNING_DENOISE)
+
+
+def test_maniac_knife_stirring_is_one_primitive(maniac_dir: Path) -> None:
+    """Stirring_08: the hand's contact with the knife is lost for three key events while the hand stays at its
+    distance; before, by rule 4 of SPEC section 2, two primitives (Construct, then Take-down)."""
+    sec = sf.read(maniac_dir / "STIRRING_SECs" / "Stirring_08", format="maniac")
+    assert classify(sec, prototypes=False).goal_category == "Rearrange"
+    assert classify(strip_labels(sec), prototypes=False).goal_category == "Rearrange"

@@ -374,16 +374,35 @@ def _changes_near(near: set[str], rows: Sequence[Row], presence: Mapping[str, st
 #: the parameters :func:`prepare` gives :func:`denoise` (recorded in model files)
 DENOISE_DEFAULTS: dict[str, Any] = {"gap": 1, "min_run": 3, "flicker": 1, "focus": True, "appearing": None,
                                      "gap_seconds": 1.0, "fps": 30.0, "segments": True, "same_label": True,
-                                     "two_hands": False}
+                                     "two_hands": False, "hold": True}
 #: the parameters learned models record (``sec learn``, ``sec evaluate``): the same but for the same-label
 #: rule of :func:`merge_segments`, which helps the zero-shot decision and costs the learned models about a
 #: point (docs/recognition.md, "Identity-level cleaning"); a model file applies what it records
 LEARNING_DENOISE: dict[str, Any] = {**DENOISE_DEFAULTS, "same_label": False}
 
 
+def _held_through(pos: Sequence[Mapping[str, tuple[float, float, float]]], pair: tuple[str, str], rel: str) -> str:
+    """A hand's row with contact losses bridged where the hand never came back: a run of N between two T
+    whose steps after the loss, up to the renewed touch, all keep the distance (the dynamic relations ``S``
+    stable or ``T`` moving together: it changes by less than 10 %). To touch an object again after letting it
+    go, a hand must approach it again (``G``, getting close); a hand that keeps its distance and touches again
+    never left it (the tracker lost the contact), so it held the object throughout. The step at which the
+    contact is lost is not judged; a step without positions keeps the loss."""
+    from .motion import pair_steps
+
+    steps = pair_steps(pos, pair[0], pair[1], aligned=True)
+    out = list(rel)
+    for s_, e_ in _runs_of(rel, "N"):
+        if s_ > 0 and e_ < len(rel) and rel[s_ - 1] == "T" and rel[e_] == "T":
+            gap = steps[s_ + 1:e_ + 1]
+            if gap and all(c in "ST" for c in gap):
+                out[s_:e_] = "T" * (e_ - s_)
+    return "".join(out)
+
+
 def denoise(sec: SEC, *, gap: int = 1, min_run: int = 3, flicker: int = 1, focus: bool = True,
             appearing: bool | None = None, gap_seconds: float = 1.0, fps: float = 30.0,
-            segments: bool = True, same_label: bool = True, two_hands: bool = False) -> SEC:
+            segments: bool = True, same_label: bool = True, two_hands: bool = False, hold: bool = False) -> SEC:
     """A vision-derived SEC (MANIAC) cleaned of tracking noise, for recognition.
 
     0. hand segments are merged (:func:`merge_hands`; with ``two_hands``, two seen apart at once stay
@@ -439,6 +458,11 @@ def denoise(sec: SEC, *, gap: int = 1, min_run: int = 3, flicker: int = 1, focus
         return any(b - a >= min_run or (b - a >= 2 and (a == 0 or b == n)) for a, b in _runs_of(p, "1"))
 
     drop = {x for x, p in fixed.items() if x not in hands and not lasting(p)}
+    pos = None
+    if hold and sec.annotations:
+        from .motion import positions
+
+        pos = positions(sec)[0]
     rows: list[Row] = []
     for r in sec.rows:
         a, b = r.pair
@@ -457,6 +481,8 @@ def denoise(sec: SEC, *, gap: int = 1, min_run: int = 3, flicker: int = 1, focus
             for s_, e_ in _runs_of(text, "N"):
                 if s_ > 0 and e_ < n and e_ - s_ <= flicker and text[s_ - 1] == "T" and text[e_] == "T":
                     rel[s_:e_] = "T" * (e_ - s_)
+        if pos is not None and is_hand and not (a in hands and b in hands):
+            rel = list(_held_through(pos, r.pair, "".join(rel)))
         rows.append(Row(r.pair, "".join(rel), r.confidence))
     keep = [x.id for x in sec.nodes if x.id not in drop]
     if focus:

@@ -106,8 +106,10 @@ class Preparation:
         labels = d.get("labels", True)
         if not isinstance(labels, bool):
             raise ValueError(f"labels must be true or false, not {labels!r}")
-        return cls(None if clean is None else bool(clean), dict(d.get("denoise") or DENOISE_DEFAULTS),
-                   str(d.get("match_mode", "events")), labels)
+        params = dict(d.get("denoise") or DENOISE_DEFAULTS)
+        if d.get("denoise"):
+            params.setdefault("hold", False)  # recorded before contact losses were bridged: they were not
+        return cls(None if clean is None else bool(clean), params, str(d.get("match_mode", "events")), labels)
 
     @classmethod
     def for_inputs(cls, secs: Sequence[SEC], clean: bool | None = None, match_mode: str = "events",
@@ -543,7 +545,7 @@ def _checked_preparation(d: Mapping[str, Any]) -> Preparation:
     for k in ("gap_seconds", "fps"):
         if not isinstance(prep.params.get(k, 0.0), (int, float)) or isinstance(prep.params.get(k), bool):
             raise ValueError(f"cleaning parameter {k} must be a number")
-    for k in ("segments", "same_label", "two_hands"):
+    for k in ("segments", "same_label", "two_hands", "hold"):
         if not isinstance(prep.params.get(k, False), bool):
             raise ValueError(f"cleaning parameter {k} must be true or false")
     if prep.match_mode not in MODES:
