@@ -37,7 +37,7 @@ if TYPE_CHECKING:
     from .execution.arm_demonstrations import arm_demonstration
     from .execution.arm_plan import ArmTrajectory
     from .execution.robot import PANDA, Robot, arm_mjcf
-    from .recognition.enriched import enriched_relations, enriched_similarity
+    from .recognition.enriched import enriched_relations, enriched_rows, enriched_similarity
     from .recognition.roles import ToolUse, tool_uses
     from .recognition.similarity import Similarity, similarity_matrix, spatial_similarity, temporal_similarity
     from .core.textformat import dump_text, dumps_text, load_text, loads_text
@@ -72,6 +72,7 @@ _EXPORTS: dict[str, str] = {
     "spatial_similarity": "recognition.similarity", "temporal_similarity": "recognition.similarity",
     "BatchError": "scale.batch", "StoreError": "scale.store",
     "enriched_relations": "recognition.enriched", "enriched_similarity": "recognition.enriched",
+    "enriched_rows": "recognition.enriched",
     "tool_uses": "recognition.roles", "ToolUse": "recognition.roles",
 }
 

@@ -30,7 +30,7 @@ PUBLIC: dict[str, str] = {
     **dict.fromkeys(["calibrated", "learn_set", "model_set_key"], "recognition.modelsets"),
     **dict.fromkeys(["Similarity", "similarity_matrix", "spatial_similarity", "temporal_similarity"],
                     "recognition.similarity"),
-    **dict.fromkeys(["enriched_relations", "enriched_similarity"], "recognition.enriched"),
+    **dict.fromkeys(["enriched_relations", "enriched_rows", "enriched_similarity"], "recognition.enriched"),
     **dict.fromkeys(["tool_uses", "ToolUse"], "recognition.roles"),
     "spatial_anchors": "execution.anchors", "Motion": "execution.motion",
     **dict.fromkeys(["Scene", "load_scene"], "execution.scene"),
