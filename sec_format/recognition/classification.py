@@ -88,12 +88,16 @@ class MethodResult:
     accepted: bool
     detail: str = ""
     scores: Mapping[str, float] = field(default_factory=dict)
+    #: the sources of the rules that decided (the exact method: :attr:`Decision.sources`)
+    sources: tuple[str, ...] = ()
 
     def to_dict(self) -> dict[str, Any]:
         d: dict[str, Any] = {"goal_category": self.goal_category, "score": round(self.score, 4),
                              "accepted": self.accepted}
         if self.detail:
             d["detail"] = self.detail
+        if self.sources:
+            d["sources"] = list(self.sources)
         if self.scores:
             d["scores"] = {k: round(v, 4) for k, v in self.scores.items()}
         return d
@@ -180,6 +184,9 @@ class Decision:
     #: the instantiations the evidence names (a tool's typical ones, those that need a container); empty: any of
     #: the goal category's
     instantiations: tuple[str, ...] = ()
+    #: where each rule that decided comes from: the ontology's definitions it reads (prototype SEC,
+    #: instantiation, goal category, ``sec:requiresContainer``, ``sec:typicalTool``) or the paper
+    sources: tuple[str, ...] = ()
 
 
 # ----------------------------------------------------------------- preparation (sec_format.recognition.cleaning)
@@ -334,6 +341,8 @@ def decide(sec: SEC, hand: str | None = None) -> Decision:
     for r in sec.rows:
         if r.changes:
             reasons.append(f"row {r.pair[0]}-{r.pair[1]}: {_arrows(r.relations)}")
+    cited: tuple[str, ...] = (_source("Draw"), "moving together: Ziaeetabar et al. 2017") if parts else ()
+    drawn = False
     if parts:
         reasons.append("new nodes that stay on an object the hand moves (" + "; ".join(
             f"{x} on {y}" for x, y in sorted(parts.items())) + ") move with it: segments of it, no drawn line "
@@ -346,7 +355,8 @@ def decide(sec: SEC, hand: str | None = None) -> Decision:
         else:
             evidence["Destroy"] = tuple(f"node {x} appears on {y} and stays on it (a drawn line, Draw; or {y} seen "
                                         f"as two segments)" for x, y in sorted(lines.items()))
-            kinds = ["Destroy"]
+            kinds, drawn = ["Destroy"], True
+            cited += (_source("DrawPrototype"), _source("Draw"), "the binding problem: paper section II-A")
     if not kinds and unrelated:
         # edges changed only between objects the hand never touched: weak evidence, lower confidence
         formed_u = [p for p in unrelated if sec.row(*p.split("-", 1))[-1] == "T"]
@@ -361,13 +371,14 @@ def decide(sec: SEC, hand: str | None = None) -> Decision:
     if not kinds:
         found = _tool_decision(sec, uses, tools if reach else set())
         if found is not None:
-            goal_t, factor, why, ev, insts = found
+            goal_t, factor, why, ev, insts, src = found
             reasons.append(why)
             evidence[goal_t] = ev
             return Decision(goal_t, factor * score, tuple(reasons), touched, {k: v for k, v in evidence.items() if v},
-                            insts)
+                            insts, _cite(cited + src))
         reasons.append("no node appears or disappears and no edge between objects forms or breaks: Rearrange")
-        return Decision("Rearrange", score, tuple(reasons), touched, {k: v for k, v in evidence.items() if v})
+        return Decision("Rearrange", score, tuple(reasons), touched, {k: v for k, v in evidence.items() if v},
+                        sources=_cite(cited + (_source("RearrangePrototype"),)))
     goal = kinds[0]
     if len(kinds) > 1:
         score /= len(kinds)
@@ -375,14 +386,37 @@ def decide(sec: SEC, hand: str | None = None) -> Decision:
                        + f"): the first in the order node change, then edge change decides: {goal}")
     else:
         reasons.append(f"{'; '.join(evidence[goal])}: {goal}")
-    return Decision(goal, score, tuple(reasons), touched, {k: v for k, v in evidence.items() if v})
+    if not drawn:
+        cited += (_source(f"{goal}Prototype"), "Table I of the paper (SPEC section 3)")
+    return Decision(goal, score, tuple(reasons), touched, {k: v for k, v in evidence.items() if v},
+                    sources=_cite(cited))
+
+
+@lru_cache(maxsize=64)
+def _source(name: str) -> str:
+    """``name: definition`` of a prototype, instantiation or goal category of the ontology ('' without it)."""
+    try:
+        o = _onto()
+        for get in (o.instantiation, o.goal_category, o.prototype):
+            try:
+                return f"{name}: {get(name).definition}"
+            except KeyError:
+                continue
+    except (ImportError, OSError, ValueError):
+        pass
+    return ""
+
+
+def _cite(sources: Iterable[str]) -> tuple[str, ...]:
+    """The sources in order, each once, the empty ones (no ontology) left out."""
+    return tuple(dict.fromkeys(x for x in sources if x))
 
 
 def _tool_decision(sec: SEC, uses: Sequence[ToolUse], tools: set[str]
-                   ) -> tuple[str, float, str, tuple[str, ...], tuple[str, ...]] | None:
+                   ) -> tuple[str, float, str, tuple[str, ...], tuple[str, ...], tuple[str, ...]] | None:
     """The goal category of a primitive whose graph shows no change, from how the hand uses a tool:
-    (goal, confidence factor, reason, evidence, instantiations named), or None (Rearrange: the hand only
-    touched and withdrew).
+    (goal, confidence factor, reason, evidence, instantiations named, sources), or None (Rearrange: the hand
+    only touched and withdrew).
 
     In the order of the evidence's strength:
 
@@ -409,20 +443,25 @@ def _tool_decision(sec: SEC, uses: Sequence[ToolUse], tools: set[str]
                 return (goal, 0.75, f"no node appears or disappears and no edge forms or breaks, but the hand uses "
                         f"{u.tool} on {u.target} inside {u.container} (a substance in a container, as "
                         f"{', '.join(insts)} need): {goal}",
-                        (f"tool {u.tool} works on {u.target} in the container {u.container}",), insts)
+                        (f"tool {u.tool} works on {u.target} in the container {u.container}",), insts,
+                        (f"sec:requiresContainer of {', '.join(insts)}", *map(_source, insts),
+                         "grasp goal 1, grasp a tool to use it: paper section IV-D"))
     for t in sorted(tools):
         named = _tool_goal(sec.node(t).label)
         if named is not None:
             goal, insts = named
             return (goal, 0.75, f"no node appears or disappears and no edge forms or breaks, but the hand uses {t} "
                     f"({sec.node(t).label}), the typical tool of {', '.join(insts)}: {goal}",
-                    (f"tool {t} is the typical tool of {', '.join(insts)}",), insts)
+                    (f"tool {t} is the typical tool of {', '.join(insts)}",), insts,
+                    (f"sec:typicalTool of {', '.join(insts)} (Table III)", *map(_source, insts)))
     for u in uses:
         if u.held:
             return ("Destroy", 0.5, f"no node appears or disappears and no edge forms or breaks, but the hand holds "
                     f"{u.target} while it brings {u.tool} to it and takes it away (key events {u.start}-{u.stop}), "
                     f"in no container: a tool working on a held object: Destroy",
-                    (f"{u.tool} is used on {u.target}, which the hand holds",), ())
+                    (f"{u.tool} is used on {u.target}, which the hand holds",), (),
+                    ("grasp goal 1, grasp a tool to use it: paper section IV-D", _source("Rearrange"),
+                     "Table III: the destroying tools (knife, saw, axe, cleaver, scraper, press)"))
     return None
 
 
@@ -669,7 +708,7 @@ def _classify_segment_decided(seg: SEC, hand: str | None, span: tuple[int, int] 
     """The classification of one primitive and the exact decision it rests on."""
     exact = decide(seg, hand)
     ex = MethodResult("exact", exact.goal_category, exact.score, exact.goal_category is not None,
-                      exact.reasons[-1] if exact.reasons else "")
+                      exact.reasons[-1] if exact.reasons else "", sources=exact.sources)
     methods: dict[str, MethodResult] = {"exact": ex}
     key = _comparison_key(seg) if prototypes else None  # the exact decision alone needs no similarity module
     proto = _prototype_method(seg, key) if prototypes else None
@@ -679,6 +718,8 @@ def _classify_segment_decided(seg: SEC, hand: str | None, span: tuple[int, int] 
     if goal is None and proto is not None and proto.accepted:
         goal = proto.goal_category
     explanation = list(exact.reasons)
+    if exact.sources:
+        explanation.append("sources: " + "; ".join(exact.sources))
     if proto is not None:
         verdict = "agrees" if proto.goal_category == goal else "differs"
         explanation.append(f"prototypes: {proto.detail} ({proto.score:.0%}, {proto.goal_category}; {verdict})")
