@@ -402,7 +402,7 @@ def _held_through(pos: Sequence[Mapping[str, tuple[float, float, float]]], pair:
 
 def denoise(sec: SEC, *, gap: int = 1, min_run: int = 3, flicker: int = 1, focus: bool = True,
             appearing: bool | None = None, gap_seconds: float = 1.0, fps: float = 30.0,
-            segments: bool = True, same_label: bool = True, two_hands: bool = False, hold: bool = False) -> SEC:
+            segments: bool = True, same_label: bool = True, two_hands: bool = False, hold: bool = True) -> SEC:
     """A vision-derived SEC (MANIAC) cleaned of tracking noise, for recognition.
 
     0. hand segments are merged (:func:`merge_hands`; with ``two_hands``, two seen apart at once stay
@@ -422,7 +422,9 @@ def denoise(sec: SEC, *, gap: int = 1, min_run: int = 3, flicker: int = 1, focus
        that appears and vanishes) is dropped, unless it is there for two at
        the start or the end (a piece that stays, a node about to be hidden);
     3. a hand out of view touches nothing: its rows are N there, not A;
-    4. contact flicker: a run of at most ``flicker`` N between two T becomes T;
+    4. contact flicker: a run of at most ``flicker`` N between two T becomes T; with ``hold``, a longer
+       loss of a hand's contact during which, where positions exist, the hand keeps its distance to the
+       object (:func:`_held_through`: no getting close before it touches again) is held through;
     5. with ``focus``, only the main hand's neighbourhood is kept: the hand, what
        it touches, and what touches that (in rows that change): SPEC section 2,
        a primitive acts on the touched object and at most one other object it is
