@@ -296,11 +296,13 @@ def decide(sec: SEC, hand: str | None = None) -> Decision:
     # segments): it decides Destroy only when nothing else changes
     lines: dict[str, str] = {}
     parts: dict[str, str] = {}
-    pos = positions(sec)[0] if sec.annotations else []
+    pos: list[dict[str, tuple[float, float, float]]] | None = None
     for x in appear:
         on = _stays_on(x, sec, pres, start, acted_on)
         if on is None:
             continue
+        if pos is None:
+            pos = positions(sec)[0] if sec.annotations else []
         # Draw moves the hand (or a pen) *on* a surface (the ontology's definition): the surface stays in
         # place. A new node that stays on an object the hand carries or pushes moves with it (common fate,
         # the moving-together reading of the enriched relations): a segment of that object, not a line
