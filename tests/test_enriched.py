@@ -27,13 +27,18 @@ def _scene(points: list[dict[str, tuple[float, float, float]]], units: str) -> S
     return SEC(nodes, rows, events=[Event(frame=10 * k) for k in range(len(points))], annotations=anns)
 
 
+#: metres, camera looking down (smaller z is higher): the tool starts 0.3 m above the carrot, comes down, leaves
+DESCENT: list[dict[str, tuple[float, float, float]]] = [
+    {"H": (0, 0, 0.5), "t": (0, 0, 0.6), "o": (0, 0, 0.9)},
+    {"H": (0, 0, 0.6), "t": (0, 0, 0.7), "o": (0, 0, 0.9)},
+    {"H": (0, 0, 0.75), "t": (0.1, 0, 0.88), "o": (0.1, 0, 0.9)},
+    {"H": (0, 0, 0.6), "t": (0, 0, 0.7), "o": (0, 0, 0.9)},
+    {"H": (0, 0, 0.5), "t": (0, 0, 0.6), "o": (0, 0, 0.9)}]
+
+
 def test_relations_are_unit_free_and_oriented_per_unit() -> None:
     # metres, camera looking down: smaller z is higher. The tool starts 0.3 m above the carrot, comes down, leaves
-    m = [{"H": (0, 0, 0.5), "t": (0, 0, 0.6), "o": (0, 0, 0.9)},
-         {"H": (0, 0, 0.6), "t": (0, 0, 0.7), "o": (0, 0, 0.9)},
-         {"H": (0, 0, 0.75), "t": (0.1, 0, 0.88), "o": (0.1, 0, 0.9)},
-         {"H": (0, 0, 0.6), "t": (0, 0, 0.7), "o": (0, 0, 0.9)},
-         {"H": (0, 0, 0.5), "t": (0, 0, 0.6), "o": (0, 0, 0.9)}]
+    m = DESCENT
     rel = enriched_relations(_scene(m, "m"))
     assert rel["at:d"] == "GM"          # getting close, then moving apart
     assert rel["at:v"] == "O"           # the tool stays above the carrot
@@ -131,11 +136,7 @@ def test_spatial_relations_on_real_recordings(maniac_dir: Path) -> None:
 def test_enriched_rows_are_the_chain_rows_aligned_with_its_key_events() -> None:
     from sec_format.recognition.enriched import enriched_rows
 
-    m = [{"H": (0, 0, 0.5), "t": (0, 0, 0.6), "o": (0, 0, 0.9)},
-         {"H": (0, 0, 0.6), "t": (0, 0, 0.7), "o": (0, 0, 0.9)},
-         {"H": (0, 0, 0.75), "t": (0.1, 0, 0.88), "o": (0.1, 0, 0.9)},
-         {"H": (0, 0, 0.6), "t": (0, 0, 0.7), "o": (0, 0, 0.9)},
-         {"H": (0, 0, 0.5), "t": (0, 0, 0.6), "o": (0, 0, 0.9)}]
+    m = DESCENT
     sec = _scene(m, "m")
     rows = enriched_rows(sec)
     assert set(rows) == {r.pair for r in sec.rows}             # one enriched row pair per row of the chain
