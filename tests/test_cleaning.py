@@ -103,8 +103,9 @@ def test_two_hands_seen_apart_at_once_are_kept_apart_on_request() -> None:
 
 def test_maniac_recordings_re_identified_box_and_learned_preparation(maniac_dir: Path) -> None:
     """On the real recordings: the pushed box seen again under new ids with its label is one box (zero-shot
-    Rearrange, before Destroy); without labels the graph cannot tell it from a drawn line; learned models
-    record the preparation without the same-label rule."""
+    Rearrange, before Destroy); without labels the graph cannot tell it from a drawn line (the box's motion
+    does: tests/test_zero_shot_derivation.py); learned models record the preparation without the same-label
+    rule."""
     for name in ("Pushing_02", "Pushing_10"):
         sec = sf.read(maniac_dir / "PUSHING_SECs" / name, format="maniac")
         assert goal(sec) == "Rearrange", name
