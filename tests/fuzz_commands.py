@@ -15,7 +15,8 @@ milliseconds of start-up), with ``RLIMIT_AS`` and a time cap in the child; the
 parent takes its exit status, time and peak RSS (``wait4``). The oracles: no
 traceback and no ``internal error``, a documented exit code and never 70, no
 time-out (a run past the cap is run once more on a fresh copy of its case: a hang
-hangs again, a run slowed by a loaded machine does not), no death by a signal or ``MemoryError``, nothing written outside the
+hangs again, a run slowed by a loaded machine does not; a run that got less than half
+a core in its first try gets ``STARVED_RETRY`` caps in its second), no death by a signal or ``MemoryError``, nothing written outside the
 run's folder by a manifest's paths, no raw terminal control characters in the
 output, no request reaching a ``SERVICE`` URL of a query, and an error line on
 stderr whenever the exit code is not 0. ``bench/fuzz.py --commands`` runs it
@@ -701,6 +702,16 @@ def _code_key(code: str) -> tuple[int, str]:
     return (int(code), "") if code.lstrip("-").isdigit() else (1000, code)
 
 
+#: the second try's time cap, in time caps, for a run that got less than half a core in its first try (a machine
+#: shared with other work): what it needs of its own time still fits the cap; a blocked run (waiting on a lock or a
+#: socket) gets little CPU in both tries and fails the second
+STARVED_RETRY = 3
+
+
+def _starved(run: Run) -> bool:
+    return run.cpu_seconds < 0.5 * run.seconds
+
+
 def _stage(run_dir: Path, inp: Input, argv: list[str], store_seed: Input | None) -> list[str]:
     """Write the mutant and what its command needs beside it under ``run_dir``: the argv with its placeholders
     filled in."""
@@ -736,7 +747,7 @@ def run_mutant(i: int, inp: Input, command: str, work: Path, known: list[dict[st
             shutil.rmtree(case / "a", ignore_errors=True)
             _stage(run_dir, inp, list(commands_of(inp.kind)[command]), store_seed)
             before = _files_under(case)
-            run = run_one(run_dir, inp, argv, memory_cap, time_cap)
+            run = run_one(run_dir, inp, argv, memory_cap, time_cap * (STARVED_RETRY if _starved(run) else 1))
         findings = judge(run_dir, inp, argv, run, before, allowed, case)
         record = {"i": i, "kind": inp.kind, "command": command, "seed": inp.seed, "ops": inp.ops,
                   "exit": "timeout" if run.timed_out else run.signal or str(run.code),

@@ -117,25 +117,28 @@ def test_the_command_oracle_catches_a_file_written_outside_the_run(tmp_path: Pat
     assert [f.kind for f in found] == ["escaped-output"]
 
 
-@pytest.mark.parametrize("hangs_again", [False, True])
+@pytest.mark.parametrize("hangs_again, cpu, second_cap", [(False, 0.5, 1.0), (True, 0.5, 1.0), (True, 0.1, 3.0)])
 def test_a_run_past_the_time_cap_is_run_once_more(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
-                                                  hangs_again: bool) -> None:
-    """A time-out is a finding only when the run, on a fresh copy of its case, times out again."""
+                                                  hangs_again: bool, cpu: float, second_cap: float) -> None:
+    """A time-out is a finding only when the run, on a fresh copy of its case, times out again; a run that got
+    less than half a core (``cpu`` seconds in its 1 s) has three caps the second time."""
     calls: list[bool] = []
+    caps: list[float] = []
 
     def fake_run_one(run_dir: Path, inp: fcmd.Input, argv: list[str], memory_cap: int, time_cap: float) -> fcmd.Run:
         assert (run_dir / "q.rq").read_text() == "ASK {}"  # each run gets its own copy of the input
         (run_dir / "q.rq").write_text("spoiled")
         timed_out = not calls or hangs_again
         calls.append(timed_out)
-        return fcmd.Run(-1 if timed_out else 0, None, time_cap if timed_out else 0.1, 0.5, 1 << 20, "true\n", "",
+        caps.append(time_cap)
+        return fcmd.Run(-1 if timed_out else 0, None, time_cap if timed_out else 0.1, cpu, 1 << 20, "true\n", "",
                         timed_out)
 
     monkeypatch.setattr(fcmd, "run_one", fake_run_one)
     inp = fcmd.Input("sparql", {"q.rq": b"ASK {}"}, "q.rq", "x")
     command = sorted(fcmd.commands_of("sparql"))[0]
     rec = fcmd.run_mutant(0, inp, command, tmp_path, [], fc.allowed_exit_codes(), 1 << 30, 1.0, None)
-    assert calls == [True, hangs_again]
+    assert calls == [True, hangs_again] and caps == [1.0, second_cap]
     assert rec["first_timeout"]["seconds"] == 1.0
     assert rec["exit"] == ("timeout" if hangs_again else "0")
     assert ("timeout" in [f["kind"] for f in rec["findings"]]) is hangs_again
