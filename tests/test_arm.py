@@ -299,3 +299,30 @@ def test_a_model_learned_from_arm_demonstrations_plans_put_on_top_that_meets_its
     assert ex.success and ex.requirements and all(r["ok"] is not False for r in ex.requirements)
     old = simulate(plan(models["put-on-top"], load_scene(scene_file), hand="arm"))
     assert old.equivalent and not old.requirements_met      # the palm's release is not the gripper's
+
+
+#: six joint-path samples of a put-over plan's retreat (seed 2004, the open hand rising out of the cup's grasp
+#: near the base) and the times the Cartesian plan wants them at: the rise speeds up faster than joint2 can follow
+_RETREAT = ([[-0.06038, 0.09, 0.08428, -2.89589, -0.04835, 2.98538, 1.66522],
+             [-0.06408, 0.05439, 0.09403, -2.9014, -0.02632, 2.95549, 1.64957],
+             [-0.06335, 0.0331, 0.09641, -2.90402, -0.01503, 2.93695, 1.64166],
+             [-0.06206, 0.02876, 0.09561, -2.90444, -0.01317, 2.93304, 1.64036],
+             [-0.06066, -0.03579, 0.10173, -2.91126, 0.01389, 2.87563, 1.62155],
+             [-0.05761, -0.20491, 0.10874, -2.91582, 0.05301, 2.71158, 1.59466]],
+            [8.6538, 8.7471, 8.8405, 8.9338, 9.0291, 9.1245])
+
+
+def test_the_timed_path_never_winds_up_between_its_points() -> None:
+    """Issue 20: where the passing velocity estimated for a sample needs more acceleration than a joint has, ruckig
+    wound the joint back first (joint2 of a put-over retreat went 4 cm the wrong way: the open fingers came down
+    on the cup again after the release); now such a piece stops at its point, and every joint stays between the
+    positions of the two points each piece joins."""
+    from sec_format.execution.timing import DETOUR, time_path
+
+    points = np.array(_RETREAT[0])
+    timed = time_path(points, [t - _RETREAT[1][0] for t in _RETREAT[1]])
+    for k in range(len(points) - 1):
+        inside = (timed.times >= timed.waypoint_times[k]) & (timed.times <= timed.waypoint_times[k + 1])
+        lo, hi = np.minimum(points[k], points[k + 1]) - DETOUR, np.maximum(points[k], points[k + 1]) + DETOUR
+        assert np.all(timed.positions[inside] >= lo - 1e-9) and np.all(timed.positions[inside] <= hi + 1e-9), k
+    assert np.all(np.abs(timed.velocities) <= np.asarray(PANDA.max_velocity) * 0.9 + 1e-6)

@@ -9,7 +9,11 @@ differences, clipped to the limits), and lets ruckig compute every piece
 between two neighbouring points as a time-synchronised, jerk-limited motion
 within the velocity, acceleration and jerk limits, lasting at least the
 wanted time (``minimum_duration``): where the limits need longer, ruckig
-takes longer, so the result never breaks them. The pieces are sampled at
+takes longer, so the result never breaks them. A piece in which a joint
+would leave the range between its two points (an estimated passing state
+that needs a wind-up or an overshoot: the TCP would leave its straight line,
+e.g. the open fingers coming back down on a released cup) is computed again
+stopping at its end point, or at both. The pieces are sampled at
 :data:`SAMPLE` seconds into trajectory points (position, velocity,
 acceleration), as a ROS ``JointTrajectory`` carries them.
 """
@@ -67,24 +71,24 @@ def time_path(points: np.ndarray, wanted: Sequence[float], robot: Robot = PANDA,
     vel = np.clip(vel, -0.95 * vmax, 0.95 * vmax)
     acc = np.clip(acc, -0.95 * amax, 0.95 * amax)
     otg = ruckig.Ruckig(dof)
-    pieces = []
-    for k in range(m - 1):
-        inp = ruckig.InputParameter(dof)
-        inp.current_position, inp.current_velocity, inp.current_acceleration = points[k], vel[k], acc[k]
-        inp.target_position, inp.target_velocity, inp.target_acceleration = points[k + 1], vel[k + 1], acc[k + 1]
-        inp.max_velocity, inp.max_acceleration, inp.max_jerk = vmax, amax, jmax
-        inp.minimum_duration = float(max(want[k + 1] - want[k], 0.0))
-        traj = ruckig.Trajectory(dof)
-        result = otg.calculate(inp, traj)
-        if result not in (ruckig.Result.Working, ruckig.Result.Finished):
-            # the estimated passing state is infeasible: stop at the point instead
-            vel[k + 1] = 0.0
-            acc[k + 1] = 0.0
-            inp.target_velocity, inp.target_acceleration = vel[k + 1], acc[k + 1]
-            result = otg.calculate(inp, traj)
-            if result not in (ruckig.Result.Working, ruckig.Result.Finished):
-                raise ValueError(f"ruckig cannot time the path between points {k} and {k + 1}: {result}")
-        pieces.append(traj)
+    pieces: list[Any] = [None] * (m - 1)
+    k = 0
+    while k < m - 1:
+        traj = _piece(ruckig, otg, points, vel, acc, k, max(want[k + 1] - want[k], 0.0), vmax, amax, jmax)
+        if traj is None or not _monotone(traj, points[k], points[k + 1]):
+            # the estimated passing state needs a wind-up or an overshoot (a joint moving back against its
+            # direction: the TCP leaves the straight line): stop at the next point, else at this one as well
+            if np.any(vel[k + 1]) or np.any(acc[k + 1]):
+                vel[k + 1], acc[k + 1] = 0.0, 0.0
+                continue
+            if k > 0 and (np.any(vel[k]) or np.any(acc[k])):
+                vel[k], acc[k] = 0.0, 0.0
+                k -= 1
+                continue
+            if traj is None:
+                raise ValueError(f"ruckig cannot time the path between points {k} and {k + 1}")
+        pieces[k] = traj
+        k += 1
     starts = np.concatenate([[0.0], np.cumsum([p.duration for p in pieces])])
     total = float(starts[-1])
     n = int(np.ceil(total / sample - 1e-9)) + 1
@@ -101,6 +105,33 @@ def time_path(points: np.ndarray, wanted: Sequence[float], robot: Robot = PANDA,
         p, v, a = pieces[j].at_time(float(t - starts[j]))
         pos[i], vl[i], ac[i] = p, v, a
     return TimedPath(times, pos, vl, ac, starts)
+
+
+#: rad a joint may move beyond the two points a piece joins (a wind-up or overshoot beyond it is a detour)
+DETOUR = 0.002
+
+
+def _piece(ruckig: Any, otg: Any, points: np.ndarray, vel: np.ndarray, acc: np.ndarray, k: int, least: float,
+           vmax: np.ndarray, amax: np.ndarray, jmax: np.ndarray) -> Any:
+    """The ruckig trajectory from point ``k`` to ``k + 1`` (their states), lasting at least ``least`` s; None if infeasible."""
+    inp = ruckig.InputParameter(len(vmax))
+    inp.current_position, inp.current_velocity, inp.current_acceleration = points[k], vel[k], acc[k]
+    inp.target_position, inp.target_velocity, inp.target_acceleration = points[k + 1], vel[k + 1], acc[k + 1]
+    inp.max_velocity, inp.max_acceleration, inp.max_jerk = vmax, amax, jmax
+    inp.minimum_duration = float(least)
+    traj = ruckig.Trajectory(len(vmax))
+    result = otg.calculate(inp, traj)
+    return traj if result in (ruckig.Result.Working, ruckig.Result.Finished) else None
+
+
+def _monotone(traj: Any, a: np.ndarray, b: np.ndarray, samples: int = 12) -> bool:
+    """Whether every joint stays between its positions at the piece's two ends (within :data:`DETOUR`)."""
+    lo, hi = np.minimum(a, b) - DETOUR, np.maximum(a, b) + DETOUR
+    for s in np.linspace(0.0, traj.duration, samples)[1:-1]:
+        p = np.asarray(traj.at_time(float(s))[0])
+        if np.any(p < lo) or np.any(p > hi):
+            return False
+    return True
 
 
 def hermite(times: np.ndarray, pos: np.ndarray, vel: np.ndarray, acc: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray]:
