@@ -187,6 +187,26 @@ def test_an_unreachable_target_is_refused_at_plan_time(models: dict[str, sf.SEC]
         plan(models["push-together"], far, hand="arm")
     d = info.value.diagnostics[0]
     assert d.code == "plan-unreachable" and "segment" in d.message and d.location.path[0] == "segments"
+    assert "m from the arm's base at (0, -0.47)" in d.message and "workspace 0.35-0.75 m" in d.message, d.message
+
+
+def test_a_scene_too_near_the_base_is_refused_at_plan_time_with_exit_2(models: dict[str, sf.SEC], tmp_path: Path,
+                                                                       capsys: pytest.CaptureFixture[str]) -> None:
+    """Issue 20: the first draw of push together's seed 2012 (the cube 0.2 m from the base) is refused by `sec plan`
+    (exit 2, the segment, the object and the distance named, nothing written), never simulated into a failure;
+    `sec scene` makes that seed inside the workspace, and it plans."""
+    from sec_format.execution.demonstrations import random_scene
+
+    near, made = tmp_path / "near.json", tmp_path / "made.json"
+    near.write_text(json.dumps(random_scene("push-together", 2012).to_dict()))
+    model = tmp_path / "model.json"
+    write(models["push-together"], str(model))
+    out = tmp_path / "plan.json"
+    assert _run(["plan", str(model), "--scene", str(near), "--hand", "arm", "-o", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "[plan-unreachable]" in err and "from the arm's base" in err and "cube" in err and not out.exists(), err
+    assert _run(["scene", "push-together", "--seed", "2012", "-o", str(made), "-q"]) == 0
+    assert _run(["plan", str(model), "--scene", str(made), "--hand", "arm", "-o", str(out), "-q"]) == 0
 
 
 def test_cli_plan_arm_and_simulate_with_mjcf(models: dict[str, sf.SEC], tmp_path: Path,

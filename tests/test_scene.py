@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 import pytest
 
-from sec_format.execution.demonstrations import ACTIONS, random_scene
+from sec_format.execution.demonstrations import ACTIONS, in_arm_workspace, random_scene
 from sec_format.core.errors import ReadError
 from sec_format.execution.scene import load_scene, penetration, scene_from_dict
 from sec_format.core.validation import schema_validator
@@ -92,8 +93,27 @@ def test_made_scenes_are_valid_with_distractors_clear_of_the_action(action: str)
             assert initial_relation(sc, o.id, "table") == "T"
             assert all(initial_relation(sc, o.id, m) == ("A" if m in hidden_objects(sc) else "N") for m in main)
     assert make_scene(action, 7, 2) == make_scene(action, 7, 2)
+    first = next(a for a in range(100) if in_arm_workspace(action, random_scene(action, 7, attempt=a)))
     assert [o.position for o in make_scene(action, 7, 2).objects[:len(main)]] == \
-        [o.position for o in random_scene(action, 7).objects]
+        [o.position for o in random_scene(action, 7, attempt=first).objects]
+
+
+@pytest.mark.parametrize("action", ACTIONS)
+def test_made_scenes_lie_in_the_arms_workspace(action: str) -> None:
+    """Issue 20: `sec scene` makes scenes the arm can do: the action's objects and the ends of its path 0.35-0.75 m
+    from the arm's base in the table plane (a redraw of the seed where the first draw is not); push together,
+    seed 2012, had its cube 0.2 m from the base, where the IK finds no pose with the fingers down."""
+    from sec_format.execution.demonstrations import make_scene
+    from sec_format.execution.robot import WORKSPACE, base_pose
+
+    for seed in range(2000, 2030):
+        sc = make_scene(action, seed, seed % 4)
+        assert in_arm_workspace(action, sc), seed
+        (bx, by, _), _ = base_pose(sc)
+        main = sc.objects[:len(random_scene(action, 0).objects)]
+        assert all(WORKSPACE[0] <= math.hypot(o.position[0] - bx, o.position[1] - by) <= WORKSPACE[1] for o in main)
+    if action == "push-together":
+        assert not in_arm_workspace(action, random_scene(action, 2012))
 
 
 @pytest.mark.parametrize("value, message", [

@@ -251,8 +251,8 @@ def _trajectory(motions: Sequence[Motion], scene: Scene, shape: str, robot: Robo
             try:
                 q = ik.solve(s0 + (s1 - s0) * s, yaw, q, iterations=200 if not points else 60)
             except IKFailure as exc:
-                raise ArmPlanError([Diagnostic("plan-unreachable", f"segment {i} ({m.kind}): {exc}", Severity.ERROR,
-                                            Location(path=("segments", i, "end" if k else "start")))]) from None
+                near = m.object or next((x.object for x in [*motions[i:], *motions[i::-1]] if x.object), None)
+                raise ArmPlanError([_unreachable(scene, robot, i, m, near, exc, "end" if k else "start")]) from None
             points.append(q)
             wanted.append(t + m.duration * k / n)
         yaw_prev = m.yaw
@@ -268,6 +268,21 @@ def _trajectory(motions: Sequence[Motion], scene: Scene, shape: str, robot: Robo
     traj = ArmTrajectory(robot.name, robot.joint_names, timed.times, timed.positions, timed.velocities,
                          timed.accelerations, tuple(gripper), parts, base_pose(scene, robot), shape)
     return traj, retimed
+
+
+def _unreachable(scene: Scene, robot: Robot, i: int, m: Motion, obj: str | None, exc: Exception, end: str) -> Diagnostic:
+    """The plan-time error of a segment the IK cannot solve (``obj``: the object it serves, the one moved or the next
+    one the hand goes to): the target's distance from the base and the workspace."""
+    from .robot import WORKSPACE
+
+    (bx, by, _), _ = base_pose(scene, robot)
+    target = getattr(exc, "target", m.end)
+    far = math.hypot(target[0] - bx, target[1] - by)
+    what = f", {obj}" if obj else ""
+    return Diagnostic("plan-unreachable", f"segment {i} ({m.kind}{what}): {exc}; the target is {far:.2f} m from the "
+                      f"arm's base at ({bx:g}, {by:g}) in the table plane, its workspace {WORKSPACE[0]:g}-"
+                      f"{WORKSPACE[1]:g} m (`sec scene` makes scenes inside it)", Severity.ERROR,
+                      Location(node=obj, path=("segments", i, end)))
 
 
 def _gripper_commands(motions: Sequence[Motion], begins: Sequence[float], shape: str, robot: Robot) -> list[dict[str, float]]:

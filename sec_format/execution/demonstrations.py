@@ -43,7 +43,7 @@ from .motion_builders import carry_motions, push_motions
 from .scene import Hand, Scene, SceneObject, yaw_quaternion
 from .tools import stir_circle, tool_motions, use_yaw
 
-__all__ = ["ACTIONS", "INSTANTIATIONS", "random_scene", "make_scene", "demonstration", "MAX_DISTRACTORS"]
+__all__ = ["ACTIONS", "INSTANTIATIONS", "random_scene", "make_scene", "demonstration", "MAX_DISTRACTORS", "in_arm_workspace"]
 
 #: the most distractors a scene gets (there is room for them clear of every action's path)
 MAX_DISTRACTORS = 8
@@ -138,26 +138,49 @@ def _distractors(action: str, objects: list[SceneObject], count: int, rng: np.ra
 def make_scene(action: str, seed: int = 0, distractors: int = 0) -> Scene:
     """A valid random scene for ``action`` (seeded) with ``distractors`` bystanders: ``sec scene``.
 
-    The action's objects are those of :func:`random_scene` for the same seed;
-    the distractors stand clear of where the action moves things. The scene
-    passes :func:`~sec_format.execution.scene.scene_from_dict`'s checks.
+    The action's objects are those of :func:`random_scene` for the same seed
+    when they, and the path the action moves things along, lie in the arm's
+    :data:`~sec_format.execution.robot.WORKSPACE` (:func:`in_arm_workspace`);
+    otherwise those of the first further draw of the seed (``attempt`` 1, 2,
+    ...) that does. The distractors stand clear of where the action moves
+    things. The scene passes :func:`~sec_format.execution.scene.scene_from_dict`'s checks.
     """
     from .scene import scene_from_dict
 
     if not 0 <= distractors <= MAX_DISTRACTORS:
         raise ValueError(f"distractors must be 0 to {MAX_DISTRACTORS}, not {distractors}")
-    scene = random_scene(action, seed, distractors=distractors)
+    for attempt in range(_ATTEMPTS):
+        scene = random_scene(action, seed, distractors=distractors, attempt=attempt)
+        if in_arm_workspace(action, scene):
+            break
+    else:   # pragma: no cover - the draws land in the workspace about two times in three
+        raise ValueError(f"no {action} scene within the arm's workspace in {_ATTEMPTS} draws of seed {seed}")
     return scene_from_dict(scene.to_dict(), f"<{action} scene, seed {seed}>")
 
 
-def random_scene(action: str, seed: int, distractor: bool = False, distractors: int = 0) -> Scene:
+#: draws of a seed :func:`make_scene` tries for a scene in the arm's workspace
+_ATTEMPTS = 100
+
+
+def in_arm_workspace(action: str, scene: Scene) -> bool:
+    """Whether the objects of ``action`` in ``scene`` and the ends of its path (:func:`_path`: where the hand
+    comes from and things go) lie in the arm's :data:`~sec_format.execution.robot.WORKSPACE`."""
+    from .robot import in_workspace
+
+    main = [o for o in scene.objects if not o.id.startswith(("box", "cylinder"))]
+    points = [o.position[:2] for o in main] + [tuple(p) for p in _path(action, main)]
+    return all(in_workspace(scene, p) for p in points)
+
+
+def random_scene(action: str, seed: int, distractor: bool = False, distractors: int = 0, attempt: int = 0) -> Scene:
     """A scene for ``action`` with seeded random positions and orientations (yaw) of its objects.
 
-    ``distractors`` bystanders (``distractor=True``: one) stand clear of the action's path.
+    ``distractors`` bystanders (``distractor=True``: one) stand clear of the action's path; ``attempt`` > 0
+    draws the seed's scene again, differently (:func:`make_scene`).
     """
     if action not in INSTANTIATIONS:
         raise ValueError(f"unknown action {action!r}; one of {', '.join(ACTIONS)}")
-    rng = np.random.default_rng([seed, ACTIONS.index(action)])
+    rng = np.random.default_rng([seed, ACTIONS.index(action)] + ([3, attempt] if attempt else []))
     hand = _hand(rng)
     c = _xy(rng)
     objects: list[SceneObject]

@@ -16,15 +16,19 @@ import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from functools import cache
 from importlib import resources
-from typing import Any
+from typing import Any, Sequence
 
 from .scene import Scene
 
 __all__ = ["Robot", "PANDA", "robot_xml", "arm_mjcf", "base_pose", "body_names", "model_for", "require",
-           "BASE_CLEARANCE"]
+           "BASE_CLEARANCE", "WORKSPACE", "in_workspace"]
 
 #: m between the base's footprint and the table's edge
 BASE_CLEARANCE = 0.01
+#: m from the base's axis (in the table plane) between which the Panda reaches the table top with the fingers
+#: down from above, with a margin: closer in, the arm folds against its joint limits (the IK finds no pose
+#: 0.2 m from the base at approach height); farther out, it stretches past 0.8 m
+WORKSPACE = (0.35, 0.75)
 
 
 @dataclass(frozen=True)
@@ -96,6 +100,12 @@ def base_pose(scene: Scene, robot: Robot = PANDA) -> tuple[tuple[float, float, f
     x = scene.hand.base[0] if scene.hand.base is not None else 0.0
     y = -scene.table_size[1] / 2 - robot.base_radius - BASE_CLEARANCE
     return (float(x), float(y), 0.0), math.pi / 2
+
+
+def in_workspace(scene: Scene, point: Sequence[float], robot: "Robot | None" = None) -> bool:
+    """Whether ``point`` (x, y) lies in :data:`WORKSPACE` of the arm standing at the scene's :func:`base_pose`."""
+    (bx, by, _), _ = base_pose(scene, robot or PANDA)
+    return WORKSPACE[0] <= math.hypot(point[0] - bx, point[1] - by) <= WORKSPACE[1]
 
 
 def _quat_z(yaw: float) -> str:
