@@ -95,7 +95,7 @@ def scenes_table(actions: list[str], n: int) -> None:
         for seed in range(2000, 2000 + n):
             scene = make_scene(action, seed, seed % 4)
             try:
-                p = plan(model, scene)
+                p = plan(model, scene, hand="floating")
             except PlanError as exc:
                 notes.append(f"seed {seed} ({seed % 4} distractors): no plan: {exc}")
                 continue
@@ -111,7 +111,7 @@ def scenes_table(actions: list[str], n: int) -> None:
             others = [o.id for o in scene.objects[n_main:] if o.label not in {x.label for x in scene.objects[:n_main]}]
             if others:
                 try:
-                    bad = plan(model, scene, bind={primary: others[0]})
+                    bad = plan(model, scene, bind={primary: others[0]}, hand="floating")
                 except PlanError:
                     continue
                 wrong += 1
@@ -179,7 +179,7 @@ def main(actions: list[str]) -> None:
             scene = random_scene(action, seed)
             t0 = time.perf_counter()
             try:
-                p = plan(model, scene)
+                p = plan(model, scene, hand="floating")
             except PlanError as exc:
                 failures.append(f"seed {seed}: no plan: {exc}")
                 continue

@@ -40,7 +40,7 @@ def models(tmp_path_factory: pytest.TempPathFactory) -> dict[str, sf.SEC]:
     out = {}
     root = tmp_path_factory.mktemp("arm-demos")
     for action in ("push-together", "put-on-top", "take-down", "put-over", "uncover"):
-        out[action] = demonstrated_model(action, root, 4)
+        out[action] = demonstrated_model(action, root, 4, hand="floating")
     return out
 
 
@@ -109,7 +109,7 @@ def test_a_grasp_that_slips_fails_honestly(models: dict[str, sf.SEC]) -> None:
     assert light.equivalent
     assert not slipped.equivalent and slipped.difference
     # the floating palm's weld carries it (the defect of issue 20): only the arm is honest here
-    assert simulate(plan(models["put-on-top"], heavy)).equivalent
+    assert simulate(plan(models["put-on-top"], heavy, hand="floating")).equivalent
 
 
 
@@ -131,7 +131,7 @@ def test_plan_json_arm_section_round_trips_and_validates(models: dict[str, sf.SE
     assert set(doc["arm"]["points"][0]) == {"time_from_start", "positions", "velocities", "accelerations"}
     back = plan_from_dict(doc)
     assert back.hand == "arm" and np.allclose(back.arm.positions, p.arm.positions, atol=1e-6)
-    floating = plan(models["push-together"], load_scene(EXAMPLES / "push-together-seed1.json"))
+    floating = plan(models["push-together"], load_scene(EXAMPLES / "push-together-seed1.json"), hand="floating")
     assert floating.to_dict()["hand"] == "floating" and "arm" not in floating.to_dict()
 
 
@@ -182,7 +182,7 @@ def test_an_unreachable_target_is_refused_at_plan_time(models: dict[str, sf.SEC]
     far = far.with_object(replace(far.object("block"), position=(0.36, 0.28, 0.03)))
     far = replace(far, objects=tuple(o for o in far.objects if o.id in ("cube", "block")),
                   hand=replace(far.hand, reach=1.3))
-    plan(models["push-together"], far)          # the floating palm reaches it (the scene's reach sphere)
+    plan(models["push-together"], far, hand="floating")   # the floating palm reaches it (the scene's reach sphere)
     with pytest.raises(PlanError) as info:
         plan(models["push-together"], far, hand="arm")
     d = info.value.diagnostics[0]
@@ -270,7 +270,7 @@ def test_plan_mcap_has_the_ros2_joint_trajectory(models: dict[str, sf.SEC], tmp_
 def test_an_object_wider_than_the_gripper_is_refused_at_plan_time(models: dict[str, sf.SEC]) -> None:
     scene = make_scene("put-on-top", 2000, 0)
     wide = scene.with_object(replace(scene.object("cube"), size=(0.09, 0.09, 0.04)))
-    plan(models["put-on-top"], wide)              # the floating palm takes it by its top
+    plan(models["put-on-top"], wide, hand="floating")   # the floating palm takes it by its top
     with pytest.raises(PlanError) as info:
         plan(models["put-on-top"], wide, hand="arm")
     d = info.value.diagnostics[0]
@@ -346,3 +346,33 @@ def test_the_timed_path_never_winds_up_between_its_points() -> None:
         lo, hi = np.minimum(points[k], points[k + 1]) - DETOUR, np.maximum(points[k], points[k + 1]) + DETOUR
         assert np.all(timed.positions[inside] >= lo - 1e-9) and np.all(timed.positions[inside] <= hi + 1e-9), k
     assert np.all(np.abs(timed.velocities) <= np.asarray(PANDA.max_velocity) * 0.9 + 1e-6)
+
+
+def test_the_arm_is_the_default_hand_and_tool_actions_fall_back_with_a_warning(
+        models: dict[str, sf.SEC], tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """Issue 20: `sec plan` and sf.plan plan for the arm unless told --hand floating; an action the arm does not do
+    yet (a tool use: stir) falls back to the floating palm with a warning naming --hand floating, and asked for
+    explicitly the arm refuses it (exit 2, nothing written)."""
+    from sec_format.execution.arm_plan import arm_unsupported
+
+    scene = load_scene(EXAMPLES / "push-together-seed1.json")
+    assert plan(models["push-together"], scene).hand == "arm"
+    model = tmp_path / "model.json"
+    write(models["push-together"], str(model))
+    out = tmp_path / "plan.json"
+    assert _run(["plan", str(model), "--scene", str(EXAMPLES / "push-together-seed1.json"), "-o", str(out)]) == 0
+    assert json.loads(out.read_text())["hand"] == "arm" and "arm hand, franka_panda" in capsys.readouterr().out
+    stir = demonstrated_model("stir", tmp_path, 2)
+    if arm_unsupported(stir.meta["spatial_anchors"]) is None:
+        return   # the arm stirs (issue 20's tool branch): no fallback left to see here
+    stir_file, stir_scene = tmp_path / "stir.json", EXAMPLES / "stir-seed1.json"
+    write(stir, str(stir_file))
+    assert _run(["plan", str(stir_file), "--scene", str(stir_scene), "-o", str(out)]) == 0
+    err = capsys.readouterr().err
+    assert json.loads(out.read_text())["hand"] == "floating"
+    assert "warning: the arm does not do tool actions (Stir) yet: planned with the floating palm (--hand floating)" \
+        in err and "[hand-fallback]" in err, err
+    out.unlink()
+    assert _run(["plan", str(stir_file), "--scene", str(stir_scene), "--hand", "arm", "-o", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "[plan-arm-unsupported]" in err and "plan it with --hand floating" in err and not out.exists(), err

@@ -33,7 +33,7 @@ def models(tmp_path_factory: pytest.TempPathFactory) -> dict[str, sf.SEC]:
     out = {}
     root = tmp_path_factory.mktemp("demos")
     for action, n in (("push-together", N_DEMOS), ("put-on-top", N_DEMOS), ("put-over", 3), ("take-down", 3)):
-        out[action] = demonstrated_model(action, root, n)
+        out[action] = demonstrated_model(action, root, n, hand="floating")
     return out
 
 
@@ -42,7 +42,7 @@ def test_planned_runs_reproduce_the_model(models: dict[str, sf.SEC], action: str
     model = models[action]
     done = 0
     for seed in (300, 301, 302):
-        p = plan(model, random_scene(action, seed))
+        p = plan(model, random_scene(action, seed), hand="floating")
         ex = simulate(p)
         if ex.equivalent:
             done += 1
@@ -74,7 +74,7 @@ def test_anchors_follow_the_paper_frame_and_the_ontology(models: dict[str, sf.SE
 
 
 def test_plan_json_validates_and_round_trips(models: dict[str, sf.SEC], tmp_path: Path) -> None:
-    p = plan(models["push-together"], random_scene("push-together", 310))
+    p = plan(models["push-together"], random_scene("push-together", 310), hand="floating")
     doc = p.to_dict()
     assert not list(schema_validator("plan").iter_errors(doc))
     again = plan_from_dict(json.loads(json.dumps(doc)))
@@ -89,7 +89,7 @@ def test_plan_and_run_logs_read_in_the_mcap_library(models: dict[str, sf.SEC], t
     from sec_format.execution.foxglove_scene import write_plan_mcap
     from sec_format.converters.mcap_extract import extract
 
-    p = plan(models["put-on-top"], random_scene("put-on-top", 311))
+    p = plan(models["put-on-top"], random_scene("put-on-top", 311), hand="floating")
     write_plan_mcap(p, tmp_path / "plan.mcap")
     with open(tmp_path / "plan.mcap", "rb") as fh:
         topics = {c.topic for _, c, _ in make_reader(fh).iter_messages()}
@@ -104,7 +104,7 @@ def test_plan_and_run_logs_read_in_the_mcap_library(models: dict[str, sf.SEC], t
 
 def test_cli_end_to_end(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     demos = tmp_path / "demos"
-    assert _run(["demonstrate", "push-together", "-n", "4", "-o", str(demos), "-q"]) == 0
+    assert _run(["demonstrate", "push-together", "-n", "4", "--hand", "floating", "-o", str(demos), "-q"]) == 0
     model = tmp_path / "model.json"
     assert _run(["learn", *sorted(str(p) for p in demos.glob("*.mcap")), "--anchors", "-o", str(model),
                  "--label", "push together"]) == 0
@@ -115,7 +115,7 @@ def test_cli_end_to_end(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> N
     scene = tmp_path / "scene.json"
     scene.write_text(json.dumps(random_scene("push-together", 320).to_dict()))
     plan_file = tmp_path / "plan.json"
-    assert _run(["plan", str(model), "--scene", str(scene), "-o", str(plan_file), "--mcap", str(tmp_path / "p.mcap")]) == 0
+    assert _run(["plan", "--hand", "floating", str(model), "--scene", str(scene), "-o", str(plan_file), "--mcap", str(tmp_path / "p.mcap")]) == 0
     assert _run(["simulate", str(plan_file), "--log", str(tmp_path / "run.mcap")]) == 0
     assert "matches the model's under the bindings hand=hand, table=table, cube=cube, block=block" in capsys.readouterr().out
     # an infeasible request: a role with no object -> exit 2, the plan on disk untouched
@@ -123,7 +123,7 @@ def test_cli_end_to_end(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> N
     doc = json.loads(scene.read_text())
     doc["objects"] = [o for o in doc["objects"] if o["id"] != "block"]
     scene.write_text(json.dumps(doc))
-    assert _run(["plan", str(model), "--scene", str(scene), "-o", str(plan_file)]) == 2
+    assert _run(["plan", "--hand", "floating", str(model), "--scene", str(scene), "-o", str(plan_file)]) == 2
     err = capsys.readouterr().err
     assert "block" in err and "--bind" in err and str(scene) in err
     assert plan_file.read_bytes() == before
@@ -160,28 +160,28 @@ def test_infeasible_plans(models: dict[str, sf.SEC]) -> None:
     model = models["push-together"]
     scene = random_scene("push-together", 330)
     with pytest.raises(PlanError, match="no object of the scene"):
-        plan(model, scene.__class__(tuple(o for o in scene.objects if o.id != "cube"), scene.hand))
+        plan(model, scene.__class__(tuple(o for o in scene.objects if o.id != "cube"), scene.hand), hand="floating")
     with pytest.raises(PlanError, match="no role node"):
-        plan(model, scene, bind={"mug": "cube"})
+        plan(model, scene, bind={"mug": "cube"}, hand="floating")
     far = scene.__class__(scene.objects, scene.hand.__class__(scene.hand.position, base=(2.0, 2.0, 0.0), reach=0.3))
     with pytest.raises(PlanError, match="reach"):
-        plan(model, far)
+        plan(model, far, hand="floating")
     with pytest.raises(PlanError, match="no spatial anchors"):
-        plan(model.replace(meta={}), scene)
+        plan(model.replace(meta={}), scene, hand="floating")
     # two cubes: the learned label no longer decides, --bind does
     from dataclasses import replace
 
     other = replace(scene.object("cube"), id="cube2", position=(0.05, -0.3, 0.025))
     two = replace(scene, objects=(*scene.objects, other))
     with pytest.raises(PlanError, match="could all play"):
-        plan(model, two)
-    p = plan(model, two, bind={"cube": "cube2"})
+        plan(model, two, hand="floating")
+    p = plan(model, two, bind={"cube": "cube2"}, hand="floating")
     assert p.bindings["cube"] == "cube2" and p.motions[2].object == "cube2"
     assert "cube2" in p.expected.node_ids
 
 
 def test_bad_plans_are_located(models: dict[str, sf.SEC]) -> None:
-    doc = plan(models["push-together"], random_scene("push-together", 331)).to_dict()
+    doc = plan(models["push-together"], random_scene("push-together", 331), hand="floating").to_dict()
     broken = json.loads(json.dumps(doc))
     broken["segments"][2]["kind"] = "teleport"
     with pytest.raises(ReadError, match=r"segments\[2\]\.kind"):
@@ -195,7 +195,7 @@ def test_bad_plans_are_located(models: dict[str, sf.SEC]) -> None:
 def test_a_wrong_plan_is_reported_where_it_differs(models: dict[str, sf.SEC]) -> None:
     from dataclasses import replace
 
-    p = plan(models["push-together"], random_scene("push-together", 332))
+    p = plan(models["push-together"], random_scene("push-together", 332), hand="floating")
     short = list(p.motions)
     delta = [a - b for a, b in zip(short[3].start, short[3].end)]
     short[3] = replace(short[3], end=short[3].start)   # push nowhere: the objects never meet
@@ -255,7 +255,7 @@ def test_cli_bad_plan_and_scene_files(tmp_path: Path, capsys: pytest.CaptureFixt
     scene.write_text(json.dumps(doc))
     model = tmp_path / "m.json"
     model.write_text(json.dumps(to_document(sf.SEC.from_rows({("hand", "cube"): "NTN"}))))
-    assert _run(["plan", str(model), "--scene", str(scene), "-o", str(tmp_path / "p.json")]) == 2
+    assert _run(["plan", "--hand", "floating", str(model), "--scene", str(scene), "-o", str(tmp_path / "p.json")]) == 2
     err = capsys.readouterr().err
     assert "scene.json" in err and "$.objects[0].size[1]" in err
     assert not (tmp_path / "p.json").exists()
@@ -278,7 +278,7 @@ def _look_alike_push(model: sf.SEC) -> tuple["sf.Plan", "sf.Plan"]:
             break
     box = replace(cube, id="box", label="box", position=(float(far[0]), float(far[1]), cube.position[2]))
     scene = replace(scene, objects=(*scene.objects, box))
-    return plan(model, scene), plan(model, scene, bind={"cube": "box"})
+    return plan(model, scene, hand="floating"), plan(model, scene, bind={"cube": "box"}, hand="floating")
 
 
 def test_a_plan_that_moves_a_look_alike_fails_the_check(models: dict[str, sf.SEC]) -> None:
@@ -296,7 +296,7 @@ def test_a_plan_that_moves_a_look_alike_fails_the_check(models: dict[str, sf.SEC
 
 def test_bystanders_are_side_effects_not_failures(models: dict[str, sf.SEC]) -> None:
     """Old code: the hidden token's rows with a bystander (N->A) made a correct put-over fail."""
-    p = plan(models["put-over"], sf.make_scene("put-over", 1000, 2))
+    p = plan(models["put-over"], sf.make_scene("put-over", 1000, 2), hand="floating")
     ex = simulate(p)
     assert ex.success, ex.difference
     assert ex.side_effects and all("token-" in e and "N->A" in e for e in ex.side_effects)
@@ -312,7 +312,7 @@ def test_a_release_pose_off_the_learned_one_is_reported(models: dict[str, sf.SEC
 
     from sec_format.execution.motion_builders import carry_motions
 
-    p = plan(models["put-on-top"], random_scene("put-on-top", 333))
+    p = plan(models["put-on-top"], random_scene("put-on-top", 333), hand="floating")
     cube, base = p.scene.object("cube"), p.scene.object("base")
     side = np.cross([0.0, 0.0, 1.0], p.x_axis)   # the model frame's y: the learned offset varies least along it
     target = np.array([base.position[0], base.position[1], base.top + cube.size[2] / 2]) + 0.035 * side
@@ -335,24 +335,24 @@ def test_preconditions_are_checked_at_plan_time(models: dict[str, sf.SEC], tmp_p
     on_table = scene.with_object(replace(scene.object("cube"), position=(base.position[0] - 0.15, base.position[1], 0.02)))
     with pytest.raises(PlanError, match=r"precondition: the model starts with cube and table apart \(N\), but in "
                                         r"the scene they are touching"):
-        plan(models["take-down"], on_table)
+        plan(models["take-down"], on_table, hand="floating")
     f = tmp_path / "scene.json"
     f.write_text(json.dumps(on_table.to_dict()))
     model = tmp_path / "take-down.json"
     sf.write(models["take-down"], model)
-    assert _run(["plan", str(model), "--scene", str(f), "-o", str(tmp_path / "p.json")]) == 2
+    assert _run(["plan", "--hand", "floating", str(model), "--scene", str(f), "-o", str(tmp_path / "p.json")]) == 2
     err = capsys.readouterr().err
     assert "scene.json" in err and "precondition" in err and "[plan-precondition]" in err
     assert not (tmp_path / "p.json").exists()
     over = random_scene("put-over", 335)
     big = over.with_object(replace(over.object("token"), size=(0.085, 0.085, 0.03)))
     with pytest.raises(PlanError, match="token .* does not fit in the cavity of cup"):
-        plan(models["put-over"], big)
-    plan(models["put-over"], over)   # the token of the scene fits
+        plan(models["put-over"], big, hand="floating")
+    plan(models["put-over"], over, hand="floating")   # the token of the scene fits
 
 
 def _plan_doc(models: dict[str, sf.SEC], seed: int = 336) -> dict:
-    return json.loads(json.dumps(plan(models["push-together"], random_scene("push-together", seed)).to_dict()))
+    return json.loads(json.dumps(plan(models["push-together"], random_scene("push-together", seed), hand="floating").to_dict()))
 
 
 @pytest.mark.parametrize("edit, where", [
@@ -412,10 +412,10 @@ def test_planning_bounds_a_slow_hand(models: dict[str, sf.SEC]) -> None:
     scene = random_scene("push-together", 337)
     slow = replace(scene, hand=replace(scene.hand, speed=1e-6))
     with pytest.raises(PlanError, match=r"the plan lasts .* s, more than 120 s \(hand speed 1e-06 m/s\)"):
-        plan(models["push-together"], slow)
+        plan(models["push-together"], slow, hand="floating")
     with pytest.raises(ReadError, match=r"hand\.speed.*less than the minimum of 0\.01"):
         scene_from_dict(slow.to_dict(), "s.json")
-    p = plan(models["push-together"], scene)
+    p = plan(models["push-together"], scene, hand="floating")
     with pytest.raises(PlanError, match="more than"):   # the Python API checks the bounds too
         simulate(replace(p, motions=tuple(replace(m, duration=m.duration * 30) for m in p.motions)))
 
@@ -436,7 +436,7 @@ def test_the_plan_moves_with_the_learned_release_pose(models: dict[str, sf.SEC])
     scene = random_scene("push-together", 310)
 
     def pushed(m: sf.SEC) -> np.ndarray:
-        push = next(s for s in plan(m, scene).motions if s.kind == "move")
+        push = next(s for s in plan(m, scene, hand="floating").motions if s.kind == "move")
         return np.subtract(push.end, push.start)
 
     before, after = pushed(model), pushed(_shifted(model, release, (0.05, 0.0, 0.0)))
@@ -452,9 +452,9 @@ def test_the_plan_moves_with_the_learned_release_pose(models: dict[str, sf.SEC])
     assert 0.005 < over - CONTACT_SLACK < 0.02      # the demonstrations push 12-20 mm past the contact
     put = models["put-on-top"]
     scene = random_scene("put-on-top", 310)
-    base = plan(put, scene)
+    base = plan(put, scene, hand="floating")
     down = next(m for m in base.motions if m.note == "put down")
     assert down.anchor is not None
-    moved = plan(_shifted(put, down.anchor, (0.0, 0.02, 0.0)), scene)
+    moved = plan(_shifted(put, down.anchor, (0.0, 0.02, 0.0)), scene, hand="floating")
     shift = np.subtract(next(m for m in moved.motions if m.note == "put down").end, down.end)
     assert np.linalg.norm(shift[:2]) == pytest.approx(0.02, abs=1e-6) and abs(shift[2]) < 1e-9

@@ -37,7 +37,7 @@ def models(tmp_path_factory: pytest.TempPathFactory) -> dict[str, sf.SEC]:
     root = tmp_path_factory.mktemp("coverage")
     out = {}
     for action in ("cut", "stir", "push-down", "put-inside", "push-from-x-to-y"):
-        out[action] = demonstrated_model(action, root, 2)
+        out[action] = demonstrated_model(action, root, 2, hand="floating")
         skipped = out[action].meta["spatial_anchors"]["observations"]["skipped"]
         assert not skipped, (action, skipped)
     return out
@@ -69,7 +69,7 @@ def test_new_actions_plan_simulate_and_classify(models: dict[str, sf.SEC], actio
     model = models[action]
     inst = ontology.instantiation(INSTANTIATIONS[action])
     scene = make_scene(action, 4000, 1)   # a new scene with a bystander
-    p = plan(model, scene)
+    p = plan(model, scene, hand="floating")
     ex = simulate(p)
     assert ex.success, (action, ex.difference, [r for r in ex.requirements if r["ok"] is False])
     got = sf.classify(ex.executed)
@@ -82,7 +82,7 @@ def test_new_actions_plan_simulate_and_classify(models: dict[str, sf.SEC], actio
 
 def test_example_tool_scenes_plan(models: dict[str, sf.SEC]) -> None:
     """The shipped example scenes are planned (docs/execution.md uses them); the tool's segments hold it."""
-    p = plan(models["cut"], sf.load_scene(EXAMPLES / "cut-seed1.json"))
+    p = plan(models["cut"], sf.load_scene(EXAMPLES / "cut-seed1.json"), hand="floating")
     assert p.mode == "tool" and p.bindings["bread-2"] == "bread-2"
     held = [m for m in p.motions if m.grasp]
     assert held and {m.object for m in held} == {"knife"} and p.motions[-2].kind == "release"
@@ -93,11 +93,11 @@ def test_the_plan_follows_the_learned_use_path(models: dict[str, sf.SEC]) -> Non
     """Moving the learned cut 2 cm along the loaf's y moves the planned blade by 2 cm on the new loaf."""
     model = models["cut"]
     scene = make_scene("cut", 4001, 0)
-    base = plan(model, scene)
+    base = plan(model, scene, hand="floating")
     anchors = copy.deepcopy(dict(model.meta["spatial_anchors"]))
     for point in anchors["tool"]["path"]:
         point["hand"]["mean"][1] += 0.02
-    moved = plan(model, scene, anchors=anchors)
+    moved = plan(model, scene, anchors=anchors, hand="floating")
     uses = [i for i, m in enumerate(base.motions) if m.note == "use"]
     bread = scene.object("bread")
     y_axis = np.array([-np.sin(bread.yaw), np.cos(bread.yaw), 0.0])
@@ -111,12 +111,12 @@ def test_tool_preconditions_are_checked_at_plan_time(models: dict[str, sf.SEC]) 
     no_tool = copy.deepcopy(doc)
     del no_tool["objects"][0]["tool"]
     with pytest.raises(PlanError, match="does not mark it as a tool") as e:
-        plan(models["cut"], scene_from_dict(no_tool))
+        plan(models["cut"], scene_from_dict(no_tool), hand="floating")
     assert e.value.diagnostics[0].code == "plan-precondition"
     uncuttable = copy.deepcopy(doc)
     del uncuttable["objects"][1]["piece"]
     with pytest.raises(PlanError, match="cannot be cut"):
-        plan(models["cut"], scene_from_dict(uncuttable))
+        plan(models["cut"], scene_from_dict(uncuttable), hand="floating")
 
 
 def test_scene_pieces_and_containers_are_checked() -> None:

@@ -91,8 +91,10 @@ def scene(action: str, seed: int, distractors: int, output: str, quiet: bool) ->
 @click.option("-n", "--count", "count", type=click.IntRange(1, 1000), default=10, show_default=True,
               help="How many demonstrations.")
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of the first scene (then seed+1, ...).")
-@click.option("--hand", type=click.Choice(["floating", "arm"]), default="floating", show_default=True,
-              help="Record with the Franka Panda arm under its own via-point motion generator, or the floating palm.")
+@click.option("--hand", type=click.Choice(["arm", "floating"]),
+              help="Record with the Franka Panda arm under its own via-point motion generator, or the floating palm "
+                   "(quick checks). Default: the arm for the actions it does (pushes, picks and places), the floating "
+                   "palm for tool use and two hands (with a warning).")
 @click.option("-o", "--output", required=True, type=click.Path(file_okay=False), help="Folder for the MCAP logs.")
 @click.option("-q", "--quiet", is_flag=True, help="Print nothing on success.")
 @handle_errors
@@ -101,18 +103,21 @@ def demonstrate(action: str, count: int, seed: int, hand: str, output: str, quie
 
     Each log has the contacts, the poses of every body per step, the scene and
     the key events: the observations `sec learn --anchors` learns a model from.
-    With --hand arm the arm does them (pushes and picks and places) along
-    random via points, speeds and grasp heights: not the planner's motions.
+    The arm (the default for pushes and picks and places) does them along
+    random via points, speeds and grasp heights: not the planner's motions;
+    --hand floating runs the scripted floating palm instead.
     """
     from ..core.atomic import output_folder
-    from ..execution.teaching import record_demonstration
+    from ..execution.arm_demonstrations import ARM_ACTIONS
+    from ..execution.teaching import default_hand, record_demonstration
 
-    if hand == "arm":
-        from ..execution.arm_demonstrations import ARM_ACTIONS
-
-        if action not in ARM_ACTIONS:
-            raise click.BadParameter(f"the arm demonstrates {', '.join(ARM_ACTIONS)}, not {action}",
-                                     param_hint="ACTION")
+    if hand == "arm" and action not in ARM_ACTIONS:
+        raise click.BadParameter(f"the arm demonstrates {', '.join(ARM_ACTIONS)}, not {action}: use --hand floating",
+                                 param_hint="ACTION")
+    if hand is None and action not in ARM_ACTIONS:
+        warn(f"the arm does not demonstrate {action} yet: recorded with the floating palm (--hand floating)",
+             code="hand-fallback")
+    hand = default_hand(action, hand)
     out = output_folder(output)
     for s in range(seed, seed + count):
         path = out / f"{action}-{s:03d}.mcap"
@@ -179,12 +184,14 @@ def _bindings(values: tuple[str, ...]) -> dict[str, str]:
               help="Where to write the plan: .json (schemas/plan.schema.json) or .mcap (Foxglove playback).")
 @click.option("--mcap", "mcap_file", type=click.Path(dir_okay=False), help="Also write the plan as MCAP here.")
 @click.option("--bind", "binds", multiple=True, metavar="ROLE=OBJECT", help="Bind a model node to a scene object.")
-@click.option("--hand", type=click.Choice(["floating", "arm"]), default="floating", show_default=True,
-              help="Plan for the Franka Panda arm (a joint trajectory and gripper commands) or the floating palm.")
+@click.option("--hand", type=click.Choice(["arm", "floating"]),
+              help="Plan for the Franka Panda arm (a joint trajectory and gripper commands) or the floating palm "
+                   "(quick checks). Default: the arm for the actions it does (pushes, picks and places), the floating "
+                   "palm for tool use and two hands (with a warning).")
 @click.option("-q", "--quiet", is_flag=True, help="Print nothing on success.")
 @handle_errors
-def plan(model_file: str, scene_file: str, output: str, mcap_file: str | None, binds: tuple[str, ...], hand: str,
-         quiet: bool) -> None:
+def plan(model_file: str, scene_file: str, output: str, mcap_file: str | None, binds: tuple[str, ...],
+         hand: str | None, quiet: bool) -> None:
     """Plan the hand motions that perform MODEL in a new scene (steps 7-10).
 
     Roles bind by the labels learned for them (or --bind); segments follow the
@@ -204,6 +211,8 @@ def plan(model_file: str, scene_file: str, output: str, mcap_file: str | None, b
     except PlanError as exc:
         echo_diagnostics(exc.diagnostics, scene_file)
         sys.exit(EXIT_UNREADABLE)
+    if p.meta.get("hand_fallback"):
+        warn(p.meta["hand_fallback"], model_file, "hand-fallback")
     targets = [output] + ([mcap_file] if mcap_file else [])
     for t in targets:
         if t.lower().endswith(".mcap"):

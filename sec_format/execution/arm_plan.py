@@ -31,10 +31,12 @@ from .robot import PANDA, Robot, base_pose, body_names
 from .scene import Scene, SceneObject
 
 __all__ = ["ArmPlanError", "ArmTrajectory", "arm_motions", "arm_trajectory", "trajectory_errors", "ArmDriver", "hand_shape",
-           "HANDS", "GRIP_SECONDS", "CARTESIAN_STEP"]
+           "HANDS", "GRIP_SECONDS", "CARTESIAN_STEP", "ARM_MODES", "arm_unsupported"]
 
 #: the hands a plan can be made for
 HANDS = ("arm", "floating")
+#: the plan modes (the anchors' ``mode``) the arm performs: pushes, picks and places with one gripper
+ARM_MODES = ("push", "pick-and-place")
 #: s the gripper is given to close or open (a dwell segment)
 GRIP_SECONDS = 0.6
 #: s between IK samples along a segment
@@ -46,6 +48,16 @@ _RELEASE_LIFT = 0.012      # m the hand rises while the fingers open (it leaves 
 
 class ArmPlanError(SecError, ValueError):
     """A segment the arm cannot perform: a target out of its reach, a trajectory out of its joint limits."""
+
+
+def arm_unsupported(anchors: Mapping[str, Any]) -> str | None:
+    """Why the arm cannot perform a model with these spatial anchors yet (None: it can): a tool use, two hands."""
+    what = anchors.get("instantiation") or anchors.get("mode")
+    if "support_hand" in anchors.get("roles", {}):
+        return f"the model ({what}) is bimanual, the arm is one arm"
+    if anchors.get("mode") not in ARM_MODES:
+        return f"the arm does not do {anchors.get('mode')} actions ({what}) yet"
+    return None
 
 
 def hand_shape(instantiation: str | None, mode: str) -> str:

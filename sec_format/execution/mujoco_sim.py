@@ -227,6 +227,9 @@ def run_motions(scene: Scene, motions: Sequence[Motion], *, tolerance: float = D
     gj = np.array([p[1] for p in pairs], dtype=int)
     rsum = model.geom_rbound[gi] + model.geom_rbound[gj]
     pair_keys = [frozenset((geom_entity[i], geom_entity[j])) for i, j in pairs]
+    table_geom = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, scene.table_id)   # its top at z = 0
+    on_table = (gi == table_geom) | (gj == table_geom)
+    table_other = np.where(gi == table_geom, gj, gi)[on_table]
     uncut = set(cuttable)     # pieces not yet cut off: absent, their geoms count as their object's
     covers = [o for o in scene.objects if o.shape == "cover"]
     index = {o.id: i for i, o in enumerate(scene.objects)}
@@ -267,21 +270,22 @@ def run_motions(scene: Scene, motions: Sequence[Motion], *, tolerance: float = D
     def record(k: int) -> None:
         t = data.time
         times[k] = t
-        for j, b in enumerate(body_ids):
-            poses[k, j, :3] = data.xpos[b]
-            w, x, y, z = data.xquat[b]
-            poses[k, j, 3:] = (x, y, z, w)
+        poses[k, :, :3] = data.xpos[body_ids]
+        poses[k, :, 3:] = data.xquat[body_ids][:, [1, 2, 3, 0]]
         touch: set[frozenset[str]] = set()
-        for c in range(data.ncon):
-            con = data.contact[c]
-            if con.dist < tolerance:
-                a, b = geom_entity[con.geom1], geom_entity[con.geom2]
+        if data.ncon:   # the contact arrays at once (a Python object per contact is the run's slowest part)
+            con = data.contact
+            close = con.dist < tolerance
+            for g1, g2 in zip(con.geom1[close].tolist(), con.geom2[close].tolist()):
+                a, b = geom_entity[g1], geom_entity[g2]
                 if a != b:
                     touch.add(frozenset((a, b)))
         touch.discard(frozenset())
         # MuJoCo lists only (nearly) penetrating pairs; resting and just-released contacts are measured
         gx = data.geom_xpos
         near = np.linalg.norm(gx[gi] - gx[gj], axis=1) - rsum < tolerance
+        # the table's bounding sphere holds the whole scene: with it, only a geom that reaches down to its top
+        near[on_table] &= gx[table_other, 2] - model.geom_rbound[table_other] < tolerance
         for i, j, key in zip(gi[near].tolist(), gj[near].tolist(), [pair_keys[q] for q in np.nonzero(near)[0]]):
             if len(key) == 2 and key not in touch and mujoco.mj_geomDistance(model, data, i, j, tolerance, None) < tolerance:
                 touch.add(key)
@@ -291,9 +295,12 @@ def run_motions(scene: Scene, motions: Sequence[Motion], *, tolerance: float = D
                 continue
             cpose = poses[k, 1 + index[cover.id]]
             placed = replace(cover, position=tuple(cpose[:3]), orientation=tuple(cpose[3:]))
+            reach = math.hypot(cover.size[0], cover.size[1]) / 2   # a centre farther away is not in the cavity
             for o in scene.objects:
                 if o.id != cover.id:
                     opose = poses[k, 1 + index[o.id]]
+                    if math.hypot(opose[0] - cpose[0], opose[1] - cpose[1]) > reach:
+                        continue
                     if _inside_cavity(placed, replace(o, position=tuple(opose[:3]), orientation=tuple(opose[3:]))):
                         hidden.add(o.id)
         present = [e for e in entities if e not in hidden and e not in uncut]

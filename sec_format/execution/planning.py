@@ -263,14 +263,18 @@ def learned_overpush(anchors: Mapping[str, Any], row: str, touch: int, release: 
 
 
 def plan(model: SecSource, scene: Scene, bind: Mapping[str, str] | None = None, anchors: Mapping[str, Any] | None = None,
-         hand: str = "floating") -> Plan:
+         hand: str | None = None) -> Plan:
     """The plan that performs ``model`` in ``scene`` (see the module doc); :class:`PlanError` if infeasible.
 
     ``hand="arm"`` plans for the robot arm (:mod:`.arm_plan`: the gripper's
     segments, a joint trajectory and gripper commands); ``"floating"`` for the
-    mocap palm.
+    mocap palm (quick checks). The default (None) is the arm for every action
+    it performs (:data:`~.arm_plan.ARM_MODES`: pushes, picks and places) and
+    the floating palm for the others (tool use, two hands), with the reason in
+    ``meta["hand_fallback"]`` (``sec plan`` prints it as a warning); asked for
+    explicitly, the arm refuses them (``plan-arm-unsupported``).
     """
-    if hand not in ("arm", "floating"):
+    if hand not in ("arm", "floating", None):
         raise ValueError(f"hand must be 'arm' or 'floating', not {hand!r}")
     model = as_sec(model, "plan", "model")
     started = time.perf_counter()
@@ -278,6 +282,8 @@ def plan(model: SecSource, scene: Scene, bind: Mapping[str, str] | None = None, 
     if not anchors:
         raise _fail("plan-no-anchors", f"model {model.id or ''} has no spatial anchors: learn it with "
                     "`sec learn --anchors` or add them with `sec anchors MODEL OBSERVATIONS... -o MODEL`")
+    fallback = _arm_fallback(anchors, hand)
+    hand = "floating" if fallback or hand == "floating" else "arm"
     mapping = _bind(anchors, scene, bind or {})
     model = role_model(model)  # the key events the anchors index
     tool_plan = None
@@ -394,7 +400,9 @@ def plan(model: SecSource, scene: Scene, bind: Mapping[str, str] | None = None, 
             arm, motions = arm_trajectory(scene, motions, shape_of(anchors.get("instantiation"), anchors["mode"]))
         except ArmPlanError as exc:
             raise PlanError(exc.diagnostics) from None
-    meta = {"planning_ms": round((time.perf_counter() - started) * 1000, 3)}
+    meta: dict[str, Any] = {"planning_ms": round((time.perf_counter() - started) * 1000, 3)}
+    if fallback:
+        meta["hand_fallback"] = fallback
     role_objects = {r: mapping[n] for r, n in roles.items() if n in mapping}
     out = Plan(scene, tuple(motions), mapping, expected.replace(id=f"{scene.id or 'scene'}-expected", meta={}),
                anchors["mode"], tuple(float(v) for v in origin), tuple(float(v) for v in x),  # type: ignore[arg-type]
@@ -404,6 +412,21 @@ def plan(model: SecSource, scene: Scene, bind: Mapping[str, str] | None = None, 
     if bad:
         raise PlanError(bad)
     return out
+
+
+def _arm_fallback(anchors: Mapping[str, Any], hand: str | None) -> str | None:
+    """Why the default hand falls back to the floating palm (None: it does not); the arm asked for an action it does
+    not perform: :class:`PlanError` (a bimanual model is refused further on, ``plan-bimanual``)."""
+    from .arm_plan import arm_unsupported
+
+    why = arm_unsupported(anchors) if hand != "floating" else None
+    if why is None:
+        return None
+    if hand is None:
+        return f"{why}: planned with the floating palm (--hand floating)"
+    if "support_hand" not in anchors["roles"]:
+        raise _fail("plan-arm-unsupported", f"{why}: plan it with --hand floating")
+    return None
 
 
 def _plain(req: Mapping[str, Any]) -> dict[str, Any]:
