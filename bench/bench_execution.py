@@ -130,18 +130,27 @@ def arm_table(actions: list[str], n: int, demos: str = "floating") -> None:
 
     Per action: scenes planned (the rest refused at plan time, with the reason),
     runs whose executed SEC is the model's (``equivalent``), runs that also meet
-    every measured requirement (``success``), runs with side effects, planning
-    time per scene (IK and time parametrisation included; median / max) and the
-    real-time factor of the runs (median / min). ``demos="arm"``: the models
-    are learned from demonstrations recorded with the arm (``--demos arm``).
+    every measured requirement (``success``), runs with side effects, wrong
+    plans (a scene with a distractor: the arm moves the distractor, checked
+    against the bound object's expected SEC) and how many the check catches,
+    planning time per scene (IK and time parametrisation included; median /
+    max) and the real-time factor of the runs (median / min) in wall time and
+    in the process's CPU time (one core, whatever else the machine runs).
+    ``demos="arm"``: the models are learned from demonstrations recorded with
+    the arm (``--demos arm``). Each action's row is printed when it is done.
     """
     tmp = Path(tempfile.mkdtemp())
+    header = ("action", "scenes", "planned", "equivalent", "success", "side-effect runs", "wrong plans", "caught",
+              "plan s (med / max)", "real-time x wall (med / min)", "cpu (med / min)")
     rows = []
     for action in actions:
-        model, _ = learned_model(action, tmp, demos=demos)
-        planned = equivalent = success = effects = 0
+        model, anchors = learned_model(action, tmp, demos=demos)
+        primary = anchors["roles"]["primary"]
+        n_main = len(random_scene(action, 0).objects)
+        planned = equivalent = success = effects = wrong = caught = 0
         plan_s: list[float] = []
         rtf: list[float] = []
+        rtf_cpu: list[float] = []
         notes = []
         for seed in range(2000, 2000 + n):
             scene = make_scene(action, seed, seed % 4)
@@ -155,19 +164,30 @@ def arm_table(actions: list[str], n: int, demos: str = "floating") -> None:
             planned += 1
             ex = simulate(p)
             rtf.append(ex.run.sim_time / ex.run.wall_time)
+            rtf_cpu.append(ex.run.sim_time / max(ex.run.cpu_time, 1e-9))
             equivalent += ex.equivalent
             success += ex.success
             effects += bool(ex.side_effects)
             if not ex.success:
                 notes.append(f"seed {seed}: {ex.difference or 'requirements: '}"
                              + "; ".join(describe_requirement(r) for r in ex.requirements if r["ok"] is False))
-        rows.append((action, n, planned, equivalent, success, effects,
+            others = [o.id for o in scene.objects[n_main:] if o.label not in {x.label for x in scene.objects[:n_main]}]
+            if others:
+                try:
+                    bad = plan(model, scene, bind={primary: others[0]}, hand="arm")
+                except PlanError:
+                    continue
+                wrong += 1
+                caught += not simulate(replace(p, motions=bad.motions, arm=bad.arm)).success
+        rows.append((action, n, planned, equivalent, success, effects, wrong, caught,
                      f"{statistics.median(plan_s):.2f} / {max(plan_s):.2f}" if plan_s else "-",
-                     f"{statistics.median(rtf):.1f} / {min(rtf):.1f}" if rtf else "-"))
+                     f"{statistics.median(rtf):.1f} / {min(rtf):.1f}" if rtf else "-",
+                     f"{statistics.median(rtf_cpu):.1f} / {min(rtf_cpu):.1f}" if rtf_cpu else "-"))
         for line in notes:
             print(f"    {action}: {line}")
-    print_table(("action", "scenes", "planned", "equivalent", "success", "side-effect runs", "plan s (med / max)",
-                 "real-time x (med / min)"), rows)
+        print_table(header, rows[-1:])
+        sys.stdout.flush()
+    print_table(header, rows)
 
 
 def main(actions: list[str]) -> None:

@@ -167,6 +167,7 @@ class RunResult:
     motion_starts: list[float]
     grasp_events: list[tuple[float, str, str]] = field(default_factory=list)   # (time, "grasp"/"release", object)
     wall_time: float = 0.0
+    cpu_time: float = 0.0     # s of this process's CPU (the simulation's speed on one core, whatever the load)
 
     @property
     def sim_time(self) -> float:
@@ -202,7 +203,7 @@ def run_motions(scene: Scene, motions: Sequence[Motion], *, tolerance: float = D
     contacts outlast the minimum-duration filter.
     """
     mujoco = require_mujoco()
-    started = time.perf_counter()
+    started, cpu = time.perf_counter(), time.process_time()
     model = mujoco.MjModel.from_xml_string(scene_mjcf(scene, arm is not None))
     data = mujoco.MjData(model)
     hand = scene.hand.id
@@ -267,41 +268,67 @@ def run_motions(scene: Scene, motions: Sequence[Motion], *, tolerance: float = D
     held: str | None = None
     current = -2
 
+    # per step, in arrays: entities as numbers (a pair as a * E + b, a < b); the geoms' entities change at a cut
+    names = sorted(set(geom_entity))
+    coded: dict[str, Any] = {"entities": None}
+    body_index = np.asarray(body_ids, dtype=int)
+    rbound_other = model.geom_rbound[table_other]
+    cavity: dict[tuple[str, str], tuple[np.ndarray, bool]] = {}   # (cover, object) -> (their poses, inside)
+
+    def codes() -> dict[str, Any]:
+        if coded["entities"] != geom_entity:
+            number = {e: n for n, e in enumerate(names)}
+            g = np.array([number[e] for e in geom_entity])
+            a, b = np.minimum(g[gi], g[gj]), np.maximum(g[gi], g[gj])
+            coded.update(entities=list(geom_entity), geom=g, pair=np.where(a != b, a * len(names) + b, -1))
+        return coded
+
     def record(k: int) -> None:
         t = data.time
         times[k] = t
-        poses[k, :, :3] = data.xpos[body_ids]
-        poses[k, :, 3:] = data.xquat[body_ids][:, [1, 2, 3, 0]]
-        touch: set[frozenset[str]] = set()
+        poses[k, :, :3] = data.xpos[body_index]
+        poses[k, :, 3:] = data.xquat[body_index][:, [1, 2, 3, 0]]
+        c = codes()
+        found: set[int] = set()
         if data.ncon:   # the contact arrays at once (a Python object per contact is the run's slowest part)
             con = data.contact
             close = con.dist < tolerance
-            for g1, g2 in zip(con.geom1[close].tolist(), con.geom2[close].tolist()):
-                a, b = geom_entity[g1], geom_entity[g2]
-                if a != b:
-                    touch.add(frozenset((a, b)))
-        touch.discard(frozenset())
+            a, b = c["geom"][con.geom1[close]], c["geom"][con.geom2[close]]
+            keep = a != b
+            found.update((np.minimum(a, b) * len(names) + np.maximum(a, b))[keep].tolist())
         # MuJoCo lists only (nearly) penetrating pairs; resting and just-released contacts are measured
         gx = data.geom_xpos
         near = np.linalg.norm(gx[gi] - gx[gj], axis=1) - rsum < tolerance
         # the table's bounding sphere holds the whole scene: with it, only a geom that reaches down to its top
-        near[on_table] &= gx[table_other, 2] - model.geom_rbound[table_other] < tolerance
-        for i, j, key in zip(gi[near].tolist(), gj[near].tolist(), [pair_keys[q] for q in np.nonzero(near)[0]]):
-            if len(key) == 2 and key not in touch and mujoco.mj_geomDistance(model, data, i, j, tolerance, None) < tolerance:
-                touch.add(key)
+        near[on_table] &= gx[table_other, 2] - rbound_other < tolerance
+        near &= c["pair"] >= 0
+        for q in np.nonzero(near)[0].tolist():
+            key = int(c["pair"][q])
+            if key not in found and mujoco.mj_geomDistance(model, data, int(gi[q]), int(gj[q]), tolerance, None) < tolerance:
+                found.add(key)
+        n_names = len(names)
+        touch = {frozenset((names[key // n_names], names[key % n_names])) for key in found}
         hidden = set()
         for cover in covers:
             if frozenset((cover.id, scene.table_id)) not in touch:
                 continue
             cpose = poses[k, 1 + index[cover.id]]
-            placed = replace(cover, position=tuple(cpose[:3]), orientation=tuple(cpose[3:]))
             reach = math.hypot(cover.size[0], cover.size[1]) / 2   # a centre farther away is not in the cavity
             for o in scene.objects:
                 if o.id != cover.id:
                     opose = poses[k, 1 + index[o.id]]
                     if math.hypot(opose[0] - cpose[0], opose[1] - cpose[1]) > reach:
                         continue
-                    if _inside_cavity(placed, replace(o, position=tuple(opose[:3]), orientation=tuple(opose[3:]))):
+                    both = np.concatenate([cpose, opose])
+                    last = cavity.get((cover.id, o.id))
+                    if last is not None and np.array_equal(last[0], both):   # at rest: as at the last step
+                        inside = last[1]
+                    else:
+                        placed = replace(cover, position=tuple(cpose[:3]), orientation=tuple(cpose[3:]))
+                        inside = _inside_cavity(placed, replace(o, position=tuple(opose[:3]),
+                                                                orientation=tuple(opose[3:])))
+                        cavity[(cover.id, o.id)] = (both, inside)
+                    if inside:
                         hidden.add(o.id)
         present = [e for e in entities if e not in hidden and e not in uncut]
         touching = sorted(tuple(sorted(p)) for p in touch if not (p & hidden))  # type: ignore[misc]
@@ -358,6 +385,7 @@ def run_motions(scene: Scene, motions: Sequence[Motion], *, tolerance: float = D
                       meta={**sec.meta, "source": {**sec.meta["source"], "simulator": f"MuJoCo {mujoco.__version__}"}})
     result = RunResult(sec, times, poses, recorded, frames, starts, grasps)
     result.wall_time = time.perf_counter() - started
+    result.cpu_time = time.process_time() - cpu
     if log is not None:
         write_run_log(log, scene, motions, result, tolerance=tolerance)
     return result
