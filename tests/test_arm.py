@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 from dataclasses import replace
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -376,3 +377,42 @@ def test_the_arm_is_the_default_hand_and_tool_actions_fall_back_with_a_warning(
     assert _run(["plan", str(stir_file), "--scene", str(stir_scene), "--hand", "arm", "-o", str(out)]) == 2
     err = capsys.readouterr().err
     assert "[plan-arm-unsupported]" in err and "plan it with --hand floating" in err and not out.exists(), err
+
+
+def _mcap_messages(path: Path, topic: str) -> list[Any]:
+    """The decoded messages of ``topic`` in an MCAP log (our JSON encoding), in log-time order."""
+    from mcap.reader import make_reader
+
+    from sec_format.converters import mcap_messages as mm
+
+    with open(path, "rb") as f:
+        return [mm.decode(m.data) for _, _, m in make_reader(f).iter_messages(topics=[topic], log_time_order=True)]
+
+
+def test_foxglove_draws_the_arms_links_from_the_simulated_body_poses(models: dict[str, sf.SEC], tmp_path: Path) -> None:
+    """Issue 20 item 4: the run log and the plan's MCAP of an arm plan draw the Panda (links, hand, fingers in
+    their bodies' frames) instead of the floating palm, and /tf moves each link: in the run log with the
+    simulated body poses, in the plan with the trajectory's forward kinematics."""
+    from sec_format.execution.foxglove_scene import write_plan_mcap
+
+    p = plan(models["put-on-top"], load_scene(EXAMPLES / "put-on-top-seed1.json"), hand="arm")
+    run_log, plan_log = tmp_path / "run.mcap", tmp_path / "plan.mcap"
+    ex = simulate(p, log=run_log)
+    write_plan_mcap(p, plan_log)
+    bodies = {"link0", "link3", "link7", "left_finger", "right_finger", "hand"}
+    for log in (run_log, plan_log):
+        (scene_msg,) = _mcap_messages(log, "/scene")
+        frames = {e["frame_id"] for e in scene_msg["entities"]}
+        assert bodies <= frames, frames
+        hand = next(e for e in scene_msg["entities"] if e["frame_id"] == "hand")
+        assert [c["size"] for c in hand["cubes"]] != [{"x": v, "y": v, "z": v} for v in p.scene.hand.size]
+        assert any(e.get("cylinders") and e.get("spheres") for e in scene_msg["entities"])   # capsules
+        tf = _mcap_messages(log, "/tf")
+        first = {x["child_frame_id"]: x["translation"] for x in tf[0]["transforms"]}
+        mid = {x["child_frame_id"]: x["translation"] for x in tf[len(tf) // 2]["transforms"]}
+        assert bodies <= set(first) and first["link7"] != mid["link7"] and first["link0"] == mid["link0"]
+    k = len(ex.run.times) // 2
+    j = ex.run.links.index("link7")
+    tf = _mcap_messages(run_log, "/tf")[k]["transforms"]
+    link7 = next(x["translation"] for x in tf if x["child_frame_id"] == "link7")
+    assert np.allclose([link7["x"], link7["y"], link7["z"]], ex.run.link_poses[k, j, :3])

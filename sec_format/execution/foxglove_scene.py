@@ -21,7 +21,7 @@ from ..converters import mcap_messages as mm
 if TYPE_CHECKING:
     from .planning import Plan
 
-__all__ = ["scene_entities", "write_plan_mcap", "MOTION_SCHEMA", "SCENE_UPDATE"]
+__all__ = ["scene_entities", "arm_entities", "arm_poses", "write_plan_mcap", "MOTION_SCHEMA", "SCENE_UPDATE"]
 
 MOTION_SCHEMA = "sec.Motion"
 SCENE_UPDATE = "foxglove.SceneUpdate"
@@ -64,15 +64,53 @@ def _entity(t_ns: int, frame: str, eid: str, label: str, **primitives: Any) -> d
             "frame_locked": True, "metadata": [{"key": "label", "value": label}], **primitives}
 
 
-def scene_entities(scene: Scene, t_ns: int) -> list[dict[str, Any]]:
-    """The table, hand and objects as SceneUpdate entities, each in its body's frame."""
+def _rotate(q: Sequence[float], v: Sequence[float]) -> np.ndarray:
+    """``v`` rotated by the quaternion ``q`` (x y z w)."""
+    x, y, z, w = q
+    u = np.array([x, y, z])
+    vv = np.asarray(v, dtype=float)
+    return vv + 2 * np.cross(u, np.cross(u, vv) + w * vv)
+
+
+def arm_entities(geometry: Sequence[tuple[str, str, tuple[float, ...], tuple[float, ...], tuple[float, ...],
+                                          tuple[float, ...]]], t_ns: int) -> list[dict[str, Any]]:
+    """The arm's links, hand and fingers (:func:`~.robot.arm_geometry`) as entities, one per body in its frame:
+    boxes as cubes, cylinders as cylinders, capsules as a cylinder with a sphere at each end."""
+    bodies: dict[str, dict[str, list[dict[str, Any]]]] = {}
+    for body, kind, size, pos, quat, rgba in geometry:
+        prims = bodies.setdefault(body, {"cubes": [], "cylinders": [], "spheres": []})
+        colour = {"r": rgba[0], "g": rgba[1], "b": rgba[2], "a": rgba[3]}
+        q = _quat_dict(quat)
+        if kind == "box":
+            prims["cubes"].append({"pose": _pose(pos, q), "size": _v([2 * v for v in size[:3]]), "color": colour})
+        elif kind == "sphere":
+            prims["spheres"].append({"pose": _pose(pos), "size": _v([2 * size[0]] * 3), "color": colour})
+        else:
+            r, half = size[0], size[1]
+            prims["cylinders"].append({"pose": _pose(pos, q), "size": _v((2 * r, 2 * r, 2 * half)), "bottom_scale": 1.0,
+                                       "top_scale": 1.0, "color": colour})
+            if kind == "capsule":
+                for sign in (-1.0, 1.0):
+                    end = np.asarray(pos) + _rotate(quat, (0.0, 0.0, sign * half))
+                    prims["spheres"].append({"pose": _pose(end), "size": _v([2 * r] * 3), "color": colour})
+    return [_entity(t_ns, body, body, "hand", **{k: v for k, v in prims.items() if v}) for body, prims in bodies.items()]
+
+
+def scene_entities(scene: Scene, t_ns: int, arm: Sequence[Any] | None = None) -> list[dict[str, Any]]:
+    """The table, hand and objects as SceneUpdate entities, each in its body's frame.
+
+    ``arm`` (:func:`~.robot.arm_geometry`): the arm's bodies instead of the floating palm.
+    """
     tx, ty = scene.table_size
     out = [_entity(t_ns, scene.table_id, scene.table_id, scene.table_label or "table",
                    cubes=[{"pose": _pose((0, 0, 0)), "size": _v((tx, ty, 0.04)),
-                           "color": {"r": 0.75, "g": 0.7, "b": 0.6, "a": 1.0}}]),
-           _entity(t_ns, scene.hand.id, scene.hand.id, "hand",
-                   cubes=[{"pose": _pose((0, 0, 0)), "size": _v(scene.hand.size),
-                           "color": {"r": 0.9, "g": 0.6, "b": 0.5, "a": 1.0}}])]
+                           "color": {"r": 0.75, "g": 0.7, "b": 0.6, "a": 1.0}}])]
+    if arm:
+        out += arm_entities(arm, t_ns)
+    else:
+        out.append(_entity(t_ns, scene.hand.id, scene.hand.id, "hand",
+                           cubes=[{"pose": _pose((0, 0, 0)), "size": _v(scene.hand.size),
+                                   "color": {"r": 0.9, "g": 0.6, "b": 0.5, "a": 1.0}}]))
     for i, o in enumerate(scene.objects):
         if o.piece is not None:   # an object that can be cut: its two halves, each in its body's frame
             (_, half), _ = split_halves(o)
@@ -119,6 +157,33 @@ def plan_samples(plan: "Plan", rate: float = 50.0) -> list[tuple[float, dict[str
     return out
 
 
+def arm_poses(plan: "Plan", times: Sequence[float]) -> list[dict[str, tuple[np.ndarray, tuple[float, ...]]]]:
+    """The arm's body poses (position, x y z w) at ``times`` along an arm plan's trajectory (forward kinematics;
+    the fingers at the commanded width): the hand body under the scene's hand id, the others by their names."""
+    import mujoco
+
+    from .robot import PANDA, body_names, model_for
+    from .timing import hermite
+
+    a, scene = plan.arm, plan.scene
+    model = model_for(scene, PANDA)
+    data = mujoco.MjData(model)
+    qadr = [model.jnt_qposadr[model.joint(n).id] for n in PANDA.joint_names]
+    fingers = [model.jnt_qposadr[model.joint(n).id] for n in ("finger_joint1", "finger_joint2")]
+    bodies = sorted(body_names(PANDA, scene))
+    ids = [model.body(b).id for b in bodies]
+    out: list[dict[str, tuple[np.ndarray, tuple[float, ...]]]] = []
+    for t in times:
+        q, _ = hermite(a.times, a.positions, a.velocities, a.accelerations, float(t))
+        data.qpos[qadr] = q
+        width = next((g["width"] for g in reversed(a.gripper) if g["time"] <= t + 1e-9), 0.0)
+        data.qpos[fingers] = width / 2
+        mujoco.mj_kinematics(model, data)
+        out.append({b: (data.xpos[i].copy(), (float(data.xquat[i][1]), float(data.xquat[i][2]), float(data.xquat[i][3]),
+                                              float(data.xquat[i][0]))) for b, i in zip(bodies, ids)})
+    return out
+
+
 def write_plan_mcap(plan: "Plan", path: str | os.PathLike[str]) -> None:
     """The plan as an MCAP log: /tf (hand and objects along the plan), /scene, /plan (S, E, path), /motions.
 
@@ -140,7 +205,12 @@ def write_plan_mcap(plan: "Plan", path: str | os.PathLike[str]) -> None:
             from .ros2_trajectory import write_joint_trajectory
 
             write_joint_trajectory(w, plan.arm)
-        w.write(scene_ch, 0, {"deletions": [], "entities": scene_entities(scene, 0)})
+        geometry = None
+        if plan.arm is not None:   # the arm's links, hand and fingers, moved by forward kinematics
+            from .robot import arm_geometry
+
+            geometry = arm_geometry(scene)
+        w.write(scene_ch, 0, {"deletions": [], "entities": scene_entities(scene, 0, geometry)})
         points = [plan.motions[0].start] + [m.end for m in plan.motions]
         spheres = []
         for i, m in enumerate(plan.motions):
@@ -158,7 +228,10 @@ def write_plan_mcap(plan: "Plan", path: str | os.PathLike[str]) -> None:
             t_ns = round(t * _NS)
             w.write(motion_ch, t_ns, {"timestamp": mm.ns_stamp(t_ns), "index": i, **m.to_dict()})
             t += m.duration
-        for t, poses in plan_samples(plan):
+        samples = plan_samples(plan)
+        links = arm_poses(plan, [t for t, _ in samples]) if plan.arm is not None else [{} for _ in samples]
+        for (t, poses), arm_now in zip(samples, links):
+            poses = {**poses, **arm_now}   # an arm plan: the hand's frame is the arm's hand body, not the TCP
             t_ns = round(t * _NS)
             stamp = mm.ns_stamp(t_ns)
             transforms = [{"timestamp": stamp, "parent_frame_id": "world", "child_frame_id": body,

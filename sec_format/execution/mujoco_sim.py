@@ -168,6 +168,8 @@ class RunResult:
     grasp_events: list[tuple[float, str, str]] = field(default_factory=list)   # (time, "grasp"/"release", object)
     wall_time: float = 0.0
     cpu_time: float = 0.0     # s of this process's CPU (the simulation's speed on one core, whatever the load)
+    links: list[str] = field(default_factory=list)       # the arm's bodies besides its hand (drawn in Foxglove)
+    link_poses: np.ndarray | None = None                 # (steps, links, 7), as ``poses``
 
     @property
     def sim_time(self) -> float:
@@ -261,6 +263,9 @@ def run_motions(scene: Scene, motions: Sequence[Motion], *, tolerance: float = D
 
     steps = len(schedule) + 1
     poses = np.zeros((steps, len(body_ids), 7))
+    links = [b for b in arm.robot.bodies if b != "hand"] if arm is not None else []
+    link_index = np.array([mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, n) for n in links], dtype=int)
+    link_poses = np.zeros((steps, len(links), 7))
     times = np.zeros(steps)
     frames: list[tuple[list[str], list[tuple[str, str]]]] = []
     grasps: list[tuple[float, str, str]] = []
@@ -288,6 +293,9 @@ def run_motions(scene: Scene, motions: Sequence[Motion], *, tolerance: float = D
         times[k] = t
         poses[k, :, :3] = data.xpos[body_index]
         poses[k, :, 3:] = data.xquat[body_index][:, [1, 2, 3, 0]]
+        if links:
+            link_poses[k, :, :3] = data.xpos[link_index]
+            link_poses[k, :, 3:] = data.xquat[link_index][:, [1, 2, 3, 0]]
         c = codes()
         found: set[int] = set()
         if data.ncon:   # the contact arrays at once (a Python object per contact is the run's slowest part)
@@ -383,7 +391,8 @@ def run_motions(scene: Scene, motions: Sequence[Motion], *, tolerance: float = D
     sec = _build(tracker, {e: _role(scene, e) for e in tracker.order}, name, "/contacts", {"min_duration": min_duration})
     sec = sec.replace(nodes=[n._replace(label=_label(scene, n.id)) for n in sec.nodes],
                       meta={**sec.meta, "source": {**sec.meta["source"], "simulator": f"MuJoCo {mujoco.__version__}"}})
-    result = RunResult(sec, times, poses, recorded, frames, starts, grasps)
+    result = RunResult(sec, times, poses, recorded, frames, starts, grasps, links=links,
+                       link_poses=link_poses if links else None)
     result.wall_time = time.perf_counter() - started
     result.cpu_time = time.process_time() - cpu
     if log is not None:
@@ -475,7 +484,12 @@ def write_run_log(path: str | os.PathLike[str], scene: Scene, motions: Sequence[
         w.roles({e: _role(scene, e) for e in result.bodies + [scene.table_id]})
         w.geometry(_geometry(scene))
         w.metadata("sec.scene", {"scene": json.dumps(scene.to_dict())})
-        w.write(scene_ch, 0, {"deletions": [], "entities": scene_entities(scene, 0)})
+        geometry = None
+        if result.links:   # the arm's links, hand and fingers in their bodies' frames
+            from .robot import arm_geometry
+
+            geometry = arm_geometry(scene)
+        w.write(scene_ch, 0, {"deletions": [], "entities": scene_entities(scene, 0, geometry)})
         sec = result.sec
         ev_times = [round((e.time or 0.0) * _NS) for e in sec.events]
         ev_msgs = _key_event_messages(sec, ev_times)
@@ -494,6 +508,11 @@ def write_run_log(path: str | os.PathLike[str], scene: Scene, motions: Sequence[
             transforms = []
             for j, body in enumerate(result.bodies):
                 p = result.poses[k, j]
+                transforms.append({"timestamp": stamp, "parent_frame_id": "world", "child_frame_id": body,
+                                   "translation": {"x": float(p[0]), "y": float(p[1]), "z": float(p[2])},
+                                   "rotation": {"x": float(p[3]), "y": float(p[4]), "z": float(p[5]), "w": float(p[6])}})
+            for j, body in enumerate(result.links):
+                p = result.link_poses[k, j]  # type: ignore[index]
                 transforms.append({"timestamp": stamp, "parent_frame_id": "world", "child_frame_id": body,
                                    "translation": {"x": float(p[0]), "y": float(p[1]), "z": float(p[2])},
                                    "rotation": {"x": float(p[3]), "y": float(p[4]), "z": float(p[5]), "w": float(p[6])}})

@@ -21,7 +21,7 @@ from typing import Any, Sequence
 from .scene import Scene
 
 __all__ = ["Robot", "PANDA", "robot_xml", "arm_mjcf", "base_pose", "body_names", "model_for", "require",
-           "BASE_CLEARANCE", "WORKSPACE", "in_workspace"]
+           "BASE_CLEARANCE", "WORKSPACE", "in_workspace", "arm_geometry"]
 
 #: m between the base's footprint and the table's edge
 BASE_CLEARANCE = 0.01
@@ -167,3 +167,30 @@ def model_for(scene: Scene, robot: Robot = PANDA, scene_xml: str | None = None) 
     import mujoco
 
     return mujoco.MjModel.from_xml_string(arm_mjcf(scene, robot, scene_xml))
+
+
+#: a robot geom as drawn: body, type, size, position and orientation (x y z w) in the body, rgba
+ArmGeom = tuple[str, str, tuple[float, ...], tuple[float, ...], tuple[float, ...], tuple[float, ...]]
+
+
+def arm_geometry(scene: Scene, robot: Robot = PANDA) -> list[ArmGeom]:
+    """The robot's geoms as drawn: (body, type, size, position and orientation (x y z w) in the body, rgba).
+
+    ``type`` is MuJoCo's (``box``, ``capsule``, ``cylinder``, ``sphere``) with its ``size`` (half sizes; radius
+    and half length): what Foxglove draws of the arm in the bodies' frames, which a run's ``/tf`` moves.
+    """
+    import mujoco
+
+    model = model_for(scene, robot)
+    names = body_names(robot, scene)
+    kinds = {int(mujoco.mjtGeom.mjGEOM_BOX): "box", int(mujoco.mjtGeom.mjGEOM_CAPSULE): "capsule",
+             int(mujoco.mjtGeom.mjGEOM_CYLINDER): "cylinder", int(mujoco.mjtGeom.mjGEOM_SPHERE): "sphere"}
+    out: list[ArmGeom] = []
+    for g in range(model.ngeom):
+        body = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, int(model.geom_bodyid[g]))
+        kind = kinds.get(int(model.geom_type[g]))
+        if body in names and kind is not None:
+            w, x, y, z = (float(v) for v in model.geom_quat[g])
+            out.append((body, kind, tuple(float(v) for v in model.geom_size[g]), tuple(float(v) for v in model.geom_pos[g]),
+                        (x, y, z, w), tuple(float(v) for v in model.geom_rgba[g])))
+    return out
