@@ -71,8 +71,10 @@ def scene(action: str, seed: int, distractors: int, output: str, quiet: bool) ->
     """Write a valid random scene for ACTION (schemas/scene.schema.json), for `sec plan --scene`.
 
     The objects the action needs stand as its model's first key event says
-    (the cube on the base for take-down, the token under the cup for uncover);
-    distractors are boxes and cylinders away from where the action moves things.
+    (the cube on the base for take-down, the token under the cup for uncover),
+    inside the arm's workspace (0.35-0.75 m from its base; a seed is drawn
+    again until they are); distractors are boxes and cylinders away from where
+    the action moves things.
     """
     from ..core.document import atomic_write
     from ..execution.demonstrations import make_scene

@@ -274,7 +274,7 @@ def run_motions(scene: Scene, motions: Sequence[Motion], *, tolerance: float = D
     current = -2
 
     # per step, in arrays: entities as numbers (a pair as a * E + b, a < b); the geoms' entities change at a cut
-    names = sorted(set(geom_entity))
+    names = sorted(set(geom_entity) | set(cuttable))   # a cut's piece becomes an entity of its own
     coded: dict[str, Any] = {"entities": None}
     body_index = np.asarray(body_ids, dtype=int)
     rbound_other = model.geom_rbound[table_other]
