@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 from dataclasses import replace
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -40,7 +41,7 @@ def models(tmp_path_factory: pytest.TempPathFactory) -> dict[str, sf.SEC]:
     out = {}
     root = tmp_path_factory.mktemp("arm-demos")
     for action in ("push-together", "put-on-top", "take-down", "put-over", "uncover"):
-        out[action] = demonstrated_model(action, root, 4)
+        out[action] = demonstrated_model(action, root, 4, hand="floating")
     return out
 
 
@@ -109,7 +110,7 @@ def test_a_grasp_that_slips_fails_honestly(models: dict[str, sf.SEC]) -> None:
     assert light.equivalent
     assert not slipped.equivalent and slipped.difference
     # the floating palm's weld carries it (the defect of issue 20): only the arm is honest here
-    assert simulate(plan(models["put-on-top"], heavy)).equivalent
+    assert simulate(plan(models["put-on-top"], heavy, hand="floating")).equivalent
 
 
 
@@ -131,7 +132,7 @@ def test_plan_json_arm_section_round_trips_and_validates(models: dict[str, sf.SE
     assert set(doc["arm"]["points"][0]) == {"time_from_start", "positions", "velocities", "accelerations"}
     back = plan_from_dict(doc)
     assert back.hand == "arm" and np.allclose(back.arm.positions, p.arm.positions, atol=1e-6)
-    floating = plan(models["push-together"], load_scene(EXAMPLES / "push-together-seed1.json"))
+    floating = plan(models["push-together"], load_scene(EXAMPLES / "push-together-seed1.json"), hand="floating")
     assert floating.to_dict()["hand"] == "floating" and "arm" not in floating.to_dict()
 
 
@@ -182,11 +183,31 @@ def test_an_unreachable_target_is_refused_at_plan_time(models: dict[str, sf.SEC]
     far = far.with_object(replace(far.object("block"), position=(0.36, 0.28, 0.03)))
     far = replace(far, objects=tuple(o for o in far.objects if o.id in ("cube", "block")),
                   hand=replace(far.hand, reach=1.3))
-    plan(models["push-together"], far)          # the floating palm reaches it (the scene's reach sphere)
+    plan(models["push-together"], far, hand="floating")   # the floating palm reaches it (the scene's reach sphere)
     with pytest.raises(PlanError) as info:
         plan(models["push-together"], far, hand="arm")
     d = info.value.diagnostics[0]
     assert d.code == "plan-unreachable" and "segment" in d.message and d.location.path[0] == "segments"
+    assert "m from the arm's base at (0, -0.47)" in d.message and "workspace 0.35-0.75 m" in d.message, d.message
+
+
+def test_a_scene_too_near_the_base_is_refused_at_plan_time_with_exit_2(models: dict[str, sf.SEC], tmp_path: Path,
+                                                                       capsys: pytest.CaptureFixture[str]) -> None:
+    """Issue 20: the first draw of push together's seed 2012 (the cube 0.2 m from the base) is refused by `sec plan`
+    (exit 2, the segment, the object and the distance named, nothing written), never simulated into a failure;
+    `sec scene` makes that seed inside the workspace, and it plans."""
+    from sec_format.execution.demonstrations import random_scene
+
+    near, made = tmp_path / "near.json", tmp_path / "made.json"
+    near.write_text(json.dumps(random_scene("push-together", 2012).to_dict()))
+    model = tmp_path / "model.json"
+    write(models["push-together"], str(model))
+    out = tmp_path / "plan.json"
+    assert _run(["plan", str(model), "--scene", str(near), "--hand", "arm", "-o", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "[plan-unreachable]" in err and "from the arm's base" in err and "cube" in err and not out.exists(), err
+    assert _run(["scene", "push-together", "--seed", "2012", "-o", str(made), "-q"]) == 0
+    assert _run(["plan", str(model), "--scene", str(made), "--hand", "arm", "-o", str(out), "-q"]) == 0
 
 
 def test_cli_plan_arm_and_simulate_with_mjcf(models: dict[str, sf.SEC], tmp_path: Path,
@@ -250,7 +271,7 @@ def test_plan_mcap_has_the_ros2_joint_trajectory(models: dict[str, sf.SEC], tmp_
 def test_an_object_wider_than_the_gripper_is_refused_at_plan_time(models: dict[str, sf.SEC]) -> None:
     scene = make_scene("put-on-top", 2000, 0)
     wide = scene.with_object(replace(scene.object("cube"), size=(0.09, 0.09, 0.04)))
-    plan(models["put-on-top"], wide)              # the floating palm takes it by its top
+    plan(models["put-on-top"], wide, hand="floating")   # the floating palm takes it by its top
     with pytest.raises(PlanError) as info:
         plan(models["put-on-top"], wide, hand="arm")
     d = info.value.diagnostics[0]
@@ -299,3 +320,99 @@ def test_a_model_learned_from_arm_demonstrations_plans_put_on_top_that_meets_its
     assert ex.success and ex.requirements and all(r["ok"] is not False for r in ex.requirements)
     old = simulate(plan(models["put-on-top"], load_scene(scene_file), hand="arm"))
     assert old.equivalent and not old.requirements_met      # the palm's release is not the gripper's
+
+
+#: six joint-path samples of a put-over plan's retreat (seed 2004, the open hand rising out of the cup's grasp
+#: near the base) and the times the Cartesian plan wants them at: the rise speeds up faster than joint2 can follow
+_RETREAT = ([[-0.06038, 0.09, 0.08428, -2.89589, -0.04835, 2.98538, 1.66522],
+             [-0.06408, 0.05439, 0.09403, -2.9014, -0.02632, 2.95549, 1.64957],
+             [-0.06335, 0.0331, 0.09641, -2.90402, -0.01503, 2.93695, 1.64166],
+             [-0.06206, 0.02876, 0.09561, -2.90444, -0.01317, 2.93304, 1.64036],
+             [-0.06066, -0.03579, 0.10173, -2.91126, 0.01389, 2.87563, 1.62155],
+             [-0.05761, -0.20491, 0.10874, -2.91582, 0.05301, 2.71158, 1.59466]],
+            [8.6538, 8.7471, 8.8405, 8.9338, 9.0291, 9.1245])
+
+
+def test_the_timed_path_never_winds_up_between_its_points() -> None:
+    """Issue 20: where the passing velocity estimated for a sample needs more acceleration than a joint has, ruckig
+    wound the joint back first (joint2 of a put-over retreat went 4 cm the wrong way: the open fingers came down
+    on the cup again after the release); now such a piece stops at its point, and every joint stays between the
+    positions of the two points each piece joins."""
+    from sec_format.execution.timing import DETOUR, time_path
+
+    points = np.array(_RETREAT[0])
+    timed = time_path(points, [t - _RETREAT[1][0] for t in _RETREAT[1]])
+    for k in range(len(points) - 1):
+        inside = (timed.times >= timed.waypoint_times[k]) & (timed.times <= timed.waypoint_times[k + 1])
+        lo, hi = np.minimum(points[k], points[k + 1]) - DETOUR, np.maximum(points[k], points[k + 1]) + DETOUR
+        assert np.all(timed.positions[inside] >= lo - 1e-9) and np.all(timed.positions[inside] <= hi + 1e-9), k
+    assert np.all(np.abs(timed.velocities) <= np.asarray(PANDA.max_velocity) * 0.9 + 1e-6)
+
+
+def test_the_arm_is_the_default_hand_and_tool_actions_fall_back_with_a_warning(
+        models: dict[str, sf.SEC], tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """Issue 20: `sec plan` and sf.plan plan for the arm unless told --hand floating; an action the arm does not do
+    yet (a tool use: stir) falls back to the floating palm with a warning naming --hand floating, and asked for
+    explicitly the arm refuses it (exit 2, nothing written)."""
+    from sec_format.execution.arm_plan import arm_unsupported
+
+    scene = load_scene(EXAMPLES / "push-together-seed1.json")
+    assert plan(models["push-together"], scene).hand == "arm"
+    model = tmp_path / "model.json"
+    write(models["push-together"], str(model))
+    out = tmp_path / "plan.json"
+    assert _run(["plan", str(model), "--scene", str(EXAMPLES / "push-together-seed1.json"), "-o", str(out)]) == 0
+    assert json.loads(out.read_text())["hand"] == "arm" and "arm hand, franka_panda" in capsys.readouterr().out
+    stir = demonstrated_model("stir", tmp_path, 2)
+    if arm_unsupported(stir.meta["spatial_anchors"]) is None:
+        return   # the arm stirs (issue 20's tool branch): no fallback left to see here
+    stir_file, stir_scene = tmp_path / "stir.json", EXAMPLES / "stir-seed1.json"
+    write(stir, str(stir_file))
+    assert _run(["plan", str(stir_file), "--scene", str(stir_scene), "-o", str(out)]) == 0
+    err = capsys.readouterr().err
+    assert json.loads(out.read_text())["hand"] == "floating"
+    assert "warning: the arm does not do tool actions (Stir) yet: planned with the floating palm (--hand floating)" \
+        in err and "[hand-fallback]" in err, err
+    out.unlink()
+    assert _run(["plan", str(stir_file), "--scene", str(stir_scene), "--hand", "arm", "-o", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "[plan-arm-unsupported]" in err and "plan it with --hand floating" in err and not out.exists(), err
+
+
+def _mcap_messages(path: Path, topic: str) -> list[Any]:
+    """The decoded messages of ``topic`` in an MCAP log (our JSON encoding), in log-time order."""
+    from mcap.reader import make_reader
+
+    from sec_format.converters import mcap_messages as mm
+
+    with open(path, "rb") as f:
+        return [mm.decode(m.data) for _, _, m in make_reader(f).iter_messages(topics=[topic], log_time_order=True)]
+
+
+def test_foxglove_draws_the_arms_links_from_the_simulated_body_poses(models: dict[str, sf.SEC], tmp_path: Path) -> None:
+    """Issue 20 item 4: the run log and the plan's MCAP of an arm plan draw the Panda (links, hand, fingers in
+    their bodies' frames) instead of the floating palm, and /tf moves each link: in the run log with the
+    simulated body poses, in the plan with the trajectory's forward kinematics."""
+    from sec_format.execution.foxglove_scene import write_plan_mcap
+
+    p = plan(models["put-on-top"], load_scene(EXAMPLES / "put-on-top-seed1.json"), hand="arm")
+    run_log, plan_log = tmp_path / "run.mcap", tmp_path / "plan.mcap"
+    ex = simulate(p, log=run_log)
+    write_plan_mcap(p, plan_log)
+    bodies = {"link0", "link3", "link7", "left_finger", "right_finger", "hand"}
+    for log in (run_log, plan_log):
+        (scene_msg,) = _mcap_messages(log, "/scene")
+        frames = {e["frame_id"] for e in scene_msg["entities"]}
+        assert bodies <= frames, frames
+        hand = next(e for e in scene_msg["entities"] if e["frame_id"] == "hand")
+        assert [c["size"] for c in hand["cubes"]] != [{"x": v, "y": v, "z": v} for v in p.scene.hand.size]
+        assert any(e.get("cylinders") and e.get("spheres") for e in scene_msg["entities"])   # capsules
+        tf = _mcap_messages(log, "/tf")
+        first = {x["child_frame_id"]: x["translation"] for x in tf[0]["transforms"]}
+        mid = {x["child_frame_id"]: x["translation"] for x in tf[len(tf) // 2]["transforms"]}
+        assert bodies <= set(first) and first["link7"] != mid["link7"] and first["link0"] == mid["link0"]
+    k = len(ex.run.times) // 2
+    j = ex.run.links.index("link7")
+    tf = _mcap_messages(run_log, "/tf")[k]["transforms"]
+    link7 = next(x["translation"] for x in tf if x["child_frame_id"] == "link7")
+    assert np.allclose([link7["x"], link7["y"], link7["z"]], ex.run.link_poses[k, j, :3])

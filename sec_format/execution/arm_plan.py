@@ -31,10 +31,12 @@ from .robot import PANDA, Robot, base_pose, body_names
 from .scene import Scene, SceneObject
 
 __all__ = ["ArmPlanError", "ArmTrajectory", "arm_motions", "arm_trajectory", "trajectory_errors", "ArmDriver", "hand_shape",
-           "HANDS", "GRIP_SECONDS", "CARTESIAN_STEP"]
+           "HANDS", "GRIP_SECONDS", "CARTESIAN_STEP", "ARM_MODES", "arm_unsupported"]
 
 #: the hands a plan can be made for
 HANDS = ("arm", "floating")
+#: the plan modes (the anchors' ``mode``) the arm performs: pushes, picks and places with one gripper
+ARM_MODES = ("push", "pick-and-place")
 #: s the gripper is given to close or open (a dwell segment)
 GRIP_SECONDS = 0.6
 #: s between IK samples along a segment
@@ -46,6 +48,16 @@ _RELEASE_LIFT = 0.012      # m the hand rises while the fingers open (it leaves 
 
 class ArmPlanError(SecError, ValueError):
     """A segment the arm cannot perform: a target out of its reach, a trajectory out of its joint limits."""
+
+
+def arm_unsupported(anchors: Mapping[str, Any]) -> str | None:
+    """Why the arm cannot perform a model with these spatial anchors yet (None: it can): a tool use, two hands."""
+    what = anchors.get("instantiation") or anchors.get("mode")
+    if "support_hand" in anchors.get("roles", {}):
+        return f"the model ({what}) is bimanual, the arm is one arm"
+    if anchors.get("mode") not in ARM_MODES:
+        return f"the arm does not do {anchors.get('mode')} actions ({what}) yet"
+    return None
 
 
 def hand_shape(instantiation: str | None, mode: str) -> str:
@@ -251,8 +263,8 @@ def _trajectory(motions: Sequence[Motion], scene: Scene, shape: str, robot: Robo
             try:
                 q = ik.solve(s0 + (s1 - s0) * s, yaw, q, iterations=200 if not points else 60)
             except IKFailure as exc:
-                raise ArmPlanError([Diagnostic("plan-unreachable", f"segment {i} ({m.kind}): {exc}", Severity.ERROR,
-                                            Location(path=("segments", i, "end" if k else "start")))]) from None
+                near = m.object or next((x.object for x in [*motions[i:], *motions[i::-1]] if x.object), None)
+                raise ArmPlanError([_unreachable(scene, robot, i, m, near, exc, "end" if k else "start")]) from None
             points.append(q)
             wanted.append(t + m.duration * k / n)
         yaw_prev = m.yaw
@@ -268,6 +280,21 @@ def _trajectory(motions: Sequence[Motion], scene: Scene, shape: str, robot: Robo
     traj = ArmTrajectory(robot.name, robot.joint_names, timed.times, timed.positions, timed.velocities,
                          timed.accelerations, tuple(gripper), parts, base_pose(scene, robot), shape)
     return traj, retimed
+
+
+def _unreachable(scene: Scene, robot: Robot, i: int, m: Motion, obj: str | None, exc: Exception, end: str) -> Diagnostic:
+    """The plan-time error of a segment the IK cannot solve (``obj``: the object it serves, the one moved or the next
+    one the hand goes to): the target's distance from the base and the workspace."""
+    from .robot import WORKSPACE
+
+    (bx, by, _), _ = base_pose(scene, robot)
+    target = getattr(exc, "target", m.end)
+    far = math.hypot(target[0] - bx, target[1] - by)
+    what = f", {obj}" if obj else ""
+    return Diagnostic("plan-unreachable", f"segment {i} ({m.kind}{what}): {exc}; the target is {far:.2f} m from the "
+                      f"arm's base at ({bx:g}, {by:g}) in the table plane, its workspace {WORKSPACE[0]:g}-"
+                      f"{WORKSPACE[1]:g} m (`sec scene` makes scenes inside it)", Severity.ERROR,
+                      Location(node=obj, path=("segments", i, end)))
 
 
 def _gripper_commands(motions: Sequence[Motion], begins: Sequence[float], shape: str, robot: Robot) -> list[dict[str, float]]:

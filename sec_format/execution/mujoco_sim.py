@@ -167,6 +167,9 @@ class RunResult:
     motion_starts: list[float]
     grasp_events: list[tuple[float, str, str]] = field(default_factory=list)   # (time, "grasp"/"release", object)
     wall_time: float = 0.0
+    cpu_time: float = 0.0     # s of this process's CPU (the simulation's speed on one core, whatever the load)
+    links: list[str] = field(default_factory=list)       # the arm's bodies besides its hand (drawn in Foxglove)
+    link_poses: np.ndarray | None = None                 # (steps, links, 7), as ``poses``
 
     @property
     def sim_time(self) -> float:
@@ -202,7 +205,7 @@ def run_motions(scene: Scene, motions: Sequence[Motion], *, tolerance: float = D
     contacts outlast the minimum-duration filter.
     """
     mujoco = require_mujoco()
-    started = time.perf_counter()
+    started, cpu = time.perf_counter(), time.process_time()
     model = mujoco.MjModel.from_xml_string(scene_mjcf(scene, arm is not None))
     data = mujoco.MjData(model)
     hand = scene.hand.id
@@ -227,6 +230,9 @@ def run_motions(scene: Scene, motions: Sequence[Motion], *, tolerance: float = D
     gj = np.array([p[1] for p in pairs], dtype=int)
     rsum = model.geom_rbound[gi] + model.geom_rbound[gj]
     pair_keys = [frozenset((geom_entity[i], geom_entity[j])) for i, j in pairs]
+    table_geom = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, scene.table_id)   # its top at z = 0
+    on_table = (gi == table_geom) | (gj == table_geom)
+    table_other = np.where(gi == table_geom, gj, gi)[on_table]
     uncut = set(cuttable)     # pieces not yet cut off: absent, their geoms count as their object's
     covers = [o for o in scene.objects if o.shape == "cover"]
     index = {o.id: i for i, o in enumerate(scene.objects)}
@@ -257,6 +263,9 @@ def run_motions(scene: Scene, motions: Sequence[Motion], *, tolerance: float = D
 
     steps = len(schedule) + 1
     poses = np.zeros((steps, len(body_ids), 7))
+    links = [b for b in arm.robot.bodies if b != "hand"] if arm is not None else []
+    link_index = np.array([mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, n) for n in links], dtype=int)
+    link_poses = np.zeros((steps, len(links), 7))
     times = np.zeros(steps)
     frames: list[tuple[list[str], list[tuple[str, str]]]] = []
     grasps: list[tuple[float, str, str]] = []
@@ -264,37 +273,70 @@ def run_motions(scene: Scene, motions: Sequence[Motion], *, tolerance: float = D
     held: str | None = None
     current = -2
 
+    # per step, in arrays: entities as numbers (a pair as a * E + b, a < b); the geoms' entities change at a cut
+    names = sorted(set(geom_entity) | set(cuttable))   # a cut's piece becomes an entity of its own
+    coded: dict[str, Any] = {"entities": None}
+    body_index = np.asarray(body_ids, dtype=int)
+    rbound_other = model.geom_rbound[table_other]
+    cavity: dict[tuple[str, str], tuple[np.ndarray, bool]] = {}   # (cover, object) -> (their poses, inside)
+
+    def codes() -> dict[str, Any]:
+        if coded["entities"] != geom_entity:
+            number = {e: n for n, e in enumerate(names)}
+            g = np.array([number[e] for e in geom_entity])
+            a, b = np.minimum(g[gi], g[gj]), np.maximum(g[gi], g[gj])
+            coded.update(entities=list(geom_entity), geom=g, pair=np.where(a != b, a * len(names) + b, -1))
+        return coded
+
     def record(k: int) -> None:
         t = data.time
         times[k] = t
-        for j, b in enumerate(body_ids):
-            poses[k, j, :3] = data.xpos[b]
-            w, x, y, z = data.xquat[b]
-            poses[k, j, 3:] = (x, y, z, w)
-        touch: set[frozenset[str]] = set()
-        for c in range(data.ncon):
-            con = data.contact[c]
-            if con.dist < tolerance:
-                a, b = geom_entity[con.geom1], geom_entity[con.geom2]
-                if a != b:
-                    touch.add(frozenset((a, b)))
-        touch.discard(frozenset())
+        poses[k, :, :3] = data.xpos[body_index]
+        poses[k, :, 3:] = data.xquat[body_index][:, [1, 2, 3, 0]]
+        if links:
+            link_poses[k, :, :3] = data.xpos[link_index]
+            link_poses[k, :, 3:] = data.xquat[link_index][:, [1, 2, 3, 0]]
+        c = codes()
+        found: set[int] = set()
+        if data.ncon:   # the contact arrays at once (a Python object per contact is the run's slowest part)
+            con = data.contact
+            close = con.dist < tolerance
+            a, b = c["geom"][con.geom1[close]], c["geom"][con.geom2[close]]
+            keep = a != b
+            found.update((np.minimum(a, b) * len(names) + np.maximum(a, b))[keep].tolist())
         # MuJoCo lists only (nearly) penetrating pairs; resting and just-released contacts are measured
         gx = data.geom_xpos
         near = np.linalg.norm(gx[gi] - gx[gj], axis=1) - rsum < tolerance
-        for i, j, key in zip(gi[near].tolist(), gj[near].tolist(), [pair_keys[q] for q in np.nonzero(near)[0]]):
-            if len(key) == 2 and key not in touch and mujoco.mj_geomDistance(model, data, i, j, tolerance, None) < tolerance:
-                touch.add(key)
+        # the table's bounding sphere holds the whole scene: with it, only a geom that reaches down to its top
+        near[on_table] &= gx[table_other, 2] - rbound_other < tolerance
+        near &= c["pair"] >= 0
+        for q in np.nonzero(near)[0].tolist():
+            key = int(c["pair"][q])
+            if key not in found and mujoco.mj_geomDistance(model, data, int(gi[q]), int(gj[q]), tolerance, None) < tolerance:
+                found.add(key)
+        n_names = len(names)
+        touch = {frozenset((names[key // n_names], names[key % n_names])) for key in found}
         hidden = set()
         for cover in covers:
             if frozenset((cover.id, scene.table_id)) not in touch:
                 continue
             cpose = poses[k, 1 + index[cover.id]]
-            placed = replace(cover, position=tuple(cpose[:3]), orientation=tuple(cpose[3:]))
+            reach = math.hypot(cover.size[0], cover.size[1]) / 2   # a centre farther away is not in the cavity
             for o in scene.objects:
                 if o.id != cover.id:
                     opose = poses[k, 1 + index[o.id]]
-                    if _inside_cavity(placed, replace(o, position=tuple(opose[:3]), orientation=tuple(opose[3:]))):
+                    if math.hypot(opose[0] - cpose[0], opose[1] - cpose[1]) > reach:
+                        continue
+                    both = np.concatenate([cpose, opose])
+                    last = cavity.get((cover.id, o.id))
+                    if last is not None and np.array_equal(last[0], both):   # at rest: as at the last step
+                        inside = last[1]
+                    else:
+                        placed = replace(cover, position=tuple(cpose[:3]), orientation=tuple(cpose[3:]))
+                        inside = _inside_cavity(placed, replace(o, position=tuple(opose[:3]),
+                                                                orientation=tuple(opose[3:])))
+                        cavity[(cover.id, o.id)] = (both, inside)
+                    if inside:
                         hidden.add(o.id)
         present = [e for e in entities if e not in hidden and e not in uncut]
         touching = sorted(tuple(sorted(p)) for p in touch if not (p & hidden))  # type: ignore[misc]
@@ -349,8 +391,10 @@ def run_motions(scene: Scene, motions: Sequence[Motion], *, tolerance: float = D
     sec = _build(tracker, {e: _role(scene, e) for e in tracker.order}, name, "/contacts", {"min_duration": min_duration})
     sec = sec.replace(nodes=[n._replace(label=_label(scene, n.id)) for n in sec.nodes],
                       meta={**sec.meta, "source": {**sec.meta["source"], "simulator": f"MuJoCo {mujoco.__version__}"}})
-    result = RunResult(sec, times, poses, recorded, frames, starts, grasps)
+    result = RunResult(sec, times, poses, recorded, frames, starts, grasps, links=links,
+                       link_poses=link_poses if links else None)
     result.wall_time = time.perf_counter() - started
+    result.cpu_time = time.process_time() - cpu
     if log is not None:
         write_run_log(log, scene, motions, result, tolerance=tolerance)
     return result
@@ -440,7 +484,12 @@ def write_run_log(path: str | os.PathLike[str], scene: Scene, motions: Sequence[
         w.roles({e: _role(scene, e) for e in result.bodies + [scene.table_id]})
         w.geometry(_geometry(scene))
         w.metadata("sec.scene", {"scene": json.dumps(scene.to_dict())})
-        w.write(scene_ch, 0, {"deletions": [], "entities": scene_entities(scene, 0)})
+        geometry = None
+        if result.links:   # the arm's links, hand and fingers in their bodies' frames
+            from .robot import arm_geometry
+
+            geometry = arm_geometry(scene)
+        w.write(scene_ch, 0, {"deletions": [], "entities": scene_entities(scene, 0, geometry)})
         sec = result.sec
         ev_times = [round((e.time or 0.0) * _NS) for e in sec.events]
         ev_msgs = _key_event_messages(sec, ev_times)
@@ -459,6 +508,11 @@ def write_run_log(path: str | os.PathLike[str], scene: Scene, motions: Sequence[
             transforms = []
             for j, body in enumerate(result.bodies):
                 p = result.poses[k, j]
+                transforms.append({"timestamp": stamp, "parent_frame_id": "world", "child_frame_id": body,
+                                   "translation": {"x": float(p[0]), "y": float(p[1]), "z": float(p[2])},
+                                   "rotation": {"x": float(p[3]), "y": float(p[4]), "z": float(p[5]), "w": float(p[6])}})
+            for j, body in enumerate(result.links):
+                p = result.link_poses[k, j]  # type: ignore[index]
                 transforms.append({"timestamp": stamp, "parent_frame_id": "world", "child_frame_id": body,
                                    "translation": {"x": float(p[0]), "y": float(p[1]), "z": float(p[2])},
                                    "rotation": {"x": float(p[3]), "y": float(p[4]), "z": float(p[5]), "w": float(p[6])}})
