@@ -324,7 +324,7 @@ def _typical_tools(cls: str) -> tuple[tuple[str, frozenset[str]], ...]:
     from ..ontology import access as ontology
 
     rows = ontology.query(f"""SELECT DISTINCT ?tool ?label WHERE {{
-        <{cls}> rdfs:subClassOf* [ rdfs:subClassOf [ owl:onProperty sec:typicalTool ; owl:hasValue ?tool ] ] .
+        <{cls}> rdfs:subClassOf*/sec:typicalTool ?tool .
         ?tool rdfs:label ?label }}""")
     names: dict[str, set[str]] = {}
     for r in rows:
@@ -338,7 +338,7 @@ def _needs_pose_at_release(cls: str) -> bool:
     from ..ontology import access as ontology
 
     return bool(ontology.query(f"""ASK {{
-        <{cls}> rdfs:subClassOf* [ rdfs:subClassOf [ owl:onProperty sec:hasRequirement ; owl:hasValue ?r ] ] .
+        <{cls}> rdfs:subClassOf*/sec:hasRequirement ?r .
         ?r sec:atAnchor sec:AtRelease ; sec:requiresAnnotation ?kind .
         FILTER (?kind IN (sec:PoseKind, sec:RelativePoseKind)) }}""")[0]["result"])
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import importlib
 import pkgutil
 import types
+from pathlib import Path
 
 import sec_format
 
@@ -25,3 +26,19 @@ def test_converters_and_data_packages_import_as_installed() -> None:
 
     assert resources.files("sec_format.schema_files").joinpath("sec.schema.json").is_file()
     assert resources.files("sec_format.ontology_files").joinpath("sec.ttl").is_file()
+
+
+def test_every_shipped_ontology_file_is_package_data() -> None:
+    """Each file access.FILES names (the prototype module of 1.4.0 too) matches pyproject's package-data, so the
+    wheel holds it, and importlib.resources finds it."""
+    import fnmatch
+    import tomllib
+    from importlib import resources
+
+    from sec_format.ontology import access as O
+
+    config = tomllib.loads((Path(__file__).resolve().parent.parent / "pyproject.toml").read_text(encoding="utf-8"))
+    globs = config["tool"]["setuptools"]["package-data"]["sec_format.ontology_files"]
+    for name in O.FILES.values():
+        assert any(fnmatch.fnmatch(name, g) for g in globs), name
+        assert resources.files("sec_format.ontology_files").joinpath(name).is_file(), name

@@ -99,7 +99,7 @@ def test_info(runner: CliRunner) -> None:
     res = runner.invoke(ontology, ["info", "--format", "json"])
     assert res.exit_code == 0, res.output
     info = json.loads(res.output)
-    assert info["iri"] == O.ONTOLOGY_IRI and info["version"] == "1.3.0"
+    assert info["iri"] == O.ONTOLOGY_IRI and info["version"] == "1.4.0"
     assert info["instantiations"] == 26 and info["goal_categories"] == 6
     assert "instantiations" in runner.invoke(ontology, ["info"]).output
 

@@ -76,7 +76,10 @@ def test_hermit_infers_types_and_catches_a_contradiction(tmp_path: Path) -> None
 
 @needs_java
 def test_hermit_keeps_sibling_instantiations_apart_and_tools_on_hand_tool_actions(tmp_path: Path) -> None:
-    """Stir and Poke are disjoint (1.1.0); a stir done with a spoon has grasp goal 1 by inference."""
+    """Stir and Poke are disjoint (1.1.0); HermiT infers that a stir done with a spoon is a hand-tool action.
+
+    Its grasp goal (goal 1) then follows from the class's ``sec:graspGoal`` annotation, a SPARQL
+    look-up: since 1.4.0 no ``hasValue`` restriction (a nominal) lets HermiT infer the property value."""
     world = owlready2.World()
     (onto,) = _load(world, tmp_path, ("owl",))
     ns = world.get_namespace(O.NAMESPACE)
@@ -87,9 +90,27 @@ def test_hermit_keeps_sibling_instantiations_apart_and_tools_on_hand_tool_action
         spoon_stir.usesTool = [ns.SpoonTool]
         owlready2.sync_reasoner_hermit(world, infer_property_values=True, debug=0)
     assert set(world.inconsistent_classes()) - {owlready2.Nothing} == {both, three}
-    assert ns.HandToolAction in spoon_stir.is_a or ns.HandToolAction in {
-        c for k in spoon_stir.is_a if isinstance(k, owlready2.ThingClass) for c in k.ancestors()}
-    assert ns.ToolUseGrasp in spoon_stir.graspGoal
+    inferred = {c for k in spoon_stir.is_a if isinstance(k, owlready2.ThingClass) for c in k.ancestors()}
+    assert ns.HandToolAction in inferred
+    goals = {r["g"] for r in O.query("SELECT ?c ?g WHERE { ?c sec:graspGoal ?g }") if r["c"] in {c.iri for c in inferred}}
+    assert goals == {O.NAMESPACE + "ToolUseGrasp"}
+
+
+@needs_java
+def test_prototype_module_loads_and_is_consistent_in_hermit(tmp_path: Path) -> None:
+    """sec-prototypes.owl (1.4.0) loads into owlready2 beside sec.owl and HermiT finds the two consistent; it
+    reads the module's individuals: stating that the prototype hand is no node makes them inconsistent."""
+    world = owlready2.World()
+    onto, protos = _load(world, tmp_path, ("owl", "prototypes-owl"))
+    ns = world.get_namespace(O.NAMESPACE)
+    assert len(list(ns.Prototype.instances())) == 20 and len(list(ns.Requirement.instances())) == 52
+    assert ns.Node in ns.PrototypeHand.is_a and protos.base_iri.startswith(O.PROTOTYPES_IRI)
+    owlready2.sync_reasoner_hermit(world, infer_property_values=False, debug=0)
+    assert set(world.inconsistent_classes()) - {owlready2.Nothing} == set()
+    with protos:
+        ns.PrototypeHand.is_a.append(owlready2.Not(ns.Node))
+    with pytest.raises(owlready2.OwlReadyInconsistentOntologyError):
+        owlready2.sync_reasoner_hermit(world, infer_property_values=False, debug=0)
 
 
 def test_consistency_report_without_java(monkeypatch: pytest.MonkeyPatch) -> None:

@@ -96,8 +96,8 @@ def test_table_two_numbering_follows_the_text() -> None:
 
 def test_grasp_goals_tools_and_containers() -> None:
     assert O.instantiation("Stir").grasp_goal is None and O.instantiation("SquashSqueeze").grasp_goal is None
-    assert O.query("ASK { sec:HandToolAction rdfs:subClassOf [ owl:onProperty sec:graspGoal ; "
-                   "owl:hasValue sec:ToolUseGrasp ] }") == [{"result": True}]
+    # an annotation link since 1.4.0 (before, a hasValue restriction: a nominal)
+    assert O.query("ASK { sec:HandToolAction sec:graspGoal sec:ToolUseGrasp }") == [{"result": True}]
     for inst in O.instantiations():
         assert not inst.tools or inst.type == "HandOnlyAction", inst.name  # primary tools only on type 1
     assert "pliers" not in O.tools() and "tongs" not in O.tools()

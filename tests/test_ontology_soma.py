@@ -53,6 +53,31 @@ def test_catalog_resolves_every_import_of_the_alignment() -> None:
     assert targets[C.SOMA_IRI].name == "SOMA.owl" and targets[C.DUL_IRI].name == "DUL.owl"
 
 
+def test_the_module_the_alignment_imports_has_no_nominals_and_no_abox() -> None:
+    """sec.ttl (1.4.0), which the alignment imports, holds no object hasValue, no oneOf and no individual that
+    HermiT would carry into every class test with SOMA: the prototypes and requirements are in sec-prototypes.ttl,
+    which imports sec.ttl and is not imported by the alignment (ontology/README.md, "Classification time")."""
+    sec = rdflib.Graph().parse(data=O.text("turtle"), format="turtle")
+    assert not list(sec.triples((None, OWL.oneOf, None)))
+    assert [(s, o) for s, o in sec.subject_objects(OWL.hasValue) if not isinstance(o, rdflib.Literal)] == []
+    ns = rdflib.Namespace(O.NAMESPACE)
+    for cls in (ns.Requirement, ns.Prototype, ns.Node, ns.Row):
+        assert not list(sec.subjects(RDF.type, cls)), cls
+    for prop in (ns.hasRow, ns.hasNode, ns.atAnchor, ns.requiresAnnotation):
+        assert not list(sec.triples((None, prop, None))), prop
+    for prop in (ns.typicalTool, ns.typicalHandShape, ns.graspGoal, ns.hasRequirement, ns.releaseKind):
+        assert (prop, RDF.type, OWL.AnnotationProperty) in sec and (prop, RDF.type, OWL.ObjectProperty) not in sec
+    protos = rdflib.Graph().parse(data=O.text("prototypes"), format="turtle")
+    assert set(protos.objects(URIRef(O.PROTOTYPES_IRI), OWL.imports)) == {URIRef(O.ONTOLOGY_IRI)}
+    assert len(set(protos.subjects(RDF.type, ns.Requirement))) == 52
+    assert len(set(protos.subjects(RDF.type, ns.Prototype))) == 20
+    assert URIRef(O.PROTOTYPES_IRI) not in set(_alignment().objects(URIRef(O.ALIGNMENT_IRI), OWL.imports))
+    # every requirement a class links to is described in the prototype module, and nothing else links there
+    linked = set(sec.objects(None, ns.hasRequirement))
+    assert linked == set(protos.subjects(RDF.type, ns.Requirement))
+    assert C.catalog_targets()[O.PROTOTYPES_IRI] == Path(str(O.path("prototypes-owl"))).resolve()
+
+
 @needs_soma
 def test_local_copy_is_somas_published_form_with_its_licence() -> None:
     assert SOMA_DIR is not None

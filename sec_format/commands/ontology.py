@@ -171,13 +171,15 @@ def check(alignment: bool, only: tuple[str, ...], soma_dir: str | None, soma_rea
 
 
 def _export_text(fmt: str, alignment: bool) -> str:
-    """The ontology serialised as ``fmt`` (turtle, xml, nt, jsonld)."""
+    """The ontology serialised as ``fmt`` (turtle, xml, nt, jsonld): sec.ttl and its prototype module as one graph."""
     from ..ontology import access as O
 
     if fmt == "turtle" and not alignment:
-        return O.text("turtle")
+        return O.ontology_text()
     if fmt == "xml" and not alignment:
-        return O.text("owl")
+        from ..ontology.build import rdfxml_from_turtle
+
+        return rdfxml_from_turtle(O.ontology_text())
     if fmt == "nt":
         import pyoxigraph as ox
 

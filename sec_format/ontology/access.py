@@ -2,8 +2,10 @@
 
 The ontology (``ontology/sec.ttl``, shipped as ``sec_format.ontology_files``)
 is the single source of truth for the tree of manipulations, their hand
-shapes, tools and requirements, and the prototype SECs. This module loads it
-once (cached) into a pyoxigraph store and answers from there.
+shapes, tools and requirements, and the prototype SECs; since 1.4.0 the
+requirement and prototype individuals are a module of their own
+(``sec-prototypes.ttl``, which imports ``sec.ttl``). This module loads both
+once (cached) into one pyoxigraph store and answers from there.
 
 Why pyoxigraph and not rdflib: parsing the Turtle takes about 6 ms in
 pyoxigraph against about 90 ms in rdflib (plus rdflib's import time), and its
@@ -38,6 +40,8 @@ __all__ = [
     "VERSION_IRI",
     "VERSION",
     "ALIGNMENT_IRI",
+    "PROTOTYPES_IRI",
+    "ontology_text",
     "without_imports",
     "load_with_soma",
     "FILES",
@@ -78,14 +82,18 @@ __all__ = [
 
 NAMESPACE = "https://w3id.org/sec/ontology#"
 ONTOLOGY_IRI = "https://w3id.org/sec/ontology"
-VERSION = "1.3.0"
+VERSION = "1.4.0"
 VERSION_IRI = f"{ONTOLOGY_IRI}/{VERSION}"
 ALIGNMENT_IRI = "https://w3id.org/sec/soma-alignment"
+#: the module of the requirement and prototype individuals (1.4.0); it imports the ontology, the alignment does not
+PROTOTYPES_IRI = "https://w3id.org/sec/prototypes"
 
 #: the shipped files, by role
 FILES: dict[str, str] = {
     "turtle": "sec.ttl",
     "owl": "sec.owl",
+    "prototypes": "sec-prototypes.ttl",
+    "prototypes-owl": "sec-prototypes.owl",
     "alignment": "soma-alignment.ttl",
     "alignment-owl": "soma-alignment.owl",
     "shapes": "shapes.ttl",
@@ -144,6 +152,17 @@ def text(name: str = "turtle") -> str:
 
 
 # --------------------------------------------------------------------- store
+def ontology_text(alignment: bool = False) -> str:
+    """The ontology as one Turtle text: ``sec.ttl`` and its prototype module (and the alignment if asked).
+
+    What every reader loads: the classes and their annotation links are in
+    ``sec.ttl``, the requirement and prototype individuals they point at in
+    ``sec-prototypes.ttl`` (Turtle allows the second file's prefixes after the
+    first one's triples). Neither file uses relative IRIs.
+    """
+    return "\n".join(text(role) for role in ("turtle", "prototypes", *(["alignment"] if alignment else [])))
+
+
 @cache
 def store(alignment: bool = False) -> ox.Store:
     """An in-memory pyoxigraph store holding the ontology (and the SOMA alignment if asked).
@@ -151,9 +170,7 @@ def store(alignment: bool = False) -> ox.Store:
     Cached: treat it as read-only; :func:`query` with ``data`` copies it.
     """
     st = ox.Store()
-    st.load(input=text("turtle").encode("utf-8"), format=ox.RdfFormat.TURTLE, base_iri=ONTOLOGY_IRI)
-    if alignment:
-        st.load(input=text("alignment").encode("utf-8"), format=ox.RdfFormat.TURTLE, base_iri=ALIGNMENT_IRI)
+    st.load(input=ontology_text(alignment).encode("utf-8"), format=ox.RdfFormat.TURTLE, base_iri=ONTOLOGY_IRI)
     return st
 
 
@@ -162,9 +179,7 @@ def _graph_cached(alignment: bool) -> "rdflib.Graph":
     import rdflib
 
     g = rdflib.Graph()
-    g.parse(data=text("turtle"), format="turtle")
-    if alignment:
-        g.parse(data=text("alignment"), format="turtle")
+    g.parse(data=ontology_text(alignment), format="turtle")
     return g
 
 
@@ -258,9 +273,7 @@ def _python(term: Any, labels: bool) -> Any:
 def _data_store(data: Iterable["rdflib.Graph | str | bytes"], alignment: bool) -> ox.Store:
     """A fresh store with the ontology plus instance data (N-Triples/Turtle text or rdflib graphs)."""
     st = ox.Store()
-    st.load(input=text("turtle").encode("utf-8"), format=ox.RdfFormat.TURTLE, base_iri=ONTOLOGY_IRI)
-    if alignment:
-        st.load(input=text("alignment").encode("utf-8"), format=ox.RdfFormat.TURTLE, base_iri=ALIGNMENT_IRI)
+    st.load(input=ontology_text(alignment).encode("utf-8"), format=ox.RdfFormat.TURTLE, base_iri=ONTOLOGY_IRI)
     for item in data:
         if isinstance(item, (str, bytes)):
             payload = item.encode("utf-8") if isinstance(item, str) else item
@@ -491,9 +504,9 @@ def _definitions() -> dict[str, str]:
     return {r["t"]: r["d"] for r in _select("SELECT ?t ?d WHERE { ?t skos:definition ?d FILTER(isIRI(?t)) }")}
 
 
-def _restriction_values(prop: str) -> dict[str, list[str]]:
-    rows = _select(f"""SELECT ?c ?v WHERE {{ ?c rdfs:subClassOf [ owl:onProperty {prop} ; owl:hasValue ?v ] }}
-                       ORDER BY ?c ?v""")
+def _annotation_values(prop: str) -> dict[str, list[str]]:
+    """Class IRI -> the IRIs an annotation link (``sec:typicalTool``...) of the class points at, sorted."""
+    rows = _select(f"""SELECT ?c ?v WHERE {{ ?c {prop} ?v FILTER (isIRI(?c) && isIRI(?v)) }} ORDER BY ?c ?v""")
     out: dict[str, list[str]] = {}
     for r in rows:
         out.setdefault(r["c"], []).append(r["v"])
@@ -502,16 +515,14 @@ def _restriction_values(prop: str) -> dict[str, list[str]]:
 
 @cache
 def _uncertain_axioms() -> tuple[tuple[str, str, str], ...]:
-    """(source class, property, target) of every subclass axiom annotated ``sec:uncertain true``.
+    """(source class, property, target) of every axiom annotated ``sec:uncertain true``.
 
-    ``target`` is the superclass IRI, or for a ``hasValue`` restriction the value's IRI.
+    A subclass axiom gives ``rdfs:subClassOf`` and the superclass IRI; an annotation
+    link (``sec:typicalTool``, ``sec:hasRequirement``, 1.4.0) its property and value.
     """
     rows = _select("""SELECT ?c ?p ?t WHERE {
-                          ?ax a owl:Axiom ; owl:annotatedSource ?c ; owl:annotatedProperty rdfs:subClassOf ;
-                              owl:annotatedTarget ?target ; sec:uncertain true .
-                          OPTIONAL { ?target owl:onProperty ?onp ; owl:hasValue ?v }
-                          BIND (COALESCE(?onp, rdfs:subClassOf) AS ?p)
-                          BIND (COALESCE(?v, ?target) AS ?t) }""")
+                          ?ax a owl:Axiom ; owl:annotatedSource ?c ; owl:annotatedProperty ?p ;
+                              owl:annotatedTarget ?t ; sec:uncertain true . FILTER (isIRI(?t)) }""")
     return tuple((r["c"], r["p"], r["t"]) for r in rows)
 
 
@@ -550,10 +561,10 @@ def _instantiations() -> tuple[Instantiation, ...]:
     for r in _select("SELECT ?i ?g WHERE { ?i sec:deformationGoalCategory ?g } ORDER BY ?i ?g"):
         deform.setdefault(r["i"], []).append(local_name(r["g"]))
     air = {r["manipulation"]: r["air_phases"] for r in query(named_query("air-phases"))}
-    shapes = _restriction_values("sec:typicalHandShape")
-    tools_ = _restriction_values("sec:typicalTool")
-    grasp = _restriction_values("sec:graspGoal")
-    reqs = _restriction_values("sec:hasRequirement")
+    shapes = _annotation_values("sec:typicalHandShape")
+    tools_ = _annotation_values("sec:typicalTool")
+    grasp = _annotation_values("sec:graspGoal")
+    reqs = _annotation_values("sec:hasRequirement")
     by_iri = _requirements_by_iri()
     notes = _notations()
     defs = _definitions()
@@ -828,7 +839,8 @@ def check_consistency(alignment: bool = True) -> ConsistencyReport:
     start = time.perf_counter()
     world = owlready2.World()
     with tempfile.TemporaryDirectory() as tmp:
-        names = ["owl"] + (["alignment-owl"] if alignment else [])
+        # the prototype module's individuals are checked too (the ontology is consistent with its ABox)
+        names = ["owl", "prototypes-owl"] + (["alignment-owl"] if alignment else [])
         for role in names:
             target = Path(tmp) / FILES[role]
             # the alignment imports SOMA (2.0.0), which owlready2 would try to download: this check is

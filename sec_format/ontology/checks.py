@@ -206,7 +206,7 @@ def _build_checker(home: Path, timeout: float, program: str = "ProfileCheck", po
 
 
 def profile_check(alignment: bool = True, *, timeout: float = 600.0) -> ProfileReport:
-    """Run the OWL API's OWL 2 DL profile checker on ``sec.owl`` (and the alignment).
+    """Run the OWL API's OWL 2 DL profile checker on ``sec.owl``, ``sec-prototypes.owl`` (and the alignment).
 
     Raises :class:`sec_format.ontology.access.OntologyError` when Java or Maven is
     missing or the checker cannot run.
@@ -216,7 +216,7 @@ def profile_check(alignment: bool = True, *, timeout: float = 600.0) -> ProfileR
     home = _checker(timeout)
     start = time.perf_counter()
     with tempfile.TemporaryDirectory() as tmp:
-        names = ["owl"] + (["alignment-owl"] if alignment else [])
+        names = ["owl", "prototypes-owl"] + (["alignment-owl"] if alignment else [])  # an import before its importer
         paths = []
         for role in names:
             target = Path(tmp) / O.FILES[role]

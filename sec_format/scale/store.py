@@ -478,7 +478,7 @@ def _add(path: str, items: Sequence[Item], report: LoadReport, t0: float, *, in_
         st.remove_graph(g)  # left by an interrupted re-add: its document still has its old graph
     if not _has_ontology(st):
         st.clear_graph(ox.DefaultGraph())  # another version, or none
-        st.bulk_load(input=O.text("turtle").encode("utf-8"), format=ox.RdfFormat.TURTLE,
+        st.bulk_load(input=O.ontology_text().encode("utf-8"), format=ox.RdfFormat.TURTLE,
                      base_iri=O.ONTOLOGY_IRI, to_graph=ox.DefaultGraph())
     loader = _Loader(st, load_threads)
     block: list[bytes] = []
@@ -873,7 +873,7 @@ def add_to_endpoint(url: str, items: Sequence[Item], *, in_format: str | None = 
     report = LoadReport(failed=[])
     t0 = time.perf_counter()
     _check_endpoint(url)
-    _request(_gsp_url(url, None), data=O.text("turtle").encode("utf-8"), method="PUT", timeout=timeout,
+    _request(_gsp_url(url, None), data=O.ontology_text().encode("utf-8"), method="PUT", timeout=timeout,
              headers={"Content-Type": "text/turtle; charset=utf-8"})
     options = {"workers": workers, "scheduler": scheduler, "address": address, "chunk_size": chunk_size}
     for graph, data, n in _converted(items, in_format, options, report.failed, on_error,  # type: ignore[arg-type]
