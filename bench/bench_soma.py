@@ -33,8 +33,8 @@ def main() -> int:
         print(f"bench_soma: {exc}", file=sys.stderr)
         return 2
     after = os.getloadavg()
-    print(f"{t.reasoner}, SOMA from {t.directory}, {len(t.soma)} rounds"
-          + (f", side B without {', '.join(args.without)}" if args.without else ""))
+    print(f"{t.reasoner}, SOMA from {t.directory}, {len(t.soma)} rounds, side B adds {' + '.join(t.sec_files)}"
+          + (f" without {', '.join(args.without)}" if args.without else ""))
     for i, (a, b, wa, wb) in enumerate(zip(t.soma, t.with_sec, t.soma_wall, t.with_sec_wall), 1):
         print(f"  round {i}: SOMA + DUL {a:8.2f} s CPU ({wa:.2f} s wall)   + sec + alignment {b:8.2f} s CPU "
               f"({wb:.2f} s wall)   ratio {b / max(a, 1e-9):5.2f}")

@@ -275,8 +275,8 @@ def test_grasp_goal_2_reads_as_the_paper() -> None:
 def test_release_metadata() -> None:
     g = O.graph()
     onto = URIRef(O.ONTOLOGY_IRI)
-    assert g.value(onto, OWL.versionIRI) == URIRef(f"{O.ONTOLOGY_IRI}/1.3.0") and O.VERSION == "1.3.0"
-    assert g.value(onto, OWL.priorVersion) == URIRef(f"{O.ONTOLOGY_IRI}/1.2.0")
+    assert g.value(onto, OWL.versionIRI) == URIRef(f"{O.ONTOLOGY_IRI}/1.4.0") and O.VERSION == "1.4.0"
+    assert g.value(onto, OWL.priorVersion) == URIRef(f"{O.ONTOLOGY_IRI}/1.3.0")
     dcterms = rdflib.Namespace("http://purl.org/dc/terms/")
     created, modified = g.value(onto, dcterms.created), g.value(onto, dcterms.modified)
     assert created.datatype == XSD.date and modified.datatype == XSD.date

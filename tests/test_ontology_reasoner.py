@@ -29,7 +29,7 @@ def _load(world: "owlready2.World", tmp: Path, roles: tuple[str, ...]) -> list["
 
 def test_owlready2_loads_the_rdfxml(tmp_path: Path) -> None:
     world = owlready2.World()
-    (onto,) = _load(world, tmp_path, ("owl",))
+    onto, _ = _load(world, tmp_path, ("owl", "individuals-owl"))
     cut = world[O.NAMESPACE + "Cut"]
     assert cut is not None and world[O.NAMESPACE + "Destroy"] in cut.is_a
     assert len(list(onto.classes())) >= 60
@@ -81,7 +81,7 @@ def test_hermit_keeps_sibling_instantiations_apart_and_tools_on_hand_tool_action
     Its grasp goal (goal 1) then follows from the class's ``sec:graspGoal`` annotation, a SPARQL
     look-up: since 1.4.0 no ``hasValue`` restriction (a nominal) lets HermiT infer the property value."""
     world = owlready2.World()
-    (onto,) = _load(world, tmp_path, ("owl",))
+    onto, _ = _load(world, tmp_path, ("owl", "individuals-owl"))
     ns = world.get_namespace(O.NAMESPACE)
     with onto:
         both = owlready2.types.new_class("StirAndPoke", (ns.Stir, ns.Poke))
@@ -98,13 +98,13 @@ def test_hermit_keeps_sibling_instantiations_apart_and_tools_on_hand_tool_action
 
 @needs_java
 def test_prototype_module_loads_and_is_consistent_in_hermit(tmp_path: Path) -> None:
-    """sec-prototypes.owl (1.4.0) loads into owlready2 beside sec.owl and HermiT finds the two consistent; it
+    """sec-individuals.owl (1.4.0) loads into owlready2 beside sec.owl and HermiT finds the two consistent; it
     reads the module's individuals: stating that the prototype hand is no node makes them inconsistent."""
     world = owlready2.World()
-    onto, protos = _load(world, tmp_path, ("owl", "prototypes-owl"))
+    onto, protos = _load(world, tmp_path, ("owl", "individuals-owl"))
     ns = world.get_namespace(O.NAMESPACE)
     assert len(list(ns.Prototype.instances())) == 20 and len(list(ns.Requirement.instances())) == 52
-    assert ns.Node in ns.PrototypeHand.is_a and protos.base_iri.startswith(O.PROTOTYPES_IRI)
+    assert ns.Node in ns.PrototypeHand.is_a and protos.base_iri.startswith(O.INDIVIDUALS_IRI)
     owlready2.sync_reasoner_hermit(world, infer_property_values=False, debug=0)
     assert set(world.inconsistent_classes()) - {owlready2.Nothing} == set()
     with protos:

@@ -54,28 +54,34 @@ def test_catalog_resolves_every_import_of_the_alignment() -> None:
 
 
 def test_the_module_the_alignment_imports_has_no_nominals_and_no_abox() -> None:
-    """sec.ttl (1.4.0), which the alignment imports, holds no object hasValue, no oneOf and no individual that
-    HermiT would carry into every class test with SOMA: the prototypes and requirements are in sec-prototypes.ttl,
-    which imports sec.ttl and is not imported by the alignment (ontology/README.md, "Classification time")."""
+    """sec.ttl (1.4.0), which the alignment imports, holds no object hasValue, no oneOf and no individual: SOMA has
+    nominals, so HermiT carries every individual into each class test. The individuals (tools, hand shapes...,
+    requirements, prototypes) are in sec-individuals.ttl, which imports sec.ttl and which the alignment does not
+    import (ontology/README.md, "Classification time")."""
     sec = rdflib.Graph().parse(data=O.text("turtle"), format="turtle")
     assert not list(sec.triples((None, OWL.oneOf, None)))
     assert [(s, o) for s, o in sec.subject_objects(OWL.hasValue) if not isinstance(o, rdflib.Literal)] == []
+    assert not list(sec.subjects(RDF.type, OWL.NamedIndividual))
+    assert not list(sec.subjects(RDF.type, OWL.AllDifferent))
+    classes = set(sec.subjects(RDF.type, OWL.Class))
+    asserted = {o for s, o in sec.subject_objects(RDF.type) if o in classes}  # class assertions
+    foaf = rdflib.Namespace("http://xmlns.com/foaf/0.1/")
+    assert asserted == {foaf.Organization, foaf.Person}  # only the header's creator nodes (annotation values)
     ns = rdflib.Namespace(O.NAMESPACE)
-    for cls in (ns.Requirement, ns.Prototype, ns.Node, ns.Row):
-        assert not list(sec.subjects(RDF.type, cls)), cls
-    for prop in (ns.hasRow, ns.hasNode, ns.atAnchor, ns.requiresAnnotation):
-        assert not list(sec.triples((None, prop, None))), prop
     for prop in (ns.typicalTool, ns.typicalHandShape, ns.graspGoal, ns.hasRequirement, ns.releaseKind):
         assert (prop, RDF.type, OWL.AnnotationProperty) in sec and (prop, RDF.type, OWL.ObjectProperty) not in sec
-    protos = rdflib.Graph().parse(data=O.text("prototypes"), format="turtle")
-    assert set(protos.objects(URIRef(O.PROTOTYPES_IRI), OWL.imports)) == {URIRef(O.ONTOLOGY_IRI)}
-    assert len(set(protos.subjects(RDF.type, ns.Requirement))) == 52
-    assert len(set(protos.subjects(RDF.type, ns.Prototype))) == 20
-    assert URIRef(O.PROTOTYPES_IRI) not in set(_alignment().objects(URIRef(O.ALIGNMENT_IRI), OWL.imports))
-    # every requirement a class links to is described in the prototype module, and nothing else links there
-    linked = set(sec.objects(None, ns.hasRequirement))
-    assert linked == set(protos.subjects(RDF.type, ns.Requirement))
-    assert C.catalog_targets()[O.PROTOTYPES_IRI] == Path(str(O.path("prototypes-owl"))).resolve()
+    individuals = rdflib.Graph().parse(data=O.text("individuals"), format="turtle")
+    assert set(individuals.objects(URIRef(O.INDIVIDUALS_IRI), OWL.imports)) == {URIRef(O.ONTOLOGY_IRI)}
+    assert len(set(individuals.subjects(RDF.type, ns.Requirement))) == 52
+    assert len(set(individuals.subjects(RDF.type, ns.Prototype))) == 20
+    assert len(set(individuals.subjects(RDF.type, ns.PrimaryTool))) == 34
+    assert URIRef(O.INDIVIDUALS_IRI) not in set(_alignment().objects(URIRef(O.ALIGNMENT_IRI), OWL.imports))
+    # every individual a class of sec.ttl links to is declared in the individuals module
+    declared = set(individuals.subjects(RDF.type, OWL.NamedIndividual))
+    for prop in (ns.typicalTool, ns.typicalHandShape, ns.graspGoal, ns.hasRequirement, ns.releaseKind,
+                 ns.taxonomyLevel):
+        assert set(sec.objects(None, prop)) <= declared, prop
+    assert C.catalog_targets()[O.INDIVIDUALS_IRI] == Path(str(O.path("individuals-owl"))).resolve()
 
 
 @needs_soma
@@ -148,6 +154,7 @@ def test_classifying_soma_with_sec_stays_within_the_ratio(reasoner: str) -> None
     assert t.consistent and t.unsatisfiable_with_sec == t.unsatisfiable_soma
     assert len(t.soma) == len(t.with_sec) == rounds and min(t.soma) > 0 and min(t.with_sec) > 0
     assert t.ratio_median == pytest.approx(statistics.median(t.ratios)) and t.ratio_min <= t.ratio_median
+    assert t.sec_files == ("sec.owl", "soma-alignment.owl")  # the individuals module is not what the alignment imports
 
 
 def test_check_names_a_soma_folder_without_soma(tmp_path: Path) -> None:
@@ -175,8 +182,12 @@ def test_check_reports_the_ratio(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(C, "soma_classification", lambda *a, **k: slow)
     res = CliRunner().invoke(ontology, ["check", "--only", "soma", "--soma", "/somewhere"])
     assert res.exit_code == 1 and "FAIL SOMA classification (elk): with sec 2.00x SOMA alone (limit 1.5x" in res.output
-    fast = C.SomaTiming("elk", (2.0, 2.2), (2.1, 2.3), True, 1, 1, "/somewhere")
+    fast = C.SomaTiming("elk", (2.0, 2.2), (2.1, 2.3), True, 1, 1, "/somewhere",
+                        sec_files=("sec.owl", "soma-alignment.owl"))
     monkeypatch.setattr(C, "soma_classification", lambda *a, **k: fast)
+    res = CliRunner().invoke(ontology, ["check", "--only", "soma"])
+    assert res.exit_code == 0 and "s CPU; sec side: sec.owl + soma-alignment.owl)" in res.output, res.output
     res = CliRunner().invoke(ontology, ["check", "--only", "soma", "--format", "json"])
     soma = json.loads(res.output)["checks"]["soma"]
     assert res.exit_code == 0 and soma["ok"] and soma["ratio_median"] == pytest.approx(2.2 / 2.1, abs=1e-3)
+    assert soma["with_sec_files"] == ["sec.owl", "soma-alignment.owl"]

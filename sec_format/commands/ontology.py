@@ -124,10 +124,12 @@ def check(alignment: bool, only: tuple[str, ...], soma_dir: str | None, soma_rea
                                  "consistent": t.consistent,
                                  "ratio_median": round(t.ratio_median, 3), "ratio_min": round(t.ratio_min, 3),
                                  "limit": C.SOMA_RATIO_LIMIT, "directory": t.directory,
+                                 "with_sec_files": list(t.sec_files),
                                  "summary": f"SOMA classification ({t.reasoner}): with sec {t.ratio_median:.2f}x SOMA "
                                             f"alone (limit {C.SOMA_RATIO_LIMIT}x; median of {len(t.soma)}: "
-                                            f"{t.median_with_sec:.2f} s vs {t.median_soma:.2f} s CPU)"
-                                            f"{'' if t.consistent else '; INCONSISTENT'}{unsat}"}
+                                            f"{t.median_with_sec:.2f} s vs {t.median_soma:.2f} s CPU"
+                                            + (f"; sec side: {' + '.join(t.sec_files)}" if t.sec_files else "")
+                                            + f"){'' if t.consistent else '; INCONSISTENT'}{unsat}"}
             elif name == "reasoner":
                 r = O.check_consistency(alignment=alignment)
                 results[name] = {"ok": r.ok, "consistent": r.consistent, "unsatisfiable": list(r.unsatisfiable),
@@ -171,7 +173,7 @@ def check(alignment: bool, only: tuple[str, ...], soma_dir: str | None, soma_rea
 
 
 def _export_text(fmt: str, alignment: bool) -> str:
-    """The ontology serialised as ``fmt`` (turtle, xml, nt, jsonld): sec.ttl and its prototype module as one graph."""
+    """The ontology serialised as ``fmt`` (turtle, xml, nt, jsonld): sec.ttl and its individuals module as one graph."""
     from ..ontology import access as O
 
     if fmt == "turtle" and not alignment:

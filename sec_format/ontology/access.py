@@ -2,9 +2,9 @@
 
 The ontology (``ontology/sec.ttl``, shipped as ``sec_format.ontology_files``)
 is the single source of truth for the tree of manipulations, their hand
-shapes, tools and requirements, and the prototype SECs; since 1.4.0 the
-requirement and prototype individuals are a module of their own
-(``sec-prototypes.ttl``, which imports ``sec.ttl``). This module loads both
+shapes, tools and requirements, and the prototype SECs; since 1.4.0 its
+individuals (tools, hand shapes..., requirements, prototypes) are a module of
+their own (``sec-individuals.ttl``, which imports ``sec.ttl``). This module loads both
 once (cached) into one pyoxigraph store and answers from there.
 
 Why pyoxigraph and not rdflib: parsing the Turtle takes about 6 ms in
@@ -40,7 +40,7 @@ __all__ = [
     "VERSION_IRI",
     "VERSION",
     "ALIGNMENT_IRI",
-    "PROTOTYPES_IRI",
+    "INDIVIDUALS_IRI",
     "ontology_text",
     "without_imports",
     "load_with_soma",
@@ -85,15 +85,15 @@ ONTOLOGY_IRI = "https://w3id.org/sec/ontology"
 VERSION = "1.4.0"
 VERSION_IRI = f"{ONTOLOGY_IRI}/{VERSION}"
 ALIGNMENT_IRI = "https://w3id.org/sec/soma-alignment"
-#: the module of the requirement and prototype individuals (1.4.0); it imports the ontology, the alignment does not
-PROTOTYPES_IRI = "https://w3id.org/sec/prototypes"
+#: the module of the ontology's individuals (1.4.0); it imports the ontology, the SOMA alignment does not
+INDIVIDUALS_IRI = "https://w3id.org/sec/individuals"
 
 #: the shipped files, by role
 FILES: dict[str, str] = {
     "turtle": "sec.ttl",
     "owl": "sec.owl",
-    "prototypes": "sec-prototypes.ttl",
-    "prototypes-owl": "sec-prototypes.owl",
+    "individuals": "sec-individuals.ttl",
+    "individuals-owl": "sec-individuals.owl",
     "alignment": "soma-alignment.ttl",
     "alignment-owl": "soma-alignment.owl",
     "shapes": "shapes.ttl",
@@ -153,14 +153,14 @@ def text(name: str = "turtle") -> str:
 
 # --------------------------------------------------------------------- store
 def ontology_text(alignment: bool = False) -> str:
-    """The ontology as one Turtle text: ``sec.ttl`` and its prototype module (and the alignment if asked).
+    """The ontology as one Turtle text: ``sec.ttl`` and its individuals module (and the alignment if asked).
 
     What every reader loads: the classes and their annotation links are in
-    ``sec.ttl``, the requirement and prototype individuals they point at in
-    ``sec-prototypes.ttl`` (Turtle allows the second file's prefixes after the
+    ``sec.ttl``, the individuals they point at (tools, requirements...) and the prototypes in
+    ``sec-individuals.ttl`` (Turtle allows the second file's prefixes after the
     first one's triples). Neither file uses relative IRIs.
     """
-    return "\n".join(text(role) for role in ("turtle", "prototypes", *(["alignment"] if alignment else [])))
+    return "\n".join(text(role) for role in ("turtle", "individuals", *(["alignment"] if alignment else [])))
 
 
 @cache
@@ -839,8 +839,8 @@ def check_consistency(alignment: bool = True) -> ConsistencyReport:
     start = time.perf_counter()
     world = owlready2.World()
     with tempfile.TemporaryDirectory() as tmp:
-        # the prototype module's individuals are checked too (the ontology is consistent with its ABox)
-        names = ["owl", "prototypes-owl"] + (["alignment-owl"] if alignment else [])
+        # the individuals module is checked too (the ontology is consistent with its ABox)
+        names = ["owl", "individuals-owl"] + (["alignment-owl"] if alignment else [])
         for role in names:
             target = Path(tmp) / FILES[role]
             # the alignment imports SOMA (2.0.0), which owlready2 would try to download: this check is

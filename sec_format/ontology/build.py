@@ -1,7 +1,7 @@
 """Generate the RDF/XML copies of the ontology from its Turtle source.
 
 The Turtle files in ``ontology/`` are the source (reviewable diffs); owlready2
-and Protégé read RDF/XML, so ``sec.owl``, ``sec-prototypes.owl`` and
+and Protégé read RDF/XML, so ``sec.owl``, ``sec-individuals.owl`` and
 ``soma-alignment.owl`` are generated from them. The output is deterministic (canonical blank-node labels,
 sorted triples) so that regenerating an unchanged source changes no byte.
 
@@ -25,7 +25,7 @@ from xml.sax.saxutils import escape, quoteattr
 __all__ = ["SOURCES", "rdfxml_from_turtle", "build", "out_of_date", "main"]
 
 #: Turtle source -> generated RDF/XML file, both in ``sec_format.ontology_files``
-SOURCES: dict[str, str] = {"sec.ttl": "sec.owl", "sec-prototypes.ttl": "sec-prototypes.owl",
+SOURCES: dict[str, str] = {"sec.ttl": "sec.owl", "sec-individuals.ttl": "sec-individuals.owl",
                            "soma-alignment.ttl": "soma-alignment.owl"}
 
 _PREFIXES = {

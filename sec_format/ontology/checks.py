@@ -206,7 +206,7 @@ def _build_checker(home: Path, timeout: float, program: str = "ProfileCheck", po
 
 
 def profile_check(alignment: bool = True, *, timeout: float = 600.0) -> ProfileReport:
-    """Run the OWL API's OWL 2 DL profile checker on ``sec.owl``, ``sec-prototypes.owl`` (and the alignment).
+    """Run the OWL API's OWL 2 DL profile checker on ``sec.owl``, ``sec-individuals.owl`` (and the alignment).
 
     Raises :class:`sec_format.ontology.access.OntologyError` when Java or Maven is
     missing or the checker cannot run.
@@ -216,7 +216,7 @@ def profile_check(alignment: bool = True, *, timeout: float = 600.0) -> ProfileR
     home = _checker(timeout)
     start = time.perf_counter()
     with tempfile.TemporaryDirectory() as tmp:
-        names = ["owl", "prototypes-owl"] + (["alignment-owl"] if alignment else [])  # an import before its importer
+        names = ["owl", "individuals-owl"] + (["alignment-owl"] if alignment else [])  # an import before its importer
         paths = []
         for role in names:
             target = Path(tmp) / O.FILES[role]
@@ -253,6 +253,8 @@ class SomaTiming:
     ``soma`` and ``with_sec`` are the JVM's CPU seconds (what the ratios use: load
     from other processes on a shared machine stretches wall time, not CPU time);
     ``soma_wall`` and ``with_sec_wall`` the wall seconds. Loading is excluded.
+    ``sec_files`` are the shipped files of the side with sec (the alignment and what it
+    imports of sec: ``sec.owl``, not the individuals module ``sec-individuals.owl``).
     """
 
     reasoner: str
@@ -264,6 +266,7 @@ class SomaTiming:
     directory: str = ""
     soma_wall: tuple[float, ...] = ()
     with_sec_wall: tuple[float, ...] = ()
+    sec_files: tuple[str, ...] = ()
 
     @property
     def ratios(self) -> list[float]:
@@ -393,7 +396,8 @@ def soma_classification(directory: str | os.PathLike[str] | None = None, *, reas
     consistent, unsat_alone, unsat_added = True, 0, 0
     with tempfile.TemporaryDirectory() as tmp:
         t = Path(tmp)
-        for role in ("owl", "alignment-owl"):
+        sec_roles = ("owl", "alignment-owl")  # what the alignment imports of sec: not the individuals module
+        for role in sec_roles:
             (t / O.FILES[role]).write_text(O.text(role), encoding="utf-8")
         catalog = _soma_catalog(t, soma_dir)
         for _ in range(max(1, rounds)):
@@ -408,7 +412,7 @@ def soma_classification(directory: str | os.PathLike[str] | None = None, *, reas
             walls[1].append(wall)
             consistent &= ok
     return SomaTiming(reasoner, tuple(alone), tuple(added), consistent, unsat_alone, unsat_added, str(soma_dir),
-                      tuple(walls[0]), tuple(walls[1]))
+                      tuple(walls[0]), tuple(walls[1]), tuple(O.FILES[r] for r in sec_roles))
 
 
 # --------------------------------------------------------------------- query engines
