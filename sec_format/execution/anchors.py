@@ -404,13 +404,15 @@ def _tool_events(model: SEC, roles: Roles) -> dict[str, Any] | None:
     leave = [next((k for k in range(a, model.n_events) if model.row(roles.primary, p)[k] == "N"), a)
              for a, p in zip(appear, roles.pieces)]
     events = sorted({t0, *appear, t1, *leave})
-    return {"events": events, "appear": appear, "hand": {k: [] for k in events}, "yaw": [], "speed": [], "radius": []}
+    return {"events": events, "appear": appear, "hand": {k: [] for k in events}, "tool": {k: [] for k in events},
+            "yaw": [], "speed": [], "radius": []}
 
 
 def _tool_use(at: list[dict[str, tuple[np.ndarray, float | None]]], roles: Roles, path: dict[str, Any],
               times_of: Sequence[float | None]) -> bool:
-    """Collect one observation's use path: the hand in the target's yaw frame at the use's key events, the tool's
-    yaw relative to the target's (mod pi), and the hand's mean speed into the deepest point; False if unposed."""
+    """Collect one observation's use path: the hand and the tool's centre in the target's yaw frame at the use's
+    key events, the tool's yaw relative to the target's (mod pi), and the hand's mean speed into the deepest
+    point; False if unposed."""
     from .tools import use_path_in_frame
 
     t0 = path["events"][0]
@@ -418,14 +420,18 @@ def _tool_use(at: list[dict[str, tuple[np.ndarray, float | None]]], roles: Roles
     tool = at[t0].get(roles.primary)
     if ref is None or ref[1] is None or tool is None or tool[1] is None:
         return False
-    points = {}
+    points, tools = {}, {}
     for k in path["events"]:
-        h = at[k].get(roles.hand)
+        h, t = at[k].get(roles.hand), at[k].get(roles.primary)
         if h is None:
             return False
         points[k] = use_path_in_frame((ref[0], ref[1]), h[0])
+        if t is not None:   # the tool's centre: the task frame of a hand that holds it differently (the arm)
+            tools[k] = use_path_in_frame((ref[0], ref[1]), t[0])
     for k, v in points.items():
         path["hand"][k].append(v)
+        if k in tools:
+            path["tool"][k].append(tools[k])
     path["yaw"].append((tool[1] - ref[1] + math.pi / 2) % math.pi - math.pi / 2)
     path["radius"].append(float(np.linalg.norm(points[t0][:2])))
     deep = min(points, key=lambda k: points[k][2])
@@ -450,7 +456,9 @@ def _tool_summary(path: dict[str, Any], roles: Roles) -> dict[str, Any]:
     :func:`sec_format.execution.tools.plan_tool`."""
     return {"target": roles.secondary, "pieces": list(roles.pieces), "appear": path["appear"],
             "frame": f"centre of {roles.secondary} at key event {path['events'][0]}, x along its own x axis, z up",
-            "path": [{"event": k, "hand": _stats(path["hand"][k])} for k in path["events"] if path["hand"][k]],
+            "path": [{"event": k, "hand": _stats(path["hand"][k]),
+                      **({"tool": _stats(path["tool"][k])} if len(path["tool"][k]) == len(path["hand"][k]) else {})}
+                     for k in path["events"] if path["hand"][k]],
             "yaw": _half_turn_mean(path["yaw"]),
             "speed": float(np.median(path["speed"])) if path["speed"] else None,
             # the touch's distance from the target's centre in the table plane (where a stirring tool circles)

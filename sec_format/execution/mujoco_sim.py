@@ -228,6 +228,7 @@ def run_motions(scene: Scene, motions: Sequence[Motion], *, tolerance: float = D
     rsum = model.geom_rbound[gi] + model.geom_rbound[gj]
     pair_keys = [frozenset((geom_entity[i], geom_entity[j])) for i, j in pairs]
     uncut = set(cuttable)     # pieces not yet cut off: absent, their geoms count as their object's
+    tools = {o.id for o in scene.objects if o.tool}
     covers = [o for o in scene.objects if o.shape == "cover"]
     index = {o.id: i for i, o in enumerate(scene.objects)}
     support = [m for m in motions if m.hand is not None] if second else []
@@ -333,6 +334,9 @@ def run_motions(scene: Scene, motions: Sequence[Motion], *, tolerance: float = D
                 data.mocap_quat[1] = _quat_wxyz(yaw_quaternion(second_schedule[k - 1][1]))
         mujoco.mj_step(model, data)
         held_tool = scene.object(held) if held is not None and scene.object(held).tool else None
+        if arm is not None and uncut:   # no weld: the arm holds a tool when its fingers touch it (friction)
+            held_tool = next((scene.object(o) for pair in frames[-1][1] if hand in pair for o in pair
+                              if o in tools), None)
         for piece in ([q for q in uncut] if held_tool is not None else []):
             assert held_tool is not None
             if _cut_through(data, held_tool, body_ids[1 + index[held_tool.id]], cuttable[piece],

@@ -284,7 +284,7 @@ def plan(model: SecSource, scene: Scene, bind: Mapping[str, str] | None = None, 
     if anchors["mode"] == "tool":   # grasp goal 1: the hand-tool complex works on the target (:mod:`.tools`)
         from .tools import plan_tool
 
-        tool_plan = plan_tool(model, scene, anchors, mapping, _fail)
+        tool_plan = plan_tool(model, scene, anchors, mapping, _fail, hand)
         mapping = tool_plan[1]
         if "support_hand" in anchors["roles"]:   # bimanual: the second hand holds the target (:mod:`.bimanual`)
             if hand == "arm":

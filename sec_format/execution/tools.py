@@ -33,7 +33,7 @@ from .motion import Motion
 from .motion_builders import LIFT_CLEARANCE, TOUCH_SPEED, PUSH_SPEED, _duration, _safe_height, _t
 from .scene import Scene, SceneObject, rotation_matrix, split_halves
 
-__all__ = ["tool_motions", "tool_target", "plan_tool", "use_yaw", "OVERCUT", "STIR_PRESS", "stir_circle"]
+__all__ = ["tool_motions", "tool_target", "plan_tool", "palm_offset", "use_yaw", "OVERCUT", "STIR_PRESS", "stir_circle"]
 
 #: how far (m) the cut goes below the learned anchor of the split, so that the blade surely passes through
 OVERCUT = 0.005
@@ -155,12 +155,20 @@ def _in_frame(obj: SceneObject, local: Sequence[float]) -> np.ndarray:
     return origin + np.array([c * x - s * y, s * x + c * y, z])
 
 
+def palm_offset(scene: Scene, tool: SceneObject) -> float:
+    """How far (m) the floating palm's centre is above a tool's centre when it holds it (:func:`tool_motions`)."""
+    return tool.size[2] / 2 + scene.hand.size[2] / 2 - _PRESS
+
+
 def plan_tool(model: Any, scene: Scene, anchors: Mapping[str, Any], mapping: dict[str, str],
-              fail: Any) -> tuple[list[Motion], dict[str, str], SceneObject, SceneObject]:
+              fail: Any, hand: str = "floating") -> tuple[list[Motion], dict[str, str], SceneObject, SceneObject]:
     """The segments of a tool model in ``scene``: (motions, bindings, tool, target); ``fail(code, message)`` raises.
 
     ``mapping`` binds the hand, the table, the tool (primary) and its target
     (secondary); the nodes the model makes appear bind to the target's ``piece``.
+    The use path is planned for the tool's centre; ``hand="arm"`` gives the
+    gripper's segments (:func:`~sec_format.execution.arm_tools.arm_tool_motions`)
+    along the learned ``tool`` points, else the palm's along its learned ``hand`` points.
     """
     info = anchors.get("tool")
     if not info or not info.get("path"):
@@ -181,12 +189,17 @@ def plan_tool(model: Any, scene: Scene, anchors: Mapping[str, Any], mapping: dic
             raise fail("plan-precondition", f"precondition: the model cuts {node} into a new piece {piece!r}, but "
                        f"{target.id} cannot be cut (the scene gives it no \"piece\")")
         out[piece] = target.piece
-    path = [_in_frame(target, p["hand"]["mean"]) for p in info["path"]]
+    grip = palm_offset(scene, tool)
+    # the tool's centre along the use: for the arm the learned tool points (anchors of older models have the
+    # palm's hand points only: less the palm's grip); the palm plans its learned hand points less its grip, as
+    # the weld held the tool when it was learned
+    path = [_in_frame(target, p["tool"]["mean"]) if hand == "arm" and "tool" in p
+            else _in_frame(target, p["hand"]["mean"]) - np.array([0.0, 0.0, grip]) for p in info["path"]]
     events = [p["event"] for p in info["path"]]
     if info.get("pieces"):   # the cut: past the learned anchor of the split, the blade clear of the table
         deepest = next((i for i, k in enumerate(events) if k in info.get("appear", [])), int(np.argmin([p[2] for p in path])))
         lowest = min(float(p[2]) for p in path[deepest:]) - OVERCUT
-        floor = tool.size[2] + scene.hand.size[2] / 2 - 0.004 + 0.006   # the blade 6 mm over the table
+        floor = tool.size[2] / 2 + 0.006   # the blade 6 mm over the table
         path[deepest] = np.array([path[deepest][0], path[deepest][1], max(lowest, floor)])
     if target.shape == "container" and len(path) >= 2 and info.get("radius"):
         # stirring: round the container's centre at the learned radius from where the tool touched (the circle
@@ -197,10 +210,15 @@ def plan_tool(model: Any, scene: Scene, anchors: Mapping[str, Any], mapping: dic
         circle = stir_circle(target, depth, phase=phase, radius=float(info["radius"]))
         path = [np.array([circle[0][0], circle[0][1], path[0][2]]), *circle,
                 np.array([circle[-1][0], circle[-1][1], path[-1][2]])]
-    yaw = use_yaw(tool, target.yaw + float(info["yaw"]["mean"]))
+    wanted = target.yaw + float(info["yaw"]["mean"])
     speed = float(np.clip(info.get("speed") or PUSH_SPEED, 0.02, 1.0))
     marks: list[int | None] = list(events) if len(path) == len(events) else [events[0]] + [None] * (len(path) - 2) + [events[-1]]
-    return tool_motions(scene, tool, path, yaw, speed, marks, target.id), out, tool, target
+    if hand == "arm":
+        from .arm_tools import arm_tool_motions
+
+        return arm_tool_motions(scene, tool, path, wanted, speed, marks, target.id), out, tool, target
+    palm = [p + np.array([0.0, 0.0, grip]) for p in path]
+    return tool_motions(scene, tool, palm, use_yaw(tool, wanted), speed, marks, target.id), out, tool, target
 
 
 def use_path_in_frame(target_pose: tuple[np.ndarray, float], hand: np.ndarray) -> np.ndarray:
