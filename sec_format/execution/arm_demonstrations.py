@@ -8,7 +8,10 @@ from the planner's motion builders (:mod:`.motion_builders`,
 draws a via-point path instead: the free motions pass through a random via
 point, the carry through a raised and sideways-shifted one, the standoff before
 a push, the back-off after it, the grasp height, the lift, the rise while the
-fingers open and every segment's speed are drawn with seeded noise. The path is
+fingers open and every segment's speed are drawn with seeded noise; a tool (stir,
+cut, chop) is taken between the fingers at a random depth, carried through a
+raised via point, used along the script's path at a random speed (the spoon's
+circle jittered, the blade's start and end heights drawn) and put back. The path is
 then run as the robot runs a plan (IK, time parametrisation, actuators and a
 friction grasp: :func:`~sec_format.execution.arm_plan.arm_trajectory`), so a
 model learned from these logs learns what the arm did, not what the planner
@@ -32,9 +35,10 @@ from .scene import Scene, SceneObject
 
 __all__ = ["ARM_ACTIONS", "arm_demonstration"]
 
-#: the actions the arm demonstrates: pushes with the closed fingers, picks and places with a side grasp
+#: the actions the arm demonstrates: pushes with the closed fingers, picks and places with a side grasp, tool use
+#: with the tool between the fingers
 ARM_ACTIONS = ("push", "push-together", "put-on-top", "take-down", "put-over", "uncover", "push-down",
-               "push-from-x-to-y", "put-inside")
+               "push-from-x-to-y", "put-inside", "stir", "cut", "chop")
 
 _FREE_SPEED = (0.15, 0.3)    # m/s of the free motions (uniform)
 _WORK_SPEED = (0.05, 0.1)    # m/s with the object
@@ -139,6 +143,93 @@ def _carry(scene: Scene, obj: SceneObject, target: np.ndarray, rng: np.random.Ge
                                 ("retreat", away, _u(rng, _FREE_SPEED), None, False, "away")], yaw)
 
 
+def _use_of(scene: Scene, script: list[Motion]) -> tuple[SceneObject, list[np.ndarray], float, float]:
+    """What a scripted tool demonstration does with the tool: (tool, its centre's use path, its yaw there, speed).
+
+    The script moves the palm (:func:`~sec_format.execution.tools.tool_motions`): its use path, from where it
+    brings the tool to the target to where it takes it away, less the palm's grip is the tool's centre's.
+    """
+    from .tools import palm_offset
+
+    tool = scene.object(next(m.object for m in script if m.kind == "touch") or "")
+    notes = [m.note for m in script]
+    first, last = notes.index("bring the tool to the target"), notes.index("take the tool away")
+    drop = np.array([0.0, 0.0, palm_offset(scene, tool)])
+    path = [np.asarray(script[first].end) - drop] + [np.asarray(m.end) - drop for m in script[first + 1:last]]
+    used = [m for m in script[first + 1:last] if m.note == "use"]
+    speed = sum(float(np.linalg.norm(np.subtract(m.end, m.start))) for m in used) / max(sum(m.duration for m in used), 1e-6)
+    return tool, path, script[first].yaw - math.pi / 2, speed   # the palm holds a tool across it (tools.use_yaw)
+
+
+def _tool(scene: Scene, script: list[Motion], rng: np.random.Generator, robot: Robot) -> list[Motion]:
+    """Take the tool between the fingers at a random depth, carry it through a raised via point, use it along
+    the script's path (the circle jittered, the cut's ends at random heights) at a random speed, put it back."""
+    from .arm_tools import ARM_TOOL_SPEED, tcp_targets, tool_clearance, tool_offset, use_turn
+    from .motion_builders import _duration
+
+    tool, path, wanted, speed = _use_of(scene, script)
+    offset = tool_offset(tool, robot, _u(rng, (0.02, 0.03)))
+    grasp = _fit_yaw(tool.yaw, _natural_yaw(scene, tool.position, robot))
+    cut = any(o.piece for o in scene.objects)
+    use = use_turn(scene, tool, grasp, wanted, path[0], robot) + (0.0 if cut else _u(rng, (-0.1, 0.1)))
+    if cut:   # the blade's way down and up is the cut's; its start and end heights vary, and after the cut it
+        # moves 1-1.5 mm further towards the piece than the script (the arm tracks less exactly than a mocap
+        # palm: off the rest of the loaf by more than the contact tolerance before it rises)
+        deepest = int(np.argmin([p[2] for p in path]))
+        side = np.asarray(path[-1]) - np.asarray(path[deepest])
+        side[2] = 0.0
+        side = side / np.linalg.norm(side) if np.linalg.norm(side) > 1e-9 else side
+        extra = _u(rng, (0.001, 0.0015))
+        path = [p + np.array([0.0, 0.0, _u(rng, (0.0, 0.004)) if k in (0, len(path) - 1) else 0.0])
+                + (side * extra if k > deepest else 0.0) for k, p in enumerate(path)]
+    else:     # the spoon's circle wanders by up to 1.5 mm
+        path = [p + np.append(rng.uniform(-0.0015, 0.0015, 2), 0.0) for p in path]
+    tcp = tcp_targets(path, offset)
+    centre = np.asarray(tool.position, dtype=float)
+    touch = centre + np.array([0.0, 0.0, offset])
+    high = tool_clearance(scene, tool, offset) + _u(rng, (0.0, 0.03))
+    start = np.asarray(scene.hand.position, dtype=float)
+    above = touch + np.array([0.0, 0.0, _u(rng, (0.05, 0.07))])
+    lift = touch + np.array([0.0, 0.0, _u(rng, (0.015, 0.03))])
+    over = tcp[0].copy()
+    over[2] = max(high, tcp[0][2] + 0.04)
+    carry = _via(lift, over, rng, 0.03, 0.03)
+    carry[2] = max(carry[2], high)
+    top = tcp[-1].copy()
+    top[2] = over[2] + _u(rng, (0.0, 0.02))
+    back = touch.copy()
+    back[2] = top[2]
+    place = touch - np.array([0.0, 0.0, _u(rng, (0.002, 0.003))])
+    loose = place + np.array([0.0, 0.0, _u(rng, (0.0, 0.002))])   # the fingers open about where the tool stands
+    hold = GRIP_SECONDS * _u(rng, (1.0, 1.3))
+    out = _chain(start, [
+        ("approach", _via(start, above, rng, 0.04, 0.05), _u(rng, _FREE_SPEED), None, False, "via point"),
+        ("approach", above, _u(rng, _FREE_SPEED), None, False, "over the tool, fingers open"),
+        ("approach", touch, _u(rng, _SLOW_SPEED) * 2, None, False, "down around the tool's top"),
+    ], grasp)
+    out.append(Motion("touch", _t(touch), _t(touch), hold, grasp, tool.id, note="close the fingers on the tool"))
+    out += _chain(touch, [("move", lift, _u(rng, _SLOW_SPEED), tool.id, True, "lift the tool")], grasp)
+    out += _chain(lift, [("move", carry, _u(rng, _WORK_SPEED) * 2, tool.id, True, "carry via point"),
+                         ("move", over, _u(rng, _WORK_SPEED) * 2, tool.id, True, "carry"),
+                         ("move", tcp[0], _u(rng, _SLOW_SPEED) * 2, tool.id, True, "bring the tool to the target")], use)
+    pace = min(speed * _u(rng, (0.8, 1.2)), ARM_TOOL_SPEED)
+    for a, b in zip(tcp, tcp[1:]):
+        moving = float(np.linalg.norm(b - a)) > 1e-6
+        out.append(Motion("move", _t(a), _t(b), _duration(a, b, pace, 0.4) if moving else 0.3, use, tool.id, True,
+                          note="use" if moving else "hold"))
+    out += _chain(tcp[-1], [("move", top, _u(rng, _WORK_SPEED), tool.id, True, "take the tool away")], use)
+    out += _chain(top, [("move", _via(top, back, rng, 0.03, 0.04), _u(rng, _WORK_SPEED) * 2, tool.id, True,
+                         "carry the tool back via point"),
+                        ("move", back, _u(rng, _WORK_SPEED) * 2, tool.id, True, "carry the tool back"),
+                        ("move", place, _u(rng, _SLOW_SPEED) * 2, tool.id, True, "put the tool down")], grasp)
+    out.append(Motion("release", _t(place), _t(loose), hold, grasp, tool.id, note="open the fingers"))
+    up = loose + np.array([0.0, 0.0, _u(rng, (0.03, 0.05))])
+    away = _via(up, start, rng, 0.05, 0.05)
+    away[2] = max(away[2], up[2])
+    return out + _chain(loose, [("retreat", up, _u(rng, _SLOW_SPEED), None, False, "up out of the grasp"),
+                                ("retreat", away, _u(rng, _FREE_SPEED), None, False, "away")], grasp)
+
+
 def arm_demonstration(action: str, seed: int, robot: Robot = PANDA) -> tuple[Scene, list[Motion], ArmTrajectory]:
     """The seeded scene of ``action``, the arm's via-point segments that do it and the joint trajectory that runs them.
 
@@ -152,7 +243,10 @@ def arm_demonstration(action: str, seed: int, robot: Robot = PANDA) -> tuple[Sce
     touch = next(m for m in script if m.kind == "touch")
     obj = scene.object(touch.object or "")
     pushed = [m for m in script if m.kind == "move" and not m.grasp]
-    if pushed:
+    if obj.tool:
+        motions = _tool(scene, script, rng, robot)
+        mode = "tool"
+    elif pushed:
         d = np.subtract(pushed[0].end, pushed[0].start)
         d[2] = 0.0
         motions = _push(scene, obj, d / np.linalg.norm(d), float(np.linalg.norm(d)), rng, robot)

@@ -23,14 +23,14 @@ from typing import Sequence
 
 import numpy as np
 
-from .arm_plan import GRIP_SECONDS, _RELEASE_LIFT, _fit_yaw, _natural_yaw
+from .arm_plan import GRIP_SECONDS, _fit_yaw, _natural_yaw
 from .motion import Motion
 from .motion_builders import LIFT_CLEARANCE, PUSH_SPEED, TOUCH_SPEED, _duration, _t
 from .robot import PANDA, Robot
 from .scene import Scene, SceneObject
 from .tools import _wrap_pi
 
-__all__ = ["TOOL_GRIP", "ARM_TOOL_SPEED", "tool_offset", "tcp_targets", "tool_clearance", "arm_tool_motions"]
+__all__ = ["TOOL_GRIP", "ARM_TOOL_SPEED", "use_turn", "tool_offset", "tcp_targets", "tool_clearance", "arm_tool_motions"]
 
 #: m of the tool's top held between the finger pads (the pads are 54 mm long)
 TOOL_GRIP = 0.025
@@ -56,6 +56,17 @@ def tool_clearance(scene: Scene, tool: SceneObject, offset: float) -> float:
     return tallest + LIFT_CLEARANCE + tool.size[2] / 2 + offset
 
 
+def use_turn(scene: Scene, tool: SceneObject, grasp_yaw: float, tool_yaw: float, where: Sequence[float],
+             robot: Robot = PANDA) -> float:
+    """The hand's yaw that turns ``tool`` (grasped at ``grasp_yaw``) to ``tool_yaw`` at ``where``.
+
+    A blade or a stick is the same turned by half a turn, so of the two hand yaws that give it, the one nearer
+    the arm's natural yaw there (the wrist's joint 7 kept off its limits; the smaller turn can drive it
+    there, and the IK then swings the shoulder through its singularity).
+    """
+    return _fit_yaw(grasp_yaw + _wrap_pi(tool_yaw - tool.yaw), _natural_yaw(scene, where, robot))
+
+
 def arm_tool_motions(scene: Scene, tool: SceneObject, path: Sequence[np.ndarray], tool_yaw: float,
                      speed: float = PUSH_SPEED, anchors: Sequence[int | None] = (), target: str | None = None,
                      robot: Robot = PANDA) -> list[Motion]:
@@ -69,7 +80,7 @@ def arm_tool_motions(scene: Scene, tool: SceneObject, path: Sequence[np.ndarray]
     offset = tool_offset(tool, robot)
     speed = min(speed, ARM_TOOL_SPEED)
     grasp_yaw = _fit_yaw(tool.yaw, _natural_yaw(scene, tool.position, robot))
-    use_yaw = grasp_yaw + _wrap_pi(tool_yaw - tool.yaw)   # the smaller turn that gives the wanted blade yaw
+    use_yaw = use_turn(scene, tool, grasp_yaw, tool_yaw, path[0], robot)
     centre = np.asarray(tool.position, dtype=float)
     touch = centre + np.array([0.0, 0.0, offset])
     high = tool_clearance(scene, tool, offset)
@@ -89,7 +100,7 @@ def arm_tool_motions(scene: Scene, tool: SceneObject, path: Sequence[np.ndarray]
     # put down 2 mm into the table, as the palm does: a tool that slipped up in the fingers while it was used
     # (a spoon pressed on a bowl's bottom) still stands on the table when let go, the grasp gives where it did not
     place = touch - np.array([0.0, 0.0, 0.002])
-    loose = place + np.array([0.0, 0.0, _RELEASE_LIFT])
+    loose = place.copy()   # the fingers open where the tool stands (rising, they would lift a thin stick and drop it)
     up = loose + np.array([0.0, 0.0, 0.04])
     marks = list(anchors) + [None] * (len(path) - len(anchors))
     hs = scene.hand.speed
@@ -120,7 +131,7 @@ def arm_tool_motions(scene: Scene, tool: SceneObject, path: Sequence[np.ndarray]
                True, note="carry the tool back"),
         Motion("move", _t(back), _t(place), _duration(back, place, TOUCH_SPEED * 2), grasp_yaw, tool.id, True,
                note="put the tool down"),
-        Motion("release", _t(place), _t(loose), GRIP_SECONDS, grasp_yaw, tool.id, note="open the fingers, rising"),
+        Motion("release", _t(place), _t(loose), GRIP_SECONDS, grasp_yaw, tool.id, note="open the fingers"),
         Motion("retreat", _t(loose), _t(up), _duration(loose, up, TOUCH_SPEED), grasp_yaw, note="up out of the grasp"),
     ]
     return out

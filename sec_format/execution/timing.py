@@ -27,6 +27,7 @@ __all__ = ["time_path", "TimedPath", "SAMPLE", "hermite"]
 
 #: s between trajectory points
 SAMPLE = 0.04
+_PASSES = 4   # timings of a path at most (each with the pieces as long as the limits made them)
 
 
 @dataclass
@@ -53,6 +54,36 @@ def time_path(points: np.ndarray, wanted: Sequence[float], robot: Robot = PANDA,
     vmax = np.asarray(robot.max_velocity) * margin
     amax = np.asarray(robot.max_acceleration) * margin
     jmax = np.asarray(robot.max_jerk) * margin
+    for _ in range(_PASSES):
+        pieces, lasts = _pieces(ruckig, points, want, vmax, amax, jmax)
+        if not np.any(lasts > np.diff(want) * 1.02 + 1e-3):
+            break
+        # a piece the limits made longer than wanted arrives with the velocities estimated for the shorter time
+        # (a detour off the path): time the path again with the pieces as long as they had to be
+        want = np.concatenate([[want[0]], want[0] + np.cumsum(np.maximum(np.diff(want), lasts))])
+    starts = np.concatenate([[0.0], np.cumsum([p.duration for p in pieces])])
+    total = float(starts[-1])
+    n = int(np.ceil(total / sample - 1e-9)) + 1
+    times = np.minimum(np.arange(n) * sample, total)
+    times[-1] = total
+    pos, vl, ac = np.zeros((n, dof)), np.zeros((n, dof)), np.zeros((n, dof))
+    j = 0
+    for i, t in enumerate(times):
+        while j < len(pieces) - 1 and t > starts[j + 1]:
+            j += 1
+        if not pieces:
+            pos[i] = points[0]
+            continue
+        p, v, a = pieces[j].at_time(float(t - starts[j]))
+        pos[i], vl[i], ac[i] = p, v, a
+    return TimedPath(times, pos, vl, ac, starts)
+
+
+def _pieces(ruckig: Any, points: np.ndarray, want: np.ndarray, vmax: np.ndarray, amax: np.ndarray,
+            jmax: np.ndarray) -> tuple[list[Any], np.ndarray]:
+    """Ruckig's piece between each two neighbouring points, passing them with velocities and accelerations
+    estimated from the ``want`` times, and how long each piece lasts."""
+    m, dof = points.shape
     vel = np.zeros_like(points)
     acc = np.zeros_like(points)
     for k in range(1, m - 1):
@@ -62,8 +93,14 @@ def time_path(points: np.ndarray, wanted: Sequence[float], robot: Robot = PANDA,
         d0, d1 = (points[k] - points[k - 1]) / h0, (points[k + 1] - points[k]) / h1
         if np.allclose(d0, 0.0) or np.allclose(d1, 0.0):   # a stop (a dwell, a segment's end at rest)
             continue
-        vel[k] = (d0 * h1 + d1 * h0) / (h0 + h1)
-        acc[k] = 2 * (d1 - d0) / (h0 + h1)
+        # shape-preserving (Fritsch-Carlson, as PCHIP): a joint passes a point at a weighted harmonic mean of
+        # its speeds before and after, and at rest where it turns, so no piece overshoots its next point even
+        # when its neighbours differ much in speed (a fast piece followed by one the limits made slow)
+        w0, w1 = 2 * h1 + h0, h1 + 2 * h0
+        same = d0 * d1 > 0
+        vel[k] = np.where(same, (w0 + w1) / np.where(same, w0 / np.where(same, d0, 1.0) + w1 / np.where(same, d1, 1.0),
+                                                      1.0), 0.0)
+        acc[k] = np.where(same, 2 * (d1 - d0) / (h0 + h1), 0.0)
     vel = np.clip(vel, -0.95 * vmax, 0.95 * vmax)
     acc = np.clip(acc, -0.95 * amax, 0.95 * amax)
     otg = ruckig.Ruckig(dof)
@@ -85,22 +122,7 @@ def time_path(points: np.ndarray, wanted: Sequence[float], robot: Robot = PANDA,
             if result not in (ruckig.Result.Working, ruckig.Result.Finished):
                 raise ValueError(f"ruckig cannot time the path between points {k} and {k + 1}: {result}")
         pieces.append(traj)
-    starts = np.concatenate([[0.0], np.cumsum([p.duration for p in pieces])])
-    total = float(starts[-1])
-    n = int(np.ceil(total / sample - 1e-9)) + 1
-    times = np.minimum(np.arange(n) * sample, total)
-    times[-1] = total
-    pos, vl, ac = np.zeros((n, dof)), np.zeros((n, dof)), np.zeros((n, dof))
-    j = 0
-    for i, t in enumerate(times):
-        while j < len(pieces) - 1 and t > starts[j + 1]:
-            j += 1
-        if not pieces:
-            pos[i] = points[0]
-            continue
-        p, v, a = pieces[j].at_time(float(t - starts[j]))
-        pos[i], vl[i], ac[i] = p, v, a
-    return TimedPath(times, pos, vl, ac, starts)
+    return pieces, np.array([p.duration for p in pieces])
 
 
 def hermite(times: np.ndarray, pos: np.ndarray, vel: np.ndarray, acc: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray]:

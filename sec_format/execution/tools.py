@@ -33,12 +33,15 @@ from .motion import Motion
 from .motion_builders import LIFT_CLEARANCE, TOUCH_SPEED, PUSH_SPEED, _duration, _safe_height, _t
 from .scene import Scene, SceneObject, rotation_matrix, split_halves
 
-__all__ = ["tool_motions", "tool_target", "plan_tool", "palm_offset", "use_yaw", "OVERCUT", "STIR_PRESS", "stir_circle"]
+__all__ = ["tool_motions", "tool_target", "plan_tool", "palm_offset", "use_yaw", "OVERCUT", "STIR_PRESS", "ARM_STIR_PRESS", "stir_circle"]
 
 #: how far (m) the cut goes below the learned anchor of the split, so that the blade surely passes through
 OVERCUT = 0.005
 #: how far (m) a stirring tool presses below the learned touch of the container's bottom (it stays in contact)
 STIR_PRESS = 0.004
+#: how far (m) the arm presses a stirring tool below the learned touch: less than the palm, as the fingers hold it
+#: by friction (pressed harder, the spoon slides up and turns in them, and falls over when it is put back)
+ARM_STIR_PRESS = 0.002
 _PRESS = 0.004
 _STANDOFF = 0.04
 
@@ -204,7 +207,7 @@ def plan_tool(model: Any, scene: Scene, anchors: Mapping[str, Any], mapping: dic
     if target.shape == "container" and len(path) >= 2 and info.get("radius"):
         # stirring: round the container's centre at the learned radius from where the tool touched (the circle
         # itself is no key event: it is the continuous phase), pressed STIR_PRESS below the learned touch
-        depth = float(path[0][2]) - STIR_PRESS
+        depth = float(path[0][2]) - (STIR_PRESS if hand != "arm" else ARM_STIR_PRESS)
         d = path[0][:2] - np.asarray(target.position[:2])
         phase = math.atan2(float(d[1]), float(d[0]))
         circle = stir_circle(target, depth, phase=phase, radius=float(info["radius"]))
