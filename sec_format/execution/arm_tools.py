@@ -56,7 +56,7 @@ def tool_clearance(scene: Scene, tool: SceneObject, offset: float) -> float:
     return tallest + LIFT_CLEARANCE + tool.size[2] / 2 + offset
 
 
-def use_turn(scene: Scene, tool: SceneObject, grasp_yaw: float, tool_yaw: float, where: Sequence[float],
+def use_turn(scene: Scene, tool: SceneObject, grasp_yaw: float, tool_yaw: float, where: Sequence[float] | np.ndarray,
              robot: Robot = PANDA) -> float:
     """The hand's yaw that turns ``tool`` (grasped at ``grasp_yaw``) to ``tool_yaw`` at ``where``.
 
@@ -64,7 +64,7 @@ def use_turn(scene: Scene, tool: SceneObject, grasp_yaw: float, tool_yaw: float,
     the arm's natural yaw there (the wrist's joint 7 kept off its limits; the smaller turn can drive it
     there, and the IK then swings the shoulder through its singularity).
     """
-    return _fit_yaw(grasp_yaw + _wrap_pi(tool_yaw - tool.yaw), _natural_yaw(scene, where, robot))
+    return _fit_yaw(grasp_yaw + _wrap_pi(tool_yaw - tool.yaw), _natural_yaw(scene, [float(v) for v in where], robot))
 
 
 def arm_tool_motions(scene: Scene, tool: SceneObject, path: Sequence[np.ndarray], tool_yaw: float,

@@ -204,6 +204,13 @@ def plan_tool(model: Any, scene: Scene, anchors: Mapping[str, Any], mapping: dic
         lowest = min(float(p[2]) for p in path[deepest:]) - OVERCUT
         floor = tool.size[2] / 2 + 0.006   # the blade 6 mm over the table
         path[deepest] = np.array([path[deepest][0], path[deepest][1], max(lowest, floor)])
+        if hand == "arm" and target.piece is not None:
+            # the arm does not follow a path to the millimetre as the mocap palm does, and its demonstrations
+            # record where the blade went, not where it was sent: the learned path is moved along the loaf's x
+            # so that the blade passes its cut plane (x = 0, in the middle of the 8 mm gap) at the split
+            axis = np.array([math.cos(target.yaw), math.sin(target.yaw), 0.0])
+            off = float((np.asarray(target.position) - path[deepest]) @ axis)
+            path = [p + off * axis for p in path]
     if target.shape == "container" and len(path) >= 2 and info.get("radius"):
         # stirring: round the container's centre at the learned radius from where the tool touched (the circle
         # itself is no key event: it is the continuous phase), pressed STIR_PRESS below the learned touch
