@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from click.testing import CliRunner
 
 import sec_format as sf
 from sec_format.cli import main
@@ -30,13 +31,6 @@ from sec_format.execution.mujoco_sim import scene_mjcf, simulate  # noqa: E402
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples" / "scenes"
 TOOLS = ("stir", "cut", "chop")
-
-
-def _run(args: list[str]) -> int:
-    """The exit status of ``sec ARGS`` (click ends every run with SystemExit)."""
-    with pytest.raises(SystemExit) as end:
-        main(args)
-    return int(end.value.code or 0)
 
 
 @pytest.fixture(scope="module")
@@ -108,19 +102,20 @@ def test_arm_demonstrations_of_tools_are_not_the_planners_motions(models: dict[s
     assert all("tool" in point and point["tool"]["n"] == 3 for point in path)   # learned for the tool's centre
 
 
-def test_cli_demonstrates_plans_and_simulates_stir_with_the_arm(models: dict[str, sf.SEC], tmp_path: Path,
-                                                                capsys: pytest.CaptureFixture[str]) -> None:
-    assert _run(["demonstrate", "stir", "-n", "1", "--seed", "5", "--hand", "arm", "-o", str(tmp_path / "demos"),
-                 "-q"]) == 0
+def test_cli_demonstrates_plans_and_simulates_stir_with_the_arm(models: dict[str, sf.SEC], tmp_path: Path) -> None:
+    run = CliRunner().invoke
+    assert run(main, ["demonstrate", "stir", "-n", "1", "--seed", "5", "--hand", "arm", "-o", str(tmp_path / "demos"),
+                      "-q"]).exit_code == 0
     assert (tmp_path / "demos" / "stir-005.mcap").stat().st_size > 0
     model, plan_file = tmp_path / "model.json", tmp_path / "plan.json"
     write(models["stir"], model)
-    assert _run(["plan", str(model), "--scene", str(EXAMPLES / "stir-seed1.json"), "--hand", "arm",
-                 "-o", str(plan_file), "-q"]) == 0
+    done = run(main, ["plan", str(model), "--scene", str(EXAMPLES / "stir-seed1.json"), "--hand", "arm",
+                      "-o", str(plan_file), "-q"])
+    assert done.exit_code == 0, done.output
     doc = json.loads(plan_file.read_text())
     assert doc["hand"] == "arm" and doc["mode"] == "tool" and doc["arm"]["hand_shape"] == "grasp"
-    capsys.readouterr()
-    assert _run(["simulate", str(plan_file)]) == 0
-    out = capsys.readouterr().out
+    done = run(main, ["simulate", str(plan_file)])
+    assert done.exit_code == 0, done.output
+    out = done.output
     assert "arm hand" in out and "executed SEC matches the model's" in out
     assert load_scene(EXAMPLES / "stir-seed1.json").object("spoon").tool

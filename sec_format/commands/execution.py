@@ -101,8 +101,9 @@ def demonstrate(action: str, count: int, seed: int, hand: str, output: str, quie
 
     Each log has the contacts, the poses of every body per step, the scene and
     the key events: the observations `sec learn --anchors` learns a model from.
-    With --hand arm the arm does them (pushes and picks and places) along
-    random via points, speeds and grasp heights: not the planner's motions.
+    With --hand arm the arm does them (pushes, picks and places, and stir,
+    cut and chop with the tool between its fingers) along random via points,
+    speeds and grasp heights: not the planner's motions.
     """
     from ..core.atomic import output_folder
     from ..execution.teaching import record_demonstration
