@@ -164,7 +164,7 @@ def _use_of(scene: Scene, script: list[Motion]) -> tuple[SceneObject, list[np.nd
 def _tool(scene: Scene, script: list[Motion], rng: np.random.Generator, robot: Robot) -> list[Motion]:
     """Take the tool between the fingers at a random depth, carry it through a raised via point, use it along
     the script's path (the circle jittered, the cut's ends at random heights) at a random speed, put it back."""
-    from .arm_tools import ARM_TOOL_SPEED, tcp_targets, tool_clearance, tool_offset, use_turn
+    from .arm_tools import ARM_TOOL_SPEED, USE_SECONDS, tcp_targets, tool_clearance, tool_offset, use_turn
     from .motion_builders import _duration
 
     tool, path, wanted, speed = _use_of(scene, script)
@@ -213,9 +213,10 @@ def _tool(scene: Scene, script: list[Motion], rng: np.random.Generator, robot: R
                          ("move", over, _u(rng, _WORK_SPEED) * 2, tool.id, True, "carry"),
                          ("move", tcp[0], _u(rng, _SLOW_SPEED) * 2, tool.id, True, "bring the tool to the target")], use)
     pace = min(speed * _u(rng, (0.8, 1.2)), ARM_TOOL_SPEED)
+    least = USE_SECONDS["cut" if cut else "stir"]
     for a, b in zip(tcp, tcp[1:]):
         moving = float(np.linalg.norm(b - a)) > 1e-6
-        out.append(Motion("move", _t(a), _t(b), _duration(a, b, pace, 0.4) if moving else 0.3, use, tool.id, True,
+        out.append(Motion("move", _t(a), _t(b), _duration(a, b, pace, least) if moving else 0.3, use, tool.id, True,
                           note="use" if moving else "hold"))
     out += _chain(tcp[-1], [("move", top, _u(rng, _WORK_SPEED), tool.id, True, "take the tool away")], use)
     out += _chain(top, [("move", _via(top, back, rng, 0.03, 0.04), _u(rng, _WORK_SPEED) * 2, tool.id, True,

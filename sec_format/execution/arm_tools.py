@@ -30,14 +30,16 @@ from .robot import PANDA, Robot
 from .scene import Scene, SceneObject
 from .tools import _wrap_pi
 
-__all__ = ["TOOL_GRIP", "ARM_TOOL_SPEED", "use_turn", "tool_offset", "tcp_targets", "tool_clearance", "arm_tool_motions"]
+__all__ = ["TOOL_GRIP", "ARM_TOOL_SPEED", "USE_SECONDS", "use_turn", "tool_offset", "tcp_targets", "tool_clearance", "arm_tool_motions"]
 
 #: m of the tool's top held between the finger pads (the pads are 54 mm long)
 TOOL_GRIP = 0.025
 #: m/s the arm moves a tool along its use at most (a chop's learned stroke may be faster than the arm follows)
 ARM_TOOL_SPEED = 0.25
 _STANDOFF = 0.03       # m the open finger tips come down from above the tool's top
-_LEAST = 0.4           # s a use segment lasts at least (the joint timing follows a short one less closely)
+#: s a use segment lasts at least (the arm follows a short one less closely): stirring, and through a cut (the
+#: blade passes an 8 mm gap 4 mm thick, so the arm may stray 2 mm across it at most)
+USE_SECONDS = {"stir": 0.4, "cut": 0.8}
 
 
 def tool_offset(tool: SceneObject, robot: Robot = PANDA, grip: float = TOOL_GRIP) -> float:
@@ -103,6 +105,7 @@ def arm_tool_motions(scene: Scene, tool: SceneObject, path: Sequence[np.ndarray]
     loose = place.copy()   # the fingers open where the tool stands (rising, they would lift a thin stick and drop it)
     up = loose + np.array([0.0, 0.0, 0.04])
     marks = list(anchors) + [None] * (len(path) - len(anchors))
+    least = USE_SECONDS["cut" if target is not None and scene.object(target).piece is not None else "stir"]
     hs = scene.hand.speed
     out = [
         Motion("approach", _t(start), _t(above), _duration(start, above, hs), grasp_yaw, note="to above the tool, fingers open"),
@@ -121,7 +124,7 @@ def arm_tool_motions(scene: Scene, tool: SceneObject, path: Sequence[np.ndarray]
     prev = tcp[0]
     for p, k in zip(tcp[1:], marks[1:]):
         length = float(np.linalg.norm(p - prev))
-        out.append(Motion("move", _t(prev), _t(p), _duration(prev, p, speed, _LEAST) if length > 1e-6 else 0.3, use_yaw,
+        out.append(Motion("move", _t(prev), _t(p), _duration(prev, p, speed, least) if length > 1e-6 else 0.3, use_yaw,
                           tool.id, True, k, note="use" if length > 1e-6 else "hold"))
         prev = p
     out += [
