@@ -15,7 +15,7 @@ import pytest
 from click.testing import CliRunner
 
 import sec_format as sf
-from sec_format.cli import main
+from sec_format.cli import cli
 from sec_format.converters.registry import write
 from sec_format.execution.demonstrations import make_scene
 from sec_format.execution.planning import plan, plan_from_dict
@@ -104,17 +104,17 @@ def test_arm_demonstrations_of_tools_are_not_the_planners_motions(models: dict[s
 
 def test_cli_demonstrates_plans_and_simulates_stir_with_the_arm(models: dict[str, sf.SEC], tmp_path: Path) -> None:
     run = CliRunner().invoke
-    assert run(main, ["demonstrate", "stir", "-n", "1", "--seed", "5", "--hand", "arm", "-o", str(tmp_path / "demos"),
+    assert run(cli, ["demonstrate", "stir", "-n", "1", "--seed", "5", "--hand", "arm", "-o", str(tmp_path / "demos"),
                       "-q"]).exit_code == 0
     assert (tmp_path / "demos" / "stir-005.mcap").stat().st_size > 0
     model, plan_file = tmp_path / "model.json", tmp_path / "plan.json"
     write(models["stir"], model)
-    done = run(main, ["plan", str(model), "--scene", str(EXAMPLES / "stir-seed1.json"), "--hand", "arm",
+    done = run(cli, ["plan", str(model), "--scene", str(EXAMPLES / "stir-seed1.json"), "--hand", "arm",
                       "-o", str(plan_file), "-q"])
     assert done.exit_code == 0, done.output
     doc = json.loads(plan_file.read_text())
     assert doc["hand"] == "arm" and doc["mode"] == "tool" and doc["arm"]["hand_shape"] == "grasp"
-    done = run(main, ["simulate", str(plan_file)])
+    done = run(cli, ["simulate", str(plan_file)])
     assert done.exit_code == 0, done.output
     out = done.output
     assert "arm hand" in out and "executed SEC matches the model's" in out
