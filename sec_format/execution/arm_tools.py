@@ -28,7 +28,6 @@ from .motion import Motion
 from .motion_builders import LIFT_CLEARANCE, PUSH_SPEED, TOUCH_SPEED, _duration, _t
 from .robot import PANDA, Robot
 from .scene import Scene, SceneObject
-from .tools import _wrap_pi
 
 __all__ = ["TOOL_GRIP", "ARM_TOOL_SPEED", "USE_SECONDS", "use_turn", "tool_offset", "tcp_targets", "tool_clearance", "arm_tool_motions"]
 
@@ -66,7 +65,7 @@ def use_turn(scene: Scene, tool: SceneObject, grasp_yaw: float, tool_yaw: float,
     the arm's natural yaw there (the wrist's joint 7 kept off its limits; the smaller turn can drive it
     there, and the IK then swings the shoulder through its singularity).
     """
-    return _fit_yaw(grasp_yaw + _wrap_pi(tool_yaw - tool.yaw), _natural_yaw(scene, [float(v) for v in where], robot))
+    return _fit_yaw(grasp_yaw + tool_yaw - tool.yaw, _natural_yaw(scene, [float(v) for v in where], robot))
 
 
 def arm_tool_motions(scene: Scene, tool: SceneObject, path: Sequence[np.ndarray], tool_yaw: float,
