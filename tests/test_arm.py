@@ -349,11 +349,11 @@ def test_the_timed_path_never_winds_up_between_its_points() -> None:
     assert np.all(np.abs(timed.velocities) <= np.asarray(PANDA.max_velocity) * 0.9 + 1e-6)
 
 
-def test_the_arm_is_the_default_hand_and_tool_actions_fall_back_with_a_warning(
+def test_the_arm_is_the_default_hand_and_what_it_does_not_do_falls_back_with_a_warning(
         models: dict[str, sf.SEC], tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     """Issue 20: `sec plan` and sf.plan plan for the arm unless told --hand floating; an action the arm does not do
-    yet (a tool use: stir) falls back to the floating palm with a warning naming --hand floating, and asked for
-    explicitly the arm refuses it (exit 2, nothing written)."""
+    yet (put-inside, arm_plan.ARM_NOT_YET) falls back to the floating palm with a warning naming --hand floating,
+    and asked for explicitly the arm refuses it (exit 2, nothing written)."""
     from sec_format.execution.arm_plan import arm_unsupported
 
     scene = load_scene(EXAMPLES / "push-together-seed1.json")
@@ -363,18 +363,17 @@ def test_the_arm_is_the_default_hand_and_tool_actions_fall_back_with_a_warning(
     out = tmp_path / "plan.json"
     assert _run(["plan", str(model), "--scene", str(EXAMPLES / "push-together-seed1.json"), "-o", str(out)]) == 0
     assert json.loads(out.read_text())["hand"] == "arm" and "arm hand, franka_panda" in capsys.readouterr().out
-    stir = demonstrated_model("stir", tmp_path, 2)
-    if arm_unsupported(stir.meta["spatial_anchors"]) is None:
-        return   # the arm stirs (issue 20's tool branch): no fallback left to see here
-    stir_file, stir_scene = tmp_path / "stir.json", EXAMPLES / "stir-seed1.json"
-    write(stir, str(stir_file))
-    assert _run(["plan", str(stir_file), "--scene", str(stir_scene), "-o", str(out)]) == 0
+    inside = demonstrated_model("put-inside", tmp_path, 2)
+    assert arm_unsupported(inside.meta["spatial_anchors"]) == "the arm does not do PutInside yet"
+    inside_file, inside_scene = tmp_path / "put-inside.json", EXAMPLES / "put-inside-seed1.json"
+    write(inside, str(inside_file))
+    assert _run(["plan", str(inside_file), "--scene", str(inside_scene), "-o", str(out)]) == 0
     err = capsys.readouterr().err
     assert json.loads(out.read_text())["hand"] == "floating"
-    assert "warning: the arm does not do tool actions (Stir) yet: planned with the floating palm (--hand floating)" \
+    assert "warning: the arm does not do PutInside yet: planned with the floating palm (--hand floating)" \
         in err and "[hand-fallback]" in err, err
     out.unlink()
-    assert _run(["plan", str(stir_file), "--scene", str(stir_scene), "--hand", "arm", "-o", str(out)]) == 2
+    assert _run(["plan", str(inside_file), "--scene", str(inside_scene), "--hand", "arm", "-o", str(out)]) == 2
     err = capsys.readouterr().err
     assert "[plan-arm-unsupported]" in err and "plan it with --hand floating" in err and not out.exists(), err
 

@@ -105,7 +105,8 @@ def demonstrate(action: str, count: int, seed: int, hand: str, output: str, quie
 
     Each log has the contacts, the poses of every body per step, the scene and
     the key events: the observations `sec learn --anchors` learns a model from.
-    The arm (the default for pushes and picks and places) does them along
+    The arm (the default for the actions it does: pushes, picks and places,
+    and stir, cut and chop with the tool between its fingers) does them along
     random via points, speeds and grasp heights: not the planner's motions;
     --hand floating runs the scripted floating palm instead.
     """

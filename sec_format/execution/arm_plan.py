@@ -31,12 +31,15 @@ from .robot import PANDA, Robot, base_pose, body_names
 from .scene import Scene, SceneObject
 
 __all__ = ["ArmPlanError", "ArmTrajectory", "arm_motions", "arm_trajectory", "trajectory_errors", "ArmDriver", "hand_shape",
-           "HANDS", "GRIP_SECONDS", "CARTESIAN_STEP", "ARM_MODES", "arm_unsupported"]
+           "HANDS", "GRIP_SECONDS", "CARTESIAN_STEP", "ARM_MODES", "ARM_NOT_YET", "arm_unsupported"]
 
 #: the hands a plan can be made for
 HANDS = ("arm", "floating")
-#: the plan modes (the anchors' ``mode``) the arm performs: pushes, picks and places with one gripper
-ARM_MODES = ("push", "pick-and-place")
+#: the plan modes (the anchors' ``mode``) the arm performs: pushes, picks and places, and tool use with one gripper
+ARM_MODES = ("push", "pick-and-place", "tool")
+#: instantiations of those modes the arm does not perform yet: PutInside (no arm demonstration gave the cube's pose
+#: inside the container, and the palm's models ended with a key event the model does not have: 0 of 20 in the bench)
+ARM_NOT_YET = ("PutInside",)
 #: s the gripper is given to close or open (a dwell segment)
 GRIP_SECONDS = 0.6
 #: s between IK samples along a segment
@@ -51,12 +54,14 @@ class ArmPlanError(SecError, ValueError):
 
 
 def arm_unsupported(anchors: Mapping[str, Any]) -> str | None:
-    """Why the arm cannot perform a model with these spatial anchors yet (None: it can): a tool use, two hands."""
+    """Why the arm cannot perform a model with these spatial anchors yet (None: it can): two hands, PutInside."""
     what = anchors.get("instantiation") or anchors.get("mode")
     if "support_hand" in anchors.get("roles", {}):
         return f"the model ({what}) is bimanual, the arm is one arm"
     if anchors.get("mode") not in ARM_MODES:
         return f"the arm does not do {anchors.get('mode')} actions ({what}) yet"
+    if anchors.get("instantiation") in ARM_NOT_YET:
+        return f"the arm does not do {what} yet"
     return None
 
 
