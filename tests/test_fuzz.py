@@ -549,6 +549,21 @@ def test_resuming_from_a_parquet_results_file_leaves_memory_for_the_inputs(tmp_p
     assert "MemoryError" not in p.stderr and "3 inputs, 3 done" in p.stderr, p.stderr
 
 
+def test_a_model_whose_anchors_name_a_role_its_chain_does_not_give_is_refused(tmp_path: Path) -> None:
+    """Found by the command campaign (seed 27, mutant 7046): a put-on-top model whose cube-base row was edited to
+    never touch kept `secondary: base` in its anchors; the planner dropped base from the role model and
+    `sec plan` ended in an internal error (KeyError). It is refused: exit 2, `plan-roles`, nothing written."""
+    model = tmp_path / "model.json"
+    model.write_bytes(gzip.decompress((HERE / "data" / "fuzz" / "fixed" / "model-roles-not-the-chains.json.gz")
+                                      .read_bytes()))
+    p = subprocess.run([sys.executable, "-m", "sec_format.cli", "plan", "model.json", "--scene",
+                        str(HERE / "data" / "execution" / "scene-put-on-top.json"), "-o", "plan.json"],
+                       capture_output=True, text=True, cwd=tmp_path, stdin=subprocess.DEVNULL, timeout=600)
+    assert p.returncode == 2, p.stderr
+    assert "give base a role that the model's SEC does not" in p.stderr and "[plan-roles]" in p.stderr, p.stderr
+    assert not (tmp_path / "plan.json").exists()
+
+
 @pytest.mark.parametrize("mutant, command, code, words", [
     ("model-segments-not-objects.json.gz", "anchors", 1, "requirements[0].value.segments[25]: error: 'X' is not of type 'object'"),
     ("model-std-not-numbers.json.gz", "anchors", 1, "requirements[1].value.std[25]: error: {} is not of type 'number'"),

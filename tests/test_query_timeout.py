@@ -73,3 +73,17 @@ def test_queries_within_the_limit_answer_as_before(corpus: str) -> None:
     with pytest.raises(O.QueryError, match="bad SPARQL query"):
         O.query("SELECT ?x WHERE {", timeout=30)
     assert O.query("ASK { ?s ?p ?o }", timeout=30) == [{"result": True}]
+
+
+def test_the_service_guard_is_bounded_by_the_same_limit(corpus: str) -> None:
+    """Found by the command campaign (seed 27, mutant 6711): a 2 MB query holding SERVICE (a clause repeated
+    80,000 times) kept rdflib's parser, which the SERVICE guard runs, busy for over a minute before the
+    limit applied. The guard runs inside the time-limited child too."""
+    from sec_format.scale import store as S
+
+    sparql = 'SELECT * WHERE { ?s ?p "x" . SERVICE SILENT <http://127.0.0.1:9/> { ?s ?p ?o } } ' + \
+        "LIMIT 99999999999999999999" * 80_000
+    with pytest.raises(O.QueryError, match="ran longer than 1 s"):
+        O.query(sparql, timeout=1)
+    with pytest.raises(O.QueryError, match="ran longer than 1 s"):
+        S.query_store(corpus, sparql, timeout=1)

@@ -286,6 +286,10 @@ def plan(model: SecSource, scene: Scene, bind: Mapping[str, str] | None = None, 
     hand = "floating" if fallback or hand == "floating" else "arm"
     mapping = _bind(anchors, scene, bind or {})
     model = role_model(model)  # the key events the anchors index
+    lost = sorted({n for n in anchors["roles"].values() if isinstance(n, str)} - set(model.node_ids))
+    if lost:  # the anchors' roles and the roles the chain gives its nodes must agree (a hand-edited model)
+        raise _fail("plan-roles", f"the spatial anchors give {', '.join(lost)} a role that the model's SEC does not "
+                    "(its rows never make it one of the action's roles): learn the model and its anchors together")
     tool_plan = None
     if anchors["mode"] == "tool":   # grasp goal 1: the hand-tool complex works on the target (:mod:`.tools`)
         from .tools import plan_tool

@@ -353,10 +353,9 @@ def query(
     literals as Python values. ``data`` adds instance data (rdflib graphs or
     Turtle / N-Triples text) for this query only. ASK gives ``[{"result": bool}]``.
     Raises :class:`QueryError` with a one-line message for a bad query, and for
-    one still running after ``timeout`` seconds (evaluated in a child process
-    then, since Oxigraph cannot be interrupted).
+    one still running after ``timeout`` seconds (checked and evaluated in a child
+    process then, since neither the parser nor Oxigraph can be interrupted).
     """
-    _refuse_service(sparql)
     data = list(data)
     st = _data_store(data, alignment) if data else store(alignment)
     from ..core.child import can_fork, run_in_child
@@ -382,7 +381,8 @@ def late_query(timeout: float) -> str:
 
 
 def _evaluate(st: ox.Store, sparql: str, labels: bool) -> list[dict[str, Any]]:
-    """:func:`query`'s evaluation: the rows of ``sparql`` on ``st``."""
+    """:func:`query`'s evaluation: the rows of ``sparql`` on ``st`` (after the SERVICE guard)."""
+    _refuse_service(sparql)
     try:
         result = st.query(sparql, prefixes=_QUERY_PREFIXES)
     except SyntaxError as exc:

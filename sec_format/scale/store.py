@@ -523,14 +523,15 @@ def _rows(result: Any, labels: bool) -> list[dict[str, Any]]:
 def query_store(path: str, sparql: str, *, labels: bool = False, timeout: float | None = None) -> list[dict[str, Any]]:
     """Run SPARQL over the ontology and every document of the store at ``path`` (as :func:`ontology.query`),
     stopped with a :class:`QueryError` after ``timeout`` seconds when given."""
-    O._refuse_service(sparql)
     _store_folder(path, create=False)
     late = O.QueryError(O.late_query(timeout)) if timeout else None
     return _guarded(path, _query, path, sparql, labels, timeout=timeout or None, late=late)
 
 
 def _query(path: str, sparql: str, labels: bool) -> list[dict[str, Any]]:
-    """:func:`query_store` in the child :func:`_guarded` runs it in."""
+    """:func:`query_store` in the child :func:`_guarded` runs it in (the SERVICE guard first: its parse is
+    bounded by the same time limit)."""
+    O._refuse_service(sparql)
     st = _open(path, read_only=True)
     _check_store(path, st)
     try:
