@@ -738,14 +738,15 @@ def run_mutant(i: int, inp: Input, command: str, work: Path, known: list[dict[st
     case = Path(tempfile.mkdtemp(dir=work, prefix=f"{i}-"))
     try:
         run_dir = case / "a" / "b" / "run"  # three levels of ".." from the run stay in the case
-        argv = _stage(run_dir, inp, list(commands_of(inp.kind)[command]), store_seed)
+        template = commands_of(inp.kind)[command]
+        argv = _stage(run_dir, inp, template, store_seed)
         before = _files_under(case)
         run = run_one(run_dir, inp, argv, memory_cap, time_cap)
         first_timeout = None
         if run.timed_out:  # a loaded machine or a hang: a hang hangs again, run on a fresh copy of the case
             first_timeout = {"seconds": round(run.seconds, 3), "cpu_seconds": round(run.cpu_seconds, 3)}
             shutil.rmtree(case / "a", ignore_errors=True)
-            _stage(run_dir, inp, list(commands_of(inp.kind)[command]), store_seed)
+            _stage(run_dir, inp, template, store_seed)
             before = _files_under(case)
             run = run_one(run_dir, inp, argv, memory_cap, time_cap * (STARVED_RETRY if _starved(run) else 1))
         findings = judge(run_dir, inp, argv, run, before, allowed, case)
