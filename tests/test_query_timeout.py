@@ -87,3 +87,20 @@ def test_the_service_guard_is_bounded_by_the_same_limit(corpus: str) -> None:
         O.query(sparql, timeout=1)
     with pytest.raises(O.QueryError, match="ran longer than 1 s"):
         S.query_store(corpus, sparql, timeout=1)
+
+
+def test_the_service_check_of_an_endpoint_query_is_bounded_too() -> None:
+    """A query sent to ``--endpoint`` was checked for SERVICE in the parent with no limit (left open by the
+    campaign of issue 22): the same 2 MB query kept the command for over a minute before any request. The
+    check now runs under the query's time limit; nothing is sent (the endpoint below would refuse it)."""
+    from sec_format.scale import store as S
+
+    sparql = 'SELECT * WHERE { ?s ?p "x" . SERVICE SILENT <http://127.0.0.1:9/> { ?s ?p ?o } } ' + \
+        "LIMIT 99999999999999999999" * 80_000
+    t0 = time.monotonic()
+    with pytest.raises(O.QueryError, match="ran longer than 1 s"):
+        S.run_query(sparql, endpoint="http://127.0.0.1:9/sparql", timeout=1)
+    assert time.monotonic() - t0 < 60
+    with pytest.raises(O.QueryError, match="SERVICE"):  # within the limit the guard refuses as before
+        S.run_query("SELECT * { SERVICE <http://127.0.0.1:9/> { ?s ?p ?o } }", endpoint="http://127.0.0.1:9/sparql",
+                    timeout=30)

@@ -32,6 +32,7 @@ import pyoxigraph as ox
 if TYPE_CHECKING:  # heavy imports stay out of the import path
     import rdflib
 
+    from ..core.child import ChildOutcome
     from ..core.model import SEC
 
 __all__ = [
@@ -362,9 +363,14 @@ def query(
 
     if not timeout or not can_fork():
         return _evaluate(st, sparql, labels)
-    out = run_in_child(_evaluate, st, sparql, labels, expected=(QueryError,), timeout=timeout)
+    return _answer(run_in_child(_evaluate, st, sparql, labels, expected=(QueryError,), timeout=timeout),
+                   timeout)
+
+
+def _answer(out: ChildOutcome, timeout: float) -> Any:
+    """The value of a query's child run, or its :class:`QueryError` (a time-out names the limit)."""
     if out.kind == "ok":
-        return out.value  # type: ignore[no-any-return]
+        return out.value
     if out.kind == "raise":
         raise out.value
     if out.kind == "timeout":
@@ -372,6 +378,17 @@ def query(
     if out.kind == "memory":
         raise MemoryError
     raise QueryError(f"SPARQL query failed: {out.value}")
+
+
+def refuse_service(sparql: str, timeout: float | None = None) -> None:
+    """The SERVICE guard alone (for a query sent to an endpoint), its parse stopped after ``timeout`` seconds
+    in a child process when given: rdflib's parser cannot be interrupted either."""
+    from ..core.child import can_fork, run_in_child
+
+    if not timeout or not can_fork() or "service" not in sparql.lower():
+        _refuse_service(sparql)
+        return
+    _answer(run_in_child(_refuse_service, sparql, expected=(QueryError,), timeout=timeout), timeout)
 
 
 def late_query(timeout: float) -> str:

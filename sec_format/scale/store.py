@@ -776,14 +776,23 @@ def _with_prefixes(sparql: str) -> str:
     return "\n".join(lines + [sparql])
 
 
-def query_endpoint(url: str, sparql: str, *, labels: bool = False, timeout: float | None = None) -> list[dict[str, Any]]:
+def query_endpoint(url: str, sparql: str, *, labels: bool = False, timeout: float | None = None,
+                   check_timeout: float | None = None) -> list[dict[str, Any]]:
     """Run SPARQL on a SPARQL 1.1 endpoint (POST, JSON results); rows as :func:`ontology.query` gives them.
+
+    ``timeout`` bounds each HTTP request (default ``SEC_HTTP_TIMEOUT``); ``check_timeout`` bounds the local
+    SERVICE check of the query before it is sent (none by default).
 
     The answer is parsed as it arrives by pyoxigraph's SPARQL JSON results
     parser, which checks the format (``"boolean"`` a boolean, ``"vars"`` a list
     of names, each term well-formed) and keeps only the rows, not the text.
     """
-    O._refuse_service(sparql)
+    O.refuse_service(sparql, timeout=check_timeout)
+    return _post_query(url, sparql, labels, timeout)
+
+
+def _post_query(url: str, sparql: str, labels: bool, timeout: float | None) -> list[dict[str, Any]]:
+    """:func:`query_endpoint` after its SERVICE check."""
     form = urllib.parse.urlencode({"query": _with_prefixes(sparql)}).encode("utf-8")
     with _exchange(url, data=form, method="POST", timeout=timeout, headers={
             "Content-Type": "application/x-www-form-urlencoded", "Accept": "application/sparql-results+json"}) as body:
@@ -842,7 +851,8 @@ def add_to_endpoint(url: str, items: Sequence[Item], *, in_format: str | None = 
 def run_query(sparql: str, *, store: str | None = None, endpoint: str | None = None, labels: bool = True,
               data: Sequence[str] = (), alignment: bool = False, timeout: float | None = None) -> list[dict[str, Any]]:
     """``sec query --store`` / ``--endpoint``: the query on one of them; errors as :class:`QueryError`.
-    ``timeout`` bounds a store's query (an endpoint's requests have their own, ``SEC_HTTP_TIMEOUT``)."""
+    ``timeout`` bounds a store's query, and the SERVICE check of one sent to an endpoint (whose requests
+    have their own limit, ``SEC_HTTP_TIMEOUT``)."""
     if (store is None) == (endpoint is None):
         raise O.QueryError("give either --store STORE or --endpoint URL")
     if data or alignment:
@@ -850,8 +860,9 @@ def run_query(sparql: str, *, store: str | None = None, endpoint: str | None = N
     try:
         if store:
             return query_store(store, sparql, labels=labels, timeout=timeout)
+        O.refuse_service(sparql, timeout=timeout)  # before any request: a refused query reaches no server
         _check_endpoint(endpoint or "")
-        return query_endpoint(endpoint or "", sparql, labels=labels)
+        return _post_query(endpoint or "", sparql, labels, None)
     except StoreError as exc:
         raise O.QueryError(str(exc)) from None
 
