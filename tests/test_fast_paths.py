@@ -227,6 +227,45 @@ def test_annotations_built_on_first_use_are_those_the_reference_path_builds(extr
     assert to_document(sec)["annotations"] == json.loads(text)["annotations"]
 
 
+
+def _hand(i: int, **change: Any) -> dict[str, Any]:
+    """A hand's annotation as MANIAC-like recordings give it: a pose and a trajectory of pattern and dynamic."""
+    ann: dict[str, Any] = {"event": i % 3, "node": "hand", "pose": {"position": [0.5, i, -1.0], "orientation": [0, 0, 0, 1]},
+                           "trajectory": {"pattern": "linear", "dynamic": i % 2 == 0}}
+    for key, value in change.items():
+        if key in ("pattern", "dynamic", "velocity"):
+            ann["trajectory"][key] = value
+        elif key in ("position", "frame"):
+            ann["pose"][key] = value
+        elif key == "no_dynamic":
+            del ann["trajectory"]["dynamic"]
+        else:
+            ann[key] = value
+    return ann
+
+
+@pytest.mark.parametrize("change", [
+    {}, {"pattern": "wobbly"}, {"pattern": 3}, {"pattern": ["linear"]}, {"dynamic": 0}, {"dynamic": None},
+    {"no_dynamic": True}, {"velocity": 0.5}, {"position": [1, "2", 3]}, {"position": [1, 2, 2 ** 1100]},
+    {"frame": "cup"}, {"event": 1.0}, {"node": "ghost"}, {"trajectory": "linear"}, {"trajectory": None},
+    {"hand_shape": "grasp"},
+], ids=range(16))
+def test_hand_annotations_checked_in_bulk_are_those_the_reference_path_builds(change: dict[str, Any]) -> None:
+    """The hands' annotations beside the plain ones (:func:`document._trajectory_annotations`): built in bulk
+    only where each is exactly what the one-by-one path accepts, the same SEC or the same errors either way."""
+    from sec_format.core.document import _trajectory_annotations
+
+    hands = [_hand(i) for i in range(6)] + [_hand(6, **change)]
+    assert_same_load(_bulk_document(hands))
+    bulk = _trajectory_annotations(json.loads(json.dumps(hands)))
+    if not change:
+        assert bulk == [_annotation(a) for a in hands]
+    elif bulk is not None:  # accepted in bulk only what the one-by-one path builds the same
+        assert bulk == [_annotation(a) for a in hands]
+    else:
+        assert change  # only a changed hand sends them one by one
+
+
 # ------------------------------------------------------------------ GraphML: the g_changed check
 GRAPHML_SOURCES = sorted({p.parent if p.parent.name.endswith("_sheets") else p
                           for p in (DATA / "graphml").rglob("*.graphml") if "hostile" not in p.parts})

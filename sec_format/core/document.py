@@ -17,7 +17,7 @@ from typing import IO, Any, Mapping
 from .atomic import atomic_file, atomic_write  # the one mechanism every writer uses (re-exported here)
 from .errors import Diagnostic, InvalidSEC, Location, ReadError, Severity
 from .limits import DEFAULT_MAX_BYTES, check_size, max_bytes as _max_bytes, no_gc
-from .model import _NO_EXTRA, SEC, Annotation, Event, Node, Pose, Row, Trajectory, _annotation_diagnostics, _bad_total, _PlainAnnotations, _structure_diagnostics, _value_diagnostics
+from .model import _NO_EXTRA, SEC, Annotation, Event, Node, Pose, Row, Trajectory, _annotation_diagnostics, _bad_total, _node_pose_annotation, _pattern_trajectory, _PlainAnnotations, _structure_diagnostics, _value_diagnostics
 from .relations import only_letters, parse_relations
 from .inputs import SecSource, as_sec
 
@@ -377,17 +377,47 @@ def _annotations_quick(raw: Any, owned: bool = False) -> "list[Annotation] | _Pl
     checked columns that the SEC builds on first use (:class:`_PlainAnnotations`), the others built here."""
     if type(raw) is not list:
         raise _Bad
-    if not raw or set(map(type, raw)) != {dict}:
+    try:  # the plain ones have three keys (which: _plain_annotations); len() of a number or null raises
+        plain_flags = list(map(_THREE, map(len, raw)))
+    except TypeError:
+        plain_flags = []
+    if not any(plain_flags):
         return [_annotation(a) for a in raw]
-    plain_flags = list(map(_THREE, map(len, raw)))  # the plain ones have three keys (which: _plain_annotations)
     plain = list(compress(raw, plain_flags))
     columns = _plain_annotations(plain, owned) if plain else None
     if columns is None:
         return [_annotation(a) for a in raw]
     if len(plain) < len(raw):
-        columns.others = tuple(_annotation(a) for a, flag in zip(raw, plain_flags) if not flag)
+        others = list(compress(raw, map(operator.not_, plain_flags)))
+        columns.others = tuple(_trajectory_annotations(others) or map(_annotation, others))
         columns.plain = plain_flags
     return columns
+
+
+_GET_TRAJECTORY, _GET_PATTERN, _GET_DYNAMIC = map(operator.itemgetter, ("trajectory", "pattern", "dynamic"))
+
+
+def _trajectory_annotations(raw: list[Any]) -> list[Annotation] | None:
+    """The annotations of a recording's hands, as :func:`_annotation` builds them, checked by C-level passes
+    over all of them: exactly an event, a node, a pose of position and orientation and a trajectory of a
+    pattern and ``dynamic`` (MANIAC-like recordings give each hand one at every key event). None where one of
+    them is otherwise (or a number is not finite): then they are built one by one."""
+    try:  # four keys that all look up are those four; another JSON type than a dict raises TypeError
+        if set(map(len, raw)) != {4}:
+            return None
+        trajs = list(map(_GET_TRAJECTORY, raw))
+        if set(map(len, trajs)) != {2}:
+            return None
+        patterns, dynamics = list(map(_GET_PATTERN, trajs)), list(map(_GET_DYNAMIC, trajs))
+    except (KeyError, TypeError):
+        return None
+    if set(map(type, patterns)) != {str} or not _PATTERNS.issuperset(patterns) or set(map(type, dynamics)) != {bool}:
+        return None
+    columns = _plain_annotations(raw)  # the other three keys: event, node and pose, as for the plain ones
+    if columns is None or not columns.finite:
+        return None
+    return list(map(_node_pose_annotation, columns.events, columns.nodes, columns.positions, columns.orientations,
+                    map(_pattern_trajectory, patterns, dynamics)))
 
 
 def _plain_annotations(raw: list[dict[str, Any]], owned: bool = False) -> _PlainAnnotations | None:
@@ -395,21 +425,20 @@ def _plain_annotations(raw: list[dict[str, Any]], owned: bool = False) -> _Plain
     keys), as checked columns, or None where one of them needs :func:`_annotation`'s look (which then raises
     _Bad or accepts what these passes could not). Three keys that all look up are exactly those three. The
     positions and orientations are made tuples now, or (``owned``: lists nobody else holds) when built."""
+    # Each pass over the scattered objects of a large document costs a cache miss per object, so the passes are
+    # few: a value of another JSON type than a look-up or len() expects raises TypeError there (a pose that is
+    # no dict, a position that is no container), and a container that is no list (a string, an object) holds
+    # strings, which the numbers' type check refuses.
     try:
         events, nodes, poses = list(map(_GET_EVENT, raw)), list(map(_GET_NODE, raw)), list(map(_GET_POSE, raw))
-    except KeyError:
-        return None
-    if set(map(type, events)) != {int} or min(events) < 0 or set(map(type, nodes)) != {str} or "" in nodes:
-        return None
-    if set(map(type, poses)) != {dict} or set(map(len, poses)) != {2}:
-        return None
-    try:
+        if set(map(type, events)) != {int} or min(events) < 0 or set(map(type, nodes)) != {str} or "" in nodes:
+            return None
+        if set(map(len, poses)) != {2}:
+            return None
         positions, orientations = list(map(_GET_POSITION, poses)), list(map(_GET_ORIENTATION, poses))
-    except KeyError:
-        return None
-    if set(map(type, positions)) != {list} or set(map(len, positions)) != {3}:
-        return None
-    if set(map(type, orientations)) != {list} or set(map(len, orientations)) != {4}:
+        if set(map(len, positions)) != {3} or set(map(len, orientations)) != {4}:
+            return None
+    except (KeyError, TypeError):
         return None
     numbers = list(chain(chain.from_iterable(positions), chain.from_iterable(orientations)))
     if not set(map(type, numbers)) <= _NUMBER_TYPES:

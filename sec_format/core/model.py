@@ -206,15 +206,24 @@ class Annotation:
 _NEW = object.__new__
 
 
-def _node_pose_annotation(event: int, node: str, position: tuple[float, ...], orientation: tuple[float, ...]) -> Annotation:
-    """``Annotation(event, node, pose=Pose(position, orientation))``, as its constructors build it, at half their
-    cost (a frozen dataclass sets each field through ``object.__setattr__``): for readers building tens of
-    thousands of them from checked values."""
+def _node_pose_annotation(event: int, node: str, position: tuple[float, ...], orientation: tuple[float, ...],
+                          trajectory: Trajectory | None = None) -> Annotation:
+    """``Annotation(event, node, pose=Pose(position, orientation), trajectory=trajectory)``, as its constructors
+    build it, at half their cost (a frozen dataclass sets each field through ``object.__setattr__``): for readers
+    building tens of thousands of them from checked values."""
     pose = _NEW(Pose)
     pose.__dict__.update(position=position, orientation=orientation, frame=None)
     ann = _NEW(Annotation)
-    ann.__dict__.update(event=event, node=node, pair=None, pose=pose, trajectory=None, hand_shape=None, extra={})
+    ann.__dict__.update(event=event, node=node, pair=None, pose=pose, trajectory=trajectory, hand_shape=None,
+                        extra={})
     return ann
+
+
+def _pattern_trajectory(pattern: str, dynamic: bool) -> Trajectory:
+    """``Trajectory(pattern, dynamic)`` at half the constructor's cost (as :func:`_node_pose_annotation`)."""
+    traj = _NEW(Trajectory)
+    traj.__dict__.update(pattern=pattern, dynamic=dynamic, velocity=None, acceleration=None, start=None, end=None)
+    return traj
 
 
 class _PlainAnnotations:
