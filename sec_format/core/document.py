@@ -416,7 +416,8 @@ def _trajectory_annotations(raw: list[Any]) -> list[Annotation] | None:
     columns = _plain_annotations(raw)  # the other three keys: event, node and pose, as for the plain ones
     if columns is None or not columns.finite:
         return None
-    return list(map(_node_pose_annotation, columns.events, columns.nodes, columns.positions, columns.orientations,
+    return list(map(_node_pose_annotation, columns.events, columns.nodes,  # type: ignore[arg-type]
+                    columns.positions, columns.orientations,  # tuples: not owned
                     map(_pattern_trajectory, patterns, dynamics)))
 
 
