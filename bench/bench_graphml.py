@@ -24,7 +24,7 @@ from lxml import etree
 
 from sec_format.converters.graphml import read_graphml, to_graphml_bytes, write_graphml
 from sec_format.converters import xmlsafe
-from sec_format.converters.graphml_keys import _T_GRAPH
+from sec_format.converters.graphml_keys import _T_GRAPH, NS
 from sec_format.converters.maniac import read_keyframe_xml, read_maniac, read_sec_dat
 from sec_format.core.model import SEC, Annotation, Event, Node, Pose, Row, Trajectory
 
@@ -58,6 +58,17 @@ def iterparse_only(path: Path) -> None:
 def hardened_parse_only(path: Path) -> None:
     """The floor of the whole-tree path: the file read and parsed by the hardened parser, nothing extracted."""
     xmlsafe.parse(path.read_bytes(), str(path), remove_comments=True, remove_pis=True)
+
+
+def values_only(path: Path) -> int:
+    """The floor of any reader that takes every value out of the tree as a Python string: the hardened parse of
+    the whole file and, per node and edge, one dict of its data keys and texts (nothing converted, no SEC)."""
+    root = xmlsafe.parse(path.read_bytes(), str(path), remove_comments=True, remove_pis=True).getroot()
+    data, n = f"{{{NS}}}data", 0
+    for g in root.iterchildren(_T_GRAPH):
+        for c in g.iterchildren(f"{{{NS}}}node", f"{{{NS}}}edge"):
+            n += len({d.get("key"): d.text for d in c.iterchildren(data)})
+    return n
 
 
 def generated_sec(n_nodes: int, n_events: int, seed: int = 1) -> SEC:

@@ -157,7 +157,7 @@ def bench_graphml_read(tmp: Path, rounds: int) -> None:
     """Issue 24: the hardened GraphML read of an 8 MB sheet file vs networkx and a bare lxml parse."""
     from lxml import etree
 
-    from bench_graphml import nx_read_all
+    from bench_graphml import nx_read_all, values_only
     from sec_format.converters.graphml import to_graphml_bytes
 
     sec = _generated(8.0, lambda s: len(to_graphml_bytes(s)))
@@ -167,10 +167,25 @@ def bench_graphml_read(tmp: Path, rounds: int) -> None:
           f"{path.stat().st_size / 1e6:.1f} MB")
     assert read_graphml(path) == sec, "the sheet file does not read back"
     r = ratios({"ours": lambda: read_graphml(path), "nx": lambda: nx_read_all(path),
-                "lxml": lambda: etree.parse(str(path))}, "lxml", rounds=rounds, number=1)
+                "lxml": lambda: etree.parse(str(path)), "values": lambda: values_only(path)}, "lxml", rounds=rounds,
+               number=1)
     ours, nx_t = r["ours"].ours, r["nx"].ours
     report(Ratio(ours, nx_t), "GraphML read: networkx.read_graphml / read_graphml", 3.0, higher_is_better=True)
     report(r["ours"], "GraphML read: read_graphml / bare lxml.etree.parse", 2.0)
+    # what bounds both rows: networkx against the bare parse, and the floor of any reader that takes each value
+    # out of the tree as a Python string (hardened parse, one key/text dict per element, nothing converted)
+    report(r["nx"], "  networkx.read_graphml / bare lxml.etree.parse")
+    report(Ratio(r["values"].ours, nx_t), "  networkx / values only (the floor)", higher_is_better=True)
+    report(r["values"], "  values only (the floor) / bare lxml.etree.parse")
+    # a sheets format writing the orientation compactly: the same SEC without its rotation matrices (9 of the 20
+    # <data> of a posed node), each reader on the same smaller file
+    lean = tmp / "sheet-lean.graphml"
+    write_graphml(sec, lean, rotation_matrices=False)
+    r = ratios({"ours": lambda: read_graphml(lean), "nx": lambda: nx_read_all(lean),
+                "lxml": lambda: etree.parse(str(lean))}, "lxml", rounds=rounds, number=1)
+    print(f"the same SEC without rotation matrices (rotation_matrices=False): {lean.stat().st_size / 1e6:.1f} MB")
+    report(Ratio(r["ours"].ours, r["nx"].ours), "  networkx.read_graphml / read_graphml", higher_is_better=True)
+    report(r["ours"], "  read_graphml / bare lxml.etree.parse")
 
 
 def bench_json_load(tmp: Path, rounds: int) -> None:
