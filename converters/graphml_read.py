@@ -10,6 +10,7 @@ file and the XML line.
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import re
@@ -33,6 +34,8 @@ from .graphml_keys import (
 )
 from .graphml_keys import _EDGE_KEYS, _NODE_KEYS, _json_text
 
+#: a string as JSON text, ASCII only: what ``json.dumps(s, ensure_ascii=True)`` writes (its own C function)
+_ascii_json: Callable[[str], str] = json.encoder.encode_basestring_ascii  # type: ignore[attr-defined]
 _TYPES = ("boolean", "int", "long", "float", "double", "string")
 _DOCUMENT_NAMES = frozenset(n for n, _ in _FILE_KEYS)
 _TRUE, _FALSE = frozenset(("true", "1", "yes")), frozenset(("false", "0", "no"))
@@ -903,7 +906,10 @@ def _ours_to_sec(readers: Sequence[_Reader]) -> SEC:
                     anns.append((d["ann_index"], _annotation_from_data(d, k, to_id[x], None, frame_of)))
                 except (ValueError, TypeError) as exc:
                     raise reader.fail(f"node {x!r}: {exc}", g.node_line.get(x), "bad-value") from None
-        anns.extend((i, a if a.event == k else replace(a, event=k)) for i, a in g.anns)
+        if len(readers) == 1:  # the fast path built them at the graph's place in its file, which is k here
+            anns.extend(g.anns)
+        else:
+            anns.extend((i, a if a.event == k else replace(a, event=k)) for i, a in g.anns)
         for e_i, (s, t, line, d) in enumerate(g.edges):
             r_i = row_index.get((index[s], index[t]))
             if r_i is None:
@@ -986,8 +992,8 @@ def _check_changed(graphs: Sequence[tuple[_Reader, _RawGraph]], rels: Sequence[s
         if text is None:
             continue
         changed = np.flatnonzero(diff[:, k - 1]).tolist()
-        if not written:
-            written = [_json_text(p) for p in as_written]
+        if not written:  # _json_text of each pair, by the C escaping json.dumps itself uses for a string
+            written = [f"[{_ascii_json(a)},{_ascii_json(b)}]" for a, b in as_written]
         if text == f"[{','.join([written[r] for r in changed])}]":
             continue  # the very text our writer writes for these rows
         try:

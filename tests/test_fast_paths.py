@@ -424,3 +424,13 @@ def test_random_secs_read_from_graphml_the_same_on_the_fast_and_the_careful_path
             damaged = (text[:a] + junk + text[b:]).encode()
             fast, careful = _fast_and_careful(mp, lambda: from_graphml_bytes(damaged, "r.graphml"))
             assert fast == careful
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.text(), st.text())
+def test_change_lists_are_recognised_by_the_text_the_writer_writes(a: str, b: str) -> None:
+    """The reader's text of a changed pair (the g_changed check's shortcut) is what the writer's JSON gives."""
+    from sec_format.converters.graphml_keys import _json_text
+    from sec_format.converters.graphml_read import _ascii_json
+
+    assert f"[{_ascii_json(a)},{_ascii_json(b)}]" == _json_text([a, b])
