@@ -308,3 +308,62 @@ def test_scores_without_scipy_equal_scipys_on_random_secs(a: SEC, b: SEC, mode: 
     ref = _scores_by_scipy(ea, eb, monkeypatch)
     assert [np.float64(x).tobytes() for x in (fast.spatial, fast.temporal, fast.similarity)] == \
         [np.float64(x).tobytes() for x in ref]
+
+
+# ---------------------------------------------------------------- the multi-pair kernel of similarity_matrix
+def _assert_block_is_the_pure_path(secs: list[SEC], **kw: object) -> int:
+    """Every ordered pair of ``secs`` by :func:`similarity._pair_similarities` (pairs of one shape a block at a
+    time, from the first pair on) and by :func:`similarity._compare` one by one: the same bits. Returns how many
+    pairs went through blocks."""
+    weight, gap, roles = kw.get("weight", 0.5), kw.get("gap", GAP_PENALTY), kw.get("roles")
+    enc = [encode(s) for s in secs]
+    pairs = [(i, j) for i in range(len(enc)) for j in range(len(enc)) if i != j]
+    saved, simmod._BLOCK_MIN = simmod._BLOCK_MIN, 1
+    try:
+        block = simmod._pair_similarities(enc, pairs, weight, gap, roles)  # type: ignore[arg-type]
+    finally:
+        simmod._BLOCK_MIN = saved
+    pure = [_compare(enc[i], enc[j], weight, gap, roles, False).similarity  # type: ignore[arg-type]
+            for i, j in pairs]
+    assert [np.float64(x).tobytes() for x in block] == [np.float64(x).tobytes() for x in pure]
+    return sum(1 for i, j in pairs if enc[i].small and enc[j].small)
+
+
+@pytest.mark.parametrize("kw", [{}, {"roles": False}, {"roles": True}, {"weight": 0.3, "gap": 0.5}, {"gap": 0.0}],
+                         ids=range(5))
+def test_block_kernel_is_bit_identical_to_the_pure_path_on_tests_data(
+        data_secs: list[tuple[str, SEC]], kw: dict[str, object]) -> None:
+    from sec_format.recognition.classification import _prototypes
+
+    small = [s for _, s in data_secs if encode(s).small]
+    secs = small[:60] + [p.sec for p in _prototypes()]
+    assert _assert_block_is_the_pure_path(secs, **kw) > 1000
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.lists(chains(max_nodes=4, max_events=8), min_size=2, max_size=10),
+       st.sampled_from([{}, {"roles": False}, {"roles": True}, {"weight": 0.3, "gap": 0.5}, {"gap": 0.0}]))
+def test_block_kernel_is_bit_identical_to_the_pure_path_on_random_secs(secs: list[SEC], kw: dict[str, object]) -> None:
+    # the same SECs twice over, so that every shape pairs with itself in a block of several
+    _assert_block_is_the_pure_path(secs + [s.replace(id="copy") for s in secs], **kw)
+
+
+def test_similarity_matrix_takes_blocks_and_gives_the_pairs_similarities(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The matrix of 40 small SECs of few shapes: its pairs of one shape go through the kernel, and every
+    entry is the pair's :func:`similarity`."""
+    from sec_format.recognition.classification import _prototypes
+
+    secs = [p.sec for p in _prototypes()] * 2
+    calls: list[int] = []
+    real = simmod._small_block
+
+    def counting(*args: object, **kwargs: object) -> list[float]:
+        out = real(*args, **kwargs)  # type: ignore[arg-type]
+        calls.append(len(out))
+        return out
+
+    monkeypatch.setattr(simmod, "_small_block", counting)
+    m = simmod.similarity_matrix(secs)
+    assert calls and sum(calls) >= 300
+    for i, j in itertools.combinations(range(len(secs)), 2):
+        assert m[i, j] == m[j, i] == similarity(secs[i], secs[j]).similarity

@@ -1267,6 +1267,141 @@ def temporal_similarity(a: SecSource, b: SecSource, *, gap: float = GAP_PENALTY,
 
 # ------------------------------------------------------------------ matrices
 _WORKER_ENC: list[Encoded] = []
+#: pairs of small encodings of one shape from this many on are compared at once (:func:`_small_block`): below,
+#: numpy's cost per call (a few hundred calls per block, whatever its size) is more than the pairs' own
+_BLOCK_MIN = 8
+#: per (smaller side's rows, larger side's rows): the assignments in itertools order, as an index array
+_PERM_ARRAYS: dict[tuple[int, int], np.ndarray] = {}
+
+
+def _perm_array(x: int, y: int) -> np.ndarray:
+    hit = _PERM_ARRAYS.get((x, y))
+    if hit is None:
+        hit = _PERM_ARRAYS[(x, y)] = np.array(list(itertools.permutations(range(y), x)), dtype=np.intp).reshape(-1, x)
+    return hit
+
+
+def _small_block(a: "_Stack", ia: np.ndarray, b: "_Stack", ib: np.ndarray, weight: float, gap: float,
+                 roles: bool | None) -> list[float]:
+    """The combined similarities of the pairs ``(a[ia[x]], b[ib[x]])`` of small encodings of one shape per side
+    (:class:`_Stack`), each step numpy over all pairs at once: what :func:`_compare_small` gives each pair,
+    bit for bit (the same floating-point operations in the same order per pair; the pure path is the
+    reference, tests/test_similarity_kernel.py compares the two).
+
+    Row similarities (counts at the best shift, times ``1 / longer``, role factor, tag term), the assignment
+    (every one tried, summed over the smaller side's rows in order; the first best in itertools order),
+    column similarities (the agreeing rows' weights, 1 or :data:`ROLE_MISMATCH`: sums of halves are exact in
+    any order), the Needleman-Wunsch table row by row (``np.maximum(y, x)`` keeps ``x`` on ties, as the loop
+    keeps the earlier candidate); the exactly rounded sum, the norms and roundings per pair in Python.
+    """
+    A, ka, ta = a.codes[ia], a.kinds[ia], a.tags[ia]  # (P, ra, la), (P, ra), (P, ra)
+    B, kb, tb = b.codes[ib], b.kinds[ib], b.tags[ib]
+    on = a.hands[ia] & b.hands[ib] if roles is None else np.full(len(ia), bool(roles))
+    ra, la = A.shape[1:]
+    rb, lb = B.shape[1:]
+    n_pairs = len(ia)
+    longer = la if la > lb else lb
+    inv = 1.0 / longer
+    many = ra if ra > rb else rb
+    tie = 0.25 * inv / many
+    shifts = abs(la - lb) + 1
+    scale = 0.25 * tie * inv / (shifts * many)
+    # row similarities: equal entries at each shift of the shorter row along the longer one
+    short = la if la < lb else lb
+    if la == lb:
+        count = (A[:, :, None, :] == B[:, None, :, :]).sum(axis=3)
+        sims = count * inv
+        w = sims
+    else:
+        counts = np.stack([(A[:, :, None, :] == B[:, None, :, d:d + short]).sum(axis=3) if la < lb else
+                           (A[:, :, None, d:d + short] == B[:, None, :, :]).sum(axis=3) for d in range(shifts)])
+        sims = counts.max(axis=0) * inv
+        w = sims + counts.sum(axis=0) * (tie * inv / shifts)
+    factor = np.where(on[:, None, None] & (ka[:, :, None] != kb[:, None, :]), ROLE_MISMATCH, 1.0)
+    sims = sims * factor  # x * 1.0 is x: the pure path's "no factor" where roles are off or kinds agree
+    w = w * factor
+    weights = w + ta[:, :, None] * tb[:, None, :] * scale
+    # the assignment: every one, its total summed over the smaller side's rows in order
+    flip = ra > rb
+    wt = weights.transpose(0, 2, 1) if flip else weights
+    k = rb if flip else ra
+    perms = _perm_array(k, ra if flip else rb)
+    totals = wt[:, 0, perms[:, 0]]
+    for q in range(1, k):
+        totals = totals + wt[:, q, perms[:, q]]
+    chosen = perms[totals.argmax(axis=1)]  # (P, k): the first best in itertools order
+    rows_p = np.arange(n_pairs)[:, None]
+    if flip:  # chosen[:, j] is the row of a for row j of b; in a's row order, as the pure path gives them
+        order = chosen.argsort(axis=1)
+        ri, ci = np.take_along_axis(chosen, order, axis=1), order
+    else:
+        ri, ci = np.broadcast_to(np.arange(k), (n_pairs, k)), chosen
+    matched = sims[rows_p, ri, ci].tolist()
+    # column similarities over the corresponding rows
+    agree = A[rows_p, ri][:, :, :, None] == B[rows_p, ci][:, :, None, :]  # (P, k, la, lb)
+    row_w = np.where(on[:, None] & (ka[rows_p, ri] != kb[rows_p, ci]), ROLE_MISMATCH, 1.0)
+    colsim = (agree * row_w[:, :, None, None]).sum(axis=1) * (1.0 / k)
+    # the alignment table, row by row over all pairs
+    prev = np.broadcast_to(np.array([-gap * j for j in range(lb + 1)]), (n_pairs, lb + 1))
+    for i in range(1, la + 1):
+        d = np.maximum(prev[:, 1:] - gap, prev[:, :-1] + colsim[:, i - 1, :])
+        cur = np.empty((n_pairs, lb + 1))
+        cur[:, 0] = -gap * i
+        left = cur[:, 0]
+        for j in range(lb):
+            left = cur[:, j + 1] = np.maximum(left - gap, d[:, j])
+        prev = cur
+    last = prev[:, lb].tolist()
+    norm_rows, norm_cols = 2.0 * ra * rb / (ra + rb), 2.0 * la * lb / (la + lb)
+    out = []
+    for m, t in zip(matched, last):
+        spatial = _round12(min(1.0, math.fsum(m) / norm_rows))
+        temporal = _round12(max(0.0, min(1.0, t / norm_cols)))
+        out.append(_round12(weight * spatial + (1.0 - weight) * temporal))
+    return out
+
+
+class _Stack:
+    """Small encodings of one shape stacked for :func:`_small_block`: codes (as int16), kinds, tags, hands."""
+
+    def __init__(self, encs: Sequence[Encoded]) -> None:
+        self.codes = np.stack([e.codes for e in encs]).astype(np.int16)
+        self.kinds = np.stack([e.kinds for e in encs])
+        self.tags = np.stack([e.tags for e in encs])
+        self.hands = np.array([e.has_hand for e in encs], dtype=bool)
+
+
+def _pair_similarities(enc: Sequence[Encoded], pairs: Sequence[tuple[int, int]], weight: float, gap: float,
+                       roles: bool | None) -> list[float]:
+    """The combined similarity of each pair ``(i, j)`` of ``enc``: pairs of small encodings grouped by shape
+    and compared a block at a time (:func:`_small_block`) where a group is large enough, the rest one by one."""
+    out: list[float | None] = [None] * len(pairs)
+    groups: dict[tuple[int, ...], list[int]] = {}
+    for x, (i, j) in enumerate(pairs):
+        a, b = enc[i], enc[j]
+        if a.py is not None and b.py is not None:
+            groups.setdefault(a.codes.shape + b.codes.shape, []).append(x)
+    blocks = {key: members for key, members in groups.items() if len(members) >= _BLOCK_MIN}
+    if blocks:
+        # each encoding's place in the stack of its shape, the stacks made once
+        used = {i for members in blocks.values() for x in members for i in pairs[x]}
+        place: dict[int, int] = {}
+        by_shape: dict[tuple[int, ...], list[int]] = {}
+        for i in sorted(used):
+            members_i = by_shape.setdefault(enc[i].codes.shape, [])
+            place[i] = len(members_i)
+            members_i.append(i)
+        stacks = {shape: _Stack([enc[i] for i in idx]) for shape, idx in by_shape.items()}
+        for key, members in blocks.items():
+            ia = np.array([place[pairs[x][0]] for x in members], dtype=np.intp)
+            ib = np.array([place[pairs[x][1]] for x in members], dtype=np.intp)
+            values = _small_block(stacks[key[:2]], ia, stacks[key[2:]], ib, weight, gap, roles)
+            for x, v in zip(members, values):
+                out[x] = v
+    return [v if v is not None else _compare(enc[i], enc[j], weight, gap, roles, False).similarity
+            for v, (i, j) in zip(out, pairs)]
+
+
 _WORKER_OPTS: tuple[float, float, bool | None] = (0.5, GAP_PENALTY, None)
 
 
@@ -1278,7 +1413,7 @@ def _init_worker(encoded: list[Encoded], opts: tuple[float, float, bool | None])
 def _matrix_row(i: int) -> tuple[int, list[float]]:
     w, g, r = _WORKER_OPTS
     enc = _WORKER_ENC
-    return i, [_compare(enc[i], enc[j], w, g, r, False).similarity for j in range(i + 1, len(enc))]
+    return i, _pair_similarities(enc, [(i, j) for j in range(i + 1, len(enc))], w, g, r)
 
 
 def similarity_matrix(secs: Iterable[SecSource], workers: int = 1, *, weight: float = 0.5,
@@ -1304,10 +1439,13 @@ def similarity_matrix(secs: Iterable[SecSource], workers: int = 1, *, weight: fl
         if progress is not None:
             progress(1)
 
-    if workers == 1 or n < 8:
-        _init_worker(encoded, opts)
+    if workers == 1 or n < 8:  # all pairs at once: the larger the groups of one shape, the more a block pays
+        pairs = [(i, j) for i in range(n) for j in range(i + 1, n)]
+        values = _pair_similarities(encoded, pairs, weight, gap, roles)
+        at = 0
         for i in range(n):
-            put(*_matrix_row(i))
+            put(i, values[at:at + n - i - 1])
+            at += n - i - 1
         return out
     import multiprocessing as mp
 
