@@ -13,7 +13,8 @@ The rows of issue 24 ("speed where users feel it"):
 - ``sf.load`` of 1.8 MB and 9.7 MB SEC JSON documents (MANIAC-like, with poses) vs ``json.load`` (target <= 1.5x)
 - start time of ``sec --help`` vs ``--help`` of a minimal click program (target <= 1.2x)
 - the similarity of the 20 prototype SECs (380 pairs) vs the C++ peer (``--peer``, docs/similarity.md): per pair
-  warm (target <= 1.0x) and cold (<= 2x), as one block (``similarity_matrix``, <= 0.5x)
+  warm (target <= 1.0x) and cold (<= 2x), as one block (``similarity_matrix``, <= 0.5x); ``similarity_matrix``
+  with its multi-pair kernel vs one pair at a time (the prototypes, 120 random small SECs)
 - classifying one MANIAC recording against the 8 learned models after start-up (<= 20 ms CPU), and
   ``sec classify --models DIR one`` as a fresh process (< 0.5 s wall); skipped without the MANIAC data
 """
@@ -252,6 +253,42 @@ def bench_similarity_peer(peer: Path | None, rounds: int) -> None:
     peer_rows(peer, rounds)
 
 
+def small_secs(n: int, seed: int = 1) -> list[sf.SEC]:
+    """``n`` random small SECs (a hand and three objects, two to four rows of 4 to 9 key events): the sizes of
+    the prototypes and of a recording's primitives, a handful of shapes after reduction."""
+    rng = random.Random(seed)
+    pairs = [("h", "a"), ("h", "b"), ("a", "b"), ("b", "c")]
+    nodes = [sf.Node("h", "hand")] + [sf.Node(x, "object") for x in "abc"]
+    out = []
+    while len(out) < n:
+        k = rng.randint(4, 9)
+        rows = {p: "".join(rng.choice("NT") for _ in range(k)) for p in pairs[: rng.randint(2, 4)]}
+        out.append(sf.SEC.from_rows(rows, nodes=nodes, id=f"small-{len(out)}"))
+    return out
+
+
+def bench_similarity_block(rounds: int) -> None:
+    """Issue 24: ``similarity_matrix`` with pairs of one shape a block at a time (``similarity._small_block``)
+    against the pure path one pair at a time, on the prototypes and on random small SECs."""
+    from sec_format.ontology.access import prototypes
+    from sec_format.recognition import similarity as simmod
+
+    def pure(secs: list[sf.SEC]) -> None:
+        saved, simmod._BLOCK_MIN = simmod._BLOCK_MIN, sys.maxsize
+        try:
+            simmod.similarity_matrix(secs)
+        finally:
+            simmod._BLOCK_MIN = saved
+
+    for label, secs in (("the 20 prototypes", [p.sec for p in prototypes()]),
+                        ("120 random small SECs", small_secs(120))):
+        for s in secs:
+            simmod.encode(s)
+        assert (simmod.similarity_matrix(secs) == (pure(secs) or simmod.similarity_matrix(secs))).all()
+        r = ratio(lambda secs=secs: simmod.similarity_matrix(secs), lambda secs=secs: pure(secs), rounds=rounds)
+        report(r, f"similarity_matrix, {label}: blocks / one pair at a time")
+
+
 #: the MANIAC training recordings (the classification rows are skipped without them)
 MANIAC = Path(__file__).resolve().parent.parent.parent / "shared" / "data" / "maniac" / "training"
 
@@ -319,6 +356,7 @@ def main(argv: list[str] | None = None) -> None:
             bench_help(Path(tmp), max(args.rounds, 15))
         if "similarity" in only:
             bench_similarity_peer(args.peer, args.rounds)
+            bench_similarity_block(args.rounds)
         if "classify" in only:
             bench_classify(Path(tmp), args.rounds, args.maniac)
     print(f"load average {' '.join(f'{x:.2f}' for x in os.getloadavg())} at the end")
