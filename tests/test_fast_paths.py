@@ -434,3 +434,17 @@ def test_change_lists_are_recognised_by_the_text_the_writer_writes(a: str, b: st
     from sec_format.converters.graphml_read import _ascii_json
 
     assert f"[{_ascii_json(a)},{_ascii_json(b)}]" == _json_text([a, b])
+
+
+@settings(max_examples=500, deadline=None)
+@given(st.text(alphabet=st.sampled_from("0123456789. x\u00e9\ud800"), max_size=90), st.sampled_from([1, 7, 19, 20, 21, 64]))
+def test_long_integer_scan_in_pieces_finds_what_the_whole_text_scan_finds(text: str, piece: int) -> None:
+    """jsonsafe._may_hold_long_integer maps the text a piece at a time: the same answer as mapping it whole,
+    whatever the pieces' size (runs across a border, at the very start, after a dot, beside non-ASCII)."""
+    classes = text.encode("utf-8", "surrogatepass").translate(jsonsafe._DIGIT_CLASSES)
+    whole = jsonsafe._LONG_RUN in classes or classes.startswith(jsonsafe._LONG_RUN[1:])
+    saved, jsonsafe._SCAN_PIECE = jsonsafe._SCAN_PIECE, piece
+    try:
+        assert jsonsafe._may_hold_long_integer(text) == whole
+    finally:
+        jsonsafe._SCAN_PIECE = saved

@@ -432,7 +432,10 @@ def _plain_annotations(raw: list[dict[str, Any]], owned: bool = False) -> _Plain
     # strings, which the numbers' type check refuses.
     try:
         events, nodes, poses = list(map(_GET_EVENT, raw)), list(map(_GET_NODE, raw)), list(map(_GET_POSE, raw))
-        if set(map(type, events)) != {int} or min(events) < 0 or set(map(type, nodes)) != {str} or "" in nodes:
+        if set(map(type, events)) != {int} or min(events) < 0:
+            return None
+        distinct = set(nodes)  # a few ids, checked once each (a value that is no string stays in the set as one)
+        if set(map(type, distinct)) != {str} or "" in distinct:
             return None
         if set(map(len, poses)) != {2}:
             return None
@@ -441,12 +444,13 @@ def _plain_annotations(raw: list[dict[str, Any]], owned: bool = False) -> _Plain
             return None
     except (KeyError, TypeError):
         return None
-    numbers = list(chain(chain.from_iterable(positions), chain.from_iterable(orientations)))
-    if not set(map(type, numbers)) <= _NUMBER_TYPES:
+    # the numbers walked twice, without a list of them (building and freeing one touches every number twice more)
+    if not set(map(type, chain(chain.from_iterable(positions), chain.from_iterable(orientations)))) <= _NUMBER_TYPES:
         return None
+    finite = not _bad_total(chain(chain.from_iterable(positions), chain.from_iterable(orientations)))
     if not owned:
         positions, orientations = list(map(tuple, positions)), list(map(tuple, orientations))
-    return _PlainAnnotations(events, nodes, positions, orientations, not _bad_total(numbers))
+    return _PlainAnnotations(events, nodes, positions, orientations, finite, distinct=distinct)
 
 
 _THREE = (3).__eq__

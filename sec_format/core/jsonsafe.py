@@ -78,8 +78,19 @@ def _may_hold_long_integer(text: str) -> bool:
     into a float). C-level passes: the bytes mapped to digit / dot / other, then a search for 19 digits after
     an "other"; digits after a dot (a fraction such as ``0.0018599955915474808``) do not count, those in a
     string or an exponent do (they only send the text to ``json``)."""
-    classes = text.encode("utf-8", "surrogatepass").translate(_DIGIT_CLASSES)
-    return _LONG_RUN in classes or classes.startswith(_LONG_RUN[1:])
+    # piece by piece (each from 20 characters before its own start, so a run across a border is seen whole): two
+    # copies of a 10 MB text would cost fresh memory, page by page, about as much again as the passes themselves
+    size = _SCAN_PIECE
+    for start in range(0, max(len(text), 1), size):
+        begin = max(0, start - 20)
+        classes = text[begin:start + size].encode("utf-8", "surrogatepass").translate(_DIGIT_CLASSES)
+        if _LONG_RUN in classes or (begin == 0 and classes.startswith(_LONG_RUN[1:])):
+            return True
+    return False
+
+
+#: how many characters :func:`_may_hold_long_integer` maps at a time
+_SCAN_PIECE = 1 << 16
 
 
 _DECODER = json.JSONDecoder(parse_constant=_reject_constant)

@@ -233,14 +233,16 @@ class _PlainAnnotations:
     parsing it does). The columns are the reader's own lists, held by nobody else; ``others`` are the remaining
     annotations, built, at the places where ``plain`` (one flag per annotation; None: all plain) is False."""
 
-    __slots__ = ("events", "nodes", "positions", "orientations", "finite", "others", "plain")
+    __slots__ = ("events", "nodes", "positions", "orientations", "finite", "others", "plain", "distinct")
 
     def __init__(self, events: list[int], nodes: list[str], positions: Sequence[Sequence[float]],
                  orientations: Sequence[Sequence[float]], finite: bool, others: Sequence[Annotation] = (),
-                 plain: list[bool] | None = None) -> None:
+                 plain: list[bool] | None = None, distinct: set[str] | None = None) -> None:
         self.events, self.nodes, self.positions, self.orientations = events, nodes, positions, orientations
         self.finite = finite  # every number of the positions and orientations is an int or float and finite
         self.others, self.plain = tuple(others), plain
+        #: the set of ``nodes`` where the reader made it (a few ids: checking them beats a pass over all)
+        self.distinct = distinct
 
     def build(self) -> tuple[Annotation, ...]:
         """The annotations, the plain ones as ``Annotation(event, node, pose=Pose(position, orientation))``."""
@@ -263,7 +265,8 @@ class _PlainAnnotations:
             return False
         if not self.events:
             return True
-        return self.finite and min(self.events) >= 0 and max(self.events) < n_events and ids.issuperset(self.nodes)
+        return self.finite and min(self.events) >= 0 and max(self.events) < n_events and \
+            ids.issuperset(self.nodes if self.distinct is None else self.distinct)
 
 
 @dataclass(frozen=True)
@@ -440,10 +443,8 @@ def _value_diagnostics(rows: Sequence[Row], events: Sequence[Event] | None, anno
 _FIRST, _THIRD, _FOURTH = operator.itemgetter(0), operator.itemgetter(2), operator.itemgetter(3)
 
 
-def _bad_total(values: Sequence[Any]) -> bool:
-    """Whether some value may be non-finite (a finite sum rules it out in one C-level pass)."""
-    if not values:
-        return False
+def _bad_total(values: Iterable[Any]) -> bool:
+    """Whether some value may be non-finite (a finite sum rules it out in one C-level pass; none: False)."""
     try:
         total = sum(values)
     except (TypeError, OverflowError):  # an int beyond a double among floats: the one-by-one checks say which
