@@ -367,3 +367,15 @@ def test_similarity_matrix_takes_blocks_and_gives_the_pairs_similarities(monkeyp
     assert calls and sum(calls) >= 300
     for i, j in itertools.combinations(range(len(secs)), 2):
         assert m[i, j] == m[j, i] == similarity(secs[i], secs[j]).similarity
+
+
+def test_similarity_matrix_reports_progress_row_by_row_with_the_same_values() -> None:
+    """With a progress callable the matrix is computed a row at a time (blocks within a row), each row reported
+    when done; the values are those of the matrix computed all at once."""
+    from sec_format.recognition.classification import _prototypes
+
+    secs = [p.sec for p in _prototypes()] * 2
+    seen: list[int] = []
+    with_progress = simmod.similarity_matrix(secs, progress=seen.append)
+    assert seen == [1] * len(secs)
+    assert (with_progress == simmod.similarity_matrix(secs)).all()

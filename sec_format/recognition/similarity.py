@@ -1439,6 +1439,11 @@ def similarity_matrix(secs: Iterable[SecSource], workers: int = 1, *, weight: fl
         if progress is not None:
             progress(1)
 
+    if (workers == 1 or n < 8) and progress is not None:  # row by row, each reported as it is done
+        _init_worker(encoded, opts)
+        for i in range(n):
+            put(*_matrix_row(i))
+        return out
     if workers == 1 or n < 8:  # all pairs at once: the larger the groups of one shape, the more a block pays
         pairs = [(i, j) for i in range(n) for j in range(i + 1, n)]
         values = _pair_similarities(encoded, pairs, weight, gap, roles)
