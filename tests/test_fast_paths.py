@@ -448,3 +448,32 @@ def test_long_integer_scan_in_pieces_finds_what_the_whole_text_scan_finds(text: 
         assert jsonsafe._may_hold_long_integer(text) == whole
     finally:
         jsonsafe._SCAN_PIECE = saved
+
+
+_EXTRA_VALUES = (st.none() | st.booleans() | st.integers() | st.integers(-2**1100, 2**1100) | st.floats()
+                 | st.text(max_size=4) | st.sampled_from(["\ud800", "a\udfffb", "m"])
+                 | st.lists(st.floats(), max_size=2) | st.dictionaries(st.text(max_size=2), st.integers(), max_size=2))
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(st.dictionaries(st.text(max_size=3) | st.sampled_from(["\ud800", "units"]), _EXTRA_VALUES,
+                                max_size=3), min_size=1, max_size=5))
+def test_bulk_checks_of_extra_values_pass_only_where_the_one_by_one_checks_find_nothing(
+        extras: list[dict[str, Any]]) -> None:
+    """Annotations with free-form ``extra`` mappings (NaN, infinities, integers beyond a double, unpaired
+    surrogates in keys and values, nested values): where the bulk checks pass, the one-by-one checks find
+    nothing; flat, clean ones (a recording's units on every annotation) pass them."""
+    anns = [sf.Annotation(0, "hand", pose=sf.Pose((0.0, 1, 2.5)), extra=e) for e in extras]
+    slow = [d for i, a in enumerate(anns) for d in _annotation_diagnostics(a, i, {"hand"}, 1)]
+    slow += _value_diagnostics((), None, anns, None)
+    if _annotations_look_fine(anns, {"hand"}, 1):
+        assert not slow
+    clean = all(all(type(v) in (str, int, float, bool, type(None)) for v in e.values()) for e in extras) and not slow
+    assert _annotations_look_fine(anns, {"hand"}, 1) == clean
+
+
+def test_a_recordings_flat_extras_take_the_bulk_checks() -> None:
+    anns = [sf.Annotation(k, "cup", pose=sf.Pose((0.48, -0.3, 1.0)), extra={"position_units": "m", "n": k})
+            for k in range(50)]
+    assert _annotations_look_fine(anns, {"cup"}, 50)
+    assert not _annotations_look_fine(anns + [sf.Annotation(0, "cup", extra={"x": float("nan")})], {"cup"}, 50)

@@ -485,11 +485,30 @@ _T_PATTERN = operator.attrgetter("pattern")
 _SHAPE_SET, _PATTERN_SET = frozenset(HAND_SHAPES) | {None}, frozenset(TRAJECTORY_PATTERNS) | {None}
 
 
+_SCALAR_TYPES = frozenset((str, int, float, bool, type(None)))
+
+
+def _flat_extras_fine(extras: list[Mapping[str, Any]]) -> bool:
+    """Whether :func:`_free_form` would find nothing in these ``extra`` mappings, by C-level passes over all of
+    them, for the common flat ones (string keys, scalar values: a recording's units on every annotation);
+    False sends the caller to the one-by-one checks (a nested value, or something they report)."""
+    if set(map(type, extras)) != {dict}:
+        return False
+    keys = list(chain.from_iterable(extras))
+    values: list[Any] = list(chain.from_iterable(map(dict.values, extras)))  # type: ignore[arg-type]
+    if set(map(type, keys)) != {str} or not _SCALAR_TYPES.issuperset(map(type, values)):
+        return False
+    if _SURROGATE.search("".join(keys)) or _SURROGATE.search("".join([v for v in values if type(v) is str])):
+        return False
+    return not _bad_total([v for v in values if type(v) is int or type(v) is float])
+
+
 def _annotations_look_fine(anns: Sequence["Annotation"], ids: set[str], n_events: int) -> bool:
     """Whether neither :func:`_annotation_diagnostics` nor the annotation part of :func:`_value_diagnostics`
     would find anything, by C-level passes over all annotations; False sends the caller to those passes.
 
-    Covers annotations of a node (a pair, a free-form ``extra`` or a vector velocity go the slow way):
+    Covers annotations of a node with flat ``extra`` mappings (a pair, a nested ``extra`` or a scalar velocity
+    go the slow way):
     events in range, nodes and pose frames declared, hand shapes and patterns known, every number finite.
     """
     if not anns:
@@ -497,7 +516,10 @@ def _annotations_look_fine(anns: Sequence["Annotation"], ids: set[str], n_events
     events = list(map(_A_EVENT, anns))
     if set(map(type, events)) != {int} or min(events) < 0 or max(events) >= n_events:
         return False
-    if not ids.issuperset(map(_A_NODE, anns)) or any(map(_A_PAIR, anns)) or any(map(_A_EXTRA, anns)):
+    if not ids.issuperset(map(_A_NODE, anns)) or any(map(_A_PAIR, anns)):
+        return False
+    extras = list(filter(None, map(_A_EXTRA, anns)))
+    if extras and not _flat_extras_fine(extras):
         return False
     if not _SHAPE_SET.issuperset(map(_A_SHAPE, anns)):
         return False
