@@ -216,7 +216,8 @@ def test_annotations_built_on_first_use_are_those_the_reference_path_builds(extr
     from sec_format.core.model import _PlainAnnotations
 
     lazy = type(sec._annotations) is _PlainAnnotations
-    assert lazy == (len(extra) == 0 or "trajectory" in extra[0])  # the others go the one-by-one way
+    # the others go the one-by-one way; a trajectory and a flat extra pass the bulk checks of the built ones
+    assert lazy == (len(extra) == 0 or "trajectory" in extra[0] or "extra" in extra[0])
     reference = [_annotation(a) for a in json.loads(text)["annotations"]]
     copy = sec.replace(id="x")  # a copy made before the first use keeps the columns and builds the same
     import pickle
