@@ -478,3 +478,45 @@ def test_a_recordings_flat_extras_take_the_bulk_checks() -> None:
             for k in range(50)]
     assert _annotations_look_fine(anns, {"cup"}, 50)
     assert not _annotations_look_fine(anns + [sf.Annotation(0, "cup", extra={"x": float("nan")})], {"cup"}, 50)
+
+
+def _numbers(value: Any) -> list[Any]:
+    if isinstance(value, dict):
+        return [x for v in value.values() for x in _numbers(v)]
+    if isinstance(value, list):
+        return [x for v in value for x in _numbers(v)]
+    return [value] if type(value) in (int, float) else []
+
+
+def _finite_number(x: Any) -> bool:
+    return math.isfinite(x) if type(x) is float else -2 ** 1024 < x < 2 ** 1024
+
+
+@pytest.mark.parametrize("text", EDGE_TEXTS + ['{"p": [1e308, 1e309]}', '[2e308]', '[-1e400, 1]', "[1.5, 2, -0.0]",
+                                               '{"x": ' + "9" * 400 + "}"], ids=range(len(EDGE_TEXTS) + 5))
+def test_numbers_said_finite_are_finite(text: str) -> None:
+    """decode_json_finite says "finite" (what lets sf.load skip its pass over the numbers) only where every
+    number of the value is one a double holds; and it gives decode_json's value or error."""
+    try:
+        value, finite = jsonsafe.decode_json_finite(text, scan=False)
+    except ReadError as exc:
+        with pytest.raises(ReadError) as again:
+            jsonsafe.decode_json(text, scan=False)
+        assert str(again.value) == str(exc)
+        return
+    assert same_value(value, jsonsafe.decode_json(text, scan=False)) or value != value
+    if finite:
+        assert all(map(_finite_number, _numbers(value)))
+
+
+@settings(max_examples=200, deadline=None)
+@given(JSON_VALUES)
+def test_random_numbers_said_finite_are_finite(value: Any) -> None:
+    text = json.dumps(value)
+    decoded, finite = jsonsafe.decode_json_finite(text, scan=False)
+    if finite:
+        assert all(map(_finite_number, _numbers(decoded)))
+
+
+def test_a_recording_read_by_the_fast_decoder_is_known_finite() -> None:
+    assert jsonsafe.decode_json_finite(_bulk_document([]), scan=False)[1] is (jsonsafe._orjson is not None)

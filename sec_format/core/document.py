@@ -164,9 +164,14 @@ def parse_json(text: str, name: str | None = None) -> Any:
 
     The guarded decoding of :func:`sec_format.core.jsonsafe.decode_json`, shared by every JSON the toolkit reads.
     """
-    from .jsonsafe import decode_json
+    return parse_json_finite(text, name)[0]
 
-    return decode_json(text, Location(file=name), scan=False)  # the model checks numbers and free-form values
+
+def parse_json_finite(text: str, name: str | None = None) -> tuple[Any, bool]:
+    """:func:`parse_json`'s data and whether every number in it is known finite (``jsonsafe.decode_json_finite``)."""
+    from .jsonsafe import decode_json_finite
+
+    return decode_json_finite(text, Location(file=name), scan=False)  # the model checks numbers and free-form values
 
 
 @no_gc
@@ -179,9 +184,9 @@ def loads(text: str | bytes, *, file: str | None = None) -> SEC:
     """
     if isinstance(text, bytes):
         text = decode_text(text, file)
-    doc = parse_json(text, file)
+    doc, finite = parse_json_finite(text, file)
     try:
-        return from_document(doc, _owned=True)  # parsed here: its lists are the SEC's to keep
+        return from_document(doc, _owned=True, _finite=finite)  # parsed here: its lists are the SEC's to keep
     except InvalidSEC as exc:
         raise exc.with_file(file) from None
 
@@ -233,9 +238,10 @@ def _confidence(value: Any) -> float:
     return value
 
 
-def _build(doc: Any, owned: bool = False) -> SEC:
+def _build(doc: Any, owned: bool = False, finite: bool = False) -> SEC:
     """The SEC of a document, or _Bad at the first thing the schema would reject. ``owned``: nobody else holds
-    ``doc`` (the reader parsed it), so the SEC may keep its lists of pose numbers as they are."""
+    ``doc`` (the reader parsed it), so the SEC may keep its lists of pose numbers as they are; ``finite``: every
+    number in ``doc`` is known finite (the fast decoder read it), so the annotations' numbers need no pass."""
     if not isinstance(doc, dict) or doc.get("format") != "sec" or not set(doc) <= set(_TOP_KEYS):
         raise _Bad
     if "version" in doc and not (type(doc["version"]) is str and _VERSION.search(doc["version"])):
@@ -263,7 +269,7 @@ def _build(doc: Any, owned: bool = False) -> SEC:
         nodes.append(Node(_str(n.get("id")), role, n.get("label")))
     rows = _rows_quick(raw_rows)
     events = _events_quick(doc["events"]) if "events" in doc else None
-    anns = _annotations_quick(doc["annotations"], owned) if "annotations" in doc else []
+    anns = _annotations_quick(doc["annotations"], owned, finite) if "annotations" in doc else []
     return SEC(nodes, rows, events, anns, id=doc.get("id"), label=doc.get("label"),
                manipulation=doc.get("manipulation"), meta=meta)
 
@@ -371,7 +377,7 @@ _GET_EVENT, _GET_NODE, _GET_POSE = map(operator.itemgetter, ("event", "node", "p
 _GET_POSITION, _GET_ORIENTATION = map(operator.itemgetter, ("position", "orientation"))
 
 
-def _annotations_quick(raw: Any, owned: bool = False) -> "list[Annotation] | _PlainAnnotations":
+def _annotations_quick(raw: Any, owned: bool = False, finite: bool = False) -> "list[Annotation] | _PlainAnnotations":
     """Typed annotations, as :func:`_annotation` gives them one by one; the bulk of a recording (an event,
     a node and a pose of position and orientation) checked by C-level passes over all of them and kept as
     checked columns that the SEC builds on first use (:class:`_PlainAnnotations`), the others built here."""
@@ -384,12 +390,12 @@ def _annotations_quick(raw: Any, owned: bool = False) -> "list[Annotation] | _Pl
     if not any(plain_flags):
         return [_annotation(a) for a in raw]
     plain = list(compress(raw, plain_flags))
-    columns = _plain_annotations(plain, owned) if plain else None
+    columns = _plain_annotations(plain, owned, finite) if plain else None
     if columns is None:
         return [_annotation(a) for a in raw]
     if len(plain) < len(raw):
         others = list(compress(raw, map(operator.not_, plain_flags)))
-        columns.others = tuple(_trajectory_annotations(others) or map(_annotation, others))
+        columns.others = tuple(_trajectory_annotations(others, finite) or map(_annotation, others))
         columns.plain = plain_flags
     return columns
 
@@ -397,7 +403,7 @@ def _annotations_quick(raw: Any, owned: bool = False) -> "list[Annotation] | _Pl
 _GET_TRAJECTORY, _GET_PATTERN, _GET_DYNAMIC = map(operator.itemgetter, ("trajectory", "pattern", "dynamic"))
 
 
-def _trajectory_annotations(raw: list[Any]) -> list[Annotation] | None:
+def _trajectory_annotations(raw: list[Any], finite: bool = False) -> list[Annotation] | None:
     """The annotations of a recording's hands, as :func:`_annotation` builds them, checked by C-level passes
     over all of them: exactly an event, a node, a pose of position and orientation and a trajectory of a
     pattern and ``dynamic`` (MANIAC-like recordings give each hand one at every key event). None where one of
@@ -413,7 +419,7 @@ def _trajectory_annotations(raw: list[Any]) -> list[Annotation] | None:
         return None
     if set(map(type, patterns)) != {str} or not _PATTERNS.issuperset(patterns) or set(map(type, dynamics)) != {bool}:
         return None
-    columns = _plain_annotations(raw)  # the other three keys: event, node and pose, as for the plain ones
+    columns = _plain_annotations(raw, False, finite)  # the other three keys: event, node, pose, as for the plain
     if columns is None or not columns.finite:
         return None
     return list(map(_node_pose_annotation, columns.events, columns.nodes,  # type: ignore[arg-type]
@@ -421,7 +427,8 @@ def _trajectory_annotations(raw: list[Any]) -> list[Annotation] | None:
                     map(_pattern_trajectory, patterns, dynamics)))
 
 
-def _plain_annotations(raw: list[dict[str, Any]], owned: bool = False) -> _PlainAnnotations | None:
+def _plain_annotations(raw: list[dict[str, Any]], owned: bool = False,
+                       finite: bool = False) -> _PlainAnnotations | None:
     """Annotations of exactly an event, a node and a pose of position and orientation (``raw``: dicts of three
     keys), as checked columns, or None where one of them needs :func:`_annotation`'s look (which then raises
     _Bad or accepts what these passes could not). Three keys that all look up are exactly those three. The
@@ -447,7 +454,8 @@ def _plain_annotations(raw: list[dict[str, Any]], owned: bool = False) -> _Plain
     # the numbers walked twice, without a list of them (building and freeing one touches every number twice more)
     if not set(map(type, chain(chain.from_iterable(positions), chain.from_iterable(orientations)))) <= _NUMBER_TYPES:
         return None
-    finite = not _bad_total(chain(chain.from_iterable(positions), chain.from_iterable(orientations)))
+    # (known finite where the fast decoder read the document: each pass over them costs a cache miss per number)
+    finite = finite or not _bad_total(chain(chain.from_iterable(positions), chain.from_iterable(orientations)))
     if not owned:
         positions, orientations = list(map(tuple, positions)), list(map(tuple, orientations))
     return _PlainAnnotations(events, nodes, positions, orientations, finite, distinct=distinct)
@@ -519,10 +527,11 @@ def quick_build(doc: Any) -> SEC | None:
 EXPLAINED = 1000
 
 
-def from_document(doc: Any, *, _owned: bool = False) -> SEC:
-    """A SEC from JSON data; raises :class:`InvalidSEC` holding every error the validator finds."""
+def from_document(doc: Any, *, _owned: bool = False, _finite: bool = False) -> SEC:
+    """A SEC from JSON data; raises :class:`InvalidSEC` holding every error the validator finds. (``_owned``,
+    ``_finite``: what the reader that parsed ``doc`` knows, see :func:`_build`.)"""
     try:
-        return _build(doc, _owned)
+        return _build(doc, _owned, _finite)
     except (_Bad, InvalidSEC, ValueError, TypeError, KeyError, AttributeError):
         pass  # explain every problem, not only the first
     errors = [d for d in explain(doc, limit=EXPLAINED)[0] if d.is_error]

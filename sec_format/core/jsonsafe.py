@@ -171,7 +171,17 @@ def reference_decode(text: str | bytes, location: Location | None = None, *, wha
 
 def decode_json(text: str | bytes, location: Location | None = None, *, what: str | None = None,
                 max_depth: int = MAX_JSON_DEPTH, scan: bool = True, fast: bool = True) -> Any:
-    """The value of a JSON text, or a :class:`ReadError` (code ``bad-json``, ``too-large``) saying where.
+    """The value of a JSON text, or a :class:`ReadError` (code ``bad-json``, ``too-large``) saying where
+    (:func:`decode_json_finite` without its second answer)."""
+    return decode_json_finite(text, location, what=what, max_depth=max_depth, scan=scan, fast=fast)[0]
+
+
+def decode_json_finite(text: str | bytes, location: Location | None = None, *, what: str | None = None,
+                       max_depth: int = MAX_JSON_DEPTH, scan: bool = True, fast: bool = True) -> tuple[Any, bool]:
+    """The value of a JSON text, or a :class:`ReadError` (code ``bad-json``, ``too-large``) saying where; and
+    whether every number in it is known to be finite: so where the fast decoder read it (orjson refuses a
+    number beyond a double, and a text that may hold a long integer goes to ``json``), which spares a reader
+    its own pass over the numbers.
 
     With ``what`` unset the text is a file of its own and positions are the
     error's line and column; with ``what`` set the text is embedded at
@@ -200,7 +210,7 @@ def decode_json(text: str | bytes, location: Location | None = None, *, what: st
         raise _error(f"JSON nested deeper than {max_depth} levels", loc, what, line, col)
     if fast and _orjson is not None and not _may_hold_long_integer(text):
         try:  # orjson refuses a number that overflows a double: no need to look for risky ones first
-            return _orjson.loads(text)
+            return _orjson.loads(text), True
         except _orjson.JSONDecodeError:
             pass  # json decodes it again: its value (a lone surrogate) or its error and position
     risky = False
@@ -209,7 +219,7 @@ def decode_json(text: str | bytes, location: Location | None = None, *, what: st
         risky = ("e" in outside or "E" in outside or len(outside) > 308) and \
             _RISKY_NUMBER.search(outside) is not None
     try:
-        return (_CHECKING_DECODER if risky else _DECODER).decode(text)
+        return (_CHECKING_DECODER if risky else _DECODER).decode(text), False
     except _NonFinite:
         pos, literal = _non_finite_position(text)
         line, col = _line_col(text, pos)
