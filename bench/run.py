@@ -9,7 +9,8 @@
 The rows of issue 24 ("speed where users feel it"):
 
 - reading an 8 MB GraphML sheet file vs ``networkx`` reading it (target >= 3x faster) and vs a bare
-  ``lxml.etree.parse`` of it (target <= 2x)
+  ``lxml.etree.parse`` of it (target <= 2x); what bounds both (networkx against the parse, the floor of a reader
+  taking every value out of the tree as a string) and the same SEC written without rotation matrices
 - ``sf.load`` of 1.8 MB and 9.7 MB SEC JSON documents (MANIAC-like, with poses) vs ``json.load`` (target <= 1.5x)
 - start time of ``sec --help`` vs ``--help`` of a minimal click program (target <= 1.2x)
 - the similarity of the 20 prototype SECs (380 pairs) vs the C++ peer (``--peer``, docs/similarity.md): per pair
