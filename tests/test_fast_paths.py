@@ -216,7 +216,8 @@ def test_annotations_built_on_first_use_are_those_the_reference_path_builds(extr
     from sec_format.core.model import _PlainAnnotations
 
     lazy = type(sec._annotations) is _PlainAnnotations
-    assert lazy == (len(extra) == 0 or "trajectory" in extra[0])  # the others go the one-by-one way
+    # the others go the one-by-one way; a trajectory and a flat extra pass the bulk checks of the built ones
+    assert lazy == (len(extra) == 0 or "trajectory" in extra[0] or "extra" in extra[0])
     reference = [_annotation(a) for a in json.loads(text)["annotations"]]
     copy = sec.replace(id="x")  # a copy made before the first use keeps the columns and builds the same
     import pickle
@@ -225,6 +226,45 @@ def test_annotations_built_on_first_use_are_those_the_reference_path_builds(extr
     assert list(sec.annotations) == reference and type(sec._annotations) is tuple
     assert list(copy.annotations) == reference and again == sec and list(again.annotations) == reference
     assert to_document(sec)["annotations"] == json.loads(text)["annotations"]
+
+
+
+def _hand(i: int, **change: Any) -> dict[str, Any]:
+    """A hand's annotation as MANIAC-like recordings give it: a pose and a trajectory of pattern and dynamic."""
+    ann: dict[str, Any] = {"event": i % 3, "node": "hand", "pose": {"position": [0.5, i, -1.0], "orientation": [0, 0, 0, 1]},
+                           "trajectory": {"pattern": "linear", "dynamic": i % 2 == 0}}
+    for key, value in change.items():
+        if key in ("pattern", "dynamic", "velocity"):
+            ann["trajectory"][key] = value
+        elif key in ("position", "frame"):
+            ann["pose"][key] = value
+        elif key == "no_dynamic":
+            del ann["trajectory"]["dynamic"]
+        else:
+            ann[key] = value
+    return ann
+
+
+@pytest.mark.parametrize("change", [
+    {}, {"pattern": "wobbly"}, {"pattern": 3}, {"pattern": ["linear"]}, {"dynamic": 0}, {"dynamic": None},
+    {"no_dynamic": True}, {"velocity": 0.5}, {"position": [1, "2", 3]}, {"position": [1, 2, 2 ** 1100]},
+    {"frame": "cup"}, {"event": 1.0}, {"node": "ghost"}, {"trajectory": "linear"}, {"trajectory": None},
+    {"hand_shape": "grasp"},
+], ids=range(16))
+def test_hand_annotations_checked_in_bulk_are_those_the_reference_path_builds(change: dict[str, Any]) -> None:
+    """The hands' annotations beside the plain ones (:func:`document._trajectory_annotations`): built in bulk
+    only where each is exactly what the one-by-one path accepts, the same SEC or the same errors either way."""
+    from sec_format.core.document import _trajectory_annotations
+
+    hands = [_hand(i) for i in range(6)] + [_hand(6, **change)]
+    assert_same_load(_bulk_document(hands))
+    bulk = _trajectory_annotations(json.loads(json.dumps(hands)))
+    if not change:
+        assert bulk == [_annotation(a) for a in hands]
+    elif bulk is not None:  # accepted in bulk only what the one-by-one path builds the same
+        assert bulk == [_annotation(a) for a in hands]
+    else:
+        assert change  # only a changed hand sends them one by one
 
 
 # ------------------------------------------------------------------ GraphML: the g_changed check
@@ -385,3 +425,98 @@ def test_random_secs_read_from_graphml_the_same_on_the_fast_and_the_careful_path
             damaged = (text[:a] + junk + text[b:]).encode()
             fast, careful = _fast_and_careful(mp, lambda: from_graphml_bytes(damaged, "r.graphml"))
             assert fast == careful
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.text(), st.text())
+def test_change_lists_are_recognised_by_the_text_the_writer_writes(a: str, b: str) -> None:
+    """The reader's text of a changed pair (the g_changed check's shortcut) is what the writer's JSON gives."""
+    from sec_format.converters.graphml_keys import _json_text
+    from sec_format.converters.graphml_read import _ascii_json
+
+    assert f"[{_ascii_json(a)},{_ascii_json(b)}]" == _json_text([a, b])
+
+
+@settings(max_examples=500, deadline=None)
+@given(st.text(alphabet=st.sampled_from("0123456789. x\u00e9\ud800"), max_size=90), st.sampled_from([1, 7, 19, 20, 21, 64]))
+def test_long_integer_scan_in_pieces_finds_what_the_whole_text_scan_finds(text: str, piece: int) -> None:
+    """jsonsafe._may_hold_long_integer maps the text a piece at a time: the same answer as mapping it whole,
+    whatever the pieces' size (runs across a border, at the very start, after a dot, beside non-ASCII)."""
+    classes = text.encode("utf-8", "surrogatepass").translate(jsonsafe._DIGIT_CLASSES)
+    whole = jsonsafe._LONG_RUN in classes or classes.startswith(jsonsafe._LONG_RUN[1:])
+    saved, jsonsafe._SCAN_PIECE = jsonsafe._SCAN_PIECE, piece
+    try:
+        assert jsonsafe._may_hold_long_integer(text) == whole
+    finally:
+        jsonsafe._SCAN_PIECE = saved
+
+
+_EXTRA_VALUES = (st.none() | st.booleans() | st.integers() | st.integers(-2**1100, 2**1100) | st.floats()
+                 | st.text(max_size=4) | st.sampled_from(["\ud800", "a\udfffb", "m"])
+                 | st.lists(st.floats(), max_size=2) | st.dictionaries(st.text(max_size=2), st.integers(), max_size=2))
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(st.dictionaries(st.text(max_size=3) | st.sampled_from(["\ud800", "units"]), _EXTRA_VALUES,
+                                max_size=3), min_size=1, max_size=5))
+def test_bulk_checks_of_extra_values_pass_only_where_the_one_by_one_checks_find_nothing(
+        extras: list[dict[str, Any]]) -> None:
+    """Annotations with free-form ``extra`` mappings (NaN, infinities, integers beyond a double, unpaired
+    surrogates in keys and values, nested values): where the bulk checks pass, the one-by-one checks find
+    nothing; flat, clean ones (a recording's units on every annotation) pass them."""
+    anns = [sf.Annotation(0, "hand", pose=sf.Pose((0.0, 1, 2.5)), extra=e) for e in extras]
+    slow = [d for i, a in enumerate(anns) for d in _annotation_diagnostics(a, i, {"hand"}, 1)]
+    slow += _value_diagnostics((), None, anns, None)
+    if _annotations_look_fine(anns, {"hand"}, 1):
+        assert not slow
+    clean = all(all(type(v) in (str, int, float, bool, type(None)) for v in e.values()) for e in extras) and not slow
+    assert _annotations_look_fine(anns, {"hand"}, 1) == clean
+
+
+def test_a_recordings_flat_extras_take_the_bulk_checks() -> None:
+    anns = [sf.Annotation(k, "cup", pose=sf.Pose((0.48, -0.3, 1.0)), extra={"position_units": "m", "n": k})
+            for k in range(50)]
+    assert _annotations_look_fine(anns, {"cup"}, 50)
+    assert not _annotations_look_fine(anns + [sf.Annotation(0, "cup", extra={"x": float("nan")})], {"cup"}, 50)
+
+
+def _numbers(value: Any) -> list[Any]:
+    if isinstance(value, dict):
+        return [x for v in value.values() for x in _numbers(v)]
+    if isinstance(value, list):
+        return [x for v in value for x in _numbers(v)]
+    return [value] if type(value) in (int, float) else []
+
+
+def _finite_number(x: Any) -> bool:
+    return math.isfinite(x) if type(x) is float else -2 ** 1024 < x < 2 ** 1024
+
+
+@pytest.mark.parametrize("text", EDGE_TEXTS + ['{"p": [1e308, 1e309]}', '[2e308]', '[-1e400, 1]', "[1.5, 2, -0.0]",
+                                               '{"x": ' + "9" * 400 + "}"], ids=range(len(EDGE_TEXTS) + 5))
+def test_numbers_said_finite_are_finite(text: str) -> None:
+    """decode_json_finite says "finite" (what lets sf.load skip its pass over the numbers) only where every
+    number of the value is one a double holds; and it gives decode_json's value or error."""
+    try:
+        value, finite = jsonsafe.decode_json_finite(text, scan=False)
+    except ReadError as exc:
+        with pytest.raises(ReadError) as again:
+            jsonsafe.decode_json(text, scan=False)
+        assert str(again.value) == str(exc)
+        return
+    assert same_value(value, jsonsafe.decode_json(text, scan=False)) or value != value
+    if finite:
+        assert all(map(_finite_number, _numbers(value)))
+
+
+@settings(max_examples=200, deadline=None)
+@given(JSON_VALUES)
+def test_random_numbers_said_finite_are_finite(value: Any) -> None:
+    text = json.dumps(value)
+    decoded, finite = jsonsafe.decode_json_finite(text, scan=False)
+    if finite:
+        assert all(map(_finite_number, _numbers(decoded)))
+
+
+def test_a_recording_read_by_the_fast_decoder_is_known_finite() -> None:
+    assert jsonsafe.decode_json_finite(_bulk_document([]), scan=False)[1] is (jsonsafe._orjson is not None)

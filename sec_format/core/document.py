@@ -17,7 +17,7 @@ from typing import IO, Any, Mapping
 from .atomic import atomic_file, atomic_write  # the one mechanism every writer uses (re-exported here)
 from .errors import Diagnostic, InvalidSEC, Location, ReadError, Severity
 from .limits import DEFAULT_MAX_BYTES, check_size, max_bytes as _max_bytes, no_gc
-from .model import _NO_EXTRA, SEC, Annotation, Event, Node, Pose, Row, Trajectory, _annotation_diagnostics, _bad_total, _PlainAnnotations, _structure_diagnostics, _value_diagnostics
+from .model import _NO_EXTRA, SEC, Annotation, Event, Node, Pose, Row, Trajectory, _annotation_diagnostics, _bad_total, _node_pose_annotation, _pattern_trajectory, _PlainAnnotations, _structure_diagnostics, _value_diagnostics
 from .relations import only_letters, parse_relations
 from .inputs import SecSource, as_sec
 
@@ -164,9 +164,14 @@ def parse_json(text: str, name: str | None = None) -> Any:
 
     The guarded decoding of :func:`sec_format.core.jsonsafe.decode_json`, shared by every JSON the toolkit reads.
     """
-    from .jsonsafe import decode_json
+    return parse_json_finite(text, name)[0]
 
-    return decode_json(text, Location(file=name), scan=False)  # the model checks numbers and free-form values
+
+def parse_json_finite(text: str, name: str | None = None) -> tuple[Any, bool]:
+    """:func:`parse_json`'s data and whether every number in it is known finite (``jsonsafe.decode_json_finite``)."""
+    from .jsonsafe import decode_json_finite
+
+    return decode_json_finite(text, Location(file=name), scan=False)  # the model checks numbers and free-form values
 
 
 @no_gc
@@ -179,9 +184,9 @@ def loads(text: str | bytes, *, file: str | None = None) -> SEC:
     """
     if isinstance(text, bytes):
         text = decode_text(text, file)
-    doc = parse_json(text, file)
+    doc, finite = parse_json_finite(text, file)
     try:
-        return from_document(doc, _owned=True)  # parsed here: its lists are the SEC's to keep
+        return from_document(doc, _owned=True, _finite=finite)  # parsed here: its lists are the SEC's to keep
     except InvalidSEC as exc:
         raise exc.with_file(file) from None
 
@@ -233,9 +238,10 @@ def _confidence(value: Any) -> float:
     return value
 
 
-def _build(doc: Any, owned: bool = False) -> SEC:
+def _build(doc: Any, owned: bool = False, finite: bool = False) -> SEC:
     """The SEC of a document, or _Bad at the first thing the schema would reject. ``owned``: nobody else holds
-    ``doc`` (the reader parsed it), so the SEC may keep its lists of pose numbers as they are."""
+    ``doc`` (the reader parsed it), so the SEC may keep its lists of pose numbers as they are; ``finite``: every
+    number in ``doc`` is known finite (the fast decoder read it), so the annotations' numbers need no pass."""
     if not isinstance(doc, dict) or doc.get("format") != "sec" or not set(doc) <= set(_TOP_KEYS):
         raise _Bad
     if "version" in doc and not (type(doc["version"]) is str and _VERSION.search(doc["version"])):
@@ -263,7 +269,7 @@ def _build(doc: Any, owned: bool = False) -> SEC:
         nodes.append(Node(_str(n.get("id")), role, n.get("label")))
     rows = _rows_quick(raw_rows)
     events = _events_quick(doc["events"]) if "events" in doc else None
-    anns = _annotations_quick(doc["annotations"], owned) if "annotations" in doc else []
+    anns = _annotations_quick(doc["annotations"], owned, finite) if "annotations" in doc else []
     return SEC(nodes, rows, events, anns, id=doc.get("id"), label=doc.get("label"),
                manipulation=doc.get("manipulation"), meta=meta)
 
@@ -371,52 +377,88 @@ _GET_EVENT, _GET_NODE, _GET_POSE = map(operator.itemgetter, ("event", "node", "p
 _GET_POSITION, _GET_ORIENTATION = map(operator.itemgetter, ("position", "orientation"))
 
 
-def _annotations_quick(raw: Any, owned: bool = False) -> "list[Annotation] | _PlainAnnotations":
+def _annotations_quick(raw: Any, owned: bool = False, finite: bool = False) -> "list[Annotation] | _PlainAnnotations":
     """Typed annotations, as :func:`_annotation` gives them one by one; the bulk of a recording (an event,
     a node and a pose of position and orientation) checked by C-level passes over all of them and kept as
     checked columns that the SEC builds on first use (:class:`_PlainAnnotations`), the others built here."""
     if type(raw) is not list:
         raise _Bad
-    if not raw or set(map(type, raw)) != {dict}:
+    try:  # the plain ones have three keys (which: _plain_annotations); len() of a number or null raises
+        plain_flags = list(map(_THREE, map(len, raw)))
+    except TypeError:
+        plain_flags = []
+    if not any(plain_flags):
         return [_annotation(a) for a in raw]
-    plain_flags = list(map(_THREE, map(len, raw)))  # the plain ones have three keys (which: _plain_annotations)
     plain = list(compress(raw, plain_flags))
-    columns = _plain_annotations(plain, owned) if plain else None
+    columns = _plain_annotations(plain, owned, finite) if plain else None
     if columns is None:
         return [_annotation(a) for a in raw]
     if len(plain) < len(raw):
-        columns.others = tuple(_annotation(a) for a, flag in zip(raw, plain_flags) if not flag)
+        others = list(compress(raw, map(operator.not_, plain_flags)))
+        columns.others = tuple(_trajectory_annotations(others, finite) or map(_annotation, others))
         columns.plain = plain_flags
     return columns
 
 
-def _plain_annotations(raw: list[dict[str, Any]], owned: bool = False) -> _PlainAnnotations | None:
+_GET_TRAJECTORY, _GET_PATTERN, _GET_DYNAMIC = map(operator.itemgetter, ("trajectory", "pattern", "dynamic"))
+
+
+def _trajectory_annotations(raw: list[Any], finite: bool = False) -> list[Annotation] | None:
+    """The annotations of a recording's hands, as :func:`_annotation` builds them, checked by C-level passes
+    over all of them: exactly an event, a node, a pose of position and orientation and a trajectory of a
+    pattern and ``dynamic`` (MANIAC-like recordings give each hand one at every key event). None where one of
+    them is otherwise (or a number is not finite): then they are built one by one."""
+    try:  # four keys that all look up are those four; another JSON type than a dict raises TypeError
+        if set(map(len, raw)) != {4}:
+            return None
+        trajs = list(map(_GET_TRAJECTORY, raw))
+        if set(map(len, trajs)) != {2}:
+            return None
+        patterns, dynamics = list(map(_GET_PATTERN, trajs)), list(map(_GET_DYNAMIC, trajs))
+    except (KeyError, TypeError):
+        return None
+    if set(map(type, patterns)) != {str} or not _PATTERNS.issuperset(patterns) or set(map(type, dynamics)) != {bool}:
+        return None
+    columns = _plain_annotations(raw, False, finite)  # the other three keys: event, node, pose, as for the plain
+    if columns is None or not columns.finite:
+        return None
+    return list(map(_node_pose_annotation, columns.events, columns.nodes,  # type: ignore[arg-type]
+                    columns.positions, columns.orientations,  # tuples: not owned
+                    map(_pattern_trajectory, patterns, dynamics)))
+
+
+def _plain_annotations(raw: list[dict[str, Any]], owned: bool = False,
+                       finite: bool = False) -> _PlainAnnotations | None:
     """Annotations of exactly an event, a node and a pose of position and orientation (``raw``: dicts of three
     keys), as checked columns, or None where one of them needs :func:`_annotation`'s look (which then raises
     _Bad or accepts what these passes could not). Three keys that all look up are exactly those three. The
     positions and orientations are made tuples now, or (``owned``: lists nobody else holds) when built."""
+    # Each pass over the scattered objects of a large document costs a cache miss per object, so the passes are
+    # few: a value of another JSON type than a look-up or len() expects raises TypeError there (a pose that is
+    # no dict, a position that is no container), and a container that is no list (a string, an object) holds
+    # strings, which the numbers' type check refuses.
     try:
         events, nodes, poses = list(map(_GET_EVENT, raw)), list(map(_GET_NODE, raw)), list(map(_GET_POSE, raw))
-    except KeyError:
-        return None
-    if set(map(type, events)) != {int} or min(events) < 0 or set(map(type, nodes)) != {str} or "" in nodes:
-        return None
-    if set(map(type, poses)) != {dict} or set(map(len, poses)) != {2}:
-        return None
-    try:
+        if set(map(type, events)) != {int} or min(events) < 0:
+            return None
+        distinct = set(nodes)  # a few ids, checked once each (a value that is no string stays in the set as one)
+        if set(map(type, distinct)) != {str} or "" in distinct:
+            return None
+        if set(map(len, poses)) != {2}:
+            return None
         positions, orientations = list(map(_GET_POSITION, poses)), list(map(_GET_ORIENTATION, poses))
-    except KeyError:
+        if set(map(len, positions)) != {3} or set(map(len, orientations)) != {4}:
+            return None
+    except (KeyError, TypeError):
         return None
-    if set(map(type, positions)) != {list} or set(map(len, positions)) != {3}:
+    # the numbers walked twice, without a list of them (building and freeing one touches every number twice more)
+    if not set(map(type, chain(chain.from_iterable(positions), chain.from_iterable(orientations)))) <= _NUMBER_TYPES:
         return None
-    if set(map(type, orientations)) != {list} or set(map(len, orientations)) != {4}:
-        return None
-    numbers = list(chain(chain.from_iterable(positions), chain.from_iterable(orientations)))
-    if not set(map(type, numbers)) <= _NUMBER_TYPES:
-        return None
+    # (known finite where the fast decoder read the document: each pass over them costs a cache miss per number)
+    finite = finite or not _bad_total(chain(chain.from_iterable(positions), chain.from_iterable(orientations)))
     if not owned:
         positions, orientations = list(map(tuple, positions)), list(map(tuple, orientations))
-    return _PlainAnnotations(events, nodes, positions, orientations, not _bad_total(numbers))
+    return _PlainAnnotations(events, nodes, positions, orientations, finite, distinct=distinct)
 
 
 _THREE = (3).__eq__
@@ -485,10 +527,11 @@ def quick_build(doc: Any) -> SEC | None:
 EXPLAINED = 1000
 
 
-def from_document(doc: Any, *, _owned: bool = False) -> SEC:
-    """A SEC from JSON data; raises :class:`InvalidSEC` holding every error the validator finds."""
+def from_document(doc: Any, *, _owned: bool = False, _finite: bool = False) -> SEC:
+    """A SEC from JSON data; raises :class:`InvalidSEC` holding every error the validator finds. (``_owned``,
+    ``_finite``: what the reader that parsed ``doc`` knows, see :func:`_build`.)"""
     try:
-        return _build(doc, _owned)
+        return _build(doc, _owned, _finite)
     except (_Bad, InvalidSEC, ValueError, TypeError, KeyError, AttributeError):
         pass  # explain every problem, not only the first
     errors = [d for d in explain(doc, limit=EXPLAINED)[0] if d.is_error]

@@ -206,15 +206,24 @@ class Annotation:
 _NEW = object.__new__
 
 
-def _node_pose_annotation(event: int, node: str, position: tuple[float, ...], orientation: tuple[float, ...]) -> Annotation:
-    """``Annotation(event, node, pose=Pose(position, orientation))``, as its constructors build it, at half their
-    cost (a frozen dataclass sets each field through ``object.__setattr__``): for readers building tens of
-    thousands of them from checked values."""
+def _node_pose_annotation(event: int, node: str, position: tuple[float, ...], orientation: tuple[float, ...],
+                          trajectory: Trajectory | None = None) -> Annotation:
+    """``Annotation(event, node, pose=Pose(position, orientation), trajectory=trajectory)``, as its constructors
+    build it, at half their cost (a frozen dataclass sets each field through ``object.__setattr__``): for readers
+    building tens of thousands of them from checked values."""
     pose = _NEW(Pose)
     pose.__dict__.update(position=position, orientation=orientation, frame=None)
     ann = _NEW(Annotation)
-    ann.__dict__.update(event=event, node=node, pair=None, pose=pose, trajectory=None, hand_shape=None, extra={})
+    ann.__dict__.update(event=event, node=node, pair=None, pose=pose, trajectory=trajectory, hand_shape=None,
+                        extra={})
     return ann
+
+
+def _pattern_trajectory(pattern: str, dynamic: bool) -> Trajectory:
+    """``Trajectory(pattern, dynamic)`` at half the constructor's cost (as :func:`_node_pose_annotation`)."""
+    traj = _NEW(Trajectory)
+    traj.__dict__.update(pattern=pattern, dynamic=dynamic, velocity=None, acceleration=None, start=None, end=None)
+    return traj
 
 
 class _PlainAnnotations:
@@ -224,14 +233,16 @@ class _PlainAnnotations:
     parsing it does). The columns are the reader's own lists, held by nobody else; ``others`` are the remaining
     annotations, built, at the places where ``plain`` (one flag per annotation; None: all plain) is False."""
 
-    __slots__ = ("events", "nodes", "positions", "orientations", "finite", "others", "plain")
+    __slots__ = ("events", "nodes", "positions", "orientations", "finite", "others", "plain", "distinct")
 
     def __init__(self, events: list[int], nodes: list[str], positions: Sequence[Sequence[float]],
                  orientations: Sequence[Sequence[float]], finite: bool, others: Sequence[Annotation] = (),
-                 plain: list[bool] | None = None) -> None:
+                 plain: list[bool] | None = None, distinct: set[str] | None = None) -> None:
         self.events, self.nodes, self.positions, self.orientations = events, nodes, positions, orientations
         self.finite = finite  # every number of the positions and orientations is an int or float and finite
         self.others, self.plain = tuple(others), plain
+        #: the set of ``nodes`` where the reader made it (a few ids: checking them beats a pass over all)
+        self.distinct = distinct
 
     def build(self) -> tuple[Annotation, ...]:
         """The annotations, the plain ones as ``Annotation(event, node, pose=Pose(position, orientation))``."""
@@ -254,7 +265,8 @@ class _PlainAnnotations:
             return False
         if not self.events:
             return True
-        return self.finite and min(self.events) >= 0 and max(self.events) < n_events and ids.issuperset(self.nodes)
+        return self.finite and min(self.events) >= 0 and max(self.events) < n_events and \
+            ids.issuperset(self.nodes if self.distinct is None else self.distinct)
 
 
 @dataclass(frozen=True)
@@ -431,10 +443,8 @@ def _value_diagnostics(rows: Sequence[Row], events: Sequence[Event] | None, anno
 _FIRST, _THIRD, _FOURTH = operator.itemgetter(0), operator.itemgetter(2), operator.itemgetter(3)
 
 
-def _bad_total(values: Sequence[Any]) -> bool:
-    """Whether some value may be non-finite (a finite sum rules it out in one C-level pass)."""
-    if not values:
-        return False
+def _bad_total(values: Iterable[Any]) -> bool:
+    """Whether some value may be non-finite (a finite sum rules it out in one C-level pass; none: False)."""
     try:
         total = sum(values)
     except (TypeError, OverflowError):  # an int beyond a double among floats: the one-by-one checks say which
@@ -475,11 +485,30 @@ _T_PATTERN = operator.attrgetter("pattern")
 _SHAPE_SET, _PATTERN_SET = frozenset(HAND_SHAPES) | {None}, frozenset(TRAJECTORY_PATTERNS) | {None}
 
 
+_SCALAR_TYPES = frozenset((str, int, float, bool, type(None)))
+
+
+def _flat_extras_fine(extras: list[Mapping[str, Any]]) -> bool:
+    """Whether :func:`_free_form` would find nothing in these ``extra`` mappings, by C-level passes over all of
+    them, for the common flat ones (string keys, scalar values: a recording's units on every annotation);
+    False sends the caller to the one-by-one checks (a nested value, or something they report)."""
+    if set(map(type, extras)) != {dict}:
+        return False
+    keys = list(chain.from_iterable(extras))
+    values: list[Any] = list(chain.from_iterable(map(dict.values, extras)))  # type: ignore[arg-type]
+    if set(map(type, keys)) != {str} or not _SCALAR_TYPES.issuperset(map(type, values)):
+        return False
+    if _SURROGATE.search("".join(keys)) or _SURROGATE.search("".join([v for v in values if type(v) is str])):
+        return False
+    return not _bad_total([v for v in values if type(v) is int or type(v) is float])
+
+
 def _annotations_look_fine(anns: Sequence["Annotation"], ids: set[str], n_events: int) -> bool:
     """Whether neither :func:`_annotation_diagnostics` nor the annotation part of :func:`_value_diagnostics`
     would find anything, by C-level passes over all annotations; False sends the caller to those passes.
 
-    Covers annotations of a node (a pair, a free-form ``extra`` or a vector velocity go the slow way):
+    Covers annotations of a node with flat ``extra`` mappings (a pair, a nested ``extra`` or a scalar velocity
+    go the slow way):
     events in range, nodes and pose frames declared, hand shapes and patterns known, every number finite.
     """
     if not anns:
@@ -487,7 +516,10 @@ def _annotations_look_fine(anns: Sequence["Annotation"], ids: set[str], n_events
     events = list(map(_A_EVENT, anns))
     if set(map(type, events)) != {int} or min(events) < 0 or max(events) >= n_events:
         return False
-    if not ids.issuperset(map(_A_NODE, anns)) or any(map(_A_PAIR, anns)) or any(map(_A_EXTRA, anns)):
+    if not ids.issuperset(map(_A_NODE, anns)) or any(map(_A_PAIR, anns)):
+        return False
+    extras = list(filter(None, map(_A_EXTRA, anns)))
+    if extras and not _flat_extras_fine(extras):
         return False
     if not _SHAPE_SET.issuperset(map(_A_SHAPE, anns)):
         return False
