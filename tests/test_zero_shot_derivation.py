@@ -106,20 +106,23 @@ def test_every_rule_that_decides_cites_its_source_from_the_ontology() -> None:
 
     data = Path(__file__).parent / "data"
     hide_rev = classify(sf.load(data / "recognition" / "hide-reversed.json"))
-    assert hide_rev.methods["exact"].sources[0] == f"BreakPrototype: {prototype('BreakPrototype').definition}"
+    proto = prototype("BreakWithBackgroundPrototype")  # the prototype of BreakOff, the best-scored instantiation
+    assert hide_rev.methods["exact"].sources[0] == f"BreakWithBackgroundPrototype: {proto.definition}"
     chop = sf.read(data / "maniac" / "small" / "CHOPPING_SECs" / "Chopping_01", format="maniac")
     labelled = classify(chop, prototypes=False).methods["exact"].sources
-    assert labelled[:2] == ("sec:typicalTool of Chop (Table III)", f"Chop: {instantiation('Chop').definition}")
+    assert "sec:typicalTool of Chop (Table III)" in labelled and f"Chop: {instantiation('Chop').definition}" in labelled
+    assert "sec:typicalTool of Chop: axe, cleaver (Table III)" in labelled
     bare = classify(strip_labels(chop), prototypes=False).methods["exact"].sources
     assert f"Rearrange: {goal_category('Rearrange').definition}" in bare and any("IV-D" in x for x in bare)
     stir = classify(sf.load(data / "cleaning" / "container-lost.json"), prototypes=False).methods["exact"].sources
-    assert stir[0] == "sec:requiresContainer of Stir, Scoop"
+    assert "sec:requiresContainer of Stir: true" in stir
     pushed = _new_node_on([(0.0, 0, 0.9), (0.0, 0, 0.9), (0.1, 0, 0.9), (0.2, 0, 0.9), (0.2, 0, 0.9)])
-    assert decide(pushed).sources[:2] == (f"Draw: {instantiation('Draw').definition}",
-                                          "moving together: Ziaeetabar et al. 2017")
+    assert decide(pushed).sources[-2:] == (f"Draw: {instantiation('Draw').definition}",
+                                           "moving together: Ziaeetabar et al. 2017")
     assert decide(_new_node_on(None)).sources[0] == f"DrawPrototype: {prototype('DrawPrototype').definition}"
     # in the JSON report and in --explain
     res = CliRunner().invoke(cli, ["classify", "--format", "json", str(data / "recognition" / "hide-reversed.json")])
     assert json.loads(res.output)[0]["methods"]["exact"]["sources"][1] == "Table I of the paper (SPEC section 3)"
     res = CliRunner().invoke(cli, ["classify", "--explain", str(data / "recognition" / "hide-reversed.json")])
-    assert "    sources: BreakPrototype: " in res.output
+    assert "    sources: BreakWithBackgroundPrototype: " in res.output
+    assert "    zero-shot score per instantiation" in res.output and "      [2] Table I of the paper" in res.output

@@ -36,6 +36,9 @@ def _lines(record: dict[str, Any], explain: bool) -> list[str]:
                          f"{s['score']:.0%}" + (f" [{', '.join(s['instantiations'])}]" if s.get("instantiations") else ""))
     if explain:
         lines.extend(f"    {e}" for e in record.get("explanation", []))
+        from ..recognition.zero_shot import table_lines
+
+        lines.extend(f"    {e}" for e in table_lines(record.get("methods", {}).get("exact", {}).get("table", [])))
     return lines
 
 

@@ -45,8 +45,6 @@ from typing import TYPE_CHECKING, Any, Iterable, Mapping, Sequence
 from .cleaning import (BODY_LABELS, body_as_hand, denoise, is_vision_derived, main_hand, merge_hands,  # noqa: F401
                        prepare)
 from ..core.model import SEC, Annotation
-from .motion import displaced, positions
-from .roles import ToolUse, tool_uses
 from ..core.inputs import SecSource, as_sec, as_secs
 
 if TYPE_CHECKING:
@@ -90,6 +88,12 @@ class MethodResult:
     scores: Mapping[str, float] = field(default_factory=dict)
     #: the sources of the rules that decided (the exact method: :attr:`Decision.sources`)
     sources: tuple[str, ...] = ()
+    #: the exact method: the score of every instantiation (:meth:`~.zero_shot.Row.to_dict`), best first
+    table: tuple[Mapping[str, Any], ...] = ()
+    #: the exact method: no instantiation's prototype accounts for half of what changes
+    unsure: bool = False
+    #: the exact method: goal categories tied with the decided one or nearly so
+    rivals: tuple[str, ...] = ()
 
     def to_dict(self) -> dict[str, Any]:
         d: dict[str, Any] = {"goal_category": self.goal_category, "score": round(self.score, 4),
@@ -98,6 +102,10 @@ class MethodResult:
             d["detail"] = self.detail
         if self.sources:
             d["sources"] = list(self.sources)
+        if self.table:
+            d["unsure"] = self.unsure
+            d["rivals"] = list(self.rivals)
+            d["table"] = [dict(r) for r in self.table]
         if self.scores:
             d["scores"] = {k: round(v, 4) for k, v in self.scores.items()}
         return d
@@ -187,304 +195,73 @@ class Decision:
     #: where each rule that decided comes from: the ontology's definitions it reads (prototype SEC,
     #: instantiation, goal category, ``sec:requiresContainer``, ``sec:typicalTool``) or the paper
     sources: tuple[str, ...] = ()
+    #: the score of every instantiation of the ontology, best first (:class:`~.zero_shot.Row`)
+    table: tuple[Any, ...] = ()
+    #: no instantiation's prototype accounts for half of what the primitive changes
+    unsure: bool = False
+    #: goal categories tied with the decided one or within :data:`~.zero_shot.NEAR` of it
+    rivals: tuple[str, ...] = ()
 
 
 # ----------------------------------------------------------------- preparation (sec_format.recognition.cleaning)
 
 # ----------------------------------------------------------------- the exact decision
-def _arrows(rel: str) -> str:
-    """A row as its sequence of distinct relations: ``NTTN`` -> ``N→T→N``."""
-    out = [rel[0]]
-    for c in rel[1:]:
-        if c != out[-1]:
-            out.append(c)
-    return "→".join(out)
-
-
-def _stays_on(x: str, sec: SEC, pres: Mapping[str, str], start: int, candidates: Iterable[str]) -> str | None:
-    """The object among ``candidates``, there before ``x`` appears, that ``x`` touches at every key event at
-    which both are present from its appearance to the end; None if there is none.
-
-    Such a new node is either a line drawn on that object (the ontology's Draw: the new node stays on the
-    surface, unlike the pieces of a destroy, which come apart: row ``1-2: A A N N`` of the fundamental
-    Destroy and Break graphs) or the same object seen as two segments (the binding problem, paper section
-    II-A: whether two touching entities are one node or two rests on the observer).
-    """
-    p = pres[x]
-    at = p.find("1", start)
-    for y in candidates:
-        if y == x or "1" not in pres[y][start:at] or not sec.has_row(x, y):
-            continue
-        rel = sec.row(x, y)
-        both = [rel[k] for k in range(at, len(p)) if rel[k] != "A"]
-        if both and all(c == "T" for c in both):
-            return y
-    return None
-
-
 def decide(sec: SEC, hand: str | None = None) -> Decision:
-    """The exact goal-category decision on one primitive of ``hand`` (the main hand by default).
+    """The zero-shot goal-category decision on one primitive of ``hand`` (the main hand by default).
 
-    Works on whole rows; nodes of other hands, background rows and rows that
-    never change do not decide. Returns a Decision whose ``goal_category`` is
-    None when there is no hand or the hand touches nothing.
-
-    The graph decides first (what changes, Table I): a node appears (Destroy or
-    Break), disappears (Hide), an edge between objects forms (Construct) or
-    breaks (Take-down). A new node that stays on an object the hand acts on
-    (:func:`_stays_on`: a drawn line, or that object seen as two segments)
-    decides Destroy only when nothing else changes. When nothing changes, the
-    hand's use of a tool decides (:func:`_tool_decision`).
+    A derivation from the ontology (:mod:`sec_format.recognition.zero_shot`): what the primitive shows
+    (:func:`~sec_format.recognition.zero_shot.observe`: the changes of Table I, the tools in use) is scored
+    against every instantiation's defining evidence, read from the ontology (its prototype SEC's changes,
+    typical tools, container, grasp goal); the best score decides. Returns a Decision whose
+    ``goal_category`` is None when there is no hand or the hand touches nothing.
     """
-    hand = hand or main_hand(sec)
-    if hand is None:
-        return Decision(None, 0.0, ("no node has the role hand: the rules of a primitive cannot apply",))
-    hands = set(sec.hands)
-    background = {x.id for x in sec.nodes if x.role == "background"}
-    hand_rows = {(r.pair[1] if r.pair[0] == hand else r.pair[0]): r.relations
-                 for r in sec.rows if hand in r.pair and not (set(r.pair) - {hand}) & hands}
-    first = min((rel.find("T") for rel in hand_rows.values() if "T" in rel), default=-1)
-    if first < 0:
-        return Decision(None, 0.0, (f"the hand {hand} touches nothing",))
-    at_first = [x for x, rel in hand_rows.items() if rel[first] == "T"]
-    touched = max(at_first, key=lambda x: (hand_rows[x].count("T"), -at_first.index(x)))
-    handled = {x for x, rel in hand_rows.items() if "T" in rel}
-    uses = tool_uses(sec, hand)
-    # a primary tool in the hand takes the hand's place (SPEC 2): what it touches while held counts as touched.
-    # A tool by its label that the hand never uses as one (grasp goal 1) but puts somewhere or lifts off
-    # something is the object moved (grasp goals 3 and 2): its edges decide like any object's
-    # (when the hand holds both objects of a use, either may be the tool: the label says which)
-    used = {u.tool for u in uses} | {u.target for u in uses if u.held}
-    tools = {x for x in _tool_ids(sec) if x in handled
-             and (x in used or not any(r.changes for r in sec.rows if x in r.pair and not set(r.pair) & hands))}
-    reach: set[str] = set()
-    for r in sec.rows:
-        for t in tools:
-            if t in r.pair:
-                y = r.pair[1] if r.pair[0] == t else r.pair[0]
-                held = hand_rows[t]
-                if y not in hands and any(c == "T" and held[k] == "T" for k, c in enumerate(r.relations)):
-                    reach.add(y)
-    # a tool found by its use (no label) reaches what it touches while held from its first use on: a node that
-    # appears then, touching it, is a piece of what it works on (in the fundamental Destroy graph the pieces
-    # appear after the touch; a node uncovered before the held object touches anything is not one)
-    since: dict[str, int] = {}
-    for u in uses:
-        since[u.tool] = min(since.get(u.tool, u.start), u.start)
-    for r in sec.rows:
-        for t, k0 in since.items():
-            if t in r.pair and t not in tools:
-                y = r.pair[1] if r.pair[0] == t else r.pair[0]
-                if y not in hands and any(c == "T" and hand_rows[t][k] == "T" for k, c in enumerate(r.relations)
-                                          if k >= k0):
-                    reach.add(y)
-    pres = sec.presence()
-    objects = [x.id for x in sec.nodes if x.id not in hands and x.id not in background]
-    # the scene starts when the hand is in view; the manipulation runs from the hand's first touch to its
-    # release: a node first seen before (detected late) or after (seen again once the hand is away) was not
-    # made or uncovered by it
-    start = max(pres[hand].find("1"), 0) if hand in pres else 0
-    last = max((rel.rfind("T") for rel in hand_rows.values()), default=first)
-    acted_on = [x for x in objects if x in handled or x in reach]
-    appear = tuple(x for x in objects if pres[x][start] == "0" and pres[x][-1] == "1"
-                   and first <= pres[x].find("1", start) <= last + 1)
-    # hidden: a node the hand never touches disappears once the manipulation has begun (under or into what
-    # the hand moves); a segment the hand held, or one lost before the hand touched anything, hides nothing
-    vanish = tuple(x for x in objects if pres[x][start] == "1" and pres[x][-1] == "0" and x not in handled
-                   and first <= pres[x].rfind("1") <= last)
-    # a new node that stays on an object the hand acts on is ambiguous (a drawn line, or that object in two
-    # segments): it decides Destroy only when nothing else changes
-    lines: dict[str, str] = {}
-    parts: dict[str, str] = {}
-    pos: list[dict[str, tuple[float, float, float]]] | None = None
-    for x in appear:
-        on = _stays_on(x, sec, pres, start, acted_on)
-        if on is None:
-            continue
-        if pos is None:
-            pos = positions(sec)[0] if sec.annotations else []
-        # Draw moves the hand (or a pen) *on* a surface (the ontology's definition): the surface stays in
-        # place. A new node that stays on an object the hand carries or pushes moves with it (common fate,
-        # the moving-together reading of the enriched relations): a segment of that object, not a line
-        if pos and displaced(pos, on, hand, first, pres[x].find("1", start)):
-            parts[x] = on
-        else:
-            lines[x] = on
-    appear = tuple(x for x in appear if x not in lines and x not in parts)
-    pieces = tuple(x for x in appear if (x in handled or x in reach))
-    formed: list[str] = []
-    broken: list[str] = []
-    unrelated: list[str] = []
-    for r in sec.rows:
-        a, b = r.pair
-        if a in hands or b in hands or a in background or b in background or a in tools or b in tools:
-            continue
-        s, e = r.relations[0], r.relations[-1]
-        if s == e or "A" in (s, e):
-            continue
-        name = f"{a}-{b}"
-        if not ({a, b} & (handled | reach)):
-            unrelated.append(name)
-            continue
-        (formed if e == "T" else broken).append(name)
-    evidence = {
-        "Destroy": tuple(f"node {x} appears and the hand touches it" for x in pieces),
-        "Break": tuple(f"node {x} appears apart from the hand" for x in appear if x not in pieces),
-        "Hide": tuple(f"node {x} disappears" for x in vanish),
-        "Construct": tuple(f"edge {p} forms" for p in formed),
-        "TakeDown": tuple(f"edge {p} breaks" for p in broken),
-    }
-    if formed and broken:
-        # moved from one object onto another (push from x to y): the edge that forms decides
-        evidence["Construct"] = tuple(f"edge {p} forms" for p in formed) + tuple(f"edge {p} breaks" for p in broken)
-        evidence["TakeDown"] = ()
-    kinds = [g for g, ev in evidence.items() if ev]
-    reasons: list[str] = [f"the hand {hand} first touches {touched} at key event {first}"]
-    for r in sec.rows:
-        if r.changes:
-            reasons.append(f"row {r.pair[0]}-{r.pair[1]}: {_arrows(r.relations)}")
-    cited: tuple[str, ...] = (_source("Draw"), "moving together: Ziaeetabar et al. 2017") if parts else ()
-    drawn = False
-    if parts:
-        reasons.append("new nodes that stay on an object the hand moves (" + "; ".join(
-            f"{x} on {y}" for x, y in sorted(parts.items())) + ") move with it: segments of it, no drawn line "
-            "(Draw's surface stays in place)")
-    if lines:
-        on = "; ".join(f"{x} on {y}" for x, y in sorted(lines.items()))
-        if kinds:
-            reasons.append(f"new nodes that stay on what the hand acts on ({on}) may be segments of it: "
-                           "they yield to the other evidence")
-        else:
-            evidence["Destroy"] = tuple(f"node {x} appears on {y} and stays on it (a drawn line, Draw; or {y} seen "
-                                        f"as two segments)" for x, y in sorted(lines.items()))
-            kinds, drawn = ["Destroy"], True
-            cited += (_source("DrawPrototype"), _source("Draw"), "the binding problem: paper section II-A")
-    if not kinds and unrelated:
-        # edges changed only between objects the hand never touched: weak evidence, lower confidence
-        formed_u = [p for p in unrelated if sec.row(*p.split("-", 1))[-1] == "T"]
-        if formed_u:
-            evidence["Construct"] = tuple(f"edge {p} forms (objects the hand did not touch)" for p in formed_u)
-        else:
-            evidence["TakeDown"] = tuple(f"edge {p} breaks (objects the hand did not touch)" for p in unrelated)
-        kinds = [g for g, ev in evidence.items() if ev]
-        score = 0.5
+    from . import zero_shot as zs
+
+    seen = zs.observe(sec, hand)
+    if isinstance(seen, str):
+        return Decision(None, 0.0, (seen,))
+    table = zs.score(seen, sec)
+    goal = table.goal_category
+    reasons = list(seen.reasons)
+    if goal is None:
+        return Decision(None, 0.0, (*reasons, "the ontology defines no instantiation"), seen.touched)
+    best = next(r for r in table.rows if r.goal_category == goal)
+    words = tuple(w for ws in seen.changes.values() for w in ws)
+    lines = seen.changes.get("node-appears-on", ())
+    if lines and len(words) > len(lines):
+        reasons.append("new nodes that stay on what the hand acts on may be segments of it: they yield to the "
+                       "other evidence")
+    evidence: dict[str, tuple[str, ...]] = {}
+    if words:
+        head = "; ".join(words)
+        evidence[goal] = words
     else:
-        score = 1.0
-    if not kinds:
-        found = _tool_decision(sec, uses, tools if reach else set())
-        if found is not None:
-            goal_t, factor, why, ev, insts, src = found
-            reasons.append(why)
-            evidence[goal_t] = ev
-            return Decision(goal_t, factor * score, tuple(reasons), touched, {k: v for k, v in evidence.items() if v},
-                            insts, _cite(cited + src))
-        reasons.append("no node appears or disappears and no edge between objects forms or breaks: Rearrange")
-        return Decision("Rearrange", score, tuple(reasons), touched, {k: v for k, v in evidence.items() if v},
-                        sources=_cite(cited + (_source("RearrangePrototype"),)))
-    goal = kinds[0]
-    if len(kinds) > 1:
-        score /= len(kinds)
-        reasons.append("conflicting evidence (" + "; ".join(f"{g}: {', '.join(evidence[g])}" for g in kinds)
-                       + f"): the first in the order node change, then edge change decides: {goal}")
+        head = "no node appears or disappears and no edge between objects forms or breaks"
+        box = next((u for u in seen.uses if u.container is not None), None)
+        if box is not None:
+            need = ", ".join(d.name for d in zs.definitions() if d.requires_container)
+            head += (f", but the hand uses {box.tool} on {box.target} inside {box.container} (a substance in a "
+                     f"container, as {need or 'nothing in the ontology'} need)")
+            evidence[goal] = (f"tool {box.tool} works on {box.target} in the container {box.container}",)
+        elif table.hidden:
+            head += ", but " + table.notes[0]
+            evidence[goal] = (table.notes[0],)
+    rivals = table.ties + table.near
+    reasons.append("zero-shot score: " + ", ".join(f"{r.name} {r.total:.2f}" for r in table.rows[:6] if r.total > 0)
+                   + (f"; near-tie: {', '.join(f'{g} {v:.2f}' for g, v in table.near)}" if table.near else ""))
+    if table.unsure:
+        reasons.append(f"unsure: no instantiation's prototype accounts for half of what changes (best: {goal})")
+    if table.ties:
+        tied = [n for n in table.notes if n.startswith("tied: ")]
+        reasons.append(f"conflicting evidence ({head}): {tied[0][6:] if tied else goal}")
     else:
-        reasons.append(f"{'; '.join(evidence[goal])}: {goal}")
-    if not drawn:
-        cited += (_source(f"{goal}Prototype"), "Table I of the paper (SPEC section 3)")
-    return Decision(goal, score, tuple(reasons), touched, {k: v for k, v in evidence.items() if v},
-                    sources=_cite(cited))
-
-
-@lru_cache(maxsize=64)
-def _source(name: str) -> str:
-    """``name: definition`` of a prototype, instantiation or goal category of the ontology ('' without it)."""
-    try:
-        o = _onto()
-        for get in (o.instantiation, o.goal_category, o.prototype):
-            try:
-                return f"{name}: {get(name).definition}"
-            except KeyError:
-                continue
-    except (ImportError, OSError, ValueError):
-        pass
-    return ""
-
-
-def _cite(sources: Iterable[str]) -> tuple[str, ...]:
-    """The sources in order, each once, the empty ones (no ontology) left out."""
-    return tuple(dict.fromkeys(x for x in sources if x))
-
-
-def _tool_decision(sec: SEC, uses: Sequence[ToolUse], tools: set[str]
-                   ) -> tuple[str, float, str, tuple[str, ...], tuple[str, ...], tuple[str, ...]] | None:
-    """The goal category of a primitive whose graph shows no change, from how the hand uses a tool:
-    (goal, confidence factor, reason, evidence, instantiations named, sources), or None (Rearrange: the hand
-    only touched and withdrew).
-
-    In the order of the evidence's strength:
-
-    1. the tool works on something in a container (:attr:`ToolUse.container`: the target touches a third
-       object throughout and the tool touches that one too): the ontology's instantiations that require a
-       container (stir, scoop: ``sec:requiresContainer``) name the goal category, whatever the tool's label
-       (a knife stirring is stirring);
-    2. a primary tool named by its label (Table III): the goal category its typical instantiations agree on
-       (cleaver: Chop, Destroy; spoon: Stir, Scoop, Rearrange);
-    3. the hand holds the object the tool works on (:attr:`ToolUse.held`: one hand holds it in place, the
-       other brings the tool to it and takes it away): Destroy. Rearranging changes the touched object's
-       place (the ontology's definition of goal category r; push, pull, lever, hit move what they touch) or
-       stirs a substance in a container (1.); an object held in place that a tool is brought to and taken
-       away from, with no container, is worked on: the destroying tools of Table III (knife, saw, axe,
-       cleaver, scraper, press) are used so. The pieces would decide (a node appears), but vision systems
-       rarely segment them; this reading is weaker than a graph change and scored lower. Hit on a held
-       object (a hammer on a held nail) would read as Destroy here: a known limit.
-    """
-    for u in uses:
-        if u.container is not None:
-            named = _container_goal()
-            if named is not None:
-                goal, insts = named
-                return (goal, 0.75, f"no node appears or disappears and no edge forms or breaks, but the hand uses "
-                        f"{u.tool} on {u.target} inside {u.container} (a substance in a container, as "
-                        f"{', '.join(insts)} need): {goal}",
-                        (f"tool {u.tool} works on {u.target} in the container {u.container}",), insts,
-                        (f"sec:requiresContainer of {', '.join(insts)}", *map(_source, insts),
-                         "grasp goal 1, grasp a tool to use it: paper section IV-D"))
-    for t in sorted(tools):
-        named = _tool_goal(sec.node(t).label)
-        if named is not None:
-            goal, insts = named
-            return (goal, 0.75, f"no node appears or disappears and no edge forms or breaks, but the hand uses {t} "
-                    f"({sec.node(t).label}), the typical tool of {', '.join(insts)}: {goal}",
-                    (f"tool {t} is the typical tool of {', '.join(insts)}",), insts,
-                    (f"sec:typicalTool of {', '.join(insts)} (Table III)", *map(_source, insts)))
-    for u in uses:
-        if u.held:
-            return ("Destroy", 0.5, f"no node appears or disappears and no edge forms or breaks, but the hand holds "
-                    f"{u.target} while it brings {u.tool} to it and takes it away (key events {u.start}-{u.stop}), "
-                    f"in no container: a tool working on a held object: Destroy",
-                    (f"{u.tool} is used on {u.target}, which the hand holds",), (),
-                    ("grasp goal 1, grasp a tool to use it: paper section IV-D", _source("Rearrange"),
-                     "Table III: the destroying tools (knife, saw, axe, cleaver, scraper, press)"))
-    return None
-
-
-@lru_cache(maxsize=1)
-def _container_goal() -> tuple[str, tuple[str, ...]] | None:
-    """The goal category of the ontology's instantiations that require a container (Stir, Scoop: Rearrange),
-    and their names, when they agree on one; None without the ontology."""
-    return _agreed_goal(lambda i: bool(i.requires_container))
-
-
-def _agreed_goal(select: Any) -> tuple[str, tuple[str, ...]] | None:
-    """The goal category the ontology's instantiations for which ``select`` holds agree on, and their names;
-    None when they do not agree or there is no ontology."""
-    try:
-        insts = [i for i in _onto().instantiations() if select(i)]
-    except (ImportError, OSError, ValueError, KeyError):
-        return None
-    goals = {i.goal_category for i in insts}
-    if len(goals) != 1:
-        return None
-    return str(goals.pop()), tuple(i.name for i in insts)
+        reasons.append(f"{head}: {goal}")
+    cands = tuple(d.name for d in zs.definitions() if d.goal_category == goal and d.name != goal)
+    named = tuple(n for n in table.best if n in cands)
+    sources = tuple(x for t in best.terms for x in t.sources) + (zs.source(best.name),) + seen.sources
+    return Decision(goal, table.score, tuple(reasons), seen.touched, evidence,
+                    named if named and len(named) < len(cands) else (), tuple(dict.fromkeys(x for x in sources if x)),
+                    table.rows, table.unsure, tuple(g for g, _ in rivals))
 
 
 # ----------------------------------------------------------------- ontology and prototypes
@@ -492,38 +269,6 @@ def _onto() -> Any:
     from ..ontology import access as ontology
 
     return ontology
-
-
-@lru_cache(maxsize=1)
-def _tool_labels() -> frozenset[str]:
-    """The primary tools of the ontology (Table III) by label, lower case."""
-    try:
-        return frozenset(_onto().tool_names())
-    except (ImportError, OSError, ValueError, KeyError):  # the ontology is optional for the exact decision
-        return frozenset()
-
-
-@lru_cache(maxsize=256)
-def _tool_goal(label: str | None) -> tuple[str, tuple[str, ...]] | None:
-    """The goal category whose instantiations name ``label``'s primary tool as their typical tool, and those
-    instantiations, when they agree on one goal category (cleaver: Chop, Destroy); None otherwise."""
-    if not label:
-        return None
-    try:
-        tool = _onto().tool_names().get(label.strip().lower())
-    except (ImportError, OSError, ValueError, KeyError):
-        return None
-    return None if tool is None else _agreed_goal(lambda i: tool in i.tools)
-
-
-def _tool_ids(sec: SEC) -> set[str]:
-    """Nodes that are tools: role ``tool``, or an object labelled with a primary tool of the ontology."""
-    out = {x.id for x in sec.nodes if x.role == "tool"}
-    objects = [x for x in sec.nodes if x.role == "object" and x.label]
-    if objects:
-        labels = _tool_labels()
-        out.update(x.id for x in objects if x.label.strip().lower() in labels)  # type: ignore[union-attr]
-    return out
 
 
 @lru_cache(maxsize=1)
@@ -709,8 +454,9 @@ def _classify_segment_decided(seg: SEC, hand: str | None, span: tuple[int, int] 
                               prototypes: bool = True) -> tuple[Classification, Decision]:
     """The classification of one primitive and the exact decision it rests on."""
     exact = decide(seg, hand)
-    ex = MethodResult("exact", exact.goal_category, exact.score, exact.goal_category is not None,
-                      exact.reasons[-1] if exact.reasons else "", sources=exact.sources)
+    ex = MethodResult("exact", exact.goal_category, exact.score, exact.goal_category is not None and not exact.unsure,
+                      exact.reasons[-1] if exact.reasons else "", {r.name: r.total for r in exact.table},
+                      exact.sources, tuple(r.to_dict() for r in exact.table), exact.unsure, exact.rivals)
     methods: dict[str, MethodResult] = {"exact": ex}
     key = _comparison_key(seg) if prototypes else None  # the exact decision alone needs no similarity module
     proto = _prototype_method(seg, key) if prototypes else None
