@@ -5,8 +5,8 @@ Similarity of two SECs (:mod:`.similarity`), cleaning of vision-derived SECs
 (:mod:`.enriched`), learning a model SEC (:mod:`.learning`), learned models,
 matching and calibration (:mod:`.models`), model sets with their stored calibration
 (:mod:`.modelsets`), cross-validated evaluation
-(:mod:`.evaluation`), zero-shot classification into the ontology and the
-primitive segmentation (:mod:`.classification`, :mod:`.primitive_rules`).
+(:mod:`.evaluation`), zero-shot classification into the ontology (:mod:`.classification`; its score,
+derived from the ontology: :mod:`.zero_shot`) and the primitive rules (:mod:`.primitive_rules`).
 
 May import: :mod:`sec_format.core`, :mod:`sec_format.ontology`, and
 :mod:`sec_format.scale` (evaluation runs its folds through ``scale.batch.map``).

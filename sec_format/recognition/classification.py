@@ -2,21 +2,15 @@
 
 Two methods run on every manipulation primitive and both are reported:
 
-* **exact**: an explainable decision on the informative SEC (rows that never
-  change and the background do not decide it). Between the first and the last
-  key event of the primitive: a node appears and the hand touches it (the
-  touched object split: *Destroy*) or does not (a piece held away, or a hidden
-  node uncovered: *Break*); a node disappears (*Hide*); an edge between objects
-  the hand handled forms (*Construct*) or breaks (*Take-down*); none of these
-  (*Rearrange*). Nodes that appear and vanish again inside the primitive
-  (flicker of a vision system) and edges that form and break again decide
-  nothing; a new node that stays on what the hand acts on (a drawn line, or
-  one object seen as two segments) decides only when nothing else changes.
-  When the graph shows no change, the hand's use of a tool decides: a tool
-  found by its use (:func:`sec_format.recognition.roles.tool_uses`, the paper's grasp
-  goal 1; no label needed) working in a container (the ontology's stir and
-  scoop), a primary tool named by its label (Table III), or a tool brought to
-  an object the hand holds (Destroy).
+* **exact** (the zero-shot decision): a score over every instantiation the ontology defines
+  (:mod:`sec_format.recognition.zero_shot`), on the informative SEC (rows that never change and the
+  background do not decide it). What the primitive shows is read in the vocabulary of Table I (a node
+  appears touched by the hand or apart from it, appears and stays on what the hand acts on,
+  disappears; an edge between objects the hand handled forms or breaks) and with the hand's use of a
+  tool (:func:`sec_format.recognition.roles.tool_uses`, the paper's grasp goal 1; no label needed);
+  each instantiation's defining evidence is read from the ontology (its prototype SEC's changes, its
+  typical tools, its container, its grasp goals), each term scored in [0, 1] with its source, and the
+  best total decides; ties, near-ties and "unsure" are reported.
 * **prototype**: similarity (:mod:`sec_format.recognition.similarity`) to the ontology's
   prototype SECs; the best one names a goal category, accepted from the
   papers' 65 % on.
