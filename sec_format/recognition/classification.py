@@ -82,8 +82,8 @@ class MethodResult:
     scores: Mapping[str, float] = field(default_factory=dict)
     #: the sources of the rules that decided (the exact method: :attr:`Decision.sources`)
     sources: tuple[str, ...] = ()
-    #: the exact method: the score of every instantiation (:meth:`~.zero_shot.Row.to_dict`), best first
-    table: tuple[Mapping[str, Any], ...] = ()
+    #: the exact method: the score of every instantiation (:class:`~.zero_shot.Row`), best first
+    table: tuple[Any, ...] = ()
     #: the exact method: no instantiation's prototype accounts for half of what changes
     unsure: bool = False
     #: the exact method: goal categories tied with the decided one or nearly so
@@ -99,7 +99,7 @@ class MethodResult:
         if self.table:
             d["unsure"] = self.unsure
             d["rivals"] = list(self.rivals)
-            d["table"] = [dict(r) for r in self.table]
+            d["table"] = [r.to_dict() for r in self.table]
         if self.scores:
             d["scores"] = {k: round(v, 4) for k, v in self.scores.items()}
         return d
@@ -450,7 +450,7 @@ def _classify_segment_decided(seg: SEC, hand: str | None, span: tuple[int, int] 
     exact = decide(seg, hand)
     ex = MethodResult("exact", exact.goal_category, exact.score, exact.goal_category is not None and not exact.unsure,
                       exact.reasons[-1] if exact.reasons else "", {r.name: r.total for r in exact.table},
-                      exact.sources, tuple(r.to_dict() for r in exact.table), exact.unsure, exact.rivals)
+                      exact.sources, exact.table, exact.unsure, exact.rivals)
     methods: dict[str, MethodResult] = {"exact": ex}
     key = _comparison_key(seg) if prototypes else None  # the exact decision alone needs no similarity module
     proto = _prototype_method(seg, key) if prototypes else None

@@ -325,7 +325,7 @@ def _zero_shot(items: Sequence[Item], clean: bool | None) -> list[Prediction]:
         got = r.methods["exact"].goal_category or "none"
         best: dict[str, float] = {}  # the best score per goal category (the zero-shot table, best first)
         for row in r.methods["exact"].table:
-            best.setdefault(str(row["goal_category"]), float(row["score"]))
+            best.setdefault(row.goal_category, row.total)
         best.setdefault(got, r.methods["exact"].score)
         top = ((got, round(best.pop(got), 4)),) + tuple((g, round(v, 4)) for g, v in list(best.items())[:1])
         out.append(Prediction(name, truth, got, top))

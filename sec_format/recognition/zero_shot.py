@@ -42,8 +42,9 @@ CHANGES = ("node-appears-touched", "node-appears-apart", "node-appears-on", "nod
 #: it, the binding problem of the paper's section II-A; an edge between objects the hand never touched; a
 #: change the tool makes that the tracker cannot segment): half of a change seen for certain
 HALF = 0.5
-#: a score within this of the best is a near-tie (half of the credit of an uncertain reading)
+#: a score within this of the best is a near-tie
 NEAR = 0.05
+TABLE_I = "Table I of the paper (SPEC section 3)"
 
 
 @dataclass(frozen=True)
@@ -245,6 +246,8 @@ class Definition:
     grasp_goals: frozenset[str] = frozenset()
     #: the ontology's definition of the instantiation (the explanation quotes it)
     definition: str = ""
+    #: ``prototype: its definition``, the source of the ``changes`` term
+    prototype_source: str = ""
 
 
 def _onto() -> Any:
@@ -339,11 +342,13 @@ def _build_definitions() -> tuple[Definition, ...]:
         if i.grasp_goal:
             gg.add(i.grasp_goal)
         out.append(Definition(i.name, i.goal_category, p.name, changes[p.name], frozenset(i.tools),
-                              bool(i.requires_container), frozenset(gg), i.definition))
+                              bool(i.requires_container), frozenset(gg), i.definition,
+                              f"{p.name}: {p.definition}" if p.definition else p.name))
     have = {d.goal_category for d in out}
     for g, p in generic.items():  # a goal category without instantiations is scored by its own prototype
         if g not in have:
-            out.append(Definition(g, g, p.name, changes[p.name]))
+            out.append(Definition(g, g, p.name, changes[p.name],
+                                  prototype_source=f"{p.name}: {p.definition}" if p.definition else p.name))
     return tuple(out)
 
 
@@ -478,33 +483,9 @@ def score(seen: Observation, sec: SEC | None = None) -> Scores:
     hidden, hidden_src, why, _ = _hidden(seen, defs)
     notes: list[str] = [why] if why else []
     observed.update(hidden)
-    named = {t for t in seen.tools.values() if t}
+    named = frozenset(t for t in seen.tools.values() if t)
     tooled = bool(seen.uses or named)  # a tool of no known label that is used on nothing says nothing
-    grasp = _tool_grasp() if tooled else ""
-    rows = []
-    for d in defs:
-        proto_src = source(d.prototype) or d.prototype
-        terms = [Term("changes", _changes_term(observed, d),
-                      tuple(x for x in (proto_src, "Table I of the paper (SPEC section 3)", *hidden_src) if x))]
-        if tooled:
-            if named:
-                t = 1.0 if d.tools & named else 0.0
-                why_t = f"sec:typicalTool of {d.name}: {', '.join(sorted(d.tools)) or 'none'} (Table III)"
-            else:
-                t = 1.0 if d.tools else 0.0
-                why_t = (f"sec:typicalTool of {d.name}: {', '.join(sorted(d.tools)) or 'none'} (Table III; a tool "
-                         "found by its use, grasp goal 1: paper section IV-D)")
-            terms.append(Term("tool", t, (why_t,)))
-            c = 1.0 if (seen.container is not None) == d.requires_container else 0.0
-            terms.append(Term("container", c, (f"sec:requiresContainer of {d.name}: "
-                                               f"{'true' if d.requires_container else 'false'}",)))
-            g = 1.0 if grasp in d.grasp_goals else 0.0
-            terms.append(Term("grasp", g, (f"sec:graspGoal of {d.name}: {', '.join(sorted(d.grasp_goals)) or 'none'}"
-                                           f" (paper section IV-D; {grasp}: sec:HandToolAction)",)))
-        others = [x.value for x in terms[1:]]
-        total = terms[0].value * (1 + sum(others) / len(others)) / 2 if others else terms[0].value
-        rows.append(Row(d.name, d.goal_category, d.prototype, tuple(terms), total))
-    rows.sort(key=lambda r: -r.total)
+    rows = _rows(defs, tuple(sorted(observed.items())), tuple(hidden_src), tooled, named, seen.container is not None)
     if not rows:
         return Scores((), None, 0.0, (), notes=tuple(notes))
     top = rows[0].total
@@ -526,6 +507,51 @@ def score(seen: Observation, sec: SEC | None = None) -> Scores:
     best_changes = max(r.terms[0].value for r in rows if r.goal_category == goal)
     best = tuple(r.name for r in rows if r.goal_category == goal and r.total >= top - 1e-9)
     return Scores(tuple(rows), goal, top, best, ties, near, best_changes < HALF, tuple(hidden), tuple(notes))
+
+
+#: the score rows by what they depend on (the observation's changes and tools), per loaded ontology
+_ROWS: dict[tuple[Any, ...], list[Row]] = {}
+_ROWS_FOR: list[Any] = [None]
+
+
+def _rows(defs: tuple[Definition, ...], observed_items: tuple[tuple[str, float], ...], hidden_src: tuple[str, ...],
+          tooled: bool, named: frozenset[str], boxed: bool) -> list[Row]:
+    """The rows of :func:`score`, best first (memoised: many primitives show the same changes and tools)."""
+    if _ROWS_FOR[0] is not defs:
+        _ROWS.clear()
+        _ROWS_FOR[0] = defs
+    key = (observed_items, hidden_src, tooled, named, boxed)
+    hit = _ROWS.get(key)
+    if hit is not None:
+        return hit
+    observed = dict(observed_items)
+    grasp = _tool_grasp() if tooled else ""
+    rows: list[Row] = []
+    for d in defs:
+        terms = [Term("changes", _changes_term(observed, d), (d.prototype_source, TABLE_I, *hidden_src))]
+        if tooled:
+            if named:
+                t = 1.0 if d.tools & named else 0.0
+                why_t = f"sec:typicalTool of {d.name}: {', '.join(sorted(d.tools)) or 'none'} (Table III)"
+            else:
+                t = 1.0 if d.tools else 0.0
+                why_t = (f"sec:typicalTool of {d.name}: {', '.join(sorted(d.tools)) or 'none'} (Table III; a tool "
+                         "found by its use, grasp goal 1: paper section IV-D)")
+            terms.append(Term("tool", t, (why_t,)))
+            c = 1.0 if boxed == d.requires_container else 0.0
+            terms.append(Term("container", c, (f"sec:requiresContainer of {d.name}: "
+                                               f"{'true' if d.requires_container else 'false'}",)))
+            g = 1.0 if grasp in d.grasp_goals else 0.0
+            terms.append(Term("grasp", g, (f"sec:graspGoal of {d.name}: {', '.join(sorted(d.grasp_goals)) or 'none'}"
+                                           f" (paper section IV-D; {grasp}: sec:HandToolAction)",)))
+        others = [x.value for x in terms[1:]]
+        total = terms[0].value * (1 + sum(others) / len(others)) / 2 if others else terms[0].value
+        rows.append(Row(d.name, d.goal_category, d.prototype, tuple(terms), total))
+    rows.sort(key=lambda r: -r.total)
+    if len(_ROWS) > 4096:
+        _ROWS.clear()
+    _ROWS[key] = rows
+    return rows
 
 
 def _similarity(sec: SEC, prototype: str) -> float:
