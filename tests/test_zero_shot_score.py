@@ -137,3 +137,12 @@ def test_a_primitive_no_prototype_explains_is_unsure() -> None:
     record = classify(sec, prototypes=False).to_dict()
     assert record["methods"]["exact"]["unsure"] is True and record["methods"]["exact"]["accepted"] is False
     assert json.loads(json.dumps(record))["methods"]["exact"]["rivals"]
+
+
+def test_evaluate_reports_the_two_best_goal_categories_of_the_zero_shot_table() -> None:
+    from sec_format.recognition.evaluation import _zero_shot
+
+    chop = sf.read(DATA / "maniac" / "small" / "CHOPPING_SECs" / "Chopping_01", format="maniac")
+    (p,) = _zero_shot([("Chopping_01", "chopping", chop)], None)
+    assert p.predicted == "Destroy" and [g for g, _ in p.top][0] == "Destroy" and len(p.top) == 2
+    assert p.top[1][0] != "Destroy" and p.top[1][1] < p.top[0][1]
