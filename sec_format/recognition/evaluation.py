@@ -27,7 +27,7 @@ from typing import Any, Callable, Iterable, Mapping, Sequence
 from ..core.model import SEC
 from .models import (DEFAULT_WEIGHTS, FEATURES, WEIGHT_GRID, Combination, Combiner, Evidence, LearnedModel,
                           Preparation, Weights, _exemplar, choose_weights, evidence, fit_combination, goal_category_of,
-                          learn_model, strip_labels)
+                          learn_model, strip_labels, with_zero_shot, zero_shot_goal)
 
 __all__ = ["Item", "EvalParams", "Prediction", "FoldResult", "MethodReport", "Report", "run_fold", "evaluate",
            "splits", "wilson", "prepare_items", "reliability", "RELIABILITY_BINS"]
@@ -173,13 +173,17 @@ def run_fold(train: Sequence[Item], test: Sequence[Item], params: EvalParams = E
                       outliers)
 
 
-def prepare_items(items: Iterable[Item], preparation: Preparation, *, labels: bool = True) -> list[Item]:
+def prepare_items(items: Iterable[Item], preparation: Preparation, *, labels: bool = True,
+                  zero_shot: Mapping[str, str | None] | None = None) -> list[Item]:
     """Items prepared for matching (cleaned as ``preparation`` says, reduced to exemplars: informative rows,
-    object roles and durations kept); ``labels=False`` strips object labels first."""
+    object roles, durations and the zero-shot goal category kept); ``labels=False`` strips object labels first.
+    ``zero_shot``: the zero-shot goal category per item name, where already known (computed otherwise)."""
     out = []
     for name, lab, sec in items:
         s = sec if labels else strip_labels(sec)
-        ex = _exemplar(preparation.apply(s))
+        goal = zero_shot[name] if zero_shot is not None and name in zero_shot else zero_shot_goal(
+            s, preparation.labels, preparation.clean)
+        ex = _exemplar(with_zero_shot(preparation.apply(s), goal))
         out.append((name, lab, ex.replace(id=name)))
     return out
 
@@ -355,7 +359,11 @@ def evaluate(items: Sequence[Item], *, protocol: str = "kfold", folds: int = 5, 
     if combiner not in ("logit", "grid"):
         raise ValueError(f"combiner must be 'logit' or 'grid', not {combiner!r}")
     params = EvalParams(prep, robust, seed=seed, combiner=combiner)
-    data = prepare_items(items, prep, labels=labels)
+    # the zero-shot decision needs no training: once per item, for its own report and as the learned models'
+    # ``zero_shot`` evidence
+    z = _zero_shot(items if labels else [(n, lab, strip_labels(s)) for n, lab, s in items], prep.clean)
+    data = prepare_items(items, prep, labels=labels,
+                         zero_shot={p.name: None if p.predicted == "none" else p.predicted for p in z})
     parts = splits([lab for _, lab, _ in data], protocol, folds=folds, repeats=repeats, seed=seed)
     tasks = [(tr, te) for _, tr, te in parts]
     results: list[FoldResult] = []
@@ -408,7 +416,6 @@ def evaluate(items: Sequence[Item], *, protocol: str = "kfold", folds: int = 5, 
     methods = {"learned": _report("learned", learned, classes, len(items), goal_of.get),
                "nearest": _report("nearest", nearest, classes, len(items), goal_of.get)}
     if zero_shot:
-        z = _zero_shot(items if labels else [(n, lab, strip_labels(s)) for n, lab, s in items], prep.clean)
         goals = sorted({p.truth for p in z} | {p.predicted for p in z})
         zr = _report("zero-shot", z, goals, len(items), None)
         zr.goal_accuracy = zr.accuracy

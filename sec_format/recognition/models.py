@@ -56,7 +56,7 @@ __all__ = [
     "learn_model", "read_model", "match", "calibrate", "choose_weights", "object_roles", "durations",
     "strip_labels", "goal_category_of", "model_label", "label_stems", "spatial_of", "SPATIAL_GRID",
     "FEATURES", "REGULARISATION_GRID", "Combination", "Combiner", "features", "fit_combination",
-    "merge_models", "by_class",
+    "merge_models", "by_class", "zero_shot_goal", "with_zero_shot", "TIME_WIDE",
 ]
 
 MODEL_FORMAT = "sec-model"
@@ -268,6 +268,8 @@ def _compact(sec: SEC, with_evidence: bool = False) -> dict[str, Any]:
         d["roles"] = object_roles(sec)
         d["durations"] = {k: round(v, 6) for k, v in durations(sec).items()}
         d["spatial"] = spatial_of(sec)
+        if "zero_shot" in (sec.meta or {}):
+            d["zero_shot"] = sec.meta["zero_shot"]
     return d
 
 
@@ -275,7 +277,9 @@ def _from_compact(d: Mapping[str, Any], where: str) -> SEC:
     try:
         nodes = [Node(str(i), str(r), None if lab is None else str(lab)) for i, r, lab in d["nodes"]]
         rows = [Row((str(a), str(b)), str(rel)) for a, b, rel in d["rows"]]
-        meta = {k: d[k] for k in ("roles", "durations", "spatial") if k in d}
+        meta = {k: d[k] for k in ("roles", "durations", "spatial", "zero_shot") if k in d}
+        if meta.get("zero_shot") is not None and not isinstance(meta["zero_shot"], str):
+            raise TypeError("zero_shot must be a goal category name or null")
         if "spatial" in meta and not (isinstance(meta["spatial"], Mapping)
                                       and all(isinstance(v, str) for v in meta["spatial"].values())):
             raise TypeError("spatial must map relation names to strings")
@@ -362,7 +366,7 @@ def learn_model(secs: Iterable[SecSource], label: str, *, goal_category: str | N
     if not raw:
         raise ValueError("learning a model needs at least one SEC")
     prep = Preparation.for_inputs(raw, clean, match_mode, labels)
-    obs = raw if prepared else [prep.apply(s) for s in raw]
+    obs = raw if prepared else [with_zero_shot(prep.apply(s), zero_shot_goal(s, prep.labels, prep.clean)) for s in raw]
     n = len(obs)
     outliers: list[dict[str, Any]] = []
     models: list[SEC]
@@ -439,7 +443,10 @@ def _exemplar(sec: SEC) -> SEC:
     used = {x for r in inf.rows for x in r.pair}
     small = SEC([n for n in sec.nodes if n.id in used], [Row(r.pair, r.relations) for r in inf.rows],
                 id=sec.id).compressed()
-    return small.replace(meta={"roles": object_roles(sec), "durations": durations(sec), "spatial": spatial_of(sec)})
+    meta = {"roles": object_roles(sec), "durations": durations(sec), "spatial": spatial_of(sec)}
+    if "zero_shot" in (sec.meta or {}):
+        meta["zero_shot"] = sec.meta["zero_shot"]
+    return small.replace(meta=meta)
 
 
 def _key(s: str) -> str:
@@ -571,7 +578,7 @@ def _exemplar_key(e: SEC) -> tuple[Any, ...]:
     """What makes two exemplars the same observation: its id, its prepared chain and what it records."""
     return (e.id, tuple((n.id, n.role, n.label) for n in e.nodes), tuple((r.pair, r.relations) for r in e.rows),
             tuple(sorted(object_roles(e).items())), tuple(sorted(durations(e).items())),
-            tuple(sorted(spatial_of(e).items())))
+            tuple(sorted(spatial_of(e).items())), (e.meta or {}).get("zero_shot"))
 
 
 def _refuse(code: str, later: LearnedModel, j: int, message: str) -> InvalidSEC:
@@ -742,6 +749,9 @@ class Evidence:
     time_loglik: float = 0.0
     #: the model file whose model SEC matched best (:meth:`LearnedModel.model_names`; None: not known)
     matched: str | None = None
+    #: 1.0 when the zero-shot decision on the input (:func:`zero_shot_goal`) names the class's goal category,
+    #: else 0.0 (also when either is unknown: nothing to judge by)
+    zero_shot: float = 0.0
 
     def spatial_score(self, k: int) -> float:
         """The mean spatial similarity of the ``k`` nearest exemplars in spatial relations (1: nothing known)."""
@@ -814,7 +824,11 @@ def _time_loglik(durs: Mapping[str, float], m: LearnedModel) -> float:
     that the interval is there (or not) and, when it is, the Student-t predictive density of its log
     duration (the posterior predictive of a normal sample of n observations with unknown mean and spread:
     n - 1 degrees of freedom, scale ``sd * sqrt(1 + 1/n)``; robust centre and spread, floored at 0.15).
-    Heavy tails: one odd duration costs a bounded, slowly growing amount. 0 when nothing is learned."""
+    Heavy tails: one odd duration costs a bounded, slowly growing amount. Robust as the combination is
+    (:data:`CONTAMINATION`): with that probability a duration is odd (a tracking glitch: a 15-frame contact
+    among 340-560) and follows a wide log-normal around the class's centre (spread :data:`TIME_WIDE`, nearly
+    flat over the durations seen), so one glitch costs at most about ``-log(contamination)`` more than a
+    typical duration. 0 when nothing is learned."""
     total = 0.0
     n_obs = max(m.observations, 1)
     for k, st in m.durations.items():
@@ -827,10 +841,19 @@ def _time_loglik(durs: Mapping[str, float], m: LearnedModel) -> float:
             continue
         nu = n - 1.0
         scale = max(float(st["sd_log"]), 0.15) * math.sqrt(1.0 + 1.0 / n)
-        z = (math.log(durs[k]) - float(st["mean_log"])) / scale
-        total += (math.log(present) + math.lgamma((nu + 1) / 2) - math.lgamma(nu / 2) - 0.5 * math.log(nu * math.pi)
-                  - math.log(scale) - (nu + 1) / 2 * math.log1p(z * z / nu))
+        offset = math.log(durs[k]) - float(st["mean_log"])
+        z = offset / scale
+        typical = (math.lgamma((nu + 1) / 2) - math.lgamma(nu / 2) - 0.5 * math.log(nu * math.pi) - math.log(scale)
+                   - (nu + 1) / 2 * math.log1p(z * z / nu))
+        odd = -0.5 * (offset / TIME_WIDE) ** 2 - math.log(TIME_WIDE * math.sqrt(2 * math.pi))
+        top = max(typical, odd)
+        total += math.log(present) + top + math.log((1 - CONTAMINATION) * math.exp(typical - top)
+                                                     + CONTAMINATION * math.exp(odd - top))
     return total
+
+
+#: the spread (in log duration) of the odd durations of :func:`_time_loglik`: a factor e^4 (about 55) either way
+TIME_WIDE = 4.0
 
 
 def evidence(sec: SEC, m: LearnedModel, *, prepared: bool = False, exclude: str | None = None,
@@ -838,7 +861,8 @@ def evidence(sec: SEC, m: LearnedModel, *, prepared: bool = False, exclude: str 
     """The evidence that ``sec`` is of ``m``'s class (``sec`` prepared as the model says unless ``prepared``).
 
     ``exclude`` leaves the exemplar of that id out (leave-one-out)."""
-    work = sec if prepared else m.preparation.apply(sec)
+    work = sec if prepared else with_zero_shot(m.preparation.apply(sec), zero_shot_goal(sec, m.preparation.labels,
+                                                                                         m.preparation.clean))
     mode = m.preparation.match_mode
     # already informative (every row changes, or none does): the same object, so its encoding is reused
     changing = [r.changes for r in work.rows]
@@ -857,7 +881,29 @@ def evidence(sec: SEC, m: LearnedModel, *, prepared: bool = False, exclude: str 
     return Evidence(to_models[best], tuple(ex), _geometric_mean(objects),
                     float(np.mean(list(times.values()))) if times else 1.0,
                     _spatial_evidence(work, m, exclude, k), tuple(sorted(objects.items())), tuple(sorted(times.items())),
-                    _time_loglik(durs, m), m.model_names()[best])
+                    _time_loglik(durs, m), m.model_names()[best], _zero_shot_agrees(work, m))
+
+
+def _zero_shot_agrees(work: SEC, m: LearnedModel) -> float:
+    """1.0 when the zero-shot goal category recorded for the prepared input (``meta["zero_shot"]``) is the
+    class's goal category."""
+    goal = (work.meta or {}).get("zero_shot")
+    return 1.0 if goal and m.goal_category and goal == m.goal_category else 0.0
+
+
+def zero_shot_goal(sec: SEC, labels: bool = True, clean: bool | None = None) -> str | None:
+    """The goal category the ontology's exact decision gives ``sec`` (the zero-shot method:
+    :func:`sec_format.recognition.classification.classify` without prototypes), its object labels stripped
+    first when ``labels`` is False; ``clean`` as ``classify``'s ``denoise``. Evidence for the learned models
+    (the ``zero_shot`` feature) that needs no training."""
+    from .classification import classify
+
+    return classify(sec if labels else strip_labels(sec), prototypes=False, denoise=clean).methods["exact"].goal_category
+
+
+def with_zero_shot(prepared: SEC, goal: str | None) -> SEC:
+    """``prepared`` with the zero-shot goal category of its raw input recorded (``meta["zero_shot"]``)."""
+    return prepared.replace(meta={**dict(prepared.meta or {}), "zero_shot": goal})
 
 
 def _spatial_evidence(work: SEC, m: LearnedModel, exclude: str | None, k: int) -> tuple[float, ...]:
@@ -926,7 +972,9 @@ def match(sec: SecSource, models: Sequence[LearnedModel], weights: "Combiner | N
                 prepped = m.preparation.apply(sec)
                 cache[key] = prepped.informative() if any(r.changes for r in prepped.rows) else prepped
                 cache[key] = cache[key].replace(meta={"roles": object_roles(prepped), "durations": durations(prepped),
-                                                      "spatial": spatial_of(prepped)})
+                                                      "spatial": spatial_of(prepped),
+                                                      "zero_shot": zero_shot_goal(sec, m.preparation.labels,
+                                                                                  m.preparation.clean)})
             work = cache[key]
         ev[m.label] = evidence(work, m, prepared=True, k=max(w.nearest, 1))
     scores = w.scores(ev)
@@ -979,8 +1027,9 @@ def choose_weights(table: Sequence[tuple[str, Mapping[str, Evidence]]],
 #: ``model`` the best model SEC's similarity, ``nearest`` the nearest exemplar's, ``nearest2`` the mean of the
 #: two nearest, ``objects`` the log-probability of the input's role labels (:func:`_object_parts`, summed over
 #: roles), ``time`` the log predictive probability of its durations (:func:`_time_loglik`), ``spatial`` the mean
-#: enriched-relation similarity of the two nearest exemplars in those relations
-FEATURES = ("model", "nearest", "nearest2", "objects", "time", "spatial")
+#: enriched-relation similarity of the two nearest exemplars in those relations, ``zero_shot`` 1 when the
+#: ontology's exact decision on the input (the zero-shot method, no training) names the class's goal category
+FEATURES = ("model", "nearest", "nearest2", "objects", "time", "spatial", "zero_shot")
 #: the L2 strengths (on standardised features) the inner cross-validation of :func:`fit_combination` chooses from
 REGULARISATION_GRID = (0.3, 1.0, 3.0, 10.0, 30.0)
 
@@ -990,7 +1039,8 @@ def features(e: Evidence) -> np.ndarray:
     ex = e.exemplars or (e.model,)
     objects = sum(math.log(v) for _, v in e.object_parts) if e.object_parts else (
         math.log(max(e.objects, 1e-12)) if e.objects < 1.0 else 0.0)
-    return np.array([e.model, ex[0], float(np.mean(ex[:2])), objects, e.time_loglik, e.spatial_score(2)])
+    return np.array([e.model, ex[0], float(np.mean(ex[:2])), objects, e.time_loglik, e.spatial_score(2),
+                     e.zero_shot])
 
 
 @dataclass(frozen=True)
