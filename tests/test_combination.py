@@ -123,3 +123,43 @@ def test_evaluation_uses_the_fit_and_keeps_the_grid_reachable() -> None:
     assert not any(k.startswith("logit") for k in grid.weights) and grid.coefficients == {}
     with pytest.raises(ValueError, match="combiner"):
         sf.evaluate(items, folds=3, repeats=1, combiner="vote")
+
+
+def test_an_odd_duration_costs_a_bounded_amount() -> None:
+    """Cutting_06's knife touches the cucumber for 15 frames (a tracking glitch; the other cuttings 340-560):
+    under a tight cutting class its contact costs at most the contaminated share of the wide log-normal
+    (``log CONTAMINATION`` plus that density), where the Student-t alone fell without bound."""
+    from sec_format.recognition.models import CONTAMINATION, TIME_WIDE, durations
+
+    cut = {Path(p).name: s for lab, p, s in read_maniac_dataset(SMALL) if lab == "cutting"}
+    m = learn_model([cut["Cutting_01"], cut["Cutting_02"]] * 3, "cutting")  # six consistent contacts
+    st = m.durations["contact"]
+    m.durations = {"contact": st}  # the contact's term alone
+    glitch = durations(m.preparation.apply(cut["Cutting_06"]))["contact"]
+    assert glitch < 20 and st["consistent"] and st["observations"] == 6
+    offset = math.log(glitch) - st["mean_log"]
+    present = (6 + 0.5) / (6 + 1.0)
+    floor = (math.log(present) + math.log(CONTAMINATION) - 0.5 * (offset / TIME_WIDE) ** 2
+             - math.log(TIME_WIDE * math.sqrt(2 * math.pi)))
+    at_glitch = _time_loglik({"contact": glitch}, m)
+    assert floor <= at_glitch < _time_loglik({"contact": math.exp(st["mean_log"])}, m)
+    assert at_glitch < floor + 0.1  # so far out, the odd share is all that is left
+
+
+def test_the_zero_shot_decision_is_evidence_of_the_learned_models(tmp_path: Path) -> None:
+    """Each exemplar records the ontology's decision on its raw recording, the model file keeps it, and a class
+    whose goal category that decision names gets the ``zero_shot`` feature (stripped labels: the decision on
+    the stripped recording)."""
+    by: dict[str, list[sf.SEC]] = {}
+    for lab, _, s in read_maniac_dataset(SMALL):
+        by.setdefault(lab, []).append(s)
+    models = [learn_model(v, k) for k, v in sorted(by.items())]
+    assert [[e.meta["zero_shot"] for e in m.exemplars] for m in models] == [["Destroy"] * 3, ["Destroy"] * 3,
+                                                                              ["Hide"] * 3]
+    sf.dump(models[2].to_sec(), tmp_path / "hiding.json")
+    assert [e.meta["zero_shot"] for e in read_model(sf.load(tmp_path / "hiding.json")).exemplars] == ["Hide"] * 3
+    found = match(by["hiding"][0], models)
+    assert found is not None
+    assert {k: e.zero_shot for k, e in found.evidence.items()} == {"chopping": 0.0, "cutting": 0.0, "hiding": 1.0}
+    bare = learn_model(by["cutting"], "cutting", labels=False)  # without labels Cutting_06 shows no tool's use
+    assert [e.meta["zero_shot"] for e in bare.exemplars] == ["Destroy", "Destroy", "Rearrange"]
