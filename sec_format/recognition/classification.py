@@ -771,7 +771,8 @@ def _learned_models(models: Mapping[str, SEC] | Sequence[Any], denoise: bool | N
 
 
 def _match(sec: SEC, models: Mapping[str, SEC] | Sequence[Any], denoise: bool | None = None,
-           weights: Any = None, mode: str | None = None) -> Match | None:
+           weights: Any = None, mode: str | None = None,
+           zero_shot: Mapping[tuple[bool, bool], str | None] | None = None) -> Match | None:
     from dataclasses import replace
 
     from .models import Preparation, match
@@ -780,7 +781,7 @@ def _match(sec: SEC, models: Mapping[str, SEC] | Sequence[Any], denoise: bool | 
     if mode is not None:
         learned = [replace(m, preparation=Preparation(m.preparation.clean, m.preparation.params, mode))
                    if m.preparation.match_mode != mode else m for m in learned]
-    found = match(sec, learned, weights)
+    found = match(sec, learned, weights, zero_shot=zero_shot)
     if found is None:
         return None
     return Match(found.label, found.score, found.scores, found.goal_category, found.to_dict(), found.matched)
@@ -844,7 +845,9 @@ def classify(sec: SecSource, models: Mapping[str, SEC] | Sequence[Any] | None = 
                 + ", ".join(f"#{j} key events {a}-{b - 1} {s.goal_category or '?'}"
                             for j, (s, (a, b)) in enumerate(zip(segs, spans)))
                 + f"; the main one ({chosen}) is #{i}",)
-    match = _match(sec, models, denoise, weights, match_mode) if models else None
+    # the exact decision made here is the learned models' zero-shot evidence (labels kept, cleaned as here)
+    decided = {(True, is_vision_derived(sec) if denoise is None else bool(denoise)): main.methods["exact"].goal_category}
+    match = _match(sec, models, denoise, weights, match_mode, decided) if models else None
     if match is not None and match.goal_category:
         goal = match.goal_category
         insts = _label_instantiations(match.label, goal)

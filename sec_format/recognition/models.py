@@ -901,6 +901,14 @@ def zero_shot_goal(sec: SEC, labels: bool = True, clean: bool | None = None) -> 
     return classify(sec if labels else strip_labels(sec), prototypes=False, denoise=clean).methods["exact"].goal_category
 
 
+def _decided(sec: SEC, prep: Preparation, known: Mapping[tuple[bool, bool], str | None] | None) -> str | None:
+    """The zero-shot goal category of ``sec`` treated as ``prep`` says: from ``known`` when decided already."""
+    key = (prep.labels, prep.cleans(sec))
+    if known is not None and key in known:
+        return known[key]
+    return zero_shot_goal(sec, prep.labels, prep.clean)
+
+
 def with_zero_shot(prepared: SEC, goal: str | None) -> SEC:
     """``prepared`` with the zero-shot goal category of its raw input recorded (``meta["zero_shot"]``)."""
     return prepared.replace(meta={**dict(prepared.meta or {}), "zero_shot": goal})
@@ -951,11 +959,13 @@ class ModelMatch:
 
 
 def match(sec: SecSource, models: Sequence[LearnedModel], weights: "Combiner | None" = None, *,
-          prepared: bool = False) -> ModelMatch | None:
+          prepared: bool = False, zero_shot: Mapping[tuple[bool, bool], str | None] | None = None
+          ) -> ModelMatch | None:
     """The class of ``sec`` among ``models`` (each applies its own preparation to ``sec``), its evidence combined
     by ``weights``: a :class:`Combination` (from :func:`calibrate`; the scores are then class probabilities)
     or grid :class:`Weights` (default :data:`DEFAULT_WEIGHTS`). Several models of one label are one class
-    (:func:`by_class`)."""
+    (:func:`by_class`). ``zero_shot``: zero-shot goal categories of ``sec`` already decided, keyed by (labels
+    kept, cleaned), so that :func:`zero_shot_goal` is not run twice (``classify`` passes its own)."""
     sec = as_sec(sec, "match", "sec")
     if not models:
         return None
@@ -973,8 +983,7 @@ def match(sec: SecSource, models: Sequence[LearnedModel], weights: "Combiner | N
                 cache[key] = prepped.informative() if any(r.changes for r in prepped.rows) else prepped
                 cache[key] = cache[key].replace(meta={"roles": object_roles(prepped), "durations": durations(prepped),
                                                       "spatial": spatial_of(prepped),
-                                                      "zero_shot": zero_shot_goal(sec, m.preparation.labels,
-                                                                                  m.preparation.clean)})
+                                                      "zero_shot": _decided(sec, m.preparation, zero_shot)})
             work = cache[key]
         ev[m.label] = evidence(work, m, prepared=True, k=max(w.nearest, 1))
     scores = w.scores(ev)
