@@ -147,19 +147,27 @@ def test_an_odd_duration_costs_a_bounded_amount() -> None:
 
 
 def test_the_zero_shot_decision_is_evidence_of_the_learned_models(tmp_path: Path) -> None:
-    """Each exemplar records the ontology's decision on its raw recording, the model file keeps it, and a class
-    whose goal category that decision names gets the ``zero_shot`` feature (stripped labels: the decision on
-    the stripped recording)."""
-    by: dict[str, list[sf.SEC]] = {}
-    for lab, _, s in read_maniac_dataset(SMALL):
-        by.setdefault(lab, []).append(s)
-    models = [learn_model(v, k) for k, v in sorted(by.items())]
+    """Each exemplar records the ontology's decision on its raw recording (``learn_set``, as ``sec learn``), the
+    model file keeps it, and a class whose goal category that decision names gets the ``zero_shot`` feature
+    (stripped labels: the decision on the stripped recording); ``classify`` passes its own decision."""
+    from sec_format.recognition.classification import classify
+    from sec_format.recognition.modelsets import learn_set
+
+    items = [(str(p), lab, s) for lab, p, s in read_maniac_dataset(SMALL)]
+    models = learn_set(items)
     assert [[e.meta["zero_shot"] for e in m.exemplars] for m in models] == [["Destroy"] * 3, ["Destroy"] * 3,
                                                                               ["Hide"] * 3]
     sf.dump(models[2].to_sec(), tmp_path / "hiding.json")
     assert [e.meta["zero_shot"] for e in read_model(sf.load(tmp_path / "hiding.json")).exemplars] == ["Hide"] * 3
-    found = match(by["hiding"][0], models)
+    hiding = items[-1][2]
+    found = match(hiding, models, zero_shot={(True, True): "Hide"})
     assert found is not None
     assert {k: e.zero_shot for k, e in found.evidence.items()} == {"chopping": 0.0, "cutting": 0.0, "hiding": 1.0}
-    bare = learn_model(by["cutting"], "cutting", labels=False)  # without labels Cutting_06 shows no tool's use
-    assert [e.meta["zero_shot"] for e in bare.exemplars] == ["Destroy", "Destroy", "Rearrange"]
+    unknown = match(hiding, models)  # not decided: neutral
+    assert unknown is not None and {e.zero_shot for e in unknown.evidence.values()} == {0.0}
+    comb = calibrate(models)
+    assert comb is not None and dict(zip(FEATURES, comb[0].coefficients))["zero_shot"] != 0.0
+    shown = classify(hiding, models=models, weights=comb[0]).match
+    assert shown is not None and shown.detail["evidence"]["hiding"]["zero_shot"] == 1.0
+    bare = learn_set([it for it in items if it[1] == "cutting"], labels=False)  # Cutting_06: no tool's use seen
+    assert [e.meta["zero_shot"] for e in bare[0].exemplars] == ["Destroy", "Destroy", "Rearrange"]

@@ -166,8 +166,11 @@ def learn(files: tuple[str, ...], label: str | None, output: str, goal_category:
         from ..ontology.access import goal_category as lookup
 
         goal_category = str(lookup(goal_category).name)
+    from ..recognition.classification import zero_shot_goal
+
     learned = learn_model(secs, name, goal_category=goal_category, clean=denoise, robust=not paper,
-                          match_mode=match_mode, learn_mode=mode, labels=labels, **kw)
+                          match_mode=match_mode, learn_mode=mode, labels=labels,
+                          zero_shot=[zero_shot_goal(s, labels, denoise) for s in secs], **kw)
     model = learned.to_sec()
     if with_anchors:  # spatial anchors (step 6B) from the observations as the model saw them (commands/execution.py)
         from .execution import add_anchors

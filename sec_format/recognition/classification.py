@@ -781,7 +781,12 @@ def _match(sec: SEC, models: Mapping[str, SEC] | Sequence[Any], denoise: bool | 
     if mode is not None:
         learned = [replace(m, preparation=Preparation(m.preparation.clean, m.preparation.params, mode))
                    if m.preparation.match_mode != mode else m for m in learned]
-    found = match(sec, learned, weights, zero_shot=zero_shot)
+    decided = dict(zero_shot or {})
+    for m in learned:  # the zero-shot evidence as each model treats the input (labels stripped or not)
+        key = (m.preparation.labels, m.preparation.cleans(sec))
+        if key not in decided:
+            decided[key] = zero_shot_goal(sec, key[0], key[1])
+    found = match(sec, learned, weights, zero_shot=decided)
     if found is None:
         return None
     return Match(found.label, found.score, found.scores, found.goal_category, found.to_dict(), found.matched)
@@ -858,6 +863,15 @@ def classify(sec: SecSource, models: Mapping[str, SEC] | Sequence[Any] | None = 
                               main.methods, tuple(segs), match, main.hand, main.span)
     return Classification(main.type, main.goal_category, main.instantiations, main.score,
                           lead + main.explanation, main.methods, tuple(segs), match, main.hand, main.span)
+
+
+def zero_shot_goal(sec: SEC, labels: bool = True, clean: bool | None = None) -> str | None:
+    """The goal category the ontology's exact decision gives ``sec`` (the zero-shot method, :func:`classify`
+    without prototypes), its object labels stripped first when ``labels`` is False; ``clean`` as
+    ``classify``'s ``denoise``. The learned models' ``zero_shot`` evidence: it needs no training."""
+    from .models import strip_labels
+
+    return classify(sec if labels else strip_labels(sec), prototypes=False, denoise=clean).methods["exact"].goal_category
 
 
 def _label_instantiations(label: str, goal: str) -> tuple[str, ...]:

@@ -27,7 +27,7 @@ from typing import Any, Callable, Iterable, Mapping, Sequence
 from ..core.model import SEC
 from .models import (DEFAULT_WEIGHTS, FEATURES, WEIGHT_GRID, Combination, Combiner, Evidence, LearnedModel,
                           Preparation, Weights, _exemplar, choose_weights, evidence, fit_combination, goal_category_of,
-                          learn_model, strip_labels, with_zero_shot, zero_shot_goal)
+                          learn_model, strip_labels, with_zero_shot)
 
 __all__ = ["Item", "EvalParams", "Prediction", "FoldResult", "MethodReport", "Report", "run_fold", "evaluate",
            "splits", "wilson", "prepare_items", "reliability", "RELIABILITY_BINS"]
@@ -178,6 +178,8 @@ def prepare_items(items: Iterable[Item], preparation: Preparation, *, labels: bo
     """Items prepared for matching (cleaned as ``preparation`` says, reduced to exemplars: informative rows,
     object roles, durations and the zero-shot goal category kept); ``labels=False`` strips object labels first.
     ``zero_shot``: the zero-shot goal category per item name, where already known (computed otherwise)."""
+    from .classification import zero_shot_goal
+
     out = []
     for name, lab, sec in items:
         s = sec if labels else strip_labels(sec)

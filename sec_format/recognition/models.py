@@ -56,7 +56,7 @@ __all__ = [
     "learn_model", "read_model", "match", "calibrate", "choose_weights", "object_roles", "durations",
     "strip_labels", "goal_category_of", "model_label", "label_stems", "spatial_of", "SPATIAL_GRID",
     "FEATURES", "REGULARISATION_GRID", "Combination", "Combiner", "features", "fit_combination",
-    "merge_models", "by_class", "zero_shot_goal", "with_zero_shot", "TIME_WIDE",
+    "merge_models", "by_class", "with_zero_shot", "TIME_WIDE",
 ]
 
 MODEL_FORMAT = "sec-model"
@@ -343,7 +343,7 @@ def _learn_one(secs: Sequence[SEC], label: str, mode: str, seed: str, **kw: Any)
 
 def learn_model(secs: Iterable[SecSource], label: str, *, goal_category: str | None = None, clean: bool | None = None,
                 robust: bool = True, match_mode: str = "events", prepared: bool = False, learn_mode: str = "relations",
-                labels: bool = True, **learn_kw: Any) -> LearnedModel:
+                labels: bool = True, zero_shot: Sequence[str | None] | None = None, **learn_kw: Any) -> LearnedModel:
     """The model of one class from its observations, with what robust matching needs.
 
     ``clean``: prepare with cleaning (default: when an input is vision-derived);
@@ -356,7 +356,10 @@ def learn_model(secs: Iterable[SecSource], label: str, *, goal_category: str | N
     the medoid. ``goal_category`` defaults to the ontology's answer for the
     label (:func:`goal_category_of`). ``labels=False`` strips the object labels of the observations (and,
     recorded in the model file, of every input :func:`match` prepares for it): a model for unlabelled
-    input. ``match_mode`` is the similarity mode of matching (and of the
+    input. ``zero_shot``: per observation the zero-shot goal category of the raw recording (label treatment and
+    cleaning as ``labels`` and ``clean`` say: :func:`sec_format.recognition.classification.zero_shot_goal`;
+    ``sec learn`` and :func:`sec_format.recognition.modelsets.learn_set` pass it), recorded in the exemplars for
+    the ``zero_shot`` feature (None: not recorded, the feature is then neutral). ``match_mode`` is the similarity mode of matching (and of the
     outlier test), ``learn_mode`` the correspondence of step 5B (``relations``: the timeline keeps an
     observation's rows in step when its key events are merged into the model). ``learn_kw`` go to
     :func:`sec_format.recognition.learning.learn`.
@@ -366,7 +369,11 @@ def learn_model(secs: Iterable[SecSource], label: str, *, goal_category: str | N
     if not raw:
         raise ValueError("learning a model needs at least one SEC")
     prep = Preparation.for_inputs(raw, clean, match_mode, labels)
-    obs = raw if prepared else [with_zero_shot(prep.apply(s), zero_shot_goal(s, prep.labels, prep.clean)) for s in raw]
+    if zero_shot is not None and len(zero_shot) != len(raw):
+        raise ValueError(f"zero_shot has {len(zero_shot)} goal categories for {len(raw)} observations")
+    obs = raw if prepared else [prep.apply(s) for s in raw]
+    if zero_shot is not None:
+        obs = [with_zero_shot(s, g) for s, g in zip(obs, zero_shot)]
     n = len(obs)
     outliers: list[dict[str, Any]] = []
     models: list[SEC]
@@ -861,8 +868,7 @@ def evidence(sec: SEC, m: LearnedModel, *, prepared: bool = False, exclude: str 
     """The evidence that ``sec`` is of ``m``'s class (``sec`` prepared as the model says unless ``prepared``).
 
     ``exclude`` leaves the exemplar of that id out (leave-one-out)."""
-    work = sec if prepared else with_zero_shot(m.preparation.apply(sec), zero_shot_goal(sec, m.preparation.labels,
-                                                                                         m.preparation.clean))
+    work = sec if prepared else m.preparation.apply(sec)
     mode = m.preparation.match_mode
     # already informative (every row changes, or none does): the same object, so its encoding is reused
     changing = [r.changes for r in work.rows]
@@ -891,22 +897,10 @@ def _zero_shot_agrees(work: SEC, m: LearnedModel) -> float:
     return 1.0 if goal and m.goal_category and goal == m.goal_category else 0.0
 
 
-def zero_shot_goal(sec: SEC, labels: bool = True, clean: bool | None = None) -> str | None:
-    """The goal category the ontology's exact decision gives ``sec`` (the zero-shot method:
-    :func:`sec_format.recognition.classification.classify` without prototypes), its object labels stripped
-    first when ``labels`` is False; ``clean`` as ``classify``'s ``denoise``. Evidence for the learned models
-    (the ``zero_shot`` feature) that needs no training."""
-    from .classification import classify
-
-    return classify(sec if labels else strip_labels(sec), prototypes=False, denoise=clean).methods["exact"].goal_category
-
-
 def _decided(sec: SEC, prep: Preparation, known: Mapping[tuple[bool, bool], str | None] | None) -> str | None:
-    """The zero-shot goal category of ``sec`` treated as ``prep`` says: from ``known`` when decided already."""
-    key = (prep.labels, prep.cleans(sec))
-    if known is not None and key in known:
-        return known[key]
-    return zero_shot_goal(sec, prep.labels, prep.clean)
+    """The zero-shot goal category of ``sec`` treated as ``prep`` says, from ``known`` (None: not decided, the
+    ``zero_shot`` feature is then 0 for every class)."""
+    return None if known is None else known.get((prep.labels, prep.cleans(sec)))
 
 
 def with_zero_shot(prepared: SEC, goal: str | None) -> SEC:
@@ -964,8 +958,9 @@ def match(sec: SecSource, models: Sequence[LearnedModel], weights: "Combiner | N
     """The class of ``sec`` among ``models`` (each applies its own preparation to ``sec``), its evidence combined
     by ``weights``: a :class:`Combination` (from :func:`calibrate`; the scores are then class probabilities)
     or grid :class:`Weights` (default :data:`DEFAULT_WEIGHTS`). Several models of one label are one class
-    (:func:`by_class`). ``zero_shot``: zero-shot goal categories of ``sec`` already decided, keyed by (labels
-    kept, cleaned), so that :func:`zero_shot_goal` is not run twice (``classify`` passes its own)."""
+    (:func:`by_class`). ``zero_shot``: the zero-shot goal categories of ``sec`` (the ``zero_shot`` feature),
+    keyed by (labels kept, cleaned) as the models prepare it; ``classify`` passes them; a treatment not given
+    leaves the feature neutral."""
     sec = as_sec(sec, "match", "sec")
     if not models:
         return None

@@ -157,7 +157,13 @@ def model_file_name(label: str) -> str:
 def learn_set(items: Sequence[tuple[str, str, SEC]], **learn_kw: Any) -> list[LearnedModel]:
     """One model per class of the labelled ``items`` ``(name, label, SEC)``, in label order, each learned by
     :func:`~sec_format.recognition.models.learn_model` with ``learn_kw`` (the same options for all)."""
+    from .classification import zero_shot_goal
+
     by: dict[str, list[SEC]] = {}
     for _, label, sec in items:
         by.setdefault(label, []).append(sec)
-    return [learn_model(secs, label, **learn_kw) for label, secs in sorted(by.items())]
+    labels, clean = bool(learn_kw.get("labels", True)), learn_kw.get("clean")
+    if learn_kw.get("prepared") or "zero_shot" in learn_kw:
+        return [learn_model(secs, label, **learn_kw) for label, secs in sorted(by.items())]
+    return [learn_model(secs, label, zero_shot=[zero_shot_goal(s, labels, clean) for s in secs], **learn_kw)
+            for label, secs in sorted(by.items())]
