@@ -39,6 +39,7 @@ if TYPE_CHECKING:
     from .execution.robot import PANDA, Robot, arm_mjcf
     from .recognition.enriched import enriched_relations, enriched_rows, enriched_similarity
     from .recognition.roles import ToolUse, tool_uses
+    from .recognition.classification import zero_shot_goal
     from .recognition.similarity import Similarity, similarity_matrix, spatial_similarity, temporal_similarity
     from .core.textformat import dump_text, dumps_text, load_text, loads_text
     from .core.validation import is_valid, iter_errors, validate
@@ -74,6 +75,7 @@ _EXPORTS: dict[str, str] = {
     "enriched_relations": "recognition.enriched", "enriched_similarity": "recognition.enriched",
     "enriched_rows": "recognition.enriched",
     "tool_uses": "recognition.roles", "ToolUse": "recognition.roles",
+    "zero_shot_goal": "recognition.classification",
 }
 
 #: where the modules of 0.1 went (``sec_format.similarity`` still resolves as an attribute)

@@ -137,7 +137,10 @@ def test_learn_a_data_set_writes_a_model_set_whose_calibration_classify_reads(ru
     assert calls == []  # read, not fitted again
     fresh = calibrate(models)
     assert fresh is not None
-    want = match(read_maniac(CUT), models, fresh[0])
+    from sec_format.recognition.classification import zero_shot_goal
+
+    cut = read_maniac(CUT)  # classify passes its zero-shot decision to the models (match: as given)
+    want = match(cut, models, fresh[0], zero_shot={(True, True): zero_shot_goal(cut)})
     assert want is not None
     assert json.loads(r.stdout)[0]["match"]["scores"] == {k: round(v, 4) for k, v in
                                                           sorted(want.scores.items(), key=lambda kv: -kv[1])}

@@ -32,6 +32,7 @@ PUBLIC: dict[str, str] = {
                     "recognition.similarity"),
     **dict.fromkeys(["enriched_relations", "enriched_rows", "enriched_similarity"], "recognition.enriched"),
     **dict.fromkeys(["tool_uses", "ToolUse"], "recognition.roles"),
+    "zero_shot_goal": "recognition.classification",
     "spatial_anchors": "execution.anchors", "Motion": "execution.motion",
     **dict.fromkeys(["Scene", "load_scene"], "execution.scene"),
     **dict.fromkeys(["plan", "Plan", "PlanError"], "execution.planning"),
