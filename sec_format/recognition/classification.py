@@ -511,7 +511,8 @@ def _learned_models(models: Mapping[str, SEC] | Sequence[Any], denoise: bool | N
 
 
 def _match(sec: SEC, models: Mapping[str, SEC] | Sequence[Any], denoise: bool | None = None,
-           weights: Any = None, mode: str | None = None) -> Match | None:
+           weights: Any = None, mode: str | None = None,
+           zero_shot: Mapping[tuple[bool, bool], str | None] | None = None) -> Match | None:
     from dataclasses import replace
 
     from .models import Preparation, match
@@ -520,7 +521,12 @@ def _match(sec: SEC, models: Mapping[str, SEC] | Sequence[Any], denoise: bool | 
     if mode is not None:
         learned = [replace(m, preparation=Preparation(m.preparation.clean, m.preparation.params, mode))
                    if m.preparation.match_mode != mode else m for m in learned]
-    found = match(sec, learned, weights)
+    decided = dict(zero_shot or {})
+    for m in learned:  # the zero-shot evidence as each model treats the input (labels stripped or not)
+        key = (m.preparation.labels, m.preparation.cleans(sec))
+        if key not in decided:
+            decided[key] = zero_shot_goal(sec, key[0], key[1])
+    found = match(sec, learned, weights, zero_shot=decided)
     if found is None:
         return None
     return Match(found.label, found.score, found.scores, found.goal_category, found.to_dict(), found.matched)
@@ -584,7 +590,9 @@ def classify(sec: SecSource, models: Mapping[str, SEC] | Sequence[Any] | None = 
                 + ", ".join(f"#{j} key events {a}-{b - 1} {s.goal_category or '?'}"
                             for j, (s, (a, b)) in enumerate(zip(segs, spans)))
                 + f"; the main one ({chosen}) is #{i}",)
-    match = _match(sec, models, denoise, weights, match_mode) if models else None
+    # the exact decision made here is the learned models' zero-shot evidence (labels kept, cleaned as here)
+    decided = {(True, is_vision_derived(sec) if denoise is None else bool(denoise)): main.methods["exact"].goal_category}
+    match = _match(sec, models, denoise, weights, match_mode, decided) if models else None
     if match is not None and match.goal_category:
         goal = match.goal_category
         insts = _label_instantiations(match.label, goal)
@@ -595,6 +603,15 @@ def classify(sec: SecSource, models: Mapping[str, SEC] | Sequence[Any] | None = 
                               main.methods, tuple(segs), match, main.hand, main.span)
     return Classification(main.type, main.goal_category, main.instantiations, main.score,
                           lead + main.explanation, main.methods, tuple(segs), match, main.hand, main.span)
+
+
+def zero_shot_goal(sec: SEC, labels: bool = True, clean: bool | None = None) -> str | None:
+    """The goal category the ontology's exact decision gives ``sec`` (the zero-shot method, :func:`classify`
+    without prototypes), its object labels stripped first when ``labels`` is False; ``clean`` as
+    ``classify``'s ``denoise``. The learned models' ``zero_shot`` evidence: it needs no training."""
+    from .models import strip_labels
+
+    return classify(sec if labels else strip_labels(sec), prototypes=False, denoise=clean).methods["exact"].goal_category
 
 
 def _label_instantiations(label: str, goal: str) -> tuple[str, ...]:

@@ -56,7 +56,7 @@ __all__ = [
     "learn_model", "read_model", "match", "calibrate", "choose_weights", "object_roles", "durations",
     "strip_labels", "goal_category_of", "model_label", "label_stems", "spatial_of", "SPATIAL_GRID",
     "FEATURES", "REGULARISATION_GRID", "Combination", "Combiner", "features", "fit_combination",
-    "merge_models", "by_class",
+    "merge_models", "by_class", "with_zero_shot", "TIME_WIDE",
 ]
 
 MODEL_FORMAT = "sec-model"
@@ -268,6 +268,8 @@ def _compact(sec: SEC, with_evidence: bool = False) -> dict[str, Any]:
         d["roles"] = object_roles(sec)
         d["durations"] = {k: round(v, 6) for k, v in durations(sec).items()}
         d["spatial"] = spatial_of(sec)
+        if "zero_shot" in (sec.meta or {}):
+            d["zero_shot"] = sec.meta["zero_shot"]
     return d
 
 
@@ -275,7 +277,9 @@ def _from_compact(d: Mapping[str, Any], where: str) -> SEC:
     try:
         nodes = [Node(str(i), str(r), None if lab is None else str(lab)) for i, r, lab in d["nodes"]]
         rows = [Row((str(a), str(b)), str(rel)) for a, b, rel in d["rows"]]
-        meta = {k: d[k] for k in ("roles", "durations", "spatial") if k in d}
+        meta = {k: d[k] for k in ("roles", "durations", "spatial", "zero_shot") if k in d}
+        if meta.get("zero_shot") is not None and not isinstance(meta["zero_shot"], str):
+            raise TypeError("zero_shot must be a goal category name or null")
         if "spatial" in meta and not (isinstance(meta["spatial"], Mapping)
                                       and all(isinstance(v, str) for v in meta["spatial"].values())):
             raise TypeError("spatial must map relation names to strings")
@@ -339,7 +343,7 @@ def _learn_one(secs: Sequence[SEC], label: str, mode: str, seed: str, **kw: Any)
 
 def learn_model(secs: Iterable[SecSource], label: str, *, goal_category: str | None = None, clean: bool | None = None,
                 robust: bool = True, match_mode: str = "events", prepared: bool = False, learn_mode: str = "relations",
-                labels: bool = True, **learn_kw: Any) -> LearnedModel:
+                labels: bool = True, zero_shot: Sequence[str | None] | None = None, **learn_kw: Any) -> LearnedModel:
     """The model of one class from its observations, with what robust matching needs.
 
     ``clean``: prepare with cleaning (default: when an input is vision-derived);
@@ -352,7 +356,10 @@ def learn_model(secs: Iterable[SecSource], label: str, *, goal_category: str | N
     the medoid. ``goal_category`` defaults to the ontology's answer for the
     label (:func:`goal_category_of`). ``labels=False`` strips the object labels of the observations (and,
     recorded in the model file, of every input :func:`match` prepares for it): a model for unlabelled
-    input. ``match_mode`` is the similarity mode of matching (and of the
+    input. ``zero_shot``: per observation the zero-shot goal category of the raw recording (label treatment and
+    cleaning as ``labels`` and ``clean`` say: :func:`sec_format.recognition.classification.zero_shot_goal`;
+    ``sec learn`` and :func:`sec_format.recognition.modelsets.learn_set` pass it), recorded in the exemplars for
+    the ``zero_shot`` feature (None: not recorded, the feature is then neutral). ``match_mode`` is the similarity mode of matching (and of the
     outlier test), ``learn_mode`` the correspondence of step 5B (``relations``: the timeline keeps an
     observation's rows in step when its key events are merged into the model). ``learn_kw`` go to
     :func:`sec_format.recognition.learning.learn`.
@@ -362,7 +369,11 @@ def learn_model(secs: Iterable[SecSource], label: str, *, goal_category: str | N
     if not raw:
         raise ValueError("learning a model needs at least one SEC")
     prep = Preparation.for_inputs(raw, clean, match_mode, labels)
+    if zero_shot is not None and len(zero_shot) != len(raw):
+        raise ValueError(f"zero_shot has {len(zero_shot)} goal categories for {len(raw)} observations")
     obs = raw if prepared else [prep.apply(s) for s in raw]
+    if zero_shot is not None:
+        obs = [with_zero_shot(s, g) for s, g in zip(obs, zero_shot)]
     n = len(obs)
     outliers: list[dict[str, Any]] = []
     models: list[SEC]
@@ -439,7 +450,10 @@ def _exemplar(sec: SEC) -> SEC:
     used = {x for r in inf.rows for x in r.pair}
     small = SEC([n for n in sec.nodes if n.id in used], [Row(r.pair, r.relations) for r in inf.rows],
                 id=sec.id).compressed()
-    return small.replace(meta={"roles": object_roles(sec), "durations": durations(sec), "spatial": spatial_of(sec)})
+    meta = {"roles": object_roles(sec), "durations": durations(sec), "spatial": spatial_of(sec)}
+    if "zero_shot" in (sec.meta or {}):
+        meta["zero_shot"] = sec.meta["zero_shot"]
+    return small.replace(meta=meta)
 
 
 def _key(s: str) -> str:
@@ -571,7 +585,7 @@ def _exemplar_key(e: SEC) -> tuple[Any, ...]:
     """What makes two exemplars the same observation: its id, its prepared chain and what it records."""
     return (e.id, tuple((n.id, n.role, n.label) for n in e.nodes), tuple((r.pair, r.relations) for r in e.rows),
             tuple(sorted(object_roles(e).items())), tuple(sorted(durations(e).items())),
-            tuple(sorted(spatial_of(e).items())))
+            tuple(sorted(spatial_of(e).items())), (e.meta or {}).get("zero_shot"))
 
 
 def _refuse(code: str, later: LearnedModel, j: int, message: str) -> InvalidSEC:
@@ -742,6 +756,9 @@ class Evidence:
     time_loglik: float = 0.0
     #: the model file whose model SEC matched best (:meth:`LearnedModel.model_names`; None: not known)
     matched: str | None = None
+    #: 1.0 when the zero-shot decision on the input (:func:`zero_shot_goal`) names the class's goal category,
+    #: else 0.0 (also when either is unknown: nothing to judge by)
+    zero_shot: float = 0.0
 
     def spatial_score(self, k: int) -> float:
         """The mean spatial similarity of the ``k`` nearest exemplars in spatial relations (1: nothing known)."""
@@ -814,7 +831,11 @@ def _time_loglik(durs: Mapping[str, float], m: LearnedModel) -> float:
     that the interval is there (or not) and, when it is, the Student-t predictive density of its log
     duration (the posterior predictive of a normal sample of n observations with unknown mean and spread:
     n - 1 degrees of freedom, scale ``sd * sqrt(1 + 1/n)``; robust centre and spread, floored at 0.15).
-    Heavy tails: one odd duration costs a bounded, slowly growing amount. 0 when nothing is learned."""
+    Heavy tails: one odd duration costs a bounded, slowly growing amount. Robust as the combination is
+    (:data:`CONTAMINATION`): with that probability a duration is odd (a tracking glitch: a 15-frame contact
+    among 340-560) and follows a wide log-normal around the class's centre (spread :data:`TIME_WIDE`, nearly
+    flat over the durations seen), so one glitch costs at most about ``-log(contamination)`` more than a
+    typical duration. 0 when nothing is learned."""
     total = 0.0
     n_obs = max(m.observations, 1)
     for k, st in m.durations.items():
@@ -827,10 +848,19 @@ def _time_loglik(durs: Mapping[str, float], m: LearnedModel) -> float:
             continue
         nu = n - 1.0
         scale = max(float(st["sd_log"]), 0.15) * math.sqrt(1.0 + 1.0 / n)
-        z = (math.log(durs[k]) - float(st["mean_log"])) / scale
-        total += (math.log(present) + math.lgamma((nu + 1) / 2) - math.lgamma(nu / 2) - 0.5 * math.log(nu * math.pi)
-                  - math.log(scale) - (nu + 1) / 2 * math.log1p(z * z / nu))
+        offset = math.log(durs[k]) - float(st["mean_log"])
+        z = offset / scale
+        typical = (math.lgamma((nu + 1) / 2) - math.lgamma(nu / 2) - 0.5 * math.log(nu * math.pi) - math.log(scale)
+                   - (nu + 1) / 2 * math.log1p(z * z / nu))
+        odd = -0.5 * (offset / TIME_WIDE) ** 2 - math.log(TIME_WIDE * math.sqrt(2 * math.pi))
+        top = max(typical, odd)
+        total += math.log(present) + top + math.log((1 - CONTAMINATION) * math.exp(typical - top)
+                                                     + CONTAMINATION * math.exp(odd - top))
     return total
+
+
+#: the spread (in log duration) of the odd durations of :func:`_time_loglik`: a factor e^4 (about 55) either way
+TIME_WIDE = 4.0
 
 
 def evidence(sec: SEC, m: LearnedModel, *, prepared: bool = False, exclude: str | None = None,
@@ -857,7 +887,25 @@ def evidence(sec: SEC, m: LearnedModel, *, prepared: bool = False, exclude: str 
     return Evidence(to_models[best], tuple(ex), _geometric_mean(objects),
                     float(np.mean(list(times.values()))) if times else 1.0,
                     _spatial_evidence(work, m, exclude, k), tuple(sorted(objects.items())), tuple(sorted(times.items())),
-                    _time_loglik(durs, m), m.model_names()[best])
+                    _time_loglik(durs, m), m.model_names()[best], _zero_shot_agrees(work, m))
+
+
+def _zero_shot_agrees(work: SEC, m: LearnedModel) -> float:
+    """1.0 when the zero-shot goal category recorded for the prepared input (``meta["zero_shot"]``) is the
+    class's goal category."""
+    goal = (work.meta or {}).get("zero_shot")
+    return 1.0 if goal and m.goal_category and goal == m.goal_category else 0.0
+
+
+def _decided(sec: SEC, prep: Preparation, known: Mapping[tuple[bool, bool], str | None] | None) -> str | None:
+    """The zero-shot goal category of ``sec`` treated as ``prep`` says, from ``known`` (None: not decided, the
+    ``zero_shot`` feature is then 0 for every class)."""
+    return None if known is None else known.get((prep.labels, prep.cleans(sec)))
+
+
+def with_zero_shot(prepared: SEC, goal: str | None) -> SEC:
+    """``prepared`` with the zero-shot goal category of its raw input recorded (``meta["zero_shot"]``)."""
+    return prepared.replace(meta={**dict(prepared.meta or {}), "zero_shot": goal})
 
 
 def _spatial_evidence(work: SEC, m: LearnedModel, exclude: str | None, k: int) -> tuple[float, ...]:
@@ -905,11 +953,14 @@ class ModelMatch:
 
 
 def match(sec: SecSource, models: Sequence[LearnedModel], weights: "Combiner | None" = None, *,
-          prepared: bool = False) -> ModelMatch | None:
+          prepared: bool = False, zero_shot: Mapping[tuple[bool, bool], str | None] | None = None
+          ) -> ModelMatch | None:
     """The class of ``sec`` among ``models`` (each applies its own preparation to ``sec``), its evidence combined
     by ``weights``: a :class:`Combination` (from :func:`calibrate`; the scores are then class probabilities)
     or grid :class:`Weights` (default :data:`DEFAULT_WEIGHTS`). Several models of one label are one class
-    (:func:`by_class`)."""
+    (:func:`by_class`). ``zero_shot``: the zero-shot goal categories of ``sec`` (the ``zero_shot`` feature),
+    keyed by (labels kept, cleaned) as the models prepare it; ``classify`` passes them; a treatment not given
+    leaves the feature neutral."""
     sec = as_sec(sec, "match", "sec")
     if not models:
         return None
@@ -926,7 +977,8 @@ def match(sec: SecSource, models: Sequence[LearnedModel], weights: "Combiner | N
                 prepped = m.preparation.apply(sec)
                 cache[key] = prepped.informative() if any(r.changes for r in prepped.rows) else prepped
                 cache[key] = cache[key].replace(meta={"roles": object_roles(prepped), "durations": durations(prepped),
-                                                      "spatial": spatial_of(prepped)})
+                                                      "spatial": spatial_of(prepped),
+                                                      "zero_shot": _decided(sec, m.preparation, zero_shot)})
             work = cache[key]
         ev[m.label] = evidence(work, m, prepared=True, k=max(w.nearest, 1))
     scores = w.scores(ev)
@@ -979,8 +1031,9 @@ def choose_weights(table: Sequence[tuple[str, Mapping[str, Evidence]]],
 #: ``model`` the best model SEC's similarity, ``nearest`` the nearest exemplar's, ``nearest2`` the mean of the
 #: two nearest, ``objects`` the log-probability of the input's role labels (:func:`_object_parts`, summed over
 #: roles), ``time`` the log predictive probability of its durations (:func:`_time_loglik`), ``spatial`` the mean
-#: enriched-relation similarity of the two nearest exemplars in those relations
-FEATURES = ("model", "nearest", "nearest2", "objects", "time", "spatial")
+#: enriched-relation similarity of the two nearest exemplars in those relations, ``zero_shot`` 1 when the
+#: ontology's exact decision on the input (the zero-shot method, no training) names the class's goal category
+FEATURES = ("model", "nearest", "nearest2", "objects", "time", "spatial", "zero_shot")
 #: the L2 strengths (on standardised features) the inner cross-validation of :func:`fit_combination` chooses from
 REGULARISATION_GRID = (0.3, 1.0, 3.0, 10.0, 30.0)
 
@@ -990,7 +1043,8 @@ def features(e: Evidence) -> np.ndarray:
     ex = e.exemplars or (e.model,)
     objects = sum(math.log(v) for _, v in e.object_parts) if e.object_parts else (
         math.log(max(e.objects, 1e-12)) if e.objects < 1.0 else 0.0)
-    return np.array([e.model, ex[0], float(np.mean(ex[:2])), objects, e.time_loglik, e.spatial_score(2)])
+    return np.array([e.model, ex[0], float(np.mean(ex[:2])), objects, e.time_loglik, e.spatial_score(2),
+                     e.zero_shot])
 
 
 @dataclass(frozen=True)
