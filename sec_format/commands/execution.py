@@ -277,7 +277,7 @@ def simulate(plan_file: str, log_file: str | None, output: str | None, min_durat
         from ..core.document import atomic_write
         from ..execution.mujoco_sim import scene_mjcf
 
-        atomic_write(mjcf_file, scene_mjcf(p.scene, p.arm is not None) + "\n")
+        atomic_write(mjcf_file, scene_mjcf(p.scene, p.arm is not None, p.second_arm is not None) + "\n")
     if out_format == "json":
         click.echo(json.dumps(ex.to_dict(), indent=2))
     else:

@@ -54,10 +54,9 @@ class ArmPlanError(SecError, ValueError):
 
 
 def arm_unsupported(anchors: Mapping[str, Any]) -> str | None:
-    """Why the arm cannot perform a model with these spatial anchors yet (None: it can): two hands, PutInside."""
+    """Why the arm cannot perform a model with these spatial anchors yet (None: it can): PutInside. A bimanual
+    model runs on two arms (:mod:`.arm_bimanual`)."""
     what = anchors.get("instantiation") or anchors.get("mode")
-    if "support_hand" in anchors.get("roles", {}):
-        return f"the model ({what}) is bimanual, the arm is one arm"
     if anchors.get("mode") not in ARM_MODES:
         return f"the arm does not do {anchors.get('mode')} actions ({what}) yet"
     if anchors.get("instantiation") in ARM_NOT_YET:
@@ -186,6 +185,7 @@ class ArmTrajectory:
     parts: tuple[Mapping[str, Any], ...]           # {segment, kind, anchor, start, end}
     base: tuple[tuple[float, float, float], float]
     hand_shape: str = "flat"
+    hand: str | None = None   # the scene hand whose arm runs it (bimanual plans name both; None: the scene's hand)
 
     @property
     def duration(self) -> float:
@@ -204,7 +204,8 @@ class ArmTrajectory:
                 "points": [{"time_from_start": round(float(t), 6), "positions": r(p), "velocities": r(v),
                             "accelerations": r(a)}
                            for t, p, v, a in zip(self.times, self.positions, self.velocities, self.accelerations)],
-                "gripper": [dict(g) for g in self.gripper], "parts": [dict(p) for p in self.parts]}
+                "gripper": [dict(g) for g in self.gripper], "parts": [dict(p) for p in self.parts],
+                **({"hand": self.hand} if self.hand is not None else {})}
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any]) -> "ArmTrajectory":
@@ -215,7 +216,7 @@ class ArmTrajectory:
                    np.array([p["accelerations"] for p in pts], dtype=float),
                    tuple(d["gripper"]), tuple(d["parts"]),
                    (tuple(float(v) for v in d["base"]["position"]), float(d["base"]["yaw"])),  # type: ignore[arg-type]
-                   d.get("hand_shape", "flat"))
+                   d.get("hand_shape", "flat"), d.get("hand"))
 
 
 def _min_jerk(s: float) -> float:
@@ -426,10 +427,29 @@ class ArmDriver:
     arm: ArmTrajectory
     robot: Robot = PANDA
     bodies: set[str] = field(default_factory=set)
+    prefix: str = ""          # of the arm's names in a two-arm model (robot.two_arm_mjcf): "" for one arm
+    hand: str | None = None   # the hand id its hand body carries (None: the scene's hand)
 
     def __post_init__(self) -> None:
-        self.bodies = body_names(self.robot, self.scene)
+        from .robot import arm_bodies
+
+        self.hand = self.hand or self.scene.hand.id
+        self.bodies = arm_bodies(self.robot, self.prefix, self.hand) if self.prefix else body_names(self.robot, self.scene)
         self._ratio: np.ndarray | None = None
+
+    @property
+    def hands(self) -> tuple[str, ...]:
+        """The hand ids the driven arms are (one)."""
+        return (self.hand or self.scene.hand.id,)
+
+    @property
+    def links(self) -> list[str]:
+        """The arm's bodies besides its hand, as the model names them (drawn in Foxglove)."""
+        return [self.prefix + b for b in self.robot.bodies if b != "hand"]
+
+    def hand_of(self, body: str) -> str:
+        """The hand node a body of the arm is (every robot geom is the hand)."""
+        return self.hand or self.scene.hand.id
 
     @property
     def duration(self) -> float:
@@ -437,9 +457,10 @@ class ArmDriver:
 
     def start(self, mujoco: Any, model: Any, data: Any) -> None:
         """The arm at the trajectory's first point, the gripper at its first command's width."""
-        self._qadr = np.array([model.jnt_qposadr[model.joint(n).id] for n in self.robot.joint_names])
-        self._act = np.array([model.actuator(n).id for n in self.robot.joint_names])
-        self._grip = model.actuator(self.robot.gripper_actuator).id
+        pre = self.prefix
+        self._qadr = np.array([model.jnt_qposadr[model.joint(pre + n).id] for n in self.robot.joint_names])
+        self._act = np.array([model.actuator(pre + n).id for n in self.robot.joint_names])
+        self._grip = model.actuator(pre + self.robot.gripper_actuator).id
         kp = model.actuator_gainprm[self._act, 0]
         kv = -model.actuator_biasprm[self._act, 2]
         self._ratio = kv / kp
@@ -447,7 +468,7 @@ class ArmDriver:
         data.qpos[self._qadr] = self.arm.positions[0]
         width = self.arm.gripper[0]["width"] if self.arm.gripper else 0.0
         for j in ("finger_joint1", "finger_joint2"):
-            data.qpos[model.jnt_qposadr[model.joint(j).id]] = width / 2
+            data.qpos[model.jnt_qposadr[model.joint(pre + j).id]] = width / 2
         mujoco.mj_forward(model, data)
         self.control(data, 0.0)
 

@@ -18,8 +18,8 @@ the holding hand from the tool hand's segments: it touches before the tool is
 brought to the target, holds until the tool has been taken away, then
 releases and retreats (both hands' segments run at the same time, each from
 its own start; :class:`~sec_format.execution.motion.Motion` ``hand`` says
-which hand a segment moves). Only the floating hands do this: the Panda arm
-is one arm.
+which hand a segment moves). On the Panda arms, one arm per hand:
+:mod:`.arm_bimanual`.
 """
 
 from __future__ import annotations
@@ -33,12 +33,14 @@ from .motion import Motion
 from .motion_builders import TOUCH_SPEED, _duration, _t
 from .scene import Scene, SceneObject
 
-__all__ = ["support_hand", "support_motions", "plan_support", "SUPPORT_PRESS", "hand_motions"]
+__all__ = ["support_hand", "support_motions", "plan_support", "support_pose", "SUPPORT_PRESS", "MARGIN",
+           "hand_motions", "use_window", "wait_before_use"]
 
 #: how far (m) the holding hand presses into the top of what it holds
 SUPPORT_PRESS = 0.002
 _STANDOFF = 0.04
-_MARGIN = 0.2   # s between the holding hand's touch and the tool's arrival (and after the tool has left)
+#: s between the holding hand's touch and the tool's arrival (and after the tool has left)
+MARGIN = 0.2
 
 
 def support_hand(sec: Any, hand: str, target: str | None) -> str | None:
@@ -70,7 +72,7 @@ def support_motions(scene: Scene, held: SceneObject, point: np.ndarray, yaw: flo
     above = press + np.array([0.0, 0.0, _STANDOFF])
     approach = _duration(start, above, hand.speed)
     touch = _duration(above, press, TOUCH_SPEED)
-    wait = ready - _MARGIN - approach - touch
+    wait = ready - MARGIN - approach - touch
     out = []
     if wait > 1e-3:
         out.append(Motion("approach", _t(start), _t(start), wait, yaw, note="wait for the other hand", hand=hand.id))
@@ -79,7 +81,7 @@ def support_motions(scene: Scene, held: SceneObject, point: np.ndarray, yaw: flo
     out += [
         Motion("approach", _t(start), _t(above), approach, yaw, note=f"to above {held.id}", hand=hand.id),
         Motion("touch", _t(above), _t(press), touch, yaw, held.id, hand=hand.id),
-        Motion("move", _t(press), _t(press), max(0.3, done + late + _MARGIN - arrived), yaw, held.id,
+        Motion("move", _t(press), _t(press), max(0.3, done + late + MARGIN - arrived), yaw, held.id,
                note=f"hold {held.id} down", hand=hand.id),
         Motion("release", _t(press), _t(above), _duration(press, above, TOUCH_SPEED), yaw, held.id, hand=hand.id),
         Motion("retreat", _t(above), _t(above + np.array([0.0, 0.0, 0.05])), 0.4, yaw, hand=hand.id),
@@ -94,23 +96,43 @@ def with_support(scene: Scene, motions: list[Motion], held: SceneObject, point: 
     segments) and lets go after the tool has been taken away; the tool hand waits above the target when
     the holding hand cannot be there in time.
     """
+    _, _, ready, done = use_window(motions)
+    second, late = support_motions(scene, held, point, yaw, ready, done)
+    return [*wait_before_use(motions, late), *second]
+
+
+def use_window(motions: Sequence[Motion]) -> tuple[int, int, float, float]:
+    """The tool hand's use: the segments that bring the tool to the target and take it away, and when the first
+    starts and the second ends (s from the hand's start)."""
     notes = [m.note for m in motions]
     if "bring the tool to the target" not in notes or "take the tool away" not in notes:
         raise ValueError("the tool hand's segments do not bring a tool to its target and take it away")
     first, last = notes.index("bring the tool to the target"), notes.index("take the tool away")
-    ready = sum(m.duration for m in motions[:first])
-    done = sum(m.duration for m in motions[:last + 1])
-    second, late = support_motions(scene, held, point, yaw, ready, done)
-    if late > 0:
-        m = motions[first]
-        motions = [*motions[:first], Motion("move", m.start, m.start, late, m.yaw, m.object, m.grasp,
-                                            note="wait for the holding hand"), *motions[first:]]
-    return [*motions, *second]
+    return first, last, sum(m.duration for m in motions[:first]), sum(m.duration for m in motions[:last + 1])
+
+
+def wait_before_use(motions: list[Motion], late: float) -> list[Motion]:
+    """The tool hand's segments with a wait of ``late`` seconds before the tool is brought to the target."""
+    if late <= 0:
+        return motions
+    first = use_window(motions)[0]
+    m = motions[first]
+    return [*motions[:first], Motion("move", m.start, m.start, late, m.yaw, m.object, m.grasp,
+                                     note="wait for the holding hand"), *motions[first:]]
 
 
 def plan_support(scene: Scene, anchors: Mapping[str, Any], mapping: dict[str, str], motions: list[Motion],
                  fail: Callable[..., Exception]) -> tuple[list[Motion], dict[str, str]]:
     """Bind the model's support hand to the scene's second hand and add its segments (see the module doc)."""
+    held, point, yaw, node = support_pose(scene, anchors, mapping, fail)
+    assert scene.second_hand is not None
+    return with_support(scene, motions, held, point, yaw), {**mapping, node: scene.second_hand.id}
+
+
+def support_pose(scene: Scene, anchors: Mapping[str, Any], mapping: dict[str, str],
+                 fail: Callable[..., Exception]) -> tuple[SceneObject, np.ndarray, float, str]:
+    """What the second hand holds, where and at which yaw (from the learned support anchors), and the model's
+    support hand node; ``fail(code, message)`` raises when the scene or the anchors cannot give them."""
     from .tools import _in_frame
 
     info = anchors.get("support")
@@ -126,7 +148,7 @@ def plan_support(scene: Scene, anchors: Mapping[str, Any], mapping: dict[str, st
     held = scene.object(mapping[info["object"]])
     point = _in_frame(held, info["position"]["mean"])
     yaw = held.yaw + (float(info["yaw"]["mean"]) if info.get("yaw") else 0.0)
-    return with_support(scene, motions, held, point, yaw), {**mapping, node: scene.second_hand.id}
+    return held, point, yaw, node
 
 
 def hold_and_cut_point(scene: Scene, held: SceneObject, along: float = 0.0, across: float = 0.0) -> np.ndarray:

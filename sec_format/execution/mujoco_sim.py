@@ -146,11 +146,15 @@ def build_mjcf(scene: Scene, floating_hand: bool = True) -> str:
     return "\n".join(lines)
 
 
-def scene_mjcf(scene: Scene, arm: bool = False) -> str:
-    """The MJCF a run simulates: the scene with the floating palm, or with the arm (:mod:`.robot`)."""
+def scene_mjcf(scene: Scene, arm: bool = False, two_arms: bool = False) -> str:
+    """The MJCF a run simulates: the scene with the floating palm, or with the arm (:mod:`.robot`), or with one
+    arm per hand of a bimanual scene (``two_arms``: :func:`~.robot.two_arm_mjcf`)."""
     if not arm:
         return build_mjcf(scene)
-    from .robot import arm_mjcf
+    from .robot import arm_mjcf, two_arm_mjcf
+
+    if two_arms:
+        return two_arm_mjcf(scene, scene_xml=build_mjcf(scene, floating_hand=False))
 
     return arm_mjcf(scene, scene_xml=build_mjcf(scene, floating_hand=False))
 
@@ -199,6 +203,8 @@ def run_motions(scene: Scene, motions: Sequence[Motion], *, tolerance: float = D
     ``arm`` (an :class:`~sec_format.execution.arm_plan.ArmDriver`) runs the
     robot instead of the floating palm: its joint trajectory through the
     actuators is the only motion source, and every robot geom is the hand.
+    A :class:`~sec_format.execution.arm_bimanual.TwoArmDriver` runs one arm per
+    hand of a bimanual scene (each arm's geoms are its hand).
 
     ``settle`` seconds let the objects come to rest before the record starts;
     ``hold`` seconds are recorded after the last motion so that the final
@@ -206,10 +212,11 @@ def run_motions(scene: Scene, motions: Sequence[Motion], *, tolerance: float = D
     """
     mujoco = require_mujoco()
     started, cpu = time.perf_counter(), time.process_time()
-    model = mujoco.MjModel.from_xml_string(scene_mjcf(scene, arm is not None))
+    two_arms = arm is not None and len(arm.hands) > 1
+    model = mujoco.MjModel.from_xml_string(scene_mjcf(scene, arm is not None, two_arms))
     data = mujoco.MjData(model)
     hand = scene.hand.id
-    second = scene.second_hand.id if scene.second_hand is not None and arm is None else None
+    second = scene.second_hand.id if scene.second_hand is not None and (arm is None or two_arms) else None
     cuttable = {o.piece: o for o in scene.objects if o.piece is not None}   # piece id -> the object it is cut from
     entities = [hand, *scene.object_ids, *cuttable, *([second] if second else []), scene.table_id]
     body_entity = {0: scene.table_id}
@@ -217,15 +224,18 @@ def run_motions(scene: Scene, motions: Sequence[Motion], *, tolerance: float = D
         name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, b)
         body_entity[b] = cuttable[name].id if name in cuttable else name   # a half is its object until the cut
         if arm is not None and name in arm.bodies:
-            body_entity[b] = hand
+            body_entity[b] = arm.hand_of(name)
     geom_entity = [body_entity[int(model.geom_bodyid[g])] for g in range(model.ngeom)]
     recorded = [hand, *scene.object_ids, *cuttable, *([second] if second else [])]   # the second hand last
     body_ids = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, n) for n in recorded]
     weld = {} if arm is not None else \
         {o: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_EQUALITY, f"grip/{o}") for o in scene.object_ids}
     split_eq = {p: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_EQUALITY, f"split/{o.id}") for p, o in cuttable.items()}
-    pairs = [(i, j) for i in range(model.ngeom) for j in range(i + 1, model.ngeom)   # the robot's links are one hand
-             if model.geom_bodyid[i] != model.geom_bodyid[j] and not geom_entity[i] == geom_entity[j] == hand]
+    # the robot's links are one hand; two arms do not touch each other (their geoms do not collide, panda.xml)
+    robots = {hand, second} if two_arms else {hand}
+    pairs = [(i, j) for i in range(model.ngeom) for j in range(i + 1, model.ngeom)
+             if model.geom_bodyid[i] != model.geom_bodyid[j] and not (geom_entity[i] in robots and geom_entity[j] in robots)
+             and not geom_entity[i] == geom_entity[j] == hand]
     gi = np.array([p[0] for p in pairs], dtype=int)
     gj = np.array([p[1] for p in pairs], dtype=int)
     rsum = model.geom_rbound[gi] + model.geom_rbound[gj]
@@ -238,7 +248,7 @@ def run_motions(scene: Scene, motions: Sequence[Motion], *, tolerance: float = D
     covers = [o for o in scene.objects if o.shape == "cover"]
     index = {o.id: i for i, o in enumerate(scene.objects)}
     support = [m for m in motions if m.hand is not None] if second else []
-    if support:
+    if support and arm is None:
         data.mocap_pos[1] = scene.second_hand.position  # type: ignore[union-attr]
         data.mocap_quat[1] = _quat_wxyz(yaw_quaternion(support[0].yaw))
     yaw = next((m.yaw for m in motions if m.hand is None), 0.0)
@@ -264,7 +274,7 @@ def run_motions(scene: Scene, motions: Sequence[Motion], *, tolerance: float = D
 
     steps = len(schedule) + 1
     poses = np.zeros((steps, len(body_ids), 7))
-    links = [b for b in arm.robot.bodies if b != "hand"] if arm is not None else []
+    links = list(arm.links) if arm is not None else []
     link_index = np.array([mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, n) for n in links], dtype=int)
     link_poses = np.zeros((steps, len(links), 7))
     times = np.zeros(steps)
@@ -490,9 +500,10 @@ def write_run_log(path: str | os.PathLike[str], scene: Scene, motions: Sequence[
         w.metadata("sec.scene", {"scene": json.dumps(scene.to_dict())})
         geometry = None
         if result.links:   # the arm's links, hand and fingers in their bodies' frames
-            from .robot import arm_geometry
+            from .robot import arm_geometry, two_arm_geometry
 
-            geometry = arm_geometry(scene)
+            both = scene.second_hand is not None and scene.second_hand.id in result.bodies
+            geometry = two_arm_geometry(scene) if both else arm_geometry(scene)
         w.write(scene_ch, 0, {"deletions": [], "entities": scene_entities(scene, 0, geometry)})
         sec = result.sec
         ev_times = [round((e.time or 0.0) * _NS) for e in sec.events]
@@ -594,6 +605,10 @@ def simulate(plan: Any, log: str | os.PathLike[str] | None = None, **options: An
     if bad:
         raise PlanError(bad)
     driver = plan.arm.driver(plan.scene) if plan.arm is not None else None
+    if getattr(plan, "second_arm", None) is not None:
+        from .arm_bimanual import TwoArmDriver
+
+        driver = TwoArmDriver.of(plan.scene, plan.arm, plan.second_arm)
     run = run_motions(plan.scene, plan.motions, log=log, name=f"{plan.scene.id or 'run'}-executed", arm=driver,
                       **options)
     diff = first_difference(plan.expected, run.sec)

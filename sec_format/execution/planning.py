@@ -101,6 +101,7 @@ class Plan:
     roles: Mapping[str, str] = field(default_factory=dict)
     requirements: tuple[Mapping[str, Any], ...] = ()
     arm: Any = None   # an arm_plan.ArmTrajectory for the arm; None for the floating palm
+    second_arm: Any = None   # the second hand's arm_plan.ArmTrajectory of a bimanual arm plan
 
     @property
     def hand(self) -> str:
@@ -118,7 +119,7 @@ class Plan:
             d["model"] = self.model
         if self.instantiation is not None:
             d["instantiation"] = self.instantiation
-        d["version"] = "1.2"
+        d["version"] = "1.3"
         d.update(hand=self.hand, mode=self.mode, bindings=dict(self.bindings),
                  frame={"origin": [round(v, 6) for v in self.origin], "x_axis": [round(v, 6) for v in self.x_axis],
                         "z_axis": [0.0, 0.0, 1.0]},
@@ -130,6 +131,8 @@ class Plan:
             d["requirements"] = [dict(r) for r in self.requirements]
         if self.arm is not None:
             d["arm"] = self.arm.to_dict()
+        if self.second_arm is not None:
+            d["second_arm"] = self.second_arm.to_dict()
         scene = self.scene.to_dict()
         d.update(scene=scene, scene_digest=scene_digest(scene))
         if self.meta:
@@ -189,6 +192,8 @@ def plan_from_dict(doc: Any, file: str | None = None) -> Plan:
         from .arm_plan import ArmTrajectory
 
         p = replace(p, arm=ArmTrajectory.from_dict(doc["arm"]))
+        if doc.get("second_arm") is not None:
+            p = replace(p, second_arm=ArmTrajectory.from_dict(doc["second_arm"]))
     elif doc.get("hand") == "arm":
         raise ReadError("the plan is for the arm but has no arm section", Location(file=file, path=("arm",)),
                         "plan-schema")
@@ -291,18 +296,25 @@ def plan(model: SecSource, scene: Scene, bind: Mapping[str, str] | None = None, 
         raise _fail("plan-roles", f"the spatial anchors give {', '.join(lost)} a role that the model's SEC does not "
                     "(its rows never make it one of the action's roles): learn the model and its anchors together")
     tool_plan = None
+    arms = None   # the two arms' trajectories of a bimanual arm plan
     if anchors["mode"] == "tool":   # grasp goal 1: the hand-tool complex works on the target (:mod:`.tools`)
         from .tools import plan_tool
 
         tool_plan = plan_tool(model, scene, anchors, mapping, _fail, hand)
         mapping = tool_plan[1]
         if "support_hand" in anchors["roles"]:   # bimanual: the second hand holds the target (:mod:`.bimanual`)
-            if hand == "arm":
-                raise _fail("plan-bimanual", f"the model is bimanual (its {anchors['roles']['support_hand']} holds "
-                            "what the tool works on), but the arm is one arm: plan it with --hand floating")
-            from .bimanual import plan_support
+            if hand == "arm":   # one arm per hand, timed together (:mod:`.arm_bimanual`)
+                from .arm_bimanual import plan_two_arms
+                from .arm_plan import ArmPlanError
 
-            both, mapping = plan_support(scene, anchors, mapping, tool_plan[0], _fail)
+                try:
+                    both, mapping, arms = plan_two_arms(scene, anchors, mapping, tool_plan[0], _fail)
+                except ArmPlanError as exc:
+                    raise PlanError(exc.diagnostics) from None
+            else:
+                from .bimanual import plan_support
+
+                both, mapping = plan_support(scene, anchors, mapping, tool_plan[0], _fail)
             tool_plan = (both, mapping, tool_plan[2], tool_plan[3])
     unmet = precondition_errors(scene, model.relabeled(mapping))
     if unmet:
@@ -394,8 +406,10 @@ def plan(model: SecSource, scene: Scene, bind: Mapping[str, str] | None = None, 
                                                          *(o.piece for o in scene.objects if o.piece)}]
     if unbound:
         raise _fail("plan-unbound", f"the model's informative SEC has nodes no scene object plays: {', '.join(unbound)}")
-    arm = None
-    if hand == "arm":
+    arm = second_arm = None
+    if arms is not None:   # both arms are timed already
+        arm, second_arm = arms.first, arms.second
+    elif hand == "arm":
         from .arm_plan import arm_trajectory, hand_shape as shape_of
 
         from .arm_plan import ArmPlanError
@@ -411,7 +425,7 @@ def plan(model: SecSource, scene: Scene, bind: Mapping[str, str] | None = None, 
     out = Plan(scene, tuple(motions), mapping, expected.replace(id=f"{scene.id or 'scene'}-expected", meta={}),
                anchors["mode"], tuple(float(v) for v in origin), tuple(float(v) for v in x),  # type: ignore[arg-type]
                model.id, anchors.get("instantiation"), meta, role_objects,
-               tuple(_plain(r) for r in anchors.get("requirements", [])), arm)
+               tuple(_plain(r) for r in anchors.get("requirements", [])), arm, second_arm)
     bad = plan_errors(out)
     if bad:
         raise PlanError(bad)
@@ -420,7 +434,7 @@ def plan(model: SecSource, scene: Scene, bind: Mapping[str, str] | None = None, 
 
 def _arm_fallback(anchors: Mapping[str, Any], hand: str | None) -> str | None:
     """Why the default hand falls back to the floating palm (None: it does not); the arm asked for an action it does
-    not perform: :class:`PlanError` (a bimanual model is refused further on, ``plan-bimanual``)."""
+    not perform: :class:`PlanError`."""
     from .arm_plan import arm_unsupported
 
     why = arm_unsupported(anchors) if hand != "floating" else None
@@ -428,9 +442,7 @@ def _arm_fallback(anchors: Mapping[str, Any], hand: str | None) -> str | None:
         return None
     if hand is None:
         return f"{why}: planned with the floating palm (--hand floating)"
-    if "support_hand" not in anchors["roles"]:
-        raise _fail("plan-arm-unsupported", f"{why}: plan it with --hand floating")
-    return None
+    raise _fail("plan-arm-unsupported", f"{why}: plan it with --hand floating")
 
 
 def _plain(req: Mapping[str, Any]) -> dict[str, Any]:
@@ -510,15 +522,25 @@ def plan_errors(p: Plan) -> list[Diagnostic]:
     elif total * (1 + len(scene.objects)) > b["body_seconds"]:
         bad("plan-bounds", f"the plan's record ({total:.1f} s x {1 + len(scene.objects)} bodies) exceeds "
             f"{b['body_seconds']:g} body-seconds", "segments")
-    if p.arm is not None and any(m.hand is not None for m in p.motions):
-        bad("plan-bimanual", "the plan moves a second hand, but the arm is one arm", "segments")
+    second = [m for m in p.motions if m.hand is not None]
+    if p.arm is not None and (bool(second) != (p.second_arm is not None)):
+        bad("plan-bimanual", "the plan moves a second hand, but has no trajectory for its arm (second_arm)" if second
+            else "the plan has a second arm's trajectory, but no segment of a second hand", "second_arm")
     elif p.arm is not None:
         from .arm_plan import trajectory_errors
+        from .robot import arm_view
 
-        out += trajectory_errors(p.arm, p.motions, b["plan_seconds"], scene=scene)
-        if not out and abs(p.arm.duration - total) > 0.01:
-            bad("plan-trajectory", f"the arm's trajectory lasts {p.arm.duration:.3f} s, its segments "
-                f"{total:.3f} s", "arm", "points")
+        arms: list[tuple[Any, list[Motion], str, str | None]] = [
+            (p.arm, [m for m in p.motions if m.hand is None], "arm", None)]
+        if second:
+            arms.append((p.second_arm, second, "second_arm", second[0].hand))
+        for traj, segments, key, hand_id in arms:
+            errors = trajectory_errors(traj, segments, b["plan_seconds"], scene=arm_view(scene, hand_id))
+            out += [replace(d, location=replace(d.location, path=(key, *d.location.path[1:]))) for d in errors]
+            length = sum(m.duration for m in segments)
+            if not errors and abs(traj.duration - length) > 0.01:
+                bad("plan-trajectory", f"the {key.replace('_', ' ')}'s trajectory lasts {traj.duration:.3f} s, its "
+                    f"segments {length:.3f} s", key, "points")
     return out
 
 

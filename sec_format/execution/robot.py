@@ -21,7 +21,8 @@ from typing import Any, Sequence
 from .scene import Scene
 
 __all__ = ["Robot", "PANDA", "robot_xml", "arm_mjcf", "base_pose", "body_names", "model_for", "require",
-           "BASE_CLEARANCE", "WORKSPACE", "in_workspace", "arm_geometry"]
+           "BASE_CLEARANCE", "WORKSPACE", "in_workspace", "arm_geometry", "arm_view", "two_arm_mjcf", "arm_bodies",
+           "two_arm_geometry"]
 
 #: m between the base's footprint and the table's edge
 BASE_CLEARANCE = 0.01
@@ -96,10 +97,35 @@ def require(module: str) -> Any:
 
 
 def base_pose(scene: Scene, robot: Robot = PANDA) -> tuple[tuple[float, float, float], float]:
-    """Where the arm's base stands: beside the table's -y edge (x of the scene's ``hand.base``, or 0), facing +y."""
+    """Where the arm's base stands: beside the table's -y edge (x of the scene's ``hand.base``, or 0), facing +y.
+
+    A hand whose ``base`` lies beyond the table's +y edge (the second arm of a bimanual scene, :func:`arm_view`)
+    stands beside that edge, facing -y.
+    """
     x = scene.hand.base[0] if scene.hand.base is not None else 0.0
-    y = -scene.table_size[1] / 2 - robot.base_radius - BASE_CLEARANCE
-    return (float(x), float(y), 0.0), math.pi / 2
+    y = scene.table_size[1] / 2 + robot.base_radius + BASE_CLEARANCE
+    if scene.hand.base is not None and scene.hand.base[1] > scene.table_size[1] / 2:
+        return (float(x), float(y), 0.0), -math.pi / 2
+    return (float(x), float(-y), 0.0), math.pi / 2
+
+
+def arm_view(scene: Scene, hand: str | None = None) -> Scene:
+    """The scene as one arm of a bimanual scene sees it: its hand as the scene's hand, no second hand.
+
+    ``hand`` None (or the scene's hand id): the first arm, beside the table's -y edge. The second hand's id:
+    the second arm, beside the +y edge at the x of its ``base`` (:func:`base_pose`), facing the first across the
+    table, whichever side the scene's ``base`` gives (it is the floating palm's reach sphere).
+    """
+    from dataclasses import replace
+
+    if hand is None or hand == scene.hand.id:
+        return replace(scene, second_hand=None)
+    other = scene.second_hand
+    if other is None or other.id != hand:
+        raise ValueError(f"the scene has no second hand {hand!r}")
+    x = other.base[0] if other.base is not None else 0.0
+    far = scene.table_size[1] / 2 + 0.05
+    return replace(scene, hand=replace(other, base=(float(x), far, 0.0)), second_hand=None)
 
 
 def in_workspace(scene: Scene, point: Sequence[float], robot: "Robot | None" = None) -> bool:
@@ -119,47 +145,86 @@ def arm_mjcf(scene: Scene, robot: Robot = PANDA, scene_xml: str | None = None) -
     (``mujoco_sim.build_mjcf(scene, floating_hand=False)``); without it, the
     table alone (the model the IK works on: objects are not obstacles there).
     """
+    return _with_arms(scene, robot, scene_xml, [(scene.hand.id, "", base_pose(scene, robot))], robot.name)
+
+
+def two_arm_mjcf(scene: Scene, robot: Robot = PANDA, scene_xml: str | None = None) -> str:
+    """The MJCF of a bimanual scene with one arm per hand (:func:`arm_view` places them).
+
+    Every name of an arm (bodies, joints, geoms, sites, tendon, equality, actuators) is prefixed with its hand's
+    id and a slash (``hand2/joint1``), except its hand body and hand geom, which carry the hand's id: the SEC's
+    hand node. ``scene_xml`` as for :func:`arm_mjcf`.
+    """
+    arms = [(h.id, f"{h.id}/", base_pose(arm_view(scene, h.id), robot)) for h in scene.hands]
+    return _with_arms(scene, robot, scene_xml, arms, f"2x{robot.name}")
+
+
+def _rename(tree: ET.Element, prefix: str, hand: str) -> None:
+    """Prefix every name and name reference of a robot's MJCF (the hand body and geom: ``hand``)."""
+    for el in tree.iter():
+        for attr in ("name", "joint", "joint1", "joint2", "tendon", "site"):
+            v = el.get(attr)
+            if v is not None:
+                el.set(attr, hand if attr == "name" and v == "hand" and el.tag in ("body", "geom") else prefix + v)
+
+
+def _with_arms(scene: Scene, robot: Robot, scene_xml: str | None,
+               arms: Sequence[tuple[str, str, tuple[tuple[float, float, float], float]]], name: str) -> str:
+    """The scene's MJCF with one robot per (hand id, name prefix, base pose) of ``arms``."""
     if scene_xml is None:
         tx, ty = scene.table_size[0] / 2, scene.table_size[1] / 2
         scene_xml = (f'<mujoco model="{scene.id or "scene"}"><option timestep="0.002" gravity="0 0 -9.81"/><worldbody>'
                      f'<geom name="{scene.table_id}" type="box" pos="0 0 -0.02" size="{tx:.6g} {ty:.6g} 0.02"/>'
                      '</worldbody></mujoco>')
     root = ET.fromstring(scene_xml)
-    arm = ET.fromstring(robot_xml(robot))
+    first = ET.fromstring(robot_xml(robot))
     option = root.find("option")
     if option is not None:   # the solver options a friction grasp wants (elliptic cones, a stiff friction)
         option.set("integrator", "implicitfast")
         option.set("cone", "elliptic")
         option.set("impratio", "10")
-    root.insert(0, arm.find("default"))  # type: ignore[arg-type]
-    root.insert(0, arm.find("compiler"))  # type: ignore[arg-type]   # joint ranges in radians
+    root.insert(0, first.find("default"))  # type: ignore[arg-type]
+    root.insert(0, first.find("compiler"))  # type: ignore[arg-type]   # joint ranges in radians
     world = root.find("worldbody")
-    pos, yaw = base_pose(scene, robot)
-    link0 = arm.find("worldbody/body")
-    assert link0 is not None and world is not None
-    link0.set("pos", " ".join(f"{v:.9g}" for v in pos))
-    link0.set("quat", _quat_z(yaw))
-    hand = link0.find(".//body[@name='hand']")
-    assert hand is not None
-    hand.set("name", scene.hand.id)
-    hand.find("geom").set("name", scene.hand.id)  # type: ignore[union-attr]
-    world.append(link0)
-    for tag in ("tendon", "equality", "actuator"):
-        el = arm.find(tag)
-        if el is not None:
-            existing = root.find(tag)
-            if existing is None:
-                root.append(el)
-            else:
-                existing.extend(list(el))
-    root.set("model", f"{scene.id or 'scene'}+{robot.name}")
+    assert world is not None
+    for hand_id, prefix, (pos, yaw) in arms:
+        arm = ET.fromstring(robot_xml(robot))
+        for tag in ("worldbody", "tendon", "equality", "actuator"):
+            el = arm.find(tag)
+            if el is not None:
+                if prefix:
+                    _rename(el, prefix, hand_id)
+                else:
+                    for body in el.iter("body"):
+                        if body.get("name") == "hand":
+                            body.set("name", hand_id)
+                            body.find("geom").set("name", hand_id)  # type: ignore[union-attr]
+        link0 = arm.find("worldbody/body")
+        assert link0 is not None
+        link0.set("pos", " ".join(f"{v:.9g}" for v in pos))
+        link0.set("quat", _quat_z(yaw))
+        world.append(link0)
+        for tag in ("tendon", "equality", "actuator"):
+            el = arm.find(tag)
+            if el is not None:
+                existing = root.find(tag)
+                if existing is None:
+                    root.append(el)
+                else:
+                    existing.extend(list(el))
+    root.set("model", f"{scene.id or 'scene'}+{name}")
     ET.indent(root)
     return ET.tostring(root, encoding="unicode")
 
 
 def body_names(robot: Robot, scene: Scene) -> set[str]:
     """The robot's body names in the scene model (its hand body carries the scene's hand id)."""
-    return {scene.hand.id if b == "hand" else b for b in robot.bodies}
+    return arm_bodies(robot, "", scene.hand.id)
+
+
+def arm_bodies(robot: Robot, prefix: str, hand: str) -> set[str]:
+    """An arm's body names in a model whose names it prefixes with ``prefix`` (its hand body: ``hand``)."""
+    return {hand if b == "hand" else prefix + b for b in robot.bodies}
 
 
 def model_for(scene: Scene, robot: Robot = PANDA, scene_xml: str | None = None) -> Any:
@@ -179,10 +244,21 @@ def arm_geometry(scene: Scene, robot: Robot = PANDA) -> list[ArmGeom]:
     ``type`` is MuJoCo's (``box``, ``capsule``, ``cylinder``, ``sphere``) with its ``size`` (half sizes; radius
     and half length): what Foxglove draws of the arm in the bodies' frames, which a run's ``/tf`` moves.
     """
+    return _geometry(model_for(scene, robot), body_names(robot, scene))
+
+
+def two_arm_geometry(scene: Scene, robot: Robot = PANDA) -> list[ArmGeom]:
+    """Both arms' geoms of a bimanual scene (:func:`two_arm_mjcf`'s names), as :func:`arm_geometry` draws one."""
     import mujoco
 
-    model = model_for(scene, robot)
-    names = body_names(robot, scene)
+    names = set().union(*(arm_bodies(robot, f"{h.id}/", h.id) for h in scene.hands))
+    return _geometry(mujoco.MjModel.from_xml_string(two_arm_mjcf(scene, robot)), names)
+
+
+def _geometry(model: Any, names: set[str]) -> list[ArmGeom]:
+    """The drawable geoms of the bodies ``names`` of a compiled model."""
+    import mujoco
+
     kinds = {int(mujoco.mjtGeom.mjGEOM_BOX): "box", int(mujoco.mjtGeom.mjGEOM_CAPSULE): "capsule",
              int(mujoco.mjtGeom.mjGEOM_CYLINDER): "cylinder", int(mujoco.mjtGeom.mjGEOM_SPHERE): "sphere"}
     out: list[ArmGeom] = []
