@@ -43,7 +43,7 @@ from .robot import PANDA, Robot, arm_view
 from .scene import Scene, SceneObject
 
 __all__ = ["ARM_PRESS", "ArmPair", "TwoArmDriver", "time_two_arms", "plan_two_arms", "hold_pose", "hold_motions",
-           "clear_height"]
+           "clear_heights"]
 
 #: m the holding arm's closed finger tips press into the top of what they hold (the servo's stiffness makes the force)
 ARM_PRESS = 0.002
@@ -201,15 +201,16 @@ def time_two_arms(scene: Scene, tool: Sequence[Motion], hold: Callable[[float, f
                                    "while the tool is used", location=Location(path=("second_arm",)))])
 
 
-def hold_motions(scene: Scene, held: SceneObject, press: np.ndarray, yaw: float, above: float, wait: float,
-                 seconds: float) -> list[Motion]:
-    """The holding arm's segments: wait ``wait`` s, to ``above`` m over the press point, down onto ``held``
-    (the TCP at ``press``), hold ``seconds``, back up and away (fingers closed: hand shape ``flat``)."""
+def hold_motions(scene: Scene, held: SceneObject, press: np.ndarray, yaw: float, heights: tuple[float, float],
+                 wait: float, seconds: float) -> list[Motion]:
+    """The holding arm's segments: wait ``wait`` s, to the first of ``heights`` (m) over the press point, down
+    onto ``held`` (the TCP at ``press``), hold ``seconds``, back up and on up to the second height (fingers
+    closed: hand shape ``flat``; :func:`clear_heights`)."""
     hand = scene.second_hand
     assert hand is not None
     start = np.asarray(hand.position, dtype=float)
-    over = np.array([press[0], press[1], above])
-    up = over + np.array([0.0, 0.0, 0.05])
+    over = np.array([press[0], press[1], heights[0]])
+    up = np.array([press[0], press[1], heights[1]])
     out = [Motion("approach", _t(start), _t(start), wait, yaw, note="wait for the other hand", hand=hand.id)] \
         if wait > 1e-6 else []
     return out + [
@@ -219,19 +220,26 @@ def hold_motions(scene: Scene, held: SceneObject, press: np.ndarray, yaw: float,
         Motion("move", _t(press), _t(press), max(0.3, seconds), yaw, held.id, note=f"hold {held.id} down",
                hand=hand.id),
         Motion("release", _t(press), _t(over), _duration(press, over, TOUCH_SPEED), yaw, held.id, hand=hand.id),
-        Motion("retreat", _t(over), _t(up), _duration(over, up, TOUCH_SPEED * 2), yaw, hand=hand.id),
+        Motion("retreat", _t(over), _t(up), _duration(over, up, hand.speed), yaw, hand=hand.id),
     ]
 
 
-def clear_height(tool_motions: Sequence[Motion], press: np.ndarray, tool: SceneObject, robot: Robot = PANDA) -> float:
-    """The holding arm's TCP height over its press point from which it comes straight down: its finger tips
-    1 cm over the top of the tool standing over the target (and at least 4 cm over the press)."""
+def clear_heights(tool_motions: Sequence[Motion], press: np.ndarray, robot: Robot = PANDA) -> tuple[float, float]:
+    """The holding arm's TCP heights over its press point: where it comes straight down from (its finger tips
+    1 cm over the top of the tool waiting over the target, at least 4 cm over the press) and where it rises to
+    when it lets go (its finger tips 2 cm over the top of the tool carried away at clearance height).
+
+    The tool's top is taken 5 mm above :data:`~.arm_tools.TOOL_GRIP` over the finger tips (a demonstration's
+    grip is up to 3 cm deep).
+    """
     from .arm_tools import TOOL_GRIP
 
     notes = [m.note for m in tool_motions]
-    tcp = float(tool_motions[notes.index("bring the tool to the target")].end[2]) + HOVER
-    top = tcp - robot.tip_below_tcp + TOOL_GRIP   # the fingers hold the tool's top TOOL_GRIP deep
-    return max(float(press[2]) + 0.04, top + 0.01 + robot.tip_below_tcp)
+    above_tip = TOOL_GRIP + 0.005 - robot.tip_below_tcp   # the tool's top over the TCP
+    wait = float(tool_motions[notes.index("bring the tool to the target")].end[2]) + HOVER
+    carry = float(tool_motions[notes.index("take the tool away")].end[2])
+    over = max(float(press[2]) + 0.04, wait + above_tip + 0.01 + robot.tip_below_tcp)
+    return over, max(over + 0.05, carry + above_tip + 0.02 + robot.tip_below_tcp)
 
 
 def hold_pose(scene: Scene, held: SceneObject, xy: Sequence[float], robot: Robot = PANDA) -> tuple[np.ndarray, float]:
@@ -251,9 +259,8 @@ def plan_two_arms(scene: Scene, anchors: Mapping[str, Any], mapping: dict[str, s
     """Bind the model's support hand to the second arm, add its segments and time both arms (module doc)."""
     held, point, _, node = support_pose(scene, anchors, mapping, fail)
     press, yaw = hold_pose(scene, held, [float(v) for v in point[:2]], robot)
-    blade = scene.object(next(m.object for m in tool if m.kind == "touch") or "")
-    above = clear_height(tool, press, blade, robot)
+    heights = clear_heights(tool, press, robot)
     motions, first, second = time_two_arms(
-        scene, tool, lambda wait, seconds: hold_motions(scene, held, press, yaw, above, wait, seconds), robot)
+        scene, tool, lambda wait, seconds: hold_motions(scene, held, press, yaw, heights, wait, seconds), robot)
     assert scene.second_hand is not None
     return motions, {**mapping, node: scene.second_hand.id}, ArmPair(first, second)

@@ -11,7 +11,11 @@ a push, the back-off after it, the grasp height, the lift, the rise while the
 fingers open and every segment's speed are drawn with seeded noise; a tool (stir,
 cut, chop) is taken between the fingers at a random depth, carried through a
 raised via point, used along the script's path at a random speed (the spoon's
-circle jittered, the blade's start and end heights drawn) and put back. The path is
+circle jittered, the blade's start and end heights drawn) and put back; in a
+bimanual hold and cut the second arm comes down on the loaf through a via point
+of its own, presses at a jittered spot and depth and lifts off at random speeds,
+the two arms timed together as a plan's are
+(:func:`~sec_format.execution.arm_bimanual.time_two_arms`). The path is
 then run as the robot runs a plan (IK, time parametrisation, actuators and a
 friction grasp: :func:`~sec_format.execution.arm_plan.arm_trajectory`), so a
 model learned from these logs learns what the arm did, not what the planner
@@ -22,6 +26,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
+from typing import Any
 
 import numpy as np
 
@@ -38,7 +43,7 @@ __all__ = ["ARM_ACTIONS", "arm_demonstration"]
 #: the actions the arm demonstrates: pushes with the closed fingers, picks and places with a side grasp, tool use
 #: with the tool between the fingers
 ARM_ACTIONS = ("push", "push-together", "put-on-top", "take-down", "put-over", "uncover", "push-down",
-               "push-from-x-to-y", "stir", "cut", "chop")   # put-inside: not yet (arm_plan.ARM_NOT_YET)
+               "push-from-x-to-y", "stir", "cut", "chop", "hold-and-cut")   # put-inside: not yet (arm_plan.ARM_NOT_YET)
 
 _FREE_SPEED = (0.15, 0.3)    # m/s of the free motions (uniform)
 _WORK_SPEED = (0.05, 0.1)    # m/s with the object
@@ -168,7 +173,7 @@ def _tool(scene: Scene, script: list[Motion], rng: np.random.Generator, robot: R
     from .motion_builders import _duration
 
     tool, path, wanted, speed = _use_of(scene, script)
-    offset = tool_offset(tool, robot, _u(rng, (0.02, 0.03)))
+    grip = _u(rng, (0.02, 0.03))
     grasp = _fit_yaw(tool.yaw, _natural_yaw(scene, tool.position, robot))
     cut = any(o.piece for o in scene.objects)
     use = use_turn(scene, tool, grasp, wanted, path[0], robot) + (0.0 if cut else _u(rng, (-0.1, 0.1)))
@@ -184,6 +189,10 @@ def _tool(scene: Scene, script: list[Motion], rng: np.random.Generator, robot: R
                 + (side * extra if k > deepest else 0.0) for k, p in enumerate(path)]
     else:     # the spoon's circle wanders by up to 1.5 mm
         path = [p + np.append(rng.uniform(-0.0015, 0.0015, 2), 0.0) for p in path]
+    if cut:   # the finger tips stay 5 mm over the loaf at the bottom of the cut (a deeper grip touched it)
+        top = max(o.top for o in scene.objects if o.piece is not None)
+        grip = min(grip, min(float(p[2]) for p in path) + tool.size[2] / 2 - top - 0.005)
+    offset = tool_offset(tool, robot, grip)
     tcp = tcp_targets(path, offset)
     centre = np.asarray(tool.position, dtype=float)
     touch = centre + np.array([0.0, 0.0, offset])
@@ -231,16 +240,58 @@ def _tool(scene: Scene, script: list[Motion], rng: np.random.Generator, robot: R
                                 ("retreat", away, _u(rng, _FREE_SPEED), None, False, "away")], grasp)
 
 
-def arm_demonstration(action: str, seed: int, robot: Robot = PANDA) -> tuple[Scene, list[Motion], ArmTrajectory]:
+def _hold_and_cut(scene: Scene, script: list[Motion], rng: np.random.Generator, robot: Robot) -> tuple[list[Motion], Any]:
+    """Both arms: the knife's use as :func:`_tool` draws it; the holding arm down through a via point onto the
+    script's holding spot (jittered by 3 mm, pressed 1.5-3 mm), held until the knife is out, up and away."""
+    from .arm_bimanual import ArmPair, clear_heights, hold_pose, time_two_arms
+    from .bimanual import hand_motions
+
+    second = scene.second_hand
+    assert second is not None
+    cut = _tool(scene, hand_motions(script, None), rng, robot)
+    bread = next(o for o in scene.objects if o.piece is not None)
+    spot = np.asarray(next(m.end for m in script if m.hand is not None and m.kind == "touch"), dtype=float)
+    press, yaw = hold_pose(scene, bread, [float(v) for v in spot[:2] + rng.uniform(-0.003, 0.003, 2)], robot)
+    press[2] += 0.002 - _u(rng, (0.0015, 0.003))
+    yaw += _u(rng, (-0.05, 0.05))
+    heights = clear_heights(cut, press, robot)
+    over = np.array([press[0], press[1], heights[0] + _u(rng, (0.0, 0.02))])
+    start = np.asarray(second.position, dtype=float)
+    via = _via(start, over, rng, 0.04, 0.05)
+    loose = press + np.array([0.0, 0.0, _u(rng, (0.005, 0.01))])
+    up = np.array([press[0], press[1], max(heights[1], over[2] + 0.03) + _u(rng, (0.0, 0.03))])
+    speeds = [_u(rng, _FREE_SPEED), _u(rng, _FREE_SPEED), _u(rng, _SLOW_SPEED), _u(rng, _SLOW_SPEED),
+              _u(rng, _SLOW_SPEED) * 2]
+
+    def hold(wait: float, seconds: float) -> list[Motion]:
+        out = [Motion("approach", _t(start), _t(start), wait, yaw, note="wait for the other hand")] if wait > 1e-6 else []
+        out += _chain(start, [("approach", via, speeds[0], None, False, "via point"),
+                              ("approach", over, speeds[1], None, False, f"over {bread.id}"),
+                              ("touch", press, speeds[2], bread.id, False, "")], yaw)
+        out.append(Motion("move", _t(press), _t(press), max(0.3, seconds), yaw, bread.id, note=f"hold {bread.id} down"))
+        out += _chain(press, [("release", loose, speeds[3], bread.id, False, "let go"),
+                              ("retreat", up, speeds[4], None, False, "up")], yaw)
+        return [replace(m, hand=second.id) for m in out]
+
+    motions, first, other = time_two_arms(scene, cut, hold, robot)
+    return motions, ArmPair(first, other)
+
+
+def arm_demonstration(action: str, seed: int, robot: Robot = PANDA) -> tuple[Scene, list[Motion], Any]:
     """The seeded scene of ``action``, the arm's via-point segments that do it and the joint trajectory that runs them.
 
     The goal (push direction and distance, where the object is put down) is
     the scripted demonstration's; the path to it is drawn here (module doc).
+    The trajectory is an :class:`~.arm_plan.ArmTrajectory`, for a bimanual action an
+    :class:`~.arm_bimanual.ArmPair` (both have ``driver(scene)``).
     """
     if action not in ARM_ACTIONS:
         raise ValueError(f"the arm demonstrates {', '.join(ARM_ACTIONS)}; not {action!r}")
     scene, script = demonstration(action, seed)
     rng = np.random.default_rng([seed, list(INSTANTIATIONS).index(action), 3])
+    if scene.second_hand is not None:
+        motions, pair = _hold_and_cut(scene, script, rng, robot)
+        return scene, motions, pair
     touch = next(m for m in script if m.kind == "touch")
     obj = scene.object(touch.object or "")
     pushed = [m for m in script if m.kind == "move" and not m.grasp]

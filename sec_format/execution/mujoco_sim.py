@@ -451,7 +451,9 @@ def _label(scene: Scene, node: str) -> str | None:
 
 def _cut_through(data: Any, tool: SceneObject, tool_body: int, obj: SceneObject, first: int, second: int) -> bool:
     """Whether the held ``tool`` has passed through ``obj``'s cut: its lowest point within :data:`SPLIT_DEPTH` of
-    the object's bottom, its centre in the gap between the halves (within the tool's half thickness and 4 mm)."""
+    the object's bottom, its centre in the gap between the halves (within the tool's half thickness and 4 mm)
+    and over the object (within its half width of the halves' axis: a tool standing on the table anywhere on
+    the cut plane's line has not passed through it)."""
     q = data.xquat[tool_body]
     placed = replace(tool, position=tuple(data.xpos[tool_body]), orientation=(q[1], q[2], q[3], q[0]))
     mid = (data.xpos[first] + data.xpos[second]) / 2
@@ -459,9 +461,13 @@ def _cut_through(data: Any, tool: SceneObject, tool_body: int, obj: SceneObject,
     axis[2] = 0.0
     if float(np.linalg.norm(axis)) < 1e-9:
         return False
-    across = abs(float((np.asarray(placed.position) - mid) @ (axis / np.linalg.norm(axis))))
+    unit = axis / np.linalg.norm(axis)
+    off = np.asarray(placed.position) - mid
+    off[2] = 0.0
+    across = abs(float(off @ unit))
+    beside = float(np.linalg.norm(off - (off @ unit) * unit))
     bottom = float(min(data.xpos[first][2], data.xpos[second][2])) - obj.size[2] / 2
-    return across <= SPLIT_GAP / 2 + 0.004 and placed.bottom <= bottom + SPLIT_DEPTH
+    return across <= SPLIT_GAP / 2 + 0.004 and beside <= obj.size[1] / 2 and placed.bottom <= bottom + SPLIT_DEPTH
 
 
 def _set_weld(mujoco: Any, model: Any, data: Any, eq: int, hand_body: int, obj_body: int) -> None:
