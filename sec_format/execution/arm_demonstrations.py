@@ -190,8 +190,8 @@ def _tool(scene: Scene, script: list[Motion], rng: np.random.Generator, robot: R
     else:     # the spoon's circle wanders by up to 1.5 mm
         path = [p + np.append(rng.uniform(-0.0015, 0.0015, 2), 0.0) for p in path]
     if cut:   # the finger tips stay 5 mm over the loaf at the bottom of the cut (a deeper grip touched it)
-        top = max(o.top for o in scene.objects if o.piece is not None)
-        grip = min(grip, min(float(p[2]) for p in path) + tool.size[2] / 2 - top - 0.005)
+        loaf_top = max(o.top for o in scene.objects if o.piece is not None)
+        grip = min(grip, min(float(p[2]) for p in path) + tool.size[2] / 2 - loaf_top - 0.005)
     offset = tool_offset(tool, robot, grip)
     tcp = tcp_targets(path, offset)
     centre = np.asarray(tool.position, dtype=float)
