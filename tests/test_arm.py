@@ -127,7 +127,7 @@ def test_the_gripper_force_of_the_plan_is_the_force_applied(models: dict[str, sf
 def test_plan_json_arm_section_round_trips_and_validates(models: dict[str, sf.SEC], tmp_path: Path) -> None:
     p = plan(models["push-together"], load_scene(EXAMPLES / "push-together-seed1.json"), hand="arm")
     doc = json.loads(json.dumps(p.to_dict()))
-    assert doc["version"] == "1.2" and doc["hand"] == "arm"
+    assert doc["version"] == "1.3" and doc["hand"] == "arm"
     assert doc["arm"]["joint_names"] == list(PANDA.joint_names)
     assert set(doc["arm"]["points"][0]) == {"time_from_start", "positions", "velocities", "accelerations"}
     back = plan_from_dict(doc)

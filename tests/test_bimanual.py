@@ -1,4 +1,5 @@
-"""Bimanual hold and cut on the floating hands (issue 20 item 6): two hand nodes, learned, planned, simulated."""
+"""Bimanual hold and cut on the floating hands (issue 20 item 6): two hand nodes, learned, planned, simulated
+(on two arms: tests/test_arm_bimanual.py)."""
 
 from __future__ import annotations
 
@@ -26,7 +27,7 @@ SCENE = Path(__file__).parent.parent / "examples" / "scenes" / "hold-and-cut-see
 @pytest.fixture(scope="module")
 def model(tmp_path_factory: pytest.TempPathFactory) -> sf.SEC:
     """A hold-and-cut model from three demonstrations (MCAP logs), with its spatial anchors."""
-    learned = demonstrated_model("hold-and-cut", tmp_path_factory.mktemp("bimanual"), 3, label="cut")
+    learned = demonstrated_model("hold-and-cut", tmp_path_factory.mktemp("bimanual"), 3, hand="floating", label="cut")
     skipped = learned.meta["spatial_anchors"]["observations"]["skipped"]
     assert not skipped, skipped
     return learned
@@ -56,7 +57,7 @@ def test_learning_finds_both_hands_roles(model: sf.SEC) -> None:
 
 def test_hold_and_cut_plans_both_hands_and_runs_as_the_model(model: sf.SEC) -> None:
     scene = load_scene(SCENE)
-    p = plan(model, scene)
+    p = plan(model, scene, hand="floating")
     assert p.bindings["hand2"] == "hand2" and {m.hand for m in p.motions} == {None, "hand2"}
     run = simulate(p)
     assert run.equivalent, run.difference
@@ -65,16 +66,14 @@ def test_hold_and_cut_plans_both_hands_and_runs_as_the_model(model: sf.SEC) -> N
     assert all("hand2" not in s for s in run.side_effects)
 
 
-def test_the_arm_refuses_a_bimanual_plan_and_a_one_hand_scene_is_refused(model: sf.SEC) -> None:
+def test_a_one_hand_scene_is_refused(model: sf.SEC) -> None:
     scene = load_scene(SCENE)
-    with pytest.raises(PlanError) as exc:
-        plan(model, scene, hand="arm")
-    assert exc.value.diagnostics[0].code == "plan-bimanual"
     doc = scene.to_dict()
     del doc["second_hand"]
-    with pytest.raises(PlanError) as exc:
-        plan(model, scene_from_dict(doc))
-    assert exc.value.diagnostics[0].code == "plan-no-hand"
+    for hand in ("floating", "arm"):
+        with pytest.raises(PlanError) as exc:
+            plan(model, scene_from_dict(doc), hand=hand)
+        assert exc.value.diagnostics[0].code == "plan-no-hand"
 
 
 def _run(args: list[str]) -> int:
@@ -84,16 +83,12 @@ def _run(args: list[str]) -> int:
     return int(end.value.code or 0)
 
 
-def test_the_cli_plans_and_simulates_both_hands_and_the_arm_exits_2(model: sf.SEC, tmp_path: Path,
-                                                                    capsys: pytest.CaptureFixture[str]) -> None:
+def test_the_cli_plans_and_simulates_both_floating_hands(model: sf.SEC, tmp_path: Path,
+                                                         capsys: pytest.CaptureFixture[str]) -> None:
     path = tmp_path / "model.json"
     write(model, path)
-    arm = tmp_path / "plan-arm.json"
-    assert _run(["plan", str(path), "--scene", str(SCENE), "--hand", "arm", "-o", str(arm)]) == 2
-    err = capsys.readouterr().err
-    assert f"{SCENE}: error: the model is bimanual" in err and "[plan-bimanual]" in err and not arm.exists()
     out = tmp_path / "plan.json"
-    assert _run(["plan", str(path), "--scene", str(SCENE), "-o", str(out), "-q"]) == 0
+    assert _run(["plan", str(path), "--scene", str(SCENE), "--hand", "floating", "-o", str(out), "-q"]) == 0
     doc = json.loads(out.read_text())
     assert {s.get("hand") for s in doc["segments"]} == {None, "hand2"}
     executed = tmp_path / "executed.json"
@@ -104,7 +99,7 @@ def test_the_cli_plans_and_simulates_both_hands_and_the_arm_exits_2(model: sf.SE
 
 
 def test_a_plan_file_moving_an_unknown_hand_or_jumping_is_refused_located(model: sf.SEC) -> None:
-    doc = plan(model, load_scene(SCENE)).to_dict()
+    doc = plan(model, load_scene(SCENE), hand="floating").to_dict()
     first = next(i for i, s in enumerate(doc["segments"]) if s.get("hand") == "hand2")
     bad = copy.deepcopy(doc)
     bad["segments"][first]["hand"] = "hand3"

@@ -165,29 +165,41 @@ def arm_poses(plan: "Plan", times: Sequence[float]) -> list[dict[str, tuple[np.n
     from .robot import PANDA, body_names, model_for
     from .timing import hermite
 
-    a, scene = plan.arm, plan.scene
-    model = model_for(scene, PANDA)
-    data = mujoco.MjData(model)
-    qadr = [model.jnt_qposadr[model.joint(n).id] for n in PANDA.joint_names]
-    fingers = [model.jnt_qposadr[model.joint(n).id] for n in ("finger_joint1", "finger_joint2")]
-    bodies = sorted(body_names(PANDA, scene))
-    ids = [model.body(b).id for b in bodies]
-    out: list[dict[str, tuple[np.ndarray, tuple[float, ...]]]] = []
-    for t in times:
-        q, _ = hermite(a.times, a.positions, a.velocities, a.accelerations, float(t))
-        data.qpos[qadr] = q
-        width = next((g["width"] for g in reversed(a.gripper) if g["time"] <= t + 1e-9), 0.0)
-        data.qpos[fingers] = width / 2
-        mujoco.mj_kinematics(model, data)
-        out.append({b: (data.xpos[i].copy(), (float(data.xquat[i][1]), float(data.xquat[i][2]), float(data.xquat[i][3]),
-                                              float(data.xquat[i][0]))) for b, i in zip(bodies, ids)})
+    from .robot import arm_view
+
+    scene = plan.scene
+    arms = [(plan.arm, arm_view(scene), "")]
+    second = getattr(plan, "second_arm", None)
+    if second is not None and scene.second_hand is not None:   # both arms, named as robot.two_arm_mjcf names them
+        arms = [(plan.arm, arm_view(scene), f"{scene.hand.id}/"),
+                (second, arm_view(scene, scene.second_hand.id), f"{scene.second_hand.id}/")]
+    out: list[dict[str, tuple[np.ndarray, tuple[float, ...]]]] = [{} for _ in times]
+    for a, view, prefix in arms:
+        model = model_for(view, PANDA)
+        data = mujoco.MjData(model)
+        qadr = [model.jnt_qposadr[model.joint(n).id] for n in PANDA.joint_names]
+        fingers = [model.jnt_qposadr[model.joint(n).id] for n in ("finger_joint1", "finger_joint2")]
+        bodies = sorted(body_names(PANDA, view))
+        ids = [model.body(b).id for b in bodies]
+        names = [b if b == view.hand.id else prefix + b for b in bodies]
+        for k, t in enumerate(times):
+            q, _ = hermite(a.times, a.positions, a.velocities, a.accelerations, float(t))
+            data.qpos[qadr] = q
+            width = next((g["width"] for g in reversed(a.gripper) if g["time"] <= t + 1e-9), 0.0)
+            data.qpos[fingers] = width / 2
+            mujoco.mj_kinematics(model, data)
+            out[k].update({n: (data.xpos[i].copy(), (float(data.xquat[i][1]), float(data.xquat[i][2]),
+                                                     float(data.xquat[i][3]), float(data.xquat[i][0])))
+                           for n, i in zip(names, ids)})
     return out
 
 
 def write_plan_mcap(plan: "Plan", path: str | os.PathLike[str]) -> None:
     """The plan as an MCAP log: /tf (hand and objects along the plan), /scene, /plan (S, E, path), /motions.
 
-    An arm plan also has ``/joint_trajectory`` (ROS 2 ``trajectory_msgs/msg/JointTrajectory``, :mod:`.ros2_trajectory`).
+    An arm plan also has ``/joint_trajectory`` (ROS 2 ``trajectory_msgs/msg/JointTrajectory``, :mod:`.ros2_trajectory`);
+    a bimanual arm plan one per arm, on ``/HAND/joint_trajectory`` (the scene's hand ids: ``/hand/joint_trajectory``,
+    ``/hand2/joint_trajectory``), and draws both arms.
     """
     import json
 
@@ -201,15 +213,18 @@ def write_plan_mcap(plan: "Plan", path: str | os.PathLike[str]) -> None:
         plan_ch = w.channel("/plan", SCENE_UPDATE)
         motion_ch = w.channel("/motions", MOTION_SCHEMA)
         w.metadata("sec.plan", {"plan": json.dumps(plan.to_dict())})
+        second = getattr(plan, "second_arm", None)
         if plan.arm is not None:   # what a ROS 2 controller gets: trajectory_msgs/msg/JointTrajectory
-            from .ros2_trajectory import write_joint_trajectory
+            from .ros2_trajectory import arm_topic, write_joint_trajectory
 
-            write_joint_trajectory(w, plan.arm)
+            write_joint_trajectory(w, plan.arm, topic=arm_topic(scene.hand.id) if second is not None else None)
+            if second is not None and scene.second_hand is not None:
+                write_joint_trajectory(w, second, topic=arm_topic(scene.second_hand.id))
         geometry = None
         if plan.arm is not None:   # the arm's links, hand and fingers, moved by forward kinematics
-            from .robot import arm_geometry
+            from .robot import arm_geometry, two_arm_geometry
 
-            geometry = arm_geometry(scene)
+            geometry = two_arm_geometry(scene) if second is not None else arm_geometry(scene)
         w.write(scene_ch, 0, {"deletions": [], "entities": scene_entities(scene, 0, geometry)})
         points = [plan.motions[0].start] + [m.end for m in plan.motions]
         spheres = []

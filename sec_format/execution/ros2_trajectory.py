@@ -7,15 +7,19 @@ the message, ``std_msgs/Header``, ``builtin_interfaces/Time``,
 to a log being written, so that ROS 2 tools (``ros2 bag``, a
 ``joint_trajectory_controller``, Foxglove) and readers such as
 ``mcap-ros2-support`` and ``rosbags`` read the plan's joint trajectory as
-the controller would get it. Encoding needs the ``mcap-ros2-support``
-package (the ``ros2`` extra).
+the controller would get it. A bimanual plan has one such channel per arm,
+``/HAND/joint_trajectory`` (:func:`arm_topic`: ``/hand/joint_trajectory`` and
+``/hand2/joint_trajectory`` for the scene's hand ids ``hand`` and ``hand2``),
+each with the robot's own joint names, as a namespaced controller per arm
+takes them. Encoding needs the ``mcap-ros2-support`` package (the ``ros2`` extra).
 """
 
 from __future__ import annotations
 
 from typing import Any
 
-__all__ = ["JOINT_TRAJECTORY", "JOINT_TRAJECTORY_MSGDEF", "TOPIC", "trajectory_message", "write_joint_trajectory"]
+__all__ = ["JOINT_TRAJECTORY", "JOINT_TRAJECTORY_MSGDEF", "TOPIC", "trajectory_message", "write_joint_trajectory",
+           "arm_topic"]
 
 JOINT_TRAJECTORY = "trajectory_msgs/msg/JointTrajectory"
 TOPIC = "/joint_trajectory"
@@ -65,8 +69,14 @@ def trajectory_message(arm: Any, frame_id: str = "world") -> dict[str, Any]:
                        for t, p, v_, a in zip(arm.times, arm.positions, arm.velocities, arm.accelerations)]}
 
 
-def write_joint_trajectory(writer: Any, arm: Any, t_ns: int = 0) -> None:
-    """Add the trajectory as one ROS 2 ``JointTrajectory`` message on :data:`TOPIC` to a ``LogWriter``."""
+def arm_topic(hand: str) -> str:
+    """The ``JointTrajectory`` topic of one arm of a bimanual plan: ``/HAND/joint_trajectory``."""
+    return f"/{hand}{TOPIC}"
+
+
+def write_joint_trajectory(writer: Any, arm: Any, t_ns: int = 0, topic: str | None = None) -> None:
+    """Add the trajectory as one ROS 2 ``JointTrajectory`` message on ``topic`` (default :data:`TOPIC`) to a
+    ``LogWriter``."""
     from ..core.errors import Location, ReadError
 
     try:
@@ -75,5 +85,5 @@ def write_joint_trajectory(writer: Any, arm: Any, t_ns: int = 0) -> None:
         raise ReadError("writing the ROS 2 JointTrajectory needs mcap-ros2-support: pip install 'sec-format[ros2]'",
                         Location(), "missing-dependency") from None
     encode = serialize_dynamic(JOINT_TRAJECTORY, JOINT_TRAJECTORY_MSGDEF)[JOINT_TRAJECTORY]
-    channel = writer.ros2_channel(TOPIC, JOINT_TRAJECTORY, JOINT_TRAJECTORY_MSGDEF)
+    channel = writer.ros2_channel(topic or TOPIC, JOINT_TRAJECTORY, JOINT_TRAJECTORY_MSGDEF)
     writer.write_bytes(channel, t_ns, encode(trajectory_message(arm)))
