@@ -36,6 +36,8 @@ if TYPE_CHECKING:
     from .execution.demonstrations import make_scene
     from .execution.arm_demonstrations import arm_demonstration
     from .execution.arm_plan import ArmTrajectory
+    from .execution.arm_bimanual import ArmPair
+    from .execution.robot import two_arm_mjcf
     from .execution.robot import PANDA, Robot, arm_mjcf
     from .recognition.enriched import enriched_relations, enriched_rows, enriched_similarity
     from .recognition.roles import ToolUse, tool_uses
@@ -68,6 +70,7 @@ _EXPORTS: dict[str, str] = {
     "make_scene": "execution.demonstrations", "arm_demonstration": "execution.arm_demonstrations", "demonstrated_model": "execution.teaching",
     "PANDA": "execution.robot", "Robot": "execution.robot", "arm_mjcf": "execution.robot",
     "ArmTrajectory": "execution.arm_plan",
+    "ArmPair": "execution.arm_bimanual", "two_arm_mjcf": "execution.robot",
     "Similarity": "recognition.similarity", "similarity_matrix": "recognition.similarity",
     "spatial_similarity": "recognition.similarity", "temporal_similarity": "recognition.similarity",
     "BatchError": "scale.batch", "StoreError": "scale.store",

@@ -39,6 +39,7 @@ PUBLIC: dict[str, str] = {
     "make_scene": "execution.demonstrations", "arm_demonstration": "execution.arm_demonstrations", "demonstrated_model": "execution.teaching",
     "PANDA": "execution.robot", "Robot": "execution.robot", "arm_mjcf": "execution.robot",
     "ArmTrajectory": "execution.arm_plan",
+    "ArmPair": "execution.arm_bimanual", "two_arm_mjcf": "execution.robot",
     "BatchError": "scale.batch", "StoreError": "scale.store",
 }
 

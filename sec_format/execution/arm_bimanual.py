@@ -169,34 +169,51 @@ def time_two_arms(scene: Scene, tool: Sequence[Motion], hold: Callable[[float, f
     ``release``, retreat) after a wait of ``wait`` s at its start. The tool is first brought over the target;
     then the holding arm comes down onto the object (its hand clear of the blade standing there), and it
     presses :data:`~.bimanual.MARGIN` before the use starts; it lets go that long after the use has ended and
-    has risen before the tool is taken away (a blade going up would meet its wrist). The waits come from the
-    timed trajectories: the two arms are timed again until they agree (zero-motion waits are timed exactly).
+    has risen before the tool is taken away (a blade going up would meet its wrist). The waits are first set
+    from the planned durations, then checked on the timed trajectories; where the limits made a piece longer,
+    both arms are timed again with the waits the timed ones need (a zero-motion wait is timed exactly).
     """
     second = scene.second_hand
     assert second is not None
     views = arm_view(scene), arm_view(scene, second.id)
-    before = wait0 = 0.0
-    during, after, seconds = 1.0 + MARGIN, 2.0, 3.0
+    # the first guesses from the holding arm's planned (Cartesian) durations; the timed ones may be longer
+    guess = hold(0.0, 1.0)
+    kinds = [m.kind for m in guess]
+    touch_at, release_at = kinds.index("touch"), kinds.index("release")
+    approach = sum(m.duration for m in guess[:touch_at])
+    before, wait0, seconds = 0.0, 0.0, 1.0
+    during = guess[touch_at].duration * 1.1 + MARGIN + 0.05
+    after = sum(m.duration for m in guess[release_at:]) * 1.2 + MARGIN
+    timed_hold = False
     for _ in range(_ROUNDS):
         t1, first_m = _timed(views[0], _tool_plan(list(tool), before, during, after), "grasp", 0, robot,
                              "the first arm")
         notes = [m.note for m in first_m]
         spans = _times(first_m)
         arrived = spans[notes.index("bring the tool to the target")][1]   # the blade over the target
+        use = spans[notes.index("use")][0]                               # the blade starts down
         used = spans[notes.index("up off the target")][0]                 # the use has ended
+        away = spans[notes.index("take the tool away")][0]
+        if not timed_hold:   # place the holding arm's touch where the blade has arrived, by the plan's durations
+            wait0 = max(0.0, arrived - approach + 0.02)
+            seconds = used + MARGIN + 0.02 - (wait0 + approach + guess[touch_at].duration)
+            if approach > arrived + 0.02:   # the holding arm cannot be there in time: the tool arm waits
+                before += approach - arrived
+                continue
         t2, second_m = _timed(views[1], hold(wait0, seconds), "flat", len(first_m), robot,
                               f"the second arm ({second.id})")
+        timed_hold = True
         kinds = [m.kind for m in second_m]
         hs = _times(second_m)
         touch, release = hs[kinds.index("touch")], hs[kinds.index("release")]
-        late = touch[0] - arrived            # the holding arm starts down this late (< 0: too early)
-        new = (max(0.0, wait0 - late), before + max(0.0, late - wait0),
-               touch[1] - touch[0] + MARGIN, seconds + (used + MARGIN - release[0]))
-        new_after = after + hs[-1][1] + MARGIN / 2 - spans[notes.index("take the tool away")][0]
-        if max(abs(a - b) for a, b in zip(new + (new_after,), (wait0, before, during, seconds, after))) < 0.005:
+        if (touch[0] >= arrived - 1e-3 and touch[1] <= use - MARGIN / 2 and release[0] >= used + MARGIN / 2
+                and hs[-1][1] <= away - MARGIN / 4):
             return ([*first_m, *second_m], replace(t1, hand=scene.hand.id), replace(t2, hand=second.id))
-        wait0, before, during, seconds = new
-        after = max(new_after, MARGIN)
+        late = touch[0] - arrived            # the holding arm starts down this late (< 0: too early)
+        wait0, before = max(0.0, wait0 - late), before + max(0.0, late - wait0)
+        during = touch[1] - touch[0] + MARGIN + 0.02
+        seconds += used + MARGIN + 0.02 - release[0]
+        after = max(after + hs[-1][1] + MARGIN / 2 - away, MARGIN)
     raise ArmPlanError([Diagnostic("plan-trajectory", f"the two arms could not be timed so that {second.id} holds "
                                    "while the tool is used", location=Location(path=("second_arm",)))])
 
