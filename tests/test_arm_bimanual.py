@@ -174,7 +174,9 @@ def test_the_cli_plans_the_arms_with_a_ros2_trajectory_per_arm_and_writes_the_tw
     write(model, path)
     out, mcap = tmp_path / "plan.json", tmp_path / "plan.mcap"
     assert _run(["plan", str(path), "--scene", str(SCENE), "-o", str(out), "--mcap", str(mcap)]) == 0
-    assert "warning" not in capsys.readouterr().err
+    printed = capsys.readouterr()
+    assert "warning" not in printed.err
+    assert "arm hand, franka_panda (hand): " in printed.out and ", franka_panda (hand2): " in printed.out
     doc = json.loads(out.read_text())
     topics = {"/hand/joint_trajectory": doc["arm"], "/hand2/joint_trajectory": doc["second_arm"]}
     with open(mcap, "rb") as f:

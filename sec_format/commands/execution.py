@@ -106,9 +106,9 @@ def demonstrate(action: str, count: int, seed: int, hand: str, output: str, quie
     Each log has the contacts, the poses of every body per step, the scene and
     the key events: the observations `sec learn --anchors` learns a model from.
     The arm (the default for the actions it does: pushes, picks and places,
-    and stir, cut and chop with the tool between its fingers) does them along
-    random via points, speeds and grasp heights: not the planner's motions;
-    --hand floating runs the scripted floating palm instead.
+    and stir, cut and chop with the tool between its fingers; hold-and-cut
+    with two arms) does them along random via points, speeds and grasp heights:
+    not the planner's motions; --hand floating runs the scripted floating palm instead.
     """
     from ..core.atomic import output_folder
     from ..execution.arm_demonstrations import ARM_ACTIONS
@@ -223,8 +223,9 @@ def plan(model_file: str, scene_file: str, output: str, mcap_file: str | None, b
         else:
             atomic_write(t, json.dumps(p.to_dict(), indent=1) + "\n")
     if not quiet:
-        arm = (f", {p.arm.robot}: {len(p.arm.times)} trajectory points, {len(p.arm.gripper)} gripper commands "
-               f"({p.arm.hand_shape} hand)") if p.arm is not None else ""
+        arm = "".join(f", {a.robot}{f' ({a.hand})' if a.hand else ''}: {len(a.times)} trajectory points, "
+                      f"{len(a.gripper)} gripper commands ({a.hand_shape} hand)"
+                      for a in (p.arm, p.second_arm) if a is not None)
         click.echo(escape(f"{output}: {p.hand} hand{arm}; {len(p.motions)} segments ({p.mode}), {p.duration:.1f} s, bindings "
                           + ", ".join(f"{k}={v}" for k, v in p.bindings.items())
                           + f"; planned in {p.meta['planning_ms']:.1f} ms"))

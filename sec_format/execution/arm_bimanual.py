@@ -28,7 +28,6 @@ actuators in one simulation.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, replace
 from typing import Any, Callable, Mapping, Sequence
 

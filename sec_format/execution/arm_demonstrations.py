@@ -26,10 +26,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
-from typing import Any
 
 import numpy as np
 
+from .arm_bimanual import ArmPair
 from .arm_plan import (GRIP_SECONDS, ArmTrajectory, _arm_hand, _fit_yaw, _grasp_yaw, _natural_yaw, arm_trajectory,
                        hand_shape)
 from .demonstrations import INSTANTIATIONS, demonstration
@@ -240,10 +240,11 @@ def _tool(scene: Scene, script: list[Motion], rng: np.random.Generator, robot: R
                                 ("retreat", away, _u(rng, _FREE_SPEED), None, False, "away")], grasp)
 
 
-def _hold_and_cut(scene: Scene, script: list[Motion], rng: np.random.Generator, robot: Robot) -> tuple[list[Motion], Any]:
+def _hold_and_cut(scene: Scene, script: list[Motion], rng: np.random.Generator, robot: Robot
+                  ) -> tuple[list[Motion], ArmPair]:
     """Both arms: the knife's use as :func:`_tool` draws it; the holding arm down through a via point onto the
     script's holding spot (jittered by 3 mm, pressed 1.5-3 mm), held until the knife is out, up and away."""
-    from .arm_bimanual import ArmPair, clear_heights, hold_pose, time_two_arms
+    from .arm_bimanual import clear_heights, hold_pose, time_two_arms
     from .bimanual import hand_motions
 
     second = scene.second_hand
@@ -277,7 +278,8 @@ def _hold_and_cut(scene: Scene, script: list[Motion], rng: np.random.Generator, 
     return motions, ArmPair(first, other)
 
 
-def arm_demonstration(action: str, seed: int, robot: Robot = PANDA) -> tuple[Scene, list[Motion], Any]:
+def arm_demonstration(action: str, seed: int, robot: Robot = PANDA
+                      ) -> tuple[Scene, list[Motion], ArmTrajectory | ArmPair]:
     """The seeded scene of ``action``, the arm's via-point segments that do it and the joint trajectory that runs them.
 
     The goal (push direction and distance, where the object is put down) is

@@ -234,8 +234,7 @@ def run_motions(scene: Scene, motions: Sequence[Motion], *, tolerance: float = D
     # the robot's links are one hand; two arms do not touch each other (their geoms do not collide, panda.xml)
     robots = {hand, second} if two_arms else {hand}
     pairs = [(i, j) for i in range(model.ngeom) for j in range(i + 1, model.ngeom)
-             if model.geom_bodyid[i] != model.geom_bodyid[j] and not (geom_entity[i] in robots and geom_entity[j] in robots)
-             and not geom_entity[i] == geom_entity[j] == hand]
+             if model.geom_bodyid[i] != model.geom_bodyid[j] and not (geom_entity[i] in robots and geom_entity[j] in robots)]
     gi = np.array([p[0] for p in pairs], dtype=int)
     gj = np.array([p[1] for p in pairs], dtype=int)
     rsum = model.geom_rbound[gi] + model.geom_rbound[gj]
