@@ -27,12 +27,12 @@ instead (:func:`arm_table`; 20 scenes per action unless ``--scenes N``):
 
     python bench/bench_execution.py --hand arm --scenes 20 [ACTION ...]
 
-``--demos arm`` (issue 20 item 5) learns the models from demonstrations
+``--demos arm`` (issue 20 item 5, the default with ``--hand arm``) learns the models from demonstrations
 recorded with the arm under its own via-point motion generator
 (:mod:`sec_format.execution.arm_demonstrations`) instead of the scripted
-floating-palm ones:
+floating-palm ones (``--demos floating``):
 
-    python bench/bench_execution.py --hand arm --scenes 20 --demos arm [ACTION ...]
+    python bench/bench_execution.py --hand arm --scenes 20 --demos floating [ACTION ...]
 """
 
 from __future__ import annotations
@@ -224,7 +224,7 @@ def main(actions: list[str]) -> None:
 
 if __name__ == "__main__":
     args = sys.argv[1:]
-    demos = "floating"
+    demos = "arm" if args[:2] == ["--hand", "arm"] else "floating"   # the arm learns from the arm's demonstrations
     if "--demos" in args:
         i = args.index("--demos")
         demos = args[i + 1]

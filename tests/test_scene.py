@@ -186,3 +186,37 @@ def test_example_scenes_are_made_scenes() -> None:
         sc = load_scene(f)
         action, seed = sc.id.rsplit("-", 1)
         assert load_scene(f) == make_scene(action, int(seed), len(sc.objects) - len(random_scene(action, 0).objects))
+
+
+@pytest.mark.parametrize("action", ["push-together", "put-over", "cut", "stir"])
+def test_made_scenes_have_random_masses_and_frictions_the_simulator_uses(action: str) -> None:
+    """Issue 20's target scenes have "random masses and friction": old make_scene gave every scene the same
+    (a cube 0.1 kg, friction 0.6, the table 0.6). Masses lie in MASS_RANGE and grow with the object's volume at
+    a density, frictions in FRICTION_RANGE, the same seed gives the same ones, and the MJCF the simulator runs
+    carries them."""
+    pytest.importorskip("mujoco")
+    import mujoco
+    from sec_format.execution.demonstrations import FRICTION_RANGE, MASS_RANGE, make_scene
+    from sec_format.execution.mujoco_sim import build_mjcf
+
+    scenes = [make_scene(action, seed, 1) for seed in range(2000, 2012)]
+    for i in range(2):
+        values = {(sc.objects[i].mass, sc.objects[i].friction) for sc in scenes}
+        assert len(values) == len(scenes), (i, values)
+    for sc in scenes:
+        assert FRICTION_RANGE[0] <= sc.table_friction <= FRICTION_RANGE[1]
+        for o in sc.objects:
+            assert MASS_RANGE[0] <= o.mass <= MASS_RANGE[1] and FRICTION_RANGE[0] <= o.friction <= FRICTION_RANGE[1]
+    assert len({sc.table_friction for sc in scenes}) == len(scenes)
+    assert make_scene(action, 2003, 1) == make_scene(action, 2003, 1)
+    sc = scenes[0]
+    m = mujoco.MjModel.from_xml_string(build_mjcf(sc))
+    for o in sc.objects[:2]:
+        body = m.body(o.id)
+        total = sum(m.body_mass[b] for b in range(m.nbody) if m.body_rootid[b] == body.id)
+        if o.piece is None:
+            assert total == pytest.approx(o.mass, rel=1e-4), o.id
+        geoms = [g for g in range(m.ngeom) if m.geom_bodyid[g] == body.id]
+        assert all(m.geom_friction[g][0] == pytest.approx(o.friction) for g in geoms), o.id
+    table = [g for g in range(m.ngeom) if m.geom(g).name == sc.table_id]
+    assert table and m.geom_friction[table[0]][0] == pytest.approx(sc.table_friction)

@@ -74,7 +74,10 @@ def scene(action: str, seed: int, distractors: int, output: str, quiet: bool) ->
     (the cube on the base for take-down, the token under the cup for uncover),
     inside the arm's workspace (0.35-0.75 m from its base; a seed is drawn
     again until they are); distractors are boxes and cylinders away from where
-    the action moves things.
+    the action moves things. Masses and frictions are random too: each
+    object's mass its volume times a density (400-2000 kg/m^3, tools
+    1000-7800), within 0.05-0.5 kg; each object's and the table's friction
+    0.4-1.0. The same seed gives the same scene.
     """
     from ..core.document import atomic_write
     from ..execution.demonstrations import make_scene

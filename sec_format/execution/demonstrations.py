@@ -34,6 +34,7 @@ loaf ``"piece": "bread-2"`` (:mod:`.tools`, :func:`~sec_format.execution.mujoco_
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from typing import Callable
 
 import numpy as np
@@ -43,7 +44,8 @@ from .motion_builders import carry_motions, push_motions
 from .scene import Hand, Scene, SceneObject, yaw_quaternion
 from .tools import stir_circle, tool_motions, use_yaw
 
-__all__ = ["ACTIONS", "INSTANTIATIONS", "random_scene", "make_scene", "demonstration", "MAX_DISTRACTORS", "in_arm_workspace"]
+__all__ = ["ACTIONS", "INSTANTIATIONS", "random_scene", "make_scene", "demonstration", "MAX_DISTRACTORS", "in_arm_workspace",
+           "random_physics", "MASS_RANGE", "FRICTION_RANGE"]
 
 #: the most distractors a scene gets (there is room for them clear of every action's path)
 MAX_DISTRACTORS = 8
@@ -143,7 +145,8 @@ def make_scene(action: str, seed: int = 0, distractors: int = 0) -> Scene:
     :data:`~sec_format.execution.robot.WORKSPACE` (:func:`in_arm_workspace`);
     otherwise those of the first further draw of the seed (``attempt`` 1, 2,
     ...) that does. The distractors stand clear of where the action moves
-    things. The scene passes :func:`~sec_format.execution.scene.scene_from_dict`'s checks.
+    things. Masses and frictions are random (:func:`random_physics`: the same seed, the same ones). The scene
+    passes :func:`~sec_format.execution.scene.scene_from_dict`'s checks.
     """
     from .scene import scene_from_dict
 
@@ -155,7 +158,40 @@ def make_scene(action: str, seed: int = 0, distractors: int = 0) -> Scene:
             break
     else:   # pragma: no cover - the draws land in the workspace about two times in three
         raise ValueError(f"no {action} scene within the arm's workspace in {_ATTEMPTS} draws of seed {seed}")
+    scene = random_physics(scene, np.random.default_rng([seed, ACTIONS.index(action), 4]))
     return scene_from_dict(scene.to_dict(), f"<{action} scene, seed {seed}>")
+
+
+#: the range (kg) of an object's mass in :func:`make_scene`'s scenes
+MASS_RANGE = (0.05, 0.5)
+#: the range of the (sliding) friction coefficient of every object and of the table in :func:`make_scene`'s scenes
+FRICTION_RANGE = (0.4, 1.0)
+#: densities (kg/m^3) the masses come from: table-top things (wood, plastic, a filled carton, ceramics) and tools
+#: (plastic to steel; a tool's box is its blade or shaft, solid)
+_DENSITY = (400.0, 2000.0)
+_TOOL_DENSITY = (1000.0, 7800.0)
+
+
+def _solid_volume(o: SceneObject) -> float:
+    """The volume (m^3) of ``o``'s material: its box, less the cavity of a cover or a container."""
+    sx, sy, sz = o.size
+    if o.shape in ("cover", "container"):
+        return sx * sy * sz - max(sx - 2 * o.wall, 0.0) * max(sy - 2 * o.wall, 0.0) * max(sz - o.wall, 0.0)
+    if o.shape == "cylinder":
+        return math.pi * sx * sy / 4 * sz
+    return sx * sy * sz
+
+
+def random_physics(scene: Scene, rng: np.random.Generator) -> Scene:
+    """``scene`` with random masses and frictions: each object's mass its material's volume times a random
+    density (:data:`_DENSITY`, tools :data:`_TOOL_DENSITY`) within :data:`MASS_RANGE`, each object's and the
+    table's friction uniform in :data:`FRICTION_RANGE` (MuJoCo takes the larger of two touching geoms')."""
+    objects = []
+    for o in scene.objects:
+        density = float(rng.uniform(*(_TOOL_DENSITY if o.tool else _DENSITY)))
+        mass = float(np.clip(density * _solid_volume(o), *MASS_RANGE))
+        objects.append(replace(o, mass=round(mass, 4), friction=round(float(rng.uniform(*FRICTION_RANGE)), 3)))
+    return replace(scene, objects=tuple(objects), table_friction=round(float(rng.uniform(*FRICTION_RANGE)), 3))
 
 
 #: draws of a seed :func:`make_scene` tries for a scene in the arm's workspace
