@@ -334,6 +334,9 @@ def plan(model: SecSource, scene: Scene, bind: Mapping[str, str] | None = None, 
             if a is None or b is None:
                 raise _fail("plan-no-anchors", "the anchors give no position of the pushed object at touch and release")
             disp = rot @ (b - a)
+            b_s = _mean(anchors, release, "secondary") if "source" in roles and s is not None else None
+            if b_s is not None:   # push from x to y: to where the primary was released relative to y, as learned
+                disp = np.asarray(s.position, dtype=float) - origin + rot @ (b - b_s)  # type: ignore[union-attr]
             disp[2] = 0.0
             distance = float(np.linalg.norm(disp))
             if distance < 1e-3:
