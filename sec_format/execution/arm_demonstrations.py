@@ -38,7 +38,7 @@ __all__ = ["ARM_ACTIONS", "arm_demonstration"]
 #: the actions the arm demonstrates: pushes with the closed fingers, picks and places with a side grasp, tool use
 #: with the tool between the fingers
 ARM_ACTIONS = ("push", "push-together", "put-on-top", "take-down", "put-over", "uncover", "push-down",
-               "push-from-x-to-y", "stir", "cut", "chop")   # put-inside: not yet (arm_plan.ARM_NOT_YET)
+               "push-from-x-to-y", "put-inside", "stir", "cut", "chop")
 
 _FREE_SPEED = (0.15, 0.3)    # m/s of the free motions (uniform)
 _WORK_SPEED = (0.05, 0.1)    # m/s with the object

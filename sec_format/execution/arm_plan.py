@@ -37,15 +37,18 @@ __all__ = ["ArmPlanError", "ArmTrajectory", "arm_motions", "arm_trajectory", "tr
 HANDS = ("arm", "floating")
 #: the plan modes (the anchors' ``mode``) the arm performs: pushes, picks and places, and tool use with one gripper
 ARM_MODES = ("push", "pick-and-place", "tool")
-#: instantiations of those modes the arm does not perform yet: PutInside (no arm demonstration gave the cube's pose
-#: inside the container, and the palm's models ended with a key event the model does not have: 0 of 20 in the bench)
-ARM_NOT_YET = ("PutInside",)
+#: instantiations of those modes the arm does not perform yet (PutInside was one until the fingers opened only as
+#: wide as letting go needs inside a container: :func:`_release_widths`)
+ARM_NOT_YET: tuple[str, ...] = ()
 #: s the gripper is given to close or open (a dwell segment)
 GRIP_SECONDS = 0.6
 #: s between IK samples along a segment
 CARTESIAN_STEP = 0.1
 _TIP_CLEARANCE = 0.008     # m between the finger tips and the table while pushing
 _GRASP_MARGIN = 0.01       # m the open fingers leave on each side of a grasped object (the 6 cm cup: 8 cm open)
+#: m the fingers open each side of an object they let go of inside a container (enough to let go; the fingers
+#: keep more than the contact tolerance off the walls wherever the object stands in the cavity)
+_RELEASE_MARGIN = 0.004
 _RELEASE_LIFT = 0.012      # m the hand rises while the fingers open (it leaves the object upwards, as a palm does)
 
 
@@ -281,7 +284,7 @@ def _trajectory(motions: Sequence[Motion], scene: Scene, shape: str, robot: Robo
     parts = tuple({"segment": i, "kind": m.kind, "anchor": m.anchor, "start": round(b, 6), "end": round(e, 6)}
                   for i, (m, b, e) in enumerate(zip(motions, begins, ends)))
     retimed = [replace(m, duration=max(e - b, 1e-6)) for m, b, e in zip(motions, begins, ends)]
-    gripper = _gripper_commands(retimed, begins, shape, robot)
+    gripper = _gripper_commands(retimed, begins, shape, robot, _release_widths(scene, retimed, robot))
     traj = ArmTrajectory(robot.name, robot.joint_names, timed.times, timed.positions, timed.velocities,
                          timed.accelerations, tuple(gripper), parts, base_pose(scene, robot), shape)
     return traj, retimed
@@ -302,8 +305,10 @@ def _unreachable(scene: Scene, robot: Robot, i: int, m: Motion, obj: str | None,
                       Location(node=obj, path=("segments", i, end)))
 
 
-def _gripper_commands(motions: Sequence[Motion], begins: Sequence[float], shape: str, robot: Robot) -> list[dict[str, float]]:
-    """Flat: closed all along. Grasp: open, close at the touch before a held move, open at the release."""
+def _gripper_commands(motions: Sequence[Motion], begins: Sequence[float], shape: str, robot: Robot,
+                      release_widths: Mapping[int, float] | None = None) -> list[dict[str, float]]:
+    """Flat: closed all along. Grasp: open, close at the touch before a held move, open at the release (as wide
+    as ``release_widths`` says for that segment, else fully)."""
     force = robot.grasp_force
     if shape != "grasp":
         return [{"time": 0.0, "width": 0.0, "max_force": force}]
@@ -313,8 +318,33 @@ def _gripper_commands(motions: Sequence[Motion], begins: Sequence[float], shape:
         if m.kind == "touch" and nxt is not None and nxt.grasp:
             out.append({"time": round(begins[i], 6), "width": 0.0, "max_force": force})
         elif m.kind == "release" and any(x.grasp for x in motions[:i]):
-            out.append({"time": round(begins[i], 6), "width": robot.max_width, "max_force": force})
+            width = (release_widths or {}).get(i, robot.max_width)
+            out.append({"time": round(begins[i], 6), "width": round(width, 6), "max_force": force})
     return out
+
+
+def _release_widths(scene: Scene, motions: Sequence[Motion], robot: Robot) -> dict[int, float]:
+    """The gripper's opening at each release inside a container's walls: the released object's width across the
+    fingers and :data:`_RELEASE_MARGIN` each side, not the full 8 cm (the open fingers, 8 cm between the pads and
+    1.2 cm thick each, pressed on the walls of put-inside's 9 cm cavity and lifted the bin with them)."""
+    out = {}
+    for i, m in enumerate(motions):
+        if m.kind != "release" or m.object is None or m.object not in scene.object_ids:
+            continue
+        xy = np.array([m.start[0], m.start[1]])
+        if not any(c.shape == "container" and _within_walls(c, xy) for c in scene.objects if c.id != m.object):
+            continue
+        across = np.array([-math.sin(m.yaw), math.cos(m.yaw), 0.0])   # the fingers close along the hand's y
+        out[i] = min(robot.max_width, 2 * scene.object(m.object).extent_along(across) + 2 * _RELEASE_MARGIN)
+    return out
+
+
+def _within_walls(container: SceneObject, xy: np.ndarray) -> bool:
+    """Whether the point ``xy`` (table plane) lies inside ``container``'s walls."""
+    c, s = math.cos(container.yaw), math.sin(container.yaw)
+    d = xy - np.asarray(container.position[:2])
+    local = np.array([c * d[0] + s * d[1], -s * d[0] + c * d[1]])
+    return bool(np.all(np.abs(local) <= np.asarray(container.size[:2]) / 2 - container.wall))
 
 
 def trajectory_errors(arm: ArmTrajectory, motions: Sequence[Motion], max_seconds: float,

@@ -340,9 +340,11 @@ def _push_x_to_y(scene: Scene, rng: np.random.Generator) -> list[Motion]:
 
 
 def _put_inside(scene: Scene, rng: np.random.Generator) -> list[Motion]:
+    """Put the cube into the bin, its centre up to 5 mm off the bin's (the arm's fingers, 1.2 cm thick beside
+    the 4 cm cube, come within the contact tolerance of the 9 cm cavity's walls 1 cm off its centre)."""
     cube, box = scene.object("cube"), scene.object("bin")
     target = np.array([box.position[0], box.position[1], box.bottom + box.wall + cube.size[2] / 2]) \
-        + np.append(rng.uniform(-0.01, 0.01, 2), 0.0)
+        + np.append(rng.uniform(-0.005, 0.005, 2), 0.0)
     return carry_motions(scene, cube, target)
 
 
