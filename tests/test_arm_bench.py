@@ -40,23 +40,3 @@ def test_push_from_x_to_y_pushes_the_cube_to_its_learned_place_on_y_wherever_it_
     anchors["events"][anchors["phases"]["release"]]["positions"]["primary"]["mean"][0] += 0.02
     further = _push_end(plan(model, scene, anchors=anchors, hand="floating"))
     assert np.linalg.norm(further[:2] - ends[0][:2] - 0.02 * d) < 1e-3
-
-
-def test_push_down_pushes_at_the_demonstrations_speed_and_tips_the_cube_over_the_edge(tmp_path: Path) -> None:
-    """The old planner pushed at 0.08 m/s whatever the demonstrations did; the arm, whose demonstrations pushed the
-    cube off its base at about 0.06 m/s, then threw a light, slippery cube off the base's edge (bench seed 2014:
-    off the base before it touched the table, key event 2). Now the push's speed is the learned one."""
-    from sec_format.execution.motion_builders import PUSH_SPEED
-    from sec_format.execution.mujoco_sim import simulate
-    from sec_format.execution.planning import learned_push_speed
-
-    pytest.importorskip("mink", reason="the sim extra (mink) is not installed")
-    model = demonstrated_model("push-down", tmp_path, 2, hand="arm")
-    anchors = model.meta["spatial_anchors"]
-    speed = learned_push_speed(anchors, anchors["phases"]["touch"], anchors["phases"]["release"])
-    assert 0.03 < speed < PUSH_SPEED - 0.01
-    p = plan(model, make_scene("push-down", 2014, 2), hand="arm")
-    push = next(m for m in p.motions if m.kind == "move")
-    assert np.linalg.norm(np.subtract(push.end, push.start)) / push.duration == pytest.approx(speed, rel=0.05)
-    ex = simulate(p)
-    assert ex.success, ex.difference

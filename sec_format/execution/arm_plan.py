@@ -116,11 +116,11 @@ def _fit_yaw(yaw: float, natural: float) -> float:
 
 def arm_motions(scene: Scene, obj: SceneObject, mode: str, shape: str, robot: Robot = PANDA, *,
                 direction: np.ndarray | None = None, distance: float = 0.0, target: np.ndarray | None = None,
-                anchors: tuple[int | None, ...] = (), speed: float = PUSH_SPEED) -> list[Motion]:
-    """The gripper's segments for a push (``direction``, ``distance``, ``speed``) or a pick and place (``target``)."""
+                anchors: tuple[int | None, ...] = ()) -> list[Motion]:
+    """The gripper's segments for a push (``direction``, ``distance``) or a pick and place (``target``)."""
     if mode == "push":
         assert direction is not None
-        motions = push_motions(_arm_hand(scene, robot), obj, direction, distance, anchors[:3], speed)  # type: ignore[arg-type]
+        motions = push_motions(_arm_hand(scene, robot), obj, direction, distance, anchors[:3])  # type: ignore[arg-type]
         natural = _natural_yaw(scene, obj.position, robot)
         return [replace(m, yaw=_fit_yaw(m.yaw, natural)) for m in motions]
     assert target is not None

@@ -41,9 +41,8 @@ def _safe_height(scene: Scene) -> float:
 
 
 def push_motions(scene: Scene, obj: SceneObject, direction: np.ndarray, distance: float,
-                 anchors: tuple[int | None, int | None, int | None] = (None, None, None),
-                 push_speed: float = PUSH_SPEED) -> list[Motion]:
-    """Push ``obj`` along the horizontal unit ``direction`` by ``distance`` metres, at ``push_speed`` (m/s) on average.
+                 anchors: tuple[int | None, int | None, int | None] = (None, None, None)) -> list[Motion]:
+    """Push ``obj`` along the horizontal unit ``direction`` by ``distance`` metres.
 
     ``anchors`` are the model key events the touch, the push and the release
     end at (recorded in the segments).
@@ -71,7 +70,7 @@ def push_motions(scene: Scene, obj: SceneObject, direction: np.ndarray, distance
         Motion("approach", _t(start), _t(above), _duration(start, above, speed), yaw, note="to above the start of the push"),
         Motion("approach", _t(above), _t(pre), _duration(above, pre, speed), yaw, note="down behind the object"),
         Motion("touch", _t(pre), _t(touch), _duration(pre, touch, TOUCH_SPEED), yaw, obj.id, anchor=anchors[0]),
-        Motion("move", _t(touch), _t(end), _duration(touch, end, push_speed), yaw, obj.id, anchor=anchors[1],
+        Motion("move", _t(touch), _t(end), _duration(touch, end, PUSH_SPEED), yaw, obj.id, anchor=anchors[1],
                note="push"),
         Motion("release", _t(end), _t(back), _duration(end, back, TOUCH_SPEED), yaw, obj.id, anchor=anchors[2]),
         Motion("retreat", _t(back), _t(up), _duration(back, up, speed), yaw),

@@ -262,31 +262,6 @@ def learned_overpush(anchors: Mapping[str, Any], row: str, touch: int, release: 
     return max(float(b[0] - a[0]), 0.0) + CONTACT_SLACK
 
 
-def learned_push_speed(anchors: Mapping[str, Any], touch: int, release: int) -> float:
-    """The hand's mean speed (m/s) over the demonstrations' push, from the touch to the release key event.
-
-    The segments' learned lengths over the time they took (length / speed);
-    a push is planned no faster than :data:`~.motion_builders.PUSH_SPEED` and
-    no slower than :data:`MIN_PUSH_SPEED`. Pushed at 0.08 m/s (the arm's
-    timing peaks near twice that), a cube the arm demonstrations pushed off its
-    base at 0.06 m/s tumbled off the edge instead of tipping over it (push
-    down, bench seeds 2014, 2022: off the base before it touched the table).
-    """
-    from .motion_builders import PUSH_SPEED
-
-    length = seconds = 0.0
-    for g in anchors.get("segments", []):
-        if touch <= int(g["from"]) and int(g["to"]) <= release:
-            d, v = (g.get("length") or {}).get("mean"), (g.get("speed") or {}).get("mean")
-            if d and v and v > 0:
-                length, seconds = length + float(d), seconds + float(d) / float(v)
-    return PUSH_SPEED if seconds <= 0 else min(PUSH_SPEED, max(MIN_PUSH_SPEED, length / seconds))
-
-
-#: m/s: the slowest push :func:`learned_push_speed` plans
-MIN_PUSH_SPEED = 0.02
-
-
 def plan(model: SecSource, scene: Scene, bind: Mapping[str, str] | None = None, anchors: Mapping[str, Any] | None = None,
          hand: str | None = None) -> Plan:
     """The plan that performs ``model`` in ``scene`` (see the module doc); :class:`PlanError` if infeasible.
@@ -367,15 +342,13 @@ def plan(model: SecSource, scene: Scene, bind: Mapping[str, str] | None = None, 
             if distance < 1e-3:
                 raise _fail("plan-no-motion", "the learned push moves the object by less than 1 mm")
             direction = disp / distance
-        speed = learned_push_speed(anchors, touch, release)
         if hand == "arm":
             from .arm_plan import arm_motions, hand_shape
 
             motions = arm_motions(scene, p, "push", hand_shape(anchors.get("instantiation"), "push"),
-                                  direction=direction, distance=distance, anchors=(touch, release - 1, release),
-                                  speed=speed)
+                                  direction=direction, distance=distance, anchors=(touch, release - 1, release))
         else:
-            motions = push_motions(scene, p, direction, distance, (touch, release - 1, release), speed)
+            motions = push_motions(scene, p, direction, distance, (touch, release - 1, release))
         target = origin + direction * distance
         moved = replace(p, position=(float(target[0]), float(target[1]), p.position[2]))
     else:
