@@ -350,10 +350,13 @@ def test_the_timed_path_never_winds_up_between_its_points() -> None:
 
 
 def test_the_arm_is_the_default_hand_and_what_it_does_not_do_falls_back_with_a_warning(
-        models: dict[str, sf.SEC], tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    """Issue 20: `sec plan` and sf.plan plan for the arm unless told --hand floating; an action the arm does not do
-    yet (put-inside, arm_plan.ARM_NOT_YET) falls back to the floating palm with a warning naming --hand floating,
-    and asked for explicitly the arm refuses it (exit 2, nothing written)."""
+        models: dict[str, sf.SEC], tmp_path: Path, capsys: pytest.CaptureFixture[str],
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    """Issue 20: `sec plan` and sf.plan plan for the arm unless told --hand floating. Put-inside is an arm action
+    now (it fell back to the floating palm and `--hand arm` refused it: the open fingers caught the bin's walls);
+    an instantiation the arm does not do yet (arm_plan.ARM_NOT_YET) falls back to the floating palm with a warning
+    naming --hand floating, and asked for explicitly the arm refuses it (exit 2, nothing written)."""
+    from sec_format.execution import arm_plan
     from sec_format.execution.arm_plan import arm_unsupported
 
     scene = load_scene(EXAMPLES / "push-together-seed1.json")
@@ -363,10 +366,17 @@ def test_the_arm_is_the_default_hand_and_what_it_does_not_do_falls_back_with_a_w
     out = tmp_path / "plan.json"
     assert _run(["plan", str(model), "--scene", str(EXAMPLES / "push-together-seed1.json"), "-o", str(out)]) == 0
     assert json.loads(out.read_text())["hand"] == "arm" and "arm hand, franka_panda" in capsys.readouterr().out
-    inside = demonstrated_model("put-inside", tmp_path, 2)
-    assert arm_unsupported(inside.meta["spatial_anchors"]) == "the arm does not do PutInside yet"
+    inside = demonstrated_model("put-inside", tmp_path, 2)   # recorded with the arm (its default hand now)
+    assert arm_unsupported(inside.meta["spatial_anchors"]) is None
     inside_file, inside_scene = tmp_path / "put-inside.json", EXAMPLES / "put-inside-seed1.json"
     write(inside, str(inside_file))
+    for hand in ([], ["--hand", "arm"]):
+        out.unlink(missing_ok=True)
+        assert _run(["plan", str(inside_file), "--scene", str(inside_scene), *hand, "-o", str(out)]) == 0
+        assert json.loads(out.read_text())["hand"] == "arm" and "[hand-fallback]" not in capsys.readouterr().err
+    monkeypatch.setattr(arm_plan, "ARM_NOT_YET", ("PutInside",))
+    assert arm_unsupported(inside.meta["spatial_anchors"]) == "the arm does not do PutInside yet"
+    out.unlink()
     assert _run(["plan", str(inside_file), "--scene", str(inside_scene), "-o", str(out)]) == 0
     err = capsys.readouterr().err
     assert json.loads(out.read_text())["hand"] == "floating"
@@ -376,6 +386,26 @@ def test_the_arm_is_the_default_hand_and_what_it_does_not_do_falls_back_with_a_w
     assert _run(["plan", str(inside_file), "--scene", str(inside_scene), "--hand", "arm", "-o", str(out)]) == 2
     err = capsys.readouterr().err
     assert "[plan-arm-unsupported]" in err and "plan it with --hand floating" in err and not out.exists(), err
+
+
+def test_put_inside_on_the_arm_lets_go_inside_the_bin_without_touching_its_walls(tmp_path: Path) -> None:
+    """Put-inside with the arm: the old release opened the fingers to 8 cm inside the bin's 9 cm cavity (1.2 cm
+    fingers), so they pressed on its walls and lifted the bin (arm demonstrations seed 1, 2: rows hand-bin and
+    bin-table changed) and no model could be learned. Now the demonstration's run is the put-inside graph, the
+    fingers open to the cube's width and 4 mm each side, and a plan from those demonstrations succeeds."""
+    from sec_format.execution.arm_demonstrations import arm_demonstration
+    from sec_format.execution.mujoco_sim import run_motions
+
+    scene, motions, traj = arm_demonstration("put-inside", 1)
+    run = run_motions(scene, motions, arm=traj.driver(scene))
+    rows = {r.pair: r.relations for r in run.sec.informative().rows}
+    assert set(rows) == {("hand", "cube"), ("cube", "bin"), ("cube", "table")}, rows
+    release = next(g for g in traj.gripper[1:] if g["width"] > 0)
+    assert release["width"] == pytest.approx(2 * scene.object("cube").extent_along(
+        np.array([-np.sin(motions[-3].yaw), np.cos(motions[-3].yaw), 0.0])) + 0.008, abs=1e-5)
+    model = demonstrated_model("put-inside", tmp_path, 3)
+    ex = simulate(plan(model, make_scene("put-inside", 2003, 3), hand="arm"))
+    assert ex.success, ex.difference
 
 
 def _mcap_messages(path: Path, topic: str) -> list[Any]:
