@@ -1,4 +1,4 @@
-"""Issue 20's arm bench: the causes of its failures, fixed (push from x to y, push down, stir)."""
+"""Issue 20's arm bench: the causes of its failures, fixed (push from x to y)."""
 
 from __future__ import annotations
 
