@@ -192,13 +192,7 @@ def _with_arms(scene: Scene, robot: Robot, scene_xml: str | None,
         for tag in ("worldbody", "tendon", "equality", "actuator"):
             el = arm.find(tag)
             if el is not None:
-                if prefix:
-                    _rename(el, prefix, hand_id)
-                else:
-                    for body in el.iter("body"):
-                        if body.get("name") == "hand":
-                            body.set("name", hand_id)
-                            body.find("geom").set("name", hand_id)  # type: ignore[union-attr]
+                _rename(el, prefix, hand_id)
         link0 = arm.find("worldbody/body")
         assert link0 is not None
         link0.set("pos", " ".join(f"{v:.9g}" for v in pos))
