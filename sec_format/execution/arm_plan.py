@@ -27,7 +27,7 @@ import numpy as np
 from ..core.errors import Diagnostic, Location, SecError, Severity
 from .motion import Motion
 from .motion_builders import LIFT_CLEARANCE, PUSH_SPEED, TOUCH_SPEED, _duration, _t, push_motions
-from .robot import PANDA, Robot, base_pose, body_names
+from .robot import PANDA, Robot, arm_bodies, base_pose
 from .scene import Scene, SceneObject
 
 __all__ = ["ArmPlanError", "ArmTrajectory", "arm_motions", "arm_trajectory", "trajectory_errors", "ArmDriver", "hand_shape",
@@ -461,16 +461,15 @@ class ArmDriver:
     hand: str | None = None   # the hand id its hand body carries (None: the scene's hand)
 
     def __post_init__(self) -> None:
-        from .robot import arm_bodies
-
-        self.hand = self.hand or self.scene.hand.id
-        self.bodies = arm_bodies(self.robot, self.prefix, self.hand) if self.prefix else body_names(self.robot, self.scene)
+        self._hand: str = self.hand or self.scene.hand.id
+        self.hand = self._hand
+        self.bodies = arm_bodies(self.robot, self.prefix, self._hand)
         self._ratio: np.ndarray | None = None
 
     @property
     def hands(self) -> tuple[str, ...]:
         """The hand ids the driven arms are (one)."""
-        return (self.hand or self.scene.hand.id,)
+        return (self._hand,)
 
     @property
     def links(self) -> list[str]:
@@ -479,7 +478,7 @@ class ArmDriver:
 
     def hand_of(self, body: str) -> str:
         """The hand node a body of the arm is (every robot geom is the hand)."""
-        return self.hand or self.scene.hand.id
+        return self._hand
 
     @property
     def duration(self) -> float:
