@@ -104,3 +104,15 @@ def test_the_service_check_of_an_endpoint_query_is_bounded_too() -> None:
     with pytest.raises(O.QueryError, match="SERVICE"):  # within the limit the guard refuses as before
         S.run_query("SELECT * { SERVICE <http://127.0.0.1:9/> { ?s ?p ?o } }", endpoint="http://127.0.0.1:9/sparql",
                     timeout=30)
+
+
+def test_sec_query_endpoint_bounds_its_service_check(tmp_path: Path) -> None:
+    """The same from the command line: exit 2 with the time limit's message, no traceback, no request sent
+    (nothing listens on the endpoint's port: a request would end in "cannot reach")."""
+    rq = tmp_path / "q.rq"
+    rq.write_text('SELECT * WHERE { ?s ?p "x" . SERVICE SILENT <http://127.0.0.1:9/> { ?s ?p ?o } } '
+                  + "LIMIT 99999999999999999999" * 80_000, encoding="utf-8")
+    r = subprocess.run([*SEC, "query", "--endpoint", "http://127.0.0.1:9/sparql", "--timeout", "1", str(rq)],
+                       capture_output=True, text=True, stdin=subprocess.DEVNULL, timeout=300)
+    assert r.returncode == 2, r.stderr
+    assert "ran longer than 1 s" in r.stderr and "Traceback" not in r.stderr and "cannot reach" not in r.stderr, r.stderr
