@@ -33,6 +33,11 @@ recorded with the arm under its own via-point motion generator
 floating-palm ones (``--demos floating``):
 
     python bench/bench_execution.py --hand arm --scenes 20 --demos floating [ACTION ...]
+
+``--first-seed N`` starts the scenes at seed N instead of 2000 (a second range to check that a figure
+generalises), ``--seeds 2003,2017`` runs only those scenes (the failing ones while iterating):
+
+    python bench/bench_execution.py --hand arm --scenes 100 --first-seed 5000 push-down
 """
 
 from __future__ import annotations
@@ -81,8 +86,8 @@ def renaming_check(p: Any, executed: Any) -> bool:
         return False
 
 
-def scenes_table(actions: list[str], n: int) -> None:
-    """Success per action on ``n`` new random scenes with 0-3 distractors, before and after issue 20's check."""
+def scenes_table(actions: list[str], seeds: list[int]) -> None:
+    """Success per action on new random scenes (``seeds``) with 0-3 distractors, before and after issue 20's check."""
     tmp = Path(tempfile.mkdtemp())
     rows = []
     for action in actions:
@@ -92,7 +97,7 @@ def scenes_table(actions: list[str], n: int) -> None:
         n_main = len(random_scene(action, 0).objects)
         before = after = planned = effects = unmet = wrong = caught_before = caught_after = 0
         notes = []
-        for seed in range(2000, 2000 + n):
+        for seed in seeds:
             scene = make_scene(action, seed, seed % 4)
             try:
                 p = plan(model, scene, hand="floating")
@@ -118,15 +123,15 @@ def scenes_table(actions: list[str], n: int) -> None:
                 wx = simulate(replace(p, motions=bad.motions))
                 caught_before += not renaming_check(p, wx.executed)
                 caught_after += not wx.success
-        rows.append((action, n, planned, before, after, effects, unmet, wrong, caught_before, caught_after))
+        rows.append((action, len(seeds), planned, before, after, effects, unmet, wrong, caught_before, caught_after))
         for line in notes:
             print(f"    {action}: {line}")
     print_table(("action", "scenes", "planned", "before", "after", "side-effect runs", "reqs unmet", "wrong plans",
                  "caught before", "caught after"), rows, {"before": 7, "after": 6})
 
 
-def arm_table(actions: list[str], n: int, demos: str = "floating") -> None:
-    """Issue 20 items 1-3: success per action with the Panda arm on ``n`` new scenes (seeds 2000.., 0-3 distractors).
+def arm_table(actions: list[str], seeds: list[int], demos: str = "floating") -> None:
+    """Issue 20 items 1-3: success per action with the Panda arm on new scenes (``seeds``, 0-3 distractors).
 
     Per action: scenes planned (the rest refused at plan time, with the reason),
     runs whose executed SEC is the model's (``equivalent``), runs that also meet
@@ -152,7 +157,7 @@ def arm_table(actions: list[str], n: int, demos: str = "floating") -> None:
         rtf: list[float] = []
         rtf_cpu: list[float] = []
         notes = []
-        for seed in range(2000, 2000 + n):
+        for seed in seeds:
             scene = make_scene(action, seed, seed % 4)
             t0 = time.perf_counter()
             try:
@@ -179,7 +184,7 @@ def arm_table(actions: list[str], n: int, demos: str = "floating") -> None:
                     continue
                 wrong += 1
                 caught += not simulate(replace(p, motions=bad.motions, arm=bad.arm)).success
-        rows.append((action, n, planned, equivalent, success, effects, wrong, caught,
+        rows.append((action, len(seeds), planned, equivalent, success, effects, wrong, caught,
                      f"{statistics.median(plan_s):.2f} / {max(plan_s):.2f}" if plan_s else "-",
                      f"{statistics.median(rtf):.1f} / {min(rtf):.1f}" if rtf else "-",
                      f"{statistics.median(rtf_cpu):.1f} / {min(rtf_cpu):.1f}" if rtf_cpu else "-"))
@@ -229,11 +234,22 @@ if __name__ == "__main__":
         i = args.index("--demos")
         demos = args[i + 1]
         del args[i:i + 2]
+    first = 2000
+    chosen: list[int] | None = None
+    if "--first-seed" in args:
+        i = args.index("--first-seed")
+        first = int(args[i + 1])
+        del args[i:i + 2]
+    if "--seeds" in args:
+        i = args.index("--seeds")
+        chosen = [int(x) for x in args[i + 1].split(",")]
+        del args[i:i + 2]
     if args[:2] == ["--hand", "arm"]:
         rest = args[2:]
         count = int(rest[1]) if rest[:1] == ["--scenes"] else 20
-        arm_table((rest[2:] if rest[:1] == ["--scenes"] else rest) or list(ACTIONS), count, demos)
+        arm_table((rest[2:] if rest[:1] == ["--scenes"] else rest) or list(ACTIONS),
+                  chosen or list(range(first, first + count)), demos)
     elif args[:1] == ["--scenes"]:
-        scenes_table(args[2:] or list(ACTIONS), int(args[1]))
+        scenes_table(args[2:] or list(ACTIONS), chosen or list(range(first, first + int(args[1]))))
     else:
         main(args or list(ACTIONS))
