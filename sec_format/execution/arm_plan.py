@@ -3,7 +3,8 @@
 :func:`arm_motions` builds the segments for the arm's gripper from the same
 targets the floating palm gets (:mod:`.planning`): a push (hand shape
 ``flat`` in the ontology) with the closed fingers' outer face (the hand's x
-along the push), a pick and place (hand shape ``grasp``) from the sides: the
+along the push; onto another object, push from x to y, no faster than
+:data:`CROSSING_SPEED`), a pick and place (hand shape ``grasp``) from the sides: the
 open fingers come down around the object, close with the gripper's force
 (:data:`~sec_format.execution.robot.PANDA` ``grasp_force``), carry it by
 friction, put it down and open. :func:`arm_trajectory` samples every segment
@@ -31,7 +32,7 @@ from .robot import PANDA, Robot, arm_bodies, base_pose
 from .scene import Scene, SceneObject
 
 __all__ = ["ArmPlanError", "ArmTrajectory", "arm_motions", "arm_trajectory", "trajectory_errors", "ArmDriver", "hand_shape",
-           "HANDS", "GRIP_SECONDS", "CARTESIAN_STEP", "ARM_MODES", "ARM_NOT_YET", "arm_unsupported"]
+           "HANDS", "GRIP_SECONDS", "CARTESIAN_STEP", "ARM_MODES", "ARM_NOT_YET", "arm_unsupported", "CROSSING_SPEED"]
 
 #: the hands a plan can be made for
 HANDS = ("arm", "floating")
@@ -50,6 +51,15 @@ _GRASP_MARGIN = 0.01       # m the open fingers leave on each side of a grasped 
 #: keep more than the contact tolerance off the walls wherever the object stands in the cavity)
 _RELEASE_MARGIN = 0.004
 _RELEASE_LIFT = 0.012      # m the hand rises while the fingers open (it leaves the object upwards, as a palm does)
+#: m/s (mean over the segment) the closed fingers push an object across onto another one at most (push from x to
+#: y). Friction closes a loop there: the fingers (friction 1) hold the cube down on slab y with up to their push
+#: force, and the cube's friction on y (up to 1) passes the push on to y, so the force the open-loop push can
+#: lock in, mu W / (1 - mu), is many times the 4 cm cube's weight W; at the planner's 0.08 m/s the stiff
+#: position-servoed fingers rattle against the light cube (the contact force 0-14 N at about 40 Hz) and ratchet
+#: it up to 7-14 N, more than y's friction on the table holds (about 6 N), and y slid 5-23 mm away from x (9 of
+#: the 100 bench scenes 2000-2099). At 0.015 m/s the push is quasi-static: 3-6 N, y moves under 2 mm
+#: (0.025 m/s still failed 4 of those 9, 0.02 passed them with y up to 4.8 mm).
+CROSSING_SPEED = 0.015
 
 
 class ArmPlanError(SecError, ValueError):
@@ -115,11 +125,16 @@ def _fit_yaw(yaw: float, natural: float) -> float:
 
 def arm_motions(scene: Scene, obj: SceneObject, mode: str, shape: str, robot: Robot = PANDA, *,
                 direction: np.ndarray | None = None, distance: float = 0.0, target: np.ndarray | None = None,
-                anchors: tuple[int | None, ...] = ()) -> list[Motion]:
-    """The gripper's segments for a push (``direction``, ``distance``) or a pick and place (``target``)."""
+                anchors: tuple[int | None, ...] = (), onto: SceneObject | None = None) -> list[Motion]:
+    """The gripper's segments for a push (``direction``, ``distance``; ``onto``: the object it pushes ``obj``
+    across onto, at :data:`CROSSING_SPEED`) or a pick and place (``target``)."""
     if mode == "push":
         assert direction is not None
         motions = push_motions(_arm_hand(scene, robot), obj, direction, distance, anchors[:3])  # type: ignore[arg-type]
+        if onto is not None:   # the push itself (the move segment) quasi-static
+            motions = [replace(m, duration=max(m.duration, _duration(np.asarray(m.start), np.asarray(m.end),
+                                                                     CROSSING_SPEED))) if m.kind == "move" else m
+                       for m in motions]
         natural = _natural_yaw(scene, obj.position, robot)
         return [replace(m, yaw=_fit_yaw(m.yaw, natural)) for m in motions]
     assert target is not None

@@ -358,7 +358,8 @@ def plan(model: SecSource, scene: Scene, bind: Mapping[str, str] | None = None, 
             from .arm_plan import arm_motions, hand_shape
 
             motions = arm_motions(scene, p, "push", hand_shape(anchors.get("instantiation"), "push"),
-                                  direction=direction, distance=distance, anchors=(touch, release - 1, release))
+                                  direction=direction, distance=distance, anchors=(touch, release - 1, release),
+                                  onto=s if "source" in roles else None)
         else:
             motions = push_motions(scene, p, direction, distance, (touch, release - 1, release))
         target = origin + direction * distance
