@@ -56,9 +56,9 @@ _RELEASE_LIFT = 0.012      # m the hand rises while the fingers open (it leaves 
 #: force, and the cube's friction on y (up to 1) passes the push on to y, so the force the open-loop push can
 #: lock in, mu W / (1 - mu), is many times the 4 cm cube's weight W; at the planner's 0.08 m/s the stiff
 #: position-servoed fingers rattle against the light cube (the contact force 0-14 N at about 40 Hz) and ratchet
-#: it up to 7-14 N, more than y's friction on the table holds (about 6 N), and y slid 5-23 mm away from x (9 of
-#: the 100 bench scenes 2000-2099). At 0.015 m/s the push is quasi-static: 3-6 N, y moves under 2 mm
-#: (0.025 m/s still failed 4 of those 9, 0.02 passed them with y up to 4.8 mm).
+#: it up to 7-14 N, more than y's friction on the table holds (5-6 N for seed 2019's 0.31 kg slab), and y slid
+#: 5-23 mm away from x (9 of the 100 bench scenes 2000-2099). At 0.015 m/s the push is quasi-static: 3-6 N, y
+#: moves under 3.2 mm there (0.025 m/s still failed 4 of those 9, 0.02 passed them with y up to 4.8 mm).
 CROSSING_SPEED = 0.015
 
 
