@@ -185,7 +185,20 @@ def test_example_scenes_are_made_scenes() -> None:
     for f in files:
         sc = load_scene(f)
         action, seed = sc.id.rsplit("-", 1)
-        assert load_scene(f) == make_scene(action, int(seed), len(sc.objects) - len(random_scene(action, 0).objects))
+        made = make_scene(action, int(seed), len(sc.objects) - len(random_scene(action, 0).objects))
+        assert _same(sc.to_dict(), made.to_dict()), f.name
+
+
+def _same(a: object, b: object) -> bool:
+    """Equal documents, floats to 1e-12 (numpy's sin/cos differ in the last digit between releases and CPUs)."""
+    if isinstance(a, float) or isinstance(b, float):
+        return isinstance(a, (int, float)) and isinstance(b, (int, float)) and math.isclose(a, b, rel_tol=1e-12,
+                                                                                            abs_tol=1e-12)
+    if isinstance(a, dict) and isinstance(b, dict):
+        return a.keys() == b.keys() and all(_same(a[k], b[k]) for k in a)
+    if isinstance(a, (list, tuple)) and isinstance(b, (list, tuple)):
+        return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b))
+    return a == b
 
 
 @pytest.mark.parametrize("action", ["push-together", "put-over", "cut", "stir"])
