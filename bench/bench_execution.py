@@ -146,7 +146,8 @@ def arm_table(actions: list[str], seeds: list[int], demos: str = "floating") -> 
     """
     tmp = Path(tempfile.mkdtemp())
     header = ("action", "scenes", "planned", "equivalent", "success", "side-effect runs", "wrong plans", "caught",
-              "plan s (med / max)", "real-time x wall (med / min)", "cpu (med / min)")
+              "plan s (med / max)", "plan cpu s (med / max)", "real-time x wall (med / min)", "cpu (med / min)",
+              "arm-contact runs", "arms apart mm (min)")
     rows = []
     for action in actions:
         model, anchors = learned_model(action, tmp, demos=demos)
@@ -154,28 +155,36 @@ def arm_table(actions: list[str], seeds: list[int], demos: str = "floating") -> 
         n_main = len(random_scene(action, 0).objects)
         planned = equivalent = success = effects = wrong = caught = 0
         plan_s: list[float] = []
+        plan_cpu: list[float] = []
+        touched = 0
+        apart: list[float] = []
         rtf: list[float] = []
         rtf_cpu: list[float] = []
         notes = []
         for seed in seeds:
             scene = make_scene(action, seed, seed % 4)
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             try:
                 p = plan(model, scene, hand="arm")
             except PlanError as exc:
                 notes.append(f"seed {seed}: no plan: {str(exc).splitlines()[0]}")
                 continue
             plan_s.append(time.perf_counter() - t0)
+            plan_cpu.append(time.process_time() - c0)
             planned += 1
             ex = simulate(p)
             rtf.append(ex.run.sim_time / ex.run.wall_time)
             rtf_cpu.append(ex.run.sim_time / max(ex.run.cpu_time, 1e-9))
             equivalent += ex.equivalent
             success += ex.success
+            touched += not ex.arms_apart
+            if ex.run.arm_clearance is not None:
+                apart.append(ex.run.arm_clearance[0])
             effects += bool(ex.side_effects)
             if not ex.success:
                 notes.append(f"seed {seed}: {ex.difference or 'requirements: '}"
-                             + "; ".join(describe_requirement(r) for r in ex.requirements if r["ok"] is False))
+                             + "; ".join(describe_requirement(r) for r in ex.requirements if r["ok"] is False)
+                             + "; ".join(ex.arm_contact_lines()))
             others = [o.id for o in scene.objects[n_main:] if o.label not in {x.label for x in scene.objects[:n_main]}]
             if others:
                 try:
@@ -186,8 +195,10 @@ def arm_table(actions: list[str], seeds: list[int], demos: str = "floating") -> 
                 caught += not simulate(replace(p, motions=bad.motions, arm=bad.arm)).success
         rows.append((action, len(seeds), planned, equivalent, success, effects, wrong, caught,
                      f"{statistics.median(plan_s):.2f} / {max(plan_s):.2f}" if plan_s else "-",
+                     f"{statistics.median(plan_cpu):.2f} / {max(plan_cpu):.2f}" if plan_cpu else "-",
                      f"{statistics.median(rtf):.1f} / {min(rtf):.1f}" if rtf else "-",
-                     f"{statistics.median(rtf_cpu):.1f} / {min(rtf_cpu):.1f}" if rtf_cpu else "-"))
+                     f"{statistics.median(rtf_cpu):.1f} / {min(rtf_cpu):.1f}" if rtf_cpu else "-",
+                     touched if apart else "-", f"{min(apart) * 1000:.1f}" if apart else "-"))
         for line in notes:
             print(f"    {action}: {line}")
         print_table(header, rows[-1:])

@@ -15,7 +15,7 @@ from sec_format.cli import main
 from sec_format.converters.registry import write
 from sec_format.core.errors import ReadError
 from sec_format.execution.planning import plan, plan_from_dict
-from sec_format.execution.scene import load_scene
+from sec_format.execution.scene import SceneObject, load_scene
 
 mujoco = pytest.importorskip("mujoco", reason="the sim extra (MuJoCo) is not installed")
 pytest.importorskip("mink", reason="the sim extra (mink) is not installed")
@@ -48,6 +48,7 @@ def test_a_demonstration_is_recorded_with_two_arms(tmp_path: Path) -> None:
 
     run = record_demonstration("hold-and-cut", 3, tmp_path / "demo.mcap")
     assert {"hand/link7", "hand2/link7"} <= set(run.links) and "hand2" in run.bodies
+    assert run.arm_contacts == [] and run.arm_clearance[0] > 0.005   # the arms, which collide, stay apart
     assert {n.id for n in run.sec.nodes if n.role == "hand"} == {"hand", "hand2"}
     row = run.sec.row("bread", "hand2")
     cut = run.sec.row("knife", "bread-2")
@@ -114,6 +115,77 @@ def test_both_arms_are_planned_on_one_clock_and_the_run_is_the_models(model: sf.
     assert {n.id for n in run.executed.nodes if n.role == "hand"} == {"hand", "hand2"}
     assert "T" in run.executed.row("bread", "hand2") and "T" in run.executed.row("knife", "bread-2")
     assert ("split" in [e[1] for e in run.run.grasp_events]) and not any("hand" in s for s in run.side_effects)
+    # the arms collide in this model, and they did not touch: their least distance, measured in MuJoCo, is > 0
+    assert run.arms_apart and run.run.arm_contacts == []
+    distance, when, *geoms = run.run.arm_clearance
+    assert 0.005 < distance < 0.1 and 0.0 < when < run.run.sim_time and any(g.startswith("hand2") for g in geoms)
+    assert run.to_dict()["arm_clearance"]["distance"] == pytest.approx(distance, abs=1e-5)
+
+
+def test_the_two_arms_collide_with_each_other_but_neither_with_itself() -> None:
+    """panda.xml's contype 2 / conaffinity 1 keeps one arm's links apart from each other; two arms in one model
+    get a bit each that only the other's conaffinity has (robot.ARM_CONTACT_BITS)."""
+    from sec_format.execution.robot import arm_bodies
+
+    scene = load_scene(SCENE)
+    m = mujoco.MjModel.from_xml_string(scene_mjcf(scene, arm=True, two_arms=True))
+    arms = [[g for g in range(m.ngeom) if mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, int(m.geom_bodyid[g]))
+             in arm_bodies(PANDA, f"{h}/", h)] for h in ("hand", "hand2")]
+    assert len(arms[0]) == len(arms[1]) >= 13
+
+    def collide(a: int, b: int) -> bool:
+        return bool(m.geom_contype[a] & m.geom_conaffinity[b] or m.geom_contype[b] & m.geom_conaffinity[a])
+
+    assert all(collide(a, b) for a in arms[0] for b in arms[1])
+    assert not any(collide(a, b) for arm in arms for a in arm for b in arm)
+    table, bread = m.geom(scene.table_id).id, m.geom("bread").id
+    assert all(collide(g, table) and collide(g, bread) for arm in arms for g in arm)
+
+
+def test_a_plan_whose_hands_meet_is_refused_and_a_run_where_they_touch_fails_located(
+        model: sf.SEC, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The holding hand put back where the palm's demonstrations held (35 mm from the cut, under the cutting
+    Franka Hand, 20 cm across): the plan is refused (the arms' distance along both trajectories); made anyway,
+    its run fails and says where and when the arms touched."""
+    import sec_format.execution.arm_bimanual as ab
+    from sec_format.execution.planning import PlanError
+
+    scene = load_scene(SCENE)
+
+    def near_the_cut(held: SceneObject, point: object, fail: object, robot: object = None) -> np.ndarray:
+        return np.asarray(held.position[:2]) - 0.035 * np.array([np.cos(held.yaw), np.sin(held.yaw)])
+
+    monkeypatch.setattr(ab, "clear_of_cut", near_the_cut)
+    with pytest.raises(PlanError) as exc:
+        plan(model, scene)
+    [d] = exc.value.diagnostics
+    assert d.code == "plan-arms-meet" and d.location.path == ("second_arm",) and "hand2" in d.message
+    monkeypatch.setattr(ab, "clearance_errors", lambda *a: [])
+    bad = plan(model, scene)
+    run = simulate(bad)
+    assert not run.arms_apart and not run.success
+    t, a, b, where = run.run.arm_contacts[0]
+    assert a.startswith("hand") and b.startswith("hand2") and 0 < t < run.run.sim_time and len(where) == 3
+    assert run.run.arm_clearance[0] <= 0
+    assert run.arm_contact_lines()[0].startswith(f"the arms touch: {a} and {b} at t = ")
+    assert run.to_dict()["arm_contacts"][0]["geoms"] == [a, b]
+    path = tmp_path / "bad-plan.json"
+    path.write_text(json.dumps(bad.to_dict()))
+    monkeypatch.undo()
+    assert _run(["simulate", str(path), "-q"]) == 2   # refused before anything runs: plan-arms-meet
+
+
+def test_a_loaf_too_short_to_hold_clear_of_the_cut_is_refused(model: sf.SEC) -> None:
+    from sec_format.execution.planning import PlanError
+    from sec_format.execution.scene import scene_from_dict
+
+    doc = json.loads(SCENE.read_text())
+    loaf = next(o for o in doc["objects"] if o["id"] == "bread")
+    loaf["size"][0] = 0.25
+    with pytest.raises(PlanError) as exc:
+        plan(model, scene_from_dict(doc, "short loaf"))
+    [d] = exc.value.diagnostics
+    assert d.code == "plan-precondition" and "25.0 cm long" in d.message and "20 cm across" in d.message
 
 
 def test_the_second_arm_is_what_holds_the_loaf(arm_plan: sf.Plan) -> None:

@@ -10,7 +10,7 @@ from typing import Any
 import click
 
 from ..core.terminal import escape
-from ._common import (EXIT_INVALID, EXIT_UNREADABLE, deprecated_option, echo_diagnostics, epilog, fail, format_option,
+from ._common import (EXIT_INVALID, EXIT_UNREADABLE, deprecated_option, echo_diagnostics, error_line, epilog, fail, format_option,
                       handle_errors, read_sec, warn)
 
 
@@ -262,7 +262,7 @@ def simulate(plan_file: str, log_file: str | None, output: str | None, min_durat
     before anything runs (exit 2, nothing written). Needs the `sim` extra
     (pip install 'sec-format[sim]'). Exit status 0 when the run succeeds, 1 when not.
     """
-    from ..execution.mujoco_sim import simulate as run
+    from ..execution.mujoco_sim import ARM_CLEARANCE_CAP, simulate as run
     from ..converters.registry import write
     from ..execution.planning import PlanError, load_plan
     from ..execution.success import describe_requirement
@@ -296,5 +296,11 @@ def simulate(plan_file: str, log_file: str | None, output: str | None, min_durat
             click.echo(f"executed SEC differs from the model's under the bindings {bound}: {ex.difference}")
         for req in ex.requirements:
             click.echo(describe_requirement(req))
+        if r.arm_clearance is not None:
+            d, t, a, b = r.arm_clearance
+            click.echo(escape(f"the arms came within {d * 1000:.1f} mm of each other ({a} and {b} at t = {t:.3f} s)"
+                              if d < ARM_CLEARANCE_CAP else f"the arms stayed at least {d * 1000:.0f} mm apart"))
+    for line in ex.arm_contact_lines():
+        error_line(line, "arm-contact", plan_file)
     if not ex.success:
         sys.exit(EXIT_INVALID)

@@ -28,6 +28,7 @@ actuators in one simulation.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, replace
 from typing import Any, Callable, Mapping, Sequence
 
@@ -35,14 +36,14 @@ import numpy as np
 
 from ..core.errors import Diagnostic, Location
 from .arm_plan import ArmDriver, ArmPlanError, ArmTrajectory, _fit_yaw, _natural_yaw, arm_trajectory
-from .bimanual import MARGIN, support_pose, use_window, wait_before_use
+from .bimanual import MARGIN, hold_distance, support_pose, use_window, wait_before_use
 from .motion import Motion
 from .motion_builders import TOUCH_SPEED, _duration, _t
-from .robot import PANDA, Robot, arm_view
+from .robot import PANDA, Robot, arm_bodies, arm_view, hand_box
 from .scene import Scene, SceneObject
 
 __all__ = ["ARM_PRESS", "ArmPair", "TwoArmDriver", "time_two_arms", "plan_two_arms", "hold_pose", "hold_motions",
-           "clear_heights"]
+           "clear_heights", "clear_of_cut", "arm_clearance", "clearance_errors", "ARM_CLEARANCE"]
 
 #: m the holding arm's closed finger tips press into the top of what they hold (the servo's stiffness makes the force)
 ARM_PRESS = 0.002
@@ -269,12 +270,100 @@ def hold_pose(scene: Scene, held: SceneObject, xy: Sequence[float], robot: Robot
     return point, yaw
 
 
+def clear_of_cut(held: SceneObject, point: Sequence[float] | np.ndarray, fail: Callable[..., Exception],
+                 robot: Robot = PANDA) -> np.ndarray:
+    """The holding point (x, y) moved along the loaf to at least :func:`~.bimanual.hold_distance` from its cut
+    (its x = 0 plane), on the side it is on, so that the two Franka Hands stay apart; a loaf too short to be held
+    there with the closed fingers on it is refused (``fail("plan-precondition", ...)``)."""
+    c, s = math.cos(held.yaw), math.sin(held.yaw)
+    d = np.asarray(point[:2], dtype=float) - np.asarray(held.position[:2], dtype=float)
+    x, y = c * d[0] + s * d[1], -s * d[0] + c * d[1]
+    need = hold_distance()
+    if abs(x) < need:
+        x = math.copysign(need, x if x != 0 else -1.0)
+    reach = abs(x) + robot.finger_block[0] / 2 + 0.004   # the closed fingers' far edge, 4 mm in from the end
+    if reach > held.size[0] / 2:
+        raise fail("plan-precondition", f"precondition: {held.id} is {held.size[0] * 100:.1f} cm long; the second "
+                   f"hand holds it {need * 100:.1f} cm from the cut to stay clear of the cutting hand (the Franka "
+                   f"Hand is {2 * hand_box(robot)[1] * 100:.0f} cm across), which needs {2 * reach * 100:.1f} cm",
+                   node=held.id)
+    return np.array([held.position[0] + c * x - s * y, held.position[1] + s * x + c * y])
+
+
+#: m the two arms' geoms must stay apart along both timed trajectories (:func:`arm_clearance`): what the
+#: servos' tracking error (a few mm) and the 20 ms between the checked points leave
+ARM_CLEARANCE = 0.01
+_CHECK_STEP = 0.02   # s between the points of the two trajectories where the arms' distance is measured
+
+
+def arm_clearance(scene: Scene, first: ArmTrajectory, second: ArmTrajectory, robot: Robot = PANDA,
+                  within: float = ARM_CLEARANCE) -> tuple[float, float, str, str, float | None]:
+    """The two arms' least distance (m) along their timed trajectories, when (s), between which geoms, and when
+    they first came within ``within`` m of each other (None: never).
+
+    Measured in MuJoCo (:func:`~.robot.two_arm_mjcf`, the table and the two arms: ``mj_geomDistance``) at
+    every :data:`_CHECK_STEP` s of the longer trajectory, each arm at its reference (fingers at their commanded
+    width); pairs whose bounding spheres are farther apart than 0.1 m count as 0.1 m.
+    """
+    import mujoco
+
+    from .robot import two_arm_mjcf
+    from .timing import hermite
+
+    assert scene.second_hand is not None
+    model = mujoco.MjModel.from_xml_string(two_arm_mjcf(scene, robot))
+    data = mujoco.MjData(model)
+    arms = []
+    for h, traj in ((scene.hand, first), (scene.second_hand, second)):
+        pre = f"{h.id}/"
+        qadr = np.array([model.jnt_qposadr[model.joint(pre + n).id] for n in robot.joint_names])
+        fingers = [model.jnt_qposadr[model.joint(pre + j).id] for j in ("finger_joint1", "finger_joint2")]
+        bodies = {model.body(b).id for b in arm_bodies(robot, pre, h.id)}
+        geoms = [g for g in range(model.ngeom) if int(model.geom_bodyid[g]) in bodies]
+        arms.append((traj, qadr, fingers, geoms))
+    gi = np.array([i for i in arms[0][3] for _ in arms[1][3]], dtype=int)
+    gj = np.array([j for _ in arms[0][3] for j in arms[1][3]], dtype=int)
+    rsum = model.geom_rbound[gi] + model.geom_rbound[gj]
+    cap = 0.1
+    best = (cap, 0.0, int(gi[0]), int(gj[0]))
+    came: float | None = None
+    end = max(first.duration, second.duration)
+    for t in np.append(np.arange(0.0, end, _CHECK_STEP), end):
+        for traj, qadr, fingers, _ in arms:
+            data.qpos[qadr] = hermite(traj.times, traj.positions, traj.velocities, traj.accelerations, float(t))[0]
+            width = next((g["width"] for g in reversed(traj.gripper) if g["time"] <= t + 1e-9), 0.0)
+            data.qpos[fingers] = width / 2
+        mujoco.mj_kinematics(model, data)
+        gx = data.geom_xpos
+        for q in np.nonzero(np.linalg.norm(gx[gi] - gx[gj], axis=1) - rsum < best[0])[0].tolist():
+            d = float(mujoco.mj_geomDistance(model, data, int(gi[q]), int(gj[q]), best[0], None))
+            if d < best[0]:
+                best = (d, float(t), int(gi[q]), int(gj[q]))
+        if came is None and best[0] < within:
+            came = float(t)
+    name = lambda g: str(mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, g))   # noqa: E731
+    return best[0], best[1], name(best[2]), name(best[3]), came
+
+
+def clearance_errors(scene: Scene, first: ArmTrajectory, second: ArmTrajectory, robot: Robot = PANDA
+                     ) -> list[Diagnostic]:
+    """A diagnostic (``plan-arms-meet``, at ``second_arm``) when the two arms come closer than
+    :data:`ARM_CLEARANCE` along their trajectories (:func:`arm_clearance`)."""
+    d, t, a, b, came = arm_clearance(scene, first, second, robot)
+    if d >= ARM_CLEARANCE:
+        return []
+    what = f"{-d * 1000:.1f} mm into each other" if d <= 0 else f"within {d * 1000:.1f} mm of each other"
+    return [Diagnostic("plan-arms-meet", f"the two arms come closer than {ARM_CLEARANCE * 1000:.0f} mm at t = "
+                       f"{came:.2f} s and {what} at t = {t:.2f} s ({a} and {b})", location=Location(path=("second_arm",)))]
+
+
 def plan_two_arms(scene: Scene, anchors: Mapping[str, Any], mapping: dict[str, str], tool: list[Motion],
                   fail: Callable[..., Exception], robot: Robot = PANDA
                   ) -> tuple[list[Motion], dict[str, str], ArmPair]:
-    """Bind the model's support hand to the second arm, add its segments and time both arms (module doc)."""
+    """Bind the model's support hand to the second arm, add its segments and time both arms (module doc); the
+    holding point is kept :func:`~.bimanual.hold_distance` from the cut (:func:`clear_of_cut`)."""
     held, point, _, node = support_pose(scene, anchors, mapping, fail)
-    press, yaw = hold_pose(scene, held, [float(v) for v in point[:2]], robot)
+    press, yaw = hold_pose(scene, held, [float(v) for v in clear_of_cut(held, point, fail, robot)], robot)
     heights = clear_heights(tool, press, robot)
     motions, first, second = time_two_arms(
         scene, tool, lambda wait, seconds: hold_motions(scene, held, press, yaw, heights, wait, seconds), robot)

@@ -34,7 +34,7 @@ from .motion_builders import TOUCH_SPEED, _duration, _t
 from .scene import Scene, SceneObject
 
 __all__ = ["support_hand", "support_motions", "plan_support", "support_pose", "SUPPORT_PRESS", "MARGIN",
-           "hand_motions", "use_window", "wait_before_use"]
+           "hand_motions", "use_window", "wait_before_use", "hold_distance", "HANDS_GAP"]
 
 #: how far (m) the holding hand presses into the top of what it holds
 SUPPORT_PRESS = 0.002
@@ -151,11 +151,32 @@ def support_pose(scene: Scene, anchors: Mapping[str, Any], mapping: dict[str, st
     return held, point, yaw, node
 
 
+#: m between the two Franka Hands' boxes when one holds the loaf at :func:`hold_distance` from the cut: the plan's
+#: check (:data:`~.arm_bimanual.ARM_CLEARANCE`, 1 cm) plus the demonstrations' jitter of the holding spot (3 mm)
+#: and of its yaw (0.05 rad: 5 mm at the end of a hand 20 cm across)
+HANDS_GAP = 0.02
+
+
+def hold_distance() -> float:
+    """How far (m) from a cut, along the loaf, the holding hand's centre is (the arms' and the demonstrations').
+
+    From the Panda's geometry (:func:`~.robot.hand_box`, :func:`~.robot.wrist_radius`): the cutting hand's
+    fingers close across the blade, so its hand, 20 cm across, lies along the loaf, half of it on each side of
+    the cut; the holding hand lies across the loaf (4.4 cm along it), under its wrist (9 cm across), which the
+    cutting hand passes under and over as the blade goes down and up; between the two :data:`HANDS_GAP`.
+    """
+    from .robot import hand_box, wrist_radius
+
+    hx, hy, _ = hand_box()
+    return hy + max(hx, wrist_radius()) + HANDS_GAP
+
+
 def hold_and_cut_point(scene: Scene, held: SceneObject, along: float = 0.0, across: float = 0.0) -> np.ndarray:
-    """Where the demonstrations' holding hand is when it touches: over the loaf's first half, 35 mm out from
-    the cut (``along``/``across`` shift it in the loaf's frame), its palm's bottom on the top (scene frame)."""
+    """Where the demonstrations' holding hand is when it touches: over the loaf's first half, at the end of it,
+    :func:`hold_distance` out from the cut (``along``/``across`` shift it in the loaf's frame), its palm's
+    bottom on the top (scene frame)."""
     assert scene.second_hand is not None
     c, s = math.cos(held.yaw), math.sin(held.yaw)
-    x, y = -0.035 + along, across
+    x, y = -hold_distance() + along, across
     return np.array([held.position[0] + c * x - s * y, held.position[1] + s * x + c * y,
                      held.top + scene.second_hand.size[2] / 2])

@@ -54,6 +54,12 @@ _KEEP_OUT = 0.14    # m between a distractor's edge and the path the action move
 #: cavity (4.8 cm, 6 mm walls) holds the 2.5 cm token turned any way and 4 mm off its centre (uncover)
 _CUP = (0.06, 0.06, 0.07)
 _TOKEN = (0.025, 0.025, 0.025)
+#: the knife of a cut: a blade 14 cm long, 4 mm thick, 7 cm high (standing on its edge)
+_KNIFE = (0.14, 0.004, 0.07)
+#: the loaf of hold and cut (m): 36 cm long, a demi-baguette's length (a baguette is 55-65 cm long), with the cut's
+#: loaf's cross-section (7 x 4.5 cm); long enough that a Panda holds its end clear of the one that cuts its middle
+#: (:func:`~sec_format.execution.bimanual.hold_distance`: 16.5 cm from the cut, plus the closed fingers)
+LONG_LOAF = (0.36, 0.07, 0.045)
 
 #: action name -> the ontology instantiation it demonstrates
 INSTANTIATIONS: dict[str, str] = {
@@ -112,9 +118,21 @@ def _path(action: str, objects: list[SceneObject]) -> tuple[np.ndarray, np.ndarr
     return first - d * 0.12, second + d * (0.12 if action == "hold-and-cut" else 0.05)
 
 
+def _paths(action: str, objects: list[SceneObject]) -> list[tuple[np.ndarray, np.ndarray]]:
+    """The segments a distractor keeps clear of: :func:`_path`; in hold and cut also the long loaf from end to end
+    and on to where the holding hand comes from (:func:`_hold_and_cut_objects`)."""
+    out = [_path(action, objects)]
+    if action == "hold-and-cut":
+        loaf = objects[1]
+        along = _unit(loaf.yaw) * (loaf.size[0] / 2)
+        centre = np.asarray(loaf.position[:2])
+        out.append((centre + along, centre - along * 1.3))
+    return out
+
+
 def _distractors(action: str, objects: list[SceneObject], count: int, rng: np.random.Generator) -> list[SceneObject]:
-    """``count`` bystanders (boxes and upright cylinders) clear of the action's path and of each other."""
-    a, b = _path(action, objects)
+    """``count`` bystanders (boxes and upright cylinders) clear of the action's paths and of each other."""
+    paths = _paths(action, objects)
     out: list[SceneObject] = []
     for i in range(count):
         for _ in range(200):
@@ -126,7 +144,7 @@ def _distractors(action: str, objects: list[SceneObject], count: int, rng: np.ra
                 size, kind, shape = (d, d, float(rng.uniform(0.05, 0.1))), "cylinder", "cylinder"
             xy = np.array([rng.uniform(-0.4, 0.4), rng.uniform(-0.3, 0.3)])
             radius = math.hypot(size[0], size[1]) / 2
-            if _segment_distance(xy, a, b) < _KEEP_OUT + radius:
+            if any(_segment_distance(xy, a, b) < _KEEP_OUT + radius for a, b in paths):
                 continue
             if any(np.linalg.norm(xy - np.asarray(o.position[:2])) < 0.1 + radius for o in [*objects, *out]):
                 continue
@@ -205,6 +223,13 @@ def in_arm_workspace(action: str, scene: Scene) -> bool:
 
     main = [o for o in scene.objects if not o.id.startswith(("box", "cylinder"))]
     points = [o.position[:2] for o in main] + [tuple(p) for p in _path(action, main)]
+    if action == "hold-and-cut" and scene.second_hand is not None:   # and the end the second arm holds, in its reach
+        from .bimanual import hold_and_cut_point
+        from .robot import arm_view
+
+        held = hold_and_cut_point(scene, main[1])
+        return all(in_workspace(scene, p) for p in [o.position[:2] for o in main]) and \
+            in_workspace(arm_view(scene, scene.second_hand.id), [float(v) for v in held[:2]])
     return all(in_workspace(scene, p) for p in points)
 
 
@@ -220,6 +245,7 @@ def random_scene(action: str, seed: int, distractor: bool = False, distractors: 
     hand = _hand(rng)
     c = _xy(rng)
     objects: list[SceneObject]
+    second: Hand | None = None
     if action == "push":
         objects = [_obj("cube", "cube", "box", (0.05, 0.05, 0.05), c - np.array([0.08, 0.0]), 0.025, _angle(rng))]
     elif action == "push-together":
@@ -260,11 +286,16 @@ def random_scene(action: str, seed: int, distractor: bool = False, distractors: 
         objects = [_obj("cube", "cube", "box", (0.04, 0.04, 0.04), c - _unit(a) * dist / 2, 0.02, _angle(rng)),
                    _obj("bin", "bin", "container", (0.11, 0.11, 0.04), c + _unit(a) * dist / 2, 0.02, _angle(rng),
                         mass=0.4, wall=0.01)]
-    elif action in ("cut", "chop", "hold-and-cut"):
+    elif action == "hold-and-cut":   # drawn until both arms reach their parts (the demonstrations' scenes too)
+        for _ in range(_ATTEMPTS):
+            objects, second = _hold_and_cut_objects(rng)
+            if in_arm_workspace(action, Scene(tuple(objects), hand, second_hand=second)):
+                break
+    elif action in ("cut", "chop"):
         a = _angle(rng)
         dist = float(rng.uniform(0.17, 0.23))
-        knife = action != "chop"
-        blade = (0.14, 0.004, 0.07) if knife else (0.12, 0.004, 0.08)
+        knife = action == "cut"
+        blade = _KNIFE if knife else (0.12, 0.004, 0.08)
         objects = [SceneObject(knife and "knife" or "cleaver", "box", blade,
                                _xyz(c - _unit(a) * dist / 2, blade[2] / 2), yaw_quaternion(_angle(rng)),
                                knife and "knife" or "cleaver", mass=0.1, friction=1.0, tool=True),
@@ -282,15 +313,32 @@ def random_scene(action: str, seed: int, distractor: bool = False, distractors: 
         objects = [_obj("cup", "cup", "cover", _CUP, c, _CUP[2] / 2, yaw, mass=0.15, wall=0.006),
                    _obj("token", "token", "box", _TOKEN, c + rng.uniform(-0.004, 0.004, 2), _TOKEN[2] / 2,
                         yaw + float(rng.uniform(-0.3, 0.3)))]
-    second = None
-    if action == "hold-and-cut":   # the holding hand starts above, beyond the loaf seen from the knife
-        beyond = np.asarray(objects[1].position[:2]) + _unit(a) * 0.12
-        second = Hand((float(beyond[0]), float(beyond[1]), float(rng.uniform(0.36, 0.4))), id="hand2",
-                      base=(0.0, 0.45 if beyond[1] >= 0 else -0.45, 0.0), reach=0.85)   # mounted on its side
     count = max(distractors, 1 if distractor else 0)
     if count:
         objects += _distractors(action, objects, count, np.random.default_rng([seed, ACTIONS.index(action), 2]))
     return Scene(tuple(objects), hand, id=f"{action}-{seed:03d}", second_hand=second)
+
+
+def _hold_and_cut_objects(rng: np.random.Generator) -> tuple[list[SceneObject], Hand]:
+    """The knife, the long loaf (:data:`LONG_LOAF`) and the holding hand of a hold-and-cut scene.
+
+    The loaf's first half (its -x) points to the second arm's side of the table (+y, within 0.8 rad), where that
+    arm holds its end; the cut is in its middle, in the first arm's reach. The knife stands beside the loaf's
+    middle on either side; the second hand starts above and beyond the end it will hold.
+    """
+    yaw = -math.pi / 2 + float(rng.uniform(-0.8, 0.8))
+    along, across = _unit(yaw), _unit(yaw + math.pi / 2)
+    centre = np.array([rng.uniform(-0.15, 0.15), rng.uniform(-0.12, 0.0)])
+    side = 1.0 if rng.uniform() < 0.5 else -1.0
+    knife_at = centre + across * side * float(rng.uniform(0.15, 0.2)) + along * float(rng.uniform(-0.02, 0.06))
+    objects = [SceneObject("knife", "box", _KNIFE, _xyz(knife_at, _KNIFE[2] / 2), yaw_quaternion(_angle(rng)), "knife",
+                           mass=0.1, friction=1.0, tool=True),
+               SceneObject("bread", "box", LONG_LOAF, _xyz(centre, LONG_LOAF[2] / 2), yaw_quaternion(yaw), "bread",
+                           mass=0.2, friction=0.8, piece="bread-2")]
+    beyond = centre - along * (LONG_LOAF[0] / 2 + 0.05)
+    second = Hand((float(beyond[0]), float(beyond[1]), float(rng.uniform(0.36, 0.4))), id="hand2",
+                  base=(0.0, 0.45, 0.0), reach=0.85)   # mounted on the far side of the table
+    return objects, second
 
 
 def _push_together(scene: Scene, rng: np.random.Generator) -> list[Motion]:

@@ -43,10 +43,14 @@ from ..converters import mcap_messages as mm
 from .foxglove_scene import MOTION_SCHEMA, scene_entities
 from ..converters.mcap_extract import DEFAULT_MIN_DURATION, _build, _Tracker
 
-__all__ = ["build_mjcf", "scene_mjcf", "run_motions", "RunResult", "DEFAULT_TOLERANCE", "TIMESTEP", "require_mujoco"]
+__all__ = ["build_mjcf", "scene_mjcf", "run_motions", "RunResult", "DEFAULT_TOLERANCE", "TIMESTEP", "require_mujoco",
+           "ARM_CLEARANCE_CAP", "ArmWatch"]
 
 #: contacts closer than this (m) count as touching
 DEFAULT_TOLERANCE = 0.003
+#: m up to which a two-arm run measures the arms' least distance (:attr:`RunResult.arm_clearance`)
+ARM_CLEARANCE_CAP = 0.1
+_CLEARANCE_EVERY = 5   # steps between two measurements of the arms' distance (10 ms)
 #: MuJoCo's default time step (s)
 TIMESTEP = 0.002
 _NS = 1_000_000_000
@@ -174,6 +178,11 @@ class RunResult:
     cpu_time: float = 0.0     # s of this process's CPU (the simulation's speed on one core, whatever the load)
     links: list[str] = field(default_factory=list)       # the arm's bodies besides its hand (drawn in Foxglove)
     link_poses: np.ndarray | None = None                 # (steps, links, 7), as ``poses``
+    #: two arms: where they touched each other, one per pair of geoms (its first contact): (time, geom, geom, point)
+    arm_contacts: list[tuple[float, str, str, tuple[float, float, float]]] = field(default_factory=list)
+    #: two arms: their least distance over the run, (m, time, geom, geom), measured up to :data:`ARM_CLEARANCE_CAP`
+    #: (a distance at the cap means "at least that"); a negative one is a penetration
+    arm_clearance: tuple[float, float, str, str] | None = None
 
     @property
     def sim_time(self) -> float:
@@ -183,6 +192,60 @@ class RunResult:
         """The pose (x y z qx qy qz qw) of ``body`` at the step nearest to time ``t``."""
         k = int(np.clip(np.searchsorted(self.times, t), 0, len(self.times) - 1))
         return self.poses[k, self.bodies.index(body)]
+
+
+class ArmWatch:
+    """Whether two arms meet in a run: their contacts (MuJoCo's, which push them apart) and their least distance.
+
+    ``geoms`` are the two arms' geom ids. :meth:`step` reads the contact list at every step (cheap) and, when
+    ``measure``, the distance of the geom pairs whose bounding spheres come within :data:`ARM_CLEARANCE_CAP`
+    (``mj_geomDistance``).
+    """
+
+    def __init__(self, mujoco: Any, model: Any, geoms: Sequence[Sequence[int]]) -> None:
+        self.mujoco, self.model = mujoco, model
+        self.side = np.zeros(model.ngeom, dtype=int)
+        for n, ids in enumerate(geoms, start=1):
+            self.side[list(ids)] = n
+        pairs = [(i, j) for i in geoms[0] for j in geoms[1]]
+        self.gi = np.array([p[0] for p in pairs], dtype=int)
+        self.gj = np.array([p[1] for p in pairs], dtype=int)
+        self.rsum = model.geom_rbound[self.gi] + model.geom_rbound[self.gj]
+        self.seen: set[tuple[int, int]] = set()
+        self.contacts: list[tuple[float, str, str, tuple[float, float, float]]] = []
+        self.clearance: tuple[float, float, str, str] | None = None
+
+    def name(self, g: int) -> str:
+        return str(self.mujoco.mj_id2name(self.model, self.mujoco.mjtObj.mjOBJ_GEOM, g))
+
+    def step(self, data: Any, measure: bool) -> None:
+        if data.ncon:
+            con = data.contact
+            s1, s2 = self.side[con.geom1], self.side[con.geom2]
+            for c in np.nonzero((s1 > 0) & (s2 > 0) & (s1 != s2))[0].tolist():
+                a, b = int(con.geom1[c]), int(con.geom2[c])
+                a, b = (a, b) if s1[c] == 1 else (b, a)
+                d = float(con.dist[c])
+                if self.clearance is None or d < self.clearance[0]:
+                    self.clearance = (d, float(data.time), self.name(a), self.name(b))
+                if (a, b) not in self.seen:
+                    self.seen.add((a, b))
+                    x, y, z = (round(float(v), 4) for v in con.pos[c])
+                    self.contacts.append((float(data.time), self.name(a), self.name(b), (x, y, z)))
+        if not measure:
+            return
+        gx = data.geom_xpos
+        near = np.nonzero(np.linalg.norm(gx[self.gi] - gx[self.gj], axis=1) - self.rsum < ARM_CLEARANCE_CAP)[0]
+        best = (ARM_CLEARANCE_CAP, -1)
+        for q in near.tolist():
+            d = float(self.mujoco.mj_geomDistance(self.model, data, int(self.gi[q]), int(self.gj[q]),
+                                                  ARM_CLEARANCE_CAP, None))
+            if d < best[0]:
+                best = (d, q)
+        if self.clearance is None or best[0] < self.clearance[0]:
+            q = best[1]
+            self.clearance = (best[0], float(data.time), self.name(int(self.gi[q])) if q >= 0 else "",
+                              self.name(int(self.gj[q])) if q >= 0 else "")
 
 
 def _smooth(s: float) -> float:
@@ -231,8 +294,11 @@ def run_motions(scene: Scene, motions: Sequence[Motion], *, tolerance: float = D
     weld = {} if arm is not None else \
         {o: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_EQUALITY, f"grip/{o}") for o in scene.object_ids}
     split_eq = {p: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_EQUALITY, f"split/{o.id}") for p, o in cuttable.items()}
-    # the robot's links are one hand; two arms do not touch each other (their geoms do not collide, panda.xml)
+    # the robot's links are one hand; where two arms touch each other (they collide: robot.two_arm_mjcf) or come
+    # near, ArmWatch records it apart from the SEC's contacts (a contact there is a failure of its own)
     robots = {hand, second} if two_arms else {hand}
+    watch = ArmWatch(mujoco, model, [[g for g in range(model.ngeom) if geom_entity[g] == h] for h in (hand, second)]) \
+        if two_arms else None
     pairs = [(i, j) for i in range(model.ngeom) for j in range(i + 1, model.ngeom)
              if model.geom_bodyid[i] != model.geom_bodyid[j] and not (geom_entity[i] in robots and geom_entity[j] in robots)]
     gi = np.array([p[0] for p in pairs], dtype=int)
@@ -400,12 +466,16 @@ def run_motions(scene: Scene, motions: Sequence[Motion], *, tolerance: float = D
                 pair_keys = [frozenset((geom_entity[i], geom_entity[j])) for i, j in pairs]
                 grasps.append((data.time, "split", cuttable[piece].id))
         record(k)
+        if watch is not None:
+            watch.step(data, k % _CLEARANCE_EVERY == 0)
     tracker.frames = steps
     sec = _build(tracker, {e: _role(scene, e) for e in tracker.order}, name, "/contacts", {"min_duration": min_duration})
     sec = sec.replace(nodes=[n._replace(label=_label(scene, n.id)) for n in sec.nodes],
                       meta={**sec.meta, "source": {**sec.meta["source"], "simulator": f"MuJoCo {mujoco.__version__}"}})
     result = RunResult(sec, times, poses, recorded, frames, starts, grasps, links=links,
                        link_poses=link_poses if links else None)
+    if watch is not None:
+        result.arm_contacts, result.arm_clearance = watch.contacts, watch.clearance
     result.wall_time = time.perf_counter() - started
     result.cpu_time = time.process_time() - cpu
     if log is not None:
@@ -580,14 +650,29 @@ class Execution:
         return all(r["ok"] is not False for r in self.requirements)
 
     @property
+    def arms_apart(self) -> bool:
+        """No two arms touched each other in the run (one arm: true)."""
+        return not self.run.arm_contacts
+
+    @property
     def success(self) -> bool:
-        """The executed SEC is the model's under the plan's bindings and every measured requirement is met."""
-        return self.equivalent and self.requirements_met
+        """The executed SEC is the model's under the plan's bindings, every measured requirement is met and no
+        two arms touched each other."""
+        return self.equivalent and self.requirements_met and self.arms_apart
+
+    def arm_contact_lines(self) -> list[str]:
+        """Where and when the two arms touched each other, one line per pair of geoms (its first contact)."""
+        return [f"the arms touch: {a} and {b} at t = {t:.3f} s at ({', '.join(f'{v:+.3f}' for v in p)}) m"
+                for t, a, b, p in self.run.arm_contacts]
 
     def to_dict(self) -> dict[str, Any]:
         return {"hand": self.plan.hand, "success": self.success, "equivalent": self.equivalent, "difference": self.difference,
                 "bindings": dict(self.plan.bindings), "side_effects": self.side_effects,
                 "requirements": self.requirements,
+                **({"arm_contacts": [{"time": round(t, 4), "geoms": [a, b], "position": list(p)}
+                                     for t, a, b, p in self.run.arm_contacts],
+                    "arm_clearance": {"distance": round(c[0], 5), "time": round(c[1], 4), "geoms": [c[2], c[3]]}}
+                   if (c := self.run.arm_clearance) is not None else {}),
                 "sim_time": round(self.run.sim_time, 6), "wall_time": round(self.run.wall_time, 6),
                 "real_time_factor": round(self.run.sim_time / self.run.wall_time, 3) if self.run.wall_time else None,
                 "executed_sec": to_document(self.executed)}

@@ -544,6 +544,10 @@ def plan_errors(p: Plan) -> list[Diagnostic]:
             if not errors and abs(traj.duration - length) > 0.01:
                 bad("plan-trajectory", f"the {key.replace('_', ' ')}'s trajectory lasts {traj.duration:.3f} s, its "
                     f"segments {length:.3f} s", key, "points")
+        if second and not out:   # two arms in one model: they must not meet (they collide there)
+            from .arm_bimanual import clearance_errors
+
+            out += clearance_errors(scene, p.arm, p.second_arm)
     return out
 
 

@@ -22,7 +22,8 @@ from .scene import Scene
 
 __all__ = ["Robot", "PANDA", "robot_xml", "arm_mjcf", "base_pose", "body_names", "model_for", "require",
            "BASE_CLEARANCE", "WORKSPACE", "in_workspace", "arm_geometry", "arm_view", "two_arm_mjcf", "arm_bodies",
-           "two_arm_geometry"]
+           "two_arm_geometry", "ARM_CONTACT_BITS", "hand_box", "geom_size",
+           "wrist_radius"]
 
 #: m between the base's footprint and the table's edge
 BASE_CLEARANCE = 0.01
@@ -153,10 +154,36 @@ def two_arm_mjcf(scene: Scene, robot: Robot = PANDA, scene_xml: str | None = Non
 
     Every name of an arm (bodies, joints, geoms, sites, tendon, equality, actuators) is prefixed with its hand's
     id and a slash (``hand2/joint1``), except its hand body and hand geom, which carry the hand's id: the SEC's
-    hand node. ``scene_xml`` as for :func:`arm_mjcf`.
+    hand node. The arms collide with each other (:data:`ARM_CONTACT_BITS`), each with the table and the objects,
+    neither with itself (as one arm in :func:`arm_mjcf`). ``scene_xml`` as for :func:`arm_mjcf`.
     """
     arms = [(h.id, f"{h.id}/", base_pose(arm_view(scene, h.id), robot)) for h in scene.hands]
     return _with_arms(scene, robot, scene_xml, arms, f"2x{robot.name}")
+
+
+#: the contact bits of each arm of a two-arm model (contype, conaffinity): as ``panda.xml``'s (2, 1), so every arm
+#: touches the table and the objects and none touches itself, plus one bit of its own in its contype that only the
+#: other arm's conaffinity has: arm A's geoms collide with arm B's (MuJoCo: contype_a & conaffinity_b or the reverse)
+ARM_CONTACT_BITS = ((2 | 4, 1 | 8), (2 | 8, 1 | 4))
+
+
+def geom_size(robot: Robot, name: str) -> tuple[float, ...]:
+    """The ``size`` of the robot's geom ``name`` in its MJCF (half sizes of a box, the radius of a cylinder)."""
+    geom = ET.fromstring(robot_xml(robot)).find(f".//geom[@name='{name}']")
+    assert geom is not None, name
+    return tuple(float(v) for v in geom.get("size", "").split())
+
+
+def hand_box(robot: Robot = PANDA) -> tuple[float, float, float]:
+    """The half sizes (m) of the robot's hand geom (the Franka Hand's body without the fingers), from its MJCF:
+    x across the fingers' pads, y along their opening (20 cm across for the Panda), z up the hand."""
+    hx, hy, hz = geom_size(robot, "hand")
+    return hx, hy, hz
+
+
+def wrist_radius(robot: Robot = PANDA) -> float:
+    """The radius (m) of the robot's last link (the wrist just above the hand: 4.5 cm for the Panda), from its MJCF."""
+    return geom_size(robot, "link7")[0]
 
 
 def _rename(tree: ET.Element, prefix: str, hand: str) -> None:
@@ -187,12 +214,17 @@ def _with_arms(scene: Scene, robot: Robot, scene_xml: str | None,
     root.insert(0, first.find("compiler"))  # type: ignore[arg-type]   # joint ranges in radians
     world = root.find("worldbody")
     assert world is not None
-    for hand_id, prefix, (pos, yaw) in arms:
+    for i, (hand_id, prefix, (pos, yaw)) in enumerate(arms):
         arm = ET.fromstring(robot_xml(robot))
         for tag in ("worldbody", "tendon", "equality", "actuator"):
             el = arm.find(tag)
             if el is not None:
                 _rename(el, prefix, hand_id)
+        if len(arms) == 2:   # the two arms collide with each other (not each with itself): ARM_CONTACT_BITS
+            contype, conaffinity = ARM_CONTACT_BITS[i]
+            for geom in arm.iter("geom"):
+                geom.set("contype", str(contype))
+                geom.set("conaffinity", str(conaffinity))
         link0 = arm.find("worldbody/body")
         assert link0 is not None
         link0.set("pos", " ".join(f"{v:.9g}" for v in pos))

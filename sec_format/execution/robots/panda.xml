@@ -18,7 +18,8 @@
     optimization", IEEE RA-L 4(4), 2019 (rounded); inertias follow from the simple collision shapes.
 
   Collision geometry is simple capsules and boxes of about the links' size (not the vendor's meshes). Robot
-  geoms have contype 2 / conaffinity 1: they touch the table and the objects, not each other. Gravity is
+  geoms have contype 2 / conaffinity 1: they touch the table and the objects, not each other (two arms in one
+  model collide with each other: robot.two_arm_mjcf adds a contype bit to each that only the other's conaffinity has). Gravity is
   compensated per body (gravcomp) through the actuators (actuatorgravcomp), as the robot's own controller
   does, within the torque limits. The arm's joint actuators are PD position servos: force = kp (ctrl - q) -
   kv qdot, limited to the joint torque; the executor sends ctrl = q_ref + (kv / kp) qdot_ref, so that the
