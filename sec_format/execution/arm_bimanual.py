@@ -296,6 +296,24 @@ ARM_CLEARANCE = 0.01
 _CHECK_STEP = 0.02   # s between the points of the two trajectories where the arms' distance is measured
 
 
+def _positions_at(traj: ArmTrajectory, times: np.ndarray) -> np.ndarray:
+    """The trajectory's joint positions at ``times`` (quintic Hermite between its points, as :func:`~.timing.hermite`
+    interpolates one time; held at its ends), all at once."""
+    tk = traj.times
+    if len(tk) < 2:
+        return np.repeat(traj.positions[:1], len(times), axis=0)
+    k = np.clip(np.searchsorted(tk, times, side="right") - 1, 0, len(tk) - 2)
+    h = (tk[k + 1] - tk[k])[:, None]
+    u = np.clip((times[:, None] - tk[k][:, None]) / h, 0.0, 1.0)
+    p0, p1 = traj.positions[k], traj.positions[k + 1]
+    v0, v1 = traj.velocities[k] * h, traj.velocities[k + 1] * h
+    a0, a1 = traj.accelerations[k] * h * h, traj.accelerations[k + 1] * h * h
+    u2, u3, u4, u5 = u * u, u ** 3, u ** 4, u ** 5
+    return ((1 - 10 * u3 + 15 * u4 - 6 * u5) * p0 + (u - 6 * u3 + 8 * u4 - 3 * u5) * v0
+            + (0.5 * u2 - 1.5 * u3 + 1.5 * u4 - 0.5 * u5) * a0 + (10 * u3 - 15 * u4 + 6 * u5) * p1
+            + (-4 * u3 + 7 * u4 - 3 * u5) * v1 + (0.5 * u3 - u4 + 0.5 * u5) * a1)
+
+
 def arm_clearance(scene: Scene, first: ArmTrajectory, second: ArmTrajectory, robot: Robot = PANDA,
                   within: float = ARM_CLEARANCE) -> tuple[float, float, str, str, float | None]:
     """The two arms' least distance (m) along their timed trajectories, when (s), between which geoms, and when
@@ -308,7 +326,6 @@ def arm_clearance(scene: Scene, first: ArmTrajectory, second: ArmTrajectory, rob
     import mujoco
 
     from .robot import two_arm_mjcf
-    from .timing import hermite
 
     assert scene.second_hand is not None
     model = mujoco.MjModel.from_xml_string(two_arm_mjcf(scene, robot))
@@ -328,11 +345,16 @@ def arm_clearance(scene: Scene, first: ArmTrajectory, second: ArmTrajectory, rob
     best = (cap, 0.0, int(gi[0]), int(gj[0]))
     came: float | None = None
     end = max(first.duration, second.duration)
-    for t in np.append(np.arange(0.0, end, _CHECK_STEP), end):
-        for traj, qadr, fingers, _ in arms:
-            data.qpos[qadr] = hermite(traj.times, traj.positions, traj.velocities, traj.accelerations, float(t))[0]
-            width = next((g["width"] for g in reversed(traj.gripper) if g["time"] <= t + 1e-9), 0.0)
-            data.qpos[fingers] = width / 2
+    ts = np.append(np.arange(0.0, end, _CHECK_STEP), end)
+    sampled = []
+    for traj, qadr, fingers, _ in arms:
+        grip_t = np.array([g["time"] for g in traj.gripper], dtype=float)
+        widths = np.array([0.0] + [g["width"] for g in traj.gripper], dtype=float)
+        sampled.append((_positions_at(traj, ts), widths[np.searchsorted(grip_t, ts + 1e-9, side="right")]))
+    for n, t in enumerate(ts):
+        for (_, qadr, fingers, _), (qs, width) in zip(arms, sampled):
+            data.qpos[qadr] = qs[n]
+            data.qpos[fingers] = width[n] / 2
         mujoco.mj_kinematics(model, data)
         gx = data.geom_xpos
         for q in np.nonzero(np.linalg.norm(gx[gi] - gx[gj], axis=1) - rsum < best[0])[0].tolist():
