@@ -119,3 +119,29 @@ def test_cli_demonstrates_plans_and_simulates_stir_with_the_arm(models: dict[str
     out = done.output
     assert "arm hand" in out and "executed SEC matches the model's" in out
     assert load_scene(EXAMPLES / "stir-seed1.json").object("spoon").tool
+
+
+def _across_the_cut(ex: object, scene: object) -> float:
+    """m the held blade's centre is off the middle of the cut's gap (along the loaf's axis) when the piece appears."""
+    run = ex.run  # type: ignore[attr-defined]
+    blade = next(o for o in scene.objects if o.tool)  # type: ignore[attr-defined]
+    loaf = next(o for o in scene.objects if o.piece)  # type: ignore[attr-defined]
+    t = next(e[0] for e in run.grasp_events if e[1] == "split")
+    pose = run.poses[int(np.searchsorted(run.times, t))]
+    first, second = pose[run.bodies.index(loaf.id), :3], pose[run.bodies.index(loaf.piece), :3]
+    axis = (second - first) * np.array([1.0, 1.0, 0.0])
+    return float((pose[run.bodies.index(blade.id), :3] - (first + second) / 2) @ (axis / np.linalg.norm(axis)))
+
+
+def test_the_arm_carries_a_held_tool_s_weight_so_a_chop_stays_in_the_cut(models: dict[str, sf.SEC]) -> None:
+    """Chop seed 2037 of the 100-scene bench (one bystander): the arm's controller compensates the cleaver's
+    weight, so the blade passes through the middle of the 8 mm gap and touches both halves when the piece appears.
+
+    Uncompensated, the 0.27 kg cleaver bent the servos: the blade was 0.94 mm off the middle at the split (2 mm
+    clear of each half when centred, so more than the 3 mm contact tolerance from the piece), and the run had the
+    cleaver-bread-2 row N at the key event where the piece appears (the model: T)."""
+    scene = make_scene("chop", 2037, 1)
+    p = plan(models["chop"], scene, hand="arm")
+    ex = simulate(p)
+    assert abs(_across_the_cut(ex, scene)) < 0.0006
+    assert ex.success, ex.difference

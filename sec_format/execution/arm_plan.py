@@ -484,6 +484,37 @@ class ArmDriver:
     def duration(self) -> float:
         return self.arm.duration
 
+    def payload_torque(self, data: Any) -> np.ndarray:
+        """The joint torques that carry the weight of what the fingers hold (a grasp: a free body both pads touch).
+
+        The arm's own links are gravity-compensated (``actuatorgravcomp`` in
+        the robot's MJCF) as the robot's controller does; a held object is a
+        payload it compensates too, as the Franka controller does with the load
+        set for a grasp (its mass and centre of mass; here the held body's, from
+        the model). Uncompensated, a tool of 0.1-0.5 kg at 0.6 m from the base
+        bent the servos (kp 2000 Nm/rad) by up to 1 mm at the TCP, and a blade
+        that should pass through the middle of a cut's 8 mm gap was up to 1 mm
+        off it (more than the contact tolerance leaves: cut and chop failed).
+        """
+        out = np.zeros(len(self._dofs))
+        if self.arm.hand_shape != "grasp" or not data.ncon:
+            return out
+        import mujoco
+
+        model = self._model
+        con = data.contact
+        b1, b2 = model.geom_bodyid[con.geom1], model.geom_bodyid[con.geom2]
+        left, right = self._fingers
+        by_left = set(b2[b1 == left].tolist()) | set(b1[b2 == left].tolist())
+        by_right = set(b2[b1 == right].tolist()) | set(b1[b2 == right].tolist())
+        for body in by_left & by_right:
+            adr = model.body_jntadr[body]
+            if adr < 0 or model.jnt_type[adr] != mujoco.mjtJoint.mjJNT_FREE:
+                continue
+            mujoco.mj_jac(model, data, self._jacp, None, data.xipos[body], self._flange)
+            out += self._jacp[:, self._dofs].T @ (-model.body_mass[body] * model.opt.gravity)
+        return out
+
     def start(self, mujoco: Any, model: Any, data: Any) -> None:
         """The arm at the trajectory's first point, the gripper at its first command's width."""
         pre = self.prefix
@@ -493,7 +524,12 @@ class ArmDriver:
         kp = model.actuator_gainprm[self._act, 0]
         kv = -model.actuator_biasprm[self._act, 2]
         self._ratio = kv / kp
+        self._kp = kp
         self._model = model
+        self._dofs = np.array([model.jnt_dofadr[model.joint(pre + n).id] for n in self.robot.joint_names])
+        self._fingers = (model.body(pre + "left_finger").id, model.body(pre + "right_finger").id)
+        self._flange = model.body(pre + "hand").id
+        self._jacp = np.zeros((3, model.nv))
         data.qpos[self._qadr] = self.arm.positions[0]
         width = self.arm.gripper[0]["width"] if self.arm.gripper else 0.0
         for j in ("finger_joint1", "finger_joint2"):
@@ -507,7 +543,7 @@ class ArmDriver:
 
         a = self.arm
         q, v = hermite(a.times, a.positions, a.velocities, a.accelerations, t)
-        data.ctrl[self._act] = q + self._ratio * v
+        data.ctrl[self._act] = q + self._ratio * v + self.payload_torque(data) / self._kp
         width, force = 0.0, self.robot.grasp_force
         for g in a.gripper:
             if g["time"] <= t + 1e-9:
