@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import json
 import sys
 from pathlib import Path
@@ -119,12 +121,18 @@ def similarity(a: str, b: str, out_format: str, in_format: str | None, weight: f
 @click.option("-q", "--quiet", is_flag=True, help="Print nothing on success, and no warnings.")
 @click.option("--anchors", "with_anchors", is_flag=True,
               help="Also compute the spatial anchors from the observations' poses, store and print them (sec anchors).")
+@click.option("--up", metavar="auto|X,Y,Z", default=None,
+              help="With --anchors: the recordings' positions are in a camera's frame (MANIAC: z is depth); turn them so "
+                   "that this direction is up before the anchors are computed. auto: the normal of the table plane "
+                   "through the objects at each recording's first key event (the recordings' common one where a "
+                   "recording's own cannot be told).")
 @force_option
 @handle_errors
 def learn(files: tuple[str, ...], label: str | None, output: str, goal_category: str | None, threshold: float | None,
           increment: float | None, match: float | None, paper: bool, seed: str | None, mode: str, match_mode: str,
           denoise: bool | None, labels: bool,
-          in_format: str | None, to_format: str | None, out_format: str, quiet: bool, with_anchors: bool = False) -> None:
+          in_format: str | None, to_format: str | None, out_format: str, quiet: bool, with_anchors: bool = False,
+          up: str | None = None) -> None:
     """Learn a model of one manipulation from several observations (Fig. 8, steps 5A and 5B).
 
     FILES are recordings, or folders of one class's recordings; a single labelled data set (a folder of class
@@ -150,6 +158,7 @@ def learn(files: tuple[str, ...], label: str | None, output: str, goal_category:
         from ..core.errors import UsageError
 
         for given, opt in ((label, "--label"), (goal_category, "--goal-category"), (with_anchors or None, "--anchors"),
+                           (up, "--up"),
                            (to_format if to_format not in (None, "json") else None, "--to")):
             if given is not None:
                 raise UsageError(f"{opt} does not apply to a model set (one model per class, labelled by the data)",
@@ -157,6 +166,7 @@ def learn(files: tuple[str, ...], label: str | None, output: str, goal_category:
         _learn_set(data, output, dict(kw, clean=denoise, robust=not paper, match_mode=match_mode, learn_mode=mode,
                                       labels=labels), in_format, out_format, quiet)
         return
+    direction = _up_direction(up, with_anchors)
     secs = []
     with progress(_recordings(files), "reading") as items:
         for path in items:
@@ -175,7 +185,10 @@ def learn(files: tuple[str, ...], label: str | None, output: str, goal_category:
     if with_anchors:  # spatial anchors (step 6B) from the observations as the model saw them (commands/execution.py)
         from .execution import add_anchors
 
-        model = add_anchors(model, files, read=[learned.preparation.apply(s) for s in secs])
+        read = [learned.preparation.apply(s) for s in secs]
+        if up is not None:   # camera frames: the poses turned so that the table's up is z (execution/camera.py)
+            read = _levelled(read, direction, secs)
+        model = add_anchors(model, files, read=read)
     fmt = get_format(to_format) if to_format else detect_format(output, True)
     write(model, output, fmt.name)
     if fmt.name == "text":
@@ -195,6 +208,41 @@ def learn(files: tuple[str, ...], label: str | None, output: str, goal_category:
             from .execution import print_anchors
 
             print_anchors(model)
+
+
+def _up_direction(up: str | None, with_anchors: bool) -> tuple[float, float, float] | None:
+    """``--up``'s direction (None for auto or not given); a bad value or ``--up`` without ``--anchors`` is a usage error."""
+    from ..core.errors import UsageError
+
+    if up is None or up == "auto":
+        if up is not None and not with_anchors:
+            raise UsageError("--up turns the poses the spatial anchors are computed from: give --anchors too", code="usage")
+        return None
+    if not with_anchors:
+        raise UsageError("--up turns the poses the spatial anchors are computed from: give --anchors too", code="usage")
+    parts = up.split(",")
+    try:
+        values = tuple(float(v) for v in parts)
+    except ValueError:
+        values = ()
+    if len(values) != 3 or not all(math.isfinite(v) for v in values) or math.hypot(*values) < 1e-9:
+        raise UsageError(f"--up {up!r}: give auto or a direction X,Y,Z (three numbers, not all 0)", code="usage")
+    return values  # type: ignore[return-value]
+
+
+def _levelled(secs: list[Any], up: tuple[float, float, float] | None, raw: list[Any]) -> list[Any]:
+    """The observations turned so that ``up`` (None: each one's table normal in ``raw``, the recordings as read:
+    :func:`~sec_format.execution.camera.level_all`) is z; one turned by the recordings' common up is warned about."""
+    from ..core.errors import UsageError
+    from ..execution.camera import level_all
+
+    try:
+        out, notes = level_all(secs, up, raw)
+    except ValueError as exc:
+        raise UsageError(f"--up auto: {exc}; give the direction as --up X,Y,Z", code="usage") from None
+    for note in notes:
+        warn(note, code="up-common")
+    return out
 
 
 def _print_learned(output: str, name: str | None, n: int, learned: Any) -> None:

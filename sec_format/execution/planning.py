@@ -367,8 +367,11 @@ def plan(model: SecSource, scene: Scene, bind: Mapping[str, str] | None = None, 
         g_row = model.row(m_p, m_g) if m_g else ""
         lift = next((k for k in range(touch, release) if g_row and g_row[k] == "N"), touch + 1)
         s_row = model.row(m_p, m_s) if m_s else ""
+        # where it is set down: the first touch of the table or the secondary after the lift; a model without a
+        # table row (a vision recording that does not segment the table: MANIAC) does not say, so where the hand
+        # let go of it (the lift's key event, release - 1, was a pose still in the air over the base)
         place = next((k for k in range(lift + 1, release + 1)
-                      if (g_row and g_row[k] == "T") or (s_row and s_row[k] == "T")), release - 1)
+                      if (g_row and g_row[k] == "T") or (s_row and s_row[k] == "T")), release - 1 if g_row else release)
         on_secondary = bool(s_row) and s_row[place] == "T" and not (g_row and g_row[place] == "T")
         end = _mean(anchors, place, "primary")
         if end is None:
@@ -382,6 +385,8 @@ def plan(model: SecSource, scene: Scene, bind: Mapping[str, str] | None = None, 
         else:
             start = _mean(anchors, touch, "primary")
             xy = origin + rot @ (end - start)  # type: ignore[operator]
+            if s is not None and s_row and s_row[release] == "N" and not on_secondary:
+                xy = _clear_of(p, s, origin, xy)
         z = (s.top if on_secondary and s is not None else 0.0) + p.size[2] / 2
         if on_secondary and s is not None and s.shape == "container":   # put inside: on the container's bottom
             z = s.bottom + s.wall + p.size[2] / 2
@@ -545,6 +550,32 @@ def plan_errors(p: Plan) -> list[Diagnostic]:
                 bad("plan-trajectory", f"the {key.replace('_', ' ')}'s trajectory lasts {traj.duration:.3f} s, its "
                     f"segments {length:.3f} s", key, "points")
     return out
+
+
+#: m the object set down apart from the secondary keeps off it (the open fingers' margin and pad round the object)
+SET_DOWN_CLEARANCE = 0.03
+
+
+def _clear_of(p: Any, s: Any, origin: np.ndarray, xy: np.ndarray) -> np.ndarray:
+    """Where ``p`` is set down: the learned ``xy``, or, where ``p`` there (and the open fingers round it, within
+    :data:`SET_DOWN_CLEARANCE`) would still touch ``s``, which the model has it apart from at the release, further
+    along the learned displacement from ``origin`` until it is clear.
+
+    The learned displacement is a length for the demonstrations' objects: from recordings of other objects (a
+    cup taken off a box in MANIAC, 8 cm) it may not clear the scene's base (10 cm wide, the cube 4 cm), while
+    its direction and the object's drop still come from the anchors.
+    """
+    d = np.array([xy[0] - origin[0], xy[1] - origin[1], 0.0])
+    length = float(np.linalg.norm(d))
+    if length < 1e-6:
+        return xy
+    unit = d / length
+    grown = replace(p, size=tuple(v + 2 * SET_DOWN_CLEARANCE for v in p.size[:2]) + (p.size[2],))
+    for step in range(200):   # 5 mm steps, up to 1 m
+        at = origin + unit * (length + 0.005 * step)
+        if penetration(replace(grown, position=(float(at[0]), float(at[1]), s.position[2])), s) <= 0:
+            return np.array([at[0], at[1], xy[2] if len(xy) > 2 else 0.0])
+    return xy
 
 
 def _check_feasible(scene: Scene, motions: list[Motion], moved: Any, secondary: Any, also: tuple[str, ...] = ()) -> None:
