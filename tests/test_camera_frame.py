@@ -48,10 +48,12 @@ def test_a_recording_whose_own_plane_cannot_be_told_takes_the_recordings_common_
     few = secs[0].replace(annotations=[a for a in secs[0].annotations if a.node in {"4", "5", "8"} or a.event > 0])
     with pytest.raises(ValueError, match="the table plane needs 4"):
         table_up(few)
-    out, notes = level_all([few, *secs[1:]])
+    pixels = sf.read(DATA / "small" / "HIDING_SECs" / "Hiding_02")   # 2-D image positions: nothing to level
+    out, notes = level_all([few, *secs[1:], pixels])
     assert len(notes) == 1 and "common up" in notes[0]
     assert out[0].meta["levelled"]["common"] and not out[0].meta["levelled"]["estimated"]
-    assert all(s.meta["levelled"]["estimated"] for s in out[1:])
+    assert all(s.meta["levelled"]["estimated"] for s in out[1:-1])
+    assert out[-1] is pixels and "levelled" not in out[-1].meta
 
 
 def test_cli_up_needs_anchors_and_a_direction(tmp_path: Path) -> None:

@@ -64,9 +64,14 @@ def _object_positions(sec: SEC) -> list[np.ndarray]:
     return []
 
 
+def _units(sec: SEC) -> set[str | None]:
+    """The position units the pose annotations of ``sec`` name (None: not named, metres)."""
+    return {(a.extra or {}).get("position_units") for a in sec.annotations if a.pose is not None}
+
+
 def table_up(sec: SEC) -> TableUp:
     """The up direction of the table ``sec`` was recorded on (:class:`ValueError` saying why it cannot be told)."""
-    units = {(a.extra or {}).get("position_units") for a in sec.annotations if a.pose is not None}
+    units = _units(sec)
     if units - {None, "m"}:
         raise ValueError(f"its positions are in {', '.join(sorted(map(str, units - {None, 'm'})))}, not metres")
     pts = _object_positions(sec)
@@ -153,7 +158,8 @@ def level_all(secs: Sequence[SEC], up: Sequence[float] | None = None,
     more than :data:`AGREE_DEG` off the first mean), and a recording whose own
     estimate cannot be made (too few objects, not in one plane) or is more than
     :data:`AGREE_DEG` off the common one (four objects that do not span the
-    table) is turned by the common up instead.
+    table) is turned by the common up instead. Recordings in image pixels are
+    left as they are (the anchors leave them out).
     """
     if up is not None:
         return [level(s, up) for s in secs], []
@@ -178,6 +184,9 @@ def level_all(secs: Sequence[SEC], up: Sequence[float] | None = None,
     out: list[SEC] = []
     notes: list[str] = []
     for s, t, why in zip(secs, own, reasons):
+        if _units(s) - {None, "m"}:   # image pixels: nothing to level (the anchors leave them out, saying so)
+            out.append(s)
+            continue
         off = math.degrees(math.acos(float(np.clip(np.asarray(t.up) @ common, -1.0, 1.0)))) if t is not None else None
         if t is not None and off is not None and off <= AGREE_DEG:
             done = level(s, t.up)
