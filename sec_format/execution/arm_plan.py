@@ -528,7 +528,7 @@ class ArmDriver:
         self._model = model
         self._dofs = np.array([model.jnt_dofadr[model.joint(pre + n).id] for n in self.robot.joint_names])
         self._fingers = (model.body(pre + "left_finger").id, model.body(pre + "right_finger").id)
-        self._flange = model.body(pre + "hand").id
+        self._flange = model.body(self._hand).id   # the hand body carries the hand's id (robot.arm_bodies)
         self._jacp = np.zeros((3, model.nv))
         data.qpos[self._qadr] = self.arm.positions[0]
         width = self.arm.gripper[0]["width"] if self.arm.gripper else 0.0
