@@ -49,6 +49,7 @@ _GRASP_MARGIN = 0.01       # m the open fingers leave on each side of a grasped 
 #: m the fingers open each side of an object they let go of inside a container (enough to let go; the fingers
 #: keep more than the contact tolerance off the walls wherever the object stands in the cavity)
 _RELEASE_MARGIN = 0.004
+_HELD_EVERY = 10            # control steps (2 ms each) between two looks at what the fingers hold (a payload)
 _RELEASE_LIFT = 0.012      # m the hand rises while the fingers open (it leaves the object upwards, as a palm does)
 
 
@@ -496,24 +497,28 @@ class ArmDriver:
         that should pass through the middle of a cut's 8 mm gap was up to 1 mm
         off it (more than the contact tolerance leaves: cut and chop failed).
         """
-        out = np.zeros(len(self._dofs))
-        if self.arm.hand_shape != "grasp" or not data.ncon:
-            return out
-        import mujoco
-
         model = self._model
-        con = data.contact
-        b1, b2 = model.geom_bodyid[con.geom1], model.geom_bodyid[con.geom2]
-        left, right = self._fingers
-        by_left = set(b2[b1 == left].tolist()) | set(b1[b2 == left].tolist())
-        by_right = set(b2[b1 == right].tolist()) | set(b1[b2 == right].tolist())
-        for body in by_left & by_right:
-            adr = model.body_jntadr[body]
-            if adr < 0 or model.jnt_type[adr] != mujoco.mjtJoint.mjJNT_FREE:
-                continue
-            mujoco.mj_jac(model, data, self._jacp, None, data.xipos[body], self._flange)
+        self._calls += 1
+        if self._calls % _HELD_EVERY == 1 or _HELD_EVERY == 1:   # what is held changes slowly: looked up every 20 ms
+            self._held = self._held_bodies(data)
+        out = np.zeros(len(self._dofs))
+        for body in self._held:
+            self._mj_jac(model, data, self._jacp, None, data.xipos[body], self._flange)
             out += self._jacp[:, self._dofs].T @ (-model.body_mass[body] * model.opt.gravity)
         return out
+
+    def _held_bodies(self, data: Any) -> list[int]:
+        """The free bodies both finger pads touch now."""
+        if not data.ncon:
+            return []
+        bodies = self._model.geom_bodyid
+        b1, b2 = bodies[data.contact.geom1], bodies[data.contact.geom2]
+        left, right = self._fingers
+        by_left = np.concatenate([b2[b1 == left], b1[b2 == left]])
+        if not by_left.size:
+            return []
+        by_right = np.concatenate([b2[b1 == right], b1[b2 == right]])
+        return [b for b in np.intersect1d(by_left, by_right).tolist() if self._free[b]]
 
     def start(self, mujoco: Any, model: Any, data: Any) -> None:
         """The arm at the trajectory's first point, the gripper at its first command's width."""
@@ -530,6 +535,10 @@ class ArmDriver:
         self._fingers = (model.body(pre + "left_finger").id, model.body(pre + "right_finger").id)
         self._flange = model.body(self._hand).id   # the hand body carries the hand's id (robot.arm_bodies)
         self._jacp = np.zeros((3, model.nv))
+        self._mj_jac = mujoco.mj_jac
+        self._calls, self._held = 0, []
+        adr = model.body_jntadr
+        self._free = [bool(adr[b] >= 0 and model.jnt_type[adr[b]] == mujoco.mjtJoint.mjJNT_FREE) for b in range(model.nbody)]
         data.qpos[self._qadr] = self.arm.positions[0]
         width = self.arm.gripper[0]["width"] if self.arm.gripper else 0.0
         for j in ("finger_joint1", "finger_joint2"):
@@ -543,10 +552,12 @@ class ArmDriver:
 
         a = self.arm
         q, v = hermite(a.times, a.positions, a.velocities, a.accelerations, t)
-        data.ctrl[self._act] = q + self._ratio * v + self.payload_torque(data) / self._kp
         width, force = 0.0, self.robot.grasp_force
         for g in a.gripper:
             if g["time"] <= t + 1e-9:
                 width, force = g["width"], g["max_force"]
+        # a payload only while the gripper of a grasp is told to close (the flat hand's closed fingers push)
+        held = a.hand_shape == "grasp" and width <= 0.0
+        data.ctrl[self._act] = q + self._ratio * v + (self.payload_torque(data) / self._kp if held else 0.0)
         data.ctrl[self._grip] = width
         self._model.actuator_forcerange[self._grip] = (-force, force)
