@@ -50,6 +50,7 @@ _GRASP_MARGIN = 0.01       # m the open fingers leave on each side of a grasped 
 #: m the fingers open each side of an object they let go of inside a container (enough to let go; the fingers
 #: keep more than the contact tolerance off the walls wherever the object stands in the cavity)
 _RELEASE_MARGIN = 0.004
+_HELD_EVERY = 10            # control steps (2 ms each) between two looks at what the fingers hold (a payload)
 _RELEASE_LIFT = 0.012      # m the hand rises while the fingers open (it leaves the object upwards, as a palm does)
 #: m/s (mean over the segment) the closed fingers push an object across onto another one at most (push from x to
 #: y). Friction closes a loop there: the fingers (friction 1) hold the cube down on slab y with up to their push
@@ -499,6 +500,41 @@ class ArmDriver:
     def duration(self) -> float:
         return self.arm.duration
 
+    def payload_torque(self, data: Any) -> np.ndarray:
+        """The joint torques that carry the weight of what the fingers hold (a grasp: a free body both pads touch).
+
+        The arm's own links are gravity-compensated (``actuatorgravcomp`` in
+        the robot's MJCF) as the robot's controller does; a held object is a
+        payload it compensates too, as the Franka controller does with the load
+        set for a grasp (its mass and centre of mass; here the held body's, from
+        the model). Uncompensated, a tool of 0.1-0.5 kg at 0.6 m from the base
+        bent the servos (kp 2000 Nm/rad) by up to 1 mm at the TCP, and a blade
+        that should pass through the middle of a cut's 8 mm gap was up to 1 mm
+        off it (more than the contact tolerance leaves: cut and chop failed).
+        """
+        model = self._model
+        self._calls += 1
+        if self._calls % _HELD_EVERY == 1 or _HELD_EVERY == 1:   # what is held changes slowly: looked up every 20 ms
+            self._held = self._held_bodies(data)
+        out = np.zeros(len(self._dofs))
+        for body in self._held:
+            self._mj_jac(model, data, self._jacp, None, data.xipos[body], self._flange)
+            out += self._jacp[:, self._dofs].T @ (-model.body_mass[body] * model.opt.gravity)
+        return out
+
+    def _held_bodies(self, data: Any) -> list[int]:
+        """The free bodies both finger pads touch now."""
+        if not data.ncon:
+            return []
+        bodies = self._model.geom_bodyid
+        b1, b2 = bodies[data.contact.geom1], bodies[data.contact.geom2]
+        left, right = self._fingers
+        by_left = np.concatenate([b2[b1 == left], b1[b2 == left]])
+        if not by_left.size:
+            return []
+        by_right = np.concatenate([b2[b1 == right], b1[b2 == right]])
+        return [b for b in np.intersect1d(by_left, by_right).tolist() if self._free[b]]
+
     def start(self, mujoco: Any, model: Any, data: Any) -> None:
         """The arm at the trajectory's first point, the gripper at its first command's width."""
         pre = self.prefix
@@ -508,7 +544,16 @@ class ArmDriver:
         kp = model.actuator_gainprm[self._act, 0]
         kv = -model.actuator_biasprm[self._act, 2]
         self._ratio = kv / kp
+        self._kp = kp
         self._model = model
+        self._dofs = np.array([model.jnt_dofadr[model.joint(pre + n).id] for n in self.robot.joint_names])
+        self._fingers = (model.body(pre + "left_finger").id, model.body(pre + "right_finger").id)
+        self._flange = model.body(self._hand).id   # the hand body carries the hand's id (robot.arm_bodies)
+        self._jacp = np.zeros((3, model.nv))
+        self._mj_jac = mujoco.mj_jac
+        self._calls, self._held = 0, []
+        adr = model.body_jntadr
+        self._free = [bool(adr[b] >= 0 and model.jnt_type[adr[b]] == mujoco.mjtJoint.mjJNT_FREE) for b in range(model.nbody)]
         data.qpos[self._qadr] = self.arm.positions[0]
         width = self.arm.gripper[0]["width"] if self.arm.gripper else 0.0
         for j in ("finger_joint1", "finger_joint2"):
@@ -522,10 +567,12 @@ class ArmDriver:
 
         a = self.arm
         q, v = hermite(a.times, a.positions, a.velocities, a.accelerations, t)
-        data.ctrl[self._act] = q + self._ratio * v
         width, force = 0.0, self.robot.grasp_force
         for g in a.gripper:
             if g["time"] <= t + 1e-9:
                 width, force = g["width"], g["max_force"]
+        # a payload only while the gripper of a grasp is told to close (the flat hand's closed fingers push)
+        held = a.hand_shape == "grasp" and width <= 0.0
+        data.ctrl[self._act] = q + self._ratio * v + (self.payload_torque(data) / self._kp if held else 0.0)
         data.ctrl[self._grip] = width
         self._model.actuator_forcerange[self._grip] = (-force, force)
