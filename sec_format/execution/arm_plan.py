@@ -426,14 +426,14 @@ def _tcp_errors(arm: ArmTrajectory, motions: Sequence[Motion], scene: Scene, rob
     """The parts whose end puts the TCP away from their segment's end (forward kinematics in the scene's arm)."""
     import mujoco
 
-    from .robot import model_for
+    from .robot import kinematic_model
     from .timing import hermite
 
     base = base_pose(scene, robot)
     if np.linalg.norm(np.subtract(arm.base[0], base[0])) > 1e-6 or abs(arm.base[1] - base[1]) > 1e-6:
         return [Diagnostic("plan-trajectory", f"the trajectory is for a base at {list(arm.base[0])}, the scene's arm "
                            f"stands at {list(base[0])}", Severity.ERROR, Location(path=("arm", "base")))]
-    model = model_for(scene, robot)
+    model = kinematic_model(scene, robot)
     data = mujoco.MjData(model)
     qadr = [model.jnt_qposadr[model.joint(n).id] for n in robot.joint_names]
     site = model.site(robot.tcp).id
@@ -494,6 +494,14 @@ class ArmDriver:
         kv = -model.actuator_biasprm[self._act, 2]
         self._ratio = kv / kp
         self._model = model
+        # the servo references at every step of the run at once (the run steps at the model's timestep from 0):
+        # the same numbers as one hermite call per step, without its Python cost
+        from .timing import hermite_at
+
+        self._dt = float(model.opt.timestep)
+        grid = np.arange(int(math.ceil(self.arm.duration / self._dt)) + 2) * self._dt
+        q, v = hermite_at(self.arm.times, self.arm.positions, self.arm.velocities, self.arm.accelerations, grid)
+        self._grid, self._refs = grid, q + self._ratio * v
         data.qpos[self._qadr] = self.arm.positions[0]
         width = self.arm.gripper[0]["width"] if self.arm.gripper else 0.0
         for j in ("finger_joint1", "finger_joint2"):
@@ -503,11 +511,15 @@ class ArmDriver:
 
     def control(self, data: Any, t: float) -> None:
         """The actuator commands at trajectory time ``t``: the servos' reference, the gripper's width and force."""
-        from .timing import hermite
-
         a = self.arm
-        q, v = hermite(a.times, a.positions, a.velocities, a.accelerations, t)
-        data.ctrl[self._act] = q + self._ratio * v
+        k = int(round(t / self._dt))
+        if 0 <= k < len(self._grid) and self._grid[k] == t:
+            data.ctrl[self._act] = self._refs[k]
+        else:   # a time off the step grid, or past the end
+            from .timing import hermite
+
+            q, v = hermite(a.times, a.positions, a.velocities, a.accelerations, t)
+            data.ctrl[self._act] = q + self._ratio * v
         width, force = 0.0, self.robot.grasp_force
         for g in a.gripper:
             if g["time"] <= t + 1e-9:

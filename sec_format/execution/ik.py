@@ -18,7 +18,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from .robot import PANDA, Robot, model_for, require
+from .robot import PANDA, Robot, kinematic_model, require
 from .scene import Scene
 
 __all__ = ["ArmIK", "IKFailure", "down_rotation", "POSITION_TOLERANCE", "ORIENTATION_TOLERANCE"]
@@ -50,7 +50,7 @@ class ArmIK:
     def __init__(self, scene: Scene, robot: Robot = PANDA) -> None:
         mink = require("mink")
         self.mink, self.robot = mink, robot
-        self.model = model_for(scene, robot)
+        self.model = kinematic_model(scene, robot)   # shared, read only: mink's Configuration has its own data
         self.configuration = mink.Configuration(self.model)
         self.qadr = np.array([self.model.jnt_qposadr[self.model.joint(n).id] for n in robot.joint_names])
         self.task = mink.FrameTask(robot.tcp, "site", position_cost=1.0, orientation_cost=0.5, lm_damping=1e-3)

@@ -289,6 +289,8 @@ def run_motions(scene: Scene, motions: Sequence[Motion], *, tolerance: float = D
     body_index = np.asarray(body_ids, dtype=int)
     rbound_other = model.geom_rbound[table_other]
     cavity: dict[tuple[str, str], tuple[np.ndarray, bool]] = {}   # (cover, object) -> (their poses, inside)
+    # the last step's contact keys, touching pairs, raw state (contacts, hidden, uncut) and frame
+    prev: dict[str, Any] = {"keys": None, "touch": None, "state": None, "frame": None}
 
     def codes() -> dict[str, Any]:
         if coded["entities"] != geom_entity:
@@ -325,7 +327,11 @@ def run_motions(scene: Scene, motions: Sequence[Motion], *, tolerance: float = D
             if key not in found and mujoco.mj_geomDistance(model, data, int(gi[q]), int(gj[q]), tolerance, None) < tolerance:
                 found.add(key)
         n_names = len(names)
-        touch = {frozenset((names[key // n_names], names[key % n_names])) for key in found}
+        keys = frozenset(found)
+        if keys == prev["keys"]:   # the contacts of the last step (most steps): the same pairs of names
+            touch = prev["touch"]
+        else:
+            touch = {frozenset((names[key // n_names], names[key % n_names])) for key in found}
         hidden = set()
         for cover in covers:
             if frozenset((cover.id, scene.table_id)) not in touch:
@@ -342,16 +348,21 @@ def run_motions(scene: Scene, motions: Sequence[Motion], *, tolerance: float = D
                     if last is not None and np.array_equal(last[0], both):   # at rest: as at the last step
                         inside = last[1]
                     else:
-                        placed = replace(cover, position=tuple(cpose[:3]), orientation=tuple(cpose[3:]))
-                        inside = _inside_cavity(placed, replace(o, position=tuple(opose[:3]),
-                                                                orientation=tuple(opose[3:])))
+                        inside = _inside_cavity(cover, o, cpose, opose)
                         cavity[(cover.id, o.id)] = (both, inside)
                     if inside:
                         hidden.add(o.id)
+        state = (keys, frozenset(hidden), frozenset(uncut))
+        t_ns = round(t * _NS)
+        if state == prev["state"]:   # the raw state of the last step: its frame, and nothing new for the tracker
+            frames.append(prev["frame"])
+            if tracker.pending:
+                tracker.tick(t_ns)
+            return
         present = [e for e in entities if e not in hidden and e not in uncut]
         touching = sorted(tuple(sorted(p)) for p in touch if not (p & hidden))  # type: ignore[misc]
         frames.append((present, touching))  # type: ignore[arg-type]
-        t_ns = round(t * _NS)
+        prev.update(keys=keys, touch=touch, state=state, frame=frames[-1])
         pset, tset = set(present), {frozenset(p) for p in touching}
         if tracker.first is None or pset != tracker.raw_present or tset != tracker.raw_touch:
             tracker.observe(t_ns, k, pset, tset, present)

@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
-from functools import cache
+from functools import cache, lru_cache
 from importlib import resources
 from typing import Any, Sequence
 
@@ -22,7 +22,7 @@ from .scene import Scene
 
 __all__ = ["Robot", "PANDA", "robot_xml", "arm_mjcf", "base_pose", "body_names", "model_for", "require",
            "BASE_CLEARANCE", "WORKSPACE", "in_workspace", "arm_geometry", "arm_view", "two_arm_mjcf", "arm_bodies",
-           "two_arm_geometry"]
+           "two_arm_geometry", "kinematic_model"]
 
 #: m between the base's footprint and the table's edge
 BASE_CLEARANCE = 0.01
@@ -222,10 +222,24 @@ def arm_bodies(robot: Robot, prefix: str, hand: str) -> set[str]:
 
 
 def model_for(scene: Scene, robot: Robot = PANDA, scene_xml: str | None = None) -> Any:
-    """A compiled ``mujoco.MjModel`` of :func:`arm_mjcf`."""
+    """A compiled ``mujoco.MjModel`` of :func:`arm_mjcf` (the caller's own: it may change it)."""
     import mujoco
 
     return mujoco.MjModel.from_xml_string(arm_mjcf(scene, robot, scene_xml))
+
+
+def kinematic_model(scene: Scene, robot: Robot = PANDA) -> Any:
+    """The compiled table-and-arm model of :func:`arm_mjcf` without objects, shared by everyone who asks for the
+    same MJCF: read it, never change it. A plan's IK (each yaw it tries) and its forward-kinematics check need
+    the same model; compiling it once per plan instead of three times is what this saves."""
+    return _compiled(arm_mjcf(scene, robot))
+
+
+@lru_cache(maxsize=8)
+def _compiled(mjcf: str) -> Any:
+    import mujoco
+
+    return mujoco.MjModel.from_xml_string(mjcf)
 
 
 #: a robot geom as drawn: body, type, size, position and orientation (x y z w) in the body, rgba

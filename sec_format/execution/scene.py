@@ -49,6 +49,14 @@ def rotation_matrix(q: Sequence[float]) -> np.ndarray:
                      [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
 
 
+_SIGNS = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], dtype=float)
+
+
+def _corners(half: np.ndarray, position: Sequence[float], orientation: Sequence[float]) -> np.ndarray:
+    """The 8 corners (8 x 3) of a box of half sizes ``half`` at a pose."""
+    return np.asarray(position) + (_SIGNS * half) @ rotation_matrix(orientation).T
+
+
 @dataclass(frozen=True)
 class SceneObject:
     """A rigid object on the table: shape, bounding-box size, pose, mass and friction."""
@@ -77,8 +85,7 @@ class SceneObject:
 
     def corners(self) -> np.ndarray:
         """The 8 corners of the bounding box in the scene frame (8 x 3)."""
-        signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], dtype=float)
-        return np.asarray(self.position) + (signs * self.half) @ rotation_matrix(self.orientation).T
+        return _corners(self.half, self.position, self.orientation)
 
     def extent_along(self, direction: np.ndarray) -> float:
         """Half the width of the object along a unit direction (its support function)."""
@@ -234,13 +241,18 @@ def penetration(a: SceneObject, b: SceneObject) -> float:
     return best
 
 
-def _inside_cavity(cover: SceneObject, obj: SceneObject) -> bool:
+def _inside_cavity(cover: SceneObject, obj: SceneObject, cover_pose: Sequence[float] | None = None,
+                   obj_pose: Sequence[float] | None = None) -> bool:
     """Whether ``obj`` fits inside the cavity of an upright ``cover`` (all its corners within the inner box).
 
-    A container's cavity is open at the top: above its bottom plate, within its walls.
+    A container's cavity is open at the top: above its bottom plate, within its walls. ``cover_pose`` and
+    ``obj_pose`` (x y z and quaternion x y z w), when given, stand for the objects' own poses: the simulator
+    asks at every step without building moved copies of the objects.
     """
-    r = rotation_matrix(cover.orientation)
-    local = (obj.corners() - np.asarray(cover.position)) @ r
+    cpos, cq = (cover.position, cover.orientation) if cover_pose is None else (cover_pose[:3], cover_pose[3:])
+    opos, oq = (obj.position, obj.orientation) if obj_pose is None else (obj_pose[:3], obj_pose[3:])
+    r = rotation_matrix(cq)
+    local = (_corners(obj.half, opos, oq) - np.asarray(cpos)) @ r
     inner = cover.half - np.array([cover.wall, cover.wall, 0.0])
     top_inner = cover.half[2] - cover.wall
     within = bool(np.all(np.abs(local[:, 0]) <= inner[0] + 1e-9) and np.all(np.abs(local[:, 1]) <= inner[1] + 1e-9))

@@ -27,7 +27,7 @@ import numpy as np
 
 from .robot import PANDA, Robot, require
 
-__all__ = ["time_path", "TimedPath", "SAMPLE", "hermite"]
+__all__ = ["time_path", "TimedPath", "SAMPLE", "hermite", "hermite_at"]
 
 #: s between trajectory points
 SAMPLE = 0.04
@@ -95,7 +95,7 @@ def _pieces(ruckig: Any, points: np.ndarray, want: np.ndarray, vmax: np.ndarray,
         if h0 <= 1e-9 or h1 <= 1e-9:
             continue
         d0, d1 = (points[k] - points[k - 1]) / h0, (points[k + 1] - points[k]) / h1
-        if np.allclose(d0, 0.0) or np.allclose(d1, 0.0):   # a stop (a dwell, a segment's end at rest)
+        if _at_rest(d0) or _at_rest(d1):   # a stop (a dwell, a segment's end at rest)
             continue
         # shape-preserving (Fritsch-Carlson, as PCHIP): a joint passes a point at a weighted harmonic mean of
         # its speeds before and after, and at rest where it turns, so no piece overshoots its next point even
@@ -129,6 +129,11 @@ def _pieces(ruckig: Any, points: np.ndarray, want: np.ndarray, vmax: np.ndarray,
     return pieces, np.array([p.duration for p in pieces])
 
 
+def _at_rest(speeds: np.ndarray) -> bool:
+    """Whether every joint's speed is 0 (within ``np.allclose``'s default 1e-8, without its cost per call)."""
+    return bool(np.all(np.abs(speeds) <= 1e-8))
+
+
 #: rad a joint may move beyond the two points a piece joins (a wind-up or overshoot beyond it is a detour)
 DETOUR = 0.002
 
@@ -147,7 +152,20 @@ def _piece(ruckig: Any, otg: Any, points: np.ndarray, vel: np.ndarray, acc: np.n
 
 
 def _monotone(traj: Any, a: np.ndarray, b: np.ndarray, samples: int = 12) -> bool:
-    """Whether every joint stays between its positions at the piece's two ends (within :data:`DETOUR`)."""
+    """Whether every joint stays between its positions at the piece's two ends (within :data:`DETOUR`) at
+    ``samples`` evenly spaced times.
+
+    Ruckig's exact position extrema of the piece decide at once when they lie inside (then every sample does,
+    the common case); only a piece whose extrema leave the range is sampled, so the answer is the sampled one.
+    """
+    lo, hi = np.minimum(a, b) - DETOUR, np.maximum(a, b) + DETOUR
+    if all(lo[j] <= e.min and e.max <= hi[j] for j, e in enumerate(traj.position_extrema)):
+        return True
+    return _sampled_monotone(traj, a, b, samples)
+
+
+def _sampled_monotone(traj: Any, a: np.ndarray, b: np.ndarray, samples: int = 12) -> bool:
+    """:func:`_monotone` by sampling alone (its reference: the tests and the speed bench compare the two)."""
     lo, hi = np.minimum(a, b) - DETOUR, np.maximum(a, b) + DETOUR
     for s in np.linspace(0.0, traj.duration, samples)[1:-1]:
         p = np.asarray(traj.at_time(float(s))[0])
@@ -181,3 +199,37 @@ def hermite(times: np.ndarray, pos: np.ndarray, vel: np.ndarray, acc: np.ndarray
     d21 = 1.5 * s2 - 4 * s3 + 2.5 * s4
     v = (d00 * p0 + d10 * v0 + d20 * a0 - d00 * p1 + d11 * v1 + d21 * a1) / h
     return p, v
+
+
+def hermite_at(times: np.ndarray, pos: np.ndarray, vel: np.ndarray, acc: np.ndarray, ts: np.ndarray
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`hermite` at every time of ``ts`` at once (len(ts) x dof positions and velocities), the same numbers:
+    the simulator's driver takes the servo references of a whole run from it instead of one call per step."""
+    ts = np.asarray(ts, dtype=float)
+    n, dof = len(ts), pos.shape[1]
+    p_out, v_out = np.empty((n, dof)), np.empty((n, dof))
+    before, after = ts <= times[0], ts >= times[-1]
+    p_out[before], v_out[before] = pos[0], vel[0]
+    p_out[after & ~before], v_out[after & ~before] = pos[-1], vel[-1]
+    inner = ~(before | after)
+    t = ts[inner]
+    k = np.searchsorted(times, t, side="right") - 1
+    h = times[k + 1] - times[k]
+    s = ((t - times[k]) / h)[:, None]
+    hh = h[:, None]
+    p0, p1, v0, v1, a0, a1 = pos[k], pos[k + 1], vel[k] * hh, vel[k + 1] * hh, acc[k] * hh * hh, acc[k + 1] * hh * hh
+    s2, s3, s4, s5 = s * s, s ** 3, s ** 4, s ** 5
+    h00 = 1 - 10 * s3 + 15 * s4 - 6 * s5
+    h10 = s - 6 * s3 + 8 * s4 - 3 * s5
+    h20 = 0.5 * s2 - 1.5 * s3 + 1.5 * s4 - 0.5 * s5
+    h01 = 10 * s3 - 15 * s4 + 6 * s5
+    h11 = -4 * s3 + 7 * s4 - 3 * s5
+    h21 = 0.5 * s3 - s4 + 0.5 * s5
+    p_out[inner] = h00 * p0 + h10 * v0 + h20 * a0 + h01 * p1 + h11 * v1 + h21 * a1
+    d00 = -30 * s2 + 60 * s3 - 30 * s4
+    d10 = 1 - 18 * s2 + 32 * s3 - 15 * s4
+    d20 = s - 4.5 * s2 + 6 * s3 - 2.5 * s4
+    d11 = -12 * s2 + 28 * s3 - 15 * s4
+    d21 = 1.5 * s2 - 4 * s3 + 2.5 * s4
+    v_out[inner] = (d00 * p0 + d10 * v0 + d20 * a0 - d00 * p1 + d11 * v1 + d21 * a1) / hh
+    return p_out, v_out
