@@ -34,6 +34,12 @@ floating-palm ones (``--demos floating``):
 
     python bench/bench_execution.py --hand arm --scenes 20 --demos floating [ACTION ...]
 
+``--speed`` (issue 20's targets) plans the scenes with the arm twice in this process, A B A B: A on the
+reference paths the fast ones must equal, B as shipped; it prints each side's CPU time, the per-round ratios
+and the largest difference between the two plans (20 scenes per one-arm action unless ``--scenes N``):
+
+    python bench/bench_execution.py --speed --scenes 20 put-on-top stir
+
 ``--first-seed N`` starts the scenes at seed N instead of 2000 (a second range to check that a figure
 generalises), ``--seeds 2003,2017`` runs only those scenes (the failing ones while iterating):
 
@@ -138,7 +144,7 @@ def arm_table(actions: list[str], seeds: list[int], demos: str = "floating") -> 
     every measured requirement (``success``), runs with side effects, wrong
     plans (a scene with a distractor: the arm moves the distractor, checked
     against the bound object's expected SEC) and how many the check catches,
-    planning time per scene (IK and time parametrisation included; median /
+    planning time per scene (the process's CPU time, IK and time parametrisation included; median /
     max) and the real-time factor of the runs (median / min) in wall time and
     in the process's CPU time (one core, whatever else the machine runs).
     ``demos="arm"``: the models are learned from demonstrations recorded with
@@ -146,7 +152,7 @@ def arm_table(actions: list[str], seeds: list[int], demos: str = "floating") -> 
     """
     tmp = Path(tempfile.mkdtemp())
     header = ("action", "scenes", "planned", "equivalent", "success", "side-effect runs", "wrong plans", "caught",
-              "plan s (med / max)", "real-time x wall (med / min)", "cpu (med / min)")
+              "plan cpu s (med / max)", "real-time x wall (med / min)", "cpu (med / min)")
     rows = []
     for action in actions:
         model, anchors = learned_model(action, tmp, demos=demos)
@@ -159,13 +165,13 @@ def arm_table(actions: list[str], seeds: list[int], demos: str = "floating") -> 
         notes = []
         for seed in seeds:
             scene = make_scene(action, seed, seed % 4)
-            t0 = time.perf_counter()
+            t0 = time.process_time()
             try:
                 p = plan(model, scene, hand="arm")
             except PlanError as exc:
                 notes.append(f"seed {seed}: no plan: {str(exc).splitlines()[0]}")
                 continue
-            plan_s.append(time.perf_counter() - t0)
+            plan_s.append(time.process_time() - t0)
             planned += 1
             ex = simulate(p)
             rtf.append(ex.run.sim_time / ex.run.wall_time)
@@ -190,6 +196,66 @@ def arm_table(actions: list[str], seeds: list[int], demos: str = "floating") -> 
                      f"{statistics.median(rtf_cpu):.1f} / {min(rtf_cpu):.1f}" if rtf_cpu else "-"))
         for line in notes:
             print(f"    {action}: {line}")
+        print_table(header, rows[-1:])
+        sys.stdout.flush()
+    print_table(header, rows)
+
+
+def _slow_side() -> Any:
+    """Switch planning to its reference paths (the sides the fast paths must equal) until the returned undo is called:
+    every piece of a joint path checked by sampling alone (:func:`~sec_format.execution.timing._sampled_monotone`)
+    and the kinematic model compiled at every use instead of once per MJCF."""
+    from sec_format.execution import ik, robot, timing
+
+    saved = timing._monotone, ik.kinematic_model, robot.kinematic_model
+    timing._monotone = timing._sampled_monotone
+    ik.kinematic_model = robot.kinematic_model = lambda scene, r=robot.PANDA: robot.model_for(scene, r)
+
+    def undo() -> None:
+        timing._monotone, ik.kinematic_model, robot.kinematic_model = saved
+
+    return undo
+
+
+def speed_table(actions: list[str], seeds: list[int], demos: str = "arm") -> None:
+    """Planning's CPU time with its fast paths (B) against their reference paths (A) in this process, A B A B:
+    per scene one round, the two sides in turn (the first side alternating from round to round); prints per
+    action the median and max CPU s of each side, the min and median of the per-round ratios A / B, and the
+    largest difference between the two sides' trajectories (0: the same plan)."""
+    import numpy as np
+
+    tmp = Path(tempfile.mkdtemp())
+    header = ("action", "rounds", "A cpu s (med / max)", "B cpu s (med / max)", "A / B (min / med)", "max |A - B|")
+    rows = []
+    for action in actions:
+        model, _ = learned_model(action, tmp, demos=demos)
+        a_s: list[float] = []
+        b_s: list[float] = []
+        diff = 0.0
+        for r, seed in enumerate(seeds):
+            scene = make_scene(action, seed, seed % 4)
+            out: dict[str, Any] = {}
+            for side in ("AB" if r % 2 == 0 else "BA"):
+                undo = _slow_side() if side == "A" else (lambda: None)
+                t0 = time.process_time()
+                try:
+                    out[side] = plan(model, scene, hand="arm")
+                except PlanError as exc:
+                    out[side] = str(exc)
+                finally:
+                    spent = time.process_time() - t0
+                    undo()
+                (a_s if side == "A" else b_s).append(spent)
+            pa, pb = out["A"], out["B"]
+            if isinstance(pa, str) or isinstance(pb, str):
+                diff = max(diff, 0.0 if pa == pb else float("inf"))
+                continue
+            same = pa.arm.positions.shape == pb.arm.positions.shape
+            diff = max(diff, float(np.abs(pa.arm.positions - pb.arm.positions).max()) if same else float("inf"))
+        ratios = sorted(x / max(y, 1e-9) for x, y in zip(a_s, b_s))
+        rows.append((action, len(seeds), f"{statistics.median(a_s):.3f} / {max(a_s):.3f}",
+                     f"{statistics.median(b_s):.3f} / {max(b_s):.3f}",
+                     f"{ratios[0]:.2f} / {statistics.median(ratios):.2f}", f"{diff:.3g}"))
         print_table(header, rows[-1:])
         sys.stdout.flush()
     print_table(header, rows)
@@ -244,7 +310,12 @@ if __name__ == "__main__":
         i = args.index("--seeds")
         chosen = [int(x) for x in args[i + 1].split(",")]
         del args[i:i + 2]
-    if args[:2] == ["--hand", "arm"]:
+    if args[:1] == ["--speed"]:
+        rest = args[1:]
+        count = int(rest[1]) if rest[:1] == ["--scenes"] else 20
+        speed_table((rest[2:] if rest[:1] == ["--scenes"] else rest) or [a for a in ACTIONS if a != "hold-and-cut"],
+                    chosen or list(range(first, first + count)))
+    elif args[:2] == ["--hand", "arm"]:
         rest = args[2:]
         count = int(rest[1]) if rest[:1] == ["--scenes"] else 20
         arm_table((rest[2:] if rest[:1] == ["--scenes"] else rest) or list(ACTIONS),

@@ -153,15 +153,16 @@ def _piece(ruckig: Any, otg: Any, points: np.ndarray, vel: np.ndarray, acc: np.n
 
 def _monotone(traj: Any, a: np.ndarray, b: np.ndarray, samples: int = 12) -> bool:
     """Whether every joint stays between its positions at the piece's two ends (within :data:`DETOUR`) at
-    ``samples`` evenly spaced times.
+    ``samples`` evenly spaced times (the ends' are the points themselves).
 
-    Ruckig's exact position extrema of the piece decide at once when they lie inside (then every sample does,
-    the common case); only a piece whose extrema leave the range is sampled, so the answer is the sampled one.
+    The samples are checked at once (the answer of :func:`_sampled_monotone`, one comparison instead of one per
+    sample). Ruckig's own ``position_extrema`` would be exact, but ruckig 0.19 reports extrema of a piece it
+    stretched to a minimum duration that its positions exceed (by 3 cm in the tests' case): not used.
     """
     lo, hi = np.minimum(a, b) - DETOUR, np.maximum(a, b) + DETOUR
-    if all(lo[j] <= e.min and e.max <= hi[j] for j, e in enumerate(traj.position_extrema)):
-        return True
-    return _sampled_monotone(traj, a, b, samples)
+    at = traj.at_time
+    p = np.array([at(float(s))[0] for s in np.linspace(0.0, traj.duration, samples)[1:-1]])
+    return not (np.any(p < lo) or np.any(p > hi))
 
 
 def _sampled_monotone(traj: Any, a: np.ndarray, b: np.ndarray, samples: int = 12) -> bool:
