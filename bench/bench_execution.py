@@ -144,7 +144,7 @@ def arm_table(actions: list[str], seeds: list[int], demos: str = "floating") -> 
     every measured requirement (``success``), runs with side effects, wrong
     plans (a scene with a distractor: the arm moves the distractor, checked
     against the bound object's expected SEC) and how many the check catches,
-    planning time per scene (the process's CPU time, IK and time parametrisation included; median /
+    planning time per scene (IK and time parametrisation included; median /
     max) and the real-time factor of the runs (median / min) in wall time and
     in the process's CPU time (one core, whatever else the machine runs).
     ``demos="arm"``: the models are learned from demonstrations recorded with
@@ -152,7 +152,7 @@ def arm_table(actions: list[str], seeds: list[int], demos: str = "floating") -> 
     """
     tmp = Path(tempfile.mkdtemp())
     header = ("action", "scenes", "planned", "equivalent", "success", "side-effect runs", "wrong plans", "caught",
-              "plan cpu s (med / max)", "real-time x wall (med / min)", "cpu (med / min)")
+              "plan s (med / max)", "real-time x wall (med / min)", "cpu (med / min)")
     rows = []
     for action in actions:
         model, anchors = learned_model(action, tmp, demos=demos)
@@ -165,13 +165,13 @@ def arm_table(actions: list[str], seeds: list[int], demos: str = "floating") -> 
         notes = []
         for seed in seeds:
             scene = make_scene(action, seed, seed % 4)
-            t0 = time.process_time()
+            t0 = time.perf_counter()
             try:
                 p = plan(model, scene, hand="arm")
             except PlanError as exc:
                 notes.append(f"seed {seed}: no plan: {str(exc).splitlines()[0]}")
                 continue
-            plan_s.append(time.process_time() - t0)
+            plan_s.append(time.perf_counter() - t0)
             planned += 1
             ex = simulate(p)
             rtf.append(ex.run.sim_time / ex.run.wall_time)
