@@ -20,9 +20,9 @@ from typing import Any, Sequence
 
 from .scene import Scene
 
-__all__ = ["Robot", "PANDA", "robot_xml", "arm_mjcf", "base_pose", "body_names", "model_for", "require",
+__all__ = ["Robot", "PANDA", "robot_xml", "arm_mjcf", "base_pose", "body_names", "model_for", "kinematic_model", "require",
            "BASE_CLEARANCE", "WORKSPACE", "in_workspace", "arm_geometry", "arm_view", "two_arm_mjcf", "arm_bodies",
-           "two_arm_geometry", "kinematic_model"]
+           "two_arm_geometry"]
 
 #: m between the base's footprint and the table's edge
 BASE_CLEARANCE = 0.01
