@@ -2,9 +2,8 @@
 
 from __future__ import annotations
 
-import math
-
 import json
+import math
 import sys
 from pathlib import Path
 from typing import Any, Callable
