@@ -41,6 +41,7 @@ from .motion import Motion
 from .motion_builders import TOUCH_SPEED, _duration, _t
 from .robot import PANDA, Robot, arm_bodies, arm_view, hand_box
 from .scene import Scene, SceneObject
+from .timing import hermite_at
 
 __all__ = ["ARM_PRESS", "ArmPair", "TwoArmDriver", "time_two_arms", "plan_two_arms", "hold_pose", "hold_motions",
            "clear_heights", "clear_of_cut", "arm_clearance", "clearance_errors", "ARM_CLEARANCE"]
@@ -297,21 +298,8 @@ _CHECK_STEP = 0.02   # s between the points of the two trajectories where the ar
 
 
 def _positions_at(traj: ArmTrajectory, times: np.ndarray) -> np.ndarray:
-    """The trajectory's joint positions at ``times`` (quintic Hermite between its points, as :func:`~.timing.hermite`
-    interpolates one time; held at its ends), all at once."""
-    tk = traj.times
-    if len(tk) < 2:
-        return np.repeat(traj.positions[:1], len(times), axis=0)
-    k = np.clip(np.searchsorted(tk, times, side="right") - 1, 0, len(tk) - 2)
-    h = (tk[k + 1] - tk[k])[:, None]
-    u = np.clip((times[:, None] - tk[k][:, None]) / h, 0.0, 1.0)
-    p0, p1 = traj.positions[k], traj.positions[k + 1]
-    v0, v1 = traj.velocities[k] * h, traj.velocities[k + 1] * h
-    a0, a1 = traj.accelerations[k] * h * h, traj.accelerations[k + 1] * h * h
-    u2, u3, u4, u5 = u * u, u ** 3, u ** 4, u ** 5
-    return ((1 - 10 * u3 + 15 * u4 - 6 * u5) * p0 + (u - 6 * u3 + 8 * u4 - 3 * u5) * v0
-            + (0.5 * u2 - 1.5 * u3 + 1.5 * u4 - 0.5 * u5) * a0 + (10 * u3 - 15 * u4 + 6 * u5) * p1
-            + (-4 * u3 + 7 * u4 - 3 * u5) * v1 + (0.5 * u3 - u4 + 0.5 * u5) * a1)
+    """The trajectory's joint positions at ``times`` (:func:`~.timing.hermite_at`; held at its ends), all at once."""
+    return hermite_at(traj.times, traj.positions, traj.velocities, traj.accelerations, times)[0]
 
 
 def arm_clearance(scene: Scene, first: ArmTrajectory, second: ArmTrajectory, robot: Robot = PANDA,

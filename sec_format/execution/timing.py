@@ -175,16 +175,9 @@ def _sampled_monotone(traj: Any, a: np.ndarray, b: np.ndarray, samples: int = 12
     return True
 
 
-def hermite(times: np.ndarray, pos: np.ndarray, vel: np.ndarray, acc: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray]:
-    """Position and velocity at ``t`` by quintic Hermite interpolation of trajectory points (as ROS controllers do)."""
-    if t <= times[0]:
-        return pos[0].copy(), vel[0].copy()
-    if t >= times[-1]:
-        return pos[-1].copy(), vel[-1].copy()
-    k = int(np.searchsorted(times, t, side="right")) - 1
-    h = float(times[k + 1] - times[k])
-    s = (t - times[k]) / h
-    p0, p1, v0, v1, a0, a1 = pos[k], pos[k + 1], vel[k] * h, vel[k + 1] * h, acc[k] * h * h, acc[k + 1] * h * h
+def _quintic(s: Any, h: Any, p0: Any, p1: Any, v0: Any, v1: Any, a0: Any, a1: Any) -> tuple[Any, Any]:
+    """Position and velocity at the fraction ``s`` of a piece of length ``h`` between two points (velocities
+    and accelerations scaled to the piece: ``v * h``, ``a * h * h``); floats or arrays alike."""
     s2, s3, s4, s5 = s * s, s ** 3, s ** 4, s ** 5
     h00 = 1 - 10 * s3 + 15 * s4 - 6 * s5
     h10 = s - 6 * s3 + 8 * s4 - 3 * s5
@@ -200,6 +193,18 @@ def hermite(times: np.ndarray, pos: np.ndarray, vel: np.ndarray, acc: np.ndarray
     d21 = 1.5 * s2 - 4 * s3 + 2.5 * s4
     v = (d00 * p0 + d10 * v0 + d20 * a0 - d00 * p1 + d11 * v1 + d21 * a1) / h
     return p, v
+
+
+def hermite(times: np.ndarray, pos: np.ndarray, vel: np.ndarray, acc: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray]:
+    """Position and velocity at ``t`` by quintic Hermite interpolation of trajectory points (as ROS controllers do)."""
+    if t <= times[0]:
+        return pos[0].copy(), vel[0].copy()
+    if t >= times[-1]:
+        return pos[-1].copy(), vel[-1].copy()
+    k = int(np.searchsorted(times, t, side="right")) - 1
+    h = float(times[k + 1] - times[k])
+    s = (t - times[k]) / h
+    return _quintic(s, h, pos[k], pos[k + 1], vel[k] * h, vel[k + 1] * h, acc[k] * h * h, acc[k + 1] * h * h)
 
 
 def hermite_at(times: np.ndarray, pos: np.ndarray, vel: np.ndarray, acc: np.ndarray, ts: np.ndarray
@@ -218,19 +223,6 @@ def hermite_at(times: np.ndarray, pos: np.ndarray, vel: np.ndarray, acc: np.ndar
     h = times[k + 1] - times[k]
     s = ((t - times[k]) / h)[:, None]
     hh = h[:, None]
-    p0, p1, v0, v1, a0, a1 = pos[k], pos[k + 1], vel[k] * hh, vel[k + 1] * hh, acc[k] * hh * hh, acc[k + 1] * hh * hh
-    s2, s3, s4, s5 = s * s, s ** 3, s ** 4, s ** 5
-    h00 = 1 - 10 * s3 + 15 * s4 - 6 * s5
-    h10 = s - 6 * s3 + 8 * s4 - 3 * s5
-    h20 = 0.5 * s2 - 1.5 * s3 + 1.5 * s4 - 0.5 * s5
-    h01 = 10 * s3 - 15 * s4 + 6 * s5
-    h11 = -4 * s3 + 7 * s4 - 3 * s5
-    h21 = 0.5 * s3 - s4 + 0.5 * s5
-    p_out[inner] = h00 * p0 + h10 * v0 + h20 * a0 + h01 * p1 + h11 * v1 + h21 * a1
-    d00 = -30 * s2 + 60 * s3 - 30 * s4
-    d10 = 1 - 18 * s2 + 32 * s3 - 15 * s4
-    d20 = s - 4.5 * s2 + 6 * s3 - 2.5 * s4
-    d11 = -12 * s2 + 28 * s3 - 15 * s4
-    d21 = 1.5 * s2 - 4 * s3 + 2.5 * s4
-    v_out[inner] = (d00 * p0 + d10 * v0 + d20 * a0 - d00 * p1 + d11 * v1 + d21 * a1) / hh
+    p_out[inner], v_out[inner] = _quintic(s, hh, pos[k], pos[k + 1], vel[k] * hh, vel[k + 1] * hh,
+                                          acc[k] * hh * hh, acc[k + 1] * hh * hh)
     return p_out, v_out
